@@ -1,0 +1,59 @@
+# Unitree G1, 29 DOF, as shipped by the example-robot-data package.
+# Everything robot-specific lives here: adding a robot means adding one such file.
+name: g1
+urdf:
+  package: example-robot-data          # a cmeel package installed by pip
+  path: robots/g1_description/urdf/g1_29dof_rev_1_0.urdf
+  package_prefix: "package://example-robot-data/"  # rewritten to the package's share folder
+root_body: pelvis
+armature: 0.01        # kg m^2 reflected rotor inertia on every hinge, same in MuJoCo and Pinocchio
+friction_coefficient: 0.8
+
+# Flat contact surfaces: sole rectangle in the body frame (centre, axis-aligned size x, y).
+contacts:
+  left_foot:
+    body: left_ankle_roll_link
+    type: flat
+    center: [0.035, 0.0, -0.035]
+    size: [0.17, 0.05]
+  right_foot:
+    body: right_ankle_roll_link
+    type: flat
+    center: [0.035, 0.0, -0.035]
+    size: [0.17, 0.05]
+  left_hand:
+    body: left_rubber_hand
+    type: point
+    center: [0.055, 0.0, 0.0]
+  right_hand:
+    body: right_rubber_hand
+    type: point
+    center: [0.055, 0.0, 0.0]
+
+# Named operational frames: a body plus an offset (position, optional rpy) in that body's frame.
+frames:
+  pelvis:      {body: pelvis}
+  torso:       {body: torso_link}
+  head:        {body: torso_link, position: [0.0576, 0.0175, 0.43]}   # at the d435 camera
+  left_hand:   {body: left_rubber_hand, position: [0.055, 0.0, 0.0]}
+  right_hand:  {body: right_rubber_hand, position: [0.055, 0.0, 0.0]}
+  left_foot:   {body: left_ankle_roll_link, position: [0.035, 0.0, -0.035]}
+  right_foot:  {body: right_ankle_roll_link, position: [0.035, 0.0, -0.035]}
+
+# Axis of the head frame that the gaze task points at its target.
+gaze_axis: [1.0, 0.0, 0.0]
+
+# Home posture (radians); joints not listed are 0. The base is placed so the soles touch the floor.
+home:
+  left_hip_pitch_joint: -0.25
+  left_knee_joint: 0.5
+  left_ankle_pitch_joint: -0.25
+  right_hip_pitch_joint: -0.25
+  right_knee_joint: 0.5
+  right_ankle_pitch_joint: -0.25
+  left_shoulder_pitch_joint: 0.2
+  left_shoulder_roll_joint: 0.25
+  left_elbow_joint: 0.9
+  right_shoulder_pitch_joint: 0.2
+  right_shoulder_roll_joint: -0.25
+  right_elbow_joint: 0.9
