@@ -1,0 +1,150 @@
+"""Contact-consistent dynamics of the free-floating robot (seed Eq 3-12, 46-47).
+
+For the active contact set this module computes, once per tick, every operator that the
+prioritized controller and the internal-force controller share:
+
+* ``J_s``, ``Λ_s = (J_s A⁻¹ J_sᵀ)⁻¹`` and ``J̄_s = A⁻¹ J_sᵀ Λ_s`` (Eq 5-7);
+* ``Ψ = N_s A⁻¹ = A⁻¹ N_sᵀ`` and ``Φ = U N_s A⁻¹ (U N_s)ᵀ = U Ψ Uᵀ`` (Eq 12);
+* ``Φ⁺`` and ``UN̄_s = A⁻¹ (U N_s)ᵀ Φ⁺`` (Eq 12), the dynamically consistent inverse;
+* ``Z``, an orthonormal basis of the null space of ``Φ``, so that ``L* = I - UN_s UN̄_s = Z Zᵀ``
+  (Eq 47): the torques that only change internal forces.
+
+Why ``Φ⁺`` needs no SVD: ``Φ`` is singular exactly along the joint torques that contact forces
+can absorb, ``null(Φ) = {J_s,jᵀ λ : J_s,bᵀ λ = 0}`` (``b``/``j``: base/joint columns). That space
+is read off a small SVD of the 6 base columns of ``J_s``; then ``Φ + Z Zᵀ`` is positive definite
+and ``Φ⁺ = (Φ + Z Zᵀ)⁻¹ - Z Zᵀ`` comes from one Cholesky factorisation.
+
+Convention: ``J_s`` stacks, per contact, 6 rows ([linear; angular], world axes, at the nominal
+CoP) for a flat contact or 3 linear rows for a point contact. Contact wrenches ``F_c`` are those
+the environment applies on the robot, ``F_c = -F_r`` with the seed's ``F_r`` of Eq 3 and 6.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+
+from controller.robot_description import ContactSurface
+from controller.robot_model import RobotModel
+
+
+class ContactSpaceError(RuntimeError):
+    """The contact constraints are degenerate (e.g. redundant contacts make Λ_s singular)."""
+
+
+@dataclass
+class ContactSpace:
+    """Operators of Eq 5-12 and 47 for one contact set at one state."""
+
+    contacts: tuple[ContactSurface, ...]
+    row_slices: tuple[slice, ...]
+    Js: np.ndarray  # (ns, nv) support Jacobian
+    dJs_v: np.ndarray  # (ns,) J̇_s v
+    Lambda_s: np.ndarray  # (ns, ns)
+    Jbar_s: np.ndarray  # (nv, ns)
+    Psi: np.ndarray  # (nv, nv) N_s A⁻¹
+    Phi: np.ndarray  # (n, n) U N_s A⁻¹ (U N_s)ᵀ
+    Phi_pinv: np.ndarray  # (n, n)
+    UNs_bar: np.ndarray  # (nv, n) dynamically consistent inverse of U N_s
+    Z: np.ndarray  # (n, nz) orthonormal basis of null(Φ): internal-force torque directions
+    free_acceleration: np.ndarray  # (nv,) generalized acceleration at Γ = 0 under the contacts
+
+    @property
+    def n_constraints(self) -> int:
+        return self.Js.shape[0]
+
+    def null_space(self) -> np.ndarray:
+        """N_s = I - J̄_s J_s (Eq 7); built on demand, the controller never needs it."""
+        return np.eye(self.Js.shape[1]) - self.Jbar_s @ self.Js
+
+    def internal_projector(self) -> np.ndarray:
+        """L* = I - U N_s UN̄_s (Eq 47), equal to Z Zᵀ."""
+        return self.Z @ self.Z.T
+
+    def reaction_wrenches(self, torques: np.ndarray, bias: np.ndarray) -> np.ndarray:
+        """Contact wrenches on the robot caused by joint torques Γ (Eq 6, sign flipped).
+
+        F_c = -F_r = -(J̄_sᵀ (Uᵀ Γ - (b + g)) + Λ_s J̇_s v).
+        """
+        if self.n_constraints == 0:
+            return np.zeros(0)
+        generalized = -bias.copy()
+        generalized[6:] += torques
+        return -(self.Jbar_s.T @ generalized + self.Lambda_s @ self.dJs_v)
+
+
+def contact_jacobian(robot: RobotModel, contacts: Sequence[ContactSurface]) -> tuple[np.ndarray, np.ndarray, tuple[slice, ...]]:
+    """Stack J_s and J̇_s v over the contacts (6 rows for flat, 3 for point contacts)."""
+    rows, drifts, slices = [], [], []
+    start = 0
+    for contact in contacts:
+        frame = f"contact:{contact.name}"
+        dim = contact.dim
+        rows.append(robot.frame_jacobian(frame)[:dim])
+        drifts.append(robot.frame_drift(frame)[:dim])
+        slices.append(slice(start, start + dim))
+        start += dim
+    if not rows:
+        return np.zeros((0, robot.nv)), np.zeros(0), ()
+    return np.vstack(rows), np.concatenate(drifts), tuple(slices)
+
+
+def _internal_basis(Js: np.ndarray, n_actuated: int) -> np.ndarray:
+    """Orthonormal basis Z of null(Φ) = {J_s,jᵀ λ : J_s,bᵀ λ = 0} (see module docstring)."""
+    ns = Js.shape[0]
+    if ns == 0:
+        return np.zeros((n_actuated, 0))
+    u, s, _ = np.linalg.svd(Js[:, :6], full_matrices=True)
+    rank = int(np.sum(s > 1e-10 * max(s[0], 1.0)))
+    multipliers = u[:, rank:]
+    if multipliers.shape[1] == 0:
+        return np.zeros((n_actuated, 0))
+    q, r = np.linalg.qr(Js[:, 6:].T @ multipliers)
+    keep = np.abs(np.diag(r)) > 1e-10
+    return q[:, keep]
+
+
+def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactSpace:
+    """Build the contact-consistent operators at the state of the last ``robot.update``."""
+    n = robot.n_actuated
+    Minv = robot.mass_matrix_inverse
+    h = robot.bias
+    Js, dJs_v, slices = contact_jacobian(robot, contacts)
+    if Js.shape[0]:
+        X = Js @ Minv  # J_s A⁻¹
+        try:
+            factor = cho_factor(X @ Js.T, check_finite=False)
+        except np.linalg.LinAlgError as exc:
+            raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)") from exc
+        Lambda_s = cho_solve(factor, np.eye(Js.shape[0]), check_finite=False)
+        Jbar_s = X.T @ Lambda_s
+        Psi = Minv - Jbar_s @ X
+        free_acceleration = -(Psi @ h) - Jbar_s @ dJs_v
+    else:
+        Lambda_s = np.zeros((0, 0))
+        Jbar_s = np.zeros((robot.nv, 0))
+        Psi = Minv.copy()
+        free_acceleration = -(Minv @ h)
+    Psi = 0.5 * (Psi + Psi.T)
+    Phi = Psi[6:, 6:]
+    Z = _internal_basis(Js, n)
+    ZZt = Z @ Z.T
+    Phi_pinv = cho_solve(cho_factor(Phi + ZZt, check_finite=False), np.eye(n), check_finite=False) - ZZt
+    UNs_bar = Psi[:, 6:] @ Phi_pinv
+    return ContactSpace(
+        contacts=tuple(contacts),
+        row_slices=slices,
+        Js=Js,
+        dJs_v=dJs_v,
+        Lambda_s=Lambda_s,
+        Jbar_s=Jbar_s,
+        Psi=Psi,
+        Phi=Phi,
+        Phi_pinv=Phi_pinv,
+        UNs_bar=UNs_bar,
+        Z=Z,
+        free_acceleration=free_acceleration,
+    )

@@ -1,0 +1,122 @@
+"""Internal forces and contact CoPs through the virtual linkage model (seed Eq 18-21, 46-58).
+
+Internal quantities are linear functions ``F_int = W_int F_c`` of the stacked contact wrenches
+(world axes, each taken at its contact's nominal CoP anchor):
+
+* for every flat contact, the two tangential moments at the anchor (``m_cop``; zero means the CoP
+  sits at the anchor, Eq 51) and the normal moment ``m_n``, both in the surface frame (Eq 22);
+* for every pair of contacts (i, j), the tension ``t_ij = ½ e_ijᵀ (f_j - f_i)`` along the unit
+  vector ``e_ij`` from anchor i to anchor j. With contact wrenches exerted by the environment on
+  the robot, ``t_ij > 0`` when the robot squeezes the contacts towards each other (as a two-hand
+  grasp squeezes a box) and ``t_ij < 0`` when it pushes them apart.
+
+These rows span the 6(n_s - 1) internal directions; with two flat feet there are 7 rows of rank 6
+(the moments along the line between the feet are tied by the CoM's moment balance), so the
+controller of Eq 57 uses the Moore-Penrose left pseudo-inverse: a least-squares fit.
+
+Torques that change only internal forces are ``L*ᵀ Γ_int = Z γ`` (Eq 47-48) with ``Z`` from
+``ContactSpace``. The map from ``γ`` to internal forces is ``D = W_int J̄_s[6:]ᵀ Z`` (the transpose of
+Eq 53 restricted to range(L*)), so Eq 57 becomes ``γ = D⁺ (F_int,ref - F_int(Γ_tasks))``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+
+from controller.contact_space import ContactSpace
+from controller.robot_model import RobotModel
+
+
+@dataclass
+class InternalForceReference:
+    """Desired internal forces (Eq 51): tensions by contact pair, normal moments by contact.
+
+    Unlisted quantities are regulated to zero, so by default every CoP is held at its anchor.
+    Pairs are named ``"a-b"`` with contact names a, b in either order.
+    """
+
+    tensions: dict[str, float] = field(default_factory=dict)
+    normal_moments: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class InternalForceModel:
+    """W_int rows for one contact set at one state, with a label per row."""
+
+    W: np.ndarray  # (n_int, ns)
+    labels: list[str]
+
+    def reference_vector(self, reference: InternalForceReference) -> np.ndarray:
+        ref = np.zeros(len(self.labels))
+        for i, label in enumerate(self.labels):
+            kind, _, key = label.partition(":")
+            if kind == "tension":
+                a, b = key.split("-")
+                value = reference.tensions.get(key, reference.tensions.get(f"{b}-{a}", 0.0))
+                ref[i] = value
+            elif kind == "normal_moment":
+                ref[i] = reference.normal_moments.get(key, 0.0)
+        return ref
+
+
+def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForceModel:
+    """Rows of W_int for the contact set of ``space`` (virtual linkage anchored at the CoPs)."""
+    ns = space.n_constraints
+    rows: list[np.ndarray] = []
+    labels: list[str] = []
+    anchors = []
+    for contact, rows_of in zip(space.contacts, space.row_slices):
+        placement = robot.frame_placement(f"contact:{contact.name}")
+        anchors.append(placement.translation.copy())
+        if contact.kind != "flat":
+            continue
+        R = placement.rotation  # surface frame: z along the surface normal
+        moment_cols = slice(rows_of.start + 3, rows_of.start + 6)
+        for axis, tag in ((0, "x"), (1, "y")):
+            row = np.zeros(ns)
+            row[moment_cols] = R[:, axis]
+            rows.append(row)
+            labels.append(f"cop_moment_{tag}:{contact.name}")
+        row = np.zeros(ns)
+        row[moment_cols] = R[:, 2]
+        rows.append(row)
+        labels.append(f"normal_moment:{contact.name}")
+    for (i, ci), (j, cj) in combinations(enumerate(space.contacts), 2):
+        direction = anchors[j] - anchors[i]
+        direction /= np.linalg.norm(direction)
+        row = np.zeros(ns)
+        row[space.row_slices[j].start : space.row_slices[j].start + 3] = 0.5 * direction
+        row[space.row_slices[i].start : space.row_slices[i].start + 3] = -0.5 * direction
+        rows.append(row)
+        labels.append(f"tension:{ci.name}-{cj.name}")
+    W = np.array(rows) if rows else np.zeros((0, ns))
+    return InternalForceModel(W=W, labels=labels)
+
+
+@dataclass
+class InternalForceSolution:
+    torques: np.ndarray  # L*ᵀ Γ_int (Eq 48)
+    predicted: np.ndarray  # F_int after adding the internal torques (Eq 52)
+    reference: np.ndarray
+
+
+def internal_force_torques(
+    space: ContactSpace,
+    model: InternalForceModel,
+    task_torques: np.ndarray,
+    bias: np.ndarray,
+    reference: np.ndarray,
+) -> InternalForceSolution:
+    """Eq 57: internal torques steering F_int to ``reference`` without moving the robot."""
+    n = task_torques.shape[0]
+    if space.Z.shape[1] == 0 or model.W.shape[0] == 0:
+        current = model.W @ space.reaction_wrenches(task_torques, bias) if model.W.shape[0] else np.zeros(0)
+        return InternalForceSolution(np.zeros(n), current, reference)
+    # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v): a torque Zγ changes F_c by -J̄_s[6:]ᵀ Z γ.
+    D = -model.W @ (space.Jbar_s[6:].T @ space.Z)
+    current = model.W @ space.reaction_wrenches(task_torques, bias)
+    gamma, *_ = np.linalg.lstsq(D, reference - current, rcond=1e-10)
+    return InternalForceSolution(space.Z @ gamma, current + D @ gamma, reference)

@@ -1,0 +1,53 @@
+"""Build the Pinocchio model the controller reasons with, from a robot description.
+
+The model is a free-flyer (Definition 1: 6 unactuated base DOFs plus n actuated joints), with the
+description's named frames added as operational frames and the same rotor armature the plant
+uses, so that the model-based torques match the simulated dynamics exactly.
+"""
+
+from __future__ import annotations
+
+import pinocchio as pin
+
+from controller.robot_description import RobotDescription, RobotDescriptionError
+
+
+def body_frame_id(model: pin.Model, body: str) -> int:
+    """Frame id of a URDF link (a BODY frame in Pinocchio)."""
+    if not model.existFrame(body):
+        raise RobotDescriptionError(f"body '{body}' is not a link of the robot model")
+    return model.getFrameId(body)
+
+
+def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
+    """Free-flyer Pinocchio model with armature and the description's operational frames.
+
+    Named frames are added as ``OP_FRAME``s called after their description key (``right_hand``,
+    ``head``, ...); contact surfaces get one frame each at their nominal CoP, called
+    ``contact:<name>``.
+    """
+    model = pin.buildModelFromUrdf(str(robot.urdf_path), pin.JointModelFreeFlyer())
+    model.armature[6:] = robot.armature
+
+    def add_frame(name: str, body: str, placement: pin.SE3) -> None:
+        parent = model.frames[body_frame_id(model, body)]
+        model.addFrame(
+            pin.Frame(
+                name,
+                parent.parentJoint,
+                parent.placement * placement,
+                pin.FrameType.OP_FRAME,
+            )
+        )
+
+    for frame in robot.frames.values():
+        if model.existFrame(frame.name):
+            if frame.name != frame.body:
+                raise RobotDescriptionError(
+                    f"{robot.source}: frames.{frame.name}: name clashes with a link of the URDF"
+                )
+            continue
+        add_frame(frame.name, frame.body, pin.SE3(frame.rotation, frame.position))
+    for contact in robot.contacts.values():
+        add_frame(f"contact:{contact.name}", contact.body, pin.SE3(pin.SE3.Identity().rotation, contact.center))
+    return model

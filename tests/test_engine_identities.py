@@ -1,0 +1,139 @@
+"""Algebraic identities of the seed's operators at random states (real G1 model, no mocks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from controller.contact_space import compute_contact_space
+from controller.engine import WholeBodyController
+from controller.internal_forces import InternalForceReference, internal_force_model
+from controller.prioritized_control import TaskLevel, prioritized_torques
+from controller.robot_description import load_robot
+from controller.robot_model import RobotModel
+
+CONTACT_SETS = [
+    ("left_foot", "right_foot"),
+    ("left_foot",),
+    ("left_foot", "right_foot", "right_hand"),
+    ("left_foot", "right_foot", "left_hand", "right_hand"),
+]
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel(load_robot("g1"))
+
+
+def random_state(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    q = pin.neutral(robot.model)
+    q[:3] = rng.normal(scale=0.2, size=3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    low, high = robot.lower_limits, robot.upper_limits
+    q[7:] = low + (high - low) * rng.uniform(0.2, 0.8, size=robot.n_actuated)
+    v = rng.normal(size=robot.nv)
+    return q, v
+
+
+def random_levels(robot: RobotModel, rng: np.random.Generator) -> list[TaskLevel]:
+    """CoM, then hand pose, then gaze-like 2 rows of the head orientation."""
+    com = TaskLevel(robot.com_jacobian().copy(), robot.com_drift().copy(), rng.normal(size=3), name="com")
+    hand = TaskLevel(
+        robot.frame_jacobian("left_hand").copy(), robot.frame_drift("left_hand").copy(), rng.normal(size=6), name="hand"
+    )
+    head = TaskLevel(
+        robot.frame_jacobian("head")[3:5].copy(), robot.frame_drift("head")[3:5].copy(), rng.normal(size=2), name="head"
+    )
+    return [com, hand, head]
+
+
+def task_acceleration(robot: RobotModel, space, level: TaskLevel, torques: np.ndarray) -> np.ndarray:
+    """ẍ = J ϑ̇ + J̇ v with ϑ̇ from the contact-constrained dynamics (Eq 7)."""
+    qdd = space.Psi[:, 6:] @ torques + space.free_acceleration
+    return level.jacobian @ qdd + level.drift
+
+
+@pytest.mark.parametrize("contacts", CONTACT_SETS)
+def test_support_identities(robot: RobotModel, contacts) -> None:
+    rng = np.random.default_rng(len(contacts))
+    for _ in range(5):
+        q, v = random_state(robot, rng)
+        robot.update(q, v)
+        space = compute_contact_space(robot, [robot.robot.contacts[c] for c in contacts])
+        Ns = space.null_space()
+        Minv = robot.mass_matrix_inverse
+        scale = np.abs(space.Js).max()
+        assert np.abs(space.Js @ Ns).max() < 1e-9 * scale  # J_s N_s = 0
+        assert np.allclose(Minv @ Ns.T, Ns @ Minv, atol=1e-9)  # A⁻¹ N_sᵀ = N_s A⁻¹
+        assert np.abs(space.Js @ space.UNs_bar).max() < 1e-8  # J_s UN̄_s = 0 (Eq 11)
+        UNs = Ns[6:]
+        # Φ⁺ is the Moore-Penrose pseudo-inverse of Φ = U N_s A⁻¹ (U N_s)ᵀ (Eq 12)
+        Phi = UNs @ Minv @ UNs.T
+        assert np.allclose(space.Phi, Phi, atol=1e-10)
+        assert np.allclose(space.Phi_pinv, np.linalg.pinv(Phi, rcond=1e-10, hermitian=True), atol=1e-6 * np.abs(space.Phi_pinv).max())
+        assert np.allclose(space.UNs_bar, Minv @ UNs.T @ space.Phi_pinv, atol=1e-8)
+        # L* = I - U N_s UN̄_s (Eq 47) equals Z Zᵀ, and its dimension is 6 (n_s - 1) for flat feet
+        L = np.eye(robot.n_actuated) - UNs @ space.UNs_bar
+        assert np.allclose(L, space.internal_projector(), atol=1e-8)
+        expected_internal = sum(robot.robot.contacts[c].dim for c in contacts) - 6
+        assert space.Z.shape[1] == max(expected_internal, 0)
+
+
+@pytest.mark.parametrize("contacts", CONTACT_SETS[:3])
+def test_internal_torques_cause_no_acceleration(robot: RobotModel, contacts) -> None:
+    """(U N_s)ᵀ L*ᵀ Γ_int = 0 (Eq 46): internal-force torques produce zero acceleration."""
+    rng = np.random.default_rng(7)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    space = compute_contact_space(robot, [robot.robot.contacts[c] for c in contacts])
+    gamma_int = space.internal_projector().T @ rng.normal(size=robot.n_actuated) * 50
+    qdd_change = space.Psi[:, 6:] @ gamma_int
+    assert np.abs(qdd_change).max() < 1e-9 * max(1.0, np.abs(gamma_int).max())
+
+
+def test_strict_priorities_and_exact_top_task(robot: RobotModel) -> None:
+    """The top task gets its reference acceleration; lower levels never change higher ones."""
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, v = random_state(robot, rng)
+        robot.update(q, v)
+        space = compute_contact_space(robot, [robot.robot.contacts[c] for c in CONTACT_SETS[0]])
+        levels = random_levels(robot, rng)
+        full = prioritized_torques(space, levels, posture_reference=rng.normal(size=robot.n_actuated))
+        acc_top = task_acceleration(robot, space, levels[0], full.torques)
+        assert np.allclose(acc_top, levels[0].reference, atol=1e-7)
+        for k in range(1, len(levels) + 1):
+            partial = prioritized_torques(space, levels[:k])
+            for upper in levels[:k]:
+                with_lower = task_acceleration(robot, space, upper, full.torques)
+                without_lower = task_acceleration(robot, space, upper, partial.torques)
+                assert np.allclose(with_lower, without_lower, atol=1e-7), upper.name
+        # Each level reaches its own reference when it has the DOFs to (it does here).
+        for level in levels:
+            assert np.allclose(task_acceleration(robot, space, level, full.torques), level.reference, atol=1e-6)
+        assert all(np.isfinite(r.condition_number) for r in full.levels)
+
+
+def test_internal_force_controller_hits_reference(robot: RobotModel) -> None:
+    """Eq 57-58 on two flat feet: CoP moments and the tension reach the reference in the model."""
+    rng = np.random.default_rng(11)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    controller = WholeBodyController(robot)
+    levels = random_levels(robot, rng)
+    reference = InternalForceReference(tensions={"left_foot-right_foot": 12.5})
+    cmd = controller.compute(levels, None, ["left_foot", "right_foot"], reference)
+    space = controller.space
+    model = internal_force_model(robot, space)
+    wrenches = space.reaction_wrenches(cmd.raw_torques, robot.bias)
+    achieved = model.W @ wrenches
+    tension = model.labels.index("tension:left_foot-right_foot")
+    assert achieved[tension] == pytest.approx(12.5, abs=1e-6)
+    # 7 rows of rank 6: the left pseudo-inverse leaves a residual only in the one direction
+    # the internal torques cannot reach (orthogonal to the range of D, Eq 53).
+    D = model.W @ -(space.Jbar_s[6:].T @ space.Z)
+    assert np.linalg.matrix_rank(D) == 6
+    residual = achieved - cmd.internal_reference
+    assert np.abs(D.T @ residual).max() < 1e-8 * np.abs(D).max() * max(1.0, np.abs(residual).max())
