@@ -1,0 +1,95 @@
+"""Action primitives (seed Fig. 11 block c): ordered task objects plus the active contact set.
+
+``levels[0]`` has the highest priority; tasks sharing a level are stacked into one prioritized
+Jacobian. ``posture`` (optional) is the residual posture of Eq 35, acting in what the levels
+leave free, and ``internal`` the internal-force references of Eq 51.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterator
+
+import numpy as np
+
+from controller.engine import TorqueCommand, WholeBodyController
+from controller.internal_forces import InternalForceReference
+from controller.prioritized_control import TaskLevel
+from controller.robot_model import RobotModel
+from primitives.task import Task
+from primitives.tasks.posture_task import PostureTask
+
+
+@dataclass
+class ActionPrimitive:
+    name: str
+    contacts: list[str]
+    levels: list[list[Task]]
+    posture: PostureTask | None = None
+    internal: InternalForceReference = field(default_factory=InternalForceReference)
+
+    def __post_init__(self) -> None:
+        if self.posture is not None and not self.posture.covers_all_joints:
+            raise ValueError(f"{self.name}: the residual posture must cover all joints; put a partial posture in a level")
+        names = [task.name for task in self.tasks()]
+        duplicates = {n for n in names if names.count(n) > 1}
+        if duplicates:
+            raise ValueError(f"{self.name}: duplicate task names {sorted(duplicates)}")
+
+    def tasks(self) -> Iterator[Task]:
+        """All tasks in priority order, the residual posture last."""
+        for level in self.levels:
+            yield from level
+        if self.posture is not None:
+            yield self.posture
+
+    def task(self, name: str) -> Task:
+        for task in self.tasks():
+            if task.name == name:
+                return task
+        raise KeyError(f"{self.name}: no task named '{name}'")
+
+    def priority_of(self, name: str) -> int:
+        """0-based level index of a task; the residual posture comes after all levels."""
+        for index, level in enumerate(self.levels):
+            if any(task.name == name for task in level):
+                return index
+        if self.posture is not None and self.posture.name == name:
+            return len(self.levels)
+        raise KeyError(name)
+
+    def evaluate(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
+        """Stacked levels and the posture reference for the current tick."""
+        stacked = []
+        for level in self.levels:
+            blocks = [task.evaluate(robot) for task in level]
+            if len(blocks) == 1:
+                stacked.append(blocks[0])
+            else:
+                stacked.append(
+                    TaskLevel(
+                        jacobian=np.vstack([b.jacobian for b in blocks]),
+                        drift=np.concatenate([b.drift for b in blocks]),
+                        reference=np.concatenate([b.reference for b in blocks]),
+                        name="+".join(b.name for b in blocks),
+                    )
+                )
+        posture_reference = None
+        if self.posture is not None:
+            posture_reference = self.posture.evaluate(robot).reference
+        return stacked, posture_reference
+
+    def compute_torques(self, robot: RobotModel, controller: WholeBodyController) -> TorqueCommand:
+        """One control tick: evaluate every task, then the engine (``robot.update`` done)."""
+        levels, posture_reference = self.evaluate(robot)
+        return controller.compute(levels, posture_reference, self.contacts, self.internal)
+
+    def condition_numbers(self, command: TorqueCommand) -> dict[str, float]:
+        """κ of each task's level (Eq 45) from a command computed for this primitive."""
+        result = {}
+        for level, diagnostics in zip(self.levels, command.levels):
+            for task in level:
+                result[task.name] = diagnostics.condition_number
+        if self.posture is not None:
+            result[self.posture.name] = 1.0
+        return result

@@ -1,0 +1,16 @@
+"""Task types by name. Adding a task type = one module in ``primitives/tasks`` + one line here."""
+
+from __future__ import annotations
+
+from primitives.task import Task
+from primitives.tasks.com_task import CoMTask
+from primitives.tasks.gaze_task import GazeTask
+from primitives.tasks.orientation_task import OrientationTask
+from primitives.tasks.pose_task import PoseTask
+from primitives.tasks.position_task import PositionTask
+from primitives.tasks.posture_task import PostureTask
+
+TASK_TYPES: dict[str, type[Task]] = {
+    cls.TYPE: cls
+    for cls in (CoMTask, PositionTask, OrientationTask, PoseTask, GazeTask, PostureTask)
+}

@@ -1,0 +1,96 @@
+"""Task objects (seed Fig. 11 block d): coordinates, Jacobian, goal and control policy.
+
+A concrete task implements two methods, ``compute_error`` and ``compute_jacobian``; the base
+class turns them into one priority-level row block (``TaskLevel``) with its reference
+acceleration. Tasks keep their goal, feedforward and last error between ticks, which is what lets
+a behavior hand a task from one state to the next without a reset.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+import numpy as np
+
+from controller.prioritized_control import TaskLevel
+from controller.robot_model import RobotModel
+from primitives.policies import PDPolicy
+
+#: JSON-schema fragments shared by every task type's configuration.
+COMMON_SCHEMA: dict[str, Any] = {
+    "name": {"type": "string", "description": "Unique task name within the skill"},
+    "type": {"type": "string", "description": "Task type (see the registry)"},
+    "kp": {"description": "Proportional gain (1/s^2): number or one per coordinate",
+           "anyOf": [{"type": "number", "minimum": 0}, {"type": "array", "items": {"type": "number", "minimum": 0}}]},
+    "kd": {"description": "Derivative gain (1/s); default 2*sqrt(kp)",
+           "anyOf": [{"type": "number", "minimum": 0}, {"type": "array", "items": {"type": "number", "minimum": 0}}]},
+    "max_velocity": {"type": "number", "exclusiveMinimum": 0, "description": "Velocity saturation of the PD policy"},
+}
+
+
+class Task(ABC):
+    """Base of all task objects.
+
+    Subclasses set ``TYPE`` (registry name) and ``CONFIG_SCHEMA`` (JSON-schema ``properties`` and
+    ``required`` of their own configuration keys) and implement the two abstract methods.
+    """
+
+    TYPE: ClassVar[str]
+    CONFIG_SCHEMA: ClassVar[dict[str, Any]] = {"properties": {}, "required": []}
+    DEFAULT_KP: ClassVar[float] = 100.0
+
+    def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
+                 kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:
+        self.name = name
+        self.dim = dim
+        self.policy = PDPolicy(dim, self.DEFAULT_KP if kp is None else kp, kd, max_velocity)
+        self.goal_velocity = np.zeros(dim)
+        self.goal_acceleration = np.zeros(dim)
+        self.error = np.zeros(dim)
+        self.velocity_error = np.zeros(dim)
+        self.reference = np.zeros(dim)
+
+    @abstractmethod
+    def compute_error(self, robot: RobotModel) -> np.ndarray:
+        """Task-space error ``goal - x`` (dim,) at the current state."""
+
+    @abstractmethod
+    def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        """Task Jacobian J_k (dim, nv) and drift J̇_k v (dim,) at the current state."""
+
+    @abstractmethod
+    def hold(self, robot: RobotModel) -> None:
+        """Set the goal to the current task coordinates (hold still where the robot is)."""
+
+    def set_feedforward(self, velocity: np.ndarray | None = None, acceleration: np.ndarray | None = None) -> None:
+        """Goal velocity and acceleration of a trajectory (zero for a fixed goal)."""
+        self.goal_velocity = np.zeros(self.dim) if velocity is None else np.asarray(velocity, float).reshape(self.dim)
+        self.goal_acceleration = (
+            np.zeros(self.dim) if acceleration is None else np.asarray(acceleration, float).reshape(self.dim)
+        )
+
+    def evaluate(self, robot: RobotModel) -> TaskLevel:
+        """Jacobian, drift and reference acceleration of this task for the current tick."""
+        jacobian, drift = self.compute_jacobian(robot)
+        self.error = self.compute_error(robot)
+        self.velocity_error = jacobian @ robot.v - self.goal_velocity
+        self.reference = self.policy.reference(self.error, self.velocity_error, self.goal_acceleration)
+        return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference, name=self.name)
+
+    @property
+    def error_norm(self) -> float:
+        return float(np.linalg.norm(self.error))
+
+    @property
+    def speed(self) -> float:
+        return float(np.linalg.norm(self.velocity_error))
+
+    @classmethod
+    def gains_from_config(cls, config: dict[str, Any]) -> dict[str, Any]:
+        return {"kp": config.get("kp"), "kd": config.get("kd"), "max_velocity": config.get("max_velocity")}
+
+    @classmethod
+    @abstractmethod
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "Task":
+        """Build the task from its (validated) skill configuration."""

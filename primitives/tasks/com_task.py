@@ -1,0 +1,52 @@
+"""Centre-of-mass task (balance, Table 1): 3D or any subset of the x, y, z axes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from controller.robot_model import RobotModel
+from primitives.task import Task
+
+_AXES = "xyz"
+
+
+class CoMTask(Task):
+    TYPE = "com"
+    CONFIG_SCHEMA = {
+        "properties": {
+            "axes": {"type": "string", "pattern": "^(?!.*(.).*\\1)[xyz]{1,3}$", "default": "xyz",
+                     "description": "Controlled CoM axes, e.g. xyz (3D) or xy (planar)"},
+            "goal": {"description": "CoM position goal in world frame (3 numbers, all axes)"},
+        },
+        "required": [],
+    }
+    DEFAULT_KP = 100.0
+
+    def __init__(self, name: str, axes: str = "xyz", **gains: Any) -> None:
+        if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
+            raise ValueError(f"axes must be a subset of 'xyz', got {axes!r}")
+        self.axes = axes
+        self.rows = [_AXES.index(a) for a in axes]
+        super().__init__(name, len(self.rows), **gains)
+        self.goal = np.zeros(3)
+
+    def set_goal(self, position: np.ndarray) -> None:
+        self.goal = np.asarray(position, dtype=float).reshape(3).copy()
+
+    def hold(self, robot: RobotModel) -> None:
+        self.goal = robot.com().copy()
+
+    def compute_error(self, robot: RobotModel) -> np.ndarray:
+        return (self.goal - robot.com())[self.rows]
+
+    def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        return robot.com_jacobian()[self.rows], robot.com_drift()[self.rows]
+
+    def current(self, robot: RobotModel) -> np.ndarray:
+        return robot.com().copy()
+
+    @classmethod
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "CoMTask":
+        return cls(name, axes=config.get("axes", "xyz"), **cls.gains_from_config(config))

@@ -1,0 +1,85 @@
+"""Gaze task (Table 1): point a head-fixed axis at a target point.
+
+Coordinates are the two rotations about axes perpendicular to the gaze axis ``u``: the error is
+the rotation vector that turns ``u`` onto the direction to the target, projected on an orthonormal
+pair ``P = [p1 p2]`` normal to ``u``, and the Jacobian is ``Pᵀ J_ω``. The target is assumed static
+over one tick; a moving target enters through its goal velocity.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from controller.robot_model import RobotModel
+from primitives.task import Task
+from primitives.tasks.position_task import FRAME_SCHEMA
+
+
+def _normal_pair(u: np.ndarray) -> np.ndarray:
+    """3x2 orthonormal basis of the plane normal to unit vector u."""
+    helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    p1 = np.cross(u, helper)
+    p1 /= np.linalg.norm(p1)
+    return np.column_stack([p1, np.cross(u, p1)])
+
+
+class GazeTask(Task):
+    TYPE = "gaze"
+    CONFIG_SCHEMA = {
+        "properties": {
+            "frame": {**FRAME_SCHEMA, "default": "head"},
+            "axis": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+                     "description": "Gaze axis in the frame; default: the robot description's gaze_axis"},
+            "goal": {"description": "Point to look at (world), or an object / frame reference"},
+        },
+        "required": [],
+    }
+    DEFAULT_KP = 100.0
+
+    def __init__(self, name: str, frame: str, axis: np.ndarray, **gains: Any) -> None:
+        super().__init__(name, 2, **gains)
+        self.frame = frame
+        axis = np.asarray(axis, dtype=float).reshape(3)
+        self.axis = axis / np.linalg.norm(axis)
+        self.goal = np.zeros(3)
+        self._basis = np.zeros((3, 2))
+
+    def set_goal(self, target: np.ndarray) -> None:
+        self.goal = np.asarray(target, dtype=float).reshape(3).copy()
+
+    def hold(self, robot: RobotModel) -> None:
+        placement = robot.frame_placement(self.frame)
+        self.goal = placement.translation + placement.rotation @ self.axis
+
+    def current(self, robot: RobotModel) -> np.ndarray:
+        placement = robot.frame_placement(self.frame)
+        return placement.translation + placement.rotation @ self.axis
+
+    def compute_error(self, robot: RobotModel) -> np.ndarray:
+        placement = robot.frame_placement(self.frame)
+        u = placement.rotation @ self.axis
+        to_target = self.goal - placement.translation
+        distance = np.linalg.norm(to_target)
+        self._basis = _normal_pair(u)
+        if distance < 1e-6:
+            return np.zeros(2)
+        d = to_target / distance
+        axis = np.cross(u, d)
+        s = np.linalg.norm(axis)
+        angle = np.arctan2(s, float(u @ d))
+        rotation_vector = axis * (angle / s) if s > 1e-12 else np.zeros(3)
+        return self._basis.T @ rotation_vector
+
+    def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        u = robot.frame_placement(self.frame).rotation @ self.axis
+        self._basis = _normal_pair(u)
+        return self._basis.T @ robot.frame_jacobian(self.frame)[3:], self._basis.T @ robot.frame_drift(self.frame)[3:]
+
+    @classmethod
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "GazeTask":
+        frame = config.get("frame", "head")
+        robot.frame_id(frame)
+        axis = config.get("axis", robot.robot.gaze_axis)
+        return cls(name, frame=frame, axis=axis, **cls.gains_from_config(config))

@@ -1,0 +1,52 @@
+"""Orientation of a frame (e.g. keep the pelvis upright), error as a world rotation vector."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from controller.robot_model import RobotModel
+from primitives.task import Task
+from primitives.tasks.position_task import FRAME_SCHEMA
+
+
+def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    return pin.rpy.rpyToMatrix(*np.asarray(rpy, dtype=float).reshape(3))
+
+
+class OrientationTask(Task):
+    TYPE = "orientation"
+    CONFIG_SCHEMA = {
+        "properties": {"frame": FRAME_SCHEMA, "goal": {"description": "Orientation goal as roll, pitch, yaw (rad)"}},
+        "required": ["frame"],
+    }
+    DEFAULT_KP = 100.0
+
+    def __init__(self, name: str, frame: str, **gains: Any) -> None:
+        super().__init__(name, 3, **gains)
+        self.frame = frame
+        self.goal = np.eye(3)
+
+    def set_goal(self, rotation: np.ndarray) -> None:
+        """Goal as a 3x3 rotation matrix or roll-pitch-yaw angles."""
+        rotation = np.asarray(rotation, dtype=float)
+        self.goal = rotation_from_rpy(rotation) if rotation.shape == (3,) else rotation.reshape(3, 3).copy()
+
+    def current(self, robot: RobotModel) -> np.ndarray:
+        return robot.frame_placement(self.frame).rotation.copy()
+
+    def hold(self, robot: RobotModel) -> None:
+        self.goal = self.current(robot)
+
+    def compute_error(self, robot: RobotModel) -> np.ndarray:
+        return pin.log3(self.goal @ robot.frame_placement(self.frame).rotation.T)
+
+    def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        return robot.frame_jacobian(self.frame)[3:], robot.frame_drift(self.frame)[3:]
+
+    @classmethod
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "OrientationTask":
+        robot.frame_id(config["frame"])
+        return cls(name, frame=config["frame"], **cls.gains_from_config(config))

@@ -1,0 +1,46 @@
+"""Cartesian position of a frame's origin (e.g. a hand reaching, Table 1)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from controller.robot_model import RobotModel
+from primitives.task import Task
+
+FRAME_SCHEMA = {"type": "string", "description": "Named frame of the robot description or a URDF link"}
+
+
+class PositionTask(Task):
+    TYPE = "position"
+    CONFIG_SCHEMA = {
+        "properties": {"frame": FRAME_SCHEMA, "goal": {"description": "Position goal, world frame"}},
+        "required": ["frame"],
+    }
+    DEFAULT_KP = 100.0
+
+    def __init__(self, name: str, frame: str, **gains: Any) -> None:
+        super().__init__(name, 3, **gains)
+        self.frame = frame
+        self.goal = np.zeros(3)
+
+    def set_goal(self, position: np.ndarray) -> None:
+        self.goal = np.asarray(position, dtype=float).reshape(3).copy()
+
+    def current(self, robot: RobotModel) -> np.ndarray:
+        return robot.frame_placement(self.frame).translation.copy()
+
+    def hold(self, robot: RobotModel) -> None:
+        self.goal = self.current(robot)
+
+    def compute_error(self, robot: RobotModel) -> np.ndarray:
+        return self.goal - robot.frame_placement(self.frame).translation
+
+    def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        return robot.frame_jacobian(self.frame)[:3], robot.frame_drift(self.frame)[:3]
+
+    @classmethod
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "PositionTask":
+        robot.frame_id(config["frame"])
+        return cls(name, frame=config["frame"], **cls.gains_from_config(config))
