@@ -34,7 +34,7 @@ contacts:
 frames:
   pelvis:      {body: pelvis}
   torso:       {body: torso_link}
-  head:        {body: torso_link, position: [0.0576, 0.0175, 0.43]}   # at the d435 camera
+  head:        {body: torso_link, position: [0.0576, 0.0175, 0.43], rpy: [0.0, 0.8308, 0.0]}  # the d435 camera, pitched down
   left_hand:   {body: left_rubber_hand, position: [0.055, 0.0, 0.0]}
   right_hand:  {body: right_rubber_hand, position: [0.055, 0.0, 0.0]}
   left_foot:   {body: left_ankle_roll_link, position: [0.035, 0.0, -0.035]}

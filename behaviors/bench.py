@@ -1,0 +1,129 @@
+"""`wbosc bench`: the standard benchmark scenario, timed, on real MuJoCo physics.
+
+Scenario (10 s of simulated time by default): both feet in flat contact; CoM swaying ±3 cm
+laterally at 0.3 Hz while lowering 2 cm; pelvis upright; right hand reaching 20 cm forward and
+10 cm up; gaze at the hand target; residual posture at home. Every tick computes the full stack
+(contact space, all levels, posture, internal forces, estimates) — nothing is skipped.
+
+Reported: ``fell``, ``com_err_max_mm``, ``hand_err_final_mm``, ``tick_us_median``/``p99`` (state read
+to torques), ``floor_us_median`` (the Pinocchio kinematics and dynamics of the same ticks),
+``rtf`` (simulated seconds per wall second, physics and control together).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from controller.mujoco_plant import MujocoPlant
+from controller.robot_description import load_robot
+from primitives.action_primitive import ActionPrimitive
+from primitives.servo import ServoLoop
+from primitives.tasks.com_task import CoMTask
+from primitives.tasks.gaze_task import GazeTask
+from primitives.tasks.orientation_task import OrientationTask
+from primitives.tasks.position_task import PositionTask
+from primitives.tasks.posture_task import PostureTask
+from primitives.trajectories import FadeIn, Ramp, Sinusoid, Sum
+
+SWAY_AMPLITUDE = 0.03
+SWAY_FREQUENCY = 0.3
+LOWERING = 0.02
+REACH_OFFSET = np.array([0.20, 0.0, 0.10])
+SETTLE_S = 0.5
+
+
+@dataclass
+class BenchScenario:
+    loop: ServoLoop
+    primitive: ActionPrimitive
+    com_trajectory: Sum
+    hand_target: np.ndarray
+    hand_trajectory: Ramp
+
+
+def build_scenario(regulate_internal_forces: bool = True) -> BenchScenario:
+    plant = MujocoPlant(load_robot("g1"))
+    plant.reset()
+    loop = ServoLoop(plant)
+    loop.controller.regulate_internal_forces = regulate_internal_forces
+    robot = loop.robot
+    com = CoMTask("com", kp=400.0)
+    pelvis = OrientationTask("pelvis", frame="pelvis", kp=400.0)
+    hand = PositionTask("right_hand", frame="right_hand", kp=400.0)
+    gaze = GazeTask("gaze", frame="head", axis=robot.robot.gaze_axis, kp=100.0, max_velocity=1.0)
+    posture = PostureTask("posture", robot, kp=50.0)
+    primitive = ActionPrimitive(
+        "bench", ["left_foot", "right_foot"], [[com], [pelvis], [hand], [gaze]], posture
+    )
+    loop.hold_all(primitive)
+    posture.set_goal(robot.home_joint_positions())
+    feet = np.mean([robot.frame_placement(f"contact:{c}").translation for c in ("left_foot", "right_foot")], axis=0)
+    start = robot.com().copy()
+    centre = np.array([feet[0], feet[1], start[2]])
+    com_trajectory = Sum([
+        Ramp(start, centre - np.array([0.0, 0.0, LOWERING]), 2.0),
+        FadeIn(Sinusoid(np.zeros(3), np.array([0.0, SWAY_AMPLITUDE, 0.0]), SWAY_FREQUENCY), 0.0, 2.0),
+    ])
+    hand_start = hand.goal.copy()
+    hand_target = hand_start + REACH_OFFSET
+    return BenchScenario(loop, primitive, com_trajectory, hand_target, Ramp(hand_start, hand_target, 3.0))
+
+
+def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True) -> dict[str, float | bool]:
+    scenario = build_scenario(regulate_internal_forces)
+    loop, primitive = scenario.loop, scenario.primitive
+    com = primitive.task("com")
+    hand = primitive.task("right_hand")
+    gaze = primitive.task("gaze")
+    gaze.set_goal(scenario.hand_target)
+    steps = int(round(duration / loop.plant.model.opt.timestep))
+    control_us = np.empty(steps)
+    model_us = np.empty(steps)
+    com_err = np.zeros(steps)
+    fell = False
+    wall_start = time.perf_counter()
+    for i in range(steps):
+        t = loop.time
+        com.set_goal(scenario.com_trajectory.sample(t)[0])
+        _, vel, acc = scenario.com_trajectory.sample(t)
+        com.set_feedforward(vel, acc)
+        pos, vel, acc = scenario.hand_trajectory.sample(t)
+        hand.set_goal(pos)
+        hand.set_feedforward(vel, acc)
+        loop.tick(primitive)
+        control_us[i] = loop.last_timing.control_us
+        model_us[i] = loop.last_timing.model_us
+        com_err[i] = np.linalg.norm(com.error)
+        if loop.plant.fallen():
+            fell = True
+            steps = i + 1
+            break
+    wall = time.perf_counter() - wall_start
+    control_us, model_us = control_us[:steps], model_us[:steps]
+    settled = com_err[int(SETTLE_S / loop.plant.model.opt.timestep):steps]
+    hand_err = np.linalg.norm(scenario.hand_target - loop.robot.frame_placement("right_hand").translation)
+    return {
+        "fell": fell,
+        "sim_time_s": round(loop.time, 4),
+        "com_err_max_mm": float(settled.max() * 1e3) if settled.size else float("nan"),
+        "hand_err_final_mm": float(hand_err * 1e3),
+        "tick_us_median": float(np.median(control_us)),
+        "tick_us_p99": float(np.percentile(control_us, 99)),
+        "floor_us_median": float(np.median(model_us)),
+        "floor_ratio": float(np.median(control_us) / np.median(model_us)),
+        "rtf": float(loop.time / wall),
+    }
+
+
+def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces: bool = True) -> int:
+    result = run_benchmark(duration, regulate_internal_forces)
+    if as_json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:>18}: {value:.3f}" if isinstance(value, float) else f"{key:>18}: {value}")
+    return 1 if result["fell"] else 0

@@ -1,0 +1,71 @@
+"""The servo loop: run an action primitive on the engine and the plant, one tick at a time.
+
+One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
+compute the torques (engine) and step the physics. The loop times the control part (state read
+to torques) and, inside it, the model update alone, so benchmarks can report both from the same
+ticks.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from controller.engine import TorqueCommand, WholeBodyController
+from controller.mujoco_plant import MujocoPlant
+from controller.robot_model import RobotModel
+from primitives.action_primitive import ActionPrimitive
+
+
+@dataclass
+class TickTiming:
+    control_us: float  # state read to safe torques
+    model_us: float  # Pinocchio kinematics and dynamics alone
+
+
+class ServoLoop:
+    """Couples a plant, the robot model and the controller."""
+
+    def __init__(self, plant: MujocoPlant, robot: RobotModel | None = None,
+                 controller: WholeBodyController | None = None) -> None:
+        self.plant = plant
+        self.robot = robot or RobotModel(plant.robot)
+        self.controller = controller or WholeBodyController(self.robot)
+        if list(self.robot.joint_names) != list(plant.joint_names):
+            raise ValueError("plant and model joint orders differ")
+        self.last_command: TorqueCommand | None = None
+        self.last_timing = TickTiming(0.0, 0.0)
+
+    @property
+    def time(self) -> float:
+        return self.plant.time
+
+    def sense(self) -> None:
+        """Read the plant state into the model (what a tick starts with)."""
+        q, v = self.plant.state()
+        self.robot.update(q, v)
+
+    def control(self, primitive: ActionPrimitive) -> TorqueCommand:
+        """Sense, then compute torques for ``primitive``; timed."""
+        start = time.perf_counter()
+        q, v = self.plant.state()
+        model_start = time.perf_counter()
+        self.robot.update(q, v)
+        model_end = time.perf_counter()
+        command = primitive.compute_torques(self.robot, self.controller)
+        end = time.perf_counter()
+        self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6)
+        self.last_command = command
+        return command
+
+    def tick(self, primitive: ActionPrimitive) -> TorqueCommand:
+        """One servo tick: control then one physics step with the safe torques."""
+        command = self.control(primitive)
+        self.plant.step(command.torques)
+        return command
+
+    def hold_all(self, primitive: ActionPrimitive) -> None:
+        """Set every task's goal to its current value (start without a jump)."""
+        self.sense()
+        for task in primitive.tasks():
+            task.hold(self.robot)
