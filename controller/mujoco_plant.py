@@ -1,0 +1,381 @@
+"""The simulated robot: a torque-controlled MuJoCo model built from a robot description.
+
+The model is compiled at run time from the description's URDF (no copied model files), then
+completed with :class:`mujoco.MjSpec`:
+
+* a free joint on the root body (MuJoCo imports URDFs fixed-base), so the generalized
+  coordinates match Pinocchio's free-flyer model joint for joint;
+* one ``motor`` actuator per hinge, control range = the URDF effort limit. There are no position
+  servos, welds or equality constraints: the controller's torques are the only thing holding the
+  robot up;
+* the description's rotor armature on every hinge (the Pinocchio model uses the same value);
+* a floor plane, a light and the scene objects (:mod:`controller.scene`);
+* ``implicitfast`` integration (the light wrists make explicit Euler unstable), 1 kHz default.
+
+Collisions: robot collision geoms (the URDF's meshes and primitives, including the four 5 mm
+sole spheres per foot) collide with the environment (floor, scene objects) but not with each
+other, because the G1 meshes overlap at the joints in every posture (contype/conaffinity bits,
+see :mod:`controller.scene`). Contacts use elliptic friction cones (true Coulomb cones, as in the
+controller's friction model), ``condim`` 3 and the description's friction coefficient on the
+robot and the floor. With a sphere at each sole corner, a foot carries normal and tangential
+force and all three moments, like a flat foot.
+
+URDF links joined by fixed joints are fused into their parent body (``fusestatic``), e.g. the
+G1's ``right_rubber_hand`` into ``right_wrist_yaw_link``; :meth:`MujocoPlant.link_body` maps any
+URDF link to its MuJoCo body and the link origin's offset in it.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from controller.robot_description import RobotDescription, RobotDescriptionError
+from controller.scene import (
+    ENVIRONMENT_COLLISION_BIT,
+    ROBOT_COLLISION_BIT,
+    SceneObject,
+    add_scene_objects,
+)
+from controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
+
+_MUJOCO_COMPILER_TAG = (
+    '<mujoco><compiler strippath="false" discardvisual="false" fusestatic="true"/></mujoco>'
+)
+#: Penetration of the lowest sole sphere in the home pose (m): starts in contact without a drop
+#: or a bounce; standing, the G1's sole spheres settle 0.55-0.65 mm deep with MuJoCo's default
+#: contact softness.
+HOME_PENETRATION = 5e-4
+#: Pelvis height below which :meth:`MujocoPlant.fallen` reports a fall (m).
+FALLEN_PELVIS_HEIGHT = 0.45
+FLOOR_NAME = "floor"
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of two (n, 3) arrays; several times faster than ``np.cross`` here."""
+    result = np.empty_like(b)
+    result[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    result[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    result[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return result
+
+
+def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
+    """The complete MuJoCo spec: URDF robot + free joint + motors + floor + light + scene."""
+    text, count = re.subn(
+        r"(<robot\b[^>]*>)",
+        lambda match: match.group(1) + _MUJOCO_COMPILER_TAG,
+        robot.urdf_text(),
+        count=1,
+    )
+    if count != 1:
+        raise RobotDescriptionError(f"{robot.urdf_path}: no <robot> element")
+    # urdf_text() made the mesh paths absolute, so compiling from the string resolves them.
+    spec = mujoco.MjSpec.from_string(text)
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    root = spec.body(robot.root_body)
+    if root is None:
+        raise RobotDescriptionError(f"{robot.source}: root_body '{robot.root_body}' is not a URDF link")
+    root.add_freejoint(name=f"{robot.root_body}_freejoint")
+
+    friction = [robot.friction_coefficient, 0.005, 0.0001]
+    for geom in spec.geoms:  # only the URDF's geoms exist at this point
+        if geom.contype or geom.conaffinity:  # collision geom; URDF visual geoms have 0/0
+            geom.contype = ROBOT_COLLISION_BIT
+            geom.conaffinity = ENVIRONMENT_COLLISION_BIT
+            geom.condim = 3
+            geom.friction = friction
+    for joint in spec.joints:
+        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
+            continue
+        effort = float(joint.actfrcrange[1])  # the URDF <limit effort=...>
+        if not effort > 0:
+            raise RobotDescriptionError(f"{robot.urdf_path}: joint '{joint.name}' has no effort limit")
+        joint.armature = robot.armature
+        spec.add_actuator(
+            name=joint.name,
+            target=joint.name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            ctrlrange=[-effort, effort],
+        )
+
+    spec.worldbody.add_geom(
+        name=FLOOR_NAME,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.0, 0.0, 0.05],
+        rgba=[0.8, 0.8, 0.8, 1.0],
+        friction=friction,
+        contype=ENVIRONMENT_COLLISION_BIT,
+        conaffinity=ENVIRONMENT_COLLISION_BIT | ROBOT_COLLISION_BIT,
+    )
+    spec.worldbody.add_light(
+        pos=[0.0, 0.0, 4.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
+    add_scene_objects(spec, scene)
+    return spec
+
+
+def _reference_frames(spec: mujoco.MjSpec) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
+    """Every spec body -> (parent name, world position, world wxyz quaternion) at ``qpos0``.
+
+    Computed before compiling, because compiling with ``fusestatic`` removes the fused bodies
+    from the spec. ``spec.bodies`` lists parents before children.
+    """
+    frames = {spec.worldbody.name: ("", np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))}
+    for body in spec.bodies:
+        if body.name == spec.worldbody.name:
+            continue
+        _, parent_pos, parent_quat = frames[body.parent.name]
+        pos, quat = np.empty(3), np.empty(4)
+        mujoco.mju_rotVecQuat(pos, np.asarray(body.pos, dtype=float), parent_quat)
+        local_quat = np.asarray(body.quat, dtype=float)
+        mujoco.mju_mulQuat(quat, parent_quat, local_quat / np.linalg.norm(local_quat))
+        frames[body.name] = (body.parent.name, parent_pos + pos, quat)
+    return frames
+
+
+def _link_offsets(
+    frames: dict[str, tuple[str, np.ndarray, np.ndarray]], model: mujoco.MjModel
+) -> dict[str, tuple[int, np.ndarray, np.ndarray]]:
+    """Every spec body -> (compiled body id, its position and rotation in that body's frame).
+
+    Bodies that survived compilation map to themselves with an identity offset, fused ones to
+    their nearest surviving ancestor.
+    """
+    offsets = {}
+    for name, (_, pos, quat) in frames.items():
+        holder = name
+        while (holder_id := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, holder)) < 0:
+            holder = frames[holder][0]
+        _, holder_pos, holder_quat = frames[holder]
+        inverse, relative, rotation = np.empty(4), np.empty(4), np.empty(9)
+        mujoco.mju_negQuat(inverse, holder_quat)
+        mujoco.mju_mulQuat(relative, inverse, quat)
+        mujoco.mju_quat2Mat(rotation, relative)
+        offset = np.empty(3)
+        mujoco.mju_rotVecQuat(offset, pos - holder_pos, inverse)
+        offsets[name] = (holder_id, offset, rotation.reshape(3, 3))
+    return offsets
+
+
+class MujocoPlant:
+    """MuJoCo simulation of one robot plus scene objects, driven by joint torques.
+
+    State in and out uses Pinocchio's conventions (``q`` (nq,), ``v`` (nv,), see
+    :mod:`controller.state_conversion`). The robot's coordinates come first in MuJoCo's
+    ``qpos``/``qvel``; the scene objects' joints follow.
+    """
+
+    def __init__(
+        self,
+        robot: RobotDescription,
+        scene: Sequence[SceneObject] = (),
+        timestep: float = 0.001,
+    ) -> None:
+        self.robot = robot
+        spec = _build_spec(robot, scene, timestep)
+        frames = _reference_frames(spec)
+        self.model: mujoco.MjModel = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+
+        self._root_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.root_body)
+        self._links = {
+            name: entry
+            for name, entry in _link_offsets(frames, m).items()
+            if self._is_robot_body(entry[0])
+        }
+        hinges = [
+            j
+            for j in range(m.njnt)
+            if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and self._is_robot_body(m.jnt_bodyid[j])
+        ]
+        if m.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE or hinges != list(range(1, len(hinges) + 1)):
+            raise RobotDescriptionError(
+                f"{robot.source}: expected the root free joint first, then the robot's hinges"
+            )
+        self.joint_names: list[str] = [m.joint(j).name for j in hinges]
+        self.effort_limit: np.ndarray = m.actuator_ctrlrange[:, 1].copy()
+        self._nq = 7 + len(hinges)
+        self._nv = 6 + len(hinges)
+        self._scene_names = [obj.name for obj in scene]
+
+        self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
+        foot_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
+        robot_geoms = [
+            g for g in range(m.ngeom)
+            if m.geom_contype[g] == ROBOT_COLLISION_BIT and self._is_robot_body(m.geom_bodyid[g])
+        ]
+        self._foot_geoms = [g for g in robot_geoms if m.geom_bodyid[g] in foot_bodies]
+        if not self._foot_geoms:
+            raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
+        self._non_foot_geoms = frozenset(robot_geoms) - frozenset(self._foot_geoms)
+        self._home_q = self._compute_home_configuration()
+        self.reset()
+
+    # ------------------------------------------------------------------ lookups
+    def _is_robot_body(self, body_id: int) -> bool:
+        return int(self.model.body_rootid[body_id]) == self._root_id
+
+    def link_body(self, link: str) -> tuple[int, np.ndarray, np.ndarray]:
+        """MuJoCo body holding URDF link ``link``: ``(body id, position (3,), rotation (3, 3))``.
+
+        The link frame's placement in the body frame: a point ``p`` of the link is at
+        ``position + rotation @ p`` in the body. Non-identity only for links that ``fusestatic``
+        fused into a parent body (e.g. G1 ``right_rubber_hand`` into ``right_wrist_yaw_link``).
+        """
+        if link not in self._links:
+            raise KeyError(f"'{link}' is not a link of robot '{self.robot.name}'")
+        body_id, position, rotation = self._links[link]
+        return body_id, position.copy(), rotation.copy()
+
+    def body_id(self, name: str) -> int:
+        """MuJoCo body id of a (non-fused) body, e.g. a free or mocap scene object."""
+        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if body_id < 0:
+            raise KeyError(f"no MuJoCo body named '{name}'")
+        return body_id
+
+    def _scene_object_check(self, name: str) -> None:
+        if name not in self._scene_names:
+            raise KeyError(f"no scene object named '{name}'; objects: {self._scene_names}")
+
+    # ------------------------------------------------------------------ state
+    def _compute_home_configuration(self) -> np.ndarray:
+        q = np.zeros(self._nq)
+        q[6] = 1.0
+        for name, angle in self.robot.home.items():
+            if name not in self.joint_names:
+                raise RobotDescriptionError(
+                    f"{self.robot.source}: home: '{name}' is not an actuated joint"
+                )
+            q[7 + self.joint_names.index(name)] = angle
+        self.data.qpos[: self._nq] = pinocchio_to_mujoco(q, np.zeros(self._nv))[0]
+        mujoco.mj_kinematics(self.model, self.data)
+        lowest = min(
+            mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
+            for g in self._foot_geoms
+        )
+        q[2] = -lowest - HOME_PENETRATION
+        return q
+
+    def home_configuration(self) -> np.ndarray:
+        """Pinocchio ``q`` of the home posture, base upright at x = y = 0, soles on the floor.
+
+        The base height puts the lowest sole sphere :data:`HOME_PENETRATION` into the floor.
+        """
+        return self._home_q.copy()
+
+    def reset(self, q: np.ndarray | None = None) -> None:
+        """Reset the simulation (time, scene objects) and put the robot at ``q`` at rest."""
+        q = self._home_q if q is None else np.asarray(q, dtype=float)
+        if q.shape != (self._nq,) or not np.all(np.isfinite(q)):
+            raise ValueError(
+                f"reset: expected a finite configuration of shape ({self._nq},), got {q.shape}"
+            )
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[: self._nq] = pinocchio_to_mujoco(q, np.zeros(self._nv))[0]
+        mujoco.mj_forward(self.model, self.data)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's current Pinocchio ``(q, v)`` (fresh arrays)."""
+        return mujoco_to_pinocchio(self.data.qpos[: self._nq], self.data.qvel[: self._nv])
+
+    def step(self, tau: np.ndarray) -> None:
+        """Apply joint torques ``tau`` (Pinocchio joint order) for one time step.
+
+        MuJoCo clips them to the effort limits. Raises ValueError for a wrong shape or any
+        non-finite value, so a NaN from the controller never reaches the simulation.
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != self.effort_limit.shape or not np.isfinite(tau).all():
+            raise ValueError(
+                f"step: expected {self.effort_limit.shape[0]} finite joint torques, got {tau!r}"
+            )
+        self.data.ctrl[:] = tau
+        mujoco.mj_step(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    # ------------------------------------------------------------------ contacts
+    def contact_wrenches(self, bodies: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
+        """Contact wrench ``[force; moment]`` of the environment on each robot link (world axes).
+
+        ``bodies`` are URDF link names, ``points`` the world points the moments are taken about.
+        Sums every active contact of the link's MuJoCo body (after fusion, the link's whole fused
+        body). MuJoCo's contact frame has its normal pointing from geom1 to geom2 and
+        ``mj_contactForce`` gives the force geom1 exerts on geom2 in that frame.
+        """
+        points = np.asarray(points, dtype=float)
+        if points.shape != (len(bodies), 3):
+            raise ValueError(f"contact_wrenches: need one 3D point per body, got shape {points.shape}")
+        m, d = self.model, self.data
+        ids = np.array([self.link_body(name)[0] for name in bodies], dtype=int)
+        if d.ncon == 0:
+            return np.zeros((len(ids), 6))
+        contacts = d.contact
+        body1 = m.geom_bodyid[contacts.geom1]
+        body2 = m.geom_bodyid[contacts.geom2]
+        # sign[row, c]: +1 if the row's body is contact c's geom2 (receives the force), -1 if geom1.
+        sign = (body2 == ids[:, None]).astype(float) - (body1 == ids[:, None])
+        local = np.zeros((d.ncon, 6))  # per contact: [force; torque] on geom2, contact frame
+        for c in np.flatnonzero(sign.any(axis=0)):
+            mujoco.mj_contactForce(m, d, int(c), local[c])
+        frames = contacts.frame.reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
+        forces = np.einsum("cji,cj->ci", frames, local[:, :3])  # world axes
+        torques = np.einsum("cji,cj->ci", frames, local[:, 3:])
+        moments_about_origin = torques + _cross(contacts.pos, forces)
+        wrenches = np.empty((len(ids), 6))
+        wrenches[:, :3] = sign @ forces
+        wrenches[:, 3:] = sign @ moments_about_origin - _cross(points, wrenches[:, :3])
+        return wrenches
+
+    def fallen(self) -> bool:
+        """True if the root body is below :data:`FALLEN_PELVIS_HEIGHT` or a robot geom touches the floor
+        that is not on a foot (a body of one of the description's flat contacts)."""
+        if self.data.xpos[self._root_id, 2] < FALLEN_PELVIS_HEIGHT:
+            return True
+        contacts = self.data.contact
+        for g1, g2 in zip(contacts.geom1, contacts.geom2):
+            if g1 == self._floor_geom and g2 in self._non_foot_geoms:
+                return True
+            if g2 == self._floor_geom and g1 in self._non_foot_geoms:
+                return True
+        return False
+
+    # ------------------------------------------------------------------ scene
+    def body_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (nbody, 3) and wxyz quaternions (nbody, 4) of all MuJoCo bodies."""
+        return self.data.xpos.copy(), self.data.xquat.copy()
+
+    def object_names(self) -> list[str]:
+        """Names of the scene objects, in declaration order."""
+        return list(self._scene_names)
+
+    def object_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position and wxyz quaternion of a scene object (its geom, so fixed ones work)."""
+        self._scene_object_check(name)
+        geom_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, self.data.geom_xmat[geom_id])
+        return self.data.geom_xpos[geom_id].copy(), quat
+
+    def set_mocap_pose(self, name: str, pos: np.ndarray, quat_wxyz: np.ndarray | None = None) -> None:
+        """Move a ``mocap`` scene object; takes effect at the next step."""
+        self._scene_object_check(name)
+        mocap_id = int(self.model.body_mocapid[self.body_id(name)])
+        if mocap_id < 0:
+            raise ValueError(f"scene object '{name}' is not a mocap object")
+        self.data.mocap_pos[mocap_id] = pos
+        if quat_wxyz is not None:
+            self.data.mocap_quat[mocap_id] = quat_wxyz

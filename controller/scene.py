@@ -1,0 +1,163 @@
+"""Scene objects (tables, boxes, tools, obstacles) declared as data and added to a MuJoCo spec.
+
+Behaviors and tests describe the world around the robot as plain dictionaries (e.g. from YAML);
+:meth:`SceneObject.from_dict` validates them and :func:`add_scene_objects` turns them into MuJoCo
+bodies. Each object becomes one body and one geom, both called after the object, so the plant
+can look it up by name. Collision bits: every scene geom belongs to the environment group and
+collides with the environment and the robot (see :data:`ENVIRONMENT_COLLISION_BIT`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, fields
+
+import mujoco
+import numpy as np
+
+#: contype bit of environment geoms (floor, scene objects).
+ENVIRONMENT_COLLISION_BIT = 1
+#: contype bit of robot geoms. Robot geoms only accept contacts from the environment bit, so the
+#: robot never collides with itself (its meshes overlap at the joints).
+ROBOT_COLLISION_BIT = 2
+
+SHAPES = {"box": 3, "sphere": 1, "cylinder": 2}  # shape -> number of size values
+MOBILITIES = ("fixed", "free", "hinged", "mocap")
+_GEOM_TYPES = {
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+}
+
+
+def rpy_to_quat_wxyz(rpy: Iterable[float]) -> np.ndarray:
+    """Quaternion (w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
+    roll, pitch, yaw = (0.5 * float(a) for a in rpy)
+    cr, sr = np.cos(roll), np.sin(roll)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
+
+
+def _vector(value: object, size: int, key: str) -> tuple[float, ...]:
+    try:
+        array = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"scene object '{key}': expected {size} numbers, got {value!r}") from None
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"scene object '{key}': expected {size} finite numbers, got {value!r}")
+    return tuple(float(a) for a in array)
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One rigid object of the scene.
+
+    ``size`` is ``[x, y, z]`` full extents for a box, ``[radius]`` for a sphere and
+    ``[radius, height]`` for a cylinder (axis along the object's z). ``position``/``rpy`` place the
+    object's centre in the world. ``mobility``: ``fixed`` (static, part of the world),
+    ``free`` (6-DOF free joint), ``hinged`` (one hinge about ``hinge_axis`` through
+    ``hinge_anchor``, both in the object frame, e.g. a door) or ``mocap`` (kinematically driven by
+    :meth:`MujocoPlant.set_mocap_pose`, pushes things but is not pushed). ``mass`` is used by
+    ``free`` and ``hinged`` objects (inertia from the shape).
+    """
+
+    name: str
+    shape: str
+    size: tuple[float, ...]
+    position: tuple[float, float, float]
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mobility: str = "fixed"
+    hinge_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    hinge_anchor: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mass: float = 1.0
+    rgba: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
+    friction: float = 0.8
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"scene object 'name': expected a non-empty string, got {self.name!r}")
+        if self.shape not in SHAPES:
+            raise ValueError(
+                f"scene object '{self.name}' 'shape': expected one of {sorted(SHAPES)}, got {self.shape!r}"
+            )
+        if self.mobility not in MOBILITIES:
+            raise ValueError(
+                f"scene object '{self.name}' 'mobility': expected one of {MOBILITIES}, got {self.mobility!r}"
+            )
+        set_ = object.__setattr__  # frozen dataclass: normalise fields once, here
+        set_(self, "size", _vector(self.size, SHAPES[self.shape], "size"))
+        vectors = (("position", 3), ("rpy", 3), ("hinge_axis", 3), ("hinge_anchor", 3), ("rgba", 4))
+        for key, size in vectors:
+            set_(self, key, _vector(getattr(self, key), size, key))
+        if min(self.size) <= 0:
+            raise ValueError(f"scene object '{self.name}' 'size': must be positive, got {self.size}")
+        if np.linalg.norm(self.hinge_axis) == 0:
+            raise ValueError(f"scene object '{self.name}' 'hinge_axis': must be non-zero")
+        for key in ("mass", "friction"):
+            value = _vector(getattr(self, key), 1, key)[0]
+            if value <= 0:
+                raise ValueError(f"scene object '{self.name}' '{key}': must be positive, got {value}")
+            set_(self, key, value)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, object]) -> SceneObject:
+        """Build from a mapping with the field names as keys; ValueError names the bad key."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"scene object: expected a mapping, got {data!r}")
+        known = {f.name for f in fields(cls)}
+        for key in data:
+            if key not in known:
+                raise ValueError(f"scene object: unknown key '{key}'; known keys: {sorted(known)}")
+        for key in ("name", "shape", "size", "position"):
+            if key not in data:
+                raise ValueError(f"scene object: missing key '{key}'")
+        return cls(**data)  # type: ignore[arg-type]
+
+    def mujoco_size(self) -> list[float]:
+        """MuJoCo geom size (half extents for boxes, half height for cylinders)."""
+        if self.shape == "box":
+            return [0.5 * s for s in self.size]
+        if self.shape == "cylinder":
+            return [self.size[0], 0.5 * self.size[1], 0.0]
+        return [self.size[0], 0.0, 0.0]
+
+
+def add_scene_objects(spec: mujoco.MjSpec, objects: Iterable[SceneObject]) -> None:
+    """Add one body (named after the object) with one geom (same name) per object to ``spec``.
+
+    ``fixed`` objects are static bodies: with ``fusestatic`` the compiler merges them into the
+    world body, so look them up by geom name, not body name.
+    """
+    for obj in objects:
+        body = spec.worldbody.add_body(
+            name=obj.name, pos=list(obj.position), quat=list(rpy_to_quat_wxyz(obj.rpy))
+        )
+        if obj.mobility == "mocap":
+            body.mocap = True
+        elif obj.mobility == "free":
+            body.add_freejoint(name=obj.name)
+        elif obj.mobility == "hinged":
+            body.add_joint(
+                name=obj.name,
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=list(obj.hinge_axis),
+                pos=list(obj.hinge_anchor),
+            )
+        body.add_geom(
+            name=obj.name,
+            type=_GEOM_TYPES[obj.shape],
+            size=obj.mujoco_size(),
+            mass=obj.mass,
+            rgba=list(obj.rgba),
+            friction=[obj.friction, 0.005, 0.0001],
+            contype=ENVIRONMENT_COLLISION_BIT,
+            conaffinity=ENVIRONMENT_COLLISION_BIT | ROBOT_COLLISION_BIT,
+        )
