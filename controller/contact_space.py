@@ -25,8 +25,9 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import lapack
 
+from controller.linalg import NotPositiveDefinite, orthonormal_columns, spd_inverse
 from controller.robot_description import ContactSurface
 from controller.robot_model import RobotModel
 
@@ -97,14 +98,14 @@ def _internal_basis(Js: np.ndarray, n_actuated: int) -> np.ndarray:
     ns = Js.shape[0]
     if ns == 0:
         return np.zeros((n_actuated, 0))
-    u, s, _ = np.linalg.svd(Js[:, :6], full_matrices=True)
+    u, s, _, info = lapack.dgesdd(Js[:, :6], full_matrices=1)
+    if info != 0:
+        raise ContactSpaceError(f"SVD of the base columns of J_s failed (info={info})")
     rank = int(np.sum(s > 1e-10 * max(s[0], 1.0)))
     multipliers = u[:, rank:]
     if multipliers.shape[1] == 0:
         return np.zeros((n_actuated, 0))
-    q, r = np.linalg.qr(Js[:, 6:].T @ multipliers)
-    keep = np.abs(np.diag(r)) > 1e-10
-    return q[:, keep]
+    return orthonormal_columns(Js[:, 6:].T @ multipliers)
 
 
 def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactSpace:
@@ -116,10 +117,9 @@ def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface])
     if Js.shape[0]:
         X = Js @ Minv  # J_s A⁻¹
         try:
-            factor = cho_factor(X @ Js.T, check_finite=False)
-        except np.linalg.LinAlgError as exc:
+            Lambda_s = spd_inverse(X @ Js.T)
+        except NotPositiveDefinite as exc:
             raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)") from exc
-        Lambda_s = cho_solve(factor, np.eye(Js.shape[0]), check_finite=False)
         Jbar_s = X.T @ Lambda_s
         Psi = Minv - Jbar_s @ X
         free_acceleration = -(Psi @ h) - Jbar_s @ dJs_v
@@ -132,7 +132,10 @@ def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface])
     Phi = Psi[6:, 6:]
     Z = _internal_basis(Js, n)
     ZZt = Z @ Z.T
-    Phi_pinv = cho_solve(cho_factor(Phi + ZZt, check_finite=False), np.eye(n), check_finite=False) - ZZt
+    try:
+        Phi_pinv = spd_inverse(Phi + ZZt) - ZZt
+    except NotPositiveDefinite as exc:
+        raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent") from exc
     UNs_bar = Psi[:, 6:] @ Phi_pinv
     return ContactSpace(
         contacts=tuple(contacts),

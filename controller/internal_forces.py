@@ -27,6 +27,7 @@ from itertools import combinations
 import numpy as np
 
 from controller.contact_space import ContactSpace
+from controller.linalg import NotPositiveDefinite, spd_inverse
 from controller.robot_model import RobotModel
 
 
@@ -118,5 +119,9 @@ def internal_force_torques(
     # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v): a torque Zγ changes F_c by -J̄_s[6:]ᵀ Z γ.
     D = -model.W @ (space.Jbar_s[6:].T @ space.Z)
     current = model.W @ space.reaction_wrenches(task_torques, bias)
-    gamma, *_ = np.linalg.lstsq(D, reference - current, rcond=1e-10)
+    residual = reference - current
+    try:  # left pseudo-inverse (DᵀD)⁻¹Dᵀ when D has full column rank (Eq 57)
+        gamma = spd_inverse(D.T @ D) @ (D.T @ residual)
+    except NotPositiveDefinite:
+        gamma = np.linalg.lstsq(D, residual, rcond=1e-10)[0]
     return InternalForceSolution(space.Z @ gamma, current + D @ gamma, reference)

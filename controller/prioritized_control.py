@@ -26,9 +26,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from controller.contact_space import ContactSpace
+from controller.linalg import NotPositiveDefinite, psd_pseudo_inverse, spd_inverse, symmetric_eigenvalues
 
 #: Eigenvalues of Λ*⁻¹ below this fraction of the largest are treated as lost directions.
 SINGULAR_CUTOFF = 1e-9
+#: Above this κ (Eq 45) a level is inverted with eigenvalue truncation instead of Cholesky.
+CHOLESKY_CONDITION_LIMIT = 1e4
 
 
 @dataclass
@@ -62,23 +65,22 @@ class PrioritizedSolution:
     posture_torque: np.ndarray | None = None
 
 
-def _inverse_psd(matrix: np.ndarray) -> tuple[np.ndarray, int]:
-    """Pseudo-inverse of a small symmetric PSD matrix, and its numerical rank."""
-    w, V = np.linalg.eigh(matrix)
-    cutoff = SINGULAR_CUTOFF * max(w[-1], 0.0)
-    keep = w > cutoff
-    Vk = V[:, keep]
-    return (Vk / w[keep]) @ Vk.T, int(keep.sum())
-
-
 def condition_number(jacobian: np.ndarray) -> float:
     """κ = σ_1 / σ_dim of a (m, n) Jacobian with m <= n (Eq 45), from its m x m Gram matrix."""
-    eig = np.linalg.eigvalsh(jacobian @ jacobian.T)
-    if eig[-1] <= 0.0:
-        return float("inf")
-    if eig[0] <= SINGULAR_CUTOFF * eig[-1]:
+    eig = symmetric_eigenvalues(jacobian @ jacobian.T)
+    if eig[-1] <= 0.0 or eig[0] <= SINGULAR_CUTOFF * eig[-1]:
         return float("inf")
     return float(np.sqrt(eig[-1] / eig[0]))
+
+
+def level_inertia(inverse_inertia: np.ndarray, kappa: float) -> tuple[np.ndarray, int]:
+    """Λ* from Λ*⁻¹: Cholesky when well conditioned, eigenvalue truncation near singularity."""
+    if kappa < CHOLESKY_CONDITION_LIMIT:
+        try:
+            return spd_inverse(inverse_inertia), inverse_inertia.shape[0]
+        except NotPositiveDefinite:
+            pass
+    return psd_pseudo_inverse(inverse_inertia, SINGULAR_CUTOFF)
 
 
 def prioritized_torques(
@@ -101,7 +103,8 @@ def prioritized_torques(
         J_star_phi = J @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ
         J_prec = J_star if null_space is None else J_star @ null_space  # Eq 36
         J_prec_phi = J_prec @ Phi
-        Lambda, rank = _inverse_psd(J_prec_phi @ J_prec.T)
+        kappa = condition_number(J_prec)  # Eq 45
+        Lambda, rank = level_inertia(J_prec_phi @ J_prec.T, kappa)
         if level.force_control:
             force = level.reference  # Eq 42
         else:
@@ -115,7 +118,7 @@ def prioritized_torques(
             LevelResult(
                 name=level.name,
                 dim=J.shape[0],
-                condition_number=condition_number(J_prec),
+                condition_number=kappa,
                 rank=rank,
                 force=force,
                 torque=level_torque,

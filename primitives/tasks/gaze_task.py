@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from controller.linalg import cross
 from controller.robot_model import RobotModel
 from primitives.task import Task
 from primitives.tasks.position_task import FRAME_SCHEMA
@@ -20,9 +21,9 @@ from primitives.tasks.position_task import FRAME_SCHEMA
 def _normal_pair(u: np.ndarray) -> np.ndarray:
     """3x2 orthonormal basis of the plane normal to unit vector u."""
     helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    p1 = np.cross(u, helper)
+    p1 = cross(u, helper)
     p1 /= np.linalg.norm(p1)
-    return np.column_stack([p1, np.cross(u, p1)])
+    return np.column_stack([p1, cross(u, p1)])
 
 
 class GazeTask(Task):
@@ -66,7 +67,7 @@ class GazeTask(Task):
         if distance < 1e-6:
             return np.zeros(2)
         d = to_target / distance
-        axis = np.cross(u, d)
+        axis = cross(u, d)
         s = np.linalg.norm(axis)
         angle = np.arctan2(s, float(u @ d))
         rotation_vector = axis * (angle / s) if s > 1e-12 else np.zeros(3)
