@@ -1,0 +1,131 @@
+"""The ``wbosc`` command line.
+
+Subcommands are entries of :data:`COMMANDS`: adding one is a function that fills its argparse
+parser, a function that runs it, and one :class:`Command` line (see the REGISTRATION POINT below).
+No input file, however broken, produces a Python traceback: problems are printed as
+``file:line:col: severity: message`` and the exit code says what happened (0 ok, 1 problems,
+2 usage error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Command:
+    name: str
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+# -- validate -----------------------------------------------------------------------------------
+def _validate_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("files", nargs="+", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print problems only, no 'ok' lines")
+    parser.add_argument("--no-warnings", action="store_true", help="do not print warnings")
+    parser.add_argument("-W", "--warnings-as-errors", action="store_true", help="exit 1 on warnings too")
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from behaviors.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
+
+    failed = False
+    for file in args.files:
+        try:
+            skill, problems = check_skill(file)
+        except Exception as exc:  # last line of defence: a bug here must not become a traceback
+            print(f"{file}:1:1: error: internal error while validating ({type(exc).__name__}: {exc}); "
+                  "please report it", file=sys.stderr)
+            failed = True
+            continue
+        warnings = [p for p in problems if p.severity == "warning"]
+        for problem in problems:
+            if problem.severity == "warning" and args.no_warnings:
+                continue
+            print(problem, file=sys.stderr)
+        if skill is None or (warnings and args.warnings_as_errors):
+            failed = True
+        elif not args.quiet:
+            suffix = f" ({len(warnings)} warning{'s' if len(warnings) != 1 else ''})" if warnings else ""
+            print(f"{file}: ok{suffix}")
+    return 1 if failed else 0
+
+
+# -- schema -------------------------------------------------------------------------------------
+def _schema_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", help="add this robot's contact names as enums (better completion)")
+    parser.add_argument("-o", "--output", help="write to this file instead of stdout")
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from behaviors.schema import RegistryUnavailable, schema_json  # noqa: PLC0415
+
+    robot = None
+    if args.robot:
+        from controller.robot_description import RobotDescriptionError, load_robot  # noqa: PLC0415
+        try:
+            robot = load_robot(args.robot)
+        except RobotDescriptionError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    try:
+        text = schema_json(robot=robot) + "\n"
+    except RegistryUnavailable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if args.output:
+        try:
+            with open(args.output, "w", encoding="utf-8") as handle:
+                handle.write(text)
+        except OSError as exc:
+            print(f"error: cannot write {args.output}: {exc.strerror or exc}", file=sys.stderr)
+            return 1
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+# -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
+# To add `run` / `bench`: write `_run_arguments(parser)` and `_run(args) -> int`, then add
+#     Command("run", "run a skill on the simulated robot", _run_arguments, _run),
+COMMANDS: list[Command] = [
+    Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
+    Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="wbosc", description="Whole-body operational space control: skills, simulation, tools."
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for command in COMMANDS:
+        sub_parser = sub.add_parser(command.name, help=command.help, description=command.help)
+        command.add_arguments(sub_parser)
+        sub_parser.set_defaults(_run=command.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:  # `wbosc schema | head`
+        try:
+            sys.stdout = open("/dev/null", "w")  # noqa: SIM115 (silence the flush at exit)
+        except OSError:
+            pass
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

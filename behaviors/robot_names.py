@@ -1,0 +1,54 @@
+"""Names a skill may refer to on a robot: frames, URDF links, joints, contacts.
+
+Built once per robot from the real description and Pinocchio model (cached), so validation checks
+names against exactly what the controller will use.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from dataclasses import dataclass
+from functools import lru_cache
+
+from controller.robot_description import RobotDescription, load_robot
+from controller.robot_model import RobotModel
+
+
+@dataclass(frozen=True)
+class RobotNames:
+    description: RobotDescription
+    model: RobotModel
+    frames: tuple[str, ...]  # description frames, then contact:<name>
+    links: frozenset[str]  # every Pinocchio frame name (URDF links, joints, ...)
+    joints: tuple[str, ...]
+    contacts: dict[str, str]  # name -> kind ("flat" | "point")
+
+    def has_frame(self, name: str) -> bool:
+        return name in self.frames or name in self.links
+
+    def frame_candidates(self) -> list[str]:
+        """Names suggested for a typo: named frames first, then URDF links."""
+        return list(self.frames) + sorted(n for n in self.links if n.endswith("_link") or n in self.frames)
+
+    def expand_joints(self, pattern: str) -> list[str]:
+        """Joint names matching ``pattern`` (shell-style ``*``/``?`` wildcards, or an exact name)."""
+        if any(c in pattern for c in "*?["):
+            return [j for j in self.joints if fnmatch.fnmatchcase(j, pattern)]
+        return [pattern] if pattern in self.joints else []
+
+
+@lru_cache(maxsize=8)
+def robot_names(name: str) -> RobotNames:
+    """Names of robot ``name`` (shipped name or path); raises RobotDescriptionError."""
+    description = load_robot(name)
+    model = RobotModel(description)
+    links = frozenset(frame.name for frame in model.model.frames)
+    frames = tuple(description.frames) + tuple(f"contact:{c}" for c in description.contacts)
+    return RobotNames(
+        description=description,
+        model=model,
+        frames=frames,
+        links=links,
+        joints=tuple(model.joint_names),
+        contacts={c: s.kind for c, s in description.contacts.items()},
+    )

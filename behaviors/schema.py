@@ -1,0 +1,465 @@
+"""The skill format's vocabulary (keys and their meaning) and its JSON Schema.
+
+The key tables below are the single source of truth: the loader checks files against them (with
+did-you-mean hints) and :func:`build_schema` turns them, plus the task types of the registry
+(``primitives.registry.TASK_TYPES``, each with a ``CONFIG_SCHEMA`` fragment), into a draft-07
+JSON Schema for editors (yaml-language-server: ``# yaml-language-server: $schema=skill.schema.json``).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import fields
+
+from controller.scene import MOBILITIES, SHAPES, SceneObject
+
+JSON_SCHEMA_DIALECT = "http://json-schema.org/draft-07/schema#"
+PARAMETER_PATTERN = r"^\$[A-Za-z_][A-Za-z0-9_]*$"
+#: kp used when neither the task nor its type (``DEFAULT_KP`` class attribute) gives one.
+DEFAULT_KP = 100.0
+
+TOP_KEYS: dict[str, str] = {
+    "robot": "Robot description name (controller/robots/<name>.yaml), e.g. g1.",
+    "name": "Skill name (defaults to the file name).",
+    "description": "Free text shown in tools.",
+    "scene": "Objects placed in the world: tables, boxes, doors, obstacles.",
+    "parameters": "Named numbers / vectors / {name: number} mappings, used as $name in goals and numeric fields.",
+    "templates": "Reusable task definitions; a task entry uses one with `use: NAME`.",
+    "initial_state": "The state the skill starts in.",
+    "states": "The state machine: each state is an action primitive (contacts + prioritized tasks).",
+    "terminal": "States in which the skill has succeeded.",
+}
+REQUIRED_TOP = ("robot", "initial_state", "states")
+
+SCENE_KEYS: dict[str, str] = {
+    "name": "Object name, used by goals ({object: NAME}) and the plant.",
+    "shape": "box | sphere | cylinder.",
+    "size": "box: [x, y, z] full extents; sphere: [radius]; cylinder: [radius, height].",
+    "position": "Centre in the world [x, y, z] (m).",
+    "rpy": "Orientation roll, pitch, yaw (rad).",
+    "mobility": "fixed | free | hinged | mocap.",
+    "hinge_axis": "Hinge axis in the object frame (hinged objects).",
+    "hinge_anchor": "Point of the hinge axis in the object frame (hinged objects).",
+    "mass": "Mass in kg (free and hinged objects).",
+    "rgba": "Colour [r, g, b, a] in 0..1.",
+    "friction": "Sliding friction coefficient.",
+    "teleop": "If true the operator can move the object (mocap) from the GUI / teleop.",
+}
+assert set(SCENE_KEYS) - {"teleop"} == {f.name for f in fields(SceneObject)}, "SCENE_KEYS out of date"
+REQUIRED_SCENE = ("name", "shape", "size", "position")
+
+STATE_KEYS: dict[str, str] = {
+    "base": "Inherit from another state: plain values are overwritten, mappings merged, tasks merged by name.",
+    "abstract": "If true the state only serves as a base: it is never entered.",
+    "description": "Free text.",
+    "contacts": "Contacts supporting the robot in this state (names from the robot description).",
+    "tasks": "Prioritized tasks, highest priority first; `level: [...]` groups tasks of equal priority.",
+    "remove_tasks": "Names of inherited tasks to drop.",
+    "posture": "Residual posture task, controlled in the null space left by all tasks.",
+    "internal_forces": "References for internal forces between contacts: tensions, normal_moments, cop.",
+    "timeout": "Seconds; if no transition fired by then, go to on_timeout or fail the skill.",
+    "on_timeout": "State entered when the timeout expires (default: the skill fails).",
+    "transitions": "Tried in order each tick; the first whose condition holds is taken.",
+}
+NOT_INHERITED = ("base", "abstract", "remove_tasks")
+
+TASK_COMMON_KEYS: dict[str, str] = {
+    "name": "Task name, unique in the state (used by conditions, the GUI and base merging).",
+    "type": "Task type (from the task registry).",
+    "use": "Name of a template to start from; keys given here override it.",
+    "kp": "Proportional gain (stiffness).",
+    "kd": "Derivative gain (damping); default 2*sqrt(kp).",
+    "max_velocity": "Saturation of the commanded task velocity (units of the task per second).",
+    "goal": "Constant, $parameter, {object|frame: NAME, offset: [...]}, {ramp: ...} or {sinusoid: ...}.",
+}
+GAIN_KEYS = ("kp", "kd", "max_velocity")
+#: In a state with a base: put this (new or inherited) task on its own level just above NAME's.
+BEFORE_KEY = "before"
+LEVEL_KEY = "level"
+
+INTERNAL_FORCE_KEYS: dict[str, str] = {
+    "tensions": "{contactA-contactB: N}: internal tension between two contacts.",
+    "normal_moments": "{contact: N m}: internal moment about the contact normal.",
+    "cop": "{contact: [x, y]}: desired centre of pressure, body frame, relative to the sole centre.",
+}
+
+TRANSITION_KEYS: dict[str, str] = {
+    "to": "Target state.",
+    "when": "Condition (structured data, never code).",
+    "confirm": "If true, in step-by-step mode the runner waits for the operator before switching.",
+}
+REQUIRED_TRANSITION = ("to", "when")
+
+CONDITION_KEYS: dict[str, str] = {
+    "converged": "{task, error, speed?}: task error norm (and speed norm) below tolerances.",
+    "after": "Seconds spent in the state.",
+    "infeasible": "{task, condition, for}: condition number of the task's prioritized Jacobian above threshold for a time.",
+    "contact_force": "{contact, above | below}: normal contact force threshold (N).",
+    "event": "Name of an operator / teleop event.",
+    "fallen": "true: the robot has fallen.",
+    "all": "List of conditions that must all hold.",
+    "any": "List of conditions of which one must hold.",
+    "not": "Negation of a condition.",
+}
+CONVERGED_KEYS = {"task": "Task name in this state.", "error": "Error norm tolerance.", "speed": "Speed norm tolerance."}
+INFEASIBLE_KEYS = {
+    "task": "Task name in this state.",
+    "condition": "Condition-number threshold (Eq 45).",
+    "for": "Seconds the threshold must be exceeded.",
+}
+CONTACT_FORCE_KEYS = {"contact": "Contact name.", "above": "Newtons.", "below": "Newtons."}
+
+GOAL_FORMS: dict[str, str] = {
+    "object": "Position of a scene object (read at state entry), plus `offset`.",
+    "frame": "Position of a robot frame (read at state entry), plus `offset`.",
+    "ramp": "{from?, to, duration}: smooth (minimum-jerk) interpolation; from defaults to the value at state entry.",
+    "sinusoid": "{center?, amplitude, frequency, phase?}: center defaults to the value at state entry.",
+}
+REFERENCE_KEYS = ("object", "frame")
+OFFSET_KEY = "offset"
+RAMP_KEYS = {"from": "Start value (default: current value at state entry).", "to": "End value.", "duration": "Seconds."}
+SINUSOID_KEYS = {
+    "center": "Centre value (default: current value at state entry).",
+    "amplitude": "Amplitude (same shape as the goal, or a scalar).",
+    "frequency": "Hz.",
+    "phase": "Radians (default 0).",
+    "fade_in": "Seconds over which the amplitude rises from 0 (default 0: starts at full amplitude).",
+}
+
+
+# -- registry access ----------------------------------------------------------------------------
+class RegistryUnavailable(RuntimeError):
+    pass
+
+
+def task_type_schemas(registry: Mapping[str, object] | None = None) -> dict[str, dict]:
+    """``{type name: CONFIG_SCHEMA}`` from the registry (default ``primitives.registry``).
+
+    ``registry`` may map names to task classes (with ``CONFIG_SCHEMA``) or directly to schema
+    fragments (dicts)."""
+    if registry is None:
+        try:
+            from primitives.registry import TASK_TYPES  # noqa: PLC0415 (the engine is optional here)
+        except Exception as exc:  # ImportError, or an error inside the registry module
+            raise RegistryUnavailable(f"the task type registry (primitives.registry) cannot be imported: {exc}") from exc
+        registry = TASK_TYPES
+    result = {}
+    for name, entry in registry.items():
+        schema = entry if isinstance(entry, Mapping) else getattr(entry, "CONFIG_SCHEMA", None)
+        result[str(name)] = dict(schema) if isinstance(schema, Mapping) else {"properties": {}}
+    return result
+
+
+def default_kp(registry: Mapping[str, object] | None, type_name: str) -> float:
+    entry = (registry or {}).get(type_name)
+    value = getattr(entry, "DEFAULT_KP", None)
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else DEFAULT_KP
+
+
+# -- JSON Schema --------------------------------------------------------------------------------
+def _described(schema: dict, description: str) -> dict:
+    return {**schema, "description": description}
+
+
+def _props(table: Mapping[str, str], schemas: Mapping[str, dict]) -> dict:
+    return {key: _described(schemas.get(key, {}), text) for key, text in table.items()}
+
+
+def _nullable(props: dict) -> dict:
+    """``key: null`` removes an inherited value (states and tasks)."""
+    return {key: {"anyOf": [{k: v for k, v in schema.items() if k != "description"}, {"type": "null"}],
+                  **({"description": schema["description"]} if "description" in schema else {})}
+            for key, schema in props.items()}
+
+
+def build_schema(registry: Mapping[str, object] | None = None, robot: object | None = None) -> dict:
+    """The JSON Schema of a skill file, with the task types of ``registry``.
+
+    ``robot``: optional :class:`controller.robot_description.RobotDescription`; its contact names
+    become enums (better completion)."""
+    types = task_type_schemas(registry)
+    ref = lambda name: {"$ref": f"#/definitions/{name}"}  # noqa: E731
+    number = ref("number")
+    contact = {"type": "string", "minLength": 1}
+    if robot is not None:
+        contact = {"type": "string", "enum": sorted(robot.contacts)}  # type: ignore[attr-defined]
+    pair = {"type": "string", "pattern": r"^[^-\s]+-[^-\s]+$"}
+
+    definitions: dict[str, dict] = {
+        "parameter": {"type": "string", "pattern": PARAMETER_PATTERN, "description": "$name of a parameter"},
+        "number": {"anyOf": [{"type": "number"}, ref("parameter")], "description": "a number or a $parameter"},
+        "vector": {"type": "array", "items": number, "minItems": 1},
+        "vector3": {"type": "array", "items": number, "minItems": 3, "maxItems": 3},
+        "gain": {
+            "description": "a gain >= 0: a number, one number per task coordinate, or a $parameter",
+            "anyOf": [
+                {"type": "number", "minimum": 0},
+                {"type": "array", "items": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]}, "minItems": 1},
+                ref("parameter"),
+            ],
+        },
+        "contact": contact,
+        "sceneObject": {
+            "type": "object",
+            "properties": _props(SCENE_KEYS, {
+                "name": {"type": "string", "minLength": 1},
+                "shape": {"type": "string", "enum": sorted(SHAPES)},
+                "size": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 1, "maxItems": 3},
+                "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                "rpy": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                "mobility": {"type": "string", "enum": list(MOBILITIES)},
+                "hinge_axis": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                "hinge_anchor": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                "mass": {"type": "number", "exclusiveMinimum": 0},
+                "rgba": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 4, "maxItems": 4},
+                "friction": {"type": "number", "exclusiveMinimum": 0},
+                "teleop": {"type": "boolean"},
+            }),
+            "required": list(REQUIRED_SCENE),
+            "additionalProperties": False,
+        },
+        "parameterValue": {
+            "anyOf": [
+                {"type": "number"},
+                {"type": "array", "items": {"type": "number"}, "minItems": 1},
+                {"type": "object", "additionalProperties": {"type": "number"}},
+            ],
+            "description": "a number, a list of numbers or a {name: number} mapping",
+        },
+        "goalValue": {
+            "description": "a goal: constant, $parameter, object/frame reference, ramp or sinusoid",
+            "anyOf": [
+                ref("parameter"),
+                {"type": ["number", "string"]},
+                {"type": "array", "items": number},
+                ref("referenceGoal"),
+                ref("rampGoal"),
+                ref("sinusoidGoal"),
+                {"type": "object", "not": {"anyOf": [{"required": [k]} for k in GOAL_FORMS]}},
+            ],
+        },
+        "endpoint": {
+            "description": "a constant, $parameter or object/frame reference",
+            "anyOf": [
+                ref("parameter"),
+                {"type": ["number", "string"]},
+                {"type": "array", "items": number},
+                ref("referenceGoal"),
+                {"type": "object", "not": {"anyOf": [{"required": [k]} for k in GOAL_FORMS]}},
+            ],
+        },
+        "referenceGoal": {
+            "type": "object",
+            "properties": {
+                "object": _described({"type": "string"}, GOAL_FORMS["object"]),
+                "frame": _described({"type": "string"}, GOAL_FORMS["frame"]),
+                "offset": {"anyOf": [ref("vector"), ref("parameter")], "description": "Offset added to the reference (world axes)."},
+            },
+            "oneOf": [{"required": ["object"]}, {"required": ["frame"]}],
+            "additionalProperties": False,
+        },
+        "rampGoal": {
+            "type": "object",
+            "properties": {"ramp": {
+                "type": "object",
+                "description": GOAL_FORMS["ramp"],
+                "properties": _props(RAMP_KEYS, {"from": ref("endpoint"), "to": ref("endpoint"), "duration": number}),
+                "required": ["to", "duration"],
+                "additionalProperties": False,
+            }},
+            "required": ["ramp"],
+            "additionalProperties": False,
+        },
+        "sinusoidGoal": {
+            "type": "object",
+            "properties": {"sinusoid": {
+                "type": "object",
+                "description": GOAL_FORMS["sinusoid"],
+                "properties": _props(SINUSOID_KEYS, {
+                    "center": ref("endpoint"),
+                    "amplitude": {"anyOf": [number, ref("vector"), {"type": "object"}]},
+                    "frequency": number,
+                    "phase": number,
+                    "fade_in": number,
+                }),
+                "required": ["amplitude", "frequency"],
+                "additionalProperties": False,
+            }},
+            "required": ["sinusoid"],
+            "additionalProperties": False,
+        },
+        "condition": {
+            "description": "a condition: converged, after, infeasible, contact_force, event, fallen, all, any, not",
+            "type": "object",
+            "properties": _props(CONDITION_KEYS, {
+                "converged": {
+                    "type": "object",
+                    "properties": _props(CONVERGED_KEYS, {"task": {"type": "string"}, "error": number, "speed": number}),
+                    "required": ["task", "error"],
+                    "additionalProperties": False,
+                },
+                "after": number,
+                "infeasible": {
+                    "type": "object",
+                    "properties": _props(INFEASIBLE_KEYS, {"task": {"type": "string"}, "condition": number, "for": number}),
+                    "required": ["task", "condition"],
+                    "additionalProperties": False,
+                },
+                "contact_force": {
+                    "type": "object",
+                    "properties": _props(CONTACT_FORCE_KEYS, {"contact": ref("contact"), "above": number, "below": number}),
+                    "required": ["contact"],
+                    "anyOf": [{"required": ["above"]}, {"required": ["below"]}],
+                    "additionalProperties": False,
+                },
+                "event": {"type": "string", "minLength": 1},
+                "fallen": {"type": "boolean"},
+                "all": {"type": "array", "items": ref("condition"), "minItems": 1},
+                "any": {"type": "array", "items": ref("condition"), "minItems": 1},
+                "not": ref("condition"),
+            }),
+            "minProperties": 1,
+            "maxProperties": 1,
+            "additionalProperties": False,
+        },
+        "transition": {
+            "type": "object",
+            "properties": _props(TRANSITION_KEYS, {
+                "to": {"type": "string", "minLength": 1},
+                "when": ref("condition"),
+                "confirm": {"type": "boolean"},
+            }),
+            "required": list(REQUIRED_TRANSITION),
+            "additionalProperties": False,
+        },
+        "internalForces": {
+            "type": "object",
+            "properties": _props(INTERNAL_FORCE_KEYS, {
+                "tensions": {"type": "object", "propertyNames": pair, "additionalProperties": number},
+                "normal_moments": {"type": "object", "additionalProperties": number},
+                "cop": {"type": "object", "additionalProperties": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
+            }),
+            "additionalProperties": False,
+        },
+    }
+
+    common = _nullable(_props(TASK_COMMON_KEYS, {
+        "name": {"type": "string", "minLength": 1},
+        "type": {"type": "string", "enum": sorted(types)},
+        "use": {"type": "string", "minLength": 1},
+        "kp": ref("gain"),
+        "kd": ref("gain"),
+        "max_velocity": {"anyOf": [{"type": "number", "exclusiveMinimum": 0}, ref("parameter")]},
+        "goal": ref("goalValue"),
+    }))
+    common[BEFORE_KEY] = {"type": "string", "description": "States with a base only: place this task on its own "
+                                                             "level just above the level of the named task."}
+    per_type = []
+    all_type_keys: dict[str, dict] = {}
+    for type_name, fragment in sorted(types.items()):
+        type_props = _nullable({k: v for k, v in fragment.get("properties", {}).items() if k not in TASK_COMMON_KEYS})
+        goal_schema = fragment.get("properties", {}).get("goal")
+        props = {**common, **type_props, "type": {"const": type_name}}
+        if goal_schema:
+            props["goal"] = {"anyOf": [goal_schema, ref("goalValue"), {"type": "null"}],
+                             "description": TASK_COMMON_KEYS["goal"]}
+        all_type_keys.update(type_props)
+        per_type.append({
+            "if": {"properties": {"type": {"const": type_name}}, "required": ["type"]},
+            "then": {
+                "properties": props,
+                "required": [k for k in fragment.get("required", []) if k not in ("name", "type", "goal")],
+                "additionalProperties": False,
+            },
+        })
+    definitions["task"] = {
+        "type": "object",
+        "description": "a task: {name, type, ...}, {use: TEMPLATE, ...}, or {name, ...} updating an inherited task",
+        "properties": {**all_type_keys, **common},
+        "anyOf": [{"required": ["name"]}, {"required": ["use"]}],
+        "allOf": per_type,
+    }
+    definitions["template"] = {
+        "type": "object",
+        "description": "a task definition (name optional: defaults to the template name)",
+        "properties": {**all_type_keys, **common},
+        "allOf": per_type,
+    }
+    definitions["taskEntry"] = {
+        "description": "a task, or `level: [tasks]` for tasks of equal priority",
+        "anyOf": [
+            ref("task"),
+            {
+                "type": "object",
+                "properties": {LEVEL_KEY: {"type": "array", "items": ref("task"), "minItems": 1,
+                                           "description": "Tasks sharing one priority level."}},
+                "required": [LEVEL_KEY],
+                "additionalProperties": False,
+            },
+        ],
+    }
+    posture_fragment = types.get("posture", {})
+    posture_props = {k: v for k, v in posture_fragment.get("properties", {}).items() if k not in TASK_COMMON_KEYS}
+    posture_common = {k: v for k, v in common.items() if k in ("kp", "kd", "max_velocity", "goal")}
+    if "goal" in posture_fragment.get("properties", {}):
+        posture_common["goal"] = {"anyOf": [posture_fragment["properties"]["goal"], ref("goalValue")]}
+    definitions["posture"] = {
+        "type": "object",
+        "description": STATE_KEYS["posture"],
+        "properties": {**posture_props, **posture_common},
+        "additionalProperties": False,
+    }
+    definitions["state"] = {
+        "type": "object",
+        "properties": _nullable(_props(STATE_KEYS, {
+            "base": {"type": "string"},
+            "abstract": {"type": "boolean"},
+            "description": {"type": "string"},
+            "contacts": {"type": "array", "items": ref("contact"), "uniqueItems": True},
+            "tasks": {"type": "array", "items": ref("taskEntry")},
+            "remove_tasks": {"type": "array", "items": {"type": "string"}},
+            "posture": ref("posture"),
+            "internal_forces": ref("internalForces"),
+            "timeout": number,
+            "on_timeout": {"type": "string"},
+            "transitions": {"type": "array", "items": ref("transition")},
+        })),
+        "additionalProperties": False,
+    }
+    robots = _robot_names()
+    return {
+        "$schema": JSON_SCHEMA_DIALECT,
+        "$id": "https://wbosc.dev/schemas/skill.schema.json",
+        "title": "wbosc skill",
+        "description": "A whole-body skill: a state machine whose states are action primitives "
+                       "(contacts + prioritized task objects), see behaviors/FORMAT.md.",
+        "type": "object",
+        "properties": _props(TOP_KEYS, {
+            "robot": {"type": "string", **({"enum": robots} if robots else {})},
+            "name": {"type": "string"},
+            "description": {"type": "string"},
+            "scene": {"type": "array", "items": ref("sceneObject")},
+            "parameters": {"type": "object", "propertyNames": {"pattern": r"^[A-Za-z_][A-Za-z0-9_]*$"},
+                           "additionalProperties": ref("parameterValue")},
+            "templates": {"type": "object", "additionalProperties": ref("template")},
+            "initial_state": {"type": "string"},
+            "states": {"type": "object", "additionalProperties": ref("state"), "minProperties": 1},
+            "terminal": {"type": "array", "items": {"type": "string"}},
+        }),
+        "required": list(REQUIRED_TOP),
+        "additionalProperties": False,
+        "definitions": definitions,
+    }
+
+
+def _robot_names() -> list[str]:
+    try:
+        from controller.robot_description import available_robots  # noqa: PLC0415
+        return available_robots()
+    except Exception:  # pragma: no cover - a broken install must not break the schema
+        return []
+
+
+def schema_json(registry: Mapping[str, object] | None = None, robot: object | None = None) -> str:
+    return json.dumps(build_schema(registry, robot), indent=2, sort_keys=False)

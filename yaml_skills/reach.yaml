@@ -1,0 +1,83 @@
+# yaml-language-server: $schema=../behaviors/skill.schema.json
+#
+# Look at a box on a table, reach it with the right hand, hold, and bring the hand back home.
+# Shows: a scene, scene-object goals ({object: ..., offset: ...}, read when a state is entered),
+# feasibility-driven transitions (`infeasible`, Eq 45), timeouts with a fallback state, an
+# operator confirmation, and tasks added on top of an inherited stack (lower priority: last).
+name: reach
+description: Gaze at the box, reach it with the right hand, hold, return home.
+robot: g1
+
+scene:
+  - {name: table, shape: box, size: [0.5, 0.8, 0.7], position: [0.53, 0.0, 0.35], rgba: [0.55, 0.4, 0.3, 1.0]}
+  - name: box
+    shape: box
+    size: [0.06, 0.06, 0.06]
+    position: [0.33, -0.2, 0.73]                 # resting on the table top (z = 0.70)
+    mobility: mocap                              # kinematic: the operator can move it...
+    teleop: true                                 # ...from the GUI / teleop
+    rgba: [0.9, 0.2, 0.2, 1.0]
+
+parameters:
+  above_box: [-0.03, 0.0, 0.07]                  # hand target relative to the box centre (world axes)
+  hand_home: [0.095, -0.26, 0.64]                # right hand position in the home posture (world)
+
+states:
+  stand:
+    abstract: true
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}                                     # 0: balance, hold
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
+    posture: {goal: home, kp: 50.0}
+
+  look:
+    base: stand
+    tasks:                                       # new tasks are appended: below com and pelvis
+      - {name: gaze, type: gaze, goal: {object: box}, kp: 100.0, max_velocity: 1.0}
+    transitions:
+      - {to: reach, when: {converged: {task: gaze, error: 0.05}}}
+    timeout: 5.0
+    on_timeout: reach                            # reach anyway if the gaze is slow
+
+  reach:
+    base: look
+    tasks:
+      - name: right_hand
+        type: position
+        frame: right_hand
+        kp: 400.0
+        goal: {ramp: {to: {object: box, offset: $above_box}, duration: 3.0}}
+        before: gaze                             # new tasks go last unless placed: above the gaze
+    transitions:
+      - to: hold
+        when: {converged: {task: right_hand, error: 0.01, speed: 0.02}}
+      - to: retract                              # the arm is stretched out: give up
+        when: {infeasible: {task: right_hand, condition: 1000.0, for: 0.5}}
+    timeout: 8.0
+    on_timeout: retract
+
+  hold:
+    base: reach
+    tasks:
+      - {name: right_hand, goal: {frame: right_hand}}   # hold where the hand is at state entry
+    transitions:
+      - {to: retract, when: {any: [{after: 2.0}, {event: release}]}, confirm: true}
+    timeout: null
+    on_timeout: null
+
+  retract:
+    base: reach
+    tasks:
+      - {name: right_hand, goal: {ramp: {to: $hand_home, duration: 2.0}}}
+    remove_tasks: [gaze]
+    transitions:
+      - {to: home, when: {converged: {task: right_hand, error: 0.01}}}
+    timeout: 6.0
+    on_timeout: home
+
+  home:
+    base: stand                                  # the posture task brings the arm home
+
+initial_state: look
+terminal: [home]
