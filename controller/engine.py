@@ -79,7 +79,9 @@ class WholeBodyController:
         solution = prioritized_torques(space, levels, posture_reference)
         torques = solution.torques
         model = internal_force_model(robot, space)
-        reference = model.reference_vector(internal_reference or InternalForceReference())
+        reference = model.reference_vector(
+            internal_reference or InternalForceReference(), self._normal_forces(space, torques)
+        )
         internal = internal_force_torques(space, model, torques, robot.bias, reference)
         if self.regulate_internal_forces:
             torques = torques + internal.torques
@@ -99,6 +101,15 @@ class WholeBodyController:
             internal_forces=model.W @ wrenches if model.W.shape[0] else np.zeros(0),
             internal_reference=reference,
         )
+
+    def _normal_forces(self, space: ContactSpace, torques: np.ndarray) -> dict[str, float]:
+        """Normal force of each flat contact predicted for ``torques`` (Eq 6), surface frame."""
+        wrenches = space.reaction_wrenches(torques, self.robot.bias)
+        forces = {}
+        for contact, rows in zip(space.contacts, space.row_slices):
+            normal = self.robot.frame_placement(f"contact:{contact.name}").rotation[:, 2]
+            forces[contact.name] = float(normal @ wrenches[rows][:3])
+        return forces
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

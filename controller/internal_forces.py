@@ -33,7 +33,8 @@ from controller.robot_model import RobotModel
 
 @dataclass
 class InternalForceReference:
-    """Desired internal forces (Eq 51): tensions by contact pair, normal moments by contact.
+    """Desired internal forces (Eq 51): tensions by contact pair, normal moments by contact, and
+    optional CoP targets ``(x, y)`` in the surface frame relative to a flat contact's anchor.
 
     Unlisted quantities are regulated to zero, so by default every CoP is held at its anchor.
     Pairs are named ``"a-b"`` with contact names a, b in either order.
@@ -41,6 +42,7 @@ class InternalForceReference:
 
     tensions: dict[str, float] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
+    cop: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
 @dataclass
@@ -50,11 +52,18 @@ class InternalForceModel:
     W: np.ndarray  # (n_int, ns)
     labels: list[str]
 
-    def reference_vector(self, reference: InternalForceReference) -> np.ndarray:
+    def reference_vector(self, reference: InternalForceReference, normal_forces: dict[str, float]) -> np.ndarray:
+        """F_int,ref (Eq 51). A CoP target p moves the tangential-moment reference at the anchor
+        to m_x = p_y f_n, m_y = -p_x f_n (Eq 16-17 solved for the moments), with f_n the normal
+        force predicted for this tick."""
         ref = np.zeros(len(self.labels))
         for i, label in enumerate(self.labels):
             kind, _, key = label.partition(":")
-            if kind == "tension":
+            if kind.startswith("cop_moment") and key in reference.cop:
+                px, py = reference.cop[key]
+                fn = normal_forces.get(key, 0.0)
+                ref[i] = py * fn if kind.endswith("_x") else -px * fn
+            elif kind == "tension":
                 a, b = key.split("-")
                 value = reference.tensions.get(key, reference.tensions.get(f"{b}-{a}", 0.0))
                 ref[i] = value

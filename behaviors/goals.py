@@ -1,0 +1,156 @@
+"""From a skill's goal specification to what a live task tracks each tick.
+
+Every task is driven through one vector parameterisation of its goal:
+
+* ``com``, ``position``: the 3D point; ``gaze``: the 3D point looked at;
+* ``posture``: the angles of the task's joints;
+* ``orientation``: roll, pitch, yaw; ``pose``: position then roll, pitch, yaw.
+
+A goal spec becomes a ``GoalTrack``: a function of time in state giving (value, velocity,
+acceleration) in that parameterisation. Constants, frames and ramp/sinusoid end points are read
+once at state entry; scene objects are read every tick, so a goal on a teleoperated object
+follows it. Feedforward velocity and acceleration reach the PD policy only where the
+parameterisation is the task's own coordinates (CoM, position, posture).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
+from controller.mujoco_plant import MujocoPlant
+from controller.robot_model import RobotModel
+from primitives.task import Task
+from primitives.tasks.com_task import CoMTask
+from primitives.tasks.gaze_task import GazeTask
+from primitives.tasks.orientation_task import OrientationTask
+from primitives.tasks.pose_task import PoseTask
+from primitives.tasks.posture_task import PostureTask
+from primitives.trajectories import FadeIn, Ramp, Sinusoid
+
+Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def current_goal_vector(task: Task, robot: RobotModel) -> np.ndarray:
+    """The task's current coordinates in its goal parameterisation."""
+    if isinstance(task, OrientationTask):
+        return pin.rpy.matrixToRpy(task.current(robot))
+    if isinstance(task, PoseTask):
+        placement = robot.frame_placement(task.frame)
+        return np.concatenate([placement.translation, pin.rpy.matrixToRpy(placement.rotation)])
+    return np.asarray(task.current(robot), dtype=float).copy()
+
+
+def task_goal_vector(task: Task) -> np.ndarray:
+    """The task's present goal in its goal parameterisation."""
+    if isinstance(task, OrientationTask):
+        return pin.rpy.matrixToRpy(task.goal)
+    if isinstance(task, PoseTask):
+        return np.concatenate([task.goal_position, pin.rpy.matrixToRpy(task.goal_rotation)])
+    return np.asarray(task.goal, dtype=float).copy()
+
+
+def constant_vector(task: Task, value: object, robot: RobotModel) -> np.ndarray:
+    """A constant goal value of the skill file as a goal vector of ``task``."""
+    if isinstance(task, PostureTask):
+        if value == "home":
+            return robot.home_joint_positions()[task.indices]
+        if isinstance(value, dict):
+            vector = task_goal_vector(task)
+            for joint, angle in value.items():
+                vector[task.joints.index(joint)] = float(angle)
+            return vector
+    if isinstance(task, OrientationTask) and isinstance(value, dict):
+        value = value["rpy"]
+    if isinstance(task, PoseTask) and isinstance(value, dict):
+        rpy = value.get("rpy", task_goal_vector(task)[3:])
+        return np.concatenate([np.asarray(value["position"], float), np.asarray(rpy, float)])
+    vector = np.asarray(value, dtype=float).reshape(-1)
+    return vector
+
+
+def apply_goal(task: Task, sample: Sample) -> None:
+    """Set the task's goal (and feedforward, where meaningful) from a goal-vector sample."""
+    value, velocity, acceleration = sample
+    if isinstance(task, OrientationTask):
+        task.set_goal(value)
+        return
+    if isinstance(task, PoseTask):
+        task.set_goal(value[:3], value[3:6])
+        return
+    task.set_goal(value)
+    if isinstance(task, CoMTask):
+        task.set_feedforward(velocity[task.rows], acceleration[task.rows])
+    elif not isinstance(task, GazeTask) and task.dim == value.shape[0]:
+        task.set_feedforward(velocity, acceleration)
+
+
+@dataclass
+class GoalTrack:
+    """A task goal as a function of time in state."""
+
+    sample: Callable[[float], Sample]
+    moving: bool  # False for a fixed goal: set once at entry
+    settles_at: float = 0.0  # time in state after which the goal stops moving (inf: never)
+
+
+def _static(vector: np.ndarray) -> GoalTrack:
+    zero = np.zeros_like(vector)
+    return GoalTrack(lambda t: (vector, zero, zero), moving=False)
+
+
+def _offset(spec: ObjectGoal | FrameGoal) -> np.ndarray:
+    return np.zeros(3) if spec.offset is None else np.asarray(spec.offset, dtype=float).reshape(3)
+
+
+def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPlant) -> Callable[[], np.ndarray]:
+    """Reader of an end point (constant, frame or object) as a goal vector."""
+    if isinstance(spec, ConstantGoal):
+        vector = constant_vector(task, spec.value, robot)
+        return lambda: vector
+    if isinstance(spec, FrameGoal):
+        vector = robot.frame_placement(spec.frame).translation + _offset(spec)
+        return lambda: vector
+    if isinstance(spec, ObjectGoal):
+        offset = _offset(spec)
+        return lambda: plant.object_pose(spec.object)[0] + offset
+    raise TypeError(f"unsupported goal end point {type(spec).__name__}")
+
+
+def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: MujocoPlant, kept: bool) -> GoalTrack | None:
+    """What ``task`` tracks in a newly entered state.
+
+    ``spec`` None: a task kept from the previous state keeps its goal (``None`` returned); a new
+    task holds its current coordinates.
+    """
+    if spec is None:
+        return None if kept else _static(current_goal_vector(task, robot))
+    if isinstance(spec, ConstantGoal):
+        return _static(constant_vector(task, spec.value, robot))
+    if isinstance(spec, FrameGoal):
+        return _static(_point_vector(spec, task, robot, plant)())
+    if isinstance(spec, ObjectGoal):
+        read = _point_vector(spec, task, robot, plant)
+        zero = np.zeros(3)
+        return GoalTrack(lambda t: (read(), zero, zero), moving=True)
+    if isinstance(spec, RampGoal):
+        start = current_goal_vector(task, robot) if spec.start is None else _point_vector(spec.start, task, robot, plant)()
+        end = _point_vector(spec.end, task, robot, plant)()
+        ramp = Ramp(start, end, spec.duration)
+        return GoalTrack(ramp.sample, moving=True, settles_at=spec.duration)
+    if isinstance(spec, SinusoidGoal):
+        center = current_goal_vector(task, robot) if spec.center is None else _point_vector(spec.center, task, robot, plant)()
+        amplitude = np.broadcast_to(np.asarray(spec.amplitude, float), center.shape).copy()
+        wave = Sinusoid(np.zeros_like(center), amplitude, spec.frequency, spec.phase)
+        oscillation = FadeIn(wave, 0.0, spec.fade_in) if spec.fade_in > 0 else wave
+
+        def sample(t: float) -> Sample:
+            p, v, a = oscillation.sample(t)
+            return center + p, v, a
+
+        return GoalTrack(sample, moving=True, settles_at=float("inf"))
+    raise TypeError(f"unsupported goal {type(spec).__name__}")

@@ -1,0 +1,326 @@
+"""The behavior runner: a skill's state machine executed on the engine, tick by tick.
+
+Each state is an action primitive (seed Fig. 11). A tick samples the goals, computes the
+torques, steps the physics, then evaluates the active state's transitions in order; the first
+that holds switches state before the next tick, so control never skips a tick. Tasks are live
+objects kept by name across states: a task that the next state also has (same type and
+configuration) keeps its goal, gains and filters — no posture reset, no gap. Every transition is
+logged with its time and cause.
+
+Operator API (single-threaded: a GUI or network service must call it from the servo thread,
+between ticks): ``force_transition``, ``confirm``, ``pause``/``resume``, ``reset``,
+``set_step_by_step``, ``post_event``, ``set_gains``, ``set_task_goal``, ``teleop_move``, ``reload``.
+Pausing freezes the simulation (no physics, no control); the robot is held exactly where it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
+from behaviors.goals import GoalTrack, apply_goal, goal_track
+from behaviors.skill import Skill, StateSpec, TaskSpec
+from controller.engine import TorqueCommand
+from controller.internal_forces import InternalForceReference
+from controller.mujoco_plant import MujocoPlant
+from controller.robot_description import load_robot
+from primitives.action_primitive import ActionPrimitive
+from primitives.registry import TASK_TYPES
+from primitives.servo import ServoLoop
+from primitives.task import Task
+from primitives.tasks.posture_task import PostureTask
+
+
+#: Condition number (Eq 45) above which a task is shown as infeasible.
+INFEASIBLE_CONDITION = 1e3
+
+
+@dataclass(frozen=True)
+class TransitionRecord:
+    time: float
+    from_state: str | None
+    to_state: str
+    cause: str
+
+
+def _same_task(task: Task, spec: TaskSpec, previous: dict[str, TaskSpec]) -> bool:
+    """A live task can serve ``spec`` when type and type-specific configuration are unchanged."""
+    old = previous.get(spec.name)
+    return old is not None and old.type == spec.type and old.config == spec.config
+
+
+class BehaviorRunner:
+    """Runs a validated :class:`Skill` on a MuJoCo plant with the WBOSC engine."""
+
+    def __init__(self, skill: Skill, seed: int = 0) -> None:
+        self.skill = skill
+        self.seed = seed
+        self.plant = MujocoPlant(load_robot(skill.robot), skill.scene_objects())
+        self.loop = ServoLoop(self.plant)
+        self.robot = self.loop.robot
+        self.dt = float(self.plant.model.opt.timestep)
+        self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        self.reset()
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the initial state with the robot at home; logs are cleared."""
+        self.plant.reset()
+        self.loop.sense()
+        self.paused = False
+        self.step_by_step = False
+        self.pending: str | None = None
+        self._pending_cause = ""
+        self.log: list[TransitionRecord] = []
+        self.completed = False
+        self.failed: str | None = None
+        self.last_command: TorqueCommand | None = None
+        self._tasks: dict[str, Task] = {}
+        self._specs: dict[str, TaskSpec] = {}
+        self._gain_overrides: dict[tuple[str, str], tuple[object, object]] = {}
+        self._enter(self.skill.initial_state, "start")
+
+    @property
+    def time(self) -> float:
+        return self.plant.time
+
+    @property
+    def state(self) -> StateSpec:
+        return self.skill.states[self.current_state]
+
+    def teleop_targets(self) -> list[str]:
+        return sorted(self._teleop)
+
+    # -- the tick ----------------------------------------------------------------------------
+    def tick(self) -> TorqueCommand | None:
+        """One servo tick; returns the command sent (None while paused)."""
+        if self.paused:
+            return None
+        t = self.time_in_state
+        for name, track in self._tracks.items():
+            if track.moving:
+                apply_goal(self._tasks[name], track.sample(t))
+        command = self.loop.tick(self.primitive)
+        self.last_command = command
+        self.time_in_state += self.dt
+        self._check_transitions(command)
+        return command
+
+    def _check_transitions(self, command: TorqueCommand) -> None:
+        context = self._context(command)
+        for transition in self.state.transitions:
+            update_infeasibility(transition.when, context)
+        if self.pending is not None:
+            return
+        for transition in self.state.transitions:
+            if holds(transition.when, context):
+                cause = describe(transition.when)
+                if transition.confirm and self.step_by_step:
+                    self.pending, self._pending_cause = transition.to, cause
+                else:
+                    self._enter(transition.to, cause)
+                return
+        state = self.state
+        if state.timeout is not None and self.time_in_state >= state.timeout:
+            if state.on_timeout:
+                self._enter(state.on_timeout, f"timeout after {state.timeout:g} s")
+            elif self.failed is None:
+                self.failed = f"state '{state.name}' timed out after {state.timeout:g} s"
+
+    def _context(self, command: TorqueCommand) -> ConditionContext:
+        context = self._condition_context
+        context.time_in_state = self.time_in_state
+        context.condition_numbers = self.primitive.condition_numbers(command)
+        context.contact_forces = self.measured_contact_forces()
+        context.fallen = self.plant.fallen()
+        return context
+
+    def measured_contact_forces(self) -> dict[str, float]:
+        """Magnitude of the contact force the simulation applies on each contact body (N)."""
+        contacts = self.robot.robot.contacts
+        bodies = [c.body for c in contacts.values()]
+        points = [self.robot.frame_placement(f"contact:{name}").translation for name in contacts]
+        wrenches = self.plant.contact_wrenches(bodies, points)
+        return {name: float(np.linalg.norm(w[:3])) for name, w in zip(contacts, wrenches)}
+
+    # -- states ------------------------------------------------------------------------------
+    def _enter(self, name: str, cause: str) -> None:
+        state = self.skill.states[name]
+        previous_state = getattr(self, "current_state", None)
+        previous_specs = self._specs
+        self.log.append(TransitionRecord(self.time, previous_state, name, cause))
+        self.current_state = name
+        self.time_in_state = 0.0
+        self.pending = None
+        self._condition_context = ConditionContext(0.0, None, {}, {}, set(), False)  # type: ignore[arg-type]
+        specs = list(state.tasks) + ([state.posture] if state.posture is not None else [])
+        tasks: dict[str, Task] = {}
+        kept: set[str] = set()
+        for spec in specs:
+            live = self._tasks.get(spec.name)
+            if live is not None and _same_task(live, spec, previous_specs):
+                kept.add(spec.name)
+            else:
+                live = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), self.robot)
+            kp, kd = self._gain_overrides.get((name, spec.name), (spec.kp, spec.kd))
+            live.policy.set_gains(kp, kd)
+            live.policy.max_velocity = spec.max_velocity
+            tasks[spec.name] = live
+        self._tasks = tasks
+        self._specs = {spec.name: spec for spec in specs}
+        levels = [[tasks[spec.name] for spec in level] for level in state.levels]
+        posture = tasks[state.posture.name] if state.posture is not None else None
+        internal = state.internal_forces
+        self.primitive = ActionPrimitive(
+            name,
+            list(state.contacts),
+            levels,
+            posture if isinstance(posture, PostureTask) else None,
+            InternalForceReference(dict(internal.tensions), dict(internal.normal_moments), dict(internal.cop)),
+        )
+        self._condition_context.primitive = self.primitive
+        self.loop.sense()  # the model at the entry state: goals read frames, errors refreshed
+        self._tracks: dict[str, GoalTrack] = {}
+        for spec in specs:
+            track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept)
+            if track is not None:
+                apply_goal(tasks[spec.name], track.sample(0.0))
+                if track.moving:
+                    self._tracks[spec.name] = track
+            elif spec.name not in kept:
+                tasks[spec.name].hold(self.robot)
+            if track is not None:
+                self._condition_context.goals_settle_at[spec.name] = track.settles_at
+            tasks[spec.name].evaluate(self.robot)  # error and speed against the new goal
+        if name in self.skill.terminal:
+            self.completed = True
+
+    # -- operator API ------------------------------------------------------------------------
+    def force_transition(self, to: str) -> None:
+        if to not in self.skill.states or self.skill.states[to].abstract:
+            raise ValueError(f"unknown state '{to}'; states: {', '.join(self.skill.runnable_states())}")
+        self._enter(to, "forced by operator")
+
+    def confirm(self) -> None:
+        """Take the transition waiting for confirmation (step-by-step mode)."""
+        if self.pending is None:
+            raise ValueError("no transition is waiting for confirmation")
+        self._enter(self.pending, f"{self._pending_cause} (confirmed)")
+
+    def pause(self) -> None:
+        self.paused = True
+
+    def resume(self) -> None:
+        self.paused = False
+
+    def set_step_by_step(self, on: bool) -> None:
+        self.step_by_step = bool(on)
+        if not on and self.pending is not None:
+            self.confirm()
+
+    def post_event(self, name: str) -> None:
+        """An operator or teleop event; visible to ``event`` conditions until the state changes."""
+        self._condition_context.events.add(str(name))
+
+    def task(self, name: str) -> Task:
+        try:
+            return self._tasks[name]
+        except KeyError:
+            raise ValueError(f"state '{self.current_state}' has no task '{name}'") from None
+
+    def set_gains(self, task: str, kp: object = None, kd: object = None) -> None:
+        """Change a task's gains from the next tick on; remembered for this state."""
+        live = self.task(task)
+        live.policy.set_gains(kp, kd)
+        self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
+
+    def set_task_goal(self, task: str, value: object) -> None:
+        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals)."""
+        live = self.task(task)
+        vector = np.asarray(value, dtype=float).reshape(-1)
+        if not np.all(np.isfinite(vector)):
+            raise ValueError(f"goal of '{task}' must be finite")
+        self._tracks.pop(task, None)
+        zero = np.zeros_like(vector)
+        apply_goal(live, (vector, zero, zero))
+
+    def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""
+        if target not in self._teleop:
+            raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
+        delta = np.asarray(delta_xyz, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
+            raise ValueError("teleop step must be finite")
+        position, quat = self.plant.object_pose(target)
+        yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
+        current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
+        rotated = yaw * current
+        self.plant.set_mocap_pose(target, position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+
+    def reload(self, skill: Skill) -> str:
+        """Swap in an edited skill between ticks; returns what happened.
+
+        The robot and scene must be unchanged (they define the simulation); the current state is
+        kept when the new skill still has it, otherwise the initial state is entered.
+        """
+        if skill.robot != self.skill.robot or skill.scene_objects() != self.skill.scene_objects():
+            raise ValueError("robot or scene changed: restart the run to apply")
+        self.skill = skill
+        self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        target = self.current_state if self.current_state in skill.states else skill.initial_state
+        elapsed = self.time_in_state if target == self.current_state else 0.0
+        self._enter(target, "skill reloaded")
+        self.time_in_state = elapsed
+        return f"reloaded; continuing in '{target}'"
+
+    # -- telemetry ---------------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """JSON-able picture of the run for telemetry and GUIs."""
+        command = self.last_command
+        kappas = self.primitive.condition_numbers(command) if command is not None and command.levels else {}
+        tasks = []
+        for task in self.primitive.tasks():
+            kappa = kappas.get(task.name, 1.0)
+            tasks.append({
+                "name": task.name,
+                "type": task.TYPE,
+                "priority": self.primitive.priority_of(task.name),
+                "kp": task.policy.kp.tolist(),
+                "kd": task.policy.kd.tolist(),
+                "error_norm": task.error_norm,
+                "speed": task.speed,
+                "condition_number": kappa if np.isfinite(kappa) else None,
+                "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
+            })
+        contacts = []
+        if command is not None:
+            for estimate in command.contacts:
+                contacts.append({
+                    "name": estimate.name,
+                    "normal_force": estimate.normal_force,
+                    "cop": estimate.cop_world.tolist(),
+                    "feasible": estimate.feasible,
+                })
+        objects = {}
+        for name in self.plant.object_names():
+            position, quat = self.plant.object_pose(name)
+            objects[name] = {"pos": np.asarray(position).tolist(), "quat": np.asarray(quat).tolist()}
+        return {
+            "time": self.time,
+            "state": self.current_state,
+            "time_in_state": self.time_in_state,
+            "pending": self.pending,
+            "paused": self.paused,
+            "step_by_step": self.step_by_step,
+            "completed": self.completed,
+            "failed": self.failed,
+            "tasks": tasks,
+            "contacts": contacts,
+            "objects": objects,
+            "com": self.robot.com().tolist(),
+            "fault": command.fault if command is not None else None,
+            "log": [[r.time, r.from_state, r.to_state, r.cause] for r in self.log[-20:]],
+        }
