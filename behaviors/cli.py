@@ -90,12 +90,74 @@ def _schema(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- run --------------------------------------------------------------------------------------------
+def _run_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
+    parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
+    parser.add_argument("--duration", type=float, default=None, help="stop after this many simulated seconds")
+    parser.add_argument("--out", help="output folder (default runs/<skill>-<timestamp>)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic per seed)")
+    parser.add_argument("--log-every", type=int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--watch", action="store_true", help="hot-reload the skill file when it changes")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    try:
+        from gui.cli_commands import add_run_live_args  # noqa: PLC0415
+    except ImportError:
+        return
+    add_run_live_args(parser)
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.headless:
+        from pathlib import Path  # noqa: PLC0415
+
+        from behaviors.headless import DEFAULT_DURATION, HeadlessOptions, run_headless  # noqa: PLC0415
+
+        return run_headless(HeadlessOptions(
+            skill=Path(args.skill),
+            duration=args.duration if args.duration is not None else DEFAULT_DURATION,
+            out=Path(args.out) if args.out else None,
+            seed=args.seed,
+            log_every=args.log_every,
+            plots=not args.no_plots,
+            watch=args.watch,
+            quiet=args.quiet,
+        ))
+    try:
+        from gui.cli_commands import run_live  # noqa: PLC0415
+    except ImportError:
+        print("error: the live GUI is not available in this installation; use --headless", file=sys.stderr)
+        return 2
+    return run_live(args)
+
+
+# -- bench ------------------------------------------------------------------------------------------
+def _bench_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
+    parser.add_argument("--no-internal-forces", action="store_true",
+                        help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--latency", action="store_true",
+                        help="measure GUI/teleop command latency and telemetry rate over real zenoh sessions")
+
+
+def _bench(args: argparse.Namespace) -> int:
+    if args.latency:
+        from gui.latency_bench import main as latency_main  # noqa: PLC0415
+
+        return int(latency_main(args) or 0)
+    from behaviors.bench import main as bench_main  # noqa: PLC0415
+
+    return bench_main(args.duration, args.json, not args.no_internal_forces)
+
+
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
-# To add `run` / `bench`: write `_run_arguments(parser)` and `_run(args) -> int`, then add
-#     Command("run", "run a skill on the simulated robot", _run_arguments, _run),
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
+    Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, _run),
+    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
 ]
 
 

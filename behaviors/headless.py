@@ -1,0 +1,101 @@
+"""`wbosc run SKILL --headless`: run a skill without GUI, as fast as the machine allows.
+
+Writes into the output folder: ``metrics.json``, ``log.csv`` and ``transitions.csv`` (format in
+``behaviors/recorder.py``) and PNG plots. The run ends when a terminal state has been held for
+``settle`` seconds, the robot falls, the behavior fails (a timeout with no fallback), or the
+duration is reached. Exit code 0 only when completed without a fall.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+from behaviors.hot_reload import SkillWatcher
+from behaviors.loader import SkillError, load_skill
+from behaviors.plots import write_plots
+from behaviors.recorder import Recorder
+from behaviors.runner import BehaviorRunner
+
+DEFAULT_DURATION = 60.0
+
+
+@dataclass
+class HeadlessOptions:
+    skill: Path
+    duration: float = DEFAULT_DURATION
+    out: Path | None = None
+    seed: int = 0
+    log_every: int = 5
+    settle: float = 0.5
+    plots: bool = True
+    watch: bool = False
+    quiet: bool = False
+
+
+def default_out_dir(skill_name: str) -> Path:
+    return Path("runs") / f"{skill_name}-{datetime.now():%Y%m%d-%H%M%S}"
+
+
+def _say(options: HeadlessOptions, message: str) -> None:
+    if not options.quiet:
+        print(message, file=sys.stderr, flush=True)
+
+
+def run_headless(options: HeadlessOptions) -> int:
+    try:
+        skill = load_skill(options.skill)
+    except SkillError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    out = options.out or default_out_dir(skill.name)
+    out.mkdir(parents=True, exist_ok=True)
+    runner = BehaviorRunner(skill, seed=options.seed)
+    recorder = Recorder(runner, every=max(1, options.log_every))
+    watcher = SkillWatcher(options.skill) if options.watch else None
+    _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
+    wall_start = time.perf_counter()
+    completed_at: float | None = None
+    fell = False
+    next_report = 1.0
+    logged = len(runner.log)
+    while runner.time < options.duration - 1e-9:
+        command = runner.tick()
+        recorder.record(command)
+        for record in runner.log[logged:]:
+            _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
+        logged = len(runner.log)
+        if runner.plant.fallen():
+            fell = True
+            _say(options, f"  t={runner.time:7.3f}s  the robot fell")
+            break
+        if runner.failed:
+            _say(options, f"  t={runner.time:7.3f}s  failed: {runner.failed}")
+            break
+        if runner.completed:
+            completed_at = runner.time if completed_at is None else completed_at
+            if runner.time - completed_at >= options.settle:
+                break
+        if watcher is not None:
+            result = watcher.poll(runner)
+            if result is not None:
+                _say(options, "  " + result.message)
+                for line in result.problems:
+                    _say(options, "    " + line)
+        if runner.time >= next_report:
+            rate = runner.time / (time.perf_counter() - wall_start)
+            _say(options, f"  t={runner.time:5.1f}s  state={runner.current_state}  ({rate:.2f}x real time)")
+            next_report += 1.0
+    wall = time.perf_counter() - wall_start
+    metrics = recorder.metrics(fell, wall)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    recorder.write_log(out)
+    if options.plots:
+        write_plots(recorder, out)
+    verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
+    _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
+    return 0 if metrics["completed"] else 1
