@@ -118,6 +118,7 @@ class _Loader:
         self.scene_names: list[str] = []
         self.raw_states: dict[str, tuple[YScalar, YNode]] = {}
         self.merged: dict[str, _Merged | None] = {}
+        self.edges: dict[str, set[str]] = {}  # state -> targets named, valid or not (reachability)
 
     # -- reporting helpers ----------------------------------------------------------------------
     def err(self, where: YNode | Span, message: str, hint: str = "") -> None:
@@ -521,7 +522,12 @@ class _Loader:
         task_names = [t.name for level in levels for t in level] + ([posture.name] if posture else [])
         transitions = []
         transition_list = self.sequence(get("transitions"), f"{where}: transitions")
+        edges = self.edges.setdefault(name, set())
+        if isinstance(get("on_timeout"), YScalar):
+            edges.add(str(get("on_timeout").value))
         for index, node in enumerate(transition_list.items if transition_list else []):
+            if isinstance(node, YMap) and isinstance(node.get("to"), YScalar):
+                edges.add(str(node.get("to").value))
             transition = self.transition(node, state_names, task_names, f"{where}: transitions[{index}]")
             if transition is not None:
                 transitions.append(transition)
@@ -731,16 +737,32 @@ class _Loader:
         return result if many else result[0]
 
     def instantiate(self, type_name: str, name: str, config: dict, node: YMap, label: str) -> None:
-        """Build the task once on the real robot model: catches what a schema cannot say."""
+        """Build the task once on the real robot model: catches what a schema cannot say.
+
+        First without gains (to learn the task dimension and check per-coordinate gains), then
+        with them."""
         cls = self.registry.get(type_name)
         from_config = getattr(cls, "from_config", None)
         if from_config is None or self.robot is None:
             return
+        gains = {k: config[k] for k in fmt.GAIN_KEYS if k in config}
+        plain = {k: v for k, v in config.items() if k not in fmt.GAIN_KEYS}
         try:
-            from_config(name, config, self.robot.model)
+            task = from_config(name, plain, self.robot.model)
         except Exception as exc:  # any failure of the task's own checks is a user error here
-            message = str(exc) or type(exc).__name__
-            self.err(node, f"{label}: invalid {type_name} task: {message}")
+            self.err(node, f"{label}: invalid {type_name} task: {str(exc) or type(exc).__name__}")
+            return
+        dim = getattr(task, "dim", None)
+        for key in ("kp", "kd"):
+            value = gains.get(key)
+            if isinstance(value, list) and isinstance(dim, int) and len(value) not in (1, dim):
+                self.err(node.get(key) or node, f"{label}: {key}: expected a number or {dim} values (one per "
+                                                f"coordinate of this {type_name} task), got {len(value)}")
+                return
+        try:
+            from_config(name, {**plain, **gains}, self.robot.model)
+        except Exception as exc:
+            self.err(node, f"{label}: invalid {type_name} task: {str(exc) or type(exc).__name__}")
 
     # -- goals ----------------------------------------------------------------------------------
     def goal(self, node: YNode, goal_schema: Mapping | None, label: str, joint_goal: bool = False,
@@ -888,7 +910,8 @@ class _Loader:
             if value is _BAD:
                 continue
             if not (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)):
-                self.err(value_node, f"cop '{key}': expected [x, y] (m, sole frame), got {kind(value_node)}")
+                got = f"{len(value)} values" if isinstance(value, list) else kind(value_node)
+                self.err(value_node, f"cop '{key}': expected [x, y] (m, sole frame), got {got}")
                 continue
             cops[key] = (float(value[0]), float(value[1]))
         return InternalForceSpec(tensions, moments, cops, body.span)
@@ -1090,11 +1113,7 @@ class _Loader:
     def check_reachability(self, initial: str, states: dict[str, StateSpec], terminal: list[str]) -> None:
         reached, frontier = {initial}, [initial]
         while frontier:
-            state = states.get(frontier.pop())
-            if state is None:
-                continue
-            targets = [t.to for t in state.transitions] + ([state.on_timeout] if state.on_timeout else [])
-            for target in targets:
+            for target in self.edges.get(frontier.pop(), ()):
                 if target not in reached:
                     reached.add(target)
                     frontier.append(target)

@@ -296,7 +296,7 @@ def read_yaml(path: str | Path, problems: Problems, text: str | None = None) -> 
         span = Span(file, mark.line + 1, mark.column + 1) if mark else top
         if isinstance(exc, _LimitError):
             message = exc.problem
-        elif "expected a single document" in str(exc.problem):
+        elif "expected a single document" in f"{exc.context} {exc.problem}":
             message = "more than one YAML document in the file; a skill is one document"
         else:
             message = f"invalid YAML: {exc.problem}"

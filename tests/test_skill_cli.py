@@ -1,0 +1,113 @@
+"""`wbosc validate` and `wbosc schema` as a user runs them: the installed console script."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from behaviors.cli import COMMANDS, main
+
+REPO = Path(__file__).resolve().parents[1]
+SKILLS = sorted(str(p) for p in (REPO / "yaml_skills").glob("*.yaml"))
+
+
+def wbosc_executable() -> str:
+    candidate = Path(sys.executable).parent / "wbosc"
+    if candidate.is_file():
+        return str(candidate)
+    found = shutil.which("wbosc")
+    if found is None:
+        pytest.skip("the wbosc console script is not installed (pip install -e .)")
+    return found
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    result = subprocess.run(
+        [wbosc_executable(), *args], capture_output=True, text=True, timeout=120, cwd=cwd,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    assert "Traceback" not in result.stdout + result.stderr, result.stdout + result.stderr
+    return result
+
+
+def test_validate_shipped_skills_ok() -> None:
+    result = run("validate", *SKILLS)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == [f"{path}: ok" for path in SKILLS]
+    assert result.stderr == ""
+
+
+def test_validate_broken_files(tmp_path: Path) -> None:
+    files = {
+        "typo.yaml": (REPO / "yaml_skills" / "reach.yaml").read_text().replace("type: gaze", "type: gaez"),
+        "tag.yaml": "robot: !!python/object/apply:os.system ['true']\n",
+        "empty.yaml": "",
+        "bomb.yaml": "a: &a [1,1,1,1,1,1,1,1,1,1]\n" + "".join(
+            f"b{i}: &b{i} [{', '.join([f'*b{i - 1}' if i else '*a'] * 10)}]\n" for i in range(8)),
+        "deep.yaml": "a: " + "[" * 5000 + "]" * 5000 + "\n",
+        "list.yaml": "- 1\n",
+        "syntax.yaml": "robot: [g1\n",
+    }
+    paths = []
+    for name, text in files.items():
+        path = tmp_path / name
+        path.write_text(text)
+        paths.append(path)
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    paths += [binary, tmp_path / "missing.yaml", tmp_path]
+    result = run("validate", *map(str, paths), SKILLS[0])
+    assert result.returncode == 1
+    lines = result.stderr.splitlines()
+    for path in paths:  # every bad file has at least one located error line
+        assert any(line.startswith(f"{path}:") and ": error: " in line for line in lines), (path, lines)
+    assert all(line.split(":")[1].isdigit() and line.split(":")[2].isdigit() for line in lines), lines
+    assert "did you mean 'gaze'?" in result.stderr
+    assert result.stdout.splitlines() == [f"{SKILLS[0]}: ok"]  # the good one is still checked
+
+
+def test_validate_quiet_and_warnings(tmp_path: Path) -> None:
+    text = (REPO / "yaml_skills" / "stand.yaml").read_text().replace("initial_state: settle", "initial_state: lower")
+    path = tmp_path / "warn.yaml"
+    path.write_text(text)
+    result = run("validate", str(path))
+    assert result.returncode == 0
+    assert result.stdout.strip().startswith(f"{path}: ok (")
+    assert "warning: state 'settle' is unreachable" in result.stderr
+    assert run("validate", "-W", str(path)).returncode == 1
+    quiet = run("validate", "-q", "--no-warnings", str(path))
+    assert quiet.returncode == 0 and quiet.stdout == "" and quiet.stderr == ""
+
+
+def test_usage_errors_exit_2() -> None:
+    assert run().returncode == 2
+    assert run("validate").returncode == 2
+    assert run("frobnicate").returncode == 2
+
+
+def test_schema_command(tmp_path: Path) -> None:
+    result = run("schema")
+    assert result.returncode == 0
+    schema = json.loads(result.stdout)
+    assert schema["title"] == "wbosc skill"
+    out = tmp_path / "schema.json"
+    assert run("schema", "--robot", "g1", "-o", str(out)).returncode == 0
+    with_robot = json.loads(out.read_text())
+    assert with_robot["definitions"]["contact"]["enum"] == ["left_foot", "left_hand", "right_foot", "right_hand"]
+    assert run("schema", "--robot", "nobody").returncode == 2
+
+
+def test_main_in_process(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", *SKILLS]) == 0
+    assert capsys.readouterr().out.count(": ok") == len(SKILLS)
+
+
+def test_commands_registry_shape() -> None:
+    names = [c.name for c in COMMANDS]
+    assert names[:2] == ["validate", "schema"] and len(set(names)) == len(names)

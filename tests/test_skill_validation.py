@@ -1,0 +1,292 @@
+"""Skill validation: broken files give precise ``file:line:col`` problems, never exceptions.
+
+Everything here uses real files (pytest's tmp_path), the real G1 description and Pinocchio model
+and the real task registry: no mocks.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+
+from behaviors.loader import SkillError, check_skill, load_skill
+from behaviors.yaml_source import MAX_DEPTH, MAX_FILE_BYTES
+
+REPO = Path(__file__).resolve().parents[1]
+
+VALID = """\
+robot: g1
+scene:
+  - {name: box, shape: box, size: [0.1, 0.1, 0.1], position: [0.4, -0.2, 0.75]}
+parameters:
+  reach_kp: 300.0
+  lift: [0.0, 0.0, 0.1]
+templates:
+  hand: {type: position, frame: right_hand, kp: $reach_kp}
+states:
+  stand:
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}
+    posture: {goal: home, kp: 50.0}
+    transitions:
+      - {to: reach, when: {after: 0.5}}
+  reach:
+    base: stand
+    tasks:
+      - {use: hand, name: right_hand, goal: {ramp: {to: {object: box, offset: $lift}, duration: 2.0}}}
+      - {name: gaze, type: gaze, goal: {object: box}}
+    transitions:
+      - {to: done, when: {converged: {task: right_hand, error: 0.01}}}
+      - {to: stand, when: {infeasible: {task: right_hand, condition: 1000.0, for: 0.5}}}
+  done:
+    base: stand
+    transitions: []
+initial_state: stand
+terminal: [done]
+"""
+
+
+def write(tmp_path: Path, text: str | bytes, name: str = "skill.yaml") -> Path:
+    path = tmp_path / name
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+def position_of(text: str, marker: str, occurrence: int = 1) -> tuple[int, int]:
+    """1-based (line, col) of the n-th occurrence of ``marker`` in ``text``."""
+    index = -1
+    for _ in range(occurrence):
+        index = text.index(marker, index + 1)
+    line = text.count("\n", 0, index) + 1
+    col = index - (text.rfind("\n", 0, index) + 1) + 1
+    return line, col
+
+
+def errors_of(path: Path) -> list[str]:
+    skill, problems = check_skill(path)
+    assert skill is None, "expected the skill to be rejected"
+    return [str(p) for p in problems if p.severity == "error"]
+
+
+def test_valid_skill_loads(tmp_path: Path) -> None:
+    skill, problems = check_skill(write(tmp_path, VALID))
+    assert skill is not None, [str(p) for p in problems]
+    assert problems == []
+    assert list(skill.states) == ["stand", "reach", "done"]
+
+
+# (name, old, new, marker in the new text, occurrence, expected message)
+EDITS = [
+    ("typo'd task type", "type: com,", "type: postrue,", "postrue", 1,
+     "error: unknown task type 'postrue'; did you mean 'posture'?"),
+    ("unknown frame", "frame: pelvis", "frame: pelvs", "pelvs", 1,
+     "error: task 'pelvis': unknown frame 'pelvs'; did you mean 'pelvis'?"),
+    ("unknown frame in a template", "frame: right_hand", "frame: rigth_hand", "rigth_hand", 1,
+     "unknown frame 'rigth_hand'; did you mean 'right_hand'?"),
+    ("unknown transition target", "{to: done,", "{to: dne,", "dne", 1,
+     "to: unknown state 'dne'; did you mean 'done'?"),
+    ("unknown task in converged", "task: right_hand, error", "task: right_hnd, error", "right_hnd", 1,
+     "converged: no task 'right_hnd' in this state; did you mean 'right_hand'?"),
+    ("wrong type: duration", "duration: 2.0", "duration: soon", "soon", 1,
+     "ramp duration: expected a number, got the string 'soon'"),
+    ("wrong type: kp", "kp: 400.0", "kp: high", "high", 1,
+     "kp: expected a number or a list of numbers (one per coordinate), got the string 'high'"),
+    ("negative gain", "kp: 400.0", "kp: -4", "-4", 1, "kp: must be >= 0, got -4"),
+    ("unknown contact", "[left_foot, right_foot]", "[left_foot, right_fot]", "right_fot", 1,
+     "unknown contact 'right_fot' for robot 'g1'; did you mean 'right_foot'?"),
+    ("unknown state key", "    posture:", "    postur:", "postur", 1,
+     "unknown key 'postur' in state 'stand'; did you mean 'posture'?"),
+    ("unknown task key", "goal: {object: box}}", "goall: {object: box}}", "goall", 1,
+     "unknown key 'goall' in task 'gaze' (gaze); did you mean 'goal'?"),
+    ("unknown initial state", "initial_state: stand", "initial_state: stnd", "stnd", 1,
+     "initial_state: unknown state 'stnd'; did you mean 'stand'?"),
+    ("missing initial state", "initial_state: stand\n", "", "robot", 1,
+     "missing required top-level key 'initial_state'"),
+    ("unknown scene object", "{object: box, offset", "{object: bx, offset", "bx", 1,
+     "unknown scene object 'bx'; did you mean 'box'?"),
+    ("unknown template", "use: hand", "use: hnd", "hnd", 1, "unknown template 'hnd'; did you mean 'hand'?"),
+    ("unknown parameter", "offset: $lift", "offset: $lfit", "$lfit", 1,
+     "unknown parameter '$lfit'; did you mean '$lift'?"),
+    ("base cycle", "  stand:\n    contacts", "  stand:\n    base: done\n    contacts",
+     "stand\n    transitions: []", 1, "base cycle: stand -> done -> stand"),
+    ("unknown base", "base: stand", "base: stnad", "stnad", 1, "unknown base state 'stnad'; did you mean 'stand'?"),
+    ("unknown joint in a posture goal", "goal: home", "goal: {left_kne_joint: 0.3}", "left_kne_joint", 1,
+     "goal: unknown joint 'left_kne_joint'; did you mean 'left_knee_joint'?"),
+    ("partial residual posture", "posture: {goal: home,", "posture: {joints: [left_knee_joint], goal: home,",
+     "[left_knee_joint]", 1, "the residual posture must cover all joints"),
+    ("unknown condition", "{after: 0.5}", "{aftr: 0.5}", "aftr", 1, "unknown condition 'aftr'; did you mean 'after'?"),
+    ("two keys in a condition", "{after: 0.5}", "{after: 0.5, event: go}", "{after: 0.5, event", 1,
+     "a condition has exactly one key"),
+    ("kp per coordinate, wrong count", "kp: 400.0", "kp: [1.0, 2.0]", "[1.0, 2.0]", 1,
+     "kp: expected a number or 3 values (one per coordinate of this com task), got 2"),
+    ("com axes rejected by the type's schema", "{name: com, type: com,", "{name: com, type: com, axes: xq,", "xq", 1,
+     "axes: 'xq' does not match"),
+    ("duplicate task name", "{name: pelvis,", "{name: com,", "com, type: orientation", 1,
+     "duplicate task name 'com'"),
+    ("scene object without size", "size: [0.1, 0.1, 0.1], ", "", "{name: box", 1,
+     "missing required key 'size'"),
+    ("unknown robot", "robot: g1", "robot: g2", "g2", 1, "unknown robot 'g2'; expected one of: g1"),
+    ("transition to an abstract state", "  stand:\n    contacts", "  stand:\n    abstract: true\n    contacts",
+     "stand, when: {infeasible", 1, "state 'stand' is abstract"),
+    ("duplicate key", "initial_state: stand\n", "initial_state: stand\ninitial_state: done\n",
+     "initial_state: done", 1, "duplicate key 'initial_state'"),
+    ("tension with a contact not in the state", "    posture:", "    internal_forces: {tensions: {left_foot-right_hand: 1.0}}\n    posture:",
+     "left_foot-right_hand", 1, "'right_hand' is not a contact of state 'stand'"),
+    ("before without a base", "{name: pelvis,", "{before: com, name: pelvis,", "before", 1,
+     "before: only in a state with a base"),
+]
+
+
+@pytest.mark.parametrize("name, old, new, marker, occurrence, message", EDITS, ids=[e[0] for e in EDITS])
+def test_broken_skill_reports_position_and_message(
+    tmp_path: Path, name: str, old: str, new: str, marker: str, occurrence: int, message: str
+) -> None:
+    assert old in VALID, f"test table out of date: {old!r}"
+    text = VALID.replace(old, new, 1)
+    path = write(tmp_path, text)
+    line, col = position_of(text, marker, occurrence)
+    errors = errors_of(path)
+    expected = f"{path}:{line}:{col}: "
+    matching = [e for e in errors if e.startswith(expected) and message in e]
+    assert matching, f"no error at {expected} containing {message!r}; got:\n" + "\n".join(errors)
+
+
+RAW_CASES = [
+    ("python tag", "robot: !!python/object/apply:os.system ['true']\nstates: {}\ninitial_state: a\n", 1, 8,
+     "tag '!!python/object/apply:os.system' is not allowed"),
+    ("python name tag", "robot: g1\nstates:\n  a: !!python/name:os.system\ninitial_state: a\n", 3, 6,
+     "tag '!!python/name:os.system' is not allowed"),
+    ("empty file", "", 1, 1, "empty file"),
+    ("only comments", "# nothing here\n\n", 1, 1, "empty file"),
+    ("top-level list", "- robot: g1\n", 1, 1, "a skill file is a mapping"),
+    ("top-level scalar", "hello\n", 1, 1, "a skill file is a mapping"),
+    ("two documents", "robot: g1\n---\nrobot: g1\n", 2, 1, "more than one YAML document"),
+    ("syntax error", "robot: g1\nstates: [a, b\n", 3, 1, "invalid YAML"),
+    ("tab indentation", "robot: g1\nstates:\n\ta: {}\n", 3, 1, "invalid YAML"),
+    ("control character", "robot: g1\x07\n", 1, 10, "not a readable YAML text file"),
+]
+
+
+@pytest.mark.parametrize("name, text, line, col, message", RAW_CASES, ids=[c[0] for c in RAW_CASES])
+def test_unsafe_or_unreadable_yaml(tmp_path: Path, name: str, text: str, line: int, col: int, message: str) -> None:
+    path = write(tmp_path, text)
+    errors = errors_of(path)
+    assert any(e.startswith(f"{path}:{line}:{col}: error: ") and message in e for e in errors), errors
+
+
+def test_python_tag_is_never_constructed(tmp_path: Path) -> None:
+    marker = tmp_path / "pwned"
+    text = f"robot: !!python/object/apply:os.system ['touch {marker}']\nstates: {{}}\ninitial_state: a\n"
+    errors_of(write(tmp_path, text))
+    assert not marker.exists()
+
+
+def test_alias_bomb(tmp_path: Path) -> None:
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    for i in range(1, 9):
+        refs = ", ".join([f"*a{i - 1}"] * 10)
+        lines.append(f"a{i}: &a{i} [{refs}]")
+    path = write(tmp_path, "\n".join(lines) + "\n")
+    errors = errors_of(path)
+    assert len(errors) == 1 and "alias bomb" in errors[0], errors
+    assert errors[0].startswith(f"{path}:")
+
+
+def test_many_aliases(tmp_path: Path) -> None:
+    text = "a: &a 1\nb: [" + ", ".join(["*a"] * 500) + "]\n"
+    errors = errors_of(write(tmp_path, text))
+    assert any("too many aliases" in e for e in errors), errors
+
+
+def test_deep_nesting_flow(tmp_path: Path) -> None:
+    path = write(tmp_path, "robot: " + "[" * 10000 + "]" * 10000 + "\n")
+    errors = errors_of(path)
+    assert any(f"nesting deeper than {MAX_DEPTH} levels" in e for e in errors), errors
+
+
+def test_deep_nesting_block(tmp_path: Path) -> None:
+    text = "".join("  " * i + f"k{i}:\n" for i in range(MAX_DEPTH + 10))
+    errors = errors_of(write(tmp_path, text))
+    assert any("nesting deeper" in e for e in errors), errors
+
+
+def test_binary_garbage(tmp_path: Path) -> None:
+    data = b"robot: g1\n" + bytes(random.Random(1).randrange(128, 256) for _ in range(200))
+    path = write(tmp_path, data)
+    errors = errors_of(path)
+    assert len(errors) == 1 and errors[0].startswith(f"{path}:2:1: error: not a UTF-8 text file"), errors
+
+
+def test_huge_file(tmp_path: Path) -> None:
+    path = write(tmp_path, "# padding\n" * (MAX_FILE_BYTES // 10 + 1))
+    errors = errors_of(path)
+    assert errors == [f"{path}:1:1: error: file is larger than {MAX_FILE_BYTES // 1024} KiB; "
+                      "a skill file is a few hundred lines"]
+
+
+def test_missing_file_and_directory(tmp_path: Path) -> None:
+    assert "cannot read file" in errors_of(tmp_path / "nope.yaml")[0]
+    assert "is a directory" in errors_of(tmp_path)[0]
+
+
+def test_all_problems_are_collected(tmp_path: Path) -> None:
+    text = (VALID.replace("type: com,", "type: comm,").replace("frame: pelvis", "frame: pelvs")
+            .replace("{to: done,", "{to: dne,"))
+    errors = errors_of(write(tmp_path, text))
+    assert len(errors) >= 3
+    assert any("'comm'" in e for e in errors) and any("'pelvs'" in e for e in errors) and any("'dne'" in e for e in errors)
+
+
+def test_unreachable_state_is_a_warning(tmp_path: Path) -> None:
+    text = VALID.replace("initial_state: stand", "  orphan:\n    base: stand\ninitial_state: stand")
+    path = write(tmp_path, text)
+    skill, problems = check_skill(path)
+    assert skill is not None, [str(p) for p in problems]
+    line, col = position_of(text, "orphan")
+    assert [str(p) for p in problems] == [
+        f"{path}:{line}:{col}: warning: state 'orphan' is unreachable from initial_state 'stand'"
+    ]
+    assert skill.warnings == tuple(problems)
+
+
+def test_load_skill_raises_with_all_problems(tmp_path: Path) -> None:
+    path = write(tmp_path, VALID.replace("type: com,", "type: comm,"))
+    with pytest.raises(SkillError) as info:
+        load_skill(path)
+    assert "did you mean 'com'?" in str(info.value)
+    assert info.value.problems and all(str(path) in str(p) for p in info.value.problems)
+
+
+def test_random_corruptions_never_raise(tmp_path: Path) -> None:
+    """Fuzz: deleting, duplicating and replacing characters of a valid skill gives problems, not exceptions."""
+    rng = random.Random(1234)
+    alphabet = list("abc:-[]{}&*!%@`'\"#|>\n \t$0.5,?")
+    for i in range(300):
+        chars = list(VALID)
+        for _ in range(rng.randint(1, 6)):
+            position = rng.randrange(len(chars))
+            action = rng.random()
+            if action < 0.4:
+                del chars[position]
+            elif action < 0.7:
+                chars[position] = rng.choice(alphabet)
+            else:
+                chars.insert(position, chars[position] * rng.randint(1, 3))
+        path = write(tmp_path, "".join(chars), f"fuzz{i}.yaml")
+        skill, problems = check_skill(path)  # must not raise
+        assert skill is not None or any(p.severity == "error" for p in problems)
+        for problem in problems:
+            assert str(problem).startswith(f"{path}:")
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "yaml_skills").glob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_skills_are_valid(path: Path) -> None:
+    skill, problems = check_skill(path)
+    assert skill is not None and not problems, "\n".join(str(p) for p in problems)
