@@ -571,7 +571,9 @@ class _Loader:
         label = f"task '{name}'" if name else f"{where}: task"
         type_node = node_of("type")
         if type_node is None:
-            self.err(draft.span, f"{label}: missing required key 'type'", one_of(self.types))
+            self.err(draft.span, f"{label}: missing required key 'type'",
+                     f"no inherited task has this name; add `type:` ({', '.join(sorted(self.types))}) "
+                     "or `use: TEMPLATE`")
             return None
         type_name = self.string(type_node, f"{label}: type")
         if type_name is None:
