@@ -8,6 +8,7 @@ index and the sole rectangle.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,34 +46,32 @@ def estimate_contacts(
         placement = robot.frame_placement(f"contact:{contact.name}")
         R = placement.rotation
         w = wrenches[rows]
-        f = R.T @ w[:3]
-        fn = float(f[2])
-        tangential = float(np.hypot(f[0], f[1]))
+        fx, fy, fn = (R.T @ w[:3]).tolist()  # Eq 22: surface frame
+        tangential = math.hypot(fx, fy)
         safe_fn = fn if fn > 1e-9 else 1e-9
-        alpha = np.arctan2(fn, np.abs(f[:2]))
+        alpha = np.array([math.atan2(fn, abs(fx)), math.atan2(fn, abs(fy))])  # Eq 26
         if contact.kind == "flat":
-            m = R.T @ w[3:6]
-            cop_local = np.array([-m[1] / safe_fn, m[0] / safe_fn])  # Eq 16-17 with P_z = S_z
-            beta = float(m[2] / safe_fn)
-            half = 0.5 * contact.size
-            inside = bool(fn > 0 and np.all(np.abs(cop_local) <= half))
+            mx, my, mz = (R.T @ w[3:6]).tolist()
+            cop_local = np.array([-my / safe_fn, mx / safe_fn])  # Eq 16-17 with P_z = S_z
+            beta = mz / safe_fn  # Eq 27
+            hx, hy = 0.5 * contact.size[0], 0.5 * contact.size[1]
+            inside = fn > 0 and abs(cop_local[0]) <= hx and abs(cop_local[1]) <= hy  # Eq 30
         else:
             cop_local = np.zeros(2)
             beta = 0.0
             inside = fn > 0
-        cop_world = placement.translation + R[:, :2] @ cop_local
         estimates.append(
             ContactEstimate(
                 name=contact.name,
                 wrench_world=w.copy(),
                 normal_force=fn,
                 cop_local=cop_local,
-                cop_world=cop_world,
+                cop_world=placement.translation + R[:, :2] @ cop_local,
                 friction_angles=alpha,
                 friction_ratio=tangential / safe_fn,
                 rotational_index=beta,
-                in_friction_cone=bool(fn > 0 and tangential <= friction * fn),
-                cop_inside=inside,
+                in_friction_cone=bool(fn > 0 and tangential <= friction * fn),  # Eq 28
+                cop_inside=bool(inside),
             )
         )
     return estimates

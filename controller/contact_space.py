@@ -93,16 +93,36 @@ def contact_jacobian(robot: RobotModel, contacts: Sequence[ContactSurface]) -> t
     return np.vstack(rows), np.concatenate(drifts), tuple(slices)
 
 
-def _internal_basis(Js: np.ndarray, n_actuated: int) -> np.ndarray:
-    """Orthonormal basis Z of null(Φ) = {J_s,jᵀ λ : J_s,bᵀ λ = 0} (see module docstring)."""
+def _constraint_multipliers(Js: np.ndarray, contacts: Sequence[ContactSurface]) -> np.ndarray:
+    """Columns spanning {λ : J_s,bᵀ λ = 0}: contact wrenches with no net effect on the base.
+
+    With a flat contact first, its 6 x 6 base block B_1 is invertible and the space is
+    parameterised by the other contacts' wrenches: λ_1 = -B_1⁻ᵀ Σ_i B_iᵀ λ_i. Otherwise (point
+    contacts only) an SVD of the base columns gives it.
+    """
     ns = Js.shape[0]
-    if ns == 0:
-        return np.zeros((n_actuated, 0))
+    if contacts and contacts[0].kind == "flat" and ns > 6:
+        try:
+            first = np.linalg.solve(Js[:6, :6].T, Js[6:, :6].T)
+        except np.linalg.LinAlgError:
+            first = None
+        if first is not None:
+            multipliers = np.empty((ns, ns - 6))
+            multipliers[:6] = -first
+            multipliers[6:] = np.eye(ns - 6)
+            return multipliers
     u, s, _, info = lapack.dgesdd(Js[:, :6], full_matrices=1)
     if info != 0:
         raise ContactSpaceError(f"SVD of the base columns of J_s failed (info={info})")
     rank = int(np.sum(s > 1e-10 * max(s[0], 1.0)))
-    multipliers = u[:, rank:]
+    return u[:, rank:]
+
+
+def _internal_basis(Js: np.ndarray, contacts: Sequence[ContactSurface], n_actuated: int) -> np.ndarray:
+    """Orthonormal basis Z of null(Φ) = {J_s,jᵀ λ : J_s,bᵀ λ = 0} (see module docstring)."""
+    if Js.shape[0] == 0:
+        return np.zeros((n_actuated, 0))
+    multipliers = _constraint_multipliers(Js, contacts)
     if multipliers.shape[1] == 0:
         return np.zeros((n_actuated, 0))
     return orthonormal_columns(Js[:, 6:].T @ multipliers)
@@ -128,9 +148,8 @@ def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface])
         Jbar_s = np.zeros((robot.nv, 0))
         Psi = Minv.copy()
         free_acceleration = -(Minv @ h)
-    Psi = 0.5 * (Psi + Psi.T)
-    Phi = Psi[6:, 6:]
-    Z = _internal_basis(Js, n)
+    Phi = Psi[6:, 6:]  # symmetric to round-off; the Cholesky below reads one triangle
+    Z = _internal_basis(Js, contacts, n)
     ZZt = Z @ Z.T
     try:
         Phi_pinv = spd_inverse(Phi + ZZt) - ZZt

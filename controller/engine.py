@@ -78,22 +78,26 @@ class WholeBodyController:
         self.space = space
         solution = prioritized_torques(space, levels, posture_reference)
         torques = solution.torques
+        wrenches = space.reaction_wrenches(torques, robot.bias)  # Eq 6 for the task torques
         model = internal_force_model(robot, space)
-        reference = model.reference_vector(
-            internal_reference or InternalForceReference(), self._normal_forces(space, torques)
-        )
-        internal = internal_force_torques(space, model, torques, robot.bias, reference)
+        internal_reference = internal_reference or InternalForceReference()
+        normal_forces = self._normal_forces(space, wrenches) if internal_reference.cop else {}
+        reference = model.reference_vector(internal_reference, normal_forces)
         if self.regulate_internal_forces:
+            internal = internal_force_torques(space, model, wrenches, reference)
             torques = torques + internal.torques
+            wrenches = wrenches + internal.wrench_change
         if not np.all(np.isfinite(torques)):
             return self._reject("non-finite torques", solution.levels)
         limited = np.clip(torques, -self.effort_limits, self.effort_limits)
+        saturated = limited != torques
         self._last_safe = limited
-        wrenches = space.reaction_wrenches(limited, robot.bias)
+        if saturated.any():
+            wrenches = space.reaction_wrenches(limited, robot.bias)
         return TorqueCommand(
             torques=limited,
             raw_torques=torques,
-            saturated=np.abs(torques) > self.effort_limits,
+            saturated=saturated,
             fault=None,
             levels=solution.levels,
             contacts=estimate_contacts(robot, space, wrenches, robot.robot.friction_coefficient),
@@ -102,9 +106,8 @@ class WholeBodyController:
             internal_reference=reference,
         )
 
-    def _normal_forces(self, space: ContactSpace, torques: np.ndarray) -> dict[str, float]:
-        """Normal force of each flat contact predicted for ``torques`` (Eq 6), surface frame."""
-        wrenches = space.reaction_wrenches(torques, self.robot.bias)
+    def _normal_forces(self, space: ContactSpace, wrenches: np.ndarray) -> dict[str, float]:
+        """Normal force of each contact in stacked contact wrenches, surface frame."""
         forces = {}
         for contact, rows in zip(space.contacts, space.row_slices):
             normal = self.robot.frame_placement(f"contact:{contact.name}").rotation[:, 2]

@@ -72,43 +72,41 @@ class InternalForceModel:
         return ref
 
 
+def _labels(space: ContactSpace) -> list[str]:
+    labels = []
+    for contact in space.contacts:
+        if contact.kind == "flat":
+            labels += [f"cop_moment_x:{contact.name}", f"cop_moment_y:{contact.name}", f"normal_moment:{contact.name}"]
+    labels += [f"tension:{a.name}-{b.name}" for a, b in combinations(space.contacts, 2)]
+    return labels
+
+
 def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForceModel:
     """Rows of W_int for the contact set of ``space`` (virtual linkage anchored at the CoPs)."""
-    ns = space.n_constraints
-    rows: list[np.ndarray] = []
-    labels: list[str] = []
+    labels = _labels(space)
+    W = np.zeros((len(labels), space.n_constraints))
     anchors = []
+    row = 0
     for contact, rows_of in zip(space.contacts, space.row_slices):
         placement = robot.frame_placement(f"contact:{contact.name}")
-        anchors.append(placement.translation.copy())
-        if contact.kind != "flat":
-            continue
-        R = placement.rotation  # surface frame: z along the surface normal
-        moment_cols = slice(rows_of.start + 3, rows_of.start + 6)
-        for axis, tag in ((0, "x"), (1, "y")):
-            row = np.zeros(ns)
-            row[moment_cols] = R[:, axis]
-            rows.append(row)
-            labels.append(f"cop_moment_{tag}:{contact.name}")
-        row = np.zeros(ns)
-        row[moment_cols] = R[:, 2]
-        rows.append(row)
-        labels.append(f"normal_moment:{contact.name}")
-    for (i, ci), (j, cj) in combinations(enumerate(space.contacts), 2):
+        anchors.append(placement.translation)
+        if contact.kind == "flat":
+            # surface frame (Eq 22): columns of R, z along the normal; rows pick m·x, m·y, m·z
+            W[row : row + 3, rows_of.start + 3 : rows_of.start + 6] = placement.rotation.T
+            row += 3
+    for (i, a), (j, b) in combinations(enumerate(space.row_slices), 2):
         direction = anchors[j] - anchors[i]
-        direction /= np.linalg.norm(direction)
-        row = np.zeros(ns)
-        row[space.row_slices[j].start : space.row_slices[j].start + 3] = 0.5 * direction
-        row[space.row_slices[i].start : space.row_slices[i].start + 3] = -0.5 * direction
-        rows.append(row)
-        labels.append(f"tension:{ci.name}-{cj.name}")
-    W = np.array(rows) if rows else np.zeros((0, ns))
+        direction *= 0.5 / np.linalg.norm(direction)
+        W[row, b.start : b.start + 3] = direction
+        W[row, a.start : a.start + 3] = -direction
+        row += 1
     return InternalForceModel(W=W, labels=labels)
 
 
 @dataclass
 class InternalForceSolution:
     torques: np.ndarray  # L*ᵀ Γ_int (Eq 48)
+    wrench_change: np.ndarray  # change of the stacked contact wrenches these torques cause
     predicted: np.ndarray  # F_int after adding the internal torques (Eq 52)
     reference: np.ndarray
 
@@ -116,21 +114,24 @@ class InternalForceSolution:
 def internal_force_torques(
     space: ContactSpace,
     model: InternalForceModel,
-    task_torques: np.ndarray,
-    bias: np.ndarray,
+    task_wrenches: np.ndarray,
     reference: np.ndarray,
 ) -> InternalForceSolution:
-    """Eq 57: internal torques steering F_int to ``reference`` without moving the robot."""
-    n = task_torques.shape[0]
+    """Eq 57: internal torques steering F_int to ``reference`` without moving the robot.
+
+    ``task_wrenches`` are the contact wrenches (Eq 6) that the task and posture torques alone
+    would produce, so ``W_int task_wrenches`` is ``F_int,{t,p} - μ_i - p_i`` of Eq 52-56.
+    """
+    n = space.Z.shape[0]
+    current = model.W @ task_wrenches
     if space.Z.shape[1] == 0 or model.W.shape[0] == 0:
-        current = model.W @ space.reaction_wrenches(task_torques, bias) if model.W.shape[0] else np.zeros(0)
-        return InternalForceSolution(np.zeros(n), current, reference)
+        return InternalForceSolution(np.zeros(n), np.zeros_like(task_wrenches), current, reference)
     # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v): a torque Zγ changes F_c by -J̄_s[6:]ᵀ Z γ.
-    D = -model.W @ (space.Jbar_s[6:].T @ space.Z)
-    current = model.W @ space.reaction_wrenches(task_torques, bias)
+    wrench_map = -(space.Jbar_s[6:].T @ space.Z)
+    D = model.W @ wrench_map
     residual = reference - current
     try:  # left pseudo-inverse (DᵀD)⁻¹Dᵀ when D has full column rank (Eq 57)
         gamma = spd_inverse(D.T @ D) @ (D.T @ residual)
     except NotPositiveDefinite:
         gamma = np.linalg.lstsq(D, residual, rcond=1e-10)[0]
-    return InternalForceSolution(space.Z @ gamma, current + D @ gamma, reference)
+    return InternalForceSolution(space.Z @ gamma, wrench_map @ gamma, current + D @ gamma, reference)

@@ -95,12 +95,19 @@ def prioritized_torques(
     solution = PrioritizedSolution(torques=torques)
     null_space: np.ndarray | None = None  # N*_prec(k); None stands for the identity
     acc0 = space.free_acceleration
-    Psi_u = space.Psi[:, 6:]
+    if levels:  # all levels' products at once: fewer, larger matrix products
+        J_all = np.vstack([level.jacobian for level in levels])
+        J_star_all = J_all @ space.UNs_bar  # Eq 15
+        J_star_phi_all = J_all @ space.Psi[:, 6:]  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ
+        free_acc_all = J_all @ acc0
+    row = 0
 
     for level in levels:
         J = level.jacobian
-        J_star = J @ space.UNs_bar  # Eq 15
-        J_star_phi = J @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ
+        rows = slice(row, row + J.shape[0])
+        row += J.shape[0]
+        J_star = J_star_all[rows]
+        J_star_phi = J_star_phi_all[rows]
         J_prec = J_star if null_space is None else J_star @ null_space  # Eq 36
         J_prec_phi = J_prec @ Phi
         kappa = condition_number(J_prec)  # Eq 45
@@ -108,7 +115,7 @@ def prioritized_torques(
         if level.force_control:
             force = level.reference  # Eq 42
         else:
-            free_task_acc = J @ acc0 + level.drift
+            free_task_acc = free_acc_all[rows] + level.drift
             force = Lambda @ (level.reference - free_task_acc - J_star_phi @ torques)  # Eq 38
         level_torque = J_prec.T @ force  # Eq 37
         torques += level_torque

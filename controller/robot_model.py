@@ -42,6 +42,7 @@ class RobotModel:
         self.v = np.zeros(self.nv)
         self._zero_acceleration = np.zeros(self.nv)
         self._frame_ids: dict[str, int] = {}
+        self.update_count = 0  # increments on every update: lets tasks cache per-tick work
 
     # -- naming -----------------------------------------------------------------------------
     def frame_id(self, name: str) -> int:
@@ -76,6 +77,7 @@ class RobotModel:
         drift terms J̇ v used by Eq 38-39.
         """
         model, data = self.model, self.data
+        self.update_count += 1
         self.q = q
         self.v = v
         pin.forwardKinematics(model, data, q, v, self._zero_acceleration)

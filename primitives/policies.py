@@ -29,9 +29,17 @@ class PDPolicy:
         self.dim = dim
         self.kp = _as_gain(kp, dim, "kp")
         self.kd = _as_gain(2.0 * np.sqrt(self.kp) if kd is None else kd, dim, "kd")
-        if max_velocity is not None and not (np.isfinite(max_velocity) and max_velocity > 0):
-            raise ValueError(f"max_velocity must be positive, got {max_velocity!r}")
         self.max_velocity = max_velocity
+
+    @property
+    def max_velocity(self) -> float | None:
+        return self._max_velocity
+
+    @max_velocity.setter
+    def max_velocity(self, value: float | None) -> None:
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise ValueError(f"max_velocity must be positive, got {value!r}")
+        self._max_velocity = value
 
     def set_gains(self, kp: float | np.ndarray | None = None, kd: float | np.ndarray | None = None) -> None:
         """Change gains between ticks; invalid values raise and leave the gains unchanged."""
@@ -41,10 +49,10 @@ class PDPolicy:
 
     def reference(self, error: np.ndarray, velocity_error: np.ndarray, feedforward: np.ndarray) -> np.ndarray:
         """a_ref from the error (goal - x), velocity error (ẋ - ẋ_goal) and ẍ_goal."""
-        if self.max_velocity is None or not np.all(self.kd > 0):
+        if self._max_velocity is None or not np.all(self.kd > 0):
             return feedforward + self.kp * error - self.kd * velocity_error
         desired_velocity = (self.kp / self.kd) * error
-        speed = np.linalg.norm(desired_velocity)
-        if speed > self.max_velocity:
-            desired_velocity *= self.max_velocity / speed
+        speed = float(np.sqrt(desired_velocity @ desired_velocity))
+        if speed > self._max_velocity:
+            desired_velocity *= self._max_velocity / speed
         return feedforward + self.kd * (desired_velocity - velocity_error)

@@ -8,6 +8,7 @@ over one tick; a moving target enters through its goal velocity.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -18,11 +19,15 @@ from primitives.task import Task
 from primitives.tasks.position_task import FRAME_SCHEMA
 
 
+_X_AXIS = np.array([1.0, 0.0, 0.0])
+_Z_AXIS = np.array([0.0, 0.0, 1.0])
+
+
 def _normal_pair(u: np.ndarray) -> np.ndarray:
     """3x2 orthonormal basis of the plane normal to unit vector u."""
-    helper = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    helper = _Z_AXIS if abs(u[2]) < 0.9 else _X_AXIS
     p1 = cross(u, helper)
-    p1 /= np.linalg.norm(p1)
+    p1 /= math.sqrt(p1 @ p1)
     return np.column_stack([p1, cross(u, p1)])
 
 
@@ -45,7 +50,8 @@ class GazeTask(Task):
         axis = np.asarray(axis, dtype=float).reshape(3)
         self.axis = axis / np.linalg.norm(axis)
         self.goal = np.zeros(3)
-        self._basis = np.zeros((3, 2))
+        self._cache_stamp = -1
+        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(3), self.axis, np.zeros((3, 2)))
 
     def set_goal(self, target: np.ndarray) -> None:
         self.goal = np.asarray(target, dtype=float).reshape(3).copy()
@@ -58,25 +64,32 @@ class GazeTask(Task):
         placement = robot.frame_placement(self.frame)
         return placement.translation + placement.rotation @ self.axis
 
+    def _gaze_axes(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Frame origin, gaze direction u and the normal pair P, computed once per model update."""
+        if self._cache_stamp != robot.update_count:
+            placement = robot.frame_placement(self.frame)
+            u = placement.rotation @ self.axis
+            self._cache = (placement.translation, u, _normal_pair(u))
+            self._cache_stamp = robot.update_count
+        return self._cache
+
     def compute_error(self, robot: RobotModel) -> np.ndarray:
-        placement = robot.frame_placement(self.frame)
-        u = placement.rotation @ self.axis
-        to_target = self.goal - placement.translation
-        distance = np.linalg.norm(to_target)
-        self._basis = _normal_pair(u)
+        origin, u, basis = self._gaze_axes(robot)
+        to_target = self.goal - origin
+        distance = math.sqrt(to_target @ to_target)
         if distance < 1e-6:
             return np.zeros(2)
         d = to_target / distance
         axis = cross(u, d)
-        s = np.linalg.norm(axis)
-        angle = np.arctan2(s, float(u @ d))
-        rotation_vector = axis * (angle / s) if s > 1e-12 else np.zeros(3)
-        return self._basis.T @ rotation_vector
+        s = math.sqrt(axis @ axis)
+        if s < 1e-12:
+            return np.zeros(2)
+        angle = math.atan2(s, float(u @ d))
+        return basis.T @ (axis * (angle / s))
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-        u = robot.frame_placement(self.frame).rotation @ self.axis
-        self._basis = _normal_pair(u)
-        return self._basis.T @ robot.frame_jacobian(self.frame)[3:], self._basis.T @ robot.frame_drift(self.frame)[3:]
+        _, _, basis = self._gaze_axes(robot)
+        return basis.T @ robot.frame_jacobian(self.frame)[3:], basis.T @ robot.frame_drift(self.frame)[3:]
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "GazeTask":
