@@ -25,9 +25,9 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.linalg import lapack
+from numba import njit
 
-from controller.linalg import NotPositiveDefinite, orthonormal_columns, spd_inverse
+from controller.linalg import cholesky_inverse, orthonormal_columns
 from controller.robot_description import ContactSurface
 from controller.robot_model import RobotModel
 
@@ -93,7 +93,8 @@ def contact_jacobian(robot: RobotModel, contacts: Sequence[ContactSurface]) -> t
     return np.vstack(rows), np.concatenate(drifts), tuple(slices)
 
 
-def _constraint_multipliers(Js: np.ndarray, contacts: Sequence[ContactSurface]) -> np.ndarray:
+@njit(cache=True)
+def _constraint_multipliers(Js: np.ndarray, first_is_flat: bool) -> np.ndarray:
     """Columns spanning {λ : J_s,bᵀ λ = 0}: contact wrenches with no net effect on the base.
 
     With a flat contact first, its 6 x 6 base block B_1 is invertible and the space is
@@ -101,61 +102,61 @@ def _constraint_multipliers(Js: np.ndarray, contacts: Sequence[ContactSurface]) 
     contacts only) an SVD of the base columns gives it.
     """
     ns = Js.shape[0]
-    if contacts and contacts[0].kind == "flat" and ns > 6:
-        try:
-            first = np.linalg.solve(Js[:6, :6].T, Js[6:, :6].T)
-        except np.linalg.LinAlgError:
-            first = None
-        if first is not None:
-            multipliers = np.empty((ns, ns - 6))
-            multipliers[:6] = -first
-            multipliers[6:] = np.eye(ns - 6)
-            return multipliers
-    u, s, _, info = lapack.dgesdd(Js[:, :6], full_matrices=1)
-    if info != 0:
-        raise ContactSpaceError(f"SVD of the base columns of J_s failed (info={info})")
-    rank = int(np.sum(s > 1e-10 * max(s[0], 1.0)))
-    return u[:, rank:]
+    if first_is_flat and ns > 6:
+        multipliers = np.zeros((ns, ns - 6))
+        multipliers[:6] = -np.linalg.solve(np.ascontiguousarray(Js[:6, :6].T), np.ascontiguousarray(Js[6:, :6].T))
+        multipliers[6:] = np.eye(ns - 6)
+        return multipliers
+    u, s, _ = np.linalg.svd(np.ascontiguousarray(Js[:, :6]), full_matrices=True)
+    rank = 0
+    for value in s:
+        if value > 1e-10 * max(s[0], 1.0):
+            rank += 1
+    return np.ascontiguousarray(u[:, rank:])
 
 
-def _internal_basis(Js: np.ndarray, contacts: Sequence[ContactSurface], n_actuated: int) -> np.ndarray:
-    """Orthonormal basis Z of null(Φ) = {J_s,jᵀ λ : J_s,bᵀ λ = 0} (see module docstring)."""
-    if Js.shape[0] == 0:
-        return np.zeros((n_actuated, 0))
-    multipliers = _constraint_multipliers(Js, contacts)
-    if multipliers.shape[1] == 0:
-        return np.zeros((n_actuated, 0))
-    return orthonormal_columns(Js[:, 6:].T @ multipliers)
+@njit(cache=True)
+def _contact_operators(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: np.ndarray, first_is_flat: bool):
+    """Λ_s, J̄_s, Ψ, Φ⁺, UN̄_s, Z and the free acceleration (Eq 5-12, 47); status 0 when fine,
+    1 when J_s is rank deficient, 2 when Φ + Z Zᵀ is not positive definite."""
+    nv = Minv.shape[0]
+    n = nv - 6
+    ns = Js.shape[0]
+    if ns > 0:
+        X = Js @ Minv  # J_s A⁻¹
+        Lambda_s, ok = cholesky_inverse(X @ Js.T)
+        if not ok:
+            return 1, Lambda_s, X.T.copy(), Minv.copy(), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, 0)), h.copy(), np.zeros((nv, n))
+        Jbar_s = X.T @ Lambda_s
+        Psi = Minv - Jbar_s @ X
+        free_acceleration = -(Psi @ h) - Jbar_s @ dJs_v
+        joint_torques = np.ascontiguousarray(Js[:, 6:].T) @ _constraint_multipliers(Js, first_is_flat)
+        Z = orthonormal_columns(joint_torques, 1e-10)
+    else:
+        Lambda_s = np.zeros((0, 0))
+        Jbar_s = np.zeros((nv, 0))
+        Psi = Minv.copy()
+        free_acceleration = -(Minv @ h)
+        Z = np.zeros((n, 0))
+    Phi = np.ascontiguousarray(Psi[6:, 6:])
+    ZZt = Z @ Z.T
+    inverse, ok = cholesky_inverse(Phi + ZZt)
+    Phi_pinv = inverse - ZZt
+    UNs_bar = np.ascontiguousarray(Psi[:, 6:]) @ Phi_pinv
+    return (0 if ok else 2), Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar
 
 
 def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactSpace:
     """Build the contact-consistent operators at the state of the last ``robot.update``."""
-    n = robot.n_actuated
-    Minv = robot.mass_matrix_inverse
-    h = robot.bias
     Js, dJs_v, slices = contact_jacobian(robot, contacts)
-    if Js.shape[0]:
-        X = Js @ Minv  # J_s A⁻¹
-        try:
-            Lambda_s = spd_inverse(X @ Js.T)
-        except NotPositiveDefinite as exc:
-            raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)") from exc
-        Jbar_s = X.T @ Lambda_s
-        Psi = Minv - Jbar_s @ X
-        free_acceleration = -(Psi @ h) - Jbar_s @ dJs_v
-    else:
-        Lambda_s = np.zeros((0, 0))
-        Jbar_s = np.zeros((robot.nv, 0))
-        Psi = Minv.copy()
-        free_acceleration = -(Minv @ h)
-    Phi = Psi[6:, 6:]  # symmetric to round-off; the Cholesky below reads one triangle
-    Z = _internal_basis(Js, contacts, n)
-    ZZt = Z @ Z.T
-    try:
-        Phi_pinv = spd_inverse(Phi + ZZt) - ZZt
-    except NotPositiveDefinite as exc:
-        raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent") from exc
-    UNs_bar = Psi[:, 6:] @ Phi_pinv
+    first_is_flat = bool(contacts) and contacts[0].kind == "flat"
+    status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar = _contact_operators(
+        robot.mass_matrix_inverse, robot.bias, Js, dJs_v, first_is_flat
+    )
+    if status == 1:
+        raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)")
+    if status == 2:
+        raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent")
     return ContactSpace(
         contacts=tuple(contacts),
         row_slices=slices,

@@ -25,9 +25,10 @@ from dataclasses import dataclass, field
 from itertools import combinations
 
 import numpy as np
+from numba import njit
 
 from controller.contact_space import ContactSpace
-from controller.linalg import NotPositiveDefinite, spd_inverse
+from controller.linalg import cholesky_inverse
 from controller.robot_model import RobotModel
 
 
@@ -111,6 +112,22 @@ class InternalForceSolution:
     reference: np.ndarray
 
 
+@njit(cache=True)
+def _internal_force_kernel(W, Jbar_s_joints, Z, task_wrenches, reference):
+    """γ of Eq 57 by the left pseudo-inverse of D = W_int (-J̄_s[6:]ᵀ Z), with the torques Z γ,
+    the contact wrench change they cause and the resulting internal forces."""
+    current = W @ task_wrenches
+    wrench_map = -(Jbar_s_joints.T @ Z)  # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v)
+    D = W @ wrench_map
+    residual = reference - current
+    normal, ok = cholesky_inverse(D.T @ D)
+    if ok:
+        gamma = normal @ (D.T @ residual)
+    else:
+        gamma = np.linalg.lstsq(D, residual, rcond=1e-10)[0]
+    return Z @ gamma, wrench_map @ gamma, current + D @ gamma
+
+
 def internal_force_torques(
     space: ContactSpace,
     model: InternalForceModel,
@@ -122,16 +139,11 @@ def internal_force_torques(
     ``task_wrenches`` are the contact wrenches (Eq 6) that the task and posture torques alone
     would produce, so ``W_int task_wrenches`` is ``F_int,{t,p} - μ_i - p_i`` of Eq 52-56.
     """
-    n = space.Z.shape[0]
-    current = model.W @ task_wrenches
     if space.Z.shape[1] == 0 or model.W.shape[0] == 0:
+        n = space.Z.shape[0]
+        current = model.W @ task_wrenches
         return InternalForceSolution(np.zeros(n), np.zeros_like(task_wrenches), current, reference)
-    # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v): a torque Zγ changes F_c by -J̄_s[6:]ᵀ Z γ.
-    wrench_map = -(space.Jbar_s[6:].T @ space.Z)
-    D = model.W @ wrench_map
-    residual = reference - current
-    try:  # left pseudo-inverse (DᵀD)⁻¹Dᵀ when D has full column rank (Eq 57)
-        gamma = spd_inverse(D.T @ D) @ (D.T @ residual)
-    except NotPositiveDefinite:
-        gamma = np.linalg.lstsq(D, residual, rcond=1e-10)[0]
-    return InternalForceSolution(space.Z @ gamma, wrench_map @ gamma, current + D @ gamma, reference)
+    torques, wrench_change, predicted = _internal_force_kernel(
+        model.W, np.ascontiguousarray(space.Jbar_s[6:]), space.Z, task_wrenches, reference
+    )
+    return InternalForceSolution(torques, wrench_change, predicted, reference)

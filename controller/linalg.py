@@ -1,45 +1,99 @@
-"""Small dense linear algebra for the servo loop, on LAPACK directly.
+"""Small dense linear algebra for the servo loop, compiled with numba.
 
-numpy's ``linalg`` wrappers cost several microseconds of Python overhead per call, which adds
-up over the dozens of small factorisations in one tick; these helpers call LAPACK through
-SciPy's thin bindings instead.
+A control tick performs dozens of small factorisations (12 x 12 contact inertia, 29 x 29 joint
+operators, 2..6-row task levels). Through numpy each costs microseconds of Python and dispatch
+overhead, far more than its arithmetic; compiled, the whole engine kernel runs without returning
+to the interpreter. Functions report failure with a flag instead of raising, so kernels can fall
+back (e.g. to a truncated pseudo-inverse) without leaving compiled code.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.linalg import lapack
+from numba import njit
 
 
-class NotPositiveDefinite(np.linalg.LinAlgError):
-    """Cholesky factorisation failed: the matrix is not (numerically) positive definite."""
+@njit(cache=True)
+def cholesky_inverse(matrix: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Inverse of a symmetric positive-definite matrix from its Cholesky factor, A⁻¹ = L⁻ᵀ L⁻¹.
+
+    Reads the lower triangle only. Returns ``(inverse, True)``, or ``(garbage, False)`` when a
+    pivot is not positive (the matrix is not numerically positive definite).
+    """
+    n = matrix.shape[0]
+    lower = np.zeros((n, n))
+    for j in range(n):
+        pivot = matrix[j, j]
+        for k in range(j):
+            pivot -= lower[j, k] * lower[j, k]
+        if not pivot > 0.0:
+            return lower, False
+        diagonal = math.sqrt(pivot)
+        lower[j, j] = diagonal
+        for i in range(j + 1, n):
+            value = matrix[i, j]
+            for k in range(j):
+                value -= lower[i, k] * lower[j, k]
+            lower[i, j] = value / diagonal
+    inverse_factor = np.zeros((n, n))
+    for i in range(n):
+        inverse_factor[i, i] = 1.0 / lower[i, i]
+        for j in range(i):
+            value = 0.0
+            for k in range(j, i):
+                value -= lower[i, k] * inverse_factor[k, j]
+            inverse_factor[i, j] = value / lower[i, i]
+    return inverse_factor.T @ inverse_factor, True
 
 
-def spd_inverse(matrix: np.ndarray) -> np.ndarray:
-    """Inverse of a symmetric positive-definite matrix via Cholesky: A⁻¹ = L⁻ᵀ L⁻¹."""
-    factor, info = lapack.dpotrf(matrix, lower=1, clean=1)
-    if info != 0:
-        raise NotPositiveDefinite(f"matrix is not positive definite (dpotrf info={info})")
-    inverse_factor, info = lapack.dtrtri(factor, lower=1)
-    if info != 0:
-        raise NotPositiveDefinite(f"singular Cholesky factor (dtrtri info={info})")
-    return inverse_factor.T @ inverse_factor
-
-
-def symmetric_eigenvalues(matrix: np.ndarray) -> np.ndarray:
-    """Ascending eigenvalues of a symmetric matrix."""
-    values, _, info = lapack.dsyev(matrix, compute_v=0)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"eigenvalue solver failed (dsyev info={info})")
-    return values
-
-
+@njit(cache=True)
 def psd_pseudo_inverse(matrix: np.ndarray, cutoff: float) -> tuple[np.ndarray, int]:
-    """Pseudo-inverse of a symmetric PSD matrix dropping eigenvalues below cutoff * max."""
+    """Pseudo-inverse of a symmetric PSD matrix dropping eigenvalues below ``cutoff * max``,
+    and the number of directions kept."""
     values, vectors = np.linalg.eigh(matrix)
-    keep = values > cutoff * max(values[-1], 0.0)
-    kept = vectors[:, keep]
-    return (kept / values[keep]) @ kept.T, int(keep.sum())
+    largest = max(values[-1], 0.0)
+    n = matrix.shape[0]
+    result = np.zeros((n, n))
+    kept = 0
+    for i in range(n):
+        if values[i] > cutoff * largest and values[i] > 0.0:
+            column = vectors[:, i]
+            result += np.outer(column, column) / values[i]
+            kept += 1
+    return result, kept
+
+
+@njit(cache=True)
+def condition_number(jacobian: np.ndarray, cutoff: float) -> float:
+    """κ = σ_1 / σ_m of an (m, n) matrix, m <= n, from the eigenvalues of J Jᵀ (Eq 45);
+    infinite when σ_m² falls below ``cutoff * σ_1²``."""
+    values = np.linalg.eigvalsh(jacobian @ jacobian.T)
+    if values[-1] <= 0.0 or values[0] <= cutoff * values[-1]:
+        return np.inf
+    return math.sqrt(values[-1] / values[0])
+
+
+@njit(cache=True)
+def orthonormal_columns(matrix: np.ndarray, tolerance: float) -> np.ndarray:
+    """Orthonormal basis of the column space of a tall matrix (Gram-Schmidt, applied twice for
+    numerical orthogonality); columns dependent on earlier ones are dropped."""
+    columns = np.ascontiguousarray(matrix.T)  # one row per column: contiguous vectors
+    count, size = columns.shape
+    basis = np.zeros((count, size))
+    scale = max(1.0, np.abs(matrix).max()) if count > 0 else 1.0
+    kept = 0
+    for j in range(count):
+        vector = columns[j].copy()
+        for _ in range(2):
+            for k in range(kept):
+                vector -= (basis[k] @ vector) * basis[k]
+        norm = math.sqrt(vector @ vector)
+        if norm > tolerance * scale:
+            basis[kept] = vector / norm
+            kept += 1
+    return np.ascontiguousarray(basis[:kept].T)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -47,13 +101,3 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
     )
-
-
-def orthonormal_columns(matrix: np.ndarray, tolerance: float = 1e-10) -> np.ndarray:
-    """Orthonormal basis of the column space of a tall matrix (Householder QR)."""
-    if matrix.shape[1] == 0:
-        return matrix
-    qr, tau, _, info = lapack.dgeqrf(matrix)
-    keep = np.abs(np.diag(qr)) > tolerance * max(1.0, np.abs(qr).max())
-    q, _, info = lapack.dorgqr(qr, tau)
-    return q[:, : matrix.shape[1]][:, keep]

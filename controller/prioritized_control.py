@@ -24,9 +24,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from controller.contact_space import ContactSpace
-from controller.linalg import NotPositiveDefinite, psd_pseudo_inverse, spd_inverse, symmetric_eigenvalues
+from controller.linalg import cholesky_inverse, condition_number, psd_pseudo_inverse
 
 #: Eigenvalues of Λ*⁻¹ below this fraction of the largest are treated as lost directions.
 SINGULAR_CUTOFF = 1e-9
@@ -65,22 +66,52 @@ class PrioritizedSolution:
     posture_torque: np.ndarray | None = None
 
 
-def condition_number(jacobian: np.ndarray) -> float:
-    """κ = σ_1 / σ_dim of a (m, n) Jacobian with m <= n (Eq 45), from its m x m Gram matrix."""
-    eig = symmetric_eigenvalues(jacobian @ jacobian.T)
-    if eig[-1] <= 0.0 or eig[0] <= SINGULAR_CUTOFF * eig[-1]:
-        return float("inf")
-    return float(np.sqrt(eig[-1] / eig[0]))
-
-
-def level_inertia(inverse_inertia: np.ndarray, kappa: float) -> tuple[np.ndarray, int]:
-    """Λ* from Λ*⁻¹: Cholesky when well conditioned, eigenvalue truncation near singularity."""
-    if kappa < CHOLESKY_CONDITION_LIMIT:
-        try:
-            return spd_inverse(inverse_inertia), inverse_inertia.shape[0]
-        except NotPositiveDefinite:
-            pass
-    return psd_pseudo_inverse(inverse_inertia, SINGULAR_CUTOFF)
+@njit(cache=True)
+def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_all, level_ends,
+               force_control, posture_reference, use_posture):
+    """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks,
+    the residual null space N*_t and the posture torque."""
+    n = Phi.shape[0]
+    levels = level_ends.shape[0]
+    J_star_all = J_all @ UNs_bar  # Eq 15
+    J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ
+    free_acc_all = J_all @ acc0 + drift_all
+    torques = np.zeros(n)
+    forces = np.zeros(J_all.shape[0])
+    level_torques = np.zeros((levels, n))
+    kappas = np.zeros(levels)
+    ranks = np.zeros(levels, dtype=np.int64)
+    null_space = np.eye(n)  # N*_prec(k)
+    start = 0
+    for k in range(levels):
+        end = level_ends[k]
+        J_prec = J_star_all[start:end] @ null_space  # Eq 36
+        J_prec_phi = J_prec @ Phi
+        kappa = condition_number(J_prec, SINGULAR_CUTOFF)  # Eq 45
+        inverse_inertia = J_prec_phi @ J_prec.T
+        ok = False
+        if kappa < CHOLESKY_CONDITION_LIMIT:
+            Lambda, ok = cholesky_inverse(inverse_inertia)
+            rank = end - start
+        if not ok:  # near a singularity: drop the lost directions
+            Lambda, rank = psd_pseudo_inverse(inverse_inertia, SINGULAR_CUTOFF)
+        if force_control[k]:
+            force = reference_all[start:end].copy()  # Eq 42
+        else:  # Eq 38-40
+            force = Lambda @ (reference_all[start:end] - free_acc_all[start:end] - J_star_phi_all[start:end] @ torques)
+        level_torque = J_prec.T @ force  # Eq 37
+        torques += level_torque
+        null_space = null_space - (J_prec_phi.T @ Lambda) @ J_prec  # Eq 43
+        forces[start:end] = force
+        level_torques[k] = level_torque
+        kappas[k] = kappa
+        ranks[k] = rank
+        start = end
+    posture_torque = np.zeros(n)
+    if use_posture:  # Eq 35: N*_tᵀ Γ_posture with Γ_posture = Φ⁺ (a - q̈_0 - Φ Γ)
+        posture_torque = null_space.T @ (Phi_pinv @ (posture_reference - acc0[6:] - Phi @ torques))
+        torques += posture_torque
+    return torques, forces, level_torques, kappas, ranks, null_space, posture_torque
 
 
 def prioritized_torques(
@@ -89,54 +120,32 @@ def prioritized_torques(
     posture_reference: np.ndarray | None = None,
 ) -> PrioritizedSolution:
     """Torques of Eq 35 for the levels in priority order (first = highest)."""
-    Phi = space.Phi
-    n = Phi.shape[0]
-    torques = np.zeros(n)
-    solution = PrioritizedSolution(torques=torques)
-    null_space: np.ndarray | None = None  # N*_prec(k); None stands for the identity
-    acc0 = space.free_acceleration
-    if levels:  # all levels' products at once: fewer, larger matrix products
+    n = space.Phi.shape[0]
+    nv = space.Psi.shape[0]
+    if levels:
         J_all = np.vstack([level.jacobian for level in levels])
-        J_star_all = J_all @ space.UNs_bar  # Eq 15
-        J_star_phi_all = J_all @ space.Psi[:, 6:]  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ
-        free_acc_all = J_all @ acc0
-    row = 0
-
-    for level in levels:
-        J = level.jacobian
-        rows = slice(row, row + J.shape[0])
-        row += J.shape[0]
-        J_star = J_star_all[rows]
-        J_star_phi = J_star_phi_all[rows]
-        J_prec = J_star if null_space is None else J_star @ null_space  # Eq 36
-        J_prec_phi = J_prec @ Phi
-        kappa = condition_number(J_prec)  # Eq 45
-        Lambda, rank = level_inertia(J_prec_phi @ J_prec.T, kappa)
-        if level.force_control:
-            force = level.reference  # Eq 42
-        else:
-            free_task_acc = free_acc_all[rows] + level.drift
-            force = Lambda @ (level.reference - free_task_acc - J_star_phi @ torques)  # Eq 38
-        level_torque = J_prec.T @ force  # Eq 37
-        torques += level_torque
-        Jbar = J_prec_phi.T @ Lambda
-        null_space = (np.eye(n) - Jbar @ J_prec) if null_space is None else null_space - Jbar @ J_prec  # Eq 43
-        solution.levels.append(
-            LevelResult(
-                name=level.name,
-                dim=J.shape[0],
-                condition_number=kappa,
-                rank=rank,
-                force=force,
-                torque=level_torque,
-            )
-        )
-
-    residual = np.eye(n) if null_space is None else null_space
-    solution.residual_null_space = residual
-    if posture_reference is not None:
-        posture_force = space.Phi_pinv @ (posture_reference - acc0[6:] - Phi @ torques)
-        posture_torque = residual.T @ posture_force
-        torques += posture_torque
-        solution.posture_torque = posture_torque
-    return solution
+        drift_all = np.concatenate([level.drift for level in levels])
+        reference_all = np.concatenate([level.reference for level in levels])
+    else:
+        J_all, drift_all, reference_all = np.zeros((0, nv)), np.zeros(0), np.zeros(0)
+    level_ends = np.cumsum([level.jacobian.shape[0] for level in levels], dtype=np.int64)
+    force_control = np.array([level.force_control for level in levels], dtype=np.bool_)
+    torques, forces, level_torques, kappas, ranks, residual, posture_torque = _recursion(
+        space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
+        space.free_acceleration, J_all, drift_all, reference_all, level_ends, force_control,
+        np.zeros(n) if posture_reference is None else np.asarray(posture_reference, dtype=float),
+        posture_reference is not None,
+    )
+    results = []
+    start = 0
+    for k, level in enumerate(levels):
+        end = int(level_ends[k])
+        results.append(LevelResult(level.name, end - start, float(kappas[k]), int(ranks[k]),
+                                   forces[start:end], level_torques[k]))
+        start = end
+    return PrioritizedSolution(
+        torques=torques,
+        levels=results,
+        residual_null_space=residual,
+        posture_torque=posture_torque if posture_reference is not None else None,
+    )
