@@ -491,11 +491,14 @@ class _Loader:
 
         levels: list[tuple[TaskSpec, ...]] = []
         seen: dict[str, Span] = {}
+        broken: list[str] = []  # named tasks with errors: conditions may still refer to them
         for priority, level in enumerate(merged.levels):
             built = []
             for draft in level:
                 task = self.task(draft, priority, where)
                 if task is None:
+                    if draft.name:
+                        broken.append(draft.name)
                     continue
                 if task.name in seen:
                     self.err(draft.items["name"][1], f"duplicate task name '{task.name}' in {where} "
@@ -510,6 +513,8 @@ class _Loader:
         posture_map = self.mapping(get("posture"), f"{where}: posture")
         if posture_map is not None:
             posture = self.posture(posture_map, len(levels), where)
+            if posture is None:
+                broken.append("posture")
             if posture is not None and posture.name in seen:
                 self.err(posture_map, f"a task of {where} is already called '{posture.name}'")
 
@@ -520,6 +525,7 @@ class _Loader:
             self.err(items["on_timeout"][0], f"{where}: on_timeout needs a timeout")
 
         task_names = [t.name for level in levels for t in level] + ([posture.name] if posture else [])
+        task_names += [n for n in broken if n not in task_names]
         transitions = []
         transition_list = self.sequence(get("transitions"), f"{where}: transitions")
         edges = self.edges.setdefault(name, set())

@@ -15,13 +15,13 @@ Pausing freezes the simulation (no physics, no control); the robot is held exact
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from behaviors.goals import GoalTrack, apply_goal, goal_track
+from behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector
 from behaviors.skill import Skill, StateSpec, TaskSpec
 from controller.engine import TorqueCommand
 from controller.internal_forces import InternalForceReference
@@ -50,6 +50,17 @@ def _same_task(task: Task, spec: TaskSpec, previous: dict[str, TaskSpec]) -> boo
     """A live task can serve ``spec`` when type and type-specific configuration are unchanged."""
     old = previous.get(spec.name)
     return old is not None and old.type == spec.type and old.config == spec.config
+
+
+def _goal_key(goal: object) -> object:
+    """A goal spec without its source spans: equal keys mean the same goal."""
+    if is_dataclass(goal) and not isinstance(goal, type):
+        return (type(goal).__name__,) + tuple(_goal_key(getattr(goal, f.name)) for f in fields(goal) if f.name != "span")
+    if isinstance(goal, dict):
+        return tuple(sorted((k, _goal_key(v)) for k, v in goal.items()))
+    if isinstance(goal, (list, tuple)):
+        return tuple(_goal_key(v) for v in goal)
+    return goal
 
 
 class BehaviorRunner:
@@ -81,6 +92,7 @@ class BehaviorRunner:
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], tuple[object, object]] = {}
+        self.current_state = None  # type: ignore[assignment]  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
 
     @property
@@ -192,6 +204,8 @@ class BehaviorRunner:
                     self._tracks[spec.name] = track
             elif spec.name not in kept:
                 tasks[spec.name].hold(self.robot)
+            else:  # kept without a new goal: hold the last goal still (no feedforward left over)
+                tasks[spec.name].set_feedforward()
             if track is not None:
                 self._condition_context.goals_settle_at[spec.name] = track.settles_at
             tasks[spec.name].evaluate(self.robot)  # error and speed against the new goal
@@ -271,10 +285,47 @@ class BehaviorRunner:
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         target = self.current_state if self.current_state in skill.states else skill.initial_state
-        elapsed = self.time_in_state if target == self.current_state else 0.0
+        same_state = target == self.current_state
+        elapsed = self.time_in_state if same_state else 0.0
+        before = (dict(self._tasks), dict(self._specs), dict(self._tracks),
+                  {name: task_goal_vector(task) for name, task in self._tasks.items()},
+                  dict(self._condition_context.goals_settle_at))
         self._enter(target, "skill reloaded")
         self.time_in_state = elapsed
+        if same_state:
+            self._continue_goals(elapsed, *before)
         return f"reloaded; continuing in '{target}'"
+
+    def _continue_goals(self, elapsed: float, tasks: dict[str, Task], specs: dict[str, TaskSpec],
+                        tracks: dict[str, GoalTrack], goals: dict[str, np.ndarray],
+                        settle: dict[str, float]) -> None:
+        """After a reload within a state: goals go on without a jump.
+
+        A task kept with an unchanged goal spec keeps its goal and track (same time base); a
+        changed goal starts now (its track's time is shifted to the reload instant)."""
+        settles = self._condition_context.goals_settle_at
+        for name, task in self._tasks.items():
+            old = specs.get(name)
+            if tasks.get(name) is task and old is not None and _goal_key(old.goal) == _goal_key(self._specs[name].goal):
+                if name in tracks:
+                    self._tracks[name] = tracks[name]
+                    apply_goal(task, tracks[name].sample(elapsed))
+                else:
+                    self._tracks.pop(name, None)
+                    zero = np.zeros_like(goals[name])
+                    apply_goal(task, (goals[name], zero, zero))
+                if name in settle:
+                    settles[name] = settle[name]
+                else:
+                    settles.pop(name, None)
+            elif name in self._tracks:
+                track = self._tracks[name]
+                self._tracks[name] = GoalTrack(lambda t, s=track.sample: s(t - elapsed), True,
+                                               track.settles_at + elapsed)
+                settles[name] = track.settles_at + elapsed
+            elif name in settles:
+                settles[name] += elapsed
+            task.evaluate(self.robot)
 
     # -- telemetry ---------------------------------------------------------------------------
     def snapshot(self) -> dict:

@@ -1,0 +1,190 @@
+"""`wbosc run SKILL --headless` as CI runs it: the installed console script, real MuJoCo, real files.
+
+Every skill in ``yaml_skills/`` must complete without a fall; the outputs (metrics.json, log.csv,
+transitions.csv, PNG plots) must have their documented shape; a run is deterministic per seed;
+a failing skill exits nonzero. All runs are started once, two at a time (CI has 2 cores).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from behaviors.loader import load_skill
+
+REPO = Path(__file__).resolve().parents[1]
+SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))
+#: Simulated-time budget per shipped skill (s); `reach` must also finish well inside it.
+MAX_SIM_TIME = {"reach": 15.0}
+DEFAULT_MAX_SIM_TIME = 14.0
+TIMING_KEYS = {"tick_us", "rtf"}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+FAILING_SKILL = """\
+name: stuck
+robot: g1
+states:
+  wait:
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
+    posture: {goal: home, kp: 50.0}
+    transitions:
+      - {to: done, when: {event: never_sent}}
+    timeout: 0.3                     # no on_timeout: the skill fails
+  done:
+    contacts: [left_foot, right_foot]
+    posture: {goal: home}
+initial_state: wait
+terminal: [done]
+"""
+
+
+def wbosc_executable() -> str:
+    candidate = Path(sys.executable).parent / "wbosc"
+    if candidate.is_file():
+        return str(candidate)
+    found = shutil.which("wbosc")
+    if found is None:
+        pytest.skip("the wbosc console script is not installed (pip install -e .)")
+    return found
+
+
+@dataclass
+class Run:
+    skill: Path
+    out: Path
+    returncode: int
+    stdout: str
+    stderr: str
+
+    @property
+    def metrics(self) -> dict:
+        return json.loads((self.out / "metrics.json").read_text())
+
+
+def _run(skill: Path, out: Path, *extra: str) -> Run:
+    result = subprocess.run(
+        [wbosc_executable(), "run", str(skill), "--headless", "--out", str(out), "--quiet", *extra],
+        capture_output=True, text=True, timeout=300, cwd=REPO,
+        env={**os.environ, "PYTHONWARNINGS": "ignore", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
+    )
+    return Run(skill, out, result.returncode, result.stdout, result.stderr)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Run]:
+    """Every shipped skill, the shortest one a second time (determinism), and a failing skill."""
+    root = tmp_path_factory.mktemp("headless")
+    failing = root / "stuck.yaml"
+    failing.write_text(FAILING_SKILL)
+    jobs: dict[str, tuple] = {skill.stem: (skill, root / skill.stem) for skill in SKILLS}
+    jobs["stand#2"] = (REPO / "yaml_skills" / "stand.yaml", root / "stand-2")
+    jobs["stuck"] = (failing, root / "stuck", "--no-plots")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        futures = {name: pool.submit(_run, *job) for name, job in jobs.items()}
+        return {name: future.result() for name, future in futures.items()}
+
+
+@pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
+def test_skill_completes_headless(runs: dict[str, Run], skill: str) -> None:
+    run = runs[skill]
+    assert "Traceback" not in run.stderr, run.stderr
+    assert run.returncode == 0, f"{skill} exited {run.returncode}:\n{run.stderr}"
+    metrics = run.metrics
+    assert metrics["completed"] is True and metrics["fell"] is False
+    assert metrics["final_state"] in load_skill(run.skill).terminal
+    assert metrics["sim_time_s"] < MAX_SIM_TIME.get(skill, DEFAULT_MAX_SIM_TIME), metrics["sim_time_s"]
+
+
+@pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
+def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
+    metrics = runs[skill].metrics
+    for key in ("skill", "sim_time_s", "fell", "completed", "final_state", "states", "tasks", "tick_us", "rtf"):
+        assert key in metrics, key
+    assert metrics["skill"] == skill
+    states = metrics["states"]
+    assert states and states[-1]["name"] == metrics["final_state"]
+    for interval in states:
+        assert set(interval) >= {"name", "t_enter", "t_exit"}
+        assert 0.0 <= interval["t_enter"] <= interval["t_exit"] <= metrics["sim_time_s"] + 1e-9
+    for earlier, later in zip(states, states[1:]):
+        assert earlier["t_exit"] == pytest.approx(later["t_enter"])
+    assert metrics["tasks"]
+    for name, stats in metrics["tasks"].items():
+        assert set(stats) >= {"err_final", "err_max", "err_rms", "cond_max"}, name
+        assert 0.0 <= stats["err_final"] <= stats["err_max"] + 1e-12
+        assert stats["err_rms"] <= stats["err_max"] + 1e-12
+        assert stats["cond_max"] is None or stats["cond_max"] >= 1.0
+    assert set(metrics["tick_us"]) >= {"median", "p99"}
+    assert 0 < metrics["tick_us"]["median"] <= metrics["tick_us"]["p99"]
+    assert metrics["rtf"] > 0
+
+
+@pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
+def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
+    run = runs[skill]
+    metrics = run.metrics
+    with open(run.out / "log.csv", newline="") as handle:
+        reader = csv.DictReader(handle)
+        columns = reader.fieldnames or []
+        rows = list(reader)
+    assert columns[:2] == ["time", "state"]
+    for column in ("com_x", "com_y", "com_z", "fn:left_foot", "cop_x:left_foot", "cop_y:left_foot"):
+        assert column in columns, column
+    for task in metrics["tasks"]:
+        assert f"err:{task}" in columns and f"kappa:{task}" in columns, task
+    assert sum(c.startswith("tau:") for c in columns) == 29  # one per G1 joint
+    assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
+    times = [float(row["time"]) for row in rows]
+    assert times == sorted(times) and times[-1] <= metrics["sim_time_s"] + 1e-9
+
+    table = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert len(table) == len(rows)
+    assert np.all(np.isfinite(table["com_z"])) and np.all(table["com_z"] > 0.4)
+
+    with open(run.out / "transitions.csv", newline="") as handle:
+        transitions = list(csv.reader(handle))
+    assert transitions[0] == ["time", "from", "to", "cause"]
+    assert [t[2] for t in transitions[1:]] == [s["name"] for s in metrics["states"]]
+
+    for name in ("errors.png", "com.png", "contacts.png", "torques.png"):
+        data = (run.out / name).read_bytes()
+        assert data[:8] == PNG_MAGIC and len(data) > 1000, name
+
+
+def test_reach_is_quick(runs: dict[str, Run]) -> None:
+    metrics = runs["reach"].metrics
+    assert metrics["sim_time_s"] < 15.0
+    assert [s["name"] for s in metrics["states"]] == ["look", "reach", "hold", "retract", "home"]
+
+
+def test_same_seed_same_metrics(runs: dict[str, Run]) -> None:
+    first, second = runs["stand"].metrics, runs["stand#2"].metrics
+    assert first["seed"] == second["seed"] == 0
+    strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}  # noqa: E731
+    assert strip(first) == strip(second)
+    assert (runs["stand"].out / "log.csv").read_text() == (runs["stand#2"].out / "log.csv").read_text()
+
+
+def test_failing_skill_exits_nonzero(runs: dict[str, Run]) -> None:
+    run = runs["stuck"]
+    assert "Traceback" not in run.stderr, run.stderr
+    assert run.returncode == 1
+    metrics = run.metrics
+    assert metrics["completed"] is False and metrics["fell"] is False
+    assert "timed out after 0.3 s" in metrics["failure"]
+    assert metrics["final_state"] == "wait"
+    assert metrics["sim_time_s"] == pytest.approx(0.3, abs=0.01)
+    assert not (run.out / "errors.png").exists()  # --no-plots

@@ -1,0 +1,132 @@
+"""Hot reload while a runner runs: real files, real engine (SkillWatcher.poll between ticks)."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from behaviors.hot_reload import SkillWatcher
+from behaviors.loader import load_skill
+from behaviors.runner import BehaviorRunner
+
+SKILL = """\
+name: reloadable
+robot: g1
+states:
+  stance:
+    abstract: true
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
+    posture: {goal: home, kp: 50.0}
+  shift:
+    base: stance
+    tasks:
+      - {name: com, goal: {ramp: {to: [0.03, 0.03, 0.67], duration: 1.0}}}
+    transitions:
+      - {to: done, when: {converged: {task: com, error: 0.002}}}
+  done:
+    base: stance
+initial_state: shift
+terminal: [done]
+"""
+
+
+def write(path: Path, text: str) -> None:
+    """Write and make sure the watcher sees a new stamp even within the mtime resolution."""
+    before = path.stat().st_mtime_ns if path.exists() else 0
+    path.write_text(text)
+    stamp = max(path.stat().st_mtime_ns, before + 1_000_000)
+    os.utime(path, ns=(stamp, stamp))
+
+
+@pytest.fixture
+def setup(tmp_path: Path) -> tuple[Path, BehaviorRunner, SkillWatcher]:
+    path = tmp_path / "reloadable.yaml"
+    write(path, SKILL)
+    runner = BehaviorRunner(load_skill(path))
+    return path, runner, SkillWatcher(path, interval=0.0)
+
+
+def tick(runner: BehaviorRunner, seconds: float) -> None:
+    for _ in range(int(round(seconds / runner.dt))):
+        runner.tick()
+        assert not runner.plant.fallen()
+
+
+def test_nothing_changed_polls_none(setup) -> None:
+    path, runner, watcher = setup
+    tick(runner, 0.01)
+    assert watcher.poll(runner) is None
+
+
+def test_valid_edit_is_live_and_keeps_the_goal_continuous(setup) -> None:
+    path, runner, watcher = setup
+    tick(runner, 0.5)  # half way along the ramp
+    com = runner.task("com")
+    goal_before = com.goal.copy()
+    step = np.linalg.norm(com.goal_velocity) * runner.dt
+    elapsed = runner.time_in_state
+    write(path, SKILL.replace("{name: com, type: com, kp: 400.0}", "{name: com, type: com, kp: 300.0}"))
+    result = watcher.poll(runner)
+    assert result is not None and result.ok, result
+    assert result.problems == [] and "continuing in 'shift'" in result.message
+    assert runner.current_state == "shift"
+    assert runner.time_in_state == pytest.approx(elapsed)
+    live = runner.task("com")
+    assert np.allclose(live.policy.kp, 300.0)
+    assert np.allclose(live.policy.kd, 2 * np.sqrt(300.0))
+    assert runner.skill.states["shift"].task("com").kp == 300.0
+    # the ramp goes on where it was: no jump of the goal at the reload
+    runner.tick()
+    assert np.linalg.norm(live.goal - goal_before) <= 2 * step + 1e-9
+    tick(runner, 1.0)
+    assert runner.current_state == "done"
+    assert np.allclose(runner.robot.com(), [0.03, 0.03, 0.67], atol=3e-3)
+
+
+def test_broken_edit_is_rejected_and_the_old_skill_runs_on(setup) -> None:
+    path, runner, watcher = setup
+    tick(runner, 0.2)
+    skill, state, com = runner.skill, runner.current_state, runner.task("com")
+    kp = com.policy.kp.copy()
+    broken = SKILL.replace("kp: 400.0}\n      - {name: pelvis", "kp: -4.0}\n      - {name: pelvis").replace(
+        "to: done,", "to: dnoe,")
+    write(path, broken)
+    result = watcher.poll(runner)
+    assert result is not None and not result.ok
+    assert "still running the previous version" in result.message
+    assert len(result.problems) == 2
+    for line in result.problems:
+        assert re.match(rf"^{re.escape(str(path))}:\d+:\d+: error: ", line), line
+    assert any(":8:" in line and "kp" in line for line in result.problems)
+    assert any("unknown state 'dnoe'" in line for line in result.problems)
+    assert runner.skill is skill and runner.current_state == state and runner.task("com") is com
+    assert np.array_equal(com.policy.kp, kp)
+    time = runner.time
+    tick(runner, 0.1)
+    assert runner.time > time and runner.current_state == state
+    # a YAML syntax error is rejected the same way
+    write(path, SKILL.replace("states:\n", "states: [\n"))
+    result = watcher.poll(runner)
+    assert result is not None and not result.ok and result.problems
+    assert re.match(rf"^{re.escape(str(path))}:\d+:\d+: error: ", result.problems[0])
+    # fixing the file again is accepted
+    write(path, SKILL)
+    result = watcher.poll(runner)
+    assert result is not None and result.ok
+    assert runner.skill is not skill
+
+
+def test_robot_or_scene_change_needs_a_restart(setup) -> None:
+    path, runner, watcher = setup
+    write(path, SKILL.replace("states:\n", "scene:\n  - {name: ball, shape: sphere, size: [0.05], position: [1, 0, 0.05]}\n"
+                                          "states:\n"))
+    result = watcher.poll(runner)
+    assert result is not None and not result.ok and "restart" in result.message
+    assert runner.skill.scene == ()
