@@ -27,6 +27,7 @@ class ActionPrimitive:
     levels: list[list[Task]]
     posture: PostureTask | None = None
     internal: InternalForceReference = field(default_factory=InternalForceReference)
+    active_levels: list[int] = field(default_factory=list, init=False)  # set by evaluate
 
     def __post_init__(self) -> None:
         if self.posture is not None and not self.posture.covers_all_joints:
@@ -59,10 +60,21 @@ class ActionPrimitive:
         raise KeyError(name)
 
     def evaluate(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
-        """Stacked levels and the posture reference for the current tick."""
+        """Stacked levels and the posture reference for the current tick.
+
+        A task may have no rows this tick (a joint-limit task with no joint near its limit);
+        levels left empty are skipped, and ``active_levels`` maps the engine's levels back to
+        this primitive's. Tasks sharing a level must agree on force or motion control.
+        """
         stacked = []
-        for level in self.levels:
-            blocks = [task.evaluate(robot) for task in level]
+        self.active_levels = []
+        for index, level in enumerate(self.levels):
+            blocks = [block for block in (task.evaluate(robot) for task in level) if block.jacobian.shape[0]]
+            if not blocks:
+                continue
+            if len({b.force_control for b in blocks}) > 1:
+                raise ValueError(f"{self.name}: level {index} mixes force- and motion-controlled tasks")
+            self.active_levels.append(index)
             if len(blocks) == 1:
                 stacked.append(blocks[0])
             else:
@@ -71,6 +83,7 @@ class ActionPrimitive:
                         jacobian=np.vstack([b.jacobian for b in blocks]),
                         drift=np.concatenate([b.drift for b in blocks]),
                         reference=np.concatenate([b.reference for b in blocks]),
+                        force_control=blocks[0].force_control,
                         name="+".join(b.name for b in blocks),
                     )
                 )
@@ -86,9 +99,9 @@ class ActionPrimitive:
 
     def condition_numbers(self, command: TorqueCommand) -> dict[str, float]:
         """κ of each task's level (Eq 45) from a command computed for this primitive."""
-        result = {}
-        for level, diagnostics in zip(self.levels, command.levels):
-            for task in level:
+        result = {task.name: 1.0 for level in self.levels for task in level}
+        for index, diagnostics in zip(self.active_levels, command.levels):
+            for task in self.levels[index]:
                 result[task.name] = diagnostics.condition_number
         if self.posture is not None:
             result[self.posture.name] = 1.0

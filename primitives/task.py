@@ -39,6 +39,8 @@ class Task(ABC):
     TYPE: ClassVar[str]
     CONFIG_SCHEMA: ClassVar[dict[str, Any]] = {"properties": {}, "required": []}
     DEFAULT_KP: ClassVar[float] = 100.0
+    #: True for tasks whose reference is an operational force (Eq 42) rather than an acceleration.
+    FORCE_CONTROL: ClassVar[bool] = False
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:
@@ -76,7 +78,8 @@ class Task(ABC):
         self.error = self.compute_error(robot)
         self.velocity_error = jacobian @ robot.v - self.goal_velocity
         self.reference = self.policy.reference(self.error, self.velocity_error, self.goal_acceleration)
-        return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference, name=self.name)
+        return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference,
+                         force_control=self.FORCE_CONTROL, name=self.name)
 
     @property
     def error_norm(self) -> float:
