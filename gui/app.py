@@ -1,0 +1,165 @@
+"""The browser GUI: a viser server attached to an engine over zenoh (no shared memory, no files).
+
+Lifecycle: the engine's liveliness token decides everything. When it appears the app queries
+the skill description and the scene geometry and builds the scene and the panels; telemetry then
+drives them (render loop, at the telemetry rate, ~50 Hz). When the token disappears the status
+line says **disconnected** and every client gets a notification; the panels are rebuilt when an
+engine comes back. Engine events (acks are silent; rejections, save and hot-reload results) become
+notifications.
+
+Teleop hotkeys (:data:`gui.protocol.TELEOP_KEYS`) are registered once as viser commands; they and
+the teleop buttons publish the same TELEOP messages as ``wbosc teleop``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import viser
+
+from gui import protocol
+from gui.engine_link import EngineLink
+from gui.geometry import decode as decode_geometry
+from gui.panels import PlotPanel, StatePanel, TaskPanels, TeleopPanel
+from gui.scene_view import SceneView
+
+RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene / panel updates
+NOTIFY_SECONDS = 6.0
+EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
+
+
+class GuiApp:
+    """One viser server showing one engine session."""
+
+    def __init__(self, host: str, port: int, listen: Sequence[str], connect: Sequence[str],
+                 session: str = protocol.DEFAULT_SESSION) -> None:
+        self.server = viser.ViserServer(host=host, port=port)
+        self.server.gui.configure_theme(control_width="large")
+        self.status = self.server.gui.add_markdown("Engine: connecting…", order=-1)
+        self._latest: dict[str, Any] | None = None
+        self._fresh = threading.Event()
+        self._alive_changed = threading.Event()
+        self._alive = False
+        self._stop = threading.Event()
+        self.scene = SceneView(self.server, lambda task, value: self.send("set_goal", task=task, value=value))
+        self.state_panel: StatePanel | None = None
+        self.task_panels: TaskPanels | None = None
+        self.plots: PlotPanel | None = None
+        self.teleop: TeleopPanel | None = None
+        for key in protocol.TELEOP_KEYS:
+            command = self.server.gui.add_command(f"Teleop {key}", hotkey=key,  # type: ignore[arg-type]
+                                                  description="move the selected teleop target")
+            command.on_trigger(lambda event, key=key: self.send_key(key))
+        self.link = EngineLink(listen, connect, session, on_telemetry=self._on_telemetry,
+                               on_event=self._on_event, on_engine=self._on_engine)
+
+    @property
+    def port(self) -> int:
+        return int(self.server.get_port())
+
+    # -- zenoh callbacks (short) ----------------------------------------------------------------
+    def _on_telemetry(self, message: dict[str, Any]) -> None:
+        self._latest = message
+        self._fresh.set()
+
+    def _on_event(self, message: dict[str, Any]) -> None:
+        if message["kind"] != "ack":
+            self.notify(message["kind"].capitalize(), message["message"], EVENT_COLORS.get(message["kind"]))
+
+    def _on_engine(self, alive: bool) -> None:
+        self._alive = alive
+        self._alive_changed.set()
+        self._fresh.set()
+
+    # -- outgoing -------------------------------------------------------------------------------
+    def notify(self, title: str, body: str, color: str | None = None) -> None:
+        for client in self.server.get_clients().values():
+            client.add_notification(title, body, auto_close_seconds=NOTIFY_SECONDS, color=color)  # type: ignore[arg-type]
+
+    def send(self, op: str, **fields: Any) -> None:
+        """Publish a command; inputs the protocol refuses are shown, not sent."""
+        if not self._alive:
+            self.notify("Not sent", f"{op}: the engine is disconnected", "red")
+            return
+        try:
+            self.link.send_command(op, **fields)
+        except protocol.ProtocolError as exc:
+            self.notify("Rejected input", f"{op}: {exc}", "red")
+
+    def send_key(self, key: str) -> None:
+        target = self.teleop.selected() if self.teleop is not None else None
+        if target is None:
+            self.notify("Teleop", "this skill declares no teleoperable target", "yellow")
+            return
+        try:
+            message = protocol.teleop_for_key(target, key, float(self.teleop.step.value),  # type: ignore[union-attr]
+                                              float(self.teleop.yaw_step.value))  # type: ignore[union-attr]
+        except protocol.ProtocolError as exc:
+            self.notify("Rejected input", str(exc), "red")
+            return
+        self.link.send_teleop(message)
+
+    # -- render loop ----------------------------------------------------------------------------
+    def _connect(self) -> None:
+        """Build scene and panels for the engine that just appeared."""
+        info = self.link.skill_info()
+        meshes = decode_geometry(self.link.query(self.link.keys.scene, timeout=30.0))
+        self._teardown()
+        self.scene.build(meshes)
+        self.teleop = TeleopPanel(self.server, self.send_key, info["teleop_targets"])
+        self.state_panel = StatePanel(self.server, self.send, info)
+        self.task_panels = TaskPanels(self.server, self.send)
+        self.plots = PlotPanel(self.server)
+        self.status.content = f"Engine: **connected** · skill `{info['name']}` · session `{self.link.keys.session}`"
+
+    def _teardown(self) -> None:
+        for panel in (self.teleop, self.state_panel, self.task_panels, self.plots):
+            if panel is not None:
+                panel.remove()
+        self.teleop = self.state_panel = self.task_panels = self.plots = None
+        self.scene.clear()
+
+    def _render(self, telemetry: dict[str, Any]) -> None:
+        if self.state_panel is None or self.task_panels is None or self.plots is None:
+            return
+        self.scene.update(telemetry)
+        self.state_panel.update(telemetry)
+        self.task_panels.update(telemetry)
+        self.plots.push(telemetry, self.task_panels.plotted())
+
+    def run(self) -> None:
+        """Serve until :meth:`stop`."""
+        built = False
+        while not self._stop.is_set():
+            self._fresh.wait(0.5)
+            self._fresh.clear()
+            if self._alive_changed.is_set():
+                self._alive_changed.clear()
+                if self._alive:
+                    try:
+                        self._connect()
+                        built = True
+                    except (TimeoutError, protocol.ProtocolError, KeyError) as exc:
+                        self.status.content = f"Engine: found but not answering ({exc}); retrying"
+                        self._alive_changed.set()
+                        time.sleep(0.5)
+                else:
+                    built = False
+                    self._latest = None
+                    self.status.content = "Engine: **disconnected** — waiting for it to come back"
+                    self.notify("Engine disconnected", "the engine's liveliness token is gone", "red")
+            telemetry, self._latest = self._latest, None
+            if built and telemetry is not None:
+                self._render(telemetry)
+            time.sleep(RENDER_PERIOD)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._fresh.set()
+
+    def close(self) -> None:
+        self.link.close()
+        self.server.stop()
