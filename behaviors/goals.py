@@ -9,7 +9,8 @@ Every task is driven through one vector parameterisation of its goal:
 A goal spec becomes a ``GoalTrack``: a function of time in state giving (value, velocity,
 acceleration) in that parameterisation. Constants, frames and ramp/sinusoid end points are read
 once at state entry; scene objects are read every tick, so a goal on a teleoperated object
-follows it. Feedforward velocity and acceleration reach the PD policy only where the
+follows it. A frame or object reference gives a point task its position (plus ``offset``), an
+orientation task its rotation and a pose task both. Feedforward velocity and acceleration reach the PD policy only where the
 parameterisation is the task's own coordinates (CoM, position, posture).
 """
 
@@ -107,17 +108,40 @@ def _offset(spec: ObjectGoal | FrameGoal) -> np.ndarray:
     return np.zeros(3) if spec.offset is None else np.asarray(spec.offset, dtype=float).reshape(3)
 
 
+def _reference_vector(task: Task, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """A frame or object placement as a goal vector of ``task``.
+
+    Points (CoM, position, gaze) take the position; an orientation task takes the rotation (as
+    roll, pitch, yaw); a pose task takes both."""
+    if isinstance(task, OrientationTask):
+        return pin.rpy.matrixToRpy(rotation)
+    if isinstance(task, PoseTask):
+        return np.concatenate([position, pin.rpy.matrixToRpy(rotation)])
+    return position
+
+
+def _quaternion_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+
+
 def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPlant) -> Callable[[], np.ndarray]:
     """Reader of an end point (constant, frame or object) as a goal vector."""
     if isinstance(spec, ConstantGoal):
         vector = constant_vector(task, spec.value, robot)
         return lambda: vector
     if isinstance(spec, FrameGoal):
-        vector = robot.frame_placement(spec.frame).translation + _offset(spec)
+        placement = robot.frame_placement(spec.frame)
+        vector = _reference_vector(task, placement.translation + _offset(spec), placement.rotation)
         return lambda: vector
     if isinstance(spec, ObjectGoal):
         offset = _offset(spec)
-        return lambda: plant.object_pose(spec.object)[0] + offset
+
+        def read() -> np.ndarray:
+            position, quat = plant.object_pose(spec.object)
+            return _reference_vector(task, position + offset, _quaternion_matrix(quat))
+
+        return read
     raise TypeError(f"unsupported goal end point {type(spec).__name__}")
 
 
@@ -135,7 +159,7 @@ def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Mujo
         return _static(_point_vector(spec, task, robot, plant)())
     if isinstance(spec, ObjectGoal):
         read = _point_vector(spec, task, robot, plant)
-        zero = np.zeros(3)
+        zero = np.zeros_like(read())
         return GoalTrack(lambda t: (read(), zero, zero), moving=True)
     if isinstance(spec, RampGoal):
         start = current_goal_vector(task, robot) if spec.start is None else _point_vector(spec.start, task, robot, plant)()

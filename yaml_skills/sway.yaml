@@ -1,0 +1,52 @@
+# yaml-language-server: $schema=../behaviors/skill.schema.json
+#
+# Sway the centre of mass side to side while the torso turns gently, then stop smoothly.
+# Shows: sinusoid goals (`center` defaults to the value at state entry; `fade_in` starts the
+# oscillation from rest), two oscillating tasks, and ramps that take over from the sinusoids at a
+# turning point (a ramp starts from the value at state entry, at rest: leaving a sinusoid at full
+# speed would ask for a sudden stop, more than the feet can push).
+name: sway
+description: CoM sways ±3 cm sideways at 0.4 Hz with a torso twist, then comes to rest.
+robot: g1
+
+parameters:
+  sway_amplitude: [0.0, 0.03, 0.0]             # m, world: sideways only
+  twist_amplitude: [0.0, 0.0, 0.15]            # rad: yaw of the torso
+  centre: [0.03, 0.0, 0.68]                    # CoM between the feet, standing height
+
+states:
+  stance:
+    abstract: true
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
+      - {name: torso, type: orientation, frame: torso, kp: 100.0}         # waist joints
+    posture: {goal: home, kp: 50.0}
+    timeout: 10.0
+
+  sway:
+    base: stance
+    tasks:
+      - name: com
+        goal: {sinusoid: {amplitude: $sway_amplitude, frequency: 0.4, fade_in: 1.5}}
+      - name: torso                             # in phase with the CoM
+        goal: {sinusoid: {center: [0, 0, 0], amplitude: $twist_amplitude, frequency: 0.4, fade_in: 1.5}}
+    transitions:                                # stop at a turning point, where the goals are at
+      - {to: stop, when: {after: 5.625}}        # rest: 1/4 + 2 periods (a ramp starts at rest)
+
+  stop:                                          # ramps start where the sinusoids left the goals
+    base: stance
+    tasks:
+      - {name: com, goal: {ramp: {to: $centre, duration: 1.5}}}
+      - {name: torso, goal: {ramp: {to: [0, 0, 0], duration: 1.5}}}
+    transitions:
+      - {to: still, when: {all: [{converged: {task: com, error: 0.003, speed: 0.01}},
+                                 {converged: {task: torso, error: 0.01}}]}}
+
+  still:
+    base: stance
+    timeout: null
+
+initial_state: sway
+terminal: [still]
