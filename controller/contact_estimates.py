@@ -12,15 +12,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from controller.contact_space import ContactSpace
-from controller.robot_model import RobotModel
+from controller.contact_space import ContactGeometry
 
 #: Heuristic bound on the rotational friction index |β| = |m_n / f_n| (Eq 29), in metres.
 ROTATIONAL_FRICTION_BOUND = 0.02
 
 
-@dataclass
+@dataclass(slots=True)
 class ContactEstimate:
     name: str
     wrench_world: np.ndarray  # (6,) or (3,) [force; moment] at the anchor, world axes
@@ -38,40 +38,64 @@ class ContactEstimate:
         return self.in_friction_cone and self.cop_inside and abs(self.rotational_index) <= ROTATIONAL_FRICTION_BOUND
 
 
-def estimate_contacts(
-    robot: RobotModel, space: ContactSpace, wrenches: np.ndarray, friction: float
-) -> list[ContactEstimate]:
-    estimates = []
-    for contact, rows in zip(space.contacts, space.row_slices):
-        placement = robot.frame_placement(f"contact:{contact.name}")
-        R = placement.rotation
-        w = wrenches[rows]
-        fx, fy, fn = (R.T @ w[:3]).tolist()  # Eq 22: surface frame
-        tangential = math.hypot(fx, fy)
-        safe_fn = fn if fn > 1e-9 else 1e-9
-        alpha = np.array([math.atan2(fn, abs(fx)), math.atan2(fn, abs(fy))])  # Eq 26
-        if contact.kind == "flat":
-            mx, my, mz = (R.T @ w[3:6]).tolist()
-            cop_local = np.array([-my / safe_fn, mx / safe_fn])  # Eq 16-17 with P_z = S_z
-            beta = mz / safe_fn  # Eq 27
-            hx, hy = 0.5 * contact.size[0], 0.5 * contact.size[1]
-            inside = fn > 0 and abs(cop_local[0]) <= hx and abs(cop_local[1]) <= hy  # Eq 30
+@njit(cache=True)
+def estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction):
+    """Per contact: normal force, CoP (surface offset and world point), friction angles α (Eq 26),
+    tangential/normal ratio (Eq 28), rotational index β (Eq 27), in-cone and CoP-inside flags."""
+    k = rotations.shape[0]
+    normal = np.zeros(k)
+    cop_local = np.zeros((k, 2))
+    cop_world = np.zeros((k, 3))
+    alpha = np.zeros((k, 2))
+    ratio = np.zeros(k)
+    beta = np.zeros(k)
+    in_cone = np.zeros(k, dtype=np.bool_)
+    inside = np.zeros(k, dtype=np.bool_)
+    for i in range(k):
+        R = rotations[i]
+        start = row_starts[i]
+        force = R.T @ wrenches[start : start + 3]  # Eq 22: surface frame
+        fn = force[2]
+        safe = fn if fn > 1e-9 else 1e-9
+        tangential = math.hypot(force[0], force[1])
+        normal[i] = fn
+        alpha[i, 0] = math.atan2(fn, abs(force[0]))
+        alpha[i, 1] = math.atan2(fn, abs(force[1]))
+        ratio[i] = tangential / safe
+        in_cone[i] = fn > 0 and tangential <= friction * fn
+        if flat[i]:
+            moment = R.T @ wrenches[start + 3 : start + 6]
+            cop_local[i, 0] = -moment[1] / safe  # Eq 16-17 with P_z = S_z
+            cop_local[i, 1] = moment[0] / safe
+            beta[i] = moment[2] / safe
+            inside[i] = fn > 0 and abs(cop_local[i, 0]) <= half_sizes[i, 0] and abs(cop_local[i, 1]) <= half_sizes[i, 1]
         else:
-            cop_local = np.zeros(2)
-            beta = 0.0
-            inside = fn > 0
-        estimates.append(
-            ContactEstimate(
-                name=contact.name,
-                wrench_world=w.copy(),
-                normal_force=fn,
-                cop_local=cop_local,
-                cop_world=placement.translation + R[:, :2] @ cop_local,
-                friction_angles=alpha,
-                friction_ratio=tangential / safe_fn,
-                rotational_index=beta,
-                in_friction_cone=bool(fn > 0 and tangential <= friction * fn),  # Eq 28
-                cop_inside=bool(inside),
-            )
+            inside[i] = fn > 0
+        cop_world[i] = anchors[i] + R[:, :2] @ cop_local[i]
+    return normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside
+
+
+def contact_estimates_from_arrays(geometry: ContactGeometry, wrenches: np.ndarray, arrays: tuple) -> list[ContactEstimate]:
+    normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside = arrays
+    return [
+        ContactEstimate(
+            name=contact.name,
+            wrench_world=wrenches[rows].copy(),
+            normal_force=float(normal[i]),
+            cop_local=cop_local[i],
+            cop_world=cop_world[i],
+            friction_angles=alpha[i],
+            friction_ratio=float(ratio[i]),
+            rotational_index=float(beta[i]),
+            in_friction_cone=bool(in_cone[i]),
+            cop_inside=bool(inside[i]),
         )
-    return estimates
+        for i, (contact, rows) in enumerate(zip(geometry.contacts, geometry.row_slices))
+    ]
+
+
+def estimate_contacts(geometry: ContactGeometry, wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
+    """Estimates for stacked contact wrenches (environment on robot, at the anchors)."""
+    arrays = estimate_arrays(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
+                             geometry.row_starts, wrenches, friction)
+    return contact_estimates_from_arrays(geometry, wrenches, arrays)

@@ -25,11 +25,14 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+import pinocchio as pin
 from numba import njit
 
 from controller.linalg import cholesky_inverse, orthonormal_columns
 from controller.robot_description import ContactSurface
 from controller.robot_model import RobotModel
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class ContactSpaceError(RuntimeError):
@@ -66,31 +69,99 @@ class ContactSpace:
         return self.Z @ self.Z.T
 
     def reaction_wrenches(self, torques: np.ndarray, bias: np.ndarray) -> np.ndarray:
-        """Contact wrenches on the robot caused by joint torques Γ (Eq 6, sign flipped).
-
-        F_c = -F_r = -(J̄_sᵀ (Uᵀ Γ - (b + g)) + Λ_s J̇_s v).
-        """
-        if self.n_constraints == 0:
-            return np.zeros(0)
-        generalized = -bias.copy()
-        generalized[6:] += torques
-        return -(self.Jbar_s.T @ generalized + self.Lambda_s @ self.dJs_v)
+        """Contact wrenches on the robot caused by joint torques Γ (Eq 6, sign flipped)."""
+        return reaction_wrenches(self.Jbar_s, self.Lambda_s, self.dJs_v, bias, torques)
 
 
-def contact_jacobian(robot: RobotModel, contacts: Sequence[ContactSurface]) -> tuple[np.ndarray, np.ndarray, tuple[slice, ...]]:
-    """Stack J_s and J̇_s v over the contacts (6 rows for flat, 3 for point contacts)."""
-    rows, drifts, slices = [], [], []
-    start = 0
-    for contact in contacts:
-        frame = f"contact:{contact.name}"
-        dim = contact.dim
-        rows.append(robot.frame_jacobian(frame)[:dim])
-        drifts.append(robot.frame_drift(frame)[:dim])
-        slices.append(slice(start, start + dim))
-        start += dim
-    if not rows:
-        return np.zeros((0, robot.nv)), np.zeros(0), ()
-    return np.vstack(rows), np.concatenate(drifts), tuple(slices)
+@njit(cache=True)
+def reaction_wrenches(Jbar_s: np.ndarray, Lambda_s: np.ndarray, dJs_v: np.ndarray, bias: np.ndarray,
+                      torques: np.ndarray) -> np.ndarray:
+    """F_c = -F_r = -(J̄_sᵀ (Uᵀ Γ - (b + g)) + Λ_s J̇_s v)  (Eq 6)."""
+    generalized = -bias
+    generalized[6:] += torques
+    return -(Jbar_s.T @ generalized + Lambda_s @ dJs_v)
+
+
+@dataclass
+class ContactGeometry:
+    """Where the active contacts are this tick: the stacked support Jacobian and, per contact,
+    its anchor (nominal CoP), surface rotation (z along the normal) and rows in J_s."""
+
+    contacts: tuple[ContactSurface, ...]
+    row_slices: tuple[slice, ...]
+    Js: np.ndarray  # (ns, nv)
+    dJs_v: np.ndarray  # (ns,)
+    anchors: np.ndarray  # (k, 3)
+    rotations: np.ndarray  # (k, 3, 3)
+    flat: np.ndarray  # (k,) bool
+    row_starts: np.ndarray  # (k,) int
+    half_sizes: np.ndarray  # (k, 2) half extents of flat soles (0 for points)
+
+    @property
+    def first_is_flat(self) -> bool:
+        return bool(self.contacts) and self.contacts[0].kind == "flat"
+
+
+def contact_geometry(robot: RobotModel, contacts: Sequence[ContactSurface],
+                     layout: ContactLayout | None = None) -> ContactGeometry:
+    """Gather J_s, J̇_s v (6 rows per flat, 3 per point contact) and the contact placements;
+    ``layout`` (from ``contact_layout``) may be reused while the contact set is unchanged."""
+    layout = layout or contact_layout(robot, contacts)
+    k = len(contacts)
+    Js = np.empty((layout.ns, robot.nv))
+    dJs_v = np.empty(layout.ns)
+    anchors = np.empty((k, 3))
+    rotations = np.empty((k, 3, 3))
+    model, data = robot.model, robot.data
+    for i, (frame_id, rows, dim) in enumerate(zip(layout.frame_ids, layout.row_slices, layout.dims)):
+        Js[rows] = pin.getFrameJacobian(model, data, frame_id, _LWA)[:dim]
+        dJs_v[rows] = pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector[:dim]
+        placement = data.oMf[frame_id]
+        anchors[i] = placement.translation
+        rotations[i] = placement.rotation
+    return ContactGeometry(
+        contacts=layout.contacts,
+        row_slices=layout.row_slices,
+        Js=Js,
+        dJs_v=dJs_v,
+        anchors=anchors,
+        rotations=rotations,
+        flat=layout.flat,
+        row_starts=layout.row_starts,
+        half_sizes=layout.half_sizes,
+    )
+
+
+@dataclass(frozen=True)
+class ContactLayout:
+    """What does not change while the contact set does not: frames, rows, sole sizes."""
+
+    contacts: tuple[ContactSurface, ...]
+    frame_ids: tuple[int, ...]
+    dims: tuple[int, ...]
+    row_slices: tuple[slice, ...]
+    ns: int
+    flat: np.ndarray
+    row_starts: np.ndarray
+    half_sizes: np.ndarray
+
+
+def contact_layout(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactLayout:
+    """Frame ids, J_s rows and sole sizes of a contact set."""
+    contacts = tuple(contacts)
+    dims = tuple(contact.dim for contact in contacts)
+    starts = np.concatenate([[0], np.cumsum(dims)]).astype(np.int64)
+    return ContactLayout(
+        contacts=contacts,
+        frame_ids=tuple(robot.frame_id(f"contact:{contact.name}") for contact in contacts),
+        dims=dims,
+        row_slices=tuple(slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])),
+        ns=int(starts[-1]),
+        flat=np.array([contact.kind == "flat" for contact in contacts], dtype=np.bool_),
+        row_starts=starts[:-1].copy(),
+        half_sizes=np.array([0.5 * contact.size if contact.size is not None else np.zeros(2)
+                             for contact in contacts]).reshape(len(contacts), 2),
+    )
 
 
 @njit(cache=True)
@@ -148,20 +219,25 @@ def _contact_operators(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: n
 
 def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactSpace:
     """Build the contact-consistent operators at the state of the last ``robot.update``."""
-    Js, dJs_v, slices = contact_jacobian(robot, contacts)
-    first_is_flat = bool(contacts) and contacts[0].kind == "flat"
-    status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar = _contact_operators(
-        robot.mass_matrix_inverse, robot.bias, Js, dJs_v, first_is_flat
+    geometry = contact_geometry(robot, contacts)
+    results = _contact_operators(
+        robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat
     )
+    return contact_space_from_kernel(geometry, results)
+
+
+def contact_space_from_kernel(geometry: ContactGeometry, results: tuple) -> ContactSpace:
+    """Package the outputs of ``_contact_operators``; raise on a degenerate contact set."""
+    status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar = results
     if status == 1:
         raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)")
     if status == 2:
         raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent")
     return ContactSpace(
-        contacts=tuple(contacts),
-        row_slices=slices,
-        Js=Js,
-        dJs_v=dJs_v,
+        contacts=geometry.contacts,
+        row_slices=geometry.row_slices,
+        Js=geometry.Js,
+        dJs_v=geometry.dJs_v,
         Lambda_s=Lambda_s,
         Jbar_s=Jbar_s,
         Psi=Psi,

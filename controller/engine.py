@@ -5,6 +5,10 @@
 followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30), feasibility of
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
+
+The tick runs as one compiled kernel composed of the kernels of ``contact_space``,
+``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered
+once per tick, not once per matrix.
 """
 
 from __future__ import annotations
@@ -13,16 +17,29 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
-from controller.contact_estimates import ContactEstimate, estimate_contacts
-from controller.contact_space import ContactSpace, ContactSpaceError, compute_contact_space
+from controller.contact_estimates import ContactEstimate, contact_estimates_from_arrays, estimate_arrays
+from controller.contact_space import (
+    ContactLayout,
+    ContactSpace,
+    ContactSpaceError,
+    _contact_operators,
+    contact_geometry,
+    contact_layout,
+    contact_space_from_kernel,
+    reaction_wrenches,
+)
 from controller.internal_forces import (
     InternalForceReference,
-    internal_force_model,
-    internal_force_torques,
+    internal_force_kernel,
+    internal_force_labels,
+    internal_reference,
+    internal_rows,
+    normal_forces,
 )
-from controller.prioritized_control import LevelResult, TaskLevel, prioritized_torques
-from controller.robot_description import RobotDescriptionError
+from controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
+from controller.robot_description import ContactSurface, RobotDescriptionError
 from controller.robot_model import RobotModel
 
 
@@ -41,6 +58,35 @@ class TorqueCommand:
     internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
+@njit(cache=True)
+def _tick_kernel(Minv, h, Js, dJs_v, first_is_flat, anchors, rotations, flat, row_starts, half_sizes,
+                 J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
+                 cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
+    """Eq 5-12 → Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one compiled call."""
+    operators = _contact_operators(Minv, h, Js, dJs_v, first_is_flat)
+    status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
+    recursion = _recursion(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
+                           reference_all, level_ends, force_control, posture_reference, use_posture)
+    task_torques = recursion[0]
+    wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, task_torques)  # Eq 6
+    W = internal_rows(anchors, rotations, flat, row_starts, Js.shape[0])
+    reference = internal_reference(flat, normal_forces(rotations, row_starts, wrenches), cop, has_cop,
+                                   normal_moments, tensions)
+    raw = task_torques
+    if regulate_internal:
+        internal_torques, wrench_change, _ = internal_force_kernel(
+            W, np.ascontiguousarray(Jbar_s[6:]), Z, wrenches, reference)
+        raw = task_torques + internal_torques  # Eq 49
+        wrenches = wrenches + wrench_change
+    limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
+    saturated = limited != raw
+    if saturated.any():
+        wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, limited)
+    estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
+    finite = bool(np.all(np.isfinite(raw)))
+    return operators, recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, reference, estimates
+
+
 class WholeBodyController:
     """Prioritized WBOSC with contact constraints and internal-force control.
 
@@ -51,16 +97,25 @@ class WholeBodyController:
     def __init__(self, robot: RobotModel, regulate_internal_forces: bool = True) -> None:
         self.robot = robot
         self.regulate_internal_forces = regulate_internal_forces
-        self.effort_limits = robot.effort_limits
+        self.effort_limits = np.ascontiguousarray(robot.effort_limits)
         self._last_safe = np.zeros(robot.n_actuated)
         self.space: ContactSpace | None = None
+        self._layouts: dict[tuple[str, ...], ContactLayout] = {}
 
-    def contacts(self, names: Sequence[str]):
+    def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
         try:
             return [self.robot.robot.contacts[name] for name in names]
         except KeyError as exc:
             known = ", ".join(self.robot.robot.contacts)
             raise RobotDescriptionError(f"unknown contact {exc}; known contacts: {known}") from None
+
+    def layout(self, names: Sequence[str]) -> ContactLayout:
+        """Frames and rows of a contact set, built once per set."""
+        key = tuple(names)
+        layout = self._layouts.get(key)
+        if layout is None:
+            layout = self._layouts[key] = contact_layout(self.robot, self.contacts(names))
+        return layout
 
     def compute(
         self,
@@ -71,48 +126,35 @@ class WholeBodyController:
     ) -> TorqueCommand:
         """Torques for the current state (``robot.update`` must have run this tick)."""
         robot = self.robot
+        layout = self.layout(contact_names)
+        geometry = contact_geometry(robot, layout.contacts, layout)
+        stacked = stack_levels(levels, robot.nv, robot.n_actuated, posture_reference)
+        cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
+        operators, recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = _tick_kernel(
+            robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat,
+            geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
+            *stacked, cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
+            robot.robot.friction_coefficient,
+        )
         try:
-            space = compute_contact_space(robot, self.contacts(contact_names))
+            self.space = contact_space_from_kernel(geometry, operators)
         except ContactSpaceError as exc:
             return self._reject(f"contact space: {exc}")
-        self.space = space
-        solution = prioritized_torques(space, levels, posture_reference)
-        torques = solution.torques
-        wrenches = space.reaction_wrenches(torques, robot.bias)  # Eq 6 for the task torques
-        model = internal_force_model(robot, space)
-        internal_reference = internal_reference or InternalForceReference()
-        normal_forces = self._normal_forces(space, wrenches) if internal_reference.cop else {}
-        reference = model.reference_vector(internal_reference, normal_forces)
-        if self.regulate_internal_forces:
-            internal = internal_force_torques(space, model, wrenches, reference)
-            torques = torques + internal.torques
-            wrenches = wrenches + internal.wrench_change
-        if not np.all(np.isfinite(torques)):
-            return self._reject("non-finite torques", solution.levels)
-        limited = np.clip(torques, -self.effort_limits, self.effort_limits)
-        saturated = limited != torques
+        diagnostics = level_results(levels, recursion)
+        if not finite:
+            return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
-        if saturated.any():
-            wrenches = space.reaction_wrenches(limited, robot.bias)
         return TorqueCommand(
             torques=limited,
-            raw_torques=torques,
+            raw_torques=raw,
             saturated=saturated,
             fault=None,
-            levels=solution.levels,
-            contacts=estimate_contacts(robot, space, wrenches, robot.robot.friction_coefficient),
-            internal_labels=model.labels,
-            internal_forces=model.W @ wrenches if model.W.shape[0] else np.zeros(0),
+            levels=diagnostics,
+            contacts=contact_estimates_from_arrays(geometry, wrenches, estimates),
+            internal_labels=list(internal_force_labels(geometry.contacts)),
+            internal_forces=internal,
             internal_reference=reference,
         )
-
-    def _normal_forces(self, space: ContactSpace, wrenches: np.ndarray) -> dict[str, float]:
-        """Normal force of each contact in stacked contact wrenches, surface frame."""
-        forces = {}
-        for contact, rows in zip(space.contacts, space.row_slices):
-            normal = self.robot.frame_placement(f"contact:{contact.name}").rotation[:, 2]
-            forces[contact.name] = float(normal @ wrenches[rows][:3])
-        return forces
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

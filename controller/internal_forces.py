@@ -22,13 +22,15 @@ Eq 53 restricted to range(L*)), so Eq 57 becomes ``γ = D⁺ (F_int,ref - F_int(
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
 from numba import njit
 
-from controller.contact_space import ContactSpace
+from controller.contact_space import ContactGeometry, ContactSpace
 from controller.linalg import cholesky_inverse
+from controller.robot_description import ContactSurface
 from controller.robot_model import RobotModel
 
 
@@ -45,6 +47,25 @@ class InternalForceReference:
     normal_moments: dict[str, float] = field(default_factory=dict)
     cop: dict[str, tuple[float, float]] = field(default_factory=dict)
 
+    def arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per contact: CoP targets (k, 2), whether set (k,), normal moments (k,); tensions (k, k)."""
+        names = [c.name for c in contacts]
+        k = len(names)
+        cop = np.zeros((k, 2))
+        has_cop = np.zeros(k, dtype=np.bool_)
+        moments = np.zeros(k)
+        tensions = np.zeros((k, k))
+        for i, name in enumerate(names):
+            if name in self.cop:
+                cop[i] = self.cop[name]
+                has_cop[i] = True
+            moments[i] = self.normal_moments.get(name, 0.0)
+        for key, value in self.tensions.items():
+            a, _, b = key.partition("-")
+            if a in names and b in names:
+                tensions[names.index(a), names.index(b)] = tensions[names.index(b), names.index(a)] = value
+        return cop, has_cop, moments, tensions
+
 
 @dataclass
 class InternalForceModel:
@@ -53,55 +74,89 @@ class InternalForceModel:
     W: np.ndarray  # (n_int, ns)
     labels: list[str]
 
-    def reference_vector(self, reference: InternalForceReference, normal_forces: dict[str, float]) -> np.ndarray:
-        """F_int,ref (Eq 51). A CoP target p moves the tangential-moment reference at the anchor
-        to m_x = p_y f_n, m_y = -p_x f_n (Eq 16-17 solved for the moments), with f_n the normal
-        force predicted for this tick."""
-        ref = np.zeros(len(self.labels))
-        for i, label in enumerate(self.labels):
-            kind, _, key = label.partition(":")
-            if kind.startswith("cop_moment") and key in reference.cop:
-                px, py = reference.cop[key]
-                fn = normal_forces.get(key, 0.0)
-                ref[i] = py * fn if kind.endswith("_x") else -px * fn
-            elif kind == "tension":
-                a, b = key.split("-")
-                value = reference.tensions.get(key, reference.tensions.get(f"{b}-{a}", 0.0))
-                ref[i] = value
-            elif kind == "normal_moment":
-                ref[i] = reference.normal_moments.get(key, 0.0)
-        return ref
+
+def internal_force_labels(contacts: tuple[ContactSurface, ...]) -> tuple[str, ...]:
+    """Row labels of W_int, in the order ``internal_rows`` builds them."""
+    return _labels(tuple((c.name, c.kind) for c in contacts))
 
 
-def _labels(space: ContactSpace) -> list[str]:
+@lru_cache(maxsize=64)
+def _labels(contacts: tuple[tuple[str, str], ...]) -> tuple[str, ...]:
     labels = []
-    for contact in space.contacts:
-        if contact.kind == "flat":
-            labels += [f"cop_moment_x:{contact.name}", f"cop_moment_y:{contact.name}", f"normal_moment:{contact.name}"]
-    labels += [f"tension:{a.name}-{b.name}" for a, b in combinations(space.contacts, 2)]
-    return labels
+    for name, kind in contacts:
+        if kind == "flat":
+            labels += [f"cop_moment_x:{name}", f"cop_moment_y:{name}", f"normal_moment:{name}"]
+    labels += [f"tension:{a}-{b}" for (a, _), (b, _) in combinations(contacts, 2)]
+    return tuple(labels)
 
 
-def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForceModel:
-    """Rows of W_int for the contact set of ``space`` (virtual linkage anchored at the CoPs)."""
-    labels = _labels(space)
-    W = np.zeros((len(labels), space.n_constraints))
-    anchors = []
+@njit(cache=True)
+def internal_rows(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray,
+                  ns: int) -> np.ndarray:
+    """W_int: per flat contact the surface-frame moments (rows m·x, m·y, m·z with the columns of
+    its rotation, Eq 22), then one tension row per pair of contacts."""
+    k = anchors.shape[0]
+    rows = 3 * int(flat.sum()) + k * (k - 1) // 2
+    W = np.zeros((rows, ns))
     row = 0
-    for contact, rows_of in zip(space.contacts, space.row_slices):
-        placement = robot.frame_placement(f"contact:{contact.name}")
-        anchors.append(placement.translation)
-        if contact.kind == "flat":
-            # surface frame (Eq 22): columns of R, z along the normal; rows pick m·x, m·y, m·z
-            W[row : row + 3, rows_of.start + 3 : rows_of.start + 6] = placement.rotation.T
+    for i in range(k):
+        if flat[i]:
+            start = row_starts[i] + 3
+            for axis in range(3):
+                W[row + axis, start : start + 3] = rotations[i][:, axis]
             row += 3
-    for (i, a), (j, b) in combinations(enumerate(space.row_slices), 2):
-        direction = anchors[j] - anchors[i]
-        direction *= 0.5 / np.linalg.norm(direction)
-        W[row, b.start : b.start + 3] = direction
-        W[row, a.start : a.start + 3] = -direction
-        row += 1
-    return InternalForceModel(W=W, labels=labels)
+    for i in range(k):
+        for j in range(i + 1, k):
+            direction = anchors[j] - anchors[i]
+            direction = direction * (0.5 / np.sqrt(direction @ direction))
+            W[row, row_starts[j] : row_starts[j] + 3] = direction
+            W[row, row_starts[i] : row_starts[i] + 3] = -direction
+            row += 1
+    return W
+
+
+@njit(cache=True)
+def internal_reference(flat: np.ndarray, normal_forces: np.ndarray, cop: np.ndarray, has_cop: np.ndarray,
+                       normal_moments: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+    """F_int,ref (Eq 51) in ``internal_rows`` order. A CoP target p moves the tangential-moment
+    reference at the anchor to m_x = p_y f_n, m_y = -p_x f_n (Eq 16-17 solved for the moments),
+    with f_n the normal force predicted for this tick; everything unset is zero."""
+    k = flat.shape[0]
+    reference = np.zeros(3 * int(flat.sum()) + k * (k - 1) // 2)
+    row = 0
+    for i in range(k):
+        if flat[i]:
+            if has_cop[i]:
+                reference[row] = cop[i, 1] * normal_forces[i]
+                reference[row + 1] = -cop[i, 0] * normal_forces[i]
+            reference[row + 2] = normal_moments[i]
+            row += 3
+    for i in range(k):
+        for j in range(i + 1, k):
+            reference[row] = tensions[i, j]
+            row += 1
+    return reference
+
+
+@njit(cache=True)
+def normal_forces(rotations: np.ndarray, row_starts: np.ndarray, wrenches: np.ndarray) -> np.ndarray:
+    """Normal component (surface z) of each contact's force."""
+    k = rotations.shape[0]
+    result = np.zeros(k)
+    for i in range(k):
+        start = row_starts[i]
+        result[i] = rotations[i][:, 2] @ wrenches[start : start + 3]
+    return result
+
+
+def internal_force_model(robot: RobotModel, space: ContactSpace, geometry: ContactGeometry | None = None) -> InternalForceModel:
+    """W_int for the contact set of ``space`` (virtual linkage anchored at the CoPs)."""
+    if geometry is None:
+        from controller.contact_space import contact_geometry  # noqa: PLC0415
+
+        geometry = contact_geometry(robot, space.contacts)
+    W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, space.n_constraints)
+    return InternalForceModel(W=W, labels=list(internal_force_labels(space.contacts)))
 
 
 @dataclass
@@ -113,10 +168,12 @@ class InternalForceSolution:
 
 
 @njit(cache=True)
-def _internal_force_kernel(W, Jbar_s_joints, Z, task_wrenches, reference):
+def internal_force_kernel(W, Jbar_s_joints, Z, task_wrenches, reference):
     """γ of Eq 57 by the left pseudo-inverse of D = W_int (-J̄_s[6:]ᵀ Z), with the torques Z γ,
     the contact wrench change they cause and the resulting internal forces."""
     current = W @ task_wrenches
+    if Z.shape[1] == 0 or W.shape[0] == 0:
+        return np.zeros(Z.shape[0]), np.zeros(task_wrenches.shape[0]), current
     wrench_map = -(Jbar_s_joints.T @ Z)  # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v)
     D = W @ wrench_map
     residual = reference - current
@@ -139,11 +196,7 @@ def internal_force_torques(
     ``task_wrenches`` are the contact wrenches (Eq 6) that the task and posture torques alone
     would produce, so ``W_int task_wrenches`` is ``F_int,{t,p} - μ_i - p_i`` of Eq 52-56.
     """
-    if space.Z.shape[1] == 0 or model.W.shape[0] == 0:
-        n = space.Z.shape[0]
-        current = model.W @ task_wrenches
-        return InternalForceSolution(np.zeros(n), np.zeros_like(task_wrenches), current, reference)
-    torques, wrench_change, predicted = _internal_force_kernel(
+    torques, wrench_change, predicted = internal_force_kernel(
         model.W, np.ascontiguousarray(space.Jbar_s[6:]), space.Z, task_wrenches, reference
     )
     return InternalForceSolution(torques, wrench_change, predicted, reference)

@@ -22,6 +22,7 @@ the joint-space analogue of Eq 38 (joint "task" Jacobian U, so ``J* Φ = Φ`` an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import accumulate
 
 import numpy as np
 from numba import njit
@@ -46,7 +47,7 @@ class TaskLevel:
     name: str = ""
 
 
-@dataclass
+@dataclass(slots=True)
 class LevelResult:
     """Diagnostics of one level after the recursion."""
 
@@ -114,38 +115,47 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
     return torques, forces, level_torques, kappas, ranks, null_space, posture_torque
 
 
+def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
+    """The arrays ``_recursion`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
+    if levels:
+        J_all = np.concatenate([level.jacobian for level in levels])
+        drift_all = np.concatenate([level.drift for level in levels])
+        reference_all = np.concatenate([level.reference for level in levels])
+    else:
+        J_all, drift_all, reference_all = np.zeros((0, nv)), np.zeros(0), np.zeros(0)
+    level_ends = np.array(list(accumulate(level.jacobian.shape[0] for level in levels)), dtype=np.int64)
+    force_control = np.array([level.force_control for level in levels], dtype=np.bool_)
+    use_posture = posture_reference is not None
+    posture = np.asarray(posture_reference, dtype=float) if use_posture else np.zeros(n)
+    return J_all, drift_all, reference_all, level_ends, force_control, posture, use_posture
+
+
+def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:
+    """Per-level diagnostics from the outputs of ``_recursion``."""
+    _, forces, level_torques, kappas, ranks, _, _ = recursion
+    results = []
+    start = 0
+    for k, level in enumerate(levels):
+        end = start + level.jacobian.shape[0]
+        results.append(LevelResult(level.name, end - start, float(kappas[k]), int(ranks[k]),
+                                   forces[start:end], level_torques[k]))
+        start = end
+    return results
+
+
 def prioritized_torques(
     space: ContactSpace,
     levels: list[TaskLevel],
     posture_reference: np.ndarray | None = None,
 ) -> PrioritizedSolution:
     """Torques of Eq 35 for the levels in priority order (first = highest)."""
-    n = space.Phi.shape[0]
-    nv = space.Psi.shape[0]
-    if levels:
-        J_all = np.vstack([level.jacobian for level in levels])
-        drift_all = np.concatenate([level.drift for level in levels])
-        reference_all = np.concatenate([level.reference for level in levels])
-    else:
-        J_all, drift_all, reference_all = np.zeros((0, nv)), np.zeros(0), np.zeros(0)
-    level_ends = np.cumsum([level.jacobian.shape[0] for level in levels], dtype=np.int64)
-    force_control = np.array([level.force_control for level in levels], dtype=np.bool_)
-    torques, forces, level_torques, kappas, ranks, residual, posture_torque = _recursion(
-        space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
-        space.free_acceleration, J_all, drift_all, reference_all, level_ends, force_control,
-        np.zeros(n) if posture_reference is None else np.asarray(posture_reference, dtype=float),
-        posture_reference is not None,
-    )
-    results = []
-    start = 0
-    for k, level in enumerate(levels):
-        end = int(level_ends[k])
-        results.append(LevelResult(level.name, end - start, float(kappas[k]), int(ranks[k]),
-                                   forces[start:end], level_torques[k]))
-        start = end
+    stacked = stack_levels(levels, space.Psi.shape[0], space.Phi.shape[0], posture_reference)
+    recursion = _recursion(space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
+                           space.free_acceleration, *stacked)
+    torques, _, _, _, _, residual, posture_torque = recursion
     return PrioritizedSolution(
         torques=torques,
-        levels=results,
+        levels=level_results(levels, recursion),
         residual_null_space=residual,
         posture_torque=posture_torque if posture_reference is not None else None,
     )
