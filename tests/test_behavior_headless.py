@@ -90,7 +90,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Run]:
     failing = root / "stuck.yaml"
     failing.write_text(FAILING_SKILL)
     jobs: dict[str, tuple] = {skill.stem: (skill, root / skill.stem) for skill in SKILLS}
-    jobs["stand#2"] = (REPO / "yaml_skills" / "stand.yaml", root / "stand-2")
+    jobs["look_around#2"] = (REPO / "yaml_skills" / "look_around.yaml", root / "look_around-2")
     jobs["stuck"] = (failing, root / "stuck", "--no-plots")
     with ThreadPoolExecutor(max_workers=2) as pool:
         futures = {name: pool.submit(_run, *job) for name, job in jobs.items()}
@@ -171,11 +171,11 @@ def test_reach_is_quick(runs: dict[str, Run]) -> None:
 
 
 def test_same_seed_same_metrics(runs: dict[str, Run]) -> None:
-    first, second = runs["stand"].metrics, runs["stand#2"].metrics
+    first, second = runs["look_around"].metrics, runs["look_around#2"].metrics
     assert first["seed"] == second["seed"] == 0
     strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}  # noqa: E731
     assert strip(first) == strip(second)
-    assert (runs["stand"].out / "log.csv").read_text() == (runs["stand#2"].out / "log.csv").read_text()
+    assert (runs["look_around"].out / "log.csv").read_text() == (runs["look_around#2"].out / "log.csv").read_text()
 
 
 def test_failing_skill_exits_nonzero(runs: dict[str, Run]) -> None:
