@@ -56,3 +56,104 @@ class PDPolicy:
         if speed > self._max_velocity:
             desired_velocity *= self._max_velocity / speed
         return feedforward + self.kd * (desired_velocity - velocity_error)
+
+
+class RepulsionPolicy:
+    """One-sided repulsion field on a distance coordinate (seed Sec. 3.3, Fig. 9, 13).
+
+    For a distance ``d`` (robot to obstacle, or between two robot bodies) with rate ``ḋ``, inside
+    the influence distance ``d_i`` the reference acceleration is
+
+        a_ref = kp max(d_s - d, 0) - s(d) kd min(ḋ, 0),   s(d) = clip((d_i - d) / (d_i - d_s), 0, 1)
+
+    a spring that only pushes (towards the safety distance ``d_s``, never pulls towards the
+    obstacle) plus a damper that only brakes an approach, faded in across the influence band so
+    the reference starts from zero when the task activates. Approaches slower than about
+    ``kd (d_i - d_s) / 2`` stop before reaching ``d_s``; faster ones are pushed back out by the
+    spring. Outside ``d_i`` the task has no rows (see the distance tasks).
+    """
+
+    def __init__(self, kp: float, kd: float | None, safety_distance: float, influence_distance: float) -> None:
+        self.kp = _as_gain(kp, 1, "kp")
+        self.kd = _as_gain(2.0 * np.sqrt(self.kp) if kd is None else kd, 1, "kd")
+        if not influence_distance > safety_distance:
+            raise ValueError(f"influence_distance ({influence_distance}) must exceed safety_distance ({safety_distance})")
+        self.safety_distance = float(safety_distance)
+        self.influence_distance = float(influence_distance)
+        #: accepted for interface compatibility with PDPolicy; the repulsion field does not use it
+        self.max_velocity: float | None = None
+
+    def set_gains(self, kp: float | np.ndarray | None = None, kd: float | np.ndarray | None = None) -> None:
+        """Same contract as :meth:`PDPolicy.set_gains` (one coordinate; invalid values raise)."""
+        new_kp = self.kp if kp is None else _as_gain(kp, 1, "kp")
+        new_kd = self.kd if kd is None else _as_gain(kd, 1, "kd")
+        self.kp, self.kd = new_kp, new_kd
+
+    def reference(self, distance: float, rate: float) -> float:
+        """a_ref for distance ``d`` and its rate ``ḋ`` (only meaningful inside the influence band)."""
+        band = self.influence_distance - self.safety_distance
+        fade = min(max((self.influence_distance - distance) / band, 0.0), 1.0)
+        return float(self.kp[0] * max(self.safety_distance - distance, 0.0) - fade * self.kd[0] * min(rate, 0.0))
+
+
+class PIDForcePolicy:
+    """Force feedback of Corollary 2 (seed Eq 42) for force-controlled task levels:
+
+        F = F_ff - Kp (F_k - F_des) - Kv Ḟ_k - Ki ∫_0^t (F_k - F_des) dt
+
+    ``F_k`` is the measured force at the operational point, ``F_des`` the desired one; ``F_ff`` an
+    optional feedforward (0 in the seed). With ``kp = kv = 0`` it is the purely integral law of the
+    dual-hand tension task (Eq 69). ``Ḟ_k`` is a first-order filtered finite difference of the
+    measurements (time constant ``derivative_filter``), the integral is clamped to
+    ``|Ki ∫| <= max_force`` (anti wind-up) when ``max_force`` is given, and so is the output.
+    """
+
+    def __init__(self, dim: int, kp: float | np.ndarray = 0.0, ki: float | np.ndarray = 0.0,
+                 kv: float | np.ndarray = 0.0, max_force: float | None = None,
+                 derivative_filter: float = 0.01) -> None:
+        self.dim = dim
+        self.kp = _as_gain(kp, dim, "kp")
+        self.ki = _as_gain(ki, dim, "ki")
+        self.kv = _as_gain(kv, dim, "kv")
+        if max_force is not None and not (np.isfinite(max_force) and max_force > 0):
+            raise ValueError(f"max_force must be positive, got {max_force!r}")
+        self.max_force = max_force
+        self.max_velocity: float | None = None  # interface compatibility with PDPolicy; unused
+        self.derivative_filter = float(derivative_filter)
+        self.reset()
+
+    def reset(self, integral_force: np.ndarray | float | None = None) -> None:
+        """Forget the history; optionally start the integral term at a given force Ki ∫."""
+        self.integral_force = np.zeros(self.dim) if integral_force is None else (
+            np.broadcast_to(np.asarray(integral_force, dtype=float), (self.dim,)).copy())
+        self._last_measured: np.ndarray | None = None
+        self.force_rate = np.zeros(self.dim)
+
+    @property
+    def kd(self) -> np.ndarray:
+        """Alias of ``kv`` (the derivative gain), for the PDPolicy-shaped gain interface."""
+        return self.kv
+
+    def set_gains(self, kp: float | np.ndarray | None = None, kd: float | np.ndarray | None = None,
+                  ki: float | np.ndarray | None = None) -> None:
+        """Change gains between ticks (``kd`` is Eq 42's Kv); invalid values raise, nothing changes."""
+        new = [getattr(self, n) if v is None else _as_gain(v, self.dim, n) for n, v in (("kp", kp), ("kv", kd), ("ki", ki))]
+        self.kp, self.kv, self.ki = new
+
+    def update(self, measured: np.ndarray, desired: np.ndarray, dt: float,
+               feedforward: np.ndarray | float = 0.0) -> np.ndarray:
+        """Advance by ``dt`` with the latest measurement and return the commanded force."""
+        measured = np.asarray(measured, dtype=float).reshape(self.dim)
+        error = measured - np.asarray(desired, dtype=float).reshape(self.dim)
+        if self._last_measured is not None and dt > 0:
+            raw = (measured - self._last_measured) / dt
+            alpha = dt / (dt + self.derivative_filter)
+            self.force_rate = self.force_rate + alpha * (raw - self.force_rate)
+        self._last_measured = measured.copy()
+        self.integral_force = self.integral_force - self.ki * error * dt
+        if self.max_force is not None:
+            self.integral_force = np.clip(self.integral_force, -self.max_force, self.max_force)
+        force = feedforward + self.integral_force - self.kp * error - self.kv * self.force_rate
+        if self.max_force is not None:
+            force = np.clip(force, -self.max_force, self.max_force)
+        return force

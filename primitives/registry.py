@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from primitives.task import Task
 from primitives.tasks.com_task import CoMTask
+from primitives.tasks.joint_limits_task import JointLimitsTask
+from primitives.tasks.obstacle_task import ObstacleTask
+from primitives.tasks.self_collision_task import SelfCollisionTask
 from primitives.tasks.gaze_task import GazeTask
 from primitives.tasks.orientation_task import OrientationTask
 from primitives.tasks.pose_task import PoseTask
@@ -14,3 +17,4 @@ TASK_TYPES: dict[str, type[Task]] = {
     cls.TYPE: cls
     for cls in (CoMTask, PositionTask, OrientationTask, PoseTask, GazeTask, PostureTask)
 }
+TASK_TYPES.update({cls.TYPE: cls for cls in (JointLimitsTask, ObstacleTask, SelfCollisionTask)})

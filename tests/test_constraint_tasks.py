@@ -1,0 +1,330 @@
+"""Constraint tasks of Table 1 / Prop. 1 (joint limits, obstacles, self collisions): Jacobians
+against finite differences on the real G1 model, locking rules, and outcomes in MuJoCo physics
+(torque motors only, no mocks)."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from controller.mujoco_plant import MujocoPlant
+from controller.robot_description import load_robot
+from controller.robot_model import RobotModel
+from controller.scene import SceneObject
+from primitives.action_primitive import ActionPrimitive
+from primitives.policies import RepulsionPolicy
+from primitives.registry import TASK_TYPES
+from primitives.servo import ServoLoop
+from primitives.task import Task
+from primitives.tasks.com_task import CoMTask
+from primitives.tasks.distance_task import RobotSphere
+from primitives.tasks.joint_limits_task import JointLimitsTask
+from primitives.tasks.obstacle_task import ObstacleTask
+from primitives.tasks.orientation_task import OrientationTask
+from primitives.tasks.position_task import PositionTask
+from primitives.tasks.posture_task import PostureTask
+from primitives.tasks.self_collision_task import SelfCollisionTask
+from primitives.trajectories import Ramp
+
+FEET = ["left_foot", "right_foot"]
+EPS = 1e-6  # central first differences
+H = 1e-4  # central second differences
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel(load_robot("g1"))
+
+
+def random_state(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    q = pin.neutral(robot.model)
+    q[:3] = rng.normal(scale=0.2, size=3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    low, high = robot.lower_limits, robot.upper_limits
+    q[7:] = low + (high - low) * rng.uniform(0.2, 0.8, size=robot.n_actuated)
+    return q, rng.normal(size=robot.nv)
+
+
+def along(robot: RobotModel, q: np.ndarray, v: np.ndarray, t: float) -> None:
+    """State on the curve q(t) = q ⊕ t v with constant v (so ϑ̇ = 0 and ẍ = J̇ v)."""
+    robot.update(pin.integrate(robot.model, q, v * t), v)
+
+
+def check_coordinate(robot: RobotModel, q: np.ndarray, v: np.ndarray, coordinate: Callable[[], np.ndarray],
+                     jacobian: Callable[[], tuple[np.ndarray, np.ndarray]], rate: Callable[[], np.ndarray] | None = None) -> None:
+    """J v (or the task's own rate) = dx/dt and J̇ v = d²x/dt² along q ⊕ t v."""
+    along(robot, q, v, 0.0)
+    J, drift = jacobian()
+    predicted_rate = J @ v if rate is None else rate()
+    along(robot, q, v, EPS)
+    plus = coordinate()
+    along(robot, q, v, -EPS)
+    minus = coordinate()
+    along(robot, q, v, H)
+    plus_h = coordinate()
+    along(robot, q, v, -H)
+    minus_h = coordinate()
+    along(robot, q, v, 0.0)
+    centre = coordinate()
+    assert np.allclose(predicted_rate, (plus - minus) / (2 * EPS), atol=1e-6, rtol=1e-6)
+    assert np.allclose(drift, (plus_h - 2 * centre + minus_h) / H**2, atol=1e-4, rtol=1e-4)
+
+
+# -- Jacobians ------------------------------------------------------------------------------------
+def test_joint_limits_rows_select_the_locked_joints(robot: RobotModel) -> None:
+    rng = np.random.default_rng(1)
+    task = JointLimitsTask("limits", robot, margin=0.1)
+    q, v = random_state(robot, rng)
+    elbow, wrist = robot.joint_index("right_elbow_joint"), robot.joint_index("left_wrist_pitch_joint")
+    q[7 + elbow] = robot.lower_limits[elbow] + 0.03  # in the zone, moving towards the limit
+    v[6 + elbow] = -0.5
+    q[7 + wrist] = robot.upper_limits[wrist] - 0.02  # deep in the zone (> margin/2): locks at rest
+    v[6 + wrist] = 0.0
+    robot.update(q, v)
+    level = task.evaluate(robot)
+    assert task.locked_joints == ["left_wrist_pitch_joint", "right_elbow_joint"]  # joint order
+    assert level.jacobian.shape == (2, robot.nv)
+    check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
+    assert np.allclose(task.goal, [robot.upper_limits[wrist] - 0.1, robot.lower_limits[elbow] + 0.1])
+    assert level.reference[0] < 0 and level.reference[1] > 0  # attracted back to the lock positions
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: RobotModel, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    q, v = random_state(robot, rng)
+    task = ObstacleTask("obstacle", [RobotSphere("right_hand", (0.02, 0.01, -0.03), 0.04),
+                                     RobotSphere("torso", (0.05, 0.0, 0.2), 0.1)])
+    robot.update(q, v)
+    start = robot.frame_placement("right_hand").translation + rng.normal(scale=0.2, size=3)
+    velocity = rng.normal(size=3)
+
+    def at(t: float) -> float:
+        """Robot at q ⊕ t v and the obstacle at start + t velocity: d(t) of the moving pair."""
+        along(robot, q, v, t)
+        task.set_obstacle(start + velocity * t, 0.05, velocity)
+        return task.distance_state(robot).distance
+
+    values = {t: at(t) for t in (EPS, -EPS, H, -H, 0.0)}
+    state = task.distance_state(robot)  # at t = 0: ḋ and d̈ include the obstacle's motion
+    assert state.rate == pytest.approx((values[EPS] - values[-EPS]) / (2 * EPS), abs=1e-6)
+    assert state.drift[0] == pytest.approx((values[H] - 2 * values[0.0] + values[-H]) / H**2, abs=1e-4, rel=1e-4)
+    # static obstacle: ḋ = J v exactly
+    task.set_obstacle(start, 0.05)
+    check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_self_collision_distance_jacobian_and_drift(robot: RobotModel, seed: int) -> None:
+    rng = np.random.default_rng(10 + seed)
+    q, v = random_state(robot, rng)
+    task = SelfCollisionTask("hands", RobotSphere("right_hand", (0.01, 0.0, 0.0), 0.03),
+                             RobotSphere("torso", (0.05, 0.02, 0.15), 0.1))
+    check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
+
+
+def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: RobotModel) -> None:
+    q, v = random_state(robot, np.random.default_rng(3))
+    robot.update(q, v)
+    hand = robot.frame_placement("right_hand").translation
+    task = ObstacleTask("obstacle", [RobotSphere("right_hand", radius=0.04)], safety_distance=0.05, influence_distance=0.15)
+    assert task.evaluate(robot).jacobian.shape == (0, robot.nv)  # no obstacle yet
+    task.set_obstacle(hand + [0.3, 0.0, 0.0], 0.05)  # surface distance 0.21
+    assert task.evaluate(robot).jacobian.shape == (0, robot.nv) and not task.active
+    task.set_obstacle(hand + [0.12, 0.0, 0.0], 0.05)  # 0.03: inside the safety distance
+    level = task.evaluate(robot)
+    assert level.jacobian.shape == (1, robot.nv) and task.active
+    policy = task.policy
+    assert isinstance(policy, RepulsionPolicy)
+    assert level.reference[0] == pytest.approx(policy.kp[0] * 0.02 - policy.kd[0] * min(task.rate, 0.0), rel=1e-9)
+    # one-sided: never pulls towards the obstacle, brakes only an approach
+    assert policy.reference(0.1, 0.0) == 0.0 and policy.reference(0.1, 1.0) == 0.0
+    assert policy.reference(0.1, -1.0) > 0 and policy.reference(0.149999, -1.0) == pytest.approx(0.0, abs=1e-3)
+
+
+def test_joint_limit_release_rule(robot: RobotModel) -> None:
+    task = JointLimitsTask("limits", robot, joints=["right_elbow_joint"], margin=0.1, hysteresis=0.02)
+    i = robot.joint_index("right_elbow_joint")
+    low = robot.lower_limits[i]
+
+    def state(angle: float, rate: float) -> None:
+        q = pin.neutral(robot.model)
+        v = np.zeros(robot.nv)
+        q[7 + i], v[6 + i] = angle, rate
+        robot.update(q, v)
+        task.evaluate(robot)
+
+    state(low + 0.15, -1.0)
+    assert task.locked_joints == []  # outside the zone
+    state(low + 0.08, 0.5)
+    assert task.locked_joints == []  # in the zone but leaving it
+    state(low + 0.08, -0.5)
+    assert task.locked_joints == ["right_elbow_joint"]
+    state(low + 0.11, 0.5)
+    assert task.locked_joints == ["right_elbow_joint"]  # inside, but not by the hysteresis
+    state(low + 0.13, -0.5)
+    assert task.locked_joints == ["right_elbow_joint"]  # far enough, but still moving towards the limit
+    state(low + 0.13, 0.5)
+    assert task.locked_joints == []  # released
+    state(low + 0.099, 0.0)
+    assert task.locked_joints == []  # at rest at the lock position: stays free
+    state(low + 0.08, -0.5)
+    assert task.locked_joints == ["right_elbow_joint"]
+    task.release()
+    assert task.locked_joints == [] and task.dim == 0
+    state(low + 0.08, 0.5)
+    assert task.locked_joints == []  # released by command; the joint moves away: no re-lock
+
+
+def test_registry_and_config(robot: RobotModel) -> None:
+    for name in ("joint_limits", "obstacle", "self_collision"):
+        assert TASK_TYPES[name].TYPE == name
+    limits = TASK_TYPES["joint_limits"].from_config("jl", {"joints": ["right_elbow_joint"], "margin": 0.2, "kp": 300}, robot)
+    assert isinstance(limits, JointLimitsTask) and limits.margin == 0.2 and limits.policy.kp[0] == 300
+    obstacle = TASK_TYPES["obstacle"].from_config(
+        "o", {"spheres": [{"frame": "right_hand", "radius": 0.04}, {"frame": "torso", "offset": [0, 0, 0.2], "radius": 0.1}],
+              "safety_distance": 0.04, "influence_distance": 0.1, "object": "ball", "obstacle_radius": 0.05}, robot)
+    assert isinstance(obstacle, ObstacleTask) and len(obstacle.spheres) == 2 and obstacle.obstacle_object == "ball"
+    pair = TASK_TYPES["self_collision"].from_config("s", {"frame_a": "right_hand", "frame_b": "left_hand", "radius_a": 0.04}, robot)
+    assert isinstance(pair, SelfCollisionTask) and pair.sphere_a.radius == 0.04
+    with pytest.raises(ValueError):
+        ObstacleTask.from_config("o", {"safety_distance": 0.2, "influence_distance": 0.1, "frame": "torso"}, robot)
+    with pytest.raises(ValueError):
+        JointLimitsTask.from_config("jl", {"kp": [1.0, 2.0]}, robot)
+    with pytest.raises(Exception):
+        SelfCollisionTask.from_config("s", {"frame_a": "nope", "frame_b": "left_hand"}, robot)
+
+
+# -- physics --------------------------------------------------------------------------------------
+def stance(loop: ServoLoop) -> tuple[CoMTask, OrientationTask, PostureTask]:
+    return (CoMTask("com", kp=400.0), OrientationTask("pelvis", frame="pelvis", kp=400.0),
+            PostureTask("posture", loop.robot, kp=50.0))
+
+
+def start(loop: ServoLoop, primitive: ActionPrimitive) -> None:
+    loop.hold_all(primitive)
+    primitive.posture.set_goal(loop.robot.home_joint_positions())
+
+
+RIGHT_ARM = ["right_shoulder_pitch_joint", "right_shoulder_roll_joint", "right_shoulder_yaw_joint", "right_elbow_joint",
+             "right_wrist_roll_joint", "right_wrist_pitch_joint", "right_wrist_yaw_joint"]
+#: A hand goal above the right shoulder, close to it: the arm folds until the elbow (and wrist pitch)
+#: would have to go past their stops (found by a sweep of goals; without joint limits the elbow
+#: reaches -1.06 rad, past its -1.047 stop).
+FOLDED_REACH = np.array([0.05, -0.05, 1.2])
+
+
+def reach(with_limits: bool) -> dict[str, object]:
+    plant = MujocoPlant(load_robot("g1"))
+    loop = ServoLoop(plant)
+    robot = loop.robot
+    com, pelvis, posture = stance(loop)
+    hand = PositionTask("hand", frame="right_hand", kp=100.0)
+    limits = JointLimitsTask("limits", robot, joints=RIGHT_ARM, margin=0.1)
+    levels: list[list[Task]] = ([[limits]] if with_limits else []) + [[com], [pelvis], [hand]]
+    primitive = ActionPrimitive("reach", FEET, levels, posture)
+    start(loop, primitive)
+    ramp = Ramp(hand.goal.copy(), FOLDED_REACH, 1.5)
+    initial_error = float(np.linalg.norm(FOLDED_REACH - hand.goal))
+    indices = np.array([robot.joint_index(j) for j in RIGHT_ARM])
+    clearance = np.full(len(RIGHT_ARM), np.inf)
+    ever_locked: set[str] = set()
+    for _ in range(2500):
+        position, velocity, acceleration = ramp.sample(loop.time)
+        hand.set_goal(position)
+        hand.set_feedforward(velocity, acceleration)
+        command = loop.tick(primitive)
+        assert command.fault is None
+        q = plant.data.qpos[7:7 + robot.n_actuated][indices]  # MuJoCo's own joint angles
+        clearance = np.minimum(clearance, np.minimum(q - robot.lower_limits[indices], robot.upper_limits[indices] - q))
+        ever_locked |= set(limits.locked_joints)
+    return {"clearance": dict(zip(RIGHT_ARM, clearance)), "error": float(np.linalg.norm(FOLDED_REACH - robot.frame_placement("right_hand").translation)),
+            "initial_error": initial_error, "fallen": plant.fallen(), "locked": ever_locked}
+
+
+def test_joint_limits_hold_the_arm_off_its_stops_while_the_hand_reaches() -> None:
+    """Seed Fig. 8: without the constraint the folding arm runs into MuJoCo's joint stops; with
+    joint limits at the top priority every arm joint stays a margin away while the hand still
+    closes its error in the residual redundancy."""
+    free = reach(with_limits=False)
+    guarded = reach(with_limits=True)
+    assert min(free["clearance"].values()) < 0.0  # past a stop (MuJoCo's limits are soft)
+    assert free["clearance"]["right_elbow_joint"] < 0.0
+    assert min(guarded["clearance"].values()) > 0.03
+    assert guarded["locked"]  # some joint was locked on the way
+    assert guarded["error"] < 0.05 * guarded["initial_error"]
+    assert not free["fallen"] and not guarded["fallen"]
+
+
+def test_obstacle_repulsion_keeps_the_safety_distance_and_makes_the_hand_task_infeasible() -> None:
+    """Seed Fig. 13a / Sec. 4.2: a sphere driven at the right hand, which a lower-priority task
+    holds still: the repulsion field keeps the safety distance, the hand gives way (its error
+    grows) and its prioritized Jacobian becomes singular; balance holds."""
+    radius, hand_radius, safety = 0.05, 0.04, 0.05
+    ball = SceneObject("ball", "sphere", [radius], (0.5, -0.26, 0.64), mobility="mocap")
+    plant = MujocoPlant(load_robot("g1"), [ball])
+    loop = ServoLoop(plant)
+    com, pelvis, posture = stance(loop)
+    hand = PositionTask("hand", frame="right_hand", kp=100.0)
+    obstacle = ObstacleTask("obstacle", [RobotSphere("right_hand", radius=hand_radius)], safety_distance=safety,
+                            influence_distance=0.15)
+    primitive = ActionPrimitive("avoid", FEET, [[obstacle], [com], [pelvis], [hand]], posture)
+    start(loop, primitive)
+    hand_start = hand.goal.copy()
+    path = Ramp(np.array(ball.position), np.array([0.15, -0.26, 0.64]), 2.5)
+    distances, kappas, errors = [], [], []
+    for _ in range(3000):
+        position, velocity, _ = path.sample(loop.time)
+        plant.set_mocap_pose("ball", position)
+        obstacle.set_obstacle(plant.object_pose("ball")[0], radius, velocity)
+        command = loop.tick(primitive)
+        assert command.fault is None
+        centre = plant.object_pose("ball")[0]
+        distances.append(np.linalg.norm(loop.robot.frame_placement("right_hand").translation - centre) - radius - hand_radius)
+        kappas.append(primitive.condition_numbers(command)["hand"])
+        errors.append(np.linalg.norm(hand.error))
+    assert min(distances) > safety
+    assert errors[0] < 1e-3 and errors[-1] > 0.1  # pushed ~15 cm off its goal
+    assert kappas[0] < 10 and kappas[-1] > 1e3  # Eq 45: the hand task became infeasible
+    assert not plant.fallen()
+    assert np.linalg.norm(loop.robot.frame_placement("right_hand").translation - hand_start) > 0.1
+
+
+def test_self_collision_keeps_the_hands_apart() -> None:
+    """Both hands commanded to the same spot (goals crossing by 6 cm): with the self-collision
+    field at the top priority the hand spheres stay beyond the safety distance; without it they
+    interpenetrate (MuJoCo does not collide the G1 with itself)."""
+    def run(guarded: bool) -> tuple[float, bool]:
+        plant = MujocoPlant(load_robot("g1"))
+        loop = ServoLoop(plant)
+        com, pelvis, posture = stance(loop)
+        right = PositionTask("right", frame="right_hand", kp=100.0)
+        left = PositionTask("left", frame="left_hand", kp=100.0)
+        pair = SelfCollisionTask("hands", RobotSphere("right_hand", radius=0.04), RobotSphere("left_hand", radius=0.04),
+                                 safety_distance=0.03, influence_distance=0.12)
+        levels: list[list[Task]] = ([[pair]] if guarded else []) + [[com], [pelvis], [right, left]]
+        primitive = ActionPrimitive("clap", FEET, levels, posture)
+        start(loop, primitive)
+        ramps = [(right, Ramp(right.goal.copy(), np.array([0.3, 0.03, 0.8]), 2.0)),
+                 (left, Ramp(left.goal.copy(), np.array([0.3, -0.03, 0.8]), 2.0))]
+        closest = np.inf
+        for _ in range(2500):
+            for task, ramp in ramps:
+                position, velocity, acceleration = ramp.sample(loop.time)
+                task.set_goal(position)
+                task.set_feedforward(velocity, acceleration)
+            assert loop.tick(primitive).fault is None
+            gap = np.linalg.norm(loop.robot.frame_placement("right_hand").translation
+                                 - loop.robot.frame_placement("left_hand").translation) - 0.08
+            closest = min(closest, gap)
+        return closest, plant.fallen()
+
+    free_gap, free_fell = run(False)
+    guarded_gap, guarded_fell = run(True)
+    assert free_gap < -0.05
+    assert guarded_gap > 0.03
+    assert not free_fell and not guarded_fell
