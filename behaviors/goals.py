@@ -145,11 +145,14 @@ def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPl
     raise TypeError(f"unsupported goal end point {type(spec).__name__}")
 
 
-def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: MujocoPlant, kept: bool) -> GoalTrack | None:
+def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: MujocoPlant, kept: bool,
+               previous: Sample | None = None) -> GoalTrack | None:
     """What ``task`` tracks in a newly entered state.
 
     ``spec`` None: a task kept from the previous state keeps its goal (``None`` returned); a new
-    task holds its current coordinates.
+    task holds its current coordinates. ``previous``: the goal sample (value, velocity,
+    acceleration) a kept task was tracking when the state changed; a ramp without an explicit
+    start takes over from it smoothly instead of stopping the reference dead.
     """
     if spec is None:
         return None if kept else _static(current_goal_vector(task, robot))
@@ -162,9 +165,13 @@ def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Mujo
         zero = np.zeros_like(read())
         return GoalTrack(lambda t: (read(), zero, zero), moving=True)
     if isinstance(spec, RampGoal):
-        start = current_goal_vector(task, robot) if spec.start is None else _point_vector(spec.start, task, robot, plant)()
         end = _point_vector(spec.end, task, robot, plant)()
-        ramp = Ramp(start, end, spec.duration)
+        if spec.start is not None:
+            ramp = Ramp(_point_vector(spec.start, task, robot, plant)(), end, spec.duration)
+        elif previous is not None and previous[0].shape == end.shape:
+            ramp = Ramp(previous[0], end, spec.duration, previous[1], previous[2])
+        else:
+            ramp = Ramp(current_goal_vector(task, robot), end, spec.duration)
         return GoalTrack(ramp.sample, moving=True, settles_at=spec.duration)
     if isinstance(spec, SinusoidGoal):
         center = current_goal_vector(task, robot) if spec.center is None else _point_vector(spec.center, task, robot, plant)()

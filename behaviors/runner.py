@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
 from behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector
-from behaviors.skill import Skill, StateSpec, TaskSpec
+from behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from controller.engine import TorqueCommand
 from controller.internal_forces import InternalForceReference
 from controller.mujoco_plant import MujocoPlant
@@ -92,7 +92,9 @@ class BehaviorRunner:
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], tuple[object, object]] = {}
-        self.current_state = None  # type: ignore[assignment]  # the start record has no 'from'
+        self._tracks: dict[str, GoalTrack] = {}
+        self.time_in_state = 0.0
+        self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
 
     @property
@@ -146,7 +148,8 @@ class BehaviorRunner:
         context = self._condition_context
         context.time_in_state = self.time_in_state
         context.condition_numbers = self.primitive.condition_numbers(command)
-        context.contact_forces = self.measured_contact_forces()
+        if self._needs_contact_forces:  # a simulated force sensor read: only when a condition uses it
+            context.contact_forces = self.measured_contact_forces()
         context.fallen = self.plant.fallen()
         return context
 
@@ -161,8 +164,9 @@ class BehaviorRunner:
     # -- states ------------------------------------------------------------------------------
     def _enter(self, name: str, cause: str) -> None:
         state = self.skill.states[name]
-        previous_state = getattr(self, "current_state", None)
+        previous_state = self.current_state
         previous_specs = self._specs
+        previous_goals = {task: track.sample(self.time_in_state) for task, track in self._tracks.items()}
         self.log.append(TransitionRecord(self.time, previous_state, name, cause))
         self.current_state = name
         self.time_in_state = 0.0
@@ -194,10 +198,16 @@ class BehaviorRunner:
             InternalForceReference(dict(internal.tensions), dict(internal.normal_moments), dict(internal.cop)),
         )
         self._condition_context.primitive = self.primitive
+        self._needs_contact_forces = any(
+            isinstance(condition, ContactForce)
+            for transition in state.transitions
+            for condition in walk_conditions(transition.when)
+        )
         self.loop.sense()  # the model at the entry state: goals read frames, errors refreshed
-        self._tracks: dict[str, GoalTrack] = {}
+        self._tracks = {}
         for spec in specs:
-            track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept)
+            track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept,
+                               previous_goals.get(spec.name) if spec.name in kept else None)
             if track is not None:
                 apply_goal(tasks[spec.name], track.sample(0.0))
                 if track.moving:

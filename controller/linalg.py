@@ -49,16 +49,16 @@ def cholesky_inverse(matrix: np.ndarray) -> tuple[np.ndarray, bool]:
 
 
 @njit(cache=True)
-def psd_pseudo_inverse(matrix: np.ndarray, cutoff: float) -> tuple[np.ndarray, int]:
-    """Pseudo-inverse of a symmetric PSD matrix dropping eigenvalues below ``cutoff * max``,
-    and the number of directions kept."""
+def psd_pseudo_inverse(matrix: np.ndarray, threshold: float) -> tuple[np.ndarray, int]:
+    """Pseudo-inverse of a symmetric PSD matrix dropping eigenvalues below ``threshold`` (an
+    absolute value: callers scale it to what the matrix would be without projection), and the
+    number of directions kept."""
     values, vectors = np.linalg.eigh(matrix)
-    largest = max(values[-1], 0.0)
     n = matrix.shape[0]
     result = np.zeros((n, n))
     kept = 0
     for i in range(n):
-        if values[i] > cutoff * largest and values[i] > 0.0:
+        if values[i] > threshold and values[i] > 0.0:
             column = vectors[:, i]
             result += np.outer(column, column) / values[i]
             kept += 1
@@ -66,11 +66,13 @@ def psd_pseudo_inverse(matrix: np.ndarray, cutoff: float) -> tuple[np.ndarray, i
 
 
 @njit(cache=True)
-def condition_number(jacobian: np.ndarray, cutoff: float) -> float:
+def condition_number(jacobian: np.ndarray, lost: float) -> float:
     """κ = σ_1 / σ_m of an (m, n) matrix, m <= n, from the eigenvalues of J Jᵀ (Eq 45);
-    infinite when σ_m² falls below ``cutoff * σ_1²``."""
+    infinite when σ_m² falls below ``lost`` (absolute: a projected Jacobian whose every
+    direction was taken by higher levels is all round-off, and σ_1 / σ_m of round-off means
+    nothing)."""
     values = np.linalg.eigvalsh(jacobian @ jacobian.T)
-    if values[-1] <= 0.0 or values[0] <= cutoff * values[-1]:
+    if values[-1] <= lost or values[0] <= lost:
         return np.inf
     return math.sqrt(values[-1] / values[0])
 

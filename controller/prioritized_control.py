@@ -30,10 +30,13 @@ from numba import njit
 from controller.contact_space import ContactSpace
 from controller.linalg import cholesky_inverse, condition_number, psd_pseudo_inverse
 
-#: Eigenvalues of Λ*⁻¹ below this fraction of the largest are treated as lost directions.
+#: A direction of J*_{k|prec(k)} is lost when its σ² falls below this fraction of the task's own
+#: unprojected scale trace(J*_k J*_kᵀ): higher levels took it (κ = ∞).
 SINGULAR_CUTOFF = 1e-9
-#: Above this κ (Eq 45) a level is inverted with eigenvalue truncation instead of Cholesky.
+#: Above this κ (Eq 45) a level is inverted with eigenvalue truncation instead of Cholesky,
+#: dropping the directions of Λ*⁻¹ weaker than this fraction of trace(J*_k Φ J*_kᵀ).
 CHOLESKY_CONDITION_LIMIT = 1e4
+TRUNCATION = 1e-8
 
 
 @dataclass
@@ -86,16 +89,17 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
     start = 0
     for k in range(levels):
         end = level_ends[k]
-        J_prec = J_star_all[start:end] @ null_space  # Eq 36
+        J_star = J_star_all[start:end]
+        J_prec = J_star @ null_space  # Eq 36
         J_prec_phi = J_prec @ Phi
-        kappa = condition_number(J_prec, SINGULAR_CUTOFF)  # Eq 45
+        kappa = condition_number(J_prec, SINGULAR_CUTOFF * np.sum(J_star * J_star))  # Eq 45
         inverse_inertia = J_prec_phi @ J_prec.T
         ok = False
         if kappa < CHOLESKY_CONDITION_LIMIT:
             Lambda, ok = cholesky_inverse(inverse_inertia)
             rank = end - start
         if not ok:  # near a singularity: drop the lost directions
-            Lambda, rank = psd_pseudo_inverse(inverse_inertia, SINGULAR_CUTOFF)
+            Lambda, rank = psd_pseudo_inverse(inverse_inertia, TRUNCATION * np.sum((J_star @ Phi) * J_star))
         if force_control[k]:
             force = reference_all[start:end].copy()  # Eq 42
         else:  # Eq 38-40

@@ -28,21 +28,35 @@ class Constant:
 
 @dataclass
 class Ramp:
-    """Minimum-jerk move from ``start`` to ``end`` over ``duration`` seconds, then hold."""
+    """Quintic move from ``start`` to ``end`` over ``duration`` seconds, then hold.
+
+    It leaves with ``start_velocity`` and ``start_acceleration`` (default zero: the
+    minimum-jerk profile) and arrives at rest, so taking over from a moving goal (a sinusoid, a
+    ramp cut short) keeps the reference's position, velocity and acceleration continuous.
+    """
 
     start: np.ndarray
     end: np.ndarray
     duration: float
+    start_velocity: np.ndarray | None = None
+    start_acceleration: np.ndarray | None = None
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        start, delta = np.asarray(self.start, float), np.asarray(self.end, float) - np.asarray(self.start, float)
+        p0 = np.asarray(self.start, float)
+        delta = np.asarray(self.end, float) - p0
         if self.duration <= 0 or t >= self.duration:
-            return start + delta, np.zeros_like(delta), np.zeros_like(delta)
-        s = max(t, 0.0) / self.duration
-        pos = 10 * s**3 - 15 * s**4 + 6 * s**5
-        vel = (30 * s**2 - 60 * s**3 + 30 * s**4) / self.duration
-        acc = (60 * s - 180 * s**2 + 120 * s**3) / self.duration**2
-        return start + pos * delta, vel * delta, acc * delta
+            return p0 + delta, np.zeros_like(delta), np.zeros_like(delta)
+        T = self.duration
+        v0 = np.zeros_like(delta) if self.start_velocity is None else np.asarray(self.start_velocity, float)
+        a0 = np.zeros_like(delta) if self.start_acceleration is None else np.asarray(self.start_acceleration, float)
+        c3 = (20 * delta - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
+        c4 = (-30 * delta + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
+        c5 = (12 * delta - 6 * v0 * T - a0 * T**2) / (2 * T**5)
+        t = max(t, 0.0)
+        position = p0 + v0 * t + 0.5 * a0 * t**2 + c3 * t**3 + c4 * t**4 + c5 * t**5
+        velocity = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
+        acceleration = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
+        return position, velocity, acceleration
 
     @property
     def finished_at(self) -> float:

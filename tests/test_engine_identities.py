@@ -137,3 +137,22 @@ def test_internal_force_controller_hits_reference(robot: RobotModel) -> None:
     assert np.linalg.matrix_rank(D) == 6
     residual = achieved - cmd.internal_reference
     assert np.abs(D.T @ residual).max() < 1e-8 * np.abs(D).max() * max(1.0, np.abs(residual).max())
+
+
+def test_a_level_fully_taken_by_a_higher_one_is_infeasible_and_harmless(robot: RobotModel) -> None:
+    """A hand position below a hand pose on the same frame has nothing left: κ = ∞ (Eq 45), and
+    its round-off Jacobian must not be inverted into huge torques."""
+    rng = np.random.default_rng(5)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    space = compute_contact_space(robot, [robot.robot.contacts[c] for c in CONTACT_SETS[0]])
+    pose = TaskLevel(robot.frame_jacobian("right_hand").copy(), robot.frame_drift("right_hand").copy(),
+                     rng.normal(size=6), name="pose")
+    position = TaskLevel(robot.frame_jacobian("right_hand")[:3].copy(), robot.frame_drift("right_hand")[:3].copy(),
+                         rng.normal(size=3), name="position")
+    only_pose = prioritized_torques(space, [pose])
+    both = prioritized_torques(space, [pose, position])
+    assert np.isfinite(both.levels[0].condition_number)
+    assert both.levels[1].condition_number == float("inf")
+    assert both.levels[1].rank == 0
+    assert np.allclose(both.torques, only_pose.torques, atol=1e-6)

@@ -2,9 +2,9 @@
 #
 # Sway the centre of mass side to side while the torso turns gently, then stop smoothly.
 # Shows: sinusoid goals (`center` defaults to the value at state entry; `fade_in` starts the
-# oscillation from rest), two oscillating tasks, and ramps that take over from the sinusoids at a
-# turning point (a ramp starts from the value at state entry, at rest: leaving a sinusoid at full
-# speed would ask for a sudden stop, more than the feet can push).
+# oscillation from rest), two oscillating tasks, and ramps that take over from the sinusoids in
+# mid-swing: a ramp without `from` leaves with the position, velocity and acceleration the
+# previous goal had, so stopping at full speed is smooth (no sudden stop for the feet to absorb).
 name: sway
 description: CoM sways ±3 cm sideways at 0.4 Hz with a torso twist, then comes to rest.
 robot: g1
@@ -32,10 +32,10 @@ states:
         goal: {sinusoid: {amplitude: $sway_amplitude, frequency: 0.4, fade_in: 1.5}}
       - name: torso                             # in phase with the CoM
         goal: {sinusoid: {center: [0, 0, 0], amplitude: $twist_amplitude, frequency: 0.4, fade_in: 1.5}}
-    transitions:                                # stop at a turning point, where the goals are at
-      - {to: stop, when: {after: 5.625}}        # rest: 1/4 + 2 periods (a ramp starts at rest)
+    transitions:                                # stop after 2 periods: mid-swing, at full speed
+      - {to: stop, when: {after: 5.0}}
 
-  stop:                                          # ramps start where the sinusoids left the goals
+  stop:                                          # ramps take over where the sinusoids left the goals
     base: stance
     tasks:
       - {name: com, goal: {ramp: {to: $centre, duration: 1.5}}}
