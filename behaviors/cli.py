@@ -23,6 +23,28 @@ class Command:
     run: Callable[[argparse.Namespace], int]
 
 
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
 # -- validate -----------------------------------------------------------------------------------
 def _validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help="skill files (YAML)")
@@ -94,10 +116,10 @@ def _schema(args: argparse.Namespace) -> int:
 def _run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
     parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
-    parser.add_argument("--duration", type=float, default=None, help="stop after this many simulated seconds")
+    parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
     parser.add_argument("--out", help="output folder (default runs/<skill>-<timestamp>)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic per seed)")
-    parser.add_argument("--log-every", type=int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
+    parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--watch", action="store_true", help="hot-reload the skill file when it changes")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
@@ -135,7 +157,7 @@ def _run(args: argparse.Namespace) -> int:
 # -- bench ------------------------------------------------------------------------------------------
 def _bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
+    parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
     parser.add_argument("--latency", action="store_true",
