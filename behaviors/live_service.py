@@ -22,6 +22,7 @@ simply gone, the engine runs on.
 from __future__ import annotations
 
 import queue
+import sys
 import threading
 import time
 from collections import deque
@@ -46,6 +47,9 @@ MAX_LAG = 0.05
 DEFAULT_TELEMETRY_HZ = 50.0
 #: Decimals kept in streamed poses (0.01 mm / 1e-5 quaternion units).
 POSE_DECIMALS = 5
+#: GIL switch interval of the engine process (s). Python's default (5 ms) would let a busy servo
+#: thread keep zenoh's callback threads waiting for up to 5 ms before a command is even queued.
+SWITCH_INTERVAL = 2e-4
 
 
 class LiveService:
@@ -122,6 +126,7 @@ class LiveService:
     def run(self, until: float | None = None) -> None:
         """Tick in real time until :meth:`stop` (or simulated time ``until``)."""
         runner, dt = self.runner, self.runner.dt
+        sys.setswitchinterval(SWITCH_INTERVAL)
         start = time.perf_counter()
         ticks = 0
         next_telemetry = start
@@ -158,11 +163,9 @@ class LiveService:
             self._handle(channel, payload)
 
     def _handle(self, channel: str, payload: bytes) -> None:
-        message_id = None
+        message_id = protocol.message_id_of(payload)
         try:
             message = protocol.decode(payload)
-            if isinstance(message.get("id"), str):
-                message_id = message["id"]
             if channel == "teleop":
                 step = protocol.parse_teleop(message)
                 self.runner.teleop_move(step.target, np.array(step.delta), step.yaw)

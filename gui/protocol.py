@@ -186,6 +186,16 @@ def decode(payload: bytes) -> dict[str, Any]:
     return message
 
 
+def message_id_of(payload: bytes) -> str | None:
+    """Best-effort ``id`` of a payload that :func:`decode` refused, so the rejection can name it."""
+    try:
+        message = json.loads(payload[:MAX_MESSAGE_BYTES].decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        return None
+    message_id = message.get("id") if isinstance(message, dict) else None
+    return message_id if isinstance(message_id, str) and len(message_id) <= MAX_NAME_LENGTH else None
+
+
 def decode_large(payload: bytes) -> dict[str, Any]:
     """Like :func:`decode` without the size limit (engine-produced telemetry and skill info)."""
     message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant)

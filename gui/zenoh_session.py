@@ -48,6 +48,8 @@ def make_config(listen: Sequence[str], connect: Sequence[str] = ()) -> zenoh.Con
     config.insert_json5("connect/endpoints", json.dumps(list(connect)))
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("scouting/gossip/enabled", "false")
+    # Reconnect quickly to a restarted engine (zenoh retries the connect endpoints).
+    config.insert_json5("connect/retry", json.dumps({"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}))
     return config
 
 

@@ -1,0 +1,117 @@
+"""The live engine process over real zenoh sessions: telemetry, gains, goals, FSM operations,
+validation of every input, saving gains, and surviving the death of its clients."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from gui.zenoh_session import endpoint
+from test_live_helpers import Probe, Process, free_port, new_session, start_engine, task, wait_until, write_demo_skill
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory):
+    skill = write_demo_skill(tmp_path_factory.mktemp("engine"))
+    port, session = free_port(), new_session()
+    process = start_engine(skill, port, session)
+    probe = Probe(port, session)
+    assert probe.link.wait_engine(20.0), process.output()
+    probe.wait_telemetry(lambda m: True, 20.0)
+    yield process, probe, skill, port, session
+    probe.close()
+    process.stop()
+
+
+def test_telemetry_is_streamed_in_real_time(engine):
+    _, probe, _, _, _ = engine
+    first = probe.wait_telemetry(lambda m: True)
+    count = len(probe.telemetry)
+    wait_until(lambda: False, 1.0)
+    last = probe.latest
+    assert len(probe.telemetry) - count >= 30  # >= 30 Hz reaches the client
+    assert last["seq"] > first["seq"] and last["time"] > first["time"]
+    assert 0.3 < last["rtf"] < 1.2
+    assert [t["name"] for t in sorted(last["tasks"], key=lambda t: t["priority"])] == [
+        "com", "pelvis", "right_hand", "posture"]
+    assert {c["name"] for c in last["contacts"]} == {"left_foot", "right_foot"}
+    assert all(c["normal_force"] > 50 and len(c["force"]) == 3 for c in last["contacts"])
+    assert len(last["bodies"]["pos"]) == len(last["bodies"]["quat"]) > 25
+    assert set(last["goals"]) >= {"com", "right_hand"}
+
+
+def test_gains_are_applied_and_bad_values_never_reach_the_controller(engine):
+    _, probe, _, _, _ = engine
+    answer = probe.answer(probe.link.send_command("set_gains", task="com", kp=432.0))
+    assert answer["kind"] == "ack"
+    assert task(probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 432.0), "com")["kd"][0] == pytest.approx(40.0)
+    rejected = probe.latest["rejected"]
+    bad = [
+        b'{"v":1,"id":"nan1","op":"set_gains","task":"com","kp":NaN}',
+        b'{"v":1,"id":"neg1","op":"set_gains","task":"com","kp":-5}',
+        b'{"v":1,"id":"big1","op":"set_gains","task":"com","kp":1e12}',
+        b'{"v":1,"id":"unk1","op":"set_gains","task":"nope","kp":10}',
+        b'{"v":1,"id":"dim1","op":"set_gains","task":"com","kp":[1,2]}',
+        b'{"v":1,"id":"goal1","op":"set_goal","task":"right_hand","value":[0,0]}',
+        b'{"v":1,"id":"state1","op":"force_transition","to":"nowhere"}',
+        b'\xff\xfe',
+    ]
+    for payload in bad:
+        probe.link.send_raw("cmd", payload)
+    probe.link.send_raw("teleop", b'{"v":1,"id":"tele1","target":"target","delta":[0,0,Infinity],"yaw":0}')
+    probe.link.send_raw("teleop", b'{"v":1,"id":"tele2","target":"nope","delta":[0,0,0.01],"yaw":0}')
+    for message_id in ("nan1", "neg1", "big1", "unk1", "dim1", "goal1", "state1", "tele1", "tele2"):
+        assert probe.answer(message_id)["kind"] == "rejected"
+    after = probe.wait_telemetry(lambda m: m["rejected"] >= rejected + len(bad) + 2)
+    assert after["rejected"] == rejected + len(bad) + 2
+    assert task(after, "com")["kp"] == [432.0] * 3
+    assert after["fault"] is None and after["state"] == "stand"
+
+
+def test_goal_and_state_machine_operations(engine):
+    _, probe, _, _, _ = engine
+    hand = probe.latest["goals"]["right_hand"]
+    goal = [hand[0] + 0.05, hand[1], hand[2]]
+    assert probe.answer(probe.link.send_command("set_goal", task="right_hand", value=goal))["kind"] == "ack"
+    probe.wait_telemetry(lambda m: m["goals"]["right_hand"] == pytest.approx(goal, abs=1e-4))
+
+    probe.answer(probe.link.send_command("step_by_step", on=True))
+    probe.answer(probe.link.send_command("event", name="go"))
+    pending = probe.wait_telemetry(lambda m: m["pending"] == "reach")
+    assert pending["state"] == "stand" and pending["step_by_step"]
+    probe.answer(probe.link.send_command("confirm"))
+    probe.wait_telemetry(lambda m: m["state"] == "reach" and m["pending"] is None)
+    probe.answer(probe.link.send_command("force_transition", to="stand"))
+    probe.wait_telemetry(lambda m: m["state"] == "stand")
+    probe.answer(probe.link.send_command("step_by_step", on=False))
+
+    probe.answer(probe.link.send_command("pause"))
+    paused = probe.wait_telemetry(lambda m: m["paused"])
+    frozen = probe.wait_telemetry(lambda m: m["seq"] > paused["seq"] + 5)
+    assert frozen["time"] == paused["time"]
+    probe.answer(probe.link.send_command("resume"))
+    probe.wait_telemetry(lambda m: not m["paused"] and m["time"] > paused["time"])
+
+
+def test_save_gains_writes_the_skill_file(engine):
+    _, probe, skill, _, _ = engine
+    probe.answer(probe.link.send_command("set_gains", task="pelvis", kp=350.0))
+    answer = probe.answer(probe.link.send_command("save_gains"))
+    assert answer["kind"] == "ack" and "saved gains" in answer["message"], answer
+    text = skill.read_text()
+    assert "        kp: 432   # CoM stiffness" in text and "        kp: 350" in text
+
+
+def test_engine_survives_killed_clients(engine):
+    process, probe, _, port, session = engine
+    client = Process([sys.executable, "-c", (
+        "import time; from gui.engine_link import EngineLink; "
+        f"l = EngineLink(['{endpoint(0)}'], ['{endpoint(port)}'], '{session}'); print('attached', flush=True); "
+        "time.sleep(60)")])
+    client.wait_line("attached", 30.0)
+    with_client = probe.wait_telemetry(lambda m: m["clients"] >= 2)
+    client.kill()
+    after = probe.wait_telemetry(lambda m: m["clients"] == with_client["clients"] - 1)
+    later = probe.wait_telemetry(lambda m: m["time"] > after["time"] + 0.2)
+    assert process.alive() and later["seq"] > after["seq"]

@@ -1,0 +1,125 @@
+"""Protocol validation, gain saving (ruamel round trip) and mesh simplification: no processes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gui import protocol
+from gui.geometry import BodyMesh, cluster_vertices, decode, encode
+from gui.save_gains import TunedGains, save_gains
+from test_live_helpers import DEMO_SKILL, write_demo_skill
+
+
+def _command(**fields):
+    return protocol.parse_command(protocol.decode(protocol.encode({"id": "a", "sent": 1.0, **fields})))
+
+
+def test_keys_are_versioned_and_per_session():
+    keys = protocol.Keys("lab")
+    assert keys.telemetry == "wbosc/v1/lab/telemetry"
+    assert keys.cmd == "wbosc/v1/lab/cmd" and keys.teleop == "wbosc/v1/lab/teleop"
+    assert keys.engine_alive == "wbosc/v1/lab/alive/engine"
+    with pytest.raises(protocol.ProtocolError):
+        protocol.Keys("a/b")
+
+
+@pytest.mark.parametrize("payload", [
+    b'{"v":1,"id":"a","op":"set_gains","task":"com","kp":NaN}',
+    b'{"v":1,"id":"a","op":"set_gains","task":"com","kp":Infinity}',
+    b'{"v":1,"id":"a","op":"set_goal","task":"hand","value":[0,-Infinity,1]}',
+    b'not json',
+    b'[1, 2]',
+    b'{"v":2,"id":"a","op":"pause"}',
+])
+def test_malformed_and_non_finite_payloads_are_refused(payload):
+    with pytest.raises(protocol.ProtocolError):
+        protocol.parse_command(protocol.decode(payload))
+
+
+@pytest.mark.parametrize("fields", [
+    {"op": "set_gains", "task": "com", "kp": -1.0},
+    {"op": "set_gains", "task": "com", "kp": 1e9},
+    {"op": "set_gains", "task": "com", "kp": "400"},
+    {"op": "set_gains", "task": "com", "kp": True},
+    {"op": "set_gains", "task": "com"},
+    {"op": "set_gains", "task": "", "kp": 1.0},
+    {"op": "set_goal", "task": "hand", "value": [0.0, 1e6, 0.0]},
+    {"op": "set_goal", "task": "hand", "value": []},
+    {"op": "step_by_step", "on": "yes"},
+    {"op": "explode"},
+])
+def test_out_of_range_and_malformed_fields_are_refused(fields):
+    with pytest.raises(protocol.ProtocolError):
+        _command(**fields)
+
+
+def test_valid_commands_parse_to_plain_values():
+    command = _command(op="set_gains", task="com", kp=[100, 200.5, 300], kd=20)
+    assert command.op == "set_gains" and command.args == {"task": "com", "kp": [100.0, 200.5, 300.0], "kd": 20.0}
+    assert _command(op="force_transition", to="reach").args == {"to": "reach"}
+    assert _command(op="confirm").args == {}
+
+
+def test_teleop_keys_and_bounds():
+    message = protocol.teleop_for_key("box", "u", step=0.02)
+    step = protocol.parse_teleop(protocol.decode(protocol.encode(message)))
+    assert step.target == "box" and step.delta == (0.0, 0.0, 0.02) and step.yaw == 0.0
+    assert protocol.teleop_for_key("box", "N", yaw_step=0.1)["yaw"] == pytest.approx(0.1)
+    with pytest.raises(protocol.ProtocolError):
+        protocol.teleop_for_key("box", "W")  # the viewer's camera key, not a teleop key
+    with pytest.raises(protocol.ProtocolError):
+        protocol.teleop_for_key("box", "I", step=1.0)
+    too_far = {"v": 1, "id": "a", "target": "box", "delta": [0.0, 0.0, 5.0], "yaw": 0.0}
+    with pytest.raises(protocol.ProtocolError):
+        protocol.parse_teleop(too_far)
+
+
+def test_encode_refuses_non_finite_numbers():
+    with pytest.raises(protocol.ProtocolError):
+        protocol.encode({"x": float("nan")})
+
+
+def test_save_gains_changes_only_gain_lines(tmp_path):
+    path = write_demo_skill(tmp_path)
+    tuned = {
+        ("stand", "com"): TunedGains(np.full(3, 500.0), np.full(3, 2 * np.sqrt(500.0))),
+        ("stand", "right_hand"): TunedGains(np.full(3, 120.0), np.full(3, 30.0)),
+        ("reach", "right_hand"): TunedGains(np.full(3, 250.0), np.full(3, 2 * np.sqrt(250.0))),
+        ("stand", "posture"): TunedGains(np.full(29, 60.5), np.full(29, 2 * np.sqrt(60.5))),
+    }
+    summary = save_gains(path, tuned)
+    assert "stand/com: kp = 500" in summary
+    old, new = DEMO_SKILL.splitlines(), path.read_text().splitlines()
+    assert "        kp: 500   # CoM stiffness" in new  # comment and its column kept
+    assert [line for line in new if line not in old] == [
+        "        kp: 500   # CoM stiffness", "        kp: 120", "        kd: 30", "      kp: 60.5", "        kp: 250"]
+    assert [line for line in old if line not in new] == [
+        "        kp: 400   # CoM stiffness", "      kp: 50", "        kp: 200"]
+    from behaviors.loader import load_skill
+
+    skill = load_skill(path)
+    assert skill.states["stand"].task("right_hand").kd == pytest.approx(30.0)
+    assert skill.states["reach"].task("right_hand").kp == pytest.approx(250.0)
+
+
+def test_save_gains_with_nothing_tuned_writes_nothing(tmp_path):
+    path = write_demo_skill(tmp_path)
+    assert "nothing to save" in save_gains(path, {})
+    assert path.read_text() == DEMO_SKILL
+
+
+def test_mesh_clustering_and_wire_round_trip():
+    grid = np.stack(np.meshgrid(np.linspace(0, 0.1, 21), np.linspace(0, 0.1, 21)), -1).reshape(-1, 2)
+    vertices = np.column_stack([grid, np.zeros(len(grid))])
+    faces = np.array([[i * 21 + j, i * 21 + j + 1, (i + 1) * 21 + j] for i in range(20) for j in range(20)])
+    merged_vertices, merged_faces = cluster_vertices(vertices, faces, 0.02)
+    assert len(merged_faces) < len(faces) / 4 and merged_faces.max() < len(merged_vertices)
+    body = BodyMesh("plate", 3, merged_vertices.astype(np.float32), merged_faces.astype(np.uint32), (1.0, 0.5, 0.0, 1.0))
+    (decoded,) = decode(encode([body]))
+    assert decoded.name == "plate" and decoded.body_id == 3 and decoded.rgba == (1.0, 0.5, 0.0, 1.0)
+    np.testing.assert_array_equal(decoded.faces, body.faces)
+    np.testing.assert_allclose(decoded.vertices, body.vertices)
+    assert json.loads(encode([body]))["v"] == protocol.PROTOCOL_VERSION
