@@ -1,0 +1,123 @@
+"""The browser GUI, driven by Debian Chromium through Playwright, on a real engine process.
+
+Engine (``wbosc run --no-gui``) and GUI (``wbosc gui --connect``) are separate processes joined by
+zenoh; a probe session reads the engine's telemetry to check what the GUI did.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from gui.zenoh_session import endpoint
+from test_live_helpers import Probe, Process, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
+
+sync_api = pytest.importorskip("playwright.sync_api")
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run", "--disable-quic"]
+pytestmark = pytest.mark.skipif(not shutil.which(CHROMIUM), reason="Debian chromium is not installed")
+
+
+class Setup:
+    def __init__(self, tmp_path) -> None:
+        self.skill = write_demo_skill(tmp_path)
+        self.port, self.session, self.http_port = free_port(), new_session(), free_port()
+        self.engine = start_engine(self.skill, self.port, self.session)
+        self.gui = Process([*wbosc("gui"), "--connect", endpoint(self.port), "--session", self.session,
+                            "--port", str(self.http_port)])
+        self.url = self.gui.wait_line("GUI: http://127.0.0.1:", 60.0).split()[1]
+        self.probe = Probe(self.port, self.session)
+        assert self.probe.link.wait_engine(20.0)
+        self.probe.wait_telemetry(lambda m: True, 20.0)
+
+    def restart_engine(self) -> None:
+        self.engine = start_engine(self.skill, self.port, self.session)
+
+    def close(self) -> None:
+        self.probe.close()
+        for process in (self.gui, self.engine):
+            process.stop()
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    running = Setup(tmp_path_factory.mktemp("gui"))
+    yield running
+    running.close()
+
+
+@pytest.fixture(scope="module")
+def page(setup):
+    with sync_api.sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        page.goto(setup.url)
+        yield page
+        browser.close()
+
+
+def _expect_text(page, text: str, timeout: float = 20.0) -> None:
+    sync_api.expect(page.get_by_text(text).first).to_be_visible(timeout=timeout * 1000)
+
+
+def test_state_panel_shows_the_running_state(page):
+    _expect_text(page, "State machine")
+    sync_api.expect(page.get_by_text("State:").first).to_contain_text("stand", timeout=20000)
+    _expect_text(page, "0. com (com)")
+    _expect_text(page, "→ reach when event 'go' · confirm")
+
+
+def test_kp_number_box_changes_the_engine_gain(page, setup):
+    label = page.get_by_text("kp", exact=True).first  # first task row: com, priority 0
+    slider = page.locator(f"[id='{label.get_attribute('for')}']")
+    box = slider.locator("xpath=..").locator("input.mantine-NumberInput-input")
+    box.fill("512")
+    box.press("Enter")
+    changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 512.0, 10.0)
+    assert task(changed, "com")["kp"] == [512.0] * 3
+    sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "512", timeout=10000)
+
+
+def test_force_transition_button_changes_the_state(page, setup):
+    target = page.locator(f"[id='{page.get_by_text('Target state').first.get_attribute('for')}']")
+    target.click()
+    page.get_by_role("option", name="reach").click()
+    page.get_by_role("button", name="Force transition").click()
+    setup.probe.wait_telemetry(lambda m: m["state"] == "reach", 10.0)
+    sync_api.expect(page.get_by_text("State:").first).to_contain_text("reach", timeout=10000)
+    _expect_text(page, "1. pelvis (orientation)")
+
+
+def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
+    before = setup.probe.latest["objects"]["target"]["pos"]
+    page.mouse.click(400, 700)  # focus the 3D view, not a text box
+    page.keyboard.press("u")
+    moved = setup.probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][2] > before[2] + 0.009, 10.0)
+    assert moved["objects"]["target"]["pos"][2] == pytest.approx(before[2] + 0.01, abs=1e-6)
+    page.get_by_role("button", name="+x", exact=True).click()
+    setup.probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][0] > before[0] + 0.009, 10.0)
+
+
+def test_rejected_input_appears_as_a_notification(page, setup):
+    setup.probe.link.send_raw("cmd", b'{"v":1,"id":"bad","op":"set_gains","task":"com","kp":-3}')
+    _expect_text(page, "is out of range", 10.0)
+    setup.probe.wait_telemetry(lambda m: m["rejected"] >= 1, 10.0)
+
+
+def test_killing_the_engine_shows_disconnected_then_reconnects(page, setup):
+    setup.engine.kill()
+    _expect_text(page, "disconnected", 10.0)
+    setup.restart_engine()
+    _expect_text(page, "Engine: connected", 30.0)
+    sync_api.expect(page.get_by_text("State:").first).to_contain_text("stand", timeout=20000)
+
+
+def test_killing_the_gui_leaves_the_engine_running(setup):
+    assert setup.probe.link.wait_engine(20.0)
+    with_gui = setup.probe.wait_telemetry(lambda m: m["clients"] >= 2, 20.0)
+    setup.gui.kill()
+    after = setup.probe.wait_telemetry(lambda m: m["clients"] == with_gui["clients"] - 1, 10.0)
+    assert wait_until(lambda: setup.probe.latest["time"] > after["time"] + 0.3, 10.0)
+    assert setup.engine.alive()

@@ -1,0 +1,63 @@
+"""``wbosc teleop`` against a real engine process over real zenoh sessions."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from gui.zenoh_session import endpoint
+from test_live_helpers import Probe, free_port, new_session, start_engine, wbosc, write_demo_skill
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory):
+    skill = write_demo_skill(tmp_path_factory.mktemp("teleop"))
+    port, session = free_port(), new_session()
+    process = start_engine(skill, port, session)
+    probe = Probe(port, session)
+    assert probe.link.wait_engine(20.0), process.output()
+    probe.wait_telemetry(lambda m: True, 20.0)
+    yield probe, port, session
+    probe.close()
+    process.stop()
+
+
+def _teleop(port: int, session: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([*wbosc("teleop"), "--connect", endpoint(port), "--session", session, *args],
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_send_keys_moves_the_object_in_simulation(engine):
+    probe, port, session = engine
+    before = probe.latest["objects"]["target"]["pos"]
+    result = _teleop(port, session, "--step", "0.02", "--send", "U", "u", "I")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.count("moved 'target'") == 3
+    moved = probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][2] > before[2] + 0.039)["objects"]["target"]
+    assert moved["pos"] == pytest.approx([before[0] + 0.02, before[1], before[2] + 0.04], abs=1e-6)
+
+
+def test_yaw_keys_rotate_the_object(engine):
+    probe, port, session = engine
+    result = _teleop(port, session, "--yaw-step", "0.2", "--send", "N")
+    assert result.returncode == 0, result.stderr
+    quat = probe.wait_telemetry(lambda m: abs(m["objects"]["target"]["quat"][3]) > 0.05)["objects"]["target"]["quat"]
+    assert quat[3] == pytest.approx(0.0998, abs=2e-3)  # sin(0.1): 0.2 rad about z
+
+
+def test_bad_inputs_are_reported(engine):
+    probe, port, session = engine
+    rejected = probe.latest["rejected"]
+    unknown_key = _teleop(port, session, "--send", "W")
+    assert unknown_key.returncode == 1 and "unknown teleop key" in unknown_key.stderr
+    unknown_target = _teleop(port, session, "--target", "table", "--send", "U")
+    assert unknown_target.returncode == 1 and "not teleoperable" in unknown_target.stderr
+    too_big = _teleop(port, session, "--step", "5", "--send", "U")
+    assert too_big.returncode == 1 and "out of range" in too_big.stderr
+    assert probe.latest["rejected"] == rejected  # refused by the client, nothing reached the engine
+
+
+def test_no_engine_is_reported():
+    result = _teleop(free_port(), new_session(), "--wait", "1", "--send", "U")
+    assert result.returncode == 2 and "no wbosc engine" in result.stderr
