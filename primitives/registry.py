@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from primitives.task import Task
 from primitives.tasks.com_task import CoMTask
+from primitives.tasks.dual_hand_tension_task import DualHandTensionTask
+from primitives.tasks.object_orientation_task import ObjectOrientationTask
+from primitives.tasks.object_position_task import ObjectPositionTask
 from primitives.tasks.joint_limits_task import JointLimitsTask
 from primitives.tasks.obstacle_task import ObstacleTask
 from primitives.tasks.self_collision_task import SelfCollisionTask
@@ -18,3 +21,4 @@ TASK_TYPES: dict[str, type[Task]] = {
     for cls in (CoMTask, PositionTask, OrientationTask, PoseTask, GazeTask, PostureTask)
 }
 TASK_TYPES.update({cls.TYPE: cls for cls in (JointLimitsTask, ObstacleTask, SelfCollisionTask)})
+TASK_TYPES.update({cls.TYPE: cls for cls in (ObjectPositionTask, ObjectOrientationTask, DualHandTensionTask)})
