@@ -14,6 +14,7 @@ the teleop buttons publish the same TELEOP messages as ``wbosc teleop``.
 from __future__ import annotations
 
 import threading
+import traceback
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -26,7 +27,8 @@ from gui.geometry import decode as decode_geometry
 from gui.panels import PlotPanel, StatePanel, TaskPanels, TeleopPanel
 from gui.scene_view import SceneView
 
-RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene / panel updates
+RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goals)
+PANEL_PERIOD = 0.1  # s: text and widgets at 10 Hz (readable, and light on the browser)
 NOTIFY_SECONDS = 6.0
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
 
@@ -44,6 +46,8 @@ class GuiApp:
         self._alive_changed = threading.Event()
         self._alive = False
         self._stop = threading.Event()
+        self._next_panels = 0.0
+        self._panel_state = ""
         self.scene = SceneView(self.server, lambda task, value: self.send("set_goal", task=task, value=value))
         self.state_panel: StatePanel | None = None
         self.task_panels: TaskPanels | None = None
@@ -126,9 +130,13 @@ class GuiApp:
         if self.state_panel is None or self.task_panels is None or self.plots is None:
             return
         self.scene.update(telemetry)
-        self.state_panel.update(telemetry)
-        self.task_panels.update(telemetry)
         self.plots.push(telemetry, self.task_panels.plotted())
+        now = time.monotonic()
+        if now >= self._next_panels or telemetry["state"] != self._panel_state:
+            self._next_panels = now + PANEL_PERIOD
+            self._panel_state = telemetry["state"]
+            self.state_panel.update(telemetry)
+            self.task_panels.update(telemetry)
 
     def run(self) -> None:
         """Serve until :meth:`stop`."""
@@ -153,7 +161,10 @@ class GuiApp:
                     self.notify("Engine disconnected", "the engine's liveliness token is gone", "red")
             telemetry, self._latest = self._latest, None
             if built and telemetry is not None:
-                self._render(telemetry)
+                try:
+                    self._render(telemetry)
+                except Exception:  # a display bug must not take the GUI down: report, keep serving
+                    traceback.print_exc()
             time.sleep(RENDER_PERIOD)
 
     def stop(self) -> None:

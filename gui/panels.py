@@ -35,6 +35,12 @@ def _first(value: Any) -> float:
     return float(value[0]) if isinstance(value, list) else float(value)
 
 
+def _set(handle: viser.GuiMarkdownHandle | viser.GuiHtmlHandle, content: str) -> None:
+    """Assign ``content`` only when it changed (every assignment is a message to each browser)."""
+    if handle.content != content:
+        handle.content = content
+
+
 def _slider_max(value: float, floor: float) -> float:
     """A round slider maximum comfortably above ``value``."""
     top = max(floor, 4.0 * value)
@@ -93,16 +99,17 @@ class StatePanel:
             text += " · ✅ completed"
         if telemetry.get("failed"):
             text += f"\n\n❌ {telemetry['failed']}"
-        self.current.content = text
+        _set(self.current, text)
         diagram = self._diagram(state)
         if self.diagram.content != diagram:
             self.diagram.content = diagram
-        self.confirm.disabled = not telemetry.get("pending")
+        if self.confirm.disabled != (not telemetry.get("pending")):
+            self.confirm.disabled = not telemetry.get("pending")
         if time.monotonic() - self._step_touched > USER_HOLD:
             self.step.value = bool(telemetry.get("step_by_step"))
         fault = telemetry.get("fault") or "none"
-        self.counters.content = (f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
-                                 f"rejected inputs {telemetry['rejected']} · fault {fault}")
+        _set(self.counters, f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
+                            f"rejected inputs {telemetry['rejected']} · fault {fault}")
 
     def remove(self) -> None:
         self.folder.remove()
@@ -136,10 +143,10 @@ class _TaskRow:
         kappa_text = "∞" if kappa is None else f"{kappa:.3g}"
         text = f"error {task['error_norm']:.3e} · κ {kappa_text}"
         if task.get("infeasible"):
-            self.status.content = (f'<div style="background:#ffd6d6;color:#a00000;padding:2px 6px;border-radius:4px">'
-                                   f"⚠ INFEASIBLE · {html.escape(text)}</div>")
+            _set(self.status, f'<div style="background:#ffd6d6;color:#a00000;padding:2px 6px;border-radius:4px">'
+                              f"⚠ INFEASIBLE · {html.escape(text)}</div>")
         else:
-            self.status.content = f'<div style="padding:2px 6px">{html.escape(text)}</div>'
+            _set(self.status, f'<div style="padding:2px 6px">{html.escape(text)}</div>')
         if time.monotonic() - self.touched > USER_HOLD:
             for key, slider in (("kp", self.kp), ("kd", self.kd)):
                 value = _first(task[key])
@@ -208,6 +215,11 @@ class PlotPanel:
         columns = [np.array([s[field].get(n, np.nan) for s in self._history]) for n in names]
         data = (times, *columns)
         existing = self._plots.get(field)
+        if not names:  # nothing chosen: no chart
+            if existing is not None:
+                existing[1].remove()
+                del self._plots[field]
+            return
         if existing is not None and existing[0] == names:
             existing[1].data = data
             return

@@ -11,7 +11,7 @@ import shutil
 import pytest
 
 from gui.zenoh_session import endpoint
-from test_live_helpers import Probe, Process, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
+from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
 sync_api = pytest.importorskip("playwright.sync_api")
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -25,12 +25,14 @@ class Setup:
         self.skill = write_demo_skill(tmp_path)
         self.port, self.session, self.http_port = free_port(), new_session(), free_port()
         self.engine = start_engine(self.skill, self.port, self.session)
+        self.probe = attach_probe(self.engine, self.port, self.session)
         self.gui = Process([*wbosc("gui"), "--connect", endpoint(self.port), "--session", self.session,
                             "--port", str(self.http_port)])
-        self.url = self.gui.wait_line("GUI: http://127.0.0.1:", 60.0).split()[1]
-        self.probe = Probe(self.port, self.session)
-        assert self.probe.link.wait_engine(20.0)
-        self.probe.wait_telemetry(lambda m: True, 20.0)
+        try:
+            self.url = self.gui.wait_line("GUI: http://127.0.0.1:", 60.0).split()[1]
+        except AssertionError:
+            self.close()
+            raise
 
     def restart_engine(self) -> None:
         self.engine = start_engine(self.skill, self.port, self.session)
@@ -74,7 +76,6 @@ def test_kp_number_box_changes_the_engine_gain(page, setup):
     slider = page.locator(f"[id='{label.get_attribute('for')}']")
     box = slider.locator("xpath=..").locator("input.mantine-NumberInput-input")
     box.fill("512")
-    box.press("Enter")
     changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 512.0, 10.0)
     assert task(changed, "com")["kp"] == [512.0] * 3
     sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "512", timeout=10000)

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from gui.zenoh_session import endpoint
-from test_live_helpers import Probe, Process, free_port, new_session, start_engine, task, wait_until, write_demo_skill
+from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
 
 
 @pytest.fixture(scope="module")
@@ -16,9 +16,7 @@ def engine(tmp_path_factory):
     skill = write_demo_skill(tmp_path_factory.mktemp("engine"))
     port, session = free_port(), new_session()
     process = start_engine(skill, port, session)
-    probe = Probe(port, session)
-    assert probe.link.wait_engine(20.0), process.output()
-    probe.wait_telemetry(lambda m: True, 20.0)
+    probe = attach_probe(process, port, session)
     yield process, probe, skill, port, session
     probe.close()
     process.stop()

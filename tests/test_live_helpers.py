@@ -6,6 +6,7 @@ Everything is real: engines and GUIs are separate processes (``wbosc run --no-gu
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -18,6 +19,7 @@ from gui import protocol
 from gui.engine_link import EngineLink, wait_for
 from gui.zenoh_session import endpoint, free_port
 
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 DEMO_SKILL = """\
 # Demo skill for the live GUI tests.
 robot: g1
@@ -85,13 +87,19 @@ def write_demo_skill(folder: Path) -> Path:
     return path
 
 
+def _own_group_and_die_with_parent() -> None:
+    """In the child: a process group of its own, and SIGKILL when the test process dies."""
+    os.setsid()
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
 class Process:
-    """A child process whose output is collected line by line."""
+    """A child process whose output is collected line by line; it never outlives the tests."""
 
     def __init__(self, argv: list[str]) -> None:
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         self.popen = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-                                      start_new_session=True)
+                                      preexec_fn=_own_group_and_die_with_parent)
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
@@ -136,8 +144,25 @@ def start_engine(skill: Path, port: int, session: str) -> Process:
     """``wbosc run SKILL --no-gui`` on ``port``; returns once it announced itself."""
     engine = Process([sys.executable, "-m", "behaviors.cli", "run", str(skill), "--no-gui",
                       "--listen", endpoint(port), "--session", session])
-    engine.wait_line("engine:", 60.0)
+    try:
+        engine.wait_line("engine:", 60.0)
+    except AssertionError:
+        engine.stop()
+        raise
     return engine
+
+
+def attach_probe(engine: Process, port: int, session: str) -> Probe:
+    """A probe on a started engine, once telemetry flows (the engine is stopped if it never does)."""
+    probe = Probe(port, session)
+    try:
+        assert probe.link.wait_engine(20.0), engine.output()
+        probe.wait_telemetry(lambda m: True, 20.0)
+    except AssertionError:
+        probe.close()
+        engine.stop()
+        raise
+    return probe
 
 
 class Probe:
@@ -181,5 +206,5 @@ def wait_until(predicate: Any, timeout: float) -> bool:
     return wait_for(predicate, timeout, 0.05)
 
 
-__all__ = ["DEMO_SKILL", "Probe", "Process", "free_port", "new_session", "start_engine", "task", "wait_until",
+__all__ = ["DEMO_SKILL", "Probe", "attach_probe", "Process", "free_port", "new_session", "start_engine", "task", "wait_until",
            "wbosc", "write_demo_skill"]
