@@ -1,0 +1,127 @@
+"""Task goals: constants checked against the task type's goal schema, object/frame references, ramps, sinusoids."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from behaviors import schema as fmt
+from behaviors.loading.context import BAD, Context
+from behaviors.loading.nodes import check_keys, is_number, mapping, require, string
+from behaviors.loading.parameters import number, parameter_name, resolve
+from behaviors.loading.schema_check import check_schema
+from behaviors.problems import unknown_name_hint
+from behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
+from behaviors.yaml_source import YMap, YNode, kind
+
+
+def goal(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str, joint_goal: bool = False,
+         endpoint: bool = False) -> GoalSpec | None:
+    """The goal written at ``node``; ``endpoint``: inside a ramp or sinusoid (no nesting)."""
+    forms = [k for k in fmt.GOAL_FORMS if isinstance(node, YMap) and k in node]
+    if not forms:
+        return _constant(ctx, node, goal_schema, label, joint_goal)
+    assert isinstance(node, YMap)
+    if len(forms) > 1:
+        ctx.err(node, f"{label}: a goal is one of {', '.join(fmt.GOAL_FORMS)}; got {' and '.join(forms)}")
+        return None
+    form = forms[0]
+    if endpoint and form in ("ramp", "sinusoid"):
+        ctx.err(node, f"{label}: a {form} cannot be nested inside a ramp or sinusoid")
+        return None
+    if form in fmt.REFERENCE_KEYS:
+        return _reference(ctx, node, form, label)
+
+    if len(node.items) > 1:
+        extra = next(k for k in node.items if k != form)
+        ctx.err(node.items[extra][0], f"{label}: unknown key '{extra}' next to '{form}'",
+                f"put it inside `{form}:`" if extra in (fmt.RAMP_KEYS if form == "ramp" else fmt.SINUSOID_KEYS) else "")
+    body = mapping(ctx, node.get(form), f"{label}: {form}")
+    if body is None:
+        return None
+    if form == "ramp":
+        check_keys(ctx, body, fmt.RAMP_KEYS, f"{label}: ramp")
+        if not require(ctx, body, ("to", "duration"), f"{label}: ramp"):
+            return None
+        start = goal(ctx, body.get("from"), goal_schema, label, joint_goal, True) if "from" in body else None
+        end = goal(ctx, body.get("to"), goal_schema, label, joint_goal, True)
+        duration = number(ctx, body.get("duration"), f"{label}: ramp duration", 0.0)
+        if end is None or duration is None or ("from" in body and start is None):
+            return None
+        return RampGoal(start, end, duration, node.span)
+    check_keys(ctx, body, fmt.SINUSOID_KEYS, f"{label}: sinusoid")
+    if not require(ctx, body, ("amplitude", "frequency"), f"{label}: sinusoid"):
+        return None
+    center = goal(ctx, body.get("center"), goal_schema, label, joint_goal, True) if "center" in body else None
+    amplitude = resolve(ctx, body.get("amplitude"))
+    if amplitude is not BAD and not (is_number(amplitude) or (
+            isinstance(amplitude, list) and amplitude and all(is_number(v) for v in amplitude)) or (
+            isinstance(amplitude, dict) and all(is_number(v) for v in amplitude.values()))):
+        ctx.err(body.get("amplitude"), f"{label}: sinusoid amplitude: expected a number or a list of numbers")
+        amplitude = BAD
+    frequency = number(ctx, body.get("frequency"), f"{label}: sinusoid frequency", 0.0)
+    phase = number(ctx, body.get("phase"), f"{label}: sinusoid phase") if "phase" in body else 0.0
+    fade_in = number(ctx, body.get("fade_in"), f"{label}: sinusoid fade_in", 0.0) if "fade_in" in body else 0.0
+    if amplitude is BAD or frequency is None or phase is None or fade_in is None or (
+            "center" in body and center is None):
+        return None
+    if isinstance(amplitude, list):
+        amplitude = tuple(float(v) for v in amplitude)
+    return SinusoidGoal(center, amplitude, frequency, phase, fade_in, node.span)
+
+
+def _reference(ctx: Context, node: YMap, form: str, label: str) -> ObjectGoal | FrameGoal | None:
+    """``{object: NAME, offset?}`` or ``{frame: NAME, offset?}``."""
+    check_keys(ctx, node, {form, fmt.OFFSET_KEY}, f"{label}: goal")
+    target = string(ctx, node.get(form), f"{label}: goal {form}")
+    offset = None
+    if fmt.OFFSET_KEY in node:
+        offset = resolve(ctx, node.get(fmt.OFFSET_KEY))
+        if offset is BAD:
+            return None
+        if not (isinstance(offset, list) and offset and all(is_number(v) for v in offset)):
+            ctx.err(node.get(fmt.OFFSET_KEY), f"{label}: offset: expected a list of numbers")
+            return None
+        offset = tuple(float(v) for v in offset)
+    if target is None:
+        return None
+    if form == "object":
+        if target not in ctx.scene_names:
+            ctx.err(node.get(form), f"{label}: unknown scene object '{target}'", unknown_name_hint(target, ctx.scene_names))
+            return None
+        return ObjectGoal(target, offset, node.span)
+    if ctx.robot is not None and not ctx.robot.has_frame(target):
+        ctx.err(node.get(form), f"{label}: unknown frame '{target}'", unknown_name_hint(target, ctx.robot.frame_candidates()))
+        return None
+    return FrameGoal(target, offset, node.span)
+
+
+def _constant(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str, joint_goal: bool) -> ConstantGoal | None:
+    value = resolve(ctx, node)
+    if value is BAD:
+        return None
+    if goal_schema and not check_schema(ctx, goal_schema, value, node, label, under=("goal",)):
+        return None
+    if not _plain_goal(value):
+        ctx.err(node, f"{label}: goal: expected numbers, a list of numbers, a mapping of those or a keyword, "
+                      f"got {kind(node)}")
+        return None
+    if joint_goal and isinstance(value, dict) and ctx.robot is not None:
+        for joint in value:
+            if joint not in ctx.robot.joints:
+                target = node.items[joint][0] if isinstance(node, YMap) and joint in node.items else node
+                ctx.err(target, f"{label}: goal: unknown joint '{joint}'", unknown_name_hint(joint, ctx.robot.joints))
+                return None
+    if isinstance(value, list):
+        value = tuple(float(v) if is_number(v) else v for v in value)
+    return ConstantGoal(value, node.span, parameter_name(node))
+
+
+def _plain_goal(value: object) -> bool:
+    if is_number(value) or isinstance(value, str):
+        return True
+    if isinstance(value, list):
+        return bool(value) and all(is_number(v) for v in value)
+    if isinstance(value, dict):
+        return bool(value) and all(is_number(v) or (isinstance(v, list) and v and all(is_number(x) for x in v))
+                                   for v in value.values())
+    return False

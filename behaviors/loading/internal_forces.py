@@ -1,0 +1,62 @@
+"""``internal_forces:``: tensions, normal moments and CoPs, checked against the state's contacts."""
+
+from __future__ import annotations
+
+from behaviors import schema as fmt
+from behaviors.loading.context import BAD, Context
+from behaviors.loading.nodes import check_keys, is_number, mapping
+from behaviors.loading.parameters import number, resolve
+from behaviors.problems import did_you_mean
+from behaviors.skill import InternalForceSpec
+from behaviors.yaml_source import YMap, YNode, kind
+
+
+def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where: str) -> InternalForceSpec:
+    body = mapping(ctx, node, f"{where}: internal_forces")
+    if body is None:
+        return InternalForceSpec()
+    check_keys(ctx, body, fmt.INTERNAL_FORCE_KEYS, f"{where}: internal_forces")
+    tensions: dict[str, float] = {}
+    moments: dict[str, float] = {}
+    cops: dict[str, tuple[float, float]] = {}
+    active = f"contacts of {where}: {', '.join(contacts) or 'none'}"
+    for key, (key_node, value_node) in (mapping(ctx, body.get("tensions"), "tensions") or YMap(body.span)).items.items():
+        names = key.split("-")
+        if len(names) != 2 or not all(names):
+            ctx.err(key_node, f"tension '{key}': name a pair of contacts as 'a-b'", active)
+            continue
+        missing = [n for n in names if n not in contacts]
+        if missing:
+            ctx.err(key_node, f"tension '{key}': '{missing[0]}' is not a contact of {where}",
+                    did_you_mean(missing[0], contacts) or active)
+            continue
+        if names[0] == names[1]:
+            ctx.err(key_node, f"tension '{key}': a tension is between two different contacts")
+            continue
+        value = number(ctx, value_node, f"tension '{key}'")
+        if value is not None:
+            tensions[key] = value
+    for key, (key_node, value_node) in (mapping(ctx, body.get("normal_moments"), "normal_moments")
+                                        or YMap(body.span)).items.items():
+        if key not in contacts:
+            ctx.err(key_node, f"normal_moments: '{key}' is not a contact of {where}", did_you_mean(key, contacts) or active)
+            continue
+        value = number(ctx, value_node, f"normal moment '{key}'")
+        if value is not None:
+            moments[key] = value
+    for key, (key_node, value_node) in (mapping(ctx, body.get("cop"), "cop") or YMap(body.span)).items.items():
+        if key not in contacts:
+            ctx.err(key_node, f"cop: '{key}' is not a contact of {where}", did_you_mean(key, contacts) or active)
+            continue
+        if ctx.robot is not None and ctx.robot.contacts.get(key) != "flat":
+            ctx.err(key_node, f"cop: contact '{key}' is a point contact; only flat contacts have a CoP")
+            continue
+        value = resolve(ctx, value_node)
+        if value is BAD:
+            continue
+        if not (isinstance(value, list) and len(value) == 2 and all(is_number(v) for v in value)):
+            got = f"{len(value)} values" if isinstance(value, list) else kind(value_node)
+            ctx.err(value_node, f"cop '{key}': expected [x, y] (m, sole frame), got {got}")
+            continue
+        cops[key] = (float(value[0]), float(value[1]))
+    return InternalForceSpec(tensions, moments, cops, body.span)

@@ -1,0 +1,49 @@
+"""``scene:``: objects checked against the scene-object schema and built as :class:`SceneObjectSpec` s."""
+
+from __future__ import annotations
+
+from behaviors import schema as fmt
+from behaviors.loading.context import BAD, Context
+from behaviors.loading.nodes import check_keys, mapping, require, sequence
+from behaviors.loading.parameters import resolve
+from behaviors.loading.schema_check import check_schema
+from behaviors.skill import SceneObjectSpec
+from behaviors.yaml_source import YMap, YNode, YScalar
+from controller.scene import SceneObject
+
+
+def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
+    """The scene objects; their names go to ``ctx.scene_names``."""
+    items = sequence(ctx, node, "scene")
+    if items is None:
+        return []
+    schema = fmt.build_schema({})
+    object_schema = schema["definitions"]["sceneObject"]
+    result = []
+    for index, entry in enumerate(items.items):
+        obj = mapping(ctx, entry, f"scene[{index}]")
+        if obj is None:
+            continue
+        name_node = obj.get("name")
+        label = f"scene object '{name_node.value}'" if isinstance(name_node, YScalar) else f"scene[{index}]"
+        check_keys(ctx, obj, fmt.SCENE_KEYS, label)
+        if not require(ctx, obj, fmt.REQUIRED_SCENE, label):
+            continue
+        known = YMap(obj.span, {k: v for k, v in obj.items.items() if k in fmt.SCENE_KEYS})
+        plain = resolve(ctx, known)
+        if plain is BAD:
+            continue
+        if not check_schema(ctx, object_schema, plain, known, label, root=schema):
+            continue
+        teleop = bool(plain.pop("teleop", False))
+        try:
+            scene_object = SceneObject.from_dict(plain)
+        except (ValueError, TypeError) as exc:
+            ctx.err(obj, str(exc))
+            continue
+        if scene_object.name in ctx.scene_names:
+            ctx.err(name_node, f"duplicate scene object name '{scene_object.name}'")
+            continue
+        ctx.scene_names.append(scene_object.name)
+        result.append(SceneObjectSpec(scene_object, teleop, obj.span))
+    return result
