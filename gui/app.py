@@ -40,6 +40,7 @@ class GuiApp:
                  session: str = protocol.DEFAULT_SESSION) -> None:
         self.server = viser.ViserServer(host=host, port=port)
         self.server.gui.configure_theme(control_width="large")
+        self.server.scene.configure_default_lights(cast_shadow=False)
         self.status = self.server.gui.add_markdown("Engine: connecting…", order=-1)
         self._latest: dict[str, Any] | None = None
         self._fresh = threading.Event()

@@ -18,13 +18,17 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run", "--disable-quic"]
 pytestmark = pytest.mark.skipif(not shutil.which(CHROMIUM), reason="Debian chromium is not installed")
+#: The real G1 meshes, simplified on a 2 cm grid: software WebGL on 2 shared cores draws them fast
+#: enough for Playwright's actionability checks (each waits for rendered frames).
+ENGINE_OPTIONS = ("--mesh-cell", "0.02")
+VIEWPORT = {"width": 1000, "height": 700}
 
 
 class Setup:
     def __init__(self, tmp_path) -> None:
         self.skill = write_demo_skill(tmp_path)
         self.port, self.session, self.http_port = free_port(), new_session(), free_port()
-        self.engine = start_engine(self.skill, self.port, self.session)
+        self.engine = start_engine(self.skill, self.port, self.session, *ENGINE_OPTIONS)
         self.probe = attach_probe(self.engine, self.port, self.session)
         self.gui = Process([*wbosc("gui"), "--connect", endpoint(self.port), "--session", self.session,
                             "--port", str(self.http_port)])
@@ -35,7 +39,7 @@ class Setup:
             raise
 
     def restart_engine(self) -> None:
-        self.engine = start_engine(self.skill, self.port, self.session)
+        self.engine = start_engine(self.skill, self.port, self.session, *ENGINE_OPTIONS)
 
     def close(self) -> None:
         self.probe.close()
@@ -54,7 +58,7 @@ def setup(tmp_path_factory):
 def page(setup):
     with sync_api.sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        page = browser.new_page(viewport=VIEWPORT)
         page.goto(setup.url)
         yield page
         browser.close()
@@ -93,7 +97,7 @@ def test_force_transition_button_changes_the_state(page, setup):
 
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
     before = setup.probe.latest["objects"]["target"]["pos"]
-    page.mouse.click(400, 700)  # focus the 3D view, not a text box
+    page.mouse.click(300, 500)  # focus the 3D view, not a text box
     page.keyboard.press("u")
     moved = setup.probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][2] > before[2] + 0.009, 10.0)
     assert moved["objects"]["target"]["pos"][2] == pytest.approx(before[2] + 0.01, abs=1e-6)

@@ -140,10 +140,10 @@ class Process:
         return int(self.popen.wait(timeout=10))
 
 
-def start_engine(skill: Path, port: int, session: str) -> Process:
-    """``wbosc run SKILL --no-gui`` on ``port``; returns once it announced itself."""
+def start_engine(skill: Path, port: int, session: str, *options: str) -> Process:
+    """``wbosc run SKILL --no-gui [options]`` on ``port``; returns once it announced itself."""
     engine = Process([sys.executable, "-m", "behaviors.cli", "run", str(skill), "--no-gui",
-                      "--listen", endpoint(port), "--session", session])
+                      "--listen", endpoint(port), "--session", session, *options])
     try:
         engine.wait_line("engine:", 60.0)
     except AssertionError:
