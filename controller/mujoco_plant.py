@@ -63,6 +63,12 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return result
 
 
+def _matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation).reshape(9))
+    return quat
+
+
 def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
     """The complete MuJoCo spec: URDF robot + free joint + motors + floor + light + scene."""
     text, count = re.subn(
@@ -91,6 +97,24 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
             geom.conaffinity = ENVIRONMENT_COLLISION_BIT
             geom.condim = 3
             geom.friction = friction
+    for box in robot.collision_boxes:  # links the URDF gives visual meshes only
+        body = spec.body(box.link)
+        if body is None:
+            raise RobotDescriptionError(f"{robot.source}: collision_boxes: '{box.link}' is not a URDF link")
+        body.add_geom(
+            name=f"{box.link}_collision_box",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=box.center,
+            quat=_matrix_to_quat(box.rotation),
+            size=0.5 * box.size,
+            contype=ROBOT_COLLISION_BIT,
+            conaffinity=ENVIRONMENT_COLLISION_BIT,
+            condim=3,
+            friction=friction,
+            rgba=[0.0, 0.0, 0.0, 0.0],
+            mass=0.0,
+            density=0.0,
+        )
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
             continue
@@ -361,6 +385,11 @@ class MujocoPlant:
     def object_names(self) -> list[str]:
         """Names of the scene objects, in declaration order."""
         return list(self._scene_names)
+
+    def object_radius(self, name: str) -> float:
+        """Radius of the sphere enclosing a scene object's geom."""
+        self._scene_object_check(name)
+        return float(self.model.geom_rbound[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)])
 
     def object_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """World position and wxyz quaternion of a scene object (its geom, so fixed ones work)."""

@@ -53,6 +53,16 @@ class FrameSpec:
 
 
 @dataclass(frozen=True)
+class CollisionBox:
+    """A box collision geometry added to a link (centre, full size, rotation in the link frame)."""
+
+    link: str
+    center: np.ndarray
+    size: np.ndarray
+    rotation: np.ndarray
+
+
+@dataclass(frozen=True)
 class RobotDescription:
     """Parsed robot description; paths are absolute."""
 
@@ -68,6 +78,7 @@ class RobotDescription:
     frames: dict[str, FrameSpec]
     gaze_axis: np.ndarray
     home: dict[str, float] = field(default_factory=dict)
+    collision_boxes: tuple[CollisionBox, ...] = ()
 
     def urdf_text(self) -> str:
         """The URDF with ``package://`` mesh paths rewritten to absolute paths."""
@@ -163,6 +174,15 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
             rotation=_rpy_matrix(rpy),
         )
 
+    boxes = tuple(
+        CollisionBox(
+            link=str(link),
+            center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.center"),
+            size=_vector(spec.get("size"), 3, f"{path}: collision_boxes.{link}.size"),
+            rotation=_rpy_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.rpy")),
+        )
+        for link, spec in (raw.get("collision_boxes") or {}).items()
+    )
     gaze_axis = _vector(raw.get("gaze_axis", [1, 0, 0]), 3, f"{path}: gaze_axis")
     return RobotDescription(
         name=str(need("name")),
@@ -177,4 +197,5 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         frames=frames,
         gaze_axis=gaze_axis / np.linalg.norm(gaze_axis),
         home={str(k): float(v) for k, v in (raw.get("home") or {}).items()},
+        collision_boxes=boxes,
     )

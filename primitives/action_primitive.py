@@ -28,10 +28,12 @@ class ActionPrimitive:
     posture: PostureTask | None = None
     internal: InternalForceReference = field(default_factory=InternalForceReference)
     active_levels: list[int] = field(default_factory=list, init=False)  # set by evaluate
+    sensing_tasks: list[Task] = field(default_factory=list, init=False)
 
     def __post_init__(self) -> None:
         if self.posture is not None and not self.posture.covers_all_joints:
             raise ValueError(f"{self.name}: the residual posture must cover all joints; put a partial posture in a level")
+        self.sensing_tasks = [task for task in self.tasks() if task.SENSES_WORLD]
         names = [task.name for task in self.tasks()]
         duplicates = {n for n in names if names.count(n) > 1}
         if duplicates:

@@ -1,5 +1,7 @@
 """The servo loop: run an action primitive on the engine and the plant, one tick at a time.
 
+It is also the tasks' ``WorldView``: object poses and contact forces come from the plant.
+
 One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
 compute the torques (engine) and step the physics. The loop times the control part (state read
 to torques) and, inside it, the model update alone, so benchmarks can report both from the same
@@ -9,7 +11,10 @@ ticks.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from controller.engine import TorqueCommand, WholeBodyController
 from controller.mujoco_plant import MujocoPlant
@@ -52,11 +57,23 @@ class ServoLoop:
         model_start = time.perf_counter()
         self.robot.update(q, v)
         model_end = time.perf_counter()
+        for task in primitive.sensing_tasks:
+            task.sense(self, self.robot)
         command = primitive.compute_torques(self.robot, self.controller)
         end = time.perf_counter()
         self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6)
         self.last_command = command
         return command
+
+    # -- WorldView: what sensing tasks read, from the simulation ------------------------------
+    def object_position(self, name: str) -> np.ndarray:
+        return self.plant.object_pose(name)[0]
+
+    def object_radius(self, name: str) -> float:
+        return self.plant.object_radius(name)
+
+    def contact_wrenches(self, links: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
+        return self.plant.contact_wrenches(links, points)
 
     def tick(self, primitive: ActionPrimitive) -> TorqueCommand:
         """One servo tick: control then one physics step with the safe torques."""

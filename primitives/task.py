@@ -9,7 +9,8 @@ a behavior hand a task from one state to the next without a reset.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from collections.abc import Sequence
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -29,6 +30,22 @@ COMMON_SCHEMA: dict[str, Any] = {
 }
 
 
+class WorldView(Protocol):
+    """Measurements a task may need beyond the robot's own state: where scene objects are and
+    what the contacts feel. The servo loop provides them from the plant (a real robot would
+    provide them from its perception and force sensors)."""
+
+    def object_position(self, name: str) -> np.ndarray:
+        """World position of a scene object's centre."""
+
+    def object_radius(self, name: str) -> float:
+        """Radius of a sphere enclosing a scene object."""
+
+    def contact_wrenches(self, links: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
+        """(k, 6) wrenches [force; moment] the environment applies on each link, world axes,
+        moments about the given world points."""
+
+
 class Task(ABC):
     """Base of all task objects.
 
@@ -41,6 +58,8 @@ class Task(ABC):
     DEFAULT_KP: ClassVar[float] = 100.0
     #: True for tasks whose reference is an operational force (Eq 42) rather than an acceleration.
     FORCE_CONTROL: ClassVar[bool] = False
+    #: True for tasks that read the world (``sense``) each tick before they are evaluated.
+    SENSES_WORLD: ClassVar[bool] = False
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:
@@ -64,6 +83,9 @@ class Task(ABC):
     @abstractmethod
     def hold(self, robot: RobotModel) -> None:
         """Set the goal to the current task coordinates (hold still where the robot is)."""
+
+    def sense(self, world: WorldView, robot: RobotModel) -> None:
+        """Read this tick's measurements (only called when ``SENSES_WORLD``)."""
 
     def set_feedforward(self, velocity: np.ndarray | None = None, acceleration: np.ndarray | None = None) -> None:
         """Goal velocity and acceleration of a trajectory (zero for a fixed goal)."""

@@ -34,5 +34,5 @@ def test_labels_name_conditions_and_confirmations() -> None:
     assert "s_reach --> s_hold : right_hand converged" in text
     assert "s_reach --> s_retract : right_hand infeasible (κ > 1000 for 0.5 s)" in text
     assert "s_hold --> s_retract : after 2 s or event 'release' ⏸" in text
-    assert "s_look --> s_reach : timeout 5 s" in text
+    assert "s_look --> s_lift : timeout 5 s" in text
     assert "stand" not in text.replace("stand_", "")  # the abstract base is not drawn

@@ -167,7 +167,7 @@ def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
 def test_reach_is_quick(runs: dict[str, Run]) -> None:
     metrics = runs["reach"].metrics
     assert metrics["sim_time_s"] < 15.0
-    assert [s["name"] for s in metrics["states"]] == ["look", "reach", "hold", "retract", "home"]
+    assert [s["name"] for s in metrics["states"]] == ["look", "lift", "reach", "hold", "retract", "home"]
 
 
 def test_same_seed_same_metrics(runs: dict[str, Run]) -> None:

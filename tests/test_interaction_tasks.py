@@ -4,7 +4,6 @@ grasp of a free box in MuJoCo (torque motors only, force sensed from the simulat
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,7 +11,7 @@ import pytest
 from controller.mujoco_plant import MujocoPlant
 from controller.robot_description import load_robot
 from controller.robot_model import RobotModel
-from controller.scene import ENVIRONMENT_COLLISION_BIT, ROBOT_COLLISION_BIT, SceneObject
+from controller.scene import SceneObject
 from primitives.action_primitive import ActionPrimitive
 from primitives.policies import PIDForcePolicy
 from primitives.registry import TASK_TYPES
@@ -187,37 +186,12 @@ BOX_SIZE = (0.06, 0.20, 0.08)  # depth x, width y (between the palms), height z
 PALM_HALF_THICKNESS = 0.023  # half thickness of the G1 rubber hand (its mesh's bounding box)
 
 
-def give_the_hands_collision_boxes(plant: MujocoPlant) -> None:
-    """Test-side simulation setup. The G1 URDF's rubber hands are visual-only (no <collision>),
-    so nothing can be held between the palms: turn each hand's visual mesh geom into a collision
-    box of the mesh's bounding box. Runtime geometry changes need MuJoCo's midphase off (its
-    per-body bounding volumes were built at compile time without these geoms). MuJoCo's soft
-    friction creeps under a sustained load: ``impratio`` 10 and 5 no-slip iterations stop it."""
-    m = plant.model
-    for side in ("right", "left"):
-        body = plant.link_body(f"{side}_rubber_hand")[0]
-        geoms = [g for g in range(m.ngeom)
-                 if m.geom_bodyid[g] == body and m.geom_contype[g] == 0 and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
-                 and m.geom_aabb[g][5] > 0.06]  # the hand mesh (the wrist's visual mesh is smaller)
-        assert len(geoms) == 1
-        g = geoms[0]
-        centre, half = m.geom_aabb[g][:3].copy(), m.geom_aabb[g][3:].copy()
-        rotation = np.zeros(9)
-        mujoco.mju_quat2Mat(rotation, m.geom_quat[g])
-        m.geom_pos[g] = m.geom_pos[g] + rotation.reshape(3, 3) @ centre
-        m.geom_type[g] = mujoco.mjtGeom.mjGEOM_BOX
-        m.geom_size[g] = half
-        m.geom_dataid[g] = -1
-        m.geom_aabb[g] = np.r_[0.0, 0.0, 0.0, half]
-        m.geom_rbound[g] = np.linalg.norm(half)
-        m.geom_contype[g] = ROBOT_COLLISION_BIT
-        m.geom_conaffinity[g] = ENVIRONMENT_COLLISION_BIT
-        m.geom_condim[g] = 3
-        m.geom_friction[g] = [plant.robot.friction_coefficient, 0.005, 0.0001]
-    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
-    m.opt.impratio = 10.0
-    m.opt.noslip_iterations = 5
-    mujoco.mj_forward(m, plant.data)
+def settle_grip_friction(plant: MujocoPlant) -> None:
+    """Test-side simulation setup for a sustained grasp: MuJoCo's soft friction creeps under a
+    steady load; ``impratio`` 10 and 5 no-slip iterations stop it. (The hands' collision boxes
+    come from the robot description.)"""
+    plant.model.opt.impratio = 10.0
+    plant.model.opt.noslip_iterations = 5
 
 
 def test_two_hands_hold_lift_and_squeeze_a_free_box() -> None:
@@ -231,7 +205,7 @@ def test_two_hands_hold_lift_and_squeeze_a_free_box() -> None:
     post_height = BOX_CENTRE[2] - BOX_SIZE[2] / 2
     post = SceneObject("post", "box", [0.05, 0.05, post_height], (BOX_CENTRE[0], 0.0, post_height / 2))
     plant = MujocoPlant(load_robot("g1"), [box, post])
-    give_the_hands_collision_boxes(plant)
+    settle_grip_friction(plant)
     loop = ServoLoop(plant)
     robot = loop.robot
     com = CoMTask("com", kp=400.0)
@@ -280,13 +254,8 @@ def test_two_hands_hold_lift_and_squeeze_a_free_box() -> None:
             position, velocity, acceleration = lift.sample(t - 1.0)
             obj.set_goal(position)
             obj.set_feedforward(velocity, acceleration)
-        # force sensing: the measured squeeze from the contact wrenches on the two hands
-        p_rh = robot.frame_placement("right_hand").translation
-        p_lh = robot.frame_placement("left_hand").translation
-        wrenches = plant.contact_wrenches(["right_rubber_hand", "left_rubber_hand"], [p_rh, p_lh])
-        measured = measured_tension(p_rh, p_lh, wrenches[0, :3], wrenches[1, :3])
-        tension.set_measured_force(measured)
-        assert loop.tick(grasp).fault is None
+        assert loop.tick(grasp).fault is None  # the loop senses the squeeze (tension.sense)
+        measured = float(tension.measured[0])
         log.append((t, measured, np.linalg.norm(obj.error), np.linalg.norm(obj_ori.error),
                     plant.object_pose("box")[0][2] - box_start[2]))
     log = np.array(log)

@@ -19,8 +19,9 @@ scene:
     rgba: [0.9, 0.2, 0.2, 1.0]
 
 parameters:
-  above_box: [-0.03, 0.0, 0.07]                  # hand target relative to the box centre (world axes)
+  above_box: [-0.03, 0.0, 0.12]                  # hand target relative to the box centre (world axes): hovering above it
   hand_home: [0.095, -0.26, 0.64]                # right hand position in the home posture (world)
+  hand_raised: [0.15, -0.24, 0.88]               # in front of the chest, above the table top
 
 states:
   stand:
@@ -36,19 +37,28 @@ states:
     tasks:                                       # new tasks are appended: below com and pelvis
       - {name: gaze, type: gaze, goal: {object: box}, kp: 100.0, max_velocity: 1.0}
     transitions:
-      - {to: reach, when: {converged: {task: gaze, error: 0.05}}}
+      - {to: lift, when: {converged: {task: gaze, error: 0.05}}}
     timeout: 5.0
-    on_timeout: reach                            # reach anyway if the gaze is slow
+    on_timeout: lift                             # move on anyway if the gaze is slow
 
-  reach:
-    base: look
+  lift:                                          # raise the hand first: a straight line from the
+    base: look                                   # hip to the box would go through the table edge
     tasks:
       - name: right_hand
         type: position
         frame: right_hand
         kp: 400.0
-        goal: {ramp: {to: {object: box, offset: $above_box}, duration: 3.0}}
+        goal: {ramp: {to: $hand_raised, duration: 1.5}}
         before: gaze                             # new tasks go last unless placed: above the gaze
+    transitions:
+      - {to: reach, when: {converged: {task: right_hand, error: 0.02}}}
+    timeout: 4.0
+    on_timeout: retract
+
+  reach:
+    base: lift
+    tasks:
+      - {name: right_hand, goal: {ramp: {to: {object: box, offset: $above_box}, duration: 2.0}}}
     transitions:
       - to: hold
         when: {converged: {task: right_hand, error: 0.01, speed: 0.02}}

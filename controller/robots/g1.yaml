@@ -30,6 +30,13 @@ contacts:
     type: point
     center: [0.055, 0.0, 0.0]
 
+# Collision boxes for links whose URDF has visual meshes only: the rubber hands. Each is the
+# oriented bounding box of the link's visual mesh (centre, full size and rpy in the link frame),
+# so the hands can touch a table or hold an object.
+collision_boxes:
+  right_rubber_hand: {center: [0.0669, 0.0109, 0.0113], size: [0.0453, 0.1062, 0.1426], rpy: [1.6052, 0.0427, 1.8352]}
+  left_rubber_hand: {center: [0.0668, -0.0110, 0.0113], size: [0.0451, 0.1062, 0.1426], rpy: [1.6051, -0.0427, 1.3064]}
+
 # Named operational frames: a body plus an offset (position, optional rpy) in that body's frame.
 frames:
   pelvis:      {body: pelvis}

@@ -9,15 +9,10 @@ is the operational force ``F`` itself, ``Γ = J*ᵀ_{t|prec} F``, from the purel
 
 (:class:`~primitives.policies.PIDForcePolicy`; optional ``kp``/``kv`` give Eq 42's PID).
 
-Force sensing: ``F_k`` is the measured squeeze force. The task does not read sensors itself;
-the caller passes the latest measurement every tick with :meth:`set_measured_force`, e.g.
-from the simulation's contact wrenches on the two hands::
-
-    wrenches = plant.contact_wrenches([right_link, left_link], [p_rh, p_lh])
-    task.set_measured_force(measured_tension(p_rh, p_lh, wrenches[0, :3], wrenches[1, :3]))
-
-(:func:`~primitives.tasks.hand_pair.measured_tension`: ``½ uᵀ (f_lh - f_rh)``, positive when
-squeezing). The integral advances by ``period`` (the servo period) once per model update.
+Force sensing: ``F_k`` is the measured squeeze force. Each tick :meth:`sense` reads the
+contact wrenches on the two hands' links from the world (the servo loop serves them from the
+simulation) and keeps ``measured_tension(...)`` = ``½ uᵀ (f_lh - f_rh)``, positive when
+squeezing; :meth:`set_measured_force` sets it directly (e.g. from a real force sensor). The integral advances by ``period`` (the servo period) once per model update.
 The desired tension ``F_des`` is the task's goal.
 """
 
@@ -30,14 +25,15 @@ import numpy as np
 from controller.prioritized_control import TaskLevel
 from controller.robot_model import RobotModel
 from primitives.policies import PIDForcePolicy
-from primitives.task import Task
-from primitives.tasks.hand_pair import HandPairCache, tension_row
+from primitives.task import Task, WorldView
+from primitives.tasks.hand_pair import HandPairCache, measured_tension, tension_row
 from primitives.tasks.object_position_task import HAND_SCHEMA
 
 _GAIN = {"type": "number", "minimum": 0}
 
 
 class DualHandTensionTask(Task):
+    SENSES_WORLD = True
     TYPE = "dual_hand_tension"
     FORCE_CONTROL = True
     CONFIG_SCHEMA = {
@@ -78,6 +74,15 @@ class DualHandTensionTask(Task):
     def set_measured_force(self, value: float | np.ndarray) -> None:
         """Latest measured tension F_k (N); call once per tick before the controller runs."""
         self.measured = np.asarray(value, dtype=float).reshape(1).copy()
+
+    def sense(self, world: WorldView, robot: RobotModel) -> None:
+        """Measured squeeze force from the contact wrenches on the two hands."""
+        frames = robot.robot.frames
+        links = [frames[name].body if name in frames else name for name in (self.right, self.left)]
+        p_rh = robot.frame_placement(self.right).translation
+        p_lh = robot.frame_placement(self.left).translation
+        wrenches = world.contact_wrenches(links, [p_rh, p_lh])
+        self.set_measured_force(measured_tension(p_rh, p_lh, wrenches[0, :3], wrenches[1, :3]))
 
     def set_feedforward(self, velocity: np.ndarray | None = None, acceleration: np.ndarray | None = None) -> None:
         """A force task has no motion feedforward."""

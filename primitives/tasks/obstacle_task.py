@@ -31,10 +31,12 @@ from primitives.tasks.distance_task import (
     point_kinematics,
     sphere_distance,
 )
+from primitives.task import WorldView
 from primitives.tasks.position_task import FRAME_SCHEMA
 
 
 class ObstacleTask(DistanceTask):
+    SENSES_WORLD = True  # follows its scene object, when it names one
     TYPE = "obstacle"
     CONFIG_SCHEMA = {
         "properties": {
@@ -61,6 +63,7 @@ class ObstacleTask(DistanceTask):
         super().__init__(name, safety_distance, influence_distance, **gains)
         self.spheres = list(spheres)
         self.obstacle_object = obstacle_object
+        self.configured_radius: float | None = None  # overrides the object's enclosing radius
         self.obstacle_position: np.ndarray | None = None
         self.obstacle_radius = 0.0
         self.obstacle_velocity = np.zeros(3)
@@ -71,6 +74,12 @@ class ObstacleTask(DistanceTask):
         self.obstacle_position = np.asarray(position, dtype=float).reshape(3).copy()
         self.obstacle_radius = float(radius)
         self.obstacle_velocity = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float).reshape(3).copy()
+
+    def sense(self, world: WorldView, robot: RobotModel) -> None:
+        """Follow the scene object named in the configuration, if any."""
+        if self.obstacle_object is not None:
+            radius = self.configured_radius if self.configured_radius is not None else world.object_radius(self.obstacle_object)
+            self.set_obstacle(world.object_position(self.obstacle_object), radius)
 
     def clear_obstacle(self) -> None:
         self.obstacle_position = None
@@ -99,5 +108,5 @@ class ObstacleTask(DistanceTask):
             raise ValueError("an obstacle task needs 'frame' or 'spheres'")
         task = cls(name, spheres, obstacle_object=config.get("object"), **cls.distance_config(config))
         if "obstacle_radius" in config:
-            task.obstacle_radius = float(config["obstacle_radius"])
+            task.obstacle_radius = task.configured_radius = float(config["obstacle_radius"])
         return task
