@@ -31,6 +31,8 @@ RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goal
 PANEL_PERIOD = 0.1  # s: text and widgets at 10 Hz (readable, and light on the browser)
 NOTIFY_SECONDS = 6.0
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
+#: Commands whose success is worth a notification (others show in the panels).
+ANNOUNCED_OPS = ("save_gains", "reset")
 
 
 class GuiApp:
@@ -48,6 +50,7 @@ class GuiApp:
         self._alive = False
         self._stop = threading.Event()
         self._next_panels = 0.0
+        self._announced: dict[str, str] = {}
         self._panel_state = ""
         self.scene = SceneView(self.server, lambda task, value: self.send("set_goal", task=task, value=value))
         self.state_panel: StatePanel | None = None
@@ -71,8 +74,9 @@ class GuiApp:
         self._fresh.set()
 
     def _on_event(self, message: dict[str, Any]) -> None:
-        if message["kind"] != "ack":
-            self.notify(message["kind"].capitalize(), message["message"], EVENT_COLORS.get(message["kind"]))
+        announced = self._announced.pop(message.get("id"), None)
+        if message["kind"] != "ack" or announced is not None:
+            self.notify(message["kind"].capitalize(), message["message"], EVENT_COLORS.get(message["kind"], "green"))
 
     def _on_engine(self, alive: bool) -> None:
         self._alive = alive
@@ -90,9 +94,12 @@ class GuiApp:
             self.notify("Not sent", f"{op}: the engine is disconnected", "red")
             return
         try:
-            self.link.send_command(op, **fields)
+            message_id = self.link.send_command(op, **fields)
         except protocol.ProtocolError as exc:
             self.notify("Rejected input", f"{op}: {exc}", "red")
+            return
+        if op in ANNOUNCED_OPS:
+            self._announced[message_id] = op
 
     def send_key(self, key: str) -> None:
         target = self.teleop.selected() if self.teleop is not None else None

@@ -20,7 +20,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
 pytestmark = pytest.mark.skipif(not shutil.which(CHROMIUM), reason="Debian chromium is not installed")
 #: The real G1 meshes, simplified on a 2 cm grid: software WebGL on 2 shared cores draws them fast
 #: enough for Playwright's actionability checks (each waits for rendered frames).
-ENGINE_OPTIONS = ("--mesh-cell", "0.02")
+ENGINE_OPTIONS = ("--mesh-cell", "0.02", "--watch")
 VIEWPORT = {"width": 1000, "height": 700}
 
 
@@ -83,6 +83,21 @@ def test_kp_number_box_changes_the_engine_gain(page, setup):
     changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 512.0, 10.0)
     assert task(changed, "com")["kp"] == [512.0] * 3
     sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "512", timeout=10000)
+
+
+def test_save_gains_button_writes_the_file_and_reports_it(page, setup):
+    page.get_by_role("button", name="Save gains").click()
+    _expect_text(page, "saved gains to gui_demo.yaml", 10.0)
+    assert "        kp: 512   # CoM stiffness" in setup.skill.read_text()
+    _expect_text(page, "gui_demo.yaml: reloaded", 10.0)  # the engine's hot reload saw the new file
+
+
+def test_hot_reload_results_appear_as_notifications(page, setup):
+    text = setup.skill.read_text()
+    setup.skill.write_text(text.replace("type: orientation", "type: orientatoin"))
+    _expect_text(page, "edit rejected", 10.0)
+    setup.skill.write_text(text)
+    sync_api.expect(page.get_by_text("reloaded").last).to_be_visible(timeout=10000)
 
 
 def test_force_transition_button_changes_the_state(page, setup):
