@@ -1,0 +1,54 @@
+"""``wbosc run SKILL.yaml`` (the default, live path): engine plus GUI child, URL printed, clean exit;
+and ``wbosc bench --latency`` numbers over real zenoh sessions."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import sys
+import urllib.request
+
+from gui.latency_bench import DEFAULT_SKILL, measure
+from gui.zenoh_session import endpoint
+from test_live_helpers import Process, free_port, new_session, wait_until, write_demo_skill
+
+
+def test_run_starts_engine_and_gui_and_says_which_port(tmp_path):
+    skill = write_demo_skill(tmp_path)
+    taken = socket.socket()
+    taken.bind(("127.0.0.1", 0))
+    taken.listen()
+    port = taken.getsockname()[1]
+    run = Process([sys.executable, "-m", "behaviors.cli", "run", str(skill), "--port", str(port),
+                   "--listen", endpoint(free_port()), "--session", new_session()])
+    try:
+        line = run.wait_line("GUI: http://127.0.0.1:", 60.0)
+        assert f"port {port} was taken; using" in line
+        url = line.split()[1]
+        assert url != f"http://127.0.0.1:{port}"
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert response.status == 200 and b"<html" in response.read().lower()
+        assert "engine: skill 'gui_demo'" in run.output()
+        os.kill(run.popen.pid, signal.SIGTERM)  # the engine process only: it must stop its GUI child
+        assert run.popen.wait(timeout=20) == 0
+        assert wait_until(lambda: not _listening(url), 5.0), "the GUI child outlived `wbosc run`"
+    finally:
+        taken.close()
+        run.stop()
+
+
+def _listening(url: str) -> bool:
+    try:
+        urllib.request.urlopen(url, timeout=0.5)
+    except OSError:
+        return False
+    return True
+
+
+def test_latency_bench_reports_numbers():
+    result = measure(DEFAULT_SKILL, 1.5)
+    assert result["lost"] == 0 and result["rejected"] == 0 and result["messages"] >= 100
+    for key in ("command_ms", "teleop_ms", "round_trip_ms"):
+        assert 0.0 < result[key]["median"] <= result[key]["p99"] < 1000.0
+    assert result["telemetry_hz"] > 30.0 and result["rtf"] > 0.2
