@@ -30,6 +30,8 @@ from gui.scene_view import SceneView
 RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goals)
 PANEL_PERIOD = 0.1  # s: text and widgets at 10 Hz (readable, and light on the browser)
 NOTIFY_SECONDS = 6.0
+INITIAL_CAMERA = (2.2, -1.6, 1.4)  # m: a three-quarter view of a standing humanoid at the origin
+CAMERA_TARGET = (0.1, 0.0, 0.7)
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
 #: Commands whose success is worth a notification (others show in the panels).
 ANNOUNCED_OPS = ("save_gains", "reset")
@@ -43,6 +45,8 @@ class GuiApp:
         self.server = viser.ViserServer(host=host, port=port)
         self.server.gui.configure_theme(control_width="large")
         self.server.scene.configure_default_lights(cast_shadow=False)
+        self.server.initial_camera.position = INITIAL_CAMERA
+        self.server.initial_camera.look_at = CAMERA_TARGET
         self.status = self.server.gui.add_markdown("Engine: connecting…", order=-1)
         self._latest: dict[str, Any] | None = None
         self._fresh = threading.Event()
