@@ -42,7 +42,7 @@ TELEMETRY: :meth:`behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
 ``objects``, ``com``, ``fault``, ``log``...) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``rejected`` (count of rejected inputs
-since start), ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
+since start), ``clients`` (live GUI / teleop sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
 of the scene geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
 goal) and per contact ``force`` (world force vector, N).
 

@@ -24,6 +24,7 @@ from gui.zenoh_session import add_zenoh_args, client_endpoints
 
 ANSWER_TIMEOUT = 2.0  # s for the engine's ack of one step
 QUIT_KEYS = {"q", "\x1b", "\x03"}
+MAX_KEPT_ANSWERS = 256
 
 
 class _Answers:
@@ -37,6 +38,8 @@ class _Answers:
         with self._changed:
             if message.get("id"):
                 self._events[message["id"]] = message
+                while len(self._events) > MAX_KEPT_ANSWERS:  # answers to other clients' messages
+                    del self._events[next(iter(self._events))]
             self._changed.notify_all()
 
     def wait(self, message_id: str, timeout: float) -> dict[str, Any] | None:
@@ -108,7 +111,7 @@ def _interactive(link: EngineLink, answers: _Answers, targets: list[str], target
     fd = sys.stdin.fileno()
     saved = termios.tcgetattr(fd)
     try:
-        tty.setcbreak(fd)
+        tty.setcbreak(fd, termios.TCSANOW)  # keep keys typed while connecting
         while True:
             ready, _, _ = select.select([fd], [], [], 0.5)
             if not ready:

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import pty
 import subprocess
+import time
 
 import pytest
 
 from gui.zenoh_session import endpoint
-from test_live_helpers import attach_probe, free_port, new_session, start_engine, wbosc, write_demo_skill
+from test_live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, wbosc, write_demo_skill
 
 
 @pytest.fixture(scope="module")
@@ -59,3 +62,25 @@ def test_bad_inputs_are_reported(engine):
 def test_no_engine_is_reported():
     result = _teleop(free_port(), new_session(), "--wait", "1", "--send", "U")
     assert result.returncode == 2 and "no wbosc engine" in result.stderr
+
+
+def test_interactive_raw_keys_from_a_terminal(engine):
+    probe, port, session = engine
+    before = probe.latest["objects"]["target"]["pos"]
+    controller, terminal = pty.openpty()
+    client = subprocess.Popen([*wbosc("teleop"), "--connect", endpoint(port), "--session", session, "--step", "0.03"],
+                              stdin=terminal, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    os.close(terminal)
+    try:
+        assert wait_until(lambda: probe.latest["clients"] >= 2, 20.0)
+        time.sleep(0.5)  # the client reads the skill and switches the terminal to cbreak mode
+        os.write(controller, b"j")  # +y, no Enter: raw key
+        moved = probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][1] > before[1] + 0.029, 10.0)
+        assert moved["objects"]["target"]["pos"][1] == pytest.approx(before[1] + 0.03, abs=1e-6)
+        os.write(controller, b"q")
+        assert client.wait(timeout=10) == 0
+        assert "teleop 'target'" in client.stdout.read()
+    finally:
+        if client.poll() is None:
+            client.kill()
+        os.close(controller)
