@@ -117,6 +117,9 @@ GOAL_FORMS: dict[str, str] = {
     "sinusoid": "{center?, amplitude, frequency, phase?}: center defaults to the value at state entry.",
 }
 REFERENCE_KEYS = ("object", "frame")
+#: In a task type's ``CONFIG_SCHEMA`` goal entry: the goal forms (keys of ``GOAL_FORMS``) the type
+#: accepts besides constants; default all. The rest of the entry is the schema of a constant goal.
+GOAL_FORMS_KEY = "x-wbosc-goal-forms"
 OFFSET_KEY = "offset"
 RAMP_KEYS = {"from": "Start value (default: current value at state entry).", "to": "End value.", "duration": "Seconds."}
 SINUSOID_KEYS = {
@@ -173,13 +176,96 @@ def _nullable(props: dict) -> dict:
             for key, schema in props.items()}
 
 
+def _ref(name: str) -> dict:
+    return {"$ref": f"#/definitions/{name}"}
+
+
+def _ramp(endpoint: dict) -> dict:
+    return {
+        "type": "object",
+        "properties": {"ramp": {
+            "type": "object",
+            "description": GOAL_FORMS["ramp"],
+            "properties": _props(RAMP_KEYS, {"from": endpoint, "to": endpoint, "duration": _ref("number")}),
+            "required": ["to", "duration"],
+            "additionalProperties": False,
+        }},
+        "required": ["ramp"],
+        "additionalProperties": False,
+    }
+
+
+def _sinusoid(endpoint: dict) -> dict:
+    return {
+        "type": "object",
+        "properties": {"sinusoid": {
+            "type": "object",
+            "description": GOAL_FORMS["sinusoid"],
+            "properties": _props(SINUSOID_KEYS, {
+                "center": endpoint,
+                "amplitude": {"anyOf": [_ref("number"), _ref("vector"), {"type": "object"}]},
+                "frequency": _ref("number"),
+                "phase": _ref("number"),
+                "fade_in": _ref("number"),
+            }),
+            "required": ["amplitude", "frequency"],
+            "additionalProperties": False,
+        }},
+        "required": ["sinusoid"],
+        "additionalProperties": False,
+    }
+
+
+def _or_parameter(schema: Mapping) -> dict:
+    return {"anyOf": [_with_parameters(schema), _ref("parameter")]}
+
+
+def _with_parameters(schema: Mapping) -> dict:
+    """``schema`` accepting a ``$parameter`` for any value inside it (the loader substitutes them first)."""
+    result = dict(schema)
+    for key in ("properties", "patternProperties"):
+        if key in schema:
+            result[key] = {name: _or_parameter(sub) for name, sub in schema[key].items()}
+    for key in ("items", "additionalProperties"):
+        if isinstance(schema.get(key), Mapping):
+            result[key] = _or_parameter(schema[key])
+    for key in ("anyOf", "oneOf", "allOf"):
+        if key in schema:
+            result[key] = [_with_parameters(sub) for sub in schema[key]]
+    return result
+
+
+def _typed_goals(type_name: str, goal_schema: Mapping) -> dict[str, dict]:
+    """Definitions ``goal.TYPE`` and ``endpoint.TYPE``: the type's constant goal schema (plus
+    ``$parameters``) and the goal forms the type accepts, with constant end points of that shape."""
+    forms = goal_schema.get(GOAL_FORMS_KEY, list(GOAL_FORMS))
+    constant = _with_parameters({k: v for k, v in goal_schema.items() if k != GOAL_FORMS_KEY})
+    references = [f for f in REFERENCE_KEYS if f in forms]
+    endpoint = [_ref("parameter"), constant]
+    if references == list(REFERENCE_KEYS):
+        endpoint.append(_ref("referenceGoal"))
+    elif references:
+        endpoint.append({"allOf": [_ref("referenceGoal"), {"required": references}]})
+    typed_endpoint = _ref(f"endpoint.{type_name}")
+    goal = [typed_endpoint]
+    if "ramp" in forms:
+        goal.append(_ramp(typed_endpoint))
+    if "sinusoid" in forms:
+        goal.append(_sinusoid(typed_endpoint))
+    return {
+        f"goal.{type_name}": {"description": f"a {type_name} goal: " + goal_schema.get("description", "constant"),
+                              "anyOf": goal},
+        f"endpoint.{type_name}": {"description": f"a {type_name} goal end point", "anyOf": endpoint},
+    }
+
+
 def build_schema(registry: Mapping[str, object] | None = None, robot: object | None = None) -> dict:
     """The JSON Schema of a skill file, with the task types of ``registry``.
 
     ``robot``: optional :class:`controller.robot_description.RobotDescription`; its contact names
     become enums (better completion)."""
     types = task_type_schemas(registry)
-    ref = lambda name: {"$ref": f"#/definitions/{name}"}  # noqa: E731
+    ref = _ref
     number = ref("number")
     contact = {"type": "string", "minLength": 1}
     if robot is not None:
@@ -254,41 +340,13 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "properties": {
                 "object": _described({"type": "string"}, GOAL_FORMS["object"]),
                 "frame": _described({"type": "string"}, GOAL_FORMS["frame"]),
-                "offset": {"anyOf": [ref("vector"), ref("parameter")], "description": "Offset added to the reference (world axes)."},
+                "offset": {"anyOf": [ref("vector3"), ref("parameter")], "description": "Offset [x, y, z] added to the reference (world axes)."},
             },
             "oneOf": [{"required": ["object"]}, {"required": ["frame"]}],
             "additionalProperties": False,
         },
-        "rampGoal": {
-            "type": "object",
-            "properties": {"ramp": {
-                "type": "object",
-                "description": GOAL_FORMS["ramp"],
-                "properties": _props(RAMP_KEYS, {"from": ref("endpoint"), "to": ref("endpoint"), "duration": number}),
-                "required": ["to", "duration"],
-                "additionalProperties": False,
-            }},
-            "required": ["ramp"],
-            "additionalProperties": False,
-        },
-        "sinusoidGoal": {
-            "type": "object",
-            "properties": {"sinusoid": {
-                "type": "object",
-                "description": GOAL_FORMS["sinusoid"],
-                "properties": _props(SINUSOID_KEYS, {
-                    "center": ref("endpoint"),
-                    "amplitude": {"anyOf": [number, ref("vector"), {"type": "object"}]},
-                    "frequency": number,
-                    "phase": number,
-                    "fade_in": number,
-                }),
-                "required": ["amplitude", "frequency"],
-                "additionalProperties": False,
-            }},
-            "required": ["sinusoid"],
-            "additionalProperties": False,
-        },
+        "rampGoal": _ramp(ref("endpoint")),
+        "sinusoidGoal": _sinusoid(ref("endpoint")),
         "condition": {
             "description": "a condition: converged, after, infeasible, contact_force, event, fallen, all, any, not",
             "type": "object",
@@ -362,7 +420,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
         goal_schema = fragment.get("properties", {}).get("goal")
         props = {**common, **type_props, "type": {"const": type_name}}
         if goal_schema:
-            props["goal"] = {"anyOf": [goal_schema, ref("goalValue"), {"type": "null"}],
+            definitions.update(_typed_goals(type_name, goal_schema))
+            props["goal"] = {"anyOf": [ref(f"goal.{type_name}"), {"type": "null"}],
                              "description": TASK_COMMON_KEYS["goal"]}
         all_type_keys.update(type_props)
         per_type.append({
@@ -402,8 +461,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
     posture_fragment = types.get("posture", {})
     posture_props = {k: v for k, v in posture_fragment.get("properties", {}).items() if k not in TASK_COMMON_KEYS}
     posture_common = {k: v for k, v in common.items() if k in ("kp", "kd", "max_velocity", "goal")}
-    if "goal" in posture_fragment.get("properties", {}):
-        posture_common["goal"] = {"anyOf": [posture_fragment["properties"]["goal"], ref("goalValue")]}
+    if posture_fragment.get("properties", {}).get("goal"):
+        posture_common["goal"] = {"anyOf": [ref("goal.posture")], "description": TASK_COMMON_KEYS["goal"]}
     definitions["posture"] = {
         "type": "object",
         "description": STATE_KEYS["posture"],

@@ -94,6 +94,25 @@ def test_rejects_obvious_mistakes(schema: dict) -> None:
     assert any(p[:4] == ("states", "look", "transitions", 0) for p in paths)
 
 
+@pytest.mark.parametrize("task, valid", [
+    ({"name": "c", "type": "com", "goal": [0.0, "$dy", 0.7]}, True),
+    ({"name": "c", "type": "com", "goal": [0.0, 0.7]}, False),
+    ({"name": "c", "type": "com", "goal": {"ramp": {"to": [0.0, 0.7], "duration": 1.0}}}, False),
+    ({"name": "c", "type": "com", "goal": {"ramp": {"to": {"frame": "left_foot", "offset": "$o"}, "duration": 1.0}}}, True),
+    ({"name": "c", "type": "com", "goal": {"frame": "left_foot", "offset": [0.0, 0.1]}}, False),
+    ({"name": "o", "type": "orientation", "frame": "pelvis", "goal": {"rpy": [0.0, 0.0]}}, False),
+    ({"name": "p", "type": "pose", "frame": "right_foot", "goal": {"position": "$p", "rpy": [0, 0, 0]}}, True),
+    ({"name": "p", "type": "pose", "frame": "right_foot", "goal": [0.0, 0.0, 0.0]}, False),
+    ({"name": "k", "type": "posture", "goal": {"left_knee_joint": "$bend"}}, True),
+    ({"name": "k", "type": "posture", "goal": {"object": "box"}}, False),
+    ({"name": "k", "type": "posture", "goal": "hom"}, False),
+], ids=lambda v: str(v) if isinstance(v, bool) else v["type"] + " " + str(v["goal"]))
+def test_goal_shapes_per_task_type(schema: dict, task: dict, valid: bool) -> None:
+    """Editors see each type's goal shape (with $parameters anywhere) and the goal forms it accepts."""
+    skill = {"robot": "g1", "initial_state": "a", "states": {"a": {"tasks": [task]}}}
+    assert (jsonschema_lite.validate(schema, skill) == []) is valid
+
+
 def test_committed_schema_file_is_current(schema: dict) -> None:
     """behaviors/skill.schema.json is what editors load; regenerate with `wbosc schema -o ...`."""
     committed = json.loads((REPO / "behaviors" / "skill.schema.json").read_text())

@@ -3,28 +3,52 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 from behaviors import schema as fmt
 from behaviors.loading.context import BAD, Context
 from behaviors.loading.nodes import check_keys, is_number, mapping, require, string
 from behaviors.loading.parameters import number, parameter_name, resolve
 from behaviors.loading.schema_check import check_schema
-from behaviors.problems import unknown_name_hint
+from behaviors.problems import did_you_mean, unknown_name_hint
 from behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
 from behaviors.yaml_source import YMap, YNode, kind
 
+_FORM_NAMES = {"object": "an object reference", "frame": "a frame reference", "ramp": "a ramp", "sinusoid": "a sinusoid"}
 
-def goal(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str, joint_goal: bool = False,
-         endpoint: bool = False) -> GoalSpec | None:
+
+@dataclass(frozen=True)
+class GoalType:
+    """What a task type accepts as a goal, from its ``CONFIG_SCHEMA`` goal entry."""
+
+    name: str  # the task type
+    schema: Mapping | None  # of a constant goal (None: any plain value)
+    forms: tuple[str, ...]  # goal forms accepted besides constants
+    joints: bool  # a {name: angle} constant names joints of the robot
+
+    @classmethod
+    def of(cls, type_name: str, fragment: Mapping) -> GoalType:
+        properties = fragment.get("properties", {})
+        schema = properties.get("goal") or None
+        forms = schema.get(fmt.GOAL_FORMS_KEY, list(fmt.GOAL_FORMS)) if schema else list(fmt.GOAL_FORMS)
+        return cls(type_name, schema, tuple(forms), "joints" in properties)
+
+
+def goal(ctx: Context, node: YNode, goal_type: GoalType, label: str, endpoint: bool = False) -> GoalSpec | None:
     """The goal written at ``node``; ``endpoint``: inside a ramp or sinusoid (no nesting)."""
     forms = [k for k in fmt.GOAL_FORMS if isinstance(node, YMap) and k in node]
     if not forms:
-        return _constant(ctx, node, goal_schema, label, joint_goal)
+        return _constant(ctx, node, goal_type, label)
     assert isinstance(node, YMap)
     if len(forms) > 1:
         ctx.err(node, f"{label}: a goal is one of {', '.join(fmt.GOAL_FORMS)}; got {' and '.join(forms)}")
         return None
     form = forms[0]
+    if form not in goal_type.forms:
+        accepted = ["a constant"] + [_FORM_NAMES[f] for f in goal_type.forms]
+        ctx.err(node, f"{label}: a {goal_type.name} goal cannot be {_FORM_NAMES[form]}",
+                f"it is {', '.join(accepted[:-1])} or {accepted[-1]}" if len(accepted) > 1 else "it is a constant")
+        return None
     if endpoint and form in ("ramp", "sinusoid"):
         ctx.err(node, f"{label}: a {form} cannot be nested inside a ramp or sinusoid")
         return None
@@ -42,8 +66,8 @@ def goal(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str, joi
         check_keys(ctx, body, fmt.RAMP_KEYS, f"{label}: ramp")
         if not require(ctx, body, ("to", "duration"), f"{label}: ramp"):
             return None
-        start = goal(ctx, body.get("from"), goal_schema, label, joint_goal, True) if "from" in body else None
-        end = goal(ctx, body.get("to"), goal_schema, label, joint_goal, True)
+        start = goal(ctx, body.get("from"), goal_type, label, True) if "from" in body else None
+        end = goal(ctx, body.get("to"), goal_type, label, True)
         duration = number(ctx, body.get("duration"), f"{label}: ramp duration", 0.0)
         if end is None or duration is None or ("from" in body and start is None):
             return None
@@ -51,7 +75,7 @@ def goal(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str, joi
     check_keys(ctx, body, fmt.SINUSOID_KEYS, f"{label}: sinusoid")
     if not require(ctx, body, ("amplitude", "frequency"), f"{label}: sinusoid"):
         return None
-    center = goal(ctx, body.get("center"), goal_schema, label, joint_goal, True) if "center" in body else None
+    center = goal(ctx, body.get("center"), goal_type, label, True) if "center" in body else None
     amplitude = resolve(ctx, body.get("amplitude"))
     if amplitude is not BAD and not (is_number(amplitude) or (
             isinstance(amplitude, list) and amplitude and all(is_number(v) for v in amplitude)) or (
@@ -81,6 +105,10 @@ def _reference(ctx: Context, node: YMap, form: str, label: str) -> ObjectGoal | 
         if not (isinstance(offset, list) and offset and all(is_number(v) for v in offset)):
             ctx.err(node.get(fmt.OFFSET_KEY), f"{label}: offset: expected a list of numbers")
             return None
+        if len(offset) != 3:
+            ctx.err(node.get(fmt.OFFSET_KEY), f"{label}: offset: expected [x, y, z] (world axes), got {len(offset)} values",
+                    _parameter_hint(ctx, node.get(fmt.OFFSET_KEY)))
+            return None
         offset = tuple(float(v) for v in offset)
     if target is None:
         return None
@@ -95,17 +123,18 @@ def _reference(ctx: Context, node: YMap, form: str, label: str) -> ObjectGoal | 
     return FrameGoal(target, offset, node.span)
 
 
-def _constant(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str, joint_goal: bool) -> ConstantGoal | None:
+def _constant(ctx: Context, node: YNode, goal_type: GoalType, label: str) -> ConstantGoal | None:
     value = resolve(ctx, node)
     if value is BAD:
         return None
-    if goal_schema and not check_schema(ctx, goal_schema, value, node, label, under=("goal",)):
+    if goal_type.schema and not check_schema(ctx, goal_type.schema, value, node, label, under=("goal",),
+                                             hint=_constant_hint(ctx, node)):
         return None
     if not _plain_goal(value):
         ctx.err(node, f"{label}: goal: expected numbers, a list of numbers, a mapping of those or a keyword, "
                       f"got {kind(node)}")
         return None
-    if joint_goal and isinstance(value, dict) and ctx.robot is not None:
+    if goal_type.joints and isinstance(value, dict) and ctx.robot is not None:
         for joint in value:
             if joint not in ctx.robot.joints:
                 target = node.items[joint][0] if isinstance(node, YMap) and joint in node.items else node
@@ -114,6 +143,19 @@ def _constant(ctx: Context, node: YNode, goal_schema: Mapping | None, label: str
     if isinstance(value, list):
         value = tuple(float(v) if is_number(v) else v for v in value)
     return ConstantGoal(value, node.span, parameter_name(node))
+
+
+def _parameter_hint(ctx: Context, node: YNode) -> str:
+    """Where the ``$parameter`` written at ``node`` is defined (``""`` for a literal value)."""
+    name = parameter_name(node)
+    return f"${name} is defined at line {ctx.params[name].span.line}" if name in ctx.params else ""
+
+
+def _constant_hint(ctx: Context, node: YNode) -> str:
+    """For a constant that does not fit: its parameter's definition, or a misspelt goal form."""
+    if isinstance(node, YMap):
+        return next(filter(None, (did_you_mean(key, fmt.GOAL_FORMS) for key in node.items)), "")
+    return _parameter_hint(ctx, node)
 
 
 def _plain_goal(value: object) -> bool:

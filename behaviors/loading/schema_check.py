@@ -10,12 +10,12 @@ from behaviors.yaml_source import YMap, YNode, YSeq
 
 
 def check_schema(ctx: Context, schema: Mapping, value: object, node: YNode, label: str,
-                 root: Mapping | None = None, under: tuple = ()) -> bool:
+                 root: Mapping | None = None, under: tuple = (), hint: str = "") -> bool:
     """True when ``value`` (read from ``node``) satisfies ``schema``; else report each violation as
     ``label: under.path: message`` at the deepest node along its path."""
     errors = jsonschema_lite.validate(schema, value, root)
     for path, message in errors:
-        ctx.err(_node_at(node, path), f"{label}: {_path_prefix(under + path)}{message}")
+        ctx.err(_node_at(node, path), f"{label}: {_path_prefix(under + path)}{message}", hint)
     return not errors
 
 

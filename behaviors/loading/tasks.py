@@ -7,6 +7,7 @@ from typing import Any
 
 from behaviors import schema as fmt
 from behaviors.loading.context import BAD, Context
+from behaviors.loading.goals import GoalType
 from behaviors.loading.goals import goal as load_goal
 from behaviors.loading.nodes import check_keys, is_number, string
 from behaviors.loading.parameters import number, resolve
@@ -80,8 +81,7 @@ def task(ctx: Context, draft: Draft, priority: int, where: str, posture: bool = 
 
     goal = None
     if node_of("goal") is not None:
-        goal = load_goal(ctx, node_of("goal"), fragment.get("properties", {}).get("goal"), label,
-                         joint_goal="joints" in type_props)
+        goal = load_goal(ctx, node_of("goal"), GoalType.of(type_name, fragment), label)
 
     if config_ok and name and ctx.robot is not None:
         _instantiate(ctx, type_name, name, {**config, "kp": _plain_gain(kp), "kd": _plain_gain(kd),

@@ -18,7 +18,8 @@ class CoMTask(Task):
         "properties": {
             "axes": {"type": "string", "pattern": "^(?!.*(.).*\\1)[xyz]{1,3}$", "default": "xyz",
                      "description": "Controlled CoM axes, e.g. xyz (3D) or xy (planar)"},
-            "goal": {"description": "CoM position goal in world frame (3 numbers, all axes)"},
+            "goal": {"description": "CoM position goal, world frame: [x, y, z] (all three, whatever the axes)",
+                     "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
         },
         "required": [],
     }

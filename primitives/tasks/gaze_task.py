@@ -38,7 +38,8 @@ class GazeTask(Task):
             "frame": {**FRAME_SCHEMA, "default": "head"},
             "axis": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
                      "description": "Gaze axis in the frame; default: the robot description's gaze_axis"},
-            "goal": {"description": "Point to look at (world), or an object / frame reference"},
+            "goal": {"description": "Point to look at, world frame: [x, y, z]",
+                     "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
         },
         "required": [],
     }

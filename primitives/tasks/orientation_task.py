@@ -19,7 +19,14 @@ def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
 class OrientationTask(Task):
     TYPE = "orientation"
     CONFIG_SCHEMA = {
-        "properties": {"frame": FRAME_SCHEMA, "goal": {"description": "Orientation goal as roll, pitch, yaw (rad)"}},
+        "properties": {
+            "frame": FRAME_SCHEMA,
+            "goal": {"description": "roll, pitch, yaw (rad), world frame: [r, p, y] or {rpy: [r, p, y]}",
+                     "anyOf": [{"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                               {"type": "object", "required": ["rpy"], "additionalProperties": False,
+                                "properties": {"rpy": {"type": "array", "items": {"type": "number"},
+                                                       "minItems": 3, "maxItems": 3}}}]},
+        },
         "required": ["frame"],
     }
     DEFAULT_KP = 100.0

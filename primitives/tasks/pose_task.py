@@ -18,7 +18,13 @@ class PoseTask(Task):
     CONFIG_SCHEMA = {
         "properties": {
             "frame": FRAME_SCHEMA,
-            "goal": {"description": "Pose goal: {position: [x, y, z], rpy: [r, p, y]}"},
+            "goal": {"description": "Pose goal, world frame: {position: [x, y, z], rpy: [r, p, y]} (rpy optional: "
+                                    "the orientation goal is kept)",
+                     "type": "object", "required": ["position"], "additionalProperties": False,
+                     "properties": {
+                         "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                         "rpy": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                     }},
         },
         "required": ["frame"],
     }

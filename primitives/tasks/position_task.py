@@ -15,7 +15,11 @@ FRAME_SCHEMA = {"type": "string", "description": "Named frame of the robot descr
 class PositionTask(Task):
     TYPE = "position"
     CONFIG_SCHEMA = {
-        "properties": {"frame": FRAME_SCHEMA, "goal": {"description": "Position goal, world frame"}},
+        "properties": {
+            "frame": FRAME_SCHEMA,
+            "goal": {"description": "Frame position goal, world frame: [x, y, z]",
+                     "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        },
         "required": ["frame"],
     }
     DEFAULT_KP = 100.0

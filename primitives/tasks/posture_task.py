@@ -16,7 +16,10 @@ class PostureTask(Task):
         "properties": {
             "joints": {"type": "array", "items": {"type": "string"}, "uniqueItems": True,
                        "description": "Controlled joints; default all actuated joints"},
-            "goal": {"description": "'home', or a mapping joint name -> angle (rad); default: current"},
+            "goal": {"description": "'home' or {joint name: angle (rad)}, unlisted joints keep their goal",
+                     "anyOf": [{"enum": ["home"]},
+                               {"type": "object", "minProperties": 1, "additionalProperties": {"type": "number"}}],
+                     "x-wbosc-goal-forms": ["ramp", "sinusoid"]},
         },
         "required": [],
     }
