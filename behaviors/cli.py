@@ -121,7 +121,8 @@ def _run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic per seed)")
     parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    parser.add_argument("--watch", action="store_true", help="hot-reload the skill file when it changes")
+    parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
+                        help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     try:
         from gui.cli_commands import add_run_live_args  # noqa: PLC0415
@@ -143,7 +144,7 @@ def _run(args: argparse.Namespace) -> int:
             seed=args.seed,
             log_every=args.log_every,
             plots=not args.no_plots,
-            watch=args.watch,
+            watch=bool(args.watch),
             quiet=args.quiet,
         ))
     try:
@@ -151,7 +152,33 @@ def _run(args: argparse.Namespace) -> int:
     except ImportError:
         print("error: the live GUI is not available in this installation; use --headless", file=sys.stderr)
         return 2
+    args.watch = args.watch is not False
     return run_live(args)
+
+
+# -- gui / teleop (attach to a running engine) ------------------------------------------------------
+def _gui_arguments(parser: argparse.ArgumentParser) -> None:
+    from gui.cli_commands import add_gui_args  # noqa: PLC0415
+
+    add_gui_args(parser)
+
+
+def _gui(args: argparse.Namespace) -> int:
+    from gui.cli_commands import run_gui  # noqa: PLC0415
+
+    return int(run_gui(args) or 0)
+
+
+def _teleop_arguments(parser: argparse.ArgumentParser) -> None:
+    from gui.cli_commands import add_teleop_args  # noqa: PLC0415
+
+    add_teleop_args(parser)
+
+
+def _teleop(args: argparse.Namespace) -> int:
+    from gui.cli_commands import run_teleop  # noqa: PLC0415
+
+    return int(run_teleop(args) or 0)
 
 
 # -- bench ------------------------------------------------------------------------------------------
@@ -180,6 +207,8 @@ COMMANDS: list[Command] = [
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, _run),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
+    Command("gui", "attach a browser GUI to a running engine (zenoh)", _gui_arguments, _gui),
+    Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", _teleop_arguments, _teleop),
 ]
 
 
