@@ -83,8 +83,11 @@ def holds(condition: Condition, context: ConditionContext) -> bool:
     raise TypeError(f"unknown condition {type(condition).__name__}")
 
 
-def describe(condition: Condition) -> str:
-    """Short human-readable cause for the transition log."""
+def describe(condition: Condition, nested: bool = False) -> str:
+    """Short human-readable cause for the transition log.
+
+    An ``all`` / ``any`` of several conditions inside another ``all`` / ``any`` is bracketed
+    (``(after 1.5 s and gaze converged) or event 'next'``), as is the argument of ``not``."""
     if isinstance(condition, Converged):
         return f"{condition.task} converged"
     if isinstance(condition, After):
@@ -99,10 +102,12 @@ def describe(condition: Condition) -> str:
         return f"event '{condition.name}'"
     if isinstance(condition, Fallen):
         return "fallen" if condition.value else "not fallen"
-    if isinstance(condition, AllOf):
-        return " and ".join(describe(c) for c in condition.conditions)
-    if isinstance(condition, AnyOf):
-        return " or ".join(describe(c) for c in condition.conditions)
+    if isinstance(condition, (AllOf, AnyOf)):
+        if len(condition.conditions) == 1:
+            return describe(condition.conditions[0], nested)
+        text = (" and " if isinstance(condition, AllOf) else " or ").join(
+            describe(c, nested=True) for c in condition.conditions)
+        return f"({text})" if nested else text
     if isinstance(condition, Not):
         return f"not ({describe(condition.condition)})"
     return type(condition).__name__

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from behaviors.conditions import describe
 from behaviors.loader import load_skill
+from behaviors.problems import Span
 from behaviors.skill import (
     After, AllOf, AnyOf, ConstantGoal, ContactForce, Converged, Event, Fallen, FrameGoal, Infeasible,
     Not, ObjectGoal, RampGoal, SinusoidGoal,
@@ -184,3 +186,20 @@ def test_shipped_examples_load() -> None:
     reach = load_skill(REPO / "yaml_skills" / "reach.yaml")
     assert [t.name for t in reach.states["reach"].tasks] == ["com", "pelvis", "right_hand", "gaze"]
     assert isinstance(reach.states["hold"].task("right_hand").goal, FrameGoal)
+
+
+def test_condition_labels_bracket_nested_combinations() -> None:
+    """Transition labels (runner log, state-machine graph, GUI) keep the structure of all / any / not."""
+    span = Span("skill.yaml", 1, 1)
+    after, converged, event = After(1.5, span), Converged("gaze", 0.03, None, span), Event("next", span)
+    assert describe(AnyOf((after, event), span)) == "after 1.5 s or event 'next'"  # top level: no brackets
+    assert describe(AnyOf((AllOf((after, converged), span), event), span)) == \
+        "(after 1.5 s and gaze converged) or event 'next'"
+    assert describe(AllOf((after, AnyOf((converged, event), span)), span)) == \
+        "after 1.5 s and (gaze converged or event 'next')"
+    assert describe(AllOf((after, Not(AnyOf((converged, event), span), span)), span)) == \
+        "after 1.5 s and not (gaze converged or event 'next')"
+    assert describe(AllOf((AnyOf((event,), span), after), span)) == "event 'next' and after 1.5 s"  # one-item any
+    look_around = load_skill(REPO / "yaml_skills" / "look_around.yaml")
+    (transition,) = look_around.states["follow_ball"].transitions
+    assert describe(transition.when) == "(after 1.5 s and gaze converged) or event 'next'"
