@@ -31,6 +31,9 @@ class CoMTask(Task):
         self.axes = axes
         self.rows = [_AXES.index(a) for a in axes]
         super().__init__(name, len(self.rows), **gains)
+        # a slice when the axes are contiguous (xyz, xy, yz...): views instead of fancy-index copies
+        contiguous = self.rows == list(range(self.rows[0], self.rows[0] + len(self.rows)))
+        self._select = slice(self.rows[0], self.rows[-1] + 1) if contiguous else self.rows
         self.goal = np.zeros(3)
 
     def set_goal(self, position: np.ndarray) -> None:
@@ -40,10 +43,10 @@ class CoMTask(Task):
         self.goal = robot.com().copy()
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return (self.goal - robot.com())[self.rows]
+        return (self.goal - robot.com())[self._select]
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-        return robot.com_jacobian()[self.rows], robot.com_drift()[self.rows]
+        return robot.com_jacobian()[self._select], robot.com_drift()[self._select]
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.com().copy()

@@ -13,22 +13,24 @@ from typing import Any
 
 import numpy as np
 
-from controller.linalg import cross
 from controller.robot_model import RobotModel
 from primitives.task import Task
 from primitives.tasks.position_task import FRAME_SCHEMA
 
 
-_X_AXIS = np.array([1.0, 0.0, 0.0])
-_Z_AXIS = np.array([0.0, 0.0, 1.0])
+def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def _normal_pair(u: np.ndarray) -> np.ndarray:
-    """3x2 orthonormal basis of the plane normal to unit vector u."""
-    helper = _Z_AXIS if abs(u[2]) < 0.9 else _X_AXIS
-    p1 = cross(u, helper)
-    p1 /= math.sqrt(p1 @ p1)
-    return np.column_stack([p1, cross(u, p1)])
+    """3x2 orthonormal basis of the plane normal to unit vector u (small-vector math in floats)."""
+    ux, uy, uz = u.tolist()
+    helper = (0.0, 0.0, 1.0) if abs(uz) < 0.9 else (1.0, 0.0, 0.0)
+    p1 = _cross((ux, uy, uz), helper)
+    norm = math.sqrt(p1[0] ** 2 + p1[1] ** 2 + p1[2] ** 2)
+    p1 = (p1[0] / norm, p1[1] / norm, p1[2] / norm)
+    p2 = _cross((ux, uy, uz), p1)
+    return np.array([[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]]])
 
 
 class GazeTask(Task):
@@ -76,17 +78,18 @@ class GazeTask(Task):
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         origin, u, basis = self._gaze_axes(robot)
-        to_target = self.goal - origin
-        distance = math.sqrt(to_target @ to_target)
+        dx, dy, dz = (self.goal - origin).tolist()
+        distance = math.sqrt(dx * dx + dy * dy + dz * dz)
         if distance < 1e-6:
             return np.zeros(2)
-        d = to_target / distance
-        axis = cross(u, d)
-        s = math.sqrt(axis @ axis)
+        d = (dx / distance, dy / distance, dz / distance)
+        ux, uy, uz = u.tolist()
+        ax, ay, az = _cross((ux, uy, uz), d)
+        s = math.sqrt(ax * ax + ay * ay + az * az)
         if s < 1e-12:
             return np.zeros(2)
-        angle = math.atan2(s, float(u @ d))
-        return basis.T @ (axis * (angle / s))
+        scale = math.atan2(s, ux * d[0] + uy * d[1] + uz * d[2]) / s
+        return basis.T @ np.array([ax * scale, ay * scale, az * scale])
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         _, _, basis = self._gaze_axes(robot)
