@@ -154,6 +154,8 @@ def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Mujo
     acceleration) a kept task was tracking when the state changed; a ramp without an explicit
     start takes over from it smoothly instead of stopping the reference dead.
     """
+    if not task.HAS_GOAL:
+        return None
     if spec is None:
         return None if kept else _static(current_goal_vector(task, robot))
     if isinstance(spec, ConstantGoal):

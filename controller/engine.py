@@ -128,19 +128,34 @@ class WholeBodyController:
         robot = self.robot
         layout = self.layout(contact_names)
         geometry = contact_geometry(robot, layout.contacts, layout)
-        stacked = stack_levels(levels, robot.nv, robot.n_actuated, posture_reference)
         cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
-        operators, recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = _tick_kernel(
-            robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat,
-            geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
-            *stacked, cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
-            robot.robot.friction_coefficient,
-        )
+
+        def solve(active_levels: list[TaskLevel]) -> tuple:
+            return _tick_kernel(
+                robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat,
+                geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
+                *stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference),
+                cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
+                robot.robot.friction_coefficient,
+            )
+
+        enforced = [not level.one_sided for level in levels]
+        result = solve([level for level, on in zip(levels, enforced) if on])
+        if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
+            operators, raw = result[0], result[2]
+            Psi, free_acceleration = operators[3], operators[7]
+            acceleration = Psi[:, 6:] @ raw + free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
+            for index, level in enumerate(levels):
+                if level.one_sided:
+                    enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))
+            if any(enforced[i] for i, level in enumerate(levels) if level.one_sided):
+                result = solve([level for level, on in zip(levels, enforced) if on])
+        operators, recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
         try:
             self.space = contact_space_from_kernel(geometry, operators)
         except ContactSpaceError as exc:
             return self._reject(f"contact space: {exc}")
-        diagnostics = level_results(levels, recursion)
+        diagnostics = self._diagnostics(levels, enforced, recursion)
         if not finite:
             return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
@@ -155,6 +170,16 @@ class WholeBodyController:
             internal_forces=internal,
             internal_reference=reference,
         )
+
+    def _diagnostics(self, levels: list[TaskLevel], enforced: list[bool], recursion: tuple) -> list[LevelResult]:
+        """One result per input level; a one-sided level left out is reported inactive."""
+        computed = iter(level_results([level for level, on in zip(levels, enforced) if on], recursion))
+        n = self.robot.n_actuated
+        return [
+            next(computed) if on else LevelResult(level.name, level.jacobian.shape[0], 1.0, 0,
+                                                  np.zeros(level.jacobian.shape[0]), np.zeros(n), active=False)
+            for level, on in zip(levels, enforced)
+        ]
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

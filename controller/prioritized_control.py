@@ -48,6 +48,9 @@ class TaskLevel:
     reference: np.ndarray  # (m,) a_ref, or the operational force when ``force_control``
     force_control: bool = False
     name: str = ""
+    #: rows are lower bounds ẍ >= a_ref (a repulsion field): the level is enforced only when the
+    #: motion the other levels produce would violate them (one active-set step, see the engine)
+    one_sided: bool = False
 
 
 @dataclass(slots=True)
@@ -60,6 +63,7 @@ class LevelResult:
     rank: int
     force: np.ndarray  # F_{k|prec(k)}
     torque: np.ndarray  # Γ_{k|prec(k)}
+    active: bool = True  # False for a one-sided level whose bounds held without it
 
 
 @dataclass

@@ -76,6 +76,8 @@ class ActionPrimitive:
                 continue
             if len({b.force_control for b in blocks}) > 1:
                 raise ValueError(f"{self.name}: level {index} mixes force- and motion-controlled tasks")
+            if len({b.one_sided for b in blocks}) > 1:
+                raise ValueError(f"{self.name}: level {index} mixes one-sided (repulsion) and ordinary tasks")
             self.active_levels.append(index)
             if len(blocks) == 1:
                 stacked.append(blocks[0])
@@ -86,6 +88,7 @@ class ActionPrimitive:
                         drift=np.concatenate([b.drift for b in blocks]),
                         reference=np.concatenate([b.reference for b in blocks]),
                         force_control=blocks[0].force_control,
+                        one_sided=blocks[0].one_sided,
                         name="+".join(b.name for b in blocks),
                     )
                 )

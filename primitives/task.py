@@ -60,6 +60,8 @@ class Task(ABC):
     FORCE_CONTROL: ClassVar[bool] = False
     #: True for tasks that read the world (``sense``) each tick before they are evaluated.
     SENSES_WORLD: ClassVar[bool] = False
+    #: False for constraint tasks (joint limits, repulsion fields): they have no operator goal.
+    HAS_GOAL: ClassVar[bool] = True
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:

@@ -156,3 +156,27 @@ def test_a_level_fully_taken_by_a_higher_one_is_infeasible_and_harmless(robot: R
     assert both.levels[1].condition_number == float("inf")
     assert both.levels[1].rank == 0
     assert np.allclose(both.torques, only_pose.torques, atol=1e-6)
+
+
+def test_one_sided_levels_are_enforced_only_when_violated(robot: RobotModel) -> None:
+    """A lower-bound level (repulsion field) is left out when the free motion already satisfies
+    it, and enforced (its rows then hold with equality) when the free motion would violate it."""
+    rng = np.random.default_rng(9)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    controller = WholeBodyController(robot)
+    hand = TaskLevel(robot.frame_jacobian("right_hand")[:3].copy(), robot.frame_drift("right_hand")[:3].copy(),
+                     np.array([0.0, 0.0, -2.0]), name="hand")  # the hand wants to go down at 2 m/s²
+    row = robot.frame_jacobian("right_hand")[2:3].copy()  # bound on the hand's vertical acceleration
+    drift = robot.frame_drift("right_hand")[2:3].copy()
+    loose = TaskLevel(row, drift, np.array([-5.0]), name="floor", one_sided=True)  # z̈ >= -5: holds
+    tight = TaskLevel(row, drift, np.array([0.5]), name="floor", one_sided=True)  # z̈ >= 0.5: violated
+    free = controller.compute([hand], None, ["left_foot", "right_foot"])
+    with_loose = controller.compute([loose, hand], None, ["left_foot", "right_foot"])
+    assert with_loose.levels[0].active is False
+    assert np.allclose(with_loose.raw_torques, free.raw_torques)
+    with_tight = controller.compute([tight, hand], None, ["left_foot", "right_foot"])
+    assert with_tight.levels[0].active is True
+    space = controller.space
+    qdd = space.Psi[:, 6:] @ with_tight.raw_torques + space.free_acceleration
+    assert (row @ qdd + drift)[0] == pytest.approx(0.5, abs=1e-6)

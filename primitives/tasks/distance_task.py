@@ -114,6 +114,7 @@ def sphere_distance(pa: np.ndarray, Ja: np.ndarray, aa: np.ndarray, va: np.ndarr
 class DistanceTask(Task):
     """Base of the one-row repulsion tasks: subclasses implement :meth:`distance_state`."""
 
+    HAS_GOAL = False  # a constraint: no goal to set
     DEFAULT_KP = 400.0
 
     def __init__(self, name: str, safety_distance: float = 0.05, influence_distance: float = 0.15,
@@ -139,7 +140,9 @@ class DistanceTask(Task):
         return self.dim == 1
 
     def evaluate(self, robot: RobotModel) -> TaskLevel:
-        """One row while ``d < influence_distance``, none otherwise (the level is then skipped)."""
+        """One one-sided row (d̈ >= a_ref) while ``d < influence_distance``, none otherwise. The
+        engine enforces the row only when the motion of the other levels would violate it, so
+        moving away from the obstacle is never held back."""
         state = self.distance_state(robot)
         self.distance, self.rate = state.distance, state.rate
         if state.distance >= self.influence_distance:
@@ -152,7 +155,7 @@ class DistanceTask(Task):
         self.error = np.array([max(self.safety_distance - state.distance, 0.0)])
         self.velocity_error = np.array([state.rate])
         self.reference = np.array([self.policy.reference(state.distance, state.rate)])
-        return TaskLevel(state.jacobian, state.drift, self.reference, name=self.name)
+        return TaskLevel(state.jacobian, state.drift, self.reference, name=self.name, one_sided=True)
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         """Penetration of the safety distance, ``max(d_s - d, 0)``, as a (1,) array."""

@@ -38,6 +38,7 @@ from primitives.task import Task
 
 
 class JointLimitsTask(Task):
+    HAS_GOAL = False  # a constraint: no goal to set
     TYPE = "joint_limits"
     CONFIG_SCHEMA = {
         "properties": {

@@ -48,7 +48,7 @@ class ObstacleTask(DistanceTask):
                                   "properties": {"frame": FRAME_SCHEMA, "offset": OFFSET_SCHEMA, "radius": RADIUS_SCHEMA}},
                         "description": "Candidate robot spheres; the closest to the obstacle is repelled"},
             "object": {"type": "string",
-                       "description": "Scene object whose live pose the behavior passes to set_obstacle each tick"},
+                       "description": "Scene object to keep away from; its live pose is sensed every tick"},
             "obstacle_radius": {"type": "number", "minimum": 0,
                                 "description": "Radius of the obstacle's bounding sphere (m); default from the object"},
             **DISTANCE_SCHEMA,
