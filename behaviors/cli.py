@@ -10,6 +10,7 @@ No input file, however broken, produces a Python traceback: problems are printed
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -238,6 +239,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 0
+    except Exception as exc:  # last line of defence: one clear line, the traceback on request
+        if os.environ.get("WBOSC_DEBUG"):
+            raise
+        print(f"wbosc {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(set WBOSC_DEBUG=1 for the traceback; please report it)", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+import traceback
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -59,8 +60,33 @@ def run_headless(options: HeadlessOptions) -> int:
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
     wall_start = time.perf_counter()
+    try:
+        fell = _run_loop(runner, recorder, watcher, options, wall_start)
+    except KeyboardInterrupt:  # Ctrl-C: stop, but keep everything recorded so far
+        fell = runner.plant.fallen()
+        runner.failed = runner.failed or "interrupted"
+        _say(options, f"  t={runner.time:7.3f}s  interrupted")
+    except Exception as exc:  # a bug must not lose the run: record it, write what we have
+        fell = runner.plant.fallen()
+        runner.failed = f"internal error: {type(exc).__name__}: {exc}"
+        (out / "error.txt").write_text(traceback.format_exc())
+        print(f"{options.skill}: internal error at t={runner.time:.3f} s ({type(exc).__name__}: {exc}); "
+              f"details in {out / 'error.txt'}; please report it", file=sys.stderr)
+    wall = time.perf_counter() - wall_start
+    metrics = recorder.metrics(fell, wall)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    recorder.write_log(out)
+    if options.plots:
+        write_plots(recorder, out)
+    verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
+    _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
+    return 0 if metrics["completed"] else 1
+
+
+def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher | None,
+              options: HeadlessOptions, wall_start: float) -> bool:
+    """Tick until done; returns whether the robot fell."""
     completed_at: float | None = None
-    fell = False
     next_report = 1.0
     logged = len(runner.log)
     while runner.time < options.duration - 1e-9:
@@ -70,16 +96,15 @@ def run_headless(options: HeadlessOptions) -> int:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)
         if runner.plant.fallen():
-            fell = True
             _say(options, f"  t={runner.time:7.3f}s  the robot fell")
-            break
+            return True
         if runner.failed:
             _say(options, f"  t={runner.time:7.3f}s  failed: {runner.failed}")
-            break
+            return False
         if runner.completed:
             completed_at = runner.time if completed_at is None else completed_at
             if runner.time - completed_at >= options.settle:
-                break
+                return False
         if watcher is not None:
             result = watcher.poll(runner)
             if result is not None:
@@ -90,12 +115,4 @@ def run_headless(options: HeadlessOptions) -> int:
             rate = runner.time / (time.perf_counter() - wall_start)
             _say(options, f"  t={runner.time:5.1f}s  state={runner.current_state}  ({rate:.2f}x real time)")
             next_report += 1.0
-    wall = time.perf_counter() - wall_start
-    metrics = recorder.metrics(fell, wall)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    recorder.write_log(out)
-    if options.plots:
-        write_plots(recorder, out)
-    verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
-    _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
-    return 0 if metrics["completed"] else 1
+    return False
