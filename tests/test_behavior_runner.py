@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from behaviors.goals import task_goal_vector
 from behaviors.loader import load_skill
 from behaviors.runner import BehaviorRunner
 

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from controller.contact_space import compute_contact_space
 from controller.engine import WholeBodyController
 from controller.internal_forces import InternalForceReference, internal_force_model
 from controller.prioritized_control import TaskLevel, prioritized_torques
-from controller.robot_description import load_robot
 from controller.robot_model import RobotModel
+from robot_states import random_state
 
 CONTACT_SETS = [
     ("left_foot", "right_foot"),
@@ -19,22 +18,6 @@ CONTACT_SETS = [
     ("left_foot", "right_foot", "right_hand"),
     ("left_foot", "right_foot", "left_hand", "right_hand"),
 ]
-
-
-@pytest.fixture(scope="module")
-def robot() -> RobotModel:
-    return RobotModel(load_robot("g1"))
-
-
-def random_state(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    q = pin.neutral(robot.model)
-    q[:3] = rng.normal(scale=0.2, size=3)
-    quat = rng.normal(size=4)
-    q[3:7] = quat / np.linalg.norm(quat)
-    low, high = robot.lower_limits, robot.upper_limits
-    q[7:] = low + (high - low) * rng.uniform(0.2, 0.8, size=robot.n_actuated)
-    v = rng.normal(size=robot.nv)
-    return q, v
 
 
 def random_levels(robot: RobotModel, rng: np.random.Generator) -> list[TaskLevel]:

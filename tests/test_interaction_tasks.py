@@ -25,30 +25,11 @@ from primitives.tasks.orientation_task import OrientationTask
 from primitives.tasks.position_task import PositionTask
 from primitives.tasks.posture_task import PostureTask
 from primitives.trajectories import Ramp
+from robot_states import along, random_state
 
 EPS = 1e-6
 H = 1e-4
 FEET = ["left_foot", "right_foot"]
-
-
-@pytest.fixture(scope="module")
-def robot() -> RobotModel:
-    return RobotModel(load_robot("g1"))
-
-
-def random_state(robot: RobotModel, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    q = pin.neutral(robot.model)
-    q[:3] = rng.normal(scale=0.2, size=3)
-    quat = rng.normal(size=4)
-    q[3:7] = quat / np.linalg.norm(quat)
-    low, high = robot.lower_limits, robot.upper_limits
-    q[7:] = low + (high - low) * rng.uniform(0.2, 0.8, size=robot.n_actuated)
-    return q, rng.normal(size=robot.nv)
-
-
-def along(robot: RobotModel, q: np.ndarray, v: np.ndarray, t: float) -> None:
-    """State on q(t) = q ⊕ t v with constant v (ϑ̇ = 0, so ẍ = J̇ v)."""
-    robot.update(pin.integrate(robot.model, q, v * t), v)
 
 
 def hands(robot: RobotModel):
