@@ -30,8 +30,8 @@ from gui.scene_view import SceneView
 RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goals)
 PANEL_PERIOD = 0.1  # s: text and widgets at 10 Hz (readable, and light on the browser)
 NOTIFY_SECONDS = 6.0
-INITIAL_CAMERA = (2.2, -1.6, 1.4)  # m: a three-quarter view of a standing humanoid at the origin
-CAMERA_TARGET = (0.1, 0.0, 0.7)
+INITIAL_CAMERA = (1.0, -2.4, 1.5)  # m: a three-quarter view from the robot's right, the workspace in front visible
+CAMERA_TARGET = (0.25, 0.0, 0.75)
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
 #: Commands whose success is worth a notification (others show in the panels).
 ANNOUNCED_OPS = ("save_gains", "reset")
