@@ -69,7 +69,7 @@ class BehaviorRunner:
     def __init__(self, skill: Skill, seed: int = 0) -> None:
         self.skill = skill
         self.seed = seed
-        self.plant = MujocoPlant(load_robot(skill.robot), skill.scene_objects())
+        self.plant = MujocoPlant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
         self.loop = ServoLoop(self.plant)
         self.robot = self.loop.robot
         self.dt = float(self.plant.model.opt.timestep)
@@ -290,8 +290,9 @@ class BehaviorRunner:
         The robot and scene must be unchanged (they define the simulation); the current state is
         kept when the new skill still has it, otherwise the initial state is entered.
         """
-        if skill.robot != self.skill.robot or skill.scene_objects() != self.skill.scene_objects():
-            raise ValueError("robot or scene changed: restart the run to apply")
+        if (skill.robot, skill.scene_objects(), skill.physics) != (self.skill.robot, self.skill.scene_objects(),
+                                                                    self.skill.physics):
+            raise ValueError("robot, scene or physics changed: restart the run to apply")
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         target = self.current_state if self.current_state in skill.states else skill.initial_state

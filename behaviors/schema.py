@@ -29,8 +29,18 @@ TOP_KEYS: dict[str, str] = {
     "initial_state": "The state the skill starts in.",
     "states": "The state machine: each state is an action primitive (contacts + prioritized tasks).",
     "terminal": "States in which the skill has succeeded.",
+    "physics": "Contact solver settings, e.g. for a sustained grasp: {impratio: 10, noslip_iterations: 5}.",
 }
 REQUIRED_TOP = ("robot", "initial_state", "states")
+PHYSICS_SCHEMA: dict = {
+    "type": "object",
+    "properties": {
+        "impratio": {"type": "number", "minimum": 1, "description": "Friction-to-normal impedance ratio (elliptic cones)"},
+        "noslip_iterations": {"type": "integer", "minimum": 0, "maximum": 50,
+                              "description": "Extra solver iterations that stop friction from creeping"},
+    },
+    "additionalProperties": False,
+}
 
 SCENE_KEYS: dict[str, str] = {
     "name": "Object name, used by goals ({object: NAME}) and the plant.",
@@ -505,6 +515,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "initial_state": {"type": "string"},
             "states": {"type": "object", "additionalProperties": ref("state"), "minProperties": 1},
             "terminal": {"type": "array", "items": {"type": "string"}},
+            "physics": PHYSICS_SCHEMA,
         }),
         "required": list(REQUIRED_TOP),
         "additionalProperties": False,

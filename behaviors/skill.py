@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Union
 
+from controller.mujoco_plant import PhysicsOptions
 from controller.scene import SceneObject
 from behaviors.problems import Problem, Span
 
@@ -301,6 +302,7 @@ class Skill:
     terminal: tuple[str, ...]
     span: Span
     warnings: tuple[Problem, ...] = ()
+    physics: PhysicsOptions = PhysicsOptions()
 
     def state(self, name: str) -> StateSpec:
         return self.states[name]

@@ -28,6 +28,7 @@ URDF link to its MuJoCo body and the link origin's offset in it.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from collections.abc import Sequence
 
 import mujoco
@@ -189,6 +190,24 @@ def _link_offsets(
     return offsets
 
 
+@dataclass(frozen=True)
+class PhysicsOptions:
+    """Contact solver settings a scene may need beyond the defaults.
+
+    A sustained grasp creeps under MuJoCo's soft friction: a larger ``impratio`` (elliptic cones)
+    and a few ``noslip_iterations`` hold it; both cost time, so they are off unless asked for.
+    """
+
+    impratio: float = 1.0
+    noslip_iterations: int = 0
+
+    def __post_init__(self) -> None:
+        if not (self.impratio >= 1.0 and np.isfinite(self.impratio)):
+            raise ValueError(f"impratio must be a finite number >= 1, got {self.impratio!r}")
+        if not (isinstance(self.noslip_iterations, int) and 0 <= self.noslip_iterations <= 50):
+            raise ValueError(f"noslip_iterations must be an integer in [0, 50], got {self.noslip_iterations!r}")
+
+
 class MujocoPlant:
     """MuJoCo simulation of one robot plus scene objects, driven by joint torques.
 
@@ -202,9 +221,13 @@ class MujocoPlant:
         robot: RobotDescription,
         scene: Sequence[SceneObject] = (),
         timestep: float = 0.001,
+        physics: PhysicsOptions = PhysicsOptions(),
     ) -> None:
         self.robot = robot
+        self.physics = physics
         spec = _build_spec(robot, scene, timestep)
+        spec.option.impratio = physics.impratio
+        spec.option.noslip_iterations = physics.noslip_iterations
         frames = _reference_frames(spec)
         self.model: mujoco.MjModel = spec.compile()
         self.data = mujoco.MjData(self.model)

@@ -6,19 +6,21 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from behaviors import schema as fmt
-from behaviors.loading.context import Context
+from behaviors.loading.context import BAD, Context
 from behaviors.loading.inheritance import merged_state
 from behaviors.loading.nodes import check_keys, mapping, sequence
-from behaviors.loading.parameters import load_parameters
+from behaviors.loading.parameters import load_parameters, resolve
 from behaviors.loading.robot import load_robot
 from behaviors.loading.scene import load_scene
+from behaviors.loading.schema_check import check_schema
 from behaviors.loading.states import state
 from behaviors.loading.tasks import task
 from behaviors.loading.templates import expand, load_templates
 from behaviors.loading.transitions import state_ref
 from behaviors.problems import Problems
 from behaviors.skill import Skill, StateSpec
-from behaviors.yaml_source import YMap, YScalar, kind, read_yaml
+from behaviors.yaml_source import YMap, YNode, YScalar, kind, read_yaml
+from controller.mujoco_plant import PhysicsOptions
 
 
 def load_file(file: str, problems: Problems, registry: Mapping[str, object] | None, text: str | None) -> Skill | None:
@@ -47,6 +49,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
 
     robot = load_robot(ctx, root.get("robot"))
     scene = load_scene(ctx, root.get("scene"))
+    physics = _physics(ctx, root.get("physics"))
     load_parameters(ctx, root.get("parameters"))
     load_templates(ctx, root.get("templates"))
 
@@ -98,7 +101,18 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         terminal=tuple(terminal),
         span=root.span,
         warnings=tuple(problems.warnings),
+        physics=physics,
     )
+
+
+def _physics(ctx: Context, node: YNode | None) -> PhysicsOptions:
+    """``physics:``: contact solver settings (checked against the schema)."""
+    if node is None:
+        return PhysicsOptions()
+    plain = resolve(ctx, node)
+    if plain is BAD or not check_schema(ctx, fmt.PHYSICS_SCHEMA, plain, node, "physics"):
+        return PhysicsOptions()
+    return PhysicsOptions(**plain)
 
 
 def _check_template(ctx: Context, name: str) -> None:

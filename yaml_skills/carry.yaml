@@ -1,0 +1,80 @@
+# yaml-language-server: $schema=../behaviors/skill.schema.json
+#
+# Hold a box between the palms and lift it (seed Sec. 4.3, Fig. 14): the dual-arm augmented
+# object. The object's position is the hands' midpoint (Eq 60-61) and its orientation the line
+# between them (Eq 62-66), both PD; the squeeze is a force-controlled tension task with a purely
+# integral law on the force the hands feel (Eq 67-69). The feet are the only contacts of the
+# model: the box is an object held, not a support. Shows: force-controlled tasks, several tasks
+# on one level, templates, `physics:` settings for a sustained grasp.
+name: carry
+description: Bring the palms to a box, squeeze it with 10 N, lift it 5 cm and hold it.
+robot: g1
+physics: {impratio: 10, noslip_iterations: 5}   # a sustained grasp: stop friction from creeping
+
+scene:
+  - {name: post, shape: box, size: [0.05, 0.05, 0.81], position: [0.25, 0.0, 0.405]}
+  - {name: box, shape: box, size: [0.06, 0.20, 0.08], position: [0.25, 0.0, 0.85],
+     mobility: free, mass: 0.3, rgba: [0.9, 0.6, 0.2, 1.0]}
+
+parameters:
+  right_palm: [0.25, -0.128, 0.85]             # 5 mm off the box's sides (half width + palm)
+  left_palm: [0.25, 0.128, 0.85]
+  right_forward: [-0.0972, -0.0588, -0.2258]   # hands turned from hanging to pointing forward
+  left_forward: [0.0972, -0.0588, 0.2258]
+
+templates:
+  right_ori: {type: orientation, frame: right_hand, kp: 1000.0}   # stiff: the palms carry moments
+  left_ori: {type: orientation, frame: left_hand, kp: 1000.0}
+
+states:
+  stand:
+    abstract: true
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
+    posture: {goal: home, kp: 50.0}
+
+  approach:
+    base: stand
+    tasks:
+      - level:                                   # both hands on one level
+          - {name: right, type: position, frame: right_hand, kp: 100.0,
+             goal: {ramp: {to: $right_palm, duration: 1.5}}}
+          - {name: left, type: position, frame: left_hand, kp: 100.0,
+             goal: {ramp: {to: $left_palm, duration: 1.5}}}
+      - level:
+          - {use: right_ori, name: right_ori, goal: {ramp: {to: $right_forward, duration: 1.5}}}
+          - {use: left_ori, name: left_ori, goal: {ramp: {to: $left_forward, duration: 1.5}}}
+    transitions:
+      - {to: grasp, when: {after: 1.8}}
+
+  grasp:
+    base: stand
+    tasks:
+      - {name: object, type: object_position, kp: 1000.0}           # goal omitted: hold it here
+      - {name: object_ori, type: object_orientation, kp: 200.0}
+      - {name: squeeze, type: dual_hand_tension, goal: 10.0, ki: 20.0}   # N, force control
+      - level:                                   # kept from approach: same goals, no reset
+          - {use: right_ori, name: right_ori}
+          - {use: left_ori, name: left_ori}
+    transitions:
+      - {to: lift, when: {all: [{after: 0.5}, {converged: {task: squeeze, error: 0.5}}]}}
+    timeout: 3.0
+
+  lift:
+    base: grasp
+    tasks:
+      - {name: object, goal: {ramp: {to: {object: box, offset: [0.0, 0.0, 0.05]}, duration: 1.0}}}
+    transitions:
+      - {to: holding, when: {all: [{after: 1.5}, {converged: {task: object, error: 0.01}}]}}
+    timeout: 4.0
+
+  holding:
+    base: lift
+    tasks:
+      - {name: object, goal: null}               # no new goal: keep the one the lift ended on
+    timeout: null
+
+initial_state: approach
+terminal: [holding]
