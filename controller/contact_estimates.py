@@ -53,8 +53,9 @@ def estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, 
     inside = np.zeros(k, dtype=np.bool_)
     for i in range(k):
         R = rotations[i]
+        Rt = np.ascontiguousarray(R.T)
         start = row_starts[i]
-        force = R.T @ wrenches[start : start + 3]  # Eq 22: surface frame
+        force = Rt @ wrenches[start : start + 3]  # Eq 22: surface frame
         fn = force[2]
         safe = fn if fn > 1e-9 else 1e-9
         tangential = math.hypot(force[0], force[1])
@@ -64,14 +65,14 @@ def estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, 
         ratio[i] = tangential / safe
         in_cone[i] = fn > 0 and tangential <= friction * fn
         if flat[i]:
-            moment = R.T @ wrenches[start + 3 : start + 6]
+            moment = Rt @ wrenches[start + 3 : start + 6]
             cop_local[i, 0] = -moment[1] / safe  # Eq 16-17 with P_z = S_z
             cop_local[i, 1] = moment[0] / safe
             beta[i] = moment[2] / safe
             inside[i] = fn > 0 and abs(cop_local[i, 0]) <= half_sizes[i, 0] and abs(cop_local[i, 1]) <= half_sizes[i, 1]
         else:
             inside[i] = fn > 0
-        cop_world[i] = anchors[i] + R[:, :2] @ cop_local[i]
+        cop_world[i] = anchors[i] + R[:, 0] * cop_local[i, 0] + R[:, 1] * cop_local[i, 1]
     return normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside
 
 
