@@ -26,7 +26,7 @@ from controller.prioritized_control import TaskLevel
 from controller.robot_model import RobotModel
 from primitives.policies import PIDForcePolicy
 from primitives.task import Task, WorldView
-from primitives.tasks.hand_pair import HandPairCache, measured_tension, tension_row
+from primitives.tasks.hand_pair import HandPairCache, hand_frames, measured_tension, tension_row
 from primitives.tasks.object_position_task import HAND_SCHEMA
 
 _GAIN = {"type": "number", "minimum": 0}
@@ -112,11 +112,7 @@ class DualHandTensionTask(Task):
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "DualHandTensionTask":
-        right, left = config.get("right", "right_hand"), config.get("left", "left_hand")
-        robot.frame_id(right)
-        robot.frame_id(left)
-        if right == left:
-            raise ValueError("right and left hand frames must differ")
+        right, left = hand_frames(config, robot)
         return cls(name, right=right, left=left, ki=config.get("ki", 20.0), kv=config.get("kv", 0.0),
                    max_force=config.get("max_force", 100.0), period=config.get("period", 0.001),
                    kp=config.get("kp"), kd=config.get("kd"))

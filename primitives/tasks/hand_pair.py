@@ -45,6 +45,16 @@ _EZ = np.array([0.0, 0.0, 1.0])
 VERTICAL_LINE_LIMIT = 1e-6
 
 
+def hand_frames(config: dict, robot: RobotModel) -> tuple[str, str]:
+    """The ``right`` and ``left`` hand frames of a dual-hand task's configuration, checked."""
+    right, left = config.get("right", "right_hand"), config.get("left", "left_hand")
+    robot.frame_id(right)
+    robot.frame_id(left)
+    if right == left:
+        raise ValueError("right and left hand frames must differ")
+    return right, left
+
+
 class HandPairError(RuntimeError):
     """The hands coincide or the line between them is vertical: the virtual frame is undefined."""
 

@@ -23,7 +23,7 @@ import numpy as np
 from controller.linalg import cross
 from controller.robot_model import RobotModel
 from primitives.task import Task
-from primitives.tasks.hand_pair import HandPairCache, orientation_rows
+from primitives.tasks.hand_pair import HandPairCache, hand_frames, orientation_rows
 from primitives.tasks.object_position_task import HAND_SCHEMA
 
 
@@ -75,9 +75,5 @@ class ObjectOrientationTask(Task):
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "ObjectOrientationTask":
-        right, left = config.get("right", "right_hand"), config.get("left", "left_hand")
-        robot.frame_id(right)
-        robot.frame_id(left)
-        if right == left:
-            raise ValueError("right and left hand frames must differ")
+        right, left = hand_frames(config, robot)
         return cls(name, right=right, left=left, **cls.gains_from_config(config))

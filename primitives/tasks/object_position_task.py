@@ -13,6 +13,7 @@ import numpy as np
 from controller.robot_model import RobotModel
 from primitives.task import Task
 from primitives.tasks.position_task import FRAME_SCHEMA
+from primitives.tasks.hand_pair import hand_frames
 
 HAND_SCHEMA = {
     "right": {**FRAME_SCHEMA, "default": "right_hand", "description": "Right hand contact point frame"},
@@ -52,9 +53,5 @@ class ObjectPositionTask(Task):
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "ObjectPositionTask":
-        right, left = config.get("right", "right_hand"), config.get("left", "left_hand")
-        robot.frame_id(right)
-        robot.frame_id(left)
-        if right == left:
-            raise ValueError("right and left hand frames must differ")
+        right, left = hand_frames(config, robot)
         return cls(name, right=right, left=left, **cls.gains_from_config(config))
