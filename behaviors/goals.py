@@ -187,3 +187,27 @@ def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Mujo
 
         return GoalTrack(sample, moving=True, settles_at=float("inf"))
     raise TypeError(f"unsupported goal {type(spec).__name__}")
+
+
+def scalar_track(spec: ConstantGoal | RampGoal | SinusoidGoal | float, current: float) -> GoalTrack:
+    """A scalar reference (an internal tension, N) as a function of time in state; ``current``
+    is the value it had when the state was entered (where a ramp or sinusoid starts by default)."""
+    def value_of(goal: object, default: float) -> np.ndarray:
+        if goal is None:
+            return np.array([default])
+        return np.array([float(goal.value if isinstance(goal, ConstantGoal) else goal)])
+
+    if isinstance(spec, RampGoal):
+        ramp = Ramp(value_of(spec.start, current), value_of(spec.end, current), spec.duration)
+        return GoalTrack(ramp.sample, moving=True, settles_at=spec.duration)
+    if isinstance(spec, SinusoidGoal):
+        center = value_of(spec.center, current)
+        wave = Sinusoid(np.zeros(1), np.array([float(np.ravel(spec.amplitude)[0])]), spec.frequency, spec.phase)
+        oscillation = FadeIn(wave, 0.0, spec.fade_in) if spec.fade_in > 0 else wave
+
+        def sample(t: float) -> Sample:
+            p, v, a = oscillation.sample(t)
+            return center + p, v, a
+
+        return GoalTrack(sample, moving=True, settles_at=float("inf"))
+    return _static(value_of(spec, current))

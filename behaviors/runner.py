@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector
+from behaviors.goals import GoalTrack, apply_goal, goal_track, scalar_track, task_goal_vector
 from behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from controller.engine import TorqueCommand
 from controller.internal_forces import InternalForceReference
@@ -93,6 +93,7 @@ class BehaviorRunner:
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], tuple[object, object]] = {}
         self._tracks: dict[str, GoalTrack] = {}
+        self._tension_tracks: dict[str, GoalTrack] = {}
         self.time_in_state = 0.0
         self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
@@ -117,6 +118,9 @@ class BehaviorRunner:
         for name, track in self._tracks.items():
             if track.moving:
                 apply_goal(self._tasks[name], track.sample(t))
+        for pair, track in self._tension_tracks.items():
+            if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
+                self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         command = self.loop.tick(self.primitive)
         self.last_command = command
         self.time_in_state += self.dt
@@ -190,12 +194,20 @@ class BehaviorRunner:
         levels = [[tasks[spec.name] for spec in level] for level in state.levels]
         posture = tasks[state.posture.name] if state.posture is not None else None
         internal = state.internal_forces
+        previous_tensions = self.primitive.internal.tensions if previous_state is not None else {}
+        self._tension_tracks = {
+            pair: scalar_track(value, previous_tensions.get(pair, 0.0)) for pair, value in internal.tensions.items()
+        }
         self.primitive = ActionPrimitive(
             name,
             list(state.contacts),
             levels,
             posture if isinstance(posture, PostureTask) else None,
-            InternalForceReference(dict(internal.tensions), dict(internal.normal_moments), dict(internal.cop)),
+            InternalForceReference(
+                {pair: float(track.sample(0.0)[0][0]) for pair, track in self._tension_tracks.items()},
+                dict(internal.normal_moments),
+                dict(internal.cop),
+            ),
         )
         self._condition_context.primitive = self.primitive
         self._needs_contact_forces = any(

@@ -89,7 +89,7 @@ BEFORE_KEY = "before"
 LEVEL_KEY = "level"
 
 INTERNAL_FORCE_KEYS: dict[str, str] = {
-    "tensions": "{contactA-contactB: N}: internal tension between two contacts.",
+    "tensions": "{contactA-contactB: N}: internal tension between two contacts; a number, a ramp or a sinusoid.",
     "normal_moments": "{contact: N m}: internal moment about the contact normal.",
     "cop": "{contact: [x, y]}: desired centre of pressure, body frame, relative to the sole centre.",
 }
@@ -404,7 +404,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
         "internalForces": {
             "type": "object",
             "properties": _props(INTERNAL_FORCE_KEYS, {
-                "tensions": {"type": "object", "propertyNames": pair, "additionalProperties": number},
+                "tensions": {"type": "object", "propertyNames": pair,
+                             "additionalProperties": {"anyOf": [number, _ramp(number), _sinusoid(number)]}},
                 "normal_moments": {"type": "object", "additionalProperties": number},
                 "cop": {"type": "object", "additionalProperties": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
             }),

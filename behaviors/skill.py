@@ -204,13 +204,15 @@ class TaskSpec:
 class InternalForceSpec:
     """References for the internal forces (Eq 46-57) of a state's contact set.
 
-    ``tensions`` maps a contact pair ``"a-b"`` (as written) to the desired internal tension (N);
+    ``tensions`` maps a contact pair ``"a-b"`` (as written) to the desired internal tension (N):
+    a number, or a ramp / sinusoid of a number over time in state (e.g. the seed's sinusoidal
+    hand-foot tension of Fig. 12);
     ``normal_moments`` maps a contact to its desired normal moment (N m); ``cop`` maps a flat
     contact to its desired centre of pressure ``(x, y)`` in the contact body frame, relative to the
     sole centre of the robot description. Unlisted quantities are regulated to zero (CoPs at the
     sole centres). Same keys as :class:`controller.internal_forces.InternalForceReference`."""
 
-    tensions: dict[str, float] = field(default_factory=dict)
+    tensions: dict[str, "float | RampGoal | SinusoidGoal"] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
     cop: dict[str, tuple[float, float]] = field(default_factory=dict)
     span: Span | None = None

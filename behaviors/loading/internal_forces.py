@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from behaviors import schema as fmt
 from behaviors.loading.context import BAD, Context
+from behaviors.loading.goals import GoalType, goal
 from behaviors.loading.nodes import check_keys, is_number, mapping
 from behaviors.loading.parameters import number, resolve
 from behaviors.problems import did_you_mean
@@ -11,12 +12,16 @@ from behaviors.skill import InternalForceSpec
 from behaviors.yaml_source import YMap, YNode, kind
 
 
+#: A tension trajectory: a ramp or sinusoid of a number (N).
+_TENSION = GoalType("tension", {"type": "number"}, ("ramp", "sinusoid"), False)
+
+
 def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where: str) -> InternalForceSpec:
     body = mapping(ctx, node, f"{where}: internal_forces")
     if body is None:
         return InternalForceSpec()
     check_keys(ctx, body, fmt.INTERNAL_FORCE_KEYS, f"{where}: internal_forces")
-    tensions: dict[str, float] = {}
+    tensions: dict[str, object] = {}
     moments: dict[str, float] = {}
     cops: dict[str, tuple[float, float]] = {}
     active = f"contacts of {where}: {', '.join(contacts) or 'none'}"
@@ -32,6 +37,11 @@ def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where
             continue
         if names[0] == names[1]:
             ctx.err(key_node, f"tension '{key}': a tension is between two different contacts")
+            continue
+        if isinstance(value_node, YMap) and any(form in value_node for form in ("ramp", "sinusoid")):
+            trajectory = goal(ctx, value_node, _TENSION, f"tension '{key}'")
+            if trajectory is not None:
+                tensions[key] = trajectory
             continue
         value = number(ctx, value_node, f"tension '{key}'")
         if value is not None:
