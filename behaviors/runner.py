@@ -191,6 +191,8 @@ class BehaviorRunner:
             tasks[spec.name] = live
         self._tasks = tasks
         self._specs = {spec.name: spec for spec in specs}
+        for live in tasks.values():
+            live.new_command()
         levels = [[tasks[spec.name] for spec in level] for level in state.levels]
         posture = tasks[state.posture.name] if state.posture is not None else None
         internal = state.internal_forces
@@ -282,6 +284,8 @@ class BehaviorRunner:
         self._tracks.pop(task, None)
         zero = np.zeros_like(vector)
         apply_goal(live, (vector, zero, zero))
+        for other in self._tasks.values():
+            other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
         """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""

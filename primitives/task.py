@@ -89,6 +89,10 @@ class Task(ABC):
     def sense(self, world: WorldView, robot: RobotModel) -> None:
         """Read this tick's measurements (only called when ``SENSES_WORLD``)."""
 
+    def new_command(self) -> None:
+        """The behavior just issued new goals (a state was entered, an operator moved a goal).
+        Constraints that latch, such as locked joints, may let go (seed Fig. 8c)."""
+
     def set_feedforward(self, velocity: np.ndarray | None = None, acceleration: np.ndarray | None = None) -> None:
         """Goal velocity and acceleration of a trajectory (zero for a fixed goal)."""
         self.goal_velocity = np.zeros(self.dim) if velocity is None else np.asarray(velocity, float).reshape(self.dim)

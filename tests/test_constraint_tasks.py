@@ -159,6 +159,10 @@ def test_joint_limit_release_rule(robot: RobotModel) -> None:
     assert task.locked_joints == [] and task.dim == 0
     state(low + 0.08, 0.5)
     assert task.locked_joints == []  # released by command; the joint moves away: no re-lock
+    state(low + 0.08, -0.5)
+    assert task.locked_joints == ["right_elbow_joint"]
+    task.new_command()  # what the runner calls when a state is entered or a goal is moved
+    assert task.locked_joints == []
 
 
 def test_registry_and_config(robot: RobotModel) -> None:

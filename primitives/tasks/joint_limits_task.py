@@ -108,6 +108,10 @@ class JointLimitsTask(Task):
         self.dim = len(locked)
         self.goal = np.where(self.side[locked] < 0, self.lock_low[locked], self.lock_high[locked])
 
+    def new_command(self) -> None:
+        """A new command unlocks every joint (Fig. 8c); joints still near a limit lock again."""
+        self.release()
+
     def release(self, joints: list[str] | None = None) -> None:
         """Unlock the given joints (default all), e.g. when a new command is issued (Fig. 8c)."""
         if joints is None:
