@@ -145,7 +145,8 @@ def normal_forces(rotations: np.ndarray, row_starts: np.ndarray, wrenches: np.nd
     result = np.zeros(k)
     for i in range(k):
         start = row_starts[i]
-        result[i] = rotations[i][:, 2] @ wrenches[start : start + 3]
+        R = rotations[i]
+        result[i] = R[0, 2] * wrenches[start] + R[1, 2] * wrenches[start + 1] + R[2, 2] * wrenches[start + 2]
     return result
 
 
