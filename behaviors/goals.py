@@ -189,20 +189,23 @@ def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Mujo
     raise TypeError(f"unsupported goal {type(spec).__name__}")
 
 
-def scalar_track(spec: ConstantGoal | RampGoal | SinusoidGoal | float, current: float) -> GoalTrack:
-    """A scalar reference (an internal tension, N) as a function of time in state; ``current``
-    is the value it had when the state was entered (where a ramp or sinusoid starts by default)."""
-    def value_of(goal: object, default: float) -> np.ndarray:
+def value_track(spec: ConstantGoal | RampGoal | SinusoidGoal | float | object, current: np.ndarray) -> GoalTrack:
+    """A plain value (a tension, an object position) as a function of time; ``current`` is the
+    value at the start, where a ramp or sinusoid without ``from`` / ``center`` starts."""
+    current = np.atleast_1d(np.asarray(current, dtype=float))
+
+    def value_of(goal: object) -> np.ndarray:
         if goal is None:
-            return np.array([default])
-        return np.array([float(goal.value if isinstance(goal, ConstantGoal) else goal)])
+            return current
+        return np.atleast_1d(np.asarray(goal.value if isinstance(goal, ConstantGoal) else goal, dtype=float))
 
     if isinstance(spec, RampGoal):
-        ramp = Ramp(value_of(spec.start, current), value_of(spec.end, current), spec.duration)
+        ramp = Ramp(value_of(spec.start), value_of(spec.end), spec.duration)
         return GoalTrack(ramp.sample, moving=True, settles_at=spec.duration)
     if isinstance(spec, SinusoidGoal):
-        center = value_of(spec.center, current)
-        wave = Sinusoid(np.zeros(1), np.array([float(np.ravel(spec.amplitude)[0])]), spec.frequency, spec.phase)
+        center = value_of(spec.center)
+        amplitude = np.broadcast_to(np.asarray(spec.amplitude, dtype=float), center.shape).copy()
+        wave = Sinusoid(np.zeros_like(center), amplitude, spec.frequency, spec.phase)
         oscillation = FadeIn(wave, 0.0, spec.fade_in) if spec.fade_in > 0 else wave
 
         def sample(t: float) -> Sample:
@@ -210,4 +213,4 @@ def scalar_track(spec: ConstantGoal | RampGoal | SinusoidGoal | float, current: 
             return center + p, v, a
 
         return GoalTrack(sample, moving=True, settles_at=float("inf"))
-    return _static(value_of(spec, current))
+    return _static(value_of(spec))

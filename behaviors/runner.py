@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from behaviors.goals import GoalTrack, apply_goal, goal_track, scalar_track, task_goal_vector
+from behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
 from behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from controller.engine import TorqueCommand
 from controller.internal_forces import InternalForceReference
@@ -94,6 +94,7 @@ class BehaviorRunner:
         self._gain_overrides: dict[tuple[str, str], tuple[object, object]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
+        self._motions = self._object_motions(self.skill)
         self.time_in_state = 0.0
         self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
@@ -114,6 +115,8 @@ class BehaviorRunner:
         """One servo tick; returns the command sent (None while paused)."""
         if self.paused:
             return None
+        for name, motion in self._motions.items():  # scripted objects move on the run's clock
+            self.plant.set_mocap_pose(name, motion.sample(self.time)[0])
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
@@ -157,6 +160,12 @@ class BehaviorRunner:
         context.fallen = self.plant.fallen()
         return context
 
+    @staticmethod
+    def _object_motions(skill: Skill) -> dict[str, GoalTrack]:
+        """Tracks of the mocap objects that follow a scripted motion, from their scene position."""
+        return {spec.name: value_track(spec.motion, np.asarray(spec.object.position, dtype=float))
+                for spec in skill.scene if spec.motion is not None}
+
     def measured_contact_forces(self) -> dict[str, float]:
         """Magnitude of the contact force the simulation applies on each contact body (N)."""
         contacts = self.robot.robot.contacts
@@ -198,7 +207,7 @@ class BehaviorRunner:
         internal = state.internal_forces
         previous_tensions = self.primitive.internal.tensions if previous_state is not None else {}
         self._tension_tracks = {
-            pair: scalar_track(value, previous_tensions.get(pair, 0.0)) for pair, value in internal.tensions.items()
+            pair: value_track(value, previous_tensions.get(pair, 0.0)) for pair, value in internal.tensions.items()
         }
         self.primitive = ActionPrimitive(
             name,
@@ -311,6 +320,7 @@ class BehaviorRunner:
             raise ValueError("robot, scene or physics changed: restart the run to apply")
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        self._motions = self._object_motions(skill)
         target = self.current_state if self.current_state in skill.states else skill.initial_state
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0

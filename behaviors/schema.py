@@ -55,8 +55,10 @@ SCENE_KEYS: dict[str, str] = {
     "rgba": "Colour [r, g, b, a] in 0..1.",
     "friction": "Sliding friction coefficient.",
     "teleop": "If true the operator can move the object (mocap) from the GUI / teleop.",
+    "motion": "Mocap objects: a scripted motion over time, {sinusoid: {amplitude: [x, y, z], frequency}} "
+              "around `position` or {ramp: {to: [x, y, z], duration}} from it (e.g. a moving obstacle).",
 }
-assert set(SCENE_KEYS) - {"teleop"} == {f.name for f in fields(SceneObject)}, "SCENE_KEYS out of date"
+assert set(SCENE_KEYS) - {"teleop", "motion"} == {f.name for f in fields(SceneObject)}, "SCENE_KEYS out of date"
 REQUIRED_SCENE = ("name", "shape", "size", "position")
 
 STATE_KEYS: dict[str, str] = {
@@ -281,6 +283,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
     if robot is not None:
         contact = {"type": "string", "enum": sorted(robot.contacts)}  # type: ignore[attr-defined]
     pair = {"type": "string", "pattern": r"^[^-\s]+-[^-\s]+$"}
+    vector3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 
     definitions: dict[str, dict] = {
         "parameter": {"type": "string", "pattern": PARAMETER_PATTERN, "description": "$name of a parameter"},
@@ -311,6 +314,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                 "rgba": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 4, "maxItems": 4},
                 "friction": {"type": "number", "exclusiveMinimum": 0},
                 "teleop": {"type": "boolean"},
+                "motion": {"anyOf": [_ramp(vector3), _sinusoid(vector3)]},
             }),
             "required": list(REQUIRED_SCENE),
             "additionalProperties": False,

@@ -271,11 +271,14 @@ class StateSpec:
 
 @dataclass(frozen=True)
 class SceneObjectSpec:
-    """A scene object (:class:`controller.scene.SceneObject`) plus skill-level flags."""
+    """A scene object (:class:`controller.scene.SceneObject`) plus skill-level flags and, for a
+    mocap object, an optional scripted ``motion`` (a ramp or sinusoid of its position over the
+    run's time)."""
 
     object: SceneObject
     teleop: bool
     span: Span
+    motion: "RampGoal | SinusoidGoal | None" = None
 
     @property
     def name(self) -> str:

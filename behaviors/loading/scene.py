@@ -4,12 +4,18 @@ from __future__ import annotations
 
 from behaviors import schema as fmt
 from behaviors.loading.context import BAD, Context
+from behaviors.loading.goals import GoalType, goal
 from behaviors.loading.nodes import check_keys, mapping, require, sequence
 from behaviors.loading.parameters import resolve
 from behaviors.loading.schema_check import check_schema
 from behaviors.skill import SceneObjectSpec
 from behaviors.yaml_source import YMap, YNode, YScalar
 from controller.scene import SceneObject
+
+
+#: A scripted object motion: a ramp or sinusoid of a world position.
+_MOTION = GoalType("motion", {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                   ("ramp", "sinusoid"), False)
 
 
 def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
@@ -36,6 +42,15 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
         if not check_schema(ctx, object_schema, plain, known, label, root=schema):
             continue
         teleop = bool(plain.pop("teleop", False))
+        motion = None
+        if plain.pop("motion", None) is not None:
+            if plain.get("mobility") != "mocap":
+                ctx.err(obj.items["motion"][0], f"{label}: motion: only a mocap object can follow a scripted motion",
+                        "add `mobility: mocap`")
+                continue
+            motion = goal(ctx, obj.get("motion"), _MOTION, f"{label}: motion")
+            if motion is None:
+                continue
         try:
             scene_object = SceneObject.from_dict(plain)
         except (ValueError, TypeError) as exc:
@@ -45,5 +60,5 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
             ctx.err(name_node, f"duplicate scene object name '{scene_object.name}'")
             continue
         ctx.scene_names.append(scene_object.name)
-        result.append(SceneObjectSpec(scene_object, teleop, obj.span))
+        result.append(SceneObjectSpec(scene_object, teleop, obj.span, motion))
     return result
