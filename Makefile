@@ -9,6 +9,15 @@ SKILL  ?= yaml_skills/reach.yaml
 
 install: $(STAMP)
 
+# The browser tests drive Debian's Chromium (never a downloaded browser): install it if missing.
+$(VENV)/.chromium: | $(STAMP)
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing Debian's chromium for the browser tests"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  { $$SUDO apt-get update -q && $$SUDO apt-get install -y -q --no-install-recommends chromium; } || \
+	  echo "warning: could not install chromium; the browser tests will be skipped"; }
+	@touch $@
+
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
@@ -18,7 +27,7 @@ $(STAMP): pyproject.toml
 run: install
 	$(BIN)/wbosc run $(SKILL)
 
-test: install
+test: install $(VENV)/.chromium
 	$(BIN)/python -m pytest -q
 
 bench: install
