@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from behaviors.goals import apply_goal
 from controller.mujoco_plant import MujocoPlant
 from controller.robot_description import load_robot
 from primitives.action_primitive import ActionPrimitive
@@ -88,12 +89,8 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
     wall_start = time.perf_counter()
     for i in range(steps):
         t = loop.time
-        com.set_goal(scenario.com_trajectory.sample(t)[0])
-        _, vel, acc = scenario.com_trajectory.sample(t)
-        com.set_feedforward(vel, acc)
-        pos, vel, acc = scenario.hand_trajectory.sample(t)
-        hand.set_goal(pos)
-        hand.set_feedforward(vel, acc)
+        apply_goal(com, scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
+        apply_goal(hand, scenario.hand_trajectory.sample(t))
         loop.tick(primitive)
         control_us[i] = loop.last_timing.control_us
         model_us[i] = loop.last_timing.model_us

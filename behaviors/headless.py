@@ -95,7 +95,7 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
         for record in runner.log[logged:]:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)
-        if runner.plant.fallen():
+        if runner.fallen:
             _say(options, f"  t={runner.time:7.3f}s  the robot fell")
             return True
         if runner.failed:

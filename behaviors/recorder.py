@@ -72,7 +72,7 @@ class Recorder:
             self.faults += 1
         if command.saturated.any():
             self.saturated_ticks += 1
-        kappas = runner.primitive.condition_numbers(command)
+        kappas = runner.condition_numbers
         for task in runner.primitive.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))

@@ -93,10 +93,3 @@ def contact_estimates_from_arrays(geometry: ContactGeometry, wrenches: np.ndarra
         )
         for i, (contact, rows) in enumerate(zip(geometry.contacts, geometry.row_slices))
     ]
-
-
-def estimate_contacts(geometry: ContactGeometry, wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
-    """Estimates for stacked contact wrenches (environment on robot, at the anchors)."""
-    arrays = estimate_arrays(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
-                             geometry.row_starts, wrenches, friction)
-    return contact_estimates_from_arrays(geometry, wrenches, arrays)

@@ -59,12 +59,12 @@ class TorqueCommand:
 
 
 @njit(cache=True)
-def _tick_kernel(Minv, h, Js, dJs_v, first_is_flat, anchors, rotations, flat, row_starts, half_sizes,
+def _tick_kernel(operators, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
                  cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
-    """Eq 5-12 → Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one compiled call."""
-    operators = _contact_operators(Minv, h, Js, dJs_v, first_is_flat)
-    status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
+    """Given the contact operators (Eq 5-12, ``_contact_operators``): Eq 33-43 → Eq 57 →
+    saturation → Eq 6, 16-17, 26-30, in one compiled call."""
+    _, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
     recursion = _recursion(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
                            reference_all, level_ends, force_control, posture_reference, use_posture)
     task_torques = recursion[0]
@@ -84,7 +84,7 @@ def _tick_kernel(Minv, h, Js, dJs_v, first_is_flat, anchors, rotations, flat, ro
         wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    return operators, recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, reference, estimates
+    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, reference, estimates
 
 
 class WholeBodyController:
@@ -128,12 +128,18 @@ class WholeBodyController:
         robot = self.robot
         layout = self.layout(contact_names)
         geometry = contact_geometry(robot, layout.contacts, layout)
+        operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+                                       geometry.first_is_flat)  # once per tick, whatever the levels
+        try:
+            self.space = space = contact_space_from_kernel(geometry, operators)
+        except ContactSpaceError as exc:
+            return self._reject(f"contact space: {exc}")
         cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
 
         def solve(active_levels: list[TaskLevel]) -> tuple:
             return _tick_kernel(
-                robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat,
-                geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
+                operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors, geometry.rotations,
+                geometry.flat, geometry.row_starts, geometry.half_sizes,
                 *stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference),
                 cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
                 robot.robot.friction_coefficient,
@@ -142,19 +148,13 @@ class WholeBodyController:
         enforced = [not level.one_sided for level in levels]
         result = solve([level for level, on in zip(levels, enforced) if on])
         if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
-            operators, raw = result[0], result[2]
-            Psi, free_acceleration = operators[3], operators[7]
-            acceleration = Psi[:, 6:] @ raw + free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
+            acceleration = space.Psi[:, 6:] @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
             for index, level in enumerate(levels):
                 if level.one_sided:
                     enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))
             if any(enforced[i] for i, level in enumerate(levels) if level.one_sided):
                 result = solve([level for level, on in zip(levels, enforced) if on])
-        operators, recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
-        try:
-            self.space = contact_space_from_kernel(geometry, operators)
-        except ContactSpaceError as exc:
-            return self._reject(f"contact space: {exc}")
+        recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
         diagnostics = self._diagnostics(levels, enforced, recursion)
         if not finite:
             return self._reject("non-finite torques", diagnostics)

@@ -28,7 +28,7 @@ from itertools import combinations
 import numpy as np
 from numba import njit
 
-from controller.contact_space import ContactGeometry, ContactSpace
+from controller.contact_space import ContactSpace, contact_geometry
 from controller.linalg import cholesky_inverse
 from controller.robot_description import ContactSurface
 from controller.robot_model import RobotModel
@@ -150,22 +150,11 @@ def normal_forces(rotations: np.ndarray, row_starts: np.ndarray, wrenches: np.nd
     return result
 
 
-def internal_force_model(robot: RobotModel, space: ContactSpace, geometry: ContactGeometry | None = None) -> InternalForceModel:
+def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForceModel:
     """W_int for the contact set of ``space`` (virtual linkage anchored at the CoPs)."""
-    if geometry is None:
-        from controller.contact_space import contact_geometry  # noqa: PLC0415
-
-        geometry = contact_geometry(robot, space.contacts)
+    geometry = contact_geometry(robot, space.contacts)
     W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, space.n_constraints)
     return InternalForceModel(W=W, labels=list(internal_force_labels(space.contacts)))
-
-
-@dataclass
-class InternalForceSolution:
-    torques: np.ndarray  # L*ᵀ Γ_int (Eq 48)
-    wrench_change: np.ndarray  # change of the stacked contact wrenches these torques cause
-    predicted: np.ndarray  # F_int after adding the internal torques (Eq 52)
-    reference: np.ndarray
 
 
 @njit(cache=True)
@@ -184,20 +173,3 @@ def internal_force_kernel(W, Jbar_s_joints, Z, task_wrenches, reference):
     else:
         gamma = np.linalg.lstsq(D, residual, rcond=1e-10)[0]
     return Z @ gamma, wrench_map @ gamma, current + D @ gamma
-
-
-def internal_force_torques(
-    space: ContactSpace,
-    model: InternalForceModel,
-    task_wrenches: np.ndarray,
-    reference: np.ndarray,
-) -> InternalForceSolution:
-    """Eq 57: internal torques steering F_int to ``reference`` without moving the robot.
-
-    ``task_wrenches`` are the contact wrenches (Eq 6) that the task and posture torques alone
-    would produce, so ``W_int task_wrenches`` is ``F_int,{t,p} - μ_i - p_i`` of Eq 52-56.
-    """
-    torques, wrench_change, predicted = internal_force_kernel(
-        model.W, np.ascontiguousarray(space.Jbar_s[6:]), space.Z, task_wrenches, reference
-    )
-    return InternalForceSolution(torques, wrench_change, predicted, reference)

@@ -401,10 +401,6 @@ class MujocoPlant:
         return False
 
     # ------------------------------------------------------------------ scene
-    def body_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """World positions (nbody, 3) and wxyz quaternions (nbody, 4) of all MuJoCo bodies."""
-        return self.data.xpos.copy(), self.data.xquat.copy()
-
     def object_names(self) -> list[str]:
         """Names of the scene objects, in declaration order."""
         return list(self._scene_names)

@@ -70,19 +70,16 @@ class LevelResult:
 class PrioritizedSolution:
     torques: np.ndarray  # Σ_k Γ_{k|prec(k)} + N*_tᵀ Γ_posture (Eq 35)
     levels: list[LevelResult] = field(default_factory=list)
-    residual_null_space: np.ndarray | None = None  # N*_t
-    posture_torque: np.ndarray | None = None
 
 
 @njit(cache=True)
 def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_all, level_ends,
                force_control, posture_reference, use_posture):
-    """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks,
-    the residual null space N*_t and the posture torque."""
+    """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
     n = Phi.shape[0]
     levels = level_ends.shape[0]
     J_star_all = J_all @ UNs_bar  # Eq 15
-    J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ
+    J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ = J_k Ψ Uᵀ
     free_acc_all = J_all @ acc0 + drift_all
     torques = np.zeros(n)
     forces = np.zeros(J_all.shape[0])
@@ -103,7 +100,7 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
             Lambda, ok = cholesky_inverse(inverse_inertia)
             rank = end - start
         if not ok:  # near a singularity: drop the lost directions
-            Lambda, rank = psd_pseudo_inverse(inverse_inertia, TRUNCATION * np.sum((J_star @ Phi) * J_star))
+            Lambda, rank = psd_pseudo_inverse(inverse_inertia, TRUNCATION * np.sum(J_star_phi_all[start:end] * J_star))
         if force_control[k]:
             force = reference_all[start:end].copy()  # Eq 42
         else:  # Eq 38-40
@@ -116,11 +113,9 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
         kappas[k] = kappa
         ranks[k] = rank
         start = end
-    posture_torque = np.zeros(n)
     if use_posture:  # Eq 35: N*_tᵀ Γ_posture with Γ_posture = Φ⁺ (a - q̈_0 - Φ Γ)
-        posture_torque = null_space.T @ (Phi_pinv @ (posture_reference - acc0[6:] - Phi @ torques))
-        torques += posture_torque
-    return torques, forces, level_torques, kappas, ranks, null_space, posture_torque
+        torques += null_space.T @ (Phi_pinv @ (posture_reference - acc0[6:] - Phi @ torques))
+    return torques, forces, level_torques, kappas, ranks
 
 
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
@@ -140,7 +135,7 @@ def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np
 
 def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:
     """Per-level diagnostics from the outputs of ``_recursion``."""
-    _, forces, level_torques, kappas, ranks, _, _ = recursion
+    _, forces, level_torques, kappas, ranks = recursion
     results = []
     start = 0
     for k, level in enumerate(levels):
@@ -160,10 +155,4 @@ def prioritized_torques(
     stacked = stack_levels(levels, space.Psi.shape[0], space.Phi.shape[0], posture_reference)
     recursion = _recursion(space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
                            space.free_acceleration, *stacked)
-    torques, _, _, _, _, residual, posture_torque = recursion
-    return PrioritizedSolution(
-        torques=torques,
-        levels=level_results(levels, recursion),
-        residual_null_space=residual,
-        posture_torque=posture_torque if posture_reference is not None else None,
-    )
+    return PrioritizedSolution(torques=recursion[0], levels=level_results(levels, recursion))

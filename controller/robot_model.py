@@ -113,9 +113,6 @@ class RobotModel:
     def com(self) -> np.ndarray:
         return self.data.com[0]
 
-    def com_velocity(self) -> np.ndarray:
-        return self.data.vcom[0]
-
     def com_jacobian(self) -> np.ndarray:
         return self.data.Jcom
 
@@ -129,10 +126,6 @@ class RobotModel:
     def frame_jacobian(self, name: str) -> np.ndarray:
         """6 x nv Jacobian [linear; angular] of the frame, world axes."""
         return pin.getFrameJacobian(self.model, self.data, self.frame_id(name), _LWA)
-
-    def frame_velocity(self, name: str) -> np.ndarray:
-        """[linear; angular] velocity of the frame, world axes."""
-        return pin.getFrameVelocity(self.model, self.data, self.frame_id(name), _LWA).vector
 
     def frame_drift(self, name: str) -> np.ndarray:
         """J̇ v of the frame (classical acceleration at zero joint acceleration), world axes."""

@@ -50,7 +50,8 @@ class Task(ABC):
     """Base of all task objects.
 
     Subclasses set ``TYPE`` (registry name) and ``CONFIG_SCHEMA`` (JSON-schema ``properties`` and
-    ``required`` of their own configuration keys) and implement the two abstract methods.
+    ``required`` of their own configuration keys) and implement ``compute_error`` and
+    ``compute_jacobian`` (the task's coordinates), ``hold`` and ``from_config``.
     """
 
     TYPE: ClassVar[str]

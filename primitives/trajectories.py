@@ -7,14 +7,8 @@ moving goal is tracked without lag (Eq 41: ẍ = a_ref).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
-
-
-class Trajectory(Protocol):
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(position, velocity, acceleration) at time t (s) since the trajectory started."""
 
 
 @dataclass
@@ -57,10 +51,6 @@ class Ramp:
         velocity = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
         acceleration = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
         return position, velocity, acceleration
-
-    @property
-    def finished_at(self) -> float:
-        return self.duration
 
 
 @dataclass

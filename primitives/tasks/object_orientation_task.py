@@ -54,10 +54,6 @@ class ObjectOrientationTask(Task):
     def current(self, robot: RobotModel) -> np.ndarray:
         return self.hands(robot).u.copy()
 
-    def virtual_frame(self, robot: RobotModel) -> np.ndarray:
-        """⁰R_v at the current state (Eq 62)."""
-        return self.hands(robot).rotation
-
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
 

@@ -81,9 +81,6 @@ class ObstacleTask(DistanceTask):
             radius = self.configured_radius if self.configured_radius is not None else world.object_radius(self.obstacle_object)
             self.set_obstacle(world.object_position(self.obstacle_object), radius)
 
-    def clear_obstacle(self) -> None:
-        self.obstacle_position = None
-
     def distance_state(self, robot: RobotModel) -> DistanceState:
         if self.obstacle_position is None:
             return DistanceState(math.inf, 0.0, np.zeros(3), np.zeros((1, robot.nv)), np.zeros(1))
