@@ -28,8 +28,10 @@ from controller.robot_model import RobotModel
 from primitives.task import Task
 from primitives.tasks.com_task import CoMTask
 from primitives.tasks.gaze_task import GazeTask
+from primitives.tasks.object_position_task import ObjectPositionTask
 from primitives.tasks.orientation_task import OrientationTask
 from primitives.tasks.pose_task import PoseTask
+from primitives.tasks.position_task import PositionTask
 from primitives.tasks.posture_task import PostureTask
 from primitives.trajectories import FadeIn, Ramp, Sinusoid
 
@@ -53,6 +55,16 @@ def task_goal_vector(task: Task) -> np.ndarray:
     if isinstance(task, PoseTask):
         return np.concatenate([task.goal_position, pin.rpy.matrixToRpy(task.goal_rotation)])
     return np.asarray(task.goal, dtype=float).copy()
+
+
+def point_goal(task: Task) -> np.ndarray | None:
+    """The world point a task's goal is, when it is one (what a GUI shows and drags): the target
+    of a CoM, position, gaze or object-position task, the position part of a pose; else None."""
+    if isinstance(task, PoseTask):
+        return task.goal_position
+    if isinstance(task, (CoMTask, PositionTask, GazeTask, ObjectPositionTask)):
+        return task.goal
+    return None
 
 
 def constant_vector(task: Task, value: object, robot: RobotModel) -> np.ndarray:

@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 import zenoh
 
+from behaviors.goals import point_goal
 from behaviors.hot_reload import SkillWatcher
 from behaviors.loader import load_skill
 from behaviors.runner import BehaviorRunner
@@ -75,7 +76,6 @@ class LiveService:
         self.watcher = SkillWatcher(self.path) if watch else None
         self.rejected = 0
         self.rtf = 1.0
-        self.tuned: dict[tuple[str, str], TunedGains] = {}
         self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
         self._clients: set[str] = set()
         self._stop = threading.Event()
@@ -163,9 +163,14 @@ class LiveService:
             self._handle(channel, payload)
 
     def _handle(self, channel: str, payload: bytes) -> None:
-        message_id = protocol.message_id_of(payload)
+        message_id = None
         try:
-            message = protocol.decode(payload)
+            try:
+                message = protocol.decode(payload)
+            except ValueError:
+                message_id = protocol.message_id_of(payload)  # name the refused payload if we can
+                raise
+            message_id = protocol.message_id(message)
             if channel == "teleop":
                 step = protocol.parse_teleop(message)
                 self.runner.teleop_move(step.target, np.array(step.delta), step.yaw)
@@ -184,7 +189,6 @@ class LiveService:
         if op == "set_gains":
             runner.set_gains(args["task"], kp=args.get("kp"), kd=args.get("kd"))
             policy = runner.task(args["task"]).policy
-            self.tuned[(runner.current_state, args["task"])] = TunedGains(policy.kp.copy(), policy.kd.copy())
             return f"gains of '{args['task']}': kp {_short(policy.kp)}, kd {_short(policy.kd)}"
         if op == "set_goal":
             runner.set_task_goal(args["task"], args["value"])
@@ -202,12 +206,10 @@ class LiveService:
             runner.post_event(args["name"])
             return f"event '{args['name']}' posted"
         if op == "save_gains":
-            return save_gains(self.path, self.tuned)
+            return save_gains(self.path, {key: TunedGains(kp, kd) for key, (kp, kd) in runner.tuned_gains().items()})
         if op == "ping":
             return "pong"
         getattr(runner, op)()  # pause, resume, reset
-        if op == "reset":
-            self.tuned.clear()
         return f"{op} done"
 
     def _poll_reload(self) -> None:
@@ -232,16 +234,10 @@ class LiveService:
         }
         goals = {}
         for task in runner.primitive.tasks():
-            goal = getattr(task, "goal_position", getattr(task, "goal", None))
-            if task.TYPE != "posture" and isinstance(goal, np.ndarray) and goal.shape == (3,):
+            goal = point_goal(task)
+            if goal is not None:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals
-        command = runner.last_command
-        if command is not None:
-            forces = {estimate.name: estimate.wrench_world[:3] for estimate in command.contacts}
-            for contact in message["contacts"]:
-                force = forces.get(contact["name"])
-                contact["force"] = None if force is None else np.round(force, 3).tolist()
         self._seq += 1
         message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3),
                        rejected=self.rejected, clients=len(self._clients), teleop_targets=runner.teleop_targets())

@@ -31,6 +31,7 @@ from primitives.action_primitive import ActionPrimitive
 from primitives.registry import TASK_TYPES
 from primitives.servo import ServoLoop
 from primitives.task import Task
+from primitives.tasks.pose_task import PoseTask
 from primitives.tasks.posture_task import PostureTask
 
 
@@ -89,9 +90,11 @@ class BehaviorRunner:
         self.completed = False
         self.failed: str | None = None
         self.last_command: TorqueCommand | None = None
+        self.condition_numbers: dict[str, float] = {}  # κ per task (Eq 45) of the last tick
+        self.fallen = False  # as sensed at the end of the last tick
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
-        self._gain_overrides: dict[tuple[str, str], tuple[object, object]] = {}
+        self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._motions = self._object_motions(self.skill)
@@ -126,12 +129,14 @@ class BehaviorRunner:
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         command = self.loop.tick(self.primitive)
         self.last_command = command
+        self.condition_numbers = self.primitive.condition_numbers(command)
+        self.fallen = self.plant.fallen()
         self.time_in_state += self.dt
-        self._check_transitions(command)
+        self._check_transitions()
         return command
 
-    def _check_transitions(self, command: TorqueCommand) -> None:
-        context = self._context(command)
+    def _check_transitions(self) -> None:
+        context = self._context()
         for transition in self.state.transitions:
             update_infeasibility(transition.when, context)
         if self.pending is not None:
@@ -151,13 +156,13 @@ class BehaviorRunner:
             elif self.failed is None:
                 self.failed = f"state '{state.name}' timed out after {state.timeout:g} s"
 
-    def _context(self, command: TorqueCommand) -> ConditionContext:
+    def _context(self) -> ConditionContext:
         context = self._condition_context
         context.time_in_state = self.time_in_state
-        context.condition_numbers = self.primitive.condition_numbers(command)
+        context.condition_numbers = self.condition_numbers
         if self._needs_contact_forces:  # a simulated force sensor read: only when a condition uses it
             context.contact_forces = self.measured_contact_forces()
-        context.fallen = self.plant.fallen()
+        context.fallen = self.fallen
         return context
 
     @staticmethod
@@ -284,12 +289,24 @@ class BehaviorRunner:
         live.policy.set_gains(kp, kd)
         self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
 
+    def tuned_gains(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+        """Gains the operator changed, by (state, task): what "save gains" writes back."""
+        return dict(self._gain_overrides)
+
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals)."""
+        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals); for a pose, a
+        3-vector moves the position and keeps the orientation. Checked before anything changes."""
         live = self.task(task)
+        if not live.HAS_GOAL:
+            raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
         vector = np.asarray(value, dtype=float).reshape(-1)
         if not np.all(np.isfinite(vector)):
             raise ValueError(f"goal of '{task}' must be finite")
+        current = task_goal_vector(live)
+        if isinstance(live, PoseTask) and vector.shape == (3,):
+            vector = np.concatenate([vector, current[3:]])
+        if vector.shape != current.shape:
+            raise ValueError(f"goal of '{task}' takes {current.size} values, got {vector.size}")
         self._tracks.pop(task, None)
         zero = np.zeros_like(vector)
         apply_goal(live, (vector, zero, zero))
@@ -368,7 +385,7 @@ class BehaviorRunner:
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
         command = self.last_command
-        kappas = self.primitive.condition_numbers(command) if command is not None and command.levels else {}
+        kappas = self.condition_numbers
         tasks = []
         for task in self.primitive.tasks():
             kappa = kappas.get(task.name, 1.0)
@@ -390,6 +407,7 @@ class BehaviorRunner:
                     "name": estimate.name,
                     "normal_force": estimate.normal_force,
                     "cop": estimate.cop_world.tolist(),
+                    "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
                     "feasible": estimate.feasible,
                 })
         objects = {}
