@@ -15,6 +15,7 @@ from behaviors.skill import (
     Fallen,
     Infeasible,
     Not,
+    walk_conditions,
 )
 from primitives.action_primitive import ActionPrimitive
 
@@ -35,18 +36,13 @@ class ConditionContext:
 
 def update_infeasibility(condition: Condition, context: ConditionContext) -> None:
     """Track, per (task, threshold), since when κ has stayed above the threshold."""
-    if isinstance(condition, Infeasible):
-        key = (condition.task, condition.condition)
-        kappa = context.condition_numbers.get(condition.task, 1.0)
-        if kappa > condition.condition:
-            context.infeasible_since.setdefault(key, context.time_in_state)
-        else:
-            context.infeasible_since.pop(key, None)
-    elif isinstance(condition, (AllOf, AnyOf)):
-        for sub in condition.conditions:
-            update_infeasibility(sub, context)
-    elif isinstance(condition, Not):
-        update_infeasibility(condition.condition, context)
+    for node in walk_conditions(condition):
+        if isinstance(node, Infeasible):
+            key = (node.task, node.condition)
+            if context.condition_numbers.get(node.task, 1.0) > node.condition:
+                context.infeasible_since.setdefault(key, context.time_in_state)
+            else:
+                context.infeasible_since.pop(key, None)
 
 
 def holds(condition: Condition, context: ConditionContext) -> bool:

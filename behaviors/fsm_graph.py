@@ -28,7 +28,7 @@ def _label(text: str) -> str:
 
 def mermaid(skill: Skill) -> str:
     lines = ["stateDiagram-v2"]
-    runnable = [name for name, state in skill.states.items() if not state.abstract]
+    runnable = skill.runnable_states()
     for name in runnable:
         state = skill.states[name]
         title = name + (" ✓" if name in skill.terminal else "")

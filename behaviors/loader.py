@@ -47,8 +47,5 @@ def check_skill(
 ) -> tuple[Skill | None, list[Problem]]:
     """``(skill, problems)``: skill is None when there is at least one error."""
     problems = Problems()
-    skill = load_file(str(path), problems, registry, text)
-    ordered = problems.sorted()
-    if problems.errors:
-        return None, ordered
-    return skill, ordered
+    skill = load_file(str(path), problems, registry, text)  # None whenever there are errors
+    return skill, problems.sorted()

@@ -162,7 +162,7 @@ class GuiApp:
                     try:
                         self._connect()
                         built = True
-                    except (TimeoutError, protocol.ProtocolError, KeyError) as exc:
+                    except (TimeoutError, ValueError, KeyError) as exc:  # ProtocolError, bad geometry
                         self.status.content = f"Engine: found but not answering ({exc}); retrying"
                         self._alive_changed.set()
                         time.sleep(0.5)

@@ -55,7 +55,7 @@ class EngineLink:
             return
         try:
             message = protocol.parse_telemetry(protocol.decode_large(sample.payload.to_bytes()))
-        except (protocol.ProtocolError, ValueError):
+        except ValueError:  # ProtocolError included
             return  # a foreign or future-version publisher on the key: ignore
         self._on_telemetry(message)
 

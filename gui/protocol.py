@@ -169,10 +169,11 @@ def encode(message: Mapping[str, Any]) -> bytes:
         raise ProtocolError(f"cannot encode message: {exc}") from None
 
 
-def decode(payload: bytes) -> dict[str, Any]:
-    """Parse a message: a JSON object of this protocol version, without NaN/Infinity."""
-    if len(payload) > MAX_MESSAGE_BYTES:
-        raise ProtocolError(f"message too large ({len(payload)} bytes > {MAX_MESSAGE_BYTES})")
+def decode(payload: bytes, max_bytes: int | None = MAX_MESSAGE_BYTES) -> dict[str, Any]:
+    """Parse a message: a JSON object of this protocol version, without NaN/Infinity, at most
+    ``max_bytes`` long (None: no limit, for engine-produced telemetry, skill info and scene)."""
+    if max_bytes is not None and len(payload) > max_bytes:
+        raise ProtocolError(f"message too large ({len(payload)} bytes > {max_bytes})")
     try:
         message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant)
     except ProtocolError:
@@ -186,22 +187,23 @@ def decode(payload: bytes) -> dict[str, Any]:
     return message
 
 
+def message_id(message: object) -> str | None:
+    """The client-chosen ``id`` of a parsed message, if it is a usable one."""
+    value = message.get("id") if isinstance(message, dict) else None
+    return value if isinstance(value, str) and len(value) <= MAX_NAME_LENGTH else None
+
+
 def message_id_of(payload: bytes) -> str | None:
     """Best-effort ``id`` of a payload that :func:`decode` refused, so the rejection can name it."""
     try:
-        message = json.loads(payload[:MAX_MESSAGE_BYTES].decode("utf-8"))
+        return message_id(json.loads(payload[:MAX_MESSAGE_BYTES].decode("utf-8")))
     except (UnicodeDecodeError, ValueError):
         return None
-    message_id = message.get("id") if isinstance(message, dict) else None
-    return message_id if isinstance(message_id, str) and len(message_id) <= MAX_NAME_LENGTH else None
 
 
 def decode_large(payload: bytes) -> dict[str, Any]:
-    """Like :func:`decode` without the size limit (engine-produced telemetry and skill info)."""
-    message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant)
-    if not isinstance(message, dict) or message.get("v") != PROTOCOL_VERSION:
-        raise ProtocolError("not a protocol message of this version")
-    return message
+    """:func:`decode` without the size limit (engine-produced telemetry, skill info, scene)."""
+    return decode(payload, max_bytes=None)
 
 
 # -- field validation ---------------------------------------------------------------------------

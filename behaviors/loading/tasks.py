@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 from behaviors import schema as fmt
@@ -123,8 +124,7 @@ def posture(ctx: Context, node: YMap, priority: int, where: str) -> TaskSpec | N
             ctx.err(node.items["joints"][1], f"{where}: the residual posture must cover all joints",
                     "remove `joints:` here, or put a partial posture task in `tasks`")
     if spec is not None:
-        spec = TaskSpec(**{**spec.__dict__, "locations": {k: v for k, v in spec.locations.items()
-                                                           if k not in ("name", "type")}})
+        spec = replace(spec, locations={k: v for k, v in spec.locations.items() if k not in ("name", "type")})
     return spec
 
 
