@@ -10,9 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import os
-import shutil
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +19,7 @@ import numpy as np
 import pytest
 
 from behaviors.loader import load_skill
+from console import wbosc_executable
 
 REPO = Path(__file__).resolve().parents[1]
 SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))
@@ -49,16 +48,6 @@ states:
 initial_state: wait
 terminal: [done]
 """
-
-
-def wbosc_executable() -> str:
-    candidate = Path(sys.executable).parent / "wbosc"
-    if candidate.is_file():
-        return str(candidate)
-    found = shutil.which("wbosc")
-    if found is None:
-        pytest.skip("the wbosc console script is not installed (pip install -e .)")
-    return found
 
 
 @dataclass

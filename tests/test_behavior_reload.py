@@ -104,7 +104,7 @@ def test_broken_edit_is_rejected_and_the_old_skill_runs_on(setup) -> None:
     assert len(result.problems) == 2
     for line in result.problems:
         assert re.match(rf"^{re.escape(str(path))}:\d+:\d+: error: ", line), line
-    assert any(":8:" in line and "kp" in line for line in result.problems)
+    assert any(re.match(rf"^{re.escape(str(path))}:8:\d+: error: .*kp", line) for line in result.problems)
     assert any("unknown state 'dnoe'" in line for line in result.problems)
     assert runner.skill is skill and runner.current_state == state and runner.task("com") is com
     assert np.array_equal(com.policy.kp, kp)

@@ -203,7 +203,7 @@ def test_kept_task_keeps_identity_goal_and_gets_no_stale_feedforward(tmp_path: P
     while runner.time_in_state + 1.5 * runner.dt < 0.4:  # stop one tick before the transition
         runner.tick()
     assert runner.current_state == "sway"
-    com, hand = runner.task("com"), runner.task("right_hand")
+    com, hand, pelvis = runner.task("com"), runner.task("right_hand"), runner.task("pelvis")
     assert np.linalg.norm(com.goal_velocity) > 1e-3  # the sinusoid is moving
     runner.tick()
     assert runner.current_state == "keep"
@@ -218,7 +218,7 @@ def test_kept_task_keeps_identity_goal_and_gets_no_stale_feedforward(tmp_path: P
     run_for(runner, 0.1, until=lambda r: r.current_state == "changed")
     assert runner.current_state == "changed"
     assert runner.task("com") is not com and runner.task("com").axes == "xy"
-    assert runner.task("pelvis") is not None
+    assert runner.task("pelvis") is pelvis  # unchanged configuration: still the same task
 
 
 # -- transitions on measurements ----------------------------------------------------------------
@@ -300,7 +300,8 @@ terminal: [give_up]
 
 def test_out_of_reach_target_stalls_without_a_kappa_blow_up(tmp_path: Path) -> None:
     """Finding (documents the engine as it is): the floating base, legs and waist give the hand
-    enough directions that κ of its level stays small (< 30) when the target is out of the arm's
+    enough directions that κ of its level stays small (about 19 measured; asserted < 100) when the
+    target is out of the arm's
     reach; the error just stalls. Out-of-reach targets are caught by `timeout`/`converged`, not
     by `infeasible`."""
     runner = make_runner(tmp_path, OUT_OF_REACH, "out_of_reach")

@@ -96,6 +96,8 @@ def test_hot_reload_results_appear_as_notifications(page, setup):
     text = setup.skill.read_text()
     setup.skill.write_text(text.replace("type: orientation", "type: orientatoin"))
     _expect_text(page, "edit rejected", 10.0)
+    # the previous test's "reloaded" notice must be gone, or it would pass this check by itself
+    sync_api.expect(page.get_by_text("reloaded")).to_have_count(0, timeout=15000)
     setup.skill.write_text(text)
     sync_api.expect(page.get_by_text("reloaded").last).to_be_visible(timeout=10000)
 
@@ -121,9 +123,10 @@ def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
 
 
 def test_rejected_input_appears_as_a_notification(page, setup):
+    before = setup.probe.latest["rejected"]
     setup.probe.link.send_raw("cmd", b'{"v":1,"id":"bad","op":"set_gains","task":"com","kp":-3}')
     _expect_text(page, "is out of range", 10.0)
-    setup.probe.wait_telemetry(lambda m: m["rejected"] >= 1, 10.0)
+    setup.probe.wait_telemetry(lambda m: m["rejected"] >= before + 1, 10.0)
 
 
 def test_killing_the_engine_shows_disconnected_then_reconnects(page, setup):

@@ -4,27 +4,16 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from behaviors.cli import COMMANDS, main
+from console import wbosc_executable
 
 REPO = Path(__file__).resolve().parents[1]
 SKILLS = sorted(str(p) for p in (REPO / "yaml_skills").glob("*.yaml"))
-
-
-def wbosc_executable() -> str:
-    candidate = Path(sys.executable).parent / "wbosc"
-    if candidate.is_file():
-        return str(candidate)
-    found = shutil.which("wbosc")
-    if found is None:
-        pytest.skip("the wbosc console script is not installed (pip install -e .)")
-    return found
 
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
