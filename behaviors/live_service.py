@@ -155,11 +155,8 @@ class LiveService:
                 start, ticks = now, 0  # slower than real time: drop the backlog, rtf shows it
 
     def _drain(self) -> None:
-        while True:
-            try:
-                channel, payload = self._inbox.get_nowait()
-            except queue.Empty:
-                return
+        while not self._inbox.empty():  # only this thread takes from the queue
+            channel, payload = self._inbox.get_nowait()
             self._handle(channel, payload)
 
     def _handle(self, channel: str, payload: bytes) -> None:

@@ -264,10 +264,6 @@ class StateSpec:
             return self.posture
         raise KeyError(f"state '{self.name}' has no task '{name}'")
 
-    def task_names(self) -> list[str]:
-        names = [t.name for t in self.tasks]
-        return names + ([self.posture.name] if self.posture is not None else [])
-
 
 @dataclass(frozen=True)
 class SceneObjectSpec:
@@ -308,9 +304,6 @@ class Skill:
     span: Span
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
-
-    def state(self, name: str) -> StateSpec:
-        return self.states[name]
 
     def scene_objects(self) -> list[SceneObject]:
         """The scene as :class:`controller.scene.SceneObject` s, for the plant."""

@@ -72,10 +72,6 @@ class YMap(YNode):
         entry = self.items.get(key)
         return entry[1] if entry else None
 
-    def key_span(self, key: str) -> Span:
-        entry = self.items.get(key)
-        return entry[0].span if entry else self.span
-
     def __contains__(self, key: str) -> bool:
         return key in self.items
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 from typing import Any
 
@@ -77,7 +76,7 @@ def number(ctx: Context, node: YNode | None, what: str, minimum: float | None = 
     value = resolve(ctx, node)
     if value is BAD:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not is_number(value):
         ctx.err(node, f"{what}: expected a number, got {kind(node)}")
         return None
     if minimum is not None and (value <= minimum if exclusive else value < minimum):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 from behaviors import schema as fmt
 from behaviors.loading.context import BAD, Context
 from behaviors.loading.goals import GoalType, goal
@@ -18,12 +20,18 @@ _MOTION = GoalType("motion", {"type": "array", "items": {"type": "number"}, "min
                    ("ramp", "sinusoid"), False)
 
 
+@lru_cache(maxsize=1)
+def _skill_schema() -> dict:
+    """The skill schema without task types, built once: scene objects are checked against it."""
+    return fmt.build_schema({})
+
+
 def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
     """The scene objects; their names go to ``ctx.scene_names``."""
     items = sequence(ctx, node, "scene")
     if items is None:
         return []
-    schema = fmt.build_schema({})
+    schema = _skill_schema()
     object_schema = schema["definitions"]["sceneObject"]
     result = []
     for index, entry in enumerate(items.items):
