@@ -18,17 +18,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from behaviors.goals import apply_goal
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_description import load_robot
-from primitives.action_primitive import ActionPrimitive
-from primitives.servo import ServoLoop
-from primitives.tasks.com_task import CoMTask
-from primitives.tasks.gaze_task import GazeTask
-from primitives.tasks.orientation_task import OrientationTask
-from primitives.tasks.position_task import PositionTask
-from primitives.tasks.posture_task import PostureTask
-from primitives.trajectories import FadeIn, Ramp, Sinusoid, Sum
+from wbosc.behaviors.goals import apply_goal
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_description import load_robot
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.servo import ServoLoop
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.position_task import PositionTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import FadeIn, Ramp, Sinusoid, Sum
 
 SWAY_AMPLITUDE = 0.03
 SWAY_FREQUENCY = 0.3

@@ -1,7 +1,9 @@
-"""The ``wbosc`` command line.
+"""The ``wbosc`` command line: the commands that need no GUI (validate, schema, headless run, bench).
 
 Subcommands are entries of :data:`COMMANDS`: adding one is a function that fills its argparse
 parser, a function that runs it, and one :class:`Command` line (see the REGISTRATION POINT below).
+The console script is :func:`wbosc.gui.cli.main`, which adds the live commands (GUI, teleop) on top
+of these, so this layer never imports the GUI.
 No input file, however broken, produces a Python traceback: problems are printed as
 ``file:line:col: severity: message`` and the exit code says what happened (0 ok, 1 problems,
 2 usage error).
@@ -55,7 +57,7 @@ def _validate_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from behaviors.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
+    from wbosc.behaviors.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
 
     failed = False
     for file in args.files:
@@ -86,11 +88,11 @@ def _schema_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from behaviors.schema import RegistryUnavailable, schema_json  # noqa: PLC0415
+    from wbosc.behaviors.schema import RegistryUnavailable, schema_json  # noqa: PLC0415
 
     robot = None
     if args.robot:
-        from controller.robot_description import RobotDescriptionError, load_robot  # noqa: PLC0415
+        from wbosc.controller.robot_description import RobotDescriptionError, load_robot  # noqa: PLC0415
         try:
             robot = load_robot(args.robot)
         except RobotDescriptionError as exc:
@@ -114,7 +116,7 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 # -- run --------------------------------------------------------------------------------------------
-def _run_arguments(parser: argparse.ArgumentParser) -> None:
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
     parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
     parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
@@ -125,79 +127,36 @@ def _run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
                         help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
-    try:
-        from gui.cli_commands import add_run_live_args  # noqa: PLC0415
-    except ImportError:
-        return
-    add_run_live_args(parser)
 
 
-def _run(args: argparse.Namespace) -> int:
-    if args.headless:
-        from pathlib import Path  # noqa: PLC0415
+def run_headless_skill(args: argparse.Namespace) -> int:
+    """A headless run (the live run with its GUI is added by :mod:`wbosc.gui.cli`); exit code."""
+    from pathlib import Path  # noqa: PLC0415
 
-        from behaviors.headless import DEFAULT_DURATION, HeadlessOptions, run_headless  # noqa: PLC0415
+    from wbosc.behaviors.headless import DEFAULT_DURATION, HeadlessOptions, run_headless  # noqa: PLC0415
 
-        return run_headless(HeadlessOptions(
-            skill=Path(args.skill),
-            duration=args.duration if args.duration is not None else DEFAULT_DURATION,
-            out=Path(args.out) if args.out else None,
-            seed=args.seed,
-            log_every=args.log_every,
-            plots=not args.no_plots,
-            watch=bool(args.watch),
-            quiet=args.quiet,
-        ))
-    try:
-        from gui.cli_commands import run_live  # noqa: PLC0415
-    except ImportError:
-        print("error: the live GUI is not available in this installation; use --headless", file=sys.stderr)
-        return 2
-    args.watch = args.watch is not False
-    return run_live(args)
-
-
-# -- gui / teleop (attach to a running engine) ------------------------------------------------------
-def _gui_arguments(parser: argparse.ArgumentParser) -> None:
-    from gui.cli_commands import add_gui_args  # noqa: PLC0415
-
-    add_gui_args(parser)
-
-
-def _gui(args: argparse.Namespace) -> int:
-    from gui.cli_commands import run_gui  # noqa: PLC0415
-
-    return int(run_gui(args) or 0)
-
-
-def _teleop_arguments(parser: argparse.ArgumentParser) -> None:
-    from gui.cli_commands import add_teleop_args  # noqa: PLC0415
-
-    add_teleop_args(parser)
-
-
-def _teleop(args: argparse.Namespace) -> int:
-    from gui.cli_commands import run_teleop  # noqa: PLC0415
-
-    return int(run_teleop(args) or 0)
+    return run_headless(HeadlessOptions(
+        skill=Path(args.skill),
+        duration=args.duration if args.duration is not None else DEFAULT_DURATION,
+        out=Path(args.out) if args.out else None,
+        seed=args.seed,
+        log_every=args.log_every,
+        plots=not args.no_plots,
+        watch=bool(args.watch),
+        quiet=args.quiet,
+    ))
 
 
 # -- bench ------------------------------------------------------------------------------------------
-def _bench_arguments(parser: argparse.ArgumentParser) -> None:
+def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
-    parser.add_argument("--latency", action="store_true",
-                        help="measure GUI/teleop command latency and telemetry rate over real zenoh sessions")
 
 
-def _bench(args: argparse.Namespace) -> int:
-    if args.latency:
-        from gui.latency_bench import main as latency_main  # noqa: PLC0415
-
-        return int(latency_main(args) or 0)
-    from behaviors.bench import main as bench_main  # noqa: PLC0415
+def run_bench(args: argparse.Namespace) -> int:
+    from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
 
     return bench_main(args.duration, args.json, not args.no_internal_forces)
 
@@ -206,28 +165,27 @@ def _bench(args: argparse.Namespace) -> int:
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
-    Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, _run),
-    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
-    Command("gui", "attach a browser GUI to a running engine (zenoh)", _gui_arguments, _gui),
-    Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", _teleop_arguments, _teleop),
+    Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
+    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wbosc", description="Whole-body operational space control: skills, simulation, tools."
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for command in COMMANDS:
+    for command in commands:
         sub_parser = sub.add_parser(command.name, help=command.help, description=command.help)
         command.add_arguments(sub_parser)
         sub_parser.set_defaults(_run=command.run)
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+def main(argv: Sequence[str] | None = None, commands: Sequence[Command] = COMMANDS) -> int:
+    """Parse ``argv`` against ``commands`` and run the chosen one (exit code)."""
+    parser = build_parser(commands)
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)

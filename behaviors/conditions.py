@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from behaviors.skill import (
+from wbosc.behaviors.skill import (
     After,
     AllOf,
     AnyOf,
@@ -17,7 +17,7 @@ from behaviors.skill import (
     Not,
     walk_conditions,
 )
-from primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.action_primitive import ActionPrimitive
 
 
 @dataclass

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import re
 
-from behaviors.conditions import describe
-from behaviors.skill import Skill
+from wbosc.behaviors.conditions import describe
+from wbosc.behaviors.skill import Skill
 
 _SAFE = re.compile(r"[^A-Za-z0-9_]")
 

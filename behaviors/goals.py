@@ -22,18 +22,18 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
-from behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.com_task import CoMTask
-from primitives.tasks.gaze_task import GazeTask
-from primitives.tasks.object_position_task import ObjectPositionTask
-from primitives.tasks.orientation_task import OrientationTask
-from primitives.tasks.pose_task import PoseTask
-from primitives.tasks.position_task import PositionTask
-from primitives.tasks.posture_task import PostureTask
-from primitives.trajectories import FadeIn, Ramp, Sinusoid
+from wbosc.behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.object_position_task import ObjectPositionTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.pose_task import PoseTask
+from wbosc.primitives.tasks.position_task import PositionTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import FadeIn, Ramp, Sinusoid
 
 Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
 

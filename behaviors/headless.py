@@ -16,11 +16,11 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from behaviors.hot_reload import SkillWatcher
-from behaviors.loader import SkillError, load_skill
-from behaviors.plots import write_plots
-from behaviors.recorder import Recorder
-from behaviors.runner import BehaviorRunner
+from wbosc.behaviors.hot_reload import SkillWatcher
+from wbosc.behaviors.loader import SkillError, load_skill
+from wbosc.behaviors.plots import write_plots
+from wbosc.behaviors.recorder import Recorder
+from wbosc.behaviors.runner import BehaviorRunner
 
 DEFAULT_DURATION = 60.0
 

@@ -12,8 +12,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from behaviors.loader import check_skill
-from behaviors.runner import BehaviorRunner
+from wbosc.behaviors.loader import check_skill
+from wbosc.behaviors.runner import BehaviorRunner
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """A small JSON-Schema (draft-07 subset) validator for plain Python values.
 
 Used for the type-specific keys of task types (``CONFIG_SCHEMA`` fragments of
-``primitives.registry``) and by the tests to check that the generated skill schema accepts the
+``wbosc.primitives.registry``) and by the tests to check that the generated skill schema accepts the
 shipped skills without adding a ``jsonschema`` dependency. Supported keywords: ``type``, ``enum``,
 ``const``, ``properties``, ``required``, ``additionalProperties``, ``patternProperties``,
 ``propertyNames``, ``minProperties``, ``maxProperties``, ``items`` (schema or list), ``minItems``,

@@ -1,9 +1,9 @@
-"""Load a skill file: safe YAML -> checked, merged, resolved :class:`~behaviors.skill.Skill`.
+"""Load a skill file: safe YAML -> checked, merged, resolved :class:`~wbosc.behaviors.skill.Skill`.
 
 Pipeline (each stage keeps going after a problem, so one run reports everything); one module of
-:mod:`behaviors.loading` per stage:
+:mod:`wbosc.behaviors.loading` per stage:
 
-1. :mod:`behaviors.yaml_source` reads the file safely into positioned nodes;
+1. :mod:`wbosc.behaviors.yaml_source` reads the file safely into positioned nodes;
 2. top-level keys (``loading.skill_file``), the robot (``loading.robot``: its real description and
    Pinocchio model), scene (``loading.scene``), parameters (``loading.parameters``) and templates
    (``loading.templates``) are checked;
@@ -24,9 +24,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from behaviors.loading.skill_file import load_file
-from behaviors.problems import Problem, Problems, SkillError
-from behaviors.skill import Skill
+from wbosc.behaviors.loading.skill_file import load_file
+from wbosc.behaviors.problems import Problem, Problems, SkillError
+from wbosc.behaviors.skill import Skill
 
 __all__ = ["load_skill", "check_skill", "SkillError"]
 
@@ -34,7 +34,7 @@ __all__ = ["load_skill", "check_skill", "SkillError"]
 def load_skill(path: str | Path, *, registry: Mapping[str, object] | None = None, text: str | None = None) -> Skill:
     """Load and check a skill file; raise :class:`SkillError` listing every error.
 
-    ``registry``: task types (default ``primitives.registry.TASK_TYPES``). ``text``: parse this
+    ``registry``: task types (default ``wbosc.primitives.registry.TASK_TYPES``). ``text``: parse this
     instead of reading ``path`` (``path`` is then only used in messages)."""
     skill, problems = check_skill(path, registry=registry, text=text)
     if skill is None:

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from behaviors.recorder import Recorder  # noqa: E402
+from wbosc.behaviors.recorder import Recorder  # noqa: E402
 
 
 def _series(recorder: Recorder, key: str) -> np.ndarray:

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from behaviors.runner import BehaviorRunner
-from controller.engine import TorqueCommand
+from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.controller.engine import TorqueCommand
 
 
 @dataclass

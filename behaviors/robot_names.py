@@ -10,8 +10,8 @@ import fnmatch
 from dataclasses import dataclass
 from functools import lru_cache
 
-from controller.robot_description import RobotDescription, load_robot
-from controller.robot_model import RobotModel
+from wbosc.controller.robot_description import RobotDescription, load_robot
+from wbosc.controller.robot_model import RobotModel
 
 
 @dataclass(frozen=True)

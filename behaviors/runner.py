@@ -20,19 +20,19 @@ from dataclasses import dataclass, fields, is_dataclass
 import numpy as np
 import pinocchio as pin
 
-from behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
-from behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
-from controller.engine import TorqueCommand
-from controller.internal_forces import InternalForceReference
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_description import load_robot
-from primitives.action_primitive import ActionPrimitive
-from primitives.registry import TASK_TYPES
-from primitives.servo import ServoLoop
-from primitives.task import Task
-from primitives.tasks.pose_task import PoseTask
-from primitives.tasks.posture_task import PostureTask
+from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
+from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
+from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
+from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.internal_forces import InternalForceReference
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_description import load_robot
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.registry import TASK_TYPES
+from wbosc.primitives.servo import ServoLoop
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.pose_task import PoseTask
+from wbosc.primitives.tasks.posture_task import PostureTask
 
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.

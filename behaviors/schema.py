@@ -2,7 +2,7 @@
 
 The key tables below are the single source of truth: the loader checks files against them (with
 did-you-mean hints) and :func:`build_schema` turns them, plus the task types of the registry
-(``primitives.registry.TASK_TYPES``, each with a ``CONFIG_SCHEMA`` fragment), into a draft-07
+(``wbosc.primitives.registry.TASK_TYPES``, each with a ``CONFIG_SCHEMA`` fragment), into a draft-07
 JSON Schema for editors (yaml-language-server: ``# yaml-language-server: $schema=skill.schema.json``).
 """
 
@@ -12,7 +12,7 @@ import json
 from collections.abc import Mapping
 from dataclasses import fields
 
-from controller.scene import MOBILITIES, SHAPES, SceneObject
+from wbosc.controller.scene import MOBILITIES, SHAPES, SceneObject
 
 JSON_SCHEMA_DIALECT = "http://json-schema.org/draft-07/schema#"
 PARAMETER_PATTERN = r"^\$[A-Za-z_][A-Za-z0-9_]*$"
@@ -149,13 +149,13 @@ class RegistryUnavailable(RuntimeError):
 
 
 def task_type_schemas(registry: Mapping[str, object] | None = None) -> dict[str, dict]:
-    """``{type name: CONFIG_SCHEMA}`` from the registry (default ``primitives.registry``).
+    """``{type name: CONFIG_SCHEMA}`` from the registry (default ``wbosc.primitives.registry``).
 
     ``registry`` may map names to task classes (with ``CONFIG_SCHEMA``) or directly to schema
     fragments (dicts)."""
     if registry is None:
         try:
-            from primitives.registry import TASK_TYPES  # noqa: PLC0415 (the engine is optional here)
+            from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415 (the engine is optional here)
         except Exception as exc:  # ImportError, or an error inside the registry module
             raise RegistryUnavailable(f"the task type registry (primitives.registry) cannot be imported: {exc}") from exc
         registry = TASK_TYPES
@@ -274,7 +274,7 @@ def _typed_goals(type_name: str, goal_schema: Mapping) -> dict[str, dict]:
 def build_schema(registry: Mapping[str, object] | None = None, robot: object | None = None) -> dict:
     """The JSON Schema of a skill file, with the task types of ``registry``.
 
-    ``robot``: optional :class:`controller.robot_description.RobotDescription`; its contact names
+    ``robot``: optional :class:`wbosc.controller.robot_description.RobotDescription`; its contact names
     become enums (better completion)."""
     types = task_type_schemas(registry)
     ref = _ref
@@ -530,7 +530,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
 
 def _robot_names() -> list[str]:
     try:
-        from controller.robot_description import available_robots  # noqa: PLC0415
+        from wbosc.controller.robot_description import available_robots  # noqa: PLC0415
         return available_robots()
     except Exception:  # pragma: no cover - a broken install must not break the schema
         return []

@@ -4,7 +4,7 @@ By the time a :class:`Skill` exists, ``base:`` inheritance, ``use:`` templates a
 ``$parameters`` are resolved and every name (state, task, frame, joint, contact, scene object)
 has been checked. The runner only reads this; nothing here depends on the engine.
 
-Every element keeps the :class:`~behaviors.problems.Span` of the YAML node it came from, and a
+Every element keeps the :class:`~wbosc.behaviors.problems.Span` of the YAML node it came from, and a
 :class:`TaskSpec` keeps one span per key (``locations["kp"]``), so tools can point at, or rewrite,
 the exact text: after ``base:`` or ``use:`` a span may lie in the base state or template that
 defined the value (then ``TaskSpec.inherited`` names the key). A key absent from the file (a
@@ -17,9 +17,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Union
 
-from controller.mujoco_plant import PhysicsOptions
-from controller.scene import SceneObject
-from behaviors.problems import Problem, Span
+from wbosc.controller.mujoco_plant import PhysicsOptions
+from wbosc.controller.scene import SceneObject
+from wbosc.behaviors.problems import Problem, Span
 
 
 # -- goals --------------------------------------------------------------------------------------
@@ -210,7 +210,7 @@ class InternalForceSpec:
     ``normal_moments`` maps a contact to its desired normal moment (N m); ``cop`` maps a flat
     contact to its desired centre of pressure ``(x, y)`` in the contact body frame, relative to the
     sole centre of the robot description. Unlisted quantities are regulated to zero (CoPs at the
-    sole centres). Same keys as :class:`controller.internal_forces.InternalForceReference`."""
+    sole centres). Same keys as :class:`wbosc.controller.internal_forces.InternalForceReference`."""
 
     tensions: dict[str, "float | RampGoal | SinusoidGoal"] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
@@ -267,7 +267,7 @@ class StateSpec:
 
 @dataclass(frozen=True)
 class SceneObjectSpec:
-    """A scene object (:class:`controller.scene.SceneObject`) plus skill-level flags and, for a
+    """A scene object (:class:`wbosc.controller.scene.SceneObject`) plus skill-level flags and, for a
     mocap object, an optional scripted ``motion`` (a ramp or sinusoid of its position over the
     run's time)."""
 
@@ -306,7 +306,7 @@ class Skill:
     physics: PhysicsOptions = PhysicsOptions()
 
     def scene_objects(self) -> list[SceneObject]:
-        """The scene as :class:`controller.scene.SceneObject` s, for the plant."""
+        """The scene as :class:`wbosc.controller.scene.SceneObject` s, for the plant."""
         return [entry.object for entry in self.scene]
 
     def runnable_states(self) -> list[str]:

@@ -31,7 +31,7 @@ from yaml.reader import Reader
 from yaml.resolver import Resolver
 from yaml.scanner import Scanner
 
-from behaviors.problems import Problems, Span
+from wbosc.behaviors.problems import Problems, Span
 
 MAX_FILE_BYTES = 1 << 20  # 1 MiB: a skill is a few hundred lines
 MAX_DEPTH = 50

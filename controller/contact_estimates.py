@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from controller.contact_space import ContactGeometry
+from wbosc.controller.contact_space import ContactGeometry
 
 #: Heuristic bound on the rotational friction index |β| = |m_n / f_n| (Eq 29), in metres.
 ROTATIONAL_FRICTION_BOUND = 0.02

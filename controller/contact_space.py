@@ -28,9 +28,9 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from controller.linalg import cholesky_inverse, orthonormal_columns
-from controller.robot_description import ContactSurface
-from controller.robot_model import RobotModel
+from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns
+from wbosc.controller.robot_description import ContactSurface
+from wbosc.controller.robot_model import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

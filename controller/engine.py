@@ -19,8 +19,8 @@ from typing import Sequence
 import numpy as np
 from numba import njit
 
-from controller.contact_estimates import ContactEstimate, contact_estimates_from_arrays, estimate_arrays
-from controller.contact_space import (
+from wbosc.controller.contact_estimates import ContactEstimate, contact_estimates_from_arrays, estimate_arrays
+from wbosc.controller.contact_space import (
     ContactLayout,
     ContactSpace,
     ContactSpaceError,
@@ -30,7 +30,7 @@ from controller.contact_space import (
     contact_space_from_kernel,
     reaction_wrenches,
 )
-from controller.internal_forces import (
+from wbosc.controller.internal_forces import (
     InternalForceReference,
     internal_force_kernel,
     internal_force_labels,
@@ -38,9 +38,9 @@ from controller.internal_forces import (
     internal_rows,
     normal_forces,
 )
-from controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
-from controller.robot_description import ContactSurface, RobotDescriptionError
-from controller.robot_model import RobotModel
+from wbosc.controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
+from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
+from wbosc.controller.robot_model import RobotModel
 
 
 @dataclass

@@ -28,10 +28,10 @@ from itertools import combinations
 import numpy as np
 from numba import njit
 
-from controller.contact_space import ContactSpace, contact_geometry
-from controller.linalg import cholesky_inverse
-from controller.robot_description import ContactSurface
-from controller.robot_model import RobotModel
+from wbosc.controller.contact_space import ContactSpace, contact_geometry
+from wbosc.controller.linalg import cholesky_inverse
+from wbosc.controller.robot_description import ContactSurface
+from wbosc.controller.robot_model import RobotModel
 
 
 @dataclass

@@ -9,13 +9,13 @@ completed with :class:`mujoco.MjSpec`:
   servos, welds or equality constraints: the controller's torques are the only thing holding the
   robot up;
 * the description's rotor armature on every hinge (the Pinocchio model uses the same value);
-* a floor plane, a light and the scene objects (:mod:`controller.scene`);
+* a floor plane, a light and the scene objects (:mod:`wbosc.controller.scene`);
 * ``implicitfast`` integration (the light wrists make explicit Euler unstable), 1 kHz default.
 
 Collisions: robot collision geoms (the URDF's meshes and primitives, including the four 5 mm
 sole spheres per foot) collide with the environment (floor, scene objects) but not with each
 other, because the G1 meshes overlap at the joints in every posture (contype/conaffinity bits,
-see :mod:`controller.scene`). Contacts use elliptic friction cones (true Coulomb cones, as in the
+see :mod:`wbosc.controller.scene`). Contacts use elliptic friction cones (true Coulomb cones, as in the
 controller's friction model), ``condim`` 3 and the description's friction coefficient on the
 robot and the floor. With a sphere at each sole corner, a foot carries normal and tangential
 force and all three moments, like a flat foot.
@@ -34,14 +34,14 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from controller.robot_description import RobotDescription, RobotDescriptionError
-from controller.scene import (
+from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
+from wbosc.controller.scene import (
     ENVIRONMENT_COLLISION_BIT,
     ROBOT_COLLISION_BIT,
     SceneObject,
     add_scene_objects,
 )
-from controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
+from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 _MUJOCO_COMPILER_TAG = (
     '<mujoco><compiler strippath="false" discardvisual="false" fusestatic="true"/></mujoco>'
@@ -212,7 +212,7 @@ class MujocoPlant:
     """MuJoCo simulation of one robot plus scene objects, driven by joint torques.
 
     State in and out uses Pinocchio's conventions (``q`` (nq,), ``v`` (nv,), see
-    :mod:`controller.state_conversion`). The robot's coordinates come first in MuJoCo's
+    :mod:`wbosc.controller.state_conversion`). The robot's coordinates come first in MuJoCo's
     ``qpos``/``qvel``; the scene objects' joints follow.
     """
 

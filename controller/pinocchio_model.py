@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pinocchio as pin
 
-from controller.robot_description import RobotDescription, RobotDescriptionError
+from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
 
 
 def body_frame_id(model: pin.Model, body: str) -> int:

@@ -27,8 +27,8 @@ from itertools import accumulate
 import numpy as np
 from numba import njit
 
-from controller.contact_space import ContactSpace
-from controller.linalg import cholesky_inverse, condition_number, psd_pseudo_inverse
+from wbosc.controller.contact_space import ContactSpace
+from wbosc.controller.linalg import cholesky_inverse, condition_number, psd_pseudo_inverse
 
 #: A direction of J*_{k|prec(k)} is lost when its σ² falls below this fraction of the task's own
 #: unprojected scale trace(J*_k J*_kᵀ): higher levels took it (κ = ∞).

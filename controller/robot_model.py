@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from controller.pinocchio_model import build_pinocchio_model
-from controller.robot_description import RobotDescription, RobotDescriptionError
+from wbosc.controller.pinocchio_model import build_pinocchio_model
+from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

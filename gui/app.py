@@ -7,7 +7,7 @@ line says **disconnected** and every client gets a notification; the panels are 
 engine comes back. Engine events (acks are silent; rejections, save and hot-reload results) become
 notifications.
 
-Teleop hotkeys (:data:`gui.protocol.TELEOP_KEYS`) are registered once as viser commands; they and
+Teleop hotkeys (:data:`wbosc.behaviors.live.protocol.TELEOP_KEYS`) are registered once as viser commands; they and
 the teleop buttons publish the same TELEOP messages as ``wbosc teleop``.
 """
 
@@ -21,11 +21,11 @@ from typing import Any
 
 import viser
 
-from gui import protocol
-from gui.engine_link import EngineLink
-from gui.geometry import decode as decode_geometry
-from gui.panels import PlotPanel, StatePanel, TaskPanels, TeleopPanel
-from gui.scene_view import SceneView
+from wbosc.behaviors.live import protocol
+from wbosc.gui.engine_link import EngineLink
+from wbosc.behaviors.live.geometry import decode as decode_geometry
+from wbosc.gui.panels import PlotPanel, StatePanel, TaskPanels, TeleopPanel
+from wbosc.gui.scene_view import SceneView
 
 RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goals)
 PANEL_PERIOD = 0.1  # s: text and widgets at 10 Hz (readable, and light on the browser)

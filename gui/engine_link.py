@@ -15,8 +15,8 @@ from typing import Any
 
 import zenoh
 
-from gui import protocol
-from gui.zenoh_session import open_session
+from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.zenoh_session import open_session
 
 
 class EngineLink:
@@ -85,7 +85,7 @@ class EngineLink:
         return message["id"]
 
     def send_teleop(self, message: dict[str, Any]) -> str:
-        """Publish a TELEOP message built by :func:`gui.protocol.teleop_for_key`."""
+        """Publish a TELEOP message built by :func:`wbosc.behaviors.live.protocol.teleop_for_key`."""
         self._teleop.put(protocol.encode(message))
         return message["id"]
 

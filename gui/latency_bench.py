@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from gui import protocol
-from gui.engine_link import EngineLink, wait_for
-from gui.zenoh_session import endpoint, free_port
+from wbosc.behaviors.live import protocol
+from wbosc.gui.engine_link import EngineLink, wait_for
+from wbosc.behaviors.live.zenoh_session import endpoint, free_port
 
 DEFAULT_SKILL = Path(__file__).resolve().parents[1] / "yaml_skills" / "look_around.yaml"
 SEND_HZ = 100.0
@@ -68,7 +68,7 @@ def measure(skill: Path, duration: float) -> dict[str, Any]:
     port = free_port()
     session = f"bench{protocol.new_id()}"
     engine = subprocess.Popen(
-        [sys.executable, "-m", "behaviors.cli", "run", str(skill), "--no-gui", "--listen", endpoint(port),
+        [sys.executable, "-m", "wbosc.gui.cli", "run", str(skill), "--no-gui", "--listen", endpoint(port),
          "--session", session],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
     )

@@ -19,7 +19,7 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from gui.protocol import (
+from wbosc.behaviors.live.protocol import (
     DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_TELEOP_STEP, MAX_TELEOP_YAW, TELEOP_KEY_HELP, TELEOP_KEYS,
 )
 

@@ -1,6 +1,6 @@
 """The 3D view: body meshes added once, then body poses, contact forces and task goals streamed.
 
-Meshes come from the engine's ``scene`` queryable (:mod:`gui.geometry`), one merged triangle mesh
+Meshes come from the engine's ``scene`` queryable (:mod:`wbosc.behaviors.live.geometry`), one merged triangle mesh
 per MuJoCo body, added once; each telemetry message moves them (``bodies`` poses). Contacts are drawn as arrows
 (the predicted contact force, :data:`FORCE_SCALE` m per N) starting at each contact's CoP, with
 the CoPs as points. Every task with a point goal (``goals``) gets a transform gizmo: dragging it
@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from gui.geometry import BodyMesh
+from wbosc.behaviors.live.geometry import BodyMesh
 
 FORCE_SCALE = 0.0015  # m per N: ~0.25 m for the G1 standing on one foot
 HOLD_AFTER_DRAG = 1.0  # s

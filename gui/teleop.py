@@ -1,7 +1,7 @@
 """``wbosc teleop``: keyboard teleoperation from a terminal, over the same zenoh messages as the GUI.
 
 Interactive mode puts the terminal in cbreak mode (termios / tty) and sends one TELEOP step per
-key press (:data:`gui.protocol.TELEOP_KEYS`); Tab cycles through the skill's teleoperable
+key press (:data:`wbosc.behaviors.live.protocol.TELEOP_KEYS`); Tab cycles through the skill's teleoperable
 targets; ``q``, Esc or Ctrl-C quits. ``--send KEY...`` sends the given keys without a terminal
 (scripts, tests) and waits for the engine's answer to each: exit code 0 when all were applied,
 1 when one was rejected or unanswered, 2 when no engine was found.
@@ -18,9 +18,9 @@ import threading
 import tty
 from typing import Any
 
-from gui import protocol
-from gui.engine_link import EngineLink
-from gui.zenoh_session import add_zenoh_args, client_endpoints
+from wbosc.behaviors.live import protocol
+from wbosc.gui.engine_link import EngineLink
+from wbosc.behaviors.live.zenoh_session import add_zenoh_args, client_endpoints
 
 ANSWER_TIMEOUT = 2.0  # s for the engine's ack of one step
 QUIT_KEYS = {"q", "\x1b", "\x03"}

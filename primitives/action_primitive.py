@@ -12,12 +12,12 @@ from typing import Iterator
 
 import numpy as np
 
-from controller.engine import TorqueCommand, WholeBodyController
-from controller.internal_forces import InternalForceReference
-from controller.prioritized_control import TaskLevel
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.posture_task import PostureTask
+from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.internal_forces import InternalForceReference
+from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.posture_task import PostureTask
 
 
 @dataclass

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controller.engine import TorqueCommand, WholeBodyController
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_model import RobotModel
-from primitives.action_primitive import ActionPrimitive
+from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.action_primitive import ActionPrimitive
 
 
 @dataclass

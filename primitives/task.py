@@ -14,9 +14,9 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
-from controller.prioritized_control import TaskLevel
-from controller.robot_model import RobotModel
-from primitives.policies import PDPolicy
+from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.policies import PDPolicy
 
 #: JSON-schema fragments shared by every task type's configuration.
 COMMON_SCHEMA: dict[str, Any] = {

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from controller.robot_description import load_robot
-from controller.robot_model import RobotModel
+from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_model import RobotModel
 
 
 @pytest.fixture(scope="module")

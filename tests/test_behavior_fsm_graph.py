@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from behaviors.fsm_graph import mermaid
-from behaviors.loader import load_skill
+from wbosc.behaviors.fsm_graph import mermaid
+from wbosc.behaviors.loader import load_skill
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from behaviors.goals import point_goal, task_goal_vector
-from behaviors.loader import load_skill
-from behaviors.runner import BehaviorRunner
+from wbosc.behaviors.goals import point_goal, task_goal_vector
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
 
 SKILL = """\
 name: goals

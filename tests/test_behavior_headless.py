@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from behaviors.loader import load_skill
+from wbosc.behaviors.loader import load_skill
 from console import wbosc_executable
 
 REPO = Path(__file__).resolve().parents[1]

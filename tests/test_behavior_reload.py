@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from behaviors.hot_reload import SkillWatcher
-from behaviors.loader import load_skill
-from behaviors.runner import BehaviorRunner
+from wbosc.behaviors.hot_reload import SkillWatcher
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
 
 SKILL = """\
 name: reloadable

@@ -10,24 +10,24 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_description import load_robot
-from controller.robot_model import RobotModel
-from controller.scene import SceneObject
-from primitives.action_primitive import ActionPrimitive
-from primitives.policies import RepulsionPolicy
-from primitives.registry import TASK_TYPES
-from primitives.servo import ServoLoop
-from primitives.task import Task
-from primitives.tasks.com_task import CoMTask
-from primitives.tasks.distance_task import RobotSphere
-from primitives.tasks.joint_limits_task import JointLimitsTask
-from primitives.tasks.obstacle_task import ObstacleTask
-from primitives.tasks.orientation_task import OrientationTask
-from primitives.tasks.position_task import PositionTask
-from primitives.tasks.posture_task import PostureTask
-from primitives.tasks.self_collision_task import SelfCollisionTask
-from primitives.trajectories import Ramp
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.scene import SceneObject
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.policies import RepulsionPolicy
+from wbosc.primitives.registry import TASK_TYPES
+from wbosc.primitives.servo import ServoLoop
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.distance_task import RobotSphere
+from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
+from wbosc.primitives.tasks.obstacle_task import ObstacleTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.position_task import PositionTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.tasks.self_collision_task import SelfCollisionTask
+from wbosc.primitives.trajectories import Ramp
 from robot_states import along, random_state
 
 FEET = ["left_foot", "right_foot"]

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.contact_space import compute_contact_space
-from controller.engine import WholeBodyController
-from controller.internal_forces import InternalForceReference, internal_force_model
-from controller.prioritized_control import TaskLevel, prioritized_torques
-from controller.robot_model import RobotModel
+from wbosc.controller.contact_space import compute_contact_space
+from wbosc.controller.engine import WholeBodyController
+from wbosc.controller.internal_forces import InternalForceReference, internal_force_model
+from wbosc.controller.prioritized_control import TaskLevel, prioritized_torques
+from wbosc.controller.robot_model import RobotModel
 from robot_states import random_state
 
 CONTACT_SETS = [

@@ -10,7 +10,7 @@ import shutil
 
 import pytest
 
-from gui.zenoh_session import endpoint
+from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
 sync_api = pytest.importorskip("playwright.sync_api")

@@ -8,23 +8,23 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_description import load_robot
-from controller.robot_model import RobotModel
-from controller.scene import SceneObject
-from primitives.action_primitive import ActionPrimitive
-from primitives.policies import PIDForcePolicy
-from primitives.registry import TASK_TYPES
-from primitives.servo import ServoLoop
-from primitives.tasks.com_task import CoMTask
-from primitives.tasks.dual_hand_tension_task import DualHandTensionTask
-from primitives.tasks.hand_pair import hand_pair_state, measured_tension, orientation_rows, tension_row
-from primitives.tasks.object_orientation_task import ObjectOrientationTask
-from primitives.tasks.object_position_task import ObjectPositionTask
-from primitives.tasks.orientation_task import OrientationTask
-from primitives.tasks.position_task import PositionTask
-from primitives.tasks.posture_task import PostureTask
-from primitives.trajectories import Ramp
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.scene import SceneObject
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.policies import PIDForcePolicy
+from wbosc.primitives.registry import TASK_TYPES
+from wbosc.primitives.servo import ServoLoop
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.dual_hand_tension_task import DualHandTensionTask
+from wbosc.primitives.tasks.hand_pair import hand_pair_state, measured_tension, orientation_rows, tension_row
+from wbosc.primitives.tasks.object_orientation_task import ObjectOrientationTask
+from wbosc.primitives.tasks.object_position_task import ObjectPositionTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.position_task import PositionTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import Ramp
 from robot_states import along, random_state
 
 EPS = 1e-6

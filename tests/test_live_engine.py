@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from gui.zenoh_session import endpoint
+from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
 
 

@@ -15,9 +15,9 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from gui import protocol
-from gui.engine_link import EngineLink, wait_for
-from gui.zenoh_session import endpoint, free_port
+from wbosc.behaviors.live import protocol
+from wbosc.gui.engine_link import EngineLink, wait_for
+from wbosc.behaviors.live.zenoh_session import endpoint, free_port
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 DEMO_SKILL = """\
@@ -68,17 +68,9 @@ terminal: []
 """
 
 
-def _registered(name: str) -> bool:
-    from behaviors.cli import COMMANDS  # noqa: PLC0415
-
-    return any(command.name == name for command in COMMANDS)
-
-
 def wbosc(subcommand: str) -> list[str]:
-    """Command line prefix for ``wbosc SUBCOMMAND`` (the gui module's own entry point until the
-    subcommand is registered in ``behaviors.cli.COMMANDS``)."""
-    module = "behaviors.cli" if _registered(subcommand) else "gui.cli_commands"
-    return [sys.executable, "-m", module, subcommand]
+    """Command line prefix for ``wbosc SUBCOMMAND`` (the console script's module)."""
+    return [sys.executable, "-m", "wbosc.gui.cli", subcommand]
 
 
 def write_demo_skill(folder: Path) -> Path:
@@ -142,7 +134,7 @@ class Process:
 
 def start_engine(skill: Path, port: int, session: str, *options: str) -> Process:
     """``wbosc run SKILL --no-gui [options]`` on ``port``; returns once it announced itself."""
-    engine = Process([sys.executable, "-m", "behaviors.cli", "run", str(skill), "--no-gui",
+    engine = Process([sys.executable, "-m", "wbosc.gui.cli", "run", str(skill), "--no-gui",
                       "--listen", endpoint(port), "--session", session, *options])
     try:
         engine.wait_line("engine:", 60.0)

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from gui import protocol
-from gui.geometry import BodyMesh, cluster_vertices, decode, encode
-from gui.save_gains import TunedGains, save_gains
+from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.geometry import BodyMesh, cluster_vertices, decode, encode
+from wbosc.behaviors.save_gains import TunedGains, save_gains
 from test_live_helpers import DEMO_SKILL, write_demo_skill
 
 
@@ -98,7 +98,7 @@ def test_save_gains_changes_only_gain_lines(tmp_path):
         "        kp: 500   # CoM stiffness", "        kp: 120", "        kd: 30", "      kp: 60.5", "        kp: 250"]
     assert [line for line in old if line not in new] == [
         "        kp: 400   # CoM stiffness", "      kp: 50", "        kp: 200"]
-    from behaviors.loader import load_skill
+    from wbosc.behaviors.loader import load_skill
 
     skill = load_skill(path)
     assert skill.states["stand"].task("right_hand").kd == pytest.approx(30.0)

@@ -9,8 +9,8 @@ import socket
 import sys
 import urllib.request
 
-from gui.latency_bench import DEFAULT_SKILL, measure
-from gui.zenoh_session import endpoint
+from wbosc.gui.latency_bench import DEFAULT_SKILL, measure
+from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, free_port, new_session, wait_until, write_demo_skill
 
 
@@ -20,7 +20,7 @@ def test_run_starts_engine_and_gui_and_says_which_port(tmp_path):
     taken.bind(("127.0.0.1", 0))
     taken.listen()
     port = taken.getsockname()[1]
-    run = Process([sys.executable, "-m", "behaviors.cli", "run", str(skill), "--port", str(port),
+    run = Process([sys.executable, "-m", "wbosc.gui.cli", "run", str(skill), "--port", str(port),
                    "--listen", endpoint(free_port()), "--session", new_session()])
     try:
         line = run.wait_line("GUI: http://127.0.0.1:", 60.0)

@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from behaviors.bench import run_benchmark
-from controller.mujoco_plant import MujocoPlant
-from controller.robot_description import load_robot
-from primitives.action_primitive import ActionPrimitive
-from primitives.servo import ServoLoop
-from primitives.tasks.com_task import CoMTask
-from primitives.tasks.orientation_task import OrientationTask
-from primitives.tasks.pose_task import PoseTask
-from primitives.tasks.posture_task import PostureTask
-from primitives.trajectories import Ramp
+from wbosc.behaviors.bench import run_benchmark
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_description import load_robot
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.servo import ServoLoop
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.pose_task import PoseTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import Ramp
 
 FEET = ("left_foot", "right_foot")
 

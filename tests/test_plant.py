@@ -19,11 +19,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controller.mujoco_plant import MujocoPlant
-from controller.pinocchio_model import build_pinocchio_model
-from controller.robot_description import load_robot
-from controller.scene import SceneObject
-from controller.state_conversion import (
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.pinocchio_model import build_pinocchio_model
+from wbosc.controller.robot_description import load_robot
+from wbosc.controller.scene import SceneObject
+from wbosc.controller.state_conversion import (
     mujoco_to_pinocchio,
     pinocchio_to_mujoco,
     quat_wxyz_to_matrix,

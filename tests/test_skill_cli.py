@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from behaviors.cli import COMMANDS, main
+from wbosc.behaviors.cli import COMMANDS, main
 from console import wbosc_executable
 
 REPO = Path(__file__).resolve().parents[1]

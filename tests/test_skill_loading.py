@@ -7,14 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from behaviors.conditions import describe
-from behaviors.loader import load_skill
-from behaviors.problems import Span
-from behaviors.skill import (
+from wbosc.behaviors.conditions import describe
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.problems import Span
+from wbosc.behaviors.skill import (
     After, AllOf, AnyOf, ConstantGoal, ContactForce, Converged, Event, Fallen, FrameGoal, Infeasible,
     Not, ObjectGoal, RampGoal, SinusoidGoal,
 )
-from primitives.registry import TASK_TYPES
+from wbosc.primitives.registry import TASK_TYPES
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from behaviors import jsonschema_lite
-from behaviors import schema as fmt
-from behaviors.schema import build_schema, schema_json
-from primitives.registry import TASK_TYPES
+from wbosc.behaviors import jsonschema_lite
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.schema import build_schema, schema_json
+from wbosc.primitives.registry import TASK_TYPES
 
 REPO = Path(__file__).resolve().parents[1]
 SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))

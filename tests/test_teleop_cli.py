@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from gui.zenoh_session import endpoint
+from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, wbosc, write_demo_skill
 
 

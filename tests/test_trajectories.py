@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from primitives.trajectories import FadeIn, Ramp, Sinusoid
+from wbosc.primitives.trajectories import FadeIn, Ramp, Sinusoid
 
 
 def numeric_derivative(f, t: float, h: float = 1e-6) -> np.ndarray:

@@ -1,1 +1,1 @@
-"""The skill loader's stages, one module each; :mod:`behaviors.loader` runs them in order."""
+"""The skill loader's stages, one module each; :mod:`wbosc.behaviors.loader` runs them in order."""

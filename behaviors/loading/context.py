@@ -6,13 +6,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from behaviors.problems import Problems, Span
-from behaviors.robot_names import RobotNames
-from behaviors.skill import ParameterSpec
-from behaviors.yaml_source import YMap, YNode, YScalar
+from wbosc.behaviors.problems import Problems, Span
+from wbosc.behaviors.robot_names import RobotNames
+from wbosc.behaviors.skill import ParameterSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar
 
 if TYPE_CHECKING:
-    from behaviors.loading.inheritance import Merged
+    from wbosc.behaviors.loading.inheritance import Merged
 
 #: Marks a value that could not be resolved (an error was reported).
 BAD = object()

@@ -5,14 +5,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from behaviors import schema as fmt
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.nodes import check_keys, is_number, mapping, require, string
-from behaviors.loading.parameters import number, parameter_name, resolve
-from behaviors.loading.schema_check import check_schema
-from behaviors.problems import did_you_mean, unknown_name_hint
-from behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
-from behaviors.yaml_source import YMap, YNode, kind
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.nodes import check_keys, is_number, mapping, require, string
+from wbosc.behaviors.loading.parameters import number, parameter_name, resolve
+from wbosc.behaviors.loading.schema_check import check_schema
+from wbosc.behaviors.problems import did_you_mean, unknown_name_hint
+from wbosc.behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
+from wbosc.behaviors.yaml_source import YMap, YNode, kind
 
 _FORM_NAMES = {"object": "an object reference", "frame": "a frame reference", "ramp": "a ramp", "sinusoid": "a sinusoid"}
 

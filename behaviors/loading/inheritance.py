@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from behaviors import schema as fmt
-from behaviors.loading.context import Context
-from behaviors.loading.nodes import boolean, check_keys, is_null, mapping, sequence, string
-from behaviors.loading.templates import Draft, Item, expand
-from behaviors.problems import Span, unknown_name_hint
-from behaviors.yaml_source import YMap, YNode
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import Context
+from wbosc.behaviors.loading.nodes import boolean, check_keys, is_null, mapping, sequence, string
+from wbosc.behaviors.loading.templates import Draft, Item, expand
+from wbosc.behaviors.problems import Span, unknown_name_hint
+from wbosc.behaviors.yaml_source import YMap, YNode
 
 
 @dataclass

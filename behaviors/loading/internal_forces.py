@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from behaviors import schema as fmt
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.goals import GoalType, goal
-from behaviors.loading.nodes import check_keys, is_number, mapping
-from behaviors.loading.parameters import number, resolve
-from behaviors.problems import did_you_mean
-from behaviors.skill import InternalForceSpec
-from behaviors.yaml_source import YMap, YNode, kind
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.goals import GoalType, goal
+from wbosc.behaviors.loading.nodes import check_keys, is_number, mapping
+from wbosc.behaviors.loading.parameters import number, resolve
+from wbosc.behaviors.problems import did_you_mean
+from wbosc.behaviors.skill import InternalForceSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, kind
 
 
 #: A tension trajectory: a ramp or sinusoid of a number (N).

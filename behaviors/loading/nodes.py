@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from behaviors.loading.context import Context
-from behaviors.problems import did_you_mean, one_of
-from behaviors.yaml_source import YMap, YNode, YScalar, YSeq, kind
+from wbosc.behaviors.loading.context import Context
+from wbosc.behaviors.problems import did_you_mean, one_of
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, YSeq, kind
 
 
 def check_keys(ctx: Context, node: YMap, allowed: Mapping[str, str] | set[str] | list[str], what: str) -> None:

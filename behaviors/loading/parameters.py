@@ -5,11 +5,11 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.nodes import is_number, mapping
-from behaviors.problems import did_you_mean, one_of
-from behaviors.skill import ParameterSpec
-from behaviors.yaml_source import YMap, YNode, YScalar, YSeq, kind, to_python
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.nodes import is_number, mapping
+from wbosc.behaviors.problems import did_you_mean, one_of
+from wbosc.behaviors.skill import ParameterSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, YSeq, kind, to_python
 
 _PARAM_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 

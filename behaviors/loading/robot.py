@@ -5,11 +5,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.nodes import string
-from behaviors.problems import unknown_name_hint
-from behaviors.robot_names import robot_names
-from behaviors.yaml_source import YNode, YSeq
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.nodes import string
+from wbosc.behaviors.problems import unknown_name_hint
+from wbosc.behaviors.robot_names import robot_names
+from wbosc.behaviors.yaml_source import YNode, YSeq
 
 #: Config keys whose values are names of robot / scene things, by convention. A task type can also
 #: annotate a property with ``"x-wbosc-names": "frame" | "joint" | "contact" | "object"``.
@@ -22,7 +22,7 @@ def load_robot(ctx: Context, node: YNode | None) -> str:
     name = string(ctx, node, "robot")
     if name is None:
         return ""
-    from controller.robot_description import RobotDescriptionError, available_robots  # noqa: PLC0415
+    from wbosc.controller.robot_description import RobotDescriptionError, available_robots  # noqa: PLC0415
     try:
         ctx.robot = robot_names(name)
     except RobotDescriptionError as exc:

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from behaviors import schema as fmt
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.goals import GoalType, goal
-from behaviors.loading.nodes import check_keys, mapping, require, sequence
-from behaviors.loading.parameters import resolve
-from behaviors.loading.schema_check import check_schema
-from behaviors.skill import SceneObjectSpec
-from behaviors.yaml_source import YMap, YNode, YScalar
-from controller.scene import SceneObject
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.goals import GoalType, goal
+from wbosc.behaviors.loading.nodes import check_keys, mapping, require, sequence
+from wbosc.behaviors.loading.parameters import resolve
+from wbosc.behaviors.loading.schema_check import check_schema
+from wbosc.behaviors.skill import SceneObjectSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar
+from wbosc.controller.scene import SceneObject
 
 
 #: A scripted object motion: a ramp or sinusoid of a world position.

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from behaviors import jsonschema_lite
-from behaviors.loading.context import Context
-from behaviors.yaml_source import YMap, YNode, YSeq
+from wbosc.behaviors import jsonschema_lite
+from wbosc.behaviors.loading.context import Context
+from wbosc.behaviors.yaml_source import YMap, YNode, YSeq
 
 
 def check_schema(ctx: Context, schema: Mapping, value: object, node: YNode, label: str,

@@ -5,22 +5,22 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from behaviors import schema as fmt
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.inheritance import merged_state
-from behaviors.loading.nodes import check_keys, mapping, sequence
-from behaviors.loading.parameters import load_parameters, resolve
-from behaviors.loading.robot import load_robot
-from behaviors.loading.scene import load_scene
-from behaviors.loading.schema_check import check_schema
-from behaviors.loading.states import state
-from behaviors.loading.tasks import task
-from behaviors.loading.templates import expand, load_templates
-from behaviors.loading.transitions import state_ref
-from behaviors.problems import Problems
-from behaviors.skill import Skill, StateSpec
-from behaviors.yaml_source import YMap, YNode, YScalar, kind, read_yaml
-from controller.mujoco_plant import PhysicsOptions
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.inheritance import merged_state
+from wbosc.behaviors.loading.nodes import check_keys, mapping, sequence
+from wbosc.behaviors.loading.parameters import load_parameters, resolve
+from wbosc.behaviors.loading.robot import load_robot
+from wbosc.behaviors.loading.scene import load_scene
+from wbosc.behaviors.loading.schema_check import check_schema
+from wbosc.behaviors.loading.states import state
+from wbosc.behaviors.loading.tasks import task
+from wbosc.behaviors.loading.templates import expand, load_templates
+from wbosc.behaviors.loading.transitions import state_ref
+from wbosc.behaviors.problems import Problems
+from wbosc.behaviors.skill import Skill, StateSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, kind, read_yaml
+from wbosc.controller.mujoco_plant import PhysicsOptions
 
 
 def load_file(file: str, problems: Problems, registry: Mapping[str, object] | None, text: str | None) -> Skill | None:
@@ -35,7 +35,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     try:
         ctx.types = fmt.task_type_schemas(registry)
         if registry is None:
-            from primitives.registry import TASK_TYPES  # noqa: PLC0415
+            from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415
             ctx.registry = TASK_TYPES
         else:
             ctx.registry = registry

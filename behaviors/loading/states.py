@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-from behaviors.loading.context import Context
-from behaviors.loading.inheritance import Merged
-from behaviors.loading.internal_forces import internal_forces
-from behaviors.loading.nodes import mapping, sequence, string
-from behaviors.loading.parameters import number
-from behaviors.loading.tasks import posture as load_posture
-from behaviors.loading.tasks import task as load_task
-from behaviors.loading.transitions import state_ref, transition
-from behaviors.problems import Span, unknown_name_hint
-from behaviors.skill import StateSpec, TaskSpec
-from behaviors.yaml_source import YMap, YScalar
+from wbosc.behaviors.loading.context import Context
+from wbosc.behaviors.loading.inheritance import Merged
+from wbosc.behaviors.loading.internal_forces import internal_forces
+from wbosc.behaviors.loading.nodes import mapping, sequence, string
+from wbosc.behaviors.loading.parameters import number
+from wbosc.behaviors.loading.tasks import posture as load_posture
+from wbosc.behaviors.loading.tasks import task as load_task
+from wbosc.behaviors.loading.transitions import state_ref, transition
+from wbosc.behaviors.problems import Span, unknown_name_hint
+from wbosc.behaviors.skill import StateSpec, TaskSpec
+from wbosc.behaviors.yaml_source import YMap, YScalar
 
 
 def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:

@@ -6,18 +6,18 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from behaviors import schema as fmt
-from behaviors.loading.context import BAD, Context
-from behaviors.loading.goals import GoalType
-from behaviors.loading.goals import goal as load_goal
-from behaviors.loading.nodes import check_keys, is_number, string
-from behaviors.loading.parameters import number, resolve
-from behaviors.loading.robot import check_names
-from behaviors.loading.schema_check import check_schema
-from behaviors.loading.templates import Draft
-from behaviors.problems import one_of, unknown_name_hint
-from behaviors.skill import TaskSpec
-from behaviors.yaml_source import YMap, YNode, YScalar, kind
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import BAD, Context
+from wbosc.behaviors.loading.goals import GoalType
+from wbosc.behaviors.loading.goals import goal as load_goal
+from wbosc.behaviors.loading.nodes import check_keys, is_number, string
+from wbosc.behaviors.loading.parameters import number, resolve
+from wbosc.behaviors.loading.robot import check_names
+from wbosc.behaviors.loading.schema_check import check_schema
+from wbosc.behaviors.loading.templates import Draft
+from wbosc.behaviors.problems import one_of, unknown_name_hint
+from wbosc.behaviors.skill import TaskSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, kind
 
 
 def task(ctx: Context, draft: Draft, priority: int, where: str, posture: bool = False) -> TaskSpec | None:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from behaviors.loading.context import Context
-from behaviors.loading.nodes import mapping, string
-from behaviors.problems import Span, unknown_name_hint
-from behaviors.yaml_source import YMap, YNode, YScalar
+from wbosc.behaviors.loading.context import Context
+from wbosc.behaviors.loading.nodes import mapping, string
+from wbosc.behaviors.problems import Span, unknown_name_hint
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar
 
 Item = tuple[YScalar, YNode]  # (key node, value node)
 

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from behaviors import schema as fmt
-from behaviors.loading.context import Context
-from behaviors.loading.nodes import boolean, check_keys, mapping, require, sequence, string
-from behaviors.loading.parameters import number
-from behaviors.problems import one_of, unknown_name_hint
-from behaviors.skill import (
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import Context
+from wbosc.behaviors.loading.nodes import boolean, check_keys, mapping, require, sequence, string
+from wbosc.behaviors.loading.parameters import number
+from wbosc.behaviors.problems import one_of, unknown_name_hint
+from wbosc.behaviors.skill import (
     After, AllOf, AnyOf, Condition, ContactForce, Converged, Event, Fallen, Infeasible, Not, TransitionSpec,
 )
-from behaviors.yaml_source import YNode, YScalar, kind
+from wbosc.behaviors.yaml_source import YNode, YScalar, kind
 
 
 def state_ref(ctx: Context, node: YNode | None, state_names: list[str], what: str) -> str | None:

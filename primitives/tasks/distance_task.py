@@ -16,7 +16,7 @@ sphere a and sphere (or obstacle) b, with ``δ = p_a - p_b``, ``ρ = |δ|``, ``n
     d̈ = nᵀ δ̈ + (|δ̇|² - (nᵀ δ̇)²) / ρ   ⇒   J̇_d v = nᵀ (J̇_a v - J̇_b v) + |δ̇_⊥|² / ρ.
 
 A distance task is one coordinate (Eq 31-32), active (one row) only while ``d`` is inside the
-influence distance; its reference is the one-sided :class:`~primitives.policies.RepulsionPolicy`.
+influence distance; its reference is the one-sided :class:`~wbosc.primitives.policies.RepulsionPolicy`.
 """
 
 from __future__ import annotations
@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from controller.linalg import cross
-from controller.prioritized_control import TaskLevel
-from controller.robot_model import RobotModel
-from primitives.policies import RepulsionPolicy
-from primitives.task import Task
+from wbosc.controller.linalg import cross
+from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.policies import RepulsionPolicy
+from wbosc.primitives.task import Task
 
 OFFSET_SCHEMA = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
                  "description": "Sphere centre in the frame (m), default the frame origin"}

@@ -7,7 +7,7 @@ is the operational force ``F`` itself, ``Γ = J*ᵀ_{t|prec} F``, from the purel
 
     F = -K_i ∫_0^t (F_k - F_des) dt                                   (Eq 69)
 
-(:class:`~primitives.policies.PIDForcePolicy`; optional ``kp``/``kv`` give Eq 42's PID).
+(:class:`~wbosc.primitives.policies.PIDForcePolicy`; optional ``kp``/``kv`` give Eq 42's PID).
 
 Force sensing: ``F_k`` is the measured squeeze force. Each tick :meth:`sense` reads the
 contact wrenches on the two hands' links from the world (the servo loop serves them from the
@@ -22,12 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from controller.prioritized_control import TaskLevel
-from controller.robot_model import RobotModel
-from primitives.policies import PIDForcePolicy
-from primitives.task import Task, WorldView
-from primitives.tasks.hand_pair import HandPairCache, hand_frames, measured_tension, tension_row
-from primitives.tasks.object_position_task import HAND_SCHEMA
+from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.policies import PIDForcePolicy
+from wbosc.primitives.task import Task, WorldView
+from wbosc.primitives.tasks.hand_pair import HandPairCache, hand_frames, measured_tension, tension_row
+from wbosc.primitives.tasks.object_position_task import HAND_SCHEMA
 
 _GAIN = {"type": "number", "minimum": 0}
 

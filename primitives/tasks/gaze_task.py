@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
 def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controller.linalg import cross
-from controller.robot_model import RobotModel
+from wbosc.controller.linalg import cross
+from wbosc.controller.robot_model import RobotModel
 
 _EZ = np.array([0.0, 0.0, 1.0])
 #: |e_z - u_z u| below this: the hand line is (nearly) vertical and the virtual frame undefined.
@@ -162,7 +162,7 @@ def measured_tension(p_rh: np.ndarray, p_lh: np.ndarray, f_rh: np.ndarray, f_lh:
     """Squeeze force between the hands from their measured contact forces (world axes, forces
     the environment exerts on each hand, e.g. ``MujocoPlant.contact_wrenches(...)[:, :3]``):
     ``t = ½ uᵀ (f_lh - f_rh)``, positive when the hands squeeze an object between them (the
-    sign convention of the internal tensions in :mod:`controller.internal_forces`)."""
+    sign convention of the internal tensions in :mod:`wbosc.controller.internal_forces`)."""
     r = np.asarray(p_lh, dtype=float) - np.asarray(p_rh, dtype=float)
     u = r / np.linalg.norm(r)
     return 0.5 * float(u @ (np.asarray(f_lh, dtype=float) - np.asarray(f_rh, dtype=float)))

@@ -32,9 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from controller.prioritized_control import TaskLevel
-from controller.robot_model import RobotModel
-from primitives.task import Task
+from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
 
 
 class JointLimitsTask(Task):

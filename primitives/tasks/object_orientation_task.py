@@ -20,11 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from controller.linalg import cross
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.hand_pair import HandPairCache, hand_frames, orientation_rows
-from primitives.tasks.object_position_task import HAND_SCHEMA
+from wbosc.controller.linalg import cross
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.hand_pair import HandPairCache, hand_frames, orientation_rows
+from wbosc.primitives.tasks.object_position_task import HAND_SCHEMA
 
 
 class ObjectOrientationTask(Task):

@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.position_task import FRAME_SCHEMA
-from primitives.tasks.hand_pair import hand_frames
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.primitives.tasks.hand_pair import hand_frames
 
 HAND_SCHEMA = {
     "right": {**FRAME_SCHEMA, "default": "right_hand", "description": "Right hand contact point frame"},

@@ -5,7 +5,7 @@ moves; the robot body is one sphere or a set of candidate spheres fixed to robot
 coordinate is the surface distance ``d`` along the line from the obstacle centre to the closest
 candidate's centre (:mod:`distance_task`; Fig. 9: "a repulsion field is applied to the closest
 point on the robot's body"): one row ``J_d = nᵀ J_p`` while ``d`` is inside the influence
-distance, no row otherwise; reference: the one-sided :class:`~primitives.policies.RepulsionPolicy`.
+distance, no row otherwise; reference: the one-sided :class:`~wbosc.primitives.policies.RepulsionPolicy`.
 
 The task does not read the simulation: whoever runs it (behavior runner, test) passes the
 obstacle's live pose every tick with :meth:`ObstacleTask.set_obstacle` (e.g. from
@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from controller.robot_model import RobotModel
-from primitives.tasks.distance_task import (
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.tasks.distance_task import (
     DISTANCE_SCHEMA,
     OFFSET_SCHEMA,
     RADIUS_SCHEMA,
@@ -31,8 +31,8 @@ from primitives.tasks.distance_task import (
     point_kinematics,
     sphere_distance,
 )
-from primitives.task import WorldView
-from primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.primitives.task import WorldView
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
 class ObstacleTask(DistanceTask):

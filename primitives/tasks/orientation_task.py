@@ -7,9 +7,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
 def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:

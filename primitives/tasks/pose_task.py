@@ -7,10 +7,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from controller.robot_model import RobotModel
-from primitives.task import Task
-from primitives.tasks.orientation_task import rotation_from_rpy
-from primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.orientation_task import rotation_from_rpy
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
 class PoseTask(Task):

@@ -6,8 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from controller.robot_model import RobotModel
-from primitives.task import Task
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import Task
 
 
 class PostureTask(Task):

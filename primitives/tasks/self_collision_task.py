@@ -5,7 +5,7 @@ Each body is a sphere fixed to a robot frame (e.g. the two hands, or a hand and 
 coordinate is their surface distance ``d = |p_a - p_b| - r_a - r_b``; the task has one row
 ``J_d = nᵀ (J_a - J_b)`` while ``d`` is inside the influence distance, so the field produces
 dual repulsion forces on the pair ("creating dual repulsion forces on link pairs"), and none
-otherwise. Reference: the one-sided :class:`~primitives.policies.RepulsionPolicy`. Several pairs
+otherwise. Reference: the one-sided :class:`~wbosc.primitives.policies.RepulsionPolicy`. Several pairs
 = several tasks in one level (rows stacked, each present only when active).
 """
 
@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from controller.robot_model import RobotModel
-from primitives.tasks.distance_task import (
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.tasks.distance_task import (
     DISTANCE_SCHEMA,
     OFFSET_SCHEMA,
     RADIUS_SCHEMA,
@@ -24,7 +24,7 @@ from primitives.tasks.distance_task import (
     point_kinematics,
     sphere_distance,
 )
-from primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
 class SelfCollisionTask(DistanceTask):

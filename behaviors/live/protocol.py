@@ -1,7 +1,7 @@
 """The engine <-> client wire protocol: zenoh key expressions and JSON message schemas.
 
-Both sides (the engine in :mod:`behaviors.live_service`, the GUI in :mod:`gui.app`, the terminal
-teleop client in :mod:`gui.teleop`, the latency benchmark) import this module; nothing else
+Both sides (the engine in :mod:`wbosc.behaviors.live.service`, the GUI in :mod:`wbosc.gui.app`, the terminal
+teleop client in :mod:`wbosc.gui.teleop`, the latency benchmark) import this module; nothing else
 defines a key or a message field. Version ``v1``; a change to a key or a field that an old peer
 would misread bumps :data:`PROTOCOL_VERSION` (and therefore every key).
 
@@ -11,7 +11,7 @@ Key expressions (``<s>`` = session name, default ``default``)::
     wbosc/v1/<s>/cmd              clients -> engine           COMMAND
     wbosc/v1/<s>/teleop           clients -> engine           TELEOP
     wbosc/v1/<s>/events           engine -> clients           EVENT (acks, rejections, saves, reloads)
-    wbosc/v1/<s>/scene            engine queryable            scene geometry (gui.geometry.encode)
+    wbosc/v1/<s>/scene            engine queryable            scene geometry (behaviors.live.geometry.encode)
     wbosc/v1/<s>/skill            engine queryable            SKILL_INFO
     wbosc/v1/<s>/alive/engine     liveliness token of the engine
     wbosc/v1/<s>/alive/client/<id> liveliness token of each GUI / teleop client
@@ -38,7 +38,7 @@ EVENT ``{"v", "kind", "id", "message", "applied"}``: ``kind`` is ``ack`` (applie
 tick at engine wall time ``applied``), ``rejected`` (never reached the controller), ``info``
 (save / reload results) or ``error``.
 
-TELEMETRY: :meth:`behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``,
+TELEMETRY: :meth:`wbosc.behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``,
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
 ``objects``, ``com``, ``fault``, ``log``...) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``rejected`` (count of rejected inputs

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from gui.protocol import PROTOCOL_VERSION, decode_large
+from wbosc.behaviors.live.protocol import PROTOCOL_VERSION, decode_large
 
 DEFAULT_CELL = 0.006  # m
 

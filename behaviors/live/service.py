@@ -1,9 +1,9 @@
 """The live engine process: a behavior runner paced to real time and served over zenoh.
 
 Threads: the *servo thread* (the caller of :meth:`LiveService.run`) owns the
-:class:`~behaviors.runner.BehaviorRunner`; zenoh callbacks only append raw payloads to a
+:class:`~wbosc.behaviors.runner.BehaviorRunner`; zenoh callbacks only append raw payloads to a
 thread-safe queue, which the servo thread drains at the start of every tick, so each command or
-teleop step is validated (:mod:`gui.protocol`) and applied before the next control computation:
+teleop step is validated (:mod:`wbosc.behaviors.live.protocol`) and applied before the next control computation:
 within one servo tick of its arrival. Rejected inputs (malformed, out of range, non-finite, or
 refused by the runner) never reach the controller; each is answered with a ``rejected`` event and
 counted in telemetry (``rejected``).
@@ -12,8 +12,8 @@ Pacing: tick ``k`` is due at ``start + k dt`` of wall time; the thread sleeps wh
 tick is slower than real time the loop does not accumulate a backlog (a debt above
 :data:`MAX_LAG` is dropped) and telemetry reports the real-time factor ``rtf`` < 1.
 
-Served on the session's keys (see :mod:`gui.protocol`): telemetry at ``telemetry_hz``, events,
-the ``scene`` queryable (merged body meshes, :mod:`gui.geometry`: a remote GUI needs no robot
+Served on the session's keys (see :mod:`wbosc.behaviors.live.protocol`): telemetry at ``telemetry_hz``, events,
+the ``scene`` queryable (merged body meshes, :mod:`wbosc.behaviors.live.geometry`: a remote GUI needs no robot
 files), the ``skill`` queryable (states, transitions, teleop targets) and the engine's liveliness
 token. Clients' liveliness tokens are counted (``clients`` in telemetry); a client that dies is
 simply gone, the engine runs on.
@@ -33,15 +33,15 @@ import mujoco
 import numpy as np
 import zenoh
 
-from behaviors.goals import point_goal
-from behaviors.hot_reload import SkillWatcher
-from behaviors.loader import load_skill
-from behaviors.runner import BehaviorRunner
-from behaviors.conditions import describe
-from gui import protocol
-from gui.geometry import DEFAULT_CELL, encode as encode_geometry, scene_geometry
-from gui.save_gains import TunedGains, save_gains
-from gui.zenoh_session import open_session
+from wbosc.behaviors.goals import point_goal
+from wbosc.behaviors.hot_reload import SkillWatcher
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.conditions import describe
+from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry, scene_geometry
+from wbosc.behaviors.save_gains import TunedGains, save_gains
+from wbosc.behaviors.live.zenoh_session import open_session
 
 #: Wall-clock lag (s) beyond which the pacer stops trying to catch up.
 MAX_LAG = 0.05

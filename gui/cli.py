@@ -1,13 +1,14 @@
-"""Command-line entry points of the live system, for ``behaviors/cli.py``'s ``COMMANDS``.
+"""The ``wbosc`` console script: the commands of :mod:`wbosc.behaviors.cli` plus the live ones.
 
-* ``wbosc run SKILL.yaml`` (not ``--headless``): :func:`add_run_live_args` / :func:`run_live` — the
-  engine in this process, the GUI in a child process, both on loopback, joined by zenoh.
-* ``wbosc gui --connect ENDPOINT``: :func:`add_gui_args` / :func:`run_gui` — a GUI attached to a
-  running engine.
-* ``wbosc teleop``: :func:`add_teleop_args` / :func:`run_teleop` (:mod:`gui.teleop`).
+* ``wbosc run SKILL.yaml`` (not ``--headless``): :func:`run_live` — the engine in this process, the
+  GUI in a child process, both on loopback, joined by zenoh. ``--headless`` runs
+  :mod:`wbosc.behaviors.cli`'s headless run.
+* ``wbosc gui --connect ENDPOINT``: :func:`run_gui` — a GUI attached to a running engine.
+* ``wbosc teleop``: :func:`run_teleop` (:mod:`wbosc.gui.teleop`).
+* ``wbosc bench --latency``: GUI/teleop command latency over real zenoh sessions.
 
-``python -m gui.cli_commands {gui,teleop} ...`` runs the same functions (how ``run`` starts its
-GUI child, independent of the console script).
+``python -m wbosc.gui.cli ...`` runs the same (how ``run`` starts its GUI child, independent of
+the console script).
 """
 
 from __future__ import annotations
@@ -18,12 +19,12 @@ import subprocess
 import sys
 from collections.abc import Sequence
 
-from gui.teleop import add_teleop_args, run_teleop
-from gui.zenoh_session import LOOPBACK, add_zenoh_args, client_endpoints, engine_endpoints
+from wbosc.behaviors import cli as headless_cli
+from wbosc.behaviors.cli import Command
+from wbosc.behaviors.live.zenoh_session import LOOPBACK, add_zenoh_args, client_endpoints, engine_endpoints
+from wbosc.gui.teleop import add_teleop_args, run_teleop
 
 DEFAULT_GUI_PORT = 8080
-
-__all__ = ["add_run_live_args", "run_live", "add_gui_args", "run_gui", "add_teleop_args", "run_teleop"]
 
 
 def _stop_on_signals(stop: object) -> None:
@@ -53,11 +54,23 @@ def add_run_live_args(parser: argparse.ArgumentParser) -> None:
                        help="zenoh router or peers to connect to; repeatable")
 
 
+def _run_arguments(parser: argparse.ArgumentParser) -> None:
+    headless_cli.add_run_arguments(parser)
+    add_run_live_args(parser)
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.headless:
+        return headless_cli.run_headless_skill(args)
+    args.watch = args.watch is not False
+    return run_live(args)
+
+
 def run_live(args: argparse.Namespace) -> int:
     """The engine (this process, real time) plus, unless ``--no-gui``, a GUI child process."""
-    from behaviors.live_service import LiveService  # noqa: PLC0415 (heavy imports)
-    from behaviors.loader import SkillError  # noqa: PLC0415
-    from gui.geometry import DEFAULT_CELL  # noqa: PLC0415
+    from wbosc.behaviors.live.service import LiveService  # noqa: PLC0415 (heavy imports)
+    from wbosc.behaviors.loader import SkillError  # noqa: PLC0415
+    from wbosc.behaviors.live.geometry import DEFAULT_CELL  # noqa: PLC0415
 
     listen, connect = engine_endpoints(args)
     try:
@@ -75,7 +88,7 @@ def run_live(args: argparse.Namespace) -> int:
     print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)
     gui = None
     if not args.no_gui:
-        gui = subprocess.Popen([sys.executable, "-m", "gui.cli_commands", "gui", "--connect", engine_endpoint,
+        gui = subprocess.Popen([sys.executable, "-m", "wbosc.gui.cli", "gui", "--connect", engine_endpoint,
                                 "--host", args.host, "--port", str(args.port), "--session", args.session])
     else:
         print(f"engine: attach a GUI with: wbosc gui --connect {engine_endpoint}", flush=True)
@@ -97,7 +110,7 @@ def add_gui_args(parser: argparse.ArgumentParser) -> None:
 
 
 def run_gui(args: argparse.Namespace) -> int:
-    from gui.app import GuiApp  # noqa: PLC0415 (viser import is slow)
+    from wbosc.gui.app import GuiApp  # noqa: PLC0415 (viser import is slow)
 
     listen, connect = client_endpoints(args)
     app = GuiApp(args.host, args.port, listen, connect, args.session)
@@ -111,13 +124,39 @@ def run_gui(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- wbosc bench --latency ---------------------------------------------------------------------
+def _bench_arguments(parser: argparse.ArgumentParser) -> None:
+    headless_cli.add_bench_arguments(parser)
+    parser.add_argument("--latency", action="store_true",
+                        help="measure GUI/teleop command latency and telemetry rate over real zenoh sessions")
+
+
+def _bench(args: argparse.Namespace) -> int:
+    if args.latency:
+        from wbosc.gui.latency_bench import main as latency_main  # noqa: PLC0415
+
+        return int(latency_main(args) or 0)
+    return headless_cli.run_bench(args)
+
+
+def _replace(commands: Sequence[Command], *replacements: Command) -> list[Command]:
+    by_name = {command.name: command for command in replacements}
+    return [by_name.pop(command.name, command) for command in commands] + list(by_name.values())
+
+
+#: Every ``wbosc`` subcommand: the headless ones, with ``run`` and ``bench`` extended, plus the live ones.
+COMMANDS: list[Command] = _replace(
+    headless_cli.COMMANDS,
+    Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, _run),
+    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
+    Command("gui", "attach a browser GUI to a running engine (zenoh)", add_gui_args, run_gui),
+    Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", add_teleop_args, run_teleop),
+)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m gui.cli_commands")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_gui_args(sub.add_parser("gui", help="attach a GUI to a running engine"))
-    add_teleop_args(sub.add_parser("teleop", help="terminal keyboard teleoperation"))
-    args = parser.parse_args(argv)
-    return run_gui(args) if args.command == "gui" else run_teleop(args)
+    """The ``wbosc`` console script."""
+    return headless_cli.main(argv, COMMANDS)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Write gains tuned live back into the skill file, keeping its comments and layout.
 
-The file is re-loaded first (:func:`behaviors.loader.load_skill`), so the spans are those of the
+The file is re-loaded first (:func:`wbosc.behaviors.loader.load_skill`), so the spans are those of the
 text on disk. Each tuned ``(state, task)`` is looked up in its state; its ``kp`` / ``kd`` are
 replaced where the value is written (``TaskSpec.locations[key]``, possibly in a base state or a
 template: then every state sharing that text gets the value), or inserted into the task's own
@@ -25,8 +25,8 @@ from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.util import load_yaml_guess_indent
 
-from behaviors.loader import SkillError, load_skill
-from behaviors.skill import TaskSpec
+from wbosc.behaviors.loader import SkillError, load_skill
+from wbosc.behaviors.skill import TaskSpec
 
 SIGNIFICANT_DIGITS = 6
 

@@ -1,0 +1,78 @@
+"""The package's shape: one import name, and imports that go one way.
+
+* Layers: controller <- primitives <- behaviors <- gui. A module never imports a higher layer, not
+  even inside a function (lazy imports count: they are import edges all the same).
+* Every import of our own code goes through ``wbosc.``: a bare ``import controller`` only works
+  from a source checkout and would collide with any other package of that name.
+* A built wheel holds ``wbosc/`` and its ``.dist-info`` only.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+LAYERS = ["controller", "primitives", "behaviors", "gui"]
+
+
+def _imports(source: str, package: list[str]) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import statement in a module of ``package``, at any
+    depth (inside functions too)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, alias.name) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolved against the file's own package
+                base = package[: len(package) - node.level + 1]
+                found.append((node.lineno, ".".join(base + ([node.module] if node.module else []))))
+            elif node.module:
+                found.append((node.lineno, node.module))
+    return found
+
+
+def _edges() -> list[tuple[str, int, str]]:
+    return [(str(path.relative_to(REPO)), line, module)
+            for layer in LAYERS for path in sorted((REPO / layer).rglob("*.py"))
+            for line, module in _imports(path.read_text(encoding="utf-8"),
+                                         ["wbosc", *path.relative_to(REPO).parent.parts])]
+
+
+def test_imports_go_one_way() -> None:
+    rank = {layer: index for index, layer in enumerate(LAYERS)}
+    upward = []
+    for file, line, module in _edges():
+        parts = module.split(".")
+        if parts[0] == "wbosc" and len(parts) > 1 and parts[1] in rank:
+            if rank[parts[1]] > rank[Path(file).parts[0]]:
+                upward.append(f"{file}:{line} imports {module}")
+    assert not upward, "a lower layer imports a higher one:\n" + "\n".join(upward)
+
+
+def test_own_code_is_imported_as_wbosc() -> None:
+    bare = [f"{file}:{line} imports {module}" for file, line, module in _edges()
+            if module.split(".")[0] in LAYERS]
+    assert not bare, "use the wbosc. prefix:\n" + "\n".join(bare)
+
+
+def test_the_scan_sees_lazy_and_relative_imports() -> None:
+    """The scan finds imports inside functions and resolves relative ones (else it proves nothing)."""
+    source = "def f():\n    from ..gui import app\n    import wbosc.behaviors.runner\n"
+    modules = [module for _, module in _imports(source, ["wbosc", "controller"])]
+    assert sorted(modules) == ["wbosc.behaviors.runner", "wbosc.gui"]
+
+
+def test_wheel_holds_only_wbosc(tmp_path: Path) -> None:
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps", "-q", "-w", str(tmp_path)],
+                   check=True, capture_output=True, timeout=300)
+    (wheel,) = tmp_path.glob("wbosc-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        names = archive.namelist()
+    tops = {name.split("/")[0] for name in names}
+    assert {top for top in tops if not top.endswith(".dist-info")} == {"wbosc"}
+    assert "wbosc/controller/robots/g1.yaml" in names and "wbosc/behaviors/skill.schema.json" in names
+    assert "wbosc/gui/cli.py" in names and "wbosc/primitives/tasks/com_task.py" in names
