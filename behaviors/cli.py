@@ -153,9 +153,23 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
+                        help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
+                             "moving and a static table (tension and CoM tracking measured in MuJoCo)")
+
+
+#: ``wbosc bench --scenario`` choices.
+BENCH_SCENARIOS = ("standard", "four-contacts")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.scenario == "four-contacts":
+        if args.no_internal_forces:
+            print("wbosc bench: --no-internal-forces applies to the standard scenario only", file=sys.stderr)
+            return 2
+        from wbosc.behaviors.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
+
+        return four_contacts_main(args.duration, args.json)
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
 
     return bench_main(args.duration, args.json, not args.no_internal_forces)

@@ -32,10 +32,12 @@ class ConditionContext:
     fallen: bool
     goals_settle_at: dict[str, float] = field(default_factory=dict)  # per task, time in state
     infeasible_since: dict[tuple[str, float], float] = field(default_factory=dict)
+    contact_force_since: dict[ContactForce, float] = field(default_factory=dict)
 
 
-def update_infeasibility(condition: Condition, context: ConditionContext) -> None:
-    """Track, per (task, threshold), since when κ has stayed above the threshold."""
+def track_durations(condition: Condition, context: ConditionContext) -> None:
+    """Track, per (task, threshold), since when κ has stayed above the threshold, and per contact
+    force condition since when its threshold has held (conditions with ``for:``)."""
     for node in walk_conditions(condition):
         if isinstance(node, Infeasible):
             key = (node.task, node.condition)
@@ -43,6 +45,18 @@ def update_infeasibility(condition: Condition, context: ConditionContext) -> Non
                 context.infeasible_since.setdefault(key, context.time_in_state)
             else:
                 context.infeasible_since.pop(key, None)
+        elif isinstance(node, ContactForce):
+            if _force_within(node, context):
+                context.contact_force_since.setdefault(node, context.time_in_state)
+            else:
+                context.contact_force_since.pop(node, None)
+
+
+def _force_within(condition: ContactForce, context: ConditionContext) -> bool:
+    force = context.contact_forces.get(condition.contact, 0.0)
+    if condition.above is not None and not force > condition.above:
+        return False
+    return condition.below is None or force < condition.below
 
 
 def holds(condition: Condition, context: ConditionContext) -> bool:
@@ -62,10 +76,10 @@ def holds(condition: Condition, context: ConditionContext) -> bool:
         since = context.infeasible_since.get((condition.task, condition.condition))
         return since is not None and context.time_in_state - since >= condition.duration
     if isinstance(condition, ContactForce):
-        force = context.contact_forces.get(condition.contact, 0.0)
-        if condition.above is not None and not force > condition.above:
-            return False
-        return condition.below is None or force < condition.below
+        if condition.duration <= 0:
+            return _force_within(condition, context)
+        since = context.contact_force_since.get(condition)
+        return since is not None and context.time_in_state - since >= condition.duration
     if isinstance(condition, Event):
         return condition.name in context.events
     if isinstance(condition, Fallen):
@@ -93,7 +107,8 @@ def describe(condition: Condition, nested: bool = False) -> str:
     if isinstance(condition, ContactForce):
         bounds = [f"> {condition.above:g} N" if condition.above is not None else "",
                   f"< {condition.below:g} N" if condition.below is not None else ""]
-        return f"{condition.contact} force {' and '.join(b for b in bounds if b)}"
+        held = f" for {condition.duration:g} s" if condition.duration > 0 else ""
+        return f"{condition.contact} force {' and '.join(b for b in bounds if b)}{held}"
     if isinstance(condition, Event):
         return f"event '{condition.name}'"
     if isinstance(condition, Fallen):

@@ -41,7 +41,8 @@ def _figure(recorder: Recorder, rows: int, title: str) -> tuple[plt.Figure, list
 
 
 def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
-    """errors.png, com.png, contacts.png, torques.png; returns the written paths."""
+    """errors.png, com.png, contacts.png, torques.png and, when the run had internal forces,
+    internal_forces.png; returns the written paths."""
     if not recorder.rows:
         return []
     columns = recorder.columns()
@@ -73,12 +74,41 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     ax_cop.legend(fontsize=7, ncol=2)
     written.append(_save(fig, directory / "contacts.png"))
 
+    labels = [c[len("fint_ref:"):] for c in columns if c.startswith("fint_ref:")]
+    if labels:
+        written.append(_internal_forces(recorder, time, labels, directory / "internal_forces.png"))
+
     fig, (ax,) = _figure(recorder, 1, "joint torques")
     for key in (c for c in columns if c.startswith("tau:")):
         ax.plot(time, _series(recorder, key), lw=0.7)
     ax.set_ylabel("torque (N m)")
     written.append(_save(fig, directory / "torques.png"))
     return written
+
+
+def _internal_forces(recorder: Recorder, time: np.ndarray, labels: list[str], path: Path) -> Path:
+    """Tensions (reference solid, sensed dashed, model dotted), the surface moments sensed, and the
+    tracking error (sensed - reference) of every coordinate."""
+    fig, (ax_t, ax_m, ax_e) = _figure(recorder, 3, "internal forces: reference, model estimate, sensed (MuJoCo)")
+    colours = plt.get_cmap("tab10").colors
+    tensions = [label for label in labels if label.startswith("tension:")]
+    for index, label in enumerate(tensions):
+        colour = colours[index % len(colours)]
+        ax_t.plot(time, _series(recorder, f"fint_ref:{label}"), color=colour, lw=1.2, label=label[len("tension:"):])
+        ax_t.plot(time, _series(recorder, f"fint_sensed:{label}"), color=colour, lw=0.8, ls="--")
+        ax_t.plot(time, _series(recorder, f"fint_model:{label}"), color=colour, lw=0.8, ls=":")
+    for label in labels:
+        if not label.startswith("tension:"):
+            ax_m.plot(time, _series(recorder, f"fint_sensed:{label}"), lw=0.7, label=label)
+        ax_e.plot(time, _series(recorder, f"fint_sensed:{label}") - _series(recorder, f"fint_ref:{label}"), lw=0.7,
+                  label=label)
+    ax_t.set_ylabel("tension (N)")
+    ax_m.set_ylabel("sensed moments (N m)")
+    ax_e.set_ylabel("sensed - reference")
+    if tensions:
+        ax_t.legend(fontsize=6, ncol=3, title="solid: reference, dashed: sensed, dotted: model", title_fontsize=6)
+    ax_m.legend(fontsize=5, ncol=4)
+    return _save(fig, path)
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:

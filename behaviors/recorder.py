@@ -8,6 +8,14 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 * ``com_x``, ``com_y``, ``com_z`` (m, world);
 * ``fn:<contact>`` estimated normal force (N), ``cop_x:<contact>``, ``cop_y:<contact>`` (m, world),
   empty when the contact is not active;
+* per active contact, the wrench the simulation senses on it (environment on robot, world axes,
+  moments about the contact's anchor): ``sensed_fx:<contact>`` ... ``sensed_fz``, ``sensed_mx`` ...
+  ``sensed_mz`` (N, N m), its sensed normal force ``sensed_fn:<contact>`` and friction margin
+  ``friction_margin:<contact>`` = μ f_n - |f_t| (N, negative when slipping), both in the surface frame;
+* per internal-force coordinate (``tension:a-b``, ``cop_moment_x:c``, ``normal_moment:c``, ...):
+  ``fint_ref:<label>`` the reference, ``fint_model:<label>`` the model's estimate (Eq 50 on the
+  predicted wrenches) and ``fint_sensed:<label>`` the sensed value (N or N m);
+* ``feasible`` 1 when the internal-force request was feasible (Eq 18-30), 0 when it was pulled back;
 * ``tau:<joint>`` commanded torque (N m).
 
 ``pandas.read_csv("log.csv")`` or ``numpy.genfromtxt(..., delimiter=",", names=True)`` read it.
@@ -52,6 +60,50 @@ class TaskStats:
 
 
 @dataclass
+class ForceStats:
+    """Tracking of one internal-force coordinate: sensed against reference, over the ticks it exists."""
+
+    sum_sq: float = 0.0
+    err_max: float = 0.0
+    count: int = 0
+    ref_min: float = math.inf
+    ref_max: float = -math.inf
+
+    def add(self, reference: float, sensed: float) -> None:
+        error = sensed - reference
+        self.sum_sq += error * error
+        self.err_max = max(self.err_max, abs(error))
+        self.count += 1
+        self.ref_min, self.ref_max = min(self.ref_min, reference), max(self.ref_max, reference)
+
+    def as_dict(self) -> dict[str, float]:
+        return {"err_rms": math.sqrt(self.sum_sq / self.count) if self.count else 0.0, "err_max": self.err_max,
+                "ref_min": self.ref_min, "ref_max": self.ref_max, "ticks": self.count}
+
+
+@dataclass
+class ContactStats:
+    """What one contact sensed over the ticks it was active."""
+
+    ticks: int = 0
+    lost_ticks: int = 0  # no sensed normal force
+    slipping_ticks: int = 0  # sensed force outside the friction cone
+    normal_force_min: float = math.inf
+    friction_margin_min: float = math.inf
+
+    def add(self, normal_force: float, friction_margin: float) -> None:
+        self.ticks += 1
+        self.lost_ticks += normal_force <= 0.0
+        self.slipping_ticks += normal_force > 0.0 and friction_margin < 0.0
+        self.normal_force_min = min(self.normal_force_min, normal_force)
+        self.friction_margin_min = min(self.friction_margin_min, friction_margin)
+
+    def as_dict(self) -> dict[str, float]:
+        return {"ticks": self.ticks, "lost_ticks": self.lost_ticks, "slipping_ticks": self.slipping_ticks,
+                "normal_force_min": self.normal_force_min, "friction_margin_min": self.friction_margin_min}
+
+
+@dataclass
 class Recorder:
     """Collects per-tick data from a runner; ``every`` thins the time series (stats use all ticks)."""
 
@@ -62,6 +114,10 @@ class Recorder:
     tick_us: list[float] = field(default_factory=list)
     faults: int = 0
     saturated_ticks: int = 0
+    infeasible_ticks: int = 0
+    internal_condition_max: float = 1.0
+    force_stats: dict[str, ForceStats] = field(default_factory=dict)
+    contact_stats: dict[str, ContactStats] = field(default_factory=dict)
     _ticks: int = 0
 
     def record(self, command: TorqueCommand) -> None:
@@ -76,6 +132,18 @@ class Recorder:
         for task in runner.primitive.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))
+        sensed = command.internal_sensed.shape == command.internal_reference.shape
+        for i, label in enumerate(command.internal_labels):
+            if sensed:
+                self.force_stats.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
+                                                                     float(command.internal_sensed[i]))
+        for estimate in command.sensed_contacts:
+            self.contact_stats.setdefault(estimate.name, ContactStats()).add(estimate.normal_force,
+                                                                            estimate.friction_margin)
+        if command.plan is not None:
+            self.infeasible_ticks += not command.plan.feasible
+            if math.isfinite(command.plan.condition_number):
+                self.internal_condition_max = max(self.internal_condition_max, command.plan.condition_number)
         if (self._ticks - 1) % self.every:
             return
         row: dict[str, object] = {"time": round(runner.time, 6), "state": runner.current_state}
@@ -87,6 +155,20 @@ class Recorder:
             row[f"fn:{estimate.name}"] = estimate.normal_force
             row[f"cop_x:{estimate.name}"] = float(estimate.cop_world[0])
             row[f"cop_y:{estimate.name}"] = float(estimate.cop_world[1])
+        wrenches = runner.primitive.sensed_wrenches
+        for i, estimate in enumerate(command.sensed_contacts):
+            if wrenches is not None:
+                for axis, value in zip(("fx", "fy", "fz", "mx", "my", "mz"), wrenches[i]):
+                    row[f"sensed_{axis}:{estimate.name}"] = float(value)
+            row[f"sensed_fn:{estimate.name}"] = estimate.normal_force
+            row[f"friction_margin:{estimate.name}"] = estimate.friction_margin
+        for i, label in enumerate(command.internal_labels):
+            row[f"fint_ref:{label}"] = float(command.internal_reference[i])
+            row[f"fint_model:{label}"] = float(command.internal_forces[i])
+            if sensed:
+                row[f"fint_sensed:{label}"] = float(command.internal_sensed[i])
+        if command.plan is not None:
+            row["feasible"] = int(command.plan.feasible)
         for joint, torque in zip(runner.robot.joint_names, command.torques):
             row[f"tau:{joint}"] = float(torque)
         self.rows.append(row)
@@ -138,5 +220,9 @@ class Recorder:
             "rtf": runner.time / wall_s if wall_s > 0 else None,
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
+            "internal_forces": {label: stats.as_dict() for label, stats in self.force_stats.items()},
+            "contacts": {name: stats.as_dict() for name, stats in self.contact_stats.items()},
+            "internal_force_feasibility": {"infeasible_ticks": self.infeasible_ticks,
+                                           "condition_number_max": self.internal_condition_max},
             "seed": runner.seed,
         }

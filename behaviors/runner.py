@@ -20,23 +20,58 @@ from dataclasses import dataclass, fields, is_dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
+from wbosc.behaviors.conditions import ConditionContext, describe, holds, track_durations
 from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
-from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.controller.scene import rpy_to_quat_wxyz
+from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
+from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.pose_task import PoseTask
 from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import Ramp
 
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
 INFEASIBLE_CONDITION = 1e3
+#: Seconds over which a teleop step moves an object: smoothly, so what rests on it can follow.
+TELEOP_STEP_DURATION = 0.3
+
+
+class ObjectDrive:
+    """Where a driven (mocap) scene object is: its scripted motion (started at ``start``, None while
+    it waits for a state's ``start_motion``) plus a teleop offset (x, y, z, yaw) that glides to each
+    new operator step, so pose and velocity stay continuous."""
+
+    def __init__(self, position: np.ndarray, quat: np.ndarray, motion: GoalTrack | None, start: float | None) -> None:
+        self.position, self.quat = np.asarray(position, dtype=float), np.asarray(quat, dtype=float)
+        self.motion, self.start = motion, start
+        self._offset = Ramp(np.zeros(4), np.zeros(4), 0.0)
+        self._offset_since = 0.0
+
+    def nudge(self, now: float, delta: np.ndarray) -> None:
+        """Add an operator step (dx, dy, dz, dyaw), reached over TELEOP_STEP_DURATION."""
+        p, v, a = self._offset.sample(now - self._offset_since)
+        self._offset = Ramp(p, self._offset.end + delta, TELEOP_STEP_DURATION, v, a)
+        self._offset_since = now
+
+    def sample(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Position, wxyz quaternion, linear and angular velocity (world) at ``now``."""
+        position, velocity = self.position, np.zeros(3)
+        if self.motion is not None:
+            p, v, _ = self.motion.sample(0.0 if self.start is None else max(now - self.start, 0.0))
+            position, velocity = p, (np.zeros(3) if self.start is None else v)
+        offset, rate, _ = self._offset.sample(now - self._offset_since)
+        half = 0.5 * offset[3]
+        yaw = pin.Quaternion(np.cos(half), 0.0, 0.0, np.sin(half)) * pin.Quaternion(*self.quat)
+        return (position + offset[:3], np.array([yaw.w, yaw.x, yaw.y, yaw.z]), velocity + rate[:3],
+                np.array([0.0, 0.0, rate[3]]))
 
 
 @dataclass(frozen=True)
@@ -75,6 +110,8 @@ class BehaviorRunner:
         self.robot = self.loop.robot
         self.dt = float(self.plant.model.opt.timestep)
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        self.loop.track_supports(sorted({decl.on for state in skill.states.values()
+                                         for decl in state.supports.values() if decl.on is not None}))
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -97,7 +134,8 @@ class BehaviorRunner:
         self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
-        self._motions = self._object_motions(self.skill)
+        self._drives = self._object_drives(self.skill)
+        self._internal_control = InternalForceControl(period=self.dt)
         self.time_in_state = 0.0
         self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
@@ -118,8 +156,9 @@ class BehaviorRunner:
         """One servo tick; returns the command sent (None while paused)."""
         if self.paused:
             return None
-        for name, motion in self._motions.items():  # scripted objects move on the run's clock
-            self.plant.set_mocap_pose(name, motion.sample(self.time)[0])
+        for name, drive in self._drives.items():  # scripted / teleoperated objects, with their velocity
+            position, quat, velocity, angular_velocity = drive.sample(self.time)
+            self.plant.set_mocap_pose(name, position, quat, velocity, angular_velocity)
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
@@ -138,7 +177,7 @@ class BehaviorRunner:
     def _check_transitions(self) -> None:
         context = self._context()
         for transition in self.state.transitions:
-            update_infeasibility(transition.when, context)
+            track_durations(transition.when, context)
         if self.pending is not None:
             return
         for transition in self.state.transitions:
@@ -165,11 +204,24 @@ class BehaviorRunner:
         context.fallen = self.fallen
         return context
 
-    @staticmethod
-    def _object_motions(skill: Skill) -> dict[str, GoalTrack]:
-        """Tracks of the mocap objects that follow a scripted motion, from their scene position."""
-        return {spec.name: value_track(spec.motion, np.asarray(spec.object.position, dtype=float))
-                for spec in skill.scene if spec.motion is not None}
+    def _object_drives(self, skill: Skill, previous: dict[str, ObjectDrive] | None = None) -> dict[str, ObjectDrive]:
+        """How each driven object moves: its scripted motion (from its scene position; waiting for a
+        state's ``start_motion`` if one names it) and teleop. ``previous`` (a reload) keeps the start
+        times and teleop offsets of the objects that stay."""
+        started_by_states = {name for state in skill.states.values() for name in state.start_motion}
+        drives = {}
+        for spec in skill.scene:
+            if spec.object.mobility != "mocap" or (spec.motion is None and not spec.teleop):
+                continue
+            position = np.asarray(spec.object.position, dtype=float)
+            motion = value_track(spec.motion, position) if spec.motion is not None else None
+            start = None if spec.name in started_by_states else 0.0
+            drive = ObjectDrive(position, rpy_to_quat_wxyz(spec.object.rpy), motion, start)
+            if previous is not None and spec.name in previous:
+                drive.start = previous[spec.name].start if start is None else start
+                drive._offset, drive._offset_since = previous[spec.name]._offset, previous[spec.name]._offset_since
+            drives[spec.name] = drive
+        return drives
 
     def measured_contact_forces(self) -> dict[str, float]:
         """Magnitude of the contact force the simulation applies on each contact body (N)."""
@@ -214,6 +266,13 @@ class BehaviorRunner:
         self._tension_tracks = {
             pair: value_track(value, previous_tensions.get(pair, 0.0)) for pair, value in internal.tensions.items()
         }
+        control = self._internal_control
+        control.set_gains(internal.kp, internal.ki, internal.limit)
+        if previous_state is not None and set(state.contacts) - set(self.skill.states[previous_state].contacts):
+            control.start_blend(internal.blend)  # new contacts: start from the internal forces sensed now
+        for moving in state.start_motion:
+            self._drives[moving].start = self.time
+        objects = {entry.name: entry.object for entry in self.skill.scene}
         self.primitive = ActionPrimitive(
             name,
             list(state.contacts),
@@ -223,7 +282,14 @@ class BehaviorRunner:
                 {pair: float(track.sample(0.0)[0][0]) for pair, track in self._tension_tracks.items()},
                 dict(internal.normal_moments),
                 dict(internal.cop),
+                internal.auto_all,
+                frozenset(internal.auto_pairs),
             ),
+            {contact: ContactSupportSpec(objects[decl.on] if decl.on is not None else None,
+                                         np.array(decl.normal) if decl.normal is not None else None)
+             for contact, decl in state.supports.items()},
+            control,
+            sense_contacts=True,
         )
         self._condition_context.primitive = self.primitive
         self._needs_contact_forces = any(
@@ -314,17 +380,22 @@ class BehaviorRunner:
             other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw, reached smoothly
+        over TELEOP_STEP_DURATION (a hand resting on a table moved this way stays on it)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
         if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
             raise ValueError("teleop step must be finite")
-        position, quat = self.plant.object_pose(target)
-        yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
-        current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
-        rotated = yaw * current
-        self.plant.set_mocap_pose(target, position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        drive = self._drives.get(target)
+        if drive is None:
+            raise ValueError(f"'{target}' is not a mocap object: it cannot be moved")
+        drive.nudge(self.time, np.append(delta, float(delta_yaw)))
+
+    def set_internal_force_gains(self, kp: float | None = None, ki: float | None = None,
+                                 limit: float | None = None) -> None:
+        """Change the internal-force feedback gains from the next tick on (invalid values raise)."""
+        self._internal_control.set_gains(kp, ki, limit)
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.
@@ -337,7 +408,7 @@ class BehaviorRunner:
             raise ValueError("robot, scene or physics changed: restart the run to apply")
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
-        self._motions = self._object_motions(skill)
+        self._drives = self._object_drives(skill, self._drives)
         target = self.current_state if self.current_state in skill.states else skill.initial_state
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0
@@ -382,6 +453,25 @@ class BehaviorRunner:
             task.evaluate(self.robot)
 
     # -- telemetry ---------------------------------------------------------------------------
+    def internal_force_telemetry(self) -> dict:
+        """The internal-force coordinates as tasks (reference, model estimate, sensed, error), the
+        feedback gains and the feasibility of the last tick's request (Eq 18-30)."""
+        control = self._internal_control
+        plan = self.last_command.plan if self.last_command is not None else None
+        return {
+            "gains": {"kp": control.gains.kp, "ki": control.gains.ki, "limit": control.gains.limit},
+            "coordinates": [
+                {"label": c.label, "reference": c.reference, "model": c.model, "sensed": c.sensed,
+                 "error": c.error, "correction": c.correction}
+                for c in control.coordinates()
+            ],
+            "feasible": plan.feasible if plan is not None else True,
+            "violations": dict(plan.violations) if plan is not None else {},
+            "applied_fraction": plan.applied_fraction if plan is not None else 1.0,
+            "condition_number": (plan.condition_number if plan is not None and np.isfinite(plan.condition_number)
+                                 else None),
+        }
+
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
         command = self.last_command
@@ -401,13 +491,17 @@ class BehaviorRunner:
                 "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
             })
         contacts = []
+        sensed = self.primitive.sensed_wrenches
         if command is not None:
-            for estimate in command.contacts:
+            for i, estimate in enumerate(command.contacts):
                 contacts.append({
                     "name": estimate.name,
                     "normal_force": estimate.normal_force,
                     "cop": estimate.cop_world.tolist(),
                     "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
+                    "sensed_force": np.round(sensed[i, :3], 3).tolist() if sensed is not None else None,
+                    "friction_margin": estimate.friction_margin,
+                    "cop_margin": estimate.cop_margin,
                     "feasible": estimate.feasible,
                 })
         objects = {}
@@ -427,6 +521,7 @@ class BehaviorRunner:
             "contacts": contacts,
             "objects": objects,
             "com": self.robot.com().tolist(),
+            "internal_forces": self.internal_force_telemetry(),
             "fault": command.fault if command is not None else None,
             "log": [[r.time, r.from_state, r.to_state, r.cause] for r in self.log[-20:]],
         }

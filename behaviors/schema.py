@@ -65,7 +65,9 @@ STATE_KEYS: dict[str, str] = {
     "base": "Inherit from another state: plain values are overwritten, mappings merged, tasks merged by name.",
     "abstract": "If true the state only serves as a base: it is never entered.",
     "description": "Free text.",
-    "contacts": "Contacts supporting the robot in this state (names from the robot description).",
+    "contacts": "Contacts supporting the robot in this state: names from the robot description, or "
+                "{name, on: OBJECT, normal: [x, y, z]} for a contact on a (moving) scene object or surface.",
+    "start_motion": "Scene objects whose scripted motion starts when the state is entered (a name or a list).",
     "tasks": "Prioritized tasks, highest priority first; `level: [...]` groups tasks of equal priority.",
     "remove_tasks": "Names of inherited tasks to drop.",
     "posture": "Residual posture task, controlled in the null space left by all tasks.",
@@ -75,6 +77,8 @@ STATE_KEYS: dict[str, str] = {
     "transitions": "Tried in order each tick; the first whose condition holds is taken.",
 }
 NOT_INHERITED = ("base", "abstract", "remove_tasks")
+#: State keys that are done on entry, not inherited by a state based on this one.
+ENTRY_ACTIONS = ("start_motion",)
 
 TASK_COMMON_KEYS: dict[str, str] = {
     "name": "Task name, unique in the state (used by conditions, the GUI and base merging).",
@@ -91,9 +95,24 @@ BEFORE_KEY = "before"
 LEVEL_KEY = "level"
 
 INTERNAL_FORCE_KEYS: dict[str, str] = {
-    "tensions": "{contactA-contactB: N}: internal tension between two contacts; a number, a ramp or a sinusoid.",
+    "tensions": "{contactA-contactB: N}: internal tension between two contacts; a number, a ramp, a sinusoid or "
+                "`auto`. `tensions: auto` (or `auto: true` in the mapping): every tension automatic, listed "
+                "ones offsets from their automatic values.",
     "normal_moments": "{contact: N m}: internal moment about the contact normal.",
-    "cop": "{contact: [x, y]}: desired centre of pressure, body frame, relative to the sole centre.",
+    "cop": "{contact: [x, y]}: desired centre of pressure, contact frame, relative to the surface centre.",
+    "kp": "Proportional gain of the feedback on the sensed internal forces (default 0).",
+    "ki": "Integral gain (1/s) of the feedback on the sensed internal forces (default 0: open loop, Eq 57).",
+    "limit": "Clamp of each coordinate's integral term, N or N m (anti-windup, default 20).",
+    "blend": "Seconds over which, when contacts are added, internal forces go from their sensed values to the "
+             "references (default 0.5).",
+}
+#: ``tensions:`` value (or a pair's) that asks for automatic tensions; ``auto: true`` in the mapping.
+AUTO = "auto"
+CONTACT_KEYS: dict[str, str] = {
+    "name": "Contact name (from the robot description).",
+    "on": "Scene object the contact rests on: its motion enters the contact constraint, its face gives a point "
+          "contact's normal.",
+    "normal": "Surface normal [x, y, z] (world, from the surface into the robot) of a point contact.",
 }
 
 TRANSITION_KEYS: dict[str, str] = {
@@ -107,7 +126,7 @@ CONDITION_KEYS: dict[str, str] = {
     "converged": "{task, error, speed?}: task error norm (and speed norm) below tolerances.",
     "after": "Seconds spent in the state.",
     "infeasible": "{task, condition, for}: condition number of the task's prioritized Jacobian above threshold for a time.",
-    "contact_force": "{contact, above | below}: normal contact force threshold (N).",
+    "contact_force": "{contact, above | below, for?}: contact force threshold (N), held for a time.",
     "event": "Name of an operator / teleop event.",
     "fallen": "true: the robot has fallen.",
     "all": "List of conditions that must all hold.",
@@ -120,7 +139,8 @@ INFEASIBLE_KEYS = {
     "condition": "Condition-number threshold (Eq 45).",
     "for": "Seconds the threshold must be exceeded.",
 }
-CONTACT_FORCE_KEYS = {"contact": "Contact name.", "above": "Newtons.", "below": "Newtons."}
+CONTACT_FORCE_KEYS = {"contact": "Contact name.", "above": "Newtons.", "below": "Newtons.",
+                      "for": "Seconds the threshold must hold (default 0)."}
 
 GOAL_FORMS: dict[str, str] = {
     "object": "Position of a scene object (read at state entry), plus `offset`.",
@@ -380,7 +400,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                 },
                 "contact_force": {
                     "type": "object",
-                    "properties": _props(CONTACT_FORCE_KEYS, {"contact": ref("contact"), "above": number, "below": number}),
+                    "properties": _props(CONTACT_FORCE_KEYS, {"contact": ref("contact"), "above": number, "below": number,
+                                                              "for": number}),
                     "required": ["contact"],
                     "anyOf": [{"required": ["above"]}, {"required": ["below"]}],
                     "additionalProperties": False,
@@ -408,10 +429,18 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
         "internalForces": {
             "type": "object",
             "properties": _props(INTERNAL_FORCE_KEYS, {
-                "tensions": {"type": "object", "propertyNames": pair,
-                             "additionalProperties": {"anyOf": [number, _ramp(number), _sinusoid(number)]}},
+                "tensions": {"anyOf": [
+                    {"const": AUTO},
+                    {"type": "object", "propertyNames": {"anyOf": [pair, {"const": AUTO}]},
+                     "properties": {AUTO: {"type": "boolean"}},
+                     "additionalProperties": {"anyOf": [number, {"const": AUTO}, _ramp(number), _sinusoid(number)]}},
+                ]},
                 "normal_moments": {"type": "object", "additionalProperties": number},
                 "cop": {"type": "object", "additionalProperties": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
+                "kp": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
+                "ki": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
+                "limit": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
+                "blend": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
             }),
             "additionalProperties": False,
         },
@@ -490,7 +519,15 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "base": {"type": "string"},
             "abstract": {"type": "boolean"},
             "description": {"type": "string"},
-            "contacts": {"type": "array", "items": ref("contact"), "uniqueItems": True},
+            "contacts": {"type": "array", "items": {"anyOf": [ref("contact"), {
+                "type": "object",
+                "properties": _props(CONTACT_KEYS, {"name": ref("contact"), "on": {"type": "string", "minLength": 1},
+                                                    "normal": ref("vector3")}),
+                "required": ["name"],
+                "additionalProperties": False,
+            }]}, "uniqueItems": True},
+            "start_motion": {"anyOf": [{"type": "string", "minLength": 1},
+                                       {"type": "array", "items": {"type": "string", "minLength": 1}}]},
             "tasks": {"type": "array", "items": ref("taskEntry")},
             "remove_tasks": {"type": "array", "items": {"type": "string"}},
             "posture": ref("posture"),

@@ -115,12 +115,14 @@ class Infeasible:
 
 @dataclass(frozen=True)
 class ContactForce:
-    """Normal force at contact ``contact`` above ``above`` and/or below ``below`` newtons."""
+    """Force at contact ``contact`` above ``above`` and/or below ``below`` newtons, for at least
+    ``duration`` seconds (the YAML key is ``for``; 0: now)."""
 
     contact: str
     above: float | None
     below: float | None
     span: Span
+    duration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -202,20 +204,41 @@ class TaskSpec:
 
 @dataclass(frozen=True)
 class InternalForceSpec:
-    """References for the internal forces (Eq 46-57) of a state's contact set.
+    """References and feedback gains for the internal forces (Eq 46-57) of a state's contact set.
 
     ``tensions`` maps a contact pair ``"a-b"`` (as written) to the desired internal tension (N):
     a number, or a ramp / sinusoid of a number over time in state (e.g. the seed's sinusoidal
-    hand-foot tension of Fig. 12);
+    hand-foot tension of Fig. 12). Automatic tensions (``controller.internal_force_planning``):
+    ``auto_all`` makes every tension automatic, the listed ones offsets from their automatic
+    values (``tensions: auto`` or ``{auto: true, ...}``); otherwise ``auto_pairs`` (``a-b: auto``)
+    are automatic and the listed tensions fixed.
     ``normal_moments`` maps a contact to its desired normal moment (N m); ``cop`` maps a flat
-    contact to its desired centre of pressure ``(x, y)`` in the contact body frame, relative to the
-    sole centre of the robot description. Unlisted quantities are regulated to zero (CoPs at the
-    sole centres). Same keys as :class:`wbosc.controller.internal_forces.InternalForceReference`."""
+    contact to its desired centre of pressure ``(x, y)`` in the contact frame, relative to the
+    surface centre of the robot description. Unlisted quantities are regulated to zero (CoPs at the
+    surface centres). ``kp`` / ``ki`` / ``limit``: the PI feedback on the sensed internal forces
+    (``primitives.internal_force_control``); ``blend``: seconds over which, when the state adds
+    contacts, the internal forces move from their sensed values to these references."""
 
     tensions: dict[str, "float | RampGoal | SinusoidGoal"] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
     cop: dict[str, tuple[float, float]] = field(default_factory=dict)
     span: Span | None = None
+    auto_all: bool = False
+    auto_pairs: tuple[str, ...] = ()
+    kp: float = 0.0
+    ki: float = 0.0
+    limit: float = 20.0
+    blend: float = 0.5
+
+
+@dataclass(frozen=True)
+class ContactSupportDecl:
+    """What a contact of a state touches: ``on`` a scene object (its motion is the contact's, and
+    its face under a point contact gives the normal) and/or a world ``normal`` (point contacts)."""
+
+    on: str | None
+    normal: tuple[float, float, float] | None
+    span: Span
 
 
 @dataclass(frozen=True)
@@ -234,6 +257,8 @@ class TransitionSpec:
 class StateSpec:
     """An action primitive: contacts, prioritized task levels, residual posture, internal forces.
 
+    ``supports`` says what a contact touches when it is not the floor; ``start_motion`` names the
+    scene objects whose scripted motion starts when the state is entered.
     ``levels[0]`` is the highest priority level. ``posture`` is controlled in the null space left
     by all levels. ``timeout``: if no transition fired after that many seconds the runner goes to
     ``on_timeout`` or, when that is None, stops the skill as failed."""
@@ -250,6 +275,8 @@ class StateSpec:
     base: str | None = None
     description: str = ""
     abstract: bool = False
+    supports: dict[str, ContactSupportDecl] = field(default_factory=dict)
+    start_motion: tuple[str, ...] = ()
 
     @property
     def tasks(self) -> tuple[TaskSpec, ...]:

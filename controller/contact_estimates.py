@@ -32,10 +32,27 @@ class ContactEstimate:
     rotational_index: float  # β_surf = m_n / f_n (Eq 27)
     in_friction_cone: bool
     cop_inside: bool  # Eq 30
+    friction_coefficient: float = 0.0
+    half_size: np.ndarray | None = None  # (2,) of a flat contact's surface; None for a point
 
     @property
     def feasible(self) -> bool:
         return self.in_friction_cone and self.cop_inside and abs(self.rotational_index) <= ROTATIONAL_FRICTION_BOUND
+
+    @property
+    def friction_margin(self) -> float:
+        """μ f_n - |f_t| (N): how much more tangential force the contact could take (Eq 28);
+        negative outside the cone."""
+        return self.normal_force * (self.friction_coefficient - self.friction_ratio) if self.normal_force > 0 \
+            else self.normal_force
+
+    @property
+    def cop_margin(self) -> float | None:
+        """Distance (m) from the CoP to the nearest edge of the surface (Eq 30), negative outside;
+        None for a point contact."""
+        if self.half_size is None:
+            return None
+        return float(np.min(self.half_size - np.abs(self.cop_local)))
 
 
 @njit(cache=True)
@@ -76,7 +93,8 @@ def estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, 
     return normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside
 
 
-def contact_estimates_from_arrays(geometry: ContactGeometry, wrenches: np.ndarray, arrays: tuple) -> list[ContactEstimate]:
+def contact_estimates_from_arrays(geometry: ContactGeometry, wrenches: np.ndarray, arrays: tuple,
+                                  friction: float) -> list[ContactEstimate]:
     normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside = arrays
     return [
         ContactEstimate(
@@ -90,6 +108,8 @@ def contact_estimates_from_arrays(geometry: ContactGeometry, wrenches: np.ndarra
             rotational_index=float(beta[i]),
             in_friction_cone=bool(in_cone[i]),
             cop_inside=bool(inside[i]),
+            friction_coefficient=friction,
+            half_size=geometry.half_sizes[i] if geometry.flat[i] else None,
         )
         for i, (contact, rows) in enumerate(zip(geometry.contacts, geometry.row_slices))
     ]

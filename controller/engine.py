@@ -23,6 +23,7 @@ from wbosc.controller.contact_estimates import ContactEstimate, contact_estimate
 from wbosc.controller.contact_space import (
     ContactLayout,
     ContactSpace,
+    ContactGeometry,
     ContactSpaceError,
     _contact_operators,
     contact_geometry,
@@ -30,13 +31,14 @@ from wbosc.controller.contact_space import (
     contact_space_from_kernel,
     reaction_wrenches,
 )
+from wbosc.controller.contact_supports import ContactSupport, apply_supports
+from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
 from wbosc.controller.internal_forces import (
     InternalForceReference,
     internal_force_kernel,
     internal_force_labels,
-    internal_reference,
     internal_rows,
-    normal_forces,
+    stack_sensed,
 )
 from wbosc.controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
@@ -54,28 +56,29 @@ class TorqueCommand:
     levels: list[LevelResult] = field(default_factory=list)
     contacts: list[ContactEstimate] = field(default_factory=list)
     internal_labels: list[str] = field(default_factory=list)
-    internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  # model estimate (Eq 50)
+    internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied, before correction
+    internal_correction: np.ndarray = field(default_factory=lambda: np.zeros(0))  # closed-loop term added
+    internal_sensed: np.ndarray = field(default_factory=lambda: np.zeros(0))  # W_int on the sensed wrenches
+    plan: InternalForcePlan | None = None  # feasibility of the requested internal forces (Eq 18-30)
+    sensed_contacts: list[ContactEstimate] = field(default_factory=list)  # Eq 16-30 on the sensed wrenches
 
 
 @njit(cache=True)
-def _tick_kernel(operators, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
+def _tick_kernel(operators, h, Js, dJs_v, rotations, anchors, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
-                 cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
-    """Given the contact operators (Eq 5-12, ``_contact_operators``): Eq 33-43 → Eq 57 →
-    saturation → Eq 6, 16-17, 26-30, in one compiled call."""
+                 W, internal_reference, regulate_internal, effort_limits, friction):
+    """Given the contact operators (Eq 5-12, ``_contact_operators``), W_int and the internal-force
+    reference (Eq 51): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one compiled call."""
     _, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
     recursion = _recursion(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
                            reference_all, level_ends, force_control, posture_reference, use_posture)
     task_torques = recursion[0]
     wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, task_torques)  # Eq 6
-    W = internal_rows(anchors, rotations, flat, row_starts, Js.shape[0])
-    reference = internal_reference(flat, normal_forces(rotations, row_starts, wrenches), cop, has_cop,
-                                   normal_moments, tensions)
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
-            W, np.ascontiguousarray(Jbar_s[6:]), Z, wrenches, reference)
+            W, np.ascontiguousarray(Jbar_s[6:]), Z, wrenches, internal_reference)
         raw = task_torques + internal_torques  # Eq 49
         wrenches = wrenches + wrench_change
     limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
@@ -84,7 +87,25 @@ def _tick_kernel(operators, h, Js, dJs_v, anchors, rotations, flat, row_starts, 
         wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, reference, estimates
+    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, estimates
+
+
+def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:
+    """Internal forces of the sensed wrenches (W_int F_c,sensed), empty when nothing was sensed."""
+    if sensed_wrenches is None:
+        return np.zeros(0)
+    return W @ stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))
+
+
+def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray | None,
+                      friction: float) -> list[ContactEstimate]:
+    """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
+    if sensed_wrenches is None:
+        return []
+    stacked = stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))
+    arrays = estimate_arrays(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
+                             geometry.row_starts, stacked, friction)
+    return contact_estimates_from_arrays(geometry, stacked, arrays, friction)
 
 
 class WholeBodyController:
@@ -101,6 +122,7 @@ class WholeBodyController:
         self._last_safe = np.zeros(robot.n_actuated)
         self.space: ContactSpace | None = None
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
+        self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
         try:
@@ -117,44 +139,66 @@ class WholeBodyController:
             layout = self._layouts[key] = contact_layout(self.robot, self.contacts(names))
         return layout
 
+    def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
+        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order)."""
+        return internal_force_labels(self.layout(contact_names).contacts)
+
     def compute(
         self,
         levels: list[TaskLevel],
         posture_reference: np.ndarray | None,
         contact_names: Sequence[str],
         internal_reference: InternalForceReference | None = None,
+        supports: Sequence[ContactSupport | None] | None = None,
+        sensed_wrenches: np.ndarray | None = None,
     ) -> TorqueCommand:
-        """Torques for the current state (``robot.update`` must have run this tick)."""
+        """Torques for the current state (``robot.update`` must have run this tick).
+
+        ``supports`` (one per contact, or None): surface normals and support motion
+        (``contact_supports``). ``sensed_wrenches`` (k, 6): the wrenches the plant senses on the
+        contacts (environment on robot, world axes, moments about the anchors), reported as
+        internal forces for a closed loop to act on (``InternalForceReference.correction``).
+        """
         robot = self.robot
         layout = self.layout(contact_names)
-        geometry = contact_geometry(robot, layout.contacts, layout)
+        geometry = self._geometry(layout, supports)
         operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
                                        geometry.first_is_flat)  # once per tick, whatever the levels
         try:
             self.space = space = contact_space_from_kernel(geometry, operators)
         except ContactSpaceError as exc:
             return self._reject(f"contact space: {exc}")
-        cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
+        internal = internal_reference or InternalForceReference()
+        W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, layout.ns)
+        regulate = self.regulate_internal_forces
+        reference, plan = self.planner.before(geometry, W, internal, robot.com()) if regulate else (np.zeros(W.shape[0]), None)
+        correction = np.zeros(W.shape[0])
+        if internal.correction is not None and internal.correction.shape == correction.shape:
+            correction = np.asarray(internal.correction, dtype=float)
 
-        def solve(active_levels: list[TaskLevel]) -> tuple:
+        def solve(active_levels: list[TaskLevel], reference: np.ndarray) -> tuple:
             return _tick_kernel(
-                operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors, geometry.rotations,
+                operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.rotations, geometry.anchors,
                 geometry.flat, geometry.row_starts, geometry.half_sizes,
                 *stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference),
-                cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
-                robot.robot.friction_coefficient,
+                W, reference + correction, regulate, self.effort_limits, robot.robot.friction_coefficient,
             )
 
         enforced = [not level.one_sided for level in levels]
-        result = solve([level for level, on in zip(levels, enforced) if on])
+        result = solve([level for level, on in zip(levels, enforced) if on], reference)
         if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
             acceleration = space.Psi[:, 6:] @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
             for index, level in enumerate(levels):
                 if level.one_sided:
                     enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))
             if any(enforced[i] for i, level in enumerate(levels) if level.one_sided):
-                result = solve([level for level, on in zip(levels, enforced) if on])
-        recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
+                result = solve([level for level, on in zip(levels, enforced) if on], reference)
+        if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
+            plan, again = self.planner.after(geometry, W, result[5], plan)
+            if again:
+                reference = plan.reference
+                result = solve([level for level, on in zip(levels, enforced) if on], reference)
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, estimates = result
         diagnostics = self._diagnostics(levels, enforced, recursion)
         if not finite:
             return self._reject("non-finite torques", diagnostics)
@@ -165,11 +209,31 @@ class WholeBodyController:
             saturated=saturated,
             fault=None,
             levels=diagnostics,
-            contacts=contact_estimates_from_arrays(geometry, wrenches, estimates),
+            contacts=contact_estimates_from_arrays(geometry, wrenches, estimates, robot.robot.friction_coefficient),
             internal_labels=list(internal_force_labels(geometry.contacts)),
-            internal_forces=internal,
+            internal_forces=internal_forces,
             internal_reference=reference,
+            internal_correction=correction,
+            internal_sensed=_sensed(geometry, W, sensed_wrenches),
+            plan=plan,
+            sensed_contacts=_sensed_estimates(geometry, sensed_wrenches, robot.robot.friction_coefficient),
         )
+
+    def preview_internal_forces(self, contact_names: Sequence[str], internal_reference: InternalForceReference,
+                                supports: Sequence[ContactSupport | None] | None = None,
+                                sensed_wrenches: np.ndarray | None = None) -> tuple[InternalForcePlan, np.ndarray]:
+        """The full internal-force plan for the request now (for the last tick's net wrench) and the
+        sensed internal forces, without computing torques (e.g. to start a new contact set's
+        references where the robot is)."""
+        geometry = self._geometry(self.layout(contact_names), supports)
+        W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
+        return (self.planner.preview(geometry, W, internal_reference, self.robot.com()),
+                _sensed(geometry, W, sensed_wrenches))
+
+    def _geometry(self, layout: ContactLayout, supports: Sequence[ContactSupport | None] | None) -> ContactGeometry:
+        geometry = contact_geometry(self.robot, layout.contacts, layout)
+        apply_supports(geometry, list(supports or ()))
+        return geometry
 
     def _diagnostics(self, levels: list[TaskLevel], enforced: list[bool], recursion: tuple) -> list[LevelResult]:
         """One result per input level; a one-sided level left out is reported inactive."""

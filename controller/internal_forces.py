@@ -41,30 +41,51 @@ class InternalForceReference:
 
     Unlisted quantities are regulated to zero, so by default every CoP is held at its anchor.
     Pairs are named ``"a-b"`` with contact names a, b in either order.
+
+    Automatic tensions (``internal_force_planning``): with ``auto_all`` every tension is chosen
+    automatically and a listed tension is an offset from its automatic value; otherwise the pairs
+    in ``auto_pairs`` are automatic (their listed value, if any, an offset) and the others fixed.
+    ``shift`` (one value per internal-force row, ``internal_force_labels`` order) is added to the
+    request before it is checked for feasibility (a blend from where the robot is), ``correction``
+    to the checked reference: the closed-loop term of a force feedback on sensed wrenches.
     """
 
     tensions: dict[str, float] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
     cop: dict[str, tuple[float, float]] = field(default_factory=dict)
+    auto_all: bool = False
+    auto_pairs: frozenset[str] = frozenset()
+    shift: np.ndarray | None = None
+    correction: np.ndarray | None = None
 
-    def arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Per contact: CoP targets (k, 2), whether set (k,), normal moments (k,); tensions (k, k)."""
+    def arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, ...]:
+        """Per contact: CoP targets (k, 2), whether set (k,), normal moments (k,); per pair (k, k):
+        tensions, whether automatic, and whether an automatic tension has an offset."""
         names = [c.name for c in contacts]
         k = len(names)
         cop = np.zeros((k, 2))
         has_cop = np.zeros(k, dtype=np.bool_)
         moments = np.zeros(k)
         tensions = np.zeros((k, k))
+        listed = np.zeros((k, k), dtype=np.bool_)
+        auto = ~np.eye(k, dtype=np.bool_) if self.auto_all else np.zeros((k, k), dtype=np.bool_)
         for i, name in enumerate(names):
             if name in self.cop:
                 cop[i] = self.cop[name]
                 has_cop[i] = True
             moments[i] = self.normal_moments.get(name, 0.0)
-        for key, value in self.tensions.items():
+        pairs = {}
+        for key in set(self.tensions) | set(self.auto_pairs):
             a, _, b = key.partition("-")
             if a in names and b in names:
-                tensions[names.index(a), names.index(b)] = tensions[names.index(b), names.index(a)] = value
-        return cop, has_cop, moments, tensions
+                pairs[key] = names.index(a), names.index(b)
+        for key, (i, j) in pairs.items():
+            if key in self.tensions:
+                tensions[i, j] = tensions[j, i] = self.tensions[key]
+                listed[i, j] = listed[j, i] = True
+            if key in self.auto_pairs:
+                auto[i, j] = auto[j, i] = True
+        return cop, has_cop, moments, tensions, auto, auto & listed
 
 
 @dataclass
@@ -136,6 +157,21 @@ def internal_reference(flat: np.ndarray, normal_forces: np.ndarray, cop: np.ndar
             reference[row] = tensions[i, j]
             row += 1
     return reference
+
+
+def automatic_rows(flat: np.ndarray, auto: np.ndarray) -> np.ndarray:
+    """Bool per ``internal_rows`` row: the tension rows whose pair is automatic in ``auto`` (k, k)."""
+    k = flat.shape[0]
+    rows = np.zeros(3 * int(flat.sum()) + k * (k - 1) // 2, dtype=np.bool_)
+    if auto.any():
+        rows[3 * int(flat.sum()):] = auto[np.triu_indices(k, 1)]
+    return rows
+
+
+def stack_sensed(contacts: tuple[ContactSurface, ...], wrenches: np.ndarray) -> np.ndarray:
+    """Sensed (k, 6) wrenches at the anchors stacked like ``F_c``: 6 rows per flat, 3 (the force)
+    per point contact."""
+    return np.concatenate([w[: c.dim] for c, w in zip(contacts, wrenches)]) if contacts else np.zeros(0)
 
 
 @njit(cache=True)

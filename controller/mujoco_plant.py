@@ -253,6 +253,13 @@ class MujocoPlant:
         self._nq = 7 + len(hinges)
         self._nv = 6 + len(hinges)
         self._scene_names = [obj.name for obj in scene]
+        #: driven (``mocap``) objects: name -> (qpos address, qvel address) of their free joint, and
+        #: their commanded pose [x y z, w x y z] and velocity [linear (world); angular (world)]
+        self._driven = {
+            obj.name: (int(m.jnt_qposadr[m.joint(obj.name).id]), int(m.jnt_dofadr[m.joint(obj.name).id]))
+            for obj in scene if obj.mobility == "mocap"
+        }
+        self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
         self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
         foot_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
@@ -329,6 +336,9 @@ class MujocoPlant:
             )
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[: self._nq] = pinocchio_to_mujoco(q, np.zeros(self._nv))[0]
+        self._driven_targets = {
+            name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6)) for name, (qpos, _) in self._driven.items()
+        }
         mujoco.mj_forward(self.model, self.data)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -347,6 +357,7 @@ class MujocoPlant:
                 f"step: expected {self.effort_limit.shape[0]} finite joint torques, got {tau!r}"
             )
         self.data.ctrl[:] = tau
+        self._drive_objects()
         mujoco.mj_step(self.model, self.data)
 
     @property
@@ -376,8 +387,18 @@ class MujocoPlant:
         # sign[row, c]: +1 if the row's body is contact c's geom2 (receives the force), -1 if geom1.
         sign = (body2 == ids[:, None]).astype(float) - (body1 == ids[:, None])
         local = np.zeros((d.ncon, 6))  # per contact: [force; torque] on geom2, contact frame
-        for c in np.flatnonzero(sign.any(axis=0)):
-            mujoco.mj_contactForce(m, d, int(c), local[c])
+        used = np.flatnonzero(sign.any(axis=0) & (contacts.efc_address >= 0))
+        if used.size and m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
+            # elliptic cones keep the contact-frame force in efc_force itself (what mj_contactForce
+            # copies out), condim 3 here: normal and two tangential components
+            addresses = contacts.efc_address[used]
+            dims = contacts.dim[used]
+            for k in range(int(dims.max())):
+                has = dims > k
+                local[used[has], k] = d.efc_force[addresses[has] + k]
+        else:
+            for c in used:
+                mujoco.mj_contactForce(m, d, int(c), local[c])
         frames = contacts.frame.reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
         forces = np.einsum("cji,cj->ci", frames, local[:, :3])  # world axes
         torques = np.einsum("cji,cj->ci", frames, local[:, 3:])
@@ -411,19 +432,39 @@ class MujocoPlant:
         return float(self.model.geom_rbound[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)])
 
     def object_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """World position and wxyz quaternion of a scene object (its geom, so fixed ones work)."""
+        """World position and wxyz quaternion of a scene object (its geom, so fixed ones work); a
+        driven object's is its commanded pose, where the next step has it."""
         self._scene_object_check(name)
+        if name in self._driven:
+            pose = self._driven_targets[name][0]
+            return pose[:3].copy(), pose[3:].copy()
         geom_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self.data.geom_xmat[geom_id])
         return self.data.geom_xpos[geom_id].copy(), quat
 
-    def set_mocap_pose(self, name: str, pos: np.ndarray, quat_wxyz: np.ndarray | None = None) -> None:
-        """Move a ``mocap`` scene object; takes effect at the next step."""
+    def set_mocap_pose(self, name: str, pos: np.ndarray, quat_wxyz: np.ndarray | None = None,
+                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None) -> None:
+        """Move a ``mocap`` scene object; takes effect at the next step, with the given velocity
+        (world axes; default at rest: a jump), which is what contacts with it feel."""
         self._scene_object_check(name)
-        mocap_id = int(self.model.body_mocapid[self.body_id(name)])
-        if mocap_id < 0:
+        if name not in self._driven:
             raise ValueError(f"scene object '{name}' is not a mocap object")
-        self.data.mocap_pos[mocap_id] = pos
+        pose, twist = self._driven_targets[name]
+        pose[:3] = np.asarray(pos, dtype=float).reshape(3)
         if quat_wxyz is not None:
-            self.data.mocap_quat[mocap_id] = quat_wxyz
+            quat = np.asarray(quat_wxyz, dtype=float).reshape(4)
+            pose[3:] = quat / np.linalg.norm(quat)
+        twist[:3] = 0.0 if velocity is None else np.asarray(velocity, dtype=float).reshape(3)
+        twist[3:] = 0.0 if angular_velocity is None else np.asarray(angular_velocity, dtype=float).reshape(3)
+
+    def _drive_objects(self) -> None:
+        """Put every driven object on its commanded pose and velocity (free joint: linear velocity in
+        world axes, angular in the body's)."""
+        for name, (qpos, qvel) in self._driven.items():
+            pose, twist = self._driven_targets[name]
+            self.data.qpos[qpos : qpos + 7] = pose
+            self.data.qvel[qvel : qvel + 3] = twist[:3]
+            rotation = np.empty(9)
+            mujoco.mju_quat2Mat(rotation, pose[3:])
+            self.data.qvel[qvel + 3 : qvel + 6] = rotation.reshape(3, 3).T @ twist[3:]

@@ -23,8 +23,8 @@ def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
     """Free-flyer Pinocchio model with armature and the description's operational frames.
 
     Named frames are added as ``OP_FRAME``s called after their description key (``right_hand``,
-    ``head``, ...); contact surfaces get one frame each at their nominal CoP, called
-    ``contact:<name>``.
+    ``head``, ...); contact surfaces get one frame each at their nominal CoP, oriented as the
+    description says (z along a flat contact's inward normal), called ``contact:<name>``.
     """
     model = pin.buildModelFromUrdf(str(robot.urdf_path), pin.JointModelFreeFlyer())
     model.armature[6:] = robot.armature
@@ -49,5 +49,5 @@ def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
             continue
         add_frame(frame.name, frame.body, pin.SE3(frame.rotation, frame.position))
     for contact in robot.contacts.values():
-        add_frame(f"contact:{contact.name}", contact.body, pin.SE3(pin.SE3.Identity().rotation, contact.center))
+        add_frame(f"contact:{contact.name}", contact.body, pin.SE3(contact.rotation, contact.center))
     return model

@@ -27,7 +27,11 @@ class ContactSurface:
     """A body that can support the robot: a flat sole rectangle (6 constraints) or a point (3).
 
     ``center`` is the nominal centre of pressure in the body frame (the virtual-linkage anchor of
-    Eq 18); ``size`` is the sole's extent along the body x and y axes (flat contacts only).
+    Eq 18); ``rotation`` orients the contact frame in the body frame: for a flat contact its z axis
+    is the inward normal of the surface (pointing from the support into the body) and ``size`` the
+    surface's extent along its x and y axes. A sole is axis-aligned (identity); a palm, the face of
+    a hand's collision box, is not. A point contact's frame orientation is unused: its normal comes
+    from the surface it touches (the support, see ``controller.contact_supports``).
     """
 
     name: str
@@ -35,6 +39,7 @@ class ContactSurface:
     kind: str
     center: np.ndarray
     size: np.ndarray | None = None
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
 
     @property
     def dim(self) -> int:
@@ -162,6 +167,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
             kind=kind,
             center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: contacts.{cname}.center"),
             size=size,
+            rotation=_rpy_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: contacts.{cname}.rpy")),
         )
 
     frames = {}

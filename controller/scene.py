@@ -17,6 +17,10 @@ import numpy as np
 
 #: contype bit of environment geoms (floor, scene objects).
 ENVIRONMENT_COLLISION_BIT = 1
+#: Mass (kg) of a ``mocap`` object in the simulation: so heavy that what it touches cannot move
+#: it within a time step, after which the plant puts it back on its commanded path.
+DRIVEN_MASS = 1.0e4
+
 #: contype bit of robot geoms. Robot geoms only accept contacts from the environment bit, so the
 #: robot never collides with itself (its meshes overlap at the joints).
 ROBOT_COLLISION_BIT = 2
@@ -67,6 +71,12 @@ class SceneObject:
     ``hinge_anchor``, both in the object frame, e.g. a door) or ``mocap`` (kinematically driven by
     :meth:`MujocoPlant.set_mocap_pose`, pushes things but is not pushed). ``mass`` is used by
     ``free`` and ``hinged`` objects (inertia from the shape).
+
+    A ``mocap`` object is not a MuJoCo mocap body: those have no velocity, so a hand resting on a
+    table that moves would see a static table whose surface teleports every step, and the contact
+    damping would fight the motion (the hand bounces). It is a free body, gravity-compensated and
+    :data:`DRIVEN_MASS` heavy, whose pose and velocity the plant sets before every step, and which
+    does not collide with the floor or fixed objects (neither does a MuJoCo mocap body).
     """
 
     name: str
@@ -130,6 +140,35 @@ class SceneObject:
         return [self.size[0], 0.0, 0.0]
 
 
+def surface_normal(obj: SceneObject, position: np.ndarray, rotation: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Outward unit normal (world) of the object's surface nearest to a world ``point``.
+
+    The object is placed at ``position`` with world ``rotation``. A box gives the normal of the
+    face the point is closest to, a sphere the radial direction, a cylinder its top/bottom or its
+    side. This is the normal of a contact on the object (seed Eq 22), whatever the touching robot
+    link's own axes are.
+    """
+    local = rotation.T @ (np.asarray(point, dtype=float) - np.asarray(position, dtype=float))
+    if obj.shape == "sphere":
+        direction = local
+    elif obj.shape == "box":
+        half = 0.5 * np.asarray(obj.size)
+        axis = int(np.argmin(half - np.abs(local)))  # the face with the least depth below it
+        direction = np.zeros(3)
+        direction[axis] = 1.0 if local[axis] >= 0 else -1.0
+    else:  # cylinder, axis along local z
+        radius, half_height = obj.size[0], 0.5 * obj.size[1]
+        radial = np.array([local[0], local[1], 0.0])
+        if half_height - abs(local[2]) < radius - np.linalg.norm(radial):
+            direction = np.array([0.0, 0.0, 1.0 if local[2] >= 0 else -1.0])
+        else:
+            direction = radial
+    norm = np.linalg.norm(direction)
+    if norm == 0:
+        raise ValueError(f"scene object '{obj.name}': no surface normal at its centre")
+    return rotation @ (direction / norm)
+
+
 def add_scene_objects(spec: mujoco.MjSpec, objects: Iterable[SceneObject]) -> None:
     """Add one body (named after the object) with one geom (same name) per object to ``spec``.
 
@@ -140,8 +179,11 @@ def add_scene_objects(spec: mujoco.MjSpec, objects: Iterable[SceneObject]) -> No
         body = spec.worldbody.add_body(
             name=obj.name, pos=list(obj.position), quat=list(rpy_to_quat_wxyz(obj.rpy))
         )
-        if obj.mobility == "mocap":
-            body.mocap = True
+        if obj.mobility == "mocap":  # kinematically driven, yet with a velocity the contacts see
+            body.add_freejoint(name=obj.name)
+            body.gravcomp = 1.0
+            spec.add_exclude(bodyname1=obj.name, bodyname2=spec.worldbody.name)  # as a mocap body: the
+            # floor and fixed objects do not push it (through it, whatever else it touches)
         elif obj.mobility == "free":
             body.add_freejoint(name=obj.name)
         elif obj.mobility == "hinged":
@@ -155,7 +197,7 @@ def add_scene_objects(spec: mujoco.MjSpec, objects: Iterable[SceneObject]) -> No
             name=obj.name,
             type=_GEOM_TYPES[obj.shape],
             size=obj.mujoco_size(),
-            mass=obj.mass,
+            mass=DRIVEN_MASS if obj.mobility == "mocap" else obj.mass,
             rgba=list(obj.rgba),
             friction=[obj.friction, 0.005, 0.0001],
             contype=ENVIRONMENT_COLLISION_BIT,

@@ -2,7 +2,9 @@
 
 ``levels[0]`` has the highest priority; tasks sharing a level are stacked into one prioritized
 Jacobian. ``posture`` (optional) is the residual posture of Eq 35, acting in what the levels
-leave free, and ``internal`` the internal-force references of Eq 51.
+leave free, and ``internal`` the internal-force references of Eq 51, closed on the sensed contact
+wrenches by ``internal_control``. ``supports`` says what a contact touches (a scene object it
+moves with, or a fixed surface normal); a contact not listed is on the floor.
 """
 
 from __future__ import annotations
@@ -12,12 +14,24 @@ from typing import Iterator
 
 import numpy as np
 
+from wbosc.controller.contact_supports import ContactSupport
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
-from wbosc.primitives.task import Task
+from wbosc.controller.scene import SceneObject, surface_normal
+from wbosc.primitives.internal_force_control import InternalForceControl
+from wbosc.primitives.task import Task, WorldView
 from wbosc.primitives.tasks.posture_task import PostureTask
+
+
+@dataclass(frozen=True)
+class ContactSupportSpec:
+    """What one contact of a state touches: a scene object it moves with (``on``; the normal of a
+    point contact is then the object's face under it) and/or a fixed world ``normal``."""
+
+    on: SceneObject | None = None
+    normal: np.ndarray | None = None
 
 
 @dataclass
@@ -27,8 +41,14 @@ class ActionPrimitive:
     levels: list[list[Task]]
     posture: PostureTask | None = None
     internal: InternalForceReference = field(default_factory=InternalForceReference)
+    supports: dict[str, ContactSupportSpec] = field(default_factory=dict)
+    internal_control: InternalForceControl | None = None
+    #: sense the contact wrenches every tick even without internal-force feedback (for logs)
+    sense_contacts: bool = False
     active_levels: list[int] = field(default_factory=list, init=False)  # set by evaluate
     sensing_tasks: list[Task] = field(default_factory=list, init=False)
+    contact_supports: list[ContactSupport | None] = field(default_factory=list, init=False)  # set by sense
+    sensed_wrenches: np.ndarray | None = field(default=None, init=False)  # (k, 6), set by sense
 
     def __post_init__(self) -> None:
         if self.posture is not None and not self.posture.covers_all_joints:
@@ -97,10 +117,55 @@ class ActionPrimitive:
             posture_reference = self.posture.evaluate(robot).reference
         return stacked, posture_reference
 
+    @property
+    def support_objects(self) -> list[str]:
+        """Scene objects some contact of this primitive moves with."""
+        return sorted({spec.on.name for spec in self.supports.values() if spec.on is not None})
+
+    def sense(self, world: WorldView, robot: RobotModel) -> None:
+        """This tick's measurements: the sensing tasks', each contact's support (normal, motion) and,
+        when needed, the contact wrenches at the anchors (``robot.update`` done)."""
+        for task in self.sensing_tasks:
+            task.sense(world, robot)
+        contacts = robot.robot.contacts
+        anchors = [robot.frame_placement(f"contact:{name}").translation for name in self.contacts]
+        supports: list[ContactSupport | None] = []
+        for name, anchor in zip(self.contacts, anchors):
+            spec = self.supports.get(name)
+            if spec is None:
+                supports.append(None)
+                continue
+            normal = spec.normal
+            if spec.on is None:
+                supports.append(ContactSupport(normal=normal))
+                continue
+            motion = world.support_motion(spec.on.name)
+            if normal is None and contacts[name].kind != "flat":
+                normal = surface_normal(spec.on, motion.position, motion.rotation, anchor)
+            supports.append(motion.point_support(anchor, normal))
+        self.contact_supports = supports
+        if self.internal_control is not None or self.sense_contacts:
+            self.sensed_wrenches = world.contact_wrenches([contacts[name].body for name in self.contacts], anchors)
+
     def compute_torques(self, robot: RobotModel, controller: WholeBodyController) -> TorqueCommand:
-        """One control tick: evaluate every task, then the engine (``robot.update`` done)."""
+        """One control tick: evaluate every task, then the engine (``robot.update`` and ``sense``
+        done); the internal-force loop then advances on the command."""
         levels, posture_reference = self.evaluate(robot)
-        return controller.compute(levels, posture_reference, self.contacts, self.internal)
+        control = self.internal_control
+        if control is not None:
+            size = len(controller.internal_labels(self.contacts))
+            if control.blend_pending and self.sensed_wrenches is not None:
+                self.internal.shift = None
+                plan, sensed = controller.preview_internal_forces(self.contacts, self.internal, self.contact_supports,
+                                                                  self.sensed_wrenches)
+                control.begin_blend(sensed, plan.reference)
+            self.internal.shift = control.shift(size)
+            self.internal.correction = control.correction(size)
+        command = controller.compute(levels, posture_reference, self.contacts, self.internal, self.contact_supports,
+                                     self.sensed_wrenches)
+        if control is not None:
+            control.update(command)
+        return command
 
     def condition_numbers(self, command: TorqueCommand) -> dict[str, float]:
         """κ of each task's level (Eq 45) from a command computed for this primitive."""

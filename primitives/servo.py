@@ -16,9 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wbosc.controller.contact_supports import SupportMotion, SupportMotionEstimator
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.state_conversion import quat_wxyz_to_matrix
 from wbosc.primitives.action_primitive import ActionPrimitive
 
 
@@ -40,6 +42,14 @@ class ServoLoop:
             raise ValueError("plant and model joint orders differ")
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming(0.0, 0.0)
+        self._supports: dict[str, SupportMotionEstimator] = {}
+        self._support_motion: dict[str, SupportMotion] = {}
+
+    def track_supports(self, names: Sequence[str]) -> None:
+        """Sample these scene objects' poses every tick from now on, so that a contact made on one
+        later finds its velocity and acceleration already estimated."""
+        for name in names:
+            self._supports.setdefault(name, SupportMotionEstimator())
 
     @property
     def time(self) -> float:
@@ -57,8 +67,9 @@ class ServoLoop:
         model_start = time.perf_counter()
         self.robot.update(q, v)
         model_end = time.perf_counter()
-        for task in primitive.sensing_tasks:
-            task.sense(self, self.robot)
+        self.track_supports(primitive.support_objects)
+        self._sample_supports()
+        primitive.sense(self, self.robot)
         command = primitive.compute_torques(self.robot, self.controller)
         end = time.perf_counter()
         self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6)
@@ -74,6 +85,17 @@ class ServoLoop:
 
     def contact_wrenches(self, links: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
         return self.plant.contact_wrenches(links, points)
+
+    def support_motion(self, name: str) -> SupportMotion:
+        if name not in self._support_motion:
+            self.track_supports([name])
+            self._sample_supports()
+        return self._support_motion[name]
+
+    def _sample_supports(self) -> None:
+        for name, estimator in self._supports.items():
+            position, quat = self.plant.object_pose(name)
+            self._support_motion[name] = estimator.add(self.plant.time, position, quat_wxyz_to_matrix(*quat))
 
     def tick(self, primitive: ActionPrimitive) -> TorqueCommand:
         """One servo tick: control then one physics step with the safe torques."""

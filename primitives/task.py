@@ -14,6 +14,7 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from wbosc.controller.contact_supports import SupportMotion
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.policies import PDPolicy
@@ -44,6 +45,9 @@ class WorldView(Protocol):
     def contact_wrenches(self, links: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
         """(k, 6) wrenches [force; moment] the environment applies on each link, world axes,
         moments about the given world points."""
+
+    def support_motion(self, name: str) -> SupportMotion:
+        """Pose, velocity and acceleration of a scene object that a contact rests on."""
 
 
 class Task(ABC):

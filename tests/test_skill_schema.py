@@ -10,7 +10,9 @@ import yaml
 
 from wbosc.behaviors import jsonschema_lite
 from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.problems import Problems
 from wbosc.behaviors.schema import build_schema, schema_json
+from wbosc.behaviors.yaml_source import read_yaml, to_python
 from wbosc.primitives.registry import TASK_TYPES
 
 REPO = Path(__file__).resolve().parents[1]
@@ -72,7 +74,9 @@ def test_schema_from_a_custom_registry() -> None:
 
 @pytest.mark.parametrize("path", SKILLS, ids=lambda p: p.name)
 def test_accepts_shipped_skills(schema: dict, path: Path) -> None:
-    data = yaml.safe_load(path.read_text())
+    problems = Problems()
+    data = to_python(read_yaml(path, problems))  # YAML 1.2, as the loader (and editors) read it: `on:` is a key
+    assert not problems.items
     assert jsonschema_lite.validate(schema, data) == []
     try:
         import jsonschema  # noqa: PLC0415 (optional: not a dependency)

@@ -29,6 +29,7 @@ class Context:
     robot: RobotNames | None = None
     params: dict[str, ParameterSpec] = field(default_factory=dict)
     scene_names: list[str] = field(default_factory=list)
+    moving_objects: list[str] = field(default_factory=list)  # scene objects with a scripted motion
     templates: dict[str, YMap] = field(default_factory=dict)
     used_templates: set[str] = field(default_factory=set)
     raw_states: dict[str, tuple[YScalar, YNode]] = field(default_factory=dict)

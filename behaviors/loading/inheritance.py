@@ -120,8 +120,9 @@ def _parse_levels(ctx: Context, node: YNode | None, state: str) -> list[list[Dra
 
 
 def _merge(ctx: Context, base: Merged, own: Merged) -> Merged:
-    """``own`` on top of ``base``: plain values overwritten, mappings merged, tasks by name."""
-    items = dict(base.items)
+    """``own`` on top of ``base``: plain values overwritten, mappings merged, tasks by name; the base's
+    entry actions (``start_motion``) are its own."""
+    items = {key: value for key, value in base.items.items() if key not in fmt.ENTRY_ACTIONS}
     for key, (key_node, value) in own.items.items():
         if key in items and isinstance(items[key][1], YMap) and isinstance(value, YMap):
             items[key] = (key_node, _merge_maps(items[key][1], value))
@@ -167,12 +168,14 @@ def _merge(ctx: Context, base: Merged, own: Merged) -> Merged:
     return Merged(own.name, own.span, items, levels, base.name, own.abstract)
 
 
-def _merge_maps(base: YMap, own: YMap) -> YMap:
-    """Deep merge for state keys (``posture``, ``internal_forces``); a ``goal`` is replaced whole."""
+def _merge_maps(base: YMap, own: YMap, whole_values: bool = False) -> YMap:
+    """Deep merge for state keys (``posture``, ``internal_forces``); a ``goal`` is replaced whole, and so
+    is each tension of ``internal_forces.tensions`` (a child's sinusoid replaces a base's ramp)."""
     items = dict(base.items)
     for key, (key_node, value) in own.items.items():
-        if key in items and key != "goal" and isinstance(items[key][1], YMap) and isinstance(value, YMap):
-            items[key] = (key_node, _merge_maps(items[key][1], value))
+        mergeable = key in items and isinstance(items[key][1], YMap) and isinstance(value, YMap)
+        if mergeable and key != "goal" and not whole_values:
+            items[key] = (key_node, _merge_maps(items[key][1], value, whole_values=key == "tensions"))
         else:
             items[key] = (key_node, value)
     return YMap(own.span, items)

@@ -68,5 +68,7 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
             ctx.err(name_node, f"duplicate scene object name '{scene_object.name}'")
             continue
         ctx.scene_names.append(scene_object.name)
+        if motion is not None:
+            ctx.moving_objects.append(scene_object.name)
         result.append(SceneObjectSpec(scene_object, teleop, obj.span, motion))
     return result

@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
-from wbosc.behaviors.loading.context import Context
+import math
+
+from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.loading.context import BAD, Context
 from wbosc.behaviors.loading.inheritance import Merged
 from wbosc.behaviors.loading.internal_forces import internal_forces
-from wbosc.behaviors.loading.nodes import mapping, sequence, string
-from wbosc.behaviors.loading.parameters import number
+from wbosc.behaviors.loading.nodes import check_keys, is_number, mapping, require, sequence, string
+from wbosc.behaviors.loading.parameters import number, resolve
 from wbosc.behaviors.loading.tasks import posture as load_posture
 from wbosc.behaviors.loading.tasks import task as load_task
 from wbosc.behaviors.loading.transitions import state_ref, transition
 from wbosc.behaviors.problems import Span, unknown_name_hint
-from wbosc.behaviors.skill import StateSpec, TaskSpec
-from wbosc.behaviors.yaml_source import YMap, YScalar
+from wbosc.behaviors.skill import ContactSupportDecl, StateSpec, TaskSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, YSeq
 
 
 def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
@@ -22,18 +25,19 @@ def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
     get = lambda key: items[key][1] if key in items else None  # noqa: E731
 
     contacts: list[str] = []
+    supports: dict[str, ContactSupportDecl] = {}
     contact_list = sequence(ctx, get("contacts"), f"{where}: contacts")
     for node in contact_list.items if contact_list else []:
-        contact = string(ctx, node, f"{where}: contacts")
-        if contact is None:
+        entry = _contact(ctx, node, where)
+        if entry is None:
             continue
-        if ctx.robot is not None and contact not in ctx.robot.contacts:
-            ctx.err(node, f"unknown contact '{contact}' for robot '{ctx.robot.description.name}'",
-                    unknown_name_hint(contact, ctx.robot.contacts))
-        elif contact in contacts:
+        contact, support = entry
+        if contact in contacts:
             ctx.err(node, f"contact '{contact}' listed twice")
-        else:
-            contacts.append(contact)
+            continue
+        contacts.append(contact)
+        if support is not None:
+            supports[contact] = support
     if not contacts and not merged.abstract:
         ctx.warn(merged.span, f"{where} has no contacts: nothing supports the robot")
 
@@ -67,6 +71,7 @@ def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
             ctx.err(posture_map, f"a task of {where} is already called '{posture.name}'")
 
     forces = internal_forces(ctx, get("internal_forces"), contacts, where)
+    start_motion = _start_motion(ctx, get("start_motion"), where)
     timeout = number(ctx, get("timeout"), f"{where}: timeout", 0.0, exclusive=True)
     on_timeout = state_ref(ctx, get("on_timeout"), state_names, f"{where}: on_timeout")
     if on_timeout is not None and get("timeout") is None:
@@ -99,4 +104,68 @@ def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
         base=merged.base,
         description=str(description.value) if isinstance(description, YScalar) else "",
         abstract=merged.abstract,
+        supports=supports,
+        start_motion=start_motion,
     )
+
+
+def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupportDecl | None] | None:
+    """One entry of ``contacts:``: a name, or ``{name, on?, normal?}``; None after an error."""
+    body = node if isinstance(node, YMap) else None
+    name_node = body.get("name") if body is not None else node
+    if body is not None:
+        check_keys(ctx, body, fmt.CONTACT_KEYS, f"{where}: contact")
+        if not require(ctx, body, ("name",), f"{where}: contact"):
+            return None
+    contact = string(ctx, name_node, f"{where}: contacts")
+    if contact is None:
+        return None
+    kind = ctx.robot.contacts.get(contact) if ctx.robot is not None else None
+    if ctx.robot is not None and kind is None:
+        ctx.err(name_node, f"unknown contact '{contact}' for robot '{ctx.robot.description.name}'",
+                unknown_name_hint(contact, ctx.robot.contacts))
+        return None
+    if body is None or ("on" not in body and "normal" not in body):
+        return contact, None
+    on = string(ctx, body.get("on"), f"contact '{contact}': on") if "on" in body else None
+    if on is not None and on not in ctx.scene_names:
+        ctx.err(body.get("on"), f"contact '{contact}': on: no scene object '{on}'",
+                unknown_name_hint(on, ctx.scene_names) if ctx.scene_names else "the skill has no scene objects")
+        return None
+    normal = None
+    if "normal" in body:
+        if kind == "flat":
+            ctx.err(body.items["normal"][0], f"contact '{contact}' is flat: its normal is its own surface's",
+                    "give `normal:` to point contacts only; a flat contact on a moving object takes `on:`")
+            return None
+        value = resolve(ctx, body.get("normal"))
+        if value is BAD:
+            return None
+        length = math.sqrt(sum(v * v for v in value)) if isinstance(value, list) and len(value) == 3 \
+            and all(is_number(v) for v in value) else 0.0
+        if not length > 0:
+            ctx.err(body.get("normal"), f"contact '{contact}': normal: expected a non-zero [x, y, z]")
+            return None
+        normal = tuple(float(v) / length for v in value)
+    elif on is None:
+        return contact, None
+    return contact, ContactSupportDecl(on, normal, body.span)  # type: ignore[arg-type]
+
+
+def _start_motion(ctx: Context, node: YNode | None, where: str) -> tuple[str, ...]:
+    """``start_motion:``: a scene object name or a list of them, each with a scripted motion."""
+    if node is None:
+        return ()
+    items = node.items if isinstance(node, YSeq) else [node]
+    names = []
+    for item in items:
+        name = string(ctx, item, f"{where}: start_motion")
+        if name is None:
+            continue
+        if name not in ctx.moving_objects:
+            ctx.err(item, f"{where}: start_motion: '{name}' is not a scene object with a `motion:`",
+                    unknown_name_hint(name, ctx.moving_objects) if ctx.moving_objects
+                    else "give a mocap scene object a `motion:` to start")
+            continue
+        names.append(name)
+    return tuple(names)

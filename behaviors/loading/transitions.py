@@ -121,9 +121,11 @@ def _condition(ctx: Context, node: YNode | None, tasks: list[str], what: str) ->
         return None
     above = number(ctx, args.get("above"), "contact_force above") if "above" in args else None
     below = number(ctx, args.get("below"), "contact_force below") if "below" in args else None
-    if contact is None or ("above" in args and above is None) or ("below" in args and below is None):
+    duration = number(ctx, args.get("for"), "contact_force for", 0.0) if "for" in args else 0.0
+    if contact is None or ("above" in args and above is None) or ("below" in args and below is None) \
+            or duration is None:
         return None
-    return ContactForce(contact, above, below, span)
+    return ContactForce(contact, above, below, span, duration)
 
 
 def _task_ref(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> str | None:

@@ -29,6 +29,22 @@ contacts:
     body: right_rubber_hand
     type: point
     center: [0.055, 0.0, 0.0]
+  # Flat hand contacts (seed Fig. 12): the back of each hand, the outer face of its collision box
+  # (below), for a hand laid flat on a surface with its CoP controlled. The palm side cannot lie
+  # flat: the wrist links reach 4 cm below its plane. x runs along the fingers; z points from the
+  # surface into the hand, as a sole's z points from the floor into the foot.
+  left_hand_flat:
+    body: left_rubber_hand
+    type: flat
+    center: [0.0727, 0.0107, 0.0123]
+    rpy: [1.6135, 0.0343, -0.2629]
+    size: [0.1426, 0.1062]
+  right_hand_flat:
+    body: right_rubber_hand
+    type: flat
+    center: [0.0728, -0.0109, 0.0123]
+    rpy: [-1.6135, 0.0344, 0.2629]
+    size: [0.1426, 0.1062]
 
 # Collision boxes for links whose URDF has visual meshes only: the rubber hands. Each is the
 # oriented bounding box of the link's visual mesh (centre, full size and rpy in the link frame),

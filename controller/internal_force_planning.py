@@ -1,0 +1,489 @@
+"""Feasible internal-force references from the virtual linkage (seed Eq 18-30).
+
+Before each tick's torques are computed, the internal-force references are checked against the
+contacts (and chosen, for automatic tensions), with the grasp/contact matrix of Eq 18-21:
+
+    [F_com; F_int] = G F_c,   G = [W_com; W_int]                         (Eq 18, 20)
+
+``W_com`` sums the contact wrenches into the net force and moment about the centre of mass
+(Eq 21), ``W_int`` gives the internal forces (``internal_forces.internal_rows``). The net wrench
+``F_com`` is fixed by the tasks (it is whatever moves the CoM and the body as commanded); the
+internal forces only move the contact wrenches inside ``null(W_com)``, so the wrenches that an
+internal-force reference produces are (Eq 25, for the rectangular G of mixed contacts)
+
+    F_c = W_com⁺ F_com + N (W_int N)⁺ (F_int,ref - W_int W_com⁺ F_com),   N = null(W_com)
+
+— the same wrenches Eq 57 produces in the model. ``κ(W_int N)`` is the condition number of the
+internal-force rows: large when the coordinates barely describe some internal wrench (four
+coplanar contact points, whose out-of-plane squeeze no tension sees).
+
+Every contact of ``F_c`` is checked (Eq 26-30): unilaterality (normal force > 0), the friction
+cone (``|f_t| <= μ f_n``) and, for flat contacts, the CoP inside the sole. A request that violates
+them is not applied: the tensions are pulled back towards a feasible fallback (the automatic
+tensions) as far as needed, and the violation is reported. When even the fallback is infeasible
+(e.g. the net wrench needs a CoP outside a single sole), no tension can help: the request is
+applied as it is and reported.
+
+Automatic tensions (``tensions: auto``) are the minimum-norm feasible set: the tensions that
+minimise the tangential forces the contacts need (so every contact sits as deep inside its cone as
+the tasks allow), spread the load evenly where friction leaves it free, and keep every contact
+pressed with at least a small normal force (``automatic_tensions``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from wbosc.controller.internal_forces import automatic_rows, internal_reference, normal_forces
+from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns
+
+#: Eigenvalues of (W_int N)ᵀ(W_int N) below this fraction of the largest are treated as zero (κ above 1e7).
+RANK_TOLERANCE = 1e-14
+#: Tikhonov weight (1/N) keeping automatic tensions bounded along directions nothing else sees.
+AUTO_REGULARISATION = 1e-6
+#: Least normal force (N) automatic tensions leave on every contact: a contact kept pressed,
+#: never pulled, so that a small disturbance does not lift it.
+AUTO_MIN_NORMAL = 5.0
+#: Phase-one start of the automatic-tension fit: this much (N) above the least normal force.
+AUTO_START_MARGIN = 1.0
+#: Weight (1/N) of the even-load term γ Σ f_n²: small, so that friction decides and only what
+#: friction leaves free (e.g. how the load splits between two diagonals of four contacts) is spread.
+AUTO_NORMAL_WEIGHT = 1e-4
+#: Log-barrier weight (N) of the normal-force floor.
+AUTO_BARRIER = 0.1
+#: Newton steps per tick (warm-started from the last tick, one or two usually suffice).
+AUTO_NEWTON_STEPS = 8
+#: Newton decrement (N) below which the automatic tensions are converged.
+AUTO_TOLERANCE = 1e-6
+#: Bisection steps when pulling an infeasible request back towards the fallback.
+BISECTION_STEPS = 10
+
+#: Violation codes, per contact.
+FEASIBLE, PULLS, OUTSIDE_CONE, COP_OUTSIDE = 0, 1, 2, 3
+VIOLATION_NAMES = {PULLS: "pulls (normal force < 0)", OUTSIDE_CONE: "outside its friction cone",
+                   COP_OUTSIDE: "CoP outside the contact surface"}
+
+
+@njit(cache=True)
+def com_rows(anchors: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, ns: int, com: np.ndarray) -> np.ndarray:
+    """W_com (6, ns): stacked contact wrenches -> net force and moment about the CoM (Eq 21)."""
+    W = np.zeros((6, ns))
+    for i in range(anchors.shape[0]):
+        s = row_starts[i]
+        r = anchors[i] - com
+        for a in range(3):
+            W[a, s + a] = 1.0
+        W[3, s + 1] = -r[2]
+        W[3, s + 2] = r[1]
+        W[4, s + 0] = r[2]
+        W[4, s + 2] = -r[0]
+        W[5, s + 0] = -r[1]
+        W[5, s + 1] = r[0]
+        if flat[i]:
+            for a in range(3):
+                W[3 + a, s + 3 + a] = 1.0
+    return W
+
+
+@njit(cache=True)
+def linkage(W_com: np.ndarray, W_int: np.ndarray):
+    """The pieces of Eq 25 for one contact set: W_com⁺, N = null(W_com) (orthonormal), (W_int N)⁺,
+    κ(W_int N) (1 when there are no internal forces) and the projector (W_int N)(W_int N)⁺ onto the
+    internal forces that internal wrenches can change (with two feet, 7 coordinates of rank 6: one
+    combination of the moments is the net moment's, not the internal forces').
+
+    W_com has full row rank whenever the contacts can support the robot (a flat contact, or three
+    points not on a line), so W_com⁺ = W_comᵀ (W_com W_comᵀ)⁻¹ takes one 6 x 6 Cholesky; N spans
+    what the projector I - W_com⁺ W_com leaves; (W_int N)⁺ and κ come from one symmetric
+    eigendecomposition of (W_int N)ᵀ (W_int N), no SVD."""
+    ns = W_com.shape[1]
+    gram_inverse, ok = cholesky_inverse(W_com @ W_com.T)
+    rows = W_int.shape[0]
+    if not ok:  # contacts that cannot carry every net wrench (e.g. two points): no internal forces
+        return np.zeros((ns, 6)), np.zeros((ns, 0)), np.zeros((0, rows)), np.inf, np.zeros((rows, rows))
+    W_com_pinv = W_com.T @ gram_inverse
+    N = orthonormal_columns(np.eye(ns) - W_com_pinv @ W_com, 1e-9)
+    if N.shape[1] == 0 or rows == 0:
+        return W_com_pinv, N, np.zeros((N.shape[1], rows)), 1.0, np.zeros((rows, rows))
+    M = W_int @ N
+    values, vectors = np.linalg.eigh(M.T @ M)
+    floor = RANK_TOLERANCE * values[-1]
+    inverse = np.zeros((N.shape[1], N.shape[1]))
+    for i in range(values.shape[0]):
+        if values[i] > floor:
+            inverse += np.outer(vectors[:, i], vectors[:, i]) / values[i]
+    kappa = np.sqrt(values[-1] / values[0]) if values[0] > floor else np.inf
+    M_pinv = inverse @ M.T
+    return W_com_pinv, N, M_pinv, kappa, M @ M_pinv
+
+
+@njit(cache=True)
+def predict_wrenches(W_com_pinv, N, M_pinv, W_int, net, reference):
+    """Contact wrenches the net wrench ``net`` (6,) and internal forces ``reference`` produce (Eq 25)."""
+    particular = W_com_pinv @ net
+    return particular + N @ (M_pinv @ (reference - W_int @ particular))
+
+
+@njit(cache=True)
+def violations(wrenches, rotations, flat, half_sizes, row_starts, friction):
+    """Per contact: the first violated condition of Eq 26-30 (a code above, FEASIBLE if none)."""
+    k = rotations.shape[0]
+    codes = np.zeros(k, dtype=np.int64)
+    for i in range(k):
+        s = row_starts[i]
+        R = rotations[i]
+        f = R.T @ wrenches[s : s + 3]
+        if not f[2] > 0.0:
+            codes[i] = PULLS
+        elif np.sqrt(f[0] * f[0] + f[1] * f[1]) > friction * f[2]:
+            codes[i] = OUTSIDE_CONE
+        elif flat[i]:
+            m = R.T @ wrenches[s + 3 : s + 6]
+            if abs(m[1]) > half_sizes[i, 0] * f[2] or abs(m[0]) > half_sizes[i, 1] * f[2]:
+                codes[i] = COP_OUTSIDE
+    return codes
+
+
+@njit(cache=True)
+def _tension_rows(flat: np.ndarray) -> np.ndarray:
+    """Row of each pair's tension in W_int (``internal_rows`` order), as a (k, k) table."""
+    k = flat.shape[0]
+    rows = -np.ones((k, k), dtype=np.int64)
+    row = 3 * int(flat.sum())
+    for i in range(k):
+        for j in range(i + 1, k):
+            rows[i, j] = rows[j, i] = row
+            row += 1
+    return rows
+
+
+@njit(cache=True)
+def _surface_maps(W_com_pinv, N, M_pinv, W_int, net, reference, columns, rotations, row_starts):
+    """The affine maps from the tensions in ``columns`` to each contact's surface-frame force
+    (Eq 22, 25): tangential ``T x + τ`` (k, 2, m) / (k, 2) and normal ``ν·x + η`` (k, m) / (k,)."""
+    base = reference.copy()
+    base[columns] = 0.0
+    F0 = predict_wrenches(W_com_pinv, N, M_pinv, W_int, net, base)
+    NM = N @ M_pinv
+    m = columns.size
+    B = np.zeros((F0.shape[0], m))
+    for c in range(m):
+        B[:, c] = NM[:, columns[c]]
+    k = rotations.shape[0]
+    T = np.zeros((k, 2, m))
+    tau = np.zeros((k, 2))
+    nu = np.zeros((k, m))
+    eta = np.zeros(k)
+    for i in range(k):
+        s = row_starts[i]
+        for axis in range(3):
+            direction = np.ascontiguousarray(rotations[i][:, axis])
+            row = direction @ B[s : s + 3]
+            value = direction @ F0[s : s + 3]
+            if axis < 2:
+                T[i, axis] = row
+                tau[i, axis] = value
+            else:
+                nu[i] = row
+                eta[i] = value
+    return T, tau, nu, eta
+
+
+@njit(cache=True)
+def _floored_least_squares(T, tau, nu, eta):
+    """Phase one: the tensions with the least tangential force (and spread load) that keep every
+    normal force above ``AUTO_MIN_NORMAL + AUTO_START_MARGIN`` (a one-sided active set grown over a
+    few least-squares passes)."""
+    k, _, m = T.shape
+    rows = 3 * k
+    A = np.zeros((rows, m))
+    b = np.zeros(rows)
+    weights = np.ones(rows)
+    targets = np.zeros(rows)
+    for i in range(k):
+        A[3 * i] = T[i, 0]
+        A[3 * i + 1] = T[i, 1]
+        A[3 * i + 2] = nu[i]
+        b[3 * i], b[3 * i + 1], b[3 * i + 2] = tau[i, 0], tau[i, 1], eta[i]
+        weights[3 * i + 2] = 0.1
+    floor = AUTO_MIN_NORMAL + AUTO_START_MARGIN
+    x = np.zeros(m)
+    for _ in range(k + 1):
+        Aw = A * weights.reshape(-1, 1)
+        normal = Aw.T @ Aw
+        scale = max(np.trace(normal), 1e-12)
+        for c in range(m):
+            normal[c, c] += 1e-9 * scale
+        x = -np.linalg.solve(normal, Aw.T @ ((b - targets) * weights))
+        grown = False
+        for i in range(k):
+            if targets[3 * i + 2] == 0.0 and nu[i] @ x + eta[i] < floor:
+                weights[3 * i + 2], targets[3 * i + 2] = 1e3, floor + 1e-3
+                grown = True
+        if not grown:
+            break
+    return x
+
+
+@njit(cache=True)
+def _objective(x, T, tau, nu, eta):
+    """Σ |f_t,i|² / f_n,i + γ Σ f_n,i² + ε |x|² - μ Σ log(f_n,i - f_min), with its gradient and
+    Hessian; infinite outside the feasible set (some f_n,i <= f_min)."""
+    k, _, m = T.shape
+    value = AUTO_REGULARISATION * (x @ x)
+    gradient = 2.0 * AUTO_REGULARISATION * x
+    hessian = 2.0 * AUTO_REGULARISATION * np.eye(m)
+    for i in range(k):
+        n = nu[i] @ x + eta[i]
+        slack = n - AUTO_MIN_NORMAL
+        if slack <= 0.0:
+            return np.inf, gradient, hessian
+        t = T[i] @ x + tau[i]
+        value += (t @ t) / n + AUTO_NORMAL_WEIGHT * n * n - AUTO_BARRIER * np.log(slack)
+        gradient += 2.0 * (T[i].T @ t) / n - (t @ t) / (n * n) * nu[i] + 2.0 * AUTO_NORMAL_WEIGHT * n * nu[i] \
+            - AUTO_BARRIER / slack * nu[i]
+        D = T[i] - np.outer(t, nu[i]) / n  # Hessian of |t|²/n = (2/n) Dᵀ D
+        hessian += (2.0 / n) * (D.T @ D) + (2.0 * AUTO_NORMAL_WEIGHT + AUTO_BARRIER / (slack * slack)) \
+            * np.outer(nu[i], nu[i])
+    return value, gradient, hessian
+
+
+@njit(cache=True)
+def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotations, row_starts, warm):
+    """``reference`` with the tension rows marked in ``auto`` (bool per row) replaced by the
+    tensions that keep the contacts deepest inside their friction cones, the other rows held; and
+    those tensions (to warm-start the next tick).
+
+    Minimises the convex ``Σ_i |f_t,i|² / f_n,i`` (tangential force squared over normal force:
+    friction goes to the contacts loaded most) plus a small even-load term ``γ Σ f_n,i²`` that
+    decides what friction leaves free, with every normal force kept above ``AUTO_MIN_NORMAL`` by a
+    log barrier: a few damped Newton steps from ``warm`` (the last tick's tensions, when still
+    feasible) or from a floored least-squares start. If no tensions keep every contact pressed,
+    the least-squares start is returned (the feasibility check then reports it)."""
+    columns = np.flatnonzero(auto)
+    result = reference.copy()
+    if columns.size == 0:
+        return result, np.zeros(0)
+    T, tau, nu, eta = _surface_maps(W_com_pinv, N, M_pinv, W_int, net, reference, columns, rotations, row_starts)
+    x = warm.copy() if warm.shape == (columns.size,) else np.zeros(columns.size)
+    value, gradient, hessian = _objective(x, T, tau, nu, eta)
+    if not np.isfinite(value):
+        x = _floored_least_squares(T, tau, nu, eta)
+        value, gradient, hessian = _objective(x, T, tau, nu, eta)
+        if not np.isfinite(value):
+            result[columns] = x
+            return result, x
+    for _ in range(AUTO_NEWTON_STEPS):
+        step = -np.linalg.solve(hessian, gradient)
+        decrement = -(gradient @ step)
+        if decrement < AUTO_TOLERANCE:
+            break
+        length = 1.0
+        while length > 1e-4:
+            candidate = x + length * step
+            new_value, new_gradient, new_hessian = _objective(candidate, T, tau, nu, eta)
+            if new_value <= value - 0.25 * length * decrement:
+                x, value, gradient, hessian = candidate, new_value, new_gradient, new_hessian
+                break
+            length *= 0.5
+        else:
+            break
+    result[columns] = x
+    return result, x
+
+
+@njit(cache=True)
+def _first_feasible_fraction(W_com_pinv, N, M_pinv, W_int, net, safe, requested, rotations, flat, half_sizes,
+                             row_starts, friction):
+    """Largest s in [0, 1] (bisection) with safe + s (requested - safe) feasible, assuming s = 0 is."""
+    low, high = 0.0, 1.0
+    for _ in range(BISECTION_STEPS):
+        middle = 0.5 * (low + high)
+        wrenches = predict_wrenches(W_com_pinv, N, M_pinv, W_int, net, safe + middle * (requested - safe))
+        if np.any(violations(wrenches, rotations, flat, half_sizes, row_starts, friction)):
+            high = middle
+        else:
+            low = middle
+    return low
+
+
+@dataclass
+class InternalForcePlan:
+    """What this tick's internal-force references are, and whether the request was feasible."""
+
+    reference: np.ndarray  # (n_int,) applied reference, ``internal_rows`` order
+    requested: np.ndarray  # (n_int,) what the state asked for (automatic tensions resolved)
+    predicted: np.ndarray  # (ns,) contact wrenches the applied reference produces (Eq 25)
+    automatic: np.ndarray  # (n_int,) the request with every automatic tension at its automatic value
+    controllable: np.ndarray  # (n_int, n_int) projector onto what internal wrenches can change
+    violations: dict[str, str] = field(default_factory=dict)  # contact -> what the request violates
+    applied_fraction: float = 1.0  # of the step from the fallback to the request that is applied
+    condition_number: float = 1.0  # κ(W_int N)
+    fallback_feasible: bool = True
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+
+def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.ndarray, requested: np.ndarray,
+                         auto: np.ndarray, offset: np.ndarray, friction: float, shift: np.ndarray | None = None,
+                         warm: dict[str, np.ndarray] | None = None) -> InternalForcePlan:
+    """Resolve automatic tensions, check the request (Eq 25-30) and pull an infeasible one back.
+
+    ``requested``: internal-force reference in ``internal_rows`` order, an automatic tension row
+    holding its offset; ``auto``: bool per row, automatic tensions; ``offset``: bool per row, the
+    automatic tensions whose reference is their automatic value plus the offset (the others are
+    then chosen again with those held); ``net``: the net contact wrench about the CoM the tasks need
+    (from the last tick). The fallback for an infeasible request is every tension automatic, the
+    moments as requested. ``shift`` is added to the resolved request. ``warm`` keeps the last
+    automatic solutions between calls (for the same contact set), so each tick takes a step or two.
+    """
+    warm = {} if warm is None else warm
+    W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
+    W_com_pinv, N, M_pinv, kappa, controllable = linkage(W_com, W_int)
+    args = (W_com_pinv, N, M_pinv, W_int, net)
+    checks = (geometry.rotations, geometry.flat, geometry.half_sizes, geometry.row_starts, friction)
+    frame = (geometry.rotations, geometry.row_starts)
+
+    def solve(reference: np.ndarray, rows: np.ndarray, key: str) -> np.ndarray:
+        solution, warm[key] = automatic_tensions(*args, reference, rows, *frame, warm.get(key, np.zeros(0)))
+        return solution
+
+    plain = np.where(auto, 0.0, requested)
+    resolved = solve(plain, auto, "auto")
+    automatic = resolved.copy()
+    if offset.any():  # automatic value + offset, the other automatic tensions chosen again around it
+        resolved[offset] += requested[offset]
+        resolved = solve(resolved, auto & ~offset, "around offsets")
+    if shift is not None:
+        resolved = resolved + shift
+    predicted = predict_wrenches(*args, resolved)
+    codes = violations(predicted, *checks)
+    plan = InternalForcePlan(resolved, resolved.copy(), predicted, automatic, controllable,
+                             condition_number=float(kappa))
+    if not codes.any():
+        return plan
+    names = [c.name for c in geometry.contacts]
+    plan.violations = {names[i]: VIOLATION_NAMES[int(code)] for i, code in enumerate(codes) if code}
+    every_tension = np.zeros_like(auto)
+    every_tension[_tension_rows(geometry.flat)[np.triu_indices(len(names), 1)]] = True
+    safe = resolved - (shift if shift is not None else 0.0) if np.array_equal(every_tension, auto) and not offset.any() \
+        else solve(plain, every_tension, "fallback")
+    if violations(predict_wrenches(*args, safe), *checks).any():  # nothing is feasible: keep the request
+        plan.fallback_feasible = False
+        return plan
+    plan.applied_fraction = _first_feasible_fraction(*args, safe, resolved, *checks)
+    plan.reference = safe + plan.applied_fraction * (resolved - safe)
+    plan.predicted = predict_wrenches(*args, plan.reference)
+    return plan
+
+
+#: Ticks between two evaluations of κ(W_int N) and of the controllable projector when nothing else
+#: needs the virtual linkage: they change with the geometry, slowly; automatic tensions and
+#: infeasible requests compute them every tick.
+CONDITION_PERIOD = 10
+
+
+class InternalForcePlanner:
+    """The controller's side of this module, tick by tick, for whatever contact set is active.
+
+    With automatic tensions the plan is made before the torques (for the net wrench of the last
+    tick, which the tasks change slowly). Without, the request goes to Eq 57 as it is and the
+    wrenches it produces are checked after (Eq 26-30 on the engine's own prediction, nearly free);
+    only an infeasible request costs a plan, whose pulled-back reference the engine then applies.
+    Keeps what must persist between ticks: warm starts of the automatic tensions, the last net
+    wrench and normal forces (CoP targets scale with them), κ.
+    """
+
+    def __init__(self, weight: float, friction: float) -> None:
+        self.friction = friction
+        self._net = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])  # before any tick: the robot's weight
+        self._warm: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
+        self._normals: dict[tuple[str, ...], np.ndarray] = {}
+        self._linkage: dict[tuple[str, ...], tuple[int, float, np.ndarray]] = {}  # tick, κ, projector
+        self._tick = 0
+
+    def request(self, geometry, W: np.ndarray, internal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """This tick's requested internal forces (``internal_rows`` order, automatic rows holding
+        their offsets) and the automatic / offset row masks."""
+        cop, has_cop, moments, tensions, auto, offset = internal.arrays(geometry.contacts)
+        rows, offset_rows = automatic_rows(geometry.flat, auto), automatic_rows(geometry.flat, offset)
+        key = _key(geometry)
+        normal = self._normals.get(key)
+        if has_cop.any() and normal is None:  # CoP targets scale with the normal forces (Eq 16-17)
+            plain = internal_reference(geometry.flat, np.zeros(len(key)), cop, np.zeros_like(has_cop), moments,
+                                       tensions)
+            normal = normal_forces(geometry.rotations, geometry.row_starts,
+                                   self.plan(geometry, W, plain, rows, offset_rows, None).predicted)
+        normal = np.zeros(len(key)) if normal is None else normal
+        return internal_reference(geometry.flat, normal, cop, has_cop, moments, tensions), rows, offset_rows
+
+    def plan(self, geometry, W: np.ndarray, requested: np.ndarray, rows: np.ndarray, offset_rows: np.ndarray,
+             shift: np.ndarray | None, net: np.ndarray | None = None) -> InternalForcePlan:
+        """The full plan (``plan_internal_forces``) for the last (or the given) net wrench."""
+        key = _key(geometry)
+        plan = plan_internal_forces(geometry, W, self._com, self._net if net is None else net, requested, rows,
+                                    offset_rows, self.friction, shift, self._warm.setdefault(key, {}))
+        self._linkage[key] = (self._tick, plan.condition_number, plan.controllable)
+        return plan
+
+    def preview(self, geometry, W: np.ndarray, internal, com: np.ndarray) -> InternalForcePlan:
+        """The full plan for ``internal`` now, outside the tick sequence."""
+        self._com = com
+        requested, rows, offset_rows = self.request(geometry, W, internal)
+        return self.plan(geometry, W, requested, rows, offset_rows, _shift(internal, requested))
+
+    def before(self, geometry, W: np.ndarray, internal, com: np.ndarray) -> tuple[np.ndarray, InternalForcePlan | None]:
+        """The reference to send to Eq 57 this tick and, with automatic tensions, its plan."""
+        self._tick += 1
+        self._com = com
+        requested, rows, offset_rows = self.request(geometry, W, internal)
+        shift = _shift(internal, requested)
+        self._pending = (requested, rows, offset_rows, shift)
+        if rows.any():
+            plan = self.plan(geometry, W, requested, rows, offset_rows, shift)
+            return plan.reference, plan
+        return (requested + shift if shift is not None else requested), None
+
+    def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None
+              ) -> tuple[InternalForcePlan, bool]:
+        """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
+        differs from the one they were computed for (the engine must solve again)."""
+        key = _key(geometry)
+        W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, wrenches.shape[0], self._com)
+        net, self._normals[key], violated = _summary(W_com, wrenches, geometry.rotations, geometry.flat,
+                                                     geometry.half_sizes, geometry.row_starts, self.friction)
+        self._net = net
+        if plan is not None:
+            return plan, False
+        requested, rows, offset_rows, shift = self._pending
+        reference = requested + shift if shift is not None else requested
+        if violated:
+            plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net)
+            return plan, plan.applied_fraction < 1.0
+        last, kappa, controllable = self._linkage.get(key, (-CONDITION_PERIOD, 1.0, None))
+        if self._tick - last >= CONDITION_PERIOD or controllable is None or controllable.shape[0] != W.shape[0]:
+            kappa, controllable = linkage(W_com, W)[3:]
+            self._linkage[key] = (self._tick, float(kappa), controllable)
+        return InternalForcePlan(reference, reference, wrenches, requested, controllable,
+                                 condition_number=float(kappa)), False
+
+
+@njit(cache=True)
+def _summary(W_com, wrenches, rotations, flat, half_sizes, row_starts, friction):
+    """Net wrench about the CoM, normal forces, and whether any contact violates Eq 26-30."""
+    return (W_com @ wrenches, normal_forces(rotations, row_starts, wrenches),
+            bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any()))
+
+
+def _shift(internal, requested: np.ndarray) -> np.ndarray | None:
+    shift = internal.shift
+    return shift if shift is not None and shift.shape == requested.shape else None
+
+
+def _key(geometry) -> tuple[str, ...]:
+    return tuple(contact.name for contact in geometry.contacts)

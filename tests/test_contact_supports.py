@@ -1,0 +1,200 @@
+"""What a contact touches: surface normals from the support (seed Eq 22) and moving supports
+(Eq 5 with the support's acceleration), checked against MuJoCo."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.controller.contact_supports import SupportMotionEstimator
+from wbosc.controller.internal_forces import InternalForceReference
+from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.robot_description import load_robot
+from wbosc.controller.scene import SceneObject, rpy_to_quat_wxyz, surface_normal
+from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
+from wbosc.primitives.servo import ServoLoop
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import FadeIn, Sinusoid
+
+FEET = ["left_foot", "right_foot"]
+
+
+def test_box_faces_give_the_normal_under_a_point() -> None:
+    box = SceneObject("wedge", "box", (0.4, 0.3, 0.1), (0.0, 0.0, 0.0))
+    tilt = pin.rpy.rpyToMatrix(0.3, 0.0, 0.0)
+    assert np.allclose(surface_normal(box, np.zeros(3), np.eye(3), [0.1, 0.05, 0.06]), [0, 0, 1])
+    assert np.allclose(surface_normal(box, np.zeros(3), np.eye(3), [0.25, 0.0, 0.0]), [1, 0, 0])
+    assert np.allclose(surface_normal(box, np.zeros(3), np.eye(3), [0.0, 0.0, -0.2]), [0, 0, -1])
+    above = tilt @ np.array([0.05, -0.02, 0.08]) + np.array([1.0, 2.0, 3.0])
+    assert np.allclose(surface_normal(box, np.array([1.0, 2.0, 3.0]), tilt, above), tilt[:, 2])
+    ball = SceneObject("ball", "sphere", (0.1,), (0.0, 0.0, 0.0))
+    assert np.allclose(surface_normal(ball, np.zeros(3), np.eye(3), [0.0, 0.3, 0.4]), [0.0, 0.6, 0.8])
+
+
+def test_support_motion_is_differentiated_exactly_for_a_cubic() -> None:
+    estimator = SupportMotionEstimator()
+    for k in range(6):
+        t = 0.01 * k
+        motion = estimator.add(t, np.array([t**3, 2.0 * t**2, -t]), pin.exp3(np.array([0.0, 0.0, 0.5 * t**2])))
+    np.testing.assert_allclose(motion.velocity, [3 * t**2, 4 * t, -1.0], atol=1e-10)
+    np.testing.assert_allclose(motion.acceleration, [6 * t, 4.0, 0.0], atol=1e-8)
+    np.testing.assert_allclose(motion.angular_velocity, [0.0, 0.0, t], atol=1e-9)  # ω = d(0.5 t²)/dt
+    np.testing.assert_allclose(motion.angular_acceleration, [0.0, 0.0, 1.0], atol=1e-8)
+    point = motion.point_support(motion.position + np.array([0.1, 0.0, 0.0]), None)
+    np.testing.assert_allclose(point.velocity, motion.velocity + np.array([0.0, 0.1 * t, 0.0]), atol=1e-9)
+
+
+TILT = 0.25  # rad, the wedge under the right hand, about the world x axis
+WEDGE_NORMAL = np.array([0.0, -np.sin(TILT), np.cos(TILT)])
+RIGHT_SPOT = np.array([0.30, -0.17, 0.70])  # where the right hand lands on the wedge
+
+
+def _hands_on_two_surfaces(tmp_path):
+    """lean_on_table's approach, the left hand landing on a horizontal table and the right on a
+    wedge tilted by TILT, both as point contacts (normals from the surfaces) once they are down."""
+    wedge_centre = RIGHT_SPOT - WEDGE_NORMAL * 0.02
+    skill = f"""\
+name: two_surfaces
+robot: g1
+physics: {{impratio: 10, noslip_iterations: 5}}
+scene:
+  - {{name: table, shape: box, size: [0.5, 0.4, 0.04], position: [0.45, 0.2, 0.68]}}
+  - {{name: wedge, shape: box, size: [0.3, 0.2, 0.04], position: {wedge_centre.tolist()}, rpy: [{TILT}, 0, 0]}}
+templates:
+  left_hand: {{type: position, frame: "contact:left_hand_flat", kp: 200.0}}
+  right_hand: {{type: position, frame: "contact:right_hand_flat", kp: 200.0}}
+  left_hand_ori: {{type: orientation, frame: "contact:left_hand_flat", kp: 200.0}}
+  right_hand_ori: {{type: orientation, frame: "contact:right_hand_flat", kp: 200.0}}
+states:
+  stand:
+    abstract: true
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {{name: com, type: com, kp: 400.0}}
+      - {{name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}}
+    posture: {{goal: home, kp: 50.0}}
+  raise:
+    base: stand
+    tasks:
+      - {{name: com, goal: {{ramp: {{to: [0.055, 0.0, 0.66], duration: 1.6}}}}}}
+      - level:
+          - {{use: left_hand, name: left_hand, goal: {{ramp: {{to: [0.10, 0.20, 0.78], duration: 1.6}}}}}}
+          - {{use: right_hand, name: right_hand, goal: {{ramp: {{to: [0.10, -0.20, 0.80], duration: 1.6}}}}}}
+      - level:
+          - {{use: left_hand_ori, name: left_hand_ori, goal: {{ramp: {{to: [0, 0, 0], duration: 1.6}}}}}}
+          - {{use: right_hand_ori, name: right_hand_ori, goal: {{ramp: {{to: [{TILT}, 0, 0], duration: 1.6}}}}}}
+    transitions: [{{to: reach, when: {{after: 1.8}}}}]
+  reach:
+    base: raise
+    tasks:
+      - {{name: com, goal: null}}
+      - {{name: left_hand, goal: {{ramp: {{to: [0.38, 0.17, 0.73], duration: 1.2}}}}}}
+      - {{name: right_hand, goal: {{ramp: {{to: {(RIGHT_SPOT + 0.03 * WEDGE_NORMAL).tolist()}, duration: 1.2}}}}}}
+      - {{name: left_hand_ori, goal: null}}
+      - {{name: right_hand_ori, goal: null}}
+    transitions: [{{to: lower, when: {{after: 1.4}}}}]
+  lower:
+    base: reach
+    tasks:
+      - {{name: left_hand, goal: {{ramp: {{to: [0.38, 0.17, 0.69], duration: 1.0}}}}}}
+      - {{name: right_hand, goal: {{ramp: {{to: {(RIGHT_SPOT - 0.01 * WEDGE_NORMAL).tolist()}, duration: 1.0}}}}}}
+    transitions:
+      - to: lean
+        when: {{all: [{{contact_force: {{contact: left_hand, above: 5.0, for: 0.02}}}},
+                     {{contact_force: {{contact: right_hand, above: 5.0, for: 0.02}}}}]}}
+    timeout: 2.0
+  lean:
+    base: stand
+    contacts: [left_foot, right_foot, {{name: left_hand, on: table}}, {{name: right_hand, on: wedge}}]
+    tasks:
+      - {{name: com, goal: {{ramp: {{to: [0.065, 0.0, 0.66], duration: 0.8}}}}}}
+    internal_forces: {{tensions: auto, kp: 0.3, ki: 30.0}}
+    transitions: [{{to: done, when: {{after: 1.2}}}}]
+  done:
+    base: lean
+    tasks:
+      - {{name: com, goal: null}}
+initial_state: raise
+terminal: [done]
+"""
+    path = tmp_path / "two_surfaces.yaml"
+    path.write_text(skill)
+    return path
+
+
+def test_point_contact_normals_are_the_surfaces_normals(tmp_path) -> None:
+    """A hand resting on a horizontal table and one on a tilted wedge, as point contacts: each
+    one's surface frame has the surface's normal (its sensed normal force is the force along that
+    normal MuJoCo measures), not the hand link's axes; both press and are inside their cones."""
+    runner = BehaviorRunner(load_skill(_hands_on_two_surfaces(tmp_path)))
+    samples = []
+    while not runner.completed and runner.failed is None and runner.time < 8.0:
+        command = runner.tick()
+        assert not runner.fallen
+        if runner.current_state == "lean" and runner.time_in_state > 0.9:
+            samples.append(command)
+    assert runner.completed, (runner.current_state, runner.failed)
+    command = samples[-1]
+    names = [c.name for c in command.contacts]
+    robot = runner.robot
+    for contact, normal in (("left_hand", np.array([0.0, 0.0, 1.0])), ("right_hand", WEDGE_NORMAL)):
+        i = names.index(contact)
+        estimate, felt = command.contacts[i], command.sensed_contacts[i]
+        sensed = felt.wrench_world[:3]  # MuJoCo's contacts on the hand's body, world axes
+        measured = float(normal @ sensed)
+        assert measured > 5.0, f"{contact}: the hand should press, sensed {measured:.2f} N"
+        assert abs(felt.normal_force - measured) < 1e-9  # the surface frame's z is the true normal
+        # the model's own estimate (a point contact for what MuJoCo makes a face contact) presses too,
+        # inside its cone: flags from the surface, not from the link
+        assert estimate.normal_force > 5.0 and estimate.in_friction_cone and felt.friction_margin > 0
+    # the left hand lies with its back on the table: its link's z axis is nowhere near the normal, so
+    # a normal taken from the link (as before surfaces gave it) would misread the force
+    i = names.index("left_hand")
+    sensed = command.sensed_contacts[i].wrench_world[:3]
+    link_axis = robot.frame_placement("left_hand").rotation[:, 2]
+    assert abs(float(link_axis @ sensed) - sensed[2]) > 0.5 * sensed[2]
+
+
+def test_standing_on_a_moving_platform_needs_its_motion_in_the_constraint() -> None:
+    """Feet on a platform moving ±1.5 cm at 1 Hz: with the platform's acceleration in the contact
+    constraint (``on: platform``) the model's contact forces are what MuJoCo senses and the CoM stays
+    on its goal; without it the model believes the feet are fixed and both are off."""
+    results = {}
+    for modelled in (True, False):
+        platform = SceneObject("platform", "box", (0.6, 0.6, 0.1), (0.0, 0.0, 0.08), mobility="mocap")
+        plant = MujocoPlant(load_robot("g1"), [platform])
+        q = plant.home_configuration()
+        q[2] += 0.13  # on the platform's top
+        plant.reset(q)
+        loop = ServoLoop(plant)
+        robot = loop.robot
+        com = CoMTask("com", kp=400.0)
+        pelvis = OrientationTask("pelvis", frame="pelvis", kp=400.0)
+        posture = PostureTask("posture", robot, kp=50.0)
+        supports = {foot: ContactSupportSpec(on=platform) for foot in FEET} if modelled else {}
+        primitive = ActionPrimitive("ride", FEET, [[com], [pelvis]], posture, supports=supports, sense_contacts=True)
+        loop.hold_all(primitive)
+        posture.set_goal(robot.home_joint_positions())
+        motion = FadeIn(Sinusoid(np.zeros(3), np.array([0.0, 0.0, 0.015]), 1.0), 0.0, 0.5)
+        force_errors, com_errors = [], []
+        while loop.time < 2.0:
+            p, v, _ = motion.sample(loop.time)
+            plant.set_mocap_pose("platform", np.array(platform.position) + p, rpy_to_quat_wxyz((0, 0, 0)), v)
+            command = loop.tick(primitive)
+            assert command.fault is None
+            if loop.time > 0.6:
+                model = sum(c.wrench_world[2] for c in command.contacts)
+                sensed = sum(c.wrench_world[2] for c in command.sensed_contacts)
+                force_errors.append(abs(model - sensed))
+                com_errors.append(np.linalg.norm(com.error))
+        assert not plant.fallen()
+        results[modelled] = (max(force_errors), max(com_errors))
+    (force_on, com_on), (force_off, com_off) = results[True], results[False]
+    print(f"vertical force error {force_on:.3f} N vs {force_off:.3f} N; CoM error {com_on * 1e3:.3f} vs {com_off * 1e3:.3f} mm")
+    assert force_on < 3.0 and com_on < 1e-4  # measured: ~1 N of ~330 N, ~0.03 mm
+    assert force_off > 5 * force_on and com_off > 10 * com_on  # measured: ~20 N, ~1.3 mm
