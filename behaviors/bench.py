@@ -6,8 +6,12 @@ laterally at 0.3 Hz while lowering 2 cm; pelvis upright; right hand reaching 20 
 (contact space, all levels, posture, internal forces, estimates) — nothing is skipped.
 
 Reported: ``fell``, ``com_err_max_mm``, ``hand_err_final_mm``, ``tick_us_median``/``p99`` (state read
-to torques), ``floor_us_median`` (the Pinocchio kinematics and dynamics of the same ticks),
-``rtf`` (simulated seconds per wall second, physics and control together).
+to torques) and its breakdown, medians over the same ticks: ``model_us`` (Pinocchio kinematics,
+dynamics and frame Jacobians), ``tasks_us`` (task errors, Jacobians, references), ``engine_us``
+(contact space, recursion, internal forces, estimates) and ``other_us`` (the rest of the tick: state
+read, sensing); ``compile_s`` (the JIT warm-up — numba compiling or loading its cached kernels —
+done by one untimed control tick before the run) and ``rtf`` (simulated seconds per wall second,
+physics and control together, warm-up excluded).
 """
 
 from __future__ import annotations
@@ -74,6 +78,14 @@ def build_scenario(regulate_internal_forces: bool = True) -> BenchScenario:
     return BenchScenario(loop, primitive, com_trajectory, hand_target, Ramp(hand_start, hand_target, 3.0))
 
 
+def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
+    """One untimed control tick (no physics step): numba compiles, or loads from its cache, every
+    kernel the tick uses. Returns the seconds it took."""
+    start = time.perf_counter()
+    loop.control(primitive)
+    return time.perf_counter() - start
+
+
 def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True) -> dict[str, float | bool]:
     scenario = build_scenario(regulate_internal_forces)
     loop, primitive = scenario.loop, scenario.primitive
@@ -81,9 +93,9 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
     hand = primitive.task("right_hand")
     gaze = primitive.task("gaze")
     gaze.set_goal(scenario.hand_target)
+    compile_s = warm_up(loop, primitive)
     steps = int(round(duration / loop.plant.model.opt.timestep))
-    control_us = np.empty(steps)
-    model_us = np.empty(steps)
+    timings = np.empty((steps, 4))  # control, model, tasks, engine (µs)
     com_err = np.zeros(steps)
     fell = False
     wall_start = time.perf_counter()
@@ -92,15 +104,16 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
         apply_goal(com, scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
         apply_goal(hand, scenario.hand_trajectory.sample(t))
         loop.tick(primitive)
-        control_us[i] = loop.last_timing.control_us
-        model_us[i] = loop.last_timing.model_us
+        timing = loop.last_timing
+        timings[i] = timing.control_us, timing.model_us, timing.tasks_us, timing.engine_us
         com_err[i] = np.linalg.norm(com.error)
         if loop.plant.fallen():
             fell = True
             steps = i + 1
             break
     wall = time.perf_counter() - wall_start
-    control_us, model_us = control_us[:steps], model_us[:steps]
+    timings = timings[:steps]
+    control, model, tasks, engine = np.median(timings, axis=0)
     settled = com_err[int(SETTLE_S / loop.plant.model.opt.timestep):steps]
     hand_err = np.linalg.norm(scenario.hand_target - loop.robot.frame_placement("right_hand").translation)
     return {
@@ -108,10 +121,13 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
         "sim_time_s": round(loop.time, 4),
         "com_err_max_mm": float(settled.max() * 1e3) if settled.size else float("nan"),
         "hand_err_final_mm": float(hand_err * 1e3),
-        "tick_us_median": float(np.median(control_us)),
-        "tick_us_p99": float(np.percentile(control_us, 99)),
-        "floor_us_median": float(np.median(model_us)),
-        "floor_ratio": float(np.median(control_us) / np.median(model_us)),
+        "tick_us_median": float(control),
+        "tick_us_p99": float(np.percentile(timings[:, 0], 99)),
+        "model_us": float(model),
+        "tasks_us": float(tasks),
+        "engine_us": float(engine),
+        "other_us": float(np.median(timings[:, 0] - timings[:, 1:].sum(axis=1))),
+        "compile_s": float(compile_s),
         "rtf": float(loop.time / wall),
     }
 

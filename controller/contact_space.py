@@ -14,6 +14,12 @@ can absorb, ``null(Φ) = {J_s,jᵀ λ : J_s,bᵀ λ = 0}`` (``b``/``j``: base/jo
 is read off a small SVD of the 6 base columns of ``J_s``; then ``Φ + Z Zᵀ`` is positive definite
 and ``Φ⁺ = (Φ + Z Zᵀ)⁻¹ - Z Zᵀ`` comes from one Cholesky factorisation.
 
+What the tick computes, and what it leaves for on request: ``Ψ`` is symmetric positive
+semi-definite, so ``Φ Z = 0`` implies ``Ψ Uᵀ Z = 0`` and ``UN̄_s = Ψ Uᵀ Φ⁺ = Ψ Uᵀ (Φ + Z Zᵀ)⁻¹``. The
+controller therefore only needs ``Ψ Uᵀ`` (``Psi_u``), ``(Φ + Z Zᵀ)⁻¹`` and ``J̄_sᵀ = Λ_s J_s A⁻¹``:
+a task's ``J* = (J Ψ Uᵀ) (Φ + Z Zᵀ)⁻¹`` reuses ``J Ψ Uᵀ = J* Φ``, which the recursion needs anyway.
+``UN̄_s``, ``Φ⁺``, ``J̄_s`` and the full ``Ψ`` are built only when asked for (tests, diagnostics).
+
 Convention: ``J_s`` stacks, per contact, 6 rows ([linear; angular], world axes, at the nominal
 CoP) for a flat contact or 3 linear rows for a point contact. Contact wrenches ``F_c`` are those
 the environment applies on the robot, ``F_c = -F_r`` with the seed's ``F_r`` of Eq 3 and 6.
@@ -25,14 +31,11 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-import pinocchio as pin
 from numba import njit
 
 from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class ContactSpaceError(RuntimeError):
@@ -47,18 +50,38 @@ class ContactSpace:
     row_slices: tuple[slice, ...]
     Js: np.ndarray  # (ns, nv) support Jacobian
     dJs_v: np.ndarray  # (ns,) J̇_s v
+    Minv: np.ndarray  # (nv, nv) A⁻¹
     Lambda_s: np.ndarray  # (ns, ns)
-    Jbar_s: np.ndarray  # (nv, ns)
-    Psi: np.ndarray  # (nv, nv) N_s A⁻¹
+    Jbar_s_T: np.ndarray  # (ns, nv) J̄_sᵀ = Λ_s J_s A⁻¹
+    Psi_u: np.ndarray  # (nv, n) Ψ Uᵀ = N_s A⁻¹ Uᵀ
     Phi: np.ndarray  # (n, n) U N_s A⁻¹ (U N_s)ᵀ
-    Phi_pinv: np.ndarray  # (n, n)
-    UNs_bar: np.ndarray  # (nv, n) dynamically consistent inverse of U N_s
+    Phi_tilde_inv: np.ndarray  # (n, n) (Φ + Z Zᵀ)⁻¹
     Z: np.ndarray  # (n, nz) orthonormal basis of null(Φ): internal-force torque directions
     free_acceleration: np.ndarray  # (nv,) generalized acceleration at Γ = 0 under the contacts
 
     @property
     def n_constraints(self) -> int:
         return self.Js.shape[0]
+
+    @property
+    def Jbar_s(self) -> np.ndarray:
+        """J̄_s = A⁻¹ J_sᵀ Λ_s (Eq 5)."""
+        return self.Jbar_s_T.T
+
+    @property
+    def Psi(self) -> np.ndarray:
+        """Ψ = N_s A⁻¹ = A⁻¹ - J̄_s J_s A⁻¹ (Eq 12), all nv columns."""
+        return self.Minv - self.Jbar_s @ (self.Js @ self.Minv)
+
+    @property
+    def Phi_pinv(self) -> np.ndarray:
+        """Φ⁺ = (Φ + Z Zᵀ)⁻¹ - Z Zᵀ (Eq 12)."""
+        return self.Phi_tilde_inv - self.Z @ self.Z.T
+
+    @property
+    def UNs_bar(self) -> np.ndarray:
+        """UN̄_s = A⁻¹ (U N_s)ᵀ Φ⁺ (Eq 12), the dynamically consistent inverse of U N_s."""
+        return self.Psi_u @ self.Phi_tilde_inv
 
     def null_space(self) -> np.ndarray:
         """N_s = I - J̄_s J_s (Eq 7); built on demand, the controller never needs it."""
@@ -70,16 +93,16 @@ class ContactSpace:
 
     def reaction_wrenches(self, torques: np.ndarray, bias: np.ndarray) -> np.ndarray:
         """Contact wrenches on the robot caused by joint torques Γ (Eq 6, sign flipped)."""
-        return reaction_wrenches(self.Jbar_s, self.Lambda_s, self.dJs_v, bias, torques)
+        return reaction_wrenches(self.Jbar_s_T, self.Lambda_s, self.dJs_v, bias, torques)
 
 
 @njit(cache=True)
-def reaction_wrenches(Jbar_s: np.ndarray, Lambda_s: np.ndarray, dJs_v: np.ndarray, bias: np.ndarray,
+def reaction_wrenches(Jbar_s_T: np.ndarray, Lambda_s: np.ndarray, dJs_v: np.ndarray, bias: np.ndarray,
                       torques: np.ndarray) -> np.ndarray:
-    """F_c = -F_r = -(J̄_sᵀ (Uᵀ Γ - (b + g)) + Λ_s J̇_s v)  (Eq 6)."""
+    """F_c = -F_r = -(J̄_sᵀ (Uᵀ Γ - (b + g)) + Λ_s J̇_s v)  (Eq 6), with J̄_sᵀ given (ns, nv)."""
     generalized = -bias
     generalized[6:] += torques
-    return -(Jbar_s.T @ generalized + Lambda_s @ dJs_v)
+    return -(Jbar_s_T @ generalized + Lambda_s @ dJs_v)
 
 
 @dataclass
@@ -112,11 +135,10 @@ def contact_geometry(robot: RobotModel, contacts: Sequence[ContactSurface],
     dJs_v = np.empty(layout.ns)
     anchors = np.empty((k, 3))
     rotations = np.empty((k, 3, 3))
-    model, data = robot.model, robot.data
-    for i, (frame_id, rows, dim) in enumerate(zip(layout.frame_ids, layout.row_slices, layout.dims)):
-        Js[rows] = pin.getFrameJacobian(model, data, frame_id, _LWA)[:dim]
-        dJs_v[rows] = pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector[:dim]
-        placement = data.oMf[frame_id]
+    for i, (frame, rows, dim) in enumerate(zip(layout.frames, layout.row_slices, layout.dims)):
+        Js[rows] = robot.frame_jacobian(frame)[:dim]
+        dJs_v[rows] = robot.frame_drift(frame)[:dim]
+        placement = robot.frame_placement(frame)
         anchors[i] = placement.translation
         rotations[i] = placement.rotation
     return ContactGeometry(
@@ -137,7 +159,7 @@ class ContactLayout:
     """What does not change while the contact set does not: frames, rows, sole sizes."""
 
     contacts: tuple[ContactSurface, ...]
-    frame_ids: tuple[int, ...]
+    frames: tuple[str, ...]
     dims: tuple[int, ...]
     row_slices: tuple[slice, ...]
     ns: int
@@ -153,7 +175,7 @@ def contact_layout(robot: RobotModel, contacts: Sequence[ContactSurface]) -> Con
     starts = np.concatenate([[0], np.cumsum(dims)]).astype(np.int64)
     return ContactLayout(
         contacts=contacts,
-        frame_ids=tuple(robot.frame_id(f"contact:{contact.name}") for contact in contacts),
+        frames=tuple(f"contact:{contact.name}" for contact in contacts),
         dims=dims,
         row_slices=tuple(slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])),
         ns=int(starts[-1]),
@@ -188,8 +210,8 @@ def _constraint_multipliers(Js: np.ndarray, first_is_flat: bool) -> np.ndarray:
 
 @njit(cache=True)
 def _contact_operators(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: np.ndarray, first_is_flat: bool):
-    """Λ_s, J̄_s, Ψ, Φ⁺, UN̄_s, Z and the free acceleration (Eq 5-12, 47); status 0 when fine,
-    1 when J_s is rank deficient, 2 when Φ + Z Zᵀ is not positive definite."""
+    """Λ_s, J̄_sᵀ, Ψ Uᵀ, Φ, (Φ + Z Zᵀ)⁻¹, Z and the free acceleration (Eq 5-12, 47); status 0 when
+    fine, 1 when J_s is rank deficient, 2 when Φ + Z Zᵀ is not positive definite."""
     nv = Minv.shape[0]
     n = nv - 6
     ns = Js.shape[0]
@@ -197,24 +219,21 @@ def _contact_operators(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: n
         X = Js @ Minv  # J_s A⁻¹
         Lambda_s, ok = cholesky_inverse(X @ Js.T)
         if not ok:
-            return 1, Lambda_s, X.T.copy(), Minv.copy(), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, 0)), h.copy(), np.zeros((nv, n))
-        Jbar_s = X.T @ Lambda_s
-        Psi = Minv - Jbar_s @ X
-        free_acceleration = -(Psi @ h) - Jbar_s @ dJs_v
+            return 1, Lambda_s, X, np.ascontiguousarray(Minv[:, 6:]), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, 0)), -(Minv @ h)
+        Jbar_s_T = Lambda_s @ X
+        Psi_u = np.ascontiguousarray(Minv[:, 6:]) - X.T @ np.ascontiguousarray(Jbar_s_T[:, 6:])  # (A⁻¹ - J̄_s J_s A⁻¹) Uᵀ
+        free_acceleration = Jbar_s_T.T @ (X @ h - dJs_v) - Minv @ h  # -(Ψ h) - J̄_s J̇_s v
         joint_torques = np.ascontiguousarray(Js[:, 6:].T) @ _constraint_multipliers(Js, first_is_flat)
         Z = orthonormal_columns(joint_torques, 1e-10)
     else:
         Lambda_s = np.zeros((0, 0))
-        Jbar_s = np.zeros((nv, 0))
-        Psi = Minv.copy()
+        Jbar_s_T = np.zeros((0, nv))
+        Psi_u = np.ascontiguousarray(Minv[:, 6:])
         free_acceleration = -(Minv @ h)
         Z = np.zeros((n, 0))
-    Phi = np.ascontiguousarray(Psi[6:, 6:])
-    ZZt = Z @ Z.T
-    inverse, ok = cholesky_inverse(Phi + ZZt)
-    Phi_pinv = inverse - ZZt
-    UNs_bar = np.ascontiguousarray(Psi[:, 6:]) @ Phi_pinv
-    return (0 if ok else 2), Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar
+    Phi = np.ascontiguousarray(Psi_u[6:])
+    inverse, ok = cholesky_inverse(Phi + Z @ Z.T)
+    return (0 if ok else 2), Lambda_s, Jbar_s_T, Psi_u, Phi, inverse, Z, free_acceleration
 
 
 def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactSpace:
@@ -223,12 +242,12 @@ def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface])
     results = _contact_operators(
         robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat
     )
-    return contact_space_from_kernel(geometry, results)
+    return contact_space_from_kernel(geometry, robot.mass_matrix_inverse, results)
 
 
-def contact_space_from_kernel(geometry: ContactGeometry, results: tuple) -> ContactSpace:
+def contact_space_from_kernel(geometry: ContactGeometry, Minv: np.ndarray, results: tuple) -> ContactSpace:
     """Package the outputs of ``_contact_operators``; raise on a degenerate contact set."""
-    status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar = results
+    status, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, free_acceleration = results
     if status == 1:
         raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)")
     if status == 2:
@@ -238,12 +257,12 @@ def contact_space_from_kernel(geometry: ContactGeometry, results: tuple) -> Cont
         row_slices=geometry.row_slices,
         Js=geometry.Js,
         dJs_v=geometry.dJs_v,
+        Minv=Minv.copy(),  # the robot's A⁻¹ changes at the next update
         Lambda_s=Lambda_s,
-        Jbar_s=Jbar_s,
-        Psi=Psi,
+        Jbar_s_T=Jbar_s_T,
+        Psi_u=Psi_u,
         Phi=Phi,
-        Phi_pinv=Phi_pinv,
-        UNs_bar=UNs_bar,
+        Phi_tilde_inv=Phi_tilde_inv,
         Z=Z,
         free_acceleration=free_acceleration,
     )

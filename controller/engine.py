@@ -64,24 +64,24 @@ def _tick_kernel(operators, h, Js, dJs_v, anchors, rotations, flat, row_starts, 
                  cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
     """Given the contact operators (Eq 5-12, ``_contact_operators``): Eq 33-43 → Eq 57 →
     saturation → Eq 6, 16-17, 26-30, in one compiled call."""
-    _, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
-    recursion = _recursion(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
-                           reference_all, level_ends, force_control, posture_reference, use_posture)
+    _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
+    recursion = _recursion(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends,
+                           force_control, posture_reference, use_posture)
     task_torques = recursion[0]
-    wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, task_torques)  # Eq 6
+    wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
     W = internal_rows(anchors, rotations, flat, row_starts, Js.shape[0])
     reference = internal_reference(flat, normal_forces(rotations, row_starts, wrenches), cop, has_cop,
                                    normal_moments, tensions)
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
-            W, np.ascontiguousarray(Jbar_s[6:]), Z, wrenches, reference)
+            W, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference)
         raw = task_torques + internal_torques  # Eq 49
         wrenches = wrenches + wrench_change
     limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
     saturated = limited != raw
     if saturated.any():
-        wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, limited)
+        wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
     return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, reference, estimates
@@ -131,7 +131,7 @@ class WholeBodyController:
         operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
                                        geometry.first_is_flat)  # once per tick, whatever the levels
         try:
-            self.space = space = contact_space_from_kernel(geometry, operators)
+            self.space = space = contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)
         except ContactSpaceError as exc:
             return self._reject(f"contact space: {exc}")
         cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
@@ -148,7 +148,7 @@ class WholeBodyController:
         enforced = [not level.one_sided for level in levels]
         result = solve([level for level, on in zip(levels, enforced) if on])
         if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
-            acceleration = space.Psi[:, 6:] @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
+            acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
             for index, level in enumerate(levels):
                 if level.one_sided:
                     enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))

@@ -32,19 +32,23 @@ def cholesky_inverse(matrix: np.ndarray) -> tuple[np.ndarray, bool]:
             return lower, False
         diagonal = math.sqrt(pivot)
         lower[j, j] = diagonal
+        scale = 1.0 / diagonal
         for i in range(j + 1, n):
             value = matrix[i, j]
             for k in range(j):
                 value -= lower[i, k] * lower[j, k]
-            lower[i, j] = value / diagonal
-    inverse_factor = np.zeros((n, n))
+            lower[i, j] = value * scale
+    inverse_factor = np.zeros((n, n))  # L⁻¹, row by row: row i = (e_i - Σ_{k<i} L[i, k] row k) / L[i, i]
     for i in range(n):
-        inverse_factor[i, i] = 1.0 / lower[i, i]
-        for j in range(i):
-            value = 0.0
-            for k in range(j, i):
-                value -= lower[i, k] * inverse_factor[k, j]
-            inverse_factor[i, j] = value / lower[i, i]
+        for k in range(i):
+            factor = lower[i, k]
+            if factor != 0.0:
+                for j in range(k + 1):
+                    inverse_factor[i, j] -= factor * inverse_factor[k, j]
+        inverse_factor[i, i] = 1.0
+        scale = 1.0 / lower[i, i]
+        for j in range(i + 1):
+            inverse_factor[i, j] *= scale
     return inverse_factor.T @ inverse_factor, True
 
 

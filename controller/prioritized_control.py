@@ -73,17 +73,25 @@ class PrioritizedSolution:
 
 
 @njit(cache=True)
-def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_all, level_ends,
-               force_control, posture_reference, use_posture):
-    """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
+def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture):
+    """The model part of Eq 33-45: what depends on the state but not on the references.
+
+    Per level k (rows ``level_ends[k-1]:level_ends[k]`` of the outputs): ``J*_k Φ = J_k Ψ Uᵀ``,
+    ``J*_{k|prec(k)}`` (Eq 36), ``Λ*_{k|prec(k)}`` (in ``inertias[k]``, top-left block), κ (Eq 45)
+    and the rank kept; and ``N*`` after the last level (Eq 43), for the residual posture.
+    ``J*_k = (J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0`` (see ``contact_space``).
+    """
     n = Phi.shape[0]
     levels = level_ends.shape[0]
-    J_star_all = J_all @ UNs_bar  # Eq 15
     J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ = J_k Ψ Uᵀ
-    free_acc_all = J_all @ acc0 + drift_all
-    torques = np.zeros(n)
-    forces = np.zeros(J_all.shape[0])
-    level_torques = np.zeros((levels, n))
+    J_star_all = J_star_phi_all @ Phi_tilde_inv  # Eq 15: J_k UN̄_s
+    J_prec_all = np.empty_like(J_star_all)
+    widest = 0
+    start = 0
+    for k in range(levels):
+        widest = max(widest, level_ends[k] - start)
+        start = level_ends[k]
+    inertias = np.zeros((levels, widest, widest))
     kappas = np.zeros(levels)
     ranks = np.zeros(levels, dtype=np.int64)
     null_space = np.eye(n)  # N*_prec(k)
@@ -91,7 +99,7 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
     for k in range(levels):
         end = level_ends[k]
         J_star = J_star_all[start:end]
-        J_prec = J_star @ null_space  # Eq 36
+        J_prec = J_star.copy() if k == 0 else J_star @ null_space  # Eq 36 (N*_prec(0) = I)
         J_prec_phi = J_prec @ Phi
         kappa = condition_number(J_prec, SINGULAR_CUTOFF * np.sum(J_star * J_star))  # Eq 45
         inverse_inertia = J_prec_phi @ J_prec.T
@@ -101,21 +109,56 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
             rank = end - start
         if not ok:  # near a singularity: drop the lost directions
             Lambda, rank = psd_pseudo_inverse(inverse_inertia, TRUNCATION * np.sum(J_star_phi_all[start:end] * J_star))
-        if force_control[k]:
-            force = reference_all[start:end].copy()  # Eq 42
-        else:  # Eq 38-40
-            force = Lambda @ (reference_all[start:end] - free_acc_all[start:end] - J_star_phi_all[start:end] @ torques)
-        level_torque = J_prec.T @ force  # Eq 37
-        torques += level_torque
-        null_space = null_space - (J_prec_phi.T @ Lambda) @ J_prec  # Eq 43
-        forces[start:end] = force
-        level_torques[k] = level_torque
+        if k < levels - 1 or use_posture:
+            null_space = null_space - (J_prec_phi.T @ Lambda) @ J_prec  # Eq 43
+        J_prec_all[start:end] = J_prec
+        inertias[k, : end - start, : end - start] = Lambda
         kappas[k] = kappa
         ranks[k] = rank
         start = end
-    if use_posture:  # Eq 35: N*_tᵀ Γ_posture with Γ_posture = Φ⁺ (a - q̈_0 - Φ Γ)
-        torques += null_space.T @ (Phi_pinv @ (posture_reference - acc0[6:] - Phi @ torques))
-    return torques, forces, level_torques, kappas, ranks
+    return J_star_phi_all, J_prec_all, inertias, kappas, ranks, null_space
+
+
+@njit(cache=True)
+def level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
+                  posture_reference, use_posture):
+    """The reference part of Eq 33-43 given ``level_operators``: forces, torques per level and
+    in total, then the residual posture (Eq 35); returns torques, forces, per-level torques."""
+    J_star_phi_all, J_prec_all, inertias, _, _, null_space = operators
+    n = Phi.shape[0]
+    levels = level_ends.shape[0]
+    free_acc_all = J_all @ acc0 + drift_all  # ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v
+    torques = np.zeros(n)
+    forces = np.zeros(J_all.shape[0])
+    level_torques = np.zeros((levels, n))
+    start = 0
+    for k in range(levels):
+        end = level_ends[k]
+        if force_control[k]:
+            force = reference_all[start:end].copy()  # Eq 42
+        else:  # Eq 38-40
+            m = end - start
+            force = np.ascontiguousarray(inertias[k, :m, :m]) @ (
+                reference_all[start:end] - free_acc_all[start:end] - J_star_phi_all[start:end] @ torques)
+        level_torque = J_prec_all[start:end].T @ force  # Eq 37
+        torques += level_torque
+        forces[start:end] = force
+        level_torques[k] = level_torque
+        start = end
+    if use_posture:  # Eq 35: N*_tᵀ Γ_posture with Γ_posture = Φ⁺ (a - q̈_0 - Φ Γ), Φ⁺ = (Φ + Z Zᵀ)⁻¹ - Z Zᵀ
+        residual = posture_reference - acc0[6:] - Phi @ torques
+        torques += null_space.T @ (Phi_tilde_inv @ residual - Z @ (Z.T @ residual))
+    return torques, forces, level_torques
+
+
+@njit(cache=True)
+def _recursion(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
+               posture_reference, use_posture):
+    """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
+    operators = level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture)
+    torques, forces, per_level = level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all,
+                                               level_ends, force_control, posture_reference, use_posture)
+    return torques, forces, per_level, operators[3], operators[4]
 
 
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
@@ -152,7 +195,6 @@ def prioritized_torques(
     posture_reference: np.ndarray | None = None,
 ) -> PrioritizedSolution:
     """Torques of Eq 35 for the levels in priority order (first = highest)."""
-    stacked = stack_levels(levels, space.Psi.shape[0], space.Phi.shape[0], posture_reference)
-    recursion = _recursion(space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
-                           space.free_acceleration, *stacked)
+    stacked = stack_levels(levels, space.Psi_u.shape[0], space.Phi.shape[0], posture_reference)
+    recursion = _recursion(space.Psi_u, space.Phi, space.Phi_tilde_inv, space.Z, space.free_acceleration, *stacked)
     return PrioritizedSolution(torques=recursion[0], levels=level_results(levels, recursion))

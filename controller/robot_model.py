@@ -2,7 +2,10 @@
 
 ``RobotModel`` wraps a constant Pinocchio model and one reusable data object. ``update(q, v)``
 runs Pinocchio's algorithms once per control tick; task objects then read frame placements,
-Jacobians and drift terms ``J̇ v`` from it without recomputing anything. All world quantities use
+Jacobians and drift terms ``J̇ v`` from it without recomputing anything. Frames are tracked from
+their first request on: every update fills their Jacobians and drifts in one compiled call
+(``frame_kinematics``), and ``frame_jacobian``/``frame_drift`` return read-only views of those
+buffers (valid until the next update), not fresh arrays. All world quantities use
 Pinocchio's LOCAL_WORLD_ALIGNED convention: origin at the frame, axes of the world, so linear
 rows are the frame point's velocity and angular rows the angular velocity, both in world axes.
 """
@@ -12,18 +15,17 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from wbosc.controller.frame_kinematics import frame_kinematics, support_columns
 from wbosc.controller.pinocchio_model import build_pinocchio_model
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class RobotModel:
     """Kinematics and dynamics of the robot at the current state, recomputed by ``update``.
 
-    After ``update``: ``mass_matrix`` (A in Eq 3), ``mass_matrix_inverse`` (A⁻¹, from
-    Pinocchio's O(n²) factorised algorithm, never a dense inversion), ``bias`` (b + g),
-    centre of mass quantities and frame access by name.
+    After ``update``: ``mass_matrix_inverse`` (A⁻¹, from Pinocchio's O(n²) factorised algorithm,
+    never a dense inversion), ``bias`` (b + g), centre of mass quantities and frame access by
+    name. ``mass_matrix`` (A in Eq 3) is computed on request only: the controller never uses it.
     """
 
     def __init__(self, robot: RobotDescription) -> None:
@@ -43,6 +45,19 @@ class RobotModel:
         self._zero_acceleration = np.zeros(self.nv)
         self._frame_ids: dict[str, int] = {}
         self.update_count = 0  # increments on every update: lets tasks cache per-tick work
+        self._mass_matrix_stamp = -1
+        # tracked frames: slot per frame id, placements, support columns, Jacobians and drifts
+        self._slots: dict[str, int] = {}
+        self._tracked: list[int] = []
+        self._positions = np.zeros((0, 3))
+        self._translations: list[np.ndarray] = []  # live views of data.oMf[frame].translation
+        self._placement_refs: dict[str, pin.SE3] = {}  # live references into data.oMf
+        self._columns = np.zeros((0, self.nv), dtype=np.int64)
+        self._counts = np.zeros(0, dtype=np.int64)
+        self._jacobians = np.zeros((0, 6, self.nv))
+        self._drifts = np.zeros((0, 6))
+        self._jacobian_views: list[np.ndarray] = []
+        self._drift_views: list[np.ndarray] = []
 
     # -- naming -----------------------------------------------------------------------------
     def frame_id(self, name: str) -> int:
@@ -73,24 +88,64 @@ class RobotModel:
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Compute everything a control tick needs at state (q, v), once.
 
-        Forward kinematics runs with zero acceleration so that frame "accelerations" are the
-        drift terms J̇ v used by Eq 38-39.
+        The centre of mass runs with zero acceleration so that its "acceleration" is the drift
+        J̇_com v of Eq 38-39; frame drifts come from the joint Jacobians' time variation. No
+        ``crba``: A⁻¹ comes from its own O(n²) algorithm and A itself is never needed per tick.
         """
         model, data = self.model, self.data
         self.update_count += 1
         self.q = q
         self.v = v
-        pin.forwardKinematics(model, data, q, v, self._zero_acceleration)
-        pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, False)
-        pin.crba(model, data, q)
-        pin.nonLinearEffects(model, data, q, v)
-        pin.computeJointJacobians(model, data)
+        pin.centerOfMass(model, data, q, v, self._zero_acceleration, False)
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
         pin.jacobianCenterOfMass(model, data, False)
+        pin.nonLinearEffects(model, data, q, v)
         pin.updateFramePlacements(model, data)
         pin.computeMinverse(model, data, q)
+        self._update_frames()
+
+    def _update_frames(self) -> None:
+        positions = self._positions
+        for slot, translation in enumerate(self._translations):
+            positions[slot] = translation
+        frame_kinematics(self.data.J, self.data.dJ, self.v, positions, self._columns, self._counts,
+                         self._jacobians, self._drifts)
+
+    def _slot(self, name: str) -> int:
+        """Slot of a tracked frame; a frame asked for the first time is tracked from now on."""
+        slot = self._slots.get(name)
+        if slot is None:
+            frame = self.frame_id(name)
+            if frame in self._tracked:
+                slot = self._slots[name] = self._tracked.index(frame)
+                return slot
+            slot = self._slots[name] = len(self._tracked)
+            self._tracked.append(frame)
+            columns = support_columns(self.model, frame)
+            k, nv = len(self._tracked), self.nv
+            self._positions = np.concatenate([self._positions, np.zeros((1, 3))])
+            self._translations.append(self.data.oMf[frame].translation)
+            self._columns = np.concatenate([self._columns, np.zeros((1, nv), dtype=np.int64)])
+            self._columns[slot, : len(columns)] = columns
+            self._counts = np.append(self._counts, len(columns))
+            self._jacobians = np.concatenate([self._jacobians, np.zeros((1, 6, nv))])
+            self._drifts = np.concatenate([self._drifts, np.zeros((1, 6))])
+            self._jacobian_views = [self._read_only(self._jacobians[i]) for i in range(k)]
+            self._drift_views = [self._read_only(self._drifts[i]) for i in range(k)]
+            self._update_frames()
+        return slot
+
+    @staticmethod
+    def _read_only(view: np.ndarray) -> np.ndarray:
+        view.flags.writeable = False
+        return view
 
     @property
     def mass_matrix(self) -> np.ndarray:
+        """A (Eq 3) at the last update, computed (``crba``) on the first request after it."""
+        if self._mass_matrix_stamp != self.update_count:
+            pin.crba(self.model, self.data, self.q)
+            self._mass_matrix_stamp = self.update_count
         return self.data.M
 
     @property
@@ -121,12 +176,19 @@ class RobotModel:
         return self.data.acom[0]
 
     def frame_placement(self, name: str) -> pin.SE3:
-        return self.data.oMf[self.frame_id(name)]
+        """World placement of a frame: a live reference into the model data (it follows updates)."""
+        placement = self._placement_refs.get(name)
+        if placement is None:
+            placement = self._placement_refs[name] = self.data.oMf[self.frame_id(name)]
+        return placement
 
     def frame_jacobian(self, name: str) -> np.ndarray:
-        """6 x nv Jacobian [linear; angular] of the frame, world axes."""
-        return pin.getFrameJacobian(self.model, self.data, self.frame_id(name), _LWA)
+        """6 x nv Jacobian [linear; angular] of the frame, world axes (read-only view)."""
+        slot = self._slot(name)  # may grow the buffers: look it up first
+        return self._jacobian_views[slot]
 
     def frame_drift(self, name: str) -> np.ndarray:
-        """J̇ v of the frame (classical acceleration at zero joint acceleration), world axes."""
-        return pin.getFrameClassicalAcceleration(self.model, self.data, self.frame_id(name), _LWA).vector
+        """J̇ v of the frame (classical acceleration at zero joint acceleration), world axes
+        (read-only view)."""
+        slot = self._slot(name)
+        return self._drift_views[slot]

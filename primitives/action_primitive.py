@@ -12,7 +12,7 @@ from typing import Iterator
 
 import numpy as np
 
-from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
@@ -96,11 +96,6 @@ class ActionPrimitive:
         if self.posture is not None:
             posture_reference = self.posture.evaluate(robot).reference
         return stacked, posture_reference
-
-    def compute_torques(self, robot: RobotModel, controller: WholeBodyController) -> TorqueCommand:
-        """One control tick: evaluate every task, then the engine (``robot.update`` done)."""
-        levels, posture_reference = self.evaluate(robot)
-        return controller.compute(levels, posture_reference, self.contacts, self.internal)
 
     def condition_numbers(self, command: TorqueCommand) -> dict[str, float]:
         """κ of each task's level (Eq 45) from a command computed for this primitive."""

@@ -4,8 +4,8 @@ It is also the tasks' ``WorldView``: object poses and contact forces come from t
 
 One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
 compute the torques (engine) and step the physics. The loop times the control part (state read
-to torques) and, inside it, the model update alone, so benchmarks can report both from the same
-ticks.
+to torques) and, inside it, the model update, the task evaluation and the engine, so benchmarks
+can report all of them from the same ticks.
 """
 
 from __future__ import annotations
@@ -24,8 +24,10 @@ from wbosc.primitives.action_primitive import ActionPrimitive
 
 @dataclass
 class TickTiming:
-    control_us: float  # state read to safe torques
-    model_us: float  # Pinocchio kinematics and dynamics alone
+    control_us: float = 0.0  # state read to safe torques
+    model_us: float = 0.0  # the model update (Pinocchio kinematics, dynamics, frame Jacobians)
+    tasks_us: float = 0.0  # task errors, Jacobians and references, stacked into levels
+    engine_us: float = 0.0  # contact space, prioritized recursion, internal forces, estimates
 
 
 class ServoLoop:
@@ -39,7 +41,7 @@ class ServoLoop:
         if list(self.robot.joint_names) != list(plant.joint_names):
             raise ValueError("plant and model joint orders differ")
         self.last_command: TorqueCommand | None = None
-        self.last_timing = TickTiming(0.0, 0.0)
+        self.last_timing = TickTiming()
 
     @property
     def time(self) -> float:
@@ -52,16 +54,21 @@ class ServoLoop:
 
     def control(self, primitive: ActionPrimitive) -> TorqueCommand:
         """Sense, then compute torques for ``primitive``; timed."""
-        start = time.perf_counter()
+        clock = time.perf_counter
+        start = clock()
         q, v = self.plant.state()
-        model_start = time.perf_counter()
+        model_start = clock()
         self.robot.update(q, v)
-        model_end = time.perf_counter()
+        model_end = clock()
         for task in primitive.sensing_tasks:
             task.sense(self, self.robot)
-        command = primitive.compute_torques(self.robot, self.controller)
-        end = time.perf_counter()
-        self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6)
+        tasks_start = clock()
+        levels, posture_reference = primitive.evaluate(self.robot)
+        engine_start = clock()
+        command = self.controller.compute(levels, posture_reference, primitive.contacts, primitive.internal)
+        end = clock()
+        self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6,
+                                      (engine_start - tasks_start) * 1e6, (end - engine_start) * 1e6)
         self.last_command = command
         return command
 
