@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbosc.behaviors.goals import apply_goal
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.servo import ServoLoop
@@ -47,7 +47,7 @@ class BenchScenario:
 
 
 def build_scenario(regulate_internal_forces: bool = True) -> BenchScenario:
-    plant = MujocoPlant(load_robot("g1"))
+    plant = simulated_plant(load_robot("g1"))
     plant.reset()
     loop = ServoLoop(plant)
     loop.controller.regulate_internal_forces = regulate_internal_forces
@@ -81,7 +81,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
     hand = primitive.task("right_hand")
     gaze = primitive.task("gaze")
     gaze.set_goal(scenario.hand_target)
-    steps = int(round(duration / loop.plant.model.opt.timestep))
+    steps = int(round(duration / loop.plant.timestep))
     control_us = np.empty(steps)
     model_us = np.empty(steps)
     com_err = np.zeros(steps)
@@ -101,7 +101,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
             break
     wall = time.perf_counter() - wall_start
     control_us, model_us = control_us[:steps], model_us[:steps]
-    settled = com_err[int(SETTLE_S / loop.plant.model.opt.timestep):steps]
+    settled = com_err[int(SETTLE_S / loop.plant.timestep):steps]
     hand_err = np.linalg.norm(scenario.hand_target - loop.robot.frame_placement("right_hand").translation)
     return {
         "fell": fell,

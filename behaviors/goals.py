@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.com_task import CoMTask
@@ -137,7 +137,7 @@ def _quaternion_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
     return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
 
 
-def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPlant) -> Callable[[], np.ndarray]:
+def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: Plant) -> Callable[[], np.ndarray]:
     """Reader of an end point (constant, frame or object) as a goal vector."""
     if isinstance(spec, ConstantGoal):
         vector = constant_vector(task, spec.value, robot)
@@ -157,7 +157,7 @@ def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPl
     raise TypeError(f"unsupported goal end point {type(spec).__name__}")
 
 
-def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: MujocoPlant, kept: bool,
+def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Plant, kept: bool,
                previous: Sample | None = None) -> GoalTrack | None:
     """What ``task`` tracks in a newly entered state.
 

@@ -25,7 +25,7 @@ from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_v
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.registry import TASK_TYPES
@@ -65,15 +65,22 @@ def _goal_key(goal: object) -> object:
 
 
 class BehaviorRunner:
-    """Runs a validated :class:`Skill` on a MuJoCo plant with the WBOSC engine."""
+    """Runs a validated :class:`Skill` on a plant with the WBOSC engine.
 
-    def __init__(self, skill: Skill, seed: int = 0) -> None:
+    ``plant``: the robot and its world (:class:`~wbosc.controller.plant.Plant`), built by the
+    caller for the skill's robot and scene; by default the simulated one
+    (:func:`~wbosc.controller.plant.simulated_plant`). The runner reads the world only through it.
+    """
+
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0) -> None:
         self.skill = skill
         self.seed = seed
-        self.plant = MujocoPlant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
+        if plant is None:
+            plant = simulated_plant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
+        self.plant = plant
         self.loop = ServoLoop(self.plant)
         self.robot = self.loop.robot
-        self.dt = float(self.plant.model.opt.timestep)
+        self.dt = self.plant.timestep
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         self.reset()
 

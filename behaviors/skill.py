@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Union
 
-from wbosc.controller.mujoco_plant import PhysicsOptions
+from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.scene import SceneObject
 from wbosc.behaviors.problems import Problem, Span
 

@@ -28,12 +28,13 @@ URDF link to its MuJoCo body and the link origin's offset in it.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
+from wbosc.controller.mujoco_geometry import scene_geometry
+from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
 from wbosc.controller.scene import (
     ENVIRONMENT_COLLISION_BIT,
@@ -190,26 +191,9 @@ def _link_offsets(
     return offsets
 
 
-@dataclass(frozen=True)
-class PhysicsOptions:
-    """Contact solver settings a scene may need beyond the defaults.
-
-    A sustained grasp creeps under MuJoCo's soft friction: a larger ``impratio`` (elliptic cones)
-    and a few ``noslip_iterations`` hold it; both cost time, so they are off unless asked for.
-    """
-
-    impratio: float = 1.0
-    noslip_iterations: int = 0
-
-    def __post_init__(self) -> None:
-        if not (self.impratio >= 1.0 and np.isfinite(self.impratio)):
-            raise ValueError(f"impratio must be a finite number >= 1, got {self.impratio!r}")
-        if not (isinstance(self.noslip_iterations, int) and 0 <= self.noslip_iterations <= 50):
-            raise ValueError(f"noslip_iterations must be an integer in [0, 50], got {self.noslip_iterations!r}")
-
-
 class MujocoPlant:
-    """MuJoCo simulation of one robot plus scene objects, driven by joint torques.
+    """MuJoCo simulation of one robot plus scene objects, driven by joint torques (a
+    :class:`~wbosc.controller.plant.Plant`).
 
     State in and out uses Pinocchio's conventions (``q`` (nq,), ``v`` (nv,), see
     :mod:`wbosc.controller.state_conversion`). The robot's coordinates come first in MuJoCo's
@@ -354,6 +338,11 @@ class MujocoPlant:
         """Simulated time (s)."""
         return float(self.data.time)
 
+    @property
+    def timestep(self) -> float:
+        """Simulation time step (s)."""
+        return float(self.model.opt.timestep)
+
     # ------------------------------------------------------------------ contacts
     def contact_wrenches(self, bodies: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
         """Contact wrench ``[force; moment]`` of the environment on each robot link (world axes).
@@ -427,3 +416,12 @@ class MujocoPlant:
         self.data.mocap_pos[mocap_id] = pos
         if quat_wxyz is not None:
             self.data.mocap_quat[mocap_id] = quat_wxyz
+
+    # ------------------------------------------------------------------ drawing
+    def visual_meshes(self, cell: float) -> list[BodyMesh]:
+        """Merged visual mesh per body (:mod:`wbosc.controller.mujoco_geometry`)."""
+        return scene_geometry(self.model, self._root_id, cell)
+
+    def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions and wxyz quaternions of MuJoCo bodies (ids of :meth:`visual_meshes`)."""
+        return self.data.xpos[body_ids].copy(), self.data.xquat[body_ids].copy()

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from wbosc.behaviors.live.geometry import BodyMesh
+from wbosc.controller.plant import BodyMesh
 
 FORCE_SCALE = 0.0015  # m per N: ~0.25 m for the G1 standing on one foot
 HOLD_AFTER_DRAG = 1.0  # s

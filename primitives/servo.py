@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 
@@ -31,7 +31,7 @@ class TickTiming:
 class ServoLoop:
     """Couples a plant, the robot model and the controller."""
 
-    def __init__(self, plant: MujocoPlant, robot: RobotModel | None = None,
+    def __init__(self, plant: Plant, robot: RobotModel | None = None,
                  controller: WholeBodyController | None = None) -> None:
         self.plant = plant
         self.robot = robot or RobotModel(plant.robot)

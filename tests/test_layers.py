@@ -4,6 +4,8 @@
   even inside a function (lazy imports count: they are import edges all the same).
 * Every import of our own code goes through ``wbosc.``: a bare ``import controller`` only works
   from a source checkout and would collide with any other package of that name.
+* The plant sits behind an interface: above the controller nothing imports MuJoCo or the MuJoCo
+  plant's modules, nor reads a plant's simulator internals (``plant.data`` / ``plant.model``).
 * A built wheel holds ``wbosc/`` and its ``.dist-info`` only.
 """
 
@@ -51,6 +53,35 @@ def test_imports_go_one_way() -> None:
             if rank[parts[1]] > rank[Path(file).parts[0]]:
                 upward.append(f"{file}:{line} imports {module}")
     assert not upward, "a lower layer imports a higher one:\n" + "\n".join(upward)
+
+
+#: Modules only the controller may import: the simulator and the plant built on it.
+SIMULATOR_MODULES = ("mujoco", "wbosc.controller.mujoco_plant", "wbosc.controller.mujoco_geometry")
+
+
+def _simulator_internals(source: str) -> list[tuple[int, str]]:
+    """(line, text) of every ``<x>.plant.data`` / ``plant.model`` style attribute read."""
+    return [(node.lineno, f"{node.value.attr if isinstance(node.value, ast.Attribute) else node.value.id}.{node.attr}")
+            for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.Attribute) and node.attr in ("data", "model")
+            and ((isinstance(node.value, ast.Name) and node.value.id == "plant")
+                 or (isinstance(node.value, ast.Attribute) and node.value.attr == "plant"))]
+
+
+def test_the_plant_is_behind_its_interface() -> None:
+    leaks = [f"{file}:{line} imports {module}" for file, line, module in _edges()
+             if Path(file).parts[0] != "controller"
+             and any(module == name or module.startswith(name + ".") for name in SIMULATOR_MODULES)]
+    for layer in LAYERS[1:]:
+        for path in sorted((REPO / layer).rglob("*.py")):
+            leaks += [f"{path.relative_to(REPO)}:{line} reads {text}"
+                      for line, text in _simulator_internals(path.read_text(encoding="utf-8"))]
+    assert not leaks, "the plant's simulator leaks above the controller:\n" + "\n".join(leaks)
+
+
+def test_the_internals_scan_sees_plant_data() -> None:
+    source = "x = self.runner.plant.data.xpos\ny = plant.model.opt\nz = robot.model\n"
+    assert [text for _, text in _simulator_internals(source)] == ["plant.data", "plant.model"]
 
 
 def test_own_code_is_imported_as_wbosc() -> None:

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.geometry import BodyMesh, cluster_vertices, decode, encode
+from wbosc.behaviors.live.geometry import decode, encode
+from wbosc.controller.mujoco_geometry import cluster_vertices
+from wbosc.controller.plant import BodyMesh
 from wbosc.behaviors.save_gains import TunedGains, save_gains
 from test_live_helpers import DEMO_SKILL, write_demo_skill
 

@@ -29,7 +29,6 @@ from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import zenoh
 
@@ -39,7 +38,7 @@ from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
 from wbosc.behaviors.conditions import describe
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry, scene_geometry
+from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry
 from wbosc.behaviors.save_gains import TunedGains, save_gains
 from wbosc.behaviors.live.zenoh_session import open_session
 
@@ -80,9 +79,7 @@ class LiveService:
         self._clients: set[str] = set()
         self._stop = threading.Event()
         self._seq = 0
-        plant = self.runner.plant
-        root = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_BODY, plant.robot.root_body)
-        meshes = scene_geometry(plant.model, root, mesh_cell)
+        meshes = self.runner.plant.visual_meshes(mesh_cell)
         self._geometry = encode_geometry(meshes)
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
         self._zenoh: zenoh.Session | None = None
@@ -224,10 +221,10 @@ class LiveService:
         """The runner's snapshot plus poses, goals, contact forces and the service's counters."""
         runner = self.runner
         message = runner.snapshot()
-        data = runner.plant.data
+        positions, quats = runner.plant.body_poses(self._body_ids)
         message["bodies"] = {
-            "pos": np.round(data.xpos[self._body_ids], POSE_DECIMALS).tolist(),
-            "quat": np.round(data.xquat[self._body_ids], POSE_DECIMALS).tolist(),
+            "pos": np.round(positions, POSE_DECIMALS).tolist(),
+            "quat": np.round(quats, POSE_DECIMALS).tolist(),
         }
         goals = {}
         for task in runner.primitive.tasks():

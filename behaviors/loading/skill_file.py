@@ -20,7 +20,7 @@ from wbosc.behaviors.loading.transitions import state_ref
 from wbosc.behaviors.problems import Problems
 from wbosc.behaviors.skill import Skill, StateSpec
 from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, kind, read_yaml
-from wbosc.controller.mujoco_plant import PhysicsOptions
+from wbosc.controller.plant import PhysicsOptions
 
 
 def load_file(file: str, problems: Problems, registry: Mapping[str, object] | None, text: str | None) -> Skill | None:
