@@ -12,6 +12,13 @@ dynamics and frame Jacobians), ``tasks_us`` (task errors, Jacobians, references)
 read, sensing); ``compile_s`` (the JIT warm-up — numba compiling or loading its cached kernels —
 done by one untimed control tick before the run) and ``rtf`` (simulated seconds per wall second,
 physics and control together, warm-up excluded).
+
+Multi-rate (``--model-rate HZ``): the dynamic model and operators are updated at HZ, the servo runs
+at 1 kHz with the latest operators and fresh task errors (``ServoLoop``). Then also reported:
+``model_tick_us_median`` and ``servo_tick_us_median`` (ticks with and without a model update) and,
+from a single-rate run of the same scenario, ``single_rate_tick_us_median``,
+``single_rate_com_err_max_mm`` and ``single_rate_hand_err_final_mm``: the tracking cost of the
+slower model.
 """
 
 from __future__ import annotations
@@ -50,10 +57,10 @@ class BenchScenario:
     hand_trajectory: Ramp
 
 
-def build_scenario(regulate_internal_forces: bool = True) -> BenchScenario:
+def build_scenario(regulate_internal_forces: bool = True, model_rate: float | None = None) -> BenchScenario:
     plant = simulated_plant(load_robot("g1"))
     plant.reset()
-    loop = ServoLoop(plant)
+    loop = ServoLoop(plant, model_rate=model_rate)
     loop.controller.regulate_internal_forces = regulate_internal_forces
     robot = loop.robot
     com = CoMTask("com", kp=400.0)
@@ -86,8 +93,9 @@ def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
     return time.perf_counter() - start
 
 
-def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True) -> dict[str, float | bool]:
-    scenario = build_scenario(regulate_internal_forces)
+def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
+                  model_rate: float | None = None) -> dict[str, float | bool]:
+    scenario = build_scenario(regulate_internal_forces, model_rate)
     loop, primitive = scenario.loop, scenario.primitive
     com = primitive.task("com")
     hand = primitive.task("right_hand")
@@ -96,6 +104,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
     compile_s = warm_up(loop, primitive)
     steps = int(round(duration / loop.plant.timestep))
     timings = np.empty((steps, 4))  # control, model, tasks, engine (µs)
+    model_ticks = np.zeros(steps, dtype=bool)
     com_err = np.zeros(steps)
     fell = False
     wall_start = time.perf_counter()
@@ -106,14 +115,16 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
         loop.tick(primitive)
         timing = loop.last_timing
         timings[i] = timing.control_us, timing.model_us, timing.tasks_us, timing.engine_us
+        model_ticks[i] = timing.model_tick
         com_err[i] = np.linalg.norm(com.error)
         if loop.plant.fallen():
             fell = True
             steps = i + 1
             break
     wall = time.perf_counter() - wall_start
-    timings = timings[:steps]
+    timings, model_ticks = timings[:steps], model_ticks[:steps]
     control, model, tasks, engine = np.median(timings, axis=0)
+    servo_ticks = timings[~model_ticks, 0]
     settled = com_err[int(SETTLE_S / loop.plant.timestep):steps]
     hand_err = np.linalg.norm(scenario.hand_target - loop.robot.frame_placement("right_hand").translation)
     return {
@@ -129,11 +140,20 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
         "other_us": float(np.median(timings[:, 0] - timings[:, 1:].sum(axis=1))),
         "compile_s": float(compile_s),
         "rtf": float(loop.time / wall),
+        "model_rate_hz": float(1.0 / (loop.plant.timestep * loop.model_period)),
+        "model_tick_us_median": float(np.median(timings[model_ticks, 0])),
+        "servo_tick_us_median": float(np.median(servo_ticks)) if servo_ticks.size else float(control),
     }
 
 
-def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces: bool = True) -> int:
-    result = run_benchmark(duration, regulate_internal_forces)
+def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces: bool = True,
+         model_rate: float | None = None) -> int:
+    result = run_benchmark(duration, regulate_internal_forces, model_rate)
+    if model_rate is not None:  # the tracking cost of the slower model: the same run single-rate
+        single = run_benchmark(duration, regulate_internal_forces)
+        result.update({"single_rate_tick_us_median": single["tick_us_median"],
+                       "single_rate_com_err_max_mm": single["com_err_max_mm"],
+                       "single_rate_hand_err_final_mm": single["hand_err_final_mm"]})
     if as_json:
         print(json.dumps(result))
     else:

@@ -153,12 +153,26 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--scaling", action="store_true",
+                        help="tick cost vs number of task levels (1-32) and vs contact sets, as a table")
+    parser.add_argument("--ticks", type=positive_int, default=1000, help="timed ticks per --scaling configuration")
+    parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
+                        help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
+                             "also runs single-rate to report the tracking cost")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.scaling:
+        from wbosc.behaviors.bench_scaling import main as scaling_main  # noqa: PLC0415
+
+        return scaling_main(args.json, args.ticks)
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
 
-    return bench_main(args.duration, args.json, not args.no_internal_forces)
+    try:
+        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate)
+    except ValueError as exc:  # a model rate that does not divide the servo rate
+        print(f"wbosc bench: {exc}", file=sys.stderr)
+        return 2
 
 
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------

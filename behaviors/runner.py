@@ -78,7 +78,7 @@ class BehaviorRunner:
         if plant is None:
             plant = simulated_plant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
         self.plant = plant
-        self.loop = ServoLoop(self.plant)
+        self.loop = ServoLoop(self.plant, model_rate=skill.model_rate)
         self.robot = self.loop.robot
         self.dt = self.plant.timestep
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
@@ -339,9 +339,9 @@ class BehaviorRunner:
         The robot and scene must be unchanged (they define the simulation); the current state is
         kept when the new skill still has it, otherwise the initial state is entered.
         """
-        if (skill.robot, skill.scene_objects(), skill.physics) != (self.skill.robot, self.skill.scene_objects(),
-                                                                    self.skill.physics):
-            raise ValueError("robot, scene or physics changed: restart the run to apply")
+        if (skill.robot, skill.scene_objects(), skill.physics, skill.model_rate) != (
+                self.skill.robot, self.skill.scene_objects(), self.skill.physics, self.skill.model_rate):
+            raise ValueError("robot, scene, physics or model_rate changed: restart the run to apply")
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         self._motions = self._object_motions(skill)

@@ -30,7 +30,12 @@ TOP_KEYS: dict[str, str] = {
     "states": "The state machine: each state is an action primitive (contacts + prioritized tasks).",
     "terminal": "States in which the skill has succeeded.",
     "physics": "Contact solver settings, e.g. for a sustained grasp: {impratio: 10, noslip_iterations: 5}.",
+    "model_rate": "Hz at which the dynamic model and operators are updated (default: every 1 kHz servo tick); "
+                  "must divide 1000, e.g. 500 or 250.",
 }
+#: The servo rate of the simulated plant (1 ms physics step): ``model_rate`` must divide it.
+SERVO_RATE_HZ = 1000.0
+MODEL_RATE_SCHEMA: dict = {"type": "number", "exclusiveMinimum": 0, "maximum": SERVO_RATE_HZ}
 REQUIRED_TOP = ("robot", "initial_state", "states")
 PHYSICS_SCHEMA: dict = {
     "type": "object",
@@ -521,6 +526,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "states": {"type": "object", "additionalProperties": ref("state"), "minProperties": 1},
             "terminal": {"type": "array", "items": {"type": "string"}},
             "physics": PHYSICS_SCHEMA,
+            "model_rate": MODEL_RATE_SCHEMA,
         }),
         "required": list(REQUIRED_TOP),
         "additionalProperties": False,

@@ -304,6 +304,7 @@ class Skill:
     span: Span
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
+    model_rate: float | None = None  # Hz of the model updates; None: every servo tick
 
     def scene_objects(self) -> list[SceneObject]:
         """The scene as :class:`wbosc.controller.scene.SceneObject` s, for the plant."""

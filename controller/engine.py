@@ -6,9 +6,17 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-The tick runs as one compiled kernel composed of the kernels of ``contact_space``,
-``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered
-once per tick, not once per matrix.
+A tick runs three compiled kernels: the contact operators (``contact_space``), the level
+operators (the model part of the recursion, ``prioritized_control.level_operators``) and the tick
+kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels of
+``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered a
+few times per tick, not once per matrix.
+
+Multi-rate (seed section 5: a fast servo process, a slower model process): with
+``reuse_model=True`` the controller keeps the operators of its last model tick — contact space
+and level operators (J*, Λ*, N*, the free accelerations μ* + p*) — and computes only the servo
+part from the current task references: forces, torques, internal forces, estimates. A model
+tick (the default) computes everything from the current state and replaces them.
 """
 
 from __future__ import annotations
@@ -38,7 +46,7 @@ from wbosc.controller.internal_forces import (
     internal_rows,
     normal_forces,
 )
-from wbosc.controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
+from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_operators, level_results, level_torques, stack_levels
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 
@@ -59,15 +67,16 @@ class TorqueCommand:
 
 
 @njit(cache=True)
-def _tick_kernel(operators, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
+def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
                  cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
-    """Given the contact operators (Eq 5-12, ``_contact_operators``): Eq 33-43 → Eq 57 →
-    saturation → Eq 6, 16-17, 26-30, in one compiled call."""
+    """Given the contact operators (Eq 5-12, ``_contact_operators``) and the level operators
+    (``level_operators``): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
-    recursion = _recursion(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends,
-                           force_control, posture_reference, use_posture)
-    task_torques = recursion[0]
+    task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
+                                                    reference_all, level_ends, force_control, posture_reference,
+                                                    use_posture)
+    recursion = (task_torques, forces, per_level, levels[3], levels[4])
     wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
     W = internal_rows(anchors, rotations, flat, row_starts, Js.shape[0])
     reference = internal_reference(flat, normal_forces(rotations, row_starts, wrenches), cop, has_cop,
@@ -101,6 +110,9 @@ class WholeBodyController:
         self._last_safe = np.zeros(robot.n_actuated)
         self.space: ContactSpace | None = None
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
+        # operators of the last model tick, for servo ticks (reuse_model=True)
+        self._model: tuple | None = None  # (contact names, geometry, contact operators, space)
+        self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
         try:
@@ -123,24 +135,42 @@ class WholeBodyController:
         posture_reference: np.ndarray | None,
         contact_names: Sequence[str],
         internal_reference: InternalForceReference | None = None,
+        reuse_model: bool = False,
     ) -> TorqueCommand:
-        """Torques for the current state (``robot.update`` must have run this tick)."""
+        """Torques for the current state (``robot.update`` must have run this tick).
+
+        ``reuse_model``: a servo tick of a multi-rate loop; the operators of the last model tick
+        are used (``robot.update_kinematics`` is enough then). They are computed now if there
+        are none for this contact set and level structure yet.
+        """
         robot = self.robot
-        layout = self.layout(contact_names)
-        geometry = contact_geometry(robot, layout.contacts, layout)
-        operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
-                                       geometry.first_is_flat)  # once per tick, whatever the levels
-        try:
-            self.space = space = contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)
-        except ContactSpaceError as exc:
-            return self._reject(f"contact space: {exc}")
+        names = tuple(contact_names)
+        if reuse_model and self._model is not None and self._model[0] == names:
+            _, geometry, operators, space = self._model
+        else:
+            layout = self.layout(names)
+            geometry = contact_geometry(robot, layout.contacts, layout)
+            operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+                                           geometry.first_is_flat)  # once per tick, whatever the levels
+            self._model, self._level_operators = None, {}
+            try:
+                space = contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)
+            except ContactSpaceError as exc:
+                return self._reject(f"contact space: {exc}")
+            self._model = (names, geometry, operators, space)
+        self.space = space
         cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
 
         def solve(active_levels: list[TaskLevel]) -> tuple:
+            stacked = stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference)
+            key = (tuple((level.name, level.jacobian.shape[0]) for level in active_levels), stacked[-1])
+            levels_operators = self._level_operators.get(key)
+            if levels_operators is None:
+                levels_operators = self._level_operators[key] = level_operators(
+                    space.Psi_u, space.Phi, space.Phi_tilde_inv, stacked[0], stacked[3], stacked[-1])
             return _tick_kernel(
-                operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors, geometry.rotations,
-                geometry.flat, geometry.row_starts, geometry.half_sizes,
-                *stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference),
+                operators, levels_operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
+                geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked,
                 cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
                 robot.robot.friction_coefficient,
             )

@@ -46,6 +46,7 @@ class RobotModel:
         self._frame_ids: dict[str, int] = {}
         self.update_count = 0  # increments on every update: lets tasks cache per-tick work
         self._mass_matrix_stamp = -1
+        self._com_drift = np.zeros(3)  # J̇_com v of the last update (update_kinematics keeps it)
         # tracked frames: slot per frame id, placements, support columns, Jacobians and drifts
         self._slots: dict[str, int] = {}
         self._tracked: list[int] = []
@@ -102,7 +103,20 @@ class RobotModel:
         pin.nonLinearEffects(model, data, q, v)
         pin.updateFramePlacements(model, data)
         pin.computeMinverse(model, data, q)
+        self._com_drift[:] = data.acom[0]
         self._update_frames()
+
+    def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Positions and velocities only: frame placements and the centre of mass at (q, v).
+
+        The servo ticks of a multi-rate loop (seed section 5) run this: task errors are fresh,
+        while Jacobians, drifts, A⁻¹ and b + g stay those of the last ``update`` (the model tick).
+        """
+        self.update_count += 1
+        self.q = q
+        self.v = v
+        pin.centerOfMass(self.model, self.data, q, v, False)
+        pin.updateFramePlacements(self.model, self.data)
 
     def _update_frames(self) -> None:
         positions = self._positions
@@ -173,7 +187,7 @@ class RobotModel:
 
     def com_drift(self) -> np.ndarray:
         """J̇_com v."""
-        return self.data.acom[0]
+        return self._com_drift
 
     def frame_placement(self, name: str) -> pin.SE3:
         """World placement of a frame: a live reference into the model data (it follows updates)."""

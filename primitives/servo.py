@@ -28,18 +28,41 @@ class TickTiming:
     model_us: float = 0.0  # the model update (Pinocchio kinematics, dynamics, frame Jacobians)
     tasks_us: float = 0.0  # task errors, Jacobians and references, stacked into levels
     engine_us: float = 0.0  # contact space, prioritized recursion, internal forces, estimates
+    model_tick: bool = True  # the dynamic model and operators were updated this tick
+
+
+def model_period(servo_rate: float, model_rate: float | None) -> int:
+    """Servo ticks per model update; ``model_rate`` must divide ``servo_rate``."""
+    if model_rate is None:
+        return 1
+    ratio = servo_rate / model_rate if model_rate > 0 else 0.0
+    period = round(ratio)
+    if period < 1 or abs(ratio - period) > 1e-9 * ratio:
+        raise ValueError(f"model rate {model_rate:g} Hz must divide the servo rate {servo_rate:g} Hz "
+                         f"(e.g. {servo_rate:g}, {servo_rate / 2:g}, {servo_rate / 4:g})")
+    return period
 
 
 class ServoLoop:
-    """Couples a plant, the robot model and the controller."""
+    """Couples a plant, the robot model and the controller.
+
+    ``model_rate`` (Hz, default: the servo rate) is how often the dynamic model and the
+    operators are updated (seed section 5: a fast servo process, a slower model process). On the
+    other ticks the servo reads the state, updates positions and velocities only
+    (``RobotModel.update_kinematics``: fresh task errors) and computes torques with the latest
+    operators (``WholeBodyController.compute(..., reuse_model=True)``). It must divide the servo
+    rate, ``1 / plant.timestep``.
+    """
 
     def __init__(self, plant: Plant, robot: RobotModel | None = None,
-                 controller: WholeBodyController | None = None) -> None:
+                 controller: WholeBodyController | None = None, model_rate: float | None = None) -> None:
         self.plant = plant
         self.robot = robot or RobotModel(plant.robot)
         self.controller = controller or WholeBodyController(self.robot)
         if list(self.robot.joint_names) != list(plant.joint_names):
             raise ValueError("plant and model joint orders differ")
+        self.model_period = model_period(1.0 / plant.timestep, model_rate)
+        self._ticks = 0
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming()
 
@@ -57,18 +80,24 @@ class ServoLoop:
         clock = time.perf_counter
         start = clock()
         q, v = self.plant.state()
+        model_tick = self._ticks % self.model_period == 0
+        self._ticks += 1
         model_start = clock()
-        self.robot.update(q, v)
+        if model_tick:
+            self.robot.update(q, v)
+        else:
+            self.robot.update_kinematics(q, v)
         model_end = clock()
         for task in primitive.sensing_tasks:
             task.sense(self, self.robot)
         tasks_start = clock()
         levels, posture_reference = primitive.evaluate(self.robot)
         engine_start = clock()
-        command = self.controller.compute(levels, posture_reference, primitive.contacts, primitive.internal)
+        command = self.controller.compute(levels, posture_reference, primitive.contacts, primitive.internal,
+                                          reuse_model=not model_tick)
         end = clock()
         self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6,
-                                      (engine_start - tasks_start) * 1e6, (end - engine_start) * 1e6)
+                                      (engine_start - tasks_start) * 1e6, (end - engine_start) * 1e6, model_tick)
         self.last_command = command
         return command
 

@@ -165,6 +165,9 @@ EDITS = [
      "task 'foot': goal: missing required key 'position'"),
     ("misspelt goal form", "goal: {object: box}}", "goal: {objct: box}}", "{objct", 1,
      "task 'gaze': goal: expected a list; did you mean 'object'?"),
+    ("model rate not dividing the servo rate", "robot: g1\n", "robot: g1\nmodel_rate: 300\n", "300", 1,
+     "model_rate: 300 Hz does not divide the 1000 Hz servo rate"),
+    ("model rate above the servo rate", "robot: g1\n", "robot: g1\nmodel_rate: 2000\n", "2000", 1, "model_rate"),
 ]
 
 

@@ -50,6 +50,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     robot = load_robot(ctx, root.get("robot"))
     scene = load_scene(ctx, root.get("scene"))
     physics = _physics(ctx, root.get("physics"))
+    model_rate = _model_rate(ctx, root.get("model_rate"))
     load_parameters(ctx, root.get("parameters"))
     load_templates(ctx, root.get("templates"))
 
@@ -102,6 +103,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         span=root.span,
         warnings=tuple(problems.warnings),
         physics=physics,
+        model_rate=model_rate,
     )
 
 
@@ -113,6 +115,21 @@ def _physics(ctx: Context, node: YNode | None) -> PhysicsOptions:
     if plain is BAD or not check_schema(ctx, fmt.PHYSICS_SCHEMA, plain, node, "physics"):
         return PhysicsOptions()
     return PhysicsOptions(**plain)
+
+
+def _model_rate(ctx: Context, node: YNode | None) -> float | None:
+    """``model_rate:``: a positive rate (Hz) that divides the servo rate."""
+    if node is None:
+        return None
+    plain = resolve(ctx, node)
+    if plain is BAD or not check_schema(ctx, fmt.MODEL_RATE_SCHEMA, plain, node, "model_rate"):
+        return None
+    ratio = fmt.SERVO_RATE_HZ / plain
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        ctx.err(node, f"model_rate: {plain:g} Hz does not divide the {fmt.SERVO_RATE_HZ:g} Hz servo rate; "
+                      "use e.g. 500, 250 or 100")
+        return None
+    return float(plain)
 
 
 def _check_template(ctx: Context, name: str) -> None:
