@@ -130,14 +130,11 @@ def contact_geometry(robot: RobotModel, contacts: Sequence[ContactSurface],
     """Gather J_s, J̇_s v (6 rows per flat, 3 per point contact) and the contact placements;
     ``layout`` (from ``contact_layout``) may be reused while the contact set is unchanged."""
     layout = layout or contact_layout(robot, contacts)
-    k = len(contacts)
-    Js = np.empty((layout.ns, robot.nv))
-    dJs_v = np.empty(layout.ns)
+    Js, dJs_v = _stack_rows(robot.frame_jacobians, robot.frame_drifts, layout.slots, layout.row_starts, layout.ns)
+    k = len(layout.contacts)
     anchors = np.empty((k, 3))
     rotations = np.empty((k, 3, 3))
-    for i, (frame, rows, dim) in enumerate(zip(layout.frames, layout.row_slices, layout.dims)):
-        Js[rows] = robot.frame_jacobian(frame)[:dim]
-        dJs_v[rows] = robot.frame_drift(frame)[:dim]
+    for i, frame in enumerate(layout.frames):
         placement = robot.frame_placement(frame)
         anchors[i] = placement.translation
         rotations[i] = placement.rotation
@@ -154,12 +151,26 @@ def contact_geometry(robot: RobotModel, contacts: Sequence[ContactSurface],
     )
 
 
+@njit(cache=True)
+def _stack_rows(jacobians: np.ndarray, drifts: np.ndarray, slots: np.ndarray, row_starts: np.ndarray, ns: int):
+    """J_s and J̇_s v from the tracked frames' buffers: the first ``dim`` rows of each contact's."""
+    Js = np.empty((ns, jacobians.shape[2]))
+    dJs_v = np.empty(ns)
+    for i in range(slots.shape[0]):
+        end = row_starts[i + 1] if i + 1 < slots.shape[0] else ns
+        for row in range(end - row_starts[i]):
+            Js[row_starts[i] + row] = jacobians[slots[i], row]
+            dJs_v[row_starts[i] + row] = drifts[slots[i], row]
+    return Js, dJs_v
+
+
 @dataclass(frozen=True)
 class ContactLayout:
     """What does not change while the contact set does not: frames, rows, sole sizes."""
 
     contacts: tuple[ContactSurface, ...]
     frames: tuple[str, ...]
+    slots: np.ndarray  # the frames' indices in the robot model's tracked-frame buffers
     dims: tuple[int, ...]
     row_slices: tuple[slice, ...]
     ns: int
@@ -171,11 +182,13 @@ class ContactLayout:
 def contact_layout(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactLayout:
     """Frame ids, J_s rows and sole sizes of a contact set."""
     contacts = tuple(contacts)
+    frames = tuple(f"contact:{contact.name}" for contact in contacts)
     dims = tuple(contact.dim for contact in contacts)
     starts = np.concatenate([[0], np.cumsum(dims)]).astype(np.int64)
     return ContactLayout(
         contacts=contacts,
-        frames=tuple(f"contact:{contact.name}" for contact in contacts),
+        frames=frames,
+        slots=np.array([robot.frame_slot(frame) for frame in frames], dtype=np.int64),
         dims=dims,
         row_slices=tuple(slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])),
         ns=int(starts[-1]),

@@ -22,6 +22,7 @@ tick (the default) computes everything from the current state and replaces them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -60,10 +61,17 @@ class TorqueCommand:
     saturated: np.ndarray  # (n,) bool
     fault: str | None  # why the raw command was rejected, if it was
     levels: list[LevelResult] = field(default_factory=list)
-    contacts: list[ContactEstimate] = field(default_factory=list)
     internal_labels: list[str] = field(default_factory=list)
     internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
     internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: (geometry, wrenches, estimate arrays) the per-contact estimates are built from on request
+    estimate_arrays: tuple | None = field(default=None, repr=False)
+
+    @cached_property
+    def contacts(self) -> list[ContactEstimate]:
+        """Reaction force, CoP and friction estimates per contact (Eq 6, 16-17, 26-30), built on
+        first access: most ticks nobody reads them."""
+        return [] if self.estimate_arrays is None else contact_estimates_from_arrays(*self.estimate_arrays)
 
 
 @njit(cache=True)
@@ -195,7 +203,7 @@ class WholeBodyController:
             saturated=saturated,
             fault=None,
             levels=diagnostics,
-            contacts=contact_estimates_from_arrays(geometry, wrenches, estimates),
+            estimate_arrays=(geometry, wrenches, estimates),
             internal_labels=list(internal_force_labels(geometry.contacts)),
             internal_forces=internal,
             internal_reference=reference,

@@ -125,8 +125,9 @@ class RobotModel:
         frame_kinematics(self.data.J, self.data.dJ, self.v, positions, self._columns, self._counts,
                          self._jacobians, self._drifts)
 
-    def _slot(self, name: str) -> int:
-        """Slot of a tracked frame; a frame asked for the first time is tracked from now on."""
+    def frame_slot(self, name: str) -> int:
+        """Index of a frame in ``frame_jacobians``/``frame_drifts``; a frame asked for the first
+        time is tracked from now on (the buffers grow: index them again after this call)."""
         slot = self._slots.get(name)
         if slot is None:
             frame = self.frame_id(name)
@@ -148,6 +149,16 @@ class RobotModel:
             self._drift_views = [self._read_only(self._drifts[i]) for i in range(k)]
             self._update_frames()
         return slot
+
+    @property
+    def frame_jacobians(self) -> np.ndarray:
+        """(k, 6, nv) Jacobians of the tracked frames, by ``frame_slot`` (read only)."""
+        return self._jacobians
+
+    @property
+    def frame_drifts(self) -> np.ndarray:
+        """(k, 6) drifts J̇ v of the tracked frames, by ``frame_slot`` (read only)."""
+        return self._drifts
 
     @staticmethod
     def _read_only(view: np.ndarray) -> np.ndarray:
@@ -198,11 +209,11 @@ class RobotModel:
 
     def frame_jacobian(self, name: str) -> np.ndarray:
         """6 x nv Jacobian [linear; angular] of the frame, world axes (read-only view)."""
-        slot = self._slot(name)  # may grow the buffers: look it up first
+        slot = self.frame_slot(name)  # may grow the buffers: look it up first
         return self._jacobian_views[slot]
 
     def frame_drift(self, name: str) -> np.ndarray:
         """J̇ v of the frame (classical acceleration at zero joint acceleration), world axes
         (read-only view)."""
-        slot = self._slot(name)
+        slot = self.frame_slot(name)
         return self._drift_views[slot]

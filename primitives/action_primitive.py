@@ -71,6 +71,12 @@ class ActionPrimitive:
         stacked = []
         self.active_levels = []
         for index, level in enumerate(self.levels):
+            if len(level) == 1:  # the common case: nothing to check or stack
+                block = level[0].evaluate(robot)
+                if block.jacobian.shape[0]:
+                    self.active_levels.append(index)
+                    stacked.append(block)
+                continue
             blocks = [block for block in (task.evaluate(robot) for task in level) if block.jacobian.shape[0]]
             if not blocks:
                 continue

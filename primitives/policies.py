@@ -7,7 +7,10 @@ caps the speed at which a large error is closed without changing small-error beh
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 
 def _as_gain(value: float | np.ndarray, dim: int, name: str) -> np.ndarray:
@@ -15,6 +18,35 @@ def _as_gain(value: float | np.ndarray, dim: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(gain)) or np.any(gain < 0):
         raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
     return gain
+
+
+@njit(cache=True)
+def pd_reference(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_error: np.ndarray,
+                 feedforward: np.ndarray, max_velocity: float) -> np.ndarray:
+    """a_ref = ẍ_goal + kp e - kd ẋ_err, or with the speed capped at ``max_velocity`` (inf: no cap):
+    ẍ_goal + kd (v_des - ẋ_err), v_des = (kp / kd) e scaled to at most ``max_velocity``. Gains
+    have one entry per coordinate or a single one for all."""
+    n = error.shape[0]
+    kp_step = 1 if kp.shape[0] > 1 else 0
+    kd_step = 1 if kd.shape[0] > 1 else 0
+    ff_step = 1 if feedforward.shape[0] > 1 else 0
+    reference = np.empty(n)
+    capped = max_velocity < np.inf
+    for i in range(kd.shape[0]):
+        if not kd[i] > 0.0:
+            capped = False
+    if not capped:
+        for i in range(n):
+            reference[i] = feedforward[i * ff_step] + kp[i * kp_step] * error[i] - kd[i * kd_step] * velocity_error[i]
+        return reference
+    desired = np.empty(n)
+    for i in range(n):
+        desired[i] = kp[i * kp_step] / kd[i * kd_step] * error[i]
+    speed = math.sqrt(desired @ desired)
+    scale = max_velocity / speed if speed > max_velocity else 1.0
+    for i in range(n):
+        reference[i] = feedforward[i * ff_step] + kd[i * kd_step] * (desired[i] * scale - velocity_error[i])
+    return reference
 
 
 class PDPolicy:
@@ -48,14 +80,10 @@ class PDPolicy:
         self.kp, self.kd = new_kp, new_kd
 
     def reference(self, error: np.ndarray, velocity_error: np.ndarray, feedforward: np.ndarray) -> np.ndarray:
-        """a_ref from the error (goal - x), velocity error (ẋ - ẋ_goal) and ẍ_goal."""
-        if self._max_velocity is None or not np.all(self.kd > 0):
-            return feedforward + self.kp * error - self.kd * velocity_error
-        desired_velocity = (self.kp / self.kd) * error
-        speed = float(np.sqrt(desired_velocity @ desired_velocity))
-        if speed > self._max_velocity:
-            desired_velocity *= self._max_velocity / speed
-        return feedforward + self.kd * (desired_velocity - velocity_error)
+        """a_ref from the error (goal - x), velocity error (ẋ - ẋ_goal) and ẍ_goal (compiled:
+        ``pd_reference``)."""
+        return pd_reference(self.kp, self.kd, error, velocity_error, feedforward,
+                            np.inf if self._max_velocity is None else self._max_velocity)
 
 
 class RepulsionPolicy:
