@@ -37,6 +37,17 @@ def positive_float(text: str) -> float:
     return value
 
 
+def non_negative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
     try:
@@ -161,12 +172,33 @@ def run_bench(args: argparse.Namespace) -> int:
     return bench_main(args.duration, args.json, not args.no_internal_forces)
 
 
+# -- experiments --------------------------------------------------------------------------------
+def _experiments_arguments(parser: argparse.ArgumentParser) -> None:
+    from wbosc.behaviors.experiments.registry import EXPERIMENTS  # noqa: PLC0415
+
+    parser.add_argument("--only", action="append", choices=list(EXPERIMENTS), metavar="NAME",
+                        help=f"run only this experiment (repeatable): {', '.join(EXPERIMENTS)}")
+    parser.add_argument("--out", help="output folder (default runs/experiments-<timestamp>)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object keyed by experiment")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+
+def _experiments(args: argparse.Namespace) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
+    from wbosc.behaviors.experiments.command import main as experiments_main  # noqa: PLC0415
+
+    return experiments_main(args.only, Path(args.out) if args.out else None, args.json, args.quiet)
+
+
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
+    Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
+            _experiments_arguments, _experiments),
 ]
 
 

@@ -28,6 +28,7 @@ from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.object_orientation_task import ObjectOrientationTask
 from wbosc.primitives.tasks.object_position_task import ObjectPositionTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.pose_task import PoseTask
@@ -124,9 +125,12 @@ def _reference_vector(task: Task, position: np.ndarray, rotation: np.ndarray) ->
     """A frame or object placement as a goal vector of ``task``.
 
     Points (CoM, position, gaze) take the position; an orientation task takes the rotation (as
-    roll, pitch, yaw); a pose task takes both."""
+    roll, pitch, yaw); a pose task takes both; an object-orientation task takes the reference's y
+    axis (the direction of the hand-to-hand line, Eq 62)."""
     if isinstance(task, OrientationTask):
         return pin.rpy.matrixToRpy(rotation)
+    if isinstance(task, ObjectOrientationTask):
+        return rotation[:, 1].copy()
     if isinstance(task, PoseTask):
         return np.concatenate([position, pin.rpy.matrixToRpy(rotation)])
     return position

@@ -12,6 +12,7 @@ import json
 import sys
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -21,8 +22,11 @@ from wbosc.behaviors.loader import SkillError, load_skill
 from wbosc.behaviors.plots import write_plots
 from wbosc.behaviors.recorder import Recorder
 from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.skill import Skill
 
 DEFAULT_DURATION = 60.0
+#: Called after every tick (and its recording) of a headless run, e.g. to measure on the plant.
+Probe = Callable[[BehaviorRunner], None]
 
 
 @dataclass
@@ -47,12 +51,30 @@ def _say(options: HeadlessOptions, message: str) -> None:
         print(message, file=sys.stderr, flush=True)
 
 
+@dataclass
+class HeadlessRun:
+    """What a finished headless run leaves: the runner (at its last tick), its recording, the
+    metrics written to ``metrics.json`` and the output folder."""
+
+    runner: BehaviorRunner
+    recorder: Recorder
+    metrics: dict
+    out: Path
+
+
 def run_headless(options: HeadlessOptions) -> int:
+    """``wbosc run SKILL --headless``: exit code 0 when completed without a fall."""
     try:
         skill = load_skill(options.skill)
     except SkillError as exc:
         print(exc, file=sys.stderr)
         return 2
+    return 0 if run_skill(skill, options).metrics["completed"] else 1
+
+
+def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None) -> HeadlessRun:
+    """Run an already loaded ``skill`` headless and write its outputs (``options.skill`` is only
+    watched for edits); ``probe`` sees the runner after every tick."""
     out = options.out or default_out_dir(skill.name)
     out.mkdir(parents=True, exist_ok=True)
     runner = BehaviorRunner(skill, seed=options.seed)
@@ -61,7 +83,7 @@ def run_headless(options: HeadlessOptions) -> int:
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
     wall_start = time.perf_counter()
     try:
-        fell = _run_loop(runner, recorder, watcher, options, wall_start)
+        fell = _run_loop(runner, recorder, watcher, options, wall_start, probe)
     except KeyboardInterrupt:  # Ctrl-C: stop, but keep everything recorded so far
         fell = runner.plant.fallen()
         runner.failed = runner.failed or "interrupted"
@@ -72,19 +94,25 @@ def run_headless(options: HeadlessOptions) -> int:
         (out / "error.txt").write_text(traceback.format_exc())
         print(f"{options.skill}: internal error at t={runner.time:.3f} s ({type(exc).__name__}: {exc}); "
               f"details in {out / 'error.txt'}; please report it", file=sys.stderr)
-    wall = time.perf_counter() - wall_start
-    metrics = recorder.metrics(fell, wall)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    recorder.write_log(out)
-    if options.plots:
-        write_plots(recorder, out)
+    metrics = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
     _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
-    return 0 if metrics["completed"] else 1
+    return HeadlessRun(runner, recorder, metrics, out)
+
+
+def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plots: bool = True) -> dict:
+    """``metrics.json``, ``log.csv``, ``transitions.csv`` and (``plots``) the PNG plots of a recorded
+    run into ``out``; returns the metrics."""
+    metrics = recorder.metrics(fell, wall_s)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    recorder.write_log(out)
+    if plots:
+        write_plots(recorder, out)
+    return metrics
 
 
 def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher | None,
-              options: HeadlessOptions, wall_start: float) -> bool:
+              options: HeadlessOptions, wall_start: float, probe: Probe | None) -> bool:
     """Tick until done; returns whether the robot fell."""
     completed_at: float | None = None
     next_report = 1.0
@@ -92,6 +120,8 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
     while runner.time < options.duration - 1e-9:
         command = runner.tick()
         recorder.record(command)
+        if probe is not None:
+            probe(runner)
         for record in runner.log[logged:]:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)

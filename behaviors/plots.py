@@ -29,9 +29,14 @@ def _state_bands(ax: plt.Axes, intervals: list[dict[str, object]], label: bool) 
 
 
 def _figure(recorder: Recorder, rows: int, title: str) -> tuple[plt.Figure, list[plt.Axes]]:
+    return state_figure(recorder.state_intervals(), rows, title)
+
+
+def state_figure(intervals: list[dict[str, object]], rows: int, title: str) -> tuple[plt.Figure, list[plt.Axes]]:
+    """``rows`` stacked time plots sharing the x axis, the states (``Recorder.state_intervals``)
+    drawn as coloured bands behind each; save it with :func:`save_figure`."""
     fig, axes = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), sharex=True, squeeze=False)
     axes = list(axes[:, 0])
-    intervals = recorder.state_intervals()
     for i, ax in enumerate(axes):
         _state_bands(ax, intervals, label=i == 0)
         ax.grid(alpha=0.3)
@@ -53,13 +58,13 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
         ax.semilogy(time, np.maximum(_series(recorder, key), 1e-9), label=key[4:], lw=1)
     ax.set_ylabel("error norm")
     ax.legend(fontsize=7, ncol=4)
-    written.append(_save(fig, directory / "errors.png"))
+    written.append(save_figure(fig, directory / "errors.png"))
 
     fig, axes = _figure(recorder, 3, "centre of mass (world)")
     for ax, axis in zip(axes, "xyz"):
         ax.plot(time, _series(recorder, f"com_{axis}"), lw=1)
         ax.set_ylabel(f"CoM {axis} (m)")
-    written.append(_save(fig, directory / "com.png"))
+    written.append(save_figure(fig, directory / "com.png"))
 
     fig, (ax_force, ax_cop) = _figure(recorder, 2, "contacts: normal forces and CoPs")
     for key in (c for c in columns if c.startswith("fn:")):
@@ -71,17 +76,17 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     ax_cop.set_ylabel("CoP (m, world)")
     ax_force.legend(fontsize=7)
     ax_cop.legend(fontsize=7, ncol=2)
-    written.append(_save(fig, directory / "contacts.png"))
+    written.append(save_figure(fig, directory / "contacts.png"))
 
     fig, (ax,) = _figure(recorder, 1, "joint torques")
     for key in (c for c in columns if c.startswith("tau:")):
         ax.plot(time, _series(recorder, key), lw=0.7)
     ax.set_ylabel("torque (N m)")
-    written.append(_save(fig, directory / "torques.png"))
+    written.append(save_figure(fig, directory / "torques.png"))
     return written
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def save_figure(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

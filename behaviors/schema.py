@@ -54,6 +54,7 @@ SCENE_KEYS: dict[str, str] = {
     "mass": "Mass in kg (free and hinged objects).",
     "rgba": "Colour [r, g, b, a] in 0..1.",
     "friction": "Sliding friction coefficient.",
+    "collide": "If false the object is a marker: drawn, but it touches nothing (default true).",
     "teleop": "If true the operator can move the object (mocap) from the GUI / teleop.",
     "motion": "Mocap objects: a scripted motion over time, {sinusoid: {amplitude: [x, y, z], frequency}} "
               "around `position` or {ramp: {to: [x, y, z], duration}} from it (e.g. a moving obstacle).",
@@ -313,6 +314,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                 "mass": {"type": "number", "exclusiveMinimum": 0},
                 "rgba": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 4, "maxItems": 4},
                 "friction": {"type": "number", "exclusiveMinimum": 0},
+                "collide": {"type": "boolean"},
                 "teleop": {"type": "boolean"},
                 "motion": {"anyOf": [_ramp(vector3), _sinusoid(vector3)]},
             }),

@@ -400,6 +400,13 @@ class MujocoPlant:
                 return True
         return False
 
+    def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation (3, 3) of URDF link ``link``'s frame in the simulation
+        (what a motion-capture system would measure; fused links included)."""
+        body_id, position, rotation = self.link_body(link)
+        body_rotation = self.data.xmat[body_id].reshape(3, 3)
+        return self.data.xpos[body_id] + body_rotation @ position, body_rotation @ rotation
+
     # ------------------------------------------------------------------ scene
     def object_names(self) -> list[str]:
         """Names of the scene objects, in declaration order."""

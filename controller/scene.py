@@ -3,8 +3,9 @@
 Behaviors and tests describe the world around the robot as plain dictionaries (e.g. from YAML);
 :meth:`SceneObject.from_dict` validates them and :func:`add_scene_objects` turns them into MuJoCo
 bodies. Each object becomes one body and one geom, both called after the object, so the plant
-can look it up by name. Collision bits: every scene geom belongs to the environment group and
-collides with the environment and the robot (see :data:`ENVIRONMENT_COLLISION_BIT`).
+can look it up by name. Collision bits: every scene geom (but markers, ``collide: false``) belongs
+to the environment group and collides with the environment and the robot (see
+:data:`ENVIRONMENT_COLLISION_BIT`).
 """
 
 from __future__ import annotations
@@ -66,7 +67,8 @@ class SceneObject:
     ``free`` (6-DOF free joint), ``hinged`` (one hinge about ``hinge_axis`` through
     ``hinge_anchor``, both in the object frame, e.g. a door) or ``mocap`` (kinematically driven by
     :meth:`MujocoPlant.set_mocap_pose`, pushes things but is not pushed). ``mass`` is used by
-    ``free`` and ``hinged`` objects (inertia from the shape).
+    ``free`` and ``hinged`` objects (inertia from the shape). ``collide`` False makes the object a
+    marker that is seen but touches nothing (e.g. a goal a teleoperator moves).
     """
 
     name: str
@@ -80,6 +82,7 @@ class SceneObject:
     mass: float = 1.0
     rgba: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
     friction: float = 0.8
+    collide: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -99,6 +102,8 @@ class SceneObject:
             set_(self, key, _vector(getattr(self, key), size, key))
         if min(self.size) <= 0:
             raise ValueError(f"scene object '{self.name}' 'size': must be positive, got {self.size}")
+        if not isinstance(self.collide, bool):
+            raise ValueError(f"scene object '{self.name}' 'collide': expected true or false, got {self.collide!r}")
         if np.linalg.norm(self.hinge_axis) == 0:
             raise ValueError(f"scene object '{self.name}' 'hinge_axis': must be non-zero")
         for key in ("mass", "friction"):
@@ -158,6 +163,6 @@ def add_scene_objects(spec: mujoco.MjSpec, objects: Iterable[SceneObject]) -> No
             mass=obj.mass,
             rgba=list(obj.rgba),
             friction=[obj.friction, 0.005, 0.0001],
-            contype=ENVIRONMENT_COLLISION_BIT,
-            conaffinity=ENVIRONMENT_COLLISION_BIT | ROBOT_COLLISION_BIT,
+            contype=ENVIRONMENT_COLLISION_BIT if obj.collide else 0,
+            conaffinity=(ENVIRONMENT_COLLISION_BIT | ROBOT_COLLISION_BIT) if obj.collide else 0,
         )

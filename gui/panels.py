@@ -22,6 +22,7 @@ import viser.uplot as uplot
 from wbosc.behaviors.live.protocol import (
     DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_TELEOP_STEP, MAX_TELEOP_YAW, TELEOP_KEY_HELP, TELEOP_KEYS,
 )
+from wbosc.gui.state_graph import StateGraph
 
 Send = Callable[..., None]
 USER_HOLD = 1.0  # s
@@ -49,14 +50,17 @@ def _slider_max(value: float, floor: float) -> float:
 
 
 class StatePanel:
-    """Current state, the state machine as a list, transition and run controls."""
+    """Current state, the state machine as a graph (active state highlighted) and as a list of
+    transitions, transition and run controls."""
 
     def __init__(self, server: viser.ViserServer, send: Send, info: dict[str, Any]) -> None:
         gui = server.gui
         self.info = info
+        self.state_graph = StateGraph(info)
         self.folder = gui.add_folder("State machine", order=1)
         with self.folder:
             self.current = gui.add_markdown("State: ?")
+            self.graph = gui.add_html(self.state_graph.svg())
             self.diagram = gui.add_markdown(self._diagram(None))
             self.target = gui.add_dropdown("Target state", tuple(info["states"]), initial_value=info["states"][0])
             force = gui.add_button("Force transition")
@@ -100,9 +104,8 @@ class StatePanel:
         if telemetry.get("failed"):
             text += f"\n\n❌ {telemetry['failed']}"
         _set(self.current, text)
-        diagram = self._diagram(state)
-        if self.diagram.content != diagram:
-            self.diagram.content = diagram
+        _set(self.diagram, self._diagram(state))
+        _set(self.graph, self.state_graph.svg(state, telemetry.get("pending")))
         if self.confirm.disabled != (not telemetry.get("pending")):
             self.confirm.disabled = not telemetry.get("pending")
         if time.monotonic() - self._step_touched > USER_HOLD:

@@ -59,3 +59,34 @@ def test_point_goals_are_points(runner: BehaviorRunner) -> None:
     assert point_goal(runner.task("com")) is runner.task("com").goal
     assert point_goal(runner.task("pelvis")) is None  # an orientation is not a point
     assert point_goal(runner.task("limits")) is None
+
+
+MARKER_SKILL = """\
+name: marker_goal
+robot: g1
+scene:
+  - {name: marker, shape: box, size: [0.01, 0.2, 0.01], position: [0.3, 0.0, 0.9], rpy: [0.0, 0.0, 0.3],
+     mobility: mocap, teleop: true, collide: false}
+initial_state: hold
+states:
+  hold:
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: object, type: object_position, goal: {object: marker}}
+      - {name: object_ori, type: object_orientation, goal: {object: marker}}
+    posture: {goal: home, kp: 50.0}
+"""
+
+
+def test_an_object_gives_the_hand_line_its_y_axis_and_follows_teleop(tmp_path) -> None:
+    path = tmp_path / "marker_goal.yaml"
+    path.write_text(MARKER_SKILL)
+    runner = BehaviorRunner(load_skill(path))
+    line = runner.task("object_ori")
+    np.testing.assert_allclose(line.goal, [-np.sin(0.3), np.cos(0.3), 0.0], atol=1e-9)
+    runner.teleop_move("marker", [0.0, 0.0, 0.02], 0.1)  # as a teleop key does
+    for _ in range(2):  # the simulation moves the marker in the first step; goals read it in the next
+        runner.tick()
+    np.testing.assert_allclose(line.goal, [-np.sin(0.4), np.cos(0.4), 0.0], atol=1e-9)
+    np.testing.assert_allclose(point_goal(runner.task("object")), [0.3, 0.0, 0.92], atol=1e-9)

@@ -73,6 +73,9 @@ def test_state_panel_shows_the_running_state(page):
     sync_api.expect(page.get_by_text("State:").first).to_contain_text("stand", timeout=20000)
     _expect_text(page, "0. com (com)")
     _expect_text(page, "→ reach when event 'go' · confirm")
+    graph = page.locator("svg.wbosc-state-graph")  # the state machine as a graph, the active state filled
+    sync_api.expect(graph.locator("g.state.active")).to_have_attribute("data-state", "stand", timeout=20000)
+    sync_api.expect(graph.locator("g.state")).to_have_count(len(["stand", "reach"]))
 
 
 def test_kp_number_box_changes_the_engine_gain(page, setup):
@@ -109,6 +112,8 @@ def test_force_transition_button_changes_the_state(page, setup):
     page.get_by_role("button", name="Force transition").click()
     setup.probe.wait_telemetry(lambda m: m["state"] == "reach", 10.0)
     sync_api.expect(page.get_by_text("State:").first).to_contain_text("reach", timeout=10000)
+    active = page.locator("svg.wbosc-state-graph g.state.active")
+    sync_api.expect(active).to_have_attribute("data-state", "reach", timeout=10000)
     _expect_text(page, "1. pelvis (orientation)")
 
 

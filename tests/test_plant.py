@@ -136,6 +136,9 @@ def test_dynamics_and_kinematics_match_pinocchio(plant, pin_model, robot):
             frame_id = pin_model.getFrameId(frame)
             point, J_mj = mujoco_point_jacobian(plant, link, point_in_link)
             np.testing.assert_allclose(point, pdata.oMf[frame_id].translation, atol=1e-8)
+            link_position, link_rotation = plant.link_pose(link)  # what the experiments measure
+            np.testing.assert_allclose(link_position + link_rotation @ point_in_link, point, atol=1e-12)
+            np.testing.assert_allclose(link_rotation, pdata.oMf[frame_id].rotation, atol=1e-8)
             J_pin = pin.getFrameJacobian(pin_model, pdata, frame_id, pin.LOCAL_WORLD_ALIGNED)
             np.testing.assert_allclose(J_mj @ T, J_pin, atol=1e-8)
 
@@ -242,10 +245,12 @@ def test_scene_objects_build_and_behave(robot):
          "mobility": "hinged", "hinge_anchor": [0.0, -0.4, 0.0]},
         {"name": "obstacle", "shape": "sphere", "size": [0.1], "position": [-2.0, 0.0, 1.0],
          "mobility": "mocap", "rpy": [0.0, 0.0, 0.3]},
+        {"name": "ghost", "shape": "box", "size": [0.6, 0.8, 0.7], "position": [2.0, -2.0, 0.35], "collide": False},
+        {"name": "ball", "shape": "sphere", "size": [0.05], "position": [2.0, -2.0, 0.8], "mobility": "free"},
     ]
     scene = [SceneObject.from_dict(d) for d in declared]
     plant = MujocoPlant(robot, scene)
-    assert plant.object_names() == ["table", "box", "drill", "door", "obstacle"]
+    assert plant.object_names() == ["table", "box", "drill", "door", "obstacle", "ghost", "ball"]
     np.testing.assert_allclose(plant.object_pose("table")[0], [2.0, 0.0, 0.35])
     quat = plant.object_pose("obstacle")[1]
     np.testing.assert_allclose(quat, [np.cos(0.15), 0, 0, np.sin(0.15)], atol=1e-12)
@@ -262,6 +267,7 @@ def test_scene_objects_build_and_behave(robot):
     box_vel = plant.data.qvel[plant.model.jnt_dofadr[plant.model.joint("box").id]:][:6]
     assert np.linalg.norm(box_vel) < 1e-2
     assert plant.object_pose("drill")[0][2] > 0.7  # on the table, not through it
+    assert plant.object_pose("ball")[0][2] < 0.06  # through the marker (collide: false), on the floor
     np.testing.assert_allclose(plant.object_pose("obstacle")[0], target)
     with pytest.raises(ValueError):
         plant.set_mocap_pose("box", target)

@@ -7,6 +7,7 @@ import pty
 import subprocess
 import time
 
+import numpy as np
 import pytest
 
 from wbosc.behaviors.live.zenoh_session import endpoint
@@ -37,6 +38,17 @@ def test_send_keys_moves_the_object_in_simulation(engine):
     assert result.stdout.count("moved 'target'") == 3
     moved = probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][2] > before[2] + 0.039)["objects"]["target"]
     assert moved["pos"] == pytest.approx([before[0] + 0.02, before[1], before[2] + 0.04], abs=1e-6)
+
+
+def test_interval_spaces_the_keys_on_the_engine_clock(engine):
+    probe, port, session = engine
+    seen = len(probe.telemetry)
+    result = _teleop(port, session, "--interval", "0.3", "--send", "J", "J", "J")
+    assert result.returncode == 0, result.stderr
+    stream = [(m["time"], m["objects"]["target"]["pos"][1]) for m in probe.telemetry[seen:]]
+    moves = [t for (t, y), (_, y_before) in zip(stream[1:], stream) if y != y_before]
+    assert len(moves) == 3
+    assert min(np.diff(moves)) > 0.27  # 0.3 s of engine time apart (telemetry every 20 ms)
 
 
 def test_yaw_keys_rotate_the_object(engine):

@@ -26,7 +26,7 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import mujoco
@@ -123,8 +123,9 @@ class LiveService:
         self._stop.set()
 
     # -- servo thread ---------------------------------------------------------------------------
-    def run(self, until: float | None = None) -> None:
-        """Tick in real time until :meth:`stop` (or simulated time ``until``)."""
+    def run(self, until: float | None = None, on_tick: Callable[[BehaviorRunner], None] | None = None) -> None:
+        """Tick in real time until :meth:`stop` (or simulated time ``until``); ``on_tick`` is called
+        on the servo thread after every tick (a recorder, an experiment's measurements)."""
         runner, dt = self.runner, self.runner.dt
         sys.setswitchinterval(SWITCH_INTERVAL)
         start = time.perf_counter()
@@ -137,6 +138,8 @@ class LiveService:
                 self._poll_reload()
             runner.tick()
             ticks += 1
+            if on_tick is not None:
+                on_tick(runner)
             now = time.perf_counter()
             if now >= next_telemetry:
                 window.append((now, runner.time))

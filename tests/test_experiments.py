@@ -1,0 +1,102 @@
+"""``wbosc experiments`` as a user runs it: the console script, real MuJoCo, fig14 over real zenoh
+with the real ``wbosc teleop`` process sending the keys."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from console import wbosc_executable
+from wbosc.behaviors.experiments import command
+from wbosc.behaviors.experiments.registry import EXPERIMENTS
+from wbosc.behaviors.experiments.result import Target
+
+
+def _experiments(*args: str) -> subprocess.CompletedProcess:
+    result = subprocess.run([wbosc_executable(), "experiments", *args], capture_output=True, text=True, timeout=600,
+                            env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    assert "Traceback" not in result.stdout + result.stderr, result.stderr
+    return result
+
+
+@pytest.fixture(scope="module")
+def fig8_fig14(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
+    out = tmp_path_factory.mktemp("experiments")
+    return _experiments("--only", "fig8", "--only", "fig14", "--json", "--out", str(out)), out
+
+
+def test_fig8_and_fig14_meet_their_targets_measured_in_mujoco(fig8_fig14) -> None:
+    result, _ = fig8_fig14
+    assert result.returncode == 0, result.stdout + result.stderr
+    figures = json.loads(result.stdout)
+    assert list(figures) == ["fig8", "fig14"]
+    fig8, fig14 = figures["fig8"], figures["fig14"]
+    assert fig8["passed"] and fig14["passed"]
+    assert 0.0 < fig8["elbow_margin_min_rad"] < 0.1  # held off the stop, at about the 0.1 rad lock margin
+    assert fig8["unguarded_elbow_margin_min_rad"] < 0.01  # without the task the elbow goes to its stop
+    assert fig8["hand_err_final_mm"] < 2.0 and fig8["locked_at_grip"]  # reached with the elbow locked
+    assert fig8["locked_at_s"] < fig8["unlocked_at_s"] and not fig8["relocked_after_unlock"]
+    assert fig14["teleop_steps_applied"] == fig14["teleop_keys_sent"] == 34 and fig14["teleop_client_exit"] == 0
+    assert fig14["object_pos_err_rms_mm"] < 10.0 and fig14["object_ori_err_rms_deg"] < 3.0
+    assert fig14["tension_err_rms_n"] < 1.0 and not fig14["dropped"] and not fig14["fell"]
+    assert fig14["marker_travel_mm"] == pytest.approx(260.0, abs=0.1)  # 26 one-centimetre keys
+    assert fig14["marker_turn_deg"] == pytest.approx(8 * 2.865, abs=0.05)  # and 8 of 0.05 rad
+
+
+def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(fig8_fig14) -> None:
+    _, out = fig8_fig14
+    report = (out / "report.md").read_text()
+    assert "| experiment | seed | the seed's result | ours, measured in MuJoCo | result |" in report
+    assert re.search(r"\| fig8: joint-limit locking \| Fig\. 8 \| .+ \| elbow locked at .+ \| \*\*PASS\*\* \|", report)
+    assert re.search(r"\| fig14: dual-arm object by keyboard \| Fig\. 14 \| .+ \| 34/34 keys .+ \| \*\*PASS\*\* \|", report)
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert images == ["fig8/fig8.png", "fig14/fig14.png"]
+    for image in images:
+        assert (out / image).stat().st_size > 10_000
+    for run in ("fig8", "fig8/without_lock", "fig14"):
+        metrics = json.loads((out / run / "metrics.json").read_text())
+        assert not metrics["fell"] and (out / run / "log.csv").exists()
+    assert (out / "fig8" / "errors.png").exists() and (out / "fig14" / "torques.png").exists()
+    assert "moved 'target'" in (out / "fig14" / "teleop.log").read_text()
+
+
+def test_fig12_is_reported_as_not_available_never_as_a_pass(tmp_path) -> None:
+    result = _experiments("--only", "fig12", "--json", "--out", str(tmp_path))
+    assert result.returncode == 1
+    fig12 = json.loads(result.stdout)["fig12"]
+    assert fig12["passed"] is False and fig12["available"] is False and "lean_on_table" in fig12["reason"]
+    assert "**NOT AVAILABLE**" in (tmp_path / "report.md").read_text()
+
+
+def test_a_broken_experiment_is_reported_and_the_others_still_run(tmp_path, monkeypatch, capsys) -> None:
+    def broken(out: Path, quiet: bool):
+        raise RuntimeError("deliberately broken")
+
+    monkeypatch.setitem(EXPERIMENTS, "fig8", dataclasses.replace(EXPERIMENTS["fig8"], run=broken))
+    assert command.main(["fig8", "fig12"], tmp_path, as_json_output=True, quiet=True) == 1
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["fig8"]["error"].startswith("internal error: RuntimeError: deliberately broken")
+    assert "RuntimeError" in (tmp_path / "fig8" / "error.txt").read_text()
+    assert figures["fig12"]["available"] is False  # ran after the broken one
+    assert "**ERROR**" in (tmp_path / "report.md").read_text()
+
+
+def test_unknown_experiment_is_a_usage_error() -> None:
+    result = _experiments("--only", "fig9")
+    assert result.returncode == 2 and "invalid choice: 'fig9'" in result.stderr
+
+
+def test_targets_compare_figures_and_never_pass_a_missing_one() -> None:
+    figures = {"a": 1.0, "b": 2.0, "group": {"c": 0.5}, "nan": float("nan")}
+    assert Target("a", "<", "b").holds(figures) and not Target("b", "<", "a").holds(figures)
+    assert Target("group.c", "<=", 0.5).holds(figures)
+    assert not Target("missing", "<", 1.0).holds(figures)
+    assert not Target("nan", "<", 1.0).holds(figures) and not Target("a", "<", "nan").holds(figures)
+    with pytest.raises(ValueError):
+        Target("a", "~", 1.0)
