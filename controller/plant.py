@@ -91,6 +91,10 @@ class Plant(Protocol):
     def fallen(self) -> bool:
         """True when the robot has fallen (base too low, or a body other than a foot on the floor)."""
 
+    def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation (3, 3) of a robot link's frame as measured (the
+        simulation's own pose; on a robot, motion capture), independent of the controller's model."""
+
     def object_names(self) -> list[str]:
         """Names of the scene objects, in declaration order."""
 

@@ -38,7 +38,7 @@ class InterfaceOnly:
 def test_the_wrapper_refuses_what_the_interface_lacks() -> None:
     plant = InterfaceOnly(simulated_plant(load_robot("g1")))
     assert {"state", "step", "time", "timestep", "object_pose", "set_mocap_pose", "contact_wrenches",
-            "fallen", "visual_meshes", "body_poses", "joint_names", "robot"} <= PLANT_MEMBERS
+            "fallen", "visual_meshes", "body_poses", "link_pose", "joint_names", "robot"} <= PLANT_MEMBERS
     with pytest.raises(AttributeError, match="not part of the Plant interface"):
         plant.data  # noqa: B018
     with pytest.raises(AttributeError):
