@@ -37,6 +37,17 @@ def positive_float(text: str) -> float:
     return value
 
 
+def non_negative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
     try:
@@ -153,6 +164,12 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--scaling", action="store_true",
+                        help="tick cost vs number of task levels (1-32) and vs contact sets, as a table")
+    parser.add_argument("--ticks", type=positive_int, default=1000, help="timed ticks per --scaling configuration")
+    parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
+                        help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
+                             "also runs single-rate to report the tracking cost")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -164,15 +181,43 @@ BENCH_SCENARIOS = ("standard", "four-contacts")
 
 def run_bench(args: argparse.Namespace) -> int:
     if args.scenario == "four-contacts":
-        if args.no_internal_forces:
-            print("wbosc bench: --no-internal-forces applies to the standard scenario only", file=sys.stderr)
+        if args.no_internal_forces or args.scaling or args.model_rate:
+            print("wbosc bench: --no-internal-forces, --scaling and --model-rate apply to the standard scenario only",
+                  file=sys.stderr)
             return 2
         from wbosc.behaviors.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
 
         return four_contacts_main(args.duration, args.json)
+    if args.scaling:
+        from wbosc.behaviors.bench_scaling import main as scaling_main  # noqa: PLC0415
+
+        return scaling_main(args.json, args.ticks)
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
 
-    return bench_main(args.duration, args.json, not args.no_internal_forces)
+    try:
+        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate)
+    except ValueError as exc:  # a model rate that does not divide the servo rate
+        print(f"wbosc bench: {exc}", file=sys.stderr)
+        return 2
+
+
+# -- experiments --------------------------------------------------------------------------------
+def _experiments_arguments(parser: argparse.ArgumentParser) -> None:
+    from wbosc.behaviors.experiments.registry import EXPERIMENTS  # noqa: PLC0415
+
+    parser.add_argument("--only", action="append", choices=list(EXPERIMENTS), metavar="NAME",
+                        help=f"run only this experiment (repeatable): {', '.join(EXPERIMENTS)}")
+    parser.add_argument("--out", help="output folder (default runs/experiments-<timestamp>)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object keyed by experiment")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+
+def _experiments(args: argparse.Namespace) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
+    from wbosc.behaviors.experiments.command import main as experiments_main  # noqa: PLC0415
+
+    return experiments_main(args.only, Path(args.out) if args.out else None, args.json, args.quiet)
 
 
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
@@ -181,6 +226,8 @@ COMMANDS: list[Command] = [
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
+    Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
+            _experiments_arguments, _experiments),
 ]
 
 

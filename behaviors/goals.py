@@ -23,11 +23,12 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.object_orientation_task import ObjectOrientationTask
 from wbosc.primitives.tasks.object_position_task import ObjectPositionTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.pose_task import PoseTask
@@ -124,9 +125,12 @@ def _reference_vector(task: Task, position: np.ndarray, rotation: np.ndarray) ->
     """A frame or object placement as a goal vector of ``task``.
 
     Points (CoM, position, gaze) take the position; an orientation task takes the rotation (as
-    roll, pitch, yaw); a pose task takes both."""
+    roll, pitch, yaw); a pose task takes both; an object-orientation task takes the reference's y
+    axis (the direction of the hand-to-hand line, Eq 62)."""
     if isinstance(task, OrientationTask):
         return pin.rpy.matrixToRpy(rotation)
+    if isinstance(task, ObjectOrientationTask):
+        return rotation[:, 1].copy()
     if isinstance(task, PoseTask):
         return np.concatenate([position, pin.rpy.matrixToRpy(rotation)])
     return position
@@ -137,7 +141,7 @@ def _quaternion_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
     return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
 
 
-def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPlant) -> Callable[[], np.ndarray]:
+def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: Plant) -> Callable[[], np.ndarray]:
     """Reader of an end point (constant, frame or object) as a goal vector."""
     if isinstance(spec, ConstantGoal):
         vector = constant_vector(task, spec.value, robot)
@@ -157,7 +161,7 @@ def _point_vector(spec: GoalSpec, task: Task, robot: RobotModel, plant: MujocoPl
     raise TypeError(f"unsupported goal end point {type(spec).__name__}")
 
 
-def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: MujocoPlant, kept: bool,
+def goal_track(spec: GoalSpec | None, task: Task, robot: RobotModel, plant: Plant, kept: bool,
                previous: Sample | None = None) -> GoalTrack | None:
     """What ``task`` tracks in a newly entered state.
 

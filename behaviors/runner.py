@@ -25,7 +25,7 @@ from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_v
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.scene import rpy_to_quat_wxyz
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
@@ -40,25 +40,27 @@ from wbosc.primitives.trajectories import Ramp
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
 INFEASIBLE_CONDITION = 1e3
-#: Seconds over which a teleop step moves an object: smoothly, so what rests on it can follow.
+#: Seconds over which a teleop step moves an object that contacts rest on (a table): smoothly, so
+#: what rests on it can follow. Other objects jump.
 TELEOP_STEP_DURATION = 0.3
 
 
 class ObjectDrive:
     """Where a driven (mocap) scene object is: its scripted motion (started at ``start``, None while
-    it waits for a state's ``start_motion``) plus a teleop offset (x, y, z, yaw) that glides to each
-    new operator step, so pose and velocity stay continuous."""
+    it waits for a state's ``start_motion``) plus a teleop offset (x, y, z, yaw) that reaches each
+    new operator step over ``glide`` seconds, with pose and velocity continuous (0: at once)."""
 
-    def __init__(self, position: np.ndarray, quat: np.ndarray, motion: GoalTrack | None, start: float | None) -> None:
+    def __init__(self, position: np.ndarray, quat: np.ndarray, motion: GoalTrack | None, start: float | None,
+                 glide: float) -> None:
         self.position, self.quat = np.asarray(position, dtype=float), np.asarray(quat, dtype=float)
-        self.motion, self.start = motion, start
+        self.motion, self.start, self.glide = motion, start, glide
         self._offset = Ramp(np.zeros(4), np.zeros(4), 0.0)
         self._offset_since = 0.0
 
     def nudge(self, now: float, delta: np.ndarray) -> None:
-        """Add an operator step (dx, dy, dz, dyaw), reached over TELEOP_STEP_DURATION."""
+        """Add an operator step (dx, dy, dz, dyaw), reached over ``glide`` seconds."""
         p, v, a = self._offset.sample(now - self._offset_since)
-        self._offset = Ramp(p, self._offset.end + delta, TELEOP_STEP_DURATION, v, a)
+        self._offset = Ramp(p, self._offset.end + delta, self.glide, v, a)
         self._offset_since = now
 
     def sample(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -100,15 +102,22 @@ def _goal_key(goal: object) -> object:
 
 
 class BehaviorRunner:
-    """Runs a validated :class:`Skill` on a MuJoCo plant with the WBOSC engine."""
+    """Runs a validated :class:`Skill` on a plant with the WBOSC engine.
 
-    def __init__(self, skill: Skill, seed: int = 0) -> None:
+    ``plant``: the robot and its world (:class:`~wbosc.controller.plant.Plant`), built by the
+    caller for the skill's robot and scene; by default the simulated one
+    (:func:`~wbosc.controller.plant.simulated_plant`). The runner reads the world only through it.
+    """
+
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0) -> None:
         self.skill = skill
         self.seed = seed
-        self.plant = MujocoPlant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
-        self.loop = ServoLoop(self.plant)
+        if plant is None:
+            plant = simulated_plant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
+        self.plant = plant
+        self.loop = ServoLoop(self.plant, model_rate=skill.model_rate)
         self.robot = self.loop.robot
-        self.dt = float(self.plant.model.opt.timestep)
+        self.dt = self.plant.timestep
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         self.loop.track_supports(sorted({decl.on for state in skill.states.values()
                                          for decl in state.supports.values() if decl.on is not None}))
@@ -209,6 +218,7 @@ class BehaviorRunner:
         state's ``start_motion`` if one names it) and teleop. ``previous`` (a reload) keeps the start
         times and teleop offsets of the objects that stay."""
         started_by_states = {name for state in skill.states.values() for name in state.start_motion}
+        supports = {decl.on for state in skill.states.values() for decl in state.supports.values()}
         drives = {}
         for spec in skill.scene:
             if spec.object.mobility != "mocap" or (spec.motion is None and not spec.teleop):
@@ -216,7 +226,8 @@ class BehaviorRunner:
             position = np.asarray(spec.object.position, dtype=float)
             motion = value_track(spec.motion, position) if spec.motion is not None else None
             start = None if spec.name in started_by_states else 0.0
-            drive = ObjectDrive(position, rpy_to_quat_wxyz(spec.object.rpy), motion, start)
+            drive = ObjectDrive(position, rpy_to_quat_wxyz(spec.object.rpy), motion, start,
+                                TELEOP_STEP_DURATION if spec.name in supports else 0.0)
             if previous is not None and spec.name in previous:
                 drive.start = previous[spec.name].start if start is None else start
                 drive._offset, drive._offset_since = previous[spec.name]._offset, previous[spec.name]._offset_since
@@ -380,8 +391,8 @@ class BehaviorRunner:
             other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw, reached smoothly
-        over TELEOP_STEP_DURATION (a hand resting on a table moved this way stays on it)."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw: at once, or, for an
+        object contacts rest on, smoothly over TELEOP_STEP_DURATION (a hand on a table stays on it)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
@@ -403,9 +414,9 @@ class BehaviorRunner:
         The robot and scene must be unchanged (they define the simulation); the current state is
         kept when the new skill still has it, otherwise the initial state is entered.
         """
-        if (skill.robot, skill.scene_objects(), skill.physics) != (self.skill.robot, self.skill.scene_objects(),
-                                                                    self.skill.physics):
-            raise ValueError("robot, scene or physics changed: restart the run to apply")
+        if (skill.robot, skill.scene_objects(), skill.physics, skill.model_rate) != (
+                self.skill.robot, self.skill.scene_objects(), self.skill.physics, self.skill.model_rate):
+            raise ValueError("robot, scene, physics or model_rate changed: restart the run to apply")
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         self._drives = self._object_drives(skill, self._drives)

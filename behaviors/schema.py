@@ -30,7 +30,12 @@ TOP_KEYS: dict[str, str] = {
     "states": "The state machine: each state is an action primitive (contacts + prioritized tasks).",
     "terminal": "States in which the skill has succeeded.",
     "physics": "Contact solver settings, e.g. for a sustained grasp: {impratio: 10, noslip_iterations: 5}.",
+    "model_rate": "Hz at which the dynamic model and operators are updated (default: every 1 kHz servo tick); "
+                  "must divide 1000, e.g. 500 or 250.",
 }
+#: The servo rate of the simulated plant (1 ms physics step): ``model_rate`` must divide it.
+SERVO_RATE_HZ = 1000.0
+MODEL_RATE_SCHEMA: dict = {"type": "number", "exclusiveMinimum": 0, "maximum": SERVO_RATE_HZ}
 REQUIRED_TOP = ("robot", "initial_state", "states")
 PHYSICS_SCHEMA: dict = {
     "type": "object",
@@ -54,6 +59,7 @@ SCENE_KEYS: dict[str, str] = {
     "mass": "Mass in kg (free and hinged objects).",
     "rgba": "Colour [r, g, b, a] in 0..1.",
     "friction": "Sliding friction coefficient.",
+    "collide": "If false the object is a marker: drawn, but it touches nothing (default true).",
     "teleop": "If true the operator can move the object (mocap) from the GUI / teleop.",
     "motion": "Mocap objects: a scripted motion over time, {sinusoid: {amplitude: [x, y, z], frequency}} "
               "around `position` or {ramp: {to: [x, y, z], duration}} from it (e.g. a moving obstacle).",
@@ -333,6 +339,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                 "mass": {"type": "number", "exclusiveMinimum": 0},
                 "rgba": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 4, "maxItems": 4},
                 "friction": {"type": "number", "exclusiveMinimum": 0},
+                "collide": {"type": "boolean"},
                 "teleop": {"type": "boolean"},
                 "motion": {"anyOf": [_ramp(vector3), _sinusoid(vector3)]},
             }),
@@ -558,6 +565,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "states": {"type": "object", "additionalProperties": ref("state"), "minProperties": 1},
             "terminal": {"type": "array", "items": {"type": "string"}},
             "physics": PHYSICS_SCHEMA,
+            "model_rate": MODEL_RATE_SCHEMA,
         }),
         "required": list(REQUIRED_TOP),
         "additionalProperties": False,

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Union
 
-from wbosc.controller.mujoco_plant import PhysicsOptions
+from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.scene import SceneObject
 from wbosc.behaviors.problems import Problem, Span
 
@@ -331,6 +331,7 @@ class Skill:
     span: Span
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
+    model_rate: float | None = None  # Hz of the model updates; None: every servo tick
 
     def scene_objects(self) -> list[SceneObject]:
         """The scene as :class:`wbosc.controller.scene.SceneObject` s, for the plant."""

@@ -6,14 +6,23 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-The tick runs as one compiled kernel composed of the kernels of ``contact_space``,
-``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered
-once per tick, not once per matrix.
+A tick runs three compiled kernels: the contact operators (``contact_space``), the level
+operators (the model part of the recursion, ``prioritized_control.level_operators``) and the tick
+kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels of
+``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered a
+few times per tick, not once per matrix.
+
+Multi-rate (seed section 5: a fast servo process, a slower model process): with
+``reuse_model=True`` the controller keeps the operators of its last model tick — contact space
+and level operators (J*, Λ*, N*, the free accelerations μ* + p*) — and computes only the servo
+part from the current task references: forces, torques, internal forces, estimates. A model
+tick (the default) computes everything from the current state and replaces them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -21,9 +30,9 @@ from numba import njit
 
 from wbosc.controller.contact_estimates import ContactEstimate, contact_estimates_from_arrays, estimate_arrays
 from wbosc.controller.contact_space import (
+    ContactGeometry,
     ContactLayout,
     ContactSpace,
-    ContactGeometry,
     ContactSpaceError,
     _contact_operators,
     contact_geometry,
@@ -40,7 +49,7 @@ from wbosc.controller.internal_forces import (
     internal_rows,
     stack_sensed,
 )
-from wbosc.controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
+from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_operators, level_results, level_torques, stack_levels
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 
@@ -54,37 +63,52 @@ class TorqueCommand:
     saturated: np.ndarray  # (n,) bool
     fault: str | None  # why the raw command was rejected, if it was
     levels: list[LevelResult] = field(default_factory=list)
-    contacts: list[ContactEstimate] = field(default_factory=list)
     internal_labels: list[str] = field(default_factory=list)
     internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  # model estimate (Eq 50)
     internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied, before correction
     internal_correction: np.ndarray = field(default_factory=lambda: np.zeros(0))  # closed-loop term added
     internal_sensed: np.ndarray = field(default_factory=lambda: np.zeros(0))  # W_int on the sensed wrenches
     plan: InternalForcePlan | None = None  # feasibility of the requested internal forces (Eq 18-30)
-    sensed_contacts: list[ContactEstimate] = field(default_factory=list)  # Eq 16-30 on the sensed wrenches
+    #: (geometry, wrenches, estimate arrays, friction) the per-contact estimates are built from on request
+    estimate_arrays: tuple | None = field(default=None, repr=False)
+    #: (geometry, sensed wrenches (k, 6), friction) for the same estimates of what the plant sensed
+    sensed_arrays: tuple | None = field(default=None, repr=False)
+
+    @cached_property
+    def contacts(self) -> list[ContactEstimate]:
+        """Reaction force, CoP and friction estimates per contact (Eq 6, 16-17, 26-30), built on
+        first access: most ticks nobody reads them."""
+        return [] if self.estimate_arrays is None else contact_estimates_from_arrays(*self.estimate_arrays)
+
+    @cached_property
+    def sensed_contacts(self) -> list[ContactEstimate]:
+        """The same estimates (Eq 16-30) of the wrenches the plant sensed, in the model's surface frames."""
+        return [] if self.sensed_arrays is None else _sensed_estimates(*self.sensed_arrays)
 
 
 @njit(cache=True)
-def _tick_kernel(operators, h, Js, dJs_v, rotations, anchors, flat, row_starts, half_sizes,
+def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
-                 W, internal_reference, regulate_internal, effort_limits, friction):
-    """Given the contact operators (Eq 5-12, ``_contact_operators``), W_int and the internal-force
-    reference (Eq 51): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one compiled call."""
-    _, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
-    recursion = _recursion(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
-                           reference_all, level_ends, force_control, posture_reference, use_posture)
-    task_torques = recursion[0]
-    wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, task_torques)  # Eq 6
+                 W, reference, regulate_internal, effort_limits, friction):
+    """Given the contact operators (Eq 5-12, ``_contact_operators``), the level operators
+    (``level_operators``), W_int and the internal-force reference (Eq 51, from
+    ``InternalForcePlanner``): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call."""
+    _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
+    task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
+                                                    reference_all, level_ends, force_control, posture_reference,
+                                                    use_posture)
+    recursion = (task_torques, forces, per_level, levels[3], levels[4])
+    wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
-            W, np.ascontiguousarray(Jbar_s[6:]), Z, wrenches, internal_reference)
+            W, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference)
         raw = task_torques + internal_torques  # Eq 49
         wrenches = wrenches + wrench_change
     limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
     saturated = limited != raw
     if saturated.any():
-        wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, limited)
+        wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
     return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, estimates
@@ -97,12 +121,9 @@ def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarra
     return W @ stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))
 
 
-def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray | None,
-                      friction: float) -> list[ContactEstimate]:
+def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
     """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
-    if sensed_wrenches is None:
-        return []
-    stacked = stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))
+    stacked = stack_sensed(geometry.contacts, sensed_wrenches)
     arrays = estimate_arrays(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
                              geometry.row_starts, stacked, friction)
     return contact_estimates_from_arrays(geometry, stacked, arrays, friction)
@@ -122,6 +143,9 @@ class WholeBodyController:
         self._last_safe = np.zeros(robot.n_actuated)
         self.space: ContactSpace | None = None
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
+        # operators of the last model tick, for servo ticks (reuse_model=True)
+        self._model: tuple | None = None  # (contact names, geometry, contact operators, space)
+        self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
         self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
@@ -139,55 +163,70 @@ class WholeBodyController:
             layout = self._layouts[key] = contact_layout(self.robot, self.contacts(names))
         return layout
 
-    def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
-        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order)."""
-        return internal_force_labels(self.layout(contact_names).contacts)
-
     def compute(
         self,
         levels: list[TaskLevel],
         posture_reference: np.ndarray | None,
         contact_names: Sequence[str],
         internal_reference: InternalForceReference | None = None,
+        reuse_model: bool = False,
         supports: Sequence[ContactSupport | None] | None = None,
         sensed_wrenches: np.ndarray | None = None,
     ) -> TorqueCommand:
         """Torques for the current state (``robot.update`` must have run this tick).
 
+        ``reuse_model``: a servo tick of a multi-rate loop; the operators of the last model tick
+        are used (``robot.update_kinematics`` is enough then). They are computed now if there
+        are none for this contact set and level structure yet.
         ``supports`` (one per contact, or None): surface normals and support motion
-        (``contact_supports``). ``sensed_wrenches`` (k, 6): the wrenches the plant senses on the
-        contacts (environment on robot, world axes, moments about the anchors), reported as
-        internal forces for a closed loop to act on (``InternalForceReference.correction``).
+        (``contact_supports``; taken on model ticks, with the operators). ``sensed_wrenches``
+        (k, 6): the wrenches the plant senses on the contacts (environment on robot, world axes,
+        moments about the anchors), reported as internal forces for a closed loop to act on
+        (``InternalForceReference.correction``) and as estimates (``TorqueCommand.sensed_contacts``).
+        The internal-force request is checked and, if need be, pulled back (Eq 18-30,
+        ``InternalForcePlanner``).
         """
         robot = self.robot
-        layout = self.layout(contact_names)
-        geometry = self._geometry(layout, supports)
-        operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
-                                       geometry.first_is_flat)  # once per tick, whatever the levels
-        try:
-            self.space = space = contact_space_from_kernel(geometry, operators)
-        except ContactSpaceError as exc:
-            return self._reject(f"contact space: {exc}")
+        names = tuple(contact_names)
+        if reuse_model and self._model is not None and self._model[0] == names:
+            _, geometry, operators, space = self._model
+        else:
+            geometry = self._geometry(self.layout(names), supports)
+            operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+                                           geometry.first_is_flat)  # once per tick, whatever the levels
+            self._model, self._level_operators = None, {}
+            try:
+                space = contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)
+            except ContactSpaceError as exc:
+                return self._reject(f"contact space: {exc}")
+            self._model = (names, geometry, operators, space)
+        self.space = space
         internal = internal_reference or InternalForceReference()
-        W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, layout.ns)
+        W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
         regulate = self.regulate_internal_forces
-        reference, plan = self.planner.before(geometry, W, internal, robot.com()) if regulate else (np.zeros(W.shape[0]), None)
+        reference, plan = (self.planner.before(geometry, W, internal, robot.com()) if regulate
+                           else (np.zeros(W.shape[0]), None))
         correction = np.zeros(W.shape[0])
         if internal.correction is not None and internal.correction.shape == correction.shape:
             correction = np.asarray(internal.correction, dtype=float)
 
         def solve(active_levels: list[TaskLevel], reference: np.ndarray) -> tuple:
+            stacked = stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference)
+            key = (tuple((level.name, level.jacobian.shape[0]) for level in active_levels), stacked[-1])
+            levels_operators = self._level_operators.get(key)
+            if levels_operators is None:
+                levels_operators = self._level_operators[key] = level_operators(
+                    space.Psi_u, space.Phi, space.Phi_tilde_inv, stacked[0], stacked[3], stacked[-1])
             return _tick_kernel(
-                operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.rotations, geometry.anchors,
-                geometry.flat, geometry.row_starts, geometry.half_sizes,
-                *stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference),
+                operators, levels_operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
+                geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked,
                 W, reference + correction, regulate, self.effort_limits, robot.robot.friction_coefficient,
             )
 
         enforced = [not level.one_sided for level in levels]
         result = solve([level for level, on in zip(levels, enforced) if on], reference)
         if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
-            acceleration = space.Psi[:, 6:] @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
+            acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
             for index, level in enumerate(levels):
                 if level.one_sided:
                     enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))
@@ -198,7 +237,7 @@ class WholeBodyController:
             if again:
                 reference = plan.reference
                 result = solve([level for level, on in zip(levels, enforced) if on], reference)
-        recursion, raw, finite, limited, saturated, wrenches, internal_forces, estimates = result
+        recursion, raw, finite, limited, saturated, wrenches, internal, estimates = result
         diagnostics = self._diagnostics(levels, enforced, recursion)
         if not finite:
             return self._reject("non-finite torques", diagnostics)
@@ -209,15 +248,20 @@ class WholeBodyController:
             saturated=saturated,
             fault=None,
             levels=diagnostics,
-            contacts=contact_estimates_from_arrays(geometry, wrenches, estimates, robot.robot.friction_coefficient),
+            estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
             internal_labels=list(internal_force_labels(geometry.contacts)),
-            internal_forces=internal_forces,
+            internal_forces=internal,
             internal_reference=reference,
             internal_correction=correction,
             internal_sensed=_sensed(geometry, W, sensed_wrenches),
             plan=plan,
-            sensed_contacts=_sensed_estimates(geometry, sensed_wrenches, robot.robot.friction_coefficient),
+            sensed_arrays=(None if sensed_wrenches is None
+                           else (geometry, np.asarray(sensed_wrenches, dtype=float), robot.robot.friction_coefficient)),
         )
+
+    def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
+        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order)."""
+        return internal_force_labels(self.layout(contact_names).contacts)
 
     def preview_internal_forces(self, contact_names: Sequence[str], internal_reference: InternalForceReference,
                                 supports: Sequence[ContactSupport | None] | None = None,

@@ -28,12 +28,13 @@ URDF link to its MuJoCo body and the link origin's offset in it.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
+from wbosc.controller.mujoco_geometry import scene_geometry
+from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
 from wbosc.controller.scene import (
     ENVIRONMENT_COLLISION_BIT,
@@ -190,26 +191,9 @@ def _link_offsets(
     return offsets
 
 
-@dataclass(frozen=True)
-class PhysicsOptions:
-    """Contact solver settings a scene may need beyond the defaults.
-
-    A sustained grasp creeps under MuJoCo's soft friction: a larger ``impratio`` (elliptic cones)
-    and a few ``noslip_iterations`` hold it; both cost time, so they are off unless asked for.
-    """
-
-    impratio: float = 1.0
-    noslip_iterations: int = 0
-
-    def __post_init__(self) -> None:
-        if not (self.impratio >= 1.0 and np.isfinite(self.impratio)):
-            raise ValueError(f"impratio must be a finite number >= 1, got {self.impratio!r}")
-        if not (isinstance(self.noslip_iterations, int) and 0 <= self.noslip_iterations <= 50):
-            raise ValueError(f"noslip_iterations must be an integer in [0, 50], got {self.noslip_iterations!r}")
-
-
 class MujocoPlant:
-    """MuJoCo simulation of one robot plus scene objects, driven by joint torques.
+    """MuJoCo simulation of one robot plus scene objects, driven by joint torques (a
+    :class:`~wbosc.controller.plant.Plant`).
 
     State in and out uses Pinocchio's conventions (``q`` (nq,), ``v`` (nv,), see
     :mod:`wbosc.controller.state_conversion`). The robot's coordinates come first in MuJoCo's
@@ -365,6 +349,11 @@ class MujocoPlant:
         """Simulated time (s)."""
         return float(self.data.time)
 
+    @property
+    def timestep(self) -> float:
+        """Simulation time step (s)."""
+        return float(self.model.opt.timestep)
+
     # ------------------------------------------------------------------ contacts
     def contact_wrenches(self, bodies: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
         """Contact wrench ``[force; moment]`` of the environment on each robot link (world axes).
@@ -421,6 +410,13 @@ class MujocoPlant:
                 return True
         return False
 
+    def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation (3, 3) of URDF link ``link``'s frame in the simulation
+        (what a motion-capture system would measure; fused links included)."""
+        body_id, position, rotation = self.link_body(link)
+        body_rotation = self.data.xmat[body_id].reshape(3, 3)
+        return self.data.xpos[body_id] + body_rotation @ position, body_rotation @ rotation
+
     # ------------------------------------------------------------------ scene
     def object_names(self) -> list[str]:
         """Names of the scene objects, in declaration order."""
@@ -443,7 +439,7 @@ class MujocoPlant:
         mujoco.mju_mat2Quat(quat, self.data.geom_xmat[geom_id])
         return self.data.geom_xpos[geom_id].copy(), quat
 
-    def set_mocap_pose(self, name: str, pos: np.ndarray, quat_wxyz: np.ndarray | None = None,
+    def set_mocap_pose(self, name: str, position: np.ndarray, quat_wxyz: np.ndarray | None = None,
                        velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None) -> None:
         """Move a ``mocap`` scene object; takes effect at the next step, with the given velocity
         (world axes; default at rest: a jump), which is what contacts with it feel."""
@@ -451,7 +447,7 @@ class MujocoPlant:
         if name not in self._driven:
             raise ValueError(f"scene object '{name}' is not a mocap object")
         pose, twist = self._driven_targets[name]
-        pose[:3] = np.asarray(pos, dtype=float).reshape(3)
+        pose[:3] = np.asarray(position, dtype=float).reshape(3)
         if quat_wxyz is not None:
             quat = np.asarray(quat_wxyz, dtype=float).reshape(4)
             pose[3:] = quat / np.linalg.norm(quat)
@@ -468,3 +464,12 @@ class MujocoPlant:
             rotation = np.empty(9)
             mujoco.mju_quat2Mat(rotation, pose[3:])
             self.data.qvel[qvel + 3 : qvel + 6] = rotation.reshape(3, 3).T @ twist[3:]
+
+    # ------------------------------------------------------------------ drawing
+    def visual_meshes(self, cell: float) -> list[BodyMesh]:
+        """Merged visual mesh per body (:mod:`wbosc.controller.mujoco_geometry`)."""
+        return scene_geometry(self.model, self._root_id, cell)
+
+    def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions and wxyz quaternions of MuJoCo bodies (ids of :meth:`visual_meshes`)."""
+        return self.data.xpos[body_ids].copy(), self.data.xquat[body_ids].copy()

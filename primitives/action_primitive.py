@@ -91,6 +91,12 @@ class ActionPrimitive:
         stacked = []
         self.active_levels = []
         for index, level in enumerate(self.levels):
+            if len(level) == 1:  # the common case: nothing to check or stack
+                block = level[0].evaluate(robot)
+                if block.jacobian.shape[0]:
+                    self.active_levels.append(index)
+                    stacked.append(block)
+                continue
             blocks = [block for block in (task.evaluate(robot) for task in level) if block.jacobian.shape[0]]
             if not blocks:
                 continue
@@ -147,10 +153,11 @@ class ActionPrimitive:
         if self.internal_control is not None or self.sense_contacts:
             self.sensed_wrenches = world.contact_wrenches([contacts[name].body for name in self.contacts], anchors)
 
-    def compute_torques(self, robot: RobotModel, controller: WholeBodyController) -> TorqueCommand:
-        """One control tick: evaluate every task, then the engine (``robot.update`` and ``sense``
-        done); the internal-force loop then advances on the command."""
-        levels, posture_reference = self.evaluate(robot)
+    def compute_torques(self, controller: WholeBodyController, levels: list[TaskLevel],
+                        posture_reference: np.ndarray | None, reuse_model: bool = False) -> TorqueCommand:
+        """The engine for this tick's evaluated ``levels`` (``sense`` done): the internal-force
+        references with the loop's blend and correction, the contacts' supports and sensed
+        wrenches; the internal-force loop then advances on the command."""
         control = self.internal_control
         if control is not None:
             size = len(controller.internal_labels(self.contacts))
@@ -161,8 +168,8 @@ class ActionPrimitive:
                 control.begin_blend(sensed, plan.reference)
             self.internal.shift = control.shift(size)
             self.internal.correction = control.correction(size)
-        command = controller.compute(levels, posture_reference, self.contacts, self.internal, self.contact_supports,
-                                     self.sensed_wrenches)
+        command = controller.compute(levels, posture_reference, self.contacts, self.internal, reuse_model,
+                                     self.contact_supports, self.sensed_wrenches)
         if control is not None:
             control.update(command)
         return command

@@ -4,8 +4,8 @@ It is also the tasks' ``WorldView``: object poses and contact forces come from t
 
 One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
 compute the torques (engine) and step the physics. The loop times the control part (state read
-to torques) and, inside it, the model update alone, so benchmarks can report both from the same
-ticks.
+to torques) and, inside it, the model update, the task evaluation and the engine, so benchmarks
+can report all of them from the same ticks.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 
 from wbosc.controller.contact_supports import SupportMotion, SupportMotionEstimator
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
-from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.state_conversion import quat_wxyz_to_matrix
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -26,22 +26,47 @@ from wbosc.primitives.action_primitive import ActionPrimitive
 
 @dataclass
 class TickTiming:
-    control_us: float  # state read to safe torques
-    model_us: float  # Pinocchio kinematics and dynamics alone
+    control_us: float = 0.0  # state read to safe torques
+    model_us: float = 0.0  # the model update (Pinocchio kinematics, dynamics, frame Jacobians)
+    tasks_us: float = 0.0  # task errors, Jacobians and references, stacked into levels
+    engine_us: float = 0.0  # contact space, prioritized recursion, internal forces, estimates
+    model_tick: bool = True  # the dynamic model and operators were updated this tick
+
+
+def model_period(servo_rate: float, model_rate: float | None) -> int:
+    """Servo ticks per model update; ``model_rate`` must divide ``servo_rate``."""
+    if model_rate is None:
+        return 1
+    ratio = servo_rate / model_rate if model_rate > 0 else 0.0
+    period = round(ratio)
+    if period < 1 or abs(ratio - period) > 1e-9 * ratio:
+        raise ValueError(f"model rate {model_rate:g} Hz must divide the servo rate {servo_rate:g} Hz "
+                         f"(e.g. {servo_rate:g}, {servo_rate / 2:g}, {servo_rate / 4:g})")
+    return period
 
 
 class ServoLoop:
-    """Couples a plant, the robot model and the controller."""
+    """Couples a plant, the robot model and the controller.
 
-    def __init__(self, plant: MujocoPlant, robot: RobotModel | None = None,
-                 controller: WholeBodyController | None = None) -> None:
+    ``model_rate`` (Hz, default: the servo rate) is how often the dynamic model and the
+    operators are updated (seed section 5: a fast servo process, a slower model process). On the
+    other ticks the servo reads the state, updates positions and velocities only
+    (``RobotModel.update_kinematics``: fresh task errors) and computes torques with the latest
+    operators (``WholeBodyController.compute(..., reuse_model=True)``). It must divide the servo
+    rate, ``1 / plant.timestep``.
+    """
+
+    def __init__(self, plant: Plant, robot: RobotModel | None = None,
+                 controller: WholeBodyController | None = None, model_rate: float | None = None) -> None:
         self.plant = plant
         self.robot = robot or RobotModel(plant.robot)
         self.controller = controller or WholeBodyController(self.robot)
         if list(self.robot.joint_names) != list(plant.joint_names):
             raise ValueError("plant and model joint orders differ")
+        self.model_period = model_period(1.0 / plant.timestep, model_rate)
+        self._ticks = 0
         self.last_command: TorqueCommand | None = None
-        self.last_timing = TickTiming(0.0, 0.0)
+        self.last_timing = TickTiming()
         self._supports: dict[str, SupportMotionEstimator] = {}
         self._support_motion: dict[str, SupportMotion] = {}
 
@@ -62,17 +87,27 @@ class ServoLoop:
 
     def control(self, primitive: ActionPrimitive) -> TorqueCommand:
         """Sense, then compute torques for ``primitive``; timed."""
-        start = time.perf_counter()
+        clock = time.perf_counter
+        start = clock()
         q, v = self.plant.state()
-        model_start = time.perf_counter()
-        self.robot.update(q, v)
-        model_end = time.perf_counter()
+        model_tick = self._ticks % self.model_period == 0
+        self._ticks += 1
+        model_start = clock()
+        if model_tick:
+            self.robot.update(q, v)
+        else:
+            self.robot.update_kinematics(q, v)
+        model_end = clock()
         self.track_supports(primitive.support_objects)
         self._sample_supports()
         primitive.sense(self, self.robot)
-        command = primitive.compute_torques(self.robot, self.controller)
-        end = time.perf_counter()
-        self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6)
+        tasks_start = clock()
+        levels, posture_reference = primitive.evaluate(self.robot)
+        engine_start = clock()
+        command = primitive.compute_torques(self.controller, levels, posture_reference, reuse_model=not model_tick)
+        end = clock()
+        self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6,
+                                      (engine_start - tasks_start) * 1e6, (end - engine_start) * 1e6, model_tick)
         self.last_command = command
         return command
 
