@@ -70,10 +70,12 @@ class ObjectDrive:
             p, v, _ = self.motion.sample(0.0 if self.start is None else max(now - self.start, 0.0))
             position, velocity = p, (np.zeros(3) if self.start is None else v)
         offset, rate, _ = self._offset.sample(now - self._offset_since)
-        half = 0.5 * offset[3]
-        yaw = pin.Quaternion(np.cos(half), 0.0, 0.0, np.sin(half)) * pin.Quaternion(*self.quat)
-        return (position + offset[:3], np.array([yaw.w, yaw.x, yaw.y, yaw.z]), velocity + rate[:3],
-                np.array([0.0, 0.0, rate[3]]))
+        quat = self.quat
+        if offset[3] != 0.0:
+            half = 0.5 * offset[3]
+            yaw = pin.Quaternion(np.cos(half), 0.0, 0.0, np.sin(half)) * pin.Quaternion(*self.quat)
+            quat = np.array([yaw.w, yaw.x, yaw.y, yaw.z])
+        return position + offset[:3], quat, velocity + rate[:3], np.array([0.0, 0.0, rate[3]])
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from typing import Union
 from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.scene import SceneObject
 from wbosc.behaviors.problems import Problem, Span
+from wbosc.primitives.internal_force_control import DEFAULT_LIMIT
 
 
 # -- goals --------------------------------------------------------------------------------------
@@ -227,7 +228,7 @@ class InternalForceSpec:
     auto_pairs: tuple[str, ...] = ()
     kp: float = 0.0
     ki: float = 0.0
-    limit: float = 20.0
+    limit: float = DEFAULT_LIMIT
     blend: float = 0.5
 
 

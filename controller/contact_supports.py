@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.contact_space import ContactGeometry
+from wbosc.controller.linalg import cross
 
 #: Normal of a point contact with no declared support: the floor's.
 FLOOR_NORMAL = np.array([0.0, 0.0, 1.0])
@@ -49,11 +50,6 @@ class ContactSupport:
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    @property
-    def moving(self) -> bool:
-        return bool(np.any(self.velocity) or np.any(self.acceleration) or np.any(self.angular_velocity)
-                    or np.any(self.angular_acceleration))
 
 
 def surface_rotation(normal: np.ndarray) -> np.ndarray:
@@ -98,10 +94,11 @@ class SupportMotion:
         ``a_o + α × r + ω × (ω × r)``, with ``normal`` for a point contact."""
         r = np.asarray(point, dtype=float) - self.position
         w = self.angular_velocity
+        spin = cross(w, r)
         return ContactSupport(
             normal=normal,
-            velocity=self.velocity + np.cross(w, r),
-            acceleration=self.acceleration + np.cross(self.angular_acceleration, r) + np.cross(w, np.cross(w, r)),
+            velocity=self.velocity + spin,
+            acceleration=self.acceleration + cross(self.angular_acceleration, r) + cross(w, spin),
             angular_velocity=w.copy(),
             angular_acceleration=self.angular_acceleration.copy(),
         )
@@ -143,6 +140,12 @@ class SupportMotionEstimator:
         return SupportMotion(position, rotation, velocity, omega, acceleration, alpha)
 
 
+#: Backward-difference weights of the cubic through four equally spaced samples (oldest first):
+#: first and second derivative at the newest, times h and h² (h the spacing).
+_VELOCITY_WEIGHTS = np.array([-2.0, 9.0, -18.0, 11.0]) / 6.0
+_ACCELERATION_WEIGHTS = np.array([-1.0, 4.0, -5.0, 2.0])
+
+
 def _derivatives(samples: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
     """First and second time derivative at the last sample, from the polynomial through the samples
     (up to four: a cubic); zero where too few samples exist."""
@@ -151,6 +154,9 @@ def _derivatives(samples: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, n
         return zero, zero
     times = np.array([t for t, _ in samples])
     values = np.array([p for _, p in samples])
+    steps = np.diff(times)
+    if len(samples) == 4 and np.ptp(steps) <= 1e-9 * steps[0]:  # the servo's fixed period: constant weights
+        return _VELOCITY_WEIGHTS @ values / steps[0], _ACCELERATION_WEIGHTS @ values / steps[0] ** 2
     times -= times[-1]
     velocity = _polynomial_derivative(times, values, 1)
     acceleration = zero if len(samples) < 3 else _polynomial_derivative(times, values, 2)

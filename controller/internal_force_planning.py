@@ -89,35 +89,48 @@ def com_rows(anchors: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, ns: 
 
 
 @njit(cache=True)
-def linkage(W_com: np.ndarray, W_int: np.ndarray):
-    """The pieces of Eq 25 for one contact set: W_com⁺, N = null(W_com) (orthonormal), (W_int N)⁺,
-    κ(W_int N) (1 when there are no internal forces) and the projector (W_int N)(W_int N)⁺ onto the
-    internal forces that internal wrenches can change (with two feet, 7 coordinates of rank 6: one
-    combination of the moments is the net moment's, not the internal forces').
+def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool, condition: bool):
+    """The pieces of Eq 25 for one contact set: W_com⁺, a basis N of null(W_com), (W_int N)⁺, the
+    projector (W_int N)(W_int N)⁺ onto the internal forces internal wrenches can change (with two
+    feet, 7 coordinates of rank 6: one combination of the moments is the net moment's) and, when
+    ``condition``, κ(W_int N) for an orthonormal N (1 without internal forces; NaN when not asked).
 
     W_com has full row rank whenever the contacts can support the robot (a flat contact, or three
-    points not on a line), so W_com⁺ = W_comᵀ (W_com W_comᵀ)⁻¹ takes one 6 x 6 Cholesky; N spans
-    what the projector I - W_com⁺ W_com leaves; (W_int N)⁺ and κ come from one symmetric
-    eigendecomposition of (W_int N)ᵀ (W_int N), no SVD."""
+    points not on a line): W_com⁺ = W_comᵀ (W_com W_comᵀ)⁻¹ is one 6 x 6 Cholesky. With a flat
+    contact first its 6 columns B_1 are invertible and null(W_com) is read off them
+    (λ_1 = -B_1⁻¹ Σ_i B_i λ_i), as ``contact_space`` does for J_s; the predictions do not depend on
+    the basis. (W_int N)⁺ is a Cholesky of (W_int N)ᵀ (W_int N) (a truncated eigendecomposition if
+    that is singular). No SVD."""
     ns = W_com.shape[1]
     gram_inverse, ok = cholesky_inverse(W_com @ W_com.T)
     rows = W_int.shape[0]
     if not ok:  # contacts that cannot carry every net wrench (e.g. two points): no internal forces
-        return np.zeros((ns, 6)), np.zeros((ns, 0)), np.zeros((0, rows)), np.inf, np.zeros((rows, rows))
+        return np.zeros((ns, 6)), np.zeros((ns, 0)), np.zeros((0, rows)), np.zeros((rows, rows)), np.inf
     W_com_pinv = W_com.T @ gram_inverse
-    N = orthonormal_columns(np.eye(ns) - W_com_pinv @ W_com, 1e-9)
+    if first_is_flat:
+        N = np.zeros((ns, ns - 6))
+        N[:6] = -np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:]))
+        N[6:] = np.eye(ns - 6)
+    else:
+        N = orthonormal_columns(np.eye(ns) - W_com_pinv @ W_com, 1e-9)
     if N.shape[1] == 0 or rows == 0:
-        return W_com_pinv, N, np.zeros((N.shape[1], rows)), 1.0, np.zeros((rows, rows))
+        return W_com_pinv, N, np.zeros((N.shape[1], rows)), np.zeros((rows, rows)), 1.0
     M = W_int @ N
-    values, vectors = np.linalg.eigh(M.T @ M)
-    floor = RANK_TOLERANCE * values[-1]
-    inverse = np.zeros((N.shape[1], N.shape[1]))
-    for i in range(values.shape[0]):
-        if values[i] > floor:
-            inverse += np.outer(vectors[:, i], vectors[:, i]) / values[i]
-    kappa = np.sqrt(values[-1] / values[0]) if values[0] > floor else np.inf
+    normal = M.T @ M
+    inverse, ok = cholesky_inverse(normal)
+    if not ok:
+        values, vectors = np.linalg.eigh(normal)
+        inverse = np.zeros_like(normal)
+        for i in range(values.shape[0]):
+            if values[i] > RANK_TOLERANCE * values[-1]:
+                inverse += np.outer(vectors[:, i], vectors[:, i]) / values[i]
     M_pinv = inverse @ M.T
-    return W_com_pinv, N, M_pinv, kappa, M @ M_pinv
+    kappa = np.nan
+    if condition:
+        orthonormal = W_int @ orthonormal_columns(N, 1e-9)
+        values = np.linalg.eigvalsh(orthonormal.T @ orthonormal)
+        kappa = np.sqrt(values[-1] / values[0]) if values[0] > RANK_TOLERANCE * values[-1] else np.inf
+    return W_com_pinv, N, M_pinv, M @ M_pinv, kappa
 
 
 @njit(cache=True)
@@ -331,7 +344,7 @@ class InternalForcePlan:
 
 def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.ndarray, requested: np.ndarray,
                          auto: np.ndarray, offset: np.ndarray, friction: float, shift: np.ndarray | None = None,
-                         warm: dict[str, np.ndarray] | None = None) -> InternalForcePlan:
+                         warm: dict[str, np.ndarray] | None = None, condition: bool = True) -> InternalForcePlan:
     """Resolve automatic tensions, check the request (Eq 25-30) and pull an infeasible one back.
 
     ``requested``: internal-force reference in ``internal_rows`` order, an automatic tension row
@@ -341,10 +354,11 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     (from the last tick). The fallback for an infeasible request is every tension automatic, the
     moments as requested. ``shift`` is added to the resolved request. ``warm`` keeps the last
     automatic solutions between calls (for the same contact set), so each tick takes a step or two.
+    ``condition``: compute κ (else the plan's is NaN).
     """
     warm = {} if warm is None else warm
     W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
-    W_com_pinv, N, M_pinv, kappa, controllable = linkage(W_com, W_int)
+    W_com_pinv, N, M_pinv, controllable, kappa = linkage(W_com, W_int, geometry.first_is_flat, condition)
     args = (W_com_pinv, N, M_pinv, W_int, net)
     checks = (geometry.rotations, geometry.flat, geometry.half_sizes, geometry.row_starts, friction)
     frame = (geometry.rotations, geometry.row_starts)
@@ -382,9 +396,8 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     return plan
 
 
-#: Ticks between two evaluations of κ(W_int N) and of the controllable projector when nothing else
-#: needs the virtual linkage: they change with the geometry, slowly; automatic tensions and
-#: infeasible requests compute them every tick.
+#: Ticks between two evaluations of κ(W_int N) (and, when nothing else needs the virtual linkage,
+#: of the controllable projector): they change with the geometry, slowly.
 CONDITION_PERIOD = 10
 
 
@@ -424,11 +437,17 @@ class InternalForcePlanner:
 
     def plan(self, geometry, W: np.ndarray, requested: np.ndarray, rows: np.ndarray, offset_rows: np.ndarray,
              shift: np.ndarray | None, net: np.ndarray | None = None) -> InternalForcePlan:
-        """The full plan (``plan_internal_forces``) for the last (or the given) net wrench."""
+        """The full plan (``plan_internal_forces``) for the last (or the given) net wrench; κ is
+        recomputed every CONDITION_PERIOD ticks."""
         key = _key(geometry)
+        last, kappa, _ = self._linkage.get(key, (-CONDITION_PERIOD, 1.0, None))
+        fresh = self._tick - last >= CONDITION_PERIOD
         plan = plan_internal_forces(geometry, W, self._com, self._net if net is None else net, requested, rows,
-                                    offset_rows, self.friction, shift, self._warm.setdefault(key, {}))
-        self._linkage[key] = (self._tick, plan.condition_number, plan.controllable)
+                                    offset_rows, self.friction, shift, self._warm.setdefault(key, {}), fresh)
+        if fresh:
+            last, kappa = self._tick, plan.condition_number
+        plan.condition_number = kappa
+        self._linkage[key] = (last, kappa, plan.controllable)
         return plan
 
     def preview(self, geometry, W: np.ndarray, internal, com: np.ndarray) -> InternalForcePlan:
@@ -467,7 +486,7 @@ class InternalForcePlanner:
             return plan, plan.applied_fraction < 1.0
         last, kappa, controllable = self._linkage.get(key, (-CONDITION_PERIOD, 1.0, None))
         if self._tick - last >= CONDITION_PERIOD or controllable is None or controllable.shape[0] != W.shape[0]:
-            kappa, controllable = linkage(W_com, W)[3:]
+            controllable, kappa = linkage(W_com, W, geometry.first_is_flat, True)[3:]
             self._linkage[key] = (self._tick, float(kappa), controllable)
         return InternalForcePlan(reference, reference, wrenches, requested, controllable,
                                  condition_number=float(kappa)), False

@@ -274,13 +274,6 @@ class MujocoPlant:
         body_id, position, rotation = self._links[link]
         return body_id, position.copy(), rotation.copy()
 
-    def body_id(self, name: str) -> int:
-        """MuJoCo body id of a (non-fused) body, e.g. a free or mocap scene object."""
-        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if body_id < 0:
-            raise KeyError(f"no MuJoCo body named '{name}'")
-        return body_id
-
     def _scene_object_check(self, name: str) -> None:
         if name not in self._scene_names:
             raise KeyError(f"no scene object named '{name}'; objects: {self._scene_names}")

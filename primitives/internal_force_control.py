@@ -33,8 +33,6 @@ from wbosc.primitives.trajectories import Ramp
 
 #: Default clamp of each coordinate's integral term (N or N m).
 DEFAULT_LIMIT = 20.0
-#: Default duration of the blend from the sensed internal forces when contacts are added (s).
-DEFAULT_BLEND = 0.5
 
 
 @dataclass

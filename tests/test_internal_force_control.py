@@ -107,7 +107,8 @@ def test_plan_predicts_the_wrenches_eq57_produces(robot: RobotModel) -> None:
         starts = np.array([0, 6, 12, 18])
         wrenches = np.concatenate([e.wrench_world for e in command.contacts])
         W_com = com_rows(geometry_anchors, flat, starts, wrenches.shape[0], robot.com())
-        predicted = predict_wrenches(*linkage(W_com, model.W)[:3], model.W, W_com @ wrenches, command.internal_reference)
+        predicted = predict_wrenches(*linkage(W_com, model.W, True, False)[:3], model.W, W_com @ wrenches,
+                                     command.internal_reference)
         np.testing.assert_allclose(predicted, wrenches, atol=1e-6 * np.abs(wrenches).max())
         np.testing.assert_allclose(model.W @ wrenches, command.internal_reference, atol=1e-6)
 

@@ -88,7 +88,8 @@ def test_schema_command(tmp_path: Path) -> None:
     out = tmp_path / "schema.json"
     assert run("schema", "--robot", "g1", "-o", str(out)).returncode == 0
     with_robot = json.loads(out.read_text())
-    assert with_robot["definitions"]["contact"]["enum"] == ["left_foot", "left_hand", "right_foot", "right_hand"]
+    assert with_robot["definitions"]["contact"]["enum"] == ["left_foot", "left_hand", "left_hand_flat", "right_foot",
+                                                           "right_hand", "right_hand_flat"]
     assert run("schema", "--robot", "nobody").returncode == 2
 
 

@@ -110,7 +110,7 @@ def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
 
 
 def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupportDecl | None] | None:
-    """One entry of ``contacts:``: a name, or ``{name, on?, normal?}``; None after an error."""
+    """One entry of ``contacts:``: a name, or ``{name, on?, normal?}``; None when it names no contact."""
     body = node if isinstance(node, YMap) else None
     name_node = body.get("name") if body is not None else node
     if body is not None:
@@ -127,25 +127,26 @@ def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupport
         return None
     if body is None or ("on" not in body and "normal" not in body):
         return contact, None
+    # a bad `on` or `normal` is reported and the contact kept without it (no errors cascading from it)
     on = string(ctx, body.get("on"), f"contact '{contact}': on") if "on" in body else None
     if on is not None and on not in ctx.scene_names:
         ctx.err(body.get("on"), f"contact '{contact}': on: no scene object '{on}'",
                 unknown_name_hint(on, ctx.scene_names) if ctx.scene_names else "the skill has no scene objects")
-        return None
+        return contact, None
     normal = None
     if "normal" in body:
         if kind == "flat":
             ctx.err(body.items["normal"][0], f"contact '{contact}' is flat: its normal is its own surface's",
                     "give `normal:` to point contacts only; a flat contact on a moving object takes `on:`")
-            return None
+            return contact, None
         value = resolve(ctx, body.get("normal"))
         if value is BAD:
-            return None
+            return contact, None
         length = math.sqrt(sum(v * v for v in value)) if isinstance(value, list) and len(value) == 3 \
             and all(is_number(v) for v in value) else 0.0
         if not length > 0:
             ctx.err(body.get("normal"), f"contact '{contact}': normal: expected a non-zero [x, y, z]")
-            return None
+            return contact, None
         normal = tuple(float(v) / length for v in value)
     elif on is None:
         return contact, None
