@@ -53,6 +53,16 @@ def _same_task(task: Task, spec: TaskSpec, previous: dict[str, TaskSpec]) -> boo
     return old is not None and old.type == spec.type and old.config == spec.config
 
 
+def spec_gains(spec: TaskSpec, names: tuple[str, ...]) -> dict[str, object]:
+    """The gains ``names`` (a policy's ``GAINS``) as a state's task spec sets them: ``kp`` and
+    ``kd`` from the spec, the type-specific ones (a force task's ``ki``, ``kv``) from its
+    configuration or, when the file leaves them out, the type's schema default."""
+    common = {"kp": spec.kp, "kd": spec.kd}
+    defaults = TASK_TYPES[spec.type].CONFIG_SCHEMA["properties"]
+    return {name: common[name] if name in common else spec.config.get(name, defaults.get(name, {}).get("default", 0.0))
+            for name in names}
+
+
 def _goal_key(goal: object) -> object:
     """A goal spec without its source spans: equal keys mean the same goal."""
     if is_dataclass(goal) and not isinstance(goal, type):
@@ -101,7 +111,7 @@ class BehaviorRunner:
         self.fallen = False  # as sensed at the end of the last tick
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
-        self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._motions = self._object_motions(self.skill)
@@ -206,8 +216,7 @@ class BehaviorRunner:
                 kept.add(spec.name)
             else:
                 live = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), self.robot)
-            kp, kd = self._gain_overrides.get((name, spec.name), (spec.kp, spec.kd))
-            live.policy.set_gains(kp, kd)
+            live.policy.set_gains(**self._gain_overrides.get((name, spec.name), spec_gains(spec, live.policy.GAINS)))
             live.policy.max_velocity = spec.max_velocity
             tasks[spec.name] = live
         self._tasks = tasks
@@ -290,13 +299,19 @@ class BehaviorRunner:
         except KeyError:
             raise ValueError(f"state '{self.current_state}' has no task '{name}'") from None
 
-    def set_gains(self, task: str, kp: object = None, kd: object = None) -> None:
-        """Change a task's gains from the next tick on; remembered for this state."""
+    def set_gains(self, task: str, **gains: object) -> None:
+        """Change some of a task's gains (names from its policy's ``GAINS``: ``kp``/``kd`` for motion
+        tasks, ``ki``/``kp``/``kv`` for a force task) from the next tick on; remembered for this
+        state. A gain the task does not have is refused, nothing changes."""
         live = self.task(task)
-        live.policy.set_gains(kp, kd)
-        self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
+        names = live.policy.GAINS
+        unknown = [name for name in gains if name not in names]
+        if unknown:
+            raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+        live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        self._gain_overrides[(self.current_state, task)] = live.policy.gains()
 
-    def tuned_gains(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+    def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._gain_overrides)
 
@@ -400,8 +415,7 @@ class BehaviorRunner:
                 "name": task.name,
                 "type": task.TYPE,
                 "priority": self.primitive.priority_of(task.name),
-                "kp": task.policy.kp.tolist(),
-                "kd": task.policy.kd.tolist(),
+                "gains": {name: values.tolist() for name, values in task.policy.gains().items()},
                 "error_norm": task.error_norm,
                 "speed": task.speed,
                 "condition_number": kappa if np.isfinite(kappa) else None,

@@ -1,11 +1,12 @@
 """Write gains tuned live back into the skill file, keeping its comments and layout.
 
 The file is re-loaded first (:func:`wbosc.behaviors.loader.load_skill`), so the spans are those of the
-text on disk. Each tuned ``(state, task)`` is looked up in its state; its ``kp`` / ``kd`` are
-replaced where the value is written (``TaskSpec.locations[key]``, possibly in a base state or a
+text on disk. Each tuned ``(state, task)`` is looked up in its state; its gains (``kp`` / ``kd``,
+or a force task's ``ki`` / ``kp`` / ``kv``) are replaced where the value is written (``TaskSpec.locations[key]``, possibly in a base state or a
 template: then every state sharing that text gets the value), or inserted into the task's own
-mapping (``TaskSpec.span``) when the file relied on a default. ``kd`` is only written when the
-file has one or the tuned value differs from the default ``2 sqrt(kp)``. The edit is a ruamel.yaml
+mapping (``TaskSpec.span``) when the file relied on a default. A gain is only written when the
+file has it or the tuned value differs from the default (``kd``: ``2 sqrt(kp)``; ``ki``, ``kv``:
+the task type's schema default). The edit is a ruamel.yaml
 round trip (comments, key order, flow style and indentation are kept); the new file replaces the
 old one atomically.
 """
@@ -26,6 +27,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.util import load_yaml_guess_indent
 
 from wbosc.behaviors.loader import SkillError, load_skill
+from wbosc.behaviors.runner import spec_gains
 from wbosc.behaviors.skill import TaskSpec
 
 SIGNIFICANT_DIGITS = 6
@@ -33,10 +35,13 @@ SIGNIFICANT_DIGITS = 6
 
 @dataclass(frozen=True)
 class TunedGains:
-    """Gains in force for a task in a state (one value per task coordinate)."""
+    """Gains in force for a task in a state (one value per task coordinate); None for a gain the
+    task does not have (a force task has no ``kd``, a motion task no ``ki`` / ``kv``)."""
 
-    kp: np.ndarray
-    kd: np.ndarray
+    kp: np.ndarray | None = None
+    kd: np.ndarray | None = None
+    ki: np.ndarray | None = None
+    kv: np.ndarray | None = None
 
 
 def _number(value: float) -> int | float:
@@ -88,12 +93,18 @@ def _find_mapping(root: Any, line: int, col: int) -> CommentedMap:
 
 
 def _edits(spec: TaskSpec, tuned: TunedGains) -> dict[str, object]:
-    """The keys to write for one task: changed kp; kd when explicit or not the default."""
+    """The keys to write for one task: each gain the file has or that differs from its default."""
     edits: dict[str, object] = {}
-    if "kp" in spec.locations or not np.allclose(tuned.kp, spec.kp):
+    if tuned.kp is not None and ("kp" in spec.locations or not np.allclose(tuned.kp, spec.kp)):
         edits["kp"] = _plain(tuned.kp)
-    if "kd" in spec.locations or not np.allclose(tuned.kd, 2.0 * np.sqrt(tuned.kp), rtol=1e-6):
+    if tuned.kd is not None and ("kd" in spec.locations or tuned.kp is None
+                                 or not np.allclose(tuned.kd, 2.0 * np.sqrt(tuned.kp), rtol=1e-6)):
         edits["kd"] = _plain(tuned.kd)
+    configured = spec_gains(spec, ("ki", "kv"))
+    for name in ("ki", "kv"):
+        value = getattr(tuned, name)
+        if value is not None and (name in spec.locations or not np.allclose(value, configured[name])):
+            edits[name] = _plain(value)
     return edits
 
 

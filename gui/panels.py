@@ -1,4 +1,5 @@
-"""GUI panels: state machine, task gains (generated from the active primitive), plots, teleop.
+"""GUI panels: state machine, task gains (the ones each task has, generated from the active
+primitive), plots, teleop.
 
 Every panel sends through ``send(op, **fields)`` (a COMMAND) or ``send_teleop(key)``; nothing is
 applied locally: the engine validates, applies and answers, and the next telemetry shows the
@@ -118,20 +119,27 @@ class StatePanel:
         self.folder.remove()
 
 
+#: Per gain name: slider floor for its maximum and slider step (kp 1/s², kd 1/s, ki 1/s, kv s).
+GAIN_SLIDERS = {"kp": (1000.0, 1.0), "kd": (100.0, 0.1), "ki": (100.0, 0.5), "kv": (1.0, 0.01)}
+
+
 class _TaskRow:
-    """Widgets of one task: status line, kp / kd sliders (with number boxes), plot toggle."""
+    """Widgets of one task: status line, one slider (with number box) per gain the task really has
+    (``kp``/``kd`` for motion tasks, ``ki``/``kp``/``kv`` for a force task), plot toggle."""
 
     def __init__(self, gui: viser.GuiApi, send: Send, task: dict[str, Any], plot: bool) -> None:
         self.name = task["name"]
-        kp, kd = _first(task["kp"]), _first(task["kd"])
         self.folder = gui.add_folder(f"{task['priority']}. {task['name']} ({task['type']})")
+        self.sliders: dict[str, viser.GuiSliderHandle] = {}
         with self.folder:
             self.status = gui.add_html("")
-            self.kp = gui.add_slider("kp", 0.0, _slider_max(kp, 1000.0), 1.0, kp)
-            self.kd = gui.add_slider("kd", 0.0, _slider_max(kd, 100.0), 0.1, kd)
+            for key, values in task["gains"].items():
+                value = _first(values)
+                floor, step = GAIN_SLIDERS.get(key, (100.0, 0.1))
+                self.sliders[key] = gui.add_slider(key, 0.0, _slider_max(value, floor), step, value)
             self.plot = gui.add_checkbox("plot error", plot)
         self.touched = -1e9
-        for key, slider in (("kp", self.kp), ("kd", self.kd)):
+        for key, slider in self.sliders.items():
             slider.on_update(self._gain_callback(send, key, slider))
 
     def _gain_callback(self, send: Send, key: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
@@ -151,8 +159,8 @@ class _TaskRow:
         else:
             _set(self.status, f'<div style="padding:2px 6px">{html.escape(text)}</div>')
         if time.monotonic() - self.touched > USER_HOLD:
-            for key, slider in (("kp", self.kp), ("kd", self.kd)):
-                value = _first(task[key])
+            for key, slider in self.sliders.items():
+                value = _first(task["gains"][key])
                 if value > slider.max:
                     slider.max = _slider_max(value, slider.max)
                 slider.value = value

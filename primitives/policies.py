@@ -7,6 +7,8 @@ caps the speed at which a large error is closed without changing small-error beh
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 
@@ -17,12 +19,25 @@ def _as_gain(value: float | np.ndarray, dim: int, name: str) -> np.ndarray:
     return gain
 
 
-class PDPolicy:
+class GainPolicy:
+    """What every policy shares: the names of the gains it really has (``GAINS``, the skill-file
+    keys, what a GUI shows and an operator may set through ``set_gains``) and their values."""
+
+    GAINS: ClassVar[tuple[str, ...]]
+
+    def gains(self) -> dict[str, np.ndarray]:
+        """Each gain of ``GAINS`` (one value per coordinate), copied."""
+        return {name: getattr(self, name).copy() for name in self.GAINS}
+
+
+class PDPolicy(GainPolicy):
     """Proportional-derivative motion policy with optional velocity saturation.
 
     ``kd`` defaults to ``2 sqrt(kp)`` (critical damping of the unit-mass task dynamics that
     Eq 41 produces).
     """
+
+    GAINS = ("kp", "kd")
 
     def __init__(self, dim: int, kp: float | np.ndarray, kd: float | np.ndarray | None = None,
                  max_velocity: float | None = None) -> None:
@@ -58,7 +73,7 @@ class PDPolicy:
         return feedforward + self.kd * (desired_velocity - velocity_error)
 
 
-class RepulsionPolicy:
+class RepulsionPolicy(GainPolicy):
     """One-sided repulsion field on a distance coordinate (seed Sec. 3.3, Fig. 9, 13).
 
     For a distance ``d`` (robot to obstacle, or between two robot bodies) with rate ``ḋ``, inside
@@ -72,6 +87,8 @@ class RepulsionPolicy:
     ``kd (d_i - d_s) / 2`` stop before reaching ``d_s``; faster ones are pushed back out by the
     spring. Outside ``d_i`` the task has no rows (see the distance tasks).
     """
+
+    GAINS = ("kp", "kd")
 
     def __init__(self, kp: float, kd: float | None, safety_distance: float, influence_distance: float) -> None:
         self.kp = _as_gain(kp, 1, "kp")
@@ -96,7 +113,7 @@ class RepulsionPolicy:
         return float(self.kp[0] * max(self.safety_distance - distance, 0.0) - fade * self.kd[0] * min(rate, 0.0))
 
 
-class PIDForcePolicy:
+class PIDForcePolicy(GainPolicy):
     """Force feedback of Corollary 2 (seed Eq 42) for force-controlled task levels:
 
         F = F_ff - Kp (F_k - F_des) - Kv Ḟ_k - Ki ∫_0^t (F_k - F_des) dt
@@ -106,7 +123,10 @@ class PIDForcePolicy:
     dual-hand tension task (Eq 69). ``Ḟ_k`` is a first-order filtered finite difference of the
     measurements (time constant ``derivative_filter``), the integral is clamped to
     ``|Ki ∫| <= max_force`` (anti wind-up) when ``max_force`` is given, and so is the output.
+    Its gains are ``ki``, ``kp`` and ``kv`` (no ``kd``: ``kd`` is accepted as an alias of ``kv``).
     """
+
+    GAINS = ("ki", "kp", "kv")
 
     def __init__(self, dim: int, kp: float | np.ndarray = 0.0, ki: float | np.ndarray = 0.0,
                  kv: float | np.ndarray = 0.0, max_force: float | None = None,
@@ -135,9 +155,11 @@ class PIDForcePolicy:
         return self.kv
 
     def set_gains(self, kp: float | np.ndarray | None = None, kd: float | np.ndarray | None = None,
-                  ki: float | np.ndarray | None = None) -> None:
-        """Change gains between ticks (``kd`` is Eq 42's Kv); invalid values raise, nothing changes."""
-        new = [getattr(self, n) if v is None else _as_gain(v, self.dim, n) for n, v in (("kp", kp), ("kv", kd), ("ki", ki))]
+                  ki: float | np.ndarray | None = None, kv: float | np.ndarray | None = None) -> None:
+        """Change gains between ticks (``kd`` is an alias of Eq 42's Kv, ``kv`` wins); invalid
+        values raise, nothing changes."""
+        kv = kd if kv is None else kv
+        new = [getattr(self, n) if v is None else _as_gain(v, self.dim, n) for n, v in (("kp", kp), ("kv", kv), ("ki", ki))]
         self.kp, self.kv, self.ki = new
 
     def update(self, measured: np.ndarray, desired: np.ndarray, dt: float,

@@ -165,7 +165,7 @@ def test_set_gains_applies_and_is_remembered_for_the_state(operator_runner: Beha
     assert np.allclose(runner.task("com").policy.kp, 300.0)
     assert np.allclose(runner.task("com").policy.kd, [30.0, 31.0, 32.0])
     snapshot = {t["name"]: t for t in runner.snapshot()["tasks"]}
-    assert snapshot["com"]["kp"] == [300.0] * 3
+    assert snapshot["com"]["gains"] == {"kp": [300.0] * 3, "kd": [30.0, 31.0, 32.0]}
     with pytest.raises(ValueError, match="no task"):
         runner.set_gains("nope", kp=1.0)
     runner.force_transition("second")

@@ -83,8 +83,8 @@ def test_kp_number_box_changes_the_engine_gain(page, setup):
     slider = page.locator(f"[id='{label.get_attribute('for')}']")
     box = slider.locator("xpath=..").locator("input.mantine-NumberInput-input")
     box.fill("512")
-    changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 512.0, 10.0)
-    assert task(changed, "com")["kp"] == [512.0] * 3
+    changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 512.0, 10.0)
+    assert task(changed, "com")["gains"]["kp"] == [512.0] * 3
     sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "512", timeout=10000)
 
 
@@ -115,6 +115,17 @@ def test_force_transition_button_changes_the_state(page, setup):
     active = page.locator("svg.wbosc-state-graph g.state.active")
     sync_api.expect(active).to_have_attribute("data-state", "reach", timeout=10000)
     _expect_text(page, "1. pelvis (orientation)")
+
+
+def test_a_force_task_shows_the_gains_it_has_and_its_ki_reaches_the_engine(page, setup):
+    sync_api.expect(page.get_by_text("3. squeeze (dual_hand_tension)", exact=True)).to_be_visible(timeout=20000)
+    row = page.get_by_text("3. squeeze (dual_hand_tension)", exact=True).locator("xpath=ancestor::*[.//label][1]")
+    labels = [text.strip() for text in row.locator("label").all_inner_texts()]
+    assert [label for label in labels if label in ("ki", "kp", "kv", "kd")] == ["ki", "kp", "kv"], labels
+    slider = page.locator(f"[id='{row.get_by_text('ki', exact=True).get_attribute('for')}']")
+    slider.locator("xpath=..").locator("input.mantine-NumberInput-input").fill("33")
+    changed = setup.probe.wait_telemetry(lambda m: task(m, "squeeze")["gains"]["ki"] == [33.0], 10.0)
+    assert set(task(changed, "squeeze")["gains"]) == {"ki", "kp", "kv"}
 
 
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):

@@ -43,7 +43,7 @@ def test_gains_are_applied_and_bad_values_never_reach_the_controller(engine):
     _, probe, _, _, _ = engine
     answer = probe.answer(probe.link.send_command("set_gains", task="com", kp=432.0))
     assert answer["kind"] == "ack"
-    assert task(probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 432.0), "com")["kd"][0] == pytest.approx(40.0)
+    assert task(probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 432.0), "com")["gains"]["kd"][0] == pytest.approx(40.0)
     rejected = probe.latest["rejected"]
     bad = [
         b'{"v":1,"id":"nan1","op":"set_gains","task":"com","kp":NaN}',
@@ -63,7 +63,7 @@ def test_gains_are_applied_and_bad_values_never_reach_the_controller(engine):
         assert probe.answer(message_id)["kind"] == "rejected"
     after = probe.wait_telemetry(lambda m: m["rejected"] >= rejected + len(bad) + 2)
     assert after["rejected"] == rejected + len(bad) + 2
-    assert task(after, "com")["kp"] == [432.0] * 3
+    assert task(after, "com")["gains"]["kp"] == [432.0] * 3
     assert after["fault"] is None and after["state"] == "stand"
 
 

@@ -22,8 +22,9 @@ Every message is a UTF-8 JSON object with ``"v": 1``. Non-finite numbers (``NaN`
 COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed in the EVENT,
 ``sent`` the sender's ``time.time()`` (for latency measurement). ``op`` and its fields:
 
-* ``set_gains``: ``task``, ``kp`` and/or ``kd`` (number or list of numbers, each in
-  ``[0, MAX_GAIN]``);
+* ``set_gains``: ``task`` and one or more of :data:`GAIN_NAMES` (``kp``, ``kd`` for motion
+  tasks; ``ki``, ``kp``, ``kv`` for force tasks: the task's ``gains`` in telemetry), each a number
+  or list of numbers in ``[0, MAX_GAIN]``;
 * ``set_goal``: ``task``, ``value`` (list of 1..MAX_GOAL_SIZE numbers, each ``|x| <= MAX_GOAL_ABS``);
 * ``force_transition``: ``to`` (state name);
 * ``confirm``, ``pause``, ``resume``, ``reset``, ``save_gains``, ``ping``: no fields;
@@ -40,7 +41,8 @@ tick at engine wall time ``applied``), ``rejected`` (never reached the controlle
 
 TELEMETRY: :meth:`wbosc.behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``,
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
-``objects``, ``com``, ``fault``, ``log``...) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
+``objects``, ``com``, ``fault``, ``log``...; each task has ``gains``: ``{name: [values]}``, the
+gains its policy really has) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``rejected`` (count of rejected inputs
 since start), ``clients`` (live GUI / teleop sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
 of the scene geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
@@ -66,6 +68,8 @@ DEFAULT_SESSION = "default"
 
 #: Largest accepted gain (kp in 1/s^2, kd in 1/s).
 MAX_GAIN = 1.0e5
+#: Every gain name a task may have (a task's policy has some of them).
+GAIN_NAMES = ("kp", "kd", "ki", "kv")
 #: Largest accepted goal component (m or rad) and goal length.
 MAX_GOAL_ABS = 100.0
 MAX_GOAL_SIZE = 64
@@ -264,11 +268,11 @@ def parse_command(message: Mapping[str, Any]) -> Command:
     args: dict[str, Any] = {}
     if op == "set_gains":
         args["task"] = _name(message.get("task"), "task")
-        for key in ("kp", "kd"):
+        for key in GAIN_NAMES:
             if message.get(key) is not None:
                 args[key] = _gain(message[key], key)
-        if not ("kp" in args or "kd" in args):
-            raise ProtocolError("set_gains needs 'kp' or 'kd'")
+        if not any(key in args for key in GAIN_NAMES):
+            raise ProtocolError(f"set_gains needs one of {', '.join(map(repr, GAIN_NAMES))}")
     elif op == "set_goal":
         args["task"] = _name(message.get("task"), "task")
         args["value"] = _vector(message.get("value"), "value", None, MAX_GOAL_ABS)

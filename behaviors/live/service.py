@@ -184,9 +184,9 @@ class LiveService:
     def _apply(self, command: protocol.Command) -> str:
         runner, op, args = self.runner, command.op, command.args
         if op == "set_gains":
-            runner.set_gains(args["task"], kp=args.get("kp"), kd=args.get("kd"))
-            policy = runner.task(args["task"]).policy
-            return f"gains of '{args['task']}': kp {_short(policy.kp)}, kd {_short(policy.kd)}"
+            runner.set_gains(args["task"], **{key: args[key] for key in protocol.GAIN_NAMES if key in args})
+            gains = runner.task(args["task"]).policy.gains()
+            return f"gains of '{args['task']}': " + ", ".join(f"{name} {_short(value)}" for name, value in gains.items())
         if op == "set_goal":
             runner.set_task_goal(args["task"], args["value"])
             return f"goal of '{args['task']}' set"
@@ -203,7 +203,7 @@ class LiveService:
             runner.post_event(args["name"])
             return f"event '{args['name']}' posted"
         if op == "save_gains":
-            return save_gains(self.path, {key: TunedGains(kp, kd) for key, (kp, kd) in runner.tuned_gains().items()})
+            return save_gains(self.path, {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()})
         if op == "ping":
             return "pong"
         getattr(runner, op)()  # pause, resume, reset
