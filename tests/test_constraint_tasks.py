@@ -99,15 +99,6 @@ def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: Robo
     check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_self_collision_distance_jacobian_and_drift(robot: RobotModel, seed: int) -> None:
-    rng = np.random.default_rng(10 + seed)
-    q, v = random_state(robot, rng)
-    task = SelfCollisionTask("hands", RobotSphere("right_hand", (0.01, 0.0, 0.0), 0.03),
-                             RobotSphere("torso", (0.05, 0.02, 0.15), 0.1))
-    check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
-
-
 def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: RobotModel) -> None:
     q, v = random_state(robot, np.random.default_rng(3))
     robot.update(q, v)

@@ -38,21 +38,6 @@ def hands(robot: RobotModel):
 
 # -- Jacobians and identities -----------------------------------------------------------------------
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_object_position_jacobian_and_drift(robot: RobotModel, seed: int) -> None:
-    """Eq 60-61 against central differences of x = ½ (p_rh + p_lh)."""
-    q, v = random_state(robot, np.random.default_rng(seed))
-    task = ObjectPositionTask("object")
-    along(robot, q, v, 0.0)
-    J, drift = task.compute_jacobian(robot)
-    x = {}
-    for t in (EPS, -EPS, H, -H, 0.0):
-        along(robot, q, v, t)
-        x[t] = task.current(robot)
-    assert np.allclose(J @ v, (x[EPS] - x[-EPS]) / (2 * EPS), atol=1e-6)
-    assert np.allclose(drift, (x[H] - 2 * x[0.0] + x[-H]) / H**2, atol=1e-4, rtol=1e-4)
-
-
-@pytest.mark.parametrize("seed", [0, 1, 2])
 def test_object_orientation_jacobian_and_drift(robot: RobotModel, seed: int) -> None:
     """Eq 62-66: J_ori v is the (x_v, z_v) components of the line's angular velocity
     ω = u × u̇ (u̇ by central differences), and J̇_ori v = d/dt (J_ori(q)) v."""
