@@ -15,7 +15,7 @@ $(VENV)/.chromium: | $(STAMP)
 	  echo "installing Debian's chromium for the browser tests"; \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
 	  { $$SUDO apt-get update -q && $$SUDO apt-get install -y -q --no-install-recommends chromium; } || \
-	  echo "warning: could not install chromium; the browser tests will be skipped"; }
+	  { echo "error: could not install Debian's chromium, which the browser tests need" >&2; exit 1; }; }
 	@touch $@
 
 $(STAMP): pyproject.toml

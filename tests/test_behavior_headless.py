@@ -27,6 +27,7 @@ SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))
 MAX_SIM_TIME = {"reach": 15.0}
 DEFAULT_MAX_SIM_TIME = 14.0
 TIMING_KEYS = {"tick_us", "rtf"}
+TIMESTEP_S = 0.001  # the simulated plant's default step, which the shipped skills use
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 FAILING_SKILL = """\
@@ -118,7 +119,10 @@ def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
         assert stats["cond_max"] is None or stats["cond_max"] >= 1.0
     assert set(metrics["tick_us"]) >= {"median", "p99"}
     assert 0 < metrics["tick_us"]["median"] <= metrics["tick_us"]["p99"]
-    assert metrics["rtf"] > 0
+    # rtf = simulated / wall seconds, and the control time of a tick is part of its wall time
+    # (with the physics step and the recording), whatever the machine's load
+    wall_per_tick_us = 1e6 * TIMESTEP_S / metrics["rtf"]
+    assert metrics["tick_us"]["median"] < wall_per_tick_us, (metrics["tick_us"], metrics["rtf"])
 
 
 @pytest.mark.parametrize("skill", [s.stem for s in SKILLS])

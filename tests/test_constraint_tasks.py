@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from wbosc.controller.mujoco_plant import MujocoPlant
-from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_description import RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -167,11 +167,11 @@ def test_registry_and_config(robot: RobotModel) -> None:
     assert isinstance(obstacle, ObstacleTask) and len(obstacle.spheres) == 2 and obstacle.obstacle_object == "ball"
     pair = TASK_TYPES["self_collision"].from_config("s", {"frame_a": "right_hand", "frame_b": "left_hand", "radius_a": 0.04}, robot)
     assert isinstance(pair, SelfCollisionTask) and pair.sphere_a.radius == 0.04
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"influence_distance \(0.1\) must exceed safety_distance \(0.2\)"):
         ObstacleTask.from_config("o", {"safety_distance": 0.2, "influence_distance": 0.1, "frame": "torso"}, robot)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="kp: a joint_limits task takes one gain for all locked joints"):
         JointLimitsTask.from_config("jl", {"kp": [1.0, 2.0]}, robot)
-    with pytest.raises(Exception):
+    with pytest.raises(RobotDescriptionError, match="unknown frame 'nope'; named frames: .*right_hand"):
         SelfCollisionTask.from_config("s", {"frame_a": "nope", "frame_b": "left_hand"}, robot)
 
 

@@ -9,15 +9,14 @@ from __future__ import annotations
 import shutil
 
 import pytest
+from playwright import sync_api
 
 from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
-sync_api = pytest.importorskip("playwright.sync_api")
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run", "--disable-quic"]
-pytestmark = pytest.mark.skipif(not shutil.which(CHROMIUM), reason="Debian chromium is not installed")
 #: The real G1 meshes, simplified on a 2 cm grid: software WebGL on 2 shared cores draws them fast
 #: enough for Playwright's actionability checks (each waits for rendered frames).
 ENGINE_OPTIONS = ("--mesh-cell", "0.02", "--watch")
@@ -47,8 +46,16 @@ class Setup:
             process.stop()
 
 
+def require_chromium() -> None:
+    """The GUI is tested or the suite fails: a machine without the browser must not pass quietly."""
+    if not shutil.which(CHROMIUM):
+        pytest.fail(f"Debian's chromium is required for the browser tests ({CHROMIUM} not found): "
+                    "apt-get install chromium (make test does)", pytrace=False)
+
+
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
+    require_chromium()
     running = Setup(tmp_path_factory.mktemp("gui"))
     yield running
     running.close()

@@ -7,8 +7,11 @@ import sys
 
 import pytest
 
+from wbosc.behaviors.live.service import DEFAULT_TELEMETRY_HZ
 from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
+
+TELEMETRY_WINDOW_S = 3.0
 
 
 @pytest.fixture(scope="module")
@@ -23,14 +26,25 @@ def engine(tmp_path_factory):
 
 
 def test_telemetry_is_streamed_in_real_time(engine):
+    """Counted over a 3 s window and checked against the messages' own clocks, not against how
+    fast a loaded 2-core machine happens to run: every message arrives in order, the stream keeps
+    its rate, simulated time never runs ahead of wall time (the loop is paced) and the reported
+    real-time factor is what the messages' clocks say."""
     _, probe, _, _, _ = engine
-    first = probe.wait_telemetry(lambda m: True)
+    probe.wait_telemetry(lambda m: True)
     count = len(probe.telemetry)
-    wait_until(lambda: False, 1.0)
-    last = probe.latest
-    assert len(probe.telemetry) - count >= 30  # >= 30 Hz reaches the client
-    assert last["seq"] > first["seq"] and last["time"] > first["time"]
-    assert 0.3 < last["rtf"] < 1.2
+    wait_until(lambda: False, TELEMETRY_WINDOW_S)
+    window = probe.telemetry[count:]
+    last = window[-1]
+    # telemetry is published at 50 Hz of wall time whenever a tick ends (hundreds per second even
+    # at rtf 0.1): most of it must reach the client
+    assert len(window) >= 0.8 * DEFAULT_TELEMETRY_HZ * TELEMETRY_WINDOW_S, len(window)
+    assert all(b["seq"] > a["seq"] and b["time"] > a["time"] and b["wall"] > a["wall"] for a, b in zip(window, window[1:]))
+    simulated, wall = last["time"] - window[0]["time"], last["wall"] - window[0]["wall"]
+    assert simulated <= 1.02 * wall + 0.01  # paced to real time, never ahead
+    recent = [m for m in window if m["wall"] >= last["wall"] - 1.0]  # the engine's rtf window
+    measured_rtf = (last["time"] - recent[0]["time"]) / (last["wall"] - recent[0]["wall"])
+    assert last["rtf"] == pytest.approx(measured_rtf, rel=0.01)  # measured within 1e-3 (3 decimals sent)
     assert [t["name"] for t in sorted(last["tasks"], key=lambda t: t["priority"])] == [
         "com", "pelvis", "right_hand", "posture"]
     assert {c["name"] for c in last["contacts"]} == {"left_foot", "right_foot"}

@@ -65,10 +65,11 @@ def test_quiet_standing_holds_com_within_a_tenth_of_a_millimetre(loop: ServoLoop
 
 
 def test_benchmark_scenario_meets_the_first_bars() -> None:
+    """Measured: CoM error at most 0.157 mm while swaying, hand 0.0054 mm from its target."""
     result = run_benchmark(10.0)
     assert result["fell"] is False
-    assert result["com_err_max_mm"] < 10
-    assert result["hand_err_final_mm"] < 2
+    assert result["com_err_max_mm"] < 0.4
+    assert result["hand_err_final_mm"] < 0.02
 
 
 def test_without_internal_force_control_the_swaying_robot_falls() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 import yaml
 
@@ -74,12 +75,8 @@ def test_schema_from_a_custom_registry() -> None:
 def test_accepts_shipped_skills(schema: dict, path: Path) -> None:
     data = yaml.safe_load(path.read_text())
     assert jsonschema_lite.validate(schema, data) == []
-    try:
-        import jsonschema  # noqa: PLC0415 (optional: not a dependency)
-    except ImportError:
-        return
-    jsonschema.Draft7Validator.check_schema(schema)
-    jsonschema.validate(data, schema)
+    jsonschema.Draft7Validator.check_schema(schema)  # the committed schema is valid Draft 7
+    assert list(jsonschema.Draft7Validator(schema).iter_errors(data)) == []
 
 
 def test_rejects_obvious_mistakes(schema: dict) -> None:
