@@ -121,7 +121,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
     parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
     parser.add_argument("--out", help="output folder (default runs/<skill>-<timestamp>)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic per seed)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="start from home with the joints that carry no contact perturbed by up to 0.05 rad, "
+                             "drawn from this seed (same seed, same run); default: exactly at home")
     parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,

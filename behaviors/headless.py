@@ -30,7 +30,7 @@ class HeadlessOptions:
     skill: Path
     duration: float = DEFAULT_DURATION
     out: Path | None = None
-    seed: int = 0
+    seed: int | None = None  # see behaviors.initial_state
     log_every: int = 5
     settle: float = 0.5
     plots: bool = True

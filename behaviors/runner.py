@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
 from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
+from wbosc.behaviors.initial_state import initial_configuration
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
@@ -70,9 +71,11 @@ class BehaviorRunner:
     ``plant``: the robot and its world (:class:`~wbosc.controller.plant.Plant`), built by the
     caller for the skill's robot and scene; by default the simulated one
     (:func:`~wbosc.controller.plant.simulated_plant`). The runner reads the world only through it.
+    ``seed``: start from a reproducibly perturbed posture (:mod:`~wbosc.behaviors.initial_state`);
+    None (the default) starts exactly at home.
     """
 
-    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0) -> None:
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None) -> None:
         self.skill = skill
         self.seed = seed
         if plant is None:
@@ -86,8 +89,10 @@ class BehaviorRunner:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the initial state with the robot at home; logs are cleared."""
-        self.plant.reset()
+        """Back to the initial state with the robot at home (perturbed by the seed, if any, see
+        :mod:`~wbosc.behaviors.initial_state`); logs are cleared."""
+        contacts = self.skill.states[self.skill.initial_state].contacts
+        self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
         self.loop.sense()
         self.paused = False
         self.step_by_step = False

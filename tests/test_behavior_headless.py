@@ -1,7 +1,7 @@
 """`wbosc run SKILL --headless` as CI runs it: the installed console script, real MuJoCo, real files.
 
 Every skill in ``yaml_skills/`` must complete without a fall; the outputs (metrics.json, log.csv,
-transitions.csv, PNG plots) must have their documented shape; a run is deterministic per seed;
+transitions.csv, PNG plots) must have their documented shape; a run is deterministic per seed and a seed changes its start;
 a failing skill exits nonzero. All runs are started once, two at a time (CI has 2 cores).
 """
 
@@ -75,12 +75,13 @@ def _run(skill: Path, out: Path, *extra: str) -> Run:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Run]:
-    """Every shipped skill, the shortest one a second time (determinism), and a failing skill."""
+    """Every shipped skill, the shortest one twice more from a seeded start, and a failing skill."""
     root = tmp_path_factory.mktemp("headless")
     failing = root / "stuck.yaml"
     failing.write_text(FAILING_SKILL)
     jobs: dict[str, tuple] = {skill.stem: (skill, root / skill.stem) for skill in SKILLS}
-    jobs["look_around#2"] = (REPO / "yaml_skills" / "look_around.yaml", root / "look_around-2")
+    for copy in ("look_around#2", "look_around#3"):  # the same seed twice
+        jobs[copy] = (REPO / "yaml_skills" / "look_around.yaml", root / copy.replace("#", "-"), "--seed", "5")
     jobs["stuck"] = (failing, root / "stuck", "--no-plots")
     with ThreadPoolExecutor(max_workers=2) as pool:
         futures = {name: pool.submit(_run, *job) for name, job in jobs.items()}
@@ -163,12 +164,16 @@ def test_reach_is_quick(runs: dict[str, Run]) -> None:
     assert [s["name"] for s in metrics["states"]] == ["look", "lift", "reach", "hold", "retract", "home"]
 
 
-def test_same_seed_same_metrics(runs: dict[str, Run]) -> None:
-    first, second = runs["look_around"].metrics, runs["look_around#2"].metrics
-    assert first["seed"] == second["seed"] == 0
+def test_same_seed_same_run_and_the_seed_changes_the_start(runs: dict[str, Run]) -> None:
+    nominal, first, second = (runs[name].metrics for name in ("look_around", "look_around#2", "look_around#3"))
+    assert nominal["seed"] is None and first["seed"] == second["seed"] == 5
     strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}  # noqa: E731
     assert strip(first) == strip(second)
-    assert (runs["look_around"].out / "log.csv").read_text() == (runs["look_around#2"].out / "log.csv").read_text()
+    log = (runs["look_around#2"].out / "log.csv").read_text()
+    assert log == (runs["look_around#3"].out / "log.csv").read_text()
+    assert log != (runs["look_around"].out / "log.csv").read_text()  # a perturbed start, still completed
+    assert first["completed"] is True and first["fell"] is False
+    assert strip(first)["tasks"] != strip(nominal)["tasks"]
 
 
 def test_failing_skill_exits_nonzero(runs: dict[str, Run]) -> None:

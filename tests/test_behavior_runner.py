@@ -134,6 +134,34 @@ def test_reset_returns_to_the_initial_state(operator_runner: BehaviorRunner) -> 
     assert causes(runner) == [(None, "first", "start")]
 
 
+def test_a_seed_perturbs_the_start_reproducibly(tmp_path: Path) -> None:
+    """No seed: exactly at home. A seed: the joints that carry no contact (waist, arms) start
+    within 0.05 rad of home, the legs at home; same seed, same run (also after reset);
+    another seed, another start and another motion."""
+    path = tmp_path / "seeded.yaml"
+    path.write_text(OPERATOR.replace("@NAME@", "seeded"))
+    skill = load_skill(path)
+    nominal, first, again, other = (BehaviorRunner(skill, seed=s) for s in (None, 3, 3, 4))
+    home = nominal.plant.home_configuration()
+    assert np.array_equal(nominal.plant.state()[0], home)
+    legs = [i for i, name in enumerate(nominal.robot.joint_names) if "hip" in name or "knee" in name or "ankle" in name]
+    offsets = first.plant.state()[0][7:] - home[7:]
+    assert len(legs) == 12 and np.all(offsets[legs] == 0.0)
+    free = np.setdiff1d(np.arange(nominal.robot.n_actuated), legs)
+    assert np.all(np.abs(offsets[free]) <= 0.05) and np.abs(offsets[free]).min() > 0.0
+    assert np.array_equal(again.plant.state()[0], first.plant.state()[0])
+    assert not np.allclose(other.plant.state()[0], first.plant.state()[0], atol=1e-3)
+    for runner in (first, again, other):
+        run_for(runner, 0.2)
+    assert np.array_equal(again.plant.state()[0], first.plant.state()[0])
+    assert np.abs(other.plant.state()[0] - first.plant.state()[0]).max() > 1e-3
+    moved = first.plant.state()[0]
+    first.reset()
+    assert np.array_equal(first.plant.state()[0][7:], home[7:] + offsets)
+    run_for(first, 0.2)
+    assert np.array_equal(first.plant.state()[0], moved)
+
+
 def test_post_event_fires_an_event_condition(operator_runner: BehaviorRunner) -> None:
     runner = operator_runner
     run_for(runner, 0.1)

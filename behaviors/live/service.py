@@ -65,7 +65,7 @@ class LiveService:
         telemetry_hz: float = DEFAULT_TELEMETRY_HZ,
         mesh_cell: float = DEFAULT_CELL,
         watch: bool = False,
-        seed: int = 0,
+        seed: int | None = None,
     ) -> None:
         self.path = Path(skill_path)
         self.runner = BehaviorRunner(load_skill(self.path), seed=seed)
