@@ -1,6 +1,7 @@
 """The servo loop: run an action primitive on the engine and the plant, one tick at a time.
 
-It is also the tasks' ``WorldView``: object poses and contact forces come from the plant.
+It is also the tasks' ``WorldView``: object poses and contact forces come from the plant, object
+velocities and accelerations from a tracker of the sensed poses (:mod:`~wbosc.primitives.object_tracking`).
 
 One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
 compute the torques (engine) and step the physics. The loop times the control part (state read
@@ -20,6 +21,7 @@ from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.object_tracking import ObjectTracker
 
 
 @dataclass
@@ -40,6 +42,7 @@ class ServoLoop:
             raise ValueError("plant and model joint orders differ")
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming(0.0, 0.0)
+        self.objects = ObjectTracker(self.object_position, lambda: self.plant.time)
 
     @property
     def time(self) -> float:
@@ -68,6 +71,12 @@ class ServoLoop:
     # -- WorldView: what sensing tasks read, from the simulation ------------------------------
     def object_position(self, name: str) -> np.ndarray:
         return self.plant.object_pose(name)[0]
+
+    def object_velocity(self, name: str) -> np.ndarray:
+        return self.objects.motion(name).velocity
+
+    def object_acceleration(self, name: str) -> np.ndarray:
+        return self.objects.motion(name).acceleration
 
     def object_radius(self, name: str) -> float:
         return self.plant.object_radius(name)

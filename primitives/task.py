@@ -38,6 +38,12 @@ class WorldView(Protocol):
     def object_position(self, name: str) -> np.ndarray:
         """World position of a scene object's centre."""
 
+    def object_velocity(self, name: str) -> np.ndarray:
+        """World velocity of a scene object's centre (e.g. estimated from its sensed positions)."""
+
+    def object_acceleration(self, name: str) -> np.ndarray:
+        """World acceleration of a scene object's centre."""
+
     def object_radius(self, name: str) -> float:
         """Radius of a sphere enclosing a scene object."""
 

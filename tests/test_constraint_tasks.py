@@ -82,12 +82,13 @@ def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: Robo
                                      RobotSphere("torso", (0.05, 0.0, 0.2), 0.1)])
     robot.update(q, v)
     start = robot.frame_placement("right_hand").translation + rng.normal(scale=0.2, size=3)
-    velocity = rng.normal(size=3)
+    velocity, acceleration = rng.normal(size=3), rng.normal(scale=3.0, size=3)
 
     def at(t: float) -> float:
-        """Robot at q ⊕ t v and the obstacle at start + t velocity: d(t) of the moving pair."""
+        """Robot at q ⊕ t v and the obstacle at start + t velocity + ½ t² acceleration: d(t) of
+        the moving pair (velocity and acceleration passed as a tracker would report them)."""
         along(robot, q, v, t)
-        task.set_obstacle(start + velocity * t, 0.05, velocity)
+        task.set_obstacle(start + velocity * t + 0.5 * acceleration * t**2, 0.05, velocity + acceleration * t, acceleration)
         return task.distance_state(robot).distance
 
     values = {t: at(t) for t in (EPS, -EPS, H, -H, 0.0)}
@@ -97,6 +98,28 @@ def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: Robo
     # static obstacle: ḋ = J v exactly
     task.set_obstacle(start, 0.05)
     check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
+
+
+def test_a_sensed_moving_obstacle_brings_its_velocity_and_acceleration(robot: RobotModel) -> None:
+    """Issue 8: ``sense()`` read only the obstacle's position, so ḋ and the damping ignored its
+    motion. A mocap ball driven along p(t) = p0 + v0 t + ½ a t² in MuJoCo: the task sensed through
+    the servo loop (the tasks' world view) sees v(t) and a, and its ḋ is the distance's rate."""
+    start, v0, acceleration = np.array([0.45, -0.2, 0.85]), np.array([-1.0, 0.3, 0.1]), np.array([2.0, 0.0, -1.0])
+    plant = MujocoPlant(load_robot("g1"), [SceneObject("ball", "sphere", [0.05], tuple(start), mobility="mocap")])
+    loop = ServoLoop(plant)
+    task = TASK_TYPES["obstacle"].from_config("o", {"object": "ball", "frame": "right_hand", "radius": 0.04}, loop.robot)
+    distances = []
+    for _ in range(20):  # the ball moves (the unpowered robot barely does in 20 ms; its motion is in ḋ too)
+        plant.set_mocap_pose("ball", start + v0 * plant.time + 0.5 * acceleration * plant.time**2)
+        plant.step(np.zeros(loop.robot.n_actuated))
+        loop.sense()
+        task.sense(loop, loop.robot)
+        distances.append(task.distance_state(loop.robot).distance)
+    sensed_at = plant.time - plant.timestep  # the pose set before the last step
+    assert np.allclose(task.obstacle_velocity, v0 + acceleration * sensed_at, atol=2e-3 * np.abs(v0).max())
+    assert np.allclose(task.obstacle_acceleration, acceleration, rtol=1e-6, atol=1e-6 * np.abs(acceleration).max())
+    robot_rate = task.distance_state(loop.robot).rate
+    assert robot_rate == pytest.approx((distances[-1] - distances[-3]) / (2 * plant.timestep), rel=0.02)
 
 
 def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: RobotModel) -> None:

@@ -7,10 +7,11 @@ candidate's centre (:mod:`distance_task`; Fig. 9: "a repulsion field is applied 
 point on the robot's body"): one row ``J_d = nᵀ J_p`` while ``d`` is inside the influence
 distance, no row otherwise; reference: the one-sided :class:`~wbosc.primitives.policies.RepulsionPolicy`.
 
-The task does not read the simulation: whoever runs it (behavior runner, test) passes the
-obstacle's live pose every tick with :meth:`ObstacleTask.set_obstacle` (e.g. from
-``MujocoPlant.object_pose``), optionally with its velocity, which enters ``ḋ`` and the drift.
-Until the first call there is no obstacle and the task has no rows.
+The task does not read the simulation: with ``object`` configured it senses the obstacle's
+position, velocity and acceleration from its world view every tick (the servo loop tracks the
+plant's poses), or whoever runs it passes them with :meth:`ObstacleTask.set_obstacle`; velocity
+and acceleration enter ``ḋ`` and the drift. Until then there is no obstacle and the task has no
+rows.
 """
 
 from __future__ import annotations
@@ -67,28 +68,35 @@ class ObstacleTask(DistanceTask):
         self.obstacle_position: np.ndarray | None = None
         self.obstacle_radius = 0.0
         self.obstacle_velocity = np.zeros(3)
+        self.obstacle_acceleration = np.zeros(3)
         self.closest: RobotSphere | None = None
 
-    def set_obstacle(self, position: np.ndarray, radius: float, velocity: np.ndarray | None = None) -> None:
-        """Obstacle sphere for this tick (world centre, radius, optional world velocity)."""
+    def set_obstacle(self, position: np.ndarray, radius: float, velocity: np.ndarray | None = None,
+                     acceleration: np.ndarray | None = None) -> None:
+        """Obstacle sphere for this tick (world centre, radius, optional world velocity and
+        acceleration, which enter ``ḋ`` and the drift)."""
         self.obstacle_position = np.asarray(position, dtype=float).reshape(3).copy()
         self.obstacle_radius = float(radius)
         self.obstacle_velocity = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float).reshape(3).copy()
+        self.obstacle_acceleration = (np.zeros(3) if acceleration is None
+                                      else np.asarray(acceleration, dtype=float).reshape(3).copy())
 
     def sense(self, world: WorldView, robot: RobotModel) -> None:
-        """Follow the scene object named in the configuration, if any."""
-        if self.obstacle_object is not None:
-            radius = self.configured_radius if self.configured_radius is not None else world.object_radius(self.obstacle_object)
-            self.set_obstacle(world.object_position(self.obstacle_object), radius)
+        """Follow the scene object named in the configuration, if any: its position, velocity
+        and acceleration as the world reports them."""
+        name = self.obstacle_object
+        if name is not None:
+            radius = self.configured_radius if self.configured_radius is not None else world.object_radius(name)
+            self.set_obstacle(world.object_position(name), radius, world.object_velocity(name),
+                              world.object_acceleration(name))
 
     def distance_state(self, robot: RobotModel) -> DistanceState:
         if self.obstacle_position is None:
             return DistanceState(math.inf, 0.0, np.zeros(3), np.zeros((1, robot.nv)), np.zeros(1))
         best: DistanceState | None = None
-        zero = np.zeros(3)
         for sphere in self.spheres:
             p, J, a, v = point_kinematics(robot, sphere)
-            state = sphere_distance(p, J, a, v, sphere.radius, self.obstacle_position, None, zero,
+            state = sphere_distance(p, J, a, v, sphere.radius, self.obstacle_position, None, self.obstacle_acceleration,
                                     self.obstacle_velocity, self.obstacle_radius)
             if best is None or state.distance < best.distance:
                 best, self.closest = state, sphere
