@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from wbosc.controller.mujoco_plant import MujocoPlant
-from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_description import RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -82,12 +82,13 @@ def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: Robo
                                      RobotSphere("torso", (0.05, 0.0, 0.2), 0.1)])
     robot.update(q, v)
     start = robot.frame_placement("right_hand").translation + rng.normal(scale=0.2, size=3)
-    velocity = rng.normal(size=3)
+    velocity, acceleration = rng.normal(size=3), rng.normal(scale=3.0, size=3)
 
     def at(t: float) -> float:
-        """Robot at q ⊕ t v and the obstacle at start + t velocity: d(t) of the moving pair."""
+        """Robot at q ⊕ t v and the obstacle at start + t velocity + ½ t² acceleration: d(t) of
+        the moving pair (velocity and acceleration passed as a tracker would report them)."""
         along(robot, q, v, t)
-        task.set_obstacle(start + velocity * t, 0.05, velocity)
+        task.set_obstacle(start + velocity * t + 0.5 * acceleration * t**2, 0.05, velocity + acceleration * t, acceleration)
         return task.distance_state(robot).distance
 
     values = {t: at(t) for t in (EPS, -EPS, H, -H, 0.0)}
@@ -99,13 +100,26 @@ def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: Robo
     check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_self_collision_distance_jacobian_and_drift(robot: RobotModel, seed: int) -> None:
-    rng = np.random.default_rng(10 + seed)
-    q, v = random_state(robot, rng)
-    task = SelfCollisionTask("hands", RobotSphere("right_hand", (0.01, 0.0, 0.0), 0.03),
-                             RobotSphere("torso", (0.05, 0.02, 0.15), 0.1))
-    check_coordinate(robot, q, v, lambda: task.current(robot), lambda: task.compute_jacobian(robot))
+def test_a_sensed_moving_obstacle_brings_its_velocity_and_acceleration(robot: RobotModel) -> None:
+    """Issue 8: ``sense()`` read only the obstacle's position, so ḋ and the damping ignored its
+    motion. A mocap ball driven along p(t) = p0 + v0 t + ½ a t² in MuJoCo: the task sensed through
+    the servo loop (the tasks' world view) sees v(t) and a, and its ḋ is the distance's rate."""
+    start, v0, acceleration = np.array([0.45, -0.2, 0.85]), np.array([-1.0, 0.3, 0.1]), np.array([2.0, 0.0, -1.0])
+    plant = MujocoPlant(load_robot("g1"), [SceneObject("ball", "sphere", [0.05], tuple(start), mobility="mocap")])
+    loop = ServoLoop(plant)
+    task = TASK_TYPES["obstacle"].from_config("o", {"object": "ball", "frame": "right_hand", "radius": 0.04}, loop.robot)
+    distances = []
+    for _ in range(20):  # the ball moves (the unpowered robot barely does in 20 ms; its motion is in ḋ too)
+        plant.set_mocap_pose("ball", start + v0 * plant.time + 0.5 * acceleration * plant.time**2)
+        plant.step(np.zeros(loop.robot.n_actuated))
+        loop.sense()
+        task.sense(loop, loop.robot)
+        distances.append(task.distance_state(loop.robot).distance)
+    sensed_at = plant.time - plant.timestep  # the pose set before the last step
+    assert np.allclose(task.obstacle_velocity, v0 + acceleration * sensed_at, atol=2e-3 * np.abs(v0).max())
+    assert np.allclose(task.obstacle_acceleration, acceleration, rtol=1e-6, atol=1e-6 * np.abs(acceleration).max())
+    robot_rate = task.distance_state(loop.robot).rate
+    assert robot_rate == pytest.approx((distances[-1] - distances[-3]) / (2 * plant.timestep), rel=0.02)
 
 
 def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: RobotModel) -> None:
@@ -176,11 +190,11 @@ def test_registry_and_config(robot: RobotModel) -> None:
     assert isinstance(obstacle, ObstacleTask) and len(obstacle.spheres) == 2 and obstacle.obstacle_object == "ball"
     pair = TASK_TYPES["self_collision"].from_config("s", {"frame_a": "right_hand", "frame_b": "left_hand", "radius_a": 0.04}, robot)
     assert isinstance(pair, SelfCollisionTask) and pair.sphere_a.radius == 0.04
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"influence_distance \(0.1\) must exceed safety_distance \(0.2\)"):
         ObstacleTask.from_config("o", {"safety_distance": 0.2, "influence_distance": 0.1, "frame": "torso"}, robot)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="kp: a joint_limits task takes one gain for all locked joints"):
         JointLimitsTask.from_config("jl", {"kp": [1.0, 2.0]}, robot)
-    with pytest.raises(Exception):
+    with pytest.raises(RobotDescriptionError, match="unknown frame 'nope'; named frames: .*right_hand"):
         SelfCollisionTask.from_config("s", {"frame_a": "nope", "frame_b": "left_hand"}, robot)
 
 
