@@ -409,6 +409,29 @@ class BehaviorRunner:
             task.evaluate(self.robot)
 
     # -- telemetry ---------------------------------------------------------------------------
+    def _contact_snapshot(self, command: TorqueCommand) -> list[dict]:
+        """Per active contact: the controller's estimate (Eq 6, 16-17, 26-28: normal force, CoP,
+        force, friction margin ``μ - |f_t| / f_n``, feasibility), the surface normal and the force
+        the plant senses on the contact body (world, on the robot)."""
+        if not command.contacts:
+            return []
+        described = self.robot.robot.contacts
+        frames = [self.robot.frame_placement(f"contact:{e.name}") for e in command.contacts]
+        sensed = self.plant.contact_wrenches([described[e.name].body for e in command.contacts],
+                                             [frame.translation for frame in frames])
+        mu = self.robot.robot.friction_coefficient
+        return [{
+            "name": estimate.name,
+            "normal_force": estimate.normal_force,
+            "cop": estimate.cop_world.tolist(),
+            "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
+            "sensed_force": np.round(wrench[:3], 3).tolist(),
+            "normal": frame.rotation[:, 2].tolist(),
+            "friction": mu,
+            "friction_margin": float(mu - estimate.friction_ratio),
+            "feasible": estimate.feasible,
+        } for estimate, frame, wrench in zip(command.contacts, frames, sensed)]
+
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
         command = self.last_command
@@ -426,16 +449,7 @@ class BehaviorRunner:
                 "condition_number": kappa if np.isfinite(kappa) else None,
                 "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
             })
-        contacts = []
-        if command is not None:
-            for estimate in command.contacts:
-                contacts.append({
-                    "name": estimate.name,
-                    "normal_force": estimate.normal_force,
-                    "cop": estimate.cop_world.tolist(),
-                    "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
-                    "feasible": estimate.feasible,
-                })
+        contacts = self._contact_snapshot(command) if command is not None else []
         objects = {}
         for name in self.plant.object_names():
             position, quat = self.plant.object_pose(name)

@@ -1,10 +1,9 @@
 """The 3D view: body meshes added once, then body poses, contact forces and task goals streamed.
 
 Meshes come from the engine's ``scene`` queryable (:mod:`wbosc.behaviors.live.geometry`), one merged triangle mesh
-per MuJoCo body, added once; each telemetry message moves them (``bodies`` poses). Contacts are drawn as arrows
-(the predicted contact force, :data:`FORCE_SCALE` m per N) starting at each contact's CoP, with
-the CoPs as points. Every task with a point goal (``goals``) gets a transform gizmo: dragging it
-sends ``set_goal``; while the user drags (and for :data:`HOLD_AFTER_DRAG` s after) telemetry does
+per MuJoCo body, added once; each telemetry message moves them (``bodies`` poses). Contacts (force
+arrows, CoPs, friction cones) are :mod:`wbosc.gui.contact_view`'s. Every task with a point goal
+(``goals``) gets a transform gizmo: dragging it sends ``set_goal``; while the user drags (and for :data:`HOLD_AFTER_DRAG` s after) telemetry does
 not move it back.
 """
 
@@ -18,11 +17,9 @@ import numpy as np
 import viser
 
 from wbosc.controller.plant import BodyMesh
+from wbosc.gui.contact_view import ContactView
 
-FORCE_SCALE = 0.0015  # m per N: ~0.25 m for the G1 standing on one foot
 HOLD_AFTER_DRAG = 1.0  # s
-FORCE_COLOR = (230, 120, 20)
-COP_COLOR = (200, 30, 200)
 GOAL_SCALE = 0.12
 
 
@@ -33,9 +30,7 @@ class SceneView:
         self.server = server
         self.on_goal = on_goal
         self._bodies: list[viser.SceneNodeHandle] = []
-        self._arrows: viser.SceneNodeHandle | None = None
-        self._cops: viser.SceneNodeHandle | None = None
-        self._contact_count = -1
+        self.contacts = ContactView(server)
         self._goals: dict[str, viser.TransformControlsHandle] = {}
         self._touched: dict[str, float] = {}
         server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25)
@@ -56,7 +51,7 @@ class SceneView:
         self._bodies = []
         for name in list(self._goals):
             self._remove_goal(name)
-        self._remove_contacts()
+        self.contacts.clear()
 
     def update(self, telemetry: dict[str, Any]) -> None:
         """Move everything to the poses of one telemetry message."""
@@ -67,37 +62,8 @@ class SceneView:
                 for handle, position, quat in zip(self._bodies, positions, quats):
                     handle.position = position
                     handle.wxyz = quat
-            self._update_contacts(telemetry.get("contacts") or [])
+            self.contacts.update(telemetry.get("contacts") or [])
             self._update_goals(telemetry.get("goals") or {})
-
-    # -- contacts -------------------------------------------------------------------------------
-    def _remove_contacts(self) -> None:
-        for handle in (self._arrows, self._cops):
-            if handle is not None:
-                handle.remove()
-        self._arrows = self._cops = None
-        self._contact_count = -1
-
-    def _update_contacts(self, contacts: list[dict[str, Any]]) -> None:
-        drawn = [c for c in contacts if c.get("force") is not None and c.get("cop") is not None]
-        if not drawn:
-            self._remove_contacts()
-            return
-        cops = np.array([c["cop"] for c in drawn], dtype=float)
-        tips = cops + FORCE_SCALE * np.array([c["force"] for c in drawn], dtype=float)
-        arrows = np.stack([cops, tips], axis=1).astype(np.float32)
-        if len(drawn) != self._contact_count:
-            self._remove_contacts()
-            self._arrows = self.server.scene.add_arrows(
-                "/contacts/forces", arrows, FORCE_COLOR, shaft_radius=0.006, head_radius=0.015, head_length=0.03
-            )
-            self._cops = self.server.scene.add_point_cloud(
-                "/contacts/cops", cops.astype(np.float32), COP_COLOR, point_size=0.03, point_shape="circle"
-            )
-            self._contact_count = len(drawn)
-        else:
-            self._arrows.points = arrows  # type: ignore[union-attr]
-            self._cops.points = cops.astype(np.float32)  # type: ignore[union-attr]
 
     # -- goals ----------------------------------------------------------------------------------
     def _remove_goal(self, name: str) -> None:

@@ -372,3 +372,14 @@ def test_timeouts_fall_back_then_fail(tmp_path: Path) -> None:
     run_for(runner, 0.1 + runner.dt)
     assert runner.failed == "state 'fallback' timed out after 0.1 s"
     assert runner.current_state == "fallback" and not runner.completed
+
+
+def test_snapshot_contacts_carry_the_sensed_force_normal_and_friction_margin(operator_runner: BehaviorRunner) -> None:
+    run_for(operator_runner, 0.3)
+    contacts = {c["name"]: c for c in operator_runner.snapshot()["contacts"]}
+    assert set(contacts) == {"left_foot", "right_foot"}
+    for contact in contacts.values():
+        assert contact["sensed_force"][2] > 150.0  # each foot carries about half of the 327 N
+        np.testing.assert_allclose(contact["sensed_force"], contact["force"], atol=0.05)  # standing: MuJoCo = Eq 6
+        np.testing.assert_allclose(contact["normal"], [0.0, 0.0, 1.0], atol=1e-3)  # flat floor
+        assert contact["friction"] == 0.8 and 0.75 < contact["friction_margin"] <= 0.8  # almost no shear

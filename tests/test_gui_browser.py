@@ -6,12 +6,14 @@ zenoh; a probe session reads the engine's telemetry to check what the GUI did.
 
 from __future__ import annotations
 
+import re
 import shutil
 
 import pytest
 from playwright import sync_api
 
 from wbosc.behaviors.live.zenoh_session import endpoint
+from wbosc.gui.contact_view import ESTIMATED_COLOR, MARGIN_COLORS, SENSED_COLOR
 from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -71,6 +73,24 @@ def page(setup):
         browser.close()
 
 
+#: The browser's scene nodes under a prefix (viser's E2E hook), with their small props only.
+SCENE_NODES = """(prefix) => { const out = {};
+  for (const [name, node] of Object.entries(window.__viserSceneTree.getState())) {
+    if (!name.startsWith(prefix)) continue;
+    const props = {};
+    for (const [key, value] of Object.entries(node.message.props)) {
+      if (["color", "text", "opacity"].includes(key)) props[key] = value;
+      if (key === "colors") props[key] = Array.from(Object.values(value));
+    }
+    out[name] = {type: node.message.type, props};
+  }
+  return out; }"""
+
+
+def _scene_nodes(page, prefix: str) -> dict:
+    return page.evaluate(SCENE_NODES, prefix)
+
+
 def _expect_text(page, text: str, timeout: float = 20.0) -> None:
     sync_api.expect(page.get_by_text(text).first).to_be_visible(timeout=timeout * 1000)
 
@@ -83,6 +103,21 @@ def test_state_panel_shows_the_running_state(page):
     graph = page.locator("svg.wbosc-state-graph")  # the state machine as a graph, the active state filled
     sync_api.expect(graph.locator("g.state.active")).to_have_attribute("data-state", "stand", timeout=20000)
     sync_api.expect(graph.locator("g.state")).to_have_count(len(["stand", "reach"]))
+
+
+def test_contacts_show_estimated_and_sensed_forces_and_friction_cones_with_margins(page):
+    assert wait_until(lambda: "/contacts/labels/right_foot" in _scene_nodes(page, "/contacts"), 20.0)
+    assert wait_until(lambda: "friction margin" in _scene_nodes(page, "/contacts")["/contacts/labels/right_foot"]
+                      ["props"]["text"], 10.0)
+    nodes = _scene_nodes(page, "/contacts")
+    for foot in ("left_foot", "right_foot"):
+        cone = nodes[f"/contacts/cones/{foot}"]
+        assert cone["type"] == "MeshMessage" and cone["props"]["color"] == list(MARGIN_COLORS["ok"])  # standing: room
+        text = nodes[f"/contacts/labels/{foot}"]["props"]["text"]
+        match = re.fullmatch(rf"{foot}: (\d+) N · friction margin (0\.\d\d)", text)
+        assert match and 120 < int(match[1]) < 210 and 0.6 < float(match[2]) <= 0.8, text  # half the weight, μ = 0.8
+    colors = nodes["/contacts/forces"]["props"]["colors"]  # 2 estimated arrows, then 2 sensed ones
+    assert colors == [*ESTIMATED_COLOR, *ESTIMATED_COLOR, *SENSED_COLOR, *SENSED_COLOR]
 
 
 def test_kp_number_box_changes_the_engine_gain(page, setup):

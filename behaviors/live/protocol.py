@@ -46,7 +46,10 @@ gains its policy really has) plus ``v``, ``seq``, ``wall`` (engine ``time.time()
 ``rtf`` (simulated / wall seconds over the last second), ``rejected`` (count of rejected inputs
 since start), ``clients`` (live GUI / teleop sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
 of the scene geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
-goal) and per contact ``force`` (world force vector, N).
+goal). Each contact has ``name``, ``normal_force`` (N), ``cop``, ``force`` (the controller's estimate,
+world force vector on the robot, N), ``sensed_force`` (what the plant senses, same frame),
+``normal`` (surface normal, world), ``friction`` (μ), ``friction_margin`` (``μ - |f_t| / f_n`` of the
+estimate: <= 0 outside the friction cone) and ``feasible``.
 
 SKILL_INFO ``{"v", "name", "path", "initial_state", "states": [...], "terminal": [...],
 "transitions": [[from, to, condition text, confirm]], "teleop_targets": [...]}``.
