@@ -9,7 +9,8 @@ logged with its time and cause.
 
 Operator API (single-threaded: a GUI or network service must call it from the servo thread,
 between ticks): ``force_transition``, ``confirm``, ``pause``/``resume``, ``reset``,
-``set_step_by_step``, ``post_event``, ``set_gains``, ``set_task_goal``, ``teleop_move``, ``reload``.
+``set_step_by_step``, ``post_event``, ``set_gains``, ``set_task_goal``, ``set_tension``, ``teleop_move``,
+``reload``.
 Pausing freezes the simulation (no physics, no control); the robot is held exactly where it is.
 """
 
@@ -340,6 +341,23 @@ class BehaviorRunner:
         for other in self._tasks.values():
             other.new_command()
 
+    def set_tension(self, pair: str, value: float) -> None:
+        """Set the internal tension between two contacts of the state (``"a-b"``, N, positive when
+        squeezing them together, Eq 51) from the next tick on; it replaces the state's reference
+        for that pair (a ramp or sinusoid stops) until the state changes."""
+        a, _, b = str(pair).partition("-")
+        contacts = self.primitive.contacts
+        if a not in contacts or b not in contacts or a == b:
+            raise ValueError(f"'{pair}' is not a pair of the state's contacts ({', '.join(contacts)}); write it 'a-b'")
+        value = float(value)
+        if not np.isfinite(value):
+            raise ValueError(f"tension of '{pair}' must be finite")
+        tensions = self.primitive.internal.tensions
+        for key in (f"{a}-{b}", f"{b}-{a}"):
+            tensions.pop(key, None)
+            self._tension_tracks.pop(key, None)
+        tensions[f"{a}-{b}"] = value
+
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
         """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""
         if target not in self._teleop:
@@ -409,16 +427,31 @@ class BehaviorRunner:
             task.evaluate(self.robot)
 
     # -- telemetry ---------------------------------------------------------------------------
-    def _contact_snapshot(self, command: TorqueCommand) -> list[dict]:
+    def _contact_snapshot(self, command: TorqueCommand) -> tuple[list[dict], list[dict]]:
         """Per active contact: the controller's estimate (Eq 6, 16-17, 26-28: normal force, CoP,
         force, friction margin ``μ - |f_t| / f_n``, feasibility), the surface normal and the force
-        the plant senses on the contact body (world, on the robot)."""
+        the plant senses on the contact body (world, on the robot); and per contact pair the
+        internal tension (Eq 50-51): its reference, the controller's estimate and the sensed
+        ``½ eᵀ(f_b - f_a)`` (``e`` the unit vector from a's anchor to b's, the row of W_int)."""
         if not command.contacts:
-            return []
+            return [], []
         described = self.robot.robot.contacts
         frames = [self.robot.frame_placement(f"contact:{e.name}") for e in command.contacts]
         sensed = self.plant.contact_wrenches([described[e.name].body for e in command.contacts],
                                              [frame.translation for frame in frames])
+        anchors = {e.name: frame.translation for e, frame in zip(command.contacts, frames)}
+        forces = {e.name: wrench[:3] for e, wrench in zip(command.contacts, sensed)}
+        tensions = []
+        for row, label in enumerate(command.internal_labels):
+            kind, _, pair = label.partition(":")
+            if kind != "tension":
+                continue
+            a, _, b = pair.partition("-")
+            direction = anchors[b] - anchors[a]
+            direction = direction / np.linalg.norm(direction)
+            tensions.append({"pair": pair, "reference": float(command.internal_reference[row]),
+                             "estimate": float(command.internal_forces[row]),
+                             "sensed": 0.5 * float(direction @ (forces[b] - forces[a]))})
         mu = self.robot.robot.friction_coefficient
         return [{
             "name": estimate.name,
@@ -430,7 +463,7 @@ class BehaviorRunner:
             "friction": mu,
             "friction_margin": float(mu - estimate.friction_ratio),
             "feasible": estimate.feasible,
-        } for estimate, frame, wrench in zip(command.contacts, frames, sensed)]
+        } for estimate, frame, wrench in zip(command.contacts, frames, sensed)], tensions
 
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
@@ -449,7 +482,7 @@ class BehaviorRunner:
                 "condition_number": kappa if np.isfinite(kappa) else None,
                 "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
             })
-        contacts = self._contact_snapshot(command) if command is not None else []
+        contacts, tensions = self._contact_snapshot(command) if command is not None else ([], [])
         objects = {}
         for name in self.plant.object_names():
             position, quat = self.plant.object_pose(name)
@@ -465,6 +498,7 @@ class BehaviorRunner:
             "failed": self.failed,
             "tasks": tasks,
             "contacts": contacts,
+            "tensions": tensions,
             "objects": objects,
             "com": self.robot.com().tolist(),
             "fault": command.fault if command is not None else None,

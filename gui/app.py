@@ -24,7 +24,7 @@ import viser
 from wbosc.behaviors.live import protocol
 from wbosc.gui.engine_link import EngineLink
 from wbosc.behaviors.live.geometry import decode as decode_geometry
-from wbosc.gui.panels import PlotPanel, StatePanel, TaskPanels, TeleopPanel
+from wbosc.gui.panels import InternalForcePanel, PlotPanel, StatePanel, TaskPanels, TeleopPanel
 from wbosc.gui.scene_view import SceneView
 
 RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goals)
@@ -60,6 +60,7 @@ class GuiApp:
         self.state_panel: StatePanel | None = None
         self.task_panels: TaskPanels | None = None
         self.plots: PlotPanel | None = None
+        self.internal: InternalForcePanel | None = None
         self.teleop: TeleopPanel | None = None
         for key in protocol.TELEOP_KEYS:
             command = self.server.gui.add_command(f"Teleop {key}", hotkey=key,  # type: ignore[arg-type]
@@ -129,26 +130,29 @@ class GuiApp:
         self.state_panel = StatePanel(self.server, self.send, info)
         self.task_panels = TaskPanels(self.server, self.send)
         self.plots = PlotPanel(self.server)
+        self.internal = InternalForcePanel(self.server, self.send)
         self.status.content = f"Engine: **connected** · skill `{info['name']}` · session `{self.link.keys.session}`"
 
     def _teardown(self) -> None:
-        for panel in (self.teleop, self.state_panel, self.task_panels, self.plots):
+        for panel in (self.teleop, self.state_panel, self.task_panels, self.plots, self.internal):
             if panel is not None:
                 panel.remove()
-        self.teleop = self.state_panel = self.task_panels = self.plots = None
+        self.teleop = self.state_panel = self.task_panels = self.plots = self.internal = None
         self.scene.clear()
 
     def _render(self, telemetry: dict[str, Any]) -> None:
-        if self.state_panel is None or self.task_panels is None or self.plots is None:
+        if self.state_panel is None or self.task_panels is None or self.plots is None or self.internal is None:
             return
         self.scene.update(telemetry)
         self.plots.push(telemetry, self.task_panels.plotted())
+        self.internal.push(telemetry)
         now = time.monotonic()
         if now >= self._next_panels or telemetry["state"] != self._panel_state:
             self._next_panels = now + PANEL_PERIOD
             self._panel_state = telemetry["state"]
             self.state_panel.update(telemetry)
             self.task_panels.update(telemetry)
+            self.internal.update(telemetry)
 
     def run(self) -> None:
         """Serve until :meth:`stop`."""

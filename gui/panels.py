@@ -1,5 +1,5 @@
 """GUI panels: state machine, task gains (the ones each task has, generated from the active
-primitive), plots, teleop.
+primitive), internal forces, plots, teleop.
 
 Every panel sends through ``send(op, **fields)`` (a COMMAND) or ``send_teleop(key)``; nothing is
 applied locally: the engine validates, applies and answers, and the next telemetry shows the
@@ -29,6 +29,7 @@ Send = Callable[..., None]
 USER_HOLD = 1.0  # s
 PLOT_SECONDS = 10.0
 PLOT_PERIOD = 0.1  # s between plot refreshes
+TENSION_SLIDER_FLOOR = 50.0  # N: the tension sliders span at least ±50 N
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 TELEOP_BUTTONS = {"+x": "I", "-x": "K", "+y": "J", "-y": "L", "+z": "U", "-z": "O", "+yaw": "N", "-yaw": "M"}
 
@@ -196,58 +197,152 @@ class TaskPanels:
         self.folder.remove()
 
 
+class History:
+    """Telemetry samples of the last :data:`PLOT_SECONDS` (forgotten when the engine resets)."""
+
+    def __init__(self) -> None:
+        self.samples: deque[dict[str, Any]] = deque()
+
+    def add(self, sample: dict[str, Any]) -> None:
+        if self.samples and self.samples[-1]["t"] > sample["t"]:  # the engine was reset: time went back
+            self.samples.clear()
+        self.samples.append(sample)
+        while sample["t"] - self.samples[0]["t"] > PLOT_SECONDS:
+            self.samples.popleft()
+
+
+class RollingChart:
+    """One uPlot chart of named series of a :class:`History` field, rebuilt when the names change,
+    removed when there are none."""
+
+    def __init__(self, gui: viser.GuiApi, folder: viser.GuiFolderHandle, title: str, order: float) -> None:
+        self.gui, self.folder, self.title, self.order = gui, folder, title, order
+        self._names: tuple[str, ...] = ()
+        self._handle: viser.GuiUplotHandle | None = None
+
+    def draw(self, history: History, field: str, names: tuple[str, ...], dashed: frozenset[str] = frozenset()) -> None:
+        if not names:
+            self.remove()
+            return
+        times = np.array([s["t"] for s in history.samples])
+        data = (times, *(np.array([s[field].get(n, np.nan) for s in history.samples]) for n in names))
+        if self._handle is not None and self._names == names:
+            self._handle.data = data
+            return
+        self.remove()
+        series = (uplot.Series(label="t (s)"),
+                  *(uplot.Series(label=n, stroke=COLORS[i % len(COLORS)], width=2, **({"dash": [6, 4]} if n in dashed else {}))
+                    for i, n in enumerate(names)))
+        with self.folder:
+            self._handle = self.gui.add_uplot(data, series, title=self.title, aspect=1.6,
+                                              scales={"x": uplot.Scale(time=False, auto=True)}, order=self.order)
+        self._names = names
+
+    def remove(self) -> None:
+        if self._handle is not None:
+            self._handle.remove()
+        self._handle, self._names = None, ()
+
+
 class PlotPanel:
     """Rolling uPlot charts of the chosen task errors and of the contact normal forces."""
 
     def __init__(self, server: viser.ViserServer) -> None:
         self.gui = server.gui
         self.folder = self.gui.add_folder("Plots", order=3)
-        self._history: deque[dict[str, Any]] = deque()
-        self._plots: dict[str, tuple[tuple[str, ...], viser.GuiUplotHandle]] = {}
+        self._history = History()
+        self._errors = RollingChart(self.gui, self.folder, "task error norm", 0)
+        self._forces = RollingChart(self.gui, self.folder, "contact normal force (N)", 1)
         self._next = 0.0
 
     def push(self, telemetry: dict[str, Any], tasks: list[str]) -> None:
         sample = {"t": telemetry["time"],
                   "errors": {t["name"]: t["error_norm"] for t in telemetry["tasks"]},
                   "forces": {c["name"]: c["normal_force"] for c in telemetry["contacts"]}}
-        self._history.append(sample)
-        while self._history and sample["t"] - self._history[0]["t"] > PLOT_SECONDS:
-            self._history.popleft()
-        if self._history[0]["t"] > sample["t"]:  # the engine was reset: time went back
-            self._history = deque([sample])
+        self._history.add(sample)
         now = time.monotonic()
         if now >= self._next:
             self._next = now + PLOT_PERIOD
-            self._draw("errors", "task error norm", tuple(tasks))
-            self._draw("forces", "contact normal force (N)", tuple(sample["forces"]))
-
-    def _draw(self, field: str, title: str, names: tuple[str, ...]) -> None:
-        times = np.array([s["t"] for s in self._history])
-        columns = [np.array([s[field].get(n, np.nan) for s in self._history]) for n in names]
-        data = (times, *columns)
-        existing = self._plots.get(field)
-        if not names:  # nothing chosen: no chart
-            if existing is not None:
-                existing[1].remove()
-                del self._plots[field]
-            return
-        if existing is not None and existing[0] == names:
-            existing[1].data = data
-            return
-        if existing is not None:
-            existing[1].remove()
-        series = (uplot.Series(label="t (s)"),
-                  *(uplot.Series(label=n, stroke=COLORS[i % len(COLORS)], width=2) for i, n in enumerate(names)))
-        with self.folder:
-            handle = self.gui.add_uplot(data, series, title=title, aspect=1.6,
-                                        scales={"x": uplot.Scale(time=False, auto=True)},
-                                        order=0 if field == "errors" else 1)
-        self._plots[field] = (names, handle)
+            self._errors.draw(self._history, "errors", tuple(tasks))
+            self._forces.draw(self._history, "forces", tuple(sample["forces"]))
 
     def remove(self) -> None:
         self.folder.remove()
-        self._plots = {}
-        self._history.clear()
+
+
+class InternalForcePanel:
+    """The internal tensions between the contacts (Eq 50-51): per pair a slider for the reference
+    (sends ``set_tension``), its reference, the controller's estimate and the sensed value, and a
+    rolling chart of reference (dashed) and sensed tension. Rebuilt when the contact pairs change."""
+
+    def __init__(self, server: viser.ViserServer, send: Send) -> None:
+        self.gui, self.send = server.gui, send
+        self.folder = self.gui.add_folder("Internal forces", order=2.5)
+        self._history = History()
+        self._chart = RollingChart(self.gui, self.folder, "internal tension (N)", 100)
+        self._pairs: tuple[str, ...] = ()
+        self._rows: dict[str, tuple[viser.GuiSliderHandle, viser.GuiHtmlHandle]] = {}
+        self._touched: dict[str, float] = {}
+        self._next = 0.0
+        with self.folder:
+            self._empty = self.gui.add_markdown("No contact pair in this state.")
+
+    def push(self, telemetry: dict[str, Any]) -> None:
+        """Every telemetry message: the chart's history (redrawn at most every PLOT_PERIOD)."""
+        tensions = telemetry.get("tensions") or []
+        sample: dict[str, Any] = {"t": telemetry["time"], "tensions": {}}
+        for tension in tensions:
+            sample["tensions"][f"{tension['pair']} reference"] = tension["reference"]
+            sample["tensions"][f"{tension['pair']} sensed"] = tension["sensed"]
+        self._history.add(sample)
+        now = time.monotonic()
+        if now >= self._next:
+            self._next = now + PLOT_PERIOD
+            names = tuple(sample["tensions"])
+            self._chart.draw(self._history, "tensions", names, frozenset(n for n in names if n.endswith(" reference")))
+
+    def update(self, telemetry: dict[str, Any]) -> None:
+        """At the panels' rate: the rows (rebuilt when the pairs change) and their values."""
+        tensions = {t["pair"]: t for t in telemetry.get("tensions") or []}
+        if tuple(tensions) != self._pairs:
+            self._rebuild(tuple(tensions), tensions)
+        now = time.monotonic()
+        for pair, (slider, status) in self._rows.items():
+            tension = tensions[pair]
+            _set(status, f'<div style="padding:0 6px;font-size:0.85em">reference {tension["reference"]:.2f} N · '
+                         f'estimate {tension["estimate"]:.2f} N · sensed {tension["sensed"]:.2f} N</div>')
+            if now - self._touched.get(pair, -1e9) > USER_HOLD:
+                reference = float(tension["reference"])
+                if abs(reference) > slider.max:
+                    top = _slider_max(abs(reference), slider.max)
+                    slider.min, slider.max = -top, top
+                if slider.value != reference:
+                    slider.value = reference
+
+    def _rebuild(self, pairs: tuple[str, ...], tensions: dict[str, dict[str, Any]]) -> None:
+        for slider, status in self._rows.values():
+            slider.remove()
+            status.remove()
+        self._rows, self._pairs = {}, pairs
+        self._empty.visible = not pairs
+        with self.folder:
+            for index, pair in enumerate(pairs):
+                top = _slider_max(abs(float(tensions[pair]["reference"])), TENSION_SLIDER_FLOOR)
+                slider = self.gui.add_slider(f"tension {pair} (N)", -top, top, 0.5, float(tensions[pair]["reference"]),
+                                             order=2 * index)
+                status = self.gui.add_html("", order=2 * index + 1)
+                slider.on_update(self._callback(pair, slider))
+                self._rows[pair] = (slider, status)
+
+    def _callback(self, pair: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
+        def changed(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self._touched[pair] = time.monotonic()
+                self.send("set_tension", pair=pair, value=float(slider.value))
+        return changed
+
+    def remove(self) -> None:
+        self.folder.remove()
 
 
 class TeleopPanel:

@@ -383,3 +383,22 @@ def test_snapshot_contacts_carry_the_sensed_force_normal_and_friction_margin(ope
         np.testing.assert_allclose(contact["sensed_force"], contact["force"], atol=0.05)  # standing: MuJoCo = Eq 6
         np.testing.assert_allclose(contact["normal"], [0.0, 0.0, 1.0], atol=1e-3)  # flat floor
         assert contact["friction"] == 0.8 and 0.75 < contact["friction_margin"] <= 0.8  # almost no shear
+
+
+def test_an_operator_tension_is_applied_and_sensed_in_mujoco(operator_runner: BehaviorRunner) -> None:
+    runner = operator_runner
+    run_for(runner, 0.1)
+    (before,) = runner.snapshot()["tensions"]
+    assert before["pair"] == "left_foot-right_foot" and abs(before["sensed"]) < 1e-3
+    runner.set_tension("right_foot-left_foot", 20.0)  # either order names the pair
+    run_for(runner, 0.1)
+    (after,) = runner.snapshot()["tensions"]
+    assert after["reference"] == 20.0 and after["estimate"] == pytest.approx(20.0, abs=1e-6)
+    assert after["sensed"] == pytest.approx(20.0, abs=0.01)  # the feet squeezed together in MuJoCo
+    for bad, message in (("left_foot-left_hand", "not a pair of the state's contacts"),
+                         ("left_foot", "not a pair"), ("left_foot-left_foot", "not a pair")):
+        with pytest.raises(ValueError, match=message):
+            runner.set_tension(bad, 1.0)
+    with pytest.raises(ValueError, match="finite"):
+        runner.set_tension("left_foot-right_foot", float("nan"))
+    assert runner.primitive.internal.tensions == {"right_foot-left_foot": 20.0}  # one reference for the pair

@@ -170,6 +170,28 @@ def test_a_force_task_shows_the_gains_it_has_and_its_ki_reaches_the_engine(page,
     assert set(task(changed, "squeeze")["gains"]) == {"ki", "kp", "kv"}
 
 
+UPLOT_SERIES = """(title) => Object.values(window.__viserTestpoints.uplots || {})
+  .filter(t => t.chart.root.textContent.includes(title))
+  .map(t => ({labels: t.chart.series.map(s => s.label), last: t.chart.data.map(d => d[d.length - 1])}))"""
+
+
+def test_a_tension_slider_squeezes_the_feet_and_the_panel_plots_it_sensed(page, setup):
+    label = page.get_by_text("tension left_foot-right_foot (N)", exact=True)
+    sync_api.expect(label).to_be_visible(timeout=20000)
+    slider = page.locator(f"[id='{label.get_attribute('for')}']")
+    slider.locator("xpath=..").locator("input.mantine-NumberInput-input").fill("15")
+    squeezed = setup.probe.wait_telemetry(lambda m: abs(m["tensions"][0]["sensed"] - 15.0) < 0.5, 10.0)
+    assert squeezed["tensions"][0]["reference"] == 15.0  # sensed on the soles in MuJoCo
+    _expect_text(page, "sensed 15.0", 10.0)
+
+    def chart():  # the chart's latest point: reference and sensed tension at 15 N
+        charts = page.evaluate(UPLOT_SERIES, "internal tension (N)")
+        return charts[0] if charts and charts[0]["last"][1] == 15.0 and abs(charts[0]["last"][2] - 15.0) < 0.5 else None
+
+    assert wait_until(lambda: chart() is not None, 10.0)
+    assert chart()["labels"] == ["t (s)", "left_foot-right_foot reference", "left_foot-right_foot sensed"]
+
+
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
     before = setup.probe.latest["objects"]["target"]["pos"]
     page.mouse.click(300, 500)  # focus the 3D view, not a text box

@@ -63,6 +63,12 @@ def test_valid_commands_parse_to_plain_values():
     assert command.op == "set_gains" and command.args == {"task": "com", "kp": [100.0, 200.5, 300.0], "kd": 20.0}
     assert _command(op="force_transition", to="reach").args == {"to": "reach"}
     assert _command(op="confirm").args == {}
+    assert _command(op="set_gains", task="squeeze", ki=30).args == {"task": "squeeze", "ki": 30.0}
+    assert _command(op="set_tension", pair="a-b", value=-12.5).args == {"pair": "a-b", "value": -12.5}
+    for bad in ({"op": "set_tension", "pair": "a-b", "value": 1e4}, {"op": "set_tension", "pair": "a-b"},
+                {"op": "set_tension", "value": 1.0}, {"op": "set_gains", "task": "t", "ki": -1}):
+        with pytest.raises(protocol.ProtocolError):
+            _command(**bad)
 
 
 def test_teleop_keys_and_bounds():

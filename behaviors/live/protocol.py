@@ -26,6 +26,7 @@ COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed
   tasks; ``ki``, ``kp``, ``kv`` for force tasks: the task's ``gains`` in telemetry), each a number
   or list of numbers in ``[0, MAX_GAIN]``;
 * ``set_goal``: ``task``, ``value`` (list of 1..MAX_GOAL_SIZE numbers, each ``|x| <= MAX_GOAL_ABS``);
+* ``set_tension``: ``pair`` (``"a-b"``, two contacts of the state), ``value`` (N, ``|x| <= MAX_TENSION``);
 * ``force_transition``: ``to`` (state name);
 * ``confirm``, ``pause``, ``resume``, ``reset``, ``save_gains``, ``ping``: no fields;
 * ``step_by_step``: ``on`` (bool);
@@ -41,7 +42,8 @@ tick at engine wall time ``applied``), ``rejected`` (never reached the controlle
 
 TELEMETRY: :meth:`wbosc.behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``,
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
-``objects``, ``com``, ``fault``, ``log``...; each task has ``gains``: ``{name: [values]}``, the
+``objects``, ``com``, ``fault``, ``log``, ``tensions``: ``[{pair, reference, estimate, sensed}]`` per
+contact pair (N)...; each task has ``gains``: ``{name: [values]}``, the
 gains its policy really has) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``rejected`` (count of rejected inputs
 since start), ``clients`` (live GUI / teleop sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
@@ -73,6 +75,8 @@ DEFAULT_SESSION = "default"
 MAX_GAIN = 1.0e5
 #: Every gain name a task may have (a task's policy has some of them).
 GAIN_NAMES = ("kp", "kd", "ki", "kv")
+#: Largest accepted internal tension reference (N).
+MAX_TENSION = 500.0
 #: Largest accepted goal component (m or rad) and goal length.
 MAX_GOAL_ABS = 100.0
 MAX_GOAL_SIZE = 64
@@ -83,7 +87,7 @@ MAX_NAME_LENGTH = 200
 MAX_MESSAGE_BYTES = 64 * 1024
 
 NO_FIELD_OPS = ("confirm", "pause", "resume", "reset", "save_gains", "ping")
-OPS = ("set_gains", "set_goal", "force_transition", "step_by_step", "event", *NO_FIELD_OPS)
+OPS = ("set_gains", "set_goal", "set_tension", "force_transition", "step_by_step", "event", *NO_FIELD_OPS)
 EVENT_KINDS = ("ack", "rejected", "info", "error")
 
 #: Teleop keys shared by the browser hotkeys and the terminal client:
@@ -279,6 +283,9 @@ def parse_command(message: Mapping[str, Any]) -> Command:
     elif op == "set_goal":
         args["task"] = _name(message.get("task"), "task")
         args["value"] = _vector(message.get("value"), "value", None, MAX_GOAL_ABS)
+    elif op == "set_tension":
+        args["pair"] = _name(message.get("pair"), "pair")
+        args["value"] = _number(message.get("value"), "value", -MAX_TENSION, MAX_TENSION)
     elif op == "force_transition":
         args["to"] = _name(message.get("to"), "to")
     elif op == "step_by_step":

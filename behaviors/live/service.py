@@ -190,6 +190,9 @@ class LiveService:
         if op == "set_goal":
             runner.set_task_goal(args["task"], args["value"])
             return f"goal of '{args['task']}' set"
+        if op == "set_tension":
+            runner.set_tension(args["pair"], args["value"])
+            return f"tension of '{args['pair']}' set to {args['value']:g} N"
         if op == "force_transition":
             runner.force_transition(args["to"])
             return f"forced transition to '{args['to']}'"
