@@ -1,24 +1,33 @@
-"""Task types by name. Adding a task type = one module in ``primitives/tasks`` + one line here."""
+"""Task types by name, found in ``primitives/tasks``: adding a task type = adding one module there.
+
+Every module of :mod:`wbosc.primitives.tasks` is imported once; each :class:`~wbosc.primitives.task.Task`
+subclass it defines with its own ``TYPE`` is registered under that name (helpers and abstract
+bases without a ``TYPE``, such as the distance-task base, are not). The schema, validation, the
+runner and the GUI read task types from here only.
+"""
 
 from __future__ import annotations
 
-from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.com_task import CoMTask
-from wbosc.primitives.tasks.dual_hand_tension_task import DualHandTensionTask
-from wbosc.primitives.tasks.object_orientation_task import ObjectOrientationTask
-from wbosc.primitives.tasks.object_position_task import ObjectPositionTask
-from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
-from wbosc.primitives.tasks.obstacle_task import ObstacleTask
-from wbosc.primitives.tasks.self_collision_task import SelfCollisionTask
-from wbosc.primitives.tasks.gaze_task import GazeTask
-from wbosc.primitives.tasks.orientation_task import OrientationTask
-from wbosc.primitives.tasks.pose_task import PoseTask
-from wbosc.primitives.tasks.position_task import PositionTask
-from wbosc.primitives.tasks.posture_task import PostureTask
+import importlib
+import pkgutil
 
-TASK_TYPES: dict[str, type[Task]] = {
-    cls.TYPE: cls
-    for cls in (CoMTask, PositionTask, OrientationTask, PoseTask, GazeTask, PostureTask)
-}
-TASK_TYPES.update({cls.TYPE: cls for cls in (JointLimitsTask, ObstacleTask, SelfCollisionTask)})
-TASK_TYPES.update({cls.TYPE: cls for cls in (ObjectPositionTask, ObjectOrientationTask, DualHandTensionTask)})
+from wbosc.primitives import tasks
+from wbosc.primitives.task import Task
+
+
+def discover_task_types() -> dict[str, type[Task]]:
+    """``{TYPE: class}`` of every task type defined in a module of ``primitives/tasks``."""
+    found: dict[str, type[Task]] = {}
+    for module_info in sorted(pkgutil.iter_modules(tasks.__path__), key=lambda info: info.name):
+        module = importlib.import_module(f"{tasks.__name__}.{module_info.name}")
+        for value in vars(module).values():
+            if (isinstance(value, type) and issubclass(value, Task) and value.__module__ == module.__name__
+                    and "TYPE" in vars(value)):
+                if value.TYPE in found:
+                    raise TypeError(f"task type '{value.TYPE}' is defined twice: {found[value.TYPE].__module__} "
+                                    f"and {module.__name__}")
+                found[value.TYPE] = value
+    return found
+
+
+TASK_TYPES: dict[str, type[Task]] = discover_task_types()
