@@ -187,7 +187,7 @@ def _constraint_multipliers(Js: np.ndarray, first_is_flat: bool) -> np.ndarray:
 
 
 @njit(cache=True)
-def _contact_operators(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: np.ndarray, first_is_flat: bool):
+def contact_operator_kernel(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: np.ndarray, first_is_flat: bool):
     """Λ_s, J̄_s, Ψ, Φ⁺, UN̄_s, Z and the free acceleration (Eq 5-12, 47); status 0 when fine,
     1 when J_s is rank deficient, 2 when Φ + Z Zᵀ is not positive definite."""
     nv = Minv.shape[0]
@@ -220,14 +220,14 @@ def _contact_operators(Minv: np.ndarray, h: np.ndarray, Js: np.ndarray, dJs_v: n
 def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface]) -> ContactSpace:
     """Build the contact-consistent operators at the state of the last ``robot.update``."""
     geometry = contact_geometry(robot, contacts)
-    results = _contact_operators(
+    results = contact_operator_kernel(
         robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v, geometry.first_is_flat
     )
     return contact_space_from_kernel(geometry, results)
 
 
 def contact_space_from_kernel(geometry: ContactGeometry, results: tuple) -> ContactSpace:
-    """Package the outputs of ``_contact_operators``; raise on a degenerate contact set."""
+    """Package the outputs of ``contact_operator_kernel``; raise on a degenerate contact set."""
     status, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, free_acceleration, UNs_bar = results
     if status == 1:
         raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)")

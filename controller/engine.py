@@ -24,9 +24,9 @@ from wbosc.controller.contact_space import (
     ContactLayout,
     ContactSpace,
     ContactSpaceError,
-    _contact_operators,
     contact_geometry,
     contact_layout,
+    contact_operator_kernel,
     contact_space_from_kernel,
     reaction_wrenches,
 )
@@ -38,7 +38,7 @@ from wbosc.controller.internal_forces import (
     internal_rows,
     normal_forces,
 )
-from wbosc.controller.prioritized_control import LevelResult, TaskLevel, _recursion, level_results, stack_levels
+from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_results, recursion_kernel, stack_levels
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 
@@ -62,10 +62,10 @@ class TorqueCommand:
 def _tick_kernel(operators, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
                  cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
-    """Given the contact operators (Eq 5-12, ``_contact_operators``): Eq 33-43 → Eq 57 →
+    """Given the contact operators (Eq 5-12, ``contact_operator_kernel``): Eq 33-43 → Eq 57 →
     saturation → Eq 6, 16-17, 26-30, in one compiled call."""
     _, Lambda_s, Jbar_s, Psi, Phi, Phi_pinv, Z, acc0, UNs_bar = operators
-    recursion = _recursion(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
+    recursion = recursion_kernel(UNs_bar, np.ascontiguousarray(Psi[:, 6:]), Phi, Phi_pinv, acc0, J_all, drift_all,
                            reference_all, level_ends, force_control, posture_reference, use_posture)
     task_torques = recursion[0]
     wrenches = reaction_wrenches(Jbar_s, Lambda_s, dJs_v, h, task_torques)  # Eq 6
@@ -128,7 +128,7 @@ class WholeBodyController:
         robot = self.robot
         layout = self.layout(contact_names)
         geometry = contact_geometry(robot, layout.contacts, layout)
-        operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+        operators = contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
                                        geometry.first_is_flat)  # once per tick, whatever the levels
         try:
             self.space = space = contact_space_from_kernel(geometry, operators)

@@ -73,7 +73,7 @@ class PrioritizedSolution:
 
 
 @njit(cache=True)
-def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_all, level_ends,
+def recursion_kernel(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_all, level_ends,
                force_control, posture_reference, use_posture):
     """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
     n = Phi.shape[0]
@@ -119,7 +119,7 @@ def _recursion(UNs_bar, Psi_u, Phi, Phi_pinv, acc0, J_all, drift_all, reference_
 
 
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
-    """The arrays ``_recursion`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
+    """The arrays ``recursion_kernel`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
     if levels:
         J_all = np.concatenate([level.jacobian for level in levels])
         drift_all = np.concatenate([level.drift for level in levels])
@@ -134,7 +134,7 @@ def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np
 
 
 def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:
-    """Per-level diagnostics from the outputs of ``_recursion``."""
+    """Per-level diagnostics from the outputs of ``recursion_kernel``."""
     _, forces, level_torques, kappas, ranks = recursion
     results = []
     start = 0
@@ -153,6 +153,6 @@ def prioritized_torques(
 ) -> PrioritizedSolution:
     """Torques of Eq 35 for the levels in priority order (first = highest)."""
     stacked = stack_levels(levels, space.Psi.shape[0], space.Phi.shape[0], posture_reference)
-    recursion = _recursion(space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
+    recursion = recursion_kernel(space.UNs_bar, np.ascontiguousarray(space.Psi[:, 6:]), space.Phi, space.Phi_pinv,
                            space.free_acceleration, *stacked)
     return PrioritizedSolution(torques=recursion[0], levels=level_results(levels, recursion))

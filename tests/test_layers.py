@@ -6,6 +6,8 @@
   from a source checkout and would collide with any other package of that name.
 * The plant sits behind an interface: above the controller nothing imports MuJoCo or the MuJoCo
   plant's modules, nor reads a plant's simulator internals (``plant.data`` / ``plant.model``).
+* Modules use each other's public names only: nothing imports a ``_private`` name from another
+  module of ours.
 * A built wheel holds ``wbosc/`` and its ``.dist-info`` only.
 """
 
@@ -82,6 +84,21 @@ def test_the_plant_is_behind_its_interface() -> None:
 def test_the_internals_scan_sees_plant_data() -> None:
     source = "x = self.runner.plant.data.xpos\ny = plant.model.opt\nz = robot.model\n"
     assert [text for _, text in _simulator_internals(source)] == ["plant.data", "plant.model"]
+
+
+def _private_imports(source: str) -> list[tuple[int, str]]:
+    """(line, "module.name") of every ``from wbosc... import _name``."""
+    return [(node.lineno, f"{node.module}.{alias.name}") for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("wbosc")
+            for alias in node.names if alias.name.startswith("_")]
+
+
+def test_no_private_names_cross_modules() -> None:
+    private = [f"{path.relative_to(REPO)}:{line} imports {name}"
+               for folder in [*LAYERS, "tests"] for path in sorted((REPO / folder).rglob("*.py"))
+               for line, name in _private_imports(path.read_text(encoding="utf-8"))]
+    assert not private, "make these public (or move them) instead:\n" + "\n".join(private)
+    assert _private_imports("from wbosc.controller.x import a, _b\n") == [(1, "wbosc.controller.x._b")]
 
 
 def test_own_code_is_imported_as_wbosc() -> None:
