@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbosc.behaviors.goals import apply_goal
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -89,8 +88,8 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
     wall_start = time.perf_counter()
     for i in range(steps):
         t = loop.time
-        apply_goal(com, scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
-        apply_goal(hand, scenario.hand_trajectory.sample(t))
+        com.set_goal_vector(*scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
+        hand.set_goal_vector(*scenario.hand_trajectory.sample(t))
         loop.tick(primitive)
         control_us[i] = loop.last_timing.control_us
         model_us[i] = loop.last_timing.model_us

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
+from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
@@ -31,7 +31,6 @@ from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.pose_task import PoseTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 
 
@@ -130,7 +129,7 @@ class BehaviorRunner:
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
-                apply_goal(self._tasks[name], track.sample(t))
+                self._tasks[name].set_goal_vector(*track.sample(t))
         for pair, track in self._tension_tracks.items():
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
@@ -244,7 +243,7 @@ class BehaviorRunner:
             track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept,
                                previous_goals.get(spec.name) if spec.name in kept else None)
             if track is not None:
-                apply_goal(tasks[spec.name], track.sample(0.0))
+                tasks[spec.name].set_goal_vector(*track.sample(0.0))
                 if track.moving:
                     self._tracks[spec.name] = track
             elif spec.name not in kept:
@@ -301,22 +300,19 @@ class BehaviorRunner:
         return dict(self._gain_overrides)
 
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals); for a pose, a
-        3-vector moves the position and keeps the orientation. Checked before anything changes."""
+        """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
+        accept a shorter form, e.g. a pose a position alone). Checked before anything changes."""
         live = self.task(task)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
         vector = np.asarray(value, dtype=float).reshape(-1)
         if not np.all(np.isfinite(vector)):
             raise ValueError(f"goal of '{task}' must be finite")
-        current = task_goal_vector(live)
-        if isinstance(live, PoseTask) and vector.shape == (3,):
-            vector = np.concatenate([vector, current[3:]])
-        if vector.shape != current.shape:
-            raise ValueError(f"goal of '{task}' takes {current.size} values, got {vector.size}")
+        vector = live.goal_from_value(vector, self.robot)
+        if vector.shape != (live.goal_size,):
+            raise ValueError(f"goal of '{task}' takes {live.goal_size} values, got {np.size(value)}")
         self._tracks.pop(task, None)
-        zero = np.zeros_like(vector)
-        apply_goal(live, (vector, zero, zero))
+        live.set_goal_vector(vector)
         for other in self._tasks.values():
             other.new_command()
 
@@ -349,7 +345,7 @@ class BehaviorRunner:
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0
         before = (dict(self._tasks), dict(self._specs), dict(self._tracks),
-                  {name: task_goal_vector(task) for name, task in self._tasks.items()},
+                  {name: task.goal_vector() for name, task in self._tasks.items()},
                   dict(self._condition_context.goals_settle_at))
         self._enter(target, "skill reloaded")
         self.time_in_state = elapsed
@@ -370,11 +366,10 @@ class BehaviorRunner:
             if tasks.get(name) is task and old is not None and _goal_key(old.goal) == _goal_key(self._specs[name].goal):
                 if name in tracks:
                     self._tracks[name] = tracks[name]
-                    apply_goal(task, tracks[name].sample(elapsed))
+                    task.set_goal_vector(*tracks[name].sample(elapsed))
                 else:
                     self._tracks.pop(name, None)
-                    zero = np.zeros_like(goals[name])
-                    apply_goal(task, (goals[name], zero, zero))
+                    task.set_goal_vector(goals[name])
                 if name in settle:
                     settles[name] = settle[name]
                 else:

@@ -4,6 +4,17 @@ A concrete task implements two methods, ``compute_error`` and ``compute_jacobian
 class turns them into one priority-level row block (``TaskLevel``) with its reference
 acceleration. Tasks keep their goal, feedforward and last error between ticks, which is what lets
 a behavior hand a task from one state to the next without a reset.
+
+A task owns its goal. Behaviors, the GUI and the wire protocol drive every task through one
+vector parameterisation of its goal, ``goal_size`` numbers (the *goal vector*):
+:meth:`Task.goal_vector` (the goal now), :meth:`Task.current_value` (where the task is now),
+:meth:`Task.set_goal_vector` (a goal with its velocity and acceleration, the sample of a
+trajectory), :meth:`Task.goal_from_value` (a constant of a skill file), :meth:`Task.goal_from_placement`
+(a frame or object pose) and :meth:`Task.point_goal` (the world point a GUI can drag, if the goal
+is one). The defaults cover a goal that is the task's own coordinates (``self.goal``, e.g. a CoM
+or a hand position); a task whose goal has another form overrides them in its own file. A task
+with a goal is evaluated only once a goal was set (``set_goal``, ``hold`` or ``set_goal_vector``):
+before that :meth:`Task.evaluate` raises :class:`GoalNotSetError` rather than track a default.
 """
 
 from __future__ import annotations
@@ -46,6 +57,10 @@ class WorldView(Protocol):
         moments about the given world points."""
 
 
+class GoalNotSetError(RuntimeError):
+    """A task with a goal was evaluated before any goal was set."""
+
+
 class Task(ABC):
     """Base of all task objects.
 
@@ -63,6 +78,10 @@ class Task(ABC):
     SENSES_WORLD: ClassVar[bool] = False
     #: False for constraint tasks (joint limits, repulsion fields): they have no operator goal.
     HAS_GOAL: ClassVar[bool] = True
+    #: Numbers in the goal vector (see the module docstring); 0 for constraints.
+    GOAL_SIZE: ClassVar[int] = 0
+    #: True when the goal vector is a world point (x, y, z) that a GUI can show and drag.
+    GOAL_IS_POINT: ClassVar[bool] = False
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:
@@ -74,6 +93,8 @@ class Task(ABC):
         self.error = np.zeros(dim)
         self.velocity_error = np.zeros(dim)
         self.reference = np.zeros(dim)
+        #: False until a goal is set; constraints have nothing to set.
+        self.goal_set = not self.HAS_GOAL
 
     @abstractmethod
     def compute_error(self, robot: RobotModel) -> np.ndarray:
@@ -101,8 +122,60 @@ class Task(ABC):
             np.zeros(self.dim) if acceleration is None else np.asarray(acceleration, float).reshape(self.dim)
         )
 
+    # -- the goal, in its vector parameterisation (module docstring) ---------------------------
+    @property
+    def goal_size(self) -> int:
+        """Numbers in this task's goal vector."""
+        return self.GOAL_SIZE
+
+    def goal_vector(self) -> np.ndarray:
+        """The present goal as a goal vector (a copy)."""
+        return np.asarray(self.goal, dtype=float).copy()
+
+    def current_value(self, robot: RobotModel) -> np.ndarray:
+        """The task's present coordinates as a goal vector (what holding still would set)."""
+        return np.asarray(self.current(robot), dtype=float).copy()
+
+    def current(self, robot: RobotModel) -> np.ndarray:
+        """The task's coordinates at the current state, in the task's own form."""
+        raise NotImplementedError(f"{type(self).__name__} has no coordinates to read")
+
+    def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
+                        acceleration: np.ndarray | None = None) -> None:
+        """Set the goal from a goal vector, with the goal's velocity and acceleration (a
+        trajectory sample; None: at rest). The feedforward reaches the policy where the goal
+        vector is the task's own coordinates (as many numbers as task rows)."""
+        self.set_goal(value)
+        if self.dim == len(value):
+            self.set_feedforward(velocity, acceleration)
+
+    def set_goal(self, value: Any) -> None:
+        """Set the goal in the task's own form (subclasses; constraints have none)."""
+        raise TypeError(f"task '{self.name}' ({self.TYPE}) is a constraint: it has no goal to set")
+
+    def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
+        """A goal as written in a skill file or sent by an operator, as a goal vector."""
+        return np.asarray(value, dtype=float).reshape(-1)
+
+    def goal_from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """A frame or object placement (world position, rotation matrix) as a goal vector: a
+        point goal takes the position."""
+        return np.asarray(position, dtype=float).copy()
+
+    def point_goal(self) -> np.ndarray | None:
+        """The world point the goal is, when it is one (what a GUI shows and drags), else None."""
+        return self.goal if self.GOAL_IS_POINT else None
+
+    def check_goal_set(self) -> None:
+        """Raise :class:`GoalNotSetError` unless a goal was set."""
+        if not self.goal_set:
+            raise GoalNotSetError(
+                f"task '{self.name}' ({self.TYPE}) has no goal: set one (set_goal, set_goal_vector or "
+                "hold) before evaluating it")
+
     def evaluate(self, robot: RobotModel) -> TaskLevel:
         """Jacobian, drift and reference acceleration of this task for the current tick."""
+        self.check_goal_set()
         jacobian, drift = self.compute_jacobian(robot)
         self.error = self.compute_error(robot)
         self.velocity_error = jacobian @ robot.v - self.goal_velocity

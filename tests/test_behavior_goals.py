@@ -1,13 +1,18 @@
-"""Operator goal edits: a pose keeps its orientation, a wrong goal changes nothing."""
+"""Goals owned by tasks: every task type's goal API, operator goal edits (a pose keeps its
+orientation, a wrong goal changes nothing), and no task tracks a goal nobody set."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbosc.behaviors.goals import point_goal, task_goal_vector
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.registry import TASK_TYPES
+from wbosc.primitives.task import GoalNotSetError
+from wbosc.primitives.tasks.position_task import PositionTask
+from robot_states import random_state
 
 SKILL = """\
 name: goals
@@ -34,28 +39,69 @@ def runner(tmp_path_factory) -> BehaviorRunner:
 
 def test_a_point_moves_a_pose_goal_and_keeps_its_orientation(runner: BehaviorRunner) -> None:
     hand = runner.task("hand")
-    before = task_goal_vector(hand)
+    before = hand.goal_vector()
     runner.set_task_goal("hand", before[:3] + [0.05, 0.0, 0.02])
-    after = task_goal_vector(hand)
+    after = hand.goal_vector()
     assert np.allclose(after[:3], before[:3] + [0.05, 0.0, 0.02])
     assert np.allclose(after[3:], before[3:])
-    assert np.allclose(point_goal(hand), after[:3])
+    assert np.allclose(hand.point_goal(), after[:3])
 
 
 def test_a_goal_of_the_wrong_size_is_rejected_before_anything_changes(runner: BehaviorRunner) -> None:
     hand, com = runner.task("hand"), runner.task("com")
-    hand_before, com_before = task_goal_vector(hand), task_goal_vector(com)
+    hand_before, com_before = hand.goal_vector(), com.goal_vector()
     with pytest.raises(ValueError, match="takes 6 values, got 2"):
         runner.set_task_goal("hand", [0.1, 0.2])
     with pytest.raises(ValueError, match="takes 3 values, got 4"):
         runner.set_task_goal("com", [0.0, 0.0, 0.7, 1.0])
     with pytest.raises(ValueError, match="has no goal"):
         runner.set_task_goal("limits", [0.0, 0.0, 0.0])
-    assert np.array_equal(task_goal_vector(hand), hand_before)
-    assert np.array_equal(task_goal_vector(com), com_before)
+    assert np.array_equal(hand.goal_vector(), hand_before)
+    assert np.array_equal(com.goal_vector(), com_before)
 
 
 def test_point_goals_are_points(runner: BehaviorRunner) -> None:
-    assert point_goal(runner.task("com")) is runner.task("com").goal
-    assert point_goal(runner.task("pelvis")) is None  # an orientation is not a point
-    assert point_goal(runner.task("limits")) is None
+    assert runner.task("com").point_goal() is runner.task("com").goal
+    assert runner.task("pelvis").point_goal() is None  # an orientation is not a point
+    assert runner.task("limits").point_goal() is None
+
+
+def _minimal(task_type: str, robot: RobotModel):
+    """A task of ``task_type`` from its required configuration keys (frames: the right hand)."""
+    cls = TASK_TYPES[task_type]
+    return cls.from_config("t", {key: "right_hand" for key in cls.CONFIG_SCHEMA["required"]}, robot)
+
+
+@pytest.mark.parametrize("task_type", sorted(t for t, cls in TASK_TYPES.items() if cls.HAS_GOAL))
+def test_every_task_type_owns_a_consistent_goal(robot: RobotModel, task_type: str) -> None:
+    """Holding sets the goal to the current value; the goal vector has the declared size, round
+    trips through set_goal_vector, and is a world point exactly when the type says so."""
+    robot.update(*random_state(robot, np.random.default_rng(3)))
+    task = _minimal(task_type, robot)
+    task.hold(robot)
+    goal = task.goal_vector()
+    assert goal.shape == (task.goal_size,) and task.goal_size > 0
+    assert np.allclose(goal, task.current_value(robot), atol=1e-12)
+    shifted = goal + 0.01
+    task.set_goal_vector(shifted, np.zeros_like(shifted), np.zeros_like(shifted))
+    assert np.allclose(task.goal_vector(), shifted if task_type != "object_orientation" else
+                       shifted / np.linalg.norm(shifted), atol=1e-12)  # a direction is normalised
+    point = task.point_goal()
+    assert (point is not None) == task.GOAL_IS_POINT
+    if point is not None:
+        assert np.allclose(point, shifted[:3])
+    task.evaluate(robot)
+
+
+def test_a_task_without_a_goal_refuses_to_run(robot: RobotModel) -> None:
+    hand = PositionTask("hand", frame="right_hand")
+    with pytest.raises(GoalNotSetError, match="task 'hand' \\(position\\) has no goal"):
+        hand.evaluate(robot)
+    hand.set_goal([0.3, -0.2, 0.9])
+    assert hand.evaluate(robot).reference.shape == (3,)
+
+
+def test_posture_goals_name_joints_or_home(robot: RobotModel) -> None:
+    posture = TASK_TYPES["posture"].from_config("p", {"joints": ["left_knee_joint", "right_knee_joint"]}, robot)
+    assert np.allclose(posture.goal_from_value("home", robot), [0.5, 0.5])
+    assert np.allclose(posture.goal_from_value({"right_knee_joint": 1.0}, robot), [0.5, 1.0])

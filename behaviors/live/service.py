@@ -32,7 +32,6 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from wbosc.behaviors.goals import point_goal
 from wbosc.behaviors.hot_reload import SkillWatcher
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
@@ -228,7 +227,7 @@ class LiveService:
         }
         goals = {}
         for task in runner.primitive.tasks():
-            goal = point_goal(task)
+            goal = task.point_goal()
             if goal is not None:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals

@@ -24,6 +24,8 @@ class CoMTask(Task):
         "required": [],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3
+    GOAL_IS_POINT = True  # the goal is a 3D point whatever the controlled axes
 
     def __init__(self, name: str, axes: str = "xyz", **gains: Any) -> None:
         if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
@@ -38,9 +40,18 @@ class CoMTask(Task):
 
     def set_goal(self, position: np.ndarray) -> None:
         self.goal = np.asarray(position, dtype=float).reshape(3).copy()
+        self.goal_set = True
+
+    def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
+                        acceleration: np.ndarray | None = None) -> None:
+        """A 3D goal; the feedforward of the controlled axes only."""
+        self.set_goal(value)
+        self.set_feedforward(None if velocity is None else velocity[self.rows],
+                             None if acceleration is None else acceleration[self.rows])
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = robot.com().copy()
+        self.goal_set = True
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         return (self.goal - robot.com())[self._select]

@@ -50,6 +50,7 @@ class DualHandTensionTask(Task):
         "required": [],
     }
     DEFAULT_KP = 0.0  # Eq 69 is purely integral; kp > 0 adds Eq 42's proportional term
+    GOAL_SIZE = 1  # F_des (N)
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", ki: float = 20.0,
                  kv: float = 0.0, max_force: float | None = 100.0, period: float = 0.001,
@@ -70,6 +71,7 @@ class DualHandTensionTask(Task):
     def set_goal(self, tension: np.ndarray | float) -> None:
         """Desired tension F_des (N)."""
         self.goal = np.asarray(tension, dtype=float).reshape(1).copy()
+        self.goal_set = True
 
     def set_measured_force(self, value: float | np.ndarray) -> None:
         """Latest measured tension F_k (N); call once per tick before the controller runs."""
@@ -92,6 +94,7 @@ class DualHandTensionTask(Task):
 
     def hold(self, robot: RobotModel) -> None:
         """Keep F_des: holding a grasp means keeping its tension, not adopting the current one."""
+        self.goal_set = True
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         return self.goal - self.measured
@@ -101,6 +104,7 @@ class DualHandTensionTask(Task):
 
     def evaluate(self, robot: RobotModel) -> TaskLevel:
         """Force reference of Eq 69 (advanced once per model update)."""
+        self.check_goal_set()
         jacobian, drift = self.compute_jacobian(robot)
         self.error = self.compute_error(robot)
         self.velocity_error = jacobian @ robot.v

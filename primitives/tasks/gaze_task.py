@@ -46,6 +46,8 @@ class GazeTask(Task):
         "required": [],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3  # the point looked at
+    GOAL_IS_POINT = True
 
     def __init__(self, name: str, frame: str, axis: np.ndarray, **gains: Any) -> None:
         super().__init__(name, 2, **gains)
@@ -58,10 +60,12 @@ class GazeTask(Task):
 
     def set_goal(self, target: np.ndarray) -> None:
         self.goal = np.asarray(target, dtype=float).reshape(3).copy()
+        self.goal_set = True
 
     def hold(self, robot: RobotModel) -> None:
         placement = robot.frame_placement(self.frame)
         self.goal = placement.translation + placement.rotation @ self.axis
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         placement = robot.frame_placement(self.frame)

@@ -35,6 +35,7 @@ class ObjectOrientationTask(Task):
         "required": [],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3  # the direction of the hand line
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", **gains: Any) -> None:
         super().__init__(name, 2, **gains)
@@ -50,12 +51,14 @@ class ObjectOrientationTask(Task):
         if not norm > 0:
             raise ValueError("goal direction must be non-zero")
         self.goal = direction / norm
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return self.hands(robot).u.copy()
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
+        self.goal_set = True
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         s = self.hands(robot)

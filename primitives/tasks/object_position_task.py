@@ -28,6 +28,8 @@ class ObjectPositionTask(Task):
         "required": [],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3
+    GOAL_IS_POINT = True
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", **gains: Any) -> None:
         super().__init__(name, 3, **gains)
@@ -36,12 +38,14 @@ class ObjectPositionTask(Task):
 
     def set_goal(self, position: np.ndarray) -> None:
         self.goal = np.asarray(position, dtype=float).reshape(3).copy()
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return 0.5 * (robot.frame_placement(self.right).translation + robot.frame_placement(self.left).translation)
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
+        self.goal_set = True
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         return self.goal - self.current(robot)

@@ -30,6 +30,7 @@ class OrientationTask(Task):
         "required": ["frame"],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3  # roll, pitch, yaw
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)
@@ -40,12 +41,32 @@ class OrientationTask(Task):
         """Goal as a 3x3 rotation matrix or roll-pitch-yaw angles."""
         rotation = np.asarray(rotation, dtype=float)
         self.goal = rotation_from_rpy(rotation) if rotation.shape == (3,) else rotation.reshape(3, 3).copy()
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_placement(self.frame).rotation.copy()
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
+        self.goal_set = True
+
+    # goal vector: roll, pitch, yaw of the goal rotation; rates are not fed forward
+    def goal_vector(self) -> np.ndarray:
+        return pin.rpy.matrixToRpy(self.goal)
+
+    def current_value(self, robot: RobotModel) -> np.ndarray:
+        return pin.rpy.matrixToRpy(self.current(robot))
+
+    def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
+                        acceleration: np.ndarray | None = None) -> None:
+        self.set_goal(value)
+
+    def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
+        """``[r, p, y]`` or ``{rpy: [r, p, y]}``."""
+        return super().goal_from_value(value["rpy"] if isinstance(value, dict) else value, robot)
+
+    def goal_from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        return pin.rpy.matrixToRpy(rotation)
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         return pin.log3(self.goal @ robot.frame_placement(self.frame).rotation.T)

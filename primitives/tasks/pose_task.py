@@ -29,6 +29,8 @@ class PoseTask(Task):
         "required": ["frame"],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 6  # position, then roll, pitch, yaw
+    GOAL_IS_POINT = True  # its position part is dragged; the orientation is kept
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 6, **gains)
@@ -41,6 +43,7 @@ class PoseTask(Task):
         if rotation is not None:
             rotation = np.asarray(rotation, dtype=float)
             self.goal_rotation = rotation_from_rpy(rotation) if rotation.shape == (3,) else rotation.reshape(3, 3).copy()
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_placement(self.frame).translation.copy()
@@ -49,6 +52,34 @@ class PoseTask(Task):
         placement = robot.frame_placement(self.frame)
         self.goal_position = placement.translation.copy()
         self.goal_rotation = placement.rotation.copy()
+        self.goal_set = True
+
+    # goal vector: position then roll, pitch, yaw; rates are not fed forward
+    def goal_vector(self) -> np.ndarray:
+        return np.concatenate([self.goal_position, pin.rpy.matrixToRpy(self.goal_rotation)])
+
+    def current_value(self, robot: RobotModel) -> np.ndarray:
+        placement = robot.frame_placement(self.frame)
+        return np.concatenate([placement.translation, pin.rpy.matrixToRpy(placement.rotation)])
+
+    def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
+                        acceleration: np.ndarray | None = None) -> None:
+        self.set_goal(value[:3], value[3:6])
+
+    def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
+        """``{position, rpy?}`` or a 6-vector; a position alone (a dict without ``rpy``, or a
+        3-vector from an operator) keeps the present orientation goal."""
+        if isinstance(value, dict):
+            rpy = value.get("rpy", self.goal_vector()[3:])
+            return np.concatenate([np.asarray(value["position"], float), np.asarray(rpy, float)])
+        vector = super().goal_from_value(value, robot)
+        return np.concatenate([vector, self.goal_vector()[3:]]) if vector.shape == (3,) else vector
+
+    def goal_from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        return np.concatenate([position, pin.rpy.matrixToRpy(rotation)])
+
+    def point_goal(self) -> np.ndarray | None:
+        return self.goal_position
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         placement = robot.frame_placement(self.frame)

@@ -23,6 +23,8 @@ class PositionTask(Task):
         "required": ["frame"],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3
+    GOAL_IS_POINT = True
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)
@@ -31,12 +33,14 @@ class PositionTask(Task):
 
     def set_goal(self, position: np.ndarray) -> None:
         self.goal = np.asarray(position, dtype=float).reshape(3).copy()
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.frame_placement(self.frame).translation.copy()
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
+        self.goal_set = True
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         return self.goal - robot.frame_placement(self.frame).translation

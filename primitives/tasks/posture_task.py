@@ -31,6 +31,7 @@ class PostureTask(Task):
         super().__init__(name, len(self.indices), **gains)
         self.covers_all_joints = len(self.indices) == robot.n_actuated
         self.goal = robot.home_joint_positions()[self.indices]
+        self.goal_set = True  # the default goal is the home posture
         self._jacobian = np.zeros((len(self.indices), robot.nv))
         self._jacobian[np.arange(len(self.indices)), 6 + self.indices] = 1.0
         self._drift = np.zeros(len(self.indices))
@@ -42,12 +43,30 @@ class PostureTask(Task):
                 self.goal[self.joints.index(joint)] = float(value)
         else:
             self.goal = np.asarray(angles, dtype=float).reshape(self.dim).copy()
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.joint_positions[self.indices].copy()
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
+        self.goal_set = True
+
+    @property
+    def goal_size(self) -> int:
+        """One angle per controlled joint."""
+        return self.dim
+
+    def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
+        """``'home'``, ``{joint: angle}`` (other joints keep their goal) or one angle per joint."""
+        if isinstance(value, str) and value == "home":
+            return robot.home_joint_positions()[self.indices]
+        if isinstance(value, dict):
+            vector = self.goal_vector()
+            for joint, angle in value.items():
+                vector[self.joints.index(joint)] = float(angle)
+            return vector
+        return super().goal_from_value(value, robot)
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         return self.goal - robot.joint_positions[self.indices]
