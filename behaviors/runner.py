@@ -87,6 +87,8 @@ class BehaviorRunner:
     def reset(self) -> None:
         """Back to the initial state with the robot at home; logs are cleared."""
         self.plant.reset()
+        #: teleop targets moved since the last step: the plant shows their new pose only after it
+        self._teleop_pending: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.loop.sense()
         self.paused = False
         self.step_by_step = False
@@ -134,6 +136,7 @@ class BehaviorRunner:
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         command = self.loop.tick(self.primitive)
+        self._teleop_pending.clear()
         self.last_command = command
         self.condition_numbers = self.primitive.condition_numbers(command)
         self.fallen = self.plant.fallen()
@@ -317,17 +320,20 @@ class BehaviorRunner:
             other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw. Steps between
+        two ticks add up (the plant reports the object's new pose only after the next step)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
         if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
             raise ValueError("teleop step must be finite")
-        position, quat = self.plant.object_pose(target)
+        position, quat = self._teleop_pending.get(target) or self.plant.object_pose(target)
         yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
         current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
         rotated = yaw * current
-        self.plant.set_mocap_pose(target, position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        moved = (position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        self.plant.set_mocap_pose(target, *moved)
+        self._teleop_pending[target] = moved
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.

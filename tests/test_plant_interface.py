@@ -56,8 +56,9 @@ def test_a_skill_runs_on_the_plant_interface_alone() -> None:
     target = runner.teleop_targets()[0]
     before = plant.object_pose(target)[0]
     runner.teleop_move(target, [0.0, 0.01, 0.0], 0.1)
+    runner.teleop_move(target, [0.0, 0.0, 0.02])  # before the next tick: the steps add up
     runner.tick()
-    assert plant.object_pose(target)[0][1] == pytest.approx(before[1] + 0.01, abs=1e-9)
+    assert plant.object_pose(target)[0] == pytest.approx(before + [0.0, 0.01, 0.02], abs=1e-9)
     snapshot = runner.snapshot()
     assert set(snapshot["objects"]) == set(plant.object_names())
     assert runner.measured_contact_forces()["left_foot"] > 50.0  # the feet carry the robot
