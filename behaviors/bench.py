@@ -49,8 +49,10 @@ class BenchScenario:
     hand_trajectory: Ramp
 
 
-def build_scenario(regulate_internal_forces: bool = True) -> BenchScenario:
-    plant = simulated_plant(load_robot("g1"))
+def build_scenario(regulate_internal_forces: bool = True, robot_name: str = "g1") -> BenchScenario:
+    """The scenario on ``robot_name`` (a shipped robot or a description file), which must name
+    the frames ``pelvis``, ``right_hand`` and ``head`` and the contacts ``left_foot``, ``right_foot``."""
+    plant = simulated_plant(load_robot(robot_name))
     plant.reset()
     loop = ServoLoop(plant)
     loop.controller.regulate_internal_forces = regulate_internal_forces
@@ -85,8 +87,9 @@ def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
     return time.perf_counter() - start
 
 
-def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True) -> dict[str, float | bool]:
-    scenario = build_scenario(regulate_internal_forces)
+def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
+                  robot_name: str = "g1") -> dict[str, float | bool]:
+    scenario = build_scenario(regulate_internal_forces, robot_name)
     loop, primitive = scenario.loop, scenario.primitive
     com = primitive.task("com")
     hand = primitive.task("right_hand")
@@ -131,8 +134,9 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True)
     }
 
 
-def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces: bool = True) -> int:
-    result = run_benchmark(duration, regulate_internal_forces)
+def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces: bool = True,
+         robot_name: str = "g1") -> int:
+    result = run_benchmark(duration, regulate_internal_forces, robot_name)
     if as_json:
         print(json.dumps(result))
     else:

@@ -153,12 +153,19 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--robot", default="g1", metavar="NAME|PATH",
+                        help="a shipped robot or a robot description file (default g1)")
 
 
 def run_bench(args: argparse.Namespace) -> int:
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
+    from wbosc.controller.robot_description import RobotDescriptionError  # noqa: PLC0415
 
-    return bench_main(args.duration, args.json, not args.no_internal_forces)
+    try:
+        return bench_main(args.duration, args.json, not args.no_internal_forces, args.robot)
+    except RobotDescriptionError as exc:
+        print(f"wbosc bench: {exc}", file=sys.stderr)
+        return 2
 
 
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------

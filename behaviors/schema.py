@@ -20,7 +20,8 @@ PARAMETER_PATTERN = r"^\$[A-Za-z_][A-Za-z0-9_]*$"
 DEFAULT_KP = 100.0
 
 TOP_KEYS: dict[str, str] = {
-    "robot": "Robot description name (controller/robots/<name>.yaml), e.g. g1.",
+    "robot": "A shipped robot (controller/robots/<name>.yaml: g1, icub) or the path of a robot description "
+             "YAML file, relative to the skill file.",
     "name": "Skill name (defaults to the file name).",
     "description": "Free text shown in tools.",
     "scene": "Objects placed in the world: tables, boxes, doors, obstacles.",
@@ -510,7 +511,10 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                        "(contacts + prioritized task objects), see behaviors/FORMAT.md.",
         "type": "object",
         "properties": _props(TOP_KEYS, {
-            "robot": {"type": "string", **({"enum": robots} if robots else {})},
+            "robot": {"type": "string", "anyOf": [
+                {"enum": robots, "description": "a robot shipped in controller/robots"} if robots else {"minLength": 1},
+                {"pattern": r"\.ya?ml$", "description": "a robot description file, relative to this skill file"},
+            ]},
             "name": {"type": "string"},
             "description": {"type": "string"},
             "scene": {"type": "array", "items": ref("sceneObject")},

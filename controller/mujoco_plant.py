@@ -4,11 +4,13 @@ The model is compiled at run time from the description's URDF (no copied model f
 completed with :class:`mujoco.MjSpec`:
 
 * a free joint on the root body (MuJoCo imports URDFs fixed-base), so the generalized
-  coordinates match Pinocchio's free-flyer model joint for joint;
+  coordinates match Pinocchio's free-flyer model;
 * one ``motor`` actuator per hinge, control range = the URDF effort limit. There are no position
   servos, welds or equality constraints: the controller's torques are the only thing holding the
   robot up;
-* the description's rotor armature on every hinge (the Pinocchio model uses the same value);
+* the description's rotor armature on every hinge (the Pinocchio model uses the same value), and
+  no joint damping or friction loss: the controller's model has neither, so the URDF's
+  ``<dynamics damping friction>`` (which MuJoCo's URDF import would turn into both) are dropped;
 * a floor plane, a light and the scene objects (:mod:`wbosc.controller.scene`);
 * ``implicitfast`` integration (the light wrists make explicit Euler unstable), 1 kHz default.
 
@@ -20,6 +22,12 @@ controller's friction model), ``condim`` 3 and the description's friction coeffi
 robot and the floor. With a sphere at each sole corner, a foot carries normal and tangential
 force and all three moments, like a flat foot.
 
+Joint order: MuJoCo numbers the hinges as the URDF lists them, Pinocchio by its depth-first
+traversal of the tree; they agree for some robots only. The plant maps by joint name: its state,
+reset and home configurations, torques and effort limits are in the order of
+:attr:`MujocoPlant.joint_names`, by default the controller model's
+(:func:`~wbosc.controller.pinocchio_model.model_joint_names`).
+
 URDF links joined by fixed joints are fused into their parent body (``fusestatic``), e.g. the
 G1's ``right_rubber_hand`` into ``right_wrist_yaw_link``; :meth:`MujocoPlant.link_body` maps any
 URDF link to its MuJoCo body and the link origin's offset in it.
@@ -29,13 +37,16 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from wbosc.controller.mesh_cache import readable_mesh
 from wbosc.controller.mujoco_geometry import scene_geometry
+from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
-from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
+from wbosc.controller.robot_description import ContactSurface, RobotDescription, RobotDescriptionError
 from wbosc.controller.scene import (
     ENVIRONMENT_COLLISION_BIT,
     ROBOT_COLLISION_BIT,
@@ -54,6 +65,8 @@ HOME_PENETRATION = 5e-4
 #: Pelvis height below which :meth:`MujocoPlant.fallen` reports a fall (m).
 FALLEN_PELVIS_HEIGHT = 0.45
 FLOOR_NAME = "floor"
+#: Thickness of the sole boxes a description may ask for (m).
+SOLE_BOX_THICKNESS = 0.01
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -73,15 +86,19 @@ def _matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
 
 def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
     """The complete MuJoCo spec: URDF robot + free joint + motors + floor + light + scene."""
+    # urdf_text() makes the mesh paths absolute, so compiling from the string resolves them;
+    # meshes in formats MuJoCo cannot read are replaced by cached conversions.
+    urdf = re.sub(r'(filename\s*=\s*")([^"]*)(")',
+                  lambda match: match.group(1) + str(readable_mesh(Path(match.group(2)))) + match.group(3),
+                  robot.urdf_text())
     text, count = re.subn(
         r"(<robot\b[^>]*>)",
         lambda match: match.group(1) + _MUJOCO_COMPILER_TAG,
-        robot.urdf_text(),
+        urdf,
         count=1,
     )
     if count != 1:
         raise RobotDescriptionError(f"{robot.urdf_path}: no <robot> element")
-    # urdf_text() made the mesh paths absolute, so compiling from the string resolves them.
     spec = mujoco.MjSpec.from_string(text)
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -93,6 +110,9 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
     root.add_freejoint(name=f"{robot.root_body}_freejoint")
 
     friction = [robot.friction_coefficient, 0.005, 0.0001]
+    for contact in robot.contacts.values():
+        if contact.sole_box:
+            _replace_with_sole_box(spec, robot, contact)
     for geom in spec.geoms:  # only the URDF's geoms exist at this point
         if geom.contype or geom.conaffinity:  # collision geom; URDF visual geoms have 0/0
             geom.contype = ROBOT_COLLISION_BIT
@@ -124,6 +144,8 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
         if not effort > 0:
             raise RobotDescriptionError(f"{robot.urdf_path}: joint '{joint.name}' has no effort limit")
         joint.armature = robot.armature
+        joint.damping = np.zeros(3)  # the controller's model has no joint damping or friction
+        joint.frictionloss = 0.0
         spec.add_actuator(
             name=joint.name,
             target=joint.name,
@@ -146,6 +168,29 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
     )
     add_scene_objects(spec, scene)
     return spec
+
+
+def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact: ContactSurface) -> None:
+    """The flat contact's body collides through a 1 cm box of its sole rectangle only, bottom face
+    through the nominal CoP (a domed foot mesh would touch the floor at a few points)."""
+    body = spec.body(contact.body)
+    if body is None:
+        raise RobotDescriptionError(f"{robot.source}: contacts.{contact.name}: '{contact.body}' is not a URDF link")
+    for geom in list(body.geoms):
+        if geom.contype or geom.conaffinity:  # collision geoms only; visuals stay
+            spec.delete(geom)
+    thickness = SOLE_BOX_THICKNESS
+    body.add_geom(
+        name=f"{contact.name}_sole_box",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=contact.center + np.array([0.0, 0.0, 0.5 * thickness]),
+        size=[0.5 * contact.size[0], 0.5 * contact.size[1], 0.5 * thickness],
+        contype=ROBOT_COLLISION_BIT,
+        conaffinity=ENVIRONMENT_COLLISION_BIT,
+        rgba=[0.0, 0.0, 0.0, 0.0],
+        mass=0.0,
+        density=0.0,
+    )
 
 
 def _reference_frames(spec: mujoco.MjSpec) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
@@ -196,8 +241,9 @@ class MujocoPlant:
     :class:`~wbosc.controller.plant.Plant`).
 
     State in and out uses Pinocchio's conventions (``q`` (nq,), ``v`` (nv,), see
-    :mod:`wbosc.controller.state_conversion`). The robot's coordinates come first in MuJoCo's
-    ``qpos``/``qvel``; the scene objects' joints follow.
+    :mod:`wbosc.controller.state_conversion`), joints in the order of ``joint_order`` (default:
+    the controller model's), mapped to MuJoCo's by name. The robot's coordinates come first in
+    MuJoCo's ``qpos``/``qvel``; the scene objects' joints follow.
     """
 
     def __init__(
@@ -206,6 +252,7 @@ class MujocoPlant:
         scene: Sequence[SceneObject] = (),
         timestep: float = 0.001,
         physics: PhysicsOptions = PhysicsOptions(),
+        joint_order: Sequence[str] | None = None,
     ) -> None:
         self.robot = robot
         self.physics = physics
@@ -232,8 +279,17 @@ class MujocoPlant:
             raise RobotDescriptionError(
                 f"{robot.source}: expected the root free joint first, then the robot's hinges"
             )
-        self.joint_names: list[str] = [m.joint(j).name for j in hinges]
-        self.effort_limit: np.ndarray = m.actuator_ctrlrange[:, 1].copy()
+        hinge_ids = {m.joint(j).name: j for j in hinges}
+        self.joint_names: list[str] = list(model_joint_names(robot) if joint_order is None else joint_order)
+        if sorted(self.joint_names) != sorted(hinge_ids):
+            raise RobotDescriptionError(
+                f"{robot.source}: joint_order {self.joint_names} does not name the URDF's hinges {sorted(hinge_ids)}")
+        # where each joint of joint_names lives in MuJoCo: qpos, qvel and actuator (named after it)
+        self._qpos_index = np.array([m.jnt_qposadr[hinge_ids[name]] for name in self.joint_names], dtype=int)
+        self._qvel_index = np.array([m.jnt_dofadr[hinge_ids[name]] for name in self.joint_names], dtype=int)
+        self._ctrl_index = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+                                     for name in self.joint_names], dtype=int)
+        self.effort_limit: np.ndarray = m.actuator_ctrlrange[self._ctrl_index, 1].copy()
         self._nq = 7 + len(hinges)
         self._nv = 6 + len(hinges)
         self._scene_names = [obj.name for obj in scene]
@@ -288,7 +344,7 @@ class MujocoPlant:
                     f"{self.robot.source}: home: '{name}' is not an actuated joint"
                 )
             q[7 + self.joint_names.index(name)] = angle
-        self.data.qpos[: self._nq] = pinocchio_to_mujoco(q, np.zeros(self._nv))[0]
+        self._write_configuration(q)
         mujoco.mj_kinematics(self.model, self.data)
         lowest = min(
             mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
@@ -312,15 +368,25 @@ class MujocoPlant:
                 f"reset: expected a finite configuration of shape ({self._nq},), got {q.shape}"
             )
         mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[: self._nq] = pinocchio_to_mujoco(q, np.zeros(self._nv))[0]
+        self._write_configuration(q)
         mujoco.mj_forward(self.model, self.data)
+
+    def _write_configuration(self, q: np.ndarray) -> None:
+        """Put Pinocchio configuration ``q`` into MuJoCo's ``qpos`` (joints mapped by name)."""
+        self.data.qpos[:7] = pinocchio_to_mujoco(q[:7], np.zeros(6))[0]
+        self.data.qpos[self._qpos_index] = q[7:]
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """The robot's current Pinocchio ``(q, v)`` (fresh arrays)."""
-        return mujoco_to_pinocchio(self.data.qpos[: self._nq], self.data.qvel[: self._nv])
+        qpos, qvel = self.data.qpos, self.data.qvel
+        q, v = np.empty(self._nq), np.empty(self._nv)
+        q[:7], v[:6] = mujoco_to_pinocchio(qpos[:7], qvel[:6])
+        q[7:] = qpos[self._qpos_index]
+        v[6:] = qvel[self._qvel_index]
+        return q, v
 
     def step(self, tau: np.ndarray) -> None:
-        """Apply joint torques ``tau`` (Pinocchio joint order) for one time step.
+        """Apply joint torques ``tau`` (in the order of ``joint_names``) for one time step.
 
         MuJoCo clips them to the effort limits. Raises ValueError for a wrong shape or any
         non-finite value, so a NaN from the controller never reaches the simulation.
@@ -330,7 +396,7 @@ class MujocoPlant:
             raise ValueError(
                 f"step: expected {self.effort_limit.shape[0]} finite joint torques, got {tau!r}"
             )
-        self.data.ctrl[:] = tau
+        self.data.ctrl[self._ctrl_index] = tau
         mujoco.mj_step(self.model, self.data)
 
     @property

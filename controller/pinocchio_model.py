@@ -7,6 +7,8 @@ uses, so that the model-based torques match the simulated dynamics exactly.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import pinocchio as pin
 
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
@@ -19,6 +21,17 @@ def body_frame_id(model: pin.Model, body: str) -> int:
     return model.getFrameId(body)
 
 
+@lru_cache(maxsize=16)
+def _urdf_joint_names(urdf_path: str) -> tuple[str, ...]:
+    return tuple(pin.buildModelFromUrdf(urdf_path).names[1:])
+
+
+def model_joint_names(robot: RobotDescription) -> tuple[str, ...]:
+    """The actuated joints in the controller model's order (Pinocchio's depth-first traversal of
+    the URDF tree), what ``q[7:]``, ``v[6:]`` and the torques follow everywhere."""
+    return _urdf_joint_names(str(robot.urdf_path))
+
+
 def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
     """Free-flyer Pinocchio model with armature and the description's operational frames.
 
@@ -26,7 +39,10 @@ def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
     ``head``, ...); contact surfaces get one frame each at their nominal CoP, called
     ``contact:<name>``.
     """
-    model = pin.buildModelFromUrdf(str(robot.urdf_path), pin.JointModelFreeFlyer())
+    model = pin.buildModelFromXML(robot.urdf_text(), pin.JointModelFreeFlyer())  # the plant's URDF too
+    if model.nq != model.nv + 1:
+        raise RobotDescriptionError(f"{robot.urdf_path}: continuous (unbounded) joints are not supported; "
+                                    "give them limits in the URDF")
     model.armature[6:] = robot.armature
 
     def add_frame(name: str, body: str, placement: pin.SE3) -> None:

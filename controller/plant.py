@@ -112,11 +112,12 @@ class Plant(Protocol):
 
 
 def simulated_plant(robot: RobotDescription, scene: Sequence[SceneObject] = (), timestep: float = 0.001,
-                    physics: PhysicsOptions = PhysicsOptions()) -> Plant:
+                    physics: PhysicsOptions = PhysicsOptions(), joint_order: Sequence[str] | None = None) -> Plant:
     """The simulated plant (MuJoCo) for ``robot`` and ``scene``: the factory the behaviors use.
 
-    Imported here, not at module level, so that this interface module does not need MuJoCo.
+    ``joint_order``: the order of the joint coordinates, default the controller model's. Imported
+    here, not at module level, so that this interface module does not need MuJoCo.
     """
     from wbosc.controller.mujoco_plant import MujocoPlant  # noqa: PLC0415
 
-    return MujocoPlant(robot, scene, timestep, physics)
+    return MujocoPlant(robot, scene, timestep, physics, joint_order)

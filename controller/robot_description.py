@@ -1,16 +1,37 @@
 """Robot description files: everything robot-specific, as data.
 
-A robot description (``controller/robots/<name>.yaml``) names the URDF, the contact
-surfaces with their sole rectangles, the named operational frames, the gaze axis and the
-home posture. The plant (MuJoCo) and the model (Pinocchio) are both built from it, so adding
-a robot means adding one YAML file, never editing code.
+A robot description (``controller/robots/<name>.yaml``, or any YAML file next to a user's
+skills) names the URDF, the contact surfaces with their sole rectangles, the named operational
+frames, the gaze axis and the home posture. The plant (MuJoCo) and the model (Pinocchio) are both
+built from it, so adding a robot means adding one YAML file, never editing code.
+
+Keys: ``name``; ``urdf``; ``root_body`` (the URDF link that gets the free joint); ``armature``
+(kg m², default 0); ``minimum_inertia`` (kg m², default 0: no repair); ``friction_coefficient``
+(default 0.8); ``contacts`` (name -> ``body``, ``type`` flat | point, ``center``, ``size`` [x, y]
+of a flat sole, ``sole_box``); ``collision_boxes`` (link -> ``center``, ``size``, ``rpy``);
+``frames`` (name -> ``body``, ``position``, ``rpy``); ``gaze_axis``; ``home`` (joint -> angle).
+
+``urdf:`` is either a file (a path string, or ``{path: ...}``), relative to the description
+file, or a file inside an installed package (``{package: example-robot-data, path: ...}``, a
+cmeel wheel's ``share`` folder). Mesh references are resolved by :meth:`RobotDescription.mesh_path`
+whatever their form: ``package://NAME/rest``, ``package:///rest``, ``file://``, absolute, or
+relative to the URDF's folder.
+
+Dynamics the two sides must share: ``armature`` (rotor inertia on every hinge, both sides) and
+``minimum_inertia`` (a link whose URDF inertia has a principal moment below it, e.g. iCub's
+massive but inertia-less ankle links that MuJoCo refuses, gets that moment, on both sides: both
+are built from :meth:`RobotDescription.urdf_text`). The URDF's ``<dynamics damping friction>`` is
+*not* used by either side: the controller's model has no joint damping or friction, so the plant
+does not simulate them either.
 """
 
 from __future__ import annotations
 
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import unquote
 
 import numpy as np
 import yaml
@@ -35,6 +56,9 @@ class ContactSurface:
     kind: str
     center: np.ndarray
     size: np.ndarray | None = None
+    #: Flat contacts only: the plant replaces the body's collision geometry by a box of the
+    #: sole rectangle whose bottom face holds ``center`` (for feet whose meshes are domed).
+    sole_box: bool = False
 
     @property
     def dim(self) -> int:
@@ -62,6 +86,13 @@ class CollisionBox:
     rotation: np.ndarray
 
 
+#: ``filename="..."`` attributes of a URDF (meshes).
+_FILENAME = re.compile(r'(filename\s*=\s*")([^"]*)(")')
+#: ``<inertia ixx=... />`` elements of a URDF.
+_INERTIA = re.compile(r"<inertia\b([^>]*?)/>")
+_INERTIA_ATTRIBUTE = re.compile(r'(\w+)\s*=\s*"([^"]*)"')
+
+
 @dataclass(frozen=True)
 class RobotDescription:
     """Parsed robot description; paths are absolute."""
@@ -69,8 +100,8 @@ class RobotDescription:
     name: str
     source: Path
     urdf_path: Path
-    package_dir: Path
-    package_prefix: str
+    #: the installed package the URDF comes from ("" for a plain file)
+    package: str
     root_body: str
     armature: float
     friction_coefficient: float
@@ -79,19 +110,68 @@ class RobotDescription:
     gaze_axis: np.ndarray
     home: dict[str, float] = field(default_factory=dict)
     collision_boxes: tuple[CollisionBox, ...] = ()
+    minimum_inertia: float = 0.0
+
+    def mesh_path(self, reference: str) -> Path:
+        """The file a URDF mesh reference names, as an absolute path.
+
+        ``package://NAME/rest`` and ``package:///rest`` (no package name): ``rest`` in the
+        installed package ``NAME`` (a cmeel wheel's share folder), else under the URDF's folder or
+        one of its parents, with or without ``NAME``; ``file://`` URIs and plain paths relative to
+        the URDF's folder. Raises RobotDescriptionError naming the reference
+        when no file exists."""
+        if reference.startswith("package://"):
+            rest = reference[len("package://"):].lstrip("/")
+            package, _, inside = rest.partition("/")
+            roots = [self.urdf_path.parent, *self.urdf_path.parent.parents]
+            candidates = [root / tail for root in roots for tail in (rest, inside) if tail]
+            share = _package_share(package)
+            if share is not None:  # an installed package of that name
+                candidates.insert(0, share / inside)
+        elif reference.startswith("file://"):
+            candidates = [Path(unquote(reference[len("file://"):]))]
+        else:
+            candidates = [self.urdf_path.parent / reference]
+        for candidate in candidates:
+            if candidate.is_file():
+                return candidate.resolve()
+        raise RobotDescriptionError(
+            f"{self.urdf_path}: mesh '{reference}' not found (looked in the installed packages, the URDF's "
+            "folder and its parents); put the meshes next to the URDF or install the package that ships them")
 
     def urdf_text(self) -> str:
-        """The URDF with ``package://`` mesh paths rewritten to absolute paths."""
-        text = self.urdf_path.read_text()
-        return text.replace(self.package_prefix, str(self.package_dir) + "/")
+        """The URDF both the plant and the model are built from: every mesh reference an absolute
+        path (:meth:`mesh_path`), principal moments of inertia at least ``minimum_inertia``."""
+        text = _FILENAME.sub(lambda m: m.group(1) + str(self.mesh_path(m.group(2))) + m.group(3),
+                             self.urdf_path.read_text())
+        return _INERTIA.sub(self._repaired_inertia, text) if self.minimum_inertia > 0 else text
+
+    def _repaired_inertia(self, match: re.Match) -> str:
+        """An ``<inertia>`` element whose diagonal moments are raised to ``minimum_inertia``
+        (only diagonal tensors are repaired; others must be valid already)."""
+        values = dict(_INERTIA_ATTRIBUTE.findall(match.group(1)))
+        diagonal = [float(values.get(key, 0.0)) for key in ("ixx", "iyy", "izz")]
+        off = [abs(float(values.get(key, 0.0))) for key in ("ixy", "ixz", "iyz")]
+        if min(diagonal) >= self.minimum_inertia or max(off) > 1e-3 * self.minimum_inertia:
+            return match.group(0)
+        fixed = {key: max(value, self.minimum_inertia) for key, value in zip(("ixx", "iyy", "izz"), diagonal)}
+        return '<inertia ixx="{ixx!r}" ixy="0" ixz="0" iyy="{iyy!r}" iyz="0" izz="{izz!r}"/>'.format(**fixed)
 
 
-def _find_package_share(package: str) -> Path:
-    """Locate ``<site-packages>/cmeel.prefix/share/<package>`` on sys.path (cmeel wheels)."""
-    for entry in sys.path:
+def _package_share(package: str) -> Path | None:
+    """``<site-packages>/cmeel.prefix/share/<package>`` on sys.path (cmeel wheels), if installed."""
+    for entry in sys.path if package else ():
         candidate = Path(entry) / "cmeel.prefix" / "share" / package
         if candidate.is_dir():
             return candidate
+    return None
+
+
+def _find_package_share(package: str) -> Path:
+    """The installed package's share folder; RobotDescriptionError when it is not installed."""
+    share = _package_share(package)
+    if share is not None:
+        return share
     raise RobotDescriptionError(
         f"package '{package}' not found on sys.path; install it with `pip install {package}`"
     )
@@ -145,8 +225,15 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         return raw[key]
 
     urdf = need("urdf")
-    package_dir = _find_package_share(urdf["package"])
-    urdf_path = package_dir / urdf["path"]
+    if isinstance(urdf, str):
+        urdf = {"path": urdf}
+    if not isinstance(urdf, dict) or not isinstance(urdf.get("path"), str):
+        raise RobotDescriptionError(f"{path}: urdf: expected a file path or {{path: ..., package: ...}}")
+    package = str(urdf.get("package") or "")
+    if package:
+        urdf_path = _find_package_share(package) / urdf["path"]
+    else:  # a plain file, relative to this description
+        urdf_path = (path.parent / Path(urdf["path"]).expanduser()).resolve()
     if not urdf_path.is_file():
         raise RobotDescriptionError(f"{path}: urdf.path: {urdf_path} does not exist")
 
@@ -156,12 +243,16 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         if kind not in ("flat", "point"):
             raise RobotDescriptionError(f"{path}: contacts.{cname}.type: expected 'flat' or 'point'")
         size = _vector(spec["size"], 2, f"{path}: contacts.{cname}.size") if kind == "flat" else None
+        sole_box = spec.get("sole_box", False)
+        if not isinstance(sole_box, bool) or (sole_box and kind != "flat"):
+            raise RobotDescriptionError(f"{path}: contacts.{cname}.sole_box: true or false, flat contacts only")
         contacts[cname] = ContactSurface(
             name=cname,
             body=spec["body"],
             kind=kind,
             center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: contacts.{cname}.center"),
             size=size,
+            sole_box=sole_box,
         )
 
     frames = {}
@@ -188,8 +279,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         name=str(need("name")),
         source=path,
         urdf_path=urdf_path,
-        package_dir=package_dir,
-        package_prefix=urdf.get("package_prefix", f"package://{urdf['package']}/"),
+        package=package,
         root_body=str(need("root_body")),
         armature=float(raw.get("armature", 0.0)),
         friction_coefficient=float(raw.get("friction_coefficient", 0.8)),
@@ -198,4 +288,5 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         gaze_axis=gaze_axis / np.linalg.norm(gaze_axis),
         home={str(k): float(v) for k, v in (raw.get("home") or {}).items()},
         collision_boxes=boxes,
+        minimum_inertia=float(raw.get("minimum_inertia", 0.0)),
     )

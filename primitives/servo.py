@@ -39,7 +39,8 @@ class ServoLoop:
         self.robot = robot or RobotModel(plant.robot)
         self.controller = controller or WholeBodyController(self.robot)
         if list(self.robot.joint_names) != list(plant.joint_names):
-            raise ValueError("plant and model joint orders differ")
+            raise ValueError("plant and model joint orders differ: build the plant with "
+                             "joint_order=model.joint_names")
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming()
 

@@ -94,6 +94,14 @@ def test_rejects_obvious_mistakes(schema: dict) -> None:
     assert any(p[:4] == ("states", "look", "transitions", 0) for p in paths)
 
 
+@pytest.mark.parametrize("robot, valid", [("g1", True), ("robots/my_robot.yaml", True), ("../r.yml", True),
+                                          ("g2", False), ("", False)])
+def test_robot_is_a_shipped_name_or_a_description_file(schema: dict, robot: str, valid: bool) -> None:
+    data = yaml.safe_load((REPO / "yaml_skills" / "stand.yaml").read_text())
+    data["robot"] = robot
+    assert (jsonschema_lite.validate(schema, data) == []) is valid
+
+
 @pytest.mark.parametrize("task, valid", [
     ({"name": "c", "type": "com", "goal": [0.0, "$dy", 0.7]}, True),
     ({"name": "c", "type": "com", "goal": [0.0, 0.7]}, False),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from wbosc.behaviors.loading.context import BAD, Context
@@ -17,11 +18,21 @@ _NAME_KEYS = {"frame": "frame", "body": "frame", "link": "frame", "joint": "join
               "contact": "contact", "contacts": "contact", "object": "object"}
 
 
+def robot_reference(name: str, skill_file: str) -> str:
+    """A shipped robot's name as is; a description file's path made absolute, relative to the
+    skill file's folder (a user's robot lives next to their skills, whatever the working folder)."""
+    if not name.endswith((".yaml", ".yml")):
+        return name
+    return str((Path(skill_file).parent / Path(name).expanduser()).resolve())
+
+
 def load_robot(ctx: Context, node: YNode | None) -> str:
-    """The robot's name; ``ctx.robot`` is set when its description and model load."""
+    """The robot's name or description path (absolute); ``ctx.robot`` is set when its
+    description and model load."""
     name = string(ctx, node, "robot")
     if name is None:
         return ""
+    name = robot_reference(name, ctx.file)
     from wbosc.controller.robot_description import RobotDescriptionError, available_robots  # noqa: PLC0415
     try:
         ctx.robot = robot_names(name)

@@ -4,9 +4,9 @@ name: g1
 urdf:
   package: example-robot-data          # a cmeel package installed by pip
   path: robots/g1_description/urdf/g1_29dof_rev_1_0.urdf
-  package_prefix: "package://example-robot-data/"  # rewritten to the package's share folder
 root_body: pelvis
 armature: 0.01        # kg m^2 reflected rotor inertia on every hinge, same in MuJoCo and Pinocchio
+# Joint damping and friction: none, in MuJoCo and Pinocchio alike (the URDF declares none either).
 friction_coefficient: 0.8
 
 # Flat contact surfaces: sole rectangle in the body frame (centre, axis-aligned size x, y).
