@@ -2,8 +2,9 @@
 
 MuJoCo reads STL, OBJ and MSH meshes only; example-robot-data's iCub and Romeo ship COLLADA
 (``.dae``). :func:`readable_mesh` converts such a file with trimesh (COLLADA through pycollada:
-the scene's node transforms and unit applied, every geometry merged into one triangle mesh) and
-writes a binary STL into a cache folder outside the repository, ``$WBOSC_CACHE`` or
+the scene's node transforms applied, every geometry merged into one triangle mesh), then applies
+what trimesh leaves out: the file's ``<unit meter>`` scale and its ``<up_axis>`` (a ``Y_UP`` file
+is turned Z-up, as URDF viewers do; iCub's meshes are Y-up), and writes a binary STL into a cache folder outside the repository, ``$WBOSC_CACHE`` or
 ``$XDG_CACHE_HOME/wbosc`` (default ``~/.cache/wbosc``), named after the source path, size and
 modification time, so a changed source is converted again and an unchanged one never is.
 """
@@ -14,10 +15,18 @@ import hashlib
 import os
 from pathlib import Path
 
+import numpy as np
+
 from wbosc.controller.robot_description import RobotDescriptionError
 
 #: Mesh formats MuJoCo compiles directly.
 MUJOCO_MESH_SUFFIXES = (".stl", ".obj", ".msh")
+#: COLLADA ``<up_axis>`` -> the rotation that makes it Z-up.
+_TO_Z_UP = {
+    "Z_UP": np.eye(3),
+    "Y_UP": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),  # +90 deg about x
+    "X_UP": np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),  # -90 deg about y
+}
 
 
 def cache_dir() -> Path:
@@ -41,6 +50,8 @@ def readable_mesh(path: Path) -> Path:
 
     try:
         mesh = trimesh.load(str(path), force="mesh")
+        if path.suffix.lower() == ".dae":
+            mesh.apply_transform(_collada_frame(path))
     except Exception as exc:  # a broken or unsupported file: name it
         raise RobotDescriptionError(f"{path}: cannot convert this mesh for MuJoCo ({type(exc).__name__}: {exc}); "
                                     "COLLADA needs the pycollada package") from exc
@@ -51,3 +62,13 @@ def readable_mesh(path: Path) -> Path:
     mesh.export(str(partial), file_type="stl")
     os.replace(partial, target)  # atomic: concurrent runs never read half a file
     return target
+
+
+def _collada_frame(path: Path) -> np.ndarray:
+    """4x4 transform from a COLLADA file's units and up axis to metres, Z up."""
+    import collada  # noqa: PLC0415 (pycollada: what trimesh reads COLLADA with)
+
+    asset = collada.Collada(str(path), ignore=[collada.common.DaeError]).assetInfo
+    transform = np.eye(4)
+    transform[:3, :3] = float(asset.unitmeter or 1.0) * _TO_Z_UP.get(str(asset.upaxis), np.eye(3))
+    return transform

@@ -52,6 +52,7 @@ from wbosc.controller.scene import (
     ROBOT_COLLISION_BIT,
     SceneObject,
     add_scene_objects,
+    rpy_to_quat_wxyz,
 )
 from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
 
@@ -337,7 +338,7 @@ class MujocoPlant:
     # ------------------------------------------------------------------ state
     def _compute_home_configuration(self) -> np.ndarray:
         q = np.zeros(self._nq)
-        q[6] = 1.0
+        q[3:7] = rpy_to_quat_wxyz(self.robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
         for name, angle in self.robot.home.items():
             if name not in self.joint_names:
                 raise RobotDescriptionError(
@@ -354,7 +355,8 @@ class MujocoPlant:
         return q
 
     def home_configuration(self) -> np.ndarray:
-        """Pinocchio ``q`` of the home posture, base upright at x = y = 0, soles on the floor.
+        """Pinocchio ``q`` of the home posture, base at x = y = 0 turned by the description's
+        ``home_base_rpy`` (default level), soles on the floor.
 
         The base height puts the lowest sole sphere :data:`HOME_PENETRATION` into the floor.
         """

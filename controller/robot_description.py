@@ -9,7 +9,9 @@ Keys: ``name``; ``urdf``; ``root_body`` (the URDF link that gets the free joint)
 (kg m², default 0); ``minimum_inertia`` (kg m², default 0: no repair); ``friction_coefficient``
 (default 0.8); ``contacts`` (name -> ``body``, ``type`` flat | point, ``center``, ``size`` [x, y]
 of a flat sole, ``sole_box``); ``collision_boxes`` (link -> ``center``, ``size``, ``rpy``);
-``frames`` (name -> ``body``, ``position``, ``rpy``); ``gaze_axis``; ``home`` (joint -> angle).
+``frames`` (name -> ``body``, ``position``, ``rpy``); ``gaze_axis``; ``home`` (joint -> angle);
+``home_base_rpy`` (the base's orientation at home, default level: e.g. a yaw of pi for a robot
+whose root frame has x pointing backwards, so that it faces +x like the others).
 
 ``urdf:`` is either a file (a path string, or ``{path: ...}``), relative to the description
 file, or a file inside an installed package (``{package: example-robot-data, path: ...}``, a
@@ -18,9 +20,9 @@ whatever their form: ``package://NAME/rest``, ``package:///rest``, ``file://``, 
 relative to the URDF's folder.
 
 Dynamics the two sides must share: ``armature`` (rotor inertia on every hinge, both sides) and
-``minimum_inertia`` (a link whose URDF inertia has a principal moment below it, e.g. iCub's
-massive but inertia-less ankle links that MuJoCo refuses, gets that moment, on both sides: both
-are built from :meth:`RobotDescription.urdf_text`). The URDF's ``<dynamics damping friction>`` is
+``minimum_inertia`` (a link with mass whose URDF inertia has a principal moment below it, e.g.
+iCub's massive but inertia-less ankle links that MuJoCo refuses, gets that moment, on both
+sides: both are built from :meth:`RobotDescription.urdf_text`). The URDF's ``<dynamics damping friction>`` is
 *not* used by either side: the controller's model has no joint damping or friction, so the plant
 does not simulate them either.
 """
@@ -88,7 +90,9 @@ class CollisionBox:
 
 #: ``filename="..."`` attributes of a URDF (meshes).
 _FILENAME = re.compile(r'(filename\s*=\s*")([^"]*)(")')
-#: ``<inertia ixx=... />`` elements of a URDF.
+#: ``<inertial>`` blocks of a URDF, their ``<mass>`` and ``<inertia ixx=... />`` elements.
+_INERTIAL = re.compile(r"<inertial\b.*?</inertial>", re.S)
+_MASS = re.compile(r'<mass\s+value\s*=\s*"([^"]*)"')
 _INERTIA = re.compile(r"<inertia\b([^>]*?)/>")
 _INERTIA_ATTRIBUTE = re.compile(r'(\w+)\s*=\s*"([^"]*)"')
 
@@ -111,6 +115,7 @@ class RobotDescription:
     home: dict[str, float] = field(default_factory=dict)
     collision_boxes: tuple[CollisionBox, ...] = ()
     minimum_inertia: float = 0.0
+    home_base_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def mesh_path(self, reference: str) -> Path:
         """The file a URDF mesh reference names, as an absolute path.
@@ -144,7 +149,16 @@ class RobotDescription:
         path (:meth:`mesh_path`), principal moments of inertia at least ``minimum_inertia``."""
         text = _FILENAME.sub(lambda m: m.group(1) + str(self.mesh_path(m.group(2))) + m.group(3),
                              self.urdf_path.read_text())
-        return _INERTIA.sub(self._repaired_inertia, text) if self.minimum_inertia > 0 else text
+        return _INERTIAL.sub(self._repaired_inertial, text) if self.minimum_inertia > 0 else text
+
+    def _repaired_inertial(self, match: re.Match) -> str:
+        """An ``<inertial>`` with mass whose inertia's diagonal moments are raised to
+        ``minimum_inertia`` (massless frame links are left alone, as both sides ignore them)."""
+        block = match.group(0)
+        mass = _MASS.search(block)
+        if mass is None or not float(mass.group(1)) > 0:
+            return block
+        return _INERTIA.sub(self._repaired_inertia, block)
 
     def _repaired_inertia(self, match: re.Match) -> str:
         """An ``<inertia>`` element whose diagonal moments are raised to ``minimum_inertia``
@@ -289,4 +303,5 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         home={str(k): float(v) for k, v in (raw.get("home") or {}).items()},
         collision_boxes=boxes,
         minimum_inertia=float(raw.get("minimum_inertia", 0.0)),
+        home_base_rpy=_vector(raw.get("home_base_rpy", [0, 0, 0]), 3, f"{path}: home_base_rpy"),
     )

@@ -193,3 +193,27 @@ def test_sole_boxes_replace_the_foot_collision_meshes(user_folder: Path) -> None
     for side in (points[:, 1] > 0, points[:, 1] < 0):  # each foot: the rectangle's corners
         assert np.ptp(points[side, 0]) == pytest.approx(0.17, abs=0.01)
         assert np.ptp(points[side, 1]) == pytest.approx(0.05, abs=0.01)
+
+
+def test_icub_plant_and_model_agree() -> None:
+    """The shipped iCub: COLLADA meshes converted, the URDF's joint damping not simulated, the
+    repaired ankle inertias the same on both sides, so MuJoCo's joint-space mass matrix and bias
+    forces equal Pinocchio's at a random state (joints mapped by name)."""
+    robot = load_robot("icub")
+    assert "damping=" in robot.urdf_path.read_text() and ".dae" in robot.urdf_path.read_text()
+    plant = MujocoPlant(robot)
+    assert plant.model.nmesh > 40 and plant.model.dof_damping.max() == 0.0
+    assert plant.model.dof_frictionloss.max() == 0.0
+    model = RobotModel(robot)
+    assert plant.joint_names == model.joint_names and len(model.joint_names) == 32
+    q, _ = random_state(model, np.random.default_rng(11))
+    q[2] = 2.0
+    plant.reset(q)
+    mujoco.mj_forward(plant.model, plant.data)
+    model.update(q, np.zeros(model.nv))
+    full = np.zeros((plant.model.nv, plant.model.nv))
+    mujoco.mj_fullM(plant.model, plant.data, full)
+    joints = plant._qvel_index  # noqa: SLF001
+    assert np.allclose(full[np.ix_(joints, joints)], model.mass_matrix[6:, 6:], atol=1e-9)
+    assert np.allclose(plant.data.qfrc_bias[joints], model.bias[6:], atol=1e-9)
+    assert model.total_mass == pytest.approx(28.35, abs=0.01)
