@@ -155,15 +155,24 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
                         help="disable the internal-force / CoP controller (shows why it is needed)")
     parser.add_argument("--robot", default="g1", metavar="NAME|PATH",
                         help="a shipped robot or a robot description file (default g1)")
+    parser.add_argument("--scaling", action="store_true",
+                        help="tick cost vs number of task levels (1-32) and vs contact sets, as a table")
+    parser.add_argument("--ticks", type=positive_int, default=1000, help="timed ticks per --scaling configuration")
+    parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
+                        help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
+                             "also runs single-rate to report the tracking cost")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.scaling:
+        from wbosc.behaviors.bench_scaling import main as scaling_main  # noqa: PLC0415
+
+        return scaling_main(args.json, args.ticks)
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
-    from wbosc.controller.robot_description import RobotDescriptionError  # noqa: PLC0415
 
     try:
-        return bench_main(args.duration, args.json, not args.no_internal_forces, args.robot)
-    except RobotDescriptionError as exc:
+        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate, args.robot)
+    except ValueError as exc:  # an unknown robot (RobotDescriptionError), a model rate that does not divide the servo rate
         print(f"wbosc bench: {exc}", file=sys.stderr)
         return 2
 
