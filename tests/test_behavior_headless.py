@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.robot_names import robot_names
 from console import wbosc_executable
 
 REPO = Path(__file__).resolve().parents[1]
@@ -134,7 +135,8 @@ def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
         assert column in columns, column
     for task in metrics["tasks"]:
         assert f"err:{task}" in columns and f"kappa:{task}" in columns, task
-    assert sum(c.startswith("tau:") for c in columns) == 29  # one per G1 joint
+    joints = robot_names(load_skill(run.skill).robot).joints
+    assert [c[len("tau:"):] for c in columns if c.startswith("tau:")] == list(joints)  # one per joint
     assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
     times = [float(row["time"]) for row in rows]
     assert times == sorted(times) and times[-1] <= metrics["sim_time_s"] + 1e-9
