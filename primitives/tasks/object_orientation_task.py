@@ -56,6 +56,10 @@ class ObjectOrientationTask(Task):
     def current(self, robot: RobotModel) -> np.ndarray:
         return self.hands(robot).u.copy()
 
+    def goal_from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """A frame or object's y axis: the direction the hand-to-hand line takes (Eq 62)."""
+        return rotation[:, 1].copy()
+
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
         self.goal_set = True
