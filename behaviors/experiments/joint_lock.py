@@ -16,7 +16,6 @@ import numpy as np
 from wbosc.behaviors.experiments.plant_probe import Series, frame_pose, joint_angle
 from wbosc.behaviors.experiments.result import ExperimentResult, Target
 from wbosc.behaviors.experiments.skills import SKILLS_DIR
-from wbosc.behaviors.goals import point_goal
 from wbosc.behaviors.headless import HeadlessOptions, HeadlessRun, run_skill
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.plots import save_figure, state_figure
@@ -56,7 +55,7 @@ class _ElbowProbe:
 
     def __call__(self, runner: BehaviorRunner) -> None:
         hand = runner.task(HAND)
-        goal = point_goal(hand)
+        goal = hand.point_goal()
         position, _ = frame_pose(runner, hand.frame)  # type: ignore[attr-defined]
         limits = runner.primitive.tasks()
         locked = any(isinstance(t, JointLimitsTask) and ELBOW in t.locked_joints for t in limits)
