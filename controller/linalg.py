@@ -100,10 +100,3 @@ def orthonormal_columns(matrix: np.ndarray, tolerance: float) -> np.ndarray:
             basis[kept] = vector / norm
             kept += 1
     return np.ascontiguousarray(basis[:kept].T)
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """3-vector cross product without ``np.cross``'s per-call axis handling."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )

@@ -52,8 +52,9 @@ from wbosc.controller.scene import (
     ROBOT_COLLISION_BIT,
     SceneObject,
     add_scene_objects,
-    rpy_to_quat_wxyz,
+
 )
+from wbosc.controller.rotations import cross_rows, rpy_to_quat_wxyz
 from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 _MUJOCO_COMPILER_TAG = (
@@ -68,15 +69,6 @@ FALLEN_PELVIS_HEIGHT = 0.45
 FLOOR_NAME = "floor"
 #: Thickness of the sole boxes a description may ask for (m).
 SOLE_BOX_THICKNESS = 0.01
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of two (n, 3) arrays; several times faster than ``np.cross`` here."""
-    result = np.empty_like(b)
-    result[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    result[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    result[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return result
 
 
 def _matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
@@ -438,10 +430,10 @@ class MujocoPlant:
         frames = contacts.frame.reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
         forces = np.einsum("cji,cj->ci", frames, local[:, :3])  # world axes
         torques = np.einsum("cji,cj->ci", frames, local[:, 3:])
-        moments_about_origin = torques + _cross(contacts.pos, forces)
+        moments_about_origin = torques + cross_rows(contacts.pos, forces)
         wrenches = np.empty((len(ids), 6))
         wrenches[:, :3] = sign @ forces
-        wrenches[:, 3:] = sign @ moments_about_origin - _cross(points, wrenches[:, :3])
+        wrenches[:, 3:] = sign @ moments_about_origin - cross_rows(points, wrenches[:, :3])
         return wrenches
 
     def fallen(self) -> bool:

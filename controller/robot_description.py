@@ -38,6 +38,8 @@ from urllib.parse import unquote
 import numpy as np
 import yaml
 
+from wbosc.controller.rotations import rpy_to_matrix
+
 ROBOTS_DIR = Path(__file__).parent / "robots"
 
 
@@ -198,20 +200,6 @@ def _vector(raw: object, size: int, where: str) -> np.ndarray:
     return values
 
 
-def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
-    cr, sr = np.cos(rpy[0]), np.sin(rpy[0])
-    cp, sp = np.cos(rpy[1]), np.sin(rpy[1])
-    cy, sy = np.cos(rpy[2]), np.sin(rpy[2])
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def available_robots() -> list[str]:
     """Names of the robot descriptions shipped in ``controller/robots``."""
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
@@ -276,7 +264,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
             name=fname,
             body=spec["body"],
             position=_vector(spec.get("position", [0, 0, 0]), 3, f"{path}: frames.{fname}.position"),
-            rotation=_rpy_matrix(rpy),
+            rotation=rpy_to_matrix(rpy),
         )
 
     boxes = tuple(
@@ -284,7 +272,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
             link=str(link),
             center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.center"),
             size=_vector(spec.get("size"), 3, f"{path}: collision_boxes.{link}.size"),
-            rotation=_rpy_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.rpy")),
+            rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.rpy")),
         )
         for link, spec in (raw.get("collision_boxes") or {}).items()
     )

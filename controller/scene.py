@@ -16,6 +16,8 @@ from dataclasses import dataclass, fields
 import mujoco
 import numpy as np
 
+from wbosc.controller.rotations import rpy_to_quat_wxyz
+
 #: contype bit of environment geoms (floor, scene objects).
 ENVIRONMENT_COLLISION_BIT = 1
 #: contype bit of robot geoms. Robot geoms only accept contacts from the environment bit, so the
@@ -29,22 +31,6 @@ _GEOM_TYPES = {
     "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
     "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
 }
-
-
-def rpy_to_quat_wxyz(rpy: Iterable[float]) -> np.ndarray:
-    """Quaternion (w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
-    roll, pitch, yaw = (0.5 * float(a) for a in rpy)
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    return np.array(
-        [
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        ]
-    )
 
 
 def _vector(value: object, size: int, key: str) -> tuple[float, ...]:

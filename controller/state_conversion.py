@@ -19,20 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def quat_wxyz_to_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
-    """Rotation matrix of a quaternion; the quaternion need not be exactly unit norm."""
-    s = 2.0 / (w * w + x * x + y * y + z * z)
-    wx, wy, wz = s * w * x, s * w * y, s * w * z
-    xx, xy, xz = s * x * x, s * x * y, s * x * z
-    yy, yz, zz = s * y * y, s * y * z, s * z * z
-    return np.array(
-        [
-            [1.0 - yy - zz, xy - wz, xz + wy],
-            [xy + wz, 1.0 - xx - zz, yz - wx],
-            [xz - wy, yz + wx, 1.0 - xx - yy],
-        ]
-    )
+from wbosc.controller.rotations import quat_wxyz_to_matrix
 
 
 def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -23,11 +23,8 @@ from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.pinocchio_model import build_pinocchio_model
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.scene import SceneObject
-from wbosc.controller.state_conversion import (
-    mujoco_to_pinocchio,
-    pinocchio_to_mujoco,
-    quat_wxyz_to_matrix,
-)
+from wbosc.controller.rotations import quat_wxyz_to_matrix
+from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 FEET = ["left_ankle_roll_link", "right_ankle_roll_link"]
 

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.linalg import cross
+from wbosc.controller.rotations import cross, skew
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.policies import RepulsionPolicy
@@ -74,9 +74,7 @@ def point_kinematics(robot: RobotModel, sphere: RobotSphere) -> tuple[np.ndarray
     r = placement.rotation @ np.asarray(sphere.offset)
     p = placement.translation + r
     Jw = J[3:]
-    # [r]_× J_ω, row by row: (ω × r) = -[r]_× ω
-    r_cross = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-    Jp = J[:3] - r_cross @ Jw
+    Jp = J[:3] - skew(r) @ Jw  # (ω × r) = -[r]_× ω
     omega = Jw @ robot.v
     a = drift[:3] + cross(drift[3:], r) + cross(omega, cross(omega, r))
     return p, Jp, a, Jp @ robot.v

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbosc.controller.linalg import cross
+from wbosc.controller.rotations import cross
 from wbosc.controller.robot_model import RobotModel
 
 _EZ = np.array([0.0, 0.0, 1.0])

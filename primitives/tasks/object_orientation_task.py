@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.linalg import cross
+from wbosc.controller.rotations import cross
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.hand_pair import HandPairCache, hand_frames, orientation_rows
