@@ -10,7 +10,8 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
   empty when the contact is not active;
 * ``tau:<joint>`` commanded torque (N m).
 
-``pandas.read_csv("log.csv")`` or ``numpy.genfromtxt(..., delimiter=",", names=True)`` read it.
+``numpy.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8", deletechars="")``
+reads it with the column names kept (empty cells as NaN), ``csv.DictReader`` too (see README).
 Transitions go to ``transitions.csv`` (time, from, to, cause).
 """
 

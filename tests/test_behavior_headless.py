@@ -143,6 +143,10 @@ def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
     joints = robot_names(load_skill(run.skill).robot).joints
     assert [c[len("tau:"):] for c in columns if c.startswith("tau:")] == list(joints)  # one per joint
     assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
+    table = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
+                          deletechars="")  # the README's recipe
+    assert list(table.dtype.names) == columns and len(table) == len(rows)
+    assert table["com_z"].dtype == float and np.all(np.isfinite(table["com_z"]))
     times = [float(row["time"]) for row in rows]
     assert times == sorted(times) and times[-1] <= metrics["sim_time_s"] + 1e-9
 
