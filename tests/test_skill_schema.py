@@ -9,7 +9,7 @@ import jsonschema
 import pytest
 import yaml
 
-from wbosc.behaviors import jsonschema_lite
+from wbosc.behaviors import schema_validation
 from wbosc.behaviors import schema as fmt
 from wbosc.behaviors.schema import build_schema, schema_json
 from wbosc.primitives.registry import TASK_TYPES
@@ -74,7 +74,7 @@ def test_schema_from_a_custom_registry() -> None:
 @pytest.mark.parametrize("path", SKILLS, ids=lambda p: p.name)
 def test_accepts_shipped_skills(schema: dict, path: Path) -> None:
     data = yaml.safe_load(path.read_text())
-    assert jsonschema_lite.validate(schema, data) == []
+    assert schema_validation.validate(schema, data) == []
     jsonschema.Draft7Validator.check_schema(schema)  # the committed schema is valid Draft 7
     assert list(jsonschema.Draft7Validator(schema).iter_errors(data)) == []
 
@@ -84,7 +84,7 @@ def test_rejects_obvious_mistakes(schema: dict) -> None:
     data["states"]["look"]["tasks"][0]["type"] = "gazee"
     data["states"]["look"]["transitions"][0]["when"] = {"converged": {"task": "gaze"}}
     data["bogus"] = 1
-    errors = jsonschema_lite.validate(schema, data)
+    errors = schema_validation.validate(schema, data)
     paths = {path for path, _ in errors}
     assert ("bogus",) in paths
     assert ("states", "look", "tasks", 0, "type") in paths
@@ -96,7 +96,7 @@ def test_rejects_obvious_mistakes(schema: dict) -> None:
 def test_robot_is_a_shipped_name_or_a_description_file(schema: dict, robot: str, valid: bool) -> None:
     data = yaml.safe_load((REPO / "yaml_skills" / "stand.yaml").read_text())
     data["robot"] = robot
-    assert (jsonschema_lite.validate(schema, data) == []) is valid
+    assert (schema_validation.validate(schema, data) == []) is valid
 
 
 @pytest.mark.parametrize("task, valid", [
@@ -115,7 +115,7 @@ def test_robot_is_a_shipped_name_or_a_description_file(schema: dict, robot: str,
 def test_goal_shapes_per_task_type(schema: dict, task: dict, valid: bool) -> None:
     """Editors see each type's goal shape (with $parameters anywhere) and the goal forms it accepts."""
     skill = {"robot": "g1", "initial_state": "a", "states": {"a": {"tasks": [task]}}}
-    assert (jsonschema_lite.validate(schema, skill) == []) is valid
+    assert (schema_validation.validate(schema, skill) == []) is valid
 
 
 def test_committed_schema_file_is_current(schema: dict) -> None:

@@ -1,10 +1,10 @@
-"""Values checked against JSON Schema fragments (jsonschema_lite), each violation reported at its YAML node."""
+"""Values checked against JSON Schema fragments (the jsonschema package, our wording: behaviors/schema_validation.py), each violation reported at its YAML node."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-from wbosc.behaviors import jsonschema_lite
+from wbosc.behaviors import schema_validation
 from wbosc.behaviors.loading.context import Context
 from wbosc.behaviors.yaml_source import YMap, YNode, YSeq
 
@@ -13,7 +13,7 @@ def check_schema(ctx: Context, schema: Mapping, value: object, node: YNode, labe
                  root: Mapping | None = None, under: tuple = (), hint: str = "") -> bool:
     """True when ``value`` (read from ``node``) satisfies ``schema``; else report each violation as
     ``label: under.path: message`` at the deepest node along its path."""
-    errors = jsonschema_lite.validate(schema, value, root)
+    errors = schema_validation.validate(schema, value, root)
     for path, message in errors:
         ctx.err(_node_at(node, path), f"{label}: {_path_prefix(under + path)}{message}", hint)
     return not errors
