@@ -21,7 +21,7 @@ import pytest
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.gaze_task import _normal_pair
+from wbosc.primitives.tasks.gaze_task import normal_pair
 from wbosc.primitives.tasks.hand_pair import hand_pair_state
 from robot_states import along, random_state
 
@@ -50,7 +50,7 @@ def _gaze_axis(task: Task, robot: RobotModel) -> np.ndarray:
 def _gaze_turn(task: Task, robot: RobotModel, axis_rate: np.ndarray) -> np.ndarray:
     """Pᵀ (u × u̇): the rotation rate of the gaze axis in the task's two coordinates."""
     u = _gaze_axis(task, robot)
-    return _normal_pair(u).T @ np.cross(u, axis_rate)
+    return normal_pair(u).T @ np.cross(u, axis_rate)
 
 
 def _minus_hand_distance(task: Task, robot: RobotModel) -> np.ndarray:

@@ -48,7 +48,7 @@ def _helper_axis(u: tuple[float, float, float]) -> tuple[float, float, float]:
     return (0.0, 0.0, 1.0) if abs(u[2]) < 0.9 else (1.0, 0.0, 0.0)
 
 
-def _normal_pair(u: np.ndarray) -> np.ndarray:
+def normal_pair(u: np.ndarray) -> np.ndarray:
     """3x2 orthonormal basis ``[p1 p2]`` of the plane normal to unit vector u:
     ``p1 = (u × h) / |u × h|``, ``p2 = u × p1`` with the helper axis h (small-vector math in floats)."""
     ut = tuple(u.tolist())
@@ -60,7 +60,7 @@ def _normal_pair(u: np.ndarray) -> np.ndarray:
 
 def _normal_pair_rate(u: tuple[float, float, float], u_dot: tuple[float, float, float],
                       p1: tuple[float, float, float]) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """d/dt of the columns of ``_normal_pair(u)`` for a rate u̇."""
+    """d/dt of the columns of ``normal_pair(u)`` for a rate u̇."""
     c = _cross(u, _helper_axis(u))
     c_dot = _cross(u_dot, _helper_axis(u))
     p1_dot = _scale(1.0 / math.sqrt(_dot(c, c)), _axpy(-_dot(p1, c_dot), p1, c_dot))  # (I - p1 p1ᵀ) ċ / |c|
@@ -110,7 +110,7 @@ class GazeTask(Task):
         if self._cache_stamp != robot.update_count:
             placement = robot.frame_placement(self.frame)
             u = placement.rotation @ self.axis
-            self._cache = (placement.translation, u, _normal_pair(u))
+            self._cache = (placement.translation, u, normal_pair(u))
             self._cache_stamp = robot.update_count
         return self._cache
 
