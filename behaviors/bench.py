@@ -23,6 +23,7 @@ slower model.
 
 from __future__ import annotations
 
+import gc
 import json
 import time
 from dataclasses import dataclass
@@ -87,10 +88,18 @@ def build_scenario(regulate_internal_forces: bool = True, model_rate: float | No
 
 def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
     """One untimed control tick (no physics step): numba compiles, or loads from its cache, every
-    kernel the tick uses. Returns the seconds it took."""
+    kernel the tick uses. Returns the seconds it took.
+
+    Then the objects of the setup (models, modules, compiled kernels: ~150k) are moved out of
+    the garbage collector's generations (``gc.freeze``): a full collection during the run would
+    otherwise traverse them all (measured: one 0.3-0.7 s pause in a 2 s run). Ticks make no
+    reference cycles; their arrays and tuples are freed by reference counting."""
     start = time.perf_counter()
     loop.control(primitive)
-    return time.perf_counter() - start
+    elapsed = time.perf_counter() - start
+    gc.collect()
+    gc.freeze()
+    return elapsed
 
 
 def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,

@@ -20,6 +20,7 @@ contact rows (µs per 6D contact).
 
 from __future__ import annotations
 
+import gc
 import time
 
 import numpy as np
@@ -78,6 +79,8 @@ def standing_loop() -> ServoLoop:
 
 def run_scaling(ticks: int = 1000) -> dict:
     loop = standing_loop()
+    gc.collect()
+    gc.freeze()  # as in the bench: no full collection over the setup's objects while timing
     robot = loop.robot
     rows = []
     for count in TASK_COUNTS:

@@ -39,10 +39,9 @@ def mujoco_to_pinocchio(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray,
     """Convert a MuJoCo free-flyer state ``(qpos, qvel)`` to Pinocchio ``(q, v)`` (new arrays)."""
     q = np.array(qpos, dtype=float)
     v = np.array(qvel, dtype=float)
-    w, x, y, z = qpos[3:7]
-    q[3:6] = (x, y, z)
-    q[6] = w
-    v[:3] = quat_wxyz_to_matrix(w, x, y, z).T @ qvel[:3]
+    w, x, y, z = q[3:7].tolist()
+    q[3:7] = (x, y, z, w)
+    v[:3] = qvel[:3] @ quat_wxyz_to_matrix(w, x, y, z)  # Rᵀ v = (vᵀ R)ᵀ
     return q, v
 
 
