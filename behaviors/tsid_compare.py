@@ -42,6 +42,8 @@ import time
 KP_COM = KP_PELVIS = KP_HAND = 400.0  # the bench's gains (behaviors/bench.py)
 KP_GAZE = 100.0
 KP_POSTURE = 50.0
+#: TSID weighs the tasks of one level; weights a decade apart stand in for wbosc's priorities.
+WEIGHTS = {"com": 1000.0, "pelvis": 100.0, "hand": 10.0, "gaze": 1.0, "posture": 1e-2}
 
 
 # -- TSID side (runs under the TSID interpreter: Pinocchio 3 and TSID only) ---------------------
@@ -84,7 +86,7 @@ def run_tsid(spec: dict) -> dict:
         keep_alive.append(rigid)
 
     com = gains(tsid.TaskComEquality("com", robot), KP_COM)
-    formulation.addMotionTask(com, 1.0, 1, 0.0)
+    formulation.addMotionTask(com, WEIGHTS["com"], 1, 0.0)
     se3 = {}
     for name, frame, mask, kp in (("pelvis", "pelvis", [0, 0, 0, 1, 1, 1], KP_PELVIS),
                                   ("hand", "right_hand", [1, 1, 1, 0, 0, 0], KP_HAND),
@@ -92,10 +94,10 @@ def run_tsid(spec: dict) -> dict:
         task = gains(tsid.TaskSE3Equality(name, robot, frame), kp)
         task.setMask(np.array(mask, dtype=float))
         task.useLocalFrame(False)
-        formulation.addMotionTask(task, 1.0, 1, 0.0)
+        formulation.addMotionTask(task, WEIGHTS[name], 1, 0.0)
         se3[name] = (task, robot.model().getFrameId(frame))
     posture = gains(tsid.TaskJointPosture("posture", robot), KP_POSTURE)
-    formulation.addMotionTask(posture, 1e-2, 1, 0.0)
+    formulation.addMotionTask(posture, WEIGHTS["posture"], 1, 0.0)
     bounds = tsid.TaskActuationBounds("torque_bounds", robot)
     limits = np.array(spec["effort_limits"])
     bounds.setBounds(-limits, limits)
@@ -132,13 +134,16 @@ def run_tsid(spec: dict) -> dict:
     dt = spec["dt"]
     steps = int(round(spec["duration"] / dt))
     ticks = np.empty(steps)
+    com_errors = np.zeros(steps)
+    check_data = model.createData()
     amplitude, frequency = spec["sway_amplitude"], spec["sway_frequency"]
     for i in range(steps):
         t = i * dt
         ramp = min(t / 2.0, 1.0)  # the bench's 2 s ramp and fade-in, 3 s hand ramp
         phase = 2.0 * np.pi * frequency * t
         sway = ramp * amplitude * np.array([0.0, np.sin(phase), 0.0])
-        com.setReference(sample(com_start + ramp * (com_centre - com_start) + sway))
+        com_goal = com_start + ramp * (com_centre - com_start) + sway
+        com.setReference(sample(com_goal))
         hand = hand_start + min(t / 3.0, 1.0) * (hand_target - hand_start)
         hand_reference.value(np.concatenate([hand, np.eye(3).reshape(-1)]))
         se3["hand"][0].setReference(hand_reference)
@@ -152,9 +157,10 @@ def run_tsid(spec: dict) -> dict:
         dv = formulation.getAccelerations(solution)
         v = v + dt * dv
         q = pin.integrate(robot.model(), q, dt * v)
-    com_error = float(np.linalg.norm(robot.com(data) - (com_start + com_centre - com_start)))
+        # (formulation.data() is a copy taken at the start: measure with a Data of our own)
+        com_errors[i] = np.linalg.norm(pin.centerOfMass(model, check_data, q) - com_goal)
     return {"tick_us_median": float(np.median(ticks)), "tick_us_p99": float(np.percentile(ticks, 99)),
-            "com_offset_final_mm": com_error * 1e3, "ticks": steps}
+            "com_err_max_mm": float(com_errors[int(0.5 / dt):].max() * 1e3), "ticks": steps}
 
 
 # -- wbosc side ---------------------------------------------------------------------------------
@@ -214,7 +220,9 @@ def compare(tsid_python: str, rounds: int, duration: float) -> dict:
     return {"tsid_us_median": tsid_median, "wbosc_us_median": wbosc_median, "ratio": wbosc_median / tsid_median,
             "round_ratios": ratios,
             "tsid_p99_median": statistics.median(r["tick_us_p99"] for r in runs["tsid"]),
-            "wbosc_p99_median": statistics.median(r["tick_us_p99"] for r in runs["wbosc"])}
+            "wbosc_p99_median": statistics.median(r["tick_us_p99"] for r in runs["wbosc"]),
+            "tsid_com_err_max_mm": statistics.median(r["com_err_max_mm"] for r in runs["tsid"]),
+            "wbosc_com_err_max_mm": statistics.median(r["com_err_max_mm"] for r in runs["wbosc"])}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -238,6 +246,8 @@ def main(argv: list[str] | None = None) -> int:
               f"(p99 {summary['tsid_p99_median']:.1f})")
         print(f"wbosc tick median (median of {args.rounds} runs): {summary['wbosc_us_median']:.1f} µs "
               f"(p99 {summary['wbosc_p99_median']:.1f})")
+        print(f"CoM error max after 0.5 s: TSID {summary['tsid_com_err_max_mm']:.2f} mm, "
+              f"wbosc {summary['wbosc_com_err_max_mm']:.2f} mm")
         print(f"ratio wbosc / TSID: {summary['ratio']:.2f} (per round: "
               + ", ".join(f"{r:.2f}" for r in summary["round_ratios"]) + ")")
     return 0
