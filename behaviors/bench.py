@@ -23,13 +23,13 @@ slower model.
 
 from __future__ import annotations
 
+import gc
 import json
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from wbosc.behaviors.goals import apply_goal
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -57,8 +57,11 @@ class BenchScenario:
     hand_trajectory: Ramp
 
 
-def build_scenario(regulate_internal_forces: bool = True, model_rate: float | None = None) -> BenchScenario:
-    plant = simulated_plant(load_robot("g1"))
+def build_scenario(regulate_internal_forces: bool = True, model_rate: float | None = None,
+                   robot_name: str = "g1") -> BenchScenario:
+    """The scenario on ``robot_name`` (a shipped robot or a description file), which must name
+    the frames ``pelvis``, ``right_hand`` and ``head`` and the contacts ``left_foot``, ``right_foot``."""
+    plant = simulated_plant(load_robot(robot_name))
     plant.reset()
     loop = ServoLoop(plant, model_rate=model_rate)
     loop.controller.regulate_internal_forces = regulate_internal_forces
@@ -87,15 +90,23 @@ def build_scenario(regulate_internal_forces: bool = True, model_rate: float | No
 
 def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
     """One untimed control tick (no physics step): numba compiles, or loads from its cache, every
-    kernel the tick uses. Returns the seconds it took."""
+    kernel the tick uses. Returns the seconds it took.
+
+    Then the objects of the setup (models, modules, compiled kernels: ~150k) are moved out of
+    the garbage collector's generations (``gc.freeze``): a full collection during the run would
+    otherwise traverse them all (measured: one 0.3-0.7 s pause in a 2 s run). Ticks make no
+    reference cycles; their arrays and tuples are freed by reference counting."""
     start = time.perf_counter()
     loop.control(primitive)
-    return time.perf_counter() - start
+    elapsed = time.perf_counter() - start
+    gc.collect()
+    gc.freeze()
+    return elapsed
 
 
 def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
-                  model_rate: float | None = None) -> dict[str, float | bool]:
-    scenario = build_scenario(regulate_internal_forces, model_rate)
+                  model_rate: float | None = None, robot_name: str = "g1") -> dict[str, float | bool]:
+    scenario = build_scenario(regulate_internal_forces, model_rate, robot_name)
     loop, primitive = scenario.loop, scenario.primitive
     com = primitive.task("com")
     hand = primitive.task("right_hand")
@@ -110,8 +121,8 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
     wall_start = time.perf_counter()
     for i in range(steps):
         t = loop.time
-        apply_goal(com, scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
-        apply_goal(hand, scenario.hand_trajectory.sample(t))
+        com.set_goal_vector(*scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
+        hand.set_goal_vector(*scenario.hand_trajectory.sample(t))
         loop.tick(primitive)
         timing = loop.last_timing
         timings[i] = timing.control_us, timing.model_us, timing.tasks_us, timing.engine_us
@@ -147,10 +158,10 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
 
 
 def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces: bool = True,
-         model_rate: float | None = None) -> int:
-    result = run_benchmark(duration, regulate_internal_forces, model_rate)
+         model_rate: float | None = None, robot_name: str = "g1") -> int:
+    result = run_benchmark(duration, regulate_internal_forces, model_rate, robot_name)
     if model_rate is not None:  # the tracking cost of the slower model: the same run single-rate
-        single = run_benchmark(duration, regulate_internal_forces)
+        single = run_benchmark(duration, regulate_internal_forces, robot_name=robot_name)
         result.update({"single_rate_tick_us_median": single["tick_us_median"],
                        "single_rate_com_err_max_mm": single["com_err_max_mm"],
                        "single_rate_hand_err_final_mm": single["hand_err_final_mm"]})

@@ -33,9 +33,9 @@ from wbosc.controller.contact_space import (
     ContactLayout,
     ContactSpace,
     ContactSpaceError,
-    _contact_operators,
     contact_geometry,
     contact_layout,
+    contact_operator_kernel,
     contact_space_from_kernel,
     reaction_wrenches,
 )
@@ -78,7 +78,7 @@ class TorqueCommand:
 def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
                  cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
-    """Given the contact operators (Eq 5-12, ``_contact_operators``) and the level operators
+    """Given the contact operators (Eq 5-12, ``contact_operator_kernel``) and the level operators
     (``level_operators``): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
@@ -158,7 +158,7 @@ class WholeBodyController:
         else:
             layout = self.layout(names)
             geometry = contact_geometry(robot, layout.contacts, layout)
-            operators = _contact_operators(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+            operators = contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
                                            geometry.first_is_flat)  # once per tick, whatever the levels
             self._model, self._level_operators = None, {}
             try:

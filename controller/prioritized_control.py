@@ -152,7 +152,7 @@ def level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, refe
 
 
 @njit(cache=True)
-def _recursion(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
+def recursion_kernel(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
                posture_reference, use_posture):
     """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
     operators = level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture)
@@ -162,7 +162,7 @@ def _recursion(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_a
 
 
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
-    """The arrays ``_recursion`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
+    """The arrays ``recursion_kernel`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
     if levels:
         J_all = np.concatenate([level.jacobian for level in levels])
         drift_all = np.concatenate([level.drift for level in levels])
@@ -177,7 +177,7 @@ def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np
 
 
 def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:
-    """Per-level diagnostics from the outputs of ``_recursion``."""
+    """Per-level diagnostics from the outputs of ``recursion_kernel``."""
     _, forces, level_torques, kappas, ranks = recursion
     results = []
     start = 0
@@ -196,5 +196,5 @@ def prioritized_torques(
 ) -> PrioritizedSolution:
     """Torques of Eq 35 for the levels in priority order (first = highest)."""
     stacked = stack_levels(levels, space.Psi_u.shape[0], space.Phi.shape[0], posture_reference)
-    recursion = _recursion(space.Psi_u, space.Phi, space.Phi_tilde_inv, space.Z, space.free_acceleration, *stacked)
+    recursion = recursion_kernel(space.Psi_u, space.Phi, space.Phi_tilde_inv, space.Z, space.free_acceleration, *stacked)
     return PrioritizedSolution(torques=recursion[0], levels=level_results(levels, recursion))
