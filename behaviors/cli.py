@@ -132,7 +132,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
     parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
     parser.add_argument("--out", help="output folder (default runs/<skill>-<timestamp>)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (runs are deterministic per seed)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="start from home with the joints that carry no contact perturbed by up to 0.05 rad, "
+                             "drawn from this seed (same seed, same run); default: exactly at home")
     parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
@@ -164,6 +166,8 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--robot", default="g1", metavar="NAME|PATH",
+                        help="a shipped robot or a robot description file (default g1)")
     parser.add_argument("--scaling", action="store_true",
                         help="tick cost vs number of task levels (1-32) and vs contact sets, as a table")
     parser.add_argument("--ticks", type=positive_int, default=1000, help="timed ticks per --scaling configuration")
@@ -195,8 +199,8 @@ def run_bench(args: argparse.Namespace) -> int:
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
 
     try:
-        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate)
-    except ValueError as exc:  # a model rate that does not divide the servo rate
+        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate, args.robot)
+    except ValueError as exc:  # an unknown robot (RobotDescriptionError), a model rate that does not divide the servo rate
         print(f"wbosc bench: {exc}", file=sys.stderr)
         return 2
 

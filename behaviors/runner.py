@@ -9,7 +9,8 @@ logged with its time and cause.
 
 Operator API (single-threaded: a GUI or network service must call it from the servo thread,
 between ticks): ``force_transition``, ``confirm``, ``pause``/``resume``, ``reset``,
-``set_step_by_step``, ``post_event``, ``set_gains``, ``set_task_goal``, ``teleop_move``, ``reload``.
+``set_step_by_step``, ``post_event``, ``set_gains``, ``set_task_goal``, ``set_tension``, ``teleop_move``,
+``reload``.
 Pausing freezes the simulation (no physics, no control); the robot is held exactly where it is.
 """
 
@@ -21,19 +22,19 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, track_durations
-from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
+from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
+from wbosc.behaviors.initial_state import initial_configuration
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.controller.robot_description import load_robot
-from wbosc.controller.scene import rpy_to_quat_wxyz
+from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
 from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.pose_task import PoseTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 from wbosc.primitives.trajectories import Ramp
 
@@ -92,6 +93,16 @@ def _same_task(task: Task, spec: TaskSpec, previous: dict[str, TaskSpec]) -> boo
     return old is not None and old.type == spec.type and old.config == spec.config
 
 
+def spec_gains(spec: TaskSpec, names: tuple[str, ...]) -> dict[str, object]:
+    """The gains ``names`` (a policy's ``GAINS``) as a state's task spec sets them: ``kp`` and
+    ``kd`` from the spec, the type-specific ones (a force task's ``ki``, ``kv``) from its
+    configuration or, when the file leaves them out, the type's schema default."""
+    common = {"kp": spec.kp, "kd": spec.kd}
+    defaults = TASK_TYPES[spec.type].CONFIG_SCHEMA["properties"]
+    return {name: common[name] if name in common else spec.config.get(name, defaults.get(name, {}).get("default", 0.0))
+            for name in names}
+
+
 def _goal_key(goal: object) -> object:
     """A goal spec without its source spans: equal keys mean the same goal."""
     if is_dataclass(goal) and not isinstance(goal, type):
@@ -109,9 +120,11 @@ class BehaviorRunner:
     ``plant``: the robot and its world (:class:`~wbosc.controller.plant.Plant`), built by the
     caller for the skill's robot and scene; by default the simulated one
     (:func:`~wbosc.controller.plant.simulated_plant`). The runner reads the world only through it.
+    ``seed``: start from a reproducibly perturbed posture (:mod:`~wbosc.behaviors.initial_state`);
+    None (the default) starts exactly at home.
     """
 
-    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0) -> None:
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None) -> None:
         self.skill = skill
         self.seed = seed
         if plant is None:
@@ -127,8 +140,10 @@ class BehaviorRunner:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the initial state with the robot at home; logs are cleared."""
-        self.plant.reset()
+        """Back to the initial state with the robot at home (perturbed by the seed, if any, see
+        :mod:`~wbosc.behaviors.initial_state`); logs are cleared."""
+        contacts = self.skill.states[self.skill.initial_state].contacts
+        self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
         self.loop.sense()
         self.paused = False
         self.step_by_step = False
@@ -142,7 +157,7 @@ class BehaviorRunner:
         self.fallen = False  # as sensed at the end of the last tick
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
-        self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._drives = self._object_drives(self.skill)
@@ -173,7 +188,7 @@ class BehaviorRunner:
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
-                apply_goal(self._tasks[name], track.sample(t))
+                self._tasks[name].set_goal_vector(*track.sample(t))
         for pair, track in self._tension_tracks.items():
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
@@ -264,8 +279,7 @@ class BehaviorRunner:
                 kept.add(spec.name)
             else:
                 live = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), self.robot)
-            kp, kd = self._gain_overrides.get((name, spec.name), (spec.kp, spec.kd))
-            live.policy.set_gains(kp, kd)
+            live.policy.set_gains(**self._gain_overrides.get((name, spec.name), spec_gains(spec, live.policy.GAINS)))
             live.policy.max_velocity = spec.max_velocity
             tasks[spec.name] = live
         self._tasks = tasks
@@ -316,7 +330,7 @@ class BehaviorRunner:
             track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept,
                                previous_goals.get(spec.name) if spec.name in kept else None)
             if track is not None:
-                apply_goal(tasks[spec.name], track.sample(0.0))
+                tasks[spec.name].set_goal_vector(*track.sample(0.0))
                 if track.moving:
                     self._tracks[spec.name] = track
             elif spec.name not in kept:
@@ -362,39 +376,61 @@ class BehaviorRunner:
         except KeyError:
             raise ValueError(f"state '{self.current_state}' has no task '{name}'") from None
 
-    def set_gains(self, task: str, kp: object = None, kd: object = None) -> None:
-        """Change a task's gains from the next tick on; remembered for this state."""
+    def set_gains(self, task: str, **gains: object) -> None:
+        """Change some of a task's gains (names from its policy's ``GAINS``: ``kp``/``kd`` for motion
+        tasks, ``ki``/``kp``/``kv`` for a force task) from the next tick on; remembered for this
+        state. A gain the task does not have is refused, nothing changes."""
         live = self.task(task)
-        live.policy.set_gains(kp, kd)
-        self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
+        names = live.policy.GAINS
+        unknown = [name for name in gains if name not in names]
+        if unknown:
+            raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+        live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        self._gain_overrides[(self.current_state, task)] = live.policy.gains()
 
-    def tuned_gains(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+    def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._gain_overrides)
 
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals); for a pose, a
-        3-vector moves the position and keeps the orientation. Checked before anything changes."""
+        """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
+        accept a shorter form, e.g. a pose a position alone). Checked before anything changes."""
         live = self.task(task)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
         vector = np.asarray(value, dtype=float).reshape(-1)
         if not np.all(np.isfinite(vector)):
             raise ValueError(f"goal of '{task}' must be finite")
-        current = task_goal_vector(live)
-        if isinstance(live, PoseTask) and vector.shape == (3,):
-            vector = np.concatenate([vector, current[3:]])
-        if vector.shape != current.shape:
-            raise ValueError(f"goal of '{task}' takes {current.size} values, got {vector.size}")
+        vector = live.goal_from_value(vector, self.robot)
+        if vector.shape != (live.goal_size,):
+            raise ValueError(f"goal of '{task}' takes {live.goal_size} values, got {np.size(value)}")
         self._tracks.pop(task, None)
-        zero = np.zeros_like(vector)
-        apply_goal(live, (vector, zero, zero))
+        live.set_goal_vector(vector)
         for other in self._tasks.values():
             other.new_command()
 
+    def set_tension(self, pair: str, value: float) -> None:
+        """Set the internal tension between two contacts of the state (``"a-b"``, N, positive when
+        squeezing them together, Eq 51) from the next tick on; it replaces the state's reference
+        for that pair (a ramp or sinusoid stops) until the state changes."""
+        a, _, b = str(pair).partition("-")
+        contacts = self.primitive.contacts
+        if a not in contacts or b not in contacts or a == b:
+            raise ValueError(f"'{pair}' is not a pair of the state's contacts ({', '.join(contacts)}); write it 'a-b'")
+        value = float(value)
+        if not np.isfinite(value):
+            raise ValueError(f"tension of '{pair}' must be finite")
+        tensions = self.primitive.internal.tensions
+        for key in (f"{a}-{b}", f"{b}-{a}"):
+            tensions.pop(key, None)
+            self._tension_tracks.pop(key, None)
+        tensions[f"{a}-{b}"] = value
+
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
         """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw: at once, or, for an
-        object contacts rest on, smoothly over TELEOP_STEP_DURATION (a hand on a table stays on it)."""
+        object contacts rest on, smoothly over TELEOP_STEP_DURATION (a hand on a table stays on it).
+        Steps between two ticks add up (the drive keeps the offsets it was given, not the plant's
+        pose, which shows a step only after the next physics step)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
@@ -426,7 +462,7 @@ class BehaviorRunner:
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0
         before = (dict(self._tasks), dict(self._specs), dict(self._tracks),
-                  {name: task_goal_vector(task) for name, task in self._tasks.items()},
+                  {name: task.goal_vector() for name, task in self._tasks.items()},
                   dict(self._condition_context.goals_settle_at))
         self._enter(target, "skill reloaded")
         self.time_in_state = elapsed
@@ -447,11 +483,10 @@ class BehaviorRunner:
             if tasks.get(name) is task and old is not None and _goal_key(old.goal) == _goal_key(self._specs[name].goal):
                 if name in tracks:
                     self._tracks[name] = tracks[name]
-                    apply_goal(task, tracks[name].sample(elapsed))
+                    task.set_goal_vector(*tracks[name].sample(elapsed))
                 else:
                     self._tracks.pop(name, None)
-                    zero = np.zeros_like(goals[name])
-                    apply_goal(task, (goals[name], zero, zero))
+                    task.set_goal_vector(goals[name])
                 if name in settle:
                     settles[name] = settle[name]
                 else:
@@ -485,6 +520,34 @@ class BehaviorRunner:
                                  else None),
         }
 
+    def _contact_snapshot(self, command: TorqueCommand) -> tuple[list[dict], list[dict]]:
+        """Per active contact: the controller's estimate (Eq 6, 16-17, 26-28: normal force, CoP,
+        force, friction margin ``μ - |f_t| / f_n``, CoP margin, feasibility), the surface normal the
+        controller uses (its support's, Eq 22) and the force the plant sensed on the contact body
+        this tick (world, on the robot); and per contact pair the internal tension (Eq 50-51): its
+        reference, the controller's estimate and the sensed ``W_int F_c,sensed`` row
+        (``½ eᵀ(f_b - f_a)``, ``e`` the unit vector from a's anchor to b's)."""
+        if not command.contacts:
+            return [], []
+        sensed = self.primitive.sensed_wrenches  # the runner's primitives sense every tick
+        tensions = [{"pair": label.partition(":")[2], "reference": float(command.internal_reference[row]),
+                     "estimate": float(command.internal_forces[row]), "sensed": float(command.internal_sensed[row])}
+                    for row, label in enumerate(command.internal_labels) if label.startswith("tension:")]
+        rotations = command.estimate_arrays[0].rotations
+        mu = self.robot.robot.friction_coefficient
+        return [{
+            "name": estimate.name,
+            "normal_force": estimate.normal_force,
+            "cop": estimate.cop_world.tolist(),
+            "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
+            "sensed_force": np.round(wrench[:3], 3).tolist(),
+            "normal": rotations[i][:, 2].tolist(),
+            "friction": mu,
+            "friction_margin": float(mu - estimate.friction_ratio),
+            "cop_margin": estimate.cop_margin,
+            "feasible": estimate.feasible,
+        } for i, (estimate, wrench) in enumerate(zip(command.contacts, sensed))], tensions
+
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
         command = self.last_command
@@ -496,27 +559,13 @@ class BehaviorRunner:
                 "name": task.name,
                 "type": task.TYPE,
                 "priority": self.primitive.priority_of(task.name),
-                "kp": task.policy.kp.tolist(),
-                "kd": task.policy.kd.tolist(),
+                "gains": {name: values.tolist() for name, values in task.policy.gains().items()},
                 "error_norm": task.error_norm,
                 "speed": task.speed,
                 "condition_number": kappa if np.isfinite(kappa) else None,
                 "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
             })
-        contacts = []
-        sensed = self.primitive.sensed_wrenches
-        if command is not None:
-            for i, estimate in enumerate(command.contacts):
-                contacts.append({
-                    "name": estimate.name,
-                    "normal_force": estimate.normal_force,
-                    "cop": estimate.cop_world.tolist(),
-                    "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
-                    "sensed_force": np.round(sensed[i, :3], 3).tolist() if sensed is not None else None,
-                    "friction_margin": estimate.friction_margin,
-                    "cop_margin": estimate.cop_margin,
-                    "feasible": estimate.feasible,
-                })
+        contacts, tensions = self._contact_snapshot(command) if command is not None else ([], [])
         objects = {}
         for name in self.plant.object_names():
             position, quat = self.plant.object_pose(name)
@@ -532,6 +581,7 @@ class BehaviorRunner:
             "failed": self.failed,
             "tasks": tasks,
             "contacts": contacts,
+            "tensions": tensions,
             "objects": objects,
             "com": self.robot.com().tolist(),
             "internal_forces": self.internal_force_telemetry(),

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.contact_space import ContactGeometry
-from wbosc.controller.linalg import cross
+from wbosc.controller.rotations import cross
 
 #: Normal of a point contact with no declared support: the floor's.
 FLOOR_NORMAL = np.array([0.0, 0.0, 1.0])

@@ -1,6 +1,7 @@
 """The servo loop: run an action primitive on the engine and the plant, one tick at a time.
 
-It is also the tasks' ``WorldView``: object poses and contact forces come from the plant.
+It is also the tasks' ``WorldView``: object poses and contact forces come from the plant, object
+velocities and accelerations from a tracker of the sensed poses (:mod:`~wbosc.primitives.object_tracking`).
 
 One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
 compute the torques (engine) and step the physics. The loop times the control part (state read
@@ -20,8 +21,9 @@ from wbosc.controller.contact_supports import SupportMotion, SupportMotionEstima
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.state_conversion import quat_wxyz_to_matrix
+from wbosc.controller.rotations import quat_wxyz_to_matrix
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.object_tracking import ObjectTracker
 
 
 @dataclass
@@ -62,11 +64,13 @@ class ServoLoop:
         self.robot = robot or RobotModel(plant.robot)
         self.controller = controller or WholeBodyController(self.robot)
         if list(self.robot.joint_names) != list(plant.joint_names):
-            raise ValueError("plant and model joint orders differ")
+            raise ValueError("plant and model joint orders differ: build the plant with "
+                             "joint_order=model.joint_names")
         self.model_period = model_period(1.0 / plant.timestep, model_rate)
         self._ticks = 0
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming()
+        self.objects = ObjectTracker(self.object_position, lambda: self.plant.time)
         self._supports: dict[str, SupportMotionEstimator] = {}
         self._support_motion: dict[str, SupportMotion] = {}
 
@@ -114,6 +118,12 @@ class ServoLoop:
     # -- WorldView: what sensing tasks read, from the simulation ------------------------------
     def object_position(self, name: str) -> np.ndarray:
         return self.plant.object_pose(name)[0]
+
+    def object_velocity(self, name: str) -> np.ndarray:
+        return self.objects.motion(name).velocity
+
+    def object_acceleration(self, name: str) -> np.ndarray:
+        return self.objects.motion(name).acceleration
 
     def object_radius(self, name: str) -> float:
         return self.plant.object_radius(name)

@@ -1,7 +1,7 @@
 """`wbosc run SKILL --headless` as CI runs it: the installed console script, real MuJoCo, real files.
 
 Every skill in ``yaml_skills/`` must complete without a fall; the outputs (metrics.json, log.csv,
-transitions.csv, PNG plots) must have their documented shape; a run is deterministic per seed;
+transitions.csv, PNG plots) must have their documented shape; a run is deterministic per seed and a seed changes its start;
 a failing skill exits nonzero. All runs are started once, two at a time (CI has 2 cores).
 """
 
@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.robot_names import robot_names
 from console import wbosc_executable
 
 REPO = Path(__file__).resolve().parents[1]
@@ -27,6 +28,7 @@ SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))
 MAX_SIM_TIME = {"reach": 15.0}
 DEFAULT_MAX_SIM_TIME = 14.0
 TIMING_KEYS = {"tick_us", "rtf"}
+TIMESTEP_S = 0.001  # the simulated plant's default step, which the shipped skills use
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 FAILING_SKILL = """\
@@ -74,12 +76,13 @@ def _run(skill: Path, out: Path, *extra: str) -> Run:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Run]:
-    """Every shipped skill, the shortest one a second time (determinism), and a failing skill."""
+    """Every shipped skill, the shortest one twice more from a seeded start, and a failing skill."""
     root = tmp_path_factory.mktemp("headless")
     failing = root / "stuck.yaml"
     failing.write_text(FAILING_SKILL)
     jobs: dict[str, tuple] = {skill.stem: (skill, root / skill.stem) for skill in SKILLS}
-    jobs["look_around#2"] = (REPO / "yaml_skills" / "look_around.yaml", root / "look_around-2")
+    for copy in ("look_around#2", "look_around#3"):  # the same seed twice
+        jobs[copy] = (REPO / "yaml_skills" / "look_around.yaml", root / copy.replace("#", "-"), "--seed", "5")
     jobs["stuck"] = (failing, root / "stuck", "--no-plots")
     with ThreadPoolExecutor(max_workers=2) as pool:
         futures = {name: pool.submit(_run, *job) for name, job in jobs.items()}
@@ -118,7 +121,10 @@ def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
         assert stats["cond_max"] is None or stats["cond_max"] >= 1.0
     assert set(metrics["tick_us"]) >= {"median", "p99"}
     assert 0 < metrics["tick_us"]["median"] <= metrics["tick_us"]["p99"]
-    assert metrics["rtf"] > 0
+    # rtf = simulated / wall seconds, and the control time of a tick is part of its wall time
+    # (with the physics step and the recording), whatever the machine's load
+    wall_per_tick_us = 1e6 * TIMESTEP_S / metrics["rtf"]
+    assert metrics["tick_us"]["median"] < wall_per_tick_us, (metrics["tick_us"], metrics["rtf"])
 
 
 @pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
@@ -134,8 +140,13 @@ def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
         assert column in columns, column
     for task in metrics["tasks"]:
         assert f"err:{task}" in columns and f"kappa:{task}" in columns, task
-    assert sum(c.startswith("tau:") for c in columns) == 29  # one per G1 joint
+    joints = robot_names(load_skill(run.skill).robot).joints
+    assert [c[len("tau:"):] for c in columns if c.startswith("tau:")] == list(joints)  # one per joint
     assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
+    table = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
+                          deletechars="")  # the README's recipe
+    assert list(table.dtype.names) == columns and len(table) == len(rows)
+    assert table["com_z"].dtype == float and np.all(np.isfinite(table["com_z"]))
     times = [float(row["time"]) for row in rows]
     assert times == sorted(times) and times[-1] <= metrics["sim_time_s"] + 1e-9
 
@@ -159,12 +170,16 @@ def test_reach_is_quick(runs: dict[str, Run]) -> None:
     assert [s["name"] for s in metrics["states"]] == ["look", "lift", "reach", "hold", "retract", "home"]
 
 
-def test_same_seed_same_metrics(runs: dict[str, Run]) -> None:
-    first, second = runs["look_around"].metrics, runs["look_around#2"].metrics
-    assert first["seed"] == second["seed"] == 0
+def test_same_seed_same_run_and_the_seed_changes_the_start(runs: dict[str, Run]) -> None:
+    nominal, first, second = (runs[name].metrics for name in ("look_around", "look_around#2", "look_around#3"))
+    assert nominal["seed"] is None and first["seed"] == second["seed"] == 5
     strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}  # noqa: E731
     assert strip(first) == strip(second)
-    assert (runs["look_around"].out / "log.csv").read_text() == (runs["look_around#2"].out / "log.csv").read_text()
+    log = (runs["look_around#2"].out / "log.csv").read_text()
+    assert log == (runs["look_around#3"].out / "log.csv").read_text()
+    assert log != (runs["look_around"].out / "log.csv").read_text()  # a perturbed start, still completed
+    assert first["completed"] is True and first["fell"] is False
+    assert strip(first)["tasks"] != strip(nominal)["tasks"]
 
 
 def test_failing_skill_exits_nonzero(runs: dict[str, Run]) -> None:

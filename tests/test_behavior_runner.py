@@ -134,6 +134,34 @@ def test_reset_returns_to_the_initial_state(operator_runner: BehaviorRunner) -> 
     assert causes(runner) == [(None, "first", "start")]
 
 
+def test_a_seed_perturbs_the_start_reproducibly(tmp_path: Path) -> None:
+    """No seed: exactly at home. A seed: the joints that carry no contact (waist, arms) start
+    within 0.05 rad of home, the legs at home; same seed, same run (also after reset);
+    another seed, another start and another motion."""
+    path = tmp_path / "seeded.yaml"
+    path.write_text(OPERATOR.replace("@NAME@", "seeded"))
+    skill = load_skill(path)
+    nominal, first, again, other = (BehaviorRunner(skill, seed=s) for s in (None, 3, 3, 4))
+    home = nominal.plant.home_configuration()
+    assert np.array_equal(nominal.plant.state()[0], home)
+    legs = [i for i, name in enumerate(nominal.robot.joint_names) if "hip" in name or "knee" in name or "ankle" in name]
+    offsets = first.plant.state()[0][7:] - home[7:]
+    assert len(legs) == 12 and np.all(offsets[legs] == 0.0)
+    free = np.setdiff1d(np.arange(nominal.robot.n_actuated), legs)
+    assert np.all(np.abs(offsets[free]) <= 0.05) and np.abs(offsets[free]).min() > 0.0
+    assert np.array_equal(again.plant.state()[0], first.plant.state()[0])
+    assert not np.allclose(other.plant.state()[0], first.plant.state()[0], atol=1e-3)
+    for runner in (first, again, other):
+        run_for(runner, 0.2)
+    assert np.array_equal(again.plant.state()[0], first.plant.state()[0])
+    assert np.abs(other.plant.state()[0] - first.plant.state()[0]).max() > 1e-3
+    moved = first.plant.state()[0]
+    first.reset()
+    assert np.array_equal(first.plant.state()[0][7:], home[7:] + offsets)
+    run_for(first, 0.2)
+    assert np.array_equal(first.plant.state()[0], moved)
+
+
 def test_post_event_fires_an_event_condition(operator_runner: BehaviorRunner) -> None:
     runner = operator_runner
     run_for(runner, 0.1)
@@ -165,7 +193,7 @@ def test_set_gains_applies_and_is_remembered_for_the_state(operator_runner: Beha
     assert np.allclose(runner.task("com").policy.kp, 300.0)
     assert np.allclose(runner.task("com").policy.kd, [30.0, 31.0, 32.0])
     snapshot = {t["name"]: t for t in runner.snapshot()["tasks"]}
-    assert snapshot["com"]["kp"] == [300.0] * 3
+    assert snapshot["com"]["gains"] == {"kp": [300.0] * 3, "kd": [30.0, 31.0, 32.0]}
     with pytest.raises(ValueError, match="no task"):
         runner.set_gains("nope", kp=1.0)
     runner.force_transition("second")
@@ -344,3 +372,33 @@ def test_timeouts_fall_back_then_fail(tmp_path: Path) -> None:
     run_for(runner, 0.1 + runner.dt)
     assert runner.failed == "state 'fallback' timed out after 0.1 s"
     assert runner.current_state == "fallback" and not runner.completed
+
+
+def test_snapshot_contacts_carry_the_sensed_force_normal_and_friction_margin(operator_runner: BehaviorRunner) -> None:
+    run_for(operator_runner, 0.3)
+    contacts = {c["name"]: c for c in operator_runner.snapshot()["contacts"]}
+    assert set(contacts) == {"left_foot", "right_foot"}
+    for contact in contacts.values():
+        assert contact["sensed_force"][2] > 150.0  # each foot carries about half of the 327 N
+        np.testing.assert_allclose(contact["sensed_force"], contact["force"], atol=0.05)  # standing: MuJoCo = Eq 6
+        np.testing.assert_allclose(contact["normal"], [0.0, 0.0, 1.0], atol=1e-3)  # flat floor
+        assert contact["friction"] == 0.8 and 0.75 < contact["friction_margin"] <= 0.8  # almost no shear
+
+
+def test_an_operator_tension_is_applied_and_sensed_in_mujoco(operator_runner: BehaviorRunner) -> None:
+    runner = operator_runner
+    run_for(runner, 0.1)
+    (before,) = runner.snapshot()["tensions"]
+    assert before["pair"] == "left_foot-right_foot" and abs(before["sensed"]) < 1e-3
+    runner.set_tension("right_foot-left_foot", 20.0)  # either order names the pair
+    run_for(runner, 0.1)
+    (after,) = runner.snapshot()["tensions"]
+    assert after["reference"] == 20.0 and after["estimate"] == pytest.approx(20.0, abs=1e-6)
+    assert after["sensed"] == pytest.approx(20.0, abs=0.01)  # the feet squeezed together in MuJoCo
+    for bad, message in (("left_foot-left_hand", "not a pair of the state's contacts"),
+                         ("left_foot", "not a pair"), ("left_foot-left_foot", "not a pair")):
+        with pytest.raises(ValueError, match=message):
+            runner.set_tension(bad, 1.0)
+    with pytest.raises(ValueError, match="finite"):
+        runner.set_tension("left_foot-right_foot", float("nan"))
+    assert runner.primitive.internal.tensions == {"right_foot-left_foot": 20.0}  # one reference for the pair
