@@ -165,7 +165,8 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
 
 def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact: ContactSurface) -> None:
     """The flat contact's body collides through a 1 cm box of its sole rectangle only, bottom face
-    through the nominal CoP (a domed foot mesh would touch the floor at a few points)."""
+    through the nominal CoP (a domed foot mesh would touch the floor at a few points), oriented by
+    the contact frame (its z the inward normal)."""
     body = spec.body(contact.body)
     if body is None:
         raise RobotDescriptionError(f"{robot.source}: contacts.{contact.name}: '{contact.body}' is not a URDF link")
@@ -176,7 +177,8 @@ def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact
     body.add_geom(
         name=f"{contact.name}_sole_box",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=contact.center + np.array([0.0, 0.0, 0.5 * thickness]),
+        pos=contact.center + contact.rotation[:, 2] * (0.5 * thickness),
+        quat=_matrix_to_quat(contact.rotation),
         size=[0.5 * contact.size[0], 0.5 * contact.size[1], 0.5 * thickness],
         contype=ROBOT_COLLISION_BIT,
         conaffinity=ENVIRONMENT_COLLISION_BIT,
