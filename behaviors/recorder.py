@@ -156,11 +156,10 @@ class Recorder:
             row[f"fn:{estimate.name}"] = estimate.normal_force
             row[f"cop_x:{estimate.name}"] = float(estimate.cop_world[0])
             row[f"cop_y:{estimate.name}"] = float(estimate.cop_world[1])
-        wrenches = runner.primitive.sensed_wrenches
+        wrenches = command.sensed_arrays[1] if command.sensed_arrays is not None else None
         for i, estimate in enumerate(command.sensed_contacts):
-            if wrenches is not None:
-                for axis, value in zip(("fx", "fy", "fz", "mx", "my", "mz"), wrenches[i]):
-                    row[f"sensed_{axis}:{estimate.name}"] = float(value)
+            for axis, value in zip(("fx", "fy", "fz", "mx", "my", "mz"), wrenches[i]):
+                row[f"sensed_{axis}:{estimate.name}"] = float(value)
             row[f"sensed_fn:{estimate.name}"] = estimate.normal_force
             row[f"friction_margin:{estimate.name}"] = estimate.friction_margin
         for i, label in enumerate(command.internal_labels):

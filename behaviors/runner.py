@@ -529,7 +529,7 @@ class BehaviorRunner:
         (``½ eᵀ(f_b - f_a)``, ``e`` the unit vector from a's anchor to b's)."""
         if not command.contacts:
             return [], []
-        sensed = self.primitive.sensed_wrenches  # the runner's primitives sense every tick
+        sensed = command.sensed_arrays[1]  # what the plant sensed for this command (the runner always senses)
         tensions = [{"pair": label.partition(":")[2], "reference": float(command.internal_reference[row]),
                      "estimate": float(command.internal_forces[row]), "sensed": float(command.internal_sensed[row])}
                     for row, label in enumerate(command.internal_labels) if label.startswith("tension:")]

@@ -67,6 +67,8 @@ HOME_PENETRATION = 5e-4
 #: Pelvis height below which :meth:`MujocoPlant.fallen` reports a fall (m).
 FALLEN_PELVIS_HEIGHT = 0.45
 FLOOR_NAME = "floor"
+#: At home, flat-contact bodies whose lowest geom is within this height (m) of the lowest are feet.
+FOOT_HEIGHT_TOLERANCE = 0.05
 #: Thickness of the sole boxes a description may ask for (m).
 SOLE_BOX_THICKNESS = 0.01
 
@@ -297,16 +299,16 @@ class MujocoPlant:
         self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
         self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
-        foot_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
+        flat_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
         robot_geoms = [
             g for g in range(m.ngeom)
             if m.geom_contype[g] == ROBOT_COLLISION_BIT and self._is_robot_body(m.geom_bodyid[g])
         ]
-        self._foot_geoms = [g for g in robot_geoms if m.geom_bodyid[g] in foot_bodies]
-        if not self._foot_geoms:
+        flat_geoms = [g for g in robot_geoms if m.geom_bodyid[g] in flat_bodies]
+        if not flat_geoms:
             raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
+        self._home_q, self._foot_geoms = self._compute_home_configuration(flat_geoms)
         self._non_foot_geoms = frozenset(robot_geoms) - frozenset(self._foot_geoms)
-        self._home_q = self._compute_home_configuration()
         self.reset()
 
     # ------------------------------------------------------------------ lookups
@@ -330,7 +332,10 @@ class MujocoPlant:
             raise KeyError(f"no scene object named '{name}'; objects: {self._scene_names}")
 
     # ------------------------------------------------------------------ state
-    def _compute_home_configuration(self) -> np.ndarray:
+    def _compute_home_configuration(self, flat_geoms: list[int]) -> tuple[np.ndarray, list[int]]:
+        """The home configuration and the feet: the geoms of the flat-contact bodies that are
+        lowest at home (within :data:`FOOT_HEIGHT_TOLERANCE`), the ones that stand on the floor
+        (a flat hand contact is not a foot: a hand on the floor is a fall)."""
         q = np.zeros(self._nq)
         q[3:7] = rpy_to_quat_wxyz(self.robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
         for name, angle in self.robot.home.items():
@@ -341,12 +346,12 @@ class MujocoPlant:
             q[7 + self.joint_names.index(name)] = angle
         self._write_configuration(q)
         mujoco.mj_kinematics(self.model, self.data)
-        lowest = min(
-            mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
-            for g in self._foot_geoms
-        )
+        heights = {g: mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
+                   for g in flat_geoms}
+        lowest = min(heights.values())
+        standing = {int(self.model.geom_bodyid[g]) for g, h in heights.items() if h <= lowest + FOOT_HEIGHT_TOLERANCE}
         q[2] = -lowest - HOME_PENETRATION
-        return q
+        return q, [g for g in flat_geoms if int(self.model.geom_bodyid[g]) in standing]
 
     def home_configuration(self) -> np.ndarray:
         """Pinocchio ``q`` of the home posture, base at x = y = 0 turned by the description's
