@@ -41,12 +41,13 @@ from wbosc.controller.contact_space import (
 )
 from wbosc.controller.internal_forces import (
     InternalForceReference,
+    cop_rows,
     internal_force_kernel,
     internal_force_labels,
     internal_reference,
     internal_rows,
-    normal_forces,
 )
+from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
 from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_operators, level_results, level_torques, stack_levels
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
@@ -87,12 +88,12 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     recursion = (task_torques, forces, per_level, levels[3], levels[4])
     wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
     W = internal_rows(anchors, rotations, flat, row_starts, Js.shape[0])
-    reference = internal_reference(flat, normal_forces(rotations, row_starts, wrenches), cop, has_cop,
-                                   normal_moments, tensions)
+    C = cop_rows(rotations, flat, row_starts, cop, has_cop, W.shape[0], Js.shape[0])  # reference = target + C F_c
+    target = internal_reference(flat, normal_moments, tensions)
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
-            W, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference)
+            W - C, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, target)
         raw = task_torques + internal_torques  # Eq 49
         wrenches = wrenches + wrench_change
     limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
@@ -101,7 +102,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, reference, estimates
+    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, target + C @ wrenches, estimates
 
 
 class WholeBodyController:
@@ -169,13 +170,17 @@ class WholeBodyController:
         self.space = space
         cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
 
-        def solve(active_levels: list[TaskLevel]) -> tuple:
+        def operators_for(active_levels: list[TaskLevel]) -> tuple[tuple, tuple]:
             stacked = stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference)
             key = (tuple((level.name, level.jacobian.shape[0]) for level in active_levels), stacked[-1])
             levels_operators = self._level_operators.get(key)
             if levels_operators is None:
                 levels_operators = self._level_operators[key] = level_operators(
                     space.Psi_u, space.Phi, space.Phi_tilde_inv, stacked[0], stacked[3], stacked[-1])
+            return stacked, levels_operators
+
+        def solve(active_levels: list[TaskLevel]) -> tuple:
+            stacked, levels_operators = operators_for(active_levels)
             return _tick_kernel(
                 operators, levels_operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
                 geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked,
@@ -183,17 +188,17 @@ class WholeBodyController:
                 robot.robot.friction_coefficient,
             )
 
-        enforced = [not level.one_sided for level in levels]
-        result = solve([level for level, on in zip(levels, enforced) if on])
-        if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
+        selected = initial_selection(levels)  # the active set of one-sided rows (controller.one_sided)
+        result = solve(enforced_levels(levels, selected))
+        for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
             acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
-            for index, level in enumerate(levels):
-                if level.one_sided:
-                    enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))
-            if any(enforced[i] for i, level in enumerate(levels) if level.one_sided):
-                result = solve([level for level, on in zip(levels, enforced) if on])
+            if not add_violated_rows(levels, selected, acceleration):
+                break
+            result = solve(enforced_levels(levels, selected))
         recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
-        diagnostics = self._diagnostics(levels, enforced, recursion)
+        # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
+        band = operators_for(levels)[1] if has_free_rows(selected) else None
+        diagnostics = self._diagnostics(levels, selected, recursion, band)
         if not finite:
             return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
@@ -209,15 +214,31 @@ class WholeBodyController:
             internal_reference=reference,
         )
 
-    def _diagnostics(self, levels: list[TaskLevel], enforced: list[bool], recursion: tuple) -> list[LevelResult]:
-        """One result per input level; a one-sided level left out is reported inactive."""
-        computed = iter(level_results([level for level, on in zip(levels, enforced) if on], recursion))
+    def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], recursion: tuple,
+                     band: tuple | None) -> list[LevelResult]:
+        """One result per input level: forces and torques of the solve (zero for bound rows not
+        enforced; a one-sided level with none is reported inactive); κ and rank (Eq 45) from
+        ``band``, the level operators of all levels with every bound row, when some bound row
+        was not enforced, so a row entering or leaving the active set leaves the κ seen by
+        lower levels (and by infeasibility transitions) unchanged."""
+        computed = iter(level_results(enforced_levels(levels, selected), recursion))
         n = self.robot.n_actuated
-        return [
-            next(computed) if on else LevelResult(level.name, level.jacobian.shape[0], 1.0, 0,
-                                                  np.zeros(level.jacobian.shape[0]), np.zeros(n), active=False)
-            for level, on in zip(levels, enforced)
-        ]
+        results = []
+        for k, (level, rows) in enumerate(zip(levels, selected)):
+            dim = level.jacobian.shape[0]
+            if rows is None or (rows.size and rows.all()):
+                result = next(computed)
+            elif rows.any():
+                solved = next(computed)
+                force = np.zeros(dim)
+                force[rows] = solved.force
+                result = LevelResult(level.name, dim, solved.condition_number, solved.rank, force, solved.torque)
+            else:
+                result = LevelResult(level.name, dim, 1.0, 0, np.zeros(dim), np.zeros(n), active=False)
+            if band is not None:
+                result.condition_number, result.rank = float(band[3][k]), int(band[4][k])
+            results.append(result)
+        return results
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

@@ -116,19 +116,15 @@ def internal_rows(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, 
 
 
 @njit(cache=True)
-def internal_reference(flat: np.ndarray, normal_forces: np.ndarray, cop: np.ndarray, has_cop: np.ndarray,
-                       normal_moments: np.ndarray, tensions: np.ndarray) -> np.ndarray:
-    """F_int,ref (Eq 51) in ``internal_rows`` order. A CoP target p moves the tangential-moment
-    reference at the anchor to m_x = p_y f_n, m_y = -p_x f_n (Eq 16-17 solved for the moments),
-    with f_n the normal force predicted for this tick; everything unset is zero."""
+def internal_reference(flat: np.ndarray, normal_moments: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+    """The constant part of F_int,ref (Eq 51) in ``internal_rows`` order: the normal moments and
+    tensions asked for, tangential moments 0 (CoPs at the anchors); ``cop_rows`` adds the part
+    that CoP targets make proportional to the normal forces."""
     k = flat.shape[0]
     reference = np.zeros(3 * int(flat.sum()) + k * (k - 1) // 2)
     row = 0
     for i in range(k):
         if flat[i]:
-            if has_cop[i]:
-                reference[row] = cop[i, 1] * normal_forces[i]
-                reference[row + 1] = -cop[i, 0] * normal_forces[i]
             reference[row + 2] = normal_moments[i]
             row += 3
     for i in range(k):
@@ -139,15 +135,24 @@ def internal_reference(flat: np.ndarray, normal_forces: np.ndarray, cop: np.ndar
 
 
 @njit(cache=True)
-def normal_forces(rotations: np.ndarray, row_starts: np.ndarray, wrenches: np.ndarray) -> np.ndarray:
-    """Normal component (surface z) of each contact's force."""
-    k = rotations.shape[0]
-    result = np.zeros(k)
-    for i in range(k):
-        start = row_starts[i]
-        R = rotations[i]
-        result[i] = R[0, 2] * wrenches[start] + R[1, 2] * wrenches[start + 1] + R[2, 2] * wrenches[start + 2]
-    return result
+def cop_rows(rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, cop: np.ndarray, has_cop: np.ndarray,
+             rows: int, ns: int) -> np.ndarray:
+    """C with F_int,ref = ``internal_reference`` + C F_c. A CoP target p (surface frame, from the
+    anchor) asks the tangential moments m_x = p_y f_n, m_y = -p_x f_n (Eq 16-17 solved for the
+    moments) of the normal force f_n = n·f the contact carries *with* the internal-force
+    torques, which move normal forces between contacts: as rows linear in the wrenches, Eq 57
+    solved with W_int - C reaches the targets at the final normal forces, not at a prediction."""
+    C = np.zeros((rows, ns))
+    row = 0
+    for i in range(flat.shape[0]):
+        if flat[i]:
+            if has_cop[i]:
+                start = row_starts[i]
+                normal = rotations[i][:, 2]
+                C[row, start : start + 3] = cop[i, 1] * normal
+                C[row + 1, start : start + 3] = -cop[i, 0] * normal
+            row += 3
+    return C
 
 
 def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForceModel:
