@@ -116,12 +116,15 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
     """Tick until done; returns whether the robot fell."""
     completed_at: float | None = None
     next_report = 1.0
-    logged = len(runner.log)
+    logged, hits = len(runner.log), 0
     while runner.time < options.duration - 1e-9:
         command = runner.tick()
         recorder.record(command)
         if probe is not None:
             probe(runner)
+        for hit in runner.limit_hits[hits:]:
+            _say(options, f"  t={hit.time:7.3f}s  {hit.joint} at its {hit.side} limit (state {hit.state})")
+        hits = len(runner.limit_hits)
         for record in runner.log[logged:]:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)

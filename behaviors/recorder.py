@@ -8,7 +8,9 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 * ``com_x``, ``com_y``, ``com_z`` (m, world);
 * ``fn:<contact>`` estimated normal force (N), ``cop_x:<contact>``, ``cop_y:<contact>`` (m, world),
   empty when the contact is not active;
-* ``tau:<joint>`` commanded torque (N m).
+* ``tau:<joint>`` commanded torque (N m);
+* ``at_limit``: the joints at a position limit in that tick (``joint:lower``/``joint:upper``,
+  ``;``-separated; empty when none), as sensed on the plant.
 
 ``pandas.read_csv("log.csv")`` or ``numpy.genfromtxt(..., delimiter=",", names=True)`` read it.
 Transitions go to ``transitions.csv`` (time, from, to, cause).
@@ -89,6 +91,7 @@ class Recorder:
             row[f"cop_y:{estimate.name}"] = float(estimate.cop_world[1])
         for joint, torque in zip(runner.robot.joint_names, command.torques):
             row[f"tau:{joint}"] = float(torque)
+        row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
         self.rows.append(row)
 
     def columns(self) -> list[str]:
@@ -139,4 +142,6 @@ class Recorder:
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
             "seed": runner.seed,
+            "joint_limit_hits": [{"time": round(h.time, 6), "state": h.state, "joint": h.joint, "side": h.side}
+                                 for h in runner.limit_hits],
         }

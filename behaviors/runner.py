@@ -38,6 +38,21 @@ from wbosc.primitives.tasks.posture_task import PostureTask
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
 INFEASIBLE_CONDITION = 1e3
+#: A joint within this angle of a position limit, or beyond it, has hit the limit (rad).
+JOINT_LIMIT_TOLERANCE = 0.01
+
+
+@dataclass(frozen=True)
+class JointLimitHit:
+    """A joint reached a position limit (as sensed on the plant) during a state."""
+
+    time: float
+    state: str
+    joint: str
+    side: str  # "lower" or "upper"
+
+    def __str__(self) -> str:
+        return f"{self.joint} ({self.side}) at {self.time:.3f} s"
 
 
 @dataclass(frozen=True)
@@ -104,6 +119,8 @@ class BehaviorRunner:
         self.last_command: TorqueCommand | None = None
         self.condition_numbers: dict[str, float] = {}  # κ per task (Eq 45) of the last tick
         self.fallen = False  # as sensed at the end of the last tick
+        self.limit_hits: list[JointLimitHit] = []  # every arrival of a joint at a position limit
+        self._at_limit = np.zeros(self.robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
@@ -139,13 +156,37 @@ class BehaviorRunner:
         for pair, track in self._tension_tracks.items():
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
+        sensed_at = self.time
         command = self.loop.tick(self.primitive)
         self.last_command = command
+        self._check_joint_limits(sensed_at)
         self.condition_numbers = self.primitive.condition_numbers(command)
         self.fallen = self.plant.fallen()
         self.time_in_state += self.dt
         self._check_transitions()
         return command
+
+    def _check_joint_limits(self, sensed_at: float) -> None:
+        """Record each joint that arrives at a position limit in the state just sensed."""
+        q = self.robot.joint_positions
+        side = ((q >= self.robot.upper_limits - JOINT_LIMIT_TOLERANCE).astype(np.int8)
+                - (q <= self.robot.lower_limits + JOINT_LIMIT_TOLERANCE))
+        if side.any() or self._at_limit.any():
+            for index in np.flatnonzero((side != 0) & (side != self._at_limit)):
+                self.limit_hits.append(JointLimitHit(sensed_at, self.current_state, self.robot.joint_names[index],
+                                                     "lower" if side[index] < 0 else "upper"))
+            self._at_limit = side
+
+    def joints_at_limit(self) -> list[tuple[str, str]]:
+        """(joint, "lower"/"upper") of the joints at a position limit in the last sensed state."""
+        return [(self.robot.joint_names[i], "lower" if self._at_limit[i] < 0 else "upper")
+                for i in np.flatnonzero(self._at_limit)]
+
+    def _limits_hit_in_state(self) -> str:
+        """'; joint limits hit: ...' for the current state's visit, or ''."""
+        entered = self.log[-1].time
+        hits = [str(h) for h in self.limit_hits if h.time >= entered and h.state == self.current_state]
+        return f"; joint limits hit in this state: {', '.join(hits)}" if hits else ""
 
     def _check_transitions(self) -> None:
         context = self._context()
@@ -164,9 +205,9 @@ class BehaviorRunner:
         state = self.state
         if state.timeout is not None and self.time_in_state >= state.timeout:
             if state.on_timeout:
-                self._enter(state.on_timeout, f"timeout after {state.timeout:g} s")
+                self._enter(state.on_timeout, f"timeout after {state.timeout:g} s{self._limits_hit_in_state()}")
             elif self.failed is None:
-                self.failed = f"state '{state.name}' timed out after {state.timeout:g} s"
+                self.failed = f"state '{state.name}' timed out after {state.timeout:g} s{self._limits_hit_in_state()}"
 
     def _context(self) -> ConditionContext:
         context = self._condition_context

@@ -39,7 +39,7 @@ states:
     tasks:
       - {name: com, type: com, kp: 400.0}
       - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
+    posture: {goal: {right_elbow_joint: 2.6}, kp: 400.0}   # beyond the elbow's 2.0944 rad stop
     transitions:
       - {to: done, when: {event: never_sent}}
     timeout: 0.3                     # no on_timeout: the skill fails
@@ -104,6 +104,7 @@ def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
     metrics = runs[skill].metrics
     for key in ("skill", "sim_time_s", "fell", "completed", "final_state", "states", "tasks", "tick_us", "rtf"):
         assert key in metrics, key
+    assert metrics["joint_limit_hits"] == []  # no shipped skill drives a joint into its stop
     assert metrics["skill"] == skill
     states = metrics["states"]
     assert states and states[-1]["name"] == metrics["final_state"]
@@ -184,5 +185,14 @@ def test_failing_skill_exits_nonzero(runs: dict[str, Run]) -> None:
     assert metrics["completed"] is False and metrics["fell"] is False
     assert "timed out after 0.3 s" in metrics["failure"]
     assert metrics["final_state"] == "wait"
+    # the elbow driven into its stop: which joint and when, in the metrics, log.csv and the failure
+    (hit,) = metrics["joint_limit_hits"]
+    assert (hit["joint"], hit["side"], hit["state"]) == ("right_elbow_joint", "upper", "wait")
+    assert 0.05 < hit["time"] < 0.3
+    assert f"joint limits hit in this state: right_elbow_joint (upper) at {hit['time']:.3f} s" in metrics["failure"]
+    with open(run.out / "log.csv", newline="") as handle:
+        marks = [(float(row["time"]), row["at_limit"]) for row in csv.DictReader(handle)]
+    assert {mark for _, mark in marks} == {"", "right_elbow_joint:upper"}
+    assert min(t for t, mark in marks if mark) == pytest.approx(hit["time"], abs=0.006)  # every 5th tick logged
     assert metrics["sim_time_s"] == pytest.approx(0.3, abs=0.01)
     assert not (run.out / "errors.png").exists()  # --no-plots

@@ -283,6 +283,34 @@ def test_unreachable_state_is_a_warning(tmp_path: Path) -> None:
     assert skill.warnings == tuple(problems)
 
 
+def test_terminal_states_inherit_no_transitions(tmp_path: Path) -> None:
+    """Issue 8: a terminal state inherited its base's transitions and timeout (carry.yaml's
+    `holding` and dodge.yaml's `done` had transitions to themselves); it has none now, while
+    transitions it lists itself are kept."""
+    holding = load_skill(REPO / "yaml_skills" / "carry.yaml").states["holding"]
+    assert holding.transitions == () and holding.timeout is None and holding.on_timeout is None
+    assert load_skill(REPO / "yaml_skills" / "dodge.yaml").states["done"].transitions == ()
+    text = VALID.replace("  done:\n    base: stand\n    transitions: []\n", "  done:\n    base: stand\n    timeout: 3.0\n"
+                         "  final:\n    base: done\n")
+    skill = load_skill(write(tmp_path, text.replace("terminal: [done]", "terminal: [final]")))
+    assert skill.states["done"].transitions[0].to == "reach" and skill.states["done"].timeout == 3.0
+    assert skill.states["final"].transitions == () and skill.states["final"].timeout is None
+
+
+def test_an_inherited_transition_to_the_state_itself_is_warned_about(tmp_path: Path) -> None:
+    """`reach` without transitions of its own inherits stand's `to: reach`: it would re-enter
+    itself every time the condition holds. A warning (not an error) at that transition."""
+    start = VALID.index("    transitions:\n      - {to: done")
+    end = VALID.index("  done:")
+    path = write(tmp_path, VALID[:start] + VALID[end:])
+    skill, problems = check_skill(path)
+    assert skill is not None
+    loops = [p for p in problems if "a transition to itself" in p.message]
+    assert len(loops) == 1 and loops[0].severity == "warning"
+    assert str(loops[0]).startswith(f"{path}:17:9: warning: state 'reach' inherits from 'stand' a transition to itself")
+    assert not any("a transition to itself" in p.message for p in check_skill(write(tmp_path, VALID, "ok.yaml"))[1])
+
+
 def test_load_skill_raises_with_all_problems(tmp_path: Path) -> None:
     path = write(tmp_path, VALID.replace("type: com,", "type: comm,"))
     with pytest.raises(SkillError) as info:

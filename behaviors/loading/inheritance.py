@@ -22,6 +22,7 @@ class Merged:
     levels: list[list[Draft]]
     base: str | None = None
     abstract: bool = False
+    own_keys: frozenset[str] = frozenset()  # keys the state sets itself (the others are inherited)
 
 
 def merged_state(ctx: Context, name: str, stack: tuple[str, ...] = ()) -> Merged | None:
@@ -72,6 +73,7 @@ def merged_state(ctx: Context, name: str, stack: tuple[str, ...] = ()) -> Merged
         if sum(len(level) for level in result.levels) == before:
             names = [d.name for level in result.levels for d in level if d.name]
             ctx.err(item, f"remove_tasks: no inherited task '{task_name}'", unknown_name_hint(task_name, names))
+    result.own_keys = frozenset(own.items)
     result.items = {k: v for k, v in result.items.items() if not is_null(v[1])}
     for level in result.levels:
         for draft in level:

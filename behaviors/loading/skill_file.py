@@ -62,21 +62,21 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     for name in ctx.raw_states:
         merged_state(ctx, name)
     state_names = [n for n, m in ctx.merged.items() if m is None or not m.abstract]
-    states: dict[str, StateSpec] = {}
-    for name in ctx.raw_states:
-        merged = ctx.merged.get(name)
-        if merged is not None:
-            states[name] = state(ctx, merged, state_names)
-
-    initial = None
-    if "initial_state" in root:
-        initial = state_ref(ctx, root.get("initial_state"), state_names, "initial_state")
     terminal = []
     terminal_list = sequence(ctx, root.get("terminal"), "terminal")
     for node in terminal_list.items if terminal_list else []:
         target = state_ref(ctx, node, state_names, "terminal")
         if target is not None:
             terminal.append(target)
+    states: dict[str, StateSpec] = {}
+    for name in ctx.raw_states:
+        merged = ctx.merged.get(name)
+        if merged is not None:
+            states[name] = state(ctx, merged, state_names, frozenset(terminal))
+
+    initial = None
+    if "initial_state" in root:
+        initial = state_ref(ctx, root.get("initial_state"), state_names, "initial_state")
 
     for template, (key, _) in (root.get("templates").items.items()
                                if isinstance(root.get("templates"), YMap) else []):

@@ -12,13 +12,17 @@ from wbosc.behaviors.loading.tasks import task as load_task
 from wbosc.behaviors.loading.transitions import state_ref, transition
 from wbosc.behaviors.problems import Span, unknown_name_hint
 from wbosc.behaviors.skill import StateSpec, TaskSpec
-from wbosc.behaviors.yaml_source import YMap, YScalar
+from wbosc.behaviors.yaml_source import YMap, YScalar, YSeq
 
 
-def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
+#: What a terminal state does not inherit: the skill has ended there, whatever its base did next.
+NOT_INHERITED_BY_TERMINAL = ("transitions", "timeout", "on_timeout")
+
+
+def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozenset[str] = frozenset()) -> StateSpec:
     name = merged.name
-    items = merged.items
     where = f"state '{name}'"
+    items = _items_to_use(ctx, merged, name in terminal, where)
     get = lambda key: items[key][1] if key in items else None  # noqa: E731
 
     contacts: list[str] = []
@@ -100,3 +104,23 @@ def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
         description=str(description.value) if isinstance(description, YScalar) else "",
         abstract=merged.abstract,
     )
+
+
+def _items_to_use(ctx: Context, merged: Merged, terminal: bool, where: str) -> dict:
+    """The merged keys of a state. A terminal state drops the transitions and timeout it would
+    inherit (the skill has succeeded there; transitions it lists itself stay, e.g. to loop a
+    demo). An inherited transition back to the state itself, which would re-enter it (clock and
+    goals restarted) each time it holds, is warned about."""
+    items = merged.items
+    inherited = {key for key in items if key not in merged.own_keys}
+    if terminal:
+        return {k: v for k, v in items.items() if k not in NOT_INHERITED_BY_TERMINAL or k not in inherited}
+    transitions = items.get("transitions")
+    if transitions is not None and "transitions" in inherited and isinstance(transitions[1], YSeq):
+        for node in transitions[1].items:
+            target = node.get("to") if isinstance(node, YMap) else None
+            if isinstance(target, YScalar) and str(target.value) == merged.name:
+                ctx.warn(node, f"{where} inherits from '{merged.base}' a transition to itself: it re-enters "
+                               f"'{merged.name}' (clock and goals restarted) each time the condition holds",
+                         "give the state its own `transitions:` (`[]` for none)")
+    return items
