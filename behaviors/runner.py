@@ -39,7 +39,7 @@ from wbosc.primitives.tasks.posture_task import PostureTask
 #: Condition number (Eq 45) above which a task is shown as infeasible.
 INFEASIBLE_CONDITION = 1e3
 #: A joint within this angle of a position limit, or beyond it, has hit the limit (rad).
-JOINT_LIMIT_TOLERANCE = 0.01
+JOINT_LIMIT_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)

@@ -189,16 +189,18 @@ class WholeBodyController:
             )
 
         selected = initial_selection(levels)  # the active set of one-sided rows (controller.one_sided)
-        result = solve(enforced_levels(levels, selected))
+        active = enforced_levels(levels, selected)
+        result = solve(active)
         for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
             acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
             if not add_violated_rows(levels, selected, acceleration):
                 break
-            result = solve(enforced_levels(levels, selected))
+            active = enforced_levels(levels, selected)
+            result = solve(active)
         recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
         # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
         band = operators_for(levels)[1] if has_free_rows(selected) else None
-        diagnostics = self._diagnostics(levels, selected, recursion, band)
+        diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band)
         if not finite:
             return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
@@ -214,14 +216,14 @@ class WholeBodyController:
             internal_reference=reference,
         )
 
-    def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], recursion: tuple,
+    def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
                      band: tuple | None) -> list[LevelResult]:
         """One result per input level: forces and torques of the solve (zero for bound rows not
         enforced; a one-sided level with none is reported inactive); κ and rank (Eq 45) from
         ``band``, the level operators of all levels with every bound row, when some bound row
         was not enforced, so a row entering or leaving the active set leaves the κ seen by
         lower levels (and by infeasibility transitions) unchanged."""
-        computed = iter(level_results(enforced_levels(levels, selected), recursion))
+        computed = iter(solved)  # one per level solved, in order
         n = self.robot.n_actuated
         results = []
         for k, (level, rows) in enumerate(zip(levels, selected)):
@@ -229,10 +231,10 @@ class WholeBodyController:
             if rows is None or (rows.size and rows.all()):
                 result = next(computed)
             elif rows.any():
-                solved = next(computed)
+                partial = next(computed)
                 force = np.zeros(dim)
-                force[rows] = solved.force
-                result = LevelResult(level.name, dim, solved.condition_number, solved.rank, force, solved.torque)
+                force[rows] = partial.force
+                result = LevelResult(level.name, dim, partial.condition_number, partial.rank, force, partial.torque)
             else:
                 result = LevelResult(level.name, dim, 1.0, 0, np.zeros(dim), np.zeros(n), active=False)
             if band is not None:

@@ -49,7 +49,7 @@ class TaskLevel:
     force_control: bool = False
     name: str = ""
     #: rows are lower bounds ẍ >= a_ref (a repulsion field): the level is enforced only when the
-    #: motion the other levels produce would violate them (one active-set step, see the engine)
+    #: motion the other levels produce would violate them, row by row (see controller.one_sided)
     one_sided: bool = False
 
 

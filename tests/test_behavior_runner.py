@@ -341,7 +341,13 @@ def test_out_of_reach_target_stalls_without_a_kappa_blow_up(tmp_path: Path) -> N
             break
         kappa_max = max(kappa_max, runner.primitive.condition_numbers(command)["right_hand"])
         errors.append(runner.task("right_hand").error_norm)
-    assert causes(runner)[-1] == ("reach", "give_up", "timeout after 4 s")
+    # the stretch ends at joint stops, and the timeout says which and when (issue 8)
+    origin, target, cause = causes(runner)[-1]
+    assert (origin, target) == ("reach", "give_up")
+    assert cause.startswith("timeout after 4 s; joint limits hit in this state: waist_roll_joint (upper) at ")
+    assert [(h.joint, h.side) for h in runner.limit_hits] == [
+        ("waist_roll_joint", "upper"), ("waist_pitch_joint", "lower"), ("left_knee_joint", "lower")]
+    assert all(h.state == "reach" and 2.0 < h.time < 4.0 for h in runner.limit_hits)
     assert kappa_max < 100.0
     assert min(errors[-500:]) > 0.005  # still 1-2 cm short after the ramp ended
 

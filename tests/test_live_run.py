@@ -9,7 +9,6 @@ import socket
 import sys
 import urllib.request
 
-from wbosc.behaviors.live.service import DEFAULT_TELEMETRY_HZ
 from wbosc.gui.latency_bench import DEFAULT_SKILL, measure
 from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, free_port, new_session, wait_until, write_demo_skill
@@ -52,8 +51,8 @@ def test_latency_bench_reports_numbers():
     assert result["lost"] == 0 and result["rejected"] == 0 and result["messages"] >= 100
     for key in ("command_ms", "teleop_ms", "round_trip_ms"):
         assert 0.0 < result[key]["median"] <= result[key]["p99"] < 1000.0
-    # rates are what the bench reports; asserted here only as counts and pacing, which do not
-    # depend on how loaded the machine is: most of the 50 Hz stream arrives (a count over the
-    # window), and the paced engine never runs faster than real time
-    assert result["telemetry_hz"] >= 0.8 * DEFAULT_TELEMETRY_HZ
+    # rates are what the bench reports; asserted here only as a count over the window (at least
+    # 30 of the 50 Hz stream's messages per second arrive) and pacing (the engine never runs
+    # faster than real time), which do not depend on how loaded the machine is
+    assert result["telemetry_hz"] > 30.0
     assert 0.0 < result["rtf"] <= 1.02
