@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
+from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.initial_state import initial_configuration
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
@@ -32,7 +32,6 @@ from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.pose_task import PoseTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 
 
@@ -67,6 +66,16 @@ def _same_task(task: Task, spec: TaskSpec, previous: dict[str, TaskSpec]) -> boo
     """A live task can serve ``spec`` when type and type-specific configuration are unchanged."""
     old = previous.get(spec.name)
     return old is not None and old.type == spec.type and old.config == spec.config
+
+
+def spec_gains(spec: TaskSpec, names: tuple[str, ...]) -> dict[str, object]:
+    """The gains ``names`` (a policy's ``GAINS``) as a state's task spec sets them: ``kp`` and
+    ``kd`` from the spec, the type-specific ones (a force task's ``ki``, ``kv``) from its
+    configuration or, when the file leaves them out, the type's schema default."""
+    common = {"kp": spec.kp, "kd": spec.kd}
+    defaults = TASK_TYPES[spec.type].CONFIG_SCHEMA["properties"]
+    return {name: common[name] if name in common else spec.config.get(name, defaults.get(name, {}).get("default", 0.0))
+            for name in names}
 
 
 def _goal_key(goal: object) -> object:
@@ -108,6 +117,8 @@ class BehaviorRunner:
         :mod:`~wbosc.behaviors.initial_state`); logs are cleared."""
         contacts = self.skill.states[self.skill.initial_state].contacts
         self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
+        #: teleop targets moved since the last step: the plant shows their new pose only after it
+        self._teleop_pending: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.loop.sense()
         self.paused = False
         self.step_by_step = False
@@ -123,7 +134,7 @@ class BehaviorRunner:
         self._at_limit = np.zeros(self.robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
-        self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._motions = self._object_motions(self.skill)
@@ -152,12 +163,13 @@ class BehaviorRunner:
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
-                apply_goal(self._tasks[name], track.sample(t))
+                self._tasks[name].set_goal_vector(*track.sample(t))
         for pair, track in self._tension_tracks.items():
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         sensed_at = self.time
         command = self.loop.tick(self.primitive)
+        self._teleop_pending.clear()
         self.last_command = command
         self._check_joint_limits(sensed_at)
         self.condition_numbers = self.primitive.condition_numbers(command)
@@ -252,8 +264,7 @@ class BehaviorRunner:
                 kept.add(spec.name)
             else:
                 live = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), self.robot)
-            kp, kd = self._gain_overrides.get((name, spec.name), (spec.kp, spec.kd))
-            live.policy.set_gains(kp, kd)
+            live.policy.set_gains(**self._gain_overrides.get((name, spec.name), spec_gains(spec, live.policy.GAINS)))
             live.policy.max_velocity = spec.max_velocity
             tasks[spec.name] = live
         self._tasks = tasks
@@ -290,7 +301,7 @@ class BehaviorRunner:
             track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept,
                                previous_goals.get(spec.name) if spec.name in kept else None)
             if track is not None:
-                apply_goal(tasks[spec.name], track.sample(0.0))
+                tasks[spec.name].set_goal_vector(*track.sample(0.0))
                 if track.moving:
                     self._tracks[spec.name] = track
             elif spec.name not in kept:
@@ -336,48 +347,54 @@ class BehaviorRunner:
         except KeyError:
             raise ValueError(f"state '{self.current_state}' has no task '{name}'") from None
 
-    def set_gains(self, task: str, kp: object = None, kd: object = None) -> None:
-        """Change a task's gains from the next tick on; remembered for this state."""
+    def set_gains(self, task: str, **gains: object) -> None:
+        """Change some of a task's gains (names from its policy's ``GAINS``: ``kp``/``kd`` for motion
+        tasks, ``ki``/``kp``/``kv`` for a force task) from the next tick on; remembered for this
+        state. A gain the task does not have is refused, nothing changes."""
         live = self.task(task)
-        live.policy.set_gains(kp, kd)
-        self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
+        names = live.policy.GAINS
+        unknown = [name for name in gains if name not in names]
+        if unknown:
+            raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+        live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        self._gain_overrides[(self.current_state, task)] = live.policy.gains()
 
-    def tuned_gains(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+    def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._gain_overrides)
 
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals); for a pose, a
-        3-vector moves the position and keeps the orientation. Checked before anything changes."""
+        """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
+        accept a shorter form, e.g. a pose a position alone). Checked before anything changes."""
         live = self.task(task)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
         vector = np.asarray(value, dtype=float).reshape(-1)
         if not np.all(np.isfinite(vector)):
             raise ValueError(f"goal of '{task}' must be finite")
-        current = task_goal_vector(live)
-        if isinstance(live, PoseTask) and vector.shape == (3,):
-            vector = np.concatenate([vector, current[3:]])
-        if vector.shape != current.shape:
-            raise ValueError(f"goal of '{task}' takes {current.size} values, got {vector.size}")
+        vector = live.goal_from_value(vector, self.robot)
+        if vector.shape != (live.goal_size,):
+            raise ValueError(f"goal of '{task}' takes {live.goal_size} values, got {np.size(value)}")
         self._tracks.pop(task, None)
-        zero = np.zeros_like(vector)
-        apply_goal(live, (vector, zero, zero))
+        live.set_goal_vector(vector)
         for other in self._tasks.values():
             other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw. Steps between
+        two ticks add up (the plant reports the object's new pose only after the next step)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
         if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
             raise ValueError("teleop step must be finite")
-        position, quat = self.plant.object_pose(target)
+        position, quat = self._teleop_pending.get(target) or self.plant.object_pose(target)
         yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
         current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
         rotated = yaw * current
-        self.plant.set_mocap_pose(target, position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        moved = (position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        self.plant.set_mocap_pose(target, *moved)
+        self._teleop_pending[target] = moved
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.
@@ -395,7 +412,7 @@ class BehaviorRunner:
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0
         before = (dict(self._tasks), dict(self._specs), dict(self._tracks),
-                  {name: task_goal_vector(task) for name, task in self._tasks.items()},
+                  {name: task.goal_vector() for name, task in self._tasks.items()},
                   dict(self._condition_context.goals_settle_at))
         self._enter(target, "skill reloaded")
         self.time_in_state = elapsed
@@ -416,11 +433,10 @@ class BehaviorRunner:
             if tasks.get(name) is task and old is not None and _goal_key(old.goal) == _goal_key(self._specs[name].goal):
                 if name in tracks:
                     self._tracks[name] = tracks[name]
-                    apply_goal(task, tracks[name].sample(elapsed))
+                    task.set_goal_vector(*tracks[name].sample(elapsed))
                 else:
                     self._tracks.pop(name, None)
-                    zero = np.zeros_like(goals[name])
-                    apply_goal(task, (goals[name], zero, zero))
+                    task.set_goal_vector(goals[name])
                 if name in settle:
                     settles[name] = settle[name]
                 else:
@@ -446,8 +462,7 @@ class BehaviorRunner:
                 "name": task.name,
                 "type": task.TYPE,
                 "priority": self.primitive.priority_of(task.name),
-                "kp": task.policy.kp.tolist(),
-                "kd": task.policy.kd.tolist(),
+                "gains": {name: values.tolist() for name, values in task.policy.gains().items()},
                 "error_norm": task.error_norm,
                 "speed": task.speed,
                 "condition_number": kappa if np.isfinite(kappa) else None,

@@ -62,7 +62,8 @@ class ServoLoop:
         self.robot = robot or RobotModel(plant.robot)
         self.controller = controller or WholeBodyController(self.robot)
         if list(self.robot.joint_names) != list(plant.joint_names):
-            raise ValueError("plant and model joint orders differ")
+            raise ValueError("plant and model joint orders differ: build the plant with "
+                             "joint_order=model.joint_names")
         self.model_period = model_period(1.0 / plant.timestep, model_rate)
         self._ticks = 0
         self.last_command: TorqueCommand | None = None
