@@ -26,22 +26,27 @@ def _experiments(*args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def fig8_fig14(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
+def runs(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
     out = tmp_path_factory.mktemp("experiments")
-    return _experiments("--only", "fig8", "--only", "fig14", "--json", "--out", str(out)), out
+    return _experiments("--only", "fig8", "--only", "fig13", "--only", "fig14", "--json", "--out", str(out)), out
 
 
-def test_fig8_and_fig14_meet_their_targets_measured_in_mujoco(fig8_fig14) -> None:
-    result, _ = fig8_fig14
+def test_fig8_fig13_fig14_meet_their_targets_measured_in_mujoco(runs) -> None:
+    result, _ = runs
     assert result.returncode == 0, result.stdout + result.stderr
     figures = json.loads(result.stdout)
-    assert list(figures) == ["fig8", "fig14"]
-    fig8, fig14 = figures["fig8"], figures["fig14"]
-    assert fig8["passed"] and fig14["passed"]
+    assert list(figures) == ["fig8", "fig13", "fig14"]
+    fig8, fig13, fig14 = figures["fig8"], figures["fig13"], figures["fig14"]
+    assert fig8["passed"] and fig13["passed"] and fig14["passed"]
     assert 0.0 < fig8["elbow_margin_min_rad"] < 0.1  # held off the stop, at about the 0.1 rad lock margin
     assert fig8["unguarded_elbow_margin_min_rad"] < 0.01  # without the task the elbow goes to its stop
     assert fig8["hand_err_final_mm"] < 2.0 and fig8["locked_at_grip"]  # reached with the elbow locked
     assert fig8["locked_at_s"] < fig8["unlocked_at_s"] and not fig8["relocked_after_unlock"]
+    assert fig13["distance_min_m"] > fig13["safety_distance_m"] == 0.03  # on every tick, both balls
+    for part in ("hand", "head"):  # >= 1 m/s at the pass, and it would have hit the still robot
+        assert fig13[part]["obstacle_speed_at_pass_mps"] > 1.0 and fig13[part]["distance_if_held_still_m"] < 0.03
+    assert fig13["hand_task_removed_by_infeasibility"] and fig13["hand_task_removed_after_s"] < 0.05
+    assert fig13["head"]["displacement_max_mm"] > 20.0 and not fig13["fell"]  # the whole body gave way
     assert fig14["teleop_steps_applied"] == fig14["teleop_keys_sent"] == 34 and fig14["teleop_client_exit"] == 0
     assert fig14["object_pos_err_rms_mm"] < 10.0 and fig14["object_ori_err_rms_deg"] < 3.0
     assert fig14["tension_err_rms_n"] < 1.0 and not fig14["dropped"] and not fig14["fell"]
@@ -49,17 +54,18 @@ def test_fig8_and_fig14_meet_their_targets_measured_in_mujoco(fig8_fig14) -> Non
     assert fig14["marker_turn_deg"] == pytest.approx(8 * 2.865, abs=0.05)  # and 8 of 0.05 rad
 
 
-def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(fig8_fig14) -> None:
-    _, out = fig8_fig14
+def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(runs) -> None:
+    _, out = runs
     report = (out / "report.md").read_text()
     assert "| experiment | seed | the seed's result | ours, measured in MuJoCo | result |" in report
     assert re.search(r"\| fig8: joint-limit locking \| Fig\. 8 \| .+ \| elbow locked at .+ \| \*\*PASS\*\* \|", report)
     assert re.search(r"\| fig14: dual-arm object by keyboard \| Fig\. 14 \| .+ \| 34/34 keys .+ \| \*\*PASS\*\* \|", report)
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
-    assert images == ["fig8/fig8.png", "fig14/fig14.png"]
+    assert re.search(r"\| fig13: fast moving obstacles \| Fig\. 13 \| .+ \| closest .+ \| \*\*PASS\*\* \|", report)
+    assert images == ["fig8/fig8.png", "fig13/fig13.png", "fig14/fig14.png"]
     for image in images:
         assert (out / image).stat().st_size > 10_000
-    for run in ("fig8", "fig8/without_lock", "fig14"):
+    for run in ("fig8", "fig8/without_lock", "fig13", "fig14"):
         metrics = json.loads((out / run / "metrics.json").read_text())
         assert not metrics["fell"] and (out / run / "log.csv").exists()
     assert (out / "fig8" / "errors.png").exists() and (out / "fig14" / "torques.png").exists()
