@@ -1,19 +1,26 @@
 """Hot reload: notice that a running skill's file changed, validate it, swap it in safely.
 
-``SkillWatcher.poll(runner)`` is called between ticks (a safe point). It checks the file's
-modification time at most every ``interval`` seconds of wall time; on a change it validates the
-new text and, only if it is valid, hands it to ``BehaviorRunner.reload``. An invalid edit never
-touches the running behavior: the problems are returned for display and the run goes on.
+Two steps, so the slow one can run off the servo thread: :meth:`SkillWatcher.check` looks at the
+file's modification time (at most every ``interval`` seconds of wall time) and, on a change,
+validates the new text — any thread, it touches no runner; :meth:`SkillWatcher.apply` hands a
+validated skill to ``BehaviorRunner.reload`` between ticks (a safe point). :meth:`SkillWatcher.poll`
+does both in line (headless runs). An invalid edit never touches the running behavior: the
+problems are returned for display and the run goes on.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from wbosc.behaviors.loader import check_skill
+from wbosc.behaviors.problems import Problem
 from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.skill import Skill
+
+Validate = Callable[[Path], tuple["Skill | None", list[Problem]]]
 
 
 @dataclass
@@ -37,8 +44,11 @@ class SkillWatcher:
             return None
         return stat.st_mtime_ns, stat.st_size
 
-    def poll(self, runner: BehaviorRunner) -> ReloadResult | None:
-        """None when nothing changed; otherwise what the reload did."""
+    def check(self, validate: Validate = check_skill) -> Skill | ReloadResult | None:
+        """None when nothing changed; the validated skill to apply; or why the edit was rejected.
+
+        ``validate`` checks the file (by default :func:`~wbosc.behaviors.loader.check_skill` here;
+        the live engine runs it in a helper process)."""
         now = time.monotonic()
         if now < self._next_check:
             return None
@@ -47,12 +57,21 @@ class SkillWatcher:
         if stamp == self._stamp or stamp is None:
             return None
         self._stamp = stamp
-        skill, problems = check_skill(self.path)
+        skill, problems = validate(self.path)
         if skill is None:
             lines = [str(p) for p in problems if p.severity == "error"]
             return ReloadResult(False, f"{self.path.name}: edit rejected ({len(lines)} problem(s)); still running the previous version", lines)
+        return skill
+
+    def apply(self, runner: BehaviorRunner, skill: Skill) -> ReloadResult:
+        """Swap a skill from :meth:`check` into ``runner`` (between ticks)."""
         try:
             message = runner.reload(skill)
         except ValueError as exc:
             return ReloadResult(False, f"{self.path.name}: {exc}", [])
         return ReloadResult(True, f"{self.path.name}: {message}", [])
+
+    def poll(self, runner: BehaviorRunner) -> ReloadResult | None:
+        """:meth:`check`, then :meth:`apply` a valid edit; None when nothing changed."""
+        found = self.check()
+        return self.apply(runner, found) if isinstance(found, Skill) else found

@@ -98,6 +98,7 @@ class BehaviorRunner:
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._motions = self._object_motions(self.skill)
+        self._teleop_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # commanded, by target
         self.time_in_state = 0.0
         self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
@@ -314,17 +315,21 @@ class BehaviorRunner:
             other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw.
+
+        Steps accumulate on the commanded pose, not on the simulated one (which follows only at
+        the next physics step): ten steps between two ticks move it ten steps."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
         if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
             raise ValueError("teleop step must be finite")
-        position, quat = self.plant.object_pose(target)
+        position, quat = self._teleop_poses.get(target) or self.plant.object_pose(target)
         yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
-        current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
-        rotated = yaw * current
-        self.plant.set_mocap_pose(target, position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        rotated = yaw * pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
+        pose = (np.asarray(position, dtype=float) + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        self.plant.set_mocap_pose(target, *pose)
+        self._teleop_poses[target] = pose
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.

@@ -14,17 +14,22 @@ the console script).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import subprocess
 import sys
-from collections.abc import Sequence
+import threading
+import time
+from collections.abc import Callable, Sequence
 
 from wbosc.behaviors import cli as headless_cli
 from wbosc.behaviors.cli import Command
-from wbosc.behaviors.live.zenoh_session import LOOPBACK, add_zenoh_args, client_endpoints, engine_endpoints
+from wbosc.behaviors.live.zenoh_session import (LOOPBACK, add_zenoh_args, client_endpoints, endpoint_is_free,
+                                                engine_endpoints)
 from wbosc.gui.teleop import add_teleop_args, run_teleop
 
 DEFAULT_GUI_PORT = 8080
+ORPHAN_CHECK_PERIOD = 0.5  # s
 
 
 def _stop_on_signals(stop: object) -> None:
@@ -71,8 +76,14 @@ def run_live(args: argparse.Namespace) -> int:
     from wbosc.behaviors.live.service import LiveService  # noqa: PLC0415 (heavy imports)
     from wbosc.behaviors.loader import SkillError  # noqa: PLC0415
     from wbosc.behaviors.live.geometry import DEFAULT_CELL  # noqa: PLC0415
+    import zenoh  # noqa: PLC0415
 
     listen, connect = engine_endpoints(args)
+    taken = [e for e in listen if not endpoint_is_free(e)]
+    if taken:
+        print(f"error: cannot listen on {', '.join(taken)}: the port is in use (another engine?); "
+              "choose a free one with --listen tcp/127.0.0.1:PORT", file=sys.stderr)
+        return 1
     try:
         service = LiveService(args.skill, listen=listen, connect=connect, session=args.session,
                               telemetry_hz=args.telemetry_hz, watch=args.watch, seed=args.seed,
@@ -83,13 +94,18 @@ def run_live(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    service.open()
+    try:
+        service.open()
+    except zenoh.ZError as exc:
+        print(f"error: cannot open the zenoh session on {', '.join(listen)}: {exc}", file=sys.stderr)
+        return 1
     engine_endpoint = listen[0].replace("0.0.0.0", LOOPBACK)
     print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)
     gui = None
     if not args.no_gui:
         gui = subprocess.Popen([sys.executable, "-m", "wbosc.gui.cli", "gui", "--connect", engine_endpoint,
-                                "--host", args.host, "--port", str(args.port), "--session", args.session])
+                                "--host", args.host, "--port", str(args.port), "--session", args.session,
+                                "--parent-pid", str(os.getpid())])
     else:
         print(f"engine: attach a GUI with: wbosc gui --connect {engine_endpoint}", flush=True)
     _stop_on_signals(service.stop)
@@ -107,6 +123,17 @@ def run_live(args: argparse.Namespace) -> int:
 def add_gui_args(parser: argparse.ArgumentParser) -> None:
     _add_gui_server_args(parser)
     add_zenoh_args(parser, client=True)
+    parser.add_argument("--parent-pid", type=int, default=None, help=argparse.SUPPRESS)  # `wbosc run`'s GUI child
+
+
+def _stop_when_orphaned(parent_pid: int, stop: Callable[[], None]) -> None:
+    """Stop the GUI once the process that started it is gone (even SIGKILLed: it cannot tell us)."""
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(ORPHAN_CHECK_PERIOD)
+        stop()
+
+    threading.Thread(target=watch, name="wbosc-parent-watch", daemon=True).start()
 
 
 def run_gui(args: argparse.Namespace) -> int:
@@ -117,6 +144,8 @@ def run_gui(args: argparse.Namespace) -> int:
     note = "" if app.port == args.port else f" (port {args.port} was taken; using {app.port})"
     print(f"GUI: http://{args.host}:{app.port}{note}  ·  engine {', '.join(connect)}", flush=True)
     _stop_on_signals(app.stop)
+    if args.parent_pid is not None:
+        _stop_when_orphaned(args.parent_pid, app.stop)
     try:
         app.run()
     finally:

@@ -174,7 +174,8 @@ class Probe:
         """The first telemetry message received from now on that satisfies ``predicate``."""
         start = len(self.telemetry)
         ok = wait_for(lambda: any(predicate(m) for m in self.telemetry[start:]), timeout)
-        assert ok, f"no matching telemetry within {timeout} s; latest: {self.telemetry[-1] if self.telemetry else None}"
+        latest = {k: self.telemetry[-1].get(k) for k in ("seq", "time", "state", "rtf")} if self.telemetry else None
+        assert ok, f"no matching telemetry within {timeout} s; latest: {latest}"
         return next(m for m in self.telemetry[start:] if predicate(m))
 
     def answer(self, message_id: str, timeout: float = 5.0) -> dict[str, Any]:

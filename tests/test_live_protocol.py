@@ -33,6 +33,13 @@ def test_keys_are_versioned_and_per_session():
     b'not json',
     b'[1, 2]',
     b'{"v":2,"id":"a","op":"pause"}',
+    b'{"v":true,"id":"a","op":"pause"}',
+    b'{"v":1.0,"id":"a","op":"pause"}',
+    b"[" * 3000,
+    b'{"v":1,"id":"a","op":"set_gains","task":"com","kp":' + b"9" * 400 + b"}",
+    b'{"v":1,"id":"a","sent":' + b"9" * 400 + b',"op":"ping"}',
+    b'{"v":1,"id":"a","op":"set_goal","task":"com","value":[' + b"9" * 5000 + b"]}",
+    b'{"v":1,"id":"a","op":"set_goal","task":"com","value":' + b"[" * 900 + b"]" * 900 + b"}",
 ])
 def test_malformed_and_non_finite_payloads_are_refused(payload):
     with pytest.raises(protocol.ProtocolError):
@@ -54,6 +61,14 @@ def test_malformed_and_non_finite_payloads_are_refused(payload):
 def test_out_of_range_and_malformed_fields_are_refused(fields):
     with pytest.raises(protocol.ProtocolError):
         _command(**fields)
+
+
+def test_refusals_quote_only_a_short_preview():
+    with pytest.raises(protocol.ProtocolError) as refused:
+        _command(op="set_gains", task="t" * 100_000, kp=1.0)
+    assert len(str(refused.value)) < 200
+    assert len(protocol.event("rejected", "a", "x" * 10_000)["message"]) == protocol.MAX_EVENT_TEXT
+    assert protocol.message_id_of(b"[" * 3000) is None and protocol.message_id_of(b'{"id":"a","v":NaN}') == "a"
 
 
 def test_valid_commands_parse_to_plain_values():

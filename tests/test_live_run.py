@@ -38,6 +38,22 @@ def test_run_starts_engine_and_gui_and_says_which_port(tmp_path):
         run.stop()
 
 
+def test_a_sigkilled_engine_leaves_no_gui_serving(tmp_path):
+    run = Process([sys.executable, "-m", "wbosc.gui.cli", "run", str(write_demo_skill(tmp_path)), "--port",
+                   str(free_port()), "--listen", endpoint(free_port()), "--session", new_session()])
+    try:
+        url = run.wait_line("GUI: http://127.0.0.1:", 60.0).split()[1]
+        assert _listening(url)
+        os.kill(run.popen.pid, signal.SIGKILL)  # the engine only: no cleanup of its own runs
+        assert wait_until(lambda: not _listening(url), 10.0), "the GUI child outlived its SIGKILLed engine"
+    finally:
+        run.stop()
+        try:
+            os.killpg(run.popen.pid, signal.SIGKILL)  # a GUI child left behind (its group outlives the engine)
+        except ProcessLookupError:
+            pass
+
+
 def _listening(url: str) -> bool:
     try:
         urllib.request.urlopen(url, timeout=0.5)

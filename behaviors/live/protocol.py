@@ -34,15 +34,23 @@ TELEOP ``{"v", "id", "sent", "target", "delta": [dx, dy, dz], "yaw"}``: world-fr
 ``|d| <= MAX_TELEOP_STEP``) and yaw step (rad, ``|yaw| <= MAX_TELEOP_YAW``) of a teleoperable
 target. The browser and ``wbosc teleop`` send exactly this, built by :func:`teleop_for_key`.
 
-EVENT ``{"v", "kind", "id", "message", "applied"}``: ``kind`` is ``ack`` (applied in the servo
-tick at engine wall time ``applied``), ``rejected`` (never reached the controller), ``info``
-(save / reload results) or ``error``.
+EVENT ``{"v", "kind", "id", "message", "applied"}``: ``kind`` is ``ack`` (applied, between two
+servo ticks, at engine wall time ``applied``; for ``save_gains``: written), ``rejected`` (never
+reached the controller; the reason quotes at most :data:`PREVIEW_CHARS` characters of a bad
+value), ``info`` (save / reload results) or ``error``. ``message`` is at most
+:data:`MAX_EVENT_TEXT` characters.
+
+Limits: a COMMAND or TELEOP payload is at most :data:`MAX_MESSAGE_BYTES` (larger ones are dropped
+by zenoh before the engine reads them, unanswered); the version ``v`` is the JSON integer ``1``.
 
 TELEMETRY: :meth:`wbosc.behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``,
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
 ``objects``, ``com``, ``fault``, ``log``...) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
-``rtf`` (simulated / wall seconds over the last second), ``rejected`` (count of rejected inputs
-since start), ``clients`` (live GUI / teleop sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
+``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
+gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
+rejected inputs since start), ``dropped`` (inputs and events the engine had no room or budget
+for: queues full, more events than it publishes per second), ``clients`` (live GUI / teleop
+sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
 of the scene geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
 goal) and per contact ``force`` (world force vector, N).
 
@@ -74,6 +82,9 @@ MAX_TELEOP_STEP = 0.25  # m
 MAX_TELEOP_YAW = 0.8  # rad
 MAX_NAME_LENGTH = 200
 MAX_MESSAGE_BYTES = 64 * 1024
+#: Characters of a bad value echoed in a rejection, and of an event's text.
+PREVIEW_CHARS = 60
+MAX_EVENT_TEXT = 400
 
 NO_FIELD_OPS = ("confirm", "pause", "resume", "reset", "save_gains", "ping")
 OPS = ("set_gains", "set_goal", "force_transition", "step_by_step", "event", *NO_FIELD_OPS)
@@ -170,20 +181,25 @@ def encode(message: Mapping[str, Any]) -> bytes:
 
 
 def decode(payload: bytes, max_bytes: int | None = MAX_MESSAGE_BYTES) -> dict[str, Any]:
-    """Parse a message: a JSON object of this protocol version, without NaN/Infinity, at most
-    ``max_bytes`` long (None: no limit, for engine-produced telemetry, skill info and scene)."""
+    """Parse a message: a JSON object of this protocol version (the integer ``1``, not ``true``
+    or ``1.0``), without NaN/Infinity, at most ``max_bytes`` long (None: no limit, for
+    engine-produced telemetry, skill info and scene). Every failure is a :class:`ProtocolError`,
+    including nesting too deep for the parser and integers too long to read."""
     if max_bytes is not None and len(payload) > max_bytes:
         raise ProtocolError(f"message too large ({len(payload)} bytes > {max_bytes})")
     try:
         message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant)
     except ProtocolError:
         raise
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ProtocolError(f"not valid JSON: {exc}") from None
+    except RecursionError:
+        raise ProtocolError("not valid JSON: nested too deeply") from None
+    except (UnicodeDecodeError, ValueError) as exc:  # JSONDecodeError; an integer over 4300 digits
+        raise ProtocolError(f"not valid JSON: {preview(str(exc))}") from None
     if not isinstance(message, dict):
         raise ProtocolError("a message must be a JSON object")
-    if message.get("v") != PROTOCOL_VERSION:
-        raise ProtocolError(f"protocol version {message.get('v')!r} is not {PROTOCOL_VERSION}")
+    version = message.get("v")
+    if type(version) is not int or version != PROTOCOL_VERSION:
+        raise ProtocolError(f"protocol version {preview(version)} is not {PROTOCOL_VERSION}")
     return message
 
 
@@ -194,11 +210,29 @@ def message_id(message: object) -> str | None:
 
 
 def message_id_of(payload: bytes) -> str | None:
-    """Best-effort ``id`` of a payload that :func:`decode` refused, so the rejection can name it."""
-    try:
-        return message_id(json.loads(payload[:MAX_MESSAGE_BYTES].decode("utf-8")))
-    except (UnicodeDecodeError, ValueError):
+    """Best-effort ``id`` of a payload that :func:`decode` refused, so the rejection can name it.
+
+    An oversized payload is not parsed at all, and whatever the parse raises means "no id"."""
+    if len(payload) > MAX_MESSAGE_BYTES:
         return None
+    try:
+        return message_id(json.loads(payload.decode("utf-8")))
+    except (ValueError, RecursionError):  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        return None
+
+
+def preview(value: object, limit: int = PREVIEW_CHARS) -> str:
+    """A short ``repr`` of a client's value for a rejection: at most ``limit`` characters, so a
+    megabyte of bad input is never echoed back (nor formatted in full)."""
+    if isinstance(value, (str, bytes, list)) and len(value) > limit:
+        value = value[:limit]
+    elif isinstance(value, dict) and len(value) > 4:
+        value = dict(list(value.items())[:4])
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # an int over 4300 digits; a deeply nested list
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def decode_large(payload: bytes) -> dict[str, Any]:
@@ -209,18 +243,22 @@ def decode_large(payload: bytes) -> dict[str, Any]:
 # -- field validation ---------------------------------------------------------------------------
 def _number(value: Any, field: str, low: float, high: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ProtocolError(f"'{field}' must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ProtocolError(f"'{field}' must be finite, got {value!r}")
-    if not low <= value <= high:
-        raise ProtocolError(f"'{field}' = {value:g} is out of range [{low:g}, {high:g}]")
-    return value
+        raise ProtocolError(f"'{field}' must be a number, got {preview(value)}")
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range (309+ digits)
+        raise ProtocolError(f"'{field}' is out of range [{low:g}, {high:g}]") from None
+    if not math.isfinite(number):
+        raise ProtocolError(f"'{field}' must be finite, got {number!r}")
+    if not low <= number <= high:
+        raise ProtocolError(f"'{field}' = {number:g} is out of range [{low:g}, {high:g}]")
+    return number
 
 
 def _name(value: Any, field: str) -> str:
     if not isinstance(value, str) or not value or len(value) > MAX_NAME_LENGTH:
-        raise ProtocolError(f"'{field}' must be a non-empty string, got {value!r}")
+        raise ProtocolError(f"'{field}' must be a non-empty string of at most {MAX_NAME_LENGTH} characters, "
+                            f"got {preview(value)}")
     return value
 
 
@@ -234,7 +272,7 @@ def _gain(value: Any, field: str) -> float | list[float]:
 
 def _vector(value: Any, field: str, size: int | None, bound: float) -> list[float]:
     if not isinstance(value, list) or not value or len(value) > MAX_GOAL_SIZE:
-        raise ProtocolError(f"'{field}' must be a list of numbers, got {value!r}")
+        raise ProtocolError(f"'{field}' must be a list of 1..{MAX_GOAL_SIZE} numbers, got {preview(value)}")
     if size is not None and len(value) != size:
         raise ProtocolError(f"'{field}' must have {size} numbers, got {len(value)}")
     return [_number(v, field, -bound, bound) for v in value]
@@ -260,7 +298,7 @@ def parse_command(message: Mapping[str, Any]) -> Command:
     message_id, sent = _header(message)
     op = message.get("op")
     if op not in OPS:
-        raise ProtocolError(f"unknown op {op!r}; ops: {', '.join(OPS)}")
+        raise ProtocolError(f"unknown op {preview(op)}; ops: {', '.join(OPS)}")
     args: dict[str, Any] = {}
     if op == "set_gains":
         args["task"] = _name(message.get("task"), "task")
@@ -276,7 +314,7 @@ def parse_command(message: Mapping[str, Any]) -> Command:
         args["to"] = _name(message.get("to"), "to")
     elif op == "step_by_step":
         if not isinstance(message.get("on"), bool):
-            raise ProtocolError(f"'on' must be true or false, got {message.get('on')!r}")
+            raise ProtocolError(f"'on' must be true or false, got {preview(message.get('on'))}")
         args["on"] = message["on"]
     elif op == "event":
         args["name"] = _name(message.get("name"), "name")
@@ -327,6 +365,8 @@ def teleop_for_key(target: str, key: str, step: float = DEFAULT_TELEOP_STEP,
 def event(kind: str, message_id: str | None, text: str, applied: float | None = None) -> dict[str, Any]:
     if kind not in EVENT_KINDS:
         raise ProtocolError(f"unknown event kind {kind!r}")
+    if len(text) > MAX_EVENT_TEXT:
+        text = text[: MAX_EVENT_TEXT - 3] + "..."
     return {"kind": kind, "id": message_id, "message": text, "applied": applied}
 
 

@@ -1,16 +1,30 @@
 """The live engine process: a behavior runner paced to real time and served over zenoh.
 
 Threads: the *servo thread* (the caller of :meth:`LiveService.run`) owns the
-:class:`~wbosc.behaviors.runner.BehaviorRunner`; zenoh callbacks only append raw payloads to a
-thread-safe queue, which the servo thread drains at the start of every tick, so each command or
-teleop step is validated (:mod:`wbosc.behaviors.live.protocol`) and applied before the next control computation:
-within one servo tick of its arrival. Rejected inputs (malformed, out of range, non-finite, or
-refused by the runner) never reach the controller; each is answered with a ``rejected`` event and
-counted in telemetry (``rejected``).
+:class:`~wbosc.behaviors.runner.BehaviorRunner` and never waits on a client:
+
+* client payloads arrive through the :class:`~wbosc.behaviors.live.inbox.Inbox` (size-limited by
+  zenoh at the transport, queued boundedly, parsed and validated on the parser thread); at the
+  start of every tick the servo thread applies at most
+  :data:`~wbosc.behaviors.live.inbox.TICK_BUDGET` validated messages, so each command or teleop
+  step takes effect within a tick or a few of its arrival, and a flood is dropped and counted
+  instead of stretching a tick;
+* everything published (telemetry, acks, rejections) goes through the
+  :class:`~wbosc.behaviors.live.outbox.Outbox` thread with drop congestion control: a stalled
+  subscriber loses samples, the engine loses nothing;
+* hot-reload validation and saving gains run on the
+  :class:`~wbosc.behaviors.live.file_worker.FileWorker` thread; only the validated skill is swapped
+  in between ticks.
+
+Every input is answered: ``ack`` once applied, ``rejected`` (with the reason and at most a short
+preview of a bad value) when refused — malformed, out of range, non-finite, refused by the runner,
+or raising anything at all. Rejections and drops are counted in telemetry (``rejected``,
+``dropped``).
 
 Pacing: tick ``k`` is due at ``start + k dt`` of wall time; the thread sleeps when ahead. When a
 tick is slower than real time the loop does not accumulate a backlog (a debt above
-:data:`MAX_LAG` is dropped) and telemetry reports the real-time factor ``rtf`` < 1.
+:data:`MAX_LAG` is dropped) and telemetry reports the real-time factor ``rtf`` < 1 and the
+longest wall-clock gap between two ticks since the previous telemetry message (``tick_gap_ms``).
 
 Served on the session's keys (see :mod:`wbosc.behaviors.live.protocol`): telemetry at ``telemetry_hz``, events,
 the ``scene`` queryable (merged body meshes, :mod:`wbosc.behaviors.live.geometry`: a remote GUI needs no robot
@@ -21,7 +35,6 @@ simply gone, the engine runs on.
 
 from __future__ import annotations
 
-import queue
 import sys
 import threading
 import time
@@ -33,24 +46,29 @@ import mujoco
 import numpy as np
 import zenoh
 
+from wbosc.behaviors.conditions import describe
 from wbosc.behaviors.goals import point_goal
-from wbosc.behaviors.hot_reload import SkillWatcher
+from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
+from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.file_worker import FileWorker
+from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry, scene_geometry
+from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
+from wbosc.behaviors.live.outbox import Outbox
+from wbosc.behaviors.live.zenoh_session import limit_ingress, make_config
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
-from wbosc.behaviors.conditions import describe
-from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry, scene_geometry
 from wbosc.behaviors.save_gains import TunedGains, save_gains
-from wbosc.behaviors.live.zenoh_session import open_session
 
 #: Wall-clock lag (s) beyond which the pacer stops trying to catch up.
 MAX_LAG = 0.05
 DEFAULT_TELEMETRY_HZ = 50.0
 #: Decimals kept in streamed poses (0.01 mm / 1e-5 quaternion units).
 POSE_DECIMALS = 5
-#: GIL switch interval of the engine process (s). Python's default (5 ms) would let a busy servo
-#: thread keep zenoh's callback threads waiting for up to 5 ms before a command is even queued.
+#: GIL switch interval of the engine process (s). Python's default (5 ms) would let a busy
+#: zenoh, parser or file thread keep the servo thread waiting for up to 5 ms.
 SWITCH_INTERVAL = 2e-4
+#: Client liveliness tokens tracked (a client declaring thousands cannot grow the engine).
+MAX_TRACKED_CLIENTS = 1000
 
 
 class LiveService:
@@ -74,9 +92,12 @@ class LiveService:
         self.listen, self.connect = list(listen), list(connect)
         self.telemetry_period = 1.0 / telemetry_hz
         self.watcher = SkillWatcher(self.path) if watch else None
-        self.rejected = 0
+        self.rejected = 0  # refused on the servo thread (the parser counts its own)
         self.rtf = 1.0
-        self._inbox: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
+        self.inbox = Inbox(self._reject)
+        self.outbox = Outbox(self._put_telemetry, self._put_event)
+        self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text))
         self._clients: set[str] = set()
         self._stop = threading.Event()
         self._seq = 0
@@ -90,31 +111,46 @@ class LiveService:
     # -- zenoh side (callbacks run on zenoh threads: keep them short) ---------------------------
     def open(self) -> None:
         """Open the session and declare every key; the engine is visible once this returns."""
-        z = self._zenoh = open_session(self.listen, self.connect)
         keys = self.keys
-        self._telemetry = z.declare_publisher(keys.telemetry)
-        self._events = z.declare_publisher(keys.events, congestion_control=zenoh.CongestionControl.BLOCK)
-        self._subscribers = [
-            z.declare_subscriber(keys.cmd, lambda sample: self._inbox.put(("cmd", sample.payload.to_bytes()))),
-            z.declare_subscriber(keys.teleop, lambda sample: self._inbox.put(("teleop", sample.payload.to_bytes()))),
-            z.liveliness().declare_subscriber(keys.clients_alive, self._on_client, history=True),
-        ]
+        config = limit_ingress(make_config(self.listen, self.connect), [keys.cmd, keys.teleop, keys.scene, keys.skill],
+                               protocol.MAX_MESSAGE_BYTES)
+        z = self._zenoh = zenoh.open(config)
+        self._telemetry = z.declare_publisher(keys.telemetry, congestion_control=zenoh.CongestionControl.DROP)
+        self._events = z.declare_publisher(keys.events, congestion_control=zenoh.CongestionControl.DROP)
+        self._subscribers = {channel: z.declare_subscriber(key, zenoh.handlers.RingChannel(RING_CAPACITY))
+                             for channel, key in (("cmd", keys.cmd), ("teleop", keys.teleop))}
+        self._clients_subscriber = z.liveliness().declare_subscriber(keys.clients_alive, self._on_client, history=True)
         self._queryables = [
             z.declare_queryable(keys.scene, lambda query: query.reply(keys.scene, self._geometry)),
             z.declare_queryable(keys.skill, lambda query: query.reply(keys.skill, protocol.encode(self.skill_info()))),
         ]
+        for channel, subscriber in self._subscribers.items():
+            self.inbox.attach(channel, subscriber.handler)
+        self.outbox.start()
+        self.worker.start()
         self._token = z.liveliness().declare_token(keys.engine_alive)
 
     def _on_client(self, sample: zenoh.Sample) -> None:
         name = str(sample.key_expr).rsplit("/", 1)[-1]
-        if sample.kind == zenoh.SampleKind.PUT:
-            self._clients.add(name)
-        else:
+        if sample.kind != zenoh.SampleKind.PUT:
             self._clients.discard(name)
+        elif len(self._clients) < MAX_TRACKED_CLIENTS:
+            self._clients.add(name)
+
+    def _put_telemetry(self, payload: bytes) -> None:
+        self._telemetry.put(payload)
+
+    def _put_event(self, payload: bytes) -> None:
+        self._events.put(payload)
 
     def close(self) -> None:
         if self._zenoh is not None:
             self._token.undeclare()
+            for subscriber in self._subscribers.values():
+                subscriber.undeclare()  # ends the parser threads
+            self.inbox.join()
+            self.worker.stop()
+            self.outbox.stop()  # last: it sends the others' answers
             self._zenoh.close()
             self._zenoh = None
 
@@ -127,24 +163,30 @@ class LiveService:
         """Tick in real time until :meth:`stop` (or simulated time ``until``)."""
         runner, dt = self.runner, self.runner.dt
         sys.setswitchinterval(SWITCH_INTERVAL)
-        start = time.perf_counter()
+        start = last_tick = time.perf_counter()
         ticks = 0
         next_telemetry = start
         window: deque[tuple[float, float]] = deque()
         while not self._stop.is_set():
-            self._drain()
-            if self.watcher is not None:
-                self._poll_reload()
+            for incoming in self.inbox.take():
+                self._handle(incoming)
+            skill = self.worker.take_skill()
+            if skill is not None:
+                self._report_reload(self.watcher.apply(runner, skill))  # type: ignore[union-attr]
             runner.tick()
             ticks += 1
             now = time.perf_counter()
+            self.tick_gap, last_tick = max(self.tick_gap, now - last_tick), now
             if now >= next_telemetry:
+                if window and runner.time < window[-1][1]:  # reset: the clock went back
+                    window.clear()
                 window.append((now, runner.time))
                 while now - window[0][0] > 1.0:
                     window.popleft()
                 if len(window) > 1 and now > window[0][0]:
                     self.rtf = (window[-1][1] - window[0][1]) / (now - window[0][0])
                 self.publish_telemetry()
+                self.tick_gap = 0.0
                 next_telemetry = max(next_telemetry + self.telemetry_period, now)
             if until is not None and runner.time >= until:
                 break
@@ -154,34 +196,28 @@ class LiveService:
             elif ahead < -MAX_LAG:
                 start, ticks = now, 0  # slower than real time: drop the backlog, rtf shows it
 
-    def _drain(self) -> None:
-        while not self._inbox.empty():  # only this thread takes from the queue
-            channel, payload = self._inbox.get_nowait()
-            self._handle(channel, payload)
-
-    def _handle(self, channel: str, payload: bytes) -> None:
-        message_id = None
+    def _handle(self, incoming: Incoming) -> None:
+        """Apply one validated message; whatever it raises is a counted, answered rejection."""
+        message = incoming.message
         try:
-            try:
-                message = protocol.decode(payload)
-            except ValueError:
-                message_id = protocol.message_id_of(payload)  # name the refused payload if we can
-                raise
-            message_id = protocol.message_id(message)
-            if channel == "teleop":
-                step = protocol.parse_teleop(message)
-                self.runner.teleop_move(step.target, np.array(step.delta), step.yaw)
-                text = f"moved '{step.target}'"
+            if isinstance(message, protocol.Teleop):
+                self.runner.teleop_move(message.target, np.array(message.delta), message.yaw)
+                text = f"moved '{message.target}'"
             else:
-                text = self._apply(protocol.parse_command(message))
-        except (ValueError, KeyError, TypeError) as exc:  # ProtocolError is a ValueError
+                text = self._apply(message)
+        except Exception as exc:  # noqa: BLE001 (no client input may end the servo loop)
             self.rejected += 1
-            reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-            self._send_event("rejected", message_id, f"rejected {channel}: {reason}")
+            if isinstance(exc, (ValueError, KeyError)):
+                reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            else:
+                reason = f"internal error ({type(exc).__name__}: {exc})"
+            self._send_event("rejected", message.id, f"rejected {incoming.channel}: {reason}")
             return
-        self._send_event("ack", message_id, text)
+        if text is not None:
+            self._send_event("ack", message.id, text)
 
-    def _apply(self, command: protocol.Command) -> str:
+    def _apply(self, command: protocol.Command) -> str | None:
+        """Apply a COMMAND; the ack text, or None when the answer comes later (saving gains)."""
         runner, op, args = self.runner, command.op, command.args
         if op == "set_gains":
             runner.set_gains(args["task"], kp=args.get("kp"), kd=args.get("kd"))
@@ -203,21 +239,34 @@ class LiveService:
             runner.post_event(args["name"])
             return f"event '{args['name']}' posted"
         if op == "save_gains":
-            return save_gains(self.path, {key: TunedGains(kp, kd) for key, (kp, kd) in runner.tuned_gains().items()})
+            tuned = {key: TunedGains(kp, kd) for key, (kp, kd) in runner.tuned_gains().items()}
+            if not self.worker.submit(lambda: self._save_gains(command.id, tuned)):
+                raise ValueError("the engine is busy writing files; try again")
+            return None
         if op == "ping":
             return "pong"
         getattr(runner, op)()  # pause, resume, reset
         return f"{op} done"
 
-    def _poll_reload(self) -> None:
-        result = self.watcher.poll(self.runner)  # type: ignore[union-attr]
-        if result is not None:
-            text = result.message + "".join(f"\n{line}" for line in result.problems[:5])
-            self._send_event("info" if result.ok else "error", None, text)
+    def _save_gains(self, message_id: str, tuned: dict[tuple[str, str], TunedGains]) -> None:
+        """On the file worker (the writing in its helper process): save, then answer the command."""
+        try:
+            text = self.worker.helper.call(save_gains, self.path, tuned)
+        except (ValueError, RuntimeError) as exc:
+            self.rejected += 1
+            self._send_event("rejected", message_id, f"rejected cmd: {exc}")
+            return
+        self._send_event("ack", message_id, text)
+
+    def _reject(self, channel: str, message_id: str | None, reason: str) -> None:
+        self._send_event("rejected", message_id, f"rejected {channel}: {reason}")
+
+    def _report_reload(self, result: ReloadResult) -> None:
+        text = result.message + "".join(f"\n{line}" for line in result.problems[:5])
+        self._send_event("info" if result.ok else "error", None, text)
 
     def _send_event(self, kind: str, message_id: str | None, text: str) -> None:
-        if self._zenoh is not None:
-            self._events.put(protocol.encode(protocol.event(kind, message_id, text, time.time())))
+        self.outbox.event(protocol.event(kind, message_id, text, time.time()))
 
     # -- telemetry ------------------------------------------------------------------------------
     def telemetry(self) -> dict:
@@ -236,19 +285,14 @@ class LiveService:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals
         self._seq += 1
-        message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3),
-                       rejected=self.rejected, clients=len(self._clients), teleop_targets=runner.teleop_targets())
+        message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3), tick_gap_ms=round(self.tick_gap * 1e3, 3),
+                       rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
+                       clients=len(self._clients), teleop_targets=runner.teleop_targets())
         return message
 
     def publish_telemetry(self) -> None:
         if self._zenoh is not None:
-            try:
-                payload = protocol.encode(self.telemetry())
-            except protocol.ProtocolError as exc:  # a non-finite estimate: say so, keep serving
-                payload = protocol.encode(protocol.event("error", None, f"telemetry not sent: {exc}"))
-                self._events.put(payload)
-                return
-            self._telemetry.put(payload)
+            self.outbox.telemetry(self.telemetry())
 
     def skill_info(self) -> dict:
         skill = self.runner.skill

@@ -18,6 +18,8 @@ import zenoh
 
 DEFAULT_ZENOH_PORT = 7447
 LOOPBACK = "127.0.0.1"
+#: Largest message (after defragmentation) an engine session accepts on any key.
+MAX_RX_MESSAGE_BYTES = 256 * 1024
 
 
 def endpoint(port: int, host: str = LOOPBACK) -> str:
@@ -40,6 +42,16 @@ def port_is_free(port: int, host: str = LOOPBACK) -> bool:
         return True
 
 
+def endpoint_is_free(text: str) -> bool:
+    """False when ``text`` is a ``tcp/HOST:PORT`` endpoint whose port is taken (other endpoints:
+    True, zenoh reports their problems)."""
+    protocol_name, _, address = text.partition("/")
+    host, _, port = address.split("#", 1)[0].rpartition(":")
+    if protocol_name != "tcp" or not port.isdigit() or int(port) == 0:
+        return True
+    return port_is_free(int(port), host.strip("[]") or "0.0.0.0")
+
+
 def make_config(listen: Sequence[str], connect: Sequence[str] = ()) -> zenoh.Config:
     """Peer-mode config listening on ``listen`` and connecting to ``connect``, scouting off."""
     config = zenoh.Config()
@@ -50,6 +62,20 @@ def make_config(listen: Sequence[str], connect: Sequence[str] = ()) -> zenoh.Con
     config.insert_json5("scouting/gossip/enabled", "false")
     # Reconnect quickly to a restarted engine (zenoh retries the connect endpoints).
     config.insert_json5("connect/retry", json.dumps({"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}))
+    return config
+
+
+def limit_ingress(config: zenoh.Config, key_exprs: Sequence[str], max_bytes: int) -> zenoh.Config:
+    """Make zenoh itself drop what a client sends on ``key_exprs`` above ``max_bytes`` (payload
+    plus attachment), before Python sees or copies it; everything else the session receives is
+    capped at :data:`MAX_RX_MESSAGE_BYTES`. Shared memory is off, so a local peer cannot hand the
+    engine large buffers either."""
+    config.insert_json5("low_pass_filter", json.dumps([{
+        "id": "wbosc-client-messages", "flows": ["ingress"], "messages": ["put", "query"],
+        "key_exprs": list(key_exprs), "size_limit": int(max_bytes),
+    }]))
+    config.insert_json5("transport/link/rx/max_message_size", str(MAX_RX_MESSAGE_BYTES))
+    config.insert_json5("transport/shared_memory/enabled", "false")
     return config
 
 

@@ -1,0 +1,144 @@
+"""Client messages on their way to the servo thread: bounded at every step, parsed off it.
+
+1. *zenoh*: a payload larger than :data:`~wbosc.behaviors.live.protocol.MAX_MESSAGE_BYTES` is
+   dropped at the transport (:func:`wbosc.behaviors.live.zenoh_session.limit_ingress`); the rest
+   wait in a ring of :data:`RING_CAPACITY` samples per channel, kept by zenoh outside Python: no
+   Python code runs per arriving sample, so a flood costs the engine no GIL time, and when the
+   ring is full zenoh overwrites its oldest samples (those are not counted: Python never sees them).
+2. *a parser thread per channel* takes samples from its ring, decodes and validates them
+   (:func:`~wbosc.behaviors.live.protocol.parse_command` / ``parse_teleop``), and spends at most a
+   :data:`PARSE_DUTY` share of wall time doing so (it sleeps off any excess, leaving a flood to the
+   ring). Whatever a payload makes the parser raise (a malformed message, ``RecursionError``,
+   ``OverflowError``, anything) is a rejection: counted and answered with a ``rejected`` event
+   carrying at most a short preview of the bad value. A valid message goes to the bounded *ready*
+   queue, or is dropped and counted when that is full.
+3. *the servo thread*: :meth:`Inbox.take` hands out at most ``budget`` validated messages per tick;
+   the rest wait for the next ticks, so no burst of clients can stretch a tick.
+
+Nothing here blocks a zenoh thread or the servo thread.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+from wbosc.behaviors.live import protocol
+
+#: Samples zenoh keeps per channel for the parser.
+RING_CAPACITY = 256
+#: Validated messages waiting for the servo thread.
+READY_CAPACITY = 256
+#: Validated messages the servo thread applies per tick (at 1 kHz: 8000 per second).
+TICK_BUDGET = 8
+#: Share of wall time each parser thread may spend parsing, and the burst it may run ahead.
+PARSE_DUTY = 0.1
+PARSE_BURST = 0.005  # s
+
+Reject = Callable[[str, "str | None", str], None]  # (channel, message id, reason)
+
+
+class Samples(Protocol):
+    """What a zenoh subscriber with a channel handler offers (``recv`` raises once undeclared)."""
+
+    def recv(self) -> object: ...
+
+
+@dataclass(frozen=True)
+class Incoming:
+    """A validated client message: a COMMAND (``channel == "cmd"``) or a TELEOP step."""
+
+    channel: str
+    message: protocol.Command | protocol.Teleop
+
+
+def parse(channel: str, payload: bytes) -> Incoming:
+    """Decode and validate one payload; raises :class:`~wbosc.behaviors.live.protocol.ProtocolError`."""
+    message = protocol.decode(payload)
+    parsed = protocol.parse_teleop(message) if channel == "teleop" else protocol.parse_command(message)
+    return Incoming(channel, parsed)
+
+
+class DutyCycle:
+    """A budget of busy time refilled at ``share`` seconds per second, at most ``burst`` ahead."""
+
+    def __init__(self, share: float, burst: float) -> None:
+        self.share, self.burst = share, burst
+        self._credit = burst
+        self._last = time.perf_counter()
+
+    def spend(self, seconds: float) -> None:
+        """Charge ``seconds`` of work; sleep when the budget is overdrawn."""
+        now = time.perf_counter()
+        self._credit = min(self.burst, self._credit + (now - self._last) * self.share) - seconds
+        self._last = now
+        if self._credit < 0.0:
+            time.sleep(-self._credit / self.share)
+
+
+class Inbox:
+    """The bounded path of client payloads to the servo thread (see the module docstring)."""
+
+    def __init__(self, reject: Reject, ready_capacity: int = READY_CAPACITY) -> None:
+        self._reject = reject
+        self._ready: deque[Incoming] = deque()
+        self._ready_capacity = ready_capacity
+        self._lock = threading.Lock()
+        self.dropped = 0  # validated messages refused because the ready queue was full
+        self.rejected = 0  # payloads the parsers refused
+        self._threads: list[threading.Thread] = []
+
+    # -- the parser threads -------------------------------------------------------------------
+    def attach(self, channel: str, samples: Samples) -> None:
+        """Parse what ``samples`` (a subscriber on ``channel``) receives, on a thread of its own;
+        the thread ends when the subscriber is undeclared."""
+        thread = threading.Thread(target=self._parse_loop, args=(channel, samples),
+                                  name=f"wbosc-inbox-{channel}", daemon=True)
+        thread.start()
+        self._threads.append(thread)
+
+    def join(self, timeout: float = 5.0) -> None:
+        """Wait for the parser threads (after their subscribers were undeclared)."""
+        for thread in self._threads:
+            thread.join(timeout)
+        self._threads = []
+
+    def _parse_loop(self, channel: str, samples: Samples) -> None:
+        duty = DutyCycle(PARSE_DUTY, PARSE_BURST)
+        while True:
+            try:
+                sample = samples.recv()
+            except Exception:  # noqa: BLE001 (the subscriber was undeclared: the engine is closing)
+                return
+            start = time.perf_counter()
+            self.parse_one(channel, sample.payload.to_bytes())  # type: ignore[attr-defined]
+            duty.spend(time.perf_counter() - start)
+
+    def parse_one(self, channel: str, payload: bytes) -> None:
+        """Parse one payload into the ready queue, or reject it (a parser thread's step)."""
+        try:
+            incoming = parse(channel, payload)
+        except Exception as exc:  # noqa: BLE001 (a client's payload may raise anything: each is a rejection)
+            with self._lock:
+                self.rejected += 1
+            reason = str(exc) if isinstance(exc, protocol.ProtocolError) else f"unreadable ({type(exc).__name__})"
+            self._reject(channel, protocol.message_id_of(payload), reason)
+            return
+        with self._lock:
+            if len(self._ready) >= self._ready_capacity:
+                self.dropped += 1
+                return
+            self._ready.append(incoming)
+
+    # -- the servo thread ---------------------------------------------------------------------
+    def take(self, budget: int = TICK_BUDGET) -> list[Incoming]:
+        """At most ``budget`` validated messages, oldest first (an empty list costs no exception)."""
+        ready = self._ready
+        taken = []
+        while ready and len(taken) < budget:
+            taken.append(ready.popleft())
+        return taken
