@@ -42,7 +42,6 @@ from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import zenoh
 
@@ -51,7 +50,7 @@ from wbosc.behaviors.goals import point_goal
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.file_worker import FileWorker
-from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry, scene_geometry
+from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.zenoh_session import limit_ingress, make_config
@@ -101,9 +100,7 @@ class LiveService:
         self._clients: set[str] = set()
         self._stop = threading.Event()
         self._seq = 0
-        plant = self.runner.plant
-        root = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_BODY, plant.robot.root_body)
-        meshes = scene_geometry(plant.model, root, mesh_cell)
+        meshes = self.runner.plant.visual_meshes(mesh_cell)
         self._geometry = encode_geometry(meshes)
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
         self._zenoh: zenoh.Session | None = None
@@ -273,10 +270,10 @@ class LiveService:
         """The runner's snapshot plus poses, goals, contact forces and the service's counters."""
         runner = self.runner
         message = runner.snapshot()
-        data = runner.plant.data
+        positions, quats = runner.plant.body_poses(self._body_ids)
         message["bodies"] = {
-            "pos": np.round(data.xpos[self._body_ids], POSE_DECIMALS).tolist(),
-            "quat": np.round(data.xquat[self._body_ids], POSE_DECIMALS).tolist(),
+            "pos": np.round(positions, POSE_DECIMALS).tolist(),
+            "quat": np.round(quats, POSE_DECIMALS).tolist(),
         }
         goals = {}
         for task in runner.primitive.tasks():
