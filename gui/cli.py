@@ -24,8 +24,7 @@ from collections.abc import Callable, Sequence
 
 from wbosc.behaviors import cli as headless_cli
 from wbosc.behaviors.cli import Command
-from wbosc.behaviors.live.zenoh_session import (LOOPBACK, add_zenoh_args, client_endpoints, endpoint_is_free,
-                                                engine_endpoints)
+from wbosc.behaviors.live.zenoh_session import LOOPBACK, add_zenoh_args, client_endpoints, engine_endpoints
 from wbosc.gui.teleop import add_teleop_args, run_teleop
 
 DEFAULT_GUI_PORT = 8080
@@ -79,11 +78,6 @@ def run_live(args: argparse.Namespace) -> int:
     import zenoh  # noqa: PLC0415
 
     listen, connect = engine_endpoints(args)
-    taken = [e for e in listen if not endpoint_is_free(e)]
-    if taken:
-        print(f"error: cannot listen on {', '.join(taken)}: the port is in use (another engine?); "
-              "choose a free one with --listen tcp/127.0.0.1:PORT", file=sys.stderr)
-        return 1
     try:
         service = LiveService(args.skill, listen=listen, connect=connect, session=args.session,
                               telemetry_hz=args.telemetry_hz, watch=args.watch, seed=args.seed,
@@ -97,7 +91,10 @@ def run_live(args: argparse.Namespace) -> int:
     try:
         service.open()
     except zenoh.ZError as exc:
-        print(f"error: cannot open the zenoh session on {', '.join(listen)}: {exc}", file=sys.stderr)
+        reason = str(exc).split(" at /", 1)[0]  # zenoh appends its source locations
+        if "Address already in use" in reason:
+            reason = "the port is in use (another engine?); choose a free one with --listen tcp/127.0.0.1:PORT"
+        print(f"error: cannot listen on {', '.join(listen)}: {reason}", file=sys.stderr)
         return 1
     engine_endpoint = listen[0].replace("0.0.0.0", LOOPBACK)
     print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)

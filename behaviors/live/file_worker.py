@@ -4,88 +4,32 @@ Validating an edited skill can take many seconds (PyYAML composes a 1 MiB file i
 saving gains re-loads the skill and writes a file. On the servo thread either would stall control;
 on another thread of the engine process the pure-Python parsing would still compete with it for
 the GIL. So a thread of the engine (:class:`FileWorker`) only watches the file's stamp and queues
-jobs, and the work itself runs in a helper process (:class:`HelperProcess`, started on first use,
-restarted if it dies). A validated skill comes back pickled and waits in a one-slot mailbox (a
+jobs, and the work itself runs in a helper process
+(:class:`~wbosc.behaviors.live.helper_process.HelperProcess`, started on first use, restarted if it
+dies, at a lower scheduling priority). A validated skill comes back pickled and waits in a one-slot mailbox (a
 newer edit replaces it) until the servo thread swaps it in between ticks
 (:meth:`FileWorker.take_skill`).
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import queue
 import threading
 from collections.abc import Callable
-from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import Any
 
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
+from wbosc.behaviors.live.helper_process import HelperProcess
 from wbosc.behaviors.loader import check_skill
 from wbosc.behaviors.problems import Problem
 from wbosc.behaviors.skill import Skill
 
 JOB_CAPACITY = 8
 POLL_PERIOD = 0.25  # s between hot-reload checks (the watcher has its own interval too)
-HELPER_NICENESS = 10
-
-
-def _serve(connection: Connection) -> None:
-    """The helper process: call what the engine sends until the pipe closes. It runs at a lower
-    scheduling priority, so on a busy machine the engine's servo thread keeps its CPU share."""
-    os.nice(HELPER_NICENESS)
-    while True:
-        try:
-            function, args = connection.recv()
-        except (EOFError, OSError):
-            return
-        try:
-            result: tuple[str, Any] = ("ok", function(*args))
-        except Exception as exc:  # noqa: BLE001 (reported to the engine, which carries on)
-            result = ("error", exc if isinstance(exc, ValueError) else RuntimeError(f"{type(exc).__name__}: {exc}"))
-        connection.send(result)
-
-
-class HelperProcess:
-    """A persistent child process that runs module-level functions on picklable arguments."""
-
-    def __init__(self) -> None:
-        self._process: multiprocessing.process.BaseProcess | None = None
-        self._connection: Connection | None = None
-
-    def call(self, function: Callable[..., Any], *args: Any) -> Any:
-        """``function(*args)`` in the helper; its ValueError is re-raised here, any other failure
-        (including the helper dying) as RuntimeError."""
-        if self._process is None or not self._process.is_alive():
-            self._start()
-        assert self._connection is not None
-        try:
-            self._connection.send((function, args))
-            status, value = self._connection.recv()
-        except (EOFError, OSError) as exc:
-            self.close()
-            raise RuntimeError(f"the file helper process died ({type(exc).__name__})") from None
-        if status == "error":
-            raise value
-        return value
-
-    def _start(self) -> None:
-        context = multiprocessing.get_context("spawn")  # never fork a process that runs zenoh threads
-        parent, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child,), name="wbosc-file-helper", daemon=True)
-        self._process.start()
-        child.close()
-        self._connection = parent
-
-    def close(self) -> None:
-        if self._connection is not None:
-            self._connection.close()
-            self._connection = None
-        if self._process is not None:
-            self._process.terminate()
-            self._process.join(timeout=5.0)
-            self._process = None
+#: Scheduling niceness of the worker thread, inherited by the helper process it starts (Linux
+#: nice values are per thread), so on a busy machine the servo thread keeps its CPU share.
+NICENESS = 10
 
 
 def validate_in(helper: HelperProcess) -> Callable[[Path], tuple[Skill | None, list[Problem]]]:
@@ -138,6 +82,7 @@ class FileWorker:
             self._thread = None
 
     def _loop(self) -> None:
+        os.nice(NICENESS)
         while not self._stopping.is_set():
             try:
                 job = self._jobs.get(timeout=POLL_PERIOD)

@@ -42,16 +42,6 @@ def port_is_free(port: int, host: str = LOOPBACK) -> bool:
         return True
 
 
-def endpoint_is_free(text: str) -> bool:
-    """False when ``text`` is a ``tcp/HOST:PORT`` endpoint whose port is taken (other endpoints:
-    True, zenoh reports their problems)."""
-    protocol_name, _, address = text.partition("/")
-    host, _, port = address.split("#", 1)[0].rpartition(":")
-    if protocol_name != "tcp" or not port.isdigit() or int(port) == 0:
-        return True
-    return port_is_free(int(port), host.strip("[]") or "0.0.0.0")
-
-
 def make_config(listen: Sequence[str], connect: Sequence[str] = ()) -> zenoh.Config:
     """Peer-mode config listening on ``listen`` and connecting to ``connect``, scouting off."""
     config = zenoh.Config()
