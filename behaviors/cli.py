@@ -17,6 +17,8 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from wbosc.behaviors.safety import SAFE_MODES, SATURATION_TIME  # light: `wbosc --help` stays fast
+
 
 @dataclass(frozen=True)
 class Command:
@@ -126,6 +128,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
                         help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
+    parser.add_argument("--safe-mode", choices=SAFE_MODES, default="damping",
+                        help="torques after a fall or fault: damping (brake every joint, default) or zero")
+    parser.add_argument("--saturation-time", type=positive_float, default=SATURATION_TIME, metavar="S",
+                        help=f"go to safe mode when a joint torque stays at its limit this long (default {SATURATION_TIME:g} s)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
@@ -144,6 +150,8 @@ def run_headless_skill(args: argparse.Namespace) -> int:
         plots=not args.no_plots,
         watch=bool(args.watch),
         quiet=args.quiet,
+        safe_mode=args.safe_mode,
+        saturation_time=args.saturation_time,
     ))
 
 

@@ -2,8 +2,11 @@
 
 Writes into the output folder: ``metrics.json``, ``log.csv`` and ``transitions.csv`` (format in
 ``behaviors/recorder.py``) and PNG plots. The run ends when a terminal state has been held for
-``settle`` seconds, the robot falls, the behavior fails (a timeout with no fallback), or the
-duration is reached. Exit code 0 only when completed without a fall.
+``settle`` seconds, the safety monitor trips (the robot fell, a non-finite state, torques
+saturated for too long: :mod:`wbosc.behaviors.safety`; ``metrics.json`` says which in ``safety``),
+the behavior fails (a timeout with no fallback), or the duration is reached. Exit code
+:data:`EXIT_COMPLETED` (0) only when completed without a fall, :data:`EXIT_SAFE_MODE` (4) when the
+safety monitor stopped the run, :data:`EXIT_NOT_COMPLETED` (1) otherwise.
 """
 
 from __future__ import annotations
@@ -21,8 +24,12 @@ from wbosc.behaviors.loader import SkillError, load_skill
 from wbosc.behaviors.plots import write_plots
 from wbosc.behaviors.recorder import Recorder
 from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.safety import SATURATION_TIME
 
 DEFAULT_DURATION = 60.0
+EXIT_COMPLETED = 0
+EXIT_NOT_COMPLETED = 1  # a state timed out without a fallback, or the duration ran out
+EXIT_SAFE_MODE = 4  # the robot fell, or a fault (non-finite state, saturation) stopped the run
 
 
 @dataclass
@@ -36,6 +43,8 @@ class HeadlessOptions:
     plots: bool = True
     watch: bool = False
     quiet: bool = False
+    safe_mode: str = "damping"
+    saturation_time: float = SATURATION_TIME
 
 
 def default_out_dir(skill_name: str) -> Path:
@@ -55,7 +64,8 @@ def run_headless(options: HeadlessOptions) -> int:
         return 2
     out = options.out or default_out_dir(skill.name)
     out.mkdir(parents=True, exist_ok=True)
-    runner = BehaviorRunner(skill, seed=options.seed)
+    runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
+                            saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every))
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
@@ -79,8 +89,12 @@ def run_headless(options: HeadlessOptions) -> int:
     if options.plots:
         write_plots(recorder, out)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
+    if runner.safety.trip is not None and not fell:
+        verdict = f"stopped in safe mode ({runner.safety.trip.reason})"
     _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
-    return 0 if metrics["completed"] else 1
+    if metrics["completed"]:
+        return EXIT_COMPLETED
+    return EXIT_SAFE_MODE if runner.safety.tripped else EXIT_NOT_COMPLETED
 
 
 def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher | None,
@@ -95,9 +109,9 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
         for record in runner.log[logged:]:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)
-        if runner.fallen:
-            _say(options, f"  t={runner.time:7.3f}s  the robot fell")
-            return True
+        if runner.safety.tripped:
+            _say(options, f"  t={runner.time:7.3f}s  {runner.safety.trip.describe()}")  # type: ignore[union-attr]
+            return runner.fallen
         if runner.failed:
             _say(options, f"  t={runner.time:7.3f}s  failed: {runner.failed}")
             return False

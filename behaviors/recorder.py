@@ -136,6 +136,7 @@ class Recorder:
             "tasks": {name: stats.as_dict() for name, stats in self.task_stats.items()},
             "tick_us": {"median": float(np.median(ticks)), "p99": float(np.percentile(ticks, 99))},
             "rtf": runner.time / wall_s if wall_s > 0 else None,
+            "safety": runner.safety.trip.as_dict() if runner.safety.trip is not None else None,
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
             "seed": runner.seed,

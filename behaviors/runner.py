@@ -21,13 +21,16 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
-from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, task_goal_vector, value_track
+from wbosc.behaviors.goal_limits import check_goal, check_point
+from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, point_goal, task_goal_vector, value_track
+from wbosc.behaviors.safety import SATURATION_TIME, SafetyMonitor
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
-from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_description import ContactSurface, load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
@@ -72,7 +75,8 @@ class BehaviorRunner:
     (:func:`~wbosc.controller.plant.simulated_plant`). The runner reads the world only through it.
     """
 
-    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0) -> None:
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0, *, safe_mode: str = "damping",
+                 saturation_time: float = SATURATION_TIME) -> None:
         self.skill = skill
         self.seed = seed
         if plant is None:
@@ -82,13 +86,16 @@ class BehaviorRunner:
         self.robot = self.loop.robot
         self.dt = self.plant.timestep
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the initial state with the robot at home; logs are cleared."""
+        """Back to the initial state with the robot at home, out of safe mode; logs are cleared."""
         self.plant.reset()
         self.loop.sense()
+        self.safety.reset()
+        self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
         self.paused = False
         self.step_by_step = False
         self.pending: str | None = None
@@ -123,8 +130,12 @@ class BehaviorRunner:
 
     # -- the tick ----------------------------------------------------------------------------
     def tick(self) -> TorqueCommand | None:
-        """One servo tick; returns the command sent (None while paused)."""
+        """One servo tick; returns the command sent (None while paused or in safe mode, see
+        :mod:`wbosc.behaviors.safety`)."""
         if self.paused:
+            return None
+        if self.safety.tripped:
+            self.last_torques = self.loop.tick_safe(self.safety.mode)
             return None
         for name, motion in self._motions.items():  # scripted objects move on the run's clock
             self.plant.set_mocap_pose(name, motion.sample(self.time)[0])
@@ -137,10 +148,12 @@ class BehaviorRunner:
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         command = self.loop.tick(self.primitive)
         self.last_command = command
+        self.last_torques = command.torques
         self.condition_numbers = self.primitive.condition_numbers(command)
         self.fallen = self.plant.fallen()
         self.time_in_state += self.dt
         self._check_transitions()
+        self.safety.check(self.time, self.robot.q, self.robot.v, self.fallen, command, self.robot.joint_names)
         return command
 
     def _check_transitions(self) -> None:
@@ -292,10 +305,20 @@ class BehaviorRunner:
             raise ValueError(f"state '{self.current_state}' has no task '{name}'") from None
 
     def set_gains(self, task: str, kp: object = None, kd: object = None) -> None:
-        """Change a task's gains from the next tick on; remembered for this state."""
+        """Change a task's gains from the next tick on; remembered for this state. Gains above
+        what the servo period keeps stable (:func:`~wbosc.primitives.policies.gain_limits`) are
+        refused."""
         live = self.task(task)
+        kp_max, kd_max = gain_limits(self.dt)
+        for key, gains, limit in (("kp", kp, kp_max), ("kd", kd, kd_max)):
+            if gains is not None and np.max(np.asarray(gains, dtype=float)) > limit:
+                raise ValueError(f"{key} {np.max(np.asarray(gains, dtype=float)):g} of '{task}' is above {limit:g}, the "
+                                 f"most a {1.0 / self.dt:.0f} Hz servo keeps stable")
         live.policy.set_gains(kp, kd)
         self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
+
+    def _active_contacts(self) -> list[ContactSurface]:
+        return [self.robot.robot.contacts[name] for name in self.primitive.contacts]
 
     def tuned_gains(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
@@ -303,7 +326,8 @@ class BehaviorRunner:
 
     def set_task_goal(self, task: str, value: object) -> None:
         """Fix a task's goal (goal-vector parameterisation, see behaviors.goals); for a pose, a
-        3-vector moves the position and keeps the orientation. Checked before anything changes."""
+        3-vector moves the position and keeps the orientation. Checked before anything changes,
+        against the task and the robot too (:mod:`wbosc.behaviors.goal_limits`)."""
         live = self.task(task)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
@@ -315,6 +339,8 @@ class BehaviorRunner:
             vector = np.concatenate([vector, current[3:]])
         if vector.shape != current.shape:
             raise ValueError(f"goal of '{task}' takes {current.size} values, got {vector.size}")
+        point = vector[:3] if point_goal(live) is not None else None
+        check_goal(live, point, vector, self.robot, self._active_contacts())
         self._tracks.pop(task, None)
         zero = np.zeros_like(vector)
         apply_goal(live, (vector, zero, zero))
@@ -335,6 +361,7 @@ class BehaviorRunner:
         yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
         rotated = yaw * pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
         pose = (np.asarray(position, dtype=float) + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        check_point(target, pose[0], self.robot)
         self.plant.set_mocap_pose(target, *pose)
         self._teleop_poses[target] = pose
 
@@ -440,5 +467,7 @@ class BehaviorRunner:
             "objects": objects,
             "com": self.robot.com().tolist(),
             "fault": command.fault if command is not None else None,
+            "safety": self.safety.trip.as_dict() if self.safety.trip is not None else None,
+            "torque_max": float(np.max(np.abs(self.last_torques))) if self.last_torques is not None else 0.0,
             "log": [[r.time, r.from_state, r.to_state, r.cause] for r in self.log[-20:]],
         }

@@ -1,8 +1,8 @@
 """Robot description files: everything robot-specific, as data.
 
 A robot description (``controller/robots/<name>.yaml``) names the URDF, the contact
-surfaces with their sole rectangles, the named operational frames, the gaze axis and the
-home posture. The plant (MuJoCo) and the model (Pinocchio) are both built from it, so adding
+surfaces with their sole rectangles, the named operational frames, the gaze axis, the
+home posture and the workspace where goals set live may lie. The plant (MuJoCo) and the model (Pinocchio) are both built from it, so adding
 a robot means adding one YAML file, never editing code.
 """
 
@@ -63,6 +63,16 @@ class CollisionBox:
 
 
 @dataclass(frozen=True)
+class Workspace:
+    """Where goals set live may lie (world frame): points in the box ``low``..``high`` (m), the
+    centre of mass at a height in ``com_height``. Without a ``workspace:`` entry: unbounded."""
+
+    low: np.ndarray = field(default_factory=lambda: np.full(3, -np.inf))
+    high: np.ndarray = field(default_factory=lambda: np.full(3, np.inf))
+    com_height: tuple[float, float] = (-np.inf, np.inf)
+
+
+@dataclass(frozen=True)
 class RobotDescription:
     """Parsed robot description; paths are absolute."""
 
@@ -79,6 +89,7 @@ class RobotDescription:
     gaze_axis: np.ndarray
     home: dict[str, float] = field(default_factory=dict)
     collision_boxes: tuple[CollisionBox, ...] = ()
+    workspace: Workspace = field(default_factory=Workspace)
 
     def urdf_text(self) -> str:
         """The URDF with ``package://`` mesh paths rewritten to absolute paths."""
@@ -116,6 +127,20 @@ def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
             [-sp, cp * sr, cp * cr],
         ]
     )
+
+
+def _workspace(raw: object, where: str) -> Workspace:
+    if raw is None:
+        return Workspace()
+    if not isinstance(raw, dict) or not isinstance(raw.get("box", {}), dict):
+        raise RobotDescriptionError(f"{where}: expected a mapping with 'box: {{min, max}}' and 'com_height'")
+    box = raw.get("box", {})
+    low = _vector(box["min"], 3, f"{where}.box.min") if "min" in box else np.full(3, -np.inf)
+    high = _vector(box["max"], 3, f"{where}.box.max") if "max" in box else np.full(3, np.inf)
+    height = _vector(raw["com_height"], 2, f"{where}.com_height") if "com_height" in raw else (-np.inf, np.inf)
+    if np.any(low >= high) or height[0] >= height[1]:
+        raise RobotDescriptionError(f"{where}: each minimum must be below its maximum")
+    return Workspace(low, high, (float(height[0]), float(height[1])))
 
 
 def available_robots() -> list[str]:
@@ -198,4 +223,5 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         gaze_axis=gaze_axis / np.linalg.norm(gaze_axis),
         home={str(k): float(v) for k, v in (raw.get("home") or {}).items()},
         collision_boxes=boxes,
+        workspace=_workspace(raw.get("workspace"), f"{path}: workspace"),
     )

@@ -81,6 +81,7 @@ def run_live(args: argparse.Namespace) -> int:
     try:
         service = LiveService(args.skill, listen=listen, connect=connect, session=args.session,
                               telemetry_hz=args.telemetry_hz, watch=args.watch, seed=args.seed,
+                              safe_mode=args.safe_mode, saturation_time=args.saturation_time,
                               mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell)
     except SkillError as exc:
         print(exc, file=sys.stderr)

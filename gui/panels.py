@@ -99,6 +99,10 @@ class StatePanel:
             text += " · ✅ completed"
         if telemetry.get("failed"):
             text += f"\n\n❌ {telemetry['failed']}"
+        safety = telemetry.get("safety")
+        if safety:
+            text += (f"\n\n🛑 **SAFE MODE ({safety['mode']})** since t = {safety['time']:.2f} s: {safety['reason']} "
+                     f"({safety['detail']}) · press **Reset** to start again")
         _set(self.current, text)
         diagram = self._diagram(state)
         if self.diagram.content != diagram:

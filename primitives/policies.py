@@ -17,6 +17,18 @@ def _as_gain(value: float | np.ndarray, dim: int, name: str) -> np.ndarray:
     return gain
 
 
+#: Margins of the discrete PD loop at the servo period ``dt`` (unit task mass, Eq 41): the loop
+#: stays stable and well damped for ``kp dt² <= KP_DT2`` and ``kd dt <= KD_DT`` (the sampled
+#: loop goes unstable near ``kp dt² = 4 - 2 kd dt``; these are 40 and 4 times below).
+KP_DT2 = 0.1
+KD_DT = 0.5
+
+
+def gain_limits(dt: float) -> tuple[float, float]:
+    """Largest ``kp`` (1/s²) and ``kd`` (1/s) a servo loop of period ``dt`` runs safely."""
+    return KP_DT2 / dt**2, KD_DT / dt
+
+
 class PDPolicy:
     """Proportional-derivative motion policy with optional velocity saturation.
 

@@ -20,6 +20,7 @@ from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.safe_mode import safe_torques
 
 
 @dataclass
@@ -116,6 +117,16 @@ class ServoLoop:
         command = self.control(primitive)
         self.plant.step(command.torques)
         return command
+
+    def tick_safe(self, mode: str) -> np.ndarray | None:
+        """One tick in safe mode (:func:`safe_torques`, no model, no tasks); returns the torques
+        sent, or None when the plant state is not finite (then nothing is stepped)."""
+        q, v = self.plant.state()
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            return None
+        torques = safe_torques(v[6:], self.robot.effort_limits, mode)
+        self.plant.step(torques)
+        return torques
 
     def hold_all(self, primitive: ActionPrimitive) -> None:
         """Set every task's goal to its current value (start without a jump)."""

@@ -236,3 +236,22 @@ def test_a_taken_explicit_port_is_reported_clearly(tmp_path):
         assert f"tcp/127.0.0.1:{port}" in text and "in use" in text and "internal error" not in text, text
     finally:
         first.stop()
+
+
+def test_goals_and_gains_out_of_the_robots_range_are_rejected_with_a_reason(engine):
+    _, probe, _, _, _ = engine
+    before = probe.wait_telemetry(lambda m: True)
+    cases = {
+        probe.link.send_command("set_goal", task="com", value=[1.0, 0.0, 0.68]): "outside the support polygon",
+        probe.link.send_command("set_goal", task="com", value=[0.02, 0.0, 1.2]): "outside [0.4, 0.8] m",
+        probe.link.send_command("set_goal", task="right_hand", value=[100.0, 0.0, 1.0]): "outside the workspace",
+        probe.link.send_command("set_gains", task="com", kd=900.0): "the most a 1000 Hz servo keeps stable",
+        probe.link.send_command("set_gains", task="posture", kp=[50.0] * 28 + [2e4]): "",
+    }
+    probe.link.send_raw("cmd", protocol.encode({"id": "kp-high", "op": "set_gains", "task": "com", "kp": 1e5 + 1}))
+    cases["kp-high"] = "out of range"  # the protocol's own bound, below the servo's (1e5 at 1 kHz)
+    for message_id, reason in cases.items():
+        answer = probe.answer(message_id)
+        assert answer["kind"] == ("rejected" if reason else "ack") and reason in answer["message"], answer
+    later = probe.wait_telemetry(lambda m: m["time"] > before["time"] + 0.5)
+    assert later["goals"]["com"] == pytest.approx(before["goals"]["com"], abs=1e-4) and later["safety"] is None

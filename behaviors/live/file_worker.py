@@ -5,15 +5,14 @@ saving gains re-loads the skill and writes a file. On the servo thread either wo
 on another thread of the engine process the pure-Python parsing would still compete with it for
 the GIL. So a thread of the engine (:class:`FileWorker`) only watches the file's stamp and queues
 jobs, and the work itself runs in a helper process
-(:class:`~wbosc.behaviors.live.helper_process.HelperProcess`, started on first use, restarted if it
-dies, at a lower scheduling priority). A validated skill comes back pickled and waits in a one-slot mailbox (a
+(:class:`~wbosc.behaviors.live.helper_process.HelperProcess`, started with the engine, restarted if
+it dies, at the worker's lower scheduling priority). A validated skill comes back pickled and waits in a one-slot mailbox (a
 newer edit replaces it) until the servo thread swaps it in between ticks
 (:meth:`FileWorker.take_skill`).
 """
 
 from __future__ import annotations
 
-import os
 import queue
 import threading
 from collections.abc import Callable
@@ -21,15 +20,19 @@ from pathlib import Path
 
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.live.helper_process import HelperProcess
+from wbosc.behaviors.live.priority import lower_this_thread
 from wbosc.behaviors.loader import check_skill
 from wbosc.behaviors.problems import Problem
 from wbosc.behaviors.skill import Skill
 
 JOB_CAPACITY = 8
 POLL_PERIOD = 0.25  # s between hot-reload checks (the watcher has its own interval too)
-#: Scheduling niceness of the worker thread, inherited by the helper process it starts (Linux
-#: nice values are per thread), so on a busy machine the servo thread keeps its CPU share.
-NICENESS = 10
+
+
+def _warm_up() -> None:
+    """Run in the helper when it starts: loads what its calls use (unpickling this function
+    imports this module, hence the loader; saving gains needs one more module)."""
+    import wbosc.behaviors.save_gains  # noqa: F401, PLC0415
 
 
 def validate_in(helper: HelperProcess) -> Callable[[Path], tuple[Skill | None, list[Problem]]]:
@@ -43,7 +46,7 @@ class FileWorker:
     def __init__(self, watcher: SkillWatcher | None, on_rejected_edit: Callable[[ReloadResult], None],
                  on_error: Callable[[str], None]) -> None:
         self.watcher = watcher
-        self.helper = HelperProcess()
+        self.helper = HelperProcess(_warm_up)
         self._validate = validate_in(self.helper)
         self._on_rejected_edit = on_rejected_edit
         self._on_error = on_error
@@ -82,7 +85,8 @@ class FileWorker:
             self._thread = None
 
     def _loop(self) -> None:
-        os.nice(NICENESS)
+        lower_this_thread()
+        self.helper.start()  # warms up while the engine starts, ready for the first edit or save
         while not self._stopping.is_set():
             try:
                 job = self._jobs.get(timeout=POLL_PERIOD)

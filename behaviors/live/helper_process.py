@@ -3,8 +3,9 @@
 :class:`HelperProcess` starts a ``spawn``-ed child on first use (never a fork of a process that runs
 zenoh threads), sends it a module-level function and picklable arguments, and waits for the
 result. A ValueError in the child is re-raised in the caller; any other failure, including the
-child dying, is a RuntimeError, and the next call starts a new child. The child inherits the
-scheduling niceness of the thread that starts it.
+child dying, is a RuntimeError, and the next call starts a new child. The child can warm up
+(import what it will need) as soon as it starts; it inherits the scheduling priority of the
+thread that starts it.
 """
 
 from __future__ import annotations
@@ -15,8 +16,10 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 
-def _serve(connection: Connection) -> None:
-    """The helper process: call what the engine sends until the pipe closes."""
+def _serve(connection: Connection, warm_up: Callable[[], object] | None) -> None:
+    """The helper process: warm up (imports), then call what the engine sends until the pipe closes."""
+    if warm_up is not None:
+        warm_up()
     while True:
         try:
             function, args = connection.recv()
@@ -32,7 +35,8 @@ def _serve(connection: Connection) -> None:
 class HelperProcess:
     """A persistent child process that runs module-level functions on picklable arguments."""
 
-    def __init__(self) -> None:
+    def __init__(self, warm_up: Callable[[], object] | None = None) -> None:
+        self._warm_up = warm_up
         self._process: multiprocessing.process.BaseProcess | None = None
         self._connection: Connection | None = None
 
@@ -40,7 +44,7 @@ class HelperProcess:
         """``function(*args)`` in the helper; its ValueError is re-raised here, any other failure
         (including the helper dying) as RuntimeError."""
         if self._process is None or not self._process.is_alive():
-            self._start()
+            self.start()
         assert self._connection is not None
         try:
             self._connection.send((function, args))
@@ -52,10 +56,13 @@ class HelperProcess:
             raise value
         return value
 
-    def _start(self) -> None:
+    def start(self) -> None:
+        """Start the child now (it warms up while the caller goes on); :meth:`call` starts it too."""
+        self.close()
         context = multiprocessing.get_context("spawn")  # never fork a process that runs zenoh threads
         parent, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child,), name="wbosc-file-helper", daemon=True)
+        self._process = context.Process(target=_serve, args=(child, self._warm_up),
+                                        name="wbosc-file-helper", daemon=True)
         self._process.start()
         child.close()
         self._connection = parent

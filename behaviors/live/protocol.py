@@ -45,7 +45,9 @@ by zenoh before the engine reads them, unanswered); the version ``v`` is the JSO
 
 TELEMETRY: :meth:`wbosc.behaviors.runner.BehaviorRunner.snapshot` (``time``, ``state``,
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
-``objects``, ``com``, ``fault``, ``log``...) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
+``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
+the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),
+``log``...) plus ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
 rejected inputs since start), ``dropped`` (inputs and events the engine had no room or budget

@@ -1,7 +1,8 @@
 """The live engine process: a behavior runner paced to real time and served over zenoh.
 
 Threads: the *servo thread* (the caller of :meth:`LiveService.run`) owns the
-:class:`~wbosc.behaviors.runner.BehaviorRunner` and never waits on a client:
+:class:`~wbosc.behaviors.runner.BehaviorRunner` and never waits on a client; every other thread
+runs at a lower scheduling priority (:mod:`wbosc.behaviors.live.priority`):
 
 * client payloads arrive through the :class:`~wbosc.behaviors.live.inbox.Inbox` (size-limited by
   zenoh at the transport, queued boundedly, parsed and validated on the parser thread); at the
@@ -15,6 +16,10 @@ Threads: the *servo thread* (the caller of :meth:`LiveService.run`) owns the
 * hot-reload validation and saving gains run on the
   :class:`~wbosc.behaviors.live.file_worker.FileWorker` thread; only the validated skill is swapped
   in between ticks.
+
+Falls and faults (:mod:`wbosc.behaviors.safety`): the runner switches to its safe mode, telemetry
+carries ``safety`` (reason, time, mode) and ``torque_max``, an ``error`` event says so once; the
+``reset`` command starts the skill again.
 
 Every input is answered: ``ack`` once applied, ``rejected`` (with the reason and at most a short
 preview of a bad value) when refused — malformed, out of range, non-finite, refused by the runner,
@@ -53,9 +58,11 @@ from wbosc.behaviors.live.file_worker import FileWorker
 from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometry
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
+from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import limit_ingress, make_config
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.safety import SATURATION_TIME, Trip
 from wbosc.behaviors.save_gains import TunedGains, save_gains
 
 #: Wall-clock lag (s) beyond which the pacer stops trying to catch up.
@@ -84,9 +91,12 @@ class LiveService:
         mesh_cell: float = DEFAULT_CELL,
         watch: bool = False,
         seed: int = 0,
+        safe_mode: str = "damping",
+        saturation_time: float = SATURATION_TIME,
     ) -> None:
         self.path = Path(skill_path)
-        self.runner = BehaviorRunner(load_skill(self.path), seed=seed)
+        self.runner = BehaviorRunner(load_skill(self.path), seed=seed, safe_mode=safe_mode,
+                                     saturation_time=saturation_time)
         self.keys = protocol.Keys(session)
         self.listen, self.connect = list(listen), list(connect)
         self.telemetry_period = 1.0 / telemetry_hz
@@ -98,6 +108,7 @@ class LiveService:
         self.outbox = Outbox(self._put_telemetry, self._put_event)
         self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text))
         self._clients: set[str] = set()
+        self._reported_trip: Trip | None = None
         self._stop = threading.Event()
         self._seq = 0
         meshes = self.runner.plant.visual_meshes(mesh_cell)
@@ -111,7 +122,7 @@ class LiveService:
         keys = self.keys
         config = limit_ingress(make_config(self.listen, self.connect), [keys.cmd, keys.teleop, keys.scene, keys.skill],
                                protocol.MAX_MESSAGE_BYTES)
-        z = self._zenoh = zenoh.open(config)
+        z = self._zenoh = call_at_lower_priority(lambda: zenoh.open(config))
         self._telemetry = z.declare_publisher(keys.telemetry, congestion_control=zenoh.CongestionControl.DROP)
         self._events = z.declare_publisher(keys.events, congestion_control=zenoh.CongestionControl.DROP)
         self._subscribers = {channel: z.declare_subscriber(key, zenoh.handlers.RingChannel(RING_CAPACITY))
@@ -171,6 +182,10 @@ class LiveService:
             if skill is not None:
                 self._report_reload(self.watcher.apply(runner, skill))  # type: ignore[union-attr]
             runner.tick()
+            if runner.safety.trip is not self._reported_trip:  # tripped (or cleared by a reset)
+                self._reported_trip = runner.safety.trip
+                if self._reported_trip is not None:
+                    self._send_event("error", None, f"{self._reported_trip.describe()}; send reset to start again")
             ticks += 1
             now = time.perf_counter()
             self.tick_gap, last_tick = max(self.tick_gap, now - last_tick), now

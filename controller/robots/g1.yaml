@@ -47,6 +47,12 @@ frames:
   left_foot:   {body: left_ankle_roll_link, position: [0.035, 0.0, -0.035]}
   right_foot:  {body: right_ankle_roll_link, position: [0.035, 0.0, -0.035]}
 
+# Where goals set live (GUI, teleop, wbosc commands) may lie, world frame, m: every point goal in
+# the box, the centre of mass at a height in com_height. The robot stands at the origin.
+workspace:
+  box: {min: [-1.2, -1.2, 0.0], max: [1.2, 1.2, 1.8]}
+  com_height: [0.40, 0.80]
+
 # Axis of the head frame that the gaze task points at its target.
 gaze_axis: [1.0, 0.0, 0.0]
 
