@@ -44,7 +44,7 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -167,8 +167,9 @@ class LiveService:
         self._stop.set()
 
     # -- servo thread ---------------------------------------------------------------------------
-    def run(self, until: float | None = None) -> None:
-        """Tick in real time until :meth:`stop` (or simulated time ``until``)."""
+    def run(self, until: float | None = None, on_tick: Callable[[BehaviorRunner], None] | None = None) -> None:
+        """Tick in real time until :meth:`stop` (or simulated time ``until``); ``on_tick`` is called
+        on the servo thread after every tick (a recorder, an experiment's measurements)."""
         runner, dt = self.runner, self.runner.dt
         sys.setswitchinterval(SWITCH_INTERVAL)
         start = last_tick = time.perf_counter()
@@ -187,6 +188,8 @@ class LiveService:
                 if self._reported_trip is not None:
                     self._send_event("error", None, f"{self._reported_trip.describe()}; send reset to start again")
             ticks += 1
+            if on_tick is not None:
+                on_tick(runner)
             now = time.perf_counter()
             self.tick_gap, last_tick = max(self.tick_gap, now - last_tick), now
             if now >= next_telemetry:
