@@ -213,6 +213,27 @@ def _experiments(args: argparse.Namespace) -> int:
     return experiments_main(args.only, Path(args.out) if args.out else None, args.json, args.quiet)
 
 
+# -- soak -------------------------------------------------------------------------------------------
+DEFAULT_SOAK_WINDOW = 60.0  # simulated seconds
+
+
+def add_soak_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
+    parser.add_argument("--minutes", type=positive_float, default=30.0, help="simulated minutes (default 30)")
+    parser.add_argument("--window", type=positive_float, default=DEFAULT_SOAK_WINDOW,
+                        help=f"simulated seconds per report line (default {DEFAULT_SOAK_WINDOW:g})")
+    parser.add_argument("--out", help="output folder (default runs/<skill>-soak-<timestamp>)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def run_soak(args: argparse.Namespace) -> int:
+    from wbosc.behaviors.soak import run_soak as soak  # noqa: PLC0415
+
+    return soak(args)
+
+
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
@@ -221,6 +242,8 @@ COMMANDS: list[Command] = [
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
     Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
             _experiments_arguments, _experiments),
+    Command("soak", "a long headless run reporting memory, tick p99 and task-error drift over time",
+            add_soak_arguments, run_soak),
 ]
 
 

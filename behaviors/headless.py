@@ -91,7 +91,7 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
     out.mkdir(parents=True, exist_ok=True)
     runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
                             saturation_time=options.saturation_time)
-    recorder = Recorder(runner, every=max(1, options.log_every))
+    recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
     wall_start = time.perf_counter()

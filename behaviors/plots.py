@@ -1,7 +1,15 @@
-"""PNG plots of a recorded run, with the active state drawn as coloured bands behind each plot."""
+"""PNG plots of a recorded run, with the active state drawn as coloured bands behind each plot.
+
+The curves are read from the run's ``log.csv`` (:func:`read_log`), not from memory: a long run is
+read in buckets of rows, each giving its minimum and maximum, so at most
+2 × :data:`MAX_POINTS` points are drawn per curve and a one-sample spike still shows.
+"""
 
 from __future__ import annotations
 
+import csv
+import math
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -13,8 +21,53 @@ import numpy as np  # noqa: E402
 from wbosc.behaviors.recorder import Recorder  # noqa: E402
 
 
-def _series(recorder: Recorder, key: str) -> np.ndarray:
-    return np.array([row.get(key, np.nan) for row in recorder.rows], dtype=float)
+MAX_POINTS = 4000  # buckets per curve
+
+
+def _float(text: str) -> float:
+    return float(text) if text else math.nan
+
+
+def read_log(path: Path, max_points: int = MAX_POINTS) -> dict[str, np.ndarray]:
+    """The numeric columns of a ``log.csv`` by name, in order. Up to ``max_points`` rows are
+    returned as they are; a longer log is cut into that many buckets of consecutive rows, each
+    giving two points: its minimum at its first time and its maximum at its last."""
+    with open(path, newline="", encoding="utf-8") as handle:
+        rows = sum(1 for _ in handle) - 1
+    bucket = max(1, math.ceil(rows / max_points))
+    with open(path, newline="", encoding="utf-8") as handle:
+        reader = csv.reader(handle)
+        header = next(reader, [])
+        numeric = [i for i, name in enumerate(header) if name != "state"]
+        points: list[np.ndarray] = []
+        block: list[list[float]] = []
+        for line in reader:
+            block.append([_float(line[i]) for i in numeric])
+            if len(block) == bucket:
+                points.extend(_reduce(block))
+                block = []
+        if block:
+            points.extend(_reduce(block))
+    if not numeric:
+        return {}
+    values = np.array(points).reshape(-1, len(numeric))
+    return {header[i]: values[:, k] for k, i in enumerate(numeric)}
+
+
+def _reduce(block: list[list[float]]) -> list[np.ndarray]:
+    """One row as it is, or a bucket's (first time, minima) and (last time, maxima)."""
+    values = np.array(block)
+    if len(block) == 1:
+        return [values[0]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a column empty in the whole bucket
+        low, high = np.nanmin(values, axis=0), np.nanmax(values, axis=0)
+    low[0], high[0] = values[0, 0], values[-1, 0]  # column 0 is the time
+    return [low, high]
+
+
+def _series(log: dict[str, np.ndarray], key: str) -> np.ndarray:
+    return log.get(key, np.full(len(log["time"]), np.nan))
 
 
 def _state_bands(ax: plt.Axes, intervals: list[dict[str, object]], label: bool) -> None:
@@ -46,32 +99,33 @@ def state_figure(intervals: list[dict[str, object]], rows: int, title: str) -> t
 
 
 def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
-    """errors.png, com.png, contacts.png, torques.png; returns the written paths."""
-    if not recorder.rows:
+    """errors.png, com.png, contacts.png, torques.png from ``directory/log.csv``; returns the written paths."""
+    log = read_log(directory / "log.csv")
+    if "time" not in log or not len(log["time"]):
         return []
-    columns = recorder.columns()
-    time = _series(recorder, "time")
+    columns = list(log)
+    time = log["time"]
     written = []
 
     fig, (ax,) = _figure(recorder, 1, f"{recorder.runner.skill.name}: task errors")
     for key in (c for c in columns if c.startswith("err:")):
-        ax.semilogy(time, np.maximum(_series(recorder, key), 1e-9), label=key[4:], lw=1)
+        ax.semilogy(time, np.maximum(_series(log, key), 1e-9), label=key[4:], lw=1)
     ax.set_ylabel("error norm")
     ax.legend(fontsize=7, ncol=4)
     written.append(save_figure(fig, directory / "errors.png"))
 
     fig, axes = _figure(recorder, 3, "centre of mass (world)")
     for ax, axis in zip(axes, "xyz"):
-        ax.plot(time, _series(recorder, f"com_{axis}"), lw=1)
+        ax.plot(time, _series(log, f"com_{axis}"), lw=1)
         ax.set_ylabel(f"CoM {axis} (m)")
     written.append(save_figure(fig, directory / "com.png"))
 
     fig, (ax_force, ax_cop) = _figure(recorder, 2, "contacts: normal forces and CoPs")
     for key in (c for c in columns if c.startswith("fn:")):
         name = key[3:]
-        ax_force.plot(time, _series(recorder, key), label=name, lw=1)
-        ax_cop.plot(time, _series(recorder, f"cop_x:{name}"), label=f"{name} x", lw=1)
-        ax_cop.plot(time, _series(recorder, f"cop_y:{name}"), label=f"{name} y", lw=1, ls="--")
+        ax_force.plot(time, _series(log, key), label=name, lw=1)
+        ax_cop.plot(time, _series(log, f"cop_x:{name}"), label=f"{name} x", lw=1)
+        ax_cop.plot(time, _series(log, f"cop_y:{name}"), label=f"{name} y", lw=1, ls="--")
     ax_force.set_ylabel("normal force (N)")
     ax_cop.set_ylabel("CoP (m, world)")
     ax_force.legend(fontsize=7)
@@ -80,7 +134,7 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
 
     fig, (ax,) = _figure(recorder, 1, "joint torques")
     for key in (c for c in columns if c.startswith("tau:")):
-        ax.plot(time, _series(recorder, key), lw=0.7)
+        ax.plot(time, _series(log, key), lw=0.7)
     ax.set_ylabel("torque (N m)")
     written.append(save_figure(fig, directory / "torques.png"))
     return written

@@ -12,19 +12,29 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 
 ``pandas.read_csv("log.csv")`` or ``numpy.genfromtxt(..., delimiter=",", names=True)`` read it.
 Transitions go to ``transitions.csv`` (time, from, to, cause).
+
+Memory stays bounded whatever the length of the run: rows stream to the file as they are
+recorded (:class:`~wbosc.behaviors.csv_stream.CsvStream`; into ``directory`` when given, else a
+temporary file that :meth:`Recorder.write_log` copies out), tick times go to a constant-size
+histogram (:class:`~wbosc.behaviors.quantiles.LogHistogram`), task statistics are running sums.
+Plots are drawn from the file (:mod:`wbosc.behaviors.plots`).
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
+from wbosc.behaviors.csv_stream import CsvStream
+from wbosc.behaviors.quantiles import LogHistogram
 from wbosc.behaviors.runner import BehaviorRunner
 from wbosc.controller.engine import TorqueCommand
+
+LOG_NAME = "log.csv"
 
 
 @dataclass
@@ -53,21 +63,35 @@ class TaskStats:
 
 @dataclass
 class Recorder:
-    """Collects per-tick data from a runner; ``every`` thins the time series (stats use all ticks)."""
+    """Collects per-tick data from a runner; ``every`` thins the time series (stats use all ticks).
+
+    ``directory``: where ``log.csv`` is written as the run goes (None: a temporary file, see
+    :meth:`write_log`)."""
 
     runner: BehaviorRunner
     every: int = 5
-    rows: list[dict[str, object]] = field(default_factory=list)
+    directory: Path | None = None
     task_stats: dict[str, TaskStats] = field(default_factory=dict)
-    tick_us: list[float] = field(default_factory=list)
+    tick_us: LogHistogram = field(default_factory=LogHistogram)
     faults: int = 0
     saturated_ticks: int = 0
     _ticks: int = 0
 
-    def record(self, command: TorqueCommand) -> None:
+    def __post_init__(self) -> None:
+        if self.directory is None:
+            self._scratch = tempfile.TemporaryDirectory(prefix="wbosc-log-")
+            folder = Path(self._scratch.name)
+        else:
+            folder = Path(self.directory)
+        self.log = CsvStream(folder / LOG_NAME)
+
+    def record(self, command: TorqueCommand | None) -> None:
+        """Record the tick that produced ``command`` (None: a tick without control, not recorded)."""
+        if command is None:
+            return
         runner = self.runner
         self._ticks += 1
-        self.tick_us.append(runner.loop.last_timing.control_us)
+        self.tick_us.add(runner.loop.last_timing.control_us)
         if command.fault is not None:
             self.faults += 1
         if command.saturated.any():
@@ -89,23 +113,21 @@ class Recorder:
             row[f"cop_y:{estimate.name}"] = float(estimate.cop_world[1])
         for joint, torque in zip(runner.robot.joint_names, command.torques):
             row[f"tau:{joint}"] = float(torque)
-        self.rows.append(row)
+        self.log.write(row)
 
-    def columns(self) -> list[str]:
-        seen: dict[str, None] = {}
-        for row in self.rows:
-            for key in row:
-                seen.setdefault(key, None)
-        return list(seen)
+    @property
+    def log_path(self) -> Path:
+        """Where the rows recorded so far are (complete once :meth:`write_log` ran)."""
+        return self.log.path
 
     def write_log(self, directory: Path) -> None:
-        columns = self.columns()
-        with open(directory / "log.csv", "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=columns, restval="")
-            writer.writeheader()
-            for row in self.rows:
-                writer.writerow({k: (f"{v:.7g}" if isinstance(v, float) else v) for k, v in row.items()})
-        with open(directory / "transitions.csv", "w", newline="") as handle:
+        """Finish ``log.csv`` (copied into ``directory`` when it streamed elsewhere) and write
+        ``transitions.csv``."""
+        self.log.close()
+        target = Path(directory) / LOG_NAME
+        if self.log.path.resolve() != target.resolve():
+            shutil.copyfile(self.log.path, target)
+        with open(Path(directory) / "transitions.csv", "w", newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow(["time", "from", "to", "cause"])
             for record in self.runner.log:
@@ -121,7 +143,6 @@ class Recorder:
 
     def metrics(self, fell: bool, wall_s: float) -> dict[str, object]:
         runner = self.runner
-        ticks = np.asarray(self.tick_us) if self.tick_us else np.zeros(1)
         return {
             "skill": runner.skill.name,
             "sim_time_s": round(runner.time, 6),
@@ -134,7 +155,7 @@ class Recorder:
                 {"time": round(r.time, 6), "from": r.from_state, "to": r.to_state, "cause": r.cause} for r in runner.log
             ],
             "tasks": {name: stats.as_dict() for name, stats in self.task_stats.items()},
-            "tick_us": {"median": float(np.median(ticks)), "p99": float(np.percentile(ticks, 99))},
+            "tick_us": {"median": self.tick_us.quantile(0.5), "p99": self.tick_us.quantile(0.99)},
             "rtf": runner.time / wall_s if wall_s > 0 else None,
             "safety": runner.safety.trip.as_dict() if runner.safety.trip is not None else None,
             "faults": self.faults,

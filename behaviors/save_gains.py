@@ -1,34 +1,40 @@
-"""Write gains tuned live back into the skill file, keeping its comments and layout.
+"""Write gains tuned live back into the skill file, changing nothing but those gain values.
 
-The file is re-loaded first (:func:`wbosc.behaviors.loader.load_skill`), so the spans are those of the
-text on disk. Each tuned ``(state, task)`` is looked up in its state; its ``kp`` / ``kd`` are
+The file is re-loaded first (:func:`wbosc.behaviors.loader.load_skill`), so the spans are those of
+the text on disk. Each tuned ``(state, task)`` is looked up in its state; its ``kp`` / ``kd`` are
 replaced where the value is written (``TaskSpec.locations[key]``, possibly in a base state or a
 template: then every state sharing that text gets the value), or inserted into the task's own
 mapping (``TaskSpec.span``) when the file relied on a default. ``kd`` is only written when the
-file has one or the tuned value differs from the default ``2 sqrt(kp)``. The edit is a ruamel.yaml
-round trip (comments, key order, flow style and indentation are kept); the new file replaces the
-old one atomically.
+file has one or the tuned value differs from the default ``2 sqrt(kp)``.
+
+The edit is a splice of the file's own text: only the characters of the values written change
+(an inserted key adds one ``key: value`` entry in the mapping's own style, block or flow); every
+other byte — comments, quoting, flow lists, ``null``s, line endings, a byte-order mark — is kept.
+The new text must load and give back the written gains before anything is written. The file is
+replaced atomically (a temporary file in the same folder, then a rename), and a symbolic link is
+kept: its target is what gets replaced, with its permissions.
 """
 
 from __future__ import annotations
 
-import io
+import codecs
 import os
+import re
+import stat
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-from ruamel.yaml import YAML
-from ruamel.yaml.comments import CommentedMap, CommentedSeq
-from ruamel.yaml.util import load_yaml_guess_indent
 
-from wbosc.behaviors.loader import SkillError, load_skill
-from wbosc.behaviors.skill import TaskSpec
+from wbosc.behaviors.loader import SkillError, check_skill, load_skill
+from wbosc.behaviors.problems import Problems, Span
+from wbosc.behaviors.skill import Skill, TaskSpec
+from wbosc.behaviors.yaml_source import YMap, YNode, read_yaml
 
 SIGNIFICANT_DIGITS = 6
+_LINE_BREAK = re.compile(r"\r\n|[\r\n\x85\u2028\u2029]")  # what PyYAML counts as a line break
 
 
 @dataclass(frozen=True)
@@ -44,57 +50,104 @@ def _number(value: float) -> int | float:
     return int(rounded) if rounded.is_integer() and abs(rounded) < 1e15 else rounded
 
 
-def _plain(values: np.ndarray) -> int | float | list[int | float]:
-    rounded = [_number(v) for v in np.asarray(values, dtype=float).reshape(-1)]
-    return rounded[0] if all(v == rounded[0] for v in rounded) else rounded
+def _value_text(values: np.ndarray, as_list: bool) -> str:
+    """YAML text of a gain: one number when all coordinates agree (unless ``as_list``), else a flow list."""
+    numbers = [_number(v) for v in np.asarray(values, dtype=float).reshape(-1)]
+    if not as_list and all(n == numbers[0] for n in numbers):
+        return repr(numbers[0])
+    return "[" + ", ".join(repr(n) for n in numbers) + "]"
 
 
-def _mapping_indent(text: str) -> int:
-    """Indentation step of nested block mappings (a key line under a ``key:`` line)."""
-    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
-    steps = []
-    for parent, child in zip(lines, lines[1:]):
-        if parent.split("#", 1)[0].rstrip().endswith(":") and not child.lstrip().startswith("- "):
-            step = (len(child) - len(child.lstrip())) - (len(parent) - len(parent.lstrip()))
-            if parent.lstrip().startswith("- "):
-                step -= 2
-            if step > 0:
-                steps.append(step)
-    return min(steps) if steps else 2
+class _Text:
+    """The file's text with (line, column) -> offset conversion in PyYAML's counting."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.line_starts = [0] + [match.end() for match in _LINE_BREAK.finditer(text)]
+        self.newline = "\r\n" if "\r\n" in text else "\n"
+
+    def offset(self, line: int, col: int) -> int:
+        return self.line_starts[line - 1] + col - 1
+
+    def line_end(self, offset: int) -> int:
+        """Offset of the line break ending the line that holds ``offset``."""
+        match = _LINE_BREAK.search(self.text, offset)
+        return match.start() if match else len(self.text)
 
 
-def _mappings(node: Any) -> Iterator[CommentedMap]:
-    if isinstance(node, CommentedMap):
-        yield node
-        for value in node.values():
-            yield from _mappings(value)
-    elif isinstance(node, CommentedSeq):
-        for item in node:
-            yield from _mappings(item)
+def _mapping_at(node: YNode | None, span: Span) -> YMap | None:
+    """The mapping node of the file that starts where ``span`` starts."""
+    if isinstance(node, YMap):
+        if (node.span.line, node.span.col) == (span.line, span.col):
+            return node
+        children = [value for _, value in node.items.values()]
+    else:
+        children = getattr(node, "items", None) or []
+    for child in children:
+        found = _mapping_at(child, span)
+        if found is not None:
+            return found
+    return None
 
 
-def _find_value_owner(root: Any, key: str, line: int, col: int) -> CommentedMap:
-    for mapping in _mappings(root):
-        if key in mapping and tuple(mapping.lc.value(key)) == (line, col):
-            return mapping
-    raise ValueError(f"cannot find '{key}' at line {line + 1}, column {col + 1}")
-
-
-def _find_mapping(root: Any, line: int, col: int) -> CommentedMap:
-    for mapping in _mappings(root):
-        if (mapping.lc.line, mapping.lc.col) == (line, col):
-            return mapping
-    raise ValueError(f"cannot find the task mapping at line {line + 1}, column {col + 1}")
-
-
-def _edits(spec: TaskSpec, tuned: TunedGains) -> dict[str, object]:
+def _wanted(spec: TaskSpec, tuned: TunedGains) -> dict[str, np.ndarray]:
     """The keys to write for one task: changed kp; kd when explicit or not the default."""
-    edits: dict[str, object] = {}
+    wanted: dict[str, np.ndarray] = {}
     if "kp" in spec.locations or not np.allclose(tuned.kp, spec.kp):
-        edits["kp"] = _plain(tuned.kp)
+        wanted["kp"] = tuned.kp
     if "kd" in spec.locations or not np.allclose(tuned.kd, 2.0 * np.sqrt(tuned.kp), rtol=1e-6):
-        edits["kd"] = _plain(tuned.kd)
-    return edits
+        wanted["kd"] = tuned.kd
+    return wanted
+
+
+class _Splicer:
+    """Collects replacements and insertions as (start, end, text) and applies them together."""
+
+    def __init__(self, text: _Text, tree: YNode | None) -> None:
+        self.text, self.tree = text, tree
+        self.edits: dict[tuple[int, int], str] = {}
+
+    def replace(self, span: Span, values: np.ndarray) -> str:
+        start, end = self.text.offset(span.line, span.col), self.text.offset(span.end_line, span.end_col)
+        old = self.text.text[start:end]
+        new = _value_text(values, as_list=old.lstrip().startswith(("[", "-")))
+        self.edits[(start, end)] = new
+        return new
+
+    def insert(self, spec: TaskSpec, entries: list[tuple[str, np.ndarray]]) -> str:
+        """Add ``key: value`` entries to the task's mapping, after its kp when it has one there."""
+        mapping = _mapping_at(self.tree, spec.span)
+        if mapping is None or not mapping.items:
+            raise ValueError(f"cannot find the mapping of task '{spec.name}' at line {spec.span.line}")
+        text = self.text
+        kp = mapping.items.get("kp")
+        last = kp[1] if kp is not None else list(mapping.items.values())[-1][1]
+        after = text.offset(last.span.end_line, last.span.end_col)
+        pairs = [f"{key}: {_value_text(values, as_list=False)}" for key, values in entries]
+        if text.text[text.offset(mapping.span.line, mapping.span.col)] == "{":  # flow: {.., kp: 1, kd: 2}
+            self.edits[(after, after)] = "".join(f", {pair}" for pair in pairs)
+        else:  # block: one line per entry, at the mapping's indentation, after the line of `last`
+            indent = " " * (mapping.span.col - 1)
+            if last.span.end_col == 1:  # a block value ends where the next line starts
+                self.edits[(after, after)] = "".join(f"{indent}{pair}{text.newline}" for pair in pairs)
+            else:
+                end = text.line_end(after)
+                self.edits[(end, end)] = "".join(f"{text.newline}{indent}{pair}" for pair in pairs)
+        return ", ".join(pairs)
+
+    def result(self) -> str:
+        out = self.text.text
+        for (start, end), new in sorted(self.edits.items(), reverse=True):
+            out = out[:start] + new + out[end:]
+        return out
+
+
+def _spec(skill: Skill, state_name: str, task_name: str) -> TaskSpec | None:
+    state = skill.states.get(state_name)
+    try:
+        return state.task(task_name) if state is not None else None
+    except KeyError:
+        return None
 
 
 def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> tuple[str, list[str]]:
@@ -104,39 +157,53 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> tup
         skill = load_skill(path)
     except SkillError as exc:
         raise ValueError(f"cannot save gains: {path.name} does not load ({exc})") from None
-    text = path.read_text(encoding="utf-8")
-    document, sequence_indent, block_seq_indent = load_yaml_guess_indent(text)
+    text = _Text(path.read_bytes().decode("utf-8-sig"))
+    splicer = _Splicer(text, read_yaml(path, Problems(), text=text.text))
     changes = []
+    written: dict[tuple[str, str], dict[str, np.ndarray]] = {}
     for (state_name, task_name), gains in sorted(tuned.items()):
-        state = skill.states.get(state_name)
-        try:
-            spec = state.task(task_name) if state is not None else None
-        except KeyError:
-            spec = None
+        spec = _spec(skill, state_name, task_name)
         if spec is None:
             changes.append(f"skipped {state_name}/{task_name}: not in the file any more")
             continue
-        previous = None
-        for key, value in _edits(spec, gains).items():
-            if key in spec.locations:
-                span = spec.locations[key]
-                _find_value_owner(document, key, span.line - 1, span.col - 1)[key] = value
-                where = f"line {span.line}"
+        wanted = _wanted(spec, gains)
+        missing = []
+        for key, values in wanted.items():
+            span = spec.locations.get(key)
+            if span is None:
+                missing.append((key, values))
+            elif span.file != str(path):
+                changes.append(f"skipped {state_name}/{task_name}: its {key} is written in {span.file}")
             else:
-                mapping = _find_mapping(document, spec.span.line - 1, spec.span.col - 1)
-                after = [k for k in (previous, "kp", "type", "name") if k in mapping]
-                position = list(mapping).index(after[0]) + 1 if after else len(mapping)
-                mapping.insert(position, key, value)
-                previous = key
-                where = f"inserted near line {spec.span.line}"
-            changes.append(f"{state_name}/{task_name}: {key} = {value} ({where})")
-    yaml = YAML()
-    yaml.preserve_quotes = True
-    yaml.width = 4096
-    yaml.indent(mapping=_mapping_indent(text), sequence=sequence_indent, offset=block_seq_indent or 0)
-    buffer = io.StringIO()
-    yaml.dump(document, buffer)
-    return buffer.getvalue(), changes
+                changes.append(f"{state_name}/{task_name}: {key} = {splicer.replace(span, values)} (line {span.line})")
+        if missing:
+            changes.append(f"{state_name}/{task_name}: {splicer.insert(spec, missing)} (inserted near line "
+                           f"{spec.span.line})")
+        written[(state_name, task_name)] = wanted
+    new_text = splicer.result()
+    _check_written(path, new_text, written)
+    return new_text, changes
+
+
+def _check_written(path: Path, new_text: str, written: dict[tuple[str, str], dict[str, np.ndarray]]) -> None:
+    """The new text must load and give back every gain written (a last check before writing)."""
+    skill, problems = check_skill(path, text=new_text)
+    if skill is None:
+        first = next((str(p) for p in problems if p.severity == "error"), "?")
+        raise ValueError(f"cannot save gains: the edited {path.name} would not load ({first}); the file is unchanged")
+    tolerance = 10.0 ** (1 - SIGNIFICANT_DIGITS)
+    for (state_name, task_name), wanted in written.items():
+        spec = _spec(skill, state_name, task_name)
+        for key, values in wanted.items():
+            if spec is None or not np.allclose(getattr(spec, key), values, rtol=tolerance, atol=0.0):
+                raise ValueError(f"cannot save gains: {state_name}/{task_name} {key} would not read back; "
+                                 "the file is unchanged")
+
+
+def warm_up_helper() -> None:
+    """What the engine's file helper process runs first: unpickling this function imports this
+    module and the loader, all that saving gains and checking an edit need (and nothing of the
+    engine)."""
 
 
 def save_gains(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> str:
@@ -145,11 +212,16 @@ def save_gains(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) ->
     if not tuned:
         return "no gains were changed: nothing to save"
     new_text, changes = render(path, tuned)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    target = Path(os.path.realpath(path))  # a symbolic link stays one: its target is replaced
+    bom = codecs.BOM_UTF8 if target.read_bytes().startswith(codecs.BOM_UTF8) else b""
+    handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
-        with os.fdopen(handle, "w", encoding="utf-8") as out:
-            out.write(new_text)
-        os.replace(temporary, path)
+        with os.fdopen(handle, "wb") as out:
+            out.write(bom + new_text.encode("utf-8"))
+            out.flush()
+            os.fsync(out.fileno())
+        os.chmod(temporary, stat.S_IMODE(target.stat().st_mode))
+        os.replace(temporary, target)
     except OSError as exc:
         Path(temporary).unlink(missing_ok=True)
         raise ValueError(f"cannot write {path}: {exc.strerror or exc}") from None

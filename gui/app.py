@@ -19,13 +19,13 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-import viser
-
 from wbosc.behaviors.live import protocol
 from wbosc.gui.engine_link import EngineLink
 from wbosc.behaviors.live.geometry import decode as decode_geometry
+from wbosc.behaviors.live.zenoh_session import ZenohSecurity
 from wbosc.gui.panels import PlotPanel, StatePanel, TaskPanels, TeleopPanel
 from wbosc.gui.scene_view import SceneView
+from wbosc.gui.web_access import guarded_viser_server
 
 RENDER_PERIOD = 0.02  # s: at most 50 Hz of scene updates (poses, contacts, goals)
 PANEL_PERIOD = 0.1  # s: text and widgets at 10 Hz (readable, and light on the browser)
@@ -41,8 +41,9 @@ class GuiApp:
     """One viser server showing one engine session."""
 
     def __init__(self, host: str, port: int, listen: Sequence[str], connect: Sequence[str],
-                 session: str = protocol.DEFAULT_SESSION) -> None:
-        self.server = viser.ViserServer(host=host, port=port)
+                 session: str = protocol.DEFAULT_SESSION, allow_hosts: Sequence[str] = (),
+                 security: ZenohSecurity | None = None) -> None:
+        self.server, self.access = guarded_viser_server(host, port, allow_hosts)  # Host / Origin checks
         self.server.gui.configure_theme(control_width="large")
         self.server.scene.configure_default_lights(cast_shadow=False)
         self.server.initial_camera.position = INITIAL_CAMERA
@@ -66,7 +67,7 @@ class GuiApp:
                                                   description="move the selected teleop target")
             command.on_trigger(lambda event, key=key: self.send_key(key))
         self.link = EngineLink(listen, connect, session, on_telemetry=self._on_telemetry,
-                               on_event=self._on_event, on_engine=self._on_engine)
+                               on_event=self._on_event, on_engine=self._on_engine, security=security)
 
     @property
     def port(self) -> int:

@@ -15,16 +15,21 @@ from __future__ import annotations
 
 import argparse
 import os
+import secrets
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from wbosc.behaviors import cli as headless_cli
 from wbosc.behaviors.cli import Command
-from wbosc.behaviors.live.zenoh_session import LOOPBACK, add_zenoh_args, client_endpoints, engine_endpoints
+from wbosc.behaviors.live.zenoh_session import (LOOPBACK, PASSWORD_VARIABLE, ZenohSecurity, add_security_args,
+                                                add_zenoh_args, check_exposure, client_endpoints, engine_endpoints,
+                                                security_from_args)
 from wbosc.gui.teleop import add_teleop_args, run_teleop
 
 DEFAULT_GUI_PORT = 8080
@@ -38,6 +43,9 @@ def _stop_on_signals(stop: object) -> None:
 
 def _add_gui_server_args(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     parser.add_argument("--host", default=LOOPBACK, help=f"address the GUI web server binds (default {LOOPBACK})")
+    parser.add_argument("--allow-host", action="append", default=[], metavar="NAME",
+                        help="a host name or address browsers may use to reach the GUI besides localhost and the "
+                             "bound address (e.g. this machine's name when --host 0.0.0.0); repeatable")
     parser.add_argument("--port", type=int, default=DEFAULT_GUI_PORT,
                         help=f"GUI web server port (default {DEFAULT_GUI_PORT}; the next free one if taken)")
 
@@ -56,6 +64,7 @@ def add_run_live_args(parser: argparse.ArgumentParser) -> None:
                        help="zenoh endpoint the engine listens on (default tcp/127.0.0.1:7447, next free port if taken)")
     group.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
                        help="zenoh router or peers to connect to; repeatable")
+    add_security_args(group, engine=True)
 
 
 def _run_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,8 +87,17 @@ def run_live(args: argparse.Namespace) -> int:
     import zenoh  # noqa: PLC0415
 
     listen, connect = engine_endpoints(args)
+    security = security_from_args(args)
     try:
-        service = LiveService(args.skill, listen=listen, connect=connect, session=args.session,
+        check_exposure(listen, security, args.zenoh_insecure)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    gui_security, gui_password = None, None
+    if security.users_file is not None and not args.no_gui:  # its own GUI child authenticates too
+        security, gui_security, gui_password = _with_gui_user(security, args)
+    try:
+        service = LiveService(args.skill, listen=listen, connect=connect, session=args.session, security=security,
                               telemetry_hz=args.telemetry_hz, watch=args.watch, seed=args.seed,
                               safe_mode=args.safe_mode, saturation_time=args.saturation_time,
                               mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell)
@@ -101,9 +119,11 @@ def run_live(args: argparse.Namespace) -> int:
     print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)
     gui = None
     if not args.no_gui:
+        credentials = ["--zenoh-user", gui_security.user] if gui_security is not None else []
         gui = subprocess.Popen([sys.executable, "-m", "wbosc.gui.cli", "gui", "--connect", engine_endpoint,
                                 "--host", args.host, "--port", str(args.port), "--session", args.session,
-                                "--parent-pid", str(os.getpid())])
+                                "--parent-pid", str(os.getpid()), *(f"--allow-host={h}" for h in args.allow_host),
+                                *credentials], env={**os.environ, PASSWORD_VARIABLE: gui_password or ""})
     else:
         print(f"engine: attach a GUI with: wbosc gui --connect {engine_endpoint}", flush=True)
     _stop_on_signals(service.stop)
@@ -114,7 +134,20 @@ def run_live(args: argparse.Namespace) -> int:
         if gui is not None:
             gui.terminate()
             gui.wait(timeout=10)
+        if gui_security is not None:
+            Path(security.users_file).unlink(missing_ok=True)  # type: ignore[arg-type]
     return 0
+
+
+def _with_gui_user(security: ZenohSecurity, args: argparse.Namespace) -> tuple[ZenohSecurity, ZenohSecurity, str]:
+    """The engine's security with one more user, for its GUI child: a private copy of the users
+    file (mode 600) with a generated name and password; returns (engine's, GUI's, password)."""
+    name, password = f"wbosc-gui-{secrets.token_hex(4)}", secrets.token_urlsafe(24)
+    handle, path = tempfile.mkstemp(prefix="wbosc-zenoh-users-", suffix=".txt")  # created with mode 600
+    with os.fdopen(handle, "w", encoding="utf-8") as users:
+        users.write(Path(security.users_file).read_text(encoding="utf-8").rstrip("\n") + f"\n{name}:{password}\n")  # type: ignore[arg-type]
+    engine = ZenohSecurity(users_file=Path(path), viewers=security.viewers, config_file=security.config_file)
+    return engine, ZenohSecurity(user=name, password=password), password
 
 
 # -- wbosc gui ----------------------------------------------------------------------------------
@@ -138,7 +171,7 @@ def run_gui(args: argparse.Namespace) -> int:
     from wbosc.gui.app import GuiApp  # noqa: PLC0415 (viser import is slow)
 
     listen, connect = client_endpoints(args)
-    app = GuiApp(args.host, args.port, listen, connect, args.session)
+    app = GuiApp(args.host, args.port, listen, connect, args.session, args.allow_host, security_from_args(args))
     note = "" if app.port == args.port else f" (port {args.port} was taken; using {app.port})"
     print(f"GUI: http://{args.host}:{app.port}{note}  ·  engine {', '.join(connect)}", flush=True)
     _stop_on_signals(app.stop)

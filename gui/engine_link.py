@@ -16,7 +16,7 @@ from typing import Any
 import zenoh
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.zenoh_session import open_session
+from wbosc.behaviors.live.zenoh_session import ZenohSecurity, open_session
 
 
 class EngineLink:
@@ -31,6 +31,7 @@ class EngineLink:
         on_telemetry: Callable[[dict[str, Any]], None] | None = None,
         on_event: Callable[[dict[str, Any]], None] | None = None,
         on_engine: Callable[[bool], None] | None = None,
+        security: ZenohSecurity | None = None,
     ) -> None:
         self.keys = protocol.Keys(session)
         self.client_id = protocol.new_id()
@@ -38,7 +39,7 @@ class EngineLink:
         self._on_event = on_event
         self._on_engine = on_engine
         self.engine_alive = threading.Event()
-        self.session = open_session(listen, connect)
+        self.session = open_session(listen, connect, security)
         z, keys = self.session, self.keys
         self._cmd = z.declare_publisher(keys.cmd, congestion_control=zenoh.CongestionControl.BLOCK, express=True)
         self._teleop = z.declare_publisher(keys.teleop, congestion_control=zenoh.CongestionControl.BLOCK, express=True)

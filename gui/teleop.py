@@ -22,7 +22,7 @@ from typing import Any
 from wbosc.behaviors.cli import non_negative_float
 from wbosc.behaviors.live import protocol
 from wbosc.gui.engine_link import EngineLink
-from wbosc.behaviors.live.zenoh_session import add_zenoh_args, client_endpoints
+from wbosc.behaviors.live.zenoh_session import add_zenoh_args, client_endpoints, security_from_args
 
 ANSWER_TIMEOUT = 2.0  # s for the engine's ack of one step
 CLOCK_TIMEOUT = 60.0  # s of wall time to wait for the engine's clock to reach the next key's time
@@ -89,7 +89,7 @@ def run_teleop(args: argparse.Namespace) -> int:
     answers = _Answers()
     clock = _EngineClock() if args.send and args.interval > 0 else None
     link = EngineLink(listen, connect, args.session, on_event=answers.add,
-                      on_telemetry=clock.update if clock is not None else None)
+                      on_telemetry=clock.update if clock is not None else None, security=security_from_args(args))
     try:
         if not link.wait_engine(args.wait):
             print(f"error: no wbosc engine (session '{args.session}') at {', '.join(connect)}", file=sys.stderr)

@@ -90,7 +90,7 @@ def test_kp_number_box_changes_the_engine_gain(page, setup):
 
 def test_save_gains_button_writes_the_file_and_reports_it(page, setup):
     page.get_by_role("button", name="Save gains").click()
-    _expect_text(page, "saved gains to gui_demo.yaml", 10.0)
+    _expect_text(page, "saved gains to gui_demo.yaml", 20.0)  # written off the servo thread, by a helper process
     assert "        kp: 512   # CoM stiffness" in setup.skill.read_text()
     _expect_text(page, "gui_demo.yaml: reloaded", 10.0)  # the engine's hot reload saw the new file
 

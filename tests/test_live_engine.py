@@ -95,7 +95,7 @@ def test_goal_and_state_machine_operations(engine):
 def test_save_gains_writes_the_skill_file(engine):
     _, probe, skill, _, _ = engine
     probe.answer(probe.link.send_command("set_gains", task="pelvis", kp=350.0))
-    answer = probe.answer(probe.link.send_command("save_gains"))
+    answer = probe.answer(probe.link.send_command("save_gains"), timeout=20.0)  # written by the file helper process
     assert answer["kind"] == "ack" and "saved gains" in answer["message"], answer
     text = skill.read_text()
     assert "        kp: 432   # CoM stiffness" in text and "        kp: 350" in text

@@ -1,4 +1,4 @@
-"""Protocol validation, gain saving (ruamel round trip) and mesh simplification: no processes."""
+"""Protocol validation, gain saving (byte-exact splices) and mesh simplification: no processes."""
 
 from __future__ import annotations
 
@@ -120,6 +120,63 @@ def test_save_gains_changes_only_gain_lines(tmp_path):
     skill = load_skill(path)
     assert skill.states["stand"].task("right_hand").kd == pytest.approx(30.0)
     assert skill.states["reach"].task("right_hand").kp == pytest.approx(250.0)
+
+
+SAVE_SKILL = """\
+# Saving gains must change these gains and nothing else.
+robot: g1
+name: save_demo
+initial_state: stand
+states:
+  stand:
+    contacts: [left_foot, right_foot]
+    timeout: null
+    tasks:
+      - {name: com, type: com, kp: 400}   # a flow mapping
+      - name: pelvis
+        type: orientation
+        frame: pelvis
+        kp: [400, 400, 400]
+        kd: 40
+      - name: right_hand
+        type: position
+        frame: right_hand   # no gains written: defaults
+    posture: {kp: 50}
+    transitions:
+      - to: done
+        when: {all: [{after: 2.0}, {event: release}]}
+  done:
+    base: stand
+    transitions: []
+terminal: [done]
+"""
+SAVED_SKILL = (SAVE_SKILL.replace("kp: 400}   # a flow", "kp: 512}   # a flow")
+               .replace("kp: [400, 400, 400]\n        kd: 40", "kp: [450, 450, 460.5]\n        kd: 41")
+               .replace("frame: right_hand   # no gains written: defaults",
+                        "frame: right_hand   # no gains written: defaults\n        kp: 120\n        kd: 30")
+               .replace("posture: {kp: 50}", "posture: {kp: 60, kd: 9}"))
+
+
+@pytest.mark.parametrize("newline", ["\n", "\r\n"])
+def test_save_gains_changes_only_the_gain_values_byte_for_byte(tmp_path, newline):
+    real = tmp_path / "real"
+    real.mkdir()
+    target = real / "save_demo.yaml"
+    target.write_bytes(SAVE_SKILL.replace("\n", newline).encode())
+    target.chmod(0o640)
+    link = tmp_path / "skill.yaml"
+    link.symlink_to(target)
+    tuned = {
+        ("stand", "com"): TunedGains(np.full(3, 512.0), np.full(3, 2 * np.sqrt(512.0))),
+        ("stand", "pelvis"): TunedGains(np.array([450.0, 450.0, 460.5]), np.full(3, 41.0)),
+        ("stand", "right_hand"): TunedGains(np.full(3, 120.0), np.full(3, 30.0)),
+        ("stand", "posture"): TunedGains(np.full(29, 60.0), np.full(29, 9.0)),
+    }
+    summary = save_gains(link, tuned)
+    assert link.is_symlink() and link.resolve() == target, "the link was replaced by a plain file"
+    assert target.read_bytes() == SAVED_SKILL.replace("\n", newline).encode(), summary
+    assert oct(target.stat().st_mode & 0o777) == "0o640"
+    assert [p.name for p in real.iterdir()] == ["save_demo.yaml"]  # no temporary file left
 
 
 def test_save_gains_with_nothing_tuned_writes_nothing(tmp_path):

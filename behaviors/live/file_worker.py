@@ -6,7 +6,8 @@ on another thread of the engine process the pure-Python parsing would still comp
 the GIL. So a thread of the engine (:class:`FileWorker`) only watches the file's stamp and queues
 jobs, and the work itself runs in a helper process
 (:class:`~wbosc.behaviors.live.helper_process.HelperProcess`, started with the engine, restarted if
-it dies, at the worker's lower scheduling priority). A validated skill comes back pickled and waits in a one-slot mailbox (a
+it dies). The helper is another process: the OS runs it beside the servo thread, on another core
+when there is one; it does not hold the engine's GIL. A validated skill comes back pickled and waits in a one-slot mailbox (a
 newer edit replaces it) until the servo thread swaps it in between ticks
 (:meth:`FileWorker.take_skill`).
 """
@@ -20,6 +21,7 @@ from pathlib import Path
 
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.live.helper_process import HelperProcess
+from wbosc.behaviors.save_gains import warm_up_helper
 from wbosc.behaviors.live.priority import lower_this_thread
 from wbosc.behaviors.loader import check_skill
 from wbosc.behaviors.problems import Problem
@@ -27,12 +29,6 @@ from wbosc.behaviors.skill import Skill
 
 JOB_CAPACITY = 8
 POLL_PERIOD = 0.25  # s between hot-reload checks (the watcher has its own interval too)
-
-
-def _warm_up() -> None:
-    """Run in the helper when it starts: loads what its calls use (unpickling this function
-    imports this module, hence the loader; saving gains needs one more module)."""
-    import wbosc.behaviors.save_gains  # noqa: F401, PLC0415
 
 
 def validate_in(helper: HelperProcess) -> Callable[[Path], tuple[Skill | None, list[Problem]]]:
@@ -46,7 +42,7 @@ class FileWorker:
     def __init__(self, watcher: SkillWatcher | None, on_rejected_edit: Callable[[ReloadResult], None],
                  on_error: Callable[[str], None]) -> None:
         self.watcher = watcher
-        self.helper = HelperProcess(_warm_up)
+        self.helper = HelperProcess(warm_up_helper)
         self._validate = validate_in(self.helper)
         self._on_rejected_edit = on_rejected_edit
         self._on_error = on_error
@@ -70,6 +66,8 @@ class FileWorker:
         return skill
 
     def start(self) -> None:
+        """Start the helper process (it imports what it needs while the engine starts) and the thread."""
+        self.helper.start()
         self._thread = threading.Thread(target=self._loop, name="wbosc-file-worker", daemon=True)
         self._thread.start()
 
@@ -86,7 +84,6 @@ class FileWorker:
 
     def _loop(self) -> None:
         lower_this_thread()
-        self.helper.start()  # warms up while the engine starts, ready for the first edit or save
         while not self._stopping.is_set():
             try:
                 job = self._jobs.get(timeout=POLL_PERIOD)

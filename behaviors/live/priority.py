@@ -2,8 +2,8 @@
 
 On Linux a nice value belongs to a thread, and threads inherit it from the thread that creates
 them. The servo thread keeps the process's priority; every thread that serves clients — zenoh's
-own runtime threads (network, RX/TX), the parser threads, the outbox, the file worker and its
-helper process — runs :data:`SERVICE_NICENESS` lower. On a busy machine a flood of client
+own runtime threads (network, RX/TX), the parser threads, the outbox, the file worker — runs
+:data:`SERVICE_NICENESS` lower. On a busy machine a flood of client
 messages then slows zenoh's receiving (and backs the sender up over TCP) before it slows control.
 No privilege is needed: a thread may always lower its own priority.
 """

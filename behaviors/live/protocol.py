@@ -125,8 +125,13 @@ class Keys:
         if not self.session or any(c in self.session for c in "/*$?#"):
             raise ProtocolError(f"session name must be a non-empty key chunk, got {self.session!r}")
 
+    @property
+    def root(self) -> str:
+        """The prefix of every key of the session."""
+        return f"{KEY_ROOT}/{self.session}"
+
     def _key(self, suffix: str) -> str:
-        return f"{KEY_ROOT}/{self.session}/{suffix}"
+        return f"{self.root}/{suffix}"
 
     @property
     def telemetry(self) -> str:

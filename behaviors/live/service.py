@@ -59,7 +59,7 @@ from wbosc.behaviors.live.geometry import DEFAULT_CELL, encode as encode_geometr
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
-from wbosc.behaviors.live.zenoh_session import limit_ingress, make_config
+from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
 from wbosc.behaviors.safety import SATURATION_TIME, Trip
@@ -93,12 +93,14 @@ class LiveService:
         seed: int = 0,
         safe_mode: str = "damping",
         saturation_time: float = SATURATION_TIME,
+        security: ZenohSecurity | None = None,
     ) -> None:
         self.path = Path(skill_path)
         self.runner = BehaviorRunner(load_skill(self.path), seed=seed, safe_mode=safe_mode,
                                      saturation_time=saturation_time)
         self.keys = protocol.Keys(session)
         self.listen, self.connect = list(listen), list(connect)
+        self.security = security or ZenohSecurity()
         self.telemetry_period = 1.0 / telemetry_hz
         self.watcher = SkillWatcher(self.path) if watch else None
         self.rejected = 0  # refused on the servo thread (the parser counts its own)
@@ -120,8 +122,8 @@ class LiveService:
     def open(self) -> None:
         """Open the session and declare every key; the engine is visible once this returns."""
         keys = self.keys
-        config = limit_ingress(make_config(self.listen, self.connect), [keys.cmd, keys.teleop, keys.scene, keys.skill],
-                               protocol.MAX_MESSAGE_BYTES)
+        config = limit_ingress(make_config(self.listen, self.connect, self.security, keys.root),
+                               [keys.cmd, keys.teleop, keys.scene, keys.skill], protocol.MAX_MESSAGE_BYTES)
         z = self._zenoh = call_at_lower_priority(lambda: zenoh.open(config))
         self._telemetry = z.declare_publisher(keys.telemetry, congestion_control=zenoh.CongestionControl.DROP)
         self._events = z.declare_publisher(keys.events, congestion_control=zenoh.CongestionControl.DROP)

@@ -1,0 +1,82 @@
+"""Headless recording in bounded memory: rows stream to log.csv, plots are read back from the file."""
+
+from __future__ import annotations
+
+import csv
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from wbosc.behaviors.csv_stream import CsvStream
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.plots import read_log
+from wbosc.behaviors.quantiles import LogHistogram
+from wbosc.behaviors.recorder import Recorder
+from wbosc.behaviors.runner import BehaviorRunner
+from test_live_helpers import write_demo_skill
+
+
+@pytest.fixture(scope="module")
+def runner(tmp_path_factory):
+    runner = BehaviorRunner(load_skill(write_demo_skill(tmp_path_factory.mktemp("record"))))
+    runner.tick()
+    return runner
+
+
+def test_recording_memory_does_not_grow_with_the_run(runner, tmp_path):
+    recorder = Recorder(runner, every=1, directory=tmp_path)
+    command = runner.last_command
+    for _ in range(500):  # warm up (first rows, file buffers)
+        recorder.record(command)
+    tracemalloc.start()
+    before = tracemalloc.get_traced_memory()[0]
+    for _ in range(3_000):  # 3000 rows of ~50 columns: ~10 MB if they were kept as dicts
+        recorder.record(command)
+    grown = tracemalloc.get_traced_memory()[0] - before
+    tracemalloc.stop()
+    recorder.write_log(tmp_path)
+    assert grown < 200_000, f"recording 3000 rows grew memory by {grown / 1e6:.1f} MB"
+    with open(tmp_path / "log.csv", newline="") as handle:
+        rows = list(csv.reader(handle))
+    assert len(rows) == 1 + 3_500 and len(rows[1]) == len(rows[0]) > 40
+    assert rows[0][:3] == ["time", "state", "err:com"] and rows[-1][1] == "stand"
+
+
+def test_a_row_with_new_columns_widens_the_file_once(tmp_path):
+    path = tmp_path / "log.csv"
+    with CsvStream(path) as log:
+        log.write({"time": 0.0, "a": 1.5})
+        log.write({"time": 0.1, "a": 2.5})
+        log.write({"time": 0.2, "b": "x", "a": 3.0})
+        log.write({"time": 0.3})
+    with open(path, newline="") as handle:
+        assert list(csv.reader(handle)) == [["time", "a", "b"], ["0", "1.5", ""], ["0.1", "2.5", ""],
+                                            ["0.2", "3", "x"], ["0.3", "", ""]]
+    assert not (tmp_path / "log.csv.widen").exists()
+
+
+def test_plots_read_a_long_log_in_buckets_that_keep_spikes(tmp_path):
+    path = tmp_path / "log.csv"
+    values = np.sin(np.arange(10_000) * 0.01)
+    values[7_777] = 50.0  # one sample
+    with CsvStream(path) as log:
+        for i, value in enumerate(values):
+            log.write({"time": i * 0.005, "state": "s", "err:x": float(value), "gap": "" if i % 2 else 1.0})
+    series = read_log(path, max_points=100)
+    assert set(series) == {"time", "err:x", "gap"} and len(series["time"]) == 200
+    assert series["err:x"].max() == pytest.approx(50.0) and series["err:x"].min() == pytest.approx(values.min())
+    assert np.all(np.diff(series["time"]) >= 0) and series["time"][-1] == pytest.approx(9_999 * 0.005)
+    assert np.all(series["gap"] == 1.0)  # empty cells are skipped, not zeros
+    short = read_log(path, max_points=20_000)
+    np.testing.assert_allclose(short["err:x"], values, rtol=1e-6)
+
+
+def test_tick_quantiles_in_constant_memory():
+    samples = np.random.default_rng(1).lognormal(np.log(300.0), 0.4, 50_000)
+    histogram = LogHistogram()
+    for value in samples:
+        histogram.add(float(value))
+    for q in (0.5, 0.99):
+        assert histogram.quantile(q) == pytest.approx(np.quantile(samples, q), rel=0.01)
+    assert LogHistogram().quantile(0.99) == 0.0
