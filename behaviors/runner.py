@@ -23,6 +23,7 @@ import pinocchio as pin
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
 from wbosc.behaviors.goal_limits import check_goal, check_point
 from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, point_goal, task_goal_vector, value_track
+from wbosc.behaviors.initial_state import initial_configuration
 from wbosc.behaviors.safety import SATURATION_TIME, SafetyMonitor
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
@@ -56,6 +57,16 @@ def _same_task(task: Task, spec: TaskSpec, previous: dict[str, TaskSpec]) -> boo
     return old is not None and old.type == spec.type and old.config == spec.config
 
 
+def spec_gains(spec: TaskSpec, names: tuple[str, ...]) -> dict[str, object]:
+    """The gains ``names`` (a policy's ``GAINS``) as a state's task spec sets them: ``kp`` and
+    ``kd`` from the spec, the type-specific ones (a force task's ``ki``, ``kv``) from its
+    configuration or, when the file leaves them out, the type's schema default."""
+    common = {"kp": spec.kp, "kd": spec.kd}
+    defaults = TASK_TYPES[spec.type].CONFIG_SCHEMA["properties"]
+    return {name: common[name] if name in common else spec.config.get(name, defaults.get(name, {}).get("default", 0.0))
+            for name in names}
+
+
 def _goal_key(goal: object) -> object:
     """A goal spec without its source spans: equal keys mean the same goal."""
     if is_dataclass(goal) and not isinstance(goal, type):
@@ -73,10 +84,12 @@ class BehaviorRunner:
     ``plant``: the robot and its world (:class:`~wbosc.controller.plant.Plant`), built by the
     caller for the skill's robot and scene; by default the simulated one
     (:func:`~wbosc.controller.plant.simulated_plant`). The runner reads the world only through it.
+    ``seed``: start from a reproducibly perturbed posture (:mod:`~wbosc.behaviors.initial_state`);
+    None (the default) starts exactly at home.
     """
 
-    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int = 0, *, safe_mode: str = "damping",
-                 saturation_time: float = SATURATION_TIME) -> None:
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None, *,
+                 safe_mode: str = "damping", saturation_time: float = SATURATION_TIME) -> None:
         self.skill = skill
         self.seed = seed
         if plant is None:
@@ -91,8 +104,10 @@ class BehaviorRunner:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the initial state with the robot at home, out of safe mode; logs are cleared."""
-        self.plant.reset()
+        """Back to the initial state with the robot at home (perturbed by the seed, if any, see
+        :mod:`~wbosc.behaviors.initial_state`), out of safe mode; logs are cleared."""
+        contacts = self.skill.states[self.skill.initial_state].contacts
+        self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
         self.loop.sense()
         self.safety.reset()
         self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
@@ -108,7 +123,7 @@ class BehaviorRunner:
         self.fallen = False  # as sensed at the end of the last tick
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
-        self._gain_overrides: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._motions = self._object_motions(self.skill)
@@ -220,8 +235,7 @@ class BehaviorRunner:
                 kept.add(spec.name)
             else:
                 live = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), self.robot)
-            kp, kd = self._gain_overrides.get((name, spec.name), (spec.kp, spec.kd))
-            live.policy.set_gains(kp, kd)
+            live.policy.set_gains(**self._gain_overrides.get((name, spec.name), spec_gains(spec, live.policy.GAINS)))
             live.policy.max_velocity = spec.max_velocity
             tasks[spec.name] = live
         self._tasks = tasks
@@ -304,23 +318,29 @@ class BehaviorRunner:
         except KeyError:
             raise ValueError(f"state '{self.current_state}' has no task '{name}'") from None
 
-    def set_gains(self, task: str, kp: object = None, kd: object = None) -> None:
-        """Change a task's gains from the next tick on; remembered for this state. Gains above
-        what the servo period keeps stable (:func:`~wbosc.primitives.policies.gain_limits`) are
-        refused."""
+    def set_gains(self, task: str, **gains: object) -> None:
+        """Change some of a task's gains (names from its policy's ``GAINS``: ``kp``/``kd`` for motion
+        tasks, ``ki``/``kp``/``kv`` for a force task) from the next tick on; remembered for this
+        state. A gain the task does not have is refused, and so are motion gains above what the
+        servo period keeps stable (:func:`~wbosc.primitives.policies.gain_limits`); nothing changes."""
         live = self.task(task)
-        kp_max, kd_max = gain_limits(self.dt)
-        for key, gains, limit in (("kp", kp, kp_max), ("kd", kd, kd_max)):
-            if gains is not None and np.max(np.asarray(gains, dtype=float)) > limit:
-                raise ValueError(f"{key} {np.max(np.asarray(gains, dtype=float)):g} of '{task}' is above {limit:g}, the "
-                                 f"most a {1.0 / self.dt:.0f} Hz servo keeps stable")
-        live.policy.set_gains(kp, kd)
-        self._gain_overrides[(self.current_state, task)] = (live.policy.kp.copy(), live.policy.kd.copy())
+        names = live.policy.GAINS
+        unknown = [name for name in gains if name not in names]
+        if unknown:
+            raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+        if "kd" in names:  # a motion policy (PD, repulsion): its loop runs at the servo period
+            for name, limit in zip(("kp", "kd"), gain_limits(self.dt)):
+                value = gains.get(name)
+                if value is not None and float(np.max(np.asarray(value, dtype=float))) > limit:
+                    raise ValueError(f"{name} {float(np.max(np.asarray(value, dtype=float))):g} of '{task}' is above "
+                                     f"{limit:g}, the most a {1.0 / self.dt:.0f} Hz servo keeps stable")
+        live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        self._gain_overrides[(self.current_state, task)] = live.policy.gains()
 
     def _active_contacts(self) -> list[ContactSurface]:
         return [self.robot.robot.contacts[name] for name in self.primitive.contacts]
 
-    def tuned_gains(self) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+    def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._gain_overrides)
 
@@ -432,8 +452,7 @@ class BehaviorRunner:
                 "name": task.name,
                 "type": task.TYPE,
                 "priority": self.primitive.priority_of(task.name),
-                "kp": task.policy.kp.tolist(),
-                "kd": task.policy.kd.tolist(),
+                "gains": {name: values.tolist() for name, values in task.policy.gains().items()},
                 "error_norm": task.error_norm,
                 "speed": task.speed,
                 "condition_number": kappa if np.isfinite(kappa) else None,

@@ -1,11 +1,12 @@
 """Write gains tuned live back into the skill file, changing nothing but those gain values.
 
 The file is re-loaded first (:func:`wbosc.behaviors.loader.load_skill`), so the spans are those of
-the text on disk. Each tuned ``(state, task)`` is looked up in its state; its ``kp`` / ``kd`` are
-replaced where the value is written (``TaskSpec.locations[key]``, possibly in a base state or a
-template: then every state sharing that text gets the value), or inserted into the task's own
-mapping (``TaskSpec.span``) when the file relied on a default. ``kd`` is only written when the
-file has one or the tuned value differs from the default ``2 sqrt(kp)``.
+the text on disk. Each tuned ``(state, task)`` is looked up in its state; its gains (``kp`` / ``kd``,
+or a force task's ``ki`` / ``kp`` / ``kv``) are replaced where the value is written
+(``TaskSpec.locations[key]``, possibly in a base state or a template: then every state sharing
+that text gets the value), or inserted into the task's own mapping (``TaskSpec.span``) when the
+file relied on a default. A gain is only written when the file has it or the tuned value differs
+from the default (``kd``: ``2 sqrt(kp)``; ``ki``, ``kv``: the task type's schema default).
 
 The edit is a splice of the file's own text: only the characters of the values written change
 (an inserted key adds one ``key: value`` entry in the mapping's own style, block or flow); every
@@ -30,6 +31,7 @@ import numpy as np
 
 from wbosc.behaviors.loader import SkillError, check_skill, load_skill
 from wbosc.behaviors.problems import Problems, Span
+from wbosc.behaviors.runner import spec_gains
 from wbosc.behaviors.skill import Skill, TaskSpec
 from wbosc.behaviors.yaml_source import YMap, YNode, read_yaml
 
@@ -39,10 +41,13 @@ _LINE_BREAK = re.compile(r"\r\n|[\r\n\x85\u2028\u2029]")  # what PyYAML counts a
 
 @dataclass(frozen=True)
 class TunedGains:
-    """Gains in force for a task in a state (one value per task coordinate)."""
+    """Gains in force for a task in a state (one value per task coordinate); None for a gain the
+    task does not have (a force task has no ``kd``, a motion task no ``ki`` / ``kv``)."""
 
-    kp: np.ndarray
-    kd: np.ndarray
+    kp: np.ndarray | None = None
+    kd: np.ndarray | None = None
+    ki: np.ndarray | None = None
+    kv: np.ndarray | None = None
 
 
 def _number(value: float) -> int | float:
@@ -91,12 +96,18 @@ def _mapping_at(node: YNode | None, span: Span) -> YMap | None:
 
 
 def _wanted(spec: TaskSpec, tuned: TunedGains) -> dict[str, np.ndarray]:
-    """The keys to write for one task: changed kp; kd when explicit or not the default."""
+    """The gains to write for one task: each the file has, or that differs from its default."""
     wanted: dict[str, np.ndarray] = {}
-    if "kp" in spec.locations or not np.allclose(tuned.kp, spec.kp):
+    if tuned.kp is not None and ("kp" in spec.locations or not np.allclose(tuned.kp, spec.kp)):
         wanted["kp"] = tuned.kp
-    if "kd" in spec.locations or not np.allclose(tuned.kd, 2.0 * np.sqrt(tuned.kp), rtol=1e-6):
+    if tuned.kd is not None and ("kd" in spec.locations or tuned.kp is None
+                                 or not np.allclose(tuned.kd, 2.0 * np.sqrt(tuned.kp), rtol=1e-6)):
         wanted["kd"] = tuned.kd
+    configured = spec_gains(spec, ("ki", "kv"))
+    for name in ("ki", "kv"):
+        value = getattr(tuned, name)
+        if value is not None and (name in spec.locations or not np.allclose(value, configured[name])):
+            wanted[name] = value
     return wanted
 
 
@@ -194,8 +205,9 @@ def _check_written(path: Path, new_text: str, written: dict[tuple[str, str], dic
     tolerance = 10.0 ** (1 - SIGNIFICANT_DIGITS)
     for (state_name, task_name), wanted in written.items():
         spec = _spec(skill, state_name, task_name)
+        read = spec_gains(spec, tuple(wanted)) if spec is not None else {}
         for key, values in wanted.items():
-            if spec is None or not np.allclose(getattr(spec, key), values, rtol=tolerance, atol=0.0):
+            if spec is None or not np.allclose(read[key], values, rtol=tolerance, atol=0.0):
                 raise ValueError(f"cannot save gains: {state_name}/{task_name} {key} would not read back; "
                                  "the file is unchanged")
 

@@ -9,15 +9,14 @@ from __future__ import annotations
 import shutil
 
 import pytest
+from playwright import sync_api
 
 from wbosc.behaviors.live.zenoh_session import endpoint
 from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
-sync_api = pytest.importorskip("playwright.sync_api")
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run", "--disable-quic"]
-pytestmark = pytest.mark.skipif(not shutil.which(CHROMIUM), reason="Debian chromium is not installed")
 #: The real G1 meshes, simplified on a 2 cm grid: software WebGL on 2 shared cores draws them fast
 #: enough for Playwright's actionability checks (each waits for rendered frames).
 ENGINE_OPTIONS = ("--mesh-cell", "0.02", "--watch")
@@ -47,8 +46,16 @@ class Setup:
             process.stop()
 
 
+def require_chromium() -> None:
+    """The GUI is tested or the suite fails: a machine without the browser must not pass quietly."""
+    if not shutil.which(CHROMIUM):
+        pytest.fail(f"Debian's chromium is required for the browser tests ({CHROMIUM} not found): "
+                    "apt-get install chromium (make test does)", pytrace=False)
+
+
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
+    require_chromium()
     running = Setup(tmp_path_factory.mktemp("gui"))
     yield running
     running.close()
@@ -83,8 +90,8 @@ def test_kp_number_box_changes_the_engine_gain(page, setup):
     slider = page.locator(f"[id='{label.get_attribute('for')}']")
     box = slider.locator("xpath=..").locator("input.mantine-NumberInput-input")
     box.fill("512")
-    changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["kp"][0] == 512.0, 10.0)
-    assert task(changed, "com")["kp"] == [512.0] * 3
+    changed = setup.probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 512.0, 10.0)
+    assert task(changed, "com")["gains"]["kp"] == [512.0] * 3
     sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "512", timeout=10000)
 
 
@@ -115,6 +122,17 @@ def test_force_transition_button_changes_the_state(page, setup):
     active = page.locator("svg.wbosc-state-graph g.state.active")
     sync_api.expect(active).to_have_attribute("data-state", "reach", timeout=10000)
     _expect_text(page, "1. pelvis (orientation)")
+
+
+def test_a_force_task_shows_the_gains_it_has_and_its_ki_reaches_the_engine(page, setup):
+    sync_api.expect(page.get_by_text("3. squeeze (dual_hand_tension)", exact=True)).to_be_visible(timeout=20000)
+    row = page.get_by_text("3. squeeze (dual_hand_tension)", exact=True).locator("xpath=ancestor::*[.//label][1]")
+    labels = [text.strip() for text in row.locator("label").all_inner_texts()]
+    assert [label for label in labels if label in ("ki", "kp", "kv", "kd")] == ["ki", "kp", "kv"], labels
+    slider = page.locator(f"[id='{row.get_by_text('ki', exact=True).get_attribute('for')}']")
+    slider.locator("xpath=..").locator("input.mantine-NumberInput-input").fill("33")
+    changed = setup.probe.wait_telemetry(lambda m: task(m, "squeeze")["gains"]["ki"] == [33.0], 10.0)
+    assert set(task(changed, "squeeze")["gains"]) == {"ki", "kp", "kv"}
 
 
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):

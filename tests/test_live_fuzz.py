@@ -175,5 +175,5 @@ def test_the_engine_keeps_its_rate_and_its_robot_under_fuzzing(engine):
     assert after["state"] == before["state"] == "stand"
     assert all(contact["normal_force"] > 50.0 for contact in after["contacts"])
     assert after["goals"]["com"] == pytest.approx(before["goals"]["com"], abs=1e-6)
-    assert [t["kp"] for t in after["tasks"]] == [t["kp"] for t in before["tasks"]]
+    assert [t["gains"] for t in after["tasks"]] == [t["gains"] for t in before["tasks"]]
     assert probe.answer(probe.link.send_command("ping"), timeout=5.0)["kind"] == "ack"

@@ -90,7 +90,7 @@ class LiveService:
         telemetry_hz: float = DEFAULT_TELEMETRY_HZ,
         mesh_cell: float = DEFAULT_CELL,
         watch: bool = False,
-        seed: int = 0,
+        seed: int | None = None,
         safe_mode: str = "damping",
         saturation_time: float = SATURATION_TIME,
         security: ZenohSecurity | None = None,
@@ -237,9 +237,9 @@ class LiveService:
         """Apply a COMMAND; the ack text, or None when the answer comes later (saving gains)."""
         runner, op, args = self.runner, command.op, command.args
         if op == "set_gains":
-            runner.set_gains(args["task"], kp=args.get("kp"), kd=args.get("kd"))
-            policy = runner.task(args["task"]).policy
-            return f"gains of '{args['task']}': kp {_short(policy.kp)}, kd {_short(policy.kd)}"
+            runner.set_gains(args["task"], **{key: args[key] for key in protocol.GAIN_NAMES if key in args})
+            gains = runner.task(args["task"]).policy.gains()
+            return f"gains of '{args['task']}': " + ", ".join(f"{name} {_short(value)}" for name, value in gains.items())
         if op == "set_goal":
             runner.set_task_goal(args["task"], args["value"])
             return f"goal of '{args['task']}' set"
@@ -256,7 +256,7 @@ class LiveService:
             runner.post_event(args["name"])
             return f"event '{args['name']}' posted"
         if op == "save_gains":
-            tuned = {key: TunedGains(kp, kd) for key, (kp, kd) in runner.tuned_gains().items()}
+            tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
             if not self.worker.submit(lambda: self._save_gains(command.id, tuned)):
                 raise ValueError("the engine is busy writing files; try again")
             return None
