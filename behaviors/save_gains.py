@@ -125,26 +125,27 @@ class _Splicer:
         self.edits[(start, end)] = new
         return new
 
-    def insert(self, spec: TaskSpec, entries: list[tuple[str, np.ndarray]]) -> str:
-        """Add ``key: value`` entries to the task's mapping, after its kp when it has one there."""
+    def insert(self, spec: TaskSpec, entries: list[tuple[str, np.ndarray]]) -> list[str]:
+        """Add ``key: value`` entries to the task's mapping, after its ``kp``, else its ``type``,
+        else its ``name``, else its last entry; returns the texts inserted."""
         mapping = _mapping_at(self.tree, spec.span)
         if mapping is None or not mapping.items:
             raise ValueError(f"cannot find the mapping of task '{spec.name}' at line {spec.span.line}")
         text = self.text
-        kp = mapping.items.get("kp")
-        last = kp[1] if kp is not None else list(mapping.items.values())[-1][1]
+        anchor = next((key for key in ("kp", "type", "name") if key in mapping.items), list(mapping.items)[-1])
+        last = mapping.items[anchor][1]
         after = text.offset(last.span.end_line, last.span.end_col)
         pairs = [f"{key}: {_value_text(values, as_list=False)}" for key, values in entries]
         if text.text[text.offset(mapping.span.line, mapping.span.col)] == "{":  # flow: {.., kp: 1, kd: 2}
             self.edits[(after, after)] = "".join(f", {pair}" for pair in pairs)
-        else:  # block: one line per entry, at the mapping's indentation, after the line of `last`
+        else:  # block: one line per entry, at the mapping's indentation, after the anchor's line
             indent = " " * (mapping.span.col - 1)
             if last.span.end_col == 1:  # a block value ends where the next line starts
                 self.edits[(after, after)] = "".join(f"{indent}{pair}{text.newline}" for pair in pairs)
             else:
                 end = text.line_end(after)
                 self.edits[(end, end)] = "".join(f"{text.newline}{indent}{pair}" for pair in pairs)
-        return ", ".join(pairs)
+        return pairs
 
     def result(self) -> str:
         out = self.text.text
@@ -188,8 +189,9 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> tup
             else:
                 changes.append(f"{state_name}/{task_name}: {key} = {splicer.replace(span, values)} (line {span.line})")
         if missing:
-            changes.append(f"{state_name}/{task_name}: {splicer.insert(spec, missing)} (inserted near line "
-                           f"{spec.span.line})")
+            for pair in splicer.insert(spec, missing):
+                changes.append(f"{state_name}/{task_name}: {pair.replace(': ', ' = ', 1)} (inserted near line "
+                               f"{spec.span.line})")
         written[(state_name, task_name)] = wanted
     new_text = splicer.result()
     _check_written(path, new_text, written)

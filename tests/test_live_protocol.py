@@ -152,8 +152,7 @@ terminal: [done]
 """
 SAVED_SKILL = (SAVE_SKILL.replace("kp: 400}   # a flow", "kp: 512}   # a flow")
                .replace("kp: [400, 400, 400]\n        kd: 40", "kp: [450, 450, 460.5]\n        kd: 41")
-               .replace("frame: right_hand   # no gains written: defaults",
-                        "frame: right_hand   # no gains written: defaults\n        kp: 120\n        kd: 30")
+               .replace("type: position\n", "type: position\n        kp: 120\n        kd: 30\n")
                .replace("posture: {kp: 50}", "posture: {kp: 60, kd: 9}"))
 
 
