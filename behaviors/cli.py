@@ -174,6 +174,8 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--no-internal-forces", action="store_true",
                         help="disable the internal-force / CoP controller (shows why it is needed)")
+    parser.add_argument("--robot", default="g1", metavar="NAME|PATH",
+                        help="a shipped robot or a robot description file (default g1)")
     parser.add_argument("--scaling", action="store_true",
                         help="tick cost vs number of task levels (1-32) and vs contact sets, as a table")
     parser.add_argument("--ticks", type=positive_int, default=1000, help="timed ticks per --scaling configuration")
@@ -190,8 +192,8 @@ def run_bench(args: argparse.Namespace) -> int:
     from wbosc.behaviors.bench import main as bench_main  # noqa: PLC0415
 
     try:
-        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate)
-    except ValueError as exc:  # a model rate that does not divide the servo rate
+        return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate, args.robot)
+    except ValueError as exc:  # an unknown robot (RobotDescriptionError), a model rate that does not divide the servo rate
         print(f"wbosc bench: {exc}", file=sys.stderr)
         return 2
 

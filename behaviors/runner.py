@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
 from wbosc.behaviors.goal_limits import check_goal, check_point
-from wbosc.behaviors.goals import GoalTrack, apply_goal, goal_track, point_goal, task_goal_vector, value_track
+from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.initial_state import initial_configuration
 from wbosc.behaviors.safety import SATURATION_TIME, SafetyMonitor
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
@@ -35,7 +35,6 @@ from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.pose_task import PoseTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 
 
@@ -108,6 +107,8 @@ class BehaviorRunner:
         :mod:`~wbosc.behaviors.initial_state`), out of safe mode; logs are cleared."""
         contacts = self.skill.states[self.skill.initial_state].contacts
         self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
+        #: teleop targets moved since the last step: the plant shows their new pose only after it
+        self._teleop_pending: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.loop.sense()
         self.safety.reset()
         self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
@@ -127,7 +128,6 @@ class BehaviorRunner:
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._motions = self._object_motions(self.skill)
-        self._teleop_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # commanded, by target
         self.time_in_state = 0.0
         self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
@@ -157,11 +157,12 @@ class BehaviorRunner:
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
-                apply_goal(self._tasks[name], track.sample(t))
+                self._tasks[name].set_goal_vector(*track.sample(t))
         for pair, track in self._tension_tracks.items():
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         command = self.loop.tick(self.primitive)
+        self._teleop_pending.clear()
         self.last_command = command
         self.last_torques = command.torques
         self.condition_numbers = self.primitive.condition_numbers(command)
@@ -272,7 +273,7 @@ class BehaviorRunner:
             track = goal_track(spec.goal, tasks[spec.name], self.robot, self.plant, spec.name in kept,
                                previous_goals.get(spec.name) if spec.name in kept else None)
             if track is not None:
-                apply_goal(tasks[spec.name], track.sample(0.0))
+                tasks[spec.name].set_goal_vector(*track.sample(0.0))
                 if track.moving:
                     self._tracks[spec.name] = track
             elif spec.name not in kept:
@@ -345,8 +346,8 @@ class BehaviorRunner:
         return dict(self._gain_overrides)
 
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal (goal-vector parameterisation, see behaviors.goals); for a pose, a
-        3-vector moves the position and keeps the orientation. Checked before anything changes,
+        """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
+        accept a shorter form, e.g. a pose a position alone). Checked before anything changes,
         against the task and the robot too (:mod:`wbosc.behaviors.goal_limits`)."""
         live = self.task(task)
         if not live.HAS_GOAL:
@@ -354,36 +355,32 @@ class BehaviorRunner:
         vector = np.asarray(value, dtype=float).reshape(-1)
         if not np.all(np.isfinite(vector)):
             raise ValueError(f"goal of '{task}' must be finite")
-        current = task_goal_vector(live)
-        if isinstance(live, PoseTask) and vector.shape == (3,):
-            vector = np.concatenate([vector, current[3:]])
-        if vector.shape != current.shape:
-            raise ValueError(f"goal of '{task}' takes {current.size} values, got {vector.size}")
-        point = vector[:3] if point_goal(live) is not None else None
+        vector = live.goal_from_value(vector, self.robot)
+        if vector.shape != (live.goal_size,):
+            raise ValueError(f"goal of '{task}' takes {live.goal_size} values, got {np.size(value)}")
+        point = vector[:3] if live.point_goal() is not None else None
         check_goal(live, point, vector, self.robot, self._active_contacts())
         self._tracks.pop(task, None)
-        zero = np.zeros_like(vector)
-        apply_goal(live, (vector, zero, zero))
+        live.set_goal_vector(vector)
         for other in self._tasks.values():
             other.new_command()
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw.
-
-        Steps accumulate on the commanded pose, not on the simulated one (which follows only at
-        the next physics step): ten steps between two ticks move it ten steps."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw. Steps between
+        two ticks add up (the plant reports the object's new pose only after the next step)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
         if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
             raise ValueError("teleop step must be finite")
-        position, quat = self._teleop_poses.get(target) or self.plant.object_pose(target)
+        position, quat = self._teleop_pending.get(target) or self.plant.object_pose(target)
         yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
-        rotated = yaw * pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
-        pose = (np.asarray(position, dtype=float) + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
-        check_point(target, pose[0], self.robot)
-        self.plant.set_mocap_pose(target, *pose)
-        self._teleop_poses[target] = pose
+        current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
+        rotated = yaw * current
+        moved = (position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        check_point(target, moved[0], self.robot)  # it stays in the robot's workspace
+        self.plant.set_mocap_pose(target, *moved)
+        self._teleop_pending[target] = moved
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.
@@ -401,7 +398,7 @@ class BehaviorRunner:
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0
         before = (dict(self._tasks), dict(self._specs), dict(self._tracks),
-                  {name: task_goal_vector(task) for name, task in self._tasks.items()},
+                  {name: task.goal_vector() for name, task in self._tasks.items()},
                   dict(self._condition_context.goals_settle_at))
         self._enter(target, "skill reloaded")
         self.time_in_state = elapsed
@@ -422,11 +419,10 @@ class BehaviorRunner:
             if tasks.get(name) is task and old is not None and _goal_key(old.goal) == _goal_key(self._specs[name].goal):
                 if name in tracks:
                     self._tracks[name] = tracks[name]
-                    apply_goal(task, tracks[name].sample(elapsed))
+                    task.set_goal_vector(*tracks[name].sample(elapsed))
                 else:
                     self._tracks.pop(name, None)
-                    zero = np.zeros_like(goals[name])
-                    apply_goal(task, (goals[name], zero, zero))
+                    task.set_goal_vector(goals[name])
                 if name in settle:
                     settles[name] = settle[name]
                 else:

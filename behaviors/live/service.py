@@ -51,7 +51,6 @@ import numpy as np
 import zenoh
 
 from wbosc.behaviors.conditions import describe
-from wbosc.behaviors.goals import point_goal
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.file_worker import FileWorker
@@ -297,7 +296,7 @@ class LiveService:
         }
         goals = {}
         for task in runner.primitive.tasks():
-            goal = point_goal(task)
+            goal = task.point_goal()
             if goal is not None:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.linalg import cross
+from wbosc.controller.rotations import cross
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.hand_pair import HandPairCache, hand_frames, orientation_rows
@@ -35,6 +35,7 @@ class ObjectOrientationTask(Task):
         "required": [],
     }
     DEFAULT_KP = 100.0
+    GOAL_SIZE = 3  # the direction of the hand line
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", **gains: Any) -> None:
         super().__init__(name, 2, **gains)
@@ -50,12 +51,18 @@ class ObjectOrientationTask(Task):
         if not norm > 0:
             raise ValueError("goal direction must be non-zero")
         self.goal = direction / norm
+        self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return self.hands(robot).u.copy()
 
+    def goal_from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """A frame or object's y axis: the direction the hand-to-hand line takes (Eq 62)."""
+        return rotation[:, 1].copy()
+
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)
+        self.goal_set = True
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         s = self.hands(robot)
