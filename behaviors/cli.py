@@ -17,6 +17,8 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from wbosc.behaviors.safety import SAFE_MODES, SATURATION_TIME  # light: `wbosc --help` stays fast
+
 
 @dataclass(frozen=True)
 class Command:
@@ -139,6 +141,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
                         help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
+    parser.add_argument("--safe-mode", choices=SAFE_MODES, default="damping",
+                        help="torques after a fall or fault: damping (brake every joint, default) or zero")
+    parser.add_argument("--saturation-time", type=positive_float, default=SATURATION_TIME, metavar="S",
+                        help=f"go to safe mode when a joint torque stays at its limit this long (default {SATURATION_TIME:g} s)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
@@ -157,6 +163,8 @@ def run_headless_skill(args: argparse.Namespace) -> int:
         plots=not args.no_plots,
         watch=bool(args.watch),
         quiet=args.quiet,
+        safe_mode=args.safe_mode,
+        saturation_time=args.saturation_time,
     ))
 
 
@@ -209,6 +217,27 @@ def _experiments(args: argparse.Namespace) -> int:
     return experiments_main(args.only, Path(args.out) if args.out else None, args.json, args.quiet)
 
 
+# -- soak -------------------------------------------------------------------------------------------
+DEFAULT_SOAK_WINDOW = 60.0  # simulated seconds
+
+
+def add_soak_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
+    parser.add_argument("--minutes", type=positive_float, default=30.0, help="simulated minutes (default 30)")
+    parser.add_argument("--window", type=positive_float, default=DEFAULT_SOAK_WINDOW,
+                        help=f"simulated seconds per report line (default {DEFAULT_SOAK_WINDOW:g})")
+    parser.add_argument("--out", help="output folder (default runs/<skill>-soak-<timestamp>)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed")
+    parser.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def run_soak(args: argparse.Namespace) -> int:
+    from wbosc.behaviors.soak import run_soak as soak  # noqa: PLC0415
+
+    return soak(args)
+
+
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
@@ -217,6 +246,8 @@ COMMANDS: list[Command] = [
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
     Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
             _experiments_arguments, _experiments),
+    Command("soak", "a long headless run reporting memory, tick p99 and task-error drift over time",
+            add_soak_arguments, run_soak),
 ]
 
 

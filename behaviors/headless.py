@@ -2,8 +2,11 @@
 
 Writes into the output folder: ``metrics.json``, ``log.csv`` and ``transitions.csv`` (format in
 ``behaviors/recorder.py``) and PNG plots. The run ends when a terminal state has been held for
-``settle`` seconds, the robot falls, the behavior fails (a timeout with no fallback), or the
-duration is reached. Exit code 0 only when completed without a fall.
+``settle`` seconds, the safety monitor trips (the robot fell, a non-finite state, torques
+saturated for too long: :mod:`wbosc.behaviors.safety`; ``metrics.json`` says which in ``safety``),
+the behavior fails (a timeout with no fallback), or the duration is reached. Exit code
+:data:`EXIT_COMPLETED` (0) only when completed without a fall, :data:`EXIT_SAFE_MODE` (4) when the
+safety monitor stopped the run, :data:`EXIT_NOT_COMPLETED` (1) otherwise.
 """
 
 from __future__ import annotations
@@ -22,9 +25,13 @@ from wbosc.behaviors.loader import SkillError, load_skill
 from wbosc.behaviors.plots import write_plots
 from wbosc.behaviors.recorder import Recorder
 from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.safety import SATURATION_TIME
 from wbosc.behaviors.skill import Skill
 
 DEFAULT_DURATION = 60.0
+EXIT_COMPLETED = 0
+EXIT_NOT_COMPLETED = 1  # a state timed out without a fallback, or the duration ran out
+EXIT_SAFE_MODE = 4  # the robot fell, or a fault (non-finite state, saturation) stopped the run
 #: Called after every tick (and its recording) of a headless run, e.g. to measure on the plant.
 Probe = Callable[[BehaviorRunner], None]
 
@@ -40,6 +47,8 @@ class HeadlessOptions:
     plots: bool = True
     watch: bool = False
     quiet: bool = False
+    safe_mode: str = "damping"
+    saturation_time: float = SATURATION_TIME
 
 
 def default_out_dir(skill_name: str) -> Path:
@@ -63,13 +72,16 @@ class HeadlessRun:
 
 
 def run_headless(options: HeadlessOptions) -> int:
-    """``wbosc run SKILL --headless``: exit code 0 when completed without a fall."""
+    """``wbosc run SKILL --headless``: the exit code (see the module docstring)."""
     try:
         skill = load_skill(options.skill)
     except SkillError as exc:
         print(exc, file=sys.stderr)
         return 2
-    return 0 if run_skill(skill, options).metrics["completed"] else 1
+    run = run_skill(skill, options)
+    if run.metrics["completed"]:
+        return EXIT_COMPLETED
+    return EXIT_SAFE_MODE if run.runner.safety.tripped else EXIT_NOT_COMPLETED
 
 
 def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None) -> HeadlessRun:
@@ -77,8 +89,9 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
     watched for edits); ``probe`` sees the runner after every tick."""
     out = options.out or default_out_dir(skill.name)
     out.mkdir(parents=True, exist_ok=True)
-    runner = BehaviorRunner(skill, seed=options.seed)
-    recorder = Recorder(runner, every=max(1, options.log_every))
+    runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
+                            saturation_time=options.saturation_time)
+    recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
     wall_start = time.perf_counter()
@@ -96,6 +109,8 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
               f"details in {out / 'error.txt'}; please report it", file=sys.stderr)
     metrics = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
+    if runner.safety.trip is not None and not fell:
+        verdict = f"stopped in safe mode ({runner.safety.trip.reason})"
     _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
     return HeadlessRun(runner, recorder, metrics, out)
 
@@ -128,9 +143,9 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
         for record in runner.log[logged:]:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)
-        if runner.fallen:
-            _say(options, f"  t={runner.time:7.3f}s  the robot fell")
-            return True
+        if runner.safety.tripped:
+            _say(options, f"  t={runner.time:7.3f}s  {runner.safety.trip.describe()}")  # type: ignore[union-attr]
+            return runner.fallen
         if runner.failed:
             _say(options, f"  t={runner.time:7.3f}s  failed: {runner.failed}")
             return False

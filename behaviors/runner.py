@@ -22,14 +22,17 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
+from wbosc.behaviors.goal_limits import check_goal, check_point
 from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.initial_state import initial_configuration
+from wbosc.behaviors.safety import SATURATION_TIME, SafetyMonitor
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
-from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_description import ContactSurface, load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
@@ -100,7 +103,8 @@ class BehaviorRunner:
     None (the default) starts exactly at home.
     """
 
-    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None) -> None:
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None, *,
+                 safe_mode: str = "damping", saturation_time: float = SATURATION_TIME) -> None:
         self.skill = skill
         self.seed = seed
         if plant is None:
@@ -110,17 +114,20 @@ class BehaviorRunner:
         self.robot = self.loop.robot
         self.dt = self.plant.timestep
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
         """Back to the initial state with the robot at home (perturbed by the seed, if any, see
-        :mod:`~wbosc.behaviors.initial_state`); logs are cleared."""
+        :mod:`~wbosc.behaviors.initial_state`), out of safe mode; logs are cleared."""
         contacts = self.skill.states[self.skill.initial_state].contacts
         self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
         #: teleop targets moved since the last step: the plant shows their new pose only after it
         self._teleop_pending: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.loop.sense()
+        self.safety.reset()
+        self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
         self.paused = False
         self.step_by_step = False
         self.pending: str | None = None
@@ -156,8 +163,12 @@ class BehaviorRunner:
 
     # -- the tick ----------------------------------------------------------------------------
     def tick(self) -> TorqueCommand | None:
-        """One servo tick; returns the command sent (None while paused)."""
+        """One servo tick; returns the command sent (None while paused or in safe mode, see
+        :mod:`wbosc.behaviors.safety`)."""
         if self.paused:
+            return None
+        if self.safety.tripped:
+            self.last_torques = self.loop.tick_safe(self.safety.mode)
             return None
         for name, motion in self._motions.items():  # scripted objects move on the run's clock
             self.plant.set_mocap_pose(name, motion.sample(self.time)[0])
@@ -173,10 +184,12 @@ class BehaviorRunner:
         self._teleop_pending.clear()
         self.last_command = command
         self._check_joint_limits(sensed_at)
+        self.last_torques = command.torques
         self.condition_numbers = self.primitive.condition_numbers(command)
         self.fallen = self.plant.fallen()
         self.time_in_state += self.dt
         self._check_transitions()
+        self.safety.check(self.time, self.robot.q, self.robot.v, self.fallen, command, self.robot.joint_names)
         return command
 
     def _check_joint_limits(self, sensed_at: float) -> None:
@@ -351,14 +364,24 @@ class BehaviorRunner:
     def set_gains(self, task: str, **gains: object) -> None:
         """Change some of a task's gains (names from its policy's ``GAINS``: ``kp``/``kd`` for motion
         tasks, ``ki``/``kp``/``kv`` for a force task) from the next tick on; remembered for this
-        state. A gain the task does not have is refused, nothing changes."""
+        state. A gain the task does not have is refused, and so are motion gains above what the
+        servo period keeps stable (:func:`~wbosc.primitives.policies.gain_limits`); nothing changes."""
         live = self.task(task)
         names = live.policy.GAINS
         unknown = [name for name in gains if name not in names]
         if unknown:
             raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+        if "kd" in names:  # a motion policy (PD, repulsion): its loop runs at the servo period
+            for name, limit in zip(("kp", "kd"), gain_limits(self.dt)):
+                value = gains.get(name)
+                if value is not None and float(np.max(np.asarray(value, dtype=float))) > limit:
+                    raise ValueError(f"{name} {float(np.max(np.asarray(value, dtype=float))):g} of '{task}' is above "
+                                     f"{limit:g}, the most a {1.0 / self.dt:.0f} Hz servo keeps stable")
         live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
         self._gain_overrides[(self.current_state, task)] = live.policy.gains()
+
+    def _active_contacts(self) -> list[ContactSurface]:
+        return [self.robot.robot.contacts[name] for name in self.primitive.contacts]
 
     def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
@@ -366,7 +389,8 @@ class BehaviorRunner:
 
     def set_task_goal(self, task: str, value: object) -> None:
         """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
-        accept a shorter form, e.g. a pose a position alone). Checked before anything changes."""
+        accept a shorter form, e.g. a pose a position alone). Checked before anything changes,
+        against the task and the robot too (:mod:`wbosc.behaviors.goal_limits`)."""
         live = self.task(task)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
@@ -376,6 +400,8 @@ class BehaviorRunner:
         vector = live.goal_from_value(vector, self.robot)
         if vector.shape != (live.goal_size,):
             raise ValueError(f"goal of '{task}' takes {live.goal_size} values, got {np.size(value)}")
+        point = vector[:3] if live.point_goal() is not None else None
+        check_goal(live, point, vector, self.robot, self._active_contacts())
         self._tracks.pop(task, None)
         live.set_goal_vector(vector)
         for other in self._tasks.values():
@@ -411,6 +437,7 @@ class BehaviorRunner:
         current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
         rotated = yaw * current
         moved = (position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
+        check_point(target, moved[0], self.robot)  # it stays in the robot's workspace
         self.plant.set_mocap_pose(target, *moved)
         self._teleop_pending[target] = moved
 
@@ -544,5 +571,7 @@ class BehaviorRunner:
             "objects": objects,
             "com": self.robot.com().tolist(),
             "fault": command.fault if command is not None else None,
+            "safety": self.safety.trip.as_dict() if self.safety.trip is not None else None,
+            "torque_max": float(np.max(np.abs(self.last_torques))) if self.last_torques is not None else 0.0,
             "log": [[r.time, r.from_state, r.to_state, r.cause] for r in self.log[-20:]],
         }

@@ -2,8 +2,9 @@
 
 A robot description (``controller/robots/<name>.yaml``, or any YAML file next to a user's
 skills) names the URDF, the contact surfaces with their sole rectangles, the named operational
-frames, the gaze axis and the home posture. The plant (MuJoCo) and the model (Pinocchio) are both
-built from it, so adding a robot means adding one YAML file, never editing code.
+frames, the gaze axis, the home posture and the workspace where goals set live may lie. The
+plant (MuJoCo) and the model (Pinocchio) are both built from it, so adding a robot means adding
+one YAML file, never editing code.
 
 Keys: ``name``; ``urdf``; ``root_body`` (the URDF link that gets the free joint); ``armature``
 (kg m², default 0); ``minimum_inertia`` (kg m², default 0: no repair); ``friction_coefficient``
@@ -11,7 +12,9 @@ Keys: ``name``; ``urdf``; ``root_body`` (the URDF link that gets the free joint)
 of a flat sole, ``sole_box``); ``collision_boxes`` (link -> ``center``, ``size``, ``rpy``);
 ``frames`` (name -> ``body``, ``position``, ``rpy``); ``gaze_axis``; ``home`` (joint -> angle);
 ``home_base_rpy`` (the base's orientation at home, default level: e.g. a yaw of pi for a robot
-whose root frame has x pointing backwards, so that it faces +x like the others).
+whose root frame has x pointing backwards, so that it faces +x like the others); ``workspace``
+(``box: {min, max}`` and ``com_height: [low, high]``, world frame, m: where goals set live may lie;
+default unbounded).
 
 ``urdf:`` is either a file (a path string, or ``{path: ...}``), relative to the description
 file, or a file inside an installed package (``{package: example-robot-data, path: ...}``, a
@@ -100,6 +103,16 @@ _INERTIA_ATTRIBUTE = re.compile(r'(\w+)\s*=\s*"([^"]*)"')
 
 
 @dataclass(frozen=True)
+class Workspace:
+    """Where goals set live may lie (world frame): points in the box ``low``..``high`` (m), the
+    centre of mass at a height in ``com_height``. Without a ``workspace:`` entry: unbounded."""
+
+    low: np.ndarray = field(default_factory=lambda: np.full(3, -np.inf))
+    high: np.ndarray = field(default_factory=lambda: np.full(3, np.inf))
+    com_height: tuple[float, float] = (-np.inf, np.inf)
+
+
+@dataclass(frozen=True)
 class RobotDescription:
     """Parsed robot description; paths are absolute."""
 
@@ -118,6 +131,7 @@ class RobotDescription:
     collision_boxes: tuple[CollisionBox, ...] = ()
     minimum_inertia: float = 0.0
     home_base_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    workspace: Workspace = field(default_factory=Workspace)
 
     def mesh_path(self, reference: str) -> Path:
         """The file a URDF mesh reference names, as an absolute path.
@@ -198,6 +212,20 @@ def _vector(raw: object, size: int, where: str) -> np.ndarray:
     if values is None or values.shape != (size,) or not np.all(np.isfinite(values)):
         raise RobotDescriptionError(f"{where}: expected a list of {size} finite numbers, got {raw!r}")
     return values
+
+
+def _workspace(raw: object, where: str) -> Workspace:
+    if raw is None:
+        return Workspace()
+    if not isinstance(raw, dict) or not isinstance(raw.get("box", {}), dict):
+        raise RobotDescriptionError(f"{where}: expected a mapping with 'box: {{min, max}}' and 'com_height'")
+    box = raw.get("box", {})
+    low = _vector(box["min"], 3, f"{where}.box.min") if "min" in box else np.full(3, -np.inf)
+    high = _vector(box["max"], 3, f"{where}.box.max") if "max" in box else np.full(3, np.inf)
+    height = _vector(raw["com_height"], 2, f"{where}.com_height") if "com_height" in raw else (-np.inf, np.inf)
+    if np.any(low >= high) or height[0] >= height[1]:
+        raise RobotDescriptionError(f"{where}: each minimum must be below its maximum")
+    return Workspace(low, high, (float(height[0]), float(height[1])))
 
 
 def available_robots() -> list[str]:
@@ -292,4 +320,5 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         collision_boxes=boxes,
         minimum_inertia=float(raw.get("minimum_inertia", 0.0)),
         home_base_rpy=_vector(raw.get("home_base_rpy", [0, 0, 0]), 3, f"{path}: home_base_rpy"),
+        workspace=_workspace(raw.get("workspace"), f"{path}: workspace"),
     )

@@ -1,4 +1,4 @@
-"""Protocol validation, gain saving (ruamel round trip) and mesh simplification: no processes."""
+"""Protocol validation, gain saving (byte-exact splices) and mesh simplification: no processes."""
 
 from __future__ import annotations
 
@@ -35,6 +35,13 @@ def test_keys_are_versioned_and_per_session():
     b'not json',
     b'[1, 2]',
     b'{"v":2,"id":"a","op":"pause"}',
+    b'{"v":true,"id":"a","op":"pause"}',
+    b'{"v":1.0,"id":"a","op":"pause"}',
+    b"[" * 3000,
+    b'{"v":1,"id":"a","op":"set_gains","task":"com","kp":' + b"9" * 400 + b"}",
+    b'{"v":1,"id":"a","sent":' + b"9" * 400 + b',"op":"ping"}',
+    b'{"v":1,"id":"a","op":"set_goal","task":"com","value":[' + b"9" * 5000 + b"]}",
+    b'{"v":1,"id":"a","op":"set_goal","task":"com","value":' + b"[" * 900 + b"]" * 900 + b"}",
 ])
 def test_malformed_and_non_finite_payloads_are_refused(payload):
     with pytest.raises(protocol.ProtocolError):
@@ -56,6 +63,14 @@ def test_malformed_and_non_finite_payloads_are_refused(payload):
 def test_out_of_range_and_malformed_fields_are_refused(fields):
     with pytest.raises(protocol.ProtocolError):
         _command(**fields)
+
+
+def test_refusals_quote_only_a_short_preview():
+    with pytest.raises(protocol.ProtocolError) as refused:
+        _command(op="set_gains", task="t" * 100_000, kp=1.0)
+    assert len(str(refused.value)) < 200
+    assert len(protocol.event("rejected", "a", "x" * 10_000)["message"]) == protocol.MAX_EVENT_TEXT
+    assert protocol.message_id_of(b"[" * 3000) is None and protocol.message_id_of(b'{"id":"a","v":NaN}') == "a"
 
 
 def test_valid_commands_parse_to_plain_values():
@@ -111,6 +126,62 @@ def test_save_gains_changes_only_gain_lines(tmp_path):
     skill = load_skill(path)
     assert skill.states["stand"].task("right_hand").kd == pytest.approx(30.0)
     assert skill.states["reach"].task("right_hand").kp == pytest.approx(250.0)
+
+
+SAVE_SKILL = """\
+# Saving gains must change these gains and nothing else.
+robot: g1
+name: save_demo
+initial_state: stand
+states:
+  stand:
+    contacts: [left_foot, right_foot]
+    timeout: null
+    tasks:
+      - {name: com, type: com, kp: 400}   # a flow mapping
+      - name: pelvis
+        type: orientation
+        frame: pelvis
+        kp: [400, 400, 400]
+        kd: 40
+      - name: right_hand
+        type: position
+        frame: right_hand   # no gains written: defaults
+    posture: {kp: 50}
+    transitions:
+      - to: done
+        when: {all: [{after: 2.0}, {event: release}]}
+  done:
+    base: stand
+    transitions: []
+terminal: [done]
+"""
+SAVED_SKILL = (SAVE_SKILL.replace("kp: 400}   # a flow", "kp: 512}   # a flow")
+               .replace("kp: [400, 400, 400]\n        kd: 40", "kp: [450, 450, 460.5]\n        kd: 41")
+               .replace("type: position\n", "type: position\n        kp: 120\n        kd: 30\n")
+               .replace("posture: {kp: 50}", "posture: {kp: 60, kd: 9}"))
+
+
+@pytest.mark.parametrize("newline", ["\n", "\r\n"])
+def test_save_gains_changes_only_the_gain_values_byte_for_byte(tmp_path, newline):
+    real = tmp_path / "real"
+    real.mkdir()
+    target = real / "save_demo.yaml"
+    target.write_bytes(SAVE_SKILL.replace("\n", newline).encode())
+    target.chmod(0o640)
+    link = tmp_path / "skill.yaml"
+    link.symlink_to(target)
+    tuned = {
+        ("stand", "com"): TunedGains(np.full(3, 512.0), np.full(3, 2 * np.sqrt(512.0))),
+        ("stand", "pelvis"): TunedGains(np.array([450.0, 450.0, 460.5]), np.full(3, 41.0)),
+        ("stand", "right_hand"): TunedGains(np.full(3, 120.0), np.full(3, 30.0)),
+        ("stand", "posture"): TunedGains(np.full(29, 60.0), np.full(29, 9.0)),
+    }
+    summary = save_gains(link, tuned)
+    assert link.is_symlink() and link.resolve() == target, "the link was replaced by a plain file"
+    assert target.read_bytes() == SAVED_SKILL.replace("\n", newline).encode(), summary
+    assert oct(target.stat().st_mode & 0o777) == "0o640"
+    assert [p.name for p in real.iterdir()] == ["save_demo.yaml"]  # no temporary file left
 
 
 def test_save_gains_with_nothing_tuned_writes_nothing(tmp_path):
