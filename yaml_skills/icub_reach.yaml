@@ -27,8 +27,9 @@ states:
   stand:
     abstract: true
     contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}                                     # 0: balance, hold
+    tasks:                                       # the neck's stops first: the box sits below the gaze's pitch range
+      - {name: neck_limits, type: joint_limits, joints: ["neck_*"], margin: 0.05}
+      - {name: com, type: com, kp: 400.0}                                     # balance, hold
       - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
     posture: {goal: home, kp: 50.0}
 
