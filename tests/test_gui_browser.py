@@ -165,8 +165,11 @@ def test_a_force_task_shows_the_gains_it_has_and_its_ki_reaches_the_engine(page,
     labels = [text.strip() for text in row.locator("label").all_inner_texts()]
     assert [label for label in labels if label in ("ki", "kp", "kv", "kd")] == ["ki", "kp", "kv"], labels
     slider = page.locator(f"[id='{row.get_by_text('ki', exact=True).get_attribute('for')}']")
+    engine_ki = task(setup.probe.latest, "squeeze")["gains"]["ki"][0]  # the row shows it before we type
+    sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", f"{engine_ki:g}", timeout=10000)
     slider.locator("xpath=..").locator("input.mantine-NumberInput-input").fill("33")
-    changed = setup.probe.wait_telemetry(lambda m: task(m, "squeeze")["gains"]["ki"] == [33.0], 10.0)
+    changed = setup.probe.wait_telemetry(lambda m: task(m, "squeeze")["gains"]["ki"] == [33.0], 20.0)
+    sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "33", timeout=10000)
     assert set(task(changed, "squeeze")["gains"]) == {"ki", "kp", "kv"}
 
 
@@ -184,12 +187,16 @@ def test_a_tension_slider_squeezes_the_feet_and_the_panel_plots_it_sensed(page, 
     assert squeezed["tensions"][0]["reference"] == 15.0  # sensed on the soles in MuJoCo
     _expect_text(page, "sensed 15.0", 10.0)
 
-    def chart():  # the chart's latest point: reference and sensed tension at 15 N
-        charts = page.evaluate(UPLOT_SERIES, "internal tension (N)")
-        return charts[0] if charts and charts[0]["last"][1] == 15.0 and abs(charts[0]["last"][2] - 15.0) < 0.5 else None
+    seen: list[dict] = []  # the chart at the moment it matched (later points move on)
 
-    assert wait_until(lambda: chart() is not None, 10.0)
-    assert chart()["labels"] == ["t (s)", "left_foot-right_foot reference", "left_foot-right_foot sensed"]
+    def chart_at_15_newtons() -> bool:  # the chart's latest point: reference and sensed tension at 15 N
+        charts = page.evaluate(UPLOT_SERIES, "internal tension (N)")
+        if charts and charts[0]["last"][1] == 15.0 and abs(charts[0]["last"][2] - 15.0) < 0.5:
+            seen.append(charts[0])
+        return bool(seen)
+
+    assert wait_until(chart_at_15_newtons, 10.0)
+    assert seen[0]["labels"] == ["t (s)", "left_foot-right_foot reference", "left_foot-right_foot sensed"]
 
 
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
