@@ -22,16 +22,19 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.behaviors.conditions import ConditionContext, describe, holds, track_durations
+from wbosc.behaviors.goal_limits import check_goal, check_point
 from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.initial_state import initial_configuration
+from wbosc.behaviors.safety import SATURATION_TIME, SafetyMonitor
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
-from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_description import ContactSurface, load_robot
 from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
 from wbosc.primitives.internal_force_control import InternalForceControl
+from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
@@ -44,6 +47,8 @@ INFEASIBLE_CONDITION = 1e3
 #: Seconds over which a teleop step moves an object that contacts rest on (a table): smoothly, so
 #: what rests on it can follow. Other objects jump.
 TELEOP_STEP_DURATION = 0.3
+#: A joint within this angle of a position limit, or beyond it, has hit the limit (rad).
+JOINT_LIMIT_TOLERANCE = 1e-3
 
 
 class ObjectDrive:
@@ -77,6 +82,25 @@ class ObjectDrive:
             yaw = pin.Quaternion(np.cos(half), 0.0, 0.0, np.sin(half)) * pin.Quaternion(*self.quat)
             quat = np.array([yaw.w, yaw.x, yaw.y, yaw.z])
         return position + offset[:3], quat, velocity + rate[:3], np.array([0.0, 0.0, rate[3]])
+
+    def destination(self, now: float, delta: np.ndarray) -> np.ndarray:
+        """Where the object ends up once its teleop steps and one more step ``delta`` (x, y, z) are
+        reached (its scripted motion as at ``now``)."""
+        offset = self._offset.sample(now - self._offset_since)[0]
+        return self.sample(now)[0] + self._offset.end[:3] - offset[:3] + delta
+
+
+@dataclass(frozen=True)
+class JointLimitHit:
+    """A joint reached a position limit (as sensed on the plant) during a state."""
+
+    time: float
+    state: str
+    joint: str
+    side: str  # "lower" or "upper"
+
+    def __str__(self) -> str:
+        return f"{self.joint} ({self.side}) at {self.time:.3f} s"
 
 
 @dataclass(frozen=True)
@@ -124,7 +148,8 @@ class BehaviorRunner:
     None (the default) starts exactly at home.
     """
 
-    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None) -> None:
+    def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None, *,
+                 safe_mode: str = "damping", saturation_time: float = SATURATION_TIME) -> None:
         self.skill = skill
         self.seed = seed
         if plant is None:
@@ -136,15 +161,18 @@ class BehaviorRunner:
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         self.loop.track_supports(sorted({decl.on for state in skill.states.values()
                                          for decl in state.supports.values() if decl.on is not None}))
+        self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
         self.reset()
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
         """Back to the initial state with the robot at home (perturbed by the seed, if any, see
-        :mod:`~wbosc.behaviors.initial_state`); logs are cleared."""
+        :mod:`~wbosc.behaviors.initial_state`), out of safe mode; logs are cleared."""
         contacts = self.skill.states[self.skill.initial_state].contacts
         self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
         self.loop.sense()
+        self.safety.reset()
+        self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
         self.paused = False
         self.step_by_step = False
         self.pending: str | None = None
@@ -155,6 +183,8 @@ class BehaviorRunner:
         self.last_command: TorqueCommand | None = None
         self.condition_numbers: dict[str, float] = {}  # κ per task (Eq 45) of the last tick
         self.fallen = False  # as sensed at the end of the last tick
+        self.limit_hits: list[JointLimitHit] = []  # every arrival of a joint at a position limit
+        self._at_limit = np.zeros(self.robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
@@ -179,8 +209,12 @@ class BehaviorRunner:
 
     # -- the tick ----------------------------------------------------------------------------
     def tick(self) -> TorqueCommand | None:
-        """One servo tick; returns the command sent (None while paused)."""
+        """One servo tick; returns the command sent (None while paused or in safe mode, see
+        :mod:`wbosc.behaviors.safety`)."""
         if self.paused:
+            return None
+        if self.safety.tripped:
+            self.last_torques = self.loop.tick_safe(self.safety.mode)
             return None
         for name, drive in self._drives.items():  # scripted / teleoperated objects, with their velocity
             position, quat, velocity, angular_velocity = drive.sample(self.time)
@@ -192,13 +226,39 @@ class BehaviorRunner:
         for pair, track in self._tension_tracks.items():
             if track.moving:  # e.g. a sinusoidal tension (seed Fig. 12)
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
+        sensed_at = self.time
         command = self.loop.tick(self.primitive)
         self.last_command = command
+        self._check_joint_limits(sensed_at)
+        self.last_torques = command.torques
         self.condition_numbers = self.primitive.condition_numbers(command)
         self.fallen = self.plant.fallen()
         self.time_in_state += self.dt
         self._check_transitions()
+        self.safety.check(self.time, self.robot.q, self.robot.v, self.fallen, command, self.robot.joint_names)
         return command
+
+    def _check_joint_limits(self, sensed_at: float) -> None:
+        """Record each joint that arrives at a position limit in the state just sensed."""
+        q = self.robot.joint_positions
+        side = ((q >= self.robot.upper_limits - JOINT_LIMIT_TOLERANCE).astype(np.int8)
+                - (q <= self.robot.lower_limits + JOINT_LIMIT_TOLERANCE))
+        if side.any() or self._at_limit.any():
+            for index in np.flatnonzero((side != 0) & (side != self._at_limit)):
+                self.limit_hits.append(JointLimitHit(sensed_at, self.current_state, self.robot.joint_names[index],
+                                                     "lower" if side[index] < 0 else "upper"))
+            self._at_limit = side
+
+    def joints_at_limit(self) -> list[tuple[str, str]]:
+        """(joint, "lower"/"upper") of the joints at a position limit in the last sensed state."""
+        return [(self.robot.joint_names[i], "lower" if self._at_limit[i] < 0 else "upper")
+                for i in np.flatnonzero(self._at_limit)]
+
+    def _limits_hit_in_state(self) -> str:
+        """'; joint limits hit: ...' for the current state's visit, or ''."""
+        entered = self.log[-1].time
+        hits = [str(h) for h in self.limit_hits if h.time >= entered and h.state == self.current_state]
+        return f"; joint limits hit in this state: {', '.join(hits)}" if hits else ""
 
     def _check_transitions(self) -> None:
         context = self._context()
@@ -217,9 +277,9 @@ class BehaviorRunner:
         state = self.state
         if state.timeout is not None and self.time_in_state >= state.timeout:
             if state.on_timeout:
-                self._enter(state.on_timeout, f"timeout after {state.timeout:g} s")
+                self._enter(state.on_timeout, f"timeout after {state.timeout:g} s{self._limits_hit_in_state()}")
             elif self.failed is None:
-                self.failed = f"state '{state.name}' timed out after {state.timeout:g} s"
+                self.failed = f"state '{state.name}' timed out after {state.timeout:g} s{self._limits_hit_in_state()}"
 
     def _context(self) -> ConditionContext:
         context = self._condition_context
@@ -379,14 +439,24 @@ class BehaviorRunner:
     def set_gains(self, task: str, **gains: object) -> None:
         """Change some of a task's gains (names from its policy's ``GAINS``: ``kp``/``kd`` for motion
         tasks, ``ki``/``kp``/``kv`` for a force task) from the next tick on; remembered for this
-        state. A gain the task does not have is refused, nothing changes."""
+        state. A gain the task does not have is refused, and so are motion gains above what the
+        servo period keeps stable (:func:`~wbosc.primitives.policies.gain_limits`); nothing changes."""
         live = self.task(task)
         names = live.policy.GAINS
         unknown = [name for name in gains if name not in names]
         if unknown:
             raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+        if "kd" in names:  # a motion policy (PD, repulsion): its loop runs at the servo period
+            for name, limit in zip(("kp", "kd"), gain_limits(self.dt)):
+                value = gains.get(name)
+                if value is not None and float(np.max(np.asarray(value, dtype=float))) > limit:
+                    raise ValueError(f"{name} {float(np.max(np.asarray(value, dtype=float))):g} of '{task}' is above "
+                                     f"{limit:g}, the most a {1.0 / self.dt:.0f} Hz servo keeps stable")
         live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
         self._gain_overrides[(self.current_state, task)] = live.policy.gains()
+
+    def _active_contacts(self) -> list[ContactSurface]:
+        return [self.robot.robot.contacts[name] for name in self.primitive.contacts]
 
     def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
@@ -394,7 +464,8 @@ class BehaviorRunner:
 
     def set_task_goal(self, task: str, value: object) -> None:
         """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
-        accept a shorter form, e.g. a pose a position alone). Checked before anything changes."""
+        accept a shorter form, e.g. a pose a position alone). Checked before anything changes,
+        against the task and the robot too (:mod:`wbosc.behaviors.goal_limits`)."""
         live = self.task(task)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{task}' is a constraint: it has no goal to set")
@@ -404,6 +475,8 @@ class BehaviorRunner:
         vector = live.goal_from_value(vector, self.robot)
         if vector.shape != (live.goal_size,):
             raise ValueError(f"goal of '{task}' takes {live.goal_size} values, got {np.size(value)}")
+        point = vector[:3] if live.point_goal() is not None else None
+        check_goal(live, point, vector, self.robot, self._active_contacts())
         self._tracks.pop(task, None)
         live.set_goal_vector(vector)
         for other in self._tasks.values():
@@ -439,6 +512,7 @@ class BehaviorRunner:
         drive = self._drives.get(target)
         if drive is None:
             raise ValueError(f"'{target}' is not a mocap object: it cannot be moved")
+        check_point(target, drive.destination(self.time, delta), self.robot)  # it stays in the robot's workspace
         drive.nudge(self.time, np.append(delta, float(delta_yaw)))
 
     def set_internal_force_gains(self, kp: float | None = None, ki: float | None = None,
@@ -586,5 +660,7 @@ class BehaviorRunner:
             "com": self.robot.com().tolist(),
             "internal_forces": self.internal_force_telemetry(),
             "fault": command.fault if command is not None else None,
+            "safety": self.safety.trip.as_dict() if self.safety.trip is not None else None,
+            "torque_max": float(np.max(np.abs(self.last_torques))) if self.last_torques is not None else 0.0,
             "log": [[r.time, r.from_state, r.to_state, r.cause] for r in self.log[-20:]],
         }

@@ -44,11 +44,13 @@ from wbosc.controller.contact_supports import ContactSupport, apply_supports
 from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
 from wbosc.controller.internal_forces import (
     InternalForceReference,
+    cop_rows,
     internal_force_kernel,
     internal_force_labels,
     internal_rows,
     stack_sensed,
 )
+from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
 from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_operators, level_results, level_torques, stack_levels
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
@@ -89,10 +91,14 @@ class TorqueCommand:
 @njit(cache=True)
 def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
-                 W, reference, regulate_internal, effort_limits, friction):
+                 W, W_regulated, reference, correction, regulate_internal, effort_limits, friction):
     """Given the contact operators (Eq 5-12, ``contact_operator_kernel``), the level operators
-    (``level_operators``), W_int and the internal-force reference (Eq 51, from
-    ``InternalForcePlanner``): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call."""
+    (``level_operators``), W_int, the rows Eq 57 regulates (``W_regulated`` = W_int - C, ``cop_rows``:
+    a CoP target's moment reference is linear in the final wrenches) and their reference (the
+    constant part, from ``InternalForcePlanner``) plus the closed-loop ``correction``:
+    Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
+    and wrenches, the internal forces W_int F_c and the reference they were regulated to
+    (``reference + C F_c``, without the correction)."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
                                                     reference_all, level_ends, force_control, posture_reference,
@@ -102,7 +108,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
-            W, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference)
+            W_regulated, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference + correction)
         raw = task_torques + internal_torques  # Eq 49
         wrenches = wrenches + wrench_change
     limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
@@ -111,7 +117,19 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, estimates
+    internal = W @ wrenches
+    return (recursion, raw, finite, limited, saturated, wrenches, internal,
+            reference + internal - W_regulated @ wrenches, estimates)
+
+
+def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """W_int, the rows Eq 57 regulates (W_int - C: CoP targets as rows linear in the wrenches,
+    ``cop_rows``) and the rest of the request (normal moments, tensions, automatic and offset
+    tension masks) for ``InternalForcePlanner``."""
+    cop, has_cop, moments, tensions, auto, offset = internal.arrays(geometry.contacts)
+    W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
+    C = cop_rows(geometry.rotations, geometry.flat, geometry.row_starts, cop, has_cop, W.shape[0], W.shape[1])
+    return W, W - C, (moments, tensions, auto, offset)
 
 
 def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:
@@ -202,43 +220,48 @@ class WholeBodyController:
             self._model = (names, geometry, operators, space)
         self.space = space
         internal = internal_reference or InternalForceReference()
-        W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
+        W, W_regulated, request = _internal_rows(geometry, internal)
         regulate = self.regulate_internal_forces
-        reference, plan = (self.planner.before(geometry, W, internal, robot.com()) if regulate
+        reference, plan = (self.planner.before(geometry, W_regulated, request, internal.shift, robot.com()) if regulate
                            else (np.zeros(W.shape[0]), None))
         correction = np.zeros(W.shape[0])
         if internal.correction is not None and internal.correction.shape == correction.shape:
             correction = np.asarray(internal.correction, dtype=float)
 
-        def solve(active_levels: list[TaskLevel], reference: np.ndarray) -> tuple:
+        def operators_for(active_levels: list[TaskLevel]) -> tuple[tuple, tuple]:
             stacked = stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference)
             key = (tuple((level.name, level.jacobian.shape[0]) for level in active_levels), stacked[-1])
             levels_operators = self._level_operators.get(key)
             if levels_operators is None:
                 levels_operators = self._level_operators[key] = level_operators(
                     space.Psi_u, space.Phi, space.Phi_tilde_inv, stacked[0], stacked[3], stacked[-1])
+            return stacked, levels_operators
+
+        def solve(active_levels: list[TaskLevel], reference: np.ndarray) -> tuple:
+            stacked, levels_operators = operators_for(active_levels)
             return _tick_kernel(
                 operators, levels_operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
                 geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked,
-                W, reference + correction, regulate, self.effort_limits, robot.robot.friction_coefficient,
+                W, W_regulated, reference, correction, regulate, self.effort_limits, robot.robot.friction_coefficient,
             )
 
-        enforced = [not level.one_sided for level in levels]
-        result = solve([level for level, on in zip(levels, enforced) if on], reference)
-        if not all(enforced):  # one active-set step: enforce the bounds the free motion violates
+        selected = initial_selection(levels)  # the active set of one-sided rows (controller.one_sided)
+        active = enforced_levels(levels, selected)
+        result = solve(active, reference)
+        for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
             acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
-            for index, level in enumerate(levels):
-                if level.one_sided:
-                    enforced[index] = bool(np.any(level.jacobian @ acceleration + level.drift < level.reference))
-            if any(enforced[i] for i, level in enumerate(levels) if level.one_sided):
-                result = solve([level for level, on in zip(levels, enforced) if on], reference)
+            if not add_violated_rows(levels, selected, acceleration):
+                break
+            active = enforced_levels(levels, selected)
+            result = solve(active, reference)
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
-            plan, again = self.planner.after(geometry, W, result[5], plan)
+            plan, again = self.planner.after(geometry, W_regulated, result[5], plan)
             if again:
-                reference = plan.reference
-                result = solve([level for level, on in zip(levels, enforced) if on], reference)
-        recursion, raw, finite, limited, saturated, wrenches, internal, estimates = result
-        diagnostics = self._diagnostics(levels, enforced, recursion)
+                result = solve(active, plan.reference)
+        recursion, raw, finite, limited, saturated, wrenches, internal, applied, estimates = result
+        # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
+        band = operators_for(levels)[1] if has_free_rows(selected) else None
+        diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band)
         if not finite:
             return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
@@ -251,7 +274,7 @@ class WholeBodyController:
             estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
             internal_labels=list(internal_force_labels(geometry.contacts)),
             internal_forces=internal,
-            internal_reference=reference,
+            internal_reference=applied,
             internal_correction=correction,
             internal_sensed=_sensed(geometry, W, sensed_wrenches),
             plan=plan,
@@ -270,24 +293,40 @@ class WholeBodyController:
         sensed internal forces, without computing torques (e.g. to start a new contact set's
         references where the robot is)."""
         geometry = self._geometry(self.layout(contact_names), supports)
-        W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
-        return (self.planner.preview(geometry, W, internal_reference, self.robot.com()),
-                _sensed(geometry, W, sensed_wrenches))
+        _, W_regulated, request = _internal_rows(geometry, internal_reference)
+        return (self.planner.preview(geometry, W_regulated, request, internal_reference.shift, self.robot.com()),
+                _sensed(geometry, W_regulated, sensed_wrenches))
 
     def _geometry(self, layout: ContactLayout, supports: Sequence[ContactSupport | None] | None) -> ContactGeometry:
         geometry = contact_geometry(self.robot, layout.contacts, layout)
         apply_supports(geometry, list(supports or ()))
         return geometry
 
-    def _diagnostics(self, levels: list[TaskLevel], enforced: list[bool], recursion: tuple) -> list[LevelResult]:
-        """One result per input level; a one-sided level left out is reported inactive."""
-        computed = iter(level_results([level for level, on in zip(levels, enforced) if on], recursion))
+    def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
+                     band: tuple | None) -> list[LevelResult]:
+        """One result per input level: forces and torques of the solve (zero for bound rows not
+        enforced; a one-sided level with none is reported inactive); κ and rank (Eq 45) from
+        ``band``, the level operators of all levels with every bound row, when some bound row
+        was not enforced, so a row entering or leaving the active set leaves the κ seen by
+        lower levels (and by infeasibility transitions) unchanged."""
+        computed = iter(solved)  # one per level solved, in order
         n = self.robot.n_actuated
-        return [
-            next(computed) if on else LevelResult(level.name, level.jacobian.shape[0], 1.0, 0,
-                                                  np.zeros(level.jacobian.shape[0]), np.zeros(n), active=False)
-            for level, on in zip(levels, enforced)
-        ]
+        results = []
+        for k, (level, rows) in enumerate(zip(levels, selected)):
+            dim = level.jacobian.shape[0]
+            if rows is None or (rows.size and rows.all()):
+                result = next(computed)
+            elif rows.any():
+                partial = next(computed)
+                force = np.zeros(dim)
+                force[rows] = partial.force
+                result = LevelResult(level.name, dim, partial.condition_number, partial.rank, force, partial.torque)
+            else:
+                result = LevelResult(level.name, dim, 1.0, 0, np.zeros(dim), np.zeros(n), active=False)
+            if band is not None:
+                result.condition_number, result.rank = float(band[3][k]), int(band[4][k])
+            results.append(result)
+        return results
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from wbosc.controller.internal_forces import automatic_rows, internal_reference, normal_forces
+from wbosc.controller.internal_forces import automatic_rows, internal_reference
 from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns
 
 #: Eigenvalues of (W_int N)ᵀ(W_int N) below this fraction of the largest are treated as zero (κ above 1e7).
@@ -89,18 +89,20 @@ def com_rows(anchors: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, ns: 
 
 
 @njit(cache=True)
-def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool, condition: bool):
-    """The pieces of Eq 25 for one contact set: W_com⁺, a basis N of null(W_com), (W_int N)⁺, the
-    projector (W_int N)(W_int N)⁺ onto the internal forces internal wrenches can change (with two
-    feet, 7 coordinates of rank 6: one combination of the moments is the net moment's) and, when
-    ``condition``, κ(W_int N) for an orthonormal N (1 without internal forces; NaN when not asked).
+def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
+    """The pieces of Eq 25 for one contact set: W_com⁺, an orthonormal basis N of null(W_com),
+    (W_int N)⁺, the projector (W_int N)(W_int N)⁺ onto the internal forces internal wrenches can
+    change (with two feet, 7 coordinates of rank 6: one combination of the moments is the net
+    moment's) and κ(W_int N) (1 without internal forces).
 
     W_com has full row rank whenever the contacts can support the robot (a flat contact, or three
     points not on a line): W_com⁺ = W_comᵀ (W_com W_comᵀ)⁻¹ is one 6 x 6 Cholesky. With a flat
-    contact first its 6 columns B_1 are invertible and null(W_com) is read off them
-    (λ_1 = -B_1⁻¹ Σ_i B_i λ_i), as ``contact_space`` does for J_s; the predictions do not depend on
-    the basis. (W_int N)⁺ is a Cholesky of (W_int N)ᵀ (W_int N) (a truncated eigendecomposition if
-    that is singular). No SVD."""
+    contact first its 6 columns B_1 are invertible and null(W_com) is spanned by the columns
+    read off them (λ_1 = -B_1⁻¹ Σ_i B_i λ_i), as ``contact_space`` does for J_s, then made
+    orthonormal (Gram-Schmidt); the predictions do not depend on the basis, κ needs an orthonormal
+    one. (W_int N)⁺ and κ come from one symmetric eigendecomposition of (W_int N)ᵀ (W_int N)
+    (eigenvalues below RANK_TOLERANCE of the largest truncated), every tick: nothing is kept
+    from an earlier one. No SVD."""
     ns = W_com.shape[1]
     gram_inverse, ok = cholesky_inverse(W_com @ W_com.T)
     rows = W_int.shape[0]
@@ -108,28 +110,20 @@ def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool, condition
         return np.zeros((ns, 6)), np.zeros((ns, 0)), np.zeros((0, rows)), np.zeros((rows, rows)), np.inf
     W_com_pinv = W_com.T @ gram_inverse
     if first_is_flat:
-        N = np.zeros((ns, ns - 6))
-        N[:6] = -np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:]))
-        N[6:] = np.eye(ns - 6)
+        spanning = np.zeros((ns, ns - 6))
+        spanning[:6] = -np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:]))
+        spanning[6:] = np.eye(ns - 6)
+        N = orthonormal_columns(spanning, 1e-9)
     else:
         N = orthonormal_columns(np.eye(ns) - W_com_pinv @ W_com, 1e-9)
     if N.shape[1] == 0 or rows == 0:
         return W_com_pinv, N, np.zeros((N.shape[1], rows)), np.zeros((rows, rows)), 1.0
     M = W_int @ N
-    normal = M.T @ M
-    inverse, ok = cholesky_inverse(normal)
-    if not ok:
-        values, vectors = np.linalg.eigh(normal)
-        inverse = np.zeros_like(normal)
-        for i in range(values.shape[0]):
-            if values[i] > RANK_TOLERANCE * values[-1]:
-                inverse += np.outer(vectors[:, i], vectors[:, i]) / values[i]
-    M_pinv = inverse @ M.T
-    kappa = np.nan
-    if condition:
-        orthonormal = W_int @ orthonormal_columns(N, 1e-9)
-        values = np.linalg.eigvalsh(orthonormal.T @ orthonormal)
-        kappa = np.sqrt(values[-1] / values[0]) if values[0] > RANK_TOLERANCE * values[-1] else np.inf
+    values, vectors = np.linalg.eigh(M.T @ M)
+    kept = values > RANK_TOLERANCE * values[-1]
+    scaled = vectors[:, kept] / values[kept]
+    M_pinv = (scaled @ vectors[:, kept].T) @ M.T
+    kappa = np.sqrt(values[-1] / values[0]) if kept[0] else np.inf
     return W_com_pinv, N, M_pinv, M @ M_pinv, kappa
 
 
@@ -344,7 +338,7 @@ class InternalForcePlan:
 
 def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.ndarray, requested: np.ndarray,
                          auto: np.ndarray, offset: np.ndarray, friction: float, shift: np.ndarray | None = None,
-                         warm: dict[str, np.ndarray] | None = None, condition: bool = True) -> InternalForcePlan:
+                         warm: dict[str, np.ndarray] | None = None) -> InternalForcePlan:
     """Resolve automatic tensions, check the request (Eq 25-30) and pull an infeasible one back.
 
     ``requested``: internal-force reference in ``internal_rows`` order, an automatic tension row
@@ -354,11 +348,10 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     (from the last tick). The fallback for an infeasible request is every tension automatic, the
     moments as requested. ``shift`` is added to the resolved request. ``warm`` keeps the last
     automatic solutions between calls (for the same contact set), so each tick takes a step or two.
-    ``condition``: compute κ (else the plan's is NaN).
     """
     warm = {} if warm is None else warm
     W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
-    W_com_pinv, N, M_pinv, controllable, kappa = linkage(W_com, W_int, geometry.first_is_flat, condition)
+    W_com_pinv, N, M_pinv, controllable, kappa = linkage(W_com, W_int, geometry.first_is_flat)
     args = (W_com_pinv, N, M_pinv, W_int, net)
     checks = (geometry.rotations, geometry.flat, geometry.half_sizes, geometry.row_starts, friction)
     frame = (geometry.rotations, geometry.row_starts)
@@ -396,11 +389,6 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     return plan
 
 
-#: Ticks between two evaluations of κ(W_int N) (and, when nothing else needs the virtual linkage,
-#: of the controllable projector): they change with the geometry, slowly.
-CONDITION_PERIOD = 10
-
-
 class InternalForcePlanner:
     """The controller's side of this module, tick by tick, for whatever contact set is active.
 
@@ -408,60 +396,46 @@ class InternalForcePlanner:
     tick, which the tasks change slowly). Without, the request goes to Eq 57 as it is and the
     wrenches it produces are checked after (Eq 26-30 on the engine's own prediction, nearly free);
     only an infeasible request costs a plan, whose pulled-back reference the engine then applies.
-    Keeps what must persist between ticks: warm starts of the automatic tensions, the last net
-    wrench and normal forces (CoP targets scale with them), κ.
+    ``W`` is the rows Eq 57 regulates (W_int - C: CoP targets are rows linear in the wrenches,
+    ``internal_forces.cop_rows``), so the predictions (Eq 25) put the CoPs where Eq 57 does.
+    Keeps what must persist between ticks: warm starts of the automatic tensions and the last net
+    wrench. The virtual linkage (N, (W_int N)⁺, κ) is computed afresh every tick.
     """
 
     def __init__(self, weight: float, friction: float) -> None:
         self.friction = friction
         self._net = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])  # before any tick: the robot's weight
         self._warm: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
-        self._normals: dict[tuple[str, ...], np.ndarray] = {}
-        self._linkage: dict[tuple[str, ...], tuple[int, float, np.ndarray]] = {}  # tick, κ, projector
-        self._tick = 0
 
-    def request(self, geometry, W: np.ndarray, internal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """This tick's requested internal forces (``internal_rows`` order, automatic rows holding
-        their offsets) and the automatic / offset row masks."""
-        cop, has_cop, moments, tensions, auto, offset = internal.arrays(geometry.contacts)
-        rows, offset_rows = automatic_rows(geometry.flat, auto), automatic_rows(geometry.flat, offset)
-        key = _key(geometry)
-        normal = self._normals.get(key)
-        if has_cop.any() and normal is None:  # CoP targets scale with the normal forces (Eq 16-17)
-            plain = internal_reference(geometry.flat, np.zeros(len(key)), cop, np.zeros_like(has_cop), moments,
-                                       tensions)
-            normal = normal_forces(geometry.rotations, geometry.row_starts,
-                                   self.plan(geometry, W, plain, rows, offset_rows, None).predicted)
-        normal = np.zeros(len(key)) if normal is None else normal
-        return internal_reference(geometry.flat, normal, cop, has_cop, moments, tensions), rows, offset_rows
+    @staticmethod
+    def request(geometry, request: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """This tick's requested internal forces (``internal_rows`` order, the constant part of
+        Eq 51, automatic rows holding their offsets) and the automatic / offset row masks, from
+        ``request`` = (normal moments (k,), tensions, automatic and offset masks (k, k))."""
+        moments, tensions, auto, offset = request
+        return (internal_reference(geometry.flat, moments, tensions), automatic_rows(geometry.flat, auto),
+                automatic_rows(geometry.flat, offset))
 
     def plan(self, geometry, W: np.ndarray, requested: np.ndarray, rows: np.ndarray, offset_rows: np.ndarray,
              shift: np.ndarray | None, net: np.ndarray | None = None) -> InternalForcePlan:
-        """The full plan (``plan_internal_forces``) for the last (or the given) net wrench; κ is
-        recomputed every CONDITION_PERIOD ticks."""
-        key = _key(geometry)
-        last, kappa, _ = self._linkage.get(key, (-CONDITION_PERIOD, 1.0, None))
-        fresh = self._tick - last >= CONDITION_PERIOD
-        plan = plan_internal_forces(geometry, W, self._com, self._net if net is None else net, requested, rows,
-                                    offset_rows, self.friction, shift, self._warm.setdefault(key, {}), fresh)
-        if fresh:
-            last, kappa = self._tick, plan.condition_number
-        plan.condition_number = kappa
-        self._linkage[key] = (last, kappa, plan.controllable)
-        return plan
+        """The full plan (``plan_internal_forces``) for the last (or the given) net wrench."""
+        return plan_internal_forces(geometry, W, self._com, self._net if net is None else net, requested, rows,
+                                    offset_rows, self.friction, shift, self._warm.setdefault(_key(geometry), {}))
 
-    def preview(self, geometry, W: np.ndarray, internal, com: np.ndarray) -> InternalForcePlan:
-        """The full plan for ``internal`` now, outside the tick sequence."""
+    def preview(self, geometry, W: np.ndarray, request: tuple, shift: np.ndarray | None,
+                com: np.ndarray) -> InternalForcePlan:
+        """The full plan for ``request`` now, outside the tick sequence."""
         self._com = com
-        requested, rows, offset_rows = self.request(geometry, W, internal)
-        return self.plan(geometry, W, requested, rows, offset_rows, _shift(internal, requested))
+        requested, rows, offset_rows = self.request(geometry, request)
+        return self.plan(geometry, W, requested, rows, offset_rows, _shift(shift, requested))
 
-    def before(self, geometry, W: np.ndarray, internal, com: np.ndarray) -> tuple[np.ndarray, InternalForcePlan | None]:
-        """The reference to send to Eq 57 this tick and, with automatic tensions, its plan."""
-        self._tick += 1
+    def before(self, geometry, W: np.ndarray, request: tuple, shift: np.ndarray | None,
+               com: np.ndarray) -> tuple[np.ndarray, InternalForcePlan | None]:
+        """The reference to send to Eq 57 this tick and, with automatic tensions, its plan;
+        ``shift`` (or None) is added to the request (``InternalForceReference.shift``)."""
         self._com = com
-        requested, rows, offset_rows = self.request(geometry, W, internal)
-        shift = _shift(internal, requested)
+        requested, rows, offset_rows = self.request(geometry, request)
+        shift = _shift(shift, requested)
         self._pending = (requested, rows, offset_rows, shift)
         if rows.any():
             plan = self.plan(geometry, W, requested, rows, offset_rows, shift)
@@ -472,10 +446,9 @@ class InternalForcePlanner:
               ) -> tuple[InternalForcePlan, bool]:
         """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
         differs from the one they were computed for (the engine must solve again)."""
-        key = _key(geometry)
         W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, wrenches.shape[0], self._com)
-        net, self._normals[key], violated = _summary(W_com, wrenches, geometry.rotations, geometry.flat,
-                                                     geometry.half_sizes, geometry.row_starts, self.friction)
+        net, violated = _summary(W_com, wrenches, geometry.rotations, geometry.flat, geometry.half_sizes,
+                                 geometry.row_starts, self.friction)
         self._net = net
         if plan is not None:
             return plan, False
@@ -484,23 +457,18 @@ class InternalForcePlanner:
         if violated:
             plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net)
             return plan, plan.applied_fraction < 1.0
-        last, kappa, controllable = self._linkage.get(key, (-CONDITION_PERIOD, 1.0, None))
-        if self._tick - last >= CONDITION_PERIOD or controllable is None or controllable.shape[0] != W.shape[0]:
-            controllable, kappa = linkage(W_com, W, geometry.first_is_flat, True)[3:]
-            self._linkage[key] = (self._tick, float(kappa), controllable)
+        controllable, kappa = linkage(W_com, W, geometry.first_is_flat)[3:]
         return InternalForcePlan(reference, reference, wrenches, requested, controllable,
                                  condition_number=float(kappa)), False
 
 
 @njit(cache=True)
 def _summary(W_com, wrenches, rotations, flat, half_sizes, row_starts, friction):
-    """Net wrench about the CoM, normal forces, and whether any contact violates Eq 26-30."""
-    return (W_com @ wrenches, normal_forces(rotations, row_starts, wrenches),
-            bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any()))
+    """Net wrench about the CoM and whether any contact violates Eq 26-30."""
+    return W_com @ wrenches, bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any())
 
 
-def _shift(internal, requested: np.ndarray) -> np.ndarray | None:
-    shift = internal.shift
+def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:
     return shift if shift is not None and shift.shape == requested.shape else None
 
 

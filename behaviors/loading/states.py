@@ -18,10 +18,14 @@ from wbosc.behaviors.skill import ContactSupportDecl, StateSpec, TaskSpec
 from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, YSeq
 
 
-def state(ctx: Context, merged: Merged, state_names: list[str]) -> StateSpec:
+#: What a terminal state does not inherit: the skill has ended there, whatever its base did next.
+NOT_INHERITED_BY_TERMINAL = ("transitions", "timeout", "on_timeout")
+
+
+def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozenset[str] = frozenset()) -> StateSpec:
     name = merged.name
-    items = merged.items
     where = f"state '{name}'"
+    items = _items_to_use(ctx, merged, name in terminal, where)
     get = lambda key: items[key][1] if key in items else None  # noqa: E731
 
     contacts: list[str] = []
@@ -170,3 +174,23 @@ def _start_motion(ctx: Context, node: YNode | None, where: str) -> tuple[str, ..
             continue
         names.append(name)
     return tuple(names)
+
+
+def _items_to_use(ctx: Context, merged: Merged, terminal: bool, where: str) -> dict:
+    """The merged keys of a state. A terminal state drops the transitions and timeout it would
+    inherit (the skill has succeeded there; transitions it lists itself stay, e.g. to loop a
+    demo). An inherited transition back to the state itself, which would re-enter it (clock and
+    goals restarted) each time it holds, is warned about."""
+    items = merged.items
+    inherited = {key for key in items if key not in merged.own_keys}
+    if terminal:
+        return {k: v for k, v in items.items() if k not in NOT_INHERITED_BY_TERMINAL or k not in inherited}
+    transitions = items.get("transitions")
+    if transitions is not None and "transitions" in inherited and isinstance(transitions[1], YSeq):
+        for node in transitions[1].items:
+            target = node.get("to") if isinstance(node, YMap) else None
+            if isinstance(target, YScalar) and str(target.value) == merged.name:
+                ctx.warn(node, f"{where} inherits from '{merged.base}' a transition to itself: it re-enters "
+                               f"'{merged.name}' (clock and goals restarted) each time the condition holds",
+                         "give the state its own `transitions:` (`[]` for none)")
+    return items
