@@ -140,8 +140,11 @@ def test_a_live_fall_is_reported_damped_and_reset(tmp_path):
         tripped = probe.wait_telemetry(lambda m: m["safety"] is not None, timeout=20.0)
         assert tripped["safety"]["reason"] == "fell" and tripped["state"] == "topple"
         assert any(e["kind"] == "error" and "safe mode (damping)" in e["message"] for e in probe.events)
-        later = probe.wait_telemetry(lambda m: m["time"] > tripped["time"] + 0.5, timeout=20.0)
-        assert later["torque_max"] < 15.0, later["torque_max"]  # the engine used to push 139 N m into the floor
+        # the engine used to push 139 N m into the floor; damped, the torques die out with the fall's
+        # motion (impacts still kick up to ~30 N m in the first second, from whichever tick the event
+        # arrived at: measured 1.9-11.2 N m over every tick of the second after that, 5 starts)
+        later = probe.wait_telemetry(lambda m: m["time"] > tripped["time"] + 1.0, timeout=20.0)
+        assert later["torque_max"] < 15.0, later["torque_max"]
         assert later["safety"] == tripped["safety"] and engine.alive()
         assert probe.answer(probe.link.send_command("reset"))["kind"] == "ack"
         again = probe.wait_telemetry(lambda m: m["safety"] is None and m["time"] > 0.5, timeout=20.0)
