@@ -10,14 +10,16 @@ Per run, over the measured window (every tick):
 * ``fell``: the robot fell at any time of the run;
 * ``contacts_lost_ticks``: ticks on which a contact's sensed normal force was not positive;
 * ``tension_err_rms_n`` / ``tension_err_max_n``: the left-hand/right-foot tension sensed by MuJoCo
-  (not the model's estimate) against the skill's request;
+  (``W_int`` on the wrenches the plant reports, not the model's estimate) against the skill's request;
 * ``tension_amplitude_n``: half the peak-to-peak of the sensed tension's offset from its automatic
   value (the sinusoid the robot really produced);
 * ``com_err_max_mm``: the CoM (from the simulated state) against its goal;
-* ``saturated_ticks``: ticks on which some torque saturated.
+* ``saturated_ticks``: ticks on which some torque saturated;
+* ``measured_s``: the length of the window.
 
-:func:`four_contacts_benchmark` returns ``{"moving": {...}, "static": {...}}``; the experiments
-report calls it for fig12.
+:func:`four_contacts_benchmark` returns ``{"moving": {...}, "static": {...}}``;
+:class:`FourContactProbe` measures one run tick by tick (the fig12 experiment feeds it to a
+headless run, which also writes the usual outputs).
 """
 
 from __future__ import annotations
@@ -29,66 +31,91 @@ from pathlib import Path
 
 import numpy as np
 
+from wbosc.behaviors.experiments.plant_probe import Series
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
-from wbosc.behaviors.skill import After, Skill, TransitionSpec
+from wbosc.behaviors.skill import After, Skill
 
 SKILL = Path(__file__).resolve().parents[1] / "yaml_skills" / "lean_on_table.yaml"
 MEASURED_STATE = "track"
 PAIR = "left_hand_flat-right_foot"
+TABLE = "table_top"
 #: Seconds after entering the measured state before measuring: both fade-ins are over.
 SETTLE_S = 1.5
 
 
-def _measured_skill(skill: Skill, seconds: float, moving: bool) -> Skill:
-    """The skill with its measured state lasting ``seconds`` (after the settling time), and without
-    the table's motion when ``moving`` is False."""
+def measured_skill(skill: Skill, seconds: float, moving: bool) -> Skill:
+    """The skill with its measured state lasting ``seconds`` (after the settling time), and with the
+    table's scripted motion taken out when ``moving`` is False (the table stays where it is)."""
     state = skill.states[MEASURED_STATE]
+    if not any(isinstance(t.when, After) for t in state.transitions):
+        raise ValueError(f"{skill.path}: state '{MEASURED_STATE}' has no `after` transition to stretch")
     transitions = tuple(
         dataclasses.replace(t, when=After(SETTLE_S + seconds, t.when.span)) if isinstance(t.when, After) else t
         for t in state.transitions
     )
-    if not any(isinstance(t.when, After) for t in state.transitions):
-        raise ValueError(f"{skill.path}: state '{MEASURED_STATE}' has no `after` transition to stretch")
-    state = dataclasses.replace(state, transitions=transitions, start_motion=state.start_motion if moving else ())
-    return dataclasses.replace(skill, states={**skill.states, MEASURED_STATE: state})
+    state = dataclasses.replace(state, transitions=transitions)
+    scene = skill.scene if moving else tuple(
+        dataclasses.replace(entry, motion=None) if entry.name == TABLE else entry for entry in skill.scene)
+    return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state})
+
+
+class FourContactProbe:
+    """The module's metrics of one run, from the runner after every tick (a headless-run probe).
+    ``series`` keeps, per measured tick, the time, the tension's request and sensed value, the
+    table top's height (as simulated) and the CoM error."""
+
+    def __init__(self) -> None:
+        self.series = Series()
+        self.fell = False
+        self.lost = self.saturated = 0
+        self._row: int | None = None
+
+    def __call__(self, runner: BehaviorRunner) -> None:
+        self.fell = self.fell or runner.fallen
+        command = runner.last_command
+        if (command is None or command.plan is None or runner.current_state != MEASURED_STATE
+                or runner.time_in_state < SETTLE_S):
+            return
+        if self._row is None:
+            pair = set(PAIR.split("-"))
+            self._row = next(i for i, label in enumerate(command.internal_labels)
+                             if label.startswith("tension:") and set(label.split(":")[1].split("-")) == pair)
+        row = self._row
+        sensed = float(command.internal_sensed[row])
+        self.series.add(t=runner.time, requested=float(command.plan.requested[row]), sensed=sensed,
+                        automatic=float(command.plan.automatic[row]),
+                        table_z=float(runner.plant.object_pose(TABLE)[0][2]),
+                        com_err=float(runner.primitive.task("com").error_norm))
+        self.lost += any(c.normal_force <= 0.0 for c in command.sensed_contacts)
+        self.saturated += bool(command.saturated.any())
+
+    def metrics(self) -> dict[str, float | int | bool]:
+        s = self.series
+        if not len(s):
+            raise RuntimeError(f"the run never reached its measured state '{MEASURED_STATE}' (fell: {self.fell})")
+        errors = s["sensed"] - s["requested"]
+        offsets = s["sensed"] - s["automatic"]
+        return {
+            "fell": self.fell,
+            "contacts_lost_ticks": int(self.lost),
+            "tension_err_rms_n": float(math.sqrt(np.mean(errors**2))),
+            "tension_err_max_n": float(np.max(np.abs(errors))),
+            "tension_amplitude_n": float(0.5 * (np.max(offsets) - np.min(offsets))),
+            "com_err_max_mm": float(1e3 * np.max(s["com_err"])),
+            "saturated_ticks": int(self.saturated),
+            "measured_s": float(s["t"][-1] - s["t"][0]),
+        }
 
 
 def measure(skill: Skill, seconds: float, moving: bool) -> dict[str, float | int | bool]:
     """Run ``skill`` through its measured state and return the metrics of the module docstring."""
-    runner = BehaviorRunner(_measured_skill(skill, seconds, moving))
-    label = None
-    errors, offsets, com_errors = [], [], []
-    lost = saturated = 0
-    fell = False
-    while not runner.completed and runner.failed is None:
-        command = runner.tick()
-        if runner.fallen:
-            fell = True
-            break
-        if runner.current_state != MEASURED_STATE or runner.time_in_state < SETTLE_S:
-            continue
-        label = label or next(l for l in command.internal_labels if set(l.split(":")[1].split("-")) == set(PAIR.split("-")))
-        row = command.internal_labels.index(label)
-        sensed = command.internal_sensed[row]
-        errors.append(sensed - command.plan.requested[row])
-        offsets.append(sensed - command.plan.automatic[row])
-        com_errors.append(runner.primitive.task("com").error_norm)
-        lost += any(c.normal_force <= 0.0 for c in command.sensed_contacts)
-        saturated += bool(command.saturated.any())
-    if not errors:
-        raise RuntimeError(f"{skill.name}: the run never reached its measured state '{MEASURED_STATE}' "
-                           f"(final state {runner.current_state}, failure {runner.failed}, fell {fell})")
-    errors_arr = np.asarray(errors)
-    return {
-        "fell": fell,
-        "contacts_lost_ticks": int(lost),
-        "tension_err_rms_n": float(math.sqrt(np.mean(errors_arr**2))),
-        "tension_err_max_n": float(np.max(np.abs(errors_arr))),
-        "tension_amplitude_n": float(0.5 * (np.max(offsets) - np.min(offsets))),
-        "com_err_max_mm": float(1e3 * np.max(com_errors)),
-        "saturated_ticks": int(saturated),
-    }
+    runner = BehaviorRunner(measured_skill(skill, seconds, moving))
+    probe = FourContactProbe()
+    while not runner.completed and runner.failed is None and not runner.fallen:
+        runner.tick()
+        probe(runner)
+    return probe.metrics()
 
 
 def four_contacts_benchmark(duration: float = 10.0, skill_path: Path = SKILL) -> dict[str, dict]:

@@ -98,13 +98,14 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     constant part, from ``InternalForcePlanner``) plus the closed-loop ``correction``:
     Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
     and wrenches, the internal forces W_int F_c and the reference they were regulated to
-    (``reference + C F_c``, without the correction)."""
+    (``reference + C F_c``, without the correction), and the wrenches of the task torques alone
+    (their net wrench is the tasks', whatever the internal forces and saturation do)."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
                                                     reference_all, level_ends, force_control, posture_reference,
                                                     use_posture)
     recursion = (task_torques, forces, per_level, levels[3], levels[4])
-    wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
+    wrenches = task_wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
@@ -119,7 +120,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     finite = bool(np.all(np.isfinite(raw)))
     internal = W @ wrenches
     return (recursion, raw, finite, limited, saturated, wrenches, internal,
-            reference + internal - W_regulated @ wrenches, estimates)
+            reference + internal - W_regulated @ wrenches, estimates, task_wrenches)
 
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
@@ -255,10 +256,10 @@ class WholeBodyController:
             active = enforced_levels(levels, selected)
             result = solve(active, reference)
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
-            plan, again = self.planner.after(geometry, W_regulated, result[5], plan)
+            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
             if again:
                 result = solve(active, plan.reference)
-        recursion, raw, finite, limited, saturated, wrenches, internal, applied, estimates = result
+        recursion, raw, finite, limited, saturated, wrenches, internal, applied, estimates, _ = result
         # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
         band = operators_for(levels)[1] if has_free_rows(selected) else None
         diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band)

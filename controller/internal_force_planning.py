@@ -442,14 +442,16 @@ class InternalForcePlanner:
             return plan.reference, plan
         return (requested + shift if shift is not None else requested), None
 
-    def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None
-              ) -> tuple[InternalForcePlan, bool]:
+    def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None,
+              task_wrenches: np.ndarray) -> tuple[InternalForcePlan, bool]:
         """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
-        differs from the one they were computed for (the engine must solve again)."""
+        differs from the one they were computed for (the engine must solve again). The net wrench
+        the next plans use is that of ``task_wrenches`` (Eq 6 for the task torques alone): saturated
+        torques would give another one, and planning tensions for it runs away."""
         W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, wrenches.shape[0], self._com)
-        net, violated = _summary(W_com, wrenches, geometry.rotations, geometry.flat, geometry.half_sizes,
-                                 geometry.row_starts, self.friction)
-        self._net = net
+        self._net = net = W_com @ task_wrenches
+        violated = bool(violations(wrenches, geometry.rotations, geometry.flat, geometry.half_sizes,
+                                   geometry.row_starts, self.friction).any())
         if plan is not None:
             return plan, False
         requested, rows, offset_rows, shift = self._pending
@@ -460,12 +462,6 @@ class InternalForcePlanner:
         controllable, kappa = linkage(W_com, W, geometry.first_is_flat)[3:]
         return InternalForcePlan(reference, reference, wrenches, requested, controllable,
                                  condition_number=float(kappa)), False
-
-
-@njit(cache=True)
-def _summary(W_com, wrenches, rotations, flat, half_sizes, row_starts, friction):
-    """Net wrench about the CoM and whether any contact violates Eq 26-30."""
-    return W_com @ wrenches, bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any())
 
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:

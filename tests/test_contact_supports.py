@@ -127,11 +127,11 @@ terminal: [done]
     return path
 
 
-def test_point_contact_normals_are_the_surfaces_normals(tmp_path) -> None:
-    """A hand resting on a horizontal table and one on a tilted wedge, as point contacts: each
-    one's surface frame has the surface's normal (its sensed normal force is the force along that
-    normal MuJoCo measures), not the hand link's axes; both press and are inside their cones."""
-    runner = BehaviorRunner(load_skill(_hands_on_two_surfaces(tmp_path)))
+@pytest.fixture(scope="module")
+def leaning(tmp_path_factory) -> tuple[BehaviorRunner, list]:
+    """The G1 with a hand on a table and one on a tilted wedge (point contacts), run to its end;
+    the commands of the last 0.3 s of its four-contact ``lean`` state."""
+    runner = BehaviorRunner(load_skill(_hands_on_two_surfaces(tmp_path_factory.mktemp("surfaces"))))
     samples = []
     while not runner.completed and runner.failed is None and runner.time < 8.0:
         command = runner.tick()
@@ -139,6 +139,14 @@ def test_point_contact_normals_are_the_surfaces_normals(tmp_path) -> None:
         if runner.current_state == "lean" and runner.time_in_state > 0.9:
             samples.append(command)
     assert runner.completed, (runner.current_state, runner.failed)
+    return runner, samples
+
+
+def test_point_contact_normals_are_the_surfaces_normals(leaning) -> None:
+    """A hand resting on a horizontal table and one on a tilted wedge, as point contacts: each
+    one's surface frame has the surface's normal (its sensed normal force is the force along that
+    normal MuJoCo measures), not the hand link's axes; both press and are inside their cones."""
+    runner, samples = leaning
     command = samples[-1]
     names = [c.name for c in command.contacts]
     robot = runner.robot
@@ -198,3 +206,28 @@ def test_standing_on_a_moving_platform_needs_its_motion_in_the_constraint() -> N
     print(f"vertical force error {force_on:.3f} N vs {force_off:.3f} N; CoM error {com_on * 1e3:.3f} vs {com_off * 1e3:.3f} mm")
     assert force_on < 3.0 and com_on < 1e-4  # measured: ~1 N of ~330 N, ~0.03 mm
     assert force_off > 5 * force_on and com_off > 10 * com_on  # measured: ~20 N, ~1.3 mm
+
+
+def test_a_pulling_command_is_flagged_and_not_applied(leaning) -> None:
+    """A fixed -60 N tension between the right foot and the left hand with every other tension fixed
+    at zero (nothing automatic) would need the table to pull the left hand down: the plan flags the
+    hand, applies only a small feasible part of the step from the automatic tensions, and the robot
+    in MuJoCo stays up."""
+    runner, _ = leaning  # runs after the normals test: the run continues in its final state
+    pair = "right_foot-left_hand"
+    runner.primitive.internal = InternalForceReference(tensions={pair: -60.0})  # fixed: nothing automatic
+    plans, pressed = [], []
+    for _ in range(300):
+        command = runner.tick()
+        assert command is not None and command.fault is None and not runner.fallen
+        plans.append(command.plan)
+        pressed.append(command.sensed_contacts[[c.name for c in command.sensed_contacts].index("left_hand")].normal_force)
+    row = command.internal_labels.index(f"tension:{pair}")
+    fractions = [plan.applied_fraction for plan in plans]
+    print(f"violations {plans[-1].violations}, applied fraction {min(fractions):.3f}-{max(fractions):.3f}, applied "
+          f"{plans[-1].reference[row]:.2f} N of {plans[-1].requested[row]:.2f} N, sensed left-hand normal force "
+          f"{min(pressed):.2f}-{max(pressed):.2f} N")
+    assert all(plan.violations.get("left_hand") == "pulls (normal force < 0)" for plan in plans)
+    assert all(0.0 < f < 0.2 for f in fractions)  # measured 0.013-0.042
+    assert all(np.abs(plan.reference - plan.requested).max() > 30.0 for plan in plans)  # not applied as asked
+    assert max(pressed) > 5.0  # the hand is still on the table (it bounces: see the issue note)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from console import wbosc_executable
-from wbosc.behaviors.experiments import command
+from wbosc.behaviors.experiments import command, four_contacts
 from wbosc.behaviors.experiments.registry import EXPERIMENTS
 from wbosc.behaviors.experiments.result import Target
 
@@ -72,25 +72,32 @@ def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(runs) -
     assert "moved 'target'" in (out / "fig14" / "teleop.log").read_text()
 
 
-def test_fig12_is_reported_as_not_available_never_as_a_pass(tmp_path) -> None:
-    result = _experiments("--only", "fig12", "--json", "--out", str(tmp_path))
-    assert result.returncode == 1
-    fig12 = json.loads(result.stdout)["fig12"]
-    assert fig12["passed"] is False and fig12["available"] is False and "lean_on_table" in fig12["reason"]
-    assert "**NOT AVAILABLE**" in (tmp_path / "report.md").read_text()
-
-
-def test_a_broken_experiment_is_reported_and_the_others_still_run(tmp_path, monkeypatch, capsys) -> None:
+def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_path, monkeypatch, capsys) -> None:
+    """fig8 broken on purpose; fig12 runs after it for real (both table runs in MuJoCo, the measured
+    window shortened to 1 s to keep the suite short) and meets the seed's targets."""
     def broken(out: Path, quiet: bool):
         raise RuntimeError("deliberately broken")
 
     monkeypatch.setitem(EXPERIMENTS, "fig8", dataclasses.replace(EXPERIMENTS["fig8"], run=broken))
+    monkeypatch.setattr(four_contacts, "MEASURED_S", 1.0)
     assert command.main(["fig8", "fig12"], tmp_path, as_json_output=True, quiet=True) == 1
     figures = json.loads(capsys.readouterr().out)
     assert figures["fig8"]["error"].startswith("internal error: RuntimeError: deliberately broken")
     assert "RuntimeError" in (tmp_path / "fig8" / "error.txt").read_text()
-    assert figures["fig12"]["available"] is False  # ran after the broken one
-    assert "**ERROR**" in (tmp_path / "report.md").read_text()
+    fig12 = figures["fig12"]  # ran after the broken one
+    assert fig12["passed"] and all(fig12["targets"].values()), fig12
+    for table in ("moving", "static"):
+        assert fig12[table]["measured_s"] == pytest.approx(1.0, abs=0.01)
+        assert not fig12[table]["fell"] and fig12[table]["contacts_lost_ticks"] == 0
+        assert fig12[table]["tension_err_max_n"] < 0.02 and fig12[table]["com_err_max_mm"] < 0.02  # measured 0.003, 0.003
+    assert fig12["moving"]["tension_amplitude_n"] == pytest.approx(6.0, abs=0.3)  # the skill asks 6 N
+    report = (tmp_path / "report.md").read_text()
+    assert "**ERROR**" in report
+    assert re.search(r"\| fig12: four contacts, moving table \| Fig\. 12 \| .+ \| table moving: tension error rms .+ "
+                     r"\| \*\*PASS\*\* \|", report)
+    assert (tmp_path / "fig12" / "fig12.png").stat().st_size > 10_000
+    assert (tmp_path / "fig12" / "internal_forces.png").exists()
+    assert json.loads((tmp_path / "fig12" / "static_table" / "metrics.json").read_text())["completed"]
 
 
 def test_unknown_experiment_is_a_usage_error() -> None:

@@ -114,7 +114,7 @@ states:
     internal_forces:
       tensions:
         auto: true
-        left_hand_flat-right_foot: {sinusoid: {center: 0.0, amplitude: 3.0, frequency: 0.5, fade_in: 1.0}}
+        left_hand_flat-right_foot: {sinusoid: {center: 0.0, amplitude: 6.0, frequency: 0.5, fade_in: 1.0}}
     transitions:
       - {to: done, when: {after: 4.0}}           # `wbosc bench --scenario four-contacts` runs it longer
 
