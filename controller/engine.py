@@ -6,11 +6,14 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-A tick runs three compiled kernels: the contact operators (``contact_space``), the level
-operators (the model part of the recursion, ``prioritized_control.level_operators``) and the tick
-kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels of
-``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered a
-few times per tick, not once per matrix.
+A tick is one compiled call (``_model_tick``): the contact operators (``contact_space``), the
+level operators (the model part of the recursion, ``prioritized_control.level_operators``) and the
+tick kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels
+of ``prioritized_control``, ``internal_forces`` and ``contact_estimates``. The interpreter is
+entered once per tick, not once per matrix; the operators come back as opaque tuples that later
+calls of the same tick (one-sided re-solves) or of the servo ticks that follow it (multi-rate)
+take as they are. ``space``, the ``ContactSpace`` of the last model tick, is packaged only when
+someone reads it.
 
 Multi-rate (seed section 5: a fast servo process, a slower model process): with
 ``reuse_model=True`` the controller keeps the operators of its last model tick — contact space
@@ -30,6 +33,7 @@ from numba import njit
 
 from wbosc.controller.contact_estimates import ContactEstimate, contact_estimates_from_arrays, estimate_arrays
 from wbosc.controller.contact_space import (
+    ContactGeometry,
     ContactLayout,
     ContactSpace,
     ContactSpaceError,
@@ -75,6 +79,11 @@ class TorqueCommand:
         return [] if self.estimate_arrays is None else contact_estimates_from_arrays(*self.estimate_arrays)
 
 
+def _structure(levels: list[TaskLevel], use_posture: bool) -> tuple:
+    """What the level operators depend on besides the state: level names and rows, posture or not."""
+    return tuple((level.name, level.jacobian.shape[0]) for level in levels), use_posture
+
+
 @njit(cache=True)
 def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
@@ -105,6 +114,20 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, target + C @ wrenches, estimates
 
 
+@njit(cache=True)
+def _model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes, J_all,
+                drift_all, reference_all, level_ends, force_control, posture_reference, use_posture, *rest):
+    """A model tick in one call: the contact operators (Eq 5-12, 47), the level operators of the
+    stacked levels (Eq 36, 43, 45) and ``_tick_kernel`` (``rest``: its arguments after
+    ``use_posture``). Returns both operator tuples (kept for re-solves and servo ticks) and the
+    tick kernel's results; the caller checks the contact operators' status (element 0) first."""
+    operators = contact_operator_kernel(Minv, h, Js, dJs_v, first_is_flat)
+    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends, use_posture)
+    return operators, levels, _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts,
+                                           half_sizes, J_all, drift_all, reference_all, level_ends, force_control,
+                                           posture_reference, use_posture, *rest)
+
+
 class WholeBodyController:
     """Prioritized WBOSC with contact constraints and internal-force control.
 
@@ -117,11 +140,20 @@ class WholeBodyController:
         self.regulate_internal_forces = regulate_internal_forces
         self.effort_limits = np.ascontiguousarray(robot.effort_limits)
         self._last_safe = np.zeros(robot.n_actuated)
-        self.space: ContactSpace | None = None
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
-        # operators of the last model tick, for servo ticks (reuse_model=True)
-        self._model: tuple | None = None  # (contact names, geometry, contact operators, space)
+        # operators of the last model tick, for servo ticks (reuse_model=True) and re-solves
+        self._model: tuple | None = None  # (contact names, geometry, contact operators)
+        self._mass_matrix_inverse = np.zeros((robot.nv, robot.nv))  # A⁻¹ of the last model tick
+        self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
+        self._unkeyed: tuple | None = None  # (levels, use_posture, operators) of the model tick, keyed when looked up
+
+    @property
+    def space(self) -> ContactSpace | None:
+        """The contact space (Eq 5-12, 47) of the last model tick, packaged on first access."""
+        if self._space is None and self._model is not None:
+            self._space = contact_space_from_kernel(self._model[1], self._mass_matrix_inverse, self._model[2])
+        return self._space
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
         try:
@@ -154,53 +186,51 @@ class WholeBodyController:
         """
         robot = self.robot
         names = tuple(contact_names)
-        if reuse_model and self._model is not None and self._model[0] == names:
-            _, geometry, operators, space = self._model
+        model = self._model
+        reuse = reuse_model and model is not None and model[0] == names
+        if reuse:
+            geometry, operators = model[1], model[2]
         else:
             layout = self.layout(names)
             geometry = contact_geometry(robot, layout.contacts, layout)
-            operators = contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
-                                           geometry.first_is_flat)  # once per tick, whatever the levels
-            self._model, self._level_operators = None, {}
-            try:
-                space = contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)
-            except ContactSpaceError as exc:
-                return self._reject(f"contact space: {exc}")
-            self._model = (names, geometry, operators, space)
-        self.space = space
-        cop, has_cop, moments, tensions = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
-
-        def operators_for(active_levels: list[TaskLevel]) -> tuple[tuple, tuple]:
-            stacked = stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference)
-            key = (tuple((level.name, level.jacobian.shape[0]) for level in active_levels), stacked[-1])
-            levels_operators = self._level_operators.get(key)
-            if levels_operators is None:
-                levels_operators = self._level_operators[key] = level_operators(
-                    space.Psi_u, space.Phi, space.Phi_tilde_inv, stacked[0], stacked[3], stacked[-1])
-            return stacked, levels_operators
-
-        def solve(active_levels: list[TaskLevel]) -> tuple:
-            stacked, levels_operators = operators_for(active_levels)
-            return _tick_kernel(
-                operators, levels_operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
-                geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked,
-                cop, has_cop, moments, tensions, self.regulate_internal_forces, self.effort_limits,
-                robot.robot.friction_coefficient,
-            )
-
-        selected = initial_selection(levels)  # the active set of one-sided rows (controller.one_sided)
-        active = enforced_levels(levels, selected)
-        result = solve(active)
-        for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
-            acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
-            if not add_violated_rows(levels, selected, acceleration):
-                break
-            active = enforced_levels(levels, selected)
-            result = solve(active)
-        recursion, raw, finite, limited, saturated, wrenches, internal, reference, estimates = result
-        # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
-        band = operators_for(levels)[1] if has_free_rows(selected) else None
-        diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band)
+        internal = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
+        tail = (*internal, self.regulate_internal_forces, self.effort_limits, robot.robot.friction_coefficient)
+        one_sided = any(level.one_sided for level in levels)
+        selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
+        active = enforced_levels(levels, selected) if one_sided else levels
+        stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+        if reuse:
+            result = self._solve(geometry, operators, active, stacked, tail)
+        else:
+            operators, level_ops, result = _model_tick(
+                robot.mass_matrix_inverse, geometry.first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
+                geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
+                *stacked, *tail)
+            self._model, self._space, self._level_operators = (names, geometry, operators), None, {}
+            self._unkeyed = (active, stacked[-1], level_ops)
+            np.copyto(self._mass_matrix_inverse, robot.mass_matrix_inverse)
+            if operators[0] != 0:
+                self._model = self._unkeyed = None
+                try:
+                    contact_space_from_kernel(geometry, self._mass_matrix_inverse, operators)  # raises, says why
+                except ContactSpaceError as exc:
+                    return self._reject(f"contact space: {exc}")
+        band = None
+        if one_sided:
+            for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
+                acceleration = operators[3] @ result[1] + operators[7]  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
+                if not add_violated_rows(levels, selected, acceleration):
+                    break
+                active = enforced_levels(levels, selected)
+                result = self._solve(geometry, operators, active,
+                                     stack_levels(active, robot.nv, robot.n_actuated, posture_reference), tail)
+            # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
+            if has_free_rows(selected):
+                band = self._operators_for(operators, levels,
+                                           stack_levels(levels, robot.nv, robot.n_actuated, posture_reference))
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, reference, estimates = result
+        solved = level_results(active, recursion)
+        diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
         if not finite:
             return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
@@ -212,9 +242,30 @@ class WholeBodyController:
             levels=diagnostics,
             estimate_arrays=(geometry, wrenches, estimates),
             internal_labels=list(internal_force_labels(geometry.contacts)),
-            internal_forces=internal,
+            internal_forces=internal_forces,
             internal_reference=reference,
         )
+
+    def _operators_for(self, operators: tuple, levels: list[TaskLevel], stacked: tuple) -> tuple:
+        """The level operators of ``levels`` under the contact ``operators`` of the last model
+        tick: computed once per level structure (names and row counts, posture or not)."""
+        if self._unkeyed is not None:  # the model tick's own, keyed on the first look-up
+            model_levels, model_posture, model_ops = self._unkeyed
+            self._unkeyed = None
+            self._level_operators[_structure(model_levels, model_posture)] = model_ops
+        key = _structure(levels, stacked[-1])
+        found = self._level_operators.get(key)
+        if found is None:
+            found = self._level_operators[key] = level_operators(operators[3], operators[4], operators[5],
+                                                                 stacked[0], stacked[3], stacked[-1])
+        return found
+
+    def _solve(self, geometry: ContactGeometry, operators: tuple, levels: list[TaskLevel], stacked: tuple,
+               tail: tuple) -> tuple:
+        """``_tick_kernel`` for ``levels`` with the kept contact operators."""
+        return _tick_kernel(operators, self._operators_for(operators, levels, stacked), self.robot.bias, geometry.Js,
+                            geometry.dJs_v, geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
+                            geometry.half_sizes, *stacked, *tail)
 
     def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
                      band: tuple | None) -> list[LevelResult]:
