@@ -69,34 +69,99 @@ def psd_pseudo_inverse(matrix: np.ndarray, threshold: float) -> tuple[np.ndarray
     return result, kept
 
 
+#: Levels up to this many rows get their eigenvalues by Jacobi rotations (``_small_eigenvalues``),
+#: larger ones from LAPACK: for a handful of rows a library call costs more than the arithmetic.
+JACOBI_ROWS = 6
+
+
+@njit(cache=True)
+def _extreme_eigenvalues(matrix: np.ndarray) -> tuple[float, float]:
+    """Smallest and largest eigenvalue of a small symmetric matrix by cyclic Jacobi rotations
+    (Golub & Van Loan, Alg. 8.5.3); an off-diagonal entry at round-off of its diagonal pair is
+    zeroed."""
+    a = matrix.copy()
+    m = a.shape[0]
+    for _ in range(64):  # converges quadratically: a few sweeps
+        rotated = False
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                apq = a[p, q]
+                if apq == 0.0:
+                    continue
+                app, aqq = a[p, p], a[q, q]
+                if abs(apq) <= 2.2e-16 * math.sqrt(abs(app * aqq)):
+                    a[p, q] = a[q, p] = 0.0
+                    continue
+                rotated = True
+                theta = (aqq - app) / (2.0 * apq)
+                if abs(theta) > 1e150:
+                    t = 0.5 / theta
+                else:
+                    t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                    if theta < 0.0:
+                        t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for r in range(m):
+                    if r != p and r != q:
+                        arp, arq = a[r, p], a[r, q]
+                        a[r, p] = a[p, r] = c * arp - s * arq
+                        a[r, q] = a[q, r] = s * arp + c * arq
+                a[p, p] = app - t * apq
+                a[q, q] = aqq + t * apq
+                a[p, q] = a[q, p] = 0.0
+        if not rotated:
+            break
+    low = high = a[0, 0]
+    for i in range(1, m):
+        low = min(low, a[i, i])
+        high = max(high, a[i, i])
+    return low, high
+
+
 @njit(cache=True)
 def condition_number(jacobian: np.ndarray, lost: float) -> float:
     """κ = σ_1 / σ_m of an (m, n) matrix, m <= n, from the eigenvalues of J Jᵀ (Eq 45);
     infinite when σ_m² falls below ``lost`` (absolute: a projected Jacobian whose every
     direction was taken by higher levels is all round-off, and σ_1 / σ_m of round-off means
     nothing)."""
-    values = np.linalg.eigvalsh(jacobian @ jacobian.T)
-    if values[-1] <= lost or values[0] <= lost:
+    gram = jacobian @ jacobian.T
+    if gram.shape[0] <= JACOBI_ROWS:
+        low, high = _extreme_eigenvalues(gram)
+    else:
+        values = np.linalg.eigvalsh(gram)
+        low, high = values[0], values[-1]
+    if high <= lost or low <= lost:
         return np.inf
-    return math.sqrt(values[-1] / values[0])
+    return math.sqrt(high / low)
 
 
 @njit(cache=True)
 def orthonormal_columns(matrix: np.ndarray, tolerance: float) -> np.ndarray:
     """Orthonormal basis of the column space of a tall matrix (Gram-Schmidt, applied twice for
-    numerical orthogonality); columns dependent on earlier ones are dropped."""
+    numerical orthogonality); columns dependent on earlier ones are dropped. Plain loops: the
+    vectors are short (n joints), so a library call per dot product would cost more than it does."""
     columns = np.ascontiguousarray(matrix.T)  # one row per column: contiguous vectors
     count, size = columns.shape
     basis = np.zeros((count, size))
     scale = max(1.0, np.abs(matrix).max()) if count > 0 else 1.0
+    vector = np.empty(size)
     kept = 0
     for j in range(count):
-        vector = columns[j].copy()
+        vector[:] = columns[j]
         for _ in range(2):
             for k in range(kept):
-                vector -= (basis[k] @ vector) * basis[k]
-        norm = math.sqrt(vector @ vector)
+                projection = 0.0
+                for i in range(size):
+                    projection += basis[k, i] * vector[i]
+                for i in range(size):
+                    vector[i] -= projection * basis[k, i]
+        squared = 0.0
+        for i in range(size):
+            squared += vector[i] * vector[i]
+        norm = math.sqrt(squared)
         if norm > tolerance * scale:
-            basis[kept] = vector / norm
+            for i in range(size):
+                basis[kept, i] = vector[i] / norm
             kept += 1
     return np.ascontiguousarray(basis[:kept].T)

@@ -73,6 +73,21 @@ def pd_reference(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_err
     return reference
 
 
+@njit(cache=True)
+def pd_motion(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, jacobian: np.ndarray, v: np.ndarray,
+              goal_velocity: np.ndarray, feedforward: np.ndarray, max_velocity: float) -> tuple[np.ndarray, np.ndarray]:
+    """The velocity error ẋ_err = J v - ẋ_goal and ``pd_reference`` of it, in one call (a task's
+    evaluation enters compiled code once)."""
+    rows, columns = jacobian.shape
+    velocity_error = np.empty(rows)
+    for i in range(rows):
+        rate = 0.0
+        for j in range(columns):
+            rate += jacobian[i, j] * v[j]
+        velocity_error[i] = rate - goal_velocity[i]
+    return velocity_error, pd_reference(kp, kd, error, velocity_error, feedforward, max_velocity)
+
+
 class PDPolicy(GainPolicy):
     """Proportional-derivative motion policy with optional velocity saturation.
 
@@ -104,6 +119,12 @@ class PDPolicy(GainPolicy):
         new_kp = self.kp if kp is None else _as_gain(kp, self.dim, "kp")
         new_kd = self.kd if kd is None else _as_gain(kd, self.dim, "kd")
         self.kp, self.kd = new_kp, new_kd
+
+    def motion(self, error: np.ndarray, jacobian: np.ndarray, v: np.ndarray, goal_velocity: np.ndarray,
+               feedforward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The velocity error ``J v - ẋ_goal`` and a_ref from it (compiled: ``pd_motion``)."""
+        return pd_motion(self.kp, self.kd, error, jacobian, v, goal_velocity, feedforward,
+                         np.inf if self._max_velocity is None else self._max_velocity)
 
     def reference(self, error: np.ndarray, velocity_error: np.ndarray, feedforward: np.ndarray) -> np.ndarray:
         """a_ref from the error (goal - x), velocity error (ẋ - ẋ_goal) and ẍ_goal (compiled:

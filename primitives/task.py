@@ -184,8 +184,8 @@ class Task(ABC):
         self.check_goal_set()
         jacobian, drift = self.compute_jacobian(robot)
         self.error = self.compute_error(robot)
-        self.velocity_error = jacobian @ robot.v - self.goal_velocity
-        self.reference = self.policy.reference(self.error, self.velocity_error, self.goal_acceleration)
+        self.velocity_error, self.reference = self.policy.motion(self.error, jacobian, robot.v, self.goal_velocity,
+                                                                 self.goal_acceleration)
         return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference,
                          force_control=self.FORCE_CONTROL, name=self.name)
 

@@ -20,44 +20,55 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
+@njit(cache=True)
 def _cross(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[float, float, float]:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
+@njit(cache=True)
 def _dot(a: tuple[float, float, float], b: tuple[float, float, float]) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+@njit(cache=True)
 def _axpy(alpha: float, x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple[float, float, float]:
     """alpha x + y."""
     return (alpha * x[0] + y[0], alpha * x[1] + y[1], alpha * x[2] + y[2])
 
 
+@njit(cache=True)
 def _scale(alpha: float, x: tuple[float, float, float]) -> tuple[float, float, float]:
     return (alpha * x[0], alpha * x[1], alpha * x[2])
 
 
+@njit(cache=True)
 def _helper_axis(u: tuple[float, float, float]) -> tuple[float, float, float]:
     """A world axis far from u, from which the normal pair is built (piecewise constant)."""
     return (0.0, 0.0, 1.0) if abs(u[2]) < 0.9 else (1.0, 0.0, 0.0)
 
 
-def normal_pair(u: np.ndarray) -> np.ndarray:
-    """3x2 orthonormal basis ``[p1 p2]`` of the plane normal to unit vector u:
-    ``p1 = (u × h) / |u × h|``, ``p2 = u × p1`` with the helper axis h (small-vector math in floats)."""
-    ut = tuple(u.tolist())
-    c = _cross(ut, _helper_axis(ut))
+@njit(cache=True)
+def _normal_pair_columns(u: tuple[float, float, float]) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """``p1 = (u × h) / |u × h|``, ``p2 = u × p1`` with the helper axis h."""
+    c = _cross(u, _helper_axis(u))
     p1 = _scale(1.0 / math.sqrt(_dot(c, c)), c)
-    p2 = _cross(ut, p1)
+    return p1, _cross(u, p1)
+
+
+def normal_pair(u: np.ndarray) -> np.ndarray:
+    """3x2 orthonormal basis ``[p1 p2]`` of the plane normal to unit vector u (``_normal_pair_columns``)."""
+    p1, p2 = _normal_pair_columns(tuple(u.tolist()))
     return np.array([[p1[0], p2[0]], [p1[1], p2[1]], [p1[2], p2[2]]])
 
 
+@njit(cache=True)
 def _normal_pair_rate(u: tuple[float, float, float], u_dot: tuple[float, float, float],
                       p1: tuple[float, float, float]) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """d/dt of the columns of ``normal_pair(u)`` for a rate u̇."""
@@ -65,6 +76,43 @@ def _normal_pair_rate(u: tuple[float, float, float], u_dot: tuple[float, float, 
     c_dot = _cross(u_dot, _helper_axis(u))
     p1_dot = _scale(1.0 / math.sqrt(_dot(c, c)), _axpy(-_dot(p1, c_dot), p1, c_dot))  # (I - p1 p1ᵀ) ċ / |c|
     return p1_dot, _axpy(1.0, _cross(u_dot, p1), _cross(u, p1_dot))
+
+
+@njit(cache=True)
+def gaze_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: np.ndarray, jacobian: np.ndarray,
+              drift: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Error, Jacobian ``Pᵀ J_ω`` and drift ``Ṗᵀ ω + Pᵀ α`` of the gaze (module docstring) in one
+    compiled call, from the frame's rotation, origin, 6-row Jacobian and drift."""
+    u = (rotation[0, 0] * axis[0] + rotation[0, 1] * axis[1] + rotation[0, 2] * axis[2],
+         rotation[1, 0] * axis[0] + rotation[1, 1] * axis[1] + rotation[1, 2] * axis[2],
+         rotation[2, 0] * axis[0] + rotation[2, 1] * axis[1] + rotation[2, 2] * axis[2])
+    p1, p2 = _normal_pair_columns(u)
+    error = np.zeros(2)
+    to_target = (goal[0] - origin[0], goal[1] - origin[1], goal[2] - origin[2])
+    if math.sqrt(_dot(to_target, to_target)) >= 1e-6:
+        turn = _cross(u, to_target)
+        s = math.sqrt(_dot(turn, turn))
+        if s >= 1e-12:
+            scale = math.atan2(s, (u[0] * goal[0] + u[1] * goal[1] + u[2] * goal[2])
+                               - (u[0] * origin[0] + u[1] * origin[1] + u[2] * origin[2])) / s
+            turn = _scale(scale, turn)
+            error[0] = _dot(p1, turn)
+            error[1] = _dot(p2, turn)
+    nv = jacobian.shape[1]
+    rows = np.empty((2, nv))
+    omega = [0.0, 0.0, 0.0]
+    for j in range(nv):
+        wx, wy, wz = jacobian[3, j], jacobian[4, j], jacobian[5, j]
+        rows[0, j] = p1[0] * wx + p1[1] * wy + p1[2] * wz
+        rows[1, j] = p2[0] * wx + p2[1] * wy + p2[2] * wz
+        omega[0] += wx * v[j]
+        omega[1] += wy * v[j]
+        omega[2] += wz * v[j]
+    w = (omega[0], omega[1], omega[2])
+    p1_dot, p2_dot = _normal_pair_rate(u, _cross(w, u), p1)
+    alpha = (drift[3], drift[4], drift[5])
+    drift_rows = np.array([_dot(p1, alpha) + _dot(p1_dot, w), _dot(p2, alpha) + _dot(p2_dot, w)])
+    return error, rows, drift_rows
 
 
 class GazeTask(Task):
@@ -89,8 +137,8 @@ class GazeTask(Task):
         axis = np.asarray(axis, dtype=float).reshape(3)
         self.axis = axis / np.linalg.norm(axis)
         self.goal = np.zeros(3)
-        self._cache_stamp = -1
-        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(3), self.axis, np.zeros((3, 2)))
+        self._rows_key: tuple[int, bytes] | None = None
+        self._rows_cache: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(2), np.zeros((2, 0)), np.zeros(2))
 
     def set_goal(self, target: np.ndarray) -> None:
         self.goal = np.asarray(target, dtype=float).reshape(3).copy()
@@ -105,39 +153,23 @@ class GazeTask(Task):
         placement = robot.frame_placement(self.frame)
         return placement.translation + placement.rotation @ self.axis
 
-    def _gaze_axes(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Frame origin, gaze direction u and the normal pair P, computed once per model update."""
-        if self._cache_stamp != robot.update_count:
+    def _rows(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Error, Jacobian and drift (``gaze_rows``), computed once per model update and goal."""
+        key = (robot.update_count, self.goal.tobytes())
+        if key != self._rows_key:
             placement = robot.frame_placement(self.frame)
-            u = placement.rotation @ self.axis
-            self._cache = (placement.translation, u, normal_pair(u))
-            self._cache_stamp = robot.update_count
-        return self._cache
+            self._rows_cache = gaze_rows(placement.rotation, placement.translation, self.axis, self.goal,
+                                         robot.frame_jacobian(self.frame), robot.frame_drift(self.frame), robot.v)
+            self._rows_key = key
+        return self._rows_cache
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
-        origin, u, basis = self._gaze_axes(robot)
-        to_target = tuple((self.goal - origin).tolist())
-        distance = math.sqrt(_dot(to_target, to_target))
-        if distance < 1e-6:
-            return np.zeros(2)
-        axis = _cross(tuple(u.tolist()), to_target)
-        s = math.sqrt(_dot(axis, axis))
-        if s < 1e-12:
-            return np.zeros(2)
-        scale = math.atan2(s, float(u @ self.goal - u @ origin)) / s
-        return basis.T @ np.array([axis[0] * scale, axis[1] * scale, axis[2] * scale])
+        return self._rows(robot)[0]
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         """``Pᵀ J_ω`` and its drift ``Ṗᵀ ω + Pᵀ α`` (α: the frame's angular drift)."""
-        _, u, basis = self._gaze_axes(robot)
-        J_w = robot.frame_jacobian(self.frame)[3:]
-        omega = tuple((J_w @ robot.v).tolist())
-        ut = tuple(u.tolist())
-        p1_dot, p2_dot = _normal_pair_rate(ut, _cross(omega, ut), tuple(basis[:, 0].tolist()))
-        drift = basis.T @ robot.frame_drift(self.frame)[3:]
-        drift[0] += _dot(p1_dot, omega)
-        drift[1] += _dot(p2_dot, omega)
-        return basis.T @ J_w, drift
+        _, jacobian, drift = self._rows(robot)
+        return jacobian, drift
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "GazeTask":
