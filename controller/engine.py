@@ -79,9 +79,9 @@ class TorqueCommand:
         return [] if self.estimate_arrays is None else contact_estimates_from_arrays(*self.estimate_arrays)
 
 
-def _structure(levels: list[TaskLevel], use_posture: bool) -> tuple:
-    """What the level operators depend on besides the state: level names and rows, posture or not."""
-    return tuple((level.name, level.jacobian.shape[0]) for level in levels), use_posture
+def _structure(levels: list[TaskLevel]) -> tuple:
+    """What the level operators depend on besides the state: level names and rows."""
+    return tuple((level.name, level.jacobian.shape[0]) for level in levels)
 
 
 @njit(cache=True)
@@ -122,7 +122,7 @@ def _model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row
     ``use_posture``). Returns both operator tuples (kept for re-solves and servo ticks) and the
     tick kernel's results; the caller checks the contact operators' status (element 0) first."""
     operators = contact_operator_kernel(Minv, h, Js, dJs_v, first_is_flat)
-    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends, use_posture)
+    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends)
     return operators, levels, _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts,
                                            half_sizes, J_all, drift_all, reference_all, level_ends, force_control,
                                            posture_reference, use_posture, *rest)
@@ -142,17 +142,21 @@ class WholeBodyController:
         self._last_safe = np.zeros(robot.n_actuated)
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
         # operators of the last model tick, for servo ticks (reuse_model=True) and re-solves
-        self._model: tuple | None = None  # (contact names, geometry, contact operators)
-        self._mass_matrix_inverse = np.zeros((robot.nv, robot.nv))  # A⁻¹ of the last model tick
+        self._model: tuple | None = None  # (contact names, geometry, contact operators, robot.update_count)
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
-        self._unkeyed: tuple | None = None  # (levels, use_posture, operators) of the model tick, keyed when looked up
+        self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
 
     @property
     def space(self) -> ContactSpace | None:
-        """The contact space (Eq 5-12, 47) of the last model tick, packaged on first access."""
+        """The contact space (Eq 5-12, 47) of the last model tick, packaged on first access; it
+        takes A⁻¹ from the robot, so it must be read before the robot's next update."""
         if self._space is None and self._model is not None:
-            self._space = contact_space_from_kernel(self._model[1], self._mass_matrix_inverse, self._model[2])
+            names, geometry, operators, stamp = self._model
+            if stamp != self.robot.update_count:
+                raise RuntimeError("the contact space of the last model tick is read after the robot moved on: "
+                                   "read it right after compute")
+            self._space = contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, operators)
         return self._space
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
@@ -206,13 +210,12 @@ class WholeBodyController:
                 robot.mass_matrix_inverse, geometry.first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
                 geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
                 *stacked, *tail)
-            self._model, self._space, self._level_operators = (names, geometry, operators), None, {}
-            self._unkeyed = (active, stacked[-1], level_ops)
-            np.copyto(self._mass_matrix_inverse, robot.mass_matrix_inverse)
+            self._model = (names, geometry, operators, robot.update_count)
+            self._space, self._level_operators, self._unkeyed = None, {}, (active, level_ops)
             if operators[0] != 0:
                 self._model = self._unkeyed = None
                 try:
-                    contact_space_from_kernel(geometry, self._mass_matrix_inverse, operators)  # raises, says why
+                    contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)  # raises, says why
                 except ContactSpaceError as exc:
                     return self._reject(f"contact space: {exc}")
         band = None
@@ -248,16 +251,16 @@ class WholeBodyController:
 
     def _operators_for(self, operators: tuple, levels: list[TaskLevel], stacked: tuple) -> tuple:
         """The level operators of ``levels`` under the contact ``operators`` of the last model
-        tick: computed once per level structure (names and row counts, posture or not)."""
+        tick: computed once per level structure (names and row counts)."""
         if self._unkeyed is not None:  # the model tick's own, keyed on the first look-up
-            model_levels, model_posture, model_ops = self._unkeyed
+            model_levels, model_ops = self._unkeyed
             self._unkeyed = None
-            self._level_operators[_structure(model_levels, model_posture)] = model_ops
-        key = _structure(levels, stacked[-1])
+            self._level_operators[_structure(model_levels)] = model_ops
+        key = _structure(levels)
         found = self._level_operators.get(key)
         if found is None:
             found = self._level_operators[key] = level_operators(operators[3], operators[4], operators[5],
-                                                                 stacked[0], stacked[3], stacked[-1])
+                                                                 stacked[0], stacked[3])
         return found
 
     def _solve(self, geometry: ContactGeometry, operators: tuple, levels: list[TaskLevel], stacked: tuple,

@@ -22,7 +22,6 @@ the joint-space analogue of Eq 38 (joint "task" Jacobian U, so ``J* Φ = Φ`` an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import accumulate
 
 import numpy as np
 from numba import njit
@@ -73,19 +72,23 @@ class PrioritizedSolution:
 
 
 @njit(cache=True)
-def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture):
+def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends):
     """The model part of Eq 33-45: what depends on the state but not on the references.
 
     Per level k (rows ``level_ends[k-1]:level_ends[k]`` of the outputs): ``J*_k Φ = J_k Ψ Uᵀ``,
-    ``J*_{k|prec(k)}`` (Eq 36), ``Λ*_{k|prec(k)}`` (in ``inertias[k]``, top-left block), κ (Eq 45)
-    and the rank kept; and ``N*`` after the last level (Eq 43), for the residual posture.
+    ``J*_{k|prec(k)}`` (Eq 36), ``Λ*_{k|prec(k)}`` (in ``inertias[k]``, top-left block), κ (Eq 45),
+    the rank kept and ``J̄*_{k|prec(k)}ᵀ = Λ* J*_{k|prec(k)} Φ``.
     ``J*_k = (J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0`` (see ``contact_space``).
+    ``N*_prec(k) = I - Σ_{i<k} J̄*_i J*_{i|prec(i)}`` (Eq 43) is never formed: ``J*_k N*_prec(k)``
+    is ``J*_k - (J*_k J̄*_{<k}) J*_{<k|prec}`` over the rows above, so a level costs products with
+    its own rows and those above it, not with n x n matrices.
     """
     n = Phi.shape[0]
     levels = level_ends.shape[0]
     J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ = J_k Ψ Uᵀ
     J_star_all = J_star_phi_all @ Phi_tilde_inv  # Eq 15: J_k UN̄_s
     J_prec_all = np.empty_like(J_star_all)
+    Jbar_T_all = np.zeros_like(J_star_all)  # J̄*_{k|prec(k)}ᵀ, rows as J_all's
     widest = 0
     start = 0
     for k in range(levels):
@@ -94,12 +97,14 @@ def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture):
     inertias = np.zeros((levels, widest, widest))
     kappas = np.zeros(levels)
     ranks = np.zeros(levels, dtype=np.int64)
-    null_space = np.eye(n)  # N*_prec(k)
     start = 0
     for k in range(levels):
         end = level_ends[k]
         J_star = J_star_all[start:end]
-        J_prec = J_star.copy() if k == 0 else J_star @ null_space  # Eq 36 (N*_prec(0) = I)
+        if k == 0:
+            J_prec = J_star.copy()  # N*_prec(0) = I
+        else:  # Eq 36 with Eq 43
+            J_prec = J_star - (J_star @ Jbar_T_all[:start].T) @ J_prec_all[:start]
         J_prec_phi = J_prec @ Phi
         kappa = condition_number(J_prec, SINGULAR_CUTOFF * np.sum(J_star * J_star))  # Eq 45
         inverse_inertia = J_prec_phi @ J_prec.T
@@ -109,14 +114,13 @@ def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture):
             rank = end - start
         if not ok:  # near a singularity: drop the lost directions
             Lambda, rank = psd_pseudo_inverse(inverse_inertia, TRUNCATION * np.sum(J_star_phi_all[start:end] * J_star))
-        if k < levels - 1 or use_posture:
-            null_space = null_space - (J_prec_phi.T @ Lambda) @ J_prec  # Eq 43
         J_prec_all[start:end] = J_prec
+        Jbar_T_all[start:end] = Lambda @ J_prec_phi  # J̄*ᵀ = Λ* J*_{k|prec(k)} Φ (Φ, Λ* symmetric)
         inertias[k, : end - start, : end - start] = Lambda
         kappas[k] = kappa
         ranks[k] = rank
         start = end
-    return J_star_phi_all, J_prec_all, inertias, kappas, ranks, null_space
+    return J_star_phi_all, J_prec_all, inertias, kappas, ranks, Jbar_T_all
 
 
 @njit(cache=True)
@@ -124,7 +128,7 @@ def level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, refe
                   posture_reference, use_posture):
     """The reference part of Eq 33-43 given ``level_operators``: forces, torques per level and
     in total, then the residual posture (Eq 35); returns torques, forces, per-level torques."""
-    J_star_phi_all, J_prec_all, inertias, _, _, null_space = operators
+    J_star_phi_all, J_prec_all, inertias, _, _, Jbar_T_all = operators
     n = Phi.shape[0]
     levels = level_ends.shape[0]
     free_acc_all = J_all @ acc0 + drift_all  # ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v
@@ -147,7 +151,8 @@ def level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, refe
         start = end
     if use_posture:  # Eq 35: N*_tᵀ Γ_posture with Γ_posture = Φ⁺ (a - q̈_0 - Φ Γ), Φ⁺ = (Φ + Z Zᵀ)⁻¹ - Z Zᵀ
         residual = posture_reference - acc0[6:] - Phi @ torques
-        torques += null_space.T @ (Phi_tilde_inv @ residual - Z @ (Z.T @ residual))
+        posture = Phi_tilde_inv @ residual - Z @ (Z.T @ residual)
+        torques += posture - J_prec_all.T @ (Jbar_T_all @ posture)  # N*_tᵀ = I - Σ_k J*_{k|prec(k)}ᵀ J̄*ᵀ (Eq 43)
     return torques, forces, level_torques
 
 
@@ -155,7 +160,7 @@ def level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, refe
 def recursion_kernel(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
                posture_reference, use_posture):
     """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
-    operators = level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends, use_posture)
+    operators = level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends)
     torques, forces, per_level = level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all,
                                                level_ends, force_control, posture_reference, use_posture)
     return torques, forces, per_level, operators[3], operators[4]
@@ -163,17 +168,23 @@ def recursion_kernel(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, refer
 
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
     """The arrays ``recursion_kernel`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
+    jacobians, drifts, references, ends, force_control = [], [], [], [], []
+    rows = 0
+    for level in levels:
+        jacobians.append(level.jacobian)
+        drifts.append(level.drift)
+        references.append(level.reference)
+        rows += level.jacobian.shape[0]
+        ends.append(rows)
+        force_control.append(level.force_control)
     if levels:
-        J_all = np.concatenate([level.jacobian for level in levels])
-        drift_all = np.concatenate([level.drift for level in levels])
-        reference_all = np.concatenate([level.reference for level in levels])
+        J_all, drift_all, reference_all = np.concatenate(jacobians), np.concatenate(drifts), np.concatenate(references)
     else:
         J_all, drift_all, reference_all = np.zeros((0, nv)), np.zeros(0), np.zeros(0)
-    level_ends = np.array(list(accumulate(level.jacobian.shape[0] for level in levels)), dtype=np.int64)
-    force_control = np.array([level.force_control for level in levels], dtype=np.bool_)
     use_posture = posture_reference is not None
     posture = np.asarray(posture_reference, dtype=float) if use_posture else np.zeros(n)
-    return J_all, drift_all, reference_all, level_ends, force_control, posture, use_posture
+    return (J_all, drift_all, reference_all, np.array(ends, dtype=np.int64), np.array(force_control, dtype=np.bool_),
+            posture, use_posture)
 
 
 def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:
@@ -181,10 +192,9 @@ def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult
     _, forces, level_torques, kappas, ranks = recursion
     results = []
     start = 0
-    for k, level in enumerate(levels):
+    for level, torque, kappa, rank in zip(levels, level_torques, kappas.tolist(), ranks.tolist()):
         end = start + level.jacobian.shape[0]
-        results.append(LevelResult(level.name, end - start, float(kappas[k]), int(ranks[k]),
-                                   forces[start:end], level_torques[k]))
+        results.append(LevelResult(level.name, end - start, kappa, rank, forces[start:end], torque))
         start = end
     return results
 
