@@ -182,9 +182,24 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
                         help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
                              "also runs single-rate to report the tracking cost")
+    parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
+                        help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
+                             "moving and a static table (tension and CoM tracking measured in MuJoCo)")
+
+
+#: ``wbosc bench --scenario`` choices.
+BENCH_SCENARIOS = ("standard", "four-contacts")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.scenario == "four-contacts":
+        if args.no_internal_forces or args.scaling or args.model_rate:
+            print("wbosc bench: --no-internal-forces, --scaling and --model-rate apply to the standard scenario only",
+                  file=sys.stderr)
+            return 2
+        from wbosc.behaviors.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
+
+        return four_contacts_main(args.duration, args.json)
     if args.scaling:
         from wbosc.behaviors.bench_scaling import main as scaling_main  # noqa: PLC0415
 

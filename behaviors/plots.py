@@ -99,7 +99,8 @@ def state_figure(intervals: list[dict[str, object]], rows: int, title: str) -> t
 
 
 def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
-    """errors.png, com.png, contacts.png, torques.png from ``directory/log.csv``; returns the written paths."""
+    """errors.png, com.png, contacts.png, torques.png and, when the run had internal forces,
+    internal_forces.png, from ``directory/log.csv``; returns the written paths."""
     log = read_log(directory / "log.csv")
     if "time" not in log or not len(log["time"]):
         return []
@@ -132,12 +133,41 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     ax_cop.legend(fontsize=7, ncol=2)
     written.append(save_figure(fig, directory / "contacts.png"))
 
+    labels = [c[len("fint_ref:"):] for c in columns if c.startswith("fint_ref:")]
+    if labels:
+        written.append(_internal_forces(recorder, log, labels, directory / "internal_forces.png"))
+
     fig, (ax,) = _figure(recorder, 1, "joint torques")
     for key in (c for c in columns if c.startswith("tau:")):
         ax.plot(time, _series(log, key), lw=0.7)
     ax.set_ylabel("torque (N m)")
     written.append(save_figure(fig, directory / "torques.png"))
     return written
+
+
+def _internal_forces(recorder: Recorder, log: dict[str, np.ndarray], labels: list[str], path: Path) -> Path:
+    """Tensions (reference solid, sensed dashed, model dotted), the surface moments sensed, and the
+    tracking error (sensed - reference) of every coordinate."""
+    time = log["time"]
+    fig, (ax_t, ax_m, ax_e) = _figure(recorder, 3, "internal forces: reference, model estimate, sensed (MuJoCo)")
+    colours = plt.get_cmap("tab10").colors
+    tensions = [label for label in labels if label.startswith("tension:")]
+    for index, label in enumerate(tensions):
+        colour = colours[index % len(colours)]
+        ax_t.plot(time, _series(log, f"fint_ref:{label}"), color=colour, lw=1.2, label=label[len("tension:"):])
+        ax_t.plot(time, _series(log, f"fint_sensed:{label}"), color=colour, lw=0.8, ls="--")
+        ax_t.plot(time, _series(log, f"fint_model:{label}"), color=colour, lw=0.8, ls=":")
+    for label in labels:
+        if not label.startswith("tension:"):
+            ax_m.plot(time, _series(log, f"fint_sensed:{label}"), lw=0.7, label=label)
+        ax_e.plot(time, _series(log, f"fint_sensed:{label}") - _series(log, f"fint_ref:{label}"), lw=0.7, label=label)
+    ax_t.set_ylabel("tension (N)")
+    ax_m.set_ylabel("sensed moments (N m)")
+    ax_e.set_ylabel("sensed - reference")
+    if tensions:
+        ax_t.legend(fontsize=6, ncol=3, title="solid: reference, dashed: sensed, dotted: model", title_fontsize=6)
+    ax_m.legend(fontsize=5, ncol=4)
+    return save_figure(fig, path)
 
 
 def save_figure(fig: plt.Figure, path: Path) -> Path:

@@ -21,7 +21,7 @@ from dataclasses import dataclass, fields, is_dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbosc.behaviors.conditions import ConditionContext, describe, holds, update_infeasibility
+from wbosc.behaviors.conditions import ConditionContext, describe, holds, track_durations
 from wbosc.behaviors.goal_limits import check_goal, check_point
 from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.initial_state import initial_configuration
@@ -31,18 +31,63 @@ from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.controller.robot_description import ContactSurface, load_robot
-from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.controller.rotations import rpy_to_quat_wxyz
+from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
+from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import Ramp
 
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
 INFEASIBLE_CONDITION = 1e3
+#: Seconds over which a teleop step moves an object that contacts rest on (a table): smoothly, so
+#: what rests on it can follow. Other objects jump.
+TELEOP_STEP_DURATION = 0.3
 #: A joint within this angle of a position limit, or beyond it, has hit the limit (rad).
 JOINT_LIMIT_TOLERANCE = 1e-3
+
+
+class ObjectDrive:
+    """Where a driven (mocap) scene object is: its scripted motion (started at ``start``, None while
+    it waits for a state's ``start_motion``) plus a teleop offset (x, y, z, yaw) that reaches each
+    new operator step over ``glide`` seconds, with pose and velocity continuous (0: at once)."""
+
+    def __init__(self, position: np.ndarray, quat: np.ndarray, motion: GoalTrack | None, start: float | None,
+                 glide: float) -> None:
+        self.position, self.quat = np.asarray(position, dtype=float), np.asarray(quat, dtype=float)
+        self.motion, self.start, self.glide = motion, start, glide
+        self._offset = Ramp(np.zeros(4), np.zeros(4), 0.0)
+        self._offset_since = 0.0
+
+    def nudge(self, now: float, delta: np.ndarray) -> None:
+        """Add an operator step (dx, dy, dz, dyaw), reached over ``glide`` seconds."""
+        p, v, a = self._offset.sample(now - self._offset_since)
+        self._offset = Ramp(p, self._offset.end + delta, self.glide, v, a)
+        self._offset_since = now
+
+    def sample(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Position, wxyz quaternion, linear and angular velocity (world) at ``now``."""
+        position, velocity = self.position, np.zeros(3)
+        if self.motion is not None:
+            p, v, _ = self.motion.sample(0.0 if self.start is None else max(now - self.start, 0.0))
+            position, velocity = p, (np.zeros(3) if self.start is None else v)
+        offset, rate, _ = self._offset.sample(now - self._offset_since)
+        quat = self.quat
+        if offset[3] != 0.0:
+            half = 0.5 * offset[3]
+            yaw = pin.Quaternion(np.cos(half), 0.0, 0.0, np.sin(half)) * pin.Quaternion(*self.quat)
+            quat = np.array([yaw.w, yaw.x, yaw.y, yaw.z])
+        return position + offset[:3], quat, velocity + rate[:3], np.array([0.0, 0.0, rate[3]])
+
+    def destination(self, now: float, delta: np.ndarray) -> np.ndarray:
+        """Where the object ends up once its teleop steps and one more step ``delta`` (x, y, z) are
+        reached (its scripted motion as at ``now``)."""
+        offset = self._offset.sample(now - self._offset_since)[0]
+        return self.sample(now)[0] + self._offset.end[:3] - offset[:3] + delta
 
 
 @dataclass(frozen=True)
@@ -114,6 +159,8 @@ class BehaviorRunner:
         self.robot = self.loop.robot
         self.dt = self.plant.timestep
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
+        self.loop.track_supports(sorted({decl.on for state in skill.states.values()
+                                         for decl in state.supports.values() if decl.on is not None}))
         self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
         self.reset()
 
@@ -123,8 +170,6 @@ class BehaviorRunner:
         :mod:`~wbosc.behaviors.initial_state`), out of safe mode; logs are cleared."""
         contacts = self.skill.states[self.skill.initial_state].contacts
         self.plant.reset(initial_configuration(self.robot, self.plant.home_configuration(), contacts, self.seed))
-        #: teleop targets moved since the last step: the plant shows their new pose only after it
-        self._teleop_pending: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.loop.sense()
         self.safety.reset()
         self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
@@ -145,7 +190,8 @@ class BehaviorRunner:
         self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
-        self._motions = self._object_motions(self.skill)
+        self._drives = self._object_drives(self.skill)
+        self._internal_control = InternalForceControl(period=self.dt)
         self.time_in_state = 0.0
         self.current_state: str | None = None  # the start record has no 'from'
         self._enter(self.skill.initial_state, "start")
@@ -170,8 +216,9 @@ class BehaviorRunner:
         if self.safety.tripped:
             self.last_torques = self.loop.tick_safe(self.safety.mode)
             return None
-        for name, motion in self._motions.items():  # scripted objects move on the run's clock
-            self.plant.set_mocap_pose(name, motion.sample(self.time)[0])
+        for name, drive in self._drives.items():  # scripted / teleoperated objects, with their velocity
+            position, quat, velocity, angular_velocity = drive.sample(self.time)
+            self.plant.set_mocap_pose(name, position, quat, velocity, angular_velocity)
         t = self.time_in_state
         for name, track in self._tracks.items():
             if track.moving:
@@ -181,7 +228,6 @@ class BehaviorRunner:
                 self.primitive.internal.tensions[pair] = float(track.sample(t)[0][0])
         sensed_at = self.time
         command = self.loop.tick(self.primitive)
-        self._teleop_pending.clear()
         self.last_command = command
         self._check_joint_limits(sensed_at)
         self.last_torques = command.torques
@@ -217,7 +263,7 @@ class BehaviorRunner:
     def _check_transitions(self) -> None:
         context = self._context()
         for transition in self.state.transitions:
-            update_infeasibility(transition.when, context)
+            track_durations(transition.when, context)
         if self.pending is not None:
             return
         for transition in self.state.transitions:
@@ -244,11 +290,26 @@ class BehaviorRunner:
         context.fallen = self.fallen
         return context
 
-    @staticmethod
-    def _object_motions(skill: Skill) -> dict[str, GoalTrack]:
-        """Tracks of the mocap objects that follow a scripted motion, from their scene position."""
-        return {spec.name: value_track(spec.motion, np.asarray(spec.object.position, dtype=float))
-                for spec in skill.scene if spec.motion is not None}
+    def _object_drives(self, skill: Skill, previous: dict[str, ObjectDrive] | None = None) -> dict[str, ObjectDrive]:
+        """How each driven object moves: its scripted motion (from its scene position; waiting for a
+        state's ``start_motion`` if one names it) and teleop. ``previous`` (a reload) keeps the start
+        times and teleop offsets of the objects that stay."""
+        started_by_states = {name for state in skill.states.values() for name in state.start_motion}
+        supports = {decl.on for state in skill.states.values() for decl in state.supports.values()}
+        drives = {}
+        for spec in skill.scene:
+            if spec.object.mobility != "mocap" or (spec.motion is None and not spec.teleop):
+                continue
+            position = np.asarray(spec.object.position, dtype=float)
+            motion = value_track(spec.motion, position) if spec.motion is not None else None
+            start = None if spec.name in started_by_states else 0.0
+            drive = ObjectDrive(position, rpy_to_quat_wxyz(spec.object.rpy), motion, start,
+                                TELEOP_STEP_DURATION if spec.name in supports else 0.0)
+            if previous is not None and spec.name in previous:
+                drive.start = previous[spec.name].start if start is None else start
+                drive._offset, drive._offset_since = previous[spec.name]._offset, previous[spec.name]._offset_since
+            drives[spec.name] = drive
+        return drives
 
     def measured_contact_forces(self) -> dict[str, float]:
         """Magnitude of the contact force the simulation applies on each contact body (N)."""
@@ -292,6 +353,13 @@ class BehaviorRunner:
         self._tension_tracks = {
             pair: value_track(value, previous_tensions.get(pair, 0.0)) for pair, value in internal.tensions.items()
         }
+        control = self._internal_control
+        control.set_gains(internal.kp, internal.ki, internal.limit)
+        if previous_state is not None and set(state.contacts) - set(self.skill.states[previous_state].contacts):
+            control.start_blend(internal.blend)  # new contacts: start from the internal forces sensed now
+        for moving in state.start_motion:
+            self._drives[moving].start = self.time
+        objects = {entry.name: entry.object for entry in self.skill.scene}
         self.primitive = ActionPrimitive(
             name,
             list(state.contacts),
@@ -301,7 +369,14 @@ class BehaviorRunner:
                 {pair: float(track.sample(0.0)[0][0]) for pair, track in self._tension_tracks.items()},
                 dict(internal.normal_moments),
                 dict(internal.cop),
+                internal.auto_all,
+                frozenset(internal.auto_pairs),
             ),
+            {contact: ContactSupportSpec(objects[decl.on] if decl.on is not None else None,
+                                         np.array(decl.normal) if decl.normal is not None else None)
+             for contact, decl in state.supports.items()},
+            control,
+            sense_contacts=True,
         )
         self._condition_context.primitive = self.primitive
         self._needs_contact_forces = any(
@@ -425,21 +500,25 @@ class BehaviorRunner:
         tensions[f"{a}-{b}"] = value
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
-        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw. Steps between
-        two ticks add up (the plant reports the object's new pose only after the next step)."""
+        """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw: at once, or, for an
+        object contacts rest on, smoothly over TELEOP_STEP_DURATION (a hand on a table stays on it).
+        Steps between two ticks add up (the drive keeps the offsets it was given, not the plant's
+        pose, which shows a step only after the next physics step)."""
         if target not in self._teleop:
             raise ValueError(f"'{target}' is not teleoperable; teleoperable: {', '.join(self.teleop_targets()) or 'none'}")
         delta = np.asarray(delta_xyz, dtype=float).reshape(3)
         if not (np.all(np.isfinite(delta)) and np.isfinite(delta_yaw)):
             raise ValueError("teleop step must be finite")
-        position, quat = self._teleop_pending.get(target) or self.plant.object_pose(target)
-        yaw = pin.Quaternion(np.cos(delta_yaw / 2), 0.0, 0.0, np.sin(delta_yaw / 2))
-        current = pin.Quaternion(quat[0], quat[1], quat[2], quat[3])
-        rotated = yaw * current
-        moved = (position + delta, np.array([rotated.w, rotated.x, rotated.y, rotated.z]))
-        check_point(target, moved[0], self.robot)  # it stays in the robot's workspace
-        self.plant.set_mocap_pose(target, *moved)
-        self._teleop_pending[target] = moved
+        drive = self._drives.get(target)
+        if drive is None:
+            raise ValueError(f"'{target}' is not a mocap object: it cannot be moved")
+        check_point(target, drive.destination(self.time, delta), self.robot)  # it stays in the robot's workspace
+        drive.nudge(self.time, np.append(delta, float(delta_yaw)))
+
+    def set_internal_force_gains(self, kp: float | None = None, ki: float | None = None,
+                                 limit: float | None = None) -> None:
+        """Change the internal-force feedback gains from the next tick on (invalid values raise)."""
+        self._internal_control.set_gains(kp, ki, limit)
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.
@@ -452,7 +531,7 @@ class BehaviorRunner:
             raise ValueError("robot, scene, physics or model_rate changed: restart the run to apply")
         self.skill = skill
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
-        self._motions = self._object_motions(skill)
+        self._drives = self._object_drives(skill, self._drives)
         target = self.current_state if self.current_state in skill.states else skill.initial_state
         same_state = target == self.current_state
         elapsed = self.time_in_state if same_state else 0.0
@@ -496,31 +575,39 @@ class BehaviorRunner:
             task.evaluate(self.robot)
 
     # -- telemetry ---------------------------------------------------------------------------
+    def internal_force_telemetry(self) -> dict:
+        """The internal-force coordinates as tasks (reference, model estimate, sensed, error), the
+        feedback gains and the feasibility of the last tick's request (Eq 18-30)."""
+        control = self._internal_control
+        plan = self.last_command.plan if self.last_command is not None else None
+        return {
+            "gains": {"kp": control.gains.kp, "ki": control.gains.ki, "limit": control.gains.limit},
+            "coordinates": [
+                {"label": c.label, "reference": c.reference, "model": c.model, "sensed": c.sensed,
+                 "error": c.error, "correction": c.correction}
+                for c in control.coordinates()
+            ],
+            "feasible": plan.feasible if plan is not None else True,
+            "violations": dict(plan.violations) if plan is not None else {},
+            "applied_fraction": plan.applied_fraction if plan is not None else 1.0,
+            "condition_number": (plan.condition_number if plan is not None and np.isfinite(plan.condition_number)
+                                 else None),
+        }
+
     def _contact_snapshot(self, command: TorqueCommand) -> tuple[list[dict], list[dict]]:
         """Per active contact: the controller's estimate (Eq 6, 16-17, 26-28: normal force, CoP,
-        force, friction margin ``μ - |f_t| / f_n``, feasibility), the surface normal and the force
-        the plant senses on the contact body (world, on the robot); and per contact pair the
-        internal tension (Eq 50-51): its reference, the controller's estimate and the sensed
-        ``½ eᵀ(f_b - f_a)`` (``e`` the unit vector from a's anchor to b's, the row of W_int)."""
+        force, friction margin ``μ - |f_t| / f_n``, CoP margin, feasibility), the surface normal the
+        controller uses (its support's, Eq 22) and the force the plant sensed on the contact body
+        this tick (world, on the robot); and per contact pair the internal tension (Eq 50-51): its
+        reference, the controller's estimate and the sensed ``W_int F_c,sensed`` row
+        (``½ eᵀ(f_b - f_a)``, ``e`` the unit vector from a's anchor to b's)."""
         if not command.contacts:
             return [], []
-        described = self.robot.robot.contacts
-        frames = [self.robot.frame_placement(f"contact:{e.name}") for e in command.contacts]
-        sensed = self.plant.contact_wrenches([described[e.name].body for e in command.contacts],
-                                             [frame.translation for frame in frames])
-        anchors = {e.name: frame.translation for e, frame in zip(command.contacts, frames)}
-        forces = {e.name: wrench[:3] for e, wrench in zip(command.contacts, sensed)}
-        tensions = []
-        for row, label in enumerate(command.internal_labels):
-            kind, _, pair = label.partition(":")
-            if kind != "tension":
-                continue
-            a, _, b = pair.partition("-")
-            direction = anchors[b] - anchors[a]
-            direction = direction / np.linalg.norm(direction)
-            tensions.append({"pair": pair, "reference": float(command.internal_reference[row]),
-                             "estimate": float(command.internal_forces[row]),
-                             "sensed": 0.5 * float(direction @ (forces[b] - forces[a]))})
+        sensed = command.sensed_arrays[1]  # what the plant sensed for this command (the runner always senses)
+        tensions = [{"pair": label.partition(":")[2], "reference": float(command.internal_reference[row]),
+                     "estimate": float(command.internal_forces[row]), "sensed": float(command.internal_sensed[row])}
+                    for row, label in enumerate(command.internal_labels) if label.startswith("tension:")]
+        rotations = command.estimate_arrays[0].rotations
         mu = self.robot.robot.friction_coefficient
         return [{
             "name": estimate.name,
@@ -528,11 +615,12 @@ class BehaviorRunner:
             "cop": estimate.cop_world.tolist(),
             "force": np.round(estimate.wrench_world[:3], 3).tolist(),  # world, on the robot
             "sensed_force": np.round(wrench[:3], 3).tolist(),
-            "normal": frame.rotation[:, 2].tolist(),
+            "normal": rotations[i][:, 2].tolist(),
             "friction": mu,
             "friction_margin": float(mu - estimate.friction_ratio),
+            "cop_margin": estimate.cop_margin,
             "feasible": estimate.feasible,
-        } for estimate, frame, wrench in zip(command.contacts, frames, sensed)], tensions
+        } for i, (estimate, wrench) in enumerate(zip(command.contacts, sensed))], tensions
 
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
@@ -570,6 +658,7 @@ class BehaviorRunner:
             "tensions": tensions,
             "objects": objects,
             "com": self.robot.com().tolist(),
+            "internal_forces": self.internal_force_telemetry(),
             "fault": command.fault if command is not None else None,
             "safety": self.safety.trip.as_dict() if self.safety.trip is not None else None,
             "torque_max": float(np.max(np.abs(self.last_torques))) if self.last_torques is not None else 0.0,

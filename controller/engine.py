@@ -43,13 +43,15 @@ from wbosc.controller.contact_space import (
     contact_space_from_kernel,
     reaction_wrenches,
 )
+from wbosc.controller.contact_supports import ContactSupport, apply_supports
+from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
 from wbosc.controller.internal_forces import (
     InternalForceReference,
     cop_rows,
     internal_force_kernel,
     internal_force_labels,
-    internal_reference,
     internal_rows,
+    stack_sensed,
 )
 from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
 from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_operators, level_results, level_torques, stack_levels
@@ -67,16 +69,26 @@ class TorqueCommand:
     fault: str | None  # why the raw command was rejected, if it was
     levels: list[LevelResult] = field(default_factory=list)
     internal_labels: list[str] = field(default_factory=list)
-    internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    #: (geometry, wrenches, estimate arrays) the per-contact estimates are built from on request
+    internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  # model estimate (Eq 50)
+    internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied, before correction
+    internal_correction: np.ndarray = field(default_factory=lambda: np.zeros(0))  # closed-loop term added
+    internal_sensed: np.ndarray = field(default_factory=lambda: np.zeros(0))  # W_int on the sensed wrenches
+    plan: InternalForcePlan | None = None  # feasibility of the requested internal forces (Eq 18-30)
+    #: (geometry, wrenches, estimate arrays, friction) the per-contact estimates are built from on request
     estimate_arrays: tuple | None = field(default=None, repr=False)
+    #: (geometry, sensed wrenches (k, 6), friction) for the same estimates of what the plant sensed
+    sensed_arrays: tuple | None = field(default=None, repr=False)
 
     @cached_property
     def contacts(self) -> list[ContactEstimate]:
         """Reaction force, CoP and friction estimates per contact (Eq 6, 16-17, 26-30), built on
         first access: most ticks nobody reads them."""
         return [] if self.estimate_arrays is None else contact_estimates_from_arrays(*self.estimate_arrays)
+
+    @cached_property
+    def sensed_contacts(self) -> list[ContactEstimate]:
+        """The same estimates (Eq 16-30) of the wrenches the plant sensed, in the model's surface frames."""
+        return [] if self.sensed_arrays is None else _sensed_estimates(*self.sensed_arrays)
 
 
 def _structure(levels: list[TaskLevel]) -> tuple:
@@ -87,22 +99,24 @@ def _structure(levels: list[TaskLevel]) -> tuple:
 @njit(cache=True)
 def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
-                 cop, has_cop, normal_moments, tensions, regulate_internal, effort_limits, friction):
-    """Given the contact operators (Eq 5-12, ``contact_operator_kernel``) and the level operators
-    (``level_operators``): Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call."""
+                 W, W_regulated, reference, correction, regulate_internal, effort_limits, friction):
+    """Given the contact operators (Eq 5-12, ``contact_operator_kernel``), the level operators
+    (``level_operators``), W_int, the rows Eq 57 regulates (``W_regulated`` = W_int - C, ``cop_rows``:
+    a CoP target's moment reference is linear in the final wrenches) and their reference (the
+    constant part, from ``InternalForcePlanner``) plus the closed-loop ``correction``:
+    Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
+    and wrenches, the internal forces W_int F_c and the reference they were regulated to
+    (``reference + C F_c``, without the correction)."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
                                                     reference_all, level_ends, force_control, posture_reference,
                                                     use_posture)
     recursion = (task_torques, forces, per_level, levels[3], levels[4])
     wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
-    W = internal_rows(anchors, rotations, flat, row_starts, Js.shape[0])
-    C = cop_rows(rotations, flat, row_starts, cop, has_cop, W.shape[0], Js.shape[0])  # reference = target + C F_c
-    target = internal_reference(flat, normal_moments, tensions)
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
-            W - C, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, target)
+            W_regulated, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference + correction)
         raw = task_torques + internal_torques  # Eq 49
         wrenches = wrenches + wrench_change
     limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
@@ -111,7 +125,34 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    return recursion, raw, finite, limited, saturated, wrenches, W @ wrenches, target + C @ wrenches, estimates
+    internal = W @ wrenches
+    return (recursion, raw, finite, limited, saturated, wrenches, internal,
+            reference + internal - W_regulated @ wrenches, estimates)
+
+
+def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """W_int, the rows Eq 57 regulates (W_int - C: CoP targets as rows linear in the wrenches,
+    ``cop_rows``) and the rest of the request (normal moments, tensions, automatic and offset
+    tension masks) for ``InternalForcePlanner``."""
+    cop, has_cop, moments, tensions, auto, offset = internal.arrays(geometry.contacts)
+    W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
+    C = cop_rows(geometry.rotations, geometry.flat, geometry.row_starts, cop, has_cop, W.shape[0], W.shape[1])
+    return W, W - C, (moments, tensions, auto, offset)
+
+
+def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:
+    """Internal forces of the sensed wrenches (W_int F_c,sensed), empty when nothing was sensed."""
+    if sensed_wrenches is None:
+        return np.zeros(0)
+    return W @ stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))
+
+
+def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
+    """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
+    stacked = stack_sensed(geometry.contacts, sensed_wrenches)
+    arrays = estimate_arrays(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
+                             geometry.row_starts, stacked, friction)
+    return contact_estimates_from_arrays(geometry, stacked, arrays, friction)
 
 
 @njit(cache=True)
@@ -146,6 +187,7 @@ class WholeBodyController:
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
         self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
+        self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
 
     @property
     def space(self) -> ContactSpace | None:
@@ -181,12 +223,21 @@ class WholeBodyController:
         contact_names: Sequence[str],
         internal_reference: InternalForceReference | None = None,
         reuse_model: bool = False,
+        supports: Sequence[ContactSupport | None] | None = None,
+        sensed_wrenches: np.ndarray | None = None,
     ) -> TorqueCommand:
         """Torques for the current state (``robot.update`` must have run this tick).
 
         ``reuse_model``: a servo tick of a multi-rate loop; the operators of the last model tick
         are used (``robot.update_kinematics`` is enough then). They are computed now if there
         are none for this contact set and level structure yet.
+        ``supports`` (one per contact, or None): surface normals and support motion
+        (``contact_supports``; taken on model ticks, with the operators). ``sensed_wrenches``
+        (k, 6): the wrenches the plant senses on the contacts (environment on robot, world axes,
+        moments about the anchors), reported as internal forces for a closed loop to act on
+        (``InternalForceReference.correction``) and as estimates (``TorqueCommand.sensed_contacts``).
+        The internal-force request is checked and, if need be, pulled back (Eq 18-30,
+        ``InternalForcePlanner``).
         """
         robot = self.robot
         names = tuple(contact_names)
@@ -195,10 +246,17 @@ class WholeBodyController:
         if reuse:
             geometry, operators = model[1], model[2]
         else:
-            layout = self.layout(names)
-            geometry = contact_geometry(robot, layout.contacts, layout)
-        internal = (internal_reference or InternalForceReference()).arrays(geometry.contacts)
-        tail = (*internal, self.regulate_internal_forces, self.effort_limits, robot.robot.friction_coefficient)
+            geometry = self._geometry(self.layout(names), supports)
+        internal = internal_reference or InternalForceReference()
+        W, W_regulated, request = _internal_rows(geometry, internal)
+        regulate = self.regulate_internal_forces
+        reference, plan = (self.planner.before(geometry, W_regulated, request, internal.shift, robot.com()) if regulate
+                           else (np.zeros(W.shape[0]), None))
+        correction = np.zeros(W.shape[0])
+        if internal.correction is not None and internal.correction.shape == correction.shape:
+            correction = np.asarray(internal.correction, dtype=float)
+        limits = (regulate, self.effort_limits, robot.robot.friction_coefficient)
+        tail = (W, W_regulated, reference, correction, *limits)
         one_sided = any(level.one_sided for level in levels)
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
@@ -218,20 +276,25 @@ class WholeBodyController:
                     contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)  # raises, says why
                 except ContactSpaceError as exc:
                     return self._reject(f"contact space: {exc}")
-        band = None
         if one_sided:
             for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
                 acceleration = operators[3] @ result[1] + operators[7]  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
                 if not add_violated_rows(levels, selected, acceleration):
                     break
                 active = enforced_levels(levels, selected)
-                result = self._solve(geometry, operators, active,
-                                     stack_levels(active, robot.nv, robot.n_actuated, posture_reference), tail)
+                stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+                result = self._solve(geometry, operators, active, stacked, tail)
+        if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
+            plan, again = self.planner.after(geometry, W_regulated, result[5], plan)
+            if again:
+                result = self._solve(geometry, operators, active, stacked,
+                                     (W, W_regulated, plan.reference, correction, *limits))
+        band = None
+        if one_sided and has_free_rows(selected):
             # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
-            if has_free_rows(selected):
-                band = self._operators_for(operators, levels,
-                                           stack_levels(levels, robot.nv, robot.n_actuated, posture_reference))
-        recursion, raw, finite, limited, saturated, wrenches, internal_forces, reference, estimates = result
+            band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
+                                                                       posture_reference))
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates = result
         solved = level_results(active, recursion)
         diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
         if not finite:
@@ -243,11 +306,36 @@ class WholeBodyController:
             saturated=saturated,
             fault=None,
             levels=diagnostics,
-            estimate_arrays=(geometry, wrenches, estimates),
+            estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
             internal_labels=list(internal_force_labels(geometry.contacts)),
             internal_forces=internal_forces,
-            internal_reference=reference,
+            internal_reference=applied,
+            internal_correction=correction,
+            internal_sensed=_sensed(geometry, W, sensed_wrenches),
+            plan=plan,
+            sensed_arrays=(None if sensed_wrenches is None
+                           else (geometry, np.asarray(sensed_wrenches, dtype=float), robot.robot.friction_coefficient)),
         )
+
+    def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
+        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order)."""
+        return internal_force_labels(self.layout(contact_names).contacts)
+
+    def preview_internal_forces(self, contact_names: Sequence[str], internal_reference: InternalForceReference,
+                                supports: Sequence[ContactSupport | None] | None = None,
+                                sensed_wrenches: np.ndarray | None = None) -> tuple[InternalForcePlan, np.ndarray]:
+        """The full internal-force plan for the request now (for the last tick's net wrench) and the
+        sensed internal forces, without computing torques (e.g. to start a new contact set's
+        references where the robot is)."""
+        geometry = self._geometry(self.layout(contact_names), supports)
+        _, W_regulated, request = _internal_rows(geometry, internal_reference)
+        return (self.planner.preview(geometry, W_regulated, request, internal_reference.shift, self.robot.com()),
+                _sensed(geometry, W_regulated, sensed_wrenches))
+
+    def _geometry(self, layout: ContactLayout, supports: Sequence[ContactSupport | None] | None) -> ContactGeometry:
+        geometry = contact_geometry(self.robot, layout.contacts, layout)
+        apply_supports(geometry, list(supports or ()))
+        return geometry
 
     def _operators_for(self, operators: tuple, levels: list[TaskLevel], stacked: tuple) -> tuple:
         """The level operators of ``levels`` under the contact ``operators`` of the last model

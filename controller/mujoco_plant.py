@@ -67,6 +67,8 @@ HOME_PENETRATION = 5e-4
 #: Pelvis height below which :meth:`MujocoPlant.fallen` reports a fall (m).
 FALLEN_PELVIS_HEIGHT = 0.45
 FLOOR_NAME = "floor"
+#: At home, flat-contact bodies whose lowest geom is within this height (m) of the lowest are feet.
+FOOT_HEIGHT_TOLERANCE = 0.05
 #: Thickness of the sole boxes a description may ask for (m).
 SOLE_BOX_THICKNESS = 0.01
 
@@ -165,7 +167,8 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
 
 def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact: ContactSurface) -> None:
     """The flat contact's body collides through a 1 cm box of its sole rectangle only, bottom face
-    through the nominal CoP (a domed foot mesh would touch the floor at a few points)."""
+    through the nominal CoP (a domed foot mesh would touch the floor at a few points), oriented by
+    the contact frame (its z the inward normal)."""
     body = spec.body(contact.body)
     if body is None:
         raise RobotDescriptionError(f"{robot.source}: contacts.{contact.name}: '{contact.body}' is not a URDF link")
@@ -176,7 +179,8 @@ def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact
     body.add_geom(
         name=f"{contact.name}_sole_box",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=contact.center + np.array([0.0, 0.0, 0.5 * thickness]),
+        pos=contact.center + contact.rotation[:, 2] * (0.5 * thickness),
+        quat=_matrix_to_quat(contact.rotation),
         size=[0.5 * contact.size[0], 0.5 * contact.size[1], 0.5 * thickness],
         contype=ROBOT_COLLISION_BIT,
         conaffinity=ENVIRONMENT_COLLISION_BIT,
@@ -286,18 +290,25 @@ class MujocoPlant:
         self._nq = 7 + len(hinges)
         self._nv = 6 + len(hinges)
         self._scene_names = [obj.name for obj in scene]
+        #: driven (``mocap``) objects: name -> (qpos address, qvel address) of their free joint, and
+        #: their commanded pose [x y z, w x y z] and velocity [linear (world); angular (world)]
+        self._driven = {
+            obj.name: (int(m.jnt_qposadr[m.joint(obj.name).id]), int(m.jnt_dofadr[m.joint(obj.name).id]))
+            for obj in scene if obj.mobility == "mocap"
+        }
+        self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
         self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
-        foot_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
+        flat_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
         robot_geoms = [
             g for g in range(m.ngeom)
             if m.geom_contype[g] == ROBOT_COLLISION_BIT and self._is_robot_body(m.geom_bodyid[g])
         ]
-        self._foot_geoms = [g for g in robot_geoms if m.geom_bodyid[g] in foot_bodies]
-        if not self._foot_geoms:
+        flat_geoms = [g for g in robot_geoms if m.geom_bodyid[g] in flat_bodies]
+        if not flat_geoms:
             raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
+        self._home_q, self._foot_geoms = self._compute_home_configuration(flat_geoms)
         self._non_foot_geoms = frozenset(robot_geoms) - frozenset(self._foot_geoms)
-        self._home_q = self._compute_home_configuration()
         self.reset()
 
     # ------------------------------------------------------------------ lookups
@@ -316,19 +327,15 @@ class MujocoPlant:
         body_id, position, rotation = self._links[link]
         return body_id, position.copy(), rotation.copy()
 
-    def body_id(self, name: str) -> int:
-        """MuJoCo body id of a (non-fused) body, e.g. a free or mocap scene object."""
-        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if body_id < 0:
-            raise KeyError(f"no MuJoCo body named '{name}'")
-        return body_id
-
     def _scene_object_check(self, name: str) -> None:
         if name not in self._scene_names:
             raise KeyError(f"no scene object named '{name}'; objects: {self._scene_names}")
 
     # ------------------------------------------------------------------ state
-    def _compute_home_configuration(self) -> np.ndarray:
+    def _compute_home_configuration(self, flat_geoms: list[int]) -> tuple[np.ndarray, list[int]]:
+        """The home configuration and the feet: the geoms of the flat-contact bodies that are
+        lowest at home (within :data:`FOOT_HEIGHT_TOLERANCE`), the ones that stand on the floor
+        (a flat hand contact is not a foot: a hand on the floor is a fall)."""
         q = np.zeros(self._nq)
         q[3:7] = rpy_to_quat_wxyz(self.robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
         for name, angle in self.robot.home.items():
@@ -339,12 +346,12 @@ class MujocoPlant:
             q[7 + self.joint_names.index(name)] = angle
         self._write_configuration(q)
         mujoco.mj_kinematics(self.model, self.data)
-        lowest = min(
-            mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
-            for g in self._foot_geoms
-        )
+        heights = {g: mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
+                   for g in flat_geoms}
+        lowest = min(heights.values())
+        standing = {int(self.model.geom_bodyid[g]) for g, h in heights.items() if h <= lowest + FOOT_HEIGHT_TOLERANCE}
         q[2] = -lowest - HOME_PENETRATION
-        return q
+        return q, [g for g in flat_geoms if int(self.model.geom_bodyid[g]) in standing]
 
     def home_configuration(self) -> np.ndarray:
         """Pinocchio ``q`` of the home posture, base at x = y = 0 turned by the description's
@@ -363,6 +370,9 @@ class MujocoPlant:
             )
         mujoco.mj_resetData(self.model, self.data)
         self._write_configuration(q)
+        self._driven_targets = {
+            name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6)) for name, (qpos, _) in self._driven.items()
+        }
         mujoco.mj_forward(self.model, self.data)
 
     def _write_configuration(self, q: np.ndarray) -> None:
@@ -391,6 +401,7 @@ class MujocoPlant:
                 f"step: expected {self.effort_limit.shape[0]} finite joint torques, got {tau!r}"
             )
         self.data.ctrl[self._ctrl_index] = tau
+        self._drive_objects()
         mujoco.mj_step(self.model, self.data)
 
     @property
@@ -425,8 +436,18 @@ class MujocoPlant:
         # sign[row, c]: +1 if the row's body is contact c's geom2 (receives the force), -1 if geom1.
         sign = (body2 == ids[:, None]).astype(float) - (body1 == ids[:, None])
         local = np.zeros((d.ncon, 6))  # per contact: [force; torque] on geom2, contact frame
-        for c in np.flatnonzero(sign.any(axis=0)):
-            mujoco.mj_contactForce(m, d, int(c), local[c])
+        used = np.flatnonzero(sign.any(axis=0) & (contacts.efc_address >= 0))
+        if used.size and m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
+            # elliptic cones keep the contact-frame force in efc_force itself (what mj_contactForce
+            # copies out), condim 3 here: normal and two tangential components
+            addresses = contacts.efc_address[used]
+            dims = contacts.dim[used]
+            for k in range(int(dims.max())):
+                has = dims > k
+                local[used[has], k] = d.efc_force[addresses[has] + k]
+        else:
+            for c in used:
+                mujoco.mj_contactForce(m, d, int(c), local[c])
         frames = contacts.frame.reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
         forces = np.einsum("cji,cj->ci", frames, local[:, :3])  # world axes
         torques = np.einsum("cji,cj->ci", frames, local[:, 3:])
@@ -467,22 +488,42 @@ class MujocoPlant:
         return float(self.model.geom_rbound[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)])
 
     def object_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """World position and wxyz quaternion of a scene object (its geom, so fixed ones work)."""
+        """World position and wxyz quaternion of a scene object (its geom, so fixed ones work); a
+        driven object's is its commanded pose, where the next step has it."""
         self._scene_object_check(name)
+        if name in self._driven:
+            pose = self._driven_targets[name][0]
+            return pose[:3].copy(), pose[3:].copy()
         geom_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self.data.geom_xmat[geom_id])
         return self.data.geom_xpos[geom_id].copy(), quat
 
-    def set_mocap_pose(self, name: str, pos: np.ndarray, quat_wxyz: np.ndarray | None = None) -> None:
-        """Move a ``mocap`` scene object; takes effect at the next step."""
+    def set_mocap_pose(self, name: str, position: np.ndarray, quat_wxyz: np.ndarray | None = None,
+                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None) -> None:
+        """Move a ``mocap`` scene object; takes effect at the next step, with the given velocity
+        (world axes; default at rest: a jump), which is what contacts with it feel."""
         self._scene_object_check(name)
-        mocap_id = int(self.model.body_mocapid[self.body_id(name)])
-        if mocap_id < 0:
+        if name not in self._driven:
             raise ValueError(f"scene object '{name}' is not a mocap object")
-        self.data.mocap_pos[mocap_id] = pos
+        pose, twist = self._driven_targets[name]
+        pose[:3] = np.asarray(position, dtype=float).reshape(3)
         if quat_wxyz is not None:
-            self.data.mocap_quat[mocap_id] = quat_wxyz
+            quat = np.asarray(quat_wxyz, dtype=float).reshape(4)
+            pose[3:] = quat / np.linalg.norm(quat)
+        twist[:3] = 0.0 if velocity is None else np.asarray(velocity, dtype=float).reshape(3)
+        twist[3:] = 0.0 if angular_velocity is None else np.asarray(angular_velocity, dtype=float).reshape(3)
+
+    def _drive_objects(self) -> None:
+        """Put every driven object on its commanded pose and velocity (free joint: linear velocity in
+        world axes, angular in the body's)."""
+        for name, (qpos, qvel) in self._driven.items():
+            pose, twist = self._driven_targets[name]
+            self.data.qpos[qpos : qpos + 7] = pose
+            self.data.qvel[qvel : qvel + 3] = twist[:3]
+            rotation = np.empty(9)
+            mujoco.mju_quat2Mat(rotation, pose[3:])
+            self.data.qvel[qvel + 3 : qvel + 6] = rotation.reshape(3, 3).T @ twist[3:]
 
     # ------------------------------------------------------------------ drawing
     def visual_meshes(self, cell: float) -> list[BodyMesh]:

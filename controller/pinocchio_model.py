@@ -36,8 +36,8 @@ def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
     """Free-flyer Pinocchio model with armature and the description's operational frames.
 
     Named frames are added as ``OP_FRAME``s called after their description key (``right_hand``,
-    ``head``, ...); contact surfaces get one frame each at their nominal CoP, called
-    ``contact:<name>``.
+    ``head``, ...); contact surfaces get one frame each at their nominal CoP, oriented as the
+    description says (z along a flat contact's inward normal), called ``contact:<name>``.
     """
     model = pin.buildModelFromXML(robot.urdf_text(), pin.JointModelFreeFlyer())  # the plant's URDF too
     if model.nq != model.nv + 1:
@@ -65,5 +65,5 @@ def build_pinocchio_model(robot: RobotDescription) -> pin.Model:
             continue
         add_frame(frame.name, frame.body, pin.SE3(frame.rotation, frame.position))
     for contact in robot.contacts.values():
-        add_frame(f"contact:{contact.name}", contact.body, pin.SE3(pin.SE3.Identity().rotation, contact.center))
+        add_frame(f"contact:{contact.name}", contact.body, pin.SE3(contact.rotation, contact.center))
     return model

@@ -17,9 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wbosc.controller.contact_supports import SupportMotion, SupportMotionEstimator
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.rotations import quat_wxyz_to_matrix
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.safe_mode import safe_torques
 from wbosc.primitives.object_tracking import ObjectTracker
@@ -70,6 +72,14 @@ class ServoLoop:
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming()
         self.objects = ObjectTracker(self.object_position, lambda: self.plant.time)
+        self._supports: dict[str, SupportMotionEstimator] = {}
+        self._support_motion: dict[str, SupportMotion] = {}
+
+    def track_supports(self, names: Sequence[str]) -> None:
+        """Sample these scene objects' poses every tick from now on, so that a contact made on one
+        later finds its velocity and acceleration already estimated."""
+        for name in names:
+            self._supports.setdefault(name, SupportMotionEstimator())
 
     @property
     def time(self) -> float:
@@ -93,13 +103,13 @@ class ServoLoop:
         else:
             self.robot.update_kinematics(q, v)
         model_end = clock()
-        for task in primitive.sensing_tasks:
-            task.sense(self, self.robot)
+        self.track_supports(primitive.support_objects)
+        self._sample_supports()
+        primitive.sense(self, self.robot)
         tasks_start = clock()
         levels, posture_reference = primitive.evaluate(self.robot)
         engine_start = clock()
-        command = self.controller.compute(levels, posture_reference, primitive.contacts, primitive.internal,
-                                          reuse_model=not model_tick)
+        command = primitive.compute_torques(self.controller, levels, posture_reference, reuse_model=not model_tick)
         end = clock()
         self.last_timing = TickTiming((end - start) * 1e6, (model_end - model_start) * 1e6,
                                       (engine_start - tasks_start) * 1e6, (end - engine_start) * 1e6, model_tick)
@@ -121,6 +131,17 @@ class ServoLoop:
 
     def contact_wrenches(self, links: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
         return self.plant.contact_wrenches(links, points)
+
+    def support_motion(self, name: str) -> SupportMotion:
+        if name not in self._support_motion:
+            self.track_supports([name])
+            self._sample_supports()
+        return self._support_motion[name]
+
+    def _sample_supports(self) -> None:
+        for name, estimator in self._supports.items():
+            position, quat = self.plant.object_pose(name)
+            self._support_motion[name] = estimator.add(self.plant.time, position, quat_wxyz_to_matrix(*quat))
 
     def tick(self, primitive: ActionPrimitive) -> TorqueCommand:
         """One servo tick: control then one physics step with the safe torques."""

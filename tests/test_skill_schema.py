@@ -11,7 +11,9 @@ import yaml
 
 from wbosc.behaviors import schema_validation
 from wbosc.behaviors import schema as fmt
+from wbosc.behaviors.problems import Problems
 from wbosc.behaviors.schema import build_schema, schema_json
+from wbosc.behaviors.yaml_source import read_yaml, to_python
 from wbosc.primitives.registry import TASK_TYPES
 
 REPO = Path(__file__).resolve().parents[1]
@@ -73,7 +75,9 @@ def test_schema_from_a_custom_registry() -> None:
 
 @pytest.mark.parametrize("path", SKILLS, ids=lambda p: p.name)
 def test_accepts_shipped_skills(schema: dict, path: Path) -> None:
-    data = yaml.safe_load(path.read_text())
+    problems = Problems()
+    data = to_python(read_yaml(path, problems))  # YAML 1.2, as the loader (and editors) read it: `on:` is a key
+    assert not problems.items
     assert schema_validation.validate(schema, data) == []
     jsonschema.Draft7Validator.check_schema(schema)  # the committed schema is valid Draft 7
     assert list(jsonschema.Draft7Validator(schema).iter_errors(data)) == []
