@@ -125,9 +125,10 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    internal = W @ wrenches
-    return (recursion, raw, finite, limited, saturated, wrenches, internal,
-            reference + internal - W_regulated @ wrenches, estimates)
+    # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
+    # the rows without a CoP target (a tension's reference is reported exactly as requested)
+    return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
+            reference + (W - W_regulated) @ wrenches, estimates)
 
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
