@@ -6,11 +6,14 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-A tick runs three compiled kernels: the contact operators (``contact_space``), the level
-operators (the model part of the recursion, ``prioritized_control.level_operators``) and the tick
-kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels of
-``prioritized_control``, ``internal_forces`` and ``contact_estimates``: the interpreter is entered a
-few times per tick, not once per matrix.
+A tick is one compiled call (``_model_tick``): the contact operators (``contact_space``), the
+level operators (the model part of the recursion, ``prioritized_control.level_operators``) and the
+tick kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels
+of ``prioritized_control``, ``internal_forces`` and ``contact_estimates``. The interpreter is
+entered once per tick, not once per matrix; the operators come back as opaque tuples that later
+calls of the same tick (one-sided re-solves) or of the servo ticks that follow it (multi-rate)
+take as they are. ``space``, the ``ContactSpace`` of the last model tick, is packaged only when
+someone reads it.
 
 Multi-rate (seed section 5: a fast servo process, a slower model process): with
 ``reuse_model=True`` the controller keeps the operators of its last model tick — contact space
@@ -88,6 +91,11 @@ class TorqueCommand:
         return [] if self.sensed_arrays is None else _sensed_estimates(*self.sensed_arrays)
 
 
+def _structure(levels: list[TaskLevel]) -> tuple:
+    """What the level operators depend on besides the state: level names and rows."""
+    return tuple((level.name, level.jacobian.shape[0]) for level in levels)
+
+
 @njit(cache=True)
 def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
@@ -118,9 +126,10 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
-    internal = W @ wrenches
-    return (recursion, raw, finite, limited, saturated, wrenches, internal,
-            reference + internal - W_regulated @ wrenches, estimates, task_wrenches)
+    # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
+    # the rows without a CoP target (a tension's reference is reported exactly as requested)
+    return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
+            reference + (W - W_regulated) @ wrenches, estimates, task_wrenches)
 
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
@@ -148,6 +157,20 @@ def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, fr
     return contact_estimates_from_arrays(geometry, stacked, arrays, friction)
 
 
+@njit(cache=True)
+def _model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes, J_all,
+                drift_all, reference_all, level_ends, force_control, posture_reference, use_posture, *rest):
+    """A model tick in one call: the contact operators (Eq 5-12, 47), the level operators of the
+    stacked levels (Eq 36, 43, 45) and ``_tick_kernel`` (``rest``: its arguments after
+    ``use_posture``). Returns both operator tuples (kept for re-solves and servo ticks) and the
+    tick kernel's results; the caller checks the contact operators' status (element 0) first."""
+    operators = contact_operator_kernel(Minv, h, Js, dJs_v, first_is_flat)
+    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends)
+    return operators, levels, _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts,
+                                           half_sizes, J_all, drift_all, reference_all, level_ends, force_control,
+                                           posture_reference, use_posture, *rest)
+
+
 class WholeBodyController:
     """Prioritized WBOSC with contact constraints and internal-force control.
 
@@ -160,12 +183,25 @@ class WholeBodyController:
         self.regulate_internal_forces = regulate_internal_forces
         self.effort_limits = np.ascontiguousarray(robot.effort_limits)
         self._last_safe = np.zeros(robot.n_actuated)
-        self.space: ContactSpace | None = None
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
-        # operators of the last model tick, for servo ticks (reuse_model=True)
-        self._model: tuple | None = None  # (contact names, geometry, contact operators, space)
+        # operators of the last model tick, for servo ticks (reuse_model=True) and re-solves
+        self._model: tuple | None = None  # (contact names, geometry, contact operators, robot.update_count)
+        self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
+        self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
         self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
+
+    @property
+    def space(self) -> ContactSpace | None:
+        """The contact space (Eq 5-12, 47) of the last model tick, packaged on first access; it
+        takes A⁻¹ from the robot, so it must be read before the robot's next update."""
+        if self._space is None and self._model is not None:
+            names, geometry, operators, stamp = self._model
+            if stamp != self.robot.update_count:
+                raise RuntimeError("the contact space of the last model tick is read after the robot moved on: "
+                                   "read it right after compute")
+            self._space = contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, operators)
+        return self._space
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
         try:
@@ -207,19 +243,12 @@ class WholeBodyController:
         """
         robot = self.robot
         names = tuple(contact_names)
-        if reuse_model and self._model is not None and self._model[0] == names:
-            _, geometry, operators, space = self._model
+        model = self._model
+        reuse = reuse_model and model is not None and model[0] == names
+        if reuse:
+            geometry, operators = model[1], model[2]
         else:
             geometry = self._geometry(self.layout(names), supports)
-            operators = contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
-                                           geometry.first_is_flat)  # once per tick, whatever the levels
-            self._model, self._level_operators = None, {}
-            try:
-                space = contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)
-            except ContactSpaceError as exc:
-                return self._reject(f"contact space: {exc}")
-            self._model = (names, geometry, operators, space)
-        self.space = space
         internal = internal_reference or InternalForceReference()
         W, W_regulated, request = _internal_rows(geometry, internal)
         regulate = self.regulate_internal_forces
@@ -228,41 +257,48 @@ class WholeBodyController:
         correction = np.zeros(W.shape[0])
         if internal.correction is not None and internal.correction.shape == correction.shape:
             correction = np.asarray(internal.correction, dtype=float)
-
-        def operators_for(active_levels: list[TaskLevel]) -> tuple[tuple, tuple]:
-            stacked = stack_levels(active_levels, robot.nv, robot.n_actuated, posture_reference)
-            key = (tuple((level.name, level.jacobian.shape[0]) for level in active_levels), stacked[-1])
-            levels_operators = self._level_operators.get(key)
-            if levels_operators is None:
-                levels_operators = self._level_operators[key] = level_operators(
-                    space.Psi_u, space.Phi, space.Phi_tilde_inv, stacked[0], stacked[3], stacked[-1])
-            return stacked, levels_operators
-
-        def solve(active_levels: list[TaskLevel], reference: np.ndarray) -> tuple:
-            stacked, levels_operators = operators_for(active_levels)
-            return _tick_kernel(
-                operators, levels_operators, robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
-                geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked,
-                W, W_regulated, reference, correction, regulate, self.effort_limits, robot.robot.friction_coefficient,
-            )
-
-        selected = initial_selection(levels)  # the active set of one-sided rows (controller.one_sided)
-        active = enforced_levels(levels, selected)
-        result = solve(active, reference)
-        for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
-            acceleration = space.Psi_u @ result[1] + space.free_acceleration  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
-            if not add_violated_rows(levels, selected, acceleration):
-                break
-            active = enforced_levels(levels, selected)
-            result = solve(active, reference)
+        limits = (regulate, self.effort_limits, robot.robot.friction_coefficient)
+        tail = (W, W_regulated, reference, correction, *limits)
+        one_sided = any(level.one_sided for level in levels)
+        selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
+        active = enforced_levels(levels, selected) if one_sided else levels
+        stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+        if reuse:
+            result = self._solve(geometry, operators, active, stacked, tail)
+        else:
+            operators, level_ops, result = _model_tick(
+                robot.mass_matrix_inverse, geometry.first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
+                geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
+                *stacked, *tail)
+            self._model = (names, geometry, operators, robot.update_count)
+            self._space, self._level_operators, self._unkeyed = None, {}, (active, level_ops)
+            if operators[0] != 0:
+                self._model = self._unkeyed = None
+                try:
+                    contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)  # raises, says why
+                except ContactSpaceError as exc:
+                    return self._reject(f"contact space: {exc}")
+        if one_sided:
+            for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
+                acceleration = operators[3] @ result[1] + operators[7]  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
+                if not add_violated_rows(levels, selected, acceleration):
+                    break
+                active = enforced_levels(levels, selected)
+                stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+                result = self._solve(geometry, operators, active, stacked, tail)
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
             plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
             if again:
-                result = solve(active, plan.reference)
-        recursion, raw, finite, limited, saturated, wrenches, internal, applied, estimates, _ = result
-        # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
-        band = operators_for(levels)[1] if has_free_rows(selected) else None
-        diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band)
+                result = self._solve(geometry, operators, active, stacked,
+                                     (W, W_regulated, plan.reference, correction, *limits))
+        band = None
+        if one_sided and has_free_rows(selected):
+            # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
+            band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
+                                                                       posture_reference))
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
+        solved = level_results(active, recursion)
+        diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
         if not finite:
             return self._reject("non-finite torques", diagnostics)
         self._last_safe = limited
@@ -274,7 +310,7 @@ class WholeBodyController:
             levels=diagnostics,
             estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
             internal_labels=list(internal_force_labels(geometry.contacts)),
-            internal_forces=internal,
+            internal_forces=internal_forces,
             internal_reference=applied,
             internal_correction=correction,
             internal_sensed=_sensed(geometry, W, sensed_wrenches),
@@ -302,6 +338,27 @@ class WholeBodyController:
         geometry = contact_geometry(self.robot, layout.contacts, layout)
         apply_supports(geometry, list(supports or ()))
         return geometry
+
+    def _operators_for(self, operators: tuple, levels: list[TaskLevel], stacked: tuple) -> tuple:
+        """The level operators of ``levels`` under the contact ``operators`` of the last model
+        tick: computed once per level structure (names and row counts)."""
+        if self._unkeyed is not None:  # the model tick's own, keyed on the first look-up
+            model_levels, model_ops = self._unkeyed
+            self._unkeyed = None
+            self._level_operators[_structure(model_levels)] = model_ops
+        key = _structure(levels)
+        found = self._level_operators.get(key)
+        if found is None:
+            found = self._level_operators[key] = level_operators(operators[3], operators[4], operators[5],
+                                                                 stacked[0], stacked[3])
+        return found
+
+    def _solve(self, geometry: ContactGeometry, operators: tuple, levels: list[TaskLevel], stacked: tuple,
+               tail: tuple) -> tuple:
+        """``_tick_kernel`` for ``levels`` with the kept contact operators."""
+        return _tick_kernel(operators, self._operators_for(operators, levels, stacked), self.robot.bias, geometry.Js,
+                            geometry.dJs_v, geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
+                            geometry.half_sizes, *stacked, *tail)
 
     def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
                      band: tuple | None) -> list[LevelResult]:
