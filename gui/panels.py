@@ -274,6 +274,30 @@ class PlotPanel:
         self.folder.remove()
 
 
+def coordinate_table(internal: dict[str, Any] | None) -> str:
+    """Every internal-force coordinate (tensions, normal moments, CoPs: Eq 50-57) as a task row:
+    reference, model estimate, sensed value and the closed loop's correction; above it the
+    feasibility of the request (Eq 18-30: flags, the applied fraction, κ of the internal rows)."""
+    if not internal or not internal.get("coordinates"):
+        return ""
+    kappa = internal.get("condition_number")
+    violations = internal.get("violations") or {}
+    if internal.get("feasible", True):
+        verdict = '<span style="color:#1a7f37">feasible</span>'
+    else:
+        flags = ", ".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in violations.items())
+        verdict = (f'<span style="color:#a00000">⚠ INFEASIBLE ({flags}); applied '
+                   f'{100.0 * internal.get("applied_fraction", 1.0):.0f} %</span>')
+    head = f"{verdict} · κ {'∞' if kappa is None else f'{kappa:.3g}'}"
+    cells = "".join(
+        f"<tr><td>{html.escape(c['label'])}</td>" + "".join(f"<td style='text-align:right'>{c[key]:.2f}</td>"
+                                                              for key in ("reference", "model", "sensed", "correction"))
+        + "</tr>" for c in internal["coordinates"])
+    return (f'<div style="padding:0 6px;font-size:0.8em">{head}<table style="width:100%">'
+            "<tr><th>coordinate</th><th>ref</th><th>model</th><th>sensed</th><th>corr</th></tr>"
+            f"{cells}</table></div>")
+
+
 class InternalForcePanel:
     """The internal tensions between the contacts (Eq 50-51): per pair a slider for the reference
     (sends ``set_tension``), its reference, the controller's estimate and the sensed value, and a
@@ -290,6 +314,7 @@ class InternalForcePanel:
         self._next = 0.0
         with self.folder:
             self._empty = self.gui.add_markdown("No contact pair in this state.")
+            self._coordinates = self.gui.add_html("", order=1000)
 
     def push(self, telemetry: dict[str, Any]) -> None:
         """Every telemetry message: the chart's history (redrawn at most every PLOT_PERIOD)."""
@@ -310,6 +335,7 @@ class InternalForcePanel:
         tensions = {t["pair"]: t for t in telemetry.get("tensions") or []}
         if tuple(tensions) != self._pairs:
             self._rebuild(tuple(tensions), tensions)
+        _set(self._coordinates, coordinate_table(telemetry.get("internal_forces")))
         now = time.monotonic()
         for pair, (slider, status) in self._rows.items():
             tension = tensions[pair]

@@ -75,6 +75,7 @@ def page(setup):
 
 #: The browser's scene nodes under a prefix (viser's E2E hook), with their small props only.
 SCENE_NODES = """(prefix) => { const out = {};
+  if (!window.__viserSceneTree) return out;  // the page is still loading
   for (const [name, node] of Object.entries(window.__viserSceneTree.getState())) {
     if (!name.startsWith(prefix)) continue;
     const props = {};
@@ -197,6 +198,12 @@ def test_a_tension_slider_squeezes_the_feet_and_the_panel_plots_it_sensed(page, 
 
     assert wait_until(chart_at_15_newtons, 10.0)
     assert seen[0]["labels"] == ["t (s)", "left_foot-right_foot reference", "left_foot-right_foot sensed"]
+    # every internal-force coordinate as a task row (reference, model, sensed, correction) and the
+    # request's feasibility: the tension row shows the 15 N requested
+    row = page.get_by_text("tension:left_foot-right_foot", exact=True).locator("xpath=..")
+    sync_api.expect(row).to_contain_text("15.00", timeout=10000)
+    sync_api.expect(page.get_by_text("normal_moment:left_foot", exact=True)).to_be_visible(timeout=10000)
+    _expect_text(page, "feasible", 10.0)
 
 
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
