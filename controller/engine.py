@@ -47,10 +47,9 @@ from wbosc.controller.contact_supports import ContactSupport, apply_supports
 from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
 from wbosc.controller.internal_forces import (
     InternalForceReference,
-    cop_rows,
     internal_force_kernel,
     internal_force_labels,
-    internal_rows,
+    internal_force_rows,
     stack_sensed,
 )
 from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
@@ -133,12 +132,12 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
     """W_int, the rows Eq 57 regulates (W_int - C: CoP targets as rows linear in the wrenches,
-    ``cop_rows``) and the rest of the request (normal moments, tensions, automatic and offset
-    tension masks) for ``InternalForcePlanner``."""
-    cop, has_cop, moments, tensions, auto, offset = internal.arrays(geometry.contacts)
-    W = internal_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.Js.shape[0])
-    C = cop_rows(geometry.rotations, geometry.flat, geometry.row_starts, cop, has_cop, W.shape[0], W.shape[1])
-    return W, W - C, (moments, tensions, auto, offset)
+    ``cop_rows``) and the request as ``InternalForcePlanner`` takes it (constant reference,
+    automatic and offset tension rows), in one compiled call (``internal_force_rows``)."""
+    W, W_regulated, *request = internal_force_rows(geometry.anchors, geometry.rotations, geometry.flat,
+                                                   geometry.row_starts, geometry.Js.shape[0],
+                                                   *internal.arrays(geometry.contacts))
+    return W, W_regulated, tuple(request)
 
 
 def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:

@@ -37,8 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from wbosc.controller.internal_forces import automatic_rows, internal_reference
-from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns
+from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns, symmetric_eigen
 
 #: Eigenvalues of (W_int N)ᵀ(W_int N) below this fraction of the largest are treated as zero (κ above 1e7).
 RANK_TOLERANCE = 1e-14
@@ -100,8 +99,8 @@ def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
     contact first its 6 columns B_1 are invertible and null(W_com) is spanned by the columns
     read off them (λ_1 = -B_1⁻¹ Σ_i B_i λ_i), as ``contact_space`` does for J_s, then made
     orthonormal (Gram-Schmidt); the predictions do not depend on the basis, κ needs an orthonormal
-    one. (W_int N)⁺ and κ come from one symmetric eigendecomposition of (W_int N)ᵀ (W_int N)
-    (eigenvalues below RANK_TOLERANCE of the largest truncated), every tick: nothing is kept
+    one. (W_int N)⁺ and κ come from one symmetric eigendecomposition (``symmetric_eigen``) of
+    (W_int N)ᵀ (W_int N) (eigenvalues below RANK_TOLERANCE of the largest truncated), every tick: nothing is kept
     from an earlier one. No SVD."""
     ns = W_com.shape[1]
     gram_inverse, ok = cholesky_inverse(W_com @ W_com.T)
@@ -119,7 +118,7 @@ def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
     if N.shape[1] == 0 or rows == 0:
         return W_com_pinv, N, np.zeros((N.shape[1], rows)), np.zeros((rows, rows)), 1.0
     M = W_int @ N
-    values, vectors = np.linalg.eigh(M.T @ M)
+    values, vectors = symmetric_eigen(M.T @ M)
     kept = values > RANK_TOLERANCE * values[-1]
     scaled = vectors[:, kept] / values[kept]
     M_pinv = (scaled @ vectors[:, kept].T) @ M.T
@@ -407,15 +406,6 @@ class InternalForcePlanner:
         self._net = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])  # before any tick: the robot's weight
         self._warm: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
 
-    @staticmethod
-    def request(geometry, request: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """This tick's requested internal forces (``internal_rows`` order, the constant part of
-        Eq 51, automatic rows holding their offsets) and the automatic / offset row masks, from
-        ``request`` = (normal moments (k,), tensions, automatic and offset masks (k, k))."""
-        moments, tensions, auto, offset = request
-        return (internal_reference(geometry.flat, moments, tensions), automatic_rows(geometry.flat, auto),
-                automatic_rows(geometry.flat, offset))
-
     def plan(self, geometry, W: np.ndarray, requested: np.ndarray, rows: np.ndarray, offset_rows: np.ndarray,
              shift: np.ndarray | None, net: np.ndarray | None = None) -> InternalForcePlan:
         """The full plan (``plan_internal_forces``) for the last (or the given) net wrench."""
@@ -426,15 +416,18 @@ class InternalForcePlanner:
                 com: np.ndarray) -> InternalForcePlan:
         """The full plan for ``request`` now, outside the tick sequence."""
         self._com = com
-        requested, rows, offset_rows = self.request(geometry, request)
+        requested, rows, offset_rows = request
         return self.plan(geometry, W, requested, rows, offset_rows, _shift(shift, requested))
 
     def before(self, geometry, W: np.ndarray, request: tuple, shift: np.ndarray | None,
                com: np.ndarray) -> tuple[np.ndarray, InternalForcePlan | None]:
-        """The reference to send to Eq 57 this tick and, with automatic tensions, its plan;
-        ``shift`` (or None) is added to the request (``InternalForceReference.shift``)."""
+        """The reference to send to Eq 57 this tick and, with automatic tensions, its plan.
+        ``request``: this tick's requested internal forces (``internal_rows`` order, the constant
+        part of Eq 51, automatic rows holding their offsets) and the automatic / offset row masks
+        (``internal_forces.internal_force_rows``); ``shift`` (or None) is added to the request
+        (``InternalForceReference.shift``)."""
         self._com = com
-        requested, rows, offset_rows = self.request(geometry, request)
+        requested, rows, offset_rows = request
         shift = _shift(shift, requested)
         self._pending = (requested, rows, offset_rows, shift)
         if rows.any():
@@ -446,9 +439,9 @@ class InternalForcePlanner:
               ) -> tuple[InternalForcePlan, bool]:
         """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
         differs from the one they were computed for (the engine must solve again)."""
-        W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, wrenches.shape[0], self._com)
-        net, violated = _summary(W_com, wrenches, geometry.rotations, geometry.flat, geometry.half_sizes,
-                                 geometry.row_starts, self.friction)
+        net, violated, controllable, kappa = _summary(
+            geometry.anchors, geometry.flat, geometry.row_starts, self._com, wrenches, geometry.rotations,
+            geometry.half_sizes, self.friction, W, geometry.first_is_flat, plan is None)
         self._net = net
         if plan is not None:
             return plan, False
@@ -457,15 +450,23 @@ class InternalForcePlanner:
         if violated:
             plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net)
             return plan, plan.applied_fraction < 1.0
-        controllable, kappa = linkage(W_com, W, geometry.first_is_flat)[3:]
         return InternalForcePlan(reference, reference, wrenches, requested, controllable,
                                  condition_number=float(kappa)), False
 
 
 @njit(cache=True)
-def _summary(W_com, wrenches, rotations, flat, half_sizes, row_starts, friction):
-    """Net wrench about the CoM and whether any contact violates Eq 26-30."""
-    return W_com @ wrenches, bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any())
+def _summary(anchors, flat, row_starts, com, wrenches, rotations, half_sizes, friction, W, first_is_flat,
+             with_linkage):
+    """In one call: the net wrench about the CoM (W_com, Eq 21), whether any contact violates
+    Eq 26-30 and, ``with_linkage`` and none does, what ``linkage`` gives the plan of a feasible
+    request (the controllable projector and κ(W_int N); else zeros and 1)."""
+    W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
+    violated = bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any())
+    if with_linkage and not violated:
+        _, _, _, controllable, kappa = linkage(W_com, W, first_is_flat)
+    else:
+        controllable, kappa = np.zeros((W.shape[0], W.shape[0])), 1.0
+    return W_com @ wrenches, violated, controllable, kappa
 
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:

@@ -155,13 +155,28 @@ def internal_reference(flat: np.ndarray, normal_moments: np.ndarray, tensions: n
     return reference
 
 
+@njit(cache=True)
 def automatic_rows(flat: np.ndarray, auto: np.ndarray) -> np.ndarray:
     """Bool per ``internal_rows`` row: the tension rows whose pair is automatic in ``auto`` (k, k)."""
     k = flat.shape[0]
-    rows = np.zeros(3 * int(flat.sum()) + k * (k - 1) // 2, dtype=np.bool_)
-    if auto.any():
-        rows[3 * int(flat.sum()):] = auto[np.triu_indices(k, 1)]
+    row = 3 * int(flat.sum())
+    rows = np.zeros(row + k * (k - 1) // 2, dtype=np.bool_)
+    for i in range(k):
+        for j in range(i + 1, k):
+            rows[row] = auto[i, j]
+            row += 1
     return rows
+
+
+@njit(cache=True)
+def internal_force_rows(anchors, rotations, flat, row_starts, ns, cop, has_cop, normal_moments, tensions, auto, offset):
+    """One request's internal-force rows in one call: W_int (``internal_rows``), the rows Eq 57
+    regulates (W_int - C, ``cop_rows``), the constant reference (``internal_reference``) and the
+    automatic and offset tension rows (``automatic_rows``), from ``InternalForceReference.arrays``."""
+    W = internal_rows(anchors, rotations, flat, row_starts, ns)
+    C = cop_rows(rotations, flat, row_starts, cop, has_cop, W.shape[0], ns)
+    return (W, W - C, internal_reference(flat, normal_moments, tensions), automatic_rows(flat, auto),
+            automatic_rows(flat, offset))
 
 
 def stack_sensed(contacts: tuple[ContactSurface, ...], wrenches: np.ndarray) -> np.ndarray:

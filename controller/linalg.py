@@ -69,18 +69,19 @@ def psd_pseudo_inverse(matrix: np.ndarray, threshold: float) -> tuple[np.ndarray
     return result, kept
 
 
-#: Levels up to this many rows get their eigenvalues by Jacobi rotations (``_small_eigenvalues``),
+#: Symmetric matrices up to this size get their eigenvalues by Jacobi rotations (``_jacobi``),
 #: larger ones from LAPACK: for a handful of rows a library call costs more than the arithmetic.
 JACOBI_ROWS = 6
 
 
 @njit(cache=True)
-def _extreme_eigenvalues(matrix: np.ndarray) -> tuple[float, float]:
-    """Smallest and largest eigenvalue of a small symmetric matrix by cyclic Jacobi rotations
-    (Golub & Van Loan, Alg. 8.5.3); an off-diagonal entry at round-off of its diagonal pair is
-    zeroed."""
+def _jacobi(matrix: np.ndarray, with_vectors: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (unsorted) of a small symmetric matrix by cyclic Jacobi rotations (Golub &
+    Van Loan, Alg. 8.5.3) and, ``with_vectors``, the orthonormal eigenvectors (columns; else an
+    empty array); an off-diagonal entry at round-off of its diagonal pair is zeroed."""
     a = matrix.copy()
     m = a.shape[0]
+    vectors = np.eye(m) if with_vectors else np.zeros((0, 0))
     for _ in range(64):  # converges quadratically: a few sweeps
         rotated = False
         for p in range(m - 1):
@@ -110,13 +111,26 @@ def _extreme_eigenvalues(matrix: np.ndarray) -> tuple[float, float]:
                 a[p, p] = app - t * apq
                 a[q, q] = aqq + t * apq
                 a[p, q] = a[q, p] = 0.0
+                if with_vectors:
+                    for r in range(m):
+                        vrp, vrq = vectors[r, p], vectors[r, q]
+                        vectors[r, p] = c * vrp - s * vrq
+                        vectors[r, q] = s * vrp + c * vrq
         if not rotated:
             break
-    low = high = a[0, 0]
-    for i in range(1, m):
-        low = min(low, a[i, i])
-        high = max(high, a[i, i])
-    return low, high
+    return np.diag(a).copy(), vectors
+
+
+@njit(cache=True)
+def symmetric_eigen(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.linalg.eigh``: ascending eigenvalues and orthonormal eigenvectors (columns) of a
+    symmetric matrix, by Jacobi rotations up to ``JACOBI_ROWS`` rows."""
+    if matrix.shape[0] > JACOBI_ROWS:
+        values, vectors = np.linalg.eigh(matrix)
+        return values, np.ascontiguousarray(vectors)
+    values, vectors = _jacobi(matrix, True)
+    order = np.argsort(values)
+    return values[order], np.ascontiguousarray(vectors[:, order])
 
 
 @njit(cache=True)
@@ -126,11 +140,8 @@ def condition_number(jacobian: np.ndarray, lost: float) -> float:
     direction was taken by higher levels is all round-off, and σ_1 / σ_m of round-off means
     nothing)."""
     gram = jacobian @ jacobian.T
-    if gram.shape[0] <= JACOBI_ROWS:
-        low, high = _extreme_eigenvalues(gram)
-    else:
-        values = np.linalg.eigvalsh(gram)
-        low, high = values[0], values[-1]
+    values = _jacobi(gram, False)[0] if gram.shape[0] <= JACOBI_ROWS else np.linalg.eigvalsh(gram)
+    low, high = values.min(), values.max()
     if high <= lost or low <= lost:
         return np.inf
     return math.sqrt(high / low)
