@@ -83,7 +83,6 @@ def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends):
     is ``J*_k - (J*_k J̄*_{<k}) J*_{<k|prec}`` over the rows above, so a level costs products with
     its own rows and those above it, not with n x n matrices.
     """
-    n = Phi.shape[0]
     levels = level_ends.shape[0]
     J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ = J_k Ψ Uᵀ
     J_star_all = J_star_phi_all @ Phi_tilde_inv  # Eq 15: J_k UN̄_s
