@@ -17,7 +17,7 @@ someone reads it.
 
 Multi-rate (seed section 5: a fast servo process, a slower model process): with
 ``reuse_model=True`` the controller keeps the operators of its last model tick — contact space
-and level operators (J*, Λ*, N*, the free accelerations μ* + p*) — and computes only the servo
+and level operators (J*, Λ*, J̄*, the free accelerations μ* + p*) — and computes only the servo
 part from the current task references: forces, torques, internal forces, estimates. A model
 tick (the default) computes everything from the current state and replaces them.
 """
