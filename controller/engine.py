@@ -105,13 +105,14 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     constant part, from ``InternalForcePlanner``) plus the closed-loop ``correction``:
     Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
     and wrenches, the internal forces W_int F_c and the reference they were regulated to
-    (``reference + C F_c``, without the correction)."""
+    (``reference + C F_c``, without the correction), and the wrenches of the task torques alone
+    (their net wrench is the tasks', whatever the internal forces and saturation do)."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
                                                     reference_all, level_ends, force_control, posture_reference,
                                                     use_posture)
     recursion = (task_torques, forces, per_level, levels[3], levels[4])
-    wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
+    wrenches = task_wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
     raw = task_torques
     if regulate_internal:
         internal_torques, wrench_change, _ = internal_force_kernel(
@@ -127,7 +128,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
     # the rows without a CoP target (a tension's reference is reported exactly as requested)
     return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
-            reference + (W - W_regulated) @ wrenches, estimates)
+            reference + (W - W_regulated) @ wrenches, estimates, task_wrenches)
 
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
@@ -285,7 +286,7 @@ class WholeBodyController:
                 stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
                 result = self._solve(geometry, operators, active, stacked, tail)
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
-            plan, again = self.planner.after(geometry, W_regulated, result[5], plan)
+            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
             if again:
                 result = self._solve(geometry, operators, active, stacked,
                                      (W, W_regulated, plan.reference, correction, *limits))
@@ -294,7 +295,7 @@ class WholeBodyController:
             # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
             band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
                                                                        posture_reference))
-        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates = result
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
         solved = level_results(active, recursion)
         diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
         if not finite:

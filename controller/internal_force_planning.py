@@ -435,13 +435,15 @@ class InternalForcePlanner:
             return plan.reference, plan
         return (requested + shift if shift is not None else requested), None
 
-    def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None
-              ) -> tuple[InternalForcePlan, bool]:
+    def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None,
+              task_wrenches: np.ndarray) -> tuple[InternalForcePlan, bool]:
         """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
-        differs from the one they were computed for (the engine must solve again)."""
+        differs from the one they were computed for (the engine must solve again). The net wrench
+        the next plans use is that of ``task_wrenches`` (Eq 6 for the task torques alone): saturated
+        torques would give another one, and planning tensions for it runs away."""
         net, violated, controllable, kappa = _summary(
-            geometry.anchors, geometry.flat, geometry.row_starts, self._com, wrenches, geometry.rotations,
-            geometry.half_sizes, self.friction, W, geometry.first_is_flat, plan is None)
+            geometry.anchors, geometry.flat, geometry.row_starts, self._com, wrenches, task_wrenches,
+            geometry.rotations, geometry.half_sizes, self.friction, W, geometry.first_is_flat, plan is None)
         self._net = net
         if plan is not None:
             return plan, False
@@ -455,18 +457,18 @@ class InternalForcePlanner:
 
 
 @njit(cache=True)
-def _summary(anchors, flat, row_starts, com, wrenches, rotations, half_sizes, friction, W, first_is_flat,
-             with_linkage):
-    """In one call: the net wrench about the CoM (W_com, Eq 21), whether any contact violates
-    Eq 26-30 and, ``with_linkage`` and none does, what ``linkage`` gives the plan of a feasible
-    request (the controllable projector and κ(W_int N); else zeros and 1)."""
+def _summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
+             first_is_flat, with_linkage):
+    """In one call: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, whether any
+    contact of ``wrenches`` violates Eq 26-30 and, ``with_linkage`` and none does, what ``linkage``
+    gives the plan of a feasible request (the controllable projector and κ(W_int N); else zeros and 1)."""
     W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
     violated = bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any())
     if with_linkage and not violated:
         _, _, _, controllable, kappa = linkage(W_com, W, first_is_flat)
     else:
         controllable, kappa = np.zeros((W.shape[0], W.shape[0])), 1.0
-    return W_com @ wrenches, violated, controllable, kappa
+    return W_com @ task_wrenches, violated, controllable, kappa
 
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:
