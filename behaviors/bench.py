@@ -23,13 +23,13 @@ slower model.
 
 from __future__ import annotations
 
-import gc
 import json
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from wbosc.behaviors.collector import freeze_setup_objects
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -93,14 +93,13 @@ def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
     kernel the tick uses. Returns the seconds it took.
 
     Then the objects of the setup (models, modules, compiled kernels: ~150k) are moved out of
-    the garbage collector's generations (``gc.freeze``): a full collection during the run would
-    otherwise traverse them all (measured: one 0.3-0.7 s pause in a 2 s run). Ticks make no
-    reference cycles; their arrays and tuples are freed by reference counting."""
+    the garbage collector's generations (:func:`~wbosc.behaviors.collector.freeze_setup_objects`):
+    a full collection during the run would otherwise traverse them all (measured: one 0.3-0.7 s
+    pause in a 2 s run)."""
     start = time.perf_counter()
     loop.control(primitive)
     elapsed = time.perf_counter() - start
-    gc.collect()
-    gc.freeze()
+    freeze_setup_objects()
     return elapsed
 
 

@@ -20,11 +20,11 @@ contact rows (µs per 6D contact).
 
 from __future__ import annotations
 
-import gc
 import time
 
 import numpy as np
 
+from wbosc.behaviors.collector import freeze_setup_objects
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -79,8 +79,7 @@ def standing_loop() -> ServoLoop:
 
 def run_scaling(ticks: int = 1000) -> dict:
     loop = standing_loop()
-    gc.collect()
-    gc.freeze()  # as in the bench: no full collection over the setup's objects while timing
+    freeze_setup_objects()  # as in the bench: no full collection over the setup's objects while timing
     robot = loop.robot
     rows = []
     for count in TASK_COUNTS:

@@ -22,7 +22,6 @@ from pathlib import Path
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.live.helper_process import HelperProcess
 from wbosc.behaviors.save_gains import warm_up_helper
-from wbosc.behaviors.live.priority import lower_this_thread
 from wbosc.behaviors.loader import check_skill
 from wbosc.behaviors.problems import Problem
 from wbosc.behaviors.skill import Skill
@@ -83,7 +82,6 @@ class FileWorker:
             self._thread = None
 
     def _loop(self) -> None:
-        lower_this_thread()
         while not self._stopping.is_set():
             try:
                 job = self._jobs.get(timeout=POLL_PERIOD)

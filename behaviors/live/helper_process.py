@@ -4,8 +4,9 @@
 zenoh threads), sends it a module-level function and picklable arguments, and waits for the
 result. A ValueError in the child is re-raised in the caller; any other failure, including the
 child dying, is a RuntimeError, and the next call starts a new child. The child can warm up
-(import what it will need) as soon as it starts; it inherits the scheduling priority of the
-thread that starts it.
+(import what it will need) as soon as it starts. It lowers its own scheduling priority
+(:mod:`wbosc.behaviors.live.priority`): holding no lock the servo thread needs, its work (a slow
+YAML parse) then competes with control only for a core, and yields it.
 """
 
 from __future__ import annotations
@@ -15,9 +16,13 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
+from wbosc.behaviors.live.priority import lower_this_thread
+
 
 def _serve(connection: Connection, warm_up: Callable[[], object] | None) -> None:
-    """The helper process: warm up (imports), then call what the engine sends until the pipe closes."""
+    """The helper process: lower its priority, warm up (imports), then call what the engine sends
+    until the pipe closes."""
+    lower_this_thread()
     if warm_up is not None:
         warm_up()
     while True:

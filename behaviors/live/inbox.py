@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.priority import lower_this_thread
 
 #: Samples zenoh keeps per channel for the parser.
 RING_CAPACITY = 256
@@ -109,7 +108,6 @@ class Inbox:
         self._threads = []
 
     def _parse_loop(self, channel: str, samples: Samples) -> None:
-        lower_this_thread()
         duty = DutyCycle(PARSE_DUTY, PARSE_BURST)
         while True:
             try:

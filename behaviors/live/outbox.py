@@ -18,7 +18,6 @@ from collections.abc import Callable
 from typing import Any
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.priority import lower_this_thread
 
 EVENT_CAPACITY = 512
 #: Events published per second at most (a burst of as many): answers to a flood are counted, not sent.
@@ -74,7 +73,6 @@ class Outbox:
             self._thread = None
 
     def _loop(self) -> None:
-        lower_this_thread()
         while True:
             self._wake.wait()
             self._wake.clear()

@@ -1,11 +1,17 @@
-"""Scheduling priority of the engine's threads: the servo thread first.
+"""Scheduling priority of the engine's threads: zenoh's runtime below the servo thread.
 
 On Linux a nice value belongs to a thread, and threads inherit it from the thread that creates
-them. The servo thread keeps the process's priority; every thread that serves clients — zenoh's
-own runtime threads (network, RX/TX), the parser threads, the outbox, the file worker — runs
-:data:`SERVICE_NICENESS` lower. On a busy machine a flood of client
-messages then slows zenoh's receiving (and backs the sender up over TCP) before it slows control.
-No privilege is needed: a thread may always lower its own priority.
+them. zenoh's own runtime threads (network, RX/TX: native code that never takes the GIL, since
+client samples wait in ring channels) run :data:`SERVICE_NICENESS` lower than the servo thread, so
+on a busy machine a flood of client messages slows zenoh's receiving (and backs the sender up over
+TCP) before it slows control. No privilege is needed: a thread may always lower its own priority.
+
+The engine's Python threads (parsers, outbox, file worker) keep the servo thread's priority on
+purpose: they hold the GIL the servo thread needs, and a low-priority holder that the OS does not
+schedule keeps the servo thread waiting (a priority inversion; measured under a fuzzing flood with
+a competing process on 2 cores: worst gaps between ticks of 60-100 ms with them lowered, 15-35 ms
+without). Their share of CPU is bounded by their own duty cycles and rates instead. The file
+helper is another process (no GIL in common) and lowers itself.
 """
 
 from __future__ import annotations

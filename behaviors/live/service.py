@@ -1,8 +1,10 @@
 """The live engine process: a behavior runner paced to real time and served over zenoh.
 
 Threads: the *servo thread* (the caller of :meth:`LiveService.run`) owns the
-:class:`~wbosc.behaviors.runner.BehaviorRunner` and never waits on a client; every other thread
-runs at a lower scheduling priority (:mod:`wbosc.behaviors.live.priority`):
+:class:`~wbosc.behaviors.runner.BehaviorRunner` and never waits on a client; zenoh's runtime
+threads run at a lower scheduling priority (:mod:`wbosc.behaviors.live.priority`), and once
+started the process's objects are frozen out of the garbage collector
+(:mod:`wbosc.behaviors.collector`), so no full collection stops the servo thread:
 
 * client payloads arrive through the :class:`~wbosc.behaviors.live.inbox.Inbox` (size-limited by
   zenoh at the transport, queued boundedly, parsed and validated on the parser thread); at the
@@ -50,6 +52,7 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
+from wbosc.behaviors.collector import freeze_setup_objects
 from wbosc.behaviors.conditions import describe
 from wbosc.behaviors.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.live import protocol
@@ -173,6 +176,7 @@ class LiveService:
         on the servo thread after every tick (a recorder, an experiment's measurements)."""
         runner, dt = self.runner, self.runner.dt
         sys.setswitchinterval(SWITCH_INTERVAL)
+        freeze_setup_objects()  # no full collection over the setup's objects while serving
         start = last_tick = time.perf_counter()
         ticks = 0
         next_telemetry = start
