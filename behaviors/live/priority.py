@@ -4,7 +4,9 @@ On Linux a nice value belongs to a thread, and threads inherit it from the threa
 them. zenoh's own runtime threads (network, RX/TX: native code that never takes the GIL, since
 client samples wait in ring channels) run :data:`SERVICE_NICENESS` lower than the servo thread, so
 on a busy machine a flood of client messages slows zenoh's receiving (and backs the sender up over
-TCP) before it slows control. No privilege is needed: a thread may always lower its own priority.
+TCP) before it slows control (measured in the hostile-flood test on 2 cores: simulated/wall
+time during the flood 0.27-0.55 at nice +5, 0.58-0.61 at +19). No privilege is needed: a thread
+may always lower its own priority.
 
 The engine's Python threads (parsers, outbox, file worker) keep the servo thread's priority on
 purpose: they hold the GIL the servo thread needs, and a low-priority holder that the OS does not
@@ -21,7 +23,7 @@ import threading
 from collections.abc import Callable
 from typing import TypeVar
 
-SERVICE_NICENESS = 5
+SERVICE_NICENESS = 19
 
 T = TypeVar("T")
 
