@@ -589,6 +589,7 @@ class BehaviorRunner:
             ],
             "feasible": plan.feasible if plan is not None else True,
             "violations": dict(plan.violations) if plan is not None else {},
+            "applied_violations": dict(plan.applied_violations) if plan is not None else {},
             "applied_fraction": plan.applied_fraction if plan is not None else 1.0,
             "condition_number": (plan.condition_number if plan is not None and np.isfinite(plan.condition_number)
                                  else None),

@@ -290,6 +290,7 @@ class WholeBodyController:
             if again:
                 result = self._solve(geometry, operators, active, stacked,
                                      (W, W_regulated, plan.reference, correction, *limits))
+                self.planner.check_applied(geometry, plan, result[5])
         band = None
         if one_sided and has_free_rows(selected):
             # κ under every bound row in its influence band, enforced or not: no flicker when one toggles

@@ -20,9 +20,9 @@ coplanar contact points, whose out-of-plane squeeze no tension sees).
 Every contact of ``F_c`` is checked (Eq 26-30): unilaterality (normal force > 0), the friction
 cone (``|f_t| <= μ f_n``) and, for flat contacts, the CoP inside the sole. A request that violates
 them is not applied: the tensions are pulled back towards a feasible fallback (the automatic
-tensions) as far as needed, and the violation is reported. When even the fallback is infeasible
-(e.g. the net wrench needs a CoP outside a single sole), no tension can help: the request is
-applied as it is and reported.
+tensions) until every contact keeps a margin, and the violation is reported. When even the
+fallback is infeasible (e.g. the net wrench needs a CoP outside a single sole), no tension can
+help: the request is applied as it is and reported.
 
 Automatic tensions (``tensions: auto``) are the minimum-norm feasible set: the tensions that
 minimise the tangential forces the contacts need (so every contact sits as deep inside its cone as
@@ -59,6 +59,15 @@ AUTO_NEWTON_STEPS = 8
 AUTO_TOLERANCE = 1e-6
 #: Bisection steps when pulling an infeasible request back towards the fallback.
 BISECTION_STEPS = 10
+#: Margins a pulled-back request keeps on every contact (when the fallback has them): a normal force
+#: of at least PULLBACK_MIN_NORMAL (N, Eq 26) and a tangential force of at most PULLBACK_FRICTION_SHARE
+#: of the cone's (Eq 27). Pulled back only to the edge, a contact is on the verge of lifting or
+#: slipping, and a hand held there bounces on the table.
+PULLBACK_MIN_NORMAL = AUTO_MIN_NORMAL
+PULLBACK_FRICTION_SHARE = 0.6
+#: Most the applied fraction of a pulled-back request rises per tick (it falls at once when the
+#: prediction needs it): 1 / 500 ticks, the whole step from the fallback in 0.5 s at 1 kHz.
+FRACTION_RISE_PER_TICK = 0.002
 
 #: Violation codes, per contact.
 FEASIBLE, PULLS, OUTSIDE_CONE, COP_OUTSIDE = 0, 1, 2, 3
@@ -134,15 +143,16 @@ def predict_wrenches(W_com_pinv, N, M_pinv, W_int, net, reference):
 
 
 @njit(cache=True)
-def violations(wrenches, rotations, flat, half_sizes, row_starts, friction):
-    """Per contact: the first violated condition of Eq 26-30 (a code above, FEASIBLE if none)."""
+def violations(wrenches, rotations, flat, half_sizes, row_starts, friction, min_normal=0.0):
+    """Per contact: the first violated condition of Eq 26-30 (a code above, FEASIBLE if none); a
+    normal force not above ``min_normal`` counts as pulling (a margin on Eq 26)."""
     k = rotations.shape[0]
     codes = np.zeros(k, dtype=np.int64)
     for i in range(k):
         s = row_starts[i]
         R = rotations[i]
         f = R.T @ wrenches[s : s + 3]
-        if not f[2] > 0.0:
+        if not f[2] > min_normal:
             codes[i] = PULLS
         elif np.sqrt(f[0] * f[0] + f[1] * f[1]) > friction * f[2]:
             codes[i] = OUTSIDE_CONE
@@ -303,13 +313,15 @@ def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotat
 
 @njit(cache=True)
 def _first_feasible_fraction(W_com_pinv, N, M_pinv, W_int, net, safe, requested, rotations, flat, half_sizes,
-                             row_starts, friction):
-    """Largest s in [0, 1] (bisection) with safe + s (requested - safe) feasible, assuming s = 0 is."""
+                             row_starts, friction, min_normal):
+    """Largest s in [0, 1] (bisection) with safe + s (requested - safe) feasible (with friction
+    ``friction`` and every normal force above ``min_normal``: margins), assuming s = 0 is. Eq 26-30
+    are convex in the wrenches and the wrenches affine in s (Eq 25): every smaller s is feasible too."""
     low, high = 0.0, 1.0
     for _ in range(BISECTION_STEPS):
         middle = 0.5 * (low + high)
         wrenches = predict_wrenches(W_com_pinv, N, M_pinv, W_int, net, safe + middle * (requested - safe))
-        if np.any(violations(wrenches, rotations, flat, half_sizes, row_starts, friction)):
+        if np.any(violations(wrenches, rotations, flat, half_sizes, row_starts, friction, min_normal)):
             high = middle
         else:
             low = middle
@@ -329,6 +341,9 @@ class InternalForcePlan:
     applied_fraction: float = 1.0  # of the step from the fallback to the request that is applied
     condition_number: float = 1.0  # κ(W_int N)
     fallback_feasible: bool = True
+    #: contact -> what the wrenches of the final torques violate (Eq 26-30 on what is applied: the
+    #: reference with the closed-loop correction, after saturation); empty when they are feasible
+    applied_violations: dict[str, str] = field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -337,7 +352,7 @@ class InternalForcePlan:
 
 def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.ndarray, requested: np.ndarray,
                          auto: np.ndarray, offset: np.ndarray, friction: float, shift: np.ndarray | None = None,
-                         warm: dict[str, np.ndarray] | None = None) -> InternalForcePlan:
+                         warm: dict[str, np.ndarray] | None = None, ceiling: float = 1.0) -> InternalForcePlan:
     """Resolve automatic tensions, check the request (Eq 25-30) and pull an infeasible one back.
 
     ``requested``: internal-force reference in ``internal_rows`` order, an automatic tension row
@@ -345,8 +360,12 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     automatic tensions whose reference is their automatic value plus the offset (the others are
     then chosen again with those held); ``net``: the net contact wrench about the CoM the tasks need
     (from the last tick). The fallback for an infeasible request is every tension automatic, the
-    moments as requested. ``shift`` is added to the resolved request. ``warm`` keeps the last
-    automatic solutions between calls (for the same contact set), so each tick takes a step or two.
+    moments as requested; the request is pulled back to the largest fraction of the step from the
+    fallback that keeps the margins ``PULLBACK_MIN_NORMAL`` and ``PULLBACK_FRICTION_SHARE`` (to the
+    edge of Eq 26-30 if the fallback has no such margin). ``ceiling``: the most of that step that
+    may be applied (below 1, a feasible request is applied only that far too). ``shift`` is added
+    to the resolved request. ``warm`` keeps the last automatic solutions between calls (for the
+    same contact set), so each tick takes a step or two.
     """
     warm = {} if warm is None else warm
     W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
@@ -371,18 +390,27 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     codes = violations(predicted, *checks)
     plan = InternalForcePlan(resolved, resolved.copy(), predicted, automatic, controllable,
                              condition_number=float(kappa))
-    if not codes.any():
+    if not codes.any() and ceiling >= 1.0:
         return plan
     names = [c.name for c in geometry.contacts]
-    plan.violations = {names[i]: VIOLATION_NAMES[int(code)] for i, code in enumerate(codes) if code}
+    plan.violations = _named(names, codes)
     every_tension = np.zeros_like(auto)
     every_tension[_tension_rows(geometry.flat)[np.triu_indices(len(names), 1)]] = True
     safe = resolved - (shift if shift is not None else 0.0) if np.array_equal(every_tension, auto) and not offset.any() \
         else solve(plain, every_tension, "fallback")
-    if violations(predict_wrenches(*args, safe), *checks).any():  # nothing is feasible: keep the request
+    if np.array_equal(safe, resolved):  # every tension automatic, nothing added: the request is its fallback
+        return plan
+    fallback = predict_wrenches(*args, safe)
+    if violations(fallback, *checks).any():  # nothing is feasible: keep the request
         plan.fallback_feasible = False
         return plan
-    plan.applied_fraction = _first_feasible_fraction(*args, safe, resolved, *checks)
+    fraction = 1.0
+    if codes.any():
+        margins = (*checks[:-1], PULLBACK_FRICTION_SHARE * friction, PULLBACK_MIN_NORMAL)
+        if violations(fallback, *margins).any():  # the fallback has no margin: pull back to the edge
+            margins = (*checks, 0.0)
+        fraction = _first_feasible_fraction(*args, safe, resolved, *margins)
+    plan.applied_fraction = min(fraction, max(ceiling, 0.0))
     plan.reference = safe + plan.applied_fraction * (resolved - safe)
     plan.predicted = predict_wrenches(*args, plan.reference)
     return plan
@@ -397,24 +425,36 @@ class InternalForcePlanner:
     only an infeasible request costs a plan, whose pulled-back reference the engine then applies.
     ``W`` is the rows Eq 57 regulates (W_int - C: CoP targets are rows linear in the wrenches,
     ``internal_forces.cop_rows``), so the predictions (Eq 25) put the CoPs where Eq 57 does.
-    Keeps what must persist between ticks: warm starts of the automatic tensions and the last net
-    wrench. The virtual linkage (N, (W_int N)⁺, κ) is computed afresh every tick.
+
+    A pulled-back request is held with margins (``plan_internal_forces``: held at the edge of its
+    friction cone, a hand bounced on the table between 0 and 15 N and the robot fell) and applied
+    continuously: its fraction falls at once to what this tick's prediction allows but rises by at
+    most ``FRACTION_RISE_PER_TICK`` a tick (also while a request that became feasible again is taken
+    back up to 1), so the applied reference never jumps towards the request. Every tick still checks
+    Eq 26-30 on its prediction and on the wrenches of the final torques (``applied_violations``).
+
+    Keeps what must persist between ticks, all state of this policy, no operator: warm starts of
+    the automatic tensions, the last net wrench and the last applied fraction (of the contact set
+    of the last tick; a new contact set starts at 1).
+    The virtual linkage (N, (W_int N)⁺, κ) is computed afresh every tick.
     """
 
     def __init__(self, weight: float, friction: float) -> None:
         self.friction = friction
         self._net = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])  # before any tick: the robot's weight
         self._warm: dict[tuple[str, ...], dict[str, np.ndarray]] = {}
+        self._applied: tuple[tuple[str, ...], float] = ((), 1.0)  # contact set, fraction applied last tick
 
     def plan(self, geometry, W: np.ndarray, requested: np.ndarray, rows: np.ndarray, offset_rows: np.ndarray,
-             shift: np.ndarray | None, net: np.ndarray | None = None) -> InternalForcePlan:
+             shift: np.ndarray | None, net: np.ndarray | None = None, ceiling: float = 1.0) -> InternalForcePlan:
         """The full plan (``plan_internal_forces``) for the last (or the given) net wrench."""
         return plan_internal_forces(geometry, W, self._com, self._net if net is None else net, requested, rows,
-                                    offset_rows, self.friction, shift, self._warm.setdefault(_key(geometry), {}))
+                                    offset_rows, self.friction, shift, self._warm.setdefault(_key(geometry), {}),
+                                    ceiling)
 
     def preview(self, geometry, W: np.ndarray, request: tuple, shift: np.ndarray | None,
                 com: np.ndarray) -> InternalForcePlan:
-        """The full plan for ``request`` now, outside the tick sequence."""
+        """The full plan for ``request`` now, outside the tick sequence (no rate limit)."""
         self._com = com
         requested, rows, offset_rows = request
         return self.plan(geometry, W, requested, rows, offset_rows, _shift(shift, requested))
@@ -431,44 +471,67 @@ class InternalForcePlanner:
         shift = _shift(shift, requested)
         self._pending = (requested, rows, offset_rows, shift)
         if rows.any():
-            plan = self.plan(geometry, W, requested, rows, offset_rows, shift)
+            plan = self.plan(geometry, W, requested, rows, offset_rows, shift, ceiling=self._ceiling(geometry))
             return plan.reference, plan
         return (requested + shift if shift is not None else requested), None
 
     def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None,
               task_wrenches: np.ndarray) -> tuple[InternalForcePlan, bool]:
         """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
-        differs from the one they were computed for (the engine must solve again). The net wrench
-        the next plans use is that of ``task_wrenches`` (Eq 6 for the task torques alone): saturated
-        torques would give another one, and planning tensions for it runs away."""
-        net, violated, controllable, kappa = _summary(
+        differs from the one they were computed for (the engine must solve again, then
+        ``check_applied`` the new wrenches). The net wrench the next plans use is that of
+        ``task_wrenches`` (Eq 6 for the task torques alone): saturated torques would give another
+        one, and planning tensions for it runs away."""
+        net, codes, controllable, kappa = _summary(
             geometry.anchors, geometry.flat, geometry.row_starts, self._com, wrenches, task_wrenches,
             geometry.rotations, geometry.half_sizes, self.friction, W, geometry.first_is_flat, plan is None)
         self._net = net
-        if plan is not None:
-            return plan, False
-        requested, rows, offset_rows, shift = self._pending
-        reference = requested + shift if shift is not None else requested
-        if violated:
-            plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net)
-            return plan, plan.applied_fraction < 1.0
-        return InternalForcePlan(reference, reference, wrenches, requested, controllable,
-                                 condition_number=float(kappa)), False
+        again = False  # with automatic tensions the plan was made (and applied) before the torques
+        if plan is None:
+            requested, rows, offset_rows, shift = self._pending
+            ceiling = self._ceiling(geometry)
+            if codes.any() or ceiling < 1.0:
+                plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net, ceiling)
+                again = plan.applied_fraction < 1.0
+            else:
+                reference = requested + shift if shift is not None else requested
+                plan = InternalForcePlan(reference, reference, wrenches, requested, controllable,
+                                         condition_number=float(kappa))
+        self._applied = (_key(geometry), plan.applied_fraction)
+        if not again:
+            plan.applied_violations = _named(_key(geometry), codes)
+        return plan, again
+
+    def check_applied(self, geometry, plan: InternalForcePlan, wrenches: np.ndarray) -> None:
+        """Eq 26-30 on the wrenches of the torques solved again for the plan's reference."""
+        plan.applied_violations = _named(_key(geometry), violations(
+            wrenches, geometry.rotations, geometry.flat, geometry.half_sizes, geometry.row_starts, self.friction))
+
+    def _ceiling(self, geometry) -> float:
+        """The most of the step from the fallback this tick may apply (rate limit; 1 for a new contact set)."""
+        contacts, fraction = self._applied
+        return min(1.0, fraction + FRACTION_RISE_PER_TICK) if contacts == _key(geometry) else 1.0
+
+
+def _named(names, codes: np.ndarray) -> dict[str, str]:
+    """Contact name -> what it violates, for the contacts with a violation code."""
+    return {names[i]: VIOLATION_NAMES[int(code)] for i, code in enumerate(codes) if code}
 
 
 @njit(cache=True)
 def _summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
              first_is_flat, with_linkage):
-    """In one call: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, whether any
-    contact of ``wrenches`` violates Eq 26-30 and, ``with_linkage`` and none does, what ``linkage``
-    gives the plan of a feasible request (the controllable projector and κ(W_int N); else zeros and 1)."""
+    """In one call: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, what each
+    contact of ``wrenches`` violates (Eq 26-30, ``violations``) and, ``with_linkage`` and none does,
+    what ``linkage`` gives the plan of a feasible request (the controllable projector and
+    κ(W_int N); else zeros and 1)."""
     W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
-    violated = bool(violations(wrenches, rotations, flat, half_sizes, row_starts, friction).any())
-    if with_linkage and not violated:
+    codes = violations(wrenches, rotations, flat, half_sizes, row_starts, friction)
+    if with_linkage and not codes.any():
         _, _, _, controllable, kappa = linkage(W_com, W, first_is_flat)
     else:
         controllable, kappa = np.zeros((W.shape[0], W.shape[0])), 1.0
-    return W_com @ task_wrenches, violated, controllable, kappa
+    return W_com @ task_wrenches, codes, controllable, kappa
 
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:

@@ -277,7 +277,8 @@ class PlotPanel:
 def coordinate_table(internal: dict[str, Any] | None) -> str:
     """Every internal-force coordinate (tensions, normal moments, CoPs: Eq 50-57) as a task row:
     reference, model estimate, sensed value and the closed loop's correction; above it the
-    feasibility of the request (Eq 18-30: flags, the applied fraction, κ of the internal rows)."""
+    feasibility of the request (Eq 18-30: flags, the applied fraction, κ of the internal rows) and
+    any violation by the wrenches actually applied."""
     if not internal or not internal.get("coordinates"):
         return ""
     kappa = internal.get("condition_number")
@@ -289,6 +290,10 @@ def coordinate_table(internal: dict[str, Any] | None) -> str:
         verdict = (f'<span style="color:#a00000">⚠ INFEASIBLE ({flags}); applied '
                    f'{100.0 * internal.get("applied_fraction", 1.0):.0f} %</span>')
     head = f"{verdict} · κ {'∞' if kappa is None else f'{kappa:.3g}'}"
+    applied = internal.get("applied_violations") or {}
+    if applied:  # the wrenches of the final torques (with the correction, after saturation)
+        flags = ", ".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in applied.items())
+        head += f'<br><span style="color:#a00000">⚠ applied wrenches violate: {flags}</span>'
     cells = "".join(
         f"<tr><td>{html.escape(c['label'])}</td>" + "".join(f"<td style='text-align:right'>{c[key]:.2f}</td>"
                                                               for key in ("reference", "model", "sensed", "correction"))
