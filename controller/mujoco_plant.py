@@ -43,6 +43,7 @@ import mujoco
 import numpy as np
 
 from wbosc.controller.mesh_cache import readable_mesh
+from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
 from wbosc.controller.mujoco_geometry import scene_geometry
 from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
@@ -54,7 +55,7 @@ from wbosc.controller.scene import (
     add_scene_objects,
 
 )
-from wbosc.controller.rotations import cross_rows, rpy_to_quat_wxyz
+from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 _MUJOCO_COMPILER_TAG = (
@@ -262,6 +263,7 @@ class MujocoPlant:
         m = self.model
 
         self._root_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.root_body)
+        self._body_ids: dict[tuple[str, ...], np.ndarray] = {}  # MuJoCo bodies of link-name tuples (contact_wrenches)
         self._links = {
             name: entry
             for name, entry in _link_offsets(frames, m).items()
@@ -420,42 +422,16 @@ class MujocoPlant:
 
         ``bodies`` are URDF link names, ``points`` the world points the moments are taken about.
         Sums every active contact of the link's MuJoCo body (after fusion, the link's whole fused
-        body). MuJoCo's contact frame has its normal pointing from geom1 to geom2 and
-        ``mj_contactForce`` gives the force geom1 exerts on geom2 in that frame.
+        body): :func:`~wbosc.controller.mujoco_contact_wrenches.link_contact_wrenches`.
         """
-        points = np.asarray(points, dtype=float)
+        points = np.ascontiguousarray(points, dtype=float)
         if points.shape != (len(bodies), 3):
             raise ValueError(f"contact_wrenches: need one 3D point per body, got shape {points.shape}")
-        m, d = self.model, self.data
-        ids = np.array([self.link_body(name)[0] for name in bodies], dtype=int)
-        if d.ncon == 0:
-            return np.zeros((len(ids), 6))
-        contacts = d.contact
-        body1 = m.geom_bodyid[contacts.geom1]
-        body2 = m.geom_bodyid[contacts.geom2]
-        # sign[row, c]: +1 if the row's body is contact c's geom2 (receives the force), -1 if geom1.
-        sign = (body2 == ids[:, None]).astype(float) - (body1 == ids[:, None])
-        local = np.zeros((d.ncon, 6))  # per contact: [force; torque] on geom2, contact frame
-        used = np.flatnonzero(sign.any(axis=0) & (contacts.efc_address >= 0))
-        if used.size and m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
-            # elliptic cones keep the contact-frame force in efc_force itself (what mj_contactForce
-            # copies out), condim 3 here: normal and two tangential components
-            addresses = contacts.efc_address[used]
-            dims = contacts.dim[used]
-            for k in range(int(dims.max())):
-                has = dims > k
-                local[used[has], k] = d.efc_force[addresses[has] + k]
-        else:
-            for c in used:
-                mujoco.mj_contactForce(m, d, int(c), local[c])
-        frames = contacts.frame.reshape(-1, 3, 3)  # rows: normal, tangent 1, tangent 2
-        forces = np.einsum("cji,cj->ci", frames, local[:, :3])  # world axes
-        torques = np.einsum("cji,cj->ci", frames, local[:, 3:])
-        moments_about_origin = torques + cross_rows(contacts.pos, forces)
-        wrenches = np.empty((len(ids), 6))
-        wrenches[:, :3] = sign @ forces
-        wrenches[:, 3:] = sign @ moments_about_origin - cross_rows(points, wrenches[:, :3])
-        return wrenches
+        key = tuple(bodies)
+        ids = self._body_ids.get(key)
+        if ids is None:
+            ids = self._body_ids[key] = np.array([self.link_body(name)[0] for name in bodies], dtype=np.int64)
+        return link_contact_wrenches(self.model, self.data, ids, points)
 
     def fallen(self) -> bool:
         """True if the root body is below :data:`FALLEN_PELVIS_HEIGHT` or a robot geom touches the floor

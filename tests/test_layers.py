@@ -58,7 +58,8 @@ def test_imports_go_one_way() -> None:
 
 
 #: Modules only the controller may import: the simulator and the plant built on it.
-SIMULATOR_MODULES = ("mujoco", "wbosc.controller.mujoco_plant", "wbosc.controller.mujoco_geometry")
+SIMULATOR_MODULES = ("mujoco", "wbosc.controller.mujoco_plant", "wbosc.controller.mujoco_geometry",
+                     "wbosc.controller.mujoco_contact_wrenches")
 
 
 def _simulator_internals(source: str) -> list[tuple[int, str]]:

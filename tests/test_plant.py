@@ -209,7 +209,18 @@ def test_step_rejects_non_finite_torques(plant):
 
 
 # ---------------------------------------------------------------- (e) contact wrenches
-def test_contact_wrenches_sign_and_moments(plant):
+@pytest.mark.parametrize("cone", [mujoco.mjtCone.mjCONE_ELLIPTIC, mujoco.mjtCone.mjCONE_PYRAMIDAL])
+def test_contact_wrenches_sign_and_moments(plant, cone):
+    """Both cone types: elliptic forces are read from efc_force, pyramidal ones via mj_contactForce."""
+    shipped, plant.model.opt.cone = plant.model.opt.cone, cone
+    try:
+        check_contact_wrenches(plant)
+    finally:
+        plant.model.opt.cone = shipped
+        plant.reset()
+
+
+def check_contact_wrenches(plant):
     plant.reset()
     for _ in range(5):
         plant.step(np.zeros(29))

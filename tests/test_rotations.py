@@ -23,7 +23,6 @@ def test_rpy_forms_match_pinocchio(rpy: np.ndarray) -> None:
 
 def test_cross_products_and_skew() -> None:
     a, b = RNG.normal(size=(2, 7, 3))
-    assert np.allclose(rotations.cross_rows(a, b), np.cross(a, b), atol=1e-15)
     assert np.allclose(rotations.cross(a[0], b[0]), np.cross(a[0], b[0]), atol=1e-15)
     assert np.allclose(rotations.skew(a[0]) @ b[0], np.cross(a[0], b[0]), atol=1e-15)
     assert np.allclose(rotations.skew(a[0]), pin.skew(a[0]), atol=0)
