@@ -21,10 +21,17 @@ per-round ratios show how much the load moved while it ran.
   orientation, right-hand position, the head's two gaze rotations (an SE3 task masked to two
   angular rows: TSID has no gaze task), joint posture and actuation bounds, all at wbosc's bench
   gains, one HQP level (TSID weighs its tasks; it has no strict priorities), solved by
-  ``SolverHQuadProgFast``. The same CoM and hand trajectories are tracked; the state is advanced
-  by integrating TSID's own accelerations (no physics engine). A tick is
-  ``computeProblemData`` + ``solve`` + ``getActuatorForces``, timed like wbosc's tick (goal
+  ``SolverHQuadProgFast``. The same CoM and hand trajectories are tracked. A tick is the state
+  read + ``computeProblemData`` + ``solve`` + ``getActuatorForces``, timed like wbosc's tick (goal
   updates outside).
+* Both sides control the same simulated robot: the wbosc side saves its MuJoCo plant
+  (``MujocoPlant.export_model``: the compiled ``.mjb`` and where each joint lives in it) and the
+  TSID side loads it with its own MuJoCo (the same version in both environments), reads its state
+  from it and steps it with its torques. Stepping physics between ticks costs a controller its warm
+  caches (measured on wbosc: a control tick in sequence with MuJoCo steps is 1.6x its warm
+  repetition), so both sides pay it. ``--tsid-integrates`` gives the earlier method instead: the
+  TSID side advances its state by integrating its own accelerations, no physics (warm caches: a
+  bias in TSID's favour).
 
 TSID crashes if the Python objects of its contacts are garbage collected while the formulation
 uses them: the TSID side keeps references to every task and contact for the whole run.
@@ -37,6 +44,7 @@ import json
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 KP_COM = KP_PELVIS = KP_HAND = 400.0  # the bench's gains (behaviors/bench.py)
@@ -63,6 +71,30 @@ def run_tsid(spec: dict) -> dict:
     robot = tsid.RobotWrapper(model, tsid.FLOATING_BASE_SYSTEM, False)
     q = np.array(spec["q0"])
     v = np.zeros(robot.nv)
+    simulation = spec.get("mujoco")
+    if simulation is not None:
+        import mujoco  # noqa: PLC0415
+
+        if list(model.names)[2:] != simulation["joint_names"]:
+            raise RuntimeError("TSID's joint order differs from the plant's")
+        sim_model = mujoco.MjModel.from_binary_path(simulation["model"])
+        sim_data = mujoco.MjData(sim_model)
+        qpos_index, qvel_index, ctrl_index = (np.array(simulation[key]) for key in ("qpos_index", "qvel_index",
+                                                                                      "ctrl_index"))
+        sim_data.qpos[:3] = q[:3]
+        sim_data.qpos[3:7] = (q[6], q[3], q[4], q[5])  # Pinocchio [x y z w] -> MuJoCo [w x y z]
+        sim_data.qpos[qpos_index] = q[7:]
+        mujoco.mj_forward(sim_model, sim_data)
+
+    def sense():
+        """Pinocchio (q, v) of the simulated robot (MuJoCo's free-joint linear velocity is in world axes)."""
+        qpos, qvel = sim_data.qpos, sim_data.qvel
+        w, x, y, z = qpos[3:7]
+        sensed_q, sensed_v = np.empty(robot.nq), np.empty(robot.nv)
+        sensed_q[:3], sensed_q[3:7], sensed_q[7:] = qpos[:3], (x, y, z, w), qpos[qpos_index]
+        sensed_v[:3] = pin.Quaternion(w, x, y, z).toRotationMatrix().T @ qvel[:3]
+        sensed_v[3:6], sensed_v[6:] = qvel[3:6], qvel[qvel_index]
+        return sensed_q, sensed_v
     formulation = tsid.InverseDynamicsFormulationAccForce("tsid", robot, False)
     formulation.computeProblemData(0.0, q, v)
     data = formulation.data()
@@ -148,15 +180,22 @@ def run_tsid(spec: dict) -> dict:
         hand_reference.value(np.concatenate([hand, np.eye(3).reshape(-1)]))
         se3["hand"][0].setReference(hand_reference)
         start = time.perf_counter()
+        if simulation is not None:
+            q, v = sense()
         problem = formulation.computeProblemData(t, q, v)
         solution = solver.solve(problem)
         tau = formulation.getActuatorForces(solution)
         ticks[i] = (time.perf_counter() - start) * 1e6
         if solution.status != 0 or not np.all(np.isfinite(tau)):
             raise RuntimeError(f"TSID failed at t = {t:.3f} s (status {solution.status})")
-        dv = formulation.getAccelerations(solution)
-        v = v + dt * dv
-        q = pin.integrate(robot.model(), q, dt * v)
+        if simulation is not None:
+            sim_data.ctrl[ctrl_index] = tau
+            mujoco.mj_step(sim_model, sim_data)
+            q, _ = sense()
+        else:
+            dv = formulation.getAccelerations(solution)
+            v = v + dt * dv
+            q = pin.integrate(robot.model(), q, dt * v)
         # (formulation.data() is a copy taken at the start: measure with a Data of our own)
         com_errors[i] = np.linalg.norm(pin.centerOfMass(model, check_data, q) - com_goal)
     return {"tick_us_median": float(np.median(ticks)), "tick_us_p99": float(np.percentile(ticks, 99)),
@@ -164,8 +203,9 @@ def run_tsid(spec: dict) -> dict:
 
 
 # -- wbosc side ---------------------------------------------------------------------------------
-def tsid_spec(duration: float) -> dict:
-    """What the TSID side needs to build the same robot and task set, from wbosc's description."""
+def tsid_spec(duration: float, simulation_file: str | None) -> dict:
+    """What the TSID side needs to build the same robot and task set, from wbosc's description;
+    with ``simulation_file``, the plant is saved there for the TSID side to step."""
     import numpy as np  # noqa: PLC0415 (keeps the TSID side free of wbosc's imports)
 
     from wbosc.behaviors import bench  # noqa: PLC0415
@@ -192,6 +232,8 @@ def tsid_spec(duration: float) -> dict:
         "home": robot.home_joint_positions().tolist(), "effort_limits": robot.effort_limits.tolist(),
         "dt": plant.timestep, "duration": duration, "lowering": bench.LOWERING, "reach": bench.REACH_OFFSET.tolist(),
         "sway_amplitude": bench.SWAY_AMPLITUDE, "sway_frequency": bench.SWAY_FREQUENCY,
+        "mujoco": None if simulation_file is None else {"model": simulation_file,
+                                                         **plant.export_model(simulation_file)},  # type: ignore[attr-defined]
     }
 
 
@@ -202,8 +244,13 @@ def run_side(command: list[str], stdin: str | None = None) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def compare(tsid_python: str, rounds: int, duration: float) -> dict:
-    spec = json.dumps(tsid_spec(duration))
+def compare(tsid_python: str, rounds: int, duration: float, tsid_physics: bool = True) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        spec = json.dumps(tsid_spec(duration, f"{folder}/plant.mjb" if tsid_physics else None))
+        return _alternate(tsid_python, rounds, duration, spec)
+
+
+def _alternate(tsid_python: str, rounds: int, duration: float, spec: str) -> dict:
     tsid_command = [tsid_python, __file__, "--side", "tsid"]
     wbosc_command = [sys.executable, "-m", "wbosc.gui.cli", "bench", "--json", "--duration", str(duration)]
     runs: dict[str, list[dict]] = {"tsid": [], "wbosc": []}
@@ -231,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=4, help="alternated runs per side (default 4)")
     parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (default 3)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument("--tsid-integrates", action="store_true",
+                        help="the TSID side integrates its own accelerations instead of stepping the MuJoCo plant")
     parser.add_argument("--side", choices=["tsid"], help=argparse.SUPPRESS)  # internal: the TSID subprocess
     args = parser.parse_args(argv)
     if args.side == "tsid":
@@ -238,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.tsid_python:
         parser.error("--tsid-python is required (see the README section 'Comparing with TSID')")
-    summary = compare(args.tsid_python, args.rounds, args.duration)
+    summary = compare(args.tsid_python, args.rounds, args.duration, not args.tsid_integrates)
     if args.json:
         print(json.dumps(summary))
     else:

@@ -433,6 +433,15 @@ class MujocoPlant:
             ids = self._body_ids[key] = np.array([self.link_body(name)[0] for name in bodies], dtype=np.int64)
         return link_contact_wrenches(self.model, self.data, ids, points)
 
+    def export_model(self, path: str | Path) -> dict[str, list[int]]:
+        """Save the compiled simulation (MuJoCo's binary ``.mjb``) to ``path`` and say where each
+        coordinate of the controller's order lives in it (``qpos``, ``qvel`` and ``ctrl`` indices of
+        the joints), so that another process (another controller, e.g. ``tsid_compare``) can drive
+        the very same simulated robot. The free joint is ``qpos[:7]`` / ``qvel[:6]``."""
+        mujoco.mj_saveModel(self.model, str(path), None)
+        return {"qpos_index": self._qpos_index.tolist(), "qvel_index": self._qvel_index.tolist(),
+                "ctrl_index": self._ctrl_index.tolist(), "joint_names": list(self.joint_names)}
+
     def fallen(self) -> bool:
         """True if the root body is below :data:`FALLEN_PELVIS_HEIGHT` or a robot geom touches the floor
         that is not on a foot (a body of one of the description's flat contacts)."""
