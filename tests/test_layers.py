@@ -71,9 +71,14 @@ def _simulator_internals(source: str) -> list[tuple[int, str]]:
                  or (isinstance(node.value, ast.Attribute) and node.value.attr == "plant"))]
 
 
+#: Files that import the simulator for code that does not run in wbosc: the TSID side of the
+#: comparison runs in TSID's own interpreter (no wbosc there) and steps the plant's exported model.
+FOREIGN_SIMULATION = {("behaviors/tsid_compare.py", "mujoco")}
+
+
 def test_the_plant_is_behind_its_interface() -> None:
     leaks = [f"{file}:{line} imports {module}" for file, line, module in _edges()
-             if Path(file).parts[0] != "controller"
+             if Path(file).parts[0] != "controller" and (file, module) not in FOREIGN_SIMULATION
              and any(module == name or module.startswith(name + ".") for name in SIMULATOR_MODULES)]
     for layer in LAYERS[1:]:
         for path in sorted((REPO / layer).rglob("*.py")):
