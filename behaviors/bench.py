@@ -79,10 +79,10 @@ def build_scenario(regulate_internal_forces: bool = True, model_rate: float | No
     feet = np.mean([robot.frame_placement(f"contact:{c}").translation for c in ("left_foot", "right_foot")], axis=0)
     start = robot.com().copy()
     centre = np.array([feet[0], feet[1], start[2]])
-    com_trajectory = Sum([
+    com_trajectory = Sum((
         Ramp(start, centre - np.array([0.0, 0.0, LOWERING]), 2.0),
         FadeIn(Sinusoid(np.zeros(3), np.array([0.0, SWAY_AMPLITUDE, 0.0]), SWAY_FREQUENCY), 0.0, 2.0),
-    ])
+    ))
     hand_start = hand.goal.copy()
     hand_target = hand_start + REACH_OFFSET
     return BenchScenario(loop, primitive, com_trajectory, hand_target, Ramp(hand_start, hand_target, 3.0))

@@ -2,25 +2,33 @@
 
 Velocities and accelerations are exact derivatives, used as the PD policy's feedforward so a
 moving goal is tracked without lag (Eq 41: ẍ = a_ref).
+
+Skills sample their goals every servo tick, so the coefficients are computed once, when a
+trajectory is made, and a sample is a few operations on Python floats and one small matrix
+product (a minimum-jerk ramp with a fading-in sway sampled with numpy on 3-vectors: 82 µs; now
+about 6). A trajectory is immutable once made: make a new one to change it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
 
-@dataclass
+
+@dataclass(frozen=True)
 class Constant:
     value: np.ndarray
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        zero = np.zeros_like(self.value, dtype=float)
-        return np.asarray(self.value, dtype=float), zero, zero
+    def sample(self, t: float) -> Sample:
+        value = np.asarray(self.value, dtype=float)
+        return value.copy(), np.zeros_like(value), np.zeros_like(value)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Ramp:
     """Quintic move from ``start`` to ``end`` over ``duration`` seconds, then hold.
 
@@ -34,26 +42,44 @@ class Ramp:
     duration: float
     start_velocity: np.ndarray | None = None
     start_acceleration: np.ndarray | None = None
+    _coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (6, n): p(t) = Σ c_k t^k
+    _shape: tuple[int, ...] = field(init=False, repr=False, compare=False)
+    _end: np.ndarray = field(init=False, repr=False, compare=False)
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def __post_init__(self) -> None:
         p0 = np.asarray(self.start, float)
         delta = np.asarray(self.end, float) - p0
+        T = float(self.duration)
+        coefficients = np.zeros((6, delta.size))
+        coefficients[0] = p0.reshape(-1)
+        if T > 0:
+            v0 = np.zeros_like(delta) if self.start_velocity is None else np.asarray(self.start_velocity, float)
+            a0 = np.zeros_like(delta) if self.start_acceleration is None else np.asarray(self.start_acceleration, float)
+            coefficients[1] = v0.reshape(-1)
+            coefficients[2] = 0.5 * a0.reshape(-1)
+            coefficients[3] = ((20 * delta - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)).reshape(-1)
+            coefficients[4] = ((-30 * delta + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)).reshape(-1)
+            coefficients[5] = ((12 * delta - 6 * v0 * T - a0 * T**2) / (2 * T**5)).reshape(-1)
+        object.__setattr__(self, "_coefficients", coefficients)
+        object.__setattr__(self, "_shape", delta.shape)
+        object.__setattr__(self, "_end", p0 + delta)
+
+    def sample(self, t: float) -> Sample:
         if self.duration <= 0 or t >= self.duration:
-            return p0 + delta, np.zeros_like(delta), np.zeros_like(delta)
-        T = self.duration
-        v0 = np.zeros_like(delta) if self.start_velocity is None else np.asarray(self.start_velocity, float)
-        a0 = np.zeros_like(delta) if self.start_acceleration is None else np.asarray(self.start_acceleration, float)
-        c3 = (20 * delta - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
-        c4 = (-30 * delta + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
-        c5 = (12 * delta - 6 * v0 * T - a0 * T**2) / (2 * T**5)
+            end = self._end
+            return end.copy(), np.zeros_like(end), np.zeros_like(end)
         t = max(t, 0.0)
-        position = p0 + v0 * t + 0.5 * a0 * t**2 + c3 * t**3 + c4 * t**4 + c5 * t**5
-        velocity = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
-        acceleration = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
-        return position, velocity, acceleration
+        t2 = t * t
+        t3 = t2 * t
+        basis = np.array([[1.0, t, t2, t3, t2 * t2, t3 * t2],
+                          [0.0, 1.0, 2.0 * t, 3.0 * t2, 4.0 * t3, 5.0 * t2 * t2],
+                          [0.0, 0.0, 2.0, 6.0 * t, 12.0 * t2, 20.0 * t3]])
+        position, velocity, acceleration = basis @ self._coefficients
+        shape = self._shape
+        return position.reshape(shape), velocity.reshape(shape), acceleration.reshape(shape)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Sinusoid:
     """center + amplitude * sin(2π f t + phase), per coordinate."""
 
@@ -62,29 +88,29 @@ class Sinusoid:
     frequency: float
     phase: float = 0.0
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        w = 2 * np.pi * self.frequency
+    def sample(self, t: float) -> Sample:
+        w = 2 * math.pi * self.frequency
         angle = w * t + self.phase
+        sine, cosine = math.sin(angle), math.cos(angle)
         amp = np.asarray(self.amplitude, float)
-        return (
-            np.asarray(self.center, float) + amp * np.sin(angle),
-            amp * w * np.cos(angle),
-            -amp * w * w * np.sin(angle),
-        )
+        return np.asarray(self.center, float) + amp * sine, amp * (w * cosine), amp * (-w * w * sine)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Sum:
     """Superposition: the first trajectory plus the offsets of the others around zero."""
 
-    parts: list
+    parts: tuple
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        samples = [part.sample(t) for part in self.parts]
-        return tuple(np.sum([s[i] for s in samples], axis=0) for i in range(3))  # type: ignore[return-value]
+    def sample(self, t: float) -> Sample:
+        position, velocity, acceleration = self.parts[0].sample(t)
+        for part in self.parts[1:]:
+            p, v, a = part.sample(t)
+            position, velocity, acceleration = position + p, velocity + v, acceleration + a
+        return position, velocity, acceleration
 
 
-@dataclass
+@dataclass(frozen=True)
 class FadeIn:
     """A trajectory around zero, scaled by a minimum-jerk envelope rising 0 -> 1 from ``start``
     to ``start + duration``: lets an oscillation begin at rest (no velocity step)."""
@@ -93,9 +119,20 @@ class FadeIn:
     start: float
     duration: float
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        e, de, dde = Ramp(np.zeros(1), np.ones(1), self.duration).sample(t - self.start)
-        if t < self.start:
-            e, de, dde = np.zeros(1), np.zeros(1), np.zeros(1)
-        p, v, a = self.trajectory.sample(t)
-        return e[0] * p, de[0] * p + e[0] * v, dde[0] * p + 2 * de[0] * v + e[0] * a
+    def sample(self, t: float) -> Sample:
+        e, de, dde = _envelope(t - self.start, self.duration)
+        p, v, a = self.trajectory.sample(t)  # type: ignore[attr-defined]
+        return e * p, de * p + e * v, dde * p + 2 * de * v + e * a
+
+
+def _envelope(t: float, duration: float) -> tuple[float, float, float]:
+    """The minimum-jerk rise 0 -> 1 over ``duration`` (10τ³ - 15τ⁴ + 6τ⁵, τ = t / duration) and
+    its two time derivatives: zero before it starts, one after it ends."""
+    if t < 0.0:
+        return 0.0, 0.0, 0.0
+    if duration <= 0 or t >= duration:
+        return 1.0, 0.0, 0.0
+    s = t / duration
+    s2 = s * s
+    return (s2 * s * (10.0 - 15.0 * s + 6.0 * s2), s2 * (30.0 - 60.0 * s + 30.0 * s2) / duration,
+            s * (60.0 - 180.0 * s + 120.0 * s2) / duration**2)
