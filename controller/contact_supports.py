@@ -105,12 +105,16 @@ class SupportMotion:
 
 
 class SupportMotionEstimator:
-    """Velocity and acceleration of an object from its sampled poses (backward differences).
+    """Velocity and acceleration of an object from its sampled poses (backward differences), as a
+    tracker would estimate them: for the supports of contacts and for obstacles alike.
 
     Position: derivatives at the last sample of the cubic through the last four samples (exact for
     motions up to a cubic in time). Rotation: angular velocities of the last sample intervals,
     differenced (lagging by about one sample). Before enough samples exist the missing derivatives
-    are zero. Samples at the same time replace each other.
+    are zero. Samples at the same time replace each other; time going backwards (a plant reset)
+    restarts the estimate. A teleported object reads as a few fast samples: accelerations are
+    capped at :data:`MAX_ACCELERATION` (and :data:`MAX_ANGULAR_ACCELERATION`) so that a jump is no
+    impulse in a controller.
     """
 
     def __init__(self) -> None:
@@ -121,7 +125,10 @@ class SupportMotionEstimator:
         """Record the pose at ``time`` (rotation as a 3x3 matrix) and return the motion estimate."""
         position = np.asarray(position, dtype=float).copy()
         rotation = np.asarray(rotation, dtype=float).copy()
-        if self._samples and time <= self._samples[-1][0]:
+        if self._samples and time < self._samples[-1][0]:
+            self._samples.clear()
+            self._omegas.clear()
+        elif self._samples and time == self._samples[-1][0]:
             self._samples.pop()
             if self._omegas and time <= self._omegas[-1][0]:
                 self._omegas.pop()
@@ -137,7 +144,18 @@ class SupportMotionEstimator:
         else:
             alpha = np.zeros(3)
             omega = self._omegas[-1][1] if self._omegas else np.zeros(3)
-        return SupportMotion(position, rotation, velocity, omega, acceleration, alpha)
+        return SupportMotion(position, rotation, velocity, omega, _capped(acceleration, MAX_ACCELERATION),
+                             _capped(alpha, MAX_ANGULAR_ACCELERATION))
+
+
+#: Caps on the magnitude of an estimated acceleration (10 g) and angular acceleration.
+MAX_ACCELERATION = 100.0  # m/s²
+MAX_ANGULAR_ACCELERATION = 1000.0  # rad/s²
+
+
+def _capped(vector: np.ndarray, limit: float) -> np.ndarray:
+    size = float(np.sqrt(vector @ vector))
+    return vector * (limit / size) if size > limit else vector
 
 
 #: Backward-difference weights of the cubic through four equally spaced samples (oldest first):

@@ -1,7 +1,9 @@
 """The servo loop: run an action primitive on the engine and the plant, one tick at a time.
 
 It is also the tasks' ``WorldView``: object poses and contact forces come from the plant, object
-velocities and accelerations from a tracker of the sensed poses (:mod:`~wbosc.primitives.object_tracking`).
+velocities and accelerations from differentiating the poses the plant reports, one estimator per
+object sampled every tick once asked for (supports of contacts and obstacles alike:
+:class:`~wbosc.controller.contact_supports.SupportMotionEstimator`).
 
 One tick = read the plant state, update the model (Pinocchio), evaluate the primitive's tasks,
 compute the torques (engine) and step the physics. The loop times the control part (state read
@@ -24,7 +26,6 @@ from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import quat_wxyz_to_matrix
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.safe_mode import safe_torques
-from wbosc.primitives.object_tracking import ObjectTracker
 
 
 @dataclass
@@ -71,13 +72,14 @@ class ServoLoop:
         self._ticks = 0
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming()
-        self.objects = ObjectTracker(self.object_position, lambda: self.plant.time)
         self._supports: dict[str, SupportMotionEstimator] = {}
         self._support_motion: dict[str, SupportMotion] = {}
+        self._sampled_at = -1.0  # plant time of the last sample of the tracked objects
 
     def track_supports(self, names: Sequence[str]) -> None:
         """Sample these scene objects' poses every tick from now on, so that a contact made on one
-        later finds its velocity and acceleration already estimated."""
+        later finds its velocity and acceleration already estimated (an object asked for by
+        :meth:`support_motion`, e.g. an obstacle, is tracked from then on too)."""
         for name in names:
             self._supports.setdefault(name, SupportMotionEstimator())
 
@@ -121,10 +123,10 @@ class ServoLoop:
         return self.plant.object_pose(name)[0]
 
     def object_velocity(self, name: str) -> np.ndarray:
-        return self.objects.motion(name).velocity
+        return self.support_motion(name).velocity
 
     def object_acceleration(self, name: str) -> np.ndarray:
-        return self.objects.motion(name).acceleration
+        return self.support_motion(name).acceleration
 
     def object_radius(self, name: str) -> float:
         return self.plant.object_radius(name)
@@ -133,12 +135,14 @@ class ServoLoop:
         return self.plant.contact_wrenches(links, points)
 
     def support_motion(self, name: str) -> SupportMotion:
-        if name not in self._support_motion:
+        """The object's pose and motion at the plant's time (sampled now if it was not yet)."""
+        if name not in self._support_motion or self._sampled_at != self.plant.time:
             self.track_supports([name])
             self._sample_supports()
         return self._support_motion[name]
 
     def _sample_supports(self) -> None:
+        self._sampled_at = self.plant.time
         for name, estimator in self._supports.items():
             position, quat = self.plant.object_pose(name)
             self._support_motion[name] = estimator.add(self.plant.time, position, quat_wxyz_to_matrix(*quat))

@@ -9,7 +9,7 @@ import pytest
 
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
-from wbosc.controller.contact_supports import SupportMotionEstimator
+from wbosc.controller.contact_supports import MAX_ACCELERATION, SupportMotionEstimator
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
@@ -47,6 +47,23 @@ def test_support_motion_is_differentiated_exactly_for_a_cubic() -> None:
     np.testing.assert_allclose(motion.angular_acceleration, [0.0, 0.0, 1.0], atol=1e-8)
     point = motion.point_support(motion.position + np.array([0.1, 0.0, 0.0]), None)
     np.testing.assert_allclose(point.velocity, motion.velocity + np.array([0.0, 0.1 * t, 0.0]), atol=1e-9)
+
+
+def test_a_reset_restarts_the_estimate_and_a_teleport_is_no_impulse() -> None:
+    """Time going back (a plant reset) starts afresh: no derivative across the reset. A jump of a
+    metre in one tick (a teleported obstacle) reads as a fast object, its acceleration capped."""
+    estimator = SupportMotionEstimator()
+    for k in range(5):
+        moving = estimator.add(0.001 * k, np.array([0.5 * k, 0.0, 0.0]), np.eye(3))
+    assert moving.velocity[0] > 100.0
+    restarted = estimator.add(0.0, np.zeros(3), np.eye(3))
+    np.testing.assert_array_equal(restarted.velocity, 0.0)
+    np.testing.assert_array_equal(restarted.acceleration, 0.0)
+    for k in range(1, 4):
+        estimator.add(0.001 * k, np.zeros(3), np.eye(3))
+    jumped = estimator.add(0.004, np.array([1.0, 0.0, 0.0]), np.eye(3))
+    assert jumped.velocity[0] > 100.0
+    assert np.linalg.norm(jumped.acceleration) == pytest.approx(MAX_ACCELERATION)
 
 
 TILT = 0.25  # rad, the wedge under the right hand, about the world x axis
