@@ -5,8 +5,10 @@ them. zenoh's own runtime threads (network, RX/TX: native code that never takes 
 client samples wait in ring channels) run :data:`SERVICE_NICENESS` lower than the servo thread, so
 on a busy machine a flood of client messages slows zenoh's receiving (and backs the sender up over
 TCP) before it slows control (measured in the hostile-flood test on 2 cores: simulated/wall
-time during the flood 0.27-0.55 at nice +5, 0.58-0.61 at +19). No privilege is needed: a thread
-may always lower its own priority.
+time during the flood 0.27-0.55 at nice +5, 0.69-0.92 at +10, 0.58-0.61 at +19). +10, not +19:
+zenoh's runtime also carries telemetry and the session's keep-alives, and at +19 a loaded machine
+may starve them (suspected in one CI run where a GUI command never reached the engine). No
+privilege is needed: a thread may always lower its own priority.
 
 The engine's Python threads (parsers, outbox, file worker) keep the servo thread's priority on
 purpose: they hold the GIL the servo thread needs, and a low-priority holder that the OS does not
@@ -23,7 +25,7 @@ import threading
 from collections.abc import Callable
 from typing import TypeVar
 
-SERVICE_NICENESS = 19
+SERVICE_NICENESS = 10
 
 T = TypeVar("T")
 
