@@ -16,7 +16,7 @@ Pausing freezes the simulation (no physics, no control); the robot is held exact
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import asdict, dataclass, fields, is_dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -33,7 +33,7 @@ from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.controller.robot_description import ContactSurface, load_robot
 from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
-from wbosc.primitives.internal_force_control import InternalForceControl
+from wbosc.primitives.internal_force_control import InternalForceControl, InternalForceGains
 from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
@@ -188,6 +188,7 @@ class BehaviorRunner:
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
+        self._internal_gain_overrides: dict[str, InternalForceGains] = {}
         self._tracks: dict[str, GoalTrack] = {}
         self._tension_tracks: dict[str, GoalTrack] = {}
         self._drives = self._object_drives(self.skill)
@@ -354,7 +355,8 @@ class BehaviorRunner:
             pair: value_track(value, previous_tensions.get(pair, 0.0)) for pair, value in internal.tensions.items()
         }
         control = self._internal_control
-        control.set_gains(internal.kp, internal.ki, internal.limit)
+        gains = self._internal_gain_overrides.get(name) or InternalForceGains(internal.kp, internal.ki, internal.limit)
+        control.set_gains(gains.kp, gains.ki, gains.limit)
         if previous_state is not None and set(state.contacts) - set(self.skill.states[previous_state].contacts):
             control.start_blend(internal.blend)  # new contacts: start from the internal forces sensed now
         for moving in state.start_motion:
@@ -516,9 +518,17 @@ class BehaviorRunner:
         drive.nudge(self.time, np.append(delta, float(delta_yaw)))
 
     def set_internal_force_gains(self, kp: float | None = None, ki: float | None = None,
-                                 limit: float | None = None) -> None:
-        """Change the internal-force feedback gains from the next tick on (invalid values raise)."""
-        self._internal_control.set_gains(kp, ki, limit)
+                                 limit: float | None = None) -> InternalForceGains:
+        """Change the internal-force feedback gains from the next tick on (invalid values raise and
+        change nothing); remembered for this state, as task gains are. Returns the gains in force."""
+        control = self._internal_control
+        control.set_gains(kp, ki, limit)
+        self._internal_gain_overrides[self.current_state] = control.gains
+        return control.gains
+
+    def tuned_internal_force_gains(self) -> dict[str, dict[str, float]]:
+        """Internal-force gains the operator changed, by state: what "save gains" writes back."""
+        return {state: asdict(gains) for state, gains in self._internal_gain_overrides.items()}
 
     def reload(self, skill: Skill) -> str:
         """Swap in an edited skill between ticks; returns what happened.

@@ -7,6 +7,9 @@ or a force task's ``ki`` / ``kp`` / ``kv``) are replaced where the value is writ
 that text gets the value), or inserted into the task's own mapping (``TaskSpec.span``) when the
 file relied on a default. A gain is only written when the file has it or the tuned value differs
 from the default (``kd``: ``2 sqrt(kp)``; ``ki``, ``kv``: the task type's schema default).
+A state's internal-force feedback gains (``internal_forces: {kp, ki, limit}``) are replaced where
+the file writes them (``InternalForceSpec.locations``); one the file does not write is not
+inserted but reported as skipped.
 
 The edit is a splice of the file's own text: only the characters of the values written change
 (an inserted key adds one ``key: value`` entry in the mapping's own style, block or flow); every
@@ -162,8 +165,10 @@ def _spec(skill: Skill, state_name: str, task_name: str) -> TaskSpec | None:
         return None
 
 
-def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> tuple[str, list[str]]:
-    """The new file text and one line per change (nothing is written)."""
+def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains],
+           internal: Mapping[str, Mapping[str, float]] | None = None) -> tuple[str, list[str]]:
+    """The new file text and one line per change (nothing is written). ``internal``: tuned
+    internal-force gains by state (``kp`` / ``ki`` / ``limit``)."""
     path = Path(path)
     try:
         skill = load_skill(path)
@@ -193,12 +198,38 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> tup
                 changes.append(f"{state_name}/{task_name}: {pair.replace(': ', ' = ', 1)} (inserted near line "
                                f"{spec.span.line})")
         written[(state_name, task_name)] = wanted
+    written_internal = {state_name: _splice_internal(skill, path, splicer, state_name, gains, changes)
+                        for state_name, gains in sorted((internal or {}).items())}
     new_text = splicer.result()
-    _check_written(path, new_text, written)
+    _check_written(path, new_text, written, written_internal)
     return new_text, changes
 
 
-def _check_written(path: Path, new_text: str, written: dict[tuple[str, str], dict[str, np.ndarray]]) -> None:
+def _splice_internal(skill: Skill, path: Path, splicer: _Splicer, state_name: str, gains: Mapping[str, float],
+                     changes: list[str]) -> dict[str, float]:
+    """Replace a state's internal-force gains where the file writes them; the gains written."""
+    state = skill.states.get(state_name)
+    if state is None:
+        changes.append(f"skipped {state_name}/internal_forces: not in the file any more")
+        return {}
+    spec, written = state.internal_forces, {}
+    for key, value in gains.items():
+        span = spec.locations.get(key)
+        if span is None:
+            if not np.isclose(value, getattr(spec, key)):
+                changes.append(f"skipped {state_name}/internal_forces: {key} is not written in the file "
+                               f"(add 'internal_forces: {{{key}: ...}}' to the state to save it)")
+        elif span.file != str(path):
+            changes.append(f"skipped {state_name}/internal_forces: its {key} is written in {span.file}")
+        else:
+            text = splicer.replace(span, np.array([value]))
+            changes.append(f"{state_name}/internal_forces: {key} = {text} (line {span.line})")
+            written[key] = value
+    return written
+
+
+def _check_written(path: Path, new_text: str, written: dict[tuple[str, str], dict[str, np.ndarray]],
+                   internal: dict[str, dict[str, float]]) -> None:
     """The new text must load and give back every gain written (a last check before writing)."""
     skill, problems = check_skill(path, text=new_text)
     if skill is None:
@@ -212,6 +243,12 @@ def _check_written(path: Path, new_text: str, written: dict[tuple[str, str], dic
             if spec is None or not np.allclose(read[key], values, rtol=tolerance, atol=0.0):
                 raise ValueError(f"cannot save gains: {state_name}/{task_name} {key} would not read back; "
                                  "the file is unchanged")
+    for state_name, gains in internal.items():
+        state = skill.states.get(state_name)
+        for key, value in gains.items():
+            if state is None or not np.isclose(getattr(state.internal_forces, key), value, rtol=tolerance, atol=0.0):
+                raise ValueError(f"cannot save gains: {state_name}/internal_forces {key} would not read back; "
+                                 "the file is unchanged")
 
 
 def warm_up_helper() -> None:
@@ -220,12 +257,14 @@ def warm_up_helper() -> None:
     engine)."""
 
 
-def save_gains(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains]) -> str:
-    """Write ``tuned`` into the skill file; returns a one-paragraph summary."""
+def save_gains(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains],
+               internal: Mapping[str, Mapping[str, float]] | None = None) -> str:
+    """Write ``tuned`` (and the internal-force gains ``internal``, by state) into the skill file;
+    returns a one-paragraph summary."""
     path = Path(path)
-    if not tuned:
+    if not tuned and not internal:
         return "no gains were changed: nothing to save"
-    new_text, changes = render(path, tuned)
+    new_text, changes = render(path, tuned, internal)
     target = Path(os.path.realpath(path))  # a symbolic link stays one: its target is replaced
     bom = codecs.BOM_UTF8 if target.read_bytes().startswith(codecs.BOM_UTF8) else b""
     handle, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")

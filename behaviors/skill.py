@@ -218,7 +218,8 @@ class InternalForceSpec:
     surface centre of the robot description. Unlisted quantities are regulated to zero (CoPs at the
     surface centres). ``kp`` / ``ki`` / ``limit``: the PI feedback on the sensed internal forces
     (``primitives.internal_force_control``); ``blend``: seconds over which, when the state adds
-    contacts, the internal forces move from their sensed values to these references."""
+    contacts, the internal forces move from their sensed values to these references.
+    ``locations``: where ``kp`` / ``ki`` / ``limit`` are written (what saving gains replaces)."""
 
     tensions: dict[str, "float | RampGoal | SinusoidGoal"] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
@@ -230,6 +231,7 @@ class InternalForceSpec:
     ki: float = 0.0
     limit: float = DEFAULT_LIMIT
     blend: float = 0.5
+    locations: dict[str, Span] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ import viser
 import viser.uplot as uplot
 
 from wbosc.behaviors.live.protocol import (
-    DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_TELEOP_STEP, MAX_TELEOP_YAW, TELEOP_KEY_HELP, TELEOP_KEYS,
+    DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW,
+    TELEOP_KEY_HELP, TELEOP_KEYS,
 )
 from wbosc.gui.state_graph import StateGraph
 
@@ -126,6 +127,8 @@ class StatePanel:
 
 #: Per gain name: slider floor for its maximum and slider step (kp 1/s², kd 1/s, ki 1/s, kv s).
 GAIN_SLIDERS = {"kp": (1000.0, 1.0), "kd": (100.0, 0.1), "ki": (100.0, 0.5), "kv": (1.0, 0.01)}
+#: The same for the internal-force feedback (kp N/N, ki 1/s, limit N or N m).
+INTERNAL_GAIN_SLIDERS = {"kp": (1.0, 0.01), "ki": (100.0, 0.5), "limit": (50.0, 0.5)}
 
 
 class _TaskRow:
@@ -306,7 +309,9 @@ def coordinate_table(internal: dict[str, Any] | None) -> str:
 class InternalForcePanel:
     """The internal tensions between the contacts (Eq 50-51): per pair a slider for the reference
     (sends ``set_tension``), its reference, the controller's estimate and the sensed value, and a
-    rolling chart of reference (dashed) and sensed tension. Rebuilt when the contact pairs change."""
+    rolling chart of reference (dashed) and sensed tension. Rebuilt when the contact pairs change.
+    Below, a slider per gain of the PI feedback on the sensed internal forces (``kp``, ``ki``,
+    ``limit``: sends ``set_internal_force_gains``), as the task panels have for task gains."""
 
     def __init__(self, server: viser.ViserServer, send: Send) -> None:
         self.gui, self.send = server.gui, send
@@ -319,7 +324,12 @@ class InternalForcePanel:
         self._next = 0.0
         with self.folder:
             self._empty = self.gui.add_markdown("No contact pair in this state.")
+            self._gains = {key: self.gui.add_slider(f"feedback {key}", 0.0, floor, step, 0.0, order=900 + index)
+                           for index, (key, (floor, step)) in enumerate(INTERNAL_GAIN_SLIDERS.items())}
             self._coordinates = self.gui.add_html("", order=1000)
+        self._gains_touched = -1e9
+        for key, slider in self._gains.items():
+            slider.on_update(self._gain_callback(key, slider))
 
     def push(self, telemetry: dict[str, Any]) -> None:
         """Every telemetry message: the chart's history (redrawn at most every PLOT_PERIOD)."""
@@ -340,8 +350,16 @@ class InternalForcePanel:
         tensions = {t["pair"]: t for t in telemetry.get("tensions") or []}
         if tuple(tensions) != self._pairs:
             self._rebuild(tuple(tensions), tensions)
-        _set(self._coordinates, coordinate_table(telemetry.get("internal_forces")))
+        internal = telemetry.get("internal_forces") or {}
+        _set(self._coordinates, coordinate_table(internal))
         now = time.monotonic()
+        if internal.get("gains") and now - self._gains_touched > USER_HOLD:
+            for key, slider in self._gains.items():
+                value = float(internal["gains"][key])
+                if value > slider.max:
+                    slider.max = min(_slider_max(value, slider.max), MAX_INTERNAL_FORCE_GAINS[key])
+                if slider.value != value:
+                    slider.value = value
         for pair, (slider, status) in self._rows.items():
             tension = tensions[pair]
             _set(status, f'<div style="padding:0 6px;font-size:0.85em">reference {tension["reference"]:.2f} N · '
@@ -368,6 +386,13 @@ class InternalForcePanel:
                 status = self.gui.add_html("", order=2 * index + 1)
                 slider.on_update(self._callback(pair, slider))
                 self._rows[pair] = (slider, status)
+
+    def _gain_callback(self, key: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
+        def changed(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self._gains_touched = time.monotonic()
+                self.send("set_internal_force_gains", **{key: float(slider.value)})
+        return changed
 
     def _callback(self, pair: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
         def changed(event: viser.GuiEvent) -> None:

@@ -206,6 +206,19 @@ def test_a_tension_slider_squeezes_the_feet_and_the_panel_plots_it_sensed(page, 
     _expect_text(page, "feasible", 10.0)
 
 
+def test_an_internal_force_gain_slider_reaches_the_engine(page, setup):
+    label = page.get_by_text("feedback ki", exact=True)
+    sync_api.expect(label).to_be_visible(timeout=20000)
+    slider = page.locator(f"[id='{label.get_attribute('for')}']")
+    before = setup.probe.latest["internal_forces"]["gains"]
+    engine_ki = before["ki"]  # the slider shows it before we type
+    sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", f"{engine_ki:g}", timeout=10000)
+    slider.locator("xpath=..").locator("input.mantine-NumberInput-input").fill("12")
+    changed = setup.probe.wait_telemetry(lambda m: m["internal_forces"]["gains"]["ki"] == 12.0, 20.0)
+    assert changed["internal_forces"]["gains"]["kp"] == before["kp"]  # only the slider moved was sent
+    sync_api.expect(slider.get_by_role("slider")).to_have_attribute("aria-valuenow", "12", timeout=10000)
+
+
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
     before = setup.probe.latest["objects"]["target"]["pos"]
     page.mouse.click(300, 500)  # focus the 3D view, not a text box

@@ -114,6 +114,23 @@ def test_save_gains_writes_the_skill_file(engine):
     assert "        kp: 432   # CoM stiffness" in text and "        kp: 350" in text
 
 
+def test_internal_force_gains_are_applied_live_range_checked_and_saved(engine):
+    _, probe, skill, _, _ = engine
+    answer = probe.answer(probe.link.send_command("set_internal_force_gains", kp=0.25, ki=12.0))
+    assert answer["kind"] == "ack" and answer["message"] == "internal-force gains: kp 0.25, ki 12, limit 20", answer
+    probe.wait_telemetry(lambda m: m["internal_forces"]["gains"] == {"kp": 0.25, "ki": 12.0, "limit": 20.0})
+    probe.link.send_raw("cmd", b'{"v":1,"id":"ifg1","op":"set_internal_force_gains","ki":5000}')
+    refused = probe.answer("ifg1")
+    assert refused["kind"] == "rejected" and "'ki' = 5000 is out of range [0, 1000]" in refused["message"]
+    seq = probe.latest["seq"]
+    after = probe.wait_telemetry(lambda m: m["seq"] > seq + 2)
+    assert after["internal_forces"]["gains"]["ki"] == 12.0 and after["fault"] is None
+    state = after["state"]
+    answer = probe.answer(probe.link.send_command("save_gains"), timeout=20.0)
+    assert answer["kind"] == "ack" and f"{state}/internal_forces: kp = 0.25" in answer["message"], answer
+    assert "    internal_forces: {kp: 0.25, ki: 12}   # the feedback" in skill.read_text()
+
+
 def test_engine_survives_killed_clients(engine):
     process, probe, _, port, session = engine
     client = Process([sys.executable, "-c", (

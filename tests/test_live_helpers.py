@@ -49,6 +49,7 @@ states:
         frame: right_hand
     posture:
       kp: 50
+    internal_forces: {kp: 0.0, ki: 0.0}   # the feedback on the sensed internal forces, off
     transitions:
       - to: reach
         when: {event: go}

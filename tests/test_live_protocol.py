@@ -65,6 +65,20 @@ def test_out_of_range_and_malformed_fields_are_refused(fields):
         _command(**fields)
 
 
+@pytest.mark.parametrize("fields, reason", [
+    ({"kp": -0.1}, "'kp' = -0.1 is out of range [0, 10]"),
+    ({"ki": 1e4}, "'ki' = 10000 is out of range [0, 1000]"),
+    ({"limit": "20"}, "'limit' must be a number, got '20'"),
+    ({"kp": float("nan")}, "non-finite number NaN is not allowed"),
+    ({}, "set_internal_force_gains needs one of 'kp', 'ki', 'limit'"),
+])
+def test_internal_force_gains_out_of_range_are_refused_with_a_reason(fields, reason):
+    payload = json.dumps({"v": 1, "id": "a", "op": "set_internal_force_gains", **fields}).encode()
+    with pytest.raises(protocol.ProtocolError) as refused:
+        protocol.parse_command(protocol.decode(payload))
+    assert str(refused.value) == reason
+
+
 def test_refusals_quote_only_a_short_preview():
     with pytest.raises(protocol.ProtocolError) as refused:
         _command(op="set_gains", task="t" * 100_000, kp=1.0)
@@ -77,6 +91,7 @@ def test_valid_commands_parse_to_plain_values():
     command = _command(op="set_gains", task="com", kp=[100, 200.5, 300], kd=20)
     assert command.op == "set_gains" and command.args == {"task": "com", "kp": [100.0, 200.5, 300.0], "kd": 20.0}
     assert _command(op="force_transition", to="reach").args == {"to": "reach"}
+    assert _command(op="set_internal_force_gains", kp=0.3, ki=30, limit=None).args == {"kp": 0.3, "ki": 30.0}
     assert _command(op="confirm").args == {}
     assert _command(op="set_gains", task="squeeze", ki=30).args == {"task": "squeeze", "ki": 30.0}
     assert _command(op="set_tension", pair="a-b", value=-12.5).args == {"pair": "a-b", "value": -12.5}
@@ -182,6 +197,24 @@ def test_save_gains_changes_only_the_gain_values_byte_for_byte(tmp_path, newline
     assert target.read_bytes() == SAVED_SKILL.replace("\n", newline).encode(), summary
     assert oct(target.stat().st_mode & 0o777) == "0o640"
     assert [p.name for p in real.iterdir()] == ["save_demo.yaml"]  # no temporary file left
+
+
+INTERNAL_SKILL = SAVE_SKILL.replace("    posture: {kp: 50}\n", "    posture: {kp: 50}\n    internal_forces:\n      kp: 0.3   # PI\n      ki: 30.0\n")
+
+
+def test_save_gains_replaces_the_internal_force_gains_the_file_writes(tmp_path):
+    """kp and ki are written in the state (the inheriting ``done`` shares them): replaced byte for
+    byte; ``limit`` is not written: reported as skipped, not inserted."""
+    path = tmp_path / "internal.yaml"
+    path.write_text(INTERNAL_SKILL)
+    summary = save_gains(path, {}, {"stand": {"kp": 0.45, "ki": 12.0, "limit": 15.0}})
+    assert path.read_text() == INTERNAL_SKILL.replace("kp: 0.3   # PI", "kp: 0.45   # PI").replace("ki: 30.0", "ki: 12")
+    assert "stand/internal_forces: kp = 0.45 (line 21)" in summary
+    assert "skipped stand/internal_forces: limit is not written in the file" in summary
+    from wbosc.behaviors.loader import load_skill
+
+    done = load_skill(path).states["done"].internal_forces
+    assert (done.kp, done.ki, done.limit) == (0.45, 12.0, 20.0)
 
 
 def test_save_gains_with_nothing_tuned_writes_nothing(tmp_path):

@@ -27,6 +27,9 @@ COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed
   or list of numbers in ``[0, MAX_GAIN]``;
 * ``set_goal``: ``task``, ``value`` (list of 1..MAX_GOAL_SIZE numbers, each ``|x| <= MAX_GOAL_ABS``);
 * ``set_tension``: ``pair`` (``"a-b"``, two contacts of the state), ``value`` (N, ``|x| <= MAX_TENSION``);
+* ``set_internal_force_gains``: one or more of ``kp``, ``ki``, ``limit`` (the PI feedback on the
+  sensed internal forces of the state, ``internal_forces`` in telemetry), each a number in
+  ``[0, MAX_INTERNAL_FORCE_GAINS[name]]``;
 * ``force_transition``: ``to`` (state name);
 * ``confirm``, ``pause``, ``resume``, ``reset``, ``save_gains``, ``ping``: no fields;
 * ``step_by_step``: ``on`` (bool);
@@ -87,6 +90,9 @@ MAX_GAIN = 1.0e5
 GAIN_NAMES = ("kp", "kd", "ki", "kv")
 #: Largest accepted internal tension reference (N).
 MAX_TENSION = 500.0
+#: Largest accepted internal-force feedback gain, by name: ``kp`` (N per N of error; above ~1 the
+#: loop amplifies the sensing noise), ``ki`` (1/s) and ``limit`` (clamp of the integral, N or N m).
+MAX_INTERNAL_FORCE_GAINS = {"kp": 10.0, "ki": 1000.0, "limit": 1000.0}
 #: Largest accepted goal component (m or rad) and goal length.
 MAX_GOAL_ABS = 100.0
 MAX_GOAL_SIZE = 64
@@ -100,7 +106,8 @@ PREVIEW_CHARS = 60
 MAX_EVENT_TEXT = 400
 
 NO_FIELD_OPS = ("confirm", "pause", "resume", "reset", "save_gains", "ping")
-OPS = ("set_gains", "set_goal", "set_tension", "force_transition", "step_by_step", "event", *NO_FIELD_OPS)
+OPS = ("set_gains", "set_goal", "set_tension", "set_internal_force_gains", "force_transition", "step_by_step",
+       "event", *NO_FIELD_OPS)
 EVENT_KINDS = ("ack", "rejected", "info", "error")
 
 #: Teleop keys shared by the browser hotkeys and the terminal client:
@@ -331,6 +338,12 @@ def parse_command(message: Mapping[str, Any]) -> Command:
     elif op == "set_tension":
         args["pair"] = _name(message.get("pair"), "pair")
         args["value"] = _number(message.get("value"), "value", -MAX_TENSION, MAX_TENSION)
+    elif op == "set_internal_force_gains":
+        for key, high in MAX_INTERNAL_FORCE_GAINS.items():
+            if message.get(key) is not None:
+                args[key] = _number(message[key], key, 0.0, high)
+        if not args:
+            raise ProtocolError(f"set_internal_force_gains needs one of {', '.join(map(repr, MAX_INTERNAL_FORCE_GAINS))}")
     elif op == "force_transition":
         args["to"] = _name(message.get("to"), "to")
     elif op == "step_by_step":

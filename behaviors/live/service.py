@@ -249,6 +249,9 @@ class LiveService:
         if op == "set_tension":
             runner.set_tension(args["pair"], args["value"])
             return f"tension of '{args['pair']}' set to {args['value']:g} N"
+        if op == "set_internal_force_gains":
+            gains = runner.set_internal_force_gains(**args)
+            return f"internal-force gains: kp {gains.kp:g}, ki {gains.ki:g}, limit {gains.limit:g}"
         if op == "force_transition":
             runner.force_transition(args["to"])
             return f"forced transition to '{args['to']}'"
@@ -263,7 +266,8 @@ class LiveService:
             return f"event '{args['name']}' posted"
         if op == "save_gains":
             tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
-            if not self.worker.submit(lambda: self._save_gains(command.id, tuned)):
+            internal = runner.tuned_internal_force_gains()
+            if not self.worker.submit(lambda: self._save_gains(command.id, tuned, internal)):
                 raise ValueError("the engine is busy writing files; try again")
             return None
         if op == "ping":
@@ -271,10 +275,11 @@ class LiveService:
         getattr(runner, op)()  # pause, resume, reset
         return f"{op} done"
 
-    def _save_gains(self, message_id: str, tuned: dict[tuple[str, str], TunedGains]) -> None:
+    def _save_gains(self, message_id: str, tuned: dict[tuple[str, str], TunedGains],
+                    internal: dict[str, dict[str, float]]) -> None:
         """On the file worker (the writing in its helper process): save, then answer the command."""
         try:
-            text = self.worker.helper.call(save_gains, self.path, tuned)
+            text = self.worker.helper.call(save_gains, self.path, tuned, internal)
         except (ValueError, RuntimeError) as exc:
             self.rejected += 1
             self._send_event("rejected", message_id, f"rejected cmd: {exc}")
