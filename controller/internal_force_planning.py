@@ -63,8 +63,8 @@ BISECTION_STEPS = 10
 #: of at least PULLBACK_MIN_NORMAL (N, Eq 26) and a tangential force of at most PULLBACK_FRICTION_SHARE
 #: of the cone's (Eq 27). Pulled back only to the edge, a contact is on the verge of lifting or
 #: slipping, and a hand held there bounces on the table.
-PULLBACK_MIN_NORMAL = AUTO_MIN_NORMAL
-PULLBACK_FRICTION_SHARE = 0.6
+PULLBACK_MIN_NORMAL = 10.0
+PULLBACK_FRICTION_SHARE = 0.5
 #: Most the applied fraction of a pulled-back request rises per tick (it falls at once when the
 #: prediction needs it): 1 / 500 ticks, the whole step from the fallback in 0.5 s at 1 kHz.
 FRACTION_RISE_PER_TICK = 0.002
@@ -361,13 +361,18 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     then chosen again with those held); ``net``: the net contact wrench about the CoM the tasks need
     (from the last tick). The fallback for an infeasible request is every tension automatic, the
     moments as requested; the request is pulled back to the largest fraction of the step from the
-    fallback that keeps the margins ``PULLBACK_MIN_NORMAL`` and ``PULLBACK_FRICTION_SHARE`` (to the
-    edge of Eq 26-30 if the fallback has no such margin). ``ceiling``: the most of that step that
+    fallback that keeps the margins ``PULLBACK_MIN_NORMAL`` and ``PULLBACK_FRICTION_SHARE``, to the
+    edge of Eq 26-30 if the fallback has no such margin. ``ceiling``: the most of that step that
     may be applied (below 1, a feasible request is applied only that far too). ``shift`` is added
-    to the resolved request. ``warm`` keeps the last automatic solutions between calls (for the
+    to the resolved request: an entry blend, itself the smooth path from the forces the robot has,
+    pulled back only to the edge and without ``ceiling`` (a margin or a rate limit there jumps away
+    from those forces: at lean_on_table's touch-down they seated the hands so that the moving
+    table's tension error later reached 1.08 N, 0.38 N without). ``warm`` keeps the last automatic solutions between calls (for the
     same contact set), so each tick takes a step or two.
     """
     warm = {} if warm is None else warm
+    if shift is not None:
+        ceiling = 1.0
     W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
     W_com_pinv, N, M_pinv, controllable, kappa = linkage(W_com, W_int, geometry.first_is_flat)
     args = (W_com_pinv, N, M_pinv, W_int, net)
@@ -407,7 +412,7 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     fraction = 1.0
     if codes.any():
         margins = (*checks[:-1], PULLBACK_FRICTION_SHARE * friction, PULLBACK_MIN_NORMAL)
-        if violations(fallback, *margins).any():  # the fallback has no margin: pull back to the edge
+        if shift is not None or violations(fallback, *margins).any():  # to the edge (see the docstring)
             margins = (*checks, 0.0)
         fraction = _first_feasible_fraction(*args, safe, resolved, *margins)
     plan.applied_fraction = min(fraction, max(ceiling, 0.0))
@@ -430,7 +435,8 @@ class InternalForcePlanner:
     friction cone, a hand bounced on the table between 0 and 15 N and the robot fell) and applied
     continuously: its fraction falls at once to what this tick's prediction allows but rises by at
     most ``FRACTION_RISE_PER_TICK`` a tick (also while a request that became feasible again is taken
-    back up to 1), so the applied reference never jumps towards the request. Every tick still checks
+    back up to 1), so the applied reference never jumps towards the request (an entry blend is
+    exempt: it is a smooth path already). Every tick still checks
     Eq 26-30 on its prediction and on the wrenches of the final torques (``applied_violations``).
 
     Keeps what must persist between ticks, all state of this policy, no operator: warm starts of

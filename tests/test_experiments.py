@@ -89,9 +89,7 @@ def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_pat
     for table in ("moving", "static"):
         assert fig12[table]["measured_s"] == pytest.approx(1.0, abs=0.01)
         assert not fig12[table]["fell"] and fig12[table]["contacts_lost_ticks"] == 0
-        # measured 0.002-0.003 N, 0.0003-0.004 mm; moving, one tick of 0.042 N at a contact event since a
-        # pulled-back request keeps margins (issue 7: the lean's entry blend is pulled back further)
-        assert fig12[table]["tension_err_max_n"] < 0.1 and fig12[table]["com_err_max_mm"] < 0.02
+        assert fig12[table]["tension_err_max_n"] < 0.02 and fig12[table]["com_err_max_mm"] < 0.02  # measured 0.003, 0.003
     assert fig12["moving"]["tension_amplitude_n"] == pytest.approx(6.0, abs=0.3)  # the skill asks 6 N
     report = (tmp_path / "report.md").read_text()
     assert "**ERROR**" in report
