@@ -8,7 +8,7 @@ contact-frame force is stored in ``efc_force`` itself, so the kernel reads it th
 cones need ``mj_contactForce`` (a C call per contact), and the caller passes its results in.
 
 The plant senses every tick of an internal-force loop: done with numpy on small arrays this cost
-about 50 µs per tick (measured on the G1 standing, 8 contacts), compiled about 2 µs.
+about 52 µs per tick (measured on the G1 standing, 8 contacts), compiled about 6 µs.
 """
 
 from __future__ import annotations
@@ -56,6 +56,8 @@ def _wrenches(geom_body, geom1, geom2, efc_address, dim, frame, pos, efc_force, 
     wrenches = np.zeros((body_ids.shape[0], 6))
     force_local = np.zeros(3)
     torque_local = np.zeros(3)
+    force = np.zeros(3)  # world axes: frame rows are the normal and the two tangents
+    torque = np.zeros(3)
     for c in range(geom1.shape[0]):
         if efc_address[c] < 0:
             continue
@@ -67,8 +69,8 @@ def _wrenches(geom_body, geom1, geom2, efc_address, dim, frame, pos, efc_force, 
         else:
             force_local[:] = local[c, :3]
             torque_local[:] = local[c, 3:]
-        force = np.zeros(3)  # world axes: frame rows are the normal and the two tangents
-        torque = np.zeros(3)
+        force[:] = 0.0
+        torque[:] = 0.0
         for j in range(3):
             for i in range(3):
                 force[i] += frame[c, 3 * j + i] * force_local[j]

@@ -277,6 +277,11 @@ class PlotPanel:
         self.folder.remove()
 
 
+def _flags(violations: dict[str, Any]) -> str:
+    """``contact: what it violates, ...``, escaped for HTML."""
+    return ", ".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in violations.items())
+
+
 def coordinate_table(internal: dict[str, Any] | None) -> str:
     """Every internal-force coordinate (tensions, normal moments, CoPs: Eq 50-57) as a task row:
     reference, model estimate, sensed value and the closed loop's correction; above it the
@@ -289,14 +294,12 @@ def coordinate_table(internal: dict[str, Any] | None) -> str:
     if internal.get("feasible", True):
         verdict = '<span style="color:#1a7f37">feasible</span>'
     else:
-        flags = ", ".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in violations.items())
-        verdict = (f'<span style="color:#a00000">⚠ INFEASIBLE ({flags}); applied '
+        verdict = (f'<span style="color:#a00000">⚠ INFEASIBLE ({_flags(violations)}); applied '
                    f'{100.0 * internal.get("applied_fraction", 1.0):.0f} %</span>')
     head = f"{verdict} · κ {'∞' if kappa is None else f'{kappa:.3g}'}"
     applied = internal.get("applied_violations") or {}
     if applied:  # the wrenches of the final torques (with the correction, after saturation)
-        flags = ", ".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in applied.items())
-        head += f'<br><span style="color:#a00000">⚠ applied wrenches violate: {flags}</span>'
+        head += f'<br><span style="color:#a00000">⚠ applied wrenches violate: {_flags(applied)}</span>'
     cells = "".join(
         f"<tr><td>{html.escape(c['label'])}</td>" + "".join(f"<td style='text-align:right'>{c[key]:.2f}</td>"
                                                               for key in ("reference", "model", "sensed", "correction"))

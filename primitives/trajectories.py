@@ -5,8 +5,9 @@ moving goal is tracked without lag (Eq 41: ẍ = a_ref).
 
 Skills sample their goals every servo tick, so the coefficients are computed once, when a
 trajectory is made, and a sample is a few operations on Python floats and one small matrix
-product (a minimum-jerk ramp with a fading-in sway sampled with numpy on 3-vectors: 82 µs; now
-about 6). A trajectory is immutable once made: make a new one to change it.
+product (a minimum-jerk ramp with a fading-in sway, sampled with numpy on 3-vectors: 160-190 µs
+on a loaded machine, 26-31 µs now in the same run). A trajectory is immutable once made: make a
+new one to change it.
 """
 
 from __future__ import annotations

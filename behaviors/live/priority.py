@@ -4,8 +4,9 @@ On Linux a nice value belongs to a thread, and threads inherit it from the threa
 them. zenoh's own runtime threads (network, RX/TX: native code that never takes the GIL, since
 client samples wait in ring channels) run :data:`SERVICE_NICENESS` lower than the servo thread, so
 on a busy machine a flood of client messages slows zenoh's receiving (and backs the sender up over
-TCP) before it slows control (measured in the hostile-flood test on 2 cores: simulated/wall
-time during the flood 0.27-0.55 at nice +5, 0.69-0.92 at +10, 0.58-0.61 at +19). +10, not +19:
+TCP) before it slows control (the hostile-flood test on 2 cores, simulated/wall time during the
+flood: 0.27-0.55 at nice +5, 0.58-0.61 at +19, 0.69-0.92 at +10; runs at different times, the
+machine's load moved between them). +10, not +19:
 zenoh's runtime also carries telemetry and the session's keep-alives, and at +19 a loaded machine
 may starve them (suspected in one CI run where a GUI command never reached the engine). No
 privilege is needed: a thread may always lower its own priority.
@@ -13,7 +14,7 @@ privilege is needed: a thread may always lower its own priority.
 The engine's Python threads (parsers, outbox, file worker) keep the servo thread's priority on
 purpose: they hold the GIL the servo thread needs, and a low-priority holder that the OS does not
 schedule keeps the servo thread waiting (a priority inversion; measured under a fuzzing flood with
-a competing process on 2 cores: worst gaps between ticks of 60-100 ms with them lowered, 15-35 ms
+a competing process on 2 cores: worst gaps between ticks of 58-96 ms with them lowered, 14-34 ms
 without). Their share of CPU is bounded by their own duty cycles and rates instead. The file
 helper is another process (no GIL in common) and lowers itself.
 """
