@@ -169,9 +169,7 @@ def test_the_engine_keeps_its_rate_and_its_robot_under_fuzzing(engine):
     assert process.alive()
     assert rate > 0.25 * baseline_rate, f"rtf {rate:.2f} during the fuzzing, {baseline_rate:.2f} before"
     assert gap < 10.0 * baseline_gap + 100.0, f"a {gap:.0f} ms gap between ticks ({baseline_gap:.0f} ms before)"
-    # the engine did look at them: its parsers may take 5 % of the time (inbox.PARSE_DUTY), hundreds of
-    # these messages per second; the excess is shed in zenoh's ring
-    assert seen_paced > 300
+    assert seen_paced > 0.2 * len(messages)  # the engine did look at them (a flood's excess is shed in the ring)
     # ... and kept its robot: standing on both feet, same state, nothing applied
     assert after["safety"] is None and after["fault"] is None and not after["paused"]
     assert after["state"] == before["state"] == "stand"

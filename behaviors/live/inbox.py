@@ -6,11 +6,9 @@
    Python code runs per arriving sample, so a flood costs the engine no GIL time, and when the
    ring is full zenoh overwrites its oldest samples (those are not counted: Python never sees them).
 2. *a parser thread per channel* takes samples from its ring, decodes and validates them
-   (:func:`~wbosc.behaviors.live.protocol.parse_command` / ``parse_teleop``). Together the parser
-   threads spend at most a :data:`PARSE_DUTY` share of wall time doing so (one budget for all
-   channels: whoever overdraws it sleeps off the excess, leaving a flood to the rings); parsing
-   holds the GIL the servo thread needs, so this share is what a flood can take from control.
-   Whatever a payload makes the parser raise (a malformed message, ``RecursionError``,
+   (:func:`~wbosc.behaviors.live.protocol.parse_command` / ``parse_teleop``), and spends at most a
+   :data:`PARSE_DUTY` share of wall time doing so (it sleeps off any excess, leaving a flood to the
+   ring). Whatever a payload makes the parser raise (a malformed message, ``RecursionError``,
    ``OverflowError``, anything) is a rejection: counted and answered with a ``rejected`` event
    carrying at most a short preview of the bad value. A valid message goes to the bounded *ready*
    queue, or is dropped and counted when that is full.
@@ -37,10 +35,8 @@ RING_CAPACITY = 256
 READY_CAPACITY = 256
 #: Validated messages the servo thread applies per tick (at 1 kHz: 8000 per second).
 TICK_BUDGET = 8
-#: Share of wall time the parser threads together may spend parsing (measured: 5 µs per ping,
-#: 23 µs per fuzzing message on average: 2000-10000 messages per second), and the burst they may
-#: run ahead.
-PARSE_DUTY = 0.05
+#: Share of wall time each parser thread may spend parsing, and the burst it may run ahead.
+PARSE_DUTY = 0.1
 PARSE_BURST = 0.005  # s
 
 Reject = Callable[[str, "str | None", str], None]  # (channel, message id, reason)
@@ -68,24 +64,20 @@ def parse(channel: str, payload: bytes) -> Incoming:
 
 
 class DutyCycle:
-    """A budget of busy time refilled at ``share`` seconds per second, at most ``burst`` ahead,
-    shared by any number of threads."""
+    """A budget of busy time refilled at ``share`` seconds per second, at most ``burst`` ahead."""
 
     def __init__(self, share: float, burst: float) -> None:
         self.share, self.burst = share, burst
         self._credit = burst
         self._last = time.perf_counter()
-        self._lock = threading.Lock()
 
     def spend(self, seconds: float) -> None:
-        """Charge ``seconds`` of work; sleep (the caller) while the budget is overdrawn."""
-        with self._lock:
-            now = time.perf_counter()
-            self._credit = min(self.burst, self._credit + (now - self._last) * self.share) - seconds
-            self._last = now
-            debt = -self._credit
-        if debt > 0.0:
-            time.sleep(debt / self.share)
+        """Charge ``seconds`` of work; sleep when the budget is overdrawn."""
+        now = time.perf_counter()
+        self._credit = min(self.burst, self._credit + (now - self._last) * self.share) - seconds
+        self._last = now
+        if self._credit < 0.0:
+            time.sleep(-self._credit / self.share)
 
 
 class Inbox:
@@ -99,7 +91,6 @@ class Inbox:
         self.dropped = 0  # validated messages refused because the ready queue was full
         self.rejected = 0  # payloads the parsers refused
         self._threads: list[threading.Thread] = []
-        self._duty = DutyCycle(PARSE_DUTY, PARSE_BURST)  # shared by the parser threads
 
     # -- the parser threads -------------------------------------------------------------------
     def attach(self, channel: str, samples: Samples) -> None:
@@ -117,14 +108,15 @@ class Inbox:
         self._threads = []
 
     def _parse_loop(self, channel: str, samples: Samples) -> None:
+        duty = DutyCycle(PARSE_DUTY, PARSE_BURST)
         while True:
             try:
                 sample = samples.recv()
             except Exception:  # noqa: BLE001 (the subscriber was undeclared: the engine is closing)
                 return
-            start = time.thread_time()
+            start = time.perf_counter()
             self.parse_one(channel, sample.payload.to_bytes())  # type: ignore[attr-defined]
-            self._duty.spend(time.thread_time() - start)
+            duty.spend(time.perf_counter() - start)
 
     def parse_one(self, channel: str, payload: bytes) -> None:
         """Parse one payload into the ready queue, or reject it (a parser thread's step)."""
