@@ -47,6 +47,7 @@ class ContactSpace:
     """Operators of Eq 5-12 and 47 for one contact set at one state."""
 
     contacts: tuple[ContactSurface, ...]
+    names: tuple[str, ...]  # the contacts' names: the key of per-contact-set state
     row_slices: tuple[slice, ...]
     Js: np.ndarray  # (ns, nv) support Jacobian
     dJs_v: np.ndarray  # (ns,) J̇_s v
@@ -111,6 +112,7 @@ class ContactGeometry:
     its anchor (nominal CoP), surface rotation (z along the normal) and rows in J_s."""
 
     contacts: tuple[ContactSurface, ...]
+    names: tuple[str, ...]  # the contacts' names: the key of per-contact-set state
     row_slices: tuple[slice, ...]
     Js: np.ndarray  # (ns, nv)
     dJs_v: np.ndarray  # (ns,)
@@ -140,6 +142,7 @@ def contact_geometry(robot: RobotModel, contacts: Sequence[ContactSurface],
         rotations[i] = placement.rotation
     return ContactGeometry(
         contacts=layout.contacts,
+        names=layout.names,
         row_slices=layout.row_slices,
         Js=Js,
         dJs_v=dJs_v,
@@ -169,6 +172,7 @@ class ContactLayout:
     """What does not change while the contact set does not: frames, rows, sole sizes."""
 
     contacts: tuple[ContactSurface, ...]
+    names: tuple[str, ...]
     frames: tuple[str, ...]
     slots: np.ndarray  # the frames' indices in the robot model's tracked-frame buffers
     dims: tuple[int, ...]
@@ -187,6 +191,7 @@ def contact_layout(robot: RobotModel, contacts: Sequence[ContactSurface]) -> Con
     starts = np.concatenate([[0], np.cumsum(dims)]).astype(np.int64)
     return ContactLayout(
         contacts=contacts,
+        names=tuple(contact.name for contact in contacts),
         frames=frames,
         slots=np.array([robot.frame_slot(frame) for frame in frames], dtype=np.int64),
         dims=dims,
@@ -267,6 +272,7 @@ def contact_space_from_kernel(geometry: ContactGeometry, Minv: np.ndarray, resul
         raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent")
     return ContactSpace(
         contacts=geometry.contacts,
+        names=geometry.names,
         row_slices=geometry.row_slices,
         Js=geometry.Js,
         dJs_v=geometry.dJs_v,

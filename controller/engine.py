@@ -44,7 +44,7 @@ from wbosc.controller.contact_space import (
     reaction_wrenches,
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
-from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
+from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner, plan_summary
 from wbosc.controller.internal_forces import (
     InternalForceReference,
     internal_force_kernel,
@@ -98,7 +98,8 @@ def _structure(levels: list[TaskLevel]) -> tuple:
 @njit(cache=True)
 def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
                  J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
-                 W, W_regulated, reference, correction, regulate_internal, effort_limits, friction):
+                 W, W_regulated, reference, correction, regulate_internal, effort_limits, friction, com,
+                 first_is_flat, with_linkage):
     """Given the contact operators (Eq 5-12, ``contact_operator_kernel``), the level operators
     (``level_operators``), W_int, the rows Eq 57 regulates (``W_regulated`` = W_int - C, ``cop_rows``:
     a CoP target's moment reference is linear in the final wrenches) and their reference (the
@@ -106,7 +107,9 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
     and wrenches, the internal forces W_int F_c and the reference they were regulated to
     (``reference + C F_c``, without the correction), and the wrenches of the task torques alone
-    (their net wrench is the tasks', whatever the internal forces and saturation do)."""
+    (their net wrench is the tasks', whatever the internal forces and saturation do) and, when
+    internal forces are regulated, the planner's ``plan_summary`` of these wrenches (with the
+    linkage if ``with_linkage``; ``com``: the CoM the planner's request was made at)."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
                                                     reference_all, level_ends, force_control, posture_reference,
@@ -125,10 +128,15 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
     estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
+    if regulate_internal and finite:
+        summary = plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes,
+                               friction, W_regulated, first_is_flat, with_linkage)
+    else:  # nothing to plan
+        summary = (np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64), np.zeros((0, 0)), 1.0)
     # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
     # the rows without a CoP target (a tension's reference is reported exactly as requested)
     return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
-            reference + (W - W_regulated) @ wrenches, estimates, task_wrenches)
+            reference + (W - W_regulated) @ wrenches, estimates, task_wrenches, summary)
 
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
@@ -256,8 +264,9 @@ class WholeBodyController:
         correction = np.zeros(W.shape[0])
         if internal.correction is not None and internal.correction.shape == correction.shape:
             correction = np.asarray(internal.correction, dtype=float)
-        limits = (regulate, self.effort_limits, robot.robot.friction_coefficient)
-        tail = (W, W_regulated, reference, correction, *limits)
+        first_is_flat = geometry.first_is_flat
+        limits = (regulate, self.effort_limits, robot.robot.friction_coefficient, robot.com(), first_is_flat)
+        tail = (W, W_regulated, reference, correction, *limits, plan is None)  # the linkage if no plan was made
         one_sided = any(level.one_sided for level in levels)
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
@@ -266,7 +275,7 @@ class WholeBodyController:
             result = self._solve(geometry, operators, active, stacked, tail)
         else:
             operators, level_ops, result = _model_tick(
-                robot.mass_matrix_inverse, geometry.first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
+                robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
                 geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
                 *stacked, *tail)
             self._model = (names, geometry, operators, robot.update_count)
@@ -286,17 +295,17 @@ class WholeBodyController:
                 stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
                 result = self._solve(geometry, operators, active, stacked, tail)
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
-            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
+            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[10])
             if again:
                 result = self._solve(geometry, operators, active, stacked,
-                                     (W, W_regulated, plan.reference, correction, *limits))
-                self.planner.check_applied(geometry, plan, result[5])
+                                     (W, W_regulated, plan.reference, correction, *limits, False))
+                self.planner.check_applied(geometry, plan, result[10][1])
         band = None
         if one_sided and has_free_rows(selected):
             # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
             band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
                                                                        posture_reference))
-        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _, _ = result
         solved = level_results(active, recursion)
         diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
         if not finite:

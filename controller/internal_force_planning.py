@@ -397,7 +397,7 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
                              condition_number=float(kappa))
     if not codes.any() and ceiling >= 1.0:
         return plan
-    names = [c.name for c in geometry.contacts]
+    names = geometry.names
     plan.violations = _named(names, codes)
     every_tension = np.zeros_like(auto)
     every_tension[_tension_rows(geometry.flat)[np.triu_indices(len(names), 1)]] = True
@@ -455,7 +455,7 @@ class InternalForcePlanner:
              shift: np.ndarray | None, net: np.ndarray | None = None, ceiling: float = 1.0) -> InternalForcePlan:
         """The full plan (``plan_internal_forces``) for the last (or the given) net wrench."""
         return plan_internal_forces(geometry, W, self._com, self._net if net is None else net, requested, rows,
-                                    offset_rows, self.friction, shift, self._warm.setdefault(_key(geometry), {}),
+                                    offset_rows, self.friction, shift, self._warm.setdefault(geometry.names, {}),
                                     ceiling)
 
     def preview(self, geometry, W: np.ndarray, request: tuple, shift: np.ndarray | None,
@@ -482,15 +482,14 @@ class InternalForcePlanner:
         return (requested + shift if shift is not None else requested), None
 
     def after(self, geometry, W: np.ndarray, wrenches: np.ndarray, plan: InternalForcePlan | None,
-              task_wrenches: np.ndarray) -> tuple[InternalForcePlan, bool]:
+              summary: tuple) -> tuple[InternalForcePlan, bool]:
         """The plan of the tick whose predicted wrenches are ``wrenches``, and whether its reference
         differs from the one they were computed for (the engine must solve again, then
-        ``check_applied`` the new wrenches). The net wrench the next plans use is that of
-        ``task_wrenches`` (Eq 6 for the task torques alone): saturated torques would give another
-        one, and planning tensions for it runs away."""
-        net, codes, controllable, kappa = _summary(
-            geometry.anchors, geometry.flat, geometry.row_starts, self._com, wrenches, task_wrenches,
-            geometry.rotations, geometry.half_sizes, self.friction, W, geometry.first_is_flat, plan is None)
+        ``check_applied`` the new wrenches). ``summary``: ``plan_summary`` of the tick (about the CoM
+        given to ``before``), with the linkage when ``plan`` is None. The net wrench the next
+        plans use is that of the task torques' wrenches (Eq 6 for the task torques alone):
+        saturated torques would give another one, and planning tensions for it runs away."""
+        net, codes, controllable, kappa = summary
         self._net = net
         again = False  # with automatic tensions the plan was made (and applied) before the torques
         if plan is None:
@@ -503,33 +502,36 @@ class InternalForcePlanner:
                 reference = requested + shift if shift is not None else requested
                 plan = InternalForcePlan(reference, reference, wrenches, requested, controllable,
                                          condition_number=float(kappa))
-        self._applied = (_key(geometry), plan.applied_fraction)
+        self._applied = (geometry.names, plan.applied_fraction)
         if not again:
-            plan.applied_violations = _named(_key(geometry), codes)
+            plan.applied_violations = _named(geometry.names, codes)
         return plan, again
 
-    def check_applied(self, geometry, plan: InternalForcePlan, wrenches: np.ndarray) -> None:
-        """Eq 26-30 on the wrenches of the torques solved again for the plan's reference."""
-        plan.applied_violations = _named(_key(geometry), violations(
-            wrenches, geometry.rotations, geometry.flat, geometry.half_sizes, geometry.row_starts, self.friction))
+    def check_applied(self, geometry, plan: InternalForcePlan, codes: np.ndarray) -> None:
+        """Eq 26-30 on the wrenches of the torques solved again for the plan's reference: the
+        violation codes of their ``plan_summary``."""
+        plan.applied_violations = _named(geometry.names, codes)
 
     def _ceiling(self, geometry) -> float:
         """The most of the step from the fallback this tick may apply (rate limit; 1 for a new contact set)."""
         contacts, fraction = self._applied
-        return min(1.0, fraction + FRACTION_RISE_PER_TICK) if contacts == _key(geometry) else 1.0
+        return min(1.0, fraction + FRACTION_RISE_PER_TICK) if contacts == geometry.names else 1.0
 
 
 def _named(names, codes: np.ndarray) -> dict[str, str]:
     """Contact name -> what it violates, for the contacts with a violation code."""
+    if not codes.any():  # the common case: nothing to name
+        return {}
     return {names[i]: VIOLATION_NAMES[int(code)] for i, code in enumerate(codes) if code}
 
 
 @njit(cache=True)
-def _summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
-             first_is_flat, with_linkage):
-    """In one call: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, what each
-    contact of ``wrenches`` violates (Eq 26-30, ``violations``) and, ``with_linkage`` and none does,
-    what ``linkage`` gives the plan of a feasible request (the controllable projector and
+def plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
+                 first_is_flat, with_linkage):
+    """What ``InternalForcePlanner.after`` needs of a tick's wrenches, computed inside the
+    engine's tick kernel: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, what
+    each contact of ``wrenches`` violates (Eq 26-30, ``violations``) and, ``with_linkage`` and none
+    does, what ``linkage`` gives the plan of a feasible request (the controllable projector and
     κ(W_int N); else zeros and 1)."""
     W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
     codes = violations(wrenches, rotations, flat, half_sizes, row_starts, friction)
@@ -542,7 +544,3 @@ def _summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations,
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:
     return shift if shift is not None and shift.shape == requested.shape else None
-
-
-def _key(geometry) -> tuple[str, ...]:
-    return tuple(contact.name for contact in geometry.contacts)

@@ -56,7 +56,7 @@ from wbosc.controller.scene import (
 
 )
 from wbosc.controller.rotations import rpy_to_quat_wxyz
-from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_to_mujoco
+from wbosc.controller.state_conversion import pinocchio_state, pinocchio_to_mujoco
 
 _MUJOCO_COMPILER_TAG = (
     '<mujoco><compiler strippath="false" discardvisual="false" fusestatic="true"/></mujoco>'
@@ -384,12 +384,7 @@ class MujocoPlant:
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """The robot's current Pinocchio ``(q, v)`` (fresh arrays)."""
-        qpos, qvel = self.data.qpos, self.data.qvel
-        q, v = np.empty(self._nq), np.empty(self._nv)
-        q[:7], v[:6] = mujoco_to_pinocchio(qpos[:7], qvel[:6])
-        q[7:] = qpos[self._qpos_index]
-        v[6:] = qvel[self._qvel_index]
-        return q, v
+        return pinocchio_state(self.data.qpos, self.data.qvel, self._qpos_index, self._qvel_index)
 
     def step(self, tau: np.ndarray) -> None:
         """Apply joint torques ``tau`` (in the order of ``joint_names``) for one time step.

@@ -47,6 +47,10 @@ class RobotModel:
         self.update_count = 0  # increments on every update: lets tasks cache per-tick work
         self._mass_matrix_stamp = -1
         self._com_drift = np.zeros(3)  # J̇_com v of the last update (update_kinematics keeps it)
+        # live views of data.com[0] and data.acom[0] (the vectors are never resized): indexing
+        # Pinocchio's std::vector builds a new view each time, a few µs a tick
+        self._com = self.data.com[0]
+        self._acom = self.data.acom[0]
         # tracked frames: slot per frame id, placements, support columns, Jacobians and drifts
         self._slots: dict[str, int] = {}
         self._tracked: list[int] = []
@@ -103,7 +107,7 @@ class RobotModel:
         pin.nonLinearEffects(model, data, q, v)
         pin.updateFramePlacements(model, data)
         pin.computeMinverse(model, data, q)
-        self._com_drift[:] = data.acom[0]
+        self._com_drift[:] = self._acom
         self._update_frames()
 
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -191,7 +195,8 @@ class RobotModel:
         return self.v[6:]
 
     def com(self) -> np.ndarray:
-        return self.data.com[0]
+        """World centre of mass at the last update: a live view (it follows updates; copy to keep)."""
+        return self._com
 
     def com_jacobian(self) -> np.ndarray:
         return self.data.Jcom

@@ -12,12 +12,14 @@ angular vel.  base (local) axes            base (local) axes
 
 Joint coordinates after the base (``qpos[7:]`` / ``q[7:]``, ``qvel[6:]`` / ``v[6:]``) are
 identical. So ``v[:3] = R^T qvel[:3]`` with ``R`` the base rotation, and the angular part is
-copied. These run every servo tick, hence plain numpy and a closed-form rotation matrix.
+copied. ``pinocchio_state`` runs every servo tick (one compiled call for the whole state);
+the two array conversions are its reference (and convert single states elsewhere).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from wbosc.controller.rotations import quat_wxyz_to_matrix
 
@@ -41,3 +43,30 @@ def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.nd
     qpos[4:7] = (x, y, z)
     qvel[:3] = quat_wxyz_to_matrix(w, x, y, z) @ v[:3]
     return qpos, qvel
+
+
+@njit(cache=True)
+def pinocchio_state(qpos: np.ndarray, qvel: np.ndarray, qpos_index: np.ndarray,
+                    qvel_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio ``(q, v)`` (new arrays) of a MuJoCo state whose free joint comes first and
+    whose joint coordinates are ``qpos[qpos_index]``, ``qvel[qvel_index]`` (the model's joint
+    order): ``mujoco_to_pinocchio`` on the free joint, the joints gathered, in one call."""
+    q = np.empty(7 + qpos_index.shape[0])
+    v = np.empty(6 + qvel_index.shape[0])
+    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
+    q[0], q[1], q[2] = qpos[0], qpos[1], qpos[2]
+    q[3], q[4], q[5], q[6] = x, y, z, w
+    s = 2.0 / (w * w + x * x + y * y + z * z)  # R as in quat_wxyz_to_matrix; v_lin = Rᵀ qvel_lin
+    wx, wy, wz = s * w * x, s * w * y, s * w * z
+    xx, xy, xz = s * x * x, s * x * y, s * x * z
+    yy, yz, zz = s * y * y, s * y * z, s * z * z
+    a, b, c = qvel[0], qvel[1], qvel[2]
+    v[0] = a * (1.0 - yy - zz) + b * (xy + wz) + c * (xz - wy)
+    v[1] = a * (xy - wz) + b * (1.0 - xx - zz) + c * (yz + wx)
+    v[2] = a * (xz + wy) + b * (yz - wx) + c * (1.0 - xx - yy)
+    v[3], v[4], v[5] = qvel[3], qvel[4], qvel[5]
+    for i in range(qpos_index.shape[0]):
+        q[7 + i] = qpos[qpos_index[i]]
+    for i in range(qvel_index.shape[0]):
+        v[6 + i] = qvel[qvel_index[i]]
+    return q, v
