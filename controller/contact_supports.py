@@ -25,10 +25,9 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from wbosc.controller.contact_space import ContactGeometry
-from wbosc.controller.rotations import cross
+from wbosc.controller.rotations import cross, rotation_error
 
 #: Normal of a point contact with no declared support: the floor's.
 FLOOR_NORMAL = np.array([0.0, 0.0, 1.0])
@@ -135,7 +134,7 @@ class SupportMotionEstimator:
         self._samples.append((float(time), position, rotation))
         if len(self._samples) >= 2:
             (t0, _, r0), (t1, _, r1) = self._samples[-2], self._samples[-1]
-            self._omegas.append((0.5 * (t0 + t1), pin.log3(r1 @ r0.T) / (t1 - t0)))  # world axes
+            self._omegas.append((0.5 * (t0 + t1), rotation_error(r1, r0) / (t1 - t0)))  # world axes
         velocity, acceleration = _derivatives([(t, p) for t, p, _ in self._samples])
         if len(self._omegas) >= 2:
             (ta, wa), (tb, wb) = self._omegas[-2], self._omegas[-1]

@@ -67,7 +67,7 @@ class TorqueCommand:
     saturated: np.ndarray  # (n,) bool
     fault: str | None  # why the raw command was rejected, if it was
     levels: list[LevelResult] = field(default_factory=list)
-    internal_labels: list[str] = field(default_factory=list)
+    internal_labels: tuple[str, ...] = ()
     internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  # model estimate (Eq 50)
     internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied, before correction
     internal_correction: np.ndarray = field(default_factory=lambda: np.zeros(0))  # closed-loop term added
@@ -191,6 +191,7 @@ class WholeBodyController:
         self.effort_limits = np.ascontiguousarray(robot.effort_limits)
         self._last_safe = np.zeros(robot.n_actuated)
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
+        self._labels: dict[tuple[str, ...], tuple[str, ...]] = {}  # internal-force row labels per contact set
         # operators of the last model tick, for servo ticks (reuse_model=True) and re-solves
         self._model: tuple | None = None  # (contact names, geometry, contact operators, robot.update_count)
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
@@ -318,7 +319,7 @@ class WholeBodyController:
             fault=None,
             levels=diagnostics,
             estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
-            internal_labels=list(internal_force_labels(geometry.contacts)),
+            internal_labels=self.internal_labels(names),
             internal_forces=internal_forces,
             internal_reference=applied,
             internal_correction=correction,
@@ -329,8 +330,13 @@ class WholeBodyController:
         )
 
     def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
-        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order)."""
-        return internal_force_labels(self.layout(contact_names).contacts)
+        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order),
+        built once per set."""
+        key = tuple(contact_names)
+        labels = self._labels.get(key)
+        if labels is None:
+            labels = self._labels[key] = internal_force_labels(self.layout(key).contacts)
+        return labels
 
     def preview_internal_forces(self, contact_names: Sequence[str], internal_reference: InternalForceReference,
                                 supports: Sequence[ContactSupport | None] | None = None,

@@ -47,10 +47,15 @@ class RobotModel:
         self.update_count = 0  # increments on every update: lets tasks cache per-tick work
         self._mass_matrix_stamp = -1
         self._com_drift = np.zeros(3)  # J̇_com v of the last update (update_kinematics keeps it)
-        # live views of data.com[0] and data.acom[0] (the vectors are never resized): indexing
-        # Pinocchio's std::vector builds a new view each time, a few µs a tick
+        # live views into the data Pinocchio writes in place (its matrices and vectors keep their
+        # size): each attribute access or std::vector index builds a new view, ~1 µs in a tick
         self._com = self.data.com[0]
         self._acom = self.data.acom[0]
+        self._com_jacobian = self.data.Jcom
+        self._bias = self.data.nle
+        self._mass_matrix_inverse = self.data.Minv
+        self._joint_jacobians = self.data.J
+        self._joint_jacobian_rates = self.data.dJ
         # tracked frames: slot per frame id, placements, support columns, Jacobians and drifts
         self._slots: dict[str, int] = {}
         self._tracked: list[int] = []
@@ -126,7 +131,7 @@ class RobotModel:
         positions = self._positions
         for slot, translation in enumerate(self._translations):
             positions[slot] = translation
-        frame_kinematics(self.data.J, self.data.dJ, self.v, positions, self._columns, self._counts,
+        frame_kinematics(self._joint_jacobians, self._joint_jacobian_rates, self.v, positions, self._columns, self._counts,
                          self._jacobians, self._drifts)
 
     def frame_slot(self, name: str) -> int:
@@ -179,12 +184,12 @@ class RobotModel:
 
     @property
     def mass_matrix_inverse(self) -> np.ndarray:
-        return self.data.Minv
+        return self._mass_matrix_inverse
 
     @property
     def bias(self) -> np.ndarray:
         """Coriolis, centrifugal and gravity forces b + g of Eq 3."""
-        return self.data.nle
+        return self._bias
 
     @property
     def joint_positions(self) -> np.ndarray:
@@ -199,7 +204,7 @@ class RobotModel:
         return self._com
 
     def com_jacobian(self) -> np.ndarray:
-        return self.data.Jcom
+        return self._com_jacobian
 
     def com_drift(self) -> np.ndarray:
         """J̇_com v."""

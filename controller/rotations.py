@@ -1,18 +1,20 @@
 """Rotations and cross products, in one place: the closed forms the rest of the code calls.
 
-Pinocchio's (``pin.rpy``, ``pin.Quaternion``, ``pin.log3``) serve the task goals; these are the
-few closed forms that run every servo tick or inside per-contact loops, where a call into
-Pinocchio costs more than the arithmetic, or that fix a convention for robot description files
-and scenes (URDF roll-pitch-yaw, MuJoCo's w-first quaternions). Each is checked against
-Pinocchio's in ``tests/test_rotations.py``. (The gaze task keeps its own float-tuple vector
-helpers: its whole error runs on Python floats.)
+Pinocchio's (``pin.rpy``, ``pin.Quaternion``) serve the task goals; these are the few closed
+forms that run every servo tick (the orientation error, a compiled ``log3``) or inside
+per-contact loops, where a call into Pinocchio costs more than the arithmetic, or that fix a
+convention for robot description files and scenes (URDF roll-pitch-yaw, MuJoCo's w-first
+quaternions). Each is checked against Pinocchio's in ``tests/test_rotations.py``. (The gaze task
+keeps its own float-tuple vector helpers: its whole error runs on Python floats.)
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import numpy as np
+from numba import njit
 
 
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -70,3 +72,40 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def skew(r: np.ndarray) -> np.ndarray:
     """[r]×, the matrix with [r]× v = r × v."""
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+@njit(cache=True)
+def rotation_error(goal: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """``log3(goal rotationᵀ)``: the world-axes rotation vector taking ``rotation`` to ``goal``
+    (an orientation task's error), in one compiled call instead of a product and a Pinocchio call.
+
+    With M = goal rotationᵀ, w = vee(M - Mᵀ) / 2 = sin θ a and cos θ = (tr M - 1) / 2, the angle is
+    atan2(|w|, cos θ) and the result θ w / |w| (θ/sin θ by its series near 0). Near π, where w
+    vanishes, the axis comes from (M + Mᵀ) / 2 - cos θ I = (1 - cos θ) a aᵀ (its largest column),
+    with the sign of w."""
+    M = goal @ rotation.T
+    wx, wy, wz = 0.5 * (M[2, 1] - M[1, 2]), 0.5 * (M[0, 2] - M[2, 0]), 0.5 * (M[1, 0] - M[0, 1])
+    cosine = 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0)
+    sine = math.sqrt(wx * wx + wy * wy + wz * wz)
+    theta = math.atan2(sine, cosine)
+    result = np.empty(3)
+    if theta < 1e-4:  # θ / sin θ = 1 + θ²/6 + 7θ⁴/360 (+ O(θ⁶) < 1e-25)
+        scale = 1.0 + sine * sine / 6.0 + 7.0 * sine ** 4 / 360.0
+        result[0], result[1], result[2] = scale * wx, scale * wy, scale * wz
+    elif theta < math.pi - 1e-4:
+        scale = theta / sine
+        result[0], result[1], result[2] = scale * wx, scale * wy, scale * wz
+    else:  # near π: the axis from the symmetric part
+        best = 0
+        for i in range(1, 3):
+            if M[i, i] > M[best, best]:
+                best = i
+        column = np.empty(3)
+        for i in range(3):
+            column[i] = 0.5 * (M[i, best] + M[best, i])
+        column[best] -= cosine
+        norm = math.sqrt(column[0] ** 2 + column[1] ** 2 + column[2] ** 2)
+        sign = 1.0 if column[0] * wx + column[1] * wy + column[2] * wz >= 0.0 else -1.0
+        for i in range(3):
+            result[i] = sign * theta * column[i] / norm
+    return result

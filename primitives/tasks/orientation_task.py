@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.rotations import rotation_error
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
@@ -69,7 +70,7 @@ class OrientationTask(Task):
         return pin.rpy.matrixToRpy(rotation)
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return pin.log3(self.goal @ robot.frame_placement(self.frame).rotation.T)
+        return rotation_error(self.goal, robot.frame_placement(self.frame).rotation)
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         return robot.frame_jacobian(self.frame)[3:], robot.frame_drift(self.frame)[3:]

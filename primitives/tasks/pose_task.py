@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.rotations import rotation_error
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.orientation_task import rotation_from_rpy
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
@@ -84,7 +85,7 @@ class PoseTask(Task):
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         placement = robot.frame_placement(self.frame)
         return np.concatenate(
-            [self.goal_position - placement.translation, pin.log3(self.goal_rotation @ placement.rotation.T)]
+            [self.goal_position - placement.translation, rotation_error(self.goal_rotation, placement.rotation)]
         )
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
