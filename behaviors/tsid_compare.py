@@ -6,15 +6,19 @@ Not part of the test suite: a tool that anyone can run to check the ratio on the
 
 Method. TSID 1.7.1 needs Pinocchio 3.4 while wbosc runs on Pinocchio 4, so they cannot share a
 Python process: TSID lives in its own virtual environment (README, "Comparing with TSID"). This
-script (run with wbosc's interpreter) alternates the two sides as subprocesses, ``--rounds``
-times, in the order TSID, wbosc, wbosc, TSID, TSID, ... (ABBA, so that a slow drift in the
-machine's load affects both equally), and prints each run's tick median and p99, the median of
-the medians of each side, and the ratio wbosc / TSID of those medians. On a shared machine, the
-per-round ratios show how much the load moved while it ran.
+script (run with wbosc's interpreter) starts both sides as worker processes and runs them in
+lockstep: they take turns running ``--batch`` ticks each (TSID, wbosc, wbosc, TSID, ...), each
+continuing its own run of the scenario, until both have run ``--duration`` simulated seconds. The
+two sides of a pair of turns ran within a few tens of milliseconds of each other, under the same
+load, so the ratio of their batch medians is measured under the same conditions; the reported
+ratio is the median of these paired ratios (with their quartiles), the reported tick medians and
+p99s are over every tick of each side. On a shared machine, whose speed moves by 2x from one
+second to the next, separate runs of each side (ABBA) gave ratios that moved by ±20 % between
+runs of the same code.
 
-* wbosc side: ``wbosc bench --json`` (CoM sway, pelvis orientation, right-hand reach, gaze and the
-  residual posture on two flat feet, internal forces, estimates, physics by MuJoCo); its
-  ``tick_us_median`` is state read to torques.
+* wbosc side: the scenario of ``wbosc bench`` (CoM sway, pelvis orientation, right-hand reach, gaze
+  and the residual posture on two flat feet, internal forces, estimates, physics by MuJoCo), its
+  tick timed as the bench times it: state read to torques.
 * TSID side (this same file run with ``--side tsid`` by the TSID interpreter, importing only
   Pinocchio and TSID): the same URDF, armature, named frames and sole rectangles (sent as JSON by
   the wbosc side, read from wbosc's robot description), two ``Contact6d`` soles, CoM, pelvis
@@ -23,15 +27,14 @@ per-round ratios show how much the load moved while it ran.
   gains, one HQP level (TSID weighs its tasks; it has no strict priorities), solved by
   ``SolverHQuadProgFast``. The same CoM and hand trajectories are tracked. A tick is the state
   read + ``computeProblemData`` + ``solve`` + ``getActuatorForces``, timed like wbosc's tick (goal
-  updates outside).
+  updates outside). This side imports neither wbosc nor anything outside the standard library,
+  NumPy, Pinocchio, TSID and MuJoCo.
 * Both sides control the same simulated robot: the wbosc side saves its MuJoCo plant
   (``MujocoPlant.export_model``: the compiled ``.mjb`` and where each joint lives in it) and the
   TSID side loads it with its own MuJoCo (the same version in both environments), reads its state
-  from it and steps it with its torques. Stepping physics between ticks costs a controller its warm
-  caches (measured on wbosc: a control tick in sequence with MuJoCo steps is 1.6x its warm
-  repetition), so both sides pay it. ``--tsid-integrates`` gives the earlier method instead: the
-  TSID side advances its state by integrating its own accelerations, no physics (warm caches: a
-  bias in TSID's favour).
+  from it and steps it with its torques, so both sides run their ticks between physics steps.
+  ``--tsid-integrates`` gives the earlier method instead: the TSID side advances its state by
+  integrating its own accelerations, no physics.
 
 TSID crashes if the Python objects of its contacts are garbage collected while the formulation
 uses them: the TSID side keeps references to every task and contact for the whole run.
@@ -46,6 +49,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 
 KP_COM = KP_PELVIS = KP_HAND = 400.0  # the bench's gains (behaviors/bench.py)
 KP_GAZE = 100.0
@@ -55,7 +59,9 @@ WEIGHTS = {"com": 1000.0, "pelvis": 100.0, "hand": 10.0, "gaze": 1.0, "posture":
 
 
 # -- TSID side (runs under the TSID interpreter: Pinocchio 3 and TSID only) ---------------------
-def run_tsid(spec: dict) -> dict:
+def tsid_ticker(spec: dict) -> tuple[Callable[[], tuple[float, float]], float]:
+    """The TSID side's tick (it returns its time in µs and the CoM error after the step) and the
+    time step; built from ``spec`` (``tsid_spec``)."""
     import numpy as np  # noqa: PLC0415 (this side runs in TSID's environment)
     import pinocchio as pin  # noqa: PLC0415
     from tsid import tsid_pywrap as tsid  # noqa: PLC0415 (the 1.7.1 wheel's module path)
@@ -164,12 +170,13 @@ def run_tsid(spec: dict) -> dict:
     keep_alive.append(solver)
 
     dt = spec["dt"]
-    steps = int(round(spec["duration"] / dt))
-    ticks = np.empty(steps)
-    com_errors = np.zeros(steps)
     check_data = model.createData()
     amplitude, frequency = spec["sway_amplitude"], spec["sway_frequency"]
-    for i in range(steps):
+    # the closure holds ``keep_alive``: TSID's objects must outlive this function (module docstring)
+    state = {"i": 0, "q": q, "v": v, "keep_alive": keep_alive}
+
+    def tick() -> tuple[float, float]:
+        i, q, v = state["i"], state["q"], state["v"]
         t = i * dt
         ramp = min(t / 2.0, 1.0)  # the bench's 2 s ramp and fade-in, 3 s hand ramp
         phase = 2.0 * np.pi * frequency * t
@@ -185,7 +192,7 @@ def run_tsid(spec: dict) -> dict:
         problem = formulation.computeProblemData(t, q, v)
         solution = solver.solve(problem)
         tau = formulation.getActuatorForces(solution)
-        ticks[i] = (time.perf_counter() - start) * 1e6
+        elapsed = (time.perf_counter() - start) * 1e6
         if solution.status != 0 or not np.all(np.isfinite(tau)):
             raise RuntimeError(f"TSID failed at t = {t:.3f} s (status {solution.status})")
         if simulation is not None:
@@ -196,10 +203,36 @@ def run_tsid(spec: dict) -> dict:
             dv = formulation.getAccelerations(solution)
             v = v + dt * dv
             q = pin.integrate(robot.model(), q, dt * v)
+        state["i"], state["q"], state["v"] = i + 1, q, v
         # (formulation.data() is a copy taken at the start: measure with a Data of our own)
-        com_errors[i] = np.linalg.norm(pin.centerOfMass(model, check_data, q) - com_goal)
-    return {"tick_us_median": float(np.median(ticks)), "tick_us_p99": float(np.percentile(ticks, 99)),
-            "com_err_max_mm": float(com_errors[int(0.5 / dt):].max() * 1e3), "ticks": steps}
+        return elapsed, float(np.linalg.norm(pin.centerOfMass(model, check_data, q) - com_goal))
+
+    return tick, dt
+
+
+def serve_batches(tick: Callable[[], tuple[float, float]], dt: float) -> None:
+    """A side's worker loop: print ``ready``, then for each number of ticks read from stdin run
+    that many and print their median (µs) as JSON; at the end of stdin print the whole run's tick
+    median, p99 and the largest CoM error after 0.5 s. Standard library only: both sides run it."""
+    print("ready", flush=True)
+    times: list[float] = []
+    errors: list[float] = []
+    for line in sys.stdin:
+        batch = []
+        for _ in range(int(line)):
+            elapsed, error = tick()
+            batch.append(elapsed)
+            errors.append(error)
+        times.extend(batch)
+        print(json.dumps({"tick_us_median": statistics.median(batch)}), flush=True)
+    settled = errors[int(round(0.5 / dt)):] or [float("nan")]
+    print(json.dumps({"tick_us_median": statistics.median(times), "tick_us_p99": _percentile(times, 99),
+                      "com_err_max_mm": max(settled) * 1e3, "ticks": len(times)}), flush=True)
+
+
+def _percentile(values: list[float], percent: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(percent / 100 * (len(ordered) - 1))))]
 
 
 # -- wbosc side ---------------------------------------------------------------------------------
@@ -237,68 +270,129 @@ def tsid_spec(duration: float, simulation_file: str | None) -> dict:
     }
 
 
-def run_side(command: list[str], stdin: str | None = None) -> dict:
-    done = subprocess.run(command, input=stdin, capture_output=True, text=True, check=False)
-    if done.returncode != 0 and not done.stdout.strip().startswith("{"):
-        raise RuntimeError(f"{' '.join(command[:3])} failed:\n{done.stderr[-2000:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+def wbosc_ticker() -> tuple[Callable[[], tuple[float, float]], float]:
+    """The wbosc side's tick, ``wbosc bench``'s: goals sampled, then one servo tick (timed state
+    read to torques) and a MuJoCo step; returns its time and the CoM error."""
+    import numpy as np  # noqa: PLC0415
+
+    from wbosc.behaviors import bench  # noqa: PLC0415
+
+    scenario = bench.build_scenario()
+    loop, primitive = scenario.loop, scenario.primitive
+    com, hand = primitive.task("com"), primitive.task("right_hand")
+    primitive.task("gaze").set_goal(scenario.hand_target)
+    bench.warm_up(loop, primitive)
+
+    def tick() -> tuple[float, float]:
+        t = loop.time
+        com.set_goal_vector(*scenario.com_trajectory.sample(t))
+        hand.set_goal_vector(*scenario.hand_trajectory.sample(t))
+        loop.tick(primitive)
+        if loop.plant.fallen():
+            raise RuntimeError(f"wbosc fell at t = {t:.3f} s")
+        return loop.last_timing.control_us, float(np.linalg.norm(com.error))
+
+    return tick, loop.plant.timestep
 
 
-def compare(tsid_python: str, rounds: int, duration: float, tsid_physics: bool = True) -> dict:
+class _Worker:
+    """One side's worker process, driven a batch at a time (``serve_batches``)."""
+
+    def __init__(self, name: str, command: list[str], first_line: str | None, log: str) -> None:
+        self.name, self.log = name, log
+        with open(log, "w") as stderr:
+            self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=stderr,
+                                            text=True)
+        if first_line is not None:
+            self._write(first_line)
+        if self._read() != "ready":
+            raise self._failure()
+
+    def run(self, ticks: int) -> float:
+        self._write(str(ticks))
+        return json.loads(self._read())["tick_us_median"]
+
+    def finish(self) -> dict:
+        self.process.stdin.close()  # type: ignore[union-attr]
+        summary = json.loads(self._read())
+        self.process.wait()
+        return summary
+
+    def _write(self, line: str) -> None:
+        try:
+            self.process.stdin.write(line + "\n")  # type: ignore[union-attr]
+            self.process.stdin.flush()  # type: ignore[union-attr]
+        except BrokenPipeError:
+            raise self._failure() from None
+
+    def _read(self) -> str:
+        line = self.process.stdout.readline().strip()  # type: ignore[union-attr]
+        if not line:
+            raise self._failure()
+        return line
+
+    def _failure(self) -> RuntimeError:
+        self.process.kill()
+        with open(self.log) as stderr:
+            return RuntimeError(f"the {self.name} side failed:\n{stderr.read()[-2000:]}")
+
+
+def compare(tsid_python: str, duration: float, batch: int, tsid_physics: bool = True) -> dict:
+    """Both sides in lockstep (module docstring): ``duration`` simulated seconds each, in turns
+    of ``batch`` ticks."""
     with tempfile.TemporaryDirectory() as folder:
-        spec = json.dumps(tsid_spec(duration, f"{folder}/plant.mjb" if tsid_physics else None))
-        return _alternate(tsid_python, rounds, duration, spec)
-
-
-def _alternate(tsid_python: str, rounds: int, duration: float, spec: str) -> dict:
-    tsid_command = [tsid_python, __file__, "--side", "tsid"]
-    wbosc_command = [sys.executable, "-m", "wbosc.gui.cli", "bench", "--json", "--duration", str(duration)]
-    runs: dict[str, list[dict]] = {"tsid": [], "wbosc": []}
-    order = ["tsid", "wbosc"]
-    for index in range(rounds):
-        for side in order if index % 2 == 0 else order[::-1]:  # ABBA
-            result = run_side(tsid_command, spec) if side == "tsid" else run_side(wbosc_command)
-            runs[side].append(result)
-            print(f"round {index + 1} {side:5s}: tick median {result['tick_us_median']:7.1f} µs, "
-                  f"p99 {result['tick_us_p99']:7.1f} µs", flush=True)
-    tsid_median = statistics.median(r["tick_us_median"] for r in runs["tsid"])
-    wbosc_median = statistics.median(r["tick_us_median"] for r in runs["wbosc"])
-    ratios = [w["tick_us_median"] / t["tick_us_median"] for w, t in zip(runs["wbosc"], runs["tsid"])]
-    return {"tsid_us_median": tsid_median, "wbosc_us_median": wbosc_median, "ratio": wbosc_median / tsid_median,
-            "round_ratios": ratios,
-            "tsid_p99_median": statistics.median(r["tick_us_p99"] for r in runs["tsid"]),
-            "wbosc_p99_median": statistics.median(r["tick_us_p99"] for r in runs["wbosc"]),
-            "tsid_com_err_max_mm": statistics.median(r["com_err_max_mm"] for r in runs["tsid"]),
-            "wbosc_com_err_max_mm": statistics.median(r["com_err_max_mm"] for r in runs["wbosc"])}
+        spec = tsid_spec(duration, f"{folder}/plant.mjb" if tsid_physics else None)
+        workers = {
+            "tsid": _Worker("TSID", [tsid_python, __file__, "--side", "tsid"], json.dumps(spec), f"{folder}/tsid.log"),
+            "wbosc": _Worker("wbosc", [sys.executable, __file__, "--side", "wbosc"], None, f"{folder}/wbosc.log"),
+        }
+        steps = int(round(duration / spec["dt"]))
+        batches: dict[str, list[float]] = {"tsid": [], "wbosc": []}
+        order = ["tsid", "wbosc"]
+        for index, first in enumerate(range(0, steps, batch)):
+            count = min(batch, steps - first)
+            for side in order if index % 2 == 0 else order[::-1]:  # ABBA, batch by batch
+                batches[side].append(workers[side].run(count))
+        summaries = {side: worker.finish() for side, worker in workers.items()}
+    ratios = [w / t for w, t in zip(batches["wbosc"], batches["tsid"])]
+    quartiles = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else [ratios[0]] * 3
+    return {"tsid_us_median": summaries["tsid"]["tick_us_median"],
+            "wbosc_us_median": summaries["wbosc"]["tick_us_median"],
+            "ratio": statistics.median(ratios), "ratio_quartiles": [quartiles[0], quartiles[2]],
+            "batches": len(ratios), "batch_ticks": batch,
+            "tsid_p99": summaries["tsid"]["tick_us_p99"], "wbosc_p99": summaries["wbosc"]["tick_us_p99"],
+            "tsid_com_err_max_mm": summaries["tsid"]["com_err_max_mm"],
+            "wbosc_com_err_max_mm": summaries["wbosc"]["com_err_max_mm"]}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tsid-python", help="Python interpreter of an environment with TSID 1.7.1 installed")
-    parser.add_argument("--rounds", type=int, default=4, help="alternated runs per side (default 4)")
-    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (default 3)")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per side (default 3)")
+    parser.add_argument("--batch", type=int, default=100, help="ticks per turn (default 100)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument("--tsid-integrates", action="store_true",
                         help="the TSID side integrates its own accelerations instead of stepping the MuJoCo plant")
-    parser.add_argument("--side", choices=["tsid"], help=argparse.SUPPRESS)  # internal: the TSID subprocess
+    parser.add_argument("--side", choices=["tsid", "wbosc"], help=argparse.SUPPRESS)  # internal: a worker
     args = parser.parse_args(argv)
-    if args.side == "tsid":
-        print(json.dumps(run_tsid(json.loads(sys.stdin.read()))))
+    if args.side is not None:
+        serve_batches(*(tsid_ticker(json.loads(sys.stdin.readline())) if args.side == "tsid" else wbosc_ticker()))
         return 0
     if not args.tsid_python:
         parser.error("--tsid-python is required (see the README section 'Comparing with TSID')")
-    summary = compare(args.tsid_python, args.rounds, args.duration, not args.tsid_integrates)
+    if args.batch < 1 or args.duration <= 0:
+        parser.error("--batch must be at least 1 and --duration positive")
+    summary = compare(args.tsid_python, args.duration, args.batch, not args.tsid_integrates)
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"TSID  tick median (median of {args.rounds} runs): {summary['tsid_us_median']:.1f} µs "
-              f"(p99 {summary['tsid_p99_median']:.1f})")
-        print(f"wbosc tick median (median of {args.rounds} runs): {summary['wbosc_us_median']:.1f} µs "
-              f"(p99 {summary['wbosc_p99_median']:.1f})")
+        print(f"TSID  tick median {summary['tsid_us_median']:7.1f} µs (p99 {summary['tsid_p99']:.1f})")
+        print(f"wbosc tick median {summary['wbosc_us_median']:7.1f} µs (p99 {summary['wbosc_p99']:.1f})")
         print(f"CoM error max after 0.5 s: TSID {summary['tsid_com_err_max_mm']:.2f} mm, "
               f"wbosc {summary['wbosc_com_err_max_mm']:.2f} mm")
-        print(f"ratio wbosc / TSID: {summary['ratio']:.2f} (per round: "
-              + ", ".join(f"{r:.2f}" for r in summary["round_ratios"]) + ")")
+        low, high = summary["ratio_quartiles"]
+        print(f"ratio wbosc / TSID: {summary['ratio']:.2f} (median of {summary['batches']} paired batches of "
+              f"{summary['batch_ticks']} ticks; quartiles {low:.2f}-{high:.2f})")
     return 0
 
 
