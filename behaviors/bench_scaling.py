@@ -10,8 +10,10 @@ Two sweeps on the G1 standing at home (the plant state after settling on both fe
   (a point contact), four contacts (feet and both hands).
 
 Each configuration times ``ServoLoop.control`` (state read to safe torques: the full stack,
-internal forces and estimates every tick) ``ticks`` times at that state, after one untimed
-warm-up tick; the table shows medians and p99 in µs. The physics is not stepped (with hands in
+internal forces and estimates every tick) ``ticks`` times at that state, the configurations taking
+turns in batches of ``BATCH`` ticks (``time_interleaved``: on a shared machine whose speed moves
+from one second to the next, timing them one after the other gave slopes of either sign); the
+table shows medians and p99 in µs. The physics is not stepped (with hands in
 contact and no table the robot would not stand), so each tick computes from the same state: the
 cost of a tick does not depend on the state beyond which levels are feasible. Slopes are
 least-squares fits of the median against the number of tasks (µs per task) and of the number of
@@ -48,6 +50,7 @@ TASK_LINKS = ("right_rubber_hand", "left_rubber_hand", "torso_link", "pelvis", "
               "waist_roll_link", "right_shoulder_roll_link", "left_shoulder_roll_link", "right_hip_roll_link",
               "left_hip_roll_link")
 TASK_KINDS = (PositionTask, OrientationTask, PoseTask)  # 3, 3, 6 rows
+BATCH = 50  # timed ticks per turn of a configuration
 
 
 def task_stack(count: int, links: tuple[str, ...] = TASK_LINKS) -> list[Task]:
@@ -59,15 +62,21 @@ def task_stack(count: int, links: tuple[str, ...] = TASK_LINKS) -> list[Task]:
     return tasks
 
 
-def time_control(loop: ServoLoop, primitive: ActionPrimitive, ticks: int) -> tuple[float, float]:
-    """Median and p99 (µs) of ``ticks`` control ticks at the current state, after one warm-up."""
-    loop.hold_all(primitive)
-    loop.control(primitive)
-    samples = np.empty(ticks)
-    for i in range(ticks):
-        loop.control(primitive)
-        samples[i] = loop.last_timing.control_us
-    return float(np.median(samples)), float(np.percentile(samples, 99))
+def time_interleaved(loop: ServoLoop, primitives: list[ActionPrimitive], ticks: int,
+                     batch: int = BATCH) -> list[tuple[float, float]]:
+    """Median and p99 (µs) of ``ticks`` control ticks of each primitive at the current state, the
+    primitives taking turns in batches of ``batch`` ticks (after one untimed tick on each turn), so
+    that a slow spell of a shared machine falls on all of them alike rather than on one."""
+    for primitive in primitives:
+        loop.hold_all(primitive)
+    samples = [[] for _ in primitives]
+    while len(samples[-1]) < ticks:
+        for primitive, taken in zip(primitives, samples):
+            loop.control(primitive)  # untimed: the first tick after another configuration's
+            for _ in range(min(batch, ticks - len(taken))):
+                loop.control(primitive)
+                taken.append(loop.last_timing.control_us)
+    return [(float(np.median(taken)), float(np.percentile(taken, 99))) for taken in samples]
 
 
 def standing_loop() -> ServoLoop:
@@ -81,21 +90,21 @@ def run_scaling(ticks: int = 1000) -> dict:
     loop = standing_loop()
     freeze_setup_objects()  # as in the bench: no full collection over the setup's objects while timing
     robot = loop.robot
-    rows = []
-    for count in TASK_COUNTS:
-        tasks = task_stack(count)
-        primitive = ActionPrimitive(f"{count} tasks", ["left_foot", "right_foot"], [[t] for t in tasks],
-                                    PostureTask("posture", robot, kp=50.0))
-        median, p99 = time_control(loop, primitive, ticks)
-        rows.append({"tasks": count, "task_rows": sum(t.dim for t in tasks), "median_us": median, "p99_us": p99})
-    contact_rows = []
+    stacks = {count: task_stack(count) for count in TASK_COUNTS}
+    level_primitives = [ActionPrimitive(f"{count} tasks", ["left_foot", "right_foot"], [[t] for t in tasks],
+                                        PostureTask("posture", robot, kp=50.0)) for count, tasks in stacks.items()]
+    contact_primitives = []
     for label, contacts in CONTACT_SETS.items():
         tasks = [CoMTask("com", kp=400.0), OrientationTask("pelvis", frame="pelvis", kp=400.0),
                  PositionTask("torso", frame="torso_link", kp=400.0), OrientationTask("head", frame="head_link", kp=100.0)]
-        primitive = ActionPrimitive(label, list(contacts), [[t] for t in tasks], PostureTask("posture", robot, kp=50.0))
-        median, p99 = time_control(loop, primitive, ticks)
-        contact_rows.append({"contacts": label, "constraint_rows": sum(robot.robot.contacts[c].dim for c in contacts),
-                             "median_us": median, "p99_us": p99})
+        contact_primitives.append(ActionPrimitive(label, list(contacts), [[t] for t in tasks],
+                                                  PostureTask("posture", robot, kp=50.0)))
+    timed = time_interleaved(loop, level_primitives + contact_primitives, ticks)
+    rows = [{"tasks": count, "task_rows": sum(t.dim for t in tasks), "median_us": median, "p99_us": p99}
+            for (count, tasks), (median, p99) in zip(stacks.items(), timed)]
+    contact_rows = [{"contacts": label, "constraint_rows": sum(robot.robot.contacts[c].dim for c in contacts),
+                     "median_us": median, "p99_us": p99}
+                    for (label, contacts), (median, p99) in zip(CONTACT_SETS.items(), timed[len(stacks):])]
     per_task = float(np.polyfit([r["tasks"] for r in rows], [r["median_us"] for r in rows], 1)[0])
     per_row = float(np.polyfit([r["constraint_rows"] for r in contact_rows], [r["median_us"] for r in contact_rows], 1)[0])
     return {"tasks": rows, "contacts": contact_rows, "us_per_task": per_task, "us_per_6d_contact": 6.0 * per_row,

@@ -25,6 +25,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from wbosc.controller.contact_space import ContactGeometry
 from wbosc.controller.rotations import cross, rotation_error
@@ -52,13 +53,24 @@ class ContactSupport:
 
 
 def surface_rotation(normal: np.ndarray) -> np.ndarray:
-    """A rotation whose z column is ``normal`` (unit); x is world x (or y) made orthogonal to it."""
-    z = np.asarray(normal, dtype=float)
-    z = z / np.linalg.norm(z)
+    """A rotation whose z column is ``normal`` (unit); x is world x (or y) made orthogonal to it.
+    Point contacts get theirs every tick: one compiled call (``_surface_rotation``)."""
+    return _surface_rotation(np.asarray(normal, dtype=np.float64))
+
+
+@njit(cache=True)
+def _surface_rotation(normal: np.ndarray) -> np.ndarray:
+    z = normal / np.sqrt(normal @ normal)
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = helper - (helper @ z) * z
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    x /= np.sqrt(x @ x)
+    rotation = np.empty((3, 3))
+    rotation[:, 0] = x
+    rotation[0, 1] = z[1] * x[2] - z[2] * x[1]  # y = z × x
+    rotation[1, 1] = z[2] * x[0] - z[0] * x[2]
+    rotation[2, 1] = z[0] * x[1] - z[1] * x[0]
+    rotation[:, 2] = z
+    return rotation
 
 
 def apply_supports(geometry: ContactGeometry, supports: list[ContactSupport | None]) -> None:

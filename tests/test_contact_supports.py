@@ -9,7 +9,7 @@ import pytest
 
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
-from wbosc.controller.contact_supports import MAX_ACCELERATION, SupportMotionEstimator
+from wbosc.controller.contact_supports import MAX_ACCELERATION, SupportMotionEstimator, surface_rotation
 from wbosc.controller.internal_force_planning import FRACTION_RISE_PER_TICK
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.mujoco_plant import MujocoPlant
@@ -35,6 +35,14 @@ def test_box_faces_give_the_normal_under_a_point() -> None:
     assert np.allclose(surface_normal(box, np.array([1.0, 2.0, 3.0]), tilt, above), tilt[:, 2])
     ball = SceneObject("ball", "sphere", (0.1,), (0.0, 0.0, 0.0))
     assert np.allclose(surface_normal(ball, np.zeros(3), np.eye(3), [0.0, 0.3, 0.4]), [0.0, 0.6, 0.8])
+
+
+@pytest.mark.parametrize("normal", [[0.0, 0.0, 1.0], [0.3, -0.2, 2.0], [1.0, 0.0, 0.0], [0.95, 0.0, 0.1], [-0.1, 1.0, -3.0]])
+def test_a_point_contacts_surface_frame_is_a_rotation_about_its_normal(normal: list[float]) -> None:
+    rotation = surface_rotation(np.array(normal))
+    np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-15)
+    assert np.linalg.det(rotation) == pytest.approx(1.0, abs=1e-15)
+    np.testing.assert_allclose(rotation[:, 2], np.array(normal) / np.linalg.norm(normal), atol=1e-15)
 
 
 def test_support_motion_is_differentiated_exactly_for_a_cubic() -> None:
