@@ -19,6 +19,7 @@ before that :meth:`Task.evaluate` raises :class:`GoalNotSetError` rather than tr
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any, ClassVar, Protocol
@@ -195,11 +196,13 @@ class Task(ABC):
 
     @property
     def error_norm(self) -> float:
-        return float(np.linalg.norm(self.error))
+        """|goal - x| (read every tick by convergence conditions: a dot product, not ``np.linalg.norm``)."""
+        return math.sqrt(float(self.error @ self.error))
 
     @property
     def speed(self) -> float:
-        return float(np.linalg.norm(self.velocity_error))
+        """|ẋ - ẋ_goal|."""
+        return math.sqrt(float(self.velocity_error @ self.velocity_error))
 
     @classmethod
     def gains_from_config(cls, config: dict[str, Any]) -> dict[str, Any]:
