@@ -55,61 +55,64 @@ class ContactEstimate:
         return float(np.min(self.half_size - np.abs(self.cop_local)))
 
 
+#: Columns of the per-contact table ``estimate_table`` returns (one array, boxed once per tick).
+NORMAL, COP_LOCAL, COP_WORLD, ALPHA, RATIO, BETA, IN_CONE, INSIDE = 0, 1, 3, 6, 8, 9, 10, 11
+COLUMNS = 12
+
+
 @njit(cache=True)
-def estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction):
-    """Per contact: normal force, CoP (surface offset and world point), friction angles α (Eq 26),
-    tangential/normal ratio (Eq 28), rotational index β (Eq 27), in-cone and CoP-inside flags."""
+def estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction):
+    """Per contact (a row): normal force, CoP (surface offset and world point), friction angles α
+    (Eq 26), tangential/normal ratio (Eq 28), rotational index β (Eq 27), in-cone and CoP-inside
+    flags (1.0 or 0.0), in the columns named above."""
     k = rotations.shape[0]
-    normal = np.zeros(k)
-    cop_local = np.zeros((k, 2))
-    cop_world = np.zeros((k, 3))
-    alpha = np.zeros((k, 2))
-    ratio = np.zeros(k)
-    beta = np.zeros(k)
-    in_cone = np.zeros(k, dtype=np.bool_)
-    inside = np.zeros(k, dtype=np.bool_)
+    table = np.zeros((k, COLUMNS))
     for i in range(k):
+        start = row_starts[i]
         R = rotations[i]
         Rt = np.ascontiguousarray(R.T)
-        start = row_starts[i]
         force = Rt @ wrenches[start : start + 3]  # Eq 22: surface frame
         fn = force[2]
         safe = fn if fn > 1e-9 else 1e-9
         tangential = math.hypot(force[0], force[1])
-        normal[i] = fn
-        alpha[i, 0] = math.atan2(fn, abs(force[0]))
-        alpha[i, 1] = math.atan2(fn, abs(force[1]))
-        ratio[i] = tangential / safe
-        in_cone[i] = fn > 0 and tangential <= friction * fn
+        table[i, NORMAL] = fn
+        table[i, ALPHA] = math.atan2(fn, abs(force[0]))
+        table[i, ALPHA + 1] = math.atan2(fn, abs(force[1]))
+        table[i, RATIO] = tangential / safe
+        table[i, IN_CONE] = 1.0 if fn > 0 and tangential <= friction * fn else 0.0
+        x = y = 0.0
         if flat[i]:
             moment = Rt @ wrenches[start + 3 : start + 6]
-            cop_local[i, 0] = -moment[1] / safe  # Eq 16-17 with P_z = S_z
-            cop_local[i, 1] = moment[0] / safe
-            beta[i] = moment[2] / safe
-            inside[i] = fn > 0 and abs(cop_local[i, 0]) <= half_sizes[i, 0] and abs(cop_local[i, 1]) <= half_sizes[i, 1]
+            x = -moment[1] / safe  # Eq 16-17 with P_z = S_z
+            y = moment[0] / safe
+            table[i, BETA] = moment[2] / safe
+            inside = fn > 0 and abs(x) <= half_sizes[i, 0] and abs(y) <= half_sizes[i, 1]
         else:
-            inside[i] = fn > 0
-        cop_world[i] = anchors[i] + R[:, 0] * cop_local[i, 0] + R[:, 1] * cop_local[i, 1]
-    return normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside
+            inside = fn > 0
+        table[i, COP_LOCAL], table[i, COP_LOCAL + 1] = x, y
+        table[i, INSIDE] = 1.0 if inside else 0.0
+        for a in range(3):
+            table[i, COP_WORLD + a] = anchors[i, a] + R[a, 0] * x + R[a, 1] * y
+    return table
 
 
-def contact_estimates_from_arrays(geometry: ContactGeometry, wrenches: np.ndarray, arrays: tuple,
-                                  friction: float) -> list[ContactEstimate]:
-    normal, cop_local, cop_world, alpha, ratio, beta, in_cone, inside = arrays
+def contact_estimates_from_table(geometry: ContactGeometry, wrenches: np.ndarray, table: np.ndarray,
+                                 friction: float) -> list[ContactEstimate]:
+    """The ``ContactEstimate`` of each contact from its row of ``estimate_table``."""
     return [
         ContactEstimate(
             name=contact.name,
             wrench_world=wrenches[rows].copy(),
-            normal_force=float(normal[i]),
-            cop_local=cop_local[i],
-            cop_world=cop_world[i],
-            friction_angles=alpha[i],
-            friction_ratio=float(ratio[i]),
-            rotational_index=float(beta[i]),
-            in_friction_cone=bool(in_cone[i]),
-            cop_inside=bool(inside[i]),
+            normal_force=float(row[NORMAL]),
+            cop_local=row[COP_LOCAL : COP_LOCAL + 2],
+            cop_world=row[COP_WORLD : COP_WORLD + 3],
+            friction_angles=row[ALPHA : ALPHA + 2],
+            friction_ratio=float(row[RATIO]),
+            rotational_index=float(row[BETA]),
+            in_friction_cone=bool(row[IN_CONE]),
+            cop_inside=bool(row[INSIDE]),
             friction_coefficient=friction,
             half_size=geometry.half_sizes[i] if geometry.flat[i] else None,
         )
-        for i, (contact, rows) in enumerate(zip(geometry.contacts, geometry.row_slices))
+        for i, (contact, rows, row) in enumerate(zip(geometry.contacts, geometry.row_slices, table))
     ]

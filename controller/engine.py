@@ -31,7 +31,7 @@ from typing import Sequence
 import numpy as np
 from numba import njit
 
-from wbosc.controller.contact_estimates import ContactEstimate, contact_estimates_from_arrays, estimate_arrays
+from wbosc.controller.contact_estimates import ContactEstimate, contact_estimates_from_table, estimate_table
 from wbosc.controller.contact_space import (
     ContactGeometry,
     ContactLayout,
@@ -73,7 +73,7 @@ class TorqueCommand:
     internal_correction: np.ndarray = field(default_factory=lambda: np.zeros(0))  # closed-loop term added
     internal_sensed: np.ndarray = field(default_factory=lambda: np.zeros(0))  # W_int on the sensed wrenches
     plan: InternalForcePlan | None = None  # feasibility of the requested internal forces (Eq 18-30)
-    #: (geometry, wrenches, estimate arrays, friction) the per-contact estimates are built from on request
+    #: (geometry, wrenches, ``estimate_table``, friction) the per-contact estimates are built from on request
     estimate_arrays: tuple | None = field(default=None, repr=False)
     #: (geometry, sensed wrenches (k, 6), friction) for the same estimates of what the plant sensed
     sensed_arrays: tuple | None = field(default=None, repr=False)
@@ -82,7 +82,7 @@ class TorqueCommand:
     def contacts(self) -> list[ContactEstimate]:
         """Reaction force, CoP and friction estimates per contact (Eq 6, 16-17, 26-30), built on
         first access: most ticks nobody reads them."""
-        return [] if self.estimate_arrays is None else contact_estimates_from_arrays(*self.estimate_arrays)
+        return [] if self.estimate_arrays is None else contact_estimates_from_table(*self.estimate_arrays)
 
     @cached_property
     def sensed_contacts(self) -> list[ContactEstimate]:
@@ -106,10 +106,10 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     constant part, from ``InternalForcePlanner``) plus the closed-loop ``correction``:
     Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
     and wrenches, the internal forces W_int F_c and the reference they were regulated to
-    (``reference + C F_c``, without the correction), and the wrenches of the task torques alone
-    (their net wrench is the tasks', whatever the internal forces and saturation do) and, when
-    internal forces are regulated, the planner's ``plan_summary`` of these wrenches (with the
-    linkage if ``with_linkage``; ``com``: the CoM the planner's request was made at)."""
+    (``reference + C F_c``, without the correction), the per-contact ``estimate_table`` and, when
+    internal forces are regulated, the planner's ``plan_summary`` of the wrenches (its net wrench
+    from the task torques' alone, whatever the internal forces and saturation do; with the linkage
+    if ``with_linkage``; ``com``: the CoM the planner's request was made at)."""
     _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
     task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
                                                     reference_all, level_ends, force_control, posture_reference,
@@ -126,7 +126,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     saturated = limited != raw
     if saturated.any():
         wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
-    estimates = estimate_arrays(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
+    estimates = estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
     finite = bool(np.all(np.isfinite(raw)))
     if regulate_internal and finite:
         summary = plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes,
@@ -136,7 +136,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
     # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
     # the rows without a CoP target (a tension's reference is reported exactly as requested)
     return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
-            reference + (W - W_regulated) @ wrenches, estimates, task_wrenches, summary)
+            reference + (W - W_regulated) @ wrenches, estimates, summary)
 
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
@@ -159,9 +159,9 @@ def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarra
 def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
     """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
     stacked = stack_sensed(geometry.contacts, sensed_wrenches)
-    arrays = estimate_arrays(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
-                             geometry.row_starts, stacked, friction)
-    return contact_estimates_from_arrays(geometry, stacked, arrays, friction)
+    table = estimate_table(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
+                           geometry.row_starts, stacked, friction)
+    return contact_estimates_from_table(geometry, stacked, table, friction)
 
 
 @njit(cache=True)
@@ -296,17 +296,17 @@ class WholeBodyController:
                 stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
                 result = self._solve(geometry, operators, active, stacked, tail)
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
-            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[10])
+            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
             if again:
                 result = self._solve(geometry, operators, active, stacked,
                                      (W, W_regulated, plan.reference, correction, *limits, False))
-                self.planner.check_applied(geometry, plan, result[10][1])
+                self.planner.check_applied(geometry, plan, result[9][1])
         band = None
         if one_sided and has_free_rows(selected):
             # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
             band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
                                                                        posture_reference))
-        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _, _ = result
+        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
         solved = level_results(active, recursion)
         diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
         if not finite:
