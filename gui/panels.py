@@ -4,8 +4,8 @@ primitive), internal forces, plots, teleop.
 Every panel sends through ``send(op, **fields)`` (a COMMAND) or ``send_teleop(key)``; nothing is
 applied locally: the engine validates, applies and answers, and the next telemetry shows the
 result. Values streamed back never echo: viser calls ``on_update`` with ``client=None`` for
-server-side assignments, and those are ignored; a widget the user touched in the last
-:data:`USER_HOLD` seconds is not overwritten.
+server-side assignments, and those are ignored; telemetry does not overwrite a widget whose edit
+is still on its way (:mod:`wbosc.gui.edit_guard`).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ from wbosc.behaviors.live.protocol import (
     DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW,
     TELEOP_KEY_HELP, TELEOP_KEYS,
 )
+from wbosc.gui.edit_guard import EditGuard
 from wbosc.gui.state_graph import StateGraph
 
 Send = Callable[..., None]
-USER_HOLD = 1.0  # s
 PLOT_SECONDS = 10.0
 PLOT_PERIOD = 0.1  # s between plot refreshes
 TENSION_SLIDER_FLOOR = 50.0  # N: the tension sliders span at least ±50 N
@@ -72,7 +72,7 @@ class StatePanel:
             controls = gui.add_button_group("Run", ("Pause", "Resume", "Reset"))
             save = gui.add_button("Save gains", hint="write the tuned gains into the skill file")
             self.counters = gui.add_markdown("")
-        self._step_touched = -1e9
+        self._edits = EditGuard()
         force.on_click(lambda event: send("force_transition", to=self.target.value))
         self.confirm.on_click(lambda event: send("confirm"))
         controls.on_click(lambda event: send(event.target.value.lower()))
@@ -81,8 +81,9 @@ class StatePanel:
         @self.step.on_update
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None:
-                self._step_touched = time.monotonic()
-                send("step_by_step", on=bool(self.step.value))
+                on = bool(self.step.value)
+                self._edits.edited("step", on)
+                send("step_by_step", on=on)
 
     def _diagram(self, current: str | None) -> str:
         lines = []
@@ -115,8 +116,7 @@ class StatePanel:
         _set(self.graph, self.state_graph.svg(state, telemetry.get("pending")))
         if self.confirm.disabled != (not telemetry.get("pending")):
             self.confirm.disabled = not telemetry.get("pending")
-        if time.monotonic() - self._step_touched > USER_HOLD:
-            self.step.value = bool(telemetry.get("step_by_step"))
+        self._edits.assign("step", self.step, bool(telemetry.get("step_by_step")))
         fault = telemetry.get("fault") or "none"
         _set(self.counters, f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
                             f"rejected inputs {telemetry['rejected']} · fault {fault}")
@@ -146,15 +146,17 @@ class _TaskRow:
                 floor, step = GAIN_SLIDERS.get(key, (100.0, 0.1))
                 self.sliders[key] = gui.add_slider(key, 0.0, _slider_max(value, floor), step, value)
             self.plot = gui.add_checkbox("plot error", plot)
-        self.touched = -1e9
+        self._edits = EditGuard()
         for key, slider in self.sliders.items():
+            self._edits.track(key, slider)
             slider.on_update(self._gain_callback(send, key, slider))
 
     def _gain_callback(self, send: Send, key: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
         def changed(event: viser.GuiEvent) -> None:
             if event.client is not None:
-                self.touched = time.monotonic()
-                send("set_gains", task=self.name, **{key: float(slider.value)})
+                value = float(slider.value)
+                self._edits.edited(key, value)
+                send("set_gains", task=self.name, **{key: value})
         return changed
 
     def update(self, task: dict[str, Any]) -> None:
@@ -166,12 +168,11 @@ class _TaskRow:
                               f"⚠ INFEASIBLE · {html.escape(text)}</div>")
         else:
             _set(self.status, f'<div style="padding:2px 6px">{html.escape(text)}</div>')
-        if time.monotonic() - self.touched > USER_HOLD:
-            for key, slider in self.sliders.items():
-                value = _first(task["gains"][key])
-                if value > slider.max:
-                    slider.max = _slider_max(value, slider.max)
-                slider.value = value
+        for key, slider in self.sliders.items():
+            value = _first(task["gains"][key])
+            if value > slider.max:
+                slider.max = _slider_max(value, slider.max)
+            self._edits.assign(key, slider, value)
 
 
 class TaskPanels:
@@ -323,15 +324,15 @@ class InternalForcePanel:
         self._chart = RollingChart(self.gui, self.folder, "internal tension (N)", 100)
         self._pairs: tuple[str, ...] = ()
         self._rows: dict[str, tuple[viser.GuiSliderHandle, viser.GuiHtmlHandle]] = {}
-        self._touched: dict[str, float] = {}
+        self._edits = EditGuard()  # keys: ("gain", name) and ("tension", pair)
         self._next = 0.0
         with self.folder:
             self._empty = self.gui.add_markdown("No contact pair in this state.")
             self._gains = {key: self.gui.add_slider(f"feedback {key}", 0.0, floor, step, 0.0, order=900 + index)
                            for index, (key, (floor, step)) in enumerate(INTERNAL_GAIN_SLIDERS.items())}
             self._coordinates = self.gui.add_html("", order=1000)
-        self._gains_touched = -1e9
         for key, slider in self._gains.items():
+            self._edits.track(("gain", key), slider)
             slider.on_update(self._gain_callback(key, slider))
 
     def push(self, telemetry: dict[str, Any]) -> None:
@@ -355,25 +356,20 @@ class InternalForcePanel:
             self._rebuild(tuple(tensions), tensions)
         internal = telemetry.get("internal_forces") or {}
         _set(self._coordinates, coordinate_table(internal))
-        now = time.monotonic()
-        if internal.get("gains") and now - self._gains_touched > USER_HOLD:
-            for key, slider in self._gains.items():
-                value = float(internal["gains"][key])
-                if value > slider.max:
-                    slider.max = min(_slider_max(value, slider.max), MAX_INTERNAL_FORCE_GAINS[key])
-                if slider.value != value:
-                    slider.value = value
+        for key, slider in self._gains.items() if internal.get("gains") else ():
+            value = float(internal["gains"][key])
+            if value > slider.max:
+                slider.max = min(_slider_max(value, slider.max), MAX_INTERNAL_FORCE_GAINS[key])
+            self._edits.assign(("gain", key), slider, value)
         for pair, (slider, status) in self._rows.items():
             tension = tensions[pair]
             _set(status, f'<div style="padding:0 6px;font-size:0.85em">reference {tension["reference"]:.2f} N · '
                          f'estimate {tension["estimate"]:.2f} N · sensed {tension["sensed"]:.2f} N</div>')
-            if now - self._touched.get(pair, -1e9) > USER_HOLD:
-                reference = float(tension["reference"])
-                if abs(reference) > slider.max:
-                    top = _slider_max(abs(reference), slider.max)
-                    slider.min, slider.max = -top, top
-                if slider.value != reference:
-                    slider.value = reference
+            reference = float(tension["reference"])
+            if abs(reference) > slider.max:
+                top = _slider_max(abs(reference), slider.max)
+                slider.min, slider.max = -top, top
+            self._edits.assign(("tension", pair), slider, reference)
 
     def _rebuild(self, pairs: tuple[str, ...], tensions: dict[str, dict[str, Any]]) -> None:
         for slider, status in self._rows.values():
@@ -387,21 +383,24 @@ class InternalForcePanel:
                 slider = self.gui.add_slider(f"tension {pair} (N)", -top, top, 0.5, float(tensions[pair]["reference"]),
                                              order=2 * index)
                 status = self.gui.add_html("", order=2 * index + 1)
+                self._edits.track(("tension", pair), slider)
                 slider.on_update(self._callback(pair, slider))
                 self._rows[pair] = (slider, status)
 
     def _gain_callback(self, key: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
         def changed(event: viser.GuiEvent) -> None:
             if event.client is not None:
-                self._gains_touched = time.monotonic()
-                self.send("set_internal_force_gains", **{key: float(slider.value)})
+                value = float(slider.value)
+                self._edits.edited(("gain", key), value)
+                self.send("set_internal_force_gains", **{key: value})
         return changed
 
     def _callback(self, pair: str, slider: viser.GuiSliderHandle) -> Callable[[viser.GuiEvent], None]:
         def changed(event: viser.GuiEvent) -> None:
             if event.client is not None:
-                self._touched[pair] = time.monotonic()
-                self.send("set_tension", pair=pair, value=float(slider.value))
+                value = float(slider.value)
+                self._edits.edited(("tension", pair), value)
+                self.send("set_tension", pair=pair, value=value)
         return changed
 
     def remove(self) -> None:

@@ -176,8 +176,13 @@ class Probe:
         """The first telemetry message received from now on that satisfies ``predicate``."""
         start = len(self.telemetry)
         ok = wait_for(lambda: any(predicate(m) for m in self.telemetry[start:]), timeout)
-        latest = {k: self.telemetry[-1].get(k) for k in ("seq", "time", "state", "rtf")} if self.telemetry else None
-        assert ok, f"no matching telemetry within {timeout} s; latest: {latest}"
+        if not ok:  # what the engine says now and what it last answered, to tell a lost input from a slow one
+            latest = self.telemetry[-1] if self.telemetry else {}
+            summary = {k: latest.get(k) for k in ("seq", "time", "state", "rtf", "rejected", "dropped", "tensions")}
+            summary["gains"] = {t["name"]: t.get("gains") for t in latest.get("tasks", [])}
+            summary["internal_gains"] = (latest.get("internal_forces") or {}).get("gains")
+            raise AssertionError(f"no matching telemetry within {timeout} s; latest: {summary}; "
+                                 f"last events: {self.events[-6:]}")
         return next(m for m in self.telemetry[start:] if predicate(m))
 
     def answer(self, message_id: str, timeout: float = 5.0) -> dict[str, Any]:
