@@ -52,9 +52,24 @@ SETTLE_S = 0.5
 class BenchScenario:
     loop: ServoLoop
     primitive: ActionPrimitive
+    com: CoMTask
+    hand: PositionTask
     com_trajectory: Sum
     hand_target: np.ndarray
     hand_trajectory: Ramp
+
+    def start(self) -> float:
+        """Aim the gaze at the hand target, then ``warm_up``; returns the warm-up's seconds."""
+        self.primitive.task("gaze").set_goal(self.hand_target)
+        return warm_up(self.loop, self.primitive)
+
+    def tick(self) -> None:
+        """One tick of the scenario: the CoM and hand goals (with their velocity and acceleration)
+        sampled at the loop's time, then a servo tick and a physics step."""
+        t = self.loop.time
+        self.com.set_goal_vector(*self.com_trajectory.sample(t))
+        self.hand.set_goal_vector(*self.hand_trajectory.sample(t))
+        self.loop.tick(self.primitive)
 
 
 def build_scenario(regulate_internal_forces: bool = True, model_rate: float | None = None,
@@ -85,7 +100,7 @@ def build_scenario(regulate_internal_forces: bool = True, model_rate: float | No
     ))
     hand_start = hand.goal.copy()
     hand_target = hand_start + REACH_OFFSET
-    return BenchScenario(loop, primitive, com_trajectory, hand_target, Ramp(hand_start, hand_target, 3.0))
+    return BenchScenario(loop, primitive, com, hand, com_trajectory, hand_target, Ramp(hand_start, hand_target, 3.0))
 
 
 def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
@@ -106,12 +121,8 @@ def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
 def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
                   model_rate: float | None = None, robot_name: str = "g1") -> dict[str, float | bool]:
     scenario = build_scenario(regulate_internal_forces, model_rate, robot_name)
-    loop, primitive = scenario.loop, scenario.primitive
-    com = primitive.task("com")
-    hand = primitive.task("right_hand")
-    gaze = primitive.task("gaze")
-    gaze.set_goal(scenario.hand_target)
-    compile_s = warm_up(loop, primitive)
+    loop, com = scenario.loop, scenario.com
+    compile_s = scenario.start()
     steps = int(round(duration / loop.plant.timestep))
     timings = np.empty((steps, 4))  # control, model, tasks, engine (µs)
     model_ticks = np.zeros(steps, dtype=bool)
@@ -119,10 +130,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
     fell = False
     wall_start = time.perf_counter()
     for i in range(steps):
-        t = loop.time
-        com.set_goal_vector(*scenario.com_trajectory.sample(t))  # goal, velocity and acceleration
-        hand.set_goal_vector(*scenario.hand_trajectory.sample(t))
-        loop.tick(primitive)
+        scenario.tick()
         timing = loop.last_timing
         timings[i] = timing.control_us, timing.model_us, timing.tasks_us, timing.engine_us
         model_ticks[i] = timing.model_tick

@@ -213,7 +213,10 @@ def tsid_ticker(spec: dict) -> tuple[Callable[[], tuple[float, float]], float]:
 def serve_batches(tick: Callable[[], tuple[float, float]], dt: float) -> None:
     """A side's worker loop: print ``ready``, then for each number of ticks read from stdin run
     that many and print their median (µs) as JSON; at the end of stdin print the whole run's tick
-    median, p99 and the largest CoM error after 0.5 s. Standard library only: both sides run it."""
+    median, p99 (as ``wbosc bench`` computes them) and the largest CoM error after 0.5 s. NumPy and
+    the standard library only: both sides run it."""
+    import numpy as np  # noqa: PLC0415 (this module's imports must load in TSID's environment too)
+
     print("ready", flush=True)
     times: list[float] = []
     errors: list[float] = []
@@ -224,15 +227,10 @@ def serve_batches(tick: Callable[[], tuple[float, float]], dt: float) -> None:
             batch.append(elapsed)
             errors.append(error)
         times.extend(batch)
-        print(json.dumps({"tick_us_median": statistics.median(batch)}), flush=True)
+        print(json.dumps({"tick_us_median": float(np.median(batch))}), flush=True)
     settled = errors[int(round(0.5 / dt)):] or [float("nan")]
-    print(json.dumps({"tick_us_median": statistics.median(times), "tick_us_p99": _percentile(times, 99),
+    print(json.dumps({"tick_us_median": float(np.median(times)), "tick_us_p99": float(np.percentile(times, 99)),
                       "com_err_max_mm": max(settled) * 1e3, "ticks": len(times)}), flush=True)
-
-
-def _percentile(values: list[float], percent: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(round(percent / 100 * (len(ordered) - 1))))]
 
 
 # -- wbosc side ---------------------------------------------------------------------------------
@@ -278,18 +276,13 @@ def wbosc_ticker() -> tuple[Callable[[], tuple[float, float]], float]:
     from wbosc.behaviors import bench  # noqa: PLC0415
 
     scenario = bench.build_scenario()
-    loop, primitive = scenario.loop, scenario.primitive
-    com, hand = primitive.task("com"), primitive.task("right_hand")
-    primitive.task("gaze").set_goal(scenario.hand_target)
-    bench.warm_up(loop, primitive)
+    loop, com = scenario.loop, scenario.com
+    scenario.start()
 
     def tick() -> tuple[float, float]:
-        t = loop.time
-        com.set_goal_vector(*scenario.com_trajectory.sample(t))
-        hand.set_goal_vector(*scenario.hand_trajectory.sample(t))
-        loop.tick(primitive)
+        scenario.tick()
         if loop.plant.fallen():
-            raise RuntimeError(f"wbosc fell at t = {t:.3f} s")
+            raise RuntimeError(f"wbosc fell at t = {loop.time:.3f} s")
         return loop.last_timing.control_us, float(np.linalg.norm(com.error))
 
     return tick, loop.plant.timestep

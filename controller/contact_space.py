@@ -47,7 +47,6 @@ class ContactSpace:
     """Operators of Eq 5-12 and 47 for one contact set at one state."""
 
     contacts: tuple[ContactSurface, ...]
-    names: tuple[str, ...]  # the contacts' names: the key of per-contact-set state
     row_slices: tuple[slice, ...]
     Js: np.ndarray  # (ns, nv) support Jacobian
     dJs_v: np.ndarray  # (ns,) J̇_s v
@@ -272,7 +271,6 @@ def contact_space_from_kernel(geometry: ContactGeometry, Minv: np.ndarray, resul
         raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent")
     return ContactSpace(
         contacts=geometry.contacts,
-        names=geometry.names,
         row_slices=geometry.row_slices,
         Js=geometry.Js,
         dJs_v=geometry.dJs_v,

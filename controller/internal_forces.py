@@ -22,7 +22,6 @@ Eq 53 restricted to range(L*)), so Eq 57 becomes ``γ = D⁺ (F_int,ref - F_int(
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
@@ -97,17 +96,14 @@ class InternalForceModel:
 
 
 def internal_force_labels(contacts: tuple[ContactSurface, ...]) -> tuple[str, ...]:
-    """Row labels of W_int, in the order ``internal_rows`` builds them."""
-    return _labels(tuple((c.name, c.kind) for c in contacts))
-
-
-@lru_cache(maxsize=64)
-def _labels(contacts: tuple[tuple[str, str], ...]) -> tuple[str, ...]:
+    """Row labels of W_int, in the order ``internal_rows`` builds them (the engine keeps them per
+    contact set: ``WholeBodyController.internal_labels``)."""
     labels = []
-    for name, kind in contacts:
-        if kind == "flat":
+    for contact in contacts:
+        if contact.kind == "flat":
+            name = contact.name
             labels += [f"cop_moment_x:{name}", f"cop_moment_y:{name}", f"normal_moment:{name}"]
-    labels += [f"tension:{a}-{b}" for (a, _), (b, _) in combinations(contacts, 2)]
+    labels += [f"tension:{a.name}-{b.name}" for a, b in combinations(contacts, 2)]
     return tuple(labels)
 
 

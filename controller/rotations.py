@@ -47,8 +47,10 @@ def rpy_to_quat_wxyz(rpy: Iterable[float]) -> np.ndarray:
     )
 
 
+@njit(cache=True)
 def quat_wxyz_to_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
-    """Rotation matrix of a quaternion; the quaternion need not be exactly unit norm."""
+    """Rotation matrix of a quaternion; the quaternion need not be exactly unit norm (compiled:
+    the servo tick's state read calls it too)."""
     s = 2.0 / (w * w + x * x + y * y + z * z)
     wx, wy, wz = s * w * x, s * w * y, s * w * z
     xx, xy, xz = s * x * x, s * x * y, s * x * z

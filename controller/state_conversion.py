@@ -56,14 +56,9 @@ def pinocchio_state(qpos: np.ndarray, qvel: np.ndarray, qpos_index: np.ndarray,
     w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
     q[0], q[1], q[2] = qpos[0], qpos[1], qpos[2]
     q[3], q[4], q[5], q[6] = x, y, z, w
-    s = 2.0 / (w * w + x * x + y * y + z * z)  # R as in quat_wxyz_to_matrix; v_lin = Rᵀ qvel_lin
-    wx, wy, wz = s * w * x, s * w * y, s * w * z
-    xx, xy, xz = s * x * x, s * x * y, s * x * z
-    yy, yz, zz = s * y * y, s * y * z, s * z * z
-    a, b, c = qvel[0], qvel[1], qvel[2]
-    v[0] = a * (1.0 - yy - zz) + b * (xy + wz) + c * (xz - wy)
-    v[1] = a * (xy - wz) + b * (1.0 - xx - zz) + c * (yz + wx)
-    v[2] = a * (xz + wy) + b * (yz - wx) + c * (1.0 - xx - yy)
+    R = quat_wxyz_to_matrix(w, x, y, z)
+    for i in range(3):  # v_lin = Rᵀ qvel_lin
+        v[i] = qvel[0] * R[0, i] + qvel[1] * R[1, i] + qvel[2] * R[2, i]
     v[3], v[4], v[5] = qvel[3], qvel[4], qvel[5]
     for i in range(qpos_index.shape[0]):
         q[7 + i] = qpos[qpos_index[i]]

@@ -7,9 +7,10 @@ on a busy machine a flood of client messages slows zenoh's receiving (and backs 
 TCP) before it slows control (the hostile-flood test on 2 cores, simulated/wall time during the
 flood: 0.27-0.55 at nice +5, 0.58-0.61 at +19, 0.69-0.92 at +10, all with a shared 5 % parse
 budget tried then; 0.61-0.77 at +10 with the per-channel 10 % budget kept; runs at different
-times, the machine's load moved between them). +10, not +19:
-zenoh's runtime also carries telemetry and the session's keep-alives, and at +19 a loaded machine
-may starve them (suspected in one CI run where a GUI command never reached the engine). No
+times, the machine's load moved between them). +10, not +19: zenoh's runtime also carries
+telemetry and the session's keep-alives, which a loaded machine might starve at +19. (+19 was
+suspected when a GUI command never reached the engine in a CI run; that was later traced to the
+GUI, which sent a stale value: ``wbosc.gui.edit_guard``. Starvation at +19 was never measured.) No
 privilege is needed: a thread may always lower its own priority.
 
 The engine's Python threads (parsers, outbox, file worker) keep the servo thread's priority on
