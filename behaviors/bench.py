@@ -134,7 +134,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
         timing = loop.last_timing
         timings[i] = timing.control_us, timing.model_us, timing.tasks_us, timing.engine_us
         model_ticks[i] = timing.model_tick
-        com_err[i] = np.linalg.norm(com.error)
+        com_err[i] = com.error_norm
         if loop.plant.fallen():
             fell = True
             steps = i + 1

@@ -197,6 +197,7 @@ class WholeBodyController:
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
         self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
+        self._no_internal = InternalForceReference()  # every internal force at zero, every CoP at its anchor
         self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
 
     @property
@@ -257,7 +258,7 @@ class WholeBodyController:
             geometry, operators = model[1], model[2]
         else:
             geometry = self._geometry(self.layout(names), supports)
-        internal = internal_reference or InternalForceReference()
+        internal = internal_reference or self._no_internal
         W, W_regulated, request = _internal_rows(geometry, internal)
         regulate = self.regulate_internal_forces
         reference, plan = (self.planner.before(geometry, W_regulated, request, internal.shift, robot.com()) if regulate

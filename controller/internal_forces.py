@@ -56,10 +56,27 @@ class InternalForceReference:
     auto_pairs: frozenset[str] = frozenset()
     shift: np.ndarray | None = None
     correction: np.ndarray | None = None
+    #: the last ``arrays`` call: (contacts, request key) and its result; the request fields are
+    #: mutated in place (a runner samples a tension track every tick), so the key is their content
+    _arrays_memo: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, ...]:
         """Per contact: CoP targets (k, 2), whether set (k,), normal moments (k,); per pair (k, k):
-        tensions, whether automatic, and whether an automatic tension has an offset."""
+        tensions, whether automatic, and whether an automatic tension has an offset.
+
+        Rebuilt only when ``contacts`` (by identity: a contact set's layout keeps its tuple) or
+        the request's content changed since the last call: the arrays returned are shared, so they
+        are not to be written to."""
+        key = (tuple(self.tensions.items()), tuple(self.normal_moments.items()),
+               tuple((name, tuple(target)) for name, target in self.cop.items()), self.auto_all, self.auto_pairs)
+        memo = self._arrays_memo
+        if memo is not None and memo[0] is contacts and memo[1] == key:
+            return memo[2]
+        arrays = self._build_arrays(contacts)
+        self._arrays_memo = (contacts, key, arrays)
+        return arrays
+
+    def _build_arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, ...]:
         names = [c.name for c in contacts]
         k = len(names)
         cop = np.zeros((k, 2))

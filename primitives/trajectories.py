@@ -4,9 +4,11 @@ Velocities and accelerations are exact derivatives, used as the PD policy's feed
 moving goal is tracked without lag (Eq 41: ẍ = a_ref).
 
 Skills sample their goals every servo tick, so the coefficients are computed once, when a
-trajectory is made, and a sample is a few operations on Python floats and one small matrix
-product (a minimum-jerk ramp with a fading-in sway, sampled with numpy on 3-vectors: 160-190 µs
-on a loaded machine, 26-31 µs now in the same run). A trajectory is immutable once made: make a
+trajectory is made, and a sample is one compiled call per part: every trajectory gives its
+sample as one (3, n) array of rows position, velocity, acceleration (``rows``), which
+composites (``Sum``, ``FadeIn``) combine row-wise, and ``sample`` splits it. The benchmark's CoM
+goal (a ramp plus a fading-in sway) took 11.4 µs a sample through numpy, op by op on 3-vectors,
+and takes 3.6 µs as rows (repeated warm, same run). A trajectory is immutable once made: make a
 new one to change it.
 """
 
@@ -16,17 +18,102 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _split(rows: np.ndarray, shape: tuple[int, ...]) -> Sample:
+    """Position, velocity and acceleration (views of ``rows``) in the trajectory's shape."""
+    if len(shape) == 1:
+        return rows[0], rows[1], rows[2]
+    return rows[0].reshape(shape), rows[1].reshape(shape), rows[2].reshape(shape)
+
+
+@njit(cache=True)
+def _quintic_rows(coefficients: np.ndarray, t: float) -> np.ndarray:
+    """p(t) = Σ_k c_k t^k and its two derivatives, for each column of ``coefficients`` (6, n)."""
+    t2 = t * t
+    t3 = t2 * t
+    n = coefficients.shape[1]
+    rows = np.empty((3, n))
+    for j in range(n):
+        c0, c1, c2, c3 = coefficients[0, j], coefficients[1, j], coefficients[2, j], coefficients[3, j]
+        c4, c5 = coefficients[4, j], coefficients[5, j]
+        rows[0, j] = c0 + c1 * t + c2 * t2 + c3 * t3 + c4 * t2 * t2 + c5 * t3 * t2
+        rows[1, j] = c1 + 2.0 * c2 * t + 3.0 * c3 * t2 + 4.0 * c4 * t3 + 5.0 * c5 * t2 * t2
+        rows[2, j] = 2.0 * c2 + 6.0 * c3 * t + 12.0 * c4 * t2 + 20.0 * c5 * t3
+    return rows
+
+
+@njit(cache=True)
+def _sinusoid_rows(center: np.ndarray, amplitude: np.ndarray, w: float, angle: float) -> np.ndarray:
+    """center + A sin(angle) and its two time derivatives (angular rate ``w``)."""
+    sine, cosine = math.sin(angle), math.cos(angle)
+    rows = np.empty((3, center.shape[0]))
+    for j in range(center.shape[0]):
+        rows[0, j] = center[j] + amplitude[j] * sine
+        rows[1, j] = amplitude[j] * w * cosine
+        rows[2, j] = -amplitude[j] * w * w * sine
+    return rows
+
+
+@njit(cache=True)
+def _faded_rows(inner: np.ndarray, t: float, duration: float) -> np.ndarray:
+    """e(t) x(t) and its two derivatives, e the minimum-jerk rise 0 -> 1 over ``duration``
+    (10τ³ - 15τ⁴ + 6τ⁵, τ = t / duration: zero before it starts, one after it ends)."""
+    if t < 0.0:
+        return np.zeros_like(inner)
+    if duration <= 0.0 or t >= duration:
+        return inner.copy()
+    s = t / duration
+    s2 = s * s
+    e = s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
+    de = s2 * (30.0 - 60.0 * s + 30.0 * s2) / duration
+    dde = s * (60.0 - 180.0 * s + 120.0 * s2) / (duration * duration)
+    rows = np.empty_like(inner)
+    for j in range(inner.shape[1]):
+        p, v, a = inner[0, j], inner[1, j], inner[2, j]
+        rows[0, j] = e * p
+        rows[1, j] = de * p + e * v
+        rows[2, j] = dde * p + 2.0 * de * v + e * a
+    return rows
+
+
+def _rows_of(trajectory: object, t: float) -> np.ndarray:
+    """The (3, n) rows of any trajectory: its own ``rows``, or its ``sample`` stacked (an object
+    of another library that only samples)."""
+    rows = getattr(trajectory, "rows", None)
+    if rows is not None:
+        return rows(t)
+    return np.stack([np.asarray(part, dtype=float).reshape(-1) for part in trajectory.sample(t)])  # type: ignore[attr-defined]
+
+
+def _shape_of(trajectory: object) -> tuple[int, ...]:
+    shape = getattr(trajectory, "shape", None)
+    return shape if shape is not None else np.shape(trajectory.sample(0.0)[0])  # type: ignore[attr-defined]
 
 
 @dataclass(frozen=True)
 class Constant:
     value: np.ndarray
+    _rows: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        value = np.asarray(self.value, dtype=float)
+        rows = np.zeros((3, value.size))
+        rows[0] = value.reshape(-1)
+        object.__setattr__(self, "_rows", rows)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return np.shape(self.value)
+
+    def rows(self, t: float) -> np.ndarray:
+        return self._rows.copy()
 
     def sample(self, t: float) -> Sample:
-        value = np.asarray(self.value, dtype=float)
-        return value.copy(), np.zeros_like(value), np.zeros_like(value)
+        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
@@ -45,7 +132,7 @@ class Ramp:
     start_acceleration: np.ndarray | None = None
     _coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (6, n): p(t) = Σ c_k t^k
     _shape: tuple[int, ...] = field(init=False, repr=False, compare=False)
-    _end: np.ndarray = field(init=False, repr=False, compare=False)
+    _end: np.ndarray = field(init=False, repr=False, compare=False)  # the rows once arrived: at rest
 
     def __post_init__(self) -> None:
         p0 = np.asarray(self.start, float)
@@ -61,23 +148,23 @@ class Ramp:
             coefficients[3] = ((20 * delta - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)).reshape(-1)
             coefficients[4] = ((-30 * delta + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)).reshape(-1)
             coefficients[5] = ((12 * delta - 6 * v0 * T - a0 * T**2) / (2 * T**5)).reshape(-1)
+        end = np.zeros((3, delta.size))
+        end[0] = (p0 + delta).reshape(-1)
         object.__setattr__(self, "_coefficients", coefficients)
         object.__setattr__(self, "_shape", delta.shape)
-        object.__setattr__(self, "_end", p0 + delta)
+        object.__setattr__(self, "_end", end)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self._shape
+
+    def rows(self, t: float) -> np.ndarray:
+        if self.duration <= 0 or t >= self.duration:
+            return self._end.copy()
+        return _quintic_rows(self._coefficients, max(t, 0.0))
 
     def sample(self, t: float) -> Sample:
-        if self.duration <= 0 or t >= self.duration:
-            end = self._end
-            return end.copy(), np.zeros_like(end), np.zeros_like(end)
-        t = max(t, 0.0)
-        t2 = t * t
-        t3 = t2 * t
-        basis = np.array([[1.0, t, t2, t3, t2 * t2, t3 * t2],
-                          [0.0, 1.0, 2.0 * t, 3.0 * t2, 4.0 * t3, 5.0 * t2 * t2],
-                          [0.0, 0.0, 2.0, 6.0 * t, 12.0 * t2, 20.0 * t3]])
-        position, velocity, acceleration = basis @ self._coefficients
-        shape = self._shape
-        return position.reshape(shape), velocity.reshape(shape), acceleration.reshape(shape)
+        return _split(self.rows(t), self._shape)
 
 
 @dataclass(frozen=True)
@@ -88,13 +175,26 @@ class Sinusoid:
     amplitude: np.ndarray
     frequency: float
     phase: float = 0.0
+    _center: np.ndarray = field(init=False, repr=False, compare=False)  # both broadcast and flat
+    _amplitude: np.ndarray = field(init=False, repr=False, compare=False)
+    _shape: tuple[int, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        center, amplitude = np.broadcast_arrays(np.asarray(self.center, float), np.asarray(self.amplitude, float))
+        object.__setattr__(self, "_center", np.ascontiguousarray(center).reshape(-1))
+        object.__setattr__(self, "_amplitude", np.ascontiguousarray(amplitude).reshape(-1))
+        object.__setattr__(self, "_shape", center.shape)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self._shape
+
+    def rows(self, t: float) -> np.ndarray:
+        w = 2 * math.pi * self.frequency
+        return _sinusoid_rows(self._center, self._amplitude, w, w * t + self.phase)
 
     def sample(self, t: float) -> Sample:
-        w = 2 * math.pi * self.frequency
-        angle = w * t + self.phase
-        sine, cosine = math.sin(angle), math.cos(angle)
-        amp = np.asarray(self.amplitude, float)
-        return np.asarray(self.center, float) + amp * sine, amp * (w * cosine), amp * (-w * w * sine)
+        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
@@ -103,12 +203,18 @@ class Sum:
 
     parts: tuple
 
-    def sample(self, t: float) -> Sample:
-        position, velocity, acceleration = self.parts[0].sample(t)
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return _shape_of(self.parts[0])
+
+    def rows(self, t: float) -> np.ndarray:
+        rows = _rows_of(self.parts[0], t)
         for part in self.parts[1:]:
-            p, v, a = part.sample(t)
-            position, velocity, acceleration = position + p, velocity + v, acceleration + a
-        return position, velocity, acceleration
+            rows = rows + _rows_of(part, t)
+        return rows
+
+    def sample(self, t: float) -> Sample:
+        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
@@ -120,20 +226,12 @@ class FadeIn:
     start: float
     duration: float
 
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return _shape_of(self.trajectory)
+
+    def rows(self, t: float) -> np.ndarray:
+        return _faded_rows(_rows_of(self.trajectory, t), t - self.start, float(self.duration))
+
     def sample(self, t: float) -> Sample:
-        e, de, dde = _envelope(t - self.start, self.duration)
-        p, v, a = self.trajectory.sample(t)  # type: ignore[attr-defined]
-        return e * p, de * p + e * v, dde * p + 2 * de * v + e * a
-
-
-def _envelope(t: float, duration: float) -> tuple[float, float, float]:
-    """The minimum-jerk rise 0 -> 1 over ``duration`` (10τ³ - 15τ⁴ + 6τ⁵, τ = t / duration) and
-    its two time derivatives: zero before it starts, one after it ends."""
-    if t < 0.0:
-        return 0.0, 0.0, 0.0
-    if duration <= 0 or t >= duration:
-        return 1.0, 0.0, 0.0
-    s = t / duration
-    s2 = s * s
-    return (s2 * s * (10.0 - 15.0 * s + 6.0 * s2), s2 * (30.0 - 60.0 * s + 30.0 * s2) / duration,
-            s * (60.0 - 180.0 * s + 120.0 * s2) / duration**2)
+        return _split(self.rows(t), self.shape)
