@@ -146,3 +146,25 @@ def test_an_infeasible_request_is_reported_and_not_applied(robot: RobotModel) ->
     assert plan.requested[row] == pytest.approx(400.0)
     assert plan.reference[row] < 0.9 * 400.0
     assert all(e.in_friction_cone for e in command.contacts)
+
+
+def test_request_arrays_follow_in_place_edits_and_are_reused_while_unchanged() -> None:
+    """``InternalForceReference.arrays`` keeps its last result for an unchanged request, and a
+    request edited in place (as a runner samples a tension track) is rebuilt."""
+    robot = load_robot("g1")
+    feet = (robot.contacts["left_foot"], robot.contacts["right_foot"])
+    hands_too = feet + (robot.contacts["left_hand"],)
+    reference = InternalForceReference(tensions={"left_foot-right_foot": 5.0})
+    first = reference.arrays(feet)
+    assert reference.arrays(feet) is first
+    assert first[3][0, 1] == 5.0
+    reference.tensions["left_foot-right_foot"] = -3.0
+    edited = reference.arrays(feet)
+    assert edited is not first and edited[3][0, 1] == edited[3][1, 0] == -3.0
+    reference.cop["left_foot"] = (0.01, -0.02)
+    reference.normal_moments["right_foot"] = 0.5
+    with_cop = reference.arrays(feet)
+    assert with_cop[1][0] and np.allclose(with_cop[0][0], [0.01, -0.02]) and with_cop[2][1] == 0.5
+    reference.auto_pairs = frozenset({"left_foot-right_foot"})
+    assert reference.arrays(feet)[4][0, 1] and reference.arrays(feet)[5][0, 1]
+    assert reference.arrays(hands_too)[3].shape == (3, 3)  # another contact set: rebuilt for it
