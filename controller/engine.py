@@ -20,6 +20,11 @@ Multi-rate (seed section 5: a fast servo process, a slower model process): with
 and level operators (J*, Λ*, J̄*, the free accelerations μ* + p*) — and computes only the servo
 part from the current task references: forces, torques, internal forces, estimates. A model
 tick (the default) computes everything from the current state and replaces them.
+
+The operators are handed back to the interpreter only when something may reuse them: one-sided
+rows (their re-solves), a loop that runs servo ticks (``keep_model_operators``) or an
+internal-force plan that was pulled back on the last tick (its re-solve). Otherwise the model
+tick is ``_lean_model_tick``, and ``space`` recomputes the contact operators when read.
 """
 
 from __future__ import annotations
@@ -178,6 +183,19 @@ def _model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row
                                            posture_reference, use_posture, *rest)
 
 
+@njit(cache=True)
+def _lean_model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes, J_all,
+                     drift_all, reference_all, level_ends, force_control, posture_reference, use_posture, *rest):
+    """``_model_tick`` returning only the contact operators' status and the tick kernel's results:
+    for a tick after which nothing reuses the operators (no one-sided rows, no re-solve, no servo
+    tick), 13 arrays fewer to hand to the interpreter (~5 µs a tick)."""
+    operators = contact_operator_kernel(Minv, h, Js, dJs_v, first_is_flat)
+    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends)
+    return operators[0], _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts,
+                                      half_sizes, J_all, drift_all, reference_all, level_ends, force_control,
+                                      posture_reference, use_posture, *rest)
+
+
 class WholeBodyController:
     """Prioritized WBOSC with contact constraints and internal-force control.
 
@@ -193,7 +211,10 @@ class WholeBodyController:
         self._layouts: dict[tuple[str, ...], ContactLayout] = {}
         self._labels: dict[tuple[str, ...], tuple[str, ...]] = {}  # internal-force row labels per contact set
         # operators of the last model tick, for servo ticks (reuse_model=True) and re-solves
-        self._model: tuple | None = None  # (contact names, geometry, contact operators, robot.update_count)
+        self._model: tuple | None = None  # (contact names, geometry, contact operators or None, robot.update_count)
+        #: True in a multi-rate loop: the servo ticks between model ticks reuse the operators (``ServoLoop`` sets it)
+        self.keep_model_operators = False
+        self._resolved = False  # the last tick solved again for a pulled-back internal-force plan
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
         self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
@@ -209,6 +230,9 @@ class WholeBodyController:
             if stamp != self.robot.update_count:
                 raise RuntimeError("the contact space of the last model tick is read after the robot moved on: "
                                    "read it right after compute")
+            if operators is None:  # a lean model tick: the same operators, from the same state
+                operators = contact_operator_kernel(self.robot.mass_matrix_inverse, self.robot.bias, geometry.Js,
+                                                    geometry.dJs_v, geometry.first_is_flat)
             self._space = contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, operators)
         return self._space
 
@@ -253,7 +277,7 @@ class WholeBodyController:
         robot = self.robot
         names = tuple(contact_names)
         model = self._model
-        reuse = reuse_model and model is not None and model[0] == names
+        reuse = reuse_model and model is not None and model[0] == names and model[2] is not None
         if reuse:
             geometry, operators = model[1], model[2]
         else:
@@ -273,21 +297,23 @@ class WholeBodyController:
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
         stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+        model_args = (robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
+                      geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes)
         if reuse:
             result = self._solve(geometry, operators, active, stacked, tail)
-        else:
-            operators, level_ops, result = _model_tick(
-                robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
-                geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes,
-                *stacked, *tail)
+        elif one_sided or self.keep_model_operators or self._resolved:
+            operators, level_ops, result = _model_tick(*model_args, *stacked, *tail)
             self._model = (names, geometry, operators, robot.update_count)
             self._space, self._level_operators, self._unkeyed = None, {}, (active, level_ops)
             if operators[0] != 0:
-                self._model = self._unkeyed = None
-                try:
-                    contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)  # raises, says why
-                except ContactSpaceError as exc:
-                    return self._reject(f"contact space: {exc}")
+                return self._reject_contact_space(geometry)
+        else:
+            status, result = _lean_model_tick(*model_args, *stacked, *tail)
+            operators = None
+            self._model = (names, geometry, None, robot.update_count)
+            self._space, self._level_operators, self._unkeyed = None, {}, None
+            if status != 0:
+                return self._reject_contact_space(geometry)
         if one_sided:
             for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
                 acceleration = operators[3] @ result[1] + operators[7]  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
@@ -296,12 +322,18 @@ class WholeBodyController:
                 active = enforced_levels(levels, selected)
                 stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
                 result = self._solve(geometry, operators, active, stacked, tail)
+        self._resolved = False
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
             plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
             if again:
+                if operators is None:  # a lean model tick: the operators once more (next tick keeps them)
+                    operators, level_ops, _ = _model_tick(*model_args, *stacked, *tail)
+                    self._model = (names, geometry, operators, robot.update_count)
+                    self._unkeyed = (active, level_ops)
                 result = self._solve(geometry, operators, active, stacked,
                                      (W, W_regulated, plan.reference, correction, *limits, False))
                 self.planner.check_applied(geometry, plan, result[9][1])
+                self._resolved = True
         band = None
         if one_sided and has_free_rows(selected):
             # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
@@ -401,6 +433,18 @@ class WholeBodyController:
                 result.condition_number, result.rank = float(band[3][k]), int(band[4][k])
             results.append(result)
         return results
+
+    def _reject_contact_space(self, geometry: ContactGeometry) -> TorqueCommand:
+        """The last safe command, with why the contact operators failed (``contact_space_from_kernel`` says)."""
+        self._model = self._unkeyed = None
+        robot = self.robot
+        operators = contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+                                            geometry.first_is_flat)
+        try:
+            contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)  # raises, says why
+        except ContactSpaceError as exc:
+            return self._reject(f"contact space: {exc}")
+        return self._reject("contact space: degenerate")
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

@@ -69,6 +69,7 @@ class ServoLoop:
             raise ValueError("plant and model joint orders differ: build the plant with "
                              "joint_order=model.joint_names")
         self.model_period = model_period(1.0 / plant.timestep, model_rate)
+        self.controller.keep_model_operators = self.model_period > 1  # the servo ticks reuse them
         self._ticks = 0
         self.last_command: TorqueCommand | None = None
         self.last_timing = TickTiming()

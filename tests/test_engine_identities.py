@@ -163,3 +163,24 @@ def test_one_sided_levels_are_enforced_only_when_violated(robot: RobotModel) -> 
     space = controller.space
     qdd = space.Psi[:, 6:] @ with_tight.raw_torques + space.free_acceleration
     assert (row @ qdd + drift)[0] == pytest.approx(0.5, abs=1e-6)
+
+
+def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_its_operators(robot: RobotModel) -> None:
+    """Whether the model tick hands its operators back (``keep_model_operators``) or not, the
+    torques, wrenches, κ and the contact space read after it are the same numbers."""
+    rng = np.random.default_rng(23)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    levels = random_levels(robot, rng)
+    reference = InternalForceReference(tensions={"left_foot-right_foot": 8.0})
+    contacts = ["left_foot", "right_foot"]
+    results = []
+    for keep in (False, True):
+        controller = WholeBodyController(robot)
+        controller.keep_model_operators = keep
+        command = controller.compute(levels, None, contacts, reference)
+        space = controller.space
+        results.append((command.raw_torques, command.contacts[0].wrench_world, [r.condition_number for r in command.levels],
+                        command.internal_forces, space.Lambda_s, space.Psi_u, space.Phi_tilde_inv, space.Z))
+    for lean, kept in zip(*results):
+        assert np.array_equal(np.asarray(lean), np.asarray(kept))
