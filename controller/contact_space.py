@@ -135,10 +135,8 @@ def contact_geometry(robot: RobotModel, contacts: Sequence[ContactSurface],
     k = len(layout.contacts)
     anchors = np.empty((k, 3))
     rotations = np.empty((k, 3, 3))
-    for i, frame in enumerate(layout.frames):
-        placement = robot.frame_placement(frame)
-        anchors[i] = placement.translation
-        rotations[i] = placement.rotation
+    for i, slot in enumerate(layout.slot_list):
+        anchors[i], rotations[i] = robot.tracked_pose(slot)
     return ContactGeometry(
         contacts=layout.contacts,
         names=layout.names,
@@ -174,6 +172,7 @@ class ContactLayout:
     names: tuple[str, ...]
     frames: tuple[str, ...]
     slots: np.ndarray  # the frames' indices in the robot model's tracked-frame buffers
+    slot_list: tuple[int, ...]  # the same, as Python ints (indexing lists without numpy scalars)
     dims: tuple[int, ...]
     row_slices: tuple[slice, ...]
     ns: int
@@ -188,11 +187,13 @@ def contact_layout(robot: RobotModel, contacts: Sequence[ContactSurface]) -> Con
     frames = tuple(f"contact:{contact.name}" for contact in contacts)
     dims = tuple(contact.dim for contact in contacts)
     starts = np.concatenate([[0], np.cumsum(dims)]).astype(np.int64)
+    slots = tuple(robot.frame_slot(frame) for frame in frames)
     return ContactLayout(
         contacts=contacts,
         names=tuple(contact.name for contact in contacts),
         frames=frames,
-        slots=np.array([robot.frame_slot(frame) for frame in frames], dtype=np.int64),
+        slots=np.array(slots, dtype=np.int64),
+        slot_list=slots,
         dims=dims,
         row_slices=tuple(slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])),
         ns=int(starts[-1]),

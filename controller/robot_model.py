@@ -61,6 +61,7 @@ class RobotModel:
         self._tracked: list[int] = []
         self._positions = np.zeros((0, 3))
         self._translations: list[np.ndarray] = []  # live views of data.oMf[frame].translation
+        self._rotations: list[np.ndarray] = []  # live views of data.oMf[frame].rotation
         self._placement_refs: dict[str, pin.SE3] = {}  # live references into data.oMf
         self._columns = np.zeros((0, self.nv), dtype=np.int64)
         self._counts = np.zeros(0, dtype=np.int64)
@@ -149,6 +150,7 @@ class RobotModel:
             k, nv = len(self._tracked), self.nv
             self._positions = np.concatenate([self._positions, np.zeros((1, 3))])
             self._translations.append(self.data.oMf[frame].translation)
+            self._rotations.append(self.data.oMf[frame].rotation)
             self._columns = np.concatenate([self._columns, np.zeros((1, nv), dtype=np.int64)])
             self._columns[slot, : len(columns)] = columns
             self._counts = np.append(self._counts, len(columns))
@@ -158,6 +160,11 @@ class RobotModel:
             self._drift_views = [self._read_only(self._drifts[i]) for i in range(k)]
             self._update_frames()
         return slot
+
+    def tracked_pose(self, slot: int) -> tuple[np.ndarray, np.ndarray]:
+        """World position and rotation of the tracked frame in ``slot`` (``frame_slot``): live views
+        into the model data, which follow every update (``update_kinematics`` too); copy to keep."""
+        return self._translations[slot], self._rotations[slot]
 
     @property
     def frame_jacobians(self) -> np.ndarray:
