@@ -365,14 +365,13 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     edge of Eq 26-30 if the fallback has no such margin. ``ceiling``: the most of that step that
     may be applied (below 1, a feasible request is applied only that far too). ``shift`` is added
     to the resolved request: an entry blend, itself the smooth path from the forces the robot has,
-    pulled back only to the edge and without ``ceiling`` (a margin or a rate limit there jumps away
-    from those forces: at lean_on_table's touch-down they seated the hands so that the moving
-    table's tension error later reached 1.08 N, 0.38 N without). ``warm`` keeps the last automatic solutions between calls (for the
-    same contact set), so each tick takes a step or two.
+    pulled back only to the edge (a margin there jumps away from those forces: at lean_on_table's
+    touch-down they seated the hands so that the moving table's tension error later reached
+    1.08 N, 0.38 N without; ``InternalForcePlanner`` gives a blend no rate limit either). ``warm``
+    keeps the last automatic solutions between calls (for the same contact set), so each tick
+    takes a step or two.
     """
     warm = {} if warm is None else warm
-    if shift is not None:
-        ceiling = 1.0
     W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
     W_com_pinv, N, M_pinv, controllable, kappa = linkage(W_com, W_int, geometry.first_is_flat)
     args = (W_com_pinv, N, M_pinv, W_int, net)
@@ -477,7 +476,7 @@ class InternalForcePlanner:
         shift = _shift(shift, requested)
         self._pending = (requested, rows, offset_rows, shift)
         if rows.any():
-            plan = self.plan(geometry, W, requested, rows, offset_rows, shift, ceiling=self._ceiling(geometry))
+            plan = self.plan(geometry, W, requested, rows, offset_rows, shift, ceiling=self._ceiling(geometry, shift))
             return plan.reference, plan
         return (requested + shift if shift is not None else requested), None
 
@@ -494,7 +493,7 @@ class InternalForcePlanner:
         again = False  # with automatic tensions the plan was made (and applied) before the torques
         if plan is None:
             requested, rows, offset_rows, shift = self._pending
-            ceiling = self._ceiling(geometry)
+            ceiling = self._ceiling(geometry, shift)
             if codes.any() or ceiling < 1.0:
                 plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net, ceiling)
                 again = plan.applied_fraction < 1.0
@@ -512,10 +511,14 @@ class InternalForcePlanner:
         violation codes of their ``plan_summary``."""
         plan.applied_violations = _named(geometry.names, codes)
 
-    def _ceiling(self, geometry) -> float:
-        """The most of the step from the fallback this tick may apply (rate limit; 1 for a new contact set)."""
+    def _ceiling(self, geometry, shift: np.ndarray | None) -> float:
+        """The most of the step from the fallback this tick may apply: the rate limit, except for a
+        new contact set and during an entry blend (``shift``: a smooth path from the forces the
+        robot has, which a rate limit would jump away from, see ``plan_internal_forces``)."""
         contacts, fraction = self._applied
-        return min(1.0, fraction + FRACTION_RISE_PER_TICK) if contacts == geometry.names else 1.0
+        if shift is not None or contacts != geometry.names:
+            return 1.0
+        return min(1.0, fraction + FRACTION_RISE_PER_TICK)
 
 
 def _named(names, codes: np.ndarray) -> dict[str, str]:

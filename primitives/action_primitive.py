@@ -133,6 +133,9 @@ class ActionPrimitive:
         when needed, the contact wrenches at the anchors (``robot.update`` done)."""
         for task in self.sensing_tasks:
             task.sense(world, robot)
+        if not self.supports and self.internal_control is None and not self.sense_contacts:
+            self.contact_supports = []  # nothing to sense at the contacts (the floor's normals)
+            return
         contacts = robot.robot.contacts
         anchors = [robot.frame_placement(f"contact:{name}").translation for name in self.contacts]
         supports: list[ContactSupport | None] = []

@@ -7,8 +7,16 @@ import pytest
 
 from wbosc.controller.contact_space import compute_contact_space
 from wbosc.controller.engine import WholeBodyController
-from wbosc.controller.internal_force_planning import AUTO_MIN_NORMAL, com_rows, linkage, predict_wrenches
-from wbosc.controller.internal_forces import InternalForceReference, internal_force_model
+from wbosc.controller.contact_space import contact_geometry
+from wbosc.controller.internal_force_planning import (
+    AUTO_MIN_NORMAL,
+    FRACTION_RISE_PER_TICK,
+    InternalForcePlanner,
+    com_rows,
+    linkage,
+    predict_wrenches,
+)
+from wbosc.controller.internal_forces import InternalForceReference, internal_force_model, internal_force_rows
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
@@ -168,3 +176,41 @@ def test_request_arrays_follow_in_place_edits_and_are_reused_while_unchanged() -
     reference.auto_pairs = frozenset({"left_foot-right_foot"})
     assert reference.arrays(feet)[4][0, 1] and reference.arrays(feet)[5][0, 1]
     assert reference.arrays(hands_too)[3].shape == (3, 3)  # another contact set: rebuilt for it
+
+
+def test_an_entry_blend_is_applied_in_full_while_a_pulled_back_request_is_still_rate_limited() -> None:
+    """After a tick that applied only part of a pulled-back request, the applied fraction rises by
+    ``FRACTION_RISE_PER_TICK`` a tick, but an entry blend (``shift``, a smooth path from the forces
+    the robot has) is applied as it is: the rate limit would jump away from those forces."""
+    robot = RobotModel(load_robot("g1"))
+    plant = MujocoPlant(load_robot("g1"), joint_order=robot.joint_names)
+    plant.reset()
+    robot.update(*plant.state())
+    layout = WholeBodyController(robot).layout(["left_foot", "right_foot"])
+    geometry = contact_geometry(robot, layout.contacts, layout)
+    planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
+    pair = "left_foot-right_foot"
+
+    def request(offset: float) -> tuple:
+        reference = InternalForceReference(tensions={pair: offset}, auto_pairs=frozenset({pair}))
+        W, W_regulated, *rows = internal_force_rows(geometry.anchors, geometry.rotations, geometry.flat,
+                                                   geometry.row_starts, geometry.Js.shape[0],
+                                                   *reference.arrays(geometry.contacts))
+        return W_regulated, tuple(rows)
+
+    def tick(offset: float, shift: np.ndarray | None):
+        W, rows = request(offset)
+        _, plan = planner.before(geometry, W, rows, shift, robot.com())
+        planner.after(geometry, W, plan.predicted, plan, (planner._net, np.zeros(2, dtype=np.int64), None, 1.0))
+        return plan
+
+    pulled = tick(5000.0, None)  # pulls the feet apart far beyond friction: pulled back
+    assert pulled.violations and 0.0 < pulled.applied_fraction < 0.5
+    feasible = tick(5.0, None)
+    assert feasible.feasible
+    assert feasible.applied_fraction == pytest.approx(pulled.applied_fraction + FRACTION_RISE_PER_TICK)
+    shift = np.zeros(request(5.0)[1][0].shape[0])
+    shift[-1] = 0.5  # the tension row: half a newton more, entering from where the robot is
+    blended = tick(5.0, shift)
+    assert blended.feasible and blended.applied_fraction == 1.0  # not rate limited
+    assert tick(5.0, None).applied_fraction == pytest.approx(1.0)  # a new start: the blend reset the limit
