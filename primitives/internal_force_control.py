@@ -23,7 +23,7 @@ the reference begins at the sensed internal forces and blends into the state's r
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -44,10 +44,14 @@ class InternalForceGains:
     limit: float = DEFAULT_LIMIT
 
     def __post_init__(self) -> None:
-        for name in ("kp", "ki", "limit"):
+        for name in INTERNAL_FORCE_GAIN_NAMES:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"internal_forces {name} must be finite and >= 0, got {value!r}")
+
+
+#: The gains' names, in field order: the skill format, the wire protocol and the GUI name them so.
+INTERNAL_FORCE_GAIN_NAMES: tuple[str, ...] = tuple(gain.name for gain in fields(InternalForceGains))
 
 
 @dataclass

@@ -21,7 +21,7 @@ from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
-from wbosc.primitives.internal_force_control import InternalForceControl, InternalForceGains
+from wbosc.primitives.internal_force_control import INTERNAL_FORCE_GAIN_NAMES, InternalForceControl, InternalForceGains
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
@@ -214,3 +214,14 @@ def test_an_entry_blend_is_applied_in_full_while_a_pulled_back_request_is_still_
     blended = tick(5.0, shift)
     assert blended.feasible and blended.applied_fraction == 1.0  # not rate limited
     assert tick(5.0, None).applied_fraction == pytest.approx(1.0)  # a new start: the blend reset the limit
+
+
+def test_the_wire_protocol_and_the_gui_name_the_gains_the_feedback_has() -> None:
+    """Each layer keeps its own data per gain (wire limits, slider ranges) under the names of
+    ``InternalForceGains``' fields."""
+    from wbosc.behaviors.live.protocol import MAX_INTERNAL_FORCE_GAINS  # noqa: PLC0415
+    from wbosc.gui.panels import INTERNAL_GAIN_SLIDERS  # noqa: PLC0415
+
+    assert INTERNAL_FORCE_GAIN_NAMES == ("kp", "ki", "limit")
+    assert tuple(MAX_INTERNAL_FORCE_GAINS) == INTERNAL_FORCE_GAIN_NAMES
+    assert tuple(INTERNAL_GAIN_SLIDERS) == INTERNAL_FORCE_GAIN_NAMES

@@ -11,10 +11,9 @@ from wbosc.behaviors.loading.parameters import number, resolve
 from wbosc.behaviors.problems import did_you_mean
 from wbosc.behaviors.skill import InternalForceSpec
 from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, kind
+from wbosc.primitives.internal_force_control import INTERNAL_FORCE_GAIN_NAMES
 
 
-#: The feedback gains of ``internal_forces:`` (live-tunable, written back by saving gains).
-INTERNAL_FORCE_GAINS = ("kp", "ki", "limit")
 #: A tension trajectory: a ramp or sinusoid of a number (N).
 _TENSION = GoalType("tension", {"type": "number"}, ("ramp", "sinusoid"), False)
 
@@ -57,7 +56,7 @@ def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where
     return InternalForceSpec(
         tensions, moments, cops, body.span, auto_all, tuple(auto_pairs),
         **{key: value if value is not None else getattr(defaults, key) for key, value in gains.items()},
-        locations={key: body.get(key).span for key in INTERNAL_FORCE_GAINS if key in body},
+        locations={key: body.get(key).span for key in INTERNAL_FORCE_GAIN_NAMES if key in body},
     )
 
 
