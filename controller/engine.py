@@ -293,7 +293,7 @@ class WholeBodyController:
         first_is_flat = geometry.first_is_flat
         limits = (regulate, self.effort_limits, robot.robot.friction_coefficient, robot.com(), first_is_flat)
         tail = (W, W_regulated, reference, correction, *limits, plan is None)  # the linkage if no plan was made
-        one_sided = any(level.one_sided for level in levels)
+        one_sided = any([level.one_sided for level in levels])
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
         stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)

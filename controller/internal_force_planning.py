@@ -490,11 +490,12 @@ class InternalForcePlanner:
         saturated torques would give another one, and planning tensions for it runs away."""
         net, codes, controllable, kappa = summary
         self._net = net
+        violated = bool(codes.any())
         again = False  # with automatic tensions the plan was made (and applied) before the torques
         if plan is None:
             requested, rows, offset_rows, shift = self._pending
             ceiling = self._ceiling(geometry, shift)
-            if codes.any() or ceiling < 1.0:
+            if violated or ceiling < 1.0:
                 plan = self.plan(geometry, W, requested, rows, offset_rows, shift, net, ceiling)
                 again = plan.applied_fraction < 1.0
             else:
@@ -503,7 +504,7 @@ class InternalForcePlanner:
                                          condition_number=float(kappa))
         self._applied = (geometry.names, plan.applied_fraction)
         if not again:
-            plan.applied_violations = _named(geometry.names, codes)
+            plan.applied_violations = _named(geometry.names, codes) if violated else {}
         return plan, again
 
     def check_applied(self, geometry, plan: InternalForcePlan, codes: np.ndarray) -> None:

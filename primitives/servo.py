@@ -106,8 +106,10 @@ class ServoLoop:
         else:
             self.robot.update_kinematics(q, v)
         model_end = clock()
-        self.track_supports(primitive.support_objects)
-        self._sample_supports()
+        if primitive.supports:
+            self.track_supports(primitive.support_objects)
+        if self._supports:
+            self._sample_supports()
         primitive.sense(self, self.robot)
         tasks_start = clock()
         levels, posture_reference = primitive.evaluate(self.robot)

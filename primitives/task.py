@@ -186,7 +186,8 @@ class Task(ABC):
 
     def evaluate(self, robot: RobotModel) -> TaskLevel:
         """Jacobian, drift and reference acceleration of this task for the current tick."""
-        self.check_goal_set()
+        if not self.goal_set:
+            self.check_goal_set()  # raises
         jacobian, drift = self.compute_jacobian(robot)
         self.error = self.compute_error(robot)
         self.velocity_error, self.reference = self.policy.motion(self.error, jacobian, robot.v, self.goal_velocity,
