@@ -84,9 +84,11 @@ def run_headless(options: HeadlessOptions) -> int:
     return EXIT_SAFE_MODE if run.runner.safety.tripped else EXIT_NOT_COMPLETED
 
 
-def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None) -> HeadlessRun:
+def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None,
+              on_end: Probe | None = None) -> HeadlessRun:
     """Run an already loaded ``skill`` headless and write its outputs (``options.skill`` is only
-    watched for edits); ``probe`` sees the runner after every tick."""
+    watched for edits); ``probe`` sees the runner after every tick, ``on_end`` once after the last
+    (whatever ended the run), before the outputs are written."""
     out = options.out or default_out_dir(skill.name)
     out.mkdir(parents=True, exist_ok=True)
     runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
@@ -107,6 +109,8 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
         (out / "error.txt").write_text(traceback.format_exc())
         print(f"{options.skill}: internal error at t={runner.time:.3f} s ({type(exc).__name__}: {exc}); "
               f"details in {out / 'error.txt'}; please report it", file=sys.stderr)
+    if on_end is not None:
+        on_end(runner)
     metrics = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
     if runner.safety.trip is not None and not fell:

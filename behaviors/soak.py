@@ -72,6 +72,11 @@ class SoakProbe:
         self.windows: list[dict[str, object]] = []
         self.all_ticks = LogHistogram()
         self._current = Window(0.0, time.perf_counter())
+        #: where the current window ends: on the grid of ``window`` multiples, not a window after the
+        #: tick that closed the last one (the simulated time's round-off, past 1e-9 s after some
+        #: minutes, closed windows a tick late, moved the grid and left the last window to be closed
+        #: after the run had written its plots, its RSS with them)
+        self._end = window
 
     def __call__(self, runner: BehaviorRunner) -> None:
         tick_us = runner.loop.last_timing.control_us
@@ -81,11 +86,13 @@ class SoakProbe:
         for task in runner.primitive.tasks():
             current.squares[task.name] = current.squares.get(task.name, 0.0) + task.error_norm ** 2
             current.counts[task.name] = current.counts.get(task.name, 0) + 1
-        if runner.time >= current.start_sim + self.window - 1e-9:
+        if runner.time >= self._end - 1e-9:
             self.close(runner)
+            self._end += self.window
 
     def close(self, runner: BehaviorRunner) -> None:
-        """End the current window (also for the partial last one)."""
+        """End the current window (also the partial last one: ``run_skill``'s ``on_end``, before the
+        run writes its outputs, so that no window's RSS counts the plotting)."""
         now = time.perf_counter()
         if self._current.ticks.total:
             report = self._current.report(runner.time, now)
@@ -133,8 +140,7 @@ def run_soak(args: argparse.Namespace) -> int:
     options = HeadlessOptions(skill=Path(args.skill), duration=args.minutes * 60.0, out=out, seed=args.seed,
                               settle=math.inf, quiet=True)  # one line per window instead
     probe = SoakProbe(args.window, args.quiet)
-    run = run_skill(skill, options, probe)
-    probe.close(run.runner)
+    run = run_skill(skill, options, probe, on_end=probe.close)
     report = {"skill": skill.name, "minutes": args.minutes, "sim_time_s": round(run.runner.time, 3),
               "safety": run.metrics["safety"], "failure": run.metrics["failure"], **probe.summary(),
               "per_window": probe.windows}
