@@ -231,8 +231,7 @@ class WholeBodyController:
                 raise RuntimeError("the contact space of the last model tick is read after the robot moved on: "
                                    "read it right after compute")
             if operators is None:  # a lean model tick: the same operators, from the same state
-                operators = contact_operator_kernel(self.robot.mass_matrix_inverse, self.robot.bias, geometry.Js,
-                                                    geometry.dJs_v, geometry.first_is_flat)
+                operators = self._contact_operators(geometry)
             self._space = contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, operators)
         return self._space
 
@@ -326,10 +325,9 @@ class WholeBodyController:
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
             plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
             if again:
-                if operators is None:  # a lean model tick: the operators once more (next tick keeps them)
-                    operators, level_ops, _ = _model_tick(*model_args, *stacked, *tail)
+                if operators is None:  # a lean model tick: its contact operators once more (the next tick keeps them)
+                    operators = self._contact_operators(geometry)
                     self._model = (names, geometry, operators, robot.update_count)
-                    self._unkeyed = (active, level_ops)
                 result = self._solve(geometry, operators, active, stacked,
                                      (W, W_regulated, plan.reference, correction, *limits, False))
                 self.planner.check_applied(geometry, plan, result[9][1])
@@ -437,14 +435,17 @@ class WholeBodyController:
     def _reject_contact_space(self, geometry: ContactGeometry) -> TorqueCommand:
         """The last safe command, with why the contact operators failed (``contact_space_from_kernel`` says)."""
         self._model = self._unkeyed = None
-        robot = self.robot
-        operators = contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
-                                            geometry.first_is_flat)
         try:
-            contact_space_from_kernel(geometry, robot.mass_matrix_inverse, operators)  # raises, says why
-        except ContactSpaceError as exc:
+            contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, self._contact_operators(geometry))
+        except ContactSpaceError as exc:  # it raises: status 1 or 2 says why
             return self._reject(f"contact space: {exc}")
         return self._reject("contact space: degenerate")
+
+    def _contact_operators(self, geometry: ContactGeometry) -> tuple:
+        """The contact operators (Eq 5-12, 47) at the robot's state, as the model tick computed them."""
+        robot = self.robot
+        return contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
+                                       geometry.first_is_flat)
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         n = self.robot.n_actuated

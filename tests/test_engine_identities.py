@@ -8,7 +8,9 @@ import pytest
 from wbosc.controller.contact_space import compute_contact_space
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference, internal_force_model
+from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.prioritized_control import TaskLevel, prioritized_torques
+from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
 from robot_states import random_state
 
@@ -165,14 +167,18 @@ def test_one_sided_levels_are_enforced_only_when_violated(robot: RobotModel) -> 
     assert (row @ qdd + drift)[0] == pytest.approx(0.5, abs=1e-6)
 
 
-def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_its_operators(robot: RobotModel) -> None:
+@pytest.mark.parametrize("tension", [8.0, 400.0])
+def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_its_operators(
+        robot: RobotModel, tension: float) -> None:
     """Whether the model tick hands its operators back (``keep_model_operators``) or not, the
-    torques, wrenches, κ and the contact space read after it are the same numbers."""
-    rng = np.random.default_rng(23)
-    q, v = random_state(robot, rng)
-    robot.update(q, v)
-    levels = random_levels(robot, rng)
-    reference = InternalForceReference(tensions={"left_foot-right_foot": 8.0})
+    torques, wrenches, κ and the contact space read after it are the same numbers; also when the
+    request is pulled back and solved again (400 N pulling the standing robot's feet apart: the
+    lean tick then computes its contact operators once more)."""
+    plant = MujocoPlant(load_robot("g1"), joint_order=robot.joint_names)
+    plant.reset()
+    robot.update(*plant.state())  # standing at home: a pulled-back request has a feasible fallback
+    levels = random_levels(robot, np.random.default_rng(23))
+    reference = InternalForceReference(tensions={"left_foot-right_foot": tension})
     contacts = ["left_foot", "right_foot"]
     results = []
     for keep in (False, True):
@@ -180,7 +186,9 @@ def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_it
         controller.keep_model_operators = keep
         command = controller.compute(levels, None, contacts, reference)
         space = controller.space
+        assert (command.plan.applied_fraction < 1.0) == (tension > 100.0) and command.plan.fallback_feasible
         results.append((command.raw_torques, command.contacts[0].wrench_world, [r.condition_number for r in command.levels],
-                        command.internal_forces, space.Lambda_s, space.Psi_u, space.Phi_tilde_inv, space.Z))
+                        command.internal_forces, command.plan.reference, space.Lambda_s, space.Psi_u,
+                        space.Phi_tilde_inv, space.Z))
     for lean, kept in zip(*results):
         assert np.array_equal(np.asarray(lean), np.asarray(kept))
