@@ -185,6 +185,9 @@ class BehaviorRunner:
         self.fallen = False  # as sensed at the end of the last tick
         self.limit_hits: list[JointLimitHit] = []  # every arrival of a joint at a position limit
         self._at_limit = np.zeros(self.robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
+        # where a joint counts as at its limit (computed once: the limits are the model's)
+        self._near_upper = self.robot.upper_limits - JOINT_LIMIT_TOLERANCE
+        self._near_lower = self.robot.lower_limits + JOINT_LIMIT_TOLERANCE
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}
@@ -242,8 +245,7 @@ class BehaviorRunner:
     def _check_joint_limits(self, sensed_at: float) -> None:
         """Record each joint that arrives at a position limit in the state just sensed."""
         q = self.robot.joint_positions
-        side = ((q >= self.robot.upper_limits - JOINT_LIMIT_TOLERANCE).astype(np.int8)
-                - (q <= self.robot.lower_limits + JOINT_LIMIT_TOLERANCE))
+        side = (q >= self._near_upper).astype(np.int8) - (q <= self._near_lower)
         if side.any() or self._at_limit.any():
             for index in np.flatnonzero((side != 0) & (side != self._at_limit)):
                 self.limit_hits.append(JointLimitHit(sensed_at, self.current_state, self.robot.joint_names[index],

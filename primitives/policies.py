@@ -173,6 +173,32 @@ class RepulsionPolicy(GainPolicy):
         return float(self.kp[0] * max(self.safety_distance - distance, 0.0) - fade * self.kd[0] * min(rate, 0.0))
 
 
+@njit(cache=True)
+def pid_force_step(measured: np.ndarray, desired: np.ndarray, dt: float, kp: np.ndarray, ki: np.ndarray,
+                   kv: np.ndarray, integral: np.ndarray, force_rate: np.ndarray, last_measured: np.ndarray,
+                   has_last: bool, alpha: float, max_force: float,
+                   feedforward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One step of ``PIDForcePolicy.update`` per coordinate, in one call: the filtered force rate
+    (when a last measurement exists), the integral (clipped to ±``max_force``) and the commanded
+    force ``feedforward + integral - kp e - kv ḟ`` (clipped too; ``max_force = inf``: no limit).
+    Returns force, integral, force rate."""
+    n = measured.shape[0]
+    force = np.empty(n)
+    new_integral = np.empty(n)
+    new_rate = np.empty(n)
+    for i in range(n):
+        error = measured[i] - desired[i]
+        rate = force_rate[i]
+        if has_last and dt > 0:
+            raw = (measured[i] - last_measured[i]) / dt
+            rate = rate + alpha * (raw - rate)
+        held = min(max(integral[i] - ki[i] * error * dt, -max_force), max_force)
+        new_rate[i] = rate
+        new_integral[i] = held
+        force[i] = min(max(feedforward[i] + held - kp[i] * error - kv[i] * rate, -max_force), max_force)
+    return force, new_integral, new_rate
+
+
 class PIDForcePolicy(GainPolicy):
     """Force feedback of Corollary 2 (seed Eq 42) for force-controlled task levels:
 
@@ -208,6 +234,7 @@ class PIDForcePolicy(GainPolicy):
             np.broadcast_to(np.asarray(integral_force, dtype=float), (self.dim,)).copy())
         self._last_measured: np.ndarray | None = None
         self.force_rate = np.zeros(self.dim)
+        self._no_feedforward = np.zeros(self.dim)
 
     @property
     def kd(self) -> np.ndarray:
@@ -224,18 +251,17 @@ class PIDForcePolicy(GainPolicy):
 
     def update(self, measured: np.ndarray, desired: np.ndarray, dt: float,
                feedforward: np.ndarray | float = 0.0) -> np.ndarray:
-        """Advance by ``dt`` with the latest measurement and return the commanded force."""
-        measured = np.asarray(measured, dtype=float).reshape(self.dim)
-        error = measured - np.asarray(desired, dtype=float).reshape(self.dim)
-        if self._last_measured is not None and dt > 0:
-            raw = (measured - self._last_measured) / dt
-            alpha = dt / (dt + self.derivative_filter)
-            self.force_rate = self.force_rate + alpha * (raw - self.force_rate)
+        """Advance by ``dt`` with the latest measurement and return the commanded force (compiled:
+        ``pid_force_step``)."""
+        measured = np.ascontiguousarray(measured, dtype=float).reshape(self.dim)
+        desired = np.ascontiguousarray(desired, dtype=float).reshape(self.dim)
+        last = self._last_measured
+        alpha = dt / (dt + self.derivative_filter) if dt > 0 else 0.0
+        feedforward = (self._no_feedforward if isinstance(feedforward, float) and feedforward == 0.0 else
+                       np.ascontiguousarray(np.broadcast_to(np.asarray(feedforward, dtype=float), (self.dim,))))
+        force, self.integral_force, self.force_rate = pid_force_step(
+            measured, desired, float(dt), self.kp, self.ki, self.kv, self.integral_force, self.force_rate,
+            measured if last is None else last, last is not None, alpha,
+            np.inf if self.max_force is None else float(self.max_force), feedforward)
         self._last_measured = measured.copy()
-        self.integral_force = self.integral_force - self.ki * error * dt
-        if self.max_force is not None:
-            self.integral_force = np.clip(self.integral_force, -self.max_force, self.max_force)
-        force = feedforward + self.integral_force - self.kp * error - self.kv * self.force_rate
-        if self.max_force is not None:
-            force = np.clip(force, -self.max_force, self.max_force)
         return force
