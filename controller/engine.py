@@ -215,6 +215,7 @@ class WholeBodyController:
         #: True in a multi-rate loop: the servo ticks between model ticks reuse the operators (``ServoLoop`` sets it)
         self.keep_model_operators = False
         self._resolved = False  # the last tick solved again for a pulled-back internal-force plan
+        self._loaded_both = False  # both model-tick variants compiled (or loaded from numba's cache)
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
         self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
@@ -298,6 +299,12 @@ class WholeBodyController:
         stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
         model_args = (robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
                       geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes)
+        if not (reuse or self._loaded_both):
+            # the first model tick loads both variants: on a fresh clone the one a run meets later
+            # (a joint nearing its limit adds one-sided rows) would compile then, for seconds, mid-run
+            self._loaded_both = True
+            (_lean_model_tick if one_sided or self.keep_model_operators or self._resolved else _model_tick)(
+                *model_args, *stacked, *tail)
         if reuse:
             result = self._solve(geometry, operators, active, stacked, tail)
         elif one_sided or self.keep_model_operators or self._resolved:
