@@ -283,7 +283,7 @@ def wbosc_ticker() -> tuple[Callable[[], tuple[float, float]], float]:
         scenario.tick()
         if loop.plant.fallen():
             raise RuntimeError(f"wbosc fell at t = {loop.time:.3f} s")
-        return loop.last_timing.control_us, float(np.linalg.norm(com.error))
+        return loop.last_timing.control_us, com.error_norm
 
     return tick, loop.plant.timestep
 

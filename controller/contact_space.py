@@ -263,13 +263,18 @@ def compute_contact_space(robot: RobotModel, contacts: Sequence[ContactSurface])
     return contact_space_from_kernel(geometry, robot.mass_matrix_inverse, results)
 
 
+#: Why ``contact_operator_kernel`` failed, by its status (0: it did not).
+CONTACT_SPACE_FAILURES = {
+    1: "support Jacobian is rank deficient (redundant contacts)",
+    2: "Φ + Z Zᵀ is not positive definite: contact model inconsistent",
+}
+
+
 def contact_space_from_kernel(geometry: ContactGeometry, Minv: np.ndarray, results: tuple) -> ContactSpace:
     """Package the outputs of ``contact_operator_kernel``; raise on a degenerate contact set."""
     status, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, free_acceleration = results
-    if status == 1:
-        raise ContactSpaceError("support Jacobian is rank deficient (redundant contacts)")
-    if status == 2:
-        raise ContactSpaceError("Φ + Z Zᵀ is not positive definite: contact model inconsistent")
+    if status != 0:
+        raise ContactSpaceError(CONTACT_SPACE_FAILURES[status])
     return ContactSpace(
         contacts=geometry.contacts,
         row_slices=geometry.row_slices,

@@ -41,7 +41,7 @@ from wbosc.controller.contact_space import (
     ContactGeometry,
     ContactLayout,
     ContactSpace,
-    ContactSpaceError,
+    CONTACT_SPACE_FAILURES,
     contact_geometry,
     contact_layout,
     contact_operator_kernel,
@@ -184,16 +184,12 @@ def _model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row
 
 
 @njit(cache=True)
-def _lean_model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes, J_all,
-                     drift_all, reference_all, level_ends, force_control, posture_reference, use_posture, *rest):
+def _lean_model_tick(*args):
     """``_model_tick`` returning only the contact operators' status and the tick kernel's results:
     for a tick after which nothing reuses the operators (no one-sided rows, no re-solve, no servo
     tick), 13 arrays fewer to hand to the interpreter (~5 µs a tick)."""
-    operators = contact_operator_kernel(Minv, h, Js, dJs_v, first_is_flat)
-    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends)
-    return operators[0], _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts,
-                                      half_sizes, J_all, drift_all, reference_all, level_ends, force_control,
-                                      posture_reference, use_posture, *rest)
+    operators, _, result = _model_tick(*args)
+    return operators[0], result
 
 
 class WholeBodyController:
@@ -297,29 +293,30 @@ class WholeBodyController:
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
         stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
-        model_args = (robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
-                      geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes)
-        if not (reuse or self._loaded_both):
-            # the first model tick loads both variants: on a fresh clone the one a run meets later
-            # (a joint nearing its limit adds one-sided rows) would compile then, for seconds, mid-run
-            self._loaded_both = True
-            (_lean_model_tick if one_sided or self.keep_model_operators or self._resolved else _model_tick)(
-                *model_args, *stacked, *tail)
         if reuse:
             result = self._solve(geometry, operators, active, stacked, tail)
-        elif one_sided or self.keep_model_operators or self._resolved:
-            operators, level_ops, result = _model_tick(*model_args, *stacked, *tail)
-            self._model = (names, geometry, operators, robot.update_count)
-            self._space, self._level_operators, self._unkeyed = None, {}, (active, level_ops)
-            if operators[0] != 0:
-                return self._reject_contact_space(geometry)
         else:
-            status, result = _lean_model_tick(*model_args, *stacked, *tail)
-            operators = None
-            self._model = (names, geometry, None, robot.update_count)
-            self._space, self._level_operators, self._unkeyed = None, {}, None
+            model_args = (robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
+                          geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
+                          geometry.half_sizes, *stacked, *tail)
+            keep = one_sided or self.keep_model_operators or self._resolved
+            if not self._loaded_both:
+                # the first model tick loads both variants: on a fresh clone the one a run meets later
+                # (a joint nearing its limit adds one-sided rows) would compile then, for seconds, mid-run
+                self._loaded_both = True
+                (_lean_model_tick if keep else _model_tick)(*model_args)
+            if keep:
+                operators, level_ops, result = _model_tick(*model_args)
+                status = operators[0]
+            else:
+                status, result = _lean_model_tick(*model_args)
+                operators = level_ops = None
+            self._model = (names, geometry, operators, robot.update_count)
+            self._space, self._level_operators = None, {}
+            self._unkeyed = None if level_ops is None else (active, level_ops)
             if status != 0:
-                return self._reject_contact_space(geometry)
+                self._model = self._unkeyed = None
+                return self._reject(f"contact space: {CONTACT_SPACE_FAILURES[status]}")
         if one_sided:
             for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
                 acceleration = operators[3] @ result[1] + operators[7]  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
@@ -438,15 +435,6 @@ class WholeBodyController:
                 result.condition_number, result.rank = float(band[3][k]), int(band[4][k])
             results.append(result)
         return results
-
-    def _reject_contact_space(self, geometry: ContactGeometry) -> TorqueCommand:
-        """The last safe command, with why the contact operators failed (``contact_space_from_kernel`` says)."""
-        self._model = self._unkeyed = None
-        try:
-            contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, self._contact_operators(geometry))
-        except ContactSpaceError as exc:  # it raises: status 1 or 2 says why
-            return self._reject(f"contact space: {exc}")
-        return self._reject("contact space: degenerate")
 
     def _contact_operators(self, geometry: ContactGeometry) -> tuple:
         """The contact operators (Eq 5-12, 47) at the robot's state, as the model tick computed them."""

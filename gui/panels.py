@@ -356,8 +356,9 @@ class InternalForcePanel:
             self._rebuild(tuple(tensions), tensions)
         internal = telemetry.get("internal_forces") or {}
         _set(self._coordinates, coordinate_table(internal))
-        for key, slider in self._gains.items() if internal.get("gains") else ():
-            value = float(internal["gains"][key])
+        gains = internal.get("gains")
+        for key, slider in self._gains.items() if gains else ():
+            value = float(gains[key])
             if value > slider.max:
                 slider.max = min(_slider_max(value, slider.max), MAX_INTERNAL_FORCE_GAINS[key])
             self._edits.assign(("gain", key), slider, value)

@@ -250,14 +250,14 @@ class PIDForcePolicy(GainPolicy):
         self.kp, self.kv, self.ki = new
 
     def update(self, measured: np.ndarray, desired: np.ndarray, dt: float,
-               feedforward: np.ndarray | float = 0.0) -> np.ndarray:
+               feedforward: np.ndarray | float | None = None) -> np.ndarray:
         """Advance by ``dt`` with the latest measurement and return the commanded force (compiled:
         ``pid_force_step``)."""
         measured = np.ascontiguousarray(measured, dtype=float).reshape(self.dim)
         desired = np.ascontiguousarray(desired, dtype=float).reshape(self.dim)
         last = self._last_measured
         alpha = dt / (dt + self.derivative_filter) if dt > 0 else 0.0
-        feedforward = (self._no_feedforward if isinstance(feedforward, float) and feedforward == 0.0 else
+        feedforward = (self._no_feedforward if feedforward is None else
                        np.ascontiguousarray(np.broadcast_to(np.asarray(feedforward, dtype=float), (self.dim,))))
         force, self.integral_force, self.force_rate = pid_force_step(
             measured, desired, float(dt), self.kp, self.ki, self.kv, self.integral_force, self.force_rate,

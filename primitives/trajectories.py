@@ -15,6 +15,7 @@ new one to change it.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -80,22 +81,25 @@ def _faded_rows(inner: np.ndarray, t: float, duration: float) -> np.ndarray:
     return rows
 
 
-def _rows_of(trajectory: object, t: float) -> np.ndarray:
-    """The (3, n) rows of any trajectory: its own ``rows``, or its ``sample`` stacked (an object
-    of another library that only samples)."""
-    rows = getattr(trajectory, "rows", None)
-    if rows is not None:
-        return rows(t)
-    return np.stack([np.asarray(part, dtype=float).reshape(-1) for part in trajectory.sample(t)])  # type: ignore[attr-defined]
+class Trajectory(ABC):
+    """What every trajectory here is: ``rows(t)``, its (3, n) position, velocity and acceleration
+    rows, and ``shape``, the shape of one sample; ``sample(t)`` splits the rows in that shape."""
 
+    @property
+    @abstractmethod
+    def shape(self) -> tuple[int, ...]:
+        """The shape of one sample's position (and velocity, and acceleration)."""
 
-def _shape_of(trajectory: object) -> tuple[int, ...]:
-    shape = getattr(trajectory, "shape", None)
-    return shape if shape is not None else np.shape(trajectory.sample(0.0)[0])  # type: ignore[attr-defined]
+    @abstractmethod
+    def rows(self, t: float) -> np.ndarray:
+        """Position, velocity and acceleration at ``t`` as the rows of one (3, n) array."""
+
+    def sample(self, t: float) -> Sample:
+        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
-class Constant:
+class Constant(Trajectory):
     value: np.ndarray
     _rows: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -112,12 +116,10 @@ class Constant:
     def rows(self, t: float) -> np.ndarray:
         return self._rows.copy()
 
-    def sample(self, t: float) -> Sample:
-        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
-class Ramp:
+class Ramp(Trajectory):
     """Quintic move from ``start`` to ``end`` over ``duration`` seconds, then hold.
 
     It leaves with ``start_velocity`` and ``start_acceleration`` (default zero: the
@@ -163,12 +165,10 @@ class Ramp:
             return self._end.copy()
         return _quintic_rows(self._coefficients, max(t, 0.0))
 
-    def sample(self, t: float) -> Sample:
-        return _split(self.rows(t), self._shape)
 
 
 @dataclass(frozen=True)
-class Sinusoid:
+class Sinusoid(Trajectory):
     """center + amplitude * sin(2π f t + phase), per coordinate."""
 
     center: np.ndarray
@@ -193,45 +193,39 @@ class Sinusoid:
         w = 2 * math.pi * self.frequency
         return _sinusoid_rows(self._center, self._amplitude, w, w * t + self.phase)
 
-    def sample(self, t: float) -> Sample:
-        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
-class Sum:
+class Sum(Trajectory):
     """Superposition: the first trajectory plus the offsets of the others around zero."""
 
     parts: tuple
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return _shape_of(self.parts[0])
+        return self.parts[0].shape
 
     def rows(self, t: float) -> np.ndarray:
-        rows = _rows_of(self.parts[0], t)
+        rows = self.parts[0].rows(t)
         for part in self.parts[1:]:
-            rows = rows + _rows_of(part, t)
+            rows = rows + part.rows(t)
         return rows
 
-    def sample(self, t: float) -> Sample:
-        return _split(self.rows(t), self.shape)
 
 
 @dataclass(frozen=True)
-class FadeIn:
+class FadeIn(Trajectory):
     """A trajectory around zero, scaled by a minimum-jerk envelope rising 0 -> 1 from ``start``
     to ``start + duration``: lets an oscillation begin at rest (no velocity step)."""
 
-    trajectory: object
+    trajectory: Trajectory
     start: float
     duration: float
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return _shape_of(self.trajectory)
+        return self.trajectory.shape
 
     def rows(self, t: float) -> np.ndarray:
-        return _faded_rows(_rows_of(self.trajectory, t), t - self.start, float(self.duration))
+        return _faded_rows(self.trajectory.rows(t), t - self.start, float(self.duration))
 
-    def sample(self, t: float) -> Sample:
-        return _split(self.rows(t), self.shape)
