@@ -240,10 +240,15 @@ class WholeBodyController:
             raise RobotDescriptionError(f"unknown contact {exc}; known contacts: {known}") from None
 
     def layout(self, names: Sequence[str]) -> ContactLayout:
-        """Frames and rows of a contact set, built once per set."""
+        """Frames and rows of a contact set, built once per set; a set naming a contact twice is
+        refused (``RobotDescriptionError``), as the skill loader refuses it."""
         key = tuple(names)
         layout = self._layouts.get(key)
         if layout is None:
+            twice = sorted({name for name in key if key.count(name) > 1})
+            if twice:  # two copies of a contact have no distance between them: no internal force, no Λ_s
+                raise RobotDescriptionError(f"contact set {list(key)} lists {', '.join(map(repr, twice))} twice; "
+                                            "name each contact once")
             layout = self._layouts[key] = contact_layout(self.robot, self.contacts(names))
         return layout
 

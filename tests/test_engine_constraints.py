@@ -11,9 +11,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from wbosc.controller.contact_space import CONTACT_SPACE_FAILURES
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_description import RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 from robot_states import random_state
 
@@ -127,3 +129,32 @@ def test_cop_targets_hold_at_the_final_normal_forces(robot: RobotModel, contacts
                 cop = np.array([-moment[1], moment[0]]) / force[2]  # Eq 16-17
                 assert np.allclose(cop, targets[contact.name], atol=1e-9), (contact.name, cop)
                 assert moment[2] == pytest.approx(0.3 if contact.name == "left_foot" else 0.0, abs=1e-8)
+
+
+def test_a_contact_set_naming_a_contact_twice_is_refused_with_its_name(robot: RobotModel) -> None:
+    """The engine's own check (the skill loader has one too): before it, the pair's zero distance
+    raised ZeroDivisionError inside the internal-force rows."""
+    robot.update(*standing_state(robot, np.random.default_rng(3)))
+    controller = WholeBodyController(robot)
+    with pytest.raises(RobotDescriptionError, match="'left_foot' twice"):
+        controller.compute([], None, ["left_foot", "right_foot", "left_foot"])
+
+
+def test_redundant_contacts_are_rejected_and_the_last_safe_command_is_kept(robot: RobotModel) -> None:
+    """The G1's left hand as a point and as a flat contact at once: the point's rows are combinations
+    of the flat's, J_s loses rank and the contact space is refused (no torques computed from it);
+    the same controller then runs the feet again."""
+    robot.update(*standing_state(robot, np.random.default_rng(4)))
+    controller = WholeBodyController(robot)
+    J, drift = hand_rows(robot)
+    hand = TaskLevel(J, drift, np.zeros(3), name="hand")
+    safe = controller.compute([hand], None, FEET)
+    assert safe.fault is None
+    rejected = controller.compute([hand], None, FEET + ["left_hand_flat", "left_hand"])
+    # which factorisation meets the lost rank first depends on round-off: Λ_s's or that of Φ + Z Zᵀ
+    assert rejected.fault in {f"contact space: {reason}" for reason in CONTACT_SPACE_FAILURES.values()}
+    np.testing.assert_array_equal(rejected.torques, safe.torques)
+    assert np.isnan(rejected.raw_torques).all() and controller.space is None
+    again = controller.compute([hand], None, FEET)
+    assert again.fault is None and controller.space is not None
+    np.testing.assert_allclose(again.torques, safe.torques, atol=1e-9)
