@@ -58,7 +58,15 @@ from wbosc.controller.internal_forces import (
     stack_sensed,
 )
 from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
-from wbosc.controller.prioritized_control import LevelResult, TaskLevel, level_operators, level_results, level_torques, stack_levels
+from wbosc.controller.prioritized_control import (
+    LevelResult,
+    LevelStack,
+    TaskLevel,
+    level_operators,
+    level_results,
+    level_torques,
+    stack_levels,
+)
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 
@@ -254,7 +262,7 @@ class WholeBodyController:
 
     def compute(
         self,
-        levels: list[TaskLevel],
+        levels: list[TaskLevel] | LevelStack,
         posture_reference: np.ndarray | None,
         contact_names: Sequence[str],
         internal_reference: InternalForceReference | None = None,
@@ -263,6 +271,9 @@ class WholeBodyController:
         sensed_wrenches: np.ndarray | None = None,
     ) -> TorqueCommand:
         """Torques for the current state (``robot.update`` must have run this tick).
+
+        ``levels``: in priority order, as a list or already stacked (``LevelStack``, what a
+        primitive keeps).
 
         ``reuse_model``: a servo tick of a multi-rate loop; the operators of the last model tick
         are used (``robot.update_kinematics`` is enough then). They are computed now if there
@@ -276,6 +287,9 @@ class WholeBodyController:
         ``InternalForcePlanner``).
         """
         robot = self.robot
+        prestacked = levels if isinstance(levels, LevelStack) else None
+        if prestacked is not None:
+            levels = prestacked.levels
         names = tuple(contact_names)
         model = self._model
         reuse = reuse_model and model is not None and model[0] == names and model[2] is not None
@@ -297,7 +311,10 @@ class WholeBodyController:
         one_sided = any([level.one_sided for level in levels])
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
-        stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+        if prestacked is not None and not one_sided:
+            stacked = prestacked.stacked(robot.n_actuated, posture_reference)
+        else:
+            stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
         if reuse:
             result = self._solve(geometry, operators, active, stacked, tail)
         else:

@@ -165,6 +165,47 @@ def recursion_kernel(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, refer
     return torques, forces, per_level, operators[3], operators[4]
 
 
+@dataclass
+class LevelStack:
+    """Priority levels whose rows are kept stacked: ``levels`` are views of blocks of the arrays,
+    which their tasks rewrite every tick (``Task.evaluate_into``), so that a tick allocates and
+    stacks nothing. The engine takes the arrays as ``stack_levels`` would have built them."""
+
+    levels: list[TaskLevel]
+    jacobian: np.ndarray  # (m, nv): every level's rows, in priority order
+    drift: np.ndarray  # (m,)
+    reference: np.ndarray  # (m,)
+    level_ends: np.ndarray  # (levels,) int64: one past each level's last row
+    force_control: np.ndarray  # (levels,) bool
+
+    def stacked(self, n: int, posture_reference: np.ndarray | None) -> tuple:
+        """The arrays ``stack_levels`` returns for these levels."""
+        return (self.jacobian, self.drift, self.reference, self.level_ends, self.force_control,
+                *_posture_arrays(n, posture_reference))
+
+
+def level_stack(shapes: list[tuple[str, int, bool]], nv: int) -> LevelStack:
+    """A zeroed ``LevelStack`` for levels of (name, rows, force control), in priority order."""
+    rows = [count for _, count, _ in shapes]
+    ends = np.cumsum(rows, dtype=np.int64) if rows else np.zeros(0, dtype=np.int64)
+    m = int(ends[-1]) if rows else 0
+    jacobian, drift, reference = np.zeros((m, nv)), np.zeros(m), np.zeros(m)
+    levels = []
+    for (name, _, force_control), end, count in zip(shapes, ends.tolist(), rows):
+        block = slice(end - count, end)
+        levels.append(TaskLevel(jacobian[block], drift[block], reference[block], force_control=force_control,
+                                name=name))
+    return LevelStack(levels, jacobian, drift, reference, ends,
+                      np.array([force_control for _, _, force_control in shapes], dtype=np.bool_))
+
+
+def _posture_arrays(n: int, posture_reference: np.ndarray | None) -> tuple[np.ndarray, bool]:
+    """The posture reference as the kernels take it (zeros and False without a posture)."""
+    if posture_reference is None:
+        return np.zeros(n), False
+    return np.asarray(posture_reference, dtype=float), True
+
+
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
     """The arrays ``recursion_kernel`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
     jacobians, drifts, references, ends, force_control = [], [], [], [], []
@@ -180,10 +221,8 @@ def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np
         J_all, drift_all, reference_all = np.concatenate(jacobians), np.concatenate(drifts), np.concatenate(references)
     else:
         J_all, drift_all, reference_all = np.zeros((0, nv)), np.zeros(0), np.zeros(0)
-    use_posture = posture_reference is not None
-    posture = np.asarray(posture_reference, dtype=float) if use_posture else np.zeros(n)
     return (J_all, drift_all, reference_all, np.array(ends, dtype=np.int64), np.array(force_control, dtype=np.bool_),
-            posture, use_posture)
+            *_posture_arrays(n, posture_reference))
 
 
 def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:

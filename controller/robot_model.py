@@ -161,6 +161,13 @@ class RobotModel:
             self._update_frames()
         return slot
 
+    def tracked_frame(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """World position and rotation (live views, as ``tracked_pose``), Jacobian and drift
+        (read-only views, as ``frame_jacobian`` and ``frame_drift``) of a frame, tracked from now
+        on: what a frame task reads every tick, in one call."""
+        slot = self.frame_slot(name)
+        return self._translations[slot], self._rotations[slot], self._jacobian_views[slot], self._drift_views[slot]
+
     def tracked_pose(self, slot: int) -> tuple[np.ndarray, np.ndarray]:
         """World position and rotation of the tracked frame in ``slot`` (``frame_slot``): live views
         into the model data, which follow every update (``update_kinematics`` too); copy to keep."""

@@ -17,7 +17,7 @@ import numpy as np
 from wbosc.controller.contact_supports import ContactSupport
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
-from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.prioritized_control import LevelStack, TaskLevel, level_stack
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject, surface_normal
 from wbosc.primitives.internal_force_control import InternalForceControl
@@ -49,6 +49,9 @@ class ActionPrimitive:
     sensing_tasks: list[Task] = field(default_factory=list, init=False)
     contact_supports: list[ContactSupport | None] = field(default_factory=list, init=False)  # set by sense
     sensed_wrenches: np.ndarray | None = field(default=None, init=False)  # (k, 6), set by sense
+    #: (nv, stack, blocks) once evaluated: the levels' rows kept stacked (None when some task's rows
+    #: vary) and each task's block of them, the residual posture's last (``_build_stack``)
+    _stack: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.posture is not None and not self.posture.covers_all_joints:
@@ -81,12 +84,56 @@ class ActionPrimitive:
             return len(self.levels)
         raise KeyError(name)
 
-    def evaluate(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
-        """Stacked levels and the posture reference for the current tick.
+    def evaluate(self, robot: RobotModel) -> tuple[list[TaskLevel] | LevelStack, np.ndarray | None]:
+        """The levels and the posture reference for the current tick.
+
+        When no task's rows vary, every task writes its rows into a stack this primitive keeps
+        (``Task.evaluate_into``) and the levels come as that ``LevelStack``; otherwise as stacked
+        levels built this tick (``evaluate_levels``). Tasks sharing a level must agree on force or
+        motion control.
+        """
+        if self._stack is None or self._stack[0] != robot.nv:
+            self._stack = self._build_stack(robot.nv)
+        _, stack, blocks = self._stack
+        if stack is None:
+            return self.evaluate_levels(robot)
+        for task, jacobian, drift, reference in blocks:
+            task.evaluate_into(robot, jacobian, drift, reference)
+        return stack, (blocks[-1][3] if self.posture is not None else None)
+
+    def _build_stack(self, nv: int) -> tuple:
+        """(nv, the levels' ``LevelStack``, each task's (task, Jacobian, drift, reference) block, the
+        residual posture's last with blocks of its own), or (nv, None, []) when some task's rows vary
+        (or a level is empty)."""
+        if any(task.ROWS_VARY for task in self.tasks()) or not all(self.levels):
+            return nv, None, []
+        shapes = []
+        for index, level in enumerate(self.levels):
+            if len({task.FORCE_CONTROL for task in level}) > 1:
+                raise ValueError(f"{self.name}: level {index} mixes force- and motion-controlled tasks")
+            shapes.append(("+".join(task.name for task in level), sum(task.dim for task in level),
+                           level[0].FORCE_CONTROL))
+        stack = level_stack(shapes, nv)
+        blocks = []
+        for level, stacked in zip(self.levels, stack.levels):
+            start = 0
+            for task in level:
+                rows = slice(start, start + task.dim)
+                blocks.append((task, stacked.jacobian[rows], stacked.drift[rows], stacked.reference[rows]))
+                start += task.dim
+        if self.posture is not None:
+            dim = self.posture.dim
+            blocks.append((self.posture, np.zeros((dim, nv)), np.zeros(dim), np.zeros(dim)))
+        self.active_levels = list(range(len(self.levels)))
+        return nv, stack, blocks
+
+    def evaluate_levels(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
+        """Stacked levels and the posture reference for the current tick, built from each task's
+        ``evaluate``.
 
         A task may have no rows this tick (a joint-limit task with no joint near its limit);
         levels left empty are skipped, and ``active_levels`` maps the engine's levels back to
-        this primitive's. Tasks sharing a level must agree on force or motion control.
+        this primitive's.
         """
         stacked = []
         self.active_levels = []
@@ -156,7 +203,7 @@ class ActionPrimitive:
         if self.internal_control is not None or self.sense_contacts:
             self.sensed_wrenches = world.contact_wrenches([contacts[name].body for name in self.contacts], anchors)
 
-    def compute_torques(self, controller: WholeBodyController, levels: list[TaskLevel],
+    def compute_torques(self, controller: WholeBodyController, levels: list[TaskLevel] | LevelStack,
                         posture_reference: np.ndarray | None, reuse_model: bool = False) -> TorqueCommand:
         """The engine for this tick's evaluated ``levels`` (``sense`` done): the internal-force
         references with the loop's blend and correction, the contacts' supports and sensed

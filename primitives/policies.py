@@ -45,16 +45,15 @@ class GainPolicy:
 
 
 @njit(cache=True)
-def pd_reference(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_error: np.ndarray,
-                 feedforward: np.ndarray, max_velocity: float) -> np.ndarray:
+def pd_reference_into(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_error: np.ndarray,
+                      feedforward: np.ndarray, max_velocity: float, reference: np.ndarray) -> None:
     """a_ref = ẍ_goal + kp e - kd ẋ_err, or with the speed capped at ``max_velocity`` (inf: no cap):
-    ẍ_goal + kd (v_des - ẋ_err), v_des = (kp / kd) e scaled to at most ``max_velocity``. Gains
-    have one entry per coordinate or a single one for all."""
+    ẍ_goal + kd (v_des - ẋ_err), v_des = (kp / kd) e scaled to at most ``max_velocity``; written
+    into ``reference``. Gains have one entry per coordinate or a single one for all."""
     n = error.shape[0]
     kp_step = 1 if kp.shape[0] > 1 else 0
     kd_step = 1 if kd.shape[0] > 1 else 0
     ff_step = 1 if feedforward.shape[0] > 1 else 0
-    reference = np.empty(n)
     capped = max_velocity < np.inf
     for i in range(kd.shape[0]):
         if not kd[i] > 0.0:
@@ -62,7 +61,7 @@ def pd_reference(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_err
     if not capped:
         for i in range(n):
             reference[i] = feedforward[i * ff_step] + kp[i * kp_step] * error[i] - kd[i * kd_step] * velocity_error[i]
-        return reference
+        return
     desired = np.empty(n)
     for i in range(n):
         desired[i] = kp[i * kp_step] / kd[i * kd_step] * error[i]
@@ -70,22 +69,40 @@ def pd_reference(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_err
     scale = max_velocity / speed if speed > max_velocity else 1.0
     for i in range(n):
         reference[i] = feedforward[i * ff_step] + kd[i * kd_step] * (desired[i] * scale - velocity_error[i])
+
+
+@njit(cache=True)
+def pd_reference(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, velocity_error: np.ndarray,
+                 feedforward: np.ndarray, max_velocity: float) -> np.ndarray:
+    """``pd_reference_into`` returning a new array."""
+    reference = np.empty(error.shape[0])
+    pd_reference_into(kp, kd, error, velocity_error, feedforward, max_velocity, reference)
     return reference
 
 
 @njit(cache=True)
-def pd_motion(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, jacobian: np.ndarray, v: np.ndarray,
-              goal_velocity: np.ndarray, feedforward: np.ndarray, max_velocity: float) -> tuple[np.ndarray, np.ndarray]:
-    """The velocity error ẋ_err = J v - ẋ_goal and ``pd_reference`` of it, in one call (a task's
-    evaluation enters compiled code once)."""
+def pd_motion_into(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, jacobian: np.ndarray, v: np.ndarray,
+                   goal_velocity: np.ndarray, feedforward: np.ndarray, max_velocity: float,
+                   velocity_error: np.ndarray, reference: np.ndarray) -> None:
+    """The velocity error ẋ_err = J v - ẋ_goal and ``pd_reference_into`` of it, written into
+    ``velocity_error`` and ``reference`` (the tasks' compiled evaluations end with it)."""
     rows, columns = jacobian.shape
-    velocity_error = np.empty(rows)
     for i in range(rows):
         rate = 0.0
         for j in range(columns):
             rate += jacobian[i, j] * v[j]
         velocity_error[i] = rate - goal_velocity[i]
-    return velocity_error, pd_reference(kp, kd, error, velocity_error, feedforward, max_velocity)
+    pd_reference_into(kp, kd, error, velocity_error, feedforward, max_velocity, reference)
+
+
+@njit(cache=True)
+def pd_motion(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, jacobian: np.ndarray, v: np.ndarray,
+              goal_velocity: np.ndarray, feedforward: np.ndarray, max_velocity: float) -> tuple[np.ndarray, np.ndarray]:
+    """``pd_motion_into`` returning new arrays (a task's evaluation enters compiled code once)."""
+    velocity_error = np.empty(jacobian.shape[0])
+    reference = np.empty(jacobian.shape[0])
+    pd_motion_into(kp, kd, error, jacobian, v, goal_velocity, feedforward, max_velocity, velocity_error, reference)
+    return velocity_error, reference
 
 
 class PDPolicy(GainPolicy):
@@ -113,6 +130,8 @@ class PDPolicy(GainPolicy):
         if value is not None and not (np.isfinite(value) and value > 0):
             raise ValueError(f"max_velocity must be positive, got {value!r}")
         self._max_velocity = value
+        #: ``max_velocity`` as the compiled policies take it (inf: no cap)
+        self.velocity_cap = np.inf if value is None else float(value)
 
     def set_gains(self, kp: float | np.ndarray | None = None, kd: float | np.ndarray | None = None) -> None:
         """Change gains between ticks; invalid values raise and leave the gains unchanged."""
@@ -123,14 +142,12 @@ class PDPolicy(GainPolicy):
     def motion(self, error: np.ndarray, jacobian: np.ndarray, v: np.ndarray, goal_velocity: np.ndarray,
                feedforward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The velocity error ``J v - ẋ_goal`` and a_ref from it (compiled: ``pd_motion``)."""
-        return pd_motion(self.kp, self.kd, error, jacobian, v, goal_velocity, feedforward,
-                         np.inf if self._max_velocity is None else self._max_velocity)
+        return pd_motion(self.kp, self.kd, error, jacobian, v, goal_velocity, feedforward, self.velocity_cap)
 
     def reference(self, error: np.ndarray, velocity_error: np.ndarray, feedforward: np.ndarray) -> np.ndarray:
         """a_ref from the error (goal - x), velocity error (ẋ - ẋ_goal) and ẍ_goal (compiled:
         ``pd_reference``)."""
-        return pd_reference(self.kp, self.kd, error, velocity_error, feedforward,
-                            np.inf if self._max_velocity is None else self._max_velocity)
+        return pd_reference(self.kp, self.kd, error, velocity_error, feedforward, self.velocity_cap)
 
 
 class RepulsionPolicy(GainPolicy):

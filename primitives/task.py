@@ -15,6 +15,11 @@ is one). The defaults cover a goal that is the task's own coordinates (``self.go
 or a hand position); a task whose goal has another form overrides them in its own file. A task
 with a goal is evaluated only once a goal was set (``set_goal``, ``hold`` or ``set_goal_vector``):
 before that :meth:`Task.evaluate` raises :class:`GoalNotSetError` rather than track a default.
+
+A primitive evaluates its tasks with :meth:`Task.evaluate_into`, into the stacked rows it keeps:
+the standard tasks (CoM, position, orientation, gaze, posture) override :meth:`Task.write_rows`
+with one compiled call each, which computes what ``compute_jacobian``, ``compute_error`` and
+the policy compose in :meth:`Task.evaluate` (a test holds the two to the same numbers).
 """
 
 from __future__ import annotations
@@ -93,6 +98,9 @@ class Task(ABC):
     GOAL_SIZE: ClassVar[int] = 0
     #: True when the goal vector is a world point (x, y, z) that a GUI can show and drag.
     GOAL_IS_POINT: ClassVar[bool] = False
+    #: True for tasks whose number of rows changes from tick to tick (constraints that act only
+    #: near a limit or an obstacle): a primitive cannot keep their rows in a fixed stack.
+    ROWS_VARY: ClassVar[bool] = False
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:
@@ -106,6 +114,8 @@ class Task(ABC):
         self.reference = np.zeros(dim)
         #: False until a goal is set; constraints have nothing to set.
         self.goal_set = not self.HAS_GOAL
+        self._error_rows = np.zeros(dim)  # what ``evaluate_into`` writes error and velocity error into
+        self._velocity_error_rows = np.zeros(dim)
 
     @abstractmethod
     def compute_error(self, robot: RobotModel) -> np.ndarray:
@@ -194,6 +204,29 @@ class Task(ABC):
                                                                  self.goal_acceleration)
         return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference,
                          force_control=self.FORCE_CONTROL, name=self.name)
+
+    def evaluate_into(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray) -> None:
+        """``evaluate`` writing the rows into ``jacobian`` (dim, nv), ``drift`` and ``reference``
+        (dim,): blocks of the stacked rows a primitive keeps (``LevelStack``), so that a tick
+        allocates no arrays and stacks nothing. ``error``, ``velocity_error`` and ``reference`` then
+        are arrays this task and the stack keep, rewritten on the next evaluation (copy to keep)."""
+        if not self.goal_set:
+            self.check_goal_set()  # raises
+        error, velocity_error = self._error_rows, self._velocity_error_rows
+        self.write_rows(robot, jacobian, drift, reference, error, velocity_error)
+        self.error, self.velocity_error, self.reference = error, velocity_error, reference
+
+    def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
+                   error: np.ndarray, velocity_error: np.ndarray) -> None:
+        """This tick's rows, error and velocity error into the given arrays (``evaluate_into``).
+        The default evaluates the task (``evaluate``) and copies; the standard tasks override it
+        with one compiled call that computes the same numbers."""
+        level = self.evaluate(robot)
+        jacobian[:] = level.jacobian
+        drift[:] = level.drift
+        reference[:] = level.reference
+        error[:] = self.error
+        velocity_error[:] = self.velocity_error
 
     @property
     def error_norm(self) -> float:

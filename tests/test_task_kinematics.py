@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.policies import PDPolicy
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.gaze_task import normal_pair
@@ -143,3 +144,36 @@ def test_jacobian_and_drift_match_finite_differences(robot: RobotModel, case: Ca
         measured_rate = case.rate_from(task, robot, measured_rate)
     assert _rate_mismatch(J @ v, measured_rate) < RATE_TOLERANCE, (J @ v, measured_rate)
     assert _rate_mismatch(drift, measured_drift) < DRIFT_TOLERANCE, (drift, measured_drift)
+
+
+#: The cases a primitive stacks (rows fixed), each free and velocity-capped (but a force-controlled
+#: task's PID, which has no velocity cap).
+STACKED = [pytest.param(case, capped, id=f"{case.id or case.type}-{'capped' if capped else 'free'}")
+           for case in CASES if not TASK_TYPES[case.type].ROWS_VARY
+           for capped in (False, True) if not (capped and TASK_TYPES[case.type].FORCE_CONTROL)]
+
+
+@pytest.mark.parametrize(("case", "capped"), STACKED)
+def test_evaluating_into_a_stack_gives_what_evaluate_gives(robot: RobotModel, case: Case, capped: bool) -> None:
+    """``evaluate_into`` (one compiled call for the standard tasks, ``evaluate`` and a copy for the
+    others) against ``evaluate`` (``compute_jacobian``, ``compute_error`` and the policy): the same
+    numbers, bit for bit, with a goal off the current value, moving, and the PD's velocity cap."""
+    task = TASK_TYPES[case.type].from_config(case.type, case.config, robot)
+    rng = np.random.default_rng(7)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    task.hold(robot)
+    if task.goal_size:
+        goal = task.goal_vector() + rng.normal(scale=0.1, size=task.goal_size)
+        task.set_goal_vector(goal, rng.normal(size=task.goal_size), rng.normal(size=task.goal_size))
+    if capped:
+        assert isinstance(task.policy, PDPolicy)
+        task.policy.max_velocity = 0.05
+    level = task.evaluate(robot)
+    expected = [np.array(a) for a in (level.jacobian, level.drift, level.reference, task.error, task.velocity_error)]
+    jacobian, drift, reference = np.full((task.dim, robot.nv), np.nan), np.full(task.dim, np.nan), np.full(task.dim, np.nan)
+    task.evaluate_into(robot, jacobian, drift, reference)
+    for name, got, want in zip(("jacobian", "drift", "reference", "error", "velocity error"),
+                               (jacobian, drift, reference, task.error, task.velocity_error), expected):
+        np.testing.assert_array_equal(got, want, err_msg=name)
+    assert task.reference is reference

@@ -8,6 +8,7 @@ import numpy as np
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.point_rows import point_rows
 
 _AXES = "xyz"
 
@@ -36,6 +37,7 @@ class CoMTask(Task):
         # a slice when the axes are contiguous (xyz, xy, yz...): views instead of fancy-index copies
         contiguous = self.rows == list(range(self.rows[0], self.rows[0] + len(self.rows)))
         self._select = slice(self.rows[0], self.rows[-1] + 1) if contiguous else self.rows
+        self._row_index = np.array(self.rows, dtype=np.int64)
         self.goal = np.zeros(3)
 
     def set_goal(self, position: np.ndarray) -> None:
@@ -58,6 +60,14 @@ class CoMTask(Task):
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         return robot.com_jacobian()[self._select], robot.com_drift()[self._select]
+
+    def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
+                   error: np.ndarray, velocity_error: np.ndarray) -> None:
+        """``compute_jacobian``, ``compute_error`` and the PD policy in one compiled call."""
+        policy = self.policy
+        point_rows(self.goal, robot.com(), self._row_index, robot.com_jacobian(), robot.com_drift(), robot.v,
+                   policy.kp, policy.kd, self.goal_velocity, self.goal_acceleration, policy.velocity_cap, jacobian,
+                   drift, reference, error, velocity_error)
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.com().copy()

@@ -113,6 +113,7 @@ class DistanceTask(Task):
     """Base of the one-row repulsion tasks: subclasses implement :meth:`distance_state`."""
 
     HAS_GOAL = False  # a constraint: no goal to set
+    ROWS_VARY = True  # one row inside the influence distance, none outside
     DEFAULT_KP = 400.0
 
     def __init__(self, name: str, safety_distance: float = 0.05, influence_distance: float = 0.15,

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.policies import pd_motion_into
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
@@ -79,15 +80,16 @@ def _normal_pair_rate(u: tuple[float, float, float], u_dot: tuple[float, float, 
 
 
 @njit(cache=True)
-def gaze_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: np.ndarray, jacobian: np.ndarray,
-              drift: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Error, Jacobian ``Pᵀ J_ω`` and drift ``Ṗᵀ ω + Pᵀ α`` of the gaze (module docstring) in one
-    compiled call, from the frame's rotation, origin, 6-row Jacobian and drift."""
+def gaze_rows_into(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: np.ndarray, jacobian: np.ndarray,
+                   drift: np.ndarray, v: np.ndarray, error: np.ndarray, rows: np.ndarray, drift_rows: np.ndarray) -> None:
+    """Error, Jacobian ``Pᵀ J_ω`` and drift ``Ṗᵀ ω + Pᵀ α`` of the gaze (module docstring), from the
+    frame's rotation, origin, 6-row Jacobian and drift, written into ``error``, ``rows`` and
+    ``drift_rows``."""
     u = (rotation[0, 0] * axis[0] + rotation[0, 1] * axis[1] + rotation[0, 2] * axis[2],
          rotation[1, 0] * axis[0] + rotation[1, 1] * axis[1] + rotation[1, 2] * axis[2],
          rotation[2, 0] * axis[0] + rotation[2, 1] * axis[1] + rotation[2, 2] * axis[2])
     p1, p2 = _normal_pair_columns(u)
-    error = np.zeros(2)
+    error[0] = error[1] = 0.0
     to_target = (goal[0] - origin[0], goal[1] - origin[1], goal[2] - origin[2])
     if math.sqrt(_dot(to_target, to_target)) >= 1e-6:
         turn = _cross(u, to_target)
@@ -99,7 +101,6 @@ def gaze_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: 
             error[0] = _dot(p1, turn)
             error[1] = _dot(p2, turn)
     nv = jacobian.shape[1]
-    rows = np.empty((2, nv))
     omega = [0.0, 0.0, 0.0]
     for j in range(nv):
         wx, wy, wz = jacobian[3, j], jacobian[4, j], jacobian[5, j]
@@ -111,8 +112,28 @@ def gaze_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: 
     w = (omega[0], omega[1], omega[2])
     p1_dot, p2_dot = _normal_pair_rate(u, _cross(w, u), p1)
     alpha = (drift[3], drift[4], drift[5])
-    drift_rows = np.array([_dot(p1, alpha) + _dot(p1_dot, w), _dot(p2, alpha) + _dot(p2_dot, w)])
+    drift_rows[0] = _dot(p1, alpha) + _dot(p1_dot, w)
+    drift_rows[1] = _dot(p2, alpha) + _dot(p2_dot, w)
+
+
+@njit(cache=True)
+def gaze_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: np.ndarray, jacobian: np.ndarray,
+              drift: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``gaze_rows_into`` returning new arrays: error, Jacobian and drift."""
+    error, rows, drift_rows = np.empty(2), np.empty((2, jacobian.shape[1])), np.empty(2)
+    gaze_rows_into(rotation, origin, axis, goal, jacobian, drift, v, error, rows, drift_rows)
     return error, rows, drift_rows
+
+
+@njit(cache=True)
+def gaze_task_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: np.ndarray,
+                   frame_jacobian: np.ndarray, frame_drift: np.ndarray, v: np.ndarray, kp: np.ndarray, kd: np.ndarray,
+                   goal_velocity: np.ndarray, goal_acceleration: np.ndarray, max_velocity: float, jacobian: np.ndarray,
+                   drift: np.ndarray, reference: np.ndarray, error: np.ndarray, velocity_error: np.ndarray) -> None:
+    """A gaze task's evaluation in one call: ``gaze_rows_into`` and ``pd_motion_into``."""
+    gaze_rows_into(rotation, origin, axis, goal, frame_jacobian, frame_drift, v, error, jacobian, drift)
+    pd_motion_into(kp, kd, error, jacobian, v, goal_velocity, goal_acceleration, max_velocity, velocity_error,
+                   reference)
 
 
 class GazeTask(Task):
@@ -170,6 +191,15 @@ class GazeTask(Task):
         """``Pᵀ J_ω`` and its drift ``Ṗᵀ ω + Pᵀ α`` (α: the frame's angular drift)."""
         _, jacobian, drift = self._rows(robot)
         return jacobian, drift
+
+    def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
+                   error: np.ndarray, velocity_error: np.ndarray) -> None:
+        """``compute_jacobian``, ``compute_error`` and the PD policy in one compiled call."""
+        origin, rotation, frame_jacobian, frame_drift = robot.tracked_frame(self.frame)
+        policy = self.policy
+        gaze_task_rows(rotation, origin, self.axis, self.goal, frame_jacobian, frame_drift, robot.v, policy.kp,
+                       policy.kd, self.goal_velocity, self.goal_acceleration, policy.velocity_cap, jacobian, drift,
+                       reference, error, velocity_error)
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "GazeTask":

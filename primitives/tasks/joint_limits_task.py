@@ -39,6 +39,7 @@ from wbosc.primitives.task import Task
 
 class JointLimitsTask(Task):
     HAS_GOAL = False  # a constraint: no goal to set
+    ROWS_VARY = True  # one row per joint near its limit
     TYPE = "joint_limits"
     CONFIG_SCHEMA = {
         "properties": {

@@ -6,15 +6,33 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import rotation_error
+from wbosc.primitives.policies import pd_motion_into
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
 def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     return pin.rpy.rpyToMatrix(*np.asarray(rpy, dtype=float).reshape(3))
+
+
+@njit(cache=True)
+def orientation_rows(goal: np.ndarray, rotation: np.ndarray, frame_jacobian: np.ndarray, frame_drift: np.ndarray,
+                     v: np.ndarray, kp: np.ndarray, kd: np.ndarray, goal_velocity: np.ndarray,
+                     goal_acceleration: np.ndarray, max_velocity: float, jacobian: np.ndarray, drift: np.ndarray,
+                     reference: np.ndarray, error: np.ndarray, velocity_error: np.ndarray) -> None:
+    """An orientation task's evaluation in one call: the angular rows of the frame's Jacobian and
+    drift, ``rotation_error`` and ``pd_motion_into``."""
+    error[:] = rotation_error(goal, rotation)
+    for r in range(3):
+        drift[r] = frame_drift[3 + r]
+        for j in range(frame_jacobian.shape[1]):
+            jacobian[r, j] = frame_jacobian[3 + r, j]
+    pd_motion_into(kp, kd, error, jacobian, v, goal_velocity, goal_acceleration, max_velocity, velocity_error,
+                   reference)
 
 
 class OrientationTask(Task):
@@ -74,6 +92,15 @@ class OrientationTask(Task):
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         return robot.frame_jacobian(self.frame)[3:], robot.frame_drift(self.frame)[3:]
+
+    def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
+                   error: np.ndarray, velocity_error: np.ndarray) -> None:
+        """``compute_jacobian``, ``compute_error`` and the PD policy in one compiled call."""
+        _, rotation, frame_jacobian, frame_drift = robot.tracked_frame(self.frame)
+        policy = self.policy
+        orientation_rows(self.goal, rotation, frame_jacobian, frame_drift, robot.v, policy.kp, policy.kd,
+                         self.goal_velocity, self.goal_acceleration, policy.velocity_cap, jacobian, drift, reference,
+                         error, velocity_error)
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "OrientationTask":

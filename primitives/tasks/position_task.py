@@ -8,6 +8,9 @@ import numpy as np
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.point_rows import point_rows
+
+_XYZ = np.arange(3)  # the rows of a frame Jacobian a position task takes
 
 FRAME_SCHEMA = {"type": "string", "description": "Named frame of the robot description or a URDF link"}
 
@@ -47,6 +50,15 @@ class PositionTask(Task):
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         return robot.frame_jacobian(self.frame)[:3], robot.frame_drift(self.frame)[:3]
+
+    def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
+                   error: np.ndarray, velocity_error: np.ndarray) -> None:
+        """``compute_jacobian``, ``compute_error`` and the PD policy in one compiled call."""
+        position, _, frame_jacobian, frame_drift = robot.tracked_frame(self.frame)
+        policy = self.policy
+        point_rows(self.goal, position, _XYZ, frame_jacobian, frame_drift, robot.v, policy.kp, policy.kd,
+                   self.goal_velocity, self.goal_acceleration, policy.velocity_cap, jacobian, drift, reference, error,
+                   velocity_error)
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "PositionTask":

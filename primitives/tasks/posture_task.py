@@ -5,9 +5,26 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.policies import pd_motion_into
 from wbosc.primitives.task import Task
+
+
+@njit(cache=True)
+def joint_rows(goal: np.ndarray, q: np.ndarray, v: np.ndarray, indices: np.ndarray, kp: np.ndarray, kd: np.ndarray,
+               goal_velocity: np.ndarray, goal_acceleration: np.ndarray, max_velocity: float, jacobian: np.ndarray,
+               drift: np.ndarray, reference: np.ndarray, error: np.ndarray, velocity_error: np.ndarray) -> None:
+    """A posture task's evaluation in one call: the joints' selection rows (drift zero), the angle
+    errors ``goal - q_j`` (Pinocchio q: joint j at 7 + j, its velocity at 6 + j) and ``pd_motion_into``."""
+    jacobian[:] = 0.0
+    for r in range(indices.shape[0]):
+        jacobian[r, 6 + indices[r]] = 1.0
+        drift[r] = 0.0
+        error[r] = goal[r] - q[7 + indices[r]]
+    pd_motion_into(kp, kd, error, jacobian, v, goal_velocity, goal_acceleration, max_velocity, velocity_error,
+                   reference)
 
 
 class PostureTask(Task):
@@ -73,6 +90,13 @@ class PostureTask(Task):
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         return self._jacobian, self._drift
+
+    def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
+                   error: np.ndarray, velocity_error: np.ndarray) -> None:
+        """``compute_jacobian``, ``compute_error`` and the PD policy in one compiled call."""
+        policy = self.policy
+        joint_rows(self.goal, robot.q, robot.v, self.indices, policy.kp, policy.kd, self.goal_velocity,
+                   self.goal_acceleration, policy.velocity_cap, jacobian, drift, reference, error, velocity_error)
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "PostureTask":

@@ -1,0 +1,26 @@
+"""The compiled evaluation a point's coordinates share (the CoM, a frame's origin): selected rows of
+the point's Jacobian and drift, the error ``goal - x`` on them and the PD reference, in one call."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from wbosc.primitives.policies import pd_motion_into
+
+
+@njit(cache=True)
+def point_rows(goal: np.ndarray, position: np.ndarray, rows: np.ndarray, point_jacobian: np.ndarray,
+               point_drift: np.ndarray, v: np.ndarray, kp: np.ndarray, kd: np.ndarray, goal_velocity: np.ndarray,
+               goal_acceleration: np.ndarray, max_velocity: float, jacobian: np.ndarray, drift: np.ndarray,
+               reference: np.ndarray, error: np.ndarray, velocity_error: np.ndarray) -> None:
+    """Rows ``rows`` (world axes 0..2) of the point's (3+, nv) Jacobian and drift into ``jacobian``
+    and ``drift``, ``goal - position`` on them into ``error``, then ``pd_motion_into``."""
+    for r in range(rows.shape[0]):
+        axis = rows[r]
+        error[r] = goal[axis] - position[axis]
+        drift[r] = point_drift[axis]
+        for j in range(point_jacobian.shape[1]):
+            jacobian[r, j] = point_jacobian[axis, j]
+    pd_motion_into(kp, kd, error, jacobian, v, goal_velocity, goal_acceleration, max_velocity, velocity_error,
+                   reference)

@@ -1,0 +1,81 @@
+"""A primitive's kept stack of task rows (``LevelStack``, ``Task.evaluate_into``) against levels
+built each tick from every task's ``evaluate`` (``ActionPrimitive.evaluate_levels``): the same
+rows and the same torques from the engine, on the real G1 model, at states a moving robot passes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbosc.controller.engine import WholeBodyController
+from wbosc.controller.prioritized_control import LevelStack, stack_levels
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.dual_hand_tension_task import DualHandTensionTask
+from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.position_task import PositionTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from robot_states import random_state
+
+FEET = ["left_foot", "right_foot"]
+
+
+def primitive(robot: RobotModel, extra_level: list | None = None) -> ActionPrimitive:
+    """The bench's tasks, with CoM and hand sharing the first level (a level of two tasks) and a
+    velocity cap on the gaze."""
+    levels = [[CoMTask("com", kp=400.0), PositionTask("hand", frame="right_hand", kp=300.0)],
+              [OrientationTask("pelvis", frame="pelvis", kp=400.0)],
+              [GazeTask("gaze", frame="head", axis=robot.robot.gaze_axis, kp=100.0, max_velocity=1.0)]]
+    return ActionPrimitive("stacked", FEET, levels + ([extra_level] if extra_level else []),
+                           PostureTask("posture", robot, kp=50.0))
+
+
+def moved_goals(robot: RobotModel, prim: ActionPrimitive, rng: np.random.Generator) -> None:
+    for task in prim.tasks():
+        task.hold(robot)
+        goal = task.goal_vector() + rng.normal(scale=0.05, size=task.goal_size)
+        task.set_goal_vector(goal, rng.normal(size=task.goal_size), rng.normal(size=task.goal_size))
+
+
+def test_the_kept_stack_gives_the_rows_and_torques_of_levels_built_each_tick(robot: RobotModel) -> None:
+    rng = np.random.default_rng(11)
+    prim = primitive(robot)
+    stacked_engine, listed_engine = WholeBodyController(robot), WholeBodyController(robot)
+    for _ in range(3):  # the stack is rewritten at each new state: nothing of the last tick stays
+        robot.update(*random_state(robot, rng))
+        moved_goals(robot, prim, rng)
+        stack, posture = prim.evaluate(robot)
+        assert isinstance(stack, LevelStack)
+        assert [level.name for level in stack.levels] == ["com+hand", "pelvis", "gaze"]
+        assert prim.active_levels == [0, 1, 2]
+        levels, listed_posture = prim.evaluate_levels(robot)
+        for got, want in zip(stack.stacked(robot.n_actuated, posture),
+                             stack_levels(levels, robot.nv, robot.n_actuated, listed_posture)):
+            np.testing.assert_array_equal(got, want)
+        from_stack = stacked_engine.compute(stack, posture, FEET, prim.internal)
+        from_list = listed_engine.compute(levels, listed_posture, FEET, prim.internal)
+        assert from_stack.fault is None
+        np.testing.assert_array_equal(from_stack.raw_torques, from_list.raw_torques)
+        assert [r.condition_number for r in from_stack.levels] == [r.condition_number for r in from_list.levels]
+
+
+def test_a_task_whose_rows_vary_keeps_the_levels_built_each_tick(robot: RobotModel) -> None:
+    robot.update(*random_state(robot, np.random.default_rng(12)))
+    prim = primitive(robot, [JointLimitsTask("limits", robot)])
+    for task in prim.tasks():
+        task.hold(robot)
+    levels, _ = prim.evaluate(robot)
+    assert isinstance(levels, list)
+
+
+def test_a_level_mixing_force_and_motion_control_is_refused(robot: RobotModel) -> None:
+    robot.update(*random_state(robot, np.random.default_rng(13)))
+    tension = DualHandTensionTask("tension", right="right_hand", left="left_hand")
+    prim = ActionPrimitive("mixed", FEET, [[CoMTask("com"), tension]])
+    for task in prim.tasks():
+        task.hold(robot)
+    with pytest.raises(ValueError, match="level 0 mixes force- and motion-controlled tasks"):
+        prim.evaluate(robot)
