@@ -177,6 +177,7 @@ class ContactLayout:
     row_slices: tuple[slice, ...]
     ns: int
     flat: np.ndarray
+    all_flat: bool
     row_starts: np.ndarray
     half_sizes: np.ndarray
 
@@ -198,6 +199,7 @@ def contact_layout(robot: RobotModel, contacts: Sequence[ContactSurface]) -> Con
         row_slices=tuple(slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])),
         ns=int(starts[-1]),
         flat=np.array([contact.kind == "flat" for contact in contacts], dtype=np.bool_),
+        all_flat=all(contact.kind == "flat" for contact in contacts),
         row_starts=starts[:-1].copy(),
         half_sizes=np.array([0.5 * contact.size if contact.size is not None else np.zeros(2)
                              for contact in contacts]).reshape(len(contacts), 2),

@@ -54,7 +54,7 @@ from wbosc.controller.internal_forces import (
     InternalForceReference,
     internal_force_kernel,
     internal_force_labels,
-    internal_force_rows,
+    regulated_rows,
     stack_sensed,
 )
 from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
@@ -145,7 +145,7 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
         summary = plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes,
                                friction, W_regulated, first_is_flat, with_linkage)
     else:  # nothing to plan
-        summary = (np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64), np.zeros((0, 0)), 1.0)
+        summary = (np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64), np.zeros((0, 0)), 1.0, False)
     # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
     # the rows without a CoP target (a tension's reference is reported exactly as requested)
     return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
@@ -154,12 +154,13 @@ def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_
 
 def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
     """W_int, the rows Eq 57 regulates (W_int - C: CoP targets as rows linear in the wrenches,
-    ``cop_rows``) and the request as ``InternalForcePlanner`` takes it (constant reference,
-    automatic and offset tension rows), in one compiled call (``internal_force_rows``)."""
-    W, W_regulated, *request = internal_force_rows(geometry.anchors, geometry.rotations, geometry.flat,
-                                                   geometry.row_starts, geometry.Js.shape[0],
-                                                   *internal.arrays(geometry.contacts))
-    return W, W_regulated, tuple(request)
+    ``cop_rows``) at this tick's placements (``regulated_rows``) and the request as
+    ``InternalForcePlanner`` takes it (constant reference, automatic and offset tension rows,
+    whether any is automatic: ``request_rows``, kept while the request and contact set are)."""
+    (cop, has_cop, *_), request = internal.prepared(geometry.contacts)
+    W, W_regulated = regulated_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
+                                    geometry.Js.shape[0], cop, has_cop)
+    return W, W_regulated, request
 
 
 def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:
@@ -308,7 +309,7 @@ class WholeBodyController:
         first_is_flat = geometry.first_is_flat
         limits = (regulate, self.effort_limits, robot.robot.friction_coefficient, robot.com(), first_is_flat)
         tail = (W, W_regulated, reference, correction, *limits, plan is None)  # the linkage if no plan was made
-        one_sided = any([level.one_sided for level in levels])
+        one_sided = prestacked is None and any([level.one_sided for level in levels])  # a stack has none
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
         if prestacked is not None and not one_sided:
@@ -408,7 +409,8 @@ class WholeBodyController:
 
     def _geometry(self, layout: ContactLayout, supports: Sequence[ContactSupport | None] | None) -> ContactGeometry:
         geometry = contact_geometry(self.robot, layout.contacts, layout)
-        apply_supports(geometry, list(supports or ()))
+        if supports or not layout.all_flat:  # else nothing to apply: flat soles on the floor
+            apply_supports(geometry, list(supports or ()))
         return geometry
 
     def _operators_for(self, operators: tuple, levels: list[TaskLevel], stacked: tuple) -> tuple:

@@ -461,21 +461,21 @@ class InternalForcePlanner:
                 com: np.ndarray) -> InternalForcePlan:
         """The full plan for ``request`` now, outside the tick sequence (no rate limit)."""
         self._com = com
-        requested, rows, offset_rows = request
+        requested, rows, offset_rows, _ = request
         return self.plan(geometry, W, requested, rows, offset_rows, _shift(shift, requested))
 
     def before(self, geometry, W: np.ndarray, request: tuple, shift: np.ndarray | None,
                com: np.ndarray) -> tuple[np.ndarray, InternalForcePlan | None]:
         """The reference to send to Eq 57 this tick and, with automatic tensions, its plan.
         ``request``: this tick's requested internal forces (``internal_rows`` order, the constant
-        part of Eq 51, automatic rows holding their offsets) and the automatic / offset row masks
-        (``internal_forces.internal_force_rows``); ``shift`` (or None) is added to the request
-        (``InternalForceReference.shift``)."""
+        part of Eq 51, automatic rows holding their offsets), the automatic / offset row masks and
+        whether any row is automatic (``internal_forces.internal_force_rows``); ``shift`` (or None)
+        is added to the request (``InternalForceReference.shift``)."""
         self._com = com
-        requested, rows, offset_rows = request
+        requested, rows, offset_rows, automatic = request
         shift = _shift(shift, requested)
         self._pending = (requested, rows, offset_rows, shift)
-        if rows.any():
+        if automatic:
             plan = self.plan(geometry, W, requested, rows, offset_rows, shift, ceiling=self._ceiling(geometry, shift))
             return plan.reference, plan
         return (requested + shift if shift is not None else requested), None
@@ -488,9 +488,8 @@ class InternalForcePlanner:
         given to ``before``), with the linkage when ``plan`` is None. The net wrench the next
         plans use is that of the task torques' wrenches (Eq 6 for the task torques alone):
         saturated torques would give another one, and planning tensions for it runs away."""
-        net, codes, controllable, kappa = summary
+        net, codes, controllable, kappa, violated = summary
         self._net = net
-        violated = bool(codes.any())
         again = False  # with automatic tensions the plan was made (and applied) before the torques
         if plan is None:
             requested, rows, offset_rows, shift = self._pending
@@ -534,16 +533,17 @@ def plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotati
                  first_is_flat, with_linkage):
     """What ``InternalForcePlanner.after`` needs of a tick's wrenches, computed inside the
     engine's tick kernel: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, what
-    each contact of ``wrenches`` violates (Eq 26-30, ``violations``) and, ``with_linkage`` and none
-    does, what ``linkage`` gives the plan of a feasible request (the controllable projector and
-    κ(W_int N); else zeros and 1)."""
+    each contact of ``wrenches`` violates (Eq 26-30, ``violations``), what ``linkage`` gives the
+    plan of a feasible request when ``with_linkage`` and none does (the controllable projector and
+    κ(W_int N); else zeros and 1) and whether any contact violates something."""
     W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
     codes = violations(wrenches, rotations, flat, half_sizes, row_starts, friction)
-    if with_linkage and not codes.any():
+    violated = bool(codes.any())
+    if with_linkage and not violated:
         _, _, _, controllable, kappa = linkage(W_com, W, first_is_flat)
     else:
         controllable, kappa = np.zeros((W.shape[0], W.shape[0])), 1.0
-    return W_com @ task_wrenches, codes, controllable, kappa
+    return W_com @ task_wrenches, codes, controllable, kappa, violated
 
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:

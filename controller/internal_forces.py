@@ -56,13 +56,19 @@ class InternalForceReference:
     auto_pairs: frozenset[str] = frozenset()
     shift: np.ndarray | None = None
     correction: np.ndarray | None = None
-    #: the last ``arrays`` call: (contacts, request key) and its result; the request fields are
+    #: the last ``prepared`` call: (contacts, request key) and its result; the request fields are
     #: mutated in place (a runner samples a tension track every tick), so the key is their content
     _arrays_memo: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, ...]:
         """Per contact: CoP targets (k, 2), whether set (k,), normal moments (k,); per pair (k, k):
-        tensions, whether automatic, and whether an automatic tension has an offset.
+        tensions, whether automatic, and whether an automatic tension has an offset (shared
+        arrays, see ``prepared``)."""
+        return self.prepared(contacts)[0]
+
+    def prepared(self, contacts: tuple[ContactSurface, ...]) -> tuple[tuple[np.ndarray, ...], tuple]:
+        """``arrays`` and the request in ``internal_rows`` order (``request_rows``: what does not
+        depend on the state), built together.
 
         Rebuilt only when ``contacts`` (by identity: a contact set's layout keeps its tuple) or
         the request's content changed since the last call: the arrays returned are shared, so they
@@ -73,8 +79,10 @@ class InternalForceReference:
         if memo is not None and memo[0] is contacts and memo[1] == key:
             return memo[2]
         arrays = self._build_arrays(contacts)
-        self._arrays_memo = (contacts, key, arrays)
-        return arrays
+        flat = np.array([contact.kind == "flat" for contact in contacts], dtype=np.bool_)
+        prepared = arrays, request_rows(flat, *arrays[2:])
+        self._arrays_memo = (contacts, key, prepared)
+        return prepared
 
     def _build_arrays(self, contacts: tuple[ContactSurface, ...]) -> tuple[np.ndarray, ...]:
         names = [c.name for c in contacts]
@@ -182,14 +190,23 @@ def automatic_rows(flat: np.ndarray, auto: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def internal_force_rows(anchors, rotations, flat, row_starts, ns, cop, has_cop, normal_moments, tensions, auto, offset):
-    """One request's internal-force rows in one call: W_int (``internal_rows``), the rows Eq 57
-    regulates (W_int - C, ``cop_rows``), the constant reference (``internal_reference``) and the
-    automatic and offset tension rows (``automatic_rows``), from ``InternalForceReference.arrays``."""
+def request_rows(flat: np.ndarray, normal_moments: np.ndarray, tensions: np.ndarray, auto: np.ndarray,
+                 offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """The state-independent part of a request, in ``internal_rows`` order: the constant
+    reference (``internal_reference``), the automatic and offset tension rows (``automatic_rows``)
+    and whether any row is automatic."""
+    automatic = automatic_rows(flat, auto)
+    return (internal_reference(flat, normal_moments, tensions), automatic, automatic_rows(flat, offset),
+            bool(automatic.any()))
+
+
+@njit(cache=True)
+def regulated_rows(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, ns: int,
+                   cop: np.ndarray, has_cop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """W_int (``internal_rows``) and the rows Eq 57 regulates, W_int - C (``cop_rows``), at this
+    tick's contact placements, in one call."""
     W = internal_rows(anchors, rotations, flat, row_starts, ns)
-    C = cop_rows(rotations, flat, row_starts, cop, has_cop, W.shape[0], ns)
-    return (W, W - C, internal_reference(flat, normal_moments, tensions), automatic_rows(flat, auto),
-            automatic_rows(flat, offset))
+    return W, W - cop_rows(rotations, flat, row_starts, cop, has_cop, W.shape[0], ns)
 
 
 def stack_sensed(contacts: tuple[ContactSurface, ...], wrenches: np.ndarray) -> np.ndarray:

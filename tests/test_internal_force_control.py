@@ -16,7 +16,7 @@ from wbosc.controller.internal_force_planning import (
     linkage,
     predict_wrenches,
 )
-from wbosc.controller.internal_forces import InternalForceReference, internal_force_model, internal_force_rows
+from wbosc.controller.internal_forces import InternalForceReference, internal_force_model, regulated_rows
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
@@ -157,8 +157,9 @@ def test_an_infeasible_request_is_reported_and_not_applied(robot: RobotModel) ->
 
 
 def test_request_arrays_follow_in_place_edits_and_are_reused_while_unchanged() -> None:
-    """``InternalForceReference.arrays`` keeps its last result for an unchanged request, and a
-    request edited in place (as a runner samples a tension track) is rebuilt."""
+    """``InternalForceReference.arrays`` (and the request rows ``prepared`` with them) keeps its last
+    result for an unchanged request, and a request edited in place (as a runner samples a tension
+    track) is rebuilt."""
     robot = load_robot("g1")
     feet = (robot.contacts["left_foot"], robot.contacts["right_foot"])
     hands_too = feet + (robot.contacts["left_hand"],)
@@ -169,12 +170,16 @@ def test_request_arrays_follow_in_place_edits_and_are_reused_while_unchanged() -
     reference.tensions["left_foot-right_foot"] = -3.0
     edited = reference.arrays(feet)
     assert edited is not first and edited[3][0, 1] == edited[3][1, 0] == -3.0
+    requested, automatic_rows, _, automatic = reference.prepared(feet)[1]  # the request rows follow
+    assert requested[-1] == -3.0 and not automatic_rows.any() and not automatic  # two soles: the tension is last
     reference.cop["left_foot"] = (0.01, -0.02)
     reference.normal_moments["right_foot"] = 0.5
     with_cop = reference.arrays(feet)
     assert with_cop[1][0] and np.allclose(with_cop[0][0], [0.01, -0.02]) and with_cop[2][1] == 0.5
     reference.auto_pairs = frozenset({"left_foot-right_foot"})
     assert reference.arrays(feet)[4][0, 1] and reference.arrays(feet)[5][0, 1]
+    _, automatic_rows, offset_rows, automatic = reference.prepared(feet)[1]
+    assert automatic and automatic_rows[-1] and offset_rows[-1] and not automatic_rows[:-1].any()
     assert reference.arrays(hands_too)[3].shape == (3, 3)  # another contact set: rebuilt for it
 
 
@@ -193,15 +198,15 @@ def test_an_entry_blend_is_applied_in_full_while_a_pulled_back_request_is_still_
 
     def request(offset: float) -> tuple:
         reference = InternalForceReference(tensions={pair: offset}, auto_pairs=frozenset({pair}))
-        W, W_regulated, *rows = internal_force_rows(geometry.anchors, geometry.rotations, geometry.flat,
-                                                   geometry.row_starts, geometry.Js.shape[0],
-                                                   *reference.arrays(geometry.contacts))
-        return W_regulated, tuple(rows)
+        (cop, has_cop, *_), rows = reference.prepared(geometry.contacts)
+        _, W_regulated = regulated_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
+                                        geometry.Js.shape[0], cop, has_cop)
+        return W_regulated, rows
 
     def tick(offset: float, shift: np.ndarray | None):
         W, rows = request(offset)
         _, plan = planner.before(geometry, W, rows, shift, robot.com())
-        planner.after(geometry, W, plan.predicted, plan, (planner._net, np.zeros(2, dtype=np.int64), None, 1.0))
+        planner.after(geometry, W, plan.predicted, plan, (planner._net, np.zeros(2, dtype=np.int64), None, 1.0, False))
         return plan
 
     pulled = tick(5000.0, None)  # pulls the feet apart far beyond friction: pulled back
