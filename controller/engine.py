@@ -79,7 +79,10 @@ class TorqueCommand:
     raw_torques: np.ndarray  # (n,) before saturation
     saturated: np.ndarray  # (n,) bool
     fault: str | None  # why the raw command was rejected, if it was
-    levels: list[LevelResult] = field(default_factory=list)
+    #: per-level results given as they are (one-sided diagnostics, rejections), else None
+    level_list: list[LevelResult] | None = None
+    #: (levels, recursion outputs) the per-level results are built from on request (``level_results``)
+    solved: tuple | None = field(default=None, repr=False)
     internal_labels: tuple[str, ...] = ()
     internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  # model estimate (Eq 50)
     internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied, before correction
@@ -90,6 +93,21 @@ class TorqueCommand:
     estimate_arrays: tuple | None = field(default=None, repr=False)
     #: (geometry, sensed wrenches (k, 6), friction) for the same estimates of what the plant sensed
     sensed_arrays: tuple | None = field(default=None, repr=False)
+
+    @cached_property
+    def levels(self) -> list[LevelResult]:
+        """Per-level forces, torques, κ and rank, built on first access (a runner reads only the
+        κ, ``condition_numbers``)."""
+        if self.level_list is not None:
+            return self.level_list
+        return [] if self.solved is None else level_results(*self.solved)
+
+    @property
+    def condition_numbers(self) -> list[float]:
+        """κ of each level (Eq 45), in ``levels`` order, without building ``levels``."""
+        if self.level_list is not None or self.solved is None:
+            return [level.condition_number for level in self.levels]
+        return self.solved[1][3].tolist()
 
     @cached_property
     def contacts(self) -> list[ContactEstimate]:
@@ -365,17 +383,17 @@ class WholeBodyController:
             band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
                                                                        posture_reference))
         recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
-        solved = level_results(active, recursion)
-        diagnostics = self._diagnostics(levels, selected, solved, band) if one_sided else solved
+        diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band) if one_sided else None
         if not finite:
-            return self._reject("non-finite torques", diagnostics)
+            return self._reject("non-finite torques", diagnostics or level_results(active, recursion))
         self._last_safe = limited
         return TorqueCommand(
             torques=limited,
             raw_torques=raw,
             saturated=saturated,
             fault=None,
-            levels=diagnostics,
+            level_list=diagnostics,
+            solved=(active, recursion),
             estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
             internal_labels=self.internal_labels(names),
             internal_forces=internal_forces,
@@ -473,5 +491,5 @@ class WholeBodyController:
             raw_torques=np.full(n, np.nan),
             saturated=np.zeros(n, dtype=bool),
             fault=reason,
-            levels=levels or [],
+            level_list=levels or [],
         )

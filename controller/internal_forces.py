@@ -73,8 +73,8 @@ class InternalForceReference:
         Rebuilt only when ``contacts`` (by identity: a contact set's layout keeps its tuple) or
         the request's content changed since the last call: the arrays returned are shared, so they
         are not to be written to."""
-        key = (tuple(self.tensions.items()), tuple(self.normal_moments.items()),
-               tuple((name, tuple(target)) for name, target in self.cop.items()), self.auto_all, self.auto_pairs)
+        cop = tuple((name, tuple(target)) for name, target in self.cop.items()) if self.cop else ()
+        key = (tuple(self.tensions.items()), tuple(self.normal_moments.items()), cop, self.auto_all, self.auto_pairs)
         memo = self._arrays_memo
         if memo is not None and memo[0] is contacts and memo[1] == key:
             return memo[2]

@@ -227,9 +227,9 @@ class ActionPrimitive:
     def condition_numbers(self, command: TorqueCommand) -> dict[str, float]:
         """κ of each task's level (Eq 45) from a command computed for this primitive."""
         result = {task.name: 1.0 for level in self.levels for task in level}
-        for index, diagnostics in zip(self.active_levels, command.levels):
+        for index, kappa in zip(self.active_levels, command.condition_numbers):
             for task in self.levels[index]:
-                result[task.name] = diagnostics.condition_number
+                result[task.name] = kappa
         if self.posture is not None:
             result[self.posture.name] = 1.0
         return result

@@ -60,6 +60,7 @@ def test_one_sided_rows_are_iterated_until_no_bound_is_violated(robot: RobotMode
         command = controller.compute([bound_a, bound_b, hand], None, FEET)
         acceleration = accelerations(controller, command.raw_torques)
         assert [level.active for level in command.levels] == [True, True, True]
+        assert command.condition_numbers == [level.condition_number for level in command.levels]
         for bound in (bound_a, bound_b):
             assert (bound.jacobian @ acceleration + bound.drift)[0] >= bound.reference[0] - 1e-8, bound.name
 

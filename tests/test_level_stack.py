@@ -59,7 +59,9 @@ def test_the_kept_stack_gives_the_rows_and_torques_of_levels_built_each_tick(rob
         from_list = listed_engine.compute(levels, listed_posture, FEET, prim.internal)
         assert from_stack.fault is None
         np.testing.assert_array_equal(from_stack.raw_torques, from_list.raw_torques)
-        assert [r.condition_number for r in from_stack.levels] == [r.condition_number for r in from_list.levels]
+        kappas = [r.condition_number for r in from_list.levels]
+        assert from_stack.condition_numbers == kappas  # read from the recursion, before ``levels`` is built
+        assert [r.condition_number for r in from_stack.levels] == kappas
 
 
 def test_a_task_whose_rows_vary_keeps_the_levels_built_each_tick(robot: RobotModel) -> None:
