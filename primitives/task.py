@@ -16,10 +16,11 @@ or a hand position); a task whose goal has another form overrides them in its ow
 with a goal is evaluated only once a goal was set (``set_goal``, ``hold`` or ``set_goal_vector``):
 before that :meth:`Task.evaluate` raises :class:`GoalNotSetError` rather than track a default.
 
-A primitive evaluates its tasks with :meth:`Task.evaluate_into`, into the stacked rows it keeps:
-the standard tasks (CoM, position, orientation, gaze, posture) override :meth:`Task.write_rows`
-with one compiled call each, which computes what ``compute_jacobian``, ``compute_error`` and
-the policy compose in :meth:`Task.evaluate` (a test holds the two to the same numbers).
+A primitive evaluates its tasks with :meth:`Task.evaluate_into`, into the stacked rows it keeps,
+or with :meth:`Task.evaluate` when some task's rows vary. The standard tasks (CoM, position,
+orientation, gaze, posture: ``COMPILED_ROWS``) override :meth:`Task.write_rows` with one compiled
+call each, which computes what ``compute_jacobian``, ``compute_error`` and the policy give in
+:meth:`Task.compose` (a test holds the two to the same numbers); their ``evaluate`` uses it too.
 """
 
 from __future__ import annotations
@@ -101,6 +102,18 @@ class Task(ABC):
     #: True for tasks whose number of rows changes from tick to tick (constraints that act only
     #: near a limit or an obstacle): a primitive cannot keep their rows in a fixed stack.
     ROWS_VARY: ClassVar[bool] = False
+    #: True for tasks whose ``write_rows`` is one compiled call (``evaluate`` then uses it too).
+    COMPILED_ROWS: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass that redefines its coordinates (``compute_error``, ``compute_jacobian`` or
+        ``evaluate``) but not ``write_rows`` goes back to the composing ``write_rows``: the
+        compiled one it would inherit computes its parent's coordinates."""
+        super().__init_subclass__(**kwargs)
+        own = vars(cls)
+        if "write_rows" not in own and any(name in own for name in ("compute_error", "compute_jacobian", "evaluate")):
+            cls.COMPILED_ROWS = False
+            cls.write_rows = Task.write_rows  # type: ignore[method-assign]
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:
@@ -116,6 +129,7 @@ class Task(ABC):
         self.goal_set = not self.HAS_GOAL
         self._error_rows = np.zeros(dim)  # what ``evaluate_into`` writes error and velocity error into
         self._velocity_error_rows = np.zeros(dim)
+        self._own_level: TaskLevel | None = None  # the rows ``evaluate`` writes with ``COMPILED_ROWS``
 
     @abstractmethod
     def compute_error(self, robot: RobotModel) -> np.ndarray:
@@ -195,7 +209,24 @@ class Task(ABC):
                 "hold) before evaluating it")
 
     def evaluate(self, robot: RobotModel) -> TaskLevel:
-        """Jacobian, drift and reference acceleration of this task for the current tick."""
+        """Jacobian, drift and reference acceleration of this task for the current tick.
+
+        A task with ``COMPILED_ROWS`` writes them into a level it keeps (``evaluate_into``: one
+        compiled call), rewritten by its next evaluation (copy to keep); any other composes them
+        (``compose``)."""
+        if not self.COMPILED_ROWS:
+            return self.compose(robot)
+        level = self._own_level
+        if level is None or level.jacobian.shape[1] != robot.nv:
+            level = self._own_level = TaskLevel(np.zeros((self.dim, robot.nv)), np.zeros(self.dim), np.zeros(self.dim),
+                                                force_control=self.FORCE_CONTROL, name=self.name)
+        self.evaluate_into(robot, level.jacobian, level.drift, level.reference)
+        return level
+
+    def compose(self, robot: RobotModel) -> TaskLevel:
+        """The task's rows from its two methods and its policy: ``compute_jacobian``,
+        ``compute_error`` and the PD policy's reference (new arrays). This is what a task's
+        compiled ``write_rows`` reproduces."""
         if not self.goal_set:
             self.check_goal_set()  # raises
         jacobian, drift = self.compute_jacobian(robot)
@@ -219,8 +250,9 @@ class Task(ABC):
     def write_rows(self, robot: RobotModel, jacobian: np.ndarray, drift: np.ndarray, reference: np.ndarray,
                    error: np.ndarray, velocity_error: np.ndarray) -> None:
         """This tick's rows, error and velocity error into the given arrays (``evaluate_into``).
-        The default evaluates the task (``evaluate``) and copies; the standard tasks override it
-        with one compiled call that computes the same numbers."""
+        The default evaluates the task (``evaluate``) and copies; the standard tasks
+        (``COMPILED_ROWS``) override it with one compiled call that computes what ``compose``
+        does."""
         level = self.evaluate(robot)
         jacobian[:] = level.jacobian
         drift[:] = level.drift

@@ -24,6 +24,7 @@ from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.gaze_task import normal_pair
 from wbosc.primitives.tasks.hand_pair import hand_pair_state
+from wbosc.primitives.tasks.position_task import PositionTask
 from robot_states import along, random_state
 
 EPS = 1e-6  # central differences of the coordinate (J v)
@@ -155,9 +156,10 @@ STACKED = [pytest.param(case, capped, id=f"{case.id or case.type}-{'capped' if c
 
 @pytest.mark.parametrize(("case", "capped"), STACKED)
 def test_evaluating_into_a_stack_gives_what_evaluate_gives(robot: RobotModel, case: Case, capped: bool) -> None:
-    """``evaluate_into`` (one compiled call for the standard tasks, ``evaluate`` and a copy for the
-    others) against ``evaluate`` (``compute_jacobian``, ``compute_error`` and the policy): the same
-    numbers, bit for bit, with a goal off the current value, moving, and the PD's velocity cap."""
+    """``evaluate_into`` and ``evaluate`` (one compiled call for the standard tasks, ``COMPILED_ROWS``;
+    for the others ``evaluate`` and a copy) against ``compose`` (``compute_jacobian``,
+    ``compute_error`` and the policy) or the task's own ``evaluate``: the same numbers, bit for bit,
+    with a goal off the current value, moving, and the PD's velocity cap."""
     task = TASK_TYPES[case.type].from_config(case.type, case.config, robot)
     rng = np.random.default_rng(7)
     q, v = random_state(robot, rng)
@@ -169,7 +171,7 @@ def test_evaluating_into_a_stack_gives_what_evaluate_gives(robot: RobotModel, ca
     if capped:
         assert isinstance(task.policy, PDPolicy)
         task.policy.max_velocity = 0.05
-    level = task.evaluate(robot)
+    level = task.compose(robot) if task.COMPILED_ROWS else task.evaluate(robot)
     expected = [np.array(a) for a in (level.jacobian, level.drift, level.reference, task.error, task.velocity_error)]
     jacobian, drift, reference = np.full((task.dim, robot.nv), np.nan), np.full(task.dim, np.nan), np.full(task.dim, np.nan)
     task.evaluate_into(robot, jacobian, drift, reference)
@@ -177,3 +179,24 @@ def test_evaluating_into_a_stack_gives_what_evaluate_gives(robot: RobotModel, ca
                                (jacobian, drift, reference, task.error, task.velocity_error), expected):
         np.testing.assert_array_equal(got, want, err_msg=name)
     assert task.reference is reference
+    level = task.evaluate(robot)  # a compiled task's own rows: the same numbers again
+    for name, got, want in zip(("jacobian", "drift", "reference"), (level.jacobian, level.drift, level.reference),
+                               expected):
+        np.testing.assert_array_equal(got, want, err_msg=name)
+
+
+def test_a_subclass_redefining_its_coordinates_composes_its_rows(robot: RobotModel) -> None:
+    """The compiled rows a subclass would inherit compute its parent's coordinates: a subclass that
+    redefines them evaluates by ``compose`` (and ``evaluate_into`` through it)."""
+    class Offset(PositionTask):
+        def compute_error(self, robot: RobotModel) -> np.ndarray:
+            return super().compute_error(robot) + 1.0
+
+    task = Offset("offset", frame="right_hand")
+    robot.update(*random_state(robot, np.random.default_rng(8)))
+    task.hold(robot)
+    assert not Offset.COMPILED_ROWS and PositionTask.COMPILED_ROWS
+    jacobian, drift, reference = np.zeros((3, robot.nv)), np.zeros(3), np.zeros(3)
+    task.evaluate_into(robot, jacobian, drift, reference)
+    np.testing.assert_array_equal(task.error, np.ones(3))  # its own error, not the parent's zero
+    np.testing.assert_array_equal(task.evaluate(robot).reference, reference)

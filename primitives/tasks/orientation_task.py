@@ -37,6 +37,7 @@ def orientation_rows(goal: np.ndarray, rotation: np.ndarray, frame_jacobian: np.
 
 class OrientationTask(Task):
     TYPE = "orientation"
+    COMPILED_ROWS = True  # write_rows: one compiled call
     CONFIG_SCHEMA = {
         "properties": {
             "frame": FRAME_SCHEMA,
