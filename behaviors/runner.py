@@ -39,7 +39,7 @@ from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.posture_task import PostureTask
-from wbosc.primitives.trajectories import Ramp
+from wbosc.primitives.trajectories import Ramp, load_kernels as load_trajectory_kernels
 
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
@@ -163,6 +163,19 @@ class BehaviorRunner:
                                          for decl in state.supports.values() if decl.on is not None}))
         self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
         self.reset()
+        self._load_kernels()
+
+    def _load_kernels(self) -> None:
+        """Compile or load now the goal trajectories' kernels and the compiled rows of every task
+        type the skill's states use (``Task.load_kernels``, one throwaway task per type), instead of
+        at the first tick of the first state that uses one (measured on ``reach.yaml``, with numba's
+        cache: an 11 ms tick mid-run, when the hand's ramp starts)."""
+        load_trajectory_kernels()
+        specs = {spec.type: spec for state in self.skill.states.values() if not state.abstract
+                 for spec in (*state.tasks, *([state.posture] if state.posture is not None else []))}
+        for kind, spec in specs.items():
+            if TASK_TYPES[kind].COMPILED_ROWS:
+                TASK_TYPES[kind].from_config(spec.name, spec.full_config(), self.robot).load_kernels(self.robot)
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:

@@ -238,7 +238,7 @@ class WholeBodyController:
         #: True in a multi-rate loop: the servo ticks between model ticks reuse the operators (``ServoLoop`` sets it)
         self.keep_model_operators = False
         self._resolved = False  # the last tick solved again for a pulled-back internal-force plan
-        self._loaded_both = False  # both model-tick variants compiled (or loaded from numba's cache)
+        self._loaded = False  # every kernel a tick may call compiled or loaded (``_load_kernels``)
         self._space: ContactSpace | None = None  # packaged from ``_model`` on request
         self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
         self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
@@ -335,17 +335,14 @@ class WholeBodyController:
         else:
             stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
         if reuse:
-            result = self._solve(geometry, operators, active, stacked, tail)
+            result = self._solve(geometry, operators, self._operators_for(operators, active, stacked), stacked, tail)
         else:
             model_args = (robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
                           geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
                           geometry.half_sizes, *stacked, *tail)
             keep = one_sided or self.keep_model_operators or self._resolved
-            if not self._loaded_both:
-                # the first model tick loads both variants: on a fresh clone the one a run meets later
-                # (a joint nearing its limit adds one-sided rows) would compile then, for seconds, mid-run
-                self._loaded_both = True
-                (_lean_model_tick if keep else _model_tick)(*model_args)
+            if not self._loaded:
+                self._loaded = self._load_kernels(model_args, geometry, stacked, tail)
             if keep:
                 operators, level_ops, result = _model_tick(*model_args)
                 status = operators[0]
@@ -365,7 +362,7 @@ class WholeBodyController:
                     break
                 active = enforced_levels(levels, selected)
                 stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
-                result = self._solve(geometry, operators, active, stacked, tail)
+                result = self._solve(geometry, operators, self._operators_for(operators, active, stacked), stacked, tail)
         self._resolved = False
         if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
             plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
@@ -373,7 +370,7 @@ class WholeBodyController:
                 if operators is None:  # a lean model tick: its contact operators once more (the next tick keeps them)
                     operators = self._contact_operators(geometry)
                     self._model = (names, geometry, operators, robot.update_count)
-                result = self._solve(geometry, operators, active, stacked,
+                result = self._solve(geometry, operators, self._operators_for(operators, active, stacked), stacked,
                                      (W, W_regulated, plan.reference, correction, *limits, False))
                 self.planner.check_applied(geometry, plan, result[9][1])
                 self._resolved = True
@@ -445,12 +442,27 @@ class WholeBodyController:
                                                                  stacked[0], stacked[3])
         return found
 
-    def _solve(self, geometry: ContactGeometry, operators: tuple, levels: list[TaskLevel], stacked: tuple,
+    def _solve(self, geometry: ContactGeometry, operators: tuple, level_ops: tuple, stacked: tuple,
                tail: tuple) -> tuple:
-        """``_tick_kernel`` for ``levels`` with the kept contact operators."""
-        return _tick_kernel(operators, self._operators_for(operators, levels, stacked), self.robot.bias, geometry.Js,
-                            geometry.dJs_v, geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
-                            geometry.half_sizes, *stacked, *tail)
+        """``_tick_kernel`` with the kept contact operators and the levels' operators (``_operators_for``)."""
+        return _tick_kernel(operators, level_ops, self.robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
+                            geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked, *tail)
+
+    def _load_kernels(self, model_args: tuple, geometry: ContactGeometry, stacked: tuple, tail: tuple) -> bool:
+        """At the first model tick: call every compiled entry point a later tick may call, with this
+        tick's argument types (both model-tick variants; the tick kernel and the level operators of a
+        re-solve: one-sided rows, a servo tick, a pulled-back plan; the contact operators, for
+        ``space``). Numba compiles each, or loads it from its cache (up to 80 ms each, measured), on
+        its first call: without this, mid-run (for seconds on a fresh clone). Nothing is kept. False
+        when the contact space is degenerate (the next model tick tries again)."""
+        operators, _, _ = _model_tick(*model_args)
+        _lean_model_tick(*model_args)
+        if operators[0] != 0:
+            return False
+        level_ops = level_operators(operators[3], operators[4], operators[5], stacked[0], stacked[3])
+        self._solve(geometry, operators, level_ops, stacked, tail)
+        self._contact_operators(geometry)
+        return True
 
     def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
                      band: tuple | None) -> list[LevelResult]:

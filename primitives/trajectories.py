@@ -229,3 +229,11 @@ class FadeIn(Trajectory):
     def rows(self, t: float) -> np.ndarray:
         return _faded_rows(self.trajectory.rows(t), t - self.start, float(self.duration))
 
+
+def load_kernels() -> None:
+    """Sample each compiled part once (a ramp under way, a sinusoid, a fade-in): numba compiles a
+    kernel, or loads it from its cache, on its first call, and a runner makes that call at its
+    start rather than when a state first starts a ramp (measured: a 5 ms tick mid-run with the
+    cache)."""
+    FadeIn(Sinusoid(np.zeros(1), np.ones(1), 1.0), 0.0, 1.0).sample(0.5)
+    Ramp(np.zeros(1), np.ones(1), 1.0).sample(0.5)

@@ -1,0 +1,47 @@
+"""No compiled kernel is compiled or loaded mid-run (after the first 10 ticks): numba does either on a kernel's first call
+(for seconds on a fresh clone, tens of milliseconds from its cache), so the engine loads the kernels
+a later tick may call at its first model tick and a runner loads the task types' and trajectories'
+kernels at its start. Each skill runs in a fresh process (a kernel loaded by an earlier test would
+hide a late load) past the events that used to load one: avoid.yaml's first one-sided re-solve
+(~0.57 s), reach.yaml's hand ramp (~0.7 s)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+SCRIPT = """
+import gc, json, sys
+from numba.core.registry import CPUDispatcher
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
+
+def signatures():
+    return {f"{d.py_func.__module__}.{d.py_func.__name__}": len(d.signatures)
+            for d in gc.get_objects() if isinstance(d, CPUDispatcher)}
+
+runner = BehaviorRunner(load_skill(sys.argv[1]), seed=0)
+for _ in range(10):  # the start: a support's motion estimate, for one, needs two samples
+    runner.tick()
+loaded = signatures()
+for _ in range(int(sys.argv[2])):
+    runner.tick()
+late = {name: count for name, count in signatures().items() if count > loaded.get(name, 0)}
+print(json.dumps({"late": late, "time": runner.time, "log": [r.to_state for r in runner.log]}))
+"""
+
+
+@pytest.mark.parametrize(("skill", "ticks"), [("avoid.yaml", 1500), ("reach.yaml", 1500)])
+def test_no_kernel_is_loaded_after_the_first_ticks(skill: str, ticks: int) -> None:
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(REPO / "yaml_skills" / skill), str(ticks)],
+                          capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result["time"] > 1.4
+    assert result["late"] == {}, f"kernels first called mid-run: {result['late']}"
