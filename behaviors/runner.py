@@ -166,16 +166,20 @@ class BehaviorRunner:
         self._load_kernels()
 
     def _load_kernels(self) -> None:
-        """Compile or load now the goal trajectories' kernels and the compiled rows of every task
-        type the skill's states use (``Task.load_kernels``, one throwaway task per type), instead of
-        at the first tick of the first state that uses one (measured on ``reach.yaml``, with numba's
-        cache: an 11 ms tick mid-run, when the hand's ramp starts)."""
+        """Compile or load now the goal trajectories' kernels and every kernel a task type of the
+        skill's states evaluates with (one throwaway task per type: sensed, held and evaluated once
+        at the start state), instead of at the first tick of the first state that uses one
+        (measured with numba's cache: reach.yaml's hand ramp took 11 ms, carry.yaml's first object
+        task 9 ms)."""
         load_trajectory_kernels()
         specs = {spec.type: spec for state in self.skill.states.values() if not state.abstract
                  for spec in (*state.tasks, *([state.posture] if state.posture is not None else []))}
         for kind, spec in specs.items():
-            if TASK_TYPES[kind].COMPILED_ROWS:
-                TASK_TYPES[kind].from_config(spec.name, spec.full_config(), self.robot).load_kernels(self.robot)
+            task = TASK_TYPES[kind].from_config(spec.name, spec.full_config(), self.robot)
+            if task.SENSES_WORLD:
+                task.sense(self.loop, self.robot)
+            task.hold(self.robot)
+            task.evaluate(self.robot)
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:

@@ -260,15 +260,6 @@ class Task(ABC):
         error[:] = self.error
         velocity_error[:] = self.velocity_error
 
-    def load_kernels(self, robot: RobotModel) -> None:
-        """Run the compiled ``write_rows`` (``COMPILED_ROWS``) once on scratch arrays, goal set or
-        not, changing nothing else: numba compiles a kernel, or loads it from its cache, on its
-        first call, and a runner makes that call at its start rather than at the first tick of a
-        state that uses the task type (tens of milliseconds with the cache, seconds without)."""
-        if self.COMPILED_ROWS:
-            self.write_rows(robot, np.zeros((self.dim, robot.nv)), np.zeros(self.dim), np.zeros(self.dim),
-                            np.zeros(self.dim), np.zeros(self.dim))
-
     @property
     def error_norm(self) -> float:
         """|goal - x| (read every tick by convergence conditions: a dot product, not ``np.linalg.norm``)."""

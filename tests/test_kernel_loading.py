@@ -1,9 +1,10 @@
-"""No compiled kernel is compiled or loaded mid-run (after the first 10 ticks): numba does either on a kernel's first call
-(for seconds on a fresh clone, tens of milliseconds from its cache), so the engine loads the kernels
-a later tick may call at its first model tick and a runner loads the task types' and trajectories'
-kernels at its start. Each skill runs in a fresh process (a kernel loaded by an earlier test would
-hide a late load) past the events that used to load one: avoid.yaml's first one-sided re-solve
-(~0.57 s), reach.yaml's hand ramp (~0.7 s)."""
+"""No compiled kernel is compiled or loaded mid-run (after the first 10 ticks): numba does either
+on a kernel's first call (for seconds on a fresh clone, tens of milliseconds from its cache), so
+the engine loads the kernels a later tick may call at its first model tick, and a runner evaluates
+one throwaway task of each type its states use, and samples each kind of trajectory, at its start.
+Each skill runs in a fresh process (a kernel loaded by an earlier test would hide a late load) past
+the events that used to load one: avoid.yaml's first one-sided re-solve (~0.57 s), reach.yaml's
+hand ramp (~0.7 s), carry.yaml's first object task (~1.8 s)."""
 
 from __future__ import annotations
 
@@ -37,11 +38,11 @@ print(json.dumps({"late": late, "time": runner.time, "log": [r.to_state for r in
 """
 
 
-@pytest.mark.parametrize(("skill", "ticks"), [("avoid.yaml", 1500), ("reach.yaml", 1500)])
+@pytest.mark.parametrize(("skill", "ticks"), [("avoid.yaml", 1500), ("reach.yaml", 1500), ("carry.yaml", 2000)])
 def test_no_kernel_is_loaded_after_the_first_ticks(skill: str, ticks: int) -> None:
     done = subprocess.run([sys.executable, "-c", SCRIPT, str(REPO / "yaml_skills" / skill), str(ticks)],
                           capture_output=True, text=True, cwd=REPO, timeout=600)
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout.strip().splitlines()[-1])
-    assert result["time"] > 1.4
+    assert result["time"] > ticks * 0.001
     assert result["late"] == {}, f"kernels first called mid-run: {result['late']}"
