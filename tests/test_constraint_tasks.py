@@ -327,3 +327,44 @@ def test_self_collision_keeps_the_hands_apart() -> None:
     assert free_gap < -0.05
     assert guarded_gap > 0.03
     assert not free_fell and not guarded_fell
+
+
+def _locking_rule(q: np.ndarray, qd: np.ndarray, task: JointLimitsTask, side: np.ndarray) -> np.ndarray:
+    """The module docstring's rule written with masks over all guarded joints (the implementation
+    before the compiled ``lock_sides``)."""
+    side = side.copy()
+    eps, below, above = task.release_speed, task.lock_low - q, q - task.lock_high
+    lock_low = (below > 0) & ((qd < -eps) | (below > 0.5 * task.margin))
+    lock_high = (above > 0) & ((qd > eps) | (above > 0.5 * task.margin))
+    release_low = (side == -1) & (q > task.lock_low + task.hysteresis) & (qd > eps)
+    release_high = (side == 1) & (q < task.lock_high - task.hysteresis) & (qd < -eps)
+    side[release_low | release_high] = 0
+    side[(side == 0) & lock_low] = -1
+    side[(side == 0) & lock_high] = 1
+    return side
+
+
+def test_the_compiled_locking_rule_matches_the_rule_on_masks(robot: RobotModel) -> None:
+    """Random joints across their zones, moving either way, from random lock states."""
+    rng = np.random.default_rng(31)
+    task = JointLimitsTask("limits", robot, margin=0.1, hysteresis=0.02, release_speed=0.01)
+    lower, upper = robot.lower_limits[task.indices], robot.upper_limits[task.indices]
+    locked_some = 0
+    for _ in range(300):
+        q = pin.neutral(robot.model)
+        near = np.where(rng.random(len(lower)) < 0.5, lower, upper)
+        q[7 + task.indices] = near + rng.uniform(-0.15, 0.15, len(lower)) * np.sign(upper - near + 1e-9)
+        v = np.zeros(robot.nv)
+        v[6 + task.indices] = rng.normal(scale=0.05, size=len(lower))
+        side = rng.integers(-1, 2, len(lower))
+        expected = _locking_rule(q[7 + task.indices], v[6 + task.indices], task, side)
+        task.side[:] = side
+        robot.update(q, v)
+        task.hold(robot)  # re-evaluates the locks at this state
+        np.testing.assert_array_equal(task.side, expected)
+        locked = np.flatnonzero(expected)
+        np.testing.assert_array_equal(task.goal, np.where(expected[locked] < 0, task.lock_low[locked],
+                                                          task.lock_high[locked]))
+        assert task.dim == len(locked)
+        locked_some += len(locked) > 0
+    assert locked_some > 100  # the cases exercise locking, not only free joints

@@ -31,10 +31,45 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
+
+
+@njit(cache=True)
+def lock_sides(q: np.ndarray, v: np.ndarray, indices: np.ndarray, lock_low: np.ndarray, lock_high: np.ndarray,
+               side: np.ndarray, release_speed: float, margin: float,
+               hysteresis: float) -> tuple[np.ndarray, np.ndarray]:
+    """The locking rule of the module docstring on ``side`` (-1, 0, +1 per guarded joint), in
+    place and in one call, from the Pinocchio state (joint j at q[7 + j], v[6 + j]): a locked joint
+    is released first, then a free one locks, on its lower side before its upper one. Returns the
+    locked joints (positions in ``indices``) and their lock positions, the task's goal."""
+    count = 0
+    for k in range(indices.shape[0]):
+        position, rate = q[7 + indices[k]], v[6 + indices[k]]
+        if side[k] == -1 and position > lock_low[k] + hysteresis and rate > release_speed:
+            side[k] = 0
+        elif side[k] == 1 and position < lock_high[k] - hysteresis and rate < -release_speed:
+            side[k] = 0
+        if side[k] == 0:
+            below, above = lock_low[k] - position, position - lock_high[k]
+            if below > 0 and (rate < -release_speed or below > 0.5 * margin):
+                side[k] = -1
+            elif above > 0 and (rate > release_speed or above > 0.5 * margin):
+                side[k] = 1
+        if side[k] != 0:
+            count += 1
+    locked = np.empty(count, dtype=np.int64)
+    goal = np.empty(count)
+    row = 0
+    for k in range(indices.shape[0]):
+        if side[k] != 0:
+            locked[row] = k
+            goal[row] = lock_low[k] if side[k] < 0 else lock_high[k]
+            row += 1
+    return locked, goal
 
 
 class JointLimitsTask(Task):
@@ -82,6 +117,8 @@ class JointLimitsTask(Task):
         self.nv = robot.nv
         self.lock_low = lower + margin
         self.lock_high = upper - margin
+        self._no_rows = np.zeros((0, robot.nv))
+        self._no_rows.flags.writeable = False
         #: per guarded joint: -1 locked at the lower side, +1 at the upper side, 0 free
         self.side = np.zeros(len(self.indices), dtype=int)
         self._stamp = -1
@@ -93,21 +130,9 @@ class JointLimitsTask(Task):
         if self._stamp == robot.update_count:
             return
         self._stamp = robot.update_count
-        q = robot.joint_positions[self.indices]
-        qd = robot.joint_velocities[self.indices]
-        eps = self.release_speed
-        below = self.lock_low - q  # > 0: inside the lower zone, by that much
-        above = q - self.lock_high
-        lock_low = (below > 0) & ((qd < -eps) | (below > 0.5 * self.margin))
-        lock_high = (above > 0) & ((qd > eps) | (above > 0.5 * self.margin))
-        release_low = (self.side == -1) & (q > self.lock_low + self.hysteresis) & (qd > eps)
-        release_high = (self.side == 1) & (q < self.lock_high - self.hysteresis) & (qd < -eps)
-        self.side[release_low | release_high] = 0
-        self.side[(self.side == 0) & lock_low] = -1
-        self.side[(self.side == 0) & lock_high] = 1
-        locked = np.flatnonzero(self.side)
+        locked, self.goal = lock_sides(robot.q, robot.v, self.indices, self.lock_low, self.lock_high, self.side,
+                                       self.release_speed, self.margin, self.hysteresis)
         self.dim = len(locked)
-        self.goal = np.where(self.side[locked] < 0, self.lock_low[locked], self.lock_high[locked])
 
     def new_command(self) -> None:
         """A new command unlocks every joint (Fig. 8c); joints still near a limit lock again."""
@@ -146,6 +171,9 @@ class JointLimitsTask(Task):
     def evaluate(self, robot: RobotModel) -> TaskLevel:
         """Locks updated first, so the rows, goal and feedforward agree (zero rows when free)."""
         self.update_locks(robot)
+        if self.dim == 0:  # every guarded joint clear of its limits (most ticks): no rows
+            self.error = self.velocity_error = self.reference = self.goal
+            return TaskLevel(self._no_rows, self.goal, self.goal, name=self.name)
         self.goal_velocity = np.zeros(self.dim)
         self.goal_acceleration = np.zeros(self.dim)
         return super().evaluate(robot)
