@@ -162,6 +162,9 @@ class BehaviorRunner:
         self.loop.track_supports(sorted({decl.on for state in skill.states.values()
                                          for decl in state.supports.values() if decl.on is not None}))
         self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
+        # where a joint counts as at its limit (computed once: the limits are the model's)
+        self._near_upper = self.robot.upper_limits - JOINT_LIMIT_TOLERANCE
+        self._near_lower = self.robot.lower_limits + JOINT_LIMIT_TOLERANCE
         self.reset()
         self._load_kernels()
 
@@ -202,9 +205,6 @@ class BehaviorRunner:
         self.fallen = False  # as sensed at the end of the last tick
         self.limit_hits: list[JointLimitHit] = []  # every arrival of a joint at a position limit
         self._at_limit = np.zeros(self.robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
-        # where a joint counts as at its limit (computed once: the limits are the model's)
-        self._near_upper = self.robot.upper_limits - JOINT_LIMIT_TOLERANCE
-        self._near_lower = self.robot.lower_limits + JOINT_LIMIT_TOLERANCE
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
         self._gain_overrides: dict[tuple[str, str], dict[str, np.ndarray]] = {}

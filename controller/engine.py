@@ -330,7 +330,7 @@ class WholeBodyController:
         one_sided = prestacked is None and any([level.one_sided for level in levels])  # a stack has none
         selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(levels, selected) if one_sided else levels
-        if prestacked is not None and not one_sided:
+        if prestacked is not None:
             stacked = prestacked.stacked(robot.n_actuated, posture_reference)
         else:
             stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
@@ -382,7 +382,8 @@ class WholeBodyController:
         recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
         diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band) if one_sided else None
         if not finite:
-            return self._reject("non-finite torques", diagnostics or level_results(active, recursion))
+            return self._reject("non-finite torques",
+                                diagnostics if diagnostics is not None else level_results(active, recursion))
         self._last_safe = limited
         return TorqueCommand(
             torques=limited,
@@ -452,8 +453,8 @@ class WholeBodyController:
         """At the first model tick: call every compiled entry point a later tick may call, with this
         tick's argument types (both model-tick variants; the tick kernel and the level operators of a
         re-solve: one-sided rows, a servo tick, a pulled-back plan; the contact operators, for
-        ``space``). Numba compiles each, or loads it from its cache (up to 80 ms each, measured), on
-        its first call: without this, mid-run (for seconds on a fresh clone). Nothing is kept. False
+        ``space``). Numba compiles each, or loads it from its cache (up to 80 ms, measured), on its
+        first call: without this, mid-run. Nothing is kept. False
         when the contact space is degenerate (the next model tick tries again)."""
         operators, _, _ = _model_tick(*model_args)
         _lean_model_tick(*model_args)

@@ -469,7 +469,7 @@ class InternalForcePlanner:
         """The reference to send to Eq 57 this tick and, with automatic tensions, its plan.
         ``request``: this tick's requested internal forces (``internal_rows`` order, the constant
         part of Eq 51, automatic rows holding their offsets), the automatic / offset row masks and
-        whether any row is automatic (``internal_forces.internal_force_rows``); ``shift`` (or None)
+        whether any row is automatic (``internal_forces.request_rows``); ``shift`` (or None)
         is added to the request (``InternalForceReference.shift``)."""
         self._com = com
         requested, rows, offset_rows, automatic = request

@@ -102,18 +102,20 @@ class Task(ABC):
     #: True for tasks whose number of rows changes from tick to tick (constraints that act only
     #: near a limit or an obstacle): a primitive cannot keep their rows in a fixed stack.
     ROWS_VARY: ClassVar[bool] = False
-    #: True for tasks whose ``write_rows`` is one compiled call (``evaluate`` then uses it too).
+    #: True for tasks with their own (compiled) ``write_rows``; ``evaluate`` then uses it too. Set
+    #: for each subclass from its ``write_rows`` (``__init_subclass__``), never by hand.
     COMPILED_ROWS: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
-        """A subclass that redefines its coordinates (``compute_error``, ``compute_jacobian`` or
-        ``evaluate``) but not ``write_rows`` goes back to the composing ``write_rows``: the
-        compiled one it would inherit computes its parent's coordinates."""
+        """``COMPILED_ROWS`` from the class's ``write_rows``. A subclass that redefines its
+        coordinates (``compute_error``, ``compute_jacobian`` or ``evaluate``) but not ``write_rows``
+        goes back to the composing one: the compiled one it would inherit computes its parent's
+        coordinates."""
         super().__init_subclass__(**kwargs)
         own = vars(cls)
         if "write_rows" not in own and any(name in own for name in ("compute_error", "compute_jacobian", "evaluate")):
-            cls.COMPILED_ROWS = False
             cls.write_rows = Task.write_rows  # type: ignore[method-assign]
+        cls.COMPILED_ROWS = cls.write_rows is not Task.write_rows
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
                  kd: float | np.ndarray | None = None, max_velocity: float | None = None) -> None:

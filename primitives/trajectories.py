@@ -117,7 +117,6 @@ class Constant(Trajectory):
         return self._rows.copy()
 
 
-
 @dataclass(frozen=True)
 class Ramp(Trajectory):
     """Quintic move from ``start`` to ``end`` over ``duration`` seconds, then hold.
@@ -166,7 +165,6 @@ class Ramp(Trajectory):
         return _quintic_rows(self._coefficients, max(t, 0.0))
 
 
-
 @dataclass(frozen=True)
 class Sinusoid(Trajectory):
     """center + amplitude * sin(2π f t + phase), per coordinate."""
@@ -194,7 +192,6 @@ class Sinusoid(Trajectory):
         return _sinusoid_rows(self._center, self._amplitude, w, w * t + self.phase)
 
 
-
 @dataclass(frozen=True)
 class Sum(Trajectory):
     """Superposition: the first trajectory plus the offsets of the others around zero."""
@@ -210,7 +207,6 @@ class Sum(Trajectory):
         for part in self.parts[1:]:
             rows = rows + part.rows(t)
         return rows
-
 
 
 @dataclass(frozen=True)
@@ -233,7 +229,7 @@ class FadeIn(Trajectory):
 def load_kernels() -> None:
     """Sample each compiled part once (a ramp under way, a sinusoid, a fade-in): numba compiles a
     kernel, or loads it from its cache, on its first call, and a runner makes that call at its
-    start rather than when a state first starts a ramp (measured: a 5 ms tick mid-run with the
-    cache)."""
+    start rather than when a state first starts a ramp (measured with the cache: reach.yaml's tick
+    that starts the hand's ramp took 5.4 ms, 1.3 ms after this)."""
     FadeIn(Sinusoid(np.zeros(1), np.ones(1), 1.0), 0.0, 1.0).sample(0.5)
     Ramp(np.zeros(1), np.ones(1), 1.0).sample(0.5)

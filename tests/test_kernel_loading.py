@@ -1,5 +1,5 @@
 """No compiled kernel is compiled or loaded mid-run (after the first 10 ticks): numba does either
-on a kernel's first call (for seconds on a fresh clone, tens of milliseconds from its cache), so
+on a kernel's first call (up to 78 ms measured from its cache; it compiles on a fresh clone), so
 the engine loads the kernels a later tick may call at its first model tick, and a runner evaluates
 one throwaway task of each type its states use, and samples each kind of trajectory, at its start.
 Each skill runs in a fresh process (a kernel loaded by an earlier test would hide a late load) past

@@ -15,7 +15,6 @@ _AXES = "xyz"
 
 class CoMTask(Task):
     TYPE = "com"
-    COMPILED_ROWS = True  # write_rows: one compiled call
     CONFIG_SCHEMA = {
         "properties": {
             "axes": {"type": "string", "pattern": "^(?!.*(.).*\\1)[xyz]{1,3}$", "default": "xyz",

@@ -138,7 +138,6 @@ def gaze_task_rows(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, g
 
 class GazeTask(Task):
     TYPE = "gaze"
-    COMPILED_ROWS = True  # write_rows: one compiled call
     CONFIG_SCHEMA = {
         "properties": {
             "frame": {**FRAME_SCHEMA, "default": "head"},

@@ -39,14 +39,24 @@ from wbosc.primitives.task import Task
 
 
 @njit(cache=True)
+def lock_positions(side: np.ndarray, lock_low: np.ndarray, lock_high: np.ndarray) -> np.ndarray:
+    """The lock position of each locked joint (``side`` -1 or +1), in order: the task's goal."""
+    goal = np.empty(np.count_nonzero(side))
+    row = 0
+    for k in range(side.shape[0]):
+        if side[k] != 0:
+            goal[row] = lock_low[k] if side[k] < 0 else lock_high[k]
+            row += 1
+    return goal
+
+
+@njit(cache=True)
 def lock_sides(q: np.ndarray, v: np.ndarray, indices: np.ndarray, lock_low: np.ndarray, lock_high: np.ndarray,
-               side: np.ndarray, release_speed: float, margin: float,
-               hysteresis: float) -> tuple[np.ndarray, np.ndarray]:
+               side: np.ndarray, release_speed: float, margin: float, hysteresis: float) -> np.ndarray:
     """The locking rule of the module docstring on ``side`` (-1, 0, +1 per guarded joint), in
     place and in one call, from the Pinocchio state (joint j at q[7 + j], v[6 + j]): a locked joint
-    is released first, then a free one locks, on its lower side before its upper one. Returns the
-    locked joints (positions in ``indices``) and their lock positions, the task's goal."""
-    count = 0
+    is released first, then a free one locks, on its lower side before its upper one. Returns
+    ``lock_positions``, the task's goal."""
     for k in range(indices.shape[0]):
         position, rate = q[7 + indices[k]], v[6 + indices[k]]
         if side[k] == -1 and position > lock_low[k] + hysteresis and rate > release_speed:
@@ -59,17 +69,7 @@ def lock_sides(q: np.ndarray, v: np.ndarray, indices: np.ndarray, lock_low: np.n
                 side[k] = -1
             elif above > 0 and (rate > release_speed or above > 0.5 * margin):
                 side[k] = 1
-        if side[k] != 0:
-            count += 1
-    locked = np.empty(count, dtype=np.int64)
-    goal = np.empty(count)
-    row = 0
-    for k in range(indices.shape[0]):
-        if side[k] != 0:
-            locked[row] = k
-            goal[row] = lock_low[k] if side[k] < 0 else lock_high[k]
-            row += 1
-    return locked, goal
+    return lock_positions(side, lock_low, lock_high)
 
 
 class JointLimitsTask(Task):
@@ -130,9 +130,9 @@ class JointLimitsTask(Task):
         if self._stamp == robot.update_count:
             return
         self._stamp = robot.update_count
-        locked, self.goal = lock_sides(robot.q, robot.v, self.indices, self.lock_low, self.lock_high, self.side,
-                                       self.release_speed, self.margin, self.hysteresis)
-        self.dim = len(locked)
+        self.goal = lock_sides(robot.q, robot.v, self.indices, self.lock_low, self.lock_high, self.side,
+                               self.release_speed, self.margin, self.hysteresis)
+        self.dim = len(self.goal)
 
     def new_command(self) -> None:
         """A new command unlocks every joint (Fig. 8c); joints still near a limit lock again."""
@@ -145,9 +145,8 @@ class JointLimitsTask(Task):
         else:
             for joint in joints:
                 self.side[self.joints.index(joint)] = 0
-        locked = np.flatnonzero(self.side)
-        self.dim = len(locked)
-        self.goal = np.where(self.side[locked] < 0, self.lock_low[locked], self.lock_high[locked])
+        self.goal = lock_positions(self.side, self.lock_low, self.lock_high)
+        self.dim = len(self.goal)
 
     @property
     def locked_joints(self) -> list[str]:

@@ -37,7 +37,6 @@ def orientation_rows(goal: np.ndarray, rotation: np.ndarray, frame_jacobian: np.
 
 class OrientationTask(Task):
     TYPE = "orientation"
-    COMPILED_ROWS = True  # write_rows: one compiled call
     CONFIG_SCHEMA = {
         "properties": {
             "frame": FRAME_SCHEMA,

@@ -17,7 +17,6 @@ FRAME_SCHEMA = {"type": "string", "description": "Named frame of the robot descr
 
 class PositionTask(Task):
     TYPE = "position"
-    COMPILED_ROWS = True  # write_rows: one compiled call
     CONFIG_SCHEMA = {
         "properties": {
             "frame": FRAME_SCHEMA,

@@ -29,7 +29,6 @@ def joint_rows(goal: np.ndarray, q: np.ndarray, v: np.ndarray, indices: np.ndarr
 
 class PostureTask(Task):
     TYPE = "posture"
-    COMPILED_ROWS = True  # write_rows: one compiled call
     CONFIG_SCHEMA = {
         "properties": {
             "joints": {"type": "array", "items": {"type": "string"}, "uniqueItems": True,
