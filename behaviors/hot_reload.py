@@ -69,6 +69,9 @@ class SkillWatcher:
             message = runner.reload(skill)
         except ValueError as exc:
             return ReloadResult(False, f"{self.path.name}: {exc}", [])
+        except Exception as exc:  # noqa: BLE001 (an edit must not end the servo loop; reload rolled back)
+            return ReloadResult(False, f"{self.path.name}: reload failed (internal error {type(exc).__name__}: {exc}); "
+                                       "still running the previous version", [])
         return ReloadResult(True, f"{self.path.name}: {message}", [])
 
     def poll(self, runner: BehaviorRunner) -> ReloadResult | None:

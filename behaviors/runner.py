@@ -376,7 +376,9 @@ class BehaviorRunner:
         control = self._internal_control
         gains = self._internal_gain_overrides.get(name) or InternalForceGains(internal.kp, internal.ki, internal.limit)
         control.set_gains(gains.kp, gains.ki, gains.limit)
-        if previous_state is not None and set(state.contacts) - set(self.skill.states[previous_state].contacts):
+        # the contacts the robot had come from the running primitive: after a reload the previous
+        # state may no longer be in the skill
+        if previous_state is not None and set(state.contacts) - set(self.primitive.contacts):
             control.start_blend(internal.blend)  # new contacts: start from the internal forces sensed now
         for moving in state.start_motion:
             self._drives[moving].start = self.time
@@ -553,12 +555,26 @@ class BehaviorRunner:
         """Swap in an edited skill between ticks; returns what happened.
 
         The robot and scene must be unchanged (they define the simulation); the current state is
-        kept when the new skill still has it, otherwise the initial state is entered.
+        kept when the new skill still has it, otherwise the initial state is entered. Should the
+        swap raise, the runner's own attributes (skill, state, tasks, primitive, log) are put back
+        before the exception propagates, so the previous version runs on; what the swap changed in
+        place on tasks it kept (their gains, a fresh command) is not undone.
         """
         if (skill.robot, skill.scene_objects(), skill.physics, skill.model_rate) != (
                 self.skill.robot, self.skill.scene_objects(), self.skill.physics, self.skill.model_rate):
             raise ValueError("robot, scene, physics or model_rate changed: restart the run to apply")
+        saved = {**vars(self), "log": list(self.log)}
+        try:
+            return self._swap(skill)
+        except Exception:
+            vars(self).clear()
+            vars(self).update(saved)
+            raise
+
+    def _swap(self, skill: Skill) -> str:
+        """``reload`` after its checks."""
         self.skill = skill
+        self._load_kernels()  # task types the edit adds: now, not at the first tick of a state using one
         self._teleop = {entry.name for entry in skill.scene if entry.teleop}
         self._drives = self._object_drives(skill, self._drives)
         target = self.current_state if self.current_state in skill.states else skill.initial_state

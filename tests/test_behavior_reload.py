@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -130,3 +131,36 @@ def test_robot_or_scene_change_needs_a_restart(setup) -> None:
     result = watcher.poll(runner)
     assert result is not None and not result.ok and "restart" in result.message
     assert runner.skill.scene == ()
+
+
+def test_an_edit_renaming_the_current_state_enters_the_initial_state(setup) -> None:
+    """The state the runner is in may be gone from the edit: the edit's initial state is entered
+    (from the contacts the robot has, not from the state the skill no longer has) and runs on."""
+    path, runner, watcher = setup
+    tick(runner, 0.3)
+    write(path, SKILL.replace("shift", "lean"))
+    result = watcher.poll(runner)
+    assert result is not None and result.ok, result
+    assert "continuing in 'lean'" in result.message
+    assert runner.current_state == "lean" and runner.log[-1].cause == "skill reloaded"
+    tick(runner, 1.5)
+    assert runner.current_state == "done"
+    assert np.allclose(runner.robot.com(), [0.03, 0.03, 0.67], atol=3e-3)
+
+
+def test_a_swap_that_raises_is_rolled_back_and_reported(setup) -> None:
+    """Should a validated skill fail while it is swapped in (here a task type no loader would
+    accept, standing in for a bug), the watcher reports it and the previous version runs on."""
+    path, runner, watcher = setup
+    tick(runner, 0.2)
+    skill, state, primitive, log = runner.skill, runner.current_state, runner.primitive, list(runner.log)
+    shift = skill.states["shift"]
+    first, *rest = shift.levels
+    bogus = replace(shift, levels=((replace(first[0], type="no_such_type"), *first[1:]), *rest))
+    result = watcher.apply(runner, replace(skill, states={**skill.states, "shift": bogus}))
+    assert not result.ok
+    assert "reload failed" in result.message and "still running the previous version" in result.message
+    assert runner.skill is skill and runner.current_state == state and runner.primitive is primitive
+    assert runner.log == log
+    tick(runner, 1.3)
+    assert runner.current_state == "done"

@@ -46,3 +46,44 @@ def test_no_kernel_is_loaded_after_the_first_ticks(skill: str, ticks: int) -> No
     result = json.loads(done.stdout.strip().splitlines()[-1])
     assert result["time"] > ticks * 0.001
     assert result["late"] == {}, f"kernels first called mid-run: {result['late']}"
+
+
+RELOAD_SCRIPT = """
+import gc, json, sys, yaml
+from numba.core.registry import CPUDispatcher
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
+
+def signatures():
+    return {f"{d.py_func.__module__}.{d.py_func.__name__}": len(d.signatures)
+            for d in gc.get_objects() if isinstance(d, CPUDispatcher)}
+
+reach_path, first_path = sys.argv[1], sys.argv[2]
+reach = yaml.safe_load(open(reach_path))
+first = {"name": "stand_first", "robot": reach["robot"], "scene": reach["scene"],
+         "states": {"stand": reach["states"]["stand"], "balance": {"base": "stand"}},
+         "initial_state": "balance"}
+open(first_path, "w").write(yaml.safe_dump(first))
+runner = BehaviorRunner(load_skill(first_path), seed=0)
+for _ in range(10):
+    runner.tick()
+message = runner.reload(load_skill(reach_path))
+loaded = signatures()
+for _ in range(int(sys.argv[3])):
+    runner.tick()
+late = {name: count for name, count in signatures().items() if count > loaded.get(name, 0)}
+print(json.dumps({"late": late, "message": message, "log": [r.to_state for r in runner.log]}))
+"""
+
+
+def test_a_reload_loads_the_kernels_of_the_task_types_it_adds(tmp_path: Path) -> None:
+    """A skill reloaded live (``BehaviorRunner.reload``) whose states use task types the running
+    skill had none of (here gaze and position, entered by reach.yaml's look and lift states) has
+    their kernels loaded at the reload, not at the first tick of the state that uses them."""
+    done = subprocess.run([sys.executable, "-c", RELOAD_SCRIPT, str(REPO / "yaml_skills" / "reach.yaml"),
+                           str(tmp_path / "first.yaml"), "1500"],
+                          capture_output=True, text=True, cwd=REPO, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert "lift" in result["log"], result  # the position task's state was entered after the reload
+    assert result["late"] == {}, f"kernels first called after the reload: {result['late']}"

@@ -186,7 +186,10 @@ class LiveService:
                 self._handle(incoming)
             skill = self.worker.take_skill()
             if skill is not None:
-                self._report_reload(self.watcher.apply(runner, skill))  # type: ignore[union-attr]
+                result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]
+                if not result.ok:  # counted with the rejected messages
+                    self.rejected += 1
+                self._report_reload(result)
             runner.tick()
             if runner.safety.trip is not self._reported_trip:  # tripped (or cleared by a reset)
                 self._reported_trip = runner.safety.trip
