@@ -12,6 +12,9 @@ dynamics and frame Jacobians), ``tasks_us`` (task errors, Jacobians, references)
 read, sensing); ``compile_s`` (the JIT warm-up — numba compiling or loading its cached kernels —
 done by one untimed control tick before the run) and ``rtf`` (simulated seconds per wall second,
 physics and control together, warm-up excluded).
+``tick_p99_ratio`` is p99 / median; ``fixed_work_p99_ratio`` is the same ratio of fixed work as long
+as the median tick, timed right after the ticks (:mod:`~wbosc.behaviors.fixed_work`): what this
+machine alone does to work of that length, for the tick's ratio to be read against.
 
 Multi-rate (``--model-rate HZ``): the dynamic model and operators are updated at HZ, the servo runs
 at 1 kHz with the latest operators and fresh task errors (``ServoLoop``). Then also reported:
@@ -30,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbosc.behaviors.collector import freeze_setup_objects
+from wbosc.behaviors.fixed_work import fixed_work_timings
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -46,6 +50,7 @@ SWAY_FREQUENCY = 0.3
 LOWERING = 0.02
 REACH_OFFSET = np.array([0.20, 0.0, 0.10])
 SETTLE_S = 0.5
+MAX_FIXED_WORK_SAMPLES = 5000  # timings of fixed work after the run (~0.75 s at 150 µs)
 
 
 @dataclass
@@ -142,6 +147,9 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
     wall = time.perf_counter() - wall_start
     timings, model_ticks = timings[:steps], model_ticks[:steps]
     control, model, tasks, engine = np.median(timings, axis=0)
+    p99 = float(np.percentile(timings[:, 0], 99))
+    fixed = fixed_work_timings(control, min(steps, MAX_FIXED_WORK_SAMPLES))  # after the loop: rtf unaffected
+    fixed_median = float(np.median(fixed))
     servo_ticks = timings[~model_ticks, 0]
     settled = com_err[int(SETTLE_S / loop.plant.timestep):steps]
     hand_err = np.linalg.norm(scenario.hand_target - loop.robot.frame_placement("right_hand").translation)
@@ -151,7 +159,10 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
         "com_err_max_mm": float(settled.max() * 1e3) if settled.size else float("nan"),
         "hand_err_final_mm": float(hand_err * 1e3),
         "tick_us_median": float(control),
-        "tick_us_p99": float(np.percentile(timings[:, 0], 99)),
+        "tick_us_p99": p99,
+        "tick_p99_ratio": p99 / float(control),
+        "fixed_work_us_median": fixed_median,
+        "fixed_work_p99_ratio": float(np.percentile(fixed, 99)) / fixed_median,
         "model_us": float(model),
         "tasks_us": float(tasks),
         "engine_us": float(engine),
@@ -175,6 +186,7 @@ def main(duration: float = 10.0, as_json: bool = False, regulate_internal_forces
     if as_json:
         print(json.dumps(result))
     else:
+        width = max(map(len, result))
         for key, value in result.items():
-            print(f"{key:>18}: {value:.3f}" if isinstance(value, float) else f"{key:>18}: {value}")
+            print(f"{key:>{width}}: {value:.3f}" if isinstance(value, float) else f"{key:>{width}}: {value}")
     return 1 if result["fell"] else 0
