@@ -21,7 +21,6 @@ table's pose): :class:`SupportMotionEstimator` differentiates them.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -122,52 +121,37 @@ class SupportMotionEstimator:
     Position: derivatives at the last sample of the cubic through the last four samples (exact for
     motions up to a cubic in time). Rotation: angular velocities of the last sample intervals,
     differenced (lagging by about one sample). Before enough samples exist the missing derivatives
-    are zero. Samples at the same time replace each other; time going backwards (a plant reset)
-    restarts the estimate. A teleported object reads as a few fast samples: accelerations are
-    capped at :data:`MAX_ACCELERATION` (and :data:`MAX_ANGULAR_ACCELERATION`) so that a jump is no
-    impulse in a controller.
+    are zero. A sample at the time of the last one replaces it (and the angular velocity computed
+    with it); time going backwards (a plant reset) restarts the estimate. A teleported object reads
+    as a few fast samples: accelerations are capped at :data:`MAX_ACCELERATION` (and
+    :data:`MAX_ANGULAR_ACCELERATION`) so that a jump is no impulse in a controller.
+    The samples live in fixed buffers and each one is taken in one compiled call
+    (:func:`_add_sample`): one object's estimate took 42-57 µs of a runner tick as numpy calls.
     """
 
     def __init__(self) -> None:
-        self._samples: deque[tuple[float, np.ndarray, np.ndarray]] = deque(maxlen=4)
-        self._omegas: deque[tuple[float, np.ndarray]] = deque(maxlen=3)
+        self._times = np.zeros(SAMPLES)
+        self._positions = np.zeros((SAMPLES, 3))
+        self._rotations = np.zeros((SAMPLES, 3, 3))
+        self._omega_times = np.zeros(SAMPLES - 1)
+        self._omegas = np.zeros((SAMPLES - 1, 3))
+        self._counts = np.zeros(2, dtype=np.int64)  # samples kept, angular velocities kept
 
     def add(self, time: float, position: np.ndarray, rotation: np.ndarray) -> SupportMotion:
         """Record the pose at ``time`` (rotation as a 3x3 matrix) and return the motion estimate."""
-        position = np.asarray(position, dtype=float).copy()
-        rotation = np.asarray(rotation, dtype=float).copy()
-        if self._samples and time < self._samples[-1][0]:
-            self._samples.clear()
-            self._omegas.clear()
-        elif self._samples and time == self._samples[-1][0]:
-            self._samples.pop()
-            if self._omegas and time <= self._omegas[-1][0]:
-                self._omegas.pop()
-        self._samples.append((float(time), position, rotation))
-        if len(self._samples) >= 2:
-            (t0, _, r0), (t1, _, r1) = self._samples[-2], self._samples[-1]
-            self._omegas.append((0.5 * (t0 + t1), rotation_error(r1, r0) / (t1 - t0)))  # world axes
-        velocity, acceleration = _derivatives([(t, p) for t, p, _ in self._samples])
-        if len(self._omegas) >= 2:
-            (ta, wa), (tb, wb) = self._omegas[-2], self._omegas[-1]
-            alpha = (wb - wa) / (tb - ta)
-            omega = wb + alpha * (time - tb)  # extrapolated from the mid-interval to now
-        else:
-            alpha = np.zeros(3)
-            omega = self._omegas[-1][1] if self._omegas else np.zeros(3)
-        return SupportMotion(position, rotation, velocity, omega, _capped(acceleration, MAX_ACCELERATION),
-                             _capped(alpha, MAX_ANGULAR_ACCELERATION))
+        position = np.array(position, dtype=float).reshape(3)
+        rotation = np.array(rotation, dtype=float).reshape(3, 3)
+        velocity, acceleration, omega, alpha = _add_sample(
+            self._times, self._positions, self._rotations, self._omega_times, self._omegas, self._counts,
+            float(time), position, rotation, MAX_ACCELERATION, MAX_ANGULAR_ACCELERATION)
+        return SupportMotion(position, rotation, velocity, omega, acceleration, alpha)
 
 
+#: Samples kept: four, for the cubic through them.
+SAMPLES = 4
 #: Caps on the magnitude of an estimated acceleration (10 g) and angular acceleration.
 MAX_ACCELERATION = 100.0  # m/s²
 MAX_ANGULAR_ACCELERATION = 1000.0  # rad/s²
-
-
-def _capped(vector: np.ndarray, limit: float) -> np.ndarray:
-    size = float(np.sqrt(vector @ vector))
-    return vector * (limit / size) if size > limit else vector
-
 
 #: Backward-difference weights of the cubic through four equally spaced samples (oldest first):
 #: first and second derivative at the newest, times h and h² (h the spacing).
@@ -175,26 +159,71 @@ _VELOCITY_WEIGHTS = np.array([-2.0, 9.0, -18.0, 11.0]) / 6.0
 _ACCELERATION_WEIGHTS = np.array([-1.0, 4.0, -5.0, 2.0])
 
 
-def _derivatives(samples: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+@njit(cache=True)
+def _add_sample(times, positions, rotations, omega_times, omegas, counts, time, position, rotation,
+                max_acceleration, max_angular_acceleration):
+    """``SupportMotionEstimator.add`` on its buffers (``counts``: samples and angular velocities
+    kept, oldest first); returns velocity, acceleration, angular velocity, angular acceleration."""
+    n, m = counts[0], counts[1]
+    if n > 0 and time < times[n - 1]:  # time went back: start afresh
+        n = m = 0
+    elif n > 0 and time == times[n - 1]:  # the same instant again: replaces the last sample
+        if n >= 2:
+            m -= 1  # and the angular velocity of the interval ending at it
+        n -= 1
+    if n == times.shape[0]:  # full: drop the oldest
+        times[:-1], positions[:-1], rotations[:-1] = times[1:].copy(), positions[1:].copy(), rotations[1:].copy()
+        n -= 1
+    times[n], positions[n], rotations[n] = time, position, rotation
+    n += 1
+    if n >= 2:
+        if m == omega_times.shape[0]:
+            omega_times[:-1], omegas[:-1] = omega_times[1:].copy(), omegas[1:].copy()
+            m -= 1
+        t0, t1 = times[n - 2], times[n - 1]
+        omega_times[m] = 0.5 * (t0 + t1)
+        omegas[m] = rotation_error(rotations[n - 1], rotations[n - 2]) / (t1 - t0)  # world axes
+        m += 1
+    counts[0], counts[1] = n, m
+    velocity, acceleration = _derivatives(times[:n], positions[:n])
+    if m >= 2:
+        alpha = (omegas[m - 1] - omegas[m - 2]) / (omega_times[m - 1] - omega_times[m - 2])
+        omega = omegas[m - 1] + alpha * (time - omega_times[m - 1])  # extrapolated from the mid-interval to now
+    else:
+        alpha = np.zeros(3)
+        omega = omegas[m - 1].copy() if m else np.zeros(3)
+    return velocity, _capped(acceleration, max_acceleration), omega, _capped(alpha, max_angular_acceleration)
+
+
+@njit(cache=True)
+def _capped(vector: np.ndarray, limit: float) -> np.ndarray:
+    size = np.sqrt(vector @ vector)
+    return vector * (limit / size) if size > limit else vector
+
+
+@njit(cache=True)
+def _derivatives(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """First and second time derivative at the last sample, from the polynomial through the samples
     (up to four: a cubic); zero where too few samples exist."""
-    zero = np.zeros(3)
-    if len(samples) < 2:
-        return zero, zero
-    times = np.array([t for t, _ in samples])
-    values = np.array([p for _, p in samples])
-    steps = np.diff(times)
-    if len(samples) == 4 and np.ptp(steps) <= 1e-9 * steps[0]:  # the servo's fixed period: constant weights
+    n = times.shape[0]
+    if n < 2:
+        return np.zeros(3), np.zeros(3)
+    steps = times[1:] - times[:-1]
+    if n == 4 and steps.max() - steps.min() <= 1e-9 * steps[0]:  # the servo's fixed period: constant weights
         return _VELOCITY_WEIGHTS @ values / steps[0], _ACCELERATION_WEIGHTS @ values / steps[0] ** 2
-    times -= times[-1]
-    velocity = _polynomial_derivative(times, values, 1)
-    acceleration = zero if len(samples) < 3 else _polynomial_derivative(times, values, 2)
+    offsets = times - times[-1]
+    velocity = _polynomial_derivative(offsets, values, 1)
+    acceleration = np.zeros(3) if n < 3 else _polynomial_derivative(offsets, values, 2)
     return velocity, acceleration
 
 
+@njit(cache=True)
 def _polynomial_derivative(times: np.ndarray, values: np.ndarray, order: int) -> np.ndarray:
     """``order``-th derivative at t = 0 of the interpolating polynomial through (times, values)."""
-    scale = float(np.max(np.abs(times)))  # in units of the sample span: a well-conditioned solve
-    vandermonde = np.vander(times / scale, len(times), increasing=True)
+    scale = np.max(np.abs(times))  # in units of the sample span: a well-conditioned solve
+    n = times.shape[0]
+    vandermonde = np.ones((n, n))  # columns: powers 0 .. n-1 of the scaled times
+    for j in range(1, n):
+        vandermonde[:, j] = vandermonde[:, j - 1] * (times / scale)
     coefficients = np.linalg.solve(vandermonde, values)
     return coefficients[order] * (1.0 if order == 1 else 2.0) / scale**order

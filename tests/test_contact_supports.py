@@ -75,6 +75,22 @@ def test_a_reset_restarts_the_estimate_and_a_teleport_is_no_impulse() -> None:
     assert np.linalg.norm(jumped.acceleration) == pytest.approx(MAX_ACCELERATION)
 
 
+def test_a_second_sample_at_the_same_time_replaces_the_first() -> None:
+    """The servo loop samples every tracked object again when a new one is asked for within a tick:
+    the estimate is then as if only the second sample had been taken (it used to be NaN for the
+    angular velocity and acceleration: two angular velocities at the same mid-interval time)."""
+    once, twice = SupportMotionEstimator(), SupportMotionEstimator()
+    for k in range(6):
+        t = 0.001 * k
+        pose = (np.array([t**3, t, 0.0]), pin.exp3(np.array([0.0, 0.0, 0.5 * t**2])))
+        if k == 5:
+            twice.add(t, pose[0] + 0.01, pin.exp3(np.array([0.1, 0.0, 0.0])))  # replaced below
+        expected, motion = once.add(t, *pose), twice.add(t, *pose)
+    for name in ("velocity", "acceleration", "angular_velocity", "angular_acceleration"):
+        np.testing.assert_array_equal(getattr(motion, name), getattr(expected, name), err_msg=name)
+    assert np.all(np.isfinite(motion.angular_acceleration))
+
+
 TILT = 0.25  # rad, the wedge under the right hand, about the world x axis
 WEDGE_NORMAL = np.array([0.0, -np.sin(TILT), np.cos(TILT)])
 RIGHT_SPOT = np.array([0.30, -0.17, 0.70])  # where the right hand lands on the wedge
