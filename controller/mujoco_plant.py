@@ -41,6 +41,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from wbosc.controller.mesh_cache import readable_mesh
 from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
@@ -310,7 +311,8 @@ class MujocoPlant:
         if not flat_geoms:
             raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
         self._home_q, self._foot_geoms = self._compute_home_configuration(flat_geoms)
-        self._non_foot_geoms = frozenset(robot_geoms) - frozenset(self._foot_geoms)
+        self._non_foot_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms off the feet, by id: ``fallen``
+        self._non_foot_mask[sorted(set(robot_geoms) - set(self._foot_geoms))] = True
         self.reset()
 
     # ------------------------------------------------------------------ lookups
@@ -443,12 +445,7 @@ class MujocoPlant:
         if self.data.xpos[self._root_id, 2] < FALLEN_PELVIS_HEIGHT:
             return True
         contacts = self.data.contact
-        for g1, g2 in zip(contacts.geom1, contacts.geom2):
-            if g1 == self._floor_geom and g2 in self._non_foot_geoms:
-                return True
-            if g2 == self._floor_geom and g1 in self._non_foot_geoms:
-                return True
-        return False
+        return _touches_floor(contacts.geom1, contacts.geom2, self._floor_geom, self._non_foot_mask)
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """World position (3,) and rotation (3, 3) of URDF link ``link``'s frame in the simulation
@@ -513,3 +510,13 @@ class MujocoPlant:
     def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions and wxyz quaternions of MuJoCo bodies (ids of :meth:`visual_meshes`)."""
         return self.data.xpos[body_ids].copy(), self.data.xquat[body_ids].copy()
+
+
+@njit(cache=True)
+def _touches_floor(geom1: np.ndarray, geom2: np.ndarray, floor: int, non_foot: np.ndarray) -> bool:
+    """Whether a contact pairs the floor with a geom ``non_foot`` marks (by geom id): one compiled
+    pass, instead of ~1 µs per contact in the interpreter (the plant checks every tick)."""
+    for c in range(geom1.shape[0]):
+        if (geom1[c] == floor and non_foot[geom2[c]]) or (geom2[c] == floor and non_foot[geom1[c]]):
+            return True
+    return False
