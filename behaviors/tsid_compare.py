@@ -53,6 +53,7 @@ from collections.abc import Callable
 
 KP_COM = KP_PELVIS = KP_HAND = 400.0  # the bench's gains (behaviors/bench.py)
 KP_GAZE = 100.0
+FIXED_WORK_SAMPLES = 5000  # timings of fixed work after the run, for the machine's own p99 / median
 KP_POSTURE = 50.0
 #: TSID weighs the tasks of one level; weights a decade apart stand in for wbosc's priorities.
 WEIGHTS = {"com": 1000.0, "pelvis": 100.0, "hand": 10.0, "gaze": 1.0, "posture": 1e-2}
@@ -347,6 +348,7 @@ def compare(tsid_python: str, duration: float, batch: int, tsid_physics: bool = 
             for side in order if index % 2 == 0 else order[::-1]:  # ABBA, batch by batch
                 batches[side].append(workers[side].run(count))
         summaries = {side: worker.finish() for side, worker in workers.items()}
+    fixed = _fixed_work(summaries["wbosc"]["tick_us_median"])
     ratios = [w / t for w, t in zip(batches["wbosc"], batches["tsid"])]
     quartiles = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else [ratios[0]] * 3
     return {"tsid_us_median": summaries["tsid"]["tick_us_median"],
@@ -355,7 +357,19 @@ def compare(tsid_python: str, duration: float, batch: int, tsid_physics: bool = 
             "batches": len(ratios), "batch_ticks": batch,
             "tsid_p99": summaries["tsid"]["tick_us_p99"], "wbosc_p99": summaries["wbosc"]["tick_us_p99"],
             "tsid_com_err_max_mm": summaries["tsid"]["com_err_max_mm"],
-            "wbosc_com_err_max_mm": summaries["wbosc"]["com_err_max_mm"]}
+            "wbosc_com_err_max_mm": summaries["wbosc"]["com_err_max_mm"], **fixed}
+
+
+def _fixed_work(length_us: float) -> dict:
+    """p99 / median of fixed work as long as ``length_us`` (``wbosc bench``'s ``fixed_work_*``),
+    timed after both sides finished: what the machine alone does to work of that length."""
+    import numpy as np  # noqa: PLC0415 (this module's imports must load in TSID's environment too)
+
+    from wbosc.behaviors.fixed_work import fixed_work_timings  # noqa: PLC0415
+
+    timings = fixed_work_timings(length_us, FIXED_WORK_SAMPLES)
+    median = float(np.median(timings))
+    return {"fixed_work_us_median": median, "fixed_work_p99_ratio": float(np.percentile(timings, 99)) / median}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -381,6 +395,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(f"TSID  tick median {summary['tsid_us_median']:7.1f} µs (p99 {summary['tsid_p99']:.1f})")
         print(f"wbosc tick median {summary['wbosc_us_median']:7.1f} µs (p99 {summary['wbosc_p99']:.1f})")
+        print(f"p99 / median: TSID {summary['tsid_p99'] / summary['tsid_us_median']:.2f}, "
+              f"wbosc {summary['wbosc_p99'] / summary['wbosc_us_median']:.2f}, fixed work as long as "
+              f"wbosc's median tick {summary['fixed_work_p99_ratio']:.2f}")
         print(f"CoM error max after 0.5 s: TSID {summary['tsid_com_err_max_mm']:.2f} mm, "
               f"wbosc {summary['wbosc_com_err_max_mm']:.2f} mm")
         low, high = summary["ratio_quartiles"]
