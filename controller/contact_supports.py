@@ -126,7 +126,8 @@ class SupportMotionEstimator:
     as a few fast samples: accelerations are capped at :data:`MAX_ACCELERATION` (and
     :data:`MAX_ANGULAR_ACCELERATION`) so that a jump is no impulse in a controller.
     The samples live in fixed buffers and each one is taken in one compiled call
-    (:func:`_add_sample`): one object's estimate took 42-57 µs of a runner tick as numpy calls.
+    (:func:`_add_sample`): one object's estimate took 42-57 µs of a runner tick as numpy calls,
+    23-26 µs so.
     """
 
     def __init__(self) -> None:

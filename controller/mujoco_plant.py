@@ -515,7 +515,7 @@ class MujocoPlant:
 @njit(cache=True)
 def _touches_floor(geom1: np.ndarray, geom2: np.ndarray, floor: int, non_foot: np.ndarray) -> bool:
     """Whether a contact pairs the floor with a geom ``non_foot`` marks (by geom id): one compiled
-    pass, instead of ~1 µs per contact in the interpreter (the plant checks every tick)."""
+    pass (the plant checks every tick; in the interpreter it took 2.6 µs with 8 contacts, 1.2 so)."""
     for c in range(geom1.shape[0]):
         if (geom1[c] == floor and non_foot[geom2[c]]) or (geom2[c] == floor and non_foot[geom1[c]]):
             return True
