@@ -598,6 +598,9 @@ class BehaviorRunner:
         changed goal starts now (its track's time is shifted to the reload instant)."""
         settles = self._condition_context.goals_settle_at
         for name, task in self._tasks.items():
+            if not task.HAS_GOAL:  # a constraint (joint limits, an obstacle): no goal to go on with
+                task.evaluate(self.robot)
+                continue
             old = specs.get(name)
             if tasks.get(name) is task and old is not None and _goal_key(old.goal) == _goal_key(self._specs[name].goal):
                 if name in tracks:

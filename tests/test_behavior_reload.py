@@ -164,3 +164,26 @@ def test_a_swap_that_raises_is_rolled_back_and_reported(setup) -> None:
     assert runner.log == log
     tick(runner, 1.3)
     assert runner.current_state == "done"
+
+
+
+SHIPPED = sorted(path.name for path in (Path(__file__).resolve().parents[1] / "yaml_skills").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("skill", SHIPPED)
+def test_every_shipped_skill_reloads_unchanged_mid_run(skill: str) -> None:
+    """Saving a shipped skill unchanged while it runs is applied in the state it is in, whatever
+    task types that state has. (Constraints, joint limits and obstacles, have no goal to go on with:
+    a reload used to raise TypeError setting theirs, in five of the shipped skills, and that ended
+    a live engine's servo loop.)"""
+    path = Path(__file__).resolve().parents[1] / "yaml_skills" / skill
+    runner = BehaviorRunner(load_skill(path), seed=0)
+    for _ in range(100):
+        runner.tick()
+    state, time = runner.current_state, runner.time_in_state
+    result = SkillWatcher(path).apply(runner, load_skill(path))
+    assert result.ok and f"continuing in '{state}'" in result.message, result
+    assert runner.current_state == state and runner.time_in_state == pytest.approx(time)
+    for _ in range(20):
+        runner.tick()
+    assert runner.safety.trip is None
