@@ -421,6 +421,8 @@ class MujocoPlant:
         Sums every active contact of the link's MuJoCo body (after fusion, the link's whole fused
         body): :func:`~wbosc.controller.mujoco_contact_wrenches.link_contact_wrenches`.
         """
+        if len(bodies) == 0 and len(points) == 0:  # a state without contacts (in flight)
+            return np.zeros((0, 6))
         points = np.ascontiguousarray(points, dtype=float)
         if points.shape != (len(bodies), 3):
             raise ValueError(f"contact_wrenches: need one 3D point per body, got shape {points.shape}")

@@ -81,6 +81,20 @@ def test_sustained_saturation_stops_the_run(tmp_path):
     assert "elbow" in metrics["safety"]["detail"] and metrics["safety"]["time"] == pytest.approx(0.3, abs=0.01)
 
 
+def test_a_state_without_contacts_falls_into_safe_mode_without_raising(tmp_path):
+    """A state with no contacts (the loader warns: nothing supports the robot) is in flight: the
+    engine solves it with no contact rows and the robot falls, into safe mode. Sensing its
+    (no) contact wrenches used to raise ValueError at the first tick."""
+    path = tmp_path / "no_contacts.yaml"
+    path.write_text(FALL_SKILL.replace("    contacts: [left_foot, right_foot]\n", "", 1))
+    skill = load_skill(path)
+    assert skill.states["stand"].contacts == () and any("no contacts" in str(w) for w in skill.warnings)
+    runner = BehaviorRunner(skill)
+    while not runner.safety.tripped and runner.time < 2.0:
+        runner.tick()
+    assert runner.safety.trip is not None and runner.safety.trip.reason == "fell"
+
+
 @pytest.fixture(scope="module")
 def fallen(tmp_path_factory):
     """A runner ticked until it fell, then one second in safe mode."""

@@ -88,9 +88,26 @@ def goal(ctx: Context, node: YNode, goal_type: GoalType, label: str, endpoint: b
     if amplitude is BAD or frequency is None or phase is None or fade_in is None or (
             "center" in body and center is None):
         return None
+    size = _fixed_size(goal_type.schema)
+    if isinstance(amplitude, list) and size is not None and len(amplitude) not in (1, size):
+        ctx.err(body.get("amplitude"), f"{label}: sinusoid amplitude: {len(amplitude)} numbers for a goal of {size}",
+                f"give {size} numbers, one per goal coordinate, or one number for all")
+        return None
     if isinstance(amplitude, list):
         amplitude = tuple(float(v) for v in amplitude)
     return SinusoidGoal(center, amplitude, frequency, phase, fade_in, node.span)
+
+
+def _fixed_size(schema: Mapping | None) -> int | None:
+    """The number of goal coordinates when the constant goal is an array of a fixed length (in the
+    schema itself or its array alternative), else None."""
+    if not schema:
+        return None
+    for option in (schema, *schema.get("anyOf", ())):
+        if option.get("type") == "array" and option.get("minItems") is not None and \
+                option.get("minItems") == option.get("maxItems"):
+            return int(option["minItems"])
+    return None
 
 
 def _reference(ctx: Context, node: YMap, form: str, label: str) -> ObjectGoal | FrameGoal | None:
