@@ -96,7 +96,10 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
     )
     if count != 1:
         raise RobotDescriptionError(f"{robot.urdf_path}: no <robot> element")
-    spec = mujoco.MjSpec.from_string(text)
+    try:
+        spec = mujoco.MjSpec.from_string(text)
+    except ValueError as exc:  # MuJoCo's parser on the URDF the description names
+        raise RobotDescriptionError(f"{robot.source}: MuJoCo cannot read the URDF {robot.urdf_path}: {exc}") from exc
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -259,7 +262,10 @@ class MujocoPlant:
         spec.option.impratio = physics.impratio
         spec.option.noslip_iterations = physics.noslip_iterations
         frames = _reference_frames(spec)
-        self.model: mujoco.MjModel = spec.compile()
+        try:
+            self.model: mujoco.MjModel = spec.compile()
+        except ValueError as exc:  # e.g. an inertia the description's settings leave invalid
+            raise RobotDescriptionError(f"{robot.source}: MuJoCo cannot compile the robot: {exc}") from exc
         self.data = mujoco.MjData(self.model)
         m = self.model
 

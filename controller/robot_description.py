@@ -32,11 +32,13 @@ does not simulate them either.
 
 from __future__ import annotations
 
+import difflib
 import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote
+from xml.etree import ElementTree
 
 import numpy as np
 import yaml
@@ -202,21 +204,81 @@ def _package_share(package: str) -> Path | None:
     return None
 
 
-def _find_package_share(package: str) -> Path:
+def _find_package_share(package: str, where: str) -> Path:
     """The installed package's share folder; RobotDescriptionError when it is not installed."""
     share = _package_share(package)
     if share is not None:
         return share
     raise RobotDescriptionError(
-        f"package '{package}' not found on sys.path; install it with `pip install {package}`"
+        f"{where}: package '{package}' not found on sys.path; install it with `pip install {package}`"
     )
 
 
+def _urdf_links(urdf_path: Path, where: str) -> set[str]:
+    """Names of the URDF's links (what contacts, frames and collision boxes attach to)."""
+    try:
+        root = ElementTree.parse(urdf_path).getroot()
+    except (OSError, ElementTree.ParseError) as exc:
+        raise RobotDescriptionError(f"{where}: cannot read the URDF {urdf_path}: {exc}") from exc
+    return {link.get("name", "") for link in root.iter("link")}
+
+
+def _check_link(body: str, links: set[str], where: str) -> None:
+    if body not in links:
+        close = difflib.get_close_matches(body, sorted(links), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise RobotDescriptionError(f"{where}: '{body}' is not a link of the URDF{hint}")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a key given twice in one mapping (the safe loader keeps the
+    last silently: an edit that duplicates a key would lose the other value)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice in this mapping", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
 def _vector(raw: object, size: int, where: str) -> np.ndarray:
-    values = np.asarray(raw, dtype=float) if isinstance(raw, (list, tuple)) else None
+    numbers = isinstance(raw, (list, tuple)) and all(_is_number(v) for v in raw)
+    values = np.asarray(raw, dtype=float) if numbers else None
     if values is None or values.shape != (size,) or not np.all(np.isfinite(values)):
         raise RobotDescriptionError(f"{where}: expected a list of {size} finite numbers, got {raw!r}")
     return values
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _number(raw: object, where: str, low: float = -np.inf, above: bool = False) -> float:
+    """A finite number of at least ``low`` (above it, with ``above``)."""
+    if not _is_number(raw) or not np.isfinite(raw) or raw < low or (above and raw == low):
+        bound = (f" {'above' if above else 'of at least'} {low:g}") if np.isfinite(low) else ""
+        raise RobotDescriptionError(f"{where}: expected a finite number{bound}, got {raw!r}")
+    return float(raw)
+
+
+def _mapping(raw: object, where: str) -> dict:
+    """A mapping (an absent or empty section reads as an empty one)."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise RobotDescriptionError(f"{where}: expected a mapping of names to entries, got {raw!r}")
+    return raw
+
+
+def _body(spec: dict, where: str) -> str:
+    body = spec.get("body")
+    if not isinstance(body, str) or not body:
+        raise RobotDescriptionError(f"{where}.body: expected the URDF link it is attached to, got {body!r}")
+    return body
 
 
 def _workspace(raw: object, where: str) -> Workspace:
@@ -248,7 +310,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
                 f"unknown robot '{name_or_path}'; available: {', '.join(available_robots())}"
             )
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
     except (OSError, yaml.YAMLError) as exc:
         raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from exc
     if not isinstance(raw, dict):
@@ -266,24 +328,25 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         raise RobotDescriptionError(f"{path}: urdf: expected a file path or {{path: ..., package: ...}}")
     package = str(urdf.get("package") or "")
     if package:
-        urdf_path = _find_package_share(package) / urdf["path"]
+        urdf_path = _find_package_share(package, f"{path}: urdf.package") / urdf["path"]
     else:  # a plain file, relative to this description
         urdf_path = (path.parent / Path(urdf["path"]).expanduser()).resolve()
     if not urdf_path.is_file():
         raise RobotDescriptionError(f"{path}: urdf.path: {urdf_path} does not exist")
 
     contacts = {}
-    for cname, spec in (need("contacts") or {}).items():
+    for cname, spec in _mapping(need("contacts"), f"{path}: contacts").items():
+        spec = _mapping(spec, f"{path}: contacts.{cname}")
         kind = spec.get("type", "flat")
         if kind not in ("flat", "point"):
             raise RobotDescriptionError(f"{path}: contacts.{cname}.type: expected 'flat' or 'point'")
-        size = _vector(spec["size"], 2, f"{path}: contacts.{cname}.size") if kind == "flat" else None
+        size = _vector(spec.get("size"), 2, f"{path}: contacts.{cname}.size") if kind == "flat" else None
         sole_box = spec.get("sole_box", False)
         if not isinstance(sole_box, bool) or (sole_box and kind != "flat"):
             raise RobotDescriptionError(f"{path}: contacts.{cname}.sole_box: true or false, flat contacts only")
         contacts[cname] = ContactSurface(
-            name=cname,
-            body=spec["body"],
+            name=str(cname),
+            body=_body(spec, f"{path}: contacts.{cname}"),
             kind=kind,
             center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: contacts.{cname}.center"),
             size=size,
@@ -292,39 +355,53 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         )
 
     frames = {}
-    for fname, spec in (need("frames") or {}).items():
+    for fname, spec in _mapping(need("frames"), f"{path}: frames").items():
+        spec = _mapping(spec, f"{path}: frames.{fname}")
         rpy = _vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: frames.{fname}.rpy")
         frames[fname] = FrameSpec(
-            name=fname,
-            body=spec["body"],
+            name=str(fname),
+            body=_body(spec, f"{path}: frames.{fname}"),
             position=_vector(spec.get("position", [0, 0, 0]), 3, f"{path}: frames.{fname}.position"),
             rotation=rpy_to_matrix(rpy),
         )
 
-    boxes = tuple(
-        CollisionBox(
+    boxes = []
+    for link, spec in _mapping(raw.get("collision_boxes"), f"{path}: collision_boxes").items():
+        spec = _mapping(spec, f"{path}: collision_boxes.{link}")
+        boxes.append(CollisionBox(
             link=str(link),
             center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.center"),
             size=_vector(spec.get("size"), 3, f"{path}: collision_boxes.{link}.size"),
             rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.rpy")),
-        )
-        for link, spec in (raw.get("collision_boxes") or {}).items()
-    )
+        ))
+    links = _urdf_links(urdf_path, f"{path}: urdf")
+    root_body = need("root_body")
+    _check_link(str(root_body), links, f"{path}: root_body")
+    for section, entries in (("contacts", contacts), ("frames", frames)):
+        for name, entry in entries.items():
+            _check_link(entry.body, links, f"{path}: {section}.{name}.body")
+    for box in boxes:
+        _check_link(box.link, links, f"{path}: collision_boxes.{box.link}")
     gaze_axis = _vector(raw.get("gaze_axis", [1, 0, 0]), 3, f"{path}: gaze_axis")
+    if not np.linalg.norm(gaze_axis) > 0.0:
+        raise RobotDescriptionError(f"{path}: gaze_axis: expected a direction, got the zero vector")
+    home = {str(joint): _number(value, f"{path}: home.{joint}")
+            for joint, value in _mapping(raw.get("home"), f"{path}: home").items()}
     return RobotDescription(
         name=str(need("name")),
         source=path,
         urdf_path=urdf_path,
         package=package,
-        root_body=str(need("root_body")),
-        armature=float(raw.get("armature", 0.0)),
-        friction_coefficient=float(raw.get("friction_coefficient", 0.8)),
+        root_body=str(root_body),
+        armature=_number(raw.get("armature", 0.0), f"{path}: armature", 0.0),
+        friction_coefficient=_number(raw.get("friction_coefficient", 0.8), f"{path}: friction_coefficient", 0.0,
+                                     above=True),
         contacts=contacts,
         frames=frames,
         gaze_axis=gaze_axis / np.linalg.norm(gaze_axis),
-        home={str(k): float(v) for k, v in (raw.get("home") or {}).items()},
-        collision_boxes=boxes,
-        minimum_inertia=float(raw.get("minimum_inertia", 0.0)),
+        home=home,
+        collision_boxes=tuple(boxes),
+        minimum_inertia=_number(raw.get("minimum_inertia", 0.0), f"{path}: minimum_inertia", 0.0),
         home_base_rpy=_vector(raw.get("home_base_rpy", [0, 0, 0]), 3, f"{path}: home_base_rpy"),
         workspace=_workspace(raw.get("workspace"), f"{path}: workspace"),
     )

@@ -217,3 +217,34 @@ def test_icub_plant_and_model_agree() -> None:
     assert np.allclose(full[np.ix_(joints, joints)], model.mass_matrix[6:, 6:], atol=1e-9)
     assert np.allclose(plant.data.qfrc_bias[joints], model.bias[6:], atol=1e-9)
     assert model.total_mass == pytest.approx(28.35, abs=0.01)
+
+
+# (name, text in g1.yaml, replacement, what the error names)
+BROKEN_DESCRIPTIONS = [
+    ("a contact without its body", "    body: left_ankle_roll_link\n", "", "contacts.left_foot.body"),
+    ("a word in a vector", "center: [0.035, 0.0, -0.035]", "center: [0.035, 0.0&6, -0.035]", "contacts.left_foot.center"),
+    ("contacts as a list", "contacts:\n  left_foot:", "contacts: [left_foot]\nunused:\n  left_foot:", "contacts: expected a mapping"),
+    ("a frame that is not a mapping", "  pelvis:      {body: pelvis}", "  pelvis:      pelvis", "frames.pelvis"),
+    ("a negative friction coefficient", "friction_coefficient: 0.8", "friction_coefficient: -0.8", "friction_coefficient"),
+    ("an armature that is not a number", "armature: 0.01", "armature: small", "armature"),
+    ("a zero gaze axis", "gaze_axis: [1.0, 0.0, 0.0]", "gaze_axis: [0, 0, 0]", "gaze_axis"),
+    ("a misspelt link", "    body: left_ankle_roll_link\n", "    body: left_ankle_rol_link\n",
+     "contacts.left_foot.body: 'left_ankle_rol_link' is not a link of the URDF; did you mean 'left_ankle_roll_link'?"),
+    ("a missing package", "package: example-robot-data", "package: example-robot-dat", "urdf.package: package"),
+    ("a key given twice", "name: g1\n", "name: g1\nname: g2\n", "key 'name' is given twice"),
+    ("a home angle that is not finite", "  left_knee_joint: 0.5", "  left_knee_joint: .nan", "home.left_knee_joint"),
+]
+
+
+@pytest.mark.parametrize(("name", "old", "new", "named"), BROKEN_DESCRIPTIONS, ids=[case[0] for case in BROKEN_DESCRIPTIONS])
+def test_a_broken_description_is_refused_naming_file_and_key(tmp_path: Path, name: str, old: str, new: str,
+                                                              named: str) -> None:
+    """Whatever is wrong in a robot description, ``load_robot`` raises RobotDescriptionError naming
+    the file and the key (it used to let KeyError, ValueError or a NaN home through)."""
+    text = (ROBOTS_DIR / "g1.yaml").read_text()
+    assert old in text
+    path = tmp_path / "broken.yaml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(RobotDescriptionError) as refused:
+        load_robot(path)
+    assert str(path) in str(refused.value) and named in str(refused.value), str(refused.value)
