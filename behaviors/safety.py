@@ -8,7 +8,9 @@
 * ``controller fault``: the engine refused its own command (non-finite torques, a singular
   contact space) for longer than :data:`FAULT_TIME`;
 * ``saturated``: some joint torque sat at its effort limit for longer than ``saturation_time``
-  without a break (default :data:`SATURATION_TIME`).
+  without a break (default :data:`SATURATION_TIME`);
+* ``internal error``: an exception escaped a tick of a live engine (a bug;
+  :meth:`SafetyMonitor.internal_error`): the engine stays up, reports it and can be reset.
 
 Once tripped, the behavior stops (no goals, no transitions, no whole-body control) and every tick
 sends the safe-mode torques instead (:meth:`ServoLoop.tick_safe <wbosc.primitives.servo.ServoLoop.tick_safe>`):
@@ -46,7 +48,7 @@ SATURATION_TIME = 1.0  # s
 class Trip:
     """Why and when the run went to safe mode."""
 
-    reason: str  # "fell", "non-finite state", "controller fault", "saturated"
+    reason: str  # "fell", "non-finite state", "controller fault", "saturated", "internal error"
     detail: str
     time: float
     mode: str
@@ -77,6 +79,13 @@ class SafetyMonitor:
     @property
     def tripped(self) -> bool:
         return self.trip is not None
+
+    def internal_error(self, time: float, detail: str) -> Trip:
+        """Trip on an exception that escaped a tick (a bug): the robot goes to safe mode, and a
+        live engine, which calls this, stays up to report it and to be reset."""
+        if self.trip is None:
+            self.trip = Trip("internal error", detail, time, self.mode)
+        return self.trip
 
     def check(self, time: float, q: np.ndarray, v: np.ndarray, fallen: bool, command: TorqueCommand,
               joint_names: list[str]) -> Trip | None:

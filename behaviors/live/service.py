@@ -190,7 +190,12 @@ class LiveService:
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
                 self._report_reload(result)
-            runner.tick()
+            try:
+                runner.tick()
+            except Exception as exc:  # noqa: BLE001 (a bug in a tick must not end the engine)
+                if runner.safety.tripped:
+                    raise  # the safe mode's own tick failed: there is nothing safer to fall back on
+                runner.safety.internal_error(runner.time, f"{type(exc).__name__}: {exc}")
             if runner.safety.trip is not self._reported_trip:  # tripped (or cleared by a reset)
                 self._reported_trip = runner.safety.trip
                 if self._reported_trip is not None:
