@@ -317,6 +317,20 @@ def test_an_inherited_transition_to_the_state_itself_is_warned_about(tmp_path: P
     assert not any("a transition to itself" in p.message for p in check_skill(write(tmp_path, VALID, "ok.yaml"))[1])
 
 
+def test_an_unused_template_that_is_not_a_mapping_is_an_error_not_an_exception(tmp_path: Path) -> None:
+    """The check of unused templates looked the template up among the valid ones (KeyError)."""
+    path = write(tmp_path, VALID.replace("templates:\n", "templates:\n  spare: 3\n"))
+    errors = errors_of(path)
+    assert any(":" in e and "template 'spare': expected a mapping, got the number 3" in e for e in errors), errors
+
+
+@pytest.mark.parametrize(("written", "iterations"), [("3.0", 3), ("-0.0", 0)])
+def test_an_integral_float_of_noslip_iterations_is_its_integer(tmp_path: Path, written: str, iterations: int) -> None:
+    """The schema's integer admits 3.0 and -0.0; the plant's options take an int (it raised ValueError)."""
+    skill = load_skill(write(tmp_path, VALID.replace("robot: g1\n", f"robot: g1\nphysics: {{noslip_iterations: {written}}}\n")))
+    assert skill.physics.noslip_iterations == iterations and isinstance(skill.physics.noslip_iterations, int)
+
+
 def test_load_skill_raises_with_all_problems(tmp_path: Path) -> None:
     path = write(tmp_path, VALID.replace("type: com,", "type: comm,"))
     with pytest.raises(SkillError) as info:

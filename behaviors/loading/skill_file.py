@@ -82,7 +82,8 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
                                if isinstance(root.get("templates"), YMap) else []):
         if template not in ctx.used_templates:
             ctx.warn(key, f"template '{template}' is never used")
-            _check_template(ctx, template)
+            if template in ctx.templates:  # else it is not a mapping, which is reported already
+                _check_template(ctx, template)
     if initial is not None:
         _check_reachability(ctx, initial, states, terminal)
 
@@ -114,6 +115,8 @@ def _physics(ctx: Context, node: YNode | None) -> PhysicsOptions:
     plain = resolve(ctx, node)
     if plain is BAD or not check_schema(ctx, fmt.PHYSICS_SCHEMA, plain, node, "physics"):
         return PhysicsOptions()
+    if isinstance(plain.get("noslip_iterations"), float):  # the schema's integer admits 3.0 (and -0.0)
+        plain = {**plain, "noslip_iterations": int(plain["noslip_iterations"])}
     return PhysicsOptions(**plain)
 
 
