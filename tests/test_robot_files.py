@@ -231,6 +231,7 @@ BROKEN_DESCRIPTIONS = [
     ("a misspelt link", "    body: left_ankle_roll_link\n", "    body: left_ankle_rol_link\n",
      "contacts.left_foot.body: 'left_ankle_rol_link' is not a link of the URDF; did you mean 'left_ankle_roll_link'?"),
     ("a missing package", "package: example-robot-data", "package: example-robot-dat", "urdf.package: package"),
+    ("a list as a key", "name: g1\n", "name: g1\n? [a, b]\n: 1\n", "found unhashable key"),
     ("a key given twice", "name: g1\n", "name: g1\nname: g2\n", "key 'name' is given twice"),
     ("a home angle that is not finite", "  left_knee_joint: 0.5", "  left_knee_joint: .nan", "home.left_knee_joint"),
 ]
