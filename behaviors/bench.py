@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbosc.behaviors.collector import freeze_setup_objects
-from wbosc.behaviors.fixed_work import fixed_work_timings
+from wbosc.behaviors.fixed_work import fixed_work_summary
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -148,8 +148,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
     timings, model_ticks = timings[:steps], model_ticks[:steps]
     control, model, tasks, engine = np.median(timings, axis=0)
     p99 = float(np.percentile(timings[:, 0], 99))
-    fixed = fixed_work_timings(control, min(steps, MAX_FIXED_WORK_SAMPLES))  # after the loop: rtf unaffected
-    fixed_median = float(np.median(fixed))
+    fixed = fixed_work_summary(control, min(steps, MAX_FIXED_WORK_SAMPLES))  # after the loop: rtf unaffected
     servo_ticks = timings[~model_ticks, 0]
     settled = com_err[int(SETTLE_S / loop.plant.timestep):steps]
     hand_err = np.linalg.norm(scenario.hand_target - loop.robot.frame_placement("right_hand").translation)
@@ -161,8 +160,7 @@ def run_benchmark(duration: float = 10.0, regulate_internal_forces: bool = True,
         "tick_us_median": float(control),
         "tick_us_p99": p99,
         "tick_p99_ratio": p99 / float(control),
-        "fixed_work_us_median": fixed_median,
-        "fixed_work_p99_ratio": float(np.percentile(fixed, 99)) / fixed_median,
+        **fixed,
         "model_us": float(model),
         "tasks_us": float(tasks),
         "engine_us": float(engine),

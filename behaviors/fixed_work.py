@@ -46,3 +46,11 @@ def fixed_work_timings(target_us: float, samples: int) -> np.ndarray:
         spin(iterations)
         timings[k] = (time.perf_counter() - start) * 1e6
     return timings
+
+
+def fixed_work_summary(target_us: float, samples: int) -> dict[str, float]:
+    """``fixed_work_us_median`` and ``fixed_work_p99_ratio`` (p99 / median) of ``samples`` timings
+    of fixed work as long as ``target_us``: the keys ``wbosc bench`` and ``tsid_compare`` report."""
+    timings = fixed_work_timings(target_us, samples)
+    median = float(np.median(timings))
+    return {"fixed_work_us_median": median, "fixed_work_p99_ratio": float(np.percentile(timings, 99)) / median}

@@ -348,7 +348,10 @@ def compare(tsid_python: str, duration: float, batch: int, tsid_physics: bool = 
             for side in order if index % 2 == 0 else order[::-1]:  # ABBA, batch by batch
                 batches[side].append(workers[side].run(count))
         summaries = {side: worker.finish() for side, worker in workers.items()}
-    fixed = _fixed_work(summaries["wbosc"]["tick_us_median"])
+    # what the machine alone does to work as long as wbosc's median tick, timed after both sides
+    from wbosc.behaviors.fixed_work import fixed_work_summary  # noqa: PLC0415 (imports must load in TSID's environment)
+
+    fixed = fixed_work_summary(summaries["wbosc"]["tick_us_median"], FIXED_WORK_SAMPLES)
     ratios = [w / t for w, t in zip(batches["wbosc"], batches["tsid"])]
     quartiles = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else [ratios[0]] * 3
     return {"tsid_us_median": summaries["tsid"]["tick_us_median"],
@@ -359,17 +362,6 @@ def compare(tsid_python: str, duration: float, batch: int, tsid_physics: bool = 
             "tsid_com_err_max_mm": summaries["tsid"]["com_err_max_mm"],
             "wbosc_com_err_max_mm": summaries["wbosc"]["com_err_max_mm"], **fixed}
 
-
-def _fixed_work(length_us: float) -> dict:
-    """p99 / median of fixed work as long as ``length_us`` (``wbosc bench``'s ``fixed_work_*``),
-    timed after both sides finished: what the machine alone does to work of that length."""
-    import numpy as np  # noqa: PLC0415 (this module's imports must load in TSID's environment too)
-
-    from wbosc.behaviors.fixed_work import fixed_work_timings  # noqa: PLC0415
-
-    timings = fixed_work_timings(length_us, FIXED_WORK_SAMPLES)
-    median = float(np.median(timings))
-    return {"fixed_work_us_median": median, "fixed_work_p99_ratio": float(np.percentile(timings, 99)) / median}
 
 
 def main(argv: list[str] | None = None) -> int:

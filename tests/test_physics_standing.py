@@ -121,7 +121,9 @@ def test_benchmark_scenario_meets_the_first_bars() -> None:
     assert result["com_err_max_mm"] < 0.4
     assert result["hand_err_final_mm"] < 0.02
     assert result["tick_p99_ratio"] == result["tick_us_p99"] / result["tick_us_median"]
-    assert result["fixed_work_us_median"] > 0 and result["fixed_work_p99_ratio"] >= 1.0
+    # the fixed work is calibrated to the median tick (p99 / median >= 1 holds for any timings, so
+    # the ratio itself is not what is checked): a factor of 4 either way is far beyond the noise
+    assert result["tick_us_median"] / 4 < result["fixed_work_us_median"] < result["tick_us_median"] * 4, result
 
 
 def test_without_internal_force_control_the_swaying_robot_falls() -> None:
