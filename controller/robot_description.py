@@ -35,7 +35,7 @@ from __future__ import annotations
 import difflib
 import re
 import sys
-from collections.abc import Hashable
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote
@@ -44,6 +44,7 @@ from xml.etree import ElementTree
 import numpy as np
 import yaml
 
+from wbosc.controller.description_yaml import read_description_yaml
 from wbosc.controller.rotations import rpy_to_matrix
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
@@ -231,23 +232,6 @@ def _check_link(body: str, links: set[str], where: str) -> None:
         raise RobotDescriptionError(f"{where}: '{body}' is not a link of the URDF{hint}")
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing a key given twice in one mapping (the safe loader keeps the
-    last silently: an edit that duplicates a key would lose the other value)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: set = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if not isinstance(key, Hashable):
-                continue  # the safe loader refuses it, with its position
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} is given twice in this mapping", key_node.start_mark)
-            seen.add(key)
-        return super().construct_mapping(node, deep)
-
-
 def _vector(raw: object, size: int, where: str) -> np.ndarray:
     numbers = isinstance(raw, (list, tuple)) and all(_is_number(v) for v in raw)
     values = np.asarray(raw, dtype=float) if numbers else None
@@ -269,33 +253,42 @@ def _number(raw: object, where: str, low: float = -np.inf, above: bool = False) 
 
 
 def _mapping(raw: object, where: str) -> dict:
-    """A mapping (an absent or empty section reads as an empty one)."""
+    """A mapping: a section or one of its entries (an absent or empty one reads as empty)."""
     if raw is None:
         return {}
     if not isinstance(raw, dict):
-        raise RobotDescriptionError(f"{where}: expected a mapping of names to entries, got {raw!r}")
+        raise RobotDescriptionError(f"{where}: expected a mapping of keys to values, got {raw!r}")
     return raw
 
 
 def _body(spec: dict, where: str) -> str:
+    """The ``body`` of a contact or frame entry (``where``: that key's position)."""
     body = spec.get("body")
     if not isinstance(body, str) or not body:
-        raise RobotDescriptionError(f"{where}.body: expected the URDF link it is attached to, got {body!r}")
+        raise RobotDescriptionError(f"{where}: expected the URDF link it is attached to, got {body!r}")
     return body
 
 
-def _workspace(raw: object, where: str) -> Workspace:
+def _workspace(raw: object, at: Callable[..., str]) -> Workspace:
+    """The ``workspace:`` entry; ``at(*keys)`` names where a key is written (``KeyPositions.at``)."""
     if raw is None:
         return Workspace()
     if not isinstance(raw, dict) or not isinstance(raw.get("box", {}), dict):
-        raise RobotDescriptionError(f"{where}: expected a mapping with 'box: {{min, max}}' and 'com_height'")
+        raise RobotDescriptionError(f"{at('workspace')}: expected a mapping with 'box: {{min, max}}' and 'com_height'")
     box = raw.get("box", {})
-    low = _vector(box["min"], 3, f"{where}.box.min") if "min" in box else np.full(3, -np.inf)
-    high = _vector(box["max"], 3, f"{where}.box.max") if "max" in box else np.full(3, np.inf)
-    height = _vector(raw["com_height"], 2, f"{where}.com_height") if "com_height" in raw else (-np.inf, np.inf)
+    low = _vector(box["min"], 3, at("workspace", "box", "min")) if "min" in box else np.full(3, -np.inf)
+    high = _vector(box["max"], 3, at("workspace", "box", "max")) if "max" in box else np.full(3, np.inf)
+    height = (_vector(raw["com_height"], 2, at("workspace", "com_height")) if "com_height" in raw
+              else (-np.inf, np.inf))
     if np.any(low >= high) or height[0] >= height[1]:
-        raise RobotDescriptionError(f"{where}: each minimum must be below its maximum")
+        raise RobotDescriptionError(f"{at('workspace')}: each minimum must be below its maximum")
     return Workspace(low, high, (float(height[0]), float(height[1])))
+
+
+def _yaml_position(path: Path, error: Exception) -> str:
+    """``file:line:col`` of a YAML error that has a position, else the file."""
+    mark = getattr(error, "problem_mark", None)
+    return f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
 
 
 def available_robots() -> list[str]:
@@ -313,98 +306,99 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
                 f"unknown robot '{name_or_path}'; available: {', '.join(available_robots())}"
             )
     try:
-        raw = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
-    except (OSError, yaml.YAMLError) as exc:
-        raise RobotDescriptionError(f"{path}: cannot read robot description: {exc}") from exc
+        raw, positions = read_description_yaml(path)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise RobotDescriptionError(f"{_yaml_position(path, exc)}: cannot read robot description: {exc}") from exc
+    at = positions.at  # "file:line:col: key.path", for every message below
     if not isinstance(raw, dict):
         raise RobotDescriptionError(f"{path}: expected a mapping at top level")
 
     def need(key: str) -> object:
         if key not in raw:
-            raise RobotDescriptionError(f"{path}: missing key '{key}'")
+            raise RobotDescriptionError(f"{at()}: missing key '{key}'")
         return raw[key]
 
     urdf = need("urdf")
     if isinstance(urdf, str):
         urdf = {"path": urdf}
     if not isinstance(urdf, dict) or not isinstance(urdf.get("path"), str):
-        raise RobotDescriptionError(f"{path}: urdf: expected a file path or {{path: ..., package: ...}}")
+        raise RobotDescriptionError(f"{at('urdf')}: expected a file path or {{path: ..., package: ...}}")
     package = str(urdf.get("package") or "")
     if package:
-        urdf_path = _find_package_share(package, f"{path}: urdf.package") / urdf["path"]
+        urdf_path = _find_package_share(package, at("urdf", "package")) / urdf["path"]
     else:  # a plain file, relative to this description
         urdf_path = (path.parent / Path(urdf["path"]).expanduser()).resolve()
     if not urdf_path.is_file():
-        raise RobotDescriptionError(f"{path}: urdf.path: {urdf_path} does not exist")
+        raise RobotDescriptionError(f"{at('urdf', 'path')}: {urdf_path} does not exist")
 
     contacts = {}
-    for cname, spec in _mapping(need("contacts"), f"{path}: contacts").items():
-        spec = _mapping(spec, f"{path}: contacts.{cname}")
+    for cname, spec in _mapping(need("contacts"), at("contacts")).items():
+        spec = _mapping(spec, at("contacts", cname))
         kind = spec.get("type", "flat")
         if kind not in ("flat", "point"):
-            raise RobotDescriptionError(f"{path}: contacts.{cname}.type: expected 'flat' or 'point'")
-        size = _vector(spec.get("size"), 2, f"{path}: contacts.{cname}.size") if kind == "flat" else None
+            raise RobotDescriptionError(f"{at('contacts', cname, 'type')}: expected 'flat' or 'point'")
+        size = _vector(spec.get("size"), 2, at("contacts", cname, "size")) if kind == "flat" else None
         sole_box = spec.get("sole_box", False)
         if not isinstance(sole_box, bool) or (sole_box and kind != "flat"):
-            raise RobotDescriptionError(f"{path}: contacts.{cname}.sole_box: true or false, flat contacts only")
+            raise RobotDescriptionError(f"{at('contacts', cname, 'sole_box')}: true or false, flat contacts only")
         contacts[cname] = ContactSurface(
             name=str(cname),
-            body=_body(spec, f"{path}: contacts.{cname}"),
+            body=_body(spec, at("contacts", cname, "body")),
             kind=kind,
-            center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: contacts.{cname}.center"),
+            center=_vector(spec.get("center", [0, 0, 0]), 3, at("contacts", cname, "center")),
             size=size,
-            rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: contacts.{cname}.rpy")),
+            rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, at("contacts", cname, "rpy"))),
             sole_box=sole_box,
         )
 
     frames = {}
-    for fname, spec in _mapping(need("frames"), f"{path}: frames").items():
-        spec = _mapping(spec, f"{path}: frames.{fname}")
-        rpy = _vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: frames.{fname}.rpy")
+    for fname, spec in _mapping(need("frames"), at("frames")).items():
+        spec = _mapping(spec, at("frames", fname))
+        rpy = _vector(spec.get("rpy", [0, 0, 0]), 3, at("frames", fname, "rpy"))
         frames[fname] = FrameSpec(
             name=str(fname),
-            body=_body(spec, f"{path}: frames.{fname}"),
-            position=_vector(spec.get("position", [0, 0, 0]), 3, f"{path}: frames.{fname}.position"),
+            body=_body(spec, at("frames", fname, "body")),
+            position=_vector(spec.get("position", [0, 0, 0]), 3, at("frames", fname, "position")),
             rotation=rpy_to_matrix(rpy),
         )
 
     boxes = []
-    for link, spec in _mapping(raw.get("collision_boxes"), f"{path}: collision_boxes").items():
-        spec = _mapping(spec, f"{path}: collision_boxes.{link}")
+    for link, spec in _mapping(raw.get("collision_boxes"), at("collision_boxes")).items():
+        spec = _mapping(spec, at("collision_boxes", link))
         boxes.append(CollisionBox(
             link=str(link),
-            center=_vector(spec.get("center", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.center"),
-            size=_vector(spec.get("size"), 3, f"{path}: collision_boxes.{link}.size"),
-            rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, f"{path}: collision_boxes.{link}.rpy")),
+            center=_vector(spec.get("center", [0, 0, 0]), 3, at("collision_boxes", link, "center")),
+            size=_vector(spec.get("size"), 3, at("collision_boxes", link, "size")),
+            rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, at("collision_boxes", link, "rpy"))),
         ))
-    links = _urdf_links(urdf_path, f"{path}: urdf")
+    links = _urdf_links(urdf_path, at("urdf"))
     root_body = need("root_body")
-    _check_link(str(root_body), links, f"{path}: root_body")
+    _check_link(str(root_body), links, at("root_body"))
     for section, entries in (("contacts", contacts), ("frames", frames)):
         for name, entry in entries.items():
-            _check_link(entry.body, links, f"{path}: {section}.{name}.body")
+            _check_link(entry.body, links, at(section, name, "body"))
     for box in boxes:
-        _check_link(box.link, links, f"{path}: collision_boxes.{box.link}")
-    gaze_axis = _vector(raw.get("gaze_axis", [1, 0, 0]), 3, f"{path}: gaze_axis")
+        _check_link(box.link, links, at("collision_boxes", box.link))
+    gaze_axis = _vector(raw.get("gaze_axis", [1, 0, 0]), 3, at("gaze_axis"))
     if not np.linalg.norm(gaze_axis) > 0.0:
-        raise RobotDescriptionError(f"{path}: gaze_axis: expected a direction, got the zero vector")
-    home = {str(joint): _number(value, f"{path}: home.{joint}")
-            for joint, value in _mapping(raw.get("home"), f"{path}: home").items()}
+        raise RobotDescriptionError(f"{at('gaze_axis')}: expected a direction, got the zero vector")
+    home = {str(joint): _number(value, at("home", joint))
+            for joint, value in _mapping(raw.get("home"), at("home")).items()}
     return RobotDescription(
         name=str(need("name")),
         source=path,
         urdf_path=urdf_path,
         package=package,
         root_body=str(root_body),
-        armature=_number(raw.get("armature", 0.0), f"{path}: armature", 0.0),
-        friction_coefficient=_number(raw.get("friction_coefficient", 0.8), f"{path}: friction_coefficient", 0.0,
+        armature=_number(raw.get("armature", 0.0), at("armature"), 0.0),
+        friction_coefficient=_number(raw.get("friction_coefficient", 0.8), at("friction_coefficient"), 0.0,
                                      above=True),
         contacts=contacts,
         frames=frames,
         gaze_axis=gaze_axis / np.linalg.norm(gaze_axis),
         home=home,
         collision_boxes=tuple(boxes),
-        minimum_inertia=_number(raw.get("minimum_inertia", 0.0), f"{path}: minimum_inertia", 0.0),
-        home_base_rpy=_vector(raw.get("home_base_rpy", [0, 0, 0]), 3, f"{path}: home_base_rpy"),
-        workspace=_workspace(raw.get("workspace"), f"{path}: workspace"),
+        minimum_inertia=_number(raw.get("minimum_inertia", 0.0), at("minimum_inertia"), 0.0),
+        home_base_rpy=_vector(raw.get("home_base_rpy", [0, 0, 0]), 3, at("home_base_rpy")),
+        workspace=_workspace(raw.get("workspace"), at),
     )

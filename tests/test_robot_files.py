@@ -220,32 +220,45 @@ def test_icub_plant_and_model_agree() -> None:
 
 
 # (name, text in g1.yaml, replacement, what the error names)
-BROKEN_DESCRIPTIONS = [
-    ("a contact without its body", "    body: left_ankle_roll_link\n", "", "contacts.left_foot.body"),
-    ("a word in a vector", "center: [0.035, 0.0, -0.035]", "center: [0.035, 0.0&6, -0.035]", "contacts.left_foot.center"),
-    ("contacts as a list", "contacts:\n  left_foot:", "contacts: [left_foot]\nunused:\n  left_foot:", "contacts: expected a mapping"),
-    ("a frame that is not a mapping", "  pelvis:      {body: pelvis}", "  pelvis:      pelvis", "frames.pelvis"),
-    ("a negative friction coefficient", "friction_coefficient: 0.8", "friction_coefficient: -0.8", "friction_coefficient"),
-    ("an armature that is not a number", "armature: 0.01", "armature: small", "armature"),
-    ("a zero gaze axis", "gaze_axis: [1.0, 0.0, 0.0]", "gaze_axis: [0, 0, 0]", "gaze_axis"),
+BROKEN_DESCRIPTIONS = [  # what is broken, text replaced, its replacement, key named, line the message gives
+    ("a contact without its body", "    body: left_ankle_roll_link\n", "", "contacts.left_foot.body", "  left_foot:"),
+    ("a word in a vector", "center: [0.035, 0.0, -0.035]", "center: [0.035, 0.0&6, -0.035]", "contacts.left_foot.center",
+     "    center: [0.035, 0.0&6"),
+    ("contacts as a list", "contacts:\n  left_foot:", "contacts: [left_foot]\nunused:\n  left_foot:",
+     "contacts: expected a mapping", "contacts: [left_foot]"),
+    ("a frame that is not a mapping", "  pelvis:      {body: pelvis}", "  pelvis:      pelvis", "frames.pelvis",
+     "  pelvis:      pelvis"),
+    ("a negative friction coefficient", "friction_coefficient: 0.8", "friction_coefficient: -0.8", "friction_coefficient",
+     "friction_coefficient: -0.8"),
+    ("an armature that is not a number", "armature: 0.01", "armature: small", "armature", "armature: small"),
+    ("a zero gaze axis", "gaze_axis: [1.0, 0.0, 0.0]", "gaze_axis: [0, 0, 0]", "gaze_axis", "gaze_axis: [0, 0, 0]"),
     ("a misspelt link", "    body: left_ankle_roll_link\n", "    body: left_ankle_rol_link\n",
-     "contacts.left_foot.body: 'left_ankle_rol_link' is not a link of the URDF; did you mean 'left_ankle_roll_link'?"),
-    ("a missing package", "package: example-robot-data", "package: example-robot-dat", "urdf.package: package"),
-    ("a list as a key", "name: g1\n", "name: g1\n? [a, b]\n: 1\n", "found unhashable key"),
-    ("a key given twice", "name: g1\n", "name: g1\nname: g2\n", "key 'name' is given twice"),
-    ("a home angle that is not finite", "  left_knee_joint: 0.5", "  left_knee_joint: .nan", "home.left_knee_joint"),
+     "contacts.left_foot.body: 'left_ankle_rol_link' is not a link of the URDF; did you mean 'left_ankle_roll_link'?",
+     "    body: left_ankle_rol_link"),
+    ("a missing package", "package: example-robot-data", "package: example-robot-dat", "urdf.package: package",
+     "  package: example-robot-dat"),
+    ("a list as a key", "name: g1\n", "name: g1\n? [a, b]\n: 1\n", "found unhashable key", "? [a, b]"),
+    ("a key given twice", "name: g1\n", "name: g1\nname: g2\n", "key 'name' is given twice", "name: g2"),
+    ("a home angle that is not finite", "  left_knee_joint: 0.5", "  left_knee_joint: .nan", "home.left_knee_joint",
+     "  left_knee_joint: .nan"),
 ]
 
 
-@pytest.mark.parametrize(("name", "old", "new", "named"), BROKEN_DESCRIPTIONS, ids=[case[0] for case in BROKEN_DESCRIPTIONS])
-def test_a_broken_description_is_refused_naming_file_and_key(tmp_path: Path, name: str, old: str, new: str,
-                                                              named: str) -> None:
+@pytest.mark.parametrize(("name", "old", "new", "named", "line_of"), BROKEN_DESCRIPTIONS,
+                         ids=[case[0] for case in BROKEN_DESCRIPTIONS])
+def test_a_broken_description_is_refused_naming_file_line_and_key(tmp_path: Path, name: str, old: str, new: str,
+                                                                  named: str, line_of: str) -> None:
     """Whatever is wrong in a robot description, ``load_robot`` raises RobotDescriptionError naming
-    the file and the key (it used to let KeyError, ValueError or a NaN home through)."""
+    the file, the line (of the key, or of the entry that lacks it) and the key (it used to let
+    KeyError, ValueError or a NaN home through, and gave no line)."""
     text = (ROBOTS_DIR / "g1.yaml").read_text()
     assert old in text
+    broken = text.replace(old, new, 1)
+    start = broken.index("\n" + line_of) + 1
+    line = broken[:start].count("\n") + 1
     path = tmp_path / "broken.yaml"
-    path.write_text(text.replace(old, new, 1))
+    path.write_text(broken)
     with pytest.raises(RobotDescriptionError) as refused:
         load_robot(path)
+    assert f"{path}:{line}:" in str(refused.value), str(refused.value)
     assert str(path) in str(refused.value) and named in str(refused.value), str(refused.value)
