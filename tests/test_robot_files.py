@@ -262,3 +262,12 @@ def test_a_broken_description_is_refused_naming_file_line_and_key(tmp_path: Path
         load_robot(path)
     assert f"{path}:{line}:" in str(refused.value), str(refused.value)
     assert str(path) in str(refused.value) and named in str(refused.value), str(refused.value)
+
+
+def test_a_description_that_is_not_utf8_is_refused_naming_the_file(tmp_path: Path) -> None:
+    """Bytes that are not UTF-8 are a RobotDescriptionError naming the file (a UnicodeDecodeError
+    escaped before)."""
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes((ROBOTS_DIR / "g1.yaml").read_text().replace("# Unitree", "# Unitree \u00e9").encode("latin-1"))
+    with pytest.raises(RobotDescriptionError, match=f"{path}: cannot read robot description: 'utf-8' codec"):
+        load_robot(path)
