@@ -25,6 +25,7 @@ from wbosc.behaviors.conditions import ConditionContext, describe, holds, track_
 from wbosc.behaviors.goal_limits import check_goal, check_point
 from wbosc.behaviors.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.initial_state import initial_configuration
+from wbosc.behaviors.rollback import restore, snapshot
 from wbosc.behaviors.safety import SATURATION_TIME, SafetyMonitor
 from wbosc.behaviors.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.controller.engine import TorqueCommand
@@ -558,17 +559,21 @@ class BehaviorRunner:
         kept when the new skill still has it, otherwise the initial state is entered. Should the
         swap raise, the runner's own attributes (skill, state, tasks, primitive, log) are put back
         before the exception propagates, so the previous version runs on; what the swap changed in
-        place on tasks it kept (their gains, a fresh command) is not undone.
+        place on the objects it keeps (tasks and their policies, the internal-force control, object
+        drives: gains, a fresh command that unlocks joints) is put back too (:mod:`rollback`).
         """
         if (skill.robot, skill.scene_objects(), skill.physics, skill.model_rate) != (
                 self.skill.robot, self.skill.scene_objects(), self.skill.physics, self.skill.model_rate):
             raise ValueError("robot, scene, physics or model_rate changed: restart the run to apply")
         saved = {**vars(self), "log": list(self.log)}
+        kept = snapshot([*self._tasks.values(), *(task.policy for task in self._tasks.values()),
+                         self._internal_control, self._internal_control.policy, *self._drives.values()])
         try:
             return self._swap(skill)
         except Exception:
             vars(self).clear()
             vars(self).update(saved)
+            restore(kept)
             raise
 
     def _swap(self, skill: Skill) -> str:

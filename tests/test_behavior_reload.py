@@ -166,6 +166,29 @@ def test_a_swap_that_raises_is_rolled_back_and_reported(setup) -> None:
     assert runner.current_state == "done"
 
 
+def test_a_swap_that_raises_puts_back_what_it_changed_on_the_tasks_it_kept(setup) -> None:
+    """The swap changes kept tasks in place (gains, a fresh command) before it is done: should it
+    raise after that (here an invalid gain on a later task, standing in for a bug), the tasks are
+    as they were, gains included, and the previous version runs on."""
+    path, runner, watcher = setup
+    tick(runner, 0.2)
+    com, pelvis = runner.primitive.task("com"), runner.primitive.task("pelvis")
+    gains = (com.policy.kp.copy(), com.policy.kd.copy(), pelvis.policy.kp.copy())
+    goal = com.goal.copy()
+    skill = runner.skill
+    shift = skill.states["shift"]
+    (com_spec,), (pelvis_spec,), *rest = shift.levels  # one task per level, in order
+    edited = replace(shift, levels=((replace(com_spec, kp=100.0, kd=20.0),), (replace(pelvis_spec, kp=float("nan")),),
+                                    *rest))
+    result = watcher.apply(runner, replace(skill, states={**skill.states, "shift": edited}))
+    assert not result.ok and "kp must be finite" in result.message, result
+    assert runner.primitive.task("com") is com
+    assert np.array_equal(com.policy.kp, gains[0]) and np.array_equal(com.policy.kd, gains[1])
+    assert np.array_equal(pelvis.policy.kp, gains[2]) and np.array_equal(com.goal, goal)
+    tick(runner, 1.3)
+    assert runner.current_state == "done"
+
+
 
 SHIPPED = sorted(path.name for path in (Path(__file__).resolve().parents[1] / "yaml_skills").glob("*.yaml"))
 
