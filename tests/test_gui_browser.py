@@ -139,6 +139,7 @@ def test_save_gains_button_writes_the_file_and_reports_it(page, setup):
 
 
 def test_hot_reload_results_appear_as_notifications(page, setup):
+    _expect_text(page, "State machine")  # the page is connected: a notification sent before would be missed
     text = setup.skill.read_text()
     setup.skill.write_text(text.replace("type: orientation", "type: orientatoin"))
     _expect_text(page, "edit rejected", 10.0)
