@@ -14,6 +14,7 @@ from wbosc.controller.internal_force_planning import (
     InternalForcePlanner,
     com_rows,
     linkage,
+    plan_summary,
     predict_wrenches,
 )
 from wbosc.controller.internal_forces import InternalForceReference, internal_force_model, regulated_rows
@@ -206,7 +207,10 @@ def test_an_entry_blend_is_applied_in_full_while_a_pulled_back_request_is_still_
     def tick(offset: float, shift: np.ndarray | None):
         W, rows = request(offset)
         _, plan = planner.before(geometry, W, rows, shift, robot.com())
-        planner.after(geometry, W, plan.predicted, plan, (planner._net, np.zeros(2, dtype=np.int64), None, 1.0, False))
+        summary = plan_summary(geometry.anchors, geometry.flat, geometry.row_starts, robot.com(), plan.predicted,
+                               plan.predicted, geometry.rotations, geometry.half_sizes,
+                               robot.robot.friction_coefficient, W, geometry.first_is_flat, False)
+        planner.after(geometry, W, plan.predicted, plan, summary)  # the tick's wrenches: the plan's prediction
         return plan
 
     pulled = tick(5000.0, None)  # pulls the feet apart far beyond friction: pulled back
