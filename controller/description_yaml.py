@@ -55,33 +55,43 @@ class KeyPositions:
         return f"{self.path}: {'.'.join(names)}"
 
 
-def _collect(node: Node, prefix: KeyPath, positions: dict[KeyPath, tuple[int, int]]) -> None:
-    """Record the position of every mapping key (and sequence item) under ``node``."""
-    if isinstance(node, MappingNode):
-        for key_node, value_node in node.value:
-            key = prefix + (str(key_node.value),)
-            positions.setdefault(key, (key_node.start_mark.line + 1, key_node.start_mark.column + 1))
-            _collect(value_node, key, positions)
-    elif isinstance(node, SequenceNode):
-        for index, item in enumerate(node.value):
-            key = prefix + (str(index),)
-            positions.setdefault(key, (item.start_mark.line + 1, item.start_mark.column + 1))
-            _collect(item, key, positions)
+def _collect(root: Node) -> dict[KeyPath, tuple[int, int]]:
+    """The position of every mapping key (and sequence item) under ``root``.
+
+    Each node is walked once, at its first key path: an alias repeats a node (an alias bomb would
+    repeat it exponentially often) and may refer to a node that contains it (a recursive anchor)."""
+    positions: dict[KeyPath, tuple[int, int]] = {}
+    seen: set[int] = set()
+    stack: list[tuple[Node, KeyPath]] = [(root, ())]
+    while stack:
+        node, prefix = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, MappingNode):
+            children = [(prefix + (str(key.value),), key, value) for key, value in node.value]
+        elif isinstance(node, SequenceNode):
+            children = [(prefix + (str(index),), item, item) for index, item in enumerate(node.value)]
+        else:
+            continue
+        for path, marked, child in children:
+            positions.setdefault(path, (marked.start_mark.line + 1, marked.start_mark.column + 1))
+            stack.append((child, path))
+    return positions
 
 
 def read_description_yaml(path: Path) -> tuple[object, KeyPositions]:
     """The document at ``path`` as plain data, and its keys' positions.
 
-    Raises OSError when the file cannot be read, UnicodeDecodeError when it is not UTF-8, and
+    Raises OSError when the file cannot be read, UnicodeDecodeError when it is not UTF-8,
+    RecursionError for nesting deeper than PyYAML's recursive composer can take, and
     ``yaml.YAMLError`` (with the position) for broken YAML, a tag other than plain data, several
     documents or a key given twice."""
     with path.open(encoding="utf-8") as stream:  # read through the file: YAML's messages name it
         loader = _UniqueKeyLoader(stream)
         try:
             node = loader.get_single_node()
-            positions: dict[KeyPath, tuple[int, int]] = {}
-            if node is not None:
-                _collect(node, (), positions)
+            positions = _collect(node) if node is not None else {}
             data = loader.construct_document(node) if node is not None else None
         finally:
             loader.dispose()

@@ -309,6 +309,8 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         raw, positions = read_description_yaml(path)
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise RobotDescriptionError(f"{_yaml_position(path, exc)}: cannot read robot description: {exc}") from exc
+    except RecursionError as exc:
+        raise RobotDescriptionError(f"{path}: cannot read robot description: nested too deeply") from exc
     at = positions.at  # "file:line:col: key.path", for every message below
     if not isinstance(raw, dict):
         raise RobotDescriptionError(f"{path}: expected a mapping at top level")

@@ -271,3 +271,23 @@ def test_a_description_that_is_not_utf8_is_refused_naming_the_file(tmp_path: Pat
     path.write_bytes((ROBOTS_DIR / "g1.yaml").read_text().replace("# Unitree", "# Unitree \u00e9").encode("latin-1"))
     with pytest.raises(RobotDescriptionError, match=f"{path}: cannot read robot description: 'utf-8' codec"):
         load_robot(path)
+
+
+ALIAS_BOMB = "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1]\n" + "".join(
+    f"{name}: &{name} [{', '.join(['*' + previous] * 9)}]\n" for previous, name in zip("abcdefgh", "bcdefghi"))
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("name: &a [*a]\n", "missing key 'urdf'"),  # a recursive anchor
+    (ALIAS_BOMB, "missing key 'urdf'"),  # 9^9 items once expanded
+    ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
+], ids=["recursive anchor", "alias bomb", "deep nesting"])
+def test_hostile_yaml_in_a_description_is_refused_at_once(tmp_path: Path, text: str, message: str) -> None:
+    """Anchors that refer to themselves or multiply, and nesting deeper than the YAML composer
+    takes, are RobotDescriptionErrors within seconds. The key positions are walked once per node:
+    a first, recursive walk raised RecursionError on a recursive anchor and grew with the expanded
+    size (8 s for 9^7 items). Deep nesting let PyYAML's RecursionError escape before."""
+    path = tmp_path / "hostile.yaml"
+    path.write_text(text)
+    with pytest.raises(RobotDescriptionError, match=message):
+        load_robot(path)
