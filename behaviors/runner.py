@@ -167,23 +167,26 @@ class BehaviorRunner:
         self._near_upper = self.robot.upper_limits - JOINT_LIMIT_TOLERANCE
         self._near_lower = self.robot.lower_limits + JOINT_LIMIT_TOLERANCE
         self.reset()
+        self._kernel_task_types: set[str] = set()  # task types whose kernels are loaded
+        load_trajectory_kernels()
         self._load_kernels()
 
     def _load_kernels(self) -> None:
-        """Compile or load now the goal trajectories' kernels and every kernel a task type of the
-        skill's states evaluates with (one throwaway task per type: sensed, held and evaluated once
-        at the start state), instead of at the first tick of the first state that uses one
-        (measured with numba's cache: reach.yaml's hand ramp took 11 ms, carry.yaml's first object
-        task 9 ms)."""
-        load_trajectory_kernels()
+        """Compile or load now every kernel a task type of the skill's states evaluates with (one
+        throwaway task per type not loaded yet: sensed, held and evaluated once at the start
+        state), instead of at the first tick of the first state that uses one (measured with
+        numba's cache: reach.yaml's hand ramp took 11 ms, carry.yaml's first object task 9 ms;
+        the trajectories' kernels are loaded once, at construction)."""
         specs = {spec.type: spec for state in self.skill.states.values() if not state.abstract
-                 for spec in (*state.tasks, *([state.posture] if state.posture is not None else []))}
+                 for spec in (*state.tasks, *([state.posture] if state.posture is not None else []))
+                 if spec.type not in self._kernel_task_types}
         for kind, spec in specs.items():
             task = TASK_TYPES[kind].from_config(spec.name, spec.full_config(), self.robot)
             if task.SENSES_WORLD:
                 task.sense(self.loop, self.robot)
             task.hold(self.robot)
             task.evaluate(self.robot)
+            self._kernel_task_types.add(kind)
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self) -> None:
