@@ -14,7 +14,7 @@ import websockets.exceptions
 import websockets.sync.client
 
 from wbosc.gui.web_access import guarded_viser_server
-from test_live_helpers import free_port
+from live_helpers import free_port
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 

@@ -14,7 +14,7 @@ from playwright import sync_api
 
 from wbosc.behaviors.live.zenoh_session import endpoint
 from wbosc.gui.contact_view import ESTIMATED_COLOR, MARGIN_COLORS, SENSED_COLOR
-from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
+from live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",

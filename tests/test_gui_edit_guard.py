@@ -10,7 +10,7 @@ import pytest
 import viser
 
 from wbosc.gui.edit_guard import EditGuard
-from test_live_helpers import free_port
+from live_helpers import free_port
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from wbosc.behaviors.live.zenoh_session import endpoint
-from test_live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
+from live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
 
 TELEMETRY_WINDOW_S = 3.0
 

@@ -13,7 +13,7 @@ import time
 import pytest
 
 from wbosc.behaviors.live import protocol
-from test_live_helpers import attach_probe, free_port, new_session, start_engine, write_demo_skill
+from live_helpers import attach_probe, free_port, new_session, start_engine, write_demo_skill
 
 SEED = 20260815
 MESSAGES_PER_KIND = 400

@@ -13,7 +13,7 @@ import pytest
 
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.zenoh_session import endpoint
-from test_live_helpers import (Process, attach_probe, free_port, new_session, start_engine, wait_until,
+from live_helpers import (Process, attach_probe, free_port, new_session, start_engine, wait_until,
                                write_demo_skill)
 
 

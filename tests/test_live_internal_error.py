@@ -8,7 +8,7 @@ from pathlib import Path
 
 from wbosc.behaviors.live.service import LiveService
 from wbosc.behaviors.live.zenoh_session import endpoint, free_port
-from test_live_helpers import Probe, new_session, write_demo_skill
+from live_helpers import Probe, new_session, write_demo_skill
 
 
 def test_an_exception_in_a_tick_trips_safe_mode_and_the_engine_serves_on(tmp_path: Path) -> None:

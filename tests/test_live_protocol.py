@@ -12,7 +12,7 @@ from wbosc.behaviors.live.geometry import decode, encode
 from wbosc.controller.mujoco_geometry import cluster_vertices
 from wbosc.controller.plant import BodyMesh
 from wbosc.behaviors.save_gains import TunedGains, save_gains
-from test_live_helpers import DEMO_SKILL, write_demo_skill
+from live_helpers import DEMO_SKILL, write_demo_skill
 
 
 def _command(**fields):

@@ -14,7 +14,7 @@ from wbosc.behaviors.plots import read_log
 from wbosc.behaviors.quantiles import LogHistogram
 from wbosc.behaviors.recorder import Recorder
 from wbosc.behaviors.runner import BehaviorRunner
-from test_live_helpers import write_demo_skill
+from live_helpers import write_demo_skill
 
 
 @pytest.fixture(scope="module")

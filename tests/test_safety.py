@@ -17,7 +17,7 @@ from wbosc.behaviors.headless import EXIT_SAFE_MODE
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
 from wbosc.primitives.safe_mode import DAMPING
-from test_live_helpers import attach_probe, free_port, new_session, start_engine, wbosc
+from live_helpers import attach_probe, free_port, new_session, start_engine, wbosc
 
 FALL_SKILL = """\
 robot: g1

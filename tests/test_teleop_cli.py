@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from wbosc.behaviors.live.zenoh_session import endpoint
-from test_live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, wbosc, write_demo_skill
+from live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, wbosc, write_demo_skill
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity
 from wbosc.gui.engine_link import EngineLink, wait_for
-from test_live_helpers import Process, free_port, new_session, start_engine, write_demo_skill
+from live_helpers import Process, free_port, new_session, start_engine, write_demo_skill
 
 
 @pytest.fixture(scope="module")
