@@ -10,7 +10,7 @@ moves with, or a fixed surface normal); a contact not listed is on the floor.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Iterator
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -32,6 +32,17 @@ class ContactSupportSpec:
 
     on: SceneObject | None = None
     normal: np.ndarray | None = None
+
+
+def level_conflict(task_types: Sequence[type[Task]]) -> str | None:
+    """Why tasks of these types cannot share one level, or None: a force-controlled task's
+    reference is a force (Eq 42), a motion task's an acceleration (Eq 38-40); a repulsion task's
+    row is a bound enforced only when violated, an ordinary task's is always tracked."""
+    if len({kind.FORCE_CONTROL for kind in task_types}) > 1:
+        return "mixes force- and motion-controlled tasks"
+    if len({kind.ONE_SIDED for kind in task_types}) > 1:
+        return "mixes one-sided (repulsion) and ordinary tasks"
+    return None
 
 
 @dataclass
@@ -61,6 +72,10 @@ class ActionPrimitive:
         duplicates = {n for n in names if names.count(n) > 1}
         if duplicates:
             raise ValueError(f"{self.name}: duplicate task names {sorted(duplicates)}")
+        for index, level in enumerate(self.levels):
+            conflict = level_conflict([type(task) for task in level])
+            if conflict is not None:
+                raise ValueError(f"{self.name}: level {index} {conflict}; give each kind its own level")
 
     def tasks(self) -> Iterator[Task]:
         """All tasks in priority order, the residual posture last."""
@@ -89,8 +104,8 @@ class ActionPrimitive:
 
         When no task's rows vary, every task writes its rows into a stack this primitive keeps
         (``Task.evaluate_into``) and the levels come as that ``LevelStack``; otherwise as stacked
-        levels built this tick (``evaluate_levels``). Tasks sharing a level must agree on force or
-        motion control.
+        levels built this tick (``evaluate_levels``). Tasks sharing a level agree on force or motion
+        control and on being one-sided (checked at construction, :func:`level_conflict`).
         """
         if self._stack is None or self._stack[0] != robot.nv:
             self._stack = self._build_stack(robot.nv)
@@ -107,12 +122,8 @@ class ActionPrimitive:
         (or a level is empty)."""
         if any(task.ROWS_VARY for task in self.tasks()) or not all(self.levels):
             return nv, None, []
-        shapes = []
-        for index, level in enumerate(self.levels):
-            if len({task.FORCE_CONTROL for task in level}) > 1:
-                raise ValueError(f"{self.name}: level {index} mixes force- and motion-controlled tasks")
-            shapes.append(("+".join(task.name for task in level), sum(task.dim for task in level),
-                           level[0].FORCE_CONTROL))
+        shapes = [("+".join(task.name for task in level), sum(task.dim for task in level), level[0].FORCE_CONTROL)
+                  for level in self.levels]
         stack = level_stack(shapes, nv)
         blocks = []
         for level, stacked in zip(self.levels, stack.levels):
@@ -147,10 +158,6 @@ class ActionPrimitive:
             blocks = [block for block in (task.evaluate(robot) for task in level) if block.jacobian.shape[0]]
             if not blocks:
                 continue
-            if len({b.force_control for b in blocks}) > 1:
-                raise ValueError(f"{self.name}: level {index} mixes force- and motion-controlled tasks")
-            if len({b.one_sided for b in blocks}) > 1:
-                raise ValueError(f"{self.name}: level {index} mixes one-sided (repulsion) and ordinary tasks")
             self.active_levels.append(index)
             if len(blocks) == 1:
                 stacked.append(blocks[0])

@@ -102,6 +102,9 @@ class Task(ABC):
     #: True for tasks whose number of rows changes from tick to tick (constraints that act only
     #: near a limit or an obstacle): a primitive cannot keep their rows in a fixed stack.
     ROWS_VARY: ClassVar[bool] = False
+    #: True for repulsion tasks, whose rows are bounds the engine enforces only when violated
+    #: (``controller.one_sided``): they cannot share a level with ordinary tasks.
+    ONE_SIDED: ClassVar[bool] = False
     #: True for tasks with their own (compiled) ``write_rows``; ``evaluate`` then uses it too. Set
     #: for each subclass from its ``write_rows`` (``__init_subclass__``), never by hand.
     COMPILED_ROWS: ClassVar[bool] = False

@@ -14,7 +14,9 @@ from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.dual_hand_tension_task import DualHandTensionTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.distance_task import RobotSphere
 from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
+from wbosc.primitives.tasks.obstacle_task import ObstacleTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.position_task import PositionTask
 from wbosc.primitives.tasks.posture_task import PostureTask
@@ -73,11 +75,15 @@ def test_a_task_whose_rows_vary_keeps_the_levels_built_each_tick(robot: RobotMod
     assert isinstance(levels, list)
 
 
-def test_a_level_mixing_force_and_motion_control_is_refused(robot: RobotModel) -> None:
-    robot.update(*random_state(robot, np.random.default_rng(13)))
+def test_a_level_mixing_force_and_motion_control_is_refused_at_construction() -> None:
     tension = DualHandTensionTask("tension", right="right_hand", left="left_hand")
-    prim = ActionPrimitive("mixed", FEET, [[CoMTask("com"), tension]])
-    for task in prim.tasks():
-        task.hold(robot)
     with pytest.raises(ValueError, match="level 0 mixes force- and motion-controlled tasks"):
-        prim.evaluate(robot)
+        ActionPrimitive("mixed", FEET, [[CoMTask("com"), tension]])
+
+
+def test_a_level_mixing_a_repulsion_task_and_an_ordinary_task_is_refused_at_construction() -> None:
+    """Refused when the primitive is made, not when the obstacle first comes near (its row appears
+    then: the refusal used to come mid-run, from the tick)."""
+    obstacle = ObstacleTask("keep_off", [RobotSphere("right_hand", np.zeros(3), 0.06)], obstacle_object="ball")
+    with pytest.raises(ValueError, match="level 1 mixes one-sided \\(repulsion\\) and ordinary tasks"):
+        ActionPrimitive("mixed", FEET, [[CoMTask("com")], [obstacle, PositionTask("hand", frame="right_hand")]])

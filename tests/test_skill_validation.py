@@ -174,6 +174,18 @@ EDITS = [
     ("model rate not dividing the servo rate", "robot: g1\n", "robot: g1\nmodel_rate: 300\n", "300", 1,
      "model_rate: 300 Hz does not divide the 1000 Hz servo rate"),
     ("model rate above the servo rate", "robot: g1\n", "robot: g1\nmodel_rate: 2000\n", "2000", 1, "model_rate"),
+    ("a repulsion task sharing a level with an ordinary task",
+     "      - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}",
+     "      - level:\n          - {name: keep_off, type: obstacle, object: box, spheres: [{frame: right_hand, radius: 0.05}]}"
+     "\n          - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}",
+     "{name: pelvis", 1,
+     "task 'pelvis' (orientation) cannot share a level with 'keep_off' (obstacle): the level mixes one-sided"),
+    ("a force task sharing a level with a motion task",
+     "      - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}",
+     "      - level:\n          - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}"
+     "\n          - {name: squeeze, type: dual_hand_tension, goal: 10.0}",
+     "{name: squeeze", 1,
+     "task 'squeeze' (dual_hand_tension) cannot share a level with 'pelvis' (orientation): the level mixes force-"),
 ]
 
 

@@ -16,6 +16,7 @@ from wbosc.behaviors.loading.transitions import state_ref, transition
 from wbosc.behaviors.problems import Span, unknown_name_hint
 from wbosc.behaviors.skill import ContactSupportDecl, StateSpec, TaskSpec
 from wbosc.behaviors.yaml_source import YMap, YNode, YScalar, YSeq
+from wbosc.primitives.action_primitive import level_conflict
 
 
 #: What a terminal state does not inherit: the skill has ended there, whatever its base did next.
@@ -63,6 +64,7 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
             seen[spec.name] = draft.items["name"][1].span
             built.append(spec)
         if built:
+            _check_level_kinds(ctx, built)
             levels.append(tuple(built))
 
     posture = None
@@ -111,6 +113,22 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
         supports=supports,
         start_motion=start_motion,
     )
+
+
+def _check_level_kinds(ctx: Context, level: list[TaskSpec]) -> None:
+    """Tasks of one level must be of one kind (:func:`level_conflict`): the first task of another
+    kind than the level's first is reported, once for every state that inherits the level (the
+    engine would refuse the level when the state is entered, or, for a repulsion task, when its
+    obstacle first comes near)."""
+    first = level[0]
+    for spec in level[1:]:
+        conflict = level_conflict([ctx.registry[first.type], ctx.registry[spec.type]])
+        if conflict is not None:
+            ctx.err(spec.span, f"task '{spec.name}' ({spec.type}) cannot share a level with "
+                               f"'{first.name}' ({first.type}): the level {conflict}",
+                    "give each its own level (a list entry of `tasks:`); a repulsion task goes above "
+                    "the tasks it protects")
+            return
 
 
 def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupportDecl | None] | None:

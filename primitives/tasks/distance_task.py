@@ -114,6 +114,7 @@ class DistanceTask(Task):
 
     HAS_GOAL = False  # a constraint: no goal to set
     ROWS_VARY = True  # one row inside the influence distance, none outside
+    ONE_SIDED = True  # a repulsion bound: enforced only when the reference would violate it
     DEFAULT_KP = 400.0
 
     def __init__(self, name: str, safety_distance: float = 0.05, influence_distance: float = 0.15,
@@ -154,7 +155,7 @@ class DistanceTask(Task):
         self.error = np.array([max(self.safety_distance - state.distance, 0.0)])
         self.velocity_error = np.array([state.rate])
         self.reference = np.array([self.policy.reference(state.distance, state.rate)])
-        return TaskLevel(state.jacobian, state.drift, self.reference, name=self.name, one_sided=True)
+        return TaskLevel(state.jacobian, state.drift, self.reference, name=self.name, one_sided=self.ONE_SIDED)
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         """Penetration of the safety distance, ``max(d_s - d, 0)``, as a (1,) array."""
