@@ -40,6 +40,8 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
         if contact in contacts:
             ctx.err(node, f"contact '{contact}' listed twice")
             continue
+        if _shares_a_body(ctx, node, contact, contacts):
+            continue
         contacts.append(contact)
         if support is not None:
             supports[contact] = support
@@ -113,6 +115,22 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
         supports=supports,
         start_motion=start_motion,
     )
+
+
+def _shares_a_body(ctx: Context, node: YNode, contact: str, listed: list[str]) -> bool:
+    """Report (and return True) when ``contact`` is on the body of a contact already listed: two
+    contacts on one rigid body constrain it twice, J_s loses rank (Eq 5: no Λ_s) and every tick
+    of the state would be refused."""
+    if ctx.robot is None:
+        return False
+    surfaces = ctx.robot.description.contacts
+    for other in listed:
+        if surfaces[other].body == surfaces[contact].body:
+            ctx.err(node, f"contacts '{other}' and '{contact}' are both on '{surfaces[contact].body}': two "
+                          "contacts on one body constrain it twice (the support Jacobian loses rank)",
+                    "keep one of them (a flat contact already holds the whole body)")
+            return True
+    return False
 
 
 def _check_level_kinds(ctx: Context, level: list[TaskSpec]) -> None:
