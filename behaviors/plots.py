@@ -16,6 +16,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 import numpy as np  # noqa: E402
 
 from wbosc.behaviors.recorder import Recorder  # noqa: E402
@@ -98,6 +99,13 @@ def state_figure(intervals: list[dict[str, object]], rows: int, title: str) -> t
     return fig, axes
 
 
+def _legend(ax: Axes, **options: object) -> None:
+    """A legend when the axes have labelled lines (a run that faulted at once logged no contact
+    estimates: an empty legend only warns)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**options)
+
+
 def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     """errors.png, com.png, contacts.png, torques.png and, when the run had internal forces,
     internal_forces.png, from ``directory/log.csv``; returns the written paths."""
@@ -112,7 +120,7 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     for key in (c for c in columns if c.startswith("err:")):
         ax.semilogy(time, np.maximum(_series(log, key), 1e-9), label=key[4:], lw=1)
     ax.set_ylabel("error norm")
-    ax.legend(fontsize=7, ncol=4)
+    _legend(ax, fontsize=7, ncol=4)
     written.append(save_figure(fig, directory / "errors.png"))
 
     fig, axes = _figure(recorder, 3, "centre of mass (world)")
@@ -129,8 +137,8 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
         ax_cop.plot(time, _series(log, f"cop_y:{name}"), label=f"{name} y", lw=1, ls="--")
     ax_force.set_ylabel("normal force (N)")
     ax_cop.set_ylabel("CoP (m, world)")
-    ax_force.legend(fontsize=7)
-    ax_cop.legend(fontsize=7, ncol=2)
+    _legend(ax_force, fontsize=7)
+    _legend(ax_cop, fontsize=7, ncol=2)
     written.append(save_figure(fig, directory / "contacts.png"))
 
     labels = [c[len("fint_ref:"):] for c in columns if c.startswith("fint_ref:")]
@@ -165,8 +173,8 @@ def _internal_forces(recorder: Recorder, log: dict[str, np.ndarray], labels: lis
     ax_m.set_ylabel("sensed moments (N m)")
     ax_e.set_ylabel("sensed - reference")
     if tensions:
-        ax_t.legend(fontsize=6, ncol=3, title="solid: reference, dashed: sensed, dotted: model", title_fontsize=6)
-    ax_m.legend(fontsize=5, ncol=4)
+        _legend(ax_t, fontsize=6, ncol=3, title="solid: reference, dashed: sensed, dotted: model", title_fontsize=6)
+    _legend(ax_m, fontsize=5, ncol=4)
     return save_figure(fig, path)
 
 
