@@ -81,6 +81,11 @@ class RobotModel:
             fid = self._frame_ids[name] = self.model.getFrameId(name)
         return fid
 
+    def rigid_body_of(self, frame: str) -> str:
+        """Name of the joint that moves a frame's body (frames on links welded by fixed joints
+        share it: they are on one rigid body)."""
+        return str(self.model.names[self.model.frames[self.frame_id(frame)].parentJoint])
+
     def joint_index(self, name: str) -> int:
         """Index of an actuated joint in the 0..n-1 joint vector."""
         try:

@@ -182,7 +182,7 @@ EDITS = [
      "task 'pelvis' (orientation) cannot share a level with 'keep_off' (obstacle): the level mixes one-sided"),
     ("two contacts on one body", "contacts: [left_foot, right_foot]",
      "contacts: [left_foot, right_foot, right_hand, right_hand_flat]", "right_hand_flat", 1,
-     "contacts 'right_hand' and 'right_hand_flat' are both on 'right_rubber_hand'"),
+     "contacts 'right_hand' and 'right_hand_flat' are on one rigid body (moved by 'right_wrist_yaw_joint')"),
     ("a force task sharing a level with a motion task",
      "      - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}",
      "      - level:\n          - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}"

@@ -118,16 +118,19 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
 
 
 def _shares_a_body(ctx: Context, node: YNode, contact: str, listed: list[str]) -> bool:
-    """Report (and return True) when ``contact`` is on the body of a contact already listed: two
-    contacts on one rigid body constrain it twice, J_s loses rank (Eq 5: no Λ_s) and every tick
-    of the state would be refused."""
+    """Report (and return True) when ``contact`` is on the rigid body of a contact already listed
+    (the same joint moves both: the same link, or links welded by fixed joints). Two contacts on one
+    rigid body constrain it twice, J_s loses rank (Eq 5: no Λ_s) and every tick of the state would
+    be refused."""
     if ctx.robot is None:
         return False
-    surfaces = ctx.robot.description.contacts
+    model = ctx.robot.model
+    body = model.rigid_body_of(f"contact:{contact}")
     for other in listed:
-        if surfaces[other].body == surfaces[contact].body:
-            ctx.err(node, f"contacts '{other}' and '{contact}' are both on '{surfaces[contact].body}': two "
-                          "contacts on one body constrain it twice (the support Jacobian loses rank)",
+        if model.rigid_body_of(f"contact:{other}") == body:
+            ctx.err(node, f"contacts '{other}' and '{contact}' are on one rigid body (moved by "
+                          f"'{body}'): two contacts on one body constrain it twice (the support Jacobian "
+                          "loses rank)",
                     "keep one of them (a flat contact already holds the whole body)")
             return True
     return False
