@@ -138,9 +138,9 @@ def _shares_a_body(ctx: Context, node: YNode, contact: str, listed: list[str]) -
 
 def _check_level_kinds(ctx: Context, level: list[TaskSpec]) -> None:
     """Tasks of one level must be of one kind (:func:`level_conflict`): the first task of another
-    kind than the level's first is reported, once for every state that inherits the level (the
-    engine would refuse the level when the state is entered, or, for a repulsion task, when its
-    obstacle first comes near)."""
+    kind than the level's first is reported at its position (the states that inherit the level
+    repeat the same problem, which the report shows once). The engine would refuse the level when
+    the state is entered or, for a repulsion task, when its obstacle first comes near."""
     first = level[0]
     for spec in level[1:]:
         conflict = level_conflict([ctx.registry[first.type], ctx.registry[spec.type]])
