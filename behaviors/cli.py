@@ -215,10 +215,10 @@ def run_bench(args: argparse.Namespace) -> int:
 
 # -- experiments --------------------------------------------------------------------------------
 def _experiments_arguments(parser: argparse.ArgumentParser) -> None:
-    from wbosc.behaviors.experiments.registry import EXPERIMENTS  # noqa: PLC0415
+    from wbosc.behaviors.experiments.names import EXPERIMENT_NAMES  # noqa: PLC0415 (light)
 
-    parser.add_argument("--only", action="append", choices=list(EXPERIMENTS), metavar="NAME",
-                        help=f"run only this experiment (repeatable): {', '.join(EXPERIMENTS)}")
+    parser.add_argument("--only", action="append", choices=list(EXPERIMENT_NAMES), metavar="NAME",
+                        help=f"run only this experiment (repeatable): {', '.join(EXPERIMENT_NAMES)}")
     parser.add_argument("--out", help="output folder (default runs/experiments-<timestamp>)")
     parser.add_argument("--json", action="store_true", help="print one JSON object keyed by experiment")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")

@@ -14,6 +14,7 @@ import pytest
 
 from console import wbosc_executable
 from wbosc.behaviors.experiments import command, four_contacts
+from wbosc.behaviors.experiments.names import EXPERIMENT_NAMES
 from wbosc.behaviors.experiments.registry import EXPERIMENTS
 from wbosc.behaviors.experiments.result import Target
 
@@ -113,3 +114,8 @@ def test_targets_compare_figures_and_never_pass_a_missing_one() -> None:
     assert not Target("nan", "<", 1.0).holds(figures) and not Target("a", "<", "nan").holds(figures)
     with pytest.raises(ValueError):
         Target("a", "~", 1.0)
+
+
+def test_the_names_the_command_line_offers_are_the_experiments() -> None:
+    """The command line lists the experiments from a light module, not the registry."""
+    assert tuple(EXPERIMENTS) == EXPERIMENT_NAMES

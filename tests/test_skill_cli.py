@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -101,3 +102,13 @@ def test_main_in_process(capsys: pytest.CaptureFixture[str]) -> None:
 def test_commands_registry_shape() -> None:
     names = [c.name for c in COMMANDS]
     assert names[:2] == ["validate", "schema"] and len(set(names)) == len(names)
+
+
+def test_the_command_line_is_built_without_the_engine() -> None:
+    """Building every command's arguments (what `wbosc --help` and each command do first) imports
+    no physics, model or runner: `wbosc --help` takes a fraction of a second. It took 1.9 s while
+    the experiments were imported to list their names."""
+    code = ("import sys; from wbosc.behaviors.cli import build_parser; build_parser(); "
+            "print([m for m in ('wbosc.behaviors.runner', 'mujoco', 'pinocchio', 'numba') if m in sys.modules])")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]", result.stdout
