@@ -58,8 +58,10 @@ class KeyPositions:
 def _collect(root: Node) -> dict[KeyPath, tuple[int, int]]:
     """The position of every mapping key (and sequence item) under ``root``.
 
-    Each node is walked once, at its first key path: an alias repeats a node (an alias bomb would
-    repeat it exponentially often) and may refer to a node that contains it (a recursive anchor)."""
+    Each node is walked once, depth first in document order, so at its first key path (an anchor
+    comes before its aliases): an alias repeats a node (an alias bomb would repeat it
+    exponentially often) and may refer to a node that contains it (a recursive anchor). An alias
+    item's position is its anchor's, where the value is written."""
     positions: dict[KeyPath, tuple[int, int]] = {}
     seen: set[int] = set()
     stack: list[tuple[Node, KeyPath]] = [(root, ())]
@@ -76,7 +78,7 @@ def _collect(root: Node) -> dict[KeyPath, tuple[int, int]]:
             continue
         for path, marked, child in children:
             positions.setdefault(path, (marked.start_mark.line + 1, marked.start_mark.column + 1))
-            stack.append((child, path))
+        stack.extend((child, path) for path, _, child in reversed(children))  # the first child next
     return positions
 
 

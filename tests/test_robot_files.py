@@ -23,6 +23,7 @@ import pytest
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
 from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.description_yaml import read_description_yaml
 from wbosc.controller.robot_description import ROBOTS_DIR, RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
 from console import wbosc_executable
@@ -291,3 +292,23 @@ def test_hostile_yaml_in_a_description_is_refused_at_once(tmp_path: Path, text: 
     path.write_text(text)
     with pytest.raises(RobotDescriptionError, match=message):
         load_robot(path)
+
+
+def test_key_positions_walk_each_node_once(tmp_path: Path) -> None:
+    """The alias bomb's key positions are those of its text: 9 keys and the 9 items of each of
+    their 9 sequences (90), not of its expansion (9^9 items), whatever the time it takes."""
+    path = tmp_path / "bomb.yaml"
+    path.write_text(ALIAS_BOMB)
+    _, positions = read_description_yaml(path)
+    assert len(positions.positions) == 9 + 9 * 9
+    assert positions.at("a", 8) == f"{path}:1:{ALIAS_BOMB.splitlines()[0].rindex('1') + 1}: a.8"
+
+
+def test_a_key_under_an_anchor_is_placed_where_it_is_written(tmp_path: Path) -> None:
+    """A mapping reused by an alias keeps its keys' own positions (a walk that met the alias first
+    placed ``frames.pelvis`` at ``frames:``); through the alias the key is at the alias."""
+    path = tmp_path / "aliased.yaml"
+    path.write_text("frames: &f\n  pelvis: {body: pelvis}\nother: *f\n")
+    _, positions = read_description_yaml(path)
+    assert positions.at("frames", "pelvis") == f"{path}:2:3: frames.pelvis"
+    assert positions.at("other", "pelvis") == f"{path}:3:1: other.pelvis"
