@@ -560,23 +560,20 @@ class BehaviorRunner:
 
         The robot and scene must be unchanged (they define the simulation); the current state is
         kept when the new skill still has it, otherwise the initial state is entered. Should the
-        swap raise, the runner's own attributes (skill, state, tasks, primitive, log) are put back
-        before the exception propagates, so the previous version runs on; what the swap changed in
-        place on the objects it keeps (tasks and their policies, the internal-force control, object
-        drives: gains, a fresh command that unlocks joints) is put back too (:mod:`rollback`).
+        swap raise, the runner (skill, state, tasks, primitive, log) and the objects it keeps (tasks
+        and their policies, the internal-force control, object drives: gains, a fresh command that
+        unlocks joints) are put back as they were before the exception propagates, so the previous
+        version runs on (:mod:`rollback`).
         """
         if (skill.robot, skill.scene_objects(), skill.physics, skill.model_rate) != (
                 self.skill.robot, self.skill.scene_objects(), self.skill.physics, self.skill.model_rate):
             raise ValueError("robot, scene, physics or model_rate changed: restart the run to apply")
-        saved = {**vars(self), "log": list(self.log)}
-        kept = snapshot([*self._tasks.values(), *(task.policy for task in self._tasks.values()),
-                         self._internal_control, self._internal_control.policy, *self._drives.values()])
+        saved = snapshot([self, *self._tasks.values(), *(task.policy for task in self._tasks.values()),
+                          self._internal_control, self._internal_control.policy, *self._drives.values()])
         try:
             return self._swap(skill)
         except Exception:
-            vars(self).clear()
-            vars(self).update(saved)
-            restore(kept)
+            restore(saved)
             raise
 
     def _swap(self, skill: Skill) -> str:
