@@ -172,8 +172,7 @@ def _internal_forces(recorder: Recorder, log: dict[str, np.ndarray], labels: lis
     ax_t.set_ylabel("tension (N)")
     ax_m.set_ylabel("sensed moments (N m)")
     ax_e.set_ylabel("sensed - reference")
-    if tensions:
-        _legend(ax_t, fontsize=6, ncol=3, title="solid: reference, dashed: sensed, dotted: model", title_fontsize=6)
+    _legend(ax_t, fontsize=6, ncol=3, title="solid: reference, dashed: sensed, dotted: model", title_fontsize=6)
     _legend(ax_m, fontsize=5, ncol=4)
     return save_figure(fig, path)
 

@@ -82,6 +82,12 @@ def _collect(root: Node) -> dict[KeyPath, tuple[int, int]]:
     return positions
 
 
+def error_position(path: Path, error: Exception) -> str:
+    """``file:line:col`` of a reading error that has a position (YAML's), else the file."""
+    mark = getattr(error, "problem_mark", None)
+    return f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+
+
 def read_description_yaml(path: Path) -> tuple[object, KeyPositions]:
     """The document at ``path`` as plain data, and its keys' positions.
 

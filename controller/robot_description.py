@@ -44,7 +44,7 @@ from xml.etree import ElementTree
 import numpy as np
 import yaml
 
-from wbosc.controller.description_yaml import read_description_yaml
+from wbosc.controller.description_yaml import error_position, read_description_yaml
 from wbosc.controller.rotations import rpy_to_matrix
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
@@ -285,12 +285,6 @@ def _workspace(raw: object, at: Callable[..., str]) -> Workspace:
     return Workspace(low, high, (float(height[0]), float(height[1])))
 
 
-def _yaml_position(path: Path, error: Exception) -> str:
-    """``file:line:col`` of a YAML error that has a position, else the file."""
-    mark = getattr(error, "problem_mark", None)
-    return f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
-
-
 def available_robots() -> list[str]:
     """Names of the robot descriptions shipped in ``controller/robots``."""
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
@@ -308,7 +302,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
     try:
         raw, positions = read_description_yaml(path)
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise RobotDescriptionError(f"{_yaml_position(path, exc)}: cannot read robot description: {exc}") from exc
+        raise RobotDescriptionError(f"{error_position(path, exc)}: cannot read robot description: {exc}") from exc
     except RecursionError as exc:
         raise RobotDescriptionError(f"{path}: cannot read robot description: nested too deeply") from exc
     at = positions.at  # "file:line:col: key.path", for every message below
