@@ -148,31 +148,33 @@ def test_an_edit_renaming_the_current_state_enters_the_initial_state(setup) -> N
     assert np.allclose(runner.robot.com(), [0.03, 0.03, 0.67], atol=3e-3)
 
 
-def test_a_swap_that_raises_is_rolled_back_and_reported(setup) -> None:
+def test_a_swap_that_raises_leaves_the_running_version_and_is_reported(setup) -> None:
     """Should a validated skill fail while it is swapped in (here a task type no loader would
     accept, standing in for a bug), the watcher reports it and the previous version runs on."""
     path, runner, watcher = setup
     tick(runner, 0.2)
-    skill, state, primitive, log = runner.skill, runner.current_state, runner.primitive, list(runner.log)
+    skill, state, tasks, log = runner.skill, runner.current_state, runner.tasks(), list(runner.log)
     shift = skill.states["shift"]
     first, *rest = shift.levels
     bogus = replace(shift, levels=((replace(first[0], type="no_such_type"), *first[1:]), *rest))
     result = watcher.apply(runner, replace(skill, states={**skill.states, "shift": bogus}))
     assert not result.ok
     assert "reload failed" in result.message and "still running the previous version" in result.message
-    assert runner.skill is skill and runner.current_state == state and runner.primitive is primitive
+    assert runner.skill is skill and runner.current_state == state
+    assert all(now is before for now, before in zip(runner.tasks(), tasks, strict=True))
     assert runner.log == log
     tick(runner, 1.3)
     assert runner.current_state == "done"
 
 
-def test_a_swap_that_raises_puts_back_what_it_changed_on_the_tasks_it_kept(setup) -> None:
-    """The swap changes kept tasks in place (gains, a fresh command) before it is done: should it
-    raise after that (here an invalid gain on a later task, standing in for a bug), the tasks are
-    as they were, gains included, and the previous version runs on."""
+def test_a_swap_that_raises_leaves_the_tasks_it_kept_as_they_were(setup) -> None:
+    """The new version takes over copies of the tasks it keeps and changes them (gains, a fresh
+    command) before it is done: should it raise after that (here an invalid gain on a later task,
+    standing in for a bug), the running tasks are as they were, gains included, and the previous
+    version runs on."""
     path, runner, watcher = setup
     tick(runner, 0.2)
-    com, pelvis = runner.primitive.task("com"), runner.primitive.task("pelvis")
+    com, pelvis = runner.task("com"), runner.task("pelvis")
     gains = (com.policy.kp.copy(), com.policy.kd.copy(), pelvis.policy.kp.copy())
     goal = com.goal.copy()
     skill = runner.skill
@@ -182,7 +184,7 @@ def test_a_swap_that_raises_puts_back_what_it_changed_on_the_tasks_it_kept(setup
                                     *rest))
     result = watcher.apply(runner, replace(skill, states={**skill.states, "shift": edited}))
     assert not result.ok and "kp must be finite" in result.message, result
-    assert runner.primitive.task("com") is com
+    assert runner.task("com") is com
     assert np.array_equal(com.policy.kp, gains[0]) and np.array_equal(com.policy.kd, gains[1])
     assert np.array_equal(pelvis.policy.kp, gains[2]) and np.array_equal(com.goal, goal)
     tick(runner, 1.3)
@@ -209,4 +211,4 @@ def test_every_shipped_skill_reloads_unchanged_mid_run(skill: str) -> None:
     assert runner.current_state == state and runner.time_in_state == pytest.approx(time)
     for _ in range(20):
         runner.tick()
-    assert runner.safety.trip is None
+    assert runner.trip is None

@@ -299,7 +299,7 @@ terminal: [relieved]
 def test_infeasible_transition_on_a_rank_deficient_level(tmp_path: Path) -> None:
     runner = make_runner(tmp_path, INFEASIBLE, "infeasible")
     runner.tick()
-    assert runner.primitive.condition_numbers(runner.last_command)["right_hand"] == math.inf
+    assert runner.condition_numbers["right_hand"] == math.inf
     snapshot = {t["name"]: t for t in runner.snapshot()["tasks"]}
     assert snapshot["right_hand"]["infeasible"] is True and snapshot["right_hand"]["condition_number"] is None
     run_for(runner, 0.2, until=lambda r: r.current_state == "relieved")
@@ -339,7 +339,7 @@ def test_out_of_reach_target_stalls_without_a_kappa_blow_up(tmp_path: Path) -> N
         assert not runner.plant.fallen()
         if runner.current_state != "reach":
             break
-        kappa_max = max(kappa_max, runner.primitive.condition_numbers(command)["right_hand"])
+        kappa_max = max(kappa_max, runner.condition_numbers["right_hand"])
         errors.append(runner.task("right_hand").error_norm)
     # the stretch ends at joint stops, and the timeout says which and when (issue 8)
     origin, target, cause = causes(runner)[-1]
@@ -407,4 +407,4 @@ def test_an_operator_tension_is_applied_and_sensed_in_mujoco(operator_runner: Be
             runner.set_tension(bad, 1.0)
     with pytest.raises(ValueError, match="finite"):
         runner.set_tension("left_foot-right_foot", float("nan"))
-    assert runner.primitive.internal.tensions == {"right_foot-left_foot": 20.0}  # one reference for the pair
+    assert runner.tension_references() == {"right_foot-left_foot": 20.0}  # one reference for the pair

@@ -32,7 +32,7 @@ def test_sinusoidal_tension_between_the_feet(tmp_path) -> None:
     errors, references = [], []
     while runner.time < 3.0:
         command = runner.tick()
-        reference = runner.primitive.internal.tensions["left_foot-right_foot"]
+        reference = runner.tension_references()["left_foot-right_foot"]
         anchors = [runner.robot.frame_placement(f"contact:{c}").translation for c in feet]
         measured = runner.plant.contact_wrenches(bodies, anchors)  # environment on robot
         direction = (anchors[1] - anchors[0]) / np.linalg.norm(anchors[1] - anchors[0])

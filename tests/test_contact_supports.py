@@ -261,7 +261,7 @@ def test_a_held_pulling_command_is_flagged_pulled_back_and_the_hand_stays_presse
     1.1 s.) Then a feasible request is taken back up at a bounded rate."""
     runner, _ = leaning  # runs after the normals test: the run continues in its final state
     pair = "right_foot-left_hand"
-    runner.primitive.internal = InternalForceReference(tensions={pair: -60.0})  # fixed: nothing automatic
+    runner.set_internal_force_reference(InternalForceReference(tensions={pair: -60.0}))  # fixed: nothing automatic
     plans, pressed = [], []
     for _ in range(2000):
         command = runner.tick()
@@ -283,7 +283,7 @@ def test_a_held_pulling_command_is_flagged_pulled_back_and_the_hand_stays_presse
     assert held.min() > 7.0  # measured 14.1 N (pulled back to the edge: 0 on 298 of the 637 ticks it stood)
     assert steps.max() < 18.0  # measured 8.8 N (before: 250 N)
     # a feasible request (automatic tensions, this one squeezing 5 N more): up at the bounded rate
-    runner.primitive.internal = InternalForceReference(tensions={pair: 5.0}, auto_all=True)
+    runner.set_internal_force_reference(InternalForceReference(tensions={pair: 5.0}, auto_all=True))
     rising = [fractions[-1]]
     for _ in range(600):
         command = runner.tick()

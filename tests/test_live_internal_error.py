@@ -33,7 +33,7 @@ def test_an_exception_in_a_tick_trips_safe_mode_and_the_engine_serves_on(tmp_pat
         def broken(*_args: object) -> None:  # stands in for a bug in a task's evaluation
             raise RuntimeError("injected fault")
 
-        task = next(iter(service.runner.primitive.tasks()))
+        task = next(iter(service.runner.tasks()))
         task.evaluate_into = task.evaluate = broken  # type: ignore[method-assign]
         tripped = probe.wait_telemetry(lambda m: m["safety"] is not None, 10.0)
         assert tripped["safety"]["reason"] == "internal error"

@@ -56,10 +56,10 @@ def test_skill_level_model_rate_reaches_the_servo_loop(tmp_path: Path) -> None:
     skill = load_skill(path)
     assert skill.model_rate == 500.0
     runner = BehaviorRunner(skill)
-    assert runner.loop.model_period == 2
+    assert runner.model_period == 2
     model_ticks = []
     for _ in range(6):
         runner.tick()
-        model_ticks.append(runner.loop.last_timing.model_tick)
+        model_ticks.append(runner.last_timing.model_tick)
     assert model_ticks == [True, False] * 3
     assert not runner.fallen

@@ -90,18 +90,18 @@ def test_a_state_without_contacts_falls_into_safe_mode_without_raising(tmp_path)
     skill = load_skill(path)
     assert skill.states["stand"].contacts == () and any("no contacts" in str(w) for w in skill.warnings)
     runner = BehaviorRunner(skill)
-    while not runner.safety.tripped and runner.time < 2.0:
+    while not runner.in_safe_mode and runner.time < 2.0:
         runner.tick()
-    assert runner.safety.trip is not None and runner.safety.trip.reason == "fell"
+    assert runner.trip is not None and runner.trip.reason == "fell"
 
 
 @pytest.fixture(scope="module")
 def fallen(tmp_path_factory):
     """A runner ticked until it fell, then one second in safe mode."""
     runner = BehaviorRunner(load_skill(write_skill(tmp_path_factory.mktemp("fall"))))
-    while not runner.safety.tripped and runner.time < 3.0:
+    while not runner.in_safe_mode and runner.time < 3.0:
         runner.tick()
-    trip = runner.safety.trip
+    trip = runner.trip
     torques = []
     for _ in range(1000):
         q, v = runner.plant.state()
@@ -125,7 +125,7 @@ def test_safe_mode_damps_every_joint_and_runs_no_behavior(fallen):
 def test_reset_leaves_safe_mode_and_stands_again(fallen):
     runner, _, _ = fallen
     runner.reset()
-    assert runner.safety.trip is None and runner.snapshot()["safety"] is None
+    assert runner.trip is None and runner.snapshot()["safety"] is None
     for _ in range(100):
         assert runner.tick() is not None
     assert not runner.plant.fallen() and runner.current_state == "stand"
@@ -137,11 +137,11 @@ def test_a_non_finite_state_trips_the_safe_mode(tmp_path):
         runner.tick()
     runner.plant.data.qvel[7] = np.nan  # the simulation blew up (induced in the real MuJoCo state)
     runner.tick()
-    assert runner.safety.trip is not None and runner.safety.trip.reason == "non-finite state"
+    assert runner.trip is not None and runner.trip.reason == "non-finite state"
     # MuJoCo resets a diverged simulation by itself; the run stays in safe mode until reset
     assert all(runner.tick() is None for _ in range(10))
     runner.reset()
-    assert runner.tick() is not None and runner.safety.trip is None
+    assert runner.tick() is not None and runner.trip is None
 
 
 def test_a_live_fall_is_reported_damped_and_reset(tmp_path):

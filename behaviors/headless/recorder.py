@@ -150,13 +150,13 @@ class Recorder:
             return
         runner = self.runner
         self._ticks += 1
-        self.tick_us.add(runner.loop.last_timing.control_us)
+        self.tick_us.add(runner.last_timing.control_us)
         if command.fault is not None:
             self.faults += 1
         if command.saturated.any():
             self.saturated_ticks += 1
         kappas = runner.condition_numbers
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))
         sensed = command.internal_sensed.shape == command.internal_reference.shape
@@ -174,7 +174,7 @@ class Recorder:
         if (self._ticks - 1) % self.every:
             return
         row: dict[str, object] = {"time": round(runner.time, 6), "state": runner.current_state}
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             row[f"err:{task.name}"] = task.error_norm
             row[f"kappa:{task.name}"] = kappas.get(task.name, 1.0)
         row.update(zip(("com_x", "com_y", "com_z"), runner.robot.com().tolist()))
@@ -242,7 +242,7 @@ class Recorder:
             "tasks": {name: stats.as_dict() for name, stats in self.task_stats.items()},
             "tick_us": {"median": self.tick_us.quantile(0.5), "p99": self.tick_us.quantile(0.99)},
             "rtf": runner.time / wall_s if wall_s > 0 else None,
-            "safety": runner.safety.trip.as_dict() if runner.safety.trip is not None else None,
+            "safety": runner.trip.as_dict() if runner.trip is not None else None,
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
             "internal_forces": {label: stats.as_dict() for label, stats in self.force_stats.items()},

@@ -81,7 +81,7 @@ def run_headless(options: HeadlessOptions) -> int:
     run = run_skill(skill, options)
     if run.metrics["completed"]:
         return EXIT_COMPLETED
-    return EXIT_SAFE_MODE if run.runner.safety.tripped else EXIT_NOT_COMPLETED
+    return EXIT_SAFE_MODE if run.runner.in_safe_mode else EXIT_NOT_COMPLETED
 
 
 def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None,
@@ -113,8 +113,8 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
         on_end(runner)
     metrics = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
-    if runner.safety.trip is not None and not fell:
-        verdict = f"stopped in safe mode ({runner.safety.trip.reason})"
+    if runner.trip is not None and not fell:
+        verdict = f"stopped in safe mode ({runner.trip.reason})"
     _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
     return HeadlessRun(runner, recorder, metrics, out)
 
@@ -147,8 +147,8 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
         for record in runner.log[logged:]:
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)
-        if runner.safety.tripped:
-            _say(options, f"  t={runner.time:7.3f}s  {runner.safety.trip.describe()}")  # type: ignore[union-attr]
+        if runner.in_safe_mode:
+            _say(options, f"  t={runner.time:7.3f}s  {runner.trip.describe()}")  # type: ignore[union-attr]
             return runner.fallen
         if runner.failed:
             _say(options, f"  t={runner.time:7.3f}s  failed: {runner.failed}")

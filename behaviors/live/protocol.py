@@ -48,7 +48,7 @@ value), ``info`` (save / reload results) or ``error``. ``message`` is at most
 Limits: a COMMAND or TELEOP payload is at most :data:`MAX_MESSAGE_BYTES` (larger ones are dropped
 by zenoh before the engine reads them, unanswered); the version ``v`` is the JSON integer ``1``.
 
-TELEMETRY: :meth:`wbosc.behaviors.runtime.runner.BehaviorRunner.snapshot` (``time``, ``state``,
+TELEMETRY: :func:`wbosc.behaviors.runtime.telemetry.snapshot` (``time``, ``state``,
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
 ``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
 the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),

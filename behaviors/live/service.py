@@ -194,11 +194,11 @@ class LiveService:
             try:
                 runner.tick()
             except Exception as exc:  # noqa: BLE001 (a bug in a tick must not end the engine)
-                if runner.safety.tripped:
+                if runner.in_safe_mode:
                     raise  # the safe mode's own tick failed: there is nothing safer to fall back on
-                runner.safety.internal_error(runner.time, f"{type(exc).__name__}: {exc}")
-            if runner.safety.trip is not self._reported_trip:  # tripped (or cleared by a reset)
-                self._reported_trip = runner.safety.trip
+                runner.report_internal_error(f"{type(exc).__name__}: {exc}")
+            if runner.trip is not self._reported_trip:  # tripped (or cleared by a reset)
+                self._reported_trip = runner.trip
                 if self._reported_trip is not None:
                     self._send_event("error", None, f"{self._reported_trip.describe()}; send reset to start again")
             ticks += 1
@@ -316,7 +316,7 @@ class LiveService:
             "quat": np.round(quats, POSE_DECIMALS).tolist(),
         }
         goals = {}
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             goal = task.point_goal()
             if goal is not None:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()

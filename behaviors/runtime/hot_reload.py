@@ -69,7 +69,7 @@ class SkillWatcher:
             message = runner.reload(skill)
         except ValueError as exc:
             return ReloadResult(False, f"{self.path.name}: {exc}", [])
-        except Exception as exc:  # noqa: BLE001 (an edit must not end the servo loop; reload rolled back)
+        except Exception as exc:  # noqa: BLE001 (an edit must not end the servo loop; the running version is untouched)
             return ReloadResult(False, f"{self.path.name}: reload failed (internal error {type(exc).__name__}: {exc}); "
                                        "still running the previous version", [])
         return ReloadResult(True, f"{self.path.name}: {message}", [])

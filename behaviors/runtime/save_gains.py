@@ -34,7 +34,7 @@ import numpy as np
 
 from wbosc.behaviors.format.loader import SkillError, check_skill, load_skill
 from wbosc.behaviors.format.skill import Skill, TaskSpec
-from wbosc.behaviors.runtime.runner import spec_gains
+from wbosc.behaviors.runtime.state_runtime import spec_gains
 from wbosc.controller.problems import Problems, Span
 from wbosc.controller.yaml_source import YMap, YNode, read_yaml
 

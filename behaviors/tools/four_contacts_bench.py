@@ -86,7 +86,7 @@ class FourContactProbe:
         self.series.add(t=runner.time, requested=float(command.plan.requested[row]), sensed=sensed,
                         automatic=float(command.plan.automatic[row]),
                         table_z=float(runner.plant.object_pose(TABLE)[0][2]),
-                        com_err=float(runner.primitive.task("com").error_norm))
+                        com_err=float(runner.task("com").error_norm))
         self.lost += any(c.normal_force <= 0.0 for c in command.sensed_contacts)
         self.saturated += bool(command.saturated.any())
 

@@ -80,11 +80,11 @@ class SoakProbe:
         self._end = window
 
     def __call__(self, runner: BehaviorRunner) -> None:
-        tick_us = runner.loop.last_timing.control_us
+        tick_us = runner.last_timing.control_us
         current = self._current
         current.ticks.add(tick_us)
         self.all_ticks.add(tick_us)
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             current.squares[task.name] = current.squares.get(task.name, 0.0) + task.error_norm ** 2
             current.counts[task.name] = current.counts.get(task.name, 0) + 1
         if runner.time >= self._end - 1e-9:
@@ -150,7 +150,7 @@ def run_soak(args: argparse.Namespace) -> int:
         print(json.dumps(report))
     elif probe.windows:
         print(_table(report))
-    if run.runner.safety.tripped:
+    if run.runner.in_safe_mode:
         return EXIT_SAFE_MODE
     return EXIT_NOT_COMPLETED if run.runner.failed else EXIT_COMPLETED
 

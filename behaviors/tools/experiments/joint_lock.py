@@ -57,7 +57,7 @@ class _ElbowProbe:
         hand = runner.task(HAND)
         goal = hand.point_goal()
         position, _ = frame_pose(runner, hand.frame)  # type: ignore[attr-defined]
-        limits = runner.primitive.tasks()
+        limits = runner.tasks()
         locked = any(isinstance(t, JointLimitsTask) and ELBOW in t.locked_joints for t in limits)
         self.series.add(t=runner.time, elbow=joint_angle(runner, ELBOW), locked=float(locked),
                         hand_err=float(np.linalg.norm(position - goal)) if goal is not None else np.nan)

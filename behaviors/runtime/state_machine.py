@@ -1,0 +1,123 @@
+"""A skill's state machine on its own: the active state, its transitions, the operator's hold on
+them and the transition log. It knows nothing of the robot (mc_rtc's FSM: states and transitions
+decide, the controller runs).
+
+The machine decides, it runs nothing. After each tick it is handed what the conditions read (a
+:class:`~wbosc.behaviors.runtime.conditions.ConditionContext`) and answers which state to enter
+next, if any (an :class:`Entry`): the first transition of the state whose condition holds, else
+the state's timeout fallback. A transition marked ``confirm`` waits as :attr:`StateMachine.pending`
+while step-by-step is on, until the operator confirms it. A timeout without a fallback marks the
+run :attr:`~StateMachine.failed`; entering a terminal state marks it
+:attr:`~StateMachine.completed`. Whoever runs the states enters the answer and tells the machine
+(:meth:`StateMachine.entered`), so the log holds what really ran.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from wbosc.behaviors.format.skill import Skill, StateSpec
+from wbosc.behaviors.runtime.conditions import ConditionContext, describe, holds, track_durations
+
+
+@dataclass(frozen=True)
+class TransitionRecord:
+    """One entry into a state: when, from where (None for the start), to where, and why."""
+
+    time: float
+    from_state: str | None
+    to_state: str
+    cause: str
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A state to enter, and the cause the log gives for it."""
+
+    to: str
+    cause: str
+
+
+class StateMachine:
+    """The states of ``skill`` and the run through them (see the module docstring)."""
+
+    def __init__(self, skill: Skill) -> None:
+        self.skill = skill
+        self.current: str | None = None  # None until the first entry (the start record has no 'from')
+        self.time_in_state = 0.0
+        self.step_by_step = False
+        self.pending: str | None = None  # the target of a transition waiting for confirmation
+        self._pending_cause = ""
+        self.log: list[TransitionRecord] = []
+        self.completed = False
+        self.failed: str | None = None
+
+    @property
+    def state(self) -> StateSpec:
+        """The active state's specification."""
+        return self.skill.states[self.current]  # type: ignore[index]
+
+    def continued(self, skill: Skill) -> StateMachine:
+        """A machine for an edited ``skill`` that goes on from this one (a reload): the same
+        active state, clock, flags and log (a copy: this machine is left as it is)."""
+        machine = StateMachine(skill)
+        machine.current, machine.time_in_state = self.current, self.time_in_state
+        machine.step_by_step, machine.pending, machine._pending_cause = self.step_by_step, self.pending, self._pending_cause
+        machine.log = list(self.log)
+        machine.completed, machine.failed = self.completed, self.failed
+        return machine
+
+    def entered(self, time: float, name: str, cause: str) -> None:
+        """State ``name`` was entered at ``time``: logged, its clock restarted, nothing pending."""
+        self.log.append(TransitionRecord(time, self.current, name, cause))
+        self.current = name
+        self.time_in_state = 0.0
+        self.pending = None
+        if name in self.skill.terminal:
+            self.completed = True
+
+    def advance(self, dt: float) -> None:
+        """The active state ran one more tick."""
+        self.time_in_state += dt
+
+    def next_state(self, context: ConditionContext, timeout_note: Callable[[], str]) -> Entry | None:
+        """Which state to enter after the tick ``context`` describes, if any. ``timeout_note`` gives
+        what a timeout's cause adds (e.g. the joint limits hit during the state)."""
+        state = self.state
+        for transition in state.transitions:
+            track_durations(transition.when, context)
+        if self.pending is not None:
+            return None
+        for transition in state.transitions:
+            if holds(transition.when, context):
+                cause = describe(transition.when)
+                if transition.confirm and self.step_by_step:
+                    self.pending, self._pending_cause = transition.to, cause
+                    return None
+                return Entry(transition.to, cause)
+        if state.timeout is not None and self.time_in_state >= state.timeout:
+            if state.on_timeout:
+                return Entry(state.on_timeout, f"timeout after {state.timeout:g} s{timeout_note()}")
+            if self.failed is None:
+                self.failed = f"state '{state.name}' timed out after {state.timeout:g} s{timeout_note()}"
+        return None
+
+    # -- the operator ------------------------------------------------------------------------
+    def forced(self, to: str) -> Entry:
+        """The operator's jump to state ``to`` (any runnable state)."""
+        if to not in self.skill.states or self.skill.states[to].abstract:
+            raise ValueError(f"unknown state '{to}'; states: {', '.join(self.skill.runnable_states())}")
+        return Entry(to, "forced by operator")
+
+    def confirmed(self) -> Entry:
+        """The transition waiting for confirmation (step-by-step mode)."""
+        if self.pending is None:
+            raise ValueError("no transition is waiting for confirmation")
+        return Entry(self.pending, f"{self._pending_cause} (confirmed)")
+
+    def set_step_by_step(self, on: bool) -> Entry | None:
+        """Wait for confirmation of ``confirm`` transitions from now on, or not; turning it off
+        takes the transition that was waiting (returned)."""
+        self.step_by_step = bool(on)
+        return self.confirmed() if not on and self.pending is not None else None
