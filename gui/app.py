@@ -23,6 +23,7 @@ from wbosc.behaviors.live import protocol
 from wbosc.gui.engine_link import EngineLink
 from wbosc.behaviors.live.geometry import decode as decode_geometry
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity
+from wbosc.behaviors.runtime.commands import COMMANDS
 from wbosc.gui.panels import InternalForcePanel, PlotPanel, StatePanel, TaskPanels, TeleopPanel
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.web_access import guarded_viser_server
@@ -33,8 +34,8 @@ NOTIFY_SECONDS = 6.0
 INITIAL_CAMERA = (1.0, -2.4, 1.5)  # m: a three-quarter view from the robot's right, the workspace in front visible
 CAMERA_TARGET = (0.25, 0.0, 0.75)
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
-#: Commands whose success is worth a notification (others show in the panels).
-ANNOUNCED_OPS = ("save_gains", "reset")
+#: Commands whose success is worth a notification (others show in the panels): the command table's.
+ANNOUNCED_OPS = tuple(name for name, command in COMMANDS.items() if command.announce)
 
 
 class GuiApp:

@@ -20,10 +20,8 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from wbosc.behaviors.live.protocol import (
-    DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW,
-    TELEOP_KEY_HELP, TELEOP_KEYS,
-)
+from wbosc.behaviors.live.protocol import DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, TELEOP_KEY_HELP, TELEOP_KEYS
+from wbosc.behaviors.runtime.commands import COMMANDS, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW
 from wbosc.gui.edit_guard import EditGuard
 from wbosc.gui.state_graph import StateGraph
 
@@ -33,6 +31,8 @@ PLOT_PERIOD = 0.1  # s between plot refreshes
 TENSION_SLIDER_FLOOR = 50.0  # N: the tension sliders span at least ±50 N
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 TELEOP_BUTTONS = {"+x": "I", "-x": "K", "+y": "J", "-y": "L", "+z": "U", "-z": "O", "+yaw": "N", "-yaw": "M"}
+#: The run controls' button group: op by the label the command table gives it.
+RUN_CONTROLS = {COMMANDS[op].label: op for op in ("pause", "resume", "reset")}
 
 
 def _first(value: Any) -> float:
@@ -66,16 +66,16 @@ class StatePanel:
             self.graph = gui.add_html(self.state_graph.svg())
             self.diagram = gui.add_markdown(self._diagram(None))
             self.target = gui.add_dropdown("Target state", tuple(info["states"]), initial_value=info["states"][0])
-            force = gui.add_button("Force transition")
-            self.confirm = gui.add_button("Confirm pending", disabled=True, color="yellow")
+            force = gui.add_button(COMMANDS["force_transition"].label)
+            self.confirm = gui.add_button(COMMANDS["confirm"].label, disabled=True, color="yellow")
             self.step = gui.add_checkbox("Step-by-step", False)
-            controls = gui.add_button_group("Run", ("Pause", "Resume", "Reset"))
-            save = gui.add_button("Save gains", hint="write the tuned gains into the skill file")
+            controls = gui.add_button_group("Run", tuple(RUN_CONTROLS))
+            save = gui.add_button(COMMANDS["save_gains"].label, hint=COMMANDS["save_gains"].summary)
             self.counters = gui.add_markdown("")
         self._edits = EditGuard()
         force.on_click(lambda event: send("force_transition", to=self.target.value))
         self.confirm.on_click(lambda event: send("confirm"))
-        controls.on_click(lambda event: send(event.target.value.lower()))
+        controls.on_click(lambda event: send(RUN_CONTROLS[event.target.value]))
         save.on_click(lambda event: send("save_gains"))
 
         @self.step.on_update

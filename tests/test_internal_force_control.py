@@ -228,7 +228,7 @@ def test_an_entry_blend_is_applied_in_full_while_a_pulled_back_request_is_still_
 def test_the_wire_protocol_and_the_gui_name_the_gains_the_feedback_has() -> None:
     """Each layer keeps its own data per gain (wire limits, slider ranges) under the names of
     ``InternalForceGains``' fields."""
-    from wbosc.behaviors.live.protocol import MAX_INTERNAL_FORCE_GAINS  # noqa: PLC0415
+    from wbosc.behaviors.runtime.commands import MAX_INTERNAL_FORCE_GAINS  # noqa: PLC0415
     from wbosc.gui.panels import INTERNAL_GAIN_SLIDERS  # noqa: PLC0415
 
     assert INTERNAL_FORCE_GAIN_NAMES == ("kp", "ki", "limit")

@@ -20,9 +20,12 @@ Every message is a UTF-8 JSON object with ``"v": 1``. Non-finite numbers (``NaN`
 ``Infinity``) are refused at parse time. Messages:
 
 COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed in the EVENT,
-``sent`` the sender's ``time.time()`` (for latency measurement). ``op`` and its fields:
+``sent`` the sender's ``time.time()`` (for latency measurement). ``op`` and its fields are the
+operator command table's (:data:`wbosc.behaviors.runtime.commands.COMMANDS`: one entry per op with
+its fields, their bounds and what the engine does with it; the limits named here are its
+constants):
 
-* ``set_gains``: ``task`` and one or more of :data:`GAIN_NAMES` (``kp``, ``kd`` for motion
+* ``set_gains``: ``task`` and one or more of ``GAIN_NAMES`` (``kp``, ``kd`` for motion
   tasks; ``ki``, ``kp``, ``kv`` for force tasks: the task's ``gains`` in telemetry), each a number
   or list of numbers in ``[0, MAX_GAIN]``;
 * ``set_goal``: ``task``, ``value`` (list of 1..MAX_GOAL_SIZE numbers, each ``|x| <= MAX_GOAL_ABS``);
@@ -37,11 +40,12 @@ COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed
 
 TELEOP ``{"v", "id", "sent", "target", "delta": [dx, dy, dz], "yaw"}``: world-frame step (m, each
 ``|d| <= MAX_TELEOP_STEP``) and yaw step (rad, ``|yaw| <= MAX_TELEOP_YAW``) of a teleoperable
-target. The browser and ``wbosc teleop`` send exactly this, built by :func:`teleop_for_key`.
+target (:data:`wbosc.behaviors.runtime.commands.TELEOP`). The browser and ``wbosc teleop`` send
+exactly this, built by :func:`teleop_for_key`.
 
 EVENT ``{"v", "kind", "id", "message", "applied"}``: ``kind`` is ``ack`` (applied, between two
 servo ticks, at engine wall time ``applied``; for ``save_gains``: written), ``rejected`` (never
-reached the controller; the reason quotes at most :data:`PREVIEW_CHARS` characters of a bad
+reached the controller; the reason quotes at most ``PREVIEW_CHARS`` characters of a bad
 value), ``info`` (save / reload results) or ``error``. ``message`` is at most
 :data:`MAX_EVENT_TEXT` characters.
 
@@ -73,41 +77,34 @@ SKILL_INFO ``{"v", "name", "path", "initial_state", "states": [...], "terminal":
 from __future__ import annotations
 
 import json
-import math
 import time
 import uuid
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
+
+from wbosc.behaviors.runtime.commands import (
+    COMMANDS,
+    MAX_NAME_LENGTH,
+    TELEOP,
+    ArgumentError,
+    name,
+    number,
+    parse_arguments,
+    preview,
+)
 
 PROTOCOL_VERSION = 1
 KEY_ROOT = f"wbosc/v{PROTOCOL_VERSION}"
 DEFAULT_SESSION = "default"
 
-#: Largest accepted gain (kp in 1/s^2, kd in 1/s).
-MAX_GAIN = 1.0e5
-#: Every gain name a task may have (a task's policy has some of them).
-GAIN_NAMES = ("kp", "kd", "ki", "kv")
-#: Largest accepted internal tension reference (N).
-MAX_TENSION = 500.0
-#: Largest accepted internal-force feedback gain, by name: ``kp`` (N per N of error; above ~1 the
-#: loop amplifies the sensing noise), ``ki`` (1/s) and ``limit`` (clamp of the integral, N or N m).
-MAX_INTERNAL_FORCE_GAINS = {"kp": 10.0, "ki": 1000.0, "limit": 1000.0}
-#: Largest accepted goal component (m or rad) and goal length.
-MAX_GOAL_ABS = 100.0
-MAX_GOAL_SIZE = 64
-#: Largest accepted teleop step per message.
-MAX_TELEOP_STEP = 0.25  # m
-MAX_TELEOP_YAW = 0.8  # rad
-MAX_NAME_LENGTH = 200
 MAX_MESSAGE_BYTES = 64 * 1024
-#: Characters of a bad value echoed in a rejection, and of an event's text.
-PREVIEW_CHARS = 60
+#: Characters of an event's text.
 MAX_EVENT_TEXT = 400
 
-NO_FIELD_OPS = ("confirm", "pause", "resume", "reset", "save_gains", "ping")
-OPS = ("set_gains", "set_goal", "set_tension", "set_internal_force_gains", "force_transition", "step_by_step",
-       "event", *NO_FIELD_OPS)
+#: Every COMMAND op (the command table's, in its order).
+OPS = tuple(COMMANDS)
 EVENT_KINDS = ("ack", "rejected", "info", "error")
 
 #: Teleop keys shared by the browser hotkeys and the terminal client:
@@ -246,65 +243,25 @@ def message_id_of(payload: bytes) -> str | None:
         return None
 
 
-def preview(value: object, limit: int = PREVIEW_CHARS) -> str:
-    """A short ``repr`` of a client's value for a rejection: at most ``limit`` characters, so a
-    megabyte of bad input is never echoed back (nor formatted in full)."""
-    if isinstance(value, (str, bytes, list)) and len(value) > limit:
-        value = value[:limit]
-    elif isinstance(value, dict) and len(value) > 4:
-        value = dict(list(value.items())[:4])
-    try:
-        text = repr(value)
-    except (ValueError, RecursionError):  # an int over 4300 digits; a deeply nested list
-        text = f"<{type(value).__name__}>"
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def decode_large(payload: bytes) -> dict[str, Any]:
     """:func:`decode` without the size limit (engine-produced telemetry, skill info, scene)."""
     return decode(payload, max_bytes=None)
 
 
 # -- field validation ---------------------------------------------------------------------------
-def _number(value: Any, field: str, low: float, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ProtocolError(f"'{field}' must be a number, got {preview(value)}")
+@contextmanager
+def _as_protocol_errors() -> Iterator[None]:
+    """A bad field (the command table's :class:`~wbosc.behaviors.runtime.commands.ArgumentError`)
+    is a :class:`ProtocolError` of the message."""
     try:
-        number = float(value)
-    except OverflowError:  # an integer beyond the float range (309+ digits)
-        raise ProtocolError(f"'{field}' is out of range [{low:g}, {high:g}]") from None
-    if not math.isfinite(number):
-        raise ProtocolError(f"'{field}' must be finite, got {number!r}")
-    if not low <= number <= high:
-        raise ProtocolError(f"'{field}' = {number:g} is out of range [{low:g}, {high:g}]")
-    return number
-
-
-def _name(value: Any, field: str) -> str:
-    if not isinstance(value, str) or not value or len(value) > MAX_NAME_LENGTH:
-        raise ProtocolError(f"'{field}' must be a non-empty string of at most {MAX_NAME_LENGTH} characters, "
-                            f"got {preview(value)}")
-    return value
-
-
-def _gain(value: Any, field: str) -> float | list[float]:
-    if isinstance(value, list):
-        if not 1 <= len(value) <= MAX_GOAL_SIZE:
-            raise ProtocolError(f"'{field}' must have 1..{MAX_GOAL_SIZE} entries")
-        return [_number(v, field, 0.0, MAX_GAIN) for v in value]
-    return _number(value, field, 0.0, MAX_GAIN)
-
-
-def _vector(value: Any, field: str, size: int | None, bound: float) -> list[float]:
-    if not isinstance(value, list) or not value or len(value) > MAX_GOAL_SIZE:
-        raise ProtocolError(f"'{field}' must be a list of 1..{MAX_GOAL_SIZE} numbers, got {preview(value)}")
-    if size is not None and len(value) != size:
-        raise ProtocolError(f"'{field}' must have {size} numbers, got {len(value)}")
-    return [_number(v, field, -bound, bound) for v in value]
+        yield
+    except ArgumentError as exc:
+        raise ProtocolError(str(exc)) from None
 
 
 def _header(message: Mapping[str, Any]) -> tuple[str, float]:
-    return _name(message.get("id"), "id"), _number(message.get("sent", 0.0), "sent", 0.0, 1e12)
+    with _as_protocol_errors():
+        return name(message.get("id"), "id"), number(message.get("sent", 0.0), "sent", 0.0, 1e12)
 
 
 # -- commands -----------------------------------------------------------------------------------
@@ -319,39 +276,14 @@ class Command:
 
 
 def parse_command(message: Mapping[str, Any]) -> Command:
-    """Validate a decoded COMMAND; raises :class:`ProtocolError` naming the bad field."""
+    """Validate a decoded COMMAND against the command table; raises :class:`ProtocolError` naming
+    the bad field."""
     message_id, sent = _header(message)
     op = message.get("op")
     if op not in OPS:
         raise ProtocolError(f"unknown op {preview(op)}; ops: {', '.join(OPS)}")
-    args: dict[str, Any] = {}
-    if op == "set_gains":
-        args["task"] = _name(message.get("task"), "task")
-        for key in GAIN_NAMES:
-            if message.get(key) is not None:
-                args[key] = _gain(message[key], key)
-        if not any(key in args for key in GAIN_NAMES):
-            raise ProtocolError(f"set_gains needs one of {', '.join(map(repr, GAIN_NAMES))}")
-    elif op == "set_goal":
-        args["task"] = _name(message.get("task"), "task")
-        args["value"] = _vector(message.get("value"), "value", None, MAX_GOAL_ABS)
-    elif op == "set_tension":
-        args["pair"] = _name(message.get("pair"), "pair")
-        args["value"] = _number(message.get("value"), "value", -MAX_TENSION, MAX_TENSION)
-    elif op == "set_internal_force_gains":
-        for key, high in MAX_INTERNAL_FORCE_GAINS.items():
-            if message.get(key) is not None:
-                args[key] = _number(message[key], key, 0.0, high)
-        if not args:
-            raise ProtocolError(f"set_internal_force_gains needs one of {', '.join(map(repr, MAX_INTERNAL_FORCE_GAINS))}")
-    elif op == "force_transition":
-        args["to"] = _name(message.get("to"), "to")
-    elif op == "step_by_step":
-        if not isinstance(message.get("on"), bool):
-            raise ProtocolError(f"'on' must be true or false, got {preview(message.get('on'))}")
-        args["on"] = message["on"]
-    elif op == "event":
-        args["name"] = _name(message.get("name"), "name")
+    with _as_protocol_errors():
+        args = parse_arguments(COMMANDS[op], message)
     return Command(message_id, sent, op, args)
 
 
@@ -373,13 +305,19 @@ class Teleop:
     delta: tuple[float, float, float]
     yaw: float
 
+    @property
+    def args(self) -> dict[str, Any]:
+        """The step as the command table's :data:`~wbosc.behaviors.runtime.commands.TELEOP` arguments."""
+        return {"target": self.target, "delta": list(self.delta), "yaw": self.yaw}
+
 
 def parse_teleop(message: Mapping[str, Any]) -> Teleop:
+    """Validate a decoded TELEOP step (:data:`~wbosc.behaviors.runtime.commands.TELEOP`)."""
     message_id, sent = _header(message)
-    target = _name(message.get("target"), "target")
-    delta = _vector(message.get("delta"), "delta", 3, MAX_TELEOP_STEP)
-    yaw = _number(message.get("yaw", 0.0), "yaw", -MAX_TELEOP_YAW, MAX_TELEOP_YAW)
-    return Teleop(message_id, sent, target, (delta[0], delta[1], delta[2]), yaw)
+    with _as_protocol_errors():
+        args = parse_arguments(TELEOP, message)
+    delta = args["delta"]
+    return Teleop(message_id, sent, args["target"], (delta[0], delta[1], delta[2]), args["yaw"])
 
 
 def teleop_for_key(target: str, key: str, step: float = DEFAULT_TELEOP_STEP,

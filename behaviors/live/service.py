@@ -62,6 +62,7 @@ from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
+from wbosc.behaviors.runtime.commands import COMMANDS, TELEOP
 from wbosc.behaviors.runtime.conditions import describe
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
@@ -229,11 +230,7 @@ class LiveService:
         """Apply one validated message; whatever it raises is a counted, answered rejection."""
         message = incoming.message
         try:
-            if isinstance(message, protocol.Teleop):
-                self.runner.teleop_move(message.target, np.array(message.delta), message.yaw)
-                text = f"moved '{message.target}'"
-            else:
-                text = self._apply(message)
+            text = self._apply(message)
         except Exception as exc:  # noqa: BLE001 (no client input may end the servo loop)
             self.rejected += 1
             if isinstance(exc, (ValueError, KeyError)):
@@ -245,44 +242,19 @@ class LiveService:
         if text is not None:
             self._send_event("ack", message.id, text)
 
-    def _apply(self, command: protocol.Command) -> str | None:
-        """Apply a COMMAND; the ack text, or None when the answer comes later (saving gains)."""
-        runner, op, args = self.runner, command.op, command.args
-        if op == "set_gains":
-            runner.set_gains(args["task"], **{key: args[key] for key in protocol.GAIN_NAMES if key in args})
-            gains = runner.task(args["task"]).policy.gains()
-            return f"gains of '{args['task']}': " + ", ".join(f"{name} {_short(value)}" for name, value in gains.items())
-        if op == "set_goal":
-            runner.set_task_goal(args["task"], args["value"])
-            return f"goal of '{args['task']}' set"
-        if op == "set_tension":
-            runner.set_tension(args["pair"], args["value"])
-            return f"tension of '{args['pair']}' set to {args['value']:g} N"
-        if op == "set_internal_force_gains":
-            gains = runner.set_internal_force_gains(**args)
-            return f"internal-force gains: kp {gains.kp:g}, ki {gains.ki:g}, limit {gains.limit:g}"
-        if op == "force_transition":
-            runner.force_transition(args["to"])
-            return f"forced transition to '{args['to']}'"
-        if op == "confirm":
-            runner.confirm()
-            return "transition confirmed"
-        if op == "step_by_step":
-            runner.set_step_by_step(args["on"])
-            return f"step-by-step {'on' if args['on'] else 'off'}"
-        if op == "event":
-            runner.post_event(args["name"])
-            return f"event '{args['name']}' posted"
-        if op == "save_gains":
-            tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
-            internal = runner.tuned_internal_force_gains()
-            if not self.worker.submit(lambda: self._save_gains(command.id, tuned, internal)):
-                raise ValueError("the engine is busy writing files; try again")
-            return None
-        if op == "ping":
-            return "pong"
-        getattr(runner, op)()  # pause, resume, reset
-        return f"{op} done"
+    def _apply(self, message: protocol.Command | protocol.Teleop) -> str | None:
+        """Apply a COMMAND or TELEOP step as the command table says
+        (:mod:`~wbosc.behaviors.runtime.commands`); the ack text, or None when the answer comes
+        later: ``save_gains``, the one command the service serves itself, writes the file off the
+        servo thread."""
+        entry = TELEOP if isinstance(message, protocol.Teleop) else COMMANDS[message.op]
+        if entry.apply is not None:
+            return entry.apply(self.runner, message.args)
+        tuned = {key: TunedGains(**gains) for key, gains in self.runner.tuned_gains().items()}
+        internal = self.runner.tuned_internal_force_gains()
+        if not self.worker.submit(lambda: self._save_gains(message.id, tuned, internal)):
+            raise ValueError("the engine is busy writing files; try again")
+        return None
 
     def _save_gains(self, message_id: str, tuned: dict[tuple[str, str], TunedGains],
                     internal: dict[str, dict[str, float]]) -> None:
@@ -346,6 +318,3 @@ class LiveService:
             "teleop_targets": self.runner.teleop_targets(),
         }
 
-
-def _short(values: np.ndarray) -> str:
-    return f"{values[0]:g}" if np.allclose(values, values[0]) else "[" + ", ".join(f"{v:g}" for v in values) + "]"
