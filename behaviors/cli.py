@@ -2,8 +2,13 @@
 
 Subcommands are entries of :data:`COMMANDS`: adding one is a function that fills its argparse
 parser, a function that runs it, and one :class:`Command` line (see the REGISTRATION POINT below).
-The console script is :func:`wbosc.gui.cli.main`, which adds the live commands (GUI, teleop) on top
-of these, so this layer never imports the GUI.
+
+One path, top-down: the ``wbosc`` console script is :func:`wbosc.gui.cli.main`. It lists every
+subcommand (these, ``run`` and ``bench`` extended with their live options, plus ``gui`` and
+``teleop``), builds its parser with :func:`build_parser` and runs the chosen one with
+:func:`run_command`; a headless ``run`` or ``bench`` then calls the functions here. This module
+never calls back up (it imports nothing of the GUI); :func:`main` runs the headless commands alone
+(``python -m wbosc.behaviors.cli``).
 No input file, however broken, produces a Python traceback: problems are printed as
 ``file:line:col: severity: message`` and the exit code says what happened (0 ok, 1 problems,
 2 usage error).
@@ -267,6 +272,7 @@ COMMANDS: list[Command] = [
 
 
 def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
+    """The ``wbosc`` parser with one subcommand per entry of ``commands``."""
     parser = argparse.ArgumentParser(
         prog="wbosc", description="Whole-body operational space control: skills, simulation, tools."
     )
@@ -275,30 +281,35 @@ def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentPar
     for command in commands:
         sub_parser = sub.add_parser(command.name, help=command.help, description=command.help)
         command.add_arguments(sub_parser)
-        sub_parser.set_defaults(_run=command.run)
+        sub_parser.set_defaults(run_command=command.run)
     return parser
 
 
-def main(argv: Sequence[str] | None = None, commands: Sequence[Command] = COMMANDS) -> int:
-    """Parse ``argv`` against ``commands`` and run the chosen one (exit code)."""
-    parser = build_parser(commands)
-    args = parser.parse_args(argv)
+def run_command(args: argparse.Namespace) -> int:
+    """Run the subcommand ``args`` were parsed for (by :func:`build_parser`); its exit code. The
+    last line of defence: no traceback reaches the user (one clear line instead; WBOSC_DEBUG=1
+    shows it), Ctrl-C is 130, a closed pipe (``wbosc schema | head``) is not an error."""
     try:
-        return int(args._run(args) or 0)
+        return int(args.run_command(args) or 0)
     except KeyboardInterrupt:
         return 130
-    except BrokenPipeError:  # `wbosc schema | head`
+    except BrokenPipeError:
         try:
             sys.stdout = open("/dev/null", "w")  # noqa: SIM115 (silence the flush at exit)
         except OSError:
             pass
         return 0
-    except Exception as exc:  # last line of defence: one clear line, the traceback on request
+    except Exception as exc:
         if os.environ.get("WBOSC_DEBUG"):
             raise
         print(f"wbosc {args.command}: internal error: {type(exc).__name__}: {exc} "
               "(set WBOSC_DEBUG=1 for the traceback; please report it)", file=sys.stderr)
         return 3
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The headless commands alone (the console script, :func:`wbosc.gui.cli.main`, has them all)."""
+    return run_command(build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

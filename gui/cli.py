@@ -1,5 +1,10 @@
 """The ``wbosc`` console script: the commands of :mod:`wbosc.behaviors.cli` plus the live ones.
 
+:func:`main` parses the command line against :data:`COMMANDS` and runs the chosen subcommand
+(:func:`~wbosc.behaviors.cli.build_parser`, :func:`~wbosc.behaviors.cli.run_command`); the live
+ones are here, the headless ones and the headless halves of ``run`` and ``bench`` are in
+:mod:`wbosc.behaviors.cli`.
+
 * ``wbosc run SKILL.yaml`` (not ``--headless``): :func:`run_live` — the engine in this process, the
   GUI in a child process, both on loopback, joined by zenoh. ``--headless`` runs
   :mod:`wbosc.behaviors.cli`'s headless run.
@@ -26,7 +31,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from wbosc.behaviors import cli as headless_cli
-from wbosc.behaviors.cli import Command
+from wbosc.behaviors.cli import Command, build_parser, run_command
 from wbosc.behaviors.live.zenoh_session import (
     LOOPBACK,
     PASSWORD_VARIABLE,
@@ -80,7 +85,8 @@ def _run_arguments(parser: argparse.ArgumentParser) -> None:
     add_run_live_args(parser)
 
 
-def _run(args: argparse.Namespace) -> int:
+def run_skill(args: argparse.Namespace) -> int:
+    """`wbosc run`: headless (:func:`wbosc.behaviors.cli.run_headless_skill`) or live (:func:`run_live`)."""
     if args.headless:
         return headless_cli.run_headless_skill(args)
     args.watch = args.watch is not False
@@ -208,24 +214,24 @@ def _bench(args: argparse.Namespace) -> int:
     return headless_cli.run_bench(args)
 
 
-def _replace(commands: Sequence[Command], *replacements: Command) -> list[Command]:
-    by_name = {command.name: command for command in replacements}
-    return [by_name.pop(command.name, command) for command in commands] + list(by_name.values())
+#: The headless commands this script extends with their live options, in their place.
+_EXTENDED = {
+    "run": Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, run_skill),
+    "bench": Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor",
+                     _bench_arguments, _bench),
+}
 
-
-#: Every ``wbosc`` subcommand: the headless ones, with ``run`` and ``bench`` extended, plus the live ones.
-COMMANDS: list[Command] = _replace(
-    headless_cli.COMMANDS,
-    Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, _run),
-    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
+#: Every ``wbosc`` subcommand: the headless ones (``run`` and ``bench`` extended), then the live ones.
+COMMANDS: list[Command] = [
+    *(_EXTENDED.get(command.name, command) for command in headless_cli.COMMANDS),
     Command("gui", "attach a browser GUI to a running engine (zenoh)", add_gui_args, run_gui),
     Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", add_teleop_args, run_teleop),
-)
+]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The ``wbosc`` console script."""
-    return headless_cli.main(argv, COMMANDS)
+    """The ``wbosc`` console script: parse, then run the chosen subcommand."""
+    return run_command(build_parser(COMMANDS).parse_args(argv))
 
 
 if __name__ == "__main__":
