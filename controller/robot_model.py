@@ -28,9 +28,11 @@ class RobotModel:
     name. ``mass_matrix`` (A in Eq 3) is computed on request only: the controller never uses it.
     """
 
-    def __init__(self, robot: RobotDescription) -> None:
+    def __init__(self, robot: RobotDescription, model: pin.Model | None = None) -> None:
+        """``model``: ``robot``'s Pinocchio model (:func:`build_pinocchio_model`) when it is built
+        already; it is constant, so models may share it (each has data of its own)."""
         self.robot = robot
-        self.model: pin.Model = build_pinocchio_model(robot)
+        self.model: pin.Model = build_pinocchio_model(robot) if model is None else model
         self.data: pin.Data = self.model.createData()
         self.nq: int = self.model.nq
         self.nv: int = self.model.nv

@@ -70,3 +70,27 @@ def test_save_gains_writes_an_integral_gain_where_the_file_has_it_or_inserts_it(
         "      - {name: squeeze, type: dual_hand_tension, goal: 5.0, ki: 35}   # N",  # only the value's bytes change
         "      - {name: pinch, type: dual_hand_tension, kv: 0.01, goal: 5.0}"]
     assert changes == ["hold/pinch: kv = 0.01 (inserted near line 10)", "hold/squeeze: ki = 35 (line 9)"]
+
+
+SHIPPED = sorted((Path(__file__).resolve().parents[1] / "yaml_skills").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_a_task_built_from_its_spec_has_the_spec_s_gains(path: Path) -> None:
+    """Entering a state builds a new task from its spec and sets no gains on it (only a kept task
+    gets its gains set again): so the build must give every gain its policy has (GAINS) and the
+    velocity cap as the spec says, for every task of every shipped skill and every task type in them."""
+    from wbosc.behaviors.runtime.state_runtime import spec_gains, state_task_specs  # noqa: PLC0415
+    from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415
+
+    skill = load_skill(path)
+    robot = skill.loaded_robot.robot_model()
+    for state in skill.states.values():
+        for spec in state_task_specs(state):
+            policy = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), robot).policy
+            built = policy.gains()
+            assert set(built) == set(policy.GAINS)
+            for name, value in spec_gains(spec, policy.GAINS).items():
+                expected = np.broadcast_to(np.asarray(value, dtype=float), built[name].shape)
+                assert np.array_equal(built[name], expected), (state.name, spec.name, name)
+            assert getattr(policy, "max_velocity", None) == spec.max_velocity, (state.name, spec.name)

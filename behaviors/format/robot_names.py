@@ -10,6 +10,8 @@ import fnmatch
 from dataclasses import dataclass
 from functools import lru_cache
 
+import pinocchio as pin
+
 from wbosc.controller.robot_description import RobotDescription, load_robot
 from wbosc.controller.robot_model import RobotModel
 
@@ -23,6 +25,10 @@ class RobotNames:
     joints: tuple[str, ...]
     contacts: dict[str, str]  # name -> kind ("flat" | "point")
 
+    @property
+    def loaded(self) -> LoadedRobot:
+        return LoadedRobot(self.description, self.model.model)
+
     def has_frame(self, name: str) -> bool:
         return name in self.frames or name in self.links
 
@@ -35,6 +41,20 @@ class RobotNames:
         if any(c in pattern for c in "*?["):
             return [j for j in self.joints if fnmatch.fnmatchcase(j, pattern)]
         return [pattern] if pattern in self.joints else []
+
+
+@dataclass(frozen=True)
+class LoadedRobot:
+    """A skill's robot as its loader loaded it: the description and its Pinocchio model (constant).
+    A run builds its one :class:`RobotModel` from them (model data of its own) instead of loading
+    the robot again; a skill sent between processes carries them along (both pickle)."""
+
+    description: RobotDescription
+    model: pin.Model
+
+    def robot_model(self) -> RobotModel:
+        """A new model of the robot's state (its own Pinocchio data) on the loaded Pinocchio model."""
+        return RobotModel(self.description, self.model)
 
 
 @lru_cache(maxsize=8)

@@ -15,12 +15,15 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Union
+from typing import TYPE_CHECKING, Union
 
 from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.problems import Problem, Span
 from wbosc.controller.scene import SceneObject
 from wbosc.primitives.internal_force_control import DEFAULT_LIMIT
+
+if TYPE_CHECKING:
+    from wbosc.behaviors.format.robot_names import LoadedRobot
 
 
 # -- goals --------------------------------------------------------------------------------------
@@ -332,6 +335,9 @@ class Skill:
     states: dict[str, StateSpec]
     terminal: tuple[str, ...]
     span: Span
+    #: the robot's description and Pinocchio model, as the loader loaded them (not compared:
+    #: ``robot`` names the robot)
+    loaded_robot: LoadedRobot = field(compare=False, repr=False)
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
     model_rate: float | None = None  # Hz of the model updates; None: every servo tick

@@ -37,7 +37,6 @@ from wbosc.behaviors.runtime.telemetry import internal_force_telemetry, snapshot
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
-from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.internal_force_control import InternalForceGains
 from wbosc.primitives.servo import ServoLoop, TickTiming
 from wbosc.primitives.task import Task
@@ -57,11 +56,12 @@ class BehaviorRunner:
     def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None, *,
                  safe_mode: str = "damping", saturation_time: float = SATURATION_TIME) -> None:
         self.seed = seed
+        self.robot = skill.loaded_robot.robot_model()  # the run's one model of the robot
         if plant is None:
-            plant = simulated_plant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
+            plant = simulated_plant(skill.loaded_robot.description, skill.scene_objects(), physics=skill.physics,
+                                    joint_order=self.robot.joint_names)
         self._plant = plant
-        self._loop = ServoLoop(plant, model_rate=skill.model_rate)
-        self.robot = self._loop.robot
+        self._loop = ServoLoop(plant, self.robot, model_rate=skill.model_rate)
         self.dt = plant.timestep
         self._loop.track_supports(sorted({decl.on for state in skill.states.values()
                                           for decl in state.supports.values() if decl.on is not None}))

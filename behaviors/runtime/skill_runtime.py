@@ -56,7 +56,8 @@ class SkillRuntime:
         runtime = cls(skill, loop, StateMachine(skill), SceneDrives(skill),
                       InternalForceControl(period=loop.plant.timestep), GainOverrides(), loaded_types)
         runtime.enter(Entry(skill.initial_state, "start"))
-        warm_up_task_types(skill, loop, loaded_types)
+        loaded_types.update(task.TYPE for task in runtime.active.tasks.values() if not task.SENSES_WORLD)
+        warm_up_task_types(skill, loop, loaded_types)  # the types of the states entered later
         return runtime
 
     def reloaded(self, skill: Skill) -> SkillRuntime:

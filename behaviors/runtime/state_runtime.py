@@ -76,7 +76,8 @@ def warm_up_task_types(skill: Skill, loop: ServoLoop, loaded: set[str]) -> None:
     throwaway task per type not in ``loaded`` (sensed, held and evaluated once where the robot
     is), instead of at the first tick of the first state that uses one (measured with numba's
     cache: reach.yaml's hand ramp took 11 ms, carry.yaml's first object task 9 ms). ``loaded``
-    gains the types done."""
+    gains the types done. (Entering a state evaluates its tasks: :meth:`ActiveState.enter` adds
+    the types it loaded so, those that do not sense the world.)"""
     robot = loop.robot
     specs = {spec.type: spec for state in skill.states.values() if not state.abstract
              for spec in state_task_specs(state) if spec.type not in loaded}
@@ -136,13 +137,16 @@ class ActiveState:
         kept: set[str] = set()
         for spec in specs:
             old = before_specs.get(spec.name)
+            tuned = overrides.tasks.get((name, spec.name))
             if spec.name in before_tasks and old is not None and old.type == spec.type and old.config == spec.config:
                 live = reuse(before_tasks[spec.name])
                 kept.add(spec.name)
-            else:
+                live.policy.set_gains(**(tuned or spec_gains(spec, live.policy.GAINS)))
+                live.policy.max_velocity = spec.max_velocity
+            else:  # built with the spec's gains
                 live = TASK_TYPES[spec.type].from_config(spec.name, spec.full_config(), robot)
-            live.policy.set_gains(**overrides.tasks.get((name, spec.name), spec_gains(spec, live.policy.GAINS)))
-            live.policy.max_velocity = spec.max_velocity
+                if tuned is not None:
+                    live.policy.set_gains(**tuned)
             tasks[spec.name] = live
         for live in tasks.values():
             live.new_command()

@@ -35,6 +35,7 @@ class Context:
     raw_states: dict[str, tuple[YScalar, YNode]] = field(default_factory=dict)
     merged: dict[str, Merged | None] = field(default_factory=dict)
     edges: dict[str, set[str]] = field(default_factory=dict)  # state -> targets named, valid or not
+    built_tasks: set[str] = field(default_factory=set)  # tasks built on the robot without a problem (their keys)
 
     def err(self, where: YNode | Span, message: str, hint: str = "") -> None:
         self.problems.error(where.span if isinstance(where, YNode) else where, message, hint)

@@ -91,6 +91,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     description = root.get("description")
     if problems.errors or initial is None:
         return None
+    assert ctx.robot is not None, "a skill whose robot did not load has an error"
     return Skill(
         name=str(name_node.value) if isinstance(name_node, YScalar) else Path(file).stem,
         path=file,
@@ -102,6 +103,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         states=states,
         terminal=tuple(terminal),
         span=root.span,
+        loaded_robot=ctx.robot.loaded,
         warnings=tuple(problems.warnings),
         physics=physics,
         model_rate=model_rate,

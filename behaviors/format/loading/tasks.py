@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -153,29 +155,50 @@ def _plain_gain(gain: float | tuple[float, ...] | None) -> object:
 
 
 def _instantiate(ctx: Context, type_name: str, name: str, config: dict, node: YMap, label: str) -> None:
-    """Build the task once on the real robot model: catches what a schema cannot say.
+    """Build the task once on the real robot model: catches what a schema cannot say. A task that
+    several states share unchanged (inherited) is built once per file.
 
-    First without gains (to learn the task dimension and check per-coordinate gains), then
-    with them."""
+    Should the build fail, a build without the gains tells whether a gain with one value per
+    coordinate has the wrong length (the task dimension), for a clearer message."""
     cls = ctx.registry.get(type_name)
     from_config = getattr(cls, "from_config", None)
     if from_config is None or ctx.robot is None:
         return
-    gains = {k: config[k] for k in fmt.GAIN_KEYS if k in config}
-    plain = {k: v for k, v in config.items() if k not in fmt.GAIN_KEYS}
-    try:
-        built = from_config(name, plain, ctx.robot.model)
-    except Exception as exc:  # any failure of the task's own checks is a user error here
-        ctx.err(node, f"{label}: invalid {type_name} task: {str(exc) or type(exc).__name__}")
+    key = json.dumps([type_name, name, config], sort_keys=True, default=repr)
+    if key in ctx.built_tasks:
         return
+    try:
+        built = from_config(name, config, ctx.robot.model)
+    except Exception as exc:  # any failure of the task's own checks is a user error here
+        _explain_failed_build(ctx, from_config, type_name, name, config, node, label, exc)
+        return
+    if _gain_lengths_fit(ctx, built, type_name, config, node, label):
+        ctx.built_tasks.add(key)
+
+
+def _gain_lengths_fit(ctx: Context, built: object, type_name: str, config: dict, node: YMap, label: str) -> bool:
+    """Whether each per-coordinate gain has one value or one per coordinate of ``built``; reports
+    the first that has not."""
     dim = getattr(built, "dim", None)
     for key in ("kp", "kd"):
-        value = gains.get(key)
+        value = config.get(key)
         if isinstance(value, list) and isinstance(dim, int) and len(value) not in (1, dim):
             ctx.err(node.get(key) or node, f"{label}: {key}: expected a number or {dim} values (one per "
                                            f"coordinate of this {type_name} task), got {len(value)}")
-            return
+            return False
+    return True
+
+
+def _explain_failed_build(ctx: Context, from_config: Callable[..., object], type_name: str, name: str, config: dict,
+                          node: YMap, label: str, failure: Exception) -> None:
+    """Report why building a task failed: its configuration (a build without gains fails too), a
+    per-coordinate gain of the wrong length, or else ``failure`` itself."""
+    assert ctx.robot is not None
+    plain = {k: v for k, v in config.items() if k not in fmt.GAIN_KEYS}
     try:
-        from_config(name, {**plain, **gains}, ctx.robot.model)
+        built = from_config(name, plain, ctx.robot.model)
     except Exception as exc:
         ctx.err(node, f"{label}: invalid {type_name} task: {str(exc) or type(exc).__name__}")
+        return
+    if _gain_lengths_fit(ctx, built, type_name, config, node, label):
+        ctx.err(node, f"{label}: invalid {type_name} task: {str(failure) or type(failure).__name__}")
