@@ -63,6 +63,9 @@ class ActionPrimitive:
     #: (nv, stack, blocks) once evaluated: the levels' rows kept stacked (None when some task's rows
     #: vary) and each task's block of them, the residual posture's last (``_build_stack``)
     _stack: tuple | None = field(default=None, init=False, repr=False)
+    _by_name: dict[str, Task] = field(default_factory=dict, init=False, repr=False)
+    _unit_kappas: dict[str, float] = field(default_factory=dict, init=False, repr=False)
+    _level_names: list[list[str]] = field(default_factory=list, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.posture is not None and not self.posture.covers_all_joints:
@@ -72,6 +75,10 @@ class ActionPrimitive:
         duplicates = {n for n in names if names.count(n) > 1}
         if duplicates:
             raise ValueError(f"{self.name}: duplicate task names {sorted(duplicates)}")
+        self._by_name = {task.name: task for task in self.tasks()}
+        # κ per task before a command fills in its level's (condition_numbers, every tick)
+        self._unit_kappas = dict.fromkeys(names, 1.0)
+        self._level_names = [[task.name for task in level] for level in self.levels]
         for index, level in enumerate(self.levels):
             conflict = level_conflict([type(task) for task in level])
             if conflict is not None:
@@ -85,10 +92,10 @@ class ActionPrimitive:
             yield self.posture
 
     def task(self, name: str) -> Task:
-        for task in self.tasks():
-            if task.name == name:
-                return task
-        raise KeyError(f"{self.name}: no task named '{name}'")
+        task = self._by_name.get(name)
+        if task is None:
+            raise KeyError(f"{self.name}: no task named '{name}'")
+        return task
 
     def priority_of(self, name: str) -> int:
         """0-based level index of a task; the residual posture comes after all levels."""
@@ -233,10 +240,9 @@ class ActionPrimitive:
 
     def condition_numbers(self, command: TorqueCommand) -> dict[str, float]:
         """κ of each task's level (Eq 45) from a command computed for this primitive."""
-        result = {task.name: 1.0 for level in self.levels for task in level}
+        result = dict(self._unit_kappas)  # the residual posture's stays 1
+        names = self._level_names
         for index, kappa in zip(self.active_levels, command.condition_numbers):
-            for task in self.levels[index]:
-                result[task.name] = kappa
-        if self.posture is not None:
-            result[self.posture.name] = 1.0
+            for name in names[index]:
+                result[name] = kappa
         return result

@@ -35,6 +35,7 @@ class TickTiming:
     tasks_us: float = 0.0  # task errors, Jacobians and references, stacked into levels
     engine_us: float = 0.0  # contact space, prioritized recursion, internal forces, estimates
     model_tick: bool = True  # the dynamic model and operators were updated this tick
+    step_us: float = 0.0  # the physics step after it (``tick``)
 
 
 def model_period(servo_rate: float, model_rate: float | None) -> int:
@@ -153,7 +154,9 @@ class ServoLoop:
     def tick(self, primitive: ActionPrimitive) -> TorqueCommand:
         """One servo tick: control then one physics step with the safe torques."""
         command = self.control(primitive)
+        start = time.perf_counter()
         self.plant.step(command.torques)
+        self.last_timing.step_us = (time.perf_counter() - start) * 1e6
         return command
 
     def tick_safe(self, mode: str) -> np.ndarray | None:

@@ -98,6 +98,11 @@ def test_each_command_does_what_its_acknowledgement_says(runner: BehaviorRunner)
     assert TELEOP.apply(runner, {"target": "box", "delta": [0.0, 0.0, 0.02], "yaw": 0.0}) == "moved 'box'"
     runner.tick()
     assert runner.plant.object_pose("box")[0] == pytest.approx(box + [0.0, 0.0, 0.02])
+    for _ in range(3):  # at rest again (placed once, not every tick), then another step
+        runner.tick()
+    TELEOP.apply(runner, {"target": "box", "delta": [0.01, 0.0, 0.0], "yaw": 0.0})
+    runner.tick()
+    assert runner.plant.object_pose("box")[0] == pytest.approx(box + [0.01, 0.0, 0.02])
     assert apply(runner, "event", name="back") == "event 'back' posted"
     runner.tick()
     assert runner.current_state == "first"

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wbosc.behaviors.runtime.tick_checks import update_limit_sides
 from wbosc.controller.robot_model import RobotModel
 
 #: A joint within this angle of a position limit, or beyond it, has hit the limit (rad).
@@ -43,17 +44,19 @@ class JointLimitLog:
         """Forget every arrival (a reset)."""
         self.hits: list[JointLimitHit] = []  # every arrival, in time order
         self._at_limit = np.zeros(self._robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
+        self._sides = np.zeros_like(self._at_limit)  # this tick's, swapped with _at_limit on a change
 
     def check(self, time: float, state: str) -> None:
         """Log each joint that arrived at a limit in the state the model holds (sensed at ``time``,
-        during ``state``)."""
-        q = self._robot.joint_positions
-        side = (q >= self._near_upper).astype(np.int8) - (q <= self._near_lower)
-        if side.any() or self._at_limit.any():
-            for index in np.flatnonzero((side != 0) & (side != self._at_limit)):
-                self.hits.append(JointLimitHit(time, state, self._robot.joint_names[index],
-                                               "lower" if side[index] < 0 else "upper"))
-            self._at_limit = side
+        during ``state``). One compiled pass over the joints; nothing more unless some joint
+        arrived at a limit or left one."""
+        sides, at_limit = self._sides, self._at_limit
+        if not update_limit_sides(self._robot.joint_positions, self._near_lower, self._near_upper, sides, at_limit):
+            return
+        for index in np.flatnonzero((sides != 0) & (sides != at_limit)):
+            self.hits.append(JointLimitHit(time, state, self._robot.joint_names[index],
+                                           "lower" if sides[index] < 0 else "upper"))
+        self._at_limit, self._sides = sides, at_limit
 
     def at_limit(self) -> list[tuple[str, str]]:
         """(joint, "lower"/"upper") of the joints at a position limit in the last sensed state."""

@@ -34,6 +34,8 @@ from wbosc.behaviors.runtime.safety import SATURATION_TIME, SafetyMonitor, Trip
 from wbosc.behaviors.runtime.skill_runtime import SkillRuntime
 from wbosc.behaviors.runtime.state_machine import Entry, TransitionRecord
 from wbosc.behaviors.runtime.telemetry import internal_force_telemetry, snapshot
+from wbosc.behaviors.runtime.tick_checks import all_finite, any_set
+from wbosc.behaviors.runtime.tick_checks import load_kernels as load_tick_kernels
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
@@ -69,6 +71,7 @@ class BehaviorRunner:
         self._limits = JointLimitLog(self.robot)
         self._loaded_types: set[str] = set()  # task types whose kernels are loaded
         load_trajectory_kernels()
+        load_tick_kernels()
         self._start(skill)
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -128,7 +131,8 @@ class BehaviorRunner:
         self.fallen = self._plant.fallen()
         machine.advance(self.dt)
         self._check_transitions()
-        self._safety.check(self.time, self.robot.q, self.robot.v, self.fallen, command, self.robot.joint_names)
+        self._safety.check(self.time, all_finite(self.robot.q, self.robot.v), self.fallen, any_set(command.saturated),
+                           command, self.robot.joint_names)
         return command
 
     def _check_transitions(self) -> None:

@@ -33,8 +33,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from wbosc.primitives.safe_mode import SAFE_MODES
 
 if TYPE_CHECKING:
@@ -87,22 +85,23 @@ class SafetyMonitor:
             self.trip = Trip("internal error", detail, time, self.mode)
         return self.trip
 
-    def check(self, time: float, q: np.ndarray, v: np.ndarray, fallen: bool, command: TorqueCommand,
+    def check(self, time: float, finite: bool, fallen: bool, saturated: bool, command: TorqueCommand,
               joint_names: list[str]) -> Trip | None:
-        """Look at the tick that just ran; returns the trip if this tick caused one."""
+        """Look at the tick that just ran: whether the sensed state was ``finite`` (no NaN or
+        infinity in q, v), the robot ``fallen``, some torque ``saturated`` (``command.saturated``
+        has one set: the caller reads these, compiled); returns the trip if this tick caused one."""
         if self.trip is not None:
             return None
-        saturated = command.saturated
-        self._saturated_for = self._saturated_for + self.dt if saturated.any() else 0.0
+        self._saturated_for = self._saturated_for + self.dt if saturated else 0.0
         self._faulted_for = self._faulted_for + self.dt if command.fault is not None else 0.0
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        if not finite:
             self.trip = Trip("non-finite state", "the simulated joint state is NaN or infinite", time, self.mode)
         elif fallen:
             self.trip = Trip("fell", "the robot is on the floor", time, self.mode)
         elif self._faulted_for > FAULT_TIME:
             self.trip = Trip("controller fault", str(command.fault), time, self.mode)
         elif self._saturated_for > self.saturation_time:
-            joints = [name for name, s in zip(joint_names, saturated) if s]
+            joints = [name for name, s in zip(joint_names, command.saturated) if s]
             listed = ", ".join(joints[:3]) + (f" and {len(joints) - 3} more" if len(joints) > 3 else "")
             self.trip = Trip("saturated", f"{listed} at the effort limit for {self._saturated_for:.2f} s", time,
                              self.mode)

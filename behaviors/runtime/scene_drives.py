@@ -43,6 +43,11 @@ class ObjectDrive:
             self.start = previous.start
         self._offset, self._offset_since = previous._offset, previous._offset_since
 
+    def resting(self, now: float) -> bool:
+        """Whether the object stays where it is from ``now`` on, until a teleop step or a state
+        starts its motion: no scripted motion running, the last teleop step reached."""
+        return (self.motion is None or self.start is None) and now - self._offset_since >= self._offset.duration
+
     def nudge(self, now: float, delta: np.ndarray) -> None:
         """Add an operator step (dx, dy, dz, dyaw), reached over ``glide`` seconds."""
         p, v, a = self._offset.sample(now - self._offset_since)
@@ -92,14 +97,22 @@ class SceneDrives:
             if previous is not None and spec.name in previous._drives:
                 drive.continue_from(previous._drives[spec.name])
             self._drives[spec.name] = drive
+        self._placed: set[str] = set()  # resting objects whose pose the plant has already (a step or start: again)
 
     def targets(self) -> list[str]:
         """The teleoperable objects, sorted."""
         return sorted(self.teleop)
 
     def apply(self, plant: Plant, now: float) -> None:
-        """Scripted and teleoperated objects to where they are at ``now``, with their velocity."""
+        """Scripted and teleoperated objects to where they are at ``now``, with their velocity. A
+        resting object is placed once (the plant keeps a mocap pose until it is set again)."""
         for name, drive in self._drives.items():
+            if drive.resting(now):
+                if name in self._placed:
+                    continue
+                self._placed.add(name)
+            else:
+                self._placed.discard(name)
             position, quat, velocity, angular_velocity = drive.sample(now)
             plant.set_mocap_pose(name, position, quat, velocity, angular_velocity)
 
@@ -107,6 +120,7 @@ class SceneDrives:
         """Start the scripted motions of ``names`` (a state's ``start_motion``) at ``now``."""
         for name in names:
             self._drives[name].start = now
+            self._placed.discard(name)
 
     def move(self, target: str, delta_xyz: object, delta_yaw: float, now: float, robot: RobotModel) -> None:
         """A teleop step of ``target`` by (x, y, z) and yaw; checked before anything moves."""
@@ -120,3 +134,4 @@ class SceneDrives:
             raise ValueError(f"'{target}' is not a mocap object: it cannot be moved")
         check_point(target, drive.destination(now, delta), robot)  # it stays in the robot's workspace
         drive.nudge(now, np.append(delta, float(delta_yaw)))
+        self._placed.discard(target)  # placed again at the next tick, even if the step is at once
