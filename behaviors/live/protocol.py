@@ -2,8 +2,9 @@
 
 Both sides (the engine in :mod:`wbosc.behaviors.live.service`, the GUI in :mod:`wbosc.gui.app`, the terminal
 teleop client in :mod:`wbosc.gui.teleop`, the latency benchmark) import this module; nothing else
-defines a key or a message field. Version ``v1``; a change to a key or a field that an old peer
-would misread bumps :data:`PROTOCOL_VERSION` (and therefore every key).
+defines a key or a message field, except the fields of a COMMAND and a TELEOP step, which are the
+operator command table's (:mod:`wbosc.behaviors.runtime.commands`). Version ``v1``; a change to a
+key or a field that an old peer would misread bumps :data:`PROTOCOL_VERSION` (and therefore every key).
 
 Key expressions (``<s>`` = session name, default ``default``)::
 
