@@ -8,22 +8,20 @@ from pathlib import Path
 import pytest
 
 from wbosc.behaviors.format.loader import load_skill
-from wbosc.behaviors.format.skill import (
-    After,
-    AllOf,
-    AnyOf,
-    ConstantGoal,
-    ContactForce,
-    Converged,
-    Event,
-    Fallen,
-    FrameGoal,
-    Infeasible,
-    Not,
-    ObjectGoal,
-    RampGoal,
-    SinusoidGoal,
-)
+from wbosc.behaviors.format.conditions.after import After
+from wbosc.behaviors.format.conditions.all_of import AllOf
+from wbosc.behaviors.format.conditions.any_of import AnyOf
+from wbosc.behaviors.format.conditions.contact_force import ContactForce
+from wbosc.behaviors.format.conditions.converged import Converged
+from wbosc.behaviors.format.conditions.event import Event
+from wbosc.behaviors.format.conditions.fallen import Fallen
+from wbosc.behaviors.format.conditions.infeasible import Infeasible
+from wbosc.behaviors.format.conditions.negation import Not
+from wbosc.behaviors.format.goal_kinds.constant import ConstantGoal
+from wbosc.behaviors.format.goal_kinds.frame import FrameGoal
+from wbosc.behaviors.format.goal_kinds.object import ObjectGoal
+from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
+from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
 from wbosc.behaviors.runtime.conditions import describe
 from wbosc.controller.problems import Span
 from wbosc.primitives.registry import TASK_TYPES

@@ -7,7 +7,9 @@ Real files and the real G1 description: errors name the line and say what to do.
 from __future__ import annotations
 
 from wbosc.behaviors.format.loader import check_skill, load_skill
-from wbosc.behaviors.format.skill import ContactForce, RampGoal, SinusoidGoal
+from wbosc.behaviors.format.conditions.contact_force import ContactForce
+from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
+from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
 from wbosc.behaviors.runtime.conditions import ConditionContext, holds, track_durations
 
 HEAD = """\

@@ -11,6 +11,7 @@ import yaml
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format import schema_validation
+from wbosc.behaviors.format.registry import CONDITIONS
 from wbosc.behaviors.format.schema import build_schema, schema_json
 from wbosc.controller.problems import Problems
 from wbosc.controller.yaml_source import read_yaml, to_python
@@ -31,7 +32,7 @@ def test_structure(schema: dict) -> None:
     assert schema["required"] == list(fmt.REQUIRED_TOP)
     definitions = schema["definitions"]
     assert set(definitions["state"]["properties"]) == set(fmt.STATE_KEYS)
-    assert set(definitions["condition"]["properties"]) == set(fmt.CONDITION_KEYS)
+    assert set(definitions["condition"]["properties"]) == set(CONDITIONS)
     assert set(definitions["transition"]["properties"]) == set(fmt.TRANSITION_KEYS)
     assert set(definitions["sceneObject"]["properties"]) == set(fmt.SCENE_KEYS)
     assert definitions["task"]["properties"]["type"]["anyOf"][0]["enum"] == sorted(TASK_TYPES)

@@ -2,16 +2,20 @@
 
 The key tables below are the single source of truth: the loader checks files against them (with
 did-you-mean hints) and :func:`build_schema` turns them, plus the task types of the registry
-(``wbosc.primitives.registry.TASK_TYPES``, each with a ``CONFIG_SCHEMA`` fragment), into a draft-07
-JSON Schema for editors (yaml-language-server: ``# yaml-language-server: $schema=skill.schema.json``).
+(``wbosc.primitives.registry.TASK_TYPES``, each with a ``CONFIG_SCHEMA`` fragment) and the
+conditions and goal kinds of :mod:`wbosc.behaviors.format.registry` (each with its own schema
+fragment), into a draft-07 JSON Schema for editors
+(yaml-language-server: ``# yaml-language-server: $schema=skill.schema.json``).
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import fields
 
+from wbosc.behaviors.format.registry import CONDITIONS, GOAL_KINDS, keyed_goal_kinds
+from wbosc.behaviors.format.schema_refs import described, ref
 from wbosc.controller.scene import MOBILITIES, SHAPES, SceneObject
 
 JSON_SCHEMA_DIALECT = "http://json-schema.org/draft-07/schema#"
@@ -129,45 +133,10 @@ TRANSITION_KEYS: dict[str, str] = {
 }
 REQUIRED_TRANSITION = ("to", "when")
 
-CONDITION_KEYS: dict[str, str] = {
-    "converged": "{task, error, speed?}: task error norm (and speed norm) below tolerances.",
-    "after": "Seconds spent in the state.",
-    "infeasible": "{task, condition, for}: condition number of the task's prioritized Jacobian above threshold for a time.",
-    "contact_force": "{contact, above | below, for?}: contact force threshold (N), held for a time.",
-    "event": "Name of an operator / teleop event.",
-    "fallen": "true: the robot has fallen.",
-    "all": "List of conditions that must all hold.",
-    "any": "List of conditions of which one must hold.",
-    "not": "Negation of a condition.",
-}
-CONVERGED_KEYS = {"task": "Task name in this state.", "error": "Error norm tolerance.", "speed": "Speed norm tolerance."}
-INFEASIBLE_KEYS = {
-    "task": "Task name in this state.",
-    "condition": "Condition-number threshold (Eq 45).",
-    "for": "Seconds the threshold must be exceeded.",
-}
-CONTACT_FORCE_KEYS = {"contact": "Contact name.", "above": "Newtons.", "below": "Newtons.",
-                      "for": "Seconds the threshold must hold (default 0)."}
-
-GOAL_FORMS: dict[str, str] = {
-    "object": "Position of a scene object (read at state entry), plus `offset`.",
-    "frame": "Position of a robot frame (read at state entry), plus `offset`.",
-    "ramp": "{from?, to, duration}: smooth (minimum-jerk) interpolation; from defaults to the value at state entry.",
-    "sinusoid": "{center?, amplitude, frequency, phase?}: center defaults to the value at state entry.",
-}
-REFERENCE_KEYS = ("object", "frame")
-#: In a task type's ``CONFIG_SCHEMA`` goal entry: the goal forms (keys of ``GOAL_FORMS``) the type
-#: accepts besides constants; default all. The rest of the entry is the schema of a constant goal.
+#: In a task type's ``CONFIG_SCHEMA`` goal entry: the goal kinds (keys of
+#: ``wbosc.behaviors.format.registry.GOAL_KINDS``) the type accepts besides constants; default all.
+#: The rest of the entry is the schema of a constant goal.
 GOAL_FORMS_KEY = "x-wbosc-goal-forms"
-OFFSET_KEY = "offset"
-RAMP_KEYS = {"from": "Start value (default: current value at state entry).", "to": "End value.", "duration": "Seconds."}
-SINUSOID_KEYS = {
-    "center": "Centre value (default: current value at state entry).",
-    "amplitude": "Amplitude (same shape as the goal, or a scalar).",
-    "frequency": "Hz.",
-    "phase": "Radians (default 0).",
-    "fade_in": "Seconds over which the amplitude rises from 0 (default 0: starts at full amplitude).",
-}
 
 
 # -- registry access ----------------------------------------------------------------------------
@@ -200,12 +169,8 @@ def default_kp(registry: Mapping[str, object] | None, type_name: str) -> float:
 
 
 # -- JSON Schema --------------------------------------------------------------------------------
-def _described(schema: dict, description: str) -> dict:
-    return {**schema, "description": description}
-
-
 def _props(table: Mapping[str, str], schemas: Mapping[str, dict]) -> dict:
-    return {key: _described(schemas.get(key, {}), text) for key, text in table.items()}
+    return {key: described(schemas.get(key, {}), text) for key, text in table.items()}
 
 
 def _nullable(props: dict) -> dict:
@@ -215,48 +180,8 @@ def _nullable(props: dict) -> dict:
             for key, schema in props.items()}
 
 
-def _ref(name: str) -> dict:
-    return {"$ref": f"#/definitions/{name}"}
-
-
-def _ramp(endpoint: dict) -> dict:
-    return {
-        "type": "object",
-        "properties": {"ramp": {
-            "type": "object",
-            "description": GOAL_FORMS["ramp"],
-            "properties": _props(RAMP_KEYS, {"from": endpoint, "to": endpoint, "duration": _ref("number")}),
-            "required": ["to", "duration"],
-            "additionalProperties": False,
-        }},
-        "required": ["ramp"],
-        "additionalProperties": False,
-    }
-
-
-def _sinusoid(endpoint: dict) -> dict:
-    return {
-        "type": "object",
-        "properties": {"sinusoid": {
-            "type": "object",
-            "description": GOAL_FORMS["sinusoid"],
-            "properties": _props(SINUSOID_KEYS, {
-                "center": endpoint,
-                "amplitude": {"anyOf": [_ref("number"), _ref("vector"), {"type": "object"}]},
-                "frequency": _ref("number"),
-                "phase": _ref("number"),
-                "fade_in": _ref("number"),
-            }),
-            "required": ["amplitude", "frequency"],
-            "additionalProperties": False,
-        }},
-        "required": ["sinusoid"],
-        "additionalProperties": False,
-    }
-
-
 def _or_parameter(schema: Mapping) -> dict:
-    return {"anyOf": [_with_parameters(schema), _ref("parameter")]}
+    return {"anyOf": [_with_parameters(schema), ref("parameter")]}
 
 
 def _with_parameters(schema: Mapping) -> dict:
@@ -274,27 +199,58 @@ def _with_parameters(schema: Mapping) -> dict:
     return result
 
 
+def _goal_kind_schemas(constant: dict, forms: Iterable[str], endpoint: dict) -> tuple[list[dict], list[dict]]:
+    """The alternatives of a goal whose constants have schema ``constant`` and which accepts the
+    goal kinds ``forms`` besides constants: (those of an end point, those of a trajectory between
+    end points of schema ``endpoint``)."""
+    endpoints, trajectories = [ref("parameter")], []
+    for kind in GOAL_KINDS.values():
+        if kind.PLAIN or kind.KEY in forms:
+            (trajectories if kind.TRAJECTORY else endpoints).append(kind.schema(endpoint, constant))
+    return endpoints, trajectories
+
+
+def _nouns(keys: list[str]) -> str:
+    """``an object reference, a ramp or a sinusoid`` for those goal kinds."""
+    nouns = [GOAL_KINDS[key].NOUN for key in keys]
+    return ", ".join(nouns[:-1]) + " or " + nouns[-1] if len(nouns) > 1 else "".join(nouns)
+
+
+def _trajectories_of(value: dict) -> list[dict]:
+    """A plain value driven by a trajectory (a tension, a scene motion) whose end points are ``value``."""
+    return [kind.schema(value, value) for kind in GOAL_KINDS.values() if kind.TRAJECTORY]
+
+
+def _untyped_goals() -> dict[str, dict]:
+    """Definitions ``goalValue`` and ``endpoint``: a goal of a task whose type is not known yet
+    (the type's own branch then checks the shape of its constants)."""
+    keyed = keyed_goal_kinds()
+    any_constant = {"anyOf": [
+        {"type": ["number", "string"]},
+        {"type": "array", "items": ref("number")},
+        {"type": "object", "not": {"anyOf": [{"required": [key]} for key in keyed]}},
+    ]}
+    endpoints, trajectories = _goal_kind_schemas(any_constant, keyed, ref("endpoint"))
+    references = [key for key, kind in keyed.items() if not kind.TRAJECTORY]
+    return {
+        "goalValue": {"description": "a goal: a constant, a $parameter or " + _nouns(list(keyed)),
+                      "anyOf": [ref("endpoint"), *trajectories]},
+        "endpoint": {"description": "a goal end point: a constant, a $parameter or " + _nouns(references),
+                     "anyOf": endpoints},
+    }
+
+
 def _typed_goals(type_name: str, goal_schema: Mapping) -> dict[str, dict]:
     """Definitions ``goal.TYPE`` and ``endpoint.TYPE``: the type's constant goal schema (plus
-    ``$parameters``) and the goal forms the type accepts, with constant end points of that shape."""
-    forms = goal_schema.get(GOAL_FORMS_KEY, list(GOAL_FORMS))
+    ``$parameters``) and the goal kinds the type accepts, with constant end points of that shape."""
+    forms = goal_schema.get(GOAL_FORMS_KEY, list(keyed_goal_kinds()))
     constant = _with_parameters({k: v for k, v in goal_schema.items() if k != GOAL_FORMS_KEY})
-    references = [f for f in REFERENCE_KEYS if f in forms]
-    endpoint = [_ref("parameter"), constant]
-    if references == list(REFERENCE_KEYS):
-        endpoint.append(_ref("referenceGoal"))
-    elif references:
-        endpoint.append({"allOf": [_ref("referenceGoal"), {"required": references}]})
-    typed_endpoint = _ref(f"endpoint.{type_name}")
-    goal = [typed_endpoint]
-    if "ramp" in forms:
-        goal.append(_ramp(typed_endpoint))
-    if "sinusoid" in forms:
-        goal.append(_sinusoid(typed_endpoint))
+    typed_endpoint = ref(f"endpoint.{type_name}")
+    endpoints, trajectories = _goal_kind_schemas(constant, forms, typed_endpoint)
     return {
         f"goal.{type_name}": {"description": f"a {type_name} goal: " + goal_schema.get("description", "constant"),
-                              "anyOf": goal},
-        f"endpoint.{type_name}": {"description": f"a {type_name} goal end point", "anyOf": endpoint},
+                              "anyOf": [typed_endpoint, *trajectories]},
+        f"endpoint.{type_name}": {"description": f"a {type_name} goal end point", "anyOf": endpoints},
     }
 
 
@@ -304,7 +260,6 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
     ``robot``: optional :class:`wbosc.controller.robot_description.RobotDescription`; its contact names
     become enums (better completion)."""
     types = task_type_schemas(registry)
-    ref = _ref
     number = ref("number")
     contact = {"type": "string", "minLength": 1}
     if robot is not None:
@@ -342,7 +297,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                 "friction": {"type": "number", "exclusiveMinimum": 0},
                 "collide": {"type": "boolean"},
                 "teleop": {"type": "boolean"},
-                "motion": {"anyOf": [_ramp(vector3), _sinusoid(vector3)]},
+                "motion": {"anyOf": _trajectories_of(vector3)},
             }),
             "required": list(REQUIRED_SCENE),
             "additionalProperties": False,
@@ -355,71 +310,11 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             ],
             "description": "a number, a list of numbers or a {name: number} mapping",
         },
-        "goalValue": {
-            "description": "a goal: constant, $parameter, object/frame reference, ramp or sinusoid",
-            "anyOf": [
-                ref("parameter"),
-                {"type": ["number", "string"]},
-                {"type": "array", "items": number},
-                ref("referenceGoal"),
-                ref("rampGoal"),
-                ref("sinusoidGoal"),
-                {"type": "object", "not": {"anyOf": [{"required": [k]} for k in GOAL_FORMS]}},
-            ],
-        },
-        "endpoint": {
-            "description": "a constant, $parameter or object/frame reference",
-            "anyOf": [
-                ref("parameter"),
-                {"type": ["number", "string"]},
-                {"type": "array", "items": number},
-                ref("referenceGoal"),
-                {"type": "object", "not": {"anyOf": [{"required": [k]} for k in GOAL_FORMS]}},
-            ],
-        },
-        "referenceGoal": {
-            "type": "object",
-            "properties": {
-                "object": _described({"type": "string"}, GOAL_FORMS["object"]),
-                "frame": _described({"type": "string"}, GOAL_FORMS["frame"]),
-                "offset": {"anyOf": [ref("vector3"), ref("parameter")], "description": "Offset [x, y, z] added to the reference (world axes)."},
-            },
-            "oneOf": [{"required": ["object"]}, {"required": ["frame"]}],
-            "additionalProperties": False,
-        },
-        "rampGoal": _ramp(ref("endpoint")),
-        "sinusoidGoal": _sinusoid(ref("endpoint")),
+        **_untyped_goals(),
         "condition": {
-            "description": "a condition: converged, after, infeasible, contact_force, event, fallen, all, any, not",
+            "description": "a condition: " + ", ".join(CONDITIONS),
             "type": "object",
-            "properties": _props(CONDITION_KEYS, {
-                "converged": {
-                    "type": "object",
-                    "properties": _props(CONVERGED_KEYS, {"task": {"type": "string"}, "error": number, "speed": number}),
-                    "required": ["task", "error"],
-                    "additionalProperties": False,
-                },
-                "after": number,
-                "infeasible": {
-                    "type": "object",
-                    "properties": _props(INFEASIBLE_KEYS, {"task": {"type": "string"}, "condition": number, "for": number}),
-                    "required": ["task", "condition"],
-                    "additionalProperties": False,
-                },
-                "contact_force": {
-                    "type": "object",
-                    "properties": _props(CONTACT_FORCE_KEYS, {"contact": ref("contact"), "above": number, "below": number,
-                                                              "for": number}),
-                    "required": ["contact"],
-                    "anyOf": [{"required": ["above"]}, {"required": ["below"]}],
-                    "additionalProperties": False,
-                },
-                "event": {"type": "string", "minLength": 1},
-                "fallen": {"type": "boolean"},
-                "all": {"type": "array", "items": ref("condition"), "minItems": 1},
-                "any": {"type": "array", "items": ref("condition"), "minItems": 1},
-                "not": ref("condition"),
-            }),
+            "properties": {key: condition.SCHEMA for key, condition in CONDITIONS.items()},
             "minProperties": 1,
             "maxProperties": 1,
             "additionalProperties": False,
@@ -441,7 +336,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                     {"const": AUTO},
                     {"type": "object", "propertyNames": {"anyOf": [pair, {"const": AUTO}]},
                      "properties": {AUTO: {"type": "boolean"}},
-                     "additionalProperties": {"anyOf": [number, {"const": AUTO}, _ramp(number), _sinusoid(number)]}},
+                     "additionalProperties": {"anyOf": [number, {"const": AUTO}, *_trajectories_of(number)]}},
                 ]},
                 "normal_moments": {"type": "object", "additionalProperties": number},
                 "cop": {"type": "object", "additionalProperties": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},

@@ -13,164 +13,27 @@ default) has no entry in ``locations``; insert it into the task mapping at ``Tas
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Union
+from typing import TYPE_CHECKING, TypeAlias
 
+# walk_conditions and ContactForce are re-exported: the runner reads them here (it measures contact
+# forces only in a state with a contact_force condition)
+from wbosc.behaviors.format.condition import Condition, walk_conditions  # noqa: F401 (re-exported)
+from wbosc.behaviors.format.conditions.contact_force import ContactForce  # noqa: F401 (re-exported)
+from wbosc.behaviors.format.goal_kind import GoalKind
 from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.problems import Problem, Span
 from wbosc.controller.scene import SceneObject
 from wbosc.primitives.internal_force_control import DEFAULT_LIMIT
 
-
-# -- goals --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ConstantGoal:
-    """A fixed goal value: a number, a list of numbers, a mapping (``{joint: angle}``,
-    ``{position: [...], rpy: [...]}``) or a keyword such as ``"home"``. ``parameter`` names the
-    ``$parameter`` it came from, if any."""
-
-    value: object
-    span: Span
-    parameter: str | None = None
+if TYPE_CHECKING:
+    from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
+    from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
 
 
-@dataclass(frozen=True)
-class ObjectGoal:
-    """The position of scene object ``object`` plus ``offset`` (world axes), read at state entry."""
-
-    object: str
-    offset: object
-    span: Span
-
-
-@dataclass(frozen=True)
-class FrameGoal:
-    """The position of robot frame ``frame`` plus ``offset`` (world axes), read at state entry."""
-
-    frame: str
-    offset: object
-    span: Span
-
-
-@dataclass(frozen=True)
-class RampGoal:
-    """Smooth (minimum-jerk) interpolation from ``start`` to ``end`` over ``duration`` seconds, then hold.
-
-    ``start`` None means the task's current value at state entry."""
-
-    start: "GoalSpec | None"
-    end: "GoalSpec"
-    duration: float
-    span: Span
-
-
-@dataclass(frozen=True)
-class SinusoidGoal:
-    """``center + amplitude * sin(2 pi frequency t + phase)``, t = time in state.
-
-    ``center`` None means the task's current value at state entry. ``amplitude`` has the goal's
-    shape (or is a scalar applied to every component). ``fade_in`` > 0: the oscillation's amplitude
-    rises smoothly from 0 over that many seconds (starts at rest)."""
-
-    center: "GoalSpec | None"
-    amplitude: object
-    frequency: float
-    phase: float
-    fade_in: float
-    span: Span
-
-
-GoalSpec = Union[ConstantGoal, ObjectGoal, FrameGoal, RampGoal, SinusoidGoal]
-
-
-# -- conditions ---------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Converged:
-    """Task ``task``'s error norm below ``error`` and (if given) its speed norm below ``speed``."""
-
-    task: str
-    error: float
-    speed: float | None
-    span: Span
-
-
-@dataclass(frozen=True)
-class After:
-    """At least ``seconds`` spent in the state."""
-
-    seconds: float
-    span: Span
-
-
-@dataclass(frozen=True)
-class Infeasible:
-    """Condition number (Eq 45) of task ``task``'s prioritized Jacobian above ``condition``
-    for ``duration`` seconds (the YAML key is ``for``)."""
-
-    task: str
-    condition: float
-    duration: float
-    span: Span
-
-
-@dataclass(frozen=True)
-class ContactForce:
-    """Force at contact ``contact`` above ``above`` and/or below ``below`` newtons, for at least
-    ``duration`` seconds (the YAML key is ``for``; 0: now)."""
-
-    contact: str
-    above: float | None
-    below: float | None
-    span: Span
-    duration: float = 0.0
-
-
-@dataclass(frozen=True)
-class Event:
-    """An operator / teleop event named ``name`` was received while in the state."""
-
-    name: str
-    span: Span
-
-
-@dataclass(frozen=True)
-class Fallen:
-    """The robot has fallen (``value`` True) / has not fallen (``value`` False)."""
-
-    value: bool
-    span: Span
-
-
-@dataclass(frozen=True)
-class AllOf:
-    conditions: tuple["Condition", ...]
-    span: Span
-
-
-@dataclass(frozen=True)
-class AnyOf:
-    conditions: tuple["Condition", ...]
-    span: Span
-
-
-@dataclass(frozen=True)
-class Not:
-    condition: "Condition"
-    span: Span
-
-
-Condition = Union[Converged, After, Infeasible, ContactForce, Event, Fallen, AllOf, AnyOf, Not]
-
-
-def walk_conditions(condition: Condition) -> Iterator[Condition]:
-    """``condition`` and every condition nested in it, depth first."""
-    yield condition
-    if isinstance(condition, (AllOf, AnyOf)):
-        for sub in condition.conditions:
-            yield from walk_conditions(sub)
-    elif isinstance(condition, Not):
-        yield from walk_conditions(condition.condition)
+# -- goals and conditions: one module per kind (goal_kinds/, conditions/), these are their bases --
+GoalSpec: TypeAlias = GoalKind
+"""A goal of any kind (:mod:`wbosc.behaviors.format.goal_kinds`)."""
 
 
 # -- tasks, states, skill -----------------------------------------------------------------------
@@ -221,7 +84,7 @@ class InternalForceSpec:
     contacts, the internal forces move from their sensed values to these references.
     ``locations``: where ``kp`` / ``ki`` / ``limit`` are written (what saving gains replaces)."""
 
-    tensions: dict[str, "float | RampGoal | SinusoidGoal"] = field(default_factory=dict)
+    tensions: dict[str, float | RampGoal | SinusoidGoal] = field(default_factory=dict)
     normal_moments: dict[str, float] = field(default_factory=dict)
     cop: dict[str, tuple[float, float]] = field(default_factory=dict)
     span: Span | None = None
@@ -304,7 +167,7 @@ class SceneObjectSpec:
     object: SceneObject
     teleop: bool
     span: Span
-    motion: "RampGoal | SinusoidGoal | None" = None
+    motion: RampGoal | SinusoidGoal | None = None
 
     @property
     def name(self) -> str:

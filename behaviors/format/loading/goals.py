@@ -1,20 +1,27 @@
-"""Task goals: constants checked against the task type's goal schema, object/frame references, ramps, sinusoids."""
+"""Goals: which goal kind a goal is written in, and what a goal kind's ``parse`` reads YAML with.
+
+The kinds themselves (constant, object, frame, ramp, sinusoid, ...) are modules of
+``behaviors/format/goal_kinds``, found by :mod:`wbosc.behaviors.format.registry`; this module only
+dispatches to them and checks what no kind decides alone: one kind per goal, the kinds the task
+type accepts, no trajectory nested in a trajectory.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from wbosc.behaviors.format import schema as fmt
+from wbosc.behaviors.format.goal_kind import GoalKind
+from wbosc.behaviors.format.goal_kinds.trajectory import Trajectory
 from wbosc.behaviors.format.loading.context import BAD, Context
-from wbosc.behaviors.format.loading.nodes import check_keys, is_number, mapping, require, string
+from wbosc.behaviors.format.loading.nodes import check_keys, mapping, require, string
 from wbosc.behaviors.format.loading.parameters import number, parameter_name, resolve
 from wbosc.behaviors.format.loading.schema_check import check_schema
-from wbosc.behaviors.format.skill import ConstantGoal, FrameGoal, GoalSpec, ObjectGoal, RampGoal, SinusoidGoal
-from wbosc.controller.problems import did_you_mean, unknown_name_hint
-from wbosc.controller.yaml_source import YMap, YNode, kind
-
-_FORM_NAMES = {"object": "an object reference", "frame": "a frame reference", "ramp": "a ramp", "sinusoid": "a sinusoid"}
+from wbosc.behaviors.format.registry import GOAL_KINDS, keyed_goal_kinds, plain_goal_kind, trajectory_goal_kinds
+from wbosc.behaviors.format.robot_names import RobotNames
+from wbosc.controller.problems import Span, did_you_mean, unknown_name_hint
+from wbosc.controller.yaml_source import YMap, YNode
 
 
 @dataclass(frozen=True)
@@ -23,164 +30,143 @@ class GoalType:
 
     name: str  # the task type
     schema: Mapping | None  # of a constant goal (None: any plain value)
-    forms: tuple[str, ...]  # goal forms accepted besides constants
+    forms: tuple[str, ...]  # goal kinds accepted besides constants
     joints: bool  # a {name: angle} constant names joints of the robot
 
     @classmethod
     def of(cls, type_name: str, fragment: Mapping) -> GoalType:
         properties = fragment.get("properties", {})
         schema = properties.get("goal") or None
-        forms = schema.get(fmt.GOAL_FORMS_KEY, list(fmt.GOAL_FORMS)) if schema else list(fmt.GOAL_FORMS)
+        forms = schema.get(fmt.GOAL_FORMS_KEY, list(keyed_goal_kinds())) if schema else list(keyed_goal_kinds())
         return cls(type_name, schema, tuple(forms), "joints" in properties)
 
+    @classmethod
+    def trajectory(cls, name: str, schema: Mapping) -> GoalType:
+        """A value that only a trajectory drives (a tension, a scene motion): end points are constants."""
+        return cls(name, schema, trajectory_goal_kinds(), False)
 
-def goal(ctx: Context, node: YNode, goal_type: GoalType, label: str, endpoint: bool = False) -> GoalSpec | None:
-    """The goal written at ``node``; ``endpoint``: inside a ramp or sinusoid (no nesting)."""
-    forms = [k for k in fmt.GOAL_FORMS if isinstance(node, YMap) and k in node]
+
+def goal(ctx: Context, node: YNode, goal_type: GoalType, label: str, endpoint: bool = False) -> GoalKind | None:
+    """The goal written at ``node``; ``endpoint``: inside a trajectory (no nesting)."""
+    keyed = keyed_goal_kinds()
+    forms = [key for key in node.items if key in keyed] if isinstance(node, YMap) else []
+    reader = GoalReader(ctx, goal_type, label)
     if not forms:
-        return _constant(ctx, node, goal_type, label)
-    assert isinstance(node, YMap)
+        return plain_goal_kind().parse(reader, node)
     if len(forms) > 1:
-        ctx.err(node, f"{label}: a goal is one of {', '.join(fmt.GOAL_FORMS)}; got {' and '.join(forms)}")
+        ctx.err(node, f"{label}: a goal is one of {', '.join(keyed)}; got {' and '.join(forms)}")
         return None
-    form = forms[0]
-    if form not in goal_type.forms:
-        accepted = ["a constant"] + [_FORM_NAMES[f] for f in goal_type.forms]
-        ctx.err(node, f"{label}: a {goal_type.name} goal cannot be {_FORM_NAMES[form]}",
+    kind = keyed[forms[0]]
+    if kind.KEY not in goal_type.forms:
+        accepted = [plain_goal_kind().NOUN] + [GOAL_KINDS[f].NOUN for f in goal_type.forms]
+        ctx.err(node, f"{label}: a {goal_type.name} goal cannot be {kind.NOUN}",
                 f"it is {', '.join(accepted[:-1])} or {accepted[-1]}" if len(accepted) > 1 else "it is a constant")
         return None
-    if endpoint and form in ("ramp", "sinusoid"):
-        ctx.err(node, f"{label}: a {form} cannot be nested inside a ramp or sinusoid")
+    if endpoint and kind.TRAJECTORY:
+        ctx.err(node, f"{label}: a {kind.KEY} cannot be nested inside a {' or '.join(trajectory_goal_kinds())}")
         return None
-    if form in fmt.REFERENCE_KEYS:
-        return _reference(ctx, node, form, label)
+    return kind.parse(reader, node)
 
-    if len(node.items) > 1:
-        extra = next(k for k in node.items if k != form)
-        ctx.err(node.items[extra][0], f"{label}: unknown key '{extra}' next to '{form}'",
-                f"put it inside `{form}:`" if extra in (fmt.RAMP_KEYS if form == "ramp" else fmt.SINUSOID_KEYS) else "")
-    body = mapping(ctx, node.get(form), f"{label}: {form}")
-    if body is None:
-        return None
-    if form == "ramp":
-        check_keys(ctx, body, fmt.RAMP_KEYS, f"{label}: ramp")
-        if not require(ctx, body, ("to", "duration"), f"{label}: ramp"):
+
+class GoalReader:
+    """What a goal kind's ``parse`` reads YAML with, for one goal of one goal type: typed reads
+    that report what is wrong at the node (``file:line:col``), prefixed with the goal's label
+    (``task 'gaze': ...``), and return None (or False) after reporting."""
+
+    def __init__(self, ctx: Context, goal_type: GoalType, label: str) -> None:
+        self._ctx, self.goal_type, self.label = ctx, goal_type, label
+
+    @property
+    def scene_names(self) -> list[str]:
+        """The scene objects of the skill."""
+        return self._ctx.scene_names
+
+    @property
+    def robot(self) -> RobotNames | None:
+        """The robot's names (frames, joints, contacts); None when the robot could not be loaded."""
+        return self._ctx.robot
+
+    def error(self, where: YNode | Span, message: str, hint: str = "") -> None:
+        self._ctx.err(where, f"{self.label}: {message}", hint)
+
+    def check_keys(self, node: YMap, allowed: Iterable[str], what: str) -> None:
+        check_keys(self._ctx, node, set(allowed), f"{self.label}: {what}")
+
+    def number(self, node: YNode | None, what: str, minimum: float | None = None) -> float | None:
+        return number(self._ctx, node, f"{self.label}: {what}", minimum)
+
+    def name(self, node: YNode | None, what: str) -> str | None:
+        return string(self._ctx, node, f"{self.label}: {what}")
+
+    def resolve(self, node: YNode | None) -> tuple[bool, object]:
+        """``(True, value)`` with ``$parameters`` substituted, or ``(False, None)`` once reported."""
+        if node is None:
+            return False, None
+        value = resolve(self._ctx, node)
+        return (False, None) if value is BAD else (True, value)
+
+    def parameter_name(self, node: YNode) -> str | None:
+        """``name`` when ``node`` is the whole-value reference ``$name``."""
+        return parameter_name(node)
+
+    def parameter_hint(self, node: YNode) -> str:
+        """Where the ``$parameter`` written at ``node`` is defined (``""`` for a literal value)."""
+        name = parameter_name(node)
+        return f"${name} is defined at line {self._ctx.params[name].span.line}" if name in self._ctx.params else ""
+
+    def body(self, node: YNode, kind: type[Trajectory]) -> YMap | None:
+        """The mapping under a trajectory's key, with its argument keys checked (``ARGUMENTS``,
+        ``REQUIRED``); a key next to the kind's is reported."""
+        assert isinstance(node, YMap)  # the loader gives a keyed kind the mapping holding its key
+        arguments = kind.ARGUMENTS
+        if len(node.items) > 1:
+            extra = next(k for k in node.items if k != kind.KEY)
+            self._ctx.err(node.items[extra][0], f"{self.label}: unknown key '{extra}' next to '{kind.KEY}'",
+                          f"put it inside `{kind.KEY}:`" if extra in arguments else "")
+        body = mapping(self._ctx, node.get(kind.KEY), f"{self.label}: {kind.KEY}")
+        if body is None:
             return None
-        start = goal(ctx, body.get("from"), goal_type, label, True) if "from" in body else None
-        end = goal(ctx, body.get("to"), goal_type, label, True)
-        duration = number(ctx, body.get("duration"), f"{label}: ramp duration", 0.0)
-        if end is None or duration is None or ("from" in body and start is None):
+        check_keys(self._ctx, body, arguments, f"{self.label}: {kind.KEY}")
+        if not require(self._ctx, body, kind.REQUIRED, f"{self.label}: {kind.KEY}"):
             return None
-        return RampGoal(start, end, duration, node.span)
-    check_keys(ctx, body, fmt.SINUSOID_KEYS, f"{label}: sinusoid")
-    if not require(ctx, body, ("amplitude", "frequency"), f"{label}: sinusoid"):
-        return None
-    center = goal(ctx, body.get("center"), goal_type, label, True) if "center" in body else None
-    amplitude = resolve(ctx, body.get("amplitude"))
-    if amplitude is not BAD and not (is_number(amplitude) or (
-            isinstance(amplitude, list) and amplitude and all(is_number(v) for v in amplitude)) or (
-            isinstance(amplitude, dict) and all(is_number(v) for v in amplitude.values()))):
-        ctx.err(body.get("amplitude"), f"{label}: sinusoid amplitude: expected a number or a list of numbers")
-        amplitude = BAD
-    frequency = number(ctx, body.get("frequency"), f"{label}: sinusoid frequency", 0.0)
-    phase = number(ctx, body.get("phase"), f"{label}: sinusoid phase") if "phase" in body else 0.0
-    fade_in = number(ctx, body.get("fade_in"), f"{label}: sinusoid fade_in", 0.0) if "fade_in" in body else 0.0
-    if amplitude is BAD or frequency is None or phase is None or fade_in is None or (
-            "center" in body and center is None):
-        return None
-    size = _fixed_size(goal_type.schema)
-    if isinstance(amplitude, list) and size is not None and len(amplitude) not in (1, size):
-        ctx.err(body.get("amplitude"), f"{label}: sinusoid amplitude: {len(amplitude)} numbers for a goal of {size}",
-                f"give {size} numbers, one per goal coordinate, or one number for all")
-        return None
-    if isinstance(amplitude, list):
-        amplitude = tuple(float(v) for v in amplitude)
-    return SinusoidGoal(center, amplitude, frequency, phase, fade_in, node.span)
+        return body
 
+    def endpoint(self, node: YNode | None) -> GoalKind | None:
+        """A trajectory's end point: a goal of any kind but a trajectory."""
+        return None if node is None else goal(self._ctx, node, self.goal_type, self.label, endpoint=True)
 
-def _fixed_size(schema: Mapping | None) -> int | None:
-    """The number of goal coordinates when the constant goal is an array of a fixed length (in the
-    schema itself or its array alternative), else None."""
-    if not schema:
-        return None
-    for option in (schema, *schema.get("anyOf", ())):
-        if option.get("type") == "array" and option.get("minItems") is not None and \
-                option.get("minItems") == option.get("maxItems"):
-            return int(option["minItems"])
-    return None
+    def fits_goal_shape(self, value: object, node: YNode) -> bool:
+        """Whether a constant fits the goal type's constant schema (each violation reported)."""
+        return not self.goal_type.schema or check_schema(self._ctx, self.goal_type.schema, value, node, self.label,
+                                                         under=("goal",), hint=self._constant_hint(node))
 
-
-def _reference(ctx: Context, node: YMap, form: str, label: str) -> ObjectGoal | FrameGoal | None:
-    """``{object: NAME, offset?}`` or ``{frame: NAME, offset?}``."""
-    check_keys(ctx, node, {form, fmt.OFFSET_KEY}, f"{label}: goal")
-    target = string(ctx, node.get(form), f"{label}: goal {form}")
-    offset = None
-    if fmt.OFFSET_KEY in node:
-        offset = resolve(ctx, node.get(fmt.OFFSET_KEY))
-        if offset is BAD:
-            return None
-        if not (isinstance(offset, list) and offset and all(is_number(v) for v in offset)):
-            ctx.err(node.get(fmt.OFFSET_KEY), f"{label}: offset: expected a list of numbers")
-            return None
-        if len(offset) != 3:
-            ctx.err(node.get(fmt.OFFSET_KEY), f"{label}: offset: expected [x, y, z] (world axes), got {len(offset)} values",
-                    _parameter_hint(ctx, node.get(fmt.OFFSET_KEY)))
-            return None
-        offset = tuple(float(v) for v in offset)
-    if target is None:
-        return None
-    if form == "object":
-        if target not in ctx.scene_names:
-            ctx.err(node.get(form), f"{label}: unknown scene object '{target}'", unknown_name_hint(target, ctx.scene_names))
-            return None
-        return ObjectGoal(target, offset, node.span)
-    if ctx.robot is not None and not ctx.robot.has_frame(target):
-        ctx.err(node.get(form), f"{label}: unknown frame '{target}'", unknown_name_hint(target, ctx.robot.frame_candidates()))
-        return None
-    return FrameGoal(target, offset, node.span)
-
-
-def _constant(ctx: Context, node: YNode, goal_type: GoalType, label: str) -> ConstantGoal | None:
-    value = resolve(ctx, node)
-    if value is BAD:
-        return None
-    if goal_type.schema and not check_schema(ctx, goal_type.schema, value, node, label, under=("goal",),
-                                             hint=_constant_hint(ctx, node)):
-        return None
-    if not _plain_goal(value):
-        ctx.err(node, f"{label}: goal: expected numbers, a list of numbers, a mapping of those or a keyword, "
-                      f"got {kind(node)}")
-        return None
-    if goal_type.joints and isinstance(value, dict) and ctx.robot is not None:
+    def joints_known(self, value: object, node: YNode) -> bool:
+        """For a goal type whose constants name joints (``{joint: angle}``): whether they all exist."""
+        robot = self._ctx.robot
+        if not (self.goal_type.joints and isinstance(value, dict) and robot is not None):
+            return True
         for joint in value:
-            if joint not in ctx.robot.joints:
+            if joint not in robot.joints:
                 target = node.items[joint][0] if isinstance(node, YMap) and joint in node.items else node
-                ctx.err(target, f"{label}: goal: unknown joint '{joint}'", unknown_name_hint(joint, ctx.robot.joints))
-                return None
-    if isinstance(value, list):
-        value = tuple(float(v) if is_number(v) else v for v in value)
-    return ConstantGoal(value, node.span, parameter_name(node))
-
-
-def _parameter_hint(ctx: Context, node: YNode) -> str:
-    """Where the ``$parameter`` written at ``node`` is defined (``""`` for a literal value)."""
-    name = parameter_name(node)
-    return f"${name} is defined at line {ctx.params[name].span.line}" if name in ctx.params else ""
-
-
-def _constant_hint(ctx: Context, node: YNode) -> str:
-    """For a constant that does not fit: its parameter's definition, or a misspelt goal form."""
-    if isinstance(node, YMap):
-        return next(filter(None, (did_you_mean(key, fmt.GOAL_FORMS) for key in node.items)), "")
-    return _parameter_hint(ctx, node)
-
-
-def _plain_goal(value: object) -> bool:
-    if is_number(value) or isinstance(value, str):
+                self._ctx.err(target, f"{self.label}: goal: unknown joint '{joint}'",
+                              unknown_name_hint(joint, robot.joints))
+                return False
         return True
-    if isinstance(value, list):
-        return bool(value) and all(is_number(v) for v in value)
-    if isinstance(value, dict):
-        return bool(value) and all(is_number(v) or (isinstance(v, list) and v and all(is_number(x) for x in v))
-                                   for v in value.values())
-    return False
+
+    def goal_size(self) -> int | None:
+        """The number of goal coordinates when the constant goal is an array of a fixed length (in
+        the schema itself or its array alternative), else None."""
+        schema = self.goal_type.schema
+        if not schema:
+            return None
+        for option in (schema, *schema.get("anyOf", ())):
+            if option.get("type") == "array" and option.get("minItems") is not None and \
+                    option.get("minItems") == option.get("maxItems"):
+                return int(option["minItems"])
+        return None
+
+    def _constant_hint(self, node: YNode) -> str:
+        """For a constant that does not fit: its parameter's definition, or a misspelt goal kind."""
+        if isinstance(node, YMap):
+            return next(filter(None, (did_you_mean(key, keyed_goal_kinds()) for key in node.items)), "")
+        return self.parameter_hint(node)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
 from wbosc.behaviors.format.loading.goals import GoalType, goal
+from wbosc.behaviors.format.registry import trajectory_goal_kinds
 from wbosc.behaviors.format.loading.nodes import boolean, check_keys, is_number, mapping
 from wbosc.behaviors.format.loading.parameters import number, resolve
 from wbosc.behaviors.format.skill import InternalForceSpec
@@ -13,8 +14,8 @@ from wbosc.controller.problems import did_you_mean
 from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind
 from wbosc.primitives.internal_force_control import INTERNAL_FORCE_GAIN_NAMES
 
-#: A tension trajectory: a ramp or sinusoid of a number (N).
-_TENSION = GoalType("tension", {"type": "number"}, ("ramp", "sinusoid"), False)
+#: A tension trajectory: a ramp, sinusoid, ... of a number (N).
+_TENSION_SHAPE = {"type": "number"}
 
 
 def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where: str) -> InternalForceSpec:
@@ -93,8 +94,8 @@ def _tensions(ctx: Context, node: YNode | None, contacts: list[str], where: str
             else:
                 auto_pairs.append(key)
             continue
-        if isinstance(value_node, YMap) and any(form in value_node for form in ("ramp", "sinusoid")):
-            trajectory = goal(ctx, value_node, _TENSION, f"tension '{key}'")
+        if isinstance(value_node, YMap) and any(form in value_node for form in trajectory_goal_kinds()):
+            trajectory = goal(ctx, value_node, GoalType.trajectory("tension", _TENSION_SHAPE), f"tension '{key}'")
             if trajectory is not None:
                 tensions[key] = trajectory
             continue

@@ -14,9 +14,8 @@ from wbosc.behaviors.format.skill import SceneObjectSpec
 from wbosc.controller.scene import SceneObject
 from wbosc.controller.yaml_source import YMap, YNode, YScalar
 
-#: A scripted object motion: a ramp or sinusoid of a world position.
-_MOTION = GoalType("motion", {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-                   ("ramp", "sinusoid"), False)
+#: A scripted object motion: a ramp, sinusoid, ... of a world position.
+_MOTION_SHAPE = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 
 
 @lru_cache(maxsize=1)
@@ -55,7 +54,7 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
                 ctx.err(obj.items["motion"][0], f"{label}: motion: only a mocap object can follow a scripted motion",
                         "add `mobility: mocap`")
                 continue
-            motion = goal(ctx, obj.get("motion"), _MOTION, f"{label}: motion")
+            motion = goal(ctx, obj.get("motion"), GoalType.trajectory("motion", _MOTION_SHAPE), f"{label}: motion")
             if motion is None:
                 continue
         try:

@@ -1,26 +1,21 @@
-"""Transitions, their conditions and state references (targets, ``on_timeout``, ``initial_state``, ``terminal``)."""
+"""Transitions, their conditions and state references (targets, ``on_timeout``, ``initial_state``, ``terminal``).
+
+The conditions themselves are modules of ``behaviors/format/conditions``, found by
+:mod:`wbosc.behaviors.format.registry`; this module checks the one-key form, dispatches to the
+condition's ``parse`` and gives it a :class:`ConditionReader`.
+"""
 
 from __future__ import annotations
 
 from wbosc.behaviors.format import schema as fmt
+from wbosc.behaviors.format.condition import Condition
 from wbosc.behaviors.format.loading.context import Context
 from wbosc.behaviors.format.loading.nodes import boolean, check_keys, mapping, require, sequence, string
 from wbosc.behaviors.format.loading.parameters import number
-from wbosc.behaviors.format.skill import (
-    After,
-    AllOf,
-    AnyOf,
-    Condition,
-    ContactForce,
-    Converged,
-    Event,
-    Fallen,
-    Infeasible,
-    Not,
-    TransitionSpec,
-)
-from wbosc.controller.problems import one_of, unknown_name_hint
-from wbosc.controller.yaml_source import YNode, YScalar, kind
+from wbosc.behaviors.format.registry import CONDITIONS
+from wbosc.behaviors.format.skill import TransitionSpec
+from wbosc.controller.problems import Span, one_of, unknown_name_hint
+from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind
 
 
 def state_ref(ctx: Context, node: YNode | None, state_names: list[str], what: str) -> str | None:
@@ -46,101 +41,94 @@ def transition(ctx: Context, node: YNode, state_names: list[str], tasks: list[st
     if not require(ctx, body, fmt.REQUIRED_TRANSITION, what):
         return None
     target = state_ref(ctx, body.get("to"), state_names, f"{what}: to")
-    when = _condition(ctx, body.get("when"), tasks, f"{what}: when")
+    when = ConditionReader(ctx, tasks).condition(body.get("when"), f"{what}: when")
     confirm = boolean(ctx, body.get("confirm"), f"{what}: confirm")
     if target is None or when is None:
         return None
     return TransitionSpec(target, when, confirm, body.span)
 
 
-def _condition(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> Condition | None:
-    body = mapping(ctx, node, what)
-    if body is None:
+class ConditionReader:
+    """What a condition's ``parse`` reads YAML with, in one state (whose tasks it may name): typed
+    reads that report what is wrong at the node (``file:line:col``, ``what`` leading the message)
+    and return None after reporting."""
+
+    def __init__(self, ctx: Context, tasks: list[str]) -> None:
+        self._ctx, self._tasks = ctx, tasks
+
+    def error(self, where: YNode | Span, message: str, hint: str = "") -> None:
+        self._ctx.err(where, message, hint)
+
+    def number(self, node: YNode | None, what: str, minimum: float | None = None) -> float | None:
+        """A finite number or a scalar ``$parameter``, at least ``minimum``."""
+        return number(self._ctx, node, what, minimum)
+
+    def name(self, node: YNode | None, what: str) -> str | None:
+        """A non-empty string."""
+        return string(self._ctx, node, what)
+
+    def boolean(self, node: YNode, what: str) -> bool | None:
+        """``true`` or ``false``."""
+        if isinstance(node, YScalar) and isinstance(node.value, bool):
+            return node.value
+        self._ctx.err(node, f"{what}: expected true or false, got {kind(node)}")
         return None
-    if len(body.items) != 1:
-        if not body.items:
-            ctx.err(body, f"{what}: empty condition", one_of(fmt.CONDITION_KEYS))
-        else:
-            ctx.err(body, f"{what}: a condition has exactly one key, got {', '.join(body.items)}",
-                    "combine conditions with all: [...] or any: [...]")
-        return None
-    key, (key_node, value) = next(iter(body.items.items()))
-    span = body.span
-    if key not in fmt.CONDITION_KEYS:
-        ctx.err(key_node, f"unknown condition '{key}'", unknown_name_hint(key, fmt.CONDITION_KEYS))
-        return None
-    if key == "after":
-        seconds = number(ctx, value, "after", 0.0)
-        return None if seconds is None else After(seconds, span)
-    if key == "event":
-        name = string(ctx, value, "event")
-        return None if name is None else Event(name, span)
-    if key == "fallen":
-        if not (isinstance(value, YScalar) and isinstance(value.value, bool)):
-            ctx.err(value, f"fallen: expected true or false, got {kind(value)}")
+
+    def arguments(self, node: YNode, condition: type[Condition]) -> YMap | None:
+        """The mapping a condition takes, with the keys of its schema's ``properties`` (unknown keys
+        reported) and every key of its ``required`` present (else None)."""
+        args = mapping(self._ctx, node, condition.KEY)
+        if args is None:
             return None
-        return Fallen(value.value, span)
-    if key in ("all", "any"):
-        items = sequence(ctx, value, key)
+        check_keys(self._ctx, args, condition.SCHEMA.get("properties", {}), condition.KEY)
+        if not require(self._ctx, args, condition.SCHEMA.get("required", ()), condition.KEY):
+            return None
+        return args
+
+    def task(self, node: YNode | None, what: str) -> str | None:
+        """The name of a task of this state."""
+        name = string(self._ctx, node, f"{what} task")
+        if name is not None and name not in self._tasks:
+            self._ctx.err(node, f"{what}: no task '{name}' in this state", unknown_name_hint(name, self._tasks))
+            return None
+        return name
+
+    def contact(self, node: YNode | None, what: str) -> str | None:
+        """The name of a contact of the robot."""
+        contact = string(self._ctx, node, f"{what} contact")
+        robot = self._ctx.robot
+        if contact is not None and robot is not None and contact not in robot.contacts:
+            self._ctx.err(node, f"{what}: unknown contact '{contact}'", unknown_name_hint(contact, robot.contacts))
+            return None
+        return contact
+
+    def condition(self, node: YNode | None, what: str) -> Condition | None:
+        """A nested condition: a mapping of exactly one key, a registered condition's."""
+        body = mapping(self._ctx, node, what)
+        if body is None:
+            return None
+        if len(body.items) != 1:
+            if not body.items:
+                self._ctx.err(body, f"{what}: empty condition", one_of(CONDITIONS))
+            else:
+                self._ctx.err(body, f"{what}: a condition has exactly one key, got {', '.join(body.items)}",
+                              "combine conditions with all: [...] or any: [...]")
+            return None
+        key, (key_node, value) = next(iter(body.items.items()))
+        if key not in CONDITIONS:
+            self._ctx.err(key_node, f"unknown condition '{key}'", unknown_name_hint(key, CONDITIONS))
+            return None
+        return CONDITIONS[key].parse(self, value, body.span)
+
+    def conditions(self, node: YNode, what: str) -> tuple[Condition, ...] | None:
+        """A non-empty list of conditions."""
+        items = sequence(self._ctx, node, what)
         if items is None:
             return None
         if not items.items:
-            ctx.err(items, f"{key}: list at least one condition")
+            self._ctx.err(items, f"{what}: list at least one condition")
             return None
-        subs = [_condition(ctx, item, tasks, f"{key}[{i}]") for i, item in enumerate(items.items)]
-        if any(s is None for s in subs):
+        subs = [self.condition(item, f"{what}[{i}]") for i, item in enumerate(items.items)]
+        if any(sub is None for sub in subs):
             return None
-        return (AllOf if key == "all" else AnyOf)(tuple(subs), span)  # type: ignore[arg-type]
-    if key == "not":
-        sub = _condition(ctx, value, tasks, "not")
-        return None if sub is None else Not(sub, span)
-    args = mapping(ctx, value, key)
-    if args is None:
-        return None
-    if key == "converged":
-        check_keys(ctx, args, fmt.CONVERGED_KEYS, "converged")
-        if not require(ctx, args, ("task", "error"), "converged"):
-            return None
-        task = _task_ref(ctx, args.get("task"), tasks, "converged")
-        error = number(ctx, args.get("error"), "converged error", 0.0)
-        speed = number(ctx, args.get("speed"), "converged speed", 0.0) if "speed" in args else None
-        if task is None or error is None or ("speed" in args and speed is None):
-            return None
-        return Converged(task, error, speed, span)
-    if key == "infeasible":
-        check_keys(ctx, args, fmt.INFEASIBLE_KEYS, "infeasible")
-        if not require(ctx, args, ("task", "condition"), "infeasible"):
-            return None
-        task = _task_ref(ctx, args.get("task"), tasks, "infeasible")
-        threshold = number(ctx, args.get("condition"), "infeasible condition", 1.0)
-        duration = number(ctx, args.get("for"), "infeasible for", 0.0) if "for" in args else 0.0
-        if task is None or threshold is None or duration is None:
-            return None
-        return Infeasible(task, threshold, duration, span)
-    # contact_force
-    check_keys(ctx, args, fmt.CONTACT_FORCE_KEYS, "contact_force")
-    if not require(ctx, args, ("contact",), "contact_force"):
-        return None
-    contact = string(ctx, args.get("contact"), "contact_force contact")
-    if contact is not None and ctx.robot is not None and contact not in ctx.robot.contacts:
-        ctx.err(args.get("contact"), f"contact_force: unknown contact '{contact}'",
-                unknown_name_hint(contact, ctx.robot.contacts))
-        contact = None
-    if "above" not in args and "below" not in args:
-        ctx.err(args, "contact_force: give `above: N` and/or `below: N`")
-        return None
-    above = number(ctx, args.get("above"), "contact_force above") if "above" in args else None
-    below = number(ctx, args.get("below"), "contact_force below") if "below" in args else None
-    duration = number(ctx, args.get("for"), "contact_force for", 0.0) if "for" in args else 0.0
-    if contact is None or ("above" in args and above is None) or ("below" in args and below is None) \
-            or duration is None:
-        return None
-    return ContactForce(contact, above, below, span, duration)
-
-
-def _task_ref(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> str | None:
-    name = string(ctx, node, f"{what} task")
-    if name is not None and name not in tasks:
-        ctx.err(node, f"{what}: no task '{name}' in this state", unknown_name_hint(name, tasks))
-        return None
-    return name
+        return tuple(sub for sub in subs if sub is not None)

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from wbosc.behaviors.format.loader import load_skill
-from wbosc.behaviors.format.skill import Infeasible, Skill, walk_conditions
+from wbosc.behaviors.format.condition import walk_conditions
+from wbosc.behaviors.format.conditions.infeasible import Infeasible
+from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.headless.plots import save_figure, state_figure
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner

@@ -1,0 +1,24 @@
+"""``any``: at least one condition of a list holds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from wbosc.behaviors.format.condition import Condition, ConditionContext
+from wbosc.behaviors.format.conditions.combination import Combination
+from wbosc.behaviors.format.schema_refs import ref
+from wbosc.controller.problems import Span
+
+
+@dataclass(frozen=True)
+class AnyOf(Combination):
+    KEY = "any"
+    WORD = "or"
+    SCHEMA = {"type": "array", "items": ref("condition"), "minItems": 1,
+              "description": "List of conditions of which one must hold."}
+
+    conditions: tuple[Condition, ...]
+    span: Span
+
+    def holds(self, context: ConditionContext) -> bool:
+        return any(sub.holds(context) for sub in self.conditions)
