@@ -48,6 +48,11 @@ def static_track(vector: np.ndarray) -> GoalTrack:
     return GoalTrack(lambda t: (vector, zero, zero), moving=False)
 
 
+def either(words: list[str]) -> str:
+    """``a, b or c`` (for messages and descriptions that name goal kinds)."""
+    return ", ".join(words[:-1]) + " or " + words[-1] if len(words) > 1 else "".join(words)
+
+
 class GoalSource(ABC):
     """What goals are read from when a state is entered: the robot model (frames), the plant (scene
     objects, read every tick), the value there is now and, for a goal that takes over from another,

@@ -14,6 +14,7 @@ import json
 from collections.abc import Iterable, Mapping
 from dataclasses import fields
 
+from wbosc.behaviors.format.goal_kind import either
 from wbosc.behaviors.format.registry import CONDITIONS, GOAL_KINDS, keyed_goal_kinds
 from wbosc.behaviors.format.schema_refs import described, ref
 from wbosc.controller.scene import MOBILITIES, SHAPES, SceneObject
@@ -210,12 +211,6 @@ def _goal_kind_schemas(constant: dict, forms: Iterable[str], endpoint: dict) -> 
     return endpoints, trajectories
 
 
-def _nouns(keys: list[str]) -> str:
-    """``an object reference, a ramp or a sinusoid`` for those goal kinds."""
-    nouns = [GOAL_KINDS[key].NOUN for key in keys]
-    return ", ".join(nouns[:-1]) + " or " + nouns[-1] if len(nouns) > 1 else "".join(nouns)
-
-
 def _trajectories_of(value: dict) -> list[dict]:
     """A plain value driven by a trajectory (a tension, a scene motion) whose end points are ``value``."""
     return [kind.schema(value, value) for kind in GOAL_KINDS.values() if kind.TRAJECTORY]
@@ -231,11 +226,12 @@ def _untyped_goals() -> dict[str, dict]:
         {"type": "object", "not": {"anyOf": [{"required": [key]} for key in keyed]}},
     ]}
     endpoints, trajectories = _goal_kind_schemas(any_constant, keyed, ref("endpoint"))
-    references = [key for key, kind in keyed.items() if not kind.TRAJECTORY]
+    nouns = [kind.NOUN for kind in keyed.values()]
+    reference_nouns = [kind.NOUN for kind in keyed.values() if not kind.TRAJECTORY]
     return {
-        "goalValue": {"description": "a goal: a constant, a $parameter or " + _nouns(list(keyed)),
+        "goalValue": {"description": f"a goal: a constant, a $parameter or {either(nouns)}",
                       "anyOf": [ref("endpoint"), *trajectories]},
-        "endpoint": {"description": "a goal end point: a constant, a $parameter or " + _nouns(references),
+        "endpoint": {"description": f"a goal end point: a constant, a $parameter or {either(reference_nouns)}",
                      "anyOf": endpoints},
     }
 

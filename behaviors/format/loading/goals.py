@@ -12,7 +12,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from wbosc.behaviors.format import schema as fmt
-from wbosc.behaviors.format.goal_kind import GoalKind
+from wbosc.behaviors.format.goal_kind import GoalKind, either
 from wbosc.behaviors.format.goal_kinds.trajectory import Trajectory
 from wbosc.behaviors.format.loading.context import BAD, Context
 from wbosc.behaviors.format.loading.nodes import check_keys, mapping, require, string
@@ -59,11 +59,10 @@ def goal(ctx: Context, node: YNode, goal_type: GoalType, label: str, endpoint: b
     kind = keyed[forms[0]]
     if kind.KEY not in goal_type.forms:
         accepted = [plain_goal_kind().NOUN] + [GOAL_KINDS[f].NOUN for f in goal_type.forms]
-        ctx.err(node, f"{label}: a {goal_type.name} goal cannot be {kind.NOUN}",
-                f"it is {', '.join(accepted[:-1])} or {accepted[-1]}" if len(accepted) > 1 else "it is a constant")
+        ctx.err(node, f"{label}: a {goal_type.name} goal cannot be {kind.NOUN}", f"it is {either(accepted)}")
         return None
     if endpoint and kind.TRAJECTORY:
-        ctx.err(node, f"{label}: a {kind.KEY} cannot be nested inside a {' or '.join(trajectory_goal_kinds())}")
+        ctx.err(node, f"{label}: a {kind.KEY} cannot be nested inside a {either(list(trajectory_goal_kinds()))}")
         return None
     return kind.parse(reader, node)
 
