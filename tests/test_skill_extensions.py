@@ -9,8 +9,8 @@ on the real G1 in MuJoCo, with no other file touched.
 from __future__ import annotations
 
 import sys
-import textwrap
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ import pytest
 
 from wbosc.behaviors.format import schema_validation
 from wbosc.behaviors.format.loader import check_skill, load_skill
-from wbosc.behaviors.format.registry import CONDITIONS, GOAL_KINDS
+from wbosc.behaviors.format.registry import CONDITIONS, GOAL_KINDS, Kinds
 from wbosc.behaviors.format.schema import build_schema
 from wbosc.behaviors.runtime.conditions import describe
 from wbosc.behaviors.runtime.runner import BehaviorRunner
@@ -41,24 +41,54 @@ def test_every_condition_and_goal_kind_comes_from_its_module() -> None:
     assert definitions["condition"]["properties"] == {key: c.SCHEMA for key, c in CONDITIONS.items()}
 
 
-def test_a_key_cannot_be_registered_twice(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    package = tmp_path / "second_after"
+@contextmanager
+def _package_of_own(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name: str, modules: dict[str, str]
+                    ) -> Iterator[str]:
+    """A package ``name`` with ``modules`` (file stem: source), importable for the duration."""
+    package = tmp_path / name
     package.mkdir()
-    (package / "__init__.py").write_text("")
-    (package / "late.py").write_text(textwrap.dedent("""\
-        from dataclasses import dataclass
-        from wbosc.behaviors.format.conditions.after import After
-
-        @dataclass(frozen=True)
-        class Late(After):
-            KEY = "after"
-        """))
+    (package / "__init__.py").write_text(f'"""{name}: written by a test."""\n')
+    for stem, source in modules.items():
+        (package / f"{stem}.py").write_text(source)
     monkeypatch.syspath_prepend(str(tmp_path))
-    with pytest.raises(TypeError, match="condition 'after' of second_after.late is already defined by "
-                                        "wbosc.behaviors.format.conditions.after"):
-        CONDITIONS.add_package("second_after")
+    try:
+        yield name
+    finally:
+        for module in [m for m in sys.modules if m == name or m.startswith(name + ".")]:
+            del sys.modules[module]
+
+
+@contextmanager
+def _registered(kinds: Kinds, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, package: str, key: str,
+                source: str) -> Iterator[Any]:
+    """The class ``key`` of module ``package.key`` (``source``), registered in ``kinds`` through the
+    registry's public API for the duration."""
+    with _package_of_own(tmp_path, monkeypatch, package, {key: source}):
+        added = kinds.add_package(package)
+        try:
+            assert added == (key,)
+            yield kinds[key]
+        finally:
+            kinds.remove(added)
+    assert key not in kinds
+
+
+LATE = """\
+from dataclasses import dataclass
+from wbosc.behaviors.format.conditions.after import After
+
+@dataclass(frozen=True)
+class Late(After):
+    KEY = "after"
+"""
+
+
+def test_a_key_cannot_be_registered_twice(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    with _package_of_own(tmp_path, monkeypatch, "second_after", {"late": LATE}) as package:
+        with pytest.raises(TypeError, match="condition 'after' of second_after.late is already defined by "
+                                            "wbosc.behaviors.format.conditions.after"):
+            CONDITIONS.add_package(package)
     assert CONDITIONS["after"].__module__ == "wbosc.behaviors.format.conditions.after"
-    _forget_modules("second_after")
 
 
 #: A condition written by a user: the hand (any task) has been pushed away from its goal.
@@ -137,24 +167,8 @@ states:
 @pytest.fixture
 def diverged(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     """The ``diverged`` condition, from a package of its own, registered for one test."""
-    package = tmp_path / "my_conditions"
-    package.mkdir()
-    (package / "__init__.py").write_text('"""Conditions of my own."""\n')
-    (package / "diverged.py").write_text(DIVERGED)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    added = CONDITIONS.add_package("my_conditions")
-    assert added == ("diverged",)
-    try:
-        yield CONDITIONS["diverged"]
-    finally:
-        CONDITIONS.remove(added)
-        _forget_modules("my_conditions")
-    assert "diverged" not in CONDITIONS
-
-
-def _forget_modules(package: str) -> None:
-    for name in [m for m in sys.modules if m == package or m.startswith(package + ".")]:
-        del sys.modules[name]
+    with _registered(CONDITIONS, tmp_path, monkeypatch, "my_conditions", "diverged", DIVERGED) as diverged:
+        yield diverged
 
 
 def _at(text: str, marker: str) -> str:
@@ -291,17 +305,8 @@ states:
 @pytest.fixture
 def step(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     """The ``step`` goal kind, from a package of its own, registered for one test."""
-    package = tmp_path / "my_goal_kinds"
-    package.mkdir()
-    (package / "__init__.py").write_text('"""Goal kinds of my own."""\n')
-    (package / "step.py").write_text(STEP)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    added = GOAL_KINDS.add_package("my_goal_kinds")
-    try:
-        yield GOAL_KINDS["step"]
-    finally:
-        GOAL_KINDS.remove(added)
-        _forget_modules("my_goal_kinds")
+    with _registered(GOAL_KINDS, tmp_path, monkeypatch, "my_goal_kinds", "step", STEP) as step:
+        yield step
 
 
 def test_a_goal_kind_of_ones_own_is_parsed_checked_and_in_the_schema(tmp_path: Path, step: Any) -> None:
