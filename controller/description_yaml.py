@@ -19,6 +19,11 @@ from yaml.nodes import MappingNode, Node, SequenceNode
 KeyPath = tuple[str, ...]
 
 
+class RobotDescriptionError(ValueError):
+    """A robot description file is missing, malformed or points at missing files (or at a robot
+    file, URDF or MJCF, that is)."""
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
     """The safe loader, refusing a key given twice in one mapping (with the key's position)."""
 

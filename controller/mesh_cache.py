@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wbosc.controller.robot_description import RobotDescriptionError
+from wbosc.controller.description_yaml import RobotDescriptionError
 
 #: Mesh formats MuJoCo compiles directly.
 MUJOCO_MESH_SUFFIXES = (".stl", ".obj", ".msh")

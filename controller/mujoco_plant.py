@@ -35,7 +35,6 @@ URDF link to its MuJoCo body and the link origin's offset in it.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -59,9 +58,8 @@ from wbosc.controller.scene import (
 from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.controller.state_conversion import pinocchio_state, pinocchio_to_mujoco
 
-_MUJOCO_COMPILER_TAG = (
-    '<mujoco><compiler strippath="false" discardvisual="false" fusestatic="true"/></mujoco>'
-)
+#: MuJoCo's options for a URDF (its ``<mujoco><compiler .../></mujoco>`` element).
+_MUJOCO_COMPILER = {"strippath": "false", "discardvisual": "false", "fusestatic": "true"}
 #: Penetration of the lowest sole sphere in the home pose (m): starts in contact without a drop
 #: or a bounce; standing, the G1's sole spheres settle 0.55-0.65 mm deep with MuJoCo's default
 #: contact softness.
@@ -81,33 +79,39 @@ def _matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
     return quat
 
 
-def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
-    """The complete MuJoCo spec: URDF robot + free joint + motors + floor + light + scene."""
-    # urdf_text() makes the mesh paths absolute, so compiling from the string resolves them;
-    # meshes in formats MuJoCo cannot read are replaced by cached conversions.
-    urdf = re.sub(r'(filename\s*=\s*")([^"]*)(")',
-                  lambda match: match.group(1) + str(readable_mesh(Path(match.group(2)))) + match.group(3),
-                  robot.urdf_text())
-    text, count = re.subn(
-        r"(<robot\b[^>]*>)",
-        lambda match: match.group(1) + _MUJOCO_COMPILER_TAG,
-        urdf,
-        count=1,
-    )
-    if count != 1:
-        raise RobotDescriptionError(f"{robot.urdf_path}: no <robot> element")
+def _robot_spec(robot: RobotDescription) -> mujoco.MjSpec:
+    """The robot alone, with a free joint on its root body and an effort limit on every hinge
+    (``actfrcrange``): a URDF compiled by MuJoCo, or an MJCF robot reduced to the same
+    (:func:`wbosc.controller.mjcf_robot.robot_spec`)."""
+    if robot.is_mjcf:
+        from wbosc.controller.mjcf_robot import robot_spec  # noqa: PLC0415 (MJCF robots only)
+
+        return robot_spec(robot.robot_file, robot.root_body, robot.armature, str(robot.source))
+    # the mesh paths absolute, so compiling from the string resolves them; meshes in formats
+    # MuJoCo cannot read replaced by cached conversions
+    text = robot.urdf_text(mesh_file=readable_mesh, mujoco_compiler=_MUJOCO_COMPILER)
     try:
         spec = mujoco.MjSpec.from_string(text)
     except ValueError as exc:  # MuJoCo's parser on the URDF the description names
-        raise RobotDescriptionError(f"{robot.source}: MuJoCo cannot read the URDF {robot.urdf_path}: {exc}") from exc
-    spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-
+        raise RobotDescriptionError(f"{robot.source}: MuJoCo cannot read the URDF {robot.robot_file}: {exc}") from exc
     root = spec.body(robot.root_body)
     if root is None:
         raise RobotDescriptionError(f"{robot.source}: root_body '{robot.root_body}' is not a URDF link")
     root.add_freejoint(name=f"{robot.root_body}_freejoint")
+    for joint in spec.joints:
+        if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
+            joint.armature = robot.armature or 0.0
+            joint.damping = np.zeros(3)  # the controller's model has no joint damping or friction
+            joint.frictionloss = 0.0
+    return spec
+
+
+def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
+    """The complete MuJoCo spec: the robot (free joint) + motors + floor + light + scene."""
+    spec = _robot_spec(robot)
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
 
     friction = [robot.friction_coefficient, 0.005, 0.0001]
     for contact in robot.contacts.values():
@@ -140,12 +144,9 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
             continue
-        effort = float(joint.actfrcrange[1])  # the URDF <limit effort=...>
+        effort = float(joint.actfrcrange[1])  # the URDF <limit effort=...>, an MJCF's actuatorfrcrange
         if not effort > 0:
-            raise RobotDescriptionError(f"{robot.urdf_path}: joint '{joint.name}' has no effort limit")
-        joint.armature = robot.armature
-        joint.damping = np.zeros(3)  # the controller's model has no joint damping or friction
-        joint.frictionloss = 0.0
+            raise RobotDescriptionError(f"{robot.robot_file}: joint '{joint.name}' has no effort limit")
         spec.add_actuator(
             name=joint.name,
             target=joint.name,
@@ -384,6 +385,22 @@ class MujocoPlant:
             name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6)) for name, (qpos, _) in self._driven.items()
         }
         mujoco.mj_forward(self.model, self.data)
+
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Put the robot at Pinocchio ``(q, v)`` without stepping (time and objects unchanged),
+        MuJoCo's kinematics and dynamics computed there (``mj_forward``): to compare them with
+        the controller's model (:mod:`wbosc.controller.model_agreement`)."""
+        self._write_configuration(np.asarray(q, dtype=float))
+        qvel = pinocchio_to_mujoco(np.asarray(q, dtype=float), np.asarray(v, dtype=float))[1]
+        self.data.qvel[:6] = qvel[:6]
+        self.data.qvel[self._qvel_index] = qvel[6:]
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def dof_index(self) -> np.ndarray:
+        """Where each of the robot's velocity coordinates, in the model's order (base first),
+        lives in MuJoCo's ``qvel``."""
+        return np.concatenate([np.arange(6), self._qvel_index])
 
     def _write_configuration(self, q: np.ndarray) -> None:
         """Put Pinocchio configuration ``q`` into MuJoCo's ``qpos`` (joints mapped by name)."""

@@ -33,25 +33,26 @@ does not simulate them either.
 from __future__ import annotations
 
 import difflib
-import re
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import unquote
-from xml.etree import ElementTree
 
 import numpy as np
 import yaml
 
-from wbosc.controller.description_yaml import error_position, read_description_yaml
+from wbosc.controller.description_yaml import (  # noqa: F401 (RobotDescriptionError: imported from here by all)
+    KeyPositions,
+    RobotDescriptionError,
+    error_position,
+    read_description_yaml,
+)
 from wbosc.controller.rotations import rpy_to_matrix
+from wbosc.controller.urdf_file import MIMIC_POLICIES, UrdfDocument
+from wbosc.controller.xacro_expansion import expand_xacro, is_xacro
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
-
-
-class RobotDescriptionError(ValueError):
-    """A robot description file is missing, malformed or points at missing files."""
 
 
 @dataclass(frozen=True)
@@ -102,15 +103,6 @@ class CollisionBox:
     rotation: np.ndarray
 
 
-#: ``filename="..."`` attributes of a URDF (meshes).
-_FILENAME = re.compile(r'(filename\s*=\s*")([^"]*)(")')
-#: ``<inertial>`` blocks of a URDF, their ``<mass>`` and ``<inertia ixx=... />`` elements.
-_INERTIAL = re.compile(r"<inertial\b.*?</inertial>", re.S)
-_MASS = re.compile(r'<mass\s+value\s*=\s*"([^"]*)"')
-_INERTIA = re.compile(r"<inertia\b([^>]*?)/>")
-_INERTIA_ATTRIBUTE = re.compile(r'(\w+)\s*=\s*"([^"]*)"')
-
-
 @dataclass(frozen=True)
 class Workspace:
     """Where goals set live may lie (world frame): points in the box ``low``..``high`` (m), the
@@ -122,16 +114,35 @@ class Workspace:
 
 
 @dataclass(frozen=True)
+class FallDetection:
+    """When the plant reports a fall: the root body below ``root_height`` times its height at
+    home, or a robot link touching the floor that is neither a foot nor one of ``ground_links``.
+
+    A fraction of the home height rather than a height in metres, so that one default fits a 1 m
+    iCub and a 1.7 m Talos (0.6: the G1's pelvis at 0.45 m, its former fixed threshold)."""
+
+    root_height: float = 0.6
+    ground_links: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class RobotDescription:
-    """Parsed robot description; paths are absolute."""
+    """Parsed robot description; paths are absolute.
+
+    ``robot_file`` is the file the description names: a URDF, a xacro file (``urdf`` then holds
+    its expansion) or an MJCF file (``urdf`` is None: see :mod:`wbosc.controller.mjcf_robot`)."""
 
     name: str
     source: Path
-    urdf_path: Path
-    #: the installed package the URDF comes from ("" for a plain file)
+    robot_file: Path
+    #: the parsed URDF (a xacro file's expansion); None for an MJCF robot
+    urdf: UrdfDocument | None
+    #: the installed package the robot file comes from ("" for a plain file)
     package: str
     root_body: str
-    armature: float
+    #: rotor inertia on every hinge (kg m^2), the same on both sides; None: as the robot file says
+    #: (a URDF has none: 0; an MJCF file's own per-joint armature)
+    armature: float | None
     friction_coefficient: float
     contacts: dict[str, ContactSurface]
     frames: dict[str, FrameSpec]
@@ -141,6 +152,23 @@ class RobotDescription:
     minimum_inertia: float = 0.0
     home_base_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
     workspace: Workspace = field(default_factory=Workspace)
+    #: what to make of the URDF's mimic joints (:data:`~wbosc.controller.urdf_file.MIMIC_POLICIES`)
+    mimic_joints: str = "refuse"
+    fall: FallDetection = field(default_factory=FallDetection)
+    #: where each key of the description file is written (``positions.at("contacts", "left_foot")``)
+    positions: KeyPositions | None = None
+
+    @property
+    def is_mjcf(self) -> bool:
+        """Whether the robot comes from an MJCF file (else from a URDF)."""
+        return self.urdf is None
+
+    @property
+    def urdf_path(self) -> Path:
+        """The URDF (or xacro) file of a URDF robot."""
+        if self.urdf is None:
+            raise RobotDescriptionError(f"{self.source}: robot '{self.name}' is an MJCF robot: it has no URDF")
+        return self.robot_file
 
     def mesh_path(self, reference: str) -> Path:
         """The file a URDF mesh reference names, as an absolute path.
@@ -150,10 +178,11 @@ class RobotDescription:
         one of its parents, with or without ``NAME``; ``file://`` URIs and plain paths relative to
         the URDF's folder. Raises RobotDescriptionError naming the reference
         when no file exists."""
+        folder = self.robot_file.parent
         if reference.startswith("package://"):
             rest = reference[len("package://"):].lstrip("/")
             package, _, inside = rest.partition("/")
-            roots = [self.urdf_path.parent, *self.urdf_path.parent.parents]
+            roots = [folder, *folder.parents]
             candidates = [root / tail for root in roots for tail in (rest, inside) if tail]
             share = _package_share(package)
             if share is not None:  # an installed package of that name
@@ -161,40 +190,30 @@ class RobotDescription:
         elif reference.startswith("file://"):
             candidates = [Path(unquote(reference[len("file://"):]))]
         else:
-            candidates = [self.urdf_path.parent / reference]
+            candidates = [folder / reference]
         for candidate in candidates:
             if candidate.is_file():
                 return candidate.resolve()
         raise RobotDescriptionError(
-            f"{self.urdf_path}: mesh '{reference}' not found (looked in the installed packages, the URDF's "
+            f"{self.robot_file}: mesh '{reference}' not found (looked in the installed packages, the URDF's "
             "folder and its parents); put the meshes next to the URDF or install the package that ships them")
 
-    def urdf_text(self) -> str:
-        """The URDF both the plant and the model are built from: every mesh reference an absolute
-        path (:meth:`mesh_path`), principal moments of inertia at least ``minimum_inertia``."""
-        text = _FILENAME.sub(lambda m: m.group(1) + str(self.mesh_path(m.group(2))) + m.group(3),
-                             self.urdf_path.read_text())
-        return _INERTIAL.sub(self._repaired_inertial, text) if self.minimum_inertia > 0 else text
+    def urdf_text(self, mesh_file: Callable[[Path], Path] = lambda path: path,
+                  mujoco_compiler: dict[str, str] | None = None) -> str:
+        """The URDF both the plant and the model are built from
+        (:meth:`~wbosc.controller.urdf_file.UrdfDocument.robot_text`): links, joints and
+        materials only, every mesh reference an absolute path (:meth:`mesh_path`, then
+        ``mesh_file``, e.g. a format MuJoCo reads), principal moments of inertia at least
+        ``minimum_inertia``, mimic joints as ``mimic_joints`` says."""
+        return self.urdf_document().robot_text(
+            mesh_file=lambda reference: str(mesh_file(self.mesh_path(reference))),
+            minimum_inertia=self.minimum_inertia, mimic=self.mimic_joints, mujoco_compiler=mujoco_compiler)
 
-    def _repaired_inertial(self, match: re.Match) -> str:
-        """An ``<inertial>`` with mass whose inertia's diagonal moments are raised to
-        ``minimum_inertia`` (massless frame links are left alone, as both sides ignore them)."""
-        block = match.group(0)
-        mass = _MASS.search(block)
-        if mass is None or not float(mass.group(1)) > 0:
-            return block
-        return _INERTIA.sub(self._repaired_inertia, block)
-
-    def _repaired_inertia(self, match: re.Match) -> str:
-        """An ``<inertia>`` element whose diagonal moments are raised to ``minimum_inertia``
-        (only diagonal tensors are repaired; others must be valid already)."""
-        values = dict(_INERTIA_ATTRIBUTE.findall(match.group(1)))
-        diagonal = [float(values.get(key, 0.0)) for key in ("ixx", "iyy", "izz")]
-        off = [abs(float(values.get(key, 0.0))) for key in ("ixy", "ixz", "iyz")]
-        if min(diagonal) >= self.minimum_inertia or max(off) > 1e-3 * self.minimum_inertia:
-            return match.group(0)
-        fixed = {key: max(value, self.minimum_inertia) for key, value in zip(("ixx", "iyy", "izz"), diagonal)}
-        return '<inertia ixx="{ixx!r}" ixy="0" ixz="0" iyy="{iyy!r}" iyz="0" izz="{izz!r}"/>'.format(**fixed)
+    def urdf_document(self) -> UrdfDocument:
+        """The parsed URDF; RobotDescriptionError for an MJCF robot."""
+        if self.urdf is None:
+            raise RobotDescriptionError(f"{self.source}: robot '{self.name}' is an MJCF robot: it has no URDF")
+        return self.urdf
 
 
 def _package_share(package: str) -> Path | None:
@@ -216,20 +235,66 @@ def _find_package_share(package: str, where: str) -> Path:
     )
 
 
-def _urdf_links(urdf_path: Path, where: str) -> set[str]:
-    """Names of the URDF's links (what contacts, frames and collision boxes attach to)."""
-    try:
-        root = ElementTree.parse(urdf_path).getroot()
-    except (OSError, ElementTree.ParseError) as exc:
-        raise RobotDescriptionError(f"{where}: cannot read the URDF {urdf_path}: {exc}") from exc
-    return {link.get("name", "") for link in root.iter("link")}
+def _robot_file(raw: dict, path: Path, at: Callable[..., str]) -> tuple[Path, str, UrdfDocument | None, _Links]:
+    """The robot file the description names (``urdf:`` or ``mjcf:``, a path or ``{path, package,
+    args}``): its absolute path, its package, the parsed URDF (a xacro file expanded with
+    ``args``; None for MJCF) and the names of its links (MJCF: bodies)."""
+    kinds = [kind for kind in ("urdf", "mjcf") if kind in raw]
+    if len(kinds) != 1:
+        raise RobotDescriptionError(f"{at(*kinds[1:2])}: expected one robot file, `urdf:` (URDF or xacro) or "
+                                    f"`mjcf:` (MuJoCo XML), got {' and '.join(kinds) or 'neither'}")
+    kind = kinds[0]
+    entry = raw[kind]
+    if isinstance(entry, str):
+        entry = {"path": entry}
+    if not isinstance(entry, dict) or not isinstance(entry.get("path"), str):
+        raise RobotDescriptionError(f"{at(kind)}: expected a file path or {{path: ..., package: ...}}")
+    unknown = sorted(set(entry) - {"path", "package", "args"})
+    if unknown:
+        raise RobotDescriptionError(f"{at(kind, unknown[0])}: unknown key; expected path, package or args")
+    package = str(entry.get("package") or "")
+    if package:
+        robot_file = _find_package_share(package, at(kind, "package")) / entry["path"]
+    else:  # a plain file, relative to this description
+        robot_file = (path.parent / Path(entry["path"]).expanduser()).resolve()
+    if not robot_file.is_file():
+        raise RobotDescriptionError(f"{at(kind, 'path')}: {robot_file} does not exist")
+    args = _mapping(entry.get("args"), at(kind, "args"))
+    if args and (kind != "urdf" or not is_xacro(robot_file)):
+        raise RobotDescriptionError(f"{at(kind, 'args')}: arguments are for xacro files (.xacro) only")
+    if kind == "mjcf":
+        from wbosc.controller.mjcf_robot import mjcf_body_names  # noqa: PLC0415 (MuJoCo: MJCF robots only)
+
+        return robot_file, package, None, _MjcfBodies(mjcf_body_names(robot_file, at(kind, "path")))
+    if is_xacro(robot_file):
+        for key, value in args.items():
+            if not isinstance(value, (str, int, float, bool)):
+                raise RobotDescriptionError(f"{at(kind, 'args', key)}: expected a plain value, got {value!r}")
+        values = {str(key): (str(value).lower() if isinstance(value, bool) else str(value)) for key, value in args.items()}
+        text, expanded = expand_xacro(robot_file, values)
+        urdf = UrdfDocument(text, expanded, origin=robot_file)
+    else:
+        urdf = UrdfDocument.read(robot_file)
+    return robot_file, package, urdf, _Links(urdf.links)
 
 
-def _check_link(body: str, links: set[str], where: str) -> None:
-    if body not in links:
-        close = difflib.get_close_matches(body, sorted(links), n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise RobotDescriptionError(f"{where}: '{body}' is not a link of the URDF{hint}")
+class _Links(frozenset):
+    """The names of a robot file's links (an MJCF file's bodies), and how to call them."""
+
+    noun = "a link of the URDF"
+
+
+class _MjcfBodies(_Links):
+    noun = "a body of the MJCF file"
+
+
+def _link_problem(body: str, links: _Links, where: str) -> str:
+    """The message for a body that is not a link of the robot file ("" when it is one)."""
+    if body in links:
+        return ""
+    close = difflib.get_close_matches(body, sorted(links), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return f"{where}: '{body}' is not {links.noun}{hint}"
 
 
 def _vector(raw: object, size: int, where: str) -> np.ndarray:
@@ -285,6 +350,26 @@ def _workspace(raw: object, at: Callable[..., str]) -> Workspace:
     return Workspace(low, high, (float(height[0]), float(height[1])))
 
 
+def _fall_detection(raw: object, links: _Links, at: Callable[..., str]) -> FallDetection:
+    """The ``fall:`` entry (``root_height``: a fraction of the home height in (0, 1);
+    ``ground_links``: links of the robot file)."""
+    spec = _mapping(raw, at("fall"))
+    unknown = sorted(set(spec) - {"root_height", "ground_links"})
+    if unknown:
+        raise RobotDescriptionError(f"{at('fall', unknown[0])}: unknown key; expected root_height or ground_links")
+    height = _number(spec.get("root_height", FallDetection.root_height), at("fall", "root_height"), 0.0, above=True)
+    if height >= 1.0:
+        raise RobotDescriptionError(f"{at('fall', 'root_height')}: expected a fraction of the home height below 1, "
+                                    f"got {height:g}")
+    ground = spec.get("ground_links", [])
+    if not isinstance(ground, list) or not all(isinstance(link, str) for link in ground):
+        raise RobotDescriptionError(f"{at('fall', 'ground_links')}: expected a list of link names, got {ground!r}")
+    misplaced = [_link_problem(link, links, at("fall", "ground_links", index)) for index, link in enumerate(ground)]
+    if any(misplaced):
+        raise RobotDescriptionError("\n".join(filter(None, misplaced)))
+    return FallDetection(root_height=height, ground_links=tuple(ground))
+
+
 def available_robots() -> list[str]:
     """Names of the robot descriptions shipped in ``controller/robots``."""
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
@@ -314,18 +399,13 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
             raise RobotDescriptionError(f"{at()}: missing key '{key}'")
         return raw[key]
 
-    urdf = need("urdf")
-    if isinstance(urdf, str):
-        urdf = {"path": urdf}
-    if not isinstance(urdf, dict) or not isinstance(urdf.get("path"), str):
-        raise RobotDescriptionError(f"{at('urdf')}: expected a file path or {{path: ..., package: ...}}")
-    package = str(urdf.get("package") or "")
-    if package:
-        urdf_path = _find_package_share(package, at("urdf", "package")) / urdf["path"]
-    else:  # a plain file, relative to this description
-        urdf_path = (path.parent / Path(urdf["path"]).expanduser()).resolve()
-    if not urdf_path.is_file():
-        raise RobotDescriptionError(f"{at('urdf', 'path')}: {urdf_path} does not exist")
+    robot_file, package, urdf, links = _robot_file(raw, path, at)
+    mimic_joints = raw.get("mimic_joints", "refuse")
+    if mimic_joints not in MIMIC_POLICIES:
+        raise RobotDescriptionError(f"{at('mimic_joints')}: expected one of {', '.join(MIMIC_POLICIES)}, "
+                                    f"got {mimic_joints!r}")
+    if urdf is not None:
+        urdf.check_mimic(mimic_joints, at("mimic_joints") if "mimic_joints" in raw else str(path))
 
     contacts = {}
     for cname, spec in _mapping(need("contacts"), at("contacts")).items():
@@ -367,14 +447,14 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
             size=_vector(spec.get("size"), 3, at("collision_boxes", link, "size")),
             rotation=rpy_to_matrix(_vector(spec.get("rpy", [0, 0, 0]), 3, at("collision_boxes", link, "rpy"))),
         ))
-    links = _urdf_links(urdf_path, at("urdf"))
     root_body = need("root_body")
-    _check_link(str(root_body), links, at("root_body"))
+    misplaced = [_link_problem(str(root_body), links, at("root_body"))]
     for section, entries in (("contacts", contacts), ("frames", frames)):
-        for name, entry in entries.items():
-            _check_link(entry.body, links, at(section, name, "body"))
-    for box in boxes:
-        _check_link(box.link, links, at("collision_boxes", box.link))
+        misplaced += [_link_problem(entry.body, links, at(section, name, "body")) for name, entry in entries.items()]
+    misplaced += [_link_problem(box.link, links, at("collision_boxes", box.link)) for box in boxes]
+    misplaced = [problem for problem in misplaced if problem]
+    if misplaced:  # every one of them: a new description often gets several wrong
+        raise RobotDescriptionError("\n".join(misplaced))
     gaze_axis = _vector(raw.get("gaze_axis", [1, 0, 0]), 3, at("gaze_axis"))
     if not np.linalg.norm(gaze_axis) > 0.0:
         raise RobotDescriptionError(f"{at('gaze_axis')}: expected a direction, got the zero vector")
@@ -383,10 +463,11 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
     return RobotDescription(
         name=str(need("name")),
         source=path,
-        urdf_path=urdf_path,
+        robot_file=robot_file,
+        urdf=urdf,
         package=package,
         root_body=str(root_body),
-        armature=_number(raw.get("armature", 0.0), at("armature"), 0.0),
+        armature=_number(raw["armature"], at("armature"), 0.0) if "armature" in raw else None,
         friction_coefficient=_number(raw.get("friction_coefficient", 0.8), at("friction_coefficient"), 0.0,
                                      above=True),
         contacts=contacts,
@@ -397,4 +478,7 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
         minimum_inertia=_number(raw.get("minimum_inertia", 0.0), at("minimum_inertia"), 0.0),
         home_base_rpy=_vector(raw.get("home_base_rpy", [0, 0, 0]), 3, at("home_base_rpy")),
         workspace=_workspace(raw.get("workspace"), at),
+        mimic_joints=str(mimic_joints),
+        fall=_fall_detection(raw.get("fall"), links, at),
+        positions=positions,
     )

@@ -1,0 +1,78 @@
+"""A small two-legged robot as URDF text and a description YAML, for tests that write robot files.
+
+The robot: a 6 kg box body (``base``) on two legs, each a hip hinge about y and a flat foot box
+(``left_foot``, ``right_foot``), a visual STL mesh on the body. Tests add to the URDF what real
+files carry (Gazebo plugins, comments, transmissions, ros2_control, mimic joints) through
+``extra`` and ``leg_extra``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import trimesh
+
+LEG = """
+  <joint name="{side}_hip" type="revolute">
+    <parent link="base"/>
+    <child link="{side}_leg"/>
+    <origin xyz="0 {y} -0.1" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.0" upper="1.0" effort="80" velocity="10"/>
+  </joint>
+  <link name="{side}_leg">
+    <inertial><origin xyz="0 0 -0.15"/><mass value="1.0"/><inertia ixx="0.008" ixy="0" ixz="0" iyy="0.008" iyz="0" izz="0.001"/></inertial>
+    <collision><origin xyz="0 0 -0.15"/><geometry><box size="0.05 0.05 0.25"/></geometry></collision>
+  </link>
+  <joint name="{side}_ankle" type="revolute">
+    <parent link="{side}_leg"/>
+    <child link="{side}_foot"/>
+    <origin xyz="0 0 -0.3"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.8" upper="0.8" effort="40" velocity="10"/>
+  </joint>
+  <link name="{side}_foot">
+    <inertial><origin xyz="0.02 0 -0.01"/><mass value="0.5"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
+    <collision><origin xyz="0.02 0 -0.01"/><geometry><box size="0.16 0.07 0.02"/></geometry></collision>
+  </link>"""
+
+URDF = """<?xml version="1.0"?>
+<robot name="biped">
+  <link name="base">
+    <inertial><mass value="6.0"/><inertia ixx="0.04" ixy="0" ixz="0" iyy="0.04" iyz="0" izz="0.04"/></inertial>
+    <visual><geometry><mesh filename="meshes/base.stl"/></geometry></visual>
+    <collision><geometry><box size="0.2 0.25 0.2"/></geometry></collision>
+  </link>{legs}{extra}
+</robot>
+"""
+
+DESCRIPTION = """\
+name: biped
+{robot_key}: {robot_file}
+root_body: base
+armature: 0.01
+contacts:
+  left_foot: {{body: left_foot, type: flat, center: [0.02, 0.0, -0.02], size: [0.16, 0.07]}}
+  right_foot: {{body: right_foot, type: flat, center: [0.02, 0.0, -0.02], size: [0.16, 0.07]}}
+frames:
+  pelvis: {{body: base}}
+  left_foot: {{body: left_foot, position: [0.02, 0.0, -0.02]}}
+  right_foot: {{body: right_foot, position: [0.02, 0.0, -0.02]}}
+{more}"""
+
+
+def biped_urdf(extra: str = "", leg_extra: str = "") -> str:
+    """The biped's URDF with ``extra`` before ``</robot>`` and ``leg_extra`` after each leg
+    (``{side}`` in it is ``left`` or ``right``)."""
+    legs = "".join(LEG.format(side=side, y=y) + leg_extra.format(side=side) for side, y in (("left", 0.08), ("right", -0.08)))
+    return URDF.format(legs=legs, extra=extra)
+
+
+def write_biped(folder: Path, urdf: str, more: str = "", name: str = "biped.urdf", robot_key: str = "urdf") -> Path:
+    """``folder/name`` holding ``urdf``, its mesh, and ``folder/biped.yaml`` naming it; returns the YAML."""
+    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    trimesh.creation.box(extents=(0.2, 0.25, 0.2)).export(folder / "meshes" / "base.stl")
+    (folder / name).write_text(urdf)
+    description = folder / "biped.yaml"
+    description.write_text(DESCRIPTION.format(robot_key=robot_key, robot_file=name, more=more))
+    return description
