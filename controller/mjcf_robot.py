@@ -70,7 +70,8 @@ def robot_spec(robot_file: Path, root_body: str, armature: float | None, where: 
         raise RobotDescriptionError(f"{where}: root_body '{root_body}' must be a child of the world body "
                                     f"(it is inside '{root.parent.name}')")
     for kind, elements in (("equality constraint", spec.equalities), ("tendon", spec.tendons)):
-        for element in elements:
+        if elements:
+            element = elements[0]
             raise RobotDescriptionError(
                 f"{where}: {robot_file}: {kind} '{element.name or '(unnamed)'}' is not supported: the robot stands "
                 "on its joint torques alone (no welds, couplings or tendons); remove it from the file")

@@ -1,33 +1,42 @@
 """Robot description files: everything robot-specific, as data.
 
 A robot description (``controller/robots/<name>.yaml``, or any YAML file next to a user's
-skills) names the URDF, the contact surfaces with their sole rectangles, the named operational
-frames, the gaze axis, the home posture and the workspace where goals set live may lie. The
-plant (MuJoCo) and the model (Pinocchio) are both built from it, so adding a robot means adding
-one YAML file, never editing code.
+skills) names the robot file (URDF, xacro or MJCF), the contact surfaces with their sole
+rectangles, the named operational frames, the gaze axis, the home posture, when the robot counts
+as fallen and the workspace where goals set live may lie. The plant (MuJoCo) and the model
+(Pinocchio) are both built from it, so adding a robot means adding one YAML file, never editing
+code. ``wbosc describe ROBOT`` prints what a description gives and checks it.
 
-Keys: ``name``; ``urdf``; ``root_body`` (the URDF link that gets the free joint); ``armature``
-(kg m², default 0); ``minimum_inertia`` (kg m², default 0: no repair); ``friction_coefficient``
-(default 0.8); ``contacts`` (name -> ``body``, ``type`` flat | point, ``center``, ``size`` [x, y]
-of a flat sole, ``sole_box``); ``collision_boxes`` (link -> ``center``, ``size``, ``rpy``);
-``frames`` (name -> ``body``, ``position``, ``rpy``); ``gaze_axis``; ``home`` (joint -> angle);
-``home_base_rpy`` (the base's orientation at home, default level: e.g. a yaw of pi for a robot
-whose root frame has x pointing backwards, so that it faces +x like the others); ``workspace``
-(``box: {min, max}`` and ``com_height: [low, high]``, world frame, m: where goals set live may lie;
-default unbounded).
+Keys: ``name``; ``urdf`` or ``mjcf``; ``root_body`` (the link that gets the free joint);
+``armature`` (kg m², default: the robot file's, 0 for a URDF); ``minimum_inertia`` (kg m²,
+default 0: no repair); ``friction_coefficient`` (default 0.8); ``contacts`` (name -> ``body``,
+``type`` flat | point, ``center``, ``size`` [x, y] of a flat sole, ``sole_box``);
+``collision_boxes`` (link -> ``center``, ``size``, ``rpy``); ``frames`` (name -> ``body``,
+``position``, ``rpy``); ``gaze_axis``; ``home`` (joint -> angle); ``home_base_rpy`` (the base's
+orientation at home, default level: e.g. a yaw of pi for a robot whose root frame has x pointing
+backwards, so that it faces +x like the others); ``workspace`` (``box: {min, max}`` and
+``com_height: [low, high]``, world frame, m: where goals set live may lie; default unbounded);
+``mimic_joints`` (``refuse`` (default) | ``fixed`` | ``independent``, see
+:mod:`wbosc.controller.urdf_file`); ``fall`` (``root_height``: the fraction of the root body's home
+height below which the robot has fallen, default 0.6; ``ground_links``: links besides the feet
+that may touch the floor, default none).
 
-``urdf:`` is either a file (a path string, or ``{path: ...}``), relative to the description
-file, or a file inside an installed package (``{package: example-robot-data, path: ...}``, a
-cmeel wheel's ``share`` folder). Mesh references are resolved by :meth:`RobotDescription.mesh_path`
+``urdf:`` (a URDF, or a xacro file ``*.xacro`` expanded with ``args: {name: value}``, see
+:mod:`wbosc.controller.xacro_expansion`) or ``mjcf:`` (MuJoCo's XML, see
+:mod:`wbosc.controller.mjcf_robot`) is either a file (a path string, or ``{path: ...}``),
+relative to the description file, or a file inside an installed package (``{package:
+example-robot-data, path: ...}``, a cmeel wheel's ``share`` folder). The URDF is read with an XML
+parser (:mod:`wbosc.controller.urdf_file`): Gazebo, transmission and ros2_control blocks and
+comments are ignored. Mesh references are resolved by :meth:`RobotDescription.mesh_path`
 whatever their form: ``package://NAME/rest``, ``package:///rest``, ``file://``, absolute, or
 relative to the URDF's folder.
 
 Dynamics the two sides must share: ``armature`` (rotor inertia on every hinge, both sides) and
 ``minimum_inertia`` (a link with mass whose URDF inertia has a principal moment below it, e.g.
 iCub's massive but inertia-less ankle links that MuJoCo refuses, gets that moment, on both
-sides: both are built from :meth:`RobotDescription.urdf_text`). The URDF's ``<dynamics damping friction>`` is
-*not* used by either side: the controller's model has no joint damping or friction, so the plant
-does not simulate them either.
+sides: both are built from :meth:`RobotDescription.urdf_text`). The URDF's ``<dynamics damping
+friction>`` (an MJCF's damping, friction loss, springs) is *not* used by either side: the
+controller's model has no joint damping or friction, so the plant does not simulate them either.
 """
 
 from __future__ import annotations

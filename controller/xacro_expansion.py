@@ -3,8 +3,9 @@
 Expanded with the ``xacro`` package (ROS's own macro processor, on PyPI without ROS), with the
 description's ``args`` as ``<xacro:arg>`` values. The expansion is written to the cache folder
 (:func:`wbosc.controller.mesh_cache.cache_dir`, ``xacro/``), named after its content, so that a
-message about the URDF (``file:line:col``) names a file the user can open. ``$(find PKG)`` needs
-ROS's package index (ament), which is not here: such a file is refused with that said.
+message about the URDF (``file:line:col``) names a file the user can open. Includes are read
+relative to the including file. ``$(find PKG)`` needs ROS's package index (ament), which is not
+here: such a file is refused with that said.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ def expand_xacro(path: Path, args: Mapping[str, str]) -> tuple[str, Path]:
             document = xacro.process_file(str(path), mappings=dict(args))
         except Exception as exc:  # xacro's own errors, XML errors of the file or of an include
             hint = ("; $(find PKG) needs ROS's package index, which is not installed: write the path relative to "
-                    "the file instead, e.g. $(dirname)/other.xacro") if "ament_index_python" in str(exc) else ""
+                    "the including file instead") if "ament_index_python" in str(exc) else ""
             message = " ".join(str(exc).split())
             raise RobotDescriptionError(f"{path}: xacro cannot expand it: {message}{hint}") from exc
     text = document.toprettyxml(indent="  ")
