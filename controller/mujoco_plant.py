@@ -64,8 +64,6 @@ _MUJOCO_COMPILER = {"strippath": "false", "discardvisual": "false", "fusestatic"
 #: or a bounce; standing, the G1's sole spheres settle 0.55-0.65 mm deep with MuJoCo's default
 #: contact softness.
 HOME_PENETRATION = 5e-4
-#: Pelvis height below which :meth:`MujocoPlant.fallen` reports a fall (m).
-FALLEN_PELVIS_HEIGHT = 0.45
 FLOOR_NAME = "floor"
 #: At home, flat-contact bodies whose lowest geom is within this height (m) of the lowest are feet.
 FOOT_HEIGHT_TOLERANCE = 0.05
@@ -318,8 +316,12 @@ class MujocoPlant:
         if not flat_geoms:
             raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
         self._home_q, self._foot_geoms = self._compute_home_configuration(flat_geoms)
-        self._non_foot_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms off the feet, by id: ``fallen``
-        self._non_foot_mask[sorted(set(robot_geoms) - set(self._foot_geoms))] = True
+        ground_bodies = {self.link_body(link)[0] for link in robot.fall.ground_links}
+        allowed = set(self._foot_geoms) | {g for g in robot_geoms if m.geom_bodyid[g] in ground_bodies}
+        self._non_foot_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms that must not touch the floor: ``fallen``
+        self._non_foot_mask[sorted(set(robot_geoms) - allowed)] = True
+        #: root body height below which the robot has fallen (m): the description's fraction of home
+        self.fallen_height = robot.fall.root_height * float(self._home_q[2])
         self.reset()
 
     # ------------------------------------------------------------------ lookups
@@ -465,9 +467,12 @@ class MujocoPlant:
                 "ctrl_index": self._ctrl_index.tolist(), "joint_names": list(self.joint_names)}
 
     def fallen(self) -> bool:
-        """True if the root body is below :data:`FALLEN_PELVIS_HEIGHT` or a robot geom touches the floor
-        that is not on a foot (a body of one of the description's flat contacts)."""
-        if self.data.xpos[self._root_id, 2] < FALLEN_PELVIS_HEIGHT:
+        """True if the root body is below :attr:`fallen_height` (the description's ``fall:
+        root_height`` times its home height) or a robot geom touches the floor that is neither on
+        a foot (a body of one of the description's flat contacts standing at home) nor on one of
+        the description's ``fall: ground_links`` (their MuJoCo bodies: a link fused into its
+        parent allows the parent's geoms too)."""
+        if self.data.xpos[self._root_id, 2] < self.fallen_height:
             return True
         contacts = self.data.contact
         return _touches_floor(contacts.geom1, contacts.geom2, self._floor_geom, self._non_foot_mask)

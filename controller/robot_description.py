@@ -128,7 +128,7 @@ class FallDetection:
     home, or a robot link touching the floor that is neither a foot nor one of ``ground_links``.
 
     A fraction of the home height rather than a height in metres, so that one default fits a 1 m
-    iCub and a 1.7 m Talos (0.6: the G1's pelvis at 0.45 m, its former fixed threshold)."""
+    iCub and a 1.7 m Talos (0.6: 0.46 m for the G1, whose threshold was a fixed 0.45 m)."""
 
     root_height: float = 0.6
     ground_links: tuple[str, ...] = ()
