@@ -20,7 +20,7 @@ PARAMETER_PATTERN = r"^\$[A-Za-z_][A-Za-z0-9_]*$"
 DEFAULT_KP = 100.0
 
 TOP_KEYS: dict[str, str] = {
-    "robot": "A shipped robot (controller/robots/<name>.yaml: g1, icub) or the path of a robot description "
+    "robot": "A shipped robot (the name of a controller/robots/<name>.yaml, e.g. g1) or the path of a robot description "
              "YAML file, relative to the skill file.",
     "name": "Skill name (defaults to the file name).",
     "description": "Free text shown in tools.",

@@ -170,15 +170,17 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
 
 
 def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact: ContactSurface) -> None:
-    """The flat contact's body collides through a 1 cm box of its sole rectangle only, bottom face
-    through the nominal CoP (a domed foot mesh would touch the floor at a few points), oriented by
-    the contact frame (its z the inward normal)."""
+    """The flat contact's rigid body collides through a 1 cm box of its sole rectangle only, bottom
+    face through the nominal CoP (a domed foot mesh would touch the floor at a few points), oriented
+    by the contact frame (its z the inward normal). The rigid body: every link that moves with the
+    contact's link (:func:`_rigid_links`; a sole frame link's foot mesh is on its parent)."""
     body = spec.body(contact.body)
     if body is None:
         raise RobotDescriptionError(f"{robot.source}: contacts.{contact.name}: '{contact.body}' is not a URDF link")
-    for geom in list(body.geoms):
-        if geom.contype or geom.conaffinity:  # collision geoms only; visuals stay
-            spec.delete(geom)
+    for link in _rigid_links(spec, body):
+        for geom in list(link.geoms):
+            if geom.contype or geom.conaffinity:  # collision geoms only; visuals stay
+                spec.delete(geom)
     thickness = SOLE_BOX_THICKNESS
     body.add_geom(
         name=f"{contact.name}_sole_box",
@@ -192,6 +194,19 @@ def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact
         mass=0.0,
         density=0.0,
     )
+
+
+def _rigid_links(spec: mujoco.MjSpec, body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    """The spec bodies rigidly attached to ``body`` (what ``fusestatic`` makes one body): up
+    through bodies without joints to the first one with a joint, then every descendant reached
+    without crossing a joint."""
+    while not len(body.joints) and body.parent.name != spec.worldbody.name:
+        body = body.parent
+    rigid, stack = [], [body]
+    while stack:
+        rigid.append(stack.pop())
+        stack.extend(child for child in rigid[-1].bodies if not len(child.joints))
+    return rigid
 
 
 def _reference_frames(spec: mujoco.MjSpec) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:

@@ -190,7 +190,8 @@ class UrdfDocument:
             lower=self._number(limit, "lower") if limit is not None else None,
             upper=self._number(limit, "upper") if limit is not None else None,
             effort=self._number(limit, "effort") if limit is not None else None,
-            mimic=(mimic.get("joint") or "?") if mimic is not None else None,
+            # a <mimic> left on a fixed joint (Talos's fingers) couples nothing
+            mimic=(mimic.get("joint") or "?") if mimic is not None and element.get("type") != "fixed" else None,
         )
 
     def _mesh_elements(self, root: etree._Element | None = None) -> list[etree._Element]:
@@ -239,10 +240,10 @@ class UrdfDocument:
             for inertial in root.xpath("link/inertial"):
                 _repair_inertia(inertial, minimum_inertia)
         for joint in root.xpath("joint[mimic]"):
-            if mimic == "fixed":
+            if joint.get("type") == "fixed" or mimic == "independent":
+                joint.remove(joint.find("mimic"))  # MuJoCo would add an equality constraint for it
+            elif mimic == "fixed":
                 _fix_mimic_joint(joint)
-            elif mimic == "independent":
-                joint.remove(joint.find("mimic"))
         return etree.tostring(root, encoding="unicode")
 
 
