@@ -63,7 +63,9 @@ def positive_int(text: str) -> int:
 
 # -- validate -----------------------------------------------------------------------------------
 def _validate_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("files", nargs="+", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("files", nargs="*", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("--robot", metavar="FILE", help="check a robot description (a shipped name or a YAML file) "
+                                                         "alone, as `wbosc describe` does")
     parser.add_argument("-q", "--quiet", action="store_true", help="print problems only, no 'ok' lines")
     parser.add_argument("--no-warnings", action="store_true", help="do not print warnings")
     parser.add_argument("-W", "--warnings-as-errors", action="store_true", help="exit 1 on warnings too")
@@ -72,7 +74,14 @@ def _validate_arguments(parser: argparse.ArgumentParser) -> None:
 def _validate(args: argparse.Namespace) -> int:
     from wbosc.behaviors.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
 
+    if not args.files and not args.robot:
+        print("wbosc validate: give skill files, or --robot FILE", file=sys.stderr)
+        return 2
     failed = False
+    if args.robot:
+        from wbosc.controller.robot_report import run_describe  # noqa: PLC0415
+
+        failed = run_describe(args.robot, findings_only=True) != 0
     for file in args.files:
         try:
             skill, problems = check_skill(file)
@@ -92,6 +101,18 @@ def _validate(args: argparse.Namespace) -> int:
             suffix = f" ({len(warnings)} warning{'s' if len(warnings) != 1 else ''})" if warnings else ""
             print(f"{file}: ok{suffix}")
     return 1 if failed else 0
+
+
+# -- describe -----------------------------------------------------------------------------------
+def _describe_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("robot", metavar="ROBOT", help="a shipped robot (g1, ...) or a robot description YAML file")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (summary and problems)")
+
+
+def _describe(args: argparse.Namespace) -> int:
+    from wbosc.controller.robot_report import run_describe  # noqa: PLC0415 (keeps `wbosc --help` fast)
+
+    return run_describe(args.robot, as_json=args.json)
 
 
 # -- schema -------------------------------------------------------------------------------------
@@ -256,6 +277,8 @@ def run_soak(args: argparse.Namespace) -> int:
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
+    Command("describe", "a robot's frames, joints, contacts and gaze at home; checks its description",
+            _describe_arguments, _describe),
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),

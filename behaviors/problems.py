@@ -73,10 +73,28 @@ class SkillError(ValueError):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
+class RankedNames(tuple):
+    """Candidate names in groups, the first group preferred: a suggestion comes from the first
+    group that has a close name (a robot's named frames before its URDF links, so that
+    ``left_hand_link`` suggests the frame ``left_hand``, not the link ``left_knee_link``)."""
+
+    groups: tuple[tuple[str, ...], ...]
+
+    def __new__(cls, *groups: Iterable[str]) -> RankedNames:
+        groups = tuple(tuple(group) for group in groups)
+        names = super().__new__(cls, dict.fromkeys(name for group in groups for name in group))
+        names.groups = groups
+        return names
+
+
 def did_you_mean(word: str, candidates: Iterable[str]) -> str:
-    """``"did you mean 'x'?"`` for the closest candidate, or ``""`` when nothing is close."""
-    close = difflib.get_close_matches(str(word), sorted(set(candidates)), n=1, cutoff=0.6)
-    return f"did you mean '{close[0]}'?" if close else ""
+    """``"did you mean 'x'?"`` for the closest candidate (of the first group of :class:`RankedNames`
+    that has one), or ``""`` when nothing is close."""
+    for group in getattr(candidates, "groups", None) or (candidates,):
+        close = difflib.get_close_matches(str(word), sorted(set(group)), n=1, cutoff=0.6)
+        if close:
+            return f"did you mean '{close[0]}'?"
+    return ""
 
 
 def one_of(candidates: Iterable[str], limit: int = 12) -> str:
@@ -88,5 +106,5 @@ def one_of(candidates: Iterable[str], limit: int = 12) -> str:
 
 def unknown_name_hint(word: str, candidates: Iterable[str]) -> str:
     """did-you-mean when something is close, else the list of valid names."""
-    candidates = list(candidates)
+    candidates = candidates if isinstance(candidates, RankedNames) else list(candidates)
     return did_you_mean(word, candidates) or one_of(candidates)

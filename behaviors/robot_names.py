@@ -10,6 +10,7 @@ import fnmatch
 from dataclasses import dataclass
 from functools import lru_cache
 
+from wbosc.behaviors.problems import RankedNames
 from wbosc.controller.robot_description import RobotDescription, load_robot
 from wbosc.controller.robot_model import RobotModel
 
@@ -26,9 +27,9 @@ class RobotNames:
     def has_frame(self, name: str) -> bool:
         return name in self.frames or name in self.links
 
-    def frame_candidates(self) -> list[str]:
-        """Names suggested for a typo: named frames first, then URDF links."""
-        return list(self.frames) + sorted(n for n in self.links if n.endswith("_link") or n in self.frames)
+    def frame_candidates(self) -> RankedNames:
+        """Names suggested for a typo: a close named frame first, else a close URDF link."""
+        return RankedNames(self.frames, sorted(n for n in self.links if n not in self.frames))
 
     def expand_joints(self, pattern: str) -> list[str]:
         """Joint names matching ``pattern`` (shell-style ``*``/``?`` wildcards, or an exact name)."""

@@ -52,12 +52,16 @@ class KeyPositions:
         (a missing key is reported at the entry that lacks it); just the file for no keys."""
         if not keys:
             return str(self.path)
+        return f"{self.position(*keys)}: {'.'.join(str(key) for key in keys)}"
+
+    def position(self, *keys: object) -> str:
+        """``file:line:col`` of the key path ``keys`` (its deepest key the file has), or the file."""
         names = tuple(str(key) for key in keys)
         for depth in range(len(names), 0, -1):
             position = self.positions.get(names[:depth])
             if position is not None:
-                return f"{self.path}:{position[0]}:{position[1]}: {'.'.join(names)}"
-        return f"{self.path}: {'.'.join(names)}"
+                return f"{self.path}:{position[0]}:{position[1]}"
+        return str(self.path)
 
 
 def _collect(root: Node) -> dict[KeyPath, tuple[int, int]]:

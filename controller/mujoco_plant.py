@@ -35,6 +35,7 @@ URDF link to its MuJoCo body and the link origin's offset in it.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -368,9 +369,10 @@ class MujocoPlant:
         q[3:7] = rpy_to_quat_wxyz(self.robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
         for name, angle in self.robot.home.items():
             if name not in self.joint_names:
-                raise RobotDescriptionError(
-                    f"{self.robot.source}: home: '{name}' is not an actuated joint"
-                )
+                where = self.robot.positions.at("home", name) if self.robot.positions else f"{self.robot.source}: home"
+                close = difflib.get_close_matches(name, self.joint_names, n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise RobotDescriptionError(f"{where}: '{name}' is not an actuated joint{hint}")
             q[7 + self.joint_names.index(name)] = angle
         self._write_configuration(q)
         mujoco.mj_kinematics(self.model, self.data)
@@ -380,6 +382,11 @@ class MujocoPlant:
         standing = {int(self.model.geom_bodyid[g]) for g, h in heights.items() if h <= lowest + FOOT_HEIGHT_TOLERANCE}
         q[2] = -lowest - HOME_PENETRATION
         return q, [g for g in flat_geoms if int(self.model.geom_bodyid[g]) in standing]
+
+    @property
+    def foot_geoms(self) -> tuple[int, ...]:
+        """MuJoCo geoms of the feet: those of the flat-contact bodies that stand on the floor at home."""
+        return tuple(self._foot_geoms)
 
     def home_configuration(self) -> np.ndarray:
         """Pinocchio ``q`` of the home posture, base at x = y = 0 turned by the description's

@@ -249,9 +249,10 @@ def _robot_file(raw: dict, path: Path, at: Callable[..., str]) -> tuple[Path, st
     args}``): its absolute path, its package, the parsed URDF (a xacro file expanded with
     ``args``; None for MJCF) and the names of its links (MJCF: bodies)."""
     kinds = [kind for kind in ("urdf", "mjcf") if kind in raw]
-    if len(kinds) != 1:
-        raise RobotDescriptionError(f"{at(*kinds[1:2])}: expected one robot file, `urdf:` (URDF or xacro) or "
-                                    f"`mjcf:` (MuJoCo XML), got {' and '.join(kinds) or 'neither'}")
+    if not kinds:
+        raise RobotDescriptionError(f"{at()}: missing key 'urdf' (a URDF or xacro file) or 'mjcf' (a MuJoCo XML file)")
+    if len(kinds) > 1:
+        raise RobotDescriptionError(f"{at('mjcf')}: one robot file: 'urdf' or 'mjcf', not both")
     kind = kinds[0]
     entry = raw[kind]
     if isinstance(entry, str):
