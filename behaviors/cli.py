@@ -277,9 +277,9 @@ def run_soak(args: argparse.Namespace) -> int:
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
+    Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("describe", "a robot's frames, joints, contacts and gaze at home; checks its description",
             _describe_arguments, _describe),
-    Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
     Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
