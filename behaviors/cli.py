@@ -203,6 +203,10 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
                         help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
                              "also runs single-rate to report the tracking cost")
+    parser.add_argument("--amplitude", type=positive_float, metavar="M",
+                        help="four-contacts: the table top's vertical stroke amplitude (default the skill's, 0.02 m)")
+    parser.add_argument("--frequency", type=positive_float, metavar="HZ",
+                        help="four-contacts: the table top's stroke frequency (default the skill's, 0.6 Hz)")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -220,7 +224,10 @@ def run_bench(args: argparse.Namespace) -> int:
             return 2
         from wbosc.behaviors.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
 
-        return four_contacts_main(args.duration, args.json)
+        return four_contacts_main(args.duration, args.json, args.amplitude, args.frequency)
+    if args.amplitude or args.frequency:
+        print("wbosc bench: --amplitude and --frequency apply to the four-contacts scenario only", file=sys.stderr)
+        return 2
     if args.scaling:
         from wbosc.behaviors.bench_scaling import main as scaling_main  # noqa: PLC0415
 

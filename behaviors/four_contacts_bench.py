@@ -15,7 +15,9 @@ Per run, over the measured window (every tick):
   value (the sinusoid the robot really produced);
 * ``com_err_max_mm``: the CoM (from the simulated state) against its goal;
 * ``saturated_ticks``: ticks on which some torque saturated;
-* ``measured_s``: the length of the window.
+* ``measured_s``: the length of the window;
+* ``table`` (moving run only): the stroke's ``amplitude_m``, ``frequency_hz`` and
+  ``peak_acceleration_m_s2`` (``a (2 pi f)²``), the skill's or ``--amplitude`` / ``--frequency``'s.
 
 :func:`four_contacts_benchmark` returns ``{"moving": {...}, "static": {...}}``;
 :class:`FourContactProbe` measures one run tick by tick (the fig12 experiment feeds it to a
@@ -34,7 +36,7 @@ import numpy as np
 from wbosc.behaviors.experiments.plant_probe import Series
 from wbosc.behaviors.loader import load_skill
 from wbosc.behaviors.runner import BehaviorRunner
-from wbosc.behaviors.skill import After, Skill
+from wbosc.behaviors.skill import After, SinusoidGoal, Skill
 
 SKILL = Path(__file__).resolve().parents[1] / "yaml_skills" / "lean_on_table.yaml"
 MEASURED_STATE = "track"
@@ -44,9 +46,11 @@ TABLE = "table_top"
 SETTLE_S = 1.5
 
 
-def measured_skill(skill: Skill, seconds: float, moving: bool) -> Skill:
+def measured_skill(skill: Skill, seconds: float, moving: bool, amplitude: float | None = None,
+                   frequency: float | None = None) -> Skill:
     """The skill with its measured state lasting ``seconds`` (after the settling time), and with the
-    table's scripted motion taken out when ``moving`` is False (the table stays where it is)."""
+    table's scripted motion taken out when ``moving`` is False (the table stays where it is), or
+    its vertical ``amplitude`` (m) and ``frequency`` (Hz) replaced when given."""
     state = skill.states[MEASURED_STATE]
     if not any(isinstance(t.when, After) for t in state.transitions):
         raise ValueError(f"{skill.path}: state '{MEASURED_STATE}' has no `after` transition to stretch")
@@ -55,9 +59,30 @@ def measured_skill(skill: Skill, seconds: float, moving: bool) -> Skill:
         for t in state.transitions
     )
     state = dataclasses.replace(state, transitions=transitions)
-    scene = skill.scene if moving else tuple(
-        dataclasses.replace(entry, motion=None) if entry.name == TABLE else entry for entry in skill.scene)
+    scene = tuple(dataclasses.replace(entry, motion=_table_motion(entry.motion, moving, amplitude, frequency))
+                  if entry.name == TABLE else entry for entry in skill.scene)
     return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state})
+
+
+def _table_motion(motion: SinusoidGoal | None, moving: bool, amplitude: float | None,
+                  frequency: float | None) -> SinusoidGoal | None:
+    """The table's scripted sinusoid, none when not ``moving``, with a new amplitude or frequency."""
+    if not moving:
+        return None
+    if not isinstance(motion, SinusoidGoal):
+        raise ValueError(f"{SKILL}: the scene object '{TABLE}' has no sinusoid motion")
+    return dataclasses.replace(motion, amplitude=motion.amplitude if amplitude is None else (0.0, 0.0, amplitude),
+                               frequency=motion.frequency if frequency is None else frequency)
+
+
+def table_motion(skill: Skill, amplitude: float | None = None, frequency: float | None = None) -> dict[str, float]:
+    """The moving run's table stroke: vertical amplitude (m), frequency (Hz) and peak acceleration
+    ``a (2 pi f)^2`` (m/s²), the skill's unless replaced."""
+    motion = _table_motion(next(entry.motion for entry in skill.scene if entry.name == TABLE), True, amplitude,
+                           frequency)
+    height = float(np.max(np.abs(np.asarray(motion.amplitude, dtype=float))))
+    return {"amplitude_m": height, "frequency_hz": float(motion.frequency),
+            "peak_acceleration_m_s2": height * (2.0 * math.pi * motion.frequency) ** 2}
 
 
 class FourContactProbe:
@@ -108,9 +133,10 @@ class FourContactProbe:
         }
 
 
-def measure(skill: Skill, seconds: float, moving: bool) -> dict[str, float | int | bool]:
+def measure(skill: Skill, seconds: float, moving: bool, amplitude: float | None = None,
+            frequency: float | None = None) -> dict[str, float | int | bool]:
     """Run ``skill`` through its measured state and return the metrics of the module docstring."""
-    runner = BehaviorRunner(measured_skill(skill, seconds, moving))
+    runner = BehaviorRunner(measured_skill(skill, seconds, moving, amplitude, frequency))
     probe = FourContactProbe()
     while not runner.completed and runner.failed is None and not runner.fallen:
         runner.tick()
@@ -118,19 +144,25 @@ def measure(skill: Skill, seconds: float, moving: bool) -> dict[str, float | int
     return probe.metrics()
 
 
-def four_contacts_benchmark(duration: float = 10.0, skill_path: Path = SKILL) -> dict[str, dict]:
-    """The Fig. 12 metrics with the table moving and static, ``duration`` measured seconds each."""
+def four_contacts_benchmark(duration: float = 10.0, skill_path: Path = SKILL, amplitude: float | None = None,
+                            frequency: float | None = None) -> dict[str, dict]:
+    """The Fig. 12 metrics with the table moving (its stroke as the skill says, or ``amplitude`` m at
+    ``frequency`` Hz, under ``table``) and static, ``duration`` measured seconds each."""
     skill = load_skill(skill_path)
-    return {"moving": measure(skill, duration, moving=True), "static": measure(skill, duration, moving=False)}
+    moving = measure(skill, duration, True, amplitude, frequency) | {"table": table_motion(skill, amplitude, frequency)}
+    return {"moving": moving, "static": measure(skill, duration, moving=False)}
 
 
-def main(duration: float = 10.0, as_json: bool = False) -> int:
-    result = four_contacts_benchmark(duration)
+def main(duration: float = 10.0, as_json: bool = False, amplitude: float | None = None,
+         frequency: float | None = None) -> int:
+    result = four_contacts_benchmark(duration, amplitude=amplitude, frequency=frequency)
     if as_json:
         print(json.dumps(result))
     else:
         for table, metrics in result.items():
             print(f"table {table}:")
             for key, value in metrics.items():
+                if isinstance(value, dict):
+                    value = ", ".join(f"{k} {v:.4g}" for k, v in value.items())
                 print(f"  {key:>22}: {value:.4f}" if isinstance(value, float) else f"  {key:>22}: {value}")
     return 1 if any(m["fell"] or m["contacts_lost_ticks"] for m in result.values()) else 0

@@ -94,18 +94,8 @@ class UrdfDocument:
             raise RobotDescriptionError(f"{path}:{line}:{column}: not a readable URDF: {exc.msg}") from exc
         if self._root.tag != "robot":
             raise RobotDescriptionError(f"{self.position(self._root)}: expected a <robot> element, got <{self._root.tag}>")
-        self.links: dict[str, Link] = {}
-        for element in self._root.findall("link"):
-            link = self._link(element)
-            if link.name in self.links:
-                raise RobotDescriptionError(f"{self.position(element)}: link '{link.name}' is defined twice")
-            self.links[link.name] = link
-        self.joints: dict[str, Joint] = {}
-        for element in self._root.findall("joint"):
-            joint = self._joint(element)
-            if joint.name in self.joints:
-                raise RobotDescriptionError(f"{self.position(element)}: joint '{joint.name}' is defined twice")
-            self.joints[joint.name] = joint
+        self.links: dict[str, Link] = self._unique("link", self._link)
+        self.joints: dict[str, Joint] = self._unique("joint", self._joint)
         #: every mesh reference of a link's visual or collision geometry: (filename, line)
         self.meshes: list[tuple[str, int]] = [(mesh.get("filename", ""), mesh.sourceline) for mesh in self._mesh_elements()]
 
@@ -134,6 +124,16 @@ class UrdfDocument:
         return f"{self.path}:{line}:{max(text.find(f'<{tag}'), 0) + 1}"
 
     # -- reading -------------------------------------------------------------------------------
+    def _unique(self, tag: str, read: Callable) -> dict:
+        """The top-level ``<tag>`` elements read by ``read``, by name; a name given twice is refused."""
+        entries: dict = {}
+        for element in self._root.findall(tag):
+            entry = read(element)
+            if entry.name in entries:
+                raise RobotDescriptionError(f"{self.position(element)}: {tag} '{entry.name}' is defined twice")
+            entries[entry.name] = entry
+        return entries
+
     def _name(self, element: etree._Element) -> str:
         name = element.get("name")
         if not name:

@@ -28,21 +28,9 @@ from wbosc.controller.robot_description import ROBOTS_DIR, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 from console import wbosc_executable
 from robot_states import random_state
+from urdf_samples import reach_skill
 
-SKILL = """\
-name: user_stand
-robot: robots/my_g1.yaml
-initial_state: stand
-terminal: [stand]
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-      - {name: hand, type: position, frame: right_hand, goal: {ramp: {to: {frame: right_hand, offset: [0.1, 0, 0.1]}, duration: 0.5}}}
-    posture: {goal: home, kp: 50.0}
-"""
+SKILL = reach_skill("robots/my_g1.yaml", name="user_stand")
 
 
 @pytest.fixture(scope="module")

@@ -16,13 +16,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from wbosc.behaviors.loader import load_skill
-from wbosc.behaviors.runner import BehaviorRunner
 from wbosc.controller.model_agreement import dynamics_disagreement
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import ROBOTS_DIR, RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
-from urdf_samples import LEG, write_biped
+from urdf_samples import LEG, reach_skill, run_reach, write_biped
 
 LEG_MACRO = """<?xml version="1.0"?>
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro">
@@ -137,32 +135,9 @@ def test_the_g1_from_mjcf_matches_its_urdf_and_plant_and_model_agree(g1_mjcf: Pa
 
 def test_the_g1_from_mjcf_stands_and_reaches(g1_mjcf: Path) -> None:
     skill = g1_mjcf.parent / "reach.yaml"
-    skill.write_text("""\
-name: mjcf_reach
-robot: g1_mjcf.yaml
-initial_state: stand
-terminal: [stand]
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-      - {name: hand, type: position, frame: right_hand, goal: {ramp: {to: {frame: right_hand, offset: [0.1, 0, 0.1]}, duration: 0.5}}}
-    posture: {goal: home, kp: 50.0}
-""")
-    runner = BehaviorRunner(load_skill(skill))
-    hand = runner.plant.robot.frames["right_hand"]
-
-    def hand_in_mujoco() -> np.ndarray:
-        position, rotation = runner.plant.link_pose(hand.body)
-        return position + rotation @ hand.position
-
-    start = hand_in_mujoco()
-    for _ in range(800):
-        runner.tick()
+    skill.write_text(reach_skill("g1_mjcf.yaml"))
+    runner, moved = run_reach(skill)
     assert not runner.fallen and runner.task("hand").error_norm < 0.02
-    moved = hand_in_mujoco() - start
     assert moved[0] == pytest.approx(0.1, abs=0.02) and moved[2] == pytest.approx(0.1, abs=0.02)
 
 

@@ -20,6 +20,7 @@ from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.urdf_file import UrdfDocument
+from urdf_samples import reach_skill, run_reach
 
 
 def test_talos_urdf_with_its_gazebo_plugins() -> None:
@@ -70,9 +71,6 @@ def test_talos_from_a_users_folder_stands_and_reaches(tmp_path) -> None:
     """The Talos URDF as a user has it (a plain file with its Gazebo tags, the meshes beside it,
     ``package://`` references resolved from the folder), described in one YAML next to the skill:
     it stands and moves its hand 10 cm forward and up (measured in MuJoCo), with no code of its own."""
-    from wbosc.behaviors.loader import load_skill  # noqa: PLC0415 (behaviors: this test only)
-    from wbosc.behaviors.runner import BehaviorRunner  # noqa: PLC0415
-
     shipped = load_robot("talos")
     folder = tmp_path / "robots" / "talos_data"
     (folder / "robots").mkdir(parents=True)
@@ -82,26 +80,8 @@ def test_talos_from_a_users_folder_stands_and_reaches(tmp_path) -> None:
                    .replace("  package: example-robot-data\n", "")
                    .replace("path: robots/talos_data/robots/talos_reduced.urdf", "path: talos_data/robots/talos.urdf"))
     (tmp_path / "robots" / "my_talos.yaml").write_text(description)
-    (tmp_path / "reach.yaml").write_text("""\
-name: user_reach
-robot: robots/my_talos.yaml
-initial_state: stand
-terminal: [stand]
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-      - {name: hand, type: position, frame: right_hand, goal: {ramp: {to: {frame: right_hand, offset: [0.1, 0, 0.1]}, duration: 0.5}}}
-    posture: {goal: home, kp: 50.0}
-""")
-    runner = BehaviorRunner(load_skill(tmp_path / "reach.yaml"))
+    (tmp_path / "reach.yaml").write_text(reach_skill("robots/my_talos.yaml"))
+    runner, moved = run_reach(tmp_path / "reach.yaml")
     assert runner.plant.robot.robot_file == folder / "robots" / "talos.urdf"
-    hand = runner.plant.robot.frames["right_hand"]
-    start = runner.plant.link_pose(hand.body)[0]
-    for _ in range(800):
-        runner.tick()
     assert not runner.fallen and runner.task("hand").error_norm < 0.02
-    moved = runner.plant.link_pose(hand.body)[0] - start  # the frame is the link's origin
     assert moved[0] == pytest.approx(0.1, abs=0.02) and moved[2] == pytest.approx(0.1, abs=0.02)

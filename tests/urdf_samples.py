@@ -1,6 +1,7 @@
-"""A small two-legged robot as URDF text and a description YAML, for tests that write robot files.
+"""Robot files written by tests: a small two-legged robot's URDF and description, and a skill that
+stands and reaches on any robot.
 
-The robot: a 6 kg box body (``base``) on two legs, each a hip hinge about y and a flat foot box
+The biped: a 6 kg box body (``base``) on two legs, each a hip hinge about y and a flat foot box
 (``left_foot``, ``right_foot``), a visual STL mesh on the body. Tests add to the URDF what real
 files carry (Gazebo plugins, comments, transmissions, ros2_control, mimic joints) through
 ``extra`` and ``leg_extra``.
@@ -10,7 +11,47 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import trimesh
+
+from wbosc.behaviors.loader import load_skill
+from wbosc.behaviors.runner import BehaviorRunner
+
+REACH_SKILL = """\
+name: {name}
+robot: {robot}
+initial_state: stand
+terminal: [stand]
+states:
+  stand:
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {{name: com, type: com, kp: 400.0}}
+      - {{name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}}
+      - {{name: hand, type: position, frame: right_hand, goal: {{ramp: {{to: {{frame: right_hand, offset: [0.1, 0, 0.1]}}, duration: 0.5}}}}}}
+    posture: {{goal: home, kp: 50.0}}
+"""
+
+
+def reach_skill(robot: str, name: str = "user_reach") -> str:
+    """A skill on ``robot`` that stands on both feet and moves the right hand 10 cm forward and up."""
+    return REACH_SKILL.format(name=name, robot=robot)
+
+
+def run_reach(skill: Path, ticks: int = 800) -> tuple[BehaviorRunner, np.ndarray]:
+    """Run a :func:`reach_skill` for ``ticks``; the runner and how far the hand frame moved, as
+    MuJoCo has it (its link's pose in the plant)."""
+    runner = BehaviorRunner(load_skill(skill))
+    hand = runner.plant.robot.frames["right_hand"]
+
+    def hand_in_mujoco() -> np.ndarray:
+        position, rotation = runner.plant.link_pose(hand.body)
+        return position + rotation @ hand.position
+
+    start = hand_in_mujoco()
+    for _ in range(ticks):
+        runner.tick()
+    return runner, hand_in_mujoco() - start
 
 LEG = """
   <joint name="{side}_hip" type="revolute">
