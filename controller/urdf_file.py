@@ -84,6 +84,7 @@ class UrdfDocument:
     def __init__(self, text: str, path: Path, origin: Path | None = None) -> None:
         self.path = path
         self.origin = origin or path
+        self._text = text
         self._lines = text.splitlines()
         parser = etree.XMLParser(remove_comments=True, remove_pis=True, resolve_entities=False, no_network=True,
                                  huge_tree=False)
@@ -98,6 +99,10 @@ class UrdfDocument:
         self.joints: dict[str, Joint] = self._unique("joint", self._joint)
         #: every mesh reference of a link's visual or collision geometry: (filename, line)
         self.meshes: list[tuple[str, int]] = [(mesh.get("filename", ""), mesh.sourceline) for mesh in self._mesh_elements()]
+
+    def __reduce__(self) -> tuple:
+        """Pickled as its text (lxml trees do not pickle): a description crosses processes."""
+        return UrdfDocument, (self._text, self.path, self.origin)
 
     @classmethod
     def read(cls, path: Path) -> UrdfDocument:

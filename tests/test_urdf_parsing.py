@@ -10,6 +10,7 @@ same on example-robot-data's Talos URDF, which carries Gazebo plugins in tags an
 
 from __future__ import annotations
 
+import pickle
 import re
 from pathlib import Path
 
@@ -66,6 +67,7 @@ def test_only_link_geometry_meshes_count_and_the_robot_builds(tmp_path: Path, ex
     assert built.count("filename=") == 1 and str(tmp_path / "meshes" / "base.stl") in built
     for word in ("gazebo", "transmission", "ros2_control", "vendor", "sensor_suite", "old_foot", "<!--"):
         assert word not in built
+    assert pickle.loads(pickle.dumps(robot)).urdf_text() == built  # a description crosses processes
     plant = MujocoPlant(robot)
     model = RobotModel(robot)
     assert plant.joint_names == model.joint_names == ["left_hip", "left_ankle", "right_hip", "right_ankle"]
