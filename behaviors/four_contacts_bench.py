@@ -16,6 +16,12 @@ Per run, over the measured window (every tick):
 * ``com_err_max_mm``: the CoM (from the simulated state) against its goal;
 * ``saturated_ticks``: ticks on which some torque saturated;
 * ``measured_s``: the length of the window;
+* ``contacts``: per contact, ``normal_force_min_n`` (sensed), ``lost_ticks`` (no normal force) and
+  ``sliding_ticks`` (the sensed force on the friction cone's boundary, within 1 %: the contact
+  slides): which contact gives out first when the support moves faster;
+* ``worst_error``: the tick of the largest tension error: its ``t``, the table's height offset
+  from its mean (``table_offset_m``) and vertical acceleration (``table_acceleration_m_s2``, from
+  the simulated heights) there, and the contacts lost or sliding then;
 * ``table`` (moving run only): the stroke's ``amplitude_m``, ``frequency_hz`` and
   ``peak_acceleration_m_s2`` (``a (2 pi f)²``), the skill's or ``--amplitude`` / ``--frequency``'s.
 
@@ -44,6 +50,8 @@ PAIR = "left_hand_flat-right_foot"
 TABLE = "table_top"
 #: Seconds after entering the measured state before measuring: both fade-ins are over.
 SETTLE_S = 1.5
+#: A sensed contact force with |f_t| / f_n at this share of μ or more is on the cone: sliding.
+SLIDING_RATIO = 0.99
 
 
 def measured_skill(skill: Skill, seconds: float, moving: bool, amplitude: float | None = None,
@@ -95,6 +103,9 @@ class FourContactProbe:
         self.fell = False
         self.lost = self.saturated = 0
         self._row: int | None = None
+        #: per contact: minimum sensed normal force, ticks lost, ticks sliding; per tick: who gave out
+        self.contacts: dict[str, dict[str, float]] = {}
+        self.giving_out: list[list[str]] = []
 
     def __call__(self, runner: BehaviorRunner) -> None:
         self.fell = self.fell or runner.fallen
@@ -114,6 +125,17 @@ class FourContactProbe:
                         com_err=float(runner.primitive.task("com").error_norm))
         self.lost += any(c.normal_force <= 0.0 for c in command.sensed_contacts)
         self.saturated += bool(command.saturated.any())
+        out = []
+        for contact in command.sensed_contacts:
+            entry = self.contacts.setdefault(contact.name, {"normal_force_min_n": math.inf, "lost_ticks": 0,
+                                                            "sliding_ticks": 0})
+            entry["normal_force_min_n"] = min(entry["normal_force_min_n"], float(contact.normal_force))
+            lost = contact.normal_force <= 0.0
+            sliding = not lost and contact.friction_ratio >= SLIDING_RATIO * contact.friction_coefficient
+            entry["lost_ticks"] += lost
+            entry["sliding_ticks"] += sliding
+            out += [f"{contact.name} lost"] if lost else [f"{contact.name} sliding"] if sliding else []
+        self.giving_out.append(out)
 
     def metrics(self) -> dict[str, float | int | bool]:
         s = self.series
@@ -121,6 +143,9 @@ class FourContactProbe:
             raise RuntimeError(f"the run never reached its measured state '{MEASURED_STATE}' (fell: {self.fell})")
         errors = s["sensed"] - s["requested"]
         offsets = s["sensed"] - s["automatic"]
+        worst = int(np.argmax(np.abs(errors)))
+        heights = s["table_z"]
+        acceleration = np.gradient(np.gradient(heights, s["t"]), s["t"]) if len(s) > 2 else np.zeros(len(s))
         return {
             "fell": self.fell,
             "contacts_lost_ticks": int(self.lost),
@@ -130,6 +155,10 @@ class FourContactProbe:
             "com_err_max_mm": float(1e3 * np.max(s["com_err"])),
             "saturated_ticks": int(self.saturated),
             "measured_s": float(s["t"][-1] - s["t"][0]),
+            "contacts": self.contacts,
+            "worst_error": {"t": float(s["t"][worst]), "table_offset_m": float(heights[worst] - heights.mean()),
+                            "table_acceleration_m_s2": float(acceleration[worst]),
+                            "giving_out": self.giving_out[worst]},
         }
 
 
@@ -153,6 +182,18 @@ def four_contacts_benchmark(duration: float = 10.0, skill_path: Path = SKILL, am
     return {"moving": moving, "static": measure(skill, duration, moving=False)}
 
 
+def _print_metrics(metrics: dict, indent: str) -> None:
+    """One ``key: value`` line per metric, a nested mapping indented under its key."""
+    for key, value in metrics.items():
+        if isinstance(value, dict):
+            print(f"{indent}{key:>22}:")
+            _print_metrics(value, indent + "  ")
+        elif isinstance(value, float):
+            print(f"{indent}{key:>22}: {value:.4f}")
+        else:
+            print(f"{indent}{key:>22}: {', '.join(value) or '-' if isinstance(value, list) else value}")
+
+
 def main(duration: float = 10.0, as_json: bool = False, amplitude: float | None = None,
          frequency: float | None = None) -> int:
     result = four_contacts_benchmark(duration, amplitude=amplitude, frequency=frequency)
@@ -161,8 +202,5 @@ def main(duration: float = 10.0, as_json: bool = False, amplitude: float | None 
     else:
         for table, metrics in result.items():
             print(f"table {table}:")
-            for key, value in metrics.items():
-                if isinstance(value, dict):
-                    value = ", ".join(f"{k} {v:.4g}" for k, v in value.items())
-                print(f"  {key:>22}: {value:.4f}" if isinstance(value, float) else f"  {key:>22}: {value}")
+            _print_metrics(metrics, "  ")
     return 1 if any(m["fell"] or m["contacts_lost_ticks"] for m in result.values()) else 0

@@ -92,6 +92,10 @@ def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_pat
         assert not fig12[table]["fell"] and fig12[table]["contacts_lost_ticks"] == 0
         assert fig12[table]["tension_err_max_n"] < 0.02 and fig12[table]["com_err_max_mm"] < 0.02  # measured 0.003, 0.003
     assert fig12["moving"]["tension_amplitude_n"] == pytest.approx(6.0, abs=0.3)  # the skill asks 6 N
+    contacts = fig12["moving"]["contacts"]  # which contact would give out first: none here
+    assert set(contacts) == {"left_foot", "right_foot", "left_hand_flat", "right_hand_flat"}
+    assert all(c["lost_ticks"] == 0 and c["normal_force_min_n"] > 0 for c in contacts.values())
+    assert fig12["moving"]["worst_error"]["giving_out"] == []
     report = (tmp_path / "report.md").read_text()
     assert "**ERROR**" in report
     assert re.search(r"\| fig12: four contacts, moving table \| Fig\. 12 \| .+ \| table moving: tension error rms .+ "
