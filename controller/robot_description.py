@@ -282,7 +282,7 @@ def _robot_file(raw: dict, path: Path, at: Callable[..., str]) -> tuple[Path, st
                 raise RobotDescriptionError(f"{at(kind, 'args', key)}: expected a plain value, got {value!r}")
         values = {str(key): (str(value).lower() if isinstance(value, bool) else str(value)) for key, value in args.items()}
         text, expanded = expand_xacro(robot_file, values)
-        urdf = UrdfDocument(text, expanded, origin=robot_file)
+        urdf = UrdfDocument(text, expanded)
     else:
         urdf = UrdfDocument.read(robot_file)
     return robot_file, package, urdf, _Links(urdf.links)

@@ -50,27 +50,23 @@ class Inertial:
 
 @dataclass(frozen=True)
 class Link:
-    """A ``<link>``: its name, line, inertial (None without one) and whether it has collision geometry."""
+    """A ``<link>``: its name, line and inertial (None without one)."""
 
     name: str
     line: int
     inertial: Inertial | None
-    collides: bool
 
 
 @dataclass(frozen=True)
 class Joint:
-    """A ``<joint>``: type, parent and child links, ``<limit>`` values (None when absent) and the
-    joint it mimics (None for most)."""
+    """A ``<joint>``: type, parent and child links, line and the joint it mimics (None for most).
+    Its limits are read by MuJoCo and Pinocchio (the model's limits are those)."""
 
     name: str
     kind: str
     parent: str
     child: str
     line: int
-    lower: float | None
-    upper: float | None
-    effort: float | None
     mimic: str | None
 
 
@@ -78,12 +74,11 @@ class UrdfDocument:
     """A parsed URDF: its links, joints and mesh references, and the cleaned text built from it.
 
     ``path`` is the file messages name (for a xacro file, its expansion, see
-    :mod:`wbosc.controller.xacro_expansion`); ``origin`` the file the user wrote.
+    :mod:`wbosc.controller.xacro_expansion`).
     """
 
-    def __init__(self, text: str, path: Path, origin: Path | None = None) -> None:
+    def __init__(self, text: str, path: Path) -> None:
         self.path = path
-        self.origin = origin or path
         self._text = text
         self._lines = text.splitlines()
         parser = etree.XMLParser(remove_comments=True, remove_pis=True, resolve_entities=False, no_network=True,
@@ -102,7 +97,7 @@ class UrdfDocument:
 
     def __reduce__(self) -> tuple:
         """Pickled as its text (lxml trees do not pickle): a description crosses processes."""
-        return UrdfDocument, (self._text, self.path, self.origin)
+        return UrdfDocument, (self._text, self.path)
 
     @classmethod
     def read(cls, path: Path) -> UrdfDocument:
@@ -169,8 +164,7 @@ class UrdfDocument:
                 inertia=np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float),
                 line=(tensor if tensor is not None else inertial).sourceline,
             )
-        collides = element.find("collision/geometry") is not None
-        return Link(name=name, line=element.sourceline, inertial=parsed, collides=collides)
+        return Link(name=name, line=element.sourceline, inertial=parsed)
 
     def _joint(self, element: etree._Element) -> Joint:
         name = self._name(element)
@@ -185,6 +179,9 @@ class UrdfDocument:
                                             "is not a link of the URDF")
             ends[end] = link
         limit = element.find("limit")
+        for attribute in ("lower", "upper", "effort", "velocity"):  # numbers, or a message at their column
+            if limit is not None:
+                self._number(limit, attribute)
         mimic = element.find("mimic")
         return Joint(
             name=name,
@@ -192,9 +189,6 @@ class UrdfDocument:
             parent=ends["parent"],
             child=ends["child"],
             line=element.sourceline,
-            lower=self._number(limit, "lower") if limit is not None else None,
-            upper=self._number(limit, "upper") if limit is not None else None,
-            effort=self._number(limit, "effort") if limit is not None else None,
             # a <mimic> left on a fixed joint (Talos's fingers) couples nothing
             mimic=(mimic.get("joint") or "?") if mimic is not None and element.get("type") != "fixed" else None,
         )
