@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from wbosc.behaviors.loader import load_skill
-from wbosc.behaviors.runner import BehaviorRunner
+from wbosc.behaviors.format.loader import load_skill
+from wbosc.behaviors.runtime.runner import BehaviorRunner
 
 REACH_SKILL = """\
 name: {name}
