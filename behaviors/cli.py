@@ -68,7 +68,9 @@ def positive_int(text: str) -> int:
 
 # -- validate -----------------------------------------------------------------------------------
 def _validate_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("files", nargs="+", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("files", nargs="*", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("--robot", metavar="FILE", help="check a robot description (a shipped name or a YAML file) "
+                                                         "alone, as `wbosc describe` does")
     parser.add_argument("-q", "--quiet", action="store_true", help="print problems only, no 'ok' lines")
     parser.add_argument("--no-warnings", action="store_true", help="do not print warnings")
     parser.add_argument("--strict", "-W", "--warnings-as-errors", dest="strict", action="store_true",
@@ -78,7 +80,14 @@ def _validate_arguments(parser: argparse.ArgumentParser) -> None:
 def _validate(args: argparse.Namespace) -> int:
     from wbosc.behaviors.format.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
 
+    if not args.files and not args.robot:
+        print("wbosc validate: give skill files, or --robot FILE", file=sys.stderr)
+        return 2
     failed = False
+    if args.robot:
+        from wbosc.controller.robot_report import run_describe  # noqa: PLC0415
+
+        failed = run_describe(args.robot, findings_only=True) != 0
     for file in args.files:
         try:
             skill, problems = check_skill(file)
@@ -98,6 +107,18 @@ def _validate(args: argparse.Namespace) -> int:
             suffix = f" ({len(warnings)} warning{'s' if len(warnings) != 1 else ''})" if warnings else ""
             print(f"{file}: ok{suffix}")
     return 1 if failed else 0
+
+
+# -- describe -----------------------------------------------------------------------------------
+def _describe_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("robot", metavar="ROBOT", help="a shipped robot (g1, ...) or a robot description YAML file")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (summary and problems)")
+
+
+def _describe(args: argparse.Namespace) -> int:
+    from wbosc.controller.robot_report import run_describe  # noqa: PLC0415 (keeps `wbosc --help` fast)
+
+    return run_describe(args.robot, as_json=args.json)
 
 
 # -- schema -------------------------------------------------------------------------------------
@@ -188,6 +209,10 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
                         help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
                              "also runs single-rate to report the tracking cost")
+    parser.add_argument("--amplitude", type=positive_float, metavar="M",
+                        help="four-contacts: the table top's vertical stroke amplitude (default the skill's, 0.02 m)")
+    parser.add_argument("--frequency", type=positive_float, metavar="HZ",
+                        help="four-contacts: the table top's stroke frequency (default the skill's, 0.6 Hz)")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -205,7 +230,10 @@ def run_bench(args: argparse.Namespace) -> int:
             return 2
         from wbosc.behaviors.tools.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
 
-        return four_contacts_main(args.duration, args.json)
+        return four_contacts_main(args.duration, args.json, args.amplitude, args.frequency)
+    if args.amplitude or args.frequency:
+        print("wbosc bench: --amplitude and --frequency apply to the four-contacts scenario only", file=sys.stderr)
+        return 2
     if args.scaling:
         from wbosc.behaviors.tools.bench_scaling import main as scaling_main  # noqa: PLC0415
 
@@ -263,6 +291,8 @@ def run_soak(args: argparse.Namespace) -> int:
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
+    Command("describe", "a robot's frames, joints, contacts and gaze at home; checks its description",
+            _describe_arguments, _describe),
     Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
     Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
