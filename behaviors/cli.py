@@ -139,6 +139,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
                              "drawn from this seed (same seed, same run); default: exactly at home")
     parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--record", action=argparse.BooleanOptionalAction, default=None,
+                        help="write recording.mcap (replay with wbosc replay; default: on headless, off live)")
+    parser.add_argument("--record-every", type=positive_int, default=5,
+                        help="sample every Nth tick into the recording (default 5: 200 Hz)")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
                         help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
     parser.add_argument("--safe-mode", choices=SAFE_MODES, default="damping",
@@ -165,6 +169,8 @@ def run_headless_skill(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         safe_mode=args.safe_mode,
         saturation_time=args.saturation_time,
+        record=args.record is not False,
+        record_every=args.record_every,
     ))
 
 

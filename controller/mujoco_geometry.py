@@ -74,6 +74,24 @@ def _drawn(model: mujoco.MjModel, geom: int, robot_root: int) -> bool:
     return True
 
 
+#: Geom types ``_geom_mesh`` draws (as ints: numpy's integers do not compare equal to the enum in ``in``).
+_SHAPES = frozenset(int(kind) for kind in (mujoco.mjtGeom.mjGEOM_MESH, mujoco.mjtGeom.mjGEOM_SPHERE,
+                                           mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                           mujoco.mjtGeom.mjGEOM_CAPSULE))
+
+
+def _has_shape(model: mujoco.MjModel, geom: int) -> bool:
+    """Whether ``_geom_mesh`` gives the geom a mesh (meshes and the primitives it draws)."""
+    return int(model.geom_type[geom]) in _SHAPES
+
+
+def drawn_bodies(model: mujoco.MjModel, robot_root: int) -> np.ndarray:
+    """Ids of the bodies :func:`scene_geometry` gives a mesh, in its order, without building any
+    (a recorder stores their poses from the first tick on)."""
+    return np.array(sorted({int(model.geom_bodyid[g]) for g in range(model.ngeom)
+                            if _drawn(model, g, robot_root) and _has_shape(model, g)}), dtype=int)
+
+
 def scene_geometry(model: mujoco.MjModel, robot_root: int, cell: float) -> list[BodyMesh]:
     """One :class:`BodyMesh` per body that has drawn geoms, in body id order.
 

@@ -45,7 +45,7 @@ from numba import njit
 
 from wbosc.controller.mesh_cache import readable_mesh
 from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
-from wbosc.controller.mujoco_geometry import scene_geometry
+from wbosc.controller.mujoco_geometry import drawn_bodies, scene_geometry
 from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import ContactSurface, RobotDescription, RobotDescriptionError
@@ -514,6 +514,10 @@ class MujocoPlant:
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
         """Merged visual mesh per body (:mod:`wbosc.controller.mujoco_geometry`)."""
         return scene_geometry(self.model, self._root_id, cell)
+
+    def drawn_body_ids(self) -> np.ndarray:
+        """Ids of the bodies :meth:`visual_meshes` draws, in its order (cheap: no mesh is built)."""
+        return drawn_bodies(self.model, self._root_id)
 
     def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions and wxyz quaternions of MuJoCo bodies (ids of :meth:`visual_meshes`)."""

@@ -113,6 +113,10 @@ class Plant(Protocol):
         """One merged mesh per drawn body (robot visuals and scene objects), simplified on a
         ``cell`` metre grid (0: full detail)."""
 
+    def drawn_body_ids(self) -> np.ndarray:
+        """The ``body_id`` of each mesh :meth:`visual_meshes` gives, in its order, without building
+        the meshes."""
+
     def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions (k, 3) and wxyz quaternions (k, 4) of the bodies of :meth:`visual_meshes`."""
 

@@ -137,8 +137,8 @@ def test_the_scan_sees_lazy_and_relative_imports() -> None:
 
 
 #: The floors inside behaviors/, lowest first: the skill file (format), running a skill (runtime),
-#: a run to files (headless) or over the wire (live), the tools built on them, the command line.
-BEHAVIOR_FLOORS = [("format",), ("runtime",), ("headless", "live"), ("tools",), ("cli",)]
+#: a run to files (headless), over the wire (live) or into a recording (recording), the tools built on them, the command line.
+BEHAVIOR_FLOORS = [("format",), ("runtime",), ("headless", "live", "recording"), ("tools",), ("cli",)]
 
 
 def test_behavior_floors_go_one_way() -> None:

@@ -1,7 +1,8 @@
 """`wbosc run SKILL --headless`: run a skill without GUI, as fast as the machine allows.
 
 Writes into the output folder: ``metrics.json``, ``log.csv`` and ``transitions.csv`` (format in
-``behaviors/headless/recorder.py``) and PNG plots. The run ends when a terminal state has been held for
+``behaviors/headless/recorder.py``), PNG plots and, unless ``record`` is off, ``recording.mcap``
+(:mod:`wbosc.behaviors.recording`: the whole run, written as it goes, for ``wbosc replay``). The run ends when a terminal state has been held for
 ``settle`` seconds, the safety monitor trips (the robot fell, a non-finite state, torques
 saturated for too long: :mod:`wbosc.behaviors.runtime.safety`; ``metrics.json`` says which in ``safety``),
 the behavior fails (a timeout with no fallback), or the duration is reached. Exit code
@@ -24,6 +25,8 @@ from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.recorder import Recorder
+from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
+from wbosc.behaviors.recording.recorder import RunRecorder
 from wbosc.behaviors.runtime.hot_reload import SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME
@@ -49,6 +52,8 @@ class HeadlessOptions:
     quiet: bool = False
     safe_mode: str = "damping"
     saturation_time: float = SATURATION_TIME
+    record: bool = True  # write recording.mcap
+    record_every: int = 5  # sample every n-th tick into the recording
 
 
 def default_out_dir(skill_name: str) -> Path:
@@ -69,6 +74,7 @@ class HeadlessRun:
     recorder: Recorder
     metrics: dict
     out: Path
+    recording: RunRecorder | None = None
 
 
 def run_headless(options: HeadlessOptions) -> int:
@@ -94,11 +100,14 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
     runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
                             saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
+    recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every, skill_text=_skill_text(skill),
+                             info={"mode": "headless", "duration": options.duration})
+                 if options.record else None)
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")
     wall_start = time.perf_counter()
     try:
-        fell = _run_loop(runner, recorder, watcher, options, wall_start, probe)
+        fell = _run_loop(runner, recorder, recording, watcher, options, wall_start, probe)
     except KeyboardInterrupt:  # Ctrl-C: stop, but keep everything recorded so far
         fell = runner.plant.fallen()
         runner.failed = runner.failed or "interrupted"
@@ -111,12 +120,22 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
               f"details in {out / 'error.txt'}; please report it", file=sys.stderr)
     if on_end is not None:
         on_end(runner)
+    if recording is not None:
+        recording.close()
     metrics = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
     if runner.safety.trip is not None and not fell:
         verdict = f"stopped in safe mode ({runner.safety.trip.reason})"
     _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
-    return HeadlessRun(runner, recorder, metrics, out)
+    return HeadlessRun(runner, recorder, metrics, out, recording)
+
+
+def _skill_text(skill: Skill) -> str:
+    """The skill file as it is run (recorded so that a replay or a fork needs nothing else)."""
+    try:
+        return Path(skill.path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return ""
 
 
 def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plots: bool = True) -> dict:
@@ -130,8 +149,8 @@ def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plot
     return metrics
 
 
-def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher | None,
-              options: HeadlessOptions, wall_start: float, probe: Probe | None) -> bool:
+def _run_loop(runner: BehaviorRunner, recorder: Recorder, recording: RunRecorder | None,
+              watcher: SkillWatcher | None, options: HeadlessOptions, wall_start: float, probe: Probe | None) -> bool:
     """Tick until done; returns whether the robot fell."""
     completed_at: float | None = None
     next_report = 1.0
@@ -139,6 +158,8 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
     while runner.time < options.duration - 1e-9:
         command = runner.tick()
         recorder.record(command)
+        if recording is not None:
+            recording.record(command)
         if probe is not None:
             probe(runner)
         for hit in runner.limit_hits[hits:]:
@@ -160,6 +181,9 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher 
         if watcher is not None:
             result = watcher.poll(runner)
             if result is not None:
+                if recording is not None:
+                    recording.event("reload", ok=result.ok, message=result.message,
+                                    skill=_skill_text(runner.skill) if result.ok else None)
                 _say(options, "  " + result.message)
                 for line in result.problems:
                     _say(options, "    " + line)

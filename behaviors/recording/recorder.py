@@ -1,0 +1,83 @@
+"""Recording a run as it goes: what the servo thread calls after each tick.
+
+:class:`RunRecorder` samples every ``every``-th tick into tick blocks
+(:class:`~wbosc.behaviors.recording.sampler.TickSampler`), hands each finished block, every new
+transition of the runner's log and every operator or engine event (:meth:`RunRecorder.event`) to
+the writer thread (:class:`~wbosc.behaviors.recording.mcap_writer.RecordingWriter`), which writes
+``recording.mcap`` beside the run's other outputs. On the servo thread a sample costs a few array
+copies; nothing is encoded or written there.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from wbosc.behaviors.live.geometry import encode as encode_geometry
+from wbosc.behaviors.recording.mcap_writer import BLOCK_SECONDS, RecordingWriter
+from wbosc.behaviors.recording.sampler import TickSampler
+from wbosc.behaviors.runtime.runner import BehaviorRunner
+from wbosc.controller.engine import TorqueCommand
+
+#: Mesh simplification grid of the recorded scene (m): the GUI's default detail is 0.006, four
+#: times the bytes for a file that replays the same.
+MESH_CELL = 0.01
+
+
+class RunRecorder:
+    """Records ``runner``'s run into ``path`` (see the module docstring).
+
+    ``every``: sample every n-th tick (the rate is recorded); ``skill_text``: the skill file as
+    run; ``blocking``: wait for the writer when it falls behind (headless) or drop and count
+    (live, ``dropped``)."""
+
+    def __init__(self, runner: BehaviorRunner, path: Path, *, every: int = 5, skill_text: str = "",
+                 info: dict[str, Any] | None = None, blocking: bool = True) -> None:
+        self.runner = runner
+        self.path = Path(path)
+        self.every = max(1, int(every))
+        capacity = max(1, round(BLOCK_SECONDS / (runner.dt * self.every)))
+        self.sampler = TickSampler(runner, runner.plant.drawn_body_ids(), self.every, capacity)
+        skill = runner.skill
+        self.writer = RecordingWriter(self.path, {
+            "skill": skill.name, "skill_path": str(skill.path), "robot": skill.robot, "seed": runner.seed,
+            "timestep": runner.dt, "every": self.every, "initial_state": skill.initial_state,
+            "started": time.time(), **(info or {})}, blocking=blocking)
+        self.writer.put("attach", ("skill.yaml", "application/yaml", skill_text.encode()))
+        plant = runner.plant
+        self.writer.put("attach", ("scene.json", "application/json",
+                                   lambda: encode_geometry(plant.visual_meshes(MESH_CELL))))
+        self._logged = 0
+        self.record_seconds = 0.0  # wall time spent in record() (the recorder's cost on the servo thread)
+
+    @property
+    def dropped(self) -> int:
+        """Items the writer had no room for (live runs only: headless waits)."""
+        return self.writer.dropped
+
+    def record(self, command: TorqueCommand | None) -> None:
+        """After a tick (``command`` as it returned; not called while paused)."""
+        start = time.perf_counter()
+        finished = self.sampler.add(command)
+        if finished is not None:
+            self.writer.put("block", finished)
+        log = self.runner.log
+        if len(log) > self._logged:
+            for record in log[self._logged:]:
+                self.writer.put("transition", {"time": record.time, "from": record.from_state, "to": record.to_state,
+                                               "cause": record.cause, "tick": self.sampler.ticks})
+            self._logged = len(log)
+        self.record_seconds += time.perf_counter() - start
+
+    def event(self, kind: str, **fields: Any) -> None:
+        """An operator or engine event as it was applied (a command and its outcome, a teleop step,
+        a reload), stamped with the tick about to run and the time."""
+        self.writer.put("event", {"kind": kind, "tick": self.sampler.ticks, "time": self.runner.time, **fields})
+
+    def close(self) -> None:
+        """The last block and transitions, then the file's index and summary."""
+        block = self.sampler.take()
+        if block is not None:
+            self.writer.put("block", block)
+        self.writer.close()
