@@ -34,7 +34,7 @@ INITIAL_CAMERA = (1.0, -2.4, 1.5)  # m: a three-quarter view from the robot's ri
 CAMERA_TARGET = (0.25, 0.0, 0.75)
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
 #: Commands whose success is worth a notification (others show in the panels).
-ANNOUNCED_OPS = ("save_gains", "reset")
+ANNOUNCED_OPS = ("save_gains", "reset", "record")
 
 
 class GuiApp:

@@ -109,7 +109,9 @@ def run_live(args: argparse.Namespace) -> int:
         service = LiveService(args.skill, listen=listen, connect=connect, session=args.session, security=security,
                               telemetry_hz=args.telemetry_hz, watch=args.watch, seed=args.seed,
                               safe_mode=args.safe_mode, saturation_time=args.saturation_time,
-                              mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell)
+                              mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell,
+                              record=bool(args.record), out=Path(args.out) if args.out else None,
+                              record_every=args.record_every)
     except SkillError as exc:
         print(exc, file=sys.stderr)
         return 1
@@ -126,6 +128,8 @@ def run_live(args: argparse.Namespace) -> int:
         return 1
     engine_endpoint = listen[0].replace("0.0.0.0", LOOPBACK)
     print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)
+    if service.recording is not None:
+        print(f"engine: recording into {service.recording.path} (wbosc replay {service.recording.path.parent})", flush=True)
     gui = None
     if not args.no_gui:
         credentials = ["--zenoh-user", gui_security.user] if gui_security is not None else []

@@ -71,6 +71,7 @@ class StatePanel:
             self.step = gui.add_checkbox("Step-by-step", False)
             controls = gui.add_button_group("Run", ("Pause", "Resume", "Reset"))
             save = gui.add_button("Save gains", hint="write the tuned gains into the skill file")
+            self.record = gui.add_checkbox("Record", False, hint="record the run into recording.mcap (wbosc replay)")
             self.counters = gui.add_markdown("")
         self._edits = EditGuard()
         force.on_click(lambda event: send("force_transition", to=self.target.value))
@@ -84,6 +85,13 @@ class StatePanel:
                 on = bool(self.step.value)
                 self._edits.edited("step", on)
                 send("step_by_step", on=on)
+
+        @self.record.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                on = bool(self.record.value)
+                self._edits.edited("record", on)
+                send("record", on=on)
 
     def _diagram(self, current: str | None) -> str:
         lines = []
@@ -117,9 +125,12 @@ class StatePanel:
         if self.confirm.disabled != (not telemetry.get("pending")):
             self.confirm.disabled = not telemetry.get("pending")
         self._edits.assign("step", self.step, bool(telemetry.get("step_by_step")))
+        recording = telemetry.get("recording")
+        self._edits.assign("record", self.record, recording is not None)
         fault = telemetry.get("fault") or "none"
         _set(self.counters, f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
-                            f"rejected inputs {telemetry['rejected']} · fault {fault}")
+                            f"rejected inputs {telemetry['rejected']} · fault {fault}"
+                            + (f"\n\n⏺ recording into `{recording}`" if recording else ""))
 
     def remove(self) -> None:
         self.folder.remove()

@@ -16,7 +16,7 @@ from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
 from wbosc.behaviors.recording.blocks import BlockBuilder, BlockError, Column, decode
 from wbosc.behaviors.recording.reader import Recording
-from live_helpers import wbosc
+from live_helpers import attach_probe, free_port, new_session, start_engine, wbosc, write_demo_skill
 
 REPO = Path(__file__).resolve().parents[1]
 REACH = REPO / "yaml_skills" / "reach.yaml"
@@ -110,3 +110,30 @@ def test_blocks_round_trip_and_malformed_ones_are_refused():
     for bad in (b"nope" + payload[4:], payload[:20], payload[:-3], payload[:8] + b"[" + payload[9:]):
         with pytest.raises(BlockError):
             decode(bad)
+
+
+def test_a_live_run_records_commands_as_they_were_applied(tmp_path):
+    out = tmp_path / "live"
+    port, session = free_port(), new_session()
+    engine = start_engine(write_demo_skill(tmp_path), port, session, "--record", "--out", str(out))
+    probe = attach_probe(engine, port, session)
+    try:
+        assert probe.wait_telemetry(lambda m: m.get("recording") == str(out / "recording.mcap"), 10.0)
+        go = probe.answer(probe.link.send_command("event", name="go"), 20.0)
+        bad = probe.answer(probe.link.send_command("force_transition", to="nowhere"), 20.0)
+        assert go["kind"] == "ack" and bad["kind"] == "rejected"
+        probe.wait_telemetry(lambda m: m["state"] == "reach" and m["time_in_state"] > 0.05, 60.0)
+        stopped = probe.answer(probe.link.send_command("record", on=False), 60.0)
+        assert stopped["kind"] == "ack" and "recording finished" in stopped["message"]
+        assert probe.wait_telemetry(lambda m: m.get("recording") is None, 10.0)
+    finally:
+        probe.close()
+        engine.stop()
+    with Recording.open(out) as recording:
+        assert recording.complete and recording.info["mode"] == "live"
+        commands = [(e["op"], e["outcome"]) for e in recording.events if e["kind"] == "cmd"]
+        assert commands[:2] == [("event", "ack"), ("force_transition", "rejected")]
+        applied = next(e for e in recording.events if e.get("op") == "event")
+        entered = next(t for t in recording.transitions if t["to"] == "reach")
+        assert entered["tick"] == applied["tick"]  # the event took effect in the tick it was applied before
+        assert recording.frame(recording.end_time).state == "reach"

@@ -33,6 +33,8 @@ COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed
 * ``force_transition``: ``to`` (state name);
 * ``confirm``, ``pause``, ``resume``, ``reset``, ``save_gains``, ``ping``: no fields;
 * ``step_by_step``: ``on`` (bool);
+* ``record``: ``on`` (bool): start recording the run into a new ``recording.mcap`` (in the
+  engine's output folder) or stop (the file is finished); telemetry's ``recording`` names the file;
 * ``event``: ``name`` (string).
 
 TELEOP ``{"v", "id", "sent", "target", "delta": [dx, dy, dz], "yaw"}``: world-frame step (m, each
@@ -59,8 +61,9 @@ has ``gains``: ``{name: [values]}``, the gains its policy really has) plus
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
 rejected inputs since start), ``dropped`` (inputs and events the engine had no room or budget
 for: queues full, more events than it publishes per second), ``clients`` (live GUI / teleop
-sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
-of the scene geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
+sessions), ``recording`` (the file the run is being recorded into, or null), ``teleop_targets``,
+``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies of the scene
+geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
 goal). Each contact has ``name``, ``normal_force`` (N), ``cop``, ``force`` (the controller's estimate,
 world force vector on the robot, N), ``sensed_force`` (what the plant senses, same frame),
 ``normal`` (surface normal, world), ``friction`` (μ), ``friction_margin`` (``μ - |f_t| / f_n`` of the
@@ -106,7 +109,7 @@ PREVIEW_CHARS = 60
 MAX_EVENT_TEXT = 400
 
 NO_FIELD_OPS = ("confirm", "pause", "resume", "reset", "save_gains", "ping")
-OPS = ("set_gains", "set_goal", "set_tension", "set_internal_force_gains", "force_transition", "step_by_step",
+OPS = ("set_gains", "set_goal", "set_tension", "set_internal_force_gains", "force_transition", "step_by_step", "record",
        "event", *NO_FIELD_OPS)
 EVENT_KINDS = ("ack", "rejected", "info", "error")
 
@@ -346,7 +349,7 @@ def parse_command(message: Mapping[str, Any]) -> Command:
             raise ProtocolError(f"set_internal_force_gains needs one of {', '.join(map(repr, MAX_INTERNAL_FORCE_GAINS))}")
     elif op == "force_transition":
         args["to"] = _name(message.get("to"), "to")
-    elif op == "step_by_step":
+    elif op in ("step_by_step", "record"):
         if not isinstance(message.get("on"), bool):
             raise ProtocolError(f"'on' must be true or false, got {preview(message.get('on'))}")
         args["on"] = message["on"]

@@ -33,6 +33,12 @@ tick is slower than real time the loop does not accumulate a backlog (a debt abo
 :data:`MAX_LAG` is dropped) and telemetry reports the real-time factor ``rtf`` < 1 and the
 longest wall-clock gap between two ticks since the previous telemetry message (``tick_gap_ms``).
 
+Recording (``--record`` or the ``record`` command, e.g. the GUI's toggle): a
+:class:`~wbosc.behaviors.recording.recorder.RunRecorder` samples the ticks into
+``<out>/recording.mcap`` and logs every command and teleop step with its outcome as it was applied
+(a full writer queue drops and counts, it never blocks the servo thread). A ``reset`` ends the
+recording (the clock goes back); the operator starts a new one.
+
 Served on the session's keys (see :mod:`wbosc.behaviors.live.protocol`): telemetry at ``telemetry_hz``, events,
 the ``scene`` queryable (merged body meshes, :mod:`wbosc.behaviors.live.geometry`: a remote GUI needs no robot
 files), the ``skill`` queryable (states, transitions, teleop targets) and the engine's liveliness
@@ -61,6 +67,8 @@ from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
+from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
+from wbosc.behaviors.recording.recorder import RunRecorder
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
 from wbosc.behaviors.runtime.conditions import describe
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
@@ -97,6 +105,9 @@ class LiveService:
         safe_mode: str = "damping",
         saturation_time: float = SATURATION_TIME,
         security: ZenohSecurity | None = None,
+        record: bool = False,
+        out: Path | None = None,
+        record_every: int = 5,
     ) -> None:
         self.path = Path(skill_path)
         self.runner = BehaviorRunner(load_skill(self.path), seed=seed, safe_mode=safe_mode,
@@ -120,6 +131,12 @@ class LiveService:
         self._geometry = encode_geometry(meshes)
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
         self._zenoh: zenoh.Session | None = None
+        self.out = Path(out) if out is not None else None
+        self.record_every = record_every
+        self.recording: RunRecorder | None = None
+        self._recordings = 0
+        if record:
+            self.start_recording()
 
     # -- zenoh side (callbacks run on zenoh threads: keep them short) ---------------------------
     def open(self) -> None:
@@ -157,6 +174,7 @@ class LiveService:
         self._events.put(payload)
 
     def close(self) -> None:
+        self.stop_recording()
         if self._zenoh is not None:
             self._token.undeclare()
             for subscriber in self._subscribers.values():
@@ -170,6 +188,35 @@ class LiveService:
     def stop(self) -> None:
         """Ask :meth:`run` to return after the current tick (any thread, signal handlers)."""
         self._stop.set()
+
+    # -- recording (servo thread) ---------------------------------------------------------------
+    def start_recording(self) -> Path:
+        """Record from the next tick on into a new file of the output folder; returns its path."""
+        if self.recording is not None:
+            return self.recording.path
+        folder = self.out or Path("runs") / f"{self.runner.skill.name}-live-{time.strftime('%Y%m%d-%H%M%S')}"
+        folder.mkdir(parents=True, exist_ok=True)
+        self._recordings += 1
+        name = RECORDING_NAME if self._recordings == 1 else f"recording-{self._recordings}.mcap"
+        try:
+            text = self.path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            text = ""
+        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=text,
+                                     info={"mode": "live"}, blocking=False)
+        return self.recording.path
+
+    def stop_recording(self) -> Path | None:
+        """Finish the recording (if any); returns its path."""
+        recording, self.recording = self.recording, None
+        if recording is None:
+            return None
+        recording.close()
+        return recording.path
+
+    def _record_event(self, kind: str, **fields: object) -> None:
+        if self.recording is not None:
+            self.recording.event(kind, **fields)
 
     # -- servo thread ---------------------------------------------------------------------------
     def run(self, until: float | None = None, on_tick: Callable[[BehaviorRunner], None] | None = None) -> None:
@@ -190,13 +237,18 @@ class LiveService:
                 result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
+                self._record_event("reload", ok=result.ok, message=result.message)
                 self._report_reload(result)
+            paused = runner.paused
             try:
-                runner.tick()
+                command = runner.tick()
             except Exception as exc:  # noqa: BLE001 (a bug in a tick must not end the engine)
                 if runner.safety.tripped:
                     raise  # the safe mode's own tick failed: there is nothing safer to fall back on
                 runner.safety.internal_error(runner.time, f"{type(exc).__name__}: {exc}")
+                command = None
+            if self.recording is not None and not paused:
+                self.recording.record(command)
             if runner.safety.trip is not self._reported_trip:  # tripped (or cleared by a reset)
                 self._reported_trip = runner.safety.trip
                 if self._reported_trip is not None:
@@ -228,6 +280,8 @@ class LiveService:
     def _handle(self, incoming: Incoming) -> None:
         """Apply one validated message; whatever it raises is a counted, answered rejection."""
         message = incoming.message
+        what = ({"target": message.target, "delta": list(message.delta), "yaw": message.yaw}
+                if isinstance(message, protocol.Teleop) else {"op": message.op, "args": message.args})
         try:
             if isinstance(message, protocol.Teleop):
                 self.runner.teleop_move(message.target, np.array(message.delta), message.yaw)
@@ -240,8 +294,10 @@ class LiveService:
                 reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             else:
                 reason = f"internal error ({type(exc).__name__}: {exc})"
+            self._record_event(incoming.channel, **what, outcome="rejected", message=str(reason))
             self._send_event("rejected", message.id, f"rejected {incoming.channel}: {reason}")
             return
+        self._record_event(incoming.channel, **what, outcome="ack", message=text)
         if text is not None:
             self._send_event("ack", message.id, text)
 
@@ -281,6 +337,15 @@ class LiveService:
             return None
         if op == "ping":
             return "pong"
+        if op == "record":
+            if args["on"]:
+                return f"recording into {self.start_recording()}"
+            path = self.stop_recording()
+            return f"recording finished: {path}" if path is not None else "not recording"
+        if op == "reset" and self.recording is not None:  # the clock goes back: this recording ends
+            path = self.stop_recording()
+            runner.reset()
+            return f"reset done; recording finished: {path}"
         getattr(runner, op)()  # pause, resume, reset
         return f"{op} done"
 
@@ -324,7 +389,8 @@ class LiveService:
         self._seq += 1
         message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3), tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
-                       clients=len(self._clients), teleop_targets=runner.teleop_targets())
+                       clients=len(self._clients), teleop_targets=runner.teleop_targets(),
+                       recording=str(self.recording.path) if self.recording is not None else None)
         return message
 
     def publish_telemetry(self) -> None:

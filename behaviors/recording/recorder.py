@@ -48,7 +48,7 @@ class RunRecorder:
         plant = runner.plant
         self.writer.put("attach", ("scene.json", "application/json",
                                    lambda: encode_geometry(plant.visual_meshes(MESH_CELL))))
-        self._logged = 0
+        self._logged = len(runner.log) - 1 if runner.log else 0  # from the state in force when recording starts
         self.record_seconds = 0.0  # wall time spent in record() (the recorder's cost on the servo thread)
 
     @property
@@ -66,14 +66,15 @@ class RunRecorder:
         if len(log) > self._logged:
             for record in log[self._logged:]:
                 self.writer.put("transition", {"time": record.time, "from": record.from_state, "to": record.to_state,
-                                               "cause": record.cause, "tick": self.sampler.ticks})
+                                               "cause": record.cause, "tick": round(record.time / self.runner.dt)})
             self._logged = len(log)
         self.record_seconds += time.perf_counter() - start
 
     def event(self, kind: str, **fields: Any) -> None:
         """An operator or engine event as it was applied (a command and its outcome, a teleop step,
-        a reload), stamped with the tick about to run and the time."""
-        self.writer.put("event", {"kind": kind, "tick": self.sampler.ticks, "time": self.runner.time, **fields})
+        a reload), stamped with the time and the number of the tick about to run."""
+        runner = self.runner
+        self.writer.put("event", {"kind": kind, "tick": round(runner.time / runner.dt) + 1, "time": runner.time, **fields})
 
     def close(self) -> None:
         """The last block and transitions, then the file's index and summary."""

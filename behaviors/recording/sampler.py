@@ -2,7 +2,8 @@
 
 Per sample (the columns of :class:`~wbosc.behaviors.recording.blocks.BlockBuilder`):
 
-* ``tick`` (the servo tick's number, 1 for the first), ``time`` (s, after the tick);
+* ``tick`` (the servo tick's number: the plant's time over its step, 1 after the first tick),
+  ``time`` (s, after the tick);
 * the robot: ``q`` (nq), ``v`` (nv) as the plant senses them (Pinocchio conventions), ``tau`` the
   torques sent (N m, float64: exactly what was sent), ``com`` (m, world), ``at_limit`` per joint
   (-1 lower, +1 upper, 0 clear);
@@ -81,7 +82,7 @@ class TickSampler:
         self.every = every
         self.capacity = capacity
         self.objects = runner.plant.object_names()
-        self.ticks = 0
+        self.ticks = 0  # ticks seen since the recording started
         self.block: BlockBuilder | None = None
         self._key: tuple = ()
 
@@ -114,7 +115,7 @@ class TickSampler:
 
     def _fill(self, row: dict[str, np.ndarray], command: TorqueCommand | None) -> None:
         runner, robot = self.runner, self.runner.robot
-        row["tick"][0] = self.ticks
+        row["tick"][0] = round(runner.time / runner.dt)
         row["time"][0] = runner.time
         row["q"][:] = robot.q
         row["v"][:] = robot.v
