@@ -197,6 +197,62 @@ def run_gui(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- wbosc replay ------------------------------------------------------------------------------
+MEASURED_FRAMES = 200
+
+
+def add_replay_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("run", metavar="RUN_DIR_OR_FILE", help="a run's output folder or its recording.mcap")
+    _add_gui_server_args(parser)
+    parser.add_argument("--measure", action="store_true",
+                        help=f"print how long opening took and the time to draw {MEASURED_FRAMES} frames at random "
+                             "times (median, p99), then exit")
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """``wbosc replay``: the recording in the browser (:mod:`wbosc.gui.replay`)."""
+    start = time.perf_counter()
+    from wbosc.behaviors.recording.reader import Recording, RecordingError  # noqa: PLC0415 (heavy imports)
+    from wbosc.gui.replay import ReplayApp  # noqa: PLC0415
+
+    imported = time.perf_counter()
+    try:
+        recording = Recording.open(args.run)
+    except RecordingError as exc:
+        print(f"wbosc replay: {exc}", file=sys.stderr)
+        return 1
+    read = time.perf_counter()
+    app = ReplayApp(recording, args.host, args.port, args.allow_host)
+    shown = time.perf_counter()
+    minutes = (recording.end_time - recording.start_time) / 60.0
+    print(f"replay: http://{args.host}:{app.port}  ·  {recording.path} ({minutes:.1f} simulated min, "
+          f"{'finished' if recording.complete else 'cut short'}); opened in {shown - start:.2f} s "
+          f"(imports {imported - start:.2f}, file {read - imported:.2f}, scene and panels {shown - read:.2f})",
+          flush=True)
+    if args.measure:
+        return _measure_replay(app)
+    _stop_on_signals(app.stop)
+    try:
+        app.run()
+    finally:
+        app.close()
+    return 0
+
+
+def _measure_replay(app: object) -> int:
+    """Draw frames at random times as a scrub would; print the times (server side: decode and
+    scene update, with every chunk read from the file when it is not among the cached ones)."""
+    import numpy as np  # noqa: PLC0415
+
+    recording = app.recording  # type: ignore[attr-defined]
+    times = np.random.default_rng(0).uniform(recording.start_time, recording.end_time, MEASURED_FRAMES)
+    seconds = np.array([app.render_time(float(t)) for t in times]) * 1e3  # type: ignore[attr-defined]
+    print(f"scrub: {MEASURED_FRAMES} frames at random times, draw median {np.median(seconds):.1f} ms, "
+          f"p99 {np.percentile(seconds, 99):.1f} ms, max {seconds.max():.1f} ms", flush=True)
+    app.close()  # type: ignore[attr-defined]
+    return 0
+
+
 # -- wbosc bench --latency ---------------------------------------------------------------------
 def _bench_arguments(parser: argparse.ArgumentParser) -> None:
     headless_cli.add_bench_arguments(parser)
@@ -224,6 +280,8 @@ COMMANDS: list[Command] = _replace(
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
     Command("gui", "attach a browser GUI to a running engine (zenoh)", add_gui_args, run_gui),
     Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", add_teleop_args, run_teleop),
+    Command("replay", "replay a recorded run in the browser: timeline, scene, state machine, plots",
+            add_replay_args, run_replay),
 )
 
 

@@ -26,7 +26,7 @@ from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.recorder import Recorder
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
-from wbosc.behaviors.recording.recorder import RunRecorder
+from wbosc.behaviors.recording.recorder import MESH_CELL, RunRecorder
 from wbosc.behaviors.runtime.hot_reload import SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME
@@ -54,6 +54,7 @@ class HeadlessOptions:
     saturation_time: float = SATURATION_TIME
     record: bool = True  # write recording.mcap
     record_every: int = 5  # sample every n-th tick into the recording
+    record_mesh_cell: float = MESH_CELL  # simplification grid of the recorded meshes (m)
 
 
 def default_out_dir(skill_name: str) -> Path:
@@ -101,7 +102,7 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
                             saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
     recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every, skill_text=_skill_text(skill),
-                             info={"mode": "headless", "duration": options.duration})
+                             info={"mode": "headless", "duration": options.duration}, mesh_cell=options.record_mesh_cell)
                  if options.record else None)
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")

@@ -70,10 +70,10 @@ from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, mak
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
 from wbosc.behaviors.recording.recorder import RunRecorder
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
-from wbosc.behaviors.runtime.conditions import describe
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, Trip
+from wbosc.behaviors.runtime.skill_info import skill_info
 from wbosc.behaviors.runtime.save_gains import TunedGains, save_gains
 
 #: Wall-clock lag (s) beyond which the pacer stops trying to catch up.
@@ -398,19 +398,7 @@ class LiveService:
             self.outbox.telemetry(self.telemetry())
 
     def skill_info(self) -> dict:
-        skill = self.runner.skill
-        return {
-            "name": skill.name,
-            "path": str(self.path),
-            "initial_state": skill.initial_state,
-            "states": skill.runnable_states(),
-            "terminal": list(skill.terminal),
-            "transitions": [
-                [source, target, describe(t.when) if t is not None else "timeout", bool(t and t.confirm)]
-                for source, target, t in skill.graph()
-            ],
-            "teleop_targets": self.runner.teleop_targets(),
-        }
+        return skill_info(self.runner.skill, str(self.path), self.runner.teleop_targets())
 
 
 def _short(values: np.ndarray) -> str:

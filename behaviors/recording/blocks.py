@@ -20,8 +20,9 @@ Integer columns are stored in C order.
 from __future__ import annotations
 
 import json
+import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,8 +106,9 @@ class Block:
     arrays: dict[str, np.ndarray]
 
 
-def decode(payload: bytes) -> Block:
-    """A block message back as arrays; :class:`BlockError` for anything malformed."""
+def decode(payload: bytes, only: Collection[str] | None = None) -> Block:
+    """A block message back as arrays (``only``: just these columns); :class:`BlockError` for
+    anything malformed."""
     data = memoryview(payload)
     if bytes(data[:4]) != MAGIC or len(data) < 8:
         raise BlockError("not a wbosc tick block (bad magic)")
@@ -128,10 +130,11 @@ def decode(payload: bytes) -> Block:
             raise BlockError(f"bad column entry {str(entry)[:60]}") from None
         if dtype not in DTYPES or any(n < 0 for n in shape):
             raise BlockError(f"column '{name}': unsupported dtype {dtype} or shape {shape}")
-        size = count * int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+        size = count * math.prod(shape) * np.dtype(dtype).itemsize
         if offset + size > len(data):
             raise BlockError(f"column '{name}' runs past the end of the block")
-        raw = np.frombuffer(data, dtype=np.uint8, count=size, offset=offset)
-        arrays[name] = _unshuffled(raw, np.dtype(dtype), count, shape)
+        if only is None or name in only:
+            raw = np.frombuffer(data, dtype=np.uint8, count=size, offset=offset)
+            arrays[name] = _unshuffled(raw, np.dtype(dtype), count, shape)
         offset += size
     return Block(layout, count, arrays)

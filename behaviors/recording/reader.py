@@ -72,11 +72,23 @@ class _ChunkRef:
 
 @dataclass
 class _Blocks:
-    """The decoded tick blocks of one chunk, their first sample times and sample offsets."""
+    """The tick blocks of one chunk (decoded when first asked for), their sample times and where
+    their samples start on the timeline."""
 
-    blocks: list[Block]
-    starts: list[float]
+    payloads: list[bytes]
+    times: list[np.ndarray]
     first_index: list[int]
+    decoded: dict[int, Block]
+
+    @property
+    def starts(self) -> list[float]:
+        return [float(times[0]) for times in self.times]
+
+    def block(self, index: int) -> Block:
+        found = self.decoded.get(index)
+        if found is None:
+            found = self.decoded[index] = decode(self.payloads[index])
+        return found
 
 
 class Recording:
@@ -223,20 +235,19 @@ class Recording:
         if cached is not None:
             self._cache.move_to_end(position)
             return cached
-        blocks = []
+        payloads, times = [], []
         for topic, message in self._messages(position):
             if topic != TICKS:
                 continue
             try:
-                block = decode(message.data)
+                sampled = decode(message.data, only=("time",)).arrays["time"]
             except BlockError:
                 self.damaged += 1
                 continue
-            if block.count:
-                blocks.append(block)
-        starts = [float(block.arrays["time"][0]) for block in blocks]
-        offsets = [self._first_sample.get(start, 0) for start in starts]
-        entry = _Blocks(blocks, starts, offsets)
+            if len(sampled):
+                payloads.append(message.data)
+                times.append(sampled)
+        entry = _Blocks(payloads, times, [self._first_sample.get(float(t[0]), 0) for t in times], {})
         self._cache[position] = entry
         while len(self._cache) > CACHED_CHUNKS:
             self._cache.popitem(last=False)
@@ -278,11 +289,14 @@ class Recording:
                 break
             position -= 1
         if index < 0:
-            if not blocks.blocks:
+            if not blocks.payloads:
                 raise RecordingError(f"{self.path}: holds no recorded tick")
             index = 0
-        block = blocks.blocks[index]
-        row = max(0, int(np.searchsorted(block.arrays["time"], target, side="right")) - 1)
+        try:
+            block = blocks.block(index)
+        except BlockError as exc:
+            raise RecordingError(f"{self.path}: damaged tick block at {blocks.starts[index]:.3f} s ({exc})") from None
+        row = max(0, int(np.searchsorted(blocks.times[index], target, side="right")) - 1)
         cells = {name: array[row] for name, array in block.arrays.items()}
         return Frame(float(cells["time"]), int(cells["tick"]), str(block.layout["state"]), block.layout, cells,
                      blocks.first_index[index] + row)
@@ -296,6 +310,16 @@ class Recording:
     @property
     def skill_text(self) -> str:
         return self.attachments.get("skill.yaml", b"").decode("utf-8", errors="replace")
+
+    @property
+    def skill_info(self) -> dict[str, Any]:
+        """The state machine (:func:`~wbosc.behaviors.runtime.skill_info.skill_info`), or an
+        empty one when the file has none."""
+        try:
+            return json.loads(self.attachments["skill_info.json"])
+        except (KeyError, ValueError):
+            return {"name": self.info.get("skill", "?"), "states": [], "initial_state": None, "terminal": [],
+                    "transitions": [], "teleop_targets": []}
 
     def meshes(self) -> list[BodyMesh]:
         """The drawn bodies' meshes (empty when the run ended before they were written)."""
@@ -312,4 +336,8 @@ class Recording:
 
     def blocks(self) -> list[Block]:
         """Every tick block in time order (reads every chunk; for exports and tests)."""
-        return [block for position in range(len(self._chunks)) for block in self._blocks(position).blocks]
+        found = []
+        for position in range(len(self._chunks)):
+            blocks = self._blocks(position)
+            found += [blocks.block(index) for index in range(len(blocks.payloads))]
+        return found

@@ -10,6 +10,7 @@ copies; nothing is encoded or written there.
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ from wbosc.behaviors.live.geometry import encode as encode_geometry
 from wbosc.behaviors.recording.mcap_writer import BLOCK_SECONDS, RecordingWriter
 from wbosc.behaviors.recording.sampler import TickSampler
 from wbosc.behaviors.runtime.runner import BehaviorRunner
+from wbosc.behaviors.runtime.skill_info import skill_info
 from wbosc.controller.engine import TorqueCommand
 
 #: Mesh simplification grid of the recorded scene (m): the GUI's default detail is 0.006, four
@@ -30,10 +32,10 @@ class RunRecorder:
 
     ``every``: sample every n-th tick (the rate is recorded); ``skill_text``: the skill file as
     run; ``blocking``: wait for the writer when it falls behind (headless) or drop and count
-    (live, ``dropped``)."""
+    (live, ``dropped``); ``mesh_cell``: the recorded meshes' simplification grid (m)."""
 
     def __init__(self, runner: BehaviorRunner, path: Path, *, every: int = 5, skill_text: str = "",
-                 info: dict[str, Any] | None = None, blocking: bool = True) -> None:
+                 info: dict[str, Any] | None = None, blocking: bool = True, mesh_cell: float = MESH_CELL) -> None:
         self.runner = runner
         self.path = Path(path)
         self.every = max(1, int(every))
@@ -43,11 +45,14 @@ class RunRecorder:
         self.writer = RecordingWriter(self.path, {
             "skill": skill.name, "skill_path": str(skill.path), "robot": skill.robot, "seed": runner.seed,
             "timestep": runner.dt, "every": self.every, "initial_state": skill.initial_state,
+            "friction": runner.robot.robot.friction_coefficient,
             "started": time.time(), **(info or {})}, blocking=blocking)
         self.writer.put("attach", ("skill.yaml", "application/yaml", skill_text.encode()))
+        self.writer.put("attach", ("skill_info.json", "application/json", json.dumps(
+            skill_info(skill, str(skill.path), runner.teleop_targets())).encode()))
         plant = runner.plant
         self.writer.put("attach", ("scene.json", "application/json",
-                                   lambda: encode_geometry(plant.visual_meshes(MESH_CELL))))
+                                   lambda: encode_geometry(plant.visual_meshes(mesh_cell))))
         self._logged = len(runner.log) - 1 if runner.log else 0  # from the state in force when recording starts
         self.record_seconds = 0.0  # wall time spent in record() (the recorder's cost on the servo thread)
 

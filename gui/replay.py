@@ -1,0 +1,304 @@
+"""``wbosc replay``: a recorded run in the browser, at any moment of it.
+
+The viser GUI in replay mode, fed from a recording (:class:`~wbosc.behaviors.recording.reader.Recording`)
+instead of an engine: a timeline slider, play / pause, speed, a step of one recorded tick either
+way; the robot, the scene objects, the contact wrench arrows and friction cones and the task goals
+drawn as they were at that time (:class:`~wbosc.gui.scene_view.SceneView`, the live GUI's own
+view); the state machine (:class:`~wbosc.gui.state_graph.StateGraph`) with the state then active
+highlighted; the whole run's task errors and contact forces plotted with a cursor at that time;
+the transitions as buttons that jump to them; the operator's and the engine's events.
+
+Every widget only asks for a time (:meth:`ReplayApp.seek`); one render thread draws the newest
+time asked for (a fast scrub skips the frames in between instead of queueing them), so a frame
+appears one decode and one scene update after the slider moved: :meth:`ReplayApp.render_time`
+measures it (``wbosc replay --measure``).
+"""
+
+from __future__ import annotations
+
+import html
+import threading
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import viser
+import viser.uplot as uplot
+
+from wbosc.behaviors.recording.reader import Frame, Recording
+from wbosc.gui.app import CAMERA_TARGET, INITIAL_CAMERA, NOTIFY_SECONDS
+from wbosc.gui.panels import COLORS
+from wbosc.gui.scene_view import SceneView
+from wbosc.gui.state_graph import StateGraph
+from wbosc.gui.web_access import guarded_viser_server
+
+SPEEDS = ("0.1", "0.25", "0.5", "1", "2", "4", "10")
+PLAY_PERIOD = 0.03  # s between frames while playing
+PLOT_PERIOD = 0.15  # s between plot cursor redraws
+#: Transitions listed as buttons at most (a longer log is cut, the count says so).
+MAX_TRANSITION_BUTTONS = 200
+MAX_EVENT_LINES = 200
+
+
+def frame_view(frame: Frame, friction: float) -> dict[str, Any]:
+    """A recorded sample in the shape the live view draws from telemetry (``bodies``, ``contacts``,
+    ``goals``; :mod:`wbosc.behaviors.live.protocol`)."""
+    cells, layout = frame.cells, frame.layout
+    contacts = []
+    for i, name in enumerate(layout.get("contacts", [])):
+        contacts.append({
+            "name": name, "cop": cells["cop"][i].tolist(), "force": cells["wrench"][i, :3].tolist(),
+            "sensed_force": cells["sensed_wrench"][i, :3].tolist(), "normal": cells["normal"][i].tolist(),
+            "normal_force": float(cells["normal_force"][i]), "friction": friction,
+            "friction_margin": friction - float(cells["friction_ratio"][i]),
+        })
+    goals = {name: cells[f"goal:{name}"][:3].tolist() for name, _, _, _, point in layout.get("tasks", []) if point}
+    return {"bodies": {"pos": cells["body_pos"].tolist(), "quat": cells["body_quat"].tolist()},
+            "contacts": contacts, "goals": goals}
+
+
+def with_cursor(times: np.ndarray, series: Sequence[np.ndarray], at: float) -> tuple[np.ndarray, ...]:
+    """uPlot data of ``series`` over ``times`` plus a vertical cursor line at ``at``: two samples
+    at ``at`` are inserted (every series keeps its value there), the last series is the cursor,
+    spanning the others' range, NaN elsewhere."""
+    index = int(np.searchsorted(times, at))
+    x = np.concatenate([times[:index], [at, at], times[index:]])
+    low, high = 0.0, 1.0
+    finite = [s[np.isfinite(s)] for s in series]
+    if any(len(f) for f in finite):
+        low = min(float(f.min()) for f in finite if len(f))
+        high = max(float(f.max()) for f in finite if len(f))
+    columns = []
+    for values in series:
+        held = values[index - 1] if index > 0 else (values[0] if len(values) else np.nan)
+        columns.append(np.concatenate([values[:index], [held, held], values[index:]]))
+    cursor = np.full(len(x), np.nan)
+    cursor[index], cursor[index + 1] = low, high
+    return (x, *columns, cursor)
+
+
+class _OverviewChart:
+    """One uPlot chart of overview series over the whole run, with the cursor."""
+
+    def __init__(self, gui: viser.GuiApi, title: str, times: np.ndarray, series: dict[str, np.ndarray]) -> None:
+        self.times, self.names = times, list(series)
+        self.values = [series[name] for name in self.names]
+        styles = (uplot.Series(label="t (s)"),
+                  *(uplot.Series(label=name, stroke=COLORS[i % len(COLORS)], width=1.5)
+                    for i, name in enumerate(self.names)),
+                  uplot.Series(label="now", stroke="#000000", width=1))
+        self.handle = gui.add_uplot(with_cursor(times, self.values, 0.0), styles, title=title, aspect=2.0,
+                                    scales={"x": uplot.Scale(time=False, auto=True)})
+
+    def cursor(self, at: float) -> None:
+        self.handle.data = with_cursor(self.times, self.values, at)
+
+
+class ReplayApp:
+    """A viser server showing one recording (see the module docstring)."""
+
+    def __init__(self, recording: Recording, host: str, port: int, allow_hosts: Sequence[str] = ()) -> None:
+        self.recording = recording
+        self.server, self.access = guarded_viser_server(host, port, allow_hosts)
+        self.server.gui.configure_theme(control_width="large")
+        self.server.scene.configure_default_lights(cast_shadow=False)
+        self.server.initial_camera.position = INITIAL_CAMERA
+        self.server.initial_camera.look_at = CAMERA_TARGET
+        self.friction = float(recording.info.get("friction", 0.8))
+        self.scene = SceneView(self.server, self._goal_dragged)
+        self.scene.build(recording.meshes())
+        self._requested = recording.start_time
+        self._wanted = threading.Event()
+        self._stop = threading.Event()
+        self._playing = False
+        self._next_plot = 0.0
+        self.shown: Frame | None = None
+        self.render_seconds: list[float] = []  # time from a seek to its frame drawn, per rendered frame
+        self._asked_at = time.perf_counter()
+        info = recording.skill_info
+        self.graph = StateGraph(info) if info.get("states") else None
+        self._build_timeline()
+        self._build_state_machine()
+        self._build_plots()
+        self._render(recording.start_time)
+
+    @property
+    def port(self) -> int:
+        return int(self.server.get_port())
+
+    # -- widgets --------------------------------------------------------------------------------
+    def _build_timeline(self) -> None:
+        gui, recording = self.server.gui, self.recording
+        state = "finished" if recording.complete else "cut short (the run was killed: the complete chunks are shown)"
+        gui.add_markdown(f"**Replay** of `{recording.info.get('skill', '?')}` · {recording.path.name} · {state} · "
+                         f"{recording.sample_count} samples at {1.0 / recording.sample_period:.0f} Hz", order=-1)
+        with gui.add_folder("Timeline", order=0):
+            self.status = gui.add_markdown("")
+            end = max(recording.end_time, recording.start_time + recording.sample_period)
+            self.slider = gui.add_slider("time (s)", recording.start_time, end, recording.sample_period,
+                                         recording.start_time)
+            self.controls = gui.add_button_group("Play", ("◀ tick", "▶ play", "⏸ pause", "tick ▶"))
+            self.speed = gui.add_dropdown("speed", SPEEDS, initial_value="1")
+
+        @self.slider.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:  # a user's drag (the play loop's own assignments are drawn by it)
+                self._playing = False
+                self.seek(float(self.slider.value))
+
+        @self.controls.on_click
+        def _(event: viser.GuiEvent) -> None:
+            choice = event.target.value
+            if choice == "▶ play":
+                if self._requested >= self.recording.end_time:
+                    self.seek(self.recording.start_time)
+                self._playing = True
+                self._wanted.set()
+            elif choice == "⏸ pause":
+                self._playing = False
+            else:
+                self._playing = False
+                self.seek(self.recording.step(self._shown_time(), -1 if choice == "◀ tick" else 1))
+
+    def _build_state_machine(self) -> None:
+        gui, recording = self.server.gui, self.recording
+        with gui.add_folder("State machine", order=1):
+            self.graph_html = gui.add_html(self.graph.svg() if self.graph else "(no state machine recorded)")
+            transitions = recording.transitions
+            with gui.add_folder("Transitions"):
+                if len(transitions) > MAX_TRANSITION_BUTTONS:
+                    gui.add_markdown(f"the first {MAX_TRANSITION_BUTTONS} of {len(transitions)}")
+                for record in transitions[:MAX_TRANSITION_BUTTONS]:
+                    button = gui.add_button(f"{record['time']:.3f} s · {record['from'] or '●'} → {record['to']}",
+                                            hint=str(record.get("cause", "")))
+                    button.on_click(lambda event, t=float(record["time"]): self._jump(t))
+            with gui.add_folder("Events", expand_by_default=False):
+                lines = [f"- {e['time']:.3f} s · {html.escape(_event_text(e))}" for e in recording.events[:MAX_EVENT_LINES]]
+                gui.add_markdown("\n".join(lines) or "none")
+        with gui.add_folder("Tasks", order=2):
+            self.tasks = gui.add_html("")
+
+    def _build_plots(self) -> None:
+        lines = self.recording.overview
+        self.charts: list[_OverviewChart] = []
+        if not lines:
+            return
+        times = np.array([line["time"] for line in lines])
+        tasks = sorted({name for line in lines for name in line["errors"]})
+        contacts = sorted({name for line in lines for name in line["forces"]})
+        gui = self.server.gui
+        with gui.add_folder("Plots", order=3):
+            if tasks:
+                self.charts.append(_OverviewChart(gui, "task error norm (largest per block)", times, {
+                    name: np.array([line["errors"].get(name, np.nan) for line in lines]) for name in tasks}))
+            if contacts:
+                self.charts.append(_OverviewChart(gui, "contact normal force (N)", times, {
+                    name: np.array([line["forces"].get(name, np.nan) for line in lines]) for name in contacts}))
+
+    # -- seeking and drawing --------------------------------------------------------------------
+    def seek(self, at: float) -> None:
+        """Show the recording at time ``at`` (any thread): the render thread draws it next."""
+        self._requested = min(max(float(at), self.recording.start_time), self.recording.end_time)
+        self._asked_at = time.perf_counter()
+        self._wanted.set()
+
+    def _jump(self, at: float) -> None:
+        """To the first sample at or after ``at`` (a transition's: the state it entered)."""
+        self._playing = False
+        self.seek(at + 0.999 * self.recording.sample_period)
+
+    def _shown_time(self) -> float:
+        return self.shown.time if self.shown is not None else self._requested
+
+    def _goal_dragged(self, task: str, value: list[float]) -> None:
+        for client in self.server.get_clients().values():
+            client.add_notification("Replay", f"'{task}': goals are as recorded here; fork the run to change them",
+                                    auto_close_seconds=NOTIFY_SECONDS, color="yellow")
+
+    def _render(self, at: float) -> Frame:
+        frame = self.recording.frame(at)
+        self.shown = frame
+        self.scene.update(frame_view(frame, self.friction))
+        text = f"t = **{frame.time:.3f} s** · tick {frame.tick} · state **{frame.state}**"
+        if frame.layout.get("safe"):
+            text += " · 🛑 safe mode"
+        if self.status.content != text:
+            self.status.content = text
+        if self.graph is not None:
+            svg = self.graph.svg(frame.state)
+            if self.graph_html.content != svg:
+                self.graph_html.content = svg
+        table = _task_table(frame)
+        if self.tasks.content != table:
+            self.tasks.content = table
+        now = time.monotonic()
+        if now >= self._next_plot:
+            self._next_plot = now + PLOT_PERIOD
+            for chart in self.charts:
+                chart.cursor(frame.time)
+        return frame
+
+    def render_time(self, at: float) -> float:
+        """Seconds to decode and draw the frame at ``at`` (what a scrub waits for, server side)."""
+        start = time.perf_counter()
+        self._next_plot = 0.0
+        self._render(at)
+        return time.perf_counter() - start
+
+    def run(self) -> None:
+        """Serve until :meth:`stop`: draw the newest time asked for; while playing, advance it."""
+        last = time.perf_counter()
+        while not self._stop.is_set():
+            if not self._playing:
+                self._wanted.wait(0.25)
+                if not self._wanted.is_set():
+                    continue
+            self._wanted.clear()
+            now = time.perf_counter()
+            if self._playing:
+                target = self._requested + (now - last) * float(self.speed.value)
+                if target >= self.recording.end_time:
+                    target, self._playing = self.recording.end_time, False
+                self._requested = target
+            last = now
+            asked = self._asked_at
+            try:
+                frame = self._render(self._requested)
+            except Exception as exc:  # noqa: BLE001 (a damaged block must not end the replay: say so)
+                self.status.content = f"⚠ cannot show t = {self._requested:.3f} s: {exc}"
+                continue
+            self.render_seconds.append(time.perf_counter() - asked)
+            if abs(float(self.slider.value) - frame.time) > 0.5 * self.recording.sample_period:
+                self.slider.value = frame.time
+            if self._playing:
+                time.sleep(PLAY_PERIOD)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wanted.set()
+
+    def close(self) -> None:
+        self.server.stop()
+        self.recording.close()
+
+
+def _event_text(event: dict[str, Any]) -> str:
+    kind = event.get("kind", "?")
+    if "op" in event:
+        args = ", ".join(f"{k}={v}" for k, v in (event.get("args") or {}).items())
+        return f"{kind} {event['op']}({args}): {event.get('outcome', '')} {event.get('message') or ''}".strip()
+    if "target" in event:
+        return f"teleop {event['target']} {event.get('delta')}: {event.get('outcome', '')}"
+    return f"{kind}: {event.get('message', '')}"
+
+
+def _task_table(frame: Frame) -> str:
+    rows = "".join(
+        f"<tr><td>{html.escape(name)}</td><td style='text-align:right'>{float(frame.cells[f'err:{name}']):.3e}</td>"
+        f"<td style='text-align:right'>{float(frame.cells[f'kappa:{name}']):.3g}</td></tr>"
+        for name, *_ in frame.layout.get("tasks", []))
+    if not rows:
+        return '<div style="padding:0 6px">no task (safe mode)</div>'
+    return ('<div style="padding:0 6px;font-size:0.85em"><table style="width:100%"><tr><th>task</th><th>error</th>'
+            f"<th>κ</th></tr>{rows}</table></div>")
