@@ -71,6 +71,8 @@ def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(runs) -
         assert not metrics["fell"] and (out / run / "log.csv").exists()
     assert (out / "fig8" / "errors.png").exists() and (out / "fig14" / "torques.png").exists()
     assert "moved 'target'" in (out / "fig14" / "teleop.log").read_text()
+    for run in ("fig8", "fig8/without_lock", "fig13", "fig14"):  # each run's recording, linked with how to open it
+        assert f"`wbosc replay {run}/recording.mcap`" in report and (out / run / "recording.mcap").stat().st_size > 0
 
 
 def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_path, monkeypatch, capsys) -> None:

@@ -122,7 +122,7 @@ class _Session:
     def __init__(self, out: Path, quiet: bool) -> None:
         self.session = f"experiments-{new_id()}"
         self.port = free_port()
-        self.service = LiveService(SKILL, listen=[endpoint(self.port)], session=self.session)
+        self.service = LiveService(SKILL, listen=[endpoint(self.port)], session=self.session, record=True, out=out)
         self.recorder = Recorder(self.service.runner)
         self.probe = _BoxProbe()
         self.out, self.quiet = out, quiet

@@ -66,7 +66,17 @@ def _section(result: ExperimentResult, root: Path) -> list[str]:
               *_figure_rows(result.figures), "", "</details>", ""]
     for plot in result.plots:
         lines += [f"![{result.name}]({_relative(plot, root)})", ""]
+    recordings = recordings_of(result)
+    if recordings:
+        lines += ["Recordings (open one in the browser with `wbosc replay PATH`, from this folder):", "",
+                  *(f"- [`{_relative(path, root)}`]({_relative(path, root)}): `wbosc replay {_relative(path, root)}`"
+                    for path in recordings), ""]
     return lines
+
+
+def recordings_of(result: ExperimentResult) -> list[Path]:
+    """The recording of each run of an experiment (``recording*.mcap`` in its output folder)."""
+    return sorted(Path(result.out).rglob("recording*.mcap")) if result.out is not None else []
 
 
 def _relative(path: Path, root: Path) -> str:
@@ -88,4 +98,5 @@ def write_report(results: Sequence[ExperimentResult], root: Path) -> Path:
 
 
 def as_json(results: Sequence[ExperimentResult]) -> str:
-    return json.dumps({r.name: r.as_json() for r in results}, indent=2)
+    return json.dumps({r.name: {**r.as_json(), "recordings": [str(p) for p in recordings_of(r)]} for r in results},
+                      indent=2)
