@@ -69,7 +69,7 @@ class StatePanel:
             force = gui.add_button("Force transition")
             self.confirm = gui.add_button("Confirm pending", disabled=True, color="yellow")
             self.step = gui.add_checkbox("Step-by-step", False)
-            controls = gui.add_button_group("Run", ("Pause", "Resume", "Reset"))
+            controls = gui.add_button_group("Run", ("Pause", "Step", "Resume", "Reset"))
             save = gui.add_button("Save gains", hint="write the tuned gains into the skill file")
             self.record = gui.add_checkbox("Record", False, hint="record the run into recording.mcap (wbosc replay)")
             self.counters = gui.add_markdown("")
@@ -109,6 +109,10 @@ class StatePanel:
         text = f"State: **{state}** for {telemetry.get('time_in_state', 0.0):.1f} s · t = {telemetry['time']:.1f} s"
         if telemetry.get("paused"):
             text += " · ⏸ paused"
+            hit = telemetry.get("breakpoint")
+            if hit and hit["state"] == state:
+                text += (f"\n\n🔴 **breakpoint** at t = {hit['time']:.3f} s: `{hit['condition']}` · step by step: "
+                         "**Step** runs one tick, **Resume** goes on")
         if telemetry.get("pending"):
             text += f"\n\n⏳ waiting for confirmation → **{telemetry['pending']}**"
         if telemetry.get("completed"):

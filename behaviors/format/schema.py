@@ -82,6 +82,8 @@ STATE_KEYS: dict[str, str] = {
     "timeout": "Seconds; if no transition fired by then, go to on_timeout or fail the skill.",
     "on_timeout": "State entered when the timeout expires (default: the skill fails).",
     "transitions": "Tried in order each tick; the first whose condition holds is taken.",
+    "pause_when": "Breakpoints: a condition (or a list) that pauses a live run, step by step from there, in the tick "
+                  "it starts to hold (headless runs note it in metrics.json and go on).",
 }
 NOT_INHERITED = ("base", "abstract", "remove_tasks")
 #: State keys that are done on entry, not inherited by a state based on this one.
@@ -543,6 +545,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "timeout": number,
             "on_timeout": {"type": "string"},
             "transitions": {"type": "array", "items": ref("transition")},
+            "pause_when": {"anyOf": [ref("condition"), {"type": "array", "items": ref("condition")}]},
         })),
         "additionalProperties": False,
     }

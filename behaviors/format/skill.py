@@ -264,7 +264,8 @@ class StateSpec:
     scene objects whose scripted motion starts when the state is entered.
     ``levels[0]`` is the highest priority level. ``posture`` is controlled in the null space left
     by all levels. ``timeout``: if no transition fired after that many seconds the runner goes to
-    ``on_timeout`` or, when that is None, stops the skill as failed."""
+    ``on_timeout`` or, when that is None, stops the skill as failed. ``pause_when``: breakpoints,
+    conditions that pause a live run (step by step from there) in the tick they start to hold."""
 
     name: str
     contacts: tuple[str, ...]
@@ -280,6 +281,7 @@ class StateSpec:
     abstract: bool = False
     supports: dict[str, ContactSupportDecl] = field(default_factory=dict)
     start_motion: tuple[str, ...] = ()
+    pause_when: tuple[Condition, ...] = ()
 
     @property
     def tasks(self) -> tuple[TaskSpec, ...]:

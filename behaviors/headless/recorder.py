@@ -260,4 +260,5 @@ class Recorder:
             "seed": runner.seed,
             "joint_limit_hits": [{"time": round(h.time, 6), "state": h.state, "joint": h.joint, "side": h.side}
                                  for h in runner.limit_hits],
+            "breakpoints": [hit.as_dict() for hit in runner.breakpoints],
         }

@@ -31,7 +31,8 @@ COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed
   sensed internal forces of the state, ``internal_forces`` in telemetry), each a number in
   ``[0, MAX_INTERNAL_FORCE_GAINS[name]]``;
 * ``force_transition``: ``to`` (state name);
-* ``confirm``, ``pause``, ``resume``, ``reset``, ``save_gains``, ``ping``: no fields;
+* ``confirm``, ``pause``, ``resume``, ``step`` (one tick of a paused run), ``reset``, ``save_gains``,
+  ``ping``: no fields;
 * ``step_by_step``: ``on`` (bool);
 * ``record``: ``on`` (bool): start recording the run into a new ``recording.mcap`` (in the
   engine's output folder) or stop (the file is finished); telemetry's ``recording`` names the file;
@@ -54,7 +55,8 @@ TELEMETRY: :meth:`wbosc.behaviors.runtime.runner.BehaviorRunner.snapshot` (``tim
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
 ``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
 the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),
-``log``, ``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
+``log``, ``breakpoint`` (the last ``pause_when`` hit: ``{time, state, condition}``, or null),
+``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
 has ``gains``: ``{name: [values]}``, the gains its policy really has) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
@@ -108,7 +110,7 @@ MAX_MESSAGE_BYTES = 64 * 1024
 PREVIEW_CHARS = 60
 MAX_EVENT_TEXT = 400
 
-NO_FIELD_OPS = ("confirm", "pause", "resume", "reset", "save_gains", "ping")
+NO_FIELD_OPS = ("confirm", "pause", "resume", "step", "reset", "save_gains", "ping")
 OPS = ("set_gains", "set_goal", "set_tension", "set_internal_force_gains", "force_transition", "step_by_step", "record",
        "event", *NO_FIELD_OPS)
 EVENT_KINDS = ("ack", "rejected", "info", "error")

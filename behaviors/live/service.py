@@ -135,6 +135,8 @@ class LiveService:
         self.record_every = record_every
         self.recording: RunRecorder | None = None
         self._recordings = 0
+        self._step_requested = False  # the step command: one tick of the paused run, next loop
+        self.runner.pause_at_breakpoints = True
         if record:
             self.start_recording()
 
@@ -239,9 +241,10 @@ class LiveService:
                     self.rejected += 1
                 self._record_event("reload", ok=result.ok, message=result.message)
                 self._report_reload(result)
-            paused = runner.paused
+            stepping, self._step_requested = self._step_requested and runner.paused, False
+            paused = runner.paused and not stepping
             try:
-                command = runner.tick()
+                command = runner.step() if stepping else runner.tick()
             except Exception as exc:  # noqa: BLE001 (a bug in a tick must not end the engine)
                 if runner.safety.tripped:
                     raise  # the safe mode's own tick failed: there is nothing safer to fall back on
@@ -342,6 +345,11 @@ class LiveService:
                 return f"recording into {self.start_recording()}"
             path = self.stop_recording()
             return f"recording finished: {path}" if path is not None else "not recording"
+        if op == "step":
+            if not runner.paused:
+                raise ValueError("step runs one tick of a paused run: pause first")
+            self._step_requested = True
+            return "one tick"
         if op == "reset" and self.recording is not None:  # the clock goes back: this recording ends
             path = self.stop_recording()
             runner.reset()

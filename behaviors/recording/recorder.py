@@ -54,6 +54,7 @@ class RunRecorder:
         self.writer.put("attach", ("scene.json", "application/json",
                                    lambda: encode_geometry(plant.visual_meshes(mesh_cell))))
         self._logged = len(runner.log) - 1 if runner.log else 0  # from the state in force when recording starts
+        self._breakpoints = len(runner.breakpoints)
         self.record_seconds = 0.0  # wall time spent in record() (the recorder's cost on the servo thread)
 
     @property
@@ -73,6 +74,12 @@ class RunRecorder:
                 self.writer.put("transition", {"time": record.time, "from": record.from_state, "to": record.to_state,
                                                "cause": record.cause, "tick": round(record.time / self.runner.dt)})
             self._logged = len(log)
+        hits = self.runner.breakpoints
+        if len(hits) > self._breakpoints:
+            for hit in hits[self._breakpoints:]:
+                self.writer.put("event", {"kind": "breakpoint", "tick": round(hit.time / self.runner.dt),
+                                          **hit.as_dict()})
+            self._breakpoints = len(hits)
         self.record_seconds += time.perf_counter() - start
 
     def event(self, kind: str, **fields: Any) -> None:

@@ -105,6 +105,18 @@ class JointLimitHit:
 
 
 @dataclass(frozen=True)
+class BreakpointHit:
+    """A state's ``pause_when`` condition started to hold (the tick's time, after it ran)."""
+
+    time: float
+    state: str
+    condition: str  # as :func:`~wbosc.behaviors.runtime.conditions.describe` words it
+
+    def as_dict(self) -> dict[str, object]:
+        return {"time": round(self.time, 6), "state": self.state, "condition": self.condition}
+
+
+@dataclass(frozen=True)
 class TransitionRecord:
     time: float
     from_state: str | None
@@ -163,6 +175,9 @@ class BehaviorRunner:
         self.loop.track_supports(sorted({decl.on for state in skill.states.values()
                                          for decl in state.supports.values() if decl.on is not None}))
         self.safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
+        #: Pause (and go step by step) when a breakpoint (a state's ``pause_when``) starts to hold:
+        #: live runs; a headless run only notes the hits (``breakpoints``).
+        self.pause_at_breakpoints = False
         # where a joint counts as at its limit (computed once: the limits are the model's)
         self._near_upper = self.robot.upper_limits - JOINT_LIMIT_TOLERANCE
         self._near_lower = self.robot.lower_limits + JOINT_LIMIT_TOLERANCE
@@ -208,6 +223,7 @@ class BehaviorRunner:
         self.condition_numbers: dict[str, float] = {}  # κ per task (Eq 45) of the last tick
         self.fallen = False  # as sensed at the end of the last tick
         self.limit_hits: list[JointLimitHit] = []  # every arrival of a joint at a position limit
+        self.breakpoints: list[BreakpointHit] = []  # every breakpoint that started to hold
         self._at_limit = np.zeros(self.robot.n_actuated, dtype=np.int8)  # -1 lower, +1 upper, 0 clear
         self._tasks: dict[str, Task] = {}
         self._specs: dict[str, TaskSpec] = {}
@@ -288,6 +304,7 @@ class BehaviorRunner:
         context = self._context()
         for transition in self.state.transitions:
             track_durations(transition.when, context)
+        self._check_breakpoints(context)
         if self.pending is not None:
             return
         for transition in self.state.transitions:
@@ -304,6 +321,19 @@ class BehaviorRunner:
                 self._enter(state.on_timeout, f"timeout after {state.timeout:g} s{self._limits_hit_in_state()}")
             elif self.failed is None:
                 self.failed = f"state '{state.name}' timed out after {state.timeout:g} s{self._limits_hit_in_state()}"
+
+    def _check_breakpoints(self, context: ConditionContext) -> None:
+        """Note each ``pause_when`` condition of the state that starts to hold in this tick and,
+        with :attr:`pause_at_breakpoints`, pause in step-by-step mode (before any transition)."""
+        for index, condition in enumerate(self.state.pause_when):
+            track_durations(condition, context)
+            if not holds(condition, context):
+                self._breakpoints_holding.discard(index)
+            elif index not in self._breakpoints_holding:
+                self._breakpoints_holding.add(index)
+                self.breakpoints.append(BreakpointHit(self.time, self.current_state, describe(condition)))
+                if self.pause_at_breakpoints:
+                    self.paused = self.step_by_step = True
 
     def _context(self) -> ConditionContext:
         context = self._condition_context
@@ -354,6 +384,7 @@ class BehaviorRunner:
         self.time_in_state = 0.0
         self.pending = None
         self._condition_context = ConditionContext(0.0, None, {}, {}, set(), False)  # type: ignore[arg-type]
+        self._breakpoints_holding: set[int] = set()  # indices of the state's pause_when that hold
         specs = list(state.tasks) + ([state.posture] if state.posture is not None else [])
         tasks: dict[str, Task] = {}
         kept: set[str] = set()
@@ -408,8 +439,8 @@ class BehaviorRunner:
         self._condition_context.primitive = self.primitive
         self._needs_contact_forces = any(
             isinstance(condition, ContactForce)
-            for transition in state.transitions
-            for condition in walk_conditions(transition.when)
+            for when in (*(transition.when for transition in state.transitions), *state.pause_when)
+            for condition in walk_conditions(when)
         )
         self.loop.sense()  # the model at the entry state: goals read frames, errors refreshed
         self._tracks = {}
@@ -447,6 +478,16 @@ class BehaviorRunner:
 
     def resume(self) -> None:
         self.paused = False
+
+    def step(self) -> TorqueCommand | None:
+        """While paused: run exactly one tick and stay paused (the operator steps tick by tick)."""
+        if not self.paused:
+            raise ValueError("step runs one tick of a paused run: pause first")
+        self.paused = False
+        try:
+            return self.tick()
+        finally:
+            self.paused = True
 
     def set_step_by_step(self, on: bool) -> None:
         self.step_by_step = bool(on)
@@ -717,4 +758,5 @@ class BehaviorRunner:
             "safety": self.safety.trip.as_dict() if self.safety.trip is not None else None,
             "torque_max": float(np.max(np.abs(self.last_torques))) if self.last_torques is not None else 0.0,
             "log": [[r.time, r.from_state, r.to_state, r.cause] for r in self.log[-20:]],
+            "breakpoint": self.breakpoints[-1].as_dict() if self.breakpoints else None,
         }

@@ -12,7 +12,7 @@ from wbosc.behaviors.format.loading.nodes import check_keys, is_number, mapping,
 from wbosc.behaviors.format.loading.parameters import number, resolve
 from wbosc.behaviors.format.loading.tasks import posture as load_posture
 from wbosc.behaviors.format.loading.tasks import task as load_task
-from wbosc.behaviors.format.loading.transitions import state_ref, transition
+from wbosc.behaviors.format.loading.transitions import breakpoints, state_ref, transition
 from wbosc.behaviors.format.skill import ContactSupportDecl, StateSpec, TaskSpec
 from wbosc.controller.problems import Span, unknown_name_hint
 from wbosc.controller.yaml_source import YMap, YNode, YScalar, YSeq
@@ -97,6 +97,7 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
         spec = transition(ctx, node, state_names, task_names, f"{where}: transitions[{index}]")
         if spec is not None:
             transitions.append(spec)
+    pause_when = breakpoints(ctx, get("pause_when"), task_names, f"{where}: pause_when")
     description = get("description")
     return StateSpec(
         name=name,
@@ -113,6 +114,7 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
         abstract=merged.abstract,
         supports=supports,
         start_motion=start_motion,
+        pause_when=pause_when,
     )
 
 

@@ -20,7 +20,7 @@ from wbosc.behaviors.format.skill import (
     TransitionSpec,
 )
 from wbosc.controller.problems import one_of, unknown_name_hint
-from wbosc.controller.yaml_source import YNode, YScalar, kind
+from wbosc.controller.yaml_source import YNode, YScalar, YSeq, kind
 
 
 def state_ref(ctx: Context, node: YNode | None, state_names: list[str], what: str) -> str | None:
@@ -46,14 +46,17 @@ def transition(ctx: Context, node: YNode, state_names: list[str], tasks: list[st
     if not require(ctx, body, fmt.REQUIRED_TRANSITION, what):
         return None
     target = state_ref(ctx, body.get("to"), state_names, f"{what}: to")
-    when = _condition(ctx, body.get("when"), tasks, f"{what}: when")
+    when = condition(ctx, body.get("when"), tasks, f"{what}: when")
     confirm = boolean(ctx, body.get("confirm"), f"{what}: confirm")
     if target is None or when is None:
         return None
     return TransitionSpec(target, when, confirm, body.span)
 
 
-def _condition(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> Condition | None:
+def condition(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> Condition | None:
+    """A transition condition (the ``when:`` of a transition, a ``pause_when:`` entry): one key of
+    ``CONDITION_KEYS`` naming tasks of this state among ``tasks``; None (and the problem reported)
+    when it is not one."""
     body = mapping(ctx, node, what)
     if body is None:
         return None
@@ -87,12 +90,12 @@ def _condition(ctx: Context, node: YNode | None, tasks: list[str], what: str) ->
         if not items.items:
             ctx.err(items, f"{key}: list at least one condition")
             return None
-        subs = [_condition(ctx, item, tasks, f"{key}[{i}]") for i, item in enumerate(items.items)]
+        subs = [condition(ctx, item, tasks, f"{key}[{i}]") for i, item in enumerate(items.items)]
         if any(s is None for s in subs):
             return None
         return (AllOf if key == "all" else AnyOf)(tuple(subs), span)  # type: ignore[arg-type]
     if key == "not":
-        sub = _condition(ctx, value, tasks, "not")
+        sub = condition(ctx, value, tasks, "not")
         return None if sub is None else Not(sub, span)
     args = mapping(ctx, value, key)
     if args is None:
@@ -136,6 +139,17 @@ def _condition(ctx: Context, node: YNode | None, tasks: list[str], what: str) ->
             or duration is None:
         return None
     return ContactForce(contact, above, below, span, duration)
+
+
+def breakpoints(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> tuple[Condition, ...]:
+    """``pause_when:``: one condition or a list of them; each pauses a live run when it starts to hold."""
+    if node is None:
+        return ()
+    if isinstance(node, YSeq):
+        found = [condition(ctx, item, tasks, f"{what}[{i}]") for i, item in enumerate(node.items)]
+    else:
+        found = [condition(ctx, node, tasks, what)]
+    return tuple(c for c in found if c is not None)
 
 
 def _task_ref(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> str | None:
