@@ -409,6 +409,15 @@ class MujocoPlant:
         self._drive_objects()
         mujoco.mj_step(self.model, self.data)
 
+    def physics_state(self) -> np.ndarray:
+        """Everything MuJoCo needs to continue bit for bit (``mj_getState`` with
+        ``mjSTATE_INTEGRATION``: time, positions, velocities, actuation, warm start, mocap...), as
+        one float64 vector; what a recording's checkpoints hold and a fork compares."""
+        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return state
+
     @property
     def time(self) -> float:
         """Simulated time (s)."""

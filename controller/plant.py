@@ -113,6 +113,10 @@ class Plant(Protocol):
         """One merged mesh per drawn body (robot visuals and scene objects), simplified on a
         ``cell`` metre grid (0: full detail)."""
 
+    def physics_state(self) -> np.ndarray:
+        """The simulation's complete state as a vector (a simulated plant; what continuing it bit for
+        bit needs): recordings store it as checkpoints and a fork compares against them."""
+
     def drawn_body_ids(self) -> np.ndarray:
         """The ``body_id`` of each mesh :meth:`visual_meshes` gives, in its order, without building
         the meshes."""

@@ -71,6 +71,7 @@ from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
 from wbosc.behaviors.recording.recorder import RunRecorder
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
+from wbosc.behaviors.runtime.operator_commands import apply_command
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, Trip
 from wbosc.behaviors.runtime.skill_info import skill_info
@@ -200,11 +201,7 @@ class LiveService:
         folder.mkdir(parents=True, exist_ok=True)
         self._recordings += 1
         name = RECORDING_NAME if self._recordings == 1 else f"recording-{self._recordings}.mcap"
-        try:
-            text = self.path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
-            text = ""
-        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=text,
+        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=_read_text(self.path),
                                      info={"mode": "live"}, blocking=False)
         return self.recording.path
 
@@ -239,7 +236,8 @@ class LiveService:
                 result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
-                self._record_event("reload", ok=result.ok, message=result.message)
+                self._record_event("reload", ok=result.ok, message=result.message,
+                                   skill=_read_text(self.path) if result.ok else None)
                 self._report_reload(result)
             stepping, self._step_requested = self._step_requested and runner.paused, False
             paused = runner.paused and not stepping
@@ -307,31 +305,6 @@ class LiveService:
     def _apply(self, command: protocol.Command) -> str | None:
         """Apply a COMMAND; the ack text, or None when the answer comes later (saving gains)."""
         runner, op, args = self.runner, command.op, command.args
-        if op == "set_gains":
-            runner.set_gains(args["task"], **{key: args[key] for key in protocol.GAIN_NAMES if key in args})
-            gains = runner.task(args["task"]).policy.gains()
-            return f"gains of '{args['task']}': " + ", ".join(f"{name} {_short(value)}" for name, value in gains.items())
-        if op == "set_goal":
-            runner.set_task_goal(args["task"], args["value"])
-            return f"goal of '{args['task']}' set"
-        if op == "set_tension":
-            runner.set_tension(args["pair"], args["value"])
-            return f"tension of '{args['pair']}' set to {args['value']:g} N"
-        if op == "set_internal_force_gains":
-            gains = runner.set_internal_force_gains(**args)
-            return f"internal-force gains: kp {gains.kp:g}, ki {gains.ki:g}, limit {gains.limit:g}"
-        if op == "force_transition":
-            runner.force_transition(args["to"])
-            return f"forced transition to '{args['to']}'"
-        if op == "confirm":
-            runner.confirm()
-            return "transition confirmed"
-        if op == "step_by_step":
-            runner.set_step_by_step(args["on"])
-            return f"step-by-step {'on' if args['on'] else 'off'}"
-        if op == "event":
-            runner.post_event(args["name"])
-            return f"event '{args['name']}' posted"
         if op == "save_gains":
             tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
             internal = runner.tuned_internal_force_gains()
@@ -354,8 +327,7 @@ class LiveService:
             path = self.stop_recording()
             runner.reset()
             return f"reset done; recording finished: {path}"
-        getattr(runner, op)()  # pause, resume, reset
-        return f"{op} done"
+        return apply_command(runner, op, args)
 
     def _save_gains(self, message_id: str, tuned: dict[tuple[str, str], TunedGains],
                     internal: dict[str, dict[str, float]]) -> None:
@@ -409,5 +381,9 @@ class LiveService:
         return skill_info(self.runner.skill, str(self.path), self.runner.teleop_targets())
 
 
-def _short(values: np.ndarray) -> str:
-    return f"{values[0]:g}" if np.allclose(values, values[0]) else "[" + ", ".join(f"{v:g}" for v in values) + "]"
+def _read_text(path: Path) -> str:
+    """A skill file's text for a recording ("" when it cannot be read: the run goes on)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return ""

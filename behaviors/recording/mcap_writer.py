@@ -16,7 +16,8 @@ Channels (``log_time``: simulated time in ns):
 * ``/wbosc/transitions``: JSON ``{time, from, to, cause}``, one per state change;
 * ``/wbosc/events``: JSON, what the operator and the engine did as it arrived (commands with their
   outcome, teleop steps, hot reloads), with the ``tick`` and ``time`` it was applied at;
-* ``/wbosc/checkpoints``: the state a run resumes from (:mod:`~wbosc.behaviors.recording.checkpoint`).
+* ``/wbosc/checkpoints``: the plant's complete physics state every 0.1 s
+  (:mod:`~wbosc.behaviors.recording.checkpoint`).
 
 Attachments: ``skill.yaml`` (the skill file as run), ``scene.json`` (the drawn meshes,
 :func:`wbosc.behaviors.live.geometry.encode`, built off the servo thread), and at the end
@@ -42,6 +43,7 @@ import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from wbosc.behaviors.recording.blocks import ENCODING, BlockBuilder
+from wbosc.behaviors.recording.checkpoint import ENCODING as CHECKPOINT_ENCODING
 
 FORMAT_VERSION = 1
 PROFILE = "wbosc"
@@ -102,7 +104,7 @@ class RecordingWriter:
             schema = self._writer.register_schema(topic.rsplit("/", 1)[-1], "jsonschema",
                                                   json.dumps(_JSON_SCHEMAS[topic]).encode())
             self._channels[topic] = self._writer.register_channel(topic, "json", schema)
-        self._channels[CHECKPOINTS] = self._writer.register_channel(CHECKPOINTS, "wbosc-checkpoint", 0)
+        self._channels[CHECKPOINTS] = self._writer.register_channel(CHECKPOINTS, CHECKPOINT_ENCODING, 0)
         self._stream.flush()
         self._thread = threading.Thread(target=self._run, name="wbosc-recording", daemon=True)
         self._thread.start()

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from wbosc.behaviors.live.geometry import encode as encode_geometry
+from wbosc.behaviors.recording import checkpoint
 from wbosc.behaviors.recording.mcap_writer import BLOCK_SECONDS, RecordingWriter
 from wbosc.behaviors.recording.sampler import TickSampler
 from wbosc.behaviors.runtime.runner import BehaviorRunner
@@ -45,7 +46,8 @@ class RunRecorder:
         self.writer = RecordingWriter(self.path, {
             "skill": skill.name, "skill_path": str(skill.path), "robot": skill.robot, "seed": runner.seed,
             "timestep": runner.dt, "every": self.every, "initial_state": skill.initial_state,
-            "friction": runner.robot.robot.friction_coefficient,
+            "friction": runner.robot.robot.friction_coefficient, "safe_mode": runner.safety.mode,
+            "saturation_time": runner.safety.saturation_time, "model_rate": skill.model_rate,
             "started": time.time(), **(info or {})}, blocking=blocking)
         self.writer.put("attach", ("skill.yaml", "application/yaml", skill_text.encode()))
         self.writer.put("attach", ("skill_info.json", "application/json", json.dumps(
@@ -55,6 +57,7 @@ class RunRecorder:
                                    lambda: encode_geometry(plant.visual_meshes(mesh_cell))))
         self._logged = len(runner.log) - 1 if runner.log else 0  # from the state in force when recording starts
         self._breakpoints = len(runner.breakpoints)
+        self._next_checkpoint = runner.time
         self.record_seconds = 0.0  # wall time spent in record() (the recorder's cost on the servo thread)
 
     @property
@@ -68,6 +71,11 @@ class RunRecorder:
         finished = self.sampler.add(command)
         if finished is not None:
             self.writer.put("block", finished)
+        runner = self.runner
+        if runner.time >= self._next_checkpoint - 1e-9:
+            self._next_checkpoint = runner.time + checkpoint.CHECKPOINT_SECONDS
+            self.writer.put("checkpoint", (runner.time, checkpoint.encode(round(runner.time / runner.dt), runner.time,
+                                                                          runner.plant.physics_state())))
         log = self.runner.log
         if len(log) > self._logged:
             for record in log[self._logged:]:
