@@ -207,6 +207,11 @@ def add_replay_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--measure", action="store_true",
                         help=f"print how long opening took and the time to draw {MEASURED_FRAMES} frames at random "
                              "times (median, p99), then exit")
+    parser.add_argument("--fork-at", type=float, metavar="T",
+                        help="fork the run at T s: run the recorded skill again to T, then on (with --skill) to the "
+                             "recording's end; the fork is shown over the recording (ghost robot, dashed curves)")
+    parser.add_argument("--skill", metavar="EDITED.yaml",
+                        help="the skill a fork goes on with from T (same robot and scene; default: the recorded one)")
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -222,7 +227,20 @@ def run_replay(args: argparse.Namespace) -> int:
         print(f"wbosc replay: {exc}", file=sys.stderr)
         return 1
     read = time.perf_counter()
-    app = ReplayApp(recording, args.host, args.port, args.allow_host)
+    try:
+        make_fork = _fork_maker(recording.path, args.skill)
+    except ValueError as exc:  # the edited skill does not load
+        print(f"wbosc replay: {exc}", file=sys.stderr)
+        return 1
+    ghost = None
+    if args.fork_at is not None:
+        try:
+            ghost = make_fork(args.fork_at)
+        except ValueError as exc:  # ForkError: outside the recording, not reproducible...
+            print(f"wbosc replay: {exc}", file=sys.stderr)
+            return 1
+        read = time.perf_counter()
+    app = ReplayApp(recording, args.host, args.port, args.allow_host, fork=make_fork, ghost=ghost)
     shown = time.perf_counter()
     minutes = (recording.end_time - recording.start_time) / 60.0
     print(f"replay: http://{args.host}:{app.port}  ·  {recording.path} ({minutes:.1f} simulated min, "
@@ -237,6 +255,33 @@ def run_replay(args: argparse.Namespace) -> int:
     finally:
         app.close()
     return 0
+
+
+def _fork_maker(path: Path, edited: str | None) -> Callable[[float], object]:
+    """What makes a fork of the recording at ``path`` at a time: its own reader (the replay's is
+    busy drawing), the edited skill if any, the fork recorded in ``<run>/fork-<T>/``."""
+    from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415
+    from wbosc.behaviors.recording.fork import resume_at, run_fork  # noqa: PLC0415
+    from wbosc.behaviors.recording.reader import Recording  # noqa: PLC0415
+
+    skill, text = None, None
+    if edited is not None:
+        try:
+            skill, text = load_skill(edited), Path(edited).read_text(encoding="utf-8")
+        except (SkillError, OSError) as exc:
+            raise ValueError(f"{edited}: {exc}") from None
+
+    def make(at: float) -> object:
+        with Recording.open(path) as source:
+            print(f"fork: running {source.info.get('skill', '?')} again to t = {at:g} s ...", flush=True)
+            fork = resume_at(source, at, skill)
+            out = path.parent / f"fork-{fork.runner.time:.3f}"
+            forked = run_fork(fork, out, text if text is not None else source.skill_text)
+        print(f"fork: {fork.checked} physics checkpoints matched on the way; "
+              f"{fork.reloaded or 'the recorded skill'}; recorded into {forked}", flush=True)
+        return Recording.open(forked)
+
+    return make
 
 
 def _measure_replay(app: object) -> int:

@@ -8,6 +8,10 @@ view); the state machine (:class:`~wbosc.gui.state_graph.StateGraph`) with the s
 highlighted; the whole run's task errors and contact forces plotted with a cursor at that time;
 the transitions as buttons that jump to them; the operator's and the engine's events.
 
+With a fork (``--fork-at``, or the **Fork here** button: :mod:`wbosc.behaviors.recording.fork`) the
+fork's robot is drawn as a translucent ghost over the recorded one from the fork time on, and its
+curves are overlaid on the plots (dashed, "(fork)").
+
 Every widget only asks for a time (:meth:`ReplayApp.seek`); one render thread draws the newest
 time asked for (a fast scrub skips the frames in between instead of queueing them), so a frame
 appears one decode and one scene update after the slider moved: :meth:`ReplayApp.render_time`
@@ -19,7 +23,7 @@ from __future__ import annotations
 import html
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -78,14 +82,64 @@ def with_cursor(times: np.ndarray, series: Sequence[np.ndarray], at: float) -> t
     return (x, *columns, cursor)
 
 
+GHOST_COLOR = (90, 170, 255)
+GHOST_OPACITY = 0.35
+FORK_SUFFIX = " (fork)"
+
+
+def overview_series(lines: list[dict[str, Any]], field: str) -> dict[str, np.ndarray]:
+    """Per name, the overview's ``field`` (``errors`` or ``forces``) line by line (NaN where absent)."""
+    names = sorted({name for line in lines for name in line[field]})
+    return {name: np.array([line[field].get(name, np.nan) for line in lines]) for name in names}
+
+
+def _resampled(times: np.ndarray, lines: list[dict[str, Any]], field: str) -> dict[str, np.ndarray]:
+    """A fork's overview series on the original's times (NaN before the fork and after its end)."""
+    if not lines:
+        return {}
+    own = np.array([line["time"] for line in lines])
+    inside = (times >= own[0]) & (times <= own[-1])
+    found = {}
+    for name, values in overview_series(lines, field).items():
+        resampled = np.full(len(times), np.nan)
+        resampled[inside] = np.interp(times[inside], own, values)
+        found[name + FORK_SUFFIX] = resampled
+    return found
+
+
+class _Ghost:
+    """The fork's robot and objects: translucent meshes posed from the fork's recording."""
+
+    def __init__(self, server: viser.ViserServer, recording: Recording) -> None:
+        self.recording = recording
+        self.handles = [server.scene.add_mesh_simple(f"/ghost/{mesh.body_id}_{mesh.name}", mesh.vertices, mesh.faces,
+                                                     color=GHOST_COLOR, opacity=GHOST_OPACITY, visible=False)
+                        for mesh in recording.meshes()]
+
+    def show(self, at: float) -> None:
+        inside = self.recording.start_time <= at <= self.recording.end_time
+        if inside:
+            cells = self.recording.frame(at).cells
+            for handle, position, quat in zip(self.handles, cells["body_pos"], cells["body_quat"]):
+                handle.position, handle.wxyz = position, quat
+        for handle in self.handles:
+            if handle.visible != inside:
+                handle.visible = inside
+
+    def remove(self) -> None:
+        for handle in self.handles:
+            handle.remove()
+
+
 class _OverviewChart:
-    """One uPlot chart of overview series over the whole run, with the cursor."""
+    """One uPlot chart of overview series over the whole run, with the cursor (a fork's series dashed)."""
 
     def __init__(self, gui: viser.GuiApi, title: str, times: np.ndarray, series: dict[str, np.ndarray]) -> None:
         self.times, self.names = times, list(series)
         self.values = [series[name] for name in self.names]
         styles = (uplot.Series(label="t (s)"),
-                  *(uplot.Series(label=name, stroke=COLORS[i % len(COLORS)], width=1.5)
+                  *(uplot.Series(label=name, stroke=COLORS[i % len(COLORS)], width=1.5,
+                                 **({"dash": [6, 4]} if name.endswith(FORK_SUFFIX) else {}))
                     for i, name in enumerate(self.names)),
                   uplot.Series(label="now", stroke="#000000", width=1))
         self.handle = gui.add_uplot(with_cursor(times, self.values, 0.0), styles, title=title, aspect=2.0,
@@ -98,8 +152,10 @@ class _OverviewChart:
 class ReplayApp:
     """A viser server showing one recording (see the module docstring)."""
 
-    def __init__(self, recording: Recording, host: str, port: int, allow_hosts: Sequence[str] = ()) -> None:
+    def __init__(self, recording: Recording, host: str, port: int, allow_hosts: Sequence[str] = (),
+                 fork: Callable[[float], Recording] | None = None, ghost: Recording | None = None) -> None:
         self.recording = recording
+        self._fork = fork  # makes a fork at a time (the Fork here button); None: no button
         self.server, self.access = guarded_viser_server(host, port, allow_hosts)
         self.server.gui.configure_theme(control_width="large")
         self.server.scene.configure_default_lights(cast_shadow=False)
@@ -118,9 +174,12 @@ class ReplayApp:
         self._asked_at = time.perf_counter()
         info = recording.skill_info
         self.graph = StateGraph(info) if info.get("states") else None
+        self.ghost: _Ghost | None = None
+        self.charts: list[_OverviewChart] = []
+        self._plots_folder: viser.GuiFolderHandle | None = None
         self._build_timeline()
         self._build_state_machine()
-        self._build_plots()
+        self.set_ghost(ghost)
         self._render(recording.start_time)
 
     @property
@@ -140,6 +199,10 @@ class ReplayApp:
                                          recording.start_time)
             self.controls = gui.add_button_group("Play", ("◀ tick", "▶ play", "⏸ pause", "tick ▶"))
             self.speed = gui.add_dropdown("speed", SPEEDS, initial_value="1")
+            if self._fork is not None:
+                fork_button = gui.add_button("Fork here", hint="run the recorded skill again to this time, then on "
+                                                               "(with the edited skill given to wbosc replay --skill)")
+                fork_button.on_click(lambda event: self._start_fork())
 
         @self.slider.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -179,22 +242,49 @@ class ReplayApp:
         with gui.add_folder("Tasks", order=2):
             self.tasks = gui.add_html("")
 
-    def _build_plots(self) -> None:
+    def set_ghost(self, ghost: Recording | None) -> None:
+        """Show ``ghost`` (a fork's recording) over the recorded run, or none; rebuilds the plots."""
+        if self.ghost is not None:
+            self.ghost.remove()
+            self.ghost.recording.close()
+        self.ghost = _Ghost(self.server, ghost) if ghost is not None else None
+        if self._plots_folder is not None:
+            self._plots_folder.remove()
+        self.charts, self._plots_folder = [], None
         lines = self.recording.overview
-        self.charts: list[_OverviewChart] = []
         if not lines:
             return
         times = np.array([line["time"] for line in lines])
-        tasks = sorted({name for line in lines for name in line["errors"]})
-        contacts = sorted({name for line in lines for name in line["forces"]})
+        extra = ghost.overview if ghost is not None else []
         gui = self.server.gui
-        with gui.add_folder("Plots", order=3):
-            if tasks:
-                self.charts.append(_OverviewChart(gui, "task error norm (largest per block)", times, {
-                    name: np.array([line["errors"].get(name, np.nan) for line in lines]) for name in tasks}))
-            if contacts:
-                self.charts.append(_OverviewChart(gui, "contact normal force (N)", times, {
-                    name: np.array([line["forces"].get(name, np.nan) for line in lines]) for name in contacts}))
+        self._plots_folder = gui.add_folder("Plots", order=3)
+        with self._plots_folder:
+            for field, title in (("errors", "task error norm (largest per block)"), ("forces", "contact normal force (N)")):
+                series = {**overview_series(lines, field), **_resampled(times, extra, field)}
+                if series:
+                    self.charts.append(_OverviewChart(gui, title, times, series))
+        self._next_plot = 0.0
+        self._wanted.set()
+
+    def _start_fork(self) -> None:
+        """The Fork here button: make the fork off the GUI's threads, then show it as the ghost."""
+        at = self._shown_time()
+        self._notify("Fork", f"re-running the recorded run to t = {at:.3f} s, then on to its end…", "blue")
+
+        def work() -> None:
+            try:
+                ghost = self._fork(at)  # type: ignore[misc]
+            except ValueError as exc:  # ForkError, SkillError: said, not raised
+                self._notify("Fork failed", str(exc), "red")
+                return
+            self.set_ghost(ghost)
+            self._notify("Fork", f"the fork from t = {at:.3f} s is drawn as the blue ghost and dashed curves", "green")
+
+        threading.Thread(target=work, name="wbosc-fork", daemon=True).start()
+
+    def _notify(self, title: str, body: str, color: str) -> None:
+        for client in self.server.get_clients().values():
+            client.add_notification(title, body, auto_close_seconds=NOTIFY_SECONDS, color=color)  # type: ignore[arg-type]
 
     # -- seeking and drawing --------------------------------------------------------------------
     def seek(self, at: float) -> None:
@@ -212,14 +302,14 @@ class ReplayApp:
         return self.shown.time if self.shown is not None else self._requested
 
     def _goal_dragged(self, task: str, value: list[float]) -> None:
-        for client in self.server.get_clients().values():
-            client.add_notification("Replay", f"'{task}': goals are as recorded here; fork the run to change them",
-                                    auto_close_seconds=NOTIFY_SECONDS, color="yellow")
+        self._notify("Replay", f"'{task}': goals are as recorded here; fork the run to change them", "yellow")
 
     def _render(self, at: float) -> Frame:
         frame = self.recording.frame(at)
         self.shown = frame
         self.scene.update(frame_view(frame, self.friction))
+        if self.ghost is not None:
+            self.ghost.show(frame.time)
         text = f"t = **{frame.time:.3f} s** · tick {frame.tick} · state **{frame.state}**"
         if frame.layout.get("safe"):
             text += " · 🛑 safe mode"
@@ -281,6 +371,8 @@ class ReplayApp:
     def close(self) -> None:
         self.server.stop()
         self.recording.close()
+        if self.ghost is not None:
+            self.ghost.recording.close()
 
 
 def _event_text(event: dict[str, Any]) -> str:
