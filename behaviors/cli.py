@@ -188,6 +188,12 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
                         help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
                              "also runs single-rate to report the tracking cost")
+    parser.add_argument("--recording", metavar="SKILL.yaml",
+                        help="time the recorders on this skill (per tick, same run), the recording's size per "
+                             "simulated minute, and write a --minutes long recording to time wbosc replay on")
+    parser.add_argument("--minutes", type=positive_float, default=10.0,
+                        help="length of the long recording --recording writes (default 10)")
+    parser.add_argument("--out", help="output folder of --recording (default runs/recording-bench-<time>)")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -198,6 +204,13 @@ BENCH_SCENARIOS = ("standard", "four-contacts")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.recording:
+        from pathlib import Path  # noqa: PLC0415
+
+        from wbosc.behaviors.tools.recording_bench import main as recording_main  # noqa: PLC0415
+
+        return recording_main(args.recording, args.duration, args.minutes, Path(args.out) if args.out else None,
+                              args.json)
     if args.scenario == "four-contacts":
         if args.no_internal_forces or args.scaling or args.model_rate:
             print("wbosc bench: --no-internal-forces, --scaling and --model-rate apply to the standard scenario only",

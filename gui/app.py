@@ -37,17 +37,23 @@ EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
 ANNOUNCED_OPS = ("save_gains", "reset", "record")
 
 
+def gui_server(host: str, port: int, allow_hosts: Sequence[str] = ()) -> tuple[Any, Any]:
+    """The viser server of a wbosc GUI (live or replay): Host / Origin checks, theme, lights, camera."""
+    server, access = guarded_viser_server(host, port, allow_hosts)
+    server.gui.configure_theme(control_width="large")
+    server.scene.configure_default_lights(cast_shadow=False)
+    server.initial_camera.position = INITIAL_CAMERA
+    server.initial_camera.look_at = CAMERA_TARGET
+    return server, access
+
+
 class GuiApp:
     """One viser server showing one engine session."""
 
     def __init__(self, host: str, port: int, listen: Sequence[str], connect: Sequence[str],
                  session: str = protocol.DEFAULT_SESSION, allow_hosts: Sequence[str] = (),
                  security: ZenohSecurity | None = None) -> None:
-        self.server, self.access = guarded_viser_server(host, port, allow_hosts)  # Host / Origin checks
-        self.server.gui.configure_theme(control_width="large")
-        self.server.scene.configure_default_lights(cast_shadow=False)
-        self.server.initial_camera.position = INITIAL_CAMERA
-        self.server.initial_camera.look_at = CAMERA_TARGET
+        self.server, self.access = gui_server(host, port, allow_hosts)
         self.status = self.server.gui.add_markdown("Engine: connecting…", order=-1)
         self._latest: dict[str, Any] | None = None
         self._fresh = threading.Event()

@@ -31,11 +31,10 @@ import viser
 import viser.uplot as uplot
 
 from wbosc.behaviors.recording.reader import Frame, Recording
-from wbosc.gui.app import CAMERA_TARGET, INITIAL_CAMERA, NOTIFY_SECONDS
+from wbosc.gui.app import NOTIFY_SECONDS, gui_server
 from wbosc.gui.panels import COLORS
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.state_graph import StateGraph
-from wbosc.gui.web_access import guarded_viser_server
 
 SPEEDS = ("0.1", "0.25", "0.5", "1", "2", "4", "10")
 PLAY_PERIOD = 0.03  # s between frames while playing
@@ -156,11 +155,7 @@ class ReplayApp:
                  fork: Callable[[float], Recording] | None = None, ghost: Recording | None = None) -> None:
         self.recording = recording
         self._fork = fork  # makes a fork at a time (the Fork here button); None: no button
-        self.server, self.access = guarded_viser_server(host, port, allow_hosts)
-        self.server.gui.configure_theme(control_width="large")
-        self.server.scene.configure_default_lights(cast_shadow=False)
-        self.server.initial_camera.position = INITIAL_CAMERA
-        self.server.initial_camera.look_at = CAMERA_TARGET
+        self.server, self.access = gui_server(host, port, allow_hosts)
         self.friction = float(recording.info.get("friction", 0.8))
         self.scene = SceneView(self.server, self._goal_dragged)
         self.scene.build(recording.meshes())

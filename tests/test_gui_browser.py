@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import re
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import pytest
 from playwright import sync_api
@@ -63,14 +65,23 @@ def setup(tmp_path_factory):
     running.close()
 
 
-@pytest.fixture(scope="module")
-def page(setup):
+@contextmanager
+def browser_page(url: str, timeout_ms: float | None = None) -> Iterator[sync_api.Page]:
+    """Debian's Chromium, headless, on ``url`` (``timeout_ms``: Playwright's default wait)."""
     with sync_api.sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         page = browser.new_page(viewport=VIEWPORT)
-        page.goto(setup.url)
+        if timeout_ms is not None:
+            page.set_default_timeout(timeout_ms)
+        page.goto(url)
         yield page
         browser.close()
+
+
+@pytest.fixture(scope="module")
+def page(setup):
+    with browser_page(setup.url) as page:
+        yield page
 
 
 #: The browser's scene nodes under a prefix (viser's E2E hook), with their small props only.

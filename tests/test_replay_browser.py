@@ -14,7 +14,7 @@ from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
 from wbosc.behaviors.recording.reader import Recording
 from live_helpers import Process, free_port, wait_until, wbosc
-from test_gui_browser import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, require_chromium
+from test_gui_browser import browser_page, require_chromium
 
 REACH = Path(__file__).resolve().parents[1] / "yaml_skills" / "reach.yaml"
 HAND = "right_wrist_yaw_link"  # the body of the right hand (the rubber hand is fused into it)
@@ -40,14 +40,9 @@ def replay(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def page(replay):
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport=VIEWPORT)
-        page.set_default_timeout(60000)  # software WebGL on a shared 2-core machine
-        page.goto(replay[1])
-        sync_api.expect(page.get_by_text("Timeline").first).to_be_visible(timeout=30000)
+    with browser_page(replay[1], timeout_ms=60000) as page:  # software WebGL on a shared 2-core machine
+        sync_api.expect(page.get_by_text("Timeline").first).to_be_visible()
         yield page
-        browser.close()
 
 
 def _hand_node(out: Path) -> tuple[str, int]:

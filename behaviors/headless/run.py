@@ -26,7 +26,7 @@ from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.recorder import Recorder
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
-from wbosc.behaviors.recording.recorder import MESH_CELL, RunRecorder
+from wbosc.behaviors.recording.recorder import MESH_CELL, RunRecorder, skill_file_text
 from wbosc.behaviors.runtime.hot_reload import SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME
@@ -101,7 +101,7 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
     runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
                             saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
-    recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every, skill_text=_skill_text(skill),
+    recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every, skill_text=skill_file_text(skill.path),
                              info={"mode": "headless", "duration": options.duration}, mesh_cell=options.record_mesh_cell)
                  if options.record else None)
     watcher = SkillWatcher(options.skill) if options.watch else None
@@ -129,14 +129,6 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
         verdict = f"stopped in safe mode ({runner.safety.trip.reason})"
     _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
     return HeadlessRun(runner, recorder, metrics, out, recording)
-
-
-def _skill_text(skill: Skill) -> str:
-    """The skill file as it is run (recorded so that a replay or a fork needs nothing else)."""
-    try:
-        return Path(skill.path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return ""
 
 
 def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plots: bool = True) -> dict:
@@ -184,7 +176,7 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, recording: RunRecorder
             if result is not None:
                 if recording is not None:
                     recording.event("reload", ok=result.ok, message=result.message,
-                                    skill=_skill_text(runner.skill) if result.ok else None)
+                                    skill=skill_file_text(runner.skill.path) if result.ok else None)
                 _say(options, "  " + result.message)
                 for line in result.problems:
                     _say(options, "    " + line)

@@ -68,7 +68,7 @@ from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
-from wbosc.behaviors.recording.recorder import RunRecorder
+from wbosc.behaviors.recording.recorder import RunRecorder, skill_file_text
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.runtime.operator_commands import apply_command
@@ -201,7 +201,7 @@ class LiveService:
         folder.mkdir(parents=True, exist_ok=True)
         self._recordings += 1
         name = RECORDING_NAME if self._recordings == 1 else f"recording-{self._recordings}.mcap"
-        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=_read_text(self.path),
+        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=skill_file_text(self.path),
                                      info={"mode": "live"}, blocking=False)
         return self.recording.path
 
@@ -237,7 +237,7 @@ class LiveService:
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
                 self._record_event("reload", ok=result.ok, message=result.message,
-                                   skill=_read_text(self.path) if result.ok else None)
+                                   skill=skill_file_text(self.path) if result.ok else None)
                 self._report_reload(result)
             stepping, self._step_requested = self._step_requested and runner.paused, False
             paused = runner.paused and not stepping
@@ -379,11 +379,3 @@ class LiveService:
 
     def skill_info(self) -> dict:
         return skill_info(self.runner.skill, str(self.path), self.runner.teleop_targets())
-
-
-def _read_text(path: Path) -> str:
-    """A skill file's text for a recording ("" when it cannot be read: the run goes on)."""
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return ""

@@ -28,6 +28,14 @@ from wbosc.controller.engine import TorqueCommand
 MESH_CELL = 0.01
 
 
+def skill_file_text(path: str | Path) -> str:
+    """A skill file's text as it is run, for a recording ("" when it cannot be read: the run goes on)."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return ""
+
+
 class RunRecorder:
     """Records ``runner``'s run into ``path`` (see the module docstring).
 
