@@ -216,7 +216,7 @@ def add_replay_args(parser: argparse.ArgumentParser) -> None:
 
 def run_replay(args: argparse.Namespace) -> int:
     """``wbosc replay``: the recording in the browser (:mod:`wbosc.gui.replay`)."""
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     from wbosc.behaviors.recording.reader import Recording, RecordingError  # noqa: PLC0415 (heavy imports)
     from wbosc.gui.replay import ReplayApp  # noqa: PLC0415
 
@@ -245,8 +245,8 @@ def run_replay(args: argparse.Namespace) -> int:
     minutes = (recording.end_time - recording.start_time) / 60.0
     print(f"replay: http://{args.host}:{app.port}  ·  {recording.path} ({minutes:.1f} simulated min, "
           f"{'finished' if recording.complete else 'cut short'}); opened in {shown - start:.2f} s "
-          f"(imports {imported - start:.2f}, file {read - imported:.2f}, scene and panels {shown - read:.2f})",
-          flush=True)
+          f"(imports {imported - start:.2f}, file {read - imported:.2f}, scene and panels {shown - read:.2f}; "
+          f"{time.process_time() - cpu:.2f} s of CPU: on a loaded machine the wall time is longer)", flush=True)
     if args.measure:
         return _measure_replay(app)
     _stop_on_signals(app.stop)
@@ -291,9 +291,14 @@ def _measure_replay(app: object) -> int:
 
     recording = app.recording  # type: ignore[attr-defined]
     times = np.random.default_rng(0).uniform(recording.start_time, recording.end_time, MEASURED_FRAMES)
-    seconds = np.array([app.render_time(float(t)) for t in times]) * 1e3  # type: ignore[attr-defined]
+    seconds, cpu = [], []
+    for at in times:
+        started = time.process_time()
+        seconds.append(app.render_time(float(at)) * 1e3)  # type: ignore[attr-defined]
+        cpu.append((time.process_time() - started) * 1e3)
     print(f"scrub: {MEASURED_FRAMES} frames at random times, draw median {np.median(seconds):.1f} ms, "
-          f"p99 {np.percentile(seconds, 99):.1f} ms, max {seconds.max():.1f} ms", flush=True)
+          f"p99 {np.percentile(seconds, 99):.1f} ms, max {max(seconds):.1f} ms (CPU median {np.median(cpu):.1f} ms, "
+          f"p99 {np.percentile(cpu, 99):.1f} ms)", flush=True)
     app.close()  # type: ignore[attr-defined]
     return 0
 

@@ -6,7 +6,8 @@ way; the robot, the scene objects, the contact wrench arrows and friction cones 
 drawn as they were at that time (:class:`~wbosc.gui.scene_view.SceneView`, the live GUI's own
 view); the state machine (:class:`~wbosc.gui.state_graph.StateGraph`) with the state then active
 highlighted; the whole run's task errors and contact forces plotted with a cursor at that time;
-the transitions as buttons that jump to them; the operator's and the engine's events.
+the transition log (a list to pick one from, previous / next) that jumps to them; the operator's
+and the engine's events.
 
 With a fork (``--fork-at``, or the **Fork here** button: :mod:`wbosc.behaviors.recording.fork`) the
 fork's robot is drawn as a translucent ghost over the recorded one from the fork time on, and its
@@ -39,8 +40,6 @@ from wbosc.gui.state_graph import StateGraph
 SPEEDS = ("0.1", "0.25", "0.5", "1", "2", "4", "10")
 PLAY_PERIOD = 0.03  # s between frames while playing
 PLOT_PERIOD = 0.15  # s between plot cursor redraws
-#: Transitions listed as buttons at most (a longer log is cut, the count says so).
-MAX_TRANSITION_BUTTONS = 200
 MAX_EVENT_LINES = 200
 
 
@@ -223,14 +222,30 @@ class ReplayApp:
         gui, recording = self.server.gui, self.recording
         with gui.add_folder("State machine", order=1):
             self.graph_html = gui.add_html(self.graph.svg() if self.graph else "(no state machine recorded)")
-            transitions = recording.transitions
-            with gui.add_folder("Transitions"):
-                if len(transitions) > MAX_TRANSITION_BUTTONS:
-                    gui.add_markdown(f"the first {MAX_TRANSITION_BUTTONS} of {len(transitions)}")
-                for record in transitions[:MAX_TRANSITION_BUTTONS]:
-                    button = gui.add_button(f"{record['time']:.3f} s · {record['from'] or '●'} → {record['to']}",
-                                            hint=str(record.get("cause", "")))
-                    button.on_click(lambda event, t=float(record["time"]): self._jump(t))
+            self._transition_times = [float(record["time"]) for record in recording.transitions]
+            labels = tuple(f"{i + 1}. {record['time']:.3f} s · {record['from'] or '●'} → {record['to']} "
+                           f"({record.get('cause', '')})"[:120] for i, record in enumerate(recording.transitions))
+            self.transition_choice = gui.add_dropdown("transition", labels or ("(none)",), disabled=not labels,
+                                                      hint="jump to the first sample of the state it entered")
+            self.transition_steps = gui.add_button_group("jump", ("◀ previous transition", "next transition ▶"))
+            self._labels = labels
+
+            @self.transition_choice.on_update
+            def _(event: viser.GuiEvent) -> None:
+                if event.client is not None and labels:
+                    self._jump(self._transition_times[labels.index(self.transition_choice.value)])
+
+            @self.transition_steps.on_click
+            def _(event: viser.GuiEvent) -> None:
+                now = self._shown_time()
+                if event.target.value.startswith("◀"):
+                    earlier = [t for t in self._transition_times if t < now - self.recording.sample_period]
+                    if earlier:
+                        self._jump(earlier[-1])
+                else:
+                    later = [t for t in self._transition_times if t > now]
+                    if later:
+                        self._jump(later[0])
             with gui.add_folder("Events", expand_by_default=False):
                 lines = [f"- {e['time']:.3f} s · {html.escape(_event_text(e))}" for e in recording.events[:MAX_EVENT_LINES]]
                 gui.add_markdown("\n".join(lines) or "none")

@@ -41,7 +41,7 @@ def replay(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(replay):
     with browser_page(replay[1], timeout_ms=60000) as page:  # software WebGL on a shared 2-core machine
-        sync_api.expect(page.get_by_text("Timeline").first).to_be_visible()
+        sync_api.expect(page.get_by_text("Timeline").first).to_be_visible(timeout=120000)
         yield page
 
 
@@ -83,10 +83,10 @@ def test_the_slider_moves_the_robot_and_the_graph_shows_the_state_of_that_time(p
         sync_api.expect(page.get_by_text("t = ").first).to_contain_text(f"state {state}", timeout=20000)
 
 
-def test_a_transition_button_jumps_to_it(page):
+def test_the_transition_log_jumps_to_a_transition(page):
     _set_time(page, 0.1)
     sync_api.expect(_active_state(page)).to_have_attribute("data-state", "look", timeout=20000)
-    page.get_by_role("button", name="look → lift").click()
+    page.get_by_role("button", name="next transition ▶").click()
     sync_api.expect(page.get_by_text("t = ").first).to_contain_text("state lift", timeout=20000)
     sync_api.expect(page.get_by_text("t = ").first).to_contain_text("t = 0.67", timeout=20000)
     sync_api.expect(_active_state(page)).to_have_attribute("data-state", "lift", timeout=20000)
