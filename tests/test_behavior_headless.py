@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from console import wbosc_executable
 
+from wbosc.behaviors.recording.reader import Recording
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.robot_names import robot_names
 
@@ -199,6 +200,10 @@ def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
     for name in ("errors.png", "com.png", "contacts.png", "torques.png"):
         data = (run.out / name).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 1000, name
+
+    with Recording.open(run.out) as recording:  # the run, recorded for wbosc replay, ends where the metrics do
+        assert recording.complete and [t["to"] for t in recording.transitions] == [t[2] for t in transitions[1:]]
+        assert recording.end_time == pytest.approx(metrics["sim_time_s"], abs=5e-3)
 
 
 def test_reach_is_quick(runs: dict[str, Run]) -> None:

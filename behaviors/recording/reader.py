@@ -16,6 +16,7 @@ from __future__ import annotations
 import bisect
 import io
 import json
+import struct
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
@@ -120,14 +121,16 @@ class Recording:
         try:
             if not recording._open_indexed():
                 recording._scan()
-        except (McapError, OSError, ValueError, EOFError) as exc:
+            if not recording._chunks and not recording.info:
+                raise RecordingError(f"{file}: holds no wbosc run")
+            recording._starts = [chunk.start for chunk in recording._chunks]
+            recording._index_samples()
+        except RecordingError:
             recording.close()
-            raise RecordingError(f"{file}: not a readable MCAP recording ({exc})") from None
-        if not recording._chunks and not recording.info:
+            raise
+        except (McapError, OSError, ValueError, EOFError, struct.error, KeyError, TypeError) as exc:
             recording.close()
-            raise RecordingError(f"{file}: holds no wbosc run")
-        recording._starts = [chunk.start for chunk in recording._chunks]
-        recording._index_samples()
+            raise RecordingError(f"{file}: not a readable wbosc recording ({type(exc).__name__}: {exc})") from None
         return recording
 
     def close(self) -> None:
@@ -148,7 +151,7 @@ class Recording:
         try:
             reader = SeekingReader(handle, record_size_limit=RECORD_LIMIT)
             summary = reader.get_summary()
-        except (McapError, ValueError, EOFError, OSError):
+        except (McapError, ValueError, EOFError, OSError, struct.error):
             return False
         if summary is None:
             return False
@@ -181,7 +184,7 @@ class Recording:
                 record = next(records)
             except StopIteration:
                 break
-            except (McapError, ValueError, EOFError, OSError, IndexError):  # cut short: keep what came before
+            except (McapError, ValueError, EOFError, OSError, IndexError, struct.error):  # cut short: keep what came before
                 break
             if isinstance(record, Chunk):
                 chunks.append(_ChunkRef(record.message_start_time, record.message_end_time, None, record))
