@@ -166,6 +166,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
                              "drawn from this seed (same seed, same run); default: exactly at home")
     parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--record", action=argparse.BooleanOptionalAction, default=None,
+                        help="write recording.mcap (replay with wbosc replay; default: on headless, off live)")
+    parser.add_argument("--record-every", type=positive_int, default=5,
+                        help="sample every Nth tick into the recording (default 5: 200 Hz)")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
                         help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
     parser.add_argument("--safe-mode", choices=SAFE_MODES, default="damping",
@@ -192,6 +196,8 @@ def run_headless_skill(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         safe_mode=args.safe_mode,
         saturation_time=args.saturation_time,
+        record=args.record is not False,
+        record_every=args.record_every,
     ))
 
 
@@ -213,6 +219,12 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
                         help="four-contacts: the table top's vertical stroke amplitude (default the skill's, 0.02 m)")
     parser.add_argument("--frequency", type=positive_float, metavar="HZ",
                         help="four-contacts: the table top's stroke frequency (default the skill's, 0.6 Hz)")
+    parser.add_argument("--recording", metavar="SKILL.yaml",
+                        help="time the recorders on this skill (per tick, same run), the recording's size per "
+                             "simulated minute, and write a --minutes long recording to time wbosc replay on")
+    parser.add_argument("--minutes", type=positive_float, default=10.0,
+                        help="length of the long recording --recording writes (default 10)")
+    parser.add_argument("--out", help="output folder of --recording (default runs/recording-bench-<time>)")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -223,6 +235,13 @@ BENCH_SCENARIOS = ("standard", "four-contacts")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.recording:
+        from pathlib import Path  # noqa: PLC0415
+
+        from wbosc.behaviors.tools.recording_bench import main as recording_main  # noqa: PLC0415
+
+        return recording_main(args.recording, args.duration, args.minutes, Path(args.out) if args.out else None,
+                              args.json)
     if args.scenario == "four-contacts":
         if args.no_internal_forces or args.scaling or args.model_rate:
             print("wbosc bench: --no-internal-forces, --scaling and --model-rate apply to the standard scenario only",

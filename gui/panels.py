@@ -32,7 +32,7 @@ TENSION_SLIDER_FLOOR = 50.0  # N: the tension sliders span at least ±50 N
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 TELEOP_BUTTONS = {"+x": "I", "-x": "K", "+y": "J", "-y": "L", "+z": "U", "-z": "O", "+yaw": "N", "-yaw": "M"}
 #: The run controls' button group: op by the label the command table gives it.
-RUN_CONTROLS = {COMMANDS[op].label: op for op in ("pause", "resume", "reset")}
+RUN_CONTROLS = {COMMANDS[op].label: op for op in ("pause", "step", "resume", "reset")}
 
 
 def _first(value: Any) -> float:
@@ -71,6 +71,7 @@ class StatePanel:
             self.step = gui.add_checkbox("Step-by-step", False)
             controls = gui.add_button_group("Run", tuple(RUN_CONTROLS))
             save = gui.add_button(COMMANDS["save_gains"].label, hint=COMMANDS["save_gains"].summary)
+            self.record = gui.add_checkbox("Record", False, hint="record the run into recording.mcap (wbosc replay)")
             self.counters = gui.add_markdown("")
         self._edits = EditGuard()
         force.on_click(lambda event: send("force_transition", to=self.target.value))
@@ -84,6 +85,13 @@ class StatePanel:
                 on = bool(self.step.value)
                 self._edits.edited("step", on)
                 send("step_by_step", on=on)
+
+        @self.record.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                on = bool(self.record.value)
+                self._edits.edited("record", on)
+                send("record", on=on)
 
     def _diagram(self, current: str | None) -> str:
         lines = []
@@ -101,6 +109,10 @@ class StatePanel:
         text = f"State: **{state}** for {telemetry.get('time_in_state', 0.0):.1f} s · t = {telemetry['time']:.1f} s"
         if telemetry.get("paused"):
             text += " · ⏸ paused"
+            hit = telemetry.get("breakpoint")
+            if hit and hit["state"] == state:
+                text += (f"\n\n🔴 **breakpoint** at t = {hit['time']:.3f} s: `{hit['condition']}` · step by step: "
+                         "**Step** runs one tick, **Resume** goes on")
         if telemetry.get("pending"):
             text += f"\n\n⏳ waiting for confirmation → **{telemetry['pending']}**"
         if telemetry.get("completed"):
@@ -117,9 +129,12 @@ class StatePanel:
         if self.confirm.disabled != (not telemetry.get("pending")):
             self.confirm.disabled = not telemetry.get("pending")
         self._edits.assign("step", self.step, bool(telemetry.get("step_by_step")))
+        recording = telemetry.get("recording")
+        self._edits.assign("record", self.record, recording is not None)
         fault = telemetry.get("fault") or "none"
         _set(self.counters, f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
-                            f"rejected inputs {telemetry['rejected']} · fault {fault}")
+                            f"rejected inputs {telemetry['rejected']} · fault {fault}"
+                            + (f"\n\n⏺ recording into `{recording}`" if recording else ""))
 
     def remove(self) -> None:
         self.folder.remove()

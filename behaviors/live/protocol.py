@@ -35,8 +35,11 @@ constants):
   sensed internal forces of the state, ``internal_forces`` in telemetry), each a number in
   ``[0, MAX_INTERNAL_FORCE_GAINS[name]]``;
 * ``force_transition``: ``to`` (state name);
-* ``confirm``, ``pause``, ``resume``, ``reset``, ``save_gains``, ``ping``: no fields;
+* ``confirm``, ``pause``, ``resume``, ``step`` (one tick of a paused run), ``reset``, ``save_gains``,
+  ``ping``: no fields;
 * ``step_by_step``: ``on`` (bool);
+* ``record``: ``on`` (bool): start recording the run into a new ``recording.mcap`` (in the
+  engine's output folder) or stop (the file is finished); telemetry's ``recording`` names the file;
 * ``event``: ``name`` (string).
 
 TELEOP ``{"v", "id", "sent", "target", "delta": [dx, dy, dz], "yaw"}``: world-frame step (m, each
@@ -57,15 +60,17 @@ TELEMETRY: :func:`wbosc.behaviors.runtime.telemetry.snapshot` (``time``, ``state
 ``time_in_state``, ``pending``, ``paused``, ``step_by_step``, ``tasks``, ``contacts``,
 ``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
 the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),
-``log``, ``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
+``log``, ``breakpoint`` (the last ``pause_when`` hit: ``{time, state, condition}``, or null),
+``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
 has ``gains``: ``{name: [values]}``, the gains its policy really has) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
 rejected inputs since start), ``dropped`` (inputs and events the engine had no room or budget
 for: queues full, more events than it publishes per second), ``clients`` (live GUI / teleop
-sessions), ``teleop_targets``, ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies
-of the scene geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
+sessions), ``recording`` (the file the run is being recorded into, or null), ``teleop_targets``,
+``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies of the scene
+geometry, in its order), ``goals`` (``{task: [x, y, z]}`` for tasks with a point
 goal). Each contact has ``name``, ``normal_force`` (N), ``cop``, ``force`` (the controller's estimate,
 world force vector on the robot, N), ``sensed_force`` (what the plant senses, same frame),
 ``normal`` (surface normal, world), ``friction`` (μ), ``friction_margin`` (``μ - |f_t| / f_n`` of the

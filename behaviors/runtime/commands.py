@@ -9,8 +9,11 @@ acknowledgement is worth a notification.
 * :mod:`wbosc.behaviors.live.protocol` validates a COMMAND against :data:`COMMANDS`
   (:func:`parse_arguments`); its op names and field limits are these;
 * :mod:`wbosc.behaviors.live.service` applies a validated command with ``apply`` (a command whose
-  ``apply`` is None, ``save_gains``, is served by the service itself: it writes the skill file off
-  the servo thread and answers when done);
+  ``apply`` is None is served by the service itself: ``save_gains`` writes the skill file off the
+  servo thread and answers when done, ``step`` runs one tick of a paused loop, ``record`` starts or
+  finishes a recording);
+* a fork of a recording (:mod:`wbosc.behaviors.recording.fork`) re-applies the logged commands
+  that change the runner (:func:`changes_runner`) at the ticks they were applied;
 * the GUI (:mod:`wbosc.gui`) sends ops by these names, with these labels and bounds.
 
 Teleop steps travel as their own message (TELEOP, not a COMMAND) but are defined the same way:
@@ -155,7 +158,8 @@ Apply = Callable[["BehaviorRunner", dict[str, Any]], str]
 @dataclass(frozen=True)
 class OperatorCommand:
     """One command (see the module docstring). ``one_of``: at least one of the optional arguments
-    must be given. ``apply`` None: the live service serves it (``save_gains``). ``label``: the
+    must be given. ``apply`` None: the live service serves it (``save_gains``, ``step``,
+    ``record``: they touch the engine's loop or files, not the runner). ``label``: the
     text of its GUI button, for a command the GUI sends as a button; ``announce``: the GUI notifies
     its acknowledgement (others show in the panels)."""
 
@@ -281,9 +285,19 @@ COMMANDS: dict[str, OperatorCommand] = {command.name: command for command in (
     OperatorCommand("resume", "go on after a pause", apply=_done("resume"), label="Resume"),
     OperatorCommand("reset", "start the skill again, robot at home, out of safe mode", apply=_done("reset"),
                     label="Reset", announce=True),
+    OperatorCommand("step", "run one tick of a paused run", label="Step"),
+    OperatorCommand("record", "start (on) or finish (off) a recording of the live run", (Argument("on", "flag"),),
+                    announce=True),
     OperatorCommand("save_gains", "write the tuned gains into the skill file", label="Save gains", announce=True),
     OperatorCommand("ping", "answer 'pong' (latency measurement)", apply=_ping),
 )}
+
+def changes_runner(op: str) -> bool:
+    """Whether ``op`` is a command applied to the runner (``apply`` set): what a replay of an
+    operator's inputs re-applies."""
+    command = COMMANDS.get(op)
+    return command is not None and command.apply is not None
+
 
 #: A teleop step (the TELEOP message): a world-frame step of a teleoperable target and a yaw step.
 TELEOP = OperatorCommand(

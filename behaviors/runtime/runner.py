@@ -32,13 +32,14 @@ from wbosc.behaviors.runtime.initial_state import initial_configuration
 from wbosc.behaviors.runtime.joint_limits import JointLimitHit, JointLimitLog
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, SafetyMonitor, Trip
 from wbosc.behaviors.runtime.skill_runtime import SkillRuntime
-from wbosc.behaviors.runtime.state_machine import Entry, TransitionRecord
+from wbosc.behaviors.runtime.state_machine import BreakpointHit, Entry, TransitionRecord
 from wbosc.behaviors.runtime.telemetry import internal_force_telemetry, snapshot
 from wbosc.behaviors.runtime.tick_checks import all_finite, any_set
 from wbosc.behaviors.runtime.tick_checks import load_kernels as load_tick_kernels
 from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
+from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceGains
 from wbosc.primitives.servo import ServoLoop, TickTiming
 from wbosc.primitives.task import Task
@@ -68,6 +69,9 @@ class BehaviorRunner:
         self._loop.track_supports(sorted({decl.on for state in skill.states.values()
                                           for decl in state.supports.values() if decl.on is not None}))
         self._safety = SafetyMonitor(self.dt, safe_mode, saturation_time)
+        #: Pause (and go step by step) when a breakpoint (a state's ``pause_when``) starts to hold:
+        #: live runs; a headless run only notes the hits (:attr:`breakpoints`).
+        self.pause_at_breakpoints = False
         self._limits = JointLimitLog(self.robot)
         self._loaded_types: set[str] = set()  # task types whose kernels are loaded
         load_trajectory_kernels()
@@ -144,6 +148,10 @@ class BehaviorRunner:
         if state.needs_contact_forces:  # a simulated force sensor read: only when a condition uses it
             context.contact_forces = self.measured_contact_forces()
         context.fallen = self.fallen
+        if machine.breakpoints_hit(context, self.time) and self.pause_at_breakpoints:
+            self.paused = True  # in the tick the breakpoint starts to hold, before any transition
+            machine.step_by_step = True
+            return
         entry = machine.next_state(context, lambda: self._limits.note_since(machine.log[-1].time, machine.current))
         if entry is not None:
             runtime.enter(entry)
@@ -208,10 +216,25 @@ class BehaviorRunner:
     def in_safe_mode(self) -> bool:
         return self._safety.tripped
 
+    @property
+    def safe_mode(self) -> str:
+        """The safe mode a trip switches to (:mod:`~wbosc.behaviors.runtime.safety`)."""
+        return self._safety.mode
+
+    @property
+    def saturation_time(self) -> float:
+        """Seconds a torque may sit at its limit before the run trips."""
+        return self._safety.saturation_time
+
     def report_internal_error(self, detail: str) -> Trip:
         """An exception escaped a tick (a bug): the run goes to safe mode (a live engine stays up
         to report it and to be reset)."""
         return self._safety.internal_error(self.time, detail)
+
+    @property
+    def breakpoints(self) -> list[BreakpointHit]:
+        """Every breakpoint (a state's ``pause_when``) that started to hold, in order."""
+        return self._runtime.machine.breakpoints
 
     @property
     def limit_hits(self) -> list[JointLimitHit]:
@@ -231,6 +254,11 @@ class BehaviorRunner:
     def model_period(self) -> int:
         """Servo ticks per update of the dynamic model (the skill's ``model_rate``)."""
         return self._loop.model_period
+
+    @property
+    def primitive(self) -> ActionPrimitive:
+        """The active state's action primitive (a new object at each state entry and reload)."""
+        return self._runtime.active.primitive
 
     def tasks(self) -> list[Task]:
         """The active state's tasks in priority order, its residual posture last."""
@@ -282,6 +310,16 @@ class BehaviorRunner:
 
     def pause(self) -> None:
         self.paused = True
+
+    def step(self) -> TorqueCommand | None:
+        """While paused: run exactly one tick and stay paused (the operator steps tick by tick)."""
+        if not self.paused:
+            raise ValueError("step runs one tick of a paused run: pause first")
+        self.paused = False
+        try:
+            return self.tick()
+        finally:
+            self.paused = True
 
     def resume(self) -> None:
         self.paused = False

@@ -32,6 +32,18 @@ class TransitionRecord:
 
 
 @dataclass(frozen=True)
+class BreakpointHit:
+    """A state's ``pause_when`` condition started to hold (the tick's time, after it ran)."""
+
+    time: float
+    state: str
+    condition: str  # as :func:`~wbosc.behaviors.runtime.conditions.describe` words it
+
+    def as_dict(self) -> dict[str, object]:
+        return {"time": round(self.time, 6), "state": self.state, "condition": self.condition}
+
+
+@dataclass(frozen=True)
 class Entry:
     """A state to enter, and the cause the log gives for it."""
 
@@ -52,6 +64,8 @@ class StateMachine:
         self.log: list[TransitionRecord] = []
         self.completed = False
         self.failed: str | None = None
+        self.breakpoints: list[BreakpointHit] = []  # every breakpoint that started to hold
+        self._breakpoints_holding: set[int] = set()  # indices of the state's pause_when that hold
 
     @property
     def state(self) -> StateSpec:
@@ -66,6 +80,7 @@ class StateMachine:
         machine.step_by_step, machine.pending, machine._pending_cause = self.step_by_step, self.pending, self._pending_cause
         machine.log = list(self.log)
         machine.completed, machine.failed = self.completed, self.failed
+        machine.breakpoints = list(self.breakpoints)
         return machine
 
     def entered(self, time: float, name: str, cause: str) -> None:
@@ -74,12 +89,28 @@ class StateMachine:
         self.current = name
         self.time_in_state = 0.0
         self.pending = None
+        self._breakpoints_holding = set()  # entering a state re-arms its breakpoints
         if name in self.skill.terminal:
             self.completed = True
 
     def advance(self, dt: float) -> None:
         """The active state ran one more tick."""
         self.time_in_state += dt
+
+    def breakpoints_hit(self, context: ConditionContext, time: float) -> list[BreakpointHit]:
+        """The active state's ``pause_when`` conditions that start to hold in the tick ``context``
+        describes (noted in :attr:`breakpoints`). One that keeps holding is not hit again until it
+        has stopped holding once."""
+        hits = []
+        for index, condition in enumerate(self.state.pause_when):
+            track_durations(condition, context)
+            if not holds(condition, context):
+                self._breakpoints_holding.discard(index)
+            elif index not in self._breakpoints_holding:
+                self._breakpoints_holding.add(index)
+                hits.append(BreakpointHit(time, self.state.name, describe(condition)))
+        self.breakpoints += hits
+        return hits
 
     def next_state(self, context: ConditionContext, timeout_note: Callable[[], str]) -> Entry | None:
         """Which state to enter after the tick ``context`` describes, if any. ``timeout_note`` gives

@@ -117,8 +117,10 @@ class ActiveState:
         self.context = context
         self.tracks: dict[str, GoalTrack] = {}  # moving goals, by task
         self.tension_tracks: dict[str, GoalTrack] = {}  # moving tensions, by pair
-        self.needs_contact_forces = any(isinstance(condition, ContactForce) for transition in spec.transitions
-                                        for condition in walk_conditions(transition.when))
+        self.needs_contact_forces = any(
+            isinstance(condition, ContactForce)
+            for when in (*(transition.when for transition in spec.transitions), *spec.pause_when)
+            for condition in walk_conditions(when))
 
     @classmethod
     def enter(cls, skill: Skill, name: str, previous: ActiveState | None, elapsed: float, loop: ServoLoop,

@@ -15,7 +15,7 @@ from wbosc.behaviors.format.loading.parameters import number
 from wbosc.behaviors.format.registry import CONDITIONS
 from wbosc.behaviors.format.skill import TransitionSpec
 from wbosc.controller.problems import Span, one_of, unknown_name_hint
-from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind
+from wbosc.controller.yaml_source import YMap, YNode, YScalar, YSeq, kind
 
 
 def state_ref(ctx: Context, node: YNode | None, state_names: list[str], what: str) -> str | None:
@@ -132,3 +132,15 @@ class ConditionReader:
         if any(sub is None for sub in subs):
             return None
         return tuple(sub for sub in subs if sub is not None)
+
+
+def breakpoints(ctx: Context, node: YNode | None, tasks: list[str], what: str) -> tuple[Condition, ...]:
+    """``pause_when:``: one condition or a list of them; each pauses a live run when it starts to hold."""
+    if node is None:
+        return ()
+    reader = ConditionReader(ctx, tasks)
+    if isinstance(node, YSeq):
+        found = [reader.condition(item, f"{what}[{i}]") for i, item in enumerate(node.items)]
+    else:
+        found = [reader.condition(node, what)]
+    return tuple(c for c in found if c is not None)
