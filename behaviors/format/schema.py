@@ -12,6 +12,8 @@ import json
 from collections.abc import Mapping
 from dataclasses import fields
 
+from wbosc.behaviors.format.expectations import EXPECT_SCHEMA
+from wbosc.behaviors.format.sweeps import SWEEP_SCHEMA
 from wbosc.controller.scene import MOBILITIES, SHAPES, SceneObject
 
 JSON_SCHEMA_DIALECT = "http://json-schema.org/draft-07/schema#"
@@ -33,6 +35,9 @@ TOP_KEYS: dict[str, str] = {
     "physics": "Contact solver settings, e.g. for a sustained grasp: {impratio: 10, noslip_iterations: 5}.",
     "model_rate": "Hz at which the dynamic model and operators are updated (default: every 1 kHz servo tick); "
                   "must divide 1000, e.g. 500 or 250.",
+    "expect": "What a run must achieve (states reached, bounds on errors, no fall...): checked by headless runs, "
+              "collected by pytest.",
+    "sweep": "Run the skill over many cases (seeds, pushes, friction, masses, support motion, sensor noise).",
 }
 #: The servo rate of the simulated plant (1 ms physics step): ``model_rate`` must divide it.
 SERVO_RATE_HZ = 1000.0
@@ -570,6 +575,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "terminal": {"type": "array", "items": {"type": "string"}},
             "physics": PHYSICS_SCHEMA,
             "model_rate": MODEL_RATE_SCHEMA,
+            "expect": _with_parameters(EXPECT_SCHEMA),
+            "sweep": _with_parameters(SWEEP_SCHEMA),
         }),
         "required": list(REQUIRED_TOP),
         "additionalProperties": False,

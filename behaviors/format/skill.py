@@ -17,6 +17,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Union
 
+from wbosc.behaviors.format.expectations import Expectation
+from wbosc.behaviors.format.sweeps import SweepSpec
 from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.problems import Problem, Span
 from wbosc.controller.scene import SceneObject
@@ -335,6 +337,8 @@ class Skill:
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
     model_rate: float | None = None  # Hz of the model updates; None: every servo tick
+    expectations: tuple[Expectation, ...] = ()  # ``expect:``, checked by headless runs
+    sweep: SweepSpec | None = None  # ``sweep:``, run by ``wbosc sweep`` and collected by pytest
 
     def scene_objects(self) -> list[SceneObject]:
         """The scene as :class:`wbosc.controller.scene.SceneObject` s, for the plant."""

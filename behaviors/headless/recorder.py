@@ -44,6 +44,7 @@ from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.engine import TorqueCommand
+from wbosc.primitives.action_primitive import ActionPrimitive
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
@@ -142,7 +143,10 @@ class Recorder:
     internal_condition_max: float = 1.0
     force_stats: dict[str, ForceStats] = field(default_factory=dict)
     contact_stats: dict[str, ContactStats] = field(default_factory=dict)
+    #: per state, its tasks' statistics over the ticks that ran in it (``expect: states: S: tasks:``)
+    state_task_stats: dict[str, dict[str, TaskStats]] = field(default_factory=dict)
     _ticks: int = 0
+    _ran_in: ActionPrimitive | None = None  # the primitive the next tick runs (the last one entered)
 
     def __post_init__(self) -> None:
         if self.directory is None:
@@ -167,6 +171,7 @@ class Recorder:
         for task in runner.primitive.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))
+        self._record_state_tasks(kappas)
         sensed = command.internal_sensed.shape == command.internal_reference.shape
         for i, label in enumerate(command.internal_labels):
             if sensed:
@@ -208,6 +213,15 @@ class Recorder:
         row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
         self.log.write(row)
 
+    def _record_state_tasks(self, kappas: dict[str, float]) -> None:
+        """Task statistics of the state the tick ran in: a tick that ends in a transition counts for
+        the state it was computed in, with that state's tasks."""
+        primitive = self._ran_in if self._ran_in is not None else self.runner.primitive
+        stats = self.state_task_stats.setdefault(primitive.name, {})
+        for task in primitive.tasks():
+            stats.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
+        self._ran_in = self.runner.primitive
+
     @property
     def log_path(self) -> Path:
         """Where the rows recorded so far are (complete once :meth:`write_log` ran)."""
@@ -248,6 +262,8 @@ class Recorder:
                 {"time": round(r.time, 6), "from": r.from_state, "to": r.to_state, "cause": r.cause} for r in runner.log
             ],
             "tasks": {name: stats.as_dict() for name, stats in self.task_stats.items()},
+            "tasks_in_state": {state: {name: stats.as_dict() for name, stats in tasks.items()}
+                               for state, tasks in self.state_task_stats.items()},
             "tick_us": {"median": self.tick_us.quantile(0.5), "p99": self.tick_us.quantile(0.99)},
             "rtf": runner.time / wall_s if wall_s > 0 else None,
             "safety": runner.safety.trip.as_dict() if runner.safety.trip is not None else None,

@@ -4,9 +4,12 @@ Writes into the output folder: ``metrics.json``, ``log.csv`` and ``transitions.c
 ``behaviors/headless/recorder.py``) and PNG plots. The run ends when a terminal state has been held for
 ``settle`` seconds, the safety monitor trips (the robot fell, a non-finite state, torques
 saturated for too long: :mod:`wbosc.behaviors.runtime.safety`; ``metrics.json`` says which in ``safety``),
-the behavior fails (a timeout with no fallback), or the duration is reached. Exit code
-:data:`EXIT_COMPLETED` (0) only when completed without a fall, :data:`EXIT_SAFE_MODE` (4) when the
-safety monitor stopped the run, :data:`EXIT_NOT_COMPLETED` (1) otherwise.
+the behavior fails (a timeout with no fallback), or the duration is reached. The skill's
+expectations (``expect:``) are then checked against the metrics
+(:mod:`wbosc.behaviors.headless.expectations`) and written into ``metrics.json``. Exit code
+:data:`EXIT_EXPECTATION_FAILED` (5) when an expectation failed, else :data:`EXIT_COMPLETED` (0)
+only when completed without a fall, :data:`EXIT_SAFE_MODE` (4) when the safety monitor stopped the
+run, :data:`EXIT_NOT_COMPLETED` (1) otherwise.
 """
 
 from __future__ import annotations
@@ -20,18 +23,22 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
+from wbosc.behaviors.format.expectations import Expectation
 from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.format.skill import Skill
+from wbosc.behaviors.headless.expectations import Outcome, evaluate, failure_summary
 from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.recorder import Recorder
 from wbosc.behaviors.runtime.hot_reload import SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME
+from wbosc.controller.plant import Plant
 
 DEFAULT_DURATION = 60.0
 EXIT_COMPLETED = 0
 EXIT_NOT_COMPLETED = 1  # a state timed out without a fallback, or the duration ran out
 EXIT_SAFE_MODE = 4  # the robot fell, or a fault (non-finite state, saturation) stopped the run
+EXIT_EXPECTATION_FAILED = 5  # an expectation of the skill's `expect:` failed (whatever else happened)
 #: Called after every tick (and its recording) of a headless run, e.g. to measure on the plant.
 Probe = Callable[[BehaviorRunner], None]
 
@@ -69,6 +76,20 @@ class HeadlessRun:
     recorder: Recorder
     metrics: dict
     out: Path
+    outcomes: list[Outcome]
+
+    @property
+    def expectations_met(self) -> bool:
+        return all(outcome.passed for outcome in self.outcomes)
+
+    @property
+    def exit_code(self) -> int:
+        """The run's exit code (see the module docstring)."""
+        if not self.expectations_met:
+            return EXIT_EXPECTATION_FAILED
+        if self.metrics["completed"]:
+            return EXIT_COMPLETED
+        return EXIT_SAFE_MODE if self.runner.safety.tripped else EXIT_NOT_COMPLETED
 
 
 def run_headless(options: HeadlessOptions) -> int:
@@ -79,19 +100,22 @@ def run_headless(options: HeadlessOptions) -> int:
         print(exc, file=sys.stderr)
         return 2
     run = run_skill(skill, options)
-    if run.metrics["completed"]:
-        return EXIT_COMPLETED
-    return EXIT_SAFE_MODE if run.runner.safety.tripped else EXIT_NOT_COMPLETED
+    if options.quiet and not run.expectations_met:  # a failed expectation is a result, not progress
+        print(f"{skill.name}: {failure_summary(run.outcomes)}", file=sys.stderr)
+    return run.exit_code
 
 
 def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None,
-              on_end: Probe | None = None) -> HeadlessRun:
+              on_end: Probe | None = None, plant: Plant | None = None,
+              expectations: tuple[Expectation, ...] | None = None) -> HeadlessRun:
     """Run an already loaded ``skill`` headless and write its outputs (``options.skill`` is only
     watched for edits); ``probe`` sees the runner after every tick, ``on_end`` once after the last
-    (whatever ended the run), before the outputs are written."""
+    (whatever ended the run), before the outputs are written. ``plant``: run on this one (default
+    the simulated plant of the skill's robot and scene); ``expectations``: check these instead of
+    the skill's own (a sweep file's)."""
     out = options.out or default_out_dir(skill.name)
     out.mkdir(parents=True, exist_ok=True)
-    runner = BehaviorRunner(skill, seed=options.seed, safe_mode=options.safe_mode,
+    runner = BehaviorRunner(skill, plant=plant, seed=options.seed, safe_mode=options.safe_mode,
                             saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
     watcher = SkillWatcher(options.skill) if options.watch else None
@@ -111,23 +135,29 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
               f"details in {out / 'error.txt'}; please report it", file=sys.stderr)
     if on_end is not None:
         on_end(runner)
-    metrics = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots)
+    expected = skill.expectations if expectations is None else expectations
+    metrics, outcomes = write_outputs(recorder, out, fell, time.perf_counter() - wall_start, options.plots, expected)
     verdict = "completed" if metrics["completed"] else ("fell" if fell else "not completed")
     if runner.safety.trip is not None and not fell:
         verdict = f"stopped in safe mode ({runner.safety.trip.reason})"
-    _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); wrote {out}")
-    return HeadlessRun(runner, recorder, metrics, out)
+    met = failure_summary(outcomes)
+    _say(options, f"{skill.name}: {verdict} in {runner.time:.3f} s (final state {runner.current_state}); "
+                  f"{met + '; ' if met else ''}wrote {out}")
+    return HeadlessRun(runner, recorder, metrics, out, outcomes)
 
 
-def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plots: bool = True) -> dict:
-    """``metrics.json``, ``log.csv``, ``transitions.csv`` and (``plots``) the PNG plots of a recorded
-    run into ``out``; returns the metrics."""
+def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plots: bool = True,
+                  expectations: tuple[Expectation, ...] = ()) -> tuple[dict, list[Outcome]]:
+    """``metrics.json`` (with ``expectations`` checked), ``log.csv``, ``transitions.csv`` and
+    (``plots``) the PNG plots of a recorded run into ``out``; returns the metrics and the outcomes."""
     metrics = recorder.metrics(fell, wall_s)
+    outcomes = evaluate(expectations, metrics)
+    metrics["expectations"] = [outcome.as_dict() for outcome in outcomes]
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     recorder.write_log(out)
     if plots:
         write_plots(recorder, out)
-    return metrics
+    return metrics, outcomes
 
 
 def _run_loop(runner: BehaviorRunner, recorder: Recorder, watcher: SkillWatcher | None,

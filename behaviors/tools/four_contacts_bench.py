@@ -46,7 +46,8 @@ SETTLE_S = 1.5
 
 def measured_skill(skill: Skill, seconds: float, moving: bool) -> Skill:
     """The skill with its measured state lasting ``seconds`` (after the settling time), and with the
-    table's scripted motion taken out when ``moving`` is False (the table stays where it is)."""
+    table's scripted motion taken out when ``moving`` is False (the table stays where it is); without
+    the skill's expectations (of the skill as written)."""
     state = skill.states[MEASURED_STATE]
     if not any(isinstance(t.when, After) for t in state.transitions):
         raise ValueError(f"{skill.path}: state '{MEASURED_STATE}' has no `after` transition to stretch")
@@ -57,7 +58,8 @@ def measured_skill(skill: Skill, seconds: float, moving: bool) -> Skill:
     state = dataclasses.replace(state, transitions=transitions)
     scene = skill.scene if moving else tuple(
         dataclasses.replace(entry, motion=None) if entry.name == TABLE else entry for entry in skill.scene)
-    return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state})
+    # the skill's expectations are of the skill as written, not of this stretched variant
+    return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state}, expectations=())
 
 
 class FourContactProbe:

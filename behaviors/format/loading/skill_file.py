@@ -7,6 +7,7 @@ from pathlib import Path
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
+from wbosc.behaviors.format.loading.expectations import load_expectations
 from wbosc.behaviors.format.loading.inheritance import merged_state
 from wbosc.behaviors.format.loading.nodes import check_keys, mapping, sequence
 from wbosc.behaviors.format.loading.parameters import load_parameters, resolve
@@ -14,6 +15,7 @@ from wbosc.behaviors.format.loading.robot import load_robot
 from wbosc.behaviors.format.loading.scene import load_scene
 from wbosc.behaviors.format.loading.schema_check import check_schema
 from wbosc.behaviors.format.loading.states import state
+from wbosc.behaviors.format.loading.sweeps import load_sweep
 from wbosc.behaviors.format.loading.tasks import task
 from wbosc.behaviors.format.loading.templates import expand, load_templates
 from wbosc.behaviors.format.loading.transitions import state_ref
@@ -86,6 +88,8 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
                 _check_template(ctx, template)
     if initial is not None:
         _check_reachability(ctx, initial, states, terminal)
+    expectations = load_expectations(ctx, root.get("expect"), states)
+    sweep = load_sweep(ctx, root.get("sweep"))
 
     name_node = root.get("name")
     description = root.get("description")
@@ -105,6 +109,8 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         warnings=tuple(problems.warnings),
         physics=physics,
         model_rate=model_rate,
+        expectations=expectations,
+        sweep=sweep,
     )
 
 

@@ -70,7 +70,7 @@ def without_task(skill: Skill, name: str) -> Skill:
     for key, state in skill.states.items():
         levels = tuple(level for level in (tuple(t for t in lv if t.name != name) for lv in state.levels) if level)
         states[key] = dataclasses.replace(state, levels=levels)
-    return dataclasses.replace(skill, states=states)
+    return dataclasses.replace(skill, states=states, expectations=())  # expectations are of the skill as written
 
 
 def run(out: Path, quiet: bool = True) -> ExperimentResult:
