@@ -419,6 +419,17 @@ class MujocoPlant:
         """Simulation time step (s)."""
         return float(self.model.opt.timestep)
 
+    def apply_external_force(self, link: str, force: np.ndarray, point: np.ndarray | None = None) -> None:
+        """Push URDF link ``link`` with the world ``force`` (N) at the world ``point`` (default the
+        link frame's origin, where it is now) from the next step on, until set again (zero: none);
+        :meth:`reset` clears it. MuJoCo's ``xfrc_applied`` acts at the body's centre of mass: the
+        moment of the offset is added. Contact sensing does not see it (an unmodelled push)."""
+        body_id, _, _ = self.link_body(link)
+        force = np.asarray(force, dtype=float).reshape(3)
+        point = self.link_pose(link)[0] if point is None else np.asarray(point, dtype=float).reshape(3)
+        self.data.xfrc_applied[body_id, :3] = force
+        self.data.xfrc_applied[body_id, 3:] = np.cross(point - self.data.xipos[body_id], force)
+
     # ------------------------------------------------------------------ contacts
     def contact_wrenches(self, bodies: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
         """Contact wrench ``[force; moment]`` of the environment on each robot link (world axes).
