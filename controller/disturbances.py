@@ -4,7 +4,8 @@
 controller above it sees the same interface, but
 
 * each :class:`Push` applies a force on a robot link for a while (an unmodelled disturbance: the
-  controller is not told; on the plant through :meth:`ExternalForces.apply_external_force`);
+  controller is not told; on the plant through
+  :meth:`~wbosc.controller.plant.ExternalForces.apply_external_force`);
 * :class:`SensorNoise` adds white Gaussian noise, drawn from a seeded generator (same seed, same
   noise), to the state the controller reads (:meth:`state`: joint angles and velocities, base
   position, orientation and velocity) and to the sensed contact wrenches (:meth:`contact_wrenches`).
@@ -18,12 +19,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
-
 import numpy as np
 import pinocchio as pin
 
-from wbosc.controller.plant import BodyMesh, Plant
+from wbosc.controller.plant import BodyMesh, ExternalForces, Plant
 from wbosc.controller.robot_description import RobotDescription
 
 #: Push directions by name, world axes (the robot faces +x at home: forward is +x, left is +y).
@@ -31,15 +30,6 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "forward": (1.0, 0.0, 0.0), "backward": (-1.0, 0.0, 0.0), "left": (0.0, 1.0, 0.0),
     "right": (0.0, -1.0, 0.0), "up": (0.0, 0.0, 1.0), "down": (0.0, 0.0, -1.0),
 }
-
-
-class ExternalForces(Protocol):
-    """A plant on which a force can be applied to a robot link (a simulation; on a real robot, a
-    push rig)."""
-
-    def apply_external_force(self, link: str, force: np.ndarray, point: np.ndarray | None = None) -> None:
-        """Apply the world ``force`` (N) on ``link`` at the world ``point`` (default the link
-        frame's origin) from the next step on, until set again (zero: none)."""
 
 
 @dataclass(frozen=True)
@@ -95,10 +85,11 @@ class DisturbedPlant:
 
     def __init__(self, plant: Plant, pushes: Sequence[Push] = (), noise: SensorNoise = SensorNoise(),
                  seed: int = 0) -> None:
-        if pushes and not hasattr(plant, "apply_external_force"):
+        if pushes and not isinstance(plant, ExternalForces):
             raise TypeError(f"{type(plant).__name__} cannot apply external forces: pushes need a plant with "
                             "apply_external_force (the simulated plant has it)")
         self.plant = plant
+        self._pusher: ExternalForces | None = plant if pushes else None  # type: ignore[assignment]
         self.robot: RobotDescription = plant.robot
         self.joint_names: list[str] = plant.joint_names
         self.pushes = tuple(pushes)
@@ -115,20 +106,20 @@ class DisturbedPlant:
 
     def step(self, tau: np.ndarray) -> None:
         """Apply the pushes active at the plant's time, then step it."""
-        if self.pushes:
-            self._apply_pushes(self.plant.time)
+        if self._pusher is not None:
+            self._apply_pushes(self._pusher, self.plant.time)
         self.plant.step(tau)
 
-    def _apply_pushes(self, time: float) -> None:
+    def _apply_pushes(self, pusher: ExternalForces, time: float) -> None:
         forces: dict[str, np.ndarray] = {}
         for push in self.pushes:
             force = push.force(time)
             if force is not None:
                 forces[push.body] = forces.get(push.body, np.zeros(3)) + force
         for body in self._pushing - set(forces):  # a push that ended
-            self.plant.apply_external_force(body, np.zeros(3))  # type: ignore[attr-defined]
+            pusher.apply_external_force(body, np.zeros(3))
         for body, force in forces.items():  # at the link's origin where it is now
-            self.plant.apply_external_force(body, force)  # type: ignore[attr-defined]
+            pusher.apply_external_force(body, force)
         self._pushing = set(forces)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -115,6 +115,17 @@ class Plant(Protocol):
 
     def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions (k, 3) and wxyz quaternions (k, 4) of the bodies of :meth:`visual_meshes`."""
+
+
+@runtime_checkable
+class ExternalForces(Protocol):
+    """A plant that can push the robot: a force on a link, unknown to the controller (the simulated
+    plant; on a real robot, a push rig). Robustness sweeps use it
+    (:class:`~wbosc.controller.disturbances.DisturbedPlant`)."""
+
+    def apply_external_force(self, link: str, force: np.ndarray, point: np.ndarray | None = None) -> None:
+        """Apply the world ``force`` (N) on robot link ``link`` at the world ``point`` (default the
+        link frame's origin) from the next step on, until set again (zero: none); ``reset`` clears it."""
 
 
 def simulated_plant(robot: RobotDescription, scene: Sequence[SceneObject] = (), timestep: float = 0.001,
