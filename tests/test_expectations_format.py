@@ -57,7 +57,7 @@ expect:
   safe_mode: false
   completed: true
   states:
-    done: {by: 0.6, tasks: {com: {err_max: 0.002}}}
+    done: {by: 0.6, tasks: {com: {err_max: 0.002}}, internal_forces: {tension:left_foot-right_foot: {err_rms: 0.5}}}
     stand: true
   tasks:
     com: {err_max: $tight, err_rms: 0.0005}
@@ -97,6 +97,8 @@ def test_expectations_load_with_their_lines(tmp_path: Path) -> None:
     assert found["states.stand", ENTERED].bound is None
     in_state = found["states.done.tasks.com.err_max", AT_MOST]
     assert in_state.figure == ("tasks_in_state", "done", "com", "err_max") and in_state.bound == 0.002
+    force = found["states.done.internal_forces.tension:left_foot-right_foot.err_rms", AT_MOST]
+    assert force.figure == ("internal_forces_in_state", "done", "tension:left_foot-right_foot", "err_rms")
     assert found["tasks.com.err_max", AT_MOST].bound == 0.001  # a $parameter
     assert found["tasks.com.err_max", AT_MOST].span.line == line("    com: {err_max: $tight, err_rms: 0.0005}")
     assert found["contacts.left_foot.lost_ticks", AT_MOST].bound == 0
@@ -105,7 +107,7 @@ def test_expectations_load_with_their_lines(tmp_path: Path) -> None:
     assert found["contacts.left_foot.normal_force_min", AT_LEAST].bound == 50
     assert found["contacts.left_foot.normal_force_min", AT_MOST].bound == 400
     assert found["internal_force_feasibility.infeasible_ticks", EQUAL].bound == 0
-    assert len(skill.expectations) == 17
+    assert len(skill.expectations) == 18
 
 
 @pytest.mark.parametrize(("block", "line", "message", "hint"), [
@@ -119,6 +121,8 @@ def test_expectations_load_with_their_lines(tmp_path: Path) -> None:
     ("expect:\n  internal_forces:\n    tension:left_foot-left_hand: {err_max: 1}\n", 3,
      "is not an internal force of a state's contact set", "did you mean 'tension:left_foot-right_foot'"),
     ("expect:\n  states:\n    done: {by: 1, task: {}}\n", 3, "unknown key 'task'", "did you mean 'tasks'"),
+    ("expect:\n  states:\n    done: {internal_forces: {tension:left_foot-right_fot: {err_max: 1}}}\n", 3,
+     "is not an internal force of state 'done'", "did you mean 'tension:left_foot-right_foot'"),
     ("expect:\n  fell: 0\n", 2, "expected true or false", ""),
     ("expect:\n  metrics:\n    rtf: {min: 1}\n", 3, "timing figure", ""),
     ("expect:\n  metrics:\n    task.com.err_max: 0.1\n", 3, "not a figure of metrics.json", "did you mean 'tasks'"),
@@ -146,11 +150,12 @@ def test_evaluate_against_metrics(tmp_path: Path) -> None:
     }
     outcomes = evaluate(skill.expectations, metrics)
     failed = {o.expectation.key: o for o in outcomes if not o.passed}
-    assert set(failed) == {"tasks.com.err_rms", "contacts.left_foot.slipping_ticks", "joint_limit_hits"}
+    assert set(failed) == {"tasks.com.err_rms", "contacts.left_foot.slipping_ticks", "joint_limit_hits",
+                           "states.done.internal_forces.tension:left_foot-right_foot.err_rms"}  # not measured
     assert failed["tasks.com.err_rms"].verdict() == "measured 0.0007, over by 0.0002 (40 %)"
     assert failed["joint_limit_hits"].measured == 1  # a list counts its entries
     summary = failure_summary(outcomes)
-    assert summary.startswith("3 of 17 expectations failed: ") and "tasks.com.err_rms <= 0.0005" in summary
+    assert summary.startswith("4 of 18 expectations failed: ") and "tasks.com.err_rms <= 0.0005" in summary
     assert f"({skill.expectations[0].span.file}:" in summary
 
     late = {**metrics, "states": [{"name": "stand", "t_enter": 0.0, "t_exit": 0.9},
@@ -235,7 +240,7 @@ def test_a_sweep_file_names_its_skill_and_replaces_its_expectations(tmp_path: Pa
                                   "sweep:\n  grid: {push.magnitude: [10, 20]}\nexpect: {fell: false}\n", "sweeps/push.yaml")
     skill, target = load_sweep_target(sweep_path)
     assert skill.name == "skill" and target.name == "push" and target.skill_path == str(tmp_path / "skill.yaml")
-    assert [e.key for e in target.expectations] == ["fell"] and len(skill.expectations) == 17
+    assert [e.key for e in target.expectations] == ["fell"] and len(skill.expectations) == 18
     assert [c["push.magnitude"] for c in target.sweep.cases()] == [10.0, 20.0]
 
     broken = _write(tmp_path, "skill: ../skill.yaml\nsweep:\n  grid: {push.magnitude: [10]}\n"

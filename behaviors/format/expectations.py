@@ -26,8 +26,8 @@ AT_MOST, AT_LEAST, EQUAL, NOT_EQUAL, ENTERED, NOT_ENTERED = "<=", ">=", "==", "!
 EXPECT_KEYS: dict[str, str] = {
     "completed": "true: a terminal state is reached without a fall (false: it must not be).",
     "final_state": "The state the run ends in.",
-    "states": "{state: true | false | {by?: s, tasks?: {task: bounds}}}: entered (by a simulated time), never "
-              "entered (false), task error bounds within the state.",
+    "states": "{state: true | false | {by?: s, tasks?: {task: bounds}, internal_forces?: {label: bounds}}}: "
+              "entered (by a simulated time), never entered (false), error bounds within the state.",
     "fell": "false: the robot never fell (measured on the plant).",
     "safe_mode": "false: the safety monitor never stopped the run (true: it must have).",
     "tasks": "{task: {err_final?, err_max?, err_rms?}}: upper bounds on a task's error norm over the run (m, rad).",
@@ -48,6 +48,7 @@ TASK_BOUND_KEYS: dict[str, str] = {
 STATE_EXPECT_KEYS: dict[str, str] = {
     "by": "Entered no later than this simulated time (s).",
     "tasks": "{task: {err_final?, err_max?, err_rms?}}: error bounds over the ticks spent in this state.",
+    "internal_forces": "{label: {err_max?, err_rms?}}: internal-force error bounds over the ticks spent in this state.",
 }
 CONTACT_BOUND_KEYS: dict[str, str] = {
     "lost_ticks": "Ticks with no sensed normal force.",
@@ -62,12 +63,14 @@ METRIC_BOUND_KEYS: dict[str, str] = {"max": "The figure is at most this.", "min"
 #: Top-level keys of ``metrics.json`` (:meth:`wbosc.behaviors.headless.recorder.Recorder.metrics`)
 #: that ``metrics:`` paths may start with.
 METRIC_FIGURES = ("skill", "sim_time_s", "fell", "completed", "final_state", "failure", "states", "transitions",
-                  "tasks", "tasks_in_state", "safety", "faults", "saturated_ticks", "internal_forces", "contacts",
+                  "tasks", "tasks_in_state", "safety", "faults", "saturated_ticks", "internal_forces",
+                  "internal_forces_in_state", "contacts",
                   "internal_force_feasibility", "seed", "joint_limit_hits")
 #: Figures of ``metrics.json`` that measure the machine: never expectations.
 TIMING_FIGURES = ("tick_us", "rtf")
-#: ``metrics.json``'s key for the per-state task statistics that ``states: {S: {tasks: ...}}`` reads.
-TASKS_IN_STATE = "tasks_in_state"
+#: ``metrics.json``'s keys for the per-state statistics that ``states: {S: {tasks: ...}}`` and
+#: ``states: {S: {internal_forces: ...}}`` read.
+TASKS_IN_STATE, FORCES_IN_STATE = "tasks_in_state", "internal_forces_in_state"
 
 
 @dataclass(frozen=True)
@@ -124,6 +127,7 @@ def _bounds(table: dict[str, str], schema: dict) -> dict:
 
 
 _TASK_BOUNDS = _bounds(TASK_BOUND_KEYS, _BOUND)
+_FORCE_BOUNDS = _bounds(FORCE_BOUND_KEYS, _BOUND)
 EXPECT_SCHEMA: dict = {
     "type": "object",
     "description": "What a run of this skill must achieve (checked by headless runs, collected by pytest).",
@@ -135,13 +139,15 @@ EXPECT_SCHEMA: dict = {
             {"type": "object", "properties": {
                 "by": {**_BOUND, "description": STATE_EXPECT_KEYS["by"]},
                 "tasks": {"type": "object", "additionalProperties": _TASK_BOUNDS,
-                          "description": STATE_EXPECT_KEYS["tasks"]}},
+                          "description": STATE_EXPECT_KEYS["tasks"]},
+                "internal_forces": {"type": "object", "additionalProperties": _FORCE_BOUNDS,
+                                    "description": STATE_EXPECT_KEYS["internal_forces"]}},
              "additionalProperties": False}]}},
         "fell": {"type": "boolean"},
         "safe_mode": {"type": "boolean"},
         "tasks": {"type": "object", "additionalProperties": _TASK_BOUNDS},
         "contacts": {"type": "object", "additionalProperties": _bounds(CONTACT_BOUND_KEYS, _COUNT)},
-        "internal_forces": {"type": "object", "additionalProperties": _bounds(FORCE_BOUND_KEYS, _BOUND)},
+        "internal_forces": {"type": "object", "additionalProperties": _FORCE_BOUNDS},
         "saturated_ticks": _COUNT,
         "joint_limit_hits": _COUNT,
         "metrics": {"type": "object", "propertyNames": {"pattern": r"^[^.\s]+(\.[^.\s]+)*$"},

@@ -143,8 +143,10 @@ class Recorder:
     internal_condition_max: float = 1.0
     force_stats: dict[str, ForceStats] = field(default_factory=dict)
     contact_stats: dict[str, ContactStats] = field(default_factory=dict)
-    #: per state, its tasks' statistics over the ticks that ran in it (``expect: states: S: tasks:``)
+    #: per state, its tasks' and internal forces' statistics over the ticks that ran in it
+    #: (``expect: states: S: tasks:`` / ``internal_forces:``)
     state_task_stats: dict[str, dict[str, TaskStats]] = field(default_factory=dict)
+    state_force_stats: dict[str, dict[str, ForceStats]] = field(default_factory=dict)
     _ticks: int = 0
     _ran_in: ActionPrimitive | None = None  # the primitive the next tick runs (the last one entered)
 
@@ -171,12 +173,12 @@ class Recorder:
         for task in runner.primitive.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))
-        self._record_state_tasks(kappas)
         sensed = command.internal_sensed.shape == command.internal_reference.shape
         for i, label in enumerate(command.internal_labels):
             if sensed:
                 self.force_stats.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
                                                                      float(command.internal_sensed[i]))
+        self._record_per_state(command, kappas, sensed)
         for estimate in command.sensed_contacts:
             self.contact_stats.setdefault(estimate.name, ContactStats()).add(estimate.normal_force,
                                                                             estimate.friction_margin)
@@ -213,13 +215,18 @@ class Recorder:
         row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
         self.log.write(row)
 
-    def _record_state_tasks(self, kappas: dict[str, float]) -> None:
-        """Task statistics of the state the tick ran in: a tick that ends in a transition counts for
-        the state it was computed in, with that state's tasks."""
+    def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], sensed: bool) -> None:
+        """Task and internal-force statistics of the state the tick ran in: a tick that ends in a
+        transition counts for the state it was computed in, with that state's tasks."""
         primitive = self._ran_in if self._ran_in is not None else self.runner.primitive
-        stats = self.state_task_stats.setdefault(primitive.name, {})
+        tasks = self.state_task_stats.setdefault(primitive.name, {})
         for task in primitive.tasks():
-            stats.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
+            tasks.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
+        if sensed and command.internal_labels:
+            forces = self.state_force_stats.setdefault(primitive.name, {})
+            for i, label in enumerate(command.internal_labels):
+                forces.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
+                                                           float(command.internal_sensed[i]))
         self._ran_in = self.runner.primitive
 
     @property
@@ -270,6 +277,8 @@ class Recorder:
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
             "internal_forces": {label: stats.as_dict() for label, stats in self.force_stats.items()},
+            "internal_forces_in_state": {state: {label: stats.as_dict() for label, stats in forces.items()}
+                                         for state, forces in self.state_force_stats.items()},
             "contacts": {name: stats.as_dict() for name, stats in self.contact_stats.items()},
             "internal_force_feasibility": {"infeasible_ticks": self.infeasible_ticks,
                                            "condition_number_max": self.internal_condition_max},

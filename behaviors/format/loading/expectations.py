@@ -8,7 +8,7 @@ are built (:mod:`wbosc.behaviors.format.loading.skill_file`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 
 from wbosc.behaviors.format.expectations import (
     AT_LEAST,
@@ -24,6 +24,7 @@ from wbosc.behaviors.format.expectations import (
     NOT_EQUAL,
     STATE_EXPECT_KEYS,
     TASK_BOUND_KEYS,
+    FORCES_IN_STATE,
     TASKS_IN_STATE,
     TIMING_FIGURES,
     Expectation,
@@ -114,6 +115,13 @@ class _Reader:
                 if self._known(task_node, task, known, f"{where}: tasks", f"a task of state '{name}'"):
                     self._bounds(f"states.{name}.tasks.{task}", (TASKS_IN_STATE, name, task), bounds,
                                  TASK_BOUND_KEYS, f"{where}: tasks: {task}")
+            forces = mapping(self.ctx, details.get("internal_forces"), f"{where}: internal_forces")
+            labels = self._force_labels([self.states[name]])
+            for label, (label_node, bounds) in forces.items.items() if forces and labels is not None else ():
+                if self._known(label_node, label, labels, f"{where}: internal_forces",
+                               f"an internal force of state '{name}'"):
+                    self._bounds(f"states.{name}.internal_forces.{label}", (FORCES_IN_STATE, name, label), bounds,
+                                 FORCE_BOUND_KEYS, f"{where}: internal_forces: {label}")
 
     def _tasks(self, key: str, node: YNode) -> None:
         self._named_bounds(key, node, _task_names(self.states.values()), TASK_BOUND_KEYS, "a task of the skill")
@@ -123,14 +131,21 @@ class _Reader:
         self._named_bounds(key, node, used, CONTACT_BOUND_KEYS, "a contact of a state", integers=True)
 
     def _internal_forces(self, key: str, node: YNode) -> None:
+        labels = self._force_labels(self.states.values())
+        if labels is not None:
+            self._named_bounds(key, node, labels, FORCE_BOUND_KEYS, "an internal force of a state's contact set")
+
+    def _force_labels(self, states: Iterable[StateSpec]) -> set[str] | None:
+        """The internal-force labels of these states' contact sets (None: the robot did not load,
+        which is reported already)."""
         robot = self.ctx.robot
         if robot is None:
-            return  # the robot did not load (reported already): its contacts cannot be checked
+            return None
+        contacts = robot.description.contacts
         labels: set[str] = set()
-        for spec in self.states.values():
-            surfaces = tuple(robot.description.contacts[c] for c in spec.contacts if c in robot.description.contacts)
-            labels.update(internal_force_labels(surfaces))
-        self._named_bounds(key, node, labels, FORCE_BOUND_KEYS, "an internal force of a state's contact set")
+        for spec in states:
+            labels.update(internal_force_labels(tuple(contacts[c] for c in spec.contacts if c in contacts)))
+        return labels
 
     def _named_bounds(self, key: str, node: YNode, known: set[str], bound_keys: Mapping[str, str], what: str,
                       integers: bool = False) -> None:
