@@ -129,7 +129,21 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 # -- run --------------------------------------------------------------------------------------------
+#: ``wbosc run --help``'s exit codes (those of :mod:`wbosc.behaviors.headless.run`, and the CLI's own).
+RUN_EXIT_CODES = """\
+exit codes (headless):
+  0  completed: a terminal state reached without a fall, every expectation met
+  1  not completed: a state timed out without a fallback, or the duration ran out
+  2  usage error, or the skill file has errors (file:line:col)
+  3  internal error (please report it)
+  4  stopped in safe mode: the robot fell, or a fault (non-finite state, saturation)
+  5  an expectation of the skill's expect: block failed (metrics.json's expectations say which)
+"""
+
+
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = RUN_EXIT_CODES
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
     parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
     parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
@@ -253,6 +267,29 @@ def run_soak(args: argparse.Namespace) -> int:
     return soak(args)
 
 
+# -- sweep ------------------------------------------------------------------------------------------
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", metavar="FILE", help="a skill with a sweep: block, or a sweep file (skill: PATH, sweep:)")
+    parser.add_argument("--jobs", "-j", type=positive_int, default=None,
+                        help="worker processes (default 1; with --ray: the CPUs Ray starts with here)")
+    parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                        help="run the cases on Ray: started on this machine, or the cluster at ADDRESS "
+                             "(needs pip install 'wbosc[ray]')")
+    parser.add_argument("--out", help="output folder (default runs/<sweep>-sweep-<timestamp>)")
+    parser.add_argument("--duration", type=positive_float, default=None,
+                        help="simulated seconds a case may run at most (default: the sweep's, else 60)")
+    parser.add_argument("--keep", choices=("failed", "all", "none"), default="failed",
+                        help="which cases keep their run folder (metrics, log, plots; default failed)")
+    parser.add_argument("--json", action="store_true", help="print cases, passed, wall_s, cases_per_s, workers as JSON")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    from wbosc.behaviors.tools.sweep.command import main as sweep_main  # noqa: PLC0415
+
+    return sweep_main(args)
+
+
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
@@ -263,6 +300,8 @@ COMMANDS: list[Command] = [
             _experiments_arguments, _experiments),
     Command("soak", "a long headless run reporting memory, tick p99 and task-error drift over time",
             add_soak_arguments, run_soak),
+    Command("sweep", "run a skill over many cases (seeds, pushes, friction, masses, motion, noise) on a process "
+                     "pool or Ray: a table, a summary, margin maps", add_sweep_arguments, run_sweep),
 ]
 
 

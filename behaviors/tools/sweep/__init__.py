@@ -1,0 +1,1 @@
+"""Robustness sweeps: a skill over many cases on a process pool or Ray (`wbosc sweep`)."""
