@@ -1,8 +1,13 @@
-"""`wbosc run SKILL --headless` as CI runs it: the installed console script, real MuJoCo, real files.
+"""Shipped skills as CI runs them, and `wbosc run SKILL --headless` as a user's CI does.
 
-Every skill in ``yaml_skills/`` must complete without a fall; the outputs (metrics.json, log.csv,
-transitions.csv, PNG plots) must have their documented shape; a run is deterministic per seed and a seed changes its start;
-a failing skill exits nonzero. All runs are started once, two at a time (CI has 2 cores).
+Every skill in ``yaml_skills/`` states what it must achieve (``expect:``) and is a test: pytest's
+plugin runs them (``python -m pytest yaml_skills -n 2 --junitxml``, the real plugin in a real
+pytest process, two skills at a time: CI has 2 cores), and every one must pass. What the
+expectations do not say is checked here on the same runs' folders: metrics.json, log.csv,
+transitions.csv and the PNG plots have their documented shape. The console script's own runs
+check the rest: a run is deterministic per seed and a seed changes its start; a failing skill
+exits 1, a skill whose expectation fails exits 5 naming it; a joint at its stop never breaks the
+outputs.
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ import csv
 import json
 import os
 import subprocess
+import sys
+import xml.etree.ElementTree as ET
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +31,6 @@ from wbosc.behaviors.format.robot_names import robot_names
 
 REPO = Path(__file__).resolve().parents[1]
 SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))
-#: Simulated-time budget per shipped skill (s); `reach` must also finish well inside it.
-MAX_SIM_TIME = {"reach": 15.0}
-DEFAULT_MAX_SIM_TIME = 14.0
 TIMING_KEYS = {"tick_us", "rtf"}
 TIMESTEP_S = 0.001  # the simulated plant's default step, which the shipped skills use
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -76,6 +80,16 @@ terminal: [done]
 """
 
 
+#: The still skill with an expectation no run meets, on a known line.
+MISSED = STILL_SKILL.replace("name: still", "name: missed") + """\
+expect:
+  fell: false
+  tasks:
+    com: {err_max: 1.0e-12}
+"""
+MISSED_LINE = MISSED.splitlines().index("    com: {err_max: 1.0e-12}") + 1
+
+
 def _robot_at_stop(folder: Path) -> None:
     """``folder/robots/at_stop.yaml``: the G1 with :data:`AT_STOP_HOME` in its home posture."""
     text = (REPO / "controller" / "robots" / "g1.yaml").read_text()
@@ -100,48 +114,103 @@ class Run:
 def _run(skill: Path, out: Path, *extra: str) -> Run:
     result = subprocess.run(
         [wbosc_executable(), "run", str(skill), "--headless", "--out", str(out), "--quiet", *extra],
-        capture_output=True, text=True, timeout=300, cwd=REPO,
-        env={**os.environ, "PYTHONWARNINGS": "ignore", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
+        capture_output=True, text=True, timeout=300, cwd=REPO, env=ENV,
     )
     return Run(skill, out, result.returncode, result.stdout, result.stderr)
 
 
+ENV = {**os.environ, "PYTHONWARNINGS": "ignore", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+@dataclass
+class Shipped:
+    """pytest's run of ``yaml_skills/``: its output, the JUnit test cases by name, the run folders."""
+
+    output: str
+    returncode: int
+    cases: dict[str, ET.Element]
+    folders: Path
+
+    def metrics(self, skill: str) -> dict:
+        return json.loads((self.folder(skill) / "metrics.json").read_text())
+
+    def folder(self, skill: str) -> Path:
+        return self.folders / skill / "nominal"
+
+
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Run]:
-    """Every shipped skill, the shortest one twice more from a seeded start, and a failing skill."""
+def shipped(tmp_path_factory: pytest.TempPathFactory) -> Shipped:
+    """Every shipped skill run by the pytest plugin, two at a time, with a JUnit report."""
+    pytest.importorskip("xdist")
+    root = tmp_path_factory.mktemp("shipped")
+    junit = root / "junit.xml"
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", str(REPO / "yaml_skills"), "-n", "2", f"--junitxml={junit}",
+         f"--wbosc-out={root / 'runs'}", "-p", "no:cacheprovider", "-q"],
+        capture_output=True, text=True, timeout=1200, cwd=REPO, env=ENV,
+    )
+    cases = {case.get("name"): case for case in ET.parse(junit).getroot().iter("testcase")} if junit.exists() else {}
+    return Shipped(result.stdout + result.stderr, result.returncode, cases, root / "runs" / "yaml_skills")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory, shipped: Shipped) -> dict[str, Run]:
+    """The console script's runs: the shortest skill from a seeded start (twice) and from home, a
+    failing skill, a skill missing its expectation, a robot resting at a stop (after ``shipped``:
+    never four runs on two cores)."""
     root = tmp_path_factory.mktemp("headless")
     failing = root / "stuck.yaml"
     failing.write_text(FAILING_SKILL)
-    jobs: dict[str, tuple] = {skill.stem: (skill, root / skill.stem) for skill in SKILLS}
+    look_around = REPO / "yaml_skills" / "look_around.yaml"
+    jobs: dict[str, tuple] = {"look_around": (look_around, root / "look_around")}
     for copy in ("look_around#2", "look_around#3"):  # the same seed twice
-        jobs[copy] = (REPO / "yaml_skills" / "look_around.yaml", root / copy.replace("#", "-"), "--seed", "5")
+        jobs[copy] = (look_around, root / copy.replace("#", "-"), "--seed", "5")
     jobs["stuck"] = (failing, root / "stuck", "--no-plots")
     jobs["stuck-plots"] = (failing, root / "stuck-plots")
     _robot_at_stop(root)
     (root / "still.yaml").write_text(STILL_SKILL)
     jobs["at_stop"] = (root / "still.yaml", root / "at_stop")
+    (root / "missed.yaml").write_text(MISSED)
+    jobs["missed"] = (root / "missed.yaml", root / "missed", "--no-plots")
     with ThreadPoolExecutor(max_workers=2) as pool:
         futures = {name: pool.submit(_run, *job) for name, job in jobs.items()}
         return {name: future.result() for name, future in futures.items()}
 
 
-@pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
-def test_skill_completes_headless(runs: dict[str, Run], skill: str) -> None:
-    run = runs[skill]
-    assert "Traceback" not in run.stderr, run.stderr
-    assert run.returncode == 0, f"{skill} exited {run.returncode}:\n{run.stderr}"
-    metrics = run.metrics
-    assert metrics["completed"] is True and metrics["fell"] is False
-    assert metrics["final_state"] in load_skill(run.skill).terminal
-    assert metrics["sim_time_s"] < MAX_SIM_TIME.get(skill, DEFAULT_MAX_SIM_TIME), metrics["sim_time_s"]
+def test_every_shipped_skill_states_its_expectations() -> None:
+    """No shipped skill without its own success criteria: at least completion at a terminal state,
+    no fall, no safe mode, and bounds on its tasks."""
+    for path in SKILLS:
+        skill = load_skill(path)
+        keys = {e.key for e in skill.expectations}
+        assert {"completed", "fell", "safe_mode", "final_state", "saturated_ticks", "joint_limit_hits"} <= keys, path
+        assert next(e.bound for e in skill.expectations if e.key == "final_state") in skill.terminal, path
+        assert any(key.startswith("tasks.") for key in keys), path
 
 
 @pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
-def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
-    metrics = runs[skill].metrics
-    for key in ("skill", "sim_time_s", "fell", "completed", "final_state", "states", "tasks", "tick_us", "rtf"):
+def test_skill_meets_its_expectations_under_pytest(shipped: Shipped, skill: str) -> None:
+    name = load_skill(REPO / "yaml_skills" / f"{skill}.yaml").name
+    assert name in shipped.cases, f"pytest did not collect {skill}:\n{shipped.output[-3000:]}"
+    case = shipped.cases[name]
+    problems = [element.text or element.get("message") for element in (*case.iter("failure"), *case.iter("error"))]
+    assert not problems, "\n".join(str(p) for p in problems)
+    metrics = shipped.metrics(skill)
+    assert metrics["expectations"] and all(outcome["passed"] for outcome in metrics["expectations"])
+
+
+def test_pytest_on_the_shipped_skills_passes(shipped: Shipped) -> None:
+    assert set(shipped.cases) == {load_skill(path).name for path in SKILLS}  # sweep files are not collected
+    assert shipped.returncode == 0, shipped.output[-3000:]
+    assert f"{len(SKILLS)} passed" in shipped.output
+
+
+@pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
+def test_metrics_shape(shipped: Shipped, skill: str) -> None:
+    metrics = shipped.metrics(skill)
+    for key in ("skill", "sim_time_s", "fell", "completed", "final_state", "states", "tasks", "tick_us", "rtf",
+                "tasks_in_state", "internal_forces_in_state", "expectations"):
         assert key in metrics, key
-    assert metrics["joint_limit_hits"] == []  # no shipped skill drives a joint into its stop
     assert metrics["skill"] == skill
     states = metrics["states"]
     assert states and states[-1]["name"] == metrics["final_state"]
@@ -151,6 +220,13 @@ def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
     for earlier, later in zip(states, states[1:]):
         assert earlier["t_exit"] == pytest.approx(later["t_enter"])
     assert metrics["tasks"]
+    assert set(metrics["tasks_in_state"]) == {interval["name"] for interval in states}
+    for state, tasks in metrics["tasks_in_state"].items():  # a task's statistics in a state are within its run's
+        for name, stats in tasks.items():
+            assert stats["err_max"] <= metrics["tasks"][name]["err_max"] + 1e-12, (state, name)
+    for outcome in metrics["expectations"]:
+        assert set(outcome) >= {"expectation", "measured", "passed", "location"}
+        assert outcome["location"].startswith(str(REPO / "yaml_skills" / f"{skill}.yaml") + ":")
     for name, stats in metrics["tasks"].items():
         assert set(stats) >= {"err_final", "err_max", "err_rms", "cond_max"}, name
         assert 0.0 <= stats["err_final"] <= stats["err_max"] + 1e-12
@@ -165,10 +241,10 @@ def test_metrics_shape(runs: dict[str, Run], skill: str) -> None:
 
 
 @pytest.mark.parametrize("skill", [s.stem for s in SKILLS])
-def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
-    run = runs[skill]
-    metrics = run.metrics
-    with open(run.out / "log.csv", newline="") as handle:
+def test_log_and_plots(shipped: Shipped, skill: str) -> None:
+    out = shipped.folder(skill)
+    metrics = shipped.metrics(skill)
+    with open(out / "log.csv", newline="") as handle:
         reader = csv.DictReader(handle)
         columns = reader.fieldnames or []
         rows = list(reader)
@@ -177,34 +253,28 @@ def test_log_and_plots(runs: dict[str, Run], skill: str) -> None:
         assert column in columns, column
     for task in metrics["tasks"]:
         assert f"err:{task}" in columns and f"kappa:{task}" in columns, task
-    joints = robot_names(load_skill(run.skill).robot).joints
+    joints = robot_names(load_skill(REPO / "yaml_skills" / f"{skill}.yaml").robot).joints
     assert [c[len("tau:"):] for c in columns if c.startswith("tau:")] == list(joints)  # one per joint
     assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
-    table = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
+    table = np.genfromtxt(out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
                           deletechars="")  # the README's recipe
     assert list(table.dtype.names) == columns and len(table) == len(rows)
     assert table["com_z"].dtype == float and np.all(np.isfinite(table["com_z"]))
     times = [float(row["time"]) for row in rows]
     assert times == sorted(times) and times[-1] <= metrics["sim_time_s"] + 1e-9
 
-    table = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    table = np.genfromtxt(out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
     assert len(table) == len(rows)
     assert np.all(np.isfinite(table["com_z"])) and np.all(table["com_z"] > 0.4)
 
-    with open(run.out / "transitions.csv", newline="") as handle:
+    with open(out / "transitions.csv", newline="") as handle:
         transitions = list(csv.reader(handle))
     assert transitions[0] == ["time", "from", "to", "cause"]
     assert [t[2] for t in transitions[1:]] == [s["name"] for s in metrics["states"]]
 
     for name in ("errors.png", "com.png", "contacts.png", "torques.png"):
-        data = (run.out / name).read_bytes()
+        data = (out / name).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 1000, name
-
-
-def test_reach_is_quick(runs: dict[str, Run]) -> None:
-    metrics = runs["reach"].metrics
-    assert metrics["sim_time_s"] < 15.0
-    assert [s["name"] for s in metrics["states"]] == ["look", "lift", "reach", "hold", "retract", "home"]
 
 
 def test_same_seed_same_run_and_the_seed_changes_the_start(runs: dict[str, Run]) -> None:
@@ -217,6 +287,20 @@ def test_same_seed_same_run_and_the_seed_changes_the_start(runs: dict[str, Run])
     assert log != (runs["look_around"].out / "log.csv").read_text()  # a perturbed start, still completed
     assert first["completed"] is True and first["fell"] is False
     assert strip(first)["tasks"] != strip(nominal)["tasks"]
+
+
+def test_a_missed_expectation_exits_5_naming_it(runs: dict[str, Run]) -> None:
+    run = runs["missed"]
+    assert "Traceback" not in run.stderr, run.stderr
+    assert run.returncode == 5, run.stderr
+    metrics = run.metrics
+    assert metrics["completed"] is True  # it did everything else
+    (missed,) = [o for o in metrics["expectations"] if not o["passed"]]
+    assert missed["location"] == f"{run.skill}:{MISSED_LINE}" and missed["bound"] == 1e-12
+    assert missed["measured"] > 1e-12 and missed["verdict"].startswith(f"measured {missed['measured']:.4g}, over by")
+    # the summary line says which and by how much, even with --quiet
+    assert f"1 of 2 expectations failed: tasks.com.err_max <= 1e-12 measured" in run.stderr
+    assert f"({run.skill}:{MISSED_LINE})" in run.stderr
 
 
 def test_failing_skill_exits_nonzero(runs: dict[str, Run]) -> None:

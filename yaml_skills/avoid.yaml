@@ -57,3 +57,24 @@ states:
 
 initial_state: reach
 terminal: [home]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: home
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    retract: {by: 1.1}
+    home: {by: 3.3}
+  tasks:                                      # m or rad
+    com: {err_max: 4.9e-5, err_rms: 5.4e-6}
+    pelvis: {err_max: 2.6e-5, err_rms: 4.1e-6}
+    right_hand: {err_max: 0.19, err_rms: 0.095}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

@@ -78,3 +78,31 @@ states:
 
 initial_state: approach
 terminal: [holding]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: holding
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    grasp: {by: 2}
+    lift: {by: 2.6}
+    holding: {by: 4.2}
+  tasks:                                      # m or rad
+    com: {err_max: 0.00034, err_rms: 0.00021}
+    pelvis: {err_max: 0.0029, err_rms: 0.0019}
+    right: {err_max: 0.018, err_rms: 0.0096}
+    left: {err_max: 0.018, err_rms: 0.0095}
+    right_ori: {err_max: 0.19, err_rms: 0.14}
+    left_ori: {err_max: 0.19, err_rms: 0.14}
+    object: {err_max: 0.0064, err_rms: 0.0048}
+    object_ori: {err_max: 0.00052, err_rms: 0.00026}
+    squeeze: {err_max: 15, err_rms: 1.6}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

@@ -54,3 +54,24 @@ states:
 
 initial_state: raise
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    hold: {by: 2.8}
+    done: {by: 11.6}
+  tasks:                                      # m or rad
+    com: {err_max: 4.9e-5, err_rms: 3e-6}
+    pelvis: {err_max: 2.6e-5, err_rms: 2.4e-6}
+    right_hand: {err_max: 0.092, err_rms: 0.037}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

@@ -92,3 +92,29 @@ states:
 
 initial_state: look
 terminal: [home]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: home
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    lift: {by: 1.1}
+    reach: {by: 2.7}
+    hold: {by: 4.9}
+    retract: {by: 7.1}
+    home: {by: 9.3}
+  tasks:                                      # m or rad
+    neck_limits: {err_max: 0.024, err_rms: 0.0036}
+    com: {err_max: 0.00046, err_rms: 0.00011}
+    pelvis: {err_max: 0.0024, err_rms: 0.00052}
+    gaze: {err_max: 1.3, err_rms: 0.29}
+    right_hand: {err_max: 0.0073, err_rms: 0.0019}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

@@ -71,3 +71,26 @@ states:
 
 initial_state: settle
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    shift_left: {by: 0.6}
+    back_to_centre: {by: 2.8}
+    lower: {by: 5}
+    rise: {by: 6.7}
+    done: {by: 8.9}
+  tasks:                                      # m or rad
+    com: {err_max: 5.6e-5, err_rms: 5.6e-6}
+    pelvis: {err_max: 6.8e-5, err_rms: 7.1e-6}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

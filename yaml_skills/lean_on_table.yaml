@@ -125,3 +125,35 @@ states:
 
 initial_state: raise
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    reach: {by: 2}
+    lower: {by: 3.6}
+    lean: {by: 4.3}
+    track:
+      by: 6.3
+      internal_forces:                        # the left hand-right foot sinusoid, sensed (N)
+        tension:right_foot-left_hand_flat: {err_rms: 0.069}
+    done: {by: 10.7}
+  tasks:                                      # m or rad
+    com: {err_max: 0.00042, err_rms: 4.3e-5}
+    pelvis: {err_max: 0.00075, err_rms: 9.3e-5}
+    left_hand: {err_max: 0.0084, err_rms: 0.0018}
+    right_hand: {err_max: 0.0084, err_rms: 0.0017}
+    left_hand_ori: {err_max: 0.52, err_rms: 0.21}
+    right_hand_ori: {err_max: 0.52, err_rms: 0.21}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+    left_hand_flat: {lost_ticks: 0, slipping_ticks: 0}
+    right_hand_flat: {lost_ticks: 111, slipping_ticks: 107}
+  saturated_ticks: 0
+  joint_limit_hits: 0

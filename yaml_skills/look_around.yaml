@@ -74,3 +74,27 @@ states:
 
 initial_state: left
 terminal: [rest]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: rest
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    right: {by: 0.8}
+    up: {by: 2.4}
+    follow_ball: {by: 3.8}
+    ahead: {by: 5.4}
+    rest: {by: 6.6}
+  tasks:                                      # m or rad
+    com: {err_max: 4.4e-5, err_rms: 4.4e-6}
+    pelvis: {err_max: 9.4e-5, err_rms: 1.3e-5}
+    gaze: {err_max: 0.72, err_rms: 0.21}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

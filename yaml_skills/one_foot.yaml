@@ -94,3 +94,28 @@ states:
 
 initial_state: unload_right
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    over_left: {by: 4.5}
+    lift: {by: 5.6}
+    hold: {by: 6.7}
+    put_down: {by: 7.8}
+    back_to_centre: {by: 9.5}
+    done: {by: 11.1}
+  tasks:                                      # m or rad
+    com: {err_max: 0.00051, err_rms: 3.8e-5}
+    pelvis: {err_max: 0.0044, err_rms: 0.00048}
+    right_foot: {err_max: 0.015, err_rms: 0.0061}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 8, slipping_ticks: 8}
+  saturated_ticks: 0
+  joint_limit_hits: 0

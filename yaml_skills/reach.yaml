@@ -91,3 +91,30 @@ states:
 
 initial_state: look
 terminal: [home]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: home
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    lift: {by: 0.8}
+    reach: {by: 2.4}
+    hold: {by: 4.6}
+    retract: {by: 6.8}
+    home: {by: 9}
+  tasks:                                      # m or rad
+    com: {err_max: 0.00083, err_rms: 0.00013}
+    pelvis: {err_max: 0.00082, err_rms: 0.00013}
+    gaze: {err_max: 0.65, err_rms: 0.13}
+    right_hand: {err_max: 0.067, err_rms: 0.011}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0
+  metrics:
+    states: 6                                 # each state entered once: look, lift, reach, hold, retract, home

@@ -56,3 +56,26 @@ states:
 
 initial_state: reach
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    lift: {by: 3}
+    done: {by: 3.6}
+  tasks:                                      # m or rad
+    limits: {err_max: 0.02, err_rms: 0.0031}
+    com: {err_max: 0.00024, err_rms: 7.7e-5}
+    pelvis: {err_max: 0.0072, err_rms: 0.0012}
+    right_hand: {err_max: 0.33, err_rms: 0.16}
+    torso: {err_max: 0.017, err_rms: 0.0047}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 30
+  joint_limit_hits: 0

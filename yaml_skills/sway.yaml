@@ -50,3 +50,24 @@ states:
 
 initial_state: sway
 terminal: [still]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-23) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered.
+expect:
+  final_state: still
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    stop: {by: 5.5}
+    still: {by: 7.2}
+  tasks:                                      # m or rad
+    com: {err_max: 5e-5, err_rms: 1e-5}
+    pelvis: {err_max: 3.2e-5, err_rms: 1.3e-5}
+    torso: {err_max: 0.11, err_rms: 0.063}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0

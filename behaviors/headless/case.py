@@ -118,7 +118,8 @@ def run_case(skill: Skill, index: int, case: Mapping[str, object], out: Path, *,
              duration: float | None = None, expectations: tuple[Expectation, ...] | None = None,
              keep: str = "failed") -> CaseResult:
     """Run ``case`` of ``skill`` into ``out`` and check its expectations (``expectations``, default
-    the skill's). ``keep``: which run folders stay (``"failed"``: with plots, ``"all"``, ``"none"``);
+    the skill's). The case passes when it meets them (without any: when the skill completes; a run
+    cut short by ``duration`` may pass: "stayed up for 5 s" is an expectation). ``keep``: which run folders stay (``"failed"``: with plots, ``"all"``, ``"none"``);
     ``case.json`` in the folder records the case. A case that cannot run (a bad parameter for this
     robot, an internal error) is a failed case with its ``error``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -130,7 +131,9 @@ def run_case(skill: Skill, index: int, case: Mapping[str, object], out: Path, *,
         run = run_skill(case_skill(skill, case), options, plant=case_plant(skill, case), expectations=expectations)
     except (ValueError, KeyError, TypeError) as exc:  # a case this robot or plant cannot take
         return CaseResult(index, dict(case), {}, False, 1, str(out), f"{type(exc).__name__}: {exc}")
-    passed = run.exit_code == 0  # completed, and every expectation met
+    expected = skill.expectations if expectations is None else expectations
+    internal_error = (run.metrics["failure"] or "").startswith("internal error")
+    passed = not internal_error and (run.expectations_met if expected else run.exit_code == 0)
     _keep_outputs(run, out, not passed, keep)
     return CaseResult(index, dict(case), run.metrics, passed, run.exit_code, str(out))
 

@@ -128,7 +128,7 @@ class SkillItem(pytest.Item):
         result = run_case(self.skill, self.index, self.case or {}, out, duration=duration,  # type: ignore[arg-type]
                           expectations=self.expectations, keep="all")
         self.user_properties.append(("run_folder", str(out)))
-        if result.passed:
+        if result.exit_code == 0:  # completed, every expectation met
             return
         metrics = result.metrics
         lines = [f"{self.name}: {'an error stopped the run' if result.error else _verdict(metrics)} "
