@@ -67,7 +67,7 @@ expect:
     hold: {by: 2.8}
     done: {by: 11.6}
   tasks:                                      # m or rad
-    com: {err_max: 4.9e-5, err_rms: 3e-6}
+    com: {err_max: 4.9e-5, err_rms: 3.0e-6}
     pelvis: {err_max: 2.6e-5, err_rms: 2.4e-6}
     right_hand: {err_max: 0.092, err_rms: 0.037}
   contacts:

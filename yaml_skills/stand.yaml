@@ -88,7 +88,7 @@ expect:
     done: {by: 8.9}
   tasks:                                      # m or rad
     com: {err_max: 4.9e-5, err_rms: 7.2e-6}
-    pelvis: {err_max: 6e-5, err_rms: 1.1e-5}
+    pelvis: {err_max: 6.0e-5, err_rms: 1.1e-5}
   contacts:
     left_foot: {lost_ticks: 0, slipping_ticks: 0}
     right_foot: {lost_ticks: 0, slipping_ticks: 0}

@@ -63,7 +63,7 @@ expect:
     stop: {by: 5.5}
     still: {by: 7.2}
   tasks:                                      # m or rad
-    com: {err_max: 5e-5, err_rms: 1e-5}
+    com: {err_max: 5.0e-5, err_rms: 1.0e-5}
     pelvis: {err_max: 3.2e-5, err_rms: 1.3e-5}
     torso: {err_max: 0.11, err_rms: 0.063}
   contacts:
