@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 
@@ -144,8 +145,9 @@ class DisturbedPlant:
         wrenches = self.plant.contact_wrenches(links, points)
         if self.noise.on_wrenches and wrenches.size:
             wrenches = wrenches.copy()
-            wrenches[:, :3] += self._rng.normal(0.0, self.noise.force, (len(wrenches), 3)) if self.noise.force else 0.0
-            wrenches[:, 3:] += self._rng.normal(0.0, self.noise.moment, (len(wrenches), 3)) if self.noise.moment else 0.0
+            shape = (len(wrenches), 3)
+            wrenches[:, :3] += self._rng.normal(0.0, self.noise.force, shape) if self.noise.force else 0.0
+            wrenches[:, 3:] += self._rng.normal(0.0, self.noise.moment, shape) if self.noise.moment else 0.0
         return wrenches
 
     # -- the rest of the interface, as the plant has it -------------------------------------------

@@ -299,7 +299,7 @@ def test_a_missed_expectation_exits_5_naming_it(runs: dict[str, Run]) -> None:
     assert missed["location"] == f"{run.skill}:{MISSED_LINE}" and missed["bound"] == 1e-12
     assert missed["measured"] > 1e-12 and missed["verdict"].startswith(f"measured {missed['measured']:.4g}, over by")
     # the summary line says which and by how much, even with --quiet
-    assert f"1 of 2 expectations failed: tasks.com.err_max <= 1e-12 measured" in run.stderr
+    assert "1 of 2 expectations failed: tasks.com.err_max <= 1e-12 measured" in run.stderr
     assert f"({run.skill}:{MISSED_LINE})" in run.stderr
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from standing_skills import standing_skill
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
@@ -22,17 +23,7 @@ from wbosc.controller.robot_description import load_robot
 from wbosc.controller.simulated_variations import SimulatedVariation, vary_simulated_plant
 
 GRAVITY = 9.81
-STAND = """\
-robot: g1
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
-initial_state: stand
-"""
+STAND = standing_skill("stand", after=None)
 FEET = ("left_ankle_roll_link", "right_ankle_roll_link")
 
 

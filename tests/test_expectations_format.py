@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from standing_skills import standing_skill
 
 from wbosc.behaviors.format.expectations import AT_LEAST, AT_MOST, ENTERED, EQUAL, NOT_ENTERED
 from wbosc.behaviors.format.loader import SkillError, check_skill, load_skill
@@ -22,8 +23,7 @@ from wbosc.controller.yaml_source import read_yaml, to_python
 
 REPO = Path(__file__).resolve().parents[1]
 
-BASE = """\
-robot: g1
+BASE = standing_skill("skill", after=0.5, header="""\
 scene:
   - name: table
     shape: box
@@ -33,22 +33,7 @@ scene:
     motion: {sinusoid: {amplitude: [0.0, 0.0, 0.02], frequency: 0.6}}
 parameters:
   tight: 0.001
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-    posture: {goal: home, kp: 50.0}
-    transitions:
-      - {to: done, when: {after: 0.5}}
-  done:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-    posture: {goal: home, kp: 50.0}
-initial_state: stand
-terminal: [done]
-"""
+""")
 
 EXPECT = """\
 expect:
@@ -161,7 +146,8 @@ def test_evaluate_against_metrics(tmp_path: Path) -> None:
     late = {**metrics, "states": [{"name": "stand", "t_enter": 0.0, "t_exit": 0.9},
                                   {"name": "done", "t_enter": 0.9, "t_exit": 1.0}], "safety": {"reason": "fell"}}
     outcomes = {o.expectation.key: o for o in evaluate(skill.expectations, late)}
-    assert not outcomes["states.done.by"].passed and outcomes["states.done.by"].verdict() == "entered at 0.900 s, 0.3 s late"
+    assert not outcomes["states.done.by"].passed
+    assert outcomes["states.done.by"].verdict() == "entered at 0.900 s, 0.3 s late"
     assert not outcomes["safe_mode"].passed and outcomes["safe_mode"].measured == "fell"
     never = {**metrics, "states": [{"name": "stand", "t_enter": 0.0, "t_exit": 1.0}], "contacts": {}}
     outcomes = {o.expectation.key: o for o in evaluate(skill.expectations, never)}
@@ -213,10 +199,12 @@ def test_a_sweep_expands_reproducibly(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("block", "line", "message", "hint"), [
-    ("sweep:\n  grid:\n    push.magnitdue: [1]\n", 3, "unknown parameter 'push.magnitdue'", "did you mean 'push.magnitude'"),
+    ("sweep:\n  grid:\n    push.magnitdue: [1]\n", 3, "unknown parameter 'push.magnitdue'",
+     "did you mean 'push.magnitude'"),
     ("sweep:\n  grid:\n    push.magnitude: [-5]\n", 3, "must be >= 0", ""),
     ("sweep:\n  grid:\n    push.direction: [sideways]\n", 3, "expected one of forward", ""),
-    ("sweep:\n  set:\n    push.body: torso_lnk\n", 3, "'torso_lnk' is not a link of the robot", "did you mean 'torso_link'"),
+    ("sweep:\n  set:\n    push.body: torso_lnk\n", 3, "'torso_lnk' is not a link of the robot",
+     "did you mean 'torso_link'"),
     ("sweep:\n  set:\n    support.object: floor\n", 3, "is not a scene object with a motion", "table"),
     ("sweep:\n  grid:\n    seed: [1.5]\n", 3, "expected a whole number", ""),
     ("sweep:\n  grid: {seed: [1]}\n  set: {seed: 2}\n", 3, "'seed' is already given in grid", ""),
@@ -224,7 +212,8 @@ def test_a_sweep_expands_reproducibly(tmp_path: Path) -> None:
     ("sweep:\n  random: {count: 2, draw: {friction: {normal: [0.8, 0.1]}}}\n", 2, "must be >= 0", "use uniform"),
     ("sweep:\n  grid: {seed: {range: [0, 10, 0]}}\n", 2, "the step must be non-zero", ""),
     ("sweep:\n  grid: {seed: {range: [0, 1000000]}}\n", 2, "more than 100000", ""),
-    ("sweep:\n  grid: {seed: [1, 2]}\n  maps: [{x: seed, y: friction}]\n", 3, "expected a parameter the sweep varies", ""),
+    ("sweep:\n  grid: {seed: [1, 2]}\n  maps: [{x: seed, y: friction}]\n", 3,
+     "expected a parameter the sweep varies", ""),
     ("sweep:\n  gird: {seed: [1]}\n", 2, "unknown key 'gird' in sweep", "did you mean 'grid'"),
 ])
 def test_sweep_mistakes_point_at_the_line(tmp_path: Path, block: str, line: int, message: str, hint: str) -> None:
@@ -236,8 +225,8 @@ def test_sweep_mistakes_point_at_the_line(tmp_path: Path, block: str, line: int,
 def test_a_sweep_file_names_its_skill_and_replaces_its_expectations(tmp_path: Path) -> None:
     _write(tmp_path, BASE + EXPECT, "skill.yaml")
     (tmp_path / "sweeps").mkdir()
-    sweep_path = _write(tmp_path, "skill: ../skill.yaml\ndescription: how hard a push\n"
-                                  "sweep:\n  grid: {push.magnitude: [10, 20]}\nexpect: {fell: false}\n", "sweeps/push.yaml")
+    text = "skill: ../skill.yaml\ndescription: how hard a push\nsweep:\n  grid: {push.magnitude: [10, 20]}\n"
+    sweep_path = _write(tmp_path, text + "expect: {fell: false}\n", "sweeps/push.yaml")
     skill, target = load_sweep_target(sweep_path)
     assert skill.name == "skill" and target.name == "push" and target.skill_path == str(tmp_path / "skill.yaml")
     assert [e.key for e in target.expectations] == ["fell"] and len(skill.expectations) == 18

@@ -16,26 +16,9 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-STAND = """\
-name: {name}
-robot: g1
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {{name: com, type: com, kp: 400.0}}
-    posture: {{goal: home, kp: 50.0}}
-    transitions:
-      - {{to: done, when: {{after: 0.3}}}}
-  done:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {{name: com, type: com, kp: 400.0}}
-    posture: {{goal: home, kp: 50.0}}
-initial_state: stand
-terminal: [done]
-"""
-GOOD = STAND.format(name="good") + """\
+from standing_skills import standing_skill
+
+GOOD = standing_skill("good", after=0.3) + """\
 expect:
   final_state: done
   fell: false
@@ -44,15 +27,15 @@ expect:
 sweep:
   grid: {seed: [4]}
 """
-BAD = STAND.format(name="bad") + """\
+BAD = standing_skill("bad", after=0.3) + """\
 expect:
   fell: false
   tasks:
     com: {err_max: 1.0e-9}
 """
-BAD_LINE = STAND.count("\n") + 4
-BROKEN = STAND.format(name="broken") + "expect:\n  final_state: nowhere\n"
-BROKEN_LINE = STAND.count("\n") + 2
+BAD_LINE = standing_skill("bad", after=0.3).count("\n") + 4
+BROKEN = standing_skill("broken", after=0.3) + "expect:\n  final_state: nowhere\n"
+BROKEN_LINE = standing_skill("broken", after=0.3).count("\n") + 2
 
 
 def test_pytest_collects_and_reports_skills(tmp_path: Path) -> None:
@@ -61,7 +44,7 @@ def test_pytest_collects_and_reports_skills(tmp_path: Path) -> None:
     (skills / "good.yaml").write_text(GOOD)
     (skills / "bad.yaml").write_text(BAD)
     (skills / "broken.yaml").write_text(BROKEN)
-    (skills / "plain.yaml").write_text(STAND.format(name="plain"))  # no expect: not a test
+    (skills / "plain.yaml").write_text(standing_skill("plain", after=0.3))  # no expect: not a test
     (skills / "other.yml").write_text("foo: 1\nstates: 2\n")  # not a skill with expect:
     junit, out = tmp_path / "report.xml", tmp_path / "runs"
     result = subprocess.run(

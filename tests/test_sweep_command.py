@@ -31,27 +31,9 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 from console import wbosc_executable
+from standing_skills import standing_skill
 
-SKILL = """\
-name: short_stand
-robot: g1
-states:
-  stand:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
-    transitions:
-      - {to: done, when: {after: 0.5}}
-  done:
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
-initial_state: stand
-terminal: [done]
+SKILL = standing_skill("short_stand", after=0.5) + """\
 expect:
   tasks: {com: {err_max: 0.0001}}      # the nominal skill's; the sweep below replaces them
 """

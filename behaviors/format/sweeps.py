@@ -212,7 +212,8 @@ class SweepSpec:
         rng = np.random.default_rng(self.seed)
         draws = [{name: distribution.draw(rng) for name, distribution in self.draws} for _ in range(self.count)]
         names = [name for name, _ in self.grid]
-        points = [dict(zip(names, values, strict=True)) for values in itertools.product(*(values for _, values in self.grid))]
+        grid = itertools.product(*(values for _, values in self.grid))
+        points = [dict(zip(names, values, strict=True)) for values in grid]
         return [{**dict(self.fixed), **point, **draw} for point in points for draw in (draws or [{}])]
 
 

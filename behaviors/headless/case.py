@@ -119,7 +119,8 @@ def run_case(skill: Skill, index: int, case: Mapping[str, object], out: Path, *,
              keep: str = "failed") -> CaseResult:
     """Run ``case`` of ``skill`` into ``out`` and check its expectations (``expectations``, default
     the skill's). The case passes when it meets them (without any: when the skill completes; a run
-    cut short by ``duration`` may pass: "stayed up for 5 s" is an expectation). ``keep``: which run folders stay (``"failed"``: with plots, ``"all"``, ``"none"``);
+    cut short by ``duration`` may pass: "stayed up for 5 s" is an expectation). ``keep``: which run
+    folders stay (``"failed"``: with plots, ``"all"``, ``"none"``);
     ``case.json`` in the folder records the case. A case that cannot run (a bad parameter for this
     robot, an internal error) is a failed case with its ``error``."""
     out.mkdir(parents=True, exist_ok=True)

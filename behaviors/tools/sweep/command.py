@@ -69,7 +69,8 @@ def main(args: argparse.Namespace) -> int:
     write_summary(report, out)
     grid = dict(target.sweep.grid)
     for margin_map in default_maps(target.sweep):
-        draw_map(margin_map, rows, grid, out / map_name(margin_map), f"{target.name}: {len(cases)} cases of {skill.name}")
+        title = f"{target.name}: {len(cases)} cases of {skill.name}"
+        draw_map(margin_map, rows, grid, out / map_name(margin_map), title)
     if args.json:
         print(json.dumps({key: report[key] for key in ("cases", "passed", "pass_rate", "wall_s", "cases_per_s",
                                                        "workers", "out")}))
