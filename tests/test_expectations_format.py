@@ -17,6 +17,7 @@ from wbosc.behaviors.format.loader import SkillError, check_skill, load_skill
 from wbosc.behaviors.format.schema import build_schema
 from wbosc.behaviors.format.schema_validation import validate
 from wbosc.behaviors.format.sweep_file import load_sweep_target
+from wbosc.behaviors.headless.case import case_skill
 from wbosc.behaviors.headless.expectations import evaluate, failure_summary
 from wbosc.controller.problems import Problems
 from wbosc.controller.yaml_source import read_yaml, to_python
@@ -253,3 +254,16 @@ def test_the_schema_describes_expect_and_sweep(tmp_path: Path) -> None:
     assert validate(schema, document) == []
     document["expect"]["tasks"]["com"]["err_mx"] = 1.0
     assert any("err_mx" in message for _, message in validate(schema, document))
+
+
+def test_a_case_changes_the_support_motion(tmp_path: Path) -> None:
+    """``support.*`` parameters change the scene object's sinusoid: a number is the amplitude along
+    its direction, a vector replaces it; the rest of the skill is the same."""
+    skill = load_skill(_write(tmp_path, BASE))
+    varied = case_skill(skill, {"support.amplitude": 0.03, "support.frequency": 0.8})
+    (table,) = varied.scene
+    assert table.motion.amplitude == pytest.approx((0.0, 0.0, 0.03)) and table.motion.frequency == 0.8
+    assert table.motion.fade_in == skill.scene[0].motion.fade_in and varied.states == skill.states
+    sideways = case_skill(skill, {"support.object": "table", "support.amplitude": [0.0, 0.01, 0.0]})
+    assert sideways.scene[0].motion.amplitude == (0.0, 0.01, 0.0) and sideways.scene[0].motion.frequency == 0.6
+    assert case_skill(skill, {"seed": 3}) is skill
