@@ -118,7 +118,7 @@ class RayExecutor:
             else:
                 ray.init(address=address, log_to_driver=False,
                          runtime_env={"env_vars": {name: "1" for name in THREAD_VARIABLES}})
-        except (ConnectionError, RuntimeError, ValueError) as exc:
+        except Exception as exc:  # Ray raises bare Exceptions too (a node that timed out starting)
             raise RayUnavailable(f"cannot start or reach Ray{f' at {address}' if address else ''}: {exc}") from exc
         self.workers = int(ray.cluster_resources().get("CPU", 1)) if jobs is None or address else jobs
         self._remote = ray.remote(num_cpus=1, max_retries=0)(run_indexed_case)
