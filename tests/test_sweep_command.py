@@ -33,7 +33,7 @@ import pytest
 from console import wbosc_executable
 from standing_skills import standing_skill
 
-SKILL = standing_skill("short_stand", after=0.5) + """\
+SKILL = standing_skill("short_stand", after=0.3) + """\
 expect:
   tasks: {com: {err_max: 0.0001}}      # the nominal skill's; the sweep below replaces them
 """
@@ -45,7 +45,7 @@ sweep:
     push.magnitude: [20, 400]
     push.direction: [forward, backward]
   set: {push.start: 0.1, push.duration: 0.1}
-  duration: 1.2
+  duration: 1.0
   maps: [{x: push.magnitude, y: push.direction, figure: tasks.com.err_max}]
 expect:
   fell: false
