@@ -53,7 +53,7 @@ def apply(runner: BehaviorRunner, op: str, **fields: object) -> str:
 
 def test_the_protocol_ops_are_the_table() -> None:
     assert protocol.OPS == tuple(COMMANDS)
-    assert [op for op, entry in COMMANDS.items() if entry.apply is None] == ["save_gains"]  # the service's own
+    assert [op for op, entry in COMMANDS.items() if entry.apply is None] == ["step", "record", "save_gains"]  # the service's own
     for entry in COMMANDS.values():  # each parses with exactly its required fields
         required = {a.name: {"name": "x", "number": 0.0, "vector": [0.0], "gain": 1.0, "flag": True}[a.kind]
                     for a in entry.arguments if a.required}
@@ -118,5 +118,5 @@ def test_the_gui_takes_labels_and_announcements_from_the_table() -> None:
     from wbosc.gui.app import ANNOUNCED_OPS  # noqa: PLC0415
     from wbosc.gui.panels import RUN_CONTROLS  # noqa: PLC0415
 
-    assert ANNOUNCED_OPS == ("reset", "save_gains")
-    assert RUN_CONTROLS == {"Pause": "pause", "Resume": "resume", "Reset": "reset"}
+    assert ANNOUNCED_OPS == ("reset", "record", "save_gains")
+    assert RUN_CONTROLS == {"Pause": "pause", "Step": "step", "Resume": "resume", "Reset": "reset"}

@@ -20,7 +20,9 @@ from typing import TYPE_CHECKING, TypeAlias
 # forces only in a state with a contact_force condition)
 from wbosc.behaviors.format.condition import Condition, walk_conditions  # noqa: F401 (re-exported)
 from wbosc.behaviors.format.conditions.contact_force import ContactForce  # noqa: F401 (re-exported)
+from wbosc.behaviors.format.expectations import Expectation
 from wbosc.behaviors.format.goal_kind import GoalKind
+from wbosc.behaviors.format.sweeps import SweepSpec
 from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.problems import Problem, Span
 from wbosc.controller.scene import SceneObject
@@ -204,6 +206,8 @@ class Skill:
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
     model_rate: float | None = None  # Hz of the model updates; None: every servo tick
+    expectations: tuple[Expectation, ...] = ()  # ``expect:``, checked by headless runs
+    sweep: SweepSpec | None = None  # ``sweep:``, run by ``wbosc sweep`` and collected by pytest
 
     def scene_objects(self) -> list[SceneObject]:
         """The scene as :class:`wbosc.controller.scene.SceneObject` s, for the plant."""

@@ -60,7 +60,8 @@ def measured_skill(skill: Skill, seconds: float, moving: bool, amplitude: float 
                    frequency: float | None = None) -> Skill:
     """The skill with its measured state lasting ``seconds`` (after the settling time), and with the
     table's scripted motion taken out when ``moving`` is False (the table stays where it is), or
-    its vertical ``amplitude`` (m) and ``frequency`` (Hz) replaced when given."""
+    its vertical ``amplitude`` (m) and ``frequency`` (Hz) replaced when given; without the skill's
+    expectations (they are of the skill as written)."""
     state = skill.states[MEASURED_STATE]
     if not any(isinstance(t.when, After) for t in state.transitions):
         raise ValueError(f"{skill.path}: state '{MEASURED_STATE}' has no `after` transition to stretch")
@@ -71,7 +72,8 @@ def measured_skill(skill: Skill, seconds: float, moving: bool, amplitude: float 
     state = dataclasses.replace(state, transitions=transitions)
     scene = tuple(dataclasses.replace(entry, motion=_table_motion(entry.motion, moving, amplitude, frequency))
                   if entry.name == TABLE else entry for entry in skill.scene)
-    return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state})
+    # the skill's expectations are of the skill as written, not of this stretched variant
+    return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state}, expectations=())
 
 
 def _table_motion(motion: SinusoidGoal | None, moving: bool, amplitude: float | None,
