@@ -184,5 +184,11 @@ class DisturbedPlant:
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
         return self.plant.visual_meshes(cell)
 
+    def physics_state(self) -> np.ndarray:
+        return self.plant.physics_state()
+
+    def drawn_body_ids(self) -> np.ndarray:
+        return self.plant.drawn_body_ids()
+
     def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.plant.body_poses(body_ids)

@@ -18,7 +18,7 @@ from standing_skills import standing_skill
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.disturbances import DisturbedPlant, Push, SensorNoise
-from wbosc.controller.plant import ExternalForces, simulated_plant
+from wbosc.controller.plant import ExternalForces, Plant, simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.simulated_variations import SimulatedVariation, vary_simulated_plant
 
@@ -137,3 +137,15 @@ def test_sensor_noise_is_seeded_and_leaves_the_plant_true() -> None:
     assert disturbed.link_pose("pelvis")[0] == pytest.approx(plant.link_pose("pelvis")[0])
     with pytest.raises(TypeError, match="cannot apply external forces"):
         DisturbedPlant(DisturbedPlant(plant), [Push("pelvis", 1.0, (1.0, 0.0, 0.0), 0.0, 1.0)])
+
+
+def test_a_disturbed_plant_is_a_whole_plant(skill) -> None:
+    """Every member of the Plant interface answers on a disturbed plant as on the plant it wraps
+    (recordings read physics_state, drawn_body_ids and body_poses of whatever plant a run is on)."""
+    plant = simulated_plant(load_robot(skill.robot), skill.scene_objects())
+    disturbed = DisturbedPlant(plant, noise=SensorNoise())
+    members = {name for name in dir(Plant) if not name.startswith("_")} | set(Plant.__annotations__)
+    missing = sorted(name for name in members if not hasattr(disturbed, name))
+    assert not missing, f"DisturbedPlant lacks {missing}"
+    assert np.array_equal(disturbed.physics_state(), plant.physics_state())
+    assert np.array_equal(disturbed.drawn_body_ids(), plant.drawn_body_ids())
