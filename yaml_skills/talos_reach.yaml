@@ -92,3 +92,29 @@ states:
 
 initial_state: look
 terminal: [home]
+
+# What a run must achieve (checked by `wbosc run --headless` and `pytest yaml_skills/`): bounds a
+# modest margin above what the skill achieves on this robot (measured 2026-12-23: hand error max
+# 4.6 cm at the start of the retract, CoM 1.1 mm; 127 ticks with some torque at its effort limit,
+# a count bounded here so that more is caught).
+expect:
+  final_state: home
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    lift: {by: 1.6}
+    reach: {by: 3.1}
+    hold: {by: 5.1}
+    retract: {by: 7.1}
+    home: {by: 9.1}
+  tasks:                                      # m or rad
+    com: {err_max: 0.0013, err_rms: 0.0002}
+    pelvis: {err_max: 0.0025, err_rms: 0.0004}
+    gaze: {err_max: 1.2, err_rms: 0.33}
+    right_hand: {err_max: 0.052, err_rms: 0.0083}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 150
+  joint_limit_hits: 0

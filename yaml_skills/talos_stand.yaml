@@ -71,3 +71,26 @@ states:
 
 initial_state: settle
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless` and `pytest yaml_skills/`): bounds a
+# modest margin above what the skill achieves on this robot (measured 2026-12-23: CoM error max
+# 2.7e-5 m, pelvis 1.4e-5 rad, states entered at 0.5, 2.5, 4.5, 6.0, 8.0 s).
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    shift_left: {by: 0.6}
+    back_to_centre: {by: 2.8}
+    lower: {by: 5.0}
+    rise: {by: 6.7}
+    done: {by: 8.9}
+  tasks:                                      # m or rad
+    com: {err_max: 3.2e-5, err_rms: 4.6e-6}
+    pelvis: {err_max: 1.7e-5, err_rms: 1.8e-6}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 0
+  joint_limit_hits: 0
