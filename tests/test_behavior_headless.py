@@ -277,7 +277,7 @@ def test_log_and_plots(shipped: Shipped, skill: str) -> None:
         data = (out / name).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 1000, name
 
-    with Recording.open(run.out) as recording:  # the run, recorded for wbosc replay, ends where the metrics do
+    with Recording.open(out) as recording:  # the run, recorded for wbosc replay, ends where the metrics do
         assert recording.complete and [t["to"] for t in recording.transitions] == [t[2] for t in transitions[1:]]
         assert recording.end_time == pytest.approx(metrics["sim_time_s"], abs=5e-3)
 
