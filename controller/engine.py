@@ -65,6 +65,7 @@ from wbosc.controller.prioritized_control import (
     level_operators,
     level_results,
     level_torques,
+    singular_directions,
     stack_levels,
 )
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
@@ -258,6 +259,19 @@ class WholeBodyController:
                 operators = self._contact_operators(geometry)
             self._space = contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, operators)
         return self._space
+
+    def singular_directions(self, command: TorqueCommand, level: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """Singular values and task-space directions of the level named ``level`` in ``command``
+        (:func:`~wbosc.controller.prioritized_control.singular_directions`), or None when that
+        command solved no such level. Read it right after ``compute``, as ``space``."""
+        if command.solved is None or command.fault is not None:
+            return None
+        levels = command.solved[0]
+        index = next((i for i, solved in enumerate(levels) if solved.name == level), None)
+        space = self.space
+        if index is None or space is None:
+            return None
+        return singular_directions(space, levels, index)
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
         try:

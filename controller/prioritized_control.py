@@ -13,7 +13,8 @@ n-dimensional space of constrained joint velocities, level k gets
 * ``Γ_{k|prec(k)} = J*_{k|prec(k)}ᵀ F_{k|prec(k)}`` (Eq 37);
 * ``N*_{prec(k+1)} = N*_{prec(k)} - J̄*_{k|prec(k)} J*_{k|prec(k)}`` with
   ``J̄* = Φ J*ᵀ Λ*`` (Eq 43);
-* feasibility ``κ(J*_{k|prec(k)}) = σ_max / σ_min`` (Eq 45).
+* feasibility ``κ(J*_{k|prec(k)}) = σ_max / σ_min`` (Eq 45), and the directions behind it
+  (``singular_directions``: the task-space directions a level cannot move in, seed Fig. 10).
 
 The residual posture is ``N*_tᵀ Γ_posture`` (Eq 35) with ``Γ_posture = Φ⁺ (a_posture - q̈_0 - Φ Γ)``:
 the joint-space analogue of Eq 38 (joint "task" Jacobian U, so ``J* Φ = Φ`` and ``Λ* = Φ⁺``).
@@ -246,3 +247,21 @@ def prioritized_torques(
     stacked = stack_levels(levels, space.Psi_u.shape[0], space.Phi.shape[0], posture_reference)
     recursion = recursion_kernel(space.Psi_u, space.Phi, space.Phi_tilde_inv, space.Z, space.free_acceleration, *stacked)
     return PrioritizedSolution(torques=recursion[0], levels=level_results(levels, recursion))
+
+
+def singular_directions(space: ContactSpace, levels: list[TaskLevel], index: int) -> tuple[np.ndarray, np.ndarray]:
+    """The singular values of ``J*_{k|prec(k)}`` (Eq 36) for level ``index`` of ``levels`` (in
+    priority order, as the engine solved them), largest first, and its singular directions in
+    task space: the columns of ``U`` in ``J*_{k|prec(k)} = U Σ Vᵀ`` (the right singular vectors
+    of ``J*ᵀ``), one per task coordinate of the level, in the order of the values.
+
+    A motion the higher levels leave free (``δϑ = N*_prec(k) δ``) moves the task by
+    ``J*_{k|prec(k)} δ``: along the direction of a singular value ``σ_i`` by at most ``σ_i |δ|``. The
+    directions of the smallest values are the uncontrollable space of seed Fig. 10; their ratio
+    to the largest is ``1/κ`` (Eq 45). Computed on request (an SVD of a few rows), not every tick.
+    """
+    J_all, _, _, level_ends, _, _, _ = stack_levels(levels[: index + 1], space.Psi_u.shape[0], space.Phi.shape[0], None)
+    prioritized = level_operators(space.Psi_u, space.Phi, space.Phi_tilde_inv, J_all, level_ends)[1]
+    start = int(level_ends[index - 1]) if index else 0
+    directions, values, _ = np.linalg.svd(prioritized[start:], full_matrices=False)
+    return values, directions

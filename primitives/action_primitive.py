@@ -177,6 +177,17 @@ class ActionPrimitive:
             posture_reference = self.posture.evaluate(robot).reference
         return stacked, posture_reference
 
+    def singular_directions(self, controller: WholeBodyController, command: TorqueCommand,
+                            name: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """Singular values and task-space directions of the prioritized Jacobian of task ``name``'s
+        level (Eq 36, 45; :meth:`WholeBodyController.singular_directions`) in ``command``, computed
+        by this primitive; None for the residual posture or a level the command did not solve.
+        The directions span the level's rows: the task's own when it is alone in its level."""
+        index = self.priority_of(name)
+        if index >= len(self.levels):
+            return None
+        return controller.singular_directions(command, "+".join(task.name for task in self.levels[index]))
+
     @property
     def support_objects(self) -> list[str]:
         """Scene objects some contact of this primitive moves with."""

@@ -4,7 +4,10 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 
 * ``time`` (s), ``state`` (name of the active state);
 * ``err:<task>`` task error norm, ``kappa:<task>`` condition number of its level (Eq 45),
-  empty when the task is not active in that state;
+  empty when the task is not active in that state; ``uncontrollable_x:<task>`` ... ``_z`` the
+  task-space direction it could not move in (its weakest singular direction, seed Fig. 10: the
+  first three coordinates, world axes for a position task), only in ticks where it was infeasible
+  (κ above the skill's ``infeasible`` condition on it, :mod:`~wbosc.behaviors.runtime.feasibility`);
 * ``com_x``, ``com_y``, ``com_z`` (m, world);
 * ``fn:<contact>`` estimated normal force (N), ``cop_x:<contact>``, ``cop_y:<contact>`` (m, world),
   empty when the contact is not active;
@@ -185,6 +188,9 @@ class Recorder:
         for task in runner.primitive.tasks():
             row[f"err:{task.name}"] = task.error_norm
             row[f"kappa:{task.name}"] = kappas.get(task.name, 1.0)
+            weakest = runner.uncontrollable(task.name)[:1, :3]
+            for axis, value in zip("xyz", weakest.ravel().tolist()):
+                row[f"uncontrollable_{axis}:{task.name}"] = value
         row.update(zip(("com_x", "com_y", "com_z"), runner.robot.com().tolist()))
         for estimate in command.contacts:
             row[f"fn:{estimate.name}"] = estimate.normal_force

@@ -23,6 +23,8 @@ import pinocchio as pin
 
 from wbosc.behaviors.format.skill import ContactForce, Skill, StateSpec, TaskSpec, walk_conditions
 from wbosc.behaviors.runtime.conditions import ConditionContext, describe, holds, track_durations
+from wbosc.behaviors.runtime.feasibility import (INFEASIBLE_CONDITION, condition_limits, is_infeasible,
+                                                uncontrollable_directions)
 from wbosc.behaviors.runtime.goals import GoalTrack, goal_track, value_track
 from wbosc.behaviors.runtime.initial_state import initial_configuration
 from wbosc.behaviors.runtime.rollback import restore, snapshot
@@ -44,7 +46,6 @@ from wbosc.primitives.trajectories import Ramp
 from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
-INFEASIBLE_CONDITION = 1e3
 #: Seconds over which a teleop step moves an object that contacts rest on (a table): smoothly, so
 #: what rests on it can follow. Other objects jump.
 TELEOP_STEP_DURATION = 0.3
@@ -152,6 +153,7 @@ class BehaviorRunner:
     def __init__(self, skill: Skill, plant: Plant | None = None, seed: int | None = None, *,
                  safe_mode: str = "damping", saturation_time: float = SATURATION_TIME) -> None:
         self.skill = skill
+        self._limits = (skill, condition_limits(skill))  # the skill's infeasibility thresholds, per task
         self.seed = seed
         if plant is None:
             plant = simulated_plant(load_robot(skill.robot), skill.scene_objects(), physics=skill.physics)
@@ -676,6 +678,27 @@ class BehaviorRunner:
             "feasible": estimate.feasible,
         } for i, (estimate, wrench) in enumerate(zip(command.contacts, sensed))], tensions
 
+    def condition_limit(self, name: str) -> float:
+        """κ above which task ``name`` counts as infeasible: the skill's smallest ``infeasible``
+        condition on it (:func:`~wbosc.behaviors.runtime.feasibility.condition_limits`)."""
+        if self._limits[0] is not self.skill:  # reloaded
+            self._limits = (self.skill, condition_limits(self.skill))
+        return self._limits[1].get(name, INFEASIBLE_CONDITION)
+
+    def uncontrollable(self, name: str) -> np.ndarray:
+        """The task-space directions task ``name`` could not move in at the last tick, weakest
+        first (seed Fig. 10; none while it is feasible): ``uncontrollable_directions``."""
+        kappa = self.condition_numbers.get(name)
+        if kappa is None:  # not a task of this state (any more)
+            return np.zeros((0, 0))
+        return uncontrollable_directions(self.primitive, self.loop.controller, self.last_command, name, kappa,
+                                         self.condition_limit(name))
+
+    def _frame_position(self, task: Task) -> list[float] | None:
+        """World position of a task's frame, for tasks on one frame (a hand's position task)."""
+        frame = getattr(task, "frame", None)
+        return self.robot.frame_placement(frame).translation.tolist() if isinstance(frame, str) else None
+
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs."""
         command = self.last_command
@@ -683,6 +706,7 @@ class BehaviorRunner:
         tasks = []
         for task in self.primitive.tasks():
             kappa = kappas.get(task.name, 1.0)
+            uncontrollable = self.uncontrollable(task.name)
             tasks.append({
                 "name": task.name,
                 "type": task.TYPE,
@@ -691,7 +715,9 @@ class BehaviorRunner:
                 "error_norm": task.error_norm,
                 "speed": task.speed,
                 "condition_number": kappa if np.isfinite(kappa) else None,
-                "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
+                "infeasible": is_infeasible(kappa, self.condition_limit(task.name)),
+                "uncontrollable": np.round(uncontrollable, 4).tolist(),
+                "at": self._frame_position(task) if len(uncontrollable) else None,  # where the GUI draws them
             })
         contacts, tensions = self._contact_snapshot(command) if command is not None else ([], [])
         objects = {}
