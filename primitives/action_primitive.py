@@ -181,10 +181,11 @@ class ActionPrimitive:
                             name: str) -> tuple[np.ndarray, np.ndarray] | None:
         """Singular values and task-space directions of the prioritized Jacobian of task ``name``'s
         level (Eq 36, 45; :meth:`WholeBodyController.singular_directions`) in ``command``, computed
-        by this primitive; None for the residual posture or a level the command did not solve.
-        The directions span the level's rows: the task's own when it is alone in its level."""
-        index = self.priority_of(name)
-        if index >= len(self.levels):
+        by this primitive; None for the residual posture, a task it does not have or a level the
+        command did not solve. The directions span the level's rows: the task's own when it is
+        alone in its level."""
+        index = next((i for i, level in enumerate(self.levels) if any(task.name == name for task in level)), None)
+        if index is None:
             return None
         return controller.singular_directions(command, "+".join(task.name for task in self.levels[index]))
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from wbosc.behaviors.tools.experiments import box_teleop, fast_obstacles, four_contacts, joint_lock
+from wbosc.behaviors.tools.experiments import box_teleop, fast_obstacles, four_contacts, joint_lock, reach_feasibility
 from wbosc.behaviors.tools.experiments.result import ExperimentResult
 from wbosc.behaviors.tools.experiments.skills import SKILLS_DIR
 
@@ -34,6 +34,7 @@ EXPERIMENTS: dict[str, Experiment] = {
     experiment.name: experiment
     for experiment in (
         Experiment.of("fig8", joint_lock),
+        Experiment.of("fig10", reach_feasibility),
         Experiment.of("fig12", four_contacts),
         Experiment.of("fig13", fast_obstacles),
         Experiment.of("fig14", box_teleop),
