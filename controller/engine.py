@@ -263,8 +263,10 @@ class WholeBodyController:
     def singular_directions(self, command: TorqueCommand, level: str) -> tuple[np.ndarray, np.ndarray] | None:
         """Singular values and task-space directions of the level named ``level`` in ``command``
         (:func:`~wbosc.controller.prioritized_control.singular_directions`), or None when that
-        command solved no such level. Read it right after ``compute``, as ``space``."""
-        if command.solved is None or command.fault is not None:
+        command solved no such level or the robot has moved on since (the contact space is that of
+        the last model tick: read this right after ``compute``)."""
+        if command.solved is None or command.fault is not None or self._model is None or (
+                self._model[3] != self.robot.update_count):
             return None
         levels = command.solved[0]
         index = next((i for i, solved in enumerate(levels) if solved.name == level), None)

@@ -30,20 +30,21 @@ states:
   reach:
     base: stand
     tasks:
-      - {name: right_hand, type: position, frame: right_hand, kp: 100.0, max_velocity: 0.2,
-         goal: {ramp: {to: {object: ball}, duration: 4.0}}}
+      - {name: right_hand, type: position, frame: right_hand, kp: 100.0, max_velocity: 0.1,
+         goal: {ramp: {to: {object: ball}, duration: 6.0}}}
     transitions:
       - {to: blocked, when: {infeasible: {task: right_hand, condition: 20.0, for: 0.02}}}
       - {to: done, when: {converged: {task: right_hand, error: 0.01}}}
     timeout: 6.0
 
-  blocked:                                       # reported infeasible: the reach is given up (the arm relaxes to the posture)
+  blocked:                                       # reported infeasible: the reach is given up
     base: stand
+    posture: {kp: 5.0}                           # the arm sinks back to the posture slowly (no jerk back to home)
     transitions:
-      - {to: done, when: {after: 2.0}}
+      - {to: done, when: {after: 1.0}}
 
   done:
-    base: stand
+    base: blocked
 
 initial_state: reach
 terminal: [done]

@@ -1,0 +1,93 @@
+"""Seed Fig. 10 (``wbosc experiments --only fig10``): a reach beyond the joint limits and balance,
+run once on real MuJoCo. Its figures are measured on the plant; the uncontrollable direction it
+reports is checked by moving the model along the prioritized Jacobian's weakest motion and
+measuring the hand by forward kinematics (finite differences), not by the Jacobian itself."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wbosc.behaviors.tools.experiments import reach_feasibility
+from wbosc.behaviors.tools.experiments.reach_feasibility import Sample
+from wbosc.controller.prioritized_control import level_operators
+from wbosc.controller.robot_description import load_robot
+from wbosc.controller.robot_model import RobotModel
+
+EPSILON = 1e-5  # rad of joint motion: small enough for first order, large against rounding
+
+
+@pytest.fixture(scope="module")
+def reach(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fig10")
+    run, probe = reach_feasibility.measure(out)
+    return run, probe, reach_feasibility.figures_of(run, probe)
+
+
+def test_the_reach_becomes_infeasible_as_joints_lock_and_the_robot_keeps_its_balance(reach) -> None:
+    run, probe, figures = reach
+    assert not figures["fell"] and figures["completed"], run.runner.failed
+    assert figures["kappa_start"] < 6.0 < figures["kappa_threshold"] == 20.0  # measured 4.05: well conditioned
+    assert figures["reported_infeasible"] and figures["blocked_at_s"] - figures["infeasible_at_s"] == pytest.approx(
+        0.02, abs=0.0015)  # the skill's `for: 0.02`
+    locked = figures["joints_locked_at_infeasible"]
+    assert locked and set(locked) <= {"waist_roll_joint", "waist_pitch_joint", "waist_yaw_joint"} | {
+        j for j in run.runner.robot.joint_names if "hip" in j or j.startswith("right_")}
+    for joint, margin in figures["joint_stop_margins_at_infeasible_rad"].items():  # plant angles, at the lock
+        assert 0.0 < margin < 0.1, (joint, margin)  # margin 0.05 in the skill
+    s = probe.series
+    reach_ticks = s["reach"] > 0.5
+    assert np.isnan(s["angle"][reach_ticks & (s["kappa"] <= 20.0)]).all()  # no direction reported while feasible
+    assert figures["uncontrollable_to_object_deg"] < 30.0  # measured 24°: it points at the ball
+    assert 0.05 < figures["hand_distance_at_infeasible_m"] < figures["hand_distance_start_m"]  # moved, not there
+
+
+def _frame_positions(robot: RobotModel, q: np.ndarray, frames: list[str]) -> np.ndarray:
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return np.array([data.oMf[robot.frame_id(frame)].translation for frame in frames])
+
+
+def _moved(robot: RobotModel, sample: Sample, joint_motion: np.ndarray, frames: list[str]) -> np.ndarray:
+    """Displacement of each frame (forward kinematics) when the model moves by ``joint_motion``
+    (constrained joint velocities × 1 s), taken to generalized velocities consistent with the
+    contacts, ``UN̄_s ϑ = Ψ Uᵀ (Φ + Z Zᵀ)⁻¹ ϑ`` (Eq 12)."""
+    v = sample.Psi_u @ (sample.Phi_tilde_inv @ joint_motion)
+    q = pin.integrate(robot.model, sample.q, v)
+    return _frame_positions(robot, q, frames) - _frame_positions(robot, sample.q, frames)
+
+
+def test_the_reported_direction_is_one_the_reach_cannot_move_in_by_finite_differences(reach) -> None:
+    """At the first tick past the threshold: the hand's prioritized Jacobian ``J*_{k|prec} =
+    J*_k N*_prec`` (Eq 36) rebuilt from the engine's levels; its weakest right singular vector
+    ``v_min`` is the joint motion that moves the hand most along the reported direction ``u``
+    among all motions the higher levels (joint locks, balance) leave free. Moving the model by
+    ``ε N*_prec v_min`` moves the hand (forward kinematics) by ``σ_min ε`` only: less than 1/20 of
+    what the strongest motion does, while the CoM (a higher level) and the feet stay put."""
+    _, probe, figures = reach
+    sample = probe.sample
+    assert sample is not None
+    robot = RobotModel(load_robot("g1"))
+    operators = level_operators(sample.Psi_u, sample.Phi, sample.Phi_tilde_inv, sample.jacobians,
+                                sample.level_ends.astype(np.int64))
+    prioritized, jbar_t = operators[1], operators[5]
+    start = int(sample.level_ends[sample.level - 1]) if sample.level else 0
+    end = int(sample.level_ends[sample.level])
+    null_space = np.eye(sample.Phi.shape[0]) - jbar_t[:start].T @ prioritized[:start]  # N*_prec (Eq 43)
+    left, values, right = np.linalg.svd(prioritized[start:end], full_matrices=False)
+    assert abs(left[:, -1] @ sample.direction) == pytest.approx(1.0, abs=1e-6)  # the one reported, up to sign
+    assert values[0] / values[-1] > figures["kappa_threshold"]
+    frames = [sample.frame, "left_foot", "right_foot"]
+    weak = _moved(robot, sample, EPSILON * null_space @ right[-1], frames)
+    strong = _moved(robot, sample, EPSILON * null_space @ right[0], frames)
+    # first order: the hand moves as the prioritized Jacobian says, σ_i ε along u_i
+    np.testing.assert_allclose(weak[0], EPSILON * values[-1] * left[:, -1], atol=1e-3 * EPSILON * values[0])
+    np.testing.assert_allclose(strong[0], EPSILON * values[0] * left[:, 0], atol=1e-3 * EPSILON * values[0])
+    assert np.linalg.norm(weak[0]) < np.linalg.norm(strong[0]) / figures["kappa_threshold"]
+    assert abs(weak[0] @ sample.direction) < np.linalg.norm(strong[0]) / figures["kappa_threshold"]
+    assert np.abs(weak[1:]).max() < 1e-3 * np.linalg.norm(strong[0])  # the feet do not move
+    com = robot.model.createData()
+    com_moved = pin.centerOfMass(robot.model, com, pin.integrate(
+        robot.model, sample.q, sample.Psi_u @ (sample.Phi_tilde_inv @ (EPSILON * null_space @ right[-1])))).copy()
+    assert np.linalg.norm(com_moved - pin.centerOfMass(robot.model, com, sample.q)) < 1e-3 * np.linalg.norm(strong[0])
