@@ -2,7 +2,8 @@
 
 Meshes come from the engine's ``scene`` queryable (:mod:`wbosc.behaviors.live.geometry`), one merged triangle mesh
 per MuJoCo body, added once; each telemetry message moves them (``bodies`` poses). Contacts (force
-arrows, CoPs, friction cones) are :mod:`wbosc.gui.contact_view`'s. Every task with a point goal
+arrows, CoPs, friction cones) are :mod:`wbosc.gui.contact_view`'s, the red arrows of infeasible tasks'
+uncontrollable directions :mod:`wbosc.gui.uncontrollable_view`'s. Every task with a point goal
 (``goals``) gets a transform gizmo: dragging it sends ``set_goal``; while the user drags (and for :data:`HOLD_AFTER_DRAG` s after) telemetry does
 not move it back.
 """
@@ -18,6 +19,7 @@ import viser
 
 from wbosc.controller.plant import BodyMesh
 from wbosc.gui.contact_view import ContactView
+from wbosc.gui.uncontrollable_view import UncontrollableView
 
 HOLD_AFTER_DRAG = 1.0  # s
 GOAL_SCALE = 0.12
@@ -31,6 +33,7 @@ class SceneView:
         self.on_goal = on_goal
         self._bodies: list[viser.SceneNodeHandle] = []
         self.contacts = ContactView(server)
+        self.uncontrollable = UncontrollableView(server)
         self._goals: dict[str, viser.TransformControlsHandle] = {}
         self._touched: dict[str, float] = {}
         server.scene.add_grid("/floor", width=6.0, height=6.0, cell_size=0.25)
@@ -52,6 +55,7 @@ class SceneView:
         for name in list(self._goals):
             self._remove_goal(name)
         self.contacts.clear()
+        self.uncontrollable.clear()
 
     def update(self, telemetry: dict[str, Any]) -> None:
         """Move everything to the poses of one telemetry message."""
@@ -63,6 +67,7 @@ class SceneView:
                     handle.position = position
                     handle.wxyz = quat
             self.contacts.update(telemetry.get("contacts") or [])
+            self.uncontrollable.update(telemetry.get("tasks") or [])
             self._update_goals(telemetry.get("goals") or {})
 
     # -- goals ----------------------------------------------------------------------------------

@@ -8,12 +8,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+import viser
 
 from wbosc.behaviors.tools.experiments import reach_feasibility
 from wbosc.behaviors.tools.experiments.reach_feasibility import Sample
 from wbosc.controller.prioritized_control import level_operators
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
+from wbosc.gui.uncontrollable_view import ARROW_LENGTH, COLOR, UncontrollableView
 
 EPSILON = 1e-5  # rad of joint motion: small enough for first order, large against rounding
 
@@ -91,3 +93,43 @@ def test_the_reported_direction_is_one_the_reach_cannot_move_in_by_finite_differ
     com_moved = pin.centerOfMass(robot.model, com, pin.integrate(
         robot.model, sample.q, sample.Psi_u @ (sample.Phi_tilde_inv @ (EPSILON * null_space @ right[-1])))).copy()
     assert np.linalg.norm(com_moved - pin.centerOfMass(robot.model, com, sample.q)) < 1e-3 * np.linalg.norm(strong[0])
+
+
+def test_telemetry_and_the_log_carry_the_uncontrollable_direction_while_infeasible(reach) -> None:
+    run, probe, figures = reach
+    sample = probe.sample
+    hand = next(task for task in sample.telemetry_tasks if task["name"] == reach_feasibility.HAND)
+    assert hand["infeasible"] and hand["condition_number"] > figures["kappa_threshold"]
+    assert len(hand["uncontrollable"]) == 1  # one weak direction (σ_2 is far from σ_1 / 20)
+    assert abs(np.dot(hand["uncontrollable"][0], sample.direction)) == pytest.approx(1.0, abs=1e-3)
+    robot = RobotModel(load_robot("g1"))
+    np.testing.assert_allclose(hand["at"], _frame_positions(robot, sample.q, [sample.frame])[0], atol=1e-9)
+    assert all(task["uncontrollable"] == [] and task["at"] is None for task in sample.telemetry_tasks if task is not hand)
+    log = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8", deletechars="")
+    logged = np.isfinite(log["uncontrollable_x:right_hand"])
+    kappa = log["kappa:right_hand"]
+    assert logged.any() and np.array_equal(logged, np.isfinite(kappa) & (kappa > figures["kappa_threshold"]))
+    for row in np.flatnonzero(logged):
+        direction = [log[f"uncontrollable_{axis}:right_hand"][row] for axis in "xyz"]
+        assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_gui_draws_red_arrows_at_the_hand_along_the_direction(reach) -> None:
+    """The GUI's view on a real viser server, fed the telemetry of the infeasible tick."""
+    _, probe, _ = reach
+    sample = probe.sample
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        view = UncontrollableView(server)
+        view.update(sample.telemetry_tasks)
+        hand = next(task for task in sample.telemetry_tasks if task["name"] == reach_feasibility.HAND)
+        points = np.asarray(view.arrows.points)
+        assert points.shape == (2, 2, 3)
+        np.testing.assert_allclose(points[:, 0], [hand["at"]] * 2, atol=1e-6)
+        np.testing.assert_allclose(points[0, 1] - points[0, 0], ARROW_LENGTH * sample.direction, atol=1e-4)
+        np.testing.assert_allclose(points[1, 1] - points[1, 0], -ARROW_LENGTH * sample.direction, atol=1e-4)
+        assert np.all(np.asarray(view.arrows.colors).reshape(-1, 3) == COLOR)  # red
+        view.update([{**task, "uncontrollable": [], "at": None} for task in sample.telemetry_tasks])  # feasible again
+        assert view.arrows is None
+    finally:
+        server.stop()

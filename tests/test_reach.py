@@ -149,11 +149,21 @@ def test_reachable_goals_get_no_warning(tmp_path: Path) -> None:
     assert skill is not None and problems == []
 
 
+#: Shipped skills whose goal is out of reach on purpose, with the warning validation must give.
+DELIBERATELY_UNREACHABLE = {  # seed Fig. 10: a reach beyond the joint limits and balance
+    "reach_beyond": "warning: state 'reach': goal of 'right_hand' [0.3, -0.85, 0.45] is out of reach of 'right_hand' by",
+}
+
+
 @pytest.mark.parametrize("path", SKILLS, ids=[p.stem for p in SKILLS])
 def test_every_shipped_skill_validates_without_a_warning(path: Path) -> None:
     skill, problems = check_skill(path)
     assert skill is not None
-    assert [str(p) for p in problems] == []
+    expected = DELIBERATELY_UNREACHABLE.get(path.stem)
+    if expected is None:
+        assert [str(p) for p in problems] == []
+    else:
+        assert len(problems) == 1 and expected in str(problems[0]), [str(p) for p in problems]
 
 
 def test_validate_warns_with_exit_0_and_strict_makes_warnings_errors(unreachable: Path,

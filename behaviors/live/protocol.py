@@ -53,7 +53,11 @@ TELEMETRY: :meth:`wbosc.behaviors.runtime.runner.BehaviorRunner.snapshot` (``tim
 ``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
 the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),
 ``log``, ``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
-has ``gains``: ``{name: [values]}``, the gains its policy really has) plus
+has ``gains``: ``{name: [values]}``, the gains its policy really has, ``condition_number`` (κ, Eq 45;
+null when infinite), ``infeasible`` (κ above the skill's ``infeasible`` condition on it, default
+1000), ``uncontrollable`` (``[[...], ...]``: while infeasible, the unit task-space directions it
+cannot move in, weakest first, seed Fig. 10; else ``[]``) and ``at`` (its frame's world position
+while it has such directions, else null)) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of

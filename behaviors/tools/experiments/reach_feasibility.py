@@ -70,6 +70,7 @@ class Sample:
     Phi_tilde_inv: np.ndarray
     direction: np.ndarray  # the reported uncontrollable direction (world, unit)
     frame: str
+    telemetry_tasks: list[dict]  # the runner's telemetry at that tick (``snapshot()["tasks"]``)
 
 
 class ReachProbe:
@@ -117,7 +118,7 @@ def _sample(runner: BehaviorRunner, direction: np.ndarray) -> Sample:
     space = runner.loop.controller.space
     return Sample(runner.time, runner.robot.q.copy(), np.vstack([level.jacobian for level in levels]).copy(),
                   np.cumsum([level.jacobian.shape[0] for level in levels]), names.index(HAND), space.Psi_u.copy(),
-                  space.Phi.copy(), space.Phi_tilde_inv.copy(), direction.copy(), HAND)
+                  space.Phi.copy(), space.Phi_tilde_inv.copy(), direction.copy(), HAND, runner.snapshot()["tasks"])
 
 
 def measure(out: Path, quiet: bool = True) -> tuple[HeadlessRun, ReachProbe]:
