@@ -5,6 +5,9 @@ measuring the hand by forward kinematics (finite differences), not by the Jacobi
 
 from __future__ import annotations
 
+import json
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,6 +15,7 @@ import viser
 
 from wbosc.behaviors.tools.experiments import reach_feasibility
 from wbosc.behaviors.tools.experiments.reach_feasibility import Sample
+from wbosc.behaviors.tools.experiments.report import as_json, write_report
 from wbosc.controller.prioritized_control import level_operators
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
@@ -133,3 +137,17 @@ def test_the_gui_draws_red_arrows_at_the_hand_along_the_direction(reach) -> None
         assert view.arrows is None
     finally:
         server.stop()
+
+
+def test_the_report_and_json_carry_fig10_with_the_seed_beside_ours(reach, tmp_path) -> None:
+    run, probe, figures = reach
+    result = reach_feasibility.result_of(run, probe)
+    assert result.passed and result.figures == figures
+    report = write_report([result], run.out.parent).read_text()
+    assert re.search(r"\| fig10: task feasibility during a reach \| Fig\. 10 \| .+ \| κ 4\.\d at the start, past 20 at "
+                     r".+ locked; reported infeasible: yes; uncontrollable direction \[.+\] at \d+\.\d° of the ball, .+ "
+                     r"\| \*\*PASS\*\* \|", report)
+    assert (run.out / "fig10.png").stat().st_size > 10_000 and f"({run.out.name}/fig10.png)" in report
+    data = json.loads(as_json([result]))["fig10"]
+    assert data["passed"] and all(data["targets"].values())
+    assert data["uncontrollable_to_object_deg"] == pytest.approx(figures["uncontrollable_to_object_deg"])

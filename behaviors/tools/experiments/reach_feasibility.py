@@ -138,7 +138,12 @@ def _threshold(skill: Skill) -> float:
 
 
 def run(out: Path, quiet: bool = True) -> ExperimentResult:
-    main, probe = measure(out, quiet)
+    return result_of(*measure(out, quiet))
+
+
+def result_of(main: HeadlessRun, probe: ReachProbe) -> ExperimentResult:
+    """The experiment's figures, targets, summary and plot from a measured run."""
+    out = main.out
     figures = figures_of(main, probe)
     plot = _plot(main, probe, out / "fig10.png")
     u = figures["uncontrollable_direction"]
