@@ -23,6 +23,7 @@ from wbosc.behaviors.live import protocol
 from wbosc.gui.engine_link import EngineLink
 from wbosc.behaviors.live.geometry import decode as decode_geometry
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity
+from wbosc.behaviors.runtime.commands import COMMANDS
 from wbosc.gui.panels import InternalForcePanel, PlotPanel, StatePanel, TaskPanels, TeleopPanel
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.web_access import guarded_viser_server
@@ -33,8 +34,18 @@ NOTIFY_SECONDS = 6.0
 INITIAL_CAMERA = (1.0, -2.4, 1.5)  # m: a three-quarter view from the robot's right, the workspace in front visible
 CAMERA_TARGET = (0.25, 0.0, 0.75)
 EVENT_COLORS = {"rejected": "red", "error": "red", "info": "blue"}
-#: Commands whose success is worth a notification (others show in the panels).
-ANNOUNCED_OPS = ("save_gains", "reset")
+#: Commands whose success is worth a notification (others show in the panels): the command table's.
+ANNOUNCED_OPS = tuple(name for name, command in COMMANDS.items() if command.announce)
+
+
+def gui_server(host: str, port: int, allow_hosts: Sequence[str] = ()) -> tuple[Any, Any]:
+    """The viser server of a wbosc GUI (live or replay): Host / Origin checks, theme, lights, camera."""
+    server, access = guarded_viser_server(host, port, allow_hosts)
+    server.gui.configure_theme(control_width="large")
+    server.scene.configure_default_lights(cast_shadow=False)
+    server.initial_camera.position = INITIAL_CAMERA
+    server.initial_camera.look_at = CAMERA_TARGET
+    return server, access
 
 
 class GuiApp:
@@ -43,11 +54,7 @@ class GuiApp:
     def __init__(self, host: str, port: int, listen: Sequence[str], connect: Sequence[str],
                  session: str = protocol.DEFAULT_SESSION, allow_hosts: Sequence[str] = (),
                  security: ZenohSecurity | None = None) -> None:
-        self.server, self.access = guarded_viser_server(host, port, allow_hosts)  # Host / Origin checks
-        self.server.gui.configure_theme(control_width="large")
-        self.server.scene.configure_default_lights(cast_shadow=False)
-        self.server.initial_camera.position = INITIAL_CAMERA
-        self.server.initial_camera.look_at = CAMERA_TARGET
+        self.server, self.access = gui_server(host, port, allow_hosts)
         self.status = self.server.gui.add_markdown("Engine: connecting…", order=-1)
         self._latest: dict[str, Any] | None = None
         self._fresh = threading.Event()

@@ -20,10 +20,8 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from wbosc.behaviors.live.protocol import (
-    DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW,
-    TELEOP_KEY_HELP, TELEOP_KEYS,
-)
+from wbosc.behaviors.live.protocol import DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, TELEOP_KEY_HELP, TELEOP_KEYS
+from wbosc.behaviors.runtime.commands import COMMANDS, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW
 from wbosc.gui.edit_guard import EditGuard
 from wbosc.gui.state_graph import StateGraph
 
@@ -33,6 +31,8 @@ PLOT_PERIOD = 0.1  # s between plot refreshes
 TENSION_SLIDER_FLOOR = 50.0  # N: the tension sliders span at least ±50 N
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 TELEOP_BUTTONS = {"+x": "I", "-x": "K", "+y": "J", "-y": "L", "+z": "U", "-z": "O", "+yaw": "N", "-yaw": "M"}
+#: The run controls' button group: op by the label the command table gives it.
+RUN_CONTROLS = {COMMANDS[op].label: op for op in ("pause", "step", "resume", "reset")}
 
 
 def _first(value: Any) -> float:
@@ -66,16 +66,17 @@ class StatePanel:
             self.graph = gui.add_html(self.state_graph.svg())
             self.diagram = gui.add_markdown(self._diagram(None))
             self.target = gui.add_dropdown("Target state", tuple(info["states"]), initial_value=info["states"][0])
-            force = gui.add_button("Force transition")
-            self.confirm = gui.add_button("Confirm pending", disabled=True, color="yellow")
+            force = gui.add_button(COMMANDS["force_transition"].label)
+            self.confirm = gui.add_button(COMMANDS["confirm"].label, disabled=True, color="yellow")
             self.step = gui.add_checkbox("Step-by-step", False)
-            controls = gui.add_button_group("Run", ("Pause", "Resume", "Reset"))
-            save = gui.add_button("Save gains", hint="write the tuned gains into the skill file")
+            controls = gui.add_button_group("Run", tuple(RUN_CONTROLS))
+            save = gui.add_button(COMMANDS["save_gains"].label, hint=COMMANDS["save_gains"].summary)
+            self.record = gui.add_checkbox("Record", False, hint="record the run into recording.mcap (wbosc replay)")
             self.counters = gui.add_markdown("")
         self._edits = EditGuard()
         force.on_click(lambda event: send("force_transition", to=self.target.value))
         self.confirm.on_click(lambda event: send("confirm"))
-        controls.on_click(lambda event: send(event.target.value.lower()))
+        controls.on_click(lambda event: send(RUN_CONTROLS[event.target.value]))
         save.on_click(lambda event: send("save_gains"))
 
         @self.step.on_update
@@ -84,6 +85,13 @@ class StatePanel:
                 on = bool(self.step.value)
                 self._edits.edited("step", on)
                 send("step_by_step", on=on)
+
+        @self.record.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                on = bool(self.record.value)
+                self._edits.edited("record", on)
+                send("record", on=on)
 
     def _diagram(self, current: str | None) -> str:
         lines = []
@@ -101,6 +109,10 @@ class StatePanel:
         text = f"State: **{state}** for {telemetry.get('time_in_state', 0.0):.1f} s · t = {telemetry['time']:.1f} s"
         if telemetry.get("paused"):
             text += " · ⏸ paused"
+            hit = telemetry.get("breakpoint")
+            if hit and hit["state"] == state:
+                text += (f"\n\n🔴 **breakpoint** at t = {hit['time']:.3f} s: `{hit['condition']}` · step by step: "
+                         "**Step** runs one tick, **Resume** goes on")
         if telemetry.get("pending"):
             text += f"\n\n⏳ waiting for confirmation → **{telemetry['pending']}**"
         if telemetry.get("completed"):
@@ -117,9 +129,12 @@ class StatePanel:
         if self.confirm.disabled != (not telemetry.get("pending")):
             self.confirm.disabled = not telemetry.get("pending")
         self._edits.assign("step", self.step, bool(telemetry.get("step_by_step")))
+        recording = telemetry.get("recording")
+        self._edits.assign("record", self.record, recording is not None)
         fault = telemetry.get("fault") or "none"
         _set(self.counters, f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
-                            f"rejected inputs {telemetry['rejected']} · fault {fault}")
+                            f"rejected inputs {telemetry['rejected']} · fault {fault}"
+                            + (f"\n\n⏺ recording into `{recording}`" if recording else ""))
 
     def remove(self) -> None:
         self.folder.remove()

@@ -10,6 +10,9 @@ import fnmatch
 from dataclasses import dataclass
 from functools import lru_cache
 
+import pinocchio as pin
+
+from wbosc.controller.problems import RankedNames
 from wbosc.controller.robot_description import RobotDescription, load_robot
 from wbosc.controller.robot_model import RobotModel
 
@@ -23,18 +26,36 @@ class RobotNames:
     joints: tuple[str, ...]
     contacts: dict[str, str]  # name -> kind ("flat" | "point")
 
+    @property
+    def loaded(self) -> LoadedRobot:
+        return LoadedRobot(self.description, self.model.model)
+
     def has_frame(self, name: str) -> bool:
         return name in self.frames or name in self.links
 
-    def frame_candidates(self) -> list[str]:
-        """Names suggested for a typo: named frames first, then URDF links."""
-        return list(self.frames) + sorted(n for n in self.links if n.endswith("_link") or n in self.frames)
+    def frame_candidates(self) -> RankedNames:
+        """Names suggested for a typo: a close named frame first, else a close URDF link."""
+        return RankedNames(self.frames, sorted(n for n in self.links if n not in self.frames))
 
     def expand_joints(self, pattern: str) -> list[str]:
         """Joint names matching ``pattern`` (shell-style ``*``/``?`` wildcards, or an exact name)."""
         if any(c in pattern for c in "*?["):
             return [j for j in self.joints if fnmatch.fnmatchcase(j, pattern)]
         return [pattern] if pattern in self.joints else []
+
+
+@dataclass(frozen=True)
+class LoadedRobot:
+    """A skill's robot as its loader loaded it: the description and its Pinocchio model (constant).
+    A run builds its one :class:`RobotModel` from them (model data of its own) instead of loading
+    the robot again; a skill sent between processes carries them along (both pickle)."""
+
+    description: RobotDescription
+    model: pin.Model
+
+    def robot_model(self) -> RobotModel:
+        """A new model of the robot's state (its own Pinocchio data) on the loaded Pinocchio model."""
+        return RobotModel(self.description, self.model)
 
 
 @lru_cache(maxsize=8)

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbosc.behaviors.format.skill import Infeasible, Skill, walk_conditions
+from wbosc.behaviors.format.condition import walk_conditions
+from wbosc.behaviors.format.conditions.infeasible import Infeasible
+from wbosc.behaviors.format.skill import Skill
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.primitives.action_primitive import ActionPrimitive
 

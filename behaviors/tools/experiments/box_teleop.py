@@ -122,7 +122,7 @@ class _Session:
     def __init__(self, out: Path, quiet: bool) -> None:
         self.session = f"experiments-{new_id()}"
         self.port = free_port()
-        self.service = LiveService(SKILL, listen=[endpoint(self.port)], session=self.session)
+        self.service = LiveService(SKILL, listen=[endpoint(self.port)], session=self.session, record=True, out=out)
         self.recorder = Recorder(self.service.runner)
         self.probe = _BoxProbe()
         self.out, self.quiet = out, quiet
@@ -172,7 +172,7 @@ def run(out: Path, quiet: bool = True) -> ExperimentResult:
         print(f"running {SKILL.name} live (zenoh {endpoint(live.port)}), keys by wbosc teleop --send", file=sys.stderr)
     wall = live.run()
     runner = live.service.runner
-    metrics = write_outputs(live.recorder, out, runner.fallen, wall)
+    metrics, _ = write_outputs(live.recorder, out, runner.fallen, wall)
     figures = _figures(live, metrics)
     plot = _plot(live, out / "fig14.png") if len(live.probe.series) else None
     summary = (f"{figures['teleop_steps_applied']}/{len(KEYS)} keys over zenoh; box displacement error "

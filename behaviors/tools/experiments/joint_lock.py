@@ -57,7 +57,7 @@ class _ElbowProbe:
         hand = runner.task(HAND)
         goal = hand.point_goal()
         position, _ = frame_pose(runner, hand.frame)  # type: ignore[attr-defined]
-        limits = runner.primitive.tasks()
+        limits = runner.tasks()
         locked = any(isinstance(t, JointLimitsTask) and ELBOW in t.locked_joints for t in limits)
         self.series.add(t=runner.time, elbow=joint_angle(runner, ELBOW), locked=float(locked),
                         hand_err=float(np.linalg.norm(position - goal)) if goal is not None else np.nan)
@@ -70,7 +70,7 @@ def without_task(skill: Skill, name: str) -> Skill:
     for key, state in skill.states.items():
         levels = tuple(level for level in (tuple(t for t in lv if t.name != name) for lv in state.levels) if level)
         states[key] = dataclasses.replace(state, levels=levels)
-    return dataclasses.replace(skill, states=states)
+    return dataclasses.replace(skill, states=states, expectations=())  # expectations are of the skill as written
 
 
 def run(out: Path, quiet: bool = True) -> ExperimentResult:

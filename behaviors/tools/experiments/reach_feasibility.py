@@ -115,7 +115,7 @@ class ReachProbe:
 def _sample(runner: BehaviorRunner, direction: np.ndarray) -> Sample:
     levels = runner.last_command.solved[0]
     names = [level.name for level in levels]
-    space = runner.loop.controller.space
+    space = runner.controller.space
     return Sample(runner.time, runner.robot.q.copy(), np.vstack([level.jacobian for level in levels]).copy(),
                   np.cumsum([level.jacobian.shape[0] for level in levels]), names.index(HAND), space.Psi_u.copy(),
                   space.Phi.copy(), space.Phi_tilde_inv.copy(), direction.copy(), HAND, runner.snapshot()["tasks"])
