@@ -48,3 +48,21 @@ states:
 
 initial_state: reach
 terminal: [done]
+
+expect:                                        # measured: blocked at 2.85 s, done at 3.85 s
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                      # entered by (s)
+    blocked: {by: 3.5}
+    done: {by: 4.5}
+  tasks:                                       # m or rad
+    limits: {err_max: 0.06, err_rms: 0.012}
+    com: {err_max: 0.0006, err_rms: 0.0001}
+    right_hand: {err_max: 0.001, err_rms: 0.0002}
+  contacts:                                    # the right sole lifts for 2 ticks as the reach is given up
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 5, slipping_ticks: 15}
+  saturated_ticks: 130                         # measured 86, around the moment the reach is given up
+  joint_limit_hits: 0
