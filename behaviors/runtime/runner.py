@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbosc.behaviors.format.skill import Skill
+from wbosc.behaviors.runtime.feasibility import INFEASIBLE_CONDITION, uncontrollable_directions
 from wbosc.behaviors.runtime.initial_state import initial_configuration
 from wbosc.behaviors.runtime.joint_limits import JointLimitHit, JointLimitLog
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, SafetyMonitor, Trip
@@ -36,7 +37,7 @@ from wbosc.behaviors.runtime.state_machine import BreakpointHit, Entry, Transiti
 from wbosc.behaviors.runtime.telemetry import internal_force_telemetry, snapshot
 from wbosc.behaviors.runtime.tick_checks import all_finite, any_set
 from wbosc.behaviors.runtime.tick_checks import load_kernels as load_tick_kernels
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.primitives.action_primitive import ActionPrimitive
@@ -271,6 +272,26 @@ class BehaviorRunner:
     def priority_of(self, name: str) -> int:
         """The level of a task of the active state (0 the highest; the residual posture last)."""
         return self._runtime.active.primitive.priority_of(name)
+
+    @property
+    def controller(self) -> WholeBodyController:
+        """The engine that computed :attr:`last_command` (its operators are read right after a tick)."""
+        return self._loop.controller
+
+    def condition_limit(self, name: str) -> float:
+        """κ above which task ``name`` counts as infeasible: the skill's smallest ``infeasible``
+        condition on it (:func:`~wbosc.behaviors.runtime.feasibility.condition_limits`)."""
+        return self._runtime.condition_limits.get(name, INFEASIBLE_CONDITION)
+
+    def uncontrollable(self, name: str) -> np.ndarray:
+        """The task-space directions task ``name`` could not move in at the last tick, weakest
+        first (seed Fig. 10; none while it is feasible or not a task of the state):
+        :func:`~wbosc.behaviors.runtime.feasibility.uncontrollable_directions`."""
+        kappa = self.condition_numbers.get(name)
+        if kappa is None:
+            return np.zeros((0, 0))
+        return uncontrollable_directions(self.primitive, self._loop.controller, self.last_command, name, kappa,
+                                         self.condition_limit(name))
 
     def tension_references(self) -> dict[str, float]:
         """The internal tension reference of each contact pair of the state (N, Eq 51), this tick."""

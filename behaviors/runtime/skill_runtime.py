@@ -16,6 +16,7 @@ from dataclasses import asdict
 import numpy as np
 
 from wbosc.behaviors.format.skill import Skill
+from wbosc.behaviors.runtime.feasibility import condition_limits
 from wbosc.behaviors.runtime.scene_drives import SceneDrives
 from wbosc.behaviors.runtime.state_machine import Entry, StateMachine
 from wbosc.behaviors.runtime.state_runtime import (
@@ -49,6 +50,8 @@ class SkillRuntime:
         self.overrides = overrides
         self.loaded_types = loaded_types
         self.state: ActiveState | None = None
+        #: κ above which the skill counts each task it names in an ``infeasible`` condition infeasible
+        self.condition_limits = condition_limits(skill)
 
     @classmethod
     def start(cls, skill: Skill, loop: ServoLoop, loaded_types: set[str]) -> SkillRuntime:
