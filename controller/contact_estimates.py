@@ -60,21 +60,28 @@ NORMAL, COP_LOCAL, COP_WORLD, ALPHA, RATIO, BETA, IN_CONE, INSIDE = 0, 1, 3, 6, 
 COLUMNS = 12
 
 
+def estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction) -> np.ndarray:
+    """``estimate_table_into`` into a new (k, COLUMNS) table."""
+    table = np.zeros((rotations.shape[0], COLUMNS))
+    estimate_table_into(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction, table)
+    return table
+
+
 @njit(cache=True)
-def estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction):
-    """Per contact (a row): normal force, CoP (surface offset and world point), friction angles α
-    (Eq 26), tangential/normal ratio (Eq 28), rotational index β (Eq 27), in-cone and CoP-inside
-    flags (1.0 or 0.0), in the columns named above."""
-    k = rotations.shape[0]
-    table = np.zeros((k, COLUMNS))
-    for i in range(k):
+def estimate_table_into(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction, table) -> None:
+    """Per contact (a row of ``table``, k x COLUMNS): normal force, CoP (surface offset and world
+    point), friction angles α (Eq 26), tangential/normal ratio (Eq 28), rotational index β
+    (Eq 27), in-cone and CoP-inside flags (1.0 or 0.0), in the columns named above."""
+    for i in range(rotations.shape[0]):
         start = row_starts[i]
         R = rotations[i]
-        Rt = np.ascontiguousarray(R.T)
-        force = Rt @ wrenches[start : start + 3]  # Eq 22: surface frame
+        f0, f1, f2 = wrenches[start], wrenches[start + 1], wrenches[start + 2]
+        force = (R[0, 0] * f0 + R[1, 0] * f1 + R[2, 0] * f2, R[0, 1] * f0 + R[1, 1] * f1 + R[2, 1] * f2,
+                 R[0, 2] * f0 + R[1, 2] * f1 + R[2, 2] * f2)  # Eq 22: surface frame
         fn = force[2]
         safe = fn if fn > 1e-9 else 1e-9
         tangential = math.hypot(force[0], force[1])
+        table[i, :] = 0.0
         table[i, NORMAL] = fn
         table[i, ALPHA] = math.atan2(fn, abs(force[0]))
         table[i, ALPHA + 1] = math.atan2(fn, abs(force[1]))
@@ -82,7 +89,9 @@ def estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, f
         table[i, IN_CONE] = 1.0 if fn > 0 and tangential <= friction * fn else 0.0
         x = y = 0.0
         if flat[i]:
-            moment = Rt @ wrenches[start + 3 : start + 6]
+            m0, m1, m2 = wrenches[start + 3], wrenches[start + 4], wrenches[start + 5]
+            moment = (R[0, 0] * m0 + R[1, 0] * m1 + R[2, 0] * m2, R[0, 1] * m0 + R[1, 1] * m1 + R[2, 1] * m2,
+                      R[0, 2] * m0 + R[1, 2] * m1 + R[2, 2] * m2)
             x = -moment[1] / safe  # Eq 16-17 with P_z = S_z
             y = moment[0] / safe
             table[i, BETA] = moment[2] / safe
@@ -93,7 +102,6 @@ def estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, f
         table[i, INSIDE] = 1.0 if inside else 0.0
         for a in range(3):
             table[i, COP_WORLD + a] = anchors[i, a] + R[a, 0] * x + R[a, 1] * y
-    return table
 
 
 def contact_estimates_from_table(geometry: ContactGeometry, wrenches: np.ndarray, table: np.ndarray,

@@ -6,93 +6,334 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-A tick is one compiled call (``_model_tick``): the contact operators (``contact_space``), the
-level operators (the model part of the recursion, ``prioritized_control.level_operators``) and the
-tick kernel (forces and torques, internal forces, saturation, estimates), composed of the kernels
-of ``prioritized_control``, ``internal_forces`` and ``contact_estimates``. The interpreter is
-entered once per tick, not once per matrix; the operators come back as opaque tuples that later
-calls of the same tick (one-sided re-solves) or of the servo ticks that follow it (multi-rate)
-take as they are. ``space``, the ``ContactSpace`` of the last model tick, is packaged only when
-someone reads it.
+A model tick is one compiled call (``model_tick``): the contact geometry from the robot model's
+tracked frames, the contact operators (``contact_space``), the level operators (the model part of
+the recursion, ``prioritized_control``), the torques, internal forces (``internal_forces``),
+saturation, estimates (``contact_estimates``) and the internal-force planner's feasibility summary
+(``internal_force_planning.plan_summary_into``). Everything it computes is written into arrays
+preallocated per contact set (``ContactWork``) and per contact set and level shape (the solve
+buffer: ``TickResult``, ``LevelWork``, ``InternalWork``; see ``work_arrays``), so a tick allocates
+nothing and hands no array back: the interpreter reads named views. The command keeps a copy of
+the ``TickResult`` (one contiguous block).
 
-Multi-rate (seed section 5: a fast servo process, a slower model process): with
-``reuse_model=True`` the controller keeps the operators of its last model tick — contact space
-and level operators (J*, Λ*, J̄*, the free accelerations μ* + p*) — and computes only the servo
-part from the current task references: forces, torques, internal forces, estimates. A model
-tick (the default) computes everything from the current state and replaces them.
-
-The operators are handed back to the interpreter only when something may reuse them: one-sided
-rows (their re-solves), a loop that runs servo ticks (``keep_model_operators``) or an
-internal-force plan that was pulled back on the last tick (its re-solve). Otherwise the model
-tick is ``_lean_model_tick``, and ``space`` recomputes the contact operators when read.
+The operators stay in those arrays until the next model tick: a re-solve (one-sided rows, a
+pulled-back internal-force plan; ``solve_tick``) and the servo ticks of a multi-rate loop
+(``reuse_model=True``, seed section 5: a fast servo process, a slower model process) reuse them
+and compute only what they need: the level operators of a new level shape, then the torques from
+the current task references.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import weakref
+from dataclasses import dataclass
 from functools import cached_property
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
-from wbosc.controller.contact_estimates import ContactEstimate, contact_estimates_from_table, estimate_table
+from wbosc.controller.contact_estimates import (
+    COLUMNS,
+    ContactEstimate,
+    contact_estimates_from_table,
+    estimate_table,
+    estimate_table_into,
+)
 from wbosc.controller.contact_space import (
+    CONTACT_SPACE_FAILURES,
     ContactGeometry,
     ContactLayout,
     ContactSpace,
-    CONTACT_SPACE_FAILURES,
-    contact_geometry,
+    ContactWork,
     contact_layout,
-    contact_operator_kernel,
-    contact_space_from_kernel,
-    reaction_wrenches,
+    contact_operators_into,
+    contact_space_from_work,
+    contact_views,
+    contact_work,
+    gather_geometry,
+    gather_geometry_into,
+    reaction_wrenches_into,
+    work_geometry,
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
-from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner, plan_summary
+from wbosc.controller.frame_kinematics import FrameArrays, frame_views
+from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner, plan_summary_into
 from wbosc.controller.internal_forces import (
     InternalForceReference,
-    internal_force_kernel,
+    InternalWork,
+    internal_force_into,
     internal_force_labels,
-    regulated_rows,
+    internal_views,
+    internal_work_shapes,
+    regulated_rows_into,
     stack_sensed,
 )
 from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
 from wbosc.controller.prioritized_control import (
+    LEVEL_FIELDS,
     LevelResult,
     LevelStack,
+    LevelWork,
+    StackArrays,
     TaskLevel,
-    level_operators,
+    level_operators_into,
     level_results,
-    level_torques,
-    stack_levels,
+    level_torques_into,
+    level_views,
+    level_work_shapes,
+    stack_arrays,
+    stack_into,
+    stack_views,
 )
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.work_arrays import PrefixCopy, WorkArrays, int_vector, matrix, vector
 
 
-@dataclass
-class TorqueCommand:
-    """What one tick produced: the torques to send and everything worth reporting."""
+class TickResult(NamedTuple):
+    """What a tick hands on, first in its solve buffer (so that a command copies one block)."""
 
-    torques: np.ndarray  # (n,) safe to send: finite and within effort limits
+    torques: np.ndarray  # (n,) safe to send: within the effort limits
     raw_torques: np.ndarray  # (n,) before saturation
-    saturated: np.ndarray  # (n,) bool
-    fault: str | None  # why the raw command was rejected, if it was
-    #: per-level results given as they are (one-sided diagnostics, rejections), else None
-    level_list: list[LevelResult] | None = None
-    #: (levels, recursion outputs) the per-level results are built from on request (``level_results``)
-    solved: tuple | None = field(default=None, repr=False)
-    internal_labels: tuple[str, ...] = ()
-    internal_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  # model estimate (Eq 50)
-    internal_reference: np.ndarray = field(default_factory=lambda: np.zeros(0))  # applied, before correction
-    internal_correction: np.ndarray = field(default_factory=lambda: np.zeros(0))  # closed-loop term added
-    internal_sensed: np.ndarray = field(default_factory=lambda: np.zeros(0))  # W_int on the sensed wrenches
-    plan: InternalForcePlan | None = None  # feasibility of the requested internal forces (Eq 18-30)
-    #: (geometry, wrenches, ``estimate_table``, friction) the per-contact estimates are built from on request
-    estimate_arrays: tuple | None = field(default=None, repr=False)
-    #: (geometry, sensed wrenches (k, 6), friction) for the same estimates of what the plant sensed
-    sensed_arrays: tuple | None = field(default=None, repr=False)
+    wrenches: np.ndarray  # (ns,) contact wrenches of the torques sent (Eq 6)
+    internal_forces: np.ndarray  # (n_int,) W_int F_c (Eq 50)
+    internal_reference: np.ndarray  # (n_int,) the reference regulated to, C F_c included, correction not
+    estimates: np.ndarray  # (k, COLUMNS) ``contact_estimates.estimate_table_into``
+    forces: np.ndarray  # (m,) F_{k|prec(k)} of every level, stacked
+    level_torques: np.ndarray  # (levels, n) Γ_{k|prec(k)}
+    kappas: np.ndarray  # (levels,) κ (Eq 45)
+    net: np.ndarray  # (6,) net wrench about the CoM of the task torques' wrenches (Eq 21)
+    controllable: np.ndarray  # (n_int, n_int) what internal wrenches can change (``linkage``)
+    linkage_kappa: np.ndarray  # (1,) κ(W_int N)
+    ranks: np.ndarray  # (levels,) int
+    codes: np.ndarray  # (k,) int: what each contact violates (Eq 26-30)
+    flags: np.ndarray  # (3,) int: finite, violated, contact-space status
+
+
+#: ``TickResult.flags`` entries.
+FINITE, VIOLATED, STATUS = 0, 1, 2
+#: Table rows at which a solve buffer's ``LevelWork`` and ``InternalWork`` start.
+LEVEL_BASE = len(TickResult._fields)
+INTERNAL_BASE = LEVEL_BASE + LEVEL_FIELDS
+#: Bits of a tick kernel's ``flags``.
+GATHER = 1  # read the contact geometry from the robot model's frames (else it is in place)
+BUILD_ROWS = 2  # build W_int and W_int - C (else they are in place)
+REGULATE = 4  # Eq 57 and the planner's summary
+WITH_LINKAGE = 8  # the summary's controllable projector and κ(W_int N)
+USE_POSTURE = 16  # the residual posture (Eq 35)
+LEVEL_OPERATORS = 32  # ``solve_tick``: compute the level operators (else they are in place)
+
+
+def solve_work(layout: ContactLayout, rows: Sequence[int], internal_rows: int, nv: int) -> WorkArrays:
+    """The solve buffer of a contact set and level shape: ``TickResult``, ``LevelWork``,
+    ``InternalWork``."""
+    n, ns, k, levels = nv - 6, layout.ns, len(layout.contacts), len(rows)
+    result = {"torques": (float, (n,)), "raw_torques": (float, (n,)), "wrenches": (float, (ns,)),
+              "internal_forces": (float, (internal_rows,)), "internal_reference": (float, (internal_rows,)),
+              "estimates": (float, (k, COLUMNS)), "forces": (float, (int(sum(rows)),)),
+              "level_torques": (float, (levels, n)), "kappas": (float, (levels,)), "net": (float, (6,)),
+              "controllable": (float, (internal_rows, internal_rows)), "linkage_kappa": (float, (1,)),
+              "ranks": (int, (levels,)), "codes": (int, (k,)), "flags": (int, (3,))}
+    return WorkArrays((TickResult, result), (LevelWork, level_work_shapes(rows, nv)),
+                      (InternalWork, internal_work_shapes(internal_rows, ns, n)))
+
+
+@njit(cache=True)
+def _result_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> TickResult:
+    return TickResult(vector(floats, table, 0), vector(floats, table, 1), vector(floats, table, 2),
+                      vector(floats, table, 3), vector(floats, table, 4), matrix(floats, table, 5),
+                      vector(floats, table, 6), matrix(floats, table, 7), vector(floats, table, 8),
+                      vector(floats, table, 9), matrix(floats, table, 10), vector(floats, table, 11),
+                      int_vector(ints, table, 12), int_vector(ints, table, 13), int_vector(ints, table, 14))
+
+
+@njit(cache=True, fastmath={"contract"})
+def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: ContactWork, result: TickResult,
+               levels: LevelWork, internal: InternalWork, request: tuple, effort_limits: np.ndarray,
+               flags: int) -> None:
+    """Given the contact operators (Eq 5-12) and the level operators of ``stack``: Eq 33-43 →
+    Eq 57 → saturation → Eq 6, 16-17, 26-30 and the planner's summary, into ``result``.
+
+    ``request``: the internal-force reference Eq 57 is asked for (from ``InternalForcePlanner``),
+    the closed-loop correction added to it, and the CoP targets with their flags (rows ``C`` of
+    W_int - C, ``regulated_rows_into``). The reported reference is ``reference + C F_c`` without
+    the correction (a tension's reference is reported exactly as requested); the planner's net
+    wrench is that of the task torques alone, whatever internal forces and saturation do."""
+    reference, correction, cop, has_cop = request
+    Z = contact.Z[: contact.internal[0]]
+    raw = result.raw_torques
+    level_torques_into(levels, contact.Psi_u[6:], contact.upper, contact.lower, Z, contact.free_acceleration, stack,
+                       flags & USE_POSTURE != 0, raw, result.forces, result.level_torques)
+    task_wrenches, wrenches = internal.task_wrenches, result.wrenches
+    reaction_wrenches_into(contact.Jbar_s_T, contact.Lambda_s, contact.dJs_v, h, raw, task_wrenches)  # Eq 6
+    wrenches[:] = task_wrenches
+    if flags & BUILD_ROWS:
+        regulated_rows_into(contact.anchors, contact.rotations, contact.flat, contact.row_starts, cop, has_cop,
+                            internal.W, internal.W_regulated)
+    applied = result.internal_reference
+    if flags & REGULATE:
+        for i in range(applied.shape[0]):
+            applied[i] = reference[i] + correction[i]
+        internal_force_into(contact.Jbar_s_T, Z, applied, internal)
+        for j in range(raw.shape[0]):  # Eq 49
+            raw[j] += internal.torques[j]
+        for r in range(wrenches.shape[0]):
+            wrenches[r] += internal.wrench_change[r]
+    limited = result.torques
+    saturated = False
+    finite = True
+    for j in range(raw.shape[0]):
+        value = min(max(raw[j], -effort_limits[j]), effort_limits[j])
+        saturated |= value != raw[j]
+        finite &= np.isfinite(raw[j])
+        limited[j] = value
+    if saturated:
+        reaction_wrenches_into(contact.Jbar_s_T, contact.Lambda_s, contact.dJs_v, h, limited, wrenches)
+    estimate_table_into(contact.rotations, contact.anchors, contact.flat, contact.half_sizes, contact.row_starts,
+                        wrenches, contact.friction[0], result.estimates)
+    if flags & REGULATE and finite:
+        kappa, violated = plan_summary_into(contact.anchors, contact.flat, contact.row_starts, frames.com, wrenches,
+                                            task_wrenches, contact.rotations, contact.half_sizes, contact.friction[0],
+                                            internal.W_regulated, contact.first_is_flat[0] != 0,
+                                            flags & WITH_LINKAGE != 0, result.net, result.codes, result.controllable)
+    else:  # nothing to plan
+        result.net[:] = 0.0
+        result.codes[:] = 0
+        result.controllable[:] = 0.0
+        kappa, violated = 1.0, False
+    W, W_regulated = internal.W, internal.W_regulated
+    for i in range(W.shape[0]):  # W_int F_c, and reference + C F_c with C = W_int - (W_int - C)
+        total = cop_part = 0.0
+        for r in range(uint64(W.shape[1])):
+            total += W[i, r] * wrenches[r]
+            cop_part += (W[i, r] - W_regulated[i, r]) * wrenches[r]
+        result.internal_forces[i] = total
+        applied[i] = reference[i] + cop_part
+    result.kappas[:] = levels.kappas
+    result.ranks[:] = levels.ranks
+    result.linkage_kappa[0] = kappa
+    result.flags[FINITE] = finite
+    result.flags[VIOLATED] = violated
+
+
+@njit(cache=True)
+def model_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, contact: tuple, solve: tuple,
+               request: tuple, effort_limits: np.ndarray, flags: int) -> int:
+    """A model tick in one call: the contact geometry (``GATHER``), the contact operators
+    (Eq 5-12, 47), the level operators of ``stack`` (Eq 36, 43, 45) and ``_tick_into``.
+    ``frames``, ``stack``, ``contact``, ``solve``: the (floats, ints, table) of the robot model's
+    ``FrameArrays``, a ``StackArrays``, the contact set's ``ContactWork`` and its solve buffer
+    (``solve_work``). Returns the contact operators' status (0: fine, then the rest was done)."""
+    frame_arrays, contact_arrays = frame_views(*frames), contact_views(*contact)
+    result, levels, internal = (_result_views(*solve), level_views(*solve, LEVEL_BASE),
+                                internal_views(*solve, INTERNAL_BASE))
+    if flags & GATHER:
+        gather_geometry_into(frame_arrays, contact_arrays)
+    status = contact_operators_into(Minv, h, contact_arrays)
+    result.flags[STATUS] = status
+    if status != 0:
+        return status
+    stack_arrays_ = stack_views(*stack)
+    level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower, stack_arrays_.jacobian,
+                         stack_arrays_.level_ends, levels)
+    _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, result, levels, internal, request, effort_limits, flags)
+    return 0
+
+
+@njit(cache=True)
+def solve_tick(h: np.ndarray, frames: tuple, stack: tuple, contact: tuple, solve: tuple, request: tuple,
+               effort_limits: np.ndarray, flags: int) -> None:
+    """``_tick_into`` with the contact operators of the last model tick (a re-solve, a servo tick),
+    after the level operators of ``stack`` when ``LEVEL_OPERATORS`` (else those of ``solve``)."""
+    contact_arrays, stack_arrays_ = contact_views(*contact), stack_views(*stack)
+    result, levels, internal = (_result_views(*solve), level_views(*solve, LEVEL_BASE),
+                                internal_views(*solve, INTERNAL_BASE))
+    if flags & LEVEL_OPERATORS:
+        level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower,
+                             stack_arrays_.jacobian, stack_arrays_.level_ends, levels)
+    _tick_into(h, frame_views(*frames), stack_arrays_, contact_arrays, result, levels, internal, request,
+               effort_limits, flags)
+
+
+@njit(cache=True)
+def level_operators(stack: tuple, contact: tuple, solve: tuple) -> None:
+    """The level operators of ``stack`` alone (κ and ranks of the one-sided diagnostics' band)."""
+    contact_arrays, stack_arrays_ = contact_views(*contact), stack_views(*stack)
+    levels = level_views(*solve, LEVEL_BASE)
+    level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower, stack_arrays_.jacobian,
+                         stack_arrays_.level_ends, levels)
+    result = _result_views(*solve)
+    result.kappas[:] = levels.kappas
+    result.ranks[:] = levels.ranks
+
+
+@njit(cache=True)
+def internal_rows(contact: tuple, solve: tuple, cop: np.ndarray, has_cop: np.ndarray, base: int) -> None:
+    """W_int and W_int - C at the contact geometry in place (``regulated_rows_into``), into the
+    ``InternalWork`` from table row ``base`` of ``solve`` (``INTERNAL_BASE`` in a solve buffer)."""
+    arrays, internal = contact_views(*contact), internal_views(*solve, base)
+    regulated_rows_into(arrays.anchors, arrays.rotations, arrays.flat, arrays.row_starts, cop, has_cop, internal.W,
+                        internal.W_regulated)
+
+
+class TorqueCommand:
+    """What one tick produced: the torques to send and everything worth reporting, read from a
+    copy of the tick's ``TickResult`` (arrays built on first access; most ticks read only the
+    torques and a few flags)."""
+
+    def __init__(self, result: PrefixCopy | None, torques: np.ndarray, fault: str | None = None,
+                 level_list: list[LevelResult] | None = None, solved: list[TaskLevel] | None = None,
+                 geometry: ContactGeometry | None = None, internal_labels: tuple[str, ...] = (),
+                 internal_correction: np.ndarray | None = None, internal_sensed: np.ndarray | None = None,
+                 plan: InternalForcePlan | None = None, sensed_wrenches: np.ndarray | None = None,
+                 friction: float = 0.0) -> None:
+        self.torques = torques  # (n,) safe to send: finite and within effort limits
+        self.fault = fault  # why the raw command was rejected, if it was
+        #: per-level results given as they are (one-sided diagnostics, rejections), else None
+        self.level_list = level_list
+        self._result = result
+        self._solved = solved  # the levels ``result`` solved
+        self._geometry = geometry
+        self.internal_labels = internal_labels
+        self.internal_correction = np.zeros(0) if internal_correction is None else internal_correction
+        self.internal_sensed = np.zeros(0) if internal_sensed is None else internal_sensed  # W_int on the sensed wrenches
+        self.plan = plan  # feasibility of the requested internal forces (Eq 18-30)
+        self._friction = friction
+        #: (geometry, sensed wrenches (k, 6), friction) the estimates of what the plant sensed come from
+        self.sensed_arrays = None if sensed_wrenches is None else (geometry, sensed_wrenches, friction)
+
+    @cached_property
+    def raw_torques(self) -> np.ndarray:
+        """(n,) before saturation (NaN for a rejected tick)."""
+        if self._result is None:
+            return np.full(self.torques.shape, np.nan)
+        return self._result.field("raw_torques")
+
+    @cached_property
+    def saturated(self) -> np.ndarray:
+        """(n,) bool: the joints whose torque was limited."""
+        if self._result is None:
+            return np.zeros(self.torques.shape, dtype=bool)
+        return self.raw_torques != self.torques
+
+    @property
+    def internal_forces(self) -> np.ndarray:
+        """Model estimate of the internal forces (Eq 50)."""
+        return np.zeros(0) if self._result is None else self._result.field("internal_forces")
+
+    @property
+    def internal_reference(self) -> np.ndarray:
+        """The internal-force reference applied, before the closed-loop correction."""
+        return np.zeros(0) if self._result is None else self._result.field("internal_reference")
+
+    @property
+    def estimate_arrays(self) -> tuple | None:
+        """(geometry, wrenches, ``estimate_table``, friction) the per-contact estimates come from;
+        the geometry is the contact set's, rewritten by the next tick."""
+        if self._result is None:
+            return None
+        return self._geometry, self._result.field("wrenches"), self._result.field("estimates"), self._friction
 
     @cached_property
     def levels(self) -> list[LevelResult]:
@@ -100,20 +341,23 @@ class TorqueCommand:
         κ, ``condition_numbers``)."""
         if self.level_list is not None:
             return self.level_list
-        return [] if self.solved is None else level_results(*self.solved)
+        if self._result is None or self._solved is None:
+            return []
+        return level_results(self._solved, *_recursion_outputs(self._result))
 
     @property
     def condition_numbers(self) -> list[float]:
         """κ of each level (Eq 45), in ``levels`` order, without building ``levels``."""
-        if self.level_list is not None or self.solved is None:
+        if self.level_list is not None or self._result is None:
             return [level.condition_number for level in self.levels]
-        return self.solved[1][3].tolist()
+        return self._result.field("kappas").tolist()
 
     @cached_property
     def contacts(self) -> list[ContactEstimate]:
         """Reaction force, CoP and friction estimates per contact (Eq 6, 16-17, 26-30), built on
         first access: most ticks nobody reads them."""
-        return [] if self.estimate_arrays is None else contact_estimates_from_table(*self.estimate_arrays)
+        arrays = self.estimate_arrays
+        return [] if arrays is None else contact_estimates_from_table(*arrays)
 
     @cached_property
     def sensed_contacts(self) -> list[ContactEstimate]:
@@ -121,102 +365,37 @@ class TorqueCommand:
         return [] if self.sensed_arrays is None else _sensed_estimates(*self.sensed_arrays)
 
 
-def _structure(levels: list[TaskLevel]) -> tuple:
-    """What the level operators depend on besides the state: level names and rows."""
-    return tuple((level.name, level.jacobian.shape[0]) for level in levels)
-
-
-@njit(cache=True)
-def _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes,
-                 J_all, drift_all, reference_all, level_ends, force_control, posture_reference, use_posture,
-                 W, W_regulated, reference, correction, regulate_internal, effort_limits, friction, com,
-                 first_is_flat, with_linkage):
-    """Given the contact operators (Eq 5-12, ``contact_operator_kernel``), the level operators
-    (``level_operators``), W_int, the rows Eq 57 regulates (``W_regulated`` = W_int - C, ``cop_rows``:
-    a CoP target's moment reference is linear in the final wrenches) and their reference (the
-    constant part, from ``InternalForcePlanner``) plus the closed-loop ``correction``:
-    Eq 33-43 → Eq 57 → saturation → Eq 6, 16-17, 26-30, in one call. Returns, besides the torques
-    and wrenches, the internal forces W_int F_c and the reference they were regulated to
-    (``reference + C F_c``, without the correction), the per-contact ``estimate_table`` and, when
-    internal forces are regulated, the planner's ``plan_summary`` of the wrenches (its net wrench
-    from the task torques' alone, whatever the internal forces and saturation do; with the linkage
-    if ``with_linkage``; ``com``: the CoM the planner's request was made at)."""
-    _, Lambda_s, Jbar_s_T, Psi_u, Phi, Phi_tilde_inv, Z, acc0 = operators
-    task_torques, forces, per_level = level_torques(levels, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all,
-                                                    reference_all, level_ends, force_control, posture_reference,
-                                                    use_posture)
-    recursion = (task_torques, forces, per_level, levels[3], levels[4])
-    wrenches = task_wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, task_torques)  # Eq 6
-    raw = task_torques
-    if regulate_internal:
-        internal_torques, wrench_change, _ = internal_force_kernel(
-            W_regulated, np.ascontiguousarray(Jbar_s_T[:, 6:].T), Z, wrenches, reference + correction)
-        raw = task_torques + internal_torques  # Eq 49
-        wrenches = wrenches + wrench_change
-    limited = np.minimum(np.maximum(raw, -effort_limits), effort_limits)
-    saturated = limited != raw
-    if saturated.any():
-        wrenches = reaction_wrenches(Jbar_s_T, Lambda_s, dJs_v, h, limited)
-    estimates = estimate_table(rotations, anchors, flat, half_sizes, row_starts, wrenches, friction)
-    finite = bool(np.all(np.isfinite(raw)))
-    if regulate_internal and finite:
-        summary = plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes,
-                               friction, W_regulated, first_is_flat, with_linkage)
-    else:  # nothing to plan
-        summary = (np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64), np.zeros((0, 0)), 1.0, False)
-    # the reference regulated to: reference + C F_c, with C = W_int - (W_int - C) exactly zero on
-    # the rows without a CoP target (a tension's reference is reported exactly as requested)
-    return (recursion, raw, finite, limited, saturated, wrenches, W @ wrenches,
-            reference + (W - W_regulated) @ wrenches, estimates, summary)
-
-
-def _internal_rows(geometry: ContactGeometry, internal: InternalForceReference) -> tuple[np.ndarray, np.ndarray, tuple]:
-    """W_int, the rows Eq 57 regulates (W_int - C: CoP targets as rows linear in the wrenches,
-    ``cop_rows``) at this tick's placements (``regulated_rows``) and the request as
-    ``InternalForcePlanner`` takes it (constant reference, automatic and offset tension rows,
-    whether any is automatic: ``request_rows``, kept while the request and contact set are)."""
-    (cop, has_cop, *_), request = internal.prepared(geometry.contacts)
-    W, W_regulated = regulated_rows(geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
-                                    geometry.Js.shape[0], cop, has_cop)
-    return W, W_regulated, request
-
-
-def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:
-    """Internal forces of the sensed wrenches (W_int F_c,sensed), empty when nothing was sensed."""
-    if sensed_wrenches is None:
-        return np.zeros(0)
-    return W @ stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))
-
-
 def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
     """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
     stacked = stack_sensed(geometry.contacts, sensed_wrenches)
-    table = estimate_table(geometry.rotations, geometry.anchors, geometry.flat, geometry.half_sizes,
+    table = estimate_table(geometry.rotations, geometry.anchors, geometry.flat.astype(np.int64), geometry.half_sizes,
                            geometry.row_starts, stacked, friction)
     return contact_estimates_from_table(geometry, stacked, table, friction)
 
 
-@njit(cache=True)
-def _model_tick(Minv, first_is_flat, h, Js, dJs_v, anchors, rotations, flat, row_starts, half_sizes, J_all,
-                drift_all, reference_all, level_ends, force_control, posture_reference, use_posture, *rest):
-    """A model tick in one call: the contact operators (Eq 5-12, 47), the level operators of the
-    stacked levels (Eq 36, 43, 45) and ``_tick_kernel`` (``rest``: its arguments after
-    ``use_posture``). Returns both operator tuples (kept for re-solves and servo ticks) and the
-    tick kernel's results; the caller checks the contact operators' status (element 0) first."""
-    operators = contact_operator_kernel(Minv, h, Js, dJs_v, first_is_flat)
-    levels = level_operators(operators[3], operators[4], operators[5], J_all, level_ends)
-    return operators, levels, _tick_kernel(operators, levels, h, Js, dJs_v, anchors, rotations, flat, row_starts,
-                                           half_sizes, J_all, drift_all, reference_all, level_ends, force_control,
-                                           posture_reference, use_posture, *rest)
+@dataclass
+class _ContactSet:
+    """What the controller keeps per contact set: its layout, its ``ContactWork`` (geometry and
+    operators of the last model tick at which it was active), the geometry's views and its solve
+    buffers by level shape."""
+
+    layout: ContactLayout
+    work: WorkArrays
+    geometry: ContactGeometry
+    labels: tuple[str, ...]
+    no_correction: np.ndarray  # zeros, one per internal-force row
+    solves: dict[tuple, _Solve]  # by level names, rows and force control
+    by_stack: weakref.WeakKeyDictionary  # LevelStack -> its _Solve (while the stack lives)
 
 
-@njit(cache=True)
-def _lean_model_tick(*args):
-    """``_model_tick`` returning only the contact operators' status and the tick kernel's results:
-    for a tick after which nothing reuses the operators (no one-sided rows, no re-solve, no servo
-    tick), 13 arrays fewer to hand to the interpreter (~5 µs a tick)."""
-    operators, _, result = _model_tick(*args)
-    return operators[0], result
+@dataclass
+class _Solve:
+    """A solve buffer and, for levels given as a list, the stack they are copied into; ``stamp``:
+    the model tick whose contact operators its level operators were computed from (None: not yet)."""
+
+    work: WorkArrays
+    stack: WorkArrays
+    stamp: int | None = None
 
 
 class WholeBodyController:
@@ -231,32 +410,27 @@ class WholeBodyController:
         self.regulate_internal_forces = regulate_internal_forces
         self.effort_limits = np.ascontiguousarray(robot.effort_limits)
         self._last_safe = np.zeros(robot.n_actuated)
-        self._layouts: dict[tuple[str, ...], ContactLayout] = {}
-        self._labels: dict[tuple[str, ...], tuple[str, ...]] = {}  # internal-force row labels per contact set
-        # operators of the last model tick, for servo ticks (reuse_model=True) and re-solves
-        self._model: tuple | None = None  # (contact names, geometry, contact operators or None, robot.update_count)
-        #: True in a multi-rate loop: the servo ticks between model ticks reuse the operators (``ServoLoop`` sets it)
+        self._sets: dict[tuple[str, ...], _ContactSet] = {}
+        #: True in a multi-rate loop (``ServoLoop`` sets it): servo ticks reuse the operators of the
+        #: last model tick, which stay in the contact set's work arrays until the next one
         self.keep_model_operators = False
-        self._resolved = False  # the last tick solved again for a pulled-back internal-force plan
-        self._loaded = False  # every kernel a tick may call compiled or loaded (``_load_kernels``)
-        self._space: ContactSpace | None = None  # packaged from ``_model`` on request
-        self._level_operators: dict[tuple, tuple] = {}  # by level structure, since the last model tick
-        self._unkeyed: tuple | None = None  # (levels, operators) of the model tick, keyed when looked up
+        #: (contact set, robot.update_count) of the last model tick whose contact operators hold
+        self._model: tuple[_ContactSet, int] | None = None
+        self._model_ticks = 0  # stamps of level operators (``_Solve.stamp``)
+        self._space: ContactSpace | None = None  # packaged from the last model tick on request
         self._no_internal = InternalForceReference()  # every internal force at zero, every CoP at its anchor
         self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
 
     @property
     def space(self) -> ContactSpace | None:
-        """The contact space (Eq 5-12, 47) of the last model tick, packaged on first access; it
-        takes A⁻¹ from the robot, so it must be read before the robot's next update."""
+        """The contact space (Eq 5-12, 47) of the last model tick, packaged (copied) on first
+        access; it takes A⁻¹ from the robot, so it must be read before the robot's next update."""
         if self._space is None and self._model is not None:
-            names, geometry, operators, stamp = self._model
+            contact, stamp = self._model
             if stamp != self.robot.update_count:
                 raise RuntimeError("the contact space of the last model tick is read after the robot moved on: "
                                    "read it right after compute")
-            if operators is None:  # a lean model tick: the same operators, from the same state
-                operators = self._contact_operators(geometry)
-            self._space = contact_space_from_kernel(geometry, self.robot.mass_matrix_inverse, operators)
+            self._space = contact_space_from_work(contact.layout, contact.work, self.robot.mass_matrix_inverse)
         return self._space
 
     def contacts(self, names: Sequence[str]) -> list[ContactSurface]:
@@ -269,15 +443,44 @@ class WholeBodyController:
     def layout(self, names: Sequence[str]) -> ContactLayout:
         """Frames and rows of a contact set, built once per set; a set naming a contact twice is
         refused (``RobotDescriptionError``), as the skill loader refuses it."""
-        key = tuple(names)
-        layout = self._layouts.get(key)
-        if layout is None:
+        return self._contact_set(tuple(names)).layout
+
+    def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
+        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order),
+        built once per set."""
+        return self._contact_set(tuple(contact_names)).labels
+
+    def _contact_set(self, key: tuple[str, ...]) -> _ContactSet:
+        found = self._sets.get(key)
+        if found is None:
             twice = sorted({name for name in key if key.count(name) > 1})
             if twice:  # two copies of a contact have no distance between them: no internal force, no Λ_s
                 raise RobotDescriptionError(f"contact set {list(key)} lists {', '.join(map(repr, twice))} twice; "
                                             "name each contact once")
-            layout = self._layouts[key] = contact_layout(self.robot, self.contacts(names))
-        return layout
+            layout = contact_layout(self.robot, self.contacts(key))
+            work = contact_work(layout, self.robot.nv, self.robot.robot.friction_coefficient)
+            labels = internal_force_labels(layout.contacts)
+            found = self._sets[key] = _ContactSet(layout, work, work_geometry(layout, work), labels,
+                                                  np.zeros(len(labels)), {}, weakref.WeakKeyDictionary())
+        return found
+
+    def _solve(self, contact: _ContactSet, levels: list[TaskLevel], stack: LevelStack | None = None) -> _Solve:
+        """The solve buffer of these levels on ``contact``, by their names, rows and force control
+        (a one-sided level reduced to some rows is named after them: its operators are its own),
+        or by the ``stack`` they are kept in."""
+        found = contact.by_stack.get(stack) if stack is not None else None
+        if found is not None:
+            return found
+        key = tuple((level.name, level.jacobian.shape[0], level.force_control) for level in levels)
+        found = contact.solves.get(key)
+        if found is None:
+            nv = self.robot.nv
+            rows, force = [entry[1] for entry in key], [entry[2] for entry in key]
+            found = contact.solves[key] = _Solve(solve_work(contact.layout, rows, len(contact.labels), nv),
+                                                 stack_arrays(rows, force, nv))
+        if stack is not None:
+            contact.by_stack[stack] = found
+        return found
 
     def compute(
         self,
@@ -296,7 +499,7 @@ class WholeBodyController:
 
         ``reuse_model``: a servo tick of a multi-rate loop; the operators of the last model tick
         are used (``robot.update_kinematics`` is enough then). They are computed now if there
-        are none for this contact set and level structure yet.
+        are none for this contact set yet.
         ``supports`` (one per contact, or None): surface normals and support motion
         (``contact_supports``; taken on model ticks, with the operators). ``sensed_wrenches``
         (k, 6): the wrenches the plant senses on the contacts (environment on robot, world axes,
@@ -306,111 +509,120 @@ class WholeBodyController:
         ``InternalForcePlanner``).
         """
         robot = self.robot
-        prestacked = levels if isinstance(levels, LevelStack) else None
-        if prestacked is not None:
-            levels = prestacked.levels
-        names = tuple(contact_names)
-        model = self._model
-        reuse = reuse_model and model is not None and model[0] == names and model[2] is not None
-        if reuse:
-            geometry, operators = model[1], model[2]
-        else:
-            geometry = self._geometry(self.layout(names), supports)
+        stacked = levels if isinstance(levels, LevelStack) else None
+        level_list = stacked.levels if stacked is not None else levels
+        contact = self._contact_set(tuple(contact_names))
+        layout, geometry = contact.layout, contact.geometry
+        one_sided = stacked is None and any([level.one_sided for level in level_list])  # a stack has none
+        selected = initial_selection(level_list) if one_sided else None  # the active set of one-sided rows
+        active = enforced_levels(level_list, selected) if one_sided else level_list
+        solve = self._solve(contact, active, stacked)
+        stack = stacked.work if stacked is not None else self._stacked(solve, active)
+        flags = 0
+        if posture_reference is not None:
+            posture = stack.views[StackArrays].posture_reference
+            if posture_reference is not posture:
+                posture[:] = posture_reference
+            flags |= USE_POSTURE
         internal = internal_reference or self._no_internal
-        W, W_regulated, request = _internal_rows(geometry, internal)
+        (cop, has_cop, *_), request = internal.prepared(layout.contacts)
         regulate = self.regulate_internal_forces
-        reference, plan = (self.planner.before(geometry, W_regulated, request, internal.shift, robot.com()) if regulate
-                           else (np.zeros(W.shape[0]), None))
-        correction = np.zeros(W.shape[0])
+        model = self._model
+        reuse = reuse_model and model is not None and model[0] is contact
+        flags |= BUILD_ROWS  # at the geometry of the model tick (a servo tick keeps it)
+        if not reuse:
+            flags |= GATHER
+            if supports or not layout.all_flat or (regulate and request[3]):  # the geometry is needed before the tick
+                self._gather(contact, supports)
+                internal_rows(contact.work.arrays, solve.work.arrays, cop, has_cop, INTERNAL_BASE)
+                flags &= ~(GATHER | BUILD_ROWS)
+        W_regulated = solve.work.views[InternalWork].W_regulated
+        if regulate:
+            flags |= REGULATE
+            reference, plan = self.planner.before(geometry, W_regulated, request, internal.shift, robot.com())
+        else:
+            reference, plan = contact.no_correction, None
+        if plan is None:
+            flags |= WITH_LINKAGE  # the summary gives the plan of a feasible request its linkage
+        correction = contact.no_correction
         if internal.correction is not None and internal.correction.shape == correction.shape:
             correction = np.asarray(internal.correction, dtype=float)
-        first_is_flat = geometry.first_is_flat
-        limits = (regulate, self.effort_limits, robot.robot.friction_coefficient, robot.com(), first_is_flat)
-        tail = (W, W_regulated, reference, correction, *limits, plan is None)  # the linkage if no plan was made
-        one_sided = prestacked is None and any([level.one_sided for level in levels])  # a stack has none
-        selected = initial_selection(levels) if one_sided else None  # the active set of one-sided rows
-        active = enforced_levels(levels, selected) if one_sided else levels
-        if prestacked is not None:
-            stacked = prestacked.stacked(robot.n_actuated, posture_reference)
-        else:
-            stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
+        arguments = (stack.arrays, contact.work.arrays, solve.work.arrays, (reference, correction, cop, has_cop),
+                     self.effort_limits)
         if reuse:
-            result = self._solve(geometry, operators, self._operators_for(operators, active, stacked), stacked, tail)
+            levels_ready = solve.stamp == self._model_ticks
+            solve_tick(robot.bias, robot.frame_work.arrays, *arguments, flags | (0 if levels_ready else LEVEL_OPERATORS))
         else:
-            model_args = (robot.mass_matrix_inverse, first_is_flat, robot.bias, geometry.Js, geometry.dJs_v,
-                          geometry.anchors, geometry.rotations, geometry.flat, geometry.row_starts,
-                          geometry.half_sizes, *stacked, *tail)
-            keep = one_sided or self.keep_model_operators or self._resolved
-            if not self._loaded:
-                self._loaded = self._load_kernels(model_args, geometry, stacked, tail)
-            if keep:
-                operators, level_ops, result = _model_tick(*model_args)
-                status = operators[0]
-            else:
-                status, result = _lean_model_tick(*model_args)
-                operators = level_ops = None
-            self._model = (names, geometry, operators, robot.update_count)
-            self._space, self._level_operators = None, {}
-            self._unkeyed = None if level_ops is None else (active, level_ops)
+            self._model_ticks += 1
+            self._space = None
+            status = model_tick(robot.mass_matrix_inverse, robot.bias, robot.frame_work.arrays, *arguments, flags)
             if status != 0:
-                self._model = self._unkeyed = None
+                self._model = None
                 return self._reject(f"contact space: {CONTACT_SPACE_FAILURES[status]}")
+            self._model = (contact, robot.update_count)
+        solve.stamp = self._model_ticks
+        flags &= ~GATHER  # what follows re-solves at this tick's geometry
         if one_sided:
-            for _ in range(bound_rows(levels)):  # rows are only added: bounded by their number
-                acceleration = operators[3] @ result[1] + operators[7]  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
-                if not add_violated_rows(levels, selected, acceleration):
+            operators = contact.work.views[ContactWork]
+            for _ in range(bound_rows(level_list)):  # rows are only added: bounded by their number
+                acceleration = operators.Psi_u @ solve.work.views[TickResult].raw_torques + operators.free_acceleration
+                if not add_violated_rows(level_list, selected, acceleration):  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
                     break
-                active = enforced_levels(levels, selected)
-                stacked = stack_levels(active, robot.nv, robot.n_actuated, posture_reference)
-                result = self._solve(geometry, operators, self._operators_for(operators, active, stacked), stacked, tail)
-        self._resolved = False
-        if regulate and result[2]:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
-            plan, again = self.planner.after(geometry, W_regulated, result[5], plan, result[9])
+                active = enforced_levels(level_list, selected)
+                solve = self._solve(contact, active)
+                stack = self._stacked(solve, active)
+                solve_tick(robot.bias, robot.frame_work.arrays, stack.arrays, contact.work.arrays, solve.work.arrays,
+                           (reference, correction, cop, has_cop), self.effort_limits,
+                           flags | LEVEL_OPERATORS | BUILD_ROWS)
+                solve.stamp = self._model_ticks
+        result = PrefixCopy(solve.work)
+        finite = bool(result.field("flags")[FINITE])
+        if regulate and finite:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
+            summary = (result.field("net"), result.field("codes"), result.field("controllable"),
+                       float(result.field("linkage_kappa")[0]), bool(result.field("flags")[VIOLATED]))
+            plan, again = self.planner.after(geometry, W_regulated, result.field("wrenches"), plan, summary)
             if again:
-                if operators is None:  # a lean model tick: its contact operators once more (the next tick keeps them)
-                    operators = self._contact_operators(geometry)
-                    self._model = (names, geometry, operators, robot.update_count)
-                result = self._solve(geometry, operators, self._operators_for(operators, active, stacked), stacked,
-                                     (W, W_regulated, plan.reference, correction, *limits, False))
-                self.planner.check_applied(geometry, plan, result[9][1])
-                self._resolved = True
-        band = None
-        if one_sided and has_free_rows(selected):
-            # κ under every bound row in its influence band, enforced or not: no flicker when one toggles
-            band = self._operators_for(operators, levels, stack_levels(levels, robot.nv, robot.n_actuated,
-                                                                       posture_reference))
-        recursion, raw, finite, limited, saturated, wrenches, internal_forces, applied, estimates, _ = result
-        diagnostics = self._diagnostics(levels, selected, level_results(active, recursion), band) if one_sided else None
+                solve_tick(robot.bias, robot.frame_work.arrays, stack.arrays, contact.work.arrays, solve.work.arrays,
+                           (plan.reference, correction, cop, has_cop), self.effort_limits,
+                           flags & ~(WITH_LINKAGE | BUILD_ROWS))
+                result = PrefixCopy(solve.work)
+                finite = bool(result.field("flags")[FINITE])
+                self.planner.check_applied(geometry, plan, result.field("codes"))
+        diagnostics = None
+        if one_sided:
+            solved = level_results(active, *_recursion_outputs(result))
+            band = self._band(contact, level_list) if has_free_rows(selected) else None
+            diagnostics = self._diagnostics(level_list, selected, solved, band)
         if not finite:
-            return self._reject("non-finite torques",
-                                diagnostics if diagnostics is not None else level_results(active, recursion))
-        self._last_safe = limited
-        return TorqueCommand(
-            torques=limited,
-            raw_torques=raw,
-            saturated=saturated,
-            fault=None,
-            level_list=diagnostics,
-            solved=(active, recursion),
-            estimate_arrays=(geometry, wrenches, estimates, robot.robot.friction_coefficient),
-            internal_labels=self.internal_labels(names),
-            internal_forces=internal_forces,
-            internal_reference=applied,
-            internal_correction=correction,
-            internal_sensed=_sensed(geometry, W, sensed_wrenches),
-            plan=plan,
-            sensed_arrays=(None if sensed_wrenches is None
-                           else (geometry, np.asarray(sensed_wrenches, dtype=float), robot.robot.friction_coefficient)),
-        )
+            return self._reject("non-finite torques", diagnostics if diagnostics is not None
+                                else level_results(active, *_recursion_outputs(result)))
+        torques = result.field("torques")
+        self._last_safe = torques
+        return TorqueCommand(result, torques, level_list=diagnostics, solved=active, geometry=geometry,
+                             internal_labels=contact.labels, internal_correction=correction,
+                             internal_sensed=_sensed(geometry, solve.work.views[InternalWork].W, sensed_wrenches),
+                             plan=plan, friction=robot.robot.friction_coefficient,
+                             sensed_wrenches=None if sensed_wrenches is None else np.asarray(sensed_wrenches,
+                                                                                              dtype=float))
 
-    def internal_labels(self, contact_names: Sequence[str]) -> tuple[str, ...]:
-        """Labels of the internal-force coordinates of a contact set (``internal_rows`` order),
-        built once per set."""
-        key = tuple(contact_names)
-        labels = self._labels.get(key)
-        if labels is None:
-            labels = self._labels[key] = internal_force_labels(self.layout(key).contacts)
-        return labels
+    @staticmethod
+    def _stacked(solve: _Solve, levels: list[TaskLevel]) -> WorkArrays:
+        """The solve's own stack with the rows of ``levels`` copied in."""
+        stack_into(levels, solve.stack.views[StackArrays])
+        return solve.stack
+
+    def _gather(self, contact: _ContactSet, supports: Sequence[ContactSupport | None] | None) -> None:
+        """The contact geometry now, with the supports' normals and motion applied."""
+        gather_geometry(*self.robot.frame_work.arrays, *contact.work.arrays)
+        if supports or not contact.layout.all_flat:  # else nothing to apply: flat soles on the floor
+            apply_supports(contact.geometry, list(supports or ()))
+
+    def _band(self, contact: _ContactSet, levels: list[TaskLevel]) -> TickResult:
+        """κ and rank of every level with all its bound rows (``_diagnostics``)."""
+        solve = self._solve(contact, levels)
+        level_operators(self._stacked(solve, levels).arrays, contact.work.arrays, solve.work.arrays)
+        solve.stamp = None  # its level operators are of the band, not of a solve
+        return solve.work.views[TickResult]
 
     def preview_internal_forces(self, contact_names: Sequence[str], internal_reference: InternalForceReference,
                                 supports: Sequence[ContactSupport | None] | None = None,
@@ -418,55 +630,22 @@ class WholeBodyController:
         """The full internal-force plan for the request now (for the last tick's net wrench) and the
         sensed internal forces, without computing torques (e.g. to start a new contact set's
         references where the robot is)."""
-        geometry = self._geometry(self.layout(contact_names), supports)
-        _, W_regulated, request = _internal_rows(geometry, internal_reference)
+        contact = self._contact_set(tuple(contact_names))
+        work = contact_work(contact.layout, self.robot.nv)  # the kept geometry stays the model tick's
+        geometry = work_geometry(contact.layout, work)
+        gather_geometry(*self.robot.frame_work.arrays, *work.arrays)
+        if supports or not contact.layout.all_flat:
+            apply_supports(geometry, list(supports or ()))
+        rows = WorkArrays((InternalWork, internal_work_shapes(len(contact.labels), contact.layout.ns,
+                                                              self.robot.n_actuated)))
+        (cop, has_cop, *_), request = internal_reference.prepared(contact.layout.contacts)
+        internal_rows(work.arrays, rows.arrays, cop, has_cop, 0)  # a buffer holding only an InternalWork
+        W_regulated = rows.views[InternalWork].W_regulated
         return (self.planner.preview(geometry, W_regulated, request, internal_reference.shift, self.robot.com()),
                 _sensed(geometry, W_regulated, sensed_wrenches))
 
-    def _geometry(self, layout: ContactLayout, supports: Sequence[ContactSupport | None] | None) -> ContactGeometry:
-        geometry = contact_geometry(self.robot, layout.contacts, layout)
-        if supports or not layout.all_flat:  # else nothing to apply: flat soles on the floor
-            apply_supports(geometry, list(supports or ()))
-        return geometry
-
-    def _operators_for(self, operators: tuple, levels: list[TaskLevel], stacked: tuple) -> tuple:
-        """The level operators of ``levels`` under the contact ``operators`` of the last model
-        tick: computed once per level structure (names and row counts)."""
-        if self._unkeyed is not None:  # the model tick's own, keyed on the first look-up
-            model_levels, model_ops = self._unkeyed
-            self._unkeyed = None
-            self._level_operators[_structure(model_levels)] = model_ops
-        key = _structure(levels)
-        found = self._level_operators.get(key)
-        if found is None:
-            found = self._level_operators[key] = level_operators(operators[3], operators[4], operators[5],
-                                                                 stacked[0], stacked[3])
-        return found
-
-    def _solve(self, geometry: ContactGeometry, operators: tuple, level_ops: tuple, stacked: tuple,
-               tail: tuple) -> tuple:
-        """``_tick_kernel`` with the kept contact operators and the levels' operators (``_operators_for``)."""
-        return _tick_kernel(operators, level_ops, self.robot.bias, geometry.Js, geometry.dJs_v, geometry.anchors,
-                            geometry.rotations, geometry.flat, geometry.row_starts, geometry.half_sizes, *stacked, *tail)
-
-    def _load_kernels(self, model_args: tuple, geometry: ContactGeometry, stacked: tuple, tail: tuple) -> bool:
-        """At the first model tick: call every compiled entry point a later tick may call, with this
-        tick's argument types (both model-tick variants; the tick kernel and the level operators of a
-        re-solve: one-sided rows, a servo tick, a pulled-back plan; the contact operators, for
-        ``space``). Numba compiles each, or loads it from its cache (up to 80 ms, measured), on its
-        first call: without this, mid-run. Nothing is kept. False
-        when the contact space is degenerate (the next model tick tries again)."""
-        operators, _, _ = _model_tick(*model_args)
-        _lean_model_tick(*model_args)
-        if operators[0] != 0:
-            return False
-        level_ops = level_operators(operators[3], operators[4], operators[5], stacked[0], stacked[3])
-        self._solve(geometry, operators, level_ops, stacked, tail)
-        self._contact_operators(geometry)
-        return True
-
     def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
-                     band: tuple | None) -> list[LevelResult]:
+                     band: TickResult | None) -> list[LevelResult]:
         """One result per input level: forces and torques of the solve (zero for bound rows not
         enforced; a one-sided level with none is reported inactive); κ and rank (Eq 45) from
         ``band``, the level operators of all levels with every bound row, when some bound row
@@ -487,22 +666,21 @@ class WholeBodyController:
             else:
                 result = LevelResult(level.name, dim, 1.0, 0, np.zeros(dim), np.zeros(n), active=False)
             if band is not None:
-                result.condition_number, result.rank = float(band[3][k]), int(band[4][k])
+                result.condition_number, result.rank = float(band.kappas[k]), int(band.ranks[k])
             results.append(result)
         return results
 
-    def _contact_operators(self, geometry: ContactGeometry) -> tuple:
-        """The contact operators (Eq 5-12, 47) at the robot's state, as the model tick computed them."""
-        robot = self.robot
-        return contact_operator_kernel(robot.mass_matrix_inverse, robot.bias, geometry.Js, geometry.dJs_v,
-                                       geometry.first_is_flat)
-
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
-        n = self.robot.n_actuated
-        return TorqueCommand(
-            torques=self._last_safe.copy(),
-            raw_torques=np.full(n, np.nan),
-            saturated=np.zeros(n, dtype=bool),
-            fault=reason,
-            level_list=levels or [],
-        )
+        return TorqueCommand(None, self._last_safe.copy(), fault=reason, level_list=levels or [])
+
+
+def _recursion_outputs(result: PrefixCopy) -> tuple[np.ndarray, ...]:
+    """The forces, per-level torques, κ and ranks of a copied ``TickResult``."""
+    return result.field("forces"), result.field("level_torques"), result.field("kappas"), result.field("ranks")
+
+
+def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:
+    """Internal forces of the sensed wrenches (W_int F_c,sensed), empty when nothing was sensed."""
+    if sensed_wrenches is None:
+        return np.zeros(0)
+    return W @ stack_sensed(geometry.contacts, np.asarray(sensed_wrenches, dtype=float))

@@ -1,4 +1,4 @@
-"""Frame Jacobians and drifts of many frames at once, read out of Pinocchio's joint Jacobians.
+"""Frame placements, Jacobians and drifts of many frames at once, read out of Pinocchio's data.
 
 Pinocchio's ``computeJointJacobiansTimeVariation`` fills ``J`` and ``J̇`` of every joint (WORLD
 convention: the spatial velocity at the world origin). For a frame at world point ``p``, attached
@@ -9,15 +9,30 @@ LOCAL_WORLD_ALIGNED quantities are, on the columns ``S`` only (zero elsewhere):
 * ``J̇_f v = [J̇_lin v - ṗ × ω - p × (J̇_ang v) ; J̇_ang v]`` with ``ω = J_ang v`` and ``ṗ`` the
   point's velocity: the classical acceleration at zero joint acceleration (the drift of Eq 38).
 
-One compiled call does this for every tracked frame, instead of one ``getFrameJacobian`` and one
-``getFrameClassicalAcceleration`` call (and two fresh arrays) per frame and per task.
+One compiled call does this for every tracked frame (``frame_kinematics``), instead of one
+``getFrameJacobian`` and one ``getFrameClassicalAcceleration`` call (and two fresh arrays) per
+frame and per task, and gathers each tracked frame's placement and the centre of mass into the
+same buffer (``FrameArrays``): what the tasks and the engine read, in one buffer the compiled code
+takes whole.
+
+The placements come from ``placement_table``: a read-only view of Pinocchio's ``data.oMf`` (one
+contiguous ``std::vector`` of SE3, 12 doubles each: the rotation column by column, then the
+translation), checked against Pinocchio's own accessors when it is made.
 """
 
 from __future__ import annotations
 
+import ctypes
+from typing import NamedTuple
+
 import numpy as np
 import pinocchio as pin
-from numba import njit
+from numba import njit, uint64
+
+from wbosc.controller.work_arrays import WorkArrays, cube, int_matrix, int_vector, matrix, vector
+
+#: Doubles per placement in ``data.oMf``: a 3 x 3 rotation (column-major) then a translation.
+SE3_DOUBLES = 12
 
 
 def support_columns(model: pin.Model, frame_id: int) -> np.ndarray:
@@ -27,21 +42,112 @@ def support_columns(model: pin.Model, frame_id: int) -> np.ndarray:
     return np.array(columns, dtype=np.int64)
 
 
+def placement_table(data: pin.Data) -> np.ndarray | None:
+    """A read-only (frames, 12) view of ``data.oMf``, or None when Pinocchio does not lay the
+    placements out as one contiguous array of column-major SE3 (then they are copied frame by
+    frame). The view is valid while ``data`` lives."""
+    placements = data.oMf
+    count = len(placements)
+    if count == 0:
+        return None
+
+    def address(array: np.ndarray) -> int:
+        return int(array.__array_interface__["data"][0])
+
+    start = address(placements[0].rotation)
+    for i in range(count):
+        placement = placements[i]
+        if (address(placement.rotation) != start + 8 * SE3_DOUBLES * i or placement.rotation.strides != (8, 24)
+                or address(placement.translation) != start + 8 * (SE3_DOUBLES * i + 9)):
+            return None
+    table = np.frombuffer((ctypes.c_double * (SE3_DOUBLES * count)).from_address(start), dtype=np.float64)
+    table = table.reshape(count, SE3_DOUBLES)
+    table.flags.writeable = False
+    for i in range(count):
+        if not (np.array_equal(table[i, :9].reshape(3, 3).T, placements[i].rotation)
+                and np.array_equal(table[i, 9:], placements[i].translation)):
+            return None
+    return table
+
+
+class FrameArrays(NamedTuple):
+    """The tracked frames' kinematics and the centre of mass, at the last model update."""
+
+    jacobians: np.ndarray  # (k, 6, nv) J_f [linear; angular], world axes at the frame
+    drifts: np.ndarray  # (k, 6) J̇_f v
+    positions: np.ndarray  # (k, 3) frame origins, world
+    rotations: np.ndarray  # (k, 3, 3) frame rotations, world
+    com: np.ndarray  # (3,) centre of mass
+    com_jacobian: np.ndarray  # (3, nv)
+    com_drift: np.ndarray  # (3,) J̇_com v
+    columns: np.ndarray  # (k, nv) int: frame f's support columns (first ``counts[f]``)
+    counts: np.ndarray  # (k,) int
+    frame_ids: np.ndarray  # (k,) int: Pinocchio frame ids
+
+
+def frame_arrays(columns: list[np.ndarray], frame_ids: list[int], nv: int) -> WorkArrays:
+    """``FrameArrays`` for frames with these support columns and ids."""
+    k = len(frame_ids)
+    work = WorkArrays((FrameArrays, {
+        "jacobians": (float, (k, 6, nv)), "drifts": (float, (k, 6)), "positions": (float, (k, 3)),
+        "rotations": (float, (k, 3, 3)), "com": (float, (3,)), "com_jacobian": (float, (3, nv)),
+        "com_drift": (float, (3,)), "columns": (int, (k, nv)), "counts": (int, (k,)), "frame_ids": (int, (k,))}))
+    views = work.views[FrameArrays]
+    for f, support in enumerate(columns):
+        views.columns[f, : len(support)] = support
+        views.counts[f] = len(support)
+    views.frame_ids[:] = frame_ids
+    return work
+
+
 @njit(cache=True)
-def frame_kinematics(J: np.ndarray, dJ: np.ndarray, v: np.ndarray, positions: np.ndarray, columns: np.ndarray,
-                     counts: np.ndarray, jacobians: np.ndarray, drifts: np.ndarray) -> None:
-    """Write J_f (k, 6, nv) and J̇_f v (k, 6) of k frames at ``positions`` (k, 3); frame f uses the
-    first ``counts[f]`` entries of ``columns[f]``. Columns outside a frame's support are left as
-    they are (zero from allocation)."""
-    for f in range(positions.shape[0]):
-        px, py, pz = positions[f, 0], positions[f, 1], positions[f, 2]
-        jac = jacobians[f]
+def frame_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> FrameArrays:
+    """``FrameArrays`` of a ``frame_arrays`` buffer."""
+    return FrameArrays(cube(floats, table, 0), matrix(floats, table, 1), matrix(floats, table, 2),
+                       cube(floats, table, 3), vector(floats, table, 4), matrix(floats, table, 5),
+                       vector(floats, table, 6), int_matrix(ints, table, 7), int_vector(ints, table, 8),
+                       int_vector(ints, table, 9))
+
+
+@njit(cache=True)
+def _placements_into(placements: np.ndarray, com: np.ndarray, frames: FrameArrays) -> None:
+    """Each tracked frame's position and rotation from the placement table, and the CoM."""
+    for f in range(frames.frame_ids.shape[0]):
+        row = placements[frames.frame_ids[f]]
+        for a in range(3):
+            frames.positions[f, a] = row[9 + a]
+            for b in range(3):
+                frames.rotations[f, a, b] = row[3 * b + a]
+    frames.com[:] = com
+
+
+@njit(cache=True)
+def frame_placements(placements: np.ndarray, com: np.ndarray, floats: np.ndarray, ints: np.ndarray,
+                     table: np.ndarray) -> None:
+    """``_placements_into`` on a ``frame_arrays`` buffer (a servo tick's kinematics update)."""
+    _placements_into(placements, com, frame_views(floats, ints, table))
+
+
+@njit(cache=True)
+def frame_kinematics(J: np.ndarray, dJ: np.ndarray, v: np.ndarray, placements: np.ndarray, com: np.ndarray,
+                     com_jacobian: np.ndarray, com_drift: np.ndarray, floats: np.ndarray, ints: np.ndarray,
+                     table: np.ndarray) -> None:
+    """Fill a ``frame_arrays`` buffer: placements, J_f (k, 6, nv) and J̇_f v (k, 6) of the tracked
+    frames, and the centre of mass with its Jacobian and drift. Columns outside a frame's support
+    are left as they are (zero from allocation)."""
+    frames = frame_views(floats, ints, table)
+    _placements_into(placements, com, frames)
+    frames.com_jacobian[:] = com_jacobian
+    frames.com_drift[:] = com_drift
+    for f in range(frames.positions.shape[0]):
+        px, py, pz = frames.positions[f, 0], frames.positions[f, 1], frames.positions[f, 2]
+        jac = frames.jacobians[f]
         vx = vy = vz = 0.0  # ṗ
         wx = wy = wz = 0.0  # ω
         dlx = dly = dlz = 0.0  # J̇_lin v
         dax = day = daz = 0.0  # J̇_ang v
-        for index in range(counts[f]):
-            c = columns[f, index]
+        for index in range(uint64(frames.counts[f])):
+            c = frames.columns[f, index]
             ax, ay, az = J[3, c], J[4, c], J[5, c]
             lx = J[0, c] - (py * az - pz * ay)
             ly = J[1, c] - (pz * ax - px * az)
@@ -61,6 +167,7 @@ def frame_kinematics(J: np.ndarray, dJ: np.ndarray, v: np.ndarray, positions: np
             dax += dJ[3, c] * rate
             day += dJ[4, c] * rate
             daz += dJ[5, c] * rate
+        drifts = frames.drifts
         drifts[f, 0] = dlx - (vy * wz - vz * wy) - (py * daz - pz * day)
         drifts[f, 1] = dly - (vz * wx - vx * wz) - (pz * dax - px * daz)
         drifts[f, 2] = dlz - (vx * wy - vy * wx) - (px * day - py * dax)

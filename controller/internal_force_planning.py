@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from wbosc.controller.linalg import cholesky_inverse, orthonormal_columns, symmetric_eigen
+from wbosc.controller.linalg import cholesky_inverse_into, orthonormal_rows_into, symmetric_eigen
 
 #: Eigenvalues of (W_int N)ᵀ(W_int N) below this fraction of the largest are treated as zero (κ above 1e7).
 RANK_TOLERANCE = 1e-14
@@ -112,18 +112,20 @@ def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
     (W_int N)ᵀ (W_int N) (eigenvalues below RANK_TOLERANCE of the largest truncated), every tick: nothing is kept
     from an earlier one. No SVD."""
     ns = W_com.shape[1]
-    gram_inverse, ok = cholesky_inverse(W_com @ W_com.T)
+    gram_inverse = np.empty((6, 6))
+    ok = cholesky_inverse_into(W_com @ W_com.T, gram_inverse, np.empty((6, 6)), np.empty((6, 6)))
     rows = W_int.shape[0]
     if not ok:  # contacts that cannot carry every net wrench (e.g. two points): no internal forces
         return np.zeros((ns, 6)), np.zeros((ns, 0)), np.zeros((0, rows)), np.zeros((rows, rows)), np.inf
     W_com_pinv = W_com.T @ gram_inverse
-    if first_is_flat:
-        spanning = np.zeros((ns, ns - 6))
-        spanning[:6] = -np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:]))
-        spanning[6:] = np.eye(ns - 6)
-        N = orthonormal_columns(spanning, 1e-9)
+    if first_is_flat:  # spanning vectors as rows
+        spanning = np.zeros((ns - 6, ns))
+        spanning[:, :6] = -np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:])).T
+        spanning[:, 6:] = np.eye(ns - 6)
     else:
-        N = orthonormal_columns(np.eye(ns) - W_com_pinv @ W_com, 1e-9)
+        spanning = np.ascontiguousarray((np.eye(ns) - W_com_pinv @ W_com).T)
+    basis = np.empty_like(spanning)
+    N = np.ascontiguousarray(basis[: orthonormal_rows_into(spanning, basis, 1e-9)].T)
     if N.shape[1] == 0 or rows == 0:
         return W_com_pinv, N, np.zeros((N.shape[1], rows)), np.zeros((rows, rows)), 1.0
     M = W_int @ N
@@ -428,7 +430,7 @@ class InternalForcePlanner:
     wrenches it produces are checked after (Eq 26-30 on the engine's own prediction, nearly free);
     only an infeasible request costs a plan, whose pulled-back reference the engine then applies.
     ``W`` is the rows Eq 57 regulates (W_int - C: CoP targets are rows linear in the wrenches,
-    ``internal_forces.cop_rows``), so the predictions (Eq 25) put the CoPs where Eq 57 does.
+    ``internal_forces.regulated_rows_into``), so the predictions (Eq 25) put the CoPs where Eq 57 does.
 
     A pulled-back request is held with margins (``plan_internal_forces``: held at the edge of its
     friction cone, a hand bounced on the table between 0 and 15 N and the robot fell) and applied
@@ -528,22 +530,36 @@ def _named(names, codes: np.ndarray) -> dict[str, str]:
     return {names[i]: VIOLATION_NAMES[int(code)] for i, code in enumerate(codes) if code}
 
 
-@njit(cache=True)
 def plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
                  first_is_flat, with_linkage):
+    """``plan_summary_into`` returning new arrays: (net wrench, violation codes, controllable
+    projector, κ, violated)."""
+    rows = W.shape[0]
+    net, codes, controllable = np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64), np.zeros((rows, rows))
+    kappa, violated = plan_summary_into(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations,
+                                        half_sizes, friction, W, first_is_flat, with_linkage, net, codes, controllable)
+    return net, codes, controllable, kappa, violated
+
+
+@njit(cache=True)
+def plan_summary_into(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
+                      first_is_flat, with_linkage, net, codes, controllable) -> tuple[float, bool]:
     """What ``InternalForcePlanner.after`` needs of a tick's wrenches, computed inside the
-    engine's tick kernel: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches``, what
-    each contact of ``wrenches`` violates (Eq 26-30, ``violations``), what ``linkage`` gives the
-    plan of a feasible request when ``with_linkage`` and none does (the controllable projector and
-    κ(W_int N); else zeros and 1) and whether any contact violates something."""
+    engine's tick: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches`` (into
+    ``net``), what each contact of ``wrenches`` violates (Eq 26-30, ``violations``; into
+    ``codes``), what ``linkage`` gives the plan of a feasible request when ``with_linkage`` and
+    none does (the controllable projector, into ``controllable``, and κ(W_int N); else zeros
+    and 1). Returns κ and whether any contact violates something."""
     W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
-    codes = violations(wrenches, rotations, flat, half_sizes, row_starts, friction)
+    codes[:] = violations(wrenches, rotations, flat, half_sizes, row_starts, friction)
     violated = bool(codes.any())
+    kappa = 1.0
+    controllable[:] = 0.0
     if with_linkage and not violated:
-        _, _, _, controllable, kappa = linkage(W_com, W, first_is_flat)
-    else:
-        controllable, kappa = np.zeros((W.shape[0], W.shape[0])), 1.0
-    return W_com @ task_wrenches, codes, controllable, kappa, violated
+        _, _, _, projector, kappa = linkage(W_com, W, first_is_flat)
+        controllable[:] = projector
+    net[:] = W_com @ task_wrenches
+    return kappa, violated
 
 
 def _shift(shift: np.ndarray | None, requested: np.ndarray) -> np.ndarray | None:

@@ -23,12 +23,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import combinations
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from wbosc.controller.contact_space import ContactSpace, contact_geometry
-from wbosc.controller.linalg import cholesky_inverse
+from wbosc.controller.linalg import FAST, cholesky_inverse_into
+from wbosc.controller.work_arrays import block, matrix, square, vector
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel
 
@@ -132,35 +134,44 @@ def internal_force_labels(contacts: tuple[ContactSurface, ...]) -> tuple[str, ..
     return tuple(labels)
 
 
-@njit(cache=True)
 def internal_rows(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray,
                   ns: int) -> np.ndarray:
-    """W_int: per flat contact the surface-frame moments (rows m·x, m·y, m·z with the columns of
-    its rotation, Eq 22), then one tension row per pair of contacts."""
+    """W_int (``internal_rows_into``, a new array)."""
     k = anchors.shape[0]
-    rows = 3 * int(flat.sum()) + k * (k - 1) // 2
-    W = np.zeros((rows, ns))
+    W = np.zeros((3 * int(np.count_nonzero(flat)) + k * (k - 1) // 2, ns))
+    internal_rows_into(anchors, rotations, flat.astype(np.int64), row_starts, W)
+    return W
+
+
+@njit(cache=True)
+def internal_rows_into(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray,
+                       W: np.ndarray) -> None:
+    """W_int: per flat contact the surface-frame moments (rows m·x, m·y, m·z with the columns of
+    its rotation, Eq 22), then one tension row per pair of contacts (``flat``: 1 for flat)."""
+    k = anchors.shape[0]
+    W[:] = 0.0
     row = 0
     for i in range(k):
         if flat[i]:
             start = row_starts[i] + 3
             for axis in range(3):
-                W[row + axis, start : start + 3] = rotations[i][:, axis]
+                for a in range(3):
+                    W[row + axis, start + a] = rotations[i, a, axis]
             row += 3
     for i in range(k):
         for j in range(i + 1, k):
-            direction = anchors[j] - anchors[i]
-            direction = direction * (0.5 / np.sqrt(direction @ direction))
-            W[row, row_starts[j] : row_starts[j] + 3] = direction
-            W[row, row_starts[i] : row_starts[i] + 3] = -direction
+            dx, dy, dz = anchors[j, 0] - anchors[i, 0], anchors[j, 1] - anchors[i, 1], anchors[j, 2] - anchors[i, 2]
+            scale = 0.5 / np.sqrt(dx * dx + dy * dy + dz * dz)
+            for a, value in ((0, dx), (1, dy), (2, dz)):
+                W[row, row_starts[j] + a] = value * scale
+                W[row, row_starts[i] + a] = -value * scale
             row += 1
-    return W
 
 
 @njit(cache=True)
 def internal_reference(flat: np.ndarray, normal_moments: np.ndarray, tensions: np.ndarray) -> np.ndarray:
     """The constant part of F_int,ref (Eq 51) in ``internal_rows`` order: the normal moments and
-    tensions asked for, tangential moments 0 (CoPs at the anchors); ``cop_rows`` adds the part
+    tensions asked for, tangential moments 0 (CoPs at the anchors); ``regulated_rows_into`` adds the part
     that CoP targets make proportional to the normal forces."""
     k = flat.shape[0]
     reference = np.zeros(3 * int(flat.sum()) + k * (k - 1) // 2)
@@ -200,40 +211,43 @@ def request_rows(flat: np.ndarray, normal_moments: np.ndarray, tensions: np.ndar
             bool(automatic.any()))
 
 
-@njit(cache=True)
 def regulated_rows(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, ns: int,
                    cop: np.ndarray, has_cop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """W_int (``internal_rows``) and the rows Eq 57 regulates, W_int - C (``cop_rows``), at this
-    tick's contact placements, in one call."""
-    W = internal_rows(anchors, rotations, flat, row_starts, ns)
-    return W, W - cop_rows(rotations, flat, row_starts, cop, has_cop, W.shape[0], ns)
+    """W_int and W_int - C (``regulated_rows_into``, new arrays)."""
+    k = anchors.shape[0]
+    rows = 3 * int(np.count_nonzero(flat)) + k * (k - 1) // 2
+    W, W_regulated = np.zeros((rows, ns)), np.zeros((rows, ns))
+    regulated_rows_into(anchors, rotations, flat.astype(np.int64), row_starts, cop, has_cop, W, W_regulated)
+    return W, W_regulated
+
+
+@njit(cache=True)
+def regulated_rows_into(anchors: np.ndarray, rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray,
+                        cop: np.ndarray, has_cop: np.ndarray, W: np.ndarray, W_regulated: np.ndarray) -> None:
+    """W_int (``internal_rows_into``) and the rows Eq 57 regulates, W_int - C: a
+    CoP target p (surface frame, from the anchor) asks the tangential moments m_x = p_y f_n,
+    m_y = -p_x f_n (Eq 16-17 solved for the moments) of the normal force f_n = n·f the contact
+    carries *with* the internal-force torques, which move normal forces between contacts: as
+    rows linear in the wrenches, Eq 57 solved with W_int - C reaches the targets at the final
+    normal forces, not at a prediction."""
+    internal_rows_into(anchors, rotations, flat, row_starts, W)
+    W_regulated[:] = W
+    row = 0
+    for i in range(flat.shape[0]):
+        if flat[i]:
+            if has_cop[i]:
+                start = row_starts[i]
+                for a in range(3):
+                    normal = rotations[i, a, 2]
+                    W_regulated[row, start + a] -= cop[i, 1] * normal
+                    W_regulated[row + 1, start + a] += cop[i, 0] * normal
+            row += 3
 
 
 def stack_sensed(contacts: tuple[ContactSurface, ...], wrenches: np.ndarray) -> np.ndarray:
     """Sensed (k, 6) wrenches at the anchors stacked like ``F_c``: 6 rows per flat, 3 (the force)
     per point contact."""
     return np.concatenate([w[: c.dim] for c, w in zip(contacts, wrenches)]) if contacts else np.zeros(0)
-
-
-@njit(cache=True)
-def cop_rows(rotations: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, cop: np.ndarray, has_cop: np.ndarray,
-             rows: int, ns: int) -> np.ndarray:
-    """C with F_int,ref = ``internal_reference`` + C F_c. A CoP target p (surface frame, from the
-    anchor) asks the tangential moments m_x = p_y f_n, m_y = -p_x f_n (Eq 16-17 solved for the
-    moments) of the normal force f_n = n·f the contact carries *with* the internal-force
-    torques, which move normal forces between contacts: as rows linear in the wrenches, Eq 57
-    solved with W_int - C reaches the targets at the final normal forces, not at a prediction."""
-    C = np.zeros((rows, ns))
-    row = 0
-    for i in range(flat.shape[0]):
-        if flat[i]:
-            if has_cop[i]:
-                start = row_starts[i]
-                normal = rotations[i][:, 2]
-                C[row, start : start + 3] = cop[i, 1] * normal
-                C[row + 1, start : start + 3] = -cop[i, 0] * normal
-            row += 3
-    return C
 
 
 def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForceModel:
@@ -243,19 +257,100 @@ def internal_force_model(robot: RobotModel, space: ContactSpace) -> InternalForc
     return InternalForceModel(W=W, labels=list(internal_force_labels(space.contacts)))
 
 
+class InternalWork(NamedTuple):
+    """A tick's internal-force arrays (Eq 53-57) for one contact set and its internal-force rows;
+    ``internal``: at most the rows of J_s (the dimension of null(Φ) is at most that)."""
+
+    W: np.ndarray  # (n_int, ns) W_int
+    W_regulated: np.ndarray  # (n_int, ns) W_int - C
+    task_wrenches: np.ndarray  # (ns,) Eq 6 for the task torques
+    wrench_change: np.ndarray  # (ns,) what the internal-force torques add
+    torques: np.ndarray  # (n,) L*ᵀ Γ_int = Z γ
+    residual: np.ndarray  # (n_int,) reference - current
+    wrench_map: np.ndarray  # (ns · internal,) -J̄_s[6:]ᵀ Z, row-major (ns, nz)
+    D: np.ndarray  # (n_int · internal,) W_int (-J̄_s[6:]ᵀ Z), row-major (n_int, nz)
+    normal: np.ndarray  # (4, internal²) scratch: Dᵀ D, (Dᵀ D)⁻¹, its factor and work
+    gamma: np.ndarray  # (2, internal) γ and Dᵀ residual
+
+
+#: Table rows of an ``InternalWork``.
+INTERNAL_FIELDS = len(InternalWork._fields)
+
+
+def internal_work_shapes(rows: int, ns: int, n: int) -> dict[str, tuple[type, tuple[int, ...]]]:
+    """The ``InternalWork`` layout of ``rows`` internal-force coordinates on ``ns`` contact rows."""
+    return {"W": (float, (rows, ns)), "W_regulated": (float, (rows, ns)), "task_wrenches": (float, (ns,)),
+            "wrench_change": (float, (ns,)), "torques": (float, (n,)), "residual": (float, (rows,)),
+            "wrench_map": (float, (ns * ns,)), "D": (float, (rows * ns,)), "normal": (float, (4, ns * ns)),
+            "gamma": (float, (2, ns))}
+
+
 @njit(cache=True)
-def internal_force_kernel(W, Jbar_s_joints, Z, task_wrenches, reference):
-    """γ of Eq 57 by the left pseudo-inverse of D = W_int (-J̄_s[6:]ᵀ Z), with the torques Z γ,
-    the contact wrench change they cause and the resulting internal forces."""
-    current = W @ task_wrenches
-    if Z.shape[1] == 0 or W.shape[0] == 0:
-        return np.zeros(Z.shape[0]), np.zeros(task_wrenches.shape[0]), current
-    wrench_map = -(Jbar_s_joints.T @ Z)  # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v)
-    D = W @ wrench_map
-    residual = reference - current
-    normal, ok = cholesky_inverse(D.T @ D)
-    if ok:
-        gamma = normal @ (D.T @ residual)
-    else:
-        gamma = np.linalg.lstsq(D, residual, rcond=1e-10)[0]
-    return Z @ gamma, wrench_map @ gamma, current + D @ gamma
+def internal_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray, base: int) -> InternalWork:
+    """``InternalWork`` of a buffer whose table holds it from row ``base``."""
+    return InternalWork(matrix(floats, table, base), matrix(floats, table, base + 1), vector(floats, table, base + 2),
+                        vector(floats, table, base + 3), vector(floats, table, base + 4),
+                        vector(floats, table, base + 5), vector(floats, table, base + 6),
+                        vector(floats, table, base + 7), matrix(floats, table, base + 8),
+                        matrix(floats, table, base + 9))
+
+
+@njit(cache=True, fastmath=FAST)
+def internal_force_into(Jbar_s_T: np.ndarray, Z: np.ndarray, reference: np.ndarray, work: InternalWork) -> None:
+    """γ of Eq 57 by the left pseudo-inverse of D = W (-J̄_s[6:]ᵀ Z) (``W``: the regulated rows
+    ``work.W_regulated``; ``Z``: rows spanning null(Φ)), for the wrenches ``work.task_wrenches``:
+    writes the torques Z γ and the contact wrench change they cause."""
+    W, wrenches = work.W_regulated, work.task_wrenches
+    rows, ns = W.shape
+    nz = Z.shape[0]
+    n = uint64(Z.shape[1])
+    residual = work.residual
+    for i in range(rows):
+        total = 0.0
+        for j in range(ns):
+            total += W[i, j] * wrenches[j]
+        residual[i] = reference[i] - total
+    work.torques[:] = 0.0
+    work.wrench_change[:] = 0.0
+    if nz == 0 or rows == 0:
+        return
+    wrench_map = block(work.wrench_map, ns, nz)  # F_c = -(J̄_sᵀ(UᵀΓ - h) + Λ_s J̇_s v)
+    for r in range(ns):
+        for c in range(nz):
+            total = 0.0
+            for j in range(n):
+                total += Jbar_s_T[r, uint64(6) + j] * Z[c, j]
+            wrench_map[r, c] = -total
+    D = block(work.D, rows, nz)
+    for i in range(rows):
+        for c in range(nz):
+            total = 0.0
+            for j in range(ns):
+                total += W[i, j] * wrench_map[j, c]
+            D[i, c] = total
+    gram, normal = square(work.normal[0], nz), square(work.normal[1], nz)
+    gamma, projected = work.gamma[0, :nz], work.gamma[1, :nz]
+    for c in range(nz):
+        total = 0.0
+        for i in range(rows):
+            total += D[i, c] * residual[i]
+        projected[c] = total
+        for d in range(c + 1):
+            total = 0.0
+            for i in range(rows):
+                total += D[i, c] * D[i, d]
+            gram[c, d] = total
+    if cholesky_inverse_into(gram, normal, square(work.normal[2], nz), square(work.normal[3], nz)):
+        for c in range(nz):
+            total = 0.0
+            for d in range(nz):
+                total += normal[c, d] * projected[d]
+            gamma[c] = total
+    else:  # D rank deficient (its Cholesky failed): least squares by SVD (allocates; rare)
+        gamma[:] = np.linalg.lstsq(D.copy(), residual.copy(), rcond=1e-10)[0]
+    for c in range(nz):
+        value = gamma[c]
+        for j in range(n):
+            work.torques[j] += value * Z[c, j]
+        for r in range(ns):
+            work.wrench_change[r] += value * wrench_map[r, c]

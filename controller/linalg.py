@@ -1,10 +1,18 @@
-"""Small dense linear algebra for the servo loop, compiled with numba.
+"""Small dense linear algebra for the servo loop, compiled with numba, writing into given arrays.
 
-A control tick performs dozens of small factorisations (12 x 12 contact inertia, 29 x 29 joint
-operators, 2..6-row task levels). Through numpy each costs microseconds of Python and dispatch
-overhead, far more than its arithmetic; compiled, the whole engine kernel runs without returning
-to the interpreter. Functions report failure with a flag instead of raising, so kernels can fall
-back (e.g. to a truncated pseudo-inverse) without leaving compiled code.
+A control tick performs dozens of small factorisations and products (12 x 12 contact inertia,
+29 x 29 joint operators, 2..6-row task levels). Through numpy each costs microseconds of call and
+allocation overhead, far more than its arithmetic; here every kernel writes into arrays its caller
+preallocated (``work_arrays``), so a tick allocates nothing on its common path. Functions report
+failure with a flag instead of raising, so kernels can fall back (e.g. to a truncated
+pseudo-inverse) without leaving compiled code.
+
+Speed notes (measured on the 2-core development machine): the inner loops run over unsigned
+indices from zero, which lets LLVM vectorise them (a signed index needs numba's negative-index
+wrap-around, which keeps the loop scalar), and ``fastmath={"contract"}`` lets it fuse multiply-adds;
+neither changes what is computed beyond rounding. Products are written as row updates (``axpy``),
+which vectorise, rather than as dot products, whose serial sums run at a quarter of the speed.
+All matrices are C-contiguous float64.
 """
 
 from __future__ import annotations
@@ -12,51 +20,245 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
+
+#: Multiply-add contraction only: no reassociation, no assumption about NaN or infinity (the
+#: engine checks its torques for both).
+FAST = {"contract"}
+
+
+@njit(cache=True, fastmath=FAST)
+def cholesky_upper_into(matrix: np.ndarray, upper: np.ndarray) -> bool:
+    """``upper`` (n x n) such that ``upperᵀ upper = matrix``, from the lower triangle of
+    ``matrix`` (outer-product form: row updates); False when a pivot is not positive (the matrix
+    is not numerically positive definite), ``upper`` then holds garbage."""
+    n = matrix.shape[0]
+    for i in range(n):
+        for j in range(n):
+            upper[i, j] = matrix[j, i] if j >= i else 0.0
+    for k in range(n):
+        pivot = upper[k, k]
+        if not pivot > 0.0:
+            return False
+        pivot = math.sqrt(pivot)
+        upper[k, k] = pivot
+        scale = 1.0 / pivot
+        for j in range(uint64(k + 1), uint64(n)):
+            upper[k, j] *= scale
+        for i in range(k + 1, n):
+            factor = upper[k, i]
+            if factor != 0.0:
+                for j in range(uint64(i), uint64(n)):
+                    upper[i, j] -= factor * upper[k, j]
+    return True
 
 
 @njit(cache=True)
-def cholesky_inverse(matrix: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Inverse of a symmetric positive-definite matrix from its Cholesky factor, A⁻¹ = L⁻ᵀ L⁻¹.
+def transpose_into(matrix: np.ndarray, out: np.ndarray) -> None:
+    """out = matrixᵀ."""
+    for i in range(matrix.shape[0]):
+        for j in range(matrix.shape[1]):
+            out[j, i] = matrix[i, j]
 
-    Reads the lower triangle only. Returns ``(inverse, True)``, or ``(garbage, False)`` when a
-    pivot is not positive (the matrix is not numerically positive definite).
-    """
-    n = matrix.shape[0]
-    lower = np.zeros((n, n))
-    for j in range(n):
-        pivot = matrix[j, j]
-        for k in range(j):
-            pivot -= lower[j, k] * lower[j, k]
-        if not pivot > 0.0:
-            return lower, False
-        diagonal = math.sqrt(pivot)
-        lower[j, j] = diagonal
-        scale = 1.0 / diagonal
-        for i in range(j + 1, n):
-            value = matrix[i, j]
-            for k in range(j):
-                value -= lower[i, k] * lower[j, k]
-            lower[i, j] = value * scale
-    inverse_factor = np.zeros((n, n))  # L⁻¹, row by row: row i = (e_i - Σ_{k<i} L[i, k] row k) / L[i, i]
-    for i in range(n):
-        for k in range(i):
-            factor = lower[i, k]
+
+@njit(cache=True, fastmath=FAST)
+def cholesky_solve_rows_into(upper: np.ndarray, lower: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+    """``out[r] = A⁻¹ rows[r]`` for every row, with A = upperᵀ upper (``cholesky_upper_into``)
+    and ``lower = upperᵀ``: a forward then a backward substitution per row, as row updates."""
+    n = upper.shape[0]
+    for r in range(rows.shape[0]):
+        for j in range(uint64(n)):
+            out[r, j] = rows[r, j]
+        for k in range(n):  # upperᵀ y = b
+            value = out[r, k] / upper[k, k]
+            out[r, k] = value
+            for i in range(uint64(k + 1), uint64(n)):
+                out[r, i] -= value * upper[k, i]
+        for k in range(n - 1, -1, -1):  # upper x = y
+            value = out[r, k] / upper[k, k]
+            out[r, k] = value
+            for i in range(uint64(k)):
+                out[r, i] -= value * lower[k, i]
+
+
+@njit(cache=True, fastmath=FAST)
+def inverse_from_cholesky_into(upper: np.ndarray, inverse: np.ndarray, work: np.ndarray) -> None:
+    """A⁻¹ = upper⁻¹ upper⁻ᵀ for A = upperᵀ upper (small matrices: the contact inertia, a
+    level's); ``work`` (n x n) receives upper⁻¹."""
+    n = upper.shape[0]
+    for i in range(n - 1, -1, -1):  # row i of upper⁻¹ from the rows below it
+        for j in range(n):
+            work[i, j] = 0.0
+        work[i, i] = 1.0
+        for k in range(i + 1, n):
+            factor = upper[i, k]
             if factor != 0.0:
-                for j in range(k + 1):
-                    inverse_factor[i, j] -= factor * inverse_factor[k, j]
-        inverse_factor[i, i] = 1.0
-        scale = 1.0 / lower[i, i]
+                for j in range(uint64(k), uint64(n)):
+                    work[i, j] -= factor * work[k, j]
+        scale = 1.0 / upper[i, i]
+        for j in range(uint64(i), uint64(n)):
+            work[i, j] *= scale
+    for i in range(n):  # (upper⁻¹)(upper⁻¹)ᵀ, symmetric
         for j in range(i + 1):
-            inverse_factor[i, j] *= scale
-    return inverse_factor.T @ inverse_factor, True
+            total = 0.0
+            for k in range(uint64(i), uint64(n)):
+                total += work[i, k] * work[j, k]
+            inverse[i, j] = total
+            inverse[j, i] = total
+
+
+@njit(cache=True)
+def cholesky_inverse_into(matrix: np.ndarray, inverse: np.ndarray, upper: np.ndarray, work: np.ndarray) -> bool:
+    """Inverse of a small symmetric positive-definite matrix (its lower triangle read) through its
+    Cholesky factor (``upper``, ``work``: n x n scratch); False when it is not positive definite."""
+    if not cholesky_upper_into(matrix, upper):
+        return False
+    inverse_from_cholesky_into(upper, inverse, work)
+    return True
+
+
+@njit(cache=True, fastmath=FAST)
+def product_into(left: np.ndarray, right: np.ndarray, out: np.ndarray) -> None:
+    """out = left @ right, as row updates (zeros of ``left`` skipped)."""
+    columns = uint64(right.shape[1])
+    for i in range(left.shape[0]):
+        for j in range(columns):
+            out[i, j] = 0.0
+        for k in range(left.shape[1]):
+            factor = left[i, k]
+            if factor != 0.0:
+                for j in range(columns):
+                    out[i, j] += factor * right[k, j]
+
+
+@njit(cache=True, fastmath=FAST)
+def product_transposed_into(left: np.ndarray, right: np.ndarray, out: np.ndarray) -> None:
+    """out = left @ rightᵀ (dot products of rows: for few, short rows)."""
+    for i in range(left.shape[0]):
+        for j in range(right.shape[0]):
+            total = 0.0
+            for k in range(uint64(left.shape[1])):
+                total += left[i, k] * right[j, k]
+            out[i, j] = total
+
+
+@njit(cache=True)
+def nonzero_columns_into(matrix: np.ndarray, columns: np.ndarray, counts: np.ndarray) -> None:
+    """Per row of ``matrix``, the indices of its nonzero entries (``columns[r, :counts[r]]``): a
+    frame Jacobian is zero outside the joints that move the frame."""
+    for r in range(matrix.shape[0]):
+        count = 0
+        for j in range(matrix.shape[1]):
+            if matrix[r, j] != 0.0:
+                columns[r, count] = j
+                count += 1
+        counts[r] = count
+
+
+@njit(cache=True, fastmath=FAST)
+def sparse_product_into(left: np.ndarray, columns: np.ndarray, counts: np.ndarray, right: np.ndarray,
+                        column_offset: int, out: np.ndarray) -> None:
+    """out = left @ right[:, column_offset:] over the nonzero entries of each row of ``left``
+    (``nonzero_columns_into``)."""
+    width = uint64(out.shape[1])
+    offset = uint64(column_offset)
+    for r in range(left.shape[0]):
+        for j in range(width):
+            out[r, j] = 0.0
+        for t in range(counts[r]):
+            k = columns[r, t]
+            factor = left[r, k]
+            for j in range(width):
+                out[r, j] += factor * right[k, offset + j]
+
+
+@njit(cache=True, fastmath=FAST)
+def symmetric_product_vector_into(matrix: np.ndarray, vector: np.ndarray, out: np.ndarray) -> None:
+    """out = matrix @ vector for a symmetric matrix, as row updates (``matrixᵀ vector``)."""
+    n = uint64(matrix.shape[1])
+    for j in range(n):
+        out[j] = 0.0
+    for k in range(matrix.shape[0]):
+        factor = vector[k]
+        if factor != 0.0:
+            for j in range(n):
+                out[j] += factor * matrix[k, j]
+
+
+@njit(cache=True)
+def solve_into(matrix: np.ndarray, right: np.ndarray, out: np.ndarray, work: np.ndarray) -> bool:
+    """out = matrix⁻¹ right (n x n, n x r) by Gaussian elimination with partial pivoting, for the
+    small (6 x 6) blocks whose inverse parameterises a null space; ``work`` (n x n) scratch.
+    False when a pivot vanishes."""
+    n, width = matrix.shape[0], right.shape[1]
+    work[:, :] = matrix
+    out[:, :] = right
+    for c in range(n):
+        pivot = c
+        for i in range(c + 1, n):
+            if abs(work[i, c]) > abs(work[pivot, c]):
+                pivot = i
+        if work[pivot, c] == 0.0:
+            return False
+        if pivot != c:
+            for j in range(n):
+                work[c, j], work[pivot, j] = work[pivot, j], work[c, j]
+            for j in range(width):
+                out[c, j], out[pivot, j] = out[pivot, j], out[c, j]
+        for i in range(c + 1, n):
+            factor = work[i, c] / work[c, c]
+            if factor != 0.0:
+                for j in range(c, n):
+                    work[i, j] -= factor * work[c, j]
+                for j in range(width):
+                    out[i, j] -= factor * out[c, j]
+    for c in range(n - 1, -1, -1):
+        for j in range(width):
+            total = out[c, j]
+            for k in range(c + 1, n):
+                total -= work[c, k] * out[k, j]
+            out[c, j] = total / work[c, c]
+    return True
+
+
+@njit(cache=True, fastmath=FAST)
+def orthonormal_rows_into(rows: np.ndarray, out: np.ndarray, tolerance: float) -> int:
+    """An orthonormal basis of the span of ``rows`` (Gram-Schmidt, applied twice for numerical
+    orthogonality) in the first rows of ``out``; rows dependent on earlier ones (norm below
+    ``tolerance`` times the largest entry, at least 1) are dropped. Returns the number kept."""
+    count = rows.shape[0]
+    size = uint64(rows.shape[1])
+    scale = 1.0
+    for r in range(count):
+        for i in range(size):
+            scale = max(scale, abs(rows[r, i]))
+    kept = 0
+    for r in range(count):
+        for i in range(size):
+            out[kept, i] = rows[r, i]
+        for _ in range(2):
+            for k in range(kept):
+                projection = 0.0
+                for i in range(size):
+                    projection += out[k, i] * out[kept, i]
+                for i in range(size):
+                    out[kept, i] -= projection * out[k, i]
+        squared = 0.0
+        for i in range(size):
+            squared += out[kept, i] * out[kept, i]
+        norm = math.sqrt(squared)
+        if norm > tolerance * scale:
+            for i in range(size):
+                out[kept, i] /= norm
+            kept += 1
+    return kept
 
 
 @njit(cache=True)
 def psd_pseudo_inverse(matrix: np.ndarray, threshold: float) -> tuple[np.ndarray, int]:
     """Pseudo-inverse of a symmetric PSD matrix dropping eigenvalues below ``threshold`` (an
     absolute value: callers scale it to what the matrix would be without projection), and the
-    number of directions kept."""
+    number of directions kept (near singularities only: it allocates)."""
     values, vectors = np.linalg.eigh(matrix)
     n = matrix.shape[0]
     result = np.zeros((n, n))
@@ -134,45 +336,14 @@ def symmetric_eigen(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
-def condition_number(jacobian: np.ndarray, lost: float) -> float:
-    """κ = σ_1 / σ_m of an (m, n) matrix, m <= n, from the eigenvalues of J Jᵀ (Eq 45);
-    infinite when σ_m² falls below ``lost`` (absolute: a projected Jacobian whose every
-    direction was taken by higher levels is all round-off, and σ_1 / σ_m of round-off means
-    nothing)."""
-    gram = jacobian @ jacobian.T
+def condition_number(jacobian: np.ndarray, lost: float, gram: np.ndarray) -> float:
+    """κ = σ_1 / σ_m of an (m, n) matrix, m <= n, from the eigenvalues of J Jᵀ (Eq 45, written
+    into ``gram``, m x m); infinite when σ_m² falls below ``lost`` (absolute: a projected Jacobian
+    whose every direction was taken by higher levels is all round-off, and σ_1 / σ_m of round-off
+    means nothing)."""
+    product_transposed_into(jacobian, jacobian, gram)
     values = _jacobi(gram, False)[0] if gram.shape[0] <= JACOBI_ROWS else np.linalg.eigvalsh(gram)
     low, high = values.min(), values.max()
     if high <= lost or low <= lost:
         return np.inf
     return math.sqrt(high / low)
-
-
-@njit(cache=True)
-def orthonormal_columns(matrix: np.ndarray, tolerance: float) -> np.ndarray:
-    """Orthonormal basis of the column space of a tall matrix (Gram-Schmidt, applied twice for
-    numerical orthogonality); columns dependent on earlier ones are dropped. Plain loops: the
-    vectors are short (n joints), so a library call per dot product would cost more than it does."""
-    columns = np.ascontiguousarray(matrix.T)  # one row per column: contiguous vectors
-    count, size = columns.shape
-    basis = np.zeros((count, size))
-    scale = max(1.0, np.abs(matrix).max()) if count > 0 else 1.0
-    vector = np.empty(size)
-    kept = 0
-    for j in range(count):
-        vector[:] = columns[j]
-        for _ in range(2):
-            for k in range(kept):
-                projection = 0.0
-                for i in range(size):
-                    projection += basis[k, i] * vector[i]
-                for i in range(size):
-                    vector[i] -= projection * basis[k, i]
-        squared = 0.0
-        for i in range(size):
-            squared += vector[i] * vector[i]
-        norm = math.sqrt(squared)
-        if norm > tolerance * scale:
-            for i in range(size):
-                basis[kept, i] = vector[i] / norm
-            kept += 1
-    return np.ascontiguousarray(basis[:kept].T)

@@ -17,17 +17,35 @@ n-dimensional space of constrained joint velocities, level k gets
 
 The residual posture is ``N*_tᵀ Γ_posture`` (Eq 35) with ``Γ_posture = Φ⁺ (a_posture - q̈_0 - Φ Γ)``:
 the joint-space analogue of Eq 38 (joint "task" Jacobian U, so ``J* Φ = Φ`` and ``Λ* = Φ⁺``).
+
+The kernels write into preallocated arrays (``LevelWork``, ``StackArrays``; see ``work_arrays``).
+``(Φ + Z Zᵀ)⁻¹`` is never formed: the contact space gives its Cholesky factor, and ``J*`` comes
+from one forward and one backward substitution per row.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from wbosc.controller.contact_space import ContactSpace
-from wbosc.controller.linalg import cholesky_inverse, condition_number, psd_pseudo_inverse
+from wbosc.controller.linalg import (
+    FAST,
+    cholesky_inverse_into,
+    cholesky_solve_rows_into,
+    condition_number,
+    nonzero_columns_into,
+    product_into,
+    product_transposed_into,
+    psd_pseudo_inverse,
+    sparse_product_into,
+    symmetric_product_vector_into,
+)
+from wbosc.controller.work_arrays import WorkArrays, block, int_matrix, int_vector, matrix, square, vector
 
 #: A direction of J*_{k|prec(k)} is lost when its σ² falls below this fraction of the task's own
 #: unprojected scale trace(J*_k J*_kᵀ): higher levels took it (κ = ∞).
@@ -71,132 +89,274 @@ class PrioritizedSolution:
     levels: list[LevelResult] = field(default_factory=list)
 
 
+class StackArrays(NamedTuple):
+    """Every level's rows stacked in priority order, and the residual posture's reference."""
+
+    jacobian: np.ndarray  # (m, nv)
+    drift: np.ndarray  # (m,) J̇ v
+    reference: np.ndarray  # (m,) a_ref or forces
+    posture_reference: np.ndarray  # (n,) joint accelerations of the residual posture (Eq 35)
+    level_ends: np.ndarray  # (levels,) int: one past each level's last row
+    force_control: np.ndarray  # (levels,) int: 1 for a force-controlled level (Eq 42)
+
+
+def stack_arrays(rows: Sequence[int], force_control: Sequence[bool], nv: int) -> WorkArrays:
+    """Zeroed ``StackArrays`` for levels of these row counts, in priority order."""
+    levels, m = len(rows), int(sum(rows))
+    work = WorkArrays((StackArrays, {"jacobian": (float, (m, nv)), "drift": (float, (m,)), "reference": (float, (m,)),
+                                     "posture_reference": (float, (nv - 6,)), "level_ends": (int, (levels,)),
+                                     "force_control": (int, (levels,))}))
+    views = work.views[StackArrays]
+    views.level_ends[:] = np.cumsum(rows, dtype=np.int64)
+    views.force_control[:] = np.asarray(force_control, dtype=np.int64)
+    return work
+
+
 @njit(cache=True)
-def level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends):
+def stack_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> StackArrays:
+    """``StackArrays`` of a ``stack_arrays`` buffer."""
+    return StackArrays(matrix(floats, table, 0), vector(floats, table, 1), vector(floats, table, 2),
+                       vector(floats, table, 3), int_vector(ints, table, 4), int_vector(ints, table, 5))
+
+
+class LevelWork(NamedTuple):
+    """The level operators of a stack (``level_operators_into``), its recursion's outputs
+    (``level_torques_into``) and their scratch; ``widest``: the most rows of one level."""
+
+    J_star_phi: np.ndarray  # (m, n) J*_k Φ = J_k Ψ Uᵀ
+    J_star: np.ndarray  # (m, n) Eq 15
+    J_prec: np.ndarray  # (m, n) J*_{k|prec(k)}, Eq 36
+    J_prec_phi: np.ndarray  # (m, n) J*_{k|prec(k)} Φ
+    Jbar_T: np.ndarray  # (m, n) J̄*_{k|prec(k)}ᵀ = Λ* J*_{k|prec(k)} Φ
+    inertias: np.ndarray  # (levels, widest²) Λ*_{k|prec(k)}, row-major rows × rows
+    kappas: np.ndarray  # (levels,) κ, Eq 45
+    free_acceleration: np.ndarray  # (m,) ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v
+    coupling: np.ndarray  # (widest · m,) scratch: J*_k J̄*_{<k}
+    square: np.ndarray  # (4, widest²) scratch
+    residual: np.ndarray  # (2, n) scratch: the posture's residual and torque
+    rows: np.ndarray  # (m,) scratch
+    columns: np.ndarray  # (m, nv) int: the nonzero columns of each stacked row
+    counts: np.ndarray  # (m,) int
+    ranks: np.ndarray  # (levels,) int: directions kept
+
+
+#: Table rows of a ``LevelWork`` (a buffer's next record starts after them).
+LEVEL_FIELDS = len(LevelWork._fields)
+
+
+def level_work_shapes(rows: Sequence[int], nv: int) -> dict[str, tuple[type, tuple[int, ...]]]:
+    """The ``LevelWork`` layout of levels with these row counts."""
+    levels, m, n = len(rows), int(sum(rows)), nv - 6
+    widest = max(rows, default=0)
+    square = widest * widest
+    return {"J_star_phi": (float, (m, n)), "J_star": (float, (m, n)), "J_prec": (float, (m, n)),
+            "J_prec_phi": (float, (m, n)), "Jbar_T": (float, (m, n)), "inertias": (float, (levels, square)),
+            "kappas": (float, (levels,)), "free_acceleration": (float, (m,)), "coupling": (float, (widest * m,)),
+            "square": (float, (4, square)), "residual": (float, (2, n)), "rows": (float, (m,)),
+            "columns": (int, (m, nv)), "counts": (int, (m,)), "ranks": (int, (levels,))}
+
+
+@njit(cache=True)
+def level_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray, base: int) -> LevelWork:
+    """``LevelWork`` of a buffer whose table holds it from row ``base``."""
+    return LevelWork(matrix(floats, table, base), matrix(floats, table, base + 1), matrix(floats, table, base + 2),
+                     matrix(floats, table, base + 3), matrix(floats, table, base + 4), matrix(floats, table, base + 5),
+                     vector(floats, table, base + 6), vector(floats, table, base + 7), vector(floats, table, base + 8),
+                     matrix(floats, table, base + 9), matrix(floats, table, base + 10), vector(floats, table, base + 11),
+                     int_matrix(ints, table, base + 12), int_vector(ints, table, base + 13),
+                     int_vector(ints, table, base + 14))
+
+
+@njit(cache=True, fastmath=FAST)
+def _subtract_product(minuend: np.ndarray, left: np.ndarray, right: np.ndarray, out: np.ndarray) -> None:
+    """out = minuend - left @ right (row updates)."""
+    width = uint64(out.shape[1])
+    for i in range(out.shape[0]):
+        for j in range(width):
+            out[i, j] = minuend[i, j]
+        for k in range(left.shape[1]):
+            factor = left[i, k]
+            if factor != 0.0:
+                for j in range(width):
+                    out[i, j] -= factor * right[k, j]
+
+
+@njit(cache=True, fastmath=FAST)
+def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray, J_all: np.ndarray,
+                         level_ends: np.ndarray, work: LevelWork) -> None:
     """The model part of Eq 33-45: what depends on the state but not on the references.
 
-    Per level k (rows ``level_ends[k-1]:level_ends[k]`` of the outputs): ``J*_k Φ = J_k Ψ Uᵀ``,
-    ``J*_{k|prec(k)}`` (Eq 36), ``Λ*_{k|prec(k)}`` (in ``inertias[k]``, top-left block), κ (Eq 45),
-    the rank kept and ``J̄*_{k|prec(k)}ᵀ = Λ* J*_{k|prec(k)} Φ``.
-    ``J*_k = (J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0`` (see ``contact_space``).
-    ``N*_prec(k) = I - Σ_{i<k} J̄*_i J*_{i|prec(i)}`` (Eq 43) is never formed: ``J*_k N*_prec(k)``
-    is ``J*_k - (J*_k J̄*_{<k}) J*_{<k|prec}`` over the rows above, so a level costs products with
-    its own rows and those above it, not with n x n matrices.
+    Per level k (rows ``level_ends[k-1]:level_ends[k]``): ``J*_k Φ = J_k Ψ Uᵀ``, ``J*_k``
+    (Eq 15, ``(J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0``, see ``contact_space``; ``upper`` and
+    ``lower = upperᵀ`` factor ``Φ + Z Zᵀ``), ``J*_{k|prec(k)}`` (Eq 36), Λ*, κ (Eq 45), the rank
+    kept and ``J̄*ᵀ = Λ* J*_{k|prec(k)} Φ``.
+
+    ``N*_prec(k) = I - Σ_{i<k} J̄*_i J*_{i|prec(i)}`` (Eq 43) is never formed: ``J*_k N*_prec(k)`` is
+    ``J*_k - (J*_k J̄*_{<k}) J*_{<k|prec}`` over the rows above, and likewise ``J*_{k|prec(k)} Φ`` is
+    ``J*_k Φ - (J*_k J̄*_{<k}) J*_{<k|prec} Φ``: a level costs products with its own rows and those
+    above it, not with n x n matrices.
     """
-    levels = level_ends.shape[0]
-    J_star_phi_all = J_all @ Psi_u  # J*_k Φ = J_k A⁻¹ (U N_s)ᵀ = J_k Ψ Uᵀ
-    J_star_all = J_star_phi_all @ Phi_tilde_inv  # Eq 15: J_k UN̄_s
-    J_prec_all = np.empty_like(J_star_all)
-    Jbar_T_all = np.zeros_like(J_star_all)  # J̄*_{k|prec(k)}ᵀ, rows as J_all's
-    widest = 0
+    nonzero_columns_into(J_all, work.columns, work.counts)
+    sparse_product_into(J_all, work.columns, work.counts, Psi_u, 0, work.J_star_phi)  # J Ψ Uᵀ = J_k A⁻¹ (U N_s)ᵀ
+    cholesky_solve_rows_into(upper, lower, work.J_star_phi, work.J_star)  # Eq 15: J_k UN̄_s
     start = 0
-    for k in range(levels):
-        widest = max(widest, level_ends[k] - start)
-        start = level_ends[k]
-    inertias = np.zeros((levels, widest, widest))
-    kappas = np.zeros(levels)
-    ranks = np.zeros(levels, dtype=np.int64)
-    start = 0
-    for k in range(levels):
+    for k in range(level_ends.shape[0]):
         end = level_ends[k]
-        J_star = J_star_all[start:end]
-        if k == 0:
-            J_prec = J_star.copy()  # N*_prec(0) = I
+        rows = end - start
+        J_star = work.J_star[start:end]
+        J_prec = work.J_prec[start:end]
+        J_prec_phi = work.J_prec_phi[start:end]
+        if k == 0:  # N*_prec(0) = I
+            J_prec[:] = J_star
+            J_prec_phi[:] = work.J_star_phi[start:end]
         else:  # Eq 36 with Eq 43
-            J_prec = J_star - (J_star @ Jbar_T_all[:start].T) @ J_prec_all[:start]
-        J_prec_phi = J_prec @ Phi
-        kappa = condition_number(J_prec, SINGULAR_CUTOFF * np.sum(J_star * J_star))  # Eq 45
-        inverse_inertia = J_prec_phi @ J_prec.T
-        ok = False
-        if kappa < CHOLESKY_CONDITION_LIMIT:
-            Lambda, ok = cholesky_inverse(inverse_inertia)
-            rank = end - start
+            coupling = block(work.coupling, rows, start)
+            product_transposed_into(J_star, work.Jbar_T[:start], coupling)
+            _subtract_product(J_star, coupling, work.J_prec[:start], J_prec)
+            _subtract_product(work.J_star_phi[start:end], coupling, work.J_prec_phi[:start], J_prec_phi)
+        scale = 0.0
+        for i in range(rows):
+            for j in range(uint64(J_star.shape[1])):
+                scale += J_star[i, j] * J_star[i, j]
+        kappa = condition_number(J_prec, SINGULAR_CUTOFF * scale, square(work.square[0], rows))  # Eq 45
+        inverse_inertia = square(work.square[1], rows)
+        product_transposed_into(J_prec_phi, J_prec, inverse_inertia)
+        inertia = square(work.inertias[k], rows)
+        rank = rows
+        ok = kappa < CHOLESKY_CONDITION_LIMIT and cholesky_inverse_into(
+            inverse_inertia, inertia, square(work.square[2], rows), square(work.square[3], rows))
         if not ok:  # near a singularity: drop the lost directions
-            Lambda, rank = psd_pseudo_inverse(inverse_inertia, TRUNCATION * np.sum(J_star_phi_all[start:end] * J_star))
-        J_prec_all[start:end] = J_prec
-        Jbar_T_all[start:end] = Lambda @ J_prec_phi  # J̄*ᵀ = Λ* J*_{k|prec(k)} Φ (Φ, Λ* symmetric)
-        inertias[k, : end - start, : end - start] = Lambda
-        kappas[k] = kappa
-        ranks[k] = rank
+            trace = 0.0
+            for i in range(rows):
+                for j in range(uint64(J_star.shape[1])):
+                    trace += work.J_star_phi[start + i, j] * J_star[i, j]
+            truncated, rank = psd_pseudo_inverse(inverse_inertia.copy(), TRUNCATION * trace)
+            inertia[:] = truncated
+        product_into(inertia, J_prec_phi, work.Jbar_T[start:end])  # J̄*ᵀ = Λ* J*_{k|prec(k)} Φ (Φ, Λ* symmetric)
+        work.kappas[k] = kappa
+        work.ranks[k] = rank
         start = end
-    return J_star_phi_all, J_prec_all, inertias, kappas, ranks, Jbar_T_all
 
 
-@njit(cache=True)
-def level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
-                  posture_reference, use_posture):
-    """The reference part of Eq 33-43 given ``level_operators``: forces, torques per level and
-    in total, then the residual posture (Eq 35); returns torques, forces, per-level torques."""
-    J_star_phi_all, J_prec_all, inertias, _, _, Jbar_T_all = operators
-    n = Phi.shape[0]
-    levels = level_ends.shape[0]
-    free_acc_all = J_all @ acc0 + drift_all  # ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v
-    torques = np.zeros(n)
-    forces = np.zeros(J_all.shape[0])
-    level_torques = np.zeros((levels, n))
+@njit(cache=True, fastmath=FAST)
+def level_torques_into(work: LevelWork, Phi: np.ndarray, upper: np.ndarray, lower: np.ndarray, Z: np.ndarray,
+                       acc0: np.ndarray, stack: StackArrays, use_posture: bool, torques: np.ndarray,
+                       forces: np.ndarray, level_torques: np.ndarray) -> None:
+    """The reference part of Eq 33-43 given ``level_operators_into``: forces, torques per level
+    and in total, then the residual posture (Eq 35) if ``use_posture``. ``Z``: the orthonormal rows
+    spanning null(Φ) (``contact_space``)."""
+    J_all, drift_all, reference_all = stack.jacobian, stack.drift, stack.reference
+    n = uint64(torques.shape[0])
+    for r in range(J_all.shape[0]):  # ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v
+        total = drift_all[r]
+        for t in range(work.counts[r]):
+            j = work.columns[r, t]
+            total += J_all[r, j] * acc0[j]
+        work.free_acceleration[r] = total
+    for j in range(n):
+        torques[j] = 0.0
     start = 0
-    for k in range(levels):
-        end = level_ends[k]
-        if force_control[k]:
-            force = reference_all[start:end].copy()  # Eq 42
+    for k in range(stack.level_ends.shape[0]):
+        end = stack.level_ends[k]
+        rows = end - start
+        force = forces[start:end]
+        if stack.force_control[k]:
+            force[:] = reference_all[start:end]  # Eq 42
         else:  # Eq 38-40
-            m = end - start
-            force = np.ascontiguousarray(inertias[k, :m, :m]) @ (
-                reference_all[start:end] - free_acc_all[start:end] - J_star_phi_all[start:end] @ torques)
-        level_torque = J_prec_all[start:end].T @ force  # Eq 37
-        torques += level_torque
-        forces[start:end] = force
-        level_torques[k] = level_torque
+            residual = work.rows[start:end]
+            for i in range(rows):
+                coupled = 0.0
+                for j in range(n):
+                    coupled += work.J_star_phi[start + i, j] * torques[j]
+                residual[i] = reference_all[start + i] - work.free_acceleration[start + i] - coupled
+            inertia = square(work.inertias[k], rows)
+            for i in range(rows):
+                total = 0.0
+                for c in range(rows):
+                    total += inertia[i, c] * residual[c]
+                force[i] = total
+        level_torque = level_torques[k]
+        for j in range(n):
+            level_torque[j] = 0.0
+        for i in range(rows):  # Eq 37
+            value = force[i]
+            for j in range(n):
+                level_torque[j] += value * work.J_prec[start + i, j]
+        for j in range(n):
+            torques[j] += level_torque[j]
         start = end
     if use_posture:  # Eq 35: N*_tᵀ Γ_posture with Γ_posture = Φ⁺ (a - q̈_0 - Φ Γ), Φ⁺ = (Φ + Z Zᵀ)⁻¹ - Z Zᵀ
-        residual = posture_reference - acc0[6:] - Phi @ torques
-        posture = Phi_tilde_inv @ residual - Z @ (Z.T @ residual)
-        torques += posture - J_prec_all.T @ (Jbar_T_all @ posture)  # N*_tᵀ = I - Σ_k J*_{k|prec(k)}ᵀ J̄*ᵀ (Eq 43)
-    return torques, forces, level_torques
+        residual, posture = work.residual[0:1], work.residual[1:2]
+        symmetric_product_vector_into(Phi, torques, posture[0])
+        for j in range(n):
+            residual[0, j] = stack.posture_reference[j] - acc0[uint64(6) + j] - posture[0, j]
+        cholesky_solve_rows_into(upper, lower, residual, posture)
+        for c in range(Z.shape[0]):
+            along = 0.0
+            for j in range(n):
+                along += Z[c, j] * residual[0, j]
+            for j in range(n):
+                posture[0, j] -= along * Z[c, j]
+        for j in range(n):
+            torques[j] += posture[0, j]
+        for r in range(J_all.shape[0]):  # N*_tᵀ = I - Σ_k J*_{k|prec(k)}ᵀ J̄*ᵀ (Eq 43)
+            along = 0.0
+            for j in range(n):
+                along += work.Jbar_T[r, j] * posture[0, j]
+            for j in range(n):
+                torques[j] -= along * work.J_prec[r, j]
 
 
-@njit(cache=True)
-def recursion_kernel(Psi_u, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all, level_ends, force_control,
-               posture_reference, use_posture):
-    """Eq 33-45 over stacked level rows; returns torques, forces, per-level torques, κ, ranks."""
-    operators = level_operators(Psi_u, Phi, Phi_tilde_inv, J_all, level_ends)
-    torques, forces, per_level = level_torques(operators, Phi, Phi_tilde_inv, Z, acc0, J_all, drift_all, reference_all,
-                                               level_ends, force_control, posture_reference, use_posture)
-    return torques, forces, per_level, operators[3], operators[4]
-
-
-@dataclass
+@dataclass(eq=False)
 class LevelStack:
-    """Priority levels whose rows are kept stacked: ``levels`` are views of blocks of the arrays,
-    which their tasks rewrite every tick (``Task.evaluate_into``), so that a tick allocates and
-    stacks nothing. The engine takes the arrays as ``stack_levels`` would have built them."""
+    """Priority levels whose rows are kept stacked: ``levels`` are views of blocks of the arrays
+    (``StackArrays``), which their tasks rewrite every tick (``Task.evaluate_into``), so that a
+    tick allocates and stacks nothing. The engine takes the arrays as they are (and keeps its
+    work arrays for them by the stack itself: compared by identity)."""
 
     levels: list[TaskLevel]
-    jacobian: np.ndarray  # (m, nv): every level's rows, in priority order
-    drift: np.ndarray  # (m,)
-    reference: np.ndarray  # (m,)
-    level_ends: np.ndarray  # (levels,) int64: one past each level's last row
-    force_control: np.ndarray  # (levels,) bool
+    work: WorkArrays  # ``stack_arrays``
+
+    @property
+    def arrays(self) -> StackArrays:
+        return self.work.views[StackArrays]
+
+    @property
+    def jacobian(self) -> np.ndarray:
+        return self.arrays.jacobian
+
+    @property
+    def level_ends(self) -> np.ndarray:
+        return self.arrays.level_ends
 
     def stacked(self, n: int, posture_reference: np.ndarray | None) -> tuple:
         """The arrays ``stack_levels`` returns for these levels."""
-        return (self.jacobian, self.drift, self.reference, self.level_ends, self.force_control,
-                *_posture_arrays(n, posture_reference))
+        arrays = self.arrays
+        return (arrays.jacobian, arrays.drift, arrays.reference, arrays.level_ends,
+                arrays.force_control.astype(np.bool_), *_posture_arrays(n, posture_reference))
 
 
 def level_stack(shapes: list[tuple[str, int, bool]], nv: int) -> LevelStack:
     """A zeroed ``LevelStack`` for levels of (name, rows, force control), in priority order."""
-    rows = [count for _, count, _ in shapes]
-    ends = np.cumsum(rows, dtype=np.int64) if rows else np.zeros(0, dtype=np.int64)
-    m = int(ends[-1]) if rows else 0
-    jacobian, drift, reference = np.zeros((m, nv)), np.zeros(m), np.zeros(m)
+    work = stack_arrays([rows for _, rows, _ in shapes], [force for _, _, force in shapes], nv)
+    arrays = work.views[StackArrays]
     levels = []
-    for (name, _, force_control), end, count in zip(shapes, ends.tolist(), rows):
-        block = slice(end - count, end)
-        levels.append(TaskLevel(jacobian[block], drift[block], reference[block], force_control=force_control,
-                                name=name))
-    return LevelStack(levels, jacobian, drift, reference, ends,
-                      np.array([force_control for _, _, force_control in shapes], dtype=np.bool_))
+    for (name, rows, force_control), end in zip(shapes, arrays.level_ends.tolist()):
+        block = slice(end - rows, end)
+        levels.append(TaskLevel(arrays.jacobian[block], arrays.drift[block], arrays.reference[block],
+                                force_control=force_control, name=name))
+    return LevelStack(levels, work)
+
+
+def stack_into(levels: list[TaskLevel], arrays: StackArrays) -> None:
+    """Copy the levels' rows into ``arrays`` (``stack_arrays`` of their row counts)."""
+    start = 0
+    for level in levels:
+        end = start + level.jacobian.shape[0]
+        arrays.jacobian[start:end] = level.jacobian
+        arrays.drift[start:end] = level.drift
+        arrays.reference[start:end] = level.reference
+        start = end
 
 
 def _posture_arrays(n: int, posture_reference: np.ndarray | None) -> tuple[np.ndarray, bool]:
@@ -207,7 +367,7 @@ def _posture_arrays(n: int, posture_reference: np.ndarray | None) -> tuple[np.nd
 
 
 def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
-    """The arrays ``recursion_kernel`` takes after ``Psi``: stacked rows, level ends, force flags, posture."""
+    """The levels' stacked rows, level ends, force flags and posture reference (new arrays)."""
     jacobians, drifts, references, ends, force_control = [], [], [], [], []
     rows = 0
     for level in levels:
@@ -225,9 +385,9 @@ def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np
             *_posture_arrays(n, posture_reference))
 
 
-def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult]:
-    """Per-level diagnostics from the outputs of ``recursion_kernel``."""
-    _, forces, level_torques, kappas, ranks = recursion
+def level_results(levels: list[TaskLevel], forces: np.ndarray, level_torques: np.ndarray, kappas: np.ndarray,
+                  ranks: np.ndarray) -> list[LevelResult]:
+    """Per-level diagnostics from the recursion's outputs."""
     results = []
     start = 0
     for level, torque, kappa, rank in zip(levels, level_torques, kappas.tolist(), ranks.tolist()):
@@ -237,12 +397,49 @@ def level_results(levels: list[TaskLevel], recursion: tuple) -> list[LevelResult
     return results
 
 
+@njit(cache=True)
+def _recursion(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray, Z: np.ndarray, acc0: np.ndarray,
+               stack_floats: np.ndarray, stack_ints: np.ndarray, stack_table: np.ndarray, floats: np.ndarray,
+               ints: np.ndarray, table: np.ndarray, use_posture: bool) -> None:
+    """``level_operators_into`` then ``level_torques_into`` on a buffer of a ``LevelWork`` and a
+    ``_Solution`` (``prioritized_torques``)."""
+    stack = stack_views(stack_floats, stack_ints, stack_table)
+    work = level_views(floats, ints, table, 0)
+    level_operators_into(Psi_u, upper, lower, stack.jacobian, stack.level_ends, work)
+    level_torques_into(work, Psi_u[6:], upper, lower, Z, acc0, stack, use_posture, vector(floats, table, LEVEL_FIELDS),
+                       vector(floats, table, LEVEL_FIELDS + 1), matrix(floats, table, LEVEL_FIELDS + 2))
+
+
+class _Solution(NamedTuple):
+    """What ``prioritized_torques`` returns, in its buffer after the ``LevelWork``."""
+
+    torques: np.ndarray  # (n,)
+    forces: np.ndarray  # (m,)
+    level_torques: np.ndarray  # (levels, n)
+
+
 def prioritized_torques(
     space: ContactSpace,
     levels: list[TaskLevel],
     posture_reference: np.ndarray | None = None,
 ) -> PrioritizedSolution:
-    """Torques of Eq 35 for the levels in priority order (first = highest)."""
-    stacked = stack_levels(levels, space.Psi_u.shape[0], space.Phi.shape[0], posture_reference)
-    recursion = recursion_kernel(space.Psi_u, space.Phi, space.Phi_tilde_inv, space.Z, space.free_acceleration, *stacked)
-    return PrioritizedSolution(torques=recursion[0], levels=level_results(levels, recursion))
+    """Torques of Eq 35 for the levels in priority order (first = highest), at the operators of
+    ``space`` (new arrays: for tests and diagnostics; the engine keeps its own)."""
+    rows = [level.jacobian.shape[0] for level in levels]
+    nv = space.Psi_u.shape[0]
+    stack = stack_arrays(rows, [level.force_control for level in levels], nv)
+    arrays = stack.views[StackArrays]
+    stack_into(levels, arrays)
+    if posture_reference is not None:
+        arrays.posture_reference[:] = posture_reference
+    n = nv - 6
+    work = WorkArrays((LevelWork, level_work_shapes(rows, nv)),
+                      (_Solution, {"torques": (float, (n,)), "forces": (float, (sum(rows),)),
+                                   "level_torques": (float, (len(rows), n))}))
+    _recursion(space.Psi_u, space.Phi_tilde_factor, np.ascontiguousarray(space.Phi_tilde_factor.T),
+               np.ascontiguousarray(space.Z.T), space.free_acceleration, *stack.arrays, *work.arrays,
+               posture_reference is not None)
+    operators, solution = work.views[LevelWork], work.views[_Solution]
+    return PrioritizedSolution(torques=solution.torques.copy(),
+                               levels=level_results(levels, solution.forces.copy(), solution.level_torques.copy(),
+                                                    operators.kappas.copy(), operators.ranks.copy()))

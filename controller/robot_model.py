@@ -3,9 +3,10 @@
 ``RobotModel`` wraps a constant Pinocchio model and one reusable data object. ``update(q, v)``
 runs Pinocchio's algorithms once per control tick; task objects then read frame placements,
 Jacobians and drift terms ``J̇ v`` from it without recomputing anything. Frames are tracked from
-their first request on: every update fills their Jacobians and drifts in one compiled call
-(``frame_kinematics``), and ``frame_jacobian``/``frame_drift`` return read-only views of those
-buffers (valid until the next update), not fresh arrays. All world quantities use
+their first request on: every update fills their placements, Jacobians and drifts, and the centre
+of mass, in one compiled call into one buffer (``frame_kinematics``, ``frame_work``: what the
+compiled tasks and the engine read), and ``frame_jacobian``/``frame_drift`` return read-only views
+of those buffers (valid until the next update), not fresh arrays. All world quantities use
 Pinocchio's LOCAL_WORLD_ALIGNED convention: origin at the frame, axes of the world, so linear
 rows are the frame point's velocity and angular rows the angular velocity, both in world axes.
 """
@@ -15,7 +16,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from wbosc.controller.frame_kinematics import frame_kinematics, support_columns
+from wbosc.controller.frame_kinematics import (
+    SE3_DOUBLES,
+    FrameArrays,
+    frame_arrays,
+    frame_kinematics,
+    frame_placements,
+    placement_table,
+    support_columns,
+)
 from wbosc.controller.pinocchio_model import build_pinocchio_model
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
 
@@ -46,7 +55,6 @@ class RobotModel:
         self._frame_ids: dict[str, int] = {}
         self.update_count = 0  # increments on every update: lets tasks cache per-tick work
         self._mass_matrix_stamp = -1
-        self._com_drift = np.zeros(3)  # J̇_com v of the last update (update_kinematics keeps it)
         # live views into the data Pinocchio writes in place (its matrices and vectors keep their
         # size): each attribute access or std::vector index builds a new view, ~1 µs in a tick
         self._com = self.data.com[0]
@@ -56,17 +64,21 @@ class RobotModel:
         self._mass_matrix_inverse = self.data.Minv
         self._joint_jacobians = self.data.J
         self._joint_jacobian_rates = self.data.dJ
-        # tracked frames: slot per frame id, placements, support columns, Jacobians and drifts
+        #: every frame's placement as one (frames, 12) array: a view of Pinocchio's, or a copy
+        #: refreshed for the tracked frames each update where Pinocchio's is not contiguous
+        self._placement_view = placement_table(self.data)
+        self._placements = (self._placement_view if self._placement_view is not None
+                            else np.zeros((self.model.nframes, SE3_DOUBLES)))
+        # tracked frames: slot per frame id, support columns, the buffer the kernels fill
         self._slots: dict[str, int] = {}
         self._tracked: list[int] = []
-        self._positions = np.zeros((0, 3))
+        self._supports: list[np.ndarray] = []
         self._translations: list[np.ndarray] = []  # live views of data.oMf[frame].translation
         self._rotations: list[np.ndarray] = []  # live views of data.oMf[frame].rotation
         self._placement_refs: dict[str, pin.SE3] = {}  # live references into data.oMf
-        self._columns = np.zeros((0, self.nv), dtype=np.int64)
-        self._counts = np.zeros(0, dtype=np.int64)
-        self._jacobians = np.zeros((0, 6, self.nv))
-        self._drifts = np.zeros((0, 6))
+        #: ``FrameArrays`` of the tracked frames (rebuilt, larger, when a frame is first tracked)
+        self.frame_work = frame_arrays([], [], self.nv)
+        self._frames: FrameArrays = self.frame_work.views[FrameArrays]
         self._jacobian_views: list[np.ndarray] = []
         self._drift_views: list[np.ndarray] = []
 
@@ -118,7 +130,6 @@ class RobotModel:
         pin.nonLinearEffects(model, data, q, v)
         pin.updateFramePlacements(model, data)
         pin.computeMinverse(model, data, q)
-        self._com_drift[:] = self._acom
         self._update_frames()
 
     def update_kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -132,13 +143,19 @@ class RobotModel:
         self.v = v
         pin.centerOfMass(self.model, self.data, q, v, False)
         pin.updateFramePlacements(self.model, self.data)
+        frame_placements(self._copied_placements(), self._com, *self.frame_work.arrays)
 
     def _update_frames(self) -> None:
-        positions = self._positions
-        for slot, translation in enumerate(self._translations):
-            positions[slot] = translation
-        frame_kinematics(self._joint_jacobians, self._joint_jacobian_rates, self.v, positions, self._columns, self._counts,
-                         self._jacobians, self._drifts)
+        frame_kinematics(self._joint_jacobians, self._joint_jacobian_rates, self.v, self._copied_placements(),
+                         self._com, self._com_jacobian, self._acom, *self.frame_work.arrays)
+
+    def _copied_placements(self) -> np.ndarray:
+        """The placement table, refreshed for the tracked frames where it is a copy."""
+        if self._placement_view is None:
+            for frame, translation, rotation in zip(self._tracked, self._translations, self._rotations):
+                self._placements[frame, :9] = rotation.T.reshape(-1)
+                self._placements[frame, 9:] = translation
+        return self._placements
 
     def frame_slot(self, name: str) -> int:
         """Index of a frame in ``frame_jacobians``/``frame_drifts``; a frame asked for the first
@@ -151,18 +168,13 @@ class RobotModel:
                 return slot
             slot = self._slots[name] = len(self._tracked)
             self._tracked.append(frame)
-            columns = support_columns(self.model, frame)
-            k, nv = len(self._tracked), self.nv
-            self._positions = np.concatenate([self._positions, np.zeros((1, 3))])
+            self._supports.append(support_columns(self.model, frame))
             self._translations.append(self.data.oMf[frame].translation)
             self._rotations.append(self.data.oMf[frame].rotation)
-            self._columns = np.concatenate([self._columns, np.zeros((1, nv), dtype=np.int64)])
-            self._columns[slot, : len(columns)] = columns
-            self._counts = np.append(self._counts, len(columns))
-            self._jacobians = np.concatenate([self._jacobians, np.zeros((1, 6, nv))])
-            self._drifts = np.concatenate([self._drifts, np.zeros((1, 6))])
-            self._jacobian_views = [self._read_only(self._jacobians[i]) for i in range(k)]
-            self._drift_views = [self._read_only(self._drifts[i]) for i in range(k)]
+            self.frame_work = frame_arrays(self._supports, self._tracked, self.nv)
+            self._frames = self.frame_work.views[FrameArrays]
+            self._jacobian_views = [self._read_only(self._frames.jacobians[i]) for i in range(len(self._tracked))]
+            self._drift_views = [self._read_only(self._frames.drifts[i]) for i in range(len(self._tracked))]
             self._update_frames()
         return slot
 
@@ -181,12 +193,12 @@ class RobotModel:
     @property
     def frame_jacobians(self) -> np.ndarray:
         """(k, 6, nv) Jacobians of the tracked frames, by ``frame_slot`` (read only)."""
-        return self._jacobians
+        return self._frames.jacobians
 
     @property
     def frame_drifts(self) -> np.ndarray:
         """(k, 6) drifts J̇ v of the tracked frames, by ``frame_slot`` (read only)."""
-        return self._drifts
+        return self._frames.drifts
 
     @staticmethod
     def _read_only(view: np.ndarray) -> np.ndarray:
@@ -226,8 +238,8 @@ class RobotModel:
         return self._com_jacobian
 
     def com_drift(self) -> np.ndarray:
-        """J̇_com v."""
-        return self._com_drift
+        """J̇_com v of the last ``update`` (``update_kinematics`` keeps it)."""
+        return self._frames.com_drift
 
     def frame_placement(self, name: str) -> pin.SE3:
         """World placement of a frame: a live reference into the model data (it follows updates)."""

@@ -22,6 +22,7 @@ from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject, surface_normal
 from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.task import Task, WorldView
+from wbosc.primitives.task_table import TaskTable
 from wbosc.primitives.tasks.posture_task import PostureTask
 
 
@@ -60,8 +61,8 @@ class ActionPrimitive:
     sensing_tasks: list[Task] = field(default_factory=list, init=False)
     contact_supports: list[ContactSupport | None] = field(default_factory=list, init=False)  # set by sense
     sensed_wrenches: np.ndarray | None = field(default=None, init=False)  # (k, 6), set by sense
-    #: (nv, stack, blocks) once evaluated: the levels' rows kept stacked (None when some task's rows
-    #: vary) and each task's block of them, the residual posture's last (``_build_stack``)
+    #: (nv, stack, table, blocks) once evaluated: the levels' rows kept stacked (None when some
+    #: task's rows vary), the table of its standard tasks and the other tasks' blocks (``_build_stack``)
     _stack: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -102,41 +103,54 @@ class ActionPrimitive:
     def evaluate(self, robot: RobotModel) -> tuple[list[TaskLevel] | LevelStack, np.ndarray | None]:
         """The levels and the posture reference for the current tick.
 
-        When no task's rows vary, every task writes its rows into a stack this primitive keeps
-        (``Task.evaluate_into``) and the levels come as that ``LevelStack``; otherwise as stacked
+        When no task's rows vary, every task writes its rows into a stack this primitive keeps (the
+        standard tasks all in one compiled call, ``task_table``, the others with
+        ``Task.evaluate_into``) and the levels come as that ``LevelStack``; otherwise as stacked
         levels built this tick (``evaluate_levels``). Tasks sharing a level agree on force or motion
         control and on being one-sided (checked at construction, :func:`level_conflict`).
         """
         if self._stack is None or self._stack[0] != robot.nv:
-            self._stack = self._build_stack(robot.nv)
-        _, stack, blocks = self._stack
+            self._stack = self._build_stack(robot)
+        _, stack, table, blocks = self._stack
         if stack is None:
             return self.evaluate_levels(robot)
+        if table is not None:
+            table.evaluate(robot)
         for task, jacobian, drift, reference in blocks:
             task.evaluate_into(robot, jacobian, drift, reference)
-        return stack, (blocks[-1][3] if self.posture is not None else None)
+        return stack, (stack.arrays.posture_reference if self.posture is not None else None)
 
-    def _build_stack(self, nv: int) -> tuple:
-        """(nv, the levels' ``LevelStack``, each task's (task, Jacobian, drift, reference) block, the
-        residual posture's last with blocks of its own), or (nv, None, []) when some task's rows vary
-        (or a level is empty)."""
+    def _build_stack(self, robot: RobotModel) -> tuple:
+        """(nv, the levels' ``LevelStack``, the ``TaskTable`` of its standard tasks (or None), the
+        other tasks' (task, Jacobian, drift, reference) blocks), or (nv, None, None, []) when some
+        task's rows vary (or a level is empty)."""
+        nv = robot.nv
         if any(task.ROWS_VARY for task in self.tasks()) or not all(self.levels):
-            return nv, None, []
+            return nv, None, None, []
         shapes = [("+".join(task.name for task in level), sum(task.dim for task in level), level[0].FORCE_CONTROL)
                   for level in self.levels]
         stack = level_stack(shapes, nv)
-        blocks = []
+        placed, blocks = [], []
+        first = 0  # the level's first row in the stack
         for level, stacked in zip(self.levels, stack.levels):
             start = 0
             for task in level:
                 rows = slice(start, start + task.dim)
-                blocks.append((task, stacked.jacobian[rows], stacked.drift[rows], stacked.reference[rows]))
+                if task.ROW_KIND is not None:
+                    placed.append((task, first + start))
+                else:
+                    blocks.append((task, stacked.jacobian[rows], stacked.drift[rows], stacked.reference[rows]))
                 start += task.dim
-        if self.posture is not None:
-            dim = self.posture.dim
-            blocks.append((self.posture, np.zeros((dim, nv)), np.zeros(dim), np.zeros(dim)))
+            first += start
+        posture = self.posture
+        if posture is not None:  # its reference goes to the engine as it is, in the stack's arrays
+            if posture.ROW_KIND is not None:
+                placed.append((posture, None))
+            else:
+                blocks.append((posture, np.zeros((posture.dim, nv)), np.zeros(posture.dim),
+                               stack.arrays.posture_reference))
         self.active_levels = list(range(len(self.levels)))
-        return nv, stack, blocks
+        return nv, stack, (TaskTable(placed, robot, stack.work) if placed else None), blocks
 
     def evaluate_levels(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
         """Stacked levels and the posture reference for the current tick, built from each task's

@@ -13,6 +13,8 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from wbosc.primitives.bound_arrays import InPlaceArray
+
 
 def _as_gain(value: float | np.ndarray, dim: int, name: str) -> np.ndarray:
     gain = np.broadcast_to(np.asarray(value, dtype=float), (dim,)).copy()
@@ -109,10 +111,15 @@ class PDPolicy(GainPolicy):
     """Proportional-derivative motion policy with optional velocity saturation.
 
     ``kd`` defaults to ``2 sqrt(kp)`` (critical damping of the unit-mass task dynamics that
-    Eq 41 produces).
+    Eq 41 produces). The gains and the cap are arrays written in place (``InPlaceArray``): a
+    primitive's task table may hold views of them.
     """
 
     GAINS = ("kp", "kd")
+    kp = InPlaceArray()
+    kd = InPlaceArray()
+    #: (1,) ``max_velocity`` as the compiled policies take it (inf: no cap)
+    cap = InPlaceArray()
 
     def __init__(self, dim: int, kp: float | np.ndarray, kd: float | np.ndarray | None = None,
                  max_velocity: float | None = None) -> None:
@@ -130,8 +137,12 @@ class PDPolicy(GainPolicy):
         if value is not None and not (np.isfinite(value) and value > 0):
             raise ValueError(f"max_velocity must be positive, got {value!r}")
         self._max_velocity = value
-        #: ``max_velocity`` as the compiled policies take it (inf: no cap)
-        self.velocity_cap = np.inf if value is None else float(value)
+        self.cap = np.array([np.inf if value is None else float(value)])
+
+    @property
+    def velocity_cap(self) -> float:
+        """``max_velocity`` as the compiled policies take it (inf: no cap)."""
+        return float(self.cap[0])
 
     def set_gains(self, kp: float | np.ndarray | None = None, kd: float | np.ndarray | None = None) -> None:
         """Change gains between ticks; invalid values raise and leave the gains unchanged."""

@@ -35,6 +35,7 @@ import numpy as np
 from wbosc.controller.contact_supports import SupportMotion
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import PDPolicy
 
 #: JSON-schema fragments shared by every task type's configuration.
@@ -108,6 +109,14 @@ class Task(ABC):
     #: True for tasks with their own (compiled) ``write_rows``; ``evaluate`` then uses it too. Set
     #: for each subclass from its ``write_rows`` (``__init_subclass__``), never by hand.
     COMPILED_ROWS: ClassVar[bool] = False
+    #: The standard tasks' kind in a primitive's task table (``task_table``: all of a stack's
+    #: standard tasks in one compiled call), None for the others; a subclass that redefines its
+    #: coordinates loses it with its compiled rows.
+    ROW_KIND: ClassVar[int | None] = None
+    #: Goal velocity and acceleration of a trajectory: arrays written in place (a primitive's
+    #: task table may hold views of them).
+    goal_velocity = InPlaceArray()
+    goal_acceleration = InPlaceArray()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """``COMPILED_ROWS`` from the class's ``write_rows``. A subclass that redefines its
@@ -118,6 +127,7 @@ class Task(ABC):
         own = vars(cls)
         if "write_rows" not in own and any(name in own for name in ("compute_error", "compute_jacobian", "evaluate")):
             cls.write_rows = Task.write_rows  # type: ignore[method-assign]
+            cls.ROW_KIND = None
         cls.COMPILED_ROWS = cls.write_rows is not Task.write_rows
 
     def __init__(self, name: str, dim: int, kp: float | np.ndarray | None = None,
@@ -159,8 +169,7 @@ class Task(ABC):
         """Goal velocity and acceleration of a trajectory (zero for a fixed goal)."""
         self.goal_velocity = np.zeros(self.dim) if velocity is None else np.asarray(velocity, float).reshape(self.dim)
         self.goal_acceleration = (
-            np.zeros(self.dim) if acceleration is None else np.asarray(acceleration, float).reshape(self.dim)
-        )
+            np.zeros(self.dim) if acceleration is None else np.asarray(acceleration, float).reshape(self.dim))
 
     # -- the goal, in its vector parameterisation (module docstring) ---------------------------
     @property

@@ -7,6 +7,8 @@ from typing import Any
 import numpy as np
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.bound_arrays import InPlaceArray
+from wbosc.primitives.row_kinds import COM
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.point_rows import point_rows
 
@@ -27,6 +29,8 @@ class CoMTask(Task):
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3
     GOAL_IS_POINT = True  # the goal is a 3D point whatever the controlled axes
+    ROW_KIND = COM
+    goal = InPlaceArray()
 
     def __init__(self, name: str, axes: str = "xyz", **gains: Any) -> None:
         if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
@@ -71,6 +75,10 @@ class CoMTask(Task):
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.com().copy()
+
+    def table_entry(self, robot: RobotModel) -> tuple[int, np.ndarray, np.ndarray]:
+        """No frame, the controlled axes, no extra parameter (``task_table``)."""
+        return -1, self._row_index, np.zeros(0)
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "CoMTask":

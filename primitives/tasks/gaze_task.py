@@ -23,7 +23,9 @@ import numpy as np
 from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
+from wbosc.primitives.row_kinds import GAZE
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
@@ -151,6 +153,8 @@ class GazeTask(Task):
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3  # the point looked at
     GOAL_IS_POINT = True
+    ROW_KIND = GAZE
+    goal = InPlaceArray()
 
     def __init__(self, name: str, frame: str, axis: np.ndarray, **gains: Any) -> None:
         super().__init__(name, 2, **gains)
@@ -164,6 +168,10 @@ class GazeTask(Task):
     def set_goal(self, target: np.ndarray) -> None:
         self.goal = np.asarray(target, dtype=float).reshape(3).copy()
         self.goal_set = True
+
+    def table_entry(self, robot: RobotModel) -> tuple[int, np.ndarray, np.ndarray]:
+        """The head frame's slot, no row indices, the gaze axis (``task_table``)."""
+        return robot.frame_slot(self.frame), np.zeros(0, dtype=np.int64), self.axis
 
     def hold(self, robot: RobotModel) -> None:
         placement = robot.frame_placement(self.frame)

@@ -10,7 +10,9 @@ from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import rotation_error
+from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
+from wbosc.primitives.row_kinds import ORIENTATION
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
@@ -50,11 +52,17 @@ class OrientationTask(Task):
     }
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3  # roll, pitch, yaw
+    ROW_KIND = ORIENTATION
+    goal = InPlaceArray()
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)
         self.frame = frame
         self.goal = np.eye(3)
+
+    def table_entry(self, robot: RobotModel) -> tuple[int, np.ndarray, np.ndarray]:
+        """The frame's slot, no row indices, no extra parameter (``task_table``)."""
+        return robot.frame_slot(self.frame), np.zeros(0, dtype=np.int64), np.zeros(0)
 
     def set_goal(self, rotation: np.ndarray) -> None:
         """Goal as a 3x3 rotation matrix or roll-pitch-yaw angles."""

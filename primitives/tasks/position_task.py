@@ -7,6 +7,8 @@ from typing import Any
 import numpy as np
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.bound_arrays import InPlaceArray
+from wbosc.primitives.row_kinds import POSITION
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.point_rows import point_rows
 
@@ -28,11 +30,17 @@ class PositionTask(Task):
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3
     GOAL_IS_POINT = True
+    ROW_KIND = POSITION
+    goal = InPlaceArray()
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)
         self.frame = frame
         self.goal = np.zeros(3)
+
+    def table_entry(self, robot: RobotModel) -> tuple[int, np.ndarray, np.ndarray]:
+        """The frame's slot, the linear rows of its Jacobian, no extra parameter (``task_table``)."""
+        return robot.frame_slot(self.frame), _XYZ, np.zeros(0)
 
     def set_goal(self, position: np.ndarray) -> None:
         self.goal = np.asarray(position, dtype=float).reshape(3).copy()

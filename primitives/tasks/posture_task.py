@@ -8,7 +8,9 @@ import numpy as np
 from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
+from wbosc.primitives.row_kinds import JOINTS
 from wbosc.primitives.task import Task
 
 
@@ -41,6 +43,8 @@ class PostureTask(Task):
         "required": [],
     }
     DEFAULT_KP = 50.0
+    ROW_KIND = JOINTS
+    goal = InPlaceArray()
 
     def __init__(self, name: str, robot: RobotModel, joints: list[str] | None = None, **gains: Any) -> None:
         self.joints = list(joints) if joints else list(robot.joint_names)
@@ -64,6 +68,10 @@ class PostureTask(Task):
 
     def current(self, robot: RobotModel) -> np.ndarray:
         return robot.joint_positions[self.indices].copy()
+
+    def table_entry(self, robot: RobotModel) -> tuple[int, np.ndarray, np.ndarray]:
+        """No frame, the joints' indices, no extra parameter (``task_table``)."""
+        return -1, self.indices, np.zeros(0)
 
     def hold(self, robot: RobotModel) -> None:
         self.goal = self.current(robot)

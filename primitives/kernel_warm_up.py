@@ -1,0 +1,109 @@
+"""One entry point that compiles, or loads from numba's cache, every kernel a control tick can call.
+
+Numba compiles a kernel, or loads it from its cache, on its first call, on whatever thread makes
+that call. A kernel first reached from the servo loop freezes control meanwhile: a planner re-solve
+after a disturbance took 110-160 ms with a warm cache and froze the simulation for 19 s with a
+cache that held only the start-up kernels. Array arguments of another layout (C or strided) or
+another element type are another compilation. ``warm_up_kernels`` therefore runs, before the
+engine goes live and on models of its own (the live robot model and controller are not touched),
+every path a tick can take with the argument types the ticks use:
+
+* the robot model's update and kinematics-only update (frame kinematics, placements);
+* every standard task type in a primitive's task table, and each task evaluated alone (the
+  per-task kernels of a primitive whose rows vary), and any task given (a skill's other types);
+* the engine on kept stacks and on lists of levels, model ticks and servo ticks that reuse the
+  operators, one-sided rows (their re-solves and the diagnostics' band), flat feet and a point
+  contact (its surface frame), a moving support, sensed wrenches, fixed tensions, CoP targets,
+  automatic tensions, a request pulled back (its re-solve), a preview (an entry blend's start),
+  the internal-force feedback, the contact space read on request (the branches of one kernel,
+  such as a degenerate contact set's, are compiled with it);
+* the trajectories and a support's motion estimate.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+
+import numpy as np
+
+from wbosc.controller.contact_supports import ContactSupport, SupportMotionEstimator
+from wbosc.controller.engine import WholeBodyController
+from wbosc.controller.internal_forces import InternalForceReference
+from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.robot_description import RobotDescription
+from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.internal_force_control import InternalForceControl
+from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.gaze_task import GazeTask
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.position_task import PositionTask
+from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
+
+
+def warm_up_kernels(description: RobotDescription, tasks: Iterable[Task] = ()) -> float:
+    """Call every compiled kernel a tick can call (module docstring), then ``tasks`` (each
+    evaluated once, as it is: held and sensed by the caller); returns the seconds it took."""
+    start = time.perf_counter()
+    robot = RobotModel(description)
+    q = robot.q.copy()
+    q[7:] = robot.home_joint_positions()
+    q[2] = 1.0
+    v = np.linspace(-0.1, 0.1, robot.nv)
+    robot.update(q, v)
+    robot.update_kinematics(q, v)
+    robot.update(q, v)
+    flat = [name for name, contact in description.contacts.items() if contact.kind == "flat"]
+    points = [name for name, contact in description.contacts.items() if contact.kind != "flat"]
+    feet = flat[:2]
+    frame = f"contact:{feet[0]}"
+    standard = [CoMTask("com"), OrientationTask("orientation", frame=frame),
+                PositionTask("position", frame=frame), GazeTask("gaze", frame=frame, axis=np.array([1.0, 0.0, 0.0]))]
+    posture = PostureTask("posture", robot)
+    for task in (*standard, posture, *tasks):
+        if not task.goal_set:
+            task.hold(robot)
+        task.evaluate(robot)  # the per-task kernels
+    controller = WholeBodyController(robot)
+    control = InternalForceControl()
+    sensed = np.zeros((len(feet), 6))
+    sensed[:, 2] = 100.0
+    primitive = ActionPrimitive("warm-up", feet, [[standard[0]], standard[1:]], posture,
+                                InternalForceReference(cop={feet[0]: (0.01, 0.0)}), internal_control=control)
+    primitive.sensed_wrenches = sensed
+    for reuse in (False, True, False):  # a model tick, a servo tick on its operators, another model tick
+        levels, posture_reference = primitive.evaluate(robot)  # the task table
+        primitive.compute_torques(controller, levels, posture_reference, reuse_model=reuse)
+    control.start_blend(0.1)  # an entry blend: its preview
+    primitive.compute_torques(controller, *primitive.evaluate(robot))
+    _levels_and_requests(robot, controller, feet, points, sensed)
+    estimator = SupportMotionEstimator()
+    for step in range(5):
+        estimator.add(0.001 * step, np.full(3, 0.001 * step), np.eye(3))
+    load_trajectory_kernels()
+    return time.perf_counter() - start
+
+
+def _levels_and_requests(robot: RobotModel, controller: WholeBodyController, feet: list[str], points: list[str],
+                         sensed: np.ndarray) -> None:
+    """The engine on levels given as lists: one-sided rows (re-solves, the band), a force-controlled
+    level, a point contact on a moving support, automatic tensions, an infeasible request (pulled
+    back, solved again), servo ticks, the contact space read, a preview."""
+    jacobian, drift = robot.frame_jacobian(f"contact:{feet[0]}"), robot.frame_drift(f"contact:{feet[0]}")
+    com = TaskLevel(robot.com_jacobian().copy(), robot.com_drift().copy(), np.zeros(3), name="com")
+    bounds = TaskLevel(np.vstack([jacobian[2:3], -jacobian[2:3]]), np.zeros(2), np.array([1e3, -1e3]),
+                       name="bounds", one_sided=True)  # one row violated, one holding: a re-solve and a band
+    force = TaskLevel(jacobian[:1].copy(), drift[:1].copy(), np.zeros(1), force_control=True, name="force")
+    contacts = feet + points[:1]
+    moving = [None] * len(feet) + [ContactSupport(normal=np.array([0.0, 0.0, 1.0]), acceleration=np.ones(3))]
+    for levels, names, request, supports in (
+            ([bounds, com, force], feet, InternalForceReference(), None),
+            ([com], contacts, InternalForceReference(auto_all=True), moving[: len(contacts)]),
+            ([com], feet, InternalForceReference(tensions={f"{feet[0]}-{feet[1]}": 1e4}), None)):
+        controller.compute(levels, None, names, request, supports=supports, sensed_wrenches=np.zeros((len(names), 6)))
+        controller.compute(levels, robot.home_joint_positions(), names, request, reuse_model=True)
+        controller.space  # noqa: B018 (packaged on request: its kernel)
+    controller.preview_internal_forces(feet, InternalForceReference(), sensed_wrenches=sensed)
