@@ -42,6 +42,8 @@ from wbosc.controller.linalg import (
     FAST,
     cholesky_inverse_into,
     cholesky_upper_into,
+    copy_matrix,
+    copy_vector,
     inverse_from_cholesky_into,
     nonzero_columns_into,
     orthonormal_rows_into,
@@ -299,10 +301,10 @@ def gather_geometry_into(frames: FrameArrays, work: ContactWork) -> None:
     for i in range(work.slots.shape[0]):
         slot, start = work.slots[i], work.row_starts[i]
         for row in range(work.dims[i]):
-            work.Js[start + row] = frames.jacobians[slot, row]
+            copy_vector(frames.jacobians[slot, row], work.Js[start + row])
             work.dJs_v[start + row] = frames.drifts[slot, row]
-        work.anchors[i] = frames.positions[slot]
-        work.rotations[i] = frames.rotations[slot]
+        copy_vector(frames.positions[slot], work.anchors[i])
+        copy_matrix(frames.rotations[slot], work.rotations[i])
 
 
 @njit(cache=True)

@@ -6,7 +6,7 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-A model tick is one compiled call (``model_tick``): the contact geometry from the robot model's
+A model tick is one compiled call (``engine_tick``): the contact geometry from the robot model's
 tracked frames, the contact operators (``contact_space``), the level operators (the model part of
 the recursion, ``prioritized_control``), the torques, internal forces (``internal_forces``),
 saturation, estimates (``contact_estimates``) and the internal-force planner's feasibility summary
@@ -17,7 +17,7 @@ nothing and hands no array back: the interpreter reads named views. The command 
 the ``TickResult`` (one contiguous block).
 
 The operators stay in those arrays until the next model tick: a re-solve (one-sided rows, a
-pulled-back internal-force plan; ``solve_tick``) and the servo ticks of a multi-rate loop
+pulled-back internal-force plan) and the servo ticks of a multi-rate loop
 (``reuse_model=True``, seed section 5: a fast servo process, a slower model process) reuse them
 and compute only what they need: the level operators of a new level shape, then the torques from
 the current task references.
@@ -26,7 +26,7 @@ the current task references.
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import NamedTuple, Sequence
 
@@ -51,13 +51,13 @@ from wbosc.controller.contact_space import (
     contact_space_from_work,
     contact_views,
     contact_work,
-    gather_geometry,
     gather_geometry_into,
     reaction_wrenches_into,
     work_geometry,
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
 from wbosc.controller.frame_kinematics import FrameArrays, frame_views
+from wbosc.controller.linalg import copy_vector
 from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner, plan_summary_into
 from wbosc.controller.internal_forces import (
     InternalForceReference,
@@ -116,13 +116,16 @@ FINITE, VIOLATED, STATUS = 0, 1, 2
 #: Table rows at which a solve buffer's ``LevelWork`` and ``InternalWork`` start.
 LEVEL_BASE = len(TickResult._fields)
 INTERNAL_BASE = LEVEL_BASE + LEVEL_FIELDS
-#: Bits of a tick kernel's ``flags``.
-GATHER = 1  # read the contact geometry from the robot model's frames (else it is in place)
-BUILD_ROWS = 2  # build W_int and W_int - C (else they are in place)
-REGULATE = 4  # Eq 57 and the planner's summary
-WITH_LINKAGE = 8  # the summary's controllable projector and κ(W_int N)
-USE_POSTURE = 16  # the residual posture (Eq 35)
-LEVEL_OPERATORS = 32  # ``solve_tick``: compute the level operators (else they are in place)
+#: Bits of ``engine_tick``'s ``flags``: what it computes (else it is in place) and how.
+GATHER = 1  # the contact geometry from the robot model's frames
+CONTACT_OPERATORS = 2  # Eq 5-12, 47
+BUILD_ROWS = 4  # W_int and W_int - C
+LEVEL_OPERATORS = 8  # Eq 36, 43, 45
+SOLVE = 16  # the torques and what follows them (``_tick_into``)
+REGULATE = 32  # with Eq 57 and the planner's summary
+WITH_LINKAGE = 64  # the summary's controllable projector and κ(W_int N)
+USE_POSTURE = 128  # with the residual posture (Eq 35)
+MODEL_TICK = GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS | SOLVE
 
 
 def solve_work(layout: ContactLayout, rows: Sequence[int], internal_rows: int, nv: int) -> WorkArrays:
@@ -160,17 +163,14 @@ def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: 
     W_int - C, ``regulated_rows_into``). The reported reference is ``reference + C F_c`` without
     the correction (a tension's reference is reported exactly as requested); the planner's net
     wrench is that of the task torques alone, whatever internal forces and saturation do."""
-    reference, correction, cop, has_cop = request
+    reference, correction, _, _ = request
     Z = contact.Z[: contact.internal[0]]
     raw = result.raw_torques
     level_torques_into(levels, contact.Psi_u[6:], contact.upper, contact.lower, Z, contact.free_acceleration, stack,
                        flags & USE_POSTURE != 0, raw, result.forces, result.level_torques)
     task_wrenches, wrenches = internal.task_wrenches, result.wrenches
     reaction_wrenches_into(contact.Jbar_s_T, contact.Lambda_s, contact.dJs_v, h, raw, task_wrenches)  # Eq 6
-    wrenches[:] = task_wrenches
-    if flags & BUILD_ROWS:
-        regulated_rows_into(contact.anchors, contact.rotations, contact.flat, contact.row_starts, cop, has_cop,
-                            internal.W, internal.W_regulated)
+    copy_vector(task_wrenches, wrenches)
     applied = result.internal_reference
     if flags & REGULATE:
         for i in range(applied.shape[0]):
@@ -210,71 +210,51 @@ def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: 
             cop_part += (W[i, r] - W_regulated[i, r]) * wrenches[r]
         result.internal_forces[i] = total
         applied[i] = reference[i] + cop_part
-    result.kappas[:] = levels.kappas
-    result.ranks[:] = levels.ranks
     result.linkage_kappa[0] = kappa
     result.flags[FINITE] = finite
     result.flags[VIOLATED] = violated
 
 
 @njit(cache=True)
-def model_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, contact: tuple, solve: tuple,
-               request: tuple, effort_limits: np.ndarray, flags: int) -> int:
-    """A model tick in one call: the contact geometry (``GATHER``), the contact operators
-    (Eq 5-12, 47), the level operators of ``stack`` (Eq 36, 43, 45) and ``_tick_into``.
+def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, contact: tuple, solve: tuple,
+                request: tuple, effort_limits: np.ndarray, flags: int) -> int:
+    """The engine's one compiled entry point: what ``flags`` asks, in this order (a model tick asks
+    for all of it):
+
+    * ``GATHER``: the contact geometry from the robot model's tracked frames;
+    * ``CONTACT_OPERATORS``: the contact operators (Eq 5-12, 47) at A⁻¹ (``Minv``) and b + g (``h``);
+      the rest is skipped when they fail (the status returned, and in ``TickResult.flags``);
+    * ``BUILD_ROWS``: W_int and W_int - C at the geometry (``regulated_rows_into``);
+    * ``LEVEL_OPERATORS``: the level operators of ``stack`` (Eq 36, 43, 45), with their κ and ranks;
+    * ``SOLVE``: the torques and what follows them (``_tick_into``).
+
     ``frames``, ``stack``, ``contact``, ``solve``: the (floats, ints, table) of the robot model's
-    ``FrameArrays``, a ``StackArrays``, the contact set's ``ContactWork`` and its solve buffer
-    (``solve_work``). Returns the contact operators' status (0: fine, then the rest was done)."""
-    frame_arrays, contact_arrays = frame_views(*frames), contact_views(*contact)
+    ``FrameArrays``, a ``StackArrays``, the contact set's ``ContactWork`` and a solve buffer
+    (``solve_work``); ``request``: see ``_tick_into``. One entry point, so that one warm-up call
+    compiles (or loads) every path a tick can take, and numba builds its code once."""
+    frame_arrays, contact_arrays, stack_arrays_ = frame_views(*frames), contact_views(*contact), stack_views(*stack)
     result, levels, internal = (_result_views(*solve), level_views(*solve, LEVEL_BASE),
                                 internal_views(*solve, INTERNAL_BASE))
     if flags & GATHER:
         gather_geometry_into(frame_arrays, contact_arrays)
-    status = contact_operators_into(Minv, h, contact_arrays)
-    result.flags[STATUS] = status
-    if status != 0:
-        return status
-    stack_arrays_ = stack_views(*stack)
-    level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower, stack_arrays_.jacobian,
-                         stack_arrays_.level_ends, levels)
-    _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, result, levels, internal, request, effort_limits, flags)
-    return 0
-
-
-@njit(cache=True)
-def solve_tick(h: np.ndarray, frames: tuple, stack: tuple, contact: tuple, solve: tuple, request: tuple,
-               effort_limits: np.ndarray, flags: int) -> None:
-    """``_tick_into`` with the contact operators of the last model tick (a re-solve, a servo tick),
-    after the level operators of ``stack`` when ``LEVEL_OPERATORS`` (else those of ``solve``)."""
-    contact_arrays, stack_arrays_ = contact_views(*contact), stack_views(*stack)
-    result, levels, internal = (_result_views(*solve), level_views(*solve, LEVEL_BASE),
-                                internal_views(*solve, INTERNAL_BASE))
+    if flags & CONTACT_OPERATORS:
+        status = contact_operators_into(Minv, h, contact_arrays)
+        result.flags[STATUS] = status
+        if status != 0:
+            return status
+    if flags & BUILD_ROWS:
+        _, _, cop, has_cop = request
+        regulated_rows_into(contact_arrays.anchors, contact_arrays.rotations, contact_arrays.flat,
+                            contact_arrays.row_starts, cop, has_cop, internal.W, internal.W_regulated)
     if flags & LEVEL_OPERATORS:
-        level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower,
-                             stack_arrays_.jacobian, stack_arrays_.level_ends, levels)
-    _tick_into(h, frame_views(*frames), stack_arrays_, contact_arrays, result, levels, internal, request,
-               effort_limits, flags)
-
-
-@njit(cache=True)
-def level_operators(stack: tuple, contact: tuple, solve: tuple) -> None:
-    """The level operators of ``stack`` alone (κ and ranks of the one-sided diagnostics' band)."""
-    contact_arrays, stack_arrays_ = contact_views(*contact), stack_views(*stack)
-    levels = level_views(*solve, LEVEL_BASE)
-    level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower, stack_arrays_.jacobian,
-                         stack_arrays_.level_ends, levels)
-    result = _result_views(*solve)
-    result.kappas[:] = levels.kappas
-    result.ranks[:] = levels.ranks
-
-
-@njit(cache=True)
-def internal_rows(contact: tuple, solve: tuple, cop: np.ndarray, has_cop: np.ndarray, base: int) -> None:
-    """W_int and W_int - C at the contact geometry in place (``regulated_rows_into``), into the
-    ``InternalWork`` from table row ``base`` of ``solve`` (``INTERNAL_BASE`` in a solve buffer)."""
-    arrays, internal = contact_views(*contact), internal_views(*solve, base)
-    regulated_rows_into(arrays.anchors, arrays.rotations, arrays.flat, arrays.row_starts, cop, has_cop, internal.W,
-                        internal.W_regulated)
+        level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower, stack_arrays_.jacobian,
+                             stack_arrays_.level_ends, levels)
+        copy_vector(levels.kappas, result.kappas)
+        copy_vector(levels.ranks, result.ranks)
+    if flags & SOLVE:
+        _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, result, levels, internal, request, effort_limits,
+                   flags)
+    return 0
 
 
 class TorqueCommand:
@@ -381,11 +361,13 @@ class _ContactSet:
 
     layout: ContactLayout
     work: WorkArrays
-    geometry: ContactGeometry
     labels: tuple[str, ...]
     no_correction: np.ndarray  # zeros, one per internal-force row
-    solves: dict[tuple, _Solve]  # by level names, rows and force control
-    by_stack: weakref.WeakKeyDictionary  # LevelStack -> its _Solve (while the stack lives)
+    solves: dict[tuple, _Solve] = field(default_factory=dict)  # by level names, rows and force control
+    by_stack: weakref.WeakKeyDictionary = field(default_factory=weakref.WeakKeyDictionary)  # LevelStack -> _Solve
+
+    def __post_init__(self) -> None:
+        self.geometry = work_geometry(self.layout, self.work)
 
 
 @dataclass
@@ -460,8 +442,7 @@ class WholeBodyController:
             layout = contact_layout(self.robot, self.contacts(key))
             work = contact_work(layout, self.robot.nv, self.robot.robot.friction_coefficient)
             labels = internal_force_labels(layout.contacts)
-            found = self._sets[key] = _ContactSet(layout, work, work_geometry(layout, work), labels,
-                                                  np.zeros(len(labels)), {}, weakref.WeakKeyDictionary())
+            found = self._sets[key] = _ContactSet(layout, work, labels, np.zeros(len(labels)))
         return found
 
     def _solve(self, contact: _ContactSet, levels: list[TaskLevel], stack: LevelStack | None = None) -> _Solve:
@@ -518,7 +499,7 @@ class WholeBodyController:
         active = enforced_levels(level_list, selected) if one_sided else level_list
         solve = self._solve(contact, active, stacked)
         stack = stacked.work if stacked is not None else self._stacked(solve, active)
-        flags = 0
+        flags = SOLVE | BUILD_ROWS  # rows at the geometry of the model tick (a servo tick keeps it)
         if posture_reference is not None:
             posture = stack.views[StackArrays].posture_reference
             if posture_reference is not posture:
@@ -529,13 +510,15 @@ class WholeBodyController:
         regulate = self.regulate_internal_forces
         model = self._model
         reuse = reuse_model and model is not None and model[0] is contact
-        flags |= BUILD_ROWS  # at the geometry of the model tick (a servo tick keeps it)
+        rows_request = (contact.no_correction, contact.no_correction, cop, has_cop)
         if not reuse:
-            flags |= GATHER
+            flags |= MODEL_TICK
             if supports or not layout.all_flat or (regulate and request[3]):  # the geometry is needed before the tick
-                self._gather(contact, supports)
-                internal_rows(contact.work.arrays, solve.work.arrays, cop, has_cop, INTERNAL_BASE)
+                self._gather(contact, solve, supports)
+                self._run(contact, solve, stack, rows_request, BUILD_ROWS)
                 flags &= ~(GATHER | BUILD_ROWS)
+        elif solve.stamp != self._model_ticks:
+            flags |= LEVEL_OPERATORS
         W_regulated = solve.work.views[InternalWork].W_regulated
         if regulate:
             flags |= REGULATE
@@ -547,21 +530,18 @@ class WholeBodyController:
         correction = contact.no_correction
         if internal.correction is not None and internal.correction.shape == correction.shape:
             correction = np.asarray(internal.correction, dtype=float)
-        arguments = (stack.arrays, contact.work.arrays, solve.work.arrays, (reference, correction, cop, has_cop),
-                     self.effort_limits)
-        if reuse:
-            levels_ready = solve.stamp == self._model_ticks
-            solve_tick(robot.bias, robot.frame_work.arrays, *arguments, flags | (0 if levels_ready else LEVEL_OPERATORS))
-        else:
+        tick_request = (reference, correction, cop, has_cop)
+        if not reuse:
             self._model_ticks += 1
             self._space = None
-            status = model_tick(robot.mass_matrix_inverse, robot.bias, robot.frame_work.arrays, *arguments, flags)
-            if status != 0:
-                self._model = None
-                return self._reject(f"contact space: {CONTACT_SPACE_FAILURES[status]}")
+            self._model = None
+        status = self._run(contact, solve, stack, tick_request, flags)
+        if status != 0:
+            return self._reject(f"contact space: {CONTACT_SPACE_FAILURES[status]}")
+        if not reuse:
             self._model = (contact, robot.update_count)
         solve.stamp = self._model_ticks
-        flags &= ~GATHER  # what follows re-solves at this tick's geometry
+        flags &= ~(GATHER | CONTACT_OPERATORS)  # what follows solves again with this tick's contact operators
         if one_sided:
             operators = contact.work.views[ContactWork]
             for _ in range(bound_rows(level_list)):  # rows are only added: bounded by their number
@@ -571,9 +551,7 @@ class WholeBodyController:
                 active = enforced_levels(level_list, selected)
                 solve = self._solve(contact, active)
                 stack = self._stacked(solve, active)
-                solve_tick(robot.bias, robot.frame_work.arrays, stack.arrays, contact.work.arrays, solve.work.arrays,
-                           (reference, correction, cop, has_cop), self.effort_limits,
-                           flags | LEVEL_OPERATORS | BUILD_ROWS)
+                self._run(contact, solve, stack, tick_request, flags | BUILD_ROWS | LEVEL_OPERATORS)
                 solve.stamp = self._model_ticks
         result = PrefixCopy(solve.work)
         finite = bool(result.field("flags")[FINITE])
@@ -582,9 +560,8 @@ class WholeBodyController:
                        float(result.field("linkage_kappa")[0]), bool(result.field("flags")[VIOLATED]))
             plan, again = self.planner.after(geometry, W_regulated, result.field("wrenches"), plan, summary)
             if again:
-                solve_tick(robot.bias, robot.frame_work.arrays, stack.arrays, contact.work.arrays, solve.work.arrays,
-                           (plan.reference, correction, cop, has_cop), self.effort_limits,
-                           flags & ~(WITH_LINKAGE | BUILD_ROWS))
+                self._run(contact, solve, stack, (plan.reference, correction, cop, has_cop),
+                          flags & ~(WITH_LINKAGE | BUILD_ROWS | LEVEL_OPERATORS))
                 result = PrefixCopy(solve.work)
                 finite = bool(result.field("flags")[FINITE])
                 self.planner.check_applied(geometry, plan, result.field("codes"))
@@ -605,22 +582,29 @@ class WholeBodyController:
                              sensed_wrenches=None if sensed_wrenches is None else np.asarray(sensed_wrenches,
                                                                                               dtype=float))
 
+    def _run(self, contact: _ContactSet, solve: _Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
+        """``engine_tick`` on these buffers at the robot's state."""
+        robot = self.robot
+        return engine_tick(robot.mass_matrix_inverse, robot.bias, robot.frame_work.arrays, stack.arrays,
+                           contact.work.arrays, solve.work.arrays, request, self.effort_limits, flags)
+
     @staticmethod
     def _stacked(solve: _Solve, levels: list[TaskLevel]) -> WorkArrays:
         """The solve's own stack with the rows of ``levels`` copied in."""
         stack_into(levels, solve.stack.views[StackArrays])
         return solve.stack
 
-    def _gather(self, contact: _ContactSet, supports: Sequence[ContactSupport | None] | None) -> None:
-        """The contact geometry now, with the supports' normals and motion applied."""
-        gather_geometry(*self.robot.frame_work.arrays, *contact.work.arrays)
+    def _gather(self, contact: _ContactSet, solve: _Solve, supports: Sequence[ContactSupport | None] | None) -> None:
+        """The contact geometry now (into ``contact``; ``solve``: any of its buffers), with the
+        supports' normals and motion applied."""
+        self._run(contact, solve, solve.stack, (contact.no_correction,) * 4, GATHER)
         if supports or not contact.layout.all_flat:  # else nothing to apply: flat soles on the floor
             apply_supports(contact.geometry, list(supports or ()))
 
     def _band(self, contact: _ContactSet, levels: list[TaskLevel]) -> TickResult:
         """κ and rank of every level with all its bound rows (``_diagnostics``)."""
         solve = self._solve(contact, levels)
-        level_operators(self._stacked(solve, levels).arrays, contact.work.arrays, solve.work.arrays)
+        self._run(contact, solve, self._stacked(solve, levels), (contact.no_correction,) * 4, LEVEL_OPERATORS)
         solve.stamp = None  # its level operators are of the band, not of a solve
         return solve.work.views[TickResult]
 
@@ -630,19 +614,18 @@ class WholeBodyController:
         """The full internal-force plan for the request now (for the last tick's net wrench) and the
         sensed internal forces, without computing torques (e.g. to start a new contact set's
         references where the robot is)."""
-        contact = self._contact_set(tuple(contact_names))
-        work = contact_work(contact.layout, self.robot.nv)  # the kept geometry stays the model tick's
-        geometry = work_geometry(contact.layout, work)
-        gather_geometry(*self.robot.frame_work.arrays, *work.arrays)
-        if supports or not contact.layout.all_flat:
-            apply_supports(geometry, list(supports or ()))
-        rows = WorkArrays((InternalWork, internal_work_shapes(len(contact.labels), contact.layout.ns,
-                                                              self.robot.n_actuated)))
-        (cop, has_cop, *_), request = internal_reference.prepared(contact.layout.contacts)
-        internal_rows(work.arrays, rows.arrays, cop, has_cop, 0)  # a buffer holding only an InternalWork
-        W_regulated = rows.views[InternalWork].W_regulated
-        return (self.planner.preview(geometry, W_regulated, request, internal_reference.shift, self.robot.com()),
-                _sensed(geometry, W_regulated, sensed_wrenches))
+        kept = self._contact_set(tuple(contact_names))
+        layout = kept.layout  # gathered into a set of its own: the kept geometry stays the model tick's
+        contact = _ContactSet(layout, contact_work(layout, self.robot.nv, self.robot.robot.friction_coefficient),
+                              kept.labels, kept.no_correction)
+        solve = self._solve(contact, [])
+        (cop, has_cop, *_), request = internal_reference.prepared(layout.contacts)
+        self._gather(contact, solve, supports)
+        self._run(contact, solve, solve.stack, (kept.no_correction, kept.no_correction, cop, has_cop), BUILD_ROWS)
+        W_regulated = solve.work.views[InternalWork].W_regulated
+        return (self.planner.preview(contact.geometry, W_regulated, request, internal_reference.shift,
+                                     self.robot.com()),
+                _sensed(contact.geometry, W_regulated, sensed_wrenches))
 
     def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
                      band: TickResult | None) -> list[LevelResult]:

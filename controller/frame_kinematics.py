@@ -118,7 +118,8 @@ def _placements_into(placements: np.ndarray, com: np.ndarray, frames: FrameArray
             frames.positions[f, a] = row[9 + a]
             for b in range(3):
                 frames.rotations[f, a, b] = row[3 * b + a]
-    frames.com[:] = com
+    for a in range(3):
+        frames.com[a] = com[a]
 
 
 @njit(cache=True)
@@ -137,8 +138,10 @@ def frame_kinematics(J: np.ndarray, dJ: np.ndarray, v: np.ndarray, placements: n
     are left as they are (zero from allocation)."""
     frames = frame_views(floats, ints, table)
     _placements_into(placements, com, frames)
-    frames.com_jacobian[:] = com_jacobian
-    frames.com_drift[:] = com_drift
+    for a in range(3):
+        frames.com_drift[a] = com_drift[a]
+        for j in range(com_jacobian.shape[1]):
+            frames.com_jacobian[a, j] = com_jacobian[a, j]
     for f in range(frames.positions.shape[0]):
         px, py, pz = frames.positions[f, 0], frames.positions[f, 1], frames.positions[f, 2]
         jac = frames.jacobians[f]

@@ -37,7 +37,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from wbosc.controller.linalg import cholesky_inverse_into, orthonormal_rows_into, symmetric_eigen
+from wbosc.controller.linalg import (
+    cholesky_inverse_into,
+    copy_matrix,
+    copy_vector,
+    orthonormal_rows_into,
+    symmetric_eigen,
+)
 
 #: Eigenvalues of (W_int N)ᵀ(W_int N) below this fraction of the largest are treated as zero (κ above 1e7).
 RANK_TOLERANCE = 1e-14
@@ -120,8 +126,11 @@ def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
     W_com_pinv = W_com.T @ gram_inverse
     if first_is_flat:  # spanning vectors as rows
         spanning = np.zeros((ns - 6, ns))
-        spanning[:, :6] = -np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:])).T
-        spanning[:, 6:] = np.eye(ns - 6)
+        parameters = np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:]))
+        for c in range(ns - 6):
+            for a in range(6):
+                spanning[c, a] = -parameters[a, c]
+            spanning[c, 6 + c] = 1.0
     else:
         spanning = np.ascontiguousarray((np.eye(ns) - W_com_pinv @ W_com).T)
     basis = np.empty_like(spanning)
@@ -551,14 +560,18 @@ def plan_summary_into(anchors, flat, row_starts, com, wrenches, task_wrenches, r
     none does (the controllable projector, into ``controllable``, and κ(W_int N); else zeros
     and 1). Returns κ and whether any contact violates something."""
     W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
-    codes[:] = violations(wrenches, rotations, flat, half_sizes, row_starts, friction)
+    copy_vector(violations(wrenches, rotations, flat, half_sizes, row_starts, friction), codes)
     violated = bool(codes.any())
     kappa = 1.0
     controllable[:] = 0.0
     if with_linkage and not violated:
         _, _, _, projector, kappa = linkage(W_com, W, first_is_flat)
-        controllable[:] = projector
-    net[:] = W_com @ task_wrenches
+        copy_matrix(projector, controllable)
+    for a in range(6):
+        total = 0.0
+        for r in range(task_wrenches.shape[0]):
+            total += W_com[a, r] * task_wrenches[r]
+        net[a] = total
     return kappa, violated
 
 

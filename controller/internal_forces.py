@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit, uint64
 
 from wbosc.controller.contact_space import ContactSpace, contact_geometry
-from wbosc.controller.linalg import FAST, cholesky_inverse_into
+from wbosc.controller.linalg import FAST, cholesky_inverse_into, copy_matrix, copy_vector
 from wbosc.controller.work_arrays import block, matrix, square, vector
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel
@@ -231,7 +231,7 @@ def regulated_rows_into(anchors: np.ndarray, rotations: np.ndarray, flat: np.nda
     rows linear in the wrenches, Eq 57 solved with W_int - C reaches the targets at the final
     normal forces, not at a prediction."""
     internal_rows_into(anchors, rotations, flat, row_starts, W)
-    W_regulated[:] = W
+    copy_matrix(W, W_regulated)
     row = 0
     for i in range(flat.shape[0]):
         if flat[i]:
@@ -347,7 +347,7 @@ def internal_force_into(Jbar_s_T: np.ndarray, Z: np.ndarray, reference: np.ndarr
                 total += normal[c, d] * projected[d]
             gamma[c] = total
     else:  # D rank deficient (its Cholesky failed): least squares by SVD (allocates; rare)
-        gamma[:] = np.linalg.lstsq(D.copy(), residual.copy(), rcond=1e-10)[0]
+        copy_vector(np.linalg.lstsq(D.copy(), residual.copy(), rcond=1e-10)[0], gamma)
     for c in range(nz):
         value = gamma[c]
         for j in range(n):

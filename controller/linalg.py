@@ -27,6 +27,23 @@ from numba import njit, uint64
 FAST = {"contract"}
 
 
+@njit(cache=True)
+def copy_vector(source: np.ndarray, target: np.ndarray) -> None:
+    """target = source, elementwise (no shape check: the callers' shapes agree). An array slice
+    assignment in compiled code carries numba's shape-mismatch error, whose message formatting
+    is most of the machine code of a small kernel: kernels copy with these instead."""
+    for i in range(uint64(target.shape[0])):
+        target[i] = source[i]
+
+
+@njit(cache=True)
+def copy_matrix(source: np.ndarray, target: np.ndarray) -> None:
+    """target = source for 2-d arrays (``copy_vector``)."""
+    for i in range(target.shape[0]):
+        for j in range(uint64(target.shape[1])):
+            target[i, j] = source[i, j]
+
+
 @njit(cache=True, fastmath=FAST)
 def cholesky_upper_into(matrix: np.ndarray, upper: np.ndarray) -> bool:
     """``upper`` (n x n) such that ``upperᵀ upper = matrix``, from the lower triangle of
@@ -191,8 +208,8 @@ def solve_into(matrix: np.ndarray, right: np.ndarray, out: np.ndarray, work: np.
     small (6 x 6) blocks whose inverse parameterises a null space; ``work`` (n x n) scratch.
     False when a pivot vanishes."""
     n, width = matrix.shape[0], right.shape[1]
-    work[:, :] = matrix
-    out[:, :] = right
+    copy_matrix(matrix, work)
+    copy_matrix(right, out)
     for c in range(n):
         pivot = c
         for i in range(c + 1, n):

@@ -37,6 +37,8 @@ from wbosc.controller.linalg import (
     FAST,
     cholesky_inverse_into,
     cholesky_solve_rows_into,
+    copy_matrix,
+    copy_vector,
     condition_number,
     nonzero_columns_into,
     product_into,
@@ -207,8 +209,8 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray
         J_prec = work.J_prec[start:end]
         J_prec_phi = work.J_prec_phi[start:end]
         if k == 0:  # N*_prec(0) = I
-            J_prec[:] = J_star
-            J_prec_phi[:] = work.J_star_phi[start:end]
+            copy_matrix(J_star, J_prec)
+            copy_matrix(work.J_star_phi[start:end], J_prec_phi)
         else:  # Eq 36 with Eq 43
             coupling = block(work.coupling, rows, start)
             product_transposed_into(J_star, work.Jbar_T[:start], coupling)
@@ -231,7 +233,7 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray
                 for j in range(uint64(J_star.shape[1])):
                     trace += work.J_star_phi[start + i, j] * J_star[i, j]
             truncated, rank = psd_pseudo_inverse(inverse_inertia.copy(), TRUNCATION * trace)
-            inertia[:] = truncated
+            copy_matrix(truncated, inertia)
         product_into(inertia, J_prec_phi, work.Jbar_T[start:end])  # J̄*ᵀ = Λ* J*_{k|prec(k)} Φ (Φ, Λ* symmetric)
         work.kappas[k] = kappa
         work.ranks[k] = rank
@@ -261,7 +263,7 @@ def level_torques_into(work: LevelWork, Phi: np.ndarray, upper: np.ndarray, lowe
         rows = end - start
         force = forces[start:end]
         if stack.force_control[k]:
-            force[:] = reference_all[start:end]  # Eq 42
+            copy_vector(reference_all[start:end], force)  # Eq 42
         else:  # Eq 38-40
             residual = work.rows[start:end]
             for i in range(rows):

@@ -28,7 +28,9 @@ def orientation_rows(goal: np.ndarray, rotation: np.ndarray, frame_jacobian: np.
                      reference: np.ndarray, error: np.ndarray, velocity_error: np.ndarray) -> None:
     """An orientation task's evaluation in one call: the angular rows of the frame's Jacobian and
     drift, ``rotation_error`` and ``pd_motion_into``."""
-    error[:] = rotation_error(goal, rotation)
+    rotated = rotation_error(goal, rotation)
+    for r in range(3):
+        error[r] = rotated[r]
     for r in range(3):
         drift[r] = frame_drift[3 + r]
         for j in range(frame_jacobian.shape[1]):
