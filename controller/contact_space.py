@@ -50,7 +50,6 @@ from wbosc.controller.linalg import (
     product_into,
     solve_into,
     sparse_product_into,
-    transpose_into,
 )
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel
@@ -198,7 +197,6 @@ class ContactWork(NamedTuple):
     Z: np.ndarray  # (ns, n) rows 0..internal-1: orthonormal basis of null(Φ), as rows
     Phi_tilde: np.ndarray  # (n, n) Φ + Z Zᵀ (lower triangle)
     upper: np.ndarray  # (n, n) its Cholesky factor U, Uᵀ U = Φ + Z Zᵀ
-    lower: np.ndarray  # (n, n) Uᵀ
     square: np.ndarray  # (ns, ns) scratch
     projected_drift: np.ndarray  # (ns,) scratch: J_s A⁻¹ (b + g) - J̇_s v
     base_block: np.ndarray  # (6, 6) scratch: the first (flat) contact's base columns, transposed
@@ -231,12 +229,12 @@ def contact_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> Co
                        matrix(floats, table, 6), matrix(floats, table, 7), matrix(floats, table, 8),
                        matrix(floats, table, 9), vector(floats, table, 10), matrix(floats, table, 11),
                        matrix(floats, table, 12), matrix(floats, table, 13), matrix(floats, table, 14),
-                       matrix(floats, table, 15), vector(floats, table, 16), matrix(floats, table, 17),
-                       matrix(floats, table, 18), matrix(floats, table, 19), matrix(floats, table, 20),
-                       matrix(floats, table, 21), matrix(floats, table, 22), vector(floats, table, 23),
-                       int_matrix(ints, table, 24), int_vector(ints, table, 25), int_vector(ints, table, 26),
-                       int_vector(ints, table, 27), int_vector(ints, table, 28), int_vector(ints, table, 29),
-                       int_vector(ints, table, 30), int_vector(ints, table, 31), int_vector(ints, table, 32))
+                       vector(floats, table, 15), matrix(floats, table, 16),
+                       matrix(floats, table, 17), matrix(floats, table, 18), matrix(floats, table, 19),
+                       matrix(floats, table, 20), matrix(floats, table, 21), vector(floats, table, 22),
+                       int_matrix(ints, table, 23), int_vector(ints, table, 24), int_vector(ints, table, 25),
+                       int_vector(ints, table, 26), int_vector(ints, table, 27), int_vector(ints, table, 28),
+                       int_vector(ints, table, 29), int_vector(ints, table, 30), int_vector(ints, table, 31))
 
 
 def contact_work(layout: ContactLayout, nv: int, friction: float = 0.0) -> WorkArrays:
@@ -247,7 +245,7 @@ def contact_work(layout: ContactLayout, nv: int, friction: float = 0.0) -> WorkA
         "X": (float, (ns, nv)), "gram": (float, (ns, ns)), "factor": (float, (ns, ns)),
         "Lambda_s": (float, (ns, ns)), "Jbar_s_T": (float, (ns, nv)), "Psi_u": (float, (nv, n)),
         "free_acceleration": (float, (nv,)), "Z": (float, (ns, n)), "Phi_tilde": (float, (n, n)),
-        "upper": (float, (n, n)), "lower": (float, (n, n)), "square": (float, (ns, ns)),
+        "upper": (float, (n, n)), "square": (float, (ns, ns)),
         "projected_drift": (float, (ns,)), "base_block": (float, (6, 6)), "base_rows": (float, (6, ns)),
         "multipliers": (float, (6, ns)), "solve_square": (float, (6, 6)), "torque_rows": (float, (ns, n)),
         "half_sizes": (float, (k, 2)), "friction": (float, (1,)), "columns": (int, (ns, nv)), "counts": (int, (ns,)), "status": (int, (1,)),
@@ -426,7 +424,6 @@ def contact_operators_into(Minv: np.ndarray, h: np.ndarray, work: ContactWork) -
     if not cholesky_upper_into(Phi_tilde, work.upper):
         work.status[0] = 2
         return 2
-    transpose_into(work.upper, work.lower)
     work.status[0] = 0
     return 0
 

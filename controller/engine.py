@@ -57,10 +57,18 @@ from wbosc.controller.contact_space import (
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
 from wbosc.controller.frame_kinematics import FrameArrays, frame_views
-from wbosc.controller.linalg import copy_vector
-from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner, plan_summary_into
+from wbosc.controller.linalg import copy_matrix, copy_vector
+from wbosc.controller.internal_force_planning import (
+    InternalForcePlan,
+    InternalForcePlanner,
+    LinkageWork,
+    linkage_views,
+    linkage_work_shapes,
+    plan_summary_into,
+)
 from wbosc.controller.internal_forces import (
     InternalForceReference,
+    INTERNAL_FIELDS,
     InternalWork,
     internal_force_into,
     internal_force_labels,
@@ -113,9 +121,10 @@ class TickResult(NamedTuple):
 
 #: ``TickResult.flags`` entries.
 FINITE, VIOLATED, STATUS = 0, 1, 2
-#: Table rows at which a solve buffer's ``LevelWork`` and ``InternalWork`` start.
+#: Table rows at which a solve buffer's ``LevelWork``, ``InternalWork`` and ``LinkageWork`` start.
 LEVEL_BASE = len(TickResult._fields)
 INTERNAL_BASE = LEVEL_BASE + LEVEL_FIELDS
+LINKAGE_BASE = INTERNAL_BASE + INTERNAL_FIELDS
 #: Bits of ``engine_tick``'s ``flags``: what it computes (else it is in place) and how.
 GATHER = 1  # the contact geometry from the robot model's frames
 CONTACT_OPERATORS = 2  # Eq 5-12, 47
@@ -130,7 +139,7 @@ MODEL_TICK = GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS | SOLVE
 
 def solve_work(layout: ContactLayout, rows: Sequence[int], internal_rows: int, nv: int) -> WorkArrays:
     """The solve buffer of a contact set and level shape: ``TickResult``, ``LevelWork``,
-    ``InternalWork``."""
+    ``InternalWork``, ``LinkageWork``."""
     n, ns, k, levels = nv - 6, layout.ns, len(layout.contacts), len(rows)
     result = {"torques": (float, (n,)), "raw_torques": (float, (n,)), "wrenches": (float, (ns,)),
               "internal_forces": (float, (internal_rows,)), "internal_reference": (float, (internal_rows,)),
@@ -139,7 +148,8 @@ def solve_work(layout: ContactLayout, rows: Sequence[int], internal_rows: int, n
               "controllable": (float, (internal_rows, internal_rows)), "linkage_kappa": (float, (1,)),
               "ranks": (int, (levels,)), "codes": (int, (k,)), "flags": (int, (3,))}
     return WorkArrays((TickResult, result), (LevelWork, level_work_shapes(rows, nv)),
-                      (InternalWork, internal_work_shapes(internal_rows, ns, n)))
+                      (InternalWork, internal_work_shapes(internal_rows, ns, n)),
+                      (LinkageWork, linkage_work_shapes(internal_rows, ns)))
 
 
 @njit(cache=True)
@@ -152,9 +162,9 @@ def _result_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> Ti
 
 
 @njit(cache=True, fastmath={"contract"})
-def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: ContactWork, result: TickResult,
-               levels: LevelWork, internal: InternalWork, request: tuple, effort_limits: np.ndarray,
-               flags: int) -> None:
+def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: ContactWork, solve: tuple,
+               result: TickResult, levels: LevelWork, internal: InternalWork, request: tuple,
+               effort_limits: np.ndarray, flags: int) -> None:
     """Given the contact operators (Eq 5-12) and the level operators of ``stack``: Eq 33-43 →
     Eq 57 → saturation → Eq 6, 16-17, 26-30 and the planner's summary, into ``result``.
 
@@ -166,7 +176,7 @@ def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: 
     reference, correction, _, _ = request
     Z = contact.Z[: contact.internal[0]]
     raw = result.raw_torques
-    level_torques_into(levels, contact.Psi_u[6:], contact.upper, contact.lower, Z, contact.free_acceleration, stack,
+    level_torques_into(levels, contact.Psi_u[6:], contact.upper, Z, contact.free_acceleration, stack,
                        flags & USE_POSTURE != 0, raw, result.forces, result.level_torques)
     task_wrenches, wrenches = internal.task_wrenches, result.wrenches
     reaction_wrenches_into(contact.Jbar_s_T, contact.Lambda_s, contact.dJs_v, h, raw, task_wrenches)  # Eq 6
@@ -196,7 +206,8 @@ def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: 
         kappa, violated = plan_summary_into(contact.anchors, contact.flat, contact.row_starts, frames.com, wrenches,
                                             task_wrenches, contact.rotations, contact.half_sizes, contact.friction[0],
                                             internal.W_regulated, contact.first_is_flat[0] != 0,
-                                            flags & WITH_LINKAGE != 0, result.net, result.codes, result.controllable)
+                                            flags & WITH_LINKAGE != 0, result.net, result.codes, *solve, LINKAGE_BASE)
+        copy_matrix(linkage_views(*solve, LINKAGE_BASE).projector, result.controllable)
     else:  # nothing to plan
         result.net[:] = 0.0
         result.codes[:] = 0
@@ -247,13 +258,13 @@ def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, co
         regulated_rows_into(contact_arrays.anchors, contact_arrays.rotations, contact_arrays.flat,
                             contact_arrays.row_starts, cop, has_cop, internal.W, internal.W_regulated)
     if flags & LEVEL_OPERATORS:
-        level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, contact_arrays.lower, stack_arrays_.jacobian,
+        level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, stack_arrays_.jacobian,
                              stack_arrays_.level_ends, levels)
         copy_vector(levels.kappas, result.kappas)
         copy_vector(levels.ranks, result.ranks)
     if flags & SOLVE:
-        _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, result, levels, internal, request, effort_limits,
-                   flags)
+        _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, solve, result, levels, internal, request,
+                   effort_limits, flags)
     return 0
 
 
@@ -368,6 +379,10 @@ class _ContactSet:
 
     def __post_init__(self) -> None:
         self.geometry = work_geometry(self.layout, self.work)
+        k = len(self.layout.contacts)
+        #: a request of no internal force and no CoP target, for calls that solve nothing (its
+        #: array types are those of every request: one compilation of ``engine_tick``)
+        self.no_request = (self.no_correction, self.no_correction, np.zeros((k, 2)), np.zeros(k, dtype=np.bool_))
 
 
 @dataclass
@@ -554,16 +569,16 @@ class WholeBodyController:
                 self._run(contact, solve, stack, tick_request, flags | BUILD_ROWS | LEVEL_OPERATORS)
                 solve.stamp = self._model_ticks
         result = PrefixCopy(solve.work)
-        finite = bool(result.field("flags")[FINITE])
+        finite = bool(result.scalar("flags", FINITE))
         if regulate and finite:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
             summary = (result.field("net"), result.field("codes"), result.field("controllable"),
-                       float(result.field("linkage_kappa")[0]), bool(result.field("flags")[VIOLATED]))
+                       result.scalar("linkage_kappa"), bool(result.scalar("flags", VIOLATED)))
             plan, again = self.planner.after(geometry, W_regulated, result.field("wrenches"), plan, summary)
             if again:
                 self._run(contact, solve, stack, (plan.reference, correction, cop, has_cop),
                           flags & ~(WITH_LINKAGE | BUILD_ROWS | LEVEL_OPERATORS))
                 result = PrefixCopy(solve.work)
-                finite = bool(result.field("flags")[FINITE])
+                finite = bool(result.scalar("flags", FINITE))
                 self.planner.check_applied(geometry, plan, result.field("codes"))
         diagnostics = None
         if one_sided:
@@ -597,14 +612,14 @@ class WholeBodyController:
     def _gather(self, contact: _ContactSet, solve: _Solve, supports: Sequence[ContactSupport | None] | None) -> None:
         """The contact geometry now (into ``contact``; ``solve``: any of its buffers), with the
         supports' normals and motion applied."""
-        self._run(contact, solve, solve.stack, (contact.no_correction,) * 4, GATHER)
+        self._run(contact, solve, solve.stack, contact.no_request, GATHER)
         if supports or not contact.layout.all_flat:  # else nothing to apply: flat soles on the floor
             apply_supports(contact.geometry, list(supports or ()))
 
     def _band(self, contact: _ContactSet, levels: list[TaskLevel]) -> TickResult:
         """κ and rank of every level with all its bound rows (``_diagnostics``)."""
         solve = self._solve(contact, levels)
-        self._run(contact, solve, self._stacked(solve, levels), (contact.no_correction,) * 4, LEVEL_OPERATORS)
+        self._run(contact, solve, self._stacked(solve, levels), contact.no_request, LEVEL_OPERATORS)
         solve.stamp = None  # its level operators are of the band, not of a solve
         return solve.work.views[TickResult]
 

@@ -33,17 +33,22 @@ pressed with at least a small normal force (``automatic_tensions``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from wbosc.controller.linalg import (
+    JACOBI_ROWS,
     cholesky_inverse_into,
     copy_matrix,
-    copy_vector,
+    jacobi_into,
     orthonormal_rows_into,
-    symmetric_eigen,
+    product_into,
+    product_transposed_into,
+    solve_into,
 )
+from wbosc.controller.work_arrays import WorkArrays, block, matrix, square, vector
 
 #: Eigenvalues of (W_int N)ᵀ(W_int N) below this fraction of the largest are treated as zero (κ above 1e7).
 RANK_TOLERANCE = 1e-14
@@ -83,67 +88,179 @@ VIOLATION_NAMES = {PULLS: "pulls (normal force < 0)", OUTSIDE_CONE: "outside its
 
 @njit(cache=True)
 def com_rows(anchors: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, ns: int, com: np.ndarray) -> np.ndarray:
-    """W_com (6, ns): stacked contact wrenches -> net force and moment about the CoM (Eq 21)."""
-    W = np.zeros((6, ns))
-    for i in range(anchors.shape[0]):
-        s = row_starts[i]
-        r = anchors[i] - com
-        for a in range(3):
-            W[a, s + a] = 1.0
-        W[3, s + 1] = -r[2]
-        W[3, s + 2] = r[1]
-        W[4, s + 0] = r[2]
-        W[4, s + 2] = -r[0]
-        W[5, s + 0] = -r[1]
-        W[5, s + 1] = r[0]
-        if flat[i]:
-            for a in range(3):
-                W[3 + a, s + 3 + a] = 1.0
+    """W_com (``com_rows_into``, a new array)."""
+    W = np.empty((6, ns))
+    com_rows_into(anchors, flat, row_starts, com, W)
     return W
 
 
 @njit(cache=True)
-def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
-    """The pieces of Eq 25 for one contact set: W_com⁺, an orthonormal basis N of null(W_com),
-    (W_int N)⁺, the projector (W_int N)(W_int N)⁺ onto the internal forces internal wrenches can
-    change (with two feet, 7 coordinates of rank 6: one combination of the moments is the net
-    moment's) and κ(W_int N) (1 without internal forces).
+def com_rows_into(anchors: np.ndarray, flat: np.ndarray, row_starts: np.ndarray, com: np.ndarray,
+                  W: np.ndarray) -> None:
+    """W_com (6, ns): stacked contact wrenches -> net force and moment about the CoM (Eq 21)."""
+    W[:] = 0.0
+    for i in range(anchors.shape[0]):
+        s = row_starts[i]
+        rx, ry, rz = anchors[i, 0] - com[0], anchors[i, 1] - com[1], anchors[i, 2] - com[2]
+        for a in range(3):
+            W[a, s + a] = 1.0
+        W[3, s + 1] = -rz
+        W[3, s + 2] = ry
+        W[4, s + 0] = rz
+        W[4, s + 2] = -rx
+        W[5, s + 0] = -ry
+        W[5, s + 1] = rx
+        if flat[i]:
+            for a in range(3):
+                W[3 + a, s + 3 + a] = 1.0
+
+
+class LinkageWork(NamedTuple):
+    """The arrays of the virtual linkage (``linkage_into``) for ``ns`` contact rows and ``rows``
+    internal-force coordinates; those of varying width (the dimension of null(W_com) is at most
+    ns) row-major in flat fields."""
+
+    W_com: np.ndarray  # (6, ns) Eq 21
+    gram: np.ndarray  # (3, 36) W_com W_comᵀ, its factor, work
+    gram_inverse: np.ndarray  # (6, 6)
+    W_com_pinv: np.ndarray  # (ns, 6)
+    base: np.ndarray  # (6, 6) the first (flat) contact's columns of W_com
+    others: np.ndarray  # (6 · ns,) the other columns
+    parameters: np.ndarray  # (6 · ns,) base⁻¹ others
+    solve_square: np.ndarray  # (6, 6) scratch
+    spanning: np.ndarray  # (ns, ns) rows spanning null(W_com)
+    basis: np.ndarray  # (ns, ns) N as orthonormal rows (the first ``internal``)
+    M: np.ndarray  # (rows · ns,) W_int N, (rows, internal)
+    normal: np.ndarray  # (2, ns²) Mᵀ M, diagonalised; its eigenvectors
+    M_pinv: np.ndarray  # (ns · rows,) (W_int N)⁺, (internal, rows)
+    projector: np.ndarray  # (rows, rows) (W_int N)(W_int N)⁺
+
+
+#: Table rows of a ``LinkageWork``.
+LINKAGE_FIELDS = len(LinkageWork._fields)
+
+
+def linkage_work_shapes(rows: int, ns: int) -> dict[str, tuple[type, tuple[int, ...]]]:
+    """The ``LinkageWork`` layout."""
+    return {"W_com": (float, (6, ns)), "gram": (float, (3, 36)), "gram_inverse": (float, (6, 6)),
+            "W_com_pinv": (float, (ns, 6)), "base": (float, (6, 6)), "others": (float, (6 * ns,)),
+            "parameters": (float, (6 * ns,)), "solve_square": (float, (6, 6)), "spanning": (float, (ns, ns)),
+            "basis": (float, (ns, ns)), "M": (float, (rows * ns,)), "normal": (float, (2, ns * ns)),
+            "M_pinv": (float, (ns * rows,)), "projector": (float, (rows, rows))}
+
+
+@njit(cache=True)
+def linkage_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray, base: int) -> LinkageWork:
+    """``LinkageWork`` of a buffer whose table holds it from row ``base``."""
+    return LinkageWork(matrix(floats, table, base), matrix(floats, table, base + 1), matrix(floats, table, base + 2),
+                       matrix(floats, table, base + 3), matrix(floats, table, base + 4),
+                       vector(floats, table, base + 5), vector(floats, table, base + 6),
+                       matrix(floats, table, base + 7), matrix(floats, table, base + 8),
+                       matrix(floats, table, base + 9), vector(floats, table, base + 10),
+                       matrix(floats, table, base + 11), vector(floats, table, base + 12),
+                       matrix(floats, table, base + 13))
+
+
+@njit(cache=True)
+def linkage_into(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool, work: LinkageWork) -> tuple[float, int]:
+    """The pieces of Eq 25 for one contact set, into ``work``: W_com⁺, an orthonormal basis N of
+    null(W_com) (its rows ``basis[:internal]``), (W_int N)⁺, the projector (W_int N)(W_int N)⁺
+    onto the internal forces internal wrenches can change (with two feet, 7 coordinates of rank 6:
+    one combination of the moments is the net moment's) and κ(W_int N) (1 without internal
+    forces).
 
     W_com has full row rank whenever the contacts can support the robot (a flat contact, or three
     points not on a line): W_com⁺ = W_comᵀ (W_com W_comᵀ)⁻¹ is one 6 x 6 Cholesky. With a flat
     contact first its 6 columns B_1 are invertible and null(W_com) is spanned by the columns
     read off them (λ_1 = -B_1⁻¹ Σ_i B_i λ_i), as ``contact_space`` does for J_s, then made
     orthonormal (Gram-Schmidt); the predictions do not depend on the basis, κ needs an orthonormal
-    one. (W_int N)⁺ and κ come from one symmetric eigendecomposition (``symmetric_eigen``) of
-    (W_int N)ᵀ (W_int N) (eigenvalues below RANK_TOLERANCE of the largest truncated), every tick: nothing is kept
-    from an earlier one. No SVD."""
-    ns = W_com.shape[1]
-    gram_inverse = np.empty((6, 6))
-    ok = cholesky_inverse_into(W_com @ W_com.T, gram_inverse, np.empty((6, 6)), np.empty((6, 6)))
-    rows = W_int.shape[0]
-    if not ok:  # contacts that cannot carry every net wrench (e.g. two points): no internal forces
-        return np.zeros((ns, 6)), np.zeros((ns, 0)), np.zeros((0, rows)), np.zeros((rows, rows)), np.inf
-    W_com_pinv = W_com.T @ gram_inverse
-    if first_is_flat:  # spanning vectors as rows
-        spanning = np.zeros((ns - 6, ns))
-        parameters = np.linalg.solve(np.ascontiguousarray(W_com[:, :6]), np.ascontiguousarray(W_com[:, 6:]))
-        for c in range(ns - 6):
+    one. (W_int N)⁺ and κ come from one symmetric eigendecomposition of (W_int N)ᵀ (W_int N)
+    (Jacobi rotations up to ``JACOBI_ROWS`` rows, else LAPACK; eigenvalues below RANK_TOLERANCE of
+    the largest truncated), every tick: nothing is kept from an earlier one. No SVD.
+
+    Returns κ and the dimension of null(W_com)."""
+    ns, rows = W_com.shape[1], W_int.shape[0]
+    gram = square(work.gram[0], 6)
+    product_transposed_into(W_com, W_com, gram)
+    work.projector[:] = 0.0
+    if not cholesky_inverse_into(gram, work.gram_inverse, square(work.gram[1], 6), square(work.gram[2], 6)):
+        work.W_com_pinv[:] = 0.0  # contacts that cannot carry every net wrench (e.g. two points): no internal forces
+        return np.inf, 0
+    for j in range(ns):  # W_comᵀ (W_com W_comᵀ)⁻¹
+        for a in range(6):
+            total = 0.0
+            for b in range(6):
+                total += W_com[b, j] * work.gram_inverse[b, a]
+            work.W_com_pinv[j, a] = total
+    if first_is_flat:  # spanning vectors as rows: λ_1 = -B_1⁻¹ Σ_i B_i λ_i
+        others = ns - 6
+        spanning = work.spanning[:others]
+        right, parameters = block(work.others, 6, others), block(work.parameters, 6, others)
+        for a in range(6):
+            for b in range(6):
+                work.base[a, b] = W_com[a, b]
+            for c in range(others):
+                right[a, c] = W_com[a, 6 + c]
+        solve_into(work.base, right, parameters, work.solve_square)
+        spanning[:] = 0.0
+        for c in range(others):
             for a in range(6):
                 spanning[c, a] = -parameters[a, c]
             spanning[c, 6 + c] = 1.0
     else:
-        spanning = np.ascontiguousarray((np.eye(ns) - W_com_pinv @ W_com).T)
-    basis = np.empty_like(spanning)
-    N = np.ascontiguousarray(basis[: orthonormal_rows_into(spanning, basis, 1e-9)].T)
-    if N.shape[1] == 0 or rows == 0:
-        return W_com_pinv, N, np.zeros((N.shape[1], rows)), np.zeros((rows, rows)), 1.0
-    M = W_int @ N
-    values, vectors = symmetric_eigen(M.T @ M)
-    kept = values > RANK_TOLERANCE * values[-1]
-    scaled = vectors[:, kept] / values[kept]
-    M_pinv = (scaled @ vectors[:, kept].T) @ M.T
-    kappa = np.sqrt(values[-1] / values[0]) if kept[0] else np.inf
-    return W_com_pinv, N, M_pinv, M @ M_pinv, kappa
+        spanning = work.spanning
+        for i in range(ns):
+            for j in range(ns):
+                total = 0.0
+                for a in range(6):
+                    total += work.W_com_pinv[j, a] * W_com[a, i]
+                spanning[i, j] = (1.0 if i == j else 0.0) - total  # (I - W_com⁺ W_com)ᵀ
+    internal = orthonormal_rows_into(spanning, work.basis, 1e-9)
+    if internal == 0 or rows == 0:
+        return 1.0, internal
+    basis = work.basis[:internal]
+    M = block(work.M, rows, internal)
+    product_transposed_into(W_int, basis, M)
+    normal, vectors = square(work.normal[0], internal), square(work.normal[1], internal)
+    for a in range(internal):
+        for b in range(internal):
+            total = 0.0
+            for i in range(rows):
+                total += M[i, a] * M[i, b]
+            normal[a, b] = total
+    if internal > JACOBI_ROWS:
+        values, eigenvectors = np.linalg.eigh(normal.copy())
+        copy_matrix(eigenvectors, vectors)
+    else:
+        jacobi_into(normal, vectors, True)
+        values = np.empty(internal)
+        for a in range(internal):
+            values[a] = normal[a, a]
+    low, high = values.min(), values.max()
+    M_pinv = block(work.M_pinv, internal, rows)  # Σ_kept v vᵀ / λ Mᵀ
+    M_pinv[:] = 0.0
+    for e in range(internal):
+        if values[e] > RANK_TOLERANCE * high:
+            for a in range(internal):
+                weight = vectors[a, e] / values[e]
+                for b in range(internal):
+                    factor = weight * vectors[b, e]
+                    for i in range(rows):
+                        M_pinv[a, i] += factor * M[i, b]
+    product_into(M, M_pinv, work.projector)
+    return (np.sqrt(high / low) if low > RANK_TOLERANCE * high else np.inf), internal
+
+
+@njit(cache=True)
+def linkage(W_com: np.ndarray, W_int: np.ndarray, first_is_flat: bool):
+    """``linkage_into`` returning new arrays: W_com⁺, N (columns), (W_int N)⁺, the projector, κ."""
+    ns, rows = W_com.shape[1], W_int.shape[0]
+    work = LinkageWork(np.empty((6, ns)), np.empty((3, 36)), np.empty((6, 6)), np.empty((ns, 6)), np.empty((6, 6)),
+                       np.empty(6 * ns), np.empty(6 * ns), np.empty((6, 6)), np.empty((ns, ns)), np.empty((ns, ns)),
+                       np.empty(rows * ns), np.empty((2, ns * ns)), np.empty(ns * rows), np.empty((rows, rows)))
+    kappa, internal = linkage_into(W_com, W_int, first_is_flat, work)
+    N = np.ascontiguousarray(work.basis[:internal].T)
+    return work.W_com_pinv, N, work.M_pinv[: internal * rows].reshape((internal, rows)), work.projector, kappa
 
 
 @njit(cache=True)
@@ -155,23 +272,34 @@ def predict_wrenches(W_com_pinv, N, M_pinv, W_int, net, reference):
 
 @njit(cache=True)
 def violations(wrenches, rotations, flat, half_sizes, row_starts, friction, min_normal=0.0):
+    """``violations_into`` returning new codes."""
+    codes = np.zeros(rotations.shape[0], dtype=np.int64)
+    violations_into(wrenches, rotations, flat, half_sizes, row_starts, friction, min_normal, codes)
+    return codes
+
+
+@njit(cache=True)
+def violations_into(wrenches, rotations, flat, half_sizes, row_starts, friction, min_normal, codes) -> None:
     """Per contact: the first violated condition of Eq 26-30 (a code above, FEASIBLE if none); a
     normal force not above ``min_normal`` counts as pulling (a margin on Eq 26)."""
-    k = rotations.shape[0]
-    codes = np.zeros(k, dtype=np.int64)
-    for i in range(k):
+    for i in range(rotations.shape[0]):
         s = row_starts[i]
         R = rotations[i]
-        f = R.T @ wrenches[s : s + 3]
-        if not f[2] > min_normal:
+        f0, f1, f2 = wrenches[s], wrenches[s + 1], wrenches[s + 2]
+        tx = R[0, 0] * f0 + R[1, 0] * f1 + R[2, 0] * f2
+        ty = R[0, 1] * f0 + R[1, 1] * f1 + R[2, 1] * f2
+        normal = R[0, 2] * f0 + R[1, 2] * f1 + R[2, 2] * f2
+        codes[i] = FEASIBLE
+        if not normal > min_normal:
             codes[i] = PULLS
-        elif np.sqrt(f[0] * f[0] + f[1] * f[1]) > friction * f[2]:
+        elif np.sqrt(tx * tx + ty * ty) > friction * normal:
             codes[i] = OUTSIDE_CONE
         elif flat[i]:
-            m = R.T @ wrenches[s + 3 : s + 6]
-            if abs(m[1]) > half_sizes[i, 0] * f[2] or abs(m[0]) > half_sizes[i, 1] * f[2]:
+            m0, m1, m2 = wrenches[s + 3], wrenches[s + 4], wrenches[s + 5]
+            mx = R[0, 0] * m0 + R[1, 0] * m1 + R[2, 0] * m2
+            my = R[0, 1] * m0 + R[1, 1] * m1 + R[2, 1] * m2
+            if abs(my) > half_sizes[i, 0] * normal or abs(mx) > half_sizes[i, 1] * normal:
                 codes[i] = COP_OUTSIDE
-    return codes
 
 
 @njit(cache=True)
@@ -543,34 +671,39 @@ def plan_summary(anchors, flat, row_starts, com, wrenches, task_wrenches, rotati
                  first_is_flat, with_linkage):
     """``plan_summary_into`` returning new arrays: (net wrench, violation codes, controllable
     projector, κ, violated)."""
-    rows = W.shape[0]
-    net, codes, controllable = np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64), np.zeros((rows, rows))
-    kappa, violated = plan_summary_into(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations,
-                                        half_sizes, friction, W, first_is_flat, with_linkage, net, codes, controllable)
-    return net, codes, controllable, kappa, violated
+    rows, ns = W.shape
+    net, codes = np.zeros(6), np.zeros(rotations.shape[0], dtype=np.int64)
+    work = WorkArrays((LinkageWork, linkage_work_shapes(rows, ns)))
+    kappa, violated = plan_summary_into(anchors, flat.astype(np.int64), row_starts, com, wrenches, task_wrenches,
+                                        rotations, half_sizes, friction, W, first_is_flat, with_linkage, net, codes,
+                                        *work.arrays, 0)
+    return net, codes, work.views[LinkageWork].projector.copy(), kappa, violated
 
 
 @njit(cache=True)
 def plan_summary_into(anchors, flat, row_starts, com, wrenches, task_wrenches, rotations, half_sizes, friction, W,
-                      first_is_flat, with_linkage, net, codes, controllable) -> tuple[float, bool]:
+                      first_is_flat, with_linkage, net, codes, floats, ints, table, base) -> tuple[float, bool]:
     """What ``InternalForcePlanner.after`` needs of a tick's wrenches, computed inside the
     engine's tick: the net wrench about the CoM (W_com, Eq 21) of ``task_wrenches`` (into
-    ``net``), what each contact of ``wrenches`` violates (Eq 26-30, ``violations``; into
-    ``codes``), what ``linkage`` gives the plan of a feasible request when ``with_linkage`` and
-    none does (the controllable projector, into ``controllable``, and κ(W_int N); else zeros
-    and 1). Returns κ and whether any contact violates something."""
-    W_com = com_rows(anchors, flat, row_starts, wrenches.shape[0], com)
-    copy_vector(violations(wrenches, rotations, flat, half_sizes, row_starts, friction), codes)
-    violated = bool(codes.any())
+    ``net``), what each contact of ``wrenches`` violates (Eq 26-30, ``violations_into``; into
+    ``codes``), what ``linkage_into`` gives the plan of a feasible request when ``with_linkage``
+    and none does (the controllable projector, ``projector`` of the ``LinkageWork`` from table row
+    ``base``, and κ(W_int N); else zeros and 1). Returns κ and whether any contact violates
+    something."""
+    work = linkage_views(floats, ints, table, base)
+    com_rows_into(anchors, flat, row_starts, com, work.W_com)
+    violations_into(wrenches, rotations, flat, half_sizes, row_starts, friction, 0.0, codes)
+    violated = False
+    for i in range(codes.shape[0]):
+        violated |= codes[i] != FEASIBLE
     kappa = 1.0
-    controllable[:] = 0.0
+    work.projector[:] = 0.0
     if with_linkage and not violated:
-        _, _, _, projector, kappa = linkage(W_com, W, first_is_flat)
-        copy_matrix(projector, controllable)
+        kappa, _ = linkage_into(work.W_com, W, first_is_flat, work)
     for a in range(6):
         total = 0.0
         for r in range(task_wrenches.shape[0]):
-            total += W_com[a, r] * task_wrenches[r]
+            total += work.W_com[a, r] * task_wrenches[r]
         net[a] = total
     return kappa, violated
 

@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit, uint64
 
+from wbosc.controller.work_arrays import block as carray_block
+
 #: Multiply-add contraction only: no reassociation, no assumption about NaN or infinity (the
 #: engine checks its torques for both).
 FAST = {"contract"}
@@ -70,32 +72,38 @@ def cholesky_upper_into(matrix: np.ndarray, upper: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
-def transpose_into(matrix: np.ndarray, out: np.ndarray) -> None:
-    """out = matrixᵀ."""
-    for i in range(matrix.shape[0]):
-        for j in range(matrix.shape[1]):
-            out[j, i] = matrix[i, j]
-
-
 @njit(cache=True, fastmath=FAST)
-def cholesky_solve_rows_into(upper: np.ndarray, lower: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
-    """``out[r] = A⁻¹ rows[r]`` for every row, with A = upperᵀ upper (``cholesky_upper_into``)
-    and ``lower = upperᵀ``: a forward then a backward substitution per row, as row updates."""
-    n = upper.shape[0]
-    for r in range(rows.shape[0]):
-        for j in range(uint64(n)):
-            out[r, j] = rows[r, j]
-        for k in range(n):  # upperᵀ y = b
-            value = out[r, k] / upper[k, k]
-            out[r, k] = value
-            for i in range(uint64(k + 1), uint64(n)):
-                out[r, i] -= value * upper[k, i]
-        for k in range(n - 1, -1, -1):  # upper x = y
-            value = out[r, k] / upper[k, k]
-            out[r, k] = value
-            for i in range(uint64(k)):
-                out[r, i] -= value * lower[k, i]
+def cholesky_solve_rows_into(upper: np.ndarray, rows: np.ndarray, out: np.ndarray, scratch: np.ndarray) -> None:
+    """``out[r] = A⁻¹ rows[r]`` for every row, with A = upperᵀ upper (``cholesky_upper_into``): a
+    forward then a backward substitution on all rows at once, as updates of the (n x m) block of
+    right-hand sides (``scratch``, n · m entries at least), which vectorise across the rows."""
+    n, m = upper.shape[0], rows.shape[0]
+    width = uint64(m)
+    block = carray_block(scratch, n, m)
+    for i in range(n):
+        for r in range(width):
+            block[i, r] = rows[r, i]
+    for k in range(n):  # upperᵀ y = b
+        diagonal = upper[k, k]
+        for r in range(width):
+            block[k, r] /= diagonal  # a division, as a solve by rows did: the same numbers
+        for i in range(k + 1, n):
+            factor = upper[k, i]
+            if factor != 0.0:
+                for r in range(width):
+                    block[i, r] -= factor * block[k, r]
+    for k in range(n - 1, -1, -1):  # upper x = y
+        diagonal = upper[k, k]
+        for r in range(width):
+            block[k, r] /= diagonal
+        for i in range(k):
+            factor = upper[i, k]
+            if factor != 0.0:
+                for r in range(width):
+                    block[i, r] -= factor * block[k, r]
+    for r in range(m):
+        for i in range(uint64(n)):
+            out[r, i] = block[i, r]
 
 
 @njit(cache=True, fastmath=FAST)
@@ -288,19 +296,22 @@ def psd_pseudo_inverse(matrix: np.ndarray, threshold: float) -> tuple[np.ndarray
     return result, kept
 
 
-#: Symmetric matrices up to this size get their eigenvalues by Jacobi rotations (``_jacobi``),
+#: Symmetric matrices up to this size get their eigenvalues by Jacobi rotations (``jacobi_into``),
 #: larger ones from LAPACK: for a handful of rows a library call costs more than the arithmetic.
 JACOBI_ROWS = 6
 
 
 @njit(cache=True)
-def _jacobi(matrix: np.ndarray, with_vectors: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (unsorted) of a small symmetric matrix by cyclic Jacobi rotations (Golub &
-    Van Loan, Alg. 8.5.3) and, ``with_vectors``, the orthonormal eigenvectors (columns; else an
-    empty array); an off-diagonal entry at round-off of its diagonal pair is zeroed."""
-    a = matrix.copy()
+def jacobi_into(a: np.ndarray, vectors: np.ndarray, with_vectors: bool) -> None:
+    """Diagonalise a small symmetric matrix in place by cyclic Jacobi rotations (Golub & Van Loan,
+    Alg. 8.5.3): afterwards its diagonal holds the eigenvalues (unsorted) and, ``with_vectors``,
+    ``vectors`` (m x m) the orthonormal eigenvectors (columns); an off-diagonal entry at round-off
+    of its diagonal pair is zeroed."""
     m = a.shape[0]
-    vectors = np.eye(m) if with_vectors else np.zeros((0, 0))
+    if with_vectors:
+        for i in range(m):
+            for j in range(m):
+                vectors[i, j] = 1.0 if i == j else 0.0
     for _ in range(64):  # converges quadratically: a few sweeps
         rotated = False
         for p in range(m - 1):
@@ -337,30 +348,24 @@ def _jacobi(matrix: np.ndarray, with_vectors: bool) -> tuple[np.ndarray, np.ndar
                         vectors[r, q] = s * vrp + c * vrq
         if not rotated:
             break
-    return np.diag(a).copy(), vectors
-
-
-@njit(cache=True)
-def symmetric_eigen(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``np.linalg.eigh``: ascending eigenvalues and orthonormal eigenvectors (columns) of a
-    symmetric matrix, by Jacobi rotations up to ``JACOBI_ROWS`` rows."""
-    if matrix.shape[0] > JACOBI_ROWS:
-        values, vectors = np.linalg.eigh(matrix)
-        return values, np.ascontiguousarray(vectors)
-    values, vectors = _jacobi(matrix, True)
-    order = np.argsort(values)
-    return values[order], np.ascontiguousarray(vectors[:, order])
 
 
 @njit(cache=True)
 def condition_number(jacobian: np.ndarray, lost: float, gram: np.ndarray) -> float:
     """κ = σ_1 / σ_m of an (m, n) matrix, m <= n, from the eigenvalues of J Jᵀ (Eq 45, written
-    into ``gram``, m x m); infinite when σ_m² falls below ``lost`` (absolute: a projected Jacobian
-    whose every direction was taken by higher levels is all round-off, and σ_1 / σ_m of round-off
-    means nothing)."""
+    into ``gram``, m x m, and diagonalised there up to ``JACOBI_ROWS`` rows); infinite when σ_m²
+    falls below ``lost`` (absolute: a projected Jacobian whose every direction was taken by higher
+    levels is all round-off, and σ_1 / σ_m of round-off means nothing)."""
     product_transposed_into(jacobian, jacobian, gram)
-    values = _jacobi(gram, False)[0] if gram.shape[0] <= JACOBI_ROWS else np.linalg.eigvalsh(gram)
-    low, high = values.min(), values.max()
+    m = gram.shape[0]
+    if m > JACOBI_ROWS:
+        values = np.linalg.eigvalsh(gram)
+        low, high = values.min(), values.max()
+    else:
+        jacobi_into(gram, gram, False)
+        low = high = gram[0, 0]
+        for i in range(1, m):
+            low, high = min(low, gram[i, i]), max(high, gram[i, i])
     if high <= lost or low <= lost:
         return np.inf
     return math.sqrt(high / low)

@@ -137,6 +137,7 @@ class LevelWork(NamedTuple):
     square: np.ndarray  # (4, widest²) scratch
     residual: np.ndarray  # (2, n) scratch: the posture's residual and torque
     rows: np.ndarray  # (m,) scratch
+    transposed: np.ndarray  # (n · max(m, 1),) scratch: the right-hand sides of a solve, by column
     columns: np.ndarray  # (m, nv) int: the nonzero columns of each stacked row
     counts: np.ndarray  # (m,) int
     ranks: np.ndarray  # (levels,) int: directions kept
@@ -155,6 +156,7 @@ def level_work_shapes(rows: Sequence[int], nv: int) -> dict[str, tuple[type, tup
             "J_prec_phi": (float, (m, n)), "Jbar_T": (float, (m, n)), "inertias": (float, (levels, square)),
             "kappas": (float, (levels,)), "free_acceleration": (float, (m,)), "coupling": (float, (widest * m,)),
             "square": (float, (4, square)), "residual": (float, (2, n)), "rows": (float, (m,)),
+            "transposed": (float, (n * max(m, 1),)),
             "columns": (int, (m, nv)), "counts": (int, (m,)), "ranks": (int, (levels,))}
 
 
@@ -165,8 +167,8 @@ def level_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray, base: i
                      matrix(floats, table, base + 3), matrix(floats, table, base + 4), matrix(floats, table, base + 5),
                      vector(floats, table, base + 6), vector(floats, table, base + 7), vector(floats, table, base + 8),
                      matrix(floats, table, base + 9), matrix(floats, table, base + 10), vector(floats, table, base + 11),
-                     int_matrix(ints, table, base + 12), int_vector(ints, table, base + 13),
-                     int_vector(ints, table, base + 14))
+                     vector(floats, table, base + 12), int_matrix(ints, table, base + 13),
+                     int_vector(ints, table, base + 14), int_vector(ints, table, base + 15))
 
 
 @njit(cache=True, fastmath=FAST)
@@ -184,13 +186,13 @@ def _subtract_product(minuend: np.ndarray, left: np.ndarray, right: np.ndarray, 
 
 
 @njit(cache=True, fastmath=FAST)
-def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray, J_all: np.ndarray,
-                         level_ends: np.ndarray, work: LevelWork) -> None:
+def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, J_all: np.ndarray, level_ends: np.ndarray,
+                         work: LevelWork) -> None:
     """The model part of Eq 33-45: what depends on the state but not on the references.
 
     Per level k (rows ``level_ends[k-1]:level_ends[k]``): ``J*_k Φ = J_k Ψ Uᵀ``, ``J*_k``
-    (Eq 15, ``(J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0``, see ``contact_space``; ``upper`` and
-    ``lower = upperᵀ`` factor ``Φ + Z Zᵀ``), ``J*_{k|prec(k)}`` (Eq 36), Λ*, κ (Eq 45), the rank
+    (Eq 15, ``(J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0``, see ``contact_space``; ``upper``
+    factors ``Φ + Z Zᵀ``), ``J*_{k|prec(k)}`` (Eq 36), Λ*, κ (Eq 45), the rank
     kept and ``J̄*ᵀ = Λ* J*_{k|prec(k)} Φ``.
 
     ``N*_prec(k) = I - Σ_{i<k} J̄*_i J*_{i|prec(i)}`` (Eq 43) is never formed: ``J*_k N*_prec(k)`` is
@@ -200,7 +202,7 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray
     """
     nonzero_columns_into(J_all, work.columns, work.counts)
     sparse_product_into(J_all, work.columns, work.counts, Psi_u, 0, work.J_star_phi)  # J Ψ Uᵀ = J_k A⁻¹ (U N_s)ᵀ
-    cholesky_solve_rows_into(upper, lower, work.J_star_phi, work.J_star)  # Eq 15: J_k UN̄_s
+    cholesky_solve_rows_into(upper, work.J_star_phi, work.J_star, work.transposed)  # Eq 15: J_k UN̄_s
     start = 0
     for k in range(level_ends.shape[0]):
         end = level_ends[k]
@@ -241,7 +243,7 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray
 
 
 @njit(cache=True, fastmath=FAST)
-def level_torques_into(work: LevelWork, Phi: np.ndarray, upper: np.ndarray, lower: np.ndarray, Z: np.ndarray,
+def level_torques_into(work: LevelWork, Phi: np.ndarray, upper: np.ndarray, Z: np.ndarray,
                        acc0: np.ndarray, stack: StackArrays, use_posture: bool, torques: np.ndarray,
                        forces: np.ndarray, level_torques: np.ndarray) -> None:
     """The reference part of Eq 33-43 given ``level_operators_into``: forces, torques per level
@@ -292,7 +294,7 @@ def level_torques_into(work: LevelWork, Phi: np.ndarray, upper: np.ndarray, lowe
         symmetric_product_vector_into(Phi, torques, posture[0])
         for j in range(n):
             residual[0, j] = stack.posture_reference[j] - acc0[uint64(6) + j] - posture[0, j]
-        cholesky_solve_rows_into(upper, lower, residual, posture)
+        cholesky_solve_rows_into(upper, residual, posture, work.transposed)
         for c in range(Z.shape[0]):
             along = 0.0
             for j in range(n):
@@ -400,15 +402,15 @@ def level_results(levels: list[TaskLevel], forces: np.ndarray, level_torques: np
 
 
 @njit(cache=True)
-def _recursion(Psi_u: np.ndarray, upper: np.ndarray, lower: np.ndarray, Z: np.ndarray, acc0: np.ndarray,
+def _recursion(Psi_u: np.ndarray, upper: np.ndarray, Z: np.ndarray, acc0: np.ndarray,
                stack_floats: np.ndarray, stack_ints: np.ndarray, stack_table: np.ndarray, floats: np.ndarray,
                ints: np.ndarray, table: np.ndarray, use_posture: bool) -> None:
     """``level_operators_into`` then ``level_torques_into`` on a buffer of a ``LevelWork`` and a
     ``_Solution`` (``prioritized_torques``)."""
     stack = stack_views(stack_floats, stack_ints, stack_table)
     work = level_views(floats, ints, table, 0)
-    level_operators_into(Psi_u, upper, lower, stack.jacobian, stack.level_ends, work)
-    level_torques_into(work, Psi_u[6:], upper, lower, Z, acc0, stack, use_posture, vector(floats, table, LEVEL_FIELDS),
+    level_operators_into(Psi_u, upper, stack.jacobian, stack.level_ends, work)
+    level_torques_into(work, Psi_u[6:], upper, Z, acc0, stack, use_posture, vector(floats, table, LEVEL_FIELDS),
                        vector(floats, table, LEVEL_FIELDS + 1), matrix(floats, table, LEVEL_FIELDS + 2))
 
 
@@ -438,8 +440,7 @@ def prioritized_torques(
     work = WorkArrays((LevelWork, level_work_shapes(rows, nv)),
                       (_Solution, {"torques": (float, (n,)), "forces": (float, (sum(rows),)),
                                    "level_torques": (float, (len(rows), n))}))
-    _recursion(space.Psi_u, space.Phi_tilde_factor, np.ascontiguousarray(space.Phi_tilde_factor.T),
-               np.ascontiguousarray(space.Z.T), space.free_acceleration, *stack.arrays, *work.arrays,
+    _recursion(space.Psi_u, space.Phi_tilde_factor, np.ascontiguousarray(space.Z.T), space.free_acceleration, *stack.arrays, *work.arrays,
                posture_reference is not None)
     operators, solution = work.views[LevelWork], work.views[_Solution]
     return PrioritizedSolution(torques=solution.torques.copy(),

@@ -92,25 +92,34 @@ class WorkArrays:
                 kind, shape = rows[self.base[record] + i]
                 start = int(table[self.base[record] + i, 0])
                 located[name] = (kind, start, start + int(np.prod(shape)), shape)
+        self.first = self.locations[parts[0][0]]  # the first record's, what ``PrefixCopy`` copies
 
 
 class PrefixCopy:
     """A copy of the first record of a ``WorkArrays`` (its buffers' prefixes: one copy each), whose
     fields are views of the copy built on first access (``field``)."""
 
+    __slots__ = ("floats", "ints", "_locations", "_views")
+
     def __init__(self, work: WorkArrays) -> None:
         floats, ints = work.prefix
         self.floats = work.floats[:floats].copy()
         self.ints = work.ints[:ints].copy()
-        self._locations = next(iter(work.locations.values()))
+        self._locations = work.first
         self._views: dict[str, np.ndarray] = {}
 
     def field(self, name: str) -> np.ndarray:
+        """The field ``name`` (a view of the copy, built once)."""
         view = self._views.get(name)
         if view is None:
             kind, start, end, shape = self._locations[name]
             view = self._views[name] = (self.floats if kind is float else self.ints)[start:end].reshape(shape)
         return view
+
+    def scalar(self, name: str, index: int = 0) -> float | int:
+        """Entry ``index`` of the field ``name`` (without a view)."""
+        kind, start, _, _ = self._locations[name]
+        return (self.floats if kind is float else self.ints)[start + index].item()
 
 
 @intrinsic

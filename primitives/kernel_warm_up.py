@@ -10,7 +10,8 @@ every path a tick can take with the argument types the ticks use:
 
 * the robot model's update and kinematics-only update (frame kinematics, placements);
 * every standard task type in a primitive's task table, and each task evaluated alone (the
-  per-task kernels of a primitive whose rows vary), and any task given (a skill's other types);
+  per-task kernels of a primitive whose rows vary; a runner evaluates one task of each other type
+  its skill uses, which may need its scene);
 * the engine on kept stacks and on lists of levels, model ticks and servo ticks that reuse the
   operators, one-sided rows (their re-solves and the diagnostics' band), flat feet and a point
   contact (its surface frame), a moving support, sensed wrenches, fixed tensions, CoP targets,
@@ -23,8 +24,6 @@ every path a tick can take with the argument types the ticks use:
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
-
 import numpy as np
 
 from wbosc.controller.contact_supports import ContactSupport, SupportMotionEstimator
@@ -35,7 +34,6 @@ from wbosc.controller.robot_description import RobotDescription
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceControl
-from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
@@ -44,10 +42,21 @@ from wbosc.primitives.tasks.posture_task import PostureTask
 from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
 
 
-def warm_up_kernels(description: RobotDescription, tasks: Iterable[Task] = ()) -> float:
-    """Call every compiled kernel a tick can call (module docstring), then ``tasks`` (each
-    evaluated once, as it is: held and sensed by the caller); returns the seconds it took."""
+#: The kinds of contact set warmed up in this process: compiled code stays loaded, and a robot's
+#: arrays have the same types as any other's, so a warm-up is only redone for a robot with a kind
+#: of contact the earlier ones lacked (a point contact: its surface frame's kernel).
+_WARMED: set[tuple[bool, bool]] = set()
+
+
+def warm_up_kernels(description: RobotDescription) -> float:
+    """Call every compiled kernel a tick can call (module docstring) on a robot model of
+    ``description``'s, unless this process did for a robot with the same kinds of contact;
+    returns the seconds it took."""
     start = time.perf_counter()
+    kinds = {contact.kind for contact in description.contacts.values()}
+    key = ("flat" in kinds, bool(kinds - {"flat"}))
+    if key in _WARMED:
+        return time.perf_counter() - start
     robot = RobotModel(description)
     q = robot.q.copy()
     q[7:] = robot.home_joint_positions()
@@ -58,14 +67,13 @@ def warm_up_kernels(description: RobotDescription, tasks: Iterable[Task] = ()) -
     robot.update(q, v)
     flat = [name for name, contact in description.contacts.items() if contact.kind == "flat"]
     points = [name for name, contact in description.contacts.items() if contact.kind != "flat"]
-    feet = flat[:2]
+    feet = (flat + points)[:2]  # a pair to stand on (two feet), or what the robot has
     frame = f"contact:{feet[0]}"
     standard = [CoMTask("com"), OrientationTask("orientation", frame=frame),
                 PositionTask("position", frame=frame), GazeTask("gaze", frame=frame, axis=np.array([1.0, 0.0, 0.0]))]
     posture = PostureTask("posture", robot)
-    for task in (*standard, posture, *tasks):
-        if not task.goal_set:
-            task.hold(robot)
+    for task in (*standard, posture):
+        task.hold(robot)
         task.evaluate(robot)  # the per-task kernels
     controller = WholeBodyController(robot)
     control = InternalForceControl()
@@ -84,6 +92,7 @@ def warm_up_kernels(description: RobotDescription, tasks: Iterable[Task] = ()) -
     for step in range(5):
         estimator.add(0.001 * step, np.full(3, 0.001 * step), np.eye(3))
     load_trajectory_kernels()
+    _WARMED.add(key)
     return time.perf_counter() - start
 
 
@@ -97,12 +106,13 @@ def _levels_and_requests(robot: RobotModel, controller: WholeBodyController, fee
     bounds = TaskLevel(np.vstack([jacobian[2:3], -jacobian[2:3]]), np.zeros(2), np.array([1e3, -1e3]),
                        name="bounds", one_sided=True)  # one row violated, one holding: a re-solve and a band
     force = TaskLevel(jacobian[:1].copy(), drift[:1].copy(), np.zeros(1), force_control=True, name="force")
-    contacts = feet + points[:1]
+    contacts = feet + [name for name in points if name not in feet][:1]
     moving = [None] * len(feet) + [ContactSupport(normal=np.array([0.0, 0.0, 1.0]), acceleration=np.ones(3))]
+    pulled = InternalForceReference(tensions={"-".join(feet): 1e4})  # far beyond friction: pulled back
     for levels, names, request, supports in (
             ([bounds, com, force], feet, InternalForceReference(), None),
             ([com], contacts, InternalForceReference(auto_all=True), moving[: len(contacts)]),
-            ([com], feet, InternalForceReference(tensions={f"{feet[0]}-{feet[1]}": 1e4}), None)):
+            ([com], feet, pulled, None)):
         controller.compute(levels, None, names, request, supports=supports, sensed_wrenches=np.zeros((len(names), 6)))
         controller.compute(levels, robot.home_joint_positions(), names, request, reuse_model=True)
         controller.space  # noqa: B018 (packaged on request: its kernel)

@@ -35,13 +35,13 @@ from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
 from wbosc.primitives.goal_limits import check_goal, check_point
 from wbosc.primitives.internal_force_control import InternalForceControl, InternalForceGains
+from wbosc.primitives.kernel_warm_up import warm_up_kernels
 from wbosc.primitives.policies import gain_limits
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.posture_task import PostureTask
 from wbosc.primitives.trajectories import Ramp
-from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
 
 #: Condition number (Eq 45) above which a task is shown as infeasible.
 INFEASIBLE_CONDITION = 1e3
@@ -168,15 +168,17 @@ class BehaviorRunner:
         self._near_lower = self.robot.lower_limits + JOINT_LIMIT_TOLERANCE
         self.reset()
         self._kernel_task_types: set[str] = set()  # task types whose kernels are loaded
-        load_trajectory_kernels()
+        warm_up_kernels(self.robot.robot)  # the engine's, the task table's, the trajectories'
         self._load_kernels()
 
     def _load_kernels(self) -> None:
         """Compile or load now every kernel a task type of the skill's states evaluates with (one
         throwaway task per type not loaded yet: sensed, held and evaluated once at the start
         state), instead of at the first tick of the first state that uses one (measured with
-        numba's cache: reach.yaml's hand ramp took 11 ms, carry.yaml's first object task 9 ms;
-        the trajectories' kernels are loaded once, at construction)."""
+        numba's cache: reach.yaml's hand ramp took 11 ms, carry.yaml's first object task 9 ms).
+        The kernels every tick can call are loaded once, at construction (``warm_up_kernels``:
+        with a cache holding only the start-up kernels a planner re-solve froze the simulation
+        for 19 s)."""
         specs = {spec.type: spec for state in self.skill.states.values() if not state.abstract
                  for spec in (*state.tasks, *([state.posture] if state.posture is not None else []))
                  if spec.type not in self._kernel_task_types}

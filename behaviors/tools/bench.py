@@ -37,6 +37,7 @@ from wbosc.behaviors.tools.fixed_work import fixed_work_summary
 from wbosc.controller.plant import simulated_plant
 from wbosc.controller.robot_description import load_robot
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.kernel_warm_up import warm_up_kernels
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
@@ -109,14 +110,16 @@ def build_scenario(regulate_internal_forces: bool = True, model_rate: float | No
 
 
 def warm_up(loop: ServoLoop, primitive: ActionPrimitive) -> float:
-    """One untimed control tick (no physics step): numba compiles, or loads from its cache, every
-    kernel the tick uses. Returns the seconds it took.
+    """Every kernel a tick can call compiled or loaded from numba's cache (``warm_up_kernels``),
+    then one untimed control tick (no physics step): the primitive builds its stack. Returns the
+    seconds both took.
 
     Then the objects of the setup (models, modules, compiled kernels: ~150k) are moved out of
     the garbage collector's generations (:func:`~wbosc.behaviors.runtime.collector.freeze_setup_objects`):
     a full collection during the run would otherwise traverse them all (measured: one 0.3-0.7 s
     pause in a 2 s run)."""
     start = time.perf_counter()
+    warm_up_kernels(loop.robot.robot)
     loop.control(primitive)
     elapsed = time.perf_counter() - start
     freeze_setup_objects()
