@@ -2,8 +2,13 @@
 
 Subcommands are entries of :data:`COMMANDS`: adding one is a function that fills its argparse
 parser, a function that runs it, and one :class:`Command` line (see the REGISTRATION POINT below).
-The console script is :func:`wbosc.gui.cli.main`, which adds the live commands (GUI, teleop) on top
-of these, so this layer never imports the GUI.
+
+One path, top-down: the ``wbosc`` console script is :func:`wbosc.gui.cli.main`. It lists every
+subcommand (these, ``run`` and ``bench`` extended with their live options, plus ``gui`` and
+``teleop``), builds its parser with :func:`build_parser` and runs the chosen one with
+:func:`run_command`; a headless ``run`` or ``bench`` then calls the functions here. This module
+never calls back up (it imports nothing of the GUI); :func:`main` runs the headless commands alone
+(``python -m wbosc.behaviors.cli``).
 No input file, however broken, produces a Python traceback: problems are printed as
 ``file:line:col: severity: message`` and the exit code says what happened (0 ok, 1 problems,
 2 usage error).
@@ -63,16 +68,26 @@ def positive_int(text: str) -> int:
 
 # -- validate -----------------------------------------------------------------------------------
 def _validate_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("files", nargs="+", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("files", nargs="*", metavar="FILE", help="skill files (YAML)")
+    parser.add_argument("--robot", metavar="FILE", help="check a robot description (a shipped name or a YAML file) "
+                                                         "alone, as `wbosc describe` does")
     parser.add_argument("-q", "--quiet", action="store_true", help="print problems only, no 'ok' lines")
     parser.add_argument("--no-warnings", action="store_true", help="do not print warnings")
-    parser.add_argument("-W", "--warnings-as-errors", action="store_true", help="exit 1 on warnings too")
+    parser.add_argument("--strict", "-W", "--warnings-as-errors", dest="strict", action="store_true",
+                        help="warnings are errors: exit 1 on any (an unreachable goal, an unused template, ...)")
 
 
 def _validate(args: argparse.Namespace) -> int:
     from wbosc.behaviors.format.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
 
+    if not args.files and not args.robot:
+        print("wbosc validate: give skill files, or --robot FILE", file=sys.stderr)
+        return 2
     failed = False
+    if args.robot:
+        from wbosc.controller.robot_report import run_describe  # noqa: PLC0415
+
+        failed = run_describe(args.robot, findings_only=True) != 0
     for file in args.files:
         try:
             skill, problems = check_skill(file)
@@ -86,12 +101,24 @@ def _validate(args: argparse.Namespace) -> int:
             if problem.severity == "warning" and args.no_warnings:
                 continue
             print(problem, file=sys.stderr)
-        if skill is None or (warnings and args.warnings_as_errors):
+        if skill is None or (warnings and args.strict):
             failed = True
         elif not args.quiet:
             suffix = f" ({len(warnings)} warning{'s' if len(warnings) != 1 else ''})" if warnings else ""
             print(f"{file}: ok{suffix}")
     return 1 if failed else 0
+
+
+# -- describe -----------------------------------------------------------------------------------
+def _describe_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("robot", metavar="ROBOT", help="a shipped robot (g1, ...) or a robot description YAML file")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (summary and problems)")
+
+
+def _describe(args: argparse.Namespace) -> int:
+    from wbosc.controller.robot_report import run_describe  # noqa: PLC0415 (keeps `wbosc --help` fast)
+
+    return run_describe(args.robot, as_json=args.json)
 
 
 # -- schema -------------------------------------------------------------------------------------
@@ -129,7 +156,21 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 # -- run --------------------------------------------------------------------------------------------
+#: ``wbosc run --help``'s exit codes (those of :mod:`wbosc.behaviors.headless.run`, and the CLI's own).
+RUN_EXIT_CODES = """\
+exit codes (headless):
+  0  completed: a terminal state reached without a fall, every expectation met
+  1  not completed: a state timed out without a fallback, or the duration ran out
+  2  usage error, or the skill file has errors (file:line:col)
+  3  internal error (please report it)
+  4  stopped in safe mode: the robot fell, or a fault (non-finite state, saturation)
+  5  an expectation of the skill's expect: block failed (metrics.json's expectations say which)
+"""
+
+
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = RUN_EXIT_CODES
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
     parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
     parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
@@ -139,6 +180,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
                              "drawn from this seed (same seed, same run); default: exactly at home")
     parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--record", action=argparse.BooleanOptionalAction, default=None,
+                        help="write recording.mcap (replay with wbosc replay; default: on headless, off live)")
+    parser.add_argument("--record-every", type=positive_int, default=5,
+                        help="sample every Nth tick into the recording (default 5: 200 Hz)")
     parser.add_argument("--watch", action=argparse.BooleanOptionalAction, default=None,
                         help="hot-reload the skill file when it changes (default: on with the GUI, off headless)")
     parser.add_argument("--safe-mode", choices=SAFE_MODES, default="damping",
@@ -165,6 +210,8 @@ def run_headless_skill(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         safe_mode=args.safe_mode,
         saturation_time=args.saturation_time,
+        record=args.record is not False,
+        record_every=args.record_every,
     ))
 
 
@@ -182,6 +229,16 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model-rate", type=positive_float, metavar="HZ",
                         help="update the dynamic model and operators at HZ (dividing the 1 kHz servo rate); "
                              "also runs single-rate to report the tracking cost")
+    parser.add_argument("--amplitude", type=positive_float, metavar="M",
+                        help="four-contacts: the table top's vertical stroke amplitude (default the skill's, 0.02 m)")
+    parser.add_argument("--frequency", type=positive_float, metavar="HZ",
+                        help="four-contacts: the table top's stroke frequency (default the skill's, 0.6 Hz)")
+    parser.add_argument("--recording", metavar="SKILL.yaml",
+                        help="time the recorders on this skill (per tick, same run), the recording's size per "
+                             "simulated minute, and write a --minutes long recording to time wbosc replay on")
+    parser.add_argument("--minutes", type=positive_float, default=10.0,
+                        help="length of the long recording --recording writes (default 10)")
+    parser.add_argument("--out", help="output folder of --recording (default runs/recording-bench-<time>)")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -192,6 +249,13 @@ BENCH_SCENARIOS = ("standard", "four-contacts")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.recording:
+        from pathlib import Path  # noqa: PLC0415
+
+        from wbosc.behaviors.tools.recording_bench import main as recording_main  # noqa: PLC0415
+
+        return recording_main(args.recording, args.duration, args.minutes, Path(args.out) if args.out else None,
+                              args.json)
     if args.scenario == "four-contacts":
         if args.no_internal_forces or args.scaling or args.model_rate:
             print("wbosc bench: --no-internal-forces, --scaling and --model-rate apply to the standard scenario only",
@@ -199,7 +263,10 @@ def run_bench(args: argparse.Namespace) -> int:
             return 2
         from wbosc.behaviors.tools.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
 
-        return four_contacts_main(args.duration, args.json)
+        return four_contacts_main(args.duration, args.json, args.amplitude, args.frequency)
+    if args.amplitude or args.frequency:
+        print("wbosc bench: --amplitude and --frequency apply to the four-contacts scenario only", file=sys.stderr)
+        return 2
     if args.scaling:
         from wbosc.behaviors.tools.bench_scaling import main as scaling_main  # noqa: PLC0415
 
@@ -253,20 +320,48 @@ def run_soak(args: argparse.Namespace) -> int:
     return soak(args)
 
 
+# -- sweep ------------------------------------------------------------------------------------------
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", metavar="FILE", help="a skill with a sweep: block, or a sweep file (skill: PATH, sweep:)")
+    parser.add_argument("--jobs", "-j", type=positive_int, default=None,
+                        help="worker processes (default 1; with --ray: the CPUs Ray starts with here)")
+    parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                        help="run the cases on Ray: started on this machine, or the cluster at ADDRESS "
+                             "(needs pip install 'wbosc[ray]')")
+    parser.add_argument("--out", help="output folder (default runs/<sweep>-sweep-<timestamp>)")
+    parser.add_argument("--duration", type=positive_float, default=None,
+                        help="simulated seconds a case may run at most (default: the sweep's, else 60)")
+    parser.add_argument("--keep", choices=("failed", "all", "none"), default="failed",
+                        help="which cases keep their run folder (metrics, log, plots; default failed)")
+    parser.add_argument("--json", action="store_true", help="print cases, passed, wall_s, cases_per_s, workers as JSON")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    from wbosc.behaviors.tools.sweep.command import main as sweep_main  # noqa: PLC0415
+
+    return sweep_main(args)
+
+
 # -- REGISTRATION POINT: one Command per subcommand ----------------------------------------------
 COMMANDS: list[Command] = [
     Command("validate", "check skill files; print file:line:col problems", _validate_arguments, _validate),
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
+    Command("describe", "a robot's frames, joints, contacts and gaze at home; checks its description",
+            _describe_arguments, _describe),
     Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
     Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
             _experiments_arguments, _experiments),
     Command("soak", "a long headless run reporting memory, tick p99 and task-error drift over time",
             add_soak_arguments, run_soak),
+    Command("sweep", "run a skill over many cases (seeds, pushes, friction, masses, motion, noise) on a process "
+                     "pool or Ray: a table, a summary, margin maps", add_sweep_arguments, run_sweep),
 ]
 
 
 def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
+    """The ``wbosc`` parser with one subcommand per entry of ``commands``."""
     parser = argparse.ArgumentParser(
         prog="wbosc", description="Whole-body operational space control: skills, simulation, tools."
     )
@@ -275,30 +370,35 @@ def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentPar
     for command in commands:
         sub_parser = sub.add_parser(command.name, help=command.help, description=command.help)
         command.add_arguments(sub_parser)
-        sub_parser.set_defaults(_run=command.run)
+        sub_parser.set_defaults(run_command=command.run)
     return parser
 
 
-def main(argv: Sequence[str] | None = None, commands: Sequence[Command] = COMMANDS) -> int:
-    """Parse ``argv`` against ``commands`` and run the chosen one (exit code)."""
-    parser = build_parser(commands)
-    args = parser.parse_args(argv)
+def run_command(args: argparse.Namespace) -> int:
+    """Run the subcommand ``args`` were parsed for (by :func:`build_parser`); its exit code. The
+    last line of defence: no traceback reaches the user (one clear line instead; WBOSC_DEBUG=1
+    shows it), Ctrl-C is 130, a closed pipe (``wbosc schema | head``) is not an error."""
     try:
-        return int(args._run(args) or 0)
+        return int(args.run_command(args) or 0)
     except KeyboardInterrupt:
         return 130
-    except BrokenPipeError:  # `wbosc schema | head`
+    except BrokenPipeError:
         try:
             sys.stdout = open("/dev/null", "w")  # noqa: SIM115 (silence the flush at exit)
         except OSError:
             pass
         return 0
-    except Exception as exc:  # last line of defence: one clear line, the traceback on request
+    except Exception as exc:
         if os.environ.get("WBOSC_DEBUG"):
             raise
         print(f"wbosc {args.command}: internal error: {type(exc).__name__}: {exc} "
               "(set WBOSC_DEBUG=1 for the traceback; please report it)", file=sys.stderr)
         return 3
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The headless commands alone (the console script, :func:`wbosc.gui.cli.main`, has them all)."""
+    return run_command(build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

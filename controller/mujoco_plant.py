@@ -35,7 +35,7 @@ URDF link to its MuJoCo body and the link origin's offset in it.
 
 from __future__ import annotations
 
-import re
+import difflib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -45,7 +45,7 @@ from numba import njit
 
 from wbosc.controller.mesh_cache import readable_mesh
 from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
-from wbosc.controller.mujoco_geometry import scene_geometry
+from wbosc.controller.mujoco_geometry import drawn_bodies, scene_geometry
 from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import ContactSurface, RobotDescription, RobotDescriptionError
@@ -59,15 +59,12 @@ from wbosc.controller.scene import (
 from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.controller.state_conversion import pinocchio_state, pinocchio_to_mujoco
 
-_MUJOCO_COMPILER_TAG = (
-    '<mujoco><compiler strippath="false" discardvisual="false" fusestatic="true"/></mujoco>'
-)
+#: MuJoCo's options for a URDF (its ``<mujoco><compiler .../></mujoco>`` element).
+_MUJOCO_COMPILER = {"strippath": "false", "discardvisual": "false", "fusestatic": "true"}
 #: Penetration of the lowest sole sphere in the home pose (m): starts in contact without a drop
 #: or a bounce; standing, the G1's sole spheres settle 0.55-0.65 mm deep with MuJoCo's default
 #: contact softness.
 HOME_PENETRATION = 5e-4
-#: Pelvis height below which :meth:`MujocoPlant.fallen` reports a fall (m).
-FALLEN_PELVIS_HEIGHT = 0.45
 FLOOR_NAME = "floor"
 #: At home, flat-contact bodies whose lowest geom is within this height (m) of the lowest are feet.
 FOOT_HEIGHT_TOLERANCE = 0.05
@@ -81,33 +78,39 @@ def _matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
     return quat
 
 
-def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
-    """The complete MuJoCo spec: URDF robot + free joint + motors + floor + light + scene."""
-    # urdf_text() makes the mesh paths absolute, so compiling from the string resolves them;
-    # meshes in formats MuJoCo cannot read are replaced by cached conversions.
-    urdf = re.sub(r'(filename\s*=\s*")([^"]*)(")',
-                  lambda match: match.group(1) + str(readable_mesh(Path(match.group(2)))) + match.group(3),
-                  robot.urdf_text())
-    text, count = re.subn(
-        r"(<robot\b[^>]*>)",
-        lambda match: match.group(1) + _MUJOCO_COMPILER_TAG,
-        urdf,
-        count=1,
-    )
-    if count != 1:
-        raise RobotDescriptionError(f"{robot.urdf_path}: no <robot> element")
+def _robot_spec(robot: RobotDescription) -> mujoco.MjSpec:
+    """The robot alone, with a free joint on its root body and an effort limit on every hinge
+    (``actfrcrange``): a URDF compiled by MuJoCo, or an MJCF robot reduced to the same
+    (:func:`wbosc.controller.mjcf_robot.robot_spec`)."""
+    if robot.is_mjcf:
+        from wbosc.controller.mjcf_robot import robot_spec  # noqa: PLC0415 (MJCF robots only)
+
+        return robot_spec(robot.robot_file, robot.root_body, robot.armature, str(robot.source))
+    # the mesh paths absolute, so compiling from the string resolves them; meshes in formats
+    # MuJoCo cannot read replaced by cached conversions
+    text = robot.urdf_text(mesh_file=readable_mesh, mujoco_compiler=_MUJOCO_COMPILER)
     try:
         spec = mujoco.MjSpec.from_string(text)
     except ValueError as exc:  # MuJoCo's parser on the URDF the description names
-        raise RobotDescriptionError(f"{robot.source}: MuJoCo cannot read the URDF {robot.urdf_path}: {exc}") from exc
-    spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-
+        raise RobotDescriptionError(f"{robot.source}: MuJoCo cannot read the URDF {robot.robot_file}: {exc}") from exc
     root = spec.body(robot.root_body)
     if root is None:
         raise RobotDescriptionError(f"{robot.source}: root_body '{robot.root_body}' is not a URDF link")
     root.add_freejoint(name=f"{robot.root_body}_freejoint")
+    for joint in spec.joints:
+        if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
+            joint.armature = robot.armature or 0.0
+            joint.damping = np.zeros(3)  # the controller's model has no joint damping or friction
+            joint.frictionloss = 0.0
+    return spec
+
+
+def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep: float) -> mujoco.MjSpec:
+    """The complete MuJoCo spec: the robot (free joint) + motors + floor + light + scene."""
+    spec = _robot_spec(robot)
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
 
     friction = [robot.friction_coefficient, 0.005, 0.0001]
     for contact in robot.contacts.values():
@@ -140,12 +143,9 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
             continue
-        effort = float(joint.actfrcrange[1])  # the URDF <limit effort=...>
+        effort = float(joint.actfrcrange[1])  # the URDF <limit effort=...>, an MJCF's actuatorfrcrange
         if not effort > 0:
-            raise RobotDescriptionError(f"{robot.urdf_path}: joint '{joint.name}' has no effort limit")
-        joint.armature = robot.armature
-        joint.damping = np.zeros(3)  # the controller's model has no joint damping or friction
-        joint.frictionloss = 0.0
+            raise RobotDescriptionError(f"{robot.robot_file}: joint '{joint.name}' has no effort limit")
         spec.add_actuator(
             name=joint.name,
             target=joint.name,
@@ -171,15 +171,17 @@ def _build_spec(robot: RobotDescription, scene: Sequence[SceneObject], timestep:
 
 
 def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact: ContactSurface) -> None:
-    """The flat contact's body collides through a 1 cm box of its sole rectangle only, bottom face
-    through the nominal CoP (a domed foot mesh would touch the floor at a few points), oriented by
-    the contact frame (its z the inward normal)."""
+    """The flat contact's rigid body collides through a 1 cm box of its sole rectangle only, bottom
+    face through the nominal CoP (a domed foot mesh would touch the floor at a few points), oriented
+    by the contact frame (its z the inward normal). The rigid body: every link that moves with the
+    contact's link (:func:`_rigid_links`; a sole frame link's foot mesh is on its parent)."""
     body = spec.body(contact.body)
     if body is None:
         raise RobotDescriptionError(f"{robot.source}: contacts.{contact.name}: '{contact.body}' is not a URDF link")
-    for geom in list(body.geoms):
-        if geom.contype or geom.conaffinity:  # collision geoms only; visuals stay
-            spec.delete(geom)
+    for link in _rigid_links(spec, body):
+        for geom in list(link.geoms):
+            if geom.contype or geom.conaffinity:  # collision geoms only; visuals stay
+                spec.delete(geom)
     thickness = SOLE_BOX_THICKNESS
     body.add_geom(
         name=f"{contact.name}_sole_box",
@@ -193,6 +195,19 @@ def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact
         mass=0.0,
         density=0.0,
     )
+
+
+def _rigid_links(spec: mujoco.MjSpec, body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
+    """The spec bodies rigidly attached to ``body`` (what ``fusestatic`` makes one body): up
+    through bodies without joints to the first one with a joint, then every descendant reached
+    without crossing a joint."""
+    while not len(body.joints) and body.parent.name != spec.worldbody.name:
+        body = body.parent
+    rigid, stack = [], [body]
+    while stack:
+        rigid.append(stack.pop())
+        stack.extend(child for child in rigid[-1].bodies if not len(child.joints))
+    return rigid
 
 
 def _reference_frames(spec: mujoco.MjSpec) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
@@ -317,8 +332,12 @@ class MujocoPlant:
         if not flat_geoms:
             raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
         self._home_q, self._foot_geoms = self._compute_home_configuration(flat_geoms)
-        self._non_foot_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms off the feet, by id: ``fallen``
-        self._non_foot_mask[sorted(set(robot_geoms) - set(self._foot_geoms))] = True
+        ground_bodies = {self.link_body(link)[0] for link in robot.fall.ground_links}
+        allowed = set(self._foot_geoms) | {g for g in robot_geoms if m.geom_bodyid[g] in ground_bodies}
+        self._non_foot_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms that must not touch the floor: ``fallen``
+        self._non_foot_mask[sorted(set(robot_geoms) - allowed)] = True
+        #: root body height below which the robot has fallen (m): the description's fraction of home
+        self.fallen_height = robot.fall.root_height * float(self._home_q[2])
         self.reset()
 
     # ------------------------------------------------------------------ lookups
@@ -350,9 +369,10 @@ class MujocoPlant:
         q[3:7] = rpy_to_quat_wxyz(self.robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
         for name, angle in self.robot.home.items():
             if name not in self.joint_names:
-                raise RobotDescriptionError(
-                    f"{self.robot.source}: home: '{name}' is not an actuated joint"
-                )
+                where = self.robot.positions.at("home", name) if self.robot.positions else f"{self.robot.source}: home"
+                close = difflib.get_close_matches(name, self.joint_names, n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise RobotDescriptionError(f"{where}: '{name}' is not an actuated joint{hint}")
             q[7 + self.joint_names.index(name)] = angle
         self._write_configuration(q)
         mujoco.mj_kinematics(self.model, self.data)
@@ -362,6 +382,11 @@ class MujocoPlant:
         standing = {int(self.model.geom_bodyid[g]) for g, h in heights.items() if h <= lowest + FOOT_HEIGHT_TOLERANCE}
         q[2] = -lowest - HOME_PENETRATION
         return q, [g for g in flat_geoms if int(self.model.geom_bodyid[g]) in standing]
+
+    @property
+    def foot_geoms(self) -> tuple[int, ...]:
+        """MuJoCo geoms of the feet: those of the flat-contact bodies that stand on the floor at home."""
+        return tuple(self._foot_geoms)
 
     def home_configuration(self) -> np.ndarray:
         """Pinocchio ``q`` of the home posture, base at x = y = 0 turned by the description's
@@ -384,6 +409,22 @@ class MujocoPlant:
             name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6)) for name, (qpos, _) in self._driven.items()
         }
         mujoco.mj_forward(self.model, self.data)
+
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Put the robot at Pinocchio ``(q, v)`` without stepping (time and objects unchanged),
+        MuJoCo's kinematics and dynamics computed there (``mj_forward``): to compare them with
+        the controller's model (:mod:`wbosc.controller.model_agreement`)."""
+        self._write_configuration(np.asarray(q, dtype=float))
+        qvel = pinocchio_to_mujoco(np.asarray(q, dtype=float), np.asarray(v, dtype=float))[1]
+        self.data.qvel[:6] = qvel[:6]
+        self.data.qvel[self._qvel_index] = qvel[6:]
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def dof_index(self) -> np.ndarray:
+        """Where each of the robot's velocity coordinates, in the model's order (base first),
+        lives in MuJoCo's ``qvel``."""
+        return np.concatenate([np.arange(6), self._qvel_index])
 
     def _write_configuration(self, q: np.ndarray) -> None:
         """Put Pinocchio configuration ``q`` into MuJoCo's ``qpos`` (joints mapped by name)."""
@@ -409,6 +450,15 @@ class MujocoPlant:
         self._drive_objects()
         mujoco.mj_step(self.model, self.data)
 
+    def physics_state(self) -> np.ndarray:
+        """Everything MuJoCo needs to continue bit for bit (``mj_getState`` with
+        ``mjSTATE_INTEGRATION``: time, positions, velocities, actuation, warm start, mocap...), as
+        one float64 vector; what a recording's checkpoints hold and a fork compares."""
+        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return state
+
     @property
     def time(self) -> float:
         """Simulated time (s)."""
@@ -418,6 +468,17 @@ class MujocoPlant:
     def timestep(self) -> float:
         """Simulation time step (s)."""
         return float(self.model.opt.timestep)
+
+    def apply_external_force(self, link: str, force: np.ndarray, point: np.ndarray | None = None) -> None:
+        """Push URDF link ``link`` with the world ``force`` (N) at the world ``point`` (default the
+        link frame's origin, where it is now) from the next step on, until set again (zero: none);
+        :meth:`reset` clears it. MuJoCo's ``xfrc_applied`` acts at the body's centre of mass: the
+        moment of the offset is added. Contact sensing does not see it (an unmodelled push)."""
+        body_id, _, _ = self.link_body(link)
+        force = np.asarray(force, dtype=float).reshape(3)
+        point = self.link_pose(link)[0] if point is None else np.asarray(point, dtype=float).reshape(3)
+        self.data.xfrc_applied[body_id, :3] = force
+        self.data.xfrc_applied[body_id, 3:] = np.cross(point - self.data.xipos[body_id], force)
 
     # ------------------------------------------------------------------ contacts
     def contact_wrenches(self, bodies: Sequence[str], points: Sequence[np.ndarray]) -> np.ndarray:
@@ -448,9 +509,12 @@ class MujocoPlant:
                 "ctrl_index": self._ctrl_index.tolist(), "joint_names": list(self.joint_names)}
 
     def fallen(self) -> bool:
-        """True if the root body is below :data:`FALLEN_PELVIS_HEIGHT` or a robot geom touches the floor
-        that is not on a foot (a body of one of the description's flat contacts)."""
-        if self.data.xpos[self._root_id, 2] < FALLEN_PELVIS_HEIGHT:
+        """True if the root body is below :attr:`fallen_height` (the description's ``fall:
+        root_height`` times its home height) or a robot geom touches the floor that is neither on
+        a foot (a body of one of the description's flat contacts standing at home) nor on one of
+        the description's ``fall: ground_links`` (their MuJoCo bodies: a link fused into its
+        parent allows the parent's geoms too)."""
+        if self.data.xpos[self._root_id, 2] < self.fallen_height:
             return True
         contacts = self.data.contact
         return _touches_floor(contacts.geom1, contacts.geom2, self._floor_geom, self._non_foot_mask)
@@ -514,6 +578,10 @@ class MujocoPlant:
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
         """Merged visual mesh per body (:mod:`wbosc.controller.mujoco_geometry`)."""
         return scene_geometry(self.model, self._root_id, cell)
+
+    def drawn_body_ids(self) -> np.ndarray:
+        """Ids of the bodies :meth:`visual_meshes` draws, in its order (cheap: no mesh is built)."""
+        return drawn_bodies(self.model, self._root_id)
 
     def body_poses(self, body_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World positions and wxyz quaternions of MuJoCo bodies (ids of :meth:`visual_meshes`)."""

@@ -1,5 +1,10 @@
 """The ``wbosc`` console script: the commands of :mod:`wbosc.behaviors.cli` plus the live ones.
 
+:func:`main` parses the command line against :data:`COMMANDS` and runs the chosen subcommand
+(:func:`~wbosc.behaviors.cli.build_parser`, :func:`~wbosc.behaviors.cli.run_command`); the live
+ones are here, the headless ones and the headless halves of ``run`` and ``bench`` are in
+:mod:`wbosc.behaviors.cli`.
+
 * ``wbosc run SKILL.yaml`` (not ``--headless``): :func:`run_live` — the engine in this process, the
   GUI in a child process, both on loopback, joined by zenoh. ``--headless`` runs
   :mod:`wbosc.behaviors.cli`'s headless run.
@@ -26,7 +31,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from wbosc.behaviors import cli as headless_cli
-from wbosc.behaviors.cli import Command
+from wbosc.behaviors.cli import Command, build_parser, run_command
 from wbosc.behaviors.live.zenoh_session import (
     LOOPBACK,
     PASSWORD_VARIABLE,
@@ -80,7 +85,8 @@ def _run_arguments(parser: argparse.ArgumentParser) -> None:
     add_run_live_args(parser)
 
 
-def _run(args: argparse.Namespace) -> int:
+def run_skill(args: argparse.Namespace) -> int:
+    """`wbosc run`: headless (:func:`wbosc.behaviors.cli.run_headless_skill`) or live (:func:`run_live`)."""
     if args.headless:
         return headless_cli.run_headless_skill(args)
     args.watch = args.watch is not False
@@ -109,7 +115,9 @@ def run_live(args: argparse.Namespace) -> int:
         service = LiveService(args.skill, listen=listen, connect=connect, session=args.session, security=security,
                               telemetry_hz=args.telemetry_hz, watch=args.watch, seed=args.seed,
                               safe_mode=args.safe_mode, saturation_time=args.saturation_time,
-                              mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell)
+                              mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell,
+                              record=bool(args.record), out=Path(args.out) if args.out else None,
+                              record_every=args.record_every)
     except SkillError as exc:
         print(exc, file=sys.stderr)
         return 1
@@ -126,6 +134,10 @@ def run_live(args: argparse.Namespace) -> int:
         return 1
     engine_endpoint = listen[0].replace("0.0.0.0", LOOPBACK)
     print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)
+    for warning in service.runner.skill.warnings:  # e.g. a goal out of reach: said before the run, which goes on
+        print(warning, file=sys.stderr, flush=True)
+    if service.recording is not None:
+        print(f"engine: recording into {service.recording.path} (wbosc replay {service.recording.path.parent})", flush=True)
     gui = None
     if not args.no_gui:
         credentials = ["--zenoh-user", gui_security.user] if gui_security is not None else []
@@ -193,6 +205,112 @@ def run_gui(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- wbosc replay ------------------------------------------------------------------------------
+MEASURED_FRAMES = 200
+
+
+def add_replay_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("run", metavar="RUN_DIR_OR_FILE", help="a run's output folder or its recording.mcap")
+    _add_gui_server_args(parser)
+    parser.add_argument("--measure", action="store_true",
+                        help=f"print how long opening took and the time to draw {MEASURED_FRAMES} frames at random "
+                             "times (median, p99), then exit")
+    parser.add_argument("--fork-at", type=float, metavar="T",
+                        help="fork the run at T s: run the recorded skill again to T, then on (with --skill) to the "
+                             "recording's end; the fork is shown over the recording (ghost robot, dashed curves)")
+    parser.add_argument("--skill", metavar="EDITED.yaml",
+                        help="the skill a fork goes on with from T (same robot and scene; default: the recorded one)")
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """``wbosc replay``: the recording in the browser (:mod:`wbosc.gui.replay`)."""
+    start, cpu = time.perf_counter(), time.process_time()
+    from wbosc.behaviors.recording.reader import Recording, RecordingError  # noqa: PLC0415 (heavy imports)
+    from wbosc.gui.replay import ReplayApp  # noqa: PLC0415
+
+    imported = time.perf_counter()
+    try:
+        recording = Recording.open(args.run)
+    except RecordingError as exc:
+        print(f"wbosc replay: {exc}", file=sys.stderr)
+        return 1
+    read = time.perf_counter()
+    try:
+        make_fork = _fork_maker(recording.path, args.skill)
+    except ValueError as exc:  # the edited skill does not load
+        print(f"wbosc replay: {exc}", file=sys.stderr)
+        return 1
+    ghost = None
+    if args.fork_at is not None:
+        try:
+            ghost = make_fork(args.fork_at)
+        except ValueError as exc:  # ForkError: outside the recording, not reproducible...
+            print(f"wbosc replay: {exc}", file=sys.stderr)
+            return 1
+        read = time.perf_counter()
+    app = ReplayApp(recording, args.host, args.port, args.allow_host, fork=make_fork, ghost=ghost)
+    shown = time.perf_counter()
+    minutes = (recording.end_time - recording.start_time) / 60.0
+    print(f"replay: http://{args.host}:{app.port}  ·  {recording.path} ({minutes:.1f} simulated min, "
+          f"{'finished' if recording.complete else 'cut short'}); opened in {shown - start:.2f} s "
+          f"(imports {imported - start:.2f}, file {read - imported:.2f}, scene and panels {shown - read:.2f}; "
+          f"{time.process_time() - cpu:.2f} s of CPU: on a loaded machine the wall time is longer)", flush=True)
+    if args.measure:
+        return _measure_replay(app)
+    _stop_on_signals(app.stop)
+    try:
+        app.run()
+    finally:
+        app.close()
+    return 0
+
+
+def _fork_maker(path: Path, edited: str | None) -> Callable[[float], object]:
+    """What makes a fork of the recording at ``path`` at a time: its own reader (the replay's is
+    busy drawing), the edited skill if any, the fork recorded in ``<run>/fork-<T>/``."""
+    from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415
+    from wbosc.behaviors.recording.fork import resume_at, run_fork  # noqa: PLC0415
+    from wbosc.behaviors.recording.reader import Recording  # noqa: PLC0415
+
+    skill, text = None, None
+    if edited is not None:
+        try:
+            skill, text = load_skill(edited), Path(edited).read_text(encoding="utf-8")
+        except (SkillError, OSError) as exc:
+            raise ValueError(f"{edited}: {exc}") from None
+
+    def make(at: float) -> object:
+        with Recording.open(path) as source:
+            print(f"fork: running {source.info.get('skill', '?')} again to t = {at:g} s ...", flush=True)
+            fork = resume_at(source, at, skill)
+            out = path.parent / f"fork-{fork.runner.time:.3f}"
+            forked = run_fork(fork, out, text if text is not None else source.skill_text)
+        print(f"fork: {fork.checked} physics checkpoints matched on the way; "
+              f"{fork.reloaded or 'the recorded skill'}; recorded into {forked}", flush=True)
+        return Recording.open(forked)
+
+    return make
+
+
+def _measure_replay(app: object) -> int:
+    """Draw frames at random times as a scrub would; print the times (server side: decode and
+    scene update, with every chunk read from the file when it is not among the cached ones)."""
+    import numpy as np  # noqa: PLC0415
+
+    recording = app.recording  # type: ignore[attr-defined]
+    times = np.random.default_rng(0).uniform(recording.start_time, recording.end_time, MEASURED_FRAMES)
+    seconds, cpu = [], []
+    for at in times:
+        started = time.process_time()
+        seconds.append(app.render_time(float(at)) * 1e3)  # type: ignore[attr-defined]
+        cpu.append((time.process_time() - started) * 1e3)
+    print(f"scrub: {MEASURED_FRAMES} frames at random times, draw median {np.median(seconds):.1f} ms, "
+          f"p99 {np.percentile(seconds, 99):.1f} ms, max {max(seconds):.1f} ms (CPU median {np.median(cpu):.1f} ms, "
+          f"p99 {np.percentile(cpu, 99):.1f} ms)", flush=True)
+    app.close()  # type: ignore[attr-defined]
+    return 0
+
+
 # -- wbosc bench --latency ---------------------------------------------------------------------
 def _bench_arguments(parser: argparse.ArgumentParser) -> None:
     headless_cli.add_bench_arguments(parser)
@@ -208,24 +326,26 @@ def _bench(args: argparse.Namespace) -> int:
     return headless_cli.run_bench(args)
 
 
-def _replace(commands: Sequence[Command], *replacements: Command) -> list[Command]:
-    by_name = {command.name: command for command in replacements}
-    return [by_name.pop(command.name, command) for command in commands] + list(by_name.values())
+#: The headless commands this script extends with their live options, in their place.
+_EXTENDED = {
+    "run": Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, run_skill),
+    "bench": Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor",
+                     _bench_arguments, _bench),
+}
 
-
-#: Every ``wbosc`` subcommand: the headless ones, with ``run`` and ``bench`` extended, plus the live ones.
-COMMANDS: list[Command] = _replace(
-    headless_cli.COMMANDS,
-    Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, _run),
-    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", _bench_arguments, _bench),
+#: Every ``wbosc`` subcommand: the headless ones (``run`` and ``bench`` extended), then the live ones.
+COMMANDS: list[Command] = [
+    *(_EXTENDED.get(command.name, command) for command in headless_cli.COMMANDS),
     Command("gui", "attach a browser GUI to a running engine (zenoh)", add_gui_args, run_gui),
     Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", add_teleop_args, run_teleop),
-)
+    Command("replay", "replay a recorded run in the browser: timeline, scene, state machine, plots",
+            add_replay_args, run_replay),
+]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The ``wbosc`` console script."""
-    return headless_cli.main(argv, COMMANDS)
+    """The ``wbosc`` console script: parse, then run the chosen subcommand."""
+    return run_command(build_parser(COMMANDS).parse_args(argv))
 
 
 if __name__ == "__main__":

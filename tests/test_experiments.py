@@ -71,6 +71,8 @@ def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(runs) -
         assert not metrics["fell"] and (out / run / "log.csv").exists()
     assert (out / "fig8" / "errors.png").exists() and (out / "fig14" / "torques.png").exists()
     assert "moved 'target'" in (out / "fig14" / "teleop.log").read_text()
+    for run in ("fig8", "fig8/without_lock", "fig13", "fig14"):  # each run's recording, linked with how to open it
+        assert f"`wbosc replay {run}/recording.mcap`" in report and (out / run / "recording.mcap").stat().st_size > 0
 
 
 def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_path, monkeypatch, capsys) -> None:
@@ -92,6 +94,10 @@ def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_pat
         assert not fig12[table]["fell"] and fig12[table]["contacts_lost_ticks"] == 0
         assert fig12[table]["tension_err_max_n"] < 0.02 and fig12[table]["com_err_max_mm"] < 0.02  # measured 0.003, 0.003
     assert fig12["moving"]["tension_amplitude_n"] == pytest.approx(6.0, abs=0.3)  # the skill asks 6 N
+    contacts = fig12["moving"]["contacts"]  # which contact would give out first: none here
+    assert set(contacts) == {"left_foot", "right_foot", "left_hand_flat", "right_hand_flat"}
+    assert all(c["lost_ticks"] == 0 and c["normal_force_min_n"] > 0 for c in contacts.values())
+    assert fig12["moving"]["worst_error"]["giving_out"] == []
     report = (tmp_path / "report.md").read_text()
     assert "**ERROR**" in report
     assert re.search(r"\| fig12: four contacts, moving table \| Fig\. 12 \| .+ \| table moving: tension error rms .+ "

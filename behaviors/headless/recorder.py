@@ -44,6 +44,7 @@ from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.engine import TorqueCommand
+from wbosc.primitives.action_primitive import ActionPrimitive
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
@@ -142,7 +143,12 @@ class Recorder:
     internal_condition_max: float = 1.0
     force_stats: dict[str, ForceStats] = field(default_factory=dict)
     contact_stats: dict[str, ContactStats] = field(default_factory=dict)
+    #: per state, its tasks' and internal forces' statistics over the ticks that ran in it
+    #: (``expect: states: S: tasks:`` / ``internal_forces:``)
+    state_task_stats: dict[str, dict[str, TaskStats]] = field(default_factory=dict)
+    state_force_stats: dict[str, dict[str, ForceStats]] = field(default_factory=dict)
     _ticks: int = 0
+    _ran_in: ActionPrimitive | None = None  # the primitive the next tick runs (the last one entered)
 
     def __post_init__(self) -> None:
         if self.directory is None:
@@ -158,13 +164,13 @@ class Recorder:
             return
         runner = self.runner
         self._ticks += 1
-        self.tick_us.add(runner.loop.last_timing.control_us)
+        self.tick_us.add(runner.last_timing.control_us)
         if command.fault is not None:
             self.faults += 1
         if command.saturated.any():
             self.saturated_ticks += 1
         kappas = runner.condition_numbers
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))
         sensed = command.internal_sensed.shape == command.internal_reference.shape
@@ -172,6 +178,7 @@ class Recorder:
             if sensed:
                 self.force_stats.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
                                                                      float(command.internal_sensed[i]))
+        self._record_per_state(command, kappas, sensed)
         for estimate in command.sensed_contacts:
             self.contact_stats.setdefault(estimate.name, ContactStats()).add(estimate.normal_force,
                                                                             estimate.friction_margin)
@@ -182,7 +189,7 @@ class Recorder:
         if (self._ticks - 1) % self.every:
             return
         row: dict[str, object] = {"time": round(runner.time, 6), "state": runner.current_state}
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             row[f"err:{task.name}"] = task.error_norm
             row[f"kappa:{task.name}"] = kappas.get(task.name, 1.0)
         row.update(zip(("com_x", "com_y", "com_z"), runner.robot.com().tolist()))
@@ -207,6 +214,20 @@ class Recorder:
             row[f"tau:{joint}"] = float(torque)
         row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
         self.log.write(row)
+
+    def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], sensed: bool) -> None:
+        """Task and internal-force statistics of the state the tick ran in: a tick that ends in a
+        transition counts for the state it was computed in, with that state's tasks."""
+        primitive = self._ran_in if self._ran_in is not None else self.runner.primitive
+        tasks = self.state_task_stats.setdefault(primitive.name, {})
+        for task in primitive.tasks():
+            tasks.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
+        if sensed and command.internal_labels:
+            forces = self.state_force_stats.setdefault(primitive.name, {})
+            for i, label in enumerate(command.internal_labels):
+                forces.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
+                                                           float(command.internal_sensed[i]))
+        self._ran_in = self.runner.primitive
 
     @property
     def log_path(self) -> Path:
@@ -248,16 +269,21 @@ class Recorder:
                 {"time": round(r.time, 6), "from": r.from_state, "to": r.to_state, "cause": r.cause} for r in runner.log
             ],
             "tasks": {name: stats.as_dict() for name, stats in self.task_stats.items()},
+            "tasks_in_state": {state: {name: stats.as_dict() for name, stats in tasks.items()}
+                               for state, tasks in self.state_task_stats.items()},
             "tick_us": {"median": self.tick_us.quantile(0.5), "p99": self.tick_us.quantile(0.99)},
             "rtf": runner.time / wall_s if wall_s > 0 else None,
-            "safety": runner.safety.trip.as_dict() if runner.safety.trip is not None else None,
+            "safety": runner.trip.as_dict() if runner.trip is not None else None,
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
             "internal_forces": {label: stats.as_dict() for label, stats in self.force_stats.items()},
+            "internal_forces_in_state": {state: {label: stats.as_dict() for label, stats in forces.items()}
+                                         for state, forces in self.state_force_stats.items()},
             "contacts": {name: stats.as_dict() for name, stats in self.contact_stats.items()},
             "internal_force_feasibility": {"infeasible_ticks": self.infeasible_ticks,
                                            "condition_number_max": self.internal_condition_max},
             "seed": runner.seed,
             "joint_limit_hits": [{"time": round(h.time, 6), "state": h.state, "joint": h.joint, "side": h.side}
                                  for h in runner.limit_hits],
+            "breakpoints": [hit.as_dict() for hit in runner.breakpoints],
         }

@@ -33,6 +33,12 @@ tick is slower than real time the loop does not accumulate a backlog (a debt abo
 :data:`MAX_LAG` is dropped) and telemetry reports the real-time factor ``rtf`` < 1 and the
 longest wall-clock gap between two ticks since the previous telemetry message (``tick_gap_ms``).
 
+Recording (``--record`` or the ``record`` command, e.g. the GUI's toggle): a
+:class:`~wbosc.behaviors.recording.recorder.RunRecorder` samples the ticks into
+``<out>/recording.mcap`` and logs every command and teleop step with its outcome as it was applied
+(a full writer queue drops and counts, it never blocks the servo thread). A ``reset`` ends the
+recording (the clock goes back); the operator starts a new one.
+
 Served on the session's keys (see :mod:`wbosc.behaviors.live.protocol`): telemetry at ``telemetry_hz``, events,
 the ``scene`` queryable (merged body meshes, :mod:`wbosc.behaviors.live.geometry`: a remote GUI needs no robot
 files), the ``skill`` queryable (states, transitions, teleop targets) and the engine's liveliness
@@ -61,11 +67,14 @@ from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
+from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
+from wbosc.behaviors.recording.recorder import RunRecorder, skill_file_text
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
-from wbosc.behaviors.runtime.conditions import describe
+from wbosc.behaviors.runtime.commands import COMMANDS, TELEOP
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, Trip
+from wbosc.behaviors.runtime.skill_info import skill_info
 from wbosc.behaviors.runtime.save_gains import TunedGains, save_gains
 
 #: Wall-clock lag (s) beyond which the pacer stops trying to catch up.
@@ -97,6 +106,9 @@ class LiveService:
         safe_mode: str = "damping",
         saturation_time: float = SATURATION_TIME,
         security: ZenohSecurity | None = None,
+        record: bool = False,
+        out: Path | None = None,
+        record_every: int = 5,
     ) -> None:
         self.path = Path(skill_path)
         self.runner = BehaviorRunner(load_skill(self.path), seed=seed, safe_mode=safe_mode,
@@ -120,6 +132,14 @@ class LiveService:
         self._geometry = encode_geometry(meshes)
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
         self._zenoh: zenoh.Session | None = None
+        self.out = Path(out) if out is not None else None
+        self.record_every = record_every
+        self.recording: RunRecorder | None = None
+        self._recordings = 0
+        self._step_requested = False  # the step command: one tick of the paused run, next loop
+        self.runner.pause_at_breakpoints = True
+        if record:
+            self.start_recording()
 
     # -- zenoh side (callbacks run on zenoh threads: keep them short) ---------------------------
     def open(self) -> None:
@@ -157,6 +177,7 @@ class LiveService:
         self._events.put(payload)
 
     def close(self) -> None:
+        self.stop_recording()
         if self._zenoh is not None:
             self._token.undeclare()
             for subscriber in self._subscribers.values():
@@ -170,6 +191,31 @@ class LiveService:
     def stop(self) -> None:
         """Ask :meth:`run` to return after the current tick (any thread, signal handlers)."""
         self._stop.set()
+
+    # -- recording (servo thread) ---------------------------------------------------------------
+    def start_recording(self) -> Path:
+        """Record from the next tick on into a new file of the output folder; returns its path."""
+        if self.recording is not None:
+            return self.recording.path
+        folder = self.out or Path("runs") / f"{self.runner.skill.name}-live-{time.strftime('%Y%m%d-%H%M%S')}"
+        folder.mkdir(parents=True, exist_ok=True)
+        self._recordings += 1
+        name = RECORDING_NAME if self._recordings == 1 else f"recording-{self._recordings}.mcap"
+        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=skill_file_text(self.path),
+                                     info={"mode": "live"}, blocking=False)
+        return self.recording.path
+
+    def stop_recording(self) -> Path | None:
+        """Finish the recording (if any); returns its path."""
+        recording, self.recording = self.recording, None
+        if recording is None:
+            return None
+        recording.close()
+        return recording.path
+
+    def _record_event(self, kind: str, **fields: object) -> None:
+        if self.recording is not None:
+            self.recording.event(kind, **fields)
 
     # -- servo thread ---------------------------------------------------------------------------
     def run(self, until: float | None = None, on_tick: Callable[[BehaviorRunner], None] | None = None) -> None:
@@ -190,15 +236,22 @@ class LiveService:
                 result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
+                self._record_event("reload", ok=result.ok, message=result.message,
+                                   skill=skill_file_text(self.path) if result.ok else None)
                 self._report_reload(result)
+            stepping, self._step_requested = self._step_requested and runner.paused, False
+            paused = runner.paused and not stepping
             try:
-                runner.tick()
+                command = runner.step() if stepping else runner.tick()
             except Exception as exc:  # noqa: BLE001 (a bug in a tick must not end the engine)
-                if runner.safety.tripped:
+                if runner.in_safe_mode:
                     raise  # the safe mode's own tick failed: there is nothing safer to fall back on
-                runner.safety.internal_error(runner.time, f"{type(exc).__name__}: {exc}")
-            if runner.safety.trip is not self._reported_trip:  # tripped (or cleared by a reset)
-                self._reported_trip = runner.safety.trip
+                runner.report_internal_error(f"{type(exc).__name__}: {exc}")
+                command = None
+            if self.recording is not None and not paused:
+                self.recording.record(command)
+            if runner.trip is not self._reported_trip:  # tripped (or cleared by a reset)
+                self._reported_trip = runner.trip
                 if self._reported_trip is not None:
                     self._send_event("error", None, f"{self._reported_trip.describe()}; send reset to start again")
             ticks += 1
@@ -228,61 +281,53 @@ class LiveService:
     def _handle(self, incoming: Incoming) -> None:
         """Apply one validated message; whatever it raises is a counted, answered rejection."""
         message = incoming.message
+        what = ({"target": message.target, "delta": list(message.delta), "yaw": message.yaw}
+                if isinstance(message, protocol.Teleop) else {"op": message.op, "args": message.args})
         try:
-            if isinstance(message, protocol.Teleop):
-                self.runner.teleop_move(message.target, np.array(message.delta), message.yaw)
-                text = f"moved '{message.target}'"
-            else:
-                text = self._apply(message)
+            text = self._apply(message)
         except Exception as exc:  # noqa: BLE001 (no client input may end the servo loop)
             self.rejected += 1
             if isinstance(exc, (ValueError, KeyError)):
                 reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             else:
                 reason = f"internal error ({type(exc).__name__}: {exc})"
+            self._record_event(incoming.channel, **what, outcome="rejected", message=str(reason))
             self._send_event("rejected", message.id, f"rejected {incoming.channel}: {reason}")
             return
+        self._record_event(incoming.channel, **what, outcome="ack", message=text)
         if text is not None:
             self._send_event("ack", message.id, text)
 
-    def _apply(self, command: protocol.Command) -> str | None:
-        """Apply a COMMAND; the ack text, or None when the answer comes later (saving gains)."""
-        runner, op, args = self.runner, command.op, command.args
-        if op == "set_gains":
-            runner.set_gains(args["task"], **{key: args[key] for key in protocol.GAIN_NAMES if key in args})
-            gains = runner.task(args["task"]).policy.gains()
-            return f"gains of '{args['task']}': " + ", ".join(f"{name} {_short(value)}" for name, value in gains.items())
-        if op == "set_goal":
-            runner.set_task_goal(args["task"], args["value"])
-            return f"goal of '{args['task']}' set"
-        if op == "set_tension":
-            runner.set_tension(args["pair"], args["value"])
-            return f"tension of '{args['pair']}' set to {args['value']:g} N"
-        if op == "set_internal_force_gains":
-            gains = runner.set_internal_force_gains(**args)
-            return f"internal-force gains: kp {gains.kp:g}, ki {gains.ki:g}, limit {gains.limit:g}"
-        if op == "force_transition":
-            runner.force_transition(args["to"])
-            return f"forced transition to '{args['to']}'"
-        if op == "confirm":
-            runner.confirm()
-            return "transition confirmed"
-        if op == "step_by_step":
-            runner.set_step_by_step(args["on"])
-            return f"step-by-step {'on' if args['on'] else 'off'}"
-        if op == "event":
-            runner.post_event(args["name"])
-            return f"event '{args['name']}' posted"
-        if op == "save_gains":
-            tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
-            internal = runner.tuned_internal_force_gains()
-            if not self.worker.submit(lambda: self._save_gains(command.id, tuned, internal)):
-                raise ValueError("the engine is busy writing files; try again")
-            return None
-        if op == "ping":
-            return "pong"
-        getattr(runner, op)()  # pause, resume, reset
-        return f"{op} done"
+    def _apply(self, message: protocol.Command | protocol.Teleop) -> str | None:
+        """Apply a COMMAND or TELEOP step as the command table says
+        (:mod:`~wbosc.behaviors.runtime.commands`); the ack text, or None when the answer comes
+        later. The commands the service serves itself (no ``apply`` in the table): ``save_gains``
+        writes the file off the servo thread, ``step`` runs one tick of a paused loop, ``record``
+        starts or finishes a recording; a ``reset`` also finishes the recording (the clock goes
+        back)."""
+        runner = self.runner
+        entry = TELEOP if isinstance(message, protocol.Teleop) else COMMANDS[message.op]
+        if entry.name == "reset" and self.recording is not None:
+            path = self.stop_recording()
+            runner.reset()
+            return f"reset done; recording finished: {path}"
+        if entry.apply is not None:
+            return entry.apply(runner, message.args)
+        if entry.name == "record":
+            if message.args["on"]:
+                return f"recording into {self.start_recording()}"
+            path = self.stop_recording()
+            return f"recording finished: {path}" if path is not None else "not recording"
+        if entry.name == "step":
+            if not runner.paused:
+                raise ValueError("step runs one tick of a paused run: pause first")
+            self._step_requested = True
+            return "one tick"
+        tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
+        internal = runner.tuned_internal_force_gains()
+        if not self.worker.submit(lambda: self._save_gains(message.id, tuned, internal)):
+            raise ValueError("the engine is busy writing files; try again")
+        return None
 
     def _save_gains(self, message_id: str, tuned: dict[tuple[str, str], TunedGains],
                     internal: dict[str, dict[str, float]]) -> None:
@@ -316,7 +361,7 @@ class LiveService:
             "quat": np.round(quats, POSE_DECIMALS).tolist(),
         }
         goals = {}
-        for task in runner.primitive.tasks():
+        for task in runner.tasks():
             goal = task.point_goal()
             if goal is not None:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
@@ -324,7 +369,8 @@ class LiveService:
         self._seq += 1
         message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3), tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
-                       clients=len(self._clients), teleop_targets=runner.teleop_targets())
+                       clients=len(self._clients), teleop_targets=runner.teleop_targets(),
+                       recording=str(self.recording.path) if self.recording is not None else None)
         return message
 
     def publish_telemetry(self) -> None:
@@ -332,20 +378,4 @@ class LiveService:
             self.outbox.telemetry(self.telemetry())
 
     def skill_info(self) -> dict:
-        skill = self.runner.skill
-        return {
-            "name": skill.name,
-            "path": str(self.path),
-            "initial_state": skill.initial_state,
-            "states": skill.runnable_states(),
-            "terminal": list(skill.terminal),
-            "transitions": [
-                [source, target, describe(t.when) if t is not None else "timeout", bool(t and t.confirm)]
-                for source, target, t in skill.graph()
-            ],
-            "teleop_targets": self.runner.teleop_targets(),
-        }
-
-
-def _short(values: np.ndarray) -> str:
-    return f"{values[0]:g}" if np.allclose(values, values[0]) else "[" + ", ".join(f"{v:g}" for v in values) + "]"
+        return skill_info(self.runner.skill, str(self.path), self.runner.teleop_targets())
