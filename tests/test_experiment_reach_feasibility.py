@@ -16,7 +16,6 @@ import viser
 from wbosc.behaviors.tools.experiments import reach_feasibility
 from wbosc.behaviors.tools.experiments.reach_feasibility import Sample
 from wbosc.behaviors.tools.experiments.report import as_json, write_report
-from wbosc.controller.prioritized_control import level_operators
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.gui.uncontrollable_view import ARROW_LENGTH, COLOR, UncontrollableView
@@ -64,6 +63,24 @@ def _moved(robot: RobotModel, sample: Sample, joint_motion: np.ndarray, frames: 
     return _frame_positions(robot, q, frames) - _frame_positions(robot, sample.q, frames)
 
 
+def _prioritized_jacobian(sample: Sample) -> tuple[np.ndarray, np.ndarray]:
+    """``J*_{k|prec(k)}`` of the hand's level and ``N*_prec(k)`` (Eq 15, 36, 43), from the
+    definitions with numpy (not the engine's kernels): ``J*_i = J_i Ψ Uᵀ (Φ + Z Zᵀ)⁻¹``, ``J*_{i|prec}
+    = J*_i N*_prec(i)``, ``Λ*_i = (J*_{i|prec} Φ J*_{i|prec}ᵀ)⁺``, ``J̄*_i = Φ J*_{i|prec}ᵀ Λ*_i`` and
+    ``N*_prec(i+1) = N*_prec(i) - J̄*_i J*_{i|prec}``."""
+    star = sample.jacobians @ sample.Psi_u @ sample.Phi_tilde_inv
+    null_space = np.eye(sample.Phi.shape[0])
+    start = 0
+    for index, end in enumerate(int(e) for e in sample.level_ends):
+        prioritized = star[start:end] @ null_space
+        if index == sample.level:
+            return prioritized, null_space
+        inertia = np.linalg.pinv(prioritized @ sample.Phi @ prioritized.T)
+        null_space = null_space - sample.Phi @ prioritized.T @ inertia @ prioritized
+        start = end
+    raise AssertionError("the hand's level is not among the sampled levels")
+
+
 def test_the_reported_direction_is_one_the_reach_cannot_move_in_by_finite_differences(reach) -> None:
     """At the first tick past the threshold: the hand's prioritized Jacobian ``J*_{k|prec} =
     J*_k N*_prec`` (Eq 36) rebuilt from the engine's levels; its weakest right singular vector
@@ -75,13 +92,8 @@ def test_the_reported_direction_is_one_the_reach_cannot_move_in_by_finite_differ
     sample = probe.sample
     assert sample is not None
     robot = RobotModel(load_robot("g1"))
-    operators = level_operators(sample.Psi_u, sample.Phi, sample.Phi_tilde_inv, sample.jacobians,
-                                sample.level_ends.astype(np.int64))
-    prioritized, jbar_t = operators[1], operators[5]
-    start = int(sample.level_ends[sample.level - 1]) if sample.level else 0
-    end = int(sample.level_ends[sample.level])
-    null_space = np.eye(sample.Phi.shape[0]) - jbar_t[:start].T @ prioritized[:start]  # N*_prec (Eq 43)
-    left, values, right = np.linalg.svd(prioritized[start:end], full_matrices=False)
+    prioritized, null_space = _prioritized_jacobian(sample)
+    left, values, right = np.linalg.svd(prioritized, full_matrices=False)
     assert abs(left[:, -1] @ sample.direction) == pytest.approx(1.0, abs=1e-6)  # the one reported, up to sign
     assert values[0] / values[-1] > figures["kappa_threshold"]
     frames = [sample.frame, "left_foot", "right_foot"]

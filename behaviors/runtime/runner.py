@@ -42,9 +42,9 @@ from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceGains
+from wbosc.primitives.kernel_warm_up import warm_up_kernels
 from wbosc.primitives.servo import ServoLoop, TickTiming
 from wbosc.primitives.task import Task
-from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
 
 
 class BehaviorRunner:
@@ -75,7 +75,7 @@ class BehaviorRunner:
         self.pause_at_breakpoints = False
         self._limits = JointLimitLog(self.robot)
         self._loaded_types: set[str] = set()  # task types whose kernels are loaded
-        load_trajectory_kernels()
+        warm_up_kernels(self.robot.robot)  # every kernel a tick can call (engine, task table, trajectories)
         load_tick_kernels()
         self._start(skill)
 

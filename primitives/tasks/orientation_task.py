@@ -10,7 +10,9 @@ from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import rotation_error
+from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
+from wbosc.primitives.row_kinds import ORIENTATION
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
@@ -26,7 +28,9 @@ def orientation_rows(goal: np.ndarray, rotation: np.ndarray, frame_jacobian: np.
                      reference: np.ndarray, error: np.ndarray, velocity_error: np.ndarray) -> None:
     """An orientation task's evaluation in one call: the angular rows of the frame's Jacobian and
     drift, ``rotation_error`` and ``pd_motion_into``."""
-    error[:] = rotation_error(goal, rotation)
+    rotated = rotation_error(goal, rotation)
+    for r in range(3):
+        error[r] = rotated[r]
     for r in range(3):
         drift[r] = frame_drift[3 + r]
         for j in range(frame_jacobian.shape[1]):
@@ -50,11 +54,17 @@ class OrientationTask(Task):
     }
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3  # roll, pitch, yaw
+    ROW_KIND = ORIENTATION
+    goal = InPlaceArray()
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)
         self.frame = frame
         self.goal = np.eye(3)
+
+    def table_entry(self, robot: RobotModel) -> tuple[int, np.ndarray, np.ndarray]:
+        """The frame's slot, no row indices, no extra parameter (``task_table``)."""
+        return robot.frame_slot(self.frame), np.zeros(0, dtype=np.int64), np.zeros(0)
 
     def set_goal(self, rotation: np.ndarray) -> None:
         """Goal as a 3x3 rotation matrix or roll-pitch-yaw angles."""

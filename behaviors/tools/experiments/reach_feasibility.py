@@ -113,7 +113,7 @@ class ReachProbe:
 
 
 def _sample(runner: BehaviorRunner, direction: np.ndarray) -> Sample:
-    levels = runner.last_command.solved[0]
+    levels = runner.last_command.solved_levels
     names = [level.name for level in levels]
     space = runner.controller.space
     return Sample(runner.time, runner.robot.q.copy(), np.vstack([level.jacobian for level in levels]).copy(),
