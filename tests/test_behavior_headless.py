@@ -258,7 +258,7 @@ def test_log_and_plots(shipped: Shipped, skill: str) -> None:
     assert [c[len("tau:"):] for c in columns if c.startswith("tau:")] == list(joints)  # one per joint
     assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
     table = np.genfromtxt(out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
-                          deletechars="")  # the README's recipe
+                          deletechars="")  # behaviors/headless/README.md's recipe
     assert list(table.dtype.names) == columns and len(table) == len(rows)
     assert table["com_z"].dtype == float and np.all(np.isfinite(table["com_z"]))
     times = [float(row["time"]) for row in rows]

@@ -21,7 +21,7 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
   ``;``-separated; empty when none), as sensed on the plant.
 
 ``numpy.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8", deletechars="")``
-reads it with the column names kept (empty cells as NaN), ``csv.DictReader`` too (see README).
+reads it with the column names kept (empty cells as NaN), ``csv.DictReader`` too (see ``behaviors/headless/README.md``).
 Transitions go to ``transitions.csv`` (time, from, to, cause).
 
 Memory stays bounded whatever the length of the run: rows stream to the file as they are

@@ -6,7 +6,7 @@ arithmetic of the tick's median length has no varying work and almost no memory 
 ratio, timed in the same run, is what the machine alone does to work of that length. On the
 development machine a spin on ``perf_counter`` sees a pause of 50 µs or more 62-114 times a second
 (one every 10 ms, median length 72-85 µs), so the ratio depends on the work's length; work that
-touches more memory also pays for refilling the caches after a pause (README, Benchmark).
+touches more memory also pays for refilling the caches after a pause (``behaviors/tools/BENCHMARK.md``).
 """
 
 from __future__ import annotations

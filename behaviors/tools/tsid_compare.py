@@ -5,7 +5,7 @@ Not part of the test suite: a tool that anyone can run to check the ratio on the
     .venv/bin/python -m wbosc.behaviors.tools.tsid_compare --tsid-python /path/to/tsid-venv/bin/python
 
 Method. TSID 1.7.1 needs Pinocchio 3.4 while wbosc runs on Pinocchio 4, so they cannot share a
-Python process: TSID lives in its own virtual environment (README, "Comparing with TSID"). This
+Python process: TSID lives in its own virtual environment (``behaviors/tools/BENCHMARK.md``, "Comparing with TSID"). This
 script (run with wbosc's interpreter) starts both sides as worker processes and runs them in
 lockstep: they take turns running ``--batch`` ticks each (TSID, wbosc, wbosc, TSID, ...), each
 continuing its own run of the scenario, until both have run ``--duration`` simulated seconds. The
@@ -377,7 +377,7 @@ def main(argv: list[str] | None = None) -> int:
         serve_batches(*(tsid_ticker(json.loads(sys.stdin.readline())) if args.side == "tsid" else wbosc_ticker()))
         return 0
     if not args.tsid_python:
-        parser.error("--tsid-python is required (see the README section 'Comparing with TSID')")
+        parser.error("--tsid-python is required (see 'Comparing with TSID' in behaviors/tools/BENCHMARK.md)")
     if args.batch < 1 or args.duration <= 0:
         parser.error("--batch must be at least 1 and --duration positive")
     summary = compare(args.tsid_python, args.duration, args.batch, not args.tsid_integrates)
