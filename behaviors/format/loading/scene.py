@@ -10,6 +10,7 @@ from wbosc.behaviors.format.loading.goals import GoalType, goal
 from wbosc.behaviors.format.loading.nodes import check_keys, mapping, require, sequence
 from wbosc.behaviors.format.loading.parameters import resolve
 from wbosc.behaviors.format.loading.schema_check import check_schema
+from wbosc.behaviors.format.registry import GOAL_KINDS
 from wbosc.behaviors.format.skill import SceneObjectSpec
 from wbosc.controller.scene import SceneObject
 from wbosc.controller.yaml_source import YMap, YNode, YScalar
@@ -18,9 +19,11 @@ from wbosc.controller.yaml_source import YMap, YNode, YScalar
 _MOTION_SHAPE = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 
 
-@lru_cache(maxsize=1)
-def _skill_schema() -> dict:
-    """The skill schema without task types, built once: scene objects are checked against it."""
+@lru_cache(maxsize=4)
+def _skill_schema(goal_kinds: tuple[str, ...]) -> dict:
+    """The skill schema without task types, built once per set of registered goal kinds (a scene
+    motion may be written in any of them, one of a package registered at run time included):
+    scene objects are checked against it."""
     return fmt.build_schema({})
 
 
@@ -29,7 +32,7 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
     items = sequence(ctx, node, "scene")
     if items is None:
         return []
-    schema = _skill_schema()
+    schema = _skill_schema(tuple(GOAL_KINDS))
     object_schema = schema["definitions"]["sceneObject"]
     result = []
     for index, entry in enumerate(items.items):
