@@ -587,6 +587,8 @@ class WholeBodyController:
                 active = enforced_levels(level_list, selected)
                 solve = self._solve(contact, active)
                 stack = self._stacked(solve, active)
+                if posture_reference is not None:  # the new stack's arrays: the posture is solved again too
+                    stack.views[StackArrays].posture_reference[:] = posture_reference
                 self._run(contact, solve, stack, tick_request, flags | BUILD_ROWS | LEVEL_OPERATORS)
                 solve.stamp = self._model_ticks
         result = PrefixCopy(solve.work)

@@ -159,3 +159,22 @@ def test_redundant_contacts_are_rejected_and_the_last_safe_command_is_kept(robot
     again = controller.compute([hand], None, FEET)
     assert again.fault is None and controller.space is not None
     np.testing.assert_allclose(again.torques, safe.torques, atol=1e-9)
+
+
+def test_a_violated_one_sided_row_keeps_the_residual_posture(robot: RobotModel) -> None:
+    """The posture reference (Eq 35) goes into the re-solve that enforces a violated one-sided row:
+    the torques equal those of the same row given as an ordinary (equality) level, posture
+    included. (A re-solve once dropped the posture: a joint lock made the posture go slack.)"""
+    rng = np.random.default_rng(24)
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    controller = WholeBodyController(robot, regulate_internal_forces=False)
+    J, drift = hand_rows(robot)
+    hand = TaskLevel(J, drift, np.array([0.0, 0.0, -2.0]), name="hand")
+    posture = rng.normal(size=robot.n_actuated)
+    bound = TaskLevel(J[2:3], drift[2:3], np.array([0.5]), name="floor", one_sided=True)  # z̈ >= 0.5, violated
+    enforced = controller.compute([bound, hand], posture, FEET).raw_torques.copy()
+    assert (bound.jacobian @ accelerations(controller, enforced) + bound.drift)[0] == pytest.approx(0.5, abs=1e-8)
+    equality = TaskLevel(J[2:3], drift[2:3], np.array([0.5]), name="floor")
+    expected = controller.compute([equality, hand], posture, FEET).raw_torques
+    np.testing.assert_allclose(enforced, expected, atol=1e-9 * np.abs(expected).max())
