@@ -419,5 +419,9 @@ def test_random_corruptions_never_raise(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("path", sorted((REPO / "yaml_skills").glob("*.yaml")), ids=lambda p: p.name)
 def test_shipped_skills_are_valid(path: Path) -> None:
+    """No errors; no warnings either, but for reach_beyond.yaml's deliberate out-of-reach goal
+    (seed Fig. 10: tests/test_reach.py checks that warning)."""
     skill, problems = check_skill(path)
+    if path.name == "reach_beyond.yaml":
+        problems = [p for p in problems if p.severity == "error"]
     assert skill is not None and not problems, "\n".join(str(p) for p in problems)
