@@ -61,7 +61,7 @@ states:
         type: position
         frame: right_hand
         kp: 200
-        goal: {object: target}
+        goal: {object: target, follow: true}
       - {name: squeeze, type: dual_hand_tension, goal: 0.0, max_force: 1.0}   # a force task (ki, no kd), kept harmless
     transitions:
       - to: stand

@@ -119,8 +119,8 @@ states:
     contacts: [left_foot, right_foot]
     tasks:
       - {name: com, type: com, kp: 400.0}
-      - {name: object, type: object_position, goal: {object: marker}}
-      - {name: object_ori, type: object_orientation, goal: {object: marker}}
+      - {name: object, type: object_position, goal: {object: marker, follow: true}}
+      - {name: object_ori, type: object_orientation, goal: {object: marker, follow: true}}
     posture: {goal: home, kp: 50.0}
 """
 

@@ -78,8 +78,8 @@ states:
   teleop:                                      # the object follows the marker the operator moves
     base: grasp
     tasks:
-      - {name: object, goal: {object: target}}
-      - {name: object_ori, goal: {object: target}}
+      - {name: object, goal: {object: target, follow: true}}
+      - {name: object_ori, goal: {object: target, follow: true}}
     transitions: []                            # (not grasp's)
     timeout: null
 

@@ -1,8 +1,8 @@
 # yaml-language-server: $schema=../behaviors/skill.schema.json
 #
 # Look at three markers in turn (low: the G1 head camera is pitched down ~48°), then follow a ball the operator can move, then look ahead.
-# Shows: gaze goals on scene objects (an object goal is read every tick, so the gaze follows a
-# teleoperated ball), ramps between two object references (`from:` and `to:`), `converged`
+# Shows: gaze goals on scene objects (read once at state entry; `follow: true` reads the ball every
+# tick, so the gaze follows it as the operator moves it), ramps between two object references (`from:` and `to:`), `converged`
 # with a `speed` bound, templates, and `event` to move on early.
 name: look_around
 description: Gaze at the left, right and high markers, follow the ball, look ahead.
@@ -56,7 +56,7 @@ states:
   follow_ball:                                  # move the ball from the GUI: the head follows it
     base: stance
     tasks:
-      - {name: gaze, goal: {object: ball}}
+      - {name: gaze, goal: {object: ball, follow: true}}
     transitions:
       - {to: ahead, when: {any: [{all: [{after: 1.5}, {converged: {task: gaze, error: 0.03}}]}, {event: next}]}}
     timeout: 6.0

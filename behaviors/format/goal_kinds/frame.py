@@ -1,4 +1,4 @@
-"""``{frame: NAME, offset?}``: the position of a robot frame, read once at state entry."""
+"""``{frame: NAME, offset?, follow?}``: the position of a robot frame, read at state entry (or every tick)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from wbosc.behaviors.format.goal_kind import GoalSource, GoalTrack, static_track
+from wbosc.behaviors.format.goal_kind import GoalSource
 from wbosc.behaviors.format.goal_kinds.reference import Reference
 from wbosc.controller.problems import Span, unknown_name_hint
 from wbosc.controller.yaml_source import YNode
@@ -19,15 +19,18 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class FrameGoal(Reference):
-    """The position of robot frame ``frame`` plus ``offset`` (world axes), read at state entry."""
+    """The position of robot frame ``frame`` plus ``offset`` (world axes), as the controller's
+    model has it (updated from the plant every tick): read at state entry (the model just updated),
+    or with ``follow`` every tick before control (the model as sensed the tick before)."""
 
     KEY = "frame"
     NOUN = "a frame reference"
-    DESCRIPTION = "Position of a robot frame (read at state entry), plus `offset`."
+    DESCRIPTION = "Position of a robot frame plus `offset`: read at state entry, or every tick with `follow: true`."
 
     frame: str
     offset: tuple[float, float, float] | None
     span: Span
+    follow: bool = False
 
     @classmethod
     def known(cls, reader: GoalReader, name: str, node: YNode) -> bool:
@@ -39,9 +42,10 @@ class FrameGoal(Reference):
 
     def endpoint(self, source: GoalSource) -> Callable[[], np.ndarray]:
         assert source.robot is not None  # the loader accepts frame goals only where a robot is read
-        placement = source.robot.frame_placement(self.frame)
-        vector = source.from_placement(placement.translation + self.offset_vector(), placement.rotation)
-        return lambda: vector
+        robot, offset = source.robot, self.offset_vector()
 
-    def track(self, source: GoalSource) -> GoalTrack:
-        return static_track(self.endpoint(source)())
+        def read() -> np.ndarray:
+            placement = robot.frame_placement(self.frame)
+            return source.from_placement(placement.translation + offset, placement.rotation)
+
+        return read

@@ -1,4 +1,5 @@
-"""``{object: NAME, offset?}``: the position of a scene object, read every tick (a teleoperated object is followed)."""
+"""``{object: NAME, offset?, follow?}``: the position of a scene object (in the plant), read at state
+entry or, with ``follow: true``, every tick (a teleoperated or scripted object is followed)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from wbosc.behaviors.format.goal_kind import GoalSource, GoalTrack
+from wbosc.behaviors.format.goal_kind import GoalSource
 from wbosc.behaviors.format.goal_kinds.reference import Reference
 from wbosc.controller.problems import Span, unknown_name_hint
 from wbosc.controller.yaml_source import YNode
@@ -20,16 +21,17 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class ObjectGoal(Reference):
-    """The position of scene object ``object`` plus ``offset`` (world axes): read every tick, and
-    once at state entry as a trajectory's end point."""
+    """The position of scene object ``object`` plus ``offset`` (world axes), read from the plant:
+    at state entry, or every tick with ``follow``."""
 
     KEY = "object"
     NOUN = "an object reference"
-    DESCRIPTION = "Position of a scene object (read at state entry), plus `offset`."
+    DESCRIPTION = "Position of a scene object plus `offset`: read at state entry, or every tick with `follow: true`."
 
     object: str
     offset: tuple[float, float, float] | None
     span: Span
+    follow: bool = False
 
     @classmethod
     def known(cls, reader: GoalReader, name: str, node: YNode) -> bool:
@@ -47,12 +49,6 @@ class ObjectGoal(Reference):
             return source.from_placement(position + offset, _quaternion_matrix(quat))
 
         return read
-
-    def track(self, source: GoalSource) -> GoalTrack:
-        read = self.endpoint(source)
-        zero = np.zeros_like(read())
-        return GoalTrack(lambda t: (read(), zero, zero), moving=True)
-
 
 def _quaternion_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
     w, x, y, z = (float(v) for v in quat_wxyz)

@@ -50,7 +50,7 @@ def goal(ctx: Context, node: YNode, goal_type: GoalType, label: str, endpoint: b
     """The goal written at ``node``; ``endpoint``: inside a trajectory (no nesting)."""
     keyed = keyed_goal_kinds()
     forms = [key for key in node.items if key in keyed] if isinstance(node, YMap) else []
-    reader = GoalReader(ctx, goal_type, label)
+    reader = GoalReader(ctx, goal_type, label, endpoint)
     if not forms:
         return plain_goal_kind().parse(reader, node)
     if len(forms) > 1:
@@ -72,8 +72,9 @@ class GoalReader:
     that report what is wrong at the node (``file:line:col``), prefixed with the goal's label
     (``task 'gaze': ...``), and return None (or False) after reporting."""
 
-    def __init__(self, ctx: Context, goal_type: GoalType, label: str) -> None:
+    def __init__(self, ctx: Context, goal_type: GoalType, label: str, in_trajectory: bool = False) -> None:
         self._ctx, self.goal_type, self.label = ctx, goal_type, label
+        self.in_trajectory = in_trajectory  # reading a trajectory's end point
 
     @property
     def scene_names(self) -> list[str]:
