@@ -99,6 +99,9 @@ class Task(ABC):
     GOAL_SIZE: ClassVar[int] = 0
     #: True when the goal vector is a world point (x, y, z) that a GUI can show and drag.
     GOAL_IS_POINT: ClassVar[bool] = False
+    #: Names of the goal vector's components (logs, plots); empty: ``x, y, z`` for a point goal,
+    #: else the component indices (see :meth:`goal_labels`).
+    GOAL_COMPONENTS: ClassVar[tuple[str, ...]] = ()
     #: True for tasks whose number of rows changes from tick to tick (constraints that act only
     #: near a limit or an obstacle): a primitive cannot keep their rows in a fixed stack.
     ROWS_VARY: ClassVar[bool] = False
@@ -201,6 +204,19 @@ class Task(ABC):
         """A frame or object placement (world position, rotation matrix) as a goal vector: a
         point goal takes the position."""
         return np.asarray(position, dtype=float).copy()
+
+    def goal_labels(self) -> tuple[str, ...]:
+        """A name per goal-vector component, for logs and plots (``x``, ``roll``, a joint)."""
+        if self.GOAL_COMPONENTS:
+            return self.GOAL_COMPONENTS
+        if self.GOAL_IS_POINT and self.goal_size == 3:
+            return ("x", "y", "z")
+        return tuple(str(i) for i in range(self.goal_size))
+
+    def compared_value(self, robot: RobotModel) -> np.ndarray:
+        """The present value in the goal vector's terms, to log and plot against the goal (it
+        equals the goal when the task has converged); by default :meth:`current_value`."""
+        return self.current_value(robot)
 
     def point_goal(self) -> np.ndarray | None:
         """The world point the goal is, when it is one (what a GUI shows and drags), else None."""

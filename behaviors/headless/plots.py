@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 
-from wbosc.behaviors.headless.recorder import Recorder, is_text_column  # noqa: E402
+from wbosc.behaviors.headless.recorder import Recorder, goal_components, is_text_column  # noqa: E402
 
 MAX_POINTS = 4000  # buckets per curve
 
@@ -107,8 +107,8 @@ def _legend(ax: Axes, **options: object) -> None:
 
 
 def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
-    """errors.png, com.png, contacts.png, torques.png and, when the run had internal forces,
-    internal_forces.png, from ``directory/log.csv``; returns the written paths."""
+    """errors.png, goals.png, com.png, contacts.png, torques.png and, when the run had internal
+    forces, internal_forces.png, from ``directory/log.csv``; returns the written paths."""
     log = read_log(directory / "log.csv")
     if "time" not in log or not len(log["time"]):
         return []
@@ -122,6 +122,10 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     ax.set_ylabel("error norm")
     _legend(ax, fontsize=7, ncol=4)
     written.append(save_figure(fig, directory / "errors.png"))
+
+    tasks = [c[4:] for c in columns if c.startswith("err:") and goal_components(columns, c[4:])]
+    if tasks:
+        written.append(_goals(recorder, log, tasks, directory / "goals.png"))
 
     fig, axes = _figure(recorder, 3, "centre of mass (world)")
     for ax, axis in zip(axes, "xyz"):
@@ -151,6 +155,24 @@ def write_plots(recorder: Recorder, directory: Path) -> list[Path]:
     ax.set_ylabel("torque (N m)")
     written.append(save_figure(fig, directory / "torques.png"))
     return written
+
+
+def _goals(recorder: Recorder, log: dict[str, np.ndarray], tasks: list[str], path: Path) -> Path:
+    """One plot per task with a goal: each goal component (dashed) against the actual value
+    (solid, same colour), as ``log.csv`` has them."""
+    time, columns = log["time"], list(log)
+    colours = plt.get_cmap("tab10").colors
+    fig, axes = _figure(recorder, len(tasks), "goals (dashed) and actual values (solid)")
+    for ax, task in zip(axes, tasks):
+        components = goal_components(columns, task)
+        for index, component in enumerate(components):
+            colour = colours[index % len(colours)]
+            ax.plot(time, _series(log, f"actual_{component}:{task}"), color=colour, lw=1,
+                    label=component if len(components) <= 12 else None)
+            ax.plot(time, _series(log, f"goal_{component}:{task}"), color=colour, lw=1, ls="--")
+        ax.set_ylabel(task)
+        _legend(ax, fontsize=6, ncol=6, loc="upper right")
+    return save_figure(fig, path)
 
 
 def _internal_forces(recorder: Recorder, log: dict[str, np.ndarray], labels: list[str], path: Path) -> Path:

@@ -5,6 +5,12 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 * ``time`` (s), ``state`` (name of the active state);
 * ``err:<task>`` task error norm, ``kappa:<task>`` condition number of its level (Eq 45),
   empty when the task is not active in that state;
+* per task with a goal, per component ``c`` of its goal vector (``x``/``y``/``z`` for a point
+  goal: a position, the CoM, the point a gaze looks at; ``roll``/``pitch``/``yaw``; a posture's
+  joint names; else indices): ``goal_c:<task>`` the goal that tick and ``actual_c:<task>`` the
+  present value in the same terms (a frame's position from the model updated to the plant's
+  state that tick; for a gaze the point on its axis at the goal's distance), empty when the task
+  is not active;
 * ``com_x``, ``com_y``, ``com_z`` (m, world);
 * ``fn:<contact>`` estimated normal force (N), ``cop_x:<contact>``, ``cop_y:<contact>`` (m, world),
   empty when the contact is not active;
@@ -44,7 +50,9 @@ from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.task import Task
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
@@ -55,6 +63,21 @@ def is_text_column(name: str) -> bool:
     """Whether a ``log.csv`` column holds text (the state's name, the joints at a limit) rather
     than numbers: readers use this instead of guessing from the values."""
     return name in TEXT_COLUMNS
+
+
+def goal_columns(task: Task, robot: RobotModel) -> dict[str, float]:
+    """``goal_c:<task>`` and ``actual_c:<task>`` for each goal-vector component ``c`` of ``task``."""
+    columns: dict[str, float] = {}
+    for label, goal, actual in zip(task.goal_labels(), task.goal_vector(), task.compared_value(robot)):
+        columns[f"goal_{label}:{task.name}"] = float(goal)
+        columns[f"actual_{label}:{task.name}"] = float(actual)
+    return columns
+
+
+def goal_components(columns: list[str], task: str) -> list[str]:
+    """The goal-vector components that ``log.csv``'s ``columns`` hold for ``task``, in order."""
+    suffix = f":{task}"
+    return [name[len("goal_"):-len(suffix)] for name in columns if name.startswith("goal_") and name.endswith(suffix)]
 
 
 @dataclass
@@ -192,6 +215,8 @@ class Recorder:
         for task in runner.tasks():
             row[f"err:{task.name}"] = task.error_norm
             row[f"kappa:{task.name}"] = kappas.get(task.name, 1.0)
+            if task.HAS_GOAL and task.goal_set:
+                row.update(goal_columns(task, runner.robot))
         row.update(zip(("com_x", "com_y", "com_z"), runner.robot.com().tolist()))
         for estimate in command.contacts:
             row[f"fn:{estimate.name}"] = estimate.normal_force

@@ -174,6 +174,12 @@ class GazeTask(Task):
         placement = robot.frame_placement(self.frame)
         return placement.translation + placement.rotation @ self.axis
 
+    def compared_value(self, robot: RobotModel) -> np.ndarray:
+        """The point on the gaze axis at the goal's distance: the goal itself once the gaze is on it."""
+        placement = robot.frame_placement(self.frame)
+        distance = float(np.linalg.norm(self.goal - placement.translation))
+        return placement.translation + distance * (placement.rotation @ self.axis)
+
     def _rows(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Error, Jacobian and drift (``gaze_rows``), computed once per model update and goal."""
         key = (robot.update_count, self.goal.tobytes())

@@ -36,6 +36,7 @@ class ObjectOrientationTask(Task):
     }
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3  # the direction of the hand line
+    GOAL_COMPONENTS = ("x", "y", "z")
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", **gains: Any) -> None:
         super().__init__(name, 2, **gains)

@@ -50,6 +50,7 @@ class OrientationTask(Task):
     }
     DEFAULT_KP = 100.0
     GOAL_SIZE = 3  # roll, pitch, yaw
+    GOAL_COMPONENTS = ("roll", "pitch", "yaw")
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)

@@ -31,6 +31,7 @@ class PoseTask(Task):
     }
     DEFAULT_KP = 100.0
     GOAL_SIZE = 6  # position, then roll, pitch, yaw
+    GOAL_COMPONENTS = ("x", "y", "z", "roll", "pitch", "yaw")
     GOAL_IS_POINT = True  # its position part is dragged; the orientation is kept
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:

@@ -74,6 +74,9 @@ class PostureTask(Task):
         """One angle per controlled joint."""
         return self.dim
 
+    def goal_labels(self) -> tuple[str, ...]:
+        return tuple(self.joints)
+
     def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
         """``'home'``, ``{joint: angle}`` (other joints keep their goal) or one angle per joint."""
         if isinstance(value, str) and value == "home":
