@@ -178,9 +178,14 @@ class _TaskRow:
         kappa = task.get("condition_number")
         kappa_text = "∞" if kappa is None else f"{kappa:.3g}"
         text = f"error {task['error_norm']:.3e} · κ {kappa_text}"
+        blocked = task.get("blocked") or []
         if task.get("infeasible"):
             _set(self.status, f'<div style="background:#ffd6d6;color:#a00000;padding:2px 6px;border-radius:4px">'
                               f"⚠ INFEASIBLE · {html.escape(text)}</div>")
+        elif blocked:  # stalled against joint stops or effort limits (behaviors.runtime.blocked)
+            joints = ", ".join(str(joint) for joint in blocked)
+            _set(self.status, f'<div style="background:#ffe9c7;color:#8a4b00;padding:2px 6px;border-radius:4px">'
+                              f"⚠ BLOCKED by {html.escape(joints)} · {html.escape(text)}</div>")
         else:
             _set(self.status, f'<div style="padding:2px 6px">{html.escape(text)}</div>')
         for key, slider in self.sliders.items():

@@ -29,8 +29,8 @@ from wbosc.controller.yaml_source import read_yaml, to_python
 
 
 def test_every_condition_and_goal_kind_comes_from_its_module() -> None:
-    assert sorted(CONDITIONS) == ["after", "all", "any", "contact_force", "converged", "event", "fallen",
-                                  "infeasible", "not"]
+    assert sorted(CONDITIONS) == ["after", "all", "any", "blocked", "contact_force", "converged", "event",
+                                  "fallen", "infeasible", "not"]
     assert sorted(GOAL_KINDS) == ["constant", "frame", "object", "ramp", "sinusoid"]
     for key, condition in CONDITIONS.items():
         assert condition.KEY == key and condition.__module__.startswith("wbosc.behaviors.format.conditions.")

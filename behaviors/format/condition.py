@@ -37,6 +37,7 @@ class ConditionContext:
     events: set[str]
     fallen: bool
     goals_settle_at: dict[str, float] = field(default_factory=dict)  # per task, time in state
+    blocked: dict[str, tuple[str, ...]] = field(default_factory=dict)  # blocked task -> its joints
     held_since: dict[Hashable, float] = field(default_factory=dict)
 
     def note(self, key: Hashable, holding: bool) -> None:

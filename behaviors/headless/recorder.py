@@ -24,7 +24,9 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 * ``feasible`` 1 when the internal-force request was feasible (Eq 18-30), 0 when it was pulled back;
 * ``tau:<joint>`` commanded torque (N m);
 * ``at_limit``: the joints at a position limit in that tick (``joint:lower``/``joint:upper``,
-  ``;``-separated; empty when none), as sensed on the plant.
+  ``;``-separated; empty when none), as sensed on the plant;
+* ``blocked``: the tasks blocked in that tick with the joints blocking them
+  (``task:joint+joint``, ``;``-separated; empty when none; :mod:`wbosc.behaviors.runtime.blocked`).
 
 ``numpy.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8", deletechars="")``
 reads it with the column names kept (empty cells as NaN), ``csv.DictReader`` too (see README).
@@ -56,7 +58,7 @@ from wbosc.primitives.task import Task
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
-TEXT_COLUMNS = frozenset({"state", "at_limit"})
+TEXT_COLUMNS = frozenset({"state", "at_limit", "blocked"})
 
 
 def is_text_column(name: str) -> bool:
@@ -238,6 +240,7 @@ class Recorder:
         for joint, torque in zip(runner.robot.joint_names, command.torques):
             row[f"tau:{joint}"] = float(torque)
         row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
+        row["blocked"] = ";".join(f"{task}:{'+'.join(joints)}" for task, joints in runner.blocked_tasks.items())
         self.log.write(row)
 
     def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], sensed: bool) -> None:
@@ -308,6 +311,7 @@ class Recorder:
             "internal_force_feasibility": {"infeasible_ticks": self.infeasible_ticks,
                                            "condition_number_max": self.internal_condition_max},
             "seed": runner.seed,
+            "blocked": [episode.as_dict() for episode in runner.blocked_episodes],
             "joint_limit_hits": [{"time": round(h.time, 6), "state": h.state, "joint": h.joint, "side": h.side}
                                  for h in runner.limit_hits],
             "breakpoints": [hit.as_dict() for hit in runner.breakpoints],

@@ -58,6 +58,10 @@ class JointLimitLog:
                                            "lower" if sides[index] < 0 else "upper"))
         self._at_limit, self._sides = sides, at_limit
 
+    def at_limit_mask(self) -> np.ndarray:
+        """True for each actuated joint at a position limit in the last sensed state."""
+        return self._at_limit != 0
+
     def at_limit(self) -> list[tuple[str, str]]:
         """(joint, "lower"/"upper") of the joints at a position limit in the last sensed state."""
         return [(self._robot.joint_names[i], "lower" if self._at_limit[i] < 0 else "upper")

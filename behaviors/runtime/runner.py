@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbosc.behaviors.format.skill import Skill
+from wbosc.behaviors.runtime.blocked import BlockedEpisode, BlockedTasks
 from wbosc.behaviors.runtime.initial_state import initial_configuration
 from wbosc.behaviors.runtime.joint_limits import JointLimitHit, JointLimitLog
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, SafetyMonitor, Trip
@@ -73,6 +74,7 @@ class BehaviorRunner:
         #: live runs; a headless run only notes the hits (:attr:`breakpoints`).
         self.pause_at_breakpoints = False
         self._limits = JointLimitLog(self.robot)
+        self._blocked = BlockedTasks(self.robot, self.dt)
         self._loaded_types: set[str] = set()  # task types whose kernels are loaded
         load_trajectory_kernels()
         load_tick_kernels()
@@ -92,6 +94,7 @@ class BehaviorRunner:
         self._loop.sense()
         self._safety.reset()
         self._limits.clear()
+        self._blocked.clear()
         self.last_torques: np.ndarray | None = None  # what the last tick sent (safe mode included)
         self.paused = False
         self.last_command: TorqueCommand | None = None
@@ -130,6 +133,8 @@ class BehaviorRunner:
         command = self._loop.tick(state.primitive)
         self.last_command = command
         self._limits.check(sensed_at, machine.current)  # type: ignore[arg-type]
+        self._blocked.check(sensed_at, machine.current, state.primitive,  # type: ignore[arg-type]
+                            self._limits.at_limit_mask() | command.saturated)
         self.last_torques = command.torques
         self.condition_numbers = state.primitive.condition_numbers(command)
         self.fallen = self._plant.fallen()
@@ -145,6 +150,7 @@ class BehaviorRunner:
         context = state.context
         context.time_in_state = machine.time_in_state
         context.condition_numbers = self.condition_numbers
+        context.blocked = self._blocked.current
         if state.needs_contact_forces:  # a simulated force sensor read: only when a condition uses it
             context.contact_forces = self.measured_contact_forces()
         context.fallen = self.fallen
@@ -240,6 +246,17 @@ class BehaviorRunner:
     def limit_hits(self) -> list[JointLimitHit]:
         """Every arrival of a joint at a position limit, in time order."""
         return self._limits.hits
+
+    @property
+    def blocked_tasks(self) -> dict[str, tuple[str, ...]]:
+        """The tasks blocked in the last tick, each with the joints blocking it
+        (:mod:`~wbosc.behaviors.runtime.blocked`)."""
+        return self._blocked.current
+
+    @property
+    def blocked_episodes(self) -> list[BlockedEpisode]:
+        """Every time a task was blocked in this run, in order."""
+        return self._blocked.episodes
 
     def joints_at_limit(self) -> list[tuple[str, str]]:
         """(joint, "lower"/"upper") of the joints at a position limit in the last sensed state."""

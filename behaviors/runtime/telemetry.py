@@ -72,9 +72,11 @@ def contact_snapshot(command: TorqueCommand, friction: float) -> tuple[list[dict
 
 
 def task_rows(runner: BehaviorRunner) -> list[dict]:
-    """Each active task: type, priority level, the gains its policy really has, error, speed and
-    the condition number of its level (Eq 45; None when infinite)."""
+    """Each active task: type, priority level, the gains its policy really has, error, speed, the
+    condition number of its level (Eq 45; None when infinite) and the joints blocking it
+    (:mod:`~wbosc.behaviors.runtime.blocked`)."""
     kappas = runner.condition_numbers
+    blocked = runner.blocked_tasks
     rows = []
     for task in runner.tasks():
         kappa = kappas.get(task.name, 1.0)
@@ -87,6 +89,7 @@ def task_rows(runner: BehaviorRunner) -> list[dict]:
             "speed": task.speed,
             "condition_number": kappa if np.isfinite(kappa) else None,
             "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
+            "blocked": list(blocked.get(task.name, ())),  # the joints blocking it (empty: not blocked)
         })
     return rows
 
