@@ -342,6 +342,6 @@ def test_a_joint_at_its_stop_never_breaks_the_outputs(runs: dict[str, Run], name
     assert marks - {""}, "the run was meant to touch a stop"
     if name == "at_stop":
         assert marks == {"left_wrist_roll_joint:lower"}  # on every logged tick, from the first
-    for png in ("errors.png", "com.png", "contacts.png", "torques.png"):
+    for png in ("errors.png", "goals.png", "com.png", "contacts.png", "torques.png"):
         data = (run.out / png).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 1000, png

@@ -15,6 +15,7 @@ from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.telemetry import task_rows
 from wbosc.gui.panels import _TaskRow
 from live_helpers import free_port
+from standing_skills import STANCE
 
 LOW_REACH = """\
 name: low_reach
@@ -22,11 +23,7 @@ robot: g1
 states:
   stand:
     abstract: true
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
+""" + STANCE + """\
   reach:
     base: stand
     tasks:

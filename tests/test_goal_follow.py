@@ -20,6 +20,7 @@ from wbosc.behaviors.format.loader import check_skill, load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.tools.plant_probe import Series, frame_pose
+from standing_skills import STANCE
 
 WAVE = """\
 name: gaze_follows_hand
@@ -27,11 +28,7 @@ robot: g1
 states:
   stand:
     abstract: true
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
+""" + STANCE + """\
   raise:                                   # the gaze on where the hand goes
     base: stand
     tasks:

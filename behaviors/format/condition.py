@@ -52,6 +52,11 @@ class ConditionContext:
         since = self.held_since.get(key)
         return None if since is None else self.time_in_state - since
 
+    def held_at_least(self, key: Hashable, duration: float) -> bool:
+        """Whether the test behind ``key`` has held for ``duration`` seconds without a break."""
+        held = self.held_for(key)
+        return held is not None and held >= duration
+
 
 class Condition(ABC):
     """A transition condition: subclasses are frozen dataclasses with a ``span`` field (where the

@@ -56,8 +56,7 @@ class Blocked(Condition):
         context.note(self._key(), self.task in context.blocked)
 
     def holds(self, context: ConditionContext) -> bool:
-        held = context.held_for(self._key())
-        return held is not None and held >= self.duration
+        return context.held_at_least(self._key(), self.duration)
 
     def describe(self, nested: bool = False) -> str:
         return f"{self.task} blocked (for {self.duration:g} s)"

@@ -58,8 +58,7 @@ class Infeasible(Condition):
         context.note(self._key(), context.condition_numbers.get(self.task, 1.0) > self.condition)
 
     def holds(self, context: ConditionContext) -> bool:
-        held = context.held_for(self._key())
-        return held is not None and held >= self.duration
+        return context.held_at_least(self._key(), self.duration)
 
     def describe(self, nested: bool = False) -> str:
         return f"{self.task} infeasible (κ > {self.condition:g} for {self.duration:g} s)"
