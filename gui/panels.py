@@ -146,7 +146,7 @@ GAIN_SLIDERS = {"kp": (1000.0, 1.0), "kd": (100.0, 0.1), "ki": (100.0, 0.5), "kv
 INTERNAL_GAIN_SLIDERS = {"kp": (1.0, 0.01), "ki": (100.0, 0.5), "limit": (50.0, 0.5)}
 
 
-class _TaskRow:
+class TaskRow:
     """Widgets of one task: status line, one slider (with number box) per gain the task really has
     (``kp``/``kd`` for motion tasks, ``ki``/``kp``/``kv`` for a force task), plot toggle."""
 
@@ -201,7 +201,7 @@ class TaskPanels:
     def __init__(self, server: viser.ViserServer, send: Send) -> None:
         self.server, self.send = server, send
         self.folder = server.gui.add_folder("Tasks", order=2)
-        self.rows: list[_TaskRow] = []
+        self.rows: list[TaskRow] = []
         self._signature: tuple = ()
 
     def update(self, telemetry: dict[str, Any]) -> None:
@@ -212,7 +212,7 @@ class TaskPanels:
             for row in self.rows:
                 row.folder.remove()
             with self.folder:
-                self.rows = [_TaskRow(self.server.gui, self.send, task, plotted.get(task["name"], task["type"] != "posture"))
+                self.rows = [TaskRow(self.server.gui, self.send, task, plotted.get(task["name"], task["type"] != "posture"))
                              for task in tasks]
             self._signature = signature
         for row, task in zip(self.rows, tasks):

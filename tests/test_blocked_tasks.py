@@ -13,7 +13,7 @@ from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.telemetry import task_rows
-from wbosc.gui.panels import _TaskRow
+from wbosc.gui.panels import TaskRow
 from live_helpers import free_port
 from standing_skills import STANCE
 
@@ -91,7 +91,7 @@ def test_the_gui_task_panel_names_the_joints_blocking_a_task(low_reach) -> None:
     _, telemetry = low_reach
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     try:
-        rows = {row["name"]: _TaskRow(server.gui, lambda *a, **k: None, row, False) for row in telemetry[0]}
+        rows = {row["name"]: TaskRow(server.gui, lambda *a, **k: None, row, False) for row in telemetry[0]}
         for row in telemetry[0]:
             rows[row["name"]].update(row)
         assert "BLOCKED by waist_roll_joint" in rows["right_hand"].status.content
