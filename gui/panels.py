@@ -146,7 +146,7 @@ GAIN_SLIDERS = {"kp": (1000.0, 1.0), "kd": (100.0, 0.1), "ki": (100.0, 0.5), "kv
 INTERNAL_GAIN_SLIDERS = {"kp": (1.0, 0.01), "ki": (100.0, 0.5), "limit": (50.0, 0.5)}
 
 
-class _TaskRow:
+class TaskRow:
     """Widgets of one task: status line, one slider (with number box) per gain the task really has
     (``kp``/``kd`` for motion tasks, ``ki``/``kp``/``kv`` for a force task), plot toggle."""
 
@@ -178,9 +178,14 @@ class _TaskRow:
         kappa = task.get("condition_number")
         kappa_text = "∞" if kappa is None else f"{kappa:.3g}"
         text = f"error {task['error_norm']:.3e} · κ {kappa_text}"
+        blocked = task.get("blocked") or []
         if task.get("infeasible"):
             _set(self.status, f'<div style="background:#ffd6d6;color:#a00000;padding:2px 6px;border-radius:4px">'
                               f"⚠ INFEASIBLE · {html.escape(text)}</div>")
+        elif blocked:  # stalled against joint stops or effort limits (behaviors.runtime.blocked)
+            joints = ", ".join(str(joint) for joint in blocked)
+            _set(self.status, f'<div style="background:#ffe9c7;color:#8a4b00;padding:2px 6px;border-radius:4px">'
+                              f"⚠ BLOCKED by {html.escape(joints)} · {html.escape(text)}</div>")
         else:
             _set(self.status, f'<div style="padding:2px 6px">{html.escape(text)}</div>')
         for key, slider in self.sliders.items():
@@ -196,7 +201,7 @@ class TaskPanels:
     def __init__(self, server: viser.ViserServer, send: Send) -> None:
         self.server, self.send = server, send
         self.folder = server.gui.add_folder("Tasks", order=2)
-        self.rows: list[_TaskRow] = []
+        self.rows: list[TaskRow] = []
         self._signature: tuple = ()
 
     def update(self, telemetry: dict[str, Any]) -> None:
@@ -207,7 +212,7 @@ class TaskPanels:
             for row in self.rows:
                 row.folder.remove()
             with self.folder:
-                self.rows = [_TaskRow(self.server.gui, self.send, task, plotted.get(task["name"], task["type"] != "posture"))
+                self.rows = [TaskRow(self.server.gui, self.send, task, plotted.get(task["name"], task["type"] != "posture"))
                              for task in tasks]
             self._signature = signature
         for row, task in zip(self.rows, tasks):

@@ -37,6 +37,7 @@ class ConditionContext:
     events: set[str]
     fallen: bool
     goals_settle_at: dict[str, float] = field(default_factory=dict)  # per task, time in state
+    blocked: dict[str, tuple[str, ...]] = field(default_factory=dict)  # blocked task -> its joints
     held_since: dict[Hashable, float] = field(default_factory=dict)
 
     def note(self, key: Hashable, holding: bool) -> None:
@@ -50,6 +51,11 @@ class ConditionContext:
         """Seconds the test behind ``key`` has held without a break; None when it does not hold."""
         since = self.held_since.get(key)
         return None if since is None else self.time_in_state - since
+
+    def held_at_least(self, key: Hashable, duration: float) -> bool:
+        """Whether the test behind ``key`` has held for ``duration`` seconds without a break."""
+        held = self.held_for(key)
+        return held is not None and held >= duration
 
 
 class Condition(ABC):

@@ -8,6 +8,12 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
   task-space direction it could not move in (its weakest singular direction, seed Fig. 10: the
   first three coordinates, world axes for a position task), only in ticks where it was infeasible
   (κ above the skill's ``infeasible`` condition on it, :mod:`~wbosc.behaviors.runtime.feasibility`);
+* per task with a goal, per component ``c`` of its goal vector (``x``/``y``/``z`` for a point
+  goal: a position, the CoM, the point a gaze looks at; ``roll``/``pitch``/``yaw``; a posture's
+  joint names; else indices): ``goal_c:<task>`` the goal that tick and ``actual_c:<task>`` the
+  present value in the same terms (a frame's position from the model updated to the plant's
+  state that tick; for a gaze the point on its axis at the goal's distance), empty when the task
+  is not active;
 * ``com_x``, ``com_y``, ``com_z`` (m, world);
 * ``fn:<contact>`` estimated normal force (N), ``cop_x:<contact>``, ``cop_y:<contact>`` (m, world),
   empty when the contact is not active;
@@ -21,7 +27,9 @@ The log is a CSV file (``log.csv``) with one row per recorded tick and these col
 * ``feasible`` 1 when the internal-force request was feasible (Eq 18-30), 0 when it was pulled back;
 * ``tau:<joint>`` commanded torque (N m);
 * ``at_limit``: the joints at a position limit in that tick (``joint:lower``/``joint:upper``,
-  ``;``-separated; empty when none), as sensed on the plant.
+  ``;``-separated; empty when none), as sensed on the plant;
+* ``blocked``: the tasks blocked in that tick with the joints blocking them
+  (``task:joint+joint``, ``;``-separated; empty when none; :mod:`wbosc.behaviors.runtime.blocked`).
 
 ``numpy.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8", deletechars="")``
 reads it with the column names kept (empty cells as NaN), ``csv.DictReader`` too (see ``behaviors/headless/README.md``).
@@ -47,17 +55,34 @@ from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
+from wbosc.primitives.task import Task
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
-TEXT_COLUMNS = frozenset({"state", "at_limit"})
+TEXT_COLUMNS = frozenset({"state", "at_limit", "blocked"})
 
 
 def is_text_column(name: str) -> bool:
     """Whether a ``log.csv`` column holds text (the state's name, the joints at a limit) rather
     than numbers: readers use this instead of guessing from the values."""
     return name in TEXT_COLUMNS
+
+
+def goal_columns(task: Task, robot: RobotModel) -> dict[str, float]:
+    """``goal_c:<task>`` and ``actual_c:<task>`` for each goal-vector component ``c`` of ``task``."""
+    columns: dict[str, float] = {}
+    for label, goal, actual in zip(task.goal_labels(), task.goal_vector(), task.compared_value(robot)):
+        columns[f"goal_{label}:{task.name}"] = float(goal)
+        columns[f"actual_{label}:{task.name}"] = float(actual)
+    return columns
+
+
+def goal_components(columns: list[str], task: str) -> list[str]:
+    """The goal-vector components that ``log.csv``'s ``columns`` hold for ``task``, in order."""
+    suffix = f":{task}"
+    return [name[len("goal_"):-len(suffix)] for name in columns if name.startswith("goal_") and name.endswith(suffix)]
 
 
 @dataclass
@@ -199,6 +224,8 @@ class Recorder:
             weakest = runner.uncontrollable(task.name)[:1, :3]
             for axis, value in zip("xyz", weakest.ravel().tolist()):
                 row[f"uncontrollable_{axis}:{task.name}"] = value
+            if task.HAS_GOAL and task.goal_set:
+                row.update(goal_columns(task, runner.robot))
         row.update(zip(("com_x", "com_y", "com_z"), runner.robot.com().tolist()))
         for estimate in command.contacts:
             row[f"fn:{estimate.name}"] = estimate.normal_force
@@ -220,6 +247,7 @@ class Recorder:
         for joint, torque in zip(runner.robot.joint_names, command.torques):
             row[f"tau:{joint}"] = float(torque)
         row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
+        row["blocked"] = ";".join(f"{task}:{'+'.join(joints)}" for task, joints in runner.blocked_tasks.items())
         self.log.write(row)
 
     def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], sensed: bool) -> None:
@@ -290,6 +318,7 @@ class Recorder:
             "internal_force_feasibility": {"infeasible_ticks": self.infeasible_ticks,
                                            "condition_number_max": self.internal_condition_max},
             "seed": runner.seed,
+            "blocked": [episode.as_dict() for episode in runner.blocked_episodes],
             "joint_limit_hits": [{"time": round(h.time, 6), "state": h.state, "joint": h.joint, "side": h.side}
                                  for h in runner.limit_hits],
             "breakpoints": [hit.as_dict() for hit in runner.breakpoints],

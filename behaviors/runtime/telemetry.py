@@ -75,8 +75,10 @@ def task_rows(runner: BehaviorRunner) -> list[dict]:
     """Each active task: type, priority level, the gains its policy really has, error, speed, the
     condition number of its level (Eq 45; None when infinite), whether that is above the skill's
     threshold for it and, while it is, the directions it cannot move in (seed Fig. 10) and its
-    frame's position (where a GUI draws them)."""
+    frame's position (where a GUI draws them), and the joints blocking it
+    (:mod:`~wbosc.behaviors.runtime.blocked`)."""
     kappas = runner.condition_numbers
+    blocked = runner.blocked_tasks
     rows = []
     for task in runner.tasks():
         kappa = kappas.get(task.name, 1.0)
@@ -92,6 +94,7 @@ def task_rows(runner: BehaviorRunner) -> list[dict]:
             "infeasible": is_infeasible(kappa, runner.condition_limit(task.name)),
             "uncontrollable": np.round(uncontrollable, 4).tolist(),
             "at": _frame_position(runner, task) if len(uncontrollable) else None,
+            "blocked": list(blocked.get(task.name, ())),  # the joints blocking it (empty: not blocked)
         })
     return rows
 

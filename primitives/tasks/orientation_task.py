@@ -56,6 +56,7 @@ class OrientationTask(Task):
     GOAL_SIZE = 3  # roll, pitch, yaw
     ROW_KIND = ORIENTATION
     goal = InPlaceArray()
+    GOAL_COMPONENTS = ("roll", "pitch", "yaw")
 
     def __init__(self, name: str, frame: str, **gains: Any) -> None:
         super().__init__(name, 3, **gains)
