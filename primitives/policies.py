@@ -15,9 +15,18 @@ from numba import njit
 
 
 def _as_gain(value: float | np.ndarray, dim: int, name: str) -> np.ndarray:
-    gain = np.broadcast_to(np.asarray(value, dtype=float), (dim,)).copy()
+    """A gain as one value per coordinate: one number for all, or exactly ``dim`` numbers."""
+    try:
+        given = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or a list of {dim} numbers") from None
+    if given.ndim > 1 or (given.ndim == 1 and given.size not in (1, dim)):
+        raise ValueError(f"{name} must be one number or {dim} (one per coordinate of the task), "
+                         f"got {given.size if given.ndim == 1 else given.shape}")
+    gain = np.broadcast_to(given.reshape(-1), (dim,)).copy()
     if not np.all(np.isfinite(gain)) or np.any(gain < 0):
-        raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
+        bad = gain[~(np.isfinite(gain) & (gain >= 0))][0]
+        raise ValueError(f"{name} must be finite and non-negative, got {bad:g}")
     return gain
 
 

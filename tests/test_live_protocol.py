@@ -37,6 +37,8 @@ def test_keys_are_versioned_and_per_session():
     b'{"v":2,"id":"a","op":"pause"}',
     b'{"v":true,"id":"a","op":"pause"}',
     b'{"v":1.0,"id":"a","op":"pause"}',
+    b'{"v":1,"id":"a","op":"ping","op":"pause"}',
+    b'{"v":1,"id":"a","op":"set_goal","task":"com","value":[0,0,0.7],"x":{"k":1,"k":2}}',
     b"[" * 3000,
     b'{"v":1,"id":"a","op":"set_gains","task":"com","kp":' + b"9" * 400 + b"}",
     b'{"v":1,"id":"a","sent":' + b"9" * 400 + b',"op":"ping"}',

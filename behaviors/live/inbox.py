@@ -10,8 +10,11 @@
    :data:`PARSE_DUTY` share of wall time doing so (it sleeps off any excess, leaving a flood to the
    ring). Whatever a payload makes the parser raise (a malformed message, ``RecursionError``,
    ``OverflowError``, anything) is a rejection: counted and answered with a ``rejected`` event
-   carrying at most a short preview of the bad value. A valid message goes to the bounded *ready*
-   queue, or is dropped and counted when that is full.
+   carrying at most a short preview of the bad value. A valid message whose ``id`` the channel
+   accepted in the last :data:`REPLAY_WINDOW` seconds is refused as a replay (:class:`RecentIds`:
+   at most :data:`MAX_RECENT_IDS` ids per channel). A valid message goes to the bounded *ready*
+   queue, or is dropped and counted when that is full (then its id is not remembered: the client
+   may send it again).
 3. *the servo thread*: :meth:`Inbox.take` hands out at most ``budget`` validated messages per tick;
    the rest wait for the next ticks, so no burst of clients can stretch a tick.
 
@@ -22,7 +25,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
+from collections import OrderedDict, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -38,6 +41,11 @@ TICK_BUDGET = 8
 #: Share of wall time each parser thread may spend parsing, and the burst it may run ahead.
 PARSE_DUTY = 0.1
 PARSE_BURST = 0.005  # s
+#: Seconds an accepted message id is remembered: the same id again within them is a replay.
+REPLAY_WINDOW = 60.0
+#: Ids remembered per channel. A flood of more distinct ids within the window forgets the oldest
+#: early (memory stays bounded; the parse duty caps a channel at a few thousand messages a second).
+MAX_RECENT_IDS = 20_000
 
 Reject = Callable[[str, "str | None", str], None]  # (channel, message id, reason)
 
@@ -61,6 +69,33 @@ def parse(channel: str, payload: bytes) -> Incoming:
     message = protocol.decode(payload)
     parsed = protocol.parse_teleop(message) if channel == "teleop" else protocol.parse_command(message)
     return Incoming(channel, parsed)
+
+
+class RecentIds:
+    """The message ids accepted in the last ``window`` seconds, at most ``capacity`` of them
+    (oldest forgotten first), to refuse a replayed message."""
+
+    def __init__(self, window: float = REPLAY_WINDOW, capacity: int = MAX_RECENT_IDS) -> None:
+        self.window, self.capacity = window, capacity
+        self._seen: OrderedDict[str, float] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._seen)
+
+    def seen(self, message_id: str, now: float) -> bool:
+        """Whether ``message_id`` was accepted within the window before ``now``."""
+        self._forget(now)
+        return message_id in self._seen
+
+    def add(self, message_id: str, now: float) -> None:
+        self._seen[message_id] = now
+        self._seen.move_to_end(message_id)
+        self._forget(now)
+
+    def _forget(self, now: float) -> None:
+        seen = self._seen
+        while seen and (len(seen) > self.capacity or next(iter(seen.values())) < now - self.window):
+            seen.popitem(last=False)
 
 
 class DutyCycle:
@@ -90,6 +125,7 @@ class Inbox:
         self._lock = threading.Lock()
         self.dropped = 0  # validated messages refused because the ready queue was full
         self.rejected = 0  # payloads the parsers refused
+        self._recent: dict[str, RecentIds] = {}  # per channel
         self._threads: list[threading.Thread] = []
 
     # -- the parser threads -------------------------------------------------------------------
@@ -120,8 +156,13 @@ class Inbox:
 
     def parse_one(self, channel: str, payload: bytes) -> None:
         """Parse one payload into the ready queue, or reject it (a parser thread's step)."""
+        recent = self._recent.setdefault(channel, RecentIds())
+        now = time.monotonic()
         try:
             incoming = parse(channel, payload)
+            if recent.seen(incoming.message.id, now):
+                raise protocol.ProtocolError(f"id {protocol.preview(incoming.message.id)} was already received in the "
+                                             f"last {REPLAY_WINDOW:g} s: a replay (send each message with a new id)")
         except Exception as exc:  # noqa: BLE001 (a client's payload may raise anything: each is a rejection)
             with self._lock:
                 self.rejected += 1
@@ -133,6 +174,7 @@ class Inbox:
                 self.dropped += 1
                 return
             self._ready.append(incoming)
+        recent.add(incoming.message.id, now)
 
     # -- the servo thread ---------------------------------------------------------------------
     def take(self, budget: int = TICK_BUDGET) -> list[Incoming]:

@@ -18,7 +18,9 @@ Key expressions (``<s>`` = session name, default ``default``)::
     wbosc/v1/<s>/alive/client/<id> liveliness token of each GUI / teleop client
 
 Every message is a UTF-8 JSON object with ``"v": 1``. Non-finite numbers (``NaN``,
-``Infinity``) are refused at parse time. Messages:
+``Infinity``) and a key repeated within an object are refused at parse time. The engine refuses
+a COMMAND or TELEOP whose ``id`` it accepted on the same channel in the last
+:data:`~wbosc.behaviors.live.inbox.REPLAY_WINDOW` seconds (a replay: each message has a new id). Messages:
 
 COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed in the EVENT,
 ``sent`` the sender's ``time.time()`` (for latency measurement). ``op`` and its fields are the
@@ -200,6 +202,19 @@ def _refuse_constant(name: str) -> float:
     raise ProtocolError(f"non-finite number {name} is not allowed")
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are all different: ``{"op": "ping", "op": "pause"}`` is
+    ambiguous (readers disagree on which one wins), so it is refused, not read last-wins."""
+    message = dict(pairs)
+    if len(message) < len(pairs):  # rare: find the key for the message
+        seen: set[str] = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise ProtocolError(f"duplicate key {preview(key)}: each field may appear once")
+            seen.add(key)
+    return message
+
+
 def encode(message: Mapping[str, Any]) -> bytes:
     """JSON bytes of ``message`` with the protocol version; refuses non-finite numbers."""
     try:
@@ -210,13 +225,13 @@ def encode(message: Mapping[str, Any]) -> bytes:
 
 def decode(payload: bytes, max_bytes: int | None = MAX_MESSAGE_BYTES) -> dict[str, Any]:
     """Parse a message: a JSON object of this protocol version (the integer ``1``, not ``true``
-    or ``1.0``), without NaN/Infinity, at most ``max_bytes`` long (None: no limit, for
+    or ``1.0``), without NaN/Infinity or a key repeated in any object, at most ``max_bytes`` long (None: no limit, for
     engine-produced telemetry, skill info and scene). Every failure is a :class:`ProtocolError`,
     including nesting too deep for the parser and integers too long to read."""
     if max_bytes is not None and len(payload) > max_bytes:
         raise ProtocolError(f"message too large ({len(payload)} bytes > {max_bytes})")
     try:
-        message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant)
+        message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant, object_pairs_hook=_unique_keys)
     except ProtocolError:
         raise
     except RecursionError:

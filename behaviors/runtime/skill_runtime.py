@@ -111,7 +111,10 @@ class SkillRuntime:
                 if value is not None and float(np.max(np.asarray(value, dtype=float))) > limit:
                     raise ValueError(f"{name} {float(np.max(np.asarray(value, dtype=float))):g} of '{task}' is above "
                                      f"{limit:g}, the most a {1.0 / dt:.0f} Hz servo keeps stable")
-        live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        try:
+            live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        except ValueError as exc:
+            raise ValueError(f"gains of '{task}': {exc}") from None
         self.overrides.tasks[(self.machine.current, task)] = live.policy.gains()  # type: ignore[index]
 
     def set_internal_force_gains(self, kp: float | None, ki: float | None, limit: float | None) -> InternalForceGains:

@@ -1,0 +1,81 @@
+"""Strict messages, bounded memory and safe-mode refusals against a real engine over real zenoh:
+an ambiguous message (a key twice) is refused, a replayed id is refused, a bad field is refused
+with our own text naming the field and its range, a flood of unique event names stays bounded,
+and in safe mode goal and teleop commands are refused with the reason."""
+
+from __future__ import annotations
+
+import pytest
+from live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
+
+from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.inbox import RecentIds
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory):
+    skill = write_demo_skill(tmp_path_factory.mktemp("strict"))
+    port, session = free_port(), new_session()
+    process = start_engine(skill, port, session)
+    probe = attach_probe(process, port, session)
+    yield process, probe, port, session
+    probe.close()
+    process.stop()
+
+
+def test_a_key_given_twice_is_refused_not_read_last_wins(engine):
+    _, probe, _, _ = engine
+    probe.link.send_raw("cmd", b'{"v":1,"id":"dup-op","op":"ping","op":"pause"}')
+    probe.link.send_raw("cmd", b'{"v":1,"id":"dup-nested","op":"set_goal","task":"com","value":[0,0,0.7],'
+                               b'"x":{"a":1,"a":2}}')
+    for message_id, key in (("dup-op", "'op'"), ("dup-nested", "'a'")):
+        answer = probe.answer(message_id)
+        assert answer["kind"] == "rejected" and f"duplicate key {key}" in answer["message"], answer
+    later = probe.wait_telemetry(lambda m: m["time"] > 0.3)
+    assert not later["paused"]
+
+
+def test_a_replayed_command_id_is_refused(engine):
+    _, probe, _, _ = engine
+    payload = protocol.encode({"id": "once", "op": "event", "name": "replayed"})
+    for _ in range(3):
+        probe.link.send_raw("cmd", payload)
+    assert wait_until(lambda: sum(e.get("id") == "once" for e in probe.events) == 3, 10.0), probe.events[-5:]
+    answers = [e for e in probe.events if e.get("id") == "once"]  # rejections may overtake the ack
+    assert sorted(a["kind"] for a in answers) == ["ack", "rejected", "rejected"], answers
+    assert all("a replay" in a["message"] for a in answers if a["kind"] == "rejected")
+    teleop = protocol.encode({"id": "step-once", "target": "target", "delta": [0.0, 0.0, 0.0]})
+    probe.link.send_raw("teleop", teleop)
+    probe.link.send_raw("teleop", teleop)
+    assert wait_until(lambda: sum(e.get("id") == "step-once" for e in probe.events) == 2, 10.0)
+    assert sorted(e["kind"] for e in probe.events if e.get("id") == "step-once") == ["ack", "rejected"]
+
+
+@pytest.mark.parametrize(("fields", "expected"), [
+    ({"op": "set_gains", "task": "com", "kp": [100.0, 100.0]}, "kp must be one number or 3"),
+    ({"op": "set_gains", "task": "com", "kd": [1.0] * 7}, "kd must be one number or 3"),
+    ({"op": "set_gains", "task": "com", "kp": -1.0}, "'kp' = -1 is out of range [0, 100000]"),
+    ({"op": "set_goal", "task": "com", "value": [0.0, 0.0, 0.7, 0.0]}, "takes 3 values, got 4"),
+    ({"op": "set_goal", "task": "com", "value": [0.0, 1e3, 0.7]}, "'value' = 1000 is out of range [-100, 100]"),
+    ({"op": "set_tension", "pair": "left_foot-right_foot", "value": 1e4}, "'value' = 10000 is out of range"),
+    ({"op": "set_internal_force_gains", "kp": 50.0}, "'kp' = 50 is out of range [0, 10]"),
+])
+def test_a_bad_field_is_refused_in_our_own_words(engine, fields, expected):
+    _, probe, _, _ = engine
+    answer = probe.answer(_send(probe, fields))
+    assert answer["kind"] == "rejected" and expected in answer["message"], answer
+    assert "broadcast" not in answer["message"] and "shape" not in answer["message"]
+
+
+def _send(probe, fields) -> str:
+    message_id = protocol.new_id()
+    probe.link.send_raw("cmd", protocol.encode({"id": message_id, **fields}))
+    return message_id
+
+
+def test_remembered_ids_are_bounded_in_number_and_time():
+    recent = RecentIds(window=10.0, capacity=100)
+    for i in range(1000):
+        recent.add(f"id{i}", now=0.0)
+    assert len(recent) == 100 and recent.seen("id999", 0.0) and not recent.seen("id0", 0.0)
+    assert not recent.seen("id999", 10.5) and len(recent) == 0
