@@ -5,11 +5,17 @@ and in safe mode goal and teleop commands are refused with the reason."""
 
 from __future__ import annotations
 
+import sys
+
 import pytest
-from live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
+from live_helpers import Process, attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
+from test_live_hostile import rss_mb
 
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.inbox import RecentIds
+from wbosc.behaviors.runtime.runner import MAX_PENDING_EVENTS
+
+FLOOD_SECONDS = 8.0
 
 
 @pytest.fixture(scope="module")
@@ -79,3 +85,50 @@ def test_remembered_ids_are_bounded_in_number_and_time():
         recent.add(f"id{i}", now=0.0)
     assert len(recent) == 100 and recent.seen("id999", 0.0) and not recent.seen("id0", 0.0)
     assert not recent.seen("id999", 10.5) and len(recent) == 0
+
+
+EVENT_FLOOD = """
+import time, zenoh
+from wbosc.behaviors.live.zenoh_session import make_config, endpoint
+from wbosc.behaviors.live import protocol
+session = zenoh.open(make_config([endpoint(0)], [endpoint({port})]))
+cmd = session.declare_publisher(protocol.Keys("{session}").cmd)
+time.sleep(1.0)
+print("flooding", flush=True)
+sent, end = 0, time.monotonic() + {seconds}
+while time.monotonic() < end:
+    for _ in range(50):
+        cmd.put(protocol.encode({{"id": f"{tag}{{sent}}", "op": "event", "name": f"{tag}{{sent:08d}}" + "x" * 184}}))
+        sent += 1
+    time.sleep(0.001)
+print("sent", sent, flush=True)
+session.close()
+"""
+
+
+def test_a_flood_of_unique_event_names_is_bounded(engine):
+    process, probe, port, session = engine
+    assert probe.answer(_send(probe, {"op": "force_transition", "to": "stand"}))["kind"] == "ack"  # clear the events
+    before, rss_before = probe.wait_telemetry(lambda m: m["events_pending"] == 0), rss_mb(process.popen.pid)
+    flood = Process([sys.executable, "-c", EVENT_FLOOD.format(port=port, session=session, seconds=FLOOD_SECONDS, tag="e")])
+    try:
+        flood.wait_line("flooding", 30.0)
+        sent = int(flood.wait_line("sent", 30.0 + FLOOD_SECONDS).split()[1])
+    finally:
+        flood.stop()
+    after = probe.wait_telemetry(lambda m: True)
+    grown = rss_mb(process.popen.pid) - rss_before
+    acks = sum(e["kind"] == "ack" and e.get("id", "").startswith("e") and e["id"][1:].isdigit() for e in probe.events)
+    print(f"event flood: {sent} unique names in {FLOOD_SECONDS:g} s; held {after['events_pending']}; "
+          f"rejected {after['rejected'] - before['rejected']}, dropped {after['dropped'] - before['dropped']}; "
+          f"RSS grew {grown:.1f} MB")
+    assert sent > 5 * MAX_PENDING_EVENTS and acks == MAX_PENDING_EVENTS
+    assert after["events_pending"] == MAX_PENDING_EVENTS  # the rest were refused, not held
+    assert after["rejected"] - before["rejected"] > MAX_PENDING_EVENTS
+    refusal = next(e for e in probe.events if e["kind"] == "rejected" and "distinct events" in e["message"])
+    assert f"already holds {MAX_PENDING_EVENTS} distinct events" in refusal["message"]
+    # a loose guard against a leak of kilobytes per message (the count above is the exact check: on a
+    # loaded 2-core machine the engine reads only a few thousand of the names, which unbounded would
+    # have held in about 2 MB, within the noise of the allocator's warm-up)
+    assert grown < 20.0, f"engine RSS grew {grown:.1f} MB during the flood"
+    assert process.alive() and after["safety"] is None

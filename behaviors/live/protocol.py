@@ -42,7 +42,8 @@ constants):
 * ``step_by_step``: ``on`` (bool);
 * ``record``: ``on`` (bool): start recording the run into a new ``recording.mcap`` (in the
   engine's output folder) or stop (the file is finished); telemetry's ``recording`` names the file;
-* ``event``: ``name`` (string).
+* ``event``: ``name`` (string); a state visit holds at most ``MAX_PENDING_EVENTS`` distinct
+  names (posted events clear when the state changes), one more is refused.
 
 TELEOP ``{"v", "id", "sent", "target", "delta": [dx, dy, dz], "yaw"}``: world-frame step (m, each
 ``|d| <= MAX_TELEOP_STEP``) and yaw step (rad, ``|yaw| <= MAX_TELEOP_YAW``) of a teleoperable
@@ -63,6 +64,8 @@ TELEMETRY: :func:`wbosc.behaviors.runtime.telemetry.snapshot` (``time``, ``state
 ``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
 the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),
 ``log``, ``breakpoint`` (the last ``pause_when`` hit: ``{time, state, condition}``, or null),
+``events_pending`` (distinct events posted in this visit of the state; at most
+:data:`~wbosc.behaviors.runtime.runner.MAX_PENDING_EVENTS`, more are refused),
 ``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
 has ``gains``: ``{name: [values]}``, the gains its policy really has) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),

@@ -46,6 +46,10 @@ from wbosc.primitives.task import Task
 from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
 
 
+#: Distinct event names one visit of a state holds (posted events clear when the state changes).
+MAX_PENDING_EVENTS = 64
+
+
 class BehaviorRunner:
     """Runs a validated :class:`Skill` on a plant with the WBOSC engine.
 
@@ -331,8 +335,19 @@ class BehaviorRunner:
             self._runtime.enter(entry)
 
     def post_event(self, name: str) -> None:
-        """An operator or teleop event; visible to ``event`` conditions until the state changes."""
-        self._runtime.active.context.events.add(str(name))
+        """An operator or teleop event; visible to ``event`` conditions until the state changes.
+        A state visit holds at most :data:`MAX_PENDING_EVENTS` distinct names: one more is refused
+        (ValueError), so a flood of unique names cannot grow the engine."""
+        events, name = self._runtime.active.context.events, str(name)
+        if name not in events and len(events) >= MAX_PENDING_EVENTS:
+            raise ValueError(f"'name': state '{self.current_state}' already holds {MAX_PENDING_EVENTS} distinct events, "
+                             "the most it keeps (they clear when the state changes)")
+        events.add(name)
+
+    @property
+    def pending_events(self) -> frozenset[str]:
+        """The events posted in this visit of the state (what ``event`` conditions see)."""
+        return frozenset(self._runtime.active.context.events)
 
     def set_gains(self, task: str, **gains: object) -> None:
         """Change some of a task's gains from the next tick on; remembered for this state
