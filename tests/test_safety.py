@@ -15,6 +15,7 @@ import pytest
 from live_helpers import attach_probe, free_port, new_session, start_engine, wbosc
 
 from wbosc.behaviors.format.loader import load_skill
+from wbosc.behaviors.live import protocol
 from wbosc.behaviors.headless.run import EXIT_SAFE_MODE
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.primitives.safe_mode import DAMPING
@@ -22,6 +23,8 @@ from wbosc.primitives.safe_mode import DAMPING
 FALL_SKILL = """\
 robot: g1
 name: fall_demo
+scene:
+  - {name: marker, shape: sphere, size: [0.02], position: [1.5, 0.0, 1.0], mobility: mocap, teleop: true}
 initial_state: stand
 states:
   stand:
@@ -160,6 +163,13 @@ def test_a_live_fall_is_reported_damped_and_reset(tmp_path):
         later = probe.wait_telemetry(lambda m: m["time"] > tripped["time"] + 1.0, timeout=20.0)
         assert later["torque_max"] < 15.0, later["torque_max"]
         assert later["safety"] == tripped["safety"] and engine.alive()
+        refused = [probe.link.send_command("set_goal", task="com", value=[0.0, 0.0, 0.7]),
+                   probe.link.send_command("set_tension", pair="left_foot-right_foot", value=5.0),
+                   probe.link.send_teleop(protocol.teleop_for_key("marker", "I"))]
+        for message_id in refused:  # acknowledged they would say "moved" while nothing moves
+            answer = probe.answer(message_id)
+            assert answer["kind"] == "rejected" and "refused: the run is in safe mode (damping)" in answer["message"]
+        assert probe.wait_telemetry(lambda m: True)["objects"]["marker"]["pos"] == pytest.approx([1.5, 0.0, 1.0])
         assert probe.answer(probe.link.send_command("reset"))["kind"] == "ack"
         again = probe.wait_telemetry(lambda m: m["safety"] is None and m["time"] > 0.5, timeout=20.0)
         assert again["state"] == "waiting" and again["rtf"] >= 0.0

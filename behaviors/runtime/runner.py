@@ -358,19 +358,30 @@ class BehaviorRunner:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._runtime.overrides.tasks)
 
+    def _refuse_in_safe_mode(self, what: str) -> None:
+        """In safe mode no behavior runs: a goal, tension or teleop step would be acknowledged and
+        never pursued, so it is refused with the reason (ValueError)."""
+        trip = self._safety.trip
+        if trip is not None:
+            raise ValueError(f"{what} refused: the run is in {trip.describe()}; nothing moves until a reset")
+
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal, given as numbers (:meth:`ActiveState.set_task_goal`)."""
+        """Fix a task's goal, given as numbers (:meth:`ActiveState.set_task_goal`); refused in safe mode."""
+        self._refuse_in_safe_mode(f"goal of '{task}'")
         self._runtime.active.set_task_goal(task, value, self._loop)
 
     def set_tension(self, pair: str, value: float) -> None:
         """Set the internal tension between two contacts of the state from the next tick on
-        (:meth:`ActiveState.set_tension`)."""
+        (:meth:`ActiveState.set_tension`); refused in safe mode."""
+        self._refuse_in_safe_mode(f"tension of '{pair}'")
         self._runtime.active.set_tension(pair, value)
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
         """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw: at once, or, for an
         object contacts rest on, smoothly (a hand on a table stays on it). Steps between two ticks
-        add up (:meth:`SceneDrives.move`)."""
+        add up (:meth:`SceneDrives.move`). Refused in safe mode (the behavior that follows the
+        object does not run)."""
+        self._refuse_in_safe_mode(f"teleop of '{target}'")
         self._runtime.drives.move(target, delta_xyz, delta_yaw, self.time, self.robot)
 
     def set_internal_force_gains(self, kp: float | None = None, ki: float | None = None,
