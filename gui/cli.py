@@ -70,6 +70,8 @@ def add_run_live_args(parser: argparse.ArgumentParser) -> None:
     _add_gui_server_args(group)
     group.add_argument("--no-gui", action="store_true", help="serve the engine over zenoh only (attach with wbosc gui)")
     group.add_argument("--telemetry-hz", type=float, default=50.0, help="telemetry rate (default 50)")
+    group.add_argument("--reload-budget", type=float, default=None, metavar="S",
+                       help="seconds a hot-reload validation may take before the edit is refused (default 5)")
     group.add_argument("--mesh-cell", type=float, default=None,
                        help="mesh simplification grid for the GUI in m (default 0.006; 0: full detail)")
     group.add_argument("--session", default="default", help="session name in the zenoh keys (default: default)")
@@ -117,7 +119,7 @@ def run_live(args: argparse.Namespace) -> int:
                               safe_mode=args.safe_mode, saturation_time=args.saturation_time,
                               mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell,
                               record=bool(args.record), out=Path(args.out) if args.out else None,
-                              record_every=args.record_every)
+                              record_every=args.record_every, reload_budget=args.reload_budget)
     except SkillError as exc:
         print(exc, file=sys.stderr)
         return 1

@@ -21,8 +21,8 @@ from pathlib import Path
 
 from wbosc.behaviors.format.loader import check_skill
 from wbosc.behaviors.format.skill import Skill
-from wbosc.behaviors.live.helper_process import HelperProcess
-from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
+from wbosc.behaviors.live.helper_process import CallAbandoned, HelperProcess
+from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher, ValidationAbandoned
 from wbosc.behaviors.runtime.save_gains import warm_up_helper
 from wbosc.controller.problems import Problem
 
@@ -30,19 +30,32 @@ JOB_CAPACITY = 8
 POLL_PERIOD = 0.25  # s between hot-reload checks (the watcher has its own interval too)
 
 
-def validate_in(helper: HelperProcess) -> Callable[[Path], tuple[Skill | None, list[Problem]]]:
-    """A :meth:`SkillWatcher.check` validator that runs :func:`check_skill` in ``helper``."""
-    return lambda path: helper.call(check_skill, path)
+#: Seconds a hot-reload validation may take (a normal skill: well under one; the largest file the
+#: loader reads, 1 MiB, took 10.6 s): beyond, the edit is refused and the helper stopped.
+VALIDATION_BUDGET = 5.0
+
+
+def validate_in(helper: HelperProcess, watcher: SkillWatcher,
+                budget: float = VALIDATION_BUDGET) -> Callable[[Path], tuple[Skill | None, list[Problem]]]:
+    """A :meth:`SkillWatcher.check` validator that runs :func:`check_skill` in ``helper``, within
+    ``budget`` seconds, and gives up as soon as the file changes again (a newer version replaces a
+    stale validation)."""
+    def validate(path: Path) -> tuple[Skill | None, list[Problem]]:
+        try:
+            return helper.call(check_skill, path, budget=budget, abandon=watcher.changed)
+        except CallAbandoned as exc:
+            raise ValidationAbandoned(str(exc), exc.superseded) from None
+    return validate
 
 
 class FileWorker:
     """A thread for file work: jobs (callables) and, with a watcher, hot-reload checks."""
 
     def __init__(self, watcher: SkillWatcher | None, on_rejected_edit: Callable[[ReloadResult], None],
-                 on_error: Callable[[str], None]) -> None:
+                 on_error: Callable[[str], None], validation_budget: float = VALIDATION_BUDGET) -> None:
         self.watcher = watcher
         self.helper = HelperProcess(warm_up_helper)
-        self._validate = validate_in(self.helper)
+        self._validate = validate_in(self.helper, watcher, validation_budget) if watcher is not None else None
         self._on_rejected_edit = on_rejected_edit
         self._on_error = on_error
         self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue(JOB_CAPACITY)
@@ -97,7 +110,7 @@ class FileWorker:
                     self._on_error(f"file work failed: {exc}")
 
     def _check(self) -> None:
-        found = self.watcher.check(self._validate)  # type: ignore[union-attr]
+        found = self.watcher.check(self._validate)  # type: ignore[union-attr,arg-type]
         if isinstance(found, Skill):
             self._skill = found
         elif found is not None:

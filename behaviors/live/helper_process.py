@@ -11,12 +11,27 @@ YAML parse) then competes with control only for a core, and yields it.
 
 from __future__ import annotations
 
+import math
 import multiprocessing
+import time
 from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
 from wbosc.behaviors.live.priority import lower_this_thread
+
+
+#: Seconds between two looks at whether a call should be abandoned.
+ABANDON_POLL = 0.1
+
+
+class CallAbandoned(RuntimeError):
+    """The caller gave up on a call (over its ``budget``, or ``abandon()`` said so); the child
+    doing it was stopped. ``superseded``: it was ``abandon()`` (the work is stale), not the budget."""
+
+    def __init__(self, reason: str, superseded: bool) -> None:
+        super().__init__(reason)
+        self.superseded = superseded
 
 
 def _serve(connection: Connection, warm_up: Callable[[], object] | None) -> None:
@@ -30,6 +45,7 @@ def _serve(connection: Connection, warm_up: Callable[[], object] | None) -> None
             function, args = connection.recv()
         except (EOFError, OSError):
             return
+        connection.send(("started", None))  # the caller's time budget counts from here, not the warm-up
         try:
             result: tuple[str, Any] = ("ok", function(*args))
         except Exception as exc:  # noqa: BLE001 (reported to the engine, which carries on)
@@ -45,15 +61,31 @@ class HelperProcess:
         self._process: multiprocessing.process.BaseProcess | None = None
         self._connection: Connection | None = None
 
-    def call(self, function: Callable[..., Any], *args: Any) -> Any:
+    def call(self, function: Callable[..., Any], *args: Any, budget: float | None = None,
+             abandon: Callable[[], bool] | None = None) -> Any:
         """``function(*args)`` in the helper; its ValueError is re-raised here, any other failure
-        (including the helper dying) as RuntimeError."""
+        (including the helper dying) as RuntimeError. With a ``budget`` (s) or an ``abandon``
+        test (looked at every :data:`ABANDON_POLL` s), the call gives up when either says so:
+        the child is stopped (the next call starts another) and :class:`CallAbandoned` raised."""
         if self._process is None or not self._process.is_alive():
             self.start()
-        assert self._connection is not None
+        connection = self._connection
+        assert connection is not None
+        deadline = math.inf  # from when the child starts the call (it may still be warming up)
         try:
-            self._connection.send((function, args))
-            status, value = self._connection.recv()
+            connection.send((function, args))
+            while True:
+                while (budget is not None or abandon is not None) and not connection.poll(ABANDON_POLL):
+                    superseded = abandon is not None and abandon()
+                    if superseded or time.monotonic() > deadline:
+                        self.close()
+                        raise CallAbandoned("superseded" if superseded else f"it took more than {budget:g} s",
+                                            superseded)
+                status, value = connection.recv()
+                if status != "started":
+                    break
+                if budget is not None:
+                    deadline = time.monotonic() + budget
         except (EOFError, OSError) as exc:
             self.close()
             raise RuntimeError(f"the file helper process died ({type(exc).__name__})") from None

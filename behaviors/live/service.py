@@ -60,7 +60,7 @@ import zenoh
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.file_worker import FileWorker
+from wbosc.behaviors.live.file_worker import VALIDATION_BUDGET, FileWorker
 from wbosc.behaviors.live.geometry import DEFAULT_CELL
 from wbosc.behaviors.live.geometry import encode as encode_geometry
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
@@ -109,6 +109,7 @@ class LiveService:
         record: bool = False,
         out: Path | None = None,
         record_every: int = 5,
+        reload_budget: float | None = None,
     ) -> None:
         self.path = Path(skill_path)
         self.runner = BehaviorRunner(load_skill(self.path), seed=seed, safe_mode=safe_mode,
@@ -123,7 +124,8 @@ class LiveService:
         self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
         self.inbox = Inbox(self._reject)
         self.outbox = Outbox(self._put_telemetry, self._put_event)
-        self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text))
+        self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text),
+                                 VALIDATION_BUDGET if reload_budget is None else reload_budget)
         self._clients: set[str] = set()
         self._reported_trip: Trip | None = None
         self._stop = threading.Event()
