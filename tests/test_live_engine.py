@@ -128,7 +128,7 @@ def test_internal_force_gains_are_applied_live_range_checked_and_saved(engine):
     state = after["state"]
     answer = probe.answer(probe.link.send_command("save_gains"), timeout=20.0)
     assert answer["kind"] == "ack" and f"{state}/internal_forces: kp = 0.25" in answer["message"], answer
-    assert "    internal_forces: {kp: 0.25, ki: 12}   # the feedback" in skill.read_text()
+    assert "    internal_forces: {kp: 0.25, ki: 12.0}   # the feedback" in skill.read_text()
 
 
 def test_engine_survives_killed_clients(engine):

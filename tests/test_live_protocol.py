@@ -210,7 +210,7 @@ def test_save_gains_replaces_the_internal_force_gains_the_file_writes(tmp_path):
     path = tmp_path / "internal.yaml"
     path.write_text(INTERNAL_SKILL)
     summary = save_gains(path, {}, {"stand": {"kp": 0.45, "ki": 12.0, "limit": 15.0}})
-    assert path.read_text() == INTERNAL_SKILL.replace("kp: 0.3   # PI", "kp: 0.45   # PI").replace("ki: 30.0", "ki: 12")
+    assert path.read_text() == INTERNAL_SKILL.replace("kp: 0.3   # PI", "kp: 0.45   # PI").replace("ki: 30.0", "ki: 12.0")
     assert "stand/internal_forces: kp = 0.45 (line 21)" in summary
     assert "skipped stand/internal_forces: limit is not written in the file" in summary
     from wbosc.behaviors.format.loader import load_skill
@@ -237,3 +237,50 @@ def test_mesh_clustering_and_wire_round_trip():
     np.testing.assert_array_equal(decoded.faces, body.faces)
     np.testing.assert_allclose(decoded.vertices, body.vertices)
     assert json.loads(encode([body]))["v"] == protocol.PROTOCOL_VERSION
+
+
+INHERITED_SKILL = """\
+robot: g1
+name: inherited
+initial_state: lift
+states:
+  stand:
+    abstract: true
+    contacts: [left_foot, right_foot]
+    tasks:
+      - {name: com, type: com, kp: 400.0}
+      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
+    posture: {goal: home, kp: 50.0}
+  lift:
+    base: stand
+    tasks:
+      - {name: pelvis, kp: 300.0}
+    transitions:
+      - {to: hold, when: {event: go}}
+  hold:
+    base: lift
+    transitions: []
+terminal: []
+"""
+
+
+def test_save_gains_writes_only_what_was_changed_where_the_tuned_state_defines_it(tmp_path):
+    """The issue's case: tuned in ``lift`` (and kept by ``hold``), defined in the abstract ``stand``."""
+    path = tmp_path / "inherited.yaml"
+    path.write_text(INHERITED_SKILL)
+    summary = save_gains(path, {
+        ("lift", "com"): TunedGains(kp=np.full(3, 350.0)),  # written in the base: gets lift's own entry
+        ("lift", "pelvis"): TunedGains(kp=np.full(3, 320.0), kd=None),  # lift's own entry: 300.0 -> 320.0
+        ("hold", "pelvis"): TunedGains(kp=np.full(3, 330.0)),  # inherited, and hold has no tasks list: skipped
+    })
+    text = path.read_text()
+    assert text == INHERITED_SKILL.replace("      - {name: pelvis, kp: 300.0}\n",
+                                           "      - {name: pelvis, kp: 320.0}\n      - {name: com, kp: 350}\n"), text
+    assert "also changes hold, which inherit it" in summary, summary
+    assert "added '- {name: com, kp: 350}' to the tasks of 'lift'" in summary
+    assert "skipped hold/pelvis kp: written in a base state" in summary
+    from wbosc.behaviors.format.loader import load_skill
+
+    skill = load_skill(path)
+    assert skill.states["stand"].task("com").kp == 400.0 and skill.states["hold"].task("com").kp == 350.0
+    assert "kd" not in skill.states["lift"].task("com").locations  # no key nobody changed

@@ -105,3 +105,20 @@ def test_a_newer_version_replaces_a_stale_validation(engine):
     assert not any("edit rejected" in e["message"] for e in probe.events[start:probe.events.index(reloaded)])
     assert probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 250.0)
     restore(probe, skill)
+
+
+def test_save_gains_changes_only_what_was_tuned_in_the_state_that_was_tuned(engine):
+    """In ``reach`` (base ``stand``, where com is written): kd of com tuned, pelvis kp set to the
+    value it has. The save adds reach's own com entry; stand's text and pelvis are untouched."""
+    probe, skill, _ = engine
+    assert probe.answer(probe.link.send_command("force_transition", to="reach"))["kind"] == "ack"
+    assert probe.answer(probe.link.send_command("set_gains", task="com", kd=45.0))["kind"] == "ack"
+    assert probe.answer(probe.link.send_command("set_gains", task="pelvis", kp=400.0))["kind"] == "ack"
+    start = len(probe.events)
+    answer = probe.answer(probe.link.send_command("save_gains"), timeout=30.0)
+    assert answer["kind"] == "ack" and "added '- {name: com, kd: 45}' to the tasks of 'reach'" in answer["message"], answer
+    assert skill.read_text() == DEMO_SKILL.replace(
+        "max_force: 1.0}   # a force task (ki, no kd), kept harmless\n",
+        "max_force: 1.0}   # a force task (ki, no kd), kept harmless\n      - {name: com, kd: 45}\n")
+    next_event(probe, start, "reloaded")  # the saved file is a valid skill, hot-reloaded
+    restore(probe, skill)

@@ -325,7 +325,7 @@ class LiveService:
                 raise ValueError("step runs one tick of a paused run: pause first")
             self._step_requested = True
             return "one tick"
-        tuned = {key: TunedGains(**gains) for key, gains in runner.tuned_gains().items()}
+        tuned = {key: TunedGains(**gains) for key, gains in runner.changed_gains().items()}
         internal = runner.tuned_internal_force_gains()
         if not self.worker.submit(lambda: self._save_gains(message.id, tuned, internal)):
             raise ValueError("the engine is busy writing files; try again")

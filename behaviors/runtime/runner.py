@@ -358,6 +358,13 @@ class BehaviorRunner:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._runtime.overrides.tasks)
 
+    def changed_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+        """Of :meth:`tuned_gains`, only the gains the operator set (not those a task kept): what
+        "save gains" writes, so a save changes no number nobody touched."""
+        overrides = self._runtime.overrides
+        return {key: {name: value for name, value in gains.items() if name in overrides.changed.get(key, ())}
+                for key, gains in overrides.tasks.items()}
+
     def _refuse_in_safe_mode(self, what: str) -> None:
         """In safe mode no behavior runs: a goal, tension or teleop step would be acknowledged and
         never pursued, so it is refused with the reason (ValueError)."""

@@ -1,19 +1,24 @@
 """Write gains tuned live back into the skill file, changing nothing but those gain values.
 
 The file is re-loaded first (:func:`wbosc.behaviors.format.loader.load_skill`), so the spans are those of
-the text on disk. Each tuned ``(state, task)`` is looked up in its state; its gains (``kp`` / ``kd``,
-or a force task's ``ki`` / ``kp`` / ``kv``) are replaced where the value is written
-(``TaskSpec.locations[key]``, possibly in a base state or a template: then every state sharing
-that text gets the value), or inserted into the task's own mapping (``TaskSpec.span``) when the
-file relied on a default. A gain is only written when the file has it or the tuned value differs
-from the default (``kd``: ``2 sqrt(kp)``; ``ki``, ``kv``: the task type's schema default).
+the text on disk. Each tuned ``(state, task)`` is looked up in its state; a gain the operator
+changed (``kp`` / ``kd``, or a force task's ``ki`` / ``kp`` / ``kv``; None in :class:`TunedGains`:
+not changed, not written) and that differs from what the file gives (written, or the default:
+``kd`` ``2 sqrt(kp)``, ``ki``, ``kv`` the task type's schema default) is written where the tuned
+state defines it:
+
+* replaced where the value is written (``TaskSpec.locations[key]``) when that is in the state's
+  own block (states inheriting it from there change too: the summary names them);
+* otherwise (a default, or a value written in a base state, which other states share) inserted
+  into the state's own entry of the task (``TaskSpec.span``) or, when the state only inherits the
+  task, added to its ``tasks:`` list as ``- {name: task, kp: ...}``: the base is never changed.
 A state's internal-force feedback gains (``internal_forces: {kp, ki, limit}``) are replaced where
 the file writes them (``InternalForceSpec.locations``); one the file does not write is not
 inserted but reported as skipped.
 
-The edit is a splice of the file's own text: only the characters of the values written change
-(an inserted key adds one ``key: value`` entry in the mapping's own style, block or flow); every
-other byte — comments, quoting, flow lists, ``null``s, line endings, a byte-order mark — is kept.
+The edit is a splice of the file's own text: only the characters of the values written change,
+in the style they were written (``400.0`` replaced by ``300.0``, not ``300``; an inserted key adds
+one ``key: value`` entry in the mapping's own style, block or flow); every other byte — comments, quoting, flow lists, ``null``s, line endings, a byte-order mark — is kept.
 The new text must load and give back the written gains before anything is written. The file is
 replaced atomically (a temporary file in the same folder, then a rename), and a symbolic link is
 kept: its target is what gets replaced, with its permissions.
@@ -36,7 +41,7 @@ from wbosc.behaviors.format.loader import SkillError, check_skill, load_skill
 from wbosc.behaviors.format.skill import Skill, TaskSpec
 from wbosc.behaviors.runtime.state_runtime import spec_gains
 from wbosc.controller.problems import Problems, Span
-from wbosc.controller.yaml_source import YMap, YNode, read_yaml
+from wbosc.controller.yaml_source import YMap, YNode, YSeq, read_yaml
 
 SIGNIFICANT_DIGITS = 6
 _LINE_BREAK = re.compile(r"\r\n|[\r\n\x85\u2028\u2029]")  # what PyYAML counts as a line break
@@ -53,17 +58,24 @@ class TunedGains:
     kv: np.ndarray | None = None
 
 
-def _number(value: float) -> int | float:
+def _number(value: float, as_float: bool = False) -> int | float:
+    """A gain rounded to :data:`SIGNIFICANT_DIGITS`; written as an integer when it is one, unless
+    ``as_float`` (the file wrote the value it replaces as ``400.0``: the new one reads ``300.0``)."""
     rounded = float(f"{value:.{SIGNIFICANT_DIGITS}g}")
-    return int(rounded) if rounded.is_integer() and abs(rounded) < 1e15 else rounded
+    return int(rounded) if rounded.is_integer() and abs(rounded) < 1e15 and not as_float else rounded
 
 
-def _value_text(values: np.ndarray, as_list: bool) -> str:
+def _value_text(values: np.ndarray, as_list: bool, as_float: bool = False) -> str:
     """YAML text of a gain: one number when all coordinates agree (unless ``as_list``), else a flow list."""
-    numbers = [_number(v) for v in np.asarray(values, dtype=float).reshape(-1)]
+    numbers = [_number(v, as_float) for v in np.asarray(values, dtype=float).reshape(-1)]
     if not as_list and all(n == numbers[0] for n in numbers):
         return repr(numbers[0])
     return "[" + ", ".join(repr(n) for n in numbers) + "]"
+
+
+def _written_as_float(text: str) -> bool:
+    """Whether a number (or list) of the file is written with a decimal point or an exponent."""
+    return any(c in text for c in ".eE")
 
 
 class _Text:
@@ -99,19 +111,33 @@ def _mapping_at(node: YNode | None, span: Span) -> YMap | None:
 
 
 def _wanted(spec: TaskSpec, tuned: TunedGains) -> dict[str, np.ndarray]:
-    """The gains to write for one task: each the file has, or that differs from its default."""
+    """The gains to write for one task: those tuned (not None) whose value differs from what the
+    file gives (written or by default; an unwritten ``kd`` is ``2 sqrt(kp)`` of the saved ``kp``).
+    A gain tuned back to the file's value is not touched."""
     wanted: dict[str, np.ndarray] = {}
-    if tuned.kp is not None and ("kp" in spec.locations or not np.allclose(tuned.kp, spec.kp)):
+    if tuned.kp is not None and not np.allclose(tuned.kp, spec.kp):
         wanted["kp"] = tuned.kp
-    if tuned.kd is not None and ("kd" in spec.locations or tuned.kp is None
-                                 or not np.allclose(tuned.kd, 2.0 * np.sqrt(tuned.kp), rtol=1e-6)):
-        wanted["kd"] = tuned.kd
+    if tuned.kd is not None:
+        kd_in_file = spec.kd if "kd" in spec.locations else 2.0 * np.sqrt(wanted.get("kp", spec.kp))
+        if not np.allclose(tuned.kd, kd_in_file, rtol=1e-6):
+            wanted["kd"] = tuned.kd
     configured = spec_gains(spec, ("ki", "kv"))
     for name in ("ki", "kv"):
         value = getattr(tuned, name)
-        if value is not None and (name in spec.locations or not np.allclose(value, configured[name])):
+        if value is not None and not np.allclose(value, configured[name]):
             wanted[name] = value
     return wanted
+
+
+def _inside(span: Span, block: Span) -> bool:
+    """Whether ``span`` starts within the lines of ``block`` (a state's mapping) in the same file."""
+    return span.file == block.file and block.line <= span.line and (span.line < block.end_line or block.end_line == 0)
+
+
+def _sharing(skill: Skill, tuned_state: str, task_name: str, key: str, span: Span) -> list[str]:
+    """The other states whose ``task_name`` reads ``key`` from ``span``: a save there changes them too."""
+    return [name for name, state in skill.states.items() if name != tuned_state and not state.abstract
+            and (spec := _spec(skill, name, task_name)) is not None and spec.locations.get(key) == span]
 
 
 class _Splicer:
@@ -124,9 +150,34 @@ class _Splicer:
     def replace(self, span: Span, values: np.ndarray) -> str:
         start, end = self.text.offset(span.line, span.col), self.text.offset(span.end_line, span.end_col)
         old = self.text.text[start:end]
-        new = _value_text(values, as_list=old.lstrip().startswith(("[", "-")))
+        new = _value_text(values, as_list=old.lstrip().startswith(("[", "-")), as_float=_written_as_float(old))
         self.edits[(start, end)] = new
         return new
+
+    def add_task_entry(self, state_span: Span, task_name: str, entries: list[tuple[str, np.ndarray]]) -> str:
+        """Add ``- {name: task_name, key: value, ...}`` at the end of the block list ``tasks:`` of
+        the state whose mapping starts at ``state_span`` (it overrides those keys of the inherited
+        task there, and only there); returns the text added. ValueError when the state has no
+        block ``tasks:`` list to add it to."""
+        state = _mapping_at(self.tree, state_span)
+        tasks = state.get("tasks") if state is not None else None
+        if not isinstance(tasks, YSeq) or not tasks.items or \
+                self.text.text[self.text.offset(tasks.span.line, tasks.span.col)] != "-":
+            raise ValueError("it has no block 'tasks:' list to add the task to")
+        entry = "- {" + ", ".join([f"name: {task_name}"] + [f"{key}: {_value_text(values, as_list=False)}"
+                                                           for key, values in entries]) + "}"
+        self._after(tasks.items[-1], " " * (tasks.span.col - 1), [entry])
+        return entry
+
+    def _after(self, last: YNode, indent: str, lines: list[str]) -> None:
+        """Insert ``lines`` at ``indent`` after the line where the node ``last`` ends."""
+        text = self.text
+        after = text.offset(last.span.end_line, last.span.end_col)
+        if last.span.end_col == 1:  # a block value ends where the next line starts
+            self.edits[(after, after)] = "".join(f"{indent}{line}{text.newline}" for line in lines)
+        else:
+            end = text.line_end(after)
+            self.edits[(end, end)] = "".join(f"{text.newline}{indent}{line}" for line in lines)
 
     def insert(self, spec: TaskSpec, entries: list[tuple[str, np.ndarray]]) -> list[str]:
         """Add ``key: value`` entries to the task's mapping, after its ``kp``, else its ``type``,
@@ -142,12 +193,7 @@ class _Splicer:
         if text.text[text.offset(mapping.span.line, mapping.span.col)] == "{":  # flow: {.., kp: 1, kd: 2}
             self.edits[(after, after)] = "".join(f", {pair}" for pair in pairs)
         else:  # block: one line per entry, at the mapping's indentation, after the anchor's line
-            indent = " " * (mapping.span.col - 1)
-            if last.span.end_col == 1:  # a block value ends where the next line starts
-                self.edits[(after, after)] = "".join(f"{indent}{pair}{text.newline}" for pair in pairs)
-            else:
-                end = text.line_end(after)
-                self.edits[(end, end)] = "".join(f"{text.newline}{indent}{pair}" for pair in pairs)
+            self._after(last, " " * (mapping.span.col - 1), pairs)
         return pairs
 
     def result(self) -> str:
@@ -183,20 +229,35 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains],
         if spec is None:
             changes.append(f"skipped {state_name}/{task_name}: not in the file any more")
             continue
+        state_span = skill.states[state_name].span
+        own_entry = _inside(spec.span, state_span)  # the state writes an entry of the task itself
         wanted = _wanted(spec, gains)
         missing = []
         for key, values in wanted.items():
             span = spec.locations.get(key)
-            if span is None:
-                missing.append((key, values))
-            elif span.file != str(path):
+            if span is not None and span.file != str(path):
                 changes.append(f"skipped {state_name}/{task_name}: its {key} is written in {span.file}")
-            else:
-                changes.append(f"{state_name}/{task_name}: {key} = {splicer.replace(span, values)} (line {span.line})")
-        if missing:
+            elif span is not None and _inside(span, state_span):
+                text = splicer.replace(span, values)
+                also = _sharing(skill, state_name, task_name, key, span)
+                changes.append(f"{state_name}/{task_name}: {key} = {text} (line {span.line}"
+                               + (f"; also changes {', '.join(also)}, which inherit it)" if also else ")"))
+            else:  # not written, or written in a base state: written in the tuned state's own entry
+                missing.append((key, values))
+        if missing and own_entry:
             for pair in splicer.insert(spec, missing):
                 changes.append(f"{state_name}/{task_name}: {pair.replace(': ', ' = ', 1)} (inserted near line "
                                f"{spec.span.line})")
+        elif missing:
+            try:
+                entry = splicer.add_task_entry(state_span, task_name, missing)
+                changes.append(f"{state_name}/{task_name}: added '{entry}' to the tasks of '{state_name}' (line "
+                               f"{state_span.line}; its base's entry is unchanged)")
+            except ValueError as exc:
+                keys = ", ".join(key for key, _ in missing)
+                changes.append(f"skipped {state_name}/{task_name} {keys}: written in a base state, and "
+                               f"'{state_name}' cannot take its own entry ({exc})")
+                wanted = {key: value for key, value in wanted.items() if key not in keys.split(", ")}
         written[(state_name, task_name)] = wanted
     written_internal = {state_name: _splice_internal(skill, path, splicer, state_name, gains, changes)
                         for state_name, gains in sorted((internal or {}).items())}

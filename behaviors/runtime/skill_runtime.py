@@ -115,7 +115,10 @@ class SkillRuntime:
             live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
         except ValueError as exc:
             raise ValueError(f"gains of '{task}': {exc}") from None
-        self.overrides.tasks[(self.machine.current, task)] = live.policy.gains()  # type: ignore[index]
+        key = (self.machine.current, task)
+        self.overrides.tasks[key] = live.policy.gains()  # type: ignore[index]
+        self.overrides.changed[key] = self.overrides.changed.get(key, frozenset()) | {  # type: ignore[index]
+            name for name, value in gains.items() if value is not None}
 
     def set_internal_force_gains(self, kp: float | None, ki: float | None, limit: float | None) -> InternalForceGains:
         """Change the internal-force feedback gains from the next tick on (invalid values raise and

@@ -97,9 +97,11 @@ class GainOverrides:
 
     tasks: dict[tuple[str, str], dict[str, np.ndarray]] = field(default_factory=dict)
     internal: dict[str, InternalForceGains] = field(default_factory=dict)
+    #: The gain names the operator set, per (state, task): what "save gains" may write.
+    changed: dict[tuple[str, str], frozenset[str]] = field(default_factory=dict)
 
     def copy(self) -> GainOverrides:
-        return GainOverrides(dict(self.tasks), dict(self.internal))
+        return GainOverrides(dict(self.tasks), dict(self.internal), dict(self.changed))
 
 
 class ActiveState:
