@@ -67,9 +67,9 @@ def test_save_gains_writes_an_integral_gain_where_the_file_has_it_or_inserts_it(
     text, changes = render(path, tuned)
     old, new = TENSION_SKILL.splitlines(), text.splitlines()
     assert [line for line in new if line not in old] == [
-        "      - {name: squeeze, type: dual_hand_tension, goal: 5.0, ki: 35}   # N",  # only the value's bytes change
+        "      - {name: squeeze, type: dual_hand_tension, goal: 5.0, ki: 35.0}   # N",  # only the value's digits change
         "      - {name: pinch, type: dual_hand_tension, kv: 0.01, goal: 5.0}"]
-    assert changes == ["hold/pinch: kv = 0.01 (inserted near line 10)", "hold/squeeze: ki = 35 (line 9)"]
+    assert changes == ["hold/pinch: kv = 0.01 (inserted near line 10)", "hold/squeeze: ki = 35.0 (line 9)"]
 
 
 SHIPPED = sorted((Path(__file__).resolve().parents[1] / "yaml_skills").glob("*.yaml"))
