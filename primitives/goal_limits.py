@@ -16,9 +16,16 @@ checks before a run (``wbosc validate`` warns: :mod:`wbosc.behaviors.format.load
 * a CoM goal lies at least :data:`COM_MARGIN` inside the support polygon (the convex hull of
   the active contacts: sole corners of flat contacts, centres of point contacts) and at a height
   in ``workspace.com_height``;
-* a posture goal keeps every joint within its position limits.
+* a posture goal keeps every joint within its position limits;
+* an orientation goal (roll, pitch, yaw; a pose's last three) lies in the ranges of those angles,
+  and for a frame of the floating base (the pelvis) within :data:`MAX_ROOT_TILT` of upright and
+  :data:`MAX_ROOT_YAW` of straight ahead: beyond, the legs cannot hold it with the feet flat.
 
 Each message says by how much the goal misses.
+
+A goal set live is not a step: :func:`ramp_duration` gives the minimum-jerk move to it that keeps
+within :data:`GOAL_SPEED` and :data:`GOAL_ACCELERATION` (m/s, m/s² for points; rad/s, rad/s² for
+angles).
 """
 
 from __future__ import annotations
@@ -51,6 +58,19 @@ GAZE_TOLERANCE = math.radians(2.0)
 #: How far inside the support polygon a CoM goal must lie (m): as far as every configuration of
 #: the reach model keeps its centre of mass.
 COM_MARGIN = BALANCE_MARGIN
+#: How far inside the support polygon a CoM goal set live must lie (m): the CoM is driven there
+#: while the robot stands (and the skill goes on). Measured on reach.yaml (G1 on flat feet, toes
+#: 0.129 m ahead): ramped CoM goals at x = 0.085 and 0.09 m fell, 0.08 and 0.075 m stood.
+LIVE_COM_MARGIN = 0.055
+
+#: Tilt (roll, pitch, rad) and yaw an orientation goal of a floating-base frame may ask for.
+MAX_ROOT_TILT = 0.3
+MAX_ROOT_YAW = 0.8
+#: Speed and acceleration limits of a live goal change, by kind of coordinate.
+GOAL_SPEED = {"point": 0.15, "angle": 0.6}
+GOAL_ACCELERATION = {"point": 0.6, "angle": 2.0}
+#: Peak speed and acceleration of a minimum-jerk move of length d over T: 15/8 d/T and 10/√3 d/T².
+_PEAK_SPEED, _PEAK_ACCELERATION = 15.0 / 8.0, 10.0 / math.sqrt(3.0)
 
 #: The reach model of a frame in the present stance (None: the frame's reach is not checked).
 ReachLookup = Callable[[str], "ReachModel | None"]
@@ -114,9 +134,10 @@ def check_reach(name: str, frame: str, point: np.ndarray, robot: RobotModel,
                 f"{reach:.2f} m the robot reaches from there")
 
 
-def com_misses(name: str, point: np.ndarray, robot: RobotModel, contacts: Sequence[ContactSurface]) -> list[str]:
+def com_misses(name: str, point: np.ndarray, robot: RobotModel, contacts: Sequence[ContactSurface],
+               margin: float = COM_MARGIN) -> list[str]:
     """Why a CoM goal cannot be held: a height outside ``workspace.com_height``, a point less than
-    :data:`COM_MARGIN` inside the support polygon of ``contacts`` (none: not checked)."""
+    ``margin`` inside the support polygon of ``contacts`` (none: not checked)."""
     misses = []
     low, high = robot.robot.workspace.com_height
     if not low - TOLERANCE <= point[2] <= high + TOLERANCE:
@@ -124,11 +145,11 @@ def com_misses(name: str, point: np.ndarray, robot: RobotModel, contacts: Sequen
                       f"for robot '{robot.robot.name}'")
     if contacts:
         outside = distance_outside(point[:2], support_points(robot, contacts))
-        if outside > -COM_MARGIN + TOLERANCE:
+        if outside > -margin + TOLERANCE:
             where = (f"{outside:.3f} m outside the support polygon" if outside > 0 else
                      f"only {-outside:.3f} m inside the support polygon")
             misses.append(f"CoM goal of '{name}' {_text(point)} is {where} of {', '.join(c.name for c in contacts)} "
-                          f"(keep it {COM_MARGIN:g} m inside): the robot would fall")
+                          f"(keep it {margin:g} m inside): the robot would fall")
     return misses
 
 
@@ -158,13 +179,13 @@ def reach_misses(task: Task, point: np.ndarray, robot: RobotModel, reach: ReachL
 
 
 def goal_misses(task: Task, point: np.ndarray, robot: RobotModel, contacts: Sequence[ContactSurface],
-                reach: ReachLookup | None) -> list[str]:
+                reach: ReachLookup | None, com_margin: float = COM_MARGIN) -> list[str]:
     """Why the world point goal ``point`` of ``task`` cannot be reached, one message per reason
     (empty: it can): CoM goals against the support polygon of ``contacts`` and the CoM heights,
     frame and gaze goals against their reach models (with ``reach``). ``robot``: the robot as it
     stands when the goal applies (now for a live goal, at home before a run)."""
     if isinstance(task, CoMTask):
-        return com_misses(task.name, controlled_point(task, point, robot), robot, contacts)
+        return com_misses(task.name, controlled_point(task, point, robot), robot, contacts, com_margin)
     return reach_misses(task, point, robot, reach) if reach is not None else []
 
 
@@ -226,20 +247,50 @@ def check_posture(task: PostureTask, angles: np.ndarray, robot: RobotModel) -> N
                              f"limits [{low[i]:.3f}, {high[i]:.3f}]")
 
 
+def check_orientation(task: OrientationTask | PoseTask, rpy: np.ndarray, robot: RobotModel) -> None:
+    """An orientation goal (roll, pitch, yaw) must lie in the angles' ranges, and for a frame of
+    the floating base within :data:`MAX_ROOT_TILT` / :data:`MAX_ROOT_YAW`."""
+    on_root = robot.model.frames[robot.frame_id(task.frame)].parentJoint == 1  # 1: the free flyer
+    bounds = ((MAX_ROOT_TILT, MAX_ROOT_TILT, MAX_ROOT_YAW) if on_root else (math.pi, math.pi / 2, math.pi))
+    for axis, value, bound in zip(("roll", "pitch", "yaw"), rpy, bounds, strict=True):
+        if abs(value) > bound + TOLERANCE:
+            where = f" for '{task.frame}', a frame of the floating base" if on_root else ""
+            raise GoalOutOfRange(f"orientation goal of '{task.name}': {axis} = {value:.3g} rad is outside "
+                                 f"[{-bound:.3g}, {bound:.3g}]{where}")
+
+
+def ramp_duration(task: Task, start: np.ndarray, end: np.ndarray) -> float:
+    """Seconds of the minimum-jerk move from goal vector ``start`` to ``end`` that keeps every
+    coordinate within :data:`GOAL_SPEED` and :data:`GOAL_ACCELERATION` (a point goal's first
+    three coordinates are metres, the others angles: rad)."""
+    distance = np.abs(np.asarray(end, float) - np.asarray(start, float))
+    kinds = ["point" if i < 3 and task.point_goal() is not None else "angle" for i in range(distance.size)]
+    speed = np.array([GOAL_SPEED[k] for k in kinds])
+    acceleration = np.array([GOAL_ACCELERATION[k] for k in kinds])
+    return float(np.max(np.maximum(_PEAK_SPEED * distance / speed, np.sqrt(_PEAK_ACCELERATION * distance / acceleration)),
+                        initial=0.0))
+
+
 def check_goal(task: Task, point: np.ndarray | None, vector: np.ndarray, robot: RobotModel,
-               contacts: Sequence[ContactSurface], reach: ReachLookup | None = None) -> None:
+               contacts: Sequence[ContactSurface], reach: ReachLookup | None = None,
+               com_margin: float = COM_MARGIN) -> None:
     """Raise :class:`GoalOutOfRange` unless ``task`` can pursue the goal ``vector`` (its goal
     parameterisation; ``point``: the world point of that goal, for point tasks). ``reach``: the
-    reach models of the state's frames, for the finer reach and gaze checks (:func:`goal_misses`)."""
+    reach models of the state's frames, for the finer reach and gaze checks (:func:`goal_misses`);
+    ``com_margin``: how far inside the support polygon a CoM goal must be (live: :data:`LIVE_COM_MARGIN`)."""
     if isinstance(task, PostureTask):
         check_posture(task, vector, robot)
+    if isinstance(task, OrientationTask):
+        check_orientation(task, vector, robot)
+    elif isinstance(task, PoseTask):
+        check_orientation(task, vector[3:], robot)
     if point is None:
         return
     point = controlled_point(task, point, robot)
     check_point(task.name, point, robot)
     if isinstance(task, (PositionTask, PoseTask)):
         check_reach(task.name, task.frame, point, robot, contacts)
-    for miss in goal_misses(task, point, robot, contacts, reach):
+    for miss in goal_misses(task, point, robot, contacts, reach, com_margin):
         raise GoalOutOfRange(miss)
 
 

@@ -41,6 +41,8 @@ def test_a_point_moves_a_pose_goal_and_keeps_its_orientation(runner: BehaviorRun
     hand = runner.task("hand")
     before = hand.goal_vector()
     runner.set_task_goal("hand", before[:3] + [0.05, 0.0, 0.02])
+    for _ in range(int(1.0 / runner.dt)):  # the goal ramps there (goal_limits.ramp_duration: 0.7 s)
+        runner.tick()
     after = hand.goal_vector()
     assert np.allclose(after[:3], before[:3] + [0.05, 0.0, 0.02])
     assert np.allclose(after[3:], before[3:])

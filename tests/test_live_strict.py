@@ -65,6 +65,8 @@ def test_a_replayed_command_id_is_refused(engine):
     ({"op": "set_goal", "task": "com", "value": [0.0, 1e3, 0.7]}, "'value' = 1000 is out of range [-100, 100]"),
     ({"op": "set_tension", "pair": "left_foot-right_foot", "value": 1e4}, "'value' = 10000 is out of range"),
     ({"op": "set_internal_force_gains", "kp": 50.0}, "'kp' = 50 is out of range [0, 10]"),
+    ({"op": "set_goal", "task": "pelvis", "value": [100.0, 0.0, 0.0]}, "roll = 100 rad is outside [-0.3, 0.3]"),
+    ({"op": "set_goal", "task": "com", "value": [0.12, 0.0, 0.68]}, "inside the support polygon"),  # it toppled the robot
 ])
 def test_a_bad_field_is_refused_in_our_own_words(engine, fields, expected):
     _, probe, _, _ = engine
@@ -85,6 +87,22 @@ def test_remembered_ids_are_bounded_in_number_and_time():
         recent.add(f"id{i}", now=0.0)
     assert len(recent) == 100 and recent.seen("id999", 0.0) and not recent.seen("id0", 0.0)
     assert not recent.seen("id999", 10.5) and len(recent) == 0
+
+
+def test_a_live_goal_change_reaches_the_task_as_a_ramp(engine):
+    _, probe, _, _ = engine
+    start = probe.wait_telemetry(lambda m: True)["goals"]["com"]
+    goal = [start[0] + 0.03, start[1], start[2]]
+    count = len(probe.telemetry)
+    assert probe.answer(_send(probe, {"op": "set_goal", "task": "com", "value": goal}))["kind"] == "ack"
+    assert wait_until(lambda: probe.latest["goals"]["com"] == pytest.approx(goal, abs=1e-5), 30.0), (goal, probe.latest["goals"])
+    xs = [m["goals"]["com"][0] for m in probe.telemetry[count:]]
+    between = {round(x, 5) for x in xs if start[0] + 1e-4 < x < goal[0] - 1e-4}
+    assert len(between) >= 3, f"the goal jumped: {xs}"  # a 0.54 s ramp: ~27 telemetry messages at 50 Hz
+    assert all(b >= a - 1e-9 for a, b in zip(xs, xs[1:]))  # monotonic, no overshoot
+    reached = probe.latest["time"]
+    later = probe.wait_telemetry(lambda m: m["time"] > reached + 0.5)
+    assert later["safety"] is None
 
 
 EVENT_FLOOD = """
@@ -132,3 +150,4 @@ def test_a_flood_of_unique_event_names_is_bounded(engine):
     # have held in about 2 MB, within the noise of the allocator's warm-up)
     assert grown < 20.0, f"engine RSS grew {grown:.1f} MB during the flood"
     assert process.alive() and after["safety"] is None
+

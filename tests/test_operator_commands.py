@@ -87,6 +87,8 @@ def test_each_command_does_what_its_acknowledgement_says(runner: BehaviorRunner)
     assert np.allclose(runner.task("com").policy.kp, 300.0)
     goal = (runner.task("com").goal + [0.0, 0.0, -0.01]).tolist()
     assert apply(runner, "set_goal", task="com", value=goal) == "goal of 'com' set"
+    for _ in range(int(0.5 / runner.dt)):  # a ramp there, 0.31 s
+        runner.tick()
     assert np.allclose(runner.task("com").goal, goal)
     assert apply(runner, "set_tension", pair="left_foot-right_foot", value=5.0) == \
         "tension of 'left_foot-right_foot' set to 5 N"

@@ -375,7 +375,7 @@ class BehaviorRunner:
     def set_task_goal(self, task: str, value: object) -> None:
         """Fix a task's goal, given as numbers (:meth:`ActiveState.set_task_goal`); refused in safe mode."""
         self._refuse_in_safe_mode(f"goal of '{task}'")
-        self._runtime.active.set_task_goal(task, value, self._loop)
+        self._runtime.active.set_task_goal(task, value, self._loop, self.time_in_state)
 
     def set_tension(self, pair: str, value: float) -> None:
         """Set the internal tension between two contacts of the state from the next tick on

@@ -23,12 +23,13 @@ from wbosc.behaviors.runtime.goals import GoalTrack, goal_track, value_track
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
-from wbosc.primitives.goal_limits import check_goal
+from wbosc.primitives.goal_limits import LIVE_COM_MARGIN, check_goal, ramp_duration
 from wbosc.primitives.internal_force_control import InternalForceControl, InternalForceGains
 from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.posture_task import PostureTask
+from wbosc.primitives.trajectories import Ramp
 
 #: How a state takes over a task it keeps from the state before: as it is (a transition) or as a
 #: copy (a reload, which must leave the running state untouched until it is swapped in).
@@ -257,10 +258,12 @@ class ActiveState:
         """The robot's contact surfaces active in this state."""
         return [loop.robot.robot.contacts[name] for name in self.primitive.contacts]
 
-    def set_task_goal(self, name: str, value: object, loop: ServoLoop) -> None:
+    def set_task_goal(self, name: str, value: object, loop: ServoLoop, time_in_state: float) -> None:
         """Fix a task's goal, given as numbers (its goal vector, see primitives.task; a task may
         accept a shorter form, e.g. a pose a position alone). Checked before anything changes,
-        against the task and the robot too (:mod:`wbosc.primitives.goal_limits`)."""
+        against the task and the robot too (:mod:`wbosc.primitives.goal_limits`). A motion task
+        gets there by a ramp (from where its goal is now, at the speed it moves) limited in speed
+        and acceleration (:func:`~wbosc.primitives.goal_limits.ramp_duration`), never a step."""
         live = self.task(name)
         if not live.HAS_GOAL:
             raise ValueError(f"task '{name}' is a constraint: it has no goal to set")
@@ -271,9 +274,18 @@ class ActiveState:
         if vector.shape != (live.goal_size,):
             raise ValueError(f"goal of '{name}' takes {live.goal_size} values, got {np.size(value)}")
         point = vector[:3] if live.point_goal() is not None else None
-        check_goal(live, point, vector, loop.robot, self.contacts(loop))
-        self.tracks.pop(name, None)
-        live.set_goal_vector(vector)
+        check_goal(live, point, vector, loop.robot, self.contacts(loop), com_margin=LIVE_COM_MARGIN)
+        track = self.tracks.pop(name, None)
+        if "kd" in live.policy.GAINS:  # a motion task: a ramp from the goal's present sample
+            start, velocity, acceleration = (track.sample(time_in_state) if track is not None else
+                                             (live.goal_vector(), None, None))
+            ramp = Ramp(start, vector, ramp_duration(live, start, vector), velocity, acceleration)
+            self.tracks[name] = GoalTrack(lambda t, r=ramp, t0=time_in_state: r.sample(t - t0), True,
+                                          time_in_state + ramp.duration)
+            self.context.goals_settle_at[name] = time_in_state + ramp.duration
+            live.set_goal_vector(*ramp.sample(0.0))
+        else:  # a force reference: set as given
+            live.set_goal_vector(vector)
         for other in self.tasks.values():
             other.new_command()
 
