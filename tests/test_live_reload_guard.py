@@ -74,6 +74,18 @@ def test_a_problem_is_told_by_position_without_the_files_text(engine):
     restore(probe, skill)
 
 
+def test_the_deadline_monitor_counts_the_late_tick_of_a_reload(engine):
+    """Swapping in a reloaded skill builds its runtime between two ticks: longer than the 1 ms
+    servo period, so the monitor counts it (and says what ran)."""
+    probe, skill, _ = engine
+    before = probe.wait_telemetry(lambda m: True)
+    restore(probe, skill, DEMO_SKILL.replace("kp: 50", "kp: 55"))
+    after = probe.wait_telemetry(lambda m: m["late_with"]["hot reload"] > before["late_with"]["hot reload"])
+    assert after["deadline_misses"] > before["deadline_misses"] and after["worst_tick_ms"] > 1.0
+    assert after["late"]["ms"] > 1.0 and after["late"]["state"] == "stand"
+    restore(probe, skill)
+
+
 def test_a_deleted_skill_file_is_reported(engine):
     probe, skill, _ = engine
     start = len(probe.events)

@@ -71,7 +71,10 @@ has ``gains``: ``{name: [values]}``, the gains its policy really has) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
-rejected inputs since start), ``dropped`` (inputs and events the engine had no room or budget
+rejected inputs since start), ``deadline_misses``, ``worst_tick_ms``, ``late`` and ``late_with``
+(servo loop iterations over the servo period, the longest, the last late one with what ran in it,
+and the misses by what ran:
+:mod:`wbosc.behaviors.live.deadlines`), ``dropped`` (inputs and events the engine had no room or budget
 for: queues full, more events than it publishes per second), ``clients`` (live GUI / teleop
 sessions), ``recording`` (the file the run is being recorded into, or null), ``teleop_targets``,
 ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies of the scene

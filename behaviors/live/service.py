@@ -64,6 +64,7 @@ from wbosc.behaviors.live.file_worker import VALIDATION_BUDGET, FileWorker
 from wbosc.behaviors.live.geometry import DEFAULT_CELL
 from wbosc.behaviors.live.geometry import encode as encode_geometry
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
+from wbosc.behaviors.live.deadlines import DeadlineMonitor
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
@@ -122,6 +123,7 @@ class LiveService:
         self.rejected = 0  # refused on the servo thread (the parser counts its own)
         self.rtf = 1.0
         self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
+        self.deadlines = DeadlineMonitor(self.runner.dt)
         self.inbox = Inbox(self._reject)
         self.outbox = Outbox(self._put_telemetry, self._put_event)
         self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text),
@@ -231,7 +233,9 @@ class LiveService:
         next_telemetry = start
         window: deque[tuple[float, float]] = deque()
         while not self._stop.is_set():
-            for incoming in self.inbox.take():
+            began = time.perf_counter()
+            inputs = self.inbox.take()
+            for incoming in inputs:
                 self._handle(incoming)
             skill = self.worker.take_skill()
             if skill is not None:
@@ -261,7 +265,8 @@ class LiveService:
                 on_tick(runner)
             now = time.perf_counter()
             self.tick_gap, last_tick = max(self.tick_gap, now - last_tick), now
-            if now >= next_telemetry:
+            published = now >= next_telemetry
+            if published:
                 if window and runner.time < window[-1][1]:  # reset: the clock went back
                     window.clear()
                 window.append((now, runner.time))
@@ -272,8 +277,10 @@ class LiveService:
                 self.publish_telemetry()
                 self.tick_gap = 0.0
                 next_telemetry = max(next_telemetry + self.telemetry_period, now)
+            self.deadlines.check(time.perf_counter() - began, runner, inputs, skill is not None, published)
             if until is not None and runner.time >= until:
                 break
+            now = time.perf_counter()
             ahead = start + ticks * dt - now
             if ahead > 0.0:
                 time.sleep(ahead)
@@ -372,7 +379,8 @@ class LiveService:
         message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3), tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        clients=len(self._clients), teleop_targets=runner.teleop_targets(),
-                       recording=str(self.recording.path) if self.recording is not None else None)
+                       recording=str(self.recording.path) if self.recording is not None else None,
+                       **self.deadlines.telemetry())
         return message
 
     def publish_telemetry(self) -> None:
