@@ -312,9 +312,21 @@ def add_soak_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="random seed")
     parser.add_argument("--json", action="store_true", help="print the report as one JSON object")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--live", action="store_true",
+                        help="run a live engine (over zenoh) for --minutes of wall time and watch it from outside; "
+                             "prints JSON: worst tick, deadline misses, RSS growth per minute")
+    parser.add_argument("--hostile", action="store_true",
+                        help="with --live: send what a hostile client would (floods, bad and replayed messages)")
 
 
 def run_soak(args: argparse.Namespace) -> int:
+    if args.live:
+        from wbosc.behaviors.tools.live_soak import run_live_soak  # noqa: PLC0415
+
+        return run_live_soak(args)
+    if args.hostile:
+        print("error: --hostile needs --live (a hostile client talks to a live engine)", file=sys.stderr)
+        return 2
     from wbosc.behaviors.tools.soak import run_soak as soak  # noqa: PLC0415
 
     return soak(args)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from wbosc.behaviors.cli import build_parser
+from wbosc.behaviors.cli import run_soak as soak_command
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
 from wbosc.behaviors.tools.soak import SoakProbe, run_soak
@@ -46,3 +47,20 @@ def test_the_last_window_closes_before_the_run_writes_its_outputs(tmp_path: Path
     assert seen == [False]
     assert [window["t_end_s"] for window in probe.windows] == pytest.approx([0.5, 1.0, 1.2], abs=1.5e-3)
     assert (tmp_path / "metrics.json").exists() and run.runner.time == pytest.approx(1.2, abs=1.5e-3)
+
+
+def test_a_live_hostile_soak_prints_the_engines_health_as_json(tmp_path: Path, capfd) -> None:
+    """``wbosc soak --live --hostile``: a real engine process over real zenoh, flooded for 12 s by the
+    hostile client; the report holds the deadline monitor's numbers and the RSS growth, and the
+    engine survived standing with its pending events bounded."""
+    args = build_parser().parse_args(["soak", str(REPO / "yaml_skills" / "reach.yaml"), "--live", "--hostile",
+                                      "--minutes", "0.2", "--out", str(tmp_path)])
+    assert soak_command(args) == 0
+    printed = capfd.readouterr().out.splitlines()
+    report = json.loads(next(line for line in reversed(printed) if line.startswith("{")))
+    assert report == json.loads((tmp_path / "soak.json").read_text())
+    assert report["engine_alive"] and report["safety"] is None and report["hostile"]
+    assert report["sent"] > 1000 and report["rejected"] > 100  # the engine read and refused them
+    assert isinstance(report["deadline_misses"], int) and report["worst_tick_ms"] > 0.0
+    assert sum(report["late_with"].values()) >= report["deadline_misses"]
+    assert report["events_pending"] <= 64 and math.isfinite(report["rss_growth_mb_per_min"])
