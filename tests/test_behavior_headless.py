@@ -258,7 +258,7 @@ def test_log_and_plots(shipped: Shipped, skill: str) -> None:
     assert [c[len("tau:"):] for c in columns if c.startswith("tau:")] == list(joints)  # one per joint
     assert {row["state"] for row in rows} <= {s["name"] for s in metrics["states"]}
     table = np.genfromtxt(out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8",
-                          deletechars="")  # the README's recipe
+                          deletechars="")  # behaviors/headless/README.md's recipe
     assert list(table.dtype.names) == columns and len(table) == len(rows)
     assert table["com_z"].dtype == float and np.all(np.isfinite(table["com_z"]))
     times = [float(row["time"]) for row in rows]
@@ -277,7 +277,7 @@ def test_log_and_plots(shipped: Shipped, skill: str) -> None:
         data = (out / name).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 1000, name
 
-    with Recording.open(run.out) as recording:  # the run, recorded for wbosc replay, ends where the metrics do
+    with Recording.open(out) as recording:  # the run, recorded for wbosc replay, ends where the metrics do
         assert recording.complete and [t["to"] for t in recording.transitions] == [t[2] for t in transitions[1:]]
         assert recording.end_time == pytest.approx(metrics["sim_time_s"], abs=5e-3)
 

@@ -11,14 +11,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from wbosc.behaviors.runtime.feasibility import is_infeasible
 from wbosc.controller.engine import TorqueCommand
 from wbosc.primitives.internal_force_control import InternalForceControl
+from wbosc.primitives.task import Task
 
 if TYPE_CHECKING:
     from wbosc.behaviors.runtime.runner import BehaviorRunner
 
-#: Condition number (Eq 45) above which a task is shown as infeasible.
-INFEASIBLE_CONDITION = 1e3
 #: Transition records a snapshot carries (the latest).
 LOG_TAIL = 20
 
@@ -72,12 +72,15 @@ def contact_snapshot(command: TorqueCommand, friction: float) -> tuple[list[dict
 
 
 def task_rows(runner: BehaviorRunner) -> list[dict]:
-    """Each active task: type, priority level, the gains its policy really has, error, speed and
-    the condition number of its level (Eq 45; None when infinite)."""
+    """Each active task: type, priority level, the gains its policy really has, error, speed, the
+    condition number of its level (Eq 45; None when infinite), whether that is above the skill's
+    threshold for it and, while it is, the directions it cannot move in (seed Fig. 10) and its
+    frame's position (where a GUI draws them)."""
     kappas = runner.condition_numbers
     rows = []
     for task in runner.tasks():
         kappa = kappas.get(task.name, 1.0)
+        uncontrollable = runner.uncontrollable(task.name)
         rows.append({
             "name": task.name,
             "type": task.TYPE,
@@ -86,9 +89,17 @@ def task_rows(runner: BehaviorRunner) -> list[dict]:
             "error_norm": task.error_norm,
             "speed": task.speed,
             "condition_number": kappa if np.isfinite(kappa) else None,
-            "infeasible": not np.isfinite(kappa) or kappa > INFEASIBLE_CONDITION,
+            "infeasible": is_infeasible(kappa, runner.condition_limit(task.name)),
+            "uncontrollable": np.round(uncontrollable, 4).tolist(),
+            "at": _frame_position(runner, task) if len(uncontrollable) else None,
         })
     return rows
+
+
+def _frame_position(runner: BehaviorRunner, task: Task) -> list[float] | None:
+    """World position of a task's frame, for tasks on one frame (a hand's position task)."""
+    frame = getattr(task, "frame", None)
+    return runner.robot.frame_placement(frame).translation.tolist() if isinstance(frame, str) else None
 
 
 def snapshot(runner: BehaviorRunner) -> dict:
