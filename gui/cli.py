@@ -71,7 +71,7 @@ def add_run_live_args(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-gui", action="store_true", help="serve the engine over zenoh only (attach with wbosc gui)")
     group.add_argument("--telemetry-hz", type=float, default=50.0, help="telemetry rate (default 50)")
     group.add_argument("--reload-budget", type=float, default=None, metavar="S",
-                       help="seconds a hot-reload validation may take before the edit is refused (default 5)")
+                       help="CPU seconds a hot-reload validation may take before the edit is refused (default 5)")
     group.add_argument("--mesh-cell", type=float, default=None,
                        help="mesh simplification grid for the GUI in m (default 0.006; 0: full detail)")
     group.add_argument("--session", default="default", help="session name in the zenoh keys (default: default)")

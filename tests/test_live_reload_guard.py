@@ -9,8 +9,8 @@ import pytest
 from live_helpers import DEMO_SKILL, attach_probe, free_port, new_session, start_engine, task, wait_until
 
 SECRET = "root:x:0:0:root:/root:/bin/bash"
-BUDGET = 3.0  # s: the engine's --reload-budget here
-#: ~200 KB of YAML: about 9 s to validate on a loaded 2-core machine, 3 s quiet (well over BUDGET)
+BUDGET = 2.0  # CPU s: the engine's --reload-budget here (the demo skill takes 0.02 s, 0.8 s the first time)
+#: ~200 KB of YAML: 5.6 CPU s to validate (well over BUDGET)
 HUGE = DEMO_SKILL + "padding:\n" + "".join(f"  entry_{i}: {{a: 1, b: [1, 2, 3]}}\n" for i in range(6_000))
 
 

@@ -30,8 +30,9 @@ JOB_CAPACITY = 8
 POLL_PERIOD = 0.25  # s between hot-reload checks (the watcher has its own interval too)
 
 
-#: Seconds a hot-reload validation may take (a normal skill: well under one; the largest file the
-#: loader reads, 1 MiB, took 10.6 s): beyond, the edit is refused and the helper stopped.
+#: CPU seconds a hot-reload validation may take (measured: a small skill 0.02 s, 0.8 s the first
+#: time in a helper; a 200 KB file 5.6 s; the largest the loader reads, 1 MiB, took 10.6 s of wall
+#: time): beyond, the edit is refused and the helper stopped.
 VALIDATION_BUDGET = 5.0
 
 

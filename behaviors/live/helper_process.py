@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import os
 import time
 from collections.abc import Callable
 from multiprocessing.connection import Connection
@@ -23,6 +24,19 @@ from wbosc.behaviors.live.priority import lower_this_thread
 
 #: Seconds between two looks at whether a call should be abandoned.
 ABANDON_POLL = 0.1
+#: A call's budget is CPU time of the child (it runs at a lower priority: on a loaded machine its
+#: wall time says little about the work); wall time may reach this many budgets before giving up.
+WALL_PER_BUDGET = 20.0
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User plus system CPU seconds of process ``pid`` (Linux ``/proc``); None where unavailable."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 class CallAbandoned(RuntimeError):
@@ -32,6 +46,22 @@ class CallAbandoned(RuntimeError):
     def __init__(self, reason: str, superseded: bool) -> None:
         super().__init__(reason)
         self.superseded = superseded
+
+
+def _spent(pid: int | None, budget: float | None) -> Callable[[], float]:
+    """Seconds of a budget spent from now on: the child's CPU time (or wall time over
+    :data:`WALL_PER_BUDGET` if more), wall time where CPU time cannot be read; no budget: none."""
+    if budget is None:
+        return lambda: -math.inf
+    wall = time.monotonic()
+    cpu = cpu_seconds(pid) if pid is not None else None
+    if cpu is None:
+        return lambda: time.monotonic() - wall
+
+    def spent() -> float:
+        now = cpu_seconds(pid)  # type: ignore[arg-type]
+        return max(now - cpu if now is not None else 0.0, (time.monotonic() - wall) / WALL_PER_BUDGET)
+    return spent
 
 
 def _serve(connection: Connection, warm_up: Callable[[], object] | None) -> None:
@@ -64,28 +94,30 @@ class HelperProcess:
     def call(self, function: Callable[..., Any], *args: Any, budget: float | None = None,
              abandon: Callable[[], bool] | None = None) -> Any:
         """``function(*args)`` in the helper; its ValueError is re-raised here, any other failure
-        (including the helper dying) as RuntimeError. With a ``budget`` (s) or an ``abandon``
-        test (looked at every :data:`ABANDON_POLL` s), the call gives up when either says so:
-        the child is stopped (the next call starts another) and :class:`CallAbandoned` raised."""
+        (including the helper dying) as RuntimeError. With a ``budget`` (CPU seconds of the
+        child from when it starts the call, or wall seconds where the CPU time cannot be read;
+        at most :data:`WALL_PER_BUDGET` budgets of wall time) or an ``abandon`` test (looked at
+        every :data:`ABANDON_POLL` s), the call gives up when either says so: the child is stopped
+        (the next call starts another) and :class:`CallAbandoned` raised."""
         if self._process is None or not self._process.is_alive():
             self.start()
         connection = self._connection
         assert connection is not None
-        deadline = math.inf  # from when the child starts the call (it may still be warming up)
+        pid = self._process.pid if self._process is not None else None
+        spent = _spent(pid, None)  # nothing until the child starts the call (it may be warming up)
         try:
             connection.send((function, args))
             while True:
                 while (budget is not None or abandon is not None) and not connection.poll(ABANDON_POLL):
                     superseded = abandon is not None and abandon()
-                    if superseded or time.monotonic() > deadline:
+                    if superseded or (budget is not None and spent() > budget):
                         self.close()
                         raise CallAbandoned("superseded" if superseded else f"it took more than {budget:g} s",
                                             superseded)
                 status, value = connection.recv()
                 if status != "started":
                     break
-                if budget is not None:
-                    deadline = time.monotonic() + budget
+                spent = _spent(pid, budget)
         except (EOFError, OSError) as exc:
             self.close()
             raise RuntimeError(f"the file helper process died ({type(exc).__name__})") from None
