@@ -13,6 +13,7 @@ import pytest
 
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.zenoh_session import endpoint
+from wbosc.behaviors.tools.live_soak import rss_mb
 from live_helpers import (Process, attach_probe, free_port, new_session, start_engine, wait_until,
                                write_demo_skill)
 
@@ -26,14 +27,6 @@ def engine(tmp_path_factory):
     yield process, probe, skill, port, session
     probe.close()
     process.stop()
-
-
-def rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status") as status:
-        for line in status:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmRSS")
 
 
 def big_int(digits: int) -> bytes:

@@ -9,11 +9,11 @@ import sys
 
 import pytest
 from live_helpers import Process, attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
-from test_live_hostile import rss_mb
 
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.inbox import RecentIds
 from wbosc.behaviors.runtime.runner import MAX_PENDING_EVENTS
+from wbosc.behaviors.tools.live_soak import rss_mb
 
 FLOOD_SECONDS = 8.0
 

@@ -69,7 +69,8 @@ def hostile_payloads(target: str | None) -> Iterator[tuple[str, bytes]]:
             yield "teleop", protocol.encode({"id": f"{unique}-s", "target": target, "delta": [0.0, 0.0, 0.0]})
 
 
-def _rss_mb(pid: int) -> float:
+def rss_mb(pid: int) -> float:
+    """Resident memory of process ``pid`` (MB, Linux ``/proc``)."""
     with open(f"/proc/{pid}/status") as status:
         for line in status:
             if line.startswith("VmRSS:"):
@@ -134,7 +135,7 @@ def _watch(args: argparse.Namespace, pid: int, latest: dict[str, Any], publisher
     first = dict(latest)
     while (now := time.monotonic()) < end:
         if now >= next_sample:
-            samples.append((now - start, _rss_mb(pid)))
+            samples.append((now - start, rss_mb(pid)))
             next_sample += 1.0
         if payloads is not None:
             for _ in range(BURST):
