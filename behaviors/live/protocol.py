@@ -18,7 +18,9 @@ Key expressions (``<s>`` = session name, default ``default``)::
     wbosc/v1/<s>/alive/client/<id> liveliness token of each GUI / teleop client
 
 Every message is a UTF-8 JSON object with ``"v": 1``. Non-finite numbers (``NaN``,
-``Infinity``) are refused at parse time. Messages:
+``Infinity``) and a key repeated within an object are refused at parse time. The engine refuses
+a COMMAND or TELEOP whose ``id`` it accepted on the same channel in the last
+:data:`~wbosc.behaviors.live.inbox.REPLAY_WINDOW` seconds (a replay: each message has a new id). Messages:
 
 COMMAND ``{"v", "id", "sent", "op", ...}``; ``id`` a client-chosen string echoed in the EVENT,
 ``sent`` the sender's ``time.time()`` (for latency measurement). ``op`` and its fields are the
@@ -40,7 +42,8 @@ constants):
 * ``step_by_step``: ``on`` (bool);
 * ``record``: ``on`` (bool): start recording the run into a new ``recording.mcap`` (in the
   engine's output folder) or stop (the file is finished); telemetry's ``recording`` names the file;
-* ``event``: ``name`` (string).
+* ``event``: ``name`` (string); a state visit holds at most ``MAX_PENDING_EVENTS`` distinct
+  names (posted events clear when the state changes), one more is refused.
 
 TELEOP ``{"v", "id", "sent", "target", "delta": [dx, dy, dz], "yaw"}``: world-frame step (m, each
 ``|d| <= MAX_TELEOP_STEP``) and yaw step (rad, ``|yaw| <= MAX_TELEOP_YAW``) of a teleoperable
@@ -61,6 +64,8 @@ TELEMETRY: :func:`wbosc.behaviors.runtime.telemetry.snapshot` (``time``, ``state
 ``objects``, ``com``, ``fault``, ``safety`` (null, or ``{"reason", "detail", "time", "mode"}`` once
 the run is in safe mode), ``torque_max`` (largest joint torque sent in the last tick, N m),
 ``log``, ``breakpoint`` (the last ``pause_when`` hit: ``{time, state, condition}``, or null),
+``events_pending`` (distinct events posted in this visit of the state; at most
+:data:`~wbosc.behaviors.runtime.runner.MAX_PENDING_EVENTS`, more are refused),
 ``tensions``: ``[{pair, reference, estimate, sensed}]`` per contact pair (N)...; each task
 has ``gains``: ``{name: [values]}``, the gains its policy really has, ``condition_number`` (κ, Eq 45;
 null when infinite), ``infeasible`` (κ above the skill's ``infeasible`` condition on it, default
@@ -70,7 +75,10 @@ while it has such directions, else null)) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
-rejected inputs since start), ``dropped`` (inputs and events the engine had no room or budget
+rejected inputs since start), ``deadline_misses``, ``worst_tick_ms``, ``late`` and ``late_with``
+(servo loop iterations over the servo period, the longest, the last late one with what ran in it,
+and the misses by what ran:
+:mod:`wbosc.behaviors.live.deadlines`), ``dropped`` (inputs and events the engine had no room or budget
 for: queues full, more events than it publishes per second), ``clients`` (live GUI / teleop
 sessions), ``recording`` (the file the run is being recorded into, or null), ``teleop_targets``,
 ``bodies`` (``{"pos": [[x, y, z]...], "quat": [[w, x, y, z]...]}`` for the bodies of the scene
@@ -204,6 +212,19 @@ def _refuse_constant(name: str) -> float:
     raise ProtocolError(f"non-finite number {name} is not allowed")
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are all different: ``{"op": "ping", "op": "pause"}`` is
+    ambiguous (readers disagree on which one wins), so it is refused, not read last-wins."""
+    message = dict(pairs)
+    if len(message) < len(pairs):  # rare: find the key for the message
+        seen: set[str] = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise ProtocolError(f"duplicate key {preview(key)}: each field may appear once")
+            seen.add(key)
+    return message
+
+
 def encode(message: Mapping[str, Any]) -> bytes:
     """JSON bytes of ``message`` with the protocol version; refuses non-finite numbers."""
     try:
@@ -214,13 +235,13 @@ def encode(message: Mapping[str, Any]) -> bytes:
 
 def decode(payload: bytes, max_bytes: int | None = MAX_MESSAGE_BYTES) -> dict[str, Any]:
     """Parse a message: a JSON object of this protocol version (the integer ``1``, not ``true``
-    or ``1.0``), without NaN/Infinity, at most ``max_bytes`` long (None: no limit, for
+    or ``1.0``), without NaN/Infinity or a key repeated in any object, at most ``max_bytes`` long (None: no limit, for
     engine-produced telemetry, skill info and scene). Every failure is a :class:`ProtocolError`,
     including nesting too deep for the parser and integers too long to read."""
     if max_bytes is not None and len(payload) > max_bytes:
         raise ProtocolError(f"message too large ({len(payload)} bytes > {max_bytes})")
     try:
-        message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant)
+        message = json.loads(payload.decode("utf-8"), parse_constant=_refuse_constant, object_pairs_hook=_unique_keys)
     except ProtocolError:
         raise
     except RecursionError:

@@ -48,6 +48,10 @@ from wbosc.primitives.servo import ServoLoop, TickTiming
 from wbosc.primitives.task import Task
 
 
+#: Distinct event names one visit of a state holds (posted events clear when the state changes).
+MAX_PENDING_EVENTS = 64
+
+
 class BehaviorRunner:
     """Runs a validated :class:`Skill` on a plant with the WBOSC engine.
 
@@ -369,8 +373,19 @@ class BehaviorRunner:
             self._runtime.enter(entry)
 
     def post_event(self, name: str) -> None:
-        """An operator or teleop event; visible to ``event`` conditions until the state changes."""
-        self._runtime.active.context.events.add(str(name))
+        """An operator or teleop event; visible to ``event`` conditions until the state changes.
+        A state visit holds at most :data:`MAX_PENDING_EVENTS` distinct names: one more is refused
+        (ValueError), so a flood of unique names cannot grow the engine."""
+        events, name = self._runtime.active.context.events, str(name)
+        if name not in events and len(events) >= MAX_PENDING_EVENTS:
+            raise ValueError(f"'name': state '{self.current_state}' already holds {MAX_PENDING_EVENTS} distinct events, "
+                             "the most it keeps (they clear when the state changes)")
+        events.add(name)
+
+    @property
+    def pending_events(self) -> frozenset[str]:
+        """The events posted in this visit of the state (what ``event`` conditions see)."""
+        return frozenset(self._runtime.active.context.events)
 
     def set_gains(self, task: str, **gains: object) -> None:
         """Change some of a task's gains from the next tick on; remembered for this state
@@ -381,19 +396,37 @@ class BehaviorRunner:
         """Gains the operator changed, by (state, task): what "save gains" writes back."""
         return dict(self._runtime.overrides.tasks)
 
+    def changed_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+        """Of :meth:`tuned_gains`, only the gains the operator set (not those a task kept): what
+        "save gains" writes, so a save changes no number nobody touched."""
+        overrides = self._runtime.overrides
+        return {key: {name: value for name, value in gains.items() if name in overrides.changed.get(key, ())}
+                for key, gains in overrides.tasks.items()}
+
+    def _refuse_in_safe_mode(self, what: str) -> None:
+        """In safe mode no behavior runs: a goal, tension or teleop step would be acknowledged and
+        never pursued, so it is refused with the reason (ValueError)."""
+        trip = self._safety.trip
+        if trip is not None:
+            raise ValueError(f"{what} refused: the run is in {trip.describe()}; nothing moves until a reset")
+
     def set_task_goal(self, task: str, value: object) -> None:
-        """Fix a task's goal, given as numbers (:meth:`ActiveState.set_task_goal`)."""
-        self._runtime.active.set_task_goal(task, value, self._loop)
+        """Fix a task's goal, given as numbers (:meth:`ActiveState.set_task_goal`); refused in safe mode."""
+        self._refuse_in_safe_mode(f"goal of '{task}'")
+        self._runtime.active.set_task_goal(task, value, self._loop, self.time_in_state)
 
     def set_tension(self, pair: str, value: float) -> None:
         """Set the internal tension between two contacts of the state from the next tick on
-        (:meth:`ActiveState.set_tension`)."""
+        (:meth:`ActiveState.set_tension`); refused in safe mode."""
+        self._refuse_in_safe_mode(f"tension of '{pair}'")
         self._runtime.active.set_tension(pair, value)
 
     def teleop_move(self, target: str, delta_xyz: object, delta_yaw: float = 0.0) -> None:
         """Move a teleoperable (mocap) scene object by a step in x, y, z and yaw: at once, or, for an
         object contacts rest on, smoothly (a hand on a table stays on it). Steps between two ticks
-        add up (:meth:`SceneDrives.move`)."""
+        add up (:meth:`SceneDrives.move`). Refused in safe mode (the behavior that follows the
+        object does not run)."""
+        self._refuse_in_safe_mode(f"teleop of '{target}'")
         self._runtime.drives.move(target, delta_xyz, delta_yaw, self.time, self.robot)
 
     def set_internal_force_gains(self, kp: float | None = None, ki: float | None = None,

@@ -114,8 +114,14 @@ class SkillRuntime:
                 if value is not None and float(np.max(np.asarray(value, dtype=float))) > limit:
                     raise ValueError(f"{name} {float(np.max(np.asarray(value, dtype=float))):g} of '{task}' is above "
                                      f"{limit:g}, the most a {1.0 / dt:.0f} Hz servo keeps stable")
-        live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
-        self.overrides.tasks[(self.machine.current, task)] = live.policy.gains()  # type: ignore[index]
+        try:
+            live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+        except ValueError as exc:
+            raise ValueError(f"gains of '{task}': {exc}") from None
+        key = (self.machine.current, task)
+        self.overrides.tasks[key] = live.policy.gains()  # type: ignore[index]
+        self.overrides.changed[key] = self.overrides.changed.get(key, frozenset()) | {  # type: ignore[index]
+            name for name, value in gains.items() if value is not None}
 
     def set_internal_force_gains(self, kp: float | None, ki: float | None, limit: float | None) -> InternalForceGains:
         """Change the internal-force feedback gains from the next tick on (invalid values raise and
