@@ -30,11 +30,10 @@ def test_an_exception_in_a_tick_trips_safe_mode_and_the_engine_serves_on(tmp_pat
         assert probe.link.wait_engine(20.0)
         probe.wait_telemetry(lambda m: m["safety"] is None, 20.0)
 
-        def broken(*_args: object) -> None:  # stands in for a bug in a task's evaluation
+        def broken(*_args: object) -> None:  # stands in for a bug in the tasks' evaluation
             raise RuntimeError("injected fault")
 
-        task = next(iter(service.runner.tasks()))
-        task.evaluate_into = task.evaluate = broken  # type: ignore[method-assign]
+        service.runner.primitive.evaluate = broken  # type: ignore[method-assign]  (what every tick calls)
         tripped = probe.wait_telemetry(lambda m: m["safety"] is not None, 10.0)
         assert tripped["safety"]["reason"] == "internal error"
         assert "RuntimeError: injected fault" in tripped["safety"]["detail"]

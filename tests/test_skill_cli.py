@@ -29,8 +29,12 @@ def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 def test_validate_shipped_skills_ok() -> None:
     result = run("validate", *SKILLS)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.splitlines() == [f"{path}: ok" for path in SKILLS]
-    assert result.stderr == ""
+    # every shipped skill validates without a warning, but for reach_beyond's deliberate
+    # out-of-reach goal (seed Fig. 10)
+    assert result.stdout.splitlines() == [f"{path}: ok (1 warning)" if path.endswith("reach_beyond.yaml")
+                                          else f"{path}: ok" for path in SKILLS]
+    assert [line.split(": warning: ")[0].rsplit(":", 2)[0] for line in result.stderr.splitlines()] == \
+        [path for path in SKILLS if path.endswith("reach_beyond.yaml")]
 
 
 def test_validate_broken_files(tmp_path: Path) -> None:
