@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 SKILL  ?= yaml_skills/reach.yaml
 
-.PHONY: install run test bench clean
+.PHONY: install run test lint bench clean
 
 install: $(STAMP)
 
@@ -28,7 +28,11 @@ run: install
 	$(BIN)/wbosc run $(SKILL)
 
 test: install $(VENV)/.chromium
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
+
+lint: install
+	$(BIN)/ruff check .
 
 bench: install
 	$(BIN)/wbosc bench

@@ -172,13 +172,15 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = RUN_EXIT_CODES
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("skill", metavar="SKILL.yaml", help="skill file to run")
-    parser.add_argument("--headless", action="store_true", help="no GUI: run as fast as possible, write metrics, log, plots")
+    parser.add_argument("--headless", action="store_true",
+                        help="no GUI: run as fast as possible, write metrics, log, plots")
     parser.add_argument("--duration", type=positive_float, default=None, help="stop after this many simulated seconds")
     parser.add_argument("--out", help="output folder (default runs/<skill>-<timestamp>)")
     parser.add_argument("--seed", type=int, default=None,
                         help="start from home with the joints that carry no contact perturbed by up to 0.05 rad, "
                              "drawn from this seed (same seed, same run); default: exactly at home")
-    parser.add_argument("--log-every", type=positive_int, default=5, help="record every Nth tick in log.csv (default 5: 200 Hz)")
+    parser.add_argument("--log-every", type=positive_int, default=5,
+                        help="record every Nth tick in log.csv (default 5: 200 Hz)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--record", action=argparse.BooleanOptionalAction, default=None,
                         help="write recording.mcap (replay with wbosc replay; default: on headless, off live)")
@@ -189,7 +191,8 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--safe-mode", choices=SAFE_MODES, default="damping",
                         help="torques after a fall or fault: damping (brake every joint, default) or zero")
     parser.add_argument("--saturation-time", type=positive_float, default=SATURATION_TIME, metavar="S",
-                        help=f"go to safe mode when a joint torque stays at its limit this long (default {SATURATION_TIME:g} s)")
+                        help="go to safe mode when a joint torque stays at its limit this long "
+                             f"(default {SATURATION_TIME:g} s)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
@@ -275,7 +278,7 @@ def run_bench(args: argparse.Namespace) -> int:
 
     try:
         return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate, args.robot)
-    except ValueError as exc:  # an unknown robot (RobotDescriptionError), a model rate that does not divide the servo rate
+    except ValueError as exc:  # an unknown robot (RobotDescriptionError), a model rate not dividing the servo rate
         print(f"wbosc bench: {exc}", file=sys.stderr)
         return 2
 
@@ -334,7 +337,8 @@ def run_soak(args: argparse.Namespace) -> int:
 
 # -- sweep ------------------------------------------------------------------------------------------
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="a skill with a sweep: block, or a sweep file (skill: PATH, sweep:)")
+    parser.add_argument("file", metavar="FILE",
+                        help="a skill with a sweep: block, or a sweep file (skill: PATH, sweep:)")
     parser.add_argument("--jobs", "-j", type=positive_int, default=None,
                         help="worker processes (default 1; with --ray: the CPUs Ray starts with here)")
     parser.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
@@ -361,8 +365,10 @@ COMMANDS: list[Command] = [
     Command("schema", "print the JSON Schema of skill files (for editors)", _schema_arguments, _schema),
     Command("describe", "a robot's frames, joints, contacts and gaze at home; checks its description",
             _describe_arguments, _describe),
-    Command("run", "run a skill headless on the simulated robot (metrics, log, plots)", add_run_arguments, run_headless_skill),
-    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor", add_bench_arguments, run_bench),
+    Command("run", "run a skill headless on the simulated robot (metrics, log, plots)",
+            add_run_arguments, run_headless_skill),
+    Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor",
+            add_bench_arguments, run_bench),
     Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
             _experiments_arguments, _experiments),
     Command("soak", "a long headless run reporting memory, tick p99 and task-error drift over time",
@@ -396,7 +402,7 @@ def run_command(args: argparse.Namespace) -> int:
         return 130
     except BrokenPipeError:
         try:
-            sys.stdout = open("/dev/null", "w")  # noqa: SIM115 (silence the flush at exit)
+            sys.stdout = open("/dev/null", "w")  # silence the flush at exit
         except OSError:
             pass
         return 0

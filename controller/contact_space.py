@@ -31,8 +31,9 @@ the environment applies on the robot, ``F_c = -F_r`` with the seed's ``F_r`` of 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, uint64
@@ -248,7 +249,8 @@ def contact_work(layout: ContactLayout, nv: int, friction: float = 0.0) -> WorkA
         "upper": (float, (n, n)), "square": (float, (ns, ns)),
         "projected_drift": (float, (ns,)), "base_block": (float, (6, 6)), "base_rows": (float, (6, ns)),
         "multipliers": (float, (6, ns)), "solve_square": (float, (6, 6)), "torque_rows": (float, (ns, n)),
-        "half_sizes": (float, (k, 2)), "friction": (float, (1,)), "columns": (int, (ns, nv)), "counts": (int, (ns,)), "status": (int, (1,)),
+        "half_sizes": (float, (k, 2)), "friction": (float, (1,)), "columns": (int, (ns, nv)), "counts": (int, (ns,)),
+        "status": (int, (1,)),
         "internal": (int, (1,)), "slots": (int, (k,)), "row_starts": (int, (k,)), "dims": (int, (k,)),
         "flat": (int, (k,)), "first_is_flat": (int, (1,))}))
     views = work.views[ContactWork]

@@ -85,7 +85,7 @@ def _collect(root: Node) -> dict[KeyPath, tuple[int, int]]:
             children = [(prefix + (str(index),), item, item) for index, item in enumerate(node.value)]
         else:
             continue
-        for path, marked, child in children:
+        for path, marked, _child in children:
             positions.setdefault(path, (marked.start_mark.line + 1, marked.start_mark.column + 1))
         stack.extend((child, path) for path, _, child in reversed(children))  # the first child next
     return positions

@@ -26,9 +26,10 @@ the current task references.
 from __future__ import annotations
 
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, uint64
@@ -57,7 +58,6 @@ from wbosc.controller.contact_space import (
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
 from wbosc.controller.frame_kinematics import FrameArrays, frame_views
-from wbosc.controller.linalg import copy_matrix, copy_vector
 from wbosc.controller.internal_force_planning import (
     InternalForcePlan,
     InternalForcePlanner,
@@ -67,8 +67,8 @@ from wbosc.controller.internal_force_planning import (
     plan_summary_into,
 )
 from wbosc.controller.internal_forces import (
-    InternalForceReference,
     INTERNAL_FIELDS,
+    InternalForceReference,
     InternalWork,
     internal_force_into,
     internal_force_labels,
@@ -77,6 +77,7 @@ from wbosc.controller.internal_forces import (
     regulated_rows_into,
     stack_sensed,
 )
+from wbosc.controller.linalg import copy_matrix, copy_vector
 from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
 from wbosc.controller.prioritized_control import (
     LEVEL_FIELDS,
@@ -89,8 +90,8 @@ from wbosc.controller.prioritized_control import (
     level_results,
     level_torques_into,
     level_views,
-    singular_directions,
     level_work_shapes,
+    singular_directions,
     stack_arrays,
     stack_into,
     stack_views,
@@ -289,7 +290,8 @@ class TorqueCommand:
         self._geometry = geometry
         self.internal_labels = internal_labels
         self.internal_correction = np.zeros(0) if internal_correction is None else internal_correction
-        self.internal_sensed = np.zeros(0) if internal_sensed is None else internal_sensed  # W_int on the sensed wrenches
+        # W_int on the sensed wrenches
+        self.internal_sensed = np.zeros(0) if internal_sensed is None else internal_sensed
         self.plan = plan  # feasibility of the requested internal forces (Eq 18-30)
         self._friction = friction
         #: (geometry, sensed wrenches (k, 6), friction) the estimates of what the plant sensed come from

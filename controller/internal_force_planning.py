@@ -539,8 +539,8 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     plan.violations = _named(names, codes)
     every_tension = np.zeros_like(auto)
     every_tension[_tension_rows(geometry.flat)[np.triu_indices(len(names), 1)]] = True
-    safe = resolved - (shift if shift is not None else 0.0) if np.array_equal(every_tension, auto) and not offset.any() \
-        else solve(plain, every_tension, "fallback")
+    safe = (resolved - (shift if shift is not None else 0.0) if np.array_equal(every_tension, auto) and not offset.any()
+            else solve(plain, every_tension, "fallback"))
     if np.array_equal(safe, resolved):  # every tension automatic, nothing added: the request is its fallback
         return plan
     fallback = predict_wrenches(*args, safe)

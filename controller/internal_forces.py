@@ -30,9 +30,9 @@ from numba import njit, uint64
 
 from wbosc.controller.contact_space import ContactSpace, contact_geometry
 from wbosc.controller.linalg import FAST, cholesky_inverse_into, copy_matrix, copy_vector
-from wbosc.controller.work_arrays import block, matrix, square, vector
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.work_arrays import block, matrix, square, vector
 
 
 @dataclass

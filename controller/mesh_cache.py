@@ -7,7 +7,7 @@ what trimesh leaves out: the file's ``<unit meter>`` scale and its ``<up_axis>``
 is turned Z-up, as URDF viewers do; iCub's meshes are Y-up), and writes a binary STL into a cache folder outside the repository, ``$WBOSC_CACHE`` or
 ``$XDG_CACHE_HOME/wbosc`` (default ``~/.cache/wbosc``), named after the source path, size and
 modification time, so a changed source is converted again and an unchanged one never is.
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 

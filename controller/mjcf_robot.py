@@ -125,7 +125,8 @@ def _effort_limits(model: mujoco.MjModel, robot_file: Path, root_body: str, wher
         if kind == mujoco.mjtJoint.mjJNT_FREE and model.jnt_bodyid[j] == root:
             continue
         if kind != mujoco.mjtJoint.mjJNT_HINGE:
-            raise RobotDescriptionError(f"{where}: {robot_file}: joint '{name}' is a {mujoco.mjtJoint(kind).name[6:].lower()} "
+            raise RobotDescriptionError(f"{where}: {robot_file}: joint '{name}' is a "
+                                        f"{mujoco.mjtJoint(kind).name[6:].lower()} "
                                         "joint: only hinges are supported (and the root's free joint)")
         if not model.jnt_limited[j]:
             raise RobotDescriptionError(f"{where}: {robot_file}: joint '{name}' has no range: give it one "

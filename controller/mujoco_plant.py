@@ -49,14 +49,13 @@ from wbosc.controller.mujoco_geometry import drawn_bodies, scene_geometry
 from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import ContactSurface, RobotDescription, RobotDescriptionError
+from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.controller.scene import (
     ENVIRONMENT_COLLISION_BIT,
     ROBOT_COLLISION_BIT,
     SceneObject,
     add_scene_objects,
-
 )
-from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.controller.state_conversion import pinocchio_state, pinocchio_to_mujoco
 
 #: MuJoCo's options for a URDF (its ``<mujoco><compiler .../></mujoco>`` element).
@@ -268,7 +267,7 @@ class MujocoPlant:
         robot: RobotDescription,
         scene: Sequence[SceneObject] = (),
         timestep: float = 0.001,
-        physics: PhysicsOptions = PhysicsOptions(),
+        physics: PhysicsOptions = PhysicsOptions(),  # noqa: B008 (a frozen dataclass: one shared default is safe)
         joint_order: Sequence[str] | None = None,
     ) -> None:
         self.robot = robot

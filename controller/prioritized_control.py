@@ -38,9 +38,9 @@ from wbosc.controller.linalg import (
     FAST,
     cholesky_inverse_into,
     cholesky_solve_rows_into,
+    condition_number,
     copy_matrix,
     copy_vector,
-    condition_number,
     nonzero_columns_into,
     product_into,
     product_transposed_into,
@@ -167,9 +167,10 @@ def level_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray, base: i
     return LevelWork(matrix(floats, table, base), matrix(floats, table, base + 1), matrix(floats, table, base + 2),
                      matrix(floats, table, base + 3), matrix(floats, table, base + 4), matrix(floats, table, base + 5),
                      vector(floats, table, base + 6), vector(floats, table, base + 7), vector(floats, table, base + 8),
-                     matrix(floats, table, base + 9), matrix(floats, table, base + 10), vector(floats, table, base + 11),
-                     vector(floats, table, base + 12), int_matrix(ints, table, base + 13),
-                     int_vector(ints, table, base + 14), int_vector(ints, table, base + 15))
+                     matrix(floats, table, base + 9), matrix(floats, table, base + 10),
+                     vector(floats, table, base + 11), vector(floats, table, base + 12),
+                     int_matrix(ints, table, base + 13), int_vector(ints, table, base + 14),
+                     int_vector(ints, table, base + 15))
 
 
 @njit(cache=True, fastmath=FAST)

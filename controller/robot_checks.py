@@ -267,7 +267,8 @@ def gaze_findings(robot: RobotDescription, model: RobotModel) -> list[Finding]:
     direction = model.frame_placement("head").rotation @ robot.gaze_axis
     forward = np.array([1.0, 0.0, 0.0])  # every robot faces +x at home (home_base_rpy turns it so)
     if abs(direction[2]) > 0.95:
-        return [Finding(where, "warning", f"{key}: at home the gaze axis looks straight {'up' if direction[2] > 0 else 'down'} "
+        return [Finding(where, "warning", f"{key}: at home the gaze axis looks straight "
+                                          f"{'up' if direction[2] > 0 else 'down'} "
                                           f"({_vector(direction)}): check the axis in the head frame")]
     if direction @ forward < 0.0:
         return [Finding(where, "warning", f"{key}: at home the gaze axis looks backwards ({_vector(direction)}; robots "

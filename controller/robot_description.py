@@ -51,7 +51,7 @@ from urllib.parse import unquote
 import numpy as np
 import yaml
 
-from wbosc.controller.description_yaml import (  # noqa: F401 (RobotDescriptionError: imported from here by all)
+from wbosc.controller.description_yaml import (  # RobotDescriptionError: imported from here by all
     KeyPositions,
     RobotDescriptionError,
     error_position,
@@ -280,7 +280,8 @@ def _robot_file(raw: dict, path: Path, at: Callable[..., str]) -> tuple[Path, st
         for key, value in args.items():
             if not isinstance(value, (str, int, float, bool)):
                 raise RobotDescriptionError(f"{at(kind, 'args', key)}: expected a plain value, got {value!r}")
-        values = {str(key): (str(value).lower() if isinstance(value, bool) else str(value)) for key, value in args.items()}
+        values = {str(key): (str(value).lower() if isinstance(value, bool) else str(value))
+                  for key, value in args.items()}
         text, expanded = expand_xacro(robot_file, values)
         urdf = UrdfDocument(text, expanded)
     else:

@@ -92,7 +92,8 @@ def _summary(robot: RobotDescription, plant: MujocoPlant, model: RobotModel) -> 
             entry |= {"size": _rounded(contact.size), "normal": _rounded(placement.rotation[:, 2]),
                       "sole_box": contact.sole_box}
         contacts[name] = entry
-    joints = [{"name": name, "lower": round(float(model.lower_limits[i]), 4), "upper": round(float(model.upper_limits[i]), 4),
+    joints = [{"name": name, "lower": round(float(model.lower_limits[i]), 4),
+               "upper": round(float(model.upper_limits[i]), 4),
                "effort": round(float(model.effort_limits[i]), 3), "home": round(float(home[i]), 4)}
               for i, name in enumerate(model.joint_names)]
     gaze = None
@@ -125,7 +126,8 @@ def format_summary(summary: dict) -> str:
              "", "frames (home, world frame: position m, rpy rad):"]
     width = max(map(len, summary["frames"]), default=0)
     for name, frame in summary["frames"].items():
-        lines.append(f"  {name:<{width}}  on {frame['body']:<28} {_vector(frame['position'])}  rpy {_vector(frame['rpy'])}")
+        lines.append(f"  {name:<{width}}  on {frame['body']:<28} {_vector(frame['position'])}  "
+                     f"rpy {_vector(frame['rpy'])}")
     lines += ["", "joints (range rad, effort N m, home rad):"]
     width = max((len(j["name"]) for j in summary["joints"]), default=0)
     for joint in summary["joints"]:
@@ -136,12 +138,14 @@ def format_summary(summary: dict) -> str:
     for name, contact in summary["contacts"].items():
         text = f"  {name:<{width}}  {contact['type']:<5} on {contact['body']:<28} centre {_vector(contact['center'])}"
         if contact["type"] == "flat":
-            text += (f"  sole {contact['size'][0]:.3f} x {contact['size'][1]:.3f} m, normal {_vector(contact['normal'])}"
+            text += (f"  sole {contact['size'][0]:.3f} x {contact['size'][1]:.3f} m, "
+                     f"normal {_vector(contact['normal'])}"
                      + (", sole box" if contact["sole_box"] else ""))
         lines.append(text)
     gaze = summary["gaze"]
     lines += ["", f"gaze: frame {gaze['frame']}, axis {_vector(gaze['axis'])} in the frame, at home looking along "
-                  f"{_vector(gaze['home_direction'])}" if gaze else "gaze: no 'head' frame (a gaze task needs `frame:`)"]
+                  f"{_vector(gaze['home_direction'])}" if gaze
+                  else "gaze: no 'head' frame (a gaze task needs `frame:`)"]
     return "\n".join(lines)
 
 

@@ -89,11 +89,13 @@ class UrdfDocument:
             line, column = exc.position if exc.position else (1, 1)
             raise RobotDescriptionError(f"{path}:{line}:{column}: not a readable URDF: {exc.msg}") from exc
         if self._root.tag != "robot":
-            raise RobotDescriptionError(f"{self.position(self._root)}: expected a <robot> element, got <{self._root.tag}>")
+            raise RobotDescriptionError(f"{self.position(self._root)}: expected a <robot> element, "
+                                        f"got <{self._root.tag}>")
         self.links: dict[str, Link] = self._unique("link", self._link)
         self.joints: dict[str, Joint] = self._unique("joint", self._joint)
         #: every mesh reference of a link's visual or collision geometry: (filename, line)
-        self.meshes: list[tuple[str, int]] = [(mesh.get("filename", ""), mesh.sourceline) for mesh in self._mesh_elements()]
+        self.meshes: list[tuple[str, int]] = [(mesh.get("filename", ""), mesh.sourceline)
+                                              for mesh in self._mesh_elements()]
 
     def __reduce__(self) -> tuple:
         """Pickled as its text (lxml trees do not pickle): a description crosses processes."""
@@ -196,7 +198,8 @@ class UrdfDocument:
     def _mesh_elements(self, root: etree._Element | None = None) -> list[etree._Element]:
         """The ``<mesh>`` elements of the links' visual and collision geometry, in file order."""
         root = self._root if root is None else root
-        return [mesh for link in root.findall("link") for mesh in link.xpath("visual/geometry/mesh|collision/geometry/mesh")]
+        return [mesh for link in root.findall("link")
+                for mesh in link.xpath("visual/geometry/mesh|collision/geometry/mesh")]
 
     # -- checks --------------------------------------------------------------------------------
     def check_mimic(self, policy: str, where: str) -> None:

@@ -262,7 +262,8 @@ def read_yaml(path: str | Path, problems: Problems, text: str | None = None) -> 
             problems.error(top, f"cannot read file: {exc.strerror or exc}")
             return None
         if len(data) > MAX_FILE_BYTES:
-            problems.error(top, f"file is larger than {MAX_FILE_BYTES // 1024} KiB; a skill file is a few hundred lines")
+            problems.error(top, f"file is larger than {MAX_FILE_BYTES // 1024} KiB; "
+                                "a skill file is a few hundred lines")
             return None
         try:
             text = data.decode("utf-8-sig")

@@ -14,16 +14,16 @@ the teleop buttons publish the same TELEOP messages as ``wbosc teleop``.
 from __future__ import annotations
 
 import threading
-import traceback
 import time
+import traceback
 from collections.abc import Sequence
 from typing import Any
 
 from wbosc.behaviors.live import protocol
-from wbosc.gui.engine_link import EngineLink
 from wbosc.behaviors.live.geometry import decode as decode_geometry
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity
 from wbosc.behaviors.runtime.commands import COMMANDS
+from wbosc.gui.engine_link import EngineLink
 from wbosc.gui.panels import InternalForcePanel, PlotPanel, StatePanel, TaskPanels, TeleopPanel
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.web_access import guarded_viser_server

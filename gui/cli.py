@@ -76,7 +76,8 @@ def add_run_live_args(parser: argparse.ArgumentParser) -> None:
                        help="mesh simplification grid for the GUI in m (default 0.006; 0: full detail)")
     group.add_argument("--session", default="default", help="session name in the zenoh keys (default: default)")
     group.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
-                       help="zenoh endpoint the engine listens on (default tcp/127.0.0.1:7447, next free port if taken)")
+                       help="zenoh endpoint the engine listens on "
+                            "(default tcp/127.0.0.1:7447, next free port if taken)")
     group.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
                        help="zenoh router or peers to connect to; repeatable")
     add_security_args(group, engine=True)
@@ -135,11 +136,13 @@ def run_live(args: argparse.Namespace) -> int:
         print(f"error: cannot listen on {', '.join(listen)}: {reason}", file=sys.stderr)
         return 1
     engine_endpoint = listen[0].replace("0.0.0.0", LOOPBACK)
-    print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'", flush=True)
+    print(f"engine: skill '{service.runner.skill.name}', zenoh {', '.join(listen)}, session '{args.session}'",
+          flush=True)
     for warning in service.runner.skill.warnings:  # e.g. a goal out of reach: said before the run, which goes on
         print(warning, file=sys.stderr, flush=True)
     if service.recording is not None:
-        print(f"engine: recording into {service.recording.path} (wbosc replay {service.recording.path.parent})", flush=True)
+        print(f"engine: recording into {service.recording.path} (wbosc replay {service.recording.path.parent})",
+              flush=True)
     gui = None
     if not args.no_gui:
         credentials = ["--zenoh-user", gui_security.user] if gui_security is not None else []
@@ -330,7 +333,8 @@ def _bench(args: argparse.Namespace) -> int:
 
 #: The headless commands this script extends with their live options, in their place.
 _EXTENDED = {
-    "run": Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)", _run_arguments, run_skill),
+    "run": Command("run", "run a skill on the simulated robot (GUI by default, --headless for CI)",
+                   _run_arguments, run_skill),
     "bench": Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor",
                      _bench_arguments, _bench),
 }
@@ -339,7 +343,8 @@ _EXTENDED = {
 COMMANDS: list[Command] = [
     *(_EXTENDED.get(command.name, command) for command in headless_cli.COMMANDS),
     Command("gui", "attach a browser GUI to a running engine (zenoh)", add_gui_args, run_gui),
-    Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)", add_teleop_args, run_teleop),
+    Command("teleop", "keyboard teleoperation of a running engine from a terminal (zenoh)",
+            add_teleop_args, run_teleop),
     Command("replay", "replay a recorded run in the browser: timeline, scene, state machine, plots",
             add_replay_args, run_replay),
 ]

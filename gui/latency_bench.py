@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from wbosc.behaviors.live import protocol
-from wbosc.gui.engine_link import EngineLink, wait_for
 from wbosc.behaviors.live.zenoh_session import endpoint, free_port
+from wbosc.gui.engine_link import EngineLink, wait_for
 
 DEFAULT_SKILL = Path(__file__).resolve().parents[1] / "yaml_skills" / "look_around.yaml"
 SEND_HZ = 100.0

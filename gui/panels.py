@@ -212,7 +212,8 @@ class TaskPanels:
             for row in self.rows:
                 row.folder.remove()
             with self.folder:
-                self.rows = [TaskRow(self.server.gui, self.send, task, plotted.get(task["name"], task["type"] != "posture"))
+                self.rows = [TaskRow(self.server.gui, self.send, task,
+                                     plotted.get(task["name"], task["type"] != "posture"))
                              for task in tasks]
             self._signature = signature
         for row, task in zip(self.rows, tasks):
@@ -259,7 +260,8 @@ class RollingChart:
             return
         self.remove()
         series = (uplot.Series(label="t (s)"),
-                  *(uplot.Series(label=n, stroke=COLORS[i % len(COLORS)], width=2, **({"dash": [6, 4]} if n in dashed else {}))
+                  *(uplot.Series(label=n, stroke=COLORS[i % len(COLORS)], width=2,
+                                 **({"dash": [6, 4]} if n in dashed else {}))
                     for i, n in enumerate(names)))
         with self.folder:
             self._handle = self.gui.add_uplot(data, series, title=self.title, aspect=1.6,

@@ -247,7 +247,8 @@ class ReplayApp:
                     if later:
                         self._jump(later[0])
             with gui.add_folder("Events", expand_by_default=False):
-                lines = [f"- {e['time']:.3f} s · {html.escape(_event_text(e))}" for e in recording.events[:MAX_EVENT_LINES]]
+                lines = [f"- {e['time']:.3f} s · {html.escape(_event_text(e))}"
+                         for e in recording.events[:MAX_EVENT_LINES]]
                 gui.add_markdown("\n".join(lines) or "none")
         with gui.add_folder("Tasks", order=2):
             self.tasks = gui.add_html("")
@@ -269,7 +270,8 @@ class ReplayApp:
         gui = self.server.gui
         self._plots_folder = gui.add_folder("Plots", order=3)
         with self._plots_folder:
-            for field, title in (("errors", "task error norm (largest per block)"), ("forces", "contact normal force (N)")):
+            for field, title in (("errors", "task error norm (largest per block)"),
+                                 ("forces", "contact normal force (N)")):
                 series = {**overview_series(lines, field), **_resampled(times, extra, field)}
                 if series:
                     self.charts.append(_OverviewChart(gui, title, times, series))
@@ -365,7 +367,7 @@ class ReplayApp:
             asked = self._asked_at
             try:
                 frame = self._render(self._requested)
-            except Exception as exc:  # noqa: BLE001 (a damaged block must not end the replay: say so)
+            except Exception as exc:  # a damaged block must not end the replay: say so
                 self.status.content = f"⚠ cannot show t = {self._requested:.3f} s: {exc}"
                 continue
             self.render_seconds.append(time.perf_counter() - asked)

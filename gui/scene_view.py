@@ -6,7 +6,7 @@ arrows, CoPs, friction cones) are :mod:`wbosc.gui.contact_view`'s, the red arrow
 uncontrollable directions :mod:`wbosc.gui.uncontrollable_view`'s. Every task with a point goal
 (``goals``) gets a transform gizmo: dragging it sends ``set_goal``; while the user drags (and for :data:`HOLD_AFTER_DRAG` s after) telemetry does
 not move it back.
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 

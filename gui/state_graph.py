@@ -117,7 +117,8 @@ class StateGraph:
         parts = [f'<svg xmlns="http://www.w3.org/2000/svg" class="wbosc-state-graph" width="100%" '
                  f'viewBox="{x0:.0f} {y0:.0f} {width:.0f} {height:.0f}" font-family="sans-serif" font-size="{FONT}">',
                  "<defs>" + "".join(
-                     f'<marker id="arrow-{name}" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" markerHeight="7" '
+                     f'<marker id="arrow-{name}" viewBox="0 0 10 10" refX="9" refY="5" '
+                     'markerWidth="7" markerHeight="7" '
                      f'orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="{colour}"/></marker>'
                      for name, colour in (("edge", EDGE_COLOUR), ("pending", PENDING_COLOUR))) + "</defs>"]
         for edge in self.edges:

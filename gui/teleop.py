@@ -21,8 +21,8 @@ from typing import Any
 
 from wbosc.behaviors.cli import non_negative_float
 from wbosc.behaviors.live import protocol
-from wbosc.gui.engine_link import EngineLink
 from wbosc.behaviors.live.zenoh_session import add_zenoh_args, client_endpoints, security_from_args
+from wbosc.gui.engine_link import EngineLink
 
 ANSWER_TIMEOUT = 2.0  # s for the engine's ack of one step
 CLOCK_TIMEOUT = 60.0  # s of wall time to wait for the engine's clock to reach the next key's time

@@ -20,9 +20,9 @@ A refused request gets HTTP 403 and one line saying why.
 from __future__ import annotations
 
 import http
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
-from typing import Any, Iterator
+from typing import Any
 from urllib.parse import urlsplit
 
 import viser
@@ -87,7 +87,8 @@ def _serve_guarded(policy: AccessPolicy) -> Iterator[None]:
         ws_server.serve = original  # type: ignore[assignment]
 
 
-def guarded_viser_server(host: str, port: int, allow_hosts: Iterable[str] = ()) -> tuple[viser.ViserServer, AccessPolicy]:
+def guarded_viser_server(host: str, port: int,
+                         allow_hosts: Iterable[str] = ()) -> tuple[viser.ViserServer, AccessPolicy]:
     """A ViserServer on ``host:port`` (the next free port if taken) whose every request is
     checked by an :class:`AccessPolicy`; both are returned."""
     policy = AccessPolicy(host, allow_hosts)

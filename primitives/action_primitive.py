@@ -9,8 +9,8 @@ moves with, or a fixed surface normal); a contact not listed is on the floor.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -70,7 +70,8 @@ class ActionPrimitive:
 
     def __post_init__(self) -> None:
         if self.posture is not None and not self.posture.covers_all_joints:
-            raise ValueError(f"{self.name}: the residual posture must cover all joints; put a partial posture in a level")
+            raise ValueError(f"{self.name}: the residual posture must cover all joints; "
+                             "put a partial posture in a level")
         self.sensing_tasks = [task for task in self.tasks() if task.SENSES_WORLD]
         names = [task.name for task in self.tasks()]
         duplicates = {n for n in names if names.count(n) > 1}

@@ -267,7 +267,8 @@ def ramp_duration(task: Task, start: np.ndarray, end: np.ndarray) -> float:
     kinds = ["point" if i < 3 and task.point_goal() is not None else "angle" for i in range(distance.size)]
     speed = np.array([GOAL_SPEED[k] for k in kinds])
     acceleration = np.array([GOAL_ACCELERATION[k] for k in kinds])
-    return float(np.max(np.maximum(_PEAK_SPEED * distance / speed, np.sqrt(_PEAK_ACCELERATION * distance / acceleration)),
+    return float(np.max(np.maximum(_PEAK_SPEED * distance / speed,
+                                   np.sqrt(_PEAK_ACCELERATION * distance / acceleration)),
                         initial=0.0))
 
 

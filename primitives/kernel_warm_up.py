@@ -24,6 +24,7 @@ every path a tick can take with the argument types the ticks use:
 from __future__ import annotations
 
 import time
+
 import numpy as np
 
 from wbosc.controller.contact_supports import ContactSupport, SupportMotionEstimator
@@ -40,7 +41,6 @@ from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.position_task import PositionTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 from wbosc.primitives.trajectories import load_kernels as load_trajectory_kernels
-
 
 #: The kinds of contact set warmed up in this process: compiled code stays loaded, and a robot's
 #: arrays have the same types as any other's, so a warm-up is only redone for a robot with a kind

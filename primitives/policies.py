@@ -191,7 +191,8 @@ class RepulsionPolicy(GainPolicy):
         self.kp = _as_gain(kp, 1, "kp")
         self.kd = _as_gain(2.0 * np.sqrt(self.kp) if kd is None else kd, 1, "kd")
         if not influence_distance > safety_distance:
-            raise ValueError(f"influence_distance ({influence_distance}) must exceed safety_distance ({safety_distance})")
+            raise ValueError(f"influence_distance ({influence_distance}) must exceed "
+                             f"safety_distance ({safety_distance})")
         self.safety_distance = float(safety_distance)
         self.influence_distance = float(influence_distance)
         #: accepted for interface compatibility with PDPolicy; the repulsion field does not use it
@@ -283,7 +284,8 @@ class PIDForcePolicy(GainPolicy):
         """Change gains between ticks (``kd`` is an alias of Eq 42's Kv, ``kv`` wins); invalid
         values raise, nothing changes."""
         kv = kd if kv is None else kv
-        new = [getattr(self, n) if v is None else _as_gain(v, self.dim, n) for n, v in (("kp", kp), ("kv", kv), ("ki", ki))]
+        new = [getattr(self, n) if v is None else _as_gain(v, self.dim, n)
+               for n, v in (("kp", kp), ("kv", kv), ("ki", ki))]
         self.kp, self.kv, self.ki = new
 
     def update(self, measured: np.ndarray, desired: np.ndarray, dt: float,

@@ -161,10 +161,10 @@ class Task(ABC):
     def hold(self, robot: RobotModel) -> None:
         """Set the goal to the current task coordinates (hold still where the robot is)."""
 
-    def sense(self, world: WorldView, robot: RobotModel) -> None:
+    def sense(self, world: WorldView, robot: RobotModel) -> None:  # noqa: B027 (a hook: a no-op by default)
         """Read this tick's measurements (only called when ``SENSES_WORLD``)."""
 
-    def new_command(self) -> None:
+    def new_command(self) -> None:  # noqa: B027 (a hook: a no-op by default)
         """The behavior just issued new goals (a state was entered, an operator moved a goal).
         Constraints that latch, such as locked joints, may let go (seed Fig. 8c)."""
 
@@ -306,5 +306,5 @@ class Task(ABC):
 
     @classmethod
     @abstractmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "Task":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> Task:
         """Build the task from its (validated) skill configuration."""

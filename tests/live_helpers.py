@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from wbosc.behaviors.live import protocol
-from wbosc.gui.engine_link import EngineLink, wait_for
 from wbosc.behaviors.live.zenoh_session import endpoint, free_port
+from wbosc.gui.engine_link import EngineLink, wait_for
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 DEMO_SKILL = """\
@@ -206,5 +206,5 @@ def wait_until(predicate: Any, timeout: float) -> bool:
     return wait_for(predicate, timeout, 0.05)
 
 
-__all__ = ["DEMO_SKILL", "Probe", "attach_probe", "Process", "free_port", "new_session", "start_engine", "task", "wait_until",
-           "wbosc", "write_demo_skill"]
+__all__ = ["DEMO_SKILL", "Probe", "attach_probe", "Process", "free_port", "new_session", "start_engine", "task",
+           "wait_until", "wbosc", "write_demo_skill"]

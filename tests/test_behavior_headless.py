@@ -26,9 +26,9 @@ import numpy as np
 import pytest
 from console import wbosc_executable
 
-from wbosc.behaviors.recording.reader import Recording
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.robot_names import robot_names
+from wbosc.behaviors.recording.reader import Recording
 
 REPO = Path(__file__).resolve().parents[1]
 SKILLS = sorted((REPO / "yaml_skills").glob("*.yaml"))

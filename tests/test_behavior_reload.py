@@ -126,7 +126,8 @@ def test_broken_edit_is_rejected_and_the_old_skill_runs_on(setup) -> None:
 
 def test_robot_or_scene_change_needs_a_restart(setup) -> None:
     path, runner, watcher = setup
-    write(path, SKILL.replace("states:\n", "scene:\n  - {name: ball, shape: sphere, size: [0.05], position: [1, 0, 0.05]}\n"
+    write(path, SKILL.replace("states:\n", "scene:\n"
+                                          "  - {name: ball, shape: sphere, size: [0.05], position: [1, 0, 0.05]}\n"
                                           "states:\n"))
     result = watcher.poll(runner)
     assert result is not None and not result.ok and "restart" in result.message

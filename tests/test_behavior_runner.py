@@ -335,7 +335,7 @@ def test_out_of_reach_target_stalls_without_a_kappa_blow_up(tmp_path: Path) -> N
     runner = make_runner(tmp_path, OUT_OF_REACH, "out_of_reach")
     kappa_max, errors = 1.0, []
     for _ in range(int(round(4.2 / runner.dt))):
-        command = runner.tick()
+        runner.tick()
         assert not runner.plant.fallen()
         if runner.current_state != "reach":
             break

@@ -8,14 +8,14 @@ import csv
 
 import pytest
 import viser
+from live_helpers import free_port
+from standing_skills import STANCE
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.telemetry import task_rows
 from wbosc.gui.panels import TaskRow
-from live_helpers import free_port
-from standing_skills import STANCE
 
 LOW_REACH = """\
 name: low_reach

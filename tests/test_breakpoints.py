@@ -4,13 +4,14 @@ condition starts to hold; the operator steps one tick or resumes; a headless run
 from __future__ import annotations
 
 import pytest
+from live_helpers import DEMO_SKILL, attach_probe, free_port, new_session, start_engine
 
 from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
-from live_helpers import DEMO_SKILL, attach_probe, free_port, new_session, start_engine
 
 #: The demo skill with a breakpoint in its first state: 0.2 s after entering it.
-BREAKING_SKILL = DEMO_SKILL.replace("""    internal_forces: {kp: 0.0, ki: 0.0}   # the feedback on the sensed internal forces, off
+BREAKING_SKILL = DEMO_SKILL.replace(
+    """    internal_forces: {kp: 0.0, ki: 0.0}   # the feedback on the sensed internal forces, off
     transitions:
       - to: reach""", """    internal_forces: {kp: 0.0, ki: 0.0}   # the feedback on the sensed internal forces, off
     pause_when:

@@ -4,11 +4,12 @@ against finite differences on the real G1 model, locking rules, and outcomes in 
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from robot_states import along, random_state
 
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import RobotDescriptionError, load_robot
@@ -28,7 +29,6 @@ from wbosc.primitives.tasks.position_task import PositionTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 from wbosc.primitives.tasks.self_collision_task import SelfCollisionTask
 from wbosc.primitives.trajectories import Ramp
-from robot_states import along, random_state
 
 FEET = ["left_foot", "right_foot"]
 EPS = 1e-6  # central first differences
@@ -36,7 +36,8 @@ H = 1e-4  # central second differences
 
 
 def check_coordinate(robot: RobotModel, q: np.ndarray, v: np.ndarray, coordinate: Callable[[], np.ndarray],
-                     jacobian: Callable[[], tuple[np.ndarray, np.ndarray]], rate: Callable[[], np.ndarray] | None = None) -> None:
+                     jacobian: Callable[[], tuple[np.ndarray, np.ndarray]],
+                     rate: Callable[[], np.ndarray] | None = None) -> None:
     """J v (or the task's own rate) = dx/dt and J̇ v = d²x/dt² along q ⊕ t v."""
     along(robot, q, v, 0.0)
     J, drift = jacobian()
@@ -88,7 +89,8 @@ def test_obstacle_distance_jacobian_and_drift_with_a_moving_obstacle(robot: Robo
         """Robot at q ⊕ t v and the obstacle at start + t velocity + ½ t² acceleration: d(t) of
         the moving pair (velocity and acceleration passed as a tracker would report them)."""
         along(robot, q, v, t)
-        task.set_obstacle(start + velocity * t + 0.5 * acceleration * t**2, 0.05, velocity + acceleration * t, acceleration)
+        task.set_obstacle(start + velocity * t + 0.5 * acceleration * t**2, 0.05, velocity + acceleration * t,
+                          acceleration)
         return task.distance_state(robot).distance
 
     values = {t: at(t) for t in (EPS, -EPS, H, -H, 0.0)}
@@ -107,7 +109,8 @@ def test_a_sensed_moving_obstacle_brings_its_velocity_and_acceleration(robot: Ro
     start, v0, acceleration = np.array([0.45, -0.2, 0.85]), np.array([-1.0, 0.3, 0.1]), np.array([2.0, 0.0, -1.0])
     plant = MujocoPlant(load_robot("g1"), [SceneObject("ball", "sphere", [0.05], tuple(start), mobility="mocap")])
     loop = ServoLoop(plant)
-    task = TASK_TYPES["obstacle"].from_config("o", {"object": "ball", "frame": "right_hand", "radius": 0.04}, loop.robot)
+    task = TASK_TYPES["obstacle"].from_config("o", {"object": "ball", "frame": "right_hand", "radius": 0.04},
+                                              loop.robot)
     distances = []
     for _ in range(20):  # the ball moves (the unpowered robot barely does in 20 ms; its motion is in ḋ too)
         plant.set_mocap_pose("ball", start + v0 * plant.time + 0.5 * acceleration * plant.time**2)
@@ -126,7 +129,8 @@ def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: Robo
     q, v = random_state(robot, np.random.default_rng(3))
     robot.update(q, v)
     hand = robot.frame_placement("right_hand").translation
-    task = ObstacleTask("obstacle", [RobotSphere("right_hand", radius=0.04)], safety_distance=0.05, influence_distance=0.15)
+    task = ObstacleTask("obstacle", [RobotSphere("right_hand", radius=0.04)], safety_distance=0.05,
+                        influence_distance=0.15)
     assert task.evaluate(robot).jacobian.shape == (0, robot.nv)  # no obstacle yet
     task.set_obstacle(hand + [0.3, 0.0, 0.0], 0.05)  # surface distance 0.21
     assert task.evaluate(robot).jacobian.shape == (0, robot.nv) and not task.active
@@ -182,13 +186,16 @@ def test_joint_limit_release_rule(robot: RobotModel) -> None:
 def test_registry_and_config(robot: RobotModel) -> None:
     for name in ("joint_limits", "obstacle", "self_collision"):
         assert TASK_TYPES[name].TYPE == name
-    limits = TASK_TYPES["joint_limits"].from_config("jl", {"joints": ["right_elbow_joint"], "margin": 0.2, "kp": 300}, robot)
+    limits = TASK_TYPES["joint_limits"].from_config("jl", {"joints": ["right_elbow_joint"], "margin": 0.2, "kp": 300},
+                                                    robot)
     assert isinstance(limits, JointLimitsTask) and limits.margin == 0.2 and limits.policy.kp[0] == 300
     obstacle = TASK_TYPES["obstacle"].from_config(
-        "o", {"spheres": [{"frame": "right_hand", "radius": 0.04}, {"frame": "torso", "offset": [0, 0, 0.2], "radius": 0.1}],
+        "o", {"spheres": [{"frame": "right_hand", "radius": 0.04},
+                          {"frame": "torso", "offset": [0, 0, 0.2], "radius": 0.1}],
               "safety_distance": 0.04, "influence_distance": 0.1, "object": "ball", "obstacle_radius": 0.05}, robot)
     assert isinstance(obstacle, ObstacleTask) and len(obstacle.spheres) == 2 and obstacle.obstacle_object == "ball"
-    pair = TASK_TYPES["self_collision"].from_config("s", {"frame_a": "right_hand", "frame_b": "left_hand", "radius_a": 0.04}, robot)
+    pair = TASK_TYPES["self_collision"].from_config(
+        "s", {"frame_a": "right_hand", "frame_b": "left_hand", "radius_a": 0.04}, robot)
     assert isinstance(pair, SelfCollisionTask) and pair.sphere_a.radius == 0.04
     with pytest.raises(ValueError, match=r"influence_distance \(0.1\) must exceed safety_distance \(0.2\)"):
         ObstacleTask.from_config("o", {"safety_distance": 0.2, "influence_distance": 0.1, "frame": "torso"}, robot)
@@ -241,7 +248,8 @@ def reach(with_limits: bool) -> dict[str, object]:
         q = plant.data.qpos[7:7 + robot.n_actuated][indices]  # MuJoCo's own joint angles
         clearance = np.minimum(clearance, np.minimum(q - robot.lower_limits[indices], robot.upper_limits[indices] - q))
         ever_locked |= set(limits.locked_joints)
-    return {"clearance": dict(zip(RIGHT_ARM, clearance)), "error": float(np.linalg.norm(FOLDED_REACH - robot.frame_placement("right_hand").translation)),
+    return {"clearance": dict(zip(RIGHT_ARM, clearance)),
+            "error": float(np.linalg.norm(FOLDED_REACH - robot.frame_placement("right_hand").translation)),
             "initial_error": initial_error, "fallen": plant.fallen(), "locked": ever_locked}
 
 
@@ -283,7 +291,8 @@ def test_obstacle_repulsion_keeps_the_safety_distance_and_makes_the_hand_task_in
         command = loop.tick(primitive)
         assert command.fault is None
         centre = plant.object_pose("ball")[0]
-        distances.append(np.linalg.norm(loop.robot.frame_placement("right_hand").translation - centre) - radius - hand_radius)
+        distances.append(np.linalg.norm(loop.robot.frame_placement("right_hand").translation - centre)
+                         - radius - hand_radius)
         kappas.append(primitive.condition_numbers(command)["hand"])
         errors.append(np.linalg.norm(hand.error))
     assert min(distances) > safety

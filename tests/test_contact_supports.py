@@ -37,7 +37,8 @@ def test_box_faces_give_the_normal_under_a_point() -> None:
     assert np.allclose(surface_normal(ball, np.zeros(3), np.eye(3), [0.0, 0.3, 0.4]), [0.0, 0.6, 0.8])
 
 
-@pytest.mark.parametrize("normal", [[0.0, 0.0, 1.0], [0.3, -0.2, 2.0], [1.0, 0.0, 0.0], [0.95, 0.0, 0.1], [-0.1, 1.0, -3.0]])
+@pytest.mark.parametrize("normal", [[0.0, 0.0, 1.0], [0.3, -0.2, 2.0], [1.0, 0.0, 0.0], [0.95, 0.0, 0.1],
+                                    [-0.1, 1.0, -3.0]])
 def test_a_point_contacts_surface_frame_is_a_rotation_about_its_normal(normal: list[float]) -> None:
     rotation = surface_rotation(np.array(normal))
     np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-15)
@@ -245,7 +246,8 @@ def test_standing_on_a_moving_platform_needs_its_motion_in_the_constraint() -> N
         assert not plant.fallen()
         results[modelled] = (max(force_errors), max(com_errors))
     (force_on, com_on), (force_off, com_off) = results[True], results[False]
-    print(f"vertical force error {force_on:.3f} N vs {force_off:.3f} N; CoM error {com_on * 1e3:.3f} vs {com_off * 1e3:.3f} mm")
+    print(f"vertical force error {force_on:.3f} N vs {force_off:.3f} N; "
+          f"CoM error {com_on * 1e3:.3f} vs {com_off * 1e3:.3f} mm")
     assert force_on < 3.0 and com_on < 1e-4  # measured: ~1 N of ~330 N, ~0.03 mm
     assert force_off > 5 * force_on and com_off > 10 * com_on  # measured: ~20 N, ~1.3 mm
 
@@ -267,7 +269,8 @@ def test_a_held_pulling_command_is_flagged_pulled_back_and_the_hand_stays_presse
         command = runner.tick()
         assert command is not None and command.fault is None and not runner.fallen
         plans.append(command.plan)
-        pressed.append(command.sensed_contacts[[c.name for c in command.sensed_contacts].index("left_hand")].normal_force)
+        pressed.append(
+            command.sensed_contacts[[c.name for c in command.sensed_contacts].index("left_hand")].normal_force)
     row = command.internal_labels.index(f"tension:{pair}")
     fractions = [plan.applied_fraction for plan in plans]
     held = np.array(pressed[500:])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from robot_states import random_state
 
 from wbosc.controller.contact_space import CONTACT_SPACE_FAILURES
 from wbosc.controller.engine import WholeBodyController
@@ -17,7 +18,6 @@ from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_description import RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
-from robot_states import random_state
 
 FEET = ["left_foot", "right_foot"]
 
@@ -116,7 +116,8 @@ def test_cop_targets_hold_at_the_final_normal_forces(robot: RobotModel, contacts
     for _ in range(3):
         q, v = standing_state(robot, rng)
         robot.update(q, v)
-        com = TaskLevel(robot.com_jacobian().copy(), robot.com_drift().copy(), rng.normal(scale=0.1, size=3), name="com")
+        com = TaskLevel(robot.com_jacobian().copy(), robot.com_drift().copy(), rng.normal(scale=0.1, size=3),
+                        name="com")
         command = controller.compute([com], None, contacts,
                                      InternalForceReference(cop=targets, normal_moments={"left_foot": 0.3}))
         assert command.fault is None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from robot_states import random_state
 
 from wbosc.controller.contact_space import compute_contact_space
 from wbosc.controller.engine import WholeBodyController
@@ -12,7 +13,6 @@ from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.prioritized_control import TaskLevel, prioritized_torques
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
-from robot_states import random_state
 
 CONTACT_SETS = [
     ("left_foot", "right_foot"),
@@ -57,7 +57,8 @@ def test_support_identities(robot: RobotModel, contacts) -> None:
         # Φ⁺ is the Moore-Penrose pseudo-inverse of Φ = U N_s A⁻¹ (U N_s)ᵀ (Eq 12)
         Phi = UNs @ Minv @ UNs.T
         assert np.allclose(space.Phi, Phi, atol=1e-10)
-        assert np.allclose(space.Phi_pinv, np.linalg.pinv(Phi, rcond=1e-10, hermitian=True), atol=1e-6 * np.abs(space.Phi_pinv).max())
+        assert np.allclose(space.Phi_pinv, np.linalg.pinv(Phi, rcond=1e-10, hermitian=True),
+                           atol=1e-6 * np.abs(space.Phi_pinv).max())
         assert np.allclose(space.UNs_bar, Minv @ UNs.T @ space.Phi_pinv, atol=1e-8)
         # L* = I - U N_s UN̄_s (Eq 47) equals Z Zᵀ, and its dimension is 6 (n_s - 1) for flat feet
         L = np.eye(robot.n_actuated) - UNs @ space.UNs_bar
@@ -187,7 +188,8 @@ def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_it
         command = controller.compute(levels, None, contacts, reference)
         space = controller.space
         assert (command.plan.applied_fraction < 1.0) == (tension > 100.0) and command.plan.fallback_feasible
-        results.append((command.raw_torques, command.contacts[0].wrench_world, [r.condition_number for r in command.levels],
+        results.append((command.raw_torques, command.contacts[0].wrench_world,
+                        [r.condition_number for r in command.levels],
                         command.internal_forces, command.plan.reference, space.Lambda_s, space.Psi_u,
                         space.Phi_tilde_inv, space.Z))
     for lean, kept in zip(*results):

@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import seed_reference as ref
+from robot_states import random_state
+
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
-from robot_states import random_state
 
 CONTACT_SETS = [
     ("left_foot", "right_foot"),
@@ -60,7 +60,7 @@ def reference_inputs(robot: RobotModel, q: np.ndarray, v: np.ndarray, contacts: 
                      levels: list[TaskLevel]) -> tuple[ref.Dynamics, list[ref.Level]]:
     frames = [(f"contact:{c}", robot.robot.contacts[c].dim) for c in contacts]
     return (ref.dynamics(robot.model, q, v, frames),
-            [ref.Level(l.jacobian, l.drift, l.reference, l.force_control) for l in levels])
+            [ref.Level(lv.jacobian, lv.drift, lv.reference, lv.force_control) for lv in levels])
 
 
 def cases():
@@ -78,7 +78,7 @@ def test_engine_matches_the_dense_seed_reference(robot: RobotModel, contacts, fo
         q, v = random_state(robot, rng)
         robot.update(q, v)
         levels = conflicting_levels(robot, rng, force_level)
-        assert sum(l.jacobian.shape[0] for l in levels) > free_dof  # more rows than free DOF
+        assert sum(lv.jacobian.shape[0] for lv in levels) > free_dof  # more rows than free DOF
         posture = rng.normal(size=robot.n_actuated)
         d, ref_levels = reference_inputs(robot, q, v, contacts, levels)
         expected = ref.prioritized_torques(d, ref_levels, posture)

@@ -120,7 +120,8 @@ def test_telemetry_and_the_log_carry_the_uncontrollable_direction_while_infeasib
     assert abs(np.dot(hand["uncontrollable"][0], sample.direction)) == pytest.approx(1.0, abs=1e-3)
     robot = RobotModel(load_robot("g1"))
     np.testing.assert_allclose(hand["at"], _frame_positions(robot, sample.q, [sample.frame])[0], atol=1e-9)
-    assert all(task["uncontrollable"] == [] and task["at"] is None for task in sample.telemetry_tasks if task is not hand)
+    assert all(task["uncontrollable"] == [] and task["at"] is None
+               for task in sample.telemetry_tasks if task is not hand)
     log = np.genfromtxt(run.out / "log.csv", delimiter=",", names=True, dtype=None, encoding="utf-8", deletechars="")
     logged = np.isfinite(log["uncontrollable_x:right_hand"])
     kappa = log["kappa:right_hand"]
@@ -157,7 +158,8 @@ def test_the_report_and_json_carry_fig10_with_the_seed_beside_ours(reach, tmp_pa
     assert result.passed and result.figures == figures
     report = write_report([result], run.out.parent).read_text()
     assert re.search(r"\| fig10: task feasibility during a reach \| Fig\. 10 \| .+ \| κ 4\.\d at the start, past 20 at "
-                     r".+ locked; reported infeasible: yes; uncontrollable direction \[.+\] at \d+\.\d° of the ball, .+ "
+                     r".+ locked; reported infeasible: yes; uncontrollable direction \[.+\] "
+                     r"at \d+\.\d° of the ball, .+ "
                      r"\| \*\*PASS\*\* \|", report)
     assert (run.out / "fig10.png").stat().st_size > 10_000 and f"({run.out.name}/fig10.png)" in report
     data = json.loads(as_json([result]))["fig10"]

@@ -60,7 +60,8 @@ def test_the_report_puts_the_seed_beside_ours_with_plots_and_run_outputs(runs) -
     report = (out / "report.md").read_text()
     assert "| experiment | seed | the seed's result | ours, measured in MuJoCo | result |" in report
     assert re.search(r"\| fig8: joint-limit locking \| Fig\. 8 \| .+ \| elbow locked at .+ \| \*\*PASS\*\* \|", report)
-    assert re.search(r"\| fig14: dual-arm object by keyboard \| Fig\. 14 \| .+ \| 34/34 keys .+ \| \*\*PASS\*\* \|", report)
+    assert re.search(r"\| fig14: dual-arm object by keyboard \| Fig\. 14 \| .+ \| 34/34 keys .+ "
+                     r"\| \*\*PASS\*\* \|", report)
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
     assert re.search(r"\| fig13: fast moving obstacles \| Fig\. 13 \| .+ \| closest .+ \| \*\*PASS\*\* \|", report)
     assert images == ["fig8/fig8.png", "fig13/fig13.png", "fig14/fig14.png"]
@@ -92,7 +93,8 @@ def test_a_broken_experiment_is_reported_and_fig12_still_runs_and_passes(tmp_pat
     for table in ("moving", "static"):
         assert fig12[table]["measured_s"] == pytest.approx(1.0, abs=0.01)
         assert not fig12[table]["fell"] and fig12[table]["contacts_lost_ticks"] == 0
-        assert fig12[table]["tension_err_max_n"] < 0.02 and fig12[table]["com_err_max_mm"] < 0.02  # measured 0.003, 0.003
+        # measured 0.003, 0.003
+        assert fig12[table]["tension_err_max_n"] < 0.02 and fig12[table]["com_err_max_mm"] < 0.02
     assert fig12["moving"]["tension_amplitude_n"] == pytest.approx(6.0, abs=0.3)  # the skill asks 6 N
     contacts = fig12["moving"]["contacts"]  # which contact would give out first: none here
     assert set(contacts) == {"left_foot", "right_foot", "left_hand_flat", "right_hand_flat"}

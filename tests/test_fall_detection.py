@@ -92,6 +92,7 @@ def test_a_wrong_fall_entry_is_refused_naming_the_key(tmp_path: Path, fall: str,
     path = tmp_path / "g1.yaml"
     text = (ROBOTS_DIR / "g1.yaml").read_text() + f"\nfall:\n{fall}"
     path.write_text(text)
-    with pytest.raises(RobotDescriptionError, match=f"{path}:{text.count(chr(10)) - fall.count(chr(10)) + 1}:") as refused:
+    with pytest.raises(RobotDescriptionError,
+                       match=f"{path}:{text.count(chr(10)) - fall.count(chr(10)) + 1}:") as refused:
         load_robot(path)
     assert says in str(refused.value), str(refused.value)

@@ -11,10 +11,10 @@ import subprocess
 
 import numpy as np
 import pytest
-
-from wbosc.behaviors.tools.four_contacts_bench import SKILL, TABLE, measured_skill, table_motion
-from wbosc.behaviors.format.loader import load_skill
 from console import wbosc_executable
+
+from wbosc.behaviors.format.loader import load_skill
+from wbosc.behaviors.tools.four_contacts_bench import SKILL, TABLE, measured_skill, table_motion
 
 
 def table(skill) -> object:

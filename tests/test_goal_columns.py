@@ -11,7 +11,6 @@ import pytest
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
-from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.tools.plant_probe import frame_pose
 
 ONE_FOOT = Path(__file__).parent.parent / "yaml_skills" / "one_foot.yaml"

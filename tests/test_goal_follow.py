@@ -14,13 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from standing_skills import STANCE
 
 from wbosc.behaviors.format.goal_kinds.frame import FrameGoal
 from wbosc.behaviors.format.loader import check_skill, load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.tools.plant_probe import Series, frame_pose
-from standing_skills import STANCE
 
 WAVE = """\
 name: gaze_follows_hand

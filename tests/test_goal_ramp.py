@@ -38,7 +38,8 @@ def test_the_com_step_that_toppled_the_robot_is_refused_and_a_safe_one_is_ramped
         goals.append(runner.task("com").goal_vector()[0])
     speeds = np.diff(goals) / runner.dt
     accelerations = np.diff(speeds) / runner.dt
-    assert speeds.max() <= GOAL_SPEED["point"] * 1.001 and np.abs(accelerations).max() <= GOAL_ACCELERATION["point"] * 1.01
+    assert (speeds.max() <= GOAL_SPEED["point"] * 1.001
+            and np.abs(accelerations).max() <= GOAL_ACCELERATION["point"] * 1.01)
     assert goals[1] - goals[0] < 1e-4  # not a step: the first tick moves the goal by less than 0.1 mm
     assert goals[-1] == pytest.approx(0.07, abs=1e-9)
     # measured on the plant: still up, on both feet, the CoM where it was sent

@@ -12,9 +12,9 @@ import pytest
 import viser
 import websockets.exceptions
 import websockets.sync.client
+from live_helpers import free_port
 
 from wbosc.gui.web_access import guarded_viser_server
-from live_helpers import free_port
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 
@@ -77,7 +77,7 @@ def test_a_page_of_another_origin_cannot_open_the_socket_in_chromium(server):
     page_html = HOSTILE_PAGE.format(port=port, subprotocol=SUBPROTOCOL).encode()
 
     class Hostile(http.server.BaseHTTPRequestHandler):
-        def do_GET(self) -> None:  # noqa: N802 (http.server's name)
+        def do_GET(self) -> None:  # http.server's name
             self.send_response(200)
             self.send_header("Content-Type", "text/html")
             self.end_headers()

@@ -12,11 +12,21 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import pytest
+from live_helpers import (
+    Process,
+    attach_probe,
+    free_port,
+    new_session,
+    start_engine,
+    task,
+    wait_until,
+    wbosc,
+    write_demo_skill,
+)
 from playwright import sync_api
 
 from wbosc.behaviors.live.zenoh_session import endpoint
 from wbosc.gui.contact_view import ESTIMATED_COLOR, MARGIN_COLORS, SENSED_COLOR
-from live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, wbosc, write_demo_skill
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",

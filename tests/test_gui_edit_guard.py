@@ -8,9 +8,9 @@ import time
 
 import pytest
 import viser
+from live_helpers import free_port
 
 from wbosc.gui.edit_guard import EditGuard
-from live_helpers import free_port
 
 
 @pytest.fixture(scope="module")

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from robot_states import along, random_state
 
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
@@ -25,7 +26,6 @@ from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.position_task import PositionTask
 from wbosc.primitives.tasks.posture_task import PostureTask
 from wbosc.primitives.trajectories import Ramp
-from robot_states import along, random_state
 
 EPS = 1e-6
 H = 1e-4
@@ -187,7 +187,8 @@ def test_two_hands_hold_lift_and_squeeze_a_free_box() -> None:
 
     # (1) approach: palms 5 mm off the box sides, hands pitched from hanging to pointing forward
     offset = np.array([0.0, BOX_SIZE[1] / 2 + PALM_HALF_THICKNESS + 0.005, 0.0])
-    ramps = [(right, Ramp(right.goal.copy(), BOX_CENTRE - offset, 1.5)), (left, Ramp(left.goal.copy(), BOX_CENTRE + offset, 1.5))]
+    ramps = [(right, Ramp(right.goal.copy(), BOX_CENTRE - offset, 1.5)),
+             (left, Ramp(left.goal.copy(), BOX_CENTRE + offset, 1.5))]
     pitch = Ramp(np.zeros(1), np.array([-1.147]), 1.5)
     home_rotations = [(right_ori, right_ori.goal.copy()), (left_ori, left_ori.goal.copy())]
     for _ in range(1800):
@@ -207,7 +208,8 @@ def test_two_hands_hold_lift_and_squeeze_a_free_box() -> None:
     obj_ori = ObjectOrientationTask("object_ori", kp=200.0)
     tension = DualHandTensionTask("tension", ki=20.0)
     tension.set_goal(target_tension)
-    grasp = ActionPrimitive("grasp", FEET, [[com], [pelvis], [obj], [obj_ori], [tension], [right_ori, left_ori]], posture)
+    grasp = ActionPrimitive("grasp", FEET, [[com], [pelvis], [obj], [obj_ori], [tension], [right_ori, left_ori]],
+                            posture)
     obj.hold(robot)
     obj_ori.hold(robot)
     box_start = plant.object_pose("box")[0]

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from robot_states import random_state
 
-from wbosc.controller.contact_space import compute_contact_space
+from wbosc.controller.contact_space import compute_contact_space, contact_geometry
 from wbosc.controller.engine import WholeBodyController
-from wbosc.controller.contact_space import contact_geometry
 from wbosc.controller.internal_force_planning import (
     AUTO_MIN_NORMAL,
     FRACTION_RISE_PER_TICK,
@@ -27,7 +27,6 @@ from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.posture_task import PostureTask
-from robot_states import random_state
 
 FEET = ["left_foot", "right_foot"]
 PAIR = "tension:left_foot-right_foot"

@@ -131,13 +131,15 @@ def test_the_scan_sees_lazy_and_relative_imports() -> None:
     layers = {module.split(".")[1] for _, module in _imports(source, ["wbosc", "controller"])
               if module.startswith("wbosc.") and len(module.split(".")) > 1}
     assert layers == {"gui", "behaviors"}
-    for probe in ("from wbosc import gui\n", "from .. import behaviors\n", "import importlib\nimportlib.import_module('wbosc.gui')\n"):
+    for probe in ("from wbosc import gui\n", "from .. import behaviors\n",
+                  "import importlib\nimportlib.import_module('wbosc.gui')\n"):
         modules = [module for _, module in _imports(probe, ["wbosc", "controller"])]
         assert any(module.split(".")[1:2] in (["gui"], ["behaviors"]) for module in modules), probe
 
 
 #: The floors inside behaviors/, lowest first: the skill file (format), running a skill (runtime),
-#: a run to files (headless), over the wire (live) or into a recording (recording), the tools built on them, the command line.
+#: a run to files (headless), over the wire (live) or into a recording (recording), the tools built on them,
+#: the command line.
 BEHAVIOR_FLOORS = [("format",), ("runtime",), ("headless", "live", "recording"), ("tools",), ("cli",)]
 
 

@@ -6,21 +6,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from robot_states import random_state
 
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.prioritized_control import LevelStack, stack_levels
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.tasks.com_task import CoMTask
+from wbosc.primitives.tasks.distance_task import RobotSphere
 from wbosc.primitives.tasks.dual_hand_tension_task import DualHandTensionTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
-from wbosc.primitives.tasks.distance_task import RobotSphere
 from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
 from wbosc.primitives.tasks.obstacle_task import ObstacleTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.position_task import PositionTask
 from wbosc.primitives.tasks.posture_task import PostureTask
-from robot_states import random_state
 
 FEET = ["left_foot", "right_foot"]
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import sys
 
 import pytest
+from live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
 
 from wbosc.behaviors.live.zenoh_session import endpoint
-from live_helpers import Process, attach_probe, free_port, new_session, start_engine, task, wait_until, write_demo_skill
 
 TELEMETRY_WINDOW_S = 3.0
 
@@ -38,7 +38,8 @@ def test_telemetry_is_streamed_in_real_time(engine):
     # telemetry is published at 50 Hz of wall time whenever a tick ends: at least 30 Hz of it
     # reaches the client (measured 50-51 Hz; 39.7 Hz once at a load average of 12 on 2 cores)
     assert len(window) >= 30 * TELEMETRY_WINDOW_S, len(window)
-    assert all(b["seq"] > a["seq"] and b["time"] > a["time"] and b["wall"] > a["wall"] for a, b in zip(window, window[1:]))
+    assert all(b["seq"] > a["seq"] and b["time"] > a["time"] and b["wall"] > a["wall"]
+               for a, b in zip(window, window[1:]))
     simulated, wall = last["time"] - window[0]["time"], last["wall"] - window[0]["wall"]
     assert simulated <= 1.02 * wall + 0.01  # paced to real time, never ahead
     recent = [m for m in window if m["wall"] >= last["wall"] - 1.0]  # the engine's rtf window
@@ -56,7 +57,8 @@ def test_gains_are_applied_and_bad_values_never_reach_the_controller(engine):
     _, probe, _, _, _ = engine
     answer = probe.answer(probe.link.send_command("set_gains", task="com", kp=432.0))
     assert answer["kind"] == "ack"
-    assert task(probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 432.0), "com")["gains"]["kd"][0] == pytest.approx(40.0)
+    assert (task(probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 432.0), "com")["gains"]["kd"][0]
+            == pytest.approx(40.0))
     rejected = probe.latest["rejected"]
     bad = [
         b'{"v":1,"id":"nan1","op":"set_gains","task":"com","kp":NaN}',

@@ -11,9 +11,9 @@ import random
 import time
 
 import pytest
+from live_helpers import attach_probe, free_port, new_session, start_engine, write_demo_skill
 
 from wbosc.behaviors.live import protocol
-from live_helpers import attach_probe, free_port, new_session, start_engine, write_demo_skill
 
 SEED = 20260815
 MESSAGES_PER_KIND = 400
@@ -162,7 +162,8 @@ def test_the_engine_keeps_its_rate_and_its_robot_under_fuzzing(engine):
     rate, gap = window(probe, fuzz_start)
     after = probe.latest
     seen_paced = paced["rejected"] - before["rejected"] + paced["dropped"] - before["dropped"]
-    print(f"fuzz: {2 * len(messages)} malformed messages in {sent_for:.1f} s (half paced, half a flood); rtf {rate:.2f} "
+    print(f"fuzz: {2 * len(messages)} malformed messages in {sent_for:.1f} s (half paced, half a flood); "
+          f"rtf {rate:.2f} "
           f"(before {baseline_rate:.2f}); worst gap between ticks {gap:.1f} ms (before {baseline_gap:.1f} ms); "
           f"answered or counted: {seen_paced} of the {len(messages)} paced, "
           f"{after['rejected'] - paced['rejected'] + after['dropped'] - paced['dropped']} of the flood")

@@ -10,12 +10,11 @@ import sys
 import time
 
 import pytest
+from live_helpers import Process, attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
 
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.zenoh_session import endpoint
 from wbosc.behaviors.tools.live_soak import rss_mb
-from live_helpers import (Process, attach_probe, free_port, new_session, start_engine, wait_until,
-                               write_demo_skill)
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +61,8 @@ def test_small_messages_that_used_to_kill_the_engine_are_rejected(engine):
         ("cmd", "big-kp", b'{"v":1,"id":"big-kp","op":"set_gains","task":"com","kp":' + big_int(400) + b"}"),
         ("cmd", "big-sent", b'{"v":1,"id":"big-sent","sent":' + big_int(400) + b',"op":"ping"}'),
         ("teleop", "big-yaw", b'{"v":1,"id":"big-yaw","target":"target","delta":[0,0,0],"yaw":' + big_int(400) + b"}"),
-        ("cmd", "big-goal", b'{"v":1,"id":"big-goal","op":"set_goal","task":"com","value":[0,0,' + big_int(309) + b"]}"),
+        ("cmd", "big-goal",
+         b'{"v":1,"id":"big-goal","op":"set_goal","task":"com","value":[0,0,' + big_int(309) + b"]}"),
         ("cmd", None, b'{"v":1,"id":"huge","op":"set_gains","task":"com","kp":' + big_int(5000) + b"}"),
         ("cmd", "deep-value", b'{"v":1,"id":"deep-value","op":"set_goal","task":"com","value":' + b"[" * 900
          + b"]" * 900 + b"}"),

@@ -6,9 +6,10 @@ from __future__ import annotations
 import threading
 from pathlib import Path
 
+from live_helpers import Probe, new_session, write_demo_skill
+
 from wbosc.behaviors.live.service import LiveService
 from wbosc.behaviors.live.zenoh_session import endpoint, free_port
-from live_helpers import Probe, new_session, write_demo_skill
 
 
 def test_an_exception_in_a_tick_trips_safe_mode_and_the_engine_serves_on(tmp_path: Path) -> None:
@@ -20,7 +21,7 @@ def test_an_exception_in_a_tick_trips_safe_mode_and_the_engine_serves_on(tmp_pat
     def serve() -> None:
         try:
             service.run(until=60.0)
-        except BaseException as exc:  # noqa: BLE001 (reported by the test)
+        except BaseException as exc:  # reported by the test
             failures.append(exc)
 
     servo = threading.Thread(target=serve, daemon=True)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from live_helpers import DEMO_SKILL, write_demo_skill
 
+from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.geometry import decode, encode
 from wbosc.behaviors.runtime.save_gains import TunedGains, save_gains
@@ -138,8 +139,6 @@ def test_save_gains_changes_only_gain_lines(tmp_path):
         "        kp: 500   # CoM stiffness", "        kp: 120", "        kd: 30", "      kp: 60.5", "        kp: 250"]
     assert [line for line in old if line not in new] == [
         "        kp: 400   # CoM stiffness", "      kp: 50", "        kp: 200"]
-    from wbosc.behaviors.format.loader import load_skill
-
     skill = load_skill(path)
     assert skill.states["stand"].task("right_hand").kd == pytest.approx(30.0)
     assert skill.states["reach"].task("right_hand").kp == pytest.approx(250.0)
@@ -201,7 +200,9 @@ def test_save_gains_changes_only_the_gain_values_byte_for_byte(tmp_path, newline
     assert [p.name for p in real.iterdir()] == ["save_demo.yaml"]  # no temporary file left
 
 
-INTERNAL_SKILL = SAVE_SKILL.replace("    posture: {kp: 50}\n", "    posture: {kp: 50}\n    internal_forces:\n      kp: 0.3   # PI\n      ki: 30.0\n")
+INTERNAL_SKILL = SAVE_SKILL.replace("    posture: {kp: 50}\n",
+                                    "    posture: {kp: 50}\n    internal_forces:\n      kp: 0.3   # PI\n"
+                                    "      ki: 30.0\n")
 
 
 def test_save_gains_replaces_the_internal_force_gains_the_file_writes(tmp_path):
@@ -210,11 +211,10 @@ def test_save_gains_replaces_the_internal_force_gains_the_file_writes(tmp_path):
     path = tmp_path / "internal.yaml"
     path.write_text(INTERNAL_SKILL)
     summary = save_gains(path, {}, {"stand": {"kp": 0.45, "ki": 12.0, "limit": 15.0}})
-    assert path.read_text() == INTERNAL_SKILL.replace("kp: 0.3   # PI", "kp: 0.45   # PI").replace("ki: 30.0", "ki: 12.0")
+    assert path.read_text() == (INTERNAL_SKILL.replace("kp: 0.3   # PI", "kp: 0.45   # PI")
+                                .replace("ki: 30.0", "ki: 12.0"))
     assert "stand/internal_forces: kp = 0.45 (line 21)" in summary
     assert "skipped stand/internal_forces: limit is not written in the file" in summary
-    from wbosc.behaviors.format.loader import load_skill
-
     done = load_skill(path).states["done"].internal_forces
     assert (done.kp, done.ki, done.limit) == (0.45, 12.0, 20.0)
 
@@ -231,7 +231,8 @@ def test_mesh_clustering_and_wire_round_trip():
     faces = np.array([[i * 21 + j, i * 21 + j + 1, (i + 1) * 21 + j] for i in range(20) for j in range(20)])
     merged_vertices, merged_faces = cluster_vertices(vertices, faces, 0.02)
     assert len(merged_faces) < len(faces) / 4 and merged_faces.max() < len(merged_vertices)
-    body = BodyMesh("plate", 3, merged_vertices.astype(np.float32), merged_faces.astype(np.uint32), (1.0, 0.5, 0.0, 1.0))
+    body = BodyMesh("plate", 3, merged_vertices.astype(np.float32), merged_faces.astype(np.uint32),
+                    (1.0, 0.5, 0.0, 1.0))
     (decoded,) = decode(encode([body]))
     assert decoded.name == "plate" and decoded.body_id == 3 and decoded.rgba == (1.0, 0.5, 0.0, 1.0)
     np.testing.assert_array_equal(decoded.faces, body.faces)
@@ -279,8 +280,6 @@ def test_save_gains_writes_only_what_was_changed_where_the_tuned_state_defines_i
     assert "also changes hold, which inherit it" in summary, summary
     assert "added '- {name: com, kp: 350}' to the tasks of 'lift'" in summary
     assert "skipped hold/pelvis kp: written in a base state" in summary
-    from wbosc.behaviors.format.loader import load_skill
-
     skill = load_skill(path)
     assert skill.states["stand"].task("com").kp == 400.0 and skill.states["hold"].task("com").kp == 350.0
     assert "kd" not in skill.states["lift"].task("com").locations  # no key nobody changed

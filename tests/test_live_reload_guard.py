@@ -128,7 +128,8 @@ def test_save_gains_changes_only_what_was_tuned_in_the_state_that_was_tuned(engi
     assert probe.answer(probe.link.send_command("set_gains", task="pelvis", kp=400.0))["kind"] == "ack"
     start = len(probe.events)
     answer = probe.answer(probe.link.send_command("save_gains"), timeout=30.0)
-    assert answer["kind"] == "ack" and "added '- {name: com, kd: 45}' to the tasks of 'reach'" in answer["message"], answer
+    assert (answer["kind"] == "ack"
+            and "added '- {name: com, kd: 45}' to the tasks of 'reach'" in answer["message"]), answer
     assert skill.read_text() == DEMO_SKILL.replace(
         "max_force: 1.0}   # a force task (ki, no kd), kept harmless\n",
         "max_force: 1.0}   # a force task (ki, no kd), kept harmless\n      - {name: com, kd: 45}\n")

@@ -9,9 +9,10 @@ import socket
 import sys
 import urllib.request
 
-from wbosc.gui.latency_bench import DEFAULT_SKILL, measure
-from wbosc.behaviors.live.zenoh_session import endpoint
 from live_helpers import Process, free_port, new_session, wait_until, write_demo_skill
+
+from wbosc.behaviors.live.zenoh_session import endpoint
+from wbosc.gui.latency_bench import DEFAULT_SKILL, measure
 
 
 def test_run_starts_engine_and_gui_and_says_which_port(tmp_path):

@@ -66,7 +66,8 @@ def test_a_replayed_command_id_is_refused(engine):
     ({"op": "set_tension", "pair": "left_foot-right_foot", "value": 1e4}, "'value' = 10000 is out of range"),
     ({"op": "set_internal_force_gains", "kp": 50.0}, "'kp' = 50 is out of range [0, 10]"),
     ({"op": "set_goal", "task": "pelvis", "value": [100.0, 0.0, 0.0]}, "roll = 100 rad is outside [-0.3, 0.3]"),
-    ({"op": "set_goal", "task": "com", "value": [0.12, 0.0, 0.68]}, "inside the support polygon"),  # it toppled the robot
+    # it toppled the robot
+    ({"op": "set_goal", "task": "com", "value": [0.12, 0.0, 0.68]}, "inside the support polygon"),
 ])
 def test_a_bad_field_is_refused_in_our_own_words(engine, fields, expected):
     _, probe, _, _ = engine
@@ -95,7 +96,8 @@ def test_a_live_goal_change_reaches_the_task_as_a_ramp(engine):
     goal = [start[0] + 0.03, start[1], start[2]]
     count = len(probe.telemetry)
     assert probe.answer(_send(probe, {"op": "set_goal", "task": "com", "value": goal}))["kind"] == "ack"
-    assert wait_until(lambda: probe.latest["goals"]["com"] == pytest.approx(goal, abs=1e-5), 30.0), (goal, probe.latest["goals"])
+    assert wait_until(lambda: probe.latest["goals"]["com"] == pytest.approx(goal, abs=1e-5), 30.0), \
+        (goal, probe.latest["goals"])
     xs = [m["goals"]["com"][0] for m in probe.telemetry[count:]]
     between = {round(x, 5) for x in xs if start[0] + 1e-4 < x < goal[0] - 1e-4}
     assert len(between) >= 3, f"the goal jumped: {xs}"  # a 0.54 s ramp: ~27 telemetry messages at 50 Hz
@@ -128,7 +130,8 @@ def test_a_flood_of_unique_event_names_is_bounded(engine):
     process, probe, port, session = engine
     assert probe.answer(_send(probe, {"op": "force_transition", "to": "stand"}))["kind"] == "ack"  # clear the events
     before, rss_before = probe.wait_telemetry(lambda m: m["events_pending"] == 0), rss_mb(process.popen.pid)
-    flood = Process([sys.executable, "-c", EVENT_FLOOD.format(port=port, session=session, seconds=FLOOD_SECONDS, tag="e")])
+    flood = Process([sys.executable, "-c",
+                     EVENT_FLOOD.format(port=port, session=session, seconds=FLOOD_SECONDS, tag="e")])
     try:
         flood.wait_line("flooding", 30.0)
         sent = int(flood.wait_line("sent", 30.0 + FLOOD_SECONDS).split()[1])

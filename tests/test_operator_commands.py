@@ -3,8 +3,6 @@ and each command does to a real runner what its acknowledgement says."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -53,7 +51,8 @@ def apply(runner: BehaviorRunner, op: str, **fields: object) -> str:
 
 def test_the_protocol_ops_are_the_table() -> None:
     assert protocol.OPS == tuple(COMMANDS)
-    assert [op for op, entry in COMMANDS.items() if entry.apply is None] == ["step", "record", "save_gains"]  # the service's own
+    # the service's own
+    assert [op for op, entry in COMMANDS.items() if entry.apply is None] == ["step", "record", "save_gains"]
     for entry in COMMANDS.values():  # each parses with exactly its required fields
         required = {a.name: {"name": "x", "number": 0.0, "vector": [0.0], "gain": 1.0, "flag": True}[a.kind]
                     for a in entry.arguments if a.required}

@@ -111,7 +111,8 @@ def test_cop_and_normal_moment_targets_are_met_in_mujoco(loop: ServoLoop) -> Non
             moment_error = max(moment_error, abs(moment[2] - moments[name]))
             estimate_error = max(estimate_error, np.abs(estimate.wrench_world - wrench).max())
     assert not loop.plant.fallen()
-    assert cop_error < 2.5e-4 and moment_error < 1e-3 and estimate_error < 0.2, (cop_error, moment_error, estimate_error)
+    assert cop_error < 2.5e-4 and moment_error < 1e-3 and estimate_error < 0.2, \
+        (cop_error, moment_error, estimate_error)
 
 
 def test_benchmark_scenario_meets_the_first_bars() -> None:

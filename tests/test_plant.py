@@ -22,8 +22,8 @@ import pytest
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.pinocchio_model import build_pinocchio_model
 from wbosc.controller.robot_description import load_robot
-from wbosc.controller.scene import SceneObject
 from wbosc.controller.rotations import quat_wxyz_to_matrix
+from wbosc.controller.scene import SceneObject
 from wbosc.controller.state_conversion import mujoco_to_pinocchio, pinocchio_state, pinocchio_to_mujoco
 
 FEET = ["left_ankle_roll_link", "right_ankle_roll_link"]
@@ -97,7 +97,8 @@ def test_state_conversion_round_trip_and_conventions():
         np.testing.assert_allclose(v2, v, atol=1e-12)
         # the servo tick's compiled read: the joints in another order in MuJoCo, objects after them
         order = rng.permutation(29)
-        mj_qpos, mj_qvel = np.concatenate([qpos[:7], rng.normal(size=36)]), np.concatenate([qvel[:6], rng.normal(size=35)])
+        mj_qpos, mj_qvel = (np.concatenate([qpos[:7], rng.normal(size=36)]),
+                            np.concatenate([qvel[:6], rng.normal(size=35)]))
         mj_qpos[7 + order], mj_qvel[6 + order] = q[7:], v[6:]
         q3, v3 = pinocchio_state(mj_qpos, mj_qvel, 7 + order, 6 + order)
         np.testing.assert_allclose(q3, q, atol=1e-12)

@@ -151,7 +151,8 @@ def test_reachable_goals_get_no_warning(tmp_path: Path) -> None:
 
 #: Shipped skills whose goal is out of reach on purpose, with the warning validation must give.
 DELIBERATELY_UNREACHABLE = {  # seed Fig. 10: a reach beyond the joint limits and balance
-    "reach_beyond": "warning: state 'reach': goal of 'right_hand' [0.3, -0.85, 0.45] is out of reach of 'right_hand' by",
+    "reach_beyond": "warning: state 'reach': goal of 'right_hand' [0.3, -0.85, 0.45] "
+                    "is out of reach of 'right_hand' by",
 }
 
 

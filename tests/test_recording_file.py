@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from live_helpers import attach_probe, free_port, new_session, start_engine, wbosc, write_demo_skill
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
 from wbosc.behaviors.recording.blocks import BlockBuilder, BlockError, Column, decode
 from wbosc.behaviors.recording.reader import Recording
-from live_helpers import attach_probe, free_port, new_session, start_engine, wbosc, write_demo_skill
 
 REPO = Path(__file__).resolve().parents[1]
 REACH = REPO / "yaml_skills" / "reach.yaml"
@@ -97,7 +97,8 @@ def _recorded_seconds(path: Path) -> float:
 
 
 def test_blocks_round_trip_and_malformed_ones_are_refused():
-    builder = BlockBuilder({"state": "s"}, [Column("time", "<f8"), Column("x", "<f4", (2, 3)), Column("k", "|i1", (4,))], 3)
+    builder = BlockBuilder({"state": "s"},
+                           [Column("time", "<f8"), Column("x", "<f4", (2, 3)), Column("k", "|i1", (4,))], 3)
     rng = np.random.default_rng(0)
     for _ in range(2):
         row = builder.row()

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from live_helpers import Process, free_port, wait_until, wbosc
 from playwright import sync_api
+from test_gui_browser import browser_page, require_chromium
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
 from wbosc.behaviors.recording.reader import Recording
-from live_helpers import Process, free_port, wait_until, wbosc
-from test_gui_browser import browser_page, require_chromium
 
 REACH = Path(__file__).resolve().parents[1] / "yaml_skills" / "reach.yaml"
 HAND = "right_wrist_yaw_link"  # the body of the right hand (the rubber hand is fused into it)
@@ -75,8 +75,8 @@ def test_the_slider_moves_the_robot_and_the_graph_shows_the_state_of_that_time(p
     for seconds, expected, state in ((0.2, early, "look"), (1.45, late, "lift"), (0.2, early, "look")):
         asked = time.perf_counter()
         _set_time(page, seconds)
-        assert wait_until(lambda: (p := _position(page, node)) is not None and np.allclose(p, expected, atol=1e-4), 20.0), \
-            (seconds, _position(page, node), expected)
+        assert wait_until(lambda expected=expected: (p := _position(page, node)) is not None
+                          and np.allclose(p, expected, atol=1e-4), 20.0), (seconds, _position(page, node), expected)
         print(f"replay scrub to {seconds} s: the browser had the new hand pose after "
               f"{(time.perf_counter() - asked) * 1e3:.0f} ms (Playwright's fill and polling included)")
         sync_api.expect(_active_state(page)).to_have_attribute("data-state", state, timeout=20000)

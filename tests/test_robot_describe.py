@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from console import wbosc_executable
+from urdf_samples import biped_urdf, write_biped
 
 from wbosc.controller.robot_description import ROBOTS_DIR, load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.robot_report import describe_robot
-from console import wbosc_executable
-from urdf_samples import biped_urdf, write_biped
 
 
 def test_describe_json_gives_what_a_skill_writer_needs() -> None:
@@ -57,14 +57,14 @@ def broken_g1(tmp_path: Path, old: str, new: str) -> tuple[Path, int]:
 
 MISTAKES = [  # what, text of g1.yaml, its replacement, severity, what the message says
     ("a frame on a link that does not exist", "  torso:       {body: torso_link}",
-     "  torso:       {body: torso_lnk}", "error", "frames.torso.body: 'torso_lnk' is not a link of the URDF; did you mean "
-                                                  "'torso_link'?"),
+     "  torso:       {body: torso_lnk}", "error", "frames.torso.body: 'torso_lnk' is not a link of the URDF; "
+                                                  "did you mean 'torso_link'?"),
     ("a sole centre at the ankle", "    center: [0.035, 0.0, -0.035]\n    size: [0.17, 0.05]",
      "    center: [0.035, 0.0, 0.0]\n    size: [0.17, 0.05]", "error", "the sole centre is 3.5 cm above the floor"),
     ("a sole larger than the foot", "    size: [0.17, 0.05]", "    size: [0.30, 0.05]", "error",
      "the sole rectangle reaches 6.0 cm beyond the bottom of the foot"),
-    ("a sole normal along the leg", "    size: [0.17, 0.05]", "    rpy: [1.5708, 0, 0]\n    size: [0.17, 0.05]", "error",
-     "the contact's z axis is 90 deg from the floor's normal"),
+    ("a sole normal along the leg", "    size: [0.17, 0.05]", "    rpy: [1.5708, 0, 0]\n    size: [0.17, 0.05]",
+     "error", "the contact's z axis is 90 deg from the floor's normal"),
     ("a home angle beyond the stop", "  left_knee_joint: 0.5", "  left_knee_joint: 3.5", "error",
      "home.left_knee_joint: left_knee_joint at 3.5 rad is outside its range [-0.087267, 2.8798]"),
     ("a home angle at the stop", "  left_knee_joint: 0.5", "  left_knee_joint: 2.8798", "warning",
@@ -98,7 +98,8 @@ def test_every_frame_on_a_missing_link_is_reported_at_once(tmp_path: Path) -> No
 def test_a_degenerate_inertia_is_reported_at_its_urdf_line(tmp_path: Path) -> None:
     """The biped's left leg with mass and a zero inertia tensor: at the URDF's ``<inertia>``; with
     ``minimum_inertia`` in the description it is repaired on both sides and no longer reported."""
-    urdf = biped_urdf().replace('<mass value="1.0"/><inertia ixx="0.008" ixy="0" ixz="0" iyy="0.008" iyz="0" izz="0.001"/>',
+    urdf = biped_urdf().replace('<mass value="1.0"/>'
+                                '<inertia ixx="0.008" ixy="0" ixz="0" iyy="0.008" iyz="0" izz="0.001"/>',
                                 '<mass value="1.0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>', 1)
     description = write_biped(tmp_path, urdf)
     line = next(n for n, text in enumerate(urdf.splitlines(), 1) if 'ixx="0" ixy' in text)
@@ -117,7 +118,8 @@ def test_validate_robot_prints_the_problems_and_fails(tmp_path: Path) -> None:
     run = subprocess.run([wbosc_executable(), "validate", "--robot", str(path)], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 1
-    assert run.stderr.startswith(f"{path}:{line}:5: error: contacts.left_foot.size: the sole rectangle reaches"), run.stderr
+    assert run.stderr.startswith(f"{path}:{line}:5: error: contacts.left_foot.size: the sole rectangle reaches"), \
+        run.stderr
     good = subprocess.run([wbosc_executable(), "validate", "--robot", "talos"], capture_output=True, text=True,
                           timeout=300)
     assert good.returncode == 0 and good.stdout == "talos: ok\n", good.stderr

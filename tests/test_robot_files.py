@@ -114,10 +114,10 @@ def test_state_reset_and_dynamics_agree_through_the_mapping(plant: MujocoPlant) 
     full = np.zeros((plant.model.nv, plant.model.nv))
     mujoco.mj_forward(plant.model, plant.data)
     mujoco.mj_fullM(plant.model, plant.data, full)
-    joints = plant._qvel_index  # noqa: SLF001 (the mapping under test)
+    joints = plant._qvel_index  # the mapping under test
     # the joint blocks (the base's linear rows differ by convention: world vs base axes)
     assert np.allclose(full[np.ix_(joints, joints)], model.mass_matrix[6:, 6:], atol=1e-9)
-    assert np.allclose(plant.data.qfrc_bias[plant._qvel_index], model.bias[6:], atol=1e-9)  # noqa: SLF001
+    assert np.allclose(plant.data.qfrc_bias[plant._qvel_index], model.bias[6:], atol=1e-9)
 
 
 def test_a_torque_reaches_the_named_joint(plant: MujocoPlant) -> None:
@@ -168,7 +168,7 @@ def test_sole_boxes_replace_the_foot_collision_meshes(user_folder: Path) -> None
         "    size: [0.17, 0.05]\n", "    size: [0.17, 0.05]\n    sole_box: true\n")
     (user_folder / "robots" / "boxed.yaml").write_text(text)
     plant = MujocoPlant(load_robot(user_folder / "robots" / "boxed.yaml"))
-    names = [plant.model.geom(g).name for g in plant._foot_geoms]  # noqa: SLF001
+    names = [plant.model.geom(g).name for g in plant._foot_geoms]
     assert names and all(name.endswith("_sole_box") for name in names)
     plant.reset()
     tau = np.zeros(len(plant.joint_names))
@@ -202,7 +202,7 @@ def test_icub_plant_and_model_agree() -> None:
     model.update(q, np.zeros(model.nv))
     full = np.zeros((plant.model.nv, plant.model.nv))
     mujoco.mj_fullM(plant.model, plant.data, full)
-    joints = plant._qvel_index  # noqa: SLF001
+    joints = plant._qvel_index
     assert np.allclose(full[np.ix_(joints, joints)], model.mass_matrix[6:, 6:], atol=1e-9)
     assert np.allclose(plant.data.qfrc_bias[joints], model.bias[6:], atol=1e-9)
     assert model.total_mass == pytest.approx(28.35, abs=0.01)
@@ -211,14 +211,14 @@ def test_icub_plant_and_model_agree() -> None:
 # (name, text in g1.yaml, replacement, what the error names)
 BROKEN_DESCRIPTIONS = [  # what is broken, text replaced, its replacement, key named, line the message gives
     ("a contact without its body", "    body: left_ankle_roll_link\n", "", "contacts.left_foot.body", "  left_foot:"),
-    ("a word in a vector", "center: [0.035, 0.0, -0.035]", "center: [0.035, 0.0&6, -0.035]", "contacts.left_foot.center",
-     "    center: [0.035, 0.0&6"),
+    ("a word in a vector", "center: [0.035, 0.0, -0.035]", "center: [0.035, 0.0&6, -0.035]",
+     "contacts.left_foot.center", "    center: [0.035, 0.0&6"),
     ("contacts as a list", "contacts:\n  left_foot:", "contacts: [left_foot]\nunused:\n  left_foot:",
      "contacts: expected a mapping", "contacts: [left_foot]"),
     ("a frame that is not a mapping", "  pelvis:      {body: pelvis}", "  pelvis:      pelvis", "frames.pelvis",
      "  pelvis:      pelvis"),
-    ("a negative friction coefficient", "friction_coefficient: 0.8", "friction_coefficient: -0.8", "friction_coefficient",
-     "friction_coefficient: -0.8"),
+    ("a negative friction coefficient", "friction_coefficient: 0.8", "friction_coefficient: -0.8",
+     "friction_coefficient", "friction_coefficient: -0.8"),
     ("an armature that is not a number", "armature: 0.01", "armature: small", "armature", "armature: small"),
     ("a zero gaze axis", "gaze_axis: [1.0, 0.0, 0.0]", "gaze_axis: [0, 0, 0]", "gaze_axis", "gaze_axis: [0, 0, 0]"),
     ("a misspelt link", "    body: left_ankle_roll_link\n", "    body: left_ankle_rol_link\n",

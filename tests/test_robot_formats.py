@@ -15,12 +15,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from urdf_samples import LEG, reach_skill, run_reach, write_biped
 
 from wbosc.controller.model_agreement import dynamics_disagreement
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import ROBOTS_DIR, RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
-from urdf_samples import LEG, reach_skill, run_reach, write_biped
 
 LEG_MACRO = """<?xml version="1.0"?>
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro">

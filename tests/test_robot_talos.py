@@ -14,13 +14,13 @@ import re
 import mujoco
 import numpy as np
 import pytest
+from urdf_samples import reach_skill, run_reach
 
 from wbosc.controller.model_agreement import dynamics_disagreement
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.urdf_file import UrdfDocument
-from urdf_samples import reach_skill, run_reach
 
 
 def test_talos_urdf_with_its_gazebo_plugins() -> None:

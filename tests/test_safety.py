@@ -15,8 +15,8 @@ import pytest
 from live_helpers import attach_probe, free_port, new_session, start_engine, wbosc
 
 from wbosc.behaviors.format.loader import load_skill
-from wbosc.behaviors.live import protocol
 from wbosc.behaviors.headless.run import EXIT_SAFE_MODE
+from wbosc.behaviors.live import protocol
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.primitives.safe_mode import DAMPING
 

@@ -113,6 +113,7 @@ def test_the_command_line_is_built_without_the_engine() -> None:
     no physics, model or runner: `wbosc --help` takes a fraction of a second. It took 1.9 s while
     the experiments were imported to list their names."""
     code = ("import sys; from wbosc.behaviors.cli import build_parser; build_parser(); "
-            "print([m for m in ('wbosc.behaviors.runtime.runner', 'mujoco', 'pinocchio', 'numba') if m in sys.modules])")
+            "print([m for m in ('wbosc.behaviors.runtime.runner', 'mujoco', 'pinocchio', 'numba') "
+            "if m in sys.modules])")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]", result.stdout

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 
-from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.conditions.after import After
 from wbosc.behaviors.format.conditions.all_of import AllOf
 from wbosc.behaviors.format.conditions.any_of import AnyOf
@@ -22,6 +21,7 @@ from wbosc.behaviors.format.goal_kinds.frame import FrameGoal
 from wbosc.behaviors.format.goal_kinds.object import ObjectGoal
 from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
+from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.runtime.conditions import describe
 from wbosc.controller.problems import Span
 from wbosc.primitives.registry import TASK_TYPES
@@ -169,7 +169,8 @@ def test_goals_and_conditions(skill) -> None:
     assert isinstance(second.when, AnyOf)
     event, force = second.when.conditions
     assert isinstance(event, Event) and event.name == "go"
-    assert isinstance(force, ContactForce) and force.contact == "left_foot" and force.below == 10.0 and force.above is None
+    assert (isinstance(force, ContactForce) and force.contact == "left_foot" and force.below == 10.0
+            and force.above is None)
     assert third.when == Infeasible("right_hand", 500.0, 0.2, third.when.span)
     converged = skill.states["crouch"].transitions[0].when
     assert converged == Converged("knees", 0.01, 0.05, converged.span)
@@ -179,13 +180,15 @@ def test_spans_point_at_the_source(skill) -> None:
     """The GUI saves tuned gains back: kp's node position must be where kp is written."""
     sway, crouch = skill.states["sway"], skill.states["crouch"]
     hand_kp = sway.task("right_hand").locations["kp"]  # from the template
-    assert (hand_kp.line, hand_kp.col) == (line_of("kp: $hand_kp"), SKILL.splitlines()[line_of("kp: $hand_kp") - 1].index("$hand_kp") + 1)
+    assert (hand_kp.line, hand_kp.col) == (line_of("kp: $hand_kp"),
+                                           SKILL.splitlines()[line_of("kp: $hand_kp") - 1].index("$hand_kp") + 1)
     assert crouch.task("right_hand").locations["kp"].line == line_of("kp: 50.0")
     com_kp = crouch.task("com").locations["kp"]  # inherited from the abstract base
     assert com_kp.line == line_of("kp: [100.0")
     assert "kd" not in crouch.task("com").locations  # default: insert it at the task's span
     assert sway.span.line == line_of("  sway:\n    base") + 1
-    assert sway.transitions[0].span.line == line_of("- to: crouch") and sway.transitions[0].span.file.endswith("skill.yaml")
+    assert (sway.transitions[0].span.line == line_of("- to: crouch")
+            and sway.transitions[0].span.file.endswith("skill.yaml"))
     assert skill.graph()[0][:2] == ("sway", "crouch")
 
 

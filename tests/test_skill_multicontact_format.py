@@ -6,10 +6,10 @@ Real files and the real G1 description: errors name the line and say what to do.
 
 from __future__ import annotations
 
-from wbosc.behaviors.format.loader import check_skill, load_skill
 from wbosc.behaviors.format.conditions.contact_force import ContactForce
 from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
+from wbosc.behaviors.format.loader import check_skill, load_skill
 from wbosc.behaviors.runtime.conditions import ConditionContext, holds, track_durations
 
 HEAD = """\
@@ -85,7 +85,8 @@ def test_the_multicontact_keys_load(tmp_path) -> None:
 
 
 def test_tensions_auto_shorthand(tmp_path) -> None:
-    states = STATES.replace("""      tensions: {auto: true, left_hand_flat-right_foot: {sinusoid: {amplitude: 3.0, frequency: 0.5}},
+    states = STATES.replace(
+        """      tensions: {auto: true, left_hand_flat-right_foot: {sinusoid: {amplitude: 3.0, frequency: 0.5}},
                  left_foot-right_foot: {sinusoid: {amplitude: 1.0, frequency: 0.5}}}""", "      tensions: auto")
     path = tmp_path / "skill.yaml"
     path.write_text(HEAD + states)
@@ -94,7 +95,8 @@ def test_tensions_auto_shorthand(tmp_path) -> None:
 
 
 def test_contact_errors_name_the_line(tmp_path) -> None:
-    errors = _problems(tmp_path, STATES.replace("{name: left_hand_flat, on: table_top}", "{name: left_hand_flat, on: tabel}"))
+    errors = _problems(tmp_path, STATES.replace("{name: left_hand_flat, on: table_top}",
+                                                "{name: left_hand_flat, on: tabel}"))
     assert any("no scene object 'tabel'" in e and "table_top" in e and ":21:" in e for e in errors), errors
     assert len(errors) == 1, errors  # the contact is kept: nothing cascades from it
     errors = _problems(tmp_path, STATES.replace("{name: left_hand_flat, on: table_top}",
@@ -102,7 +104,8 @@ def test_contact_errors_name_the_line(tmp_path) -> None:
     assert any("is flat: its normal is its own surface's" in e for e in errors), errors
     errors = _problems(tmp_path, STATES.replace("normal: [0, 0, 2]", "normal: [0, 0, 0]"))
     assert any("normal: expected a non-zero [x, y, z]" in e for e in errors), errors
-    errors = _problems(tmp_path, STATES.replace("{name: right_hand, normal: [0, 0, 2]}", "{name: right_hand, under: shelf}"))
+    errors = _problems(tmp_path, STATES.replace("{name: right_hand, normal: [0, 0, 2]}",
+                                                "{name: right_hand, under: shelf}"))
     assert any("unknown key 'under'" in e for e in errors), errors
 
 

@@ -67,7 +67,8 @@ def test_type_specific_keys_come_from_the_registry(schema: dict) -> None:
 
 
 def test_schema_from_a_custom_registry() -> None:
-    custom = {"wrench": {"properties": {"frame": {"type": "string"}, "axes": {"type": "string"}}, "required": ["frame"]}}
+    custom = {"wrench": {"properties": {"frame": {"type": "string"}, "axes": {"type": "string"}},
+                         "required": ["frame"]}}
     schema = build_schema(custom)
     (branch,) = schema["definitions"]["task"]["allOf"]
     assert branch["if"]["properties"]["type"]["const"] == "wrench"
@@ -108,7 +109,8 @@ def test_robot_is_a_shipped_name_or_a_description_file(schema: dict, robot: str,
     ({"name": "c", "type": "com", "goal": [0.0, "$dy", 0.7]}, True),
     ({"name": "c", "type": "com", "goal": [0.0, 0.7]}, False),
     ({"name": "c", "type": "com", "goal": {"ramp": {"to": [0.0, 0.7], "duration": 1.0}}}, False),
-    ({"name": "c", "type": "com", "goal": {"ramp": {"to": {"frame": "left_foot", "offset": "$o"}, "duration": 1.0}}}, True),
+    ({"name": "c", "type": "com", "goal": {"ramp": {"to": {"frame": "left_foot", "offset": "$o"}, "duration": 1.0}}},
+     True),
     ({"name": "c", "type": "com", "goal": {"frame": "left_foot", "offset": [0.0, 0.1]}}, False),
     ({"name": "o", "type": "orientation", "frame": "pelvis", "goal": {"rpy": [0.0, 0.0]}}, False),
     ({"name": "p", "type": "pose", "frame": "right_foot", "goal": {"position": "$p", "rpy": [0, 0, 0]}}, True),

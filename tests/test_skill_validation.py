@@ -137,12 +137,14 @@ EDITS = [
      "stand, when: {infeasible", 1, "state 'stand' is abstract"),
     ("duplicate key", "initial_state: stand\n", "initial_state: stand\ninitial_state: done\n",
      "initial_state: done", 1, "duplicate key 'initial_state'"),
-    ("tension with a contact not in the state", "    posture:", "    internal_forces: {tensions: {left_foot-right_hand: 1.0}}\n    posture:",
+    ("tension with a contact not in the state", "    posture:",
+     "    internal_forces: {tensions: {left_foot-right_hand: 1.0}}\n    posture:",
      "left_foot-right_hand", 1, "'right_hand' is not a contact of state 'stand'"),
     ("before without a base", "{name: pelvis,", "{before: com, name: pelvis,", "before", 1,
      "before: only in a state with a base"),
     # goals: constants (also ramp end points, sinusoid centres, $parameters) against the type's goal schema
-    ("CoM goal of 2 numbers", "{name: com, type: com, kp: 400.0}", "{name: com, type: com, kp: 400.0, goal: [0.0, 0.68]}",
+    ("CoM goal of 2 numbers", "{name: com, type: com, kp: 400.0}",
+     "{name: com, type: com, kp: 400.0, goal: [0.0, 0.68]}",
      "[0.0, 0.68]", 1, "error: task 'com': goal: expected a list of 3 values, got 2"),
     ("orientation goal with a word", "goal: [0.0, 0.0, 0.0]}", "goal: [0.0, zero, 0.0]}", "zero", 1,
      "task 'pelvis': goal[1]: expected a number"),
@@ -162,7 +164,8 @@ EDITS = [
      "goal: {sinusoid: {amplitude: [0.1, 0.0], frequency: 0.5}}}", "[0.1, 0.0]", 1,
      "task 'gaze': sinusoid amplitude: 2 numbers for a goal of 3"),
     ("scene motion amplitude of 4 numbers", "position: [0.4, -0.2, 0.75]}",
-     "position: [0.4, -0.2, 0.75], mobility: mocap, motion: {sinusoid: {amplitude: [0.1, 0.0, 0.0, 0.0], frequency: 0.5}}}",
+     "position: [0.4, -0.2, 0.75], mobility: mocap, "
+     "motion: {sinusoid: {amplitude: [0.1, 0.0, 0.0, 0.0], frequency: 0.5}}}",
      "[0.1, 0.0, 0.0, 0.0]", 1, "scene object 'box': motion: sinusoid amplitude: 4 numbers for a goal of 3"),
     ("reference offset of 2 numbers", "lift: [0.0, 0.0, 0.1]", "lift: [0.0, 0.1]", "$lift", 1,
      "task 'right_hand': offset: expected [x, y, z] (world axes), got 2 values; $lift is defined at line 6"),
@@ -176,7 +179,8 @@ EDITS = [
     ("model rate above the servo rate", "robot: g1\n", "robot: g1\nmodel_rate: 2000\n", "2000", 1, "model_rate"),
     ("a repulsion task sharing a level with an ordinary task",
      "      - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}",
-     "      - level:\n          - {name: keep_off, type: obstacle, object: box, spheres: [{frame: right_hand, radius: 0.05}]}"
+     "      - level:\n"
+     "          - {name: keep_off, type: obstacle, object: box, spheres: [{frame: right_hand, radius: 0.05}]}"
      "\n          - {name: pelvis, type: orientation, frame: pelvis, goal: [0.0, 0.0, 0.0]}",
      "{name: pelvis", 1,
      "task 'pelvis' (orientation) cannot share a level with 'keep_off' (obstacle): the level mixes one-sided"),
@@ -330,7 +334,8 @@ def test_all_problems_are_collected(tmp_path: Path) -> None:
             .replace("{to: done,", "{to: dne,"))
     errors = errors_of(write(tmp_path, text))
     assert len(errors) >= 3
-    assert any("'comm'" in e for e in errors) and any("'pelvs'" in e for e in errors) and any("'dne'" in e for e in errors)
+    assert (any("'comm'" in e for e in errors) and any("'pelvs'" in e for e in errors)
+            and any("'dne'" in e for e in errors))
 
 
 def test_unreachable_state_is_a_warning(tmp_path: Path) -> None:
@@ -352,7 +357,8 @@ def test_terminal_states_inherit_no_transitions(tmp_path: Path) -> None:
     holding = load_skill(REPO / "yaml_skills" / "carry.yaml").states["holding"]
     assert holding.transitions == () and holding.timeout is None and holding.on_timeout is None
     assert load_skill(REPO / "yaml_skills" / "dodge.yaml").states["done"].transitions == ()
-    text = VALID.replace("  done:\n    base: stand\n    transitions: []\n", "  done:\n    base: stand\n    timeout: 3.0\n"
+    text = VALID.replace("  done:\n    base: stand\n    transitions: []\n",
+                         "  done:\n    base: stand\n    timeout: 3.0\n"
                          "  final:\n    base: done\n")
     skill = load_skill(write(tmp_path, text.replace("terminal: [done]", "terminal: [final]")))
     assert skill.states["done"].transitions[0].to == "reach" and skill.states["done"].timeout == 3.0
@@ -383,7 +389,8 @@ def test_an_unused_template_that_is_not_a_mapping_is_an_error_not_an_exception(t
 @pytest.mark.parametrize(("written", "iterations"), [("3.0", 3), ("-0.0", 0)])
 def test_an_integral_float_of_noslip_iterations_is_its_integer(tmp_path: Path, written: str, iterations: int) -> None:
     """The schema's integer admits 3.0 and -0.0; the plant's options take an int (it raised ValueError)."""
-    skill = load_skill(write(tmp_path, VALID.replace("robot: g1\n", f"robot: g1\nphysics: {{noslip_iterations: {written}}}\n")))
+    skill = load_skill(write(tmp_path, VALID.replace("robot: g1\n",
+                                                     f"robot: g1\nphysics: {{noslip_iterations: {written}}}\n")))
     assert skill.physics.noslip_iterations == iterations and isinstance(skill.physics.noslip_iterations, int)
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from robot_states import along, random_state
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.policies import PDPolicy
@@ -25,7 +26,6 @@ from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.gaze_task import normal_pair
 from wbosc.primitives.tasks.hand_pair import hand_pair_state
 from wbosc.primitives.tasks.position_task import PositionTask
-from robot_states import along, random_state
 
 EPS = 1e-6  # central differences of the coordinate (J v)
 EPS_J = 1e-6  # central differences of J v (J̇ v)
@@ -173,7 +173,8 @@ def test_evaluating_into_a_stack_gives_what_evaluate_gives(robot: RobotModel, ca
         task.policy.max_velocity = 0.05
     level = task.compose(robot) if task.COMPILED_ROWS else task.evaluate(robot)
     expected = [np.array(a) for a in (level.jacobian, level.drift, level.reference, task.error, task.velocity_error)]
-    jacobian, drift, reference = np.full((task.dim, robot.nv), np.nan), np.full(task.dim, np.nan), np.full(task.dim, np.nan)
+    jacobian, drift, reference = (np.full((task.dim, robot.nv), np.nan), np.full(task.dim, np.nan),
+                                  np.full(task.dim, np.nan))
     task.evaluate_into(robot, jacobian, drift, reference)
     for name, got, want in zip(("jacobian", "drift", "reference", "error", "velocity error"),
                                (jacobian, drift, reference, task.error, task.velocity_error), expected):

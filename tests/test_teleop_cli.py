@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 import pytest
+from live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, wbosc, write_demo_skill
 
 from wbosc.behaviors.live.zenoh_session import endpoint
-from live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, wbosc, write_demo_skill
 
 
 @pytest.fixture(scope="module")

@@ -17,19 +17,18 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from urdf_samples import biped_urdf, write_biped
 
 from wbosc.controller.model_agreement import dynamics_disagreement
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.urdf_file import UrdfDocument
-from urdf_samples import biped_urdf, write_biped
 
 GAZEBO = """
   <gazebo reference="base">
     <sensor type="depth" name="camera"><plugin filename="libgazebo_ros_openni_kinect.so" name="kinect"/></sensor>
   </gazebo>
-  <gazebo><plugin filename="libgazebo_ros2_control.so" name="gazebo_ros2_control"><parameters>c.yaml</parameters></plugin></gazebo>"""
+  <gazebo><plugin filename="libgazebo_ros2_control.so" name="gazebo_ros2_control"><parameters>c.yaml</parameters></plugin></gazebo>"""  # noqa: E501 (URDF fixture written verbatim)
 COMMENT = """
   <!-- an old foot, kept as a comment:
   <link name="old_foot"><visual><geometry><mesh filename="package://gone/old_foot.dae"/></geometry></visual></link>
@@ -86,7 +85,7 @@ MIMIC = """
   </joint>
   <link name="{side}_toe">
     <inertial><origin xyz="0.02 0 0"/><mass value="0.1"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
-  </link>"""
+  </link>"""  # noqa: E501 (URDF fixture written verbatim)
 
 
 def test_a_mimic_joint_is_refused_naming_it_at_its_line(tmp_path: Path) -> None:

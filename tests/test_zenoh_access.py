@@ -11,10 +11,10 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from live_helpers import Process, free_port, new_session, start_engine, write_demo_skill
 
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity
 from wbosc.gui.engine_link import EngineLink, wait_for
-from live_helpers import Process, free_port, new_session, start_engine, write_demo_skill
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +96,8 @@ def test_tls_with_user_password_on_loopback(users):
     (folder / "engine.json5").write_text(
         f'{{transport: {{link: {{tls: {{listen_certificate: "{folder / "engine.pem"}", '
         f'listen_private_key: "{folder / "engine.key"}"}}}}}}}}')
-    (folder / "client.json5").write_text(f'{{transport: {{link: {{tls: {{root_ca_certificate: "{folder / "ca.pem"}"}}}}}}}}')
+    (folder / "client.json5").write_text(
+        f'{{transport: {{link: {{tls: {{root_ca_certificate: "{folder / "ca.pem"}"}}}}}}}}')
     port, session = free_port(), new_session()
     engine = Process([sys.executable, "-m", "wbosc.gui.cli", "run", str(write_demo_skill(folder)), "--no-gui",
                       "--listen", f"tls/localhost:{port}", "--session", session, "--zenoh-users", str(path),
@@ -123,7 +124,8 @@ def test_the_gui_child_of_an_authenticated_engine_authenticates_too(users):
     folder, path = users
     port, session = free_port(), new_session()
     copies = set(Path(tempfile.gettempdir()).glob("wbosc-zenoh-users-*"))
-    run = Process([sys.executable, "-m", "wbosc.gui.cli", "run", str(write_demo_skill(folder)), "--port", str(free_port()),
+    run = Process([sys.executable, "-m", "wbosc.gui.cli", "run", str(write_demo_skill(folder)),
+                   "--port", str(free_port()),
                    "--listen", f"tcp/127.0.0.1:{port}", "--session", session, "--zenoh-users", str(path)])
     probe, _, telemetry = attach(port, session, ZenohSecurity(user="alice", password="open-sesame"))
     try:

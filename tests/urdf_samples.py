@@ -30,7 +30,7 @@ states:
       - {{name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}}
       - {{name: hand, type: position, frame: right_hand, goal: {{ramp: {{to: {{frame: right_hand, offset: [0.1, 0, 0.1]}}, duration: 0.5}}}}}}
     posture: {{goal: home, kp: 50.0}}
-"""
+"""  # noqa: E501 (YAML fixture written verbatim)
 
 
 def reach_skill(robot: str, name: str = "user_reach") -> str:
@@ -75,7 +75,7 @@ LEG = """
   <link name="{side}_foot">
     <inertial><origin xyz="0.02 0 -0.01"/><mass value="0.5"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>
     <collision><origin xyz="0.02 0 -0.01"/><geometry><box size="0.16 0.07 0.02"/></geometry></collision>
-  </link>"""
+  </link>"""  # noqa: E501 (URDF fixture written verbatim)
 
 URDF = """<?xml version="1.0"?>
 <robot name="biped">
@@ -105,7 +105,8 @@ frames:
 def biped_urdf(extra: str = "", leg_extra: str = "") -> str:
     """The biped's URDF with ``extra`` before ``</robot>`` and ``leg_extra`` after each leg
     (``{side}`` in it is ``left`` or ``right``)."""
-    legs = "".join(LEG.format(side=side, y=y) + leg_extra.format(side=side) for side, y in (("left", 0.08), ("right", -0.08)))
+    legs = "".join(LEG.format(side=side, y=y) + leg_extra.format(side=side)
+                   for side, y in (("left", 0.08), ("right", -0.08)))
     return URDF.format(legs=legs, extra=extra)
 
 

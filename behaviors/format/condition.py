@@ -87,7 +87,7 @@ class Condition(ABC):
         """Short human-readable cause for the transition log; ``nested``: inside another
         combination (a combination of several conditions is then bracketed)."""
 
-    def track(self, context: ConditionContext) -> None:
+    def track(self, context: ConditionContext) -> None:  # noqa: B027 (a hook: a no-op by default)
         """Called every tick before :meth:`holds`, for conditions that must hold for a time
         (``context.note`` / ``context.held_for``); nothing by default."""
 

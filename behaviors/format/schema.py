@@ -14,10 +14,10 @@ import json
 from collections.abc import Iterable, Mapping
 from dataclasses import fields
 
+from wbosc.behaviors.format.expectations import EXPECT_SCHEMA
 from wbosc.behaviors.format.goal_kind import either
 from wbosc.behaviors.format.registry import CONDITIONS, GOAL_KINDS, keyed_goal_kinds
 from wbosc.behaviors.format.schema_refs import described, ref
-from wbosc.behaviors.format.expectations import EXPECT_SCHEMA
 from wbosc.behaviors.format.sweeps import SWEEP_SCHEMA
 from wbosc.controller.scene import MOBILITIES, SHAPES, SceneObject
 
@@ -27,8 +27,8 @@ PARAMETER_PATTERN = r"^\$[A-Za-z_][A-Za-z0-9_]*$"
 DEFAULT_KP = 100.0
 
 TOP_KEYS: dict[str, str] = {
-    "robot": "A shipped robot (the name of a controller/robots/<name>.yaml, e.g. g1) or the path of a robot description "
-             "YAML file, relative to the skill file.",
+    "robot": "A shipped robot (the name of a controller/robots/<name>.yaml, e.g. g1) or the path of a robot "
+             "description YAML file, relative to the skill file.",
     "name": "Skill name (defaults to the file name).",
     "description": "Free text shown in tools.",
     "scene": "Objects placed in the world: tables, boxes, doors, obstacles.",
@@ -51,7 +51,8 @@ REQUIRED_TOP = ("robot", "initial_state", "states")
 PHYSICS_SCHEMA: dict = {
     "type": "object",
     "properties": {
-        "impratio": {"type": "number", "minimum": 1, "description": "Friction-to-normal impedance ratio (elliptic cones)"},
+        "impratio": {"type": "number", "minimum": 1,
+                     "description": "Friction-to-normal impedance ratio (elliptic cones)"},
         "noslip_iterations": {"type": "integer", "minimum": 0, "maximum": 50,
                               "description": "Extra solver iterations that stop friction from creeping"},
     },
@@ -161,7 +162,8 @@ def task_type_schemas(registry: Mapping[str, object] | None = None) -> dict[str,
         try:
             from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415 (the engine is optional here)
         except Exception as exc:  # ImportError, or an error inside the registry module
-            raise RegistryUnavailable(f"the task type registry (primitives.registry) cannot be imported: {exc}") from exc
+            raise RegistryUnavailable(
+                f"the task type registry (primitives.registry) cannot be imported: {exc}") from exc
         registry = TASK_TYPES
     result = {}
     for name, entry in registry.items():
@@ -279,7 +281,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "description": "a gain >= 0: a number, one number per task coordinate, or a $parameter",
             "anyOf": [
                 {"type": "number", "minimum": 0},
-                {"type": "array", "items": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]}, "minItems": 1},
+                {"type": "array", "items": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
+                 "minItems": 1},
                 ref("parameter"),
             ],
         },
@@ -289,14 +292,16 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "properties": _props(SCENE_KEYS, {
                 "name": {"type": "string", "minLength": 1},
                 "shape": {"type": "string", "enum": sorted(SHAPES)},
-                "size": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 1, "maxItems": 3},
+                "size": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0},
+                         "minItems": 1, "maxItems": 3},
                 "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
                 "rpy": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
                 "mobility": {"type": "string", "enum": list(MOBILITIES)},
                 "hinge_axis": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
                 "hinge_anchor": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
                 "mass": {"type": "number", "exclusiveMinimum": 0},
-                "rgba": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 4, "maxItems": 4},
+                "rgba": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1},
+                         "minItems": 4, "maxItems": 4},
                 "friction": {"type": "number", "exclusiveMinimum": 0},
                 "collide": {"type": "boolean"},
                 "teleop": {"type": "boolean"},
@@ -342,7 +347,8 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
                      "additionalProperties": {"anyOf": [number, {"const": AUTO}, *_trajectories_of(number)]}},
                 ]},
                 "normal_moments": {"type": "object", "additionalProperties": number},
-                "cop": {"type": "object", "additionalProperties": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
+                "cop": {"type": "object",
+                        "additionalProperties": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
                 "kp": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
                 "ki": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},
                 "limit": {"anyOf": [{"type": "number", "minimum": 0}, ref("parameter")]},

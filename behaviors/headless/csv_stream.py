@@ -28,7 +28,7 @@ class CsvStream:
         self.path = Path(path)
         self.columns: list[str] = []
         self.rows = 0
-        self._handle = open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115 (closed in close())
+        self._handle = open(self.path, "w", newline="", encoding="utf-8")  # closed in close()
         self._writer = csv.writer(self._handle)
         self._index: dict[str, int] = {}
 
@@ -60,7 +60,7 @@ class CsvStream:
                 for line in old:
                     out.write(line.rstrip("\r\n") + padding + "\r\n")
         os.replace(widened, self.path)
-        self._handle = open(self.path, "a", newline="", encoding="utf-8")  # noqa: SIM115
+        self._handle = open(self.path, "a", newline="", encoding="utf-8")
         self._writer = csv.writer(self._handle)
 
     def close(self) -> None:

@@ -15,11 +15,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
 
-from wbosc.behaviors.headless.recorder import Recorder, goal_components, is_text_column  # noqa: E402
+from wbosc.behaviors.headless.recorder import Recorder, goal_components, is_text_column
 
 MAX_POINTS = 4000  # buckets per curve
 

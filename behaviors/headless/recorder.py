@@ -198,7 +198,8 @@ class Recorder:
         if command.saturated.any():
             self.saturated_ticks += 1
         kappas = runner.condition_numbers
-        ran_in = self._ran_in if self._ran_in is not None else runner.primitive  # the tick's tasks, not the next state's
+        # the tick's tasks, not the next state's
+        ran_in = self._ran_in if self._ran_in is not None else runner.primitive
         for task in ran_in.tasks():
             stats = self.task_stats.setdefault(task.name, TaskStats())
             stats.add(task.error_norm, kappas.get(task.name, 1.0))

@@ -11,7 +11,7 @@ expectations (``expect:``) are then checked against the metrics
 :data:`EXIT_EXPECTATION_FAILED` (5) when an expectation failed, else :data:`EXIT_COMPLETED` (0)
 only when completed without a fall, :data:`EXIT_SAFE_MODE` (4) when the safety monitor stopped the
 run, :data:`EXIT_NOT_COMPLETED` (1) otherwise.
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 
@@ -127,8 +127,10 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
     runner = BehaviorRunner(skill, plant=plant, seed=options.seed, safe_mode=options.safe_mode,
                             saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
-    recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every, skill_text=skill_file_text(skill.path),
-                             info={"mode": "headless", "duration": options.duration}, mesh_cell=options.record_mesh_cell)
+    recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every,
+                             skill_text=skill_file_text(skill.path),
+                             info={"mode": "headless", "duration": options.duration},
+                             mesh_cell=options.record_mesh_cell)
                  if options.record else None)
     watcher = SkillWatcher(options.skill) if options.watch else None
     _say(options, f"running {skill.name} headless for up to {options.duration:g} s -> {out}")

@@ -10,7 +10,7 @@ it dies). The helper is another process: the OS runs it beside the servo thread,
 when there is one; it does not hold the engine's GIL. A validated skill comes back pickled and waits in a one-slot mailbox (a
 newer edit replaces it) until the servo thread swaps it in between ticks
 (:meth:`FileWorker.take_skill`).
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 
@@ -106,7 +106,7 @@ class FileWorker:
                     job()
                 if self.watcher is not None and not self._stopping.is_set():
                     self._check()
-            except Exception as exc:  # noqa: BLE001 (a failure in file work must not end hot reload or saving)
+            except Exception as exc:  # a failure in file work must not end hot reload or saving
                 if not self._stopping.is_set():
                     self._on_error(f"file work failed: {exc}")
 

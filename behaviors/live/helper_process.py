@@ -21,7 +21,6 @@ from typing import Any
 
 from wbosc.behaviors.live.priority import lower_this_thread
 
-
 #: Seconds between two looks at whether a call should be abandoned.
 ABANDON_POLL = 0.1
 #: A call's budget is CPU time of the child (it runs at a lower priority: on a loaded machine its
@@ -78,7 +77,7 @@ def _serve(connection: Connection, warm_up: Callable[[], object] | None) -> None
         connection.send(("started", None))  # the caller's time budget counts from here, not the warm-up
         try:
             result: tuple[str, Any] = ("ok", function(*args))
-        except Exception as exc:  # noqa: BLE001 (reported to the engine, which carries on)
+        except Exception as exc:  # reported to the engine, which carries on
             result = ("error", exc if isinstance(exc, ValueError) else RuntimeError(f"{type(exc).__name__}: {exc}"))
         connection.send(result)
 

@@ -148,7 +148,7 @@ class Inbox:
         while True:
             try:
                 sample = samples.recv()
-            except Exception:  # noqa: BLE001 (the subscriber was undeclared: the engine is closing)
+            except Exception:  # the subscriber was undeclared: the engine is closing
                 return
             start = time.perf_counter()
             self.parse_one(channel, sample.payload.to_bytes())  # type: ignore[attr-defined]
@@ -163,7 +163,7 @@ class Inbox:
             if recent.seen(incoming.message.id, now):
                 raise protocol.ProtocolError(f"id {protocol.preview(incoming.message.id)} was already received in the "
                                              f"last {REPLAY_WINDOW:g} s: a replay (send each message with a new id)")
-        except Exception as exc:  # noqa: BLE001 (a client's payload may raise anything: each is a rejection)
+        except Exception as exc:  # a client's payload may raise anything: each is a rejection
             with self._lock:
                 self.rejected += 1
             reason = str(exc) if isinstance(exc, protocol.ProtocolError) else f"unreadable ({type(exc).__name__})"

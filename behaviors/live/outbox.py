@@ -99,5 +99,5 @@ class Outbox:
             put = self._put_event
         try:
             put(payload)
-        except Exception:  # noqa: BLE001 (a closed session at shutdown: nothing left to tell)
+        except Exception:  # a closed session at shutdown: nothing left to tell
             self.failed += 1

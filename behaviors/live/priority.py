@@ -48,7 +48,7 @@ def call_at_lower_priority(function: Callable[[], T]) -> T:
         lower_this_thread()
         try:
             result.append(function())
-        except BaseException as exc:  # noqa: BLE001 (re-raised in the caller)
+        except BaseException as exc:  # re-raised in the caller
             failure.append(exc)
 
     thread = threading.Thread(target=run, name="wbosc-lower-priority")

@@ -60,11 +60,11 @@ import zenoh
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.deadlines import DeadlineMonitor
 from wbosc.behaviors.live.file_worker import VALIDATION_BUDGET, FileWorker
 from wbosc.behaviors.live.geometry import DEFAULT_CELL
 from wbosc.behaviors.live.geometry import encode as encode_geometry
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
-from wbosc.behaviors.live.deadlines import DeadlineMonitor
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
@@ -75,8 +75,8 @@ from wbosc.behaviors.runtime.commands import COMMANDS, TELEOP
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, Trip
-from wbosc.behaviors.runtime.skill_info import skill_info
 from wbosc.behaviors.runtime.save_gains import TunedGains, save_gains
+from wbosc.behaviors.runtime.skill_info import skill_info
 
 #: Wall-clock lag (s) beyond which the pacer stops trying to catch up.
 MAX_LAG = 0.05
@@ -205,8 +205,8 @@ class LiveService:
         folder.mkdir(parents=True, exist_ok=True)
         self._recordings += 1
         name = RECORDING_NAME if self._recordings == 1 else f"recording-{self._recordings}.mcap"
-        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every, skill_text=skill_file_text(self.path),
-                                     info={"mode": "live"}, blocking=False)
+        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every,
+                                     skill_text=skill_file_text(self.path), info={"mode": "live"}, blocking=False)
         return self.recording.path
 
     def stop_recording(self) -> Path | None:
@@ -249,7 +249,7 @@ class LiveService:
             paused = runner.paused and not stepping
             try:
                 command = runner.step() if stepping else runner.tick()
-            except Exception as exc:  # noqa: BLE001 (a bug in a tick must not end the engine)
+            except Exception as exc:  # a bug in a tick must not end the engine
                 if runner.in_safe_mode:
                     raise  # the safe mode's own tick failed: there is nothing safer to fall back on
                 runner.report_internal_error(f"{type(exc).__name__}: {exc}")
@@ -294,7 +294,7 @@ class LiveService:
                 if isinstance(message, protocol.Teleop) else {"op": message.op, "args": message.args})
         try:
             text = self._apply(message)
-        except Exception as exc:  # noqa: BLE001 (no client input may end the servo loop)
+        except Exception as exc:  # no client input may end the servo loop
             self.rejected += 1
             if isinstance(exc, (ValueError, KeyError)):
                 reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
@@ -376,7 +376,8 @@ class LiveService:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals
         self._seq += 1
-        message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3), tick_gap_ms=round(self.tick_gap * 1e3, 3),
+        message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3),
+                       tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        clients=len(self._clients), teleop_targets=runner.teleop_targets(),
                        recording=str(self.recording.path) if self.recording is not None else None,

@@ -44,7 +44,8 @@ LOOPBACK = "127.0.0.1"
 MAX_RX_MESSAGE_BYTES = 256 * 1024
 PASSWORD_VARIABLE = "WBOSC_ZENOH_PASSWORD"
 #: What a watching user may send to the engine, and what every user may receive from it.
-WATCH_MESSAGES = ["declare_subscriber", "query", "liveliness_token", "liveliness_query", "declare_liveliness_subscriber"]
+WATCH_MESSAGES = ["declare_subscriber", "query", "liveliness_token", "liveliness_query",
+                  "declare_liveliness_subscriber"]
 ALL_MESSAGES = ["put", "delete", "declare_subscriber", "query", "reply", "declare_queryable", "liveliness_token",
                 "liveliness_query", "declare_liveliness_subscriber"]
 
@@ -136,7 +137,8 @@ def make_config(listen: Sequence[str], connect: Sequence[str] = (), security: Ze
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("scouting/gossip/enabled", "false")
     # Reconnect quickly to a restarted engine (zenoh retries the connect endpoints).
-    config.insert_json5("connect/retry", json.dumps({"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}))
+    config.insert_json5("connect/retry", json.dumps({"period_init_ms": 250, "period_max_ms": 1000,
+                                                     "period_increase_factor": 2}))
     if security.user is not None:
         config.insert_json5("transport/auth/usrpwd/user", json.dumps(security.user))
         config.insert_json5("transport/auth/usrpwd/password", json.dumps(security.password or ""))
@@ -162,7 +164,8 @@ def limit_ingress(config: zenoh.Config, key_exprs: Sequence[str], max_bytes: int
     return config
 
 
-def open_session(listen: Sequence[str], connect: Sequence[str] = (), security: ZenohSecurity | None = None) -> zenoh.Session:
+def open_session(listen: Sequence[str], connect: Sequence[str] = (),
+                 security: ZenohSecurity | None = None) -> zenoh.Session:
     """Open an embedded peer session (see :func:`make_config`)."""
     return zenoh.open(make_config(listen, connect, security))
 
@@ -187,7 +190,8 @@ def add_security_args(parser: argparse.ArgumentParser | argparse._ArgumentGroup,
 def security_from_args(args: argparse.Namespace) -> ZenohSecurity:
     """The :class:`ZenohSecurity` of parsed :func:`add_security_args` options."""
     if hasattr(args, "zenoh_users"):
-        return ZenohSecurity(users_file=args.zenoh_users, viewers=tuple(args.zenoh_viewer), config_file=args.zenoh_config)
+        return ZenohSecurity(users_file=args.zenoh_users, viewers=tuple(args.zenoh_viewer),
+                             config_file=args.zenoh_config)
     password = None
     if args.zenoh_user is not None:
         password = (args.zenoh_password_file.read_text(encoding="utf-8").strip() if args.zenoh_password_file

@@ -93,7 +93,8 @@ def resume_at(recording: Recording, at: float, skill: Skill | None = None) -> Fo
     if not recording.start_time <= at <= recording.end_time:
         raise ForkError(f"fork time {at:g} s is outside the recording ({recording.start_time:.3f}-"
                         f"{recording.end_time:.3f} s)")
-    runner = BehaviorRunner(recorded_skill(recording), seed=info.get("seed"), safe_mode=info.get("safe_mode", "damping"),
+    runner = BehaviorRunner(recorded_skill(recording), seed=info.get("seed"),
+                            safe_mode=info.get("safe_mode", "damping"),
                             saturation_time=info.get("saturation_time", 1.0))
     runner.pause_at_breakpoints = info.get("mode") == "live"  # a breakpoint also turns step-by-step on
     every, dt = int(info.get("every", 1)), runner.dt

@@ -94,7 +94,7 @@ class RecordingWriter:
         self.failed: str | None = None  # the first write error, if any (the run goes on)
         self._queue: queue.Queue[tuple[str, Any]] = queue.Queue(QUEUE_ITEMS)
         self._index: dict[str, list] = {"transitions": [], "events": [], "overview": []}
-        self._stream = open(self.path, "wb")  # noqa: SIM115 (closed by the thread)
+        self._stream = open(self.path, "wb")  # closed by the thread
         self._writer = Writer(self._stream, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
         self._writer.start(profile=PROFILE, library=f"wbosc recording v{FORMAT_VERSION}")
         self._writer.add_metadata("wbosc.run", {key: json.dumps(value) for key, value in
@@ -133,12 +133,12 @@ class RecordingWriter:
             try:
                 self._write(kind, payload)
                 self._stream.flush()
-            except Exception as exc:  # noqa: BLE001 (a full disk must not end the run: say so at the end)
+            except Exception as exc:  # a full disk must not end the run: say so at the end
                 self.failed = self.failed or f"{type(exc).__name__}: {exc}"
         try:
             self._writer.add_attachment(0, 0, "index.json", "application/json", json.dumps(self._index).encode())
             self._writer.finish()
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.failed = self.failed or f"{type(exc).__name__}: {exc}"
         self._stream.close()
 

@@ -32,7 +32,12 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from wbosc.behaviors.live.geometry import decode as decode_geometry
 from wbosc.behaviors.recording.blocks import Block, BlockError, decode
 from wbosc.behaviors.recording.mcap_writer import (
-    CHECKPOINTS, EVENTS, OVERVIEW, RECORDING_NAME, TICKS, TRANSITIONS,
+    CHECKPOINTS,
+    EVENTS,
+    OVERVIEW,
+    RECORDING_NAME,
+    TICKS,
+    TRANSITIONS,
 )
 from wbosc.controller.plant import BodyMesh
 
@@ -117,7 +122,7 @@ class Recording:
         if not file.is_file():
             raise RecordingError(f"{file}: no such recording (a run folder holds {RECORDING_NAME})")
         recording = cls(file)
-        recording._handle = open(file, "rb")  # noqa: SIM115 (closed by close())
+        recording._handle = open(file, "rb")  # closed by close()
         try:
             if not recording._open_indexed():
                 recording._scan()
@@ -184,8 +189,8 @@ class Recording:
                 record = next(records)
             except StopIteration:
                 break
-            except (McapError, ValueError, EOFError, OSError, IndexError, struct.error):  # cut short: keep what came before
-                break
+            except (McapError, ValueError, EOFError, OSError, IndexError, struct.error):
+                break  # cut short: keep what came before
             if isinstance(record, Chunk):
                 chunks.append(_ChunkRef(record.message_start_time, record.message_end_time, None, record))
             elif isinstance(record, Attachment):
@@ -207,7 +212,8 @@ class Recording:
                 except ValueError:
                     self.damaged += 1
                     continue
-                {TRANSITIONS: self.transitions, EVENTS: self.events, OVERVIEW: self.overview}.get(topic, []).append(payload)
+                {TRANSITIONS: self.transitions, EVENTS: self.events,
+                 OVERVIEW: self.overview}.get(topic, []).append(payload)
         if "index.json" in self.attachments:  # the run finished but the summary is damaged
             self.complete = True
 

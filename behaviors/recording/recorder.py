@@ -102,7 +102,8 @@ class RunRecorder:
         """An operator or engine event as it was applied (a command and its outcome, a teleop step,
         a reload), stamped with the time and the number of the tick about to run."""
         runner = self.runner
-        self.writer.put("event", {"kind": kind, "tick": round(runner.time / runner.dt) + 1, "time": runner.time, **fields})
+        self.writer.put("event", {"kind": kind, "tick": round(runner.time / runner.dt) + 1, "time": runner.time,
+                                  **fields})
 
     def close(self) -> None:
         """The last block and transitions, then the file's index and summary."""

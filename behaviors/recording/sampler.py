@@ -37,7 +37,6 @@ from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.contact_estimates import COP_WORLD, NORMAL, RATIO
 from wbosc.controller.engine import TorqueCommand
 
-
 F32 = "<f4"
 
 
@@ -59,13 +58,14 @@ def _columns(layout: dict, nq: int, nv: int, joints: int, bodies: int, objects: 
     if layout["safe"]:
         return columns
     columns += [Column("feasible", "|i1"), Column("fault", "|i1"), Column("saturated", "|i1", (joints,))]
-    for name, _, goal_size, dim, _ in layout["tasks"]:
+    for name, _, goal_size, _dim, _ in layout["tasks"]:
         columns += [Column(f"goal:{name}", F32, (goal_size,)), Column(f"value:{name}", F32, (goal_size,)),
                     Column(f"err:{name}", F32), Column(f"kappa:{name}", F32)]
     k, m = len(layout["contacts"]), len(layout["internal"])
     if k:
         columns += [Column("wrench", F32, (k, 6)), Column("cop", F32, (k, 3)), Column("normal_force", F32, (k,)),
-                    Column("friction_ratio", F32, (k,)), Column("normal", F32, (k, 3)), Column("sensed_wrench", F32, (k, 6))]
+                    Column("friction_ratio", F32, (k,)), Column("normal", F32, (k, 3)),
+                    Column("sensed_wrench", F32, (k, 6))]
     if m:
         columns += [Column(name, F32, (m,)) for name in ("fint_ref", "fint_model", "fint_sensed", "fint_correction")]
     return columns

@@ -14,7 +14,7 @@ Those joints are the ones named. The residual posture (Eq 35), which acts only i
 tasks leave free and so is never expected to converge, is not checked. The test is cheap until a task stalls: the Jacobian is read
 only for a stalled task in a tick where some joint is at a stop or saturated. The error history
 is sampled every :data:`SAMPLE_TICKS` ticks and starts again at each state entry (a new goal).
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 

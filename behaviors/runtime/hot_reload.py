@@ -133,7 +133,8 @@ class SkillWatcher:
             return ReloadResult(False, f"{name}: edit rejected ({exc}); still running the previous version", [])
         if skill is None:
             lines = [public_problem(p) for p in problems if p.severity == "error"]
-            return ReloadResult(False, f"{name}: edit rejected ({len(lines)} problem(s)); still running the previous version", lines)
+            return ReloadResult(False, f"{name}: edit rejected ({len(lines)} problem(s)); "
+                                       "still running the previous version", lines)
         return skill
 
     def apply(self, runner: BehaviorRunner, skill: Skill) -> ReloadResult:
@@ -142,7 +143,7 @@ class SkillWatcher:
             message = runner.reload(skill)
         except ValueError as exc:
             return ReloadResult(False, f"{self.path.name}: {exc}", [])
-        except Exception as exc:  # noqa: BLE001 (an edit must not end the servo loop; the running version is untouched)
+        except Exception as exc:  # an edit must not end the servo loop; the running version is untouched
             return ReloadResult(False, f"{self.path.name}: reload failed (internal error {type(exc).__name__}: {exc}); "
                                        "still running the previous version", [])
         return ReloadResult(True, f"{self.path.name}: {message}", [])

@@ -47,7 +47,6 @@ from wbosc.primitives.kernel_warm_up import warm_up_kernels
 from wbosc.primitives.servo import ServoLoop, TickTiming
 from wbosc.primitives.task import Task
 
-
 #: Distinct event names one visit of a state holds (posted events clear when the state changes).
 MAX_PENDING_EVENTS = 64
 
@@ -378,8 +377,8 @@ class BehaviorRunner:
         (ValueError), so a flood of unique names cannot grow the engine."""
         events, name = self._runtime.active.context.events, str(name)
         if name not in events and len(events) >= MAX_PENDING_EVENTS:
-            raise ValueError(f"'name': state '{self.current_state}' already holds {MAX_PENDING_EVENTS} distinct events, "
-                             "the most it keeps (they clear when the state changes)")
+            raise ValueError(f"'name': state '{self.current_state}' already holds {MAX_PENDING_EVENTS} distinct "
+                             "events, the most it keeps (they clear when the state changes)")
         events.add(name)
 
     @property

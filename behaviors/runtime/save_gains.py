@@ -22,7 +22,7 @@ one ``key: value`` entry in the mapping's own style, block or flow); every other
 The new text must load and give back the written gains before anything is written. The file is
 replaced atomically (a temporary file in the same folder, then a rename), and a symbolic link is
 kept: its target is what gets replaced, with its permissions.
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 

@@ -106,7 +106,8 @@ class SkillRuntime:
         names = live.policy.GAINS
         unknown = [name for name in gains if name not in names]
         if unknown:
-            raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; its gains: {', '.join(names)}")
+            raise ValueError(f"task '{task}' has no gain {', '.join(map(repr, unknown))}; "
+                             f"its gains: {', '.join(names)}")
         dt = self.loop.plant.timestep
         if "kd" in names:  # a motion policy (PD, repulsion): its loop runs at the servo period
             for name, limit in zip(("kp", "kd"), gain_limits(dt)):

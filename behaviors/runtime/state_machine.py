@@ -77,7 +77,8 @@ class StateMachine:
         active state, clock, flags and log (a copy: this machine is left as it is)."""
         machine = StateMachine(skill)
         machine.current, machine.time_in_state = self.current, self.time_in_state
-        machine.step_by_step, machine.pending, machine._pending_cause = self.step_by_step, self.pending, self._pending_cause
+        machine.step_by_step, machine.pending, machine._pending_cause = (self.step_by_step, self.pending,
+                                                                         self._pending_cause)
         machine.log = list(self.log)
         machine.completed, machine.failed = self.completed, self.failed
         machine.breakpoints = list(self.breakpoints)

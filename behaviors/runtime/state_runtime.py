@@ -231,7 +231,8 @@ class ActiveState:
                     settles.pop(name, None)
             elif name in self.tracks:
                 track = self.tracks[name]
-                self.tracks[name] = GoalTrack(lambda t, s=track.sample: s(t - elapsed), True, track.settles_at + elapsed)
+                self.tracks[name] = GoalTrack(lambda t, s=track.sample: s(t - elapsed), True,
+                                              track.settles_at + elapsed)
                 settles[name] = track.settles_at + elapsed
             elif name in settles:
                 settles[name] += elapsed

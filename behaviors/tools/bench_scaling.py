@@ -96,7 +96,8 @@ def run_scaling(ticks: int = 1000) -> dict:
     contact_primitives = []
     for label, contacts in CONTACT_SETS.items():
         tasks = [CoMTask("com", kp=400.0), OrientationTask("pelvis", frame="pelvis", kp=400.0),
-                 PositionTask("torso", frame="torso_link", kp=400.0), OrientationTask("head", frame="head_link", kp=100.0)]
+                 PositionTask("torso", frame="torso_link", kp=400.0),
+                 OrientationTask("head", frame="head_link", kp=100.0)]
         contact_primitives.append(ActionPrimitive(label, list(contacts), [[t] for t in tasks],
                                                   PostureTask("posture", robot, kp=50.0)))
     timed = time_interleaved(loop, level_primitives + contact_primitives, ticks)
@@ -106,14 +107,16 @@ def run_scaling(ticks: int = 1000) -> dict:
                      "median_us": median, "p99_us": p99}
                     for (label, contacts), (median, p99) in zip(CONTACT_SETS.items(), timed[len(stacks):])]
     per_task = float(np.polyfit([r["tasks"] for r in rows], [r["median_us"] for r in rows], 1)[0])
-    per_row = float(np.polyfit([r["constraint_rows"] for r in contact_rows], [r["median_us"] for r in contact_rows], 1)[0])
+    per_row = float(np.polyfit([r["constraint_rows"] for r in contact_rows], [r["median_us"] for r in contact_rows],
+                               1)[0])
     return {"tasks": rows, "contacts": contact_rows, "us_per_task": per_task, "us_per_6d_contact": 6.0 * per_row,
             "us_per_point_contact": 3.0 * per_row, "ticks": ticks}
 
 
 def format_table(result: dict) -> str:
     lines = ["tasks  rows   median µs   p99 µs"]
-    lines += [f"{r['tasks']:5d}  {r['task_rows']:4d}  {r['median_us']:10.1f}  {r['p99_us']:7.1f}" for r in result["tasks"]]
+    lines += [f"{r['tasks']:5d}  {r['task_rows']:4d}  {r['median_us']:10.1f}  {r['p99_us']:7.1f}"
+              for r in result["tasks"]]
     lines.append(f"slope: {result['us_per_task']:.1f} µs per task")
     lines.append("")
     lines.append("contacts           rows   median µs   p99 µs")

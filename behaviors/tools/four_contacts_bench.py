@@ -39,9 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
-from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.conditions.after import After
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
+from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.tools.plant_probe import Series

@@ -91,8 +91,9 @@ def run_live_soak(args: argparse.Namespace) -> int:
     """The ``wbosc soak --live`` command (arguments: :func:`wbosc.behaviors.cli.add_soak_arguments`)."""
     port, session = free_port(), f"soak{protocol.new_id()}"
     keys = protocol.Keys(session)
+    # not a daemon: it has a helper child
     engine = multiprocessing.get_context("spawn").Process(target=serve, args=(str(args.skill), port, session),
-                                                          name="wbosc-soak-engine")  # not a daemon: it has a helper child
+                                                          name="wbosc-soak-engine")
     engine.start()
     latest: dict[str, Any] = {}
     z = zenoh.open(make_config([endpoint(0)], [endpoint(port)]))

@@ -37,7 +37,8 @@ def _tiled(source: Path, target: Path, minutes: float) -> Path:
     """``target``: the blocks of ``source`` repeated until ``minutes`` of simulated time."""
     with Recording.open(source) as recording:
         blocks, info, attachments = recording.blocks(), dict(recording.info), dict(recording.attachments)
-        transitions, span = list(recording.transitions), recording.end_time - recording.start_time + recording.sample_period
+        transitions, span = (list(recording.transitions),
+                             recording.end_time - recording.start_time + recording.sample_period)
     writer = RecordingWriter(target, {**info, "tiled_from": str(source)})
     for name in ("skill.yaml", "skill_info.json", "scene.json"):
         writer.put("attach", (name, "application/octet-stream", attachments.get(name, b"")))

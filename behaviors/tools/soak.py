@@ -100,7 +100,8 @@ class SoakProbe:
             self.windows.append(report)
             if not self.quiet:
                 print(f"  t={report['t_end_s']:8.1f} s  RSS {report['rss_mb']:7.1f} MB  tick median "
-                      f"{report['tick_us_median']:6.1f} µs p99 {report['tick_us_p99']:6.1f} µs  rtf {report['rtf']:.2f}",
+                      f"{report['tick_us_median']:6.1f} µs p99 {report['tick_us_p99']:6.1f} µs  "
+                      f"rtf {report['rtf']:.2f}",
                       file=sys.stderr, flush=True)
         self._current = Window(runner.time, now)
 

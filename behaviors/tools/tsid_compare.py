@@ -38,7 +38,7 @@ runs of the same code.
 
 TSID crashes if the Python objects of its contacts are garbage collected while the formulation
 uses them: the TSID side keeps references to every task and contact for the whole run.
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 
@@ -147,7 +147,8 @@ def tsid_ticker(spec: dict) -> tuple[Callable[[], tuple[float, float]], float]:
         trajectory = tsid.TrajectorySample(len(position))
         trajectory.value(np.asarray(position, dtype=float))
         trajectory.derivative(np.zeros(len(position)) if velocity is None else np.asarray(velocity, dtype=float))
-        trajectory.second_derivative(np.zeros(len(position)) if acceleration is None else np.asarray(acceleration, dtype=float))
+        trajectory.second_derivative(np.zeros(len(position)) if acceleration is None
+                                     else np.asarray(acceleration, dtype=float))
         return trajectory
 
     se3_references = {}
@@ -250,13 +251,15 @@ def tsid_spec(duration: float, simulation_file: str | None) -> dict:
     plant.reset()
     q0, _ = plant.state()
     robot = RobotModel(description)
-    frames = {name: {"body": f.body, "position": list(map(float, f.position)), "rotation": np.asarray(f.rotation).tolist()}
+    frames = {name: {"body": f.body, "position": list(map(float, f.position)),
+                     "rotation": np.asarray(f.rotation).tolist()}
               for name, f in description.frames.items()}
     contacts = []
     for name in ("left_foot", "right_foot"):
         contact = description.contacts[name]
         frame = f"contact:{name}"
-        frames[frame] = {"body": contact.body, "position": list(map(float, contact.center)), "rotation": np.eye(3).tolist()}
+        frames[frame] = {"body": contact.body, "position": list(map(float, contact.center)),
+                         "rotation": np.eye(3).tolist()}
         contacts.append({"name": name, "frame": frame, "half_size": (0.5 * np.asarray(contact.size)).tolist()})
     return {
         "urdf": str(description.urdf_path), "armature": description.armature, "frames": frames,

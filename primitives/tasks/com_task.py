@@ -81,5 +81,5 @@ class CoMTask(Task):
         return -1, self._row_index, np.zeros(0)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "CoMTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> CoMTask:
         return cls(name, axes=config.get("axes", "xyz"), **cls.gains_from_config(config))

@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.rotations import cross, skew
 from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.rotations import cross, skew
 from wbosc.primitives.policies import RepulsionPolicy
 from wbosc.primitives.task import Task
 
@@ -53,7 +53,7 @@ class RobotSphere:
     radius: float = 0.0
 
     @classmethod
-    def from_config(cls, config: dict[str, Any], robot: RobotModel) -> "RobotSphere":
+    def from_config(cls, config: dict[str, Any], robot: RobotModel) -> RobotSphere:
         robot.frame_id(config["frame"])
         offset = np.asarray(config.get("offset", (0.0, 0.0, 0.0)), dtype=float).reshape(3)
         radius = float(config.get("radius", 0.0))

@@ -14,7 +14,7 @@ contact wrenches on the two hands' links from the world (the servo loop serves t
 simulation) and keeps ``measured_tension(...)`` = ``½ uᵀ (f_lh - f_rh)``, positive when
 squeezing; :meth:`set_measured_force` sets it directly (e.g. from a real force sensor). The integral advances by ``period`` (the servo period) once per model update.
 The desired tension ``F_des`` is the task's goal.
-"""
+"""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 
@@ -115,7 +115,7 @@ class DualHandTensionTask(Task):
         return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference, force_control=True, name=self.name)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "DualHandTensionTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> DualHandTensionTask:
         right, left = hand_frames(config, robot)
         return cls(name, right=right, left=left, ki=config.get("ki", 20.0), kv=config.get("kv", 0.0),
                    max_force=config.get("max_force", 100.0), period=config.get("period", 0.001),

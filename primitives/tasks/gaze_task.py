@@ -58,7 +58,8 @@ def _helper_axis(u: tuple[float, float, float]) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _normal_pair_columns(u: tuple[float, float, float]) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+def _normal_pair_columns(u: tuple[float, float, float]
+                         ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """``p1 = (u × h) / |u × h|``, ``p2 = u × p1`` with the helper axis h."""
     c = _cross(u, _helper_axis(u))
     p1 = _scale(1.0 / math.sqrt(_dot(c, c)), c)
@@ -83,7 +84,8 @@ def _normal_pair_rate(u: tuple[float, float, float], u_dot: tuple[float, float, 
 
 @njit(cache=True)
 def gaze_rows_into(rotation: np.ndarray, origin: np.ndarray, axis: np.ndarray, goal: np.ndarray, jacobian: np.ndarray,
-                   drift: np.ndarray, v: np.ndarray, error: np.ndarray, rows: np.ndarray, drift_rows: np.ndarray) -> None:
+                   drift: np.ndarray, v: np.ndarray, error: np.ndarray, rows: np.ndarray,
+                   drift_rows: np.ndarray) -> None:
     """Error, Jacobian ``Pᵀ J_ω`` and drift ``Ṗᵀ ω + Pᵀ α`` of the gaze (module docstring), from the
     frame's rotation, origin, 6-row Jacobian and drift, written into ``error``, ``rows`` and
     ``drift_rows``."""
@@ -216,7 +218,7 @@ class GazeTask(Task):
                        reference, error, velocity_error)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "GazeTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> GazeTask:
         frame = config.get("frame", "head")
         robot.frame_id(frame)
         axis = config.get("axis", robot.robot.gaze_axis)

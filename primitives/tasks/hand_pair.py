@@ -37,8 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbosc.controller.rotations import cross
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.rotations import cross
 
 _EZ = np.array([0.0, 0.0, 1.0])
 #: |e_z - u_z u| below this: the hand line is (nearly) vertical and the virtual frame undefined.

@@ -189,7 +189,7 @@ class JointLimitsTask(Task):
         self.update_locks(robot)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "JointLimitsTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> JointLimitsTask:
         return cls(name, robot, joints=config.get("joints"), margin=config.get("margin", 0.1),
                    hysteresis=config.get("hysteresis", 0.02), release_speed=config.get("release_speed", 0.01),
                    **cls.gains_from_config(config))

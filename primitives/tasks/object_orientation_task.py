@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.rotations import cross
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.rotations import cross
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.hand_pair import HandPairCache, hand_frames, orientation_rows
 from wbosc.primitives.tasks.object_position_task import HAND_SCHEMA
@@ -78,6 +78,6 @@ class ObjectOrientationTask(Task):
         return orientation_rows(self.hands(robot))
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "ObjectOrientationTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> ObjectOrientationTask:
         right, left = hand_frames(config, robot)
         return cls(name, right=right, left=left, **cls.gains_from_config(config))

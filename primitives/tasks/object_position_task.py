@@ -12,8 +12,8 @@ import numpy as np
 
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 from wbosc.primitives.tasks.hand_pair import hand_frames
+from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 HAND_SCHEMA = {
     "right": {**FRAME_SCHEMA, "default": "right_hand", "description": "Right hand contact point frame"},
@@ -56,6 +56,6 @@ class ObjectPositionTask(Task):
         return J, drift
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "ObjectPositionTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> ObjectPositionTask:
         right, left = hand_frames(config, robot)
         return cls(name, right=right, left=left, **cls.gains_from_config(config))

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from wbosc.controller.robot_model import RobotModel
+from wbosc.primitives.task import WorldView
 from wbosc.primitives.tasks.distance_task import (
     DISTANCE_SCHEMA,
     OFFSET_SCHEMA,
@@ -32,7 +33,6 @@ from wbosc.primitives.tasks.distance_task import (
     point_kinematics,
     sphere_distance,
 )
-from wbosc.primitives.task import WorldView
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 
 
@@ -46,7 +46,8 @@ class ObstacleTask(DistanceTask):
             "radius": RADIUS_SCHEMA,
             "spheres": {"type": "array", "minItems": 1,
                         "items": {"type": "object", "required": ["frame"],
-                                  "properties": {"frame": FRAME_SCHEMA, "offset": OFFSET_SCHEMA, "radius": RADIUS_SCHEMA}},
+                                  "properties": {"frame": FRAME_SCHEMA, "offset": OFFSET_SCHEMA,
+                                                 "radius": RADIUS_SCHEMA}},
                         "description": "Candidate robot spheres; the closest to the obstacle is repelled"},
             "object": {"type": "string",
                        "description": "Scene object to keep away from; its live pose is sensed every tick"},
@@ -77,7 +78,8 @@ class ObstacleTask(DistanceTask):
         acceleration, which enter ``ḋ`` and the drift)."""
         self.obstacle_position = np.asarray(position, dtype=float).reshape(3).copy()
         self.obstacle_radius = float(radius)
-        self.obstacle_velocity = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=float).reshape(3).copy()
+        self.obstacle_velocity = (np.zeros(3) if velocity is None
+                                  else np.asarray(velocity, dtype=float).reshape(3).copy())
         self.obstacle_acceleration = (np.zeros(3) if acceleration is None
                                       else np.asarray(acceleration, dtype=float).reshape(3).copy())
 
@@ -104,7 +106,7 @@ class ObstacleTask(DistanceTask):
         return best
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "ObstacleTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> ObstacleTask:
         if "spheres" in config:
             spheres = [RobotSphere.from_config(s, robot) for s in config["spheres"]]
         elif "frame" in config:

@@ -114,6 +114,6 @@ class OrientationTask(Task):
                          error, velocity_error)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "OrientationTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> OrientationTask:
         robot.frame_id(config["frame"])
         return cls(name, frame=config["frame"], **cls.gains_from_config(config))

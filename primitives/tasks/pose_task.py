@@ -44,7 +44,8 @@ class PoseTask(Task):
         self.goal_position = np.asarray(position, dtype=float).reshape(3).copy()
         if rotation is not None:
             rotation = np.asarray(rotation, dtype=float)
-            self.goal_rotation = rotation_from_rpy(rotation) if rotation.shape == (3,) else rotation.reshape(3, 3).copy()
+            self.goal_rotation = (rotation_from_rpy(rotation) if rotation.shape == (3,)
+                                  else rotation.reshape(3, 3).copy())
         self.goal_set = True
 
     def current(self, robot: RobotModel) -> np.ndarray:
@@ -93,6 +94,6 @@ class PoseTask(Task):
         return robot.frame_jacobian(self.frame), robot.frame_drift(self.frame)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "PoseTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> PoseTask:
         robot.frame_id(config["frame"])
         return cls(name, frame=config["frame"], **cls.gains_from_config(config))

@@ -69,6 +69,6 @@ class PositionTask(Task):
                    velocity_error)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "PositionTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> PositionTask:
         robot.frame_id(config["frame"])
         return cls(name, frame=config["frame"], **cls.gains_from_config(config))

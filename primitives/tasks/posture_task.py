@@ -110,5 +110,5 @@ class PostureTask(Task):
                    self.goal_acceleration, policy.velocity_cap, jacobian, drift, reference, error, velocity_error)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "PostureTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> PostureTask:
         return cls(name, robot, joints=config.get("joints"), **cls.gains_from_config(config))

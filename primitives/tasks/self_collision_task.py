@@ -50,7 +50,7 @@ class SelfCollisionTask(DistanceTask):
         return sphere_distance(pa, Ja, aa, va, self.sphere_a.radius, pb, Jb, ab, vb, self.sphere_b.radius)
 
     @classmethod
-    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> "SelfCollisionTask":
+    def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> SelfCollisionTask:
         def sphere(suffix: str) -> RobotSphere:
             return RobotSphere.from_config({"frame": config[f"frame_{suffix}"],
                                             "offset": config.get(f"offset_{suffix}", (0.0, 0.0, 0.0)),

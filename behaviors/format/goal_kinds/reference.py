@@ -9,11 +9,10 @@ feedforward velocity). As a trajectory's end point a reference is always read at
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
-
-from collections.abc import Callable
 
 from wbosc.behaviors.format.goal_kind import GoalKind, GoalSource, GoalTrack, static_track
 from wbosc.behaviors.format.loading.nodes import is_number

@@ -6,9 +6,9 @@ from __future__ import annotations
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
 from wbosc.behaviors.format.loading.goals import GoalType, goal
-from wbosc.behaviors.format.registry import trajectory_goal_kinds
 from wbosc.behaviors.format.loading.nodes import boolean, check_keys, is_number, mapping
 from wbosc.behaviors.format.loading.parameters import number, resolve
+from wbosc.behaviors.format.registry import trajectory_goal_kinds
 from wbosc.behaviors.format.skill import InternalForceSpec
 from wbosc.controller.problems import did_you_mean
 from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind
@@ -30,7 +30,8 @@ def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where
     for key, (key_node, value_node) in (mapping(ctx, body.get("normal_moments"), "normal_moments")
                                         or YMap(body.span)).items.items():
         if key not in contacts:
-            ctx.err(key_node, f"normal_moments: '{key}' is not a contact of {where}", did_you_mean(key, contacts) or active)
+            ctx.err(key_node, f"normal_moments: '{key}' is not a contact of {where}",
+                    did_you_mean(key, contacts) or active)
             continue
         value = number(ctx, value_node, f"normal moment '{key}'")
         if value is not None:

@@ -28,12 +28,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from wbosc.behaviors.format.robot_names import robot_names
 from wbosc.behaviors.format.goal_kinds.constant import ConstantGoal
 from wbosc.behaviors.format.goal_kinds.frame import FrameGoal
 from wbosc.behaviors.format.goal_kinds.object import ObjectGoal
 from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
+from wbosc.behaviors.format.robot_names import robot_names
 from wbosc.behaviors.format.skill import GoalSpec, Skill, StateSpec, TaskSpec
 from wbosc.controller.problems import Problems, Span
 from wbosc.controller.reach import home_configuration, stance_contacts

@@ -64,7 +64,8 @@ def check_names(ctx: Context, key: str, prop: Mapping, node: YNode, value: Any, 
             continue
         if kind_name == "frame":
             if not robot.has_frame(item):
-                ctx.err(item_node, f"{label}: unknown frame '{item}'", unknown_name_hint(item, robot.frame_candidates()))
+                ctx.err(item_node, f"{label}: unknown frame '{item}'",
+                        unknown_name_hint(item, robot.frame_candidates()))
                 bad = True
             result.append(item)
         elif kind_name == "joint":

@@ -1,4 +1,4 @@
-"""Values checked against JSON Schema fragments (the jsonschema package, our wording: behaviors/format/schema_validation.py), each violation reported at its YAML node."""
+"""Values checked against JSON Schema fragments (the jsonschema package, our wording: behaviors/format/schema_validation.py), each violation reported at its YAML node."""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 

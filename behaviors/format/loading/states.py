@@ -1,4 +1,4 @@
-"""One merged state checked and built as a :class:`StateSpec`: contacts, task levels, posture, forces, timeout, transitions."""
+"""One merged state checked and built as a :class:`StateSpec`: contacts, task levels, posture, forces, timeout, transitions."""  # noqa: E501 (docstring: rewrapping would change its text)
 
 from __future__ import annotations
 

@@ -33,7 +33,7 @@ def load_templates(ctx: Context, node: YNode | None) -> None:
     templates = mapping(ctx, node, "templates")
     if templates is None:
         return
-    for name, (key, value) in templates.items.items():
+    for name, (_key, value) in templates.items.items():
         body = mapping(ctx, value, f"template '{name}'")
         if body is not None:
             ctx.templates[name] = body

@@ -145,7 +145,7 @@ class _Session:
 
     def _start_client(self) -> subprocess.Popen:
         """``wbosc teleop --send`` in its own process (the console script's module, this Python)."""
-        log = open(self.out / "teleop.log", "w")  # noqa: SIM115 (closed with the process)
+        log = open(self.out / "teleop.log", "w")  # closed with the process
         return subprocess.Popen(
             [sys.executable, "-m", "wbosc.gui.cli", "teleop", "--connect", endpoint(self.port), "--session",
              self.session, "--target", MARKER, "--interval", str(KEY_INTERVAL), "--send", *KEYS],
@@ -176,7 +176,8 @@ def run(out: Path, quiet: bool = True) -> ExperimentResult:
     figures = _figures(live, metrics)
     plot = _plot(live, out / "fig14.png") if len(live.probe.series) else None
     summary = (f"{figures['teleop_steps_applied']}/{len(KEYS)} keys over zenoh; box displacement error "
-               f"{_fmt(figures['object_pos_err_rms_mm'])} mm rms, y axis {_fmt(figures['object_ori_err_rms_deg'])}° rms, "
+               f"{_fmt(figures['object_pos_err_rms_mm'])} mm rms, "
+               f"y axis {_fmt(figures['object_ori_err_rms_deg'])}° rms, "
                f"squeeze {_fmt(figures['tension_err_rms_n'])} N rms from {figures['tension_goal_n']:g} N (sensed); "
                + ("dropped" if figures["dropped"] else "held"))
     return ExperimentResult("fig14", figures, TARGETS, summary, out, [plot] if plot else [])
@@ -224,7 +225,8 @@ def _plot(live: _Session, path: Path) -> Path:
                                            "Fig. 14: box steered by keyboard, measured in MuJoCo")
     t = s["t"]
     for axis, colour in zip("xyz", ("tab:red", "tab:green", "tab:blue")):
-        ax_p.plot(t, s[f"marker_{axis}"] - s[f"marker_{axis}"][0], color=colour, lw=0.8, ls="--", label=f"marker {axis}")
+        ax_p.plot(t, s[f"marker_{axis}"] - s[f"marker_{axis}"][0], color=colour, lw=0.8, ls="--",
+                  label=f"marker {axis}")
         ax_p.plot(t, s[f"box_{axis}"] - s[f"box_{axis}"][0], color=colour, lw=1.5, label=f"box {axis}")
     ax_p.set_ylabel("displacement (m)")
     ax_p.legend(fontsize=7, ncol=3, loc="upper left")

@@ -41,7 +41,8 @@ def main(only: Sequence[str] | None, out: Path | None, as_json_output: bool, qui
     results = []
     for name in names:
         if not quiet:
-            print(f"{name}: {EXPERIMENTS[name].title} (seed {EXPERIMENTS[name].seed_figure}) …", file=sys.stderr, flush=True)
+            print(f"{name}: {EXPERIMENTS[name].title} (seed {EXPERIMENTS[name].seed_figure}) …",
+                  file=sys.stderr, flush=True)
         start = time.perf_counter()
         result = run_experiment(name, root, quiet=True)
         results.append(result)

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.condition import walk_conditions
 from wbosc.behaviors.format.conditions.infeasible import Infeasible
+from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.headless.plots import save_figure, state_figure
 from wbosc.behaviors.headless.run import HeadlessOptions, HeadlessRun, run_skill
@@ -76,7 +76,8 @@ class _DistanceProbe:
             reference = self.reference.get(group, centre)
             values.update({
                 f"{group}_distance": float(np.linalg.norm(centre - ball) - radii),
-                f"{group}_still": float(np.linalg.norm(reference - ball) - radii) if group in self.reference else np.nan,
+                f"{group}_still": (float(np.linalg.norm(reference - ball) - radii) if group in self.reference
+                                   else np.nan),
                 f"{group}_shift": float(np.linalg.norm(centre - reference)),
                 f"{group}_x": float(ball[0]), f"{group}_y": float(ball[1]), f"{group}_z": float(ball[2]),
             })
@@ -105,8 +106,10 @@ def run(out: Path, quiet: bool = True) -> ExperimentResult:
     plot = _plot(main, probe, figures["safety_distance_m"], out / "fig13.png")
     hand, head = figures["hand"], figures["head"]
     removed = figures["hand_task_removed_after_s"]
-    summary = (f"closest {figures['distance_min_m'] * 1e3:.1f} mm (safety {figures['safety_distance_m'] * 1e3:.0f} mm): "
-               f"hand {hand['distance_min_m'] * 1e3:.1f} mm with the ball at {hand['obstacle_speed_at_pass_mps']:.2f} m/s "
+    summary = (f"closest {figures['distance_min_m'] * 1e3:.1f} mm "
+               f"(safety {figures['safety_distance_m'] * 1e3:.0f} mm): "
+               f"hand {hand['distance_min_m'] * 1e3:.1f} mm "
+               f"with the ball at {hand['obstacle_speed_at_pass_mps']:.2f} m/s "
                f"(held still: {hand['distance_if_held_still_m'] * 1e3:.0f} mm), hand task removed "
                + ("never" if removed is None else f"{removed * 1e3:.0f} ms after κ > {probe.kappa_threshold:g}")
                + f"; head {head['distance_min_m'] * 1e3:.1f} mm at {head['obstacle_speed_at_pass_mps']:.2f} m/s "
@@ -120,7 +123,7 @@ def _figures(main: HeadlessRun, probe: _DistanceProbe) -> dict:
     t = s["t"]
     dt = main.runner.dt
     guards = {}
-    for group, name in GUARDS.items():
+    for group, _name in GUARDS.items():
         distance = s[f"{group}_distance"]
         ball = np.column_stack([s[f"{group}_{axis}"] for axis in "xyz"])
         speed = np.linalg.norm(np.gradient(ball, dt, axis=0), axis=1)
@@ -139,7 +142,8 @@ def _figures(main: HeadlessRun, probe: _DistanceProbe) -> dict:
         raise ValueError(f"{SKILL.name}: the obstacle tasks must share one safety distance, got {sorted(safety)}")
     removal = next((r for r in main.runner.log if r.from_state == HOLD), None)
     by_infeasibility = removal is not None and "infeasible" in removal.cause
-    removed_after = (removal.time - probe.infeasible_at) if by_infeasibility and probe.infeasible_at is not None else None
+    removed_after = ((removal.time - probe.infeasible_at) if by_infeasibility and probe.infeasible_at is not None
+                     else None)
     return {
         "safety_distance_m": float(safety.pop()),
         "distance_min_m": min(g["distance_min_m"] for g in guards.values()),

@@ -77,12 +77,13 @@ def run(out: Path, quiet: bool = True) -> ExperimentResult:
     skill = load_skill(SKILL)
     guarded, unguarded = _ElbowProbe(), _ElbowProbe()
     main = run_skill(skill, HeadlessOptions(skill=SKILL, duration=DURATION, out=out, quiet=quiet), guarded)
-    without = run_skill(without_task(skill, LIMITS), HeadlessOptions(
+    run_skill(without_task(skill, LIMITS), HeadlessOptions(
         skill=SKILL, duration=UNGUARDED_DURATION, out=out / "without_lock", plots=False, quiet=quiet), unguarded)
     figures = _figures(main, guarded, unguarded)
     plot = _plot(main, guarded, unguarded, out / "fig8.png")
     summary = (f"elbow locked at {_s(figures['locked_at_s'])}, margin to its stop ≥ "
-               f"{figures['elbow_margin_min_rad']:.3f} rad (unguarded: {figures['unguarded_elbow_margin_min_rad']:.3f} rad, "
+               f"{figures['elbow_margin_min_rad']:.3f} rad "
+               f"(unguarded: {figures['unguarded_elbow_margin_min_rad']:.3f} rad, "
                f"at the stop); hand {figures['hand_err_final_mm']:.1f} mm from the grip with the elbow locked; "
                f"unlocked at {_s(figures['unlocked_at_s'])} by the new hand command")
     return ExperimentResult("fig8", figures, TARGETS, summary, out, [plot])
@@ -134,7 +135,8 @@ def _plot(main: HeadlessRun, guarded: _ElbowProbe, unguarded: _ElbowProbe, path:
     ax_q.plot(u["t"], u["elbow"], label="elbow without the task", lw=1, ls="--", color="tab:red")
     ax_q.axhline(lower, color="k", lw=1, label="physical stop")
     locked = g["locked"] > 0.5
-    ax_q.fill_between(g["t"], lower, g["elbow"].max(), where=locked, color="tab:purple", alpha=0.12, label="elbow locked")
+    ax_q.fill_between(g["t"], lower, g["elbow"].max(), where=locked, color="tab:purple", alpha=0.12,
+                      label="elbow locked")
     ax_q.set_ylabel("elbow angle (rad)")
     ax_q.legend(fontsize=7, loc="upper right")
     ax_e.semilogy(g["t"], np.maximum(g["hand_err"] * 1e3, 1e-3), label="hand to goal (joint-limit task)", lw=1.5)

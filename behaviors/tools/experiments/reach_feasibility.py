@@ -148,7 +148,8 @@ def result_of(main: HeadlessRun, probe: ReachProbe) -> ExperimentResult:
     plot = _plot(main, probe, out / "fig10.png")
     u = figures["uncontrollable_direction"]
     summary = (f"κ {figures['kappa_start']:.1f} at the start, past {figures['kappa_threshold']:g} at "
-               f"{_s(figures['infeasible_at_s'])} with {', '.join(figures['joints_locked_at_infeasible']) or 'no joint'} "
+               f"{_s(figures['infeasible_at_s'])} "
+               f"with {', '.join(figures['joints_locked_at_infeasible']) or 'no joint'} "
                f"locked; reported infeasible: {'yes' if figures['reported_infeasible'] else 'no'}; uncontrollable "
                f"direction {_vector(u)} at {_deg(figures['uncontrollable_to_object_deg'])} of the ball, hand "
                f"{figures['hand_distance_at_infeasible_m'] * 1e3:.0f} mm short of it; "

@@ -24,7 +24,7 @@ class Experiment:
     run: Callable[[Path, bool], ExperimentResult]
 
     @classmethod
-    def of(cls, name: str, module: ModuleType) -> "Experiment":
+    def of(cls, name: str, module: ModuleType) -> Experiment:
         skill = Path(module.SKILL)
         return cls(name, module.SEED_FIGURE, module.TITLE, module.SEED_RESULT,
                    str(skill.relative_to(SKILLS_DIR.parent)), module.run)

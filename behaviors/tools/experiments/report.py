@@ -35,8 +35,8 @@ def summary_table(results: Sequence[ExperimentResult]) -> list[str]:
         ours = result.summary if result.available else result.reason
         if result.error:
             ours = result.error
-        lines.append(f"| {result.name}: {experiment.title} | {experiment.seed_figure} | {_cell(experiment.seed_result)} "
-                     f"| {_cell(ours)} | **{verdict(result)}** |")
+        lines.append(f"| {result.name}: {experiment.title} | {experiment.seed_figure} "
+                     f"| {_cell(experiment.seed_result)} | {_cell(ours)} | **{verdict(result)}** |")
     return lines
 
 
