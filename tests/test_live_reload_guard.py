@@ -10,8 +10,9 @@ from live_helpers import DEMO_SKILL, attach_probe, free_port, new_session, start
 
 SECRET = "root:x:0:0:root:/root:/bin/bash"
 BUDGET = 2.0  # CPU s: the engine's --reload-budget here (the demo skill takes 0.02 s, 0.8 s the first time)
-#: ~200 KB of YAML: 5.6 CPU s to validate (well over BUDGET)
-HUGE = DEMO_SKILL + "padding:\n" + "".join(f"  entry_{i}: {{a: 1, b: [1, 2, 3]}}\n" for i in range(6_000))
+#: ~1 MB of YAML, just under the reader's 1 MiB limit: 6.9 CPU s to validate on a fast core (3.5x
+#: BUDGET; 200 KB took 5.6 s on a slow, loaded machine but only 1.5 s on a fast one)
+HUGE = DEMO_SKILL + "padding:\n" + "".join(f"  entry_{i}: {{a: 1, b: [1, 2, 3]}}\n" for i in range(28_000))
 
 
 @pytest.fixture(scope="module")

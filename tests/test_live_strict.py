@@ -126,17 +126,27 @@ session.close()
 """
 
 
-def test_a_flood_of_unique_event_names_is_bounded(engine):
-    process, probe, port, session = engine
-    assert probe.answer(_send(probe, {"op": "force_transition", "to": "stand"}))["kind"] == "ack"  # clear the events
-    before, rss_before = probe.wait_telemetry(lambda m: m["events_pending"] == 0), rss_mb(process.popen.pid)
+def _flood(port: int, session: str, tag: str) -> int:
+    """Flood the engine with unique event names for FLOOD_SECONDS; the number sent."""
     flood = Process([sys.executable, "-c",
-                     EVENT_FLOOD.format(port=port, session=session, seconds=FLOOD_SECONDS, tag="e")])
+                     EVENT_FLOOD.format(port=port, session=session, seconds=FLOOD_SECONDS, tag=tag)])
     try:
         flood.wait_line("flooding", 30.0)
-        sent = int(flood.wait_line("sent", 30.0 + FLOOD_SECONDS).split()[1])
+        return int(flood.wait_line("sent", 30.0 + FLOOD_SECONDS).split()[1])
     finally:
         flood.stop()
+
+
+def test_a_flood_of_unique_event_names_is_bounded(engine):
+    process, probe, port, session = engine
+    # a first flood warms the engine's buffers up (zenoh's, the allocator's): measured here, the
+    # engine's RSS grows ~20-25 MB in the first flood that it reads at full speed, then < 5 MB a flood
+    _flood(port, session, "w")
+    # a good command just after a flood is answered at once: the flood's rejections are answered
+    # at their own rate, they do not use up the answers of good commands
+    assert probe.answer(_send(probe, {"op": "force_transition", "to": "stand"}))["kind"] == "ack"
+    before, rss_before = probe.wait_telemetry(lambda m: m["events_pending"] == 0), rss_mb(process.popen.pid)
+    sent = _flood(port, session, "e")
     after = probe.wait_telemetry(lambda m: True)
     grown = rss_mb(process.popen.pid) - rss_before
     acks = sum(e["kind"] == "ack" and e.get("id", "").startswith("e") and e["id"][1:].isdigit() for e in probe.events)
@@ -148,9 +158,8 @@ def test_a_flood_of_unique_event_names_is_bounded(engine):
     assert after["rejected"] - before["rejected"] > MAX_PENDING_EVENTS
     refusal = next(e for e in probe.events if e["kind"] == "rejected" and "distinct events" in e["message"])
     assert f"already holds {MAX_PENDING_EVENTS} distinct events" in refusal["message"]
-    # a loose guard against a leak of kilobytes per message (the count above is the exact check: on a
-    # loaded 2-core machine the engine reads only a few thousand of the names, which unbounded would
-    # have held in about 2 MB, within the noise of the allocator's warm-up)
-    assert grown < 20.0, f"engine RSS grew {grown:.1f} MB during the flood"
+    # a loose guard against a leak per message (the count above is the exact check): a fast core reads
+    # ~60,000 names in a flood, which a leak of 200 bytes each would grow by 12 MB
+    assert grown < 10.0, f"engine RSS grew {grown:.1f} MB during the flood"
     assert process.alive() and after["safety"] is None
 

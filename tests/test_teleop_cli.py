@@ -45,10 +45,16 @@ def test_interval_spaces_the_keys_on_the_engine_clock(engine):
     seen = len(probe.telemetry)
     result = _teleop(port, session, "--interval", "0.3", "--send", "J", "J", "J")
     assert result.returncode == 0, result.stderr
-    stream = [(m["time"], m["objects"]["target"]["pos"][1]) for m in probe.telemetry[seen:]]
-    moves = [t for (t, y), (_, y_before) in zip(stream[1:], stream) if y != y_before]
-    assert len(moves) == 3
-    assert min(np.diff(moves)) > 0.27  # 0.3 s of engine time apart (telemetry every 20 ms)
+
+    def moves() -> list[float]:
+        """Engine times at which telemetry shows the target moved (since the keys were sent)."""
+        stream = [(m["time"], m["objects"]["target"]["pos"][1]) for m in probe.telemetry[seen:]]
+        return [t for (t, y), (_, y_before) in zip(stream[1:], stream) if y != y_before]
+
+    # the last key's move reaches telemetry a tick or so after the teleop command has exited
+    assert wait_until(lambda: len(moves()) >= 3, 10.0), moves()
+    assert len(moves()) == 3
+    assert min(np.diff(moves())) > 0.27  # 0.3 s of engine time apart (telemetry every 20 ms)
 
 
 def test_yaw_keys_rotate_the_object(engine):

@@ -5,8 +5,10 @@ thread encodes them (:func:`wbosc.behaviors.live.protocol.encode`) and puts them
 declared with drop congestion control. A stalled or stopped subscriber therefore costs the engine
 dropped samples, never a blocked tick (zenoh's ``BLOCK`` would wait for it). Telemetry keeps only
 the newest snapshot (an older one waiting is replaced); events wait in a bounded queue and the
-excess is dropped and counted, as are events beyond :data:`EVENT_RATE` per second (a flood of
-bad inputs is answered at that rate; each is still counted as rejected).
+excess is dropped and counted, as are events beyond :data:`EVENT_RATE` per second of each class:
+rejections (a flood of bad inputs is answered at that rate; each is still counted as rejected)
+and everything else (acknowledgements, state changes, errors), so that a flood of rejections
+never costs an operator the answer to a good command sent just after it.
 """
 
 from __future__ import annotations
@@ -26,6 +28,24 @@ EVENT_RATE = 500.0
 Put = Callable[[bytes], None]
 
 
+class TokenBucket:
+    """At most ``rate`` takes per second, in bursts of at most ``rate``."""
+
+    def __init__(self, rate: float) -> None:
+        self._rate = rate
+        self._tokens, self._refilled = rate, time.monotonic()
+
+    def take(self) -> bool:
+        """One token if there is one (True), else False."""
+        now = time.monotonic()
+        self._tokens = min(self._rate, self._tokens + (now - self._refilled) * self._rate)
+        self._refilled = now
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
+
+
 class Outbox:
     """Hands messages from any thread to one publishing thread; never blocks the caller."""
 
@@ -37,7 +57,7 @@ class Outbox:
         self._wake = threading.Event()
         self._stopping = threading.Event()
         self._lock = threading.Lock()
-        self._tokens, self._refilled = EVENT_RATE, time.monotonic()
+        self._rejections, self._others = TokenBucket(EVENT_RATE), TokenBucket(EVENT_RATE)
         self.dropped = 0  # events dropped because the queue was full
         self.failed = 0  # messages that could not be encoded or put
         self._thread: threading.Thread | None = None
@@ -48,15 +68,13 @@ class Outbox:
         self._wake.set()
 
     def event(self, message: dict[str, Any]) -> None:
-        """Queue an EVENT for publication, or drop and count it when the queue is full."""
+        """Queue an EVENT for publication, or drop and count it when the queue is full or its
+        class (rejections, the rest) is over its rate."""
         with self._lock:
-            now = time.monotonic()
-            self._tokens = min(EVENT_RATE, self._tokens + (now - self._refilled) * EVENT_RATE)
-            self._refilled = now
-            if len(self._events) >= self._capacity or self._tokens < 1.0:
+            bucket = self._rejections if message.get("kind") == "rejected" else self._others
+            if len(self._events) >= self._capacity or not bucket.take():
                 self.dropped += 1
                 return
-            self._tokens -= 1.0
             self._events.append(message)
         self._wake.set()
 
