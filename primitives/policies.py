@@ -116,12 +116,18 @@ def pd_motion(kp: np.ndarray, kd: np.ndarray, error: np.ndarray, jacobian: np.nd
     return velocity_error, reference
 
 
+def critical_damping(kp: float | np.ndarray) -> float | np.ndarray:
+    """The default ``kd`` of a ``kp``: ``2 sqrt(kp)``, critical damping of the unit-mass task
+    dynamics that Eq 41 produces (the one home of this default: policies, the skill loader and
+    the gain saver all take it from here)."""
+    return 2.0 * np.sqrt(kp)
+
+
 class PDPolicy(GainPolicy):
     """Proportional-derivative motion policy with optional velocity saturation.
 
-    ``kd`` defaults to ``2 sqrt(kp)`` (critical damping of the unit-mass task dynamics that
-    Eq 41 produces). The gains and the cap are arrays written in place (``InPlaceArray``): a
-    primitive's task table may hold views of them.
+    ``kd`` defaults to ``critical_damping(kp)``. The gains and the cap are arrays written in place
+    (``InPlaceArray``): a primitive's task table may hold views of them.
     """
 
     GAINS = ("kp", "kd")
@@ -134,7 +140,7 @@ class PDPolicy(GainPolicy):
                  max_velocity: float | None = None) -> None:
         self.dim = dim
         self.kp = _as_gain(kp, dim, "kp")
-        self.kd = _as_gain(2.0 * np.sqrt(self.kp) if kd is None else kd, dim, "kd")
+        self.kd = _as_gain(critical_damping(self.kp) if kd is None else kd, dim, "kd")
         self.max_velocity = max_velocity
 
     @property
@@ -189,7 +195,7 @@ class RepulsionPolicy(GainPolicy):
 
     def __init__(self, kp: float, kd: float | None, safety_distance: float, influence_distance: float) -> None:
         self.kp = _as_gain(kp, 1, "kp")
-        self.kd = _as_gain(2.0 * np.sqrt(self.kp) if kd is None else kd, 1, "kd")
+        self.kd = _as_gain(critical_damping(self.kp) if kd is None else kd, 1, "kd")
         if not influence_distance > safety_distance:
             raise ValueError(f"influence_distance ({influence_distance}) must exceed "
                              f"safety_distance ({safety_distance})")

@@ -1,20 +1,14 @@
-"""Shared test helper: the installed ``wbosc`` console script."""
+"""Shared test helper: the ``wbosc`` command line, run through this interpreter.
+
+Tests run the CLI as ``python -m wbosc.gui.cli`` (the module the ``wbosc`` console script calls),
+so they never depend on where pip put the script or on ``PATH``; ``test_skill_cli.py`` checks the
+installed script itself once.
+"""
 
 from __future__ import annotations
 
-import shutil
 import sys
-from pathlib import Path
 
-import pytest
+#: The argv prefix that runs ``wbosc`` with this interpreter.
+WBOSC = (sys.executable, "-m", "wbosc.gui.cli")
 
-
-def wbosc_executable() -> str:
-    """Path of the ``wbosc`` script next to this Python, or on PATH; skip the test without it."""
-    candidate = Path(sys.executable).parent / "wbosc"
-    if candidate.is_file():
-        return str(candidate)
-    found = shutil.which("wbosc")
-    if found is None:
-        pytest.skip("the wbosc console script is not installed (pip install -e .)")
-    return found

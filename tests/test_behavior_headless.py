@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.robot_names import robot_names
@@ -114,7 +114,7 @@ class Run:
 
 def _run(skill: Path, out: Path, *extra: str) -> Run:
     result = subprocess.run(
-        [wbosc_executable(), "run", str(skill), "--headless", "--out", str(out), "--quiet", *extra],
+        [*WBOSC, "run", str(skill), "--headless", "--out", str(out), "--quiet", *extra],
         capture_output=True, text=True, timeout=300, cwd=REPO, env=ENV,
     )
     return Run(skill, out, result.returncode, result.stdout, result.stderr)

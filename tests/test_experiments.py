@@ -11,7 +11,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 
 from wbosc.behaviors.tools.experiments import command, four_contacts
 from wbosc.behaviors.tools.experiments.names import EXPERIMENT_NAMES
@@ -20,7 +20,7 @@ from wbosc.behaviors.tools.experiments.result import Target
 
 
 def _experiments(*args: str) -> subprocess.CompletedProcess:
-    result = subprocess.run([wbosc_executable(), "experiments", *args], capture_output=True, text=True, timeout=600,
+    result = subprocess.run([*WBOSC, "experiments", *args], capture_output=True, text=True, timeout=600,
                             env={**os.environ, "PYTHONWARNINGS": "ignore"})
     assert "Traceback" not in result.stdout + result.stderr, result.stderr
     return result

@@ -11,7 +11,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.tools.four_contacts_bench import SKILL, TABLE, measured_skill, table_motion
@@ -36,6 +36,6 @@ def test_the_stroke_replaces_the_skills_and_reports_its_peak_acceleration() -> N
 
 @pytest.mark.parametrize("arguments", [["--amplitude", "0.03"], ["--frequency", "-1", "--scenario", "four-contacts"]])
 def test_the_stroke_options_are_checked(arguments: list[str]) -> None:
-    run = subprocess.run([wbosc_executable(), "bench", *arguments], capture_output=True, text=True, timeout=120)
+    run = subprocess.run([*WBOSC, "bench", *arguments], capture_output=True, text=True, timeout=120)
     assert run.returncode == 2
     assert "four-contacts scenario only" in run.stderr or "expected a positive finite number" in run.stderr

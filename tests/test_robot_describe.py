@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 from urdf_samples import biped_urdf, write_biped
 
 from wbosc.controller.robot_description import ROBOTS_DIR, load_robot
@@ -22,7 +22,7 @@ from wbosc.controller.robot_report import describe_robot
 
 
 def test_describe_json_gives_what_a_skill_writer_needs() -> None:
-    run = subprocess.run([wbosc_executable(), "describe", "g1", "--json"], capture_output=True, text=True, timeout=300)
+    run = subprocess.run([*WBOSC, "describe", "g1", "--json"], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     report = json.loads(run.stdout)
     assert report["ok"] is True and report["problems"] == []
@@ -40,7 +40,7 @@ def test_describe_json_gives_what_a_skill_writer_needs() -> None:
     assert robot["contacts"]["left_hand"]["type"] == "point"
     gaze = robot["gaze"]  # the G1's camera looks 48 degrees down
     assert gaze["frame"] == "head" and np.degrees(np.arcsin(-gaze["home_direction"][2])) == pytest.approx(47.6, abs=0.5)
-    text = subprocess.run([wbosc_executable(), "describe", "g1"], capture_output=True, text=True, timeout=300)
+    text = subprocess.run([*WBOSC, "describe", "g1"], capture_output=True, text=True, timeout=300)
     assert text.returncode == 0 and "frames (home" in text.stdout and "left_knee_joint" in text.stdout
     assert "gaze: frame head" in text.stdout
 
@@ -115,12 +115,12 @@ def test_a_degenerate_inertia_is_reported_at_its_urdf_line(tmp_path: Path) -> No
 
 def test_validate_robot_prints_the_problems_and_fails(tmp_path: Path) -> None:
     path, line = broken_g1(tmp_path, "    size: [0.17, 0.05]", "    size: [0.30, 0.05]")
-    run = subprocess.run([wbosc_executable(), "validate", "--robot", str(path)], capture_output=True, text=True,
+    run = subprocess.run([*WBOSC, "validate", "--robot", str(path)], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 1
     assert run.stderr.startswith(f"{path}:{line}:5: error: contacts.left_foot.size: the sole rectangle reaches"), \
         run.stderr
-    good = subprocess.run([wbosc_executable(), "validate", "--robot", "talos"], capture_output=True, text=True,
+    good = subprocess.run([*WBOSC, "validate", "--robot", "talos"], capture_output=True, text=True,
                           timeout=300)
     assert good.returncode == 0 and good.stdout == "talos: ok\n", good.stderr
 

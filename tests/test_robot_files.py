@@ -19,7 +19,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 from robot_states import random_state
 from urdf_samples import reach_skill
 
@@ -151,12 +151,12 @@ def test_a_skill_names_its_robot_relative_to_itself(user_folder: Path, tmp_path:
 
 
 def test_bench_runs_on_a_robot_file(user_folder: Path) -> None:
-    run = subprocess.run([wbosc_executable(), "bench", "--robot", str(user_folder / "robots" / "my_g1.yaml"),
+    run = subprocess.run([*WBOSC, "bench", "--robot", str(user_folder / "robots" / "my_g1.yaml"),
                           "--duration", "0.3", "--json"], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert result["fell"] is False and result["sim_time_s"] == pytest.approx(0.3)
-    unknown = subprocess.run([wbosc_executable(), "bench", "--robot", "g2", "--duration", "0.1"],
+    unknown = subprocess.run([*WBOSC, "bench", "--robot", "g2", "--duration", "0.1"],
                              capture_output=True, text=True, timeout=120)
     assert unknown.returncode == 2 and "unknown robot 'g2'" in unknown.stderr
 

@@ -1,4 +1,5 @@
-"""`wbosc validate` and `wbosc schema` as a user runs them: the installed console script."""
+"""`wbosc validate` and `wbosc schema` as a user runs them (through this interpreter), and the
+installed ``wbosc`` console script itself."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 
 from wbosc.behaviors.cli import COMMANDS, main
 
@@ -19,11 +20,22 @@ SKILLS = sorted(str(p) for p in (REPO / "yaml_skills").glob("*.yaml"))
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     result = subprocess.run(
-        [wbosc_executable(), *args], capture_output=True, text=True, timeout=120, cwd=cwd,
+        [*WBOSC, *args], capture_output=True, text=True, timeout=120, cwd=cwd,
         env={**os.environ, "PYTHONWARNINGS": "ignore"},
     )
     assert "Traceback" not in result.stdout + result.stderr, result.stdout + result.stderr
     return result
+
+
+def test_console_script_is_installed_and_runs_the_cli() -> None:
+    """``pip install -e .`` (``make install``) puts a ``wbosc`` script beside this interpreter that
+    runs the same CLI as ``python -m wbosc.gui.cli`` (what every other test calls)."""
+    script = Path(sys.executable).parent / "wbosc"
+    assert script.is_file(), f"{script} is missing: the package is not installed (make install)"
+    installed = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=120)
+    assert installed.returncode == 0, installed.stderr
+    assert installed.stdout == run("--help").stdout
+    assert "validate" in installed.stdout and "run" in installed.stdout
 
 
 def test_validate_shipped_skills_ok() -> None:

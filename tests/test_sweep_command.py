@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-from console import wbosc_executable
+from console import WBOSC
 from standing_skills import standing_skill
 
 SKILL = standing_skill("short_stand", after=0.3) + """\
@@ -55,7 +55,7 @@ ENV = {**os.environ, "PYTHONWARNINGS": "ignore", "OMP_NUM_THREADS": "1", "OPENBL
 
 
 def _sweep(folder: Path, out: Path, *extra: str, env: dict | None = None) -> dict:
-    result = subprocess.run([wbosc_executable(), "sweep", str(folder / "push.yaml"), "--out", str(out), "--json",
+    result = subprocess.run([*WBOSC, "sweep", str(folder / "push.yaml"), "--out", str(out), "--json",
                              *extra], capture_output=True, text=True, timeout=900, env=env or ENV)
     assert "Traceback" not in result.stderr, result.stderr
     assert result.returncode == 1, result.stderr  # some cases failed

@@ -42,6 +42,7 @@ from wbosc.behaviors.format.skill import Skill, TaskSpec
 from wbosc.behaviors.runtime.state_runtime import spec_gains
 from wbosc.controller.problems import Problems, Span
 from wbosc.controller.yaml_source import YMap, YNode, YSeq, read_yaml
+from wbosc.primitives.policies import critical_damping
 
 SIGNIFICANT_DIGITS = 6
 _LINE_BREAK = re.compile(r"\r\n|[\r\n\x85\u2028\u2029]")  # what PyYAML counts as a line break
@@ -118,7 +119,7 @@ def _wanted(spec: TaskSpec, tuned: TunedGains) -> dict[str, np.ndarray]:
     if tuned.kp is not None and not np.allclose(tuned.kp, spec.kp):
         wanted["kp"] = tuned.kp
     if tuned.kd is not None:
-        kd_in_file = spec.kd if "kd" in spec.locations else 2.0 * np.sqrt(wanted.get("kp", spec.kp))
+        kd_in_file = spec.kd if "kd" in spec.locations else critical_damping(wanted.get("kp", spec.kp))
         if not np.allclose(tuned.kd, kd_in_file, rtol=1e-6):
             wanted["kd"] = tuned.kd
     configured = spec_gains(spec, ("ki", "kv"))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -20,6 +19,7 @@ from wbosc.behaviors.format.loading.templates import Draft
 from wbosc.behaviors.format.skill import TaskSpec
 from wbosc.controller.problems import one_of, unknown_name_hint
 from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind
+from wbosc.primitives.policies import critical_damping
 
 
 def task(ctx: Context, draft: Draft, priority: int, where: str, posture: bool = False) -> TaskSpec | None:
@@ -80,7 +80,7 @@ def task(ctx: Context, draft: Draft, priority: int, where: str, posture: bool = 
     if kp is None or (kd is None and "kd" in items):
         config_ok = False
     if kd is None and kp is not None:
-        kd = tuple(2.0 * math.sqrt(k) for k in kp) if isinstance(kp, tuple) else 2.0 * math.sqrt(kp)
+        kd = tuple(float(critical_damping(k)) for k in kp) if isinstance(kp, tuple) else float(critical_damping(kp))
 
     goal = None
     if node_of("goal") is not None:
