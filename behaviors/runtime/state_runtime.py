@@ -29,7 +29,6 @@ from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.posture_task import PostureTask
-from wbosc.primitives.trajectories import Ramp
 
 #: How a state takes over a task it keeps from the state before: as it is (a transition) or as a
 #: copy (a reload, which must leave the running state untouched until it is swapped in).
@@ -280,7 +279,7 @@ class ActiveState:
         if "kd" in live.policy.GAINS:  # a motion task: a ramp from the goal's present sample
             start, velocity, acceleration = (track.sample(time_in_state) if track is not None else
                                              (live.goal_vector(), None, None))
-            ramp = Ramp(start, vector, ramp_duration(live, start, vector), velocity, acceleration)
+            ramp = live.goal_ramp(start, vector, ramp_duration(live, start, vector), velocity, acceleration)
             self.tracks[name] = GoalTrack(lambda t, r=ramp, t0=time_in_state: r.sample(t - t0), True,
                                           time_in_state + ramp.duration)
             self.context.goals_settle_at[name] = time_in_state + ramp.duration
