@@ -29,7 +29,7 @@ import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numba import njit, uint64
@@ -295,7 +295,9 @@ class TorqueCommand:
         self.plan = plan  # feasibility of the requested internal forces (Eq 18-30)
         self._friction = friction
         #: (geometry, sensed wrenches (k, 6), friction) the estimates of what the plant sensed come from
-        self.sensed_arrays = None if sensed_wrenches is None else (geometry, sensed_wrenches, friction)
+        #: (sensed wrenches are only given with the geometry of their contacts)
+        self.sensed_arrays = None if sensed_wrenches is None else (cast(ContactGeometry, geometry), sensed_wrenches,
+                                                                   friction)
 
     @cached_property
     def raw_torques(self) -> np.ndarray:
@@ -529,12 +531,12 @@ class WholeBodyController:
         """
         robot = self.robot
         stacked = levels if isinstance(levels, LevelStack) else None
-        level_list = stacked.levels if stacked is not None else levels
+        level_list = stacked.levels if stacked is not None else cast("list[TaskLevel]", levels)
         contact = self._contact_set(tuple(contact_names))
         layout, geometry = contact.layout, contact.geometry
         one_sided = stacked is None and any([level.one_sided for level in level_list])  # a stack has none
         selected = initial_selection(level_list) if one_sided else None  # the active set of one-sided rows
-        active = enforced_levels(level_list, selected) if one_sided else level_list
+        active = enforced_levels(level_list, cast("list[np.ndarray | None]", selected)) if one_sided else level_list
         solve = self._solve(contact, active, stacked)
         stack = stacked.work if stacked is not None else self._stacked(solve, active)
         flags = SOLVE | BUILD_ROWS  # rows at the geometry of the model tick (a servo tick keeps it)
@@ -581,6 +583,7 @@ class WholeBodyController:
         solve.stamp = self._model_ticks
         flags &= ~(GATHER | CONTACT_OPERATORS)  # what follows solves again with this tick's contact operators
         if one_sided:
+            assert selected is not None  # chosen above when one_sided
             operators = contact.work.views[ContactWork]
             for _ in range(bound_rows(level_list)):  # rows are only added: bounded by their number
                 acceleration = operators.Psi_u @ solve.work.views[TickResult].raw_torques + operators.free_acceleration
@@ -607,6 +610,7 @@ class WholeBodyController:
                 self.planner.check_applied(geometry, plan, result.field("codes"))
         diagnostics = None
         if one_sided:
+            assert selected is not None  # chosen above when one_sided
             solved = level_results(active, *_recursion_outputs(result))
             band = self._band(contact, level_list) if has_free_rows(selected) else None
             diagnostics = self._diagnostics(level_list, selected, solved, band)

@@ -60,7 +60,8 @@ def placement_table(data: pin.Data) -> np.ndarray | None:
         if (address(placement.rotation) != start + 8 * SE3_DOUBLES * i or placement.rotation.strides != (8, 24)
                 or address(placement.translation) != start + 8 * (SE3_DOUBLES * i + 9)):
             return None
-    table = np.frombuffer((ctypes.c_double * (SE3_DOUBLES * count)).from_address(start), dtype=np.float64)
+    table = np.frombuffer((ctypes.c_double * (SE3_DOUBLES * count)).from_address(start),  # type: ignore[call-overload]  # a ctypes array is a buffer; typeshed's Array does not say so
+                          dtype=np.float64)
     table = table.reshape(count, SE3_DOUBLES)
     table.flags.writeable = False
     for i in range(count):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -49,7 +50,7 @@ def readable_mesh(path: Path) -> Path:
     import trimesh  # noqa: PLC0415 (only robots with such meshes need it)
 
     try:
-        mesh = trimesh.load(str(path), force="mesh")
+        mesh = cast("trimesh.Trimesh", trimesh.load(str(path), force="mesh"))  # force="mesh": one Trimesh
         if path.suffix.lower() == ".dae":
             mesh.apply_transform(_collada_frame(path))
     except Exception as exc:  # a broken or unsupported file: name it

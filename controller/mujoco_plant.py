@@ -181,6 +181,7 @@ def _replace_with_sole_box(spec: mujoco.MjSpec, robot: RobotDescription, contact
         for geom in list(link.geoms):
             if geom.contype or geom.conaffinity:  # collision geoms only; visuals stay
                 spec.delete(geom)
+    assert contact.size is not None  # sole boxes are flat contacts only, and a flat contact has a size
     thickness = SOLE_BOX_THICKNESS
     body.add_geom(
         name=f"{contact.name}_sole_box",
@@ -489,14 +490,14 @@ class MujocoPlant:
         """
         if len(bodies) == 0 and len(points) == 0:  # a state without contacts (in flight)
             return np.zeros((0, 6))
-        points = np.ascontiguousarray(points, dtype=float)
-        if points.shape != (len(bodies), 3):
-            raise ValueError(f"contact_wrenches: need one 3D point per body, got shape {points.shape}")
+        at = np.ascontiguousarray(points, dtype=float)
+        if at.shape != (len(bodies), 3):
+            raise ValueError(f"contact_wrenches: need one 3D point per body, got shape {at.shape}")
         key = tuple(bodies)
         ids = self._body_ids.get(key)
         if ids is None:
             ids = self._body_ids[key] = np.array([self.link_body(name)[0] for name in bodies], dtype=np.int64)
-        return link_contact_wrenches(self.model, self.data, ids, points)
+        return link_contact_wrenches(self.model, self.data, ids, at)
 
     def export_model(self, path: str | Path) -> dict[str, list[int]]:
         """Save the compiled simulation (MuJoCo's binary ``.mjb``) to ``path`` and say where each

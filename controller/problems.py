@@ -74,9 +74,9 @@ class RankedNames(tuple):
     groups: tuple[tuple[str, ...], ...]
 
     def __new__(cls, *groups: Iterable[str]) -> RankedNames:
-        groups = tuple(tuple(group) for group in groups)
-        names = super().__new__(cls, dict.fromkeys(name for group in groups for name in group))
-        names.groups = groups
+        ranked = tuple(tuple(group) for group in groups)
+        names = super().__new__(cls, dict.fromkeys(name for group in ranked for name in group))
+        names.groups = ranked
         return names
 
 

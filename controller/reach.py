@@ -338,6 +338,7 @@ class ReachModel:
         first), balance kept, and the closest balanced configuration it passed through."""
         if best.distance <= tolerance or not len(self.chain):
             return best
+        assert self._edges is not None  # samples exist (callers return early when empty): the support has an area
         starts: list[int] = []
         for index in nearest:  # spread the starts over stance configurations
             if self.sample_stance[index] not in {self.sample_stance[s] for s in starts}:
@@ -482,10 +483,10 @@ def load_or_build(description: RobotDescription, model: pin.Model, q_home: np.nd
     else:
         positions, rotations, stances, angles = sample_frame(model, data, configurations, fid, chain, edges,
                                                              np.random.default_rng(0))
-    arrays = {"positions": positions, "rotations": rotations, "configurations": configurations,
+    arrays: dict[str, np.ndarray] = {"positions": positions, "rotations": rotations, "configurations": configurations,
               "sample_stance": stances, "chain": chain, "chain_values": angles}
     _write(path, arrays)
-    return ReachModel(frame, stance, **arrays, held=held, support=support, model=model)
+    return ReachModel(frame, stance, **arrays, held=held, support=support, model=model)  # type: ignore[arg-type]  # keys: the array fields (_ARRAYS), never origin
 
 
 def _stances(description: RobotDescription, model: pin.Model, q_home: np.ndarray, stance: tuple[str, ...],
@@ -521,7 +522,7 @@ def _write(path: Path, arrays: dict[str, np.ndarray]) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp.npz")
-        np.savez(partial, **arrays)
+        np.savez(partial, **arrays)  # type: ignore[arg-type]  # the keys are array names (_ARRAYS), never allow_pickle
         os.replace(partial, path)
     except OSError:  # a read-only cache: the model lives in memory only
         pass

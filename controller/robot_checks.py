@@ -219,6 +219,7 @@ def _sole_findings(robot: RobotDescription, contact: ContactSurface, centre: np.
         return findings
     bottom = local[local[:, 2] < local[:, 2].min() + SOLE_TOLERANCE]
     low, high = bottom[:, :2].min(axis=0), bottom[:, :2].max(axis=0)
+    assert contact.size is not None  # a flat contact (the caller's test), which has a size
     half = 0.5 * contact.size
     beyond = float(max(np.max(low - (-half)), np.max(half - high), 0.0))
     where, key = _at(robot, "contacts", contact.name, "size")
@@ -241,6 +242,7 @@ def balance_findings(robot: RobotDescription, plant: MujocoPlant, model: RobotMo
     for contact in robot.contacts.values():
         if contact.kind == "flat" and plant.link_body(contact.body)[0] in feet:
             centre, rotation = _contact_pose(plant, contact)
+            assert contact.size is not None  # flat contacts have a size
             half = 0.5 * contact.size
             corners += [centre + rotation @ np.array([x * half[0], y * half[1], 0.0]) for x in (-1, 1) for y in (-1, 1)]
     if len(corners) < 3:

@@ -46,6 +46,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TypeGuard
 from urllib.parse import unquote
 
 import numpy as np
@@ -316,7 +317,7 @@ def _vector(raw: object, size: int, where: str) -> np.ndarray:
     return values
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 

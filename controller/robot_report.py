@@ -87,8 +87,10 @@ def _summary(robot: RobotDescription, plant: MujocoPlant, model: RobotModel) -> 
     contacts = {}
     for name, contact in robot.contacts.items():
         placement = model.frame_placement(f"contact:{name}")
-        entry = {"body": contact.body, "type": contact.kind, "center": _rounded(placement.translation)}
+        entry: dict[str, object] = {"body": contact.body, "type": contact.kind,
+                                    "center": _rounded(placement.translation)}
         if contact.kind == "flat":
+            assert contact.size is not None  # flat contacts have a size
             entry |= {"size": _rounded(contact.size), "normal": _rounded(placement.rotation[:, 2]),
                       "sole_box": contact.sole_box}
         contacts[name] = entry

@@ -24,6 +24,7 @@ import copy
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import overload
 
 import numpy as np
 import pinocchio as pin
@@ -142,6 +143,10 @@ class UrdfDocument:
             raise RobotDescriptionError(f"{self.position(element)}: <{element.tag}> without a name")
         return name
 
+    @overload
+    def _number(self, element: etree._Element, attribute: str, default: float) -> float: ...
+    @overload
+    def _number(self, element: etree._Element, attribute: str, default: None = None) -> float | None: ...
     def _number(self, element: etree._Element, attribute: str, default: float | None = None) -> float | None:
         raw = element.get(attribute)
         if raw is None:

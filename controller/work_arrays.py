@@ -80,7 +80,7 @@ class WorkArrays:
                 buffer = self.floats if kind is float else self.ints
                 start = int(table[index, 0])
                 views.append(buffer[start : start + int(np.prod(shape))].reshape(shape))
-            self.views[record] = record(*views)
+            self.views[record] = record(*views)  # type: ignore[call-overload]  # a NamedTuple class, not typing.NamedTuple
 
         #: what compiled code takes: ``(floats, ints, table)``
         self.arrays = (self.floats, self.ints, self.table)

@@ -126,7 +126,7 @@ class _GuardedLoader(Reader, Scanner, Parser, Composer, SafeConstructor, Resolve
         self._depth = 0
         self._aliases = 0
 
-    def compose_node(self, parent, index):  # type: ignore[override]
+    def compose_node(self, parent, index):
         if self.check_event(AliasEvent):
             self._aliases += 1
             if self._aliases > MAX_ALIASES:
@@ -223,8 +223,8 @@ class _Builder:
                 continue
             result.items[key_node.value] = (key, self.build(value_node))
         for source in merged:  # YAML merge keys: explicit keys win, earlier sources win
-            for key, entry in source.items.items():
-                result.items.setdefault(key, entry)
+            for name, entry in source.items.items():
+                result.items.setdefault(name, entry)
         return result
 
     def merge_sources(self, node: Node) -> list[YMap]:

@@ -138,7 +138,8 @@ class ActionPrimitive:
         shapes = [("+".join(task.name for task in level), sum(task.dim for task in level), level[0].FORCE_CONTROL)
                   for level in self.levels]
         stack = level_stack(shapes, nv)
-        placed, blocks = [], []
+        placed: list[tuple[Task, int | None]] = []
+        blocks = []
         first = 0  # the level's first row in the stack
         for level, stacked in zip(self.levels, stack.levels):
             start = 0

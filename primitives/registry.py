@@ -15,7 +15,7 @@ from wbosc.primitives.task import Task
 
 def discover_task_types() -> dict[str, type[Task]]:
     """``{TYPE: class}`` of every task type defined in a module of ``primitives/tasks``."""
-    return discover(tasks, Task, "TYPE", "task type")
+    return discover(tasks, Task, "TYPE", "task type")  # type: ignore[type-abstract]  # Task: the base to filter by
 
 
 TASK_TYPES: dict[str, type[Task]] = discover_task_types()

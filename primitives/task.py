@@ -120,6 +120,8 @@ class Task(ABC):
     #: task table may hold views of them).
     goal_velocity = InPlaceArray()
     goal_acceleration = InPlaceArray()
+    #: The goal in the task's own form (set by the subclasses that have one).
+    goal: np.ndarray
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """``COMPILED_ROWS`` from the class's ``write_rows``. A subclass that redefines its

@@ -111,10 +111,11 @@ class TaskTable:
     def __init__(self, placed: Sequence[tuple[Task, int | None]], robot: RobotModel, stack: WorkArrays) -> None:
         self.tasks = [task for task, _ in placed]
         self.stack = stack
-        entries, parameters, indices = [], [], []
+        entries, parameters = [], []
+        indices: list[int] = []
         start = errors = 0
         for task, row in placed:
-            slot, task_indices, extra = task.table_entry(robot)
+            slot, task_indices, extra = task.table_entry(robot)  # type: ignore[attr-defined]  # standard tasks (ROW_KIND) define it
             size, dim = int(np.asarray(task.goal).size), task.dim
             entries.append((task.ROW_KIND, slot, start, size, dim, -1 if row is None else row, errors,
                             len(indices)))

@@ -112,6 +112,8 @@ def sphere_distance(pa: np.ndarray, Ja: np.ndarray, aa: np.ndarray, va: np.ndarr
 class DistanceTask(Task):
     """Base of the one-row repulsion tasks: subclasses implement :meth:`distance_state`."""
 
+    policy: RepulsionPolicy  # type: ignore[assignment]  # a repulsion's gains where other tasks have a PD policy
+
     HAS_GOAL = False  # a constraint: no goal to set
     ROWS_VARY = True  # one row inside the influence distance, none outside
     ONE_SIDED = True  # a repulsion bound: enforced only when the reference would violate it
@@ -123,7 +125,7 @@ class DistanceTask(Task):
             if value is not None and np.size(value) != 1:
                 raise ValueError(f"{key}: a distance task has one coordinate, got {value!r}")
         super().__init__(name, 0, kp, kd, max_velocity)
-        self.policy = RepulsionPolicy(self.DEFAULT_KP if kp is None else kp, kd,  # type: ignore[assignment]
+        self.policy = RepulsionPolicy(self.DEFAULT_KP if kp is None else kp, kd,
                                       safety_distance, influence_distance)
         self.safety_distance = float(safety_distance)
         self.influence_distance = float(influence_distance)
