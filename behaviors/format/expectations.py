@@ -131,7 +131,7 @@ _FORCE_BOUNDS = _bounds(FORCE_BOUND_KEYS, _BOUND)
 EXPECT_SCHEMA: dict = {
     "type": "object",
     "description": "What a run of this skill must achieve (checked by headless runs, collected by pytest).",
-    "properties": {key: {**schema, "description": EXPECT_KEYS[key]} for key, schema in {
+    "properties": {key: {**schema, "description": EXPECT_KEYS[key]} for key, schema in {  # type: ignore[dict-item]  # each value below is a schema dict
         "completed": {"type": "boolean"},
         "final_state": {"type": "string", "minLength": 1},
         "states": {"type": "object", "additionalProperties": {"anyOf": [

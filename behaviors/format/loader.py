@@ -63,6 +63,7 @@ def check_skill(
     if skill is not None:
         if registry is None:
             from wbosc.primitives.registry import TASK_TYPES as registry  # noqa: PLC0415 (as load_file does)
+        assert registry is not None  # given, or the default just imported
         check_reach(skill, problems, registry)
         skill = replace(skill, warnings=tuple(problems.warnings))
     return skill, problems.sorted()

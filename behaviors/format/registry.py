@@ -59,8 +59,8 @@ class Kinds(Mapping[str, type[T]], Generic[T]):
         return len(self._classes)
 
 
-CONDITIONS: Kinds[Condition] = Kinds(Condition, "condition", conditions)
-GOAL_KINDS: Kinds[GoalKind] = Kinds(GoalKind, "goal kind", goal_kinds)
+CONDITIONS: Kinds[Condition] = Kinds(Condition, "condition", conditions)  # type: ignore[type-abstract]  # the base to filter by
+GOAL_KINDS: Kinds[GoalKind] = Kinds(GoalKind, "goal kind", goal_kinds)  # type: ignore[type-abstract]  # the base to filter by
 
 
 def keyed_goal_kinds() -> dict[str, type[GoalKind]]:

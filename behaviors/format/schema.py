@@ -213,7 +213,8 @@ def _goal_kind_schemas(constant: dict, forms: Iterable[str], endpoint: dict) -> 
     """The alternatives of a goal whose constants have schema ``constant`` and which accepts the
     goal kinds ``forms`` besides constants: (those of an end point, those of a trajectory between
     end points of schema ``endpoint``)."""
-    endpoints, trajectories = [ref("parameter")], []
+    endpoints = [ref("parameter")]
+    trajectories: list[dict] = []
     for kind in GOAL_KINDS.values():
         if kind.PLAIN or kind.KEY in forms:
             (trajectories if kind.TRAJECTORY else endpoints).append(kind.schema(endpoint, constant))

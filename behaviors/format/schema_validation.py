@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from typing import Any
 
 from jsonschema import Draft7Validator, ValidationError, validators
@@ -56,7 +57,7 @@ def describe_type(schema: dict) -> str:
     return "a valid value"
 
 
-def validate(schema: dict | bool, value: object, root: dict | None = None) -> list[tuple[Path, str]]:
+def validate(schema: Mapping | bool, value: object, root: Mapping | None = None) -> list[tuple[Path, str]]:
     """Every violation of ``schema`` by ``value`` (empty list when valid). ``root``: the document
     whose ``definitions`` a ``$ref`` in ``schema`` points into (default ``schema`` itself)."""
     if schema is True:

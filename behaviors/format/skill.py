@@ -87,7 +87,7 @@ class InternalForceSpec:
     contacts, the internal forces move from their sensed values to these references.
     ``locations``: where ``kp`` / ``ki`` / ``limit`` are written (what saving gains replaces)."""
 
-    tensions: dict[str, float | RampGoal | SinusoidGoal] = field(default_factory=dict)
+    tensions: dict[str, float | GoalKind] = field(default_factory=dict)  # a number or a trajectory goal kind
     normal_moments: dict[str, float] = field(default_factory=dict)
     cop: dict[str, tuple[float, float]] = field(default_factory=dict)
     span: Span | None = None
@@ -172,7 +172,7 @@ class SceneObjectSpec:
     object: SceneObject
     teleop: bool
     span: Span
-    motion: RampGoal | SinusoidGoal | None = None
+    motion: GoalKind | None = None  # a trajectory goal kind (one registered at run time included)
 
     @property
     def name(self) -> str:

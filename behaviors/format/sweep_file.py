@@ -14,6 +14,7 @@ is loaded and checked too.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import cast
 
 from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.format.loading.context import Context
@@ -24,7 +25,7 @@ from wbosc.behaviors.format.robot_names import robot_names
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.format.sweeps import SWEEP_FILE_KEYS, SweepFile
 from wbosc.controller.problems import Problems
-from wbosc.controller.yaml_source import YMap, YScalar, kind, read_yaml
+from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind, read_yaml
 
 __all__ = ["is_sweep_file", "load_sweep_target"]
 
@@ -71,7 +72,7 @@ def _load_sweep_file(path: str, text: str) -> tuple[Skill, SweepFile]:
         raise SkillError(problems.sorted())
     skill_path = str((Path(path).parent / skill_name).resolve())
     if not Path(skill_path).is_file():
-        ctx.err(root.get("skill"), f"skill: no such file {skill_path}", "the path is relative to this sweep file")
+        ctx.err(cast(YNode, root.get("skill")), f"skill: no such file {skill_path}", "the path is relative to this sweep file")
         raise SkillError(problems.sorted())
     skill = load_skill(skill_path)  # its own problems, in its own file
     ctx.robot = robot_names(skill.robot)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import TypeGuard
 
 import numpy as np
 
@@ -103,7 +104,7 @@ _PAIR = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems"
 SWEEP_SCHEMA: dict = {
     "type": "object",
     "description": "Run the skill over many cases: wbosc sweep FILE, and pytest (one test per case).",
-    "properties": {key: {**schema, "description": SWEEP_KEYS[key]} for key, schema in {
+    "properties": {key: {**schema, "description": SWEEP_KEYS[key]} for key, schema in {  # type: ignore[dict-item]  # each value below is a schema dict
         "grid": {"type": "object", "propertyNames": _PARAMETER_NAME, "minProperties": 1, "additionalProperties": {
             "anyOf": [{"type": "array", "items": _VALUE, "minItems": 1},
                       {"type": "object", "properties": {
@@ -151,11 +152,11 @@ def check_value(parameter: str, value: object) -> str:
     return ""
 
 
-def _finite(value: object) -> bool:
+def _finite(value: object) -> TypeGuard[float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def _vector3(value: object) -> bool:
+def _vector3(value: object) -> TypeGuard[list[float]]:
     return isinstance(value, list) and len(value) == 3 and all(_finite(v) for v in value)
 
 

@@ -23,6 +23,7 @@ import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.run import DEFAULT_DURATION, HeadlessOptions, HeadlessRun, run_skill
 from wbosc.controller.disturbances import DIRECTIONS, DisturbedPlant, Push, SensorNoise
 from wbosc.controller.plant import Plant, simulated_plant
+from wbosc.controller.problems import Span
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.simulated_variations import SimulatedVariation, vary_simulated_plant
 
@@ -59,11 +61,11 @@ def case_skill(skill: Skill, case: Mapping[str, object]) -> Skill:
     return dataclasses.replace(skill, scene=tuple(scene))
 
 
-def _support_motion(motion: object, changes: Mapping[str, object], span: object) -> SinusoidGoal:
+def _support_motion(motion: object, changes: Mapping[str, Any], span: Span) -> SinusoidGoal:
     """The object's sinusoid with the case's amplitude (m, along its direction, or [x, y, z]) and
     frequency (Hz); an object without a sinusoid gets one, vertical by default."""
     base = motion if isinstance(motion, SinusoidGoal) else SinusoidGoal(None, (0.0, 0.0, 0.0), 0.0, 0.0,
-                                                                         SUPPORT_FADE_IN, span)  # type: ignore[arg-type]
+                                                                         SUPPORT_FADE_IN, span)
     amplitude = changes.get("support.amplitude")
     vector = np.asarray(base.amplitude, dtype=float) * np.ones(3)
     if isinstance(amplitude, (list, tuple)):
@@ -72,33 +74,33 @@ def _support_motion(motion: object, changes: Mapping[str, object], span: object)
         norm = np.linalg.norm(vector)
         vector = float(amplitude) * (vector / norm if norm > 0 else np.array([0.0, 0.0, 1.0]))
     frequency = changes.get("support.frequency", base.frequency)
-    return dataclasses.replace(base, amplitude=tuple(vector.tolist()), frequency=float(frequency))  # type: ignore[arg-type]
+    return dataclasses.replace(base, amplitude=tuple(vector.tolist()), frequency=float(frequency))
 
 
-def case_plant(skill: Skill, case: Mapping[str, object]) -> Plant:
+def case_plant(skill: Skill, case: Mapping[str, Any]) -> Plant:
     """The simulated plant of ``skill`` varied and disturbed as ``case`` says."""
     robot = load_robot(skill.robot)
     plant = simulated_plant(robot, skill.scene_objects(), physics=skill.physics)
     vary_simulated_plant(plant, SimulatedVariation(
-        mass_error=float(case.get("mass_error", 0.0)),  # type: ignore[arg-type]
+        mass_error=float(case.get("mass_error", 0.0)),
         payload_body=str(case.get("payload.body", robot.root_body)),
-        payload_mass=float(case.get("payload.mass", 0.0)),  # type: ignore[arg-type]
-        friction=float(case["friction"]) if "friction" in case else None,  # type: ignore[arg-type]
+        payload_mass=float(case.get("payload.mass", 0.0)),
+        friction=float(case["friction"]) if "friction" in case else None,
     ))
     pushes = []
-    if float(case.get("push.magnitude", 0.0)):  # type: ignore[arg-type]
+    if float(case.get("push.magnitude", 0.0)):
         direction = case.get("push.direction", "forward")
         pushes.append(Push(
             body=str(case.get("push.body", robot.root_body)),
-            magnitude=float(case["push.magnitude"]),  # type: ignore[arg-type]
-            direction=DIRECTIONS[direction] if isinstance(direction, str) else tuple(direction),  # type: ignore[arg-type]
-            start=float(case.get("push.start", PUSH_START)),  # type: ignore[arg-type]
-            duration=float(case.get("push.duration", PUSH_DURATION)),  # type: ignore[arg-type]
+            magnitude=float(case["push.magnitude"]),
+            direction=DIRECTIONS[direction] if isinstance(direction, str) else tuple(direction),
+            start=float(case.get("push.start", PUSH_START)),
+            duration=float(case.get("push.duration", PUSH_DURATION)),
         ))
-    noise = SensorNoise(**{key.removeprefix("noise."): float(value)  # type: ignore[arg-type]
+    noise = SensorNoise(**{key.removeprefix("noise."): float(value)
                            for key, value in case.items() if key.startswith("noise.")})
     if pushes or noise.on_state or noise.on_wrenches:
-        return DisturbedPlant(plant, pushes, noise, seed=int(case.get("seed", 0) or 0))  # type: ignore[arg-type]
+        return DisturbedPlant(plant, pushes, noise, seed=int(case.get("seed", 0) or 0))
     return plant
 
 
@@ -115,7 +117,7 @@ class CaseResult:
     error: str | None = None  # the case could not run (its message)
 
 
-def run_case(skill: Skill, index: int, case: Mapping[str, object], out: Path, *,
+def run_case(skill: Skill, index: int, case: Mapping[str, Any], out: Path, *,
              duration: float | None = None, expectations: tuple[Expectation, ...] | None = None,
              keep: str = "failed") -> CaseResult:
     """Run ``case`` of ``skill`` into ``out`` and check its expectations (``expectations``, default
@@ -127,7 +129,7 @@ def run_case(skill: Skill, index: int, case: Mapping[str, object], out: Path, *,
     out.mkdir(parents=True, exist_ok=True)
     (out / CASE_FILE).write_text(json.dumps({"index": index, "case": dict(case)}, indent=2) + "\n")
     options = HeadlessOptions(skill=Path(skill.path), duration=duration or DEFAULT_DURATION, out=out,
-                              seed=int(case["seed"]) if case.get("seed") is not None else None,  # type: ignore[arg-type]
+                              seed=int(case["seed"]) if case.get("seed") is not None else None,
                               plots=False, quiet=True)
     try:
         run = run_skill(case_skill(skill, case), options, plant=case_plant(skill, case), expectations=expectations)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import TypeGuard, cast
 
 from wbosc.behaviors.format.expectations import (
     AT_LEAST,
@@ -55,13 +56,13 @@ class Outcome:
         if e.relation in (ENTERED, NOT_ENTERED):
             if measured is None:
                 return "never entered" if e.relation == ENTERED else "(never entered)"
-            late = f", {measured - e.bound:.3g} s late" if e.bound is not None and measured > e.bound else ""
+            late = f", {measured - e.bound:.3g} s late" if e.bound is not None and measured > e.bound else ""  # type: ignore[operator]  # entry times, bound in s
             return f"entered at {measured:.3f} s{late}"
         if measured is MISSING and e.relation in (AT_MOST, AT_LEAST):
             return "not measured: the run has no such figure (never active?)"
         if e.relation in (AT_MOST, AT_LEAST) and not self.passed:
-            excess = abs(measured - e.bound)  # type: ignore[operator]
-            share = f" ({100 * excess / abs(e.bound):.0f} %)" if e.bound else ""
+            excess = abs(measured - e.bound)  # type: ignore[operator]  # numbers for at_most / at_least
+            share = f" ({100 * excess / abs(e.bound):.0f} %)" if e.bound else ""  # type: ignore[arg-type]  # a number
             return f"measured {_text(measured)}, {'over' if e.relation == AT_MOST else 'under'} by {excess:.3g}{share}"
         return f"measured {_text(measured)}"
 
@@ -72,7 +73,7 @@ def measure(metrics: Mapping[str, object], expectation: Expectation) -> object:
     when the path is not there."""
     if expectation.relation in (ENTERED, NOT_ENTERED):
         name = expectation.figure[-1]
-        times = [s["t_enter"] for s in metrics.get("states", []) if s["name"] == name]  # type: ignore[union-attr,index]
+        times = [s["t_enter"] for s in cast("list[dict]", metrics.get("states", [])) if s["name"] == name]
         return min(times) if times else None
     value: object = metrics
     for part in expectation.figure:
@@ -94,13 +95,13 @@ def check(expectation: Expectation, measured: object) -> bool:
     """Whether ``measured`` meets ``expectation``."""
     relation, bound = expectation.relation, expectation.bound
     if relation == ENTERED:
-        return measured is not None and (bound is None or measured <= bound)  # type: ignore[operator]
+        return measured is not None and (bound is None or measured <= bound)  # type: ignore[operator]  # entry times, bound in s
     if relation == NOT_ENTERED:
         return measured is None
     if relation in (AT_MOST, AT_LEAST):
         if not _is_number(measured):
             return False
-        return measured <= bound if relation == AT_MOST else measured >= bound  # type: ignore[operator]
+        return measured <= bound if relation == AT_MOST else measured >= bound  # type: ignore[operator]  # the loader gives these a number
     same = _equal(measured, bound)
     return same if relation == EQUAL else not same
 
@@ -125,13 +126,13 @@ def failure_summary(outcomes: Iterable[Outcome]) -> str:
     return f"{len(failed)} of {len(outcomes)} expectations failed: " + "; ".join(o.describe() for o in failed)
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _equal(measured: object, bound: object) -> bool:
     if _is_number(measured) and _is_number(bound):
-        return float(measured) == float(bound)  # type: ignore[arg-type]
+        return float(measured) == float(bound)
     return type(measured) is type(bound) and measured == bound or (measured is None and bound is None)
 
 

@@ -11,6 +11,7 @@ import csv
 import math
 import warnings
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -71,8 +72,8 @@ def _series(log: dict[str, np.ndarray], key: str) -> np.ndarray:
     return log.get(key, np.full(len(log["time"]), np.nan))
 
 
-def _state_bands(ax: plt.Axes, intervals: list[dict[str, object]], label: bool) -> None:
-    colours = plt.get_cmap("tab20").colors
+def _state_bands(ax: plt.Axes, intervals: list[dict[str, Any]], label: bool) -> None:
+    colours = plt.get_cmap("tab20").colors  # type: ignore[attr-defined]  # tab20 is a ListedColormap
     names = list(dict.fromkeys(str(i["name"]) for i in intervals))
     for interval in intervals:
         colour = colours[names.index(str(interval["name"])) % len(colours)]
@@ -89,8 +90,8 @@ def _figure(recorder: Recorder, rows: int, title: str) -> tuple[plt.Figure, list
 def state_figure(intervals: list[dict[str, object]], rows: int, title: str) -> tuple[plt.Figure, list[plt.Axes]]:
     """``rows`` stacked time plots sharing the x axis, the states (``Recorder.state_intervals``)
     drawn as coloured bands behind each; save it with :func:`save_figure`."""
-    fig, axes = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), sharex=True, squeeze=False)
-    axes = list(axes[:, 0])
+    fig, grid = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), sharex=True, squeeze=False)
+    axes = list(grid[:, 0])
     for i, ax in enumerate(axes):
         _state_bands(ax, intervals, label=i == 0)
         ax.grid(alpha=0.3)
@@ -161,7 +162,7 @@ def _goals(recorder: Recorder, log: dict[str, np.ndarray], tasks: list[str], pat
     """One plot per task with a goal: each goal component (dashed) against the actual value
     (solid, same colour), as ``log.csv`` has them."""
     time, columns = log["time"], list(log)
-    colours = plt.get_cmap("tab10").colors
+    colours = plt.get_cmap("tab10").colors  # type: ignore[attr-defined]  # tab10 is a ListedColormap
     fig, axes = _figure(recorder, len(tasks), "goals (dashed) and actual values (solid)")
     for ax, task in zip(axes, tasks):
         components = goal_components(columns, task)
@@ -180,7 +181,7 @@ def _internal_forces(recorder: Recorder, log: dict[str, np.ndarray], labels: lis
     tracking error (sensed - reference) of every coordinate."""
     time = log["time"]
     fig, (ax_t, ax_m, ax_e) = _figure(recorder, 3, "internal forces: reference, model estimate, sensed (MuJoCo)")
-    colours = plt.get_cmap("tab10").colors
+    colours = plt.get_cmap("tab10").colors  # type: ignore[attr-defined]  # tab10 is a ListedColormap
     tensions = [label for label in labels if label.startswith("tension:")]
     for index, label in enumerate(tensions):
         colour = colours[index % len(colours)]

@@ -21,8 +21,12 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
+
+if TYPE_CHECKING:
+    from _pytest._code.code import TerminalRepr
 
 #: A top-level key at the start of a line (skills are block mappings at the top).
 _TOP_KEY = re.compile(r"^(states|expect|skill|sweep):", re.MULTILINE)
@@ -60,7 +64,7 @@ def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Col
 class SkillFile(pytest.File):
     """A skill (or sweep) file: its items."""
 
-    def collect(self):  # type: ignore[override]
+    def collect(self):
         from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415 (pytest starts light)
         from wbosc.behaviors.format.sweep_file import is_sweep_file, load_sweep_target  # noqa: PLC0415
         from wbosc.behaviors.format.sweeps import case_label  # noqa: PLC0415
@@ -92,7 +96,7 @@ class BrokenSkill(pytest.Item):
     def runtest(self) -> None:
         raise SkillFailed(f"{self.path} does not load:\n{self.problems}")
 
-    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str:
+    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str | TerminalRepr:
         return str(excinfo.value) if isinstance(excinfo.value, SkillFailed) else super().repr_failure(excinfo)
 
     def reportinfo(self) -> tuple[Path, int, str]:
@@ -144,7 +148,7 @@ class SkillItem(pytest.Item):
             lines.append(f"case {self.index}: {self.case}")
         raise SkillFailed("\n".join(lines))
 
-    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str:
+    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str | TerminalRepr:
         return str(excinfo.value) if isinstance(excinfo.value, SkillFailed) else super().repr_failure(excinfo)
 
     def reportinfo(self) -> tuple[Path, int, str]:

@@ -50,6 +50,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
@@ -58,6 +59,9 @@ from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.task import Task
+
+if TYPE_CHECKING:
+    import numpy as np
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
@@ -234,7 +238,7 @@ class Recorder:
             row[f"cop_y:{estimate.name}"] = float(estimate.cop_world[1])
         wrenches = command.sensed_arrays[1] if command.sensed_arrays is not None else None
         for i, estimate in enumerate(command.sensed_contacts):
-            for axis, value in zip(("fx", "fy", "fz", "mx", "my", "mz"), wrenches[i]):
+            for axis, value in zip(("fx", "fy", "fz", "mx", "my", "mz"), cast("np.ndarray", wrenches)[i]):  # sensed
                 row[f"sensed_{axis}:{estimate.name}"] = float(value)
             row[f"sensed_fn:{estimate.name}"] = estimate.normal_force
             row[f"friction_margin:{estimate.name}"] = estimate.friction_margin

@@ -180,7 +180,7 @@ class Inbox:
     def take(self, budget: int = TICK_BUDGET) -> list[Incoming]:
         """At most ``budget`` validated messages, oldest first (an empty list costs no exception)."""
         ready = self._ready
-        taken = []
+        taken: list[Incoming] = []
         while ready and len(taken) < budget:
             taken.append(ready.popleft())
         return taken

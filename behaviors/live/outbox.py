@@ -86,9 +86,9 @@ class Outbox:
             with self._lock:
                 message = self._events.popleft()
             self._send(self._put_event, message)
-        message, self._telemetry = self._telemetry, None
-        if message is not None:
-            self._send(self._put_telemetry, message)
+        telemetry, self._telemetry = self._telemetry, None
+        if telemetry is not None:
+            self._send(self._put_telemetry, telemetry)
 
     def _send(self, put: Put, message: dict[str, Any]) -> None:
         try:

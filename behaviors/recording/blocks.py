@@ -24,6 +24,7 @@ import math
 import struct
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class BlockBuilder:
     """Preallocated arrays for up to ``capacity`` samples of one layout; :meth:`row` gives the
     arrays of the next sample to fill in place."""
 
-    def __init__(self, layout: Mapping[str, object], columns: Sequence[Column], capacity: int) -> None:
+    def __init__(self, layout: Mapping[str, Any], columns: Sequence[Column], capacity: int) -> None:
         self.layout = dict(layout)
         self.columns = list(columns)
         self.capacity = capacity

@@ -77,10 +77,10 @@ def apply_input(runner: BehaviorRunner, event: dict[str, Any], skill_path: str) 
         if not event.get("skill"):
             raise ForkError(f"the reload at t = {event['time']:.3f} s was recorded without its skill text")
         runner.reload(load_skill(skill_path, text=event["skill"]))
-    elif kind == "cmd" and changes_runner(event.get("op")):
+    elif kind == "cmd" and changes_runner(event.get("op")):  # type: ignore[arg-type]  # no op: not found, False
         if event["op"] == "reset":
             raise ForkError(f"the run was reset at t = {event['time']:.3f} s: fork before it")
-        COMMANDS[event["op"]].apply(runner, event.get("args") or {})  # type: ignore[misc]
+        COMMANDS[event["op"]].apply(runner, event.get("args") or {})  # type: ignore[misc]  # changes_runner: apply is set
 
 
 def resume_at(recording: Recording, at: float, skill: Skill | None = None) -> Fork:

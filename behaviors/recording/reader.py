@@ -20,7 +20,7 @@ import struct
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from mcap.data_stream import ReadDataStream
@@ -100,6 +100,8 @@ class _Blocks:
 class Recording:
     """A recording opened for reading (see the module docstring); :meth:`open` it."""
 
+    _starts: list[int]  # each chunk's first message time (ns), set by open()
+
     def __init__(self, path: Path) -> None:
         self.path = path
         self.info: dict[str, Any] = {}
@@ -166,8 +168,8 @@ class Recording:
         for name, index in names.items():
             handle.seek(index.offset + 1 + 8)
             self.attachments[name] = Attachment.read(ReadDataStream(handle)).data
-        for index in summary.metadata_indexes:
-            handle.seek(index.offset + 1 + 8)
+        for metadata_index in summary.metadata_indexes:
+            handle.seek(metadata_index.offset + 1 + 8)
             self._metadata(Metadata.read(ReadDataStream(handle)))
         self._topics = {channel.id: channel.topic for channel in summary.channels.values()}
         self._chunks = [_ChunkRef(i.message_start_time, i.message_end_time, i.chunk_start_offset, None)
@@ -201,7 +203,7 @@ class Recording:
                 break
         self._chunks = sorted(chunks, key=lambda c: c.start)
         for chunk in self._chunks:  # channels are declared in the chunk of their first message
-            self._topics.update({record.id: record.topic for record in breakup_chunk(chunk.chunk)
+            self._topics.update({record.id: record.topic for record in breakup_chunk(cast(Chunk, chunk.chunk))  # scanned: held
                                  if isinstance(record, Channel)})
         for position in range(len(self._chunks)):
             for topic, message in self._messages(position):

@@ -26,6 +26,8 @@ __all__ = ["GoalTrack", "goal_track", "value_track"]
 class TaskGoalSource(GoalSource):
     """Goals of ``task``, read on ``robot`` (frames) and ``plant`` (scene objects)."""
 
+    robot: RobotModel  # always given here
+
     def __init__(self, task: Task, robot: RobotModel, plant: Plant, previous: Sample | None) -> None:
         self.task, self.robot, self.plant, self.previous = task, robot, plant, previous
 
@@ -75,7 +77,7 @@ def goal_track(spec: GoalKind | None, task: Task, robot: RobotModel, plant: Plan
     return spec.track(TaskGoalSource(task, robot, plant, previous))
 
 
-def value_track(spec: GoalKind | float, current: np.ndarray) -> GoalTrack:
+def value_track(spec: GoalKind | float, current: np.ndarray | float) -> GoalTrack:
     """A plain value (a tension, an object position) as a function of time; ``current`` is the
     value at the start, where a ramp or sinusoid without ``from`` / ``center`` starts."""
     source = ValueGoalSource(np.atleast_1d(np.asarray(current, dtype=float)))

@@ -136,8 +136,8 @@ class BehaviorRunner:
         sensed_at = self.time
         command = self._loop.tick(state.primitive)
         self.last_command = command
-        self._limits.check(sensed_at, machine.current)  # type: ignore[arg-type]
-        self._blocked.check(sensed_at, machine.current, state.primitive,  # type: ignore[arg-type]
+        self._limits.check(sensed_at, machine.current)  # type: ignore[arg-type]  # a state is active
+        self._blocked.check(sensed_at, machine.current, state.primitive,  # type: ignore[arg-type]  # a state is active
                             self._limits.at_limit_mask() | command.saturated)
         self.last_torques = command.torques
         self.condition_numbers = state.primitive.condition_numbers(command)
@@ -162,7 +162,8 @@ class BehaviorRunner:
             self.paused = True  # in the tick the breakpoint starts to hold, before any transition
             machine.step_by_step = True
             return
-        entry = machine.next_state(context, lambda: self._limits.note_since(machine.log[-1].time, machine.current))
+        entry = machine.next_state(context, lambda: self._limits.note_since(machine.log[-1].time,
+                                                                            machine.current))  # type: ignore[arg-type]  # a state is active
         if entry is not None:
             runtime.enter(entry)
 
@@ -183,7 +184,7 @@ class BehaviorRunner:
 
     @property
     def current_state(self) -> str:
-        return self._runtime.machine.current  # type: ignore[return-value]
+        return self._runtime.machine.current  # type: ignore[return-value]  # set once the runner has started
 
     @property
     def time_in_state(self) -> float:

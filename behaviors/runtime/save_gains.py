@@ -220,8 +220,8 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains],
         skill = load_skill(path)
     except SkillError as exc:
         raise ValueError(f"cannot save gains: {path.name} does not load ({exc})") from None
-    text = _Text(path.read_bytes().decode("utf-8-sig"))
-    splicer = _Splicer(text, read_yaml(path, Problems(), text=text.text))
+    source = _Text(path.read_bytes().decode("utf-8-sig"))
+    splicer = _Splicer(source, read_yaml(path, Problems(), text=source.text))
     changes = []
     written: dict[tuple[str, str], dict[str, np.ndarray]] = {}
     for (state_name, task_name), gains in sorted(tuned.items()):

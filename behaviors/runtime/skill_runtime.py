@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import asdict
+from typing import cast
 
 import numpy as np
 
@@ -116,19 +117,20 @@ class SkillRuntime:
                     raise ValueError(f"{name} {float(np.max(np.asarray(value, dtype=float))):g} of '{task}' is above "
                                      f"{limit:g}, the most a {1.0 / dt:.0f} Hz servo keeps stable")
         try:
-            live.policy.set_gains(**{name: value for name, value in gains.items() if value is not None})
+            live.policy.set_gains(**{name: value for name, value in gains.items()  # type: ignore[arg-type]  # set_gains checks the operator's values
+                                     if value is not None})
         except ValueError as exc:
             raise ValueError(f"gains of '{task}': {exc}") from None
-        key = (self.machine.current, task)
-        self.overrides.tasks[key] = live.policy.gains()  # type: ignore[index]
-        self.overrides.changed[key] = self.overrides.changed.get(key, frozenset()) | {  # type: ignore[index]
+        key = (cast(str, self.machine.current), task)  # a state is active (self.active above)
+        self.overrides.tasks[key] = live.policy.gains()
+        self.overrides.changed[key] = self.overrides.changed.get(key, frozenset()) | {
             name for name, value in gains.items() if value is not None}
 
     def set_internal_force_gains(self, kp: float | None, ki: float | None, limit: float | None) -> InternalForceGains:
         """Change the internal-force feedback gains from the next tick on (invalid values raise and
         change nothing); remembered for this state, as task gains are. Returns the gains in force."""
         self.control.set_gains(kp, ki, limit)
-        self.overrides.internal[self.machine.current] = self.control.gains  # type: ignore[index]
+        self.overrides.internal[self.machine.current] = self.control.gains  # type: ignore[index]  # a state is active
         return self.control.gains
 
     def tuned_internal_force_gains(self) -> dict[str, dict[str, float]]:

@@ -70,7 +70,7 @@ class StateMachine:
     @property
     def state(self) -> StateSpec:
         """The active state's specification."""
-        return self.skill.states[self.current]  # type: ignore[index]
+        return self.skill.states[self.current]  # type: ignore[index]  # read once a state was entered
 
     def continued(self, skill: Skill) -> StateMachine:
         """A machine for an edited ``skill`` that goes on from this one (a reload): the same

@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, is_dataclass
+from typing import Any, cast
 
 import numpy as np
 
@@ -46,7 +47,7 @@ def copied(task: Task) -> Task:
     return copy.deepcopy(task)
 
 
-def spec_gains(spec: TaskSpec, names: tuple[str, ...]) -> dict[str, object]:
+def spec_gains(spec: TaskSpec, names: tuple[str, ...]) -> dict[str, Any]:
     """The gains ``names`` (a policy's ``GAINS``) as a state's task spec sets them: ``kp`` and
     ``kd`` from the spec, the type-specific ones (a force task's ``ki``, ``kv``) from its
     configuration or, when the file leaves them out, the type's schema default."""
@@ -231,7 +232,7 @@ class ActiveState:
                     settles.pop(name, None)
             elif name in self.tracks:
                 track = self.tracks[name]
-                self.tracks[name] = GoalTrack(lambda t, s=track.sample: s(t - elapsed), True,
+                self.tracks[name] = GoalTrack(lambda t, s=track.sample: s(t - elapsed), True,  # type: ignore[misc]  # defaults bind now; called as f(t)
                                               track.settles_at + elapsed)
                 settles[name] = track.settles_at + elapsed
             elif name in settles:
@@ -273,7 +274,7 @@ class ActiveState:
             raise ValueError(f"goal of '{name}' must be finite")
         vector = live.goal_from_value(vector, loop.robot)
         if vector.shape != (live.goal_size,):
-            raise ValueError(f"goal of '{name}' takes {live.goal_size} values, got {np.size(value)}")
+            raise ValueError(f"goal of '{name}' takes {live.goal_size} values, got {np.size(cast(Any, value))}")
         point = vector[:3] if live.point_goal() is not None else None
         check_goal(live, point, vector, loop.robot, self.contacts(loop), com_margin=LIVE_COM_MARGIN)
         track = self.tracks.pop(name, None)
@@ -281,7 +282,7 @@ class ActiveState:
             start, velocity, acceleration = (track.sample(time_in_state) if track is not None else
                                              (live.goal_vector(), None, None))
             ramp = Ramp(start, vector, ramp_duration(live, start, vector), velocity, acceleration)
-            self.tracks[name] = GoalTrack(lambda t, r=ramp, t0=time_in_state: r.sample(t - t0), True,
+            self.tracks[name] = GoalTrack(lambda t, r=ramp, t0=time_in_state: r.sample(t - t0), True,  # type: ignore[misc]  # defaults bind now; called as f(t)
                                           time_in_state + ramp.duration)
             self.context.goals_settle_at[name] = time_in_state + ramp.duration
             live.set_goal_vector(*ramp.sample(0.0))

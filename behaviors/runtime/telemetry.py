@@ -7,7 +7,7 @@ their own functions, each documented with the equations they report.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -52,11 +52,12 @@ def contact_snapshot(command: TorqueCommand, friction: float) -> tuple[list[dict
     (``½ eᵀ(f_b - f_a)``, ``e`` the unit vector from a's anchor to b's). ``friction``: μ."""
     if not command.contacts:
         return [], []
+    assert command.sensed_arrays is not None  # the runner always senses
     sensed = command.sensed_arrays[1]  # what the plant sensed for this command (the runner always senses)
     tensions = [{"pair": label.partition(":")[2], "reference": float(command.internal_reference[row]),
                  "estimate": float(command.internal_forces[row]), "sensed": float(command.internal_sensed[row])}
                 for row, label in enumerate(command.internal_labels) if label.startswith("tension:")]
-    rotations = command.estimate_arrays[0].rotations
+    rotations = cast(tuple, command.estimate_arrays)[0].rotations  # there are contacts: estimates exist
     return [{
         "name": estimate.name,
         "normal_force": estimate.normal_force,

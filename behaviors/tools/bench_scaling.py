@@ -23,6 +23,7 @@ contact rows (µs per 6D contact).
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -69,7 +70,7 @@ def time_interleaved(loop: ServoLoop, primitives: list[ActionPrimitive], ticks: 
     that a slow spell of a shared machine falls on all of them alike rather than on one."""
     for primitive in primitives:
         loop.hold_all(primitive)
-    samples = [[] for _ in primitives]
+    samples: list[list[float]] = [[] for _ in primitives]
     while len(samples[-1]) < ticks:
         for primitive, taken in zip(primitives, samples):
             loop.control(primitive)  # untimed: the first tick after another configuration's
@@ -101,9 +102,9 @@ def run_scaling(ticks: int = 1000) -> dict:
         contact_primitives.append(ActionPrimitive(label, list(contacts), [[t] for t in tasks],
                                                   PostureTask("posture", robot, kp=50.0)))
     timed = time_interleaved(loop, level_primitives + contact_primitives, ticks)
-    rows = [{"tasks": count, "task_rows": sum(t.dim for t in tasks), "median_us": median, "p99_us": p99}
+    rows: list[dict[str, Any]] = [{"tasks": count, "task_rows": sum(t.dim for t in tasks), "median_us": median, "p99_us": p99}
             for (count, tasks), (median, p99) in zip(stacks.items(), timed)]
-    contact_rows = [{"contacts": label, "constraint_rows": sum(robot.robot.contacts[c].dim for c in contacts),
+    contact_rows: list[dict[str, Any]] = [{"contacts": label, "constraint_rows": sum(robot.robot.contacts[c].dim for c in contacts),
                      "median_us": median, "p99_us": p99}
                     for (label, contacts), (median, p99) in zip(CONTACT_SETS.items(), timed[len(stacks):])]
     per_task = float(np.polyfit([r["tasks"] for r in rows], [r["median_us"] for r in rows], 1)[0])

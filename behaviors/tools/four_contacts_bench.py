@@ -36,10 +36,12 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from wbosc.behaviors.format.conditions.after import After
+from wbosc.behaviors.format.goal_kind import GoalKind
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.format.skill import Skill
@@ -76,7 +78,7 @@ def measured_skill(skill: Skill, seconds: float, moving: bool, amplitude: float 
     return dataclasses.replace(skill, scene=scene, states={**skill.states, MEASURED_STATE: state}, expectations=())
 
 
-def _table_motion(motion: SinusoidGoal | None, moving: bool, amplitude: float | None,
+def _table_motion(motion: GoalKind | None, moving: bool, amplitude: float | None,
                   frequency: float | None) -> SinusoidGoal | None:
     """The table's scripted sinusoid, none when not ``moving``, with a new amplitude or frequency."""
     if not moving:
@@ -92,6 +94,7 @@ def table_motion(skill: Skill, amplitude: float | None = None, frequency: float 
     ``a (2 pi f)^2`` (m/s²), the skill's unless replaced."""
     motion = _table_motion(next(entry.motion for entry in skill.scene if entry.name == TABLE), True, amplitude,
                            frequency)
+    assert motion is not None  # moving: the table's sinusoid
     height = float(np.max(np.abs(np.asarray(motion.amplitude, dtype=float))))
     return {"amplitude_m": height, "frequency_hz": float(motion.frequency),
             "peak_acceleration_m_s2": height * (2.0 * math.pi * motion.frequency) ** 2}
@@ -141,7 +144,7 @@ class FourContactProbe:
             out += [f"{contact.name} lost"] if lost else [f"{contact.name} sliding"] if sliding else []
         self.giving_out.append(out)
 
-    def metrics(self) -> dict[str, float | int | bool]:
+    def metrics(self) -> dict[str, Any]:
         s = self.series
         if not len(s):
             raise RuntimeError(f"the run never reached its measured state '{MEASURED_STATE}' (fell: {self.fell})")

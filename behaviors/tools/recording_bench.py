@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -96,7 +97,7 @@ def main(skill_path: str, duration: float, minutes: float, out: Path | None, as_
     else:
         print(f"{result['skill']}: {result['ticks']} ticks, recording every {recording.every}th")
         for key in ("tick", "csv_recorder", "recording"):
-            stats = result[key]
+            stats = cast(dict, result[key])
             print(f"  {key:13s} median {stats['median_us']:7.1f} µs  mean {stats['mean_us']:7.1f} µs  "
                   f"p99 {stats['p99_us']:7.1f} µs")
         print(f"  recording.mcap: {size / 1e6:.2f} MB ({attached / 1e6:.2f} MB attachments): "

@@ -26,6 +26,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.headless.run import EXIT_COMPLETED, EXIT_NOT_COMPLETED, EXIT_SAFE_MODE, HeadlessOptions, run_skill
@@ -70,7 +71,7 @@ class SoakProbe:
 
     def __init__(self, window: float, quiet: bool) -> None:
         self.window, self.quiet = window, quiet
-        self.windows: list[dict[str, object]] = []
+        self.windows: list[dict[str, Any]] = []
         self.all_ticks = LogHistogram()
         self._current = Window(0.0, time.perf_counter())
         #: where the current window ends: on the grid of ``window`` multiples, not a window after the
@@ -109,22 +110,22 @@ class SoakProbe:
         if not self.windows:
             return {"windows": 0}
         first, last = self.windows[0], self.windows[-1]
-        tasks = sorted(set(first["err_rms"]) & set(last["err_rms"]))  # type: ignore[arg-type]
+        tasks = sorted(set(first["err_rms"]) & set(last["err_rms"]))
         return {
             "windows": len(self.windows),
             "rss_first_mb": first["rss_mb"],
             "rss_last_mb": last["rss_mb"],
-            "rss_growth_mb": round(float(last["rss_mb"]) - float(first["rss_mb"]), 1),  # type: ignore[arg-type]
-            "rss_max_mb": max(float(w["rss_mb"]) for w in self.windows),  # type: ignore[arg-type]
+            "rss_growth_mb": round(float(last["rss_mb"]) - float(first["rss_mb"]), 1),
+            "rss_max_mb": max(float(w["rss_mb"]) for w in self.windows),
             "tick_us_median": round(self.all_ticks.quantile(0.5), 1),
             "tick_us_p99": round(self.all_ticks.quantile(0.99), 1),
-            "tick_us_p99_worst_window": max(float(w["tick_us_p99"]) for w in self.windows),  # type: ignore[arg-type]
+            "tick_us_p99_worst_window": max(float(w["tick_us_p99"]) for w in self.windows),
             "tasks": {
                 name: {
-                    "err_rms_first": first["err_rms"][name],  # type: ignore[index]
-                    "err_rms_last": last["err_rms"][name],  # type: ignore[index]
-                    "err_drift": last["err_rms"][name] - first["err_rms"][name],  # type: ignore[index]
-                    "err_rms_max": max(w["err_rms"].get(name, 0.0) for w in self.windows),  # type: ignore[attr-defined]
+                    "err_rms_first": first["err_rms"][name],
+                    "err_rms_last": last["err_rms"][name],
+                    "err_drift": last["err_rms"][name] - first["err_rms"][name],
+                    "err_rms_max": max(w["err_rms"].get(name, 0.0) for w in self.windows),
                 }
                 for name in tasks
             },

@@ -50,6 +50,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from typing import Any
 
 KP_COM = KP_PELVIS = KP_HAND = 400.0  # the bench's gains (behaviors/tools/bench.py)
 KP_GAZE = 100.0
@@ -175,7 +176,7 @@ def tsid_ticker(spec: dict) -> tuple[Callable[[], tuple[float, float]], float]:
     check_data = model.createData()
     amplitude, frequency = spec["sway_amplitude"], spec["sway_frequency"]
     # the closure holds ``keep_alive``: TSID's objects must outlive this function (module docstring)
-    state = {"i": 0, "q": q, "v": v, "keep_alive": keep_alive}
+    state: dict[str, Any] = {"i": 0, "q": q, "v": v, "keep_alive": keep_alive}
 
     def tick() -> tuple[float, float]:
         i, q, v = state["i"], state["q"], state["v"]

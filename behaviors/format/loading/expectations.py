@@ -9,6 +9,7 @@ are built (:mod:`wbosc.behaviors.format.loading.skill_file`).
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import cast
 
 from wbosc.behaviors.format.expectations import (
     AT_LEAST,
@@ -118,7 +119,7 @@ class _Reader:
             forces = mapping(self.ctx, details.get("internal_forces"), f"{where}: internal_forces")
             labels = self._force_labels([self.states[name]])
             for label, (label_node, bounds) in forces.items.items() if forces and labels is not None else ():
-                if self._known(label_node, label, labels, f"{where}: internal_forces",
+                if self._known(label_node, label, cast("set[str]", labels), f"{where}: internal_forces",
                                f"an internal force of state '{name}'"):
                     self._bounds(f"states.{name}.internal_forces.{label}", (FORCES_IN_STATE, name, label), bounds,
                                  FORCE_BOUND_KEYS, f"{where}: internal_forces: {label}")
@@ -237,6 +238,6 @@ class _Reader:
         return int(value)
 
 
-def _task_names(states: object) -> set[str]:
+def _task_names(states: Iterable[StateSpec]) -> set[str]:
     """Names of the tasks (and residual postures) of ``states``."""
     return {task.name for spec in states for task in (*spec.tasks, *([spec.posture] if spec.posture else []))}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import Context
@@ -127,7 +128,7 @@ def _merge(ctx: Context, base: Merged, own: Merged) -> Merged:
     items = {key: value for key, value in base.items.items() if key not in fmt.ENTRY_ACTIONS}
     for key, (key_node, value) in own.items.items():
         if key in items and isinstance(items[key][1], YMap) and isinstance(value, YMap):
-            items[key] = (key_node, _merge_maps(items[key][1], value))
+            items[key] = (key_node, _merge_maps(cast(YMap, items[key][1]), value))
         else:
             items[key] = (key_node, value)
     levels = [[Draft(dict(d.items), d.span, d.template, set(d.inherited)) for d in level] for level in base.levels]
@@ -177,7 +178,8 @@ def _merge_maps(base: YMap, own: YMap, whole_values: bool = False) -> YMap:
     for key, (key_node, value) in own.items.items():
         mergeable = key in items and isinstance(items[key][1], YMap) and isinstance(value, YMap)
         if mergeable and key != "goal" and not whole_values:
-            items[key] = (key_node, _merge_maps(items[key][1], value, whole_values=key == "tensions"))
+            items[key] = (key_node, _merge_maps(cast(YMap, items[key][1]), cast(YMap, value),  # mergeable: both maps
+                                                whole_values=key == "tensions"))
         else:
             items[key] = (key_node, value)
     return YMap(own.span, items)

@@ -3,6 +3,8 @@ feedback gains, checked against the state's contacts."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
 from wbosc.behaviors.format.loading.goals import GoalType, goal
@@ -13,6 +15,9 @@ from wbosc.behaviors.format.skill import InternalForceSpec
 from wbosc.controller.problems import did_you_mean
 from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind
 from wbosc.primitives.internal_force_control import INTERNAL_FORCE_GAIN_NAMES
+
+if TYPE_CHECKING:
+    from wbosc.behaviors.format.goal_kind import GoalKind
 
 #: A tension trajectory: a ramp, sinusoid, ... of a number (N).
 _TENSION_SHAPE = {"type": "number"}
@@ -57,14 +62,14 @@ def internal_forces(ctx: Context, node: YNode | None, contacts: list[str], where
     return InternalForceSpec(
         tensions, moments, cops, body.span, auto_all, tuple(auto_pairs),
         **{key: value if value is not None else getattr(defaults, key) for key, value in gains.items()},
-        locations={key: body.get(key).span for key in INTERNAL_FORCE_GAIN_NAMES if key in body},
+        locations={key: cast(YNode, body.get(key)).span for key in INTERNAL_FORCE_GAIN_NAMES if key in body},
     )
 
 
 def _tensions(ctx: Context, node: YNode | None, contacts: list[str], where: str
-              ) -> tuple[dict[str, object], bool, list[str]]:
+              ) -> tuple[dict[str, float | GoalKind], bool, list[str]]:
     """``tensions:``: ``auto``, or pairs -> number / ramp / sinusoid / ``auto`` (plus ``auto: true``)."""
-    tensions: dict[str, object] = {}
+    tensions: dict[str, float | GoalKind] = {}
     auto_pairs: list[str] = []
     if isinstance(node, YScalar) and node.value == fmt.AUTO:
         return tensions, True, auto_pairs

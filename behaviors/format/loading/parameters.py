@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from typing import Any
+from typing import Any, cast
 
 from wbosc.behaviors.format.loading.context import BAD, Context
 from wbosc.behaviors.format.loading.nodes import is_number, mapping
@@ -35,7 +35,7 @@ def load_parameters(ctx: Context, node: YNode | None) -> None:
         elif isinstance(plain, list):
             plain = [float(v) for v in plain]
         else:
-            plain = {k: float(v) for k, v in plain.items()}
+            plain = {k: float(v) for k, v in cast(dict, plain).items()}  # a mapping of numbers (checked above)
         ctx.params[name] = ParameterSpec(name, plain, value.span)
 
 
@@ -57,8 +57,8 @@ def resolve(ctx: Context, node: YNode) -> Any:
         values = [resolve(ctx, item) for item in node.items]
         return BAD if any(v is BAD for v in values) else values
     assert isinstance(node, YMap)
-    values = {key: resolve(ctx, value) for key, (_, value) in node.items.items()}
-    return BAD if any(v is BAD for v in values.values()) else values
+    entries = {key: resolve(ctx, value) for key, (_, value) in node.items.items()}
+    return BAD if any(v is BAD for v in entries.values()) else entries
 
 
 def parameter_name(node: YNode) -> str | None:

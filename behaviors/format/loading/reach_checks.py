@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from functools import lru_cache
+from typing import cast
 
 import numpy as np
 
@@ -76,7 +77,7 @@ def _check_state(state: StateSpec, initial: bool, robot: RobotModel, scene: Mapp
             continue
         above = [tasks[other.name] for other in state.tasks if other.priority < spec.priority
                  and isinstance(other.goal, ConstantGoal) and tasks[other.name] is not None]
-        reach = state_reach(robot, state.contacts, above)
+        reach = state_reach(robot, state.contacts, cast("list[Task]", above))  # the None entries are left out
         for span, vector in known_goals(spec.goal, task, robot, scene, robot_at_entry=initial):
             for miss in goal_misses(task, vector[:3], robot, polygon, reach):
                 problems.warning(span, f"state '{state.name}': {miss}")

@@ -32,6 +32,7 @@ def load_robot(ctx: Context, node: YNode | None) -> str:
     name = string(ctx, node, "robot")
     if name is None:
         return ""
+    assert node is not None  # the name was read from it
     name = robot_reference(name, ctx.file)
     from wbosc.controller.robot_description import RobotDescriptionError, available_robots  # noqa: PLC0415
     try:

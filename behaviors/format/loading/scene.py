@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import cast
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
@@ -57,7 +58,8 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
                 ctx.err(obj.items["motion"][0], f"{label}: motion: only a mocap object can follow a scripted motion",
                         "add `mobility: mocap`")
                 continue
-            motion = goal(ctx, obj.get("motion"), GoalType.trajectory("motion", _MOTION_SHAPE), f"{label}: motion")
+            motion = goal(ctx, cast(YNode, obj.get("motion")), GoalType.trajectory("motion", _MOTION_SHAPE),
+                          f"{label}: motion")
             if motion is None:
                 continue
         try:
@@ -66,6 +68,7 @@ def load_scene(ctx: Context, node: YNode | None) -> list[SceneObjectSpec]:
             ctx.err(obj, str(exc))
             continue
         if scene_object.name in ctx.scene_names:
+            assert name_node is not None  # a required key (checked above)
             ctx.err(name_node, f"duplicate scene object name '{scene_object.name}'")
             continue
         ctx.scene_names.append(scene_object.name)

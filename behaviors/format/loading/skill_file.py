@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import cast
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
@@ -80,10 +81,10 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     if "initial_state" in root:
         initial = state_ref(ctx, root.get("initial_state"), state_names, "initial_state")
 
-    for template, (key, _) in (root.get("templates").items.items()
-                               if isinstance(root.get("templates"), YMap) else []):
+    for template, (key_node, _) in (cast(YMap, root.get("templates")).items.items()
+                                    if isinstance(root.get("templates"), YMap) else []):
         if template not in ctx.used_templates:
-            ctx.warn(key, f"template '{template}' is never used")
+            ctx.warn(key_node, f"template '{template}' is never used")
             if template in ctx.templates:  # else it is not a mapping, which is reported already
                 _check_template(ctx, template)
     if initial is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, cast
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
@@ -17,6 +18,9 @@ from wbosc.behaviors.format.skill import ContactSupportDecl, StateSpec, TaskSpec
 from wbosc.controller.problems import Span, unknown_name_hint
 from wbosc.controller.yaml_source import YMap, YNode, YScalar, YSeq
 from wbosc.primitives.action_primitive import level_conflict
+
+if TYPE_CHECKING:
+    from wbosc.primitives.task import Task
 
 #: What a terminal state does not inherit: the skill has ended there, whatever its base did next.
 NOT_INHERITED_BY_TERMINAL = ("transitions", "timeout", "on_timeout")
@@ -90,13 +94,13 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
     transition_list = sequence(ctx, get("transitions"), f"{where}: transitions")
     edges = ctx.edges.setdefault(name, set())
     if isinstance(get("on_timeout"), YScalar):
-        edges.add(str(get("on_timeout").value))
+        edges.add(str(cast(YScalar, get("on_timeout")).value))
     for index, node in enumerate(transition_list.items if transition_list else []):
         if isinstance(node, YMap) and isinstance(node.get("to"), YScalar):
-            edges.add(str(node.get("to").value))
-        spec = transition(ctx, node, state_names, task_names, f"{where}: transitions[{index}]")
-        if spec is not None:
-            transitions.append(spec)
+            edges.add(str(cast(YScalar, node.get("to")).value))
+        transition_spec = transition(ctx, node, state_names, task_names, f"{where}: transitions[{index}]")
+        if transition_spec is not None:
+            transitions.append(transition_spec)
     pause_when = breakpoints(ctx, get("pause_when"), task_names, f"{where}: pause_when")
     description = get("description")
     return StateSpec(
@@ -144,7 +148,8 @@ def _check_level_kinds(ctx: Context, level: list[TaskSpec]) -> None:
     the state is entered or, for a repulsion task, when its obstacle first comes near."""
     first = level[0]
     for spec in level[1:]:
-        conflict = level_conflict([ctx.registry[first.type], ctx.registry[spec.type]])
+        conflict = level_conflict([cast("type[Task]", ctx.registry[first.type]),
+                                   cast("type[Task]", ctx.registry[spec.type])])
         if conflict is not None:
             ctx.err(spec.span, f"task '{spec.name}' ({spec.type}) cannot share a level with "
                                f"'{first.name}' ({first.type}): the level {conflict}",
@@ -166,6 +171,7 @@ def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupport
         return None
     kind = ctx.robot.contacts.get(contact) if ctx.robot is not None else None
     if ctx.robot is not None and kind is None:
+        assert name_node is not None  # the name was read from it
         ctx.err(name_node, f"unknown contact '{contact}' for robot '{ctx.robot.description.name}'",
                 unknown_name_hint(contact, ctx.robot.contacts))
         return None
@@ -174,7 +180,7 @@ def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupport
     # a bad `on` or `normal` is reported and the contact kept without it (no errors cascading from it)
     on = string(ctx, body.get("on"), f"contact '{contact}': on") if "on" in body else None
     if on is not None and on not in ctx.scene_names:
-        ctx.err(body.get("on"), f"contact '{contact}': on: no scene object '{on}'",
+        ctx.err(cast(YNode, body.get("on")), f"contact '{contact}': on: no scene object '{on}'",
                 unknown_name_hint(on, ctx.scene_names) if ctx.scene_names else "the skill has no scene objects")
         return contact, None
     normal = None
@@ -183,13 +189,13 @@ def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupport
             ctx.err(body.items["normal"][0], f"contact '{contact}' is flat: its normal is its own surface's",
                     "give `normal:` to point contacts only; a flat contact on a moving object takes `on:`")
             return contact, None
-        value = resolve(ctx, body.get("normal"))
+        value = resolve(ctx, cast(YNode, body.get("normal")))
         if value is BAD:
             return contact, None
         length = math.sqrt(sum(v * v for v in value)) if isinstance(value, list) and len(value) == 3 \
             and all(is_number(v) for v in value) else 0.0
         if not length > 0:
-            ctx.err(body.get("normal"), f"contact '{contact}': normal: expected a non-zero [x, y, z]")
+            ctx.err(cast(YNode, body.get("normal")), f"contact '{contact}': normal: expected a non-zero [x, y, z]")
             return contact, None
         normal = tuple(float(v) / length for v in value)
     elif on is None:

@@ -10,6 +10,7 @@ skill's own ``sweep:`` (:mod:`~wbosc.behaviors.format.loading.skill_file`) and f
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -271,7 +272,7 @@ def _maps(ctx: Context, node: YNode | None, varying: list[str]) -> list[MarginMa
                         unknown_name_hint(head, METRIC_FIGURES))
                 continue
         if len(axes) == 2:
-            maps.append(MarginMap(axes[0], axes[1], figure, entry.span))
+            maps.append(MarginMap(axes[0], axes[1], cast("str | None", figure), entry.span))  # a str (checked) or None
     return maps
 
 

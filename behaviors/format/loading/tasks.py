@@ -6,7 +6,7 @@ import json
 import math
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import Any, cast
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
@@ -84,7 +84,7 @@ def task(ctx: Context, draft: Draft, priority: int, where: str, posture: bool = 
 
     goal = None
     if node_of("goal") is not None:
-        goal = load_goal(ctx, node_of("goal"), GoalType.of(type_name, fragment), label)
+        goal = load_goal(ctx, cast(YNode, node_of("goal")), GoalType.of(type_name, fragment), label)
 
     if config_ok and name and ctx.robot is not None:
         _instantiate(ctx, type_name, name, {**config, "kp": _plain_gain(kp), "kd": _plain_gain(kd),

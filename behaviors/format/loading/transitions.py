@@ -23,6 +23,7 @@ def state_ref(ctx: Context, node: YNode | None, state_names: list[str], what: st
     target = string(ctx, node, what)
     if target is None:
         return None
+    assert node is not None  # the name was read from it
     if target not in ctx.raw_states:
         ctx.err(node, f"{what}: unknown state '{target}'", unknown_name_hint(target, state_names))
         return None
@@ -89,6 +90,7 @@ class ConditionReader:
         """The name of a task of this state."""
         name = string(self._ctx, node, f"{what} task")
         if name is not None and name not in self._tasks:
+            assert node is not None  # the name was read from it
             self._ctx.err(node, f"{what}: no task '{name}' in this state", unknown_name_hint(name, self._tasks))
             return None
         return name
@@ -98,6 +100,7 @@ class ConditionReader:
         contact = string(self._ctx, node, f"{what} contact")
         robot = self._ctx.robot
         if contact is not None and robot is not None and contact not in robot.contacts:
+            assert node is not None  # the name was read from it
             self._ctx.err(node, f"{what}: unknown contact '{contact}'", unknown_name_hint(contact, robot.contacts))
             return None
         return contact

@@ -103,7 +103,7 @@ class _BoxProbe:
         links = [plant.robot.frames[name].body for name in HANDS]
         wrenches = plant.contact_wrenches(links, [right, left])
         tension = measured_tension(right, left, wrenches[0, :3], wrenches[1, :3])
-        goal = float(runner.task(SQUEEZE).goal[0])  # type: ignore[attr-defined]
+        goal = float(runner.task(SQUEEZE).goal[0])
         cosine = float(np.clip(_y_axis(box_quat) @ _y_axis(marker_quat), -1.0, 1.0))
         self.series.add(
             t=runner.time,

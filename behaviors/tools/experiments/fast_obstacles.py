@@ -11,6 +11,7 @@ spheres from where they were held. κ and the removal come from the runner.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -122,7 +123,7 @@ def _figures(main: HeadlessRun, probe: _DistanceProbe) -> dict:
     s = probe.series
     t = s["t"]
     dt = main.runner.dt
-    guards = {}
+    guards: dict[str, dict[str, Any]] = {}
     for group, _name in GUARDS.items():
         distance = s[f"{group}_distance"]
         ball = np.column_stack([s[f"{group}_{axis}"] for axis in "xyz"])
@@ -142,7 +143,7 @@ def _figures(main: HeadlessRun, probe: _DistanceProbe) -> dict:
         raise ValueError(f"{SKILL.name}: the obstacle tasks must share one safety distance, got {sorted(safety)}")
     removal = next((r for r in main.runner.log if r.from_state == HOLD), None)
     by_infeasibility = removal is not None and "infeasible" in removal.cause
-    removed_after = ((removal.time - probe.infeasible_at) if by_infeasibility and probe.infeasible_at is not None
+    removed_after = ((removal.time - probe.infeasible_at) if by_infeasibility and probe.infeasible_at is not None  # type: ignore[union-attr]  # by_infeasibility: found
                      else None)
     return {
         "safety_distance_m": float(safety.pop()),

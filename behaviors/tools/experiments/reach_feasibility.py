@@ -113,9 +113,12 @@ class ReachProbe:
 
 
 def _sample(runner: BehaviorRunner, direction: np.ndarray) -> Sample:
+    assert runner.last_command is not None  # sampled after ticks
     levels = runner.last_command.solved_levels
+    assert levels is not None  # a solved command
     names = [level.name for level in levels]
     space = runner.controller.space
+    assert space is not None  # the last tick's contact space
     return Sample(runner.time, runner.robot.q.copy(), np.vstack([level.jacobian for level in levels]).copy(),
                   np.cumsum([level.jacobian.shape[0] for level in levels]), names.index(HAND), space.Psi_u.copy(),
                   space.Phi.copy(), space.Phi_tilde_inv.copy(), direction.copy(), HAND, runner.snapshot()["tasks"])

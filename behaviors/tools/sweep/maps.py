@@ -87,10 +87,10 @@ def _grid_panels(axes: Sequence, rows: Sequence[dict], x: str, y: str, figure: s
         axes[1].figure.colorbar(image, ax=axes[1], label=figure)
         axes[1].set_title(f"{figure} ({'lowest' if worst_first(figure) else 'highest'} per cell)", fontsize=9)
         panels.append((axes[1], worst, "{:.3g}"))
-    for ax, values, text in panels:
+    for ax, grid, text in panels:
         ax.set_xticks(range(len(xs)), [_label(v) for v in xs], rotation=45 if len(xs) > 6 else 0, fontsize=7)
         ax.set_yticks(range(len(ys)), [_label(v) for v in ys], fontsize=7)
-        for (j, i), value in np.ndenumerate(values):
+        for (j, i), value in np.ndenumerate(grid):
             if np.isfinite(value):
                 ax.text(i, j, text.format(value), ha="center", va="center", fontsize=6)
 

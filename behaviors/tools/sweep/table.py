@@ -17,6 +17,7 @@ import json
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import cast
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -56,8 +57,8 @@ def flatten(metrics: Mapping[str, object]) -> dict[str, object]:
         if key in LEFT_OUT:
             continue
         walk(key, value)
-    for state in metrics.get("states", []):  # type: ignore[union-attr]
-        row.setdefault(f"entered:{state['name']}", state["t_enter"])  # type: ignore[index]
+    for state in cast("list[dict]", metrics.get("states", [])):
+        row.setdefault(f"entered:{state['name']}", state["t_enter"])
     return row
 
 
