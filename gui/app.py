@@ -71,7 +71,7 @@ class GuiApp:
         self.internal: InternalForcePanel | None = None
         self.teleop: TeleopPanel | None = None
         for key in protocol.TELEOP_KEYS:
-            command = self.server.gui.add_command(f"Teleop {key}", hotkey=key,  # type: ignore[arg-type]
+            command = self.server.gui.add_command(f"Teleop {key}", hotkey=key,
                                                   description="move the selected teleop target")
             command.on_trigger(lambda event, key=key: self.send_key(key))
         self.link = EngineLink(listen, connect, session, on_telemetry=self._on_telemetry,
@@ -87,7 +87,7 @@ class GuiApp:
         self._fresh.set()
 
     def _on_event(self, message: dict[str, Any]) -> None:
-        announced = self._announced.pop(message.get("id"), None)
+        announced = self._announced.pop(message.get("id"), None)  # type: ignore[arg-type]  # no id: nothing announced
         if message["kind"] != "ack" or announced is not None:
             self.notify(message["kind"].capitalize(), message["message"], EVENT_COLORS.get(message["kind"], "green"))
 
@@ -99,7 +99,7 @@ class GuiApp:
     # -- outgoing -------------------------------------------------------------------------------
     def notify(self, title: str, body: str, color: str | None = None) -> None:
         for client in self.server.get_clients().values():
-            client.add_notification(title, body, auto_close_seconds=NOTIFY_SECONDS, color=color)  # type: ignore[arg-type]
+            client.add_notification(title, body, auto_close_seconds=NOTIFY_SECONDS, color=color)
 
     def send(self, op: str, **fields: Any) -> None:
         """Publish a command; inputs the protocol refuses are shown, not sent."""

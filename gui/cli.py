@@ -29,6 +29,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 from wbosc.behaviors import cli as headless_cli
 from wbosc.behaviors.cli import Command, build_parser, run_command
@@ -44,6 +45,10 @@ from wbosc.behaviors.live.zenoh_session import (
     security_from_args,
 )
 from wbosc.gui.teleop import add_teleop_args, run_teleop
+
+if TYPE_CHECKING:
+    from wbosc.behaviors.recording.reader import Recording
+    from wbosc.gui.replay import ReplayApp
 
 DEFAULT_GUI_PORT = 8080
 ORPHAN_CHECK_PERIOD = 0.5  # s
@@ -145,7 +150,7 @@ def run_live(args: argparse.Namespace) -> int:
               flush=True)
     gui = None
     if not args.no_gui:
-        credentials = ["--zenoh-user", gui_security.user] if gui_security is not None else []
+        credentials = ["--zenoh-user", cast(str, gui_security.user)] if gui_security is not None else []  # generated
         gui = subprocess.Popen([sys.executable, "-m", "wbosc.gui.cli", "gui", "--connect", engine_endpoint,
                                 "--host", args.host, "--port", str(args.port), "--session", args.session,
                                 "--parent-pid", str(os.getpid()), *(f"--allow-host={h}" for h in args.allow_host),
@@ -270,7 +275,7 @@ def run_replay(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fork_maker(path: Path, edited: str | None) -> Callable[[float], object]:
+def _fork_maker(path: Path, edited: str | None) -> Callable[[float], Recording]:
     """What makes a fork of the recording at ``path`` at a time: its own reader (the replay's is
     busy drawing), the edited skill if any, the fork recorded in ``<run>/fork-<T>/``."""
     from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415
@@ -284,7 +289,7 @@ def _fork_maker(path: Path, edited: str | None) -> Callable[[float], object]:
         except (SkillError, OSError) as exc:
             raise ValueError(f"{edited}: {exc}") from None
 
-    def make(at: float) -> object:
+    def make(at: float) -> Recording:
         with Recording.open(path) as source:
             print(f"fork: running {source.info.get('skill', '?')} again to t = {at:g} s ...", flush=True)
             fork = resume_at(source, at, skill)
@@ -297,22 +302,22 @@ def _fork_maker(path: Path, edited: str | None) -> Callable[[float], object]:
     return make
 
 
-def _measure_replay(app: object) -> int:
+def _measure_replay(app: ReplayApp) -> int:
     """Draw frames at random times as a scrub would; print the times (server side: decode and
     scene update, with every chunk read from the file when it is not among the cached ones)."""
     import numpy as np  # noqa: PLC0415
 
-    recording = app.recording  # type: ignore[attr-defined]
+    recording = app.recording
     times = np.random.default_rng(0).uniform(recording.start_time, recording.end_time, MEASURED_FRAMES)
     seconds, cpu = [], []
     for at in times:
         started = time.process_time()
-        seconds.append(app.render_time(float(at)) * 1e3)  # type: ignore[attr-defined]
+        seconds.append(app.render_time(float(at)) * 1e3)
         cpu.append((time.process_time() - started) * 1e3)
     print(f"scrub: {MEASURED_FRAMES} frames at random times, draw median {np.median(seconds):.1f} ms, "
           f"p99 {np.percentile(seconds, 99):.1f} ms, max {max(seconds):.1f} ms (CPU median {np.median(cpu):.1f} ms, "
           f"p99 {np.percentile(cpu, 99):.1f} ms)", flush=True)
-    app.close()  # type: ignore[attr-defined]
+    app.close()
     return 0
 
 

@@ -24,7 +24,8 @@ EDIT_LIMIT = 3.0
 class ValueHandle(Protocol):
     """A viser input handle (slider, number, checkbox...): all the guard needs of it."""
 
-    value: Any
+    @property
+    def value(self) -> Any: ...  # assigned too, through a setter of viser's that mypy takes for read-only
 
 
 class EditGuard:
@@ -60,5 +61,5 @@ class EditGuard:
                     return
                 del self._pending[key]
             if handle.value != value:
-                handle.value = value
+                handle.value = value  # type: ignore[misc]  # viser handles have a setter (ValueHandle)
             self._assigned[key] = handle.value

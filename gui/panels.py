@@ -14,7 +14,7 @@ import html
 import time
 from collections import deque
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import viser
@@ -32,7 +32,8 @@ TENSION_SLIDER_FLOOR = 50.0  # N: the tension sliders span at least ±50 N
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 TELEOP_BUTTONS = {"+x": "I", "-x": "K", "+y": "J", "-y": "L", "+z": "U", "-z": "O", "+yaw": "N", "-yaw": "M"}
 #: The run controls' button group: op by the label the command table gives it.
-RUN_CONTROLS = {COMMANDS[op].label: op for op in ("pause", "step", "resume", "reset")}
+#: (the GUI's commands all have a label)
+RUN_CONTROLS = {cast(str, COMMANDS[op].label): op for op in ("pause", "step", "resume", "reset")}
 
 
 def _first(value: Any) -> float:
@@ -66,11 +67,11 @@ class StatePanel:
             self.graph = gui.add_html(self.state_graph.svg())
             self.diagram = gui.add_markdown(self._diagram(None))
             self.target = gui.add_dropdown("Target state", tuple(info["states"]), initial_value=info["states"][0])
-            force = gui.add_button(COMMANDS["force_transition"].label)
-            self.confirm = gui.add_button(COMMANDS["confirm"].label, disabled=True, color="yellow")
+            force = gui.add_button(cast(str, COMMANDS["force_transition"].label))
+            self.confirm = gui.add_button(cast(str, COMMANDS["confirm"].label), disabled=True, color="yellow")
             self.step = gui.add_checkbox("Step-by-step", False)
             controls = gui.add_button_group("Run", tuple(RUN_CONTROLS))
-            save = gui.add_button(COMMANDS["save_gains"].label, hint=COMMANDS["save_gains"].summary)
+            save = gui.add_button(cast(str, COMMANDS["save_gains"].label), hint=COMMANDS["save_gains"].summary)
             self.record = gui.add_checkbox("Record", False, hint="record the run into recording.mcap (wbosc replay)")
             self.counters = gui.add_markdown("")
         self._edits = EditGuard()
@@ -261,7 +262,7 @@ class RollingChart:
         self.remove()
         series = (uplot.Series(label="t (s)"),
                   *(uplot.Series(label=n, stroke=COLORS[i % len(COLORS)], width=2,
-                                 **({"dash": [6, 4]} if n in dashed else {}))
+                                 **({"dash": [6, 4]} if n in dashed else {}))  # type: ignore[typeddict-item]  # a JSON array
                     for i, n in enumerate(names)))
         with self.folder:
             self._handle = self.gui.add_uplot(data, series, title=self.title, aspect=1.6,
@@ -380,7 +381,7 @@ class InternalForcePanel:
         _set(self._coordinates, coordinate_table(internal))
         gains = internal.get("gains")
         for key, slider in self._gains.items() if gains else ():
-            value = float(gains[key])
+            value = float(cast(dict, gains)[key])  # gains: iterated only when there are
             if value > slider.max:
                 slider.max = min(_slider_max(value, slider.max), MAX_INTERNAL_FORCE_GAINS[key])
             self._edits.assign(("gain", key), slider, value)

@@ -137,7 +137,7 @@ class _OverviewChart:
         self.values = [series[name] for name in self.names]
         styles = (uplot.Series(label="t (s)"),
                   *(uplot.Series(label=name, stroke=COLORS[i % len(COLORS)], width=1.5,
-                                 **({"dash": [6, 4]} if name.endswith(FORK_SUFFIX) else {}))
+                                 **({"dash": [6, 4]} if name.endswith(FORK_SUFFIX) else {}))  # type: ignore[typeddict-item]  # a JSON array
                     for i, name in enumerate(self.names)),
                   uplot.Series(label="now", stroke="#000000", width=1))
         self.handle = gui.add_uplot(with_cursor(times, self.values, 0.0), styles, title=title, aspect=2.0,
@@ -296,7 +296,7 @@ class ReplayApp:
 
     def _notify(self, title: str, body: str, color: str) -> None:
         for client in self.server.get_clients().values():
-            client.add_notification(title, body, auto_close_seconds=NOTIFY_SECONDS, color=color)  # type: ignore[arg-type]
+            client.add_notification(title, body, auto_close_seconds=NOTIFY_SECONDS, color=color)
 
     # -- seeking and drawing --------------------------------------------------------------------
     def seek(self, at: float) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import viser
@@ -42,7 +42,7 @@ class SceneView:
         """Replace the body meshes (called when an engine (re)appears)."""
         self.clear()
         for mesh in meshes:
-            color = tuple(int(255 * c) for c in mesh.rgba[:3])
+            color = cast("tuple[int, int, int]", tuple(int(255 * c) for c in mesh.rgba[:3]))
             opacity = mesh.rgba[3] if mesh.rgba[3] < 1.0 else None
             self._bodies.append(self.server.scene.add_mesh_simple(
                 f"/world/{mesh.body_id}_{mesh.name}", mesh.vertices, mesh.faces, color=color, opacity=opacity
@@ -83,14 +83,14 @@ class SceneView:
             handle = self._goals.get(name)
             if handle is None:
                 handle = self.server.scene.add_transform_controls(
-                    f"/goals/{name}", scale=GOAL_SCALE, disable_rotations=True, position=position
+                    f"/goals/{name}", scale=GOAL_SCALE, disable_rotations=True, position=position,  # type: ignore[arg-type]  # any 3-sequence
                 )
                 self.server.scene.add_label(f"/goals/{name}/label", name)
                 handle.on_update(self._goal_callback(name))
                 self._goals[name] = handle
             elif now - self._touched.get(name, -1e9) > HOLD_AFTER_DRAG:
                 if np.linalg.norm(np.asarray(handle.position) - position) > 1e-4:
-                    handle.position = position
+                    handle.position = position  # type: ignore[assignment]  # viser takes any 3-sequence
 
     def _goal_callback(self, name: str) -> Callable[[viser.TransformControlsEvent], None]:
         def moved(event: viser.TransformControlsEvent) -> None:

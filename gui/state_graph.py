@@ -14,6 +14,7 @@ import html
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 from grandalf.graphs import Edge, Graph, Vertex
 from grandalf.layouts import SugiyamaLayout
@@ -44,7 +45,7 @@ class _Route:
         self.points: list[tuple[float, float]] = []
 
     def setpath(self, points: list[tuple[float, float]]) -> None:
-        self.points = [tuple(p) for p in points]
+        self.points = cast("list[tuple[float, float]]", [tuple(p) for p in points])  # grandalf's 2-d points
 
 
 @dataclass

@@ -80,11 +80,11 @@ def _serve_guarded(policy: AccessPolicy) -> Iterator[None]:
         kwargs["process_request"] = policy.guard(kwargs.get("process_request"))
         return original(*args, **kwargs)
 
-    ws_server.serve = serve  # type: ignore[assignment]
+    ws_server.serve = serve  # type: ignore[misc, assignment]  # serve is a class: patched for the block, restored below
     try:
         yield
     finally:
-        ws_server.serve = original  # type: ignore[assignment]
+        ws_server.serve = original  # type: ignore[misc]  # restored
 
 
 def guarded_viser_server(host: str, port: int,

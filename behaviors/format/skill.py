@@ -29,8 +29,6 @@ from wbosc.controller.scene import SceneObject
 from wbosc.primitives.internal_force_control import DEFAULT_LIMIT
 
 if TYPE_CHECKING:
-    from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
-    from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
     from wbosc.behaviors.format.robot_names import LoadedRobot
 
 

@@ -72,7 +72,8 @@ def _load_sweep_file(path: str, text: str) -> tuple[Skill, SweepFile]:
         raise SkillError(problems.sorted())
     skill_path = str((Path(path).parent / skill_name).resolve())
     if not Path(skill_path).is_file():
-        ctx.err(cast(YNode, root.get("skill")), f"skill: no such file {skill_path}", "the path is relative to this sweep file")
+        ctx.err(cast(YNode, root.get("skill")), f"skill: no such file {skill_path}",
+                "the path is relative to this sweep file")
         raise SkillError(problems.sorted())
     skill = load_skill(skill_path)  # its own problems, in its own file
     ctx.robot = robot_names(skill.robot)

@@ -203,7 +203,8 @@ class Recording:
                 break
         self._chunks = sorted(chunks, key=lambda c: c.start)
         for chunk in self._chunks:  # channels are declared in the chunk of their first message
-            self._topics.update({record.id: record.topic for record in breakup_chunk(cast(Chunk, chunk.chunk))  # scanned: held
+            held = cast(Chunk, chunk.chunk)  # a scanned file's chunks are held
+            self._topics.update({record.id: record.topic for record in breakup_chunk(held)
                                  if isinstance(record, Channel)})
         for position in range(len(self._chunks)):
             for topic, message in self._messages(position):

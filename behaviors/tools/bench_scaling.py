@@ -102,11 +102,13 @@ def run_scaling(ticks: int = 1000) -> dict:
         contact_primitives.append(ActionPrimitive(label, list(contacts), [[t] for t in tasks],
                                                   PostureTask("posture", robot, kp=50.0)))
     timed = time_interleaved(loop, level_primitives + contact_primitives, ticks)
-    rows: list[dict[str, Any]] = [{"tasks": count, "task_rows": sum(t.dim for t in tasks), "median_us": median, "p99_us": p99}
-            for (count, tasks), (median, p99) in zip(stacks.items(), timed)]
-    contact_rows: list[dict[str, Any]] = [{"contacts": label, "constraint_rows": sum(robot.robot.contacts[c].dim for c in contacts),
-                     "median_us": median, "p99_us": p99}
-                    for (label, contacts), (median, p99) in zip(CONTACT_SETS.items(), timed[len(stacks):])]
+    rows: list[dict[str, Any]] = [
+        {"tasks": count, "task_rows": sum(t.dim for t in tasks), "median_us": median, "p99_us": p99}
+        for (count, tasks), (median, p99) in zip(stacks.items(), timed)]
+    contact_rows: list[dict[str, Any]] = [
+        {"contacts": label, "constraint_rows": sum(robot.robot.contacts[c].dim for c in contacts),
+         "median_us": median, "p99_us": p99}
+        for (label, contacts), (median, p99) in zip(CONTACT_SETS.items(), timed[len(stacks):])]
     per_task = float(np.polyfit([r["tasks"] for r in rows], [r["median_us"] for r in rows], 1)[0])
     per_row = float(np.polyfit([r["constraint_rows"] for r in contact_rows], [r["median_us"] for r in contact_rows],
                                1)[0])
