@@ -90,7 +90,7 @@ class DisturbedPlant:
             raise TypeError(f"{type(plant).__name__} cannot apply external forces: pushes need a plant with "
                             "apply_external_force (the simulated plant has it)")
         self.plant = plant
-        self._pusher: ExternalForces | None = plant if pushes else None  # type: ignore[assignment]
+        self._pusher: ExternalForces | None = plant if pushes else None  # type: ignore[assignment]  # pushes: the plant applies external forces (checked above)
         self.robot: RobotDescription = plant.robot
         self.joint_names: list[str] = plant.joint_names
         self.pushes = tuple(pushes)

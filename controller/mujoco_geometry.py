@@ -120,5 +120,5 @@ def scene_geometry(model: mujoco.MjModel, robot_root: int, cell: float) -> list[
         rgba = tuple(float(c) for c in parts[0][2])
         name = model.body(body_id).name or "world"
         bodies.append(BodyMesh(name, body_id, merged_vertices.astype(np.float32),
-                               merged_faces.astype(np.uint32), rgba))  # type: ignore[arg-type]
+                               merged_faces.astype(np.uint32), rgba))  # type: ignore[arg-type]  # rgba: four components
     return bodies

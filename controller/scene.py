@@ -120,7 +120,7 @@ class SceneObject:
         for key in ("name", "shape", "size", "position"):
             if key not in data:
                 raise ValueError(f"scene object: missing key '{key}'")
-        return cls(**data)  # type: ignore[arg-type]
+        return cls(**data)  # type: ignore[arg-type]  # keys checked above, values by the constructor
 
     def mujoco_size(self) -> list[float]:
         """MuJoCo geom size (half extents for boxes, half height for cylinders)."""

@@ -97,7 +97,7 @@ def kind(node: YNode | None) -> str:
         return "a mapping"
     if isinstance(node, YSeq):
         return "a list"
-    value = node.value  # type: ignore[attr-defined]
+    value = node.value  # type: ignore[attr-defined]  # a scalar: the other node kinds returned above
     if value is None:
         return "null"
     if isinstance(value, bool):

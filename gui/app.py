@@ -120,8 +120,8 @@ class GuiApp:
             self.notify("Teleop", "this skill declares no teleoperable target", "yellow")
             return
         try:
-            message = protocol.teleop_for_key(target, key, float(self.teleop.step.value),  # type: ignore[union-attr]
-                                              float(self.teleop.yaw_step.value))  # type: ignore[union-attr]
+            message = protocol.teleop_for_key(target, key, float(self.teleop.step.value),  # type: ignore[union-attr]  # a target was selected: the panel exists
+                                              float(self.teleop.yaw_step.value))  # type: ignore[union-attr]  # a target was selected: the panel exists
         except protocol.ProtocolError as exc:
             self.notify("Rejected input", str(exc), "red")
             return

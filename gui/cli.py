@@ -54,9 +54,9 @@ DEFAULT_GUI_PORT = 8080
 ORPHAN_CHECK_PERIOD = 0.5  # s
 
 
-def _stop_on_signals(stop: object) -> None:
+def _stop_on_signals(stop: Callable[[], object]) -> None:
     for number in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(number, lambda *_: stop())  # type: ignore[operator]
+        signal.signal(number, lambda *_: stop())
 
 
 def _add_gui_server_args(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
@@ -166,7 +166,7 @@ def run_live(args: argparse.Namespace) -> int:
             gui.terminate()
             gui.wait(timeout=10)
         if gui_security is not None:
-            Path(security.users_file).unlink(missing_ok=True)  # type: ignore[arg-type]
+            Path(security.users_file).unlink(missing_ok=True)  # type: ignore[arg-type]  # the engine's security has a users file here
     return 0
 
 
@@ -176,7 +176,7 @@ def _with_gui_user(security: ZenohSecurity, args: argparse.Namespace) -> tuple[Z
     name, password = f"wbosc-gui-{secrets.token_hex(4)}", secrets.token_urlsafe(24)
     handle, path = tempfile.mkstemp(prefix="wbosc-zenoh-users-", suffix=".txt")  # created with mode 600
     with os.fdopen(handle, "w", encoding="utf-8") as users:
-        users.write(Path(security.users_file).read_text(encoding="utf-8").rstrip("\n") + f"\n{name}:{password}\n")  # type: ignore[arg-type]
+        users.write(Path(security.users_file).read_text(encoding="utf-8").rstrip("\n") + f"\n{name}:{password}\n")  # type: ignore[arg-type]  # the engine's security has a users file here
     engine = ZenohSecurity(users_file=Path(path), viewers=security.viewers, config_file=security.config_file)
     return engine, ZenohSecurity(user=name, password=password), password
 

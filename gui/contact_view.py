@@ -110,8 +110,8 @@ class ContactView:
                 "/contacts/cops", cops.astype(np.float32), COP_COLOR, point_size=0.03, point_shape="circle")
             self._count = len(drawn)
         else:
-            self._arrows.points = arrows  # type: ignore[union-attr]
-            self._cops.points = cops.astype(np.float32)  # type: ignore[union-attr]
+            self._arrows.points = arrows  # type: ignore[union-attr]  # created on the first draw (branch above)
+            self._cops.points = cops.astype(np.float32)  # type: ignore[union-attr]  # created on the first draw (branch above)
 
     def _update_cone(self, contact: dict[str, Any]) -> None:
         name, mu, margin = contact["name"], float(contact["friction"]), float(contact["friction_margin"])

@@ -78,11 +78,11 @@ def measure(skill: Path, duration: float) -> dict[str, Any]:
         link = EngineLink([endpoint(0)], [endpoint(port)], session,
                           on_telemetry=probe.on_telemetry, on_event=probe.on_event)
         if not link.wait_engine(ENGINE_START_TIMEOUT):
-            failure = engine.stderr.read().decode() if engine.poll() is not None else "no liveliness token"  # type: ignore[union-attr]
+            failure = engine.stderr.read().decode() if engine.poll() is not None else "no liveliness token"  # type: ignore[union-attr]  # Popen with stderr=PIPE
             raise RuntimeError(f"the engine did not start: {failure}")
         if not wait_for(lambda: probe.latest is not None, 10.0):
             raise RuntimeError("the engine is alive but sends no telemetry")
-        targets = probe.latest["teleop_targets"]  # type: ignore[index]
+        targets = probe.latest["teleop_targets"]  # type: ignore[index]  # waited for above: telemetry arrived
         sent: dict[str, tuple[str, float]] = {}
         with probe.lock:
             probe.telemetry_times.clear()
@@ -94,7 +94,7 @@ def measure(skill: Path, duration: float) -> dict[str, Any]:
                 message = protocol.teleop_for_key(targets[0], "IK"[(count // 2) % 2], 0.001)
                 sent[link.send_teleop(message)] = ("teleop", message["sent"])
             else:
-                task = probe.latest["tasks"][0]["name"]  # type: ignore[index]
+                task = probe.latest["tasks"][0]["name"]  # type: ignore[index]  # waited for above: telemetry arrived
                 before = time.time()
                 message_id = link.send_command("set_gains", task=task, kp=400.0 + (count % 4))
                 sent[message_id] = ("command", before)

@@ -285,7 +285,7 @@ class ReplayApp:
 
         def work() -> None:
             try:
-                ghost = self._fork(at)  # type: ignore[misc]
+                ghost = self._fork(at)  # type: ignore[misc]  # forks are offered only with a fork maker
             except ValueError as exc:  # ForkError, SkillError: said, not raised
                 self._notify("Fork failed", str(exc), "red")
                 return

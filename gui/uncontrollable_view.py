@@ -63,4 +63,4 @@ class UncontrollableView:
                                                        head_radius=0.015, head_length=0.03)
             self._count = len(segments)
         else:
-            self.arrows.points = segments  # type: ignore[union-attr]
+            self.arrows.points = segments  # type: ignore[union-attr]  # created on the first draw (branch above)

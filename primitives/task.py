@@ -131,7 +131,7 @@ class Task(ABC):
         super().__init_subclass__(**kwargs)
         own = vars(cls)
         if "write_rows" not in own and any(name in own for name in ("compute_error", "compute_jacobian", "evaluate")):
-            cls.write_rows = Task.write_rows  # type: ignore[method-assign]
+            cls.write_rows = Task.write_rows  # type: ignore[method-assign]  # back to the composing rows, on purpose (see the docstring)
             cls.ROW_KIND = None
         cls.COMPILED_ROWS = cls.write_rows is not Task.write_rows
 

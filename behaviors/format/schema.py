@@ -269,7 +269,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
     number = ref("number")
     contact = {"type": "string", "minLength": 1}
     if robot is not None:
-        contact = {"type": "string", "enum": sorted(robot.contacts)}  # type: ignore[attr-defined]
+        contact = {"type": "string", "enum": sorted(robot.contacts)}  # type: ignore[attr-defined]  # robot: a description (typed object), which has contacts
     pair = {"type": "string", "pattern": r"^[^-\s]+-[^-\s]+$"}
     vector3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 

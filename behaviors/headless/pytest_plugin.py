@@ -90,7 +90,7 @@ class BrokenSkill(pytest.Item):
     """A skill file that does not load: fails with its problems."""
 
     def __init__(self, *, problems: str, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
+        super().__init__(**kwargs)  # type: ignore[arg-type]  # pytest's node arguments, passed through
         self.problems = problems
 
     def runtest(self) -> None:
@@ -112,7 +112,7 @@ class SkillItem(pytest.Item):
 
     def __init__(self, *, skill: object, case: dict | None, index: int, expectations: tuple | None,
                  duration: float | None, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
+        super().__init__(**kwargs)  # type: ignore[arg-type]  # pytest's node arguments, passed through
         self.skill, self.case, self.index = skill, case, index
         self.expectations, self.duration = expectations, duration
 
@@ -129,7 +129,7 @@ class SkillItem(pytest.Item):
 
         out = self._out()
         duration = self.config.getoption("wbosc_duration") or self.duration
-        result = run_case(self.skill, self.index, self.case or {}, out, duration=duration,  # type: ignore[arg-type]
+        result = run_case(self.skill, self.index, self.case or {}, out, duration=duration,  # type: ignore[arg-type]  # skill: a loaded Skill (typed object: pytest starts light)
                           expectations=self.expectations, keep="all")
         self.user_properties.append(("run_folder", str(out)))
         if result.exit_code == 0:  # completed, every expectation met

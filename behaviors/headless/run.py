@@ -196,7 +196,7 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, recording: RunRecorder
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
         logged = len(runner.log)
         if runner.in_safe_mode:
-            _say(options, f"  t={runner.time:7.3f}s  {runner.trip.describe()}")  # type: ignore[union-attr]
+            _say(options, f"  t={runner.time:7.3f}s  {runner.trip.describe()}")  # type: ignore[union-attr]  # in safe mode: the monitor tripped, trip is set
             return runner.fallen
         if runner.failed:
             _say(options, f"  t={runner.time:7.3f}s  failed: {runner.failed}")

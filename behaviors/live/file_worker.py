@@ -111,7 +111,7 @@ class FileWorker:
                     self._on_error(f"file work failed: {exc}")
 
     def _check(self) -> None:
-        found = self.watcher.check(self._validate)  # type: ignore[union-attr,arg-type]
+        found = self.watcher.check(self._validate)  # type: ignore[union-attr,arg-type]  # a watcher and its validate are set together (the loop checks)
         if isinstance(found, Skill):
             self._skill = found
         elif found is not None:

@@ -38,5 +38,5 @@ def decode(payload: bytes) -> list[BodyMesh]:
         vertices = np.frombuffer(base64.b64decode(entry["vertices"]), dtype="<f4").reshape(-1, 3)
         faces = np.frombuffer(base64.b64decode(entry["faces"]), dtype="<u4").reshape(-1, 3)
         bodies.append(BodyMesh(str(entry["name"]), int(entry["body_id"]), vertices, faces,
-                               tuple(float(c) for c in entry["rgba"])))  # type: ignore[arg-type]
+                               tuple(float(c) for c in entry["rgba"])))  # type: ignore[arg-type]  # rgba: four components
     return bodies

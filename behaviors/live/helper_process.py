@@ -58,7 +58,7 @@ def _spent(pid: int | None, budget: float | None) -> Callable[[], float]:
         return lambda: time.monotonic() - wall
 
     def spent() -> float:
-        now = cpu_seconds(pid)  # type: ignore[arg-type]
+        now = cpu_seconds(pid)  # type: ignore[arg-type]  # cpu was read, so pid is set
         return max(now - cpu if now is not None else 0.0, (time.monotonic() - wall) / WALL_PER_BUDGET)
     return spent
 

@@ -151,7 +151,7 @@ class Inbox:
             except Exception:  # the subscriber was undeclared: the engine is closing
                 return
             start = time.perf_counter()
-            self.parse_one(channel, sample.payload.to_bytes())  # type: ignore[attr-defined]
+            self.parse_one(channel, sample.payload.to_bytes())  # type: ignore[attr-defined]  # zenoh's payload (ZBytes) has to_bytes; its hints lag
             duty.spend(time.perf_counter() - start)
 
     def parse_one(self, channel: str, payload: bytes) -> None:

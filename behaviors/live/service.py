@@ -239,7 +239,7 @@ class LiveService:
                 self._handle(incoming)
             skill = self.worker.take_skill()
             if skill is not None:
-                result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]
+                result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]  # skills to apply come only from a watcher
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
                 self._record_event("reload", ok=result.ok, message=result.message,

@@ -112,7 +112,7 @@ def run_live_soak(args: argparse.Namespace) -> int:
         if "seq" not in latest:
             print(json.dumps({"error": "the engine did not start", "engine_alive": engine.is_alive()}))
             return 1
-        report = _watch(args, engine.pid, latest, publishers)  # type: ignore[arg-type]
+        report = _watch(args, engine.pid, latest, publishers)  # type: ignore[arg-type]  # the engine process was started: it has a pid
         report["engine_alive"] = engine.is_alive()
         subscriber.undeclare()
     finally:

@@ -269,7 +269,7 @@ def tsid_spec(duration: float, simulation_file: str | None) -> dict:
         "dt": plant.timestep, "duration": duration, "lowering": bench.LOWERING, "reach": bench.REACH_OFFSET.tolist(),
         "sway_amplitude": bench.SWAY_AMPLITUDE, "sway_frequency": bench.SWAY_FREQUENCY,
         "mujoco": None if simulation_file is None else {"model": simulation_file,
-                                                         **plant.export_model(simulation_file)},  # type: ignore[attr-defined]
+                                                         **plant.export_model(simulation_file)},  # type: ignore[attr-defined]  # the simulated plant (MujocoPlant) has export_model
     }
 
 
@@ -310,20 +310,20 @@ class _Worker:
         return json.loads(self._read())["tick_us_median"]
 
     def finish(self) -> dict:
-        self.process.stdin.close()  # type: ignore[union-attr]
+        self.process.stdin.close()  # type: ignore[union-attr]  # Popen with stdin=PIPE, stdout=PIPE
         summary = json.loads(self._read())
         self.process.wait()
         return summary
 
     def _write(self, line: str) -> None:
         try:
-            self.process.stdin.write(line + "\n")  # type: ignore[union-attr]
-            self.process.stdin.flush()  # type: ignore[union-attr]
+            self.process.stdin.write(line + "\n")  # type: ignore[union-attr]  # Popen with stdin=PIPE, stdout=PIPE
+            self.process.stdin.flush()  # type: ignore[union-attr]  # Popen with stdin=PIPE, stdout=PIPE
         except BrokenPipeError:
             raise self._failure() from None
 
     def _read(self) -> str:
-        line = self.process.stdout.readline().strip()  # type: ignore[union-attr]
+        line = self.process.stdout.readline().strip()  # type: ignore[union-attr]  # Popen with stdin=PIPE, stdout=PIPE
         if not line:
             raise self._failure()
         return line

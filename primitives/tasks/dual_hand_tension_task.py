@@ -33,6 +33,7 @@ _GAIN = {"type": "number", "minimum": 0}
 
 
 class DualHandTensionTask(Task):
+    policy: PIDForcePolicy  # type: ignore[assignment]  # a force task's PID where motion tasks have a PD policy
     SENSES_WORLD = True
     TYPE = "dual_hand_tension"
     FORCE_CONTROL = True
@@ -58,7 +59,7 @@ class DualHandTensionTask(Task):
         super().__init__(name, 1)
         if not period > 0:
             raise ValueError(f"period must be positive, got {period!r}")
-        self.policy = PIDForcePolicy(1, kp=0.0 if kp is None else kp, ki=ki,  # type: ignore[assignment]
+        self.policy = PIDForcePolicy(1, kp=0.0 if kp is None else kp, ki=ki,
                                      kv=kv if kd is None else kd, max_force=max_force)
         self.right, self.left = right, left
         self.hands = HandPairCache(right, left)
@@ -110,7 +111,7 @@ class DualHandTensionTask(Task):
         self.velocity_error = jacobian @ robot.v
         if self._stamp != robot.update_count:
             self._stamp = robot.update_count
-            self.force = self.policy.update(self.measured, self.goal, self.period)  # type: ignore[attr-defined]
+            self.force = self.policy.update(self.measured, self.goal, self.period)
         self.reference = self.force.copy()
         return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference, force_control=True, name=self.name)
 

@@ -200,7 +200,7 @@ def _contact(ctx: Context, node: YNode, where: str) -> tuple[str, ContactSupport
         normal = tuple(float(v) / length for v in value)
     elif on is None:
         return contact, None
-    return contact, ContactSupportDecl(on, normal, body.span)  # type: ignore[arg-type]
+    return contact, ContactSupportDecl(on, normal, body.span)  # type: ignore[arg-type]  # three components (checked above)
 
 
 def _start_motion(ctx: Context, node: YNode | None, where: str) -> tuple[str, ...]:

@@ -281,7 +281,7 @@ def _whole(ctx: Context, node: YNode | None, what: str, minimum: int) -> int | N
     if value is None:
         return None
     if not value.is_integer():
-        ctx.err(node, f"{what}: expected a whole number, got {value:g}")  # type: ignore[arg-type]
+        ctx.err(node, f"{what}: expected a whole number, got {value:g}")  # type: ignore[arg-type]  # a value was read from it
         return None
     return int(value)
 

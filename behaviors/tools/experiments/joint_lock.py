@@ -56,7 +56,7 @@ class _ElbowProbe:
     def __call__(self, runner: BehaviorRunner) -> None:
         hand = runner.task(HAND)
         goal = hand.point_goal()
-        position, _ = frame_pose(runner, hand.frame)  # type: ignore[attr-defined]
+        position, _ = frame_pose(runner, hand.frame)  # type: ignore[attr-defined]  # the HAND task is a frame task
         limits = runner.tasks()
         locked = any(isinstance(t, JointLimitsTask) and ELBOW in t.locked_joints for t in limits)
         self.series.add(t=runner.time, elbow=joint_angle(runner, ELBOW), locked=float(locked),

@@ -27,7 +27,7 @@ def default_maps(sweep: SweepSpec) -> list[MarginMap]:
     varying = sweep.parameters
     if len(varying) < 2:
         return []
-    return [MarginMap(varying[0], varying[1], None, sweep.span)]  # type: ignore[arg-type]
+    return [MarginMap(varying[0], varying[1], None, sweep.span)]  # type: ignore[arg-type]  # a sweep read from a file has a span
 
 
 def map_name(margin_map: MarginMap) -> str:
