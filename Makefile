@@ -3,6 +3,8 @@ VENV   ?= .venv
 PYTHON ?= python3
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# mypy reads the package through links named as it is imported (pyproject.toml [tool.mypy])
+TYPED  := $(VENV)/typecheck/wbosc
 SKILL  ?= yaml_skills/reach.yaml
 
 .PHONY: install run test lint bench clean
@@ -27,12 +29,18 @@ $(STAMP): pyproject.toml
 run: install
 	$(BIN)/wbosc run $(SKILL)
 
-test: install $(VENV)/.chromium
+$(TYPED): | $(STAMP)
+	mkdir -p $@
+	for folder in controller primitives behaviors gui; do ln -sfn "$(CURDIR)/$$folder" $@/$$folder; done
+
+test: install $(VENV)/.chromium $(TYPED)
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
 
-lint: install
+lint: install $(TYPED)
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 
 bench: install
 	$(BIN)/wbosc bench

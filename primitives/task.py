@@ -123,6 +123,8 @@ class Task(ABC):
     #: task table may hold views of them).
     goal_velocity = InPlaceArray()
     goal_acceleration = InPlaceArray()
+    #: The goal in the task's own form (set by the subclasses that have one).
+    goal: np.ndarray
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """``COMPILED_ROWS`` from the class's ``write_rows``. A subclass that redefines its
@@ -132,7 +134,7 @@ class Task(ABC):
         super().__init_subclass__(**kwargs)
         own = vars(cls)
         if "write_rows" not in own and any(name in own for name in ("compute_error", "compute_jacobian", "evaluate")):
-            cls.write_rows = Task.write_rows  # type: ignore[method-assign]
+            cls.write_rows = Task.write_rows  # type: ignore[method-assign]  # back to the composing rows, on purpose (see the docstring)
             cls.ROW_KIND = None
         cls.COMPILED_ROWS = cls.write_rows is not Task.write_rows
 

@@ -213,7 +213,8 @@ def _goal_kind_schemas(constant: dict, forms: Iterable[str], endpoint: dict) -> 
     """The alternatives of a goal whose constants have schema ``constant`` and which accepts the
     goal kinds ``forms`` besides constants: (those of an end point, those of a trajectory between
     end points of schema ``endpoint``)."""
-    endpoints, trajectories = [ref("parameter")], []
+    endpoints = [ref("parameter")]
+    trajectories: list[dict] = []
     for kind in GOAL_KINDS.values():
         if kind.PLAIN or kind.KEY in forms:
             (trajectories if kind.TRAJECTORY else endpoints).append(kind.schema(endpoint, constant))
@@ -268,7 +269,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
     number = ref("number")
     contact = {"type": "string", "minLength": 1}
     if robot is not None:
-        contact = {"type": "string", "enum": sorted(robot.contacts)}  # type: ignore[attr-defined]
+        contact = {"type": "string", "enum": sorted(robot.contacts)}  # type: ignore[attr-defined]  # robot: a description (typed object), which has contacts
     pair = {"type": "string", "pattern": r"^[^-\s]+-[^-\s]+$"}
     vector3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 

@@ -21,8 +21,12 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
+
+if TYPE_CHECKING:
+    from _pytest._code.code import TerminalRepr
 
 #: A top-level key at the start of a line (skills are block mappings at the top).
 _TOP_KEY = re.compile(r"^(states|expect|skill|sweep):", re.MULTILINE)
@@ -60,7 +64,7 @@ def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Col
 class SkillFile(pytest.File):
     """A skill (or sweep) file: its items."""
 
-    def collect(self):  # type: ignore[override]
+    def collect(self):
         from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415 (pytest starts light)
         from wbosc.behaviors.format.sweep_file import is_sweep_file, load_sweep_target  # noqa: PLC0415
         from wbosc.behaviors.format.sweeps import case_label  # noqa: PLC0415
@@ -86,13 +90,13 @@ class BrokenSkill(pytest.Item):
     """A skill file that does not load: fails with its problems."""
 
     def __init__(self, *, problems: str, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
+        super().__init__(**kwargs)  # type: ignore[arg-type]  # pytest's node arguments, passed through
         self.problems = problems
 
     def runtest(self) -> None:
         raise SkillFailed(f"{self.path} does not load:\n{self.problems}")
 
-    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str:
+    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str | TerminalRepr:
         return str(excinfo.value) if isinstance(excinfo.value, SkillFailed) else super().repr_failure(excinfo)
 
     def reportinfo(self) -> tuple[Path, int, str]:
@@ -108,7 +112,7 @@ class SkillItem(pytest.Item):
 
     def __init__(self, *, skill: object, case: dict | None, index: int, expectations: tuple | None,
                  duration: float | None, **kwargs: object) -> None:
-        super().__init__(**kwargs)  # type: ignore[arg-type]
+        super().__init__(**kwargs)  # type: ignore[arg-type]  # pytest's node arguments, passed through
         self.skill, self.case, self.index = skill, case, index
         self.expectations, self.duration = expectations, duration
 
@@ -125,7 +129,7 @@ class SkillItem(pytest.Item):
 
         out = self._out()
         duration = self.config.getoption("wbosc_duration") or self.duration
-        result = run_case(self.skill, self.index, self.case or {}, out, duration=duration,  # type: ignore[arg-type]
+        result = run_case(self.skill, self.index, self.case or {}, out, duration=duration,  # type: ignore[arg-type]  # skill: a loaded Skill (typed object: pytest starts light)
                           expectations=self.expectations, keep="all")
         self.user_properties.append(("run_folder", str(out)))
         if result.exit_code == 0:  # completed, every expectation met
@@ -144,7 +148,7 @@ class SkillItem(pytest.Item):
             lines.append(f"case {self.index}: {self.case}")
         raise SkillFailed("\n".join(lines))
 
-    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str:
+    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: object = None) -> str | TerminalRepr:
         return str(excinfo.value) if isinstance(excinfo.value, SkillFailed) else super().repr_failure(excinfo)
 
     def reportinfo(self) -> tuple[Path, int, str]:

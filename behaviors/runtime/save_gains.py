@@ -119,7 +119,8 @@ def _wanted(spec: TaskSpec, tuned: TunedGains) -> dict[str, np.ndarray]:
     if tuned.kp is not None and not np.allclose(tuned.kp, spec.kp):
         wanted["kp"] = tuned.kp
     if tuned.kd is not None:
-        kd_in_file = spec.kd if "kd" in spec.locations else critical_damping(wanted.get("kp", spec.kp))
+        kp = wanted["kp"] if "kp" in wanted else np.asarray(spec.kp, dtype=float)
+        kd_in_file = spec.kd if "kd" in spec.locations else critical_damping(kp)
         if not np.allclose(tuned.kd, kd_in_file, rtol=1e-6):
             wanted["kd"] = tuned.kd
     configured = spec_gains(spec, ("ki", "kv"))
@@ -221,8 +222,8 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains],
         skill = load_skill(path)
     except SkillError as exc:
         raise ValueError(f"cannot save gains: {path.name} does not load ({exc})") from None
-    text = _Text(path.read_bytes().decode("utf-8-sig"))
-    splicer = _Splicer(text, read_yaml(path, Problems(), text=text.text))
+    source = _Text(path.read_bytes().decode("utf-8-sig"))
+    splicer = _Splicer(source, read_yaml(path, Problems(), text=source.text))
     changes = []
     written: dict[tuple[str, str], dict[str, np.ndarray]] = {}
     for (state_name, task_name), gains in sorted(tuned.items()):

@@ -10,6 +10,7 @@ skill's own ``sweep:`` (:mod:`~wbosc.behaviors.format.loading.skill_file`) and f
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -271,7 +272,7 @@ def _maps(ctx: Context, node: YNode | None, varying: list[str]) -> list[MarginMa
                         unknown_name_hint(head, METRIC_FIGURES))
                 continue
         if len(axes) == 2:
-            maps.append(MarginMap(axes[0], axes[1], figure, entry.span))
+            maps.append(MarginMap(axes[0], axes[1], cast("str | None", figure), entry.span))  # a str (checked) or None
     return maps
 
 
@@ -280,7 +281,7 @@ def _whole(ctx: Context, node: YNode | None, what: str, minimum: int) -> int | N
     if value is None:
         return None
     if not value.is_integer():
-        ctx.err(node, f"{what}: expected a whole number, got {value:g}")  # type: ignore[arg-type]
+        ctx.err(node, f"{what}: expected a whole number, got {value:g}")  # type: ignore[arg-type]  # a value was read from it
         return None
     return int(value)
 
