@@ -270,7 +270,7 @@ def test_contact_force_transition(tmp_path: Path) -> None:
     run_for(runner, 0.05)  # the contacts settle
     forces = runner.measured_contact_forces()
     weight = runner.robot.total_mass * 9.81
-    assert forces["left_foot"] + forces["right_foot"] == pytest.approx(weight, rel=0.1)
+    assert forces["left_foot"] + forces["right_foot"] == pytest.approx(weight, rel=0.005)  # measured 0.0016
     assert forces["right_foot"] > 120.0
     run_for(runner, 1.5, until=lambda r: r.current_state == "unloaded")
     assert causes(runner)[-1] == ("shift", "unloaded", "right_foot force < 80 N")
@@ -386,7 +386,8 @@ def test_snapshot_contacts_carry_the_sensed_force_normal_and_friction_margin(ope
     assert set(contacts) == {"left_foot", "right_foot"}
     for contact in contacts.values():
         assert contact["sensed_force"][2] > 150.0  # each foot carries about half of the 327 N
-        np.testing.assert_allclose(contact["sensed_force"], contact["force"], atol=0.05)  # standing: MuJoCo = Eq 6
+        # standing: MuJoCo = Eq 6 (9e-6 N apart, telemetry rounds both to 1 mN)
+        np.testing.assert_allclose(contact["sensed_force"], contact["force"], atol=2e-3)
         np.testing.assert_allclose(contact["normal"], [0.0, 0.0, 1.0], atol=1e-3)  # flat floor
         assert contact["friction"] == 0.8 and 0.75 < contact["friction_margin"] <= 0.8  # almost no shear
 

@@ -45,4 +45,4 @@ def test_sinusoidal_tension_between_the_feet(tmp_path) -> None:
     assert not runner.plant.fallen()
     assert max(references) > 19.0 and min(references) < -19.0  # the reference really oscillates
     print(f"tension tracking error max {np.max(np.abs(errors)):.3f} N")
-    assert np.max(np.abs(errors)) < 2.0  # N, measured by MuJoCo (the seed reports ~0.3 N)
+    assert np.max(np.abs(errors)) < 0.05  # N, measured by MuJoCo: 0.012 N (the seed reports ~0.3 N)
