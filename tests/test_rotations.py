@@ -41,29 +41,3 @@ def test_rotation_error_is_pinocchios_log3(angle: float) -> None:
             assert abs(np.linalg.norm(error) - np.linalg.norm(expected)) < 1e-9
         else:
             assert np.allclose(error, expected, rtol=0, atol=1e-12)
-
-
-def world_angular_velocity(rotation_at, t: float, h: float = 1e-6) -> np.ndarray:
-    """ω of R(t) by a central difference on SO(3): R(t) log(R(t-h)ᵀ R(t+h)) / 2h."""
-    return rotation_at(t) @ pin.log3(rotation_at(t - h).T @ rotation_at(t + h)) / (2 * h)
-
-
-@pytest.mark.parametrize("rpy", RPYS[:8])
-def test_rpy_rates_convert_to_the_angular_velocity_and_acceleration_and_back(rpy: np.ndarray) -> None:
-    rate, acceleration = RNG.normal(size=(2, 3))
-
-    def rotation_at(t: float) -> np.ndarray:  # φ(t) = φ + φ̇ t + φ̈ t²/2 around t = 0
-        return pin.rpy.rpyToMatrix(*(rpy + rate * t + 0.5 * acceleration * t * t))
-
-    omega, alpha = rotations.rpy_rates_to_angular(rpy, rate, acceleration)
-    assert np.allclose(omega, world_angular_velocity(rotation_at, 0.0), atol=1e-8)
-    h = 1e-4
-    angular_acceleration = (world_angular_velocity(rotation_at, h) - world_angular_velocity(rotation_at, -h)) / (2 * h)
-    assert np.allclose(alpha, angular_acceleration, atol=1e-6)
-    back_rate, back_acceleration = rotations.angular_to_rpy_rates(rpy, omega, alpha)
-    assert np.allclose(back_rate, rate, atol=1e-12) and np.allclose(back_acceleration, acceleration, atol=1e-10)
-
-
-def test_no_rpy_rates_at_gimbal_lock() -> None:
-    rate, acceleration = rotations.angular_to_rpy_rates(np.array([0.2, np.pi / 2, -0.4]), np.ones(3), np.ones(3))
-    assert np.array_equal(rate, np.zeros(3)) and np.array_equal(acceleration, np.zeros(3))

@@ -25,7 +25,7 @@ import numpy as np
 
 from wbosc.controller.problems import Span
 from wbosc.controller.yaml_source import YNode
-from wbosc.primitives.trajectories import Ramp, Sample, Trajectory
+from wbosc.primitives.trajectories import Sample
 
 if TYPE_CHECKING:
     from wbosc.behaviors.format.loading.goals import GoalReader
@@ -73,12 +73,6 @@ class GoalSource(ABC):
     @abstractmethod
     def from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """A placement (world position, rotation matrix) as a goal vector."""
-
-    def ramp(self, start: np.ndarray, end: np.ndarray, duration: float, start_velocity: np.ndarray | None = None,
-             start_acceleration: np.ndarray | None = None) -> Trajectory:
-        """The smooth move between two goal vectors (a quintic per coordinate; a task's own
-        :meth:`~wbosc.primitives.task.Task.goal_ramp`, which turns orientations along SO(3))."""
-        return Ramp(start, end, duration, start_velocity, start_acceleration)
 
 
 class GoalKind(ABC):
