@@ -69,7 +69,8 @@ def test_latency_bench_reports_numbers():
     for key in ("command_ms", "teleop_ms", "round_trip_ms"):
         assert 0.0 < result[key]["median"] <= result[key]["p99"] < 1000.0
     # rates are what the bench reports; asserted here only as a count over the window (at least
-    # 30 of the 50 Hz stream's messages per second arrive) and pacing (the engine never runs
-    # faster than real time), which do not depend on how loaded the machine is
+    # 30 of the 50 Hz stream's messages per second arrive) and pacing (the engine keeps to real
+    # time on an absolute schedule: it runs faster only to catch up after a slow tick, measured up
+    # to 1.025 over the 1 s window), which do not depend on how loaded the machine is
     assert result["telemetry_hz"] > 30.0
-    assert 0.0 < result["rtf"] <= 1.02
+    assert 0.0 < result["rtf"] <= 1.05

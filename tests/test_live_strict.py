@@ -6,6 +6,7 @@ and in safe mode goal and teleop commands are refused with the reason."""
 from __future__ import annotations
 
 import sys
+import time
 
 import pytest
 from live_helpers import Process, attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
@@ -137,13 +138,24 @@ def _flood(port: int, session: str, tag: str) -> int:
         flood.stop()
 
 
+def _settled(probe) -> bool:
+    """No message rejected or dropped for half a second (the engine has read its backlog)."""
+    first = probe.wait_telemetry(lambda m: True)
+    counts = (first["rejected"], first["dropped"])
+    time.sleep(0.5)
+    later = probe.wait_telemetry(lambda m: m["seq"] > first["seq"])
+    return (later["rejected"], later["dropped"]) == counts
+
+
 def test_a_flood_of_unique_event_names_is_bounded(engine):
     process, probe, port, session = engine
     # a first flood warms the engine's buffers up (zenoh's, the allocator's): measured here, the
     # engine's RSS grows ~20-25 MB in the first flood that it reads at full speed, then < 5 MB a flood
     _flood(port, session, "w")
-    # a good command just after a flood is answered at once: the flood's rejections are answered
-    # at their own rate, they do not use up the answers of good commands
+    # once the engine has read what the flood left queued (the inbox may drop a command sent while
+    # it is full: dropped and counted), a good command is answered: the flood's rejections are
+    # answered at their own rate, they do not use up the answers of good commands
+    assert wait_until(lambda: _settled(probe), 30.0), "the engine still reads the warm-up flood"
     assert probe.answer(_send(probe, {"op": "force_transition", "to": "stand"}))["kind"] == "ack"
     before, rss_before = probe.wait_telemetry(lambda m: m["events_pending"] == 0), rss_mb(process.popen.pid)
     sent = _flood(port, session, "e")
