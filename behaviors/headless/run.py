@@ -139,11 +139,11 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
         fell = _run_loop(runner, recorder, recording, watcher, options, wall_start, probe)
     except KeyboardInterrupt:  # Ctrl-C: stop, but keep everything recorded so far
         fell = runner.plant.fallen()
-        runner.failed = runner.failed or "interrupted"
+        runner.fail(runner.failed or "interrupted")
         _say(options, f"  t={runner.time:7.3f}s  interrupted")
     except Exception as exc:  # a bug must not lose the run: record it, write what we have
         fell = runner.plant.fallen()
-        runner.failed = f"internal error: {type(exc).__name__}: {exc}"
+        runner.fail(f"internal error: {type(exc).__name__}: {exc}")
         (out / "error.txt").write_text(traceback.format_exc())
         print(f"{options.skill}: internal error at t={runner.time:.3f} s ({type(exc).__name__}: {exc}); "
               f"details in {out / 'error.txt'}; please report it", file=sys.stderr)

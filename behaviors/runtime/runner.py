@@ -11,7 +11,8 @@ The runner composes the parts that do the work, each in its own module: the stat
 (:mod:`~wbosc.behaviors.runtime.scene_drives`), the joint-limit log
 (:mod:`~wbosc.behaviors.runtime.joint_limits`), the safety monitor
 (:mod:`~wbosc.behaviors.runtime.safety`) and the telemetry
-(:mod:`~wbosc.behaviors.runtime.telemetry`). Everything that follows from the skill file is one
+(:mod:`~wbosc.behaviors.runtime.telemetry`); what a run is doing is read through its read side,
+:class:`~wbosc.behaviors.runtime.run_view.RunView`. Everything that follows from the skill file is one
 :class:`~wbosc.behaviors.runtime.skill_runtime.SkillRuntime`; a reload builds the next one beside
 it and swaps it in with one assignment.
 
@@ -28,30 +29,28 @@ from __future__ import annotations
 import numpy as np
 
 from wbosc.behaviors.format.skill import Skill
-from wbosc.behaviors.runtime.blocked import BlockedEpisode, BlockedTasks
-from wbosc.behaviors.runtime.feasibility import INFEASIBLE_CONDITION, uncontrollable_directions
+from wbosc.behaviors.runtime.blocked import BlockedTasks
 from wbosc.behaviors.runtime.initial_state import initial_configuration
-from wbosc.behaviors.runtime.joint_limits import JointLimitHit, JointLimitLog
+from wbosc.behaviors.runtime.joint_limits import JointLimitLog
+from wbosc.behaviors.runtime.run_view import RunView
 from wbosc.behaviors.runtime.safety import SATURATION_TIME, SafetyMonitor, Trip
 from wbosc.behaviors.runtime.skill_runtime import SkillRuntime
-from wbosc.behaviors.runtime.state_machine import BreakpointHit, Entry, TransitionRecord
+from wbosc.behaviors.runtime.state_machine import Entry
 from wbosc.behaviors.runtime.telemetry import internal_force_telemetry, snapshot
 from wbosc.behaviors.runtime.tick_checks import all_finite, any_set
 from wbosc.behaviors.runtime.tick_checks import load_kernels as load_tick_kernels
-from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
-from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceGains
 from wbosc.primitives.kernel_warm_up import warm_up_kernels
-from wbosc.primitives.servo import ServoLoop, TickTiming
-from wbosc.primitives.task import Task
+from wbosc.primitives.servo import ServoLoop
 
 #: Distinct event names one visit of a state holds (posted events clear when the state changes).
 MAX_PENDING_EVENTS = 64
 
 
-class BehaviorRunner:
+class BehaviorRunner(RunView):
     """Runs a validated :class:`Skill` on a plant with the WBOSC engine.
 
     ``plant``: the robot and its world (:class:`~wbosc.controller.plant.Plant`), built by the
@@ -167,172 +166,15 @@ class BehaviorRunner:
         if entry is not None:
             runtime.enter(entry)
 
-    # -- what the run is doing ---------------------------------------------------------------
-    @property
-    def skill(self) -> Skill:
-        """The skill running (the latest reloaded version)."""
-        return self._runtime.skill
-
-    @property
-    def plant(self) -> Plant:
-        """The world the run acts on (what probes and tests measure on)."""
-        return self._plant
-
-    @property
-    def time(self) -> float:
-        return self._plant.time
-
-    @property
-    def current_state(self) -> str:
-        return self._runtime.machine.current  # type: ignore[return-value]  # set once the runner has started
-
-    @property
-    def time_in_state(self) -> float:
-        return self._runtime.machine.time_in_state
-
-    @property
-    def pending(self) -> str | None:
-        """The state a transition waiting for confirmation goes to (step-by-step mode)."""
-        return self._runtime.machine.pending
-
-    @property
-    def step_by_step(self) -> bool:
-        return self._runtime.machine.step_by_step
-
-    @property
-    def log(self) -> list[TransitionRecord]:
-        """Every state entered, with time and cause (the start first)."""
-        return self._runtime.machine.log
-
-    @property
-    def completed(self) -> bool:
-        """A terminal state was entered."""
-        return self._runtime.machine.completed
-
-    @property
-    def failed(self) -> str | None:
-        """Why the skill failed (a state timed out without a fallback, or the run was cut short)."""
-        return self._runtime.machine.failed
-
-    @failed.setter
-    def failed(self, reason: str | None) -> None:
+    # -- what the run is doing: the read side is RunView's ------------------------------------
+    def fail(self, reason: str) -> None:
+        """Mark the run failed for ``reason`` (a caller cutting it short says why: :attr:`failed`)."""
         self._runtime.machine.failed = reason
-
-    @property
-    def trip(self) -> Trip | None:
-        """Why and since when the run is in safe mode (None: it is not)."""
-        return self._safety.trip
-
-    @property
-    def in_safe_mode(self) -> bool:
-        return self._safety.tripped
-
-    @property
-    def safe_mode(self) -> str:
-        """The safe mode a trip switches to (:mod:`~wbosc.behaviors.runtime.safety`)."""
-        return self._safety.mode
-
-    @property
-    def saturation_time(self) -> float:
-        """Seconds a torque may sit at its limit before the run trips."""
-        return self._safety.saturation_time
 
     def report_internal_error(self, detail: str) -> Trip:
         """An exception escaped a tick (a bug): the run goes to safe mode (a live engine stays up
         to report it and to be reset)."""
         return self._safety.internal_error(self.time, detail)
-
-    @property
-    def breakpoints(self) -> list[BreakpointHit]:
-        """Every breakpoint (a state's ``pause_when``) that started to hold, in order."""
-        return self._runtime.machine.breakpoints
-
-    @property
-    def limit_hits(self) -> list[JointLimitHit]:
-        """Every arrival of a joint at a position limit, in time order."""
-        return self._limits.hits
-
-    @property
-    def blocked_tasks(self) -> dict[str, tuple[str, ...]]:
-        """The tasks blocked in the last tick, each with the joints blocking it
-        (:mod:`~wbosc.behaviors.runtime.blocked`)."""
-        return self._blocked.current
-
-    @property
-    def blocked_episodes(self) -> list[BlockedEpisode]:
-        """Every time a task was blocked in this run, in order."""
-        return self._blocked.episodes
-
-    def joints_at_limit(self) -> list[tuple[str, str]]:
-        """(joint, "lower"/"upper") of the joints at a position limit in the last sensed state."""
-        return self._limits.at_limit()
-
-    @property
-    def last_timing(self) -> TickTiming:
-        """How long the last tick's control took, and its parts."""
-        return self._loop.last_timing
-
-    @property
-    def model_period(self) -> int:
-        """Servo ticks per update of the dynamic model (the skill's ``model_rate``)."""
-        return self._loop.model_period
-
-    @property
-    def primitive(self) -> ActionPrimitive:
-        """The active state's action primitive (a new object at each state entry and reload)."""
-        return self._runtime.active.primitive
-
-    def tasks(self) -> list[Task]:
-        """The active state's tasks in priority order, its residual posture last."""
-        return list(self._runtime.active.primitive.tasks())
-
-    def task(self, name: str) -> Task:
-        """A task of the active state by name (ValueError when it has none)."""
-        return self._runtime.active.task(name)
-
-    def priority_of(self, name: str) -> int:
-        """The level of a task of the active state (0 the highest; the residual posture last)."""
-        return self._runtime.active.primitive.priority_of(name)
-
-    @property
-    def controller(self) -> WholeBodyController:
-        """The engine that computed :attr:`last_command` (its operators are read right after a tick)."""
-        return self._loop.controller
-
-    def condition_limit(self, name: str) -> float:
-        """κ above which task ``name`` counts as infeasible: the skill's smallest ``infeasible``
-        condition on it (:func:`~wbosc.behaviors.runtime.feasibility.condition_limits`)."""
-        return self._runtime.condition_limits.get(name, INFEASIBLE_CONDITION)
-
-    def uncontrollable(self, name: str) -> np.ndarray:
-        """The task-space directions task ``name`` could not move in at the last tick, weakest
-        first (seed Fig. 10; none while it is feasible or not a task of the state):
-        :func:`~wbosc.behaviors.runtime.feasibility.uncontrollable_directions`."""
-        kappa = self.condition_numbers.get(name)
-        if kappa is None:
-            return np.zeros((0, 0))
-        return uncontrollable_directions(self.primitive, self._loop.controller, self.last_command, name, kappa,
-                                         self.condition_limit(name))
-
-    def tension_references(self) -> dict[str, float]:
-        """The internal tension reference of each contact pair of the state (N, Eq 51), this tick."""
-        return dict(self._runtime.active.primitive.internal.tensions)
-
-    def set_internal_force_reference(self, reference: InternalForceReference) -> None:
-        """Replace the active state's internal-force references (Eq 51-57) until the state changes
-        (experiments); the state's own tension ramps and sinusoids go on writing their pairs."""
-        self._runtime.active.primitive.internal = reference
-
-    def teleop_targets(self) -> list[str]:
-        return self._runtime.drives.targets()
-
-    def measured_contact_forces(self) -> dict[str, float]:
-        """Magnitude of the contact force the simulation applies on each contact body (N)."""
-        contacts = self.robot.robot.contacts
-        bodies = [c.body for c in contacts.values()]
-        points = [self.robot.frame_placement(f"contact:{name}").translation for name in contacts]
-        wrenches = self._plant.contact_wrenches(bodies, points)
-        return {name: float(np.linalg.norm(w[:3])) for name, w in zip(contacts, wrenches)}
 
     def snapshot(self) -> dict:
         """JSON-able picture of the run for telemetry and GUIs (:func:`telemetry.snapshot`)."""
@@ -341,6 +183,11 @@ class BehaviorRunner:
     def internal_force_telemetry(self) -> dict:
         """The internal-force coordinates, gains and feasibility of the last tick."""
         return internal_force_telemetry(self._runtime.control, self.last_command)
+
+    def set_internal_force_reference(self, reference: InternalForceReference) -> None:
+        """Replace the active state's internal-force references (Eq 51-57) until the state changes
+        (experiments); the state's own tension ramps and sinusoids go on writing their pairs."""
+        self._runtime.active.primitive.internal = reference
 
     # -- operator API ------------------------------------------------------------------------
     def force_transition(self, to: str) -> None:
@@ -382,26 +229,10 @@ class BehaviorRunner:
                              "events, the most it keeps (they clear when the state changes)")
         events.add(name)
 
-    @property
-    def pending_events(self) -> frozenset[str]:
-        """The events posted in this visit of the state (what ``event`` conditions see)."""
-        return frozenset(self._runtime.active.context.events)
-
     def set_gains(self, task: str, **gains: object) -> None:
         """Change some of a task's gains from the next tick on; remembered for this state
         (:meth:`SkillRuntime.set_gains`: what is refused)."""
         self._runtime.set_gains(task, gains)
-
-    def tuned_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
-        """Gains the operator changed, by (state, task): what "save gains" writes back."""
-        return dict(self._runtime.overrides.tasks)
-
-    def changed_gains(self) -> dict[tuple[str, str], dict[str, np.ndarray]]:
-        """Of :meth:`tuned_gains`, only the gains the operator set (not those a task kept): what
-        "save gains" writes, so a save changes no number nobody touched."""
-        overrides = self._runtime.overrides
-        return {key: {name: value for name, value in gains.items() if name in overrides.changed.get(key, ())}
-                for key, gains in overrides.tasks.items()}
 
     def _refuse_in_safe_mode(self, what: str) -> None:
         """In safe mode no behavior runs: a goal, tension or teleop step would be acknowledged and
@@ -434,7 +265,3 @@ class BehaviorRunner:
         """Change the internal-force feedback gains from the next tick on; remembered for this
         state. Returns the gains in force."""
         return self._runtime.set_internal_force_gains(kp, ki, limit)
-
-    def tuned_internal_force_gains(self) -> dict[str, dict[str, float]]:
-        """Internal-force gains the operator changed, by state: what "save gains" writes back."""
-        return self._runtime.tuned_internal_force_gains()
