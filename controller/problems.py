@@ -26,14 +26,21 @@ class Span:
         return f"{self.file}:{self.line}:{self.col}"
 
 
+#: A goal its task cannot pursue from the robot (out of reach, a CoM outside the support polygon, a
+#: gaze the joints cannot turn to): a warning before a run, a refusal on a live edit.
+GOAL_OUT_OF_REACH = "goal out of reach"
+
+
 @dataclass(frozen=True)
 class Problem:
-    """One finding. ``severity`` is ``"error"`` (the skill cannot run) or ``"warning"``."""
+    """One finding. ``severity`` is ``"error"`` (the skill cannot run) or ``"warning"``; ``kind``
+    names a class of findings others act on (:data:`GOAL_OUT_OF_REACH`), "" for the rest."""
 
     span: Span
     message: str
     severity: str = "error"
     hint: str = ""
+    kind: str = ""
 
     def __str__(self) -> str:
         text = f"{self.span}: {self.severity}: {self.message}"
@@ -49,8 +56,8 @@ class Problems:
     def error(self, span: Span, message: str, hint: str = "") -> None:
         self.items.append(Problem(span, message, "error", hint))
 
-    def warning(self, span: Span, message: str, hint: str = "") -> None:
-        self.items.append(Problem(span, message, "warning", hint))
+    def warning(self, span: Span, message: str, hint: str = "", kind: str = "") -> None:
+        self.items.append(Problem(span, message, "warning", hint, kind))
 
     @property
     def errors(self) -> list[Problem]:

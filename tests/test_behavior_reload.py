@@ -124,6 +124,29 @@ def test_broken_edit_is_rejected_and_the_old_skill_runs_on(setup) -> None:
     assert runner.skill is not skill
 
 
+def test_an_edit_adding_a_goal_the_robot_cannot_pursue_is_refused_as_on_the_wire(setup) -> None:
+    """A CoM goal 0.4 m ahead, refused on the wire, toppled the robot when written into the skill
+    file and hot-reloaded: the edit is refused with the warning ``wbosc validate`` gives, at its
+    position, and the robot stays up on the running version."""
+    path, runner, watcher = setup
+    tick(runner, 0.2)
+    skill = runner.skill
+    write(path, SKILL.replace("to: [0.03, 0.03, 0.67]", "to: [0.4, 0.0, 0.67]"))
+    result = watcher.poll(runner)
+    assert result is not None and not result.ok, result
+    assert "1 goal(s) the robot cannot pursue" in result.message
+    assert "still running the previous version" in result.message
+    [line] = result.problems
+    assert re.match(rf"^{re.escape(str(path))}:14:\d+: warning: state 'shift': CoM goal of 'com' ", line), line
+    assert "outside the support polygon" in line
+    assert runner.skill is skill
+    tick(runner, 1.0)  # asserts the robot stays up
+    # the same goal within the support polygon is applied
+    write(path, SKILL.replace("to: [0.03, 0.03, 0.67]", "to: [0.02, 0.03, 0.67]"))
+    result = watcher.poll(runner)
+    assert result is not None and result.ok, result
+
+
 def test_robot_or_scene_change_needs_a_restart(setup) -> None:
     path, runner, watcher = setup
     write(path, SKILL.replace("states:\n", "scene:\n"

@@ -16,7 +16,12 @@ What is read and what is said about it:
   refused, and when the file changed again meanwhile the stale validation is dropped and the
   newer version is checked instead;
 * the problems reported (:func:`public_problem`) keep positions and our own words but not the
-  file's text: a quoted value that is not a short plain name is replaced by ``'…'``.
+  file's text: a quoted value that is not a short plain name is replaced by ``'…'``;
+* goals are checked as on the wire: an edit that adds a goal its task cannot pursue (a CoM goal
+  outside the support polygon, a point out of its frame's reach, a gaze the joints cannot turn
+  to: the warnings ``wbosc validate`` gives before a run) is refused (:func:`added_goal_problems`);
+  the running version's own such warnings (a skill written to show an infeasible reach) are no
+  reason to refuse an edit that keeps them.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from pathlib import Path
 from wbosc.behaviors.format.loader import check_skill
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
-from wbosc.controller.problems import Problem
+from wbosc.controller.problems import GOAL_OUT_OF_REACH, Problem
 
 Validate = Callable[[Path], tuple["Skill | None", list[Problem]]]
 
@@ -55,6 +60,13 @@ class ValidationAbandoned(Exception):
 
 _QUOTED = re.compile(r"'[^'\n]*'|\"[^\"\n]*\"")
 _PLAIN_NAME = re.compile(r"[A-Za-z_$][A-Za-z0-9_.$-]{0,39}")
+
+
+def added_goal_problems(edited: Skill, running: Skill) -> list[Problem]:
+    """The goals ``edited`` has that its tasks cannot pursue and ``running`` has not (compared by
+    what they say, not where: an edit moves lines)."""
+    known = {p.message for p in running.warnings if p.kind == GOAL_OUT_OF_REACH}
+    return [p for p in edited.warnings if p.kind == GOAL_OUT_OF_REACH and p.message not in known]
 
 
 def public_problem(problem: Problem) -> str:
@@ -138,7 +150,13 @@ class SkillWatcher:
         return skill
 
     def apply(self, runner: BehaviorRunner, skill: Skill) -> ReloadResult:
-        """Swap a skill from :meth:`check` into ``runner`` (between ticks)."""
+        """Swap a skill from :meth:`check` into ``runner`` (between ticks), unless it adds goals
+        the robot cannot pursue (:func:`added_goal_problems`)."""
+        added = added_goal_problems(skill, runner.skill)
+        if added:
+            return ReloadResult(False, f"{self.path.name}: edit rejected ({len(added)} goal(s) the robot cannot "
+                                       "pursue, refused as a live goal would be); still running the previous version",
+                                [public_problem(p) for p in added])
         try:
             message = runner.reload(skill)
         except ValueError as exc:

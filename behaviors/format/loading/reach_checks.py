@@ -36,7 +36,7 @@ from wbosc.behaviors.format.goal_kinds.ramp import RampGoal
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
 from wbosc.behaviors.format.robot_names import robot_names
 from wbosc.behaviors.format.skill import GoalSpec, Skill, StateSpec, TaskSpec
-from wbosc.controller.problems import Problems, Span
+from wbosc.controller.problems import GOAL_OUT_OF_REACH, Problems, Span
 from wbosc.controller.reach import home_configuration, stance_contacts
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import rpy_to_matrix
@@ -80,7 +80,7 @@ def _check_state(state: StateSpec, initial: bool, robot: RobotModel, scene: Mapp
         reach = state_reach(robot, state.contacts, cast("list[Task]", above))  # the None entries are left out
         for span, vector in known_goals(spec.goal, task, robot, scene, robot_at_entry=initial):
             for miss in goal_misses(task, vector[:3], robot, polygon, reach):
-                problems.warning(span, f"state '{state.name}': {miss}")
+                problems.warning(span, f"state '{state.name}': {miss}", kind=GOAL_OUT_OF_REACH)
 
 
 def _built(spec: TaskSpec, robot: RobotModel, registry: Mapping[str, object]) -> Task | None:
