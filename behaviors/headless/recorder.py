@@ -288,7 +288,7 @@ class Recorder:
                 writer.writerow([f"{record.time:.4f}", record.from_state or "", record.to_state, record.cause])
 
     def state_intervals(self) -> list[dict[str, object]]:
-        log = self.runner.log
+        log = list(self.runner.log)
         intervals = []
         for i, record in enumerate(log):
             end = log[i + 1].time if i + 1 < len(log) else self.runner.time
@@ -308,6 +308,7 @@ class Recorder:
             "transitions": [
                 {"time": round(r.time, 6), "from": r.from_state, "to": r.to_state, "cause": r.cause} for r in runner.log
             ],
+            "transitions_dropped": runner.log.dropped,  # entries the bounded log no longer holds (transition_log)
             "tasks": {name: stats.as_dict() for name, stats in self.task_stats.items()},
             "tasks_in_state": {state: {name: stats.as_dict() for name, stats in tasks.items()}
                                for state, tasks in self.state_task_stats.items()},

@@ -181,7 +181,7 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, recording: RunRecorder
     """Tick until done; returns whether the robot fell."""
     completed_at: float | None = None
     next_report = 1.0
-    logged, hits = len(runner.log), 0
+    logged, hits = runner.log.total, 0
     while runner.time < options.duration - 1e-9:
         command = runner.tick()
         recorder.record(command)
@@ -192,9 +192,9 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, recording: RunRecorder
         for hit in runner.limit_hits[hits:]:
             _say(options, f"  t={hit.time:7.3f}s  {hit.joint} at its {hit.side} limit (state {hit.state})")
         hits = len(runner.limit_hits)
-        for record in runner.log[logged:]:
+        for record in runner.log.since(logged):
             _say(options, f"  t={record.time:7.3f}s  {record.from_state} -> {record.to_state}  ({record.cause})")
-        logged = len(runner.log)
+        logged = runner.log.total
         if runner.in_safe_mode:
             _say(options, f"  t={runner.time:7.3f}s  {runner.trip.describe()}")  # type: ignore[union-attr]  # in safe mode: the monitor tripped, trip is set
             return runner.fallen

@@ -63,7 +63,7 @@ class RunRecorder:
         plant = runner.plant
         self.writer.put("attach", ("scene.json", "application/json",
                                    lambda: encode_geometry(plant.visual_meshes(mesh_cell))))
-        self._logged = len(runner.log) - 1 if runner.log else 0  # from the state in force when recording starts
+        self._logged = runner.log.total - 1 if runner.log else 0  # from the state in force when recording starts
         self._breakpoints = len(runner.breakpoints)
         self._next_checkpoint = runner.time
         self.record_seconds = 0.0  # wall time spent in record() (the recorder's cost on the servo thread)
@@ -85,11 +85,11 @@ class RunRecorder:
             self.writer.put("checkpoint", (runner.time, checkpoint.encode(round(runner.time / runner.dt), runner.time,
                                                                           runner.plant.physics_state())))
         log = self.runner.log
-        if len(log) > self._logged:
-            for record in log[self._logged:]:
+        if log.total > self._logged:
+            for record in log.since(self._logged):
                 self.writer.put("transition", {"time": record.time, "from": record.from_state, "to": record.to_state,
                                                "cause": record.cause, "tick": round(record.time / self.runner.dt)})
-            self._logged = len(log)
+            self._logged = log.total
         hits = self.runner.breakpoints
         if len(hits) > self._breakpoints:
             for hit in hits[self._breakpoints:]:

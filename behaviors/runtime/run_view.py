@@ -17,7 +17,8 @@ from wbosc.behaviors.runtime.feasibility import INFEASIBLE_CONDITION, uncontroll
 from wbosc.behaviors.runtime.joint_limits import JointLimitHit, JointLimitLog
 from wbosc.behaviors.runtime.safety import SafetyMonitor, Trip
 from wbosc.behaviors.runtime.skill_runtime import SkillRuntime
-from wbosc.behaviors.runtime.state_machine import BreakpointHit, TransitionRecord
+from wbosc.behaviors.runtime.state_machine import BreakpointHit
+from wbosc.behaviors.runtime.transition_log import TransitionLog
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
@@ -75,8 +76,9 @@ class RunView:
         return self._runtime.machine.step_by_step
 
     @property
-    def log(self) -> list[TransitionRecord]:
-        """Every state entered, with time and cause (the start first)."""
+    def log(self) -> TransitionLog:
+        """The states entered, with time and cause: the start first, then the newest (bounded:
+        :mod:`~wbosc.behaviors.runtime.transition_log`)."""
         return self._runtime.machine.log
 
     @property

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from wbosc.behaviors.format.skill import Skill, StateSpec
 from wbosc.behaviors.runtime.conditions import ConditionContext, describe, holds, track_durations
+from wbosc.behaviors.runtime.transition_log import TransitionLog
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,7 @@ class StateMachine:
         self.step_by_step = False
         self.pending: str | None = None  # the target of a transition waiting for confirmation
         self._pending_cause = ""
-        self.log: list[TransitionRecord] = []
+        self.log = TransitionLog()  # bounded: the start and the newest entries (transition_log)
         self.completed = False
         self.failed: str | None = None
         self.breakpoints: list[BreakpointHit] = []  # every breakpoint that started to hold
@@ -79,7 +80,8 @@ class StateMachine:
         machine.current, machine.time_in_state = self.current, self.time_in_state
         machine.step_by_step, machine.pending, machine._pending_cause = (self.step_by_step, self.pending,
                                                                          self._pending_cause)
-        machine.log = list(self.log)
+        machine.log = TransitionLog(self.log)
+        machine.log.total = self.log.total
         machine.completed, machine.failed = self.completed, self.failed
         machine.breakpoints = list(self.breakpoints)
         return machine

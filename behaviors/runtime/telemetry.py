@@ -135,7 +135,7 @@ def snapshot(runner: BehaviorRunner) -> dict:
         "fault": command.fault if command is not None else None,
         "safety": trip.as_dict() if trip is not None else None,
         "torque_max": float(np.max(np.abs(runner.last_torques))) if runner.last_torques is not None else 0.0,
-        "log": [[r.time, r.from_state, r.to_state, r.cause] for r in runner.log[-LOG_TAIL:]],
+        "log": [[r.time, r.from_state, r.to_state, r.cause] for r in runner.log.tail(LOG_TAIL)],
         "breakpoint": runner.breakpoints[-1].as_dict() if runner.breakpoints else None,
         "events_pending": len(runner.pending_events),
     }

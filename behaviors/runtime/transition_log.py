@@ -1,0 +1,100 @@
+"""A run's transition log, bounded: the start and the newest entries, with a count of all.
+
+Every state entry is logged (:class:`~wbosc.behaviors.runtime.state_machine.TransitionRecord`).
+A skill makes a few dozen; an operator's ``force_transition`` is a valid command, and a client
+sending it in a loop (8 applied per 1 ms tick) would grow an unbounded list by about 75 MB a
+minute (measured: ~160 bytes an entry). So the log holds the first entry (the start, where every timeline begins) and the newest
+:data:`CAPACITY` - 1, and counts every entry ever made (:attr:`TransitionLog.total`); readers that
+follow the log as it grows keep that count as their cursor (:meth:`TransitionLog.since`), and a
+headless run reports how many entries were dropped.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterator, Sequence
+from itertools import islice
+from typing import TYPE_CHECKING, overload
+
+if TYPE_CHECKING:
+    from wbosc.behaviors.runtime.state_machine import TransitionRecord
+
+#: Entries a log holds at most (the start and the newest others).
+CAPACITY = 10_000
+
+
+class TransitionLog(Sequence["TransitionRecord"]):
+    """The entries held, oldest first: a read-only sequence (index, slice, iterate, compare)."""
+
+    def __init__(self, records: Sequence[TransitionRecord] = (), capacity: int = CAPACITY) -> None:
+        if capacity < 2:
+            raise ValueError(f"a transition log holds at least 2 entries, not {capacity}")
+        self._first: TransitionRecord | None = None
+        self._newest: deque[TransitionRecord] = deque(maxlen=capacity - 1)
+        self.total = 0  # entries ever appended
+        for record in records:
+            self.append(record)
+
+    def append(self, record: TransitionRecord) -> None:
+        if self._first is None:
+            self._first = record
+        else:
+            self._newest.append(record)
+        self.total += 1
+
+    @property
+    def dropped(self) -> int:
+        """Entries appended but no longer held (between the start and the newest)."""
+        return self.total - len(self)
+
+    def since(self, count: int) -> list[TransitionRecord]:
+        """The entries appended after the first ``count`` (a reader's cursor: ``total`` when it
+        last looked) that are still held."""
+        new = self.total - max(count, 0)
+        if new <= 0:
+            return []
+        if new > len(self._newest):  # the start too (count 0), or entries dropped meanwhile
+            return list(self) if count == 0 else list(self._newest)
+        return list(islice(self._newest, len(self._newest) - new, None))
+
+    def tail(self, count: int) -> list[TransitionRecord]:
+        """The newest ``count`` entries held, oldest first (without copying the whole log)."""
+        if count <= 0:
+            return []
+        newest = list(islice(reversed(self._newest), count))[::-1]
+        if len(newest) < count and self._first is not None:
+            newest.insert(0, self._first)
+        return newest
+
+    def __len__(self) -> int:
+        return len(self._newest) + (self._first is not None)
+
+    def __iter__(self) -> Iterator[TransitionRecord]:
+        if self._first is not None:
+            yield self._first
+            yield from self._newest
+
+    @overload
+    def __getitem__(self, index: int) -> TransitionRecord: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[TransitionRecord]: ...
+
+    def __getitem__(self, index: int | slice) -> TransitionRecord | list[TransitionRecord]:
+        if isinstance(index, slice):
+            return list(self)[index]
+        size = len(self)
+        if not -size <= index < size:
+            raise IndexError("transition log index out of range")
+        position = index % size
+        if position == 0:
+            assert self._first is not None  # size > 0
+            return self._first
+        return self._newest[position - 1]
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, (TransitionLog, list, tuple)):
+            return list(self) == list(other)
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]  # mutable: not hashable, as a list
