@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -253,6 +254,61 @@ def _link_offsets(
     return offsets
 
 
+@dataclass(frozen=True)
+class _JointLayout:
+    """Where each actuated joint (in the controller's order, ``names``) lives in MuJoCo: its
+    ``qpos`` and ``qvel`` addresses and its actuator (named after the joint)."""
+
+    names: list[str]
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ctrl: np.ndarray
+
+    @classmethod
+    def of(cls, m: mujoco.MjModel, robot: RobotDescription, joint_order: Sequence[str] | None,
+           root_id: int) -> _JointLayout:
+        """The layout of the robot's hinges (the bodies under ``root_id``), checked: the root's free
+        joint first, then the hinges, which ``joint_order`` (default: the model's order) names."""
+        hinges = [j for j in range(m.njnt)
+                  if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and int(m.body_rootid[m.jnt_bodyid[j]]) == root_id]
+        if m.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE or hinges != list(range(1, len(hinges) + 1)):
+            raise RobotDescriptionError(f"{robot.source}: expected the root free joint first, then the robot's hinges")
+        hinge_ids = {m.joint(j).name: j for j in hinges}
+        names = list(model_joint_names(robot) if joint_order is None else joint_order)
+        if sorted(names) != sorted(hinge_ids):
+            raise RobotDescriptionError(
+                f"{robot.source}: joint_order {names} does not name the URDF's hinges {sorted(hinge_ids)}")
+        return cls(names,
+                   np.array([m.jnt_qposadr[hinge_ids[name]] for name in names], dtype=int),
+                   np.array([m.jnt_dofadr[hinge_ids[name]] for name in names], dtype=int),
+                   np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in names], dtype=int))
+
+
+def _home_configuration(m: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, layout: _JointLayout,
+                        floor_geom: int, flat_geoms: list[int]) -> tuple[np.ndarray, list[int]]:
+    """The home configuration (Pinocchio ``q``) and the feet: the geoms of the flat-contact bodies
+    that are lowest at home (within :data:`FOOT_HEIGHT_TOLERANCE`), the ones that stand on the
+    floor (a flat hand contact is not a foot: a hand on the floor is a fall). Leaves ``data`` at
+    that configuration."""
+    q = np.zeros(7 + len(layout.names))
+    q[3:7] = rpy_to_quat_wxyz(robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
+    for name, angle in robot.home.items():
+        if name not in layout.names:
+            where = robot.positions.at("home", name) if robot.positions else f"{robot.source}: home"
+            close = difflib.get_close_matches(name, layout.names, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise RobotDescriptionError(f"{where}: '{name}' is not an actuated joint{hint}")
+        q[7 + layout.names.index(name)] = angle
+    data.qpos[:7] = pinocchio_to_mujoco(q[:7], np.zeros(6))[0]
+    data.qpos[layout.qpos] = q[7:]
+    mujoco.mj_kinematics(m, data)
+    heights = {g: mujoco.mj_geomDistance(m, data, g, floor_geom, 10.0, None) for g in flat_geoms}
+    lowest = min(heights.values())
+    standing = {int(m.geom_bodyid[g]) for g, h in heights.items() if h <= lowest + FOOT_HEIGHT_TOLERANCE}
+    q[2] = -lowest - HOME_PENETRATION
+    return q, [g for g in flat_geoms if int(m.geom_bodyid[g]) in standing]
+
+
 class MujocoPlant:
     """MuJoCo simulation of one robot plus scene objects, driven by joint torques (a
     :class:`~wbosc.controller.plant.Plant`).
@@ -291,28 +347,12 @@ class MujocoPlant:
             for name, entry in _link_offsets(frames, m).items()
             if self._is_robot_body(entry[0])
         }
-        hinges = [
-            j
-            for j in range(m.njnt)
-            if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and self._is_robot_body(m.jnt_bodyid[j])
-        ]
-        if m.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE or hinges != list(range(1, len(hinges) + 1)):
-            raise RobotDescriptionError(
-                f"{robot.source}: expected the root free joint first, then the robot's hinges"
-            )
-        hinge_ids = {m.joint(j).name: j for j in hinges}
-        self.joint_names: list[str] = list(model_joint_names(robot) if joint_order is None else joint_order)
-        if sorted(self.joint_names) != sorted(hinge_ids):
-            raise RobotDescriptionError(
-                f"{robot.source}: joint_order {self.joint_names} does not name the URDF's hinges {sorted(hinge_ids)}")
-        # where each joint of joint_names lives in MuJoCo: qpos, qvel and actuator (named after it)
-        self._qpos_index = np.array([m.jnt_qposadr[hinge_ids[name]] for name in self.joint_names], dtype=int)
-        self._qvel_index = np.array([m.jnt_dofadr[hinge_ids[name]] for name in self.joint_names], dtype=int)
-        self._ctrl_index = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-                                     for name in self.joint_names], dtype=int)
+        layout = _JointLayout.of(m, robot, joint_order, self._root_id)
+        self.joint_names: list[str] = layout.names
+        self._qpos_index, self._qvel_index, self._ctrl_index = layout.qpos, layout.qvel, layout.ctrl
         self.effort_limit: np.ndarray = m.actuator_ctrlrange[self._ctrl_index, 1].copy()
-        self._nq = 7 + len(hinges)
-        self._nv = 6 + len(hinges)
+        self._nq = 7 + len(layout.names)
+        self._nv = 6 + len(layout.names)
         self._scene_names = [obj.name for obj in scene]
         #: driven (``mocap``) objects: name -> (qpos address, qvel address) of their free joint, and
         #: their commanded pose [x y z, w x y z] and velocity [linear (world); angular (world)]
@@ -331,7 +371,7 @@ class MujocoPlant:
         flat_geoms = [g for g in robot_geoms if m.geom_bodyid[g] in flat_bodies]
         if not flat_geoms:
             raise RobotDescriptionError(f"{robot.source}: no collision geom on any flat contact body")
-        self._home_q, self._foot_geoms = self._compute_home_configuration(flat_geoms)
+        self._home_q, self._foot_geoms = _home_configuration(m, self.data, robot, layout, self._floor_geom, flat_geoms)
         ground_bodies = {self.link_body(link)[0] for link in robot.fall.ground_links}
         allowed = set(self._foot_geoms) | {g for g in robot_geoms if m.geom_bodyid[g] in ground_bodies}
         self._non_foot_mask = np.zeros(m.ngeom, dtype=np.bool_)  # robot geoms that must not touch the floor: ``fallen``
@@ -361,28 +401,6 @@ class MujocoPlant:
             raise KeyError(f"no scene object named '{name}'; objects: {self._scene_names}")
 
     # ------------------------------------------------------------------ state
-    def _compute_home_configuration(self, flat_geoms: list[int]) -> tuple[np.ndarray, list[int]]:
-        """The home configuration and the feet: the geoms of the flat-contact bodies that are
-        lowest at home (within :data:`FOOT_HEIGHT_TOLERANCE`), the ones that stand on the floor
-        (a flat hand contact is not a foot: a hand on the floor is a fall)."""
-        q = np.zeros(self._nq)
-        q[3:7] = rpy_to_quat_wxyz(self.robot.home_base_rpy)[[1, 2, 3, 0]]  # Pinocchio: x, y, z, w
-        for name, angle in self.robot.home.items():
-            if name not in self.joint_names:
-                where = self.robot.positions.at("home", name) if self.robot.positions else f"{self.robot.source}: home"
-                close = difflib.get_close_matches(name, self.joint_names, n=1)
-                hint = f"; did you mean '{close[0]}'?" if close else ""
-                raise RobotDescriptionError(f"{where}: '{name}' is not an actuated joint{hint}")
-            q[7 + self.joint_names.index(name)] = angle
-        self._write_configuration(q)
-        mujoco.mj_kinematics(self.model, self.data)
-        heights = {g: mujoco.mj_geomDistance(self.model, self.data, g, self._floor_geom, 10.0, None)
-                   for g in flat_geoms}
-        lowest = min(heights.values())
-        standing = {int(self.model.geom_bodyid[g]) for g, h in heights.items() if h <= lowest + FOOT_HEIGHT_TOLERANCE}
-        q[2] = -lowest - HOME_PENETRATION
-        return q, [g for g in flat_geoms if int(self.model.geom_bodyid[g]) in standing]
-
     @property
     def foot_geoms(self) -> tuple[int, ...]:
         """MuJoCo geoms of the feet: those of the flat-contact bodies that stand on the floor at home."""
