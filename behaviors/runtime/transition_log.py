@@ -3,10 +3,10 @@
 Every state entry is logged (:class:`~wbosc.behaviors.runtime.state_machine.TransitionRecord`).
 A skill makes a few dozen; an operator's ``force_transition`` is a valid command, and a client
 sending it in a loop (8 applied per 1 ms tick) would grow an unbounded list by about 75 MB a
-minute (measured: ~160 bytes an entry). So the log holds the first entry (the start, where every timeline begins) and the newest
-:data:`CAPACITY` - 1, and counts every entry ever made (:attr:`TransitionLog.total`); readers that
-follow the log as it grows keep that count as their cursor (:meth:`TransitionLog.since`), and a
-headless run reports how many entries were dropped.
+minute (measured: ~160 bytes an entry). So the log holds the first entry (the start, where every
+timeline begins) and the newest :data:`CAPACITY` - 1, and counts every entry ever made
+(:attr:`TransitionLog.total`); readers that follow the log as it grows keep that count as their
+cursor (:meth:`TransitionLog.since`), and a headless run reports how many entries were dropped.
 """
 
 from __future__ import annotations
