@@ -242,6 +242,9 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--minutes", type=positive_float, default=10.0,
                         help="length of the long recording --recording writes (default 10)")
     parser.add_argument("--out", help="output folder of --recording (default runs/recording-bench-<time>)")
+    parser.add_argument("--skills", nargs="*", metavar="SKILL.yaml",
+                        help="run each skill (default: every shipped one) headless with its recorders for --duration "
+                             "simulated seconds: control tick, physics step, runner and recorder overhead, rtf")
     parser.add_argument("--scenario", choices=BENCH_SCENARIOS, default="standard",
                         help="standard: CoM sway + reach (timing); four-contacts: the seed's Fig. 12, leaning on a "
                              "moving and a static table (tension and CoM tracking measured in MuJoCo)")
@@ -252,6 +255,10 @@ BENCH_SCENARIOS = ("standard", "four-contacts")
 
 
 def run_bench(args: argparse.Namespace) -> int:
+    if args.skills is not None:
+        from wbosc.behaviors.tools.skills_bench import main as skills_main  # noqa: PLC0415
+
+        return skills_main(args.skills, args.duration, args.json)
     if args.recording:
         from pathlib import Path  # noqa: PLC0415
 
