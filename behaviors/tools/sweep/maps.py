@@ -5,7 +5,8 @@ cells of the map are the grid's points, each showing the share of its cases that
 every case at that point passed: other parameters, or random draws, may vary within a cell) and
 the figure's worst value over them, written in the cell. A drawn (random) parameter has no grid:
 its cases are points, coloured likewise. Where the colours change is the margin: the largest push
-that still passes, the table motion where the tension tracking breaks.
+that still passes, the table motion where the tension tracking breaks. A figure's colours are on a log
+scale where its values span more than two decades (:func:`figure_norm`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colors
 
 from wbosc.behaviors.format.sweeps import MarginMap, SweepSpec
 from wbosc.behaviors.headless.plots import plt, save_figure
@@ -83,8 +85,8 @@ def _grid_panels(axes: Sequence, rows: Sequence[dict], x: str, y: str, figure: s
     panels = [(axes[0], share, "{:.0%}")]
     if figure:
         image = axes[1].imshow(worst, origin="lower", cmap="viridis_r" if not worst_first(figure) else "viridis",
-                               aspect="auto")
-        axes[1].figure.colorbar(image, ax=axes[1], label=figure)
+                               aspect="auto", norm=figure_norm(worst))
+        axes[1].figure.colorbar(image, ax=axes[1], label=_short(figure))
         axes[1].set_title(f"{figure} ({'lowest' if worst_first(figure) else 'highest'} per cell)", fontsize=9)
         panels.append((axes[1], worst, "{:.3g}"))
     for ax, grid, text in panels:
@@ -106,9 +108,31 @@ def _point_panels(axes: Sequence, rows: Sequence[dict], x: str, y: str, figure: 
     axes[0].set_title("pass / fail", fontsize=9)
     if figure:
         values = np.array([row.get(figure) if _number(row.get(figure)) else np.nan for row in usable], dtype=float)
-        points = axes[1].scatter(xs, ys, c=values, cmap="viridis", s=20)
-        axes[1].figure.colorbar(points, ax=axes[1], label=figure)
+        points = axes[1].scatter(xs, ys, c=values, cmap="viridis", s=20, norm=figure_norm(values))
+        axes[1].figure.colorbar(points, ax=axes[1], label=_short(figure))
         axes[1].set_title(figure, fontsize=9)
+
+
+def figure_norm(values: np.ndarray) -> colors.Normalize:
+    """The colour scale of a figure's values: linear, or logarithmic where they span more than
+    two decades (a case that fell, its error a thousand times the others', would otherwise paint
+    every other cell one colour): log for positive values, symmetric log when some are not."""
+    finite = values[np.isfinite(values)]
+    if finite.size < 2:
+        return colors.Normalize()
+    magnitude = np.abs(finite)
+    small, large = float(np.min(magnitude[magnitude > 0], initial=np.inf)), float(np.max(magnitude))
+    if not large > 100.0 * small:
+        return colors.Normalize()
+    if finite.min() > 0:
+        return colors.LogNorm(vmin=float(finite.min()), vmax=float(finite.max()))
+    return colors.SymLogNorm(linthresh=max(float(np.median(magnitude)), 1e-3 * large), vmin=float(finite.min()),
+                             vmax=float(finite.max()))
+
+
+def _short(figure: str) -> str:
+    """A figure's last name for a colour bar (the panel's title gives it whole)."""
+    return figure.rsplit(".", 1)[-1]
 
 
 def _number(value: object) -> bool:
