@@ -357,6 +357,17 @@ def _internal_torque_rows(work: ContactWork) -> int:
 
 
 @njit(cache=True, fastmath=FAST)
+def _unconstrained_acceleration_into(Minv: np.ndarray, h: np.ndarray, acc: np.ndarray) -> None:
+    """``acc = -A⁻¹ (b + g)``: the acceleration with no torque and no contact (Eq 7's last term)."""
+    nv = Minv.shape[0]
+    for a in range(nv):
+        total = 0.0
+        for j in range(uint64(nv)):
+            total += Minv[a, j] * h[j]
+        acc[a] = -total
+
+
+@njit(cache=True, fastmath=FAST)
 def contact_operators_into(Minv: np.ndarray, h: np.ndarray, work: ContactWork) -> int:
     """Λ_s, J̄_sᵀ, Ψ Uᵀ, Z, the factor of Φ + Z Zᵀ and the free acceleration (Eq 5-12, 47) of the
     contacts in ``work`` (``gather_geometry_into``), at A⁻¹ and b + g (``h``). Returns (and writes
@@ -396,22 +407,15 @@ def contact_operators_into(Minv: np.ndarray, h: np.ndarray, work: ContactWork) -
             for j in range(uint64(nv)):
                 total += X[r, j] * h[j]
             work.projected_drift[r] = total - work.dJs_v[r]
-        for a in range(nv):
-            total = 0.0
-            for j in range(uint64(nv)):
-                total += Minv[a, j] * h[j]
-            acc[a] = -total
+        _unconstrained_acceleration_into(Minv, h, acc)
         for r in range(ns):
             factor = work.projected_drift[r]
             for a in range(uint64(nv)):
                 acc[a] += factor * Jbar_s_T[r, a]
         internal = _internal_torque_rows(work)
     else:
+        _unconstrained_acceleration_into(Minv, h, acc)
         for a in range(nv):
-            total = 0.0
-            for j in range(uint64(nv)):
-                total += Minv[a, j] * h[j]
-            acc[a] = -total
             for j in range(n):
                 Psi_u[a, j] = Minv[a, uint64(6) + j]
     work.internal[0] = internal

@@ -284,6 +284,12 @@ class _JointLayout:
                    np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in names], dtype=int))
 
 
+def _write_configuration(data: mujoco.MjData, qpos_index: np.ndarray, q: np.ndarray) -> None:
+    """Put Pinocchio configuration ``q`` into MuJoCo's ``qpos`` (joint j at ``qpos_index[j]``)."""
+    data.qpos[:7] = pinocchio_to_mujoco(q[:7], np.zeros(6))[0]
+    data.qpos[qpos_index] = q[7:]
+
+
 def _home_configuration(m: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, layout: _JointLayout,
                         floor_geom: int, flat_geoms: list[int]) -> tuple[np.ndarray, list[int]]:
     """The home configuration (Pinocchio ``q``) and the feet: the geoms of the flat-contact bodies
@@ -299,8 +305,7 @@ def _home_configuration(m: mujoco.MjModel, data: mujoco.MjData, robot: RobotDesc
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise RobotDescriptionError(f"{where}: '{name}' is not an actuated joint{hint}")
         q[7 + layout.names.index(name)] = angle
-    data.qpos[:7] = pinocchio_to_mujoco(q[:7], np.zeros(6))[0]
-    data.qpos[layout.qpos] = q[7:]
+    _write_configuration(data, layout.qpos, q)
     mujoco.mj_kinematics(m, data)
     heights = {g: mujoco.mj_geomDistance(m, data, g, floor_geom, 10.0, None) for g in flat_geoms}
     lowest = min(heights.values())
@@ -446,8 +451,7 @@ class MujocoPlant:
 
     def _write_configuration(self, q: np.ndarray) -> None:
         """Put Pinocchio configuration ``q`` into MuJoCo's ``qpos`` (joints mapped by name)."""
-        self.data.qpos[:7] = pinocchio_to_mujoco(q[:7], np.zeros(6))[0]
-        self.data.qpos[self._qpos_index] = q[7:]
+        _write_configuration(self.data, self._qpos_index, q)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """The robot's current Pinocchio ``(q, v)`` (fresh arrays)."""

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from live_helpers import DEMO_SKILL, write_demo_skill
+from standing_skills import STANCE
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.live import protocol
@@ -240,24 +241,19 @@ def test_mesh_clustering_and_wire_round_trip():
     assert json.loads(encode([body]))["v"] == protocol.PROTOCOL_VERSION
 
 
-INHERITED_SKILL = """\
+INHERITED_SKILL = f"""\
 robot: g1
 name: inherited
 initial_state: lift
 states:
   stand:
     abstract: true
-    contacts: [left_foot, right_foot]
-    tasks:
-      - {name: com, type: com, kp: 400.0}
-      - {name: pelvis, type: orientation, frame: pelvis, goal: [0, 0, 0], kp: 400.0}
-    posture: {goal: home, kp: 50.0}
-  lift:
+{STANCE}  lift:
     base: stand
     tasks:
-      - {name: pelvis, kp: 300.0}
+      - {{name: pelvis, kp: 300.0}}
     transitions:
-      - {to: hold, when: {event: go}}
+      - {{to: hold, when: {{event: go}}}}
   hold:
     base: lift
     transitions: []

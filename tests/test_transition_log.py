@@ -31,6 +31,16 @@ def test_a_log_holds_the_start_and_the_newest_and_counts_all() -> None:
     assert log.tail(0) == []
 
 
+def test_a_copy_holds_the_same_and_goes_on_alone() -> None:
+    made = records(9)
+    log = TransitionLog(made[:7], capacity=5)
+    copied = log.copy()
+    assert copied == log and copied.total == 7 and copied.since(5) == made[5:7]
+    copied.append(made[7])
+    assert log.total == 7 and list(log) == [made[0], *made[3:7]]
+    assert copied.total == 8 and list(copied) == [made[0], *made[4:8]]
+
+
 def test_a_reader_follows_the_log_by_its_count() -> None:
     made = records(20)
     log = TransitionLog(made[:3], capacity=5)

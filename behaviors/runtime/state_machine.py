@@ -80,8 +80,7 @@ class StateMachine:
         machine.current, machine.time_in_state = self.current, self.time_in_state
         machine.step_by_step, machine.pending, machine._pending_cause = (self.step_by_step, self.pending,
                                                                          self._pending_cause)
-        machine.log = TransitionLog(self.log)
-        machine.log.total = self.log.total
+        machine.log = self.log.copy()
         machine.completed, machine.failed = self.completed, self.failed
         machine.breakpoints = list(self.breakpoints)
         return machine

@@ -35,6 +35,13 @@ class TransitionLog(Sequence["TransitionRecord"]):
         for record in records:
             self.append(record)
 
+    def copy(self) -> TransitionLog:
+        """A log holding the same entries and the same count (a reloaded machine goes on from it)."""
+        copied = TransitionLog(capacity=(self._newest.maxlen or 0) + 1)
+        copied._first, copied._newest = self._first, self._newest.copy()
+        copied.total = self.total
+        return copied
+
     def append(self, record: TransitionRecord) -> None:
         if self._first is None:
             self._first = record
