@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit, uint64
 
 from wbosc.controller.contact_space import ContactSpace, contact_geometry
-from wbosc.controller.linalg import FAST, cholesky_inverse_into, copy_matrix, copy_vector
+from wbosc.controller.linalg import FAST, cholesky_inverse_into, copy_matrix, copy_vector, product_into
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.work_arrays import block, matrix, square, vector
@@ -322,12 +322,7 @@ def internal_force_into(Jbar_s_T: np.ndarray, Z: np.ndarray, reference: np.ndarr
                 total += Jbar_s_T[r, uint64(6) + j] * Z[c, j]
             wrench_map[r, c] = -total
     D = block(work.D, rows, nz)
-    for i in range(rows):
-        for c in range(nz):
-            total = 0.0
-            for j in range(ns):
-                total += W[i, j] * wrench_map[j, c]
-            D[i, c] = total
+    product_into(W, wrench_map, D)
     gram, normal = square(work.normal[0], nz), square(work.normal[1], nz)
     gamma, projected = work.gamma[0, :nz], work.gamma[1, :nz]
     for c in range(nz):
