@@ -376,7 +376,7 @@ COMMANDS: list[Command] = [
             add_run_arguments, run_headless_skill),
     Command("bench", "benchmark the standard scenario: accuracy, tick time, real-time factor",
             add_bench_arguments, run_bench),
-    Command("experiments", "reproduce the seed's Fig. 8, 12, 13, 14 on MuJoCo; report beside the seed's results",
+    Command("experiments", "reproduce the seed's Fig. 4, 8, 10, 12, 13, 14 on MuJoCo; report beside the seed's results",
             _experiments_arguments, _experiments),
     Command("soak", "a long headless run reporting memory, tick p99 and task-error drift over time",
             add_soak_arguments, run_soak),

@@ -17,6 +17,14 @@ import numpy as np
 from numba import njit
 
 
+def nearest_turn(angles: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """``angles`` shifted by whole turns (2π) to within π of ``reference``, each on its own: the
+    same rotation written so that a move from one to the other in roll, pitch and yaw turns the
+    short way (3.1 -> -3.1 rad is 0.08 rad, not 6.2)."""
+    angles, reference = np.asarray(angles, float), np.asarray(reference, float)
+    return angles + 2.0 * np.pi * np.round((reference - angles) / (2.0 * np.pi))
+
+
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
     """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
     cr, sr = np.cos(rpy[0]), np.sin(rpy[0])

@@ -203,6 +203,12 @@ class Task(ABC):
         if self.dim == len(value):
             self.set_feedforward(velocity, acceleration)
 
+    def nearest_goal_vector(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """``start`` written as the equivalent goal vector nearest ``end``, where a ramp from one to
+        the other begins (``start`` itself by default; a goal holding roll, pitch and yaw shifts
+        them by whole turns, so that the ramp turns the short way across ±π)."""
+        return np.asarray(start, dtype=float)
+
     def set_goal(self, value: Any) -> None:
         """Set the goal in the task's own form (subclasses; constraints have none)."""
         raise TypeError(f"task '{self.name}' ({self.TYPE}) is a constraint: it has no goal to set")

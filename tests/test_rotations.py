@@ -1,4 +1,5 @@
-"""The closed-form rotations of controller/rotations.py agree with Pinocchio's at random inputs."""
+"""The closed-form rotations of controller/rotations.py agree with Pinocchio's at random inputs;
+roll-pitch-yaw goals ramp the short way across ±π."""
 
 from __future__ import annotations
 
@@ -7,6 +8,9 @@ import pinocchio as pin
 import pytest
 
 from wbosc.controller import rotations
+from wbosc.primitives.tasks.orientation_task import OrientationTask
+from wbosc.primitives.tasks.pose_task import PoseTask
+from wbosc.primitives.trajectories import Ramp
 
 RNG = np.random.default_rng(5)
 RPYS = [RNG.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi]) for _ in range(20)]
@@ -41,3 +45,30 @@ def test_rotation_error_is_pinocchios_log3(angle: float) -> None:
             assert abs(np.linalg.norm(error) - np.linalg.norm(expected)) < 1e-9
         else:
             assert np.allclose(error, expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("rpy", RPYS)
+def test_nearest_turn_is_the_same_rotation_within_half_a_turn_of_the_reference(rpy: np.ndarray) -> None:
+    reference = RNG.uniform(-3 * np.pi, 3 * np.pi, size=3)
+    shifted = rotations.nearest_turn(rpy, reference)
+    assert np.allclose(pin.rpy.rpyToMatrix(*shifted), pin.rpy.rpyToMatrix(*rpy), atol=1e-12)
+    assert np.all(np.abs(shifted - reference) <= np.pi + 1e-12)
+    turns = (shifted - rpy) / (2 * np.pi)
+    assert np.allclose(turns, np.round(turns), atol=1e-12)  # whole turns only
+
+
+def test_an_orientation_ramp_across_plus_minus_pi_turns_the_short_way() -> None:
+    """A tool pointing down is roll ±π, yaw ±π, on either side as it is read back: a ramp from
+    [-3.13, 0.01, -3.13] to [π, 0, π] (0.02 rad apart) must not turn through 0 (the long way,
+    about 2π on two angles: the fig4 skill's robot fell lifting off its first screw)."""
+    start, end = np.array([-3.13, 0.01, -3.13]), np.array([np.pi, 0.0, np.pi])
+    apart = np.linalg.norm(pin.log3(pin.rpy.rpyToMatrix(*start).T @ pin.rpy.rpyToMatrix(*end)))
+    tasks = ((OrientationTask("tool", frame="right_hand"), []), (PoseTask("tool", frame="right_hand"), [0.3] * 3))
+    for task, pad in tasks:
+        first = task.nearest_goal_vector(np.r_[pad, start], np.r_[pad, end])
+        ramp = Ramp(first, np.r_[pad, end], 1.0)
+        for t in np.linspace(0.0, 1.0, 21):
+            rpy = ramp.sample(t)[0][len(pad):]
+            to_end = np.linalg.norm(pin.log3(pin.rpy.rpyToMatrix(*rpy).T @ pin.rpy.rpyToMatrix(*end)))
+            assert to_end <= apart + 1e-9, (type(task).__name__, t, to_end)
+        assert np.allclose(first[: len(pad)], pad)

@@ -55,6 +55,11 @@ def _gaze_turn(task: Task, robot: RobotModel, axis_rate: np.ndarray) -> np.ndarr
     return normal_pair(u).T @ np.cross(u, axis_rate)
 
 
+def _along_axis(task: Task, robot: RobotModel) -> np.ndarray:
+    """A force task's coordinate: its frame's position along the force's axis."""
+    return np.array([task.axis @ robot.frame_placement(task.frame).translation])  # type: ignore[attr-defined]
+
+
 def _minus_hand_distance(task: Task, robot: RobotModel) -> np.ndarray:
     return np.array([-hand_pair_state(robot, task.right, task.left).length])  # type: ignore[attr-defined]
 
@@ -88,6 +93,8 @@ CASES = [
     Case("com", {}),
     Case("com", {"axes": "xz"}, id="com-xz"),
     Case("position", {"frame": "right_hand"}),
+    Case("position", {"frame": "right_tool", "axes": "xy"}, id="position-xy"),
+    Case("force", {"frame": "right_tool", "axis": [0.0, 0.6, -0.8]}, coordinate=_along_axis),
     Case("orientation", {"frame": "torso"}),
     Case("pose", {"frame": "left_hand"}),
     Case("gaze", {}, coordinate=_gaze_axis, rate_from=_gaze_turn),

@@ -74,6 +74,11 @@ class GoalSource(ABC):
     def from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """A placement (world position, rotation matrix) as a goal vector."""
 
+    def nearest(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """``start`` as the equivalent goal vector nearest ``end``: where a ramp to ``end`` begins
+        (the task's :meth:`~wbosc.primitives.task.Task.nearest_goal_vector`; a plain value: itself)."""
+        return np.asarray(start, dtype=float)
+
 
 class GoalKind(ABC):
     """A goal kind: subclasses are frozen dataclasses with a ``span`` field (where the goal is

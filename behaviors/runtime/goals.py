@@ -40,6 +40,9 @@ class TaskGoalSource(GoalSource):
     def from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         return self.task.goal_from_placement(position, rotation)
 
+    def nearest(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        return self.task.nearest_goal_vector(start, end)
+
 
 class ValueGoalSource(GoalSource):
     """A plain value that starts at ``current`` (goals of it are constants and trajectories)."""

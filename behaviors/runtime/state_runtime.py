@@ -281,6 +281,7 @@ class ActiveState:
         if "kd" in live.policy.GAINS:  # a motion task: a ramp from the goal's present sample
             start, velocity, acceleration = (track.sample(time_in_state) if track is not None else
                                              (live.goal_vector(), None, None))
+            start = live.nearest_goal_vector(start, vector)  # angles the short way
             ramp = Ramp(start, vector, ramp_duration(live, start, vector), velocity, acceleration)
             self.tracks[name] = GoalTrack(lambda t, r=ramp, t0=time_in_state: r.sample(t - t0), True,  # type: ignore[misc]  # defaults bind now; called as f(t)
                                           time_in_state + ramp.duration)

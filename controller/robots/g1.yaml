@@ -60,6 +60,9 @@ frames:
   head:        {body: torso_link, position: [0.0576, 0.0175, 0.43], rpy: [0.0, 0.8308, 0.0]}  # the d435 camera, pitched down
   left_hand:   {body: left_rubber_hand, position: [0.055, 0.0, 0.0]}
   right_hand:  {body: right_rubber_hand, position: [0.055, 0.0, 0.0]}
+  # A tool's nose held in the right hand (seed Fig. 4's screwgun): the fingertip end of the hand's
+  # collision box (below), z along the tool axis (the box's long side, out of the fingers).
+  right_tool:  {body: right_rubber_hand, position: [0.1357, 0.0294, 0.0088], rpy: [1.6052, 0.0427, 1.8352]}
   left_foot:   {body: left_ankle_roll_link, position: [0.035, 0.0, -0.035]}
   right_foot:  {body: right_ankle_roll_link, position: [0.035, 0.0, -0.035]}
 

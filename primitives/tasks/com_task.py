@@ -10,17 +10,14 @@ from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.row_kinds import COM
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.point_rows import point_rows
-
-_AXES = "xyz"
+from wbosc.primitives.tasks.point_rows import AXES_SCHEMA, AxisSelection, point_rows
 
 
 class CoMTask(Task):
     TYPE = "com"
     CONFIG_SCHEMA = {
         "properties": {
-            "axes": {"type": "string", "pattern": "^(?!.*(.).*\\1)[xyz]{1,3}$", "default": "xyz",
-                     "description": "Controlled CoM axes, e.g. xyz (3D) or xy (planar)"},
+            "axes": {**AXES_SCHEMA, "description": "Controlled CoM axes, e.g. xyz (3D) or xy (planar)"},
             "goal": {"description": "CoM position goal, world frame: [x, y, z] (all three, whatever the axes)",
                      "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
         },
@@ -33,15 +30,10 @@ class CoMTask(Task):
     goal = InPlaceArray()
 
     def __init__(self, name: str, axes: str = "xyz", **gains: Any) -> None:
-        if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
-            raise ValueError(f"axes must be a subset of 'xyz', got {axes!r}")
-        self.axes = axes
-        self.rows = [_AXES.index(a) for a in axes]
+        selection = AxisSelection(axes)
+        self.axes, self.rows = axes, selection.rows
         super().__init__(name, len(self.rows), **gains)
-        # a slice when the axes are contiguous (xyz, xy, yz...): views instead of fancy-index copies
-        contiguous = self.rows == list(range(self.rows[0], self.rows[0] + len(self.rows)))
-        self._select = slice(self.rows[0], self.rows[-1] + 1) if contiguous else self.rows
-        self._row_index = np.array(self.rows, dtype=np.int64)
+        self._select, self._row_index = selection.select, selection.row_index
         self.goal = np.zeros(3)
 
     def set_goal(self, position: np.ndarray) -> None:

@@ -9,7 +9,7 @@ import pinocchio as pin
 from numba import njit
 
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.rotations import rotation_error
+from wbosc.controller.rotations import nearest_turn, rotation_error
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
 from wbosc.primitives.row_kinds import ORIENTATION
@@ -90,6 +90,9 @@ class OrientationTask(Task):
     def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
         self.set_goal(value)
+
+    def nearest_goal_vector(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        return nearest_turn(start, end)
 
     def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
         """``[r, p, y]`` or ``{rpy: [r, p, y]}``."""

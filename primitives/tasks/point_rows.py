@@ -24,3 +24,25 @@ def point_rows(goal: np.ndarray, position: np.ndarray, rows: np.ndarray, point_j
             jacobian[r, j] = point_jacobian[axis, j]
     pd_motion_into(kp, kd, error, jacobian, v, goal_velocity, goal_acceleration, max_velocity, velocity_error,
                    reference)
+
+
+_AXES = "xyz"
+
+#: The JSON-schema entry of a task's ``axes`` key: which world axes of a point it controls.
+AXES_SCHEMA = {"type": "string", "pattern": "^(?!.*(.).*\\1)[xyz]{1,3}$", "default": "xyz",
+               "description": "Controlled world axes, e.g. xyz (3D) or xy (planar)"}
+
+
+class AxisSelection:
+    """The world axes a point task controls (``axes``: a subset of ``xyz``): its rows of a point's
+    3D error and Jacobian, as indices (``rows``, ``row_index`` for ``point_rows``) and as the
+    cheapest selector (``select``: a slice when contiguous, views instead of fancy-index copies)."""
+
+    def __init__(self, axes: str) -> None:
+        if not axes or any(a not in _AXES for a in axes) or len(set(axes)) != len(axes):
+            raise ValueError(f"axes must be a subset of 'xyz', got {axes!r}")
+        self.axes = axes
+        self.rows = [_AXES.index(a) for a in axes]
+        contiguous = self.rows == list(range(self.rows[0], self.rows[0] + len(self.rows)))
+        self.select: slice | list[int] = slice(self.rows[0], self.rows[-1] + 1) if contiguous else self.rows
+        self.row_index = np.array(self.rows, dtype=np.int64)

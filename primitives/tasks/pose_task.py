@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.rotations import rotation_error
+from wbosc.controller.rotations import nearest_turn, rotation_error
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.orientation_task import rotation_from_rpy
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
@@ -68,6 +68,10 @@ class PoseTask(Task):
     def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
         self.set_goal(value[:3], value[3:6])
+
+    def nearest_goal_vector(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        start = np.asarray(start, dtype=float)
+        return np.concatenate([start[:3], nearest_turn(start[3:], np.asarray(end, float)[3:])])
 
     def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
         """``{position, rpy?}`` or a 6-vector; a position alone (a dict without ``rpy``, or a

@@ -18,7 +18,8 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class RampGoal(Trajectory):
-    """Smooth (minimum-jerk) interpolation from ``start`` to ``end`` over ``duration`` seconds, then hold.
+    """Smooth (minimum-jerk) interpolation from ``start`` to ``end`` over ``duration`` seconds, then hold
+    (angles the short way: ``start`` is taken as the equivalent goal vector nearest ``end``).
 
     ``start`` None means the value at state entry (or, for a task kept from the previous state,
     the goal it was tracking, with its velocity and acceleration: no jerk at the switch)."""
@@ -59,9 +60,9 @@ class RampGoal(Trajectory):
         end = self.end.endpoint(source)()
         previous = source.previous
         if self.start is not None:
-            ramp = Ramp(self.start.endpoint(source)(), end, self.duration)
+            ramp = Ramp(source.nearest(self.start.endpoint(source)(), end), end, self.duration)
         elif previous is not None and previous[0].shape == end.shape:
-            ramp = Ramp(previous[0], end, self.duration, previous[1], previous[2])
+            ramp = Ramp(source.nearest(previous[0], end), end, self.duration, previous[1], previous[2])
         else:
-            ramp = Ramp(source.current(), end, self.duration)
+            ramp = Ramp(source.nearest(source.current(), end), end, self.duration)
         return GoalTrack(ramp.sample, moving=True, settles_at=self.duration)

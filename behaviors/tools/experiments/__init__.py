@@ -1,2 +1,2 @@
-"""The seed's experiments (Fig. 8, 12, 13, 14) as runs a user can repeat and check:
+"""The seed's experiments (Fig. 4, 8, 10, 12, 13, 14) as runs a user can repeat and check:
 ``wbosc experiments`` (:mod:`wbosc.behaviors.tools.experiments.command`)."""

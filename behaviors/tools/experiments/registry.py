@@ -7,7 +7,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from wbosc.behaviors.tools.experiments import box_teleop, fast_obstacles, four_contacts, joint_lock, reach_feasibility
+from wbosc.behaviors.tools.experiments import (
+    box_teleop,
+    fast_obstacles,
+    four_contacts,
+    joint_lock,
+    reach_feasibility,
+    screwgun,
+)
 from wbosc.behaviors.tools.experiments.result import ExperimentResult
 from wbosc.behaviors.tools.experiments.skills import SKILLS_DIR
 
@@ -33,6 +40,7 @@ class Experiment:
 EXPERIMENTS: dict[str, Experiment] = {
     experiment.name: experiment
     for experiment in (
+        Experiment.of("fig4", screwgun),
         Experiment.of("fig8", joint_lock),
         Experiment.of("fig10", reach_feasibility),
         Experiment.of("fig12", four_contacts),
