@@ -57,6 +57,7 @@ class FrameForceTask(Task):
         },
         "required": ["frame", "axis"],
     }
+    policy: PIDForcePolicy  # type: ignore[assignment]  # a force task's PID where motion tasks have a PD policy
     DEFAULT_KP = 0.0  # the desired force fed forward plus an integral; kp > 0 adds a proportional term
     GOAL_SIZE = 1  # F_des (N)
 
@@ -69,7 +70,7 @@ class FrameForceTask(Task):
             raise ValueError(f"axis must be non-zero and period positive, got {axis.tolist()} and {period!r}")
         self.axis = axis / np.linalg.norm(axis)
         self.frame = frame
-        self.policy = PIDForcePolicy(1, kp=0.0 if kp is None else kp, ki=ki,  # type: ignore[assignment]
+        self.policy = PIDForcePolicy(1, kp=0.0 if kp is None else kp, ki=ki,
                                      kv=kv if kd is None else kd, max_force=max_force)
         self.period = float(period)
         self.damping = float(damping)
@@ -120,8 +121,7 @@ class FrameForceTask(Task):
         self.velocity_error = jacobian @ robot.v
         if self._stamp != robot.update_count:
             self._stamp = robot.update_count
-            self.force = self.policy.update(self.measured, self.goal, self.period,  # type: ignore[call-arg]
-                                            feedforward=self.goal)
+            self.force = self.policy.update(self.measured, self.goal, self.period, feedforward=self.goal)
         self.reference = self.force - self.damping * self.velocity_error
         return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference, force_control=True, name=self.name)
 

@@ -75,7 +75,7 @@ class ScrewProbe:
         axis_err = float(np.degrees(np.arccos(np.clip(-rotation[:, 2] @ SURFACE_NORMAL, -1.0, 1.0))))
         tip_err = force_err = np.nan
         if screw:
-            point = np.asarray(tasks[TIP_TASK].goal, dtype=float).copy()  # type: ignore[attr-defined]  # a point task
+            point = np.asarray(tasks[TIP_TASK].goal, dtype=float).copy()
             press = tasks[PRESS_TASK]
             assert isinstance(press, FrameForceTask)
             self.screw_points.setdefault(screw, point)
