@@ -68,10 +68,15 @@ def test_point_goals_are_points(runner: BehaviorRunner) -> None:
     assert runner.task("limits").point_goal() is None
 
 
+#: Values of the required configuration keys that are not frames.
+REQUIRED_VALUES = {"axis": [0.0, 0.0, -1.0]}
+
+
 def _minimal(task_type: str, robot: RobotModel):
     """A task of ``task_type`` from its required configuration keys (frames: the right hand)."""
     cls = TASK_TYPES[task_type]
-    return cls.from_config("t", {key: "right_hand" for key in cls.CONFIG_SCHEMA["required"]}, robot)
+    config = {key: REQUIRED_VALUES.get(key, "right_hand") for key in cls.CONFIG_SCHEMA["required"]}
+    return cls.from_config("t", config, robot)
 
 
 @pytest.mark.parametrize("task_type", sorted(t for t, cls in TASK_TYPES.items() if cls.HAS_GOAL))

@@ -152,3 +152,28 @@ states:
 
 initial_state: lift
 terminal: [done]
+
+# What a run must achieve (checked by `wbosc run --headless`, collected by `pytest yaml_skills/`):
+# bounds are this skill's own measured values (2026-12-24) plus a margin: +50 % on errors and
+# tick counts (a count of 0 stays 0), +10 % on the times states are entered. The press's error is
+# the sensed force's (N): its largest is the touch-down, the rms is over the presses.
+expect:
+  final_state: done
+  completed: true
+  fell: false
+  safe_mode: false
+  states:                                     # entered by (s)
+    press_1: {by: 4.3}
+    press_2: {by: 8.8}
+    press_3: {by: 13.4}
+    done: {by: 16}
+  tasks:                                      # m or rad (press: N)
+    com: {err_max: 0.0014, err_rms: 0.00056}
+    tip: {err_max: 0.0049, err_rms: 0.0028}
+    axis: {err_max: 0.016, err_rms: 0.008}
+    press: {err_rms: 3.6}
+  contacts:
+    left_foot: {lost_ticks: 0, slipping_ticks: 0}
+    right_foot: {lost_ticks: 0, slipping_ticks: 0}
+  saturated_ticks: 8                          # measured 5
+  joint_limit_hits: 0
