@@ -29,7 +29,8 @@ def test_describe_json_gives_what_a_skill_writer_needs() -> None:
     robot = report["robot"]
     model = RobotModel(load_robot("g1"))
     assert robot["mass"] == pytest.approx(model.total_mass, abs=1e-4)
-    assert set(robot["frames"]) == {"pelvis", "torso", "head", "left_hand", "right_hand", "right_tool", "left_foot", "right_foot"}
+    assert set(robot["frames"]) == {"pelvis", "torso", "head", "left_hand", "right_hand", "right_tool", "left_foot",
+                                    "right_foot"}
     assert robot["frames"]["left_foot"]["position"][2] == pytest.approx(0.0, abs=1e-3)  # on the floor at home
     assert robot["root"]["fallen_below"] == pytest.approx(0.6 * robot["root"]["height"], abs=1e-3)
     assert [joint["name"] for joint in robot["joints"]] == model.joint_names
