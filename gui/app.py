@@ -22,9 +22,11 @@ from typing import Any
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.geometry import decode as decode_geometry
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity
+from wbosc.behaviors.recording.reader import Recording
 from wbosc.behaviors.runtime.commands import COMMANDS
 from wbosc.gui.engine_link import EngineLink
 from wbosc.gui.panels import InternalForcePanel, PlotPanel, StatePanel, TaskPanels, TeleopPanel
+from wbosc.gui.recorded_overlay import GhostView, recorded_curves
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.web_access import guarded_viser_server
 
@@ -53,8 +55,10 @@ class GuiApp:
 
     def __init__(self, host: str, port: int, listen: Sequence[str], connect: Sequence[str],
                  session: str = protocol.DEFAULT_SESSION, allow_hosts: Sequence[str] = (),
-                 security: ZenohSecurity | None = None) -> None:
+                 security: ZenohSecurity | None = None, recorded: Recording | None = None) -> None:
         self.server, self.access = gui_server(host, port, allow_hosts)
+        self.recorded = recorded  # a live fork's recording, drawn over the engine at its time
+        self.ghost: GhostView | None = None
         self.status = self.server.gui.add_markdown("Engine: connecting…", order=-1)
         self._latest: dict[str, Any] | None = None
         self._fresh = threading.Event()
@@ -139,20 +143,32 @@ class GuiApp:
         self.task_panels = TaskPanels(self.server, self.send)
         self.plots = PlotPanel(self.server)
         self.internal = InternalForcePanel(self.server, self.send)
-        self.status.content = f"Engine: **connected** · skill `{info['name']}` · session `{self.link.keys.session}`"
+        if self.recorded is not None:
+            self.ghost = GhostView(self.server, self.recorded)
+        against = (f" · drawn against the recording `{self.recorded.path}` (blue ghost, dashed curves)"
+                   if self.recorded is not None else "")
+        self.status.content = (f"Engine: **connected** · skill `{info['name']}` · session `{self.link.keys.session}`"
+                               + against)
 
     def _teardown(self) -> None:
         for panel in (self.teleop, self.state_panel, self.task_panels, self.plots, self.internal):
             if panel is not None:
                 panel.remove()
         self.teleop = self.state_panel = self.task_panels = self.plots = self.internal = None
+        if self.ghost is not None:
+            self.ghost.remove()
+            self.ghost = None
         self.scene.clear()
 
     def _render(self, telemetry: dict[str, Any]) -> None:
         if self.state_panel is None or self.task_panels is None or self.plots is None or self.internal is None:
             return
         self.scene.update(telemetry)
-        self.plots.push(telemetry, self.task_panels.plotted())
+        recorded = None
+        if self.ghost is not None and self.recorded is not None:
+            self.ghost.show(telemetry["time"])
+            recorded = recorded_curves(self.recorded, telemetry["time"])
+        self.plots.push(telemetry, self.task_panels.plotted(), recorded)
         self.internal.push(telemetry)
         now = time.monotonic()
         if now >= self._next_panels or telemetry["state"] != self._panel_state:
@@ -198,3 +214,5 @@ class GuiApp:
     def close(self) -> None:
         self.link.close()
         self.server.stop()
+        if self.recorded is not None:
+            self.recorded.close()

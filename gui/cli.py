@@ -48,6 +48,7 @@ from wbosc.gui.teleop import add_teleop_args, run_teleop
 
 if TYPE_CHECKING:
     from wbosc.behaviors.recording.reader import Recording
+    from wbosc.behaviors.runtime.runner import BehaviorRunner
     from wbosc.gui.replay import ReplayApp
 
 DEFAULT_GUI_PORT = 8080
@@ -73,6 +74,11 @@ def add_run_live_args(parser: argparse.ArgumentParser) -> None:
     """Options of the live (non-headless) ``run``, added to the existing ``run`` parser."""
     group = parser.add_argument_group("live run (GUI)")
     _add_gui_server_args(group)
+    add_engine_args(group)
+
+
+def add_engine_args(group: argparse._ArgumentGroup) -> None:
+    """The live engine's own options (a live run's, a live fork's)."""
     group.add_argument("--no-gui", action="store_true", help="serve the engine over zenoh only (attach with wbosc gui)")
     group.add_argument("--telemetry-hz", type=float, default=50.0, help="telemetry rate (default 50)")
     group.add_argument("--reload-budget", type=float, default=None, metavar="S",
@@ -101,8 +107,12 @@ def run_skill(args: argparse.Namespace) -> int:
     return run_live(args)
 
 
-def run_live(args: argparse.Namespace) -> int:
-    """The engine (this process, real time) plus, unless ``--no-gui``, a GUI child process."""
+def run_live(args: argparse.Namespace, runner: BehaviorRunner | None = None, recorded: Path | None = None,
+             until: float | None = None) -> int:
+    """The engine (this process, real time) plus, unless ``--no-gui``, a GUI child process.
+    ``runner``: go on with it (a live fork) instead of starting ``args.skill``; ``recorded``: the
+    recording the GUI draws it against; ``until``: the simulated time to stop at (default
+    ``args.duration``)."""
     import zenoh  # noqa: PLC0415
 
     from wbosc.behaviors.format.loader import SkillError  # noqa: PLC0415
@@ -125,7 +135,7 @@ def run_live(args: argparse.Namespace) -> int:
                               safe_mode=args.safe_mode, saturation_time=args.saturation_time,
                               mesh_cell=DEFAULT_CELL if args.mesh_cell is None else args.mesh_cell,
                               record=bool(args.record), out=Path(args.out) if args.out else None,
-                              record_every=args.record_every, reload_budget=args.reload_budget)
+                              record_every=args.record_every, reload_budget=args.reload_budget, runner=runner)
     except SkillError as exc:
         print(exc, file=sys.stderr)
         return 1
@@ -154,12 +164,13 @@ def run_live(args: argparse.Namespace) -> int:
         gui = subprocess.Popen([sys.executable, "-m", "wbosc.gui.cli", "gui", "--connect", engine_endpoint,
                                 "--host", args.host, "--port", str(args.port), "--session", args.session,
                                 "--parent-pid", str(os.getpid()), *(f"--allow-host={h}" for h in args.allow_host),
-                                *credentials], env={**os.environ, PASSWORD_VARIABLE: gui_password or ""})
+                                *credentials, *(["--recorded", str(recorded)] if recorded is not None else [])],
+                               env={**os.environ, PASSWORD_VARIABLE: gui_password or ""})
     else:
         print(f"engine: attach a GUI with: wbosc gui --connect {engine_endpoint}", flush=True)
     _stop_on_signals(service.stop)
     try:
-        service.run(until=args.duration)
+        service.run(until=args.duration if until is None else until)
     finally:
         service.close()
         if gui is not None:
@@ -186,6 +197,9 @@ def add_gui_args(parser: argparse.ArgumentParser) -> None:
     _add_gui_server_args(parser)
     add_zenoh_args(parser, client=True)
     parser.add_argument("--parent-pid", type=int, default=None, help=argparse.SUPPRESS)  # `wbosc run`'s GUI child
+    parser.add_argument("--recorded", metavar="RECORDING", type=Path, default=None,
+                        help="draw this recorded run over the engine at the engine's time (ghost robot, dashed "
+                             "curves): a live fork's GUI")
 
 
 def _stop_when_orphaned(parent_pid: int, stop: Callable[[], None]) -> None:
@@ -199,10 +213,17 @@ def _stop_when_orphaned(parent_pid: int, stop: Callable[[], None]) -> None:
 
 
 def run_gui(args: argparse.Namespace) -> int:
+    from wbosc.behaviors.recording.reader import Recording, RecordingError  # noqa: PLC0415
     from wbosc.gui.app import GuiApp  # noqa: PLC0415 (viser import is slow)
 
     listen, connect = client_endpoints(args)
-    app = GuiApp(args.host, args.port, listen, connect, args.session, args.allow_host, security_from_args(args))
+    try:
+        recorded = Recording.open(args.recorded) if args.recorded is not None else None
+    except RecordingError as exc:
+        print(f"wbosc gui: {exc}", file=sys.stderr)
+        return 1
+    app = GuiApp(args.host, args.port, listen, connect, args.session, args.allow_host, security_from_args(args),
+                 recorded)
     note = "" if app.port == args.port else f" (port {args.port} was taken; using {app.port})"
     print(f"GUI: http://{args.host}:{app.port}{note}  ·  engine {', '.join(connect)}", flush=True)
     _stop_on_signals(app.stop)
@@ -230,6 +251,14 @@ def add_replay_args(parser: argparse.ArgumentParser) -> None:
                              "recording's end; the fork is shown over the recording (ghost robot, dashed curves)")
     parser.add_argument("--skill", metavar="EDITED.yaml",
                         help="the skill a fork goes on with from T (same robot and scene; default: the recorded one)")
+    live = parser.add_argument_group("live fork (--fork-at T --live)")
+    live.add_argument("--live", action="store_true",
+                      help="with --fork-at: go on from T as a live engine (real time, zenoh, the GUI with the "
+                           "recorded run drawn over it as a ghost and dashed curves) instead of replaying a headless "
+                           "fork; its skill file (--skill) is hot-reloaded, the fork recorded in RUN/fork-live-<T>/")
+    live.add_argument("--duration", type=float, default=None, metavar="S",
+                      help="stop the live fork after S simulated seconds (default: run until stopped)")
+    add_engine_args(live)
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -245,6 +274,8 @@ def run_replay(args: argparse.Namespace) -> int:
         print(f"wbosc replay: {exc}", file=sys.stderr)
         return 1
     read = time.perf_counter()
+    if args.live:
+        return _live_fork(args, recording)
     try:
         make_fork = _fork_maker(recording.path, args.skill)
     except ValueError as exc:  # the edited skill does not load
@@ -258,7 +289,8 @@ def run_replay(args: argparse.Namespace) -> int:
             print(f"wbosc replay: {exc}", file=sys.stderr)
             return 1
         read = time.perf_counter()
-    app = ReplayApp(recording, args.host, args.port, args.allow_host, fork=make_fork, ghost=ghost)
+    app = ReplayApp(recording, args.host, args.port, args.allow_host, fork=make_fork, ghost=ghost,
+                    go_live=_live_fork_launcher(recording.path, args.skill, args.host))
     shown = time.perf_counter()
     minutes = (recording.end_time - recording.start_time) / 60.0
     print(f"replay: http://{args.host}:{app.port}  ·  {recording.path} ({minutes:.1f} simulated min, "
@@ -273,6 +305,66 @@ def run_replay(args: argparse.Namespace) -> int:
     finally:
         app.close()
     return 0
+
+
+def _live_fork(args: argparse.Namespace, recording: Recording) -> int:
+    """``wbosc replay RUN --fork-at T --live``: the recorded run again to T (checked against its
+    checkpoints), then on as a live engine (:func:`run_live`) whose GUI draws the recording over it."""
+    from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415
+    from wbosc.behaviors.recording.fork import ForkError, resume_at  # noqa: PLC0415
+
+    if args.fork_at is None:
+        print("wbosc replay: --live needs --fork-at T (the time to go on live from)", file=sys.stderr)
+        return 2
+    try:
+        edited = load_skill(args.skill) if args.skill is not None else None
+        print(f"fork: running {recording.info.get('skill', '?')} again to t = {args.fork_at:g} s ...", flush=True)
+        fork = resume_at(recording, args.fork_at, edited)
+    except (SkillError, ForkError) as exc:
+        print(f"wbosc replay: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        recording.close()
+    runner, at = fork.runner, fork.runner.time
+    print(f"fork: {fork.checked} physics checkpoints matched on the way; {fork.reloaded or 'the recorded skill'}; "
+          f"live from t = {at:.3f} s in '{runner.current_state}'", flush=True)
+    info = recording.info
+    args.skill = args.skill or str(info.get("skill_path", "skill.yaml"))
+    args.watch, args.record, args.seed = args.skill is not None and Path(args.skill).is_file(), True, info.get("seed")
+    args.safe_mode, args.saturation_time = info.get("safe_mode", "damping"), info.get("saturation_time", 1.0)
+    args.out, args.record_every = str(recording.path.parent / f"fork-live-{at:.3f}"), int(info.get("every", 5))
+    return run_live(args, runner=runner, recorded=recording.path,
+                    until=None if args.duration is None else at + args.duration)
+
+
+#: Seconds a live fork started from the replay's button may take to re-run and show its GUI.
+LIVE_FORK_START_TIMEOUT = 120.0
+
+
+def _live_fork_launcher(path: Path, edited: str | None, host: str) -> Callable[[float], str]:
+    """What the replay's Go live from here button calls: ``wbosc replay PATH --fork-at T --live`` in
+    a session of its own (it outlives the replay; its output goes to ``fork-live-<T>.log`` beside the
+    recording), returning the address its GUI prints."""
+
+    def launch(at: float) -> str:
+        argv = [sys.executable, "-m", "wbosc.gui.cli", "replay", str(path), "--fork-at", f"{at:.6g}", "--live",
+                "--host", host, *(["--skill", edited] if edited is not None else [])]
+        log = path.parent / f"fork-live-{at:.3f}.log"
+        with open(log, "w", encoding="utf-8") as output:
+            process = subprocess.Popen(argv, stdout=output, stderr=subprocess.STDOUT, start_new_session=True,
+                                       env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        deadline = time.monotonic() + LIVE_FORK_START_TIMEOUT
+        while time.monotonic() < deadline:
+            lines = log.read_text(encoding="utf-8", errors="replace").splitlines()
+            address = next((line.split()[1] for line in lines if line.startswith("GUI: http")), None)
+            if address is not None:
+                return f"{address} (engine output: {log})"
+            if process.poll() is not None:
+                raise ValueError(f"the live fork ended (exit code {process.returncode}): {' / '.join(lines[-3:])}")
+            time.sleep(0.2)
+        raise TimeoutError(f"the live fork printed no GUI address in {LIVE_FORK_START_TIMEOUT:g} s; see {log}")
+
+    return launch
 
 
 def _fork_maker(path: Path, edited: str | None) -> Callable[[float], Recording]:

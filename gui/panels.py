@@ -23,6 +23,7 @@ import viser.uplot as uplot
 from wbosc.behaviors.live.protocol import DEFAULT_TELEOP_STEP, DEFAULT_TELEOP_YAW_STEP, TELEOP_KEY_HELP, TELEOP_KEYS
 from wbosc.behaviors.runtime.commands import COMMANDS, MAX_INTERNAL_FORCE_GAINS, MAX_TELEOP_STEP, MAX_TELEOP_YAW
 from wbosc.gui.edit_guard import EditGuard
+from wbosc.gui.recorded_overlay import RECORDED_SUFFIX
 from wbosc.gui.state_graph import StateGraph
 
 Send = Callable[..., None]
@@ -276,7 +277,8 @@ class RollingChart:
 
 
 class PlotPanel:
-    """Rolling uPlot charts of the chosen task errors and of the contact normal forces."""
+    """Rolling uPlot charts of the chosen task errors and of the contact normal forces; beside
+    them, dashed, a recorded run's at the same times when there is one (a live fork's GUI)."""
 
     def __init__(self, server: viser.ViserServer) -> None:
         self.gui = server.gui
@@ -286,16 +288,26 @@ class PlotPanel:
         self._forces = RollingChart(self.gui, self.folder, "contact normal force (N)", 1)
         self._next = 0.0
 
-    def push(self, telemetry: dict[str, Any], tasks: list[str]) -> None:
-        sample = {"t": telemetry["time"],
-                  "errors": {t["name"]: t["error_norm"] for t in telemetry["tasks"]},
-                  "forces": {c["name"]: c["normal_force"] for c in telemetry["contacts"]}}
-        self._history.add(sample)
+    def push(self, telemetry: dict[str, Any], tasks: list[str],
+             recorded: dict[str, dict[str, float]] | None = None) -> None:
+        """Add a telemetry sample; ``recorded``: the recorded run's curves at its time
+        (:func:`~wbosc.gui.recorded_overlay.recorded_curves`), drawn dashed beside the live ones."""
+        errors = {t["name"]: t["error_norm"] for t in telemetry["tasks"]}
+        forces = {c["name"]: c["normal_force"] for c in telemetry["contacts"]}
+        shown = {"errors": list(tasks), "forces": list(forces)}
+        dashed: set[str] = set()
+        for field, values in (recorded or {}).items():
+            target = errors if field == "errors" else forces
+            target.update(values)
+            names = [name for name in values if name.removesuffix(RECORDED_SUFFIX) in shown[field]]
+            shown[field] += names
+            dashed.update(names)
+        self._history.add({"t": telemetry["time"], "errors": errors, "forces": forces})
         now = time.monotonic()
         if now >= self._next:
             self._next = now + PLOT_PERIOD
-            self._errors.draw(self._history, "errors", tuple(tasks))
-            self._forces.draw(self._history, "forces", tuple(sample["forces"]))
+            self._errors.draw(self._history, "errors", tuple(shown["errors"]), frozenset(dashed))
+            self._forces.draw(self._history, "forces", tuple(shown["forces"]), frozenset(dashed))
 
     def remove(self) -> None:
         self.folder.remove()

@@ -11,7 +11,9 @@ and the engine's events.
 
 With a fork (``--fork-at``, or the **Fork here** button: :mod:`wbosc.behaviors.recording.fork`) the
 fork's robot is drawn as a translucent ghost over the recorded one from the fork time on, and its
-curves are overlaid on the plots (dashed, "(fork)").
+curves are overlaid on the plots (dashed, "(fork)"). **Go live from here** (or ``--fork-at T
+--live``) goes on from that time as a live engine instead, with its own GUI drawing the recording
+over it (:mod:`wbosc.gui.recorded_overlay`).
 
 Every widget only asks for a time (:meth:`ReplayApp.seek`); one render thread draws the newest
 time asked for (a fast scrub skips the frames in between instead of queueing them), so a frame
@@ -34,6 +36,7 @@ import viser.uplot as uplot
 from wbosc.behaviors.recording.reader import Frame, Recording
 from wbosc.gui.app import NOTIFY_SECONDS, gui_server
 from wbosc.gui.panels import COLORS
+from wbosc.gui.recorded_overlay import GhostView
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.state_graph import StateGraph
 
@@ -80,8 +83,6 @@ def with_cursor(times: np.ndarray, series: Sequence[np.ndarray], at: float) -> t
     return (x, *columns, cursor)
 
 
-GHOST_COLOR = (90, 170, 255)
-GHOST_OPACITY = 0.35
 FORK_SUFFIX = " (fork)"
 
 
@@ -103,30 +104,6 @@ def _resampled(times: np.ndarray, lines: list[dict[str, Any]], field: str) -> di
         resampled[inside] = np.interp(times[inside], own, values)
         found[name + FORK_SUFFIX] = resampled
     return found
-
-
-class _Ghost:
-    """The fork's robot and objects: translucent meshes posed from the fork's recording."""
-
-    def __init__(self, server: viser.ViserServer, recording: Recording) -> None:
-        self.recording = recording
-        self.handles = [server.scene.add_mesh_simple(f"/ghost/{mesh.body_id}_{mesh.name}", mesh.vertices, mesh.faces,
-                                                     color=GHOST_COLOR, opacity=GHOST_OPACITY, visible=False)
-                        for mesh in recording.meshes()]
-
-    def show(self, at: float) -> None:
-        inside = self.recording.start_time <= at <= self.recording.end_time
-        if inside:
-            cells = self.recording.frame(at).cells
-            for handle, position, quat in zip(self.handles, cells["body_pos"], cells["body_quat"]):
-                handle.position, handle.wxyz = position, quat
-        for handle in self.handles:
-            if handle.visible != inside:
-                handle.visible = inside
-
-    def remove(self) -> None:
-        for handle in self.handles:
-            handle.remove()
 
 
 class _OverviewChart:
@@ -151,9 +128,11 @@ class ReplayApp:
     """A viser server showing one recording (see the module docstring)."""
 
     def __init__(self, recording: Recording, host: str, port: int, allow_hosts: Sequence[str] = (),
-                 fork: Callable[[float], Recording] | None = None, ghost: Recording | None = None) -> None:
+                 fork: Callable[[float], Recording] | None = None, ghost: Recording | None = None,
+                 go_live: Callable[[float], str] | None = None) -> None:
         self.recording = recording
         self._fork = fork  # makes a fork at a time (the Fork here button); None: no button
+        self._go_live = go_live  # starts a live fork at a time, returns its GUI's address (Go live from here)
         self.server, self.access = gui_server(host, port, allow_hosts)
         self.friction = float(recording.info.get("friction", 0.8))
         self.scene = SceneView(self.server, self._goal_dragged)
@@ -168,7 +147,7 @@ class ReplayApp:
         self._asked_at = time.perf_counter()
         info = recording.skill_info
         self.graph = StateGraph(info) if info.get("states") else None
-        self.ghost: _Ghost | None = None
+        self.ghost: GhostView | None = None
         self.charts: list[_OverviewChart] = []
         self._plots_folder: viser.GuiFolderHandle | None = None
         self._build_timeline()
@@ -197,6 +176,10 @@ class ReplayApp:
                 fork_button = gui.add_button("Fork here", hint="run the recorded skill again to this time, then on "
                                                                "(with the edited skill given to wbosc replay --skill)")
                 fork_button.on_click(lambda event: self._start_fork())
+            if self._go_live is not None:
+                live_button = gui.add_button("Go live from here", hint="run the recorded skill again to this time, "
+                                             "then on as a live engine with its own GUI (the recording drawn over it)")
+                live_button.on_click(lambda event: self._start_live_fork())
 
         @self.slider.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -258,7 +241,7 @@ class ReplayApp:
         if self.ghost is not None:
             self.ghost.remove()
             self.ghost.recording.close()
-        self.ghost = _Ghost(self.server, ghost) if ghost is not None else None
+        self.ghost = GhostView(self.server, ghost) if ghost is not None else None
         if self._plots_folder is not None:
             self._plots_folder.remove()
         self.charts, self._plots_folder = [], None
@@ -293,6 +276,21 @@ class ReplayApp:
             self._notify("Fork", f"the fork from t = {at:.3f} s is drawn as the blue ghost and dashed curves", "green")
 
         threading.Thread(target=work, name="wbosc-fork", daemon=True).start()
+
+    def _start_live_fork(self) -> None:
+        """The Go live from here button: start the live fork off the GUI's threads, then say where its GUI is."""
+        at = self._shown_time()
+        self._notify("Live fork", f"re-running the recorded run to t = {at:.3f} s, then live…", "blue")
+
+        def work() -> None:
+            try:
+                address = self._go_live(at)  # type: ignore[misc]  # offered only with a launcher
+            except (OSError, ValueError, TimeoutError) as exc:  # could not start, or no GUI came up
+                self._notify("Live fork failed", str(exc), "red")
+                return
+            self._notify("Live fork", f"live from t = {at:.3f} s: open {address}", "green")
+
+        threading.Thread(target=work, name="wbosc-live-fork", daemon=True).start()
 
     def _notify(self, title: str, body: str, color: str) -> None:
         for client in self.server.get_clients().values():

@@ -111,10 +111,13 @@ class LiveService:
         out: Path | None = None,
         record_every: int = 5,
         reload_budget: float | None = None,
+        runner: BehaviorRunner | None = None,
     ) -> None:
+        """``runner``: go on with this one, already in some state (a fork: ``wbosc replay --fork-at T
+        --live``), instead of starting ``skill_path`` (then the file hot reload watches)."""
         self.path = Path(skill_path)
-        self.runner = BehaviorRunner(load_skill(self.path), seed=seed, safe_mode=safe_mode,
-                                     saturation_time=saturation_time)
+        self.runner = runner if runner is not None else BehaviorRunner(
+            load_skill(self.path), seed=seed, safe_mode=safe_mode, saturation_time=saturation_time)
         self.keys = protocol.Keys(session)
         self.listen, self.connect = list(listen), list(connect)
         self.security = security or ZenohSecurity()
