@@ -22,61 +22,30 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
-from wbosc.primitives.policies import PIDForcePolicy
-from wbosc.primitives.task import Task, WorldView
+from wbosc.primitives.task import WorldView
 from wbosc.primitives.tasks.hand_pair import HandPairCache, hand_frames, measured_tension, tension_row
 from wbosc.primitives.tasks.object_position_task import HAND_SCHEMA
+from wbosc.primitives.tasks.scalar_force_task import ScalarForceTask, force_gain_schema
 
-_GAIN = {"type": "number", "minimum": 0}
 
-
-class DualHandTensionTask(Task):
-    policy: PIDForcePolicy  # type: ignore[assignment]  # a force task's PID where motion tasks have a PD policy
-    SENSES_WORLD = True
+class DualHandTensionTask(ScalarForceTask):
     TYPE = "dual_hand_tension"
-    FORCE_CONTROL = True
     CONFIG_SCHEMA = {
         "properties": {
             **HAND_SCHEMA,
             "goal": {"description": "Desired squeeze force F_des between the hands (N)"},
-            "ki": {**_GAIN, "default": 20.0, "description": "Integral gain K_i of Eq 69 (1/s)"},
-            "kv": {**_GAIN, "default": 0.0, "description": "Force-rate gain K_v of Eq 42 (s)"},
-            "max_force": {"type": "number", "exclusiveMinimum": 0, "default": 100.0,
-                          "description": "Clamp of the commanded force and of the integral (N)"},
-            "period": {"type": "number", "exclusiveMinimum": 0, "default": 0.001,
-                       "description": "Servo period the integral advances by per tick (s)"},
+            **force_gain_schema(ki=20.0, max_force=100.0, integral="Eq 69"),
         },
         "required": [],
     }
-    DEFAULT_KP = 0.0  # Eq 69 is purely integral; kp > 0 adds Eq 42's proportional term
-    GOAL_SIZE = 1  # F_des (N)
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", ki: float = 20.0,
                  kv: float = 0.0, max_force: float | None = 100.0, period: float = 0.001,
                  kp: float | None = None, kd: float | None = None, max_velocity: float | None = None) -> None:
-        super().__init__(name, 1)
-        if not period > 0:
-            raise ValueError(f"period must be positive, got {period!r}")
-        self.policy = PIDForcePolicy(1, kp=0.0 if kp is None else kp, ki=ki,
-                                     kv=kv if kd is None else kd, max_force=max_force)
+        super().__init__(name, ki=ki, kv=kv, max_force=max_force, period=period, kp=kp, kd=kd)
         self.right, self.left = right, left
         self.hands = HandPairCache(right, left)
-        self.period = float(period)
-        self.goal = np.zeros(1)
-        self.measured = np.zeros(1)
-        self.force = np.zeros(1)
-        self._stamp = -1
-
-    def set_goal(self, tension: np.ndarray | float) -> None:
-        """Desired tension F_des (N)."""
-        self.goal = np.asarray(tension, dtype=float).reshape(1).copy()
-        self.goal_set = True
-
-    def set_measured_force(self, value: float | np.ndarray) -> None:
-        """Latest measured tension F_k (N); call once per tick before the controller runs."""
-        self.measured = np.asarray(value, dtype=float).reshape(1).copy()
 
     def sense(self, world: WorldView, robot: RobotModel) -> None:
         """Measured squeeze force from the contact wrenches on the two hands."""
@@ -87,33 +56,8 @@ class DualHandTensionTask(Task):
         wrenches = world.contact_wrenches(links, [p_rh, p_lh])
         self.set_measured_force(measured_tension(p_rh, p_lh, wrenches[0, :3], wrenches[1, :3]))
 
-    def set_feedforward(self, velocity: np.ndarray | None = None, acceleration: np.ndarray | None = None) -> None:
-        """A force task has no motion feedforward."""
-
-    def current(self, robot: RobotModel) -> np.ndarray:
-        return self.measured.copy()
-
-    def hold(self, robot: RobotModel) -> None:
-        """Keep F_des: holding a grasp means keeping its tension, not adopting the current one."""
-        self.goal_set = True
-
-    def compute_error(self, robot: RobotModel) -> np.ndarray:
-        return self.goal - self.measured
-
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         return tension_row(self.hands(robot))
-
-    def evaluate(self, robot: RobotModel) -> TaskLevel:
-        """Force reference of Eq 69 (advanced once per model update)."""
-        self.check_goal_set()
-        jacobian, drift = self.compute_jacobian(robot)
-        self.error = self.compute_error(robot)
-        self.velocity_error = jacobian @ robot.v
-        if self._stamp != robot.update_count:
-            self._stamp = robot.update_count
-            self.force = self.policy.update(self.measured, self.goal, self.period)
-        self.reference = self.force.copy()
-        return TaskLevel(jacobian=jacobian, drift=drift, reference=self.reference, force_control=True, name=self.name)
 
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> DualHandTensionTask:
