@@ -3,7 +3,6 @@ moves the robot, the state-machine graph follows the time, the transition button
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,14 @@ HAND = "right_wrist_yaw_link"  # the body of the right hand (the rubber hand is 
 #: Where the browser keeps a scene node's pose (viser's E2E hooks).
 NODE_POSITION = """(name) => { const pose = window.__viserMutable && window.__viserMutable.nodePoseData[name];
   return pose ? Array.from(pose.position) : null; }"""
+#: From now, the page's clock when a scene node first holds a position (checked every animation
+#: frame): ``window.__wboscSeen`` minus ``window.__wboscAsked`` is the time from the input to the
+#: pose in the browser, measured by the browser.
+WATCH_POSE = """([name, expected]) => { window.__wboscAsked = performance.now(); window.__wboscSeen = null;
+  const check = () => { const pose = window.__viserMutable && window.__viserMutable.nodePoseData[name];
+    if (pose && Math.hypot(...Array.from(pose.position).map((v, i) => v - expected[i])) < 1e-4) {
+      window.__wboscSeen = performance.now(); } else { requestAnimationFrame(check); } };
+  requestAnimationFrame(check); }"""
 
 
 @pytest.fixture(scope="module")
@@ -73,12 +80,13 @@ def test_the_slider_moves_the_robot_and_the_graph_shows_the_state_of_that_time(p
         early, late = (recording.frame(t).cells["body_pos"][index] for t in (0.2, 1.45))
     assert np.linalg.norm(late - early) > 0.02  # the hand rose between the two times
     for seconds, expected, state in ((0.2, early, "look"), (1.45, late, "lift"), (0.2, early, "look")):
-        asked = time.perf_counter()
+        page.evaluate(WATCH_POSE, [node, expected.tolist()])
         _set_time(page, seconds)
-        assert wait_until(lambda expected=expected: (p := _position(page, node)) is not None
-                          and np.allclose(p, expected, atol=1e-4), 20.0), (seconds, _position(page, node), expected)
-        print(f"replay scrub to {seconds} s: the browser had the new hand pose after "
-              f"{(time.perf_counter() - asked) * 1e3:.0f} ms (Playwright's fill and polling included)")
+        assert wait_until(lambda: page.evaluate("window.__wboscSeen") is not None, 20.0), \
+            (seconds, _position(page, node), expected)
+        latency = page.evaluate("window.__wboscSeen - window.__wboscAsked")
+        print(f"replay scrub to {seconds} s: the browser had the new hand pose {latency:.0f} ms after the input "
+              "(browser clock; typing the time included)")
         sync_api.expect(_active_state(page)).to_have_attribute("data-state", state, timeout=20000)
         sync_api.expect(page.get_by_text("t = ").first).to_contain_text(f"state {state}", timeout=20000)
 
