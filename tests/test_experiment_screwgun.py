@@ -34,6 +34,7 @@ def test_each_screw_is_pressed_at_its_point_along_the_normal_with_its_force(scre
         assert screw["axis_err_max_deg"] < 0.6, number  # measured 0.13, 0.40, 0.34
         assert screw["force_err_max_n"] < 0.6, number  # measured 0.05, 0.34, 0.39
         assert screw["force_mean_n"] == pytest.approx(10.0, abs=0.1)
+        assert 10.0 < screw["touchdown_force_max_n"] < 35.0, number  # the impact: measured 26.7, 19.5, 18.0
     assert figures["com_err_max_mm"] < 1.4  # measured 0.91, over the whole run
 
 
@@ -59,7 +60,8 @@ def test_the_report_and_json_carry_fig4_with_the_seed_beside_ours(screws) -> Non
     assert result.passed and result.figures == figures
     report = write_report([result], run.out.parent).read_text()
     assert re.search(r"\| fig4: screws on a stair with a screwgun \| Fig\. 4 \| .+ \| 3/3 screws pressed; worst tip "
-                     r"error \d\.\d\d mm, axis \d\.\d\d °, force \d\.\d\d N .+ \| \*\*PASS\*\* \|", report)
+                     r"error \d\.\d\d mm, axis \d\.\d\d °, force \d\.\d\d N .+ touch-down peak \d+\.\d\d N.+ "
+                     r"\| \*\*PASS\*\* \|", report)
     assert (run.out / "fig4.png").stat().st_size > 10_000 and f"({run.out.name}/fig4.png)" in report
     data = json.loads(as_json([result]))["fig4"]
     assert data["passed"] and all(data["targets"].values())

@@ -9,7 +9,8 @@ and the step, the CoM of the simulated configuration against the balance task's 
 
 A press is measured once its force has ramped up and settled (:data:`SETTLE_S` after the press
 state is entered) until the state ends: the tip's distance to the screw point, the angle between
-the tool axis and the step's inward normal, and the force's distance to its set value.
+the tool axis and the step's inward normal, and the force's distance to its set value; the
+largest force of the whole press (the touch-down's impact) is reported beside them.
 """
 
 from __future__ import annotations
@@ -117,7 +118,8 @@ def figures_of(main: HeadlessRun, probe: ScrewProbe) -> dict:
     screw, settled = s["screw"], s["in_state"] >= SETTLE_S
     per_screw: dict[str, dict] = {}
     for number in planned_screws(main):
-        window = (screw == number) & settled
+        pressing = screw == number
+        window = pressing & settled
         exits = [r for r in main.runner.log if r.from_state == f"{PRESS_PREFIX}{number}"]
         if not window.any() or not exits:
             continue
@@ -131,6 +133,7 @@ def figures_of(main: HeadlessRun, probe: ScrewProbe) -> dict:
             "force_mean_n": float(np.mean(s["force"][window])),
             "force_err_max_n": float(np.max(np.abs(s["force_err"][window]))),
             "force_err_rms_n": float(np.sqrt(np.mean(s["force_err"][window] ** 2))),
+            "touchdown_force_max_n": float(np.max(s["force"][pressing])),  # the whole press, impact included
         }
     pressed = list(per_screw.values())
 
@@ -145,6 +148,7 @@ def figures_of(main: HeadlessRun, probe: ScrewProbe) -> dict:
         "axis_err_max_deg": worst("axis_err_max_deg"),
         "force_err_max_n": worst("force_err_max_n"),
         "force_err_rms_n": worst("force_err_rms_n"),
+        "touchdown_force_max_n": worst("touchdown_force_max_n"),
         "com_err_max_mm": float(np.nanmax(s["com_err"]) * 1e3) if len(s) else None,
         "fell": bool(main.metrics["fell"]),
         "completed": bool(main.metrics["completed"]),
@@ -162,7 +166,8 @@ def result_of(main: HeadlessRun, probe: ScrewProbe) -> ExperimentResult:
 
     summary = (f"{figures['screws_pressed']}/{figures['screws_planned']} screws pressed; worst tip error "
                f"{mm('tip_err_max_mm', 'mm')}, axis {mm('axis_err_max_deg', '°')}, force "
-               f"{mm('force_err_max_n', 'N')} off its set value (MuJoCo contact); CoM error ≤ "
+               f"{mm('force_err_max_n', 'N')} off its set value (MuJoCo contact; touch-down peak "
+               f"{mm('touchdown_force_max_n', 'N')}); CoM error ≤ "
                f"{mm('com_err_max_mm', 'mm')}; " + ("fell" if figures["fell"] else "no fall"))
     return ExperimentResult("fig4", figures, TARGETS, summary, main.out, [plot])
 
