@@ -76,6 +76,11 @@ BISECTION_STEPS = 10
 #: slipping, and a hand held there bounces on the table.
 PULLBACK_MIN_NORMAL = 10.0
 PULLBACK_FRICTION_SHARE = 0.5
+#: Least normal force (N) the fallback of a pulled-back request leaves on every contact: its
+#: automatic tensions keep the pull-back margin and more, so that the request is pulled back with
+#: margins, not to the edge. (With AUTO_MIN_NORMAL's 5 N, a hand of a held-pulling request sat at
+#: 6-11 N in the model and, the model's own error on it being about as large, lifted and bounced.)
+FALLBACK_MIN_NORMAL = PULLBACK_MIN_NORMAL + 2.0
 #: Most the applied fraction of a pulled-back request rises per tick (it falls at once when the
 #: prediction needs it): 1 / 500 ticks, the whole step from the fallback in 0.5 s at 1 kHz.
 FRACTION_RISE_PER_TICK = 0.002
@@ -348,9 +353,9 @@ def _surface_maps(W_com_pinv, N, M_pinv, W_int, net, reference, columns, rotatio
 
 
 @njit(cache=True)
-def _floored_least_squares(T, tau, nu, eta):
+def _floored_least_squares(T, tau, nu, eta, min_normal):
     """Phase one: the tensions with the least tangential force (and spread load) that keep every
-    normal force above ``AUTO_MIN_NORMAL + AUTO_START_MARGIN`` (a one-sided active set grown over a
+    normal force above ``min_normal + AUTO_START_MARGIN`` (a one-sided active set grown over a
     few least-squares passes)."""
     k, _, m = T.shape
     rows = 3 * k
@@ -364,7 +369,7 @@ def _floored_least_squares(T, tau, nu, eta):
         A[3 * i + 2] = nu[i]
         b[3 * i], b[3 * i + 1], b[3 * i + 2] = tau[i, 0], tau[i, 1], eta[i]
         weights[3 * i + 2] = 0.1
-    floor = AUTO_MIN_NORMAL + AUTO_START_MARGIN
+    floor = min_normal + AUTO_START_MARGIN
     x = np.zeros(m)
     for _ in range(k + 1):
         Aw = A * weights.reshape(-1, 1)
@@ -384,16 +389,16 @@ def _floored_least_squares(T, tau, nu, eta):
 
 
 @njit(cache=True)
-def _objective(x, T, tau, nu, eta):
+def _objective(x, T, tau, nu, eta, min_normal):
     """Σ |f_t,i|² / f_n,i + γ Σ f_n,i² + ε |x|² - μ Σ log(f_n,i - f_min), with its gradient and
-    Hessian; infinite outside the feasible set (some f_n,i <= f_min)."""
+    Hessian; infinite outside the feasible set (some f_n,i <= f_min = ``min_normal``)."""
     k, _, m = T.shape
     value = AUTO_REGULARISATION * (x @ x)
     gradient = 2.0 * AUTO_REGULARISATION * x
     hessian = 2.0 * AUTO_REGULARISATION * np.eye(m)
     for i in range(k):
         n = nu[i] @ x + eta[i]
-        slack = n - AUTO_MIN_NORMAL
+        slack = n - min_normal
         if slack <= 0.0:
             return np.inf, gradient, hessian
         t = T[i] @ x + tau[i]
@@ -407,15 +412,16 @@ def _objective(x, T, tau, nu, eta):
 
 
 @njit(cache=True)
-def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotations, row_starts, warm):
+def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotations, row_starts, warm, min_normal):
     """``reference`` with the tension rows marked in ``auto`` (bool per row) replaced by the
     tensions that keep the contacts deepest inside their friction cones, the other rows held; and
     those tensions (to warm-start the next tick).
 
     Minimises the convex ``Σ_i |f_t,i|² / f_n,i`` (tangential force squared over normal force:
     friction goes to the contacts loaded most) plus a small even-load term ``γ Σ f_n,i²`` that
-    decides what friction leaves free, with every normal force kept above ``AUTO_MIN_NORMAL`` by a
-    log barrier: a few damped Newton steps from ``warm`` (the last tick's tensions, when still
+    decides what friction leaves free, with every normal force kept above ``min_normal`` by a
+    log barrier (``AUTO_MIN_NORMAL`` for a plan, ``FALLBACK_MIN_NORMAL`` for a pull-back's
+    fallback): a few damped Newton steps from ``warm`` (the last tick's tensions, when still
     feasible) or from a floored least-squares start. If no tensions keep every contact pressed,
     the least-squares start is returned (the feasibility check then reports it)."""
     columns = np.flatnonzero(auto)
@@ -424,10 +430,10 @@ def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotat
         return result, np.zeros(0)
     T, tau, nu, eta = _surface_maps(W_com_pinv, N, M_pinv, W_int, net, reference, columns, rotations, row_starts)
     x = warm.copy() if warm.shape == (columns.size,) else np.zeros(columns.size)
-    value, gradient, hessian = _objective(x, T, tau, nu, eta)
+    value, gradient, hessian = _objective(x, T, tau, nu, eta, min_normal)
     if not np.isfinite(value):
-        x = _floored_least_squares(T, tau, nu, eta)
-        value, gradient, hessian = _objective(x, T, tau, nu, eta)
+        x = _floored_least_squares(T, tau, nu, eta, min_normal)
+        value, gradient, hessian = _objective(x, T, tau, nu, eta, min_normal)
         if not np.isfinite(value):
             result[columns] = x
             return result, x
@@ -439,7 +445,7 @@ def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotat
         length = 1.0
         while length > 1e-4:
             candidate = x + length * step
-            new_value, new_gradient, new_hessian = _objective(candidate, T, tau, nu, eta)
+            new_value, new_gradient, new_hessian = _objective(candidate, T, tau, nu, eta, min_normal)
             if new_value <= value - 0.25 * length * decrement:
                 x, value, gradient, hessian = candidate, new_value, new_gradient, new_hessian
                 break
@@ -496,19 +502,20 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
 
     ``requested``: internal-force reference in ``internal_rows`` order, an automatic tension row
     holding its offset; ``auto``: bool per row, automatic tensions; ``offset``: bool per row, the
-    automatic tensions whose reference is their automatic value plus the offset (the others are
-    then chosen again with those held); ``net``: the net contact wrench about the CoM the tasks need
+    automatic tensions whose reference is their automatic value plus the offset (the others are then
+    chosen again with those held); ``net``: the net contact wrench about the CoM the tasks need
     (from the last tick). The fallback for an infeasible request is every tension automatic, the
-    moments as requested; the request is pulled back to the largest fraction of the step from the
-    fallback that keeps the margins ``PULLBACK_MIN_NORMAL`` and ``PULLBACK_FRICTION_SHARE``, to the
-    edge of Eq 26-30 if the fallback has no such margin. ``ceiling``: the most of that step that
-    may be applied (below 1, a feasible request is applied only that far too). ``shift`` is added
-    to the resolved request: an entry blend, itself the smooth path from the forces the robot has,
-    pulled back only to the edge (a margin there jumps away from those forces: at lean_on_table's
-    touch-down they seated the hands so that the moving table's tension error later reached
-    1.08 N, 0.38 N without; ``InternalForcePlanner`` gives a blend no rate limit either). ``warm``
-    keeps the last automatic solutions between calls (for the same contact set), so each tick
-    takes a step or two.
+    moments as requested, its automatic tensions leaving ``FALLBACK_MIN_NORMAL`` on every contact
+    (``AUTO_MIN_NORMAL`` where no tensions leave that much); the request is pulled back to the
+    largest fraction of the step from the fallback that keeps the margins ``PULLBACK_MIN_NORMAL``
+    and ``PULLBACK_FRICTION_SHARE``, to the edge of Eq 26-30 if the fallback has no such margin.
+    ``ceiling``: the most of that step that may be applied (below 1, a feasible request is applied
+    only that far too). ``shift`` is added to the resolved request: an entry blend, itself the
+    smooth path from the forces the robot has, pulled back only to the edge (a margin there jumps
+    away from those forces: at lean_on_table's touch-down they seated the hands so that the moving
+    table's tension error later reached 1.08 N, 0.38 N without; ``InternalForcePlanner`` gives a
+    blend no rate limit either). ``warm`` keeps the last automatic solutions between calls (for the
+    same contact set), so each tick takes a step or two.
     """
     warm = {} if warm is None else warm
     W_com = com_rows(geometry.anchors, geometry.flat, geometry.row_starts, geometry.Js.shape[0], com)
@@ -517,8 +524,10 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     checks = (geometry.rotations, geometry.flat, geometry.half_sizes, geometry.row_starts, friction)
     frame = (geometry.rotations, geometry.row_starts)
 
-    def solve(reference: np.ndarray, rows: np.ndarray, key: str) -> np.ndarray:
-        solution, warm[key] = automatic_tensions(*args, reference, rows, *frame, warm.get(key, np.zeros(0)))
+    def solve(reference: np.ndarray, rows: np.ndarray, key: str,
+              min_normal: float = AUTO_MIN_NORMAL) -> np.ndarray:
+        solution, warm[key] = automatic_tensions(*args, reference, rows, *frame, warm.get(key, np.zeros(0)),
+                                                 min_normal)
         return solution
 
     plain = np.where(auto, 0.0, requested)
@@ -539,8 +548,12 @@ def plan_internal_forces(geometry, W_int: np.ndarray, com: np.ndarray, net: np.n
     plan.violations = _named(names, codes)
     every_tension = np.zeros_like(auto)
     every_tension[_tension_rows(geometry.flat)[np.triu_indices(len(names), 1)]] = True
-    safe = (resolved - (shift if shift is not None else 0.0) if np.array_equal(every_tension, auto) and not offset.any()
-            else solve(plain, every_tension, "fallback"))
+    if np.array_equal(every_tension, auto) and not offset.any():
+        safe = resolved - (shift if shift is not None else 0.0)
+    else:
+        safe = solve(plain, every_tension, "fallback", FALLBACK_MIN_NORMAL)
+        if violations(predict_wrenches(*args, safe), *checks).any():  # no tensions leave that much: a plan's floor
+            safe = solve(plain, every_tension, "fallback at a plan's floor")
     if np.array_equal(safe, resolved):  # every tension automatic, nothing added: the request is its fallback
         return plan
     fallback = predict_wrenches(*args, safe)

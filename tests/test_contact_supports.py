@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -10,6 +12,7 @@ import pytest
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.contact_supports import MAX_ACCELERATION, SupportMotionEstimator, surface_rotation
+from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_force_planning import FRACTION_RISE_PER_TICK
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.mujoco_plant import MujocoPlant
@@ -97,10 +100,13 @@ WEDGE_NORMAL = np.array([0.0, -np.sin(TILT), np.cos(TILT)])
 RIGHT_SPOT = np.array([0.30, -0.17, 0.70])  # where the right hand lands on the wedge
 
 
-def _hands_on_two_surfaces(tmp_path):
+def _hands_on_two_surfaces(tmp_path, left_orientation_ramp: float = 1.6):
     """lean_on_table's approach, the left hand landing on a horizontal table and the right on a
-    wedge tilted by TILT, both as point contacts (normals from the surfaces) once they are down."""
+    wedge tilted by TILT, both as point contacts (normals from the surfaces) once they are down;
+    ``left_orientation_ramp``: the seconds the left hand's orientation ramp takes (another value
+    lands the hands in a slightly other configuration)."""
     wedge_centre = RIGHT_SPOT - WEDGE_NORMAL * 0.02
+    ramp = left_orientation_ramp
     skill = f"""\
 name: two_surfaces
 robot: g1
@@ -129,7 +135,7 @@ states:
           - {{use: left_hand, name: left_hand, goal: {{ramp: {{to: [0.10, 0.20, 0.78], duration: 1.6}}}}}}
           - {{use: right_hand, name: right_hand, goal: {{ramp: {{to: [0.10, -0.20, 0.80], duration: 1.6}}}}}}
       - level:
-          - {{use: left_hand_ori, name: left_hand_ori, goal: {{ramp: {{to: [0, 0, 0], duration: 1.6}}}}}}
+          - {{use: left_hand_ori, name: left_hand_ori, goal: {{ramp: {{to: [0, 0, 0], duration: {ramp}}}}}}}
           - {{use: right_hand_ori, name: right_hand_ori, goal: {{ramp: {{to: [{TILT}, 0, 0], duration: 1.6}}}}}}
     transitions: [{{to: reach, when: {{after: 1.8}}}}]
   reach:
@@ -170,11 +176,8 @@ terminal: [done]
     return path
 
 
-@pytest.fixture(scope="module")
-def leaning(tmp_path_factory) -> tuple[BehaviorRunner, list]:
-    """The G1 with a hand on a table and one on a tilted wedge (point contacts), run to its end;
-    the commands of the last 0.3 s of its four-contact ``lean`` state."""
-    runner = BehaviorRunner(load_skill(_hands_on_two_surfaces(tmp_path_factory.mktemp("surfaces"))))
+def _leaning_runner(skill: Path) -> tuple[BehaviorRunner, list]:
+    runner = BehaviorRunner(load_skill(skill))
     samples = []
     while not runner.completed and runner.failed is None and runner.time < 8.0:
         command = runner.tick()
@@ -183,6 +186,30 @@ def leaning(tmp_path_factory) -> tuple[BehaviorRunner, list]:
             samples.append(command)
     assert runner.completed, (runner.current_state, runner.failed)
     return runner, samples
+
+
+@pytest.fixture(scope="module")
+def leaning(tmp_path_factory) -> tuple[BehaviorRunner, list]:
+    """The G1 with a hand on a table and one on a tilted wedge (point contacts), run to its end;
+    the commands of the last 0.3 s of its four-contact ``lean`` state."""
+    return _leaning_runner(_hands_on_two_surfaces(tmp_path_factory.mktemp("surfaces")))
+
+
+PULLING_PAIR = "right_foot-left_hand"
+
+
+def _hold_pulling(runner: BehaviorRunner, ticks: int = 2000) -> tuple[list, list[float], TorqueCommand]:
+    """A fixed -60 N tension between the right foot and the left hand, every other tension fixed at
+    zero, held for ``ticks``: each tick's plan and the left hand's normal force sensed in MuJoCo."""
+    runner.set_internal_force_reference(InternalForceReference(tensions={PULLING_PAIR: -60.0}))  # nothing automatic
+    plans, pressed = [], []
+    for _ in range(ticks):
+        command = runner.tick()
+        assert command is not None and command.fault is None and not runner.fallen
+        plans.append(command.plan)
+        pressed.append(
+            command.sensed_contacts[[c.name for c in command.sensed_contacts].index("left_hand")].normal_force)
+    return plans, pressed, command
 
 
 def test_point_contact_normals_are_the_surfaces_normals(leaning) -> None:
@@ -262,15 +289,8 @@ def test_a_held_pulling_command_is_flagged_pulled_back_and_the_hand_stays_presse
     back to the edge of the cones, the hand bounced between 0 and 250 N and the robot fell after
     1.1 s.) Then a feasible request is taken back up at a bounded rate."""
     runner, _ = leaning  # runs after the normals test: the run continues in its final state
-    pair = "right_foot-left_hand"
-    runner.set_internal_force_reference(InternalForceReference(tensions={pair: -60.0}))  # fixed: nothing automatic
-    plans, pressed = [], []
-    for _ in range(2000):
-        command = runner.tick()
-        assert command is not None and command.fault is None and not runner.fallen
-        plans.append(command.plan)
-        pressed.append(
-            command.sensed_contacts[[c.name for c in command.sensed_contacts].index("left_hand")].normal_force)
+    pair = PULLING_PAIR
+    plans, pressed, command = _hold_pulling(runner)
     row = command.internal_labels.index(f"tension:{pair}")
     fractions = [plan.applied_fraction for plan in plans]
     held = np.array(pressed[500:])
@@ -283,8 +303,8 @@ def test_a_held_pulling_command_is_flagged_pulled_back_and_the_hand_stays_presse
     assert all(0.0 < f < 0.2 for f in fractions)  # measured 0.003-0.049
     assert all(np.abs(plan.reference - plan.requested).max() > 30.0 for plan in plans)  # not applied as asked
     assert not any(plan.applied_violations for plan in plans[500:])  # what is applied is feasible
-    assert held.min() > 7.0  # measured 14.1 N (pulled back to the edge: 0 on 298 of the 637 ticks it stood)
-    assert steps.max() < 18.0  # measured 8.8 N (before: 250 N)
+    assert held.min() > 7.0  # measured 11.8 N (pulled back to the edge: 0 on 298 of the 637 ticks it stood)
+    assert steps.max() < 18.0  # measured 1.75 N (8.8 N with the fallback at a plan's 5 N floor; before: 250 N)
     # a feasible request (automatic tensions, this one squeezing 5 N more): up at the bounded rate
     runner.set_internal_force_reference(InternalForceReference(tensions={pair: 5.0}, auto_all=True))
     rising = [fractions[-1]]
@@ -294,3 +314,21 @@ def test_a_held_pulling_command_is_flagged_pulled_back_and_the_hand_stays_presse
         rising.append(command.plan.applied_fraction)
     assert np.all(np.diff(rising) >= 0.0) and np.diff(rising).max() <= FRACTION_RISE_PER_TICK + 1e-12
     assert rising[-1] == 1.0
+
+
+@pytest.mark.parametrize("ramp", [1.55, 1.65])
+def test_the_held_pulling_command_keeps_the_hand_pressed_after_other_landings(tmp_path, ramp: float) -> None:
+    """The same held command after the left hand's orientation ramp took ``ramp`` s instead of 1.6:
+    the hands land in slightly other configurations. The request is pulled back towards a
+    fallback whose automatic tensions leave ``FALLBACK_MIN_NORMAL`` on every contact; with the
+    plan's own 5 N floor there (the model's error on the hand's force being about as large) the
+    hand lifted off the table after the 1.55 s landing (sensed 0 N). Sensed in MuJoCo."""
+    runner, _ = _leaning_runner(_hands_on_two_surfaces(tmp_path, left_orientation_ramp=ramp))
+    plans, pressed, _ = _hold_pulling(runner)
+    held = np.array(pressed[500:])
+    print(f"ramp {ramp} s: applied fraction {min(p.applied_fraction for p in plans):.3f}-"
+          f"{max(p.applied_fraction for p in plans):.3f}, left-hand normal force after 0.5 s "
+          f"{held.min():.2f}-{held.max():.2f} N, largest change in a tick {np.abs(np.diff(held)).max():.2f} N")
+    assert all(plan.violations.get("left_hand") == "pulls (normal force < 0)" for plan in plans)
+    assert held.min() > 7.0  # measured 11.6 N (1.55 s) and 11.4 N (1.65 s); 0 N before the fallback's floor
+    assert np.abs(np.diff(held)).max() < 18.0
