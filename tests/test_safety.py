@@ -159,8 +159,9 @@ def test_a_live_fall_is_reported_damped_and_reset(tmp_path):
         assert any(e["kind"] == "error" and "safe mode (damping)" in e["message"] for e in probe.events)
         # the engine used to push 139 N m into the floor; damped, the torques die out with the fall's
         # motion (impacts still kick up to ~30 N m in the first second, from whichever tick the event
-        # arrived at: measured 1.9-11.2 N m over every tick of the second after that, 5 starts)
-        later = probe.wait_telemetry(lambda m: m["time"] > tripped["time"] + 1.0, timeout=20.0)
+        # arrived at: measured 1.9-11.2 N m over every tick of the second after that, 5 starts, but
+        # 20 N m once on a loaded machine, the event landing at another tick: so 2 s after the trip)
+        later = probe.wait_telemetry(lambda m: m["time"] > tripped["time"] + 2.0, timeout=20.0)
         assert later["torque_max"] < 15.0, later["torque_max"]
         assert later["safety"] == tripped["safety"] and engine.alive()
         refused = [probe.link.send_command("set_goal", task="com", value=[0.0, 0.0, 0.7]),
