@@ -26,7 +26,7 @@ from wbosc.behaviors.recording.reader import Recording
 from wbosc.behaviors.runtime.commands import COMMANDS
 from wbosc.gui.engine_link import EngineLink
 from wbosc.gui.panels import InternalForcePanel, PlotPanel, StatePanel, TaskPanels, TeleopPanel
-from wbosc.gui.recorded_overlay import GhostView, recorded_curves
+from wbosc.gui.recorded_overlay import GhostView, recorded_curves, recorded_frame
 from wbosc.gui.scene_view import SceneView
 from wbosc.gui.web_access import guarded_viser_server
 
@@ -165,9 +165,10 @@ class GuiApp:
             return
         self.scene.update(telemetry)
         recorded = None
-        if self.ghost is not None and self.recorded is not None:
-            self.ghost.show(telemetry["time"])
-            recorded = recorded_curves(self.recorded, telemetry["time"])
+        if self.ghost is not None:  # a live fork: the recording at the engine's time, decoded once
+            frame = recorded_frame(self.ghost.recording, telemetry["time"])
+            self.ghost.show_frame(frame)
+            recorded = recorded_curves(frame)
         self.plots.push(telemetry, self.task_panels.plotted(), recorded)
         self.internal.push(telemetry)
         now = time.monotonic()

@@ -291,18 +291,19 @@ class PlotPanel:
     def push(self, telemetry: dict[str, Any], tasks: list[str],
              recorded: dict[str, dict[str, float]] | None = None) -> None:
         """Add a telemetry sample; ``recorded``: the recorded run's curves at its time
-        (:func:`~wbosc.gui.recorded_overlay.recorded_curves`), drawn dashed beside the live ones."""
-        errors = {t["name"]: t["error_norm"] for t in telemetry["tasks"]}
-        forces = {c["name"]: c["normal_force"] for c in telemetry["contacts"]}
-        shown = {"errors": list(tasks), "forces": list(forces)}
+        (:func:`~wbosc.gui.recorded_overlay.recorded_curves`), each shown dashed beside its live
+        curve under the same name plus :data:`RECORDED_SUFFIX`."""
+        curves: dict[str, dict[str, float]] = {
+            "errors": {t["name"]: t["error_norm"] for t in telemetry["tasks"]},
+            "forces": {c["name"]: c["normal_force"] for c in telemetry["contacts"]}}
+        shown = {"errors": list(tasks), "forces": list(curves["forces"])}
         dashed: set[str] = set()
         for field, values in (recorded or {}).items():
-            target = errors if field == "errors" else forces
-            target.update(values)
-            names = [name for name in values if name.removesuffix(RECORDED_SUFFIX) in shown[field]]
-            shown[field] += names
-            dashed.update(names)
-        self._history.add({"t": telemetry["time"], "errors": errors, "forces": forces})
+            twins = {name + RECORDED_SUFFIX: value for name, value in values.items() if name in shown[field]}
+            curves[field].update(twins)
+            shown[field] += list(twins)
+            dashed.update(twins)
+        self._history.add({"t": telemetry["time"], **curves})
         now = time.monotonic()
         if now >= self._next:
             self._next = now + PLOT_PERIOD

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import viser
 
-from wbosc.behaviors.recording.reader import Recording
+from wbosc.behaviors.recording.reader import Frame, Recording
 
 GHOST_COLOR = (90, 170, 255)
 GHOST_OPACITY = 0.35
@@ -17,8 +17,14 @@ GHOST_OPACITY = 0.35
 RECORDED_SUFFIX = " (recorded)"
 
 
+def recorded_frame(recording: Recording, at: float) -> Frame | None:
+    """The recorded sample at ``at`` (None outside the recording): decoded once, drawn by both
+    :class:`GhostView` and :func:`recorded_curves`."""
+    return recording.frame(at) if recording.start_time <= at <= recording.end_time else None
+
+
 class GhostView:
-    """The robot and objects of ``recording`` as translucent meshes, posed at a time."""
+    """The robot and objects of a recording as translucent meshes, posed at a recorded sample."""
 
     def __init__(self, server: viser.ViserServer, recording: Recording) -> None:
         self.recording = recording
@@ -28,28 +34,27 @@ class GhostView:
 
     def show(self, at: float) -> None:
         """Pose the ghost as recorded at ``at``; hidden outside the recording."""
-        inside = self.recording.start_time <= at <= self.recording.end_time
-        if inside:
-            cells = self.recording.frame(at).cells
-            for handle, position, quat in zip(self.handles, cells["body_pos"], cells["body_quat"]):
+        self.show_frame(recorded_frame(self.recording, at))
+
+    def show_frame(self, frame: Frame | None) -> None:
+        """Pose the ghost as in ``frame`` (a sample of its recording); None hides it."""
+        if frame is not None:
+            for handle, position, quat in zip(self.handles, frame.cells["body_pos"], frame.cells["body_quat"]):
                 handle.position, handle.wxyz = position, quat
         for handle in self.handles:
-            if handle.visible != inside:
-                handle.visible = inside
+            if handle.visible != (frame is not None):
+                handle.visible = frame is not None
 
     def remove(self) -> None:
         for handle in self.handles:
             handle.remove()
 
 
-def recorded_curves(recording: Recording, at: float) -> dict[str, dict[str, float]]:
-    """What the live plots draw, as recorded at ``at`` (``errors``: each task's error norm,
-    ``forces``: each contact's normal force), the names suffixed :data:`RECORDED_SUFFIX`; empty
-    outside the recording."""
-    if not recording.start_time <= at <= recording.end_time:
+def recorded_curves(frame: Frame | None) -> dict[str, dict[str, float]]:
+    """What the live plots draw, as recorded in ``frame`` (``errors``: each task's error norm,
+    ``forces``: each contact's normal force; none without a frame)."""
+    if frame is None:
         return {"errors": {}, "forces": {}}
-    frame = recording.frame(at)
     cells, layout = frame.cells, frame.layout
-    return {"errors": {name + RECORDED_SUFFIX: float(cells[f"err:{name}"]) for name, *_ in layout.get("tasks", [])},
-            "forces": {name + RECORDED_SUFFIX: float(cells["normal_force"][i])
-                       for i, name in enumerate(layout.get("contacts", []))}}
+    return {"errors": {name: float(cells[f"err:{name}"]) for name, *_ in layout.get("tasks", [])},
+            "forces": {name: float(cells["normal_force"][i]) for i, name in enumerate(layout.get("contacts", []))}}

@@ -264,33 +264,36 @@ class ReplayApp:
     def _start_fork(self) -> None:
         """The Fork here button: make the fork off the GUI's threads, then show it as the ghost."""
         at = self._shown_time()
-        self._notify("Fork", f"re-running the recorded run to t = {at:.3f} s, then on to its end…", "blue")
 
-        def work() -> None:
-            try:
-                ghost = self._fork(at)  # type: ignore[misc]  # forks are offered only with a fork maker
-            except ValueError as exc:  # ForkError, SkillError: said, not raised
-                self._notify("Fork failed", str(exc), "red")
-                return
+        def done(ghost: Recording) -> str:
             self.set_ghost(ghost)
-            self._notify("Fork", f"the fork from t = {at:.3f} s is drawn as the blue ghost and dashed curves", "green")
+            return f"the fork from t = {at:.3f} s is drawn as the blue ghost and dashed curves"
 
-        threading.Thread(target=work, name="wbosc-fork", daemon=True).start()
+        self._in_background("Fork", f"re-running the recorded run to t = {at:.3f} s, then on to its end…",
+                            lambda: self._fork(at), done)  # type: ignore[misc]  # offered only with a fork maker
 
     def _start_live_fork(self) -> None:
         """The Go live from here button: start the live fork off the GUI's threads, then say where its GUI is."""
         at = self._shown_time()
-        self._notify("Live fork", f"re-running the recorded run to t = {at:.3f} s, then live…", "blue")
+        self._in_background("Live fork", f"re-running the recorded run to t = {at:.3f} s, then live…",
+                            lambda: self._go_live(at),  # type: ignore[misc]  # offered only with a launcher
+                            lambda address: f"live from t = {at:.3f} s: open {address}")
 
-        def work() -> None:
+    def _in_background(self, title: str, starting: str, work: Callable[[], Any], done: Callable[[Any], str]) -> None:
+        """Say ``starting``, run ``work`` off the GUI's threads, then say what ``done`` makes of its
+        result; what it raises (a fork that cannot be made, a process that does not start, no GUI
+        address in time) is said, not raised."""
+        self._notify(title, starting, "blue")
+
+        def run() -> None:
             try:
-                address = self._go_live(at)  # type: ignore[misc]  # offered only with a launcher
-            except (OSError, ValueError, TimeoutError) as exc:  # could not start, or no GUI came up
-                self._notify("Live fork failed", str(exc), "red")
+                result = work()
+            except (OSError, ValueError, TimeoutError) as exc:  # ForkError and SkillError are ValueErrors
+                self._notify(f"{title} failed", str(exc), "red")
                 return
-            self._notify("Live fork", f"live from t = {at:.3f} s: open {address}", "green")
+            self._notify(title, done(result), "green")
 
-        threading.Thread(target=work, name="wbosc-live-fork", daemon=True).start()
+        threading.Thread(target=run, name=f"wbosc-{title.lower().replace(' ', '-')}", daemon=True).start()
 
     def _notify(self, title: str, body: str, color: str) -> None:
         for client in self.server.get_clients().values():

@@ -50,7 +50,7 @@ class FrameForceTask(ScalarForceTask):
 
     def __init__(self, name: str, frame: str, axis: np.ndarray, ki: float = 10.0, kv: float = 0.0,
                  max_force: float | None = 50.0, period: float = 0.001, damping: float = 0.0,
-                 kp: float | None = None, kd: float | None = None, max_velocity: float | None = None) -> None:
+                 kp: float | None = None, kd: float | None = None) -> None:
         axis = np.asarray(axis, dtype=float).reshape(3)
         if not np.linalg.norm(axis) > 0:
             raise ValueError(f"axis must be non-zero, got {axis.tolist()}")

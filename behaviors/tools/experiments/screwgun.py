@@ -80,8 +80,7 @@ class ScrewProbe:
             press = tasks[PRESS_TASK]
             assert isinstance(press, FrameForceTask)
             self.screw_points.setdefault(screw, point)
-            self.set_force.setdefault(screw, float(press.goal[0]))
-            self.set_force[screw] = max(self.set_force[screw], float(press.goal[0]))
+            self.set_force[screw] = max(self.set_force.get(screw, -np.inf), float(press.goal[0]))  # after its ramp
             tip_err = float(np.linalg.norm(tip - point))
             force_err = force - float(press.goal[0])
         com = next((task for task in tasks.values() if isinstance(task, CoMTask)), None)
