@@ -270,6 +270,20 @@ def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, co
     return 0
 
 
+def _fully_active_rows(level: TaskLevel) -> TaskLevel | None:
+    """The level with only its rows at full weight (``TaskLevel.activation`` 1), None if none is;
+    a partial level is named after its rows (operator caches are keyed by level names)."""
+    if level.activation is None:
+        return level
+    rows = level.activation == 1.0
+    if rows.all():
+        return level
+    if not rows.any():
+        return None
+    return TaskLevel(level.jacobian[rows], level.drift[rows], level.reference[rows], level.force_control,
+                     f"{level.name}{np.flatnonzero(rows).tolist()}")
+
+
 class TorqueCommand:
     """What one tick produced: the torques to send and everything worth reporting, read from a
     copy of the tick's ``TickResult`` (arrays built on first access; most ticks read only the
@@ -596,6 +610,8 @@ class WholeBodyController:
                     stack.views[StackArrays].posture_reference[:] = posture_reference
                 self._run(contact, solve, stack, tick_request, flags | BUILD_ROWS | LEVEL_OPERATORS)
                 solve.stamp = self._model_ticks
+        if stacked is None and any([level.activation is not None for level in active]):
+            self._blend_rows(contact, solve, active, posture_reference, tick_request, flags)
         result = PrefixCopy(solve.work)
         finite = bool(result.scalar("flags", FINITE))
         if regulate and finite:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
@@ -625,6 +641,37 @@ class WholeBodyController:
                              plan=plan, friction=robot.robot.friction_coefficient,
                              sensed_wrenches=None if sensed_wrenches is None else np.asarray(sensed_wrenches,
                                                                                               dtype=float))
+
+    def _blend_rows(self, contact: _ContactSet, solve: _Solve, levels: list[TaskLevel],
+                    posture_reference: np.ndarray | None, request: tuple, flags: int) -> None:
+        """Rows being blended in or out (``TaskLevel.activation`` w < 1) get the reference
+        ``w a_ref + (1 - w) ẍ_free``, then ``levels`` are solved again into ``solve``.
+
+        ẍ_free = J ϑ̈ + J̇ v is the row's acceleration under the torques of the same stack
+        without the blended rows (a second recursion at this tick's contact operators; ϑ̈ =
+        Ψ Uᵀ Γ + ϑ̈_0, Eq 7; internal-force torques add none, Eq 46). A row whose reference is the
+        acceleration the other rows already give it changes no torque (the recursion's solution
+        still satisfies it: checked to 1e-13 N m in tests/test_engine_identities.py), and the torques
+        are affine in the references, so they are ``w Γ_with + (1 - w) Γ_without``, exactly the
+        seed's recursion at w = 1 and continuous in w. The references are written into the
+        levels' own arrays: a task reports the reference it was given."""
+        shadow = [kept for kept in (_fully_active_rows(level) for level in levels) if kept is not None]
+        shadow_solve = self._solve(contact, shadow)
+        shadow_stack = self._stacked(shadow_solve, shadow)
+        if posture_reference is not None:
+            shadow_stack.views[StackArrays].posture_reference[:] = posture_reference
+        self._run(contact, shadow_solve, shadow_stack, request, (flags | BUILD_ROWS | LEVEL_OPERATORS) & ~REGULATE)
+        shadow_solve.stamp = self._model_ticks
+        operators = contact.work.views[ContactWork]
+        acceleration = operators.Psi_u @ shadow_solve.work.views[TickResult].raw_torques + operators.free_acceleration
+        for level in levels:
+            if level.activation is not None:
+                weight = level.activation
+                free = level.jacobian @ acceleration + level.drift
+                level.reference[:] = weight * level.reference + (1.0 - weight) * free
+                if level.free_acceleration is not None:
+                    level.free_acceleration[:] = free
+        self._run(contact, solve, self._stacked(solve, levels), request, flags)
 
     def _run(self, contact: _ContactSet, solve: _Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
         """``engine_tick`` on these buffers at the robot's state."""

@@ -193,6 +193,8 @@ class ActionPrimitive:
                         force_control=blocks[0].force_control,
                         one_sided=blocks[0].one_sided,
                         name="+".join(b.name for b in blocks),
+                        activation=None if all(b.activation is None for b in blocks) else np.concatenate(
+                            [np.ones(b.jacobian.shape[0]) if b.activation is None else b.activation for b in blocks]),
                     )
                 )
         posture_reference = None

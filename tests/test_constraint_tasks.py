@@ -12,6 +12,7 @@ import pytest
 from robot_states import along, random_state
 
 from wbosc.controller.mujoco_plant import MujocoPlant
+from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_description import RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject
@@ -22,7 +23,7 @@ from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.distance_task import RobotSphere
-from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
+from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask, ramp_weights
 from wbosc.primitives.tasks.obstacle_task import ObstacleTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.position_task import PositionTask
@@ -146,7 +147,7 @@ def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: Robo
 
 
 def test_joint_limit_release_rule(robot: RobotModel) -> None:
-    task = JointLimitsTask("limits", robot, joints=["right_elbow_joint"], margin=0.1, hysteresis=0.02)
+    task = JointLimitsTask("limits", robot, joints=["right_elbow_joint"], margin=0.1, hysteresis=0.02, ramp=0.0)
     i = robot.joint_index("right_elbow_joint")
     low = robot.lower_limits[i]
 
@@ -181,6 +182,38 @@ def test_joint_limit_release_rule(robot: RobotModel) -> None:
     assert task.locked_joints == ["right_elbow_joint"]
     task.new_command()  # what the runner calls when a state is entered or a goal is moved
     assert task.locked_joints == []
+
+
+def test_a_lock_ramps_in_and_out(robot: RobotModel) -> None:
+    """ramp 0.01 s at 1 kHz: a lock's weight rises along a smoothstep over 10 updates, a release
+    lowers it over 10 more and only then removes the row; a joint heading for its zone fast
+    enough to reach it within the ramp locks before it gets there, held where it is."""
+    task = JointLimitsTask("limits", robot, joints=["right_elbow_joint"], margin=0.1, ramp=0.01, period=0.001)
+    i = robot.joint_index("right_elbow_joint")
+    low = robot.lower_limits[i]
+
+    def state(angle: float, rate: float) -> TaskLevel:
+        q = pin.neutral(robot.model)
+        v = np.zeros(robot.nv)
+        q[7 + i], v[6 + i] = angle, rate
+        robot.update(q, v)
+        return task.evaluate(robot)
+
+    assert state(low + 0.15, -1.0).jacobian.shape[0] == 0  # 0.05 rad out at 1 rad/s: 50 ms away
+    level = state(low + 0.105, -1.0)  # 5 mm out: within the 10 ms ramp's reach
+    assert task.locked_joints == ["right_elbow_joint"] and task.goal[0] == pytest.approx(low + 0.105)
+    weights = [float(level.activation[0])]
+    for _ in range(12):
+        level = state(low + 0.1, 0.0)
+        weights.append(1.0 if level.activation is None else float(level.activation[0]))
+    assert weights[0] == pytest.approx(ramp_weights(np.array([0.1]))[0]) and weights[-1] == 1.0
+    assert np.all(np.diff(weights) >= 0) and weights.index(1.0) == 9
+    task.new_command()
+    kept = 0
+    while state(low + 0.1, 0.0).jacobian.shape[0]:
+        kept += 1
+    assert kept == 9 and task.locked_joints == []
+    assert ramp_weights(np.array([0.0, 0.5, 1.0])).tolist() == [0.0, 0.5, 1.0]
 
 
 def test_registry_and_config(robot: RobotModel) -> None:
@@ -265,6 +298,65 @@ def test_joint_limits_hold_the_arm_off_its_stops_while_the_hand_reaches() -> Non
     assert guarded["locked"]  # some joint was locked on the way
     assert guarded["error"] < 0.05 * guarded["initial_error"]
     assert not free["fallen"] and not guarded["fallen"]
+
+
+def reach_and_back(ramp: float) -> dict[str, object]:
+    """The folding reach of ``reach``, then back home after a new command (which releases the
+    locks, Fig. 8c), with the arm's joint limits locked over ``ramp``: the largest torque change
+    of a tick within the ramps of lock and release events (and 10 ticks more) and elsewhere, the
+    arm's smallest clearance to its stops (MuJoCo's angles)."""
+    plant = MujocoPlant(load_robot("g1"))
+    loop = ServoLoop(plant)
+    robot = loop.robot
+    com, pelvis, posture = stance(loop)
+    hand = PositionTask("hand", frame="right_hand", kp=100.0)
+    limits = JointLimitsTask("limits", robot, joints=RIGHT_ARM, margin=0.1, ramp=ramp)
+    primitive = ActionPrimitive("reach", FEET, [[limits], [com], [pelvis], [hand]], posture)
+    start(loop, primitive)
+    home = hand.goal.copy()
+    path = Ramp(home, FOLDED_REACH, 1.5)
+    indices = np.array([robot.joint_index(j) for j in RIGHT_ARM])
+    steps, events, clearance, previous, t0 = [], [], np.inf, None, 0.0
+    for tick in range(4500):
+        if tick == 2500:  # a new command: home again
+            path, t0 = Ramp(hand.goal.copy(), home, 1.5), loop.time
+            limits.new_command()
+            events.append(tick)
+        position, velocity, acceleration = path.sample(loop.time - t0)
+        hand.set_goal(position)
+        hand.set_feedforward(velocity, acceleration)
+        sides = limits.side.copy()
+        command = loop.tick(primitive)
+        assert command.fault is None
+        steps.append(0.0 if previous is None else float(np.abs(command.torques - previous).max()))
+        previous = command.torques.copy()
+        if (limits.side != sides).any():
+            events.append(tick)
+        q = plant.data.qpos[7:7 + robot.n_actuated][indices]
+        clearance = min(clearance, float(np.min(np.minimum(q - robot.lower_limits[indices],
+                                                           robot.upper_limits[indices] - q))))
+    near = np.zeros(len(steps), dtype=bool)
+    for tick in events:
+        near[max(0, tick - 2): tick + round(ramp / 0.001) + 10] = True
+    change = np.array(steps)
+    return {"at_events": float(change[near].max()), "elsewhere": float(change[~near].max()), "events": events,
+            "clearance": clearance, "fallen": plant.fallen()}
+
+
+def test_locks_and_releases_blend_in_without_a_torque_step() -> None:
+    """Locks ramp in and out (``ramp``, the engine's blend of the torques with and without the
+    lock): the largest torque change of a tick at the locks and releases is that of the rest of
+    the run, where the seed's instant lock steps by tens of N m; and the ramped locks, which start
+    ahead of the zone, keep the arm further from its stops than the instant one. Measured here:
+    0.52 N m at the events, 0.29 elsewhere, 23 N m instant; the arm 0.101 rad from its stops at
+    the least (-0.009 instant: an arm joint went past its stop on the way back)."""
+    smooth, instant = reach_and_back(0.05), reach_and_back(0.0)
+    print(f"ramped {smooth}\ninstant {instant}")
+    assert len(smooth["events"]) >= 3 and len(instant["events"]) >= 3  # locks, the release, locks again
+    assert instant["at_events"] > 10.0
+    assert smooth["at_events"] < 1.0 and smooth["at_events"] < 3.0 * smooth["elsewhere"]
+    assert smooth["clearance"] > 0.05 and smooth["clearance"] > instant["clearance"]
+    assert not smooth["fallen"] and not instant["fallen"]
 
 
 def test_obstacle_repulsion_keeps_the_safety_distance_and_makes_the_hand_task_infeasible() -> None:
@@ -356,7 +448,7 @@ def _locking_rule(q: np.ndarray, qd: np.ndarray, task: JointLimitsTask, side: np
 def test_the_compiled_locking_rule_matches_the_rule_on_masks(robot: RobotModel) -> None:
     """Random joints across their zones, moving either way, from random lock states."""
     rng = np.random.default_rng(31)
-    task = JointLimitsTask("limits", robot, margin=0.1, hysteresis=0.02, release_speed=0.01)
+    task = JointLimitsTask("limits", robot, margin=0.1, hysteresis=0.02, release_speed=0.01, ramp=0.0)
     lower, upper = robot.lower_limits[task.indices], robot.upper_limits[task.indices]
     locked_some = 0
     for _ in range(300):
@@ -372,8 +464,10 @@ def test_the_compiled_locking_rule_matches_the_rule_on_masks(robot: RobotModel) 
         task.hold(robot)  # re-evaluates the locks at this state
         np.testing.assert_array_equal(task.side, expected)
         locked = np.flatnonzero(expected)
-        np.testing.assert_array_equal(task.goal, np.where(expected[locked] < 0, task.lock_low[locked],
-                                                          task.lock_high[locked]))
+        position = q[7 + task.indices][locked]  # a joint locked outside its zone is held where it is
+        np.testing.assert_array_equal(task.goal, np.where(expected[locked] < 0,
+                                                          np.maximum(task.lock_low[locked], position),
+                                                          np.minimum(task.lock_high[locked], position)))
         assert task.dim == len(locked)
         locked_some += len(locked) > 0
     assert locked_some > 100  # the cases exercise locking, not only free joints

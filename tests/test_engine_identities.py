@@ -194,3 +194,62 @@ def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_it
                         space.Phi_tilde_inv, space.Z))
     for lean, kept in zip(*results):
         assert np.array_equal(np.asarray(lean), np.asarray(kept))
+
+
+def _joint_rows(robot: RobotModel, names: tuple[str, ...]) -> np.ndarray:
+    rows = np.zeros((len(names), robot.nv))
+    rows[np.arange(len(names)), [6 + robot.joint_index(name) for name in names]] = 1.0
+    return rows
+
+
+ARM = ("left_elbow_joint", "left_shoulder_pitch_joint", "left_wrist_pitch_joint")
+
+
+def test_a_top_row_asking_what_the_stack_already_does_changes_no_torque(robot: RobotModel) -> None:
+    """The identity behind smooth locks (``WholeBodyController._blend_rows``): joint rows put on
+    top of a stack, each asked for the acceleration the stack already gives its joint, leave
+    every torque as it was, posture included, even when the lower tasks need those joints."""
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        q, v = random_state(robot, rng)
+        robot.update(q, v)
+        space = compute_contact_space(robot, [robot.robot.contacts[c] for c in CONTACT_SETS[0]])
+        levels, posture = random_levels(robot, rng), rng.normal(size=robot.n_actuated)
+        free = prioritized_torques(space, levels, posture)
+        acceleration = space.Psi[:, 6:] @ free.torques + space.free_acceleration
+        for names in (ARM[:1], ARM):
+            rows = _joint_rows(robot, names)
+            lock = TaskLevel(rows, np.zeros(len(names)), rows @ acceleration, name="lock")
+            locked = prioritized_torques(space, [lock, *levels], posture)
+            assert np.abs(locked.torques - free.torques).max() < 1e-11 * np.abs(free.torques).max()
+            other = TaskLevel(rows, np.zeros(len(names)), rows @ acceleration + 1.0, name="lock")
+            assert np.abs(prioritized_torques(space, [other, *levels], posture).torques - free.torques).max() > 1e-3
+
+
+def test_blended_rows_give_the_blend_of_the_torques_with_and_without_them(robot: RobotModel) -> None:
+    """A row at weight w (``TaskLevel.activation``) makes the engine's torques, internal forces
+    included, ``w Γ_with + (1 - w) Γ_without``; rows at weight 1 stay exact. The level is
+    told each row's acceleration under the stack without the blended row."""
+    rng = np.random.default_rng(5)
+    contacts, tension = ["left_foot", "right_foot"], InternalForceReference(tensions={"left_foot-right_foot": 10.0})
+    rows, locked = _joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
+
+    def torques(levels: list[TaskLevel], posture: np.ndarray) -> np.ndarray:
+        return WholeBodyController(robot).compute(levels, posture, contacts, tension).raw_torques.copy()
+
+    for _ in range(3):
+        q, v = random_state(robot, rng)
+        robot.update(q, v)
+        levels, posture = random_levels(robot, rng), rng.normal(size=robot.n_actuated)
+        without = torques([TaskLevel(rows[:1], np.zeros(1), locked[:1].copy(), name="lock"), *levels], posture)
+        with_both = torques([TaskLevel(rows, np.zeros(2), locked.copy(), name="lock"), *levels], posture)
+        free = np.full(2, np.nan)
+        blended_level = TaskLevel(rows, np.zeros(2), locked.copy(), name="lock", activation=np.array([1.0, 0.3]),
+                                  free_acceleration=free)
+        blended = torques([blended_level, *levels], posture)
+        # to the internal-force planner's own tolerance (it plans for each stack's net wrench)
+        assert np.abs(blended - (0.3 * with_both + 0.7 * without)).max() < 1e-7 * np.abs(with_both).max()
+        assert np.abs(with_both - without).max() > 1e-2  # the row matters
+        assert free[0] == pytest.approx(locked[0], abs=1e-9)  # the row at weight 1 is in the stack without
+        assert np.isfinite(free[1])
+        assert blended_level.reference[1] == pytest.approx(0.3 * locked[1] + 0.7 * free[1])
