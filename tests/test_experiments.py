@@ -39,7 +39,7 @@ def test_fig8_fig13_fig14_meet_their_targets_measured_in_mujoco(runs) -> None:
     assert list(figures) == ["fig8", "fig13", "fig14"]
     fig8, fig13, fig14 = figures["fig8"], figures["fig13"], figures["fig14"]
     assert fig8["passed"] and fig13["passed"] and fig14["passed"]
-    assert 0.05 < fig8["elbow_margin_min_rad"] < 0.15  # held off the stop at about the 0.1 rad margin (locked ahead of its zone)
+    assert 0.05 < fig8["elbow_margin_min_rad"] < 0.15  # held off the stop, about the 0.1 rad margin
     assert fig8["unguarded_elbow_margin_min_rad"] < 0.01  # without the task the elbow goes to its stop
     assert fig8["hand_err_final_mm"] < 2.0 and fig8["locked_at_grip"]  # reached with the elbow locked
     assert fig8["locked_at_s"] < fig8["unlocked_at_s"] and not fig8["relocked_after_unlock"]
