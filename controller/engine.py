@@ -270,12 +270,13 @@ def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, co
     return 0
 
 
-def _fully_active_rows(level: TaskLevel) -> TaskLevel | None:
-    """The level with only its rows at full weight (``TaskLevel.activation`` 1), None if none is;
-    a partial level is named after its rows (operator caches are keyed by level names)."""
+def _rows_above(level: TaskLevel, weight: float) -> TaskLevel | None:
+    """The level with only its rows fully active or blended above ``weight``
+    (``TaskLevel.activation``), None if none is; a partial level is named after its rows
+    (operator caches are keyed by level names)."""
     if level.activation is None:
         return level
-    rows = level.activation == 1.0
+    rows = (level.activation == 1.0) | (level.activation > weight)
     if rows.all():
         return level
     if not rows.any():
@@ -647,30 +648,42 @@ class WholeBodyController:
         """Rows being blended in or out (``TaskLevel.activation`` w < 1) get the reference
         ``w a_ref + (1 - w) ẍ_free``, then ``levels`` are solved again into ``solve``.
 
-        ẍ_free = J ϑ̈ + J̇ v is the row's acceleration under the torques of the same stack
-        without the blended rows (a second recursion at this tick's contact operators; ϑ̈ =
-        Ψ Uᵀ Γ + ϑ̈_0, Eq 7; internal-force torques add none, Eq 46). A row whose reference is the
-        acceleration the other rows already give it changes no torque (the recursion's solution
-        still satisfies it: checked to 1e-13 N m in tests/test_engine_identities.py), and the torques
-        are affine in the references, so they are ``w Γ_with + (1 - w) Γ_without``, exactly the
-        seed's recursion at w = 1 and continuous in w. The references are written into the
-        levels' own arrays: a task reports the reference it was given."""
-        shadow = [kept for kept in (_fully_active_rows(level) for level in levels) if kept is not None]
-        shadow_solve = self._solve(contact, shadow)
-        shadow_stack = self._stacked(shadow_solve, shadow)
-        if posture_reference is not None:
-            shadow_stack.views[StackArrays].posture_reference[:] = posture_reference
-        self._run(contact, shadow_solve, shadow_stack, request, (flags | BUILD_ROWS | LEVEL_OPERATORS) & ~REGULATE)
-        shadow_solve.stamp = self._model_ticks
+        ẍ_free = J ϑ̈ + J̇ v is the row's acceleration under the torques of the stack without it
+        (a recursion at this tick's contact operators; ϑ̈ = Ψ Uᵀ Γ + ϑ̈_0, Eq 7; internal-force
+        torques add none, Eq 46). A row whose reference is the acceleration the other rows
+        already give it changes no torque (the recursion's solution still satisfies it: checked to
+        1e-11 in tests/test_engine_identities.py), and the torques are affine in the references,
+        so adding the row at weight w gives ``w Γ_with + (1 - w) Γ_without``: exactly the seed's
+        recursion at w = 1, continuous in w.
+
+        Several rows blending at once are taken by weight, highest first (rows of one weight
+        together): the stack a row's ẍ_free comes from holds the fully active rows and those of
+        higher weight, at the references already blended. A row just starting (w = 0) is so
+        given what the torques of this tick give it, and one finishing (w = 1) is the first of
+        the others' stack: starting or finishing a ramp while others ramp changes no torque. One
+        recursion more per distinct weight, on the ticks that blend. The references are written
+        into the levels' own arrays: a task reports the reference it was given."""
+        weights = sorted({float(w) for level in levels if level.activation is not None
+                          for w in level.activation if w < 1.0}, reverse=True)
         operators = contact.work.views[ContactWork]
-        acceleration = operators.Psi_u @ shadow_solve.work.views[TickResult].raw_torques + operators.free_acceleration
-        for level in levels:
-            if level.activation is not None:
-                weight = level.activation
-                free = level.jacobian @ acceleration + level.drift
-                level.reference[:] = weight * level.reference + (1.0 - weight) * free
-                if level.free_acceleration is not None:
-                    level.free_acceleration[:] = free
+        for weight in weights:
+            above = [kept for kept in (_rows_above(level, weight) for level in levels) if kept is not None]
+            shadow = self._solve(contact, above)
+            shadow_stack = self._stacked(shadow, above)
+            if posture_reference is not None:
+                shadow_stack.views[StackArrays].posture_reference[:] = posture_reference
+            self._run(contact, shadow, shadow_stack, request, (flags | BUILD_ROWS | LEVEL_OPERATORS) & ~REGULATE)
+            shadow.stamp = self._model_ticks
+            acceleration = operators.Psi_u @ shadow.work.views[TickResult].raw_torques + operators.free_acceleration
+            for level in levels:
+                if level.activation is None:
+                    continue
+                rows = level.activation == weight
+                if rows.any():
+                    free = level.jacobian[rows] @ acceleration + level.drift[rows]
+                    level.reference[rows] = weight * level.reference[rows] + (1.0 - weight) * free
+                    if level.free_acceleration is not None:
+                        level.free_acceleration[rows] = free
         self._run(contact, solve, self._stacked(solve, levels), request, flags)
 
     def _run(self, contact: _ContactSet, solve: _Solve, stack: WorkArrays, request: tuple, flags: int) -> int:

@@ -111,17 +111,19 @@ class ActionPrimitive:
     def evaluate(self, robot: RobotModel) -> tuple[list[TaskLevel] | LevelStack, np.ndarray | None]:
         """The levels and the posture reference for the current tick.
 
-        When no task's rows vary, every task writes its rows into a stack this primitive keeps (the
-        standard tasks all in one compiled call, ``task_table``, the others with
-        ``Task.evaluate_into``) and the levels come as that ``LevelStack``; otherwise as stacked
-        levels built this tick (``evaluate_levels``). Tasks sharing a level agree on force or motion
+        When no task's rows vary this tick (those whose rows may vary, in levels of their own, have
+        none), every task writes its rows into a stack this primitive keeps (the standard tasks all
+        in one compiled call, ``task_table``, the others with ``Task.evaluate_into``) and the levels
+        come as that ``LevelStack``; otherwise as stacked levels built this tick
+        (``evaluate_levels``). Tasks sharing a level agree on force or motion
         control and on being one-sided (checked at construction, :func:`level_conflict`).
         """
         if self._stack is None or self._stack[0] != robot.nv:
             self._stack = self._build_stack(robot)
-        _, stack, table, blocks = self._stack
-        if stack is None:
+        _, stack, table, blocks, varying, kept_levels = self._stack
+        if stack is None or any([task.evaluate(robot).jacobian.shape[0] for task in varying]):
             return self.evaluate_levels(robot)
+        self.active_levels = kept_levels
         if table is not None:
             table.evaluate(robot)
         for task, jacobian, drift, reference in blocks:
@@ -129,19 +131,27 @@ class ActionPrimitive:
         return stack, (stack.arrays.posture_reference if self.posture is not None else None)
 
     def _build_stack(self, robot: RobotModel) -> tuple:
-        """(nv, the levels' ``LevelStack``, the ``TaskTable`` of its standard tasks (or None), the
-        other tasks' (task, Jacobian, drift, reference) blocks), or (nv, None, None, []) when some
-        task's rows vary (or a level is empty)."""
+        """(nv, the ``LevelStack`` of the levels whose rows are fixed, the ``TaskTable`` of its
+        standard tasks (or None), the other tasks' (task, Jacobian, drift, reference) blocks, the
+        tasks whose rows vary, the indices of the stacked levels).
+
+        A level of tasks whose rows vary (a joint-limit task, in every state by default) is left
+        out of the stack: on a tick where all of them have no rows (most ticks) the stack is the
+        whole problem; otherwise ``evaluate`` stacks that tick's levels. Without a level of fixed
+        rows, or with a level mixing both kinds, there is no stack (nv, None, None, [], [], [])."""
         nv = robot.nv
-        if any(task.ROWS_VARY for task in self.tasks()) or not all(self.levels):
-            return nv, None, None, []
+        varying_levels = [all(task.ROWS_VARY for task in level) for level in self.levels]
+        kept = [level for level, varies in zip(self.levels, varying_levels) if not varies]
+        if not all(self.levels) or not kept or any(task.ROWS_VARY for level in kept for task in level):
+            return nv, None, None, [], [], []
+        varying = [task for level, varies in zip(self.levels, varying_levels) if varies for task in level]
         shapes = [("+".join(task.name for task in level), sum(task.dim for task in level), level[0].FORCE_CONTROL)
-                  for level in self.levels]
+                  for level in kept]
         stack = level_stack(shapes, nv)
         placed: list[tuple[Task, int | None]] = []
         blocks = []
         first = 0  # the level's first row in the stack
-        for level, stacked in zip(self.levels, stack.levels):
+        for level, stacked in zip(kept, stack.levels):
             start = 0
             for task in level:
                 rows = slice(start, start + task.dim)
@@ -158,8 +168,9 @@ class ActionPrimitive:
             else:
                 blocks.append((posture, np.zeros((posture.dim, nv)), np.zeros(posture.dim),
                                stack.arrays.posture_reference))
-        self.active_levels = list(range(len(self.levels)))
-        return nv, stack, (TaskTable(placed, robot, stack.work) if placed else None), blocks
+        kept_levels = [index for index, varies in enumerate(varying_levels) if not varies]
+        self.active_levels = kept_levels
+        return nv, stack, (TaskTable(placed, robot, stack.work) if placed else None), blocks, varying, kept_levels
 
     def evaluate_levels(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
         """Stacked levels and the posture reference for the current tick, built from each task's

@@ -229,7 +229,7 @@ def test_a_top_row_asking_what_the_stack_already_does_changes_no_torque(robot: R
 def test_blended_rows_give_the_blend_of_the_torques_with_and_without_them(robot: RobotModel) -> None:
     """A row at weight w (``TaskLevel.activation``) makes the engine's torques, internal forces
     included, ``w Γ_with + (1 - w) Γ_without``; rows at weight 1 stay exact. The level is
-    told each row's acceleration under the stack without the blended row."""
+    told the blended row's acceleration under the stack without it."""
     rng = np.random.default_rng(5)
     contacts, tension = ["left_foot", "right_foot"], InternalForceReference(tensions={"left_foot-right_foot": 10.0})
     rows, locked = _joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
@@ -250,6 +250,28 @@ def test_blended_rows_give_the_blend_of_the_torques_with_and_without_them(robot:
         # to the internal-force planner's own tolerance (it plans for each stack's net wrench)
         assert np.abs(blended - (0.3 * with_both + 0.7 * without)).max() < 1e-7 * np.abs(with_both).max()
         assert np.abs(with_both - without).max() > 1e-2  # the row matters
-        assert free[0] == pytest.approx(locked[0], abs=1e-9)  # the row at weight 1 is in the stack without
-        assert np.isfinite(free[1])
+        assert np.isnan(free[0]) and np.isfinite(free[1])  # told for the blended row only
         assert blended_level.reference[1] == pytest.approx(0.3 * locked[1] + 0.7 * free[1])
+
+
+def test_a_row_starting_its_blend_while_another_blends_changes_no_torque(robot: RobotModel) -> None:
+    """Rows blended at once are taken highest weight first (``_blend_rows``): a row entering at
+    weight 0 while another is at 0.6 leaves the torques of that other one's blend as they were,
+    and at a small weight changes them by little: no torque step when locks overlap."""
+    rng = np.random.default_rng(8)
+    contacts = ["left_foot", "right_foot"]
+    rows, locked = _joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
+    q, v = random_state(robot, rng)
+    robot.update(q, v)
+    levels, posture = random_levels(robot, rng), rng.normal(size=robot.n_actuated)
+
+    def torques(sel: list[int], weights: list[float]) -> np.ndarray:
+        lock = TaskLevel(rows[sel].copy(), np.zeros(len(sel)), locked[sel].copy(), name="lock",
+                         activation=np.array(weights))
+        return WholeBodyController(robot).compute([lock, *levels], posture, contacts).raw_torques.copy()
+
+    alone = torques([0], [0.6])
+    scale = np.abs(alone).max()
+    assert np.abs(torques([0, 1], [0.6, 0.0]) - alone).max() < 1e-10 * scale
+    small, large = (np.abs(torques([0, 1], [0.6, w]) - alone).max() for w in (1e-3, 0.5))
+    assert small < 1e-2 * large and large > 1e-3

@@ -38,6 +38,8 @@ def primitive(robot: RobotModel, extra_level: list | None = None) -> ActionPrimi
 def moved_goals(robot: RobotModel, prim: ActionPrimitive, rng: np.random.Generator) -> None:
     for task in prim.tasks():
         task.hold(robot)
+        if not task.HAS_GOAL:
+            continue
         goal = task.goal_vector() + rng.normal(scale=0.05, size=task.goal_size)
         task.set_goal_vector(goal, rng.normal(size=task.goal_size), rng.normal(size=task.goal_size))
 
@@ -66,13 +68,37 @@ def test_the_kept_stack_gives_the_rows_and_torques_of_levels_built_each_tick(rob
         assert [r.condition_number for r in from_stack.levels] == kappas
 
 
-def test_a_task_whose_rows_vary_keeps_the_levels_built_each_tick(robot: RobotModel) -> None:
-    robot.update(*random_state(robot, np.random.default_rng(12)))
-    prim = primitive(robot, [JointLimitsTask("limits", robot)])
-    for task in prim.tasks():
+def test_a_level_whose_rows_vary_is_stacked_each_tick_only_while_it_has_rows(robot: RobotModel) -> None:
+    """A joint-limit level (rows only for locked joints) at the top: with a joint locked the levels
+    are built that tick; with none, the kept stack of the other levels is used, and gives the
+    torques of the same primitive without the limits."""
+    def limited() -> ActionPrimitive:
+        prim = primitive(robot)
+        return ActionPrimitive("limited", FEET, [[JointLimitsTask("limits", robot)], *prim.levels], prim.posture)
+
+    robot.update(*random_state(robot, np.random.default_rng(12)))  # random joints: some sit near a limit
+    with_limits = limited()
+    for task in with_limits.tasks():
         task.hold(robot)
-    levels, _ = prim.evaluate(robot)
-    assert isinstance(levels, list)
+    levels, _ = with_limits.evaluate(robot)
+    assert isinstance(levels, list) and levels[0].name == "limits" and with_limits.active_levels[0] == 0
+    robot.update(pin_home(robot), np.zeros(robot.nv))
+    with_limits, plain = limited(), primitive(robot)
+    for prim in (with_limits, plain):
+        moved_goals(robot, prim, np.random.default_rng(3))
+    stack, posture = with_limits.evaluate(robot)
+    assert isinstance(stack, LevelStack) and with_limits.active_levels == [1, 2, 3]
+    stack_plain, posture_plain = plain.evaluate(robot)
+    limited = WholeBodyController(robot).compute(stack, posture, FEET, with_limits.internal)
+    unlimited = WholeBodyController(robot).compute(stack_plain, posture_plain, FEET, plain.internal)
+    np.testing.assert_array_equal(limited.raw_torques, unlimited.raw_torques)
+
+
+def pin_home(robot: RobotModel) -> np.ndarray:
+    """The home posture as a Pinocchio configuration (every joint clear of its limits on the G1)."""
+    q = robot.q.copy()
+    q[7:] = robot.home_joint_positions()
+    return q
 
 
 def test_a_level_mixing_force_and_motion_control_is_refused_at_construction() -> None:

@@ -43,6 +43,9 @@ TOP_KEYS: dict[str, str] = {
     "expect": "What a run must achieve (states reached, bounds on errors, no fall...): checked by headless runs, "
               "collected by pytest.",
     "sweep": "Run the skill over many cases (seeds, pushes, friction, masses, support motion, sensor noise).",
+    "joint_limits": "Joint limits held by every state at its top priority: true (margin 0.05 rad, all joints but "
+                    "those carrying the state's contacts), or the keys of a joint_limits task (margin, margins, "
+                    "joints, ramp, ...). A state with a joint_limits task of its own uses that one. Default: off.",
 }
 #: The servo rate of the simulated plant (1 ms physics step): ``model_rate`` must divide it.
 SERVO_RATE_HZ = 1000.0
@@ -478,11 +481,21 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "model_rate": MODEL_RATE_SCHEMA,
             "expect": _with_parameters(EXPECT_SCHEMA),
             "sweep": _with_parameters(SWEEP_SCHEMA),
+            "joint_limits": _default_limits_schema(types, common),
         }),
         "required": list(REQUIRED_TOP),
         "additionalProperties": False,
         "definitions": definitions,
     }
+
+
+def _default_limits_schema(types: Mapping[str, dict], common: dict) -> dict:
+    """``joint_limits:``: true / false, or the keys of a joint_limits task but its name and type."""
+    fragment = types.get("joint_limits", {})
+    props = {k: v for k, v in fragment.get("properties", {}).items() if k not in TASK_COMMON_KEYS}
+    props.update({k: common[k] for k in ("kp", "kd")})
+    return {"anyOf": [{"type": "boolean"}, {"type": "object", "properties": _nullable(props),
+                                            "additionalProperties": False}]}
 
 
 def _robot_names() -> list[str]:

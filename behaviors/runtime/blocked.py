@@ -7,7 +7,8 @@ A task is **blocked** in a tick when all of these hold:
   :data:`MIN_PROGRESS` (relative) over the last :data:`WINDOW` seconds: it has stopped converging;
 * some actuated joint with a *significant* column in the task's Jacobian (its column norm at
   least :data:`SIGNIFICANT_COLUMN` of the largest actuated column: the task needs that joint) is
-  at a position stop (within the joint-limit tolerance, as sensed on the plant) or had its
+  at a position stop (within the joint-limit tolerance, as sensed on the plant), held by a
+  joint-limit lock (a margin before its stop: the default limits of every state) or had its
   commanded torque clipped at its effort limit in that tick.
 
 Those joints are the ones named. The residual posture (Eq 35), which acts only in what the other
@@ -26,6 +27,7 @@ import numpy as np
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.task import Task
+from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
 
 #: Seconds over which a blocked task's error has not decreased.
 WINDOW = 0.3
@@ -37,6 +39,15 @@ MIN_ERROR = 2e-3
 SIGNIFICANT_COLUMN = 0.1
 #: Ticks between error samples.
 SAMPLE_TICKS = 10
+
+
+def held_by_locks(primitive: ActionPrimitive, joints: int) -> np.ndarray:
+    """The actuated joints a joint-limit task of ``primitive`` holds locked this tick."""
+    held = np.zeros(joints, dtype=bool)
+    for task in primitive.tasks():
+        if isinstance(task, JointLimitsTask):
+            held[task.locked_indices] = True
+    return held
 
 
 @dataclass(frozen=True)
@@ -82,6 +93,7 @@ class BlockedTasks:
         if (self._ticks - 1) % SAMPLE_TICKS:
             return
         blocked: dict[str, tuple[str, ...]] = {}
+        limited = limited | held_by_locks(primitive, limited.shape[0])
         for task in primitive.tasks():
             if not task.HAS_GOAL or task is primitive.posture:  # the residual posture never converges
                 continue

@@ -46,6 +46,7 @@ Gains are scalars shared by every locked joint (the dimension varies from tick t
 
 from __future__ import annotations
 
+import fnmatch
 from typing import Any
 
 import numpy as np
@@ -88,8 +89,8 @@ def lock_positions(q: np.ndarray, indices: np.ndarray, side: np.ndarray, lock_lo
 
 @njit(cache=True)
 def lock_sides(q: np.ndarray, v: np.ndarray, indices: np.ndarray, lock_low: np.ndarray, lock_high: np.ndarray,
-               side: np.ndarray, phase: np.ndarray, releasing: np.ndarray, release_speed: float, margin: float,
-               hysteresis: float, step: float, lead: float) -> np.ndarray:
+               side: np.ndarray, phase: np.ndarray, releasing: np.ndarray, kept: np.ndarray, release_speed: float,
+               margins: np.ndarray, hysteresis: float, step: float, lead: float) -> np.ndarray:
     """The locking rule of the module docstring on ``side`` (-1, 0, +1 per guarded joint), with
     each joint's ramp ``phase`` advanced by ``step`` and its ``releasing`` flag, a joint ``lead``
     seconds from its zone at its present speed counted as in it, in place and in one call, from
@@ -105,6 +106,8 @@ def lock_sides(q: np.ndarray, v: np.ndarray, indices: np.ndarray, lock_low: np.n
                 back = position > lock_high[k] + hysteresis and rate > release_speed
             if releasing[k] and back:  # deeper in its zone, still going: ramps in again
                 releasing[k] = False
+            elif kept[k] > 0:  # its release was just refused (``JointLimitsTask._hold_again``)
+                kept[k] -= 1
             elif side[k] < 0 and position > lock_low[k] + hysteresis and rate > release_speed:
                 releasing[k] = True
             elif side[k] > 0 and position < lock_high[k] - hysteresis and rate < -release_speed:
@@ -118,11 +121,25 @@ def lock_sides(q: np.ndarray, v: np.ndarray, indices: np.ndarray, lock_low: np.n
         if side[k] == 0:
             below, above = lock_low[k] - position, position - lock_high[k]
             ahead = lead * abs(rate)  # how far the joint goes while its lock ramps in
-            if below + ahead > 0 and (rate < -release_speed or below > 0.5 * margin):
+            if below + ahead > 0 and (rate < -release_speed or below > 0.5 * margins[k]):
                 side[k], phase[k] = -1, step
-            elif above + ahead > 0 and (rate > release_speed or above > 0.5 * margin):
+            elif above + ahead > 0 and (rate > release_speed or above > 0.5 * margins[k]):
                 side[k], phase[k] = 1, step
     return lock_positions(q, indices, side, lock_low, lock_high)
+
+
+def joint_margins(joints: list[str], margin: float, margins: dict[str, float]) -> np.ndarray:
+    """Each joint's margin: ``margin``, or the value of the last entry of ``margins`` whose joint
+    name or shell-style wildcard matches it; an entry that matches no joint is an error."""
+    values = np.full(len(joints), float(margin))
+    for pattern, value in margins.items():
+        if not value > 0:
+            raise ValueError(f"margins: '{pattern}': a margin must be positive, got {value!r}")
+        matched = [k for k, joint in enumerate(joints) if fnmatch.fnmatchcase(joint, pattern)]
+        if not matched:
+            raise ValueError(f"margins: no guarded joint matches '{pattern}'")
+        values[matched] = float(value)
+    return values
 
 
 class JointLimitsTask(Task):
@@ -135,6 +152,9 @@ class JointLimitsTask(Task):
                        "description": "Guarded joints; default all actuated joints"},
             "margin": {"type": "number", "exclusiveMinimum": 0, "default": 0.1,
                        "description": "Lock position distance from each limit (rad)"},
+            "margins": {"type": "object", "additionalProperties": {"type": "number", "exclusiveMinimum": 0},
+                        "description": "Per-joint margins (rad) by joint name or wildcard, over `margin` "
+                                       "(a later entry wins)"},
             "hysteresis": {"type": "number", "minimum": 0, "default": 0.02,
                            "description": "How far back inside (rad) a locked joint must be to be released"},
             "release_speed": {"type": "number", "minimum": 0, "default": 0.01,
@@ -149,6 +169,7 @@ class JointLimitsTask(Task):
     DEFAULT_KP = 400.0
 
     def __init__(self, name: str, robot: RobotModel, joints: list[str] | None = None, margin: float = 0.1,
+                 margins: dict[str, float] | None = None,
                  hysteresis: float = 0.02, release_speed: float = 0.01, ramp: float = RAMP, period: float = 0.001,
                  **gains: Any) -> None:
         for key, value in (("kp", gains.get("kp")), ("kd", gains.get("kd"))):
@@ -164,9 +185,12 @@ class JointLimitsTask(Task):
         self.indices = np.array([robot.joint_index(j) for j in self.joints], dtype=int)
         lower = robot.lower_limits[self.indices]
         upper = robot.upper_limits[self.indices]
-        if np.any(upper - lower <= 2 * margin + hysteresis):
-            narrow = [j for j, lo, hi in zip(self.joints, lower, upper) if hi - lo <= 2 * margin + hysteresis]
-            raise ValueError(f"margin {margin} too large for the range of {narrow}")
+        self.margins = joint_margins(self.joints, margin, margins or {})
+        narrow = [f"{j} ({m:g})" for j, lo, hi, m in zip(self.joints, lower, upper, self.margins)
+                  if hi - lo <= 2 * m + hysteresis]
+        if narrow:
+            raise ValueError(f"margin too large for the range of {', '.join(narrow)}: a joint's range must exceed "
+                             "twice its margin plus the hysteresis")
         super().__init__(name, 0, **gains)
         # The policy is built for one coordinate: its (1,) gains broadcast over any number of rows.
         self.policy = type(self.policy)(1, self.DEFAULT_KP if gains.get("kp") is None else gains["kp"],
@@ -178,8 +202,8 @@ class JointLimitsTask(Task):
         #: ramp phase change per model update (1: the seed's instant lock)
         self.step = min(1.0, period / ramp) if ramp > 0 else 1.0
         self.nv = robot.nv
-        self.lock_low = lower + margin
-        self.lock_high = upper - margin
+        self.lock_low = lower + self.margins
+        self.lock_high = upper - self.margins
         self._no_rows = np.zeros((0, robot.nv))
         self._no_rows.flags.writeable = False
         #: per guarded joint: -1 locked at the lower side, +1 at the upper side, 0 free
@@ -187,6 +211,9 @@ class JointLimitsTask(Task):
         #: per guarded joint: how far its lock is blended in (0..1), and whether it is blending out
         self.phase = np.zeros(len(self.indices))
         self.releasing = np.zeros(len(self.indices), dtype=np.bool_)
+        #: per guarded joint: model updates left before its lock may be released by the hysteresis
+        #: rule again, after ``_hold_again`` refused a release (no release attempt every tick)
+        self.kept = np.zeros(len(self.indices), dtype=np.int64)
         self._stamp = -1
         self._q = robot.q  # the configuration the locks were last updated at
         #: the guarded joints of the last evaluation's rows and their free accelerations (filled
@@ -204,8 +231,8 @@ class JointLimitsTask(Task):
         self._q = robot.q
         self._hold_again()
         self.goal = lock_sides(robot.q, robot.v, self.indices, self.lock_low, self.lock_high, self.side,
-                               self.phase, self.releasing, self.release_speed, self.margin, self.hysteresis,
-                               self.step, self.ramp)
+                               self.phase, self.releasing, self.kept, self.release_speed, self.margins,
+                               self.hysteresis, self.step, self.ramp)
         self.dim = len(self.goal)
 
     def _hold_again(self) -> None:
@@ -221,6 +248,7 @@ class JointLimitsTask(Task):
         if towards.size and towards.max() > 0.0:
             held = rows[int(np.argmax(towards))]
             self.releasing[held] = False
+            self.kept[held] = round(1.0 / self.step)
             if self.phase[held] >= 1.0 - JUST_STARTED * self.step:  # back in at once (a share of a
                 self.phase[held] = 1.0  # percent of the lock): the next one is judged with it held
 
@@ -245,17 +273,20 @@ class JointLimitsTask(Task):
         """Joints with a lock row this tick (blending in, held, or blending out)."""
         return [self.joints[i] for i in np.flatnonzero(self.side)]
 
-    # -- Task interface ---------------------------------------------------------------------
-    def _locked_indices(self) -> np.ndarray:
+    @property
+    def locked_indices(self) -> np.ndarray:
+        """The actuated-joint indices of ``locked_joints``."""
         return self.indices[np.flatnonzero(self.side)]
+
+    # -- Task interface ---------------------------------------------------------------------
 
     def compute_error(self, robot: RobotModel) -> np.ndarray:
         self.update_locks(robot)
-        return self.goal - robot.joint_positions[self._locked_indices()]
+        return self.goal - robot.joint_positions[self.locked_indices]
 
     def compute_jacobian(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         self.update_locks(robot)
-        rows = self._locked_indices()
+        rows = self.locked_indices
         jacobian = np.zeros((len(rows), self.nv))
         jacobian[np.arange(len(rows)), 6 + rows] = 1.0
         return jacobian, np.zeros(len(rows))
@@ -281,7 +312,7 @@ class JointLimitsTask(Task):
         """Lock positions are fixed: there is no goal trajectory."""
 
     def current(self, robot: RobotModel) -> np.ndarray:
-        return robot.joint_positions[self._locked_indices()].copy()
+        return robot.joint_positions[self.locked_indices].copy()
 
     def hold(self, robot: RobotModel) -> None:
         """Nothing to hold: lock positions come from the limits; re-evaluate the locks now."""
@@ -291,5 +322,6 @@ class JointLimitsTask(Task):
     @classmethod
     def from_config(cls, name: str, config: dict[str, Any], robot: RobotModel) -> JointLimitsTask:
         return cls(name, robot, joints=config.get("joints"), margin=config.get("margin", 0.1),
+                   margins=config.get("margins"),
                    hysteresis=config.get("hysteresis", 0.02), release_speed=config.get("release_speed", 0.01),
                    ramp=config.get("ramp", RAMP), period=config.get("period", 0.001), **cls.gains_from_config(config))

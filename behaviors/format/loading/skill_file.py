@@ -8,6 +8,7 @@ from typing import cast
 
 from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import BAD, Context
+from wbosc.behaviors.format.loading.default_limits import default_limits, with_default_limits
 from wbosc.behaviors.format.loading.expectations import load_expectations
 from wbosc.behaviors.format.loading.inheritance import merged_state
 from wbosc.behaviors.format.loading.nodes import check_keys, mapping, sequence
@@ -76,6 +77,8 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         merged = ctx.merged.get(name)
         if merged is not None:
             states[name] = state(ctx, merged, state_names, frozenset(terminal))
+    limits = default_limits(ctx, root.get("joint_limits"), root.span, model_rate)
+    states = {name: with_default_limits(ctx, spec, limits) for name, spec in states.items()}
 
     initial = None
     if "initial_state" in root:
