@@ -7,8 +7,9 @@ takes the keys of a ``joint_limits`` task, checked like one (``margins`` maps jo
 wildcards to their own margins). Its locks blend in and out without a torque step
 (``JointLimitsTask``), so a state whose joints never come near a stop runs exactly as without it.
 
-**Not on by default** (measured, 2026-12-24): all 18 shipped skills meet their expectations with
-it on, but a new user's low reach to the side (tests/test_blocked_tasks.py), which stalls at the
+**Not on by default** (measured, 2026-12-24): with it on, 17 of the 18 shipped skills meet their
+expectations (one_foot completes, its lifted foot slipping 12 ticks against a bound of 8), but a
+new user's low reach to the side (tests/test_blocked_tasks.py), which stalls at the
 G1's waist-roll stop and is reported blocked without it, falls with it (the waist roll reaches
 its lock at 2.4 rad/s; stopping it there, with the seed's instant lock as with the ramped one,
 tips the feet), and a gaze at the raised hand falls with and without it.
