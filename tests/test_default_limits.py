@@ -10,6 +10,7 @@ import pytest
 
 from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
+from wbosc.behaviors.runtime.save_gains import TunedGains, render
 from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
 
 LEGS = ("hip", "knee", "ankle")
@@ -99,3 +100,16 @@ def test_a_joint_driven_past_its_stop_is_held_off_it_and_its_task_reported_block
     assert blocked and blocked[0]["joints"] == ["right_elbow_joint"]
     stand = held["tasks_in_state"]["stand"]
     assert np.isfinite(stand["joint_limits"]["err_max"])
+
+
+def test_saving_gains_skips_the_skill_wide_limits_and_keeps_the_others(tmp_path) -> None:
+    """Save gains cannot write the skill-wide task into a state (it has no entry there): it says
+    so and still writes the other tuned gains."""
+    path = tmp_path / "s.yaml"
+    path.write_text(skill_text("joint_limits: {kp: 300.0}\n"))
+    tuned = {("stand", "joint_limits"): TunedGains(kp=np.array([250.0]), kd=np.array([30.0])),
+             ("stand", "com"): TunedGains(kp=np.full(3, 350.0), kd=np.full(3, 2 * np.sqrt(350.0)))}
+    text, changes = render(path, tuned)
+    assert changes[0] == "stand/com: kp = 350.0 (line 8)"
+    assert changes[-1].startswith("skipped stand/joint_limits: the skill-wide joint limits")
+    assert "joint_limits: {kp: 300.0}" in text and "{name: com, type: com, kp: 350.0}" in text

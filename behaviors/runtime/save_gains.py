@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from wbosc.behaviors.format.loader import SkillError, check_skill, load_skill
+from wbosc.behaviors.format.loading.default_limits import NAME as SKILL_WIDE_LIMITS
 from wbosc.behaviors.format.skill import Skill, TaskSpec
 from wbosc.behaviors.runtime.state_runtime import spec_gains
 from wbosc.controller.problems import Problems, Span
@@ -232,6 +233,10 @@ def render(path: str | Path, tuned: Mapping[tuple[str, str], TunedGains],
             changes.append(f"skipped {state_name}/{task_name}: not in the file any more")
             continue
         state_span = skill.states[state_name].span
+        if spec.name == SKILL_WIDE_LIMITS and not _inside(spec.span, state_span):
+            changes.append(f"skipped {state_name}/{task_name}: the skill-wide joint limits (`joint_limits:` at "
+                           "the top); write their kp, kd there")
+            continue
         own_entry = _inside(spec.span, state_span)  # the state writes an entry of the task itself
         wanted = _wanted(spec, gains)
         missing = []
