@@ -146,17 +146,22 @@ def test_distance_tasks_have_rows_only_inside_the_influence_distance(robot: Robo
     assert policy.reference(0.1, -1.0) > 0 and policy.reference(0.149999, -1.0) == pytest.approx(0.0, abs=1e-3)
 
 
+def elbow_at(robot: RobotModel, task: JointLimitsTask, angle: float, rate: float) -> TaskLevel:
+    """``task`` evaluated with the right elbow at ``angle``, moving at ``rate`` (the rest neutral)."""
+    i = robot.joint_index("right_elbow_joint")
+    q = pin.neutral(robot.model)
+    v = np.zeros(robot.nv)
+    q[7 + i], v[6 + i] = angle, rate
+    robot.update(q, v)
+    return task.evaluate(robot)
+
+
 def test_joint_limit_release_rule(robot: RobotModel) -> None:
     task = JointLimitsTask("limits", robot, joints=["right_elbow_joint"], margin=0.1, hysteresis=0.02, ramp=0.0)
-    i = robot.joint_index("right_elbow_joint")
-    low = robot.lower_limits[i]
+    low = robot.lower_limits[robot.joint_index("right_elbow_joint")]
 
     def state(angle: float, rate: float) -> None:
-        q = pin.neutral(robot.model)
-        v = np.zeros(robot.nv)
-        q[7 + i], v[6 + i] = angle, rate
-        robot.update(q, v)
-        task.evaluate(robot)
+        elbow_at(robot, task, angle, rate)
 
     state(low + 0.15, -1.0)
     assert task.locked_joints == []  # outside the zone
@@ -189,15 +194,10 @@ def test_a_lock_ramps_in_and_out(robot: RobotModel) -> None:
     lowers it over 10 more and only then removes the row; a joint heading for its zone fast
     enough to reach it within the ramp locks before it gets there, held where it is."""
     task = JointLimitsTask("limits", robot, joints=["right_elbow_joint"], margin=0.1, ramp=0.01, period=0.001)
-    i = robot.joint_index("right_elbow_joint")
-    low = robot.lower_limits[i]
+    low = robot.lower_limits[robot.joint_index("right_elbow_joint")]
 
     def state(angle: float, rate: float) -> TaskLevel:
-        q = pin.neutral(robot.model)
-        v = np.zeros(robot.nv)
-        q[7 + i], v[6 + i] = angle, rate
-        robot.update(q, v)
-        return task.evaluate(robot)
+        return elbow_at(robot, task, angle, rate)
 
     assert state(low + 0.15, -1.0).jacobian.shape[0] == 0  # 0.05 rad out at 1 rad/s: 50 ms away
     level = state(low + 0.105, -1.0)  # 5 mm out: within the 10 ms ramp's reach
