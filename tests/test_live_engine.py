@@ -3,6 +3,7 @@ validation of every input, saving gains, and surviving the death of its clients.
 
 from __future__ import annotations
 
+import re
 import sys
 
 import pytest
@@ -105,6 +106,23 @@ def test_goal_and_state_machine_operations(engine):
     assert frozen["time"] == paused["time"]
     probe.answer(probe.link.send_command("resume"))
     probe.wait_telemetry(lambda m: not m["paused"] and m["time"] > paused["time"])
+
+
+def test_a_point_goal_beyond_the_reach_is_refused_before_it_reaches_the_servo_thread(engine):
+    """The goal of the issue on new users' skills (validate warned; the robot fell 0.7 s into the
+    reach): refused by the inbox's parser with the distance it misses by (its reach model's IK,
+    ~15 ms, off the servo thread); the hand's goal stays; a goal within reach is taken."""
+    _, probe, _, _, _ = engine
+    hand = probe.latest["goals"]["right_hand"]
+    answer = probe.answer(probe.link.send_command("set_goal", task="right_hand", value=[0.90, 0.16, 0.10]), 15.0)
+    assert answer["kind"] == "rejected"
+    assert re.search(r"rejected cmd: state 'stand': goal of 'right_hand' \[0\.9, 0\.16, 0\.1\] is out of reach of "
+                     r"'right_hand' by 0\.[2-4]\d m: the nearest it gets is ", answer["message"]), answer["message"]
+    seq = probe.latest["seq"]
+    later = probe.wait_telemetry(lambda m: m["seq"] > seq + 5)
+    assert later["goals"]["right_hand"] == pytest.approx(hand, abs=1e-3) and later["goal_check_failures"] == 0
+    near = [hand[0] + 0.02, hand[1], hand[2]]
+    assert probe.answer(probe.link.send_command("set_goal", task="right_hand", value=near))["kind"] == "ack"
 
 
 def test_save_gains_writes_the_skill_file(engine):

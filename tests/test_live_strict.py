@@ -12,7 +12,7 @@ import pytest
 from live_helpers import Process, attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.inbox import RecentIds
+from wbosc.behaviors.live.inbox import Inbox, Incoming, RecentIds
 from wbosc.behaviors.runtime.runner import MAX_PENDING_EVENTS
 from wbosc.behaviors.tools.live_soak import rss_mb
 
@@ -89,6 +89,22 @@ def test_remembered_ids_are_bounded_in_number_and_time():
         recent.add(f"id{i}", now=0.0)
     assert len(recent) == 100 and recent.seen("id999", 0.0) and not recent.seen("id0", 0.0)
     assert not recent.seen("id999", 10.5) and len(recent) == 0
+
+
+def test_a_check_that_raises_lets_the_message_through_and_is_counted():
+    """The inbox's check (the reach precheck) is ours: if it fails, the message is judged by the
+    servo thread as ever, and the failure counted (telemetry ``goal_check_failures``)."""
+    refused: list[str] = []
+
+    def broken(incoming: Incoming) -> str | None:
+        raise RuntimeError("a model that fails")
+
+    inbox = Inbox(lambda channel, message_id, reason: refused.append(reason), check=broken)
+    inbox.parse_one("cmd", b'{"v":1,"id":"a","op":"set_goal","task":"right_hand","value":[0.3,-0.2,0.9]}')
+    assert [incoming.message.id for incoming in inbox.take()] == ["a"] and inbox.check_failures == 1 and not refused
+    picky = Inbox(lambda channel, message_id, reason: refused.append(reason), check=lambda incoming: "too far")
+    picky.parse_one("cmd", b'{"v":1,"id":"b","op":"set_goal","task":"right_hand","value":[0.3,-0.2,0.9]}')
+    assert picky.take() == [] and refused == ["too far"] and picky.rejected == 1
 
 
 def test_a_live_goal_change_reaches_the_task_as_a_ramp(engine):

@@ -14,7 +14,9 @@
    accepted in the last :data:`REPLAY_WINDOW` seconds is refused as a replay (:class:`RecentIds`:
    at most :data:`MAX_RECENT_IDS` ids per channel). A valid message goes to the bounded *ready*
    queue, or is dropped and counted when that is full (then its id is not remembered: the client
-   may send it again).
+   may send it again). A ``check`` given to the inbox runs there too, after those: a message it
+   refuses is rejected with its reason (the live engine's: point goals beyond the robot's reach,
+   :mod:`~wbosc.behaviors.live.goal_precheck`, whose IK no tick may spend).
 3. *the servo thread*: :meth:`Inbox.take` hands out at most ``budget`` validated messages per tick;
    the rest wait for the next ticks, so no burst of clients can stretch a tick.
 
@@ -118,13 +120,16 @@ class DutyCycle:
 class Inbox:
     """The bounded path of client payloads to the servo thread (see the module docstring)."""
 
-    def __init__(self, reject: Reject, ready_capacity: int = READY_CAPACITY) -> None:
+    def __init__(self, reject: Reject, ready_capacity: int = READY_CAPACITY,
+                 check: Callable[[Incoming], str | None] | None = None) -> None:
         self._reject = reject
+        self._check = check
         self._ready: deque[Incoming] = deque()
         self._ready_capacity = ready_capacity
         self._lock = threading.Lock()
         self.dropped = 0  # validated messages refused because the ready queue was full
         self.rejected = 0  # payloads the parsers refused
+        self.check_failures = 0  # messages ``check`` raised on (let through: the servo thread checks them too)
         self._recent: dict[str, RecentIds] = {}  # per channel
         self._threads: list[threading.Thread] = []
 
@@ -163,6 +168,9 @@ class Inbox:
             if recent.seen(incoming.message.id, now):
                 raise protocol.ProtocolError(f"id {protocol.preview(incoming.message.id)} was already received in the "
                                              f"last {REPLAY_WINDOW:g} s: a replay (send each message with a new id)")
+            problem = self._checked(incoming)
+            if problem is not None:
+                raise protocol.ProtocolError(problem)
         except Exception as exc:  # a client's payload may raise anything: each is a rejection
             with self._lock:
                 self.rejected += 1
@@ -175,6 +183,18 @@ class Inbox:
                 return
             self._ready.append(incoming)
         recent.add(incoming.message.id, now)
+
+    def _checked(self, incoming: Incoming) -> str | None:
+        """``check``'s refusal of a valid message (None: none); a check that raises lets the
+        message through, counted in ``check_failures`` (the servo thread checks it as ever)."""
+        if self._check is None:
+            return None
+        try:
+            return self._check(incoming)
+        except Exception:  # a goal ``check`` cannot judge (a bug, a model that fails): not the client's fault
+            with self._lock:
+                self.check_failures += 1
+            return None
 
     # -- the servo thread ---------------------------------------------------------------------
     def take(self, budget: int = TICK_BUDGET) -> list[Incoming]:

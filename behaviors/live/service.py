@@ -64,6 +64,7 @@ from wbosc.behaviors.live.deadlines import DeadlineMonitor
 from wbosc.behaviors.live.file_worker import VALIDATION_BUDGET, FileWorker
 from wbosc.behaviors.live.geometry import DEFAULT_CELL
 from wbosc.behaviors.live.geometry import encode as encode_geometry
+from wbosc.behaviors.live.goal_precheck import ReachPrecheck
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
@@ -127,7 +128,8 @@ class LiveService:
         self.rtf = 1.0
         self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
         self.deadlines = DeadlineMonitor(self.runner.dt)
-        self.inbox = Inbox(self._reject)
+        runner = self.runner  # point goals beyond the reach models are refused by the parser (goal_precheck)
+        self.inbox = Inbox(self._reject, check=ReachPrecheck(lambda: runner.skill, lambda: runner.current_state))
         self.outbox = Outbox(self._put_telemetry, self._put_event)
         self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text),
                                  VALIDATION_BUDGET if reload_budget is None else reload_budget)
@@ -382,6 +384,7 @@ class LiveService:
         message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3),
                        tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
+                       goal_check_failures=self.inbox.check_failures,
                        clients=len(self._clients), teleop_targets=runner.teleop_targets(),
                        recording=str(self.recording.path) if self.recording is not None else None,
                        **self.deadlines.telemetry())

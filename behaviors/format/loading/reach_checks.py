@@ -70,7 +70,7 @@ def _check_state(state: StateSpec, initial: bool, robot: RobotModel, scene: Mapp
     description = robot.robot
     on_floor = stance_contacts(robot, state.contacts)
     polygon = [description.contacts[c] for c in state.contacts] if set(on_floor) == set(state.contacts) else []
-    tasks = {spec.name: _built(spec, robot, registry) for spec in state.tasks}
+    tasks = {spec.name: built_task(spec, robot, registry) for spec in state.tasks}
     for spec in state.tasks:
         task = tasks[spec.name]
         if task is None or spec.goal is None or not task.GOAL_IS_POINT:
@@ -83,9 +83,12 @@ def _check_state(state: StateSpec, initial: bool, robot: RobotModel, scene: Mapp
                 problems.warning(span, f"state '{state.name}': {miss}", kind=GOAL_OUT_OF_REACH)
 
 
-def _built(spec: TaskSpec, robot: RobotModel, registry: Mapping[str, object]) -> Task | None:
+def built_task(spec: TaskSpec, robot: RobotModel, registry: Mapping[str, object] | None = None) -> Task | None:
     """The task of ``spec`` on ``robot``, its goal set when it is a constant (None: a type the
-    registry builds otherwise)."""
+    registry, by default the task types', builds otherwise)."""
+    if registry is None:
+        from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415 (the registry imports every task type)
+        registry = TASK_TYPES
     cls = registry.get(spec.type)
     if not (isinstance(cls, type) and issubclass(cls, Task)):
         return None
