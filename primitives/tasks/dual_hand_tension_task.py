@@ -42,7 +42,7 @@ class DualHandTensionTask(ScalarForceTask):
 
     def __init__(self, name: str, right: str = "right_hand", left: str = "left_hand", ki: float = 20.0,
                  kv: float = 0.0, max_force: float | None = 100.0, period: float = 0.001,
-                 kp: float | None = None, kd: float | None = None, max_velocity: float | None = None) -> None:
+                 kp: float | None = None, kd: float | None = None) -> None:
         super().__init__(name, ki=ki, kv=kv, max_force=max_force, period=period, kp=kp, kd=kd)
         self.right, self.left = right, left
         self.hands = HandPairCache(right, left)
