@@ -121,8 +121,11 @@ class ActionPrimitive:
         if self._stack is None or self._stack[0] != robot.nv:
             self._stack = self._build_stack(robot)
         _, stack, table, blocks, varying, kept_levels = self._stack
-        if stack is None or any([task.evaluate(robot).jacobian.shape[0] for task in varying]):
+        if stack is None:
             return self.evaluate_levels(robot)
+        evaluated = {id(task): task.evaluate(robot) for task in varying}
+        if any([level.jacobian.shape[0] for level in evaluated.values()]):
+            return self.evaluate_levels(robot, evaluated)
         self.active_levels = kept_levels
         if table is not None:
             table.evaluate(robot)
@@ -172,24 +175,27 @@ class ActionPrimitive:
         self.active_levels = kept_levels
         return nv, stack, (TaskTable(placed, robot, stack.work) if placed else None), blocks, varying, kept_levels
 
-    def evaluate_levels(self, robot: RobotModel) -> tuple[list[TaskLevel], np.ndarray | None]:
+    def evaluate_levels(self, robot: RobotModel, evaluated: dict[int, TaskLevel] | None = None
+                        ) -> tuple[list[TaskLevel], np.ndarray | None]:
         """Stacked levels and the posture reference for the current tick, built from each task's
-        ``evaluate``.
+        ``evaluate`` (``evaluated``: this tick's levels of some tasks, by ``id``, evaluated already).
 
         A task may have no rows this tick (a joint-limit task with no joint near its limit);
         levels left empty are skipped, and ``active_levels`` maps the engine's levels back to
         this primitive's.
         """
+        done = evaluated or {}
         stacked = []
         self.active_levels = []
         for index, level in enumerate(self.levels):
             if len(level) == 1:  # the common case: nothing to check or stack
-                block = level[0].evaluate(robot)
+                block = done.get(id(level[0])) or level[0].evaluate(robot)
                 if block.jacobian.shape[0]:
                     self.active_levels.append(index)
                     stacked.append(block)
                 continue
-            blocks = [block for block in (task.evaluate(robot) for task in level) if block.jacobian.shape[0]]
+            blocks = [block for block in (done.get(id(task)) or task.evaluate(robot) for task in level)
+                      if block.jacobian.shape[0]]
             if not blocks:
                 continue
             self.active_levels.append(index)
