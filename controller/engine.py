@@ -590,7 +590,10 @@ class WholeBodyController:
             self._model_ticks += 1
             self._space = None
             self._model = None
-        status = self._run(contact, solve, stack, tick_request, flags)
+        # Rows being blended are solved once their references are (``_blend_rows``): before that,
+        # only the operators (and, for one-sided rows to choose from, the torques) are needed.
+        blending = stacked is None and any([level.activation is not None for level in active])
+        status = self._run(contact, solve, stack, tick_request, flags & ~SOLVE if blending and not one_sided else flags)
         if status != 0:
             return self._reject(f"contact space: {CONTACT_SPACE_FAILURES[status]}")
         if not reuse:
@@ -611,7 +614,7 @@ class WholeBodyController:
                     stack.views[StackArrays].posture_reference[:] = posture_reference
                 self._run(contact, solve, stack, tick_request, flags | BUILD_ROWS | LEVEL_OPERATORS)
                 solve.stamp = self._model_ticks
-        if stacked is None and any([level.activation is not None for level in active]):
+        if blending:
             self._blend_rows(contact, solve, active, posture_reference, tick_request, flags)
         result = PrefixCopy(solve.work)
         finite = bool(result.scalar("flags", FINITE))
@@ -662,7 +665,8 @@ class WholeBodyController:
         given what the torques of this tick give it, and one finishing (w = 1) is the first of
         the others' stack: starting or finishing a ramp while others ramp changes no torque. One
         recursion more per distinct weight, on the ticks that blend. The references are written
-        into the levels' own arrays: a task reports the reference it was given."""
+        into the levels' own arrays: a task reports the reference it was given. ``solve`` holds
+        the levels' operators already (``compute``): only their torques are computed here."""
         weights = sorted({float(w) for level in levels if level.activation is not None
                           for w in level.activation if w < 1.0}, reverse=True)
         operators = contact.work.views[ContactWork]
@@ -684,7 +688,7 @@ class WholeBodyController:
                     level.reference[rows] = weight * level.reference[rows] + (1.0 - weight) * free
                     if level.free_acceleration is not None:
                         level.free_acceleration[rows] = free
-        self._run(contact, solve, self._stacked(solve, levels), request, flags)
+        self._run(contact, solve, self._stacked(solve, levels), request, flags & ~(BUILD_ROWS | LEVEL_OPERATORS))
 
     def _run(self, contact: _ContactSet, solve: _Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
         """``engine_tick`` on these buffers at the robot's state."""

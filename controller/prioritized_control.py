@@ -73,12 +73,13 @@ class TaskLevel:
     one_sided: bool = False
     #: per row, how far it is blended in (0..1; None: every row fully there, as the seed has it).
     #: A row at weight w < 1 is given ``w a_ref + (1 - w) ẍ_free``, ẍ_free its acceleration under
-    #: the torques of the stack without the blended rows (``WholeBodyController.compute``), so
-    #: that the torques are ``w Γ_with + (1 - w) Γ_without``: a row added or removed over a ramp
-    #: of w causes no torque step (a joint lock engaging, ``JointLimitsTask``)
+    #: the torques of the stack without it and the rows blended no further than it
+    #: (``WholeBodyController._blend_rows``), so that the torques are ``w Γ_with + (1 - w)
+    #: Γ_without``: a row added or removed over a ramp of w causes no torque step (a joint lock
+    #: engaging, ``JointLimitsTask``)
     activation: np.ndarray | None = None
-    #: filled by the engine when it blends rows of this level (``activation``): each row's ẍ_free,
-    #: its acceleration under the stack without the blended rows (what the row would do released)
+    #: filled by the engine for the rows it blends (``activation`` < 1; the others are left as they
+    #: are): each one's ẍ_free, what the row would do released
     free_acceleration: np.ndarray | None = None
 
 

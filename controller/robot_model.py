@@ -103,11 +103,8 @@ class RobotModel:
     def joints_carrying(self, frame: str) -> list[str]:
         """The actuated joints between a frame's body and the floating base, base first (the chain
         a contact on that frame closes with the ground)."""
-        joint, chain = self.model.frames[self.frame_id(frame)].parentJoint, []
-        while joint > 1:  # 0: the universe, 1: the floating base
-            chain.append(str(self.model.names[joint]))
-            joint = self.model.parents[joint]
-        return chain[::-1]
+        path = self.model.supports[self.model.frames[self.frame_id(frame)].parentJoint]
+        return [str(self.model.names[joint]) for joint in path if joint > 1]  # 0: the universe, 1: the base
 
     def joint_index(self, name: str) -> int:
         """Index of an actuated joint in the 0..n-1 joint vector."""

@@ -123,9 +123,10 @@ class ActionPrimitive:
         _, stack, table, blocks, varying, kept_levels = self._stack
         if stack is None:
             return self.evaluate_levels(robot)
-        evaluated = {id(task): task.evaluate(robot) for task in varying}
-        if any([level.jacobian.shape[0] for level in evaluated.values()]):
-            return self.evaluate_levels(robot, evaluated)
+        if varying:
+            evaluated = {id(task): task.evaluate(robot) for task in varying}
+            if any([level.jacobian.shape[0] for level in evaluated.values()]):
+                return self.evaluate_levels(robot, evaluated)
         self.active_levels = kept_levels
         if table is not None:
             table.evaluate(robot)
@@ -138,7 +139,7 @@ class ActionPrimitive:
         standard tasks (or None), the other tasks' (task, Jacobian, drift, reference) blocks, the
         tasks whose rows vary, the indices of the stacked levels).
 
-        A level of tasks whose rows vary (a joint-limit task, in every state by default) is left
+        A level of tasks whose rows vary (a joint-limit task, a repulsion field) is left
         out of the stack: on a tick where all of them have no rows (most ticks) the stack is the
         whole problem; otherwise ``evaluate`` stacks that tick's levels. Without a level of fixed
         rows, or with a level mixing both kinds, there is no stack (nv, None, None, [], [], [])."""

@@ -3,7 +3,8 @@
 The servo thread checks every live goal, cheaply (the workspace box, the chain length from the
 contacts, a CoM goal's support polygon: :func:`~wbosc.primitives.goal_limits.check_goal`), but
 not against the reach models ``wbosc validate`` uses: a query takes 0.1-10 ms and refusing a goal
-runs IK for about 0.5 s, which no tick may spend. So the parser thread asks first
+runs IK (15 ms measured here for the demo skill's hand; about 0.5 s under a heavy load, see
+:mod:`~wbosc.controller.reach`), which no tick may spend. So the parser thread asks first
 (``Inbox(check=...)``): a frame or gaze goal of a task of the state the engine is in, which that
 frame cannot reach, is refused there with the distance it misses by, before it is queued, judged
 as ``wbosc validate`` judges the file's goals (:mod:`~wbosc.behaviors.format.loading.reach_checks`:
@@ -23,12 +24,11 @@ from typing import cast
 
 import numpy as np
 
-from wbosc.behaviors.format.goal_kinds.constant import ConstantGoal
-from wbosc.behaviors.format.loading.reach_checks import built_task, home_robot
+from wbosc.behaviors.format.loading.reach_checks import home_robot, state_tasks, task_reach
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.live.inbox import Incoming
 from wbosc.behaviors.live.protocol import Command
-from wbosc.primitives.goal_limits import GoalOutOfRange, ReachLookup, check_point, reach_misses, state_reach
+from wbosc.primitives.goal_limits import GoalOutOfRange, ReachLookup, check_point, reach_misses
 from wbosc.primitives.task import Task
 
 
@@ -70,18 +70,14 @@ class ReachPrecheck:
     def _state_tasks(self, skill: Skill, state_name: str) -> dict[str, Task | None]:
         tasks = self._tasks.get(state_name)
         if tasks is None:
-            robot = home_robot(skill.robot)
-            tasks = self._tasks[state_name] = {spec.name: built_task(spec, robot)
-                                               for spec in skill.states[state_name].tasks}
+            tasks = self._tasks[state_name] = state_tasks(skill.states[state_name], home_robot(skill.robot))
         return tasks
 
     def _lookup(self, skill: Skill, state_name: str, task_name: str) -> ReachLookup:
-        """The reach lookup of a state's task: its contacts, the tasks above it with constant goals."""
+        """The reach lookup of a state's task, as ``wbosc validate`` takes it (``task_reach``)."""
         lookups = self._reach.setdefault(state_name, {})
         if task_name not in lookups:
-            state, tasks = skill.states[state_name], self._state_tasks(skill, state_name)
-            priority = state.task(task_name).priority
-            above = [tasks[spec.name] for spec in state.tasks if spec.priority < priority
-                     and isinstance(spec.goal, ConstantGoal) and tasks[spec.name] is not None]
-            lookups[task_name] = state_reach(home_robot(skill.robot), state.contacts, cast("list[Task]", above))
+            state = skill.states[state_name]
+            lookups[task_name] = task_reach(state, state.task(task_name), self._state_tasks(skill, state_name),
+                                            home_robot(skill.robot))
         return lookups[task_name]

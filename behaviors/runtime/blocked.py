@@ -8,7 +8,7 @@ A task is **blocked** in a tick when all of these hold:
 * some actuated joint with a *significant* column in the task's Jacobian (its column norm at
   least :data:`SIGNIFICANT_COLUMN` of the largest actuated column: the task needs that joint) is
   at a position stop (within the joint-limit tolerance, as sensed on the plant), held by a
-  joint-limit lock (a margin before its stop: the default limits of every state) or had its
+  joint-limit lock (a margin before its stop: a ``joint_limits`` task) or had its
   commanded torque clipped at its effort limit in that tick.
 
 Those joints are the ones named. The residual posture (Eq 35), which acts only in what the other

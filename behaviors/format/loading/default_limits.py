@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from wbosc.behaviors.format import schema as fmt
 from wbosc.behaviors.format.loading.context import Context
 from wbosc.behaviors.format.loading.nodes import mapping
 from wbosc.behaviors.format.loading.tasks import task
@@ -33,16 +34,15 @@ from wbosc.behaviors.format.loading.templates import Draft
 from wbosc.behaviors.format.skill import StateSpec, TaskSpec
 from wbosc.controller.problems import Span
 from wbosc.controller.yaml_source import YNode, YScalar
+from wbosc.primitives.tasks.joint_limits_task import JointLimitsTask
 
-#: The default task's name (conditions, plots and telemetry see it as any other task).
+#: The skill-wide task's name (conditions, plots and telemetry see it as any other task).
 NAME = "joint_limits"
-TYPE = "joint_limits"
-#: Margin (rad) of the default locks: a joint is held this far from its stops. Smaller than a task's
-#: own default (0.1): the shipped skills run within 0.05 rad of some stops at rest (the G1's ankle
-#: rolls 0.084 rad from theirs when standing), and a default must not hold what nobody asked for.
+TYPE = JointLimitsTask.TYPE
+#: Margin (rad) of the skill-wide locks: a joint is held this far from its stops. Smaller than a
+#: task's own default (0.1): measured in an earlier session, 8 of 17 shipped skills bring a joint
+#: within 0.1 rad of a stop (stand.yaml's ankle rolls come within 0.084 rad of theirs).
 MARGIN = 0.05
-#: The servo period (s); the default task's ramps advance by the model update period.
-SERVO_PERIOD = 0.001
 
 
 def default_limits(ctx: Context, node: YNode | None, top: Span, model_rate: float | None) -> TaskSpec | None:
@@ -66,7 +66,7 @@ def default_limits(ctx: Context, node: YNode | None, top: Span, model_rate: floa
         items = {k: v for k, v in body.items.items() if k not in ("name", "type")}
     items["name"] = (YScalar(span, "name"), YScalar(span, NAME))
     items["type"] = (YScalar(span, "type"), YScalar(span, TYPE))
-    period = SERVO_PERIOD if model_rate is None else 1.0 / model_rate
+    period = 1.0 / (model_rate or fmt.SERVO_RATE_HZ)  # the ramps advance once per model update
     for key, value in (("margin", MARGIN), ("period", period)):
         if key not in items:
             items[key] = (YScalar(span, key), YScalar(span, value))

@@ -40,7 +40,7 @@ from wbosc.controller.problems import GOAL_OUT_OF_REACH, Problems, Span
 from wbosc.controller.reach import home_configuration, stance_contacts
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import rpy_to_matrix
-from wbosc.primitives.goal_limits import goal_misses, state_reach
+from wbosc.primitives.goal_limits import ReachLookup, goal_misses, state_reach
 from wbosc.primitives.task import Task
 
 
@@ -70,17 +70,29 @@ def _check_state(state: StateSpec, initial: bool, robot: RobotModel, scene: Mapp
     description = robot.robot
     on_floor = stance_contacts(robot, state.contacts)
     polygon = [description.contacts[c] for c in state.contacts] if set(on_floor) == set(state.contacts) else []
-    tasks = {spec.name: built_task(spec, robot, registry) for spec in state.tasks}
+    tasks = state_tasks(state, robot, registry)
     for spec in state.tasks:
         task = tasks[spec.name]
         if task is None or spec.goal is None or not task.GOAL_IS_POINT:
             continue
-        above = [tasks[other.name] for other in state.tasks if other.priority < spec.priority
-                 and isinstance(other.goal, ConstantGoal) and tasks[other.name] is not None]
-        reach = state_reach(robot, state.contacts, cast("list[Task]", above))  # the None entries are left out
+        reach = task_reach(state, spec, tasks, robot)
         for span, vector in known_goals(spec.goal, task, robot, scene, robot_at_entry=initial):
             for miss in goal_misses(task, vector[:3], robot, polygon, reach):
                 problems.warning(span, f"state '{state.name}': {miss}", kind=GOAL_OUT_OF_REACH)
+
+
+def state_tasks(state: StateSpec, robot: RobotModel, registry: Mapping[str, object] | None = None
+                ) -> dict[str, Task | None]:
+    """The tasks of a state on ``robot`` by name (``built_task``)."""
+    return {spec.name: built_task(spec, robot, registry) for spec in state.tasks}
+
+
+def task_reach(state: StateSpec, spec: TaskSpec, tasks: Mapping[str, Task | None], robot: RobotModel) -> ReachLookup:
+    """The reach lookup of a state's task (``state_reach``): the state's contacts, the root kept
+    upright by a task above it whose goal is a constant (``tasks``: the state's, ``state_tasks``)."""
+    above = [tasks[other.name] for other in state.tasks if other.priority < spec.priority
+             and isinstance(other.goal, ConstantGoal) and tasks[other.name] is not None]
+    return state_reach(robot, state.contacts, cast("list[Task]", above))  # the None entries are left out
 
 
 def built_task(spec: TaskSpec, robot: RobotModel, registry: Mapping[str, object] | None = None) -> Task | None:
