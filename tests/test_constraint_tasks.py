@@ -471,3 +471,24 @@ def test_the_compiled_locking_rule_matches_the_rule_on_masks(robot: RobotModel) 
         assert task.dim == len(locked)
         locked_some += len(locked) > 0
     assert locked_some > 100  # the cases exercise locking, not only free joints
+
+
+def test_a_release_the_stack_pushes_towards_the_limit_is_refused_beside_a_held_lock(robot: RobotModel) -> None:
+    """``_hold_again`` judges the releasing rows the engine reports (``TaskLevel.free_acceleration``);
+    a lock held at full weight beside them, which the engine leaves unreported (NaN), must not
+    stop it."""
+    task = JointLimitsTask("limits", robot, joints=["right_elbow_joint", "left_elbow_joint"], margin=0.1,
+                           ramp=0.05, period=0.001)
+    right, left = (robot.joint_index(j) for j in task.joints)
+    q = pin.neutral(robot.model)
+    q[7 + right], q[7 + left] = robot.lower_limits[right] + 0.1, robot.lower_limits[left] + 0.1
+    robot.update(q, np.zeros(robot.nv))
+    task.side[:], task.phase[:] = -1, 1.0
+    task.releasing[:] = [True, False]
+    task.phase[0] = 1.0 - task.step  # the right elbow's release has just started
+    level = task.evaluate(robot)
+    assert level.free_acceleration is not None
+    level.free_acceleration[:] = [-5.0, np.nan]  # pushed towards its lower stop; the held one not blended
+    robot.update(q, np.zeros(robot.nv))
+    task.evaluate(robot)
+    assert not task.releasing[0] and task.phase[0] == 1.0 and task.locked_joints == task.joints

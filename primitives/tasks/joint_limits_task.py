@@ -242,9 +242,10 @@ class JointLimitsTask(Task):
         held before it, as releasing all and locking again those that head for their stops would."""
         rows, free = self._free_rows, self._free
         self._free_rows = self._free = None
-        if rows is None or free is None or not np.isfinite(free).all():
+        if rows is None or free is None:
             return
-        towards = np.where(self.side[rows] < 0, -free, free) * self.releasing[rows]
+        judged = np.isfinite(free) & self.releasing[rows]  # the engine tells only the rows it blends
+        towards = np.where(judged, np.where(self.side[rows] < 0, -free, free), -np.inf)
         if towards.size and towards.max() > 0.0:
             held = rows[int(np.argmax(towards))]
             self.releasing[held] = False
