@@ -78,7 +78,14 @@ from wbosc.controller.internal_forces import (
     stack_sensed,
 )
 from wbosc.controller.linalg import copy_matrix, copy_vector
-from wbosc.controller.one_sided import add_violated_rows, bound_rows, enforced_levels, has_free_rows, initial_selection
+from wbosc.controller.one_sided import (
+    add_violated_rows,
+    bound_rows,
+    enforced_levels,
+    has_free_rows,
+    initial_selection,
+    level_diagnostics,
+)
 from wbosc.controller.prioritized_control import (
     LEVEL_FIELDS,
     LevelResult,
@@ -98,6 +105,7 @@ from wbosc.controller.prioritized_control import (
 )
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.row_blending import blend_references, blend_weights, rows_above
 from wbosc.controller.work_arrays import PrefixCopy, WorkArrays, int_vector, matrix, vector
 
 
@@ -268,21 +276,6 @@ def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, co
         _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, solve, result, levels, internal, request,
                    effort_limits, flags)
     return 0
-
-
-def _rows_above(level: TaskLevel, weight: float) -> TaskLevel | None:
-    """The level with only its rows fully active or blended above ``weight``
-    (``TaskLevel.activation``), None if none is; a partial level is named after its rows
-    (operator caches are keyed by level names)."""
-    if level.activation is None:
-        return level
-    rows = (level.activation == 1.0) | (level.activation > weight)
-    if rows.all():
-        return level
-    if not rows.any():
-        return None
-    return TaskLevel(level.jacobian[rows], level.drift[rows], level.reference[rows], level.force_control,
-                     f"{level.name}{np.flatnonzero(rows).tolist()}")
 
 
 class TorqueCommand:
@@ -632,8 +625,8 @@ class WholeBodyController:
         if one_sided:
             assert selected is not None  # chosen above when one_sided
             solved = level_results(active, *_recursion_outputs(result))
-            band = self._band(contact, level_list) if has_free_rows(selected) else None
-            diagnostics = self._diagnostics(level_list, selected, solved, band)
+            band = self._band(contact, level_list) if has_free_rows(selected) else None  # κ, ranks
+            diagnostics = level_diagnostics(level_list, selected, solved, band, robot.n_actuated)
         if not finite:
             return self._reject("non-finite torques", diagnostics if diagnostics is not None
                                 else level_results(active, *_recursion_outputs(result)))
@@ -667,11 +660,9 @@ class WholeBodyController:
         recursion more per distinct weight, on the ticks that blend. The references are written
         into the levels' own arrays: a task reports the reference it was given. ``solve`` holds
         the levels' operators already (``compute``): only their torques are computed here."""
-        weights = sorted({float(w) for level in levels if level.activation is not None
-                          for w in level.activation if w < 1.0}, reverse=True)
         operators = contact.work.views[ContactWork]
-        for weight in weights:
-            above = [kept for kept in (_rows_above(level, weight) for level in levels) if kept is not None]
+        for weight in blend_weights(levels):
+            above = [kept for kept in (rows_above(level, weight) for level in levels) if kept is not None]
             shadow = self._solve(contact, above)
             shadow_stack = self._stacked(shadow, above)
             if posture_reference is not None:
@@ -679,15 +670,7 @@ class WholeBodyController:
             self._run(contact, shadow, shadow_stack, request, (flags | BUILD_ROWS | LEVEL_OPERATORS) & ~REGULATE)
             shadow.stamp = self._model_ticks
             acceleration = operators.Psi_u @ shadow.work.views[TickResult].raw_torques + operators.free_acceleration
-            for level in levels:
-                if level.activation is None:
-                    continue
-                rows = level.activation == weight
-                if rows.any():
-                    free = level.jacobian[rows] @ acceleration + level.drift[rows]
-                    level.reference[rows] = weight * level.reference[rows] + (1.0 - weight) * free
-                    if level.free_acceleration is not None:
-                        level.free_acceleration[rows] = free
+            blend_references(levels, weight, acceleration)
         self._run(contact, solve, self._stacked(solve, levels), request, flags & ~(BUILD_ROWS | LEVEL_OPERATORS))
 
     def _run(self, contact: _ContactSet, solve: _Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
@@ -709,12 +692,13 @@ class WholeBodyController:
         if supports or not contact.layout.all_flat:  # else nothing to apply: flat soles on the floor
             apply_supports(contact.geometry, list(supports or ()))
 
-    def _band(self, contact: _ContactSet, levels: list[TaskLevel]) -> TickResult:
-        """κ and rank of every level with all its bound rows (``_diagnostics``)."""
+    def _band(self, contact: _ContactSet, levels: list[TaskLevel]) -> tuple[np.ndarray, np.ndarray]:
+        """κ and rank of every level with all its bound rows (``level_diagnostics``)."""
         solve = self._solve(contact, levels)
         self._run(contact, solve, self._stacked(solve, levels), contact.no_request, LEVEL_OPERATORS)
         solve.stamp = None  # its level operators are of the band, not of a solve
-        return solve.work.views[TickResult]
+        result = solve.work.views[TickResult]
+        return result.kappas, result.ranks
 
     def preview_internal_forces(self, contact_names: Sequence[str], internal_reference: InternalForceReference,
                                 supports: Sequence[ContactSupport | None] | None = None,
@@ -734,32 +718,6 @@ class WholeBodyController:
         return (self.planner.preview(contact.geometry, W_regulated, request, internal_reference.shift,
                                      self.robot.com()),
                 _sensed(contact.geometry, W_regulated, sensed_wrenches))
-
-    def _diagnostics(self, levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
-                     band: TickResult | None) -> list[LevelResult]:
-        """One result per input level: forces and torques of the solve (zero for bound rows not
-        enforced; a one-sided level with none is reported inactive); κ and rank (Eq 45) from
-        ``band``, the level operators of all levels with every bound row, when some bound row
-        was not enforced, so a row entering or leaving the active set leaves the κ seen by
-        lower levels (and by infeasibility transitions) unchanged."""
-        computed = iter(solved)  # one per level solved, in order
-        n = self.robot.n_actuated
-        results = []
-        for k, (level, rows) in enumerate(zip(levels, selected)):
-            dim = level.jacobian.shape[0]
-            if rows is None or (rows.size and rows.all()):
-                result = next(computed)
-            elif rows.any():
-                partial = next(computed)
-                force = np.zeros(dim)
-                force[rows] = partial.force
-                result = LevelResult(level.name, dim, partial.condition_number, partial.rank, force, partial.torque)
-            else:
-                result = LevelResult(level.name, dim, 1.0, 0, np.zeros(dim), np.zeros(n), active=False)
-            if band is not None:
-                result.condition_number, result.rank = float(band.kappas[k]), int(band.ranks[k])
-            results.append(result)
-        return results
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         return TorqueCommand(None, self._last_safe.copy(), fault=reason, level_list=levels or [])

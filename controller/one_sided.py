@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.prioritized_control import LevelResult, TaskLevel
 
 
 def initial_selection(levels: list[TaskLevel]) -> list[np.ndarray | None]:
@@ -55,3 +55,29 @@ def add_violated_rows(levels: list[TaskLevel], selected: list[np.ndarray | None]
 def has_free_rows(selected: list[np.ndarray | None]) -> bool:
     """True when some bound row in its band is not enforced this tick."""
     return any(rows is not None and not rows.all() for rows in selected)
+
+
+def level_diagnostics(levels: list[TaskLevel], selected: list[np.ndarray | None], solved: list[LevelResult],
+                      band: tuple[np.ndarray, np.ndarray] | None, n_actuated: int) -> list[LevelResult]:
+    """One result per input level: forces and torques of the solve (zero for bound rows not
+    enforced; a one-sided level with none is reported inactive); κ and rank (Eq 45) from
+    ``band`` (κ and rank per level of all levels with every bound row), when some bound row
+    was not enforced, so a row entering or leaving the active set leaves the κ seen by lower
+    levels (and by infeasibility transitions) unchanged."""
+    computed = iter(solved)  # one per level solved, in order
+    results = []
+    for k, (level, rows) in enumerate(zip(levels, selected)):
+        dim = level.jacobian.shape[0]
+        if rows is None or (rows.size and rows.all()):
+            result = next(computed)
+        elif rows.any():
+            partial = next(computed)
+            force = np.zeros(dim)
+            force[rows] = partial.force
+            result = LevelResult(level.name, dim, partial.condition_number, partial.rank, force, partial.torque)
+        else:
+            result = LevelResult(level.name, dim, 1.0, 0, np.zeros(dim), np.zeros(n_actuated), active=False)
+        if band is not None:
+            result.condition_number, result.rank = float(band[0][k]), int(band[1][k])
+        results.append(result)
+    return results
