@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 TYPED  := $(VENV)/typecheck/wbosc
 SKILL  ?= yaml_skills/reach.yaml
 
-.PHONY: install run test lint bench clean
+.PHONY: install run test test-slow lint bench clean
 
 install: $(STAMP)
 
@@ -37,6 +37,11 @@ test: install $(VENV)/.chromium $(TYPED)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
+
+# The slow tier (tests marked slow: each op flooded for 30 s, every kernel compiled from an empty
+# numba cache; ~15 minutes), which CI runs after `make test`.
+test-slow: install
+	$(BIN)/python -m pytest -q -m slow
 
 lint: install $(TYPED)
 	$(BIN)/ruff check .

@@ -139,8 +139,8 @@ def run_live(args: argparse.Namespace, runner: BehaviorRunner | None = None, rec
           flush=True)
     for warning in service.runner.skill.warnings:  # e.g. a goal out of reach: said before the run, which goes on
         print(warning, file=sys.stderr, flush=True)
-    if service.recording is not None:
-        print(f"engine: recording into {service.recording.path} (wbosc replay {service.recording.path.parent})",
+    if service.recordings.path is not None:
+        print(f"engine: recording into {service.recordings.path} (wbosc replay {service.recordings.path.parent})",
               flush=True)
     gui = None
     if not args.no_gui:

@@ -8,11 +8,15 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
 import pytest
 from live_helpers import Process, attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.inbox import Inbox, Incoming, RecentIds
+from wbosc.behaviors.live.inbox import Inbox, Incoming, RecentIds, Verdict
+from wbosc.behaviors.live.service import LiveService
+from wbosc.behaviors.live.zenoh_session import endpoint
+from wbosc.behaviors.runtime.commands import COMMANDS
 from wbosc.behaviors.runtime.runner import MAX_PENDING_EVENTS
 from wbosc.behaviors.tools.live_soak import rss_mb
 
@@ -96,15 +100,48 @@ def test_a_check_that_raises_lets_the_message_through_and_is_counted():
     servo thread as ever, and the failure counted (telemetry ``goal_check_failures``)."""
     refused: list[str] = []
 
-    def broken(incoming: Incoming) -> str | None:
+    def broken(incoming: Incoming) -> Verdict | None:
         raise RuntimeError("a model that fails")
 
     inbox = Inbox(lambda channel, message_id, reason: refused.append(reason), check=broken)
     inbox.parse_one("cmd", b'{"v":1,"id":"a","op":"set_goal","task":"right_hand","value":[0.3,-0.2,0.9]}')
     assert [incoming.message.id for incoming in inbox.take()] == ["a"] and inbox.check_failures == 1 and not refused
-    picky = Inbox(lambda channel, message_id, reason: refused.append(reason), check=lambda incoming: "too far")
+    picky = Inbox(lambda channel, message_id, reason: refused.append(reason), check=lambda incoming: Verdict("too far"))
     picky.parse_one("cmd", b'{"v":1,"id":"b","op":"set_goal","task":"right_hand","value":[0.3,-0.2,0.9]}')
     assert picky.take() == [] and refused == ["too far"] and picky.rejected == 1
+
+
+def test_a_goal_judged_in_a_state_the_engine_has_left_is_refused_not_applied(tmp_path):
+    """A command racing a transition: the parser thread judged the hand goal against the reach
+    of ``reach``, the engine went back to ``stand`` before the servo thread came to apply it. It
+    is refused with the reason; sent again, it is judged in ``stand`` and applied. The real
+    service, inbox, precheck and runner, in-process (no race left to chance)."""
+    service = LiveService(write_demo_skill(tmp_path), listen=[endpoint(free_port())])
+    runner = service.runner
+
+    def judged(message_id: str) -> Incoming:
+        service.inbox.parse_one("cmd", protocol.encode({"id": message_id, "op": "set_goal", "task": "right_hand",
+                                                        "value": near}))
+        (incoming,) = service.inbox.take()
+        return incoming
+
+    def hand_goal_after_ticks() -> np.ndarray:
+        for _ in range(600):  # the ramp to a goal 2 cm away is over
+            runner.tick()
+        return runner.task("right_hand").goal_vector()
+
+    COMMANDS["force_transition"].apply(runner, {"to": "reach"})
+    near = (runner.task("right_hand").goal_vector() + [-0.02, 0.0, 0.0]).tolist()
+    raced = judged("raced")
+    assert raced.judged_in == "reach"
+    COMMANDS["force_transition"].apply(runner, {"to": "stand"})
+    service._handle(raced)
+    assert service.rejected == 1
+    assert hand_goal_after_ticks() != pytest.approx(near, abs=1e-3)
+    again = judged("again")
+    assert again.judged_in == "stand"
+    service._handle(again)
+    assert service.rejected == 1 and hand_goal_after_ticks() == pytest.approx(near, abs=1e-4)
 
 
 def test_a_live_goal_change_reaches_the_task_as_a_ramp(engine):

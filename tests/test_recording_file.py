@@ -1,5 +1,6 @@
 """The run recording (recording.mcap): what a real headless run recorded reads back equal, a killed
-run's file opens, malformed block messages are refused."""
+run's file opens, malformed block messages are refused, a live recording is finished off the
+servo thread."""
 
 from __future__ import annotations
 
@@ -15,8 +16,10 @@ from live_helpers import attach_probe, free_port, new_session, start_engine, wbo
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.headless.run import HeadlessOptions, run_skill
+from wbosc.behaviors.live.recordings import START_INTERVAL, LiveRecordings
 from wbosc.behaviors.recording.blocks import BlockBuilder, BlockError, Column, decode
 from wbosc.behaviors.recording.reader import Recording
+from wbosc.behaviors.runtime.runner import BehaviorRunner
 
 REPO = Path(__file__).resolve().parents[1]
 REACH = REPO / "yaml_skills" / "reach.yaml"
@@ -138,3 +141,38 @@ def test_a_live_run_records_commands_as_they_were_applied(tmp_path):
         entered = next(t for t in recording.transitions if t["to"] == "reach")
         assert entered["tick"] == applied["tick"]  # the event took effect in the tick it was applied before
         assert recording.frame(recording.end_time).state == "reach"
+
+
+def test_a_live_recording_is_finished_off_the_servo_thread_and_starts_are_rate_limited(tmp_path):
+    """``LiveRecordings`` (what the live engine's ``record`` command drives), on a real runner: a
+    stop returns at once and its answer comes when the writer thread has written the file (which
+    then opens complete); a start while a file is still being written, or within START_INTERVAL of
+    the last start, is refused with the reason, so a flood of record on/off bounds threads and disk."""
+    runner = BehaviorRunner(load_skill(write_demo_skill(tmp_path)), seed=0)
+    answers: list[tuple[str, str]] = []
+    recordings = LiveRecordings(runner, tmp_path / "gui_demo.yaml", tmp_path / "out", 5,
+                                lambda message_id, text: answers.append((message_id, text)))
+    first = recordings.start()
+    for _ in range(200):
+        recordings.active.record(runner.tick())  # type: ignore[union-attr]
+    began = time.perf_counter()
+    assert recordings.stop(answer="off-1") == first
+    assert time.perf_counter() - began < 0.05  # measured ~0.01 ms: the writer thread finishes the file
+    assert recordings.active is None and answers == []
+    with pytest.raises(ValueError, match="still being written|started .* ago"):
+        recordings.start()
+    deadline = time.monotonic() + 30.0
+    while recordings.finishing and time.monotonic() < deadline:
+        recordings.answer_finished()
+        time.sleep(0.01)
+    assert answers == [("off-1", f"recording finished: {first}")]
+    with Recording.open(first) as recording:
+        assert recording.complete and recording.end_time > 0.15
+    with pytest.raises(ValueError, match=r"started \d\.\d s ago: wait 2 s between starts"):
+        recordings.start()  # the file is written, but the last start was under START_INTERVAL ago
+    time.sleep(START_INTERVAL)
+    second = recordings.start()
+    assert second != first and second.name == "recording-2.mcap"
+    recordings.close()
+    with Recording.open(second) as recording:
+        assert recording.complete

@@ -11,8 +11,9 @@ as ``wbosc validate`` judges the file's goals (:mod:`~wbosc.behaviors.format.loa
 the robot at home, the state's floor contacts held, the root upright when a task above keeps it
 so). A goal outside the cheap bounds is left to the servo thread's refusal (no IK spent on it).
 
-The state is read as the servo thread last entered it: a command racing a transition is judged
-against the state it was sent in. A model not built yet is built here on first use (2-4 s once
+The state is read as the servo thread last entered it, and the verdict carries it: a goal judged
+in a state the engine has left when it comes to apply it (a command racing a transition) is
+refused there (``LiveService``), never applied unjudged. A model not built yet is built here on first use (2-4 s once
 per robot, frame and stance; then cached on disk); messages on the channel wait meanwhile, the
 servo thread does not.
 """
@@ -26,7 +27,7 @@ import numpy as np
 
 from wbosc.behaviors.format.loading.reach_checks import home_robot, state_tasks, task_reach
 from wbosc.behaviors.format.skill import Skill
-from wbosc.behaviors.live.inbox import Incoming
+from wbosc.behaviors.live.inbox import Incoming, Verdict
 from wbosc.behaviors.live.protocol import Command
 from wbosc.primitives.goal_limits import GoalOutOfRange, ReachLookup, check_point, reach_misses
 from wbosc.primitives.task import Task
@@ -34,7 +35,8 @@ from wbosc.primitives.task import Task
 
 class ReachPrecheck:
     """``check`` of an :class:`~wbosc.behaviors.live.inbox.Inbox`: why a ``set_goal`` cannot be
-    reached (None: it can, or it is not a point goal, or the servo thread decides)."""
+    reached, and in which state that was judged (None: not judged: not a point goal, or the servo
+    thread decides)."""
 
     def __init__(self, skill: Callable[[], Skill], state: Callable[[], str | None]) -> None:
         self._skill, self._state = skill, state
@@ -42,7 +44,7 @@ class ReachPrecheck:
         self._tasks: dict[str, dict[str, Task | None]] = {}  # per state: its tasks, on the home robot
         self._reach: dict[str, dict[str, ReachLookup]] = {}  # per state and task: its reach lookup
 
-    def __call__(self, incoming: Incoming) -> str | None:
+    def __call__(self, incoming: Incoming) -> Verdict | None:
         message = incoming.message
         if not isinstance(message, Command) or message.op != "set_goal":
             return None
@@ -65,7 +67,7 @@ class ReachPrecheck:
         except GoalOutOfRange:
             return None  # far outside: refused by the servo thread's cheap check, no IK spent here
         misses = reach_misses(task, point, robot, self._lookup(skill, cast(str, state_name), task.name))
-        return f"state '{state_name}': {'; '.join(misses)}" if misses else None
+        return Verdict(f"state '{state_name}': {'; '.join(misses)}" if misses else None, state_name)
 
     def _state_tasks(self, skill: Skill, state_name: str) -> dict[str, Task | None]:
         tasks = self._tasks.get(state_name)

@@ -16,7 +16,9 @@
    queue, or is dropped and counted when that is full (then its id is not remembered: the client
    may send it again). A ``check`` given to the inbox runs there too, after those: a message it
    refuses is rejected with its reason (the live engine's: point goals beyond the robot's reach,
-   :mod:`~wbosc.behaviors.live.goal_precheck`, whose IK no tick may spend).
+   :mod:`~wbosc.behaviors.live.goal_precheck`, whose IK no tick may spend); one it judged carries
+   the state it was judged in (:class:`Verdict`), so the servo thread can refuse it if the state
+   changed before it was applied.
 3. *the servo thread*: :meth:`Inbox.take` hands out at most ``budget`` validated messages per tick;
    the rest wait for the next ticks, so no burst of clients can stretch a tick.
 
@@ -29,7 +31,7 @@ import threading
 import time
 from collections import OrderedDict, deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 from wbosc.behaviors.live import protocol
@@ -60,10 +62,22 @@ class Samples(Protocol):
 
 @dataclass(frozen=True)
 class Incoming:
-    """A validated client message: a COMMAND (``channel == "cmd"``) or a TELEOP step."""
+    """A validated client message: a COMMAND (``channel == "cmd"``) or a TELEOP step;
+    ``judged_in``: the state the inbox's ``check`` judged it in (None: not judged)."""
 
     channel: str
     message: protocol.Command | protocol.Teleop
+    judged_in: str | None = None
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What an inbox ``check`` says of a valid message: why it is refused (None: it is not), and
+    the state of the engine it was judged in (None: it was not judged), which the servo thread
+    compares with the state it applies the message in."""
+
+    refusal: str | None = None
+    judged_in: str | None = None
 
 
 def parse(channel: str, payload: bytes) -> Incoming:
@@ -121,7 +135,7 @@ class Inbox:
     """The bounded path of client payloads to the servo thread (see the module docstring)."""
 
     def __init__(self, reject: Reject, ready_capacity: int = READY_CAPACITY,
-                 check: Callable[[Incoming], str | None] | None = None) -> None:
+                 check: Callable[[Incoming], Verdict | None] | None = None) -> None:
         self._reject = reject
         self._check = check
         self._ready: deque[Incoming] = deque()
@@ -168,9 +182,11 @@ class Inbox:
             if recent.seen(incoming.message.id, now):
                 raise protocol.ProtocolError(f"id {protocol.preview(incoming.message.id)} was already received in the "
                                              f"last {REPLAY_WINDOW:g} s: a replay (send each message with a new id)")
-            problem = self._checked(incoming)
-            if problem is not None:
-                raise protocol.ProtocolError(problem)
+            verdict = self._checked(incoming)
+            if verdict is not None and verdict.refusal is not None:
+                raise protocol.ProtocolError(verdict.refusal)
+            if verdict is not None and verdict.judged_in is not None:
+                incoming = replace(incoming, judged_in=verdict.judged_in)
         except Exception as exc:  # a client's payload may raise anything: each is a rejection
             with self._lock:
                 self.rejected += 1
@@ -184,8 +200,8 @@ class Inbox:
             self._ready.append(incoming)
         recent.add(incoming.message.id, now)
 
-    def _checked(self, incoming: Incoming) -> str | None:
-        """``check``'s refusal of a valid message (None: none); a check that raises lets the
+    def _checked(self, incoming: Incoming) -> Verdict | None:
+        """``check``'s verdict on a valid message (None: none); a check that raises lets the
         message through, counted in ``check_failures`` (the servo thread checks it as ever)."""
         if self._check is None:
             return None

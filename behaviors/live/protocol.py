@@ -41,7 +41,9 @@ constants):
   ``ping``: no fields;
 * ``step_by_step``: ``on`` (bool);
 * ``record``: ``on`` (bool): start recording the run into a new ``recording.mcap`` (in the
-  engine's output folder) or stop (the file is finished); telemetry's ``recording`` names the file;
+  engine's output folder) or stop (the file is finished off the servo thread, and the command
+  acknowledged once it is written; a new recording is refused until then); telemetry's
+  ``recording`` names the file;
 * ``event``: ``name`` (string); a state visit holds at most ``MAX_PENDING_EVENTS`` distinct
   names (posted events clear when the state changes), one more is refused.
 

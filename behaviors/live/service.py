@@ -68,9 +68,9 @@ from wbosc.behaviors.live.goal_precheck import ReachPrecheck
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
+from wbosc.behaviors.live.recordings import LiveRecordings
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
-from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
-from wbosc.behaviors.recording.recorder import RunRecorder, skill_file_text
+from wbosc.behaviors.recording.recorder import skill_file_text
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
 from wbosc.behaviors.runtime.commands import COMMANDS, TELEOP
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
@@ -142,13 +142,12 @@ class LiveService:
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
         self._zenoh: zenoh.Session | None = None
         self.out = Path(out) if out is not None else None
-        self.record_every = record_every
-        self.recording: RunRecorder | None = None
-        self._recordings = 0
+        self.recordings = LiveRecordings(self.runner, self.path, self.out, record_every,
+                                         lambda message_id, text: self._send_event("ack", message_id, text))
         self._step_requested = False  # the step command: one tick of the paused run, next loop
         self.runner.pause_at_breakpoints = True
         if record:
-            self.start_recording()
+            self.recordings.start()
 
     # -- zenoh side (callbacks run on zenoh threads: keep them short) ---------------------------
     def open(self) -> None:
@@ -186,7 +185,7 @@ class LiveService:
         self._events.put(payload)
 
     def close(self) -> None:
-        self.stop_recording()
+        self.recordings.close()
         if self._zenoh is not None:
             self._token.undeclare()
             for subscriber in self._subscribers.values():
@@ -201,30 +200,8 @@ class LiveService:
         """Ask :meth:`run` to return after the current tick (any thread, signal handlers)."""
         self._stop.set()
 
-    # -- recording (servo thread) ---------------------------------------------------------------
-    def start_recording(self) -> Path:
-        """Record from the next tick on into a new file of the output folder; returns its path."""
-        if self.recording is not None:
-            return self.recording.path
-        folder = self.out or Path("runs") / f"{self.runner.skill.name}-live-{time.strftime('%Y%m%d-%H%M%S')}"
-        folder.mkdir(parents=True, exist_ok=True)
-        self._recordings += 1
-        name = RECORDING_NAME if self._recordings == 1 else f"recording-{self._recordings}.mcap"
-        self.recording = RunRecorder(self.runner, folder / name, every=self.record_every,
-                                     skill_text=skill_file_text(self.path), info={"mode": "live"}, blocking=False)
-        return self.recording.path
-
-    def stop_recording(self) -> Path | None:
-        """Finish the recording (if any); returns its path."""
-        recording, self.recording = self.recording, None
-        if recording is None:
-            return None
-        recording.close()
-        return recording.path
-
     def _record_event(self, kind: str, **fields: object) -> None:
-        if self.recording is not None:
-            self.recording.event(kind, **fields)
+        self.recordings.event(kind, **fields)
 
     # -- servo thread ---------------------------------------------------------------------------
     def run(self, until: float | None = None, on_tick: Callable[[BehaviorRunner], None] | None = None) -> None:
@@ -242,6 +219,8 @@ class LiveService:
             inputs = self.inbox.take()
             for incoming in inputs:
                 self._handle(incoming)
+            if self.recordings.finishing:
+                self.recordings.answer_finished()
             skill = self.worker.take_skill()
             if skill is not None:
                 result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]  # skills to apply come only from a watcher
@@ -259,8 +238,8 @@ class LiveService:
                     raise  # the safe mode's own tick failed: there is nothing safer to fall back on
                 runner.report_internal_error(f"{type(exc).__name__}: {exc}")
                 command = None
-            if self.recording is not None and not paused:
-                self.recording.record(command)
+            if self.recordings.active is not None and not paused:
+                self.recordings.active.record(command)
             if runner.trip is not self._reported_trip:  # tripped (or cleared by a reset)
                 self._reported_trip = runner.trip
                 if self._reported_trip is not None:
@@ -298,6 +277,9 @@ class LiveService:
         what = ({"target": message.target, "delta": list(message.delta), "yaw": message.yaw}
                 if isinstance(message, protocol.Teleop) else {"op": message.op, "args": message.args})
         try:
+            if incoming.judged_in is not None and incoming.judged_in != self.runner.current_state:
+                raise ValueError(f"the goal was checked against the reach of state '{incoming.judged_in}', which "
+                                 f"the engine left for '{self.runner.current_state}' before applying it: send it again")
             text = self._apply(message)
         except Exception as exc:  # no client input may end the servo loop
             self.rejected += 1
@@ -321,17 +303,18 @@ class LiveService:
         back)."""
         runner = self.runner
         entry = TELEOP if isinstance(message, protocol.Teleop) else COMMANDS[message.op]
-        if entry.name == "reset" and self.recording is not None:
-            path = self.stop_recording()
+        if entry.name == "reset" and self.recordings.active is not None:
+            path = self.recordings.stop()
             runner.reset()
-            return f"reset done; recording finished: {path}"
+            return f"reset done; recording stopped: {path}"
         if entry.apply is not None:
             return entry.apply(runner, message.args)
         if entry.name == "record":
             if message.args["on"]:
-                return f"recording into {self.start_recording()}"
-            path = self.stop_recording()
-            return f"recording finished: {path}" if path is not None else "not recording"
+                return f"recording into {self.recordings.start()}"
+            if self.recordings.stop(answer=message.id) is None:
+                return "not recording"
+            return None  # answered once the file is written (_answer_finished)
         if entry.name == "step":
             if not runner.paused:
                 raise ValueError("step runs one tick of a paused run: pause first")
@@ -386,7 +369,7 @@ class LiveService:
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        goal_check_failures=self.inbox.check_failures,
                        clients=len(self._clients), teleop_targets=runner.teleop_targets(),
-                       recording=str(self.recording.path) if self.recording is not None else None,
+                       recording=str(self.recordings.path) if self.recordings.path is not None else None,
                        **self.deadlines.telemetry())
         return message
 

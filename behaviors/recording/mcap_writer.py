@@ -55,6 +55,8 @@ BLOCK_SECONDS = 0.1
 #: recorded at 200 Hz, so a killed run loses about that much.
 CHUNK_BYTES = 256 * 1024
 QUEUE_ITEMS = 512
+#: Seconds the writer thread waits for an item before it looks whether it was closed.
+CLOSE_POLL = 0.2
 RECORDING_NAME = "recording.mcap"
 
 _JSON_SCHEMAS = {
@@ -106,6 +108,7 @@ class RecordingWriter:
             self._channels[topic] = self._writer.register_channel(topic, "json", schema)
         self._channels[CHECKPOINTS] = self._writer.register_channel(CHECKPOINTS, CHECKPOINT_ENCODING, 0)
         self._stream.flush()
+        self._closing = threading.Event()
         self._thread = threading.Thread(target=self._run, name="wbosc-recording", daemon=True)
         self._thread.start()
 
@@ -119,15 +122,36 @@ class RecordingWriter:
         except queue.Full:
             self.dropped += 1
 
-    def close(self) -> None:
-        """Write what is queued, the index and the summary; close the file."""
-        self._queue.put(("close", None))
+    def close(self, wait: bool = True) -> None:
+        """Write what is queued, the index and the summary; close the file. ``wait=False`` (a
+        live run's servo thread) returns at once: the writer thread finishes the file by itself
+        (:meth:`finished` says when), so a recording stopped right after it started (its scene
+        meshes still being encoded) costs the servo loop nothing."""
+        self._closing.set()
+        try:
+            self._queue.put_nowait(("close", None))  # wakes the thread now; a full queue wakes it anyway
+        except queue.Full:
+            pass
+        if wait:
+            self._thread.join()
+
+    def finished(self) -> bool:
+        """Whether the file is complete (closed and its writer thread ended)."""
+        return self._closing.is_set() and not self._thread.is_alive()
+
+    def join(self) -> None:
+        """Wait for the writer thread (after :meth:`close`)."""
         self._thread.join()
 
     # -- the writer thread --------------------------------------------------------------------
     def _run(self) -> None:
         while True:
-            kind, payload = self._queue.get()
+            try:
+                kind, payload = self._queue.get(timeout=CLOSE_POLL)
+            except queue.Empty:
+                if self._closing.is_set():
+                    break
+                continue
             if kind == "close":
                 break
             try:

@@ -36,15 +36,23 @@ def skill_file_text(path: str | Path) -> str:
         return ""
 
 
+def scene_bytes(runner: BehaviorRunner, mesh_cell: float = MESH_CELL) -> bytes:
+    """The recorded scene geometry (``scene.json``) of ``runner``'s plant."""
+    return encode_geometry(runner.plant.visual_meshes(mesh_cell))
+
+
 class RunRecorder:
     """Records ``runner``'s run into ``path`` (see the module docstring).
 
     ``every``: sample every n-th tick (the rate is recorded); ``skill_text``: the skill file as
     run; ``blocking``: wait for the writer when it falls behind (headless) or drop and count
-    (live, ``dropped``); ``mesh_cell``: the recorded meshes' simplification grid (m)."""
+    (live, ``dropped``); ``mesh_cell``: the recorded meshes' simplification grid (m); ``scene``:
+    the scene geometry already encoded (:func:`scene_bytes`), else the writer thread encodes it
+    (one long call that holds the GIL: ~20 ms that a live servo thread would wait)."""
 
     def __init__(self, runner: BehaviorRunner, path: Path, *, every: int = 5, skill_text: str = "",
-                 info: dict[str, Any] | None = None, blocking: bool = True, mesh_cell: float = MESH_CELL) -> None:
+                 info: dict[str, Any] | None = None, blocking: bool = True, mesh_cell: float = MESH_CELL,
+                 scene: bytes | None = None) -> None:
         self.runner = runner
         self.path = Path(path)
         self.every = max(1, int(every))
@@ -60,9 +68,8 @@ class RunRecorder:
         self.writer.put("attach", ("skill.yaml", "application/yaml", skill_text.encode()))
         self.writer.put("attach", ("skill_info.json", "application/json", json.dumps(
             skill_info(skill, str(skill.path), runner.teleop_targets())).encode()))
-        plant = runner.plant
         self.writer.put("attach", ("scene.json", "application/json",
-                                   lambda: encode_geometry(plant.visual_meshes(mesh_cell))))
+                                   scene if scene is not None else lambda: scene_bytes(runner, mesh_cell)))
         self._logged = runner.log.total - 1 if runner.log else 0  # from the state in force when recording starts
         self._breakpoints = len(runner.breakpoints)
         self._next_checkpoint = runner.time
@@ -105,9 +112,10 @@ class RunRecorder:
         self.writer.put("event", {"kind": kind, "tick": round(runner.time / runner.dt) + 1, "time": runner.time,
                                   **fields})
 
-    def close(self) -> None:
-        """The last block and transitions, then the file's index and summary."""
+    def close(self, wait: bool = True) -> None:
+        """The last block and transitions, then the file's index and summary; ``wait=False``
+        leaves the writing to the writer thread (:meth:`RecordingWriter.close`)."""
         block = self.sampler.take()
         if block is not None:
             self.writer.put("block", block)
-        self.writer.close()
+        self.writer.close(wait)
