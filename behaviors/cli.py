@@ -21,6 +21,7 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from wbosc.behaviors.runtime.safety import SAFE_MODES, SATURATION_TIME  # light: `wbosc --help` stays fast
 
@@ -78,14 +79,14 @@ def _validate_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from wbosc.behaviors.format.loader import check_skill  # noqa: PLC0415 (keeps `wbosc --help` fast)
+    from wbosc.behaviors.format.loader import check_skill
 
     if not args.files and not args.robot:
         print("wbosc validate: give skill files, or --robot FILE", file=sys.stderr)
         return 2
     failed = False
     if args.robot:
-        from wbosc.controller.robot_report import run_describe  # noqa: PLC0415
+        from wbosc.controller.robot_report import run_describe
 
         failed = run_describe(args.robot, findings_only=True) != 0
     for file in args.files:
@@ -116,7 +117,7 @@ def _describe_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _describe(args: argparse.Namespace) -> int:
-    from wbosc.controller.robot_report import run_describe  # noqa: PLC0415 (keeps `wbosc --help` fast)
+    from wbosc.controller.robot_report import run_describe
 
     return run_describe(args.robot, as_json=args.json)
 
@@ -128,11 +129,11 @@ def _schema_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from wbosc.behaviors.format.schema import RegistryUnavailable, schema_json  # noqa: PLC0415
+    from wbosc.behaviors.format.schema import RegistryUnavailable, schema_json
 
     robot = None
     if args.robot:
-        from wbosc.controller.robot_description import RobotDescriptionError, load_robot  # noqa: PLC0415
+        from wbosc.controller.robot_description import RobotDescriptionError, load_robot
         try:
             robot = load_robot(args.robot)
         except RobotDescriptionError as exc:
@@ -198,9 +199,8 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_headless_skill(args: argparse.Namespace) -> int:
     """A headless run (the live run with its GUI is added by :mod:`wbosc.gui.cli`); exit code."""
-    from pathlib import Path  # noqa: PLC0415
 
-    from wbosc.behaviors.headless.run import DEFAULT_DURATION, HeadlessOptions, run_headless  # noqa: PLC0415
+    from wbosc.behaviors.headless.run import DEFAULT_DURATION, HeadlessOptions, run_headless
 
     return run_headless(HeadlessOptions(
         skill=Path(args.skill),
@@ -256,13 +256,12 @@ BENCH_SCENARIOS = ("standard", "four-contacts")
 
 def run_bench(args: argparse.Namespace) -> int:
     if args.skills is not None:
-        from wbosc.behaviors.tools.skills_bench import main as skills_main  # noqa: PLC0415
+        from wbosc.behaviors.tools.skills_bench import main as skills_main
 
         return skills_main(args.skills, args.duration, args.json)
     if args.recording:
-        from pathlib import Path  # noqa: PLC0415
 
-        from wbosc.behaviors.tools.recording_bench import main as recording_main  # noqa: PLC0415
+        from wbosc.behaviors.tools.recording_bench import main as recording_main
 
         return recording_main(args.recording, args.duration, args.minutes, Path(args.out) if args.out else None,
                               args.json)
@@ -271,17 +270,17 @@ def run_bench(args: argparse.Namespace) -> int:
             print("wbosc bench: --no-internal-forces, --scaling and --model-rate apply to the standard scenario only",
                   file=sys.stderr)
             return 2
-        from wbosc.behaviors.tools.four_contacts_bench import main as four_contacts_main  # noqa: PLC0415
+        from wbosc.behaviors.tools.four_contacts_bench import main as four_contacts_main
 
         return four_contacts_main(args.duration, args.json, args.amplitude, args.frequency)
     if args.amplitude or args.frequency:
         print("wbosc bench: --amplitude and --frequency apply to the four-contacts scenario only", file=sys.stderr)
         return 2
     if args.scaling:
-        from wbosc.behaviors.tools.bench_scaling import main as scaling_main  # noqa: PLC0415
+        from wbosc.behaviors.tools.bench_scaling import main as scaling_main
 
         return scaling_main(args.json, args.ticks)
-    from wbosc.behaviors.tools.bench import main as bench_main  # noqa: PLC0415
+    from wbosc.behaviors.tools.bench import main as bench_main
 
     try:
         return bench_main(args.duration, args.json, not args.no_internal_forces, args.model_rate, args.robot)
@@ -292,7 +291,7 @@ def run_bench(args: argparse.Namespace) -> int:
 
 # -- experiments --------------------------------------------------------------------------------
 def _experiments_arguments(parser: argparse.ArgumentParser) -> None:
-    from wbosc.behaviors.tools.experiments.names import EXPERIMENT_NAMES  # noqa: PLC0415 (light)
+    from wbosc.behaviors.tools.experiments.names import EXPERIMENT_NAMES
 
     parser.add_argument("--only", action="append", choices=list(EXPERIMENT_NAMES), metavar="NAME",
                         help=f"run only this experiment (repeatable): {', '.join(EXPERIMENT_NAMES)}")
@@ -302,9 +301,8 @@ def _experiments_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _experiments(args: argparse.Namespace) -> int:
-    from pathlib import Path  # noqa: PLC0415
 
-    from wbosc.behaviors.tools.experiments.command import main as experiments_main  # noqa: PLC0415
+    from wbosc.behaviors.tools.experiments.command import main as experiments_main
 
     return experiments_main(args.only, Path(args.out) if args.out else None, args.json, args.quiet)
 
@@ -331,13 +329,13 @@ def add_soak_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_soak(args: argparse.Namespace) -> int:
     if args.live:
-        from wbosc.behaviors.tools.live_soak import run_live_soak  # noqa: PLC0415
+        from wbosc.behaviors.tools.live_soak import run_live_soak
 
         return run_live_soak(args)
     if args.hostile:
         print("error: --hostile needs --live (a hostile client talks to a live engine)", file=sys.stderr)
         return 2
-    from wbosc.behaviors.tools.soak import run_soak as soak  # noqa: PLC0415
+    from wbosc.behaviors.tools.soak import run_soak as soak
 
     return soak(args)
 
@@ -361,7 +359,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_sweep(args: argparse.Namespace) -> int:
-    from wbosc.behaviors.tools.sweep.command import main as sweep_main  # noqa: PLC0415
+    from wbosc.behaviors.tools.sweep.command import main as sweep_main
 
     return sweep_main(args)
 

@@ -143,6 +143,6 @@ def simulated_plant(robot: RobotDescription, scene: Sequence[SceneObject] = (), 
     ``joint_order``: the order of the joint coordinates, default the controller model's. Imported
     here, not at module level, so that this interface module does not need MuJoCo.
     """
-    from wbosc.controller.mujoco_plant import MujocoPlant  # noqa: PLC0415
+    from wbosc.controller.mujoco_plant import MujocoPlant  # noqa: PLC0415 (see the docstring)
 
     return MujocoPlant(robot, scene, timestep, physics, joint_order)

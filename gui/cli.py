@@ -40,7 +40,7 @@ def _bench_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _bench(args: argparse.Namespace) -> int:
     if args.latency:
-        from wbosc.gui.latency_bench import main as latency_main  # noqa: PLC0415
+        from wbosc.gui.latency_bench import main as latency_main
 
         return int(latency_main(args) or 0)
     return headless_cli.run_bench(args)

@@ -97,11 +97,11 @@ def run_live(args: argparse.Namespace, runner: BehaviorRunner | None = None, rec
     ``runner``: go on with it (a live fork) instead of starting ``args.skill``; ``recorded``: the
     recording the GUI draws it against; ``until``: the simulated time to stop at (default
     ``args.duration``)."""
-    import zenoh  # noqa: PLC0415
+    import zenoh
 
-    from wbosc.behaviors.format.loader import SkillError  # noqa: PLC0415
-    from wbosc.behaviors.live.geometry import DEFAULT_CELL  # noqa: PLC0415
-    from wbosc.behaviors.live.service import LiveService  # noqa: PLC0415 (heavy imports)
+    from wbosc.behaviors.format.loader import SkillError
+    from wbosc.behaviors.live.geometry import DEFAULT_CELL
+    from wbosc.behaviors.live.service import LiveService
 
     listen, connect = engine_endpoints(args)
     security = security_from_args(args)
@@ -197,8 +197,8 @@ def _stop_when_orphaned(parent_pid: int, stop: Callable[[], None]) -> None:
 
 
 def run_gui(args: argparse.Namespace) -> int:
-    from wbosc.behaviors.recording.reader import Recording, RecordingError  # noqa: PLC0415
-    from wbosc.gui.app import GuiApp  # noqa: PLC0415 (viser import is slow)
+    from wbosc.behaviors.recording.reader import Recording, RecordingError
+    from wbosc.gui.app import GuiApp
 
     listen, connect = client_endpoints(args)
     try:

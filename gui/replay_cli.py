@@ -47,8 +47,8 @@ def add_replay_args(parser: argparse.ArgumentParser) -> None:
 def run_replay(args: argparse.Namespace) -> int:
     """``wbosc replay``: the recording in the browser (:mod:`wbosc.gui.replay`)."""
     start, cpu = time.perf_counter(), time.process_time()
-    from wbosc.behaviors.recording.reader import Recording, RecordingError  # noqa: PLC0415 (heavy imports)
-    from wbosc.gui.replay import ReplayApp  # noqa: PLC0415
+    from wbosc.behaviors.recording.reader import Recording, RecordingError
+    from wbosc.gui.replay import ReplayApp
 
     imported = time.perf_counter()
     try:
@@ -93,8 +93,8 @@ def run_replay(args: argparse.Namespace) -> int:
 def _live_fork(args: argparse.Namespace, recording: Recording) -> int:
     """``wbosc replay RUN --fork-at T --live``: the recorded run again to T (checked against its
     checkpoints), then on as a live engine (:func:`run_live`) whose GUI draws the recording over it."""
-    from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415
-    from wbosc.behaviors.recording.fork import ForkError, resume_at  # noqa: PLC0415
+    from wbosc.behaviors.format.loader import SkillError, load_skill
+    from wbosc.behaviors.recording.fork import ForkError, resume_at
 
     if args.fork_at is None:
         print("wbosc replay: --live needs --fork-at T (the time to go on live from)", file=sys.stderr)
@@ -153,9 +153,9 @@ def _live_fork_launcher(path: Path, edited: str | None, host: str) -> Callable[[
 def _fork_maker(path: Path, edited: str | None) -> Callable[[float], Recording]:
     """What makes a fork of the recording at ``path`` at a time: its own reader (the replay's is
     busy drawing), the edited skill if any, the fork recorded in ``<run>/fork-<T>/``."""
-    from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415
-    from wbosc.behaviors.recording.fork import resume_at, run_fork  # noqa: PLC0415
-    from wbosc.behaviors.recording.reader import Recording  # noqa: PLC0415
+    from wbosc.behaviors.format.loader import SkillError, load_skill
+    from wbosc.behaviors.recording.fork import resume_at, run_fork
+    from wbosc.behaviors.recording.reader import Recording
 
     skill, text = None, None
     if edited is not None:
@@ -180,7 +180,7 @@ def _fork_maker(path: Path, edited: str | None) -> Callable[[float], Recording]:
 def _measure_replay(app: ReplayApp) -> int:
     """Draw frames at random times as a scrub would; print the times (server side: decode and
     scene update, with every chunk read from the file when it is not among the cached ones)."""
-    import numpy as np  # noqa: PLC0415
+    import numpy as np
 
     recording = app.recording
     times = np.random.default_rng(0).uniform(recording.start_time, recording.end_time, MEASURED_FRAMES)

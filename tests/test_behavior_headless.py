@@ -285,7 +285,7 @@ def test_log_and_plots(shipped: Shipped, skill: str) -> None:
 def test_same_seed_same_run_and_the_seed_changes_the_start(runs: dict[str, Run]) -> None:
     nominal, first, second = (runs[name].metrics for name in ("look_around", "look_around#2", "look_around#3"))
     assert nominal["seed"] is None and first["seed"] == second["seed"] == 5
-    strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}  # noqa: E731
+    strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}
     assert strip(first) == strip(second)
     log = (runs["look_around#2"].out / "log.csv").read_text()
     assert log == (runs["look_around#3"].out / "log.csv").read_text()

@@ -100,8 +100,8 @@ def test_every_command_and_contact_change_from_an_empty_kernel_cache(tmp_path: P
         assert set(COMMANDS) - {"reset"} <= set(ops), "an op is not exercised"
         _command(probe, "reset")  # and the skill again from the start: two feet, then four contacts
         probe.wait_telemetry(lambda m: m["state"] == "track", 120.0)
-        engine.stdin.write("stop\n")  # type: ignore[union-attr]
-        engine.stdin.flush()  # type: ignore[union-attr]
+        engine.stdin.write("stop\n")
+        engine.stdin.flush()
         output, _ = engine.communicate(timeout=120.0)
     finally:
         probe.close()

@@ -75,7 +75,7 @@ def test_expectations_load_with_their_lines(tmp_path: Path) -> None:
     skill = load_skill(path)
     found = {(e.key, e.relation): e for e in skill.expectations}
     offset = BASE.count("\n")
-    line = lambda text: offset + EXPECT.splitlines().index(text) + 1  # noqa: E731
+    line = lambda text: offset + EXPECT.splitlines().index(text) + 1
     assert found["final_state", EQUAL].bound == "done"
     assert found["final_state", EQUAL].location == f"{path}:{line('  final_state: done')}"
     assert found["safe_mode", EQUAL].figure == ("safety", "reason") and found["safe_mode", EQUAL].bound is None

@@ -136,7 +136,7 @@ def test_automatic_tensions_keep_every_contact_inside_its_cone(robot: RobotModel
     assert auto.plan.feasible and auto.plan.applied_fraction == 1.0
     for estimate in auto.contacts:
         assert estimate.normal_force >= AUTO_MIN_NORMAL - 1e-3 and estimate.in_friction_cone, estimate.name
-    friction_use = lambda command: sum(e.friction_ratio ** 2 * e.normal_force for e in command.contacts)  # noqa: E731
+    friction_use = lambda command: sum(e.friction_ratio ** 2 * e.normal_force for e in command.contacts)
     assert friction_use(auto) < friction_use(zero)
 
 
@@ -227,8 +227,8 @@ def test_an_entry_blend_is_applied_in_full_while_a_pulled_back_request_is_still_
 def test_the_wire_protocol_and_the_gui_name_the_gains_the_feedback_has() -> None:
     """Each layer keeps its own data per gain (wire limits, slider ranges) under the names of
     ``InternalForceGains``' fields."""
-    from wbosc.behaviors.runtime.commands import MAX_INTERNAL_FORCE_GAINS  # noqa: PLC0415
-    from wbosc.gui.panels import INTERNAL_GAIN_SLIDERS  # noqa: PLC0415
+    from wbosc.behaviors.runtime.commands import MAX_INTERNAL_FORCE_GAINS
+    from wbosc.gui.panels import INTERNAL_GAIN_SLIDERS
 
     assert INTERNAL_FORCE_GAIN_NAMES == ("kp", "ki", "limit")
     assert tuple(MAX_INTERNAL_FORCE_GAINS) == INTERNAL_FORCE_GAIN_NAMES

@@ -34,7 +34,7 @@ def test_an_exception_in_a_tick_trips_safe_mode_and_the_engine_serves_on(tmp_pat
         def broken(*_args: object) -> None:  # stands in for a bug in the tasks' evaluation
             raise RuntimeError("injected fault")
 
-        service.runner.primitive.evaluate = broken  # type: ignore[method-assign]  (what every tick calls)
+        service.runner.primitive.evaluate = broken  # what every tick calls
         tripped = probe.wait_telemetry(lambda m: m["safety"] is not None, 10.0)
         assert tripped["safety"]["reason"] == "internal error"
         assert "RuntimeError: injected fault" in tripped["safety"]["detail"]

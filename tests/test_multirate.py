@@ -20,7 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def test_a_servo_tick_at_the_model_tick_state_reproduces_its_torques() -> None:
     """Same state: the kept operators are the fresh ones, so the torques agree to round-off."""
-    from test_physics_standing import standing_primitive  # noqa: PLC0415 (a shared helper)
+    from test_physics_standing import standing_primitive
 
     loop = ServoLoop(simulated_plant(load_robot("g1")), model_rate=500.0)
     assert loop.controller.keep_model_operators  # a multi-rate loop keeps the model tick's operators

@@ -116,8 +116,8 @@ def test_each_command_does_what_its_acknowledgement_says(runner: BehaviorRunner)
 
 
 def test_the_gui_takes_labels_and_announcements_from_the_table() -> None:
-    from wbosc.gui.app import ANNOUNCED_OPS  # noqa: PLC0415
-    from wbosc.gui.panels import RUN_CONTROLS  # noqa: PLC0415
+    from wbosc.gui.app import ANNOUNCED_OPS
+    from wbosc.gui.panels import RUN_CONTROLS
 
     assert ANNOUNCED_OPS == ("reset", "record", "save_gains")
     assert RUN_CONTROLS == {"Pause": "pause", "Step": "step", "Resume": "resume", "Reset": "reset"}

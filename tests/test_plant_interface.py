@@ -40,7 +40,7 @@ def test_the_wrapper_refuses_what_the_interface_lacks() -> None:
     assert {"state", "step", "time", "timestep", "object_pose", "set_mocap_pose", "contact_wrenches",
             "fallen", "visual_meshes", "body_poses", "link_pose", "joint_names", "robot"} <= PLANT_MEMBERS
     with pytest.raises(AttributeError, match="not part of the Plant interface"):
-        plant.data  # noqa: B018
+        plant.data  # noqa: B018 (the attribute access is what raises)
     with pytest.raises(AttributeError):
         plant.link_body("pelvis")
 

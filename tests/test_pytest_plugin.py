@@ -60,12 +60,12 @@ def test_pytest_collects_and_reports_skills(tmp_path: Path) -> None:
     cases = {case.get("name"): case for case in ET.parse(junit).getroot().iter("testcase")}
     assert set(cases) == {"good", "good[seed=4]", "bad", "broken"}, cases
     assert cases["good"].find("failure") is None and cases["good[seed=4]"].find("failure") is None
-    bad = cases["bad"].find("failure").text  # type: ignore[union-attr]
+    bad = cases["bad"].find("failure").text
     assert f"{skills / 'bad.yaml'}:{BAD_LINE}: tasks.com.err_max <= 1e-09: measured " in bad, bad
     assert "over by" in bad and "1 of 2 expectations failed" in bad, bad
     folder = out / "skills" / "bad" / "nominal"
     assert f"run folder: {folder}" in bad
     assert {"metrics.json", "log.csv", "errors.png"} <= {p.name for p in folder.iterdir()}
-    broken = cases["broken"].find("failure").text  # type: ignore[union-attr]
+    broken = cases["broken"].find("failure").text
     assert f"{skills / 'broken.yaml'}:{BROKEN_LINE}:" in broken and "unknown state 'nowhere'" in broken, broken
     assert (out / "skills" / "good" / "case-1" / "case.json").is_file()  # the sweep case ran with its seed

@@ -154,7 +154,7 @@ def test_a_live_recording_is_finished_off_the_servo_thread_and_starts_are_rate_l
                                 lambda message_id, text: answers.append((message_id, text)))
     first = recordings.start()
     for _ in range(200):
-        recordings.active.record(runner.tick())  # type: ignore[union-attr]
+        recordings.active.record(runner.tick())
     began = time.perf_counter()
     assert recordings.stop(answer="off-1") == first
     assert time.perf_counter() - began < 0.05  # measured ~0.01 ms: the writer thread finishes the file

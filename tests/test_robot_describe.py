@@ -132,7 +132,7 @@ def test_validate_robot_prints_the_problems_and_fails(tmp_path: Path) -> None:
     ("left_knee_lnk", "left_knee_link"),  # no named frame is close: the link
 ])
 def test_did_you_mean_ranks_the_robots_named_frames_first(tmp_path: Path, written: str, suggested: str) -> None:
-    from wbosc.behaviors.format.loader import check_skill  # noqa: PLC0415 (the behaviors layer, for this test only)
+    from wbosc.behaviors.format.loader import check_skill
 
     skill = tmp_path / "wave.yaml"
     skill.write_text(f"""\

@@ -123,8 +123,8 @@ def test_auto_twice_is_an_error(tmp_path) -> None:
 
 
 def test_contact_force_holds_only_after_its_duration(tmp_path) -> None:
-    condition = ContactForce("left_hand_flat", 5.0, None, None, duration=0.05)  # type: ignore[arg-type]
-    context = ConditionContext(0.0, None, {}, {"left_hand_flat": 8.0}, set(), False)  # type: ignore[arg-type]
+    condition = ContactForce("left_hand_flat", 5.0, None, None, duration=0.05)
+    context = ConditionContext(0.0, None, {}, {"left_hand_flat": 8.0}, set(), False)
     held = []
     for tick in range(100):
         context.time_in_state = tick * 0.001

@@ -80,8 +80,8 @@ def test_a_task_built_from_its_spec_has_the_spec_s_gains(path: Path) -> None:
     """Entering a state builds a new task from its spec and sets no gains on it (only a kept task
     gets its gains set again): so the build must give every gain its policy has (GAINS) and the
     velocity cap as the spec says, for every task of every shipped skill and every task type in them."""
-    from wbosc.behaviors.runtime.state_runtime import spec_gains, state_task_specs  # noqa: PLC0415
-    from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415
+    from wbosc.behaviors.runtime.state_runtime import spec_gains, state_task_specs
+    from wbosc.primitives.registry import TASK_TYPES
 
     skill = load_skill(path)
     robot = skill.loaded_robot.robot_model()

@@ -42,11 +42,11 @@ def _error_coordinate(task: Task, robot: RobotModel) -> np.ndarray:
 
 
 def _distance(task: Task, robot: RobotModel) -> np.ndarray:
-    return task.current(robot)  # type: ignore[attr-defined]
+    return task.current(robot)
 
 
 def _gaze_axis(task: Task, robot: RobotModel) -> np.ndarray:
-    return robot.frame_placement(task.frame).rotation @ task.axis  # type: ignore[attr-defined]
+    return robot.frame_placement(task.frame).rotation @ task.axis
 
 
 def _gaze_turn(task: Task, robot: RobotModel, axis_rate: np.ndarray) -> np.ndarray:
@@ -57,11 +57,11 @@ def _gaze_turn(task: Task, robot: RobotModel, axis_rate: np.ndarray) -> np.ndarr
 
 def _along_axis(task: Task, robot: RobotModel) -> np.ndarray:
     """A force task's coordinate: its frame's position along the force's axis."""
-    return np.array([task.axis @ robot.frame_placement(task.frame).translation])  # type: ignore[attr-defined]
+    return np.array([task.axis @ robot.frame_placement(task.frame).translation])
 
 
 def _minus_hand_distance(task: Task, robot: RobotModel) -> np.ndarray:
-    return np.array([-hand_pair_state(robot, task.right, task.left).length])  # type: ignore[attr-defined]
+    return np.array([-hand_pair_state(robot, task.right, task.left).length])
 
 
 def _near_limits(robot: RobotModel, q: np.ndarray, v: np.ndarray, task: Task) -> None:
@@ -74,7 +74,7 @@ def _near_limits(robot: RobotModel, q: np.ndarray, v: np.ndarray, task: Task) ->
 
 def _obstacle_near_the_hand(robot: RobotModel, q: np.ndarray, v: np.ndarray, task: Task) -> None:
     robot.update(q, v)
-    task.set_obstacle(robot.frame_placement("right_hand").translation + [0.1, -0.05, 0.02], 0.05)  # type: ignore[attr-defined]
+    task.set_obstacle(robot.frame_placement("right_hand").translation + [0.1, -0.05, 0.02], 0.05)
 
 
 @dataclass

@@ -19,6 +19,7 @@ from wbosc.behaviors.format.goal_kind import either
 from wbosc.behaviors.format.registry import CONDITIONS, GOAL_KINDS, keyed_goal_kinds
 from wbosc.behaviors.format.schema_refs import described, ref
 from wbosc.behaviors.format.sweeps import SWEEP_SCHEMA
+from wbosc.controller.robot_description import available_robots
 from wbosc.controller.scene import MOBILITIES, SHAPES, SceneObject
 
 JSON_SCHEMA_DIALECT = "http://json-schema.org/draft-07/schema#"
@@ -500,7 +501,6 @@ def _default_limits_schema(types: Mapping[str, dict], common: dict) -> dict:
 
 def _robot_names() -> list[str]:
     try:
-        from wbosc.controller.robot_description import available_robots  # noqa: PLC0415
         return available_robots()
     except Exception:  # pragma: no cover - a broken install must not break the schema
         return []

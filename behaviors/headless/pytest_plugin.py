@@ -66,8 +66,8 @@ class SkillFile(pytest.File):
 
     def collect(self):
         from wbosc.behaviors.format.loader import SkillError, load_skill  # noqa: PLC0415 (pytest starts light)
-        from wbosc.behaviors.format.sweep_file import is_sweep_file, load_sweep_target  # noqa: PLC0415
-        from wbosc.behaviors.format.sweeps import case_label  # noqa: PLC0415
+        from wbosc.behaviors.format.sweep_file import is_sweep_file, load_sweep_target  # noqa: PLC0415 (as above)
+        from wbosc.behaviors.format.sweeps import case_label  # noqa: PLC0415 (as above)
 
         try:
             if is_sweep_file(self.path.read_text(encoding="utf-8")):
@@ -125,7 +125,7 @@ class SkillItem(pytest.Item):
         return root / folder
 
     def runtest(self) -> None:
-        from wbosc.behaviors.headless.case import run_case  # noqa: PLC0415
+        from wbosc.behaviors.headless.case import run_case  # noqa: PLC0415 (the engine loads only when a case runs)
 
         out = self._out()
         duration = self.config.getoption("wbosc_duration") or self.duration

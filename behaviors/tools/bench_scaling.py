@@ -22,6 +22,7 @@ contact rows (µs per 6D contact).
 
 from __future__ import annotations
 
+import json
 import time
 from typing import Any
 
@@ -131,8 +132,6 @@ def format_table(result: dict) -> str:
 
 
 def main(as_json: bool = False, ticks: int = 1000) -> int:
-    import json  # noqa: PLC0415
-
     start = time.perf_counter()
     result = run_scaling(ticks)
     result["wall_s"] = time.perf_counter() - start

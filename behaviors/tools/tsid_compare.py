@@ -64,9 +64,9 @@ WEIGHTS = {"com": 1000.0, "pelvis": 100.0, "hand": 10.0, "gaze": 1.0, "posture":
 def tsid_ticker(spec: dict) -> tuple[Callable[[], tuple[float, float]], float]:
     """The TSID side's tick (it returns its time in µs and the CoM error after the step) and the
     time step; built from ``spec`` (``tsid_spec``)."""
-    import numpy as np  # noqa: PLC0415 (this side runs in TSID's environment)
-    import pinocchio as pin  # noqa: PLC0415
-    from tsid import tsid_pywrap as tsid  # noqa: PLC0415 (the 1.7.1 wheel's module path)
+    import numpy as np
+    import pinocchio as pin
+    from tsid import tsid_pywrap as tsid
 
     model = pin.buildModelFromUrdf(spec["urdf"], pin.JointModelFreeFlyer())
     model.armature[6:] = spec["armature"]
@@ -81,7 +81,7 @@ def tsid_ticker(spec: dict) -> tuple[Callable[[], tuple[float, float]], float]:
     v = np.zeros(robot.nv)
     simulation = spec.get("mujoco")
     if simulation is not None:
-        import mujoco  # noqa: PLC0415
+        import mujoco
 
         if list(model.names)[2:] != simulation["joint_names"]:
             raise RuntimeError("TSID's joint order differs from the plant's")
@@ -218,7 +218,7 @@ def serve_batches(tick: Callable[[], tuple[float, float]], dt: float) -> None:
     that many and print their median (µs) as JSON; at the end of stdin print the whole run's tick
     median, p99 (as ``wbosc bench`` computes them) and the largest CoM error after 0.5 s. NumPy and
     the standard library only: both sides run it."""
-    import numpy as np  # noqa: PLC0415 (this module's imports must load in TSID's environment too)
+    import numpy as np
 
     print("ready", flush=True)
     times: list[float] = []
@@ -240,12 +240,12 @@ def serve_batches(tick: Callable[[], tuple[float, float]], dt: float) -> None:
 def tsid_spec(duration: float, simulation_file: str | None) -> dict:
     """What the TSID side needs to build the same robot and task set, from wbosc's description;
     with ``simulation_file``, the plant is saved there for the TSID side to step."""
-    import numpy as np  # noqa: PLC0415 (keeps the TSID side free of wbosc's imports)
+    import numpy as np
 
-    from wbosc.behaviors.tools import bench  # noqa: PLC0415
-    from wbosc.controller.plant import simulated_plant  # noqa: PLC0415
-    from wbosc.controller.robot_description import load_robot  # noqa: PLC0415
-    from wbosc.controller.robot_model import RobotModel  # noqa: PLC0415
+    from wbosc.behaviors.tools import bench
+    from wbosc.controller.plant import simulated_plant
+    from wbosc.controller.robot_description import load_robot
+    from wbosc.controller.robot_model import RobotModel
 
     description = load_robot("g1")
     plant = simulated_plant(description)
@@ -277,7 +277,7 @@ def wbosc_ticker() -> tuple[Callable[[], tuple[float, float]], float]:
     """The wbosc side's tick, ``wbosc bench``'s: goals sampled, then one servo tick (timed state
     read to torques) and a MuJoCo step; returns its time and the CoM error."""
 
-    from wbosc.behaviors.tools import bench  # noqa: PLC0415
+    from wbosc.behaviors.tools import bench
 
     scenario = bench.build_scenario()
     loop, com = scenario.loop, scenario.com
@@ -352,7 +352,7 @@ def compare(tsid_python: str, duration: float, batch: int, tsid_physics: bool = 
                 batches[side].append(workers[side].run(count))
         summaries = {side: worker.finish() for side, worker in workers.items()}
     # what the machine alone does to work as long as wbosc's median tick, timed after both sides
-    from wbosc.behaviors.tools.fixed_work import fixed_work_summary  # noqa: PLC0415 (imports must load in TSID's environment)
+    from wbosc.behaviors.tools.fixed_work import fixed_work_summary
 
     fixed = fixed_work_summary(summaries["wbosc"]["tick_us_median"], FIXED_WORK_SAMPLES)
     ratios = [w / t for w, t in zip(batches["wbosc"], batches["tsid"])]

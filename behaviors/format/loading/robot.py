@@ -10,6 +10,7 @@ from wbosc.behaviors.format.loading.context import BAD, Context
 from wbosc.behaviors.format.loading.nodes import string
 from wbosc.behaviors.format.robot_names import robot_names
 from wbosc.controller.problems import unknown_name_hint
+from wbosc.controller.robot_description import RobotDescriptionError, available_robots
 from wbosc.controller.yaml_source import YNode, YSeq
 
 #: Config keys whose values are names of robot / scene things, by convention. A task type can also
@@ -34,7 +35,6 @@ def load_robot(ctx: Context, node: YNode | None) -> str:
         return ""
     assert node is not None  # the name was read from it
     name = robot_reference(name, ctx.file)
-    from wbosc.controller.robot_description import RobotDescriptionError, available_robots  # noqa: PLC0415
     try:
         ctx.robot = robot_names(name)
     except RobotDescriptionError as exc:

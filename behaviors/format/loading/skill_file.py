@@ -39,7 +39,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     try:
         ctx.types = fmt.task_type_schemas(registry)
         if registry is None:
-            from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415
+            from wbosc.primitives.registry import TASK_TYPES  # noqa: PLC0415 (imports every task type: only when no registry was given)
             ctx.registry = TASK_TYPES
         else:
             ctx.registry = registry

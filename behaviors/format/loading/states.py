@@ -30,7 +30,7 @@ def state(ctx: Context, merged: Merged, state_names: list[str], terminal: frozen
     name = merged.name
     where = f"state '{name}'"
     items = _items_to_use(ctx, merged, name in terminal, where)
-    get = lambda key: items[key][1] if key in items else None  # noqa: E731
+    get = lambda key: items[key][1] if key in items else None  # noqa: E731 (a one-line accessor of items)
 
     contacts: list[str] = []
     supports: dict[str, ContactSupportDecl] = {}

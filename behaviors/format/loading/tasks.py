@@ -24,7 +24,7 @@ from wbosc.primitives.policies import critical_damping
 
 def task(ctx: Context, draft: Draft, priority: int, where: str, posture: bool = False) -> TaskSpec | None:
     items = draft.items
-    node_of = lambda key: items[key][1] if key in items else None  # noqa: E731
+    node_of = lambda key: items[key][1] if key in items else None  # noqa: E731 (a one-line accessor of items)
     task_map = YMap(draft.span, items)
     name = string(ctx, node_of("name"), f"{where}: task name")
     if "name" not in items:
