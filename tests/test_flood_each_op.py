@@ -32,6 +32,9 @@ GROWTH_BOUND_MB_PER_MIN = 5.0
 #: Bytes the engine may write into its output folder in all the floods: a flood of record on/off
 #: once made 4,261 recordings (2.9 GB) in 30 s; now at most MAX_RECORDINGS of ~0.7 MB each.
 DISK_BOUND = 150e6
+#: The longest servo-loop iteration allowed over all the floods (ms): record off waiting for its
+#: file took 400 ms before, a kernel loaded mid-run 110-160 ms; measured here 8-23 ms.
+WORST_TICK_MS = 100.0
 LONG = "x" * 180  # a name near MAX_NAME_LENGTH: what a leak of names would keep
 
 
@@ -147,6 +150,8 @@ def test_a_flood_of_each_op_keeps_memory_bounded(engine, channel: str) -> None:
           f"steady growth {growth:.2f} MB/min, rejected {after['rejected'] - before['rejected']}, "
           f"dropped {after['dropped'] - before['dropped']}, worst tick {after['worst_tick_ms']} ms")
     assert after["safety"] is None, after["safety"]
+    # the servo loop kept its pace: no iteration since the engine started took WORST_TICK_MS
+    assert after["worst_tick_ms"] < WORST_TICK_MS, (channel, after["late"])
     written = sum(path.stat().st_size for path in out.rglob("*") if path.is_file())
     assert written < DISK_BOUND, f"{channel}: the engine wrote {written / 1e6:.0f} MB into its output folder"
     assert growth < GROWTH_BOUND_MB_PER_MIN, f"{channel}: RSS grew {growth:.2f} MB/min in the flood's steady part"

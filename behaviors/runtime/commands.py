@@ -161,7 +161,8 @@ class OperatorCommand:
     must be given. ``apply`` None: the live service serves it (``save_gains``, ``step``,
     ``record``: they touch the engine's loop or files, not the runner). ``label``: the
     text of its GUI button, for a command the GUI sends as a button; ``announce``: the GUI notifies
-    its acknowledgement (others show in the panels)."""
+    its acknowledgement (others show in the panels); ``enters_state``: it enters a state (builds
+    its tasks, a few ms): the live service applies at most one such command per servo tick."""
 
     name: str
     summary: str
@@ -170,6 +171,7 @@ class OperatorCommand:
     one_of: bool = False
     label: str | None = None
     announce: bool = False
+    enters_state: bool = False
 
 
 def parse_arguments(command: OperatorCommand, message: Mapping[str, Any]) -> dict[str, Any]:
@@ -274,17 +276,17 @@ COMMANDS: dict[str, OperatorCommand] = {command.name: command for command in (
                           for key, high in MAX_INTERNAL_FORCE_GAINS.items()),
                     _set_internal_force_gains, one_of=True),
     OperatorCommand("force_transition", "enter a state now", (Argument("to", "name"),), _force_transition,
-                    label="Force transition"),
+                    label="Force transition", enters_state=True),
     OperatorCommand("step_by_step", "wait for confirmation of 'confirm' transitions, or not",
                     (Argument("on", "flag"),), _step_by_step),
     OperatorCommand("event", "post an event for 'event' conditions (until the state changes)",
                     (Argument("name", "name"),), _event),
     OperatorCommand("confirm", "take the transition waiting for confirmation", apply=_confirm,
-                    label="Confirm pending"),
+                    label="Confirm pending", enters_state=True),
     OperatorCommand("pause", "freeze the simulation", apply=_done("pause"), label="Pause"),
     OperatorCommand("resume", "go on after a pause", apply=_done("resume"), label="Resume"),
     OperatorCommand("reset", "start the skill again, robot at home, out of safe mode", apply=_done("reset"),
-                    label="Reset", announce=True),
+                    label="Reset", announce=True, enters_state=True),
     OperatorCommand("step", "run one tick of a paused run", label="Step"),
     OperatorCommand("record", "start (on) or finish (off) a recording of the live run", (Argument("on", "flag"),),
                     announce=True),
