@@ -199,7 +199,6 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_headless_skill(args: argparse.Namespace) -> int:
     """A headless run (the live run with its GUI is added by :mod:`wbosc.gui.cli`); exit code."""
-
     from wbosc.behaviors.headless.run import DEFAULT_DURATION, HeadlessOptions, run_headless
 
     return run_headless(HeadlessOptions(
@@ -260,7 +259,6 @@ def run_bench(args: argparse.Namespace) -> int:
 
         return skills_main(args.skills, args.duration, args.json)
     if args.recording:
-
         from wbosc.behaviors.tools.recording_bench import main as recording_main
 
         return recording_main(args.recording, args.duration, args.minutes, Path(args.out) if args.out else None,
@@ -301,7 +299,6 @@ def _experiments_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _experiments(args: argparse.Namespace) -> int:
-
     from wbosc.behaviors.tools.experiments.command import main as experiments_main
 
     return experiments_main(args.only, Path(args.out) if args.out else None, args.json, args.quiet)

@@ -26,16 +26,13 @@ def bound_rows(levels: list[TaskLevel]) -> int:
 
 def enforced_levels(levels: list[TaskLevel], selected: list[np.ndarray | None]) -> list[TaskLevel]:
     """The levels to solve: ordinary ones whole, one-sided ones reduced to their enforced rows
-    (left out when none is). A partial level is named after its rows, so operator caches keyed
-    by level names tell row sets apart."""
+    (left out when none is, ``TaskLevel.rows``)."""
     active = []
     for level, rows in zip(levels, selected):
         if rows is None or (rows.size and rows.all()):
             active.append(level)
         elif rows.any():
-            active.append(TaskLevel(level.jacobian[rows], level.drift[rows], level.reference[rows],
-                                    level.force_control, f"{level.name}{np.flatnonzero(rows).tolist()}",
-                                    one_sided=True))
+            active.append(level.rows(rows))
     return active
 
 

@@ -82,6 +82,12 @@ class TaskLevel:
     #: are): each one's ẍ_free, what the row would do released
     free_acceleration: np.ndarray | None = None
 
+    def rows(self, mask: np.ndarray) -> TaskLevel:
+        """The level reduced to the rows of ``mask`` (its enforced one-sided rows, the rows above a
+        blending weight), named after them: operator caches keyed by level names tell row sets apart."""
+        return TaskLevel(self.jacobian[mask], self.drift[mask], self.reference[mask], self.force_control,
+                         f"{self.name}{np.flatnonzero(mask).tolist()}", one_sided=self.one_sided)
+
 
 @dataclass(slots=True)
 class LevelResult:

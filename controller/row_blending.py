@@ -21,8 +21,8 @@ def blend_weights(levels: list[TaskLevel]) -> list[float]:
 
 
 def rows_above(level: TaskLevel, weight: float) -> TaskLevel | None:
-    """The level with only its rows fully active or blended above ``weight``, None if none is; a
-    partial level is named after its rows (operator caches are keyed by level names)."""
+    """The level with only its rows fully active or blended above ``weight`` (``TaskLevel.rows``),
+    None if none is."""
     if level.activation is None:
         return level
     rows = (level.activation == 1.0) | (level.activation > weight)
@@ -30,8 +30,7 @@ def rows_above(level: TaskLevel, weight: float) -> TaskLevel | None:
         return level
     if not rows.any():
         return None
-    return TaskLevel(level.jacobian[rows], level.drift[rows], level.reference[rows], level.force_control,
-                     f"{level.name}{np.flatnonzero(rows).tolist()}")
+    return level.rows(rows)
 
 
 def blend_references(levels: list[TaskLevel], weight: float, acceleration: np.ndarray) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,6 +26,16 @@ from wbosc.primitives.task import Task, WorldView
 from wbosc.primitives.task_table import TaskTable
 from wbosc.primitives.tasks.posture_task import PostureTask
 
+
+class KeptStack(NamedTuple):
+    """What an ``ActionPrimitive`` keeps stacked between ticks (``_build_stack``)."""
+
+    nv: int
+    stack: LevelStack | None  # the levels whose rows are fixed (None: no stack, every tick stacks)
+    table: TaskTable | None  # their standard tasks, evaluated in one compiled call
+    blocks: list[tuple[Task, np.ndarray, np.ndarray, np.ndarray]]  # the others: (task, J, J̇v, a_ref) views
+    varying: list[Task]  # the tasks whose rows vary, in levels of their own left out of the stack
+    levels: list[int]  # the indices of the stacked levels (``active_levels`` when none of those has rows)
 
 @dataclass(frozen=True)
 class ContactSupportSpec:
@@ -61,9 +72,8 @@ class ActionPrimitive:
     sensing_tasks: list[Task] = field(default_factory=list, init=False)
     contact_supports: list[ContactSupport | None] = field(default_factory=list, init=False)  # set by sense
     sensed_wrenches: np.ndarray | None = field(default=None, init=False)  # (k, 6), set by sense
-    #: (nv, stack, table, blocks) once evaluated: the levels' rows kept stacked (None when some
-    #: task's rows vary), the table of its standard tasks and the other tasks' blocks (``_build_stack``)
-    _stack: tuple | None = field(default=None, init=False, repr=False)
+    #: the rows kept stacked between ticks, once evaluated (``_build_stack``)
+    _stack: KeptStack | None = field(default=None, init=False, repr=False)
     _by_name: dict[str, Task] = field(default_factory=dict, init=False, repr=False)
     _unit_kappas: dict[str, float] = field(default_factory=dict, init=False, repr=False)
     _level_names: list[list[str]] = field(default_factory=list, init=False, repr=False)
@@ -118,36 +128,34 @@ class ActionPrimitive:
         (``evaluate_levels``). Tasks sharing a level agree on force or motion
         control and on being one-sided (checked at construction, :func:`level_conflict`).
         """
-        if self._stack is None or self._stack[0] != robot.nv:
+        if self._stack is None or self._stack.nv != robot.nv:
             self._stack = self._build_stack(robot)
-        _, stack, table, blocks, varying, kept_levels = self._stack
-        if stack is None:
+        kept = self._stack
+        if kept.stack is None:
             return self.evaluate_levels(robot)
-        if varying:
-            evaluated = {id(task): task.evaluate(robot) for task in varying}
+        if kept.varying:
+            evaluated = {id(task): task.evaluate(robot) for task in kept.varying}
             if any([level.jacobian.shape[0] for level in evaluated.values()]):
                 return self.evaluate_levels(robot, evaluated)
-        self.active_levels = kept_levels
-        if table is not None:
-            table.evaluate(robot)
-        for task, jacobian, drift, reference in blocks:
+        self.active_levels = kept.levels
+        if kept.table is not None:
+            kept.table.evaluate(robot)
+        for task, jacobian, drift, reference in kept.blocks:
             task.evaluate_into(robot, jacobian, drift, reference)
-        return stack, (stack.arrays.posture_reference if self.posture is not None else None)
+        return kept.stack, (kept.stack.arrays.posture_reference if self.posture is not None else None)
 
-    def _build_stack(self, robot: RobotModel) -> tuple:
-        """(nv, the ``LevelStack`` of the levels whose rows are fixed, the ``TaskTable`` of its
-        standard tasks (or None), the other tasks' (task, Jacobian, drift, reference) blocks, the
-        tasks whose rows vary, the indices of the stacked levels).
+    def _build_stack(self, robot: RobotModel) -> KeptStack:
+        """The rows kept stacked between ticks (``KeptStack``).
 
         A level of tasks whose rows vary (a joint-limit task, a repulsion field) is left
         out of the stack: on a tick where all of them have no rows (most ticks) the stack is the
         whole problem; otherwise ``evaluate`` stacks that tick's levels. Without a level of fixed
-        rows, or with a level mixing both kinds, there is no stack (nv, None, None, [], [], [])."""
+        rows, or with a level mixing both kinds, there is no stack (``stack`` None)."""
         nv = robot.nv
         varying_levels = [all(task.ROWS_VARY for task in level) for level in self.levels]
         kept = [level for level, varies in zip(self.levels, varying_levels) if not varies]
         if not all(self.levels) or not kept or any(task.ROWS_VARY for level in kept for task in level):
-            return nv, None, None, [], [], []
+            return KeptStack(nv, None, None, [], [], [])
         varying = [task for level, varies in zip(self.levels, varying_levels) if varies for task in level]
         shapes = [("+".join(task.name for task in level), sum(task.dim for task in level), level[0].FORCE_CONTROL)
                   for level in kept]
@@ -172,9 +180,8 @@ class ActionPrimitive:
             else:
                 blocks.append((posture, np.zeros((posture.dim, nv)), np.zeros(posture.dim),
                                stack.arrays.posture_reference))
-        kept_levels = [index for index, varies in enumerate(varying_levels) if not varies]
-        self.active_levels = kept_levels
-        return nv, stack, (TaskTable(placed, robot, stack.work) if placed else None), blocks, varying, kept_levels
+        return KeptStack(nv, stack, TaskTable(placed, robot, stack.work) if placed else None, blocks, varying,
+                         [index for index, varies in enumerate(varying_levels) if not varies])
 
     def evaluate_levels(self, robot: RobotModel, evaluated: dict[int, TaskLevel] | None = None
                         ) -> tuple[list[TaskLevel], np.ndarray | None]:

@@ -81,25 +81,35 @@ def test_a_bad_entry_is_reported_at_its_line(tmp_path, header: str, message: str
         load_skill(tmp_path / "s.yaml", text=skill_text(header))
 
 
-def run(tmp_path, header: str) -> dict:
+def run(tmp_path, header: str) -> tuple[dict, float]:
+    """The run's metrics and the right elbow's clearance from its upper stop at the least while in
+    ``stand`` (rad, as sensed on the plant)."""
     tmp_path.mkdir()
     path = tmp_path / "skill.yaml"
     path.write_text(skill_text(header))
     options = HeadlessOptions(path, duration=2.5, out=tmp_path / "out", quiet=True, record=False, plots=False)
-    return run_skill(load_skill(path), options).metrics
+    clearances: list[float] = []
+
+    def elbow(runner) -> None:
+        if runner.current_state == "stand":
+            robot, joint = runner.robot, runner.robot.joint_index("right_elbow_joint")
+            clearances.append(float(robot.upper_limits[joint] - robot.joint_positions[joint]))
+    return run_skill(load_skill(path), options, probe=elbow).metrics, min(clearances)
 
 
 def test_a_joint_driven_past_its_stop_is_held_off_it_and_its_task_reported_blocked(tmp_path) -> None:
     """The elbow asked for 2.6 rad (its stop is at 2.09): without the limits it sits at the stop;
-    with them it is locked 0.05 rad before it and the posture task driving it is blocked by it."""
-    free = run(tmp_path / "free", "")
-    held = run(tmp_path / "held", "joint_limits: true\n")
+    with them it is locked about 0.05 rad before it and the posture task driving it is blocked by it."""
+    free, free_clearance = run(tmp_path / "free", "")
+    held, held_clearance = run(tmp_path / "held", "joint_limits: true\n")
     assert any(hit["joint"] == "right_elbow_joint" for hit in free["joint_limit_hits"])
     assert not held["joint_limit_hits"] and held["completed"] and not held["fell"]
     blocked = [episode for episode in held["blocked"] if episode["task"] == "elbow"]
     assert blocked and blocked[0]["joints"] == ["right_elbow_joint"]
-    stand = held["tasks_in_state"]["stand"]
-    assert np.isfinite(stand["joint_limits"]["err_max"])
+    print(f"right elbow from its stop at the least: {free_clearance:.4f} rad free, {held_clearance:.4f} held")
+    # measured -0.013 (the stop is soft) and 0.062 (locked just ahead of its 0.05 rad zone)
+    assert free_clearance < 0.01 and 0.04 < held_clearance < 0.08
+    assert "joint_limits" in held["tasks_in_state"]["stand"]  # reported as any other task
 
 
 def test_saving_gains_skips_the_skill_wide_limits_and_keeps_the_others(tmp_path) -> None:

@@ -39,7 +39,9 @@ class LiveRecordings:
         self.runner, self.skill_path, self.out, self.every = runner, skill_path, out, every
         self.active: RunRecorder | None = None
         self._answer = answer
-        self._finishing: list[tuple[RunRecorder, str | None]] = []  # stopped, still written; the id to answer
+        #: the recording stopped and still being written (at most one: ``start`` waits for it) and the
+        #: id of the command to answer when it is
+        self._finishing: tuple[RunRecorder, str | None] | None = None
         self._started = 0
         self._last_start = -math.inf
         self._scene = scene_bytes(runner)  # encoded once here: in a writer thread it would stall the servo loop
@@ -55,8 +57,8 @@ class LiveRecordings:
         if self.active is not None:
             return self.active.path
         self.answer_finished()
-        if self._finishing:
-            raise ValueError(f"the last recording ({self._finishing[0][0].path.name}) is still being written; "
+        if self._finishing is not None:
+            raise ValueError(f"the last recording ({self._finishing[0].path.name}) is still being written; "
                              "try again in a moment")
         if self._started >= MAX_RECORDINGS:
             raise ValueError(f"this run has made {MAX_RECORDINGS} recordings, the most one run makes: restart the "
@@ -81,26 +83,27 @@ class LiveRecordings:
         if recording is None:
             return None
         recording.close(wait=False)
-        self._finishing.append((recording, answer))
+        self._finishing = (recording, answer)  # none was: this one was started only once it was written
         return recording.path
 
     def answer_finished(self) -> None:
-        """Acknowledge the stops whose files are now written (cheap: called every servo iteration
-        while some file is being finished)."""
-        for entry in [entry for entry in self._finishing if entry[0].writer.finished()]:
-            self._finishing.remove(entry)
-            if entry[1] is not None:
-                self._answer(entry[1], f"recording finished: {entry[0].path}")
+        """Acknowledge the stop whose file is now written, if any (cheap: called every servo
+        iteration while a file is being finished)."""
+        if self._finishing is None or not self._finishing[0].writer.finished():
+            return
+        (recording, message_id), self._finishing = self._finishing, None
+        if message_id is not None:
+            self._answer(message_id, f"recording finished: {recording.path}")
 
     @property
     def finishing(self) -> bool:
-        return bool(self._finishing)
+        return self._finishing is not None
 
     def close(self) -> None:
-        """Stop and wait for every file to be written (the engine is closing)."""
+        """Stop and wait for the file to be written (the engine is closing)."""
         self.stop()
-        for recording, _ in self._finishing:
-            recording.writer.join()
+        if self._finishing is not None:
+            self._finishing[0].writer.join()
         self.answer_finished()
 
     def event(self, kind: str, **fields: object) -> None:

@@ -201,9 +201,6 @@ class LiveService:
         """Ask :meth:`run` to return after the current tick (any thread, signal handlers)."""
         self._stop.set()
 
-    def _record_event(self, kind: str, **fields: object) -> None:
-        self.recordings.event(kind, **fields)
-
     # -- servo thread ---------------------------------------------------------------------------
     def run(self, until: float | None = None, on_tick: Callable[[BehaviorRunner], None] | None = None) -> None:
         """Tick in real time until :meth:`stop` (or simulated time ``until``); ``on_tick`` is called
@@ -228,8 +225,8 @@ class LiveService:
                 result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]  # skills to apply come only from a watcher
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
-                self._record_event("reload", ok=result.ok, message=result.message,
-                                   skill=skill_file_text(self.path) if result.ok else None)
+                self.recordings.event("reload", ok=result.ok, message=result.message,
+                                      skill=skill_file_text(self.path) if result.ok else None)
                 self._report_reload(result)
             stepping, self._step_requested = self._step_requested and runner.paused, False
             paused = runner.paused and not stepping
@@ -289,10 +286,10 @@ class LiveService:
                 reason = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             else:
                 reason = f"internal error ({type(exc).__name__}: {exc})"
-            self._record_event(incoming.channel, **what, outcome="rejected", message=str(reason))
+            self.recordings.event(incoming.channel, **what, outcome="rejected", message=str(reason))
             self._send_event("rejected", message.id, f"rejected {incoming.channel}: {reason}")
             return
-        self._record_event(incoming.channel, **what, outcome="ack", message=text)
+        self.recordings.event(incoming.channel, **what, outcome="ack", message=text)
         if text is not None:
             self._send_event("ack", message.id, text)
 
