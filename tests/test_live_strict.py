@@ -144,16 +144,16 @@ def test_a_goal_judged_in_a_state_the_engine_has_left_is_refused_not_applied(tmp
     assert service.rejected == 1 and hand_goal_after_ticks() == pytest.approx(near, abs=1e-4)
 
 
-def test_one_command_entering_a_state_per_servo_tick(tmp_path):
-    """Entering a state builds its tasks (~3 ms): a second force_transition, confirm or reset in the
-    same servo tick is refused (a flood of them stretched a tick to 23 ms); the first is applied."""
-    service = LiveService(write_demo_skill(tmp_path), listen=[endpoint(free_port())])
-    for message_id, to in (("first", "reach"), ("second", "stand")):
-        service.inbox.parse_one("cmd", protocol.encode({"id": message_id, "op": "force_transition", "to": to}))
-    first, second = service.inbox.take()
-    service._handle(first)
-    service._handle(second)
-    assert service.runner.current_state == "reach" and service.rejected == 1
+def test_one_command_entering_a_state_per_servo_tick():
+    """Entering a state builds its tasks (~3 ms; a flood of them stretched a tick to 23 ms): the
+    inbox hands out at most one force_transition, confirm or reset a tick; the next, and what came
+    after it, wait for the next tick, in order."""
+    inbox = Inbox(lambda channel, message_id, reason: None)
+    for message_id, op, fields in (("a", "force_transition", {"to": "reach"}), ("b", "ping", {}),
+                                   ("c", "reset", {}), ("d", "ping", {}), ("e", "confirm", {})):
+        inbox.parse_one("cmd", protocol.encode({"id": message_id, "op": op, **fields}))
+    ticks = [[incoming.message.id for incoming in inbox.take()] for _ in range(4)]
+    assert ticks == [["a", "b"], ["c", "d"], ["e"], []]
 
 
 def test_a_live_goal_change_reaches_the_task_as_a_ramp(engine):

@@ -19,8 +19,9 @@
    :mod:`~wbosc.behaviors.live.goal_precheck`, whose IK no tick may spend); one it judged carries
    the state it was judged in (:class:`Verdict`), so the servo thread can refuse it if the state
    changed before it was applied.
-3. *the servo thread*: :meth:`Inbox.take` hands out at most ``budget`` validated messages per tick;
-   the rest wait for the next ticks, so no burst of clients can stretch a tick.
+3. *the servo thread*: :meth:`Inbox.take` hands out at most ``budget`` validated messages per tick,
+   and at most one that enters a state; the rest wait for the next ticks, so no burst of clients
+   can stretch a tick.
 
 Nothing here blocks a zenoh thread or the servo thread.
 """
@@ -35,6 +36,7 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 from wbosc.behaviors.live import protocol
+from wbosc.behaviors.runtime.commands import COMMANDS
 
 #: Samples zenoh keeps per channel for the parser.
 RING_CAPACITY = 256
@@ -214,9 +216,18 @@ class Inbox:
 
     # -- the servo thread ---------------------------------------------------------------------
     def take(self, budget: int = TICK_BUDGET) -> list[Incoming]:
-        """At most ``budget`` validated messages, oldest first (an empty list costs no exception)."""
+        """At most ``budget`` validated messages, oldest first, of which at most one command that
+        enters a state (``OperatorCommand.enters_state``: a few ms each, so a burst of them would
+        stretch the tick; the next one waits for the next tick, and so do those after it, in
+        order). An empty list costs no exception."""
         ready = self._ready
         taken: list[Incoming] = []
+        entering = False
         while ready and len(taken) < budget:
+            message = ready[0].message
+            if isinstance(message, protocol.Command) and COMMANDS[message.op].enters_state:
+                if entering:
+                    break
+                entering = True
             taken.append(ready.popleft())
         return taken

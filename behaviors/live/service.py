@@ -145,7 +145,6 @@ class LiveService:
         self.recordings = LiveRecordings(self.runner, self.path, self.out, record_every,
                                          lambda message_id, text: self._send_event("ack", message_id, text))
         self._step_requested = False  # the step command: one tick of the paused run, next loop
-        self._entered_state = False  # a command of this servo tick entered a state
         self.runner.pause_at_breakpoints = True
         if record:
             self.recordings.start()
@@ -215,7 +214,6 @@ class LiveService:
         while not self._stop.is_set():
             began = time.perf_counter()
             inputs = self.inbox.take()
-            self._entered_state = False  # at most one command entering a state per tick (_apply)
             for incoming in inputs:
                 self._handle(incoming)
             if self.recordings.finishing:
@@ -302,11 +300,6 @@ class LiveService:
         back)."""
         runner = self.runner
         entry = TELEOP if isinstance(message, protocol.Teleop) else COMMANDS[message.op]
-        if entry.enters_state:
-            if self._entered_state:
-                raise ValueError(f"{entry.name}: a state was already entered in this servo tick (a flood of them "
-                                 "would stretch it: ~3 ms each); send it again")
-            self._entered_state = True
         if entry.name == "reset" and self.recordings.active is not None:
             path = self.recordings.stop()
             runner.reset()

@@ -162,7 +162,7 @@ class OperatorCommand:
     ``record``: they touch the engine's loop or files, not the runner). ``label``: the
     text of its GUI button, for a command the GUI sends as a button; ``announce``: the GUI notifies
     its acknowledgement (others show in the panels); ``enters_state``: it enters a state (builds
-    its tasks, a few ms): the live service applies at most one such command per servo tick."""
+    its tasks, a few ms): the live engine's inbox hands out at most one such command per servo tick."""
 
     name: str
     summary: str
