@@ -80,9 +80,12 @@ def engine(tmp_path_factory):
     client = zenoh.open(make_config([endpoint(0)], [endpoint(port)]))
     keys = protocol.Keys(session)
     # a first flood fills what is bounded, once: zenoh's and the allocator's buffers (~20 MB), the
-    # inbox's memory of recent ids (MAX_RECENT_IDS per channel, ~3 MB each): not a leak
+    # inbox's memory of recent ids (MAX_RECENT_IDS per channel, ~3 MB each), the transition log
+    # (its newest 10,000 entries, ~1.6 MB: one forced transition a tick fills it in 10 s): not a leak
     pings, steps = _command_sender(client, keys, "ping"), _teleop_sender(client, keys)
-    _flood(lambda fields: (pings({}), steps(fields)), _teleops(), process.popen.pid, WARM_UP_SECONDS)
+    transitions = _command_sender(client, keys, "force_transition")
+    _flood(lambda fields: (pings({}), steps(fields), transitions({"to": "stand"})), _teleops(), process.popen.pid,
+           WARM_UP_SECONDS)
     yield process, probe, client, keys, folder / "out"
     client.close()
     probe.close()
