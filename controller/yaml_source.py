@@ -244,6 +244,35 @@ def _short_tag(tag: str) -> str:
 
 
 # -- entry point --------------------------------------------------------------------------------
+def read_text(path: str | Path, problems: Problems) -> str | None:
+    """The text of the file ``path``, or None with an error added to ``problems`` when it cannot be
+    read, is larger than :data:`MAX_FILE_BYTES` or is not UTF-8."""
+    file = str(path)
+    top = Span(file, 1, 1)
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except IsADirectoryError:
+        problems.error(top, "is a directory, not a skill file")
+        return None
+    except OSError as exc:
+        problems.error(top, f"cannot read file: {exc.strerror or exc}")
+        return None
+    if len(data) > MAX_FILE_BYTES:
+        problems.error(top, f"file is larger than {MAX_FILE_BYTES // 1024} KiB; "
+                            "a skill file is a few hundred lines")
+        return None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        problems.error(
+            Span(file, line, col), f"not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset {exc.start})"
+        )
+        return None
+
+
 def read_yaml(path: str | Path, problems: Problems, text: str | None = None) -> YNode | None:
     """Parse ``path`` (or ``text``, reported as ``path``) into a YNode tree.
 
@@ -252,27 +281,8 @@ def read_yaml(path: str | Path, problems: Problems, text: str | None = None) -> 
     file = str(path)
     top = Span(file, 1, 1)
     if text is None:
-        try:
-            with open(path, "rb") as handle:
-                data = handle.read(MAX_FILE_BYTES + 1)
-        except IsADirectoryError:
-            problems.error(top, "is a directory, not a skill file")
-            return None
-        except OSError as exc:
-            problems.error(top, f"cannot read file: {exc.strerror or exc}")
-            return None
-        if len(data) > MAX_FILE_BYTES:
-            problems.error(top, f"file is larger than {MAX_FILE_BYTES // 1024} KiB; "
-                                "a skill file is a few hundred lines")
-            return None
-        try:
-            text = data.decode("utf-8-sig")
-        except UnicodeDecodeError as exc:
-            line = data.count(b"\n", 0, exc.start) + 1
-            col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
-            problems.error(
-                Span(file, line, col), f"not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset {exc.start})"
-            )
+        text = read_text(path, problems)
+        if text is None:
             return None
     elif len(text.encode("utf-8", "replace")) > MAX_FILE_BYTES:
         problems.error(top, f"file is larger than {MAX_FILE_BYTES // 1024} KiB")

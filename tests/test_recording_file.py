@@ -150,7 +150,7 @@ def test_a_live_recording_is_finished_off_the_servo_thread_and_starts_are_rate_l
     the last start, is refused with the reason, so a flood of record on/off bounds threads and disk."""
     runner = BehaviorRunner(load_skill(write_demo_skill(tmp_path)), seed=0)
     answers: list[tuple[str, str]] = []
-    recordings = LiveRecordings(runner, tmp_path / "gui_demo.yaml", tmp_path / "out", 5,
+    recordings = LiveRecordings(runner, tmp_path / "out", 5,
                                 lambda message_id, text: answers.append((message_id, text)))
     first = recordings.start()
     for _ in range(200):

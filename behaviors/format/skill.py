@@ -206,6 +206,9 @@ class Skill:
     model_rate: float | None = None  # Hz of the model updates; None: every servo tick
     expectations: tuple[Expectation, ...] = ()  # ``expect:``, checked by headless runs
     sweep: SweepSpec | None = None  # ``sweep:``, run by ``wbosc sweep`` and collected by pytest
+    #: the file's text as it was loaded: what a recording stores as the skill it ran (not the file
+    #: on disk, which may have changed since, and not read again on the servo thread)
+    source: str = field(default="", compare=False, repr=False)
 
     def scene_objects(self) -> list[SceneObject]:
         """The scene as :class:`wbosc.controller.scene.SceneObject` s, for the plant."""

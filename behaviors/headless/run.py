@@ -31,7 +31,7 @@ from wbosc.behaviors.headless.expectations import Outcome, evaluate, failure_sum
 from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.recorder import Recorder
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
-from wbosc.behaviors.recording.recorder import MESH_CELL, RunRecorder, skill_file_text
+from wbosc.behaviors.recording.recorder import MESH_CELL, RunRecorder
 from wbosc.behaviors.runtime.hot_reload import SkillWatcher
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.safety import SATURATION_TIME
@@ -128,7 +128,7 @@ def run_skill(skill: Skill, options: HeadlessOptions, probe: Probe | None = None
                             saturation_time=options.saturation_time)
     recorder = Recorder(runner, every=max(1, options.log_every), directory=out)  # log.csv streams there
     recording = (RunRecorder(runner, out / RECORDING_NAME, every=options.record_every,
-                             skill_text=skill_file_text(skill.path),
+                             skill_text=skill.source,
                              info={"mode": "headless", "duration": options.duration},
                              mesh_cell=options.record_mesh_cell)
                  if options.record else None)
@@ -210,7 +210,7 @@ def _run_loop(runner: BehaviorRunner, recorder: Recorder, recording: RunRecorder
             if result is not None:
                 if recording is not None:
                     recording.event("reload", ok=result.ok, message=result.message,
-                                    skill=skill_file_text(runner.skill.path) if result.ok else None)
+                                    skill=runner.skill.source if result.ok else None)
                 _say(options, "  " + result.message)
                 for line in result.problems:
                     _say(options, "    " + line)

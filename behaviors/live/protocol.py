@@ -77,9 +77,10 @@ while it has such directions, else null)) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
-rejected inputs since start), ``deadline_misses``, ``worst_tick_ms``, ``late`` and ``late_with``
-(servo loop iterations over the servo period, the longest, the last late one with what ran in it,
-and the misses by what ran:
+rejected inputs since start), ``deadline_misses``, ``worst_tick_ms``, ``late``, ``worst_late``,
+``late_with`` and ``gc_worst_ms`` (servo loop iterations over the servo period, the longest, the
+last and the longest late one with what ran in it, the misses by what ran, and the longest garbage
+collection of each generation:
 :mod:`wbosc.behaviors.live.deadlines`), ``dropped`` (inputs and events the engine had no room or budget
 for: queues full, more events than it publishes per second), ``clients`` (live GUI / teleop
 sessions), ``recording`` (the file the run is being recorded into, or null), ``teleop_targets``,

@@ -20,7 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
-from wbosc.behaviors.recording.recorder import RunRecorder, scene_bytes, skill_file_text
+from wbosc.behaviors.recording.recorder import RunRecorder, scene_bytes
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 
 #: Seconds after a recording starts before another may (a flood of record on/off made 4,261 files,
@@ -34,9 +34,9 @@ class LiveRecordings:
 
     ``answer(message_id, text)`` acknowledges a ``record`` off command once its file is written."""
 
-    def __init__(self, runner: BehaviorRunner, skill_path: Path, out: Path | None, every: int,
+    def __init__(self, runner: BehaviorRunner, out: Path | None, every: int,
                  answer: Callable[[str, str], None]) -> None:
-        self.runner, self.skill_path, self.out, self.every = runner, skill_path, out, every
+        self.runner, self.out, self.every = runner, out, every
         self.active: RunRecorder | None = None
         self._answer = answer
         #: the recording stopped and still being written (at most one: ``start`` waits for it) and the
@@ -72,7 +72,7 @@ class LiveRecordings:
         self._started += 1
         self._last_start = time.monotonic()
         name = RECORDING_NAME if self._started == 1 else f"recording-{self._started}.mcap"
-        self.active = RunRecorder(runner, folder / name, every=self.every, skill_text=skill_file_text(self.skill_path),
+        self.active = RunRecorder(runner, folder / name, every=self.every, skill_text=runner.skill.source,
                                   info={"mode": "live"}, blocking=False, scene=self._scene)
         return self.active.path
 

@@ -70,7 +70,6 @@ from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.recordings import LiveRecordings
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
-from wbosc.behaviors.recording.recorder import skill_file_text
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
 from wbosc.behaviors.runtime.commands import COMMANDS, TELEOP
 from wbosc.behaviors.runtime.hot_reload import ReloadResult, SkillWatcher
@@ -140,9 +139,13 @@ class LiveService:
         meshes = self.runner.plant.visual_meshes(mesh_cell)
         self._geometry = encode_geometry(meshes)
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
+        #: the skill queryable's answer, encoded when the skill changes (start, hot reload) on the
+        #: servo thread: a flood of queries then costs the zenoh threads no Python work that would
+        #: hold the GIL from the servo loop (encoding it a query stretched a tick to 252 ms)
+        self._skill_info = protocol.encode(self.skill_info())
         self._zenoh: zenoh.Session | None = None
         self.out = Path(out) if out is not None else None
-        self.recordings = LiveRecordings(self.runner, self.path, self.out, record_every,
+        self.recordings = LiveRecordings(self.runner, self.out, record_every,
                                          lambda message_id, text: self._send_event("ack", message_id, text))
         self._step_requested = False  # the step command: one tick of the paused run, next loop
         self.runner.pause_at_breakpoints = True
@@ -163,7 +166,7 @@ class LiveService:
         self._clients_subscriber = z.liveliness().declare_subscriber(keys.clients_alive, self._on_client, history=True)
         self._queryables = [
             z.declare_queryable(keys.scene, lambda query: query.reply(keys.scene, self._geometry)),
-            z.declare_queryable(keys.skill, lambda query: query.reply(keys.skill, protocol.encode(self.skill_info()))),
+            z.declare_queryable(keys.skill, lambda query: query.reply(keys.skill, self._skill_info)),
         ]
         for channel, subscriber in self._subscribers.items():
             self.inbox.attach(channel, subscriber.handler)
@@ -186,6 +189,7 @@ class LiveService:
 
     def close(self) -> None:
         self.recordings.close()
+        self.deadlines.collector.close()
         if self._zenoh is not None:
             self._token.undeclare()
             for subscriber in self._subscribers.values():
@@ -207,12 +211,14 @@ class LiveService:
         runner, dt = self.runner, self.runner.dt
         sys.setswitchinterval(SWITCH_INTERVAL)
         freeze_setup_objects()  # no full collection over the setup's objects while serving
+        self.deadlines.collector.forget()  # that deliberate collection is not the servo loop's
         start = last_tick = time.perf_counter()
         ticks = 0
         next_telemetry = start
         window: deque[tuple[float, float]] = deque()
         while not self._stop.is_set():
             began = time.perf_counter()
+            self.deadlines.begin()
             inputs = self.inbox.take()
             for incoming in inputs:
                 self._handle(incoming)
@@ -223,8 +229,10 @@ class LiveService:
                 result = self.watcher.apply(runner, skill)  # type: ignore[union-attr]  # skills to apply come only from a watcher
                 if not result.ok:  # counted with the rejected messages
                     self.rejected += 1
+                else:
+                    self._skill_info = protocol.encode(self.skill_info())
                 self.recordings.event("reload", ok=result.ok, message=result.message,
-                                      skill=skill_file_text(self.path) if result.ok else None)
+                                      skill=runner.skill.source if result.ok else None)
                 self._report_reload(result)
             stepping, self._step_requested = self._step_requested and runner.paused, False
             paused = runner.paused and not stepping

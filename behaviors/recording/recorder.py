@@ -28,14 +28,6 @@ from wbosc.controller.engine import TorqueCommand
 MESH_CELL = 0.01
 
 
-def skill_file_text(path: str | Path) -> str:
-    """A skill file's text as it is run, for a recording ("" when it cannot be read: the run goes on)."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return ""
-
-
 def scene_bytes(runner: BehaviorRunner, mesh_cell: float = MESH_CELL) -> bytes:
     """The recorded scene geometry (``scene.json``) of ``runner``'s plant."""
     return encode_geometry(runner.plant.visual_meshes(mesh_cell))

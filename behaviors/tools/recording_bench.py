@@ -68,7 +68,7 @@ def main(skill_path: str, duration: float, minutes: float, out: Path | None, as_
     out.mkdir(parents=True, exist_ok=True)
     runner = BehaviorRunner(load_skill(skill_path))
     csv_recorder = Recorder(runner, directory=out)
-    recording = RunRecorder(runner, out / RECORDING_NAME, skill_text=Path(skill_path).read_text(encoding="utf-8"))
+    recording = RunRecorder(runner, out / RECORDING_NAME, skill_text=runner.skill.source)
     tick, csv, mcap = [], [], []
     clock = time.perf_counter
     while runner.time < duration - 1e-9:

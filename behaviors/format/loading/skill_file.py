@@ -24,12 +24,16 @@ from wbosc.behaviors.format.loading.transitions import state_ref
 from wbosc.behaviors.format.skill import Skill, StateSpec
 from wbosc.controller.plant import PhysicsOptions
 from wbosc.controller.problems import Problems
-from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind, read_yaml
+from wbosc.controller.yaml_source import YMap, YNode, YScalar, kind, read_text, read_yaml
 
 
 def load_file(file: str, problems: Problems, registry: Mapping[str, object] | None, text: str | None) -> Skill | None:
     """The skill in ``file`` (or ``text``), or None when ``problems`` got an error."""
     ctx = Context(file, problems)
+    if text is None:
+        text = read_text(file, problems)
+        if text is None:
+            return None
     root = read_yaml(file, problems, text)
     if root is None:
         return None
@@ -117,6 +121,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         model_rate=model_rate,
         expectations=expectations,
         sweep=sweep,
+        source=text,
     )
 
 
