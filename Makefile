@@ -36,7 +36,7 @@ $(TYPED): | $(STAMP)
 test: install $(VENV)/.chromium $(TYPED)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 # The slow tier (tests marked slow: each op flooded for 30 s, every kernel compiled from an empty
 # numba cache; ~15 minutes), which CI runs after `make test`.
