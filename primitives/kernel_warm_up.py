@@ -31,7 +31,7 @@ from wbosc.controller.contact_supports import ContactSupport, SupportMotionEstim
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.prioritized_control import TaskLevel
-from wbosc.controller.robot_description import RobotDescription
+from wbosc.controller.robot_description import RobotDescription, available_robots, load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceControl
@@ -117,3 +117,18 @@ def _levels_and_requests(robot: RobotModel, controller: WholeBodyController, fee
         controller.compute(levels, robot.home_joint_positions(), names, request, reuse_model=True)
         controller.space  # noqa: B018 (packaged on request: its kernel)
     controller.preview_internal_forces(feet, InternalForceReference(), sensed_wrenches=sensed)
+
+
+def main() -> int:
+    """Compile every kernel into numba's cache, for every shipped robot's kinds of contact
+    (``make install`` runs it, so that a fresh clone's first run, or first test suite, loads the
+    kernels instead of compiling them in every process at once)."""
+    start = time.perf_counter()
+    for name in available_robots():
+        warm_up_kernels(load_robot(name))
+    print(f"numba kernels compiled or loaded from the cache in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

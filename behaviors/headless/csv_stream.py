@@ -17,10 +17,6 @@ from pathlib import Path
 FLUSH_ROWS = 200
 
 
-def _cell(value: object) -> object:
-    return f"{value:.7g}" if isinstance(value, float) else value
-
-
 class CsvStream:
     """Append rows (dicts) to ``path``; :meth:`close` when done (also a context manager)."""
 
@@ -31,14 +27,20 @@ class CsvStream:
         self._handle = open(self.path, "w", newline="", encoding="utf-8")  # closed in close()
         self._writer = csv.writer(self._handle)
         self._index: dict[str, int] = {}
+        #: the keys of the last row and where each goes: rows of one state share them
+        self._last_keys: tuple[str, ...] = ()
+        self._positions: list[int] = []
 
     def write(self, row: dict[str, object]) -> None:
-        new = [key for key in row if key not in self._index]
-        if new:
-            self._widen(new)
+        keys = tuple(row)
+        if keys != self._last_keys:
+            new = [key for key in keys if key not in self._index]
+            if new:
+                self._widen(new)
+            self._last_keys, self._positions = keys, [self._index[key] for key in keys]
         cells: list[object] = [""] * len(self.columns)
-        for key, value in row.items():
-            cells[self._index[key]] = _cell(value)
+        for position, value in zip(self._positions, row.values()):
+            cells[position] = f"{value:.7g}" if isinstance(value, float) else value
         self._writer.writerow(cells)
         self.rows += 1
         if self.rows % FLUSH_ROWS == 0:

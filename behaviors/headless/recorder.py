@@ -50,7 +50,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, TypeVar, cast
 
 from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
@@ -104,6 +104,11 @@ class TaskStats:
         self.count += 1
         self.cond_max = max(self.cond_max, kappa)
 
+    def merged(self, later: TaskStats) -> TaskStats:
+        """These ticks and ``later``'s (which ran after them) as one."""
+        return TaskStats(later.err_final, max(self.err_max, later.err_max), self.sum_sq + later.sum_sq,
+                         self.count + later.count, max(self.cond_max, later.cond_max))
+
     def as_dict(self) -> dict[str, float | None]:
         return {
             "err_final": self.err_final,
@@ -129,6 +134,11 @@ class ForceStats:
         self.err_max = max(self.err_max, abs(error))
         self.count += 1
         self.ref_min, self.ref_max = min(self.ref_min, reference), max(self.ref_max, reference)
+
+    def merged(self, later: ForceStats) -> ForceStats:
+        """These ticks and ``later``'s as one."""
+        return ForceStats(self.sum_sq + later.sum_sq, max(self.err_max, later.err_max), self.count + later.count,
+                          min(self.ref_min, later.ref_min), max(self.ref_max, later.ref_max))
 
     def as_dict(self) -> dict[str, float]:
         return {"err_rms": math.sqrt(self.sum_sq / self.count) if self.count else 0.0, "err_max": self.err_max,
@@ -157,6 +167,21 @@ class ContactStats:
                 "normal_force_min": self.normal_force_min, "friction_margin_min": self.friction_margin_min}
 
 
+Stats = TypeVar("Stats", TaskStats, ForceStats)
+
+
+def _merged(per_state: dict[str, dict[str, Stats]], last_ran: list[str]) -> dict[str, Stats]:
+    """One statistic per name from each state's: the names in the order they first ran (the
+    states' own order, then each state's), the states' ticks merged in the order the states last
+    ran, so that what a statistic keeps of its last tick comes from the state that ran it last."""
+    order = dict.fromkeys(name for stats in per_state.values() for name in stats)
+    combined: dict[str, Stats] = {}
+    for state in last_ran:
+        for name, stats in per_state.get(state, {}).items():
+            combined[name] = combined[name].merged(stats) if name in combined else stats
+    return {name: combined[name] for name in order}
+
+
 @dataclass
 class Recorder:
     """Collects per-tick data from a runner; ``every`` thins the time series (stats use all ticks).
@@ -167,18 +192,18 @@ class Recorder:
     runner: BehaviorRunner
     every: int = 5
     directory: Path | None = None
-    task_stats: dict[str, TaskStats] = field(default_factory=dict)
     tick_us: LogHistogram = field(default_factory=LogHistogram)
     faults: int = 0
     saturated_ticks: int = 0
     infeasible_ticks: int = 0
     internal_condition_max: float = 1.0
-    force_stats: dict[str, ForceStats] = field(default_factory=dict)
     contact_stats: dict[str, ContactStats] = field(default_factory=dict)
     #: per state, its tasks' and internal forces' statistics over the ticks that ran in it
-    #: (``expect: states: S: tasks:`` / ``internal_forces:``)
+    #: (``expect: states: S: tasks:`` / ``internal_forces:``); the whole run's
+    #: (:attr:`task_stats`, :attr:`force_stats`) are merged from them when asked for
     state_task_stats: dict[str, dict[str, TaskStats]] = field(default_factory=dict)
     state_force_stats: dict[str, dict[str, ForceStats]] = field(default_factory=dict)
+    _last_ran: list[str] = field(default_factory=list)  # the states that ran, the one that ran last last
     _ticks: int = 0
     _ran_in: ActionPrimitive | None = None  # the primitive the next tick runs (the last one entered)
 
@@ -189,6 +214,7 @@ class Recorder:
         else:
             folder = Path(self.directory)
         self.log = CsvStream(folder / LOG_NAME)
+        self._torque_columns = [f"tau:{joint}" for joint in self.runner.robot.joint_names]
 
     def record(self, command: TorqueCommand | None) -> None:
         """Record the tick that produced ``command`` (None: a tick without control, not recorded)."""
@@ -202,17 +228,10 @@ class Recorder:
         if command.saturated.any():
             self.saturated_ticks += 1
         kappas = runner.condition_numbers
-        # the tick's tasks, not the next state's
-        ran_in = self._ran_in if self._ran_in is not None else runner.primitive
-        for task in ran_in.tasks():
-            stats = self.task_stats.setdefault(task.name, TaskStats())
-            stats.add(task.error_norm, kappas.get(task.name, 1.0))
-        sensed = command.internal_sensed.shape == command.internal_reference.shape
-        for i, label in enumerate(command.internal_labels):
-            if sensed:
-                self.force_stats.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
-                                                                     float(command.internal_sensed[i]))
-        self._record_per_state(command, kappas, sensed)
+        reference, sensed_forces = command.internal_reference, command.internal_sensed
+        sensed = sensed_forces.shape == reference.shape
+        self._record_per_state(command, kappas, reference.tolist() if sensed else None,
+                               sensed_forces.tolist() if sensed else None)
         for estimate in command.sensed_contacts:
             self.contact_stats.setdefault(estimate.name, ContactStats()).add(estimate.normal_force,
                                                                             estimate.friction_margin)
@@ -249,25 +268,40 @@ class Recorder:
                 row[f"fint_sensed:{label}"] = float(command.internal_sensed[i])
         if command.plan is not None:
             row["feasible"] = int(command.plan.feasible)
-        for joint, torque in zip(runner.robot.joint_names, command.torques):
-            row[f"tau:{joint}"] = float(torque)
+        row.update(zip(self._torque_columns, command.torques.tolist()))
         row["at_limit"] = ";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit())
         row["blocked"] = ";".join(f"{task}:{'+'.join(joints)}" for task, joints in runner.blocked_tasks.items())
         self.log.write(row)
 
-    def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], sensed: bool) -> None:
-        """Task and internal-force statistics of the state the tick ran in: a tick that ends in a
-        transition counts for the state it was computed in, with that state's tasks."""
+    def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], reference: list[float] | None,
+                          sensed: list[float] | None) -> None:
+        """Task and internal-force statistics of the state the tick ran in (``reference`` and
+        ``sensed``: its internal forces, None when not sensed): a tick that ends in a transition
+        counts for the state it was computed in, with that state's tasks."""
         primitive = self._ran_in if self._ran_in is not None else self.runner.primitive
+        if not self._last_ran or self._last_ran[-1] != primitive.name:
+            if primitive.name in self._last_ran:
+                self._last_ran.remove(primitive.name)
+            self._last_ran.append(primitive.name)
         tasks = self.state_task_stats.setdefault(primitive.name, {})
         for task in primitive.tasks():
             tasks.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
-        if sensed and command.internal_labels:
+        if reference is not None and sensed is not None and command.internal_labels:
             forces = self.state_force_stats.setdefault(primitive.name, {})
-            for i, label in enumerate(command.internal_labels):
-                forces.setdefault(label, ForceStats()).add(float(command.internal_reference[i]),
-                                                           float(command.internal_sensed[i]))
+            for label, wanted, measured in zip(command.internal_labels, reference, sensed):
+                forces.setdefault(label, ForceStats()).add(wanted, measured)
         self._ran_in = self.runner.primitive
+
+    @property
+    def task_stats(self) -> dict[str, TaskStats]:
+        """Each task's statistics over the whole run (by name, across the states it ran in, in
+        the order the tasks first ran; its final error from the state that ran it last)."""
+        return _merged(self.state_task_stats, self._last_ran)
+
+    @property
+    def force_stats(self) -> dict[str, ForceStats]:
+        """Each internal-force coordinate's tracking over the whole run (as :attr:`task_stats`)."""
+        return _merged(self.state_force_stats, self._last_ran)
 
     @property
     def log_path(self) -> Path:
