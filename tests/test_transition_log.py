@@ -3,6 +3,7 @@ real runner that used to grow the log without bound."""
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import pytest
@@ -18,12 +19,26 @@ def records(count: int) -> list[TransitionRecord]:
     return [TransitionRecord(float(i), None if i == 0 else f"s{i - 1}", f"s{i}", f"cause {i}") for i in range(count)]
 
 
+def test_a_full_log_gives_the_garbage_collector_next_to_nothing_to_walk() -> None:
+    """Its entries are plain tuples, which the collector stops tracking: a full collection in a
+    live engine changing state every tick walked 9,900 objects, 9,700 of them log entries."""
+    made = records(CAPACITY)
+    gc.collect()
+    before = len(gc.get_objects())
+    log = TransitionLog(made)
+    del made
+    gc.collect()
+    assert len(log) == CAPACITY and len(gc.get_objects()) - before < 10 - CAPACITY
+    assert log[-1] == TransitionRecord(float(CAPACITY - 1), f"s{CAPACITY - 2}", f"s{CAPACITY - 1}",
+                                       f"cause {CAPACITY - 1}")
+
+
 def test_a_log_holds_the_start_and_the_newest_and_counts_all() -> None:
     made = records(12)
     log = TransitionLog(made, capacity=5)
     assert log.total == 12 and len(log) == 5 and log.dropped == 7
     assert list(log) == [made[0], *made[8:]] and log == [made[0], *made[8:]]
-    assert log[0] is made[0] and log[1] is made[8] and log[-1] is made[11] and log[-5] is made[0]
+    assert log[0] == made[0] and log[1] == made[8] and log[-1] == made[11] and log[-5] == made[0]
     assert log[1:3] == made[8:10]
     with pytest.raises(IndexError):
         log[5]
@@ -68,7 +83,7 @@ def test_a_force_transition_flood_keeps_the_log_bounded(tmp_path: Path) -> None:
         runner.force_transition("stand")
     log = runner.log
     assert len(log) == CAPACITY and log.total == CAPACITY + 2_001 and log.dropped == 2_001
-    assert log[0] is start and log[-1].cause == "forced by operator"
+    assert log[0] == start and log[-1].cause == "forced by operator"
     assert runner.snapshot()["log"][-1][3] == "forced by operator"
     for _ in range(50):
         runner.tick()

@@ -19,17 +19,7 @@ from dataclasses import dataclass
 
 from wbosc.behaviors.format.skill import Skill, StateSpec
 from wbosc.behaviors.runtime.conditions import ConditionContext, describe, holds, track_durations
-from wbosc.behaviors.runtime.transition_log import TransitionLog
-
-
-@dataclass(frozen=True)
-class TransitionRecord:
-    """One entry into a state: when, from where (None for the start), to where, and why."""
-
-    time: float
-    from_state: str | None
-    to_state: str
-    cause: str
+from wbosc.behaviors.runtime.transition_log import TransitionLog, TransitionRecord
 
 
 @dataclass(frozen=True)

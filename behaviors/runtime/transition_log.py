@@ -1,12 +1,17 @@
 """A run's transition log, bounded: the start and the newest entries, with a count of all.
 
-Every state entry is logged (:class:`~wbosc.behaviors.runtime.state_machine.TransitionRecord`).
+Every state entry is logged (:class:`TransitionRecord`).
 A skill makes a few dozen; an operator's ``force_transition`` is a valid command, and a client
 sending it in a loop (8 applied per 1 ms tick) would grow an unbounded list by about 75 MB a
 minute (measured: ~160 bytes an entry). So the log holds the first entry (the start, where every
 timeline begins) and the newest :data:`CAPACITY` - 1, and counts every entry ever made
 (:attr:`TransitionLog.total`); readers that follow the log as it grows keep that count as their
 cursor (:meth:`TransitionLog.since`), and a headless run reports how many entries were dropped.
+
+Entries are held as plain tuples, handed out as records: the garbage collector stops tracking a
+tuple of plain values, not an object, and 10,000 records as objects were most of what a full
+collection walked in a live engine changing state every tick (9,700 of 9,900 objects, 5-26 ms a
+collection, the servo loop waiting).
 """
 
 from __future__ import annotations
@@ -14,13 +19,21 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterator, Sequence
 from itertools import islice
-from typing import TYPE_CHECKING, overload
-
-if TYPE_CHECKING:
-    from wbosc.behaviors.runtime.state_machine import TransitionRecord
+from typing import NamedTuple, overload
 
 #: Entries a log holds at most (the start and the newest others).
 CAPACITY = 10_000
+
+Entry = tuple[float, "str | None", str, str]  # a record as the log holds it
+
+
+class TransitionRecord(NamedTuple):
+    """One entry into a state: when, from where (None for the start), to where, and why."""
+
+    time: float
+    from_state: str | None
+    to_state: str
+    cause: str
 
 
 class TransitionLog(Sequence["TransitionRecord"]):
@@ -29,8 +42,8 @@ class TransitionLog(Sequence["TransitionRecord"]):
     def __init__(self, records: Sequence[TransitionRecord] = (), capacity: int = CAPACITY) -> None:
         if capacity < 2:
             raise ValueError(f"a transition log holds at least 2 entries, not {capacity}")
-        self._first: TransitionRecord | None = None
-        self._newest: deque[TransitionRecord] = deque(maxlen=capacity - 1)
+        self._first: Entry | None = None
+        self._newest: deque[Entry] = deque(maxlen=capacity - 1)
         self.total = 0  # entries ever appended
         for record in records:
             self.append(record)
@@ -43,10 +56,11 @@ class TransitionLog(Sequence["TransitionRecord"]):
         return copied
 
     def append(self, record: TransitionRecord) -> None:
+        entry = (record.time, record.from_state, record.to_state, record.cause)
         if self._first is None:
-            self._first = record
+            self._first = entry
         else:
-            self._newest.append(record)
+            self._newest.append(entry)
         self.total += 1
 
     @property
@@ -61,16 +75,16 @@ class TransitionLog(Sequence["TransitionRecord"]):
         if new <= 0:
             return []
         if new > len(self._newest):  # the start too (count 0), or entries dropped meanwhile
-            return list(self) if count == 0 else list(self._newest)
-        return list(islice(self._newest, len(self._newest) - new, None))
+            return list(self) if count == 0 else [TransitionRecord._make(entry) for entry in self._newest]
+        return [TransitionRecord._make(entry) for entry in islice(self._newest, len(self._newest) - new, None)]
 
     def tail(self, count: int) -> list[TransitionRecord]:
         """The newest ``count`` entries held, oldest first (without copying the whole log)."""
         if count <= 0:
             return []
-        newest = list(islice(reversed(self._newest), count))[::-1]
+        newest = [TransitionRecord._make(entry) for entry in islice(reversed(self._newest), count)][::-1]
         if len(newest) < count and self._first is not None:
-            newest.insert(0, self._first)
+            newest.insert(0, TransitionRecord._make(self._first))
         return newest
 
     def __len__(self) -> int:
@@ -78,8 +92,8 @@ class TransitionLog(Sequence["TransitionRecord"]):
 
     def __iter__(self) -> Iterator[TransitionRecord]:
         if self._first is not None:
-            yield self._first
-            yield from self._newest
+            yield TransitionRecord._make(self._first)
+            yield from map(TransitionRecord._make, self._newest)
 
     @overload
     def __getitem__(self, index: int) -> TransitionRecord: ...
@@ -96,8 +110,8 @@ class TransitionLog(Sequence["TransitionRecord"]):
         position = index % size
         if position == 0:
             assert self._first is not None  # size > 0
-            return self._first
-        return self._newest[position - 1]
+            return TransitionRecord._make(self._first)
+        return TransitionRecord._make(self._newest[position - 1])
 
     def __eq__(self, other: object) -> bool:
         if isinstance(other, (TransitionLog, list, tuple)):
