@@ -140,8 +140,8 @@ class LiveService:
         self._geometry = encode_geometry(meshes)
         self._body_ids = np.array([mesh.body_id for mesh in meshes], dtype=int)
         #: the skill queryable's answer, encoded when the skill changes (start, hot reload) on the
-        #: servo thread: a flood of queries then costs the zenoh threads no Python work that would
-        #: hold the GIL from the servo loop (encoding it a query stretched a tick to 252 ms)
+        #: servo thread: a flood of queries then costs the zenoh threads no Python work beyond the
+        #: reply (encoding it took 6 µs a query, holding the GIL from the servo loop)
         self._skill_info = protocol.encode(self.skill_info())
         self._zenoh: zenoh.Session | None = None
         self.out = Path(out) if out is not None else None
