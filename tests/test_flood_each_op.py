@@ -83,7 +83,7 @@ def engine(tmp_path_factory):
     keys = protocol.Keys(session)
     # a first flood fills what is bounded, once: zenoh's and the allocator's buffers (~20 MB), the
     # inbox's memory of recent ids (MAX_RECENT_IDS per channel, ~3 MB each), the transition log
-    # (its newest 10,000 entries, ~1.6 MB: one forced transition a tick fills it in 10 s): not a leak
+    # (its newest 10,000 entries, ~1.0 MB: one forced transition a tick fills it in 10 s): not a leak
     pings, steps = _command_sender(client, keys, "ping"), _teleop_sender(client, keys)
     transitions = _command_sender(client, keys, "force_transition")
     _flood(lambda fields: (pings({}), steps(fields), transitions({"to": "stand"})), _teleops(), process.popen.pid,
@@ -158,9 +158,8 @@ def test_a_flood_of_each_op_keeps_memory_bounded(engine, channel: str) -> None:
           f"worst late {after['worst_late']}, longest collection by generation {after['gc_worst_ms']} ms")
     assert after["safety"] is None, after["safety"]
     # the servo loop kept its pace: no stall repeated in the flood, and none ever a second long
-    stalls = {ms: after["long_ticks"][ms] - long_before[ms] for ms in (str(STALL_MS), str(NEVER_TICK_MS))}
-    assert stalls[str(STALL_MS)] <= STALLS_ALLOWED and stalls[str(NEVER_TICK_MS)] == 0, \
-        (channel, stalls, after["worst_late"], after["gc_worst_ms"])
+    stalls, never = (after["long_ticks"][str(ms)] - long_before[str(ms)] for ms in (STALL_MS, NEVER_TICK_MS))
+    assert stalls <= STALLS_ALLOWED and never == 0, (channel, stalls, never, after["worst_late"], after["gc_worst_ms"])
     written = sum(path.stat().st_size for path in out.rglob("*") if path.is_file())
     assert written < DISK_BOUND, f"{channel}: the engine wrote {written / 1e6:.0f} MB into its output folder"
     assert growth < GROWTH_BOUND_MB_PER_MIN, f"{channel}: RSS grew {growth:.2f} MB/min in the flood's steady part"

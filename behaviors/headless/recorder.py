@@ -228,10 +228,9 @@ class Recorder:
         if command.saturated.any():
             self.saturated_ticks += 1
         kappas = runner.condition_numbers
-        reference, sensed_forces = command.internal_reference, command.internal_sensed
-        sensed = sensed_forces.shape == reference.shape
-        self._record_per_state(command, kappas, reference.tolist() if sensed else None,
-                               sensed_forces.tolist() if sensed else None)
+        reference, sensed_forces = command.internal_reference.tolist(), command.internal_sensed.tolist()
+        sensed = len(sensed_forces) == len(reference)
+        self._record_per_state(command, kappas, (reference, sensed_forces) if sensed else None)
         for estimate in command.sensed_contacts:
             self.contact_stats.setdefault(estimate.name, ContactStats()).add(estimate.normal_force,
                                                                             estimate.friction_margin)
@@ -261,11 +260,11 @@ class Recorder:
                 row[f"sensed_{axis}:{estimate.name}"] = float(value)
             row[f"sensed_fn:{estimate.name}"] = estimate.normal_force
             row[f"friction_margin:{estimate.name}"] = estimate.friction_margin
-        for i, label in enumerate(command.internal_labels):
-            row[f"fint_ref:{label}"] = float(command.internal_reference[i])
-            row[f"fint_model:{label}"] = float(command.internal_forces[i])
+        for i, (label, model) in enumerate(zip(command.internal_labels, command.internal_forces.tolist())):
+            row[f"fint_ref:{label}"] = reference[i]
+            row[f"fint_model:{label}"] = model
             if sensed:
-                row[f"fint_sensed:{label}"] = float(command.internal_sensed[i])
+                row[f"fint_sensed:{label}"] = sensed_forces[i]
         if command.plan is not None:
             row["feasible"] = int(command.plan.feasible)
         row.update(zip(self._torque_columns, command.torques.tolist()))
@@ -273,11 +272,11 @@ class Recorder:
         row["blocked"] = ";".join(f"{task}:{'+'.join(joints)}" for task, joints in runner.blocked_tasks.items())
         self.log.write(row)
 
-    def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float], reference: list[float] | None,
-                          sensed: list[float] | None) -> None:
-        """Task and internal-force statistics of the state the tick ran in (``reference`` and
-        ``sensed``: its internal forces, None when not sensed): a tick that ends in a transition
-        counts for the state it was computed in, with that state's tasks."""
+    def _record_per_state(self, command: TorqueCommand, kappas: dict[str, float],
+                          forces: tuple[list[float], list[float]] | None) -> None:
+        """Task and internal-force statistics of the state the tick ran in (``forces``: the internal
+        forces' references and sensed values, None when not sensed): a tick that ends in a
+        transition counts for the state it was computed in, with that state's tasks."""
         primitive = self._ran_in if self._ran_in is not None else self.runner.primitive
         if not self._last_ran or self._last_ran[-1] != primitive.name:
             if primitive.name in self._last_ran:
@@ -286,10 +285,10 @@ class Recorder:
         tasks = self.state_task_stats.setdefault(primitive.name, {})
         for task in primitive.tasks():
             tasks.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
-        if reference is not None and sensed is not None and command.internal_labels:
-            forces = self.state_force_stats.setdefault(primitive.name, {})
-            for label, wanted, measured in zip(command.internal_labels, reference, sensed):
-                forces.setdefault(label, ForceStats()).add(wanted, measured)
+        if forces is not None and command.internal_labels:
+            stats = self.state_force_stats.setdefault(primitive.name, {})
+            for label, wanted, measured in zip(command.internal_labels, *forces):
+                stats.setdefault(label, ForceStats()).add(wanted, measured)
         self._ran_in = self.runner.primitive
 
     @property

@@ -2,15 +2,16 @@
 
 Every state entry is logged (:class:`TransitionRecord`).
 A skill makes a few dozen; an operator's ``force_transition`` is a valid command, and a client
-sending it in a loop (8 applied per 1 ms tick) would grow an unbounded list by about 75 MB a
-minute (measured: ~160 bytes an entry). So the log holds the first entry (the start, where every
-timeline begins) and the newest :data:`CAPACITY` - 1, and counts every entry ever made
+sending it in a loop (one applied per 1 ms tick, :meth:`~wbosc.behaviors.live.inbox.Inbox.take`)
+would grow an unbounded list by about 6 MB a minute (measured: ~100 bytes an entry). So the log
+holds the first entry (the start, where every timeline begins) and the newest :data:`CAPACITY` - 1,
+and counts every entry ever made
 (:attr:`TransitionLog.total`); readers that follow the log as it grows keep that count as their
 cursor (:meth:`TransitionLog.since`), and a headless run reports how many entries were dropped.
 
 Entries are held as plain tuples, handed out as records: the garbage collector stops tracking a
 tuple of plain values, not an object, and 10,000 records as objects were most of what a full
-collection walked in a live engine changing state every tick (9,700 of 9,900 objects, 5-26 ms a
+collection walked in a live engine changing state every tick (9,700 of 9,900 objects, 3-26 ms a
 collection, the servo loop waiting).
 """
 
@@ -56,7 +57,7 @@ class TransitionLog(Sequence["TransitionRecord"]):
         return copied
 
     def append(self, record: TransitionRecord) -> None:
-        entry = (record.time, record.from_state, record.to_state, record.cause)
+        entry = (record.time, record.from_state, record.to_state, record.cause)  # a plain tuple, untracked
         if self._first is None:
             self._first = entry
         else:
