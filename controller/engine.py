@@ -87,25 +87,26 @@ from wbosc.controller.one_sided import (
     level_diagnostics,
 )
 from wbosc.controller.prioritized_control import (
-    LEVEL_FIELDS,
-    LevelResult,
-    LevelStack,
-    LevelWork,
-    StackArrays,
-    TaskLevel,
     level_operators_into,
     level_results,
     level_torques_into,
-    level_views,
-    level_work_shapes,
     singular_directions,
-    stack_arrays,
-    stack_into,
-    stack_views,
 )
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.row_blending import blend_references, blend_weights, rows_above
+from wbosc.controller.stack_layout import (
+    LEVEL_FIELDS,
+    LevelStack,
+    LevelWork,
+    StackArrays,
+    level_views,
+    level_work_shapes,
+    stack_arrays,
+    stack_into,
+    stack_views,
+)
+from wbosc.controller.task_level import LevelResult, TaskLevel
 from wbosc.controller.work_arrays import PrefixCopy, WorkArrays, int_vector, matrix, vector
 
 

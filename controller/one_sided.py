@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbosc.controller.prioritized_control import LevelResult, TaskLevel
+from wbosc.controller.task_level import LevelResult, TaskLevel
 
 
 def initial_selection(levels: list[TaskLevel]) -> list[np.ndarray | None]:

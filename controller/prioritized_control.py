@@ -19,15 +19,14 @@ n-dimensional space of constrained joint velocities, level k gets
 The residual posture is ``N*_tᵀ Γ_posture`` (Eq 35) with ``Γ_posture = Φ⁺ (a_posture - q̈_0 - Φ Γ)``:
 the joint-space analogue of Eq 38 (joint "task" Jacobian U, so ``J* Φ = Φ`` and ``Λ* = Φ⁺``).
 
-The kernels write into preallocated arrays (``LevelWork``, ``StackArrays``; see ``work_arrays``).
-``(Φ + Z Zᵀ)⁻¹`` is never formed: the contact space gives its Cholesky factor, and ``J*`` comes
-from one forward and one backward substitution per row.
+The levels and their results are ``task_level``'s; the kernels write into preallocated arrays
+(``LevelWork``, ``StackArrays``: ``stack_layout``). ``(Φ + Z Zᵀ)⁻¹`` is never formed: the contact
+space gives its Cholesky factor, and ``J*`` comes from one forward and one backward substitution
+per row.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -48,7 +47,18 @@ from wbosc.controller.linalg import (
     sparse_product_into,
     symmetric_product_vector_into,
 )
-from wbosc.controller.work_arrays import WorkArrays, block, int_matrix, int_vector, matrix, square, vector
+from wbosc.controller.stack_layout import (
+    LEVEL_FIELDS,
+    LevelWork,
+    StackArrays,
+    level_views,
+    level_work_shapes,
+    stack_arrays,
+    stack_into,
+    stack_views,
+)
+from wbosc.controller.task_level import LevelResult, PrioritizedSolution, TaskLevel
+from wbosc.controller.work_arrays import WorkArrays, block, matrix, square, vector
 
 #: A direction of J*_{k|prec(k)} is lost when its σ² falls below this fraction of the task's own
 #: unprojected scale trace(J*_k J*_kᵀ): higher levels took it (κ = ∞).
@@ -57,136 +67,6 @@ SINGULAR_CUTOFF = 1e-9
 #: dropping the directions of Λ*⁻¹ weaker than this fraction of trace(J*_k Φ J*_kᵀ).
 CHOLESKY_CONDITION_LIMIT = 1e4
 TRUNCATION = 1e-8
-
-
-@dataclass
-class TaskLevel:
-    """One priority level: stacked task rows and what to do with them."""
-
-    jacobian: np.ndarray  # (m, nv)
-    drift: np.ndarray  # (m,) J̇ v
-    reference: np.ndarray  # (m,) a_ref, or the operational force when ``force_control``
-    force_control: bool = False
-    name: str = ""
-    #: rows are lower bounds ẍ >= a_ref (a repulsion field): the level is enforced only when the
-    #: motion the other levels produce would violate them, row by row (see controller.one_sided)
-    one_sided: bool = False
-    #: per row, how far it is blended in (0..1; None: every row fully there, as the seed has it).
-    #: A row at weight w < 1 is given ``w a_ref + (1 - w) ẍ_free``, ẍ_free its acceleration under
-    #: the torques of the stack without it and the rows blended no further than it
-    #: (``WholeBodyController._blend_rows``), so that the torques are ``w Γ_with + (1 - w)
-    #: Γ_without``: a row added or removed over a ramp of w causes no torque step (a joint lock
-    #: engaging, ``JointLimitsTask``)
-    activation: np.ndarray | None = None
-    #: filled by the engine for the rows it blends (``activation`` < 1; the others are left as they
-    #: are): each one's ẍ_free, what the row would do released
-    free_acceleration: np.ndarray | None = None
-
-    def rows(self, mask: np.ndarray) -> TaskLevel:
-        """The level reduced to the rows of ``mask`` (its enforced one-sided rows, the rows above a
-        blending weight), named after them: operator caches keyed by level names tell row sets apart."""
-        return TaskLevel(self.jacobian[mask], self.drift[mask], self.reference[mask], self.force_control,
-                         f"{self.name}{np.flatnonzero(mask).tolist()}", one_sided=self.one_sided)
-
-
-@dataclass(slots=True)
-class LevelResult:
-    """Diagnostics of one level after the recursion."""
-
-    name: str
-    dim: int
-    condition_number: float  # κ(J*_{k|prec(k)}), Eq 45; inf when a direction is lost
-    rank: int
-    force: np.ndarray  # F_{k|prec(k)}
-    torque: np.ndarray  # Γ_{k|prec(k)}
-    active: bool = True  # False for a one-sided level whose bounds held without it
-
-
-@dataclass
-class PrioritizedSolution:
-    torques: np.ndarray  # Σ_k Γ_{k|prec(k)} + N*_tᵀ Γ_posture (Eq 35)
-    levels: list[LevelResult] = field(default_factory=list)
-
-
-class StackArrays(NamedTuple):
-    """Every level's rows stacked in priority order, and the residual posture's reference."""
-
-    jacobian: np.ndarray  # (m, nv)
-    drift: np.ndarray  # (m,) J̇ v
-    reference: np.ndarray  # (m,) a_ref or forces
-    posture_reference: np.ndarray  # (n,) joint accelerations of the residual posture (Eq 35)
-    level_ends: np.ndarray  # (levels,) int: one past each level's last row
-    force_control: np.ndarray  # (levels,) int: 1 for a force-controlled level (Eq 42)
-
-
-def stack_arrays(rows: Sequence[int], force_control: Sequence[bool], nv: int) -> WorkArrays:
-    """Zeroed ``StackArrays`` for levels of these row counts, in priority order."""
-    levels, m = len(rows), int(sum(rows))
-    work = WorkArrays((StackArrays, {"jacobian": (float, (m, nv)), "drift": (float, (m,)), "reference": (float, (m,)),
-                                     "posture_reference": (float, (nv - 6,)), "level_ends": (int, (levels,)),
-                                     "force_control": (int, (levels,))}))
-    views = work.views[StackArrays]
-    views.level_ends[:] = np.cumsum(rows, dtype=np.int64)
-    views.force_control[:] = np.asarray(force_control, dtype=np.int64)
-    return work
-
-
-@njit(cache=True)
-def stack_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> StackArrays:
-    """``StackArrays`` of a ``stack_arrays`` buffer."""
-    return StackArrays(matrix(floats, table, 0), vector(floats, table, 1), vector(floats, table, 2),
-                       vector(floats, table, 3), int_vector(ints, table, 4), int_vector(ints, table, 5))
-
-
-class LevelWork(NamedTuple):
-    """The level operators of a stack (``level_operators_into``), its recursion's outputs
-    (``level_torques_into``) and their scratch; ``widest``: the most rows of one level."""
-
-    J_star_phi: np.ndarray  # (m, n) J*_k Φ = J_k Ψ Uᵀ
-    J_star: np.ndarray  # (m, n) Eq 15
-    J_prec: np.ndarray  # (m, n) J*_{k|prec(k)}, Eq 36
-    J_prec_phi: np.ndarray  # (m, n) J*_{k|prec(k)} Φ
-    Jbar_T: np.ndarray  # (m, n) J̄*_{k|prec(k)}ᵀ = Λ* J*_{k|prec(k)} Φ
-    inertias: np.ndarray  # (levels, widest²) Λ*_{k|prec(k)}, row-major rows × rows
-    kappas: np.ndarray  # (levels,) κ, Eq 45
-    free_acceleration: np.ndarray  # (m,) ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v
-    coupling: np.ndarray  # (widest · m,) scratch: J*_k J̄*_{<k}
-    square: np.ndarray  # (4, widest²) scratch
-    residual: np.ndarray  # (2, n) scratch: the posture's residual and torque
-    rows: np.ndarray  # (m,) scratch
-    transposed: np.ndarray  # (n · max(m, 1),) scratch: the right-hand sides of a solve, by column
-    columns: np.ndarray  # (m, nv) int: the nonzero columns of each stacked row
-    counts: np.ndarray  # (m,) int
-    ranks: np.ndarray  # (levels,) int: directions kept
-
-
-#: Table rows of a ``LevelWork`` (a buffer's next record starts after them).
-LEVEL_FIELDS = len(LevelWork._fields)
-
-
-def level_work_shapes(rows: Sequence[int], nv: int) -> dict[str, tuple[type, tuple[int, ...]]]:
-    """The ``LevelWork`` layout of levels with these row counts."""
-    levels, m, n = len(rows), int(sum(rows)), nv - 6
-    widest = max(rows, default=0)
-    square = widest * widest
-    return {"J_star_phi": (float, (m, n)), "J_star": (float, (m, n)), "J_prec": (float, (m, n)),
-            "J_prec_phi": (float, (m, n)), "Jbar_T": (float, (m, n)), "inertias": (float, (levels, square)),
-            "kappas": (float, (levels,)), "free_acceleration": (float, (m,)), "coupling": (float, (widest * m,)),
-            "square": (float, (4, square)), "residual": (float, (2, n)), "rows": (float, (m,)),
-            "transposed": (float, (n * max(m, 1),)),
-            "columns": (int, (m, nv)), "counts": (int, (m,)), "ranks": (int, (levels,))}
-
-
-@njit(cache=True)
-def level_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray, base: int) -> LevelWork:
-    """``LevelWork`` of a buffer whose table holds it from row ``base``."""
-    return LevelWork(matrix(floats, table, base), matrix(floats, table, base + 1), matrix(floats, table, base + 2),
-                     matrix(floats, table, base + 3), matrix(floats, table, base + 4), matrix(floats, table, base + 5),
-                     vector(floats, table, base + 6), vector(floats, table, base + 7), vector(floats, table, base + 8),
-                     matrix(floats, table, base + 9), matrix(floats, table, base + 10),
-                     vector(floats, table, base + 11), vector(floats, table, base + 12),
-                     int_matrix(ints, table, base + 13), int_vector(ints, table, base + 14),
-                     int_vector(ints, table, base + 15))
 
 
 @njit(cache=True, fastmath=FAST)
@@ -327,84 +207,6 @@ def level_torques_into(work: LevelWork, Phi: np.ndarray, upper: np.ndarray, Z: n
                 along += work.Jbar_T[r, j] * posture[0, j]
             for j in range(n):
                 torques[j] -= along * work.J_prec[r, j]
-
-
-@dataclass(eq=False)
-class LevelStack:
-    """Priority levels whose rows are kept stacked: ``levels`` are views of blocks of the arrays
-    (``StackArrays``), which their tasks rewrite every tick (``Task.evaluate_into``), so that a
-    tick allocates and stacks nothing. The engine takes the arrays as they are (and keeps its
-    work arrays for them by the stack itself: compared by identity)."""
-
-    levels: list[TaskLevel]
-    work: WorkArrays  # ``stack_arrays``
-
-    @property
-    def arrays(self) -> StackArrays:
-        return self.work.views[StackArrays]
-
-    @property
-    def jacobian(self) -> np.ndarray:
-        return self.arrays.jacobian
-
-    @property
-    def level_ends(self) -> np.ndarray:
-        return self.arrays.level_ends
-
-    def stacked(self, n: int, posture_reference: np.ndarray | None) -> tuple:
-        """The arrays ``stack_levels`` returns for these levels."""
-        arrays = self.arrays
-        return (arrays.jacobian, arrays.drift, arrays.reference, arrays.level_ends,
-                arrays.force_control.astype(np.bool_), *_posture_arrays(n, posture_reference))
-
-
-def level_stack(shapes: list[tuple[str, int, bool]], nv: int) -> LevelStack:
-    """A zeroed ``LevelStack`` for levels of (name, rows, force control), in priority order."""
-    work = stack_arrays([rows for _, rows, _ in shapes], [force for _, _, force in shapes], nv)
-    arrays = work.views[StackArrays]
-    levels = []
-    for (name, rows, force_control), end in zip(shapes, arrays.level_ends.tolist()):
-        block = slice(end - rows, end)
-        levels.append(TaskLevel(arrays.jacobian[block], arrays.drift[block], arrays.reference[block],
-                                force_control=force_control, name=name))
-    return LevelStack(levels, work)
-
-
-def stack_into(levels: list[TaskLevel], arrays: StackArrays) -> None:
-    """Copy the levels' rows into ``arrays`` (``stack_arrays`` of their row counts)."""
-    start = 0
-    for level in levels:
-        end = start + level.jacobian.shape[0]
-        arrays.jacobian[start:end] = level.jacobian
-        arrays.drift[start:end] = level.drift
-        arrays.reference[start:end] = level.reference
-        start = end
-
-
-def _posture_arrays(n: int, posture_reference: np.ndarray | None) -> tuple[np.ndarray, bool]:
-    """The posture reference as the kernels take it (zeros and False without a posture)."""
-    if posture_reference is None:
-        return np.zeros(n), False
-    return np.asarray(posture_reference, dtype=float), True
-
-
-def stack_levels(levels: list[TaskLevel], nv: int, n: int, posture_reference: np.ndarray | None) -> tuple:
-    """The levels' stacked rows, level ends, force flags and posture reference (new arrays)."""
-    jacobians, drifts, references, ends, force_control = [], [], [], [], []
-    rows = 0
-    for level in levels:
-        jacobians.append(level.jacobian)
-        drifts.append(level.drift)
-        references.append(level.reference)
-        rows += level.jacobian.shape[0]
-        ends.append(rows)
-        force_control.append(level.force_control)
-    if levels:
-        J_all, drift_all, reference_all = np.concatenate(jacobians), np.concatenate(drifts), np.concatenate(references)
-    else:
-        J_all, drift_all, reference_all = np.zeros((0, nv)), np.zeros(0), np.zeros(0)
-    return (J_all, drift_all, reference_all, np.array(ends, dtype=np.int64), np.array(force_control, dtype=np.bool_),
-            *_posture_arrays(n, posture_reference))
 
 
 def level_results(levels: list[TaskLevel], forces: np.ndarray, level_torques: np.ndarray, kappas: np.ndarray,

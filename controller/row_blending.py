@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbosc.controller.prioritized_control import TaskLevel
+from wbosc.controller.task_level import TaskLevel
 
 
 def blend_weights(levels: list[TaskLevel]) -> list[float]:

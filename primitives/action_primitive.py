@@ -18,9 +18,10 @@ import numpy as np
 from wbosc.controller.contact_supports import ContactSupport
 from wbosc.controller.engine import TorqueCommand, WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
-from wbosc.controller.prioritized_control import LevelStack, TaskLevel, level_stack
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject, surface_normal
+from wbosc.controller.stack_layout import LevelStack, level_stack
+from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.task import Task, WorldView
 from wbosc.primitives.task_table import TaskTable

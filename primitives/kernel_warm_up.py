@@ -30,9 +30,9 @@ import numpy as np
 from wbosc.controller.contact_supports import ContactSupport, SupportMotionEstimator
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_description import RobotDescription, available_robots, load_robot
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.tasks.com_task import CoMTask

@@ -33,8 +33,8 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 
 from wbosc.controller.contact_supports import SupportMotion
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import PDPolicy
 

@@ -22,8 +22,8 @@ import numpy as np
 from numba import njit
 
 from wbosc.controller.frame_kinematics import frame_views
-from wbosc.controller.prioritized_control import StackArrays, stack_views
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.stack_layout import StackArrays, stack_views
 from wbosc.controller.work_arrays import WorkArrays, block, int_matrix, int_vector, matrix, vector
 from wbosc.primitives.bound_arrays import bind, bound_to
 from wbosc.primitives.row_kinds import COM, GAZE, ORIENTATION, POSITION

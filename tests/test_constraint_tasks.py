@@ -12,10 +12,10 @@ import pytest
 from robot_states import along, random_state
 
 from wbosc.controller.mujoco_plant import MujocoPlant
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_description import RobotDescriptionError, load_robot
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject
+from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.policies import RepulsionPolicy
 from wbosc.primitives.registry import TASK_TYPES

@@ -15,9 +15,9 @@ from robot_states import random_state
 from wbosc.controller.contact_space import CONTACT_SPACE_FAILURES
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_description import RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 
 FEET = ["left_foot", "right_foot"]
 

@@ -10,9 +10,10 @@ from wbosc.controller.contact_space import compute_contact_space
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference, internal_force_model
 from wbosc.controller.mujoco_plant import MujocoPlant
-from wbosc.controller.prioritized_control import TaskLevel, prioritized_torques
+from wbosc.controller.prioritized_control import prioritized_torques
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 
 CONTACT_SETS = [
     ("left_foot", "right_foot"),

@@ -11,8 +11,8 @@ import seed_reference as ref
 from robot_states import random_state
 
 from wbosc.controller.engine import WholeBodyController
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 
 CONTACT_SETS = [
     ("left_foot", "right_foot"),

@@ -9,8 +9,8 @@ import pytest
 from robot_states import random_state
 
 from wbosc.controller.engine import WholeBodyController
-from wbosc.controller.prioritized_control import LevelStack, stack_levels
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.stack_layout import LevelStack
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.distance_task import RobotSphere
@@ -56,9 +56,12 @@ def test_the_kept_stack_gives_the_rows_and_torques_of_levels_built_each_tick(rob
         assert [level.name for level in stack.levels] == ["com+hand", "pelvis", "gaze"]
         assert prim.active_levels == [0, 1, 2]
         levels, listed_posture = prim.evaluate_levels(robot)
-        for got, want in zip(stack.stacked(robot.n_actuated, posture),
-                             stack_levels(levels, robot.nv, robot.n_actuated, listed_posture)):
-            np.testing.assert_array_equal(got, want)
+        arrays = stack.arrays  # the kept rows against the listed levels' rows, stacked here
+        for got, field in ((arrays.jacobian, "jacobian"), (arrays.drift, "drift"), (arrays.reference, "reference")):
+            np.testing.assert_array_equal(got, np.concatenate([getattr(level, field) for level in levels]))
+        np.testing.assert_array_equal(arrays.level_ends, np.cumsum([level.jacobian.shape[0] for level in levels]))
+        np.testing.assert_array_equal(arrays.force_control, [level.force_control for level in levels])
+        np.testing.assert_array_equal(posture, listed_posture)
         from_stack = stacked_engine.compute(stack, posture, FEET, prim.internal)
         from_list = listed_engine.compute(levels, listed_posture, FEET, prim.internal)
         assert from_stack.fault is None

@@ -52,8 +52,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.task import Task
 
 #: Default time (s) a lock blends in or out: 50 model updates at 1 kHz. Measured on the Fig. 8

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from wbosc.controller.prioritized_control import TaskLevel
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.policies import PIDForcePolicy
 from wbosc.primitives.task import Task
 
