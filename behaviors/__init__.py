@@ -6,7 +6,7 @@ from pathlib import Path
 
 import wbosc.controller
 import wbosc.primitives
-from wbosc.controller.kernel_cache import use_kernel_cache
+from wbosc.controller.kernel_cache import register_layer
 
-use_kernel_cache([Path(wbosc.controller.__file__).parent, Path(wbosc.primitives.__file__).parent,
-                  Path(__file__).parent])
+register_layer(__name__, [Path(wbosc.controller.__file__).parent, Path(wbosc.primitives.__file__).parent,
+                          Path(__file__).parent])

@@ -1,8 +1,8 @@
 """The torque engine and the plant, the lowest layer. Its compiled kernels are cached in a folder
-named after their sources (``kernel_cache``), chosen here before any of them is defined."""
+named after their sources (``kernel_cache``)."""
 
 from pathlib import Path
 
-from wbosc.controller.kernel_cache import use_kernel_cache
+from wbosc.controller.kernel_cache import register_layer
 
-use_kernel_cache([Path(__file__).parent])
+register_layer(__name__, [Path(__file__).parent])

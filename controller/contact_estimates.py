@@ -12,9 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from wbosc.controller.contact_space import ContactGeometry
+from wbosc.controller.kernel_cache import njit
 
 #: Heuristic bound on the rotational friction index |β| = |m_n / f_n| (Eq 29), in metres.
 ROTATIONAL_FRICTION_BOUND = 0.02

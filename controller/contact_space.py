@@ -36,9 +36,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
 
 from wbosc.controller.frame_kinematics import FrameArrays, frame_views
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.linalg import (
     FAST,
     cholesky_inverse_into,

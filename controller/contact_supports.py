@@ -24,9 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from wbosc.controller.contact_space import ContactGeometry
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.rotations import cross, rotation_error
 
 #: Normal of a point contact with no declared support: the floor's.

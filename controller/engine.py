@@ -32,7 +32,7 @@ from functools import cached_property
 from typing import NamedTuple, cast
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
 
 from wbosc.controller.contact_estimates import (
     COLUMNS,
@@ -77,6 +77,7 @@ from wbosc.controller.internal_forces import (
     regulated_rows_into,
     stack_sensed,
 )
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.linalg import copy_matrix, copy_vector
 from wbosc.controller.one_sided import (
     add_violated_rows,

@@ -27,8 +27,9 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from numba import njit, uint64
+from numba import uint64
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.work_arrays import WorkArrays, cube, int_matrix, int_vector, matrix, vector
 
 #: Doubles per placement in ``data.oMf``: a 3 x 3 rotation (column-major) then a translation.

@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.linalg import (
     JACOBI_ROWS,
     cholesky_inverse_into,

@@ -26,9 +26,10 @@ from itertools import combinations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
 
 from wbosc.controller.contact_space import ContactSpace, contact_geometry
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.linalg import FAST, cholesky_inverse_into, copy_matrix, copy_vector, product_into
 from wbosc.controller.robot_description import ContactSurface
 from wbosc.controller.robot_model import RobotModel

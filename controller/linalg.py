@@ -20,8 +20,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.work_arrays import block as carray_block
 
 #: Multiply-add contraction only: no reassociation, no assumption about NaN or infinity (the

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from numba import njit
+
+from wbosc.controller.kernel_cache import njit
 
 
 def link_contact_wrenches(model: mujoco.MjModel, data: mujoco.MjData, body_ids: np.ndarray,

@@ -42,8 +42,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
 from wbosc.controller.mujoco_geometry import drawn_bodies, scene_geometry
 from wbosc.controller.mujoco_spec import FLOOR_NAME, build_spec, link_offsets, reference_frames

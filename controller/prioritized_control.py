@@ -30,9 +30,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, uint64
+from numba import uint64
 
 from wbosc.controller.contact_space import ContactSpace
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.linalg import (
     FAST,
     cholesky_inverse_into,

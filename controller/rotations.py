@@ -14,7 +14,8 @@ import math
 from collections.abc import Iterable
 
 import numpy as np
-from numba import njit
+
+from wbosc.controller.kernel_cache import njit
 
 
 def nearest_turn(angles: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.task_level import TaskLevel
 from wbosc.controller.work_arrays import WorkArrays, int_matrix, int_vector, matrix, vector
 

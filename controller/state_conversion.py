@@ -19,8 +19,8 @@ the two array conversions are its reference (and convert single states elsewhere
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.rotations import quat_wxyz_to_matrix
 
 

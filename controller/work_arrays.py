@@ -29,8 +29,10 @@ from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import carray, njit, types
+from numba import carray, types
 from numba.core.extending import intrinsic
+
+from wbosc.controller.kernel_cache import njit
 
 #: Each field starts on a cache line (8 doubles): fields written by different loops share none.
 ALIGNMENT = 8

@@ -4,6 +4,6 @@ cached in a folder named after both layers' kernel sources (``controller.kernel_
 from pathlib import Path
 
 import wbosc.controller
-from wbosc.controller.kernel_cache import use_kernel_cache
+from wbosc.controller.kernel_cache import register_layer
 
-use_kernel_cache([Path(wbosc.controller.__file__).parent, Path(__file__).parent])
+register_layer(__name__, [Path(wbosc.controller.__file__).parent, Path(__file__).parent])

@@ -11,8 +11,8 @@ import math
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.primitives.bound_arrays import InPlaceArray
 
 

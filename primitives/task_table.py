@@ -19,9 +19,9 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from wbosc.controller.frame_kinematics import frame_views
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.stack_layout import StackArrays, stack_views
 from wbosc.controller.work_arrays import WorkArrays, block, int_matrix, int_vector, matrix, vector

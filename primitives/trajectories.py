@@ -19,7 +19,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+
+from wbosc.controller.kernel_cache import njit
 
 Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
 

@@ -9,36 +9,42 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numba
 import pytest
 
-from wbosc.controller.kernel_cache import KEEP, use_kernel_cache
+from wbosc.controller.kernel_cache import KEEP, kernel_folder, use_folder
 
-INNER = "from numba import njit\n\n\n@njit(cache=True)\ndef value():\n    return {}\n"
-OUTER = ("from numba import njit\n\nfrom pkg.inner import value\n\n\n@njit(cache=True)\ndef read():\n"
-         "    return value()\n")
+INNER = "from {njit}\n\n\n@njit(cache=True)\ndef value():\n    return {value}\n"
+OUTER = "from {njit}\n\nfrom pkg.inner import value\n\n\n@njit(cache=True)\ndef read():\n    return value()\n"
 READ = """\
+import os
 import sys
 from pathlib import Path
 import numba
 root = Path(sys.argv[1])
 sys.path.insert(0, str(root))
-if sys.argv[2] == "digest":
-    from wbosc.controller.kernel_cache import use_kernel_cache
-    use_kernel_cache([root / "pkg"], root=root / "cache")
+if sys.argv[2] == "digest":  # the package's kernels declared with wbosc's njit, cached under root / "cache"
+    os.environ["NUMBA_CACHE_DIR"] = str(root / "cache")
+    from wbosc.controller.kernel_cache import register_layer
+    register_layer("pkg", [root / "pkg"])
+    import pkg.outer as outer
 else:
     numba.config.CACHE_DIR = str(root / "plain")
-from pkg.outer import read
+    import plain.outer as outer
+read = outer.read
 print(read())
 """
 
 
-def _package(root: Path) -> Path:
-    package = root / "pkg"
+WBOSC_NJIT, NUMBA_NJIT = "wbosc.controller.kernel_cache import njit", "numba import njit"
+
+
+def _package(root: Path, name: str = "pkg", njit: str = WBOSC_NJIT) -> Path:
+    """A package ``name`` whose ``outer.read`` kernel calls ``inner.value`` (returning 1)."""
+    package = root / name
     package.mkdir()
     (package / "__init__.py").write_text("")
-    (package / "inner.py").write_text(INNER.format(1))
-    (package / "outer.py").write_text(OUTER)
+    (package / "inner.py").write_text(INNER.format(njit=njit, value=1))
+    (package / "outer.py").write_text(OUTER.format(njit=njit).replace("pkg.", f"{name}."))
     (package / "notes.py").write_text("NOTE = 'no kernels here'\n")
     (root / "read.py").write_text(READ)
     return package
@@ -53,30 +59,47 @@ def _read(root: Path, mode: str) -> int:
 def _edit_inner(package: Path, value: int) -> None:
     inner = package / "inner.py"
     before = inner.stat().st_mtime_ns
-    inner.write_text(INNER.format(value))
+    inner.write_text(inner.read_text().replace(f"return {value - 1}", f"return {value}"))
     os.utime(inner, ns=(before + 10**9, before + 10**9))  # a later stamp even on a coarse clock
 
 
 def test_an_edit_of_a_called_kernel_is_compiled_in_and_plain_numba_misses_it(tmp_path: Path) -> None:
-    package = _package(tmp_path)
+    package, plain = _package(tmp_path), _package(tmp_path, "plain", NUMBA_NJIT)
     assert _read(tmp_path, "plain") == 1 and _read(tmp_path, "digest") == 1
     _edit_inner(package, 2)
+    _edit_inner(plain, 2)
     assert _read(tmp_path, "plain") == 1  # numba's own cache: the caller's file is unchanged, stale code runs
     assert _read(tmp_path, "digest") == 2  # the folder named after the kernel sources: compiled again
 
 
-def test_the_folder_changes_with_kernel_modules_only_and_old_ones_are_pruned(tmp_path: Path,
-                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)  # this process's kernels: put back after
+def test_the_folder_changes_with_kernel_modules_only_and_old_ones_are_pruned(tmp_path: Path) -> None:
     package = _package(tmp_path)
     cache = tmp_path / "cache"
-    first = use_kernel_cache([package], root=cache)
+    first = use_folder([package], "pkg", root=cache)
     (package / "notes.py").write_text("NOTE = 'edited, still no kernels'\n")
-    assert use_kernel_cache([package], root=cache) == first  # nothing to compile again
+    assert use_folder([package], "pkg", root=cache) == first  # nothing to compile again
     folders = [first]
     for value in range(2, KEEP + 3):
         _edit_inner(package, value)
-        folders.append(use_kernel_cache([package], root=cache))
+        folders.append(use_folder([package], "pkg", root=cache))
         os.utime(folders[-2], ns=(value * 10**9,) * 2)  # the ones before it used in this order, long ago
     assert len(set(folders)) == len(folders) and all(f.name.startswith("pkg-") for f in folders)
     assert sorted(cache.iterdir()) == sorted(folders[-KEEP:])  # the least recently used removed
+
+
+def test_every_kernel_is_cached_in_its_layers_folder() -> None:
+    """The engine's, a task's and the runtime's kernels each in the folder of their own layer,
+    however the layers were imported."""
+    from wbosc.behaviors.runtime import tick_checks
+    from wbosc.controller import engine
+    from wbosc.primitives import policies
+
+    for module, layer in ((engine, "controller"), (policies, "primitives"), (tick_checks, "behaviors")):
+        kernels = [value for value in vars(module).values() if hasattr(value, "stats") and hasattr(value, "py_func")]
+        assert kernels, module.__name__
+        for kernel in kernels:
+            folder = Path(kernel._cache._cache_path)
+            assert folder.is_relative_to(kernel_folder(module.__name__)) and folder.parent.name.startswith(
+                f"{layer}-"), (kernel, folder)
+    with pytest.raises(LookupError, match="not in a registered layer"):
+        kernel_folder("somewhere.else")

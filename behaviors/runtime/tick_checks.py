@@ -8,7 +8,8 @@ loads a kernel at its first call: a tick must not pay for that).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from wbosc.controller.kernel_cache import njit
 
 
 @njit(cache=True)

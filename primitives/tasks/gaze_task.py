@@ -20,8 +20,8 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into

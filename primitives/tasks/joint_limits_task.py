@@ -50,8 +50,8 @@ import fnmatch
 from typing import Any
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.task import Task

@@ -6,8 +6,8 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import nearest_turn, rotation_error
 from wbosc.primitives.bound_arrays import InPlaceArray

@@ -4,8 +4,8 @@ the point's Jacobian and drift, the error ``goal - x`` on them and the PD refere
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.primitives.policies import pd_motion_into
 
 

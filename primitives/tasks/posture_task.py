@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
+from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
