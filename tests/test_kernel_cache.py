@@ -5,6 +5,7 @@ file). Real numba compiles, in fresh interpreters, on a package written here."""
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -103,3 +104,14 @@ def test_every_kernel_is_cached_in_its_layers_folder() -> None:
                 f"{layer}-"), (kernel, folder)
     with pytest.raises(LookupError, match="not in a registered layer"):
         kernel_folder("somewhere.else")
+
+
+def test_no_kernel_is_declared_with_numbas_own_njit() -> None:
+    """A kernel declared with ``numba.njit(cache=True)`` would go back to numba's per-file cache,
+    stale after an edit of a kernel it calls: every module uses ``kernel_cache.njit``."""
+    repo = Path(__file__).resolve().parents[1]
+    direct = re.compile(r"^from numba import[^\n]*\bnjit\b|\bnumba\.njit\(", re.MULTILINE)
+    offenders = [str(path.relative_to(repo)) for layer in ("controller", "primitives", "behaviors", "gui")
+                 for path in sorted((repo / layer).rglob("*.py"))
+                 if path.name != "kernel_cache.py" and direct.search(path.read_text(encoding="utf-8"))]
+    assert offenders == []
