@@ -15,9 +15,9 @@ file. Editing a module without kernels recompiles nothing.
 The folders live under ``$NUMBA_CACHE_DIR`` when it is set, else under ``<cache>/kernels``
 (``mesh_cache.cache_dir``: ``$WBOSC_CACHE``, else ``$XDG_CACHE_HOME/wbosc`` or
 ``~/.cache/wbosc``), one per layer and version of its sources (``controller-<digest>``, ...); of
-each layer's, the ``KEEP`` most recently used are kept. Registering a layer reads nothing and
-loads no numba (``wbosc --help`` stays fast); the digest is taken when its first kernel is
-declared.
+each layer's, the ``KEEP`` most recently used are kept, and any taken in the last day. Registering
+a layer reads nothing and loads no numba (``wbosc --help`` stays fast); the digest is taken when
+its first kernel is declared.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import hashlib
 import os
 import re
 import shutil
+import time
 from collections.abc import Callable
 from importlib.metadata import version
 from pathlib import Path
@@ -33,8 +34,11 @@ from typing import Any
 
 from wbosc.controller.mesh_cache import cache_dir
 
-#: Kernel folders kept per layer (the others, least recently used first, are removed).
+#: Kernel folders kept per layer (the others, least recently used first, are removed) ...
 KEEP = 4
+#: ... unless one was taken less than this long ago (s): a process that took it may still run, and
+#: would fail to save a kernel it compiles later (a reload adding a task type) into a removed folder.
+IN_USE_S = 24 * 3600.0
 #: What marks a module as defining kernels: a line starting with the decorator.
 KERNEL_MARK = re.compile(rb"^[ \t]*@njit", re.MULTILINE)
 
@@ -94,7 +98,8 @@ def kernel_digest(packages: list[Path]) -> str:
 def use_folder(packages: list[Path], name: str, root: Path | None = None) -> Path:
     """The folder ``<name>-<digest of packages' kernel sources>`` under ``root`` (default
     ``$NUMBA_CACHE_DIR`` if set, else ``<cache>/kernels``), created and marked most recently used;
-    all but the ``KEEP`` most recently used folders of ``name`` are removed."""
+    all but the ``KEEP`` most recently used folders of ``name`` are removed, those taken in the
+    last ``IN_USE_S`` excepted."""
     configured = os.environ.get("NUMBA_CACHE_DIR")
     base = root if root is not None else Path(configured) if configured else cache_dir() / "kernels"
     folder = base / f"{name}-{kernel_digest(packages)}"
@@ -102,6 +107,8 @@ def use_folder(packages: list[Path], name: str, root: Path | None = None) -> Pat
     folder.touch()
     used = sorted((path for path in base.glob(f"{name}-*") if path.is_dir()), key=lambda path: path.stat().st_mtime,
                   reverse=True)
+    now = time.time()
     for stale in used[KEEP:]:
-        shutil.rmtree(stale, ignore_errors=True)  # another process may be removing it too
+        if now - stale.stat().st_mtime > IN_USE_S:
+            shutil.rmtree(stale, ignore_errors=True)  # another process may be removing it too
     return folder

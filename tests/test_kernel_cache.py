@@ -86,6 +86,12 @@ def test_the_folder_changes_with_kernel_modules_only_and_old_ones_are_pruned(tmp
         os.utime(folders[-2], ns=(value * 10**9,) * 2)  # the ones before it used in this order, long ago
     assert len(set(folders)) == len(folders) and all(f.name.startswith("pkg-") for f in folders)
     assert sorted(cache.iterdir()) == sorted(folders[-KEEP:])  # the least recently used removed
+    in_use = folders[-1]  # taken by a process still running: not removed, however many come after it
+    for value in range(KEEP + 3, 2 * KEEP + 4):
+        _edit_inner(package, value)
+        folders.append(use_folder([package], "pkg", root=cache))
+    # every folder taken in the last day kept (the one in use and the new ones), the older ones removed
+    assert sorted(cache.iterdir()) == sorted([in_use, *folders[-(KEEP + 1):]])
 
 
 def test_every_kernel_is_cached_in_its_layers_folder() -> None:
