@@ -6,6 +6,12 @@ per-contact loops, where a call into Pinocchio costs more than the arithmetic, o
 convention for robot description files and scenes (URDF roll-pitch-yaw, MuJoCo's w-first
 quaternions). Each is checked against Pinocchio's in ``tests/test_rotations.py``. (The gaze task
 keeps its own float-tuple vector helpers: its whole error runs on Python floats.)
+
+Orientation goals are written and logged as roll, pitch, yaw, but tracked as rotations: the
+rates of a roll-pitch-yaw goal convert to the world angular velocity and acceleration the
+orientation rows take as feedforward (``rpy_rates_to_angular``), and an SO(3) trajectory gives
+its rates back as roll-pitch-yaw rates (``angular_to_rpy_rates``), through Pinocchio's
+roll-pitch-yaw Jacobian ``ω = J(φ) φ̇`` and its time derivative.
 """
 
 from __future__ import annotations
@@ -14,16 +20,13 @@ import math
 from collections.abc import Iterable
 
 import numpy as np
+import pinocchio as pin
 
 from wbosc.controller.kernel_cache import njit
 
-
-def nearest_turn(angles: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """``angles`` shifted by whole turns (2π) to within π of ``reference``, each on its own: the
-    same rotation written so that a move from one to the other in roll, pitch and yaw turns the
-    short way (3.1 -> -3.1 rad is 0.08 rad, not 6.2)."""
-    angles, reference = np.asarray(angles, float), np.asarray(reference, float)
-    return angles + 2.0 * np.pi * np.round((reference - angles) / (2.0 * np.pi))
+#: |cos pitch| below which roll and yaw are one axis (gimbal lock): no roll-pitch-yaw rates exist
+#: for a general angular velocity there, and ``angular_to_rpy_rates`` gives zero rates.
+GIMBAL_LOCK_COS = 1e-6
 
 
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -71,6 +74,32 @@ def quat_wxyz_to_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
             [xz - wy, yz + wx, 1.0 - xx - yy],
         ]
     )
+
+
+def rpy_rates_to_angular(rpy: np.ndarray, rpy_rate: np.ndarray,
+                         rpy_acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World angular velocity and acceleration of R(φ(t)) = Rz(y) Ry(p) Rx(r) from φ, φ̇, φ̈:
+    ``ω = J φ̇`` and ``ω̇ = J φ̈ + J̇ φ̇`` (Pinocchio's roll-pitch-yaw Jacobian, world axes).
+    Defined everywhere, gimbal lock included."""
+    rpy = np.asarray(rpy, dtype=float)
+    rate = np.asarray(rpy_rate, dtype=float)
+    jacobian = pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD)
+    jacobian_rate = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD)
+    return jacobian @ rate, jacobian @ np.asarray(rpy_acceleration, dtype=float) + jacobian_rate @ rate
+
+
+def angular_to_rpy_rates(rpy: np.ndarray, angular_velocity: np.ndarray,
+                         angular_acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """φ̇ and φ̈ of a rotation moving at world angular velocity ω and acceleration ω̇ through
+    R(φ): the inverse of :func:`rpy_rates_to_angular`. At gimbal lock (``GIMBAL_LOCK_COS``) there
+    are none: zero rates (a goal passing exactly through pitch ±π/2 loses its feedforward there)."""
+    rpy = np.asarray(rpy, dtype=float)
+    if abs(math.cos(rpy[1])) < GIMBAL_LOCK_COS:
+        return np.zeros(3), np.zeros(3)
+    jacobian = pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD)
+    rate = np.linalg.solve(jacobian, np.asarray(angular_velocity, dtype=float))
+    jacobian_rate = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD)
+    return rate, np.linalg.solve(jacobian, np.asarray(angular_acceleration, dtype=float) - jacobian_rate @ rate)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

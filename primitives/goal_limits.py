@@ -262,8 +262,10 @@ def check_orientation(task: OrientationTask | PoseTask, rpy: np.ndarray, robot: 
 def ramp_duration(task: Task, start: np.ndarray, end: np.ndarray) -> float:
     """Seconds of the minimum-jerk move from goal vector ``start`` to ``end`` that keeps every
     coordinate within :data:`GOAL_SPEED` and :data:`GOAL_ACCELERATION` (a point goal's first
-    three coordinates are metres, the others angles: rad)."""
-    distance = np.abs(np.asarray(end, float) - np.asarray(start, float))
+    three coordinates are metres, the others angles: rad), each moving the task's
+    :meth:`~wbosc.primitives.task.Task.goal_displacement` (an orientation: the angle about each
+    world axis of the shortest turn)."""
+    distance = task.goal_displacement(start, end)
     kinds = ["point" if i < 3 and task.point_goal() is not None else "angle" for i in range(distance.size)]
     speed = np.array([GOAL_SPEED[k] for k in kinds])
     acceleration = np.array([GOAL_ACCELERATION[k] for k in kinds])

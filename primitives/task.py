@@ -9,12 +9,14 @@ A task owns its goal. Behaviors, the GUI and the wire protocol drive every task 
 vector parameterisation of its goal, ``goal_size`` numbers (the *goal vector*):
 :meth:`Task.goal_vector` (the goal now), :meth:`Task.current_value` (where the task is now),
 :meth:`Task.set_goal_vector` (a goal with its velocity and acceleration, the sample of a
-trajectory), :meth:`Task.goal_from_value` (a constant of a skill file), :meth:`Task.goal_from_placement`
-(a frame or object pose) and :meth:`Task.point_goal` (the world point a GUI can drag, if the goal
-is one). The defaults cover a goal that is the task's own coordinates (``self.goal``, e.g. a CoM
-or a hand position); a task whose goal has another form overrides them in its own file. A task
-with a goal is evaluated only once a goal was set (``set_goal``, ``hold`` or ``set_goal_vector``):
-before that :meth:`Task.evaluate` raises :class:`GoalNotSetError` rather than track a default.
+trajectory), :meth:`Task.goal_ramp` and :meth:`Task.goal_displacement` (how the goal moves
+smoothly from one goal vector to another, and how far), :meth:`Task.goal_from_value` (a
+constant of a skill file), :meth:`Task.goal_from_placement` (a frame or object pose) and
+:meth:`Task.point_goal` (the world point a GUI can drag, if the goal is one). The defaults cover
+a goal that is the task's own coordinates (``self.goal``, e.g. a CoM or a hand position); a task
+whose goal has another form overrides them in its own file. A task with a goal is evaluated only
+once a goal was set (``set_goal``, ``hold`` or ``set_goal_vector``): before that
+:meth:`Task.evaluate` raises :class:`GoalNotSetError` rather than track a default.
 
 A primitive evaluates its tasks with :meth:`Task.evaluate_into`, into the stacked rows it keeps,
 or with :meth:`Task.evaluate` when some task's rows vary. The standard tasks (CoM, position,
@@ -37,6 +39,7 @@ from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import PDPolicy
+from wbosc.primitives.trajectories import Ramp, Trajectory
 
 #: JSON-schema fragments shared by every task type's configuration.
 COMMON_SCHEMA: dict[str, Any] = {
@@ -203,11 +206,18 @@ class Task(ABC):
         if self.dim == len(value):
             self.set_feedforward(velocity, acceleration)
 
-    def nearest_goal_vector(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        """``start`` written as the equivalent goal vector nearest ``end``, where a ramp from one to
-        the other begins (``start`` itself by default; a goal holding roll, pitch and yaw shifts
-        them by whole turns, so that the ramp turns the short way across ±π)."""
-        return np.asarray(start, dtype=float)
+    def goal_ramp(self, start: np.ndarray, end: np.ndarray, duration: float,
+                  start_velocity: np.ndarray | None = None,
+                  start_acceleration: np.ndarray | None = None) -> Trajectory:
+        """The smooth move of the goal vector from ``start`` to ``end`` in ``duration`` s, leaving
+        at the given rates (default at rest) and arriving at rest: a quintic per coordinate by
+        default; a task whose goal vector holds an orientation turns it along SO(3) instead."""
+        return Ramp(start, end, duration, start_velocity, start_acceleration)
+
+    def goal_displacement(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """How far :meth:`goal_ramp` moves each goal-vector coordinate (what limits its duration:
+        :func:`~wbosc.primitives.goal_limits.ramp_duration`)."""
+        return np.abs(np.asarray(end, float) - np.asarray(start, float))
 
     def set_goal(self, value: Any) -> None:
         """Set the goal in the task's own form (subclasses; constraints have none)."""

@@ -19,8 +19,10 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from wbosc.controller.kernel_cache import njit
+from wbosc.controller.rotations import angular_to_rpy_rates, rpy_rates_to_angular
 
 Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -164,6 +166,88 @@ class Ramp(Trajectory):
         if self.duration <= 0 or t >= self.duration:
             return self._end.copy()
         return _quintic_rows(self._coefficients, max(t, 0.0))
+
+
+@dataclass(frozen=True)
+class RotationRamp(Trajectory):
+    """Smooth move of a rotation from ``start`` to ``end`` (roll, pitch, yaw) along the shortest
+    rotation between them, then hold: an orientation goal's ramp.
+
+    Ramping roll, pitch and yaw one by one would turn about a wandering axis, the long way round
+    across yaw ±π (3.1 -> -3.1 rad is 0.08 rad, not 6.2), with rates nobody fed forward. Here
+    ``R(t) = R0 exp(ξ(t))``, ``ξ`` the quintic (``Ramp``) from 0 to ``log(R0ᵀ R1)`` in R0's axes,
+    leaving with ``start_velocity`` and ``start_acceleration`` (roll-pitch-yaw rates, as a goal
+    sample gives them; default zero: a minimum-jerk turn about one fixed axis) and arriving at
+    rest. The angular velocity is ``R Jr(ξ) ξ̇`` (``Jr``: SO(3)'s right Jacobian, ``pin.Jexp3``)
+    and the acceleration ``R (Jr ξ̈ + J̇r ξ̇)``; ``J̇r ξ̇`` is zero when ``ξ̇`` is parallel to ``ξ``
+    (from rest) and is taken by a central difference of ``Jr`` along ``ξ̇`` otherwise. Samples
+    are roll, pitch, yaw with their exact rates (``angular_to_rpy_rates``), what the task's
+    ``set_goal_vector`` turns back into angular feedforward."""
+
+    start: np.ndarray
+    end: np.ndarray
+    duration: float
+    start_velocity: np.ndarray | None = None
+    start_acceleration: np.ndarray | None = None
+    _start_rotation: np.ndarray = field(init=False, repr=False, compare=False)
+    _tangent: Ramp = field(init=False, repr=False, compare=False)  # ξ(t), in R0's axes
+    _end: np.ndarray = field(init=False, repr=False, compare=False)  # the rows once arrived: at rest
+
+    def __post_init__(self) -> None:
+        start = np.asarray(self.start, float).reshape(3)
+        r0 = pin.rpy.rpyToMatrix(*start)
+        r1 = pin.rpy.rpyToMatrix(*np.asarray(self.end, float).reshape(3))
+        rate = np.zeros(3) if self.start_velocity is None else np.asarray(self.start_velocity, float).reshape(3)
+        acceleration = (np.zeros(3) if self.start_acceleration is None
+                        else np.asarray(self.start_acceleration, float).reshape(3))
+        omega, alpha = rpy_rates_to_angular(start, rate, acceleration)
+        # at ξ = 0, Jr = I and J̇r ξ̇ = -½ ξ̇ × ξ̇ = 0: ξ̇(0), ξ̈(0) are the body rates of R0
+        tangent = Ramp(np.zeros(3), pin.log3(r0.T @ r1), float(self.duration), r0.T @ omega, r0.T @ alpha)
+        end = np.zeros((3, 3))
+        end[0] = pin.rpy.matrixToRpy(r1)
+        object.__setattr__(self, "_start_rotation", r0)
+        object.__setattr__(self, "_tangent", tangent)
+        object.__setattr__(self, "_end", end)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return (3,)
+
+    @property
+    def angle(self) -> float:
+        """The angle turned (rad), about the axis ``log(R0ᵀ R1)``."""
+        return float(np.linalg.norm(self._tangent.end))
+
+    def rows(self, t: float) -> np.ndarray:
+        if self.duration <= 0 or t >= self.duration:
+            return self._end.copy()
+        xi, xi_rate, xi_acceleration = self._tangent.rows(t)
+        rotation = self._start_rotation @ pin.exp3(xi)
+        jr = pin.Jexp3(xi)
+        body_acceleration = jr @ xi_acceleration
+        if np.linalg.norm(np.cross(xi, xi_rate)) > 1e-12 * (1.0 + np.dot(xi, xi) + np.dot(xi_rate, xi_rate)):
+            step = 1e-6
+            body_acceleration += (pin.Jexp3(xi + step * xi_rate) - pin.Jexp3(xi - step * xi_rate)) @ xi_rate / (
+                2.0 * step)
+        rows = np.empty((3, 3))
+        rows[0] = pin.rpy.matrixToRpy(rotation)
+        rows[1], rows[2] = angular_to_rpy_rates(rows[0], rotation @ (jr @ xi_rate), rotation @ body_acceleration)
+        return rows
+
+
+@dataclass(frozen=True)
+class Stacked(Trajectory):
+    """Trajectories of consecutive parts of one vector side by side (a pose goal: its position's
+    ``Ramp``, then its orientation's ``RotationRamp``)."""
+
+    parts: tuple
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return (sum(int(np.prod(part.shape)) for part in self.parts),)
+
+    def rows(self, t: float) -> np.ndarray:
+        return np.concatenate([part.rows(t) for part in self.parts], axis=1)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,6 @@ import pytest
 from wbosc.controller import rotations
 from wbosc.primitives.tasks.orientation_task import OrientationTask
 from wbosc.primitives.tasks.pose_task import PoseTask
-from wbosc.primitives.trajectories import Ramp
 
 RNG = np.random.default_rng(5)
 RPYS = [RNG.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi]) for _ in range(20)]
@@ -47,16 +46,6 @@ def test_rotation_error_is_pinocchios_log3(angle: float) -> None:
             assert np.allclose(error, expected, rtol=0, atol=1e-12)
 
 
-@pytest.mark.parametrize("rpy", RPYS)
-def test_nearest_turn_is_the_same_rotation_within_half_a_turn_of_the_reference(rpy: np.ndarray) -> None:
-    reference = RNG.uniform(-3 * np.pi, 3 * np.pi, size=3)
-    shifted = rotations.nearest_turn(rpy, reference)
-    assert np.allclose(pin.rpy.rpyToMatrix(*shifted), pin.rpy.rpyToMatrix(*rpy), atol=1e-12)
-    assert np.all(np.abs(shifted - reference) <= np.pi + 1e-12)
-    turns = (shifted - rpy) / (2 * np.pi)
-    assert np.allclose(turns, np.round(turns), atol=1e-12)  # whole turns only
-
-
 def test_an_orientation_ramp_across_plus_minus_pi_turns_the_short_way() -> None:
     """A tool pointing down is roll ±π, yaw ±π, on either side as it is read back: a ramp from
     [-3.13, 0.01, -3.13] to [π, 0, π] (0.02 rad apart) must not turn through 0 (the long way,
@@ -65,10 +54,36 @@ def test_an_orientation_ramp_across_plus_minus_pi_turns_the_short_way() -> None:
     apart = np.linalg.norm(pin.log3(pin.rpy.rpyToMatrix(*start).T @ pin.rpy.rpyToMatrix(*end)))
     tasks = ((OrientationTask("tool", frame="right_hand"), []), (PoseTask("tool", frame="right_hand"), [0.3] * 3))
     for task, pad in tasks:
-        first = task.nearest_goal_vector(np.r_[pad, start], np.r_[pad, end])
-        ramp = Ramp(first, np.r_[pad, end], 1.0)
+        ramp = task.goal_ramp(np.r_[pad, start], np.r_[pad, end], 1.0)
         for t in np.linspace(0.0, 1.0, 21):
-            rpy = ramp.sample(t)[0][len(pad):]
-            to_end = np.linalg.norm(pin.log3(pin.rpy.rpyToMatrix(*rpy).T @ pin.rpy.rpyToMatrix(*end)))
+            sample = ramp.sample(t)[0]
+            to_end = np.linalg.norm(pin.log3(pin.rpy.rpyToMatrix(*sample[len(pad):]).T @ pin.rpy.rpyToMatrix(*end)))
             assert to_end <= apart + 1e-9, (type(task).__name__, t, to_end)
-        assert np.allclose(first[: len(pad)], pad)
+            assert np.allclose(sample[: len(pad)], pad)
+
+
+
+def world_angular_velocity(rotation_at, t: float, h: float = 1e-6) -> np.ndarray:
+    """ω of R(t) by a central difference on SO(3): R(t) log(R(t-h)ᵀ R(t+h)) / 2h."""
+    return rotation_at(t) @ pin.log3(rotation_at(t - h).T @ rotation_at(t + h)) / (2 * h)
+
+
+@pytest.mark.parametrize("rpy", RPYS[:8])
+def test_rpy_rates_convert_to_the_angular_velocity_and_acceleration_and_back(rpy: np.ndarray) -> None:
+    rate, acceleration = RNG.normal(size=(2, 3))
+
+    def rotation_at(t: float) -> np.ndarray:  # φ(t) = φ + φ̇ t + φ̈ t²/2 around t = 0
+        return pin.rpy.rpyToMatrix(*(rpy + rate * t + 0.5 * acceleration * t * t))
+
+    omega, alpha = rotations.rpy_rates_to_angular(rpy, rate, acceleration)
+    assert np.allclose(omega, world_angular_velocity(rotation_at, 0.0), atol=1e-8)
+    h = 1e-4
+    angular_acceleration = (world_angular_velocity(rotation_at, h) - world_angular_velocity(rotation_at, -h)) / (2 * h)
+    assert np.allclose(alpha, angular_acceleration, atol=1e-6)
+    back_rate, back_acceleration = rotations.angular_to_rpy_rates(rpy, omega, alpha)
+    assert np.allclose(back_rate, rate, atol=1e-12) and np.allclose(back_acceleration, acceleration, atol=1e-10)
+
+
+def test_no_rpy_rates_at_gimbal_lock() -> None:
+    rate, acceleration = rotations.angular_to_rpy_rates(np.array([0.2, np.pi / 2, -0.4]), np.ones(3), np.ones(3))
+    assert np.array_equal(rate, np.zeros(3)) and np.array_equal(acceleration, np.zeros(3))

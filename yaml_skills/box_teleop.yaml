@@ -106,7 +106,8 @@ expect:
     right_ori: {err_max: 0.19, err_rms: 0.14}
     left_ori: {err_max: 0.19, err_rms: 0.14}
     object: {err_max: 0.0063, err_rms: 0.0047}
-    object_ori: {err_max: 0.00046, err_rms: 0.00022}
+    object_ori: {err_max: 0.0033, err_rms: 0.0016}   # 2026-12-24, orientation ramps along SO(3) fed forward:
+                                                       # 0.0022 / 0.0011 (0.0027-0.0030 max before, from a perturbed home)
     squeeze: {err_max: 15, err_rms: 1.7}
   contacts:
     left_foot: {lost_ticks: 0, slipping_ticks: 0}

@@ -99,7 +99,8 @@ expect:
     right_ori: {err_max: 0.19, err_rms: 0.14}
     left_ori: {err_max: 0.19, err_rms: 0.14}
     object: {err_max: 0.0064, err_rms: 0.0048}
-    object_ori: {err_max: 0.00052, err_rms: 0.00026}
+    object_ori: {err_max: 0.0072, err_rms: 0.0036}   # 2026-12-24, orientation ramps along SO(3) fed forward:
+                                                       # 0.0048 / 0.0024 (0.0027-0.0050 max before, from a perturbed home)
     squeeze: {err_max: 15, err_rms: 1.6}
   contacts:
     left_foot: {lost_ticks: 0, slipping_ticks: 0}

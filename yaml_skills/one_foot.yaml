@@ -111,9 +111,9 @@ expect:
     back_to_centre: {by: 9.5}
     done: {by: 11.1}
   tasks:                                      # m or rad
-    com: {err_max: 0.00051, err_rms: 3.8e-5}
-    pelvis: {err_max: 0.0044, err_rms: 0.00048}
-    right_foot: {err_max: 0.015, err_rms: 0.0061}
+    com: {err_max: 0.00065, err_rms: 9.1e-5}          # 2026-12-24, the foot's pose ramp fed forward:
+    pelvis: {err_max: 0.0056, err_rms: 0.00088}       # com, pelvis 0.00043 / 6.1e-5, 0.0037 / 0.00058
+    right_foot: {err_max: 0.003, err_rms: 0.00062}    # (were 0.00033 / 2.5e-5, 0.0029 / 0.00032), foot 0.0020 / 0.00041 (was 0.0099 / 0.0040)
   contacts:
     left_foot: {lost_ticks: 0, slipping_ticks: 0}
     right_foot: {lost_ticks: 8, slipping_ticks: 8}

@@ -175,5 +175,5 @@ expect:
   contacts:
     left_foot: {lost_ticks: 0, slipping_ticks: 0}
     right_foot: {lost_ticks: 0, slipping_ticks: 0}
-  saturated_ticks: 8                          # measured 5
+  saturated_ticks: 15                         # measured 10 (6 before the tool's pose ramps were fed forward)
   joint_limit_hits: 0

@@ -25,7 +25,7 @@ import numpy as np
 
 from wbosc.controller.problems import Span
 from wbosc.controller.yaml_source import YNode
-from wbosc.primitives.trajectories import Sample
+from wbosc.primitives.trajectories import Ramp, Sample, Trajectory
 
 if TYPE_CHECKING:
     from wbosc.behaviors.format.loading.goals import GoalReader
@@ -74,10 +74,11 @@ class GoalSource(ABC):
     def from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """A placement (world position, rotation matrix) as a goal vector."""
 
-    def nearest(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        """``start`` as the equivalent goal vector nearest ``end``: where a ramp to ``end`` begins
-        (the task's :meth:`~wbosc.primitives.task.Task.nearest_goal_vector`; a plain value: itself)."""
-        return np.asarray(start, dtype=float)
+    def ramp(self, start: np.ndarray, end: np.ndarray, duration: float, start_velocity: np.ndarray | None = None,
+             start_acceleration: np.ndarray | None = None) -> Trajectory:
+        """The smooth move between two goal vectors (a quintic per coordinate; a task's own
+        :meth:`~wbosc.primitives.task.Task.goal_ramp`, which turns orientations along SO(3))."""
+        return Ramp(start, end, duration, start_velocity, start_acceleration)
 
 
 class GoalKind(ABC):

@@ -18,7 +18,7 @@ from wbosc.behaviors.format.goal_kind import GoalKind, GoalSource, GoalTrack, st
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.task import Task
-from wbosc.primitives.trajectories import Sample
+from wbosc.primitives.trajectories import Sample, Trajectory
 
 __all__ = ["GoalTrack", "goal_track", "value_track"]
 
@@ -40,8 +40,9 @@ class TaskGoalSource(GoalSource):
     def from_placement(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         return self.task.goal_from_placement(position, rotation)
 
-    def nearest(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        return self.task.nearest_goal_vector(start, end)
+    def ramp(self, start: np.ndarray, end: np.ndarray, duration: float, start_velocity: np.ndarray | None = None,
+             start_acceleration: np.ndarray | None = None) -> Trajectory:
+        return self.task.goal_ramp(start, end, duration, start_velocity, start_acceleration)
 
 
 class ValueGoalSource(GoalSource):

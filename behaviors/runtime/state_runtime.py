@@ -30,7 +30,6 @@ from wbosc.primitives.registry import TASK_TYPES
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.posture_task import PostureTask
-from wbosc.primitives.trajectories import Ramp
 
 #: How a state takes over a task it keeps from the state before: as it is (a transition) or as a
 #: copy (a reload, which must leave the running state untouched until it is swapped in).
@@ -281,11 +280,11 @@ class ActiveState:
         if "kd" in live.policy.GAINS:  # a motion task: a ramp from the goal's present sample
             start, velocity, acceleration = (track.sample(time_in_state) if track is not None else
                                              (live.goal_vector(), None, None))
-            start = live.nearest_goal_vector(start, vector)  # angles the short way
-            ramp = Ramp(start, vector, ramp_duration(live, start, vector), velocity, acceleration)
+            duration = ramp_duration(live, start, vector)
+            ramp = live.goal_ramp(start, vector, duration, velocity, acceleration)
             self.tracks[name] = GoalTrack(lambda t, r=ramp, t0=time_in_state: r.sample(t - t0), True,  # type: ignore[misc]  # defaults bind now; called as f(t)
-                                          time_in_state + ramp.duration)
-            self.context.goals_settle_at[name] = time_in_state + ramp.duration
+                                          time_in_state + duration)
+            self.context.goals_settle_at[name] = time_in_state + duration
             live.set_goal_vector(*ramp.sample(0.0))
         else:  # a force reference: set as given
             live.set_goal_vector(vector)

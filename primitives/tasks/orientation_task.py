@@ -1,4 +1,8 @@
-"""Orientation of a frame (e.g. keep the pelvis upright), error as a world rotation vector."""
+"""Orientation of a frame (e.g. keep the pelvis upright), error as a world rotation vector.
+
+Its goal vector is roll, pitch, yaw; a goal sample's rates are their time derivatives, turned
+into the world angular velocity and acceleration fed forward (``rpy_rates_to_angular``), and a
+ramp turns about one axis along SO(3) (``RotationRamp``)."""
 
 from __future__ import annotations
 
@@ -9,16 +13,31 @@ import pinocchio as pin
 
 from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.rotations import nearest_turn, rotation_error
+from wbosc.controller.rotations import rotation_error, rpy_rates_to_angular
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
 from wbosc.primitives.row_kinds import ORIENTATION
 from wbosc.primitives.task import Task
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.primitives.trajectories import RotationRamp
 
 
 def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     return pin.rpy.rpyToMatrix(*np.asarray(rpy, dtype=float).reshape(3))
+
+
+def angular_feedforward(rpy: np.ndarray, rate: np.ndarray | None,
+                        acceleration: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The world angular velocity and acceleration of a roll-pitch-yaw goal sample (None: at rest)."""
+    if rate is None:
+        return None, None
+    return rpy_rates_to_angular(rpy, rate, np.zeros(3) if acceleration is None else acceleration)
+
+
+def rotation_displacement(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Per world axis, the angle the shortest rotation from roll-pitch-yaw ``start`` to ``end``
+    turns (``|θ a|``: its angular velocity components scale with these)."""
+    return np.abs(rotation_error(rotation_from_rpy(end), rotation_from_rpy(start)))
 
 
 @njit(cache=True)
@@ -80,7 +99,7 @@ class OrientationTask(Task):
         self.goal = self.current(robot)
         self.goal_set = True
 
-    # goal vector: roll, pitch, yaw of the goal rotation; rates are not fed forward
+    # goal vector: roll, pitch, yaw of the goal rotation (module docstring)
     def goal_vector(self) -> np.ndarray:
         return pin.rpy.matrixToRpy(self.goal)
 
@@ -89,10 +108,17 @@ class OrientationTask(Task):
 
     def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
+        """Roll, pitch, yaw with their rates: the goal, and the angular feedforward (Eq 41)."""
         self.set_goal(value)
+        self.set_feedforward(*angular_feedforward(value, velocity, acceleration))
 
-    def nearest_goal_vector(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        return nearest_turn(start, end)
+    def goal_ramp(self, start: np.ndarray, end: np.ndarray, duration: float,
+                  start_velocity: np.ndarray | None = None,
+                  start_acceleration: np.ndarray | None = None) -> RotationRamp:
+        return RotationRamp(start, end, duration, start_velocity, start_acceleration)
+
+    def goal_displacement(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        return rotation_displacement(start, end)
 
     def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
         """``[r, p, y]`` or ``{rpy: [r, p, y]}``."""

@@ -1,4 +1,8 @@
-"""Full 6D pose of a frame: position rows then orientation rows."""
+"""Full 6D pose of a frame: position rows then orientation rows.
+
+Its goal vector is the position then roll, pitch, yaw; a goal sample's rates are fed forward
+(the orientation's as world angular rates), and a ramp moves the position along a line and turns
+the orientation along SO(3)."""
 
 from __future__ import annotations
 
@@ -8,10 +12,11 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.rotations import nearest_turn, rotation_error
+from wbosc.controller.rotations import rotation_error
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.orientation_task import rotation_from_rpy
+from wbosc.primitives.tasks.orientation_task import angular_feedforward, rotation_displacement, rotation_from_rpy
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
+from wbosc.primitives.trajectories import Ramp, RotationRamp, Stacked
 
 
 class PoseTask(Task):
@@ -57,7 +62,7 @@ class PoseTask(Task):
         self.goal_rotation = placement.rotation.copy()
         self.goal_set = True
 
-    # goal vector: position then roll, pitch, yaw; rates are not fed forward
+    # goal vector: position then roll, pitch, yaw (module docstring)
     def goal_vector(self) -> np.ndarray:
         return np.concatenate([self.goal_position, pin.rpy.matrixToRpy(self.goal_rotation)])
 
@@ -67,11 +72,32 @@ class PoseTask(Task):
 
     def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
+        """Position and roll, pitch, yaw with their rates: the goal and the feedforward (Eq 41)."""
         self.set_goal(value[:3], value[3:6])
+        if velocity is None:
+            self.set_feedforward(None, None)
+            return
+        linear_acceleration = np.zeros(3) if acceleration is None else acceleration[:3]
+        angular_velocity, angular_acceleration = angular_feedforward(
+            value[3:6], velocity[3:6], None if acceleration is None else acceleration[3:6])
+        self.set_feedforward(np.concatenate([velocity[:3], angular_velocity]),
+                             np.concatenate([linear_acceleration, angular_acceleration]))
 
-    def nearest_goal_vector(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        start = np.asarray(start, dtype=float)
-        return np.concatenate([start[:3], nearest_turn(start[3:], np.asarray(end, float)[3:])])
+    def goal_ramp(self, start: np.ndarray, end: np.ndarray, duration: float,
+                  start_velocity: np.ndarray | None = None,
+                  start_acceleration: np.ndarray | None = None) -> Stacked:
+        def part(rates: np.ndarray | None, cut: slice) -> np.ndarray | None:
+            return None if rates is None else np.asarray(rates, float)[cut]
+
+        position, rotation = slice(0, 3), slice(3, 6)
+        return Stacked((Ramp(start[position], end[position], duration, part(start_velocity, position),
+                             part(start_acceleration, position)),
+                        RotationRamp(start[rotation], end[rotation], duration, part(start_velocity, rotation),
+                                     part(start_acceleration, rotation))))
+
+    def goal_displacement(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        return np.concatenate([super().goal_displacement(start[:3], end[:3]), rotation_displacement(start[3:6],
+                                                                                                    end[3:6])])
 
     def goal_from_value(self, value: Any, robot: RobotModel) -> np.ndarray:
         """``{position, rpy?}`` or a 6-vector; a position alone (a dict without ``rpy``, or a

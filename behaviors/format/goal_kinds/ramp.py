@@ -10,7 +10,6 @@ from wbosc.behaviors.format.goal_kinds.trajectory import Trajectory
 from wbosc.behaviors.format.schema_refs import ref
 from wbosc.controller.problems import Span
 from wbosc.controller.yaml_source import YNode
-from wbosc.primitives.trajectories import Ramp
 
 if TYPE_CHECKING:
     from wbosc.behaviors.format.loading.goals import GoalReader
@@ -19,7 +18,7 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class RampGoal(Trajectory):
     """Smooth (minimum-jerk) interpolation from ``start`` to ``end`` over ``duration`` seconds, then hold
-    (angles the short way: ``start`` is taken as the equivalent goal vector nearest ``end``).
+    (an orientation turns about one axis, the short way: the task's ``goal_ramp``).
 
     ``start`` None means the value at state entry (or, for a task kept from the previous state,
     the goal it was tracking, with its velocity and acceleration: no jerk at the switch)."""
@@ -60,9 +59,9 @@ class RampGoal(Trajectory):
         end = self.end.endpoint(source)()
         previous = source.previous
         if self.start is not None:
-            ramp = Ramp(source.nearest(self.start.endpoint(source)(), end), end, self.duration)
+            ramp = source.ramp(self.start.endpoint(source)(), end, self.duration)
         elif previous is not None and previous[0].shape == end.shape:
-            ramp = Ramp(source.nearest(previous[0], end), end, self.duration, previous[1], previous[2])
+            ramp = source.ramp(previous[0], end, self.duration, previous[1], previous[2])
         else:
-            ramp = Ramp(source.nearest(source.current(), end), end, self.duration)
+            ramp = source.ramp(source.current(), end, self.duration)
         return GoalTrack(ramp.sample, moving=True, settles_at=self.duration)
