@@ -37,6 +37,7 @@ $(TYPED): | $(STAMP)
 test: install $(VENV)/.chromium $(TYPED)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
+	$(BIN)/python -m wbosc.primitives.kernel_warm_up  # ~1 s; after a kernel edit, compiles once for every test process
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 # The slow tier (tests marked slow: each op flooded for 30 s, every kernel compiled from an empty
