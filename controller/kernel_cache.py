@@ -46,6 +46,8 @@ KERNEL_MARK = re.compile(rb"^[ \t]*@njit", re.MULTILINE)
 _LAYERS: dict[str, list[Path]] = {}
 #: layer -> its cache folder, once taken.
 _FOLDERS: dict[str, Path] = {}
+#: package folder -> ((its modules, their stamps), its part of the digest), as last read.
+_PACKAGE_DIGESTS: dict[Path, tuple[tuple, bytes]] = {}
 
 
 def register_layer(layer: str, packages: list[Path]) -> None:
@@ -88,11 +90,25 @@ def kernel_digest(packages: list[Path]) -> str:
     contents of the modules of ``packages`` (folders, searched recursively) that define kernels."""
     digest = hashlib.sha256(version("numba").encode())
     for package in packages:
-        for path in sorted(package.rglob("*.py")):
-            text = path.read_bytes()
-            if KERNEL_MARK.search(text):
-                digest.update(path.relative_to(package.parent).as_posix().encode() + b"\0" + text + b"\0")
+        digest.update(_package_digest(package))
     return digest.hexdigest()[:20]
+
+
+def _package_digest(package: Path) -> bytes:
+    """One package's part of ``kernel_digest``, read once per process unless its files' stamps
+    change: each layer above reads the layers below it again."""
+    paths = sorted(package.rglob("*.py"))
+    stamps = tuple((path.stat().st_mtime_ns, path.stat().st_size) for path in paths)
+    known = _PACKAGE_DIGESTS.get(package)
+    if known is not None and known[0] == (paths, stamps):
+        return known[1]
+    digest = hashlib.sha256()
+    for path in paths:
+        text = path.read_bytes()
+        if KERNEL_MARK.search(text):
+            digest.update(path.relative_to(package.parent).as_posix().encode() + b"\0" + text + b"\0")
+    _PACKAGE_DIGESTS[package] = ((paths, stamps), digest.digest())
+    return digest.digest()
 
 
 def use_folder(packages: list[Path], name: str, root: Path | None = None) -> Path:
