@@ -18,6 +18,9 @@ import zenoh
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, open_session
 
+#: Seconds before asking a queryable again after a query it ended without replying.
+NO_REPLY_RETRY = 0.1
+
 
 class EngineLink:
     """Publish commands / teleop steps, receive telemetry and events, query scene and skill."""
@@ -95,11 +98,27 @@ class EngineLink:
         (self._cmd if channel == "cmd" else self._teleop).put(payload)
 
     def query(self, key: str, timeout: float = 10.0) -> bytes:
-        """The first reply of a queryable (``keys.scene`` / ``keys.skill``)."""
-        for reply in self.session.get(key, timeout=timeout):
-            if reply.ok is not None:
-                return reply.ok.payload.to_bytes()
-        raise TimeoutError(f"no reply on {key} within {timeout:g} s")
+        """The first answer of a queryable (``keys.scene`` / ``keys.skill``) within ``timeout`` s.
+
+        The engine answers each queryable at a bounded rate (:mod:`wbosc.behaviors.live.queryables`);
+        a query over it gets a BUSY reply, and this asks again after the wait it names; a query that
+        ended without any reply (the engine not there yet, or its queue of queries full) is asked
+        again after :data:`NO_REPLY_RETRY` s."""
+        deadline = time.monotonic() + timeout
+        said = "no reply"
+        while (left := deadline - time.monotonic()) > 0.0:
+            wait = NO_REPLY_RETRY
+            for reply in self.session.get(key, timeout=left):
+                if reply.ok is not None:
+                    return reply.ok.payload.to_bytes()
+                payload = reply.err.payload.to_bytes()
+                asked = protocol.retry_after(payload)
+                if asked is None and time.monotonic() < deadline:  # not zenoh's own timeout
+                    raise ValueError(f"{key}: the engine replied with an error: {payload[:200]!r}")
+                said = f"busy: {protocol.decode(payload)['busy']}" if asked is not None else "no answer"
+                wait = NO_REPLY_RETRY if asked is None else asked
+            time.sleep(min(wait, max(deadline - time.monotonic(), 0.0)))
+        raise TimeoutError(f"{said} on {key} within {timeout:g} s")
 
     def skill_info(self, timeout: float = 10.0) -> dict[str, Any]:
         return protocol.decode_large(self.query(self.keys.skill, timeout))

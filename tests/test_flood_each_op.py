@@ -16,6 +16,7 @@ import zenoh
 from live_helpers import attach_probe, free_port, new_session, start_engine, wait_until, write_demo_skill
 
 from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.service import SCENE_ANSWERS_PER_SECOND, SKILL_ANSWERS_PER_SECOND
 from wbosc.behaviors.live.zenoh_session import endpoint, make_config
 from wbosc.behaviors.runtime.commands import COMMANDS
 from wbosc.behaviors.tools.live_soak import growth_per_minute, rss_mb
@@ -148,7 +149,9 @@ def test_a_flood_of_each_op_keeps_memory_bounded(engine, channel: str) -> None:
         publish, messages = _command_sender(client, keys, channel), _payloads(channel)
     before = probe.wait_telemetry(lambda m: True)
     long_before = before["long_ticks"]
+    flood_began = time.monotonic()
     sent, samples = _flood(publish, messages, process.popen.pid, FLOOD_SECONDS)
+    flooded_for = time.monotonic() - flood_began
     assert wait_until(process.alive, 1.0), process.output()
     after = probe.wait_telemetry(lambda m: True, 30.0)  # telemetry still flows
     growth = growth_per_minute(samples)
@@ -160,6 +163,13 @@ def test_a_flood_of_each_op_keeps_memory_bounded(engine, channel: str) -> None:
     # the servo loop kept its pace: no stall repeated in the flood, and none ever a second long
     stalls, never = (after["long_ticks"][str(ms)] - long_before[str(ms)] for ms in (STALL_MS, NEVER_TICK_MS))
     assert stalls <= STALLS_ALLOWED and never == 0, (channel, stalls, never, after["worst_late"], after["gc_worst_ms"])
+    if channel.endswith("query"):  # full answers at most at the queryable's rate, the rest told to ask again
+        name = channel.split()[0]
+        rate = SCENE_ANSWERS_PER_SECOND if name == "scene" else SKILL_ANSWERS_PER_SECOND
+        counts = {kind: after["queries"][name][kind] - before["queries"][name][kind] for kind in ("answered", "busy")}
+        print(f"{channel}: {counts} in {flooded_for:.1f} s")
+        assert counts["answered"] <= rate * (flooded_for + 2.0), (counts, flooded_for)
+        assert counts["busy"] > 0, counts
     written = sum(path.stat().st_size for path in out.rglob("*") if path.is_file())
     assert written < DISK_BOUND, f"{channel}: the engine wrote {written / 1e6:.0f} MB into its output folder"
     assert growth < GROWTH_BOUND_MB_PER_MIN, f"{channel}: RSS grew {growth:.2f} MB/min in the flood's steady part"

@@ -2,7 +2,9 @@
 
 On Linux a nice value belongs to a thread, and threads inherit it from the thread that creates
 them. zenoh's own runtime threads (network, RX/TX: native code that never takes the GIL, since
-client samples wait in ring channels) run :data:`SERVICE_NICENESS` lower than the servo thread, so
+client samples, queries and liveliness changes wait in ring channels for the engine's own threads:
+:mod:`~wbosc.behaviors.live.inbox`, :mod:`~wbosc.behaviors.live.queryables`,
+:mod:`~wbosc.behaviors.live.clients`) run :data:`SERVICE_NICENESS` lower than the servo thread, so
 on a busy machine a flood of client messages slows zenoh's receiving (and backs the sender up over
 TCP) before it slows control (the hostile-flood test on 2 cores, simulated/wall time during the
 flood: 0.27-0.55 at nice +5, 0.58-0.61 at +19, 0.69-0.92 at +10, all with a shared 5 % parse

@@ -77,7 +77,9 @@ while it has such directions, else null)) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()``),
 ``rtf`` (simulated / wall seconds over the last second), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
-rejected inputs since start), ``deadline_misses``, ``worst_tick_ms``, ``late``, ``worst_late``,
+rejected inputs since start), ``queries`` (``{"scene"|"skill": {"answered", "busy", "failed"}}``:
+queries sent the answer, told to ask again (BUSY), whose reply failed, since start),
+``deadline_misses``, ``worst_tick_ms``, ``late``, ``worst_late``,
 ``late_with`` and ``gc_worst_ms`` (servo loop iterations over the servo period, the longest, the
 last and the longest late one with what ran in it, the misses by what ran, and the longest garbage
 collection of each generation:
@@ -93,6 +95,10 @@ estimate: <= 0 outside the friction cone) and ``feasible``.
 
 SKILL_INFO ``{"v", "name", "path", "initial_state", "states": [...], "terminal": [...],
 "transitions": [[from, to, condition text, confirm]], "teleop_targets": [...]}``.
+
+BUSY ``{"v", "busy", "retry_after"}``: the error reply of a queryable to a query over its rate
+(:mod:`wbosc.behaviors.live.queryables`: the scene a few times a second, the skill more often);
+``busy`` says what is limited, ``retry_after`` the seconds to wait before asking again.
 """
 
 from __future__ import annotations
@@ -123,6 +129,8 @@ DEFAULT_SESSION = "default"
 MAX_MESSAGE_BYTES = 64 * 1024
 #: Characters of an event's text.
 MAX_EVENT_TEXT = 400
+#: Longest wait (s) a client takes from a BUSY reply.
+MAX_RETRY_AFTER = 5.0
 
 #: Every COMMAND op (the command table's, in its order).
 OPS = tuple(COMMANDS)
@@ -280,6 +288,21 @@ def message_id_of(payload: bytes) -> str | None:
 def decode_large(payload: bytes) -> dict[str, Any]:
     """:func:`decode` without the size limit (engine-produced telemetry, skill info, scene)."""
     return decode(payload, max_bytes=None)
+
+
+def busy_reply(key: str, rate: float) -> bytes:
+    """A queryable's error reply to a query over its rate (BUSY): what is limited and the wait (s)
+    before asking again."""
+    return encode({"busy": f"{key} is answered at most {rate:g} times a second", "retry_after": 1.0 / rate})
+
+
+def retry_after(payload: bytes) -> float | None:
+    """The wait (s) a BUSY reply asks for, or None when ``payload`` is another error."""
+    try:
+        wait = decode(payload).get("retry_after")
+    except ProtocolError:
+        return None
+    return float(wait) if isinstance(wait, (int, float)) and 0.0 <= wait <= MAX_RETRY_AFTER else None
 
 
 # -- field validation ---------------------------------------------------------------------------

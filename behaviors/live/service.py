@@ -41,9 +41,10 @@ recording (the clock goes back); the operator starts a new one.
 
 Served on the session's keys (see :mod:`wbosc.behaviors.live.protocol`): telemetry at ``telemetry_hz``, events,
 the ``scene`` queryable (merged body meshes, :mod:`wbosc.behaviors.live.geometry`: a remote GUI needs no robot
-files), the ``skill`` queryable (states, transitions, teleop targets) and the engine's liveliness
-token. Clients' liveliness tokens are counted (``clients`` in telemetry); a client that dies is
-simply gone, the engine runs on.
+files), the ``skill`` queryable (states, transitions, teleop targets), both answered on threads of
+their own at a bounded rate (:mod:`wbosc.behaviors.live.queryables`), and the engine's liveliness
+token. Clients' liveliness tokens are counted (``clients`` in telemetry,
+:mod:`wbosc.behaviors.live.clients`); a client that dies is simply gone, the engine runs on.
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ import zenoh
 
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.live import protocol
+from wbosc.behaviors.live.clients import LiveClients
 from wbosc.behaviors.live.deadlines import DeadlineMonitor
 from wbosc.behaviors.live.file_worker import VALIDATION_BUDGET, FileWorker
 from wbosc.behaviors.live.geometry import DEFAULT_CELL
@@ -68,6 +70,7 @@ from wbosc.behaviors.live.goal_precheck import ReachPrecheck
 from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
+from wbosc.behaviors.live.queryables import RateLimitedQueryable
 from wbosc.behaviors.live.recordings import LiveRecordings
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
@@ -86,8 +89,9 @@ POSE_DECIMALS = 5
 #: GIL switch interval of the engine process (s). Python's default (5 ms) would let a busy
 #: zenoh, parser or file thread keep the servo thread waiting for up to 5 ms.
 SWITCH_INTERVAL = 2e-4
-#: Client liveliness tokens tracked (a client declaring thousands cannot grow the engine).
-MAX_TRACKED_CLIENTS = 1000
+#: Full answers per second of the scene queryable (1.36 MB each for the G1: at most 5.4 MB/s) and of
+#: the skill queryable; queries over the rate are told to ask again (:mod:`~wbosc.behaviors.live.queryables`).
+SCENE_ANSWERS_PER_SECOND, SKILL_ANSWERS_PER_SECOND = 4.0, 50.0
 
 
 class LiveService:
@@ -132,7 +136,8 @@ class LiveService:
         self.outbox = Outbox(self._put_telemetry, self._put_event)
         self.worker = FileWorker(self.watcher, self._report_reload, lambda text: self._send_event("error", None, text),
                                  VALIDATION_BUDGET if reload_budget is None else reload_budget)
-        self._clients: set[str] = set()
+        self._clients: LiveClients | None = None
+        self._queryables: dict[str, RateLimitedQueryable] = {}
         self._reported_trip: Trip | None = None
         self._stop = threading.Event()
         self._seq = 0
@@ -163,23 +168,16 @@ class LiveService:
         self._events = z.declare_publisher(keys.events, congestion_control=zenoh.CongestionControl.DROP)
         self._subscribers = {channel: z.declare_subscriber(key, zenoh.handlers.RingChannel(RING_CAPACITY))
                              for channel, key in (("cmd", keys.cmd), ("teleop", keys.teleop))}
-        self._clients_subscriber = z.liveliness().declare_subscriber(keys.clients_alive, self._on_client, history=True)
-        self._queryables = [
-            z.declare_queryable(keys.scene, lambda query: query.reply(keys.scene, self._geometry)),
-            z.declare_queryable(keys.skill, lambda query: query.reply(keys.skill, self._skill_info)),
-        ]
+        self._clients = LiveClients(z, keys.clients_alive)
+        self._queryables = {
+            "scene": RateLimitedQueryable(z, keys.scene, lambda: self._geometry, SCENE_ANSWERS_PER_SECOND),
+            "skill": RateLimitedQueryable(z, keys.skill, lambda: self._skill_info, SKILL_ANSWERS_PER_SECOND),
+        }
         for channel, subscriber in self._subscribers.items():
             self.inbox.attach(channel, subscriber.handler)
         self.outbox.start()
         self.worker.start()
         self._token = z.liveliness().declare_token(keys.engine_alive)
-
-    def _on_client(self, sample: zenoh.Sample) -> None:
-        name = str(sample.key_expr).rsplit("/", 1)[-1]
-        if sample.kind != zenoh.SampleKind.PUT:
-            self._clients.discard(name)
-        elif len(self._clients) < MAX_TRACKED_CLIENTS:
-            self._clients.add(name)
 
     def _put_telemetry(self, payload: bytes) -> None:
         self._telemetry.put(payload)
@@ -195,6 +193,10 @@ class LiveService:
             for subscriber in self._subscribers.values():
                 subscriber.undeclare()  # ends the parser threads
             self.inbox.join()
+            for queryable in self._queryables.values():
+                queryable.close()  # ends its thread
+            if self._clients is not None:
+                self._clients.close()
             self.worker.stop()
             self.outbox.stop()  # last: it sends the others' answers
             self._zenoh.close()
@@ -373,7 +375,8 @@ class LiveService:
                        tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        goal_check_failures=self.inbox.check_failures,
-                       clients=len(self._clients), teleop_targets=runner.teleop_targets(),
+                       queries={name: queryable.counts() for name, queryable in self._queryables.items()},
+                       clients=len(self._clients or ()), teleop_targets=runner.teleop_targets(),
                        recording=str(self.recordings.path) if self.recordings.path is not None else None,
                        **self.deadlines.telemetry())
         return message
