@@ -134,8 +134,8 @@ class GuiApp:
     # -- render loop ----------------------------------------------------------------------------
     def _connect(self) -> None:
         """Build scene and panels for the engine that just appeared."""
-        info = self.link.skill_info()
-        meshes = decode_geometry(self.link.query(self.link.keys.scene, timeout=30.0))
+        info = protocol.decode_large(self.link.query(self.link.keys.skill, 10.0, self._stop))
+        meshes = decode_geometry(self.link.query(self.link.keys.scene, 30.0, self._stop))
         self._teardown()
         self.scene.build(meshes)
         self.teleop = TeleopPanel(self.server, self.send_key, info["teleop_targets"])

@@ -18,9 +18,6 @@ import zenoh
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, open_session
 
-#: Seconds before asking a queryable again after a query it ended without replying.
-NO_REPLY_RETRY = 0.1
-
 
 class EngineLink:
     """Publish commands / teleop steps, receive telemetry and events, query scene and skill."""
@@ -97,28 +94,30 @@ class EngineLink:
         """Publish unvalidated bytes on ``cmd`` or ``teleop`` (tests of the engine's validation)."""
         (self._cmd if channel == "cmd" else self._teleop).put(payload)
 
-    def query(self, key: str, timeout: float = 10.0) -> bytes:
+    def query(self, key: str, timeout: float = 10.0, stop: threading.Event | None = None) -> bytes:
         """The first answer of a queryable (``keys.scene`` / ``keys.skill``) within ``timeout`` s.
 
         The engine answers each queryable at a bounded rate (:mod:`wbosc.behaviors.live.queryables`);
-        a query over it gets a BUSY reply, and this asks again after the wait it names; a query that
-        ended without any reply (the engine not there yet, or its queue of queries full) is asked
-        again after :data:`NO_REPLY_RETRY` s."""
+        a query over it gets a BUSY reply, and this asks again after the wait it names, until the
+        timeout or ``stop`` is set. A query that ends without any reply (no engine there, or its
+        queue of queries full) raises :class:`TimeoutError` at once: the caller decides whether to
+        ask again (the GUI does, while the engine's liveliness token says it is there)."""
         deadline = time.monotonic() + timeout
-        said = "no reply"
-        while (left := deadline - time.monotonic()) > 0.0:
-            wait = NO_REPLY_RETRY
-            for reply in self.session.get(key, timeout=left):
+        while True:
+            busy: float | None = None
+            for reply in self.session.get(key, timeout=max(deadline - time.monotonic(), 1e-3)):
                 if reply.ok is not None:
                     return reply.ok.payload.to_bytes()
                 payload = reply.err.payload.to_bytes()
-                asked = protocol.retry_after(payload)
-                if asked is None and time.monotonic() < deadline:  # not zenoh's own timeout
+                busy = protocol.retry_after(payload)
+                if busy is None and time.monotonic() < deadline:  # not zenoh's own timeout
                     raise ValueError(f"{key}: the engine replied with an error: {payload[:200]!r}")
-                said = f"busy: {protocol.decode(payload)['busy']}" if asked is not None else "no answer"
-                wait = NO_REPLY_RETRY if asked is None else asked
-            time.sleep(min(wait, max(deadline - time.monotonic(), 0.0)))
-        raise TimeoutError(f"{said} on {key} within {timeout:g} s")
+            if busy is None:
+                raise TimeoutError(f"no reply on {key} within {timeout:g} s")
+            if time.monotonic() + busy >= deadline:
+                raise TimeoutError(f"{key}: the engine stayed busy for {timeout:g} s")
+            if (stop if stop is not None else threading.Event()).wait(busy):
+                raise TimeoutError(f"{key}: stopped while the engine was busy")
 
     def skill_info(self, timeout: float = 10.0) -> dict[str, Any]:
         return protocol.decode_large(self.query(self.keys.skill, timeout))
