@@ -10,8 +10,10 @@ keeps its own float-tuple vector helpers: its whole error runs on Python floats.
 Orientation goals are written and logged as roll, pitch, yaw, but tracked as rotations: the
 rates of a roll-pitch-yaw goal convert to the world angular velocity and acceleration the
 orientation rows take as feedforward (``rpy_rates_to_angular``), and an SO(3) trajectory gives
-its rates back as roll-pitch-yaw rates (``angular_to_rpy_rates``), through Pinocchio's
-roll-pitch-yaw Jacobian ``ω = J(φ) φ̇`` and its time derivative.
+its rates back as roll-pitch-yaw rates (``angular_to_rpy_rates``), through the roll-pitch-yaw
+Jacobian ``ω = J(φ) φ̇`` and its time derivative. These, ``exp3``, its right Jacobian and
+``matrix_to_rpy`` are compiled: an SO(3) goal ramp samples them every tick (73 µs a sample through
+Pinocchio's Python calls).
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ import math
 from collections.abc import Iterable
 
 import numpy as np
-import pinocchio as pin
 
 from wbosc.controller.kernel_cache import njit
 
@@ -76,30 +77,113 @@ def quat_wxyz_to_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
     )
 
 
-def rpy_rates_to_angular(rpy: np.ndarray, rpy_rate: np.ndarray,
-                         rpy_acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World angular velocity and acceleration of R(φ(t)) = Rz(y) Ry(p) Rx(r) from φ, φ̇, φ̈:
-    ``ω = J φ̇`` and ``ω̇ = J φ̈ + J̇ φ̇`` (Pinocchio's roll-pitch-yaw Jacobian, world axes).
-    Defined everywhere, gimbal lock included."""
-    rpy = np.asarray(rpy, dtype=float)
-    rate = np.asarray(rpy_rate, dtype=float)
-    jacobian = pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD)
-    jacobian_rate = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD)
-    return jacobian @ rate, jacobian @ np.asarray(rpy_acceleration, dtype=float) + jacobian_rate @ rate
+@njit(cache=True)
+def rpy_jacobian(rpy: np.ndarray) -> np.ndarray:
+    """J(φ) of ``ω = J(φ) φ̇`` for R(φ) = Rz(y) Ry(p) Rx(r), ω in world axes: the columns are the
+    roll axis Rz Ry x, the pitch axis Rz y and the yaw axis z (Pinocchio's ``computeRpyJacobian``
+    in ``WORLD``, compiled)."""
+    cp, sp = math.cos(rpy[1]), math.sin(rpy[1])
+    cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
+    jacobian = np.zeros((3, 3))
+    jacobian[0, 0], jacobian[1, 0], jacobian[2, 0] = cy * cp, sy * cp, -sp
+    jacobian[0, 1], jacobian[1, 1] = -sy, cy
+    jacobian[2, 2] = 1.0
+    return jacobian
 
 
-def angular_to_rpy_rates(rpy: np.ndarray, angular_velocity: np.ndarray,
-                         angular_acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """φ̇ and φ̈ of a rotation moving at world angular velocity ω and acceleration ω̇ through
-    R(φ): the inverse of :func:`rpy_rates_to_angular`. At gimbal lock (``GIMBAL_LOCK_COS``) there
-    are none: zero rates (a goal passing exactly through pitch ±π/2 loses its feedforward there)."""
-    rpy = np.asarray(rpy, dtype=float)
-    if abs(math.cos(rpy[1])) < GIMBAL_LOCK_COS:
+@njit(cache=True)
+def rpy_jacobian_rate(rpy: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """dJ/dt of :func:`rpy_jacobian` along φ̇ = ``rate`` (``computeRpyJacobianTimeDerivative``, WORLD)."""
+    cp, sp = math.cos(rpy[1]), math.sin(rpy[1])
+    cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
+    pitch_rate, yaw_rate = rate[1], rate[2]
+    derivative = np.zeros((3, 3))
+    derivative[0, 0] = -sy * cp * yaw_rate - cy * sp * pitch_rate
+    derivative[1, 0] = cy * cp * yaw_rate - sy * sp * pitch_rate
+    derivative[2, 0] = -cp * pitch_rate
+    derivative[0, 1], derivative[1, 1] = -cy * yaw_rate, -sy * yaw_rate
+    return derivative
+
+
+@njit(cache=True)
+def rpy_rates_to_angular(rpy: np.ndarray, rate: np.ndarray, acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World angular velocity and acceleration of R(φ(t)) = Rz(y) Ry(p) Rx(r) from φ, φ̇, φ̈ (float
+    arrays): ``ω = J φ̇`` and ``ω̇ = J φ̈ + J̇ φ̇`` (:func:`rpy_jacobian`, world axes). Defined
+    everywhere, gimbal lock included."""
+    jacobian = rpy_jacobian(rpy)
+    return jacobian @ rate, jacobian @ acceleration + rpy_jacobian_rate(rpy, rate) @ rate
+
+
+@njit(cache=True)
+def angular_to_rpy_rates(rpy: np.ndarray, omega: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """φ̇ and φ̈ of a rotation moving at world angular velocity ω and acceleration ω̇ through R(φ)
+    (float arrays): the inverse of :func:`rpy_rates_to_angular`. At gimbal lock
+    (``GIMBAL_LOCK_COS``) there are none: zero rates (a goal passing exactly through pitch ±π/2
+    loses its feedforward there)."""
+    cp = math.cos(rpy[1])
+    if abs(cp) < GIMBAL_LOCK_COS:
         return np.zeros(3), np.zeros(3)
-    jacobian = pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD)
-    rate = np.linalg.solve(jacobian, np.asarray(angular_velocity, dtype=float))
-    jacobian_rate = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD)
-    return rate, np.linalg.solve(jacobian, np.asarray(angular_acceleration, dtype=float) - jacobian_rate @ rate)
+    sp, cy, sy = math.sin(rpy[1]), math.cos(rpy[2]), math.sin(rpy[2])
+    inverse = np.zeros((3, 3))  # J(φ)⁻¹ in closed form (det J = cos p)
+    inverse[0, 0], inverse[0, 1] = cy / cp, sy / cp
+    inverse[1, 0], inverse[1, 1] = -sy, cy
+    inverse[2, 0], inverse[2, 1], inverse[2, 2] = cy * sp / cp, sy * sp / cp, 1.0
+    rate = inverse @ omega
+    return rate, inverse @ (alpha - rpy_jacobian_rate(rpy, rate) @ rate)
+
+
+@njit(cache=True)
+def matrix_to_rpy(rotation: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll), pitch in [-π/2, π/2] (Pinocchio's
+    ``matrixToRpy``, compiled). At gimbal lock only yaw ∓ roll is defined: yaw is 0 there."""
+    pitch = math.atan2(-rotation[2, 0], math.hypot(rotation[0, 0], rotation[1, 0]))
+    result = np.empty(3)
+    if abs(math.cos(pitch)) >= GIMBAL_LOCK_COS:
+        result[0] = math.atan2(rotation[2, 1], rotation[2, 2])
+        result[2] = math.atan2(rotation[1, 0], rotation[0, 0])
+    elif pitch > 0.0:  # R[0, 1] = sin(r - y), R[1, 1] = cos(r - y)
+        result[0], result[2] = math.atan2(rotation[0, 1], rotation[1, 1]), 0.0
+    else:  # R[0, 1] = -sin(r + y), R[1, 1] = cos(r + y)
+        result[0], result[2] = math.atan2(-rotation[0, 1], rotation[1, 1]), 0.0
+    result[1] = pitch
+    return result
+
+
+@njit(cache=True)
+def _skew_terms(v: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """θ = |v|, [v]× and [v]×²."""
+    theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    hat = np.zeros((3, 3))
+    hat[0, 1], hat[0, 2], hat[1, 2] = -v[2], v[1], -v[0]
+    hat[1, 0], hat[2, 0], hat[2, 1] = v[2], -v[1], v[0]
+    return theta, hat, hat @ hat
+
+
+@njit(cache=True)
+def exp3(v: np.ndarray) -> np.ndarray:
+    """exp([v]×) = I + (sin θ / θ) [v]× + ((1 - cos θ) / θ²) [v]×² (Rodrigues; series below 1e-3
+    rad; Pinocchio's ``exp3``, compiled)."""
+    theta, hat, hat2 = _skew_terms(v)
+    if theta < 1e-3:
+        t2 = theta * theta
+        a, b = 1.0 - t2 / 6.0 + t2 * t2 / 120.0, 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+    else:
+        a, b = math.sin(theta) / theta, (1.0 - math.cos(theta)) / (theta * theta)
+    return np.eye(3) + a * hat + b * hat2
+
+
+@njit(cache=True)
+def right_jacobian3(v: np.ndarray) -> np.ndarray:
+    """SO(3)'s right Jacobian Jr(v) = I - ((1 - cos θ) / θ²) [v]× + ((θ - sin θ) / θ³) [v]×²:
+    exp(v + δ) ≈ exp(v) exp(Jr(v) δ) (series below 1e-3 rad; Pinocchio's ``Jexp3``, compiled)."""
+    theta, hat, hat2 = _skew_terms(v)
+    if theta < 1e-3:
+        t2 = theta * theta
+        b, c = 0.5 - t2 / 24.0 + t2 * t2 / 720.0, 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0
+    else:
+        b = (1.0 - math.cos(theta)) / (theta * theta)
+        c = (theta - math.sin(theta)) / (theta * theta * theta)
+    return np.eye(3) - b * hat + c * hat2
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

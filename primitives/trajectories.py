@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbosc.controller.kernel_cache import njit
-from wbosc.controller.rotations import angular_to_rpy_rates, rpy_rates_to_angular
+from wbosc.controller.rotations import angular_to_rpy_rates, exp3, matrix_to_rpy, right_jacobian3, rpy_rates_to_angular
 
 Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -47,6 +47,28 @@ def _quintic_rows(coefficients: np.ndarray, t: float) -> np.ndarray:
         rows[0, j] = c0 + c1 * t + c2 * t2 + c3 * t3 + c4 * t2 * t2 + c5 * t3 * t2
         rows[1, j] = c1 + 2.0 * c2 * t + 3.0 * c3 * t2 + 4.0 * c4 * t3 + 5.0 * c5 * t2 * t2
         rows[2, j] = 2.0 * c2 + 6.0 * c3 * t + 12.0 * c4 * t2 + 20.0 * c5 * t3
+    return rows
+
+
+@njit(cache=True)
+def _rotation_ramp_rows(start_rotation: np.ndarray, coefficients: np.ndarray, t: float) -> np.ndarray:
+    """Roll, pitch, yaw of R0 exp(ξ(t)) and their rates (:class:`RotationRamp`), ξ the quintic
+    ``coefficients`` (6, 3) in R0's axes."""
+    tangent = _quintic_rows(coefficients, t)
+    xi, xi_rate, xi_acceleration = tangent[0], tangent[1], tangent[2]
+    rotation = start_rotation @ exp3(xi)
+    jr = right_jacobian3(xi)
+    body_acceleration = jr @ xi_acceleration
+    turning = np.array([xi[1] * xi_rate[2] - xi[2] * xi_rate[1], xi[2] * xi_rate[0] - xi[0] * xi_rate[2],
+                        xi[0] * xi_rate[1] - xi[1] * xi_rate[0]])
+    if np.linalg.norm(turning) > 1e-12 * (1.0 + np.dot(xi, xi) + np.dot(xi_rate, xi_rate)):
+        step = 1e-6  # J̇r ξ̇ by a central difference of Jr along ξ̇ (zero when ξ̇ is parallel to ξ)
+        body_acceleration += (right_jacobian3(xi + step * xi_rate) - right_jacobian3(xi - step * xi_rate)) @ xi_rate / (
+            2.0 * step)
+    rows = np.empty((3, 3))
+    rows[0] = matrix_to_rpy(rotation)
+    rate, acceleration = angular_to_rpy_rates(rows[0], rotation @ (jr @ xi_rate), rotation @ body_acceleration)
+    rows[1], rows[2] = rate, acceleration
     return rows
 
 
@@ -178,7 +200,7 @@ class RotationRamp(Trajectory):
     ``R(t) = R0 exp(ξ(t))``, ``ξ`` the quintic (``Ramp``) from 0 to ``log(R0ᵀ R1)`` in R0's axes,
     leaving with ``start_velocity`` and ``start_acceleration`` (roll-pitch-yaw rates, as a goal
     sample gives them; default zero: a minimum-jerk turn about one fixed axis) and arriving at
-    rest. The angular velocity is ``R Jr(ξ) ξ̇`` (``Jr``: SO(3)'s right Jacobian, ``pin.Jexp3``)
+    rest. The angular velocity is ``R Jr(ξ) ξ̇`` (``Jr``: SO(3)'s right Jacobian, ``right_jacobian3``)
     and the acceleration ``R (Jr ξ̈ + J̇r ξ̇)``; ``J̇r ξ̇`` is zero when ``ξ̇`` is parallel to ``ξ``
     (from rest) and is taken by a central difference of ``Jr`` along ``ξ̇`` otherwise. Samples
     are roll, pitch, yaw with their exact rates (``angular_to_rpy_rates``), what the task's
@@ -221,18 +243,7 @@ class RotationRamp(Trajectory):
     def rows(self, t: float) -> np.ndarray:
         if self.duration <= 0 or t >= self.duration:
             return self._end.copy()
-        xi, xi_rate, xi_acceleration = self._tangent.rows(t)
-        rotation = self._start_rotation @ pin.exp3(xi)
-        jr = pin.Jexp3(xi)
-        body_acceleration = jr @ xi_acceleration
-        if np.linalg.norm(np.cross(xi, xi_rate)) > 1e-12 * (1.0 + np.dot(xi, xi) + np.dot(xi_rate, xi_rate)):
-            step = 1e-6
-            body_acceleration += (pin.Jexp3(xi + step * xi_rate) - pin.Jexp3(xi - step * xi_rate)) @ xi_rate / (
-                2.0 * step)
-        rows = np.empty((3, 3))
-        rows[0] = pin.rpy.matrixToRpy(rotation)
-        rows[1], rows[2] = angular_to_rpy_rates(rows[0], rotation @ (jr @ xi_rate), rotation @ body_acceleration)
-        return rows
+        return _rotation_ramp_rows(self._start_rotation, self._tangent._coefficients, max(t, 0.0))
 
 
 @dataclass(frozen=True)
@@ -312,9 +323,10 @@ class FadeIn(Trajectory):
 
 
 def load_kernels() -> None:
-    """Sample each compiled part once (a ramp under way, a sinusoid, a fade-in): numba compiles a
-    kernel, or loads it from its cache, on its first call, and a runner makes that call at its
-    start rather than when a state first starts a ramp (measured with the cache: reach.yaml's tick
+    """Sample each compiled part once (a ramp under way, a rotation ramp, a sinusoid, a fade-in):
+    numba compiles a kernel, or loads it from its cache, on its first call, and a runner makes that
+    call at its start rather than when a state first starts a ramp (measured with the cache: reach.yaml's tick
     that starts the hand's ramp took 5.4 ms, 1.3 ms after this)."""
     FadeIn(Sinusoid(np.zeros(1), np.ones(1), 1.0), 0.0, 1.0).sample(0.5)
     Ramp(np.zeros(1), np.ones(1), 1.0).sample(0.5)
+    RotationRamp(np.zeros(3), np.array([0.1, 0.2, 0.3]), 1.0, np.array([0.1, 0.0, 0.0])).sample(0.5)

@@ -87,3 +87,32 @@ def test_rpy_rates_convert_to_the_angular_velocity_and_acceleration_and_back(rpy
 def test_no_rpy_rates_at_gimbal_lock() -> None:
     rate, acceleration = rotations.angular_to_rpy_rates(np.array([0.2, np.pi / 2, -0.4]), np.ones(3), np.ones(3))
     assert np.array_equal(rate, np.zeros(3)) and np.array_equal(acceleration, np.zeros(3))
+
+
+@pytest.mark.parametrize("size", [0.0, 1e-9, 1e-5, 9e-4, 1.1e-3, 0.3, 2.0, 3.1])
+def test_compiled_exp3_and_its_right_jacobian_are_pinocchios(size: float) -> None:
+    for axis in RNG.normal(size=(5, 3)):
+        v = size * axis / np.linalg.norm(axis)
+        assert np.allclose(rotations.exp3(v), pin.exp3(v), atol=1e-15, rtol=0)
+        assert np.allclose(rotations.right_jacobian3(v), pin.Jexp3(v), atol=1e-14, rtol=0)
+
+
+@pytest.mark.parametrize("rpy", RPYS)
+def test_compiled_matrix_to_rpy_and_rpy_jacobians_are_pinocchios(rpy: np.ndarray) -> None:
+    rotation = pin.rpy.rpyToMatrix(*rpy)
+    assert np.allclose(rotations.matrix_to_rpy(rotation), pin.rpy.matrixToRpy(rotation), atol=1e-13, rtol=0)
+    assert np.allclose(rotations.matrix_to_rpy(rotation), rpy, atol=1e-13, rtol=0)  # pitch within ±1.5 here
+    rate = RNG.normal(size=3)
+    assert np.allclose(rotations.rpy_jacobian(rpy), pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD),
+                       atol=1e-15, rtol=0)
+    assert np.allclose(rotations.rpy_jacobian_rate(rpy, rate),
+                       pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD),
+                       atol=1e-15, rtol=0)
+
+
+@pytest.mark.parametrize("pitch", [np.pi / 2, -np.pi / 2])
+def test_compiled_matrix_to_rpy_at_gimbal_lock_gives_the_same_rotation(pitch: float) -> None:
+    rotation = pin.rpy.rpyToMatrix(0.7, pitch, -0.4)
+    rpy = rotations.matrix_to_rpy(rotation)
+    assert rpy[2] == 0.0 and rpy[1] == pytest.approx(pitch, abs=1e-12)
+    assert np.allclose(pin.rpy.rpyToMatrix(*rpy), rotation, atol=1e-12)

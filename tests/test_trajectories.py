@@ -69,3 +69,28 @@ def test_stacked_puts_parts_side_by_side() -> None:
     stacked = Stacked((position, turn))
     assert stacked.shape == (6,)
     assert np.array_equal(stacked.rows(0.4), np.concatenate([position.rows(0.4), turn.rows(0.4)], axis=1))
+
+
+def _pinocchio_rotation_rows(ramp: RotationRamp, t: float) -> np.ndarray:
+    """The rotation ramp's rows through Pinocchio's calls (what the compiled kernel replaced)."""
+    xi, xi_rate, xi_acceleration = ramp._tangent.sample(t)
+    rotation = ramp._start_rotation @ pin.exp3(xi)
+    jr = pin.Jexp3(xi)
+    step = 1e-6
+    body_acceleration = jr @ xi_acceleration + (pin.Jexp3(xi + step * xi_rate)
+                                                - pin.Jexp3(xi - step * xi_rate)) @ xi_rate / (2.0 * step)
+    rpy = pin.rpy.matrixToRpy(rotation)
+    jacobian = pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD)
+    rate = np.linalg.solve(jacobian, rotation @ (jr @ xi_rate))
+    jacobian_rate = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD)
+    return np.array([rpy, rate, np.linalg.solve(jacobian, rotation @ body_acceleration - jacobian_rate @ rate)])
+
+
+def test_the_compiled_rotation_ramp_samples_what_pinocchios_calls_give() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        start, end = rng.uniform([-3, -1.4, -3], [3, 1.4, 3], size=(2, 3))
+        ramp = RotationRamp(start, end, 0.9, rng.normal(size=3), rng.normal(size=3))
+        for t in (0.0, 0.1, 0.45, 0.8):
+            got = np.array(ramp.sample(t))
+            assert np.allclose(got, _pinocchio_rotation_rows(ramp, t), atol=1e-8, rtol=0), (start, end, t)

@@ -31,7 +31,8 @@ def angular_feedforward(rpy: np.ndarray, rate: np.ndarray | None,
     """The world angular velocity and acceleration of a roll-pitch-yaw goal sample (None: at rest)."""
     if rate is None:
         return None, None
-    return rpy_rates_to_angular(rpy, rate, np.zeros(3) if acceleration is None else acceleration)
+    return rpy_rates_to_angular(np.asarray(rpy, dtype=float), np.asarray(rate, dtype=float),
+                                np.zeros(3) if acceleration is None else np.asarray(acceleration, dtype=float))
 
 
 def rotation_displacement(start: np.ndarray, end: np.ndarray) -> np.ndarray:
