@@ -252,10 +252,14 @@ class Stacked(Trajectory):
     ``Ramp``, then its orientation's ``RotationRamp``)."""
 
     parts: tuple
+    _shape: tuple[int, ...] = field(init=False, repr=False, compare=False)  # every sample's: once, not per tick
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_shape", (sum(math.prod(part.shape) for part in self.parts),))
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return (sum(int(np.prod(part.shape)) for part in self.parts),)
+        return self._shape
 
     def rows(self, t: float) -> np.ndarray:
         return np.concatenate([part.rows(t) for part in self.parts], axis=1)
