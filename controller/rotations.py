@@ -11,9 +11,10 @@ Orientation goals are written and logged as roll, pitch, yaw, but tracked as rot
 rates of a roll-pitch-yaw goal convert to the world angular velocity and acceleration the
 orientation rows take as feedforward (``rpy_rates_to_angular``), and an SO(3) trajectory gives
 its rates back as roll-pitch-yaw rates (``angular_to_rpy_rates``), through the roll-pitch-yaw
-Jacobian ``ω = J(φ) φ̇`` and its time derivative. These, ``exp3``, its right Jacobian and
-``matrix_to_rpy`` are compiled: an SO(3) goal ramp samples them every tick (73 µs a sample through
-Pinocchio's Python calls).
+Jacobian ``ω = J(φ) φ̇`` and its time derivative. These, ``exp3``, its right Jacobian,
+``rpy_to_matrix`` and ``matrix_to_rpy`` are compiled: an SO(3) goal ramp samples them every tick
+(73 µs a sample through Pinocchio's Python calls), and a moving orientation goal sets its rotation
+and feedforward in one call (``rpy_goal``).
 """
 
 from __future__ import annotations
@@ -30,18 +31,17 @@ from wbosc.controller.kernel_cache import njit
 GIMBAL_LOCK_COS = 1e-6
 
 
+@njit(cache=True)
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
-    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention."""
-    cr, sr = np.cos(rpy[0]), np.sin(rpy[0])
-    cp, sp = np.cos(rpy[1]), np.sin(rpy[1])
-    cy, sy = np.cos(rpy[2]), np.sin(rpy[2])
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
+    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) of a float array, the URDF convention."""
+    cr, sr = math.cos(rpy[0]), math.sin(rpy[0])
+    cp, sp = math.cos(rpy[1]), math.sin(rpy[1])
+    cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
+    rotation = np.empty((3, 3))
+    rotation[0, 0], rotation[0, 1], rotation[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    rotation[1, 0], rotation[1, 1], rotation[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    rotation[2, 0], rotation[2, 1], rotation[2, 2] = -sp, cp * sr, cp * cr
+    return rotation
 
 
 def rpy_to_quat_wxyz(rpy: Iterable[float]) -> np.ndarray:
@@ -112,6 +112,15 @@ def rpy_rates_to_angular(rpy: np.ndarray, rate: np.ndarray, acceleration: np.nda
     everywhere, gimbal lock included."""
     jacobian = rpy_jacobian(rpy)
     return jacobian @ rate, jacobian @ acceleration + rpy_jacobian_rate(rpy, rate) @ rate
+
+
+@njit(cache=True)
+def rpy_goal(rpy: np.ndarray, rate: np.ndarray, acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A roll-pitch-yaw goal sample (float arrays) as what an orientation task tracks: the rotation
+    ``R(φ)`` and the world angular velocity and acceleration fed forward
+    (:func:`rpy_rates_to_angular`), in one call (a moving goal sets it every tick)."""
+    omega, alpha = rpy_rates_to_angular(rpy, rate, acceleration)
+    return rpy_to_matrix(rpy), omega, alpha
 
 
 @njit(cache=True)

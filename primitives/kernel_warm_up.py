@@ -18,7 +18,8 @@ every path a tick can take with the argument types the ticks use:
   automatic tensions, a request pulled back (its re-solve), a preview (an entry blend's start),
   the internal-force feedback, the contact space read on request (the branches of one kernel,
   such as a degenerate contact set's, are compiled with it);
-* the trajectories and a support's motion estimate.
+* the trajectories, an orientation goal set from roll, pitch, yaw (at rest and moving) and a
+  support's motion estimate.
 """
 
 from __future__ import annotations
@@ -72,6 +73,8 @@ def warm_up_kernels(description: RobotDescription) -> float:
     standard = [CoMTask("com"), OrientationTask("orientation", frame=frame),
                 PositionTask("position", frame=frame), GazeTask("gaze", frame=frame, axis=np.array([1.0, 0.0, 0.0]))]
     posture = PostureTask("posture", robot)
+    standard[1].set_goal_vector(np.zeros(3), np.zeros(3), np.zeros(3))  # a moving goal's sample (rpy_goal)
+    standard[1].set_goal_vector(np.zeros(3))  # a fixed one (rpy_to_matrix)
     for task in (*standard, posture):
         task.hold(robot)
         task.evaluate(robot)  # the per-task kernels

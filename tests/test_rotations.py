@@ -116,3 +116,28 @@ def test_compiled_matrix_to_rpy_at_gimbal_lock_gives_the_same_rotation(pitch: fl
     rpy = rotations.matrix_to_rpy(rotation)
     assert rpy[2] == 0.0 and rpy[1] == pytest.approx(pitch, abs=1e-12)
     assert np.allclose(pin.rpy.rpyToMatrix(*rpy), rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize("rpy", RPYS[:8])
+def test_a_moving_rpy_goal_sets_pinocchios_rotation_and_the_angular_rates_of_its_rpy_jacobian(rpy: np.ndarray) -> None:
+    rate, acceleration = RNG.normal(size=3), RNG.normal(size=3)
+    jacobian = pin.rpy.computeRpyJacobian(rpy, pin.ReferenceFrame.WORLD)
+    jacobian_rate = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rate, pin.ReferenceFrame.WORLD)
+    rotation, omega, alpha = rotations.rpy_goal(rpy, rate, acceleration)
+    assert np.allclose(rotation, pin.rpy.rpyToMatrix(*rpy), atol=1e-15, rtol=0)
+    assert np.allclose(omega, jacobian @ rate, atol=1e-14, rtol=0)
+    assert np.allclose(alpha, jacobian @ acceleration + jacobian_rate @ rate, atol=1e-14, rtol=0)
+    turn = OrientationTask("turn", "f")
+    turn.set_goal_vector(rpy, rate, acceleration)
+    assert np.allclose(turn.goal, pin.rpy.rpyToMatrix(*rpy), atol=1e-15, rtol=0)
+    assert np.allclose(turn.goal_velocity, omega, atol=1e-15, rtol=0)
+    assert np.allclose(turn.goal_acceleration, alpha, atol=1e-15, rtol=0)
+    pose = PoseTask("pose", "f")
+    position, linear_rate, linear_acceleration = RNG.normal(size=(3, 3))
+    pose.set_goal_vector(np.r_[position, rpy], np.r_[linear_rate, rate], np.r_[linear_acceleration, acceleration])
+    assert np.array_equal(pose.goal_position, position)
+    assert np.allclose(pose.goal_rotation, pin.rpy.rpyToMatrix(*rpy), atol=1e-15, rtol=0)
+    assert np.allclose(pose.goal_velocity, np.r_[linear_rate, omega], atol=1e-15, rtol=0)
+    assert np.allclose(pose.goal_acceleration, np.r_[linear_acceleration, alpha], atol=1e-15, rtol=0)
+    pose.set_goal_vector(np.r_[position, rpy])  # at rest: no feedforward
+    assert not pose.goal_velocity.any() and not pose.goal_acceleration.any()

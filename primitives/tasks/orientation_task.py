@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from wbosc.controller.kernel_cache import njit
 from wbosc.controller.robot_model import RobotModel
-from wbosc.controller.rotations import rotation_error, rpy_rates_to_angular
+from wbosc.controller.rotations import rotation_error, rpy_goal, rpy_to_matrix
 from wbosc.primitives.bound_arrays import InPlaceArray
 from wbosc.primitives.policies import pd_motion_into
 from wbosc.primitives.row_kinds import ORIENTATION
@@ -23,16 +23,18 @@ from wbosc.primitives.trajectories import RotationRamp
 
 
 def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
-    return pin.rpy.rpyToMatrix(*np.asarray(rpy, dtype=float).reshape(3))
+    return rpy_to_matrix(np.asarray(rpy, dtype=float).reshape(3))
 
 
-def angular_feedforward(rpy: np.ndarray, rate: np.ndarray | None,
-                        acceleration: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """The world angular velocity and acceleration of a roll-pitch-yaw goal sample (None: at rest)."""
+def rpy_goal_sample(rpy: np.ndarray, rate: np.ndarray | None,
+                    acceleration: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """A roll-pitch-yaw goal sample as a rotation and its world angular velocity and acceleration
+    (None, None: at rest), in one compiled call when it moves (``rpy_goal``)."""
+    rpy = np.asarray(rpy, dtype=float).reshape(3)
     if rate is None:
-        return None, None
-    return rpy_rates_to_angular(np.asarray(rpy, dtype=float), np.asarray(rate, dtype=float),
-                                np.zeros(3) if acceleration is None else np.asarray(acceleration, dtype=float))
+        return rpy_to_matrix(rpy), None, None
+    return rpy_goal(rpy, np.asarray(rate, dtype=float).reshape(3),
+                    np.zeros(3) if acceleration is None else np.asarray(acceleration, dtype=float).reshape(3))
 
 
 def rotation_displacement(start: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -110,8 +112,9 @@ class OrientationTask(Task):
     def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
         """Roll, pitch, yaw with their rates: the goal, and the angular feedforward (Eq 41)."""
-        self.set_goal(value)
-        self.set_feedforward(*angular_feedforward(value, velocity, acceleration))
+        self.goal, angular_velocity, angular_acceleration = rpy_goal_sample(value, velocity, acceleration)
+        self.goal_set = True
+        self.set_feedforward(angular_velocity, angular_acceleration)
 
     def goal_ramp(self, start: np.ndarray, end: np.ndarray, duration: float,
                   start_velocity: np.ndarray | None = None,

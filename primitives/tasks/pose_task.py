@@ -14,7 +14,7 @@ import pinocchio as pin
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import rotation_error
 from wbosc.primitives.task import Task
-from wbosc.primitives.tasks.orientation_task import angular_feedforward, rotation_displacement, rotation_from_rpy
+from wbosc.primitives.tasks.orientation_task import rotation_displacement, rotation_from_rpy, rpy_goal_sample
 from wbosc.primitives.tasks.position_task import FRAME_SCHEMA
 from wbosc.primitives.trajectories import Ramp, RotationRamp, Stacked
 
@@ -73,13 +73,16 @@ class PoseTask(Task):
     def set_goal_vector(self, value: np.ndarray, velocity: np.ndarray | None = None,
                         acceleration: np.ndarray | None = None) -> None:
         """Position and roll, pitch, yaw with their rates: the goal and the feedforward (Eq 41)."""
-        self.set_goal(value[:3], value[3:6])
+        value = np.asarray(value, dtype=float)
+        self.goal_position = value[:3].copy()
+        self.goal_rotation, angular_velocity, angular_acceleration = rpy_goal_sample(
+            value[3:6], None if velocity is None else velocity[3:6],
+            None if acceleration is None else acceleration[3:6])
+        self.goal_set = True
         if velocity is None:
             self.set_feedforward(None, None)
             return
         linear_acceleration = np.zeros(3) if acceleration is None else acceleration[:3]
-        angular_velocity, angular_acceleration = angular_feedforward(
-            value[3:6], velocity[3:6], None if acceleration is None else acceleration[3:6])
         self.set_feedforward(np.concatenate([velocity[:3], angular_velocity]),
                              np.concatenate([linear_acceleration, angular_acceleration]))
 
