@@ -10,12 +10,11 @@ cannot grow the engine.
 from __future__ import annotations
 
 import threading
-import time
 from typing import Any
 
 import zenoh
 
-from wbosc.behaviors.live.inbox import DutyCycle
+from wbosc.behaviors.live.inbox import DutyCycle, drain
 
 #: Client liveliness tokens tracked.
 MAX_TRACKED_CLIENTS = 1000
@@ -44,16 +43,10 @@ class LiveClients:
         self._thread.join(timeout)
 
     def _count(self) -> None:
-        duty = DutyCycle(COUNT_DUTY, COUNT_BURST)
         handler: Any = self._subscriber.handler  # zenoh's ring: recv() raises once undeclared
-        while True:
-            try:
-                sample = handler.recv()
-            except Exception:  # the subscriber was undeclared: the engine is closing
-                return
-            start = time.perf_counter()
-            self.apply(str(sample.key_expr).rsplit("/", 1)[-1], sample.kind == zenoh.SampleKind.PUT)
-            duty.spend(time.perf_counter() - start)
+        drain(handler, lambda sample: self.apply(str(sample.key_expr).rsplit("/", 1)[-1],
+                                                 sample.kind == zenoh.SampleKind.PUT),
+              DutyCycle(COUNT_DUTY, COUNT_BURST))
 
     def apply(self, name: str, alive: bool) -> None:
         """A client's token appeared (``alive``) or went away."""

@@ -33,7 +33,7 @@ import time
 from collections import OrderedDict, deque
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 from wbosc.behaviors.live import protocol
 from wbosc.behaviors.runtime.commands import COMMANDS
@@ -133,6 +133,19 @@ class DutyCycle:
             time.sleep(-self._credit / self.share)
 
 
+def drain(samples: Samples, handle: Callable[[Any], None], duty: DutyCycle) -> None:
+    """Hand each item of a zenoh ring channel to ``handle`` on the calling thread, within ``duty``,
+    until ``recv`` raises (its subscriber or queryable was undeclared: the engine is closing)."""
+    while True:
+        try:
+            item = samples.recv()
+        except Exception:  # undeclared: the engine is closing
+            return
+        start = time.perf_counter()
+        handle(item)
+        duty.spend(time.perf_counter() - start)
+
+
 class Inbox:
     """The bounded path of client payloads to the servo thread (see the module docstring)."""
 
@@ -165,15 +178,8 @@ class Inbox:
         self._threads = []
 
     def _parse_loop(self, channel: str, samples: Samples) -> None:
-        duty = DutyCycle(PARSE_DUTY, PARSE_BURST)
-        while True:
-            try:
-                sample = samples.recv()
-            except Exception:  # the subscriber was undeclared: the engine is closing
-                return
-            start = time.perf_counter()
-            self.parse_one(channel, sample.payload.to_bytes())  # type: ignore[attr-defined]  # zenoh's payload (ZBytes) has to_bytes; its hints lag
-            duty.spend(time.perf_counter() - start)
+        drain(samples, lambda sample: self.parse_one(channel, sample.payload.to_bytes()),
+              DutyCycle(PARSE_DUTY, PARSE_BURST))
 
     def parse_one(self, channel: str, payload: bytes) -> None:
         """Parse one payload into the ready queue, or reject it (a parser thread's step)."""

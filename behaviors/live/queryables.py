@@ -22,14 +22,13 @@ counted (``queries`` in telemetry).
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Callable
 from typing import Any
 
 import zenoh
 
 from wbosc.behaviors.live import protocol
-from wbosc.behaviors.live.inbox import DutyCycle
+from wbosc.behaviors.live.inbox import DutyCycle, drain
 from wbosc.behaviors.live.outbox import TokenBucket
 
 #: Queries zenoh keeps per queryable while its thread is busy.
@@ -61,16 +60,8 @@ class RateLimitedQueryable:
         self._thread.join(timeout)
 
     def _serve(self) -> None:
-        duty = DutyCycle(ANSWER_DUTY, ANSWER_BURST)
         handler: Any = self._queryable.handler  # zenoh's ring: recv() raises once undeclared
-        while True:
-            try:
-                query = handler.recv()
-            except Exception:  # the queryable was undeclared: the engine is closing
-                return
-            start = time.perf_counter()
-            self._reply(query)
-            duty.spend(time.perf_counter() - start)
+        drain(handler, self._reply, DutyCycle(ANSWER_DUTY, ANSWER_BURST))
 
     def _reply(self, query: zenoh.Query) -> None:
         try:
