@@ -31,7 +31,6 @@ from wbosc.behaviors.format.expectations import Expectation
 from wbosc.behaviors.format.goal_kinds.sinusoid import SinusoidGoal
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.format.sweeps import DIRECTION_NAMES
-from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.run import DEFAULT_DURATION, HeadlessOptions, HeadlessRun, run_skill
 from wbosc.controller.disturbances import DIRECTIONS, DisturbedPlant, Push, SensorNoise
 from wbosc.controller.plant import Plant, simulated_plant
@@ -144,6 +143,8 @@ def run_case(skill: Skill, index: int, case: Mapping[str, Any], out: Path, *,
 
 def _keep_outputs(run: HeadlessRun, out: Path, failed: bool, keep: str) -> None:
     if keep == "all" or (keep == "failed" and failed):
+        # imported here: matplotlib takes 0.5 s to import, which only cases that keep outputs pay
+        from wbosc.behaviors.headless.plots import write_plots  # noqa: PLC0415
         write_plots(run.recorder, out)
     else:
         shutil.rmtree(out, ignore_errors=True)

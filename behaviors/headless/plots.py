@@ -87,10 +87,26 @@ def _figure(recorder: Recorder, rows: int, title: str) -> tuple[plt.Figure, list
     return state_figure(recorder.state_intervals(), rows, title)
 
 
+#: A time plot's width and each row's height (inches), and the margins around the stack of rows
+#: (inches: room for the y tick labels and label, the title, the x tick labels and label).
+FIGURE_WIDTH, ROW_HEIGHT = 10.0, 3.2
+MARGIN_LEFT, MARGIN_RIGHT, MARGIN_TOP, MARGIN_BOTTOM, ROW_GAP = 0.85, 0.15, 0.35, 0.5, 0.25
+
+
 def state_figure(intervals: list[dict[str, object]], rows: int, title: str) -> tuple[plt.Figure, list[plt.Axes]]:
     """``rows`` stacked time plots sharing the x axis, the states (``Recorder.state_intervals``)
-    drawn as coloured bands behind each; save it with :func:`save_figure`."""
-    fig, grid = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), sharex=True, squeeze=False)
+    drawn as coloured bands behind each; save it with :func:`save_figure`.
+
+    The margins are fixed (in inches, whatever the number of rows) rather than measured from the
+    drawn text at saving (``tight_layout``): measuring draws every tick label once more, which cost
+    a third of the time a run's plots took."""
+    height = ROW_HEIGHT * rows
+    axes_height = (height - MARGIN_TOP - MARGIN_BOTTOM - (rows - 1) * ROW_GAP) / rows
+    spacing = {"left": MARGIN_LEFT / FIGURE_WIDTH, "right": 1.0 - MARGIN_RIGHT / FIGURE_WIDTH,
+               "top": 1.0 - MARGIN_TOP / height, "bottom": MARGIN_BOTTOM / height,
+               "hspace": ROW_GAP / axes_height}  # matplotlib's gap: a fraction of an axes' height
+    fig, grid = plt.subplots(rows, 1, figsize=(FIGURE_WIDTH, height), sharex=True, squeeze=False,
+                             gridspec_kw=spacing)
     axes = list(grid[:, 0])
     for i, ax in enumerate(axes):
         _state_bands(ax, intervals, label=i == 0)
@@ -201,7 +217,8 @@ def _internal_forces(recorder: Recorder, log: dict[str, np.ndarray], labels: lis
 
 
 def save_figure(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
+    """Write ``fig`` as a PNG at ``path`` and free it; its layout is its builder's (the time plots'
+    margins are :func:`state_figure`'s)."""
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

@@ -28,7 +28,6 @@ from wbosc.behaviors.format.expectations import Expectation
 from wbosc.behaviors.format.loader import SkillError, load_skill
 from wbosc.behaviors.format.skill import Skill
 from wbosc.behaviors.headless.expectations import Outcome, evaluate, failure_summary
-from wbosc.behaviors.headless.plots import write_plots
 from wbosc.behaviors.headless.recorder import Recorder
 from wbosc.behaviors.recording.mcap_writer import RECORDING_NAME
 from wbosc.behaviors.recording.recorder import MESH_CELL, RunRecorder
@@ -172,6 +171,8 @@ def write_outputs(recorder: Recorder, out: Path, fell: bool, wall_s: float, plot
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     recorder.write_log(out)
     if plots:
+        # imported here: matplotlib takes 0.5 s to import, which only runs that plot should pay
+        from wbosc.behaviors.headless.plots import write_plots  # noqa: PLC0415
         write_plots(recorder, out)
     return metrics, outcomes
 

@@ -52,6 +52,7 @@ def draw_map(margin_map: MarginMap, rows: Sequence[dict], grid: dict[str, tuple]
         ax.set_xlabel(margin_map.x)
         ax.set_ylabel(margin_map.y)
     fig.suptitle(title, fontsize=9)
+    fig.tight_layout()  # colour bars and panel titles of any length: measured
     return save_figure(fig, path)
 
 
