@@ -156,16 +156,16 @@ def shipped(tmp_path_factory: pytest.TempPathFactory) -> Shipped:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory, shipped: Shipped) -> dict[str, Run]:
-    """The console script's runs: the shortest skill from a seeded start (twice) and from home, a
-    failing skill, a skill missing its expectation, a robot resting at a stop (after ``shipped``:
-    never four runs on two cores)."""
+    """The console script's runs: the shortest skill from a seeded start (twice; ``shipped`` ran
+    it from home), a failing skill, a skill missing its expectation, a robot resting at a stop
+    (after ``shipped``: never four runs on two cores)."""
     root = tmp_path_factory.mktemp("headless")
     failing = root / "stuck.yaml"
     failing.write_text(FAILING_SKILL)
     look_around = REPO / "yaml_skills" / "look_around.yaml"
-    jobs: dict[str, tuple] = {"look_around": (look_around, root / "look_around")}
+    jobs: dict[str, tuple] = {}
     for copy in ("look_around#2", "look_around#3"):  # the same seed twice
-        jobs[copy] = (look_around, root / copy.replace("#", "-"), "--seed", "5")
+        jobs[copy] = (look_around, root / copy.replace("#", "-"), "--seed", "5", "--no-plots")
     jobs["stuck"] = (failing, root / "stuck", "--no-plots")
     jobs["stuck-plots"] = (failing, root / "stuck-plots")
     _robot_at_stop(root)
@@ -282,14 +282,17 @@ def test_log_and_plots(shipped: Shipped, skill: str) -> None:
         assert recording.end_time == pytest.approx(metrics["sim_time_s"], abs=5e-3)
 
 
-def test_same_seed_same_run_and_the_seed_changes_the_start(runs: dict[str, Run]) -> None:
-    nominal, first, second = (runs[name].metrics for name in ("look_around", "look_around#2", "look_around#3"))
+def test_same_seed_same_run_and_the_seed_changes_the_start(shipped: Shipped, runs: dict[str, Run]) -> None:
+    first, second = (runs[name].metrics for name in ("look_around#2", "look_around#3"))
+    nominal = shipped.metrics("look_around")  # the same skill from home
     assert nominal["seed"] is None and first["seed"] == second["seed"] == 5
     strip = lambda m: {k: v for k, v in m.items() if k not in TIMING_KEYS}
     assert strip(first) == strip(second)
     log = (runs["look_around#2"].out / "log.csv").read_text()
     assert log == (runs["look_around#3"].out / "log.csv").read_text()
-    assert log != (runs["look_around"].out / "log.csv").read_text()  # a perturbed start, still completed
+    from_home = (shipped.folder("look_around") / "log.csv").read_text()
+    assert log.partition("\n")[0] == from_home.partition("\n")[0]  # the same columns,
+    assert log != from_home  # other values: a perturbed start, still completed
     assert first["completed"] is True and first["fell"] is False
     assert strip(first)["tasks"] != strip(nominal)["tasks"]
 
