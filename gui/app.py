@@ -134,7 +134,7 @@ class GuiApp:
     # -- render loop ----------------------------------------------------------------------------
     def _connect(self) -> None:
         """Build scene and panels for the engine that just appeared."""
-        info = protocol.decode_large(self.link.query(self.link.keys.skill, 10.0, self._stop))
+        info = self.link.skill_info(10.0, self._stop)
         meshes = decode_geometry(self.link.query(self.link.keys.scene, 30.0, self._stop))
         self._teardown()
         self.scene.build(meshes)

@@ -116,11 +116,14 @@ class EngineLink:
                 raise TimeoutError(f"no reply on {key} within {timeout:g} s")
             if time.monotonic() + busy >= deadline:
                 raise TimeoutError(f"{key}: the engine stayed busy for {timeout:g} s")
-            if (stop if stop is not None else threading.Event()).wait(busy):
+            if stop is None:
+                time.sleep(busy)
+            elif stop.wait(busy):
                 raise TimeoutError(f"{key}: stopped while the engine was busy")
 
-    def skill_info(self, timeout: float = 10.0) -> dict[str, Any]:
-        return protocol.decode_large(self.query(self.keys.skill, timeout))
+    def skill_info(self, timeout: float = 10.0, stop: threading.Event | None = None) -> dict[str, Any]:
+        """The running skill's description (``keys.skill``, see :meth:`query` for ``timeout`` and ``stop``)."""
+        return protocol.decode_large(self.query(self.keys.skill, timeout, stop))
 
     def wait_engine(self, timeout: float) -> bool:
         return self.engine_alive.wait(timeout)

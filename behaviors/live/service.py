@@ -376,7 +376,8 @@ class LiveService:
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        goal_check_failures=self.inbox.check_failures,
                        queries={name: queryable.counts() for name, queryable in self._queryables.items()},
-                       clients=len(self._clients or ()), teleop_targets=runner.teleop_targets(),
+                       clients=len(self._clients) if self._clients is not None else 0,
+                       teleop_targets=runner.teleop_targets(),
                        recording=str(self.recordings.path) if self.recordings.path is not None else None,
                        **self.deadlines.telemetry())
         return message
