@@ -56,6 +56,38 @@ def test_a_row_with_new_columns_widens_the_file_once(tmp_path):
     assert not (tmp_path / "log.csv.widen").exists()
 
 
+def test_the_stream_writes_what_csv_writer_writes(tmp_path):
+    """Rows formatted with one format string per layout give the file ``csv.writer`` gives the
+    same rows (floats to 7 significant digits, header widened as columns appear): text that
+    needs quoting, numpy floats, ints, None, empty strings, a column that is sometimes a float
+    and sometimes text."""
+    rng = np.random.default_rng(4)
+    cells = [0.0, -0.0, 1.5, 1e-300, 12345678.9, float("nan"), float("inf"), np.float64(2.5), np.float32(1.25), 1,
+             12345678901, True, None, "", "a", "a,b", 'say "hi"', "two\nlines", "cr\r", " padded ", "x;y:z", "é"]
+    keys = [f"k{i}" for i in range(10)]
+    rows = []
+    for _ in range(400):
+        chosen = rng.choice(keys, size=int(rng.integers(0, 6)), replace=False)
+        rows.append({"time": float(rng.random()), **{str(k): cells[int(rng.integers(len(cells)))] for k in chosen}})
+    path = tmp_path / "log.csv"
+    with CsvStream(path) as log:
+        for row in rows:
+            log.write(row)
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    with open(tmp_path / "reference.csv", "w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        for row in rows:
+            value = lambda v: f"{v:.7g}" if isinstance(v, float) else v
+            writer.writerow([value(row[c]) if c in row else "" for c in columns])
+    assert path.read_bytes() == (tmp_path / "reference.csv").read_bytes()
+    with CsvStream(tmp_path / "one.csv") as log:  # csv.writer's one empty field is quoted
+        log.write({"t": 1.0})
+        log.write({})
+        log.write({"t": ""})
+    assert (tmp_path / "one.csv").read_bytes() == b't\r\n1\r\n""\r\n""\r\n'
+
+
 def test_plots_read_a_long_log_in_buckets_that_keep_spikes(tmp_path):
     path = tmp_path / "log.csv"
     values = np.sin(np.arange(10_000) * 0.01)

@@ -48,9 +48,13 @@ import csv
 import math
 import shutil
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar, cast
+from typing import TypeVar, cast
+
+import numpy as np
 
 from wbosc.behaviors.headless.csv_stream import CsvStream
 from wbosc.behaviors.runtime.quantiles import LogHistogram
@@ -59,9 +63,6 @@ from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.robot_model import RobotModel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.task import Task
-
-if TYPE_CHECKING:
-    import numpy as np
 
 LOG_NAME = "log.csv"
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
@@ -74,13 +75,46 @@ def is_text_column(name: str) -> bool:
     return name in TEXT_COLUMNS
 
 
-def goal_columns(task: Task, robot: RobotModel) -> dict[str, float]:
-    """``goal_c:<task>`` and ``actual_c:<task>`` for each goal-vector component ``c`` of ``task``."""
-    columns: dict[str, float] = {}
-    for label, goal, actual in zip(task.goal_labels(), task.goal_vector(), task.compared_value(robot)):
-        columns[f"goal_{label}:{task.name}"] = float(goal)
-        columns[f"actual_{label}:{task.name}"] = float(actual)
-    return columns
+def goal_columns(task: Task, robot: RobotModel) -> Iterator[tuple[str, float]]:
+    """``goal_c:<task>`` and ``actual_c:<task>`` for each goal-vector component ``c`` of ``task``,
+    in turn, as (column, value) pairs."""
+    goals = np.asarray(task.goal_vector(), dtype=float).tolist()
+    actuals = np.asarray(task.compared_value(robot), dtype=float).tolist()
+    values = [value for pair in zip(goals, actuals) for value in pair]
+    return zip(_goal_keys(task.name, task.goal_labels()), values)
+
+
+# Column names by task, contact or internal-force label, made once: a log row has ~200 of them.
+# (Bounded caches: a live run's hot reloads may rename tasks.)
+@lru_cache(maxsize=4096)
+def _goal_keys(task: str, labels: tuple[str, ...]) -> tuple[str, ...]:
+    return tuple(key for label in labels for key in (f"goal_{label}:{task}", f"actual_{label}:{task}"))
+
+
+@lru_cache(maxsize=4096)
+def _task_keys(task: str) -> tuple[str, str, tuple[str, str, str]]:
+    """err, kappa and the uncontrollable direction's columns of a task."""
+    return f"err:{task}", f"kappa:{task}", (f"uncontrollable_x:{task}", f"uncontrollable_y:{task}",
+                                            f"uncontrollable_z:{task}")
+
+
+@lru_cache(maxsize=4096)
+def _contact_keys(contact: str) -> tuple[str, str, str]:
+    """The estimated normal force's and CoP's columns of a contact."""
+    return f"fn:{contact}", f"cop_x:{contact}", f"cop_y:{contact}"
+
+
+@lru_cache(maxsize=4096)
+def _sensed_keys(contact: str) -> tuple[tuple[str, ...], str, str]:
+    """The sensed wrench's, normal force's and friction margin's columns of a contact."""
+    return (tuple(f"sensed_{axis}:{contact}" for axis in ("fx", "fy", "fz", "mx", "my", "mz")),
+            f"sensed_fn:{contact}", f"friction_margin:{contact}")
+
+
+@lru_cache(maxsize=4096)
+def _force_keys(label: str) -> tuple[str, str, str]:
+    """The reference's, model estimate's and sensed value's columns of an internal-force coordinate."""
+    return f"fint_ref:{label}", f"fint_model:{label}", f"fint_sensed:{label}"
 
 
 def goal_components(columns: list[str], task: str) -> list[str]:
@@ -232,8 +266,10 @@ class Recorder:
         sensed = len(sensed_forces) == len(reference)
         self._record_per_state(command, kappas, (reference, sensed_forces) if sensed else None)
         for estimate in command.sensed_contacts:
-            self.contact_stats.setdefault(estimate.name, ContactStats()).add(estimate.normal_force,
-                                                                            estimate.friction_margin)
+            contact = self.contact_stats.get(estimate.name)
+            if contact is None:
+                contact = self.contact_stats[estimate.name] = ContactStats()
+            contact.add(estimate.normal_force, estimate.friction_margin)
         if command.plan is not None:
             self.infeasible_ticks += not command.plan.feasible
             if math.isfinite(command.plan.condition_number):
@@ -242,29 +278,31 @@ class Recorder:
             return
         row: dict[str, object] = {"time": round(runner.time, 6), "state": runner.current_state}
         for task in runner.tasks():
-            row[f"err:{task.name}"] = task.error_norm
-            row[f"kappa:{task.name}"] = kappas.get(task.name, 1.0)
+            err_key, kappa_key, weakest_keys = _task_keys(task.name)
+            row[err_key] = task.error_norm
+            row[kappa_key] = kappas.get(task.name, 1.0)
             weakest = runner.uncontrollable(task.name)[:1, :3]
-            for axis, value in zip("xyz", weakest.ravel().tolist()):
-                row[f"uncontrollable_{axis}:{task.name}"] = value
+            if weakest.size:
+                row.update(zip(weakest_keys, weakest.ravel().tolist()))
             if task.HAS_GOAL and task.goal_set:
                 row.update(goal_columns(task, runner.robot))
         row.update(zip(("com_x", "com_y", "com_z"), runner.robot.com().tolist()))
         for estimate in command.contacts:
-            row[f"fn:{estimate.name}"] = estimate.normal_force
-            row[f"cop_x:{estimate.name}"] = float(estimate.cop_world[0])
-            row[f"cop_y:{estimate.name}"] = float(estimate.cop_world[1])
+            fn_key, cop_x_key, cop_y_key = _contact_keys(estimate.name)
+            row[fn_key] = estimate.normal_force
+            row[cop_x_key], row[cop_y_key] = estimate.cop_world[:2].tolist()
         wrenches = command.sensed_arrays[1] if command.sensed_arrays is not None else None
         for i, estimate in enumerate(command.sensed_contacts):
-            for axis, value in zip(("fx", "fy", "fz", "mx", "my", "mz"), cast("np.ndarray", wrenches)[i]):  # sensed
-                row[f"sensed_{axis}:{estimate.name}"] = float(value)
-            row[f"sensed_fn:{estimate.name}"] = estimate.normal_force
-            row[f"friction_margin:{estimate.name}"] = estimate.friction_margin
+            wrench_keys, fn_key, margin_key = _sensed_keys(estimate.name)
+            row.update(zip(wrench_keys, cast("np.ndarray", wrenches)[i].tolist()))  # sensed
+            row[fn_key] = estimate.normal_force
+            row[margin_key] = estimate.friction_margin
         for i, (label, model) in enumerate(zip(command.internal_labels, command.internal_forces.tolist())):
-            row[f"fint_ref:{label}"] = reference[i]
-            row[f"fint_model:{label}"] = model
+            ref_key, model_key, sensed_key = _force_keys(label)
+            row[ref_key] = reference[i]
+            row[model_key] = model
             if sensed:
-                row[f"fint_sensed:{label}"] = sensed_forces[i]
+                row[sensed_key] = sensed_forces[i]
         if command.plan is not None:
             row["feasible"] = int(command.plan.feasible)
         row.update(zip(self._torque_columns, command.torques.tolist()))
@@ -284,11 +322,17 @@ class Recorder:
             self._last_ran.append(primitive.name)
         tasks = self.state_task_stats.setdefault(primitive.name, {})
         for task in primitive.tasks():
-            tasks.setdefault(task.name, TaskStats()).add(task.error_norm, kappas.get(task.name, 1.0))
+            task_stats = tasks.get(task.name)
+            if task_stats is None:
+                task_stats = tasks[task.name] = TaskStats()
+            task_stats.add(task.error_norm, kappas.get(task.name, 1.0))
         if forces is not None and command.internal_labels:
             stats = self.state_force_stats.setdefault(primitive.name, {})
             for label, wanted, measured in zip(command.internal_labels, *forces):
-                stats.setdefault(label, ForceStats()).add(wanted, measured)
+                force_stats = stats.get(label)
+                if force_stats is None:
+                    force_stats = stats[label] = ForceStats()
+                force_stats.add(wanted, measured)
         self._ran_in = self.runner.primitive
 
     @property
