@@ -14,8 +14,10 @@ every tick on the wall clock, in one run:
   its own thread);
 * ``rtf``: simulated seconds per wall second over the whole loop (all of the above).
 
-Medians per skill (µs) and ``rtf``; ``rtf`` >= 3 is the target for every shipped skill on the
-2-core development machine. Timing on a shared machine drifts: compare numbers of one run.
+Medians per skill (µs), the same parts' means (``control_us_mean`` ...: what a tick costs on
+average, which the median hides for work done every few ticks, such as the log row written every
+fifth) and ``rtf``; ``rtf`` >= 3 is the target for every shipped skill on the 2-core development
+machine. Timing on a shared machine drifts: compare numbers of one run.
 """
 
 from __future__ import annotations
@@ -69,13 +71,15 @@ def measure(path: Path, duration: float) -> dict[str, float | int | str]:
         wall = clock() - start
         recording.close()
         log.write_log(Path(folder))  # closes its CSV stream
-    median = statistics.median
-    return {"simulated_s": round(runner.time, 3), "ticks": len(recorder_us),
-            "control_us": median(control) if control else float("nan"),
-            "step_us": median(step) if step else float("nan"),
-            "runner_us": median(runner_us) if runner_us else float("nan"),
-            "recorder_us": median(recorder_us), "rtf": runner.time / wall if wall > 0 else float("nan"),
-            "final_state": runner.current_state}
+    result: dict[str, float | int | str] = {"simulated_s": round(runner.time, 3), "ticks": len(recorder_us)}
+    parts = {"control_us": control, "step_us": step, "runner_us": runner_us, "recorder_us": recorder_us}
+    for name, samples in parts.items():
+        result[name] = statistics.median(samples) if samples else float("nan")
+    for name, samples in parts.items():
+        result[f"{name}_mean"] = statistics.fmean(samples) if samples else float("nan")
+    result["rtf"] = runner.time / wall if wall > 0 else float("nan")
+    result["final_state"] = runner.current_state
+    return result
 
 
 def main(skills: list[str], duration: float, as_json: bool) -> int:
@@ -90,10 +94,12 @@ def main(skills: list[str], duration: float, as_json: bool) -> int:
         print(json.dumps({"duration_s": duration, "rtf_target": RTF_TARGET, "skills": results}, indent=2))
         return 0
     print(f"{'skill':<22} {'sim s':>6} {'control µs':>11} {'step µs':>8} {'runner µs':>10} {'recorder µs':>12} "
-          f"{'rtf':>6}")
+          f"{'runner+recorder mean µs':>24} {'rtf':>6}")
     for name, r in results.items():
+        overhead = float(r["runner_us_mean"]) + float(r["recorder_us_mean"])
         print(f"{name:<22} {r['simulated_s']:>6.2f} {r['control_us']:>11.1f} {r['step_us']:>8.1f} "
-              f"{r['runner_us']:>10.1f} {r['recorder_us']:>12.1f} {r['rtf']:>6.2f}")
+              f"{r['runner_us']:>10.1f} {r['recorder_us']:>12.1f} {overhead:>24.1f} {r['rtf']:>6.2f}")
+    print("(medians, and the runner's and recorders' mean per tick: what they add to each tick on average)")
     below = [name for name, r in results.items() if not float(r["rtf"]) >= RTF_TARGET]
     print(f"rtf >= {RTF_TARGET:g}: {len(results) - len(below)} of {len(results)} skills"
           + (f" (below: {', '.join(below)})" if below else ""))
