@@ -10,7 +10,7 @@ import pytest
 from live_helpers import write_demo_skill
 
 from wbosc.behaviors.format.loader import load_skill
-from wbosc.behaviors.headless.csv_stream import CsvStream
+from wbosc.behaviors.headless.csv_stream import CsvStream, RowLayout
 from wbosc.behaviors.headless.plots import read_log
 from wbosc.behaviors.headless.recorder import Recorder
 from wbosc.behaviors.runtime.quantiles import LogHistogram
@@ -86,6 +86,34 @@ def test_the_stream_writes_what_csv_writer_writes(tmp_path):
         log.write({})
         log.write({"t": ""})
     assert (tmp_path / "one.csv").read_bytes() == b't\r\n1\r\n""\r\n""\r\n'
+
+
+def test_rows_given_with_their_layout_write_what_dictionaries_write(tmp_path):
+    """``write_row`` (a kept layout, values as a list: the recorder's rows) and ``write`` (the
+    same rows as dictionaries) give the same file: columns in new orders and missing, the file
+    widened as they appear, text cells quoted."""
+    rng = np.random.default_rng(11)
+    texts = ["", "a", "a,b", 'say "hi"', "two\nlines", "x;y:z"]
+    keys = [f"k{i}" for i in range(12)]
+    kinds = {key: "text" if i % 4 == 0 else "number" for i, key in enumerate(keys)}
+    shapes = [tuple(rng.choice(keys, size=int(rng.integers(1, 8)), replace=False).tolist()) for _ in range(20)]
+    layouts = {shape: RowLayout(shape, tuple(i for i, key in enumerate(shape) if kinds[key] == "text"))
+               for shape in shapes}
+    rows = []
+    for _ in range(600):
+        shape = shapes[int(rng.integers(len(shapes)))]
+        rows.append({key: texts[int(rng.integers(len(texts)))] if kinds[key] == "text" else float(rng.normal())
+                     for key in shape})
+    with CsvStream(tmp_path / "dicts.csv") as log:
+        for row in rows:
+            log.write(dict(row))
+    with CsvStream(tmp_path / "layouts.csv") as log:
+        for row in rows:
+            log.write_row(layouts[tuple(row)], list(row.values()))
+    assert (tmp_path / "layouts.csv").read_bytes() == (tmp_path / "dicts.csv").read_bytes()
+    with open(tmp_path / "layouts.csv", newline="") as handle:
+        records = list(csv.reader(handle))
+    assert len(records) == 601 and len(records[0]) == len({key for row in rows for key in row})
 
 
 def test_plots_read_a_long_log_in_buckets_that_keep_spikes(tmp_path):

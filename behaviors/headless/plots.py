@@ -20,7 +20,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 
-from wbosc.behaviors.headless.recorder import Recorder, goal_components, is_text_column
+from wbosc.behaviors.headless.log_row import goal_components, is_text_column
+from wbosc.behaviors.headless.recorder import Recorder
 
 MAX_POINTS = 4000  # buckets per curve
 
@@ -31,7 +32,7 @@ def _float(text: str) -> float:
 
 def read_log(path: Path, max_points: int = MAX_POINTS) -> dict[str, np.ndarray]:
     """The numeric columns of a ``log.csv`` by name, in order (text columns, see
-    :func:`~wbosc.behaviors.headless.recorder.is_text_column`, are left out). Up to ``max_points`` rows are
+    :func:`~wbosc.behaviors.headless.log_row.is_text_column`, are left out). Up to ``max_points`` rows are
     returned as they are; a longer log is cut into that many buckets of consecutive rows, each
     giving two points: its minimum at its first time and its maximum at its last."""
     with open(path, newline="", encoding="utf-8") as handle:
