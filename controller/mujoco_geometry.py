@@ -8,7 +8,8 @@ and then streams only body poses.
 
 The G1 visual meshes have about 290k triangles; :func:`cluster_vertices` (vertex clustering on a
 ``cell`` metre grid) brings them down to a size a software-rendered browser draws smoothly.
-``cell = 0`` keeps full detail.
+``cell = 0`` keeps full detail. The clustered meshes are kept on disk
+(:mod:`~wbosc.controller.cluster_cache`): 0.4 s of clustering once, not at every start.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import mujoco
 import numpy as np
 import trimesh
 
+from wbosc.controller.cluster_cache import clustered
 from wbosc.controller.plant import BodyMesh
 
 
@@ -115,8 +117,8 @@ def scene_geometry(model: mujoco.MjModel, robot_root: int, cell: float) -> list[
             faces.append(part_faces + offset)
             offset += len(part_vertices)
         merged_vertices, merged_faces = np.vstack(vertices), np.vstack(faces)
-        if int(model.body_rootid[body_id]) == robot_root:  # scene primitives are already small
-            merged_vertices, merged_faces = cluster_vertices(merged_vertices, merged_faces, cell)
+        if cell > 0 and int(model.body_rootid[body_id]) == robot_root:  # scene primitives are already small
+            merged_vertices, merged_faces = clustered(cluster_vertices, merged_vertices, merged_faces, cell)
         rgba = tuple(float(c) for c in parts[0][2])
         name = model.body(body_id).name or "world"
         bodies.append(BodyMesh(name, body_id, merged_vertices.astype(np.float32),
