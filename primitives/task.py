@@ -309,9 +309,24 @@ class Task(ABC):
         velocity_error[:] = self.velocity_error
 
     @property
+    def error(self) -> np.ndarray:
+        """Task-space error ``goal - x`` of the last evaluation (an array the task or its stack
+        keeps; every evaluation assigns it, which is what makes :attr:`error_norm` recompute)."""
+        return self._error
+
+    @error.setter
+    def error(self, value: np.ndarray) -> None:
+        self._error = value
+        self._error_norm: float | None = None
+
+    @property
     def error_norm(self) -> float:
-        """|goal - x| (read every tick by convergence conditions: a dot product, not ``np.linalg.norm``)."""
-        return math.sqrt(float(self.error @ self.error))
+        """|goal - x|, computed once per evaluation: the conditions, the runner's checks and the
+        recorders read it several times a tick (a dot product each, about a microsecond)."""
+        norm = self._error_norm
+        if norm is None:
+            norm = self._error_norm = math.sqrt(float(self._error @ self._error))
+        return norm
 
     @property
     def speed(self) -> float:
