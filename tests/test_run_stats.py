@@ -7,6 +7,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 from live_helpers import write_demo_skill
 
 from wbosc.behaviors.format.loader import load_skill
@@ -72,7 +73,8 @@ def test_folds_equal_their_definitions_bit_for_bit_as_names_come_and_go():
 
 def test_a_recorded_run_has_the_statistics_of_its_ticks():
     """On the simulated robot: the recorder's task and contact statistics are those computed
-    from each tick's tasks and sensed contact estimates (``ContactEstimate.friction_margin``)."""
+    from each tick's tasks and sensed contact estimates (``ContactEstimate.friction_margin``):
+    the tasks' bit for bit, the contacts' to rounding."""
     with tempfile.TemporaryDirectory() as folder:
         runner = BehaviorRunner(load_skill(write_demo_skill(Path(folder))))
         recorder = Recorder(runner, directory=Path(folder))
@@ -95,7 +97,8 @@ def test_a_recorded_run_has_the_statistics_of_its_ticks():
         assert (stats.err_final, stats.err_max, stats.sum_sq, stats.count, stats.cond_max) == (
             final, largest, sum_sq, count, cond), name
     for name, (ticks, lost, slipping, low, margin_low) in contacts.items():
-        assert recorder.contact_stats[name].as_dict() == {
-            "ticks": ticks, "lost_ticks": lost, "slipping_ticks": slipping, "normal_force_min": low,
-            "friction_margin_min": margin_low}, name
+        stats = recorder.contact_stats[name]  # its values by a kernel of its own: equal to rounding
+        assert (stats.ticks, stats.lost_ticks, stats.slipping_ticks) == (ticks, lost, slipping), name
+        assert stats.normal_force_min == pytest.approx(low, rel=1e-12)
+        assert stats.friction_margin_min == pytest.approx(margin_low, rel=1e-12)
         assert ticks == 400 and low > 50.0  # standing on both feet

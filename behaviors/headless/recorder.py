@@ -43,7 +43,7 @@ from wbosc.behaviors.headless.run_stats import (
 )
 from wbosc.behaviors.runtime.quantiles import LogHistogram
 from wbosc.behaviors.runtime.runner import BehaviorRunner
-from wbosc.controller.contact_estimates import NORMAL, RATIO
+from wbosc.controller.contact_estimates import normal_forces_and_margins_into
 from wbosc.controller.engine import TorqueCommand
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.task import Task
@@ -68,13 +68,15 @@ def _merged(per_state: dict[str, dict[str, Stats]], last_ran: list[str]) -> dict
 
 def sensed_contact_values(command: TorqueCommand) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """The sensed contacts' names, normal forces (N) and friction margins μ f_n - |f_t| (N; the
-    normal force when it is not positive), as ``ContactEstimate.friction_margin`` computes them."""
-    arrays = command.sensed_estimate_arrays
-    if arrays is None:
+    normal force when it is not positive), as ``command.sensed_contacts`` gives them (to
+    rounding), in one compiled call."""
+    if command.sensed_arrays is None:
         return _NO_CONTACTS
-    geometry, _, table, friction = arrays
-    normal = table[:, NORMAL].copy()  # contiguous: the fold kernel is compiled for such arrays
-    return geometry.names, normal, np.where(normal > 0, normal * (friction - table[:, RATIO]), normal)
+    geometry, wrenches, friction = command.sensed_arrays
+    values = np.empty((len(geometry.names), 2))
+    normal_forces_and_margins_into(np.ascontiguousarray(geometry.rotations), np.ascontiguousarray(wrenches),
+                                   float(friction), values)
+    return geometry.names, values[:, 0].copy(), values[:, 1].copy()  # contiguous: as the fold kernel is compiled
 
 
 @dataclass
