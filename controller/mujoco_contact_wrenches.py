@@ -37,6 +37,20 @@ def link_contact_wrenches(model: mujoco.MjModel, data: mujoco.MjData, body_ids: 
                      contacts.frame, contacts.pos, data.efc_force, local, elliptic, body_ids, points)
 
 
+def load_kernels(model: mujoco.MjModel, data: mujoco.MjData, contacts: slice) -> None:
+    """Compile or load the kernels of :func:`link_contact_wrenches` for ``data``'s contacts cut
+    to ``contacts`` (numba types a view of several contacts, strided, unlike one of a single
+    contact, contiguous: a plant loads both, ``MujocoPlant._load_kernels``)."""
+    c = data.contact
+    geom1, geom2, efc_address, dim, frame, pos = (array[contacts] for array in (c.geom1, c.geom2, c.efc_address,
+                                                                                 c.dim, c.frame, c.pos))
+    body_ids, points = np.zeros(2, dtype=np.int64), np.zeros((2, 3))
+    elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    _touching(model.geom_bodyid, geom1, geom2, efc_address, body_ids)
+    _wrenches(model.geom_bodyid, geom1, geom2, efc_address, dim, frame, pos, data.efc_force,
+              np.zeros((0 if elliptic else len(geom1), 6)), elliptic, body_ids, points)
+
+
 @njit(cache=True)
 def _touching(geom_body, geom1, geom2, efc_address, body_ids):
     """Per contact: active (in the constraint solver) and on one of ``body_ids``."""

@@ -45,6 +45,7 @@ import numpy as np
 
 from wbosc.controller.kernel_cache import njit
 from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
+from wbosc.controller.mujoco_contact_wrenches import load_kernels as load_contact_wrench_kernels
 from wbosc.controller.mujoco_geometry import drawn_bodies, scene_geometry
 from wbosc.controller.mujoco_spec import FLOOR_NAME, build_spec, link_offsets, reference_frames
 from wbosc.controller.pinocchio_model import model_joint_names
@@ -195,6 +196,21 @@ class MujocoPlant:
         #: root body height below which the robot has fallen (m): the description's fraction of home
         self.fallen_height = robot.fall.root_height * float(self._home_q[2])
         self.reset()
+        self._load_kernels()
+
+    def _load_kernels(self) -> None:
+        """Compile or load the plant's kernels (the floor-touch check, the contact wrenches) now,
+        on a copy of its state at home, where the feet touch the floor: with all its contacts
+        (strided views) and with one (contiguous, as numba types any single contact, or none).
+        Each was first called mid-run: the first tick with contacts (0.7 s on a fresh cache,
+        measured), and the first tick with a single contact (screws.yaml, 3.5 s in)."""
+        scratch = mujoco.MjData(self.model)
+        scratch.qpos[:] = self.data.qpos
+        mujoco.mj_forward(self.model, scratch)
+        contacts = scratch.contact
+        for cut in (slice(None), slice(1)):
+            _touches_floor(contacts.geom1[cut], contacts.geom2[cut], self._floor_geom, self._non_foot_mask)
+            load_contact_wrench_kernels(self.model, scratch, cut)
 
     # ------------------------------------------------------------------ lookups
     def _is_robot_body(self, body_id: int) -> bool:

@@ -11,13 +11,15 @@ every path a tick can take with the argument types the ticks use:
 * the robot model's update and kinematics-only update (frame kinematics, placements);
 * every standard task type in a primitive's task table, and each task evaluated alone (the
   per-task kernels of a primitive whose rows vary; a runner evaluates one task of each other type
-  its skill uses, which may need its scene);
+  its skill uses, which may need its scene), and each one's error alone;
 * the engine on kept stacks and on lists of levels, model ticks and servo ticks that reuse the
   operators, one-sided rows (their re-solves and the diagnostics' band), flat feet and a point
   contact (its surface frame), a moving support, sensed wrenches, fixed tensions, CoP targets,
   automatic tensions, a request pulled back (its re-solve), a preview (an entry blend's start),
   the internal-force feedback, the contact space read on request (the branches of one kernel,
-  such as a degenerate contact set's, are compiled with it);
+  such as a degenerate contact set's, are compiled with it), a level's singular directions (an
+  infeasible task's uncontrollable directions);
+* the PD policy on a task's own rows (a joint-limit lock);
 * the trajectories, an orientation goal set from roll, pitch, yaw (at rest and moving) and a
   support's motion estimate.
 """
@@ -36,6 +38,7 @@ from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.task_level import TaskLevel
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.internal_force_control import InternalForceControl
+from wbosc.primitives.policies import PDPolicy
 from wbosc.primitives.tasks.com_task import CoMTask
 from wbosc.primitives.tasks.gaze_task import GazeTask
 from wbosc.primitives.tasks.orientation_task import OrientationTask
@@ -78,6 +81,7 @@ def warm_up_kernels(description: RobotDescription) -> float:
     for task in (*standard, posture):
         task.hold(robot)
         task.evaluate(robot)  # the per-task kernels
+        task.compute_error(robot)  # the error alone (a gaze's on Pinocchio's column-major rotation)
     controller = WholeBodyController(robot)
     control = InternalForceControl()
     sensed = np.zeros((len(feet), 6))
@@ -91,6 +95,7 @@ def warm_up_kernels(description: RobotDescription) -> float:
     control.start_blend(0.1)  # an entry blend: its preview
     primitive.compute_torques(controller, *primitive.evaluate(robot))
     _levels_and_requests(robot, controller, feet, points, sensed)
+    _policy_on_own_rows(robot)
     estimator = SupportMotionEstimator()
     for step in range(5):
         estimator.add(0.001 * step, np.full(3, 0.001 * step), np.eye(3))
@@ -99,11 +104,20 @@ def warm_up_kernels(description: RobotDescription) -> float:
     return time.perf_counter() - start
 
 
+def _policy_on_own_rows(robot: RobotModel) -> None:
+    """The PD policy of a task whose rows are arrays of its own (a joint-limit lock engaging: a
+    writeable Jacobian, where the frame tasks pass a read-only view of the model's): another
+    signature of its kernel, first called mid-run by the first lock (screws.yaml at 1.03 s)."""
+    error = np.zeros(2)
+    PDPolicy(2, 1.0).motion(error, np.zeros((2, robot.nv)), robot.v, error, error)
+
+
 def _levels_and_requests(robot: RobotModel, controller: WholeBodyController, feet: list[str], points: list[str],
                          sensed: np.ndarray) -> None:
     """The engine on levels given as lists: one-sided rows (re-solves, the band), a force-controlled
     level, a point contact on a moving support, automatic tensions, an infeasible request (pulled
-    back, solved again), servo ticks, the contact space read, a preview."""
+    back, solved again), servo ticks, the contact space read, a level's singular directions (what
+    the runner reads of an infeasible task), a preview."""
     jacobian, drift = robot.frame_jacobian(f"contact:{feet[0]}"), robot.frame_drift(f"contact:{feet[0]}")
     com = TaskLevel(robot.com_jacobian().copy(), robot.com_drift().copy(), np.zeros(3), name="com")
     bounds = TaskLevel(np.vstack([jacobian[2:3], -jacobian[2:3]]), np.zeros(2), np.array([1e3, -1e3]),
@@ -116,7 +130,9 @@ def _levels_and_requests(robot: RobotModel, controller: WholeBodyController, fee
             ([bounds, com, force], feet, InternalForceReference(), None),
             ([com], contacts, InternalForceReference(auto_all=True), moving[: len(contacts)]),
             ([com], feet, pulled, None)):
-        controller.compute(levels, None, names, request, supports=supports, sensed_wrenches=np.zeros((len(names), 6)))
+        command = controller.compute(levels, None, names, request, supports=supports,
+                                     sensed_wrenches=np.zeros((len(names), 6)))
+        controller.singular_directions(command, levels[-1].name)  # an infeasible task's directions: its recursion
         controller.compute(levels, robot.home_joint_positions(), names, request, reuse_model=True)
         controller.space  # noqa: B018 (packaged on request: its kernel)
     controller.preview_internal_forces(feet, InternalForceReference(), sensed_wrenches=sensed)

@@ -3,8 +3,10 @@ on a kernel's first call (up to 78 ms measured from its cache; it compiles on a 
 the engine loads the kernels a later tick may call at its first model tick, and a runner evaluates
 one throwaway task of each type its states use, and samples each kind of trajectory, at its start.
 Each skill runs in a fresh process (a kernel loaded by an earlier test would hide a late load) past
-the events that used to load one: avoid.yaml's first one-sided re-solve (~0.57 s), reach.yaml's
-hand ramp (~0.7 s), carry.yaml's first object task (~1.8 s)."""
+the events that used to load one: avoid.yaml's first one-sided re-solve (~0.57 s) and its first
+infeasible task's directions (~0.68 s, read by the log row: the runs are recorded as headless runs
+are), reach.yaml's hand ramp (~0.7 s), carry.yaml's first object task (~1.8 s), screws.yaml's
+first joint-limit lock (~1.03 s) and first tick on a single contact (~3.5 s)."""
 
 from __future__ import annotations
 
@@ -18,27 +20,38 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 SCRIPT = """
-import gc, json, sys
+import gc, json, sys, tempfile
+from pathlib import Path
 from numba.core.registry import CPUDispatcher
 from wbosc.behaviors.format.loader import load_skill
+from wbosc.behaviors.headless.recorder import Recorder
+from wbosc.behaviors.recording.recorder import RunRecorder
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 
 def signatures():
     return {f"{d.py_func.__module__}.{d.py_func.__name__}": len(d.signatures)
-            for d in gc.get_objects() if isinstance(d, CPUDispatcher)}
+            for d in gc.get_objects() if issubclass(type(d), CPUDispatcher)}  # type(): some objects refuse __class__
 
 runner = BehaviorRunner(load_skill(sys.argv[1]), seed=0)
+folder = Path(tempfile.mkdtemp())  # recorded as a headless run is: the log row reads infeasible tasks' directions
+log, recording = Recorder(runner, directory=folder), RunRecorder(runner, folder / "recording.mcap")
+def tick():
+    command = runner.tick()
+    log.record(command)
+    recording.record(command)
 for _ in range(10):  # the start: a support's motion estimate, for one, needs two samples
-    runner.tick()
+    tick()
 loaded = signatures()
 for _ in range(int(sys.argv[2])):
-    runner.tick()
+    tick()
+recording.close()
 late = {name: count for name, count in signatures().items() if count > loaded.get(name, 0)}
 print(json.dumps({"late": late, "time": runner.time, "log": [r.to_state for r in runner.log]}))
 """
 
 
-@pytest.mark.parametrize(("skill", "ticks"), [("avoid.yaml", 1500), ("reach.yaml", 1500), ("carry.yaml", 2000)])
+@pytest.mark.parametrize(("skill", "ticks"), [("avoid.yaml", 1500), ("reach.yaml", 1500), ("carry.yaml", 2000),
+                                             ("screws.yaml", 4000)])
 def test_no_kernel_is_loaded_after_the_first_ticks(skill: str, ticks: int) -> None:
     done = subprocess.run([sys.executable, "-c", SCRIPT, str(REPO / "yaml_skills" / skill), str(ticks)],
                           capture_output=True, text=True, cwd=REPO, timeout=600)
@@ -56,7 +69,7 @@ from wbosc.behaviors.runtime.runner import BehaviorRunner
 
 def signatures():
     return {f"{d.py_func.__module__}.{d.py_func.__name__}": len(d.signatures)
-            for d in gc.get_objects() if isinstance(d, CPUDispatcher)}
+            for d in gc.get_objects() if issubclass(type(d), CPUDispatcher)}  # type(): some objects refuse __class__
 
 reach_path, first_path = sys.argv[1], sys.argv[2]
 reach = yaml.safe_load(open(reach_path))
