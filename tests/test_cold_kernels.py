@@ -114,3 +114,57 @@ def test_every_command_and_contact_change_from_an_empty_kernel_cache(tmp_path: P
           f"last late {result['last_late']}")
     assert result["late"] == {}, f"kernels compiled on the servo thread: {result['late']}"
     assert result["worst_ms"] < WORST_ITERATION_MS, result
+
+
+RECORDED = """
+import json, sys, tempfile
+from pathlib import Path
+from numba.core.registry import CPUDispatcher
+from wbosc.behaviors.format.loader import load_skill
+from wbosc.behaviors.headless.recorder import Recorder
+from wbosc.behaviors.recording.recorder import RunRecorder
+from wbosc.behaviors.runtime.runner import BehaviorRunner
+
+def signatures():
+    return {f"{name}.{attribute}": len(value.signatures) for name, module in list(sys.modules.items())
+            if name.startswith("wbosc.") for attribute, value in list(vars(module).items())
+            if isinstance(value, CPUDispatcher)}
+
+seconds, results = float(sys.argv[1]), {}
+for path in map(Path, sys.argv[2:]):
+    runner = BehaviorRunner(load_skill(path), seed=0)
+    folder = Path(tempfile.mkdtemp())
+    log, recording = Recorder(runner, directory=folder), RunRecorder(runner, folder / "recording.mcap")
+    def tick():
+        command = runner.tick()
+        log.record(command)
+        recording.record(command)
+    for _ in range(10):
+        tick()
+    loaded = signatures()
+    while runner.time < seconds and not runner.completed and runner.failed is None:
+        tick()
+    recording.close()
+    late = {name: count for name, count in signatures().items() if count > loaded.get(name, 0)}
+    results[path.name] = {"late": late, "time": runner.time}
+    print(path.name, json.dumps(results[path.name]), file=sys.stderr, flush=True)
+print(json.dumps(results))
+"""
+
+
+def test_every_shipped_skill_recorded_from_an_empty_kernel_cache(tmp_path: Path) -> None:
+    """Each shipped skill, run and recorded as ``wbosc run --headless`` does, in one process whose
+    numba cache starts empty: no kernel gains a signature after a skill's first ten ticks (each
+    would be compiled mid-run: a servo freeze of seconds in a live run). Found this way: the
+    plant's contact kernels at the first tick and at the first single-contact tick, an infeasible
+    task's singular directions, a gaze's error alone, a joint-limit lock's PD policy."""
+    skills = sorted(str(path) for path in (REPO / "yaml_skills").glob("*.yaml"))
+    done = subprocess.run([sys.executable, "-c", RECORDED, "4.0", *skills], capture_output=True, text=True,
+                          cwd=REPO, timeout=1800,
+                          env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "PYTHONUNBUFFERED": "1"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    results = json.loads(done.stdout.strip().splitlines()[-1])
+    assert len(results) == len(skills) >= 18
+    late = {skill: result["late"] for skill, result in results.items() if result["late"]}
+    assert late == {}, f"kernels first called mid-run: {late}"
+    assert all(result["time"] > 1.0 for result in results.values()), results
