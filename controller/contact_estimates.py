@@ -107,8 +107,8 @@ def estimate_table_into(rotations, anchors, flat, half_sizes, row_starts, wrench
 @njit(cache=True)
 def normal_forces_and_margins_into(rotations, wrenches, friction, out) -> None:
     """Per contact ``i`` (row ``i`` of the (k, 6) ``wrenches``, force first, world axes): its
-    normal force ``out[i, 0]`` (``estimate_table_into``'s ``NORMAL``) and friction margin
-    ``out[i, 1]`` = μ f_n - |f_t| (Eq 28; the normal force itself when not positive), by the
+    normal force ``out[0, i]`` (``estimate_table_into``'s ``NORMAL``) and friction margin
+    ``out[1, i]`` = μ f_n - |f_t| (Eq 28; the normal force itself when not positive), by the
     formulas of ``estimate_table_into`` and ``ContactEstimate.friction_margin`` (equal to them to
     rounding: the compiler may fuse the products differently): what a recorder folds every tick,
     without the rest of the table (3 µs a tick instead of 13)."""
@@ -120,8 +120,8 @@ def normal_forces_and_margins_into(rotations, wrenches, friction, out) -> None:
         fn = force[2]
         safe = fn if fn > 1e-9 else 1e-9
         ratio = math.hypot(force[0], force[1]) / safe
-        out[i, 0] = fn
-        out[i, 1] = fn * (friction - ratio) if fn > 0 else fn
+        out[0, i] = fn
+        out[1, i] = fn * (friction - ratio) if fn > 0 else fn
 
 
 def contact_estimates_from_table(geometry: ContactGeometry, wrenches: np.ndarray, table: np.ndarray,

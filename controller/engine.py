@@ -371,23 +371,17 @@ class TorqueCommand:
         return [] if arrays is None else contact_estimates_from_table(*arrays)
 
     @cached_property
-    def sensed_estimate_arrays(self) -> tuple | None:
-        """(geometry, stacked sensed wrenches, ``estimate_table``, friction) of the wrenches the
-        plant sensed, in the model's surface frames, as ``estimate_arrays`` for the model's: a
-        recorder reads the table's columns without building ``sensed_contacts``."""
-        if self.sensed_arrays is None:
-            return None
-        geometry, sensed_wrenches, friction = self.sensed_arrays
-        stacked = stack_sensed(geometry.contacts, sensed_wrenches)
-        table = estimate_table(geometry.rotations, geometry.anchors, geometry.flat.astype(np.int64),
-                               geometry.half_sizes, geometry.row_starts, stacked, friction)
-        return geometry, stacked, table, friction
-
-    @cached_property
     def sensed_contacts(self) -> list[ContactEstimate]:
         """The same estimates (Eq 16-30) of the wrenches the plant sensed, in the model's surface frames."""
-        arrays = self.sensed_estimate_arrays
-        return [] if arrays is None else contact_estimates_from_table(*arrays)
+        return [] if self.sensed_arrays is None else _sensed_estimates(*self.sensed_arrays)
+
+
+def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
+    """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
+    stacked = stack_sensed(geometry.contacts, sensed_wrenches)
+    table = estimate_table(geometry.rotations, geometry.anchors, geometry.flat.astype(np.int64), geometry.half_sizes,
+                           geometry.row_starts, stacked, friction)
+    return contact_estimates_from_table(geometry, stacked, table, friction)
 
 
 @dataclass

@@ -16,6 +16,7 @@ every path a tick can take with the argument types the ticks use:
   operators, one-sided rows (their re-solves and the diagnostics' band), flat feet and a point
   contact (its surface frame), a moving support, sensed wrenches, fixed tensions, CoP targets,
   automatic tensions, a request pulled back (its re-solve), a preview (an entry blend's start),
+  the sensed contacts' normal forces and friction margins (a recorder's),
   the internal-force feedback, the contact space read on request (the branches of one kernel,
   such as a degenerate contact set's, are compiled with it), a level's singular directions (an
   infeasible task's uncontrollable directions);
@@ -30,6 +31,7 @@ import time
 
 import numpy as np
 
+from wbosc.controller.contact_estimates import normal_forces_and_margins_into
 from wbosc.controller.contact_supports import ContactSupport, SupportMotionEstimator
 from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
@@ -136,6 +138,7 @@ def _levels_and_requests(robot: RobotModel, controller: WholeBodyController, fee
         controller.compute(levels, robot.home_joint_positions(), names, request, reuse_model=True)
         controller.space  # noqa: B018 (packaged on request: its kernel)
     controller.preview_internal_forces(feet, InternalForceReference(), sensed_wrenches=sensed)
+    normal_forces_and_margins_into(np.zeros((len(feet), 3, 3)), sensed, 1.0, np.zeros((2, len(feet))))  # a recorder's
 
 
 def main() -> int:

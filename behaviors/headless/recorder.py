@@ -73,10 +73,10 @@ def sensed_contact_values(command: TorqueCommand) -> tuple[tuple[str, ...], np.n
     if command.sensed_arrays is None:
         return _NO_CONTACTS
     geometry, wrenches, friction = command.sensed_arrays
-    values = np.empty((len(geometry.names), 2))
+    normal, margin = values = np.empty((2, len(geometry.names)))  # rows: contiguous, as the fold kernel takes
     normal_forces_and_margins_into(np.ascontiguousarray(geometry.rotations), np.ascontiguousarray(wrenches),
                                    float(friction), values)
-    return geometry.names, values[:, 0].copy(), values[:, 1].copy()  # contiguous: as the fold kernel is compiled
+    return geometry.names, normal, margin
 
 
 @dataclass

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbosc.controller.contact_estimates import normal_forces_and_margins_into
 from wbosc.controller.kernel_cache import njit
 
 #: Columns of a task's row: its last error, largest error, sum of squared errors, ticks, largest κ.
@@ -79,13 +78,11 @@ def fold_contacts(stats: np.ndarray, rows: np.ndarray, normal_forces: np.ndarray
 
 
 def load_kernels() -> None:
-    """Compile or load the fold kernels, and the sensed contacts' kernel whose values they fold,
-    now, for the arrays a tick passes."""
+    """Compile or load the fold kernels now, for the arrays a tick passes."""
     stats, rows, values = np.zeros((1, 5)), np.zeros(1, dtype=np.int64), np.zeros(1)
     fold_tasks(stats, rows, values, values)
     fold_forces(stats, rows, values, values)
     fold_contacts(stats, rows, values, values)
-    normal_forces_and_margins_into(np.zeros((1, 3, 3)), np.zeros((1, 6)), 1.0, np.zeros((1, 2)))
 
 
 class StatsRows:
