@@ -6,6 +6,11 @@ STAMP  := $(VENV)/.installed
 # mypy reads the package through links named as it is imported (pyproject.toml [tool.mypy])
 TYPED  := $(VENV)/typecheck/wbosc
 SKILL  ?= yaml_skills/reach.yaml
+# Bytecode kept in the venv, out of the source tree: the suite starts ~160 Python processes, each of
+# which would otherwise compile wbosc's ~300 modules again (0.3-0.5 s of CPU each) on machines that
+# set PYTHONDONTWRITEBYTECODE (an empty value lets Python write it).
+export PYTHONPYCACHEPREFIX := $(abspath $(VENV))/pycache
+export PYTHONDONTWRITEBYTECODE :=
 
 .PHONY: install run test test-slow lint bench clean
 
