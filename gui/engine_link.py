@@ -110,7 +110,7 @@ class EngineLink:
                     return reply.ok.payload.to_bytes()
                 payload = reply.err.payload.to_bytes()
                 busy = protocol.retry_after(payload)
-                if busy is None and time.monotonic() < deadline:  # not zenoh's own timeout
+                if busy is None and reply.replier_id is not None:  # the engine's error, not zenoh's own
                     raise ValueError(f"{key}: the engine replied with an error: {payload[:200]!r}")
             if busy is None:
                 raise TimeoutError(f"no reply on {key} within {timeout:g} s")

@@ -137,6 +137,25 @@ def test_a_query_that_nobody_answers_fails_with_a_timeout_naming_the_key(peers) 
         link.close()
 
 
+def test_an_error_the_engine_replies_is_raised_as_its_error_not_as_a_timeout(peers) -> None:
+    engine, _, port = peers
+    queryable = engine.declare_queryable(KEY, lambda query: query.reply_err(b'{"error": "no scene yet"}'))
+    link = EngineLink([endpoint(0)], [endpoint(port)], "test-queryables")
+    try:
+        def raised() -> bool:
+            try:
+                link.query(KEY, timeout=2.0)
+            except TimeoutError:  # no reply: the link has not found the queryable yet
+                return False
+            except ValueError as exc:
+                return "the engine replied with an error" in str(exc) and "no scene yet" in str(exc)
+            return False
+        assert wait_for(raised, 10.0)
+    finally:
+        link.close()
+        queryable.undeclare()
+
+
 def test_client_tokens_are_counted_up_to_the_cap_and_forgotten_when_they_go(peers) -> None:
     engine, client, _ = peers
     clients = LiveClients(engine, "wbosc/v1/test-queryables/alive/client/*")
