@@ -6,15 +6,9 @@ followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30),
 every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
 command is never returned (the last safe command is, with the fault reported).
 
-A model tick is one compiled call (``engine_tick``): the contact geometry from the robot model's
-tracked frames, the contact operators (``contact_space``), the level operators (the model part of
-the recursion, ``prioritized_control``), the torques, internal forces (``internal_forces``),
-saturation, estimates (``contact_estimates``) and the internal-force planner's feasibility summary
-(``internal_force_planning.plan_summary_into``). Everything it computes is written into arrays
-preallocated per contact set (``ContactWork``) and per contact set and level shape (the solve
-buffer: ``TickResult``, ``LevelWork``, ``InternalWork``; see ``work_arrays``), so a tick allocates
-nothing and hands no array back: the interpreter reads named views. The command keeps a copy of
-the ``TickResult`` (one contiguous block).
+A model tick is one compiled call, ``engine_tick`` (:mod:`~wbosc.controller.engine_tick`);
+:class:`WholeBodyController` keeps the arrays it writes, per contact set and level shape, and
+hands the result on as a :class:`~wbosc.controller.torque_command.TorqueCommand`.
 
 The operators stay in those arrays until the next model tick: a re-solve (one-sided rows, a
 pulled-back internal-force plan) and the servo ticks of a multi-rate loop
@@ -28,19 +22,10 @@ from __future__ import annotations
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
-from typing import NamedTuple, cast
+from typing import cast
 
 import numpy as np
-from numba import uint64
 
-from wbosc.controller.contact_estimates import (
-    COLUMNS,
-    ContactEstimate,
-    contact_estimates_from_table,
-    estimate_table,
-    estimate_table_into,
-)
 from wbosc.controller.contact_space import (
     CONTACT_SPACE_FAILURES,
     ContactGeometry,
@@ -48,37 +33,29 @@ from wbosc.controller.contact_space import (
     ContactSpace,
     ContactWork,
     contact_layout,
-    contact_operators_into,
     contact_space_from_work,
-    contact_views,
     contact_work,
-    gather_geometry_into,
-    reaction_wrenches_into,
     work_geometry,
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
-from wbosc.controller.frame_kinematics import FrameArrays, frame_views
-from wbosc.controller.internal_force_planning import (
-    InternalForcePlan,
-    InternalForcePlanner,
-    LinkageWork,
-    linkage_views,
-    linkage_work_shapes,
-    plan_summary_into,
+from wbosc.controller.engine_tick import (
+    BUILD_ROWS,
+    CONTACT_OPERATORS,
+    FINITE,
+    GATHER,
+    LEVEL_OPERATORS,
+    MODEL_TICK,
+    REGULATE,
+    SOLVE,
+    USE_POSTURE,
+    VIOLATED,
+    WITH_LINKAGE,
+    TickResult,
+    engine_tick,
+    solve_work,
 )
-from wbosc.controller.internal_forces import (
-    INTERNAL_FIELDS,
-    InternalForceReference,
-    InternalWork,
-    internal_force_into,
-    internal_force_labels,
-    internal_views,
-    internal_work_shapes,
-    regulated_rows_into,
-    stack_sensed,
-)
-from wbosc.controller.kernel_cache import njit
-from wbosc.controller.linalg import copy_matrix, copy_vector
+from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
+from wbosc.controller.internal_forces import InternalForceReference, InternalWork, internal_force_labels, stack_sensed
 from wbosc.controller.one_sided import (
     add_violated_rows,
     bound_rows,
@@ -87,301 +64,14 @@ from wbosc.controller.one_sided import (
     initial_selection,
     level_diagnostics,
 )
-from wbosc.controller.prioritized_control import (
-    level_operators_into,
-    level_results,
-    level_torques_into,
-    singular_directions,
-)
+from wbosc.controller.prioritized_control import level_results, singular_directions
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.row_blending import blend_references, blend_weights, rows_above
-from wbosc.controller.stack_layout import (
-    LEVEL_FIELDS,
-    LevelStack,
-    LevelWork,
-    StackArrays,
-    level_views,
-    level_work_shapes,
-    stack_arrays,
-    stack_into,
-    stack_views,
-)
+from wbosc.controller.stack_layout import LevelStack, StackArrays, stack_arrays, stack_into
 from wbosc.controller.task_level import LevelResult, TaskLevel
-from wbosc.controller.work_arrays import PrefixCopy, WorkArrays, int_vector, matrix, vector
-
-
-class TickResult(NamedTuple):
-    """What a tick hands on, first in its solve buffer (so that a command copies one block)."""
-
-    torques: np.ndarray  # (n,) safe to send: within the effort limits
-    raw_torques: np.ndarray  # (n,) before saturation
-    wrenches: np.ndarray  # (ns,) contact wrenches of the torques sent (Eq 6)
-    internal_forces: np.ndarray  # (n_int,) W_int F_c (Eq 50)
-    internal_reference: np.ndarray  # (n_int,) the reference regulated to, C F_c included, correction not
-    estimates: np.ndarray  # (k, COLUMNS) ``contact_estimates.estimate_table_into``
-    forces: np.ndarray  # (m,) F_{k|prec(k)} of every level, stacked
-    level_torques: np.ndarray  # (levels, n) Γ_{k|prec(k)}
-    kappas: np.ndarray  # (levels,) κ (Eq 45)
-    net: np.ndarray  # (6,) net wrench about the CoM of the task torques' wrenches (Eq 21)
-    controllable: np.ndarray  # (n_int, n_int) what internal wrenches can change (``linkage``)
-    linkage_kappa: np.ndarray  # (1,) κ(W_int N)
-    ranks: np.ndarray  # (levels,) int
-    codes: np.ndarray  # (k,) int: what each contact violates (Eq 26-30)
-    flags: np.ndarray  # (3,) int: finite, violated, contact-space status
-
-
-#: ``TickResult.flags`` entries.
-FINITE, VIOLATED, STATUS = 0, 1, 2
-#: Table rows at which a solve buffer's ``LevelWork``, ``InternalWork`` and ``LinkageWork`` start.
-LEVEL_BASE = len(TickResult._fields)
-INTERNAL_BASE = LEVEL_BASE + LEVEL_FIELDS
-LINKAGE_BASE = INTERNAL_BASE + INTERNAL_FIELDS
-#: Bits of ``engine_tick``'s ``flags``: what it computes (else it is in place) and how.
-GATHER = 1  # the contact geometry from the robot model's frames
-CONTACT_OPERATORS = 2  # Eq 5-12, 47
-BUILD_ROWS = 4  # W_int and W_int - C
-LEVEL_OPERATORS = 8  # Eq 36, 43, 45
-SOLVE = 16  # the torques and what follows them (``_tick_into``)
-REGULATE = 32  # with Eq 57 and the planner's summary
-WITH_LINKAGE = 64  # the summary's controllable projector and κ(W_int N)
-USE_POSTURE = 128  # with the residual posture (Eq 35)
-MODEL_TICK = GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS | SOLVE
-
-
-def solve_work(layout: ContactLayout, rows: Sequence[int], internal_rows: int, nv: int) -> WorkArrays:
-    """The solve buffer of a contact set and level shape: ``TickResult``, ``LevelWork``,
-    ``InternalWork``, ``LinkageWork``."""
-    n, ns, k, levels = nv - 6, layout.ns, len(layout.contacts), len(rows)
-    result = {"torques": (float, (n,)), "raw_torques": (float, (n,)), "wrenches": (float, (ns,)),
-              "internal_forces": (float, (internal_rows,)), "internal_reference": (float, (internal_rows,)),
-              "estimates": (float, (k, COLUMNS)), "forces": (float, (int(sum(rows)),)),
-              "level_torques": (float, (levels, n)), "kappas": (float, (levels,)), "net": (float, (6,)),
-              "controllable": (float, (internal_rows, internal_rows)), "linkage_kappa": (float, (1,)),
-              "ranks": (int, (levels,)), "codes": (int, (k,)), "flags": (int, (3,))}
-    return WorkArrays((TickResult, result), (LevelWork, level_work_shapes(rows, nv)),
-                      (InternalWork, internal_work_shapes(internal_rows, ns, n)),
-                      (LinkageWork, linkage_work_shapes(internal_rows, ns)))
-
-
-@njit(cache=True)
-def _result_views(floats: np.ndarray, ints: np.ndarray, table: np.ndarray) -> TickResult:
-    return TickResult(vector(floats, table, 0), vector(floats, table, 1), vector(floats, table, 2),
-                      vector(floats, table, 3), vector(floats, table, 4), matrix(floats, table, 5),
-                      vector(floats, table, 6), matrix(floats, table, 7), vector(floats, table, 8),
-                      vector(floats, table, 9), matrix(floats, table, 10), vector(floats, table, 11),
-                      int_vector(ints, table, 12), int_vector(ints, table, 13), int_vector(ints, table, 14))
-
-
-@njit(cache=True, fastmath={"contract"})
-def _tick_into(h: np.ndarray, frames: FrameArrays, stack: StackArrays, contact: ContactWork, solve: tuple,
-               result: TickResult, levels: LevelWork, internal: InternalWork, request: tuple,
-               effort_limits: np.ndarray, flags: int) -> None:
-    """Given the contact operators (Eq 5-12) and the level operators of ``stack``: Eq 33-43 →
-    Eq 57 → saturation → Eq 6, 16-17, 26-30 and the planner's summary, into ``result``.
-
-    ``request``: the internal-force reference Eq 57 is asked for (from ``InternalForcePlanner``),
-    the closed-loop correction added to it, and the CoP targets with their flags (rows ``C`` of
-    W_int - C, ``regulated_rows_into``). The reported reference is ``reference + C F_c`` without
-    the correction (a tension's reference is reported exactly as requested); the planner's net
-    wrench is that of the task torques alone, whatever internal forces and saturation do."""
-    reference, correction, _, _ = request
-    Z = contact.Z[: contact.internal[0]]
-    raw = result.raw_torques
-    level_torques_into(levels, contact.Psi_u[6:], contact.upper, Z, contact.free_acceleration, stack,
-                       flags & USE_POSTURE != 0, raw, result.forces, result.level_torques)
-    task_wrenches, wrenches = internal.task_wrenches, result.wrenches
-    reaction_wrenches_into(contact.Jbar_s_T, contact.Lambda_s, contact.dJs_v, h, raw, task_wrenches)  # Eq 6
-    copy_vector(task_wrenches, wrenches)
-    applied = result.internal_reference
-    if flags & REGULATE:
-        for i in range(applied.shape[0]):
-            applied[i] = reference[i] + correction[i]
-        internal_force_into(contact.Jbar_s_T, Z, applied, internal)
-        for j in range(raw.shape[0]):  # Eq 49
-            raw[j] += internal.torques[j]
-        for r in range(wrenches.shape[0]):
-            wrenches[r] += internal.wrench_change[r]
-    limited = result.torques
-    saturated = False
-    finite = True
-    for j in range(raw.shape[0]):
-        value = min(max(raw[j], -effort_limits[j]), effort_limits[j])
-        saturated |= value != raw[j]
-        finite &= np.isfinite(raw[j])
-        limited[j] = value
-    if saturated:
-        reaction_wrenches_into(contact.Jbar_s_T, contact.Lambda_s, contact.dJs_v, h, limited, wrenches)
-    estimate_table_into(contact.rotations, contact.anchors, contact.flat, contact.half_sizes, contact.row_starts,
-                        wrenches, contact.friction[0], result.estimates)
-    if flags & REGULATE and finite:
-        kappa, violated = plan_summary_into(contact.anchors, contact.flat, contact.row_starts, frames.com, wrenches,
-                                            task_wrenches, contact.rotations, contact.half_sizes, contact.friction[0],
-                                            internal.W_regulated, contact.first_is_flat[0] != 0,
-                                            flags & WITH_LINKAGE != 0, result.net, result.codes, *solve, LINKAGE_BASE)
-        copy_matrix(linkage_views(*solve, LINKAGE_BASE).projector, result.controllable)
-    else:  # nothing to plan
-        result.net[:] = 0.0
-        result.codes[:] = 0
-        result.controllable[:] = 0.0
-        kappa, violated = 1.0, False
-    W, W_regulated = internal.W, internal.W_regulated
-    for i in range(W.shape[0]):  # W_int F_c, and reference + C F_c with C = W_int - (W_int - C)
-        total = cop_part = 0.0
-        for r in range(uint64(W.shape[1])):
-            total += W[i, r] * wrenches[r]
-            cop_part += (W[i, r] - W_regulated[i, r]) * wrenches[r]
-        result.internal_forces[i] = total
-        applied[i] = reference[i] + cop_part
-    result.linkage_kappa[0] = kappa
-    result.flags[FINITE] = finite
-    result.flags[VIOLATED] = violated
-
-
-@njit(cache=True)
-def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, contact: tuple, solve: tuple,
-                request: tuple, effort_limits: np.ndarray, flags: int) -> int:
-    """The engine's one compiled entry point: what ``flags`` asks, in this order (a model tick asks
-    for all of it):
-
-    * ``GATHER``: the contact geometry from the robot model's tracked frames;
-    * ``CONTACT_OPERATORS``: the contact operators (Eq 5-12, 47) at A⁻¹ (``Minv``) and b + g (``h``);
-      the rest is skipped when they fail (the status returned, and in ``TickResult.flags``);
-    * ``BUILD_ROWS``: W_int and W_int - C at the geometry (``regulated_rows_into``);
-    * ``LEVEL_OPERATORS``: the level operators of ``stack`` (Eq 36, 43, 45), with their κ and ranks;
-    * ``SOLVE``: the torques and what follows them (``_tick_into``).
-
-    ``frames``, ``stack``, ``contact``, ``solve``: the (floats, ints, table) of the robot model's
-    ``FrameArrays``, a ``StackArrays``, the contact set's ``ContactWork`` and a solve buffer
-    (``solve_work``); ``request``: see ``_tick_into``. One entry point, so that one warm-up call
-    compiles (or loads) every path a tick can take, and numba builds its code once."""
-    frame_arrays, contact_arrays, stack_arrays_ = frame_views(*frames), contact_views(*contact), stack_views(*stack)
-    result, levels, internal = (_result_views(*solve), level_views(*solve, LEVEL_BASE),
-                                internal_views(*solve, INTERNAL_BASE))
-    if flags & GATHER:
-        gather_geometry_into(frame_arrays, contact_arrays)
-    if flags & CONTACT_OPERATORS:
-        status = contact_operators_into(Minv, h, contact_arrays)
-        result.flags[STATUS] = status
-        if status != 0:
-            return status
-    if flags & BUILD_ROWS:
-        _, _, cop, has_cop = request
-        regulated_rows_into(contact_arrays.anchors, contact_arrays.rotations, contact_arrays.flat,
-                            contact_arrays.row_starts, cop, has_cop, internal.W, internal.W_regulated)
-    if flags & LEVEL_OPERATORS:
-        level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, stack_arrays_.jacobian,
-                             stack_arrays_.level_ends, levels)
-        copy_vector(levels.kappas, result.kappas)
-        copy_vector(levels.ranks, result.ranks)
-    if flags & SOLVE:
-        _tick_into(h, frame_arrays, stack_arrays_, contact_arrays, solve, result, levels, internal, request,
-                   effort_limits, flags)
-    return 0
-
-
-class TorqueCommand:
-    """What one tick produced: the torques to send and everything worth reporting, read from a
-    copy of the tick's ``TickResult`` (arrays built on first access; most ticks read only the
-    torques and a few flags)."""
-
-    def __init__(self, result: PrefixCopy | None, torques: np.ndarray, fault: str | None = None,
-                 level_list: list[LevelResult] | None = None, solved: list[TaskLevel] | None = None,
-                 geometry: ContactGeometry | None = None, internal_labels: tuple[str, ...] = (),
-                 internal_correction: np.ndarray | None = None, internal_sensed: np.ndarray | None = None,
-                 plan: InternalForcePlan | None = None, sensed_wrenches: np.ndarray | None = None,
-                 friction: float = 0.0) -> None:
-        self.torques = torques  # (n,) safe to send: finite and within effort limits
-        self.fault = fault  # why the raw command was rejected, if it was
-        #: per-level results given as they are (one-sided diagnostics, rejections), else None
-        self.level_list = level_list
-        self._result = result
-        self._solved = solved  # the levels ``result`` solved
-        self._geometry = geometry
-        self.internal_labels = internal_labels
-        self.internal_correction = np.zeros(0) if internal_correction is None else internal_correction
-        # W_int on the sensed wrenches
-        self.internal_sensed = np.zeros(0) if internal_sensed is None else internal_sensed
-        self.plan = plan  # feasibility of the requested internal forces (Eq 18-30)
-        self._friction = friction
-        #: (geometry, sensed wrenches (k, 6), friction) the estimates of what the plant sensed come from
-        #: (sensed wrenches are only given with the geometry of their contacts)
-        self.sensed_arrays = None if sensed_wrenches is None else (cast(ContactGeometry, geometry), sensed_wrenches,
-                                                                   friction)
-
-    @cached_property
-    def raw_torques(self) -> np.ndarray:
-        """(n,) before saturation (NaN for a rejected tick)."""
-        if self._result is None:
-            return np.full(self.torques.shape, np.nan)
-        return self._result.field("raw_torques")
-
-    @cached_property
-    def saturated(self) -> np.ndarray:
-        """(n,) bool: the joints whose torque was limited."""
-        if self._result is None:
-            return np.zeros(self.torques.shape, dtype=bool)
-        return self.raw_torques != self.torques
-
-    @property
-    def internal_forces(self) -> np.ndarray:
-        """Model estimate of the internal forces (Eq 50)."""
-        return np.zeros(0) if self._result is None else self._result.field("internal_forces")
-
-    @property
-    def internal_reference(self) -> np.ndarray:
-        """The internal-force reference applied, before the closed-loop correction."""
-        return np.zeros(0) if self._result is None else self._result.field("internal_reference")
-
-    @property
-    def estimate_arrays(self) -> tuple | None:
-        """(geometry, wrenches, ``estimate_table``, friction) the per-contact estimates come from;
-        the geometry is the contact set's, rewritten by the next tick."""
-        if self._result is None:
-            return None
-        return self._geometry, self._result.field("wrenches"), self._result.field("estimates"), self._friction
-
-    @property
-    def solved_levels(self) -> list[TaskLevel] | None:
-        """The levels this tick's recursion solved (None for a rejected tick or a given list)."""
-        return self._solved
-
-    @cached_property
-    def levels(self) -> list[LevelResult]:
-        """Per-level forces, torques, κ and rank, built on first access (a runner reads only the
-        κ, ``condition_numbers``)."""
-        if self.level_list is not None:
-            return self.level_list
-        if self._result is None or self._solved is None:
-            return []
-        return level_results(self._solved, *_recursion_outputs(self._result))
-
-    @property
-    def condition_numbers(self) -> list[float]:
-        """κ of each level (Eq 45), in ``levels`` order, without building ``levels``."""
-        if self.level_list is not None or self._result is None:
-            return [level.condition_number for level in self.levels]
-        return self._result.field("kappas").tolist()
-
-    @cached_property
-    def contacts(self) -> list[ContactEstimate]:
-        """Reaction force, CoP and friction estimates per contact (Eq 6, 16-17, 26-30), built on
-        first access: most ticks nobody reads them."""
-        arrays = self.estimate_arrays
-        return [] if arrays is None else contact_estimates_from_table(*arrays)
-
-    @cached_property
-    def sensed_contacts(self) -> list[ContactEstimate]:
-        """The same estimates (Eq 16-30) of the wrenches the plant sensed, in the model's surface frames."""
-        return [] if self.sensed_arrays is None else _sensed_estimates(*self.sensed_arrays)
-
-
-def _sensed_estimates(geometry: ContactGeometry, sensed_wrenches: np.ndarray, friction: float) -> list[ContactEstimate]:
-    """Normal force, CoP and friction of the sensed wrenches, in the same surface frames as the model's."""
-    stacked = stack_sensed(geometry.contacts, sensed_wrenches)
-    table = estimate_table(geometry.rotations, geometry.anchors, geometry.flat.astype(np.int64), geometry.half_sizes,
-                           geometry.row_starts, stacked, friction)
-    return contact_estimates_from_table(geometry, stacked, table, friction)
+from wbosc.controller.torque_command import TorqueCommand, recursion_outputs
+from wbosc.controller.work_arrays import PrefixCopy, WorkArrays
 
 
 @dataclass
@@ -626,12 +316,12 @@ class WholeBodyController:
         diagnostics = None
         if one_sided:
             assert selected is not None  # chosen above when one_sided
-            solved = level_results(active, *_recursion_outputs(result))
+            solved = level_results(active, *recursion_outputs(result))
             band = self._band(contact, level_list) if has_free_rows(selected) else None  # κ, ranks
             diagnostics = level_diagnostics(level_list, selected, solved, band, robot.n_actuated)
         if not finite:
             return self._reject("non-finite torques", diagnostics if diagnostics is not None
-                                else level_results(active, *_recursion_outputs(result)))
+                                else level_results(active, *recursion_outputs(result)))
         torques = result.field("torques")
         self._last_safe = torques
         return TorqueCommand(result, torques, level_list=diagnostics, solved=active, geometry=geometry,
@@ -723,11 +413,6 @@ class WholeBodyController:
 
     def _reject(self, reason: str, levels: list[LevelResult] | None = None) -> TorqueCommand:
         return TorqueCommand(None, self._last_safe.copy(), fault=reason, level_list=levels or [])
-
-
-def _recursion_outputs(result: PrefixCopy) -> tuple[np.ndarray, ...]:
-    """The forces, per-level torques, κ and ranks of a copied ``TickResult``."""
-    return result.field("forces"), result.field("level_torques"), result.field("kappas"), result.field("ranks")
 
 
 def _sensed(geometry: ContactGeometry, W: np.ndarray, sensed_wrenches: np.ndarray | None) -> np.ndarray:

@@ -16,12 +16,13 @@ from typing import NamedTuple
 import numpy as np
 
 from wbosc.controller.contact_supports import ContactSupport
-from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.scene import SceneObject, surface_normal
 from wbosc.controller.stack_layout import LevelStack, level_stack
 from wbosc.controller.task_level import TaskLevel
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.task import Task, WorldView
 from wbosc.primitives.task_table import TaskTable

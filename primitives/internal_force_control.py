@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.policies import PIDForcePolicy
 from wbosc.primitives.trajectories import Ramp
 

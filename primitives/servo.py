@@ -20,10 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbosc.controller.contact_supports import SupportMotion, SupportMotionEstimator
-from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.rotations import quat_wxyz_to_matrix
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.safe_mode import safe_torques
 

@@ -12,12 +12,12 @@ import pytest
 from wbosc.behaviors.format.loader import load_skill
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.contact_supports import MAX_ACCELERATION, SupportMotionEstimator, surface_rotation
-from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_force_planning import FRACTION_RISE_PER_TICK
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.mujoco_plant import MujocoPlant
 from wbosc.controller.robot_description import load_robot
 from wbosc.controller.scene import SceneObject, rpy_to_quat_wxyz, surface_normal
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.action_primitive import ActionPrimitive, ContactSupportSpec
 from wbosc.primitives.servo import ServoLoop
 from wbosc.primitives.tasks.com_task import CoMTask

@@ -46,7 +46,7 @@ import numpy as np
 from wbosc.behaviors.headless.csv_stream import MAX_LAYOUTS, RowLayout
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.contact_estimates import COP_WORLD, NORMAL
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.torque_command import TorqueCommand
 
 #: The columns of ``log.csv`` that hold text; every other column holds numbers (an empty cell: NaN).
 TEXT_COLUMNS = frozenset({"state", "at_limit", "blocked"})

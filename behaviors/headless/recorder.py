@@ -44,7 +44,7 @@ from wbosc.behaviors.headless.run_stats import (
 from wbosc.behaviors.runtime.quantiles import LogHistogram
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.contact_estimates import normal_forces_and_margins_into
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.task import Task
 

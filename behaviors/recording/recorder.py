@@ -21,7 +21,7 @@ from wbosc.behaviors.recording.mcap_writer import BLOCK_SECONDS, RecordingWriter
 from wbosc.behaviors.recording.sampler import TickSampler
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.behaviors.runtime.skill_info import skill_info
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.torque_command import TorqueCommand
 
 #: Mesh simplification grid of the recorded scene (m): the GUI's default detail is 0.006, four
 #: times the bytes for a file that replays the same.

@@ -35,7 +35,7 @@ import numpy as np
 from wbosc.behaviors.recording.blocks import BlockBuilder, Column
 from wbosc.behaviors.runtime.runner import BehaviorRunner
 from wbosc.controller.contact_estimates import COP_WORLD, NORMAL, RATIO
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.torque_command import TorqueCommand
 
 F32 = "<f4"
 

@@ -14,7 +14,8 @@ import numpy as np
 from wbosc.behaviors.format.condition import walk_conditions
 from wbosc.behaviors.format.conditions.infeasible import Infeasible
 from wbosc.behaviors.format.skill import Skill
-from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.engine import WholeBodyController
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.action_primitive import ActionPrimitive
 
 #: κ above which a task no skill transition names is reported infeasible.

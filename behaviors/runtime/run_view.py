@@ -19,9 +19,10 @@ from wbosc.behaviors.runtime.safety import SafetyMonitor, Trip
 from wbosc.behaviors.runtime.skill_runtime import SkillRuntime
 from wbosc.behaviors.runtime.state_machine import BreakpointHit
 from wbosc.behaviors.runtime.transition_log import TransitionLog
-from wbosc.controller.engine import TorqueCommand, WholeBodyController
+from wbosc.controller.engine import WholeBodyController
 from wbosc.controller.plant import Plant
 from wbosc.controller.robot_model import RobotModel
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.action_primitive import ActionPrimitive
 from wbosc.primitives.servo import ServoLoop, TickTiming
 from wbosc.primitives.task import Task

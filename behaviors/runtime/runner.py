@@ -39,9 +39,9 @@ from wbosc.behaviors.runtime.state_machine import Entry
 from wbosc.behaviors.runtime.telemetry import internal_force_telemetry, snapshot
 from wbosc.behaviors.runtime.tick_checks import all_finite, any_set
 from wbosc.behaviors.runtime.tick_checks import load_kernels as load_tick_kernels
-from wbosc.controller.engine import TorqueCommand
 from wbosc.controller.internal_forces import InternalForceReference
 from wbosc.controller.plant import Plant, simulated_plant
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.internal_force_control import InternalForceGains
 from wbosc.primitives.kernel_warm_up import warm_up_kernels
 from wbosc.primitives.servo import ServoLoop

@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING
 from wbosc.primitives.safe_mode import SAFE_MODES
 
 if TYPE_CHECKING:
-    from wbosc.controller.engine import TorqueCommand
+    from wbosc.controller.torque_command import TorqueCommand
 
 FAULT_TIME = 0.05  # s
 SATURATION_TIME = 1.0  # s

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from wbosc.behaviors.runtime.feasibility import is_infeasible
-from wbosc.controller.engine import TorqueCommand
+from wbosc.controller.torque_command import TorqueCommand
 from wbosc.primitives.internal_force_control import InternalForceControl
 from wbosc.primitives.task import Task
 
