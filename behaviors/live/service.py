@@ -129,6 +129,9 @@ class LiveService:
         self.watcher = SkillWatcher(self.path) if watch else None
         self.rejected = 0  # refused on the servo thread (the parser counts its own)
         self.rtf = 1.0
+        #: wall-clock time (s since the epoch) of the instant ``rtf`` was last measured at: the
+        #: telemetry's ``wall``, so that a client computes the same rtf from the messages' clocks
+        self._rtf_wall = time.time()
         self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
         self.deadlines = DeadlineMonitor(self.runner.dt)
         runner = self.runner  # point goals beyond the reach models are refused by the parser (goal_precheck)
@@ -261,6 +264,7 @@ class LiveService:
                 if window and runner.time < window[-1][1]:  # reset: the clock went back
                     window.clear()
                 window.append((now, runner.time))
+                self._rtf_wall = time.time()
                 while now - window[0][0] > 1.0:
                     window.popleft()
                 if len(window) > 1 and now > window[0][0]:
@@ -371,7 +375,7 @@ class LiveService:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals
         self._seq += 1
-        message.update(seq=self._seq, wall=time.time(), rtf=round(self.rtf, 3),
+        message.update(seq=self._seq, wall=self._rtf_wall, rtf=round(self.rtf, 3),
                        tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        goal_check_failures=self.inbox.check_failures,
