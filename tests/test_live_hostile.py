@@ -108,14 +108,8 @@ def test_oversized_payloads_are_dropped_before_they_cost_memory(engine):
     assert not any(e.get("id") == "big" for e in probe.events)
 
 
-# The flooding client runs at a lower OS priority: it sends ~500,000 messages a second from a
-# core of its own, and on a 2-core machine busy with the rest of the suite the scheduler would
-# otherwise starve the engine for the client's benefit. The test is about what the engine does
-# with the flood it receives (zenoh's receiving threads, the inbox), not about the OS's fairness
-# to a process on the same machine; niced, the client still sends far more than 10,000 a second.
 FLOOD = """
-import os, sys, time, zenoh
-os.nice(10)
+import sys, time, zenoh
 from wbosc.behaviors.live.zenoh_session import make_config, endpoint
 from wbosc.behaviors.live import protocol
 session = zenoh.open(make_config([endpoint(0)], [endpoint({port})]))
