@@ -128,6 +128,9 @@ session.close()
 """
 
 
+# It measures the servo loop's rate: the slow tier runs it alone, on cores the suite's other worker does
+# not share. Beside it, control fell to 0.15-0.20x (2 of 4 clean-clone runs on 2026-12-25, once before).
+@pytest.mark.slow
 def test_a_flood_neither_starves_control_nor_delays_telemetry(engine):
     process, probe, _, port, session = engine
     baseline, _ = sim_rate_while(probe, 2.0)
