@@ -109,6 +109,8 @@ class Process:
     def wait_line(self, fragment: str, timeout: float) -> str:
         found = wait_for(lambda: any(fragment in line for line in self.lines) or self.popen.poll() is not None,
                          timeout, 0.05)
+        if self.popen.poll() is not None:  # exited: its last lines may still be in the pipe, not yet read
+            self._reader.join(timeout=5.0)
         for line in self.lines:
             if fragment in line:
                 return line
