@@ -6,9 +6,9 @@ STAMP  := $(VENV)/.installed
 # mypy reads the package through links named as it is imported (pyproject.toml [tool.mypy])
 TYPED  := $(VENV)/typecheck/wbosc
 SKILL  ?= yaml_skills/reach.yaml
-# Bytecode kept in the venv, out of the source tree: the suite starts ~160 Python processes, each of
-# which would otherwise compile wbosc's ~300 modules again (0.3-0.5 s of CPU each) on machines that
-# set PYTHONDONTWRITEBYTECODE (an empty value lets Python write it).
+# Bytecode kept in the venv, out of the source tree: on machines that set PYTHONDONTWRITEBYTECODE
+# (an empty value lets Python write it), each of the ~160 Python processes the suite starts would
+# otherwise compile the wbosc modules it imports again (104 of them for `wbosc validate`).
 export PYTHONPYCACHEPREFIX := $(abspath $(VENV))/pycache
 export PYTHONDONTWRITEBYTECODE :=
 

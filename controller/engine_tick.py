@@ -1,15 +1,12 @@
-"""The engine's compiled model tick: from the robot model's tracked frames and the stacked task
-levels to safe torques, contact estimates and the internal-force planner's summary, in one call.
-
-A model tick is one compiled call (``engine_tick``): the contact geometry from the robot model's
-tracked frames, the contact operators (``contact_space``), the level operators (the model part of
-the recursion, ``prioritized_control``), the torques, internal forces (``internal_forces``),
-saturation, estimates (``contact_estimates``) and the internal-force planner's feasibility summary
-(``internal_force_planning.plan_summary_into``). Everything it computes is written into arrays
-preallocated per contact set (``ContactWork``) and per contact set and level shape (the solve
-buffer: ``TickResult``, ``LevelWork``, ``InternalWork``; see ``work_arrays``), so a tick allocates
-nothing and hands no array back: the interpreter reads named views. The command keeps a copy of
-the ``TickResult`` (one contiguous block).
+"""The engine's compiled model tick, one call (``engine_tick``): the contact geometry from the
+robot model's tracked frames, the contact operators (``contact_space``), the level operators (the
+model part of the recursion, ``prioritized_control``), the torques, internal forces
+(``internal_forces``), saturation, estimates (``contact_estimates``) and the internal-force
+planner's feasibility summary (``internal_force_planning.plan_summary_into``). Everything it
+computes is written into arrays preallocated per contact set (``ContactWork``) and per contact set
+and level shape (the solve buffer: ``TickResult``, ``LevelWork``, ``InternalWork``; see
+``work_arrays``), so a tick allocates nothing and hands no array back: the interpreter reads named
+views. The command keeps a copy of the ``TickResult`` (one contiguous block).
 """
 
 from __future__ import annotations

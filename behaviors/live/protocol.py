@@ -75,8 +75,8 @@ null when infinite), ``infeasible`` (κ above the skill's ``infeasible`` conditi
 cannot move in, weakest first, seed Fig. 10; else ``[]``) and ``at`` (its frame's world position
 while it has such directions, else null)) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()`` at the end of the tick the message reports),
-``rtf`` (simulated / wall seconds over the last second, from the ``time`` and ``wall`` of the
-messages of that second: a client computes the same), ``tick_gap_ms`` (longest wall-clock
+``rtf`` (simulated / wall seconds over the last second, from the ``time`` and ``wall`` of that
+second's messages: a client that received them all computes the same), ``tick_gap_ms`` (longest wall-clock
 gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
 rejected inputs since start), ``queries`` (``{"scene"|"skill": {"answered", "busy", "failed"}}``:
 queries sent the answer, told to ask again (BUSY), whose reply failed, since start),

@@ -129,9 +129,6 @@ class LiveService:
         self.watcher = SkillWatcher(self.path) if watch else None
         self.rejected = 0  # refused on the servo thread (the parser counts its own)
         self.rtf = 1.0
-        #: wall-clock time (s since the epoch) of the instant ``rtf`` was last measured at: the
-        #: telemetry's ``wall``, so that a client computes the same rtf from the messages' clocks
-        self._rtf_wall = time.time()
         self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
         self.deadlines = DeadlineMonitor(self.runner.dt)
         runner = self.runner  # point goals beyond the reach models are refused by the parser (goal_precheck)
@@ -264,12 +261,12 @@ class LiveService:
                 if window and runner.time < window[-1][1]:  # reset: the clock went back
                     window.clear()
                 window.append((now, runner.time))
-                self._rtf_wall = time.time()
+                wall = time.time()  # the message's clock: the instant its rtf is measured at
                 while now - window[0][0] > 1.0:
                     window.popleft()
                 if len(window) > 1 and now > window[0][0]:
                     self.rtf = (window[-1][1] - window[0][1]) / (now - window[0][0])
-                self.publish_telemetry()
+                self.publish_telemetry(wall)
                 self.tick_gap = 0.0
                 next_telemetry = max(next_telemetry + self.telemetry_period, now)
             self.deadlines.check(time.perf_counter() - began, runner, inputs, skill is not None, published)
@@ -359,8 +356,10 @@ class LiveService:
         self.outbox.event(protocol.event(kind, message_id, text, time.time()))
 
     # -- telemetry ------------------------------------------------------------------------------
-    def telemetry(self) -> dict:
-        """The runner's snapshot plus poses, goals, contact forces and the service's counters."""
+    def telemetry(self, wall: float) -> dict:
+        """The runner's snapshot plus poses, goals, contact forces and the service's counters;
+        ``wall`` (s since the epoch) is the instant the tick it reports ended, at which ``rtf`` was
+        measured: a client computes the same rtf from the messages' clocks."""
         runner = self.runner
         message = runner.snapshot()
         positions, quats = runner.plant.body_poses(self._body_ids)
@@ -375,7 +374,7 @@ class LiveService:
                 goals[task.name] = np.round(goal, POSE_DECIMALS).tolist()
         message["goals"] = goals
         self._seq += 1
-        message.update(seq=self._seq, wall=self._rtf_wall, rtf=round(self.rtf, 3),
+        message.update(seq=self._seq, wall=wall, rtf=round(self.rtf, 3),
                        tick_gap_ms=round(self.tick_gap * 1e3, 3),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        goal_check_failures=self.inbox.check_failures,
@@ -386,9 +385,9 @@ class LiveService:
                        **self.deadlines.telemetry())
         return message
 
-    def publish_telemetry(self) -> None:
+    def publish_telemetry(self, wall: float) -> None:
         if self._zenoh is not None:
-            self.outbox.telemetry(self.telemetry())
+            self.outbox.telemetry(self.telemetry(wall))
 
     def skill_info(self) -> dict:
         return skill_info(self.runner.skill, str(self.path), self.runner.teleop_targets())
