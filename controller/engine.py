@@ -7,8 +7,9 @@ every level (Eq 45) and the safety layer: torques saturate at the effort limits 
 command is never returned (the last safe command is, with the fault reported).
 
 A model tick is one compiled call, ``engine_tick`` (:mod:`~wbosc.controller.engine_tick`);
-:class:`WholeBodyController` keeps the arrays it writes, per contact set and level shape, and
-hands the result on as a :class:`~wbosc.controller.torque_command.TorqueCommand`.
+:class:`WholeBodyController` keeps the arrays it writes, per contact set and level shape
+(:mod:`~wbosc.controller.engine_buffers`), and hands the result on as a
+:class:`~wbosc.controller.torque_command.TorqueCommand`.
 
 The operators stay in those arrays until the next model tick: a re-solve (one-sided rows, a
 pulled-back internal-force plan) and the servo ticks of a multi-rate loop
@@ -19,9 +20,7 @@ the current task references.
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
@@ -32,12 +31,11 @@ from wbosc.controller.contact_space import (
     ContactLayout,
     ContactSpace,
     ContactWork,
-    contact_layout,
     contact_space_from_work,
     contact_work,
-    work_geometry,
 )
 from wbosc.controller.contact_supports import ContactSupport, apply_supports
+from wbosc.controller.engine_buffers import ContactSet, Solve, filled_stack, new_contact_set, solve_for
 from wbosc.controller.engine_tick import (
     BUILD_ROWS,
     CONTACT_OPERATORS,
@@ -52,10 +50,9 @@ from wbosc.controller.engine_tick import (
     WITH_LINKAGE,
     TickResult,
     engine_tick,
-    solve_work,
 )
 from wbosc.controller.internal_force_planning import InternalForcePlan, InternalForcePlanner
-from wbosc.controller.internal_forces import InternalForceReference, InternalWork, internal_force_labels, stack_sensed
+from wbosc.controller.internal_forces import InternalForceReference, InternalWork, stack_sensed
 from wbosc.controller.one_sided import (
     add_violated_rows,
     bound_rows,
@@ -68,41 +65,10 @@ from wbosc.controller.prioritized_control import level_results, singular_directi
 from wbosc.controller.robot_description import ContactSurface, RobotDescriptionError
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.row_blending import blend_references, blend_weights, rows_above
-from wbosc.controller.stack_layout import LevelStack, StackArrays, stack_arrays, stack_into
+from wbosc.controller.stack_layout import LevelStack, StackArrays
 from wbosc.controller.task_level import LevelResult, TaskLevel
 from wbosc.controller.torque_command import TorqueCommand, recursion_outputs
 from wbosc.controller.work_arrays import PrefixCopy, WorkArrays
-
-
-@dataclass
-class _ContactSet:
-    """What the controller keeps per contact set: its layout, its ``ContactWork`` (geometry and
-    operators of the last model tick at which it was active), the geometry's views and its solve
-    buffers by level shape."""
-
-    layout: ContactLayout
-    work: WorkArrays
-    labels: tuple[str, ...]
-    no_correction: np.ndarray  # zeros, one per internal-force row
-    solves: dict[tuple, _Solve] = field(default_factory=dict)  # by level names, rows and force control
-    by_stack: weakref.WeakKeyDictionary = field(default_factory=weakref.WeakKeyDictionary)  # LevelStack -> _Solve
-
-    def __post_init__(self) -> None:
-        self.geometry = work_geometry(self.layout, self.work)
-        k = len(self.layout.contacts)
-        #: a request of no internal force and no CoP target, for calls that solve nothing (its
-        #: array types are those of every request: one compilation of ``engine_tick``)
-        self.no_request = (self.no_correction, self.no_correction, np.zeros((k, 2)), np.zeros(k, dtype=np.bool_))
-
-
-@dataclass
-class _Solve:
-    """A solve buffer and, for levels given as a list, the stack they are copied into; ``stamp``:
-    the model tick whose contact operators its level operators were computed from (None: not yet)."""
-
-    work: WorkArrays
-    stack: WorkArrays
-    stamp: int | None = None
 
 
 class WholeBodyController:
@@ -117,13 +83,13 @@ class WholeBodyController:
         self.regulate_internal_forces = regulate_internal_forces
         self.effort_limits = np.ascontiguousarray(robot.effort_limits)
         self._last_safe = np.zeros(robot.n_actuated)
-        self._sets: dict[tuple[str, ...], _ContactSet] = {}
+        self._sets: dict[tuple[str, ...], ContactSet] = {}
         #: True in a multi-rate loop (``ServoLoop`` sets it): servo ticks reuse the operators of the
         #: last model tick, which stay in the contact set's work arrays until the next one
         self.keep_model_operators = False
         #: (contact set, robot.update_count) of the last model tick whose contact operators hold
-        self._model: tuple[_ContactSet, int] | None = None
-        self._model_ticks = 0  # stamps of level operators (``_Solve.stamp``)
+        self._model: tuple[ContactSet, int] | None = None
+        self._model_ticks = 0  # stamps of level operators (``Solve.stamp``)
         self._space: ContactSpace | None = None  # packaged from the last model tick on request
         self._no_internal = InternalForceReference()  # every internal force at zero, every CoP at its anchor
         self.planner = InternalForcePlanner(robot.total_mass * 9.81, robot.robot.friction_coefficient)
@@ -172,35 +138,10 @@ class WholeBodyController:
         built once per set."""
         return self._contact_set(tuple(contact_names)).labels
 
-    def _contact_set(self, key: tuple[str, ...]) -> _ContactSet:
+    def _contact_set(self, key: tuple[str, ...]) -> ContactSet:
         found = self._sets.get(key)
         if found is None:
-            twice = sorted({name for name in key if key.count(name) > 1})
-            if twice:  # two copies of a contact have no distance between them: no internal force, no Λ_s
-                raise RobotDescriptionError(f"contact set {list(key)} lists {', '.join(map(repr, twice))} twice; "
-                                            "name each contact once")
-            layout = contact_layout(self.robot, self.contacts(key))
-            work = contact_work(layout, self.robot.nv, self.robot.robot.friction_coefficient)
-            labels = internal_force_labels(layout.contacts)
-            found = self._sets[key] = _ContactSet(layout, work, labels, np.zeros(len(labels)))
-        return found
-
-    def _solve(self, contact: _ContactSet, levels: list[TaskLevel], stack: LevelStack | None = None) -> _Solve:
-        """The solve buffer of these levels on ``contact``, by their names, rows and force control
-        (a one-sided level reduced to some rows is named after them: its operators are its own),
-        or by the ``stack`` they are kept in."""
-        found = contact.by_stack.get(stack) if stack is not None else None
-        if found is not None:
-            return found
-        key = tuple((level.name, level.jacobian.shape[0], level.force_control) for level in levels)
-        found = contact.solves.get(key)
-        if found is None:
-            nv = self.robot.nv
-            rows, force = [entry[1] for entry in key], [entry[2] for entry in key]
-            found = contact.solves[key] = _Solve(solve_work(contact.layout, rows, len(contact.labels), nv),
-                                                 stack_arrays(rows, force, nv))
-        if stack is not None:
-            contact.by_stack[stack] = found
+            found = self._sets[key] = new_contact_set(self.robot, key, self.contacts(key))
         return found
 
     def compute(
@@ -237,8 +178,8 @@ class WholeBodyController:
         one_sided = stacked is None and any([level.one_sided for level in level_list])  # a stack has none
         selected = initial_selection(level_list) if one_sided else None  # the active set of one-sided rows
         active = enforced_levels(level_list, cast("list[np.ndarray | None]", selected)) if one_sided else level_list
-        solve = self._solve(contact, active, stacked)
-        stack = stacked.work if stacked is not None else self._stacked(solve, active)
+        solve = solve_for(contact, active, self.robot.nv, stacked)
+        stack = stacked.work if stacked is not None else filled_stack(solve, active)
         flags = SOLVE | BUILD_ROWS  # rows at the geometry of the model tick (a servo tick keeps it)
         if posture_reference is not None:
             posture = stack.views[StackArrays].posture_reference
@@ -293,8 +234,8 @@ class WholeBodyController:
                 if not add_violated_rows(level_list, selected, acceleration):  # ϑ̇ = Ψ Uᵀ Γ + ϑ̇_0 (Eq 7)
                     break
                 active = enforced_levels(level_list, selected)
-                solve = self._solve(contact, active)
-                stack = self._stacked(solve, active)
+                solve = solve_for(contact, active, self.robot.nv)
+                stack = filled_stack(solve, active)
                 if posture_reference is not None:  # the new stack's arrays: the posture is solved again too
                     stack.views[StackArrays].posture_reference[:] = posture_reference
                 self._run(contact, solve, stack, tick_request, flags | BUILD_ROWS | LEVEL_OPERATORS)
@@ -331,7 +272,7 @@ class WholeBodyController:
                              sensed_wrenches=None if sensed_wrenches is None else np.asarray(sensed_wrenches,
                                                                                               dtype=float))
 
-    def _blend_rows(self, contact: _ContactSet, solve: _Solve, levels: list[TaskLevel],
+    def _blend_rows(self, contact: ContactSet, solve: Solve, levels: list[TaskLevel],
                     posture_reference: np.ndarray | None, request: tuple, flags: int) -> None:
         """Rows being blended in or out (``TaskLevel.activation`` w < 1) get the reference
         ``w a_ref + (1 - w) ẍ_free``, then ``levels`` are solved again into ``solve``.
@@ -355,39 +296,33 @@ class WholeBodyController:
         operators = contact.work.views[ContactWork]
         for weight in blend_weights(levels):
             above = [kept for kept in (rows_above(level, weight) for level in levels) if kept is not None]
-            shadow = self._solve(contact, above)
-            shadow_stack = self._stacked(shadow, above)
+            shadow = solve_for(contact, above, self.robot.nv)
+            shadow_stack = filled_stack(shadow, above)
             if posture_reference is not None:
                 shadow_stack.views[StackArrays].posture_reference[:] = posture_reference
             self._run(contact, shadow, shadow_stack, request, (flags | BUILD_ROWS | LEVEL_OPERATORS) & ~REGULATE)
             shadow.stamp = self._model_ticks
             acceleration = operators.Psi_u @ shadow.work.views[TickResult].raw_torques + operators.free_acceleration
             blend_references(levels, weight, acceleration)
-        self._run(contact, solve, self._stacked(solve, levels), request, flags & ~(BUILD_ROWS | LEVEL_OPERATORS))
+        self._run(contact, solve, filled_stack(solve, levels), request, flags & ~(BUILD_ROWS | LEVEL_OPERATORS))
 
-    def _run(self, contact: _ContactSet, solve: _Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
+    def _run(self, contact: ContactSet, solve: Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
         """``engine_tick`` on these buffers at the robot's state."""
         robot = self.robot
         return engine_tick(robot.mass_matrix_inverse, robot.bias, robot.frame_work.arrays, stack.arrays,
                            contact.work.arrays, solve.work.arrays, request, self.effort_limits, flags)
 
-    @staticmethod
-    def _stacked(solve: _Solve, levels: list[TaskLevel]) -> WorkArrays:
-        """The solve's own stack with the rows of ``levels`` copied in."""
-        stack_into(levels, solve.stack.views[StackArrays])
-        return solve.stack
-
-    def _gather(self, contact: _ContactSet, solve: _Solve, supports: Sequence[ContactSupport | None] | None) -> None:
+    def _gather(self, contact: ContactSet, solve: Solve, supports: Sequence[ContactSupport | None] | None) -> None:
         """The contact geometry now (into ``contact``; ``solve``: any of its buffers), with the
         supports' normals and motion applied."""
         self._run(contact, solve, solve.stack, contact.no_request, GATHER)
         if supports or not contact.layout.all_flat:  # else nothing to apply: flat soles on the floor
             apply_supports(contact.geometry, list(supports or ()))
 
-    def _band(self, contact: _ContactSet, levels: list[TaskLevel]) -> tuple[np.ndarray, np.ndarray]:
+    def _band(self, contact: ContactSet, levels: list[TaskLevel]) -> tuple[np.ndarray, np.ndarray]:
         """κ and rank of every level with all its bound rows (``level_diagnostics``)."""
-        solve = self._solve(contact, levels)
-        self._run(contact, solve, self._stacked(solve, levels), contact.no_request, LEVEL_OPERATORS)
+        solve = solve_for(contact, levels, self.robot.nv)
+        self._run(contact, solve, filled_stack(solve, levels), contact.no_request, LEVEL_OPERATORS)
         solve.stamp = None  # its level operators are of the band, not of a solve
         result = solve.work.views[TickResult]
         return result.kappas, result.ranks
@@ -400,9 +335,9 @@ class WholeBodyController:
         references where the robot is)."""
         kept = self._contact_set(tuple(contact_names))
         layout = kept.layout  # gathered into a set of its own: the kept geometry stays the model tick's
-        contact = _ContactSet(layout, contact_work(layout, self.robot.nv, self.robot.robot.friction_coefficient),
+        contact = ContactSet(layout, contact_work(layout, self.robot.nv, self.robot.robot.friction_coefficient),
                               kept.labels, kept.no_correction)
-        solve = self._solve(contact, [])
+        solve = solve_for(contact, [], self.robot.nv)
         (cop, has_cop, *_), request = internal_reference.prepared(layout.contacts)
         self._gather(contact, solve, supports)
         self._run(contact, solve, solve.stack, (kept.no_correction, kept.no_correction, cop, has_cop), BUILD_ROWS)
