@@ -29,7 +29,13 @@ from wbosc.behaviors.live.zenoh_session import endpoint
 from wbosc.gui.contact_view import ESTIMATED_COLOR, MARGIN_COLORS, SENSED_COLOR
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+#: WebGL and compositing both on SwiftShader through ANGLE. With ``--disable-gpu`` instead, the
+#: software compositor read every WebGL frame back on the page's main thread (``ReadPixels``,
+#: waiting for the GPU thread): measured 90 % of the main thread busy in long tasks at 8.8 frames
+#: a second, which is what Playwright's actionability checks wait behind, against 30 % at 4.2
+#: frames a second this way (same scene: 72 draw calls, 11,555 triangles).
+CHROMIUM_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                 "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run", "--disable-quic"]
 #: The real G1 meshes, simplified on a 2 cm grid: software WebGL on 2 shared cores draws them fast
 #: enough for Playwright's actionability checks (each waits for rendered frames).
