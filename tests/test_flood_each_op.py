@@ -30,6 +30,11 @@ BURST, BURSTS_PER_SECOND = 20, 100
 #: Resident-memory growth allowed during a flood's steady part (the slope after its first fifth):
 #: the leak issue 24 found grew 82.5 MB/min.
 GROWTH_BOUND_MB_PER_MIN = 5.0
+#: A flood whose growth is over the bound goes on this much longer, and the slope over all of it
+#: decides: a leak keeps its slope, the allocator's one-off steps do not. The teleop flood showed
+#: steps of 1.1-1.5 MB, minutes apart (586.5 -> 590.6 MB in 160 s after warming up: 1.5 MB/min),
+#: and one of them in a 30 s flood's steady part reads as 5-6 MB/min.
+EXTENSION_SECONDS = 60.0
 #: Bytes the engine may write into its output folder in all the floods: a flood of record on/off
 #: once made 4,261 recordings (2.9 GB) in 30 s; now at most MAX_RECORDINGS of ~0.7 MB each.
 DISK_BOUND = 150e6
@@ -151,11 +156,17 @@ def test_a_flood_of_each_op_keeps_memory_bounded(engine, channel: str) -> None:
     long_before = before["long_ticks"]
     flood_began = time.monotonic()
     sent, samples = _flood(publish, messages, process.popen.pid, FLOOD_SECONDS)
+    growth = growth_per_minute(samples)
+    if growth >= GROWTH_BOUND_MB_PER_MIN:
+        print(f"{channel}: RSS grew {growth:.2f} MB/min in {FLOOD_SECONDS:g} s: flooding {EXTENSION_SECONDS:g} s more")
+        more, later = _flood(publish, messages, process.popen.pid, EXTENSION_SECONDS)
+        sent += more
+        samples += [(seconds + samples[-1][0] + 0.5, megabytes) for seconds, megabytes in later]
+        growth = growth_per_minute(samples)
     flooded_for = time.monotonic() - flood_began
     assert wait_until(process.alive, 1.0), process.output()
     after = probe.wait_telemetry(lambda m: True, 30.0)  # telemetry still flows
-    growth = growth_per_minute(samples)
-    print(f"{channel}: {sent} messages in {FLOOD_SECONDS:g} s, RSS {samples[0][1]:.1f} -> {samples[-1][1]:.1f} MB, "
+    print(f"{channel}: {sent} messages in {flooded_for:.0f} s, RSS {samples[0][1]:.1f} -> {samples[-1][1]:.1f} MB, "
           f"steady growth {growth:.2f} MB/min, rejected {after['rejected'] - before['rejected']}, "
           f"dropped {after['dropped'] - before['dropped']}, worst tick {after['worst_tick_ms']} ms, "
           f"worst late {after['worst_late']}, longest collection by generation {after['gc_worst_ms']} ms")
