@@ -249,7 +249,8 @@ def test_an_internal_force_gain_slider_reaches_the_engine(page, setup):
 
 def test_teleop_hotkey_moves_the_object_in_simulation(page, setup):
     before = setup.probe.latest["objects"]["target"]["pos"]
-    page.mouse.click(300, 500)  # focus the 3D view, not a text box
+    page.mouse.click(300, 650)  # focus the 3D view, below where notifications stack (top left)
+    assert page.evaluate("document.activeElement.tagName") not in ("INPUT", "TEXTAREA")  # the key is not typed
     page.keyboard.press("u")
     moved = setup.probe.wait_telemetry(lambda m: m["objects"]["target"]["pos"][2] > before[2] + 0.009, 10.0)
     assert moved["objects"]["target"]["pos"][2] == pytest.approx(before[2] + 0.01, abs=1e-6)
