@@ -64,13 +64,14 @@ def _payloads(op: str) -> Iterator[dict[str, Any]]:
 
 def _flood(publish: Callable[[dict[str, Any]], None], messages: Iterator[dict[str, Any]], pid: int,
            seconds: float) -> tuple[int, list[tuple[float, float]]]:
-    """Send ``messages`` at the flood rate for ``seconds``, sampling the engine's RSS twice a second."""
+    """Send ``messages`` at the flood rate for ``seconds``, sampling the engine's RSS twice a second
+    as (``time.monotonic()``, MB): samples of floods run one after another make one series."""
     start = time.monotonic()
     samples: list[tuple[float, float]] = []
     sent, next_sample = 0, start
     while (now := time.monotonic()) < start + seconds:
         if now >= next_sample:
-            samples.append((now - start, rss_mb(pid)))
+            samples.append((now, rss_mb(pid)))
             next_sample += 0.5
         for _ in range(BURST):
             publish(next(messages))
@@ -160,8 +161,7 @@ def test_a_flood_of_each_op_keeps_memory_bounded(engine, channel: str) -> None:
     if growth >= GROWTH_BOUND_MB_PER_MIN:
         print(f"{channel}: RSS grew {growth:.2f} MB/min in {FLOOD_SECONDS:g} s: flooding {EXTENSION_SECONDS:g} s more")
         more, later = _flood(publish, messages, process.popen.pid, EXTENSION_SECONDS)
-        sent += more
-        samples += [(seconds + samples[-1][0] + 0.5, megabytes) for seconds, megabytes in later]
+        sent, samples = sent + more, samples + later
         growth = growth_per_minute(samples)
     flooded_for = time.monotonic() - flood_began
     assert wait_until(process.alive, 1.0), process.output()

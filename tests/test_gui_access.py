@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import http.client
 import http.server
-import shutil
 import threading
 
 import pytest
@@ -13,6 +12,7 @@ import viser
 import websockets.exceptions
 import websockets.sync.client
 from live_helpers import free_port
+from test_gui_browser import browser_page, require_chromium
 
 from wbosc.gui.web_access import guarded_viser_server
 
@@ -61,7 +61,6 @@ def test_a_foreign_host_name_is_refused_even_for_the_page(server):
     connection.close()
 
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 HOSTILE_PAGE = """<!doctype html><script>
 const ws = new WebSocket("ws://127.0.0.1:{port}", ["{subprotocol}"]);
 window.result = "pending";
@@ -71,8 +70,7 @@ ws.onclose = () => {{ if (window.result === "pending") window.result = "refused"
 
 
 def test_a_page_of_another_origin_cannot_open_the_socket_in_chromium(server):
-    sync_api = pytest.importorskip("playwright.sync_api")
-    assert shutil.which(CHROMIUM), "Debian chromium is not installed (make test installs it)"
+    require_chromium()
     port, _ = server
     page_html = HOSTILE_PAGE.format(port=port, subprotocol=SUBPROTOCOL).encode()
 
@@ -89,16 +87,11 @@ def test_a_page_of_another_origin_cannot_open_the_socket_in_chromium(server):
     hostile = http.server.HTTPServer(("127.0.0.1", 0), Hostile)
     threading.Thread(target=hostile.serve_forever, daemon=True).start()
     try:
-        with sync_api.sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=[
-                "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--no-first-run"])
-            page = browser.new_page()
-            page.goto(f"http://127.0.0.1:{hostile.server_address[1]}/")
+        with browser_page(f"http://127.0.0.1:{hostile.server_address[1]}/") as page:
             page.wait_for_function("window.result !== 'pending'", timeout=20000)
             result = page.evaluate("window.result")
             page.goto(f"http://127.0.0.1:{port}/")  # the GUI's own page still loads
             own = page.evaluate("document.title")
-            browser.close()
     finally:
         hostile.shutdown()
     assert result == "refused"

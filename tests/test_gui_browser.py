@@ -37,8 +37,9 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
                  "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run", "--disable-quic"]
-#: The real G1 meshes, simplified on a 2 cm grid: software WebGL on 2 shared cores draws them fast
-#: enough for Playwright's actionability checks (each waits for rendered frames).
+#: The real G1 meshes, simplified on a 2 cm grid: fewer triangles for software WebGL on 2 shared
+#: cores (coarser grids barely lighten the page: 79 % of its main thread busy at 0.1 m against 93 %
+#: at 0.02 m, both with ``--disable-gpu``).
 ENGINE_OPTIONS = ("--mesh-cell", "0.02", "--watch")
 VIEWPORT = {"width": 1000, "height": 700}
 
