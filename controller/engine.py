@@ -3,8 +3,10 @@
 Γ = Σ_k J*_{k|prec(k)}ᵀ F_k + N*_tᵀ Γ_posture + L*ᵀ Γ_int   (Eq 49)
 
 followed by the reaction-force, CoP and friction estimates (Eq 6, 16-17, 26-30), feasibility of
-every level (Eq 45) and the safety layer: torques saturate at the effort limits and a non-finite
-command is never returned (the last safe command is, with the fault reported).
+every level (Eq 45), the support governor (motion references scaled down on a tick whose
+predicted CoPs would leave the soles, :mod:`~wbosc.controller.support_governor`) and the safety
+layer: torques saturate at the effort limits and a non-finite command is never returned (the
+last safe command is, with the fault reported).
 
 A model tick is one compiled call, ``engine_tick`` (:mod:`~wbosc.controller.engine_tick`);
 :class:`WholeBodyController` keeps the arrays it writes, per contact set and level shape
@@ -44,6 +46,7 @@ from wbosc.controller.engine_tick import (
     LEVEL_OPERATORS,
     MODEL_TICK,
     REGULATE,
+    SOFTEN,
     SOLVE,
     USE_POSTURE,
     VIOLATED,
@@ -66,6 +69,7 @@ from wbosc.controller.robot_description import ContactSurface, RobotDescriptionE
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.row_blending import blend_references, blend_weights, rows_above
 from wbosc.controller.stack_layout import LevelStack, StackArrays
+from wbosc.controller.support_governor import feasible_scale, sole_margins
 from wbosc.controller.task_level import LevelResult, TaskLevel
 from wbosc.controller.torque_command import TorqueCommand, recursion_outputs
 from wbosc.controller.work_arrays import PrefixCopy, WorkArrays
@@ -153,6 +157,7 @@ class WholeBodyController:
         reuse_model: bool = False,
         supports: Sequence[ContactSupport | None] | None = None,
         sensed_wrenches: np.ndarray | None = None,
+        guarded: bool = False,
     ) -> TorqueCommand:
         """Torques for the current state (``robot.update`` must have run this tick).
 
@@ -169,6 +174,11 @@ class WholeBodyController:
         (``InternalForceReference.correction``) and as estimates (``TorqueCommand.sensed_contacts``).
         The internal-force request is checked and, if need be, pulled back (Eq 18-30,
         ``InternalForcePlanner``).
+
+        ``guarded`` (beyond the seed; a skill's ``guard: true``): the levels'
+        forces are softened along the directions the levels above took (``soft_inertia``, on the
+        model ticks' level operators) and the motion is slowed on the ticks it would tip a sole
+        (``support_governor``). False: the seed's recursion exactly, whatever the CoPs.
         """
         robot = self.robot
         stacked = levels if isinstance(levels, LevelStack) else None
@@ -181,6 +191,8 @@ class WholeBodyController:
         solve = solve_for(contact, active, self.robot.nv, stacked)
         stack = stacked.work if stacked is not None else filled_stack(solve, active)
         flags = SOLVE | BUILD_ROWS  # rows at the geometry of the model tick (a servo tick keeps it)
+        if guarded:
+            flags |= SOFTEN
         if posture_reference is not None:
             posture = stack.views[StackArrays].posture_reference
             if posture_reference is not posture:
@@ -242,6 +254,8 @@ class WholeBodyController:
                 solve.stamp = self._model_ticks
         if blending:
             self._blend_rows(contact, solve, active, posture_reference, tick_request, flags)
+            stack = solve.stack
+        support_scale = self._govern(contact, solve, stack, active, tick_request, flags) if guarded else 1.0
         result = PrefixCopy(solve.work)
         finite = bool(result.scalar("flags", FINITE))
         if regulate and finite:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
@@ -268,7 +282,7 @@ class WholeBodyController:
         return TorqueCommand(result, torques, level_list=diagnostics, solved=active, geometry=geometry,
                              internal_labels=contact.labels, internal_correction=correction,
                              internal_sensed=_sensed(geometry, solve.work.views[InternalWork].W, sensed_wrenches),
-                             plan=plan, friction=robot.robot.friction_coefficient,
+                             plan=plan, friction=robot.robot.friction_coefficient, support_scale=support_scale,
                              sensed_wrenches=None if sensed_wrenches is None else np.asarray(sensed_wrenches,
                                                                                               dtype=float))
 
@@ -305,6 +319,38 @@ class WholeBodyController:
             acceleration = operators.Psi_u @ shadow.work.views[TickResult].raw_torques + operators.free_acceleration
             blend_references(levels, weight, acceleration)
         self._run(contact, solve, filled_stack(solve, levels), request, flags & ~(BUILD_ROWS | LEVEL_OPERATORS))
+
+    def _govern(self, contact: ContactSet, solve: Solve, stack: WorkArrays, levels: list[TaskLevel],
+                request: tuple, flags: int) -> float:
+        """``support_governor`` on the tick just solved into ``solve`` (``stack``: its references,
+        ``levels``: the levels they are of): when a flat sole's predicted CoP would leave it, the
+        governed references are scaled in place by the largest feasible factor and the torques
+        solved again at this tick's operators (two more solves, on those ticks only). Returns the factor."""
+        geometry = contact.geometry
+        if not geometry.flat.any():
+            return 1.0
+        result = solve.work.views[TickResult]
+        margins = (geometry.rotations, geometry.row_starts, geometry.flat, geometry.half_sizes)
+        asked = sole_margins(*margins, result.wrenches)
+        if not asked.size or asked.min() >= 0.0 or not np.all(np.isfinite(asked)):
+            return 1.0
+        arrays = stack.views[StackArrays]
+        governed = np.zeros(arrays.reference.shape[0], dtype=bool)
+        for level, end in zip(levels, arrays.level_ends.tolist()):
+            governed[end - level.jacobian.shape[0]:end] = level.governed and not level.force_control
+        references = arrays.reference[governed]
+        posture = arrays.posture_reference.copy() if flags & USE_POSTURE else None
+        solve_again = flags & ~(GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS)
+        arrays.reference[governed] = 0.0
+        if posture is not None:
+            arrays.posture_reference[:] = 0.0
+        self._run(contact, solve, stack, request, solve_again)
+        scale = feasible_scale(asked, sole_margins(*margins, result.wrenches))
+        arrays.reference[governed] = scale * references
+        if posture is not None:
+            arrays.posture_reference[:] = scale * posture
+        self._run(contact, solve, stack, request, solve_again)
+        return scale
 
     def _run(self, contact: ContactSet, solve: Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
         """``engine_tick`` on these buffers at the robot's state."""

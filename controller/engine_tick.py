@@ -85,6 +85,7 @@ SOLVE = 16  # the torques and what follows them (``_tick_into``)
 REGULATE = 32  # with Eq 57 and the planner's summary
 WITH_LINKAGE = 64  # the summary's controllable projector and κ(W_int N)
 USE_POSTURE = 128  # with the residual posture (Eq 35)
+SOFTEN = 256  # the level operators with the directions the levels above took pushed gently (``soft_inertia``)
 MODEL_TICK = GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS | SOLVE
 
 
@@ -210,7 +211,7 @@ def engine_tick(Minv: np.ndarray, h: np.ndarray, frames: tuple, stack: tuple, co
                             contact_arrays.row_starts, cop, has_cop, internal.W, internal.W_regulated)
     if flags & LEVEL_OPERATORS:
         level_operators_into(contact_arrays.Psi_u, contact_arrays.upper, stack_arrays_.jacobian,
-                             stack_arrays_.level_ends, levels)
+                             stack_arrays_.level_ends, levels, flags & SOFTEN != 0)
         copy_vector(levels.kappas, result.kappas)
         copy_vector(levels.ranks, result.ranks)
     if flags & SOLVE:

@@ -6,7 +6,8 @@ Corollary 1) or a commanded operational force (force control, Corollary 2). Work
 n-dimensional space of constrained joint velocities, level k gets
 
 * ``J*_k = J_k UN̄_s`` (Eq 15) and ``J*_{k|prec(k)} = J*_k N*_{prec(k)}`` (Eq 36);
-* ``Λ*_{k|prec(k)} = (J*_{k|prec(k)} Φ J*_{k|prec(k)}ᵀ)⁻¹``;
+* ``Λ*_{k|prec(k)} = (J*_{k|prec(k)} Φ J*_{k|prec(k)}ᵀ)⁻¹`` (on request, the force's is softened along
+  directions the levels above took from the task, ``soft_inertia``; ``J̄*`` keeps the exact one);
 * ``F_{k|prec(k)} = Λ* (a_ref - ẍ_{k,0} - J*_k Φ Σ_{i<k} Γ_i)`` — Eq 38 with ``μ* + p*`` (Eq 39-40)
   folded into the task's free acceleration ``ẍ_{k,0} = J_k ϑ̇_0 + J̇_k v`` under the contacts,
   and ``J_k A⁻¹ (U N_s)ᵀ = J*_k Φ`` the coupling term;
@@ -48,6 +49,7 @@ from wbosc.controller.linalg import (
     sparse_product_into,
     symmetric_product_vector_into,
 )
+from wbosc.controller.soft_inertia import soften_lost_directions_into
 from wbosc.controller.stack_layout import (
     LEVEL_FIELDS,
     LevelWork,
@@ -86,13 +88,14 @@ def _subtract_product(minuend: np.ndarray, left: np.ndarray, right: np.ndarray, 
 
 @njit(cache=True, fastmath=FAST)
 def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, J_all: np.ndarray, level_ends: np.ndarray,
-                         work: LevelWork) -> None:
+                         work: LevelWork, soften: bool) -> None:
     """The model part of Eq 33-45: what depends on the state but not on the references.
 
     Per level k (rows ``level_ends[k-1]:level_ends[k]``): ``J*_k Φ = J_k Ψ Uᵀ``, ``J*_k``
     (Eq 15, ``(J_k Ψ Uᵀ)(Φ + Z Zᵀ)⁻¹`` because ``Ψ Uᵀ Z = 0``, see ``contact_space``; ``upper``
     factors ``Φ + Z Zᵀ``), ``J*_{k|prec(k)}`` (Eq 36), Λ*, κ (Eq 45), the rank
-    kept and ``J̄*ᵀ = Λ* J*_{k|prec(k)} Φ``.
+    kept and ``J̄*ᵀ = Λ* J*_{k|prec(k)} Φ``; with ``soften``, the Λ* the forces use is softened along
+    the directions the levels above took (``soft_inertia``).
 
     ``N*_prec(k) = I - Σ_{i<k} J̄*_i J*_{i|prec(i)}`` (Eq 43) is never formed: ``J*_k N*_prec(k)`` is
     ``J*_k - (J*_k J̄*_{<k}) J*_{<k|prec}`` over the rows above, and likewise ``J*_{k|prec(k)} Φ`` is
@@ -136,6 +139,9 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, J_all: np.ndarray
             truncated, rank = psd_pseudo_inverse(inverse_inertia.copy(), TRUNCATION * trace)
             copy_matrix(truncated, inertia)
         product_into(inertia, J_prec_phi, work.Jbar_T[start:end])  # J̄*ᵀ = Λ* J*_{k|prec(k)} Φ (Φ, Λ* symmetric)
+        if soften and k > 0:  # the force's Λ* along directions the levels above took; J̄* keeps the exact one
+            soften_lost_directions_into(work.J_star_phi[start:end], J_star, inverse_inertia, inertia, not ok,
+                                        square(work.square[0], rows), square(work.square[2], rows))
         work.kappas[k] = kappa
         work.ranks[k] = rank
         start = end
@@ -225,12 +231,12 @@ def level_results(levels: list[TaskLevel], forces: np.ndarray, level_torques: np
 @njit(cache=True)
 def _recursion(Psi_u: np.ndarray, upper: np.ndarray, Z: np.ndarray, acc0: np.ndarray,
                stack_floats: np.ndarray, stack_ints: np.ndarray, stack_table: np.ndarray, floats: np.ndarray,
-               ints: np.ndarray, table: np.ndarray, use_posture: bool) -> None:
+               ints: np.ndarray, table: np.ndarray, use_posture: bool, soften: bool) -> None:
     """``level_operators_into`` then ``level_torques_into`` on a buffer of a ``LevelWork`` and a
     ``_Solution`` (``prioritized_torques``)."""
     stack = stack_views(stack_floats, stack_ints, stack_table)
     work = level_views(floats, ints, table, 0)
-    level_operators_into(Psi_u, upper, stack.jacobian, stack.level_ends, work)
+    level_operators_into(Psi_u, upper, stack.jacobian, stack.level_ends, work, soften)
     level_torques_into(work, Psi_u[6:], upper, Z, acc0, stack, use_posture, vector(floats, table, LEVEL_FIELDS),
                        vector(floats, table, LEVEL_FIELDS + 1), matrix(floats, table, LEVEL_FIELDS + 2))
 
@@ -247,17 +253,19 @@ def prioritized_torques(
     space: ContactSpace,
     levels: list[TaskLevel],
     posture_reference: np.ndarray | None = None,
+    soften: bool = False,
 ) -> PrioritizedSolution:
     """Torques of Eq 35 for the levels in priority order (first = highest), at the operators of
-    ``space`` (new arrays: for tests and diagnostics; the engine keeps its own)."""
-    operators, solution = _solve(space, levels, posture_reference)
+    ``space`` (new arrays: for tests and diagnostics; the engine keeps its own); ``soften``: with
+    the forces softened along the directions the levels above took (``soft_inertia``)."""
+    operators, solution = _solve(space, levels, posture_reference, soften)
     return PrioritizedSolution(torques=solution.torques.copy(),
                                levels=level_results(levels, solution.forces.copy(), solution.level_torques.copy(),
                                                     operators.kappas.copy(), operators.ranks.copy()))
 
 
-def _solve(space: ContactSpace, levels: list[TaskLevel],
-           posture_reference: np.ndarray | None) -> tuple[LevelWork, _Solution]:
+def _solve(space: ContactSpace, levels: list[TaskLevel], posture_reference: np.ndarray | None,
+           soften: bool = False) -> tuple[LevelWork, _Solution]:
     """The recursion of Eq 33-45 on new arrays: the level operators and the solution."""
     rows = [level.jacobian.shape[0] for level in levels]
     nv = space.Psi_u.shape[0]
@@ -271,7 +279,7 @@ def _solve(space: ContactSpace, levels: list[TaskLevel],
                       (_Solution, {"torques": (float, (n,)), "forces": (float, (sum(rows),)),
                                    "level_torques": (float, (len(rows), n))}))
     _recursion(space.Psi_u, space.Phi_tilde_factor, np.ascontiguousarray(space.Z.T), space.free_acceleration,
-               *stack.arrays, *work.arrays, posture_reference is not None)
+               *stack.arrays, *work.arrays, posture_reference is not None, soften)
     return work.views[LevelWork], work.views[_Solution]
 
 

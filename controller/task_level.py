@@ -36,12 +36,16 @@ class TaskLevel:
     #: filled by the engine for the rows it blends (``activation`` < 1; the others are left as they
     #: are): each one's ẍ_free, what the row would do released
     free_acceleration: np.ndarray | None = None
+    #: its motion reference may be scaled down on ticks it would tip a sole (``support_governor``);
+    #: False for constraints (joint-limit locks), which the hierarchy holds exactly
+    governed: bool = True
 
     def rows(self, mask: np.ndarray) -> TaskLevel:
         """The level reduced to the rows of ``mask`` (its enforced one-sided rows, the rows above a
         blending weight), named after them: operator caches keyed by level names tell row sets apart."""
         return TaskLevel(self.jacobian[mask], self.drift[mask], self.reference[mask], self.force_control,
-                         f"{self.name}{np.flatnonzero(mask).tolist()}", one_sided=self.one_sided)
+                         f"{self.name}{np.flatnonzero(mask).tolist()}", one_sided=self.one_sided,
+                         governed=self.governed)
 
 
 @dataclass(slots=True)

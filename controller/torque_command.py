@@ -29,7 +29,7 @@ class TorqueCommand:
                  geometry: ContactGeometry | None = None, internal_labels: tuple[str, ...] = (),
                  internal_correction: np.ndarray | None = None, internal_sensed: np.ndarray | None = None,
                  plan: InternalForcePlan | None = None, sensed_wrenches: np.ndarray | None = None,
-                 friction: float = 0.0) -> None:
+                 friction: float = 0.0, support_scale: float = 1.0) -> None:
         self.torques = torques  # (n,) safe to send: finite and within effort limits
         self.fault = fault  # why the raw command was rejected, if it was
         #: per-level results given as they are (one-sided diagnostics, rejections), else None
@@ -43,6 +43,9 @@ class TorqueCommand:
         self.internal_sensed = np.zeros(0) if internal_sensed is None else internal_sensed
         self.plan = plan  # feasibility of the requested internal forces (Eq 18-30)
         self._friction = friction
+        #: how far the motion references were scaled down this tick to keep the soles' CoPs on
+        #: them (``support_governor``; 1: as the tasks asked)
+        self.support_scale = support_scale
         #: (geometry, sensed wrenches (k, 6), friction) the estimates of what the plant sensed come from
         #: (sensed wrenches are only given with the geometry of their contacts)
         self.sensed_arrays = None if sensed_wrenches is None else (cast(ContactGeometry, geometry), sensed_wrenches,

@@ -70,6 +70,9 @@ class ActionPrimitive:
     internal_control: InternalForceControl | None = None
     #: sense the contact wrenches every tick even without internal-force feedback (for logs)
     sense_contacts: bool = False
+    #: the engine computes this stack guarded (``WholeBodyController.compute``'s ``guarded``: soft
+    #: inertia along the directions the levels above took, the support governor)
+    guarded: bool = False
     active_levels: list[int] = field(default_factory=list, init=False)  # set by evaluate
     sensing_tasks: list[Task] = field(default_factory=list, init=False)
     contact_supports: list[ContactSupport | None] = field(default_factory=list, init=False)  # set by sense
@@ -219,6 +222,7 @@ class ActionPrimitive:
                         reference=np.concatenate([b.reference for b in blocks]),
                         force_control=blocks[0].force_control,
                         one_sided=blocks[0].one_sided,
+                        governed=all(b.governed for b in blocks),
                         name="+".join(b.name for b in blocks),
                         activation=None if all(b.activation is None for b in blocks) else np.concatenate(
                             [np.ones(b.jacobian.shape[0]) if b.activation is None else b.activation for b in blocks]),
@@ -290,7 +294,7 @@ class ActionPrimitive:
             self.internal.shift = control.shift(size)
             self.internal.correction = control.correction(size)
         command = controller.compute(levels, posture_reference, self.contacts, self.internal, reuse_model,
-                                     self.contact_supports, self.sensed_wrenches)
+                                     self.contact_supports, self.sensed_wrenches, guarded=self.guarded)
         if control is not None:
             control.update(command)
         return command

@@ -65,7 +65,7 @@ METRIC_BOUND_KEYS: dict[str, str] = {"max": "The figure is at most this.", "min"
 METRIC_FIGURES = ("skill", "sim_time_s", "fell", "completed", "final_state", "failure", "states", "transitions",
                   "tasks", "tasks_in_state", "safety", "faults", "saturated_ticks", "internal_forces",
                   "internal_forces_in_state", "contacts",
-                  "internal_force_feasibility", "seed", "joint_limit_hits")
+                  "internal_force_feasibility", "seed", "joint_limit_hits", "support_governor")
 #: Figures of ``metrics.json`` that measure the machine: never expectations.
 TIMING_FIGURES = ("tick_us", "rtf")
 #: ``metrics.json``'s keys for the per-state statistics that ``states: {S: {tasks: ...}}`` and

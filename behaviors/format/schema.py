@@ -47,7 +47,11 @@ TOP_KEYS: dict[str, str] = {
     "joint_limits": "Joint limits held by every state at its top priority: true (margin 0.05 rad, all joints but "
                     "those carrying the state's contacts), or the keys of a joint_limits task (margin, margins, "
                     "joints, ramp, ...). A state with a joint_limits task of its own uses that one. Default: off.",
+    "guard": "Guard every state's stack (beyond the seed): forces softened along the directions the levels above "
+             "took (a joint-limit lock taking a reach's joint) and motion slowed on the ticks it would tip a sole "
+             "(support_scale in log.csv). For skills whose tasks run into their joint limits. Default: false.",
 }
+GUARD_SCHEMA: dict = {"type": "boolean"}
 #: The servo rate of the simulated plant (1 ms physics step): ``model_rate`` must divide it.
 SERVO_RATE_HZ = 1000.0
 MODEL_RATE_SCHEMA: dict = {"type": "number", "exclusiveMinimum": 0, "maximum": SERVO_RATE_HZ}
@@ -483,6 +487,7 @@ def build_schema(registry: Mapping[str, object] | None = None, robot: object | N
             "expect": _with_parameters(EXPECT_SCHEMA),
             "sweep": _with_parameters(SWEEP_SCHEMA),
             "joint_limits": _default_limits_schema(types, common),
+            "guard": GUARD_SCHEMA,
         }),
         "required": list(REQUIRED_TOP),
         "additionalProperties": False,

@@ -204,6 +204,7 @@ class Skill:
     warnings: tuple[Problem, ...] = ()
     physics: PhysicsOptions = PhysicsOptions()
     model_rate: float | None = None  # Hz of the model updates; None: every servo tick
+    guard: bool = False  # every state's stack guarded (``WholeBodyController.compute``'s ``guarded``)
     expectations: tuple[Expectation, ...] = ()  # ``expect:``, checked by headless runs
     sweep: SweepSpec | None = None  # ``sweep:``, run by ``wbosc sweep`` and collected by pytest
     #: the file's text as it was loaded: what a recording stores as the skill it ran (not the file

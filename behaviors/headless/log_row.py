@@ -25,6 +25,8 @@ One row per recorded tick, with these columns:
   ``fint_ref:<label>`` the reference, ``fint_model:<label>`` the model's estimate (Eq 50 on the
   predicted wrenches) and ``fint_sensed:<label>`` the sensed value (N or N m);
 * ``feasible`` 1 when the internal-force request was feasible (Eq 18-30), 0 when it was pulled back;
+* ``support_scale``: the factor the support governor scaled the motion references by that tick
+  (1: as asked; below 1 when a sole would have tipped, :mod:`~wbosc.controller.support_governor`);
 * ``tau:<joint>`` commanded torque (N m);
 * ``at_limit``: the joints at a position limit in that tick (``joint:lower``/``joint:upper``,
   ``;``-separated; empty when none), as sensed on the plant;
@@ -116,6 +118,7 @@ class LogRows:
             values += (reference[i], model[i]) if sensed is None else (reference[i], model[i], sensed[i])
         if command.plan is not None:
             values.append(int(command.plan.feasible))
+        values.append(command.support_scale)
         values += command.torques.tolist()
         values.append(";".join(f"{joint}:{side}" for joint, side in runner.joints_at_limit()))
         values.append(";".join(f"{task}:{'+'.join(joints)}" for task, joints in runner.blocked_tasks.items()))
@@ -145,6 +148,7 @@ class LogRows:
             keys += (f"fint_ref:{label}", f"fint_model:{label}") + ((f"fint_sensed:{label}",) if sensed else ())
         if plan:
             keys.append("feasible")
+        keys.append("support_scale")
         keys += self._torque_keys
         keys += ("at_limit", "blocked")
         layout = RowLayout(tuple(keys), (1, len(keys) - 2, len(keys) - 1))

@@ -94,6 +94,8 @@ class Recorder:
     saturated_ticks: int = 0
     infeasible_ticks: int = 0
     internal_condition_max: float = 1.0
+    governed_ticks: int = 0  # ticks whose motion the support governor slowed (controller.support_governor)
+    support_scale_min: float = 1.0
     _state_tasks: dict[str, StatsRows] = field(default_factory=dict)  # per state, by task
     _state_forces: dict[str, StatsRows] = field(default_factory=dict)  # per state, by internal-force label
     _contacts: StatsRows = field(default_factory=lambda: StatsRows(CONTACT_INITIAL))
@@ -124,6 +126,9 @@ class Recorder:
             self.faults += 1
         if command.saturated.any():
             self.saturated_ticks += 1
+        if command.support_scale < 1.0:
+            self.governed_ticks += 1
+            self.support_scale_min = min(self.support_scale_min, command.support_scale)
         kappas = runner.condition_numbers
         reference, sensed_forces = command.internal_reference.tolist(), command.internal_sensed.tolist()
         sensed = len(sensed_forces) == len(reference)
@@ -248,6 +253,7 @@ class Recorder:
             "safety": runner.trip.as_dict() if runner.trip is not None else None,
             "faults": self.faults,
             "saturated_ticks": self.saturated_ticks,
+            "support_governor": {"governed_ticks": self.governed_ticks, "scale_min": self.support_scale_min},
             "internal_forces": {label: stats.as_dict() for label, stats in self.force_stats.items()},
             "internal_forces_in_state": {state: {label: stats.as_dict() for label, stats in forces.items()}
                                          for state, forces in self.state_force_stats.items()},

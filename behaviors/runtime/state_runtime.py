@@ -184,6 +184,7 @@ class ActiveState:
              for contact, decl in state.supports.items()},
             control,
             sense_contacts=True,
+            guarded=skill.guard,
         )
         context = ConditionContext(0.0, primitive, {}, {}, set(), False)
         entered = cls(state, tasks, {spec.name: spec for spec in specs}, frozenset(kept), primitive, context)

@@ -304,6 +304,7 @@ class JointLimitsTask(Task):
         rows = np.flatnonzero(self.side)
         phases = self.phase[rows]
         level.activation = None if np.all(phases == 1.0) else ramp_weights(phases)
+        level.governed = False  # a constraint: never slowed (support_governor)
         if self.releasing.any():  # the engine reports what the rest of the stack does to these joints
             self._free_rows, self._free = rows, np.full(len(rows), np.nan)
             level.free_acceleration = self._free

@@ -59,6 +59,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
     scene = load_scene(ctx, root.get("scene"))
     physics = _physics(ctx, root.get("physics"))
     model_rate = _model_rate(ctx, root.get("model_rate"))
+    guard = _guard(ctx, root.get("guard"))
     load_parameters(ctx, root.get("parameters"))
     load_templates(ctx, root.get("templates"))
 
@@ -119,6 +120,7 @@ def load_file(file: str, problems: Problems, registry: Mapping[str, object] | No
         warnings=tuple(problems.warnings),
         physics=physics,
         model_rate=model_rate,
+        guard=guard,
         expectations=expectations,
         sweep=sweep,
         source=text,
@@ -150,6 +152,16 @@ def _model_rate(ctx: Context, node: YNode | None) -> float | None:
                       "use e.g. 500, 250 or 100")
         return None
     return float(plain)
+
+
+def _guard(ctx: Context, node: YNode | None) -> bool:
+    """``guard:``: true or false (default false)."""
+    if node is None:
+        return False
+    plain = resolve(ctx, node)
+    if plain is BAD or not check_schema(ctx, fmt.GUARD_SCHEMA, plain, node, "guard"):
+        return False
+    return bool(plain)
 
 
 def _check_template(ctx: Context, name: str) -> None:
