@@ -213,7 +213,9 @@ class GuiApp:
         self._fresh.set()
 
     def close(self) -> None:
-        self.link.close()
+        """Stop serving first, then leave zenoh: closing a session whose engine just died can take
+        a while, and the page must not stay up over it (a SIGKILLed engine's GUI child)."""
         self.server.stop()
+        self.link.close()
         if self.recorded is not None:
             self.recorded.close()
