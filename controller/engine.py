@@ -337,7 +337,8 @@ class WholeBodyController:
         arrays = stack.views[StackArrays]
         governed = np.zeros(arrays.reference.shape[0], dtype=bool)
         for level, end in zip(levels, arrays.level_ends.tolist()):
-            governed[end - level.jacobian.shape[0]:end] = level.governed and not level.force_control
+            governed[end - level.jacobian.shape[0]:end] = (level.governed and not level.force_control
+                                                           and not level.one_sided)  # bounds stay bounds
         references = arrays.reference[governed]
         posture = arrays.posture_reference.copy() if flags & USE_POSTURE else None
         solve_again = flags & ~(GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS)

@@ -6,8 +6,9 @@ predicted CoP leaves its surface (or that would pull on the ground) is rotating 
 the plant: the robot tips. The governor scales the motion references of the stack, ``a_ref`` of
 every governed motion level and the residual posture's, by one factor ``s`` in [0, 1], the
 largest that keeps every flat contact's predicted CoP within ``COP_SHARE`` of its half-sizes and
-its normal force non-negative. Force-controlled levels and constraints (joint-limit locks) keep
-their references, so the hierarchy still holds them exactly.
+its normal force non-negative. Force-controlled levels and constraints (joint-limit locks, the
+one-sided bounds of repulsion fields) keep their references, so the hierarchy still holds them
+exactly.
 
 The torques are affine in the references at fixed operators, and the contact wrenches affine in
 the torques (Eq 6), so each sole's margins are affine in ``s``: from the wrenches of the tick as
