@@ -69,7 +69,7 @@ from wbosc.controller.robot_description import ContactSurface, RobotDescriptionE
 from wbosc.controller.robot_model import RobotModel
 from wbosc.controller.row_blending import blend_references, blend_weights, rows_above
 from wbosc.controller.stack_layout import LevelStack, StackArrays
-from wbosc.controller.support_governor import feasible_scale, sole_margins
+from wbosc.controller.support_governor import govern
 from wbosc.controller.task_level import LevelResult, TaskLevel
 from wbosc.controller.torque_command import TorqueCommand, recursion_outputs
 from wbosc.controller.work_arrays import PrefixCopy, WorkArrays
@@ -255,7 +255,13 @@ class WholeBodyController:
         if blending:
             self._blend_rows(contact, solve, active, posture_reference, tick_request, flags)
             stack = solve.stack
-        support_scale = self._govern(contact, solve, stack, active, tick_request, flags) if guarded else 1.0
+        support_scale = 1.0
+        if guarded:
+            result_arrays = solve.work.views[TickResult]
+            solve_again = flags & ~(GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS)
+            support_scale = govern(geometry, result_arrays.estimates, result_arrays.wrenches, stack.views[StackArrays],
+                                   active, flags & USE_POSTURE != 0,
+                                   lambda: self._run(contact, solve, stack, tick_request, solve_again))
         result = PrefixCopy(solve.work)
         finite = bool(result.scalar("flags", FINITE))
         if regulate and finite:  # feasibility of what Eq 57 was asked (Eq 18-30); pulled back if need be
@@ -319,39 +325,6 @@ class WholeBodyController:
             acceleration = operators.Psi_u @ shadow.work.views[TickResult].raw_torques + operators.free_acceleration
             blend_references(levels, weight, acceleration)
         self._run(contact, solve, filled_stack(solve, levels), request, flags & ~(BUILD_ROWS | LEVEL_OPERATORS))
-
-    def _govern(self, contact: ContactSet, solve: Solve, stack: WorkArrays, levels: list[TaskLevel],
-                request: tuple, flags: int) -> float:
-        """``support_governor`` on the tick just solved into ``solve`` (``stack``: its references,
-        ``levels``: the levels they are of): when a flat sole's predicted CoP would leave it, the
-        governed references are scaled in place by the largest feasible factor and the torques
-        solved again at this tick's operators (two more solves, on those ticks only). Returns the factor."""
-        geometry = contact.geometry
-        if not geometry.flat.any():
-            return 1.0
-        result = solve.work.views[TickResult]
-        margins = (geometry.rotations, geometry.row_starts, geometry.flat, geometry.half_sizes)
-        asked = sole_margins(*margins, result.wrenches)
-        if not asked.size or asked.min() >= 0.0 or not np.all(np.isfinite(asked)):
-            return 1.0
-        arrays = stack.views[StackArrays]
-        governed = np.zeros(arrays.reference.shape[0], dtype=bool)
-        for level, end in zip(levels, arrays.level_ends.tolist()):
-            governed[end - level.jacobian.shape[0]:end] = (level.governed and not level.force_control
-                                                           and not level.one_sided)  # bounds stay bounds
-        references = arrays.reference[governed]
-        posture = arrays.posture_reference.copy() if flags & USE_POSTURE else None
-        solve_again = flags & ~(GATHER | CONTACT_OPERATORS | BUILD_ROWS | LEVEL_OPERATORS)
-        arrays.reference[governed] = 0.0
-        if posture is not None:
-            arrays.posture_reference[:] = 0.0
-        self._run(contact, solve, stack, request, solve_again)
-        scale = feasible_scale(asked, sole_margins(*margins, result.wrenches))
-        arrays.reference[governed] = scale * references
-        if posture is not None:
-            arrays.posture_reference[:] = scale * posture
-        self._run(contact, solve, stack, request, solve_again)
-        return scale
 
     def _run(self, contact: ContactSet, solve: Solve, stack: WorkArrays, request: tuple, flags: int) -> int:
         """``engine_tick`` on these buffers at the robot's state."""

@@ -158,6 +158,16 @@ def product_into(left: np.ndarray, right: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True, fastmath=FAST)
+def frobenius_product(left: np.ndarray, right: np.ndarray) -> float:
+    """Σ_ij left_ij right_ij (= trace(left rightᵀ)), over the rows of ``left``."""
+    total = 0.0
+    for i in range(left.shape[0]):
+        for j in range(uint64(left.shape[1])):
+            total += left[i, j] * right[i, j]
+    return total
+
+
+@njit(cache=True, fastmath=FAST)
 def product_transposed_into(left: np.ndarray, right: np.ndarray, out: np.ndarray) -> None:
     """out = left @ rightᵀ (dot products of rows: for few, short rows)."""
     for i in range(left.shape[0]):

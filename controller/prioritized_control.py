@@ -42,6 +42,7 @@ from wbosc.controller.linalg import (
     condition_number,
     copy_matrix,
     copy_vector,
+    frobenius_product,
     nonzero_columns_into,
     product_into,
     product_transposed_into,
@@ -120,10 +121,7 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, J_all: np.ndarray
             product_transposed_into(J_star, work.Jbar_T[:start], coupling)
             _subtract_product(J_star, coupling, work.J_prec[:start], J_prec)
             _subtract_product(work.J_star_phi[start:end], coupling, work.J_prec_phi[:start], J_prec_phi)
-        scale = 0.0
-        for i in range(rows):
-            for j in range(uint64(J_star.shape[1])):
-                scale += J_star[i, j] * J_star[i, j]
+        scale = frobenius_product(J_star, J_star)
         kappa = condition_number(J_prec, SINGULAR_CUTOFF * scale, square(work.square[0], rows))  # Eq 45
         inverse_inertia = square(work.square[1], rows)
         product_transposed_into(J_prec_phi, J_prec, inverse_inertia)
@@ -131,17 +129,15 @@ def level_operators_into(Psi_u: np.ndarray, upper: np.ndarray, J_all: np.ndarray
         rank = rows
         ok = kappa < CHOLESKY_CONDITION_LIMIT and cholesky_inverse_into(
             inverse_inertia, inertia, square(work.square[2], rows), square(work.square[3], rows))
+        softened = soften and k > 0  # the force's Λ* along directions the levels above took (J̄* keeps the exact one)
+        own = frobenius_product(work.J_star_phi[start:end], J_star) if softened or not ok else 0.0  # tr(J*_k Φ J*_kᵀ)
         if not ok:  # near a singularity: drop the lost directions
-            trace = 0.0
-            for i in range(rows):
-                for j in range(uint64(J_star.shape[1])):
-                    trace += work.J_star_phi[start + i, j] * J_star[i, j]
-            truncated, rank = psd_pseudo_inverse(inverse_inertia.copy(), TRUNCATION * trace)
+            truncated, rank = psd_pseudo_inverse(inverse_inertia.copy(), TRUNCATION * own)
             copy_matrix(truncated, inertia)
         product_into(inertia, J_prec_phi, work.Jbar_T[start:end])  # J̄*ᵀ = Λ* J*_{k|prec(k)} Φ (Φ, Λ* symmetric)
-        if soften and k > 0:  # the force's Λ* along directions the levels above took; J̄* keeps the exact one
-            soften_lost_directions_into(work.J_star_phi[start:end], J_star, inverse_inertia, inertia, not ok,
-                                        square(work.square[0], rows), square(work.square[2], rows))
+        if softened:
+            soften_lost_directions_into(own, inverse_inertia, inertia, not ok, square(work.square[0], rows),
+                                        square(work.square[2], rows))
         work.kappas[k] = kappa
         work.ranks[k] = rank
         start = end

@@ -39,18 +39,13 @@ LOST_SHARE = 1e-8
 
 
 @njit(cache=True)
-def soften_lost_directions_into(J_star_phi: np.ndarray, J_star: np.ndarray, projected: np.ndarray,
-                                inertia: np.ndarray, truncated: bool, scratch: np.ndarray,
-                                vectors: np.ndarray) -> bool:
-    """Rewrite ``inertia`` (the level's ``Λ*``, m x m) as the module docstring says, given the
-    level's ``J*_k Φ`` and ``J*_k`` rows, ``projected`` = A_p and whether its inverse was
-    ``truncated``; ``scratch``, ``vectors``: m x m scratch. Returns whether anything changed
-    (False: no direction below the floor, and ``inertia`` is untouched)."""
+def soften_lost_directions_into(own: float, projected: np.ndarray, inertia: np.ndarray, truncated: bool,
+                                scratch: np.ndarray, vectors: np.ndarray) -> None:
+    """Rewrite ``inertia`` (the level's ``Λ*``, m x m) as the module docstring says, given
+    ``own`` = trace(A_u), ``projected`` = A_p and whether its inverse was ``truncated``;
+    ``scratch``, ``vectors``: m x m scratch. ``inertia`` is left as it is when no direction is
+    below the floor."""
     m = inertia.shape[0]
-    own = 0.0  # trace(A_u) = trace(J*_k Φ J*_kᵀ)
-    for i in range(m):
-        for j in range(uint64(J_star.shape[1])):
-            own += J_star_phi[i, j] * J_star[i, j]
     floor = own / m / (SOFT_CONDITION * SOFT_CONDITION)
     copy_matrix(projected, scratch)
     jacobi_into(scratch, vectors, True)
@@ -58,7 +53,7 @@ def soften_lost_directions_into(J_star_phi: np.ndarray, J_star: np.ndarray, proj
     for e in range(1, m):
         lowest = min(lowest, scratch[e, e])
     if lowest >= floor:
-        return False
+        return
     for e in range(m):  # 1 / max(μ, floor), 0 for a direction the truncated inverse dropped
         value = scratch[e, e]
         scratch[e, 0] = 0.0 if truncated and value <= LOST_SHARE * own else 1.0 / max(value, floor)
@@ -68,4 +63,3 @@ def soften_lost_directions_into(J_star_phi: np.ndarray, J_star: np.ndarray, proj
             for e in range(m):
                 total += vectors[i, e] * scratch[e, 0] * vectors[c, e]
             inertia[i, c] = total
-    return True

@@ -197,7 +197,7 @@ def test_a_lean_model_tick_gives_the_same_command_and_space_as_one_that_keeps_it
         assert np.array_equal(np.asarray(lean), np.asarray(kept))
 
 
-def _joint_rows(robot: RobotModel, names: tuple[str, ...]) -> np.ndarray:
+def joint_rows(robot: RobotModel, names: tuple[str, ...]) -> np.ndarray:
     rows = np.zeros((len(names), robot.nv))
     rows[np.arange(len(names)), [6 + robot.joint_index(name) for name in names]] = 1.0
     return rows
@@ -219,7 +219,7 @@ def test_a_top_row_asking_what_the_stack_already_does_changes_no_torque(robot: R
         free = prioritized_torques(space, levels, posture)
         acceleration = space.Psi[:, 6:] @ free.torques + space.free_acceleration
         for names in (ARM[:1], ARM):
-            rows = _joint_rows(robot, names)
+            rows = joint_rows(robot, names)
             lock = TaskLevel(rows, np.zeros(len(names)), rows @ acceleration, name="lock")
             locked = prioritized_torques(space, [lock, *levels], posture)
             assert np.abs(locked.torques - free.torques).max() < 1e-11 * np.abs(free.torques).max()
@@ -233,7 +233,7 @@ def test_blended_rows_give_the_blend_of_the_torques_with_and_without_them(robot:
     told the blended row's acceleration under the stack without it."""
     rng = np.random.default_rng(5)
     contacts, tension = ["left_foot", "right_foot"], InternalForceReference(tensions={"left_foot-right_foot": 10.0})
-    rows, locked = _joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
+    rows, locked = joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
 
     def torques(levels: list[TaskLevel], posture: np.ndarray) -> np.ndarray:
         return WholeBodyController(robot).compute(levels, posture, contacts, tension).raw_torques.copy()
@@ -261,7 +261,7 @@ def test_a_row_starting_its_blend_while_another_blends_changes_no_torque(robot: 
     and at a small weight changes them by little: no torque step when locks overlap."""
     rng = np.random.default_rng(8)
     contacts = ["left_foot", "right_foot"]
-    rows, locked = _joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
+    rows, locked = joint_rows(robot, ARM[:2]), rng.normal(size=2) * 5
     q, v = random_state(robot, rng)
     robot.update(q, v)
     levels, posture = random_levels(robot, rng), rng.normal(size=robot.n_actuated)
