@@ -87,7 +87,7 @@ def test_a_page_of_another_origin_cannot_open_the_socket_in_chromium(server):
     hostile = http.server.HTTPServer(("127.0.0.1", 0), Hostile)
     threading.Thread(target=hostile.serve_forever, daemon=True).start()
     try:
-        with browser_page(f"http://127.0.0.1:{hostile.server_address[1]}/") as page:
+        with browser_page(f"http://127.0.0.1:{hostile.server_address[1]}/", robot=False) as page:
             page.wait_for_function("window.result !== 'pending'", timeout=20000)
             result = page.evaluate("window.result")
             page.goto(f"http://127.0.0.1:{port}/")  # the GUI's own page still loads

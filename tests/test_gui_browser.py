@@ -82,15 +82,32 @@ def setup(tmp_path_factory):
     running.close()
 
 
+#: True on the third animation frame that has the robot's meshes in the scene tree (polled once
+#: a frame). The first frames that draw them compile their shaders in SwiftShader: one frame took
+#: 12 s with three busy processes on this 2-core machine (every other frame 0.3 to 2 s), and CI's
+#: was longer than 30 s. Playwright's clicks wait on frames (their "stable" check), so a test that
+#: clicks before that frame is over waits for it.
+ROBOT_DRAWN = """(prefix) => { const tree = window.__viserSceneTree;
+  if (!tree || !Object.keys(tree.getState()).some(name => name.startsWith(prefix))) return false;
+  window.__wboscFramesWithRobot = (window.__wboscFramesWithRobot || 0) + 1;
+  return window.__wboscFramesWithRobot >= 3; }"""
+#: s: how long the first drawing of the robot may take (software WebGL on a loaded machine)
+FIRST_DRAW_TIMEOUT = 180.0
+
+
 @contextmanager
-def browser_page(url: str, timeout_ms: float | None = None) -> Iterator[sync_api.Page]:
-    """Debian's Chromium, headless, on ``url`` (``timeout_ms``: Playwright's default wait)."""
+def browser_page(url: str, timeout_ms: float | None = None, robot: bool = True) -> Iterator[sync_api.Page]:
+    """Debian's Chromium, headless, on ``url`` (``timeout_ms``: Playwright's default wait).
+
+    With ``robot``, the page is handed over once it has drawn the robot (:data:`ROBOT_DRAWN`)."""
     with sync_api.sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         page = browser.new_page(viewport=VIEWPORT)
         if timeout_ms is not None:
             page.set_default_timeout(timeout_ms)
         page.goto(url)
+        if robot:
+            page.wait_for_function(ROBOT_DRAWN, arg="/world/", polling="raf", timeout=FIRST_DRAW_TIMEOUT * 1000)
         yield page
         browser.close()
 
@@ -170,10 +187,12 @@ def test_hot_reload_results_appear_as_notifications(page, setup):
     _expect_text(page, "State machine")  # the page is connected: a notification sent before would be missed
     text = setup.skill.read_text()
     setup.skill.write_text(text.replace("type: orientation", "type: orientatoin"))
-    _expect_text(page, "edit rejected", 10.0)
-    # the previous test's "reloaded" notice must be gone, or it would pass this check by itself
-    sync_api.expect(page.get_by_text("reloaded")).to_have_count(0, timeout=15000)
-    setup.skill.write_text(text)
+    try:
+        _expect_text(page, "edit rejected", 10.0)
+        # the previous test's "reloaded" notice must be gone, or it would pass this check by itself
+        sync_api.expect(page.get_by_text("reloaded")).to_have_count(0, timeout=15000)
+    finally:  # the later tests restart the engine on this file
+        setup.skill.write_text(text)
     sync_api.expect(page.get_by_text("reloaded").last).to_be_visible(timeout=10000)
 
 
