@@ -232,8 +232,10 @@ def test_a_tension_slider_squeezes_the_feet_and_the_panel_plots_it_sensed(page, 
     sync_api.expect(label).to_be_visible(timeout=20000)
     slider = page.locator(f"[id='{label.get_attribute('for')}']")
     slider.locator("xpath=..").locator("input.mantine-NumberInput-input").fill("15")
-    squeezed = setup.probe.wait_telemetry(lambda m: abs(m["tensions"][0]["sensed"] - 15.0) < 0.5, 10.0)
-    assert squeezed["tensions"][0]["reference"] == 15.0  # sensed on the soles in MuJoCo
+    # sensed on the soles in MuJoCo, once the request is 15 N (the reach moves the body: the sensed
+    # tension can pass 15 N on its own while the reference still ramps up to it)
+    setup.probe.wait_telemetry(lambda m: m["tensions"][0]["reference"] == 15.0
+                               and abs(m["tensions"][0]["sensed"] - 15.0) < 0.5, 10.0)
     _expect_text(page, "sensed 15.0", 10.0)
 
     seen: list[dict] = []  # the chart at the moment it matched (later points move on)
