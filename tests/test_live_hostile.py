@@ -33,7 +33,8 @@ def big_int(digits: int) -> bytes:
 
 
 def sim_rate_while(probe, seconds: float) -> tuple[float, float]:
-    """(simulated / wall seconds, longest wall gap between telemetry messages) over ``seconds``.
+    """(simulated / wall seconds, longest wall gap between telemetry messages) over ``seconds``
+    (the gap as this process saw the messages arrive; :func:`worst_tick_gap` is the engine's own).
 
     The machine is shared, so a rate is compared with the rate measured just before (a ratio in
     one run), never with a fixed number. Before the engine was fixed these ratios were about 0.01
@@ -50,6 +51,12 @@ def sim_rate_while(probe, seconds: float) -> tuple[float, float]:
     last = probe.latest
     gap = max(b - a for a, b in zip(arrivals, arrivals[1:]))
     return (last["time"] - first["time"]) / (arrivals[-1] - start), gap
+
+
+def worst_tick_gap(probe, since: int) -> float:
+    """The longest wall-clock gap between two servo ticks (s), as the engine measured it, over the
+    telemetry received since message ``since``."""
+    return max(m["tick_gap_ms"] for m in probe.telemetry[since:]) * 1e-3
 
 
 def test_small_messages_that_used_to_kill_the_engine_are_rejected(engine):
@@ -207,17 +214,27 @@ def test_a_huge_hot_reload_edit_does_not_stall_control(engine):
     _, probe, skill, _, _ = engine
     original = skill.read_text()
     padding = "".join(f"  entry_{i}: {{a: 1, b: [1, 2, 3]}}\n" for i in range(6_000))  # ~200 KB
+    since = len(probe.telemetry)
     baseline, _ = sim_rate_while(probe, 2.0)
+    baseline_tick_gap = worst_tick_gap(probe, since)
     try:
-        count = len(probe.events)
+        count, since = len(probe.events), len(probe.telemetry)
         skill.write_text(original + "padding:\n" + padding)
         rate, gap = sim_rate_while(probe, 4.0)
+        tick_gap = worst_tick_gap(probe, since)
         assert wait_until(lambda: any(e["kind"] == "error" and "edit rejected" in e["message"]
                                       for e in probe.events[count:]), 60.0)
     finally:
         skill.write_text(original)
-    print(f"huge reload: simulated/wall {rate:.2f} (before {baseline:.2f}), longest telemetry gap {gap * 1e3:.0f} ms")
-    assert rate > 0.25 * baseline and gap < 1.0, f"simulated/wall {rate:.2f} (before {baseline:.2f}), gap {gap:.2f} s"
+    print(f"huge reload: simulated/wall {rate:.2f} (before {baseline:.2f}), longest telemetry gap {gap * 1e3:.0f} ms, "
+          f"longest gap between ticks {tick_gap * 1e3:.0f} ms (before {baseline_tick_gap * 1e3:.0f} ms)")
+    # Control, measured by the engine: the rate, and the longest gap between two ticks (the gap this
+    # process sees between telemetry messages also counts its own scheduling: 1.26 s seen with the
+    # suite's other worker busy, while the engine's rate held at 0.55 against 0.61 before)
+    assert rate > 0.25 * baseline, f"simulated/wall {rate:.2f} (before {baseline:.2f})"
+    assert tick_gap < 10.0 * baseline_tick_gap + 0.1, \
+        f"{tick_gap:.2f} s between two ticks ({baseline_tick_gap:.3f} s before)"
+    assert gap < 3.0, f"no telemetry for {gap:.2f} s"
 
 
 def test_a_taken_explicit_port_is_reported_clearly(tmp_path):
