@@ -177,6 +177,9 @@ def test_kp_number_box_changes_the_engine_gain(page, setup):
 
 
 def test_save_gains_button_writes_the_file_and_reports_it(page, setup):
+    if task(setup.probe.latest, "com")["gains"]["kp"][0] != 512.0:  # run alone: the kp test's edit, over the wire
+        setup.probe.answer(setup.probe.link.send_command("set_gains", task="com", kp=512.0))
+        setup.probe.wait_telemetry(lambda m: task(m, "com")["gains"]["kp"][0] == 512.0, 10.0)
     page.get_by_role("button", name="Save gains").click()
     _expect_text(page, "saved gains to gui_demo.yaml", 20.0)  # written off the servo thread, by a helper process
     assert "        kp: 512   # CoM stiffness" in setup.skill.read_text()
