@@ -136,10 +136,20 @@ class StatePanel:
         fault = telemetry.get("fault") or "none"
         _set(self.counters, f"rtf {telemetry['rtf']:.2f} · clients {telemetry.get('clients', 0)} · "
                             f"rejected inputs {telemetry['rejected']} · fault {fault}"
+                            + governor_text(telemetry.get("support_scale_min", 1.0))
                             + (f"\n\n⏺ recording into `{recording}`" if recording else ""))
 
     def remove(self) -> None:
         self.folder.remove()
+
+
+def governor_text(scale: float) -> str:
+    """A line for the support governor when it slowed the motion in the last second (a ``guard:
+    true`` skill whose sole would have tipped, :mod:`wbosc.controller.support_governor`), else nothing."""
+    if scale >= 1.0:
+        return ""
+    slowed = "held still" if scale < 0.005 else f"slowed to {100.0 * scale:.0f} %"
+    return f"\n\n⚖️ **support governor**: motion {slowed} in the last second (a sole would have tipped)"
 
 
 #: Per gain name: slider floor for its maximum and slider step (kp 1/s², kd 1/s, ki 1/s, kv s).

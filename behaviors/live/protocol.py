@@ -77,7 +77,9 @@ while it has such directions, else null)) plus
 ``v``, ``seq``, ``wall`` (engine ``time.time()`` at the end of the tick the message reports),
 ``rtf`` (simulated / wall seconds over the last second, from the ``time`` and ``wall`` of that
 second's messages: a client that received them all computes the same), ``tick_gap_ms`` (longest wall-clock
-gap between two servo ticks since the previous telemetry message), ``rejected`` (count of
+gap between two servo ticks since the previous telemetry message), ``support_scale_min`` (the smallest
+factor the support governor of a ``guard: true`` skill scaled the motion references by over the last
+second, 1 when it did not: :mod:`wbosc.controller.support_governor`), ``rejected`` (count of
 rejected inputs since start), ``queries`` (``{"scene"|"skill": {"answered", "busy", "failed"}}``:
 queries sent the answer, told to ask again (BUSY), whose reply failed, since start),
 ``deadline_misses``, ``worst_tick_ms``, ``late``, ``worst_late``,

@@ -32,6 +32,8 @@ Pacing: tick ``k`` is due at ``start + k dt`` of wall time; the thread sleeps wh
 tick is slower than real time the loop does not accumulate a backlog (a debt above
 :data:`MAX_LAG` is dropped) and telemetry reports the real-time factor ``rtf`` < 1 and the
 longest wall-clock gap between two ticks since the previous telemetry message (``tick_gap_ms``).
+Telemetry's ``support_scale_min`` is the smallest factor the support governor scaled the motion by
+over the last second (:class:`~wbosc.behaviors.live.recent_minimum.RecentMinimum`; 1: not governed).
 
 Recording (``--record`` or the ``record`` command, e.g. the GUI's toggle): a
 :class:`~wbosc.behaviors.recording.recorder.RunRecorder` samples the ticks into
@@ -71,6 +73,7 @@ from wbosc.behaviors.live.inbox import RING_CAPACITY, Inbox, Incoming
 from wbosc.behaviors.live.outbox import Outbox
 from wbosc.behaviors.live.priority import call_at_lower_priority
 from wbosc.behaviors.live.queryables import RateLimitedQueryable
+from wbosc.behaviors.live.recent_minimum import RecentMinimum
 from wbosc.behaviors.live.recordings import LiveRecordings
 from wbosc.behaviors.live.zenoh_session import ZenohSecurity, limit_ingress, make_config
 from wbosc.behaviors.runtime.collector import freeze_setup_objects
@@ -130,6 +133,8 @@ class LiveService:
         self.rejected = 0  # refused on the servo thread (the parser counts its own)
         self.rtf = 1.0
         self.tick_gap = 0.0  # s: longest gap between two ticks since the last telemetry message
+        self._support_scales = RecentMinimum()  # the support governor's scale per tick
+        self.support_scale_min = 1.0  # its smallest over the last second (telemetry)
         self.deadlines = DeadlineMonitor(self.runner.dt)
         runner = self.runner  # point goals beyond the reach models are refused by the parser (goal_precheck)
         self.inbox = Inbox(self._reject, check=ReachPrecheck(lambda: runner.skill, lambda: runner.current_state))
@@ -252,6 +257,8 @@ class LiveService:
                 if self._reported_trip is not None:
                     self._send_event("error", None, f"{self._reported_trip.describe()}; send reset to start again")
             ticks += 1
+            if command is not None:
+                self._support_scales.add(command.support_scale)
             if on_tick is not None:
                 on_tick(runner)
             now = time.perf_counter()
@@ -266,6 +273,7 @@ class LiveService:
                     window.popleft()
                 if len(window) > 1 and now > window[0][0]:
                     self.rtf = (window[-1][1] - window[0][1]) / (now - window[0][0])
+                self.support_scale_min = self._support_scales.close_period(now)
                 self.publish_telemetry(wall)
                 self.tick_gap = 0.0
                 next_telemetry = max(next_telemetry + self.telemetry_period, now)
@@ -375,7 +383,7 @@ class LiveService:
         message["goals"] = goals
         self._seq += 1
         message.update(seq=self._seq, wall=wall, rtf=round(self.rtf, 3),
-                       tick_gap_ms=round(self.tick_gap * 1e3, 3),
+                       tick_gap_ms=round(self.tick_gap * 1e3, 3), support_scale_min=round(self.support_scale_min, 4),
                        rejected=self.rejected + self.inbox.rejected, dropped=self.inbox.dropped + self.outbox.dropped,
                        goal_check_failures=self.inbox.check_failures,
                        queries={name: queryable.counts() for name, queryable in self._queryables.items()},
