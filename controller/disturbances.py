@@ -178,8 +178,11 @@ class DisturbedPlant:
         return self.plant.object_radius(name)
 
     def set_mocap_pose(self, name: str, position: np.ndarray, quat_wxyz: np.ndarray | None = None,
-                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None) -> None:
-        self.plant.set_mocap_pose(name, position, quat_wxyz, velocity, angular_velocity)
+                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None,
+                       acceleration: np.ndarray | None = None,
+                       angular_acceleration: np.ndarray | None = None) -> None:
+        self.plant.set_mocap_pose(name, position, quat_wxyz, velocity, angular_velocity, acceleration,
+                                  angular_acceleration)
 
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
         return self.plant.visual_meshes(cell)

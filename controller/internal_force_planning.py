@@ -438,7 +438,10 @@ def automatic_tensions(W_com_pinv, N, M_pinv, W_int, net, reference, auto, rotat
             result[columns] = x
             return result, x
     for _ in range(AUTO_NEWTON_STEPS):
-        step = -np.linalg.solve(hessian, gradient)
+        try:
+            step = -np.linalg.solve(hessian, gradient)
+        except Exception:  # singular to machine precision: a barrier term near a contact's floor swamps
+            break  # the rest (seen while a robot fell off a table moving ±7 cm); keep the tensions so far
         decrement = -(gradient @ step)
         if decrement < AUTO_TOLERANCE:
             break

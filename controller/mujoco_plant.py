@@ -172,12 +172,13 @@ class MujocoPlant:
         self._nv = 6 + len(layout.names)
         self._scene_names = [obj.name for obj in scene]
         #: driven (``mocap``) objects: name -> (qpos address, qvel address) of their free joint, and
-        #: their commanded pose [x y z, w x y z] and velocity [linear (world); angular (world)]
+        #: their commanded pose [x y z, w x y z], velocity and acceleration [linear; angular] (world)
         self._driven = {
             obj.name: (int(m.jnt_qposadr[m.joint(obj.name).id]), int(m.jnt_dofadr[m.joint(obj.name).id]))
             for obj in scene if obj.mobility == "mocap"
         }
-        self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._driven_bodies = {name: int(m.jnt_bodyid[m.joint(name).id]) for name in self._driven}
+        self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
         self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
         flat_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
@@ -256,7 +257,8 @@ class MujocoPlant:
         mujoco.mj_resetData(self.model, self.data)
         self._write_configuration(q)
         self._driven_targets = {
-            name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6)) for name, (qpos, _) in self._driven.items()
+            name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6), np.zeros(6))
+            for name, (qpos, _) in self._driven.items()
         }
         mujoco.mj_forward(self.model, self.data)
 
@@ -398,30 +400,44 @@ class MujocoPlant:
         return self.data.geom_xpos[geom_id].copy(), quat
 
     def set_mocap_pose(self, name: str, position: np.ndarray, quat_wxyz: np.ndarray | None = None,
-                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None) -> None:
-        """Move a ``mocap`` scene object; takes effect at the next step, with the given velocity
-        (world axes; default at rest: a jump), which is what contacts with it feel."""
+                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None,
+                       acceleration: np.ndarray | None = None,
+                       angular_acceleration: np.ndarray | None = None) -> None:
+        """Move a ``mocap`` scene object; takes effect at the next step, with the given velocity and
+        accelerating through that step with the given accelerations (world axes; default at rest: a
+        jump), which is what contacts with it feel."""
         self._scene_object_check(name)
         if name not in self._driven:
             raise ValueError(f"scene object '{name}' is not a mocap object")
-        pose, twist = self._driven_targets[name]
+        pose, twist, accelerations = self._driven_targets[name]
         pose[:3] = np.asarray(position, dtype=float).reshape(3)
         if quat_wxyz is not None:
             quat = np.asarray(quat_wxyz, dtype=float).reshape(4)
             pose[3:] = quat / np.linalg.norm(quat)
         twist[:3] = 0.0 if velocity is None else np.asarray(velocity, dtype=float).reshape(3)
         twist[3:] = 0.0 if angular_velocity is None else np.asarray(angular_velocity, dtype=float).reshape(3)
+        accelerations[:3] = 0.0 if acceleration is None else np.asarray(acceleration, dtype=float).reshape(3)
+        accelerations[3:] = (0.0 if angular_acceleration is None
+                             else np.asarray(angular_acceleration, dtype=float).reshape(3))
 
     def _drive_objects(self) -> None:
         """Put every driven object on its commanded pose and velocity (free joint: linear velocity in
-        world axes, angular in the body's)."""
+        world axes, angular in the body's), and push it through the step with the wrench that gives
+        it its commanded acceleration (:func:`driving_wrench`). Without that wrench the step moved it
+        at a constant velocity that jumped at the next step: each jump an impulse on what rests on
+        it (a hand pressed with 7 N on a table 0.64 m/s² into its downstroke chattered between 3.6
+        and 8.9 N, while the controller predicted 7 N and the same hand matched it to 0.1 N below
+        0.6 m/s²)."""
         for name, (qpos, qvel) in self._driven.items():
-            pose, twist = self._driven_targets[name]
+            pose, twist, accelerations = self._driven_targets[name]
             self.data.qpos[qpos : qpos + 7] = pose
             self.data.qvel[qvel : qvel + 3] = twist[:3]
-            rotation = np.empty(9)
-            mujoco.mju_quat2Mat(rotation, pose[3:])
-            self.data.qvel[qvel + 3 : qvel + 6] = rotation.reshape(3, 3).T @ twist[3:]
+            flat = np.empty(9)
+            mujoco.mju_quat2Mat(flat, pose[3:])
+            rotation = flat.reshape(3, 3)
+            self.data.qvel[qvel + 3 : qvel + 6] = rotation.T @ twist[3:]
+            body = self._driven_bodies[name]
+            self.data.xfrc_applied[body] = driving_wrench(self.model, body, rotation, twist, accelerations)
 
     # ------------------------------------------------------------------ drawing
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
@@ -445,3 +461,21 @@ def _touches_floor(geom1: np.ndarray, geom2: np.ndarray, floor: int, non_foot: n
         if (geom1[c] == floor and non_foot[geom2[c]]) or (geom2[c] == floor and non_foot[geom1[c]]):
             return True
     return False
+
+
+def driving_wrench(model: mujoco.MjModel, body: int, rotation: np.ndarray, twist: np.ndarray,
+                   accelerations: np.ndarray) -> np.ndarray:
+    """The wrench at ``body``'s centre of mass (world axes, MuJoCo's ``xfrc_applied``: force, then
+    torque) that gives the gravity-compensated body, at orientation ``rotation`` and velocity
+    ``twist`` ([linear of the body origin; angular], world), the accelerations ``accelerations``
+    ([linear of the origin; angular], world): ``m a_com`` with ``a_com = a + α × r + ω × (ω × r)``
+    for the centre of mass at ``r`` from the origin, and Euler's ``I α + ω × I ω``."""
+    omega, alpha = twist[3:], accelerations[3:]
+    r = rotation @ model.body_ipos[body]
+    principal = np.empty(9)
+    mujoco.mju_quat2Mat(principal, model.body_iquat[body])
+    axes = rotation @ principal.reshape(3, 3)
+    inertia = axes @ np.diag(model.body_inertia[body]) @ axes.T
+    com_acceleration = accelerations[:3] + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+    torque = inertia @ alpha + np.cross(omega, inertia @ omega)
+    return np.concatenate([model.body_mass[body] * com_acceleration, torque])

@@ -105,9 +105,12 @@ class Plant(Protocol):
         """Radius of the sphere enclosing a scene object."""
 
     def set_mocap_pose(self, name: str, position: np.ndarray, quat_wxyz: np.ndarray | None = None,
-                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None) -> None:
+                       velocity: np.ndarray | None = None, angular_velocity: np.ndarray | None = None,
+                       acceleration: np.ndarray | None = None,
+                       angular_acceleration: np.ndarray | None = None) -> None:
         """Move a scripted (mocap) scene object; takes effect at the next step, moving with the given
-        velocity and angular velocity (world axes; default at rest), which is what contacts with it feel."""
+        velocity and angular velocity and accelerating with the given accelerations through that
+        step (world axes; default at rest), which is what contacts with it feel."""
 
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
         """One merged mesh per drawn body (robot visuals and scene objects), simplified on a

@@ -63,7 +63,9 @@ class SceneObject:
     A ``mocap`` object is not a MuJoCo mocap body: those have no velocity, so a hand resting on a
     table that moves would see a static table whose surface teleports every step, and the contact
     damping would fight the motion (the hand bounces). It is a free body, gravity-compensated and
-    :data:`DRIVEN_MASS` heavy, whose pose and velocity the plant sets before every step, and which
+    :data:`DRIVEN_MASS` heavy, whose pose and velocity the plant sets before every step, pushed
+    through the step by the wrench that gives it its commanded acceleration (so it moves on its
+    path within the step too, not at a constant velocity that jumps at the next step), and which
     does not collide with the floor or fixed objects (neither does a MuJoCo mocap body).
     """
 

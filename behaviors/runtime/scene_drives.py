@@ -54,19 +54,23 @@ class ObjectDrive:
         self._offset = Ramp(p, self._offset.end + delta, self.glide, v, a)
         self._offset_since = now
 
-    def sample(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Position, wxyz quaternion, linear and angular velocity (world) at ``now``."""
-        position, velocity = self.position, np.zeros(3)
+    def sample(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Position, wxyz quaternion, linear and angular velocity, linear and angular acceleration
+        (world) at ``now``."""
+        position, velocity, acceleration = self.position, np.zeros(3), np.zeros(3)
         if self.motion is not None:
-            p, v, _ = self.motion.sample(0.0 if self.start is None else max(now - self.start, 0.0))
-            position, velocity = p, (np.zeros(3) if self.start is None else v)
-        offset, rate, _ = self._offset.sample(now - self._offset_since)
+            p, v, a = self.motion.sample(0.0 if self.start is None else max(now - self.start, 0.0))
+            position = p
+            if self.start is not None:
+                velocity, acceleration = v, a
+        offset, rate, rate_change = self._offset.sample(now - self._offset_since)
         quat = self.quat
         if offset[3] != 0.0:
             half = 0.5 * offset[3]
             yaw = pin.Quaternion(np.cos(half), 0.0, 0.0, np.sin(half)) * pin.Quaternion(*self.quat)
             quat = np.array([yaw.w, yaw.x, yaw.y, yaw.z])
-        return position + offset[:3], quat, velocity + rate[:3], np.array([0.0, 0.0, rate[3]])
+        return (position + offset[:3], quat, velocity + rate[:3], np.array([0.0, 0.0, rate[3]]),
+                acceleration + rate_change[:3], np.array([0.0, 0.0, rate_change[3]]))
 
     def destination(self, now: float, delta: np.ndarray) -> np.ndarray:
         """Where the object ends up once its teleop steps and one more step ``delta`` (x, y, z) are
@@ -113,8 +117,7 @@ class SceneDrives:
                 self._placed.add(name)
             else:
                 self._placed.discard(name)
-            position, quat, velocity, angular_velocity = drive.sample(now)
-            plant.set_mocap_pose(name, position, quat, velocity, angular_velocity)
+            plant.set_mocap_pose(name, *drive.sample(now))
 
     def start(self, names: tuple[str, ...], now: float) -> None:
         """Start the scripted motions of ``names`` (a state's ``start_motion``) at ``now``."""
