@@ -268,8 +268,9 @@ def test_standing_on_a_moving_platform_needs_its_motion_in_the_constraint() -> N
         motion = FadeIn(Sinusoid(np.zeros(3), np.array([0.0, 0.0, 0.015]), 1.0), 0.0, 0.5)
         force_errors, com_errors = [], []
         while loop.time < 2.0:
-            p, v, _ = motion.sample(loop.time)
-            plant.set_mocap_pose("platform", np.array(platform.position) + p, rpy_to_quat_wxyz((0, 0, 0)), v)
+            p, v, a = motion.sample(loop.time)
+            plant.set_mocap_pose("platform", np.array(platform.position) + p, rpy_to_quat_wxyz((0, 0, 0)), v,
+                                 acceleration=a)
             command = loop.tick(primitive)
             assert command.fault is None
             if loop.time > 0.6:
@@ -282,7 +283,9 @@ def test_standing_on_a_moving_platform_needs_its_motion_in_the_constraint() -> N
     (force_on, com_on), (force_off, com_off) = results[True], results[False]
     print(f"vertical force error {force_on:.3f} N vs {force_off:.3f} N; "
           f"CoM error {com_on * 1e3:.3f} vs {com_off * 1e3:.3f} mm")
-    assert force_on < 3.0 and com_on < 1e-4  # measured: ~1 N of ~330 N, ~0.03 mm
+    # measured: 0.50 N of ~330 N (about 1 N while the plant moved the platform at a constant velocity
+    # through each step), 0.017 mm
+    assert force_on < 1.5 and com_on < 1e-4
     assert force_off > 5 * force_on and com_off > 10 * com_on  # measured: ~20 N, ~1.3 mm
 
 

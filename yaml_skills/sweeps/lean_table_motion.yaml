@@ -2,7 +2,7 @@
 # table top the hands rest on. Where does the hand-foot tension tracking break, and why?
 # A case passes when the robot stays up, completes, and the sinusoidal tension between the left
 # hand and the right foot is tracked within 0.1 N rms (sensed on MuJoCo's contacts) while the
-# table moves (state `track`; 0.046 N at the skill's own ±2 cm / 0.6 Hz). The maps show that
+# table moves (state `track`; 0.002 N at the skill's own ±2 cm / 0.6 Hz). The maps show that
 # error (rms, and max: the max includes the state's first second, when the table starts moving)
 # and the right hand's friction margin (negative: the hand slides on the table).
 #   wbosc sweep yaml_skills/sweeps/lean_table_motion.yaml --jobs 2
