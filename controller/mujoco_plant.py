@@ -126,6 +126,25 @@ def _home_configuration(m: mujoco.MjModel, data: mujoco.MjData, robot: RobotDesc
     return q, [g for g in flat_geoms if int(m.geom_bodyid[g]) in standing]
 
 
+@dataclass(frozen=True)
+class DrivenBody:
+    """A driven object's body in the compiled model: its id, mass, centre of mass in its frame, and
+    principal axes (columns, in its frame) and moments of inertia, read once."""
+
+    id: int
+    mass: float
+    com_offset: np.ndarray
+    principal_axes: np.ndarray
+    principal_moments: np.ndarray
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, body: int) -> DrivenBody:
+        axes = np.empty(9)
+        mujoco.mju_quat2Mat(axes, model.body_iquat[body])
+        return cls(body, float(model.body_mass[body]), model.body_ipos[body].copy(), axes.reshape(3, 3),
+                   model.body_inertia[body].copy())
+
+
 class MujocoPlant:
     """MuJoCo simulation of one robot plus scene objects, driven by joint torques (a
     :class:`~wbosc.controller.plant.Plant`).
@@ -177,7 +196,7 @@ class MujocoPlant:
             obj.name: (int(m.jnt_qposadr[m.joint(obj.name).id]), int(m.jnt_dofadr[m.joint(obj.name).id]))
             for obj in scene if obj.mobility == "mocap"
         }
-        self._driven_bodies = {name: int(m.jnt_bodyid[m.joint(name).id]) for name in self._driven}
+        self._driven_bodies = {name: DrivenBody.of(m, int(m.jnt_bodyid[m.joint(name).id])) for name in self._driven}
         self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
         self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
@@ -437,7 +456,12 @@ class MujocoPlant:
             rotation = flat.reshape(3, 3)
             self.data.qvel[qvel + 3 : qvel + 6] = rotation.T @ twist[3:]
             body = self._driven_bodies[name]
-            self.data.xfrc_applied[body] = driving_wrench(self.model, body, rotation, twist, accelerations)
+            wrench = self.data.xfrc_applied[body.id]
+            if twist[3:].any() or accelerations[3:].any():
+                wrench[:] = driving_wrench(body, rotation, twist, accelerations)
+            else:  # translating only (a table's stroke): m a
+                wrench[:3] = body.mass * accelerations[:3]
+                wrench[3:] = 0.0
 
     # ------------------------------------------------------------------ drawing
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
@@ -463,19 +487,23 @@ def _touches_floor(geom1: np.ndarray, geom2: np.ndarray, floor: int, non_foot: n
     return False
 
 
-def driving_wrench(model: mujoco.MjModel, body: int, rotation: np.ndarray, twist: np.ndarray,
-                   accelerations: np.ndarray) -> np.ndarray:
-    """The wrench at ``body``'s centre of mass (world axes, MuJoCo's ``xfrc_applied``: force, then
-    torque) that gives the gravity-compensated body, at orientation ``rotation`` and velocity
+def driving_wrench(body: DrivenBody, rotation: np.ndarray, twist: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
+    """The wrench at the body's centre of mass (world axes, MuJoCo's ``xfrc_applied``: force, then
+    torque) that gives the gravity-compensated ``body``, at orientation ``rotation`` and velocity
     ``twist`` ([linear of the body origin; angular], world), the accelerations ``accelerations``
     ([linear of the origin; angular], world): ``m a_com`` with ``a_com = a + α × r + ω × (ω × r)``
     for the centre of mass at ``r`` from the origin, and Euler's ``I α + ω × I ω``."""
     omega, alpha = twist[3:], accelerations[3:]
-    r = rotation @ model.body_ipos[body]
-    principal = np.empty(9)
-    mujoco.mju_quat2Mat(principal, model.body_iquat[body])
-    axes = rotation @ principal.reshape(3, 3)
-    inertia = axes @ np.diag(model.body_inertia[body]) @ axes.T
-    com_acceleration = accelerations[:3] + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
-    torque = inertia @ alpha + np.cross(omega, inertia @ omega)
-    return np.concatenate([model.body_mass[body] * com_acceleration, torque])
+    r = rotation @ body.com_offset
+    axes = rotation @ body.principal_axes
+    inertia = (axes * body.principal_moments) @ axes.T
+    com_acceleration = accelerations[:3] + _cross(alpha, r) + _cross(omega, _cross(omega, r))
+    torque = inertia @ alpha + _cross(omega, inertia @ omega)
+    return np.concatenate([body.mass * com_acceleration, torque])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of two 3-vectors (``np.cross`` costs about 10 µs a call in its generality)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
