@@ -451,15 +451,16 @@ class MujocoPlant:
             pose, twist, accelerations = self._driven_targets[name]
             self.data.qpos[qpos : qpos + 7] = pose
             self.data.qvel[qvel : qvel + 3] = twist[:3]
-            flat = np.empty(9)
-            mujoco.mju_quat2Mat(flat, pose[3:])
-            rotation = flat.reshape(3, 3)
-            self.data.qvel[qvel + 3 : qvel + 6] = rotation.T @ twist[3:]
             body = self._driven_bodies[name]
             wrench = self.data.xfrc_applied[body.id]
             if twist[3:].any() or accelerations[3:].any():
+                flat = np.empty(9)
+                mujoco.mju_quat2Mat(flat, pose[3:])
+                rotation = flat.reshape(3, 3)
+                self.data.qvel[qvel + 3 : qvel + 6] = rotation.T @ twist[3:]
                 wrench[:] = driving_wrench(body, rotation, twist, accelerations)
-            else:  # translating only (a table's stroke): m a
+            else:  # translating only (a table's stroke) or at rest: no spin, m a
+                self.data.qvel[qvel + 3 : qvel + 6] = 0.0
                 wrench[:3] = body.mass * accelerations[:3]
                 wrench[3:] = 0.0
 
