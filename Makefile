@@ -46,7 +46,7 @@ test: install $(VENV)/.chromium $(TYPED)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 # The slow tier (tests marked slow: each op flooded for 30 s, every kernel compiled from an empty
-# numba cache; ~15 minutes), which CI runs after `make test`.
+# numba cache, the sweep on a Ray cluster; ~16 minutes), which CI runs after `make test`.
 test-slow: install
 	$(BIN)/python -m pytest -q -m slow
 

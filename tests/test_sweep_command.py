@@ -134,6 +134,9 @@ def _wait_for(port: int, head: subprocess.Popen, log: Path, timeout: float = 180
             time.sleep(0.5)
 
 
+# A Ray head and its workers start for it: about a minute of the fast tier's 11 on 2 cores, so it
+# runs in the slow tier (CI runs both).
+@pytest.mark.slow
 def test_the_same_sweep_on_a_ray_cluster_gives_the_same_table(folder: Path, pool_sweep: tuple[Path, dict],
                                                              tmp_path: Path) -> None:
     pytest.importorskip("ray")
