@@ -51,7 +51,7 @@ from wbosc.controller.mujoco_spec import FLOOR_NAME, build_spec, link_offsets, r
 from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
-from wbosc.controller.rotations import rpy_to_quat_wxyz
+from wbosc.controller.rotations import cross, rpy_to_quat_wxyz
 from wbosc.controller.scene import (
     ROBOT_COLLISION_BIT,
     SceneObject,
@@ -498,13 +498,6 @@ def driving_wrench(body: DrivenBody, rotation: np.ndarray, twist: np.ndarray, ac
     r = rotation @ body.com_offset
     axes = rotation @ body.principal_axes
     inertia = (axes * body.principal_moments) @ axes.T
-    com_acceleration = accelerations[:3] + _cross(alpha, r) + _cross(omega, _cross(omega, r))
-    torque = inertia @ alpha + _cross(omega, inertia @ omega)
+    com_acceleration = accelerations[:3] + cross(alpha, r) + cross(omega, cross(omega, r))
+    torque = inertia @ alpha + cross(omega, inertia @ omega)
     return np.concatenate([body.mass * com_acceleration, torque])
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b of two 3-vectors (``np.cross`` costs about 10 µs a call in its generality)."""
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
