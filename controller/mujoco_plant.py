@@ -43,6 +43,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from wbosc.controller.driven_objects import DrivenObject
 from wbosc.controller.kernel_cache import njit
 from wbosc.controller.mujoco_contact_wrenches import link_contact_wrenches
 from wbosc.controller.mujoco_contact_wrenches import load_kernels as load_contact_wrench_kernels
@@ -51,7 +52,7 @@ from wbosc.controller.mujoco_spec import FLOOR_NAME, build_spec, link_offsets, r
 from wbosc.controller.pinocchio_model import model_joint_names
 from wbosc.controller.plant import BodyMesh, PhysicsOptions
 from wbosc.controller.robot_description import RobotDescription, RobotDescriptionError
-from wbosc.controller.rotations import cross, rpy_to_quat_wxyz
+from wbosc.controller.rotations import rpy_to_quat_wxyz
 from wbosc.controller.scene import (
     ROBOT_COLLISION_BIT,
     SceneObject,
@@ -126,25 +127,6 @@ def _home_configuration(m: mujoco.MjModel, data: mujoco.MjData, robot: RobotDesc
     return q, [g for g in flat_geoms if int(m.geom_bodyid[g]) in standing]
 
 
-@dataclass(frozen=True)
-class DrivenBody:
-    """A driven object's body in the compiled model: its id, mass, centre of mass in its frame, and
-    principal axes (columns, in its frame) and moments of inertia, read once."""
-
-    id: int
-    mass: float
-    com_offset: np.ndarray
-    principal_axes: np.ndarray
-    principal_moments: np.ndarray
-
-    @classmethod
-    def of(cls, model: mujoco.MjModel, body: int) -> DrivenBody:
-        axes = np.empty(9)
-        mujoco.mju_quat2Mat(axes, model.body_iquat[body])
-        return cls(body, float(model.body_mass[body]), model.body_ipos[body].copy(), axes.reshape(3, 3),
-                   model.body_inertia[body].copy())
-
-
 class MujocoPlant:
     """MuJoCo simulation of one robot plus scene objects, driven by joint torques (a
     :class:`~wbosc.controller.plant.Plant`).
@@ -190,14 +172,8 @@ class MujocoPlant:
         self._nq = 7 + len(layout.names)
         self._nv = 6 + len(layout.names)
         self._scene_names = [obj.name for obj in scene]
-        #: driven (``mocap``) objects: name -> (qpos address, qvel address) of their free joint, and
-        #: their commanded pose [x y z, w x y z], velocity and acceleration [linear; angular] (world)
-        self._driven = {
-            obj.name: (int(m.jnt_qposadr[m.joint(obj.name).id]), int(m.jnt_dofadr[m.joint(obj.name).id]))
-            for obj in scene if obj.mobility == "mocap"
-        }
-        self._driven_bodies = {name: DrivenBody.of(m, int(m.jnt_bodyid[m.joint(name).id])) for name in self._driven}
-        self._driven_targets: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        #: driven (``mocap``) objects and their commanded motion (:mod:`wbosc.controller.driven_objects`)
+        self._driven = {obj.name: DrivenObject.of(m, obj.name) for obj in scene if obj.mobility == "mocap"}
 
         self._floor_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME)
         flat_bodies = {self.link_body(c.body)[0] for c in robot.contacts.values() if c.kind == "flat"}
@@ -275,10 +251,8 @@ class MujocoPlant:
             )
         mujoco.mj_resetData(self.model, self.data)
         self._write_configuration(q)
-        self._driven_targets = {
-            name: (self.data.qpos[qpos : qpos + 7].copy(), np.zeros(6), np.zeros(6))
-            for name, (qpos, _) in self._driven.items()
-        }
+        for driven in self._driven.values():
+            driven.hold(self.data.qpos)
         mujoco.mj_forward(self.model, self.data)
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -317,7 +291,8 @@ class MujocoPlant:
                 f"step: expected {self.effort_limit.shape[0]} finite joint torques, got {tau!r}"
             )
         self.data.ctrl[self._ctrl_index] = tau
-        self._drive_objects()
+        for driven in self._driven.values():  # on their commanded path through the step
+            driven.apply(self.data)
         mujoco.mj_step(self.model, self.data)
 
     def physics_state(self) -> np.ndarray:
@@ -411,7 +386,7 @@ class MujocoPlant:
         driven object's is its commanded pose, where the next step has it."""
         self._scene_object_check(name)
         if name in self._driven:
-            pose = self._driven_targets[name][0]
+            pose = self._driven[name].pose
             return pose[:3].copy(), pose[3:].copy()
         geom_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)
         quat = np.empty(4)
@@ -428,41 +403,7 @@ class MujocoPlant:
         self._scene_object_check(name)
         if name not in self._driven:
             raise ValueError(f"scene object '{name}' is not a mocap object")
-        pose, twist, accelerations = self._driven_targets[name]
-        pose[:3] = np.asarray(position, dtype=float).reshape(3)
-        if quat_wxyz is not None:
-            quat = np.asarray(quat_wxyz, dtype=float).reshape(4)
-            pose[3:] = quat / np.linalg.norm(quat)
-        twist[:3] = 0.0 if velocity is None else np.asarray(velocity, dtype=float).reshape(3)
-        twist[3:] = 0.0 if angular_velocity is None else np.asarray(angular_velocity, dtype=float).reshape(3)
-        accelerations[:3] = 0.0 if acceleration is None else np.asarray(acceleration, dtype=float).reshape(3)
-        accelerations[3:] = (0.0 if angular_acceleration is None
-                             else np.asarray(angular_acceleration, dtype=float).reshape(3))
-
-    def _drive_objects(self) -> None:
-        """Put every driven object on its commanded pose and velocity (free joint: linear velocity in
-        world axes, angular in the body's), and push it through the step with the wrench that gives
-        it its commanded acceleration (:func:`driving_wrench`). Without that wrench the step moved it
-        at a constant velocity that jumped at the next step: each jump an impulse on what rests on
-        it (a hand pressed with 7 N on a table 0.64 m/s² into its downstroke chattered between 3.6
-        and 8.9 N, while the controller predicted 7 N and the same hand matched it to 0.1 N below
-        0.6 m/s²)."""
-        for name, (qpos, qvel) in self._driven.items():
-            pose, twist, accelerations = self._driven_targets[name]
-            self.data.qpos[qpos : qpos + 7] = pose
-            self.data.qvel[qvel : qvel + 3] = twist[:3]
-            body = self._driven_bodies[name]
-            wrench = self.data.xfrc_applied[body.id]
-            if twist[3:].any() or accelerations[3:].any():
-                flat = np.empty(9)
-                mujoco.mju_quat2Mat(flat, pose[3:])
-                rotation = flat.reshape(3, 3)
-                self.data.qvel[qvel + 3 : qvel + 6] = rotation.T @ twist[3:]
-                wrench[:] = driving_wrench(body, rotation, twist, accelerations)
-            else:  # translating only (a table's stroke) or at rest: no spin, m a
-                self.data.qvel[qvel + 3 : qvel + 6] = 0.0
-                wrench[:3] = body.mass * accelerations[:3]
-                wrench[3:] = 0.0
+        self._driven[name].command(position, quat_wxyz, velocity, angular_velocity, acceleration, angular_acceleration)
 
     # ------------------------------------------------------------------ drawing
     def visual_meshes(self, cell: float) -> list[BodyMesh]:
@@ -487,17 +428,3 @@ def _touches_floor(geom1: np.ndarray, geom2: np.ndarray, floor: int, non_foot: n
             return True
     return False
 
-
-def driving_wrench(body: DrivenBody, rotation: np.ndarray, twist: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
-    """The wrench at the body's centre of mass (world axes, MuJoCo's ``xfrc_applied``: force, then
-    torque) that gives the gravity-compensated ``body``, at orientation ``rotation`` and velocity
-    ``twist`` ([linear of the body origin; angular], world), the accelerations ``accelerations``
-    ([linear of the origin; angular], world): ``m a_com`` with ``a_com = a + α × r + ω × (ω × r)``
-    for the centre of mass at ``r`` from the origin, and Euler's ``I α + ω × I ω``."""
-    omega, alpha = twist[3:], accelerations[3:]
-    r = rotation @ body.com_offset
-    axes = rotation @ body.principal_axes
-    inertia = (axes * body.principal_moments) @ axes.T
-    com_acceleration = accelerations[:3] + cross(alpha, r) + cross(omega, cross(omega, r))
-    torque = inertia @ alpha + cross(omega, inertia @ omega)
-    return np.concatenate([body.mass * com_acceleration, torque])

@@ -1,7 +1,7 @@
 """Driven (``mocap``) scene objects in MuJoCo: through each step they move on their commanded path
 (pose, velocity and acceleration), and what rests on them feels that motion.
 
-Before the plant pushed them with :func:`~wbosc.controller.mujoco_plant.driving_wrench`, a driven
+Before the plant pushed them with :func:`~wbosc.controller.driven_objects.driving_wrench`, a driven
 object moved at a constant velocity through each step and jumped to the next step's velocity: an
 impulse every millisecond on what rests on it. A hand on a table accelerating downwards faster
 than about 0.6 m/s² chattered (3.6-8.9 N sensed against 7 N predicted on ``lean_on_table``).
